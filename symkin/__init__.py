@@ -1,0 +1,21 @@
+"""symkin: symbolic kinematics and dynamics of serial manipulators.
+
+>>> import symkin
+>>> robot = symkin.load("planar2r")
+>>> robot.forward_kinematics()        # SymPy 4x4, T_world_tool(q)
+>>> robot.function("jacobian")        # CasADi Function, J_base(q)
+"""
+from .expr import SpecError
+from .loader import builtin_names, load
+from .model import Convention, Inertial, Joint, JointType, Robot
+
+__version__ = "0.1.0"
+
+__all__ = ["load", "builtin_names", "Robot", "Joint", "JointType", "Inertial", "Convention",
+           "SpecError", "ik", "__version__"]
+
+
+def ik(robot, target, q0=None, **options):
+    """Inverse kinematics; see :func:`symkin.ik.solve`."""
+    from .ik import solve
+    return solve(robot, target, q0=q0, **options)

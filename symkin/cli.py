@@ -1,0 +1,112 @@
+"""The ``symkin`` command line: ``main(argv=None)`` so tests call it in-process.
+
+Each subcommand is a module in :mod:`symkin.commands` with ``add_args(parser)`` and
+``run(args) -> int``. Bad input raises :class:`UserError` (or SpecError / InputError);
+``main`` prints one ``error:`` line to stderr and returns 2, never a traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+import warnings
+
+COMMANDS = {
+    "robots": "list the built-in robots: name, convention, dof",
+    "eval": "numeric value of one quantity (fk, jacobian, M, C, g, tau, qdd)",
+    "derive": "the symbolic equations, textbook style",
+    "export": "generated code: C, a NumPy-only Python module, CasADi functions",
+    "ik": "inverse kinematics",
+    "draw": "draw the arm at a configuration (PNG)",
+}
+
+
+class UserError(Exception):
+    """Bad input from the user: printed as one ``error:`` line, exit code 2."""
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    def error(self, message):  # argparse would print usage and exit; we raise instead
+        raise UserError(f"{self.prog}: {message}")
+
+
+def build_parser():
+    from . import __version__
+    parser = ArgumentParser(prog="symkin", description="Symbolic kinematics and dynamics of robot arms.")
+    parser.add_argument("--version", action="version", version=f"symkin {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgumentParser)
+    for name, help_text in COMMANDS.items():
+        try:
+            module = importlib.import_module(f"symkin.commands.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name != f"symkin.commands.{name}":
+                raise
+            continue
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        module.add_args(p)
+        p.set_defaults(_run=module.run)
+    return parser
+
+
+def add_robot_args(p, chain_options=True):
+    """The ROBOT argument and, for URDFs, --base/--tip."""
+    p.add_argument("robot", metavar="ROBOT", help="built-in name, .yaml/.yml spec, or .urdf file")
+    if chain_options:
+        p.add_argument("--base", default=None, help="URDF: the link the chain starts at (default: root)")
+        p.add_argument("--tip", default=None, help="URDF: the link the chain ends at (default: the single leaf)")
+
+
+def load_robot(args):
+    from .loader import load
+    return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None))
+
+
+def parse_numbers(text, name):
+    """``"0.1,0.2,-1e-3"`` -> list of floats (no eval)."""
+    if text is None:
+        return None
+    items = [t.strip() for t in str(text).split(",")]
+    if items == [""]:
+        return []
+    out = []
+    for t in items:
+        try:
+            out.append(float(t))
+        except ValueError:
+            raise UserError(f"--{name}: {t!r} is not a number (give comma-separated numbers)") from None
+    return out
+
+
+def main(argv=None) -> int:
+    from .evaluate import InputError
+    from .expr import SpecError
+    argv = sys.argv[1:] if argv is None else list(argv)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.formatwarning = lambda m, c, *a, **k: f"warning: {m}\n"
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if not getattr(args, "_run", None):
+                parser.print_help()
+                return 2
+            return int(args._run(args) or 0)
+    except (UserError, SpecError, InputError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("error: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+    except Exception as exc:  # a bug, not bad input: still one line, unless debugging
+        if os.environ.get("SYMKIN_DEBUG"):
+            raise
+        print(f"error: internal error: {type(exc).__name__}: {exc} (set SYMKIN_DEBUG=1 for the traceback)",
+              file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""One module per ``symkin`` subcommand, each with ``add_args(parser)`` and ``run(args)``."""

@@ -1,0 +1,56 @@
+"""``symkin eval ROBOT QUANTITY --q Q ...``: the numeric value of one quantity."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from ..cli import UserError, add_robot_args, load_robot, parse_numbers
+from ..evaluate import QUANTITIES
+
+
+def add_args(p):
+    add_robot_args(p)
+    p.add_argument("quantity", metavar="QUANTITY", help=f"one of {', '.join(QUANTITIES)}")
+    p.add_argument("--q", required=True, help="joint positions, comma-separated")
+    p.add_argument("--qd", help="joint velocities")
+    p.add_argument("--qdd", help="joint accelerations")
+    p.add_argument("--tau", help="joint torques/forces")
+    p.add_argument("--frame", default="base", choices=["base", "space", "body"],
+                   help="Jacobian frame (default base)")
+    p.add_argument("--point", help="fk: a point X,Y,Z in tool coordinates")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a parameter's value for this call (repeatable)")
+    p.add_argument("--no-friction", action="store_true", help="tau/qdd: rigid-body terms only")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def parse_params(items):
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise UserError(f"--param {item!r}: expected NAME=VALUE")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise UserError(f"--param {item!r}: {value!r} is not a number") from None
+    return out
+
+
+def run(args) -> int:
+    if args.quantity not in QUANTITIES:
+        raise UserError(f"unknown quantity {args.quantity!r}; pick one of {', '.join(QUANTITIES)}")
+    robot = load_robot(args)
+    value = robot.evaluate(
+        args.quantity, parse_numbers(args.q, "q"), qd=parse_numbers(args.qd, "qd"),
+        qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame,
+        point=parse_numbers(args.point, "point"), params=parse_params(args.param),
+        friction=not args.no_friction)
+    value = np.asarray(value, dtype=float)
+    if args.json:
+        print(json.dumps({"robot": robot.name, "quantity": args.quantity, "value": value.tolist()}))
+    else:
+        with np.printoptions(precision=6, suppress=True, linewidth=120):
+            print(value)
+    return 0

@@ -1,0 +1,61 @@
+"""Numeric evaluation of one quantity (what ``symkin eval`` prints).
+
+Inputs are checked here (lengths, finiteness, needed vectors, free parameters) and
+problems raise :class:`symkin.expr.SpecError` / ``ValueError`` with a message for the user.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+QUANTITIES = ("fk", "jacobian", "M", "C", "g", "tau", "qdd")
+NEEDS = {"fk": (), "jacobian": (), "M": (), "C": ("qd",), "g": (), "tau": ("qd", "qdd"),
+         "qdd": ("qd", "tau")}
+
+
+class InputError(ValueError):
+    """A numeric input that does not fit the robot."""
+
+
+def vector(value, n, name):
+    v = np.asarray(value, dtype=float).reshape(-1)
+    if v.shape[0] != n:
+        raise InputError(f"--{name} has {v.shape[0]} values; the robot has {n} joints")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"--{name} contains a value that is not a finite number")
+    return v
+
+
+def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
+             params=None, friction=True):
+    if quantity not in QUANTITIES:
+        raise InputError(f"unknown quantity {quantity!r}; pick one of {', '.join(QUANTITIES)}")
+    if params:
+        try:
+            robot = robot.with_parameters(params)
+        except KeyError as exc:
+            raise InputError(str(exc.args[0])) from None
+    missing = robot.free_parameters
+    if missing:
+        raise InputError(f"parameter {missing[0]} has no value; give it with --param {missing[0]}=VALUE")
+    n = robot.n
+    given = {"qd": qd, "qdd": qdd, "tau": tau}
+    args = [vector(q, n, "q")]
+    for k in NEEDS[quantity]:
+        if given[k] is None:
+            raise InputError(f"{quantity} needs --{k}")
+        args.append(vector(given[k], n, k))
+    if quantity == "fk":
+        T = np.array(robot.function("fk")(args[0]))
+        if point is not None:
+            p = vector(point, 3, "point")
+            return T[0:3, 0:3] @ p + T[0:3, 3]
+        return T
+    if quantity == "jacobian":
+        return np.array(robot.function("jacobian", frame=str(frame))(args[0]))
+    opts = {}
+    if quantity in ("tau", "qdd"):
+        opts["friction"] = bool(friction)
+    out = np.array(robot.function(quantity, **opts)(*args))
+    if quantity in ("g", "tau", "qdd"):
+        out = out.reshape(-1)
+    return out

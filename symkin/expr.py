@@ -1,0 +1,108 @@
+"""Safe parsing of spec values into SymPy expressions, without ``eval``.
+
+A value is a number or a string over the declared parameters, ``pi``, ``sqrt``, ``sin``,
+``cos``, ``tan``, with ``+ - * / **`` and parentheses. The string is parsed by
+:func:`ast.parse` and only a whitelist of node types is turned into SymPy objects;
+anything else raises :class:`SpecError` naming the field.
+"""
+from __future__ import annotations
+
+import ast
+import math
+
+import sympy as sp
+
+
+class SpecError(ValueError):
+    """Bad input: the message names the field and says what is wrong."""
+
+
+_FUNCTIONS = {"sqrt": sp.sqrt, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan}
+_CONSTANTS = {"pi": sp.pi}
+_BINOPS = {
+    ast.Add: lambda a, b: a + b,
+    ast.Sub: lambda a, b: a - b,
+    ast.Mult: lambda a, b: a * b,
+    ast.Div: lambda a, b: a / b,
+    ast.Pow: lambda a, b: a ** b,
+}
+
+
+def number(x) -> sp.Expr:
+    """A Python number as a SymPy number (integers stay exact)."""
+    if isinstance(x, bool):
+        raise TypeError("booleans are not numbers here")
+    if isinstance(x, int):
+        return sp.Integer(x)
+    if not math.isfinite(x):
+        raise ValueError(f"{x} is not a finite number")
+    if float(x).is_integer() and abs(x) < 1e15:
+        return sp.Integer(int(x))
+    return sp.Float(x)
+
+
+def parse_value(value, field: str, symbols: dict) -> sp.Expr:
+    """Parse one spec value.
+
+    ``symbols`` maps the declared parameter names to SymPy symbols.
+    """
+    if isinstance(value, bool) or value is None:
+        raise SpecError(f"{field}: expected a number or an expression, got {value!r}")
+    if isinstance(value, (int, float)):
+        try:
+            return number(value)
+        except ValueError as exc:
+            raise SpecError(f"{field}: {exc}") from None
+    if not isinstance(value, str):
+        raise SpecError(f"{field}: expected a number or an expression, got {type(value).__name__}")
+    text = value.strip()
+    if not text:
+        raise SpecError(f"{field}: empty expression")
+    if len(text) > 2000:
+        raise SpecError(f"{field}: expression too long")
+    try:
+        tree = ast.parse(text, mode="eval")
+    except SyntaxError:
+        raise SpecError(f"{field}: cannot parse expression {value!r}") from None
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Name) and node.id not in symbols and node.id not in _CONSTANTS \
+                and node.id not in _FUNCTIONS:
+            raise SpecError(f"{field}: unknown name {node.id!r}")
+    return _build(tree.body, field, symbols)
+
+
+def _build(node, field, symbols):
+    if isinstance(node, ast.Constant):
+        if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
+            raise SpecError(f"{field}: only numbers are allowed as constants, got {node.value!r}")
+        return number(node.value)
+    if isinstance(node, ast.Name):
+        if node.id in symbols:
+            return symbols[node.id]
+        if node.id in _CONSTANTS:
+            return _CONSTANTS[node.id]
+        raise SpecError(f"{field}: unknown name {node.id!r}")
+    if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
+        left = _build(node.left, field, symbols)
+        right = _build(node.right, field, symbols)
+        if isinstance(node.op, ast.Pow) and right.is_number and abs(float(right)) > 100:
+            raise SpecError(f"{field}: exponent too large")
+        try:
+            return _BINOPS[type(node.op)](left, right)
+        except ZeroDivisionError:
+            raise SpecError(f"{field}: division by zero") from None
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        operand = _build(node.operand, field, symbols)
+        return -operand if isinstance(node.op, ast.USub) else operand
+    if isinstance(node, ast.Call):
+        if not isinstance(node.func, ast.Name):
+            raise SpecError(f"{field}: only calls of {', '.join(sorted(_FUNCTIONS))} are allowed")
+        name = node.func.id
+        if name not in _FUNCTIONS:
+            raise SpecError(f"{field}: unknown name {name!r}")
+        if node.keywords or len(node.args) != 1:
+            raise SpecError(f"{field}: {name}() takes exactly one argument")
+        return _FUNCTIONS[name](_build(node.args[0], field, symbols))
+    if isinstance(node, ast.Attribute):
+        raise SpecError(f"{field}: attribute access is not allowed")
+    raise SpecError(f"{field}: {type(node).__name__.lower()} is not allowed in an expression")

@@ -1,0 +1,120 @@
+"""CasADi ``Function`` s of a robot, by quantity name.
+
+Every function takes ``q`` first, then (as the quantity needs) ``qd``, ``qdd`` / ``tau``,
+and, when the robot has parameters without a value, a last input ``p`` with those
+parameters in spec order (``robot.free_parameters``).
+
+Builders are registered by name in :data:`BUILDERS`; kinematics lives here, the
+dynamics module registers its own. Functions are cached on the robot.
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from . import kinematics as kin
+from .engines import CASADI
+
+BUILDERS = {}
+
+
+def builder(name):
+    def deco(fn):
+        BUILDERS[name] = fn
+        return fn
+    return deco
+
+
+class Symbols:
+    """The SX inputs of one robot's functions."""
+
+    def __init__(self, robot):
+        n = robot.n
+        self.q = ca.SX.sym("q", n)
+        self.qd = ca.SX.sym("qd", n)
+        self.qdd = ca.SX.sym("qdd", n)
+        self.tau = ca.SX.sym("tau", n)
+        free = robot.free_parameters
+        self.p = ca.SX.sym("p", len(free))
+        self.param_map = {s: self.p[i] for i, s in enumerate(free)}
+        self.has_p = bool(free)
+
+    def inputs(self, *names):
+        args = [getattr(self, k) for k in names]
+        if self.has_p:
+            names = names + ("p",)
+            args.append(self.p)
+        return list(names), args
+
+
+def chain_sx(robot):
+    """The robot's chain in CasADi SX and its input symbols (cached)."""
+    key = ("chain_sx",)
+    if key not in robot._cache:
+        s = Symbols(robot)
+        robot._cache[key] = (kin.compile_chain(robot, CASADI, s.param_map), s)
+    return robot._cache[key]
+
+
+def function(robot, quantity: str, **opts) -> ca.Function:
+    """The CasADi Function of ``quantity`` (``fk``, ``jacobian``, ``M``, ``C``, ``g``, ``tau``, ``qdd``, ...)."""
+    if quantity not in BUILDERS:
+        _load_builders()
+    if quantity not in BUILDERS:
+        raise ValueError(f"unknown quantity {quantity!r}; pick one of {', '.join(sorted(BUILDERS))}")
+    key = ("function", quantity, tuple(sorted(opts.items())))
+    if key not in robot._cache:
+        chain, s = chain_sx(robot)
+        robot._cache[key] = BUILDERS[quantity](robot, chain, s, **opts)
+    return robot._cache[key]
+
+
+def _load_builders():
+    # the dynamics module registers M, C, g, tau, qdd, ... on import
+    try:
+        from . import dynamics  # noqa: F401
+    except ImportError:  # pragma: no cover
+        pass
+
+
+def make(name, robot, s, in_names, out, out_name):
+    names, args = s.inputs(*in_names)
+    return ca.Function(f"{robot.name}_{name}", args, [out], names, [out_name])
+
+
+@builder("fk")
+def _fk(robot, chain, s):
+    return make("fk", robot, s, ("q",), kin.forward_kinematics(chain, s.q), "T_world_tool")
+
+
+@builder("frames")
+def _frames(robot, chain, s):
+    """All link frames stacked: a 4 x 4n matrix [T_world_1, ..., T_world_n, T_world_tool]."""
+    _, lf, T = kin.frames(chain, s.q)
+    return make("frames", robot, s, ("q",), ca.horzcat(*lf, T), "T_world_links")
+
+
+@builder("jacobian")
+def _jacobian(robot, chain, s, frame="base"):
+    frame = kin.Frame.parse(frame)
+    return make(f"jacobian_{frame.value}", robot, s, ("q",), kin.jacobian(chain, s.q, frame), f"J_{frame.value}")
+
+
+@builder("jacobian_dot")
+def _jacobian_dot(robot, chain, s, frame="base"):
+    frame = kin.Frame.parse(frame)
+    out = kin.jacobian_derivative(chain, s.q, s.qd, frame)
+    return make(f"jacobian_dot_{frame.value}", robot, s, ("q", "qd"), out, f"Jdot_{frame.value}")
+
+
+@builder("analytic_jacobian")
+def _analytic(robot, chain, s, convention="rpy"):
+    out = kin.analytic_jacobian(chain, s.q, convention)
+    return make(f"analytic_jacobian_{convention}", robot, s, ("q",), out, "J_a")
+
+
+@builder("manipulability")
+def _manip(robot, chain, s):
+    J = kin.jacobian(chain, s.q, kin.Frame.BASE)
+    rows = robot.task_rows()
+    Jr = J[rows, :]
+    return make("manipulability", robot, s, ("q",), ca.sqrt(ca.fmax(ca.det(Jr @ Jr.T), 0)), "w")

@@ -1,0 +1,286 @@
+"""Forward kinematics, Jacobians, singularities, manipulability and statics.
+
+Written once against :mod:`symkin.engines`: each function takes a :class:`Chain` (the
+robot's constants converted into one engine) and joint vectors of that engine.
+
+Frames (CONTRACT section 1), all Jacobians 6 x n with rows ``[v; w]``:
+
+* ``base``  -- velocity of the tool origin and angular velocity, in world axes
+  (Spong's geometric Jacobian; Pinocchio ``LOCAL_WORLD_ALIGNED``);
+* ``space`` -- the spatial Jacobian ``J_s`` of the product of exponentials (Pinocchio ``WORLD``);
+* ``body``  -- the body Jacobian ``J_b``, in tool axes (Pinocchio ``LOCAL``).
+"""
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from . import lie
+from .engines import CASADI, SYMPY, Engine
+from .model import JointType, Robot
+
+
+class Frame(str, enum.Enum):
+    BASE = "base"
+    SPACE = "space"
+    BODY = "body"
+
+    @classmethod
+    def parse(cls, value) -> "Frame":
+        if isinstance(value, Frame):
+            return value
+        try:
+            return cls(str(value).lower())
+        except ValueError:
+            raise ValueError(f"unknown Jacobian frame {value!r}; pick one of base, space, body") from None
+
+
+class EulerConvention(str, enum.Enum):
+    ZYZ = "zyz"
+    RPY = "rpy"
+
+
+@dataclass
+class ChainLink:
+    mass: object
+    com: object       # 3x1 in the link frame
+    inertia: object   # 3x3 about the COM, link axes
+
+
+@dataclass
+class Chain:
+    """A robot's constants in one engine (see :func:`compile_chain`)."""
+    E: Engine
+    n: int
+    types: list
+    pre: list
+    twist: list
+    post: list
+    base: object
+    tool: object
+    gravity: object
+    links: list
+    motor_inertia: list
+    gear_ratio: list
+    viscous: list
+    coulomb: list
+    extra: dict = field(default_factory=dict)
+
+
+def compile_chain(robot: Robot, E: Engine, symbols: dict | None = None, numeric: bool = False) -> Chain:
+    """Convert the robot's SymPy constants into engine ``E``.
+
+    ``symbols`` maps SymPy parameter symbols to engine values (CasADi); with
+    ``numeric=True`` the spec's parameter values are substituted first (SymPy then
+    keeps only the parameters without a value symbolic).
+    """
+    subs = robot.parameter_values if (numeric or E is not SYMPY) else {}
+    if E is CASADI:
+        E = CASADI.with_symbols(symbols or {})
+
+    def conv(x):
+        x = sp.sympify(x) if not isinstance(x, sp.MatrixBase) else x
+        if subs:
+            x = x.subs(subs)
+        return E.const(x)
+
+    js = robot.joints
+    return Chain(
+        E=E, n=len(js), types=[j.type for j in js],
+        pre=[conv(j.pre) for j in js], twist=[conv(j.twist) for j in js], post=[conv(j.post) for j in js],
+        base=conv(robot.base), tool=conv(robot.tool), gravity=conv(robot.gravity),
+        links=[ChainLink(conv(j.link.mass), conv(j.link.com), conv(j.link.inertia)) for j in js],
+        motor_inertia=[conv(j.motor_inertia) for j in js], gear_ratio=[conv(j.gear_ratio) for j in js],
+        viscous=[conv(j.viscous) for j in js], coulomb=[conv(j.coulomb) for j in js],
+    )
+
+
+# ----------------------------------------------------------------------------
+# forward kinematics
+
+
+def joint_motion(chain: Chain, i: int, qi):
+    """``exp([xi_i] q_i)``; the common DH cases are written out so SymPy stays clean."""
+    return lie.exp_twist(chain.twist[i], qi, chain.E)
+
+
+def frames(chain: Chain, q):
+    """Poses in the world of every frame of the chain.
+
+    Returns ``(joint_frames, link_frames, T_world_tool)``: ``joint_frames[i]`` is the
+    frame in which joint i's twist is given (before its motion), ``link_frames[i]`` the
+    frame of link i (the link joint i moves; DH frame i for DH robots).
+    """
+    T = chain.base
+    joint_frames, link_frames = [], []
+    for i in range(chain.n):
+        T = T @ chain.pre[i]
+        joint_frames.append(T)
+        T = T @ joint_motion(chain, i, q[i]) @ chain.post[i]
+        link_frames.append(T)
+    return joint_frames, link_frames, T @ chain.tool
+
+
+def forward_kinematics(chain: Chain, q):
+    """``T_world_tool(q)``, 4x4."""
+    return frames(chain, q)[2]
+
+
+def point_position(chain: Chain, q, point):
+    """A point given in tool coordinates, expressed in world coordinates (3x1)."""
+    E = chain.E
+    T = forward_kinematics(chain, q)
+    return T[0:3, 0:3] @ lie._col(E, point) + T[0:3, 3:4]
+
+
+# ----------------------------------------------------------------------------
+# Jacobians
+
+
+def space_twists(chain: Chain, joint_frames):
+    """Spatial twists ``S_i = Ad(T_world_jointframe_i) xi_i`` (world axes, at the world origin)."""
+    E = chain.E
+    return [lie.adjoint(Tj, E) @ chain.twist[i] for i, Tj in enumerate(joint_frames)]
+
+
+def space_jacobian_of(chain: Chain, S, upto=None):
+    """6 x n spatial Jacobian from the twists, with columns past ``upto`` zero."""
+    E = chain.E
+    cols = [S[i] if (upto is None or i <= upto) else E.zeros(6, 1) for i in range(chain.n)]
+    return E.hstack(cols) if cols else E.zeros(6, 0)
+
+
+def change_point(E, J_s, p):
+    """Spatial (world-origin) Jacobian -> velocity of world point ``p`` and w, in world axes."""
+    return E.vstack([J_s[0:3, :] - lie.hat(p, E) @ J_s[3:6, :], J_s[3:6, :]])
+
+
+def jacobian(chain: Chain, q, frame="base"):
+    """The 6 x n Jacobian of the tool frame in ``frame`` (``base``, ``space`` or ``body``)."""
+    frame = Frame.parse(frame)
+    E = chain.E
+    jf, _, T = frames(chain, q)
+    J_s = space_jacobian_of(chain, space_twists(chain, jf))
+    if frame is Frame.SPACE:
+        return J_s
+    if frame is Frame.BASE:
+        return change_point(E, J_s, T[0:3, 3:4])
+    return lie.adjoint(lie.se3_inverse(T, E), E) @ J_s
+
+
+def link_jacobians(chain: Chain, q):
+    """For every link i: ``(T_world_i, J_s^i)`` with the spatial Jacobian of link i (zero past i)."""
+    jf, lf, _ = frames(chain, q)
+    S = space_twists(chain, jf)
+    return [(lf[i], space_jacobian_of(chain, S, upto=i)) for i in range(chain.n)]
+
+
+def analytic_jacobian(chain: Chain, q, convention="rpy"):
+    """``J_a = diag(I, B(phi)^-1) J_base`` for Euler-angle rates (``rpy`` or ``zyz``).
+
+    Rows: ``[x_dot, y_dot, z_dot, phi_dot...]`` with the angles of
+    :func:`symkin.lie.matrix_to_rpy` / :func:`symkin.lie.matrix_to_zyz`.
+    Singular where ``B`` is (pitch = +-pi/2 for rpy, theta = 0, pi for zyz).
+    """
+    E = chain.E
+    convention = EulerConvention(convention)
+    T = forward_kinematics(chain, q)
+    J = jacobian(chain, q, Frame.BASE)
+    if convention is EulerConvention.RPY:
+        ang = lie.matrix_to_rpy(T[0:3, 0:3], E)
+        B = lie.rpy_rate_matrix(*ang, engine=E)
+    else:
+        ang = lie.matrix_to_zyz(T[0:3, 0:3], E)
+        B = lie.zyz_rate_matrix(*ang, engine=E)
+    Binv = _inv3(E, B)
+    return E.vstack([J[0:3, :], Binv @ J[3:6, :]])
+
+
+def _inv3(E, B):
+    if E is SYMPY:
+        return sp.simplify(B.inv())
+    if E is CASADI:
+        import casadi as ca
+        return ca.inv(B)
+    import numpy as np
+    return np.linalg.inv(B)
+
+
+def time_derivative(E, J, q, qd):
+    """``d/dt J(q) = sum_k dJ/dq_k qd_k`` by differentiation."""
+    r, c = E.shape(J)
+    flat = E.column([J[i, j] for i in range(r) for j in range(c)])
+    d = E.jacobian(flat, q) @ qd
+    return E.matrix([[d[i * c + j, 0] for j in range(c)] for i in range(r)])
+
+
+def jacobian_derivative(chain: Chain, q, qd, frame="base"):
+    """``J_dot(q, qd)`` of :func:`jacobian` in ``frame``; ``J_dot qd + J qdd`` is the tool acceleration."""
+    return time_derivative(chain.E, jacobian(chain, q, frame), q, qd)
+
+
+def task_rows(J, E=SYMPY):
+    """Indices of the rows of a (SymPy) Jacobian that are not identically zero."""
+    return [i for i in range(J.shape[0]) if any(sp.simplify(J[i, j]) != 0 for j in range(J.shape[1]))]
+
+
+def reduced_jacobian(J, rows=None):
+    """The square (or task) part of ``J`` used for det J and manipulability.
+
+    ``rows`` picks rows explicitly; by default the rows that are not identically zero,
+    and, when more remain than joints, the first ``n`` of them (linear rows first),
+    which gives the textbook ``J_v`` of planar arms.
+    """
+    n = J.shape[1]
+    if rows is None:
+        rows = task_rows(J)
+        if len(rows) > n:
+            rows = rows[:n]
+    return J.extract(list(rows), list(range(n))), list(rows)
+
+
+def jacobian_determinant(J, rows=None):
+    """``det`` of the square part of a SymPy Jacobian, factored (2R arm: ``a1 a2 sin(q2)``)."""
+    Jr, _ = reduced_jacobian(J, rows)
+    if Jr.shape[0] != Jr.shape[1]:
+        raise ValueError(f"the Jacobian's task part is {Jr.shape[0]}x{Jr.shape[1]}, not square; pick rows")
+    d = sp.trigsimp(sp.simplify(Jr.det(method="berkowitz")))
+    return sp.factor(d)
+
+
+def singular_configurations(det, q):
+    """Solve ``det J = 0`` factor by factor: ``{factor: [{q_i: value}, ...]}``."""
+    out = {}
+    _, factors = sp.factor_list(det)
+    qs = set(q)
+    for f, _ in factors:
+        if not (f.free_symbols & qs):
+            continue
+        sols = []
+        for qi in [s for s in q if s in f.free_symbols]:
+            try:
+                vals = sp.solve(f, qi)
+            except NotImplementedError:
+                vals = []
+            sols.extend({qi: v} for v in vals)
+        out[f] = sols
+    return out
+
+
+def manipulability(E, J):
+    """Yoshikawa's ``w = sqrt(det(J J^T))`` of a (task) Jacobian."""
+    JJ = J @ J.T
+    if E is SYMPY:
+        return sp.sqrt(JJ.det(method="berkowitz"))
+    return E.sqrt(E.det(JJ))
+
+
+def joint_torques(E, J, F):
+    """Statics: the joint torques ``tau = J^T F`` that balance a wrench ``F = [f; m]``."""
+    return J.T @ lie._col(E, F)
+
+
+def is_prismatic(chain: Chain, i: int) -> bool:
+    return chain.types[i] is JointType.PRISMATIC

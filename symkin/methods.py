@@ -1,0 +1,163 @@
+"""The methods of :class:`symkin.model.Robot`: every quantity symbolically (SymPy) and as
+CasADi ``Function`` s, plus numeric evaluation.
+
+Symbolic results keep *all* spec parameters as symbols (``a1``, ``m2``, ...), which is what a
+textbook prints; pass ``numeric=True`` to substitute the values the spec gives.
+"""
+from __future__ import annotations
+
+import copy
+
+import sympy as sp
+
+
+class RobotMethods:
+    # ------------------------------------------------------------------ symbols
+    @property
+    def q(self) -> sp.Matrix:
+        """Joint variables as a SymPy column, named after the joints."""
+        return self._symbols("q")
+
+    @property
+    def qd(self) -> sp.Matrix:
+        return self._symbols("qd")
+
+    @property
+    def qdd(self) -> sp.Matrix:
+        return self._symbols("qdd")
+
+    def _symbols(self, kind):
+        key = ("symbols", kind)
+        if key not in self._cache:
+            fmt = {"q": "{}", "qd": "{}_dot", "qdd": "{}_ddot"}[kind]
+            self._cache[key] = sp.Matrix([sp.Symbol(fmt.format(j.name), real=True) for j in self.joints])
+        return self._cache[key]
+
+    def chain(self, numeric=False):
+        """The robot's constants as SymPy (``numeric=True`` substitutes parameter values)."""
+        from . import kinematics as kin
+        from .engines import SYMPY
+        key = ("chain_sympy", numeric)
+        if key not in self._cache:
+            self._cache[key] = kin.compile_chain(self, SYMPY, numeric=numeric)
+        return self._cache[key]
+
+    def _memo(self, key, fn):
+        if key not in self._cache:
+            self._cache[key] = fn()
+        return self._cache[key]
+
+    def with_parameters(self, values: dict) -> "RobotMethods":
+        """A copy with parameter values set or changed (``{'m1': 2.0}``)."""
+        new = copy.copy(self)
+        new._cache = {}
+        params = dict(self.parameters)
+        by_name = {str(s): s for s in params}
+        for name, v in values.items():
+            if str(name) not in by_name:
+                raise KeyError(f"unknown parameter {name!r}; the robot has: "
+                               f"{', '.join(by_name) or 'no parameters'}")
+            params[by_name[str(name)]] = None if v is None else float(v)
+        new.parameters = params
+        new.source = self.source + "".join(f"\n# param {k}={v}" for k, v in sorted(values.items()))
+        return new
+
+    # -------------------------------------------------------------- kinematics
+    def link_transforms(self, numeric=False):
+        """The constant-plus-joint transforms ``A_i = T_{i-1}^{i}(q_i)`` (DH's A matrices), SymPy."""
+        from . import kinematics as kin
+        c = self.chain(numeric)
+        return self._memo(("A", numeric), lambda: [
+            c.pre[i] * kin.joint_motion(c, i, self.q[i]) * c.post[i] for i in range(self.n)])
+
+    def frames(self, numeric=False):
+        """``T_world_i`` of every link frame, then the tool, SymPy 4x4 each."""
+        from . import kinematics as kin
+
+        def run():
+            _, lf, T = kin.frames(self.chain(numeric), self.q)
+            return list(lf) + [T]
+        return self._memo(("frames", numeric), run)
+
+    def forward_kinematics(self, numeric=False) -> sp.Matrix:
+        """``T_world_tool(q)``, SymPy 4x4."""
+        return self.frames(numeric)[-1]
+
+    fk = forward_kinematics
+
+    def jacobian(self, frame="base", numeric=False) -> sp.Matrix:
+        """6 x n Jacobian (rows ``[v; w]``) in ``base``, ``space`` or ``body`` (CONTRACT section 1)."""
+        from . import kinematics as kin
+        frame = kin.Frame.parse(frame)
+        return self._memo(("J", frame, numeric), lambda: kin.jacobian(self.chain(numeric), self.q, frame))
+
+    def geometric_jacobian(self, numeric=False):
+        return self.jacobian("base", numeric)
+
+    def space_jacobian(self, numeric=False):
+        return self.jacobian("space", numeric)
+
+    def body_jacobian(self, numeric=False):
+        return self.jacobian("body", numeric)
+
+    def analytic_jacobian(self, convention="rpy", numeric=False):
+        """Jacobian of ``[p; Euler angles]`` (``rpy`` or ``zyz`` rates)."""
+        from . import kinematics as kin
+        return self._memo(("Ja", convention, numeric),
+                          lambda: kin.analytic_jacobian(self.chain(numeric), self.q, convention))
+
+    def jacobian_derivative(self, frame="base", numeric=False):
+        """``J_dot(q, q_dot)``."""
+        from . import kinematics as kin
+        from .engines import SYMPY
+        return self._memo(("Jdot", frame, numeric), lambda: kin.time_derivative(
+            SYMPY, self.jacobian(frame, numeric), self.q, self.qd))
+
+    def task_rows(self):
+        """Rows of the base Jacobian that are not identically zero (first n): the task space."""
+        from . import kinematics as kin
+
+        def run():
+            _, rows = kin.reduced_jacobian(self.jacobian("base", numeric=True))
+            return rows
+        return self._memo(("task_rows",), run)
+
+    def jacobian_determinant(self, rows=None, numeric=False):
+        """``det J`` of the square task part, factored (2R: ``a1*a2*sin(q2)``)."""
+        from . import kinematics as kin
+        rows = self.task_rows() if rows is None else rows
+        return self._memo(("detJ", tuple(rows), numeric),
+                          lambda: kin.jacobian_determinant(self.jacobian("base", numeric), rows))
+
+    def singular_configurations(self, numeric=False):
+        """``{factor of det J: [{q_i: value}, ...]}``."""
+        from . import kinematics as kin
+        return kin.singular_configurations(self.jacobian_determinant(numeric=numeric), list(self.q))
+
+    def manipulability(self, numeric=False):
+        """Yoshikawa's ``sqrt(det(J J^T))`` of the task Jacobian."""
+        from . import kinematics as kin
+        from .engines import SYMPY
+        Jr = self.jacobian("base", numeric).extract(self.task_rows(), list(range(self.n)))
+        return kin.manipulability(SYMPY, Jr)
+
+    def joint_torques(self, wrench, frame="base", numeric=False):
+        """Statics ``tau = J^T F`` for a tool wrench ``F = [f; m]`` in ``frame``."""
+        from . import kinematics as kin
+        from .engines import SYMPY
+        return kin.joint_torques(SYMPY, self.jacobian(frame, numeric), wrench)
+
+    # ------------------------------------------------------------------ CasADi
+    def function(self, quantity, **opts):
+        """CasADi ``Function`` of a quantity: ``fk``, ``jacobian`` (``frame=``), ``M``, ``C``, ``g``,
+        ``tau``, ``qdd``, ``jacobian_dot``, ``analytic_jacobian``, ``manipulability``, ``frames``."""
+        from .functions import function
+        return function(self, quantity, **opts)
+
+    def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
+                 params=None, friction=True):
+        """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`."""
+        from .evaluate import evaluate
+        return evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
+                        params=params, friction=friction)
+

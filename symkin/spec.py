@@ -1,0 +1,353 @@
+"""The YAML robot spec (CONTRACT section 2) -> :class:`symkin.model.Robot`.
+
+Validation happens here, once, with messages that name the field
+(``joints[1].a: unknown name 'os'``). Conventions:
+
+* ``dh``  (standard, Spong): ``A_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``;
+* ``mdh`` (modified, Craig): ``A_i = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i)``, the row of
+  joint i holding ``alpha_{i-1}`` and ``a_{i-1}``;
+* ``poe`` (Lynch & Park): space-frame screws and the home pose ``M`` of the tool.
+
+The joint variable is added to ``theta`` (revolute) or ``d`` (prismatic).
+"""
+from __future__ import annotations
+
+import math
+import re
+import warnings
+from pathlib import Path
+
+import sympy as sp
+import yaml
+
+from . import lie
+from .engines import SYMPY
+from .expr import SpecError, parse_value
+from .model import Convention, Inertial, Joint, JointType, Robot
+
+IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+RESERVED = {"pi", "sqrt", "sin", "cos", "tan"}
+TOP_KEYS = {"name", "convention", "parameters", "gravity", "base", "tool", "joints", "home",
+            "description", "version"}
+JOINT_KEYS = {"name", "type", "a", "alpha", "d", "theta", "limits", "velocity_limit", "effort_limit",
+              "link", "motor", "friction", "axis", "point", "pitch", "description"}
+DH_FIELDS = ("a", "alpha", "d", "theta")
+
+
+class SpecWarning(UserWarning):
+    pass
+
+
+# ----------------------------------------------------------------------------
+# helpers
+
+
+def _mapping(value, field):
+    if not isinstance(value, dict):
+        raise SpecError(f"{field}: expected a mapping, got {type(value).__name__}")
+    return value
+
+
+def _keys(d, allowed, field):
+    for k in d:
+        if k not in allowed:
+            raise SpecError(f"{field}: unknown field {k!r} (allowed: {', '.join(sorted(allowed))})")
+
+
+def _vector(value, n, field, symbols):
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise SpecError(f"{field}: expected a list of {n} values")
+    return sp.Matrix([parse_value(v, f"{field}[{i}]", symbols) for i, v in enumerate(value)])
+
+
+def _number(value, field, symbols):
+    e = parse_value(value, field, symbols)
+    if e.free_symbols:
+        raise SpecError(f"{field}: must be a number, not an expression of parameters")
+    x = float(e)
+    if not math.isfinite(x):
+        raise SpecError(f"{field}: must be finite")
+    return x
+
+
+def _pose(value, field, symbols):
+    """``{xyz, rpy}`` or ``{matrix: 4x4}`` -> 4x4 SymPy matrix."""
+    value = _mapping(value, field)
+    _keys(value, {"xyz", "rpy", "matrix"}, field)
+    if "matrix" in value:
+        if "xyz" in value or "rpy" in value:
+            raise SpecError(f"{field}: give either matrix or xyz/rpy, not both")
+        m = value["matrix"]
+        if not isinstance(m, list) or len(m) not in (3, 4) or any(not isinstance(r, list) or len(r) != 4 for r in m):
+            raise SpecError(f"{field}.matrix: expected a 4x4 (or 3x4) list of rows")
+        rows = [[parse_value(x, f"{field}.matrix[{i}][{j}]", symbols) for j, x in enumerate(r)]
+                for i, r in enumerate(m)]
+        if len(rows) == 3:
+            rows.append([0, 0, 0, 1])
+        T = sp.Matrix(rows)
+        if list(T[3, :]) != [0, 0, 0, 1]:
+            raise SpecError(f"{field}.matrix: the last row must be [0, 0, 0, 1]")
+        if not T[0:3, 0:3].free_symbols and not lie.is_rotation(T[0:3, 0:3], tol=1e-6):
+            raise SpecError(f"{field}.matrix: the 3x3 block is not a rotation matrix")
+        return T
+    xyz = _vector(value.get("xyz", [0, 0, 0]), 3, f"{field}.xyz", symbols)
+    rpy = _vector(value.get("rpy", [0, 0, 0]), 3, f"{field}.rpy", symbols)
+    return lie.xyz_rpy(list(xyz), list(rpy), SYMPY)
+
+
+def _unit_axis(value, field, symbols):
+    ax = _vector(value, 3, field, symbols)
+    if ax.free_symbols:
+        return ax
+    norm = math.sqrt(sum(float(x) ** 2 for x in ax))
+    if norm < 1e-12:
+        raise SpecError(f"{field}: zero axis")
+    if abs(norm - 1) > 1e-9:
+        warnings.warn(f"{field}: axis {list(map(float, ax))} is not unit length; normalised", SpecWarning)
+        ax = ax / sp.Float(norm) if any(isinstance(x, sp.Float) for x in ax) else ax / sp.sqrt(sum(x ** 2 for x in ax))
+    return ax
+
+
+def inertia_matrix(value, field, symbols):
+    """``[ixx, iyy, izz, ixy, ixz, iyz]`` or a 3x3 list -> symmetric 3x3."""
+    if isinstance(value, list) and len(value) == 3 and all(isinstance(r, list) for r in value):
+        rows = [[parse_value(x, f"{field}[{i}][{j}]", symbols) for j, x in enumerate(r)] for i, r in enumerate(value)]
+        if any(len(r) != 3 for r in rows):
+            raise SpecError(f"{field}: expected a 3x3 list")
+        I = sp.Matrix(rows)
+        if I != I.T:
+            raise SpecError(f"{field}: the inertia matrix must be symmetric")
+        return I
+    v = _vector(value, 6, field, symbols)
+    ixx, iyy, izz, ixy, ixz, iyz = v
+    return sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+
+
+def combine_inertials(a: Inertial, b: Inertial, T_a_b) -> Inertial:
+    """The inertial of two rigidly joined bodies, in frame a (b is given in frame b, ``T_a_b``)."""
+    R, p = T_a_b[0:3, 0:3], T_a_b[0:3, 3:4]
+    cb = R * b.com + p
+    Ib = R * b.inertia * R.T
+    m = a.mass + b.mass
+    if m == 0:
+        return Inertial.zero()
+    c = (a.mass * a.com + b.mass * cb) / m
+
+    def shift(mass, d):
+        return mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)
+
+    I = a.inertia + shift(a.mass, a.com - c) + Ib + shift(b.mass, cb - c)
+    return Inertial(m, c, I)
+
+
+# ----------------------------------------------------------------------------
+# the loader
+
+
+def load_spec_text(text: str, origin: str = "<spec>") -> Robot:
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SpecError(f"{origin}: malformed YAML{where}: {problem}") from None
+    if not isinstance(data, dict):
+        raise SpecError(f"{origin}: a robot spec is a YAML mapping with 'name', 'convention' and 'joints'")
+    robot = build_robot(data, origin)
+    robot.source = text
+    return robot
+
+
+def build_robot(data: dict, origin: str = "<spec>") -> Robot:
+    _keys(data, TOP_KEYS, "spec")
+    name = data.get("name")
+    if name is None:
+        stem = Path(origin).stem
+        name = stem if IDENTIFIER.match(stem) else None
+        if name is None:
+            raise SpecError("name: missing")
+    if not isinstance(name, str) or not IDENTIFIER.match(name):
+        raise SpecError(f"name: {name!r} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
+    conv = data.get("convention")
+    try:
+        convention = Convention(conv)
+        if convention is Convention.URDF:
+            raise ValueError
+    except ValueError:
+        raise SpecError(f"convention: {conv!r} is not one of dh, mdh, poe") from None
+
+    # parameters ----------------------------------------------------------
+    params = data.get("parameters") or {}
+    _mapping(params, "parameters")
+    symbols, values = {}, {}
+    for pname, pval in params.items():
+        if not isinstance(pname, str) or not IDENTIFIER.match(pname) or pname in RESERVED:
+            raise SpecError(f"parameters: {pname!r} is not a usable parameter name")
+        sym = sp.Symbol(pname, real=True)
+        symbols[pname] = sym
+        if pval is None:
+            values[sym] = None
+        else:
+            values[sym] = _number(pval, f"parameters.{pname}", {})
+    gravity = _vector(data.get("gravity", [0, 0, -9.81]), 3, "gravity", symbols)
+    base = _pose(data["base"], "base", symbols) if "base" in data else sp.eye(4)
+    tool = _pose(data["tool"], "tool", symbols) if "tool" in data else sp.eye(4)
+
+    joints_data = data.get("joints")
+    if not isinstance(joints_data, list) or not joints_data:
+        raise SpecError("joints: expected a non-empty list of joints")
+
+    if convention is Convention.POE:
+        if "home" not in data:
+            raise SpecError("home: a poe spec needs the home pose of the tool (home: {xyz, rpy} or {matrix})")
+        tool = _pose(data["home"], "home", symbols) * tool
+    elif "home" in data:
+        raise SpecError("home: only a poe spec has a home pose")
+
+    joints: list[Joint] = []
+    pending = sp.eye(4)      # constant transform of fixed rows not yet folded
+    names = set()
+    for i, jd in enumerate(joints_data):
+        f = f"joints[{i}]"
+        jd = _mapping(jd, f)
+        _keys(jd, JOINT_KEYS, f)
+        jname = jd.get("name", f"q{i + 1}")
+        if not isinstance(jname, str) or not IDENTIFIER.match(jname):
+            raise SpecError(f"{f}.name: {jname!r} is not an identifier")
+        if jname in names or jname in symbols:
+            raise SpecError(f"{f}.name: {jname!r} is used twice")
+        names.add(jname)
+        jtype = jd.get("type", "revolute")
+        allowed = ("revolute", "prismatic", "fixed", "screw") if convention is Convention.POE else \
+            ("revolute", "prismatic", "fixed")
+        if jtype not in allowed:
+            raise SpecError(f"{f}.type: unknown joint type {jtype!r} (allowed: {', '.join(allowed)})")
+        link = _link(jd.get("link"), f"{f}.link", symbols)
+
+        if convention is Convention.POE:
+            joint, fixed_T = _poe_joint(jd, jtype, f, symbols)
+        else:
+            joint, fixed_T = _dh_joint(jd, jtype, convention, f, symbols)
+        if joint is None:                       # a fixed row: fold it
+            if link is not None:
+                if not joints:
+                    raise SpecError(f"{f}.link: a fixed row before the first joint cannot carry a link")
+                prev = joints[-1]
+                # the fixed link's frame in the previous link frame is pending * fixed_T
+                prev.link = combine_inertials(prev.link, link, pending * fixed_T)
+            for k in ("limits", "motor", "friction", "velocity_limit", "effort_limit"):
+                if k in jd:
+                    raise SpecError(f"{f}.{k}: a fixed joint has no {k}")
+            pending = pending * fixed_T
+            continue
+        joint.name = jname
+        joint.pre = pending * joint.pre
+        pending = sp.eye(4)
+        if link is not None:
+            joint.link = link
+        _limits(joint, jd, f, symbols)
+        _motor_friction(joint, jd, f, symbols)
+        joints.append(joint)
+    if not joints:
+        raise SpecError("joints: no actuated joint (all rows are fixed)")
+    tool = pending * tool if convention is not Convention.POE else tool
+
+    return Robot(name=name, convention=convention, joints=joints, base=base, tool=tool,
+                 gravity=gravity, parameters=values)
+
+
+def _dh_joint(jd, jtype, convention, f, symbols):
+    for k in DH_FIELDS:
+        if k not in jd:
+            raise SpecError(f"{f}: missing DH field {k!r}")
+    for k in ("axis", "point", "pitch"):
+        if k in jd:
+            raise SpecError(f"{f}.{k}: only poe joints have {k!r}; a {convention.value} row has a, alpha, d, theta")
+    a, alpha, d, theta = (parse_value(jd[k], f"{f}.{k}", symbols) for k in DH_FIELDS)
+    E = SYMPY
+    z = lie.rot4(lie.Rz(theta, E), E) * lie.Tz(d, E)          # Rz(theta) Tz(d)
+    x = lie.Tx(a, E) * lie.rot4(lie.Rx(alpha, E), E)          # Tx(a) Rx(alpha)
+    table = {"a": a, "alpha": alpha, "d": d, "theta": theta}
+    if jtype == "fixed":
+        return None, (z * x if convention is Convention.DH else x * z)
+    twist = sp.Matrix([0, 0, 0, 0, 0, 1]) if jtype == "revolute" else sp.Matrix([0, 0, 1, 0, 0, 0])
+    # the joint motion (about / along z) commutes with Rz(theta) Tz(d)
+    if convention is Convention.DH:
+        pre, post = sp.eye(4), z * x
+    else:
+        pre, post = x * z, sp.eye(4)
+    return Joint(name="", type=JointType(jtype), twist=twist, pre=pre, post=post, table=table), None
+
+
+def _poe_joint(jd, jtype, f, symbols):
+    for k in DH_FIELDS:
+        if k in jd:
+            raise SpecError(f"{f}.{k}: a poe joint gives axis (and point, pitch), not DH parameters")
+    if jtype == "fixed":
+        raise SpecError(f"{f}.type: a poe chain has no fixed joints; put constant offsets in home")
+    if "axis" not in jd:
+        raise SpecError(f"{f}: missing field 'axis'")
+    w = _unit_axis(jd["axis"], f"{f}.axis", symbols)
+    table = {"axis": w}
+    if jtype == "prismatic":
+        if "point" in jd or "pitch" in jd:
+            raise SpecError(f"{f}: a prismatic screw has only an axis")
+        twist = sp.Matrix.vstack(w, sp.zeros(3, 1))
+    else:
+        if "point" not in jd:
+            raise SpecError(f"{f}: missing field 'point' (a point on the joint axis)")
+        p = _vector(jd["point"], 3, f"{f}.point", symbols)
+        h = parse_value(jd.get("pitch", 0), f"{f}.pitch", symbols)
+        if jtype == "revolute" and "pitch" in jd and h != 0:
+            raise SpecError(f"{f}.pitch: a revolute joint has pitch 0; use type: screw")
+        if jtype == "screw" and "pitch" not in jd:
+            raise SpecError(f"{f}: missing field 'pitch' for a screw joint")
+        twist = sp.Matrix.vstack(-w.cross(p) + h * w, w)
+        table.update(point=p, pitch=h)
+    return Joint(name="", type=JointType(jtype), twist=twist, table=table), None
+
+
+def _link(value, f, symbols):
+    if value is None:
+        return None
+    value = _mapping(value, f)
+    _keys(value, {"mass", "com", "inertia"}, f)
+    if "mass" not in value:
+        raise SpecError(f"{f}: missing field 'mass'")
+    mass = parse_value(value["mass"], f"{f}.mass", symbols)
+    if mass.is_number and float(mass) < 0:
+        raise SpecError(f"{f}.mass: negative mass")
+    com = _vector(value.get("com", [0, 0, 0]), 3, f"{f}.com", symbols)
+    inertia = inertia_matrix(value.get("inertia", [0, 0, 0, 0, 0, 0]), f"{f}.inertia", symbols)
+    return Inertial(mass, com, inertia)
+
+
+def _limits(joint, jd, f, symbols):
+    if "limits" in jd:
+        lim = jd["limits"]
+        if not isinstance(lim, list) or len(lim) != 2:
+            raise SpecError(f"{f}.limits: expected [lower, upper]")
+        lo, hi = (_number(v, f"{f}.limits[{k}]", symbols) for k, v in enumerate(lim))
+        if lo > hi:
+            raise SpecError(f"{f}.limits: lower {lo} is above upper {hi}")
+        joint.lower, joint.upper = lo, hi
+    for k in ("velocity_limit", "effort_limit"):
+        if k in jd:
+            v = _number(jd[k], f"{f}.{k}", symbols)
+            if v < 0:
+                raise SpecError(f"{f}.{k}: must not be negative")
+            setattr(joint, k, v)
+
+
+def _motor_friction(joint, jd, f, symbols):
+    if "motor" in jd:
+        m = _mapping(jd["motor"], f"{f}.motor")
+        _keys(m, {"inertia", "gear_ratio"}, f"{f}.motor")
+        joint.motor_inertia = parse_value(m.get("inertia", 0), f"{f}.motor.inertia", symbols)
+        joint.gear_ratio = parse_value(m.get("gear_ratio", 1), f"{f}.motor.gear_ratio", symbols)
+    if "friction" in jd:
+        fr = _mapping(jd["friction"], f"{f}.friction")
+        _keys(fr, {"viscous", "coulomb"}, f"{f}.friction")
+        joint.viscous = parse_value(fr.get("viscous", 0), f"{f}.friction.viscous", symbols)
+        joint.coulomb = parse_value(fr.get("coulomb", 0), f"{f}.friction.coulomb", symbols)
