@@ -45,7 +45,7 @@ class Engine:
     def vstack(self, blocks):
         raise NotImplementedError
 
-    def const(self, m):
+    def const(self, m, symbols=None):
         """A constant SymPy matrix/expression converted into this engine."""
         raise NotImplementedError
 
@@ -106,7 +106,7 @@ class SympyEngine(Engine):
     def vstack(self, blocks):
         return sp.Matrix.vstack(*blocks)
 
-    def const(self, m):
+    def const(self, m, symbols=None):
         return sp.Matrix(m) if isinstance(m, sp.MatrixBase) else sp.sympify(m)
 
     sin = staticmethod(sp.sin)
@@ -146,7 +146,7 @@ class NumpyEngine(Engine):
     def vstack(self, blocks):
         return np.vstack(blocks)
 
-    def const(self, m):
+    def const(self, m, symbols=None):
         if isinstance(m, sp.MatrixBase):
             return np.array(m.evalf(), dtype=float)
         return float(m)
@@ -176,13 +176,6 @@ class NumpyEngine(Engine):
 class CasadiEngine(Engine):
     name = "casadi"
 
-    def __init__(self, symbols=None):
-        # SymPy symbol -> SX (or float) used when converting model constants
-        self.symbols = dict(symbols or {})
-
-    def with_symbols(self, symbols):
-        return CasadiEngine(symbols)
-
     def matrix(self, rows):
         return ca.vertcat(*[ca.horzcat(*row) for row in rows])
 
@@ -198,17 +191,19 @@ class CasadiEngine(Engine):
     def vstack(self, blocks):
         return ca.vertcat(*blocks)
 
-    def const(self, m):
+    def const(self, m, symbols=None):
+        """``symbols`` maps SymPy symbols to SX (free parameters) when ``m`` holds any."""
         if isinstance(m, sp.MatrixBase):
-            return self.matrix([[self._scalar(m[i, j]) for j in range(m.shape[1])]
+            return self.matrix([[self._scalar(m[i, j], symbols) for j in range(m.shape[1])]
                                 for i in range(m.shape[0])])
-        return self._scalar(m)
+        return self._scalar(m, symbols)
 
-    def _scalar(self, e):
+    @staticmethod
+    def _scalar(e, symbols):
         e = sp.sympify(e)
         if not e.free_symbols:
             return ca.SX(float(e))
-        return sympy_to_casadi(e, self.symbols)
+        return sympy_to_casadi(e, symbols or {})
 
     sin = staticmethod(lambda x: ca.sin(x))
     cos = staticmethod(lambda x: ca.cos(x))

@@ -77,14 +77,11 @@ def compile_chain(robot: Robot, E: Engine, symbols: dict | None = None, numeric:
     keeps only the parameters without a value symbolic).
     """
     subs = robot.parameter_values if (numeric or E is not SYMPY) else {}
-    if E is CASADI:
-        E = CASADI.with_symbols(symbols or {})
-
     def conv(x):
         x = sp.sympify(x) if not isinstance(x, sp.MatrixBase) else x
         if subs:
             x = x.subs(subs)
-        return E.const(x)
+        return E.const(x, symbols)
 
     js = robot.joints
     return Chain(
