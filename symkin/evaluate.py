@@ -34,9 +34,12 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
             robot = robot.with_parameters(params)
         except KeyError as exc:
             raise InputError(str(exc.args[0])) from None
-    missing = robot.free_parameters
+    needed = robot.kinematic_symbols() if quantity in ("fk", "jacobian") else set(robot.free_parameters)
+    missing = [s for s in robot.free_parameters if s in needed]
     if missing:
         raise InputError(f"parameter {missing[0]} has no value; give it with --param {missing[0]}=VALUE")
+    # parameters the quantity does not depend on are passed as NaN (they cannot reach the result)
+    pvec = [float("nan")] * len(robot.free_parameters)
     n = robot.n
     given = {"qd": qd, "qdd": qdd, "tau": tau}
     args = [vector(q, n, "q")]
@@ -45,17 +48,21 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
             raise InputError(f"{quantity} needs --{k}")
         args.append(vector(given[k], n, k))
     if quantity == "fk":
-        T = np.array(robot.function("fk")(args[0]))
+        T = np.array(robot.function("fk")(*args, *_p(pvec)))
         if point is not None:
             p = vector(point, 3, "point")
             return T[0:3, 0:3] @ p + T[0:3, 3]
         return T
     if quantity == "jacobian":
-        return np.array(robot.function("jacobian", frame=str(frame))(args[0]))
+        return np.array(robot.function("jacobian", frame=str(frame))(*args, *_p(pvec)))
     opts = {}
     if quantity in ("tau", "qdd"):
         opts["friction"] = bool(friction)
-    out = np.array(robot.function(quantity, **opts)(*args))
+    out = np.array(robot.function(quantity, **opts)(*args, *_p(pvec)))
     if quantity in ("g", "tau", "qdd"):
         out = out.reshape(-1)
     return out
+
+
+def _p(pvec):
+    return [pvec] if pvec else []

@@ -28,6 +28,10 @@ _BINOPS = {
 }
 
 
+_ALLOWED_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Constant, ast.Name, ast.Load, ast.Call,
+                  ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.USub, ast.UAdd)
+
+
 def number(x) -> sp.Expr:
     """A Python number as a SymPy number (integers stay exact)."""
     if isinstance(x, bool):
@@ -68,7 +72,15 @@ def parse_value(value, field: str, symbols: dict) -> sp.Expr:
         if isinstance(node, ast.Name) and node.id not in symbols and node.id not in _CONSTANTS \
                 and node.id not in _FUNCTIONS:
             raise SpecError(f"{field}: unknown name {node.id!r}")
-    return _build(tree.body, field, symbols)
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Attribute):
+            raise SpecError(f"{field}: attribute access is not allowed")
+        if not isinstance(node, _ALLOWED_NODES):
+            raise SpecError(f"{field}: {type(node).__name__.lower()} is not allowed in an expression")
+    result = _build(tree.body, field, symbols)
+    if result.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+        raise SpecError(f"{field}: division by zero or an infinite value")
+    return result
 
 
 def _build(node, field, symbols):

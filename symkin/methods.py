@@ -62,6 +62,13 @@ class RobotMethods:
         new.source = self.source + "".join(f"\n# param {k}={v}" for k, v in sorted(values.items()))
         return new
 
+    def kinematic_symbols(self) -> set:
+        """Parameters that the kinematics (FK, Jacobians) depend on."""
+        out = set()
+        for m in [self.base, self.tool] + [x for j in self.joints for x in (j.pre, j.post, j.twist)]:
+            out |= m.free_symbols
+        return out
+
     # -------------------------------------------------------------- kinematics
     def link_transforms(self, numeric=False):
         """The constant-plus-joint transforms ``A_i = T_{i-1}^{i}(q_i)`` (DH's A matrices), SymPy."""
