@@ -48,20 +48,18 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
             raise InputError(f"{quantity} needs --{k}")
         args.append(vector(given[k], n, k))
     if quantity == "fk":
-        T = np.array(robot.function("fk")(*args, *_p(pvec)))
+        T = np.array(robot.numeric("fk")(*args, *_p(pvec)))
         if point is not None:
             p = vector(point, 3, "point")
             return T[0:3, 0:3] @ p + T[0:3, 3]
         return T
     if quantity == "jacobian":
-        return np.array(robot.function("jacobian", frame=str(frame))(*args, *_p(pvec)))
+        return robot.numeric("jacobian", frame=str(frame))(*args, *_p(pvec))
     opts = {}
     if quantity in ("tau", "qdd"):
         opts["friction"] = bool(friction)
-    out = np.array(robot.function(quantity, **opts)(*args, *_p(pvec)))
-    if quantity in ("g", "tau", "qdd"):
-        out = out.reshape(-1)
-    return out
+    out = robot.numeric(quantity, **opts)(*args, *_p(pvec))
+    return np.asarray(out)
 
 
 def _p(pvec):

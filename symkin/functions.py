@@ -118,3 +118,55 @@ def _manip(robot, chain, s):
     rows = robot.task_rows()
     Jr = J[rows, :]
     return make("manipulability", robot, s, ("q",), ca.sqrt(ca.fmax(ca.det(Jr @ Jr.T), 0)), "w")
+
+
+class NumericFunction:
+    """A CasADi Function called through a preallocated buffer: NumPy in, NumPy out, ~1 µs overhead.
+
+    ``fn(q, ...)`` returns a fresh array of the output's shape (vectors 1-D, matrices 2-D,
+    row-major as NumPy holds them). Not re-entrant: one call at a time per object.
+    """
+
+    def __init__(self, f: ca.Function):
+        import numpy as np
+        self.function = f
+        self._buf, self._eval = f.buffer()
+        self._args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
+        self._sizes = [f.size1_in(i) * f.size2_in(i) for i in range(f.n_in())]
+        if any(f.nnz_in(i) != self._sizes[i] for i in range(f.n_in())):
+            raise ValueError(f"{f.name()}: sparse inputs are not supported")
+        for i, a in enumerate(self._args):
+            self._buf.set_arg(i, memoryview(a))
+        self._outs = []
+        for i in range(f.n_out()):
+            dense = f.sparsity_out(i).is_dense()
+            out = np.zeros(f.nnz_out(i))
+            self._outs.append((out, dense, f.sparsity_out(i), (f.size1_out(i), f.size2_out(i))))
+            self._buf.set_res(i, memoryview(out))
+
+    def __call__(self, *args):
+        import numpy as np
+        if len(args) != len(self._args):
+            raise TypeError(f"{self.function.name()} takes {len(self._args)} arguments, got {len(args)}")
+        for a, x, size in zip(self._args, args, self._sizes):
+            x = np.asarray(x, dtype=float)
+            if x.size != size:
+                raise ValueError(f"{self.function.name()}: an input has {x.size} values, expected {size}")
+            a[:] = x.reshape(-1, order="F")
+        self._eval()
+        results = []
+        for out, dense, sp_, (r, c) in self._outs:
+            if dense:
+                m = out.reshape((r, c), order="F").copy()
+            else:
+                m = np.array(ca.DM(sp_, out).full())
+            results.append(m.reshape(-1) if c == 1 else m)
+        return results[0] if len(results) == 1 else tuple(results)
+
+
+def numeric(robot, quantity: str, **opts) -> NumericFunction:
+    """The fast NumPy callable of ``robot.function(quantity, **opts)`` (cached)."""
+    key = ("numeric", quantity, tuple(sorted(opts.items())))
+    if key not in robot._cache:
+        robot._cache[key] = NumericFunction(function(robot, quantity, **opts))
+    return robot._cache[key]

@@ -161,6 +161,11 @@ class RobotMethods:
         from .functions import function
         return function(self, quantity, **opts)
 
+    def numeric(self, quantity, **opts):
+        """A fast NumPy callable of :meth:`function` (preallocated CasADi buffers, ~1 µs overhead)."""
+        from .functions import numeric
+        return numeric(self, quantity, **opts)
+
     def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
                  params=None, friction=True):
         """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`."""
