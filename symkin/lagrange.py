@@ -1,0 +1,231 @@
+"""Euler-Lagrange dynamics, written once for the SymPy and CasADi engines.
+
+* ``M(q) = sum_i m_i Jv_i^T Jv_i + Jw_i^T R_i I_i R_i^T Jw_i + diag(r_i^2 Jm_i)``, from the
+  link COM Jacobians (:func:`symkin.kinematics.link_jacobians`), so ``K = qd^T M qd / 2``;
+* ``P(q) = -sum_i m_i g^T p_ci`` in the world gravity field ``chain.gravity``, ``g = dP/dq``;
+* ``C_ij = sum_k Gamma_ijk qd_k`` with the Christoffel symbols
+  ``Gamma_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` (so ``Mdot - 2C`` is skew);
+* ``tau = M qdd + C qd + g + friction(qd)``; ``qdd = solve(M, tau - C qd - g - friction)``.
+
+This is the textbook truth the fast recursive functions (:mod:`symkin.rnea`) are checked
+against. With SymPy the derivatives of ``M`` are taken once per entry and cached, and no
+expression is expanded or simplified here (simplification belongs to the caller/printer).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from . import kinematics as kin
+from .engines import CASADI, SYMPY
+
+SYMPY_HALF = sp.Rational(1, 2)
+
+
+@dataclass
+class LinkTerms:
+    """COM position, COM Jacobians and world inertia of every link at one symbolic state."""
+    p_com: list
+    Jv: list
+    Jw: list
+    I_world: list
+    mass: list
+
+
+def link_terms(chain, q) -> LinkTerms:
+    E = chain.E
+    p_com, Jv, Jw, I_world, mass = [], [], [], [], []
+    for i, (T, J_s) in enumerate(kin.link_jacobians(chain, q)):
+        link = chain.links[i]
+        R = T[0:3, 0:3]
+        pc = R @ link.com + T[0:3, 3:4]
+        J_com = kin.change_point(E, J_s, pc)
+        p_com.append(pc)
+        Jv.append(J_com[0:3, :])
+        Jw.append(J_com[3:6, :])
+        I_world.append(R @ link.inertia @ R.T)
+        mass.append(link.mass)
+    return LinkTerms(p_com, Jv, Jw, I_world, mass)
+
+
+def _is_zero(E, x):
+    if E is SYMPY:
+        return x == 0
+    try:
+        return bool(x.is_zero())
+    except AttributeError:
+        return x == 0
+
+
+def mass_matrix(chain, q, armature=True, terms: LinkTerms | None = None):
+    """``M(q)``, n x n, including the reflected motor inertia ``r^2 Jm`` when ``armature``."""
+    E = chain.E
+    t = terms or link_terms(chain, q)
+    n = chain.n
+    M = E.zeros(n, n)
+    for i in range(n):
+        if not _is_zero(E, t.mass[i]):
+            M = M + t.mass[i] * (t.Jv[i].T @ t.Jv[i])
+        M = M + t.Jw[i].T @ t.I_world[i] @ t.Jw[i]
+    if armature:
+        M = M + _diag(E, [chain.gear_ratio[i] ** 2 * chain.motor_inertia[i] for i in range(n)])
+    return M
+
+
+def _diag(E, items):
+    n = len(items)
+    return E.matrix([[items[i] if i == j else 0 for j in range(n)] for i in range(n)])
+
+
+def kinetic_energy(chain, q, qd, M=None):
+    M = mass_matrix(chain, q) if M is None else M
+    return ((qd.T @ M @ qd) / 2)[0, 0]
+
+
+def potential_energy(chain, q, terms: LinkTerms | None = None):
+    """``P(q) = -sum_i m_i g^T p_ci`` (gravity ``chain.gravity`` in world coordinates)."""
+    t = terms or link_terms(chain, q)
+    P = 0
+    for i in range(chain.n):
+        P = P - t.mass[i] * (chain.gravity.T @ t.p_com[i])[0, 0]
+    return P
+
+
+def gravity_vector(chain, q, P=None):
+    """``g(q) = dP/dq`` as an n x 1 column."""
+    E = chain.E
+    P = potential_energy(chain, q) if P is None else P
+    return E.jacobian(E.column([P]), q).T
+
+
+class MassDerivatives:
+    """``dM_ij/dq_k``, each computed once (``M`` symmetric, so only ``i <= j``)."""
+
+    def __init__(self, E, M, q):
+        self.E, self.M, self.q = E, M, q
+        self.n = M.shape[0]
+        self._d = {}
+        if E is not SYMPY:
+            flat = E.column([M[i, j] for i in range(self.n) for j in range(i, self.n)])
+            J = E.jacobian(flat, q)
+            r = 0
+            for i in range(self.n):
+                for j in range(i, self.n):
+                    for k in range(self.n):
+                        self._d[(i, j, k)] = J[r, k]
+                    r += 1
+
+    def __call__(self, i, j, k):
+        if i > j:
+            i, j = j, i
+        key = (i, j, k)
+        if key not in self._d:
+            self._d[key] = self.M[i, j].diff(self.q[k])
+        return self._d[key]
+
+
+def christoffel_symbols(E, M, q, dM: MassDerivatives | None = None):
+    """``c[i][j][k] = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` (symmetric in j, k)."""
+    dM = dM or MassDerivatives(E, M, q)
+    n = M.shape[0]
+    half = SYMPY_HALF if E is SYMPY else 0.5
+    c = [[[None] * n for _ in range(n)] for _ in range(n)]
+    for i in range(n):
+        for j in range(n):
+            for k in range(j, n):
+                c[i][j][k] = c[i][k][j] = half * (dM(i, j, k) + dM(i, k, j) - dM(j, k, i))
+    return c
+
+
+def coriolis_from_christoffel(E, c, qd):
+    n = len(c)
+    return E.matrix([[sum((c[i][j][k] * qd[k] for k in range(n)), 0) for j in range(n)]
+                     for i in range(n)])
+
+
+def coriolis_matrix(chain, q, qd, M=None):
+    M = mass_matrix(chain, q) if M is None else M
+    return coriolis_from_christoffel(chain.E, christoffel_symbols(chain.E, M, q), qd)
+
+
+def friction_torque(chain, qd, sign=None):
+    """``viscous_i qd_i + coulomb_i sign(qd_i)`` (n x 1). ``sign`` is the exact sign (``sign(0) = 0``)."""
+    E = chain.E
+    sign = sign or _sign(E)
+    items = []
+    for i in range(chain.n):
+        f = chain.viscous[i] * qd[i]
+        if not _is_zero(E, chain.coulomb[i]):
+            f = f + chain.coulomb[i] * sign(qd[i])
+        items.append(f)
+    return E.column(items)
+
+
+def _sign(E):
+    if E is SYMPY:
+        return sp.sign
+    if E is CASADI:
+        import casadi as ca
+        return ca.sign
+    import numpy as np
+    return np.sign
+
+
+@dataclass
+class Lagrangian:
+    """Every Euler-Lagrange term of one chain at one symbolic state (computed on first use)."""
+    chain: object
+    q: object
+    qd: object
+    _memo: dict = field(default_factory=dict)
+
+    def _get(self, key, fn):
+        if key not in self._memo:
+            self._memo[key] = fn()
+        return self._memo[key]
+
+    @property
+    def terms(self):
+        return self._get("terms", lambda: link_terms(self.chain, self.q))
+
+    @property
+    def M(self):
+        return self._get("M", lambda: mass_matrix(self.chain, self.q, terms=self.terms))
+
+    @property
+    def P(self):
+        return self._get("P", lambda: potential_energy(self.chain, self.q, self.terms))
+
+    @property
+    def K(self):
+        return self._get("K", lambda: kinetic_energy(self.chain, self.q, self.qd, self.M))
+
+    @property
+    def g(self):
+        return self._get("g", lambda: gravity_vector(self.chain, self.q, self.P))
+
+    @property
+    def christoffel(self):
+        return self._get("c", lambda: christoffel_symbols(self.chain.E, self.M, self.q))
+
+    @property
+    def C(self):
+        return self._get("C", lambda: coriolis_from_christoffel(self.chain.E, self.christoffel, self.qd))
+
+    def friction(self):
+        return self._get("friction", lambda: friction_torque(self.chain, self.qd))
+
+    def tau(self, qdd, friction=True):
+        out = self.M @ qdd + self.C @ self.qd + self.g
+        return out + self.friction() if friction else out
+
+    def qdd(self, tau, friction=True):
+        rhs = tau - self.C @ self.qd - self.g
+        if friction:
+            rhs = rhs - self.friction()
+        return self.chain.E.solve(self.M, rhs)
+
+
+__all__ = ["Lagrangian", "mass_matrix", "potential_energy", "kinetic_energy", "gravity_vector",
+           "christoffel_symbols", "coriolis_matrix", "friction_torque"]
