@@ -170,3 +170,25 @@ def numeric(robot, quantity: str, **opts) -> NumericFunction:
     if key not in robot._cache:
         robot._cache[key] = NumericFunction(function(robot, quantity, **opts))
     return robot._cache[key]
+
+
+@builder("jacobian_determinant")
+def _det(robot, chain, s):
+    """``det`` of the square task part of the base Jacobian (rows ``robot.task_rows()``)."""
+    J = kin.jacobian(chain, s.q, kin.Frame.BASE)
+    rows = robot.task_rows()
+    if len(rows) != robot.n:
+        raise ValueError(f"the task Jacobian of {robot.name} is {len(rows)}x{robot.n}, not square")
+    return make("jacobian_determinant", robot, s, ("q",), ca.det(J[rows, :]), "det_J")
+
+
+@builder("statics")
+def _statics(robot, chain, s, frame="base"):
+    """``tau = J^T F``: joint torques balancing a tool wrench ``F = [f; m]`` given in ``frame``."""
+    frame = kin.Frame.parse(frame)
+    F = ca.SX.sym("F", 6)
+    J = kin.jacobian(chain, s.q, frame)
+    names, args = s.inputs("q")
+    names.insert(1, "F")
+    args.insert(1, F)
+    return ca.Function(f"{robot.name}_statics_{frame.value}", args, [J.T @ F], names, ["tau"])

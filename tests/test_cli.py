@@ -1,0 +1,83 @@
+"""The command line, called in-process (``main(argv)``) as users call it."""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from symkin.cli import main
+
+
+def run(capsys, *argv):
+    rc = main(list(argv))
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def test_robots_lists_builtins(capsys):
+    rc, out, _ = run(capsys, "robots")
+    assert rc == 0
+    rows = [line.split() for line in out.strip().splitlines()]
+    assert ["planar2r", "dh", "2"] in rows
+
+
+def test_eval_fk_json(capsys):
+    rc, out, err = run(capsys, "eval", "planar2r", "fk", "--q", "0.1,0.2", "--json")
+    assert rc == 0 and err == ""
+    obj = json.loads(out)
+    assert obj["robot"] == "planar2r" and obj["quantity"] == "fk"
+    T = np.array(obj["value"])
+    assert T.shape == (4, 4)
+    # a1 = 1.0, a2 = 0.8 in the built-in spec
+    assert T[0, 3] == pytest.approx(math.cos(0.1) + 0.8 * math.cos(0.3), abs=1e-12)
+
+
+def test_eval_point_and_frames(capsys):
+    rc, out, _ = run(capsys, "eval", "planar2r", "fk", "--q", "0,0", "--point", "0.2,0,0", "--json")
+    assert rc == 0 and json.loads(out)["value"] == pytest.approx([2.0, 0.0, 0.0])
+    for frame in ("base", "space", "body"):
+        rc, out, _ = run(capsys, "eval", "planar2r", "jacobian", "--q", "0.3,0.5", "--frame", frame, "--json")
+        assert rc == 0 and np.array(json.loads(out)["value"]).shape == (6, 2)
+    # body z-rotation column is [0 0 0 0 0 1] for the last joint
+    rc, out, _ = run(capsys, "eval", "planar2r", "jacobian", "--q", "0.3,0.5", "--frame", "body", "--json")
+    J = np.array(json.loads(out)["value"])
+    assert J[:, 1] == pytest.approx([0, 0.8, 0, 0, 0, 1])
+
+
+def test_eval_text_output(capsys):
+    rc, out, _ = run(capsys, "eval", "planar2r", "fk", "--q", "0,0")
+    assert rc == 0 and "1.8" in out
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["eval", "planar2r", "fk", "--q", "0.1"], "--q has 1 values; the robot has 2 joints"),
+    (["eval", "planar2r", "fk", "--q", "a,b"], "--q: 'a' is not a number"),
+    (["eval", "planar2r", "fk", "--q", "nan,0"], "not a finite number"),
+    (["eval", "planar2r", "speed", "--q", "0,0"], "unknown quantity 'speed'"),
+    (["eval", "planar2r", "jacobian", "--q", "0,0", "--frame", "tool"], "invalid choice"),
+    (["eval", "planar2r", "fk"], "required: --q"),
+    (["eval", "planar2r", "fk", "--q", "0,0", "--param", "zz=1"], "unknown parameter 'zz'"),
+    (["eval", "planar2r", "fk", "--q", "0,0", "--param", "a1"], "expected NAME=VALUE"),
+    (["eval", "planar2r", "fk", "--q", "0,0", "--tip", "x"], "--base and --tip choose a chain in a URDF"),
+    (["frobnicate"], "invalid choice"),
+])
+def test_bad_input_is_one_error_line(capsys, argv, message):
+    rc, out, err = run(capsys, *argv)
+    assert rc == 2 and out == ""
+    assert err.startswith("error: ") and err.count("\n") == 1 and message in err, err
+
+
+def test_param_changes_a_value(capsys):
+    rc, out, _ = run(capsys, "eval", "planar2r", "fk", "--q", "0,0", "--param", "a2=2", "--json")
+    assert rc == 0 and json.loads(out)["value"][0][3] == pytest.approx(3.0)
+
+
+def test_python_dash_m(tmp_path):
+    import subprocess
+    import sys
+    p = subprocess.run([sys.executable, "-m", "symkin", "eval", "planar2r", "fk", "--q", "0,0", "--json"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0 and json.loads(p.stdout)["value"][0][3] == pytest.approx(1.8)
+    p = subprocess.run([sys.executable, "-m", "symkin", "eval", "/nonexistent/robot.yaml", "fk", "--q", "0"],
+                       capture_output=True, text=True, timeout=120)
+    assert p.returncode == 2 and p.stderr.startswith("error:") and "Traceback" not in p.stderr
