@@ -16,6 +16,8 @@ import math
 import numpy as np
 import sympy as sp
 
+from .expr import as_expr
+
 try:  # casadi is a runtime dependency, but keep `import symkin` light
     import casadi as ca
 except ImportError:  # pragma: no cover
@@ -107,7 +109,7 @@ class SympyEngine(Engine):
         return sp.Matrix.vstack(*blocks)
 
     def const(self, m, symbols=None):
-        return sp.Matrix(m) if isinstance(m, sp.MatrixBase) else sp.sympify(m)
+        return sp.Matrix(m) if isinstance(m, sp.MatrixBase) else as_expr(m)
 
     sin = staticmethod(sp.sin)
     cos = staticmethod(sp.cos)
@@ -200,7 +202,7 @@ class CasadiEngine(Engine):
 
     @staticmethod
     def _scalar(e, symbols):
-        e = sp.sympify(e)
+        e = as_expr(e)
         if not e.free_symbols:
             return ca.SX(float(e))
         return sympy_to_casadi(e, symbols or {})

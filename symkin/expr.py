@@ -45,6 +45,18 @@ def number(x) -> sp.Expr:
     return sp.Float(x)
 
 
+def as_expr(x) -> sp.Basic:
+    """A model constant as a SymPy object: SymPy objects pass, Python numbers convert.
+
+    Strings are refused: user text goes through :func:`parse_value`, never ``sympify``.
+    """
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, (int, float)) and not isinstance(x, bool):
+        return number(x)
+    raise TypeError(f"expected a SymPy expression or a number, got {type(x).__name__}")
+
+
 def parse_value(value, field: str, symbols: dict) -> sp.Expr:
     """Parse one spec value.
 

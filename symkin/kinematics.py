@@ -19,6 +19,7 @@ import sympy as sp
 
 from . import lie
 from .engines import CASADI, SYMPY, Engine
+from .expr import as_expr
 from .model import JointType, Robot
 
 
@@ -78,7 +79,7 @@ def compile_chain(robot: Robot, E: Engine, symbols: dict | None = None, numeric:
     """
     subs = robot.parameter_values if (numeric or E is not SYMPY) else {}
     def conv(x):
-        x = sp.sympify(x) if not isinstance(x, sp.MatrixBase) else x
+        x = as_expr(x) if not isinstance(x, sp.MatrixBase) else x
         if subs:
             x = x.subs(subs)
         return E.const(x, symbols)
