@@ -14,10 +14,12 @@
 # +-90 deg for joint 5, and the boom travel q3 in [12, 50] inch = [0.3048, 1.27] m.
 # Link masses: Paul 1981, Table 6.5, as transcribed in Corke's `Stanford.py`
 # (9.29, 5.01, 4.25, 1.08, 0.63, 0.51 kg). The published COMs and inertias there mix units,
-# so this model uses SIMPLE inertials instead: links 1, 2, 4, 5 are point masses at their
-# frame origins (on the joint axes), the boom (link 3) is a uniform thin rod of length
-# Lb = 1.27 m (the full travel) along z3 ending at frame 3 (COM at -Lb/2, central inertia
-# m3 Lb^2/12 about x3 and y3), and link 6 is a point mass halfway along d6.
+# so this model uses SIMPLE inertials instead (illustrative shapes chosen here): links 1, 2
+# are solid spheres of radius 0.1 m and links 4, 5 of radius 0.05 m centred at their frame
+# origins (on the joint axes; central inertia 2/5 m r^2), the boom (link 3) is a uniform thin
+# rod of length Lb = 1.27 m (the full travel) along z3 ending at frame 3 (COM at -Lb/2,
+# central inertia m3 Lb^2/12 about x3 and y3), and link 6 is a solid sphere of radius 0.04 m
+# halfway along d6. Every link has a positive-definite inertia, so M(q) is invertible.
 name: stanford
 convention: dh
 parameters:
@@ -38,7 +40,7 @@ joints:
     d: 0
     theta: 0
     limits: [-170*pi/180, 170*pi/180]
-    link: {mass: m1, com: [0, 0, 0]}
+    link: {mass: m1, com: [0, 0, 0], inertia: [2*m1*0.1**2/5, 2*m1*0.1**2/5, 2*m1*0.1**2/5, 0, 0, 0]}
   - name: q2
     type: revolute
     a: 0
@@ -46,7 +48,7 @@ joints:
     d: d2
     theta: 0
     limits: [-170*pi/180, 170*pi/180]
-    link: {mass: m2, com: [0, 0, 0]}
+    link: {mass: m2, com: [0, 0, 0], inertia: [2*m2*0.1**2/5, 2*m2*0.1**2/5, 2*m2*0.1**2/5, 0, 0, 0]}
   - name: q3
     type: prismatic
     a: 0
@@ -62,7 +64,7 @@ joints:
     d: 0
     theta: 0
     limits: [-170*pi/180, 170*pi/180]
-    link: {mass: m4, com: [0, 0, 0]}
+    link: {mass: m4, com: [0, 0, 0], inertia: [2*m4*0.05**2/5, 2*m4*0.05**2/5, 2*m4*0.05**2/5, 0, 0, 0]}
   - name: q5
     type: revolute
     a: 0
@@ -70,7 +72,7 @@ joints:
     d: 0
     theta: 0
     limits: [-90*pi/180, 90*pi/180]
-    link: {mass: m5, com: [0, 0, 0]}
+    link: {mass: m5, com: [0, 0, 0], inertia: [2*m5*0.05**2/5, 2*m5*0.05**2/5, 2*m5*0.05**2/5, 0, 0, 0]}
   - name: q6
     type: revolute
     a: 0
@@ -78,4 +80,4 @@ joints:
     d: d6
     theta: 0
     limits: [-170*pi/180, 170*pi/180]
-    link: {mass: m6, com: [0, 0, -d6/2]}
+    link: {mass: m6, com: [0, 0, -d6/2], inertia: [2*m6*0.04**2/5, 2*m6*0.04**2/5, 2*m6*0.04**2/5, 0, 0, 0]}
