@@ -282,3 +282,34 @@ def joint_torques(E, J, F):
 
 def is_prismatic(chain: Chain, i: int) -> bool:
     return chain.types[i] is JointType.PRISMATIC
+
+
+# ----------------------------------------------------------------------------
+# product of exponentials, for any chain
+
+
+def screw_axes(chain: Chain, form="space"):
+    """``(M, [S_1..S_n])`` (space form) or ``(M, [B_1..B_n])`` (body form) at the home pose q = 0.
+
+    ``T(q) = exp([S_1] q_1) ... exp([S_n] q_n) M = M exp([B_1] q_1) ... exp([B_n] q_n)``
+    with ``B_i = Ad(M^-1) S_i`` (Lynch & Park, chapter 4).
+    """
+    E = chain.E
+    jf, _, M = frames(chain, [0] * chain.n)
+    S = space_twists(chain, jf)
+    if form == "space":
+        return M, S
+    if form != "body":
+        raise ValueError(f"unknown PoE form {form!r}; pick space or body")
+    AdMinv = lie.adjoint(lie.se3_inverse(M, E), E)
+    return M, [AdMinv @ s for s in S]
+
+
+def poe_forward_kinematics(chain: Chain, q, form="space"):
+    """FK by the product of exponentials in the space or the body form (equals :func:`forward_kinematics`)."""
+    E = chain.E
+    M, axes = screw_axes(chain, form)
+    P = E.eye(4)
+    for i, xi in enumerate(axes):
+        P = P @ lie.exp_twist(xi, q[i], E)
+    return P @ M if form == "space" else M @ P

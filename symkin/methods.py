@@ -92,6 +92,17 @@ class RobotMethods:
 
     fk = forward_kinematics
 
+    def screw_axes(self, form="space", numeric=False):
+        """``(M, [S_i])`` space-form or ``(M, [B_i])`` body-form screw axes at q = 0, SymPy."""
+        from . import kinematics as kin
+        return self._memo(("screws", form, numeric), lambda: kin.screw_axes(self.chain(numeric), form))
+
+    def poe_forward_kinematics(self, form="space", numeric=False):
+        """``T(q)`` as ``e^[S1]q1 ... e^[Sn]qn M`` (space) or ``M e^[B1]q1 ... e^[Bn]qn`` (body)."""
+        from . import kinematics as kin
+        return self._memo(("poe_fk", form, numeric),
+                          lambda: kin.poe_forward_kinematics(self.chain(numeric), self.q, form))
+
     def jacobian(self, frame="base", numeric=False) -> sp.Matrix:
         """6 x n Jacobian (rows ``[v; w]``) in ``base``, ``space`` or ``body`` (CONTRACT section 1)."""
         from . import kinematics as kin

@@ -6,7 +6,9 @@ Validation happens here, once, with messages that name the field
 * ``dh``  (standard, Spong): ``A_i = Rz(theta_i) Tz(d_i) Tx(a_i) Rx(alpha_i)``;
 * ``mdh`` (modified, Craig): ``A_i = Rx(alpha_{i-1}) Tx(a_{i-1}) Rz(theta_i) Tz(d_i)``, the row of
   joint i holding ``alpha_{i-1}`` and ``a_{i-1}``;
-* ``poe`` (Lynch & Park): space-frame screws and the home pose ``M`` of the tool.
+* ``poe`` (Lynch & Park): screws and the home pose ``M`` of the tool; the screws are in the
+  base frame (``screw_frame: space``, the default) or in the tool frame at home
+  (``screw_frame: body``, ``T = M exp([B_1] q_1) ... exp([B_n] q_n)``).
 
 The joint variable is added to ``theta`` (revolute) or ``d`` (prismatic).
 """
@@ -28,7 +30,7 @@ from .model import Convention, Inertial, Joint, JointType, Robot
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = {"pi", "sqrt", "sin", "cos", "tan"}
 TOP_KEYS = {"name", "convention", "parameters", "gravity", "base", "tool", "joints", "home",
-            "description", "version"}
+            "screw_frame", "description", "version"}
 JOINT_KEYS = {"name", "type", "a", "alpha", "d", "theta", "limits", "velocity_limit", "effort_limit",
               "link", "motor", "friction", "axis", "point", "pitch", "description"}
 DH_FIELDS = ("a", "alpha", "d", "theta")
@@ -198,12 +200,19 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
     if not isinstance(joints_data, list) or not joints_data:
         raise SpecError("joints: expected a non-empty list of joints")
 
+    home = None
     if convention is Convention.POE:
         if "home" not in data:
             raise SpecError("home: a poe spec needs the home pose of the tool (home: {xyz, rpy} or {matrix})")
-        tool = _pose(data["home"], "home", symbols) * tool
-    elif "home" in data:
-        raise SpecError("home: only a poe spec has a home pose")
+        home = _pose(data["home"], "home", symbols)
+        tool = home * tool
+    else:
+        for k in ("home", "screw_frame"):
+            if k in data:
+                raise SpecError(f"{k}: only a poe spec has {k!r}")
+    screw_frame = data.get("screw_frame", "space")
+    if screw_frame not in ("space", "body"):
+        raise SpecError(f"screw_frame: {screw_frame!r} is not one of space, body")
 
     joints: list[Joint] = []
     pending = sp.eye(4)      # constant transform of fixed rows not yet folded
@@ -227,6 +236,8 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
 
         if convention is Convention.POE:
             joint, fixed_T = _poe_joint(jd, jtype, f, symbols)
+            if screw_frame == "body":     # B_i in the home tool frame: S_i = Ad(M) B_i
+                joint.twist = lie.adjoint(home, SYMPY) * joint.twist
         else:
             joint, fixed_T = _dh_joint(jd, jtype, convention, f, symbols)
         if joint is None:                       # a fixed row: fold it
