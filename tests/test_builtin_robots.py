@@ -21,6 +21,7 @@ Numbers the tests rely on, and where they come from:
 from __future__ import annotations
 
 import io
+import json
 import math
 import xml.etree.ElementTree as ET
 from contextlib import redirect_stdout
@@ -370,3 +371,63 @@ def test_ur5_limits_equal_the_urdf(robots):
         lim = u.find("limit")
         assert (j.lower, j.upper) == pytest.approx((float(lim.get("lower")), float(lim.get("upper"))), abs=1e-10)
         assert (j.velocity_limit, j.effort_limit) == (float(lim.get("velocity")), float(lim.get("effort")))
+
+
+# ----------------------------------------------------------------------------
+# puma560 dynamics == the same DH model built in Pinocchio
+
+
+def _pinocchio_from_standard_dh(robot):
+    """A Pinocchio model of a revolute standard-DH robot, built here from the spec's table.
+
+    In standard DH joint i turns about z_{i-1}: Pinocchio's joint i frame is DH frame i-1
+    turned by q_i, and link i's frame sits at the constant Tz(d) Tx(a) Rx(alpha) from it.
+    The motor's reflected inertia G^2 Jm is Pinocchio's armature.
+    """
+    pin = pytest.importorskip("pinocchio")
+    vals = robot.parameter_values
+    num = lambda e: float(sp.sympify(e).subs(vals))  # noqa: E731
+    model = pin.Model()
+    parent, placement = 0, pin.SE3.Identity()
+    armature = []
+    for i, j in enumerate(robot.joints):
+        assert j.type.value == "revolute"
+        a, alpha, d, theta = (num(j.table[k]) for k in ("a", "alpha", "d", "theta"))
+        jid = model.addJoint(parent, pin.JointModelRZ(), placement, j.name)
+        X = (pin.SE3(pin.utils.rotate("z", theta), np.zeros(3)) * pin.SE3(np.eye(3), np.array([a, 0, d]))
+             * pin.SE3(pin.utils.rotate("x", alpha), np.zeros(3)))
+        link = j.link
+        Y = pin.Inertia(num(link.mass), np.array([num(c) for c in link.com]),
+                        np.array([[num(link.inertia[r, c]) for c in range(3)] for r in range(3)]))
+        model.appendBodyToJoint(jid, Y, X)
+        armature.append(num(j.gear_ratio) ** 2 * num(j.motor_inertia))
+        parent, placement = jid, X
+    model.armature = np.array(armature)
+    return pin, model, model.createData()
+
+
+def test_puma560_dynamics_equal_pinocchio_built_from_corkes_table(robots):
+    r = robots["puma560"]
+    pin, model, data = _pinocchio_from_standard_dh(r)
+    M, g = _dynamics(r, "M"), _dynamics(r, "g")
+    rng = np.random.default_rng(RNG_SEED)
+    for _ in range(5):
+        q = _random_q(r, rng)
+        Mp = pin.crba(model, data, q)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        # both sides compute in doubles from the same constants: 1e-10 absolute on entries <= ~5 kg m^2
+        np.testing.assert_allclose(np.array(M(q)), Mp, atol=1e-10)
+        np.testing.assert_allclose(np.array(g(q)).ravel(), pin.computeGeneralizedGravity(model, data, q), atol=1e-10)
+    # the reflected motor inertia is what dominates the Puma's wrist: G^2 Jm = 0.19 kg m^2 on joint 6
+    assert np.array(M(np.zeros(6)))[5, 5] == pytest.approx(76.686 ** 2 * 33e-6 + 0.04e-3, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", sorted(EXPECTED))
+def test_symkin_eval_works_out_of_the_box(name):
+    n = EXPECTED[name][1]
+    q = ",".join(["0.1"] * n)
+    out = io.StringIO()
+    with redirect_stdout(out):
+        assert main(["eval", name, "fk", "--q", q, "--json"]) == 0
+    value = json.loads(out.getvalue())["value"]
+    assert np.array(value).shape == (4, 4)
