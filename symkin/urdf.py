@@ -1,7 +1,9 @@
 """URDF -> :class:`symkin.model.Robot`: the serial chain between two links.
 
 The chain runs from ``base`` (default: the root link) to ``tip`` (default: the single
-leaf below ``base``; with several leaves the error lists them). Along it
+leaf below ``base``; with several leaves the error lists them). The world frame is the
+``base`` link's frame (``robot.base`` is the identity) and the tool frame is the ``tip``
+link's frame. Along the chain
 
 * a ``revolute``/``prismatic``/``continuous`` joint becomes a :class:`~symkin.model.Joint` with
   ``pre = origin(xyz, rpy)``, the unit twist of its ``<axis>`` (default ``1 0 0``) in the

@@ -257,3 +257,35 @@ def test_synthetic_inertials_merge_like_pinocchio():
     masses = [float(j.link.mass) for j in robot.joints]
     assert masses == pytest.approx([2.5 + 0.7 + 0.3, 1.5, 0.8, 0.4 + 0.1], abs=1e-15)
     assert inertial_error(SYNTHETIC, None, "flange") < 1e-12
+
+
+def test_chain_from_a_non_root_base():
+    """``--base``: the UR5 from ``shoulder_link`` (below world and base_link): the world frame
+    is the shoulder frame and the chain has the 5 joints after it."""
+    text = arm_text("ur_description/urdf/ur5_robot.urdf")
+    robot, *_ = setup(text, "shoulder_link", "tool0")
+    assert robot.joint_names[0] == "shoulder_lift_joint" and robot.n == 5
+    err = compare(text, "shoulder_link", "tool0", seed=55)
+    assert max(err.values()) < TOL, err
+    assert inertial_error(text, "shoulder_link", "tool0") < 1e-12
+
+
+def test_cli_eval_urdf_matches_pinocchio(capsys):
+    """End to end: ``symkin eval panda.urdf fk|jacobian --tip panda_link8 --json``."""
+    import json
+
+    from symkin.cli import main
+    path = robot_data.urdf("panda_description/urdf/panda.urdf")
+    robot, _, model, fid = setup(path.read_text(encoding="utf-8"), None, "panda_link8")
+    data = model.createData()
+    q = random_configurations(robot, seed=3, count=1)[0]
+    qp, cols = pinocchio_q(robot, model, q)
+    pin.framesForwardKinematics(model, data, qp)
+    qtext = ",".join(repr(float(x)) for x in q)
+    assert main(["eval", str(path), "fk", "--tip", "panda_link8", f"--q={qtext}", "--json"]) == 0
+    T = np.array(json.loads(capsys.readouterr().out)["value"])
+    assert np.abs(T - data.oMf[fid].homogeneous).max() < TOL
+    argv = ["eval", str(path), "jacobian", "--frame", "body", "--tip", "panda_link8", f"--q={qtext}", "--json"]
+    assert main(argv) == 0
+    J = np.array(json.loads(capsys.readouterr().out)["value"])
+    assert np.abs(J - pin.computeFrameJacobian(model, data, qp, fid, pin.LOCAL)[:, cols]).max() < TOL

@@ -98,10 +98,10 @@ def test_fixed_joints_fold_into_pre_and_tool():
     assert [j.link_name for j in r.joints] == ["l1", "l2"]
     assert (r.base_link, r.tip_link) == ("world", "tool")
     # fixed joints before a moving joint go into its pre; after the last one into the tool
-    assert np.allclose(num(r.joints[0].pre), origin([0.1, 0.2, 0.3], [0.3, -0.2, 0.1]) @ origin([0, 0, 0.5], [0, 0.4, 0]),
-                       atol=TOL)
-    assert np.allclose(num(r.joints[1].pre), origin([0.25, 0, 0], [math.pi / 2, 0, 0]) @ origin([0, 0.1, 0], [0, 0, 0.2]),
-                       atol=TOL)
+    pre1 = origin([0.1, 0.2, 0.3], [0.3, -0.2, 0.1]) @ origin([0, 0, 0.5], [0, 0.4, 0])
+    pre2 = origin([0.25, 0, 0], [math.pi / 2, 0, 0]) @ origin([0, 0.1, 0], [0, 0, 0.2])
+    assert np.allclose(num(r.joints[0].pre), pre1, atol=TOL)
+    assert np.allclose(num(r.joints[1].pre), pre2, atol=TOL)
     assert np.allclose(num(r.tool), origin([0, 0, 0.05], [3.14159, 0, 0]), atol=TOL)
     assert r.base == sp.eye(4)
     assert all(j.post == sp.eye(4) for j in r.joints)
@@ -214,6 +214,9 @@ TREE = robot(link("root"), link("arm"), link("left"), link("right"),
              joint("jr", "fixed", "arm", "right"))
 
 
+REV_AB = joint("j", "revolute", "a", "b", extra=LIM)
+
+
 def error(text, **kw):
     with pytest.raises(SpecError) as exc:
         load_urdf_text(text, origin="bot.urdf", **kw)
@@ -257,7 +260,7 @@ def test_loops():
 @pytest.mark.parametrize("jtype", ["floating", "planar"])
 def test_floating_and_planar_are_errors(jtype):
     msg = error(robot(link("a"), link("b"), joint("free", jtype, "a", "b")))
-    assert f"joint 'free'" in msg and jtype in msg and "not supported" in msg
+    assert "joint 'free'" in msg and jtype in msg and "not supported" in msg
 
 
 def test_unknown_joint_type():
@@ -289,10 +292,8 @@ def test_zero_axis():
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", xyz="1 2", extra=LIM)), ["joint 'j'", "xyz"]),
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", rpy="0 0 nan", extra=LIM)), ["joint 'j'", "finite"]),
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", axis="0 0 z", extra=LIM)), ["joint 'j'", "axis"]),
-    (robot(link("a"), link("b", '<inertial><mass value="-1"/></inertial>'), joint("j", "revolute", "a", "b", extra=LIM)),
-     ["link 'b'", "negative mass"]),
-    (robot(link("a"), link("b", '<inertial><inertia ixx="1"/></inertial>'), joint("j", "revolute", "a", "b", extra=LIM)),
-     ["link 'b'", "mass"]),
+    (robot(link("a"), link("b", '<inertial><mass value="-1"/></inertial>'), REV_AB), ["link 'b'", "negative mass"]),
+    (robot(link("a"), link("b", '<inertial><inertia ixx="1"/></inertial>'), REV_AB), ["link 'b'", "mass"]),
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", extra='<limit lower="1" upper="-1"/>')),
      ["joint 'j'", "lower"]),
     (robot(link("a"), link("b"), joint("j", "fixed", "a", "b")), ["no revolute"]),
@@ -326,7 +327,8 @@ def run_cli(capsys, argv):
 @pytest.mark.parametrize("text, q, extra, word", [
     (TREE, "0,0", [], "leaves"),
     (robot(link("a"), link("b"), link("c"), joint("ab", "revolute", "a", "b", extra=LIM),
-           joint("ac", "revolute", "a", "c", extra=LIM), joint("bc", "revolute", "b", "c", extra=LIM)), "0", [], "loop"),
+           joint("ac", "revolute", "a", "c", extra=LIM), joint("bc", "revolute", "b", "c", extra=LIM)),
+     "0", [], "loop"),
     ('<robot name="x"><link name="a"></robot>', "0", [], "malformed XML"),
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", axis="0 0 0", extra=LIM)), "0", [], "zero axis"),
     (robot(link("a"), link("b"), joint("free", "floating", "a", "b")), "0", [], "floating"),
