@@ -17,6 +17,9 @@ Numbers the tests rely on, and where they come from:
   tool by ~1e-11 m; 1e-9 leaves margin and still catches any real mismatch (>= 1e-5 m).
 * puma560: FK at q = 0 and at Corke's ``qr`` worked out by hand from the DH table.
 * planar3r, scara, stanford: Spong's closed forms.
+* every DH built-in: M(q) and g(q) equal those of a Pinocchio model built in the test from the
+  spec's own DH table, inertials, motors and gravity (so the specs mean what the DH convention
+  and Corke's link-frame COM/inertia convention say); 1e-10.
 """
 from __future__ import annotations
 
@@ -378,23 +381,25 @@ def test_ur5_limits_equal_the_urdf(robots):
 
 
 def _pinocchio_from_standard_dh(robot):
-    """A Pinocchio model of a revolute standard-DH robot, built here from the spec's table.
+    """A Pinocchio model of a standard-DH robot, built here from the spec's table.
 
-    In standard DH joint i turns about z_{i-1}: Pinocchio's joint i frame is DH frame i-1
-    turned by q_i, and link i's frame sits at the constant Tz(d) Tx(a) Rx(alpha) from it.
-    The motor's reflected inertia G^2 Jm is Pinocchio's armature.
+    In standard DH joint i moves about / along z_{i-1}: Pinocchio's joint i frame is DH frame
+    i-1 moved by q_i (RZ or PZ), and link i's frame sits at the constant
+    Tz(d) Rz(theta) Tx(a) Rx(alpha) from it. The motor's reflected inertia G^2 Jm is
+    Pinocchio's armature; gravity is the spec's. Returns also the last link's X.
     """
     pin = pytest.importorskip("pinocchio")
     vals = robot.parameter_values
     num = lambda e: float(sp.sympify(e).subs(vals))  # noqa: E731
     model = pin.Model()
+    model.gravity.linear = np.array([num(x) for x in robot.gravity])
     parent, placement = 0, pin.SE3.Identity()
     armature = []
-    for i, j in enumerate(robot.joints):
-        assert j.type.value == "revolute"
+    for j in robot.joints:
         a, alpha, d, theta = (num(j.table[k]) for k in ("a", "alpha", "d", "theta"))
-        jid = model.addJoint(parent, pin.JointModelRZ(), placement, j.name)
-        X = (pin.SE3(pin.utils.rotate("z", theta), np.zeros(3)) * pin.SE3(np.eye(3), np.array([a, 0, d]))
+        jm = pin.JointModelRZ() if j.type.value == "revolute" else pin.JointModelPZ()
+        jid = model.addJoint(parent, jm, placement, j.name)
+        X = (pin.SE3(pin.utils.rotate("z", theta), np.array([0, 0, d])) * pin.SE3(np.eye(3), np.array([a, 0, 0]))
              * pin.SE3(pin.utils.rotate("x", alpha), np.zeros(3)))
         link = j.link
         Y = pin.Inertia(num(link.mass), np.array([num(c) for c in link.com]),
@@ -403,22 +408,36 @@ def _pinocchio_from_standard_dh(robot):
         armature.append(num(j.gear_ratio) ** 2 * num(j.motor_inertia))
         parent, placement = jid, X
     model.armature = np.array(armature)
-    return pin, model, model.createData()
+    return pin, model, model.createData(), placement.homogeneous
 
 
-def test_puma560_dynamics_equal_pinocchio_built_from_corkes_table(robots):
-    r = robots["puma560"]
-    pin, model, data = _pinocchio_from_standard_dh(r)
+DH_ROBOTS = sorted(name for name, (conv, _) in EXPECTED.items() if conv == "dh")
+
+
+@pytest.mark.parametrize("name", DH_ROBOTS)
+def test_dh_dynamics_equal_pinocchio_built_from_the_table(robots, name):
+    """The spec's inertials, motors and gravity mean what the DH convention says (Corke's
+    link-frame COM and inertia for the Puma, Spong's for the others)."""
+    r = robots[name]
+    pin, model, data, X_last = _pinocchio_from_standard_dh(r)
     M, g = _dynamics(r, "M"), _dynamics(r, "g")
     rng = np.random.default_rng(RNG_SEED)
     for _ in range(5):
         q = _random_q(r, rng)
+        pin.framesForwardKinematics(model, data, q)
+        # the table also gives the same last link frame as symkin's FK (tools are identity here)
+        np.testing.assert_allclose(data.oMi[r.n].homogeneous @ X_last,
+                                   _frames(r, q)[r.n - 1], atol=1e-12)
         Mp = pin.crba(model, data, q)
         Mp = np.triu(Mp) + np.triu(Mp, 1).T
         # both sides compute in doubles from the same constants: 1e-10 absolute on entries <= ~5 kg m^2
         np.testing.assert_allclose(np.array(M(q)), Mp, atol=1e-10)
         np.testing.assert_allclose(np.array(g(q)).ravel(), pin.computeGeneralizedGravity(model, data, q), atol=1e-10)
-    # the reflected motor inertia is what dominates the Puma's wrist: G^2 Jm = 0.19 kg m^2 on joint 6
+
+
+def test_puma560_reflected_motor_inertia(robots):
+    M = _dynamics(robots["puma560"], "M")
+    # G^2 Jm dominates the Puma's wrist: 0.194 kg m^2 on joint 6 against the link's 4e-5
     assert np.array(M(np.zeros(6)))[5, 5] == pytest.approx(76.686 ** 2 * 33e-6 + 0.04e-3, rel=1e-12)
 
 
