@@ -1,0 +1,163 @@
+"""Exported inverse kinematics: C that solves IK with no Python, and its Python wrapper.
+
+:func:`render_ik_c` gives three texts for ``symkin export ROBOT --functions ...,ik``:
+
+* ``c``  -- a complete C translation unit (write it as e.g. ``NAME_ik.c`` and compile it with
+  the rest; it depends on nothing but libm): CasADi's code of one damped-least-squares step
+  (:func:`symkin.ik_fast.step_function`, named ``<prefix>ik_step``) and ``<prefix>ik``, the loop
+  with stall detection and random restarts around it;
+* ``h``  -- the declarations, documented (``T_target`` is 4x4 **column-major**);
+* ``py`` -- Python to append to the generated NumPy-only module: ``ik(T_target, q0=None, ...)``
+  returning ``(q, success, error)`` with ``error = (position [m], rotation [rad])``. It calls the
+  C through ctypes when the shared library is next to the module, else runs the same iteration
+  in NumPy on the module's own ``fk`` and ``jacobian(q, frame="body")``.
+
+:func:`compiled_ik` builds that C into a shared library in a cache directory and returns a
+ctypes-backed solver; :func:`symkin.ik.solve` uses it for ``backend="c"``.
+"""
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from .. import ik_fast
+
+#: an attempt that did not halve its error over this many iterations is abandoned
+CHECK_EVERY = 10
+STALL_RATIO = 0.5
+#: extra steps after convergence, kept while the error still falls
+POLISH = 2
+CFLAGS = ["-O3", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
+
+
+def _template_env():
+    import jinja2
+    here = Path(__file__).resolve().parent
+    dirs = [here.parent / "templates", here.parents[1] / "templates"]
+    dirs = [str(d) for d in dirs if d.is_dir()]
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(dirs), undefined=jinja2.StrictUndefined,
+                              trim_blocks=True, keep_trailing_newline=True)
+
+
+def _c_number(x: float) -> str:
+    if math.isinf(x):
+        return "INFINITY" if x > 0 else "-INFINITY"
+    return repr(float(x))
+
+
+def _step_code(robot, prefix):
+    import casadi as ca
+    f = ik_fast.step_function(robot, name=f"{prefix}ik_step")
+    cg = ca.CodeGenerator(f"{prefix}ik_step.c", {"with_header": False, "casadi_real": "double",
+                                                 "casadi_int": "long long int", "verbose": False})
+    cg.add(f)
+    return f, cg.dump().rstrip() + "\n"
+
+
+def render_ik_c(robot, prefix: str | None = None) -> dict:
+    """``dict(c=..., h=..., py=...)`` for the exported IK of ``robot`` (see the module doc).
+
+    ``prefix`` starts every C symbol (default ``"<robot.name>_"``): ``<prefix>ik``, ``<prefix>ik_step``.
+    """
+    from .. import __version__
+    prefix = f"{robot.name}_" if prefix is None else prefix
+    f, step = _step_code(robot, prefix)
+    n = robot.n
+    sig = f"int {prefix}ik("
+    ctx = dict(
+        robot_name=robot.name, version=__version__, spec_hash=robot.spec_hash, prefix=prefix,
+        PREFIX=prefix.upper(), n=n, step_code=step, lam0=repr(ik_fast.LAMBDA0), max_step=repr(ik_fast.MAX_STEP),
+        lower=", ".join(_c_number(v) for v in robot.lower), upper=", ".join(_c_number(v) for v in robot.upper),
+        sz_arg=max(1, int(f.sz_arg())), sz_res=max(1, int(f.sz_res())), sz_iw=max(1, int(f.sz_iw())),
+        sz_w=max(1, int(f.sz_w())), check_every=CHECK_EVERY, polish=POLISH, stall_ratio=repr(STALL_RATIO), pad=" " * len(sig),
+        lower_py=repr([float(v) for v in robot.lower]), upper_py=repr([float(v) for v in robot.upper]),
+        lam0_py=repr(ik_fast.LAMBDA0), max_step_py=repr(ik_fast.MAX_STEP),
+        library=f"lib{robot.name}.so",
+    )
+    env = _template_env()
+    return {k: env.get_template(f"ik.{k}.j2").render(**ctx) for k in ("c", "h", "py")}
+
+
+# ----------------------------------------------------------------------------
+# the compiled solver used by symkin.ik(..., backend="c")
+
+
+def cache_dir() -> Path:
+    root = os.environ.get("SYMKIN_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "symkin")
+    return Path(root) / "ik"
+
+
+def compiler() -> str | None:
+    return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
+
+
+class CompiledIK:
+    """ctypes wrapper of a compiled ``<prefix>ik`` (see ``ik.h.j2`` for the C signature)."""
+
+    def __init__(self, path, prefix, n):
+        self.path = str(path)
+        self.n = n
+        self._lib = ctypes.CDLL(self.path)
+        fn = getattr(self._lib, f"{prefix}ik")
+        dp = ctypes.POINTER(ctypes.c_double)
+        fn.argtypes = [dp, dp, dp, dp, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_double,
+                       ctypes.c_ulonglong, dp, dp, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int)]
+        fn.restype = ctypes.c_int
+        self._fn = fn
+        self._q = np.zeros(n)
+        self._err = np.zeros(2)
+        self._it = ctypes.c_int(0)
+        self._att = ctypes.c_int(0)
+        self._dp = dp
+
+    def __call__(self, T_target, q0, lower, upper, tolerance=1e-5, max_iterations=100, max_attempts=1,
+                 time_budget=0.0, seed=0):
+        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (converted to column-major)."""
+        dp = self._dp
+        T = np.asfortranarray(T_target, dtype=float)
+        q0 = np.ascontiguousarray(q0, dtype=float)
+        lo = np.ascontiguousarray(lower, dtype=float)
+        hi = np.ascontiguousarray(upper, dtype=float)
+        q = np.zeros(self.n)
+        err = np.zeros(2)
+        status = self._fn(T.ctypes.data_as(dp), q0.ctypes.data_as(dp), lo.ctypes.data_as(dp),
+                          hi.ctypes.data_as(dp), float(tolerance), int(max_iterations), int(max_attempts),
+                          float(time_budget), int(seed) & 0xFFFFFFFFFFFFFFFF, q.ctypes.data_as(dp),
+                          err.ctypes.data_as(dp), ctypes.byref(self._it), ctypes.byref(self._att))
+        return status, q, err, self._it.value, self._att.value
+
+
+def compiled_ik(robot) -> CompiledIK:
+    """Compile (once, cached on disk by the source's hash, and on the robot) and load the C solver."""
+    key = ("ik_compiled",)
+    if key in robot._cache:
+        return robot._cache[key]
+    cc = compiler()
+    if cc is None:
+        raise RuntimeError("backend 'c' needs a C compiler (cc, gcc or clang on PATH, or $CC)")
+    prefix = "symkin_ik_"
+    texts = render_ik_c(robot, prefix)
+    digest = hashlib.sha256((texts["c"] + " ".join(CFLAGS)).encode()).hexdigest()[:20]
+    d = cache_dir()
+    d.mkdir(parents=True, exist_ok=True)
+    lib = d / f"{robot.name}_{digest}.so"
+    if not lib.is_file():
+        with tempfile.TemporaryDirectory(dir=d) as tmp:
+            src = Path(tmp) / "ik.c"
+            src.write_text(texts["c"], encoding="utf-8")
+            out = Path(tmp) / "ik.so"
+            proc = subprocess.run([cc, *CFLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"compiling the IK solver failed:\n{proc.stderr[-2000:]}")
+            os.replace(out, lib)
+    solver = CompiledIK(lib, prefix, robot.n)
+    robot._cache[key] = solver
+    return solver

@@ -1,0 +1,456 @@
+"""Inverse kinematics: ``symkin.ik(robot, T_target, q0=None, method=...)`` -> :class:`IKResult`.
+
+Find ``q`` within the joint limits with ``T_world_tool(q) = T_target`` (a 4x4 pose).
+Success means position error ``|p - p_t| < tolerance`` [m] and rotation error
+``angle(R^T R_t) < tolerance`` [rad] (default 1e-5 both; position only with
+``position_only=True``), with ``q`` within the limits.
+
+Methods (:class:`IKMethod`):
+
+* ``auto`` (default) -- the fast path ``lm`` with random restarts for half the time budget,
+  then ``ipopt`` from the seed and from random starts for the rest; the best ``q`` is returned.
+* ``lm`` -- damped least squares / Levenberg--Marquardt on ``xi = log(T(q)^-1 T_t)`` with the
+  body Jacobian, limits by projection, stall detection and seeded random restarts. The
+  iteration is one CasADi SX graph (:mod:`symkin.ik_fast`), evaluated in chunks of
+  iterations by CasADi (``backend="casadi"``) or, with ``backend="c"``, compiled to C
+  (:mod:`symkin.codegen.ik`, the same code ``symkin export --functions ik`` writes) and
+  called once per solve through ctypes.
+* ``ipopt`` -- the nonlinear program of :mod:`symkin.ik_nlp` (bounds = joint limits, exact
+  derivatives, a small pull toward ``q0``), built once per robot; then polished by ``lm`` steps.
+* textbook iterations, for teaching (plain Python loops over the CasADi FK/Jacobian):
+  ``newton`` (inverse Jacobian, square only), ``pinv`` (pseudo-inverse), ``transpose``
+  (Jacobian transpose with Buss's step length), ``dls`` (damped least squares, fixed damping).
+* ``analytic`` -- the closed forms of :mod:`symkin.ik_analytic` for the planar 2R/3R arms;
+  ``IKResult.solutions`` holds every branch, ``q`` the branch nearest the seed.
+
+An unreachable target is not an error: the result has ``success=False`` and the best ``q``
+found (smallest position + rotation error). Bad input (a NaN, a non-rigid target, a seed
+of the wrong length) raises ``ValueError`` with a message saying what is wrong.
+"""
+from __future__ import annotations
+
+import enum
+import math
+import sys
+import time
+import types
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import lie
+from .engines import NUMPY
+
+
+class IKMethod(str, enum.Enum):
+    AUTO = "auto"
+    LM = "lm"
+    IPOPT = "ipopt"
+    NEWTON = "newton"
+    PINV = "pinv"
+    TRANSPOSE = "transpose"
+    DLS = "dls"
+    ANALYTIC = "analytic"
+
+    @classmethod
+    def parse(cls, value) -> "IKMethod":
+        if isinstance(value, IKMethod):
+            return value
+        try:
+            return cls(str(value).lower())
+        except ValueError:
+            raise ValueError(f"unknown IK method {value!r}; pick one of "
+                             f"{', '.join(m.value for m in cls)}") from None
+
+
+class Backend(str, enum.Enum):
+    CASADI = "casadi"   # CasADi's virtual machine, no compiler needed
+    C = "c"             # the generated C, compiled once per robot (needs a C compiler)
+
+    @classmethod
+    def parse(cls, value) -> "Backend":
+        if isinstance(value, Backend):
+            return value
+        try:
+            return cls(str(value).lower())
+        except ValueError:
+            raise ValueError(f"unknown IK backend {value!r}; pick one of casadi, c") from None
+
+
+@dataclass
+class IKResult:
+    """The outcome of one IK solve. Errors are of ``q`` (the solution or the best found)."""
+    success: bool
+    q: np.ndarray
+    position_error: float            # |p(q) - p_t| [m]
+    rotation_error: float            # angle of R(q)^T R_t [rad]
+    iterations: int                  # iterations (steps) over all attempts
+    time_s: float                    # wall time of the solve
+    method: str
+    attempts: int = 1                # the seed plus restarts
+    solutions: list = field(default_factory=list)   # analytic: every branch
+
+    def as_dict(self, robot_name=None) -> dict:
+        d = {"success": bool(self.success), "q": [float(v) for v in self.q],
+             "position_error": float(self.position_error), "rotation_error": float(self.rotation_error),
+             "iterations": int(self.iterations), "time_s": float(self.time_s), "method": self.method}
+        if robot_name is not None:
+            d = {"robot": robot_name, **d}
+        return d
+
+
+DEFAULT_TOLERANCE = 1e-5
+DEFAULT_TIME_BUDGET = 0.2
+#: the CasADi fast path evaluates this many iterations per call
+CHUNK = 10
+#: iterations of one fast-path attempt before a restart
+ATTEMPT_ITERATIONS = 100
+
+
+# ----------------------------------------------------------------------------
+# input checks
+
+
+def check_target(target) -> np.ndarray:
+    """A finite 4x4 rigid transform (rotation orthonormal to 1e-6, last row 0 0 0 1), else ValueError."""
+    try:
+        T = np.array(target, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError("the IK target must be a 4x4 pose (array of numbers)") from None
+    if T.shape != (4, 4):
+        raise ValueError(f"the IK target must be a 4x4 pose, got shape {T.shape}")
+    if not np.all(np.isfinite(T)):
+        raise ValueError("the IK target contains NaN or infinity; give a finite 4x4 pose")
+    R = T[0:3, 0:3]
+    if not (np.allclose(R.T @ R, np.eye(3), atol=1e-6) and np.linalg.det(R) > 0
+            and np.allclose(T[3], [0, 0, 0, 1], atol=1e-12)):
+        raise ValueError("the IK target is not a rigid transform (its rotation block must be orthonormal "
+                         "with det +1 and its last row 0 0 0 1)")
+    return T
+
+
+def check_seed(robot, q0, lower, upper) -> np.ndarray:
+    if q0 is None:
+        return midpoint(lower, upper)
+    try:
+        q = np.array(q0, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError("q0 must be a vector of numbers") from None
+    if q.shape[0] != robot.n:
+        raise ValueError(f"q0 has {q.shape[0]} values; {robot.name} has {robot.n} joints")
+    if not np.all(np.isfinite(q)):
+        raise ValueError("q0 contains NaN or infinity; give finite joint values")
+    return np.clip(q, lower, upper)
+
+
+def sampling_box(lower, upper):
+    """Finite intervals to draw restarts from: the limits, or a 2 pi wide interval where one is infinite."""
+    a = np.where(np.isfinite(lower), lower, np.where(np.isfinite(upper), upper - 2 * np.pi, -np.pi))
+    b = np.where(np.isfinite(upper), upper, a + 2 * np.pi)
+    return a, b
+
+
+def midpoint(lower, upper):
+    a, b = sampling_box(np.asarray(lower, float), np.asarray(upper, float))
+    return (a + b) / 2
+
+
+def within_limits(q, lower, upper, tol=1e-12) -> bool:
+    return bool(np.all(q >= lower - tol) and np.all(q <= upper + tol))
+
+
+# ----------------------------------------------------------------------------
+# the solver
+
+
+class _Best:
+    """The best configuration seen so far (smallest position + rotation error)."""
+
+    def __init__(self, q, err, position_only):
+        self.position_only = position_only
+        self.q, self.err, self.score = q, err, self._score(err)
+
+    def _score(self, err):
+        return float(err[0]) if self.position_only else float(err[0] + err[1])
+
+    def offer(self, q, err):
+        s = self._score(err)
+        if s < self.score:
+            self.q, self.err, self.score = np.array(q, dtype=float), np.array(err, dtype=float), s
+
+
+class _Problem:
+    def __init__(self, robot, T, q0, lower, upper, tol, position_only, rng, deadline):
+        self.robot, self.T, self.q0, self.tol = robot, T, q0, tol
+        self.lower, self.upper = lower, upper
+        self.position_only, self.rng, self.deadline = position_only, rng, deadline
+        self.iterations = 0
+        self.attempts = 0
+        self._errors = None
+
+    def errors(self, q):
+        if self._errors is None:
+            from .ik_fast import errors_function
+            self._errors = errors_function(self.robot)
+        return np.array(self._errors(q, self.T), dtype=float).reshape(-1)
+
+    def ok(self, err):
+        return bool(err[0] < self.tol and (self.position_only or err[1] < self.tol))
+
+    def random_q(self):
+        a, b = sampling_box(self.lower, self.upper)
+        return a + (b - a) * self.rng.random(len(a))
+
+    def time_left(self):
+        return self.deadline - time.perf_counter()
+
+
+def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, tolerance=DEFAULT_TOLERANCE,
+          time_budget=DEFAULT_TIME_BUDGET, max_attempts=None, max_iterations=None, seed=0,
+          backend=Backend.CASADI, lower=None, upper=None, regularization=1e-6, damping=None) -> IKResult:
+    """Inverse kinematics of the tool pose; see the module docstring.
+
+    Parameters
+    ----------
+    robot : Robot
+    target : (4, 4) array_like -- ``T_world_tool`` to reach.
+    q0 : (n,) array_like, optional -- the seed (default: the midpoint of the joint limits).
+    method : IKMethod or str -- ``auto``, ``lm``, ``ipopt``, ``newton``, ``pinv``, ``transpose``,
+        ``dls``, ``analytic``.
+    position_only : bool -- reach the position only (orientation free).
+    tolerance : float -- success threshold for both errors (m, rad).
+    time_budget : float -- seconds after which no new attempt starts (restarts stop).
+    max_attempts : int, optional -- cap on the seed + random restarts (default: the time budget decides).
+    max_iterations : int, optional -- per attempt (default 100; ``transpose`` 2000).
+    seed : int -- of the random restarts (results are reproducible).
+    backend : ``casadi`` or ``c`` -- how ``lm``/``auto`` evaluate the fast path.
+    lower, upper : (n,) array_like, optional -- joint limits (default: the robot's).
+    regularization : float -- ``mu`` of the IPOPT cost's pull toward ``q0``.
+    damping : float, optional -- ``dls``: the fixed damping ``lambda`` (default 0.01).
+
+    Returns
+    -------
+    IKResult
+    """
+    start = time.perf_counter()
+    method = IKMethod.parse(method)
+    backend = Backend.parse(backend)
+    from .ik_fast import check_numeric
+    check_numeric(robot)
+    T = check_target(target)
+    lo = np.array(robot.lower if lower is None else lower, dtype=float).reshape(-1)
+    hi = np.array(robot.upper if upper is None else upper, dtype=float).reshape(-1)
+    if lo.shape[0] != robot.n or hi.shape[0] != robot.n or np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
+        raise ValueError(f"lower and upper need {robot.n} numbers each")
+    if np.any(lo > hi):
+        raise ValueError("a joint's lower limit is above its upper limit")
+    q_seed = check_seed(robot, q0, lo, hi)
+    for name, v in (("tolerance", tolerance), ("time_budget", time_budget)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a positive number, got {v!r}")
+    rng = np.random.default_rng(seed)
+    prob = _Problem(robot, T, q_seed, lo, hi, float(tolerance), bool(position_only), rng, start + float(time_budget))
+
+    if method is IKMethod.ANALYTIC:
+        return _analytic(prob, start)
+    if method in (IKMethod.AUTO, IKMethod.LM):
+        if backend is Backend.C and position_only:
+            raise ValueError("backend 'c' solves the full pose; use backend 'casadi' for position_only")
+        share = 0.5 if method is IKMethod.AUTO else 1.0
+        best = _run_lm(prob, backend, max_attempts, max_iterations, start + share * float(time_budget))
+        if method is IKMethod.AUTO and not prob.ok(best.err):
+            best = _run_ipopt(prob, best, max_attempts, regularization, backend)
+    elif method is IKMethod.IPOPT:
+        best = _run_ipopt(prob, None, max_attempts, regularization, backend)
+    else:
+        best = _run_textbook(prob, method, max_attempts, max_iterations, damping)
+    q, err = best.q, best.err
+    return IKResult(success=prob.ok(err) and within_limits(q, lo, hi), q=q, position_error=float(err[0]),
+                    rotation_error=float(err[1]), iterations=prob.iterations, time_s=time.perf_counter() - start,
+                    method=method.value, attempts=prob.attempts)
+
+
+def _attempt_seeds(prob, max_attempts, first=None):
+    """The seed, then random configurations, while time and ``max_attempts`` allow."""
+    k = 0
+    while max_attempts is None or k < max_attempts:
+        if k > 0 and prob.time_left() <= 0:
+            return
+        prob.attempts += 1
+        yield (prob.q0 if first is None else first) if k == 0 else prob.random_q()
+        k += 1
+
+
+# -- the fast path ------------------------------------------------------------
+
+
+def _run_lm(prob, backend, max_attempts, max_iterations, deadline):
+    iters = int(max_iterations or ATTEMPT_ITERATIONS)
+    if backend is Backend.C:
+        return _run_lm_c(prob, max_attempts, iters, deadline)
+    import casadi as ca
+    from .ik_fast import chunk_function
+    F = chunk_function(prob.robot, CHUNK, prob.position_only)
+    T, lo, hi = ca.DM(prob.T), ca.DM(prob.lower), ca.DM(prob.upper)
+    best = _Best(prob.q0, prob.errors(prob.q0), prob.position_only)
+    saved, prob.deadline = prob.deadline, deadline
+    try:
+        for x0 in _attempt_seeds(prob, max_attempts):
+            x = ca.DM(x0)
+            prev = math.inf
+            for _ in range(max(1, -(-iters // CHUNK))):
+                x, e = F(x, T, lo, hi)
+                prob.iterations += CHUNK
+                err = np.array(e, dtype=float).reshape(-1)
+                best.offer(np.array(x, dtype=float).reshape(-1), err)
+                if prob.ok(err):
+                    return best
+                s = best._score(err)
+                if s > 0.5 * prev:       # stalled: restart
+                    break
+                prev = s
+    finally:
+        prob.deadline = saved
+    return best
+
+
+def _run_lm_c(prob, max_attempts, iters, deadline):
+    from .codegen.ik import compiled_ik
+    solver = compiled_ik(prob.robot)
+    budget = max(deadline - time.perf_counter(), 1e-9)
+    status, q, err, it, att = solver(prob.T, prob.q0, prob.lower, prob.upper, prob.tol, iters,
+                                2 ** 31 - 1 if max_attempts is None else int(max_attempts), budget,
+                                int(prob.rng.integers(0, 2 ** 63)))
+    if status < 0:
+        raise ValueError("the compiled IK rejected its input (non-finite target, seed or limits)")
+    prob.iterations += it
+    prob.attempts += att
+    return _Best(q, err, prob.position_only)
+
+
+def _polish(prob, q, backend):
+    """A few fast-path iterations from ``q`` (no restarts): IPOPT's answer to full precision."""
+    saved_q0, saved_att = prob.q0, prob.attempts
+    prob.q0 = q
+    try:
+        best = _run_lm(prob, backend if not prob.position_only else Backend.CASADI, 1, 30, math.inf)
+    finally:
+        prob.q0, prob.attempts = saved_q0, saved_att
+    return best
+
+
+# -- IPOPT --------------------------------------------------------------------
+
+
+def _run_ipopt(prob, best, max_attempts, mu, backend):
+    from .ik_nlp import solve_nlp
+    if best is None:
+        best = _Best(prob.q0, prob.errors(prob.q0), prob.position_only)
+    for x0 in _attempt_seeds(prob, max_attempts):
+        q, it = solve_nlp(prob.robot, prob.T, x0, prob.q0, prob.lower, prob.upper, mu=mu,
+                          position_only=prob.position_only)
+        prob.iterations += it
+        polished = _polish(prob, q, backend)
+        best.offer(polished.q, polished.err)
+        if prob.ok(best.err):
+            break
+    return best
+
+
+# -- the textbook iterations ----------------------------------------------------
+
+
+def _run_textbook(prob, method, max_attempts, max_iterations, damping):
+    robot = prob.robot
+    fk = robot.function("fk")
+    jac = robot.function("jacobian", frame="base" if prob.position_only else "body")
+    iters = int(max_iterations or (2000 if method is IKMethod.TRANSPOSE else ATTEMPT_ITERATIONS))
+    lam = 0.01 if damping is None else float(damping)
+    if method is IKMethod.NEWTON:
+        m = 3 if prob.position_only else 6
+        if robot.n != m:
+            raise ValueError(f"newton uses the inverse Jacobian, which needs a square {m}x{m} Jacobian; "
+                             f"{robot.name} has {robot.n} joints (use method 'pinv' or 'dls')")
+    best = _Best(prob.q0, prob.errors(prob.q0), prob.position_only)
+    for x0 in _attempt_seeds(prob, max_attempts):
+        x = np.array(x0, dtype=float)
+        for _ in range(iters):
+            Tq = np.array(fk(x), dtype=float)
+            J = np.array(jac(x), dtype=float)
+            if prob.position_only:
+                e, J = prob.T[0:3, 3] - Tq[0:3, 3], J[0:3, :]
+            else:
+                e = lie.log_se3(lie.se3_inverse(Tq, NUMPY) @ prob.T).reshape(-1)
+            err = prob.errors(x)
+            best.offer(x, err)
+            if prob.ok(err):
+                return best
+            prob.iterations += 1
+            dq = _textbook_step(method, J, e, lam)
+            if dq is None:          # singular Jacobian (newton): this attempt is over
+                break
+            x = np.clip(x + dq, prob.lower, prob.upper)
+            if prob.time_left() <= 0:
+                break
+    return best
+
+
+def _textbook_step(method, J, e, lam):
+    if method is IKMethod.NEWTON:              # J dq = e
+        if np.linalg.cond(J) > 1e12:
+            return None
+        return np.linalg.solve(J, e)
+    if method is IKMethod.PINV:                # dq = J^+ e
+        return np.linalg.pinv(J, rcond=1e-10) @ e
+    if method is IKMethod.TRANSPOSE:           # dq = alpha J^T e, alpha = <e, JJ^T e> / |JJ^T e|^2 (Buss)
+        g = J.T @ e
+        Jg = J @ g
+        den = float(Jg @ Jg)
+        return g * (float(e @ Jg) / den if den > 0 else 0.0)
+    # DLS: dq = J^T (J J^T + lambda^2 I)^-1 e
+    return J.T @ np.linalg.solve(J @ J.T + lam * lam * np.eye(J.shape[0]), e)
+
+
+# -- analytic -------------------------------------------------------------------
+
+
+def _analytic(prob, start):
+    from .ik_analytic import solutions
+    robot = prob.robot
+    cands = solutions(robot, prob.T, prob.position_only)
+    good, best = [], None
+    for q in cands:
+        err = prob.errors(q)
+        inside = within_limits(q, prob.lower, prob.upper)
+        if prob.ok(err) and inside:
+            good.append(q)
+        key = (not (prob.ok(err) and inside), float(err[0] + err[1]), float(np.linalg.norm(q - prob.q0)))
+        if best is None or key < best[0]:
+            best = (key, q, err)
+    good.sort(key=lambda q: float(np.linalg.norm(q - prob.q0)))
+    if good:
+        q = good[0]
+        err = prob.errors(q)
+    elif best is not None:
+        q, err = best[1], best[2]
+    else:   # outside the workspace: no branch; report the seed
+        q = prob.q0
+        err = prob.errors(q)
+    return IKResult(success=bool(good), q=np.array(q, dtype=float), position_error=float(err[0]),
+                    rotation_error=float(err[1]), iterations=0, time_s=time.perf_counter() - start,
+                    method=IKMethod.ANALYTIC.value, attempts=1, solutions=[np.array(s) for s in cands])
+
+
+# ----------------------------------------------------------------------------
+# ``symkin.ik`` is the function in symkin/__init__.py, but importing this submodule makes
+# ``symkin.ik`` this module; making the module callable keeps ``symkin.ik(robot, T)`` working.
+
+
+class _CallableModule(types.ModuleType):
+    def __call__(self, robot, target, q0=None, **options):
+        return solve(robot, target, q0=q0, **options)
+
+
+sys.modules[__name__].__class__ = _CallableModule
+
+__all__ = ["solve", "IKResult", "IKMethod", "Backend", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET", "check_target"]

@@ -1,0 +1,188 @@
+"""The fast IK path: damped least squares (Levenberg--Marquardt) as CasADi SX.
+
+One iteration, from ``q`` toward the target pose ``T_t`` (``T = fk(q)``, ``J_b`` the body
+Jacobian, CONTRACT section 1)::
+
+    xi   = log(T^-1 T_t)                      # 6-vector [v; w], the body-frame pose error
+    lam  = lam0 + 0.5 xi^T xi                 # Sugihara's damping: large far away, small near
+    dq   = (J_b^T J_b + lam I)^-1 J_b^T xi    # Cholesky, written out in SX
+    q'   = clamp(q + dq, lower, upper)        # joint limits by projection
+
+The whole iteration is one SX expression graph (FK, Jacobian, log map, solve and clamp
+share subexpressions), so CasADi evaluates a step with no Python in between; a
+"chunk" of ``K`` iterations is the step unrolled ``K`` times into one SX Function, which is
+what :func:`symkin.ik.solve` calls. The same step is what the exported C loops over
+(:mod:`symkin.codegen.ik`).
+
+Errors reported everywhere (and used for success):
+
+* ``position_error = |p_t - p|``  [m], the tool origin's distance to the target's;
+* ``rotation_error = angle(R^T R_t)`` [rad], the geodesic distance on SO(3).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from . import lie
+from .engines import CASADI
+
+#: default damping floor of the LM step (rad^2 scale); small enough for quadratic-like
+#: convergence near a regular solution, large enough to keep steps bounded near singularities
+LAMBDA0 = 1e-6
+#: a step longer than this (rad, or m for prismatic joints) is scaled down to it
+MAX_STEP = 0.6
+
+
+def check_numeric(robot):
+    free = robot.free_parameters
+    if free:
+        names = ", ".join(str(s) for s in free)
+        raise ValueError(f"inverse kinematics needs a value for every parameter; {names} "
+                         f"has none (use robot.with_parameters({{'{free[0]}': ...}}))")
+
+
+def symbolic_pose(robot, q):
+    """``T_world_tool(q)`` and ``J_body(q)`` as SX of the SX vector ``q``."""
+    check_numeric(robot)
+    fk = robot.function("fk")
+    jb = robot.function("jacobian", frame="body")
+    return fk(q), jb(q)
+
+
+def log_se3_sx(T):
+    """``[v; w]`` with ``exp([v; w]^) = T``, SX, smooth through ``theta = 0``."""
+    R, p = T[0:3, 0:3], T[0:3, 3]
+    w = lie.log_so3(R, CASADI)
+    th2 = ca.sumsqr(w)
+    th = ca.sqrt(th2)
+    W = lie.hat(w, CASADI)
+    # G^-1 = I - W/2 + c2 W^2, c2 = (1 - (th/2) cot(th/2)) / th^2 -> 1/12 + th^2/720 + th^4/30240
+    small = th < 1e-3
+    ths = ca.if_else(small, 1.0, th)
+    exact = (1 - (ths / 2) / ca.tan(ths / 2)) / (ths * ths)
+    series = 1.0 / 12 + th2 / 720 + th2 * th2 / 30240
+    c2 = ca.if_else(small, series, exact)
+    v = p - (W @ p) / 2 + c2 * (W @ (W @ p))
+    return ca.vertcat(v, w)
+
+
+def pose_errors_sx(T, T_t):
+    """``(position_error, rotation_error)`` of ``T`` against ``T_t`` (SX scalars)."""
+    dp = T_t[0:3, 3] - T[0:3, 3]
+    Rd = T[0:3, 0:3].T @ T_t[0:3, 0:3]
+    d = lie.vee(Rd - Rd.T, CASADI)
+    s = ca.sqrt(ca.sumsqr(d)) / 2
+    c = (Rd[0, 0] + Rd[1, 1] + Rd[2, 2] - 1) / 2
+    return ca.sqrt(ca.sumsqr(dp)), ca.atan2(s, c)
+
+
+def spd_solve(A, b):
+    """``A^-1 b`` for a symmetric positive definite SX matrix, by an unrolled Cholesky."""
+    n = A.shape[0]
+    L = [[None] * n for _ in range(n)]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s = s - L[j][k] * L[j][k]
+        L[j][j] = ca.sqrt(s)
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s = s - L[i][k] * L[j][k]
+            L[i][j] = s / L[j][j]
+    y = [None] * n
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s = s - L[i][k] * y[k]
+        y[i] = s / L[i][i]
+    x = [None] * n
+    for i in reversed(range(n)):
+        s = y[i]
+        for k in range(i + 1, n):
+            s = s - L[k][i] * x[k]
+        x[i] = s / L[i][i]
+    return ca.vertcat(*x)
+
+
+def dls_step_sx(robot, q, T_t, lower, upper, lam0=LAMBDA0, position_only=False, max_step=MAX_STEP):
+    """One damped-least-squares step as SX: ``(q_next, position_error, rotation_error)`` at ``q``."""
+    T, J = symbolic_pose(robot, q)
+    n = robot.n
+    perr, rerr = pose_errors_sx(T, T_t)
+    if position_only:
+        # world-frame position error with the base Jacobian's linear rows: J_v = R J_b[v]
+        e = T_t[0:3, 3] - T[0:3, 3]
+        J = T[0:3, 0:3] @ J[0:3, :]
+    else:
+        e = log_se3_sx(lie_inverse(T) @ T_t)
+    lam = lam0 + 0.5 * ca.sumsqr(e)
+    m = J.shape[0]
+    if n <= m:
+        dq = spd_solve(J.T @ J + lam * ca.SX.eye(n), J.T @ e)
+    else:
+        dq = J.T @ spd_solve(J @ J.T + lam * ca.SX.eye(m), e)
+    norm = ca.sqrt(ca.sumsqr(dq))
+    dq = dq * ca.fmin(1.0, max_step / ca.fmax(norm, 1e-300))
+    q_next = ca.fmin(ca.fmax(q + dq, lower), upper)
+    return q_next, perr, rerr
+
+
+def lie_inverse(T):
+    R, p = T[0:3, 0:3], T[0:3, 3]
+    return ca.vertcat(ca.horzcat(R.T, -(R.T @ p)), ca.horzcat(ca.SX.zeros(1, 3), ca.SX.ones(1, 1)))
+
+
+def step_function(robot, position_only=False, lam0=LAMBDA0, name=None):
+    """``step(q, T_target, lower, upper) -> (q_next, err)``; ``err = [position, rotation]`` at ``q``."""
+    n = robot.n
+    q = ca.SX.sym("q", n)
+    T_t = ca.SX.sym("T_target", 4, 4)
+    lo = ca.SX.sym("lower", n)
+    hi = ca.SX.sym("upper", n)
+    q_next, perr, rerr = dls_step_sx(robot, q, T_t, lo, hi, lam0=lam0, position_only=position_only)
+    name = name or f"{robot.name}_ik_step"
+    return ca.Function(name, [q, T_t, lo, hi], [q_next, ca.vertcat(perr, rerr)],
+                       ["q", "T_target", "lower", "upper"], ["q_next", "err"])
+
+
+def chunk_function(robot, iterations, position_only=False, lam0=LAMBDA0):
+    """``chunk(q, T_target, lower, upper) -> (q_K, err_K)``: ``iterations`` DLS steps in one SX Function.
+
+    ``err_K = [position_error, rotation_error]`` at the returned ``q_K``. Cached on the robot.
+    """
+    key = ("ik_chunk", int(iterations), bool(position_only), float(lam0))
+    cache = robot._cache
+    if key not in cache:
+        step = step_function(robot, position_only, lam0)
+        n = robot.n
+        q = ca.SX.sym("q", n)
+        T_t = ca.SX.sym("T_target", 4, 4)
+        lo = ca.SX.sym("lower", n)
+        hi = ca.SX.sym("upper", n)
+        x = q
+        for _ in range(int(iterations)):
+            x, _err = step(x, T_t, lo, hi)
+        T, _ = symbolic_pose(robot, x)
+        perr, rerr = pose_errors_sx(T, T_t)
+        cache[key] = ca.Function(f"{robot.name}_ik_chunk{iterations}", [q, T_t, lo, hi],
+                                 [x, ca.vertcat(perr, rerr)], ["q0", "T_target", "lower", "upper"],
+                                 ["q", "err"])
+    return cache[key]
+
+
+def errors_function(robot):
+    """``err(q, T_target) -> [position_error, rotation_error]`` (cached)."""
+    key = ("ik_errors",)
+    if key not in robot._cache:
+        q = ca.SX.sym("q", robot.n)
+        T_t = ca.SX.sym("T_target", 4, 4)
+        T, _ = symbolic_pose(robot, q)
+        perr, rerr = pose_errors_sx(T, T_t)
+        robot._cache[key] = ca.Function(f"{robot.name}_ik_errors", [q, T_t], [ca.vertcat(perr, rerr)],
+                                        ["q", "T_target"], ["err"])
+    return robot._cache[key]
+
+
+__all__ = ["LAMBDA0", "MAX_STEP", "step_function", "chunk_function", "errors_function", "log_se3_sx",
+           "pose_errors_sx", "spd_solve", "dls_step_sx"]
