@@ -15,6 +15,9 @@ from . import kinematics as kin
 from .engines import CASADI
 
 BUILDERS = {}
+# quantities whose value is a vector (1-D in NumPy) or a scalar; all others are matrices
+VECTOR_QUANTITIES = {"g", "tau", "qdd", "statics", "friction", "jacobian_determinant", "manipulability",
+                     "kinetic_energy", "potential_energy"}
 
 
 def builder(name):
@@ -123,13 +126,15 @@ def _manip(robot, chain, s):
 class NumericFunction:
     """A CasADi Function called through a preallocated buffer: NumPy in, NumPy out, ~1 µs overhead.
 
-    ``fn(q, ...)`` returns a fresh array of the output's shape (vectors 1-D, matrices 2-D,
-    row-major as NumPy holds them). Not re-entrant: one call at a time per object.
+    ``fn(q, ...)`` returns a fresh array: 2-D for matrix quantities (fk, jacobian, M, C, ...,
+    even when a dimension is 1), 1-D for vector quantities (g, tau, qdd, statics), a float for
+    scalars. Not re-entrant: one call at a time per object.
     """
 
-    def __init__(self, f: ca.Function):
+    def __init__(self, f: ca.Function, matrix: bool = True):
         import numpy as np
         self.function = f
+        self.matrix = matrix
         self._buf, self._eval = f.buffer()
         self._args = [np.zeros(f.nnz_in(i)) for i in range(f.n_in())]
         self._sizes = [f.size1_in(i) * f.size2_in(i) for i in range(f.n_in())]
@@ -160,7 +165,10 @@ class NumericFunction:
                 m = out.reshape((r, c), order="F").copy()
             else:
                 m = np.array(ca.DM(sp_, out).full())
-            results.append(m.reshape(-1) if c == 1 else m)
+            if not self.matrix:
+                m = m.reshape(-1)
+                m = float(m[0]) if m.size == 1 else m
+            results.append(m)
         return results[0] if len(results) == 1 else tuple(results)
 
 
@@ -168,7 +176,8 @@ def numeric(robot, quantity: str, **opts) -> NumericFunction:
     """The fast NumPy callable of ``robot.function(quantity, **opts)`` (cached)."""
     key = ("numeric", quantity, tuple(sorted(opts.items())))
     if key not in robot._cache:
-        robot._cache[key] = NumericFunction(function(robot, quantity, **opts))
+        robot._cache[key] = NumericFunction(function(robot, quantity, **opts),
+                                            matrix=quantity not in VECTOR_QUANTITIES)
     return robot._cache[key]
 
 

@@ -81,3 +81,18 @@ def test_python_dash_m(tmp_path):
     p = subprocess.run([sys.executable, "-m", "symkin", "eval", "/nonexistent/robot.yaml", "fk", "--q", "0"],
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 2 and p.stderr.startswith("error:") and "Traceback" not in p.stderr
+
+
+def test_negative_values_after_options(capsys):
+    rc, out, err = run(capsys, "eval", "planar2r", "fk", "--q", "-1.0,0.5", "--json")
+    assert rc == 0, err
+    assert json.loads(out)["value"][0][3] == pytest.approx(math.cos(-1.0) + 0.8 * math.cos(-0.5))
+    rc, out, err = run(capsys, "eval", "planar2r", "fk", "--q", "-.5,-0.5", "--point", "-1,0,0", "--json")
+    assert rc == 0, err
+
+
+def test_one_joint_jacobian_is_6x1(tmp_path, capsys):
+    spec = tmp_path / "one.yaml"
+    spec.write_text("name: one\nconvention: dh\njoints:\n  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0}\n")
+    rc, out, _ = run(capsys, "eval", str(spec), "jacobian", "--q", "0.2", "--json")
+    assert rc == 0 and np.array(json.loads(out)["value"]).shape == (6, 1)
