@@ -1,0 +1,41 @@
+"""Code generation: ``symkin export ROBOT --out DIR [--target c,python,casadi] [--functions ...]``.
+
+Backends, one module each; logic in Python, the shape of every file in a jinja2 template
+(top-level ``templates/*.j2``, shipped in the wheel through the ``symkin/templates`` symlink):
+
+* :mod:`.catalog`      -- which registry functions (``robot.function(...)``) an export holds;
+* :mod:`.c`            -- ``NAME.c`` (CasADi ``CodeGenerator`` + wrappers), ``NAME.h``, ``Makefile``,
+                          ``NAME_bench.c``;
+* :mod:`.python_module` -- ``NAME.py`` (NumPy only) and ``_NAME_ext.c`` (its CPython extension);
+* :mod:`.casadi_files` -- ``NAME_<key>.casadi``;
+* :mod:`.export`       -- rendering, building (``make``) in a temporary folder, moving into DIR,
+                          keeping foreign files;
+* :mod:`.refresh`      -- ``python -m symkin.codegen.refresh [--check]`` keeps ``generated/`` current.
+
+The C API, for each exported ``key`` in ``fk, jacobian_base, jacobian_space, jacobian_body, M, C,
+g, tau, qdd``::
+
+    int NAME_<key>(const double *in_1, ..., double *out);   /* matrices row-major (C order) */
+    int NAME_<key>_batch(long n_states, const double *in_1, ..., double *out);
+
+e.g. ``int NAME_fk(const double *q, double *T_world_tool)`` (16 doubles, row-major) and
+``int NAME_jacobian_body(const double *q, double *J_body)`` (6 x n, row-major).
+
+The ``ik`` hook (``--functions ...,ik``): when ``symkin.codegen.ik`` exists, export calls
+``render_ik_c(robot, prefix="NAME_") -> dict(c=..., h=..., py=...)`` and
+
+* writes ``c`` as its own translation unit ``NAME_ik.c``, compiled into ``libNAME.so`` (it may
+  call ``NAME_fk`` / ``NAME_jacobian_body`` above, declared in ``NAME.h``, which it may include);
+* appends ``h`` to ``NAME.h`` (inside its ``extern "C"`` block);
+* appends ``py`` to the end of ``NAME.py``, where ``np`` (NumPy), ``n``, ``fk``, ``jacobian``,
+  ``_as_f64(x)`` and ``_clib()`` (the ctypes handle of ``libNAME.so``, checked against the spec
+  hash) are defined; the fragment defines ``ik(T_target, q0=None, ...)``.
+
+``fk`` and ``jacobian`` are added to the export when ``ik`` is requested.
+"""
+from .catalog import DEFAULT_FUNCTIONS
+from .export import TARGETS, ExportResult, render_files
+
+__all__ = ["render_files", "ExportResult", "TARGETS", "DEFAULT_FUNCTIONS"]
+# symkin.codegen.export.export(robot, out_dir, ...) writes and builds; not re-exported here so that
+# the name `symkin.codegen.export` stays the module.

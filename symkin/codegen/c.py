@@ -1,0 +1,67 @@
+"""The C target: ``NAME.c`` (CasADi's code generator plus symkin's wrappers), ``NAME.h``, ``Makefile``.
+
+The C API (documented in the generated header) is, for every exported function ``key``::
+
+    int NAME_<key>(const double *in_1, ..., double *out);                 /* one state  */
+    int NAME_<key>_batch(long n_states, const double *in_1, ..., double *out);  /* n_states */
+
+with matrices stored row-major (C order, NumPy's default): the CasADi output is
+transposed symbolically before generation, which costs nothing. The CasADi entry points
+(``NAME_cs_<key>``, CasADi's own calling convention) are internal.
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from .templates import render
+
+CODEGEN_OPTIONS = {
+    "with_header": False,      # symkin writes NAME.h from a template
+    "with_export": False,      # no CASADI_SYMBOL_EXPORT decoration on the internal entry points
+    "casadi_real": "double",
+    "casadi_int": "long long int",
+    "indent": 2,
+    "main": False,
+    "mex": False,
+    "verbose": False,
+}
+
+
+def casadi_body(exported, name: str) -> tuple[str, list[dict]]:
+    """CasADi's generated C for all functions (row-major outputs), and their work sizes."""
+    opts = dict(CODEGEN_OPTIONS, prefix=f"{name}_cs")
+    cg = ca.CodeGenerator(f"{name}.c", opts)
+    sizes = []
+    for e in exported:
+        f = e.c_function(f"{name}_cs_{e.key}")
+        cg.add(f)
+        sizes.append({"sz_arg": max(int(f.sz_arg()), 1), "sz_res": max(int(f.sz_res()), 1),
+                      "sz_iw": max(int(f.sz_iw()), 1), "sz_w": max(int(f.sz_w()), 1),
+                      "ops": int(f.n_instructions())})
+    text = cg.dump()
+    return text.rstrip() + "\n", sizes
+
+
+def context_functions(exported, name, sizes):
+    out = []
+    for e, s in zip(exported, sizes):
+        out.append(dict(key=e.key, c_name=f"{name}_{e.key}", cs_name=f"{name}_cs_{e.key}",
+                        in_names=list(e.in_names), out_name=e.out_name, out_shape=list(e.out_shape),
+                        rows=e.rows, cols=e.cols, out_size=e.out_size, summary=e.summary,
+                        vector=len(e.out_shape) == 1, **s))
+    return out
+
+
+def render_c(ctx, casadi_text, ik=None) -> dict:
+    """``{filename: text}`` of the C target. ``ik`` is the IK fragment dict or None."""
+    name = ctx["name"]
+    objects = [f"{name}.o"] + ([f"{name}_ik.o"] if ik else [])
+    files = {
+        f"{name}.h": render("c_header.h.j2", "c", ik_h=(ik or {}).get("h", ""), **ctx),
+        f"{name}.c": render("c_source.c.j2", "c", casadi_code=casadi_text, **ctx),
+        f"{name}_bench.c": render("c_bench.c.j2", "c", **ctx),
+        "Makefile": render("Makefile.j2", "hash", objects=objects, **ctx),
+    }
+    if ik:
+        files[f"{name}_ik.c"] = render("c_ik_unit.c.j2", "c", ik_c=ik["c"], **ctx)
+    return files

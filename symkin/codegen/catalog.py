@@ -1,0 +1,120 @@
+"""Which CasADi functions an export contains, with their C/Python shapes and documentation."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+
+from ..cli import UserError
+
+#: the quantities of CONTRACT §4, in the order they appear in generated files
+DEFAULT_FUNCTIONS = ("fk", "jacobian", "M", "C", "g", "tau", "qdd")
+#: extra names accepted by ``--functions``
+OPTIONAL_FUNCTIONS = ("ik",)
+FRAMES = ("base", "space", "body")
+VECTOR_OUTPUTS = {"g", "tau", "qdd"}
+
+SUMMARY = {
+    "fk": "T_world_tool(q): the 4 x 4 pose of the tool frame in the world frame",
+    "jacobian_base": "J_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base "
+                     "frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)",
+    "jacobian_space": "J_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] "
+                      "(Pinocchio WORLD)",
+    "jacobian_body": "J_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] "
+                     "(Pinocchio LOCAL)",
+    "M": "M(q): n x n joint-space mass matrix",
+    "C": "C(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)",
+    "g": "g(q): n gravity torques",
+    "tau": "tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)",
+    "qdd": "qdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)",
+}
+
+
+@dataclass(frozen=True)
+class Exported:
+    """One exported function: ``key`` names it in C (``<prefix><key>``) and Python."""
+    key: str                 # fk, jacobian_base, ..., M, C, g, tau, qdd
+    quantity: str            # the registry name: fk, jacobian, M, ...
+    function: ca.Function    # the registry's CasADi function (CasADi's column-major convention)
+    in_names: tuple
+    out_name: str
+    out_shape: tuple         # (rows, cols) for matrices, (n,) for vectors
+    summary: str
+
+    @property
+    def n_in(self) -> int:
+        return len(self.in_names)
+
+    @property
+    def out_size(self) -> int:
+        size = 1
+        for d in self.out_shape:
+            size *= d
+        return size
+
+    @property
+    def rows(self) -> int:
+        return self.out_shape[0]
+
+    @property
+    def cols(self) -> int:
+        return self.out_shape[1] if len(self.out_shape) == 2 else 1
+
+    def c_function(self, name: str) -> ca.Function:
+        """The function as the C code computes it: dense output, stored row-major (C order).
+
+        CasADi stores matrices column-major; transposing the SX expression before code
+        generation is free (a re-indexing) and gives NumPy's default order.
+        """
+        f = self.function
+        x = f.sx_in()
+        out = f(*x)
+        if isinstance(out, (list, tuple)):
+            out = out[0]
+        return ca.Function(name, x, [ca.densify(out.T)], list(self.in_names), [self.out_name])
+
+
+def parse_list(text, allowed, what):
+    items = [t.strip() for t in str(text).split(",") if t.strip()]
+    if not items:
+        raise UserError(f"--{what}: give a comma-separated list of {', '.join(allowed)}")
+    for t in items:
+        if t not in allowed:
+            raise UserError(f"--{what}: unknown {what[:-1] if what.endswith('s') else what} {t!r}; "
+                            f"pick from {', '.join(allowed)}")
+    return list(dict.fromkeys(items))
+
+
+def collect(robot, functions) -> list[Exported]:
+    """The exported functions for ``functions`` (registry names; ``jacobian`` gives three frames)."""
+    out = []
+    for quantity in functions:
+        if quantity == "ik":
+            continue
+        if quantity == "jacobian":
+            for frame in FRAMES:
+                out.append(_one(robot, "jacobian", f"jacobian_{frame}", frame=frame))
+        elif quantity in ("tau", "qdd"):
+            out.append(_one(robot, quantity, quantity, friction=True))
+        else:
+            out.append(_one(robot, quantity, quantity))
+    return out
+
+
+def _one(robot, quantity, key, **opts) -> Exported:
+    try:
+        f = robot.function(quantity, **opts)
+    except ValueError as exc:
+        raise UserError(f"function {quantity!r} is not available for {robot.name}: {exc}") from None
+    except TypeError as exc:   # a builder that does not (yet) take an option such as friction=
+        raise UserError(f"function {quantity!r} cannot be built with {opts}: {exc}") from None
+    n = robot.n
+    for i in range(f.n_in()):
+        if f.size_in(i) != (n, 1):
+            raise UserError(f"function {quantity!r}: input {f.name_in(i)!r} has shape {f.size_in(i)}, "
+                            f"expected ({n}, 1)")
+    if f.n_out() != 1:
+        raise UserError(f"function {quantity!r} has {f.n_out()} outputs; export needs one")
+    rows, cols = f.size_out(0)
+    shape = (rows,) if (quantity in VECTOR_OUTPUTS and cols == 1) else (rows, cols)
+    return Exported(key, quantity, f, tuple(f.name_in()), f.name_out(0), shape, SUMMARY.get(key, key))

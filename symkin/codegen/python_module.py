@@ -1,0 +1,38 @@
+"""The python target: ``NAME.py`` (NumPy only) and ``_NAME_ext.c`` (its CPython extension).
+
+``NAME.py`` uses the extension ``_NAME_ext`` (built by ``make python``, at export time)
+when it loads for the running Python, else ``libNAME.so`` through ctypes. The extension
+exists for speed: ctypes costs ~5 µs per call, the extension well under one.
+"""
+from __future__ import annotations
+
+from .templates import render
+
+
+def python_context(functions, n):
+    """Add the Python-facing texts (signature, shapes, docstring) to the function contexts."""
+    for f in functions:
+        shape = tuple(f["out_shape"])
+        f["signature"] = f"{f['key']}({', '.join(f['in_names'])})"
+        f["shape_text"] = _shape(shape)
+        f["out_shape_py"] = _shape(shape)
+        batch = _shape((("N",) + shape))
+        f["doc"] = (f"{f['signature']} -> {f['out_name']}, shape {_shape(shape)}; inputs of shape "
+                    f"(N, {n}) give shape {batch}.\n\n{f['summary']}.")
+    return functions
+
+
+def _shape(shape):
+    items = [str(d) for d in shape]
+    return "(" + ", ".join(items) + ("," if len(items) == 1 else "") + ")"
+
+
+def render_python(ctx, ik=None) -> dict:
+    name = ctx["name"]
+    keys = {f["key"] for f in ctx["functions"]}
+    has_jacobian = {"jacobian_base", "jacobian_space", "jacobian_body"} <= keys
+    return {
+        f"{name}.py": render("python_module.py.j2", "hash", has_jacobian=has_jacobian,
+                             ik_py=(ik or {}).get("py", ""), **ctx),
+        f"_{name}_ext.c": render("python_ext.c.j2", "c", **ctx),
+    }

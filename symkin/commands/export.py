@@ -1,0 +1,56 @@
+"""``symkin export ROBOT --out DIR [--target c,python,casadi] [--functions ...]``: generated code (CONTRACT §4)."""
+from __future__ import annotations
+
+import sys
+import time
+
+from ..cli import UserError, add_robot_args, load_robot
+
+
+def add_args(p):
+    from ..codegen import catalog
+    from ..codegen import export as export_module
+    add_robot_args(p)
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
+    p.add_argument("--target", default=",".join(export_module.TARGETS),
+                   help="comma-separated: c, python, casadi (default: all three; python needs the C library "
+                        "and writes the C sources too)")
+    p.add_argument("--functions", default=",".join(catalog.DEFAULT_FUNCTIONS),
+                   help=f"comma-separated: {', '.join(catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS)} "
+                        "(default: all but ik)")
+    p.add_argument("--name", default=None, help="prefix of files and C symbols (default: the robot's name)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="give a parameter without a value in the spec a value (repeatable)")
+    p.add_argument("--no-build", action="store_true", help="write the sources only, do not run make")
+    p.add_argument("--cflags", default=None, help="CFLAGS for the build (default: the Makefile's -O3 -Wall -Wextra)")
+
+
+def run(args) -> int:
+    from ..codegen import catalog
+    from ..codegen import export as export_module
+    from .eval import parse_params
+    targets = catalog.parse_list(args.target, export_module.TARGETS, "target")
+    functions = catalog.parse_list(args.functions, catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS,
+                                   "functions")
+    t0 = time.perf_counter()
+    robot = load_robot(args)
+    params = parse_params(args.param)
+    if params:
+        known = {str(s): s for s in robot.parameters}
+        unknown = [k for k in params if k not in known]
+        if unknown:
+            raise UserError(f"--param: {robot.name} has no parameter {unknown[0]!r} "
+                            f"(parameters: {', '.join(known) or 'none'})")
+        robot = robot.with_parameters({known[k]: v for k, v in params.items()})
+    result = export_module.export(robot, args.out, targets=targets, functions=functions, name=args.name,
+                           build=not args.no_build, cflags=args.cflags)
+    total = time.perf_counter() - t0
+    line = f"{robot.name}: wrote {len(result.written)} files to {result.out_dir}"
+    if result.built:
+        line += f"; built {', '.join(result.built)} ({result.build_seconds:.1f} s of {total:.1f} s)"
+    elif result.build_skipped:
+        line += f"; not built ({result.build_skipped}): run `make -C {result.out_dir}`"
+        print(f"warning: {result.build_skipped}: the library was not built; run `make -C {result.out_dir}`",
+              file=sys.stderr)
+    print(line)
+    return 0
