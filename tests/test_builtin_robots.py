@@ -450,3 +450,42 @@ def test_symkin_eval_works_out_of_the_box(name):
         assert main(["eval", name, "fk", "--q", q, "--json"]) == 0
     value = json.loads(out.getvalue())["value"]
     assert np.array(value).shape == (4, 4)
+
+
+def test_puma560_reproduces_corkes_published_numbers(robots):
+    """Reference values of Corke's Puma 560 at qn = [0, pi/4, pi, 0, pi/4, 0], printed to 4 decimals
+    in robotics-toolbox-python's unit tests (tests/test_SerialLink.py: gravload, inertia,
+    coriolis, itorque, accel). Tolerance 1.5e-4 = numpy's decimal=4 that those tests use."""
+    r = robots["puma560"]
+    qn = np.array([0, math.pi / 4, math.pi, 0, math.pi / 4, 0])
+    M, C, g = (_dynamics(r, k) for k in ("M", "C", "g"))
+    tol = dict(atol=1.5e-4, rtol=0)
+    np.testing.assert_allclose(np.array(g(qn)).ravel(), [0, 31.6399, 6.0351, 0, 0.0283, 0], **tol)
+    Mq = np.array(M(qn))
+    np.testing.assert_allclose(Mq, [
+        [3.6594, -0.4044, 0.1006, -0.0025, 0.0000, -0.0000],
+        [-0.4044, 4.4137, 0.3509, 0.0000, 0.0024, 0.0000],
+        [0.1006, 0.3509, 0.9378, 0.0000, 0.0015, 0.0000],
+        [-0.0025, 0.0000, 0.0000, 0.1925, 0.0000, 0.0000],
+        [0.0000, 0.0024, 0.0015, 0.0000, 0.1713, 0.0000],
+        [-0.0000, 0.0000, 0.0000, 0.0000, 0.0000, 0.1941]], **tol)
+    np.testing.assert_allclose(Mq @ [1, 2, 3, 1, 2, 3], [3.1500, 9.4805, 3.6189, 0.1901, 0.3519, 0.5823], **tol)
+    np.testing.assert_allclose(np.array(C(qn, [1, 2, 3, 1, 2, 3])), [
+        [-0.1735, -2.0494, -0.1178, -0.0002, -0.0045, 0.0001],
+        [0.6274, 1.1572, 1.9287, -0.0015, -0.0003, -0.0000],
+        [-0.3608, -0.7734, -0.0018, -0.0009, -0.0064, -0.0000],
+        [0.0011, 0.0005, -0.0001, 0.0002, 0.0002, -0.0001],
+        [-0.0002, 0.0028, 0.0046, -0.0002, -0.0000, -0.0000],
+        [0.0001, 0.0000, 0.0000, 0.0000, 0.0000, 0]], **tol)
+    # accel includes Corke's friction, whose Coulomb part is asymmetric (Tc+ != |Tc-|): rebuild it
+    # here from his motor-side numbers; the spec's viscous part is exactly his G^2 B.
+    G = np.array([-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686])
+    B = np.array([1.48e-3, 0.817e-3, 1.38e-3, 71.2e-6, 82.6e-6, 36.7e-6])
+    Tc_pos = np.array([0.395, 0.126, 0.132, 11.2e-3, 9.26e-3, 3.96e-3])
+    qd = np.array([0.1, 0.2, 0.8, 0.2, 0.5, 1.0])
+    tau = np.array([1.0, 3.2, 1.8, 0.1, 0.7, 4.6])
+    viscous = np.array([float(j.viscous) for j in r.joints])
+    np.testing.assert_allclose(viscous, G ** 2 * B, rtol=1e-12)
+    friction = viscous * qd + np.abs(G) * Tc_pos          # every qd > 0 here
+    qdd = np.linalg.solve(Mq, tau - np.array(C(qn, qd)) @ qd - np.array(g(qn)).ravel() - friction)
+    np.testing.assert_allclose(qdd, [-7.4102, -9.8432, -10.9694, -4.4314, -0.9881, 21.0228], **tol)

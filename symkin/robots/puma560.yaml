@@ -20,6 +20,8 @@
 #          joint side: viscous = G^2 B, coulomb = |G| (|Tc+| + |Tc-|)/2 (the asymmetry of Tc is
 #          averaged out). The expressions below keep Corke's numbers visible.
 #   limits: Corke's qlim (degrees).
+# With these numbers symkin reproduces Corke's published M, C, g and forward dynamics at
+# qn = [0, pi/4, pi, 0, pi/4, 0] to his 4 printed decimals (tests/test_builtin_robots.py).
 name: puma560
 convention: dh
 parameters:
