@@ -8,8 +8,10 @@
 #   4     0    -pi/2    0     q4
 #   5     0    pi/2     0     q5
 #   6     0    0        d6    q6
-# d2 = 0.154 m and d6 = 0.263 m: Paul, Robot Manipulators (MIT Press 1981), the values
-# Spong's example and Corke's robotics-toolbox `Stanford.py` (d2) use.
+# Spong's table is symbolic; the values are d2 = 0.154 m, the shoulder offset in Corke's
+# robotics-toolbox `Stanford.py` (after Paul, Robot Manipulators, MIT Press 1981, and Stanford
+# AIM-177), and d6 = 0.263 m, the wrist-centre-to-flange distance commonly quoted after Paul
+# 1981 (Corke's Python model leaves d6 = 0; this number is not checked against Paul here).
 # Limits: Corke's `Stanford.py` (after Paul 1981): +-170 deg for joints 1, 2, 4, 6,
 # +-90 deg for joint 5, and the boom travel q3 in [12, 50] inch = [0.3048, 1.27] m.
 # Link masses: Paul 1981, Table 6.5, as transcribed in Corke's `Stanford.py`
