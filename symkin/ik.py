@@ -15,8 +15,10 @@ Methods (:class:`IKMethod`):
   iterations by CasADi (``backend="casadi"``) or, with ``backend="c"``, compiled to C
   (:mod:`symkin.codegen.ik`, the same code ``symkin export --functions ik`` writes) and
   called once per solve through ctypes.
-* ``ipopt`` -- the nonlinear program of :mod:`symkin.ik_nlp` (bounds = joint limits, exact
-  derivatives, a small pull toward ``q0``), built once per robot; then polished by ``lm`` steps.
+* ``ipopt`` -- the nonlinear programs of :mod:`symkin.ik_nlp` (bounds = joint limits, exact
+  derivatives), built once per robot: the solution nearest ``q0`` subject to the pose, from the
+  seed; else least squares on the pose error (from the seed, then random starts) followed by
+  the nearest-solution program; each answer polished by ``lm`` steps.
 * textbook iterations, for teaching (plain Python loops over the CasADi FK/Jacobian):
   ``newton`` (inverse Jacobian, square only), ``pinv`` (pseudo-inverse), ``transpose``
   (Jacobian transpose with Buss's step length), ``dls`` (damped least squares, fixed damping).
@@ -343,14 +345,32 @@ def _polish(prob, q, backend):
 
 
 def _run_ipopt(prob, best, max_attempts, mu, backend):
-    from .ik_nlp import solve_nlp
+    from .ik_nlp import solve_nearest, solve_nlp
     if best is None:
         best = _Best(prob.q0, prob.errors(prob.q0), prob.position_only)
-    for x0 in _attempt_seeds(prob, max_attempts):
+    for k, x0 in enumerate(_attempt_seeds(prob, max_attempts)):
+        if k == 0:
+            # from the seed, the nearest-solution program directly: for a seed near a solution
+            # it finds the one nearest q0, where least squares may slide to another branch
+            q, it = solve_nearest(prob.robot, prob.T, x0, prob.q0, prob.lower, prob.upper,
+                                  position_only=prob.position_only)
+            prob.iterations += it
+            direct = _polish(prob, q, backend)
+            best.offer(direct.q, direct.err)
+            if prob.ok(direct.err):
+                break
         q, it = solve_nlp(prob.robot, prob.T, x0, prob.q0, prob.lower, prob.upper, mu=mu,
                           position_only=prob.position_only)
         prob.iterations += it
         polished = _polish(prob, q, backend)
+        if prob.ok(polished.err):
+            # stage 2: the solution nearest the seed q0 on the self-motion manifold
+            q2, it = solve_nearest(prob.robot, prob.T, polished.q, prob.q0, prob.lower, prob.upper,
+                                   position_only=prob.position_only)
+            prob.iterations += it
+            nearest = _polish(prob, q2, backend)
+            if prob.ok(nearest.err):
+                polished = nearest
         best.offer(polished.q, polished.err)
         if prob.ok(best.err):
             break

@@ -1,15 +1,25 @@
-"""IK as a nonlinear program for IPOPT (CasADi ``nlpsol``), built once per robot.
+"""IK as nonlinear programs for IPOPT (CasADi ``nlpsol``), built once per robot.
 
-    minimise_q   |p(q) - p_t|^2 + (3 - tr(R_t^T R(q))) + mu |q - q0|^2
-    subject to   lower <= q <= upper
+Stage 1, least squares (converges from far away; an unreachable target gives the closest pose)::
+
+    minimise_q   |p(q) - p_t|^2 + (3 - tr(R_t^T R(q))) + mu |q - q0|^2,   lower <= q <= upper
 
 ``3 - tr(R_t^T R) = 2 (1 - cos theta)`` is the smooth squared chordal distance of the
 rotations (~ theta^2 near the target, no branch cut, unlike the log map); its only minimum
-is ``R = R_t``. The small ``mu`` (default 1e-6) picks, among the solutions of a redundant
-arm, the one nearest the seed ``q0``, and biases the optimum by about ``mu |q - q0|`` -- the
-caller polishes IPOPT's answer with a few damped-least-squares steps (mu = 0). Exact first
-and second derivatives come from CasADi. The target, the seed and ``mu`` are NLP parameters,
-so the solver is created once per robot (cached on ``robot._cache``) and reused.
+is ``R = R_t``. ``mu`` (default 1e-6) is a small pull toward the seed ``q0``.
+
+Stage 2, nearest solution (tried first from the seed itself, which finds the solution
+nearest a seed that is already close; and from stage 1's answer when that reached the target)::
+
+    minimise_q   |q - q0|^2   subject to   p(q) = p_t,  vee(R_t^T R - R^T R_t) / 2 = 0,   lower <= q <= upper
+
+so a redundant arm returns the solution nearest ``q0`` on the self-motion manifold, not
+merely one near the path IPOPT took. (The rotation residual ``sin(theta) axis`` also
+vanishes at ``theta = pi``; stage 2 starts at the target, and the caller checks the errors.)
+
+Exact first and second derivatives come from CasADi. The target and the seed are NLP
+parameters, so each solver is created once per robot (cached on ``robot._cache``) and reused;
+the caller polishes the answer with a few damped-least-squares steps.
 """
 from __future__ import annotations
 
@@ -26,7 +36,7 @@ IPOPT_OPTIONS = {
 
 
 def nlp_solver(robot, position_only=False):
-    """The cached ``nlpsol`` of ``robot``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n), mu]``."""
+    """Stage 1's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n), mu]``."""
     key = ("ik_nlp", bool(position_only))
     if key not in robot._cache:
         n = robot.n
@@ -44,14 +54,51 @@ def nlp_solver(robot, position_only=False):
     return robot._cache[key]
 
 
+def nearest_solver(robot, position_only=False):
+    """Stage 2's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n)]``."""
+    key = ("ik_nlp_nearest", bool(position_only))
+    if key not in robot._cache:
+        from . import lie
+        from .engines import CASADI
+        n = robot.n
+        q = ca.SX.sym("q", n)
+        P = ca.SX.sym("p", 12 + n)
+        Rt = ca.reshape(P[0:9], 3, 3)
+        T, _ = symbolic_pose(robot, q)
+        g = T[0:3, 3] - P[9:12]
+        if not position_only:
+            Rd = Rt.T @ T[0:3, 0:3]
+            g = ca.vertcat(g, lie.vee(Rd - Rd.T, CASADI) / 2)
+        f = ca.sumsqr(q - P[12:12 + n])
+        robot._cache[key] = ca.nlpsol(f"{robot.name}_ik_nearest", "ipopt", {"x": q, "p": P, "f": f, "g": g},
+                                      IPOPT_OPTIONS)
+    return robot._cache[key]
+
+
+def _bounds(lower, upper):
+    return np.where(np.isfinite(lower), lower, -np.inf), np.where(np.isfinite(upper), upper, np.inf)
+
+
+def _target_params(T):
+    T = np.asarray(T, dtype=float)
+    return np.concatenate([T[0:3, 0:3].reshape(-1, order="F"), T[0:3, 3]])
+
+
 def solve_nlp(robot, T_target, q_start, q_ref, lower, upper, mu=1e-6, position_only=False):
-    """One IPOPT solve from ``q_start`` (regularised toward ``q_ref``): ``(q, iterations)``."""
+    """Stage 1 from ``q_start`` (pulled toward ``q_ref``): ``(q, iterations)``."""
     solver = nlp_solver(robot, position_only)
-    T = np.asarray(T_target, dtype=float)
-    p = np.concatenate([T[0:3, 0:3].reshape(-1, order="F"), T[0:3, 3], np.asarray(q_ref, float), [mu]])
-    lo = np.where(np.isfinite(lower), lower, -np.inf)
-    hi = np.where(np.isfinite(upper), upper, np.inf)
+    p = np.concatenate([_target_params(T_target), np.asarray(q_ref, float), [mu]])
+    lo, hi = _bounds(lower, upper)
     sol = solver(x0=np.clip(q_start, lo, hi), p=p, lbx=lo, ubx=hi)
     q = np.clip(np.array(sol["x"], dtype=float).reshape(-1), lo, hi)
-    iters = int(solver.stats().get("iter_count", 0))
-    return q, iters
+    return q, int(solver.stats().get("iter_count", 0))
+
+
+def solve_nearest(robot, T_target, q_start, q_ref, lower, upper, position_only=False):
+    """Stage 2 from a solution ``q_start``: the solution nearest ``q_ref``; ``(q, iterations)``."""
+    solver = nearest_solver(robot, position_only)
+    p = np.concatenate([_target_params(T_target), np.asarray(q_ref, float)])
+    lo, hi = _bounds(lower, upper)
+    sol = solver(x0=np.clip(q_start, lo, hi), p=p, lbx=lo, ubx=hi, lbg=0, ubg=0)
+    q = np.clip(np.array(sol["x"], dtype=float).reshape(-1), lo, hi)
+    return q, int(solver.stats().get("iter_count", 0))

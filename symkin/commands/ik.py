@@ -1,0 +1,77 @@
+"""``symkin ik ROBOT (--pose X,Y,Z,ROLL,PITCH,YAW | --target-q Q) [--q0 Q] [--position-only] [--json]``.
+
+Exit codes: 0 solved; 1 not solved (unreachable or out of time: ``success: false`` and the
+best ``q`` found are still printed); 2 bad input (one ``error:`` line).
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from ..cli import UserError, add_robot_args, load_robot, parse_numbers
+
+
+def add_args(p):
+    add_robot_args(p)
+    target = p.add_mutually_exclusive_group(required=True)
+    target.add_argument("--pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
+                        help="target tool pose: position [m] and roll-pitch-yaw [rad], R = Rz(yaw) Ry(pitch) Rx(roll)")
+    target.add_argument("--target-q", metavar="Q", help="target: the tool pose at these joint values")
+    p.add_argument("--q0", metavar="Q", help="seed (default: the midpoint of the joint limits)")
+    p.add_argument("--position-only", action="store_true", help="reach the position, any orientation")
+    p.add_argument("--method", default="auto",
+                   choices=["auto", "lm", "ipopt", "newton", "pinv", "transpose", "dls", "analytic"],
+                   help="solver (default auto: the fast damped-least-squares path, then IPOPT)")
+    p.add_argument("--backend", default="casadi", choices=["casadi", "c"],
+                   help="fast path evaluated by CasADi (default) or compiled C (needs a C compiler)")
+    p.add_argument("--tolerance", type=float, default=1e-5, help="success: both errors below this (m, rad)")
+    p.add_argument("--time-budget", type=float, default=0.2, help="seconds for restarts (default 0.2)")
+    p.add_argument("--seed", type=int, default=0, help="of the random restarts (default 0)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def target_pose(robot, args):
+    from .. import lie
+    from ..engines import NUMPY
+    from ..evaluate import vector
+    if args.pose is not None:
+        v = parse_numbers(args.pose, "pose")
+        if len(v) != 6:
+            raise UserError(f"--pose needs 6 numbers X,Y,Z,ROLL,PITCH,YAW, got {len(v)}")
+        if not all(np.isfinite(v)):
+            raise UserError("--pose contains a value that is not a finite number")
+        return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
+    q = vector(parse_numbers(args.target_q, "target-q"), robot.n, "target-q")
+    return np.array(robot.function("fk")(q), dtype=float)
+
+
+def run(args) -> int:
+    from ..evaluate import InputError, vector
+    from ..ik import solve
+    robot = load_robot(args)
+    if robot.free_parameters:
+        raise InputError(f"parameter {robot.free_parameters[0]} has no value; inverse kinematics needs numbers")
+    T = target_pose(robot, args)
+    q0 = None if args.q0 is None else vector(parse_numbers(args.q0, "q0"), robot.n, "q0")
+    if not (args.tolerance > 0 and np.isfinite(args.tolerance)):
+        raise UserError("--tolerance must be a positive number")
+    if not (args.time_budget > 0 and np.isfinite(args.time_budget)):
+        raise UserError("--time-budget must be a positive number")
+    try:
+        res = solve(robot, T, q0=q0, method=args.method, position_only=args.position_only,
+                    tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed, backend=args.backend)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    if args.json:
+        d = res.as_dict(robot.name)
+        print(json.dumps(d))
+    else:
+        with np.printoptions(precision=6, suppress=True, linewidth=120):
+            print(f"success: {str(res.success).lower()}")
+            print(f"q: {np.array2string(res.q, separator=', ')}")
+            print(f"position_error: {res.position_error:.3g} m")
+            print(f"rotation_error: {res.rotation_error:.3g} rad")
+            print(f"iterations: {res.iterations}, attempts: {res.attempts}, time: {res.time_s * 1e3:.3f} ms, "
+                  f"method: {res.method}")
+    return 0 if res.success else 1
