@@ -25,7 +25,6 @@ import casadi as ca
 
 from . import lagrange as lag
 from . import rnea as rb
-from .engines import CASADI
 from .functions import builder, chain_sx, make
 
 
@@ -51,8 +50,8 @@ def tree_sx(robot):
     """The robot's constants for :mod:`symkin.rnea` in CasADi SX, and its input symbols."""
     key = ("tree_sx",)
     if key not in robot._cache:
-        _, s = chain_sx(robot)
-        robot._cache[key] = (rb.compile_tree(robot, CASADI, s.param_map), s)
+        chain, s = chain_sx(robot)
+        robot._cache[key] = (rb.compile_tree(chain), s)
     return robot._cache[key]
 
 
@@ -118,8 +117,8 @@ def fast_tau(tree, q, qd, qdd, friction=True, kin=None):
     return tau
 
 
-def fast_qdd(tree, q, qd, tau, friction=True):
-    kin = rb.Kinematics(tree, q, qd)
+def fast_qdd(tree, q, qd, tau, friction=True, kin=None):
+    kin = kin or rb.Kinematics(tree, q, qd)
     M = fast_M(tree, q, kin)
     bias = rb.rnea(tree, q, qd, None, kin=kin)
     if friction:
@@ -131,57 +130,86 @@ def fast_qdd(tree, q, qd, tau, friction=True):
 # CasADi builders (registered in symkin.functions)
 
 
+class _Fast:
+    """The SX terms the fast builders share (kinematics, mass matrix, bias), built once per robot."""
+
+    def __init__(self, robot):
+        self.tree, self.s = tree_sx(robot)
+        n = robot.n
+        self.q, self.qd = _split(self.s.q, n), _split(self.s.qd, n)
+        self._kin = None
+        self._M = None
+
+    @property
+    def kin(self):
+        if self._kin is None:
+            self._kin = rb.Kinematics(self.tree, self.q, self.qd)
+        return self._kin
+
+    @property
+    def M(self):
+        if self._M is None:
+            self._M = fast_M(self.tree, self.q, self.kin)
+        return self._M
+
+
+def _fast(robot) -> _Fast:
+    key = ("dynamics_fast",)
+    if key not in robot._cache:
+        robot._cache[key] = _Fast(robot)
+    return robot._cache[key]
+
+
+def _make(name, robot, s, in_names, out, out_name):
+    """``functions.make`` after CasADi's common-subexpression elimination."""
+    return make(name, robot, s, in_names, ca.cse(out), out_name)
+
+
 @builder("M")
 def _build_M(robot, chain, s, method="rnea"):
     if Method.parse(method) is Method.LAGRANGE:
-        out = lagrangian_sx(robot).M
-    else:
-        tree, _ = tree_sx(robot)
-        out = _mat(fast_M(tree, _split(s.q, robot.n)))
-    return make("M", robot, s, ("q",), out, "M")
+        return make("M", robot, s, ("q",), lagrangian_sx(robot).M, "M")
+    return _make("M", robot, s, ("q",), _mat(_fast(robot).M), "M")
 
 
 @builder("C")
 def _build_C(robot, chain, s, method="rnea"):
     if Method.parse(method) is Method.LAGRANGE:
-        out = lagrangian_sx(robot).C
-    else:
-        tree, _ = tree_sx(robot)
-        n = robot.n
-        out = _mat(rb.coriolis_matrix(tree, _split(s.q, n), _split(s.qd, n)))
-    return make("C", robot, s, ("q", "qd"), out, "C")
+        return make("C", robot, s, ("q", "qd"), lagrangian_sx(robot).C, "C")
+    F = _fast(robot)
+    return _make("C", robot, s, ("q", "qd"), _mat(rb.coriolis_matrix(F.tree, F.q, F.qd, F.kin)), "C")
 
 
 @builder("g")
 def _build_g(robot, chain, s, method="rnea"):
     if Method.parse(method) is Method.LAGRANGE:
-        out = lagrangian_sx(robot).g
-    else:
-        tree, _ = tree_sx(robot)
-        out = _col(rb.rnea(tree, _split(s.q, robot.n)))
-    return make("g", robot, s, ("q",), out, "g")
+        return make("g", robot, s, ("q",), lagrangian_sx(robot).g, "g")
+    F = _fast(robot)
+    return _make("g", robot, s, ("q",), _col(rb.rnea(F.tree, F.q, kin=F.kin)), "g")
 
 
 @builder("tau")
 def _build_tau(robot, chain, s, friction=True, method="rnea"):
+    names = ("q", "qd", "qdd")
     if Method.parse(method) is Method.LAGRANGE:
-        out = lagrangian_sx(robot).tau(s.qdd, friction=friction)
-    else:
-        tree, _ = tree_sx(robot)
-        n = robot.n
-        out = _col(fast_tau(tree, _split(s.q, n), _split(s.qd, n), _split(s.qdd, n), friction))
-    return make("tau", robot, s, ("q", "qd", "qdd"), out, "tau")
+        return make("tau", robot, s, names, lagrangian_sx(robot).tau(s.qdd, friction=friction), "tau")
+    F = _fast(robot)
+    out = fast_tau(F.tree, F.q, F.qd, _split(s.qdd, robot.n), friction, kin=F.kin)
+    return _make("tau", robot, s, names, _col(out), "tau")
 
 
 @builder("qdd")
 def _build_qdd(robot, chain, s, friction=True, method="rnea"):
+    names = ("q", "qd", "tau")
     if Method.parse(method) is Method.LAGRANGE:
-        out = lagrangian_sx(robot).qdd(s.tau, friction=friction)
-    else:
-        tree, _ = tree_sx(robot)
-        n = robot.n
-        out = _col(fast_qdd(tree, _split(s.q, n), _split(s.qd, n), _split(s.tau, n), friction))
-    return make("qdd", robot, s, ("q", "qd", "tau"), out, "qdd")
+        return make("qdd", robot, s, names, lagrangian_sx(robot).qdd(s.tau, friction=friction), "qdd")
+    F = _fast(robot)
+    bias = rb.rnea(F.tree, F.q, F.qd, None, kin=F.kin)
+    if friction:
+        bias = [b + f for b, f in zip(bias, friction_list(F.tree, F.qd))]
+    tau = _split(s.tau, robot.n)
+    out = rb.ldl_solve(F.M, [tau[i] - bias[i] for i in range(robot.n)])
+    return _make("qdd", robot, s, names, _col(out), "qdd")
 
 
 @builder("friction")
@@ -213,3 +241,80 @@ def lagrangian_sympy(robot, numeric=False) -> lag.Lagrangian:
 
 
 __all__ = ["Method", "tree_sx", "lagrangian_sx", "lagrangian_sympy", "fast_M", "fast_tau", "fast_qdd"]
+
+
+def _unit(n, k):
+    return [1 if i == k else 0 for i in range(n)]
+
+
+def symbolic(robot, what, numeric=False, method="rnea"):
+    """One symbolic (SymPy) dynamics quantity of ``robot``; see :class:`symkin.methods.RobotMethods`.
+
+    ``what``: ``M``, ``C``, ``christoffel``, ``g``, ``friction``, ``K``, ``P``, ``tau``,
+    ``tau_rigid``, ``qdd``, ``qdd_rigid``.
+    """
+    import sympy as sp
+    method = Method.parse(method)
+    chain = robot.chain(numeric)
+    q, qd, qdd = robot.q, robot.qd, robot.qdd
+    n = robot.n
+    if what == "friction":
+        return lag.friction_torque(chain, qd)
+    if what == "P":
+        return lag.potential_energy(chain, q)
+    get = (lambda w: robot._dyn(w, numeric, method, False))
+    if what in ("tau", "tau_rigid"):
+        out = get("M") * qdd + get("C") * qd + get("g")
+        return out + get("friction") if what == "tau" else out
+    if what in ("qdd", "qdd_rigid"):
+        rhs = robot.tau_symbols - get("C") * qd - get("g")
+        if what == "qdd":
+            rhs = rhs - get("friction")
+        return get("M").LUsolve(rhs)
+    if what == "K":
+        return (qd.T * get("M") * qd)[0, 0] / 2
+    if method is Method.LAGRANGE:
+        L = lagrangian_sympy(robot, numeric)
+        return {"M": lambda: L.M, "C": lambda: L.C, "g": lambda: L.g,
+                "christoffel": lambda: L.christoffel}[what]()
+    key = ("tree_sympy", bool(numeric))
+    if key not in robot._cache:
+        robot._cache[key] = rb.compile_tree(chain)
+    tree = robot._cache[key]
+    ql = list(q)
+    if what == "M":
+        M = rb.crba(tree, ql)
+        for i, b in enumerate(tree.bodies):
+            M[i][i] = M[i][i] + b.armature
+        return sp.Matrix(M)
+    if what == "g":
+        return sp.Matrix(rb.rnea(tree, ql))
+    if what == "C":
+        return sp.Matrix(rb.coriolis_matrix(tree, ql, list(qd)))
+    if what == "christoffel":
+        # C is linear in qd, so C(q, e_k)_ij = c[i][j][k]
+        cols = [rb.coriolis_matrix(tree, ql, _unit(n, k)) for k in range(n)]
+        return [[[cols[k][i][j] for k in range(n)] for j in range(n)] for i in range(n)]
+    raise ValueError(f"unknown dynamics quantity {what!r}")
+
+
+def tidy(value):
+    """Cheap simplification: ``expand`` then ``trigsimp`` of every entry small enough (else as is)."""
+    import sympy as sp
+
+    def one(e):
+        e = sp.sympify(e)
+        if sp.count_ops(e) > TIDY_LIMIT:
+            return e
+        e2 = sp.expand(e)
+        if sp.count_ops(e2) > TIDY_LIMIT:
+            return e
+        return sp.trigsimp(e2)
+    if isinstance(value, sp.MatrixBase):
+        return value.applyfunc(one)
+    if isinstance(value, list):
+        return [tidy(v) for v in value]
+    return one(value)
+
+
+TIDY_LIMIT = 400

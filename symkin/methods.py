@@ -184,3 +184,65 @@ class RobotMethods:
         return evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
                         params=params, friction=friction)
 
+
+    # ---------------------------------------------------------------- dynamics
+    # M(q) qdd + C(q, qd) qd + g(q) + friction(qd) = tau (CONTRACT section 1), symbolic (SymPy).
+    # method="rnea" (default): the recursive algorithms of symkin.rnea run in SymPy (compact
+    # expressions, seconds for 6-DoF arms); method="lagrange": the Euler-Lagrange derivation of
+    # symkin.lagrange (link COM Jacobians, C from the Christoffel symbols of M), textbook style.
+    # Both are exact and equal; neither simplifies unless simplify=True (cheap expand/trigsimp).
+
+    @property
+    def tau_symbols(self) -> sp.Matrix:
+        """Joint torque symbols ``tau_<joint>`` (inputs of :meth:`forward_dynamics`)."""
+        key = ("symbols", "tau")
+        if key not in self._cache:
+            self._cache[key] = sp.Matrix([sp.Symbol(f"tau_{j.name}", real=True) for j in self.joints])
+        return self._cache[key]
+
+    def _dyn(self, what, numeric, method, simplify):
+        from . import dynamics
+        key = ("dyn", what, bool(numeric), dynamics.Method.parse(method).value, bool(simplify))
+        if key not in self._cache:
+            value = dynamics.symbolic(self, what, numeric=numeric, method=method)
+            self._cache[key] = dynamics.tidy(value) if simplify else value
+        return self._cache[key]
+
+    def mass_matrix(self, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
+        """``M(q)``, n x n, with the reflected motor inertia ``r^2 Jm`` on the diagonal."""
+        return self._dyn("M", numeric, method, simplify)
+
+    def christoffel_symbols(self, numeric=False, method="rnea", simplify=False):
+        """``c[i][j][k] = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` (nested lists, symmetric in j, k)."""
+        return self._dyn("christoffel", numeric, method, simplify)
+
+    def coriolis_matrix(self, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
+        """``C(q, qd)`` with ``C_ij = sum_k c[i][j][k] qd_k``, so ``Mdot - 2C`` is skew-symmetric."""
+        return self._dyn("C", numeric, method, simplify)
+
+    def gravity_vector(self, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
+        """``g(q) = dP/dq`` (n x 1), gravity ``robot.gravity`` in world coordinates."""
+        return self._dyn("g", numeric, method, simplify)
+
+    def friction_torque(self, numeric=False) -> sp.Matrix:
+        """``viscous_i qd_i + coulomb_i sign(qd_i)`` (n x 1)."""
+        return self._dyn("friction", numeric, "lagrange", False)
+
+    def kinetic_energy(self, numeric=False, method="rnea", simplify=False):
+        """``K = qd^T M(q) qd / 2`` (motor inertia included)."""
+        return self._dyn("K", numeric, method, simplify)
+
+    def potential_energy(self, numeric=False, simplify=False):
+        """``P(q) = -sum_i m_i g^T p_ci``."""
+        return self._dyn("P", numeric, "lagrange", simplify)
+
+    def inverse_dynamics(self, friction=True, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
+        """``tau = M qdd + C qd + g (+ friction)`` in ``robot.q``, ``robot.qd``, ``robot.qdd``."""
+        return self._dyn("tau" if friction else "tau_rigid", numeric, method, simplify)
+
+    def forward_dynamics(self, friction=True, numeric=False, method="rnea"):
+        """``qdd = M^-1 (tau - C qd - g - friction)`` in ``robot.tau_symbols``, by a symbolic LU solve.
+
+        Fine for small arms; for more joints use ``robot.function("qdd")``.
+        """
+        return self._dyn("qdd" if friction else "qdd_rigid", numeric, method, False)

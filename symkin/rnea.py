@@ -1,174 +1,175 @@
 """Recursive rigid-body algorithms: RNEA, CRBA, the Coriolis matrix, forward dynamics.
 
-Written once, on plain Python lists of engine scalars (SymPy expressions, CasADi SX
-scalars or floats), so that CasADi's and SymPy's automatic ``0 * x = 0`` and ``1 * x = x``
-simplifications drop every structural zero of a joint axis or a constant transform.
+Written once against :mod:`symkin.engines` on 3-vectors (engine columns, 3 x 1) and 3 x 3
+matrices, so they run with SymPy (exact), CasADi SX (the fast functions) and NumPy (floats).
+CasADi's and SymPy's automatic ``0 * x = 0``, ``1 * x = x`` simplifications drop every
+structural zero of a joint axis or of a constant transform, which is what makes the SX
+functions small; constants are cleaned of round-off (``cos(pi/2) = 6e-17`` becomes 0) for that.
 
 Conventions (the same as the rest of symkin and Pinocchio):
 
-* spatial motion vectors ``[v; w]`` and forces ``[f; n]`` are linear first;
+* spatial motion vectors ``[v; w]`` and forces ``[f; n]`` are linear first, stored as pairs
+  ``(lin, ang)`` of 3-vectors;
 * body ``i`` lives in the *moving joint frame* of joint ``i`` (the frame after ``pre_i`` and
   the joint motion ``exp([xi_i] q_i)``, before ``post_i``), where the joint's motion
   subspace is the constant twist ``S_i = xi_i`` (``[0,0,0,0,0,1]`` for a DH revolute joint);
-* a spatial inertia is stored as ``(m, h, Io)``: mass, first moment ``h = m c`` and the
-  3x3 rotational inertia about the frame origin, i.e. the 6x6 matrix
-  ``[[m 1, -[h]], [[h], Io]]``; ten numbers, and closed under the transforms below.
+* a spatial inertia is ``(m, h, Io)``: mass, first moment ``h = m c`` and the 3x3 rotational
+  inertia about the frame origin, i.e. the 6x6 matrix ``[[m 1, -[h]], [[h], Io]]``; ten
+  numbers, and closed under change of frame and under time differentiation.
 
 The Coriolis matrix is the recursive algorithm of Echeandia and Wensing (2021, "Numerical
 methods to compute the Coriolis matrix and Christoffel symbols for rigid-body systems",
-Algorithm 1; Pinocchio's ``computeCoriolisMatrix`` computes the same matrix in world axes):
-it equals the matrix of Christoffel symbols of ``M`` without ever differentiating ``M``.
+Algorithm 1; Pinocchio's ``computeCoriolisMatrix`` computes the same matrix in world axes).
+It equals the matrix of Christoffel symbols of ``M`` without differentiating ``M``.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numpy as np
 import sympy as sp
 
 from .engines import CASADI, NUMPY, SYMPY, Engine
 from .model import JointType
 
+try:
+    import casadi as ca
+except ImportError:  # pragma: no cover
+    ca = None
+
 # ----------------------------------------------------------------------------
-# 3-vector and 3x3 helpers on lists
+# 3-vector helpers that dispatch on the engine of their arguments
 
 
-def _add(a, b):
-    return [x + y for x, y in zip(a, b)]
+def _is_sx(x):
+    return ca is not None and isinstance(x, ca.SX)
 
 
-def _sub(a, b):
-    return [x - y for x, y in zip(a, b)]
+def cross(a, b):
+    if _is_sx(a) or _is_sx(b):
+        return ca.cross(a, b)
+    if isinstance(a, sp.MatrixBase):
+        return a.cross(b)
+    return np.cross(a, b, axis=0)
 
 
-def _scale(s, a):
-    return [s * x for x in a]
+def dot(a, b):
+    if _is_sx(a) or _is_sx(b):
+        return ca.dot(a, b)
+    if isinstance(a, sp.MatrixBase):
+        return a.dot(b)
+    return float((a.T @ b)[0, 0])
 
 
-def _dot(a, b):
-    out = 0
-    for x, y in zip(a, b):
-        out = out + x * y
-    return out
-
-
-def _cross(a, b):
-    return [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-
-
-def _mv(R, x):
-    return [_dot(R[i], x) for i in range(3)]
-
-
-def _mtv(R, x):
-    return [R[0][i] * x[0] + R[1][i] * x[1] + R[2][i] * x[2] for i in range(3)]
-
-
-def _mm(A, B):
-    return [[A[i][0] * B[0][j] + A[i][1] * B[1][j] + A[i][2] * B[2][j] for j in range(3)] for i in range(3)]
-
-
-def _madd(A, B):
-    return [[A[i][j] + B[i][j] for j in range(3)] for i in range(3)]
+def _outer_sym(E, a, b):
+    """``a b^T + b a^T``."""
+    ab = a @ b.T
+    return ab + ab.T
 
 
 def _sym_rot(R, S):
-    """``R S R^T`` for a symmetric ``S`` (computes the upper triangle once)."""
-    RS = _mm(R, S)
-    out = [[0] * 3 for _ in range(3)]
-    for i in range(3):
-        for j in range(i, 3):
-            out[i][j] = out[j][i] = _dot(RS[i], R[j])
-    return out
-
-
-def _hat_hat_sym(a, b):
-    """``[a][b] + [b][a]`` (symmetric) = ``a b^T + b a^T - 2 (a.b) 1``."""
-    d = 2 * _dot(a, b)
-    out = [[0] * 3 for _ in range(3)]
-    for i in range(3):
-        for j in range(i, 3):
-            v = a[i] * b[j] + b[i] * a[j]
-            out[i][j] = out[j][i] = (v - d) if i == j else v
-    return out
-
-
-def _hat_sq(a, m):
-    """``m [a][a] = m (a a^T - (a.a) 1)`` (symmetric)."""
-    d = _dot(a, a)
-    out = [[0] * 3 for _ in range(3)]
-    for i in range(3):
-        for j in range(i, 3):
-            v = a[i] * a[j] - d if i == j else a[i] * a[j]
-            out[i][j] = out[j][i] = m * v
-    return out
+    """``R S R^T`` for a symmetric ``S``."""
+    return R @ S @ R.T
 
 
 # ----------------------------------------------------------------------------
-# spatial algebra with (R, p) transforms; T = T_parent_child
+# spatial algebra; a transform is (R, p) with T = T_parent_child
 
 
 def motion_to_child(R, p, m):
-    """Motion ``[v; w]`` in parent coordinates -> child coordinates."""
-    v, w = m[0:3], m[3:6]
-    return _mtv(R, _sub(v, _cross(p, w))) + _mtv(R, w)
+    """Motion ``(v, w)`` in parent coordinates -> child coordinates."""
+    v, w = m
+    return R.T @ (v - cross(p, w)), R.T @ w
 
 
 def force_to_parent(R, p, f):
-    """Force ``[f; n]`` in child coordinates -> parent coordinates."""
-    fp = _mv(R, f[0:3])
-    return fp + _add(_mv(R, f[3:6]), _cross(p, fp))
+    """Force ``(f, n)`` in child coordinates -> parent coordinates."""
+    fp = R @ f[0]
+    return fp, R @ f[1] + cross(p, fp)
 
 
 def cross_motion(a, m):
-    """``a x m`` for motion vectors: ``[w x mv + v x mw; w x mw]``."""
-    v, w = a[0:3], a[3:6]
-    return _add(_cross(w, m[0:3]), _cross(v, m[3:6])) + _cross(w, m[3:6])
+    """``a x m`` for motion vectors: ``(w x mv + v x mw, w x mw)``."""
+    v, w = a
+    return cross(w, m[0]) + cross(v, m[1]), cross(w, m[1])
 
 
 def cross_force(a, f):
-    """``a x* f`` for a motion ``a`` and a force ``f``: ``[w x f; w x n + v x f]``."""
-    v, w = a[0:3], a[3:6]
-    return _cross(w, f[0:3]) + _add(_cross(w, f[3:6]), _cross(v, f[0:3]))
+    """``a x* f`` for a motion ``a`` and a force ``f``: ``(w x f, w x n + v x f)``."""
+    v, w = a
+    return cross(w, f[0]), cross(w, f[1]) + cross(v, f[0])
+
+
+def add6(a, b):
+    return a[0] + b[0], a[1] + b[1]
+
+
+def sub6(a, b):
+    return a[0] - b[0], a[1] - b[1]
+
+
+def scale6(s, a):
+    return s * a[0], s * a[1]
+
+
+def dot6(a, b):
+    return dot(a[0], b[0]) + dot(a[1], b[1])
+
+
+def _hat(E, w):
+    return E.matrix([[0, -w[2, 0], w[1, 0]], [w[2, 0], 0, -w[0, 0]], [-w[1, 0], w[0, 0], 0]])
 
 
 @dataclass
 class Inertia:
     """Spatial inertia ``(m, h, Io)``; see the module docstring."""
     m: object
-    h: list
-    Io: list
+    h: object
+    Io: object
 
     def times(self, u):
-        """The force ``I u`` of a motion ``u = [v; w]``: ``[m v + w x h; Io w + h x v]``."""
-        v, w = u[0:3], u[3:6]
-        return _add(_scale(self.m, v), _cross(w, self.h)) + _add(_mv(self.Io, w), _cross(self.h, v))
+        """The force ``I u`` of a motion ``u = (v, w)``: ``(m v + w x h, Io w + h x v)``."""
+        v, w = u
+        return self.m * v + cross(w, self.h), self.Io @ w + cross(self.h, v)
+
+    def body_force(self, a, v):
+        """``I a + v x* (I v)``, the Newton-Euler force of a body with velocity ``v``, acceleration ``a``.
+
+        Written with ``b = a_lin + w x v_lin`` (the classical acceleration of the frame origin):
+        ``(m b + alpha x h + w x (w x h), Io alpha + h x b + w x (Io w))`` -- fewer products than
+        forming ``I v`` and ``v x* (I v)``.
+        """
+        vl, w = v
+        al, alpha = a
+        b = al + cross(w, vl)
+        lin = self.m * b + cross(alpha, self.h) + cross(w, cross(w, self.h))
+        ang = self.Io @ alpha + cross(self.h, b) + cross(w, self.Io @ w)
+        return lin, ang
 
     def __add__(self, other):
-        return Inertia(self.m + other.m, _add(self.h, other.h), _madd(self.Io, other.Io))
+        return Inertia(self.m + other.m, self.h + other.h, self.Io + other.Io)
 
-    def to_parent(self, R, p):
-        """The same inertia in parent coordinates (``T_parent_child = (R, p)``)."""
-        h = _mv(R, self.h)
-        Io = _sym_rot(R, self.Io)
-        hp = _hat_hat_sym(p, h)
-        pp = _hat_sq(p, self.m)                      # m [p][p]
-        Io = [[Io[i][j] - hp[i][j] - pp[i][j] for j in range(3)] for i in range(3)]
-        return Inertia(self.m, _add(h, _scale(self.m, p)), Io)
+    def to_parent(self, E, R, p):
+        """The same inertia in parent coordinates (``T_parent_child = (R, p)``).
 
-    def rate(self, u):
-        """``d/dt I = u x* I - I u x`` of an inertia moving with velocity ``u`` (again an Inertia, mass rate 0)."""
-        v, w = u[0:3], u[3:6]
-        h = _add(_scale(self.m, v), _cross(w, self.h))
-        W = _hat(w)
-        WI = _mm(W, self.Io)
-        vh = _hat_hat_sym(v, self.h)
-        # [w] Io - Io [w] = WI + WI^T (Io symmetric, [w]^T = -[w])
-        Io = [[WI[i][j] + WI[j][i] - vh[i][j] for j in range(3)] for i in range(3)]
-        return Inertia(0, h, Io)
+        ``h' = R h + m p``, ``Io' = R Io R^T - ([p][Rh] + [Rh][p]) - m [p][p]``.
+        """
+        h = R @ self.h
+        d = dot(p, h)
+        mp = self.m * p
+        # [a][b] + [b][a] = a b^T + b a^T - 2 (a.b) 1 ;  m [p][p] = (m p) p^T - m (p.p) 1
+        corr = _outer_sym(E, p, h) + mp @ p.T - (2 * d + dot(mp, p)) * E.eye(3)
+        return Inertia(self.m, h + mp, _sym_rot(R, self.Io) - corr)
 
+    def rate(self, E, u):
+        """``d/dt I = u x* I - I (u x)`` of an inertia moving with velocity ``u`` (mass rate 0).
 
-def _hat(w):
-    return [[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]]
+        ``h' = m v + w x h``, ``Io' = [w] Io - Io [w] - ([v][h] + [h][v])``.
+        """
+        v, w = u
+        WI = _hat(E, w) @ self.Io
+        Io = WI + WI.T - (_outer_sym(E, v, self.h) - 2 * dot(v, self.h) * E.eye(3))
+        return Inertia(0, self.m * v + cross(w, self.h), Io)
 
 
 # ----------------------------------------------------------------------------
@@ -178,22 +179,28 @@ def _hat(w):
 @dataclass
 class Body:
     kind: JointType
-    KR: list          # constant part of T_parent_joint: rotation (3x3) ...
-    Kp: list          # ... and translation
-    w: list           # joint twist [v; w] in the joint frame
-    v: list
-    S: list           # = v + w, the motion subspace (6)
+    KR: object        # constant part of T_parent_joint: rotation (3x3) ...
+    Kp: object        # ... and translation (3x1)
+    v: object         # joint twist (v, w) in the joint frame
+    w: object
     inertia: Inertia  # the link in the moving joint frame
     armature: object  # reflected motor inertia r^2 Jm
     viscous: object
     coulomb: object
+    axis: int | None  # k when w = +-e_k (a coordinate axis), else None
+    axis_sign: int
+    v_zero: bool
+
+    @property
+    def S(self):
+        return self.v, self.w
 
 
 @dataclass
 class Tree:
     E: Engine
     bodies: list
-    gravity: list     # in world coordinates
+    gravity: object   # 3x1, world coordinates
 
     @property
     def n(self):
@@ -203,112 +210,119 @@ class Tree:
 CLEAN_TOL = 1e-14
 
 
-def _clean(x):
-    """Snap float round-off of constants (cos(pi/2) = 6e-17) to exact 0 / +-1."""
-    if isinstance(x, sp.Float) or (isinstance(x, sp.Basic) and x.is_Number and not x.is_Rational):
-        f = float(x)
-        if abs(f) < CLEAN_TOL:
-            return sp.Integer(0)
-        if abs(abs(f) - 1.0) < CLEAN_TOL:
-            return sp.Integer(1 if f > 0 else -1)
-    return x
+def _snap(f: float) -> float:
+    if abs(f) < CLEAN_TOL:
+        return 0.0
+    if abs(abs(f) - 1.0) < CLEAN_TOL:
+        return 1.0 if f > 0 else -1.0
+    return f
 
 
-def compile_tree(robot, E: Engine, symbols: dict | None = None, numeric: bool = False) -> Tree:
-    """The robot's constants in engine ``E``, arranged for the recursive algorithms.
+def _scalar_value(x):
+    """The float value of a constant engine scalar, else None."""
+    if _is_sx(x):
+        return float(x) if x.is_constant() else None
+    if isinstance(x, sp.Basic):
+        return float(x) if x.is_number else None
+    return float(x)
 
-    Like :func:`symkin.kinematics.compile_chain`: CasADi (and ``numeric=True``) substitute the
-    spec's parameter values, ``symbols`` maps the free ones to SX.
+
+def clean(E, m):
+    """Snap float round-off of constants (``cos(pi/2) = 6e-17``) to exact 0 and +-1.
+
+    Exact zeros let the ``0 * x = 0`` simplification drop terms; the change is below 1e-14.
     """
-    subs = robot.parameter_values if (numeric or E is not SYMPY) else {}
+    if E is NUMPY:
+        if np.isscalar(m):
+            return _snap(float(m))
+        return np.vectorize(_snap, otypes=[float])(np.asarray(m, dtype=float))
+    if E is SYMPY:
+        def f(e):
+            if isinstance(e, sp.Float):
+                v = _snap(float(e))
+                return sp.Integer(int(v)) if v in (0.0, 1.0, -1.0) else e
+            return e
+        return m.applyfunc(f) if isinstance(m, sp.MatrixBase) else f(m)
+    m = ca.SX(m)
+    out = ca.SX(m)
+    for i in range(m.shape[0]):
+        for j in range(m.shape[1]):
+            if m[i, j].is_constant():
+                out[i, j] = _snap(float(m[i, j]))
+    return out
 
-    def sym(x):
-        x = sp.sympify(x)
-        if subs:
-            x = x.subs(subs)
-        return _clean(x)
 
-    def conv(x):
-        x = sym(x)
-        if E is SYMPY:
-            return x
-        if E is NUMPY:
-            return float(x)
-        return E.const(x, symbols)
+def compile_tree(chain) -> Tree:
+    """The constants of a :class:`symkin.kinematics.Chain` arranged for the recursive algorithms.
 
-    def convs(xs):
-        return [conv(x) for x in xs]
-
+    ``K_i = post_{i-1} pre_i`` (``post_{-1} = base``) and the link inertials moved from the link
+    frame into the moving joint frame, all in the chain's engine.
+    """
+    E = chain.E
     bodies = []
-    prev_post = robot.base
-    for j in robot.joints:
-        K = prev_post * j.pre
-        K = K.applyfunc(sym)
-        KR = [convs(K[i, 0:3]) for i in range(3)]
-        Kp = convs(K[0:3, 3])
-        v, w = convs(j.twist[0:3, 0]), convs(j.twist[3:6, 0])
+    prev_post = chain.base
+    for i in range(chain.n):
+        K = clean(E, prev_post @ chain.pre[i])
+        tw = clean(E, chain.twist[i])
+        v, w = tw[0:3, 0:1], tw[3:6, 0:1]
+        nums = [_scalar_value(w[k, 0]) for k in range(3)]
+        axis, sign = None, 1
+        if all(x is not None for x in nums):
+            nz = [k for k in range(3) if nums[k] != 0.0]
+            if len(nz) == 1 and abs(nums[nz[0]]) == 1.0:
+                axis, sign = nz[0], (1 if nums[nz[0]] > 0 else -1)
+        v_zero = all(_scalar_value(v[k, 0]) == 0.0 for k in range(3))
         # the link's inertial, from the link frame (after post) into the moving joint frame
-        P = j.post
-        Rp, pp = P[0:3, 0:3], P[0:3, 3]
-        mass = j.link.mass
-        c = Rp * j.link.com + pp
-        Ic = Rp * j.link.inertia * Rp.T
-        Io = Ic + mass * ((c.T * c)[0, 0] * sp.eye(3) - c * c.T)
-        inertia = Inertia(conv(mass), convs(mass * c), [convs(Io[i, :]) for i in range(3)])
-        arm = conv(j.gear_ratio ** 2 * j.motor_inertia)
-        bodies.append(Body(j.type, KR, Kp, w, v, v + w, inertia, arm, conv(j.viscous), conv(j.coulomb)))
-        prev_post = j.post
-    return Tree(E, bodies, convs(robot.gravity[0:3, 0]))
+        P = chain.post[i]
+        Rp, pp = P[0:3, 0:3], P[0:3, 3:4]
+        link = chain.links[i]
+        mass = link.mass
+        c = Rp @ link.com + pp
+        Ic = Rp @ link.inertia @ Rp.T
+        Io = Ic + mass * (dot(c, c) * E.eye(3) - c @ c.T)
+        inertia = Inertia(mass, clean(E, mass * c), clean(E, Io))
+        arm = chain.gear_ratio[i] ** 2 * chain.motor_inertia[i]
+        bodies.append(Body(chain.types[i], K[0:3, 0:3], K[0:3, 3:4], v, w, inertia, arm,
+                           chain.viscous[i], chain.coulomb[i], axis, sign, v_zero))
+        prev_post = P
+    return Tree(E, bodies, chain.gravity)
 
 
-def _is_num(x, value):
-    try:
-        return float(x) == value
-    except (TypeError, RuntimeError, ValueError):
-        return False
+def _rotation(E, b: Body, c, s):
+    """``exp([w] q)``: Rodrigues ``c 1 + s [w] + (1 - c) w w^T``, exact for +-x, +-y, +-z axes."""
+    if b.axis is not None:
+        k = b.axis
+        sg = s if b.axis_sign > 0 else -s
+        R = [[0] * 3 for _ in range(3)]
+        i, j = (k + 1) % 3, (k + 2) % 3
+        R[k][k] = 1
+        R[i][i], R[j][j] = c, c
+        R[i][j], R[j][i] = -sg, sg
+        return E.matrix(R)
+    w = b.w
+    return c * E.eye(3) + s * _hat(E, w) + (1 - c) * (w @ w.T)
 
 
 def joint_transform(E, b: Body, qi):
     """``(R, p)`` of ``T_parent_body = K exp([xi] q)``."""
     if b.kind is JointType.PRISMATIC:
-        Rj = None
-        pj = _scale(qi, b.v)
-    else:
-        c, s = E.cos(qi), E.sin(qi)
-        Rj = _rotation(b.w, c, s)
-        if all(_is_num(x, 0.0) for x in b.v):
-            pj = [0, 0, 0]
-        else:
-            # p = (1 - R)(w x v) + w (w.v) q
-            wv = _cross(b.w, b.v)
-            pj = _add(_sub(wv, _mv(Rj, wv)), _scale(_dot(b.w, b.v) * qi, b.w))
-    if Rj is None:
-        R = b.KR
-    else:
-        R = _mm(b.KR, Rj)
-    p = _add(_mv(b.KR, pj), b.Kp)
-    return R, p
+        return b.KR, b.KR @ (qi * b.v) + b.Kp
+    Rj = _rotation(E, b, E.cos(qi), E.sin(qi))
+    R = b.KR @ Rj
+    if b.v_zero:
+        return R, b.Kp
+    # p = (1 - R)(w x v) + w (w.v) q
+    wv = cross(b.w, b.v)
+    pj = wv - Rj @ wv + (dot(b.w, b.v) * qi) * b.w
+    return R, b.KR @ pj + b.Kp
 
 
-def _rotation(w, c, s):
-    """Rodrigues ``c 1 + s [w] + (1 - c) w w^T``, written out exactly for +-x, +-y, +-z axes."""
-    for k in range(3):
-        if _is_num(w[k], 1.0) or _is_num(w[k], -1.0):
-            if all(_is_num(w[i], 0.0) for i in range(3) if i != k):
-                sg = s if _is_num(w[k], 1.0) else -s
-                R = [[0] * 3 for _ in range(3)]
-                i, j = (k + 1) % 3, (k + 2) % 3
-                R[k][k] = 1
-                R[i][i], R[j][j] = c, c
-                R[i][j], R[j][i] = -sg, sg
-                return R
-    W = _hat(w)
-    oc = 1 - c
-    return [[(c if i == j else 0) + s * W[i][j] + oc * w[i] * w[j] for j in range(3)] for i in range(3)]
+def _zeros3(E):
+    return E.zeros(3, 1)
 
 
 class Kinematics:
-    """Joint transforms, velocities and velocity-product accelerations of one state."""
+    """Joint transforms and body velocities of one state (shared by the algorithms)."""
 
     def __init__(self, tree: Tree, q, qd=None):
         E = tree.E
@@ -317,108 +331,110 @@ class Kinematics:
         self.v = None
         if qd is not None:
             self.v = []
-            vp = [0] * 6
+            vp = None
             for i, b in enumerate(tree.bodies):
                 R, p = self.X[i]
-                vi = _add(motion_to_child(R, p, vp), _scale(qd[i], b.S))
+                own = scale6(qd[i], b.S)
+                vi = own if vp is None else add6(motion_to_child(R, p, vp), own)
                 self.v.append(vi)
                 vp = vi
 
 
-def _zero6():
-    return [0] * 6
-
-
 def rnea(tree: Tree, q, qd=None, qdd=None, gravity=True, kin: Kinematics | None = None):
-    """Inverse dynamics of the rigid bodies, ``M qdd + C qd + g`` (no motor inertia or friction).
+    """Inverse dynamics of the rigid bodies, ``M_rb qdd + C qd + g`` (no motor inertia or friction).
 
     ``qd``/``qdd`` ``None`` mean zero; ``gravity=False`` leaves ``g`` out. Returns a list.
     """
+    E = tree.E
     n = tree.n
     if kin is None or (qd is not None and kin.v is None):
         kin = Kinematics(tree, q, qd)
-    a_prev = ([-x for x in tree.gravity] + [0, 0, 0]) if gravity else _zero6()
+    a_prev = (-tree.gravity if gravity else _zeros3(E), _zeros3(E))
     forces = []
     for i, b in enumerate(tree.bodies):
         R, p = kin.X[i]
         a = motion_to_child(R, p, a_prev)
         if qdd is not None:
-            a = _add(a, _scale(qdd[i], b.S))
+            a = add6(a, scale6(qdd[i], b.S))
         if qd is not None:
             vi = kin.v[i]
-            a = _add(a, cross_motion(vi, _scale(qd[i], b.S)))
-            f = _add(b.inertia.times(a), cross_force(vi, b.inertia.times(vi)))
+            a = add6(a, cross_motion(vi, scale6(qd[i], b.S)))
+            f = b.inertia.body_force(a, vi)
         else:
             f = b.inertia.times(a)
         forces.append(f)
         a_prev = a
     tau = [0] * n
     for i in range(n - 1, -1, -1):
-        tau[i] = _dot(tree.bodies[i].S, forces[i])
+        tau[i] = dot6(tree.bodies[i].S, forces[i])
         if i > 0:
             R, p = kin.X[i]
-            forces[i - 1] = _add(forces[i - 1], force_to_parent(R, p, forces[i]))
+            forces[i - 1] = add6(forces[i - 1], force_to_parent(R, p, forces[i]))
     return tau
 
 
 def crba(tree: Tree, q, kin: Kinematics | None = None):
     """The rigid-body mass matrix (nested lists, symmetric) by composite rigid bodies."""
+    E = tree.E
     n = tree.n
     kin = kin or Kinematics(tree, q)
     M = [[0] * n for _ in range(n)]
     IC = [b.inertia for b in tree.bodies]
     for j in range(n - 1, -1, -1):
         F = IC[j].times(tree.bodies[j].S)
-        M[j][j] = _dot(tree.bodies[j].S, F)
+        M[j][j] = dot6(tree.bodies[j].S, F)
         for i in range(j, 0, -1):
             R, p = kin.X[i]
             F = force_to_parent(R, p, F)
-            M[i - 1][j] = M[j][i - 1] = _dot(tree.bodies[i - 1].S, F)
+            M[i - 1][j] = M[j][i - 1] = dot6(tree.bodies[i - 1].S, F)
         if j > 0:
             R, p = kin.X[j]
-            IC[j - 1] = IC[j - 1] + IC[j].to_parent(R, p)
+            IC[j - 1] = IC[j - 1] + IC[j].to_parent(E, R, p)
     return M
 
 
 def coriolis_matrix(tree: Tree, q, qd, kin: Kinematics | None = None):
-    """The Coriolis matrix ``C(q, qd)`` with ``C_ij = sum_k Gamma_ijk qd_k`` (Christoffel symbols of M).
+    """The Coriolis matrix ``C(q, qd)``, ``C_ij = sum_k Gamma_ijk qd_k`` (Christoffel symbols of M).
 
-    Echeandia & Wensing's Algorithm 1 with the composite ``B = (Idot + (I v) xbar*) / 2``
-    carried as an inertia rate and a momentum (ten plus six numbers per body).
+    Echeandia & Wensing's Algorithm 1, with the composite ``B = (Idot + (I v) xbar*) / 2``
+    carried as an inertia rate ``Idot`` and a momentum ``I v`` (ten plus six numbers per body):
+    ``B S = (Idot S + S x* (I v)) / 2`` and ``B^T S = (Idot S - S x* (I v)) / 2``.
     """
+    E = tree.E
     n = tree.n
     if kin is None or kin.v is None:
         kin = Kinematics(tree, q, qd)
+    half = sp.Rational(1, 2) if E is SYMPY else 0.5
     bodies = tree.bodies
     Sdot = [cross_motion(kin.v[i], b.S) for i, b in enumerate(bodies)]
     IC = [b.inertia for b in bodies]
-    ID = [b.inertia.rate(kin.v[i]) for i, b in enumerate(bodies)]      # composite d/dt I
+    ID = [b.inertia.rate(E, kin.v[i]) for i, b in enumerate(bodies)]   # composite d/dt I
     H = [b.inertia.times(kin.v[i]) for i, b in enumerate(bodies)]      # composite momentum
     C = [[0] * n for _ in range(n)]
     for j in range(n - 1, -1, -1):
         S = bodies[j].S
-        half_IdS = _scale(sp.Rational(1, 2) if tree.E is SYMPY else 0.5, ID[j].times(S))
-        half_SxH = _scale(sp.Rational(1, 2) if tree.E is SYMPY else 0.5, cross_force(S, H[j]))
-        F1 = _add(_add(IC[j].times(Sdot[j]), half_IdS), half_SxH)   # IC Sdot + B S
-        F2 = IC[j].times(S)                                        # IC S
-        F3 = _sub(half_IdS, half_SxH)                              # B^T S
-        C[j][j] = _dot(S, F1)
+        hIdS = scale6(half, ID[j].times(S))
+        hSxH = scale6(half, cross_force(S, H[j]))
+        F1 = add6(add6(IC[j].times(Sdot[j]), hIdS), hSxH)     # IC Sdot + B S
+        F2 = IC[j].times(S)                                   # IC S
+        F3 = sub6(hIdS, hSxH)                                 # B^T S
+        C[j][j] = dot6(S, F1)
         for i in range(j, 0, -1):
             R, p = kin.X[i]
             F1, F2, F3 = (force_to_parent(R, p, F) for F in (F1, F2, F3))
             k = i - 1
-            C[k][j] = _dot(bodies[k].S, F1)
-            C[j][k] = _dot(Sdot[k], F2) + _dot(bodies[k].S, F3)
+            C[k][j] = dot6(bodies[k].S, F1)
+            C[j][k] = dot6(Sdot[k], F2) + dot6(bodies[k].S, F3)
         if j > 0:
             R, p = kin.X[j]
-            IC[j - 1] = IC[j - 1] + IC[j].to_parent(R, p)
-            ID[j - 1] = ID[j - 1] + ID[j].to_parent(R, p)
-            H[j - 1] = _add(H[j - 1], force_to_parent(R, p, H[j]))
+            IC[j - 1] = IC[j - 1] + IC[j].to_parent(E, R, p)
+            ID[j - 1] = ID[j - 1] + ID[j].to_parent(E, R, p)
+            H[j - 1] = add6(H[j - 1], force_to_parent(R, p, H[j]))
     return C
 
 
 def ldl_solve(M, b):
-    """Solve ``M x = b`` for a symmetric positive definite ``M`` (lists) by ``L D L^T``, no pivoting."""
+    """Solve ``M x = b`` for a symmetric positive definite ``M`` (nested lists) by ``L D L^T``."""
     n = len(b)
     L = [[0] * n for _ in range(n)]
     D = [0] * n
@@ -435,5 +451,5 @@ def ldl_solve(M, b):
     return x
 
 
-__all__ = ["Tree", "Body", "Inertia", "compile_tree", "rnea", "crba", "coriolis_matrix", "ldl_solve",
-           "Kinematics", "CASADI"]
+__all__ = ["Tree", "Body", "Inertia", "Kinematics", "compile_tree", "rnea", "crba", "coriolis_matrix",
+           "ldl_solve", "NUMPY"]
