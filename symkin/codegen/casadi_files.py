@@ -1,12 +1,27 @@
-"""The casadi target: ``NAME_<key>.casadi``, each a serialized CasADi Function.
+"""The casadi target: ``NAME_<key>.casadi``, each written by ``casadi.Function.save``.
 
 These keep CasADi's own conventions (column-major matrices, the registry's input names);
 ``casadi.Function.load`` reads them and their derivatives (``jacobian()``) work, since an
-SX function is serialized with its expression graph.
+SX function is saved with its expression graph. The format is ASCII and deterministic.
 """
 from __future__ import annotations
 
+import os
+import tempfile
+
+
+def saved_text(function) -> str:
+    """What ``function.save(path)`` writes (ASCII text), without leaving a file behind."""
+    fd, path = tempfile.mkstemp(suffix=".casadi")
+    os.close(fd)
+    try:
+        function.save(path)
+        with open(path, "r", encoding="ascii", newline="") as fh:
+            return fh.read()
+    finally:
+        os.unlink(path)
+
 
 def render_casadi(exported, name) -> dict:
-    """``{filename: text}``: ``Function.serialize()`` is deterministic, so the bytes are reproducible."""
-    return {f"{name}_{e.key}.casadi": e.function.serialize() for e in exported}
+    """``{filename: text}`` of the casadi target."""
+    return {f"{name}_{e.key}.casadi": saved_text(e.function) for e in exported}

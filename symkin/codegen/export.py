@@ -56,6 +56,12 @@ def check_name(name: str) -> str:
 
 def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None) -> dict:
     """Every generated file of the export, ``{filename: text}``, nothing written."""
+    files, readme_ctx = _render(robot, targets, functions, name)
+    files["README.md"] = _readme(readme_ctx, files)
+    return files
+
+
+def _render(robot, targets, functions, name):
     from .. import __version__
     import casadi as ca
     name = check_name(name or robot.name)
@@ -91,20 +97,27 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
             files.update(render_python(cctx, ik=ik))
     if "casadi" in targets:
         files.update(render_casadi(exported, name))
-    listing = []
-    for fname in sorted(files):
-        own_header = is_own(files[fname])
-        digest = "" if own_header else hashlib.sha256(files[fname].encode()).hexdigest()
-        listing.append({"name": fname, "sha256": digest})
     build_outputs = []
     if need_c:
         build_outputs.append(f"lib{name}.so")
         if "python" in targets:
             build_outputs.append(f"_{name}_ext{_ext_suffix()}")
-    readme_ctx = dict(ctx, files=listing, build_outputs=build_outputs,
+    readme_ctx = dict(ctx, build_outputs=build_outputs,
                       function_keys=[e.key for e in exported] + (["ik"] if ik else []))
-    files["README.md"] = render("README.md.j2", "html", **readme_ctx)
-    return files
+    return files, readme_ctx
+
+
+def _readme(readme_ctx, files, exclude=()):
+    """README.md: what the export holds; it lists the files symkin wrote (minus kept foreign ones)."""
+    listing = []
+    for fname in sorted(files):
+        if fname in exclude or fname == "README.md":
+            continue
+        digest = "" if is_own(files[fname]) else hashlib.sha256(files[fname].encode()).hexdigest()
+        listing.append({"name": fname, "sha256": digest})
+    ctx = dict(readme_ctx, files=listing,
+               build_outputs=[b for b in readme_ctx["build_outputs"] if b not in exclude])
+    return render("README.md.j2", "html", **ctx)
 
 
 def _ik_fragments(robot, name):
@@ -141,13 +154,16 @@ def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS,
            cflags=None, warn=None) -> ExportResult:
     """Render, build (when ``build`` and a C compiler and make exist) and move into ``out_dir``."""
     warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
-    files = render_files(robot, targets, functions, name)
+    files, readme_ctx = _render(robot, targets, functions, name)
     name = check_name(name or robot.name)
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"--out {out_dir}: exists and is not a folder")
     result = ExportResult(out_dir)
     owned_before = _owned_listing(out_dir)
+    candidates = list(files) + ["README.md"] + list(readme_ctx["build_outputs"])
+    foreign = [f for f in candidates if (out_dir / f).exists() and not _is_ours(out_dir / f, owned_before)]
+    files["README.md"] = _readme(readme_ctx, files, exclude=foreign)
     parent = out_dir.resolve().parent
     parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.symkin-", dir=parent))
@@ -160,7 +176,7 @@ def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS,
         produced = sorted(p.name for p in tmp.iterdir() if p.is_file() and not p.name.endswith(".o"))
         for fname in produced:
             dest = out_dir / fname
-            if dest.exists() and not _is_ours(dest, owned_before):
+            if fname in foreign or (dest.exists() and not _is_ours(dest, owned_before)):
                 result.kept.append(fname)
         if not out_dir.exists() and not result.kept:
             for p in tmp.iterdir():

@@ -1,0 +1,94 @@
+"""Keep ``generated/`` current: the exports of the built-in robots, sources only.
+
+    python -m symkin.codegen.refresh            # rewrite generated/<robot>/ for every robot below
+    python -m symkin.codegen.refresh --check    # exit 1 with a diff when generated/ is stale
+
+``tests/test_codegen_generated.py`` runs the check.
+"""
+from __future__ import annotations
+
+import argparse
+import difflib
+import sys
+from pathlib import Path
+
+ROBOTS = ("planar2r", "puma560", "ur5", "panda")
+COMMAND = "python -m symkin.codegen.refresh"
+ROOT = Path(__file__).resolve().parents[2] / "generated"
+
+
+def expected(name: str) -> dict:
+    """``{filename: text}`` of ``generated/<name>/`` (every target, the default functions)."""
+    from ..loader import load
+    from .export import render_files
+    return render_files(load(name))
+
+
+def differences(root: Path = ROOT, robots=ROBOTS) -> list[str]:
+    """Unified diffs (and missing/extra file notes) between ``root`` and a fresh export."""
+    out = []
+    for name in robots:
+        want = expected(name)
+        folder = root / name
+        have = {p.name for p in folder.iterdir() if p.is_file()} if folder.is_dir() else set()
+        for fname in sorted(want):
+            path = folder / fname
+            if not path.is_file():
+                out.append(f"missing: {path}")
+                continue
+            old = path.read_text(encoding="utf-8")
+            if old != want[fname]:
+                diff = difflib.unified_diff(old.splitlines(True), want[fname].splitlines(True),
+                                            f"{path} (committed)", f"{path} (regenerated)", n=2)
+                out.append("".join(list(diff)[:80]))
+        for fname in sorted(have - set(want) - {".gitignore"}):
+            out.append(f"not produced by the export any more: {folder / fname}")
+    return out
+
+
+def update(root: Path = ROOT, robots=ROBOTS) -> list[Path]:
+    from .templates import is_own
+    written = []
+    for name in robots:
+        want = expected(name)
+        folder = root / name
+        folder.mkdir(parents=True, exist_ok=True)
+        for p in folder.iterdir():
+            if p.is_file() and p.name not in want:
+                try:
+                    own = is_own(p.read_text(encoding="utf-8")) or p.suffix == ".casadi"
+                except UnicodeDecodeError:
+                    own = False
+                if own:
+                    p.unlink()
+        for fname, text in want.items():
+            path = folder / fname
+            if not path.is_file() or path.read_text(encoding="utf-8") != text:
+                tmp = path.with_name(f".{fname}.tmp")
+                tmp.write_text(text, encoding="utf-8", newline="\n")
+                tmp.replace(path)
+                written.append(path)
+    return written
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
+    p.add_argument("--check", action="store_true", help="compare only; exit 1 and show a diff if stale")
+    p.add_argument("--root", type=Path, default=ROOT, help=f"the generated/ folder (default {ROOT})")
+    p.add_argument("robots", nargs="*", default=list(ROBOTS), help=f"default: {' '.join(ROBOTS)}")
+    args = p.parse_args(argv)
+    if args.check:
+        diffs = differences(args.root, args.robots)
+        if diffs:
+            print("\n".join(diffs))
+            print(f"generated/ is stale; refresh it with `{COMMAND}`", file=sys.stderr)
+            return 1
+        print("generated/ is current")
+        return 0
+    written = update(args.root, args.robots)
+    print(f"updated {len(written)} files under {args.root}")
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
