@@ -254,7 +254,7 @@ def sympy_to_casadi(e, symbols):
         if ex == sp.Rational(1, 2):
             return ca.sqrt(args[0])
         if ex.is_Integer and int(ex) == 2:
-            return ca.sq(args[0])
+            return args[0] * args[0]
         return args[0] ** args[1]
     funcs = {sp.sin: ca.sin, sp.cos: ca.cos, sp.tan: ca.tan, sp.Abs: ca.fabs}
     if e.func in funcs:
