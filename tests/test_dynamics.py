@@ -86,6 +86,24 @@ def test_single_link_parameters_are_inputs(single_link):
     assert float(numeric.function("tau")(q, qd, qdd)) == pytest.approx(expected, rel=1e-12)
 
 
+def trig_zero(expr, qs) -> bool:
+    """Exact zero test of a polynomial in sin/cos of the joint angles: expand, then reduce modulo
+    ``s_i^2 + c_i^2 - 1`` (a Groebner basis already); faster than ``simplify`` on raw Lagrangians."""
+    expr = sp.expand(sp.expand_trig(sp.sympify(expr)))
+    if expr == 0:
+        return True
+    s = sp.symbols(f"s0:{len(qs)}")
+    c = sp.symbols(f"c0:{len(qs)}")
+    expr = expr.subs({sp.sin(q): s[i] for i, q in enumerate(qs)}).subs({sp.cos(q): c[i] for i, q in enumerate(qs)})
+    gens = [x for pair in zip(s, c) for x in pair]
+    basis = [s[i] ** 2 + c[i] ** 2 - 1 for i in range(len(qs))]
+    return sp.reduced(sp.expand(expr), basis, *gens)[1] == 0
+
+
+def all_zero(m, qs):
+    return all(trig_zero(e, qs) for e in sp.Matrix(m))
+
+
 @pytest.mark.parametrize("method", ["rnea", "lagrange"])
 def test_planar2r_spong_closed_forms(method):
     r = symkin.load("planar2r")
@@ -102,19 +120,20 @@ def test_planar2r_spong_closed_forms(method):
     C = sp.Matrix([[h * q2d, h * q2d + h * q1d], [-h * q1d, 0]])
     g = sp.Matrix([(m1 * lc1 + m2 * a1) * g0 * sp.cos(q1) + m2 * lc2 * g0 * sp.cos(q1 + q2),
                    m2 * lc2 * g0 * sp.cos(q1 + q2)])
-    assert sp.simplify(r.mass_matrix(method=method) - M) == sp.zeros(2, 2)
-    assert sp.simplify(r.coriolis_matrix(method=method) - C) == sp.zeros(2, 2)
-    assert sp.simplify(r.gravity_vector(method=method) - g) == sp.zeros(2, 1)
+    qs = list(r.q)
+    assert all_zero(r.mass_matrix(method=method) - M, qs)
+    assert all_zero(r.coriolis_matrix(method=method) - C, qs)
+    assert all_zero(r.gravity_vector(method=method) - g, qs)
     c = r.christoffel_symbols(method=method)
     # Spong (7.87): c_121 = c_211 = c_221 = h, c_112 = -h, others 0 (our index order c[i][j][k])
     expected = {(0, 0, 1): h, (0, 1, 0): h, (0, 1, 1): h, (1, 0, 0): -h}
     for i in range(2):
         for j in range(2):
             for k in range(2):
-                assert sp.simplify(c[i][j][k] - expected.get((i, j, k), 0)) == 0
+                assert trig_zero(c[i][j][k] - expected.get((i, j, k), 0), qs)
     # the energies: K = qd^T M qd / 2 and P with dP/dq = g
-    assert sp.simplify(r.kinetic_energy(method=method) - (r.qd.T * M * r.qd)[0] / 2) == 0
-    assert sp.simplify(sp.Matrix([r.potential_energy()]).jacobian(r.q).T - g) == sp.zeros(2, 1)
+    assert trig_zero(r.kinetic_energy(method=method) - (r.qd.T * M * r.qd)[0] / 2, qs)
+    assert all_zero(sp.Matrix([r.potential_energy()]).jacobian(r.q).T - g, qs)
 
 
 def test_symbolic_matches_casadi_and_forward_dynamics_inverts():
@@ -255,7 +274,7 @@ def test_symbolic_recursive_and_lagrange_agree_scara():
     for what in ("mass_matrix", "coriolis_matrix", "gravity_vector"):
         a = getattr(r, what)(method="rnea")
         b = getattr(r, what)(method="lagrange")
-        assert sp.simplify(sp.expand(a - b)) == sp.zeros(*a.shape), what
+        assert all_zero(a - b, list(r.q)), what
 
 
 # --------------------------------------------------------------------------- CLI
@@ -314,3 +333,11 @@ def test_cli_symbolic_mass_needs_param(capsys, tmp_path):
     value = np.array(json.loads(capsys.readouterr().out)["value"])
     # both links along x at q = 0: M_22 = I2 + m2 lc2^2 = 0.1 + 2 * 0.25
     assert value[1, 1] == pytest.approx(0.1 + 2 * 0.25, rel=1e-12)
+
+
+def test_trig_zero_helper_can_fail():
+    q1, q2 = sp.symbols("q1 q2")
+    assert trig_zero(sp.sin(q1) ** 2 + sp.cos(q1) ** 2 - 1, [q1, q2])
+    assert trig_zero(sp.cos(q1 + q2) - sp.cos(q1) * sp.cos(q2) + sp.sin(q1) * sp.sin(q2), [q1, q2])
+    assert not trig_zero(sp.sin(q1) ** 2, [q1, q2])
+    assert not trig_zero(sp.cos(q1 + q2) - sp.cos(q1) * sp.cos(q2), [q1, q2])

@@ -1,0 +1,96 @@
+"""symkin's dynamics against Pinocchio on the example-robot-data arms.
+
+Pinocchio's model is built from the URDF truncated to symkin's chain
+(``robot_data.truncated_urdf``: links past the tip and side branches dropped, exactly the
+bodies symkin models), with symkin's gravity. Compared, on seeded random states:
+``M`` vs ``crba``, ``g`` vs ``computeGeneralizedGravity``, ``C qd`` vs ``rnea(q, qd, 0) - g``,
+``C`` vs ``computeCoriolisMatrix`` (Pinocchio's C is also the Christoffel one), ``tau`` vs
+``rnea``, ``qdd`` vs ``aba``. Pinocchio has no URDF friction in ``rnea``/``aba`` and no motor
+inertia, so symkin's rigid-body terms (``friction=False``) are compared; the URDFs carry no
+rotor inertia. Tolerance 1e-8 relative to max(1, |reference|): both sides compute in doubles
+from the same decimal constants (observed 1e-14).
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+import robot_data
+from robot_data import ARMS
+from symkin.urdf import load_urdf_text
+
+pin = pytest.importorskip("pinocchio")
+
+TOL = 1e-8
+SEED = 4242
+N_STATES = 3
+
+
+@functools.lru_cache(maxsize=None)
+def setup(arm_id):
+    _, rel, base, tip = next(a for a in ARMS if a[0] == arm_id)
+    text = robot_data.urdf(rel).read_text()
+    robot = load_urdf_text(text, origin=rel, base=base, tip=tip)
+    model = pin.buildModelFromXML(robot_data.truncated_urdf(text, base, robot.tip_link))
+    assert model.nv == robot.n
+    model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
+    f = {k: robot.function(k) for k in ("M", "C", "g")}
+    f["tau"] = robot.function("tau", friction=False)
+    f["qdd"] = robot.function("qdd", friction=False)
+    return robot, model, f
+
+
+def pinocchio_state(robot, model, q):
+    """Pinocchio's configuration of symkin's ``q`` and the permutation of velocity indices."""
+    qp = pin.neutral(model)
+    cols = []
+    for i, j in enumerate(robot.joints):
+        jm = model.joints[model.getJointId(j.name)]
+        if jm.nq == 2:                       # continuous joint: (cos, sin)
+            qp[jm.idx_q:jm.idx_q + 2] = [np.cos(q[i]), np.sin(q[i])]
+        else:
+            qp[jm.idx_q] = q[i]
+        cols.append(jm.idx_v)
+    return qp, np.array(cols)
+
+
+def rel(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+
+
+@pytest.mark.parametrize("arm_id", [a[0] for a in ARMS])
+def test_dynamics_match_pinocchio(arm_id):
+    robot, model, f = setup(arm_id)
+    data = model.createData()
+    n = robot.n
+    rng = np.random.default_rng(SEED)
+    lo = np.maximum(np.array(robot.lower), -np.pi)
+    hi = np.minimum(np.array(robot.upper), np.pi)
+    for _ in range(N_STATES):
+        q = rng.uniform(lo, hi)
+        qd, qdd = rng.uniform(-2, 2, n), rng.uniform(-2, 2, n)
+        qp, cols = pinocchio_state(robot, model, q)
+        v, a = np.zeros(n), np.zeros(n)
+        v[cols], a[cols] = qd, qdd
+        sel = np.ix_(cols, cols)
+
+        M_pin = pin.crba(model, data, qp).copy()
+        M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
+        assert rel(f["M"](q), M_pin[sel]) <= TOL
+        g_pin = pin.computeGeneralizedGravity(model, data, qp)[cols]
+        assert rel(np.array(f["g"](q)).ravel(), g_pin) <= TOL
+        C = np.array(f["C"](q, qd))
+        cqd_pin = pin.rnea(model, data, qp, v, np.zeros(n))[cols] - g_pin
+        assert rel(C @ qd, cqd_pin) <= TOL
+        C_pin = pin.computeCoriolisMatrix(model, data, qp, v)[sel]
+        assert rel(C, C_pin) <= TOL
+        tau_pin = pin.rnea(model, data, qp, v, a)[cols]
+        assert rel(np.array(f["tau"](q, qd, qdd)).ravel(), tau_pin) <= TOL
+        tau = rng.uniform(-5, 5, n)
+        t = np.zeros(n)
+        t[cols] = tau
+        qdd_pin = pin.aba(model, data, qp, v, t)[cols]
+        assert rel(np.array(f["qdd"](q, qd, tau)).ravel(), qdd_pin) <= TOL
