@@ -9,6 +9,7 @@ is kept and reported.
 """
 from __future__ import annotations
 
+import fnmatch
 import hashlib
 import keyword
 import os
@@ -101,7 +102,7 @@ def _render(robot, targets, functions, name):
     if need_c:
         build_outputs.append(f"lib{name}.so")
         if "python" in targets:
-            build_outputs.append(f"_{name}_ext{_ext_suffix()}")
+            build_outputs.append(f"_{name}_ext.*.so")   # the suffix depends on the Python: keep the pattern
     readme_ctx = dict(ctx, build_outputs=build_outputs,
                       function_keys=[e.key for e in exported] + (["ik"] if ik else []))
     return files, readme_ctx
@@ -116,7 +117,8 @@ def _readme(readme_ctx, files, exclude=()):
         digest = "" if is_own(files[fname]) else hashlib.sha256(files[fname].encode()).hexdigest()
         listing.append({"name": fname, "sha256": digest})
     ctx = dict(readme_ctx, files=listing,
-               build_outputs=[b for b in readme_ctx["build_outputs"] if b not in exclude])
+               build_outputs=[b for b in readme_ctx["build_outputs"]
+                              if b not in exclude and not any(fnmatch.fnmatch(x, b) for x in exclude)])
     return render("README.md.j2", "html", **ctx)
 
 
@@ -161,7 +163,7 @@ def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS,
         raise UserError(f"--out {out_dir}: exists and is not a folder")
     result = ExportResult(out_dir)
     owned_before = _owned_listing(out_dir)
-    candidates = list(files) + ["README.md"] + list(readme_ctx["build_outputs"])
+    candidates = list(files) + ["README.md"] + [b.replace(".*.so", _ext_suffix()) for b in readme_ctx["build_outputs"]]
     foreign = [f for f in candidates if (out_dir / f).exists() and not _is_ours(out_dir / f, owned_before)]
     files["README.md"] = _readme(readme_ctx, files, exclude=foreign)
     parent = out_dir.resolve().parent
@@ -237,7 +239,7 @@ def _owned_listing(out_dir: Path) -> set:
 
 
 def _is_ours(path: Path, owned_listing: set) -> bool:
-    if path.name in owned_listing:
+    if any(fnmatch.fnmatch(path.name, pattern) for pattern in owned_listing):
         return True
     try:
         with open(path, "rb") as fh:

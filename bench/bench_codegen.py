@@ -1,0 +1,203 @@
+"""Generated code vs Pinocchio: C per-call time, export time, Python call overhead, batch throughput.
+
+    python bench/bench_codegen.py [--robots panda,ur5] [--iterations 200000] [--batch 100000]
+
+* C: the generated NAME_bench (``make bench``: every function in a tight loop over a pool of
+  64 fixed states) next to bench/pinocchio_harness.cpp (Pinocchio 4 header-only, -O3, the same
+  loop and pool), both built with the same compiler here. The harness takes about two
+  minutes to compile, so its binary is cached in bench/.cache (git-ignored) keyed by the
+  source, the flags and the compiler version.
+* export: wall time of ``python -m symkin export ROBOT --out DIR`` (process start to built
+  library), and the make part of it.
+* Python: ``NAME.tau(q, qd, qdd)`` on one state (extension and ctypes backends) next to
+  ``pinocchio.rnea`` from Python, in the same run; and 100,000 states in one batched call vs
+  a Python loop over ``pinocchio.rnea``.
+Prints ratios (generated / Pinocchio: below 1 means the generated code is faster).
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import os
+import re
+import shutil
+import subprocess
+import sys
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+CACHE = ROOT / "bench" / ".cache"
+HARNESS = ROOT / "bench" / "pinocchio_harness.cpp"
+sys.path.insert(0, str(ROOT / "tests"))
+
+URDFS = {"panda": ("panda_description/urdf/panda.urdf", "panda_link8"),
+         "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0")}
+PINOCCHIO_OF = {"fk": "forwardKinematics", "jacobian_base": "computeJointJacobians",
+                "jacobian_space": "computeJointJacobians", "jacobian_body": "computeJointJacobians",
+                "M": "crba", "C": "computeCoriolisMatrix", "g": "computeGeneralizedGravity",
+                "tau": "rnea", "qdd": "aba"}
+DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
+           "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", "-DNDEBUG"]
+CXXFLAGS = ["-O3", "-std=c++17"]
+
+
+def _site_include():
+    import casadi
+    import pinocchio
+    prefix = None
+    for parent in Path(pinocchio.__file__).resolve().parents:
+        if (parent / "cmeel.prefix" / "include" / "pinocchio" / "multibody.hpp").is_file():
+            prefix = parent / "cmeel.prefix" / "include"
+            break
+    if prefix is None:
+        raise SystemExit("Pinocchio's headers (cmeel.prefix/include) not found; install the `pin` wheel")
+    eigen = prefix / "eigen3"
+    if not (eigen / "Eigen").is_dir():
+        eigen = Path(casadi.__file__).parent / "include" / "eigen3"
+    return [f"-I{prefix}", f"-I{eigen}"]
+
+
+def harness() -> Path:
+    """The compiled Pinocchio harness (built once, cached)."""
+    cxx = os.environ.get("CXX") or shutil.which("c++") or shutil.which("g++")
+    if not cxx:
+        raise SystemExit("no C++ compiler")
+    version = subprocess.run([cxx, "--version"], capture_output=True, text=True).stdout
+    flags = CXXFLAGS + DEFINES + _site_include()
+    key = hashlib.sha256((HARNESS.read_text() + " ".join(flags) + version).encode()).hexdigest()[:12]
+    CACHE.mkdir(parents=True, exist_ok=True)
+    (CACHE / ".gitignore").write_text("*\n")
+    binary = CACHE / f"pinocchio_harness-{key}"
+    if not binary.exists():
+        print(f"compiling the Pinocchio harness (about two minutes, once) -> {binary}", flush=True)
+        t0 = time.perf_counter()
+        subprocess.run([cxx, *flags, str(HARNESS), "-o", str(binary) + ".tmp"], check=True)
+        os.replace(str(binary) + ".tmp", binary)
+        print(f"  compiled in {time.perf_counter() - t0:.0f} s", flush=True)
+    return binary
+
+
+def pinocchio_model(robot):
+    import pinocchio as pin
+    from robot_data import urdf
+    from test_builtin_robots import _chain_only_urdf
+    rel, tip = URDFS[robot.name]
+    model = pin.buildModelFromXML(_chain_only_urdf(urdf(rel), tip))
+    model.armature = np.array([float(j.motor_inertia * j.gear_ratio ** 2) for j in robot.joints])
+    return model
+
+
+def model_text(model) -> str:
+    lines = [f"{model.njoints - 1} " + " ".join(repr(float(x)) for x in model.gravity.linear)]
+    for i in range(1, model.njoints):
+        kind = model.joints[i].shortname().replace("JointModel", "")   # RX RY RZ PX PY PZ, or ...Unaligned
+        axis = [0.0, 0.0, 1.0]
+        if kind in ("RevoluteUnaligned", "PrismaticUnaligned"):
+            axis = list(model.joints[i].extract().axis)
+            kind = "RU" if kind.startswith("Revolute") else "PU"
+        elif kind not in ("RX", "RY", "RZ", "PX", "PY", "PZ"):
+            raise SystemExit(f"joint kind {kind} is not supported by the harness")
+        M = model.jointPlacements[i]
+        Y = model.inertias[i]
+        I = Y.inertia
+        nums = axis + [model.parents[i]] + list(M.rotation.ravel()) + list(M.translation) + [Y.mass] + \
+            list(Y.lever) + [I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
+        lines.append(kind + " " + " ".join(repr(float(x)) if not isinstance(x, int) else str(x) for x in nums))
+    return "\n".join(lines) + "\n"
+
+
+def parse_table(text):
+    return {line.split()[0]: float(line.split()[1]) for line in text.splitlines() if line.strip()}
+
+
+def timed(fn, number):
+    best = min(timeit.repeat(fn, number=number, repeat=5))
+    return best / number
+
+
+def run(robot_name, iters, batch, out_root, binary):
+    import symkin
+    import pinocchio as pin
+    robot = symkin.load(robot_name)
+    out = out_root / robot_name
+    shutil.rmtree(out, ignore_errors=True)
+    t0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-m", "symkin", "export", robot_name, "--out", str(out)],
+                          capture_output=True, text=True, check=True)
+    export_s = time.perf_counter() - t0
+    make_s = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
+    subprocess.run(["make", "-s", "-C", str(out), "bench"], check=True)
+    gen = parse_table(subprocess.run([str(out / f"{robot_name}_bench"), str(iters)], capture_output=True,
+                                     text=True, check=True).stdout)
+    model = pinocchio_model(robot)
+    (out / "pinocchio_model.txt").write_text(model_text(model))
+    ref = parse_table(subprocess.run([str(binary), str(out / "pinocchio_model.txt"), str(iters)],
+                                     capture_output=True, text=True, check=True).stdout)
+    print(f"\n== {robot_name} ({robot.n} joints): C, ns per call (same loop, same compiler, -O3)")
+    print(f"{'generated':<16}{'ns':>9}   {'Pinocchio C++':<28}{'ns':>9}   ratio")
+    for key, ns in gen.items():
+        pname = PINOCCHIO_OF[key]
+        print(f"{key:<16}{ns:>9.1f}   {pname:<28}{ref[pname]:>9.1f}   {ns / ref[pname]:.2f}")
+    print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {robot_name}`; make {make_s:.2f} s)")
+
+    # Python
+    sys.path.insert(0, str(out))
+    import importlib
+    import importlib.util
+    mod = importlib.import_module(robot_name)
+    os.environ["SYMKIN_BACKEND"] = "ctypes"
+    spec = importlib.util.spec_from_file_location(f"{robot_name}_ctypes", out / f"{robot_name}.py")
+    mod_ct = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod_ct)
+    del os.environ["SYMKIN_BACKEND"]
+    sys.path.pop(0)
+    data = model.createData()
+    rng = np.random.default_rng(0)
+    q, qd, qdd = (rng.uniform(-1, 1, robot.n) for _ in range(3))
+    n_calls = 100000
+    t_ext = timed(lambda: mod.tau(q, qd, qdd), n_calls)
+    t_ct = timed(lambda: mod_ct.tau(q, qd, qdd), n_calls // 10)
+    t_pin = timed(lambda: pin.rnea(model, data, q, qd, qdd), n_calls)
+    t_fk = timed(lambda: mod.fk(q), n_calls)
+    t_pin_fk = timed(lambda: pin.forwardKinematics(model, data, q), n_calls)
+    print(f"Python, one state: {robot_name}.tau {t_ext * 1e6:.2f} us ({mod.BACKEND}), {t_ct * 1e6:.2f} us (ctypes); "
+          f"pinocchio.rnea {t_pin * 1e6:.2f} us; ratio {t_ext / t_pin:.2f}")
+    print(f"                   {robot_name}.fk {t_fk * 1e6:.2f} us; pinocchio.forwardKinematics {t_pin_fk * 1e6:.2f} us")
+    if batch:
+        Q, V, A = (rng.uniform(-1, 1, (batch, robot.n)) for _ in range(3))
+        t_batch = timed(lambda: mod.tau(Q, V, A), 1)
+        out_pin = np.empty((batch, robot.n))
+
+        def loop():
+            for k in range(batch):
+                out_pin[k] = pin.rnea(model, data, Q[k], V[k], A[k])
+        t0 = time.perf_counter()
+        loop()
+        t_loop = time.perf_counter() - t0
+        friction = np.array([float(j.viscous) for j in robot.joints]) * V + \
+            np.array([float(j.coulomb) for j in robot.joints]) * np.sign(V)
+        err = np.abs(mod.tau(Q, V, A) - (out_pin + friction)).max()
+        print(f"batch of {batch}: {robot_name}.tau(Q, V, A) {t_batch * 1e3:.1f} ms "
+              f"({batch / t_batch / 1e6:.2f} M states/s); Python loop over pinocchio.rnea {t_loop * 1e3:.0f} ms "
+              f"({batch / t_loop / 1e6:.3f} M states/s); speed-up {t_loop / t_batch:.0f}x; max |diff| {err:.1e}")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--robots", default="panda,ur5")
+    p.add_argument("--iterations", type=int, default=200000)
+    p.add_argument("--batch", type=int, default=100000)
+    args = p.parse_args(argv)
+    binary = harness()
+    out_root = CACHE / "export"
+    out_root.mkdir(parents=True, exist_ok=True)
+    for name in args.robots.split(","):
+        run(name.strip(), args.iterations, args.batch, out_root, binary)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,103 @@
+// Pinocchio C++ timing harness for bench/bench_codegen.py (header-only build, cached in bench/.cache).
+//
+// Usage: pinocchio_harness MODEL.txt ITERATIONS
+// MODEL.txt, written by bench_codegen.py from a Pinocchio model parsed from a URDF:
+//   nj  gx gy gz
+//   then per joint: kind ax ay az parent  R(9, row-major) p(3)  mass c(3) I(6: xx xy yy xz yz zz)
+// kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU.
+// Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
+// computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba: the same loop as the
+// generated NAME_bench.c (a pool of 64 fixed pseudo-random states, cycled).
+#include <pinocchio/multibody.hpp>
+#include <pinocchio/algorithm/kinematics.hpp>
+#include <pinocchio/algorithm/jacobian.hpp>
+#include <pinocchio/algorithm/crba.hpp>
+#include <pinocchio/algorithm/rnea.hpp>
+#include <pinocchio/algorithm/aba.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+namespace pin = pinocchio;
+
+static pin::Model read_model(const char *path) {
+  std::ifstream in(path);
+  int nj;
+  double gx, gy, gz;
+  in >> nj >> gx >> gy >> gz;
+  pin::Model model;
+  for (int j = 0; j < nj; ++j) {
+    std::string kind;
+    double ax, ay, az;
+    int parent;
+    Eigen::Matrix3d R;
+    Eigen::Vector3d p, c;
+    double m, I[6];
+    in >> kind >> ax >> ay >> az >> parent;
+    for (int r = 0; r < 3; ++r) for (int k = 0; k < 3; ++k) in >> R(r, k);
+    in >> p(0) >> p(1) >> p(2) >> m >> c(0) >> c(1) >> c(2);
+    for (int k = 0; k < 6; ++k) in >> I[k];
+    pin::SE3 placement(R, p);
+    std::string name = "j" + std::to_string(j + 1);
+    pin::JointIndex id;
+    Eigen::Vector3d axis(ax, ay, az);
+    if (kind == "RX") id = model.addJoint(parent, pin::JointModelRX(), placement, name);
+    else if (kind == "RY") id = model.addJoint(parent, pin::JointModelRY(), placement, name);
+    else if (kind == "RZ") id = model.addJoint(parent, pin::JointModelRZ(), placement, name);
+    else if (kind == "PX") id = model.addJoint(parent, pin::JointModelPX(), placement, name);
+    else if (kind == "PY") id = model.addJoint(parent, pin::JointModelPY(), placement, name);
+    else if (kind == "PZ") id = model.addJoint(parent, pin::JointModelPZ(), placement, name);
+    else if (kind == "RU") id = model.addJoint(parent, pin::JointModelRevoluteUnaligned(axis), placement, name);
+    else if (kind == "PU") id = model.addJoint(parent, pin::JointModelPrismaticUnaligned(axis), placement, name);
+    else { std::cerr << "unknown joint kind " << kind << "\n"; std::exit(2); }
+    Eigen::Matrix3d Ic;
+    Ic << I[0], I[1], I[3], I[1], I[2], I[4], I[3], I[4], I[5];
+    model.appendBodyToJoint(id, pin::Inertia(m, c, Ic), pin::SE3::Identity());
+  }
+  model.gravity.linear(Eigen::Vector3d(gx, gy, gz));
+  return model;
+}
+
+int main(int argc, char **argv) {
+  if (argc < 3) { std::cerr << "usage: pinocchio_harness MODEL.txt ITERATIONS\n"; return 2; }
+  pin::Model model = read_model(argv[1]);
+  long iters = std::atol(argv[2]);
+  pin::Data data(model);
+  const int POOL = 64, n = model.nv;
+  std::vector<Eigen::VectorXd> Q, V, A;
+  unsigned long long s = 88172645463325252ULL;
+  auto rnd = [&]() { s ^= s << 13; s ^= s >> 7; s ^= s << 17; return ((double)(s >> 11) / 9007199254740992.0) * 2.0 - 1.0; };
+  for (int k = 0; k < POOL; ++k) {
+    Eigen::VectorXd q(n), v(n), a(n);
+    for (int i = 0; i < n; ++i) q(i) = rnd();
+    for (int i = 0; i < n; ++i) v(i) = rnd();
+    for (int i = 0; i < n; ++i) a(i) = rnd();
+    Q.push_back(q); V.push_back(v); A.push_back(a);
+  }
+  double sink = 0;
+  auto time = [&](const char *name, auto &&fn, auto &&read) {
+    for (long k = 0; k < 1000; ++k) fn(k % POOL);
+    auto t0 = std::chrono::steady_clock::now();
+    for (long k = 0; k < iters; ++k) { fn(k % POOL); sink += read(); }
+    auto t1 = std::chrono::steady_clock::now();
+    std::printf("%-28s %10.1f\n", name, std::chrono::duration<double, std::nano>(t1 - t0).count() / (double)iters);
+  };
+  time("forwardKinematics", [&](int k) { pin::forwardKinematics(model, data, Q[k]); },
+       [&]() { return data.oMi[model.njoints - 1].translation()(0); });
+  time("computeJointJacobians", [&](int k) { pin::computeJointJacobians(model, data, Q[k]); },
+       [&]() { return data.J(0, n - 1); });
+  time("crba", [&](int k) { pin::crba(model, data, Q[k]); }, [&]() { return data.M(0, n - 1); });
+  time("computeCoriolisMatrix", [&](int k) { pin::computeCoriolisMatrix(model, data, Q[k], V[k]); },
+       [&]() { return data.C(0, n - 1); });
+  time("computeGeneralizedGravity", [&](int k) { pin::computeGeneralizedGravity(model, data, Q[k]); },
+       [&]() { return data.g(0); });
+  time("rnea", [&](int k) { pin::rnea(model, data, Q[k], V[k], A[k]); }, [&]() { return data.tau(0); });
+  time("aba", [&](int k) { pin::aba(model, data, Q[k], V[k], A[k]); }, [&]() { return data.ddq(0); });
+  if (sink == 12345.678) std::printf("%g\n", sink);
+  return 0;
+}
