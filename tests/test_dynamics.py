@@ -178,24 +178,47 @@ def test_friction_model_sign_and_motor_inertia():
 
 ARM_SAMPLE = ("panda", "kinova", "so101")      # URDF arms (all of them are checked against Pinocchio)
 
+# a PoE arm with what the DH built-ins lack: tilted revolute axes off the origin, a tilted
+# prismatic axis, a screw joint, full inertia tensors, a geared motor with friction
+SCREWY = """\
+name: screwy
+convention: poe
+home: {xyz: [0.3, 0.2, 0.9], rpy: [0.1, 0.2, 0.3]}
+joints:
+  - {name: t1, type: revolute, axis: [0, 0, 1], point: [0, 0, 0],
+     link: {mass: 2.0, com: [0.1, 0.05, 0.2], inertia: [0.02, 0.03, 0.01, 0.001, 0.002, 0.0005]}}
+  - {name: t2, type: revolute, axis: [2/3, 2/3, 1/3], point: [0.1, 0, 0.4],
+     link: {mass: 1.5, com: [0.2, 0.1, 0.45], inertia: [0.01, 0.02, 0.015, 0.0, 0.001, 0.0]},
+     motor: {inertia: 0.0001, gear_ratio: 30}, friction: {viscous: 0.2, coulomb: 0.5}}
+  - {name: d3, type: prismatic, axis: [0.6, 0.8, 0],
+     link: {mass: 1.0, com: [0.25, 0.3, 0.6], inertia: [0.005, 0.006, 0.007, 0.0001, 0.0, 0.0002]}}
+  - {name: h4, type: screw, axis: [0, 1, 0], point: [0.3, 0.2, 0.8], pitch: 0.05,
+     link: {mass: 0.5, com: [0.3, 0.25, 0.85], inertia: [0.001, 0.002, 0.0015, 0, 0, 0]}}
+"""
 
-def _load(name):
+
+def _load(name, tmp_dir=None):
     if name in builtin_names():
         return symkin.load(name)
+    if name == "screwy_poe":
+        path = tmp_dir / "screwy.yaml"
+        path.write_text(SCREWY)
+        return symkin.load(str(path))
     _, path, base, tip = next(a for a in ARMS if f"{a[0]}_urdf" == name)
     return symkin.load(str(urdf(path)), base=base, tip=tip)
 
 
-ROBOTS = sorted(builtin_names()) + [f"{a}_urdf" for a in ARM_SAMPLE]
+ROBOTS = sorted(builtin_names()) + [f"{a}_urdf" for a in ARM_SAMPLE] + ["screwy_poe"]
 
 
 @pytest.fixture(scope="module")
-def loaded():
+def loaded(tmp_path_factory):
     cache = {}
+    tmp_dir = tmp_path_factory.mktemp("robots")
 
     def get(name):
         if name not in cache:
-            cache[name] = _load(name)
+            cache[name] = _load(name, tmp_dir)
         return cache[name]
     return get
 
