@@ -66,6 +66,7 @@ class IKMethod(str, enum.Enum):
 
 
 class Backend(str, enum.Enum):
+    AUTO = "auto"       # C when a compiler is available (compiled once, cached on disk), else CasADi
     CASADI = "casadi"   # CasADi's virtual machine, no compiler needed
     C = "c"             # the generated C, compiled once per robot (needs a C compiler)
 
@@ -76,7 +77,7 @@ class Backend(str, enum.Enum):
         try:
             return cls(str(value).lower())
         except ValueError:
-            raise ValueError(f"unknown IK backend {value!r}; pick one of casadi, c") from None
+            raise ValueError(f"unknown IK backend {value!r}; pick one of auto, casadi, c") from None
 
 
 @dataclass
@@ -87,7 +88,7 @@ class IKResult:
     position_error: float            # |p(q) - p_t| [m]
     rotation_error: float            # angle of R(q)^T R_t [rad]
     iterations: int                  # iterations (steps) over all attempts
-    time_s: float                    # wall time of the solve
+    time_s: float                    # wall time of the solve (after the one-time builds)
     method: str
     attempts: int = 1                # the seed plus restarts
     solutions: list = field(default_factory=list)   # analytic: every branch
@@ -103,10 +104,6 @@ class IKResult:
 
 DEFAULT_TOLERANCE = 1e-5
 DEFAULT_TIME_BUDGET = 0.2
-#: the CasADi fast path evaluates this many iterations per call
-CHUNK = 10
-#: iterations of one fast-path attempt before a restart
-ATTEMPT_ITERATIONS = 100
 
 
 # ----------------------------------------------------------------------------
@@ -121,14 +118,20 @@ def check_target(target) -> np.ndarray:
         raise ValueError("the IK target must be a 4x4 pose (array of numbers)") from None
     if T.shape != (4, 4):
         raise ValueError(f"the IK target must be a 4x4 pose, got shape {T.shape}")
-    if not np.all(np.isfinite(T)):
+    if not np.isfinite(T).all():
         raise ValueError("the IK target contains NaN or infinity; give a finite 4x4 pose")
     R = T[0:3, 0:3]
-    if not (np.allclose(R.T @ R, np.eye(3), atol=1e-6) and np.linalg.det(R) > 0
-            and np.allclose(T[3], [0, 0, 0, 1], atol=1e-12)):
+    E = R.T @ R - _EYE3
+    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1]) - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
+           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
+    if not (float(np.abs(E).max()) < 1e-6 and det > 0 and float(np.abs(T[3] - _LAST_ROW).max()) < 1e-12):
         raise ValueError("the IK target is not a rigid transform (its rotation block must be orthonormal "
                          "with det +1 and its last row 0 0 0 1)")
     return T
+
+
+_EYE3 = np.eye(3)
+_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 def check_seed(robot, q0, lower, upper) -> np.ndarray:
@@ -158,7 +161,7 @@ def midpoint(lower, upper):
 
 
 def within_limits(q, lower, upper, tol=1e-12) -> bool:
-    return bool(np.all(q >= lower - tol) and np.all(q <= upper + tol))
+    return bool((q >= lower - tol).all() and (q <= upper + tol).all())
 
 
 # ----------------------------------------------------------------------------
@@ -182,13 +185,21 @@ class _Best:
 
 
 class _Problem:
-    def __init__(self, robot, T, q0, lower, upper, tol, position_only, rng, deadline):
+    def __init__(self, robot, T, q0, lower, upper, tol, position_only, seed, deadline):
         self.robot, self.T, self.q0, self.tol = robot, T, q0, tol
         self.lower, self.upper = lower, upper
-        self.position_only, self.rng, self.deadline = position_only, rng, deadline
+        self.position_only, self.seed, self.deadline = position_only, seed, deadline
         self.iterations = 0
         self.attempts = 0
         self._errors = None
+        self._rng = None
+        self.seed_given = True
+
+    @property
+    def rng(self):
+        if self._rng is None:      # made on first use: default_rng costs more than a fast solve
+            self._rng = np.random.default_rng(self.seed)
+        return self._rng
 
     def errors(self, q):
         if self._errors is None:
@@ -209,7 +220,7 @@ class _Problem:
 
 def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, tolerance=DEFAULT_TOLERANCE,
           time_budget=DEFAULT_TIME_BUDGET, max_attempts=None, max_iterations=None, seed=0,
-          backend=Backend.CASADI, lower=None, upper=None, regularization=1e-6, damping=None) -> IKResult:
+          backend=Backend.AUTO, lower=None, upper=None, regularization=1e-6, damping=None) -> IKResult:
     """Inverse kinematics of the tool pose; see the module docstring.
 
     Parameters
@@ -224,8 +235,9 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     time_budget : float -- seconds after which no new attempt starts (restarts stop).
     max_attempts : int, optional -- cap on the seed + random restarts (default: the time budget decides).
     max_iterations : int, optional -- per attempt (default 100; ``transpose`` 2000).
-    seed : int -- of the random restarts (results are reproducible).
-    backend : ``casadi`` or ``c`` -- how ``lm``/``auto`` evaluate the fast path.
+    seed : int or None -- of the random restarts (an int makes results reproducible).
+    backend : ``auto``, ``casadi`` or ``c`` -- how the fast path is evaluated (``auto``: C when a
+        compiler is found, else CasADi; position-only always uses CasADi).
     lower, upper : (n,) array_like, optional -- joint limits (default: the robot's).
     regularization : float -- ``mu`` of the IPOPT cost's pull toward ``q0``.
     damping : float, optional -- ``dls``: the fixed damping ``lambda`` (default 0.01).
@@ -234,30 +246,32 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     -------
     IKResult
     """
-    start = time.perf_counter()
     method = IKMethod.parse(method)
     backend = Backend.parse(backend)
     from .ik_fast import check_numeric
     check_numeric(robot)
     T = check_target(target)
-    lo = np.array(robot.lower if lower is None else lower, dtype=float).reshape(-1)
-    hi = np.array(robot.upper if upper is None else upper, dtype=float).reshape(-1)
-    if lo.shape[0] != robot.n or hi.shape[0] != robot.n or np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
-        raise ValueError(f"lower and upper need {robot.n} numbers each")
-    if np.any(lo > hi):
-        raise ValueError("a joint's lower limit is above its upper limit")
-    q_seed = check_seed(robot, q0, lo, hi)
+    lo, hi = _limits(robot, lower, upper)
+    if q0 is None and lower is None and upper is None:
+        q_seed = robot._cache[("ik_limits",)][2].copy()
+    else:
+        q_seed = check_seed(robot, q0, lo, hi)
     for name, v in (("tolerance", tolerance), ("time_budget", time_budget)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a positive number, got {v!r}")
-    rng = np.random.default_rng(seed)
-    prob = _Problem(robot, T, q_seed, lo, hi, float(tolerance), bool(position_only), rng, start + float(time_budget))
+    if backend is Backend.C and position_only:
+        raise ValueError("backend 'c' solves the full pose; use backend 'casadi' (or 'auto') for position_only")
+    if method is not IKMethod.ANALYTIC:
+        backend = _pick_backend(robot, backend, position_only)
+        _prepare(robot, method, backend, position_only)
+    # the clock starts after the one-time builds (CasADi functions, NLPs, the compiled C)
+    start = time.perf_counter()
+    prob = _Problem(robot, T, q_seed, lo, hi, float(tolerance), bool(position_only), seed, start + float(time_budget))
+    prob.seed_given = q0 is not None
 
     if method is IKMethod.ANALYTIC:
         return _analytic(prob, start)
     if method in (IKMethod.AUTO, IKMethod.LM):
-        if backend is Backend.C and position_only:
-            raise ValueError("backend 'c' solves the full pose; use backend 'casadi' for position_only")
         share = 0.5 if method is IKMethod.AUTO else 1.0
         best = _run_lm(prob, backend, max_attempts, max_iterations, start + share * float(time_budget))
         if method is IKMethod.AUTO and not prob.ok(best.err):
@@ -270,6 +284,65 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     return IKResult(success=prob.ok(err) and within_limits(q, lo, hi), q=q, position_error=float(err[0]),
                     rotation_error=float(err[1]), iterations=prob.iterations, time_s=time.perf_counter() - start,
                     method=method.value, attempts=prob.attempts)
+
+
+def _limits(robot, lower, upper):
+    if lower is None and upper is None:
+        key = ("ik_limits",)
+        if key not in robot._cache:
+            lo, hi = np.array(robot.lower, dtype=float), np.array(robot.upper, dtype=float)
+            robot._cache[key] = (lo, hi, midpoint(lo, hi))
+        return robot._cache[key][:2]
+    lo = np.array(robot.lower if lower is None else lower, dtype=float).reshape(-1)
+    hi = np.array(robot.upper if upper is None else upper, dtype=float).reshape(-1)
+    if lo.shape[0] != robot.n or hi.shape[0] != robot.n or np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
+        raise ValueError(f"lower and upper need {robot.n} numbers each")
+    if np.any(lo > hi):
+        raise ValueError("a joint's lower limit is above its upper limit")
+    return lo, hi
+
+
+def _prepare(robot, method, backend, position_only):
+    """Build (once per robot; cached) what ``method`` will call."""
+    key = ("ik_prepared", method, backend, position_only)
+    if robot._cache.get(key):
+        return
+    from . import ik_fast, ik_nlp
+    ik_fast.errors_function(robot)
+    if method in (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT):
+        if backend is Backend.C:
+            from .codegen.ik import compiled_ik
+            compiled_ik(robot)
+        else:
+            ik_fast.chunk_function(robot, ik_fast.CHECK_EVERY, position_only)
+    if method in (IKMethod.AUTO, IKMethod.IPOPT):
+        ik_nlp.nlp_solver(robot, position_only)
+        ik_nlp.nearest_solver(robot, position_only)
+    if method in (IKMethod.NEWTON, IKMethod.PINV, IKMethod.TRANSPOSE, IKMethod.DLS):
+        robot.function("fk")
+        robot.function("jacobian", frame="base" if position_only else "body")
+    robot._cache[key] = True
+
+
+def _pick_backend(robot, backend, position_only):
+    """``auto``: the compiled C when it builds (a compiler is found), else CasADi; position-only is CasADi."""
+    if backend is not Backend.AUTO:
+        return backend
+    if position_only:
+        return Backend.CASADI
+    key = ("ik_backend_auto",)
+    if key not in robot._cache:
+        from .codegen.ik import compiled_ik, compiler
+        choice = Backend.CASADI
+        if compiler() is not None:
+            try:
+                compiled_ik(robot)
+                choice = Backend.C
+            except (RuntimeError, OSError) as exc:
+                import warnings
+                warnings.warn(f"IK falls back to the CasADi backend: {exc}".splitlines()[0], stacklevel=3)
+        robot._cache[key] = choice
+    return robot._cache[key]
 
 
 def _attempt_seeds(prob, max_attempts, first=None):
@@ -287,12 +360,13 @@ def _attempt_seeds(prob, max_attempts, first=None):
 
 
 def _run_lm(prob, backend, max_attempts, max_iterations, deadline):
-    iters = int(max_iterations or ATTEMPT_ITERATIONS)
+    from . import ik_fast
+    iters = int(max_iterations or ik_fast.ATTEMPT_ITERATIONS)
     if backend is Backend.C:
         return _run_lm_c(prob, max_attempts, iters, deadline)
     import casadi as ca
-    from .ik_fast import chunk_function
-    F = chunk_function(prob.robot, CHUNK, prob.position_only)
+    CHUNK = ik_fast.CHECK_EVERY
+    F = ik_fast.chunk_function(prob.robot, CHUNK, prob.position_only)
     T, lo, hi = ca.DM(prob.T), ca.DM(prob.lower), ca.DM(prob.upper)
     best = _Best(prob.q0, prob.errors(prob.q0), prob.position_only)
     saved, prob.deadline = prob.deadline, deadline
@@ -308,7 +382,7 @@ def _run_lm(prob, backend, max_attempts, max_iterations, deadline):
                 if prob.ok(err):
                     return best
                 s = best._score(err)
-                if s > 0.5 * prev:       # stalled: restart
+                if s > ik_fast.STALL_RATIO * prev:       # stalled: restart
                     break
                 prev = s
     finally:
@@ -322,12 +396,18 @@ def _run_lm_c(prob, max_attempts, iters, deadline):
     budget = max(deadline - time.perf_counter(), 1e-9)
     status, q, err, it, att = solver(prob.T, prob.q0, prob.lower, prob.upper, prob.tol, iters,
                                 2 ** 31 - 1 if max_attempts is None else int(max_attempts), budget,
-                                int(prob.rng.integers(0, 2 ** 63)))
+                                _c_seed(prob.seed))
     if status < 0:
         raise ValueError("the compiled IK rejected its input (non-finite target, seed or limits)")
     prob.iterations += it
     prob.attempts += att
     return _Best(q, err, prob.position_only)
+
+
+def _c_seed(seed):
+    if seed is None:
+        return int(np.random.SeedSequence().generate_state(1, np.uint64)[0])
+    return int(seed) & 0xFFFFFFFFFFFFFFFF
 
 
 def _polish(prob, q, backend):
@@ -349,7 +429,7 @@ def _run_ipopt(prob, best, max_attempts, mu, backend):
     if best is None:
         best = _Best(prob.q0, prob.errors(prob.q0), prob.position_only)
     for k, x0 in enumerate(_attempt_seeds(prob, max_attempts)):
-        if k == 0:
+        if k == 0 and prob.seed_given:
             # from the seed, the nearest-solution program directly: for a seed near a solution
             # it finds the one nearest q0, where least squares may slide to another branch
             q, it = solve_nearest(prob.robot, prob.T, x0, prob.q0, prob.lower, prob.upper,
@@ -384,7 +464,7 @@ def _run_textbook(prob, method, max_attempts, max_iterations, damping):
     robot = prob.robot
     fk = robot.function("fk")
     jac = robot.function("jacobian", frame="base" if prob.position_only else "body")
-    iters = int(max_iterations or (2000 if method is IKMethod.TRANSPOSE else ATTEMPT_ITERATIONS))
+    iters = int(max_iterations or (2000 if method is IKMethod.TRANSPOSE else 100))
     lam = 0.01 if damping is None else float(damping)
     if method is IKMethod.NEWTON:
         m = 3 if prob.position_only else 6

@@ -31,6 +31,12 @@ from .engines import CASADI
 LAMBDA0 = 1e-6
 #: a step longer than this (rad, or m for prismatic joints) is scaled down to it
 MAX_STEP = 0.6
+#: an attempt whose error did not fall below STALL_RATIO times its value CHECK_EVERY
+#: iterations earlier is abandoned for a random restart (tuned on Panda/UR5, bench/bench_ik.py)
+CHECK_EVERY = 10
+STALL_RATIO = 0.8
+#: iterations of one attempt before a restart
+ATTEMPT_ITERATIONS = 100
 
 
 def check_numeric(robot):
@@ -105,8 +111,10 @@ def spd_solve(A, b):
     return ca.vertcat(*x)
 
 
-def dls_step_sx(robot, q, T_t, lower, upper, lam0=LAMBDA0, position_only=False, max_step=MAX_STEP):
+def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max_step=None):
     """One damped-least-squares step as SX: ``(q_next, position_error, rotation_error)`` at ``q``."""
+    lam0 = LAMBDA0 if lam0 is None else lam0
+    max_step = MAX_STEP if max_step is None else max_step
     T, J = symbolic_pose(robot, q)
     n = robot.n
     perr, rerr = pose_errors_sx(T, T_t)
@@ -133,7 +141,7 @@ def lie_inverse(T):
     return ca.vertcat(ca.horzcat(R.T, -(R.T @ p)), ca.horzcat(ca.SX.zeros(1, 3), ca.SX.ones(1, 1)))
 
 
-def step_function(robot, position_only=False, lam0=LAMBDA0, name=None):
+def step_function(robot, position_only=False, lam0=None, name=None):
     """``step(q, T_target, lower, upper) -> (q_next, err)``; ``err = [position, rotation]`` at ``q``."""
     n = robot.n
     q = ca.SX.sym("q", n)
@@ -146,12 +154,13 @@ def step_function(robot, position_only=False, lam0=LAMBDA0, name=None):
                        ["q", "T_target", "lower", "upper"], ["q_next", "err"])
 
 
-def chunk_function(robot, iterations, position_only=False, lam0=LAMBDA0):
+def chunk_function(robot, iterations, position_only=False, lam0=None):
     """``chunk(q, T_target, lower, upper) -> (q_K, err_K)``: ``iterations`` DLS steps in one SX Function.
 
     ``err_K = [position_error, rotation_error]`` at the returned ``q_K``. Cached on the robot.
     """
-    key = ("ik_chunk", int(iterations), bool(position_only), float(lam0))
+    lam0 = LAMBDA0 if lam0 is None else lam0
+    key = ("ik_chunk", int(iterations), bool(position_only), float(lam0), MAX_STEP)
     cache = robot._cache
     if key not in cache:
         step = step_function(robot, position_only, lam0)
@@ -184,5 +193,5 @@ def errors_function(robot):
     return robot._cache[key]
 
 
-__all__ = ["LAMBDA0", "MAX_STEP", "step_function", "chunk_function", "errors_function", "log_se3_sx",
+__all__ = ["LAMBDA0", "MAX_STEP", "CHECK_EVERY", "STALL_RATIO", "ATTEMPT_ITERATIONS", "step_function", "chunk_function", "errors_function", "log_se3_sx",
            "pose_errors_sx", "spd_solve", "dls_step_sx"]

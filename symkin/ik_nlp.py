@@ -30,7 +30,7 @@ from .ik_fast import symbolic_pose
 
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-    "ipopt.tol": 1e-12, "ipopt.acceptable_tol": 1e-10, "ipopt.max_iter": 200,
+    "ipopt.tol": 1e-10, "ipopt.max_iter": 200,
     "ipopt.bound_relax_factor": 0.0,   # keep iterates within the joint limits exactly
 }
 

@@ -50,6 +50,15 @@ def pose_errors(T, T_t):
     return float(np.linalg.norm(T[:3, 3] - T_t[:3, 3])), float(min(ang, np.linalg.norm(w)) if ang < 1e-3 else ang)
 
 
+@pytest.fixture(scope="module", autouse=True)
+def private_cache(tmp_path_factory):
+    """Compiled solvers go to a fresh directory, not ~/.cache/symkin."""
+    mp = pytest.MonkeyPatch()
+    mp.setenv("SYMKIN_CACHE", str(tmp_path_factory.mktemp("symkin_cache")))
+    yield
+    mp.undo()
+
+
 @pytest.fixture(scope="module", params=sorted(ARMS))
 def arm(request):
     rel, tip = ARMS[request.param]
@@ -82,10 +91,11 @@ def check_batch(robot, pfk, qs, targets, **options):
 
 
 def test_random_targets_from_midpoint(arm):
-    """200 random configurations within limits -> FK -> IK from the midpoint: >= 99 % solved."""
+    """200 random configurations within limits -> FK -> IK from the midpoint: >= 99 % solved
+    (the default method, with the fast path evaluated by CasADi: no compiler involved)."""
     robot, pfk = arm
     qs, targets = random_targets(robot, 200, seed=1)
-    rate = check_batch(robot, pfk, qs, targets)
+    rate = check_batch(robot, pfk, qs, targets, backend="casadi")
     assert rate >= 0.99
 
 
@@ -98,6 +108,17 @@ def test_random_targets_compiled_backend(arm):
     qs, targets = random_targets(robot, 200, seed=2)
     rate = check_batch(robot, pfk, qs, targets, backend="c", method="lm")
     assert rate >= 0.99
+
+
+def test_auto_backend_falls_back_to_casadi_without_a_compiler(monkeypatch):
+    import symkin.codegen.ik as cik
+    monkeypatch.setattr(cik, "compiler", lambda: None)
+    robot = symkin.load("ur5")        # a fresh robot: nothing cached
+    T = np.array(robot.function("fk")([0.1, -1.2, 1.0, 0.3, 0.8, -0.4]))
+    res = symkin.ik(robot, T)
+    assert res.success and ("ik_compiled",) not in robot._cache
+    with pytest.raises(RuntimeError, match="compiler"):
+        symkin.ik(robot, T, backend="c")
 
 
 def test_ipopt_solves_and_prefers_the_nearest_solution(arm):

@@ -30,9 +30,6 @@ import numpy as np
 
 from .. import ik_fast
 
-#: an attempt that did not halve its error over this many iterations is abandoned
-CHECK_EVERY = 10
-STALL_RATIO = 0.5
 #: extra steps after convergence, kept while the error still falls
 POLISH = 2
 CFLAGS = ["-O3", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
@@ -77,7 +74,7 @@ def render_ik_c(robot, prefix: str | None = None) -> dict:
         PREFIX=prefix.upper(), n=n, step_code=step, lam0=repr(ik_fast.LAMBDA0), max_step=repr(ik_fast.MAX_STEP),
         lower=", ".join(_c_number(v) for v in robot.lower), upper=", ".join(_c_number(v) for v in robot.upper),
         sz_arg=max(1, int(f.sz_arg())), sz_res=max(1, int(f.sz_res())), sz_iw=max(1, int(f.sz_iw())),
-        sz_w=max(1, int(f.sz_w())), check_every=CHECK_EVERY, polish=POLISH, stall_ratio=repr(STALL_RATIO), pad=" " * len(sig),
+        sz_w=max(1, int(f.sz_w())), check_every=ik_fast.CHECK_EVERY, polish=POLISH, stall_ratio=repr(ik_fast.STALL_RATIO), pad=" " * len(sig),
         lower_py=repr([float(v) for v in robot.lower]), upper_py=repr([float(v) for v in robot.upper]),
         lam0_py=repr(ik_fast.LAMBDA0), max_step_py=repr(ik_fast.MAX_STEP),
         library=f"lib{robot.name}.so",
@@ -100,7 +97,11 @@ def compiler() -> str | None:
 
 
 class CompiledIK:
-    """ctypes wrapper of a compiled ``<prefix>ik`` (see ``ik.h.j2`` for the C signature)."""
+    """ctypes wrapper of a compiled ``<prefix>ik`` (see ``ik.h.j2`` for the C signature).
+
+    The argument buffers and their pointers are made once; a call copies the inputs in
+    (a few microseconds of Python around the C).
+    """
 
     def __init__(self, path, prefix, n):
         self.path = str(path)
@@ -108,31 +109,34 @@ class CompiledIK:
         self._lib = ctypes.CDLL(self.path)
         fn = getattr(self._lib, f"{prefix}ik")
         dp = ctypes.POINTER(ctypes.c_double)
+        ip = ctypes.POINTER(ctypes.c_int)
         fn.argtypes = [dp, dp, dp, dp, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_double,
-                       ctypes.c_ulonglong, dp, dp, ctypes.POINTER(ctypes.c_int), ctypes.POINTER(ctypes.c_int)]
+                       ctypes.c_ulonglong, dp, dp, ip, ip]
         fn.restype = ctypes.c_int
         self._fn = fn
+        self._T = np.zeros((4, 4), order="F")
+        self._in = np.zeros((3, n))          # q0, lower, upper
         self._q = np.zeros(n)
         self._err = np.zeros(2)
         self._it = ctypes.c_int(0)
         self._att = ctypes.c_int(0)
-        self._dp = dp
+        base = self._in.ctypes.data
+        size = ctypes.sizeof(ctypes.c_double) * n
+        self._ptrs = (self._T.ctypes.data_as(dp), ctypes.cast(base, dp), ctypes.cast(base + size, dp),
+                      ctypes.cast(base + 2 * size, dp), self._q.ctypes.data_as(dp), self._err.ctypes.data_as(dp),
+                      ctypes.byref(self._it), ctypes.byref(self._att))
 
     def __call__(self, T_target, q0, lower, upper, tolerance=1e-5, max_iterations=100, max_attempts=1,
                  time_budget=0.0, seed=0):
-        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (converted to column-major)."""
-        dp = self._dp
-        T = np.asfortranarray(T_target, dtype=float)
-        q0 = np.ascontiguousarray(q0, dtype=float)
-        lo = np.ascontiguousarray(lower, dtype=float)
-        hi = np.ascontiguousarray(upper, dtype=float)
-        q = np.zeros(self.n)
-        err = np.zeros(2)
-        status = self._fn(T.ctypes.data_as(dp), q0.ctypes.data_as(dp), lo.ctypes.data_as(dp),
-                          hi.ctypes.data_as(dp), float(tolerance), int(max_iterations), int(max_attempts),
-                          float(time_budget), int(seed) & 0xFFFFFFFFFFFFFFFF, q.ctypes.data_as(dp),
-                          err.ctypes.data_as(dp), ctypes.byref(self._it), ctypes.byref(self._att))
-        return status, q, err, self._it.value, self._att.value
+        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (copied column-major)."""
+        self._T[...] = T_target
+        self._in[0] = q0
+        self._in[1] = lower
+        self._in[2] = upper
+        T, q0p, lop, hip, qp, ep, itp, attp = self._ptrs
+        status = self._fn(T, q0p, lop, hip, float(tolerance), int(max_iterations), int(max_attempts),
+                          float(time_budget), int(seed) & 0xFFFFFFFFFFFFFFFF, qp, ep, itp, attp)
+        return status, self._q.copy(), self._err.copy(), self._it.value, self._att.value
 
 
 def compiled_ik(robot) -> CompiledIK:

@@ -23,8 +23,9 @@ def add_args(p):
     p.add_argument("--method", default="auto",
                    choices=["auto", "lm", "ipopt", "newton", "pinv", "transpose", "dls", "analytic"],
                    help="solver (default auto: the fast damped-least-squares path, then IPOPT)")
-    p.add_argument("--backend", default="casadi", choices=["casadi", "c"],
-                   help="fast path evaluated by CasADi (default) or compiled C (needs a C compiler)")
+    p.add_argument("--backend", default="auto", choices=["auto", "casadi", "c"],
+                   help="fast path as compiled C (needs a C compiler; compiled once and cached) or by "
+                        "CasADi; default auto: C when a compiler is found")
     p.add_argument("--tolerance", type=float, default=1e-5, help="success: both errors below this (m, rad)")
     p.add_argument("--time-budget", type=float, default=0.2, help="seconds for restarts (default 0.2)")
     p.add_argument("--seed", type=int, default=0, help="of the random restarts (default 0)")
@@ -61,8 +62,8 @@ def run(args) -> int:
     try:
         res = solve(robot, T, q0=q0, method=args.method, position_only=args.position_only,
                     tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed, backend=args.backend)
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
+    except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
+        raise UserError(str(exc).splitlines()[0]) from None
     if args.json:
         d = res.as_dict(robot.name)
         print(json.dumps(d))
