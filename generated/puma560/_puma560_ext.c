@@ -25,6 +25,7 @@ typedef struct {
   Py_ssize_t out_size;
   single_fn single;
   batch_fn batch;
+  PyObject **single_shape;   /* the cached shape tuple of one result */
 } fspec;
 
 static PyObject *asarray_ = NULL;   /* x -> np.ascontiguousarray(x, dtype=np.float64) */
@@ -109,8 +110,11 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
     ptr[i] = (const double *)views[i].buf;
   }
   if (n_states < 0) {
-    shape = s->out_ndim == 1 ? Py_BuildValue("(n)", s->out_shape[0])
-                             : Py_BuildValue("(nn)", s->out_shape[0], s->out_shape[1]);
+    if (!*s->single_shape)
+      *s->single_shape = s->out_ndim == 1 ? Py_BuildValue("(n)", s->out_shape[0])
+                                          : Py_BuildValue("(nn)", s->out_shape[0], s->out_shape[1]);
+    shape = *s->single_shape;
+    Py_XINCREF(shape);
   } else {
     shape = s->out_ndim == 1 ? Py_BuildValue("(nn)", n_states, s->out_shape[0])
                              : Py_BuildValue("(nnn)", n_states, s->out_shape[0], s->out_shape[1]);
@@ -145,7 +149,8 @@ fail:
 
 static int s_fk(const double *const *in, double *out) { return puma560_fk(in[0], out); }
 static int b_fk(long n_states, const double *const *in, double *out) { return puma560_fk_batch(n_states, in[0], out); }
-static const fspec spec_fk = { "fk", 1, { "q" }, 2, { 4, 4 }, 16, s_fk, b_fk };
+static PyObject *shape_fk = NULL;
+static const fspec spec_fk = { "fk", 1, { "q" }, 2, { 4, 4 }, 16, s_fk, b_fk, &shape_fk };
 static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_fk, args, nargs, kwnames);
@@ -153,7 +158,8 @@ static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, 
 
 static int s_jacobian_base(const double *const *in, double *out) { return puma560_jacobian_base(in[0], out); }
 static int b_jacobian_base(long n_states, const double *const *in, double *out) { return puma560_jacobian_base_batch(n_states, in[0], out); }
-static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_base, b_jacobian_base };
+static PyObject *shape_jacobian_base = NULL;
+static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_base, b_jacobian_base, &shape_jacobian_base };
 static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_base, args, nargs, kwnames);
@@ -161,7 +167,8 @@ static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssiz
 
 static int s_jacobian_space(const double *const *in, double *out) { return puma560_jacobian_space(in[0], out); }
 static int b_jacobian_space(long n_states, const double *const *in, double *out) { return puma560_jacobian_space_batch(n_states, in[0], out); }
-static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_space, b_jacobian_space };
+static PyObject *shape_jacobian_space = NULL;
+static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_space, b_jacobian_space, &shape_jacobian_space };
 static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_space, args, nargs, kwnames);
@@ -169,7 +176,8 @@ static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssi
 
 static int s_jacobian_body(const double *const *in, double *out) { return puma560_jacobian_body(in[0], out); }
 static int b_jacobian_body(long n_states, const double *const *in, double *out) { return puma560_jacobian_body_batch(n_states, in[0], out); }
-static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_body, b_jacobian_body };
+static PyObject *shape_jacobian_body = NULL;
+static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_body, b_jacobian_body, &shape_jacobian_body };
 static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_body, args, nargs, kwnames);
@@ -177,7 +185,8 @@ static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssiz
 
 static int s_M(const double *const *in, double *out) { return puma560_M(in[0], out); }
 static int b_M(long n_states, const double *const *in, double *out) { return puma560_M_batch(n_states, in[0], out); }
-static const fspec spec_M = { "M", 1, { "q" }, 2, { 6, 6 }, 36, s_M, b_M };
+static PyObject *shape_M = NULL;
+static const fspec spec_M = { "M", 1, { "q" }, 2, { 6, 6 }, 36, s_M, b_M, &shape_M };
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_M, args, nargs, kwnames);
@@ -185,7 +194,8 @@ static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 
 static int s_C(const double *const *in, double *out) { return puma560_C(in[0], in[1], out); }
 static int b_C(long n_states, const double *const *in, double *out) { return puma560_C_batch(n_states, in[0], in[1], out); }
-static const fspec spec_C = { "C", 2, { "q", "qd" }, 2, { 6, 6 }, 36, s_C, b_C };
+static PyObject *shape_C = NULL;
+static const fspec spec_C = { "C", 2, { "q", "qd" }, 2, { 6, 6 }, 36, s_C, b_C, &shape_C };
 static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_C, args, nargs, kwnames);
@@ -193,7 +203,8 @@ static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 
 static int s_g(const double *const *in, double *out) { return puma560_g(in[0], out); }
 static int b_g(long n_states, const double *const *in, double *out) { return puma560_g_batch(n_states, in[0], out); }
-static const fspec spec_g = { "g", 1, { "q" }, 1, { 6, 0 }, 6, s_g, b_g };
+static PyObject *shape_g = NULL;
+static const fspec spec_g = { "g", 1, { "q" }, 1, { 6, 0 }, 6, s_g, b_g, &shape_g };
 static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_g, args, nargs, kwnames);
@@ -201,7 +212,8 @@ static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 
 static int s_tau(const double *const *in, double *out) { return puma560_tau(in[0], in[1], in[2], out); }
 static int b_tau(long n_states, const double *const *in, double *out) { return puma560_tau_batch(n_states, in[0], in[1], in[2], out); }
-static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, 1, { 6, 0 }, 6, s_tau, b_tau };
+static PyObject *shape_tau = NULL;
+static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, 1, { 6, 0 }, 6, s_tau, b_tau, &shape_tau };
 static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_tau, args, nargs, kwnames);
@@ -209,7 +221,8 @@ static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs,
 
 static int s_qdd(const double *const *in, double *out) { return puma560_qdd(in[0], in[1], in[2], out); }
 static int b_qdd(long n_states, const double *const *in, double *out) { return puma560_qdd_batch(n_states, in[0], in[1], in[2], out); }
-static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, 1, { 6, 0 }, 6, s_qdd, b_qdd };
+static PyObject *shape_qdd = NULL;
+static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, 1, { 6, 0 }, 6, s_qdd, b_qdd, &shape_qdd };
 static PyObject *py_qdd(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_qdd, args, nargs, kwnames);
