@@ -1,0 +1,61 @@
+"""``symkin draw ROBOT --q Q --out arm.png [--ellipsoid] [--size WxH]``: the arm at a configuration."""
+from __future__ import annotations
+
+import os
+import re
+
+from ..cli import UserError, add_robot_args, load_robot, parse_numbers
+
+
+def add_args(p):
+    add_robot_args(p)
+    p.add_argument("--q", required=True, help="joint positions, comma-separated")
+    p.add_argument("--out", required=True, help="PNG file to write")
+    p.add_argument("--ellipsoid", action="store_true",
+                   help="draw the manipulability ellipsoid of the linear Jacobian at the tool")
+    p.add_argument("--size", default="800x600", help="image size in pixels, WxH (default 800x600)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a parameter's value (repeatable)")
+    p.add_argument("--title", default=None, help="figure title")
+
+
+def parse_size(text):
+    m = re.fullmatch(r"\s*(\d+)\s*[xX]\s*(\d+)\s*", text or "")
+    if not m:
+        raise UserError(f"--size {text!r}: expected WxH in pixels, e.g. 800x600")
+    w, h = int(m.group(1)), int(m.group(2))
+    if not (16 <= w <= 10000 and 16 <= h <= 10000):
+        raise UserError(f"--size {text!r}: width and height must be between 16 and 10000 pixels")
+    return w, h
+
+
+def run(args) -> int:
+    from .eval import parse_params
+    size = parse_size(args.size)
+    if not args.out.lower().endswith(".png"):
+        raise UserError(f"--out {args.out!r}: symkin draw writes PNG files (name it .png)")
+    directory = os.path.dirname(os.path.abspath(args.out))
+    if not os.path.isdir(directory):
+        raise UserError(f"--out: directory {directory!r} does not exist")
+    robot = load_robot(args)
+    params = parse_params(args.param)
+    if params:
+        try:
+            robot = robot.with_parameters(params)
+        except KeyError as exc:
+            raise UserError(str(exc.args[0])) from None
+    q = parse_numbers(args.q, "q")
+    if len(q) != robot.n:
+        raise UserError(f"--q: {robot.name} has {robot.n} joints, got {len(q)} values")
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise UserError("symkin draw needs matplotlib: pip install 'symkin[draw]'") from None
+    from .. import drawing
+    try:
+        fig = drawing.draw(robot, q, ellipsoid=args.ellipsoid, size=size, title=args.title)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    drawing.save(fig, args.out)
+    print(f"wrote {args.out} ({size[0]}x{size[1]})")
+    return 0

@@ -1,0 +1,142 @@
+"""Drawings of an arm at a configuration (matplotlib, Agg backend, imported lazily).
+
+The arm is drawn as straight links between the origins of consecutive frames (base, every link
+frame, the tool), with a small frame triad (x red, y green, z blue) at each, a larger one at the
+tool, and optionally the manipulability ellipsoid ``{J_v q̇ : |q̇| <= 1}`` of the base Jacobian's
+linear rows at the tool (semi-axes: the singular values of ``J_v`` in m/s per rad/s, scaled so
+the largest is 0.4 x the arm's reach; the title gives the scale). Planar arms (every frame in the base xy-plane) are drawn in 2-D, others in 3-D.
+
+Numbers come from ``robot.function("frames")`` (4 x 4(n+1): every link frame and the tool) and
+``robot.function("jacobian")``.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+AXIS_COLOURS = ("tab:red", "tab:green", "tab:blue")
+
+
+def arm_geometry(robot, q):
+    """``(poses, J_v)``: the 4x4 poses (base, link frames..., tool) and the 3 x n linear Jacobian."""
+    q = np.asarray(q, dtype=float).reshape(-1)
+    if q.size != robot.n:
+        raise ValueError(f"q has {q.size} values; {robot.name} has {robot.n} joints")
+    free = robot.free_parameters
+    if free:
+        raise ValueError(f"parameter {free[0]} has no value; give it one (--param {free[0]}=VALUE)")
+    F = np.array(robot.function("frames")(q), dtype=float)
+    base = np.array(robot.base.evalf(subs=robot.parameter_values), dtype=float)
+    poses = [base] + [F[:, 4 * k:4 * k + 4] for k in range(robot.n + 1)]
+    J = np.array(robot.function("jacobian")(q), dtype=float)
+    return poses, J[0:3, :]
+
+
+def is_planar(poses, tol=1e-9) -> bool:
+    """Every frame origin in the plane z = 0 and every z axis along the base z."""
+    return all(abs(T[2, 3]) < tol and abs(abs(T[2, 2]) - 1) < tol for T in poses)
+
+
+def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None = None):
+    """A matplotlib ``Figure`` of ``robot`` at ``q`` (``size`` in pixels at 100 dpi)."""
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    from matplotlib.figure import Figure
+
+    poses, Jv = arm_geometry(robot, q)
+    w, h = size
+    fig = Figure(figsize=(w / 100.0, h / 100.0), dpi=100)
+    origins = np.array([T[0:3, 3] for T in poses])
+    reach = max(float(np.max(np.linalg.norm(origins - origins[0], axis=1))), 1e-3)
+    triad = 0.12 * reach
+    planar = is_planar(poses)
+    U = s = None
+    if ellipsoid:
+        rows = Jv[0:2, :] if planar else Jv
+        U, s, _ = np.linalg.svd(rows)
+    w_manip = None
+    scale = 1.0
+    if ellipsoid:
+        prod = np.linalg.det(rows @ rows.T)
+        w_manip = float(np.sqrt(max(prod, 0.0)))
+        # drawn at a scale that keeps it beside the arm: the largest semi-axis 0.4 x reach
+        if s[0] > 0:
+            scale = 0.4 * reach / float(s[0])
+        s = s * scale
+    if planar:
+        ax = fig.add_subplot(1, 1, 1)
+        ax.plot(origins[:, 0], origins[:, 1], "-", color="0.25", lw=4, solid_capstyle="round", zorder=2)
+        ax.plot(origins[1:-1, 0], origins[1:-1, 1], "o", color="0.1", ms=7, zorder=3)
+        ax.plot(origins[0, 0], origins[0, 1], "s", color="0.1", ms=10, zorder=3)
+        for k, T in enumerate(poses):
+            L = triad * (1.8 if k == len(poses) - 1 else 1.0)
+            for a in range(2):
+                d = T[0:3, a] * L
+                ax.annotate("", xy=(T[0, 3] + d[0], T[1, 3] + d[1]), xytext=(T[0, 3], T[1, 3]),
+                            arrowprops=dict(arrowstyle="-|>", color=AXIS_COLOURS[a], lw=1.5), zorder=4)
+        if ellipsoid:
+            t = np.linspace(0, 2 * np.pi, 200)
+            pts = U @ np.diag(s) @ np.vstack([np.cos(t), np.sin(t)])
+            p = origins[-1]
+            ax.plot(p[0] + pts[0], p[1] + pts[1], "-", color="tab:purple", lw=1.5, zorder=1)
+            ax.fill(p[0] + pts[0], p[1] + pts[1], color="tab:purple", alpha=0.12, zorder=1)
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(True, alpha=0.3)
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+    else:
+        ax = fig.add_subplot(1, 1, 1, projection="3d")
+        ax.plot(origins[:, 0], origins[:, 1], origins[:, 2], "-", color="0.25", lw=4)
+        ax.scatter(origins[1:-1, 0], origins[1:-1, 1], origins[1:-1, 2], color="0.1", s=25, depthshade=False)
+        ax.scatter(*origins[0], color="0.1", marker="s", s=60, depthshade=False)
+        for k, T in enumerate(poses):
+            L = triad * (1.8 if k == len(poses) - 1 else 1.0)
+            for a in range(3):
+                d = T[0:3, a] * L
+                ax.plot([T[0, 3], T[0, 3] + d[0]], [T[1, 3], T[1, 3] + d[1]], [T[2, 3], T[2, 3] + d[2]],
+                        color=AXIS_COLOURS[a], lw=1.5)
+        pts_all = [origins]
+        if ellipsoid:
+            u, v = np.meshgrid(np.linspace(0, 2 * np.pi, 30), np.linspace(0, np.pi, 16))
+            sphere = np.stack([np.cos(u) * np.sin(v), np.sin(u) * np.sin(v), np.cos(v)])
+            E = np.einsum("ij,jkl->ikl", U @ np.diag(s), sphere)
+            p = origins[-1]
+            ax.plot_surface(p[0] + E[0], p[1] + E[1], p[2] + E[2], color="tab:purple", alpha=0.18, linewidth=0)
+            pts_all.append((p[:, None] + E.reshape(3, -1)).T)
+        allp = np.vstack(pts_all)
+        centre = (allp.max(axis=0) + allp.min(axis=0)) / 2
+        half = max(float(np.max(allp.max(axis=0) - allp.min(axis=0))) / 2, triad) * 1.1
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+        ax.set_zlim(centre[2] - half, centre[2] + half)
+        try:
+            ax.set_box_aspect((1, 1, 1))
+        except AttributeError:  # pragma: no cover - old matplotlib
+            pass
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.set_zlabel("z (m)")
+    qtxt = ", ".join(f"{x:.3g}" for x in np.asarray(q, dtype=float))
+    label = title or f"{robot.name} at q = [{qtxt}]"
+    if w_manip is not None:
+        label += (f"\nmanipulability ellipsoid of J_v (w = {w_manip:.4g}; "
+                  f"1 m/s per rad/s drawn as {scale:.3g} m)")
+    ax.set_title(label, fontsize=10)
+    return fig
+
+
+def save(fig, path: str):
+    """Save a figure as PNG at exactly its pixel size, atomically (temporary file, then rename)."""
+    import os
+    import tempfile
+    directory = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".symkin-", suffix=".png", dir=directory)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format="png", dpi=fig.dpi)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
