@@ -9,6 +9,7 @@ is kept and reported.
 """
 from __future__ import annotations
 
+import copy
 import fnmatch
 import hashlib
 import keyword
@@ -128,6 +129,9 @@ def _ik_fragments(robot, name):
     except ImportError:
         raise UserError("--functions ik: code generation for ik is not available "
                         "(symkin.codegen.ik is not installed)") from None
+    if name != robot.name:            # the fragment names its library after robot.name
+        robot = copy.copy(robot)
+        robot.name = name
     frag = ik_module.render_ik_c(robot, f"{name}_")
     missing = {"c", "h", "py"} - set(frag)
     if missing:
