@@ -1,0 +1,240 @@
+"""Textbook printing and ``symkin derive``: shorthand, trigonometric collapse, determinants,
+the three formats (LaTeX compiled by a real TeX engine), budgets on big arms."""
+from __future__ import annotations
+
+import os
+import random
+import re
+import shutil
+import subprocess
+import sys
+import time
+import warnings
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import symkin
+from symkin import printing as P
+from symkin.cli import main
+
+
+def derive(capsys, *args):
+    rc = main(["derive", *args])
+    out, err = capsys.readouterr()
+    assert rc == 0, err
+    return out
+
+
+def _random_point(robot, seed):
+    rng = random.Random(seed)
+    syms = set(robot.q) | set(robot.parameters)
+    return {s: rng.uniform(-2.0, 2.0) for s in syms}
+
+
+# ----------------------------------------------------------------------------- the shorthand
+
+
+def test_planar2r_text_shows_textbook_fk_and_det(capsys):
+    out = derive(capsys, "planar2r", "--format", "text")
+    assert "T_0^2" in out
+    assert "a_1 c_1 + a_2 c_12" in out           # x of the tool
+    assert "a_1 s_1 + a_2 s_12" in out           # y of the tool
+    assert "det J = a_1 a_2 s_2" in out
+    assert "q_2 = 0 or q_2 = π" in out           # the singular configurations, named
+    # the legend says what the shorthand means
+    assert "c_12 = cos(q_1 + q_2)" in out and "s_1 = sin(q_1)" in out
+
+
+def test_planar3r_collapses_three_angle_sums(capsys):
+    out = derive(capsys, "planar3r", "--fk", "--jacobian")
+    assert "c_123" in out and "s_123" in out
+    assert "a_1 c_1 + a_2 c_12 + a_3 c_123" in out
+    assert "det J = a_1 a_2 s_2" in out          # rows v_x, v_y, w_z: the classic result
+
+
+def test_no_shorthand(capsys):
+    out = derive(capsys, "planar2r", "--fk", "--no-shorthand")
+    assert "cos(q_1 + q_2)" in out
+    assert "c_12" not in out and "Notation" not in out
+
+
+def test_numeric_substitutes_the_spec_values(capsys):
+    out = derive(capsys, "planar2r", "--fk", "--numeric")
+    # a1 = 1.0, a2 = 0.8 in the spec
+    assert re.search(r"1\.0 c_1 \+ 0\.8 c_12|c_1 \+ 0\.8 c_12", out), out
+    assert "a_1 c_1" not in out
+
+
+def test_names_of_urdf_joints_are_index_based():
+    from robot_data import urdf
+    robot = symkin.load(str(urdf("panda_description/urdf/panda.urdf")), tip="panda_link8")
+    n = P.Notation(robot)
+    assert [j.text() for j in n.joints[:3]] == ["q_1", "q_2", "q_3"]
+    assert P.text(sp.cos(robot.q[0] + robot.q[1]), n) == "c_12"
+    assert P.latex(robot.qd[0], n) == r"\dot{q}_{1}"
+
+
+def test_rates_and_greek_names():
+    robot = symkin.load("planar2r")
+    n = P.Notation(robot)
+    assert P.text(robot.qd[0], n) == "q\u0307_1"
+    assert P.latex(robot.qdd[1], n) == r"\ddot{q}_{2}"
+    assert P.text(sp.Symbol("alpha1") * sp.cos(robot.q[0]) ** 2, n) == "α_1 c_1²"
+    assert P.latex(sp.sin(robot.q[0] + robot.q[1]) ** 2, n) == "s_{12}^{2}"
+
+
+# ----------------------------------------------------------------------------- simplification
+
+
+def test_collapse_trig_identities():
+    a, b, c = sp.symbols("a b c", real=True)
+    assert P.collapse_trig(sp.cos(a) * sp.cos(b) - sp.sin(a) * sp.sin(b)) == sp.cos(a + b)
+    assert P.collapse_trig(sp.sin(a) * sp.cos(b) + sp.cos(a) * sp.sin(b)) == sp.sin(a + b)
+    assert P.collapse_trig(3 * sp.sin(a) ** 2 + 3 * sp.cos(a) ** 2) == 3
+    three = sp.expand(sp.expand_trig(sp.cos(a + b + c)))
+    assert P.collapse_trig(three) == sp.cos(a + b + c)
+    # never produces sums with repeated angles (2a + b): those are not textbook shorthand
+    out = P.collapse_trig(sp.cos(a) * sp.cos(a + b) - sp.sin(a) * sp.sin(a + b))
+    assert out == sp.expand(sp.cos(a) * sp.cos(a + b) - sp.sin(a) * sp.sin(a + b)) or not out.has(2 * a)
+
+
+@pytest.mark.parametrize("name", ["planar3r", "stanford", "puma560", "ur5"])
+def test_collapse_is_exact_on_kinematics(name):
+    """The collapsed FK and Jacobian equal the raw ones at random points (seeded; 1e-9 is float round-off)."""
+    robot = symkin.load(name)
+    T, J = robot.forward_kinematics(), robot.jacobian()
+    for M in (T, J):
+        S = P.simplify(M, budget=5.0, collect=list(robot.parameters))
+        assert S.complete
+        for seed in range(2):
+            pt = _random_point(robot, seed)
+            diff = np.array((S.value - M).subs(pt), dtype=float)
+            assert np.max(np.abs(diff)) < 1e-9
+
+
+def test_factored_determinants_match_textbooks():
+    """det J in the textbooks' factored forms (Spong et al.), and equal to the numeric det."""
+    cases = {
+        "stanford": lambda q, p: q[2] ** 2 * sp.sin(q[1]) * sp.sin(q[4]),
+        "puma560": lambda q, p: p["a2"] * (p["a3"] * sp.sin(q[2]) + p["d4"] * sp.cos(q[2]))
+        * (p["a2"] * sp.cos(q[1]) + p["a3"] * sp.cos(q[1] + q[2]) - p["d4"] * sp.sin(q[1] + q[2])) * sp.sin(q[4]),
+    }
+    for name, closed in cases.items():
+        robot = symkin.load(name)
+        p = {str(s): s for s in robot.parameters}
+        J = robot.jacobian()
+        det = P.factored_determinant(J, budget=10.0)
+        expected = closed(list(robot.q), p)
+        assert sp.expand(sp.expand_trig(det - expected)) == 0, (name, det)
+        pt = _random_point(robot, 3)
+        assert abs(float(det.subs(pt)) - float(np.linalg.det(np.array(J.subs(pt), dtype=float)))) < 1e-9
+    assert sp.count_ops(det) < 40     # printed as a product of short factors
+
+
+def test_budget_abandons_long_work_and_nests():
+    t0 = time.perf_counter()
+    with P.Budget(0.2) as b:
+        while True:
+            sum(range(1000))
+    assert b.exceeded and time.perf_counter() - t0 < 2.0
+    with P.Budget(5.0) as outer:
+        ok, _ = P.run_within(0.1, lambda: [sum(range(1000)) for _ in iter(int, 1)])
+        assert not ok
+    assert not outer.exceeded
+    ok, v = P.run_within(1.0, lambda: 42)
+    assert ok and v == 42
+
+
+def test_simplify_falls_back_to_the_raw_form():
+    x = sp.symbols("x0:40", real=True)
+    big = sp.Mul(*[sp.cos(xi) + sp.sin(xi) for xi in x[:14]])        # 2^14 terms when expanded
+    S = P.simplify(big, budget=0.2)
+    assert not S.complete and S.value == big
+    assert S.seconds < 3.0
+
+
+# ----------------------------------------------------------------------------- sections and formats
+
+
+def test_dynamics_section_of_the_2r_arm(capsys):
+    out = derive(capsys, "planar2r", "--dynamics")
+    if "not available" in out:
+        pytest.skip("the symbolic dynamics are not in this checkout")
+    # Spong eq. 7.87: d11 = m1 lc1^2 + m2 (a1^2 + lc2^2 + 2 a1 lc2 c2) + I1 + I2 (with the link
+    # inertias about the COM), d12 = m2 (lc2^2 + a1 lc2 c2) + I2, d22 = m2 lc2^2 + I2
+    assert "I_1 + I_2 + a_1² m_2 + 2 a_1 lc_2 m_2 c_2 + lc_1² m_1 + lc_2² m_2" in out
+    assert "I_2 + a_1 lc_2 m_2 c_2 + lc_2² m_2" in out
+    # h = -m2 a1 lc2 s2: C = [[h qd2, h (qd1 + qd2)], [-h qd1, 0]]
+    assert "-a_1 lc_2 m_2 (q̇_1 + q̇_2) s_2" in out
+    assert "τ_1 = " in out and "τ_2 = " in out
+
+
+def test_markdown_math_is_balanced_and_has_no_raw_functions(capsys):
+    out = derive(capsys, "planar2r", "--format", "markdown")
+    assert out.count("$$") % 2 == 0 and out.count("$$") >= 8
+    for block in re.findall(r"\$\$\n(.*?)\n\$\$", out, flags=re.S):
+        assert block.strip() and block.count("{") == block.count("}")
+    for line in out.splitlines():
+        if "$$" not in line:
+            assert line.count("$") % 2 == 0, line          # inline math closed on its line
+    # no raw SymPy function text: only the legend's LaTeX \cos( ... ) / \sin( ... )
+    assert not re.search(r"(?<!\\)\b(cos|sin)\(", out)
+    assert "q1" not in out and "**" not in out
+    assert r"\begin{bmatrix}" in out and "a_{1} c_{1} + a_{2} c_{12}" in out
+
+
+def test_out_is_atomic_and_format_follows_the_suffix(tmp_path, capsys):
+    target = tmp_path / "p.tex"
+    assert main(["derive", "planar2r", "--fk", "--out", str(target)]) == 0
+    text = target.read_text()
+    assert text.startswith("%") and r"\documentclass" in text and text.rstrip().endswith(r"\end{document}")
+    assert sorted(os.listdir(tmp_path)) == ["p.tex"]              # no temporary file left behind
+    assert main(["derive", "planar2r", "--fk", "--out", str(tmp_path / "missing" / "x.md")]) == 2
+    assert "error:" in capsys.readouterr().err
+
+
+def test_bad_robot_is_one_error_line(capsys):
+    assert main(["derive", "no_such_robot"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and len(err.strip().splitlines()) == 1
+
+
+# ----------------------------------------------------------------------------- LaTeX, compiled
+
+
+def _tex_engine():
+    for name in ("pdflatex", "lualatex"):
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+@pytest.mark.parametrize("name", ["planar2r", "stanford", "puma560"])
+def test_latex_compiles(name, tmp_path):
+    engine = _tex_engine()
+    if engine is None:
+        msg = "no TeX engine (pdflatex/lualatex) installed: the LaTeX output was not compiled"
+        warnings.warn(msg)
+        pytest.skip(msg)
+    tex = tmp_path / f"{name}.tex"
+    assert main(["derive", name, "--format", "latex", "--out", str(tex)]) == 0
+    r = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", tex.name], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stdout[-3000:]
+    pdf = tmp_path / f"{name}.pdf"
+    assert pdf.is_file() and pdf.read_bytes()[:5] == b"%PDF-"
+
+
+# ----------------------------------------------------------------------------- big arms
+
+
+def test_panda_finishes_and_says_where_the_full_entries_are():
+    r = subprocess.run([sys.executable, "-m", "symkin", "derive", "panda"], capture_output=True, text=True,
+                       timeout=240)
+    assert r.returncode == 0, r.stderr
+    assert "symkin export panda" in r.stdout
+    assert "T_0^7" in r.stdout and "A_7" in r.stdout
+    assert "T_0^i = T_0^(i-1) A_i" in r.stdout       # the recursion is printed instead
