@@ -401,3 +401,10 @@ def test_free_parameters_must_be_given(tmp_path, capsys):
                  "--param", "a1=0.5"]) == 0
     assert "0.5" in (tmp_path / "o" / "onelink.c").read_text() or "5.0000000000000000e-01" in \
         (tmp_path / "o" / "onelink.c").read_text()
+
+
+def test_out_must_be_a_writable_folder(tmp_path, capsys):
+    (tmp_path / "afile").write_text("x")
+    assert main(["export", "planar2r", "--out", str(tmp_path / "afile"), "--no-build"]) == 2
+    assert "not a folder" in capsys.readouterr().err
+    assert (tmp_path / "afile").read_text() == "x"

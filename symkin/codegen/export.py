@@ -159,6 +159,13 @@ def find_compiler():
 def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None, build=True,
            cflags=None, warn=None) -> ExportResult:
     """Render, build (when ``build`` and a C compiler and make exist) and move into ``out_dir``."""
+    try:
+        return _export(robot, out_dir, targets, functions, name, build, cflags, warn)
+    except OSError as exc:
+        raise UserError(f"--out {out_dir}: cannot write: {exc.strerror or exc}") from None
+
+
+def _export(robot, out_dir, targets, functions, name, build, cflags, warn) -> ExportResult:
     warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
     files, readme_ctx = _render(robot, targets, functions, name)
     name = check_name(name or robot.name)
