@@ -16,7 +16,7 @@
  * state i) and write their results one after another in the same way.
  *
  * Thread safety: no global state; the work arrays live on the stack.
- * Depends on libm only. Build: `make` (libNAME.so), `make python`, `make bench`.
+ * Depends on libm only. Build: `make` (libpanda.so), `make python`, `make bench`.
  */
 #ifndef SYMKIN_PANDA_H
 #define SYMKIN_PANDA_H

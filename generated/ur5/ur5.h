@@ -16,7 +16,7 @@
  * state i) and write their results one after another in the same way.
  *
  * Thread safety: no global state; the work arrays live on the stack.
- * Depends on libm only. Build: `make` (libNAME.so), `make python`, `make bench`.
+ * Depends on libm only. Build: `make` (libur5.so), `make python`, `make bench`.
  */
 #ifndef SYMKIN_UR5_H
 #define SYMKIN_UR5_H
