@@ -193,6 +193,13 @@ def main(argv=None):
     p.add_argument("--batch", type=int, default=100000)
     args = p.parse_args(argv)
     binary = harness()
+    cpu = ""
+    try:
+        cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
+    except (OSError, StopIteration):
+        pass
+    print(f"machine: {cpu or 'unknown CPU'}, {os.cpu_count()} cores; generated C built with the Makefile's "
+          f"-O3, Pinocchio harness with {' '.join(CXXFLAGS)}")
     out_root = CACHE / "export"
     out_root.mkdir(parents=True, exist_ok=True)
     for name in args.robots.split(","):
