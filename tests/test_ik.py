@@ -320,3 +320,12 @@ def test_cli_bad_input_exits_2(capsys, argv, message):
     assert code == 2
     assert err.startswith("error:") and message in err and "Traceback" not in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_cli_urdf_with_tip(capsys):
+    path = urdf("panda_description/urdf/panda.urdf")
+    code, out, err = run_cli(capsys, str(path), "--tip", "panda_link8", "--target-q", "0.1,0.2,0.3,-1.5,0.1,1.2,0.4",
+                             "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["robot"] == "panda" and d["success"] is True and len(d["q"]) == 7

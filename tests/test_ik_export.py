@@ -120,3 +120,21 @@ def test_python_wrapper_ctypes_and_numpy_fallback(ur5, texts, cc, tmp_path, monk
     for T in targets(ur5, 3, seed=7):
         q, ok, err = mod.ik(T)
         assert ok and np.allclose(np.array(fk(q)), T, atol=2e-5)
+
+
+def test_symkin_export_with_ik(ur5, cc, tmp_path, monkeypatch):
+    """`symkin export ur5 --functions fk,jacobian,ik`: the generated module's ik() runs the C."""
+    from symkin import cli
+    if subprocess.run(["make", "--version"], capture_output=True).returncode != 0:
+        pytest.skip("no make")
+    out = tmp_path / "out"
+    assert cli.main(["export", "ur5", "--out", str(out), "--functions", "fk,jacobian,ik"]) == 0
+    assert (out / "ur5_ik.c").is_file() and "ur5_ik(" in (out / "ur5.h").read_text()
+    monkeypatch.syspath_prepend(str(out))
+    mod = load_module(out / "ur5.py", "ur5_exported_ik")
+    assert mod._ik_load() is not None                   # through the module's own _clib()
+    fk = ur5.function("fk")
+    for T in targets(ur5, 10, seed=8):
+        q, ok, err = mod.ik(T)
+        assert ok and np.all(q >= mod.lower) and np.all(q <= mod.upper)
+        assert np.allclose(np.array(fk(q)), T, atol=2e-5) and np.allclose(mod.fk(q), T, atol=2e-5)
