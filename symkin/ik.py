@@ -443,7 +443,7 @@ def _run_ipopt(prob, best, max_attempts, mu, backend):
                           position_only=prob.position_only)
         prob.iterations += it
         polished = _polish(prob, q, backend)
-        if prob.ok(polished.err):
+        if prob.ok(polished.err) and prob.seed_given:
             # stage 2: the solution nearest the seed q0 on the self-motion manifold
             q2, it = solve_nearest(prob.robot, prob.T, polished.q, prob.q0, prob.lower, prob.upper,
                                    position_only=prob.position_only)

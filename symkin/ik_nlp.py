@@ -30,7 +30,9 @@ from .ik_fast import symbolic_pose
 
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
-    "ipopt.tol": 1e-10, "ipopt.max_iter": 200,
+    # loose: the caller polishes IPOPT's answer with damped least squares to ~1e-12, and
+    # a tight IPOPT tolerance only doubles the iterations (bench/bench_ik.py)
+    "ipopt.tol": 1e-4, "ipopt.acceptable_tol": 1e-3, "ipopt.max_iter": 200,
     "ipopt.bound_relax_factor": 0.0,   # keep iterates within the joint limits exactly
 }
 
