@@ -1,0 +1,75 @@
+"""The docs cannot rot: every ```python block of a page runs, in order, in a fresh interpreter.
+
+The pages of docs/ run file by file (one subprocess each, the blocks concatenated so later blocks
+see earlier names). Pages written for other parts of the project (docs/codegen.md, docs/ik.md)
+run only when they start with ``<!-- test-docs: run -->``. The index's links must resolve.
+"""
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+OPT_IN = {"codegen.md", "ik.md"}
+MARKER = "<!-- test-docs: run -->"
+BLOCK = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.S | re.M)
+
+
+def pages():
+    out = []
+    for p in sorted(DOCS.rglob("*.md")):
+        rel = p.relative_to(DOCS).as_posix()
+        if rel in OPT_IN and not p.read_text(encoding="utf-8").lstrip().startswith(MARKER):
+            continue
+        out.append(rel)
+    return out
+
+
+def blocks(text):
+    return [m.group(1) for m in BLOCK.finditer(text)]
+
+
+def test_the_docs_exist():
+    names = set(pages())
+    for required in ("index.md", "conventions.md", "spec.md", "api.md", "cli.md",
+                     "tutorials/planar2r.md", "tutorials/planar3r_ik.md", "tutorials/twist_exponential.md",
+                     "tutorials/stanford.md", "tutorials/geared_link.md", "tutorials/panda.md"):
+        assert required in names, required
+
+
+def test_block_extraction():
+    text = "a\n```python\nx = 1\n```\nb\n```text\nno\n```\n```python\ny = x\n```\n"
+    assert blocks(text) == ["x = 1\n", "y = x\n"]
+
+
+@pytest.mark.parametrize("page", pages())
+def test_code_blocks_run(page, tmp_path):
+    code = blocks((DOCS / page).read_text(encoding="utf-8"))
+    if not code:
+        pytest.skip(f"{page} has no python blocks")
+    script = "\n".join(f"# --- block {k + 1}\n{b}" for k, b in enumerate(code))
+    (tmp_path / "doc_script.py").write_text(script, encoding="utf-8")
+    r = subprocess.run([sys.executable, "doc_script.py"], cwd=tmp_path, capture_output=True, text=True,
+                       timeout=300, env=_env())
+    assert r.returncode == 0, f"{page}:\n{r.stderr[-3000:]}"
+
+
+def _env():
+    import os
+    env = dict(os.environ)
+    env["MPLBACKEND"] = "Agg"
+    return env
+
+
+def test_index_links_resolve():
+    text = (DOCS / "index.md").read_text(encoding="utf-8")
+    links = re.findall(r"\]\(([^)#]+\.md)\)", text)
+    assert len(links) >= 10
+    for link in links:
+        if link in OPT_IN and not (DOCS / link).exists():
+            continue            # written by the code-generation / IK pages' owners
+        assert (DOCS / link).is_file(), link

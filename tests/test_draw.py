@@ -1,0 +1,81 @@
+"""``symkin draw``: a PNG of the requested size; the geometry it draws is the arm's own."""
+from __future__ import annotations
+
+import math
+import struct
+
+import numpy as np
+import pytest
+
+import symkin
+from symkin.cli import main
+
+pytest.importorskip("matplotlib")
+
+
+def png_size(path):
+    with open(path, "rb") as f:
+        head = f.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n", "not a PNG"
+    assert head[12:16] == b"IHDR"
+    return struct.unpack(">II", head[16:24])
+
+
+@pytest.mark.parametrize("robot,q,size", [
+    ("planar2r", "0.5,1.0", "640x480"),           # 2-D
+    ("puma560", "0,0.3,-0.5,0,0.4,0", "500x400"),  # 3-D
+])
+def test_draw_writes_a_png_of_the_requested_size(tmp_path, robot, q, size, capsys):
+    out = tmp_path / "arm.png"
+    assert main(["draw", robot, "--q", q, "--out", str(out), "--ellipsoid", "--size", size]) == 0
+    w, h = (int(v) for v in size.split("x"))
+    assert png_size(out) == (w, h)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.png"]     # written atomically
+    assert "wrote" in capsys.readouterr().out
+
+
+def test_default_size(tmp_path):
+    out = tmp_path / "p.png"
+    assert main(["draw", "planar3r", "--q", "0.1,0.2,0.3", "--out", str(out)]) == 0
+    assert png_size(out) == (800, 600)
+
+
+@pytest.mark.parametrize("args,words", [
+    (["--q", "0.1", "--out", "x.png"], "2 joints"),
+    (["--q", "0.1,0.2", "--out", "x.png", "--size", "big"], "--size"),
+    (["--q", "0.1,0.2", "--out", "x.jpg"], "PNG"),
+    (["--q", "0.1,zz", "--out", "x.png"], "not a number"),
+])
+def test_bad_input_is_one_error_line(tmp_path, capsys, args, words, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["draw", "planar2r", *args]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and words in err and len(err.strip().splitlines()) == 1
+
+
+def test_geometry_is_the_textbook_2r_arm():
+    """The drawn joint origins are (0,0), (a1 c1, a1 s1), (a1 c1 + a2 c12, ...) with a1 = 1.0, a2 = 0.8."""
+    from symkin.drawing import arm_geometry, is_planar
+    robot = symkin.load("planar2r")
+    q1, q2 = 0.7, -1.1
+    poses, Jv = arm_geometry(robot, [q1, q2])
+    o = np.array([T[0:3, 3] for T in poses])
+    expected = [[0, 0, 0], [math.cos(q1), math.sin(q1), 0],
+                [math.cos(q1) + 0.8 * math.cos(q1 + q2), math.sin(q1) + 0.8 * math.sin(q1 + q2), 0]]
+    assert np.allclose(o[:3], expected, atol=1e-12)
+    assert np.allclose(o[3], o[2])                   # no tool offset
+    assert is_planar(poses)
+    # linear Jacobian rows: derivative of the tip position
+    assert np.allclose(Jv[0:2, :], [[-expected[2][1], -0.8 * math.sin(q1 + q2)],
+                                    [expected[2][0], 0.8 * math.cos(q1 + q2)]], atol=1e-12)
+
+
+def test_ellipse_axes_are_the_singular_values(tmp_path):
+    """The ellipse is U diag(s) of J_v (2R: w = a1 a2 |s2| = product of the semi-axes before scaling)."""
+    from symkin import drawing
+    robot = symkin.load("planar2r")
+    fig = drawing.draw(robot, [0.2, 1.3], ellipsoid=True, size=(300, 200))
+    title = fig.axes[0].get_title()
+    w = float(title.split("w = ")[1].split(";")[0])
+    assert math.isclose(w, 1.0 * 0.8 * abs(math.sin(1.3)), rel_tol=1e-3)      # 4 significant digits printed
+    assert tuple(int(v) for v in fig.get_size_inches() * fig.dpi) == (300, 200)
