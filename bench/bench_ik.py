@@ -57,24 +57,30 @@ def errors(fk, q, T_t):
 
 class Tally:
     def __init__(self, name):
-        self.name, self.times, self.ok = name, [], []
+        self.name, self.times, self.ok, self.late = name, [], [], 0
 
-    def add(self, seconds, success):
+    def add(self, seconds, verdict):
         self.times.append(seconds)
-        self.ok.append(bool(success))
+        self.ok.append(verdict == "ok")
+        self.late += verdict == "late"
 
     def row(self):
         t = np.array(self.times) * 1e3
         return {"solver": self.name, "n": len(t), "success": float(np.mean(self.ok)), "mean_ms": float(t.mean()),
-                "median_ms": float(np.median(t)), "p99_ms": float(np.percentile(t, 99))}
+                "median_ms": float(np.median(t)), "p99_ms": float(np.percentile(t, 99)), "late": self.late}
 
 
 def judge(fk, q, T, lo, hi, seconds, budget):
+    """``ok``; ``late`` (accurate, within limits, but over the budget); or ``fail``."""
+    if q is None:
+        return "fail"
     q = np.asarray(q, dtype=float).reshape(-1)
     if not np.all(np.isfinite(q)) or np.any(q < lo - 1e-12) or np.any(q > hi + 1e-12):
-        return False
+        return "fail"
     pe, re = errors(fk, q, T)
-    return pe < TOL and re < TOL and seconds <= budget
+    if not (pe < TOL and re < TOL):
+        return "fail"
+    return "ok" if seconds <= budget else "late"
 
 
 # ----------------------------------------------------------------------------
@@ -168,12 +174,7 @@ def run_robot(name, n, n_slow, budget, seed, peers):
     rows = []
 
     solver = compiled_ik(robot)
-    # warm up, then the per-iteration cost: 1000 steps toward an unreachable pose, one attempt
-    far = np.eye(4)
-    far[0, 3] = 10.0
-    t = time.perf_counter()
-    _, _, _, steps, _ = solver(far, mid, lo, hi, 1e-5, 1000, 1, 0.0, 0)
-    step_us = (time.perf_counter() - t) / max(steps, 1) * 1e6
+    solver(targets[0], mid, lo, hi, 1e-5, 100, 1, 0.0, 0)        # warm up
     t = time.perf_counter()
     for _ in range(2000):
         solver(targets[0], qs[0], lo, hi, 1e-5, 100, 1, 0.0, 0)   # converged at once: the call overhead
@@ -184,14 +185,16 @@ def run_robot(name, n, n_slow, budget, seed, peers):
         t = time.perf_counter()
         status, q, err, it, _ = solver(T, mid, lo, hi, TOL, 100, 1 << 30, budget, k)
         dt = time.perf_counter() - t
-        tally.add(dt, status == 0 and judge(fk, q, T, lo, hi, dt, budget))
+        tally.add(dt, judge(fk, q, T, lo, hi, dt, budget) if status == 0 else "fail")
         its.append(it)
     rows.append(tally.row())
+    # the cost of one iteration: time beyond the call overhead, per iteration
+    step_us = max(sum(tally.times) * 1e6 - len(its) * call_us, 0.0) / max(sum(its), 1)
 
-    configs = [("symkin.ik lm, backend c", dict(method="lm", backend="c"), n),
+    configs = [("symkin.ik default (lm in C, then ipopt)", dict(), n),
                ("symkin.ik lm, backend casadi", dict(method="lm", backend="casadi"), n_slow),
-               ("symkin.ik auto (lm casadi, then ipopt)", dict(method="auto"), n_slow),
-               ("symkin.ik ipopt", dict(method="ipopt"), min(n_slow, 500))]
+               ("symkin.ik auto, backend casadi", dict(method="auto", backend="casadi"), n_slow),
+               ("symkin.ik ipopt", dict(method="ipopt"), min(n_slow, 300))]
     for label, opts, count in configs:
         tally = Tally(label)
         symkin.ik(robot, targets[0], **opts)   # build / compile outside the timing
@@ -199,7 +202,7 @@ def run_robot(name, n, n_slow, budget, seed, peers):
             t = time.perf_counter()
             res = symkin.ik(robot, T, time_budget=budget, seed=k, **opts)
             dt = time.perf_counter() - t
-            tally.add(dt, res.success and judge(fk, res.q, T, lo, hi, dt, budget))
+            tally.add(dt, judge(fk, res.q, T, lo, hi, dt, budget) if res.success else "fail")
         rows.append(tally.row())
 
     if peers:
@@ -213,7 +216,7 @@ def run_robot(name, n, n_slow, budget, seed, peers):
                 except Exception:   # a peer's failure is a failed solve, not a crash of the bench
                     q = None
                 dt = time.perf_counter() - t
-                tally.add(dt, q is not None and judge(fk, q, T, lo, hi, dt, budget))
+                tally.add(dt, judge(fk, q, T, lo, hi, dt, budget))
             rows.append(tally.row())
     return {"robot": name, "dof": robot.n, "targets": n, "step_us": step_us, "call_overhead_us": call_us,
             "iterations_mean": float(np.mean(its)), "iterations_median": float(np.median(its)), "rows": rows}
@@ -236,12 +239,14 @@ def main(argv=None):
         r = run_robot(name, args.n, min(args.n, args.n_slow), args.budget, args.seed, not args.no_peers)
         results.append(r)
         print(f"  compiled fast path: {r['step_us']:.2f} us per DLS iteration, {r['call_overhead_us']:.1f} us "
-              f"per call (ctypes), iterations per solve mean {r['iterations_mean']:.1f} / median "
-              f"{r['iterations_median']:.0f}")
-        print(f"  {'solver':44s} {'n':>6s} {'success':>9s} {'mean ms':>9s} {'median ms':>10s} {'p99 ms':>8s}")
+              f"per call (ctypes, incl. one iteration), iterations per solve mean {r['iterations_mean']:.1f} / "
+              f"median {r['iterations_median']:.0f}")
+        print(f"  {'solver':44s} {'n':>6s} {'success':>9s} {'mean ms':>9s} {'median ms':>10s} {'p99 ms':>8s} "
+              f"{'late':>5s}")
         for row in r["rows"]:
             print(f"  {row['solver']:44s} {row['n']:6d} {row['success'] * 100:8.2f}% {row['mean_ms']:9.3f} "
-                  f"{row['median_ms']:10.3f} {row['p99_ms']:8.3f}", flush=True)
+                  f"{row['median_ms']:10.3f} {row['p99_ms']:8.3f} {row['late']:5d}", flush=True)
+        print("  (late: accurate and within limits, but over the budget -- counted as failures)")
     if args.json:
         Path(args.json).write_text(json.dumps(results, indent=1))
     return 0

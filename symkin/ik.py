@@ -7,7 +7,7 @@ Success means position error ``|p - p_t| < tolerance`` [m] and rotation error
 
 Methods (:class:`IKMethod`):
 
-* ``auto`` (default) -- the fast path ``lm`` with random restarts for half the time budget,
+* ``auto`` (default) -- the fast path ``lm`` with random restarts for 80 % of the time budget,
   then ``ipopt`` from the seed and from random starts for the rest; the best ``q`` is returned.
 * ``lm`` -- damped least squares / Levenberg--Marquardt on ``xi = log(T(q)^-1 T_t)`` with the
   body Jacobian, limits by projection, stall detection and seeded random restarts. The
@@ -104,6 +104,9 @@ class IKResult:
 
 DEFAULT_TOLERANCE = 1e-5
 DEFAULT_TIME_BUDGET = 0.2
+#: ``auto``: the fraction of the time budget for the fast path's restarts before IPOPT takes over
+#: (restarts of the fast path solve hard targets sooner than IPOPT, which needs ~5 ms a solve)
+AUTO_LM_SHARE = 0.8
 
 
 # ----------------------------------------------------------------------------
@@ -272,7 +275,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     if method is IKMethod.ANALYTIC:
         return _analytic(prob, start)
     if method in (IKMethod.AUTO, IKMethod.LM):
-        share = 0.5 if method is IKMethod.AUTO else 1.0
+        share = AUTO_LM_SHARE if method is IKMethod.AUTO else 1.0
         best = _run_lm(prob, backend, max_attempts, max_iterations, start + share * float(time_budget))
         if method is IKMethod.AUTO and not prob.ok(best.err):
             best = _run_ipopt(prob, best, max_attempts, regularization, backend)
@@ -517,7 +520,7 @@ def _textbook_step(method, J, e, lam):
 def _analytic(prob, start):
     from .ik_analytic import solutions
     robot = prob.robot
-    cands = solutions(robot, prob.T, prob.position_only)
+    cands = solutions(robot, prob.T)
     good, best = [], None
     for q in cands:
         err = prob.errors(q)

@@ -78,14 +78,15 @@ def _lengths(robot, names):
     return out
 
 
-def solutions(robot, T_target, position_only=False):
+def solutions(robot, T_target):
     """Every closed-form solution for a built-in planar arm (``planar2r``, ``planar3r``).
 
     The target is read in the plane of the arm: ``x, y`` from the position and
-    ``phi = atan2(R[1,0], R[0,0])`` (3R). For the 2R arm a full pose fixes ``q1 + q2``, so
-    only branches whose tool pose matches survive unless ``position_only``. Branches are
-    checked against the robot's own forward kinematics (so a spec that is not the
-    textbook arm is rejected rather than answered wrongly); the list may be empty.
+    ``phi = atan2(R[1,0], R[0,0])`` (3R). For the 2R arm both branches reach the position
+    and at most one also has the target's orientation; :func:`symkin.ik.solve` keeps the
+    branches that meet its tolerance (position only, or the full pose). The robot's forward
+    kinematics is checked once against the textbook arm's (a spec that is not that arm is
+    rejected rather than answered wrongly). The list may be empty (outside the workspace).
     """
     T = np.asarray(T_target, dtype=float)
     if robot.n == 2:

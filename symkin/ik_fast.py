@@ -193,5 +193,5 @@ def errors_function(robot):
     return robot._cache[key]
 
 
-__all__ = ["LAMBDA0", "MAX_STEP", "CHECK_EVERY", "STALL_RATIO", "ATTEMPT_ITERATIONS", "step_function", "chunk_function", "errors_function", "log_se3_sx",
-           "pose_errors_sx", "spd_solve", "dls_step_sx"]
+__all__ = ["LAMBDA0", "MAX_STEP", "CHECK_EVERY", "STALL_RATIO", "ATTEMPT_ITERATIONS", "step_function",
+           "chunk_function", "errors_function", "log_se3_sx", "pose_errors_sx", "spd_solve", "dls_step_sx"]
