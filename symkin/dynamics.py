@@ -219,8 +219,7 @@ def _build_friction(robot, chain, s):
 
 @builder("kinetic_energy")
 def _build_K(robot, chain, s):
-    tree, _ = tree_sx(robot)
-    M = _mat(fast_M(tree, _split(s.q, robot.n)))
+    M = _mat(_fast(robot).M)
     return make("kinetic_energy", robot, s, ("q", "qd"), (s.qd.T @ M @ s.qd) / 2, "K")
 
 

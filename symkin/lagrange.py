@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from . import kinematics as kin
+from . import lie
 from .engines import CASADI, SYMPY
 
 SYMPY_HALF = sp.Rational(1, 2)
@@ -102,11 +103,11 @@ def gravity_vector(chain, q, P=None):
 class MassDerivatives:
     """``dM_ij/dq_k``, each computed once (``M`` symmetric, so only ``i <= j``)."""
 
-    def __init__(self, E, M, q):
+    def __init__(self, E, M, q, n=None):
         self.E, self.M, self.q = E, M, q
-        self.n = M.shape[0]
+        self.n = M.shape[0] if n is None else n
         self._d = {}
-        if E is not SYMPY:
+        if E is not SYMPY and M is not None:
             flat = E.column([M[i, j] for i in range(self.n) for j in range(i, self.n)])
             J = E.jacobian(flat, q)
             r = 0
@@ -125,10 +126,36 @@ class MassDerivatives:
         return self._d[key]
 
 
+def mass_derivatives_from_jacobians(chain, q, terms: LinkTerms) -> MassDerivatives:
+    """``dM/dq_k`` without differentiating ``M`` (SymPy): from the derivatives of the link Jacobians.
+
+    With ``M = sum_i m_i Jv_i^T Jv_i + Jw_i^T Iw_i Jw_i`` and ``dIw_i/dq_k = [a] Iw_i - Iw_i [a]``,
+    ``a = Jw_i[:, k]`` (because ``dR_i/dq_k = [a] R_i``):
+    ``dM/dq_k = Y_k + Y_k^T``, ``Y_k = sum_i m_i Jv_i^T dJv_i/dq_k + Jw_i^T (Iw_i dJw_i/dq_k + [a] Iw_i Jw_i)``.
+    Only the small Jacobian entries are differentiated; the big entries of ``M`` never are.
+    """
+    E = chain.E
+    n = chain.n
+    out = MassDerivatives(E, None, q, n=n)
+    for k in range(n):
+        Y = E.zeros(n, n)
+        for i in range(n):
+            Jv, Jw, Iw = terms.Jv[i], terms.Jw[i], terms.I_world[i]
+            m = terms.mass[i]
+            if not _is_zero(E, m):
+                Y = Y + m * (Jv.T @ Jv.diff(q[k]))
+            a = Jw[:, k]
+            Y = Y + Jw.T @ (Iw @ Jw.diff(q[k]) + lie.hat(a, E) @ (Iw @ Jw))
+        for i in range(n):
+            for j in range(i, n):
+                out._d[(i, j, k)] = Y[i, j] + Y[j, i]
+    return out
+
+
 def christoffel_symbols(E, M, q, dM: MassDerivatives | None = None):
     """``c[i][j][k] = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` (symmetric in j, k)."""
     dM = dM or MassDerivatives(E, M, q)
-    n = M.shape[0]
+    n = dM.n
     half = SYMPY_HALF if E is SYMPY else 0.5
     c = [[[None] * n for _ in range(n)] for _ in range(n)]
     for i in range(n):
@@ -207,7 +234,16 @@ class Lagrangian:
 
     @property
     def christoffel(self):
-        return self._get("c", lambda: christoffel_symbols(self.chain.E, self.M, self.q))
+        return self._get("c", lambda: christoffel_symbols(self.chain.E, self.M, self.q, self.mass_derivatives))
+
+    @property
+    def mass_derivatives(self):
+        """``dM_ij/dq_k``: from the link Jacobians with SymPy, by CasADi's AD of ``M`` with SX."""
+        def make():
+            if self.chain.E is SYMPY:
+                return mass_derivatives_from_jacobians(self.chain, self.q, self.terms)
+            return MassDerivatives(self.chain.E, self.M, self.q)
+        return self._get("dM", make)
 
     @property
     def C(self):

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import sympy as sp
 
-from .engines import CASADI, NUMPY, SYMPY, Engine
+from .engines import NUMPY, SYMPY, Engine
 from .model import JointType
 
 try:
@@ -61,7 +61,7 @@ def dot(a, b):
     return float((a.T @ b)[0, 0])
 
 
-def _outer_sym(E, a, b):
+def _outer_sym(a, b):
     """``a b^T + b a^T``."""
     ab = a @ b.T
     return ab + ab.T
@@ -158,7 +158,7 @@ class Inertia:
         d = dot(p, h)
         mp = self.m * p
         # [a][b] + [b][a] = a b^T + b a^T - 2 (a.b) 1 ;  m [p][p] = (m p) p^T - m (p.p) 1
-        corr = _outer_sym(E, p, h) + mp @ p.T - (2 * d + dot(mp, p)) * E.eye(3)
+        corr = _outer_sym(p, h) + mp @ p.T - (2 * d + dot(mp, p)) * E.eye(3)
         return Inertia(self.m, h + mp, _sym_rot(R, self.Io) - corr)
 
     def rate(self, E, u):
@@ -168,7 +168,7 @@ class Inertia:
         """
         v, w = u
         WI = _hat(E, w) @ self.Io
-        Io = WI + WI.T - (_outer_sym(E, v, self.h) - 2 * dot(v, self.h) * E.eye(3))
+        Io = WI + WI.T - (_outer_sym(v, self.h) - 2 * dot(v, self.h) * E.eye(3))
         return Inertia(0, self.m * v + cross(w, self.h), Io)
 
 
@@ -452,4 +452,4 @@ def ldl_solve(M, b):
 
 
 __all__ = ["Tree", "Body", "Inertia", "Kinematics", "compile_tree", "rnea", "crba", "coriolis_matrix",
-           "ldl_solve", "NUMPY"]
+           "ldl_solve"]
