@@ -158,6 +158,21 @@ def peer_solvers(path, tip, robot):
     return out
 
 
+def export_module(path, tip, name):
+    """``symkin export URDF --tip TIP --functions fk,jacobian,ik`` into a temporary folder, imported."""
+    import importlib.util
+    from symkin import cli
+    out = Path(tempfile.mkdtemp()) / name
+    code = cli.main(["export", str(path), "--tip", tip, "--out", str(out), "--functions", "fk,jacobian,ik"])
+    if code != 0:
+        print(f"  (symkin export failed with exit code {code}; skipping the exported module)")
+        return None
+    spec = importlib.util.spec_from_file_location(f"{name}_exported", out / f"{name}.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 # ----------------------------------------------------------------------------
 
 
@@ -190,6 +205,17 @@ def run_robot(name, n, n_slow, budget, seed, peers):
     rows.append(tally.row())
     # the cost of one iteration: time beyond the call overhead, per iteration
     step_us = max(sum(tally.times) * 1e6 - len(its) * call_us, 0.0) / max(sum(its), 1)
+
+    exported = export_module(path, tip, robot.name)
+    if exported is not None:
+        tally = Tally("exported NAME.ik (generated module, C)")
+        exported.ik(targets[0])
+        for k, T in enumerate(targets):
+            t = time.perf_counter()
+            q, ok, _ = exported.ik(T, max_attempts=1 << 30, time_budget=budget, seed=k)
+            dt = time.perf_counter() - t
+            tally.add(dt, judge(fk, q, T, lo, hi, dt, budget) if ok else "fail")
+        rows.append(tally.row())
 
     configs = [("symkin.ik default (lm in C, then ipopt)", dict(), n),
                ("symkin.ik lm, backend casadi", dict(method="lm", backend="casadi"), n_slow),
