@@ -244,6 +244,8 @@ def clean(E, m):
             return e
         return m.applyfunc(f) if isinstance(m, sp.MatrixBase) else f(m)
     m = ca.SX(m)
+    if m.is_constant():           # the usual case: one conversion instead of a loop over entries
+        return ca.SX(clean(NUMPY, np.array(ca.DM(m))))
     out = ca.SX(m)
     for i in range(m.shape[0]):
         for j in range(m.shape[1]):
