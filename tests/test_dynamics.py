@@ -364,3 +364,25 @@ def test_trig_zero_helper_can_fail():
     assert trig_zero(sp.cos(q1 + q2) - sp.cos(q1) * sp.cos(q2) + sp.sin(q1) * sp.sin(q2), [q1, q2])
     assert not trig_zero(sp.sin(q1) ** 2, [q1, q2])
     assert not trig_zero(sp.cos(q1 + q2) - sp.cos(q1) * sp.cos(q2), [q1, q2])
+
+
+@pytest.mark.parametrize("name", ["puma560", "screwy_poe"])
+def test_recursive_algorithms_on_floats_match_the_sx_functions(loaded, name):
+    """The recursive algorithms run unchanged on the NumPy engine (the 'double' twin of the SX code)."""
+    from symkin import kinematics as kin
+    from symkin import rnea as rb
+    from symkin.engines import NUMPY
+    r = loaded(name)
+    tree = rb.compile_tree(kin.compile_chain(r, NUMPY))
+    arm = np.array([float(b.armature) for b in tree.bodies])
+    for q, qd, qdd in _states(r.n, k=2):
+        ql, qdl = list(q), list(qd)
+        M = np.array(rb.crba(tree, ql), dtype=float) + np.diag(arm)
+        assert _rel(M, r.function("M")(q)) <= 1e-12
+        C = np.array(rb.coriolis_matrix(tree, ql, qdl), dtype=float)
+        assert _rel(C, r.function("C")(q, qd)) <= 1e-12
+        tau = np.array(rb.rnea(tree, ql, qdl, list(qdd)), dtype=float).ravel() + arm * qdd
+        assert _rel(tau, np.array(r.function("tau", friction=False)(q, qd, qdd)).ravel()) <= 1e-12
+        bias = np.array(rb.rnea(tree, ql, qdl), dtype=float).ravel()
+        x = np.array(rb.ldl_solve(M.tolist(), list(tau - bias)), dtype=float)
+        assert _rel(x, qdd) <= 1e-9
