@@ -160,10 +160,10 @@ def _fast(robot) -> _Fast:
     return robot._cache[key]
 
 
-def _make(name, robot, s, in_names, out, out_name, cse=True):
-    """``functions.make``, after CasADi's common-subexpression elimination when it pays
-    (M, C, qdd: 3-16 % fewer instructions; RNEA's tau and g have no common subexpressions)."""
-    return make(name, robot, s, in_names, ca.cse(out) if cse else out, out_name)
+def _make(name, robot, s, in_names, out, out_name):
+    """``functions.make`` after CasADi's common-subexpression elimination (M, C, qdd: 3-16 %
+    fewer instructions; it also fixes the instruction order the generated code is diffed on)."""
+    return make(name, robot, s, in_names, ca.cse(out), out_name)
 
 
 @builder("M")
@@ -186,7 +186,7 @@ def _build_g(robot, chain, s, method="rnea"):
     if Method.parse(method) is Method.LAGRANGE:
         return make("g", robot, s, ("q",), lagrangian_sx(robot).g, "g")
     F = _fast(robot)
-    return _make("g", robot, s, ("q",), _col(rb.rnea(F.tree, F.q, kin=F.kin)), "g", cse=False)
+    return _make("g", robot, s, ("q",), _col(rb.rnea(F.tree, F.q, kin=F.kin)), "g")
 
 
 @builder("tau")
@@ -196,7 +196,7 @@ def _build_tau(robot, chain, s, friction=True, method="rnea"):
         return make("tau", robot, s, names, lagrangian_sx(robot).tau(s.qdd, friction=friction), "tau")
     F = _fast(robot)
     out = fast_tau(F.tree, F.q, F.qd, _split(s.qdd, robot.n), friction, kin=F.kin)
-    return _make("tau", robot, s, names, _col(out), "tau", cse=False)
+    return _make("tau", robot, s, names, _col(out), "tau")
 
 
 @builder("qdd")
