@@ -36,12 +36,8 @@ CFLAGS = ["-O3", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 
 
 def _template_env():
-    import jinja2
-    here = Path(__file__).resolve().parent
-    dirs = [here.parent / "templates", here.parents[1] / "templates"]
-    dirs = [str(d) for d in dirs if d.is_dir()]
-    return jinja2.Environment(loader=jinja2.FileSystemLoader(dirs), undefined=jinja2.StrictUndefined,
-                              trim_blocks=True, keep_trailing_newline=True)
+    from .templates import environment   # the codegen's strict jinja2 environment (templates/*.j2)
+    return environment()
 
 
 def _c_number(x: float) -> str:
