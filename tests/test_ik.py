@@ -329,3 +329,11 @@ def test_cli_urdf_with_tip(capsys):
     assert code == 0, err
     d = json.loads(out)
     assert d["robot"] == "panda" and d["success"] is True and len(d["q"]) == 7
+
+
+def test_cli_singular_target_is_solved(capsys):
+    """The UR5 stretched with its wrist singular (q3 = q5 = 0): reached, exit 0."""
+    code, out, err = run_cli(capsys, "ur5", "--target-q", "0.3,-1.0,0,-0.5,0,0.2", "--json")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["success"] is True and d["position_error"] < TOL and d["rotation_error"] < TOL
