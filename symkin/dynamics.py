@@ -117,9 +117,10 @@ def fast_tau(tree, q, qd, qdd, friction=True, kin=None):
     return tau
 
 
-def fast_qdd(tree, q, qd, tau, friction=True, kin=None):
+def fast_qdd(tree, q, qd, tau, friction=True, kin=None, M=None):
+    """Forward dynamics by the structured solve ``L D L^T`` of the CRBA mass matrix."""
     kin = kin or rb.Kinematics(tree, q, qd)
-    M = fast_M(tree, q, kin)
+    M = fast_M(tree, q, kin) if M is None else M
     bias = rb.rnea(tree, q, qd, None, kin=kin)
     if friction:
         bias = [b + f for b, f in zip(bias, friction_list(tree, qd))]
@@ -205,11 +206,7 @@ def _build_qdd(robot, chain, s, friction=True, method="rnea"):
     if Method.parse(method) is Method.LAGRANGE:
         return make("qdd", robot, s, names, lagrangian_sx(robot).qdd(s.tau, friction=friction), "qdd")
     F = _fast(robot)
-    bias = rb.rnea(F.tree, F.q, F.qd, None, kin=F.kin)
-    if friction:
-        bias = [b + f for b, f in zip(bias, friction_list(F.tree, F.qd))]
-    tau = _split(s.tau, robot.n)
-    out = rb.ldl_solve(F.M, [tau[i] - bias[i] for i in range(robot.n)])
+    out = fast_qdd(F.tree, F.q, F.qd, _split(s.tau, robot.n), friction, kin=F.kin, M=F.M)
     return _make("qdd", robot, s, names, _col(out), "qdd")
 
 
