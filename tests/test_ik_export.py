@@ -42,14 +42,14 @@ def targets(robot, count, seed):
 
 def test_deterministic(ur5, texts):
     assert render_ik_c(ur5, "ur5_") == texts
-    assert "do not modify" in texts["c"].lower() and "column-major" in texts["h"].lower()
+    assert "do not modify" in texts["c"].lower() and "row-major" in texts["h"].lower()
 
 
 def test_c_program_solves_ik_without_python(ur5, texts, cc, tmp_path):
     (tmp_path / "ur5_ik.c").write_text(texts["c"])
     (tmp_path / "ur5_ik.h").write_text(texts["h"])
     Ts = targets(ur5, 20, seed=5)
-    rows = ",\n".join("{" + ", ".join(repr(float(v)) for v in T.ravel(order="F")) + "}" for T in Ts)
+    rows = ",\n".join("{" + ", ".join(repr(float(v)) for v in T.ravel()) + "}" for T in Ts)   # row-major
     (tmp_path / "main.c").write_text(f"""#include <math.h>
 #include <stdio.h>
 #include "ur5_ik.h"

@@ -6,7 +6,7 @@
   the rest; it depends on nothing but libm): CasADi's code of one damped-least-squares step
   (:func:`symkin.ik_fast.step_function`, named ``<prefix>ik_step``) and ``<prefix>ik``, the loop
   with stall detection and random restarts around it;
-* ``h``  -- the declarations, documented (``T_target`` is 4x4 **column-major**);
+* ``h``  -- the declarations, documented (``T_target`` is 4x4 row-major, like ``<prefix>fk``'s output);
 * ``py`` -- Python to append to the generated NumPy-only module: ``ik(T_target, q0=None, ...)``
   returning ``(q, success, error)`` with ``error = (position [m], rotation [rad])``. It calls the
   C through ctypes when the shared library is next to the module, else runs the same iteration
@@ -111,7 +111,7 @@ class CompiledIK:
                        ctypes.c_ulonglong, dp, dp, ip, ip]
         fn.restype = ctypes.c_int
         self._fn = fn
-        self._T = np.zeros((4, 4), order="F")
+        self._T = np.zeros((4, 4))
         self._in = np.zeros((3, n))          # q0, lower, upper
         self._q = np.zeros(n)
         self._err = np.zeros(2)
@@ -125,7 +125,7 @@ class CompiledIK:
 
     def __call__(self, T_target, q0, lower, upper, tolerance=1e-5, max_iterations=100, max_attempts=1,
                  time_budget=0.0, seed=0):
-        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (copied column-major)."""
+        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (copied row-major)."""
         self._T[...] = T_target
         self._in[0] = q0
         self._in[1] = lower
