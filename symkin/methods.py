@@ -212,8 +212,11 @@ class RobotMethods:
         """``M(q)``, n x n, with the reflected motor inertia ``r^2 Jm`` on the diagonal."""
         return self._dyn("M", numeric, method, simplify)
 
-    def christoffel_symbols(self, numeric=False, method="rnea", simplify=False):
-        """``c[i][j][k] = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` (nested lists, symmetric in j, k)."""
+    def christoffel_symbols(self, numeric=False, method="lagrange", simplify=False):
+        """``c[i][j][k] = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` (nested lists, symmetric in j, k).
+
+        By default from the derivatives of the link Jacobians (``method="lagrange"``, the faster
+        here); ``method="rnea"`` reads them off the recursive ``C(q, e_k)``."""
         return self._dyn("christoffel", numeric, method, simplify)
 
     def coriolis_matrix(self, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
