@@ -171,6 +171,9 @@ def main(argv=None):
         goal = GOALS.get(k)
         mark = "" if goal is None else f"  goal <= {goal}: {'ok' if fast <= goal else 'MISSED'}"
         print(f"  {k:4s} recursive {fast:6d}   lagrange {slow:7d}{mark}")
+    aba = robot.function("qdd", method="aba").n_instructions()
+    counts["qdd_aba"] = {"recursive": aba}
+    print(f"  qdd  articulated-body algorithm (method='aba') {aba}")
     result["instructions"] = counts
 
     per, total = build_times(text, args.repeats)

@@ -7,7 +7,8 @@ Two derivations of the same equations, both written once against the engines:
   (SymPy) results and as a check;
 * :mod:`symkin.rnea` -- recursive algorithms (RNEA for ``tau`` and ``g``, CRBA for ``M``, the
   Echeandia-Wensing recursion for the Christoffel ``C``, CRBA + ``L D L^T`` for ``qdd``): the
-  fast CasADi SX functions ``robot.function("M" | "C" | "g" | "tau" | "qdd")``.
+  fast CasADi SX functions ``robot.function("M" | "C" | "g" | "tau" | "qdd")``; the
+  articulated-body algorithm is ``robot.function("qdd", method="aba")``.
 
 Both include the reflected motor inertia ``r^2 Jm`` on the diagonal of ``M``. The friction
 model is ``viscous * qd + coulomb * sign(qd)`` with the exact (discontinuous) sign,
@@ -31,6 +32,7 @@ from .functions import builder, chain_sx, make
 class Method(str, enum.Enum):
     RNEA = "rnea"            # the recursive algorithms (fast)
     LAGRANGE = "lagrange"    # Euler-Lagrange from the link Jacobians (textbook)
+    ABA = "aba"              # qdd only: the articulated-body algorithm
 
     @classmethod
     def parse(cls, value) -> "Method":
@@ -39,7 +41,15 @@ class Method(str, enum.Enum):
         try:
             return cls(str(value).lower())
         except ValueError:
-            raise ValueError(f"unknown dynamics method {value!r}; pick one of rnea, lagrange") from None
+            raise ValueError(f"unknown dynamics method {value!r}; pick one of rnea, lagrange "
+                             "(and aba for qdd)") from None
+
+
+def _method(method, quantity) -> Method:
+    m = Method.parse(method)
+    if m is Method.ABA and quantity != "qdd":
+        raise ValueError(f"method 'aba' computes qdd only, not {quantity}; pick rnea or lagrange")
+    return m
 
 
 # ----------------------------------------------------------------------------
@@ -169,14 +179,14 @@ def _make(name, robot, s, in_names, out, out_name):
 
 @builder("M")
 def _build_M(robot, chain, s, method="rnea"):
-    if Method.parse(method) is Method.LAGRANGE:
+    if _method(method, "M") is Method.LAGRANGE:
         return make("M", robot, s, ("q",), lagrangian_sx(robot).M, "M")
     return _make("M", robot, s, ("q",), _mat(_fast(robot).M), "M")
 
 
 @builder("C")
 def _build_C(robot, chain, s, method="rnea"):
-    if Method.parse(method) is Method.LAGRANGE:
+    if _method(method, "C") is Method.LAGRANGE:
         return make("C", robot, s, ("q", "qd"), lagrangian_sx(robot).C, "C")
     F = _fast(robot)
     return _make("C", robot, s, ("q", "qd"), _mat(rb.coriolis_matrix(F.tree, F.q, F.qd, F.kin)), "C")
@@ -184,7 +194,7 @@ def _build_C(robot, chain, s, method="rnea"):
 
 @builder("g")
 def _build_g(robot, chain, s, method="rnea"):
-    if Method.parse(method) is Method.LAGRANGE:
+    if _method(method, "g") is Method.LAGRANGE:
         return make("g", robot, s, ("q",), lagrangian_sx(robot).g, "g")
     F = _fast(robot)
     return _make("g", robot, s, ("q",), _col(rb.rnea(F.tree, F.q, kin=F.kin)), "g")
@@ -193,7 +203,7 @@ def _build_g(robot, chain, s, method="rnea"):
 @builder("tau")
 def _build_tau(robot, chain, s, friction=True, method="rnea"):
     names = ("q", "qd", "qdd")
-    if Method.parse(method) is Method.LAGRANGE:
+    if _method(method, "tau") is Method.LAGRANGE:
         return make("tau", robot, s, names, lagrangian_sx(robot).tau(s.qdd, friction=friction), "tau")
     F = _fast(robot)
     out = fast_tau(F.tree, F.q, F.qd, _split(s.qdd, robot.n), friction, kin=F.kin)
@@ -203,9 +213,16 @@ def _build_tau(robot, chain, s, friction=True, method="rnea"):
 @builder("qdd")
 def _build_qdd(robot, chain, s, friction=True, method="rnea"):
     names = ("q", "qd", "tau")
-    if Method.parse(method) is Method.LAGRANGE:
+    method = _method(method, "qdd")
+    if method is Method.LAGRANGE:
         return make("qdd", robot, s, names, lagrangian_sx(robot).qdd(s.tau, friction=friction), "qdd")
     F = _fast(robot)
+    if method is Method.ABA:
+        tau = _split(s.tau, robot.n)
+        if friction:
+            tau = [t - f for t, f in zip(tau, friction_list(F.tree, F.qd))]
+        out = rb.aba(F.tree, F.q, F.qd, tau, [b.armature for b in F.tree.bodies], kin=F.kin)
+        return _make("qdd_aba", robot, s, names, _col(out), "qdd")
     out = fast_qdd(F.tree, F.q, F.qd, _split(s.tau, robot.n), friction, kin=F.kin, M=F.M)
     return _make("qdd", robot, s, names, _col(out), "qdd")
 
@@ -251,7 +268,9 @@ def symbolic(robot, what, numeric=False, method="rnea"):
     ``tau_rigid``, ``qdd``, ``qdd_rigid``.
     """
     import sympy as sp
-    method = Method.parse(method)
+    method = _method(method, what if what in ("qdd", "qdd_rigid") else "M")
+    if method is Method.ABA:
+        method = Method.RNEA
     chain = robot.chain(numeric)
     q, qd, qdd = robot.q, robot.qd, robot.qdd
     n = robot.n

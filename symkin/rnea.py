@@ -435,6 +435,53 @@ def coriolis_matrix(tree: Tree, q, qd, kin: Kinematics | None = None):
     return C
 
 
+def _motion_matrix(E, R, p):
+    """6x6 ``X`` with ``v_child = X v_parent`` (so ``f_parent = X^T f_child``)."""
+    Rt = R.T
+    return E.vstack([E.hstack([Rt, -(Rt @ _hat(E, p))]), E.hstack([E.zeros(3, 3), Rt])])
+
+
+def _inertia_matrix(E, I: Inertia):
+    H = _hat(E, I.h)
+    return E.vstack([E.hstack([I.m * E.eye(3), -H]), E.hstack([H, I.Io])])
+
+
+def _col6(E, a):
+    return E.vstack([a[0], a[1]])
+
+
+def aba(tree: Tree, q, qd, tau, armature=None, kin: Kinematics | None = None):
+    """Forward dynamics by Featherstone's articulated-body algorithm: ``qdd`` (a list) with
+    ``(M_rb + diag(armature)) qdd + C qd + g = tau`` (subtract friction from ``tau`` first)."""
+    E = tree.E
+    n = tree.n
+    if kin is None or kin.v is None:
+        kin = Kinematics(tree, q, qd)
+    bodies = tree.bodies
+    X = [_motion_matrix(E, *kin.X[i]) for i in range(n)]
+    S = [_col6(E, b.S) for b in bodies]
+    c = [_col6(E, cross_motion(kin.v[i], scale6(qd[i], b.S))) for i, b in enumerate(bodies)]
+    IA = [_inertia_matrix(E, b.inertia) for b in bodies]
+    pA = [_col6(E, cross_force(kin.v[i], b.inertia.times(kin.v[i]))) for i, b in enumerate(bodies)]
+    U, D, u = [None] * n, [None] * n, [None] * n
+    for i in range(n - 1, -1, -1):
+        U[i] = IA[i] @ S[i]
+        D[i] = (S[i].T @ U[i])[0, 0] + (0 if armature is None else armature[i])
+        u[i] = tau[i] - (S[i].T @ pA[i])[0, 0]
+        if i > 0:
+            Ia = IA[i] - (U[i] @ U[i].T) / D[i]
+            pa = pA[i] + Ia @ c[i] + U[i] * (u[i] / D[i])
+            IA[i - 1] = IA[i - 1] + X[i].T @ Ia @ X[i]
+            pA[i - 1] = pA[i - 1] + X[i].T @ pa
+    qdd = [0] * n
+    a_prev = E.vstack([-tree.gravity, E.zeros(3, 1)])
+    for i in range(n):
+        a = X[i] @ a_prev + c[i]
+        qdd[i] = (u[i] - (U[i].T @ a)[0, 0]) / D[i]
+        a_prev = a + S[i] * qdd[i]
+    return qdd
+
+
 def ldl_solve(M, b):
     """Solve ``M x = b`` for a symmetric positive definite ``M`` (nested lists) by ``L D L^T``."""
     n = len(b)
@@ -454,4 +501,4 @@ def ldl_solve(M, b):
 
 
 __all__ = ["Tree", "Body", "Inertia", "Kinematics", "compile_tree", "rnea", "crba", "coriolis_matrix",
-           "ldl_solve"]
+           "aba", "ldl_solve"]

@@ -280,6 +280,17 @@ def test_lagrange_and_recursive_agree(loaded, name):
             fast = r.function(quantity)(*a)
             slow = r.function(quantity, method="lagrange")(*a)
             assert _rel(fast, slow) <= TOL, quantity
+        for friction in (True, False):
+            aba = r.function("qdd", method="aba", friction=friction)(qv, qdv, qddv)
+            assert _rel(aba, r.function("qdd", friction=friction)(qv, qdv, qddv)) <= TOL
+
+
+def test_method_aba_is_for_qdd_only():
+    r = symkin.load("planar2r")
+    with pytest.raises(ValueError, match="aba"):
+        r.function("M", method="aba")
+    with pytest.raises(ValueError, match="unknown dynamics method"):
+        r.function("tau", method="kane")
 
 
 def test_recursive_functions_are_small_and_sparse():

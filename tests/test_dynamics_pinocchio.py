@@ -5,9 +5,9 @@ Pinocchio's model is built from the URDF truncated to symkin's chain
 bodies symkin models), with symkin's gravity. Compared, on seeded random states:
 ``M`` vs ``crba``, ``g`` vs ``computeGeneralizedGravity``, ``C qd`` vs ``rnea(q, qd, 0) - g``,
 ``C`` vs ``computeCoriolisMatrix`` (Pinocchio's C is also the Christoffel one), ``tau`` vs
-``rnea``, ``qdd`` vs ``aba``. Pinocchio has no URDF friction in ``rnea``/``aba`` and no motor
-inertia, so symkin's rigid-body terms (``friction=False``) are compared; the URDFs carry no
-rotor inertia. Tolerance 1e-8 relative to max(1, |reference|): both sides compute in doubles
+``rnea``, ``qdd`` (CRBA + LDL^T, and ABA) vs ``aba``. Pinocchio has no URDF friction in
+``rnea``/``aba`` and no motor inertia, so symkin's rigid-body terms (``friction=False``) are
+compared; the URDFs carry no rotor inertia. Tolerance 1e-8 relative to max(1, |reference|): both sides compute in doubles
 from the same decimal constants (observed 1e-14).
 """
 from __future__ import annotations
@@ -39,6 +39,7 @@ def setup(arm_id):
     f = {k: robot.function(k) for k in ("M", "C", "g")}
     f["tau"] = robot.function("tau", friction=False)
     f["qdd"] = robot.function("qdd", friction=False)
+    f["qdd_aba"] = robot.function("qdd", friction=False, method="aba")
     return robot, model, f
 
 
@@ -94,3 +95,4 @@ def test_dynamics_match_pinocchio(arm_id):
         t[cols] = tau
         qdd_pin = pin.aba(model, data, qp, v, t)[cols]
         assert rel(np.array(f["qdd"](q, qd, tau)).ravel(), qdd_pin) <= TOL
+        assert rel(np.array(f["qdd_aba"](q, qd, tau)).ravel(), qdd_pin) <= TOL
