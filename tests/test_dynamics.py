@@ -176,7 +176,7 @@ def test_friction_model_sign_and_motor_inertia():
 
 # --------------------------------------------------------------------------- properties on random states
 
-ARM_SAMPLE = ("panda", "kinova", "so101")      # URDF arms (all of them are checked against Pinocchio)
+ARM_SAMPLE = tuple(a[0] for a in ARMS)          # every example-robot-data arm
 
 # a PoE arm with what the DH built-ins lack: tilted revolute axes off the origin, a tilted
 # prismatic axis, a screw joint, full inertia tensors, a geared motor with friction
