@@ -397,3 +397,14 @@ def test_recursive_algorithms_on_floats_match_the_sx_functions(loaded, name):
         bias = np.array(rb.rnea(tree, ql, qdl), dtype=float).ravel()
         x = np.array(rb.ldl_solve(M.tolist(), list(tau - bias)), dtype=float)
         assert _rel(x, qdd) <= 1e-9
+
+
+def test_simplify_option_gives_the_closed_form():
+    """``simplify=True`` (expand + trigsimp where cheap) prints planar 2R's C as Spong does."""
+    r = symkin.load("planar2r")
+    P = {str(s): s for s in r.parameters}
+    h = -P["m2"] * P["a1"] * P["lc2"] * sp.sin(r.q[1])
+    q1d, q2d = r.qd
+    C = r.coriolis_matrix(simplify=True)
+    assert sp.expand(C - sp.Matrix([[h * q2d, h * (q1d + q2d)], [-h * q1d, 0]])) == sp.zeros(2, 2)
+    assert sp.count_ops(C) <= sp.count_ops(r.coriolis_matrix())
