@@ -261,6 +261,13 @@ def _unit(n, k):
     return [1 if i == k else 0 for i in range(n)]
 
 
+def _tree_sympy(robot, numeric, chain):
+    key = ("tree_sympy", bool(numeric))
+    if key not in robot._cache:
+        robot._cache[key] = rb.compile_tree(chain)
+    return robot._cache[key]
+
+
 def symbolic(robot, what, numeric=False, method="rnea"):
     """One symbolic (SymPy) dynamics quantity of ``robot``; see :class:`symkin.methods.RobotMethods`.
 
@@ -268,12 +275,17 @@ def symbolic(robot, what, numeric=False, method="rnea"):
     ``tau_rigid``, ``qdd``, ``qdd_rigid``.
     """
     import sympy as sp
-    method = _method(method, what if what in ("qdd", "qdd_rigid") else "M")
-    if method is Method.ABA:
-        method = Method.RNEA
+    method = _method(method, "qdd" if what in ("qdd", "qdd_rigid") else what)
     chain = robot.chain(numeric)
     q, qd, qdd = robot.q, robot.qd, robot.qdd
     n = robot.n
+    if method is Method.ABA:           # forward dynamics without a symbolic solve
+        tree = _tree_sympy(robot, numeric, chain)
+        tau = list(robot.tau_symbols)
+        if what == "qdd":
+            fr = lag.friction_torque(chain, qd)
+            tau = [tau[i] - fr[i] for i in range(n)]
+        return sp.Matrix(rb.aba(tree, list(q), list(qd), tau, [b.armature for b in tree.bodies]))
     if what == "friction":
         return lag.friction_torque(chain, qd)
     if what == "P":
@@ -293,10 +305,7 @@ def symbolic(robot, what, numeric=False, method="rnea"):
         L = lagrangian_sympy(robot, numeric)
         return {"M": lambda: L.M, "C": lambda: L.C, "g": lambda: L.g,
                 "christoffel": lambda: L.christoffel}[what]()
-    key = ("tree_sympy", bool(numeric))
-    if key not in robot._cache:
-        robot._cache[key] = rb.compile_tree(chain)
-    tree = robot._cache[key]
+    tree = _tree_sympy(robot, numeric, chain)
     ql = list(q)
     if what == "M":
         M = rb.crba(tree, ql)

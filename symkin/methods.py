@@ -244,8 +244,8 @@ class RobotMethods:
         return self._dyn("tau" if friction else "tau_rigid", numeric, method, simplify)
 
     def forward_dynamics(self, friction=True, numeric=False, method="rnea"):
-        """``qdd = M^-1 (tau - C qd - g - friction)`` in ``robot.tau_symbols``, by a symbolic LU solve.
-
-        Fine for small arms; for more joints use ``robot.function("qdd")``.
+        """``qdd = M^-1 (tau - C qd - g - friction)`` in ``robot.tau_symbols``, by a symbolic LU solve
+        of ``M`` (``method="rnea"`` or ``"lagrange"``) or by the articulated-body algorithm
+        (``method="aba"``, no solve). Fine for small arms; for more joints use ``robot.function("qdd")``.
         """
         return self._dyn("qdd" if friction else "qdd_rigid", numeric, method, False)

@@ -144,8 +144,10 @@ def test_symbolic_matches_casadi_and_forward_dynamics_inverts():
     tau_sym = np.array(r.inverse_dynamics(numeric=True).subs(subs), dtype=float).ravel()
     tau_fun = np.array(r.function("tau")(q, qd, qdd)).ravel()
     np.testing.assert_allclose(tau_sym, tau_fun, rtol=1e-12, atol=1e-12)
-    qdd_sym = r.forward_dynamics(numeric=True).subs({**subs, **dict(zip(r.tau_symbols, tau_fun))})
-    np.testing.assert_allclose(np.array(qdd_sym, dtype=float).ravel(), qdd, rtol=1e-10, atol=1e-10)
+    at_tau = {**subs, **dict(zip(r.tau_symbols, tau_fun))}
+    for method in ("rnea", "lagrange", "aba"):
+        qdd_sym = r.forward_dynamics(numeric=True, method=method).subs(at_tau)
+        np.testing.assert_allclose(np.array(qdd_sym, dtype=float).ravel(), qdd, rtol=1e-10, atol=1e-10)
 
 
 def test_friction_model_sign_and_motor_inertia():
