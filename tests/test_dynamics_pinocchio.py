@@ -7,8 +7,8 @@ bodies symkin models), with symkin's gravity. Compared, on seeded random states:
 ``C`` vs ``computeCoriolisMatrix`` (Pinocchio's C is also the Christoffel one), ``tau`` vs
 ``rnea``, ``qdd`` (CRBA + LDL^T, and ABA) vs ``aba``. Pinocchio has no URDF friction in
 ``rnea``/``aba`` and no motor inertia, so symkin's rigid-body terms (``friction=False``) are
-compared; the URDFs carry no rotor inertia. Tolerance 1e-8 relative to max(1, |reference|): both sides compute in doubles
-from the same decimal constants (observed 1e-14).
+compared; the URDFs carry no rotor inertia. Tolerance 1e-8 relative to max(1, |reference|):
+both sides compute in doubles from the same decimal constants (observed 2e-14 at worst).
 """
 from __future__ import annotations
 
