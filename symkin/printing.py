@@ -1042,8 +1042,12 @@ def det_collapsed(M, reduced: bool = True):
     P = [[sp.Poly(e, *gens) for e in row] for row in entries]
     pairs = [(2 * k, 2 * k + 1) for k in range(len(angles))]      # (cos index, sin index)
 
+    floats = any(isinstance(x, sp.Float) for row in entries for e in row for x in e.atoms(sp.Float))
+
     def reduce(p):
         d = dict(p.as_dict())
+        if floats:      # float round-off (URDF numbers) would otherwise grow into noise terms
+            d = {m: c for m, c in d.items() if abs(float(c)) >= 1e-12}
         changed = True
         while changed:
             changed = False
@@ -1059,7 +1063,7 @@ def det_collapsed(M, reduced: bool = True):
                         m2[si] += 2
                         for m, v in ((tuple(m1), c), (tuple(m2), -c)):
                             d[m] = d.get(m, 0) + v
-                            if d[m] == 0:
+                            if d[m] == 0 or (floats and abs(float(d[m])) < 1e-12):
                                 del d[m]
                         changed = True
                         break

@@ -231,6 +231,17 @@ def test_latex_compiles(name, tmp_path):
 # ----------------------------------------------------------------------------- big arms
 
 
+def test_urdf_arm_has_clean_numbers_and_a_factored_det(capsys):
+    """A URDF's rpy = pi/2 leaves 6e-17 and 5e-12 in the constants; the printer chops them."""
+    from robot_data import urdf
+    path = str(urdf("ur_description/urdf/ur5_robot.urdf"))
+    out = derive(capsys, path, "--tip", "tool0", "--jacobian")
+    assert "e-1" not in out                         # no 6.12323e-17 noise
+    det_line = next(line for line in out.splitlines() if line.startswith("det J = "))
+    assert "s_3" in det_line and "s_5" in det_line  # elbow and wrist singularities
+    assert "q_5 = 0 or q_5 = π" in out
+
+
 def test_panda_finishes_and_says_where_the_full_entries_are():
     r = subprocess.run([sys.executable, "-m", "symkin", "derive", "panda"], capture_output=True, text=True,
                        timeout=240)

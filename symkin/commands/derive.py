@@ -111,6 +111,7 @@ class Derivation:
     # -- helpers ---------------------------------------------------------------
     def simplify(self, expr, deadline):
         """Simplify within the section's ``deadline`` (a perf_counter time); raw when out of time."""
+        expr = chop(expr)
         left = deadline - time.perf_counter()
         if left <= 0.05:
             return P.Simplified(expr, False)
@@ -310,10 +311,7 @@ class Derivation:
     def determinant(self, Js, deadline):
         r = self.robot
         n = r.n
-        try:
-            rows = r.task_rows()
-        except Exception:          # noqa: BLE001 - printing must not fail on a helper
-            rows = None
+        rows = task_rows(r)
         if rows is None or len(rows) < n:
             self.doc.add(Para([f"The Jacobian has rank at most {len(rows) if rows else '?'} < n = {n}: "
                                "the arm is redundant in its task space; no square determinant."]))
@@ -353,7 +351,7 @@ class Derivation:
             return
         items = []
         for factor, sols in sing.items():
-            item = [factor, " = 0"]
+            item = [chop(factor), " = 0"]
             if sols:
                 item.append(": ")
                 for k, s in enumerate(sols):
@@ -378,8 +376,8 @@ class Derivation:
                 return r.jacobian_determinant(rows=rows, numeric=self.o.numeric)
             except (ValueError, NotImplementedError):
                 pass
-        J = r.jacobian("base", numeric=self.o.numeric)
-        return P.factored_determinant(J.extract(list(rows), list(range(r.n))))
+        J = chop(r.jacobian("base", numeric=self.o.numeric))
+        return chop(P.factored_determinant(J.extract(list(rows), list(range(r.n)))))
 
     def _singular(self, det):
         """``{factor: [{q_i: value}]}``; factors too big to solve in closed form are listed unsolved."""
@@ -558,6 +556,42 @@ class Derivation:
     def _fk_is_long(self):
         T = self.robot.forward_kinematics(numeric=self.o.numeric)
         return P.size(T) > 20 * self.o.max_entry_ops
+
+
+def task_rows(robot, samples: int = 3, tol: float = 1e-9):
+    """Rows of the base Jacobian that are not identically zero, from the CasADi Jacobian at
+    seeded random configurations (and parameter values): cheap for any arm, unlike simplifying
+    every symbolic entry."""
+    import numpy as np
+    rng = np.random.default_rng(0)
+    f = robot.function("jacobian")
+    nfree = len(robot.free_parameters)
+    peak = np.zeros(6)
+    for _ in range(samples):
+        args = [rng.uniform(-2.0, 2.0, robot.n)]
+        if nfree:
+            args.append(rng.uniform(0.5, 1.5, nfree))
+        peak = np.maximum(peak, np.max(np.abs(np.array(f(*args), dtype=float)), axis=1))
+    return [i for i in range(6) if peak[i] > tol]
+
+
+def chop(expr, tol: float = 1e-9):
+    """For display: floats within ``tol`` of zero become 0, floats equal to integers become integers
+    (URDF ``rpy = pi/2`` gives ``cos = 6.1e-17`` and ``1.0``)."""
+    if isinstance(expr, sp.MatrixBase):
+        return expr.applyfunc(lambda e: chop(e, tol))
+    expr = sp.sympify(expr)
+    floats = expr.atoms(sp.Float)
+    if not floats:
+        return expr
+    reps = {}
+    for f in floats:
+        v = float(f)
+        if abs(v) < tol:
+            reps[f] = sp.Integer(0)
+        elif abs(v - round(v)) < tol * max(1.0, abs(v)) and abs(v) < 1e6:
+            reps[f] = sp.Integer(int(round(v)))
+    return expr.xreplace(reps) if reps else expr
 
 
 def derive(robot, sections=("fk", "jacobian", "dynamics"), options: Options | None = None):
