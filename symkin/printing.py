@@ -148,7 +148,53 @@ class Notation:
 # --------------------------------------------------------------------------- printers
 
 
-class TextPrinter(_SympyStrPrinter):
+def _factor_key(f, notation):
+    """Textbook order of the factors of a product: number, parameters, c_i/s_i by joint index,
+    joint variables and rates, then the rest (sums, other functions)."""
+    base = f.base if isinstance(f, sp.Pow) else f
+    if f.is_Number:
+        return (0, ())
+    if isinstance(base, (sp.sin, sp.cos)):
+        idx = notation.trig_indices(base.args[0]) if notation is not None else None
+        return (2, (len(idx), idx) if idx else (99, ()), 0 if isinstance(base, sp.cos) else 1,
+                sp.default_sort_key(f))
+    if base.is_Symbol:
+        if notation is not None and base in notation.symbol_map:
+            jn, dots = notation.symbol_map[base]
+            return (3, dots, jn.index, sp.default_sort_key(f))
+        return (1, sp.default_sort_key(f))
+    return (4, sp.default_sort_key(f))
+
+
+def _ordered_mul(expr, notation):
+    args = list(sp.Mul.make_args(expr))
+    if not any(isinstance(a.base if isinstance(a, sp.Pow) else a, (sp.sin, sp.cos)) or
+               (notation is not None and (a.base if isinstance(a, sp.Pow) else a) in notation.symbol_map)
+               for a in args):
+        return None
+    ordered = sorted(args, key=lambda f: _factor_key(f, notation))
+    return sp.Mul(*ordered, evaluate=False)
+
+
+class _OrderedProducts:
+    """Mixin: print products in textbook order (see :func:`_factor_key`), sums in SymPy's order."""
+
+    def _print_Mul(self, expr):
+        ordered = _ordered_mul(expr, self.notation)
+        if ordered is None:
+            return super()._print_Mul(expr)
+        old = self._settings.get("order")
+        self._settings["order"] = "none"
+        try:
+            return super()._print_Mul(ordered)
+        finally:
+            self._settings["order"] = old
+
+    def _print_Add(self, expr, order=None):
+        return super()._print_Add(expr, order=order or self._base_order)
+
+
+class TextPrinter(_OrderedProducts, _SympyStrPrinter):
     """Unicode text: ``a_1 c_1 + a_2 c_12``, ``θ̇_1``, ``α_2``; products with a space."""
 
     printmethod = "_symkin_text"
@@ -158,6 +204,7 @@ class TextPrinter(_SympyStrPrinter):
         s.update(settings or {})
         super().__init__(s)
         self.notation = notation
+        self._base_order = self._settings.get("order") or "lex"
 
     def doprint(self, expr):
         return super().doprint(expr).replace("*", " ")
@@ -213,7 +260,7 @@ def _float_str(x) -> str:
     return f"{v:.6g}"
 
 
-class LatexPrinter(_SympyLatexPrinter):
+class LatexPrinter(_OrderedProducts, _SympyLatexPrinter):
     """LaTeX with the shorthand: ``a_{1} c_{1} + a_{2} c_{12}``, ``\\dot{\\theta}_{1}``."""
 
     printmethod = "_symkin_latex"
@@ -223,6 +270,7 @@ class LatexPrinter(_SympyLatexPrinter):
         s.update(settings or {})
         super().__init__(s)
         self.notation = notation
+        self._base_order = self._settings.get("order") or "lex"
 
     def _print_Symbol(self, expr, style="plain"):
         if self.notation and expr in self.notation.symbol_map:

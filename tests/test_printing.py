@@ -167,7 +167,9 @@ def test_dynamics_section_of_the_2r_arm(capsys):
     assert "I_1 + I_2 + a_1² m_2 + 2 a_1 lc_2 m_2 c_2 + lc_1² m_1 + lc_2² m_2" in out
     assert "I_2 + a_1 lc_2 m_2 c_2 + lc_2² m_2" in out
     # h = -m2 a1 lc2 s2: C = [[h qd2, h (qd1 + qd2)], [-h qd1, 0]]
-    assert "-a_1 lc_2 m_2 (q̇_1 + q̇_2) s_2" in out
+    assert "-a_1 lc_2 m_2 s_2 (q̇_1 + q̇_2)" in out
+    # the velocity terms of the equations of motion: (C qd)_1 = h qd2 (2 qd1 + qd2), (C qd)_2 = -h qd1^2
+    assert "- a_1 lc_2 m_2 s_2 q̇_2 (2 q̇_1 + q̇_2)" in out and "+ a_1 lc_2 m_2 s_2 q̇_1²" in out
     assert "τ_1 = " in out and "τ_2 = " in out
 
 

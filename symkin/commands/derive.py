@@ -484,7 +484,8 @@ class Derivation:
         items = []
         for i in range(n):
             terms = [(M[i, j], qdd[j]) for j in range(n)]
-            terms += [(C[i, j], qd[j]) for j in range(n)]
+            Cq = P.tidy(sp.expand(sum((C[i, j] * qd[j] for j in range(n)), sp.Integer(0))), list(qd))
+            terms.append((Cq, None))
             terms.append((g[i], None))
             if fr is not None:
                 terms.append((sp.Matrix(fr)[i], None))
