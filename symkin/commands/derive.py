@@ -161,13 +161,15 @@ class Derivation:
         if r.parameters:
             valued = [(s, v) for s, v in r.parameters.items() if v is not None]
             free = [s for s, v in r.parameters.items() if v is None]
-            parts = ["Parameters "]
+            parts = ["Parameters"]
             if valued:
-                parts.append("(substituted) " if self.o.numeric else "(kept symbolic; the spec's values) ")
+                parts.append(", substituted: " if self.o.numeric else ", kept as symbols (the spec's values: ")
                 for k, (s, v) in enumerate(valued):
                     parts += [sp.Eq(s, sp.Float(v), evaluate=False), ", " if k < len(valued) - 1 else ""]
+            if valued and not self.o.numeric:
+                parts.append(")")
             if free:
-                parts.append("; without a value: " if valued else "without a value: ")
+                parts.append("; without a value: " if valued else " without a value: ")
                 for k, s in enumerate(free):
                     parts += [s, ", " if k < len(free) - 1 else ""]
             parts.append(".")
@@ -462,6 +464,8 @@ class Derivation:
             disp, el = self.elide(val)
             any_elided |= bool(el)
             self.doc.add(Equation(labels[name], disp))
+            if name == "C" and not el and r.n <= 3 and hasattr(r, "christoffel_symbols"):
+                self.christoffel(deadline)
         fr = None
         if hasattr(r, "friction_torque"):
             ok, fr = P.run_within(1.0, r.friction_torque, numeric=numeric)
@@ -475,6 +479,29 @@ class Derivation:
         elif len(shown) == 3:
             self.equations_of_motion(shown, fr)
         self.o.timings["dynamics"] = time.perf_counter() - t0
+
+    def christoffel(self, deadline):
+        """The nonzero Christoffel symbols ``c_ijk`` (``j <= k``) of a small arm."""
+        left = deadline - time.perf_counter()
+        ok, c = P.run_within(max(left, 0.5), self.robot.christoffel_symbols, numeric=self.o.numeric)
+        if not ok or c is None:
+            return
+        n = self.robot.n
+        items = []
+        for i in range(n):
+            for j in range(n):
+                for k in range(j, n):
+                    v = self.simplify(c[i][j][k], deadline)
+                    if v.value != 0:
+                        items.append([Math(f"c_{i + 1}{j + 1}{k + 1} = ", "c_{%d%d%d} = " % (i + 1, j + 1, k + 1)),
+                                      v.value])
+        if items:
+            self.doc.add(Para(["The nonzero Christoffel symbols ",
+                               Math("c_ijk = ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)",
+                                    r"c_{ijk} = \tfrac{1}{2}\left(\frac{\partial M_{ij}}{\partial q_k} + "
+                                    r"\frac{\partial M_{ik}}{\partial q_j} - \frac{\partial M_{jk}}{\partial q_i}\right)"),
+                               " (symmetric in j, k; ", Math("C_ij = Σ_k c_ijk q̇_k", r"C_{ij} = \sum_k c_{ijk}\,\dot q_k"),
+                               "):"]), Bullets(items))
 
     def equations_of_motion(self, shown, fr):
         r = self.robot
