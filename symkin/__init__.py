@@ -16,6 +16,6 @@ __all__ = ["load", "builtin_names", "Robot", "Joint", "JointType", "Inertial", "
 
 
 def ik(robot, target, q0=None, **options):
-    """Inverse kinematics; see :func:`symkin.ik.solve`."""
-    from .ik import solve
+    """Inverse kinematics; see :func:`symkin.inverse_kinematics.solve`."""
+    from .inverse_kinematics import solve
     return solve(robot, target, q0=q0, **options)

@@ -83,7 +83,7 @@ def solutions(robot, T_target):
 
     The target is read in the plane of the arm: ``x, y`` from the position and
     ``phi = atan2(R[1,0], R[0,0])`` (3R). For the 2R arm both branches reach the position
-    and at most one also has the target's orientation; :func:`symkin.ik.solve` keeps the
+    and at most one also has the target's orientation; :func:`symkin.inverse_kinematics.solve` keeps the
     branches that meet its tolerance (position only, or the full pose). The robot's forward
     kinematics is checked once against the textbook arm's (a spec that is not that arm is
     rejected rather than answered wrongly). The list may be empty (outside the workspace).

@@ -250,9 +250,11 @@ def test_bad_targets_and_options(ur5):
 def test_symkin_ik_stays_callable_and_reproducible(ur5):
     T = np.array(ur5.function("fk")([0.1, -1.2, 1.0, 0.3, 0.8, -0.4]))
     a = symkin.ik(ur5, T, q0=np.full(6, 2.5))
-    b = symkin.ik(ur5, T, q0=np.full(6, 2.5))   # second call: symkin.ik is now the (callable) module
+    b = symkin.ik(ur5, T, q0=np.full(6, 2.5))   # symkin.ik stays the function after the first call
     assert np.array_equal(a.q, b.q) and a.iterations == b.iterations
-    assert symkin.ik.IKMethod("lm") is symkin.ik.IKMethod.LM
+    from symkin.inverse_kinematics import IKMethod
+    assert callable(symkin.ik) and not isinstance(symkin.ik, type(symkin))
+    assert IKMethod("lm") is IKMethod.LM
 
 
 # ----------------------------------------------------------------------------

@@ -13,7 +13,7 @@
   in NumPy on the module's own ``fk`` and ``jacobian(q, frame="body")``.
 
 :func:`compiled_ik` builds that C into a shared library in a cache directory and returns a
-ctypes-backed solver; :func:`symkin.ik.solve` uses it for ``backend="c"``.
+ctypes-backed solver; :func:`symkin.inverse_kinematics.solve` uses it for ``backend="c"``.
 """
 from __future__ import annotations
 

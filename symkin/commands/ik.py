@@ -49,7 +49,7 @@ def target_pose(robot, args):
 
 def run(args) -> int:
     from ..evaluate import InputError, vector
-    from ..ik import solve
+    from ..inverse_kinematics import solve
     robot = load_robot(args)
     if robot.free_parameters:
         raise InputError(f"parameter {robot.free_parameters[0]} has no value; inverse kinematics needs numbers")

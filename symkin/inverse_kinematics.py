@@ -1,5 +1,7 @@
 """Inverse kinematics: ``symkin.ik(robot, T_target, q0=None, method=...)`` -> :class:`IKResult`.
 
+(``symkin.ik`` is :func:`solve` of this module, ``symkin.inverse_kinematics``.)
+
 Find ``q`` within the joint limits with ``T_world_tool(q) = T_target`` (a 4x4 pose).
 Success means position error ``|p - p_t| < tolerance`` [m] and rotation error
 ``angle(R^T R_t) < tolerance`` [rad] (default 1e-5 both; position only with
@@ -33,9 +35,7 @@ from __future__ import annotations
 
 import enum
 import math
-import sys
 import time
-import types
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -543,17 +543,5 @@ def _analytic(prob, start):
                     rotation_error=float(err[1]), iterations=0, time_s=time.perf_counter() - start,
                     method=IKMethod.ANALYTIC.value, attempts=1, solutions=[np.array(s) for s in cands])
 
-
-# ----------------------------------------------------------------------------
-# ``symkin.ik`` is the function in symkin/__init__.py, but importing this submodule makes
-# ``symkin.ik`` this module; making the module callable keeps ``symkin.ik(robot, T)`` working.
-
-
-class _CallableModule(types.ModuleType):
-    def __call__(self, robot, target, q0=None, **options):
-        return solve(robot, target, q0=q0, **options)
-
-
-sys.modules[__name__].__class__ = _CallableModule
 
 __all__ = ["solve", "IKResult", "IKMethod", "Backend", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET", "check_target"]
