@@ -327,8 +327,10 @@ def tidy(value):
     """Cheap simplification: ``expand`` then ``trigsimp`` of every entry small enough (else as is)."""
     import sympy as sp
 
+    from .expr import as_expr
+
     def one(e):
-        e = sp.sympify(e)
+        e = as_expr(e)
         if sp.count_ops(e) > TIDY_LIMIT:
             return e
         e2 = sp.expand(e)
