@@ -894,7 +894,11 @@ def _latex_escape(s: str) -> str:
 
 
 def _md_escape(s: str) -> str:
-    return re.sub(r"([_*`|\\])", r"\\\1", s)
+    """Markdown-escape plain text, keeping `code` spans as they are."""
+    pieces = s.split("`")
+    if len(pieces) % 2 == 0:          # unbalanced: escape everything
+        pieces = [s]
+    return "`".join(p if k % 2 else re.sub(r"([_*|\\$])", r"\\\1", p) for k, p in enumerate(pieces))
 
 
 class LatexRenderer(_Renderer):

@@ -144,9 +144,6 @@ class Derivation:
         return Para([f"{what}: the full entries are in the generated code "
                      f"(`{EXPORT_HINT.format(name=self.robot.name)}`, or robot.function(...) in Python)."])
 
-    def sym(self, text, latex):
-        return Math(text, latex)
-
     # -- header ----------------------------------------------------------------
     def header(self):
         r = self.robot
@@ -325,7 +322,6 @@ class Derivation:
                                Math("w = √det(J Jᵀ)", r"w = \sqrt{\det(J J^{T})}"), " vanishes."]))
             return
         names = ["v_x", "v_y", "v_z", "ω_x", "ω_y", "ω_z"]
-        lnames = ["v_x", "v_y", "v_z", r"\omega_x", r"\omega_y", r"\omega_z"]
         det = None
         left = deadline - time.perf_counter()
         if left > 0.1:
@@ -333,15 +329,11 @@ class Derivation:
             if not ok:
                 det = None
         task = "" if len(rows) == 6 else (" (the rows " + ", ".join(names[i] for i in rows) + " of J)")
-        task_l = "" if len(rows) == 6 else ""
         if det is None:
             self.doc.add(Para([f"det J{task}: no closed form within the time budget "
                                f"({self.o.section_budget:g} s per section; raise it with --budget)."]))
             return
         lhs = Math("det J", r"\det J")
-        if len(rows) != 6:
-            lhs = Math("det J", r"\det J_{%s}" % ",".join(lnames[i] for i in rows).replace("\\", "\\"))
-            lhs = Math("det J", r"\det J")
         self.doc.add(Para([f"The determinant of the square task part{task}:"]), Equation(lhs, det))
         if det == 0:
             self.doc.add(Para(["det J vanishes identically: the arm is singular everywhere."]))
@@ -565,8 +557,6 @@ class Derivation:
         self.header()
         if "fk" in sections:
             self.fk()
-        elif "jacobian" in sections or "dynamics" in sections:
-            pass
         if "jacobian" in sections:
             self.jacobian()
         if "dynamics" in sections:
