@@ -931,7 +931,17 @@ class LatexRenderer(_Renderer):
         return latex_escape(s)
 
     def parts(self, parts):
-        return "".join(self.text_part(p) for p in parts)
+        """Text and inline math; adjacent math parts share one ``$...$`` (``$a$$b$`` would read as display math)."""
+        out, math = [], []
+        for p in list(parts) + [""]:
+            if isinstance(p, str):
+                if math:
+                    out.append("$" + " ".join(math) + "$")
+                    math = []
+                out.append(self.escape(p))
+            else:
+                math.append(self.math(p))
+        return "".join(out)
 
     def b_heading(self, b):
         cmd = {1: "section*", 2: "section*", 3: "subsection*"}.get(b.level, "paragraph*")

@@ -179,6 +179,7 @@ def test_dynamics_section_of_the_2r_arm(capsys):
 def test_markdown_math_is_balanced_and_has_no_raw_functions(capsys):
     out = derive(capsys, "planar2r", "--format", "markdown")
     assert out.count("$$") % 2 == 0 and out.count("$$") >= 8
+    assert all(line == "$$" for line in out.splitlines() if "$$" in line)   # display math on its own lines
     for block in re.findall(r"\$\$\n(.*?)\n\$\$", out, flags=re.S):
         assert block.strip() and block.count("{") == block.count("}")
     for line in out.splitlines():
