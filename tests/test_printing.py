@@ -248,6 +248,16 @@ def test_urdf_arm_has_clean_numbers_and_a_factored_det(capsys):
     assert "q_5 = 0 or q_5 = π" in out
 
 
+def test_a_tiny_budget_falls_back_instead_of_hanging(capsys):
+    """With 10 ms per section nothing can be simplified: the raw forms print, and det J says why."""
+    t0 = time.perf_counter()
+    out = derive(capsys, "stanford", "--fk", "--jacobian", "--budget", "0.01")
+    assert time.perf_counter() - t0 < 30.0          # generous: the point is that it returns
+    assert "T_0^6" in out and "det J: no closed form within the time budget" in out
+    assert main(["derive", "stanford", "--budget", "0"]) == 2
+    assert "--budget" in capsys.readouterr().err
+
+
 def test_panda_finishes_and_says_where_the_full_entries_are():
     r = subprocess.run([sys.executable, "-m", "symkin", "derive", "panda"], capture_output=True, text=True,
                        timeout=240)
