@@ -161,8 +161,10 @@ def _factor_key(f, notation):
     if base.is_Symbol:
         if notation is not None and base in notation.symbol_map:
             jn, dots = notation.symbol_map[base]
+            if dots == 0:           # a (prismatic) joint variable reads like a length: d_3 c_1 s_2
+                return (1, 1, jn.index, sp.default_sort_key(f))
             return (3, dots, jn.index, sp.default_sort_key(f))
-        return (1, sp.default_sort_key(f))
+        return (1, 0, sp.default_sort_key(f))
     return (4, sp.default_sort_key(f))
 
 
