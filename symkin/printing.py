@@ -85,11 +85,13 @@ class Notation:
     ``shorthand=False`` prints ``cos(q_1 + q_2)`` instead of ``c_12``.
     """
 
-    def __init__(self, robot, shorthand: bool = True):
+    def __init__(self, robot, shorthand: bool = True, joint_symbols: str = "spec"):
         self.robot = robot
         self.shorthand = shorthand
         self.n = robot.n
-        self.joints: list[JointName] = self._joint_names(robot)
+        if joint_symbols not in ("spec", "textbook", "q"):
+            raise ValueError(f"joint_symbols {joint_symbols!r}: pick one of spec, textbook, q")
+        self.joints: list[JointName] = self._joint_names(robot, joint_symbols)
         self.q = list(robot.q)
         self.qd = list(robot.qd)
         self.qdd = list(robot.qdd)
@@ -104,7 +106,18 @@ class Notation:
         self.used: dict[tuple, sp.Expr] = {}     # ("c", (1, 2)) -> cos(q1 + q2)
 
     @staticmethod
-    def _joint_names(robot) -> list[JointName]:
+    def _joint_names(robot, style="spec") -> list[JointName]:
+        """``spec``: the spec's names (``q1 -> q_1``, ``theta2 -> θ_2``), index-based ``q_i`` for long
+        (URDF) names; ``textbook``: ``θ_i`` for revolute and ``d_i`` for prismatic joints (the spec's
+        names when that would clash with a parameter); ``q``: ``q_i`` for every joint."""
+        if style == "q":
+            return [JointName(k + 1, "q", str(k + 1), j.name) for k, j in enumerate(robot.joints)]
+        if style == "textbook":
+            names = [JointName(k + 1, "d" if j.type.value == "prismatic" else "theta", str(k + 1), j.name)
+                     for k, j in enumerate(robot.joints)]
+            taken = {str(p) for p in robot.parameters}
+            if not any(f"{jn.base}{jn.sub}" in taken or f"{jn.base}_{jn.sub}" in taken for jn in names):
+                return names
         names = []
         for k, j in enumerate(robot.joints):
             m = _SHORT_NAME.match(j.name)

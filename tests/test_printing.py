@@ -67,6 +67,15 @@ def test_numeric_substitutes_the_spec_values(capsys):
     assert "a_1 c_1" not in out
 
 
+def test_textbook_joint_symbols(capsys, tmp_path):
+    """--joint-symbols textbook: θ_i for revolute, d_i for prismatic joints (Spong's Stanford arm)."""
+    out = derive(capsys, "stanford", "--jacobian", "--joint-symbols", "textbook")
+    assert "det J = d_3² s_2 s_5" in out
+    assert "d_3 = q3 (joint 3)" in out and "c_1 = cos(θ_1)" in out
+    tex = derive(capsys, "stanford", "--fk", "--joint-symbols", "textbook", "--format", "latex")
+    assert r"\theta_{1}" in tex and "d_{3}" in tex
+
+
 def test_names_of_urdf_joints_are_index_based():
     from robot_data import urdf
     robot = symkin.load(str(urdf("panda_description/urdf/panda.urdf")), tip="panda_link8")

@@ -38,6 +38,8 @@ def add_args(p):
     p.add_argument("--out", default=None, help="write to FILE (atomically) instead of stdout")
     p.add_argument("--no-shorthand", action="store_true", help="print cos(q_1 + q_2) instead of c_12")
     p.add_argument("--numeric", action="store_true", help="substitute the spec's parameter values")
+    p.add_argument("--joint-symbols", choices=("spec", "textbook", "q"), default="spec",
+                   help="joint variables as the spec names them (default), as θ_i / d_i by joint type, or q_i")
     p.add_argument("--budget", type=float, default=None, metavar="SECONDS",
                    help="time budget per section for simplification (default 8; per entry 2)")
 
@@ -46,7 +48,7 @@ def run(args) -> int:
     robot = load_robot(args)
     fmt = args.format or SUFFIX_FORMAT.get(os.path.splitext(args.out or "")[1].lower(), "text")
     sections = [s for s in ("fk", "jacobian", "dynamics") if getattr(args, s)] or ["fk", "jacobian", "dynamics"]
-    opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric)
+    opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols)
     if args.budget is not None:
         if not args.budget > 0:
             raise UserError("--budget: must be a positive number of seconds")
@@ -86,6 +88,7 @@ def write_atomic(path: str, content: str):
 class Options:
     shorthand: bool = True
     numeric: bool = False
+    joint_symbols: str = "spec"      # spec | textbook (θ_i, d_i) | q
     entry_budget: float = 2.0        # seconds of simplification per expression
     section_budget: float = 8.0      # seconds of simplification (and symbolic dynamics) per section
     max_entry_ops: int = 80          # longer entries are elided from printed matrices
@@ -102,7 +105,7 @@ class Derivation:
     def __init__(self, robot, options: Options):
         self.robot = robot
         self.o = options
-        self.notation = P.Notation(robot, shorthand=options.shorthand)
+        self.notation = P.Notation(robot, shorthand=options.shorthand, joint_symbols=options.joint_symbols)
         self.collect = sorted(robot.parameters, key=str)
         self.elided_any = False
         self.doc = Document(f"{robot.name}: symbolic kinematics and dynamics")
@@ -346,7 +349,7 @@ class Derivation:
         items = []
         for factor, sols in sing.items():
             item = [chop(factor), " = 0"]
-            if sols:
+            if sols and not factor.is_Symbol:
                 item.append(": ")
                 for k, s in enumerate(sols):
                     (qi, v), = s.items()
