@@ -857,8 +857,14 @@ class TextRenderer(_Renderer):
             return ""
         lines = ["Notation", "--------"]
         lines += [f"  {jn.text()} = {name} (joint {jn.index})" for jn, name in joints]
-        if items:
-            lines.append("  " + ",  ".join(items))
+        line = ""
+        for it in items:                  # wrapped at about 100 columns
+            if line and _width(line) + _width(it) > 100:
+                lines.append("  " + line.rstrip(", "))
+                line = ""
+            line += it + ",  "
+        if line:
+            lines.append("  " + line.rstrip(", "))
         return "\n".join(lines)
 
     def wrap(self, doc, blocks):
