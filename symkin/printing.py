@@ -291,6 +291,11 @@ class LatexPrinter(_OrderedProducts, _SympyLatexPrinter):
         if self.notation and expr in self.notation.symbol_map:
             jn, dots = self.notation.symbol_map[expr]
             return jn.latex(dots)
+        base, sup, sub = split_super_sub(expr.name)
+        if len(base) > 1 and base.isalpha() and base not in GREEK and not sup:
+            # one symbol, not a product: lc2 -> \mathit{lc}_{2} (not l c_2)
+            subs = ("_{%s}" % " ".join(sub)) if sub else ""
+            return r"\mathit{%s}%s" % (base, subs)
         return super()._print_Symbol(expr, style)
 
     def _trig(self, expr, func, exp):
