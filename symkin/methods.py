@@ -131,14 +131,27 @@ class RobotMethods:
         return self._memo(("Jdot", frame, numeric), lambda: kin.time_derivative(
             SYMPY, self.jacobian(frame, numeric), self.q, self.qd))
 
-    def task_rows(self):
-        """Rows of the base Jacobian that are not identically zero (first n): the task space."""
-        from . import kinematics as kin
+    def task_rows(self, samples: int = 3, tol: float = 1e-9):
+        """Rows of the base Jacobian that are not identically zero (the first n of them): the task space.
+
+        Found from the CasADi Jacobian at seeded random configurations (and random values of
+        free parameters): cheap for any arm, unlike simplifying every symbolic entry. A row
+        that vanishes at all samples but not identically would need a measure-zero coincidence.
+        """
+        import numpy as np
 
         def run():
-            _, rows = kin.reduced_jacobian(self.jacobian("base", numeric=True))
-            return rows
-        return self._memo(("task_rows",), run)
+            rng = np.random.default_rng(0)
+            f = self.numeric("jacobian")
+            nfree = len(self.free_parameters)
+            peak = np.zeros(6)
+            for _ in range(samples):
+                args = [rng.uniform(-2.0, 2.0, self.n)]
+                if nfree:
+                    args.append(rng.uniform(0.5, 1.5, nfree))
+                peak = np.maximum(peak, np.max(np.abs(f(*args)), axis=1))
+            return [i for i in range(6) if peak[i] > tol][: self.n]
+        return self._memo(("task_rows", samples, tol), run)
 
     def jacobian_determinant(self, rows=None, numeric=False):
         """``det J`` of the square task part, factored (2R: ``a1*a2*sin(q2)``)."""

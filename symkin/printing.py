@@ -29,6 +29,8 @@ from sympy.printing.conventions import split_super_sub
 from sympy.printing.latex import LatexPrinter as _SympyLatexPrinter
 from sympy.printing.str import StrPrinter as _SympyStrPrinter
 
+from .expr import as_expr
+
 # --------------------------------------------------------------------------- names
 
 GREEK = {
@@ -579,7 +581,7 @@ def collapse_trig(expr, collect=None, max_terms: int = 4000):
     ``collect`` lists symbols to group the result by (``a1 (...) + d6 (...)``). Expressions whose
     expansion has more than ``max_terms`` terms are returned unchanged.
     """
-    expr = sp.sympify(expr)
+    expr = as_expr(expr)
     if not expr.has(sp.sin, sp.cos):
         return sp.factor_terms(sp.expand(expr)) if expr.free_symbols else expr
     e = sp.expand(expr)
@@ -642,7 +644,7 @@ def simplify(expr, budget: float | None = 2.0, collect=None, max_ops: int = 4000
                 out[i, j] = r.value
                 complete &= r.complete
         return Simplified(out, complete, time.perf_counter() - t0)
-    expr = sp.sympify(expr)
+    expr = as_expr(expr)
     if sp.count_ops(expr) > max_ops:
         return Simplified(expr, False, time.perf_counter() - t0, ["too large to simplify"])
     ok, value = run_within(budget, collapse_trig, expr, collect)
@@ -687,7 +689,7 @@ class Terms:
     def render(self, printer_fn, mul: str):
         out = ""
         for coef, var in self.items:
-            coef = sp.sympify(coef)
+            coef = as_expr(coef)
             if coef == 0:
                 continue
             neg = coef.could_extract_minus_sign() and not coef.is_Add

@@ -21,6 +21,7 @@ import sympy as sp
 
 from .. import printing as P
 from ..cli import UserError, add_robot_args, load_robot
+from ..expr import as_expr
 from ..model import Convention, JointType
 from ..printing import Bullets, Document, Elided, Equation, Heading, Legend, Math, Para, Table
 
@@ -231,7 +232,7 @@ class Derivation:
             self.doc.add(Heading("Joints"), Table(header, rows))
 
     def value(self, x):
-        x = sp.sympify(x) if not isinstance(x, sp.MatrixBase) else x
+        x = as_expr(x) if not isinstance(x, sp.MatrixBase) else x
         if self.o.numeric:
             x = x.subs(self.robot.parameter_values)
         return x
@@ -313,7 +314,7 @@ class Derivation:
     def determinant(self, Js, deadline):
         r = self.robot
         n = r.n
-        rows = task_rows(r)
+        rows = r.task_rows()
         if rows is None or len(rows) < n:
             self.doc.add(Para([f"The Jacobian has rank at most {len(rows) if rows else '?'} < n = {n}: "
                                "the arm is redundant in its task space; no square determinant."]))
@@ -579,29 +580,12 @@ class Derivation:
         return P.size(T) > 20 * self.o.max_entry_ops
 
 
-def task_rows(robot, samples: int = 3, tol: float = 1e-9):
-    """Rows of the base Jacobian that are not identically zero, from the CasADi Jacobian at
-    seeded random configurations (and parameter values): cheap for any arm, unlike simplifying
-    every symbolic entry."""
-    import numpy as np
-    rng = np.random.default_rng(0)
-    f = robot.function("jacobian")
-    nfree = len(robot.free_parameters)
-    peak = np.zeros(6)
-    for _ in range(samples):
-        args = [rng.uniform(-2.0, 2.0, robot.n)]
-        if nfree:
-            args.append(rng.uniform(0.5, 1.5, nfree))
-        peak = np.maximum(peak, np.max(np.abs(np.array(f(*args), dtype=float)), axis=1))
-    return [i for i in range(6) if peak[i] > tol]
-
-
 def chop(expr, tol: float = 1e-9):
     """For display: floats within ``tol`` of zero become 0, floats equal to integers become integers
     (URDF ``rpy = pi/2`` gives ``cos = 6.1e-17`` and ``1.0``)."""
     if isinstance(expr, sp.MatrixBase):
         return expr.applyfunc(lambda e: chop(e, tol))
-    expr = sp.sympify(expr)
+    expr = as_expr(expr)
     floats = expr.atoms(sp.Float)
     if not floats:
         return expr
