@@ -126,17 +126,6 @@ def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None =
 
 def save(fig, path: str):
     """Save a figure as PNG at exactly its pixel size, atomically (temporary file, then rename)."""
-    import os
-    import tempfile
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".symkin-", suffix=".png", dir=directory)
-    os.close(fd)
-    try:
+    from .fileio import atomic_path
+    with atomic_path(path, ".png") as tmp:
         fig.savefig(tmp, format="png", dpi=fig.dpi)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise

@@ -13,7 +13,6 @@ the generated code (``symkin export``).
 from __future__ import annotations
 
 import os
-import tempfile
 import time
 from dataclasses import dataclass, field
 
@@ -22,6 +21,7 @@ import sympy as sp
 from .. import printing as P
 from ..cli import UserError, add_robot_args, load_robot
 from ..expr import as_expr
+from ..fileio import atomic_path
 from ..model import Convention, JointType
 from ..printing import Bullets, Document, Elided, Equation, Heading, Legend, Math, Para, Table
 
@@ -69,17 +69,8 @@ def write_atomic(path: str, content: str):
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
         raise UserError(f"--out: directory {directory!r} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=".symkin-", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(content)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(content)
 
 
 # --------------------------------------------------------------------------- the derivation
