@@ -322,26 +322,3 @@ def symbolic(robot, what, numeric=False, method="rnea"):
         return [[[cols[k][i][j] for k in range(n)] for j in range(n)] for i in range(n)]
     raise ValueError(f"unknown dynamics quantity {what!r}")
 
-
-def tidy(value):
-    """Cheap simplification: ``expand`` then ``trigsimp`` of every entry small enough (else as is)."""
-    import sympy as sp
-
-    from .expr import as_expr
-
-    def one(e):
-        e = as_expr(e)
-        if sp.count_ops(e) > TIDY_LIMIT:
-            return e
-        e2 = sp.expand(e)
-        if sp.count_ops(e2) > TIDY_LIMIT:
-            return e
-        return sp.trigsimp(e2)
-    if isinstance(value, sp.MatrixBase):
-        return value.applyfunc(one)
-    if isinstance(value, list):
-        return [tidy(v) for v in value]
-    return one(value)
-
-
-TIDY_LIMIT = 400

@@ -13,6 +13,7 @@ def atomic_path(path: str, suffix: str = ".tmp"):
     directory = os.path.dirname(os.path.abspath(path))
     fd, tmp = tempfile.mkstemp(prefix=".symkin-", suffix=suffix, dir=directory)
     os.close(fd)
+    os.chmod(tmp, _mode_for(path))    # mkstemp makes 0600; give the file its ordinary mode
     try:
         yield tmp
         os.replace(tmp, path)
@@ -20,3 +21,13 @@ def atomic_path(path: str, suffix: str = ".tmp"):
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
+
+
+def _mode_for(path: str) -> int:
+    """The mode an ordinary new file gets (0666 less the umask), or the existing file's mode."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except OSError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask

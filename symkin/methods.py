@@ -70,25 +70,34 @@ class RobotMethods:
         return out
 
     # -------------------------------------------------------------- kinematics
-    def link_transforms(self, numeric=False):
+    def _tidied(self, key, compute, simplify):
+        """``compute()`` memoised under ``key``; with ``simplify`` its cheap tidy (expand + trigsimp
+        of entries small enough, :func:`symkin.symbolic.tidy`), memoised too."""
+        raw = self._memo(key, compute)
+        if not simplify:
+            return raw
+        from .symbolic import tidy
+        return self._memo(key + ("tidy",), lambda: tidy(raw))
+
+    def link_transforms(self, numeric=False, simplify=False):
         """The constant-plus-joint transforms ``A_i = T_{i-1}^{i}(q_i)`` (DH's A matrices), SymPy."""
         from . import kinematics as kin
         c = self.chain(numeric)
-        return self._memo(("A", numeric), lambda: [
-            c.pre[i] * kin.joint_motion(c, i, self.q[i]) * c.post[i] for i in range(self.n)])
+        return self._tidied(("A", numeric), lambda: [
+            c.pre[i] * kin.joint_motion(c, i, self.q[i]) * c.post[i] for i in range(self.n)], simplify)
 
-    def frames(self, numeric=False):
+    def frames(self, numeric=False, simplify=False):
         """``T_world_i`` of every link frame, then the tool, SymPy 4x4 each."""
         from . import kinematics as kin
 
         def run():
             _, lf, T = kin.frames(self.chain(numeric), self.q)
             return list(lf) + [T]
-        return self._memo(("frames", numeric), run)
+        return self._tidied(("frames", numeric), run, simplify)
 
-    def forward_kinematics(self, numeric=False) -> sp.Matrix:
-        """``T_world_tool(q)``, SymPy 4x4."""
-        return self.frames(numeric)[-1]
+    def forward_kinematics(self, numeric=False, simplify=False) -> sp.Matrix:
+        """``T_world_tool(q)``, SymPy 4x4 (``simplify=True``: ``cos(q1 + q2)`` rather than products)."""
+        return self.frames(numeric, simplify)[-1]
 
     fk = forward_kinematics
 
@@ -103,20 +112,24 @@ class RobotMethods:
         return self._memo(("poe_fk", form, numeric),
                           lambda: kin.poe_forward_kinematics(self.chain(numeric), self.q, form))
 
-    def jacobian(self, frame="base", numeric=False) -> sp.Matrix:
+    def jacobian(self, frame="base", numeric=False, simplify=False) -> sp.Matrix:
         """6 x n Jacobian (rows ``[v; w]``) in ``base``, ``space`` or ``body`` (CONTRACT section 1)."""
         from . import kinematics as kin
         frame = kin.Frame.parse(frame)
-        return self._memo(("J", frame, numeric), lambda: kin.jacobian(self.chain(numeric), self.q, frame))
+        return self._tidied(("J", frame, numeric), lambda: kin.jacobian(self.chain(numeric), self.q, frame),
+                            simplify)
 
-    def geometric_jacobian(self, numeric=False):
-        return self.jacobian("base", numeric)
+    def geometric_jacobian(self, numeric=False, simplify=False):
+        """Spong's geometric Jacobian: the ``base`` frame."""
+        return self.jacobian("base", numeric, simplify)
 
-    def space_jacobian(self, numeric=False):
-        return self.jacobian("space", numeric)
+    def space_jacobian(self, numeric=False, simplify=False):
+        """``J_s`` of the product of exponentials (Pinocchio ``WORLD``)."""
+        return self.jacobian("space", numeric, simplify)
 
-    def body_jacobian(self, numeric=False):
-        return self.jacobian("body", numeric)
+    def body_jacobian(self, numeric=False, simplify=False):
+        """``J_b`` in tool axes (Pinocchio ``LOCAL``)."""
+        return self.jacobian("body", numeric, simplify)
 
     def analytic_jacobian(self, convention="rpy", numeric=False):
         """Jacobian of ``[p; Euler angles]`` (``rpy`` or ``zyz`` rates)."""
@@ -215,10 +228,11 @@ class RobotMethods:
 
     def _dyn(self, what, numeric, method, simplify):
         from . import dynamics
+        from .symbolic import tidy
         key = ("dyn", what, bool(numeric), dynamics.Method.parse(method).value, bool(simplify))
         if key not in self._cache:
             value = dynamics.symbolic(self, what, numeric=numeric, method=method)
-            self._cache[key] = dynamics.tidy(value) if simplify else value
+            self._cache[key] = tidy(value) if simplify else value
         return self._cache[key]
 
     def mass_matrix(self, numeric=False, method="rnea", simplify=False) -> sp.Matrix:

@@ -169,3 +169,15 @@ def test_symbolic_parameters_become_inputs():
     with pytest.raises(ValueError, match="l2"):
         robot.evaluate("fk", [0.1, 0.2, 0.3])
     assert np.allclose(robot.evaluate("fk", [0.1, 0.2, 0.3], params={"l2": 0.3}), T2)
+
+
+def test_simplify_option_gives_textbook_forms(r2):
+    q1, q2 = r2.q
+    a1, a2 = sp.symbols("a1 a2", real=True)
+    T = r2.forward_kinematics(simplify=True)
+    assert T[0, 0] == sp.cos(q1 + q2)
+    assert sp.expand(T[0, 3] - (a1 * sp.cos(q1) + a2 * sp.cos(q1 + q2))) == 0
+    J = r2.jacobian(simplify=True)
+    assert J[1, 1] == a2 * sp.cos(q1 + q2)
+    # the raw form is kept as well (cached separately) and equal
+    assert zero(r2.forward_kinematics() - T)
