@@ -47,7 +47,7 @@ def run(args) -> int:
         qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame,
         point=parse_numbers(args.point, "point"), params=parse_params(args.param),
         friction=not args.no_friction)
-    value = np.asarray(value, dtype=float)
+    value = np.asarray(value, dtype=float) + 0.0      # + 0.0 turns -0.0 into 0.0
     if args.json:
         print(json.dumps({"robot": robot.name, "quantity": args.quantity, "value": value.tolist()}))
     else:
