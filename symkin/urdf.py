@@ -247,6 +247,10 @@ def parse_xml(text: str, origin: str = "<urdf>"):
         where = f" at line {line}, column {col + 1}" if line is not None else ""
         msg = str(exc).split(":")[0]
         raise SpecError(f"{origin}: malformed XML{where}: {msg}") from None
+    # a default namespace (<robot xmlns="...">) prefixes every tag with "{uri}": drop it
+    for el in root.iter():
+        if isinstance(el.tag, str) and el.tag.startswith("{"):
+            el.tag = el.tag.split("}", 1)[1]
     if root.tag != "robot":
         raise SpecError(f"{origin}: the root element is <{root.tag}>, not <robot>")
     return root

@@ -360,3 +360,15 @@ def test_cli_eval_urdf_fk(tmp_path, capsys):
     assert J.shape == (6, 1)
     # prismatic joint along x of its frame: base-frame Jacobian column is that axis, no rotation
     assert np.allclose(J[:, 0], np.r_[origin([0, 0.1, 0], [0, 0, 0.2])[:3, 0], 0, 0, 0], atol=TOL)
+
+
+def test_default_xml_namespace_is_accepted():
+    text = """<?xml version="1.0"?>
+<robot name="ns" xmlns="http://www.ros.org" xmlns:xacro="http://www.ros.org/wiki/xacro">
+  <link name="base"/><link name="l1"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.5"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>"""
+    from symkin.urdf import load_urdf_text
+    r = load_urdf_text(text)
+    assert r.n == 1 and r.joint_names == ["j1"] and r.upper == [1.0]
