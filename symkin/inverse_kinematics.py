@@ -42,6 +42,7 @@ import numpy as np
 
 from . import lie
 from .engines import NUMPY
+from .ik_fast import check_numeric
 
 
 class IKMethod(str, enum.Enum):
@@ -114,27 +115,27 @@ AUTO_LM_SHARE = 0.8
 
 
 def check_target(target) -> np.ndarray:
-    """A finite 4x4 rigid transform (rotation orthonormal to 1e-6, last row 0 0 0 1), else ValueError."""
+    """A finite 4x4 rigid transform (rotation orthonormal to 1e-6, last row 0 0 0 1), else ValueError.
+
+    Checked on Python floats: a handful of NumPy calls would cost more than a fast solve.
+    """
     try:
         T = np.array(target, dtype=float)
     except (TypeError, ValueError):
         raise ValueError("the IK target must be a 4x4 pose (array of numbers)") from None
     if T.shape != (4, 4):
         raise ValueError(f"the IK target must be a 4x4 pose, got shape {T.shape}")
-    if not np.isfinite(T).all():
+    (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
+    if not all(map(math.isfinite, (a, b, c, x, d, e, f, y, g, h, i, z, *last))):
         raise ValueError("the IK target contains NaN or infinity; give a finite 4x4 pose")
-    R = T[0:3, 0:3]
-    E = R.T @ R - _EYE3
-    det = (R[0, 0] * (R[1, 1] * R[2, 2] - R[1, 2] * R[2, 1]) - R[0, 1] * (R[1, 0] * R[2, 2] - R[1, 2] * R[2, 0])
-           + R[0, 2] * (R[1, 0] * R[2, 1] - R[1, 1] * R[2, 0]))
-    if not (float(np.abs(E).max()) < 1e-6 and det > 0 and float(np.abs(T[3] - _LAST_ROW).max()) < 1e-12):
+    # R^T R - I, its six distinct entries
+    worst = max(abs(a * a + d * d + g * g - 1), abs(b * b + e * e + h * h - 1), abs(c * c + f * f + i * i - 1),
+                abs(a * b + d * e + g * h), abs(a * c + d * f + g * i), abs(b * c + e * f + h * i))
+    det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)
+    if not (worst < 1e-6 and det > 0 and max(abs(last[0]), abs(last[1]), abs(last[2]), abs(last[3] - 1)) < 1e-12):
         raise ValueError("the IK target is not a rigid transform (its rotation block must be orthonormal "
                          "with det +1 and its last row 0 0 0 1)")
     return T
-
-
-_EYE3 = np.eye(3)
-_LAST_ROW = np.array([0.0, 0.0, 0.0, 1.0])
 
 
 def check_seed(robot, q0, lower, upper) -> np.ndarray:
@@ -164,7 +165,9 @@ def midpoint(lower, upper):
 
 
 def within_limits(q, lower, upper, tol=1e-12) -> bool:
-    return bool((q >= lower - tol).all() and (q <= upper + tol).all())
+    return all(lo - tol <= x <= hi + tol for x, lo, hi in zip(np.asarray(q, float).tolist(),
+                                                            np.asarray(lower, float).tolist(),
+                                                            np.asarray(upper, float).tolist()))
 
 
 # ----------------------------------------------------------------------------
@@ -251,7 +254,6 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     """
     method = IKMethod.parse(method)
     backend = Backend.parse(backend)
-    from .ik_fast import check_numeric
     check_numeric(robot)
     T = check_target(target)
     lo, hi = _limits(robot, lower, upper)
