@@ -30,6 +30,7 @@ import numpy as np
 import sympy as sp
 
 from .engines import NUMPY, SYMPY, Engine
+from .lie import hat
 from .model import JointType
 
 try:
@@ -116,10 +117,6 @@ def dot6(a, b):
     return dot(a[0], b[0]) + dot(a[1], b[1])
 
 
-def _hat(E, w):
-    return E.matrix([[0, -w[2, 0], w[1, 0]], [w[2, 0], 0, -w[0, 0]], [-w[1, 0], w[0, 0], 0]])
-
-
 @dataclass
 class Inertia:
     """Spatial inertia ``(m, h, Io)``; see the module docstring."""
@@ -167,7 +164,7 @@ class Inertia:
         ``h' = m v + w x h``, ``Io' = [w] Io - Io [w] - ([v][h] + [h][v])``.
         """
         v, w = u
-        WI = _hat(E, w) @ self.Io
+        WI = hat(w, E) @ self.Io
         Io = WI + WI.T - (_outer_sym(v, self.h) - 2 * dot(v, self.h) * E.eye(3))
         return Inertia(0, self.m * v + cross(w, self.h), Io)
 
@@ -302,7 +299,7 @@ def _rotation(E, b: Body, c, s):
         R[i][j], R[j][i] = -sg, sg
         return E.matrix(R)
     w = b.w
-    return c * E.eye(3) + s * _hat(E, w) + (1 - c) * (w @ w.T)
+    return c * E.eye(3) + s * hat(w, E) + (1 - c) * (w @ w.T)
 
 
 def joint_transform(E, b: Body, qi):
@@ -438,11 +435,11 @@ def coriolis_matrix(tree: Tree, q, qd, kin: Kinematics | None = None):
 def _motion_matrix(E, R, p):
     """6x6 ``X`` with ``v_child = X v_parent`` (so ``f_parent = X^T f_child``)."""
     Rt = R.T
-    return E.vstack([E.hstack([Rt, -(Rt @ _hat(E, p))]), E.hstack([E.zeros(3, 3), Rt])])
+    return E.vstack([E.hstack([Rt, -(Rt @ hat(p, E))]), E.hstack([E.zeros(3, 3), Rt])])
 
 
 def _inertia_matrix(E, I: Inertia):
-    H = _hat(E, I.h)
+    H = hat(I.h, E)
     return E.vstack([E.hstack([I.m * E.eye(3), -H]), E.hstack([H, I.Io])])
 
 
