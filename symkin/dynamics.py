@@ -20,29 +20,27 @@ Each builder takes ``method="rnea"`` (default, recursive) or ``method="lagrange"
 """
 from __future__ import annotations
 
-import enum
 
 import casadi as ca
 
 from . import lagrange as lag
 from . import rnea as rb
+from .choices import Choice
 from .functions import builder, chain_sx, make
 
 
-class Method(str, enum.Enum):
+class Method(Choice):
     RNEA = "rnea"            # the recursive algorithms (fast)
     LAGRANGE = "lagrange"    # Euler-Lagrange from the link Jacobians (textbook)
     ABA = "aba"              # qdd only: the articulated-body algorithm
 
     @classmethod
-    def parse(cls, value) -> "Method":
-        if isinstance(value, Method):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"unknown dynamics method {value!r}; pick one of rnea, lagrange "
-                             "(and aba for qdd)") from None
+    def what(cls):
+        return "dynamics method"
+
+    @classmethod
+    def hint(cls):
+        return "rnea, lagrange (and aba for qdd)"
 
 
 def _method(method, quantity) -> Method:

@@ -33,7 +33,6 @@ of the wrong length) raises ``ValueError`` with a message saying what is wrong.
 """
 from __future__ import annotations
 
-import enum
 import math
 import time
 from dataclasses import dataclass, field
@@ -41,11 +40,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import lie
+from .choices import Choice
 from .engines import NUMPY
 from .ik_fast import check_numeric
 
 
-class IKMethod(str, enum.Enum):
+class IKMethod(Choice):
     AUTO = "auto"
     LM = "lm"
     IPOPT = "ipopt"
@@ -56,29 +56,18 @@ class IKMethod(str, enum.Enum):
     ANALYTIC = "analytic"
 
     @classmethod
-    def parse(cls, value) -> "IKMethod":
-        if isinstance(value, IKMethod):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"unknown IK method {value!r}; pick one of "
-                             f"{', '.join(m.value for m in cls)}") from None
+    def what(cls):
+        return "IK method"
 
 
-class Backend(str, enum.Enum):
+class Backend(Choice):
     AUTO = "auto"       # C when a compiler is available (compiled once, cached on disk), else CasADi
     CASADI = "casadi"   # CasADi's virtual machine, no compiler needed
     C = "c"             # the generated C, compiled once per robot (needs a C compiler)
 
     @classmethod
-    def parse(cls, value) -> "Backend":
-        if isinstance(value, Backend):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"unknown IK backend {value!r}; pick one of auto, casadi, c") from None
+    def what(cls):
+        return "IK backend"
 
 
 @dataclass

@@ -12,35 +12,34 @@ Frames (CONTRACT section 1), all Jacobians 6 x n with rows ``[v; w]``:
 """
 from __future__ import annotations
 
-import enum
 from dataclasses import dataclass, field
 
 import sympy as sp
 
 from . import lie
+from .choices import Choice
 from .engines import CASADI, SYMPY, Engine
 from .expr import as_expr
 from .model import JointType, Robot
 
 
-class Frame(str, enum.Enum):
+class Frame(Choice):
     BASE = "base"
     SPACE = "space"
     BODY = "body"
 
     @classmethod
-    def parse(cls, value) -> "Frame":
-        if isinstance(value, Frame):
-            return value
-        try:
-            return cls(str(value).lower())
-        except ValueError:
-            raise ValueError(f"unknown Jacobian frame {value!r}; pick one of base, space, body") from None
+    def what(cls):
+        return "Jacobian frame"
 
 
-class EulerConvention(str, enum.Enum):
+class EulerConvention(Choice):
     ZYZ = "zyz"
     RPY = "rpy"
+
+    @classmethod
+    def what(cls):
+        return "Euler-angle convention"
 
 
 @dataclass
@@ -183,7 +182,7 @@ def analytic_jacobian(chain: Chain, q, convention="rpy"):
     Singular where ``B`` is (pitch = +-pi/2 for rpy, theta = 0, pi for zyz).
     """
     E = chain.E
-    convention = EulerConvention(convention)
+    convention = EulerConvention.parse(convention)
     T = forward_kinematics(chain, q)
     J = jacobian(chain, q, Frame.BASE)
     if convention is EulerConvention.RPY:

@@ -1,0 +1,25 @@
+"""Settings as enums, not magic strings: each accepts its member or its (case-insensitive) value."""
+from __future__ import annotations
+
+import enum
+
+
+class Choice(str, enum.Enum):
+    """A string enum with :meth:`parse`; subclasses name themselves in :meth:`what`."""
+
+    @classmethod
+    def what(cls) -> str:
+        return cls.__name__
+
+    @classmethod
+    def hint(cls) -> str:
+        return ", ".join(m.value for m in cls)
+
+    @classmethod
+    def parse(cls, value):
+        if isinstance(value, cls):
+            return value
+        try:
+            return cls(str(value).lower())
+        except ValueError:
+            raise ValueError(f"unknown {cls.what()} {value!r}; pick one of {cls.hint()}") from None
