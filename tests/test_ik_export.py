@@ -138,3 +138,24 @@ def test_symkin_export_with_ik(ur5, cc, tmp_path, monkeypatch):
         q, ok, err = mod.ik(T)
         assert ok and np.all(q >= mod.lower) and np.all(q <= mod.upper)
         assert np.allclose(np.array(fk(q)), T, atol=2e-5) and np.allclose(mod.fk(q), T, atol=2e-5)
+
+
+def test_exported_ik_with_continuous_joints(cc, tmp_path, monkeypatch):
+    """Unbounded (continuous) joints: the C limits are +-INFINITY and the Python module still imports."""
+    from symkin import cli
+    if subprocess.run(["make", "--version"], capture_output=True).returncode != 0:
+        pytest.skip("no make")
+    spec = tmp_path / "wheel3.yaml"
+    spec.write_text("name: wheel3\nconvention: dh\njoints:\n"
+                    "  - {name: q1, type: revolute, a: 0.5, alpha: pi/2, d: 0.3, theta: 0}\n"
+                    "  - {name: q2, type: revolute, a: 0.4, alpha: 0, d: 0, theta: 0, limits: [-2, 2]}\n"
+                    "  - {name: q3, type: revolute, a: 0.3, alpha: 0, d: 0, theta: 0}\n")
+    out = tmp_path / "out"
+    assert cli.main(["export", str(spec), "--out", str(out), "--functions", "fk,jacobian,ik"]) == 0
+    monkeypatch.syspath_prepend(str(out))
+    mod = load_module(out / "wheel3.py", "wheel3_exported_ik")
+    assert np.isinf(mod.lower[0]) and np.isinf(mod.upper[2])
+    q_true = np.array([2.5, 0.4, -1.0])
+    T = mod.fk(q_true)
+    q, ok, err = mod.ik(T, q0=q_true + 0.1)
+    assert ok and np.allclose(mod.fk(q)[0:3, 3], T[0:3, 3], atol=2e-5)

@@ -46,6 +46,12 @@ def _c_number(x: float) -> str:
     return repr(float(x))
 
 
+def _py_list(values) -> str:
+    """A Python list literal that evaluates without imports (no bare ``inf``: continuous joints)."""
+    return "[" + ", ".join(f"float({repr(str(float(v)))})" if math.isinf(v) else repr(float(v))
+                           for v in values) + "]"
+
+
 def _step_code(robot, prefix):
     import casadi as ca
     f = ik_fast.step_function(robot, name=f"{prefix}ik_step")
@@ -72,7 +78,7 @@ def render_ik_c(robot, prefix: str | None = None) -> dict:
         sz_arg=max(1, int(f.sz_arg())), sz_res=max(1, int(f.sz_res())), sz_iw=max(1, int(f.sz_iw())),
         sz_w=max(1, int(f.sz_w())), check_every=ik_fast.CHECK_EVERY, polish=POLISH,
         stall_ratio=repr(ik_fast.STALL_RATIO), pad=" " * len(sig),
-        lower_py=repr([float(v) for v in robot.lower]), upper_py=repr([float(v) for v in robot.upper]),
+        lower_py=_py_list(robot.lower), upper_py=_py_list(robot.upper),
         lam0_py=repr(ik_fast.LAMBDA0), max_step_py=repr(ik_fast.MAX_STEP),
         library=f"lib{robot.name}.so",
     )
