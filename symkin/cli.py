@@ -103,7 +103,8 @@ def main(argv=None) -> int:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
-            warnings.formatwarning = lambda m, c, *a, **k: f"warning: {m}\n"
+            # one "warning: ..." line per warning (catch_warnings restores showwarning afterwards)
+            warnings.showwarning = lambda message, *rest, **kw: print(f"warning: {message}", file=sys.stderr)
             parser = build_parser()
             args = parser.parse_args(argv)
             if not getattr(args, "_run", None):
