@@ -145,3 +145,12 @@ def test_builtin_names_and_unknown_robot(capsys):
     assert main(["eval", "no_such_robot", "fk", "--q", "0"]) == 2
     err = capsys.readouterr().err
     assert "unknown robot 'no_such_robot'" in err and "planar2r" in err
+
+
+def test_cli_prints_the_normalisation_warning(tmp_path, capsys):
+    spec = tmp_path / "p.yaml"
+    spec.write_text("name: p\nconvention: poe\nhome: {xyz: [1, 0, 0]}\njoints:\n"
+                    "  - {name: t1, type: revolute, axis: [0, 0, 2], point: [0, 0, 0]}\n")
+    assert main(["eval", str(spec), "fk", "--q", "0.1", "--json"]) == 0
+    err = capsys.readouterr().err
+    assert err == "warning: joints[0].axis: axis [0.0, 0.0, 2.0] is not unit length; normalised\n"
