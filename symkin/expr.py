@@ -99,7 +99,10 @@ def _build(node, field, symbols):
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
             raise SpecError(f"{field}: only numbers are allowed as constants, got {node.value!r}")
-        return number(node.value)
+        try:
+            return number(node.value)
+        except ValueError as exc:           # 1e400 parses to inf
+            raise SpecError(f"{field}: {exc}") from None
     if isinstance(node, ast.Name):
         if node.id in symbols:
             return symbols[node.id]

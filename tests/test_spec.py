@@ -44,6 +44,7 @@ def test_expressions_parse_to_sympy():
     ("pi/(a1 - a1)", "division by zero"),
     ("a1 +", "cannot parse"),
     ("exp(1)", "unknown name 'exp'"),
+    ("1e400", "not a finite number"),
 ])
 def test_unsafe_or_bad_expressions_are_rejected(text, message):
     with pytest.raises(SpecError, match="joints\\[0\\]\\.a: .*" + message.replace("(", "\\(")):
