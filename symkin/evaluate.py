@@ -16,10 +16,11 @@ class InputError(ValueError):
     """A numeric input that does not fit the robot."""
 
 
-def vector(value, n, name):
+def vector(value, n, name, expected=None):
+    """A finite vector of ``n`` numbers; ``expected`` says what ``n`` is (default: the robot's joints)."""
     v = np.asarray(value, dtype=float).reshape(-1)
     if v.shape[0] != n:
-        raise InputError(f"--{name} has {v.shape[0]} values; the robot has {n} joints")
+        raise InputError(f"--{name} has {v.shape[0]} values; {expected or f'the robot has {n} joints'}")
     if not np.all(np.isfinite(v)):
         raise InputError(f"--{name} contains a value that is not a finite number")
     return v
@@ -50,7 +51,7 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
     if quantity == "fk":
         T = np.array(robot.numeric("fk")(*args, *_p(pvec)))
         if point is not None:
-            p = vector(point, 3, "point")
+            p = vector(point, 3, "point", "a point is X,Y,Z in tool coordinates")
             return T[0:3, 0:3] @ p + T[0:3, 3]
         return T
     if quantity == "jacobian":

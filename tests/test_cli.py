@@ -53,6 +53,7 @@ def test_eval_text_output(capsys):
     (["eval", "planar2r", "fk", "--q", "0.1"], "--q has 1 values; the robot has 2 joints"),
     (["eval", "planar2r", "fk", "--q", "a,b"], "--q: 'a' is not a number"),
     (["eval", "planar2r", "fk", "--q", "nan,0"], "not a finite number"),
+    (["eval", "planar2r", "fk", "--q", "0,0", "--point", "1,2"], "--point has 2 values; a point is X,Y,Z"),
     (["eval", "planar2r", "speed", "--q", "0,0"], "unknown quantity 'speed'"),
     (["eval", "planar2r", "jacobian", "--q", "0,0", "--frame", "tool"], "invalid choice"),
     (["eval", "planar2r", "fk"], "required: --q"),
