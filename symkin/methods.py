@@ -62,6 +62,19 @@ class RobotMethods:
         new.source = self.source + "".join(f"\n# param {k}={v}" for k, v in sorted(values.items()))
         return new
 
+    def without_friction(self) -> "RobotMethods":
+        """A copy whose joints have no viscous or Coulomb friction (the rigid-body dynamics alone)."""
+        import dataclasses
+        new = copy.copy(self)
+        new._cache = {}
+        new.joints = [dataclasses.replace(j, viscous=sp.Integer(0), coulomb=sp.Integer(0)) for j in self.joints]
+        new.source = self.source + "\n# friction removed"
+        return new
+
+    @property
+    def has_friction(self) -> bool:
+        return any(j.viscous != 0 or j.coulomb != 0 for j in self.joints)
+
     def kinematic_symbols(self) -> set:
         """Parameters that the kinematics (FK, Jacobians) depend on."""
         out = set()

@@ -408,3 +408,21 @@ def test_out_must_be_a_writable_folder(tmp_path, capsys):
     assert main(["export", "planar2r", "--out", str(tmp_path / "afile"), "--no-build"]) == 2
     assert "not a folder" in capsys.readouterr().err
     assert (tmp_path / "afile").read_text() == "x"
+
+
+def test_no_friction_exports_the_rigid_body_dynamics(tmp_path, capsys):
+    """`--no-friction`: the exported tau equals the --no-friction CasADi tau (puma560 has friction)."""
+    import casadi
+    import symkin
+    from symkin.cli import main as cli_main
+    robot = symkin.load("puma560")
+    assert robot.has_friction and not robot.without_friction().has_friction
+    out = tmp_path / "rigid"
+    assert cli_main(["export", "puma560", "--out", str(out), "--target", "casadi", "--functions", "tau",
+                     "--no-friction"]) == 0
+    f = casadi.Function.load(str(out / "puma560_tau.casadi"))
+    q, qd, qdd = [0.1] * 6, [0.5, -0.4, 0.3, 0.2, -0.1, 0.6], [0.0] * 6
+    rigid = np.array(robot.function("tau", friction=False)(q, qd, qdd)).ravel()
+    full = np.array(robot.function("tau", friction=True)(q, qd, qdd)).ravel()
+    assert np.allclose(np.array(f(q, qd, qdd)).ravel(), rigid, atol=1e-12)
+    assert not np.allclose(rigid, full)

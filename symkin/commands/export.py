@@ -21,6 +21,8 @@ def add_args(p):
     p.add_argument("--name", default=None, help="prefix of files and C symbols (default: the robot's name)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="give a parameter without a value in the spec a value (repeatable)")
+    p.add_argument("--no-friction", action="store_true",
+                   help="export the rigid-body dynamics alone (tau, qdd without the spec's friction)")
     p.add_argument("--no-build", action="store_true", help="write the sources only, do not run make")
     p.add_argument("--cflags", default=None, help="CFLAGS for the build (default: the Makefile's -O3 -Wall -Wextra)")
 
@@ -42,6 +44,8 @@ def run(args) -> int:
             raise UserError(f"--param: {robot.name} has no parameter {unknown[0]!r} "
                             f"(parameters: {', '.join(known) or 'none'})")
         robot = robot.with_parameters({known[k]: v for k, v in params.items()})
+    if args.no_friction:
+        robot = robot.without_friction()
     result = export_module.export(robot, args.out, targets=targets, functions=functions, name=args.name,
                            build=not args.no_build, cflags=args.cflags)
     total = time.perf_counter() - t0
