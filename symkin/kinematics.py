@@ -12,7 +12,7 @@ Frames (CONTRACT section 1), all Jacobians 6 x n with rows ``[v; w]``:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import sympy as sp
 
@@ -20,7 +20,7 @@ from . import lie
 from .choices import Choice
 from .engines import CASADI, SYMPY, Engine
 from .expr import as_expr
-from .model import JointType, Robot
+from .model import Robot
 
 
 class Frame(Choice):
@@ -66,7 +66,6 @@ class Chain:
     gear_ratio: list
     viscous: list
     coulomb: list
-    extra: dict = field(default_factory=dict)
 
 
 def compile_chain(robot: Robot, E: Engine, symbols: dict | None = None, numeric: bool = False) -> Chain:
@@ -123,13 +122,6 @@ def frames(chain: Chain, q):
 def forward_kinematics(chain: Chain, q):
     """``T_world_tool(q)``, 4x4."""
     return frames(chain, q)[2]
-
-
-def point_position(chain: Chain, q, point):
-    """A point given in tool coordinates, expressed in world coordinates (3x1)."""
-    E = chain.E
-    T = forward_kinematics(chain, q)
-    return T[0:3, 0:3] @ lie._col(E, point) + T[0:3, 3:4]
 
 
 # ----------------------------------------------------------------------------
@@ -278,9 +270,6 @@ def joint_torques(E, J, F):
     """Statics: the joint torques ``tau = J^T F`` that balance a wrench ``F = [f; m]``."""
     return J.T @ lie._col(E, F)
 
-
-def is_prismatic(chain: Chain, i: int) -> bool:
-    return chain.types[i] is JointType.PRISMATIC
 
 
 # ----------------------------------------------------------------------------

@@ -438,13 +438,10 @@ class Derivation:
                                f"within the time budget ({self.o.section_budget:g} s; raise it with --budget); "
                                "the definitions:"]), *definitions, self.export_note("M, C, g"))
         shown = {}
-        complete_all = True
         for name in ("M", "C", "g"):
             if name not in results:
                 continue
-            val, complete = self.simplify_matrix(sp.Matrix(results[name]), deadline)
-            complete_all &= complete
-            shown[name] = val
+            shown[name], _ = self.simplify_matrix(sp.Matrix(results[name]), deadline)
         any_elided = False
         labels = {"M": Math("M(q)", "M(q)"), "C": Math("C(q, q̇)", r"C(q, \dot q)"), "g": Math("g(q)", "g(q)")}
         for name, val in shown.items():
