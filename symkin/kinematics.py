@@ -210,7 +210,7 @@ def jacobian_derivative(chain: Chain, q, qd, frame="base"):
     return time_derivative(chain.E, jacobian(chain, q, frame), q, qd)
 
 
-def task_rows(J, E=SYMPY):
+def task_rows(J):
     """Indices of the rows of a (SymPy) Jacobian that are not identically zero."""
     return [i for i in range(J.shape[0]) if any(sp.simplify(J[i, j]) != 0 for j in range(J.shape[1]))]
 
