@@ -426,3 +426,25 @@ def test_no_friction_exports_the_rigid_body_dynamics(tmp_path, capsys):
     full = np.array(robot.function("tau", friction=True)(q, qd, qdd)).ravel()
     assert np.allclose(np.array(f(q, qd, qdd)).ravel(), rigid, atol=1e-12)
     assert not np.allclose(rigid, full)
+
+
+def test_casadi_target_keeps_free_parameters_as_input_p(tmp_path, capsys):
+    """A payload mass left symbolic: the .casadi functions take it as `p`; C/Python ask for --param."""
+    import casadi
+    import symkin
+    from symkin.cli import main as cli_main
+    spec = tmp_path / "payload.yaml"
+    spec.write_text("name: payload\nconvention: dh\nparameters: {m: null}\ngravity: [0, -9.81, 0]\njoints:\n"
+                    "  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0,"
+                    " link: {mass: m, com: [0, 0, 0], inertia: [0, 0, 0, 0, 0, 0]}}\n")
+    out = tmp_path / "out"
+    assert cli_main(["export", str(spec), "--out", str(out), "--target", "casadi", "--functions", "M,g"]) == 0
+    g = casadi.Function.load(str(out / "payload_g.casadi"))
+    assert g.name_in() == ["q", "p"]
+    assert float(g(0.0, 2.0)) == pytest.approx(2.0 * 9.81)          # m g l cos(q), l = 1
+    assert float(g(0.0, 2.0)) == pytest.approx(float(symkin.load(str(spec)).function("g")(0.0, 2.0)))
+    capsys.readouterr()
+    assert cli_main(["export", str(spec), "--out", str(tmp_path / "c"), "--target", "c"]) == 2
+    err = capsys.readouterr().err
+    assert "parameters without a value: m" in err and "--param" in err
+    assert not (tmp_path / "c").exists()

@@ -85,23 +85,26 @@ def parse_list(text, allowed, what):
     return list(dict.fromkeys(items))
 
 
-def collect(robot, functions) -> list[Exported]:
-    """The exported functions for ``functions`` (registry names; ``jacobian`` gives three frames)."""
+def collect(robot, functions, allow_params=False) -> list[Exported]:
+    """The exported functions for ``functions`` (registry names; ``jacobian`` gives three frames).
+
+    ``allow_params``: functions may keep the free parameters as their last input ``p`` (casadi target).
+    """
     out = []
     for quantity in functions:
         if quantity == "ik":
             continue
         if quantity == "jacobian":
             for frame in FRAMES:
-                out.append(_one(robot, "jacobian", f"jacobian_{frame}", frame=frame))
+                out.append(_one(robot, "jacobian", f"jacobian_{frame}", allow_params, frame=frame))
         elif quantity in ("tau", "qdd"):
-            out.append(_one(robot, quantity, quantity, friction=True))
+            out.append(_one(robot, quantity, quantity, allow_params, friction=True))
         else:
-            out.append(_one(robot, quantity, quantity))
+            out.append(_one(robot, quantity, quantity, allow_params))
     return out
 
 
-def _one(robot, quantity, key, **opts) -> Exported:
+def _one(robot, quantity, key, allow_params=False, **opts) -> Exported:
     try:
         f = robot.function(quantity, **opts)
     except ValueError as exc:
@@ -110,6 +113,8 @@ def _one(robot, quantity, key, **opts) -> Exported:
         raise UserError(f"function {quantity!r} cannot be built with {opts}: {exc}") from None
     n = robot.n
     for i in range(f.n_in()):
+        if allow_params and f.name_in(i) == "p":
+            continue
         if f.size_in(i) != (n, 1):
             raise UserError(f"function {quantity!r}: input {f.name_in(i)!r} has shape {f.size_in(i)}, "
                             f"expected ({n}, 1)")

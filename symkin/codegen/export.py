@@ -71,16 +71,17 @@ def _render(robot, targets, functions, name):
     functions = list(functions)
     if not targets:
         raise UserError("--target: give at least one of c, python, casadi")
-    if robot.free_parameters:
-        raise UserError("cannot export: parameters without a value: "
-                        f"{', '.join(str(s) for s in robot.free_parameters)}; give them with --param NAME=VALUE")
+    free = ", ".join(str(s) for s in robot.free_parameters)
+    if free and ({"c", "python"} & set(targets) or "ik" in functions):
+        raise UserError(f"cannot export C, Python or ik: parameters without a value: {free}; give them with "
+                        "--param NAME=VALUE (the casadi target alone keeps them as the last input p)")
     ik = None
     if "ik" in functions:
         ik = _ik_fragments(robot, name)
         for needed in ("fk", "jacobian"):
             if needed not in functions:
                 functions.insert(0, needed)
-    exported = catalog.collect(robot, functions)
+    exported = catalog.collect(robot, functions, allow_params=bool(free))
     if not exported:
         raise UserError("--functions: nothing to export")
     ctx = dict(name=name, macro=name.upper(), guard=f"SYMKIN_{name.upper()}_H", robot_name=robot.name,
