@@ -293,17 +293,24 @@ def test_panda_limits_and_friction_equal_the_urdf(robots):
         assert (float(j.viscous), float(j.coulomb)) == (float(dyn.get("damping")), float(dyn.get("friction")))
 
 
-def test_panda_dynamics_equal_pinocchio(robots):
-    pin, model, data = _pinocchio(*PANDA)
-    r = robots["panda"]
+@pytest.mark.parametrize("name, tol", [
+    ("panda", 1e-10),
+    # ur5: 1e-9, the URDF's truncated pi/2 (5e-12 rad) times lever arms ~1 m and masses ~10 kg;
+    # gravity is along -z in both (its base transform B is a rotation about z)
+    ("ur5", 1e-9),
+])
+def test_dynamics_equal_pinocchio(robots, name, tol):
+    """The spec's inertials (copied or generated from the URDF) reproduce the URDF's M and g."""
+    pin, model, data = _pinocchio(*{"panda": PANDA, "ur5": UR5}[name])
+    r = robots[name]
     M, g = _dynamics(r, "M"), _dynamics(r, "g")
     rng = np.random.default_rng(RNG_SEED)
     for _ in range(5):
         q = _random_q(r, rng)
         Mp = pin.crba(model, data, q)
         Mp = np.triu(Mp) + np.triu(Mp, 1).T
-        np.testing.assert_allclose(np.array(M(q)), Mp, atol=1e-10)
-        np.testing.assert_allclose(np.array(g(q)).ravel(), pin.computeGeneralizedGravity(model, data, q), atol=1e-10)
+        np.testing.assert_allclose(np.array(M(q)), Mp, atol=tol)
+        np.testing.assert_allclose(np.array(g(q)).ravel(), pin.computeGeneralizedGravity(model, data, q), atol=tol)
 
 
 # ----------------------------------------------------------------------------
@@ -349,20 +356,6 @@ def test_ur5_link_frames_differ_from_the_urdf_by_constants(robots):
             np.testing.assert_allclose(C[i], offsets[0][i], atol=1e-9)
 
 
-def test_ur5_dynamics_equal_pinocchio(robots):
-    """The generated DH inertials reproduce the URDF's mass matrix and gravity torques."""
-    pin, model, data = _pinocchio(*UR5)
-    r = robots["ur5"]
-    M, g = _dynamics(r, "M"), _dynamics(r, "g")
-    rng = np.random.default_rng(RNG_SEED)
-    for _ in range(5):
-        q = _random_q(r, rng)
-        Mp = pin.crba(model, data, q)
-        Mp = np.triu(Mp) + np.triu(Mp, 1).T
-        # 1e-9: the URDF's truncated pi/2 (5e-12 rad) times lever arms ~1 m and masses ~10 kg
-        np.testing.assert_allclose(np.array(M(q)), Mp, atol=1e-9)
-        # gravity is along -z in both (B is a rotation about z)
-        np.testing.assert_allclose(np.array(g(q)).ravel(), pin.computeGeneralizedGravity(model, data, q), atol=1e-9)
 
 
 def test_ur5_limits_equal_the_urdf(robots):
