@@ -96,6 +96,31 @@ def join_negative_values(argv):
     return out
 
 
+def parse_params(items):
+    """``["m1=2.0", ...]`` -> ``{"m1": 2.0}`` (no eval)."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise UserError(f"--param {item!r}: expected NAME=VALUE")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            raise UserError(f"--param {item!r}: {value!r} is not a number") from None
+    return out
+
+
+def apply_params(robot, items):
+    """The robot with ``--param NAME=VALUE`` items applied (one place for every command)."""
+    params = parse_params(items)
+    if not params:
+        return robot
+    try:
+        return robot.with_parameters(params)
+    except KeyError as exc:
+        raise UserError(str(exc.args[0])) from None
+
+
 def main(argv=None) -> int:
     from .evaluate import InputError
     from .expr import SpecError

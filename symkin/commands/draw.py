@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 import re
 
-from ..cli import UserError, add_robot_args, load_robot, parse_numbers
+from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers
 
 
 def add_args(p):
@@ -30,23 +30,15 @@ def parse_size(text):
 
 
 def run(args) -> int:
-    from .eval import parse_params
+    from ..evaluate import vector
     size = parse_size(args.size)
     if not args.out.lower().endswith(".png"):
         raise UserError(f"--out {args.out!r}: symkin draw writes PNG files (name it .png)")
     directory = os.path.dirname(os.path.abspath(args.out))
     if not os.path.isdir(directory):
         raise UserError(f"--out: directory {directory!r} does not exist")
-    robot = load_robot(args)
-    params = parse_params(args.param)
-    if params:
-        try:
-            robot = robot.with_parameters(params)
-        except KeyError as exc:
-            raise UserError(str(exc.args[0])) from None
-    q = parse_numbers(args.q, "q")
-    if len(q) != robot.n:
-        raise UserError(f"--q: {robot.name} has {robot.n} joints, got {len(q)} values")
+    robot = apply_params(load_robot(args), args.param)
+    q = vector(parse_numbers(args.q, "q"), robot.n, "q")
     try:
         import matplotlib  # noqa: F401
     except ImportError:

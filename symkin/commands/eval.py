@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, load_robot, parse_numbers
+from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers
 from ..evaluate import QUANTITIES
 
 
@@ -25,27 +25,14 @@ def add_args(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def parse_params(items):
-    out = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        if not sep or not name.strip():
-            raise UserError(f"--param {item!r}: expected NAME=VALUE")
-        try:
-            out[name.strip()] = float(value)
-        except ValueError:
-            raise UserError(f"--param {item!r}: {value!r} is not a number") from None
-    return out
-
-
 def run(args) -> int:
     if args.quantity not in QUANTITIES:
         raise UserError(f"unknown quantity {args.quantity!r}; pick one of {', '.join(QUANTITIES)}")
-    robot = load_robot(args)
+    robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
         args.quantity, parse_numbers(args.q, "q"), qd=parse_numbers(args.qd, "qd"),
         qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame,
-        point=parse_numbers(args.point, "point"), params=parse_params(args.param),
+        point=parse_numbers(args.point, "point"),
         friction=not args.no_friction)
     value = np.asarray(value, dtype=float) + 0.0      # + 0.0 turns -0.0 into 0.0
     if args.json:

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..cli import UserError, add_robot_args, load_robot
+from ..cli import UserError, add_robot_args, load_robot, parse_params
 
 
 def add_args(p):
@@ -30,7 +30,6 @@ def add_args(p):
 def run(args) -> int:
     from ..codegen import catalog
     from ..codegen import export as export_module
-    from .eval import parse_params
     targets = catalog.parse_list(args.target, export_module.TARGETS, "target")
     functions = catalog.parse_list(args.functions, catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS,
                                    "functions")
