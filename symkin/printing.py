@@ -371,8 +371,12 @@ def _width(s: str) -> int:
 # --------------------------------------------------------------------------- budgets
 
 
-class BudgetExceeded(Exception):
-    """Raised inside a :class:`Budget` whose time ran out (caught by that budget)."""
+class BudgetExceeded(BaseException):
+    """Raised inside a :class:`Budget` whose time ran out (caught by that budget).
+
+    A ``BaseException``, like ``KeyboardInterrupt``, so that library code's ``except Exception``
+    does not swallow it.
+    """
 
     def __init__(self, owner):
         super().__init__("time budget exceeded")
@@ -385,8 +389,15 @@ class Budget:
     Uses ``SIGALRM``, so it interrupts pure-Python SymPy work; budgets nest (an inner one never
     outlives the outer one). Outside the main thread (no signals) the block runs unbounded and
     callers rely on their size limits instead.
+
+    A signal handler's exception can be lost: Python runs the handler at the next bytecode, and
+    after a garbage collection that is often a ``gc.callbacks`` function (Hypothesis installs one),
+    whose exceptions are discarded as "unraisable". So once the time is up the alarm repeats every
+    :attr:`REFIRE` seconds until the block is left; the budget's own bookkeeping is never
+    interrupted.
     """
 
+    REFIRE = 0.02
     _stack: list = []
 
     def __init__(self, seconds: float | None):
@@ -399,6 +410,10 @@ class Budget:
     @staticmethod
     def _usable():
         return hasattr(signal, "setitimer") and threading.current_thread() is threading.main_thread()
+
+    @staticmethod
+    def _arm(seconds):
+        signal.setitimer(signal.ITIMER_REAL, max(seconds, 1e-4), Budget.REFIRE)
 
     def __enter__(self):
         self._t0 = time.perf_counter()
@@ -415,19 +430,20 @@ class Budget:
             self._previous_handler = signal.signal(signal.SIGALRM, Budget._fire)
         Budget._stack.append(self)
         self._armed = True
-        signal.setitimer(signal.ITIMER_REAL, max(self.deadline - time.perf_counter(), 1e-4))
+        Budget._arm(self.deadline - time.perf_counter())
         return self
 
     @staticmethod
     def _fire(signum, frame):
-        top = Budget._stack[-1]
-        raise BudgetExceeded(top.owner)
+        if not Budget._stack or (frame is not None and frame.f_code in _BUDGET_CODE):
+            return                      # between budgets, or in their bookkeeping: the alarm repeats
+        raise BudgetExceeded(Budget._stack[-1].owner)
 
     def __exit__(self, exc_type, exc, tb):
+        signal.setitimer(signal.ITIMER_REAL, 0)
         self.elapsed = time.perf_counter() - self._t0
         if not self._armed:
             return False
-        signal.setitimer(signal.ITIMER_REAL, 0)
         Budget._stack.pop()
         if Budget._stack:
             outer = Budget._stack[-1]
@@ -436,14 +452,19 @@ class Budget:
                 # the outer budget ran out while we were inside: let it fire now
                 if exc_type is BudgetExceeded and exc.owner is self:
                     self.exceeded = True
+                Budget._arm(Budget.REFIRE)          # in case this one is lost as well
                 raise BudgetExceeded(outer.owner)
-            signal.setitimer(signal.ITIMER_REAL, left)
+            Budget._arm(left)
         else:
             signal.signal(signal.SIGALRM, self._previous_handler)
         if exc_type is BudgetExceeded and exc.owner is self:
             self.exceeded = True
             return True
         return False
+
+
+_BUDGET_CODE = frozenset({Budget.__enter__.__code__, Budget.__exit__.__code__, Budget._arm.__code__,
+                          Budget._fire.__code__})
 
 
 def run_within(seconds, fn, *args, **kwargs):
@@ -1189,9 +1210,11 @@ def factored_determinant(M, budget: float | None = 3.0):
     Two routes, the shorter result wins: the reduced determinant of :func:`det_collapsed`, factored;
     and the plain polynomial determinant factored first, each factor then collapsed (this one
     finds products such as ``(a_3 s_3 + d_4 c_3)(a_2 c_2 + a_3 c_23 - d_4 s_23)``; it gets
-    ``budget`` seconds).
+    ``budget`` seconds, and is skipped for a matrix with float entries).
     """
     best = sp.factor(det_collapsed(M))
+    if M.atoms(sp.Float):
+        return best     # floats (URDF numbers): factoring the plain polynomial over RR only stalls
     ok, plain = run_within(budget, _factor_plain, M)
     if ok and plain is not None:
         if sp.count_ops(plain) < sp.count_ops(best):

@@ -156,6 +156,39 @@ def test_budget_abandons_long_work_and_nests():
     assert ok and v == 42
 
 
+def test_budget_survives_a_lost_alarm():
+    """The handler's exception is lost when it lands in a gc callback (Hypothesis installs one;
+    CI once ran 40 min that way): the alarm repeats, so the block is still left on time."""
+    import gc
+
+    def slow_callback(phase, info):
+        time.sleep(0.001)          # the alarm arrives here, and gc discards the exception
+
+    lost = []
+    old_hook = sys.unraisablehook
+    sys.unraisablehook = lambda u: lost.append(u.exc_type)
+    gc.callbacks.insert(0, slow_callback)
+    try:
+        t0 = time.perf_counter()
+        with P.Budget(0.1) as b:
+            while time.perf_counter() - t0 < 20.0:
+                a = []
+                a.append(a)                     # cyclic garbage: frequent collections
+        took = time.perf_counter() - t0
+    finally:
+        gc.callbacks.remove(slow_callback)
+        sys.unraisablehook = old_hook
+    assert b.exceeded and took < 2.0, took
+    assert P.BudgetExceeded in lost             # the situation really arose
+    with P.Budget(0.05) as b:                   # nor can library code's `except Exception`
+        while True:
+            try:
+                sum(range(1000))
+            except Exception:
+                pass
+    assert b.exceeded
+
+
 def test_simplify_falls_back_to_the_raw_form():
     x = sp.symbols("x0:40", real=True)
     big = sp.Mul(*[sp.cos(xi) + sp.sin(xi) for xi in x[:14]])        # 2^14 terms when expanded
@@ -169,8 +202,6 @@ def test_simplify_falls_back_to_the_raw_form():
 
 def test_dynamics_section_of_the_2r_arm(capsys):
     out = derive(capsys, "planar2r", "--dynamics")
-    if "not available" in out:
-        pytest.skip("the symbolic dynamics are not in this checkout")
     # Spong eq. 7.87: d11 = m1 lc1^2 + m2 (a1^2 + lc2^2 + 2 a1 lc2 c2) + I1 + I2 (with the link
     # inertias about the COM), d12 = m2 (lc2^2 + a1 lc2 c2) + I2, d22 = m2 lc2^2 + I2
     assert "I_1 + I_2 + a_1² m_2 + 2 a_1 lc_2 m_2 c_2 + lc_1² m_1 + lc_2² m_2" in out
@@ -250,7 +281,8 @@ def test_urdf_arm_has_clean_numbers_and_a_factored_det(capsys):
     """A URDF's rpy = pi/2 leaves 6e-17 and 5e-12 in the constants; the printer chops them."""
     from robot_data import urdf
     path = str(urdf("ur_description/urdf/ur5_robot.urdf"))
-    out = derive(capsys, path, "--tip", "tool0", "--jacobian")
+    # ~5 s here; a generous budget so that a slower machine prints the same closed form
+    out = derive(capsys, path, "--tip", "tool0", "--jacobian", "--budget", "120")
     assert "e-1" not in out                         # no 6.12323e-17 noise
     det_line = next(line for line in out.splitlines() if line.startswith("det J = "))
     assert "s_3" in det_line and "s_5" in det_line  # elbow and wrist singularities

@@ -42,7 +42,8 @@ def add_args(p):
     p.add_argument("--joint-symbols", choices=("spec", "textbook", "q"), default="spec",
                    help="joint variables as the spec names them (default), as θ_i / d_i by joint type, or q_i")
     p.add_argument("--budget", type=float, default=None, metavar="SECONDS",
-                   help="time budget per section for simplification (default 8; per entry 2)")
+                   help="time budget per section for simplification (default 8; each entry gets a "
+                        "quarter of it, at least 2)")
 
 
 def run(args) -> int:
@@ -53,8 +54,7 @@ def run(args) -> int:
     if args.budget is not None:
         if not args.budget > 0:
             raise UserError("--budget: must be a positive number of seconds")
-        opts.section_budget = args.budget
-        opts.entry_budget = min(opts.entry_budget, args.budget)
+        opts.set_budget(args.budget)
     doc, notation = derive(robot, sections, opts)
     out = P.render(doc, notation, fmt)
     if args.out:
@@ -86,6 +86,11 @@ class Options:
     max_entry_ops: int = 80          # longer entries are elided from printed matrices
     max_simplify_ops: int = 3000     # larger expressions are not simplified at all
     timings: dict = field(default_factory=dict)
+
+    def set_budget(self, seconds: float):
+        """``--budget``: ``seconds`` per section; each entry gets a quarter of it (at least 2 s)."""
+        self.section_budget = seconds
+        self.entry_budget = min(max(2.0, seconds / 4), seconds)
 
 
 EXPORT_HINT = "symkin export {name} --out DIR"
@@ -366,7 +371,8 @@ class Derivation:
             except (ValueError, NotImplementedError):
                 pass
         J = chop(r.jacobian("base", numeric=self.o.numeric))
-        return chop(P.factored_determinant(J.extract(list(rows), list(range(r.n)))))
+        return chop(P.factored_determinant(J.extract(list(rows), list(range(r.n))),
+                                           budget=max(3.0, self.o.entry_budget)))
 
     def _singular(self, det):
         """``{factor: [{q_i: value}]}``; factors too big to solve in closed form are listed unsolved."""
