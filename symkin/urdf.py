@@ -17,7 +17,8 @@ Mass properties follow Pinocchio's URDF parser, so that the dynamics agree with 
 moving link's inertial is its own ``<inertial>`` (origin ``xyz``/``rpy`` converted into the
 link frame) plus those of all links rigidly attached to it by fixed joints, except links
 below ``tip``, which are not part of the robot. Links before the first moving joint belong
-to the fixed base and carry no dynamics. ``<limit>`` gives the limits,
+to the fixed base and carry no dynamics. A moving branch that leaves the chain elsewhere (a
+second arm on a torso, say) is left out with a :class:`~symkin.spec.SpecWarning`. ``<limit>`` gives the limits,
 ``<dynamics damping friction>`` the viscous and Coulomb friction.
 
 The text is parsed by :mod:`xml.etree.ElementTree` after refusing DOCTYPE and entity
@@ -312,6 +313,13 @@ def load_urdf_text(text: str, origin: str = "<urdf>", base: str | None = None,
 
     # mass properties -------------------------------------------------------------
     below_tip = set(tree.subtree(tip)) - {tip}
+    dropped = _moving_side_branches(tree, base, set(path), below_tip)
+    if dropped:
+        which = (f"joint {dropped[0]!r} starts a moving branch" if len(dropped) == 1 else
+                 f"joints {_some(dropped, 8)} start moving branches")
+        warnings.warn(f"{_basename(origin)}: {which} off the chain {base} -> {tip}, "
+                      f"left out of the model with {'its' if len(dropped) == 1 else 'their'} masses",
+                      SpecWarning)
     for joint in joints:
         joint.link = _rigid_body(tree, joint.link_name, below_tip)
 
@@ -321,9 +329,29 @@ def load_urdf_text(text: str, origin: str = "<urdf>", base: str | None = None,
                  base_link=base, tip_link=tip)
 
 
+def _basename(origin):
+    return re.split(r"[\\/]", origin)[-1]
+
+
 def _stem(origin):
-    s = re.split(r"[\\/]", origin)[-1]
+    s = _basename(origin)
     return s.rsplit(".", 1)[0] if "." in s else s
+
+
+def _moving_side_branches(tree: _Tree, base: str, chain: set, below_tip: set) -> list[str]:
+    """The first moving joints of branches that leave the chain (not below ``tip``): not modelled."""
+    out, stack = [], [base]
+    while stack:
+        n = stack.pop()
+        for j in tree.children[n]:
+            c = tree.jchild(j)
+            if c in below_tip:
+                continue
+            if j in chain or tree.jtype(j) == "fixed":
+                stack.append(c)
+            else:
+                out.append(j)
+    return sorted(out)
 
 
 def _rigid_body(tree: _Tree, link: str, excluded: set) -> Inertial:

@@ -226,8 +226,20 @@ def error(text, **kw):
 def test_several_leaves_lists_them():
     msg = error(TREE)
     assert "2 leaves" in msg and "'left'" in msg and "'right'" in msg and "--tip" in msg
-    assert load_urdf_text(TREE, tip="left").n == 2
-    assert load_urdf_text(TREE, tip="right").n == 1
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")          # the fixed branch 'right' is merged, not a warning
+        assert load_urdf_text(TREE, tip="left").n == 2
+    with pytest.warns(SpecWarning, match="joint 'jl' starts a moving branch off the chain root -> right"):
+        assert load_urdf_text(TREE, tip="right").n == 1   # the moving branch to 'left' is not modelled
+
+
+def test_a_moving_side_branch_is_reported_on_the_command_line(tmp_path, capsys):
+    path = tmp_path / "tree.urdf"
+    path.write_text(TREE)
+    assert main(["eval", str(path), "fk", "--tip", "right", "--q", "0.3"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("warning:") == 1 and "'jl'" in err
 
 
 def test_unknown_links_list_valid_names():
@@ -275,7 +287,8 @@ def test_mimic_on_the_chain_is_an_error_off_it_is_not():
                  joint("j3", "revolute", "b", "d", axis="0 0 1", extra=LIM))
     msg = error(text, tip="c")
     assert "joint 'j2'" in msg and "mimic" in msg and "'j1'" in msg
-    assert load_urdf_text(text, tip="d").joint_names == ["j1", "j3"]
+    with pytest.warns(SpecWarning, match="joint 'j2' starts a moving branch"):
+        assert load_urdf_text(text, tip="d").joint_names == ["j1", "j3"]
 
 
 def test_zero_axis():
