@@ -33,9 +33,6 @@ import robot_data
 import symkin
 from symkin.urdf import load_urdf_text
 
-# the SO-101 to gripper_frame_link leaves its jaw out, with a warning (tested in test_urdf.py)
-pytestmark = pytest.mark.filterwarnings("ignore:.*starts a moving branch:symkin.spec.SpecWarning")
-
 pin = pytest.importorskip("pinocchio")
 
 TOL = 1e-9

@@ -156,31 +156,49 @@ def test_budget_abandons_long_work_and_nests():
     assert ok and v == 42
 
 
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_budget_survives_a_lost_alarm():
     """The handler's exception is lost when it lands in a gc callback (Hypothesis installs one;
     CI once ran 40 min that way): the alarm repeats, so the block is still left on time."""
     import gc
 
-    def slow_callback(phase, info):
-        time.sleep(0.001)          # the alarm arrives here, and gc discards the exception
-
     lost = []
-    old_hook = sys.unraisablehook
-    sys.unraisablehook = lambda u: lost.append(u.exc_type)
+
+    def slow_callback(phase, info):
+        if lost:
+            return
+        try:
+            time.sleep(0.001)      # the alarm arrives here, and gc discards the exception
+        except P.BudgetExceeded:
+            lost.append(phase)
+            raise
+
     gc.callbacks.insert(0, slow_callback)
     try:
-        t0 = time.perf_counter()
-        with P.Budget(0.1) as b:
-            while time.perf_counter() - t0 < 20.0:
-                a = []
-                a.append(a)                     # cyclic garbage: frequent collections
-        took = time.perf_counter() - t0
+        for _ in range(5):         # until an alarm really lands in the callback (nearly always the first)
+            t0 = time.perf_counter()
+            with P.Budget(0.05) as b:
+                while time.perf_counter() - t0 < 20.0:
+                    gc.collect(0)
+            took = time.perf_counter() - t0
+            assert b.exceeded and took < 2.0, took
+            if lost:
+                break
     finally:
         gc.callbacks.remove(slow_callback)
-        sys.unraisablehook = old_hook
-    assert b.exceeded and took < 2.0, took
-    assert P.BudgetExceeded in lost             # the situation really arose
-    with P.Budget(0.05) as b:                   # nor can library code's `except Exception`
+    assert lost, "no alarm landed in the gc callback"
+
+    t0 = time.perf_counter()
+    with P.Budget(0.05) as b:      # an exception swallowed by the block itself
+        try:
+            while True:
+                sum(range(1000))
+        except P.BudgetExceeded:
+            pass
+        while time.perf_counter() - t0 < 20.0:
+            sum(range(1000))
+    assert b.exceeded and time.perf_counter() - t0 < 2.0
+    with P.Budget(0.05) as b:      # nor can library code's `except Exception` eat it
         while True:
             try:
                 sum(range(1000))
