@@ -312,15 +312,13 @@ class Derivation:
         n = r.n
         rows = r.task_rows()
         if rows is None or len(rows) < n:
-            self.doc.add(Para([f"The Jacobian has rank at most {len(rows) if rows else '?'} < n = {n}: "
-                               "the arm is redundant in its task space; no square determinant."]))
-            return
-        rows = rows[:n]
-        if len(rows) != n or n > 6:
-            self.doc.add(Para([f"J is 6×{n}: a redundant arm has no square Jacobian. It is singular where "
-                               "rank J < 6, i.e. where the manipulability ",
+            m = len(rows) if rows else "?"
+            self.doc.add(Para([f"The Jacobian has rank at most {m} < n = {n}: the arm is redundant in its "
+                               "task space and has no square determinant. It is singular where its rank "
+                               f"drops below {m}, i.e. where the manipulability ",
                                Math("w = √det(J Jᵀ)", r"w = \sqrt{\det(J J^{T})}"), " vanishes."]))
             return
+        rows = rows[:n]
         names = ["v_x", "v_y", "v_z", "ω_x", "ω_y", "ω_z"]
         det = None
         left = deadline - time.perf_counter()
