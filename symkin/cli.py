@@ -118,7 +118,7 @@ def apply_params(robot, items):
     try:
         return robot.with_parameters(params)
     except KeyError as exc:
-        raise UserError(str(exc.args[0])) from None
+        raise UserError(f"--param: {exc.args[0]}") from None
 
 
 def main(argv=None) -> int:

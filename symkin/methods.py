@@ -55,8 +55,8 @@ class RobotMethods:
         by_name = {str(s): s for s in params}
         for name, v in values.items():
             if str(name) not in by_name:
-                raise KeyError(f"unknown parameter {name!r}; the robot has: "
-                               f"{', '.join(by_name) or 'no parameters'}")
+                raise KeyError(f"{self.name} has no parameter {name!r} "
+                               f"(parameters: {', '.join(by_name) or 'none'})")
             params[by_name[str(name)]] = None if v is None else float(v)
         new.parameters = params
         new.source = self.source + "".join(f"\n# param {k}={v}" for k, v in sorted(values.items()))

@@ -57,7 +57,7 @@ def test_eval_text_output(capsys):
     (["eval", "planar2r", "speed", "--q", "0,0"], "unknown quantity 'speed'"),
     (["eval", "planar2r", "jacobian", "--q", "0,0", "--frame", "tool"], "invalid choice"),
     (["eval", "planar2r", "fk"], "required: --q"),
-    (["eval", "planar2r", "fk", "--q", "0,0", "--param", "zz=1"], "unknown parameter 'zz'"),
+    (["eval", "planar2r", "fk", "--q", "0,0", "--param", "zz=1"], "--param: planar2r has no parameter 'zz'"),
     (["eval", "planar2r", "fk", "--q", "0,0", "--param", "a1"], "expected NAME=VALUE"),
     (["eval", "planar2r", "fk", "--q", "0,0", "--tip", "x"], "--base and --tip choose a chain in a URDF"),
     (["frobnicate"], "invalid choice"),

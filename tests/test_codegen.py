@@ -365,7 +365,7 @@ def test_a_name_that_is_not_a_c_identifier_is_rejected(name, tmp_path, capsys):
     (["export", "planar2r", "--out", "X", "--target", ""], "--target"),
     (["export", "planar2r", "--out", "X", "--functions", "fk,energy"], "unknown function 'energy'"),
     (["export", "no_such_robot", "--out", "X"], "unknown robot"),
-    (["export", "planar2r", "--out", "X", "--param", "zz=1"], "no parameter 'zz'"),
+    (["export", "planar2r", "--out", "X", "--param", "zz=1"], "--param: planar2r has no parameter 'zz'"),
     (["export", "planar2r", "--out", "X", "--param", "a1"], "NAME=VALUE"),
 ])
 def test_bad_arguments_give_one_error_line_and_exit_2(argv, message, tmp_path, capsys, monkeypatch):

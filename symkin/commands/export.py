@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..cli import UserError, add_robot_args, load_robot, parse_params
+from ..cli import UserError, add_robot_args, apply_params, load_robot
 
 
 def add_args(p):
@@ -35,14 +35,7 @@ def run(args) -> int:
                                    "functions")
     t0 = time.perf_counter()
     robot = load_robot(args)
-    params = parse_params(args.param)
-    if params:
-        known = {str(s): s for s in robot.parameters}
-        unknown = [k for k in params if k not in known]
-        if unknown:
-            raise UserError(f"--param: {robot.name} has no parameter {unknown[0]!r} "
-                            f"(parameters: {', '.join(known) or 'none'})")
-        robot = robot.with_parameters({known[k]: v for k, v in params.items()})
+    robot = apply_params(robot, args.param)
     if args.no_friction:
         robot = robot.without_friction()
     result = export_module.export(robot, args.out, targets=targets, functions=functions, name=args.name,
