@@ -10,6 +10,7 @@ import argparse
 import importlib
 import os
 import re
+import math
 import sys
 import warnings
 
@@ -107,6 +108,8 @@ def parse_params(items):
             out[name.strip()] = float(value)
         except ValueError:
             raise UserError(f"--param {item!r}: {value!r} is not a number") from None
+        if not math.isfinite(out[name.strip()]):
+            raise UserError(f"--param {item!r}: the value must be finite")
     return out
 
 

@@ -92,6 +92,10 @@ def parse_value(value, field: str, symbols: dict) -> sp.Expr:
     result = _build(tree.body, field, symbols)
     if result.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
         raise SpecError(f"{field}: division by zero or an infinite value")
+    if result.has(sp.I) or (result.is_number and result.is_real is False):
+        raise SpecError(f"{field}: {value!r} is not a real number")
+    if result.is_number and not math.isfinite(float(result)):
+        raise SpecError(f"{field}: {value!r} is out of the range of a double")   # 1e308*10
     return result
 
 

@@ -19,7 +19,7 @@ import sympy as sp
 from . import lie
 from .choices import Choice
 from .engines import CASADI, SYMPY, Engine
-from .expr import as_expr
+from .expr import SpecError, as_expr
 from .model import Robot
 
 
@@ -76,21 +76,40 @@ def compile_chain(robot: Robot, E: Engine, symbols: dict | None = None, numeric:
     keeps only the parameters without a value symbolic).
     """
     subs = robot.parameter_values if (numeric or E is not SYMPY) else {}
-    def conv(x):
+
+    def conv(x, where):
         x = as_expr(x) if not isinstance(x, sp.MatrixBase) else x
         if subs:
-            x = x.subs(subs)
+            orig, x = x, x.subs(subs)
+            _check_real(orig, x, where, subs)
         return E.const(x, symbols)
 
     js = robot.joints
     return Chain(
         E=E, n=len(js), types=[j.type for j in js],
-        pre=[conv(j.pre) for j in js], twist=[conv(j.twist) for j in js], post=[conv(j.post) for j in js],
-        base=conv(robot.base), tool=conv(robot.tool), gravity=conv(robot.gravity),
-        links=[ChainLink(conv(j.link.mass), conv(j.link.com), conv(j.link.inertia)) for j in js],
-        motor_inertia=[conv(j.motor_inertia) for j in js], gear_ratio=[conv(j.gear_ratio) for j in js],
-        viscous=[conv(j.viscous) for j in js], coulomb=[conv(j.coulomb) for j in js],
+        pre=[conv(j.pre, f"joint {j.name!r}") for j in js], twist=[conv(j.twist, f"joint {j.name!r}") for j in js],
+        post=[conv(j.post, f"joint {j.name!r}") for j in js],
+        base=conv(robot.base, "base"), tool=conv(robot.tool, "tool"), gravity=conv(robot.gravity, "gravity"),
+        links=[ChainLink(conv(j.link.mass, f"link of joint {j.name!r}"), conv(j.link.com, f"link of joint {j.name!r}"),
+                         conv(j.link.inertia, f"link of joint {j.name!r}")) for j in js],
+        motor_inertia=[conv(j.motor_inertia, f"motor of joint {j.name!r}") for j in js],
+        gear_ratio=[conv(j.gear_ratio, f"motor of joint {j.name!r}") for j in js],
+        viscous=[conv(j.viscous, f"friction of joint {j.name!r}") for j in js],
+        coulomb=[conv(j.coulomb, f"friction of joint {j.name!r}") for j in js],
     )
+
+
+def _check_real(orig, x, where, subs):
+    """A constant whose parameters have values must come out a real, finite number."""
+    pairs = zip(orig, x) if isinstance(x, sp.MatrixBase) else [(orig, x)]
+    for o, e in pairs:
+        if not e.is_number or e.is_extended_real and e.is_finite:
+            continue
+        z = complex(e) if not e.has(sp.zoo, sp.nan, sp.oo, -sp.oo) else complex("nan")
+        if z.imag == 0 and abs(z.real) < float("inf"):
+            continue
+        used = ", ".join(f"{k} = {float(subs[k]):g}" for k in sorted(o.free_symbols & set(subs), key=str))
+        raise SpecError(f"{where}: {o} is {e} with {used}, not a real finite number")
 
 
 # ----------------------------------------------------------------------------

@@ -119,10 +119,22 @@ def inertia_matrix(value, field, symbols):
         I = sp.Matrix(rows)
         if I != I.T:
             raise SpecError(f"{field}: the inertia matrix must be symmetric")
-        return I
+        return check_inertia(I, field)
     v = _vector(value, 6, field, symbols)
     ixx, iyy, izz, ixy, ixz, iyz = v
-    return sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]])
+    return check_inertia(sp.Matrix([[ixx, ixy, ixz], [ixy, iyy, iyz], [ixz, iyz, izz]]), field)
+
+
+def check_inertia(I, field):
+    """A numeric inertia matrix must be positive semi-definite (symbolic ones pass unchecked)."""
+    if I.free_symbols:
+        return I
+    import numpy as np
+    ev = np.linalg.eigvalsh(np.array(I.evalf(), dtype=float))
+    if ev[0] < -1e-9 * max(1.0, abs(ev[-1])):
+        raise SpecError(f"{field}: the inertia matrix is not positive semi-definite "
+                        f"(eigenvalues {', '.join(f'{x:.6g}' for x in ev)})")
+    return I
 
 
 def combine_inertials(a: Inertial, b: Inertial, T_a_b) -> Inertial:

@@ -38,7 +38,7 @@ from . import lie
 from .engines import SYMPY
 from .expr import SpecError, number
 from .model import Convention, Inertial, Joint, JointType, Robot
-from .spec import SpecWarning, combine_inertials
+from .spec import SpecWarning, check_inertia, combine_inertials
 
 MOVING = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}
 UNSUPPORTED = {"floating": "a floating joint (6 DoF) is not part of a serial arm",
@@ -131,6 +131,7 @@ def _inertial(link_elem, where) -> Inertial:
     I = sp.Matrix([[vals["ixx"], vals["ixy"], vals["ixz"]],
                    [vals["ixy"], vals["iyy"], vals["iyz"]],
                    [vals["ixz"], vals["iyz"], vals["izz"]]]).applyfunc(number)
+    check_inertia(I, f"{where} <inertia>")
     R = T[0:3, 0:3]
     if R != sp.eye(3):
         I = R * I * R.T

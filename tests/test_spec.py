@@ -1,4 +1,5 @@
 """The YAML spec: safe expressions and one clear error per kind of bad input."""
+import json
 import os
 
 import pytest
@@ -45,6 +46,8 @@ def test_expressions_parse_to_sympy():
     ("a1 +", "cannot parse"),
     ("exp(1)", "unknown name 'exp'"),
     ("1e400", "not a finite number"),
+    ("1e308 * 10", "out of the range of a double"),
+    ("sqrt(-1)", "not a real number"),
 ])
 def test_unsafe_or_bad_expressions_are_rejected(text, message):
     with pytest.raises(SpecError, match="joints\\[0\\]\\.a: .*" + message.replace("(", "\\(")):
@@ -78,6 +81,8 @@ BAD = {
     "poe without home": ("name: p\nconvention: poe\njoints:\n  - {name: t1, type: revolute, axis: [0, 0, 1], point: [0, 0, 0]}\n",
                          "home: a poe spec needs"),
     "negative mass": (GOOD.replace("mass: m1", "mass: -1"), "joints[0].link.mass: negative mass"),
+    "inertia not positive semi-definite": (GOOD.replace("inertia: [0, 0, m1*a1**2/12, 0, 0, 0]", "inertia: [1, 1, 1, 2, 0, 0]"),
+                                           "joints[0].link.inertia: the inertia matrix is not positive semi-definite"),
     "asymmetric inertia": (GOOD.replace("inertia: [0, 0, m1*a1**2/12, 0, 0, 0]", "inertia: [[1, 2, 0], [0, 1, 0], [0, 0, 1]]"),
                            "must be symmetric"),
 }
@@ -155,3 +160,26 @@ def test_cli_prints_the_normalisation_warning(tmp_path, capsys):
     assert main(["eval", str(spec), "fk", "--q", "0.1", "--json"]) == 0
     err = capsys.readouterr().err
     assert err == "warning: joints[0].axis: axis [0.0, 0.0, 2.0] is not unit length; normalised\n"
+
+
+@pytest.mark.parametrize("a1, message", [
+    ("1.0", "joint 'q1': sqrt(a1 - 2) is 1.0*I with a1 = 1, not a real finite number"),
+    ("2.0", "joint 'q1': 1/(a1 - 2) is zoo with a1 = 2, not a real finite number"),
+])
+def test_parameter_values_that_make_a_constant_complex_or_infinite(tmp_path, capsys, a1, message):
+    """The spec is fine symbolically; the values are not: an error naming the joint, not a crash."""
+    expr = "sqrt(a1 - 2)" if a1 == "1.0" else "1/(a1 - 2)"
+    spec = tmp_path / "x.yaml"
+    spec.write_text("name: x\nconvention: dh\nparameters: {a1: null}\njoints:\n"
+                    f"  - {{name: q1, type: revolute, a: '{expr}', alpha: 0, d: 0, theta: 0}}\n")
+    for argv in (["eval", str(spec), "fk", "--q", "0", "--param", f"a1={a1}"],
+                 ["export", str(spec), "--out", str(tmp_path / "out"), "--param", f"a1={a1}"]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error: ") and err.count("\n") == 1 and message in err, err
+    assert not (tmp_path / "out").exists()
+    assert main(["eval", str(spec), "fk", "--q", "0", "--param", "a1=inf"]) == 2
+    assert "--param 'a1=inf': the value must be finite" in capsys.readouterr().err
+    assert main(["eval", str(spec), "fk", "--q", "0", "--param", "a1=6", "--json"]) == 0
+    value = json.loads(capsys.readouterr().out)["value"]
+    assert value[0][3] == pytest.approx(2.0 if a1 == "1.0" else 0.25)

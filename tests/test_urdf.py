@@ -306,6 +306,8 @@ def test_zero_axis():
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", rpy="0 0 nan", extra=LIM)), ["joint 'j'", "finite"]),
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", axis="0 0 z", extra=LIM)), ["joint 'j'", "axis"]),
     (robot(link("a"), link("b", '<inertial><mass value="-1"/></inertial>'), REV_AB), ["link 'b'", "negative mass"]),
+    (robot(link("a"), link("b", '<inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="2" ixz="0" iyz="0"/>'
+                                '</inertial>'), REV_AB), ["link 'b'", "not positive semi-definite"]),
     (robot(link("a"), link("b", '<inertial><inertia ixx="1"/></inertial>'), REV_AB), ["link 'b'", "mass"]),
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", extra='<limit lower="1" upper="-1"/>')),
      ["joint 'j'", "lower"]),
