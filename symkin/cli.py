@@ -7,6 +7,7 @@ Each subcommand is a module in :mod:`symkin.commands` with ``add_args(parser)`` 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
 import re
@@ -122,6 +123,27 @@ def apply_params(robot, items):
         return robot.with_parameters(params)
     except KeyError as exc:
         raise UserError(f"--param: {exc.args[0]}") from None
+
+
+def check_output_file(path: str, option: str = "--out") -> str:
+    """A file path symkin may write: its directory exists, and it is not itself a directory."""
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise UserError(f"{option}: directory {directory!r} does not exist")
+    if os.path.isdir(path):
+        raise UserError(f"{option} {path!r}: is a directory; give a file name")
+    if not os.access(directory, os.W_OK):
+        raise UserError(f"{option} {path!r}: the directory {directory!r} is not writable")
+    return path
+
+
+@contextlib.contextmanager
+def writing(path: str, option: str = "--out"):
+    """``with writing(path): ...`` -- an ``OSError`` while writing ``path`` is one ``error:`` line."""
+    try:
+        yield
+    except OSError as exc:
+        raise UserError(f"{option} {path!r}: cannot write: {exc.strerror or exc}") from None
 
 
 def main(argv=None) -> int:

@@ -326,9 +326,10 @@ def _pick_backend(robot, backend, position_only):
         return Backend.CASADI
     key = ("ik_backend_auto",)
     if key not in robot._cache:
-        from .codegen.ik import compiled_ik, compiler
+        from .codegen.ik import compiled_ik
+        from .codegen import toolchain
         choice = Backend.CASADI
-        if compiler() is not None:
+        if toolchain.find_compiler() is not None:
             try:
                 compiled_ik(robot)
                 choice = Backend.C

@@ -367,13 +367,17 @@ def test_a_name_that_is_not_a_c_identifier_is_rejected(name, tmp_path, capsys):
     (["export", "no_such_robot", "--out", "X"], "unknown robot"),
     (["export", "planar2r", "--out", "X", "--param", "zz=1"], "--param: planar2r has no parameter 'zz'"),
     (["export", "planar2r", "--out", "X", "--param", "a1"], "NAME=VALUE"),
+    (["export", "planar2r", "--out", "X", "--cflags", "-O2; touch PWNED"], "--cflags: '-O2;' is not a compiler flag"),
+    (["export", "planar2r", "--out", "X", "--cflags", "-O2 $(touch PWNED)"], "is not a compiler flag"),
+    (["export", "planar2r", "--out", "X", "--cflags", "-O2 `touch PWNED`"], "is not a compiler flag"),
+    (["export", "planar2r", "--out", "X", "--cflags", "-O2 'unbalanced"], "--cflags: cannot split"),
 ])
 def test_bad_arguments_give_one_error_line_and_exit_2(argv, message, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error:") and message in err[0], err
-    assert not (tmp_path / "X").exists()
+    assert not (tmp_path / "X").exists() and not (tmp_path / "PWNED").exists()
 
 
 def test_an_unknown_registry_function_is_a_clear_error(monkeypatch):

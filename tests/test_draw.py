@@ -45,9 +45,12 @@ def test_default_size(tmp_path):
     (["--q", "0.1,0.2", "--out", "x.png", "--size", "big"], "--size"),
     (["--q", "0.1,0.2", "--out", "x.jpg"], "PNG"),
     (["--q", "0.1,zz", "--out", "x.png"], "not a number"),
+    (["--q", "0.1,0.2", "--out", "no_dir/x.png"], "does not exist"),
+    (["--q", "0.1,0.2", "--out", "a_dir.png"], "is a directory"),
 ])
 def test_bad_input_is_one_error_line(tmp_path, capsys, args, words, monkeypatch):
     monkeypatch.chdir(tmp_path)
+    (tmp_path / "a_dir.png").mkdir()
     assert main(["draw", "planar2r", *args]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error:") and words in err and len(err.strip().splitlines()) == 1

@@ -102,7 +102,7 @@ def test_random_targets_from_midpoint(arm):
 def test_random_targets_compiled_backend(arm):
     """The same with the fast path compiled to C (the code `symkin export --functions ik` writes)."""
     robot, pfk = arm
-    from symkin.codegen.ik import compiler
+    from symkin.codegen.toolchain import find_compiler as compiler
     if compiler() is None:
         pytest.skip("no C compiler")
     qs, targets = random_targets(robot, 200, seed=2)
@@ -111,8 +111,8 @@ def test_random_targets_compiled_backend(arm):
 
 
 def test_auto_backend_falls_back_to_casadi_without_a_compiler(monkeypatch):
-    import symkin.codegen.ik as cik
-    monkeypatch.setattr(cik, "compiler", lambda: None)
+    from symkin.codegen import toolchain
+    monkeypatch.setattr(toolchain, "find_compiler", lambda: None)
     robot = symkin.load("ur5")        # a fresh robot: nothing cached
     T = np.array(robot.function("fk")([0.1, -1.2, 1.0, 0.3, 0.8, -0.4]))
     res = symkin.ik(robot, T)
@@ -208,7 +208,7 @@ def test_target_at_a_singular_configuration(ur5):
     T = np.array(fk(q_s))
     for backend in ("casadi", "c"):
         if backend == "c":
-            from symkin.codegen.ik import compiler
+            from symkin.codegen.toolchain import find_compiler as compiler
             if compiler() is None:
                 continue
         res = symkin.ik(ur5, T, backend=backend)

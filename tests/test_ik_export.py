@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 import symkin
-from symkin.codegen.ik import compiler, render_ik_c
+from symkin.codegen.ik import render_ik_c
+from symkin.codegen.toolchain import find_compiler as compiler
 
 CFLAGS = ["-O3", "-Wall", "-Wextra", "-Werror"]
 

@@ -30,6 +30,7 @@ from .c import casadi_body, context_functions, render_c
 from .casadi_files import render_casadi
 from .python_module import python_context, render_python
 from .templates import is_own, render
+from .toolchain import checked_cflags, find_compiler
 
 TARGETS = ("c", "python", "casadi")
 IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
@@ -150,13 +151,6 @@ def _ext_suffix():
     return sysconfig.get_config_var("EXT_SUFFIX") or ".so"
 
 
-def find_compiler():
-    for cc in (os.environ.get("CC"), "cc", "gcc", "clang"):
-        if cc and shutil.which(cc):
-            return cc
-    return None
-
-
 def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None, build=True,
            cflags=None, warn=None) -> ExportResult:
     """Render, build (when ``build`` and a C compiler and make exist) and move into ``out_dir``."""
@@ -168,11 +162,16 @@ def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS,
 
 def _export(robot, out_dir, targets, functions, name, build, cflags, warn) -> ExportResult:
     warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
-    files, readme_ctx = _render(robot, targets, functions, name)
     name = check_name(name or robot.name)
+    if cflags is not None:
+        try:
+            cflags = " ".join(checked_cflags(cflags))
+        except ValueError as exc:
+            raise UserError(f"--cflags: {exc}") from None
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"--out {out_dir}: exists and is not a folder")
+    files, readme_ctx = _render(robot, targets, functions, name)
     result = ExportResult(out_dir)
     owned_before = _owned_listing(out_dir)
     candidates = list(files) + ["README.md"] + [b.replace(".*.so", _ext_suffix()) for b in readme_ctx["build_outputs"]]
@@ -226,7 +225,7 @@ def _build(tmp, name, python, cflags, result):
     cmd = [make, "-s", "-j2", *targets, f"CC={cc}", f"PYTHON={sys.executable}",
            f"PY_INCLUDE={sysconfig.get_paths()['include']}", f"EXT_SUFFIX={_ext_suffix()}"]
     if cflags is not None:
-        cmd.append(f"CFLAGS={cflags}")
+        cmd.append(f"CFLAGS={cflags}")       # checked by checked_cflags: no shell syntax
     if python and not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
         cmd.remove("python")          # no Python headers: the module falls back to ctypes
     t0 = time.perf_counter()

@@ -21,7 +21,6 @@ import ctypes
 import hashlib
 import math
 import os
-import shutil
 import subprocess
 import tempfile
 from pathlib import Path
@@ -29,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import ik_fast
+from . import toolchain
 
 #: extra steps after convergence, kept while the error still falls
 POLISH = 2
@@ -95,10 +95,6 @@ def cache_dir() -> Path:
     return Path(root) / "ik"
 
 
-def compiler() -> str | None:
-    return os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or shutil.which("clang")
-
-
 class CompiledIK:
     """ctypes wrapper of a compiled ``<prefix>ik`` (see ``ik.h.j2`` for the C signature).
 
@@ -147,7 +143,7 @@ def compiled_ik(robot) -> CompiledIK:
     key = ("ik_compiled",)
     if key in robot._cache:
         return robot._cache[key]
-    cc = compiler()
+    cc = toolchain.find_compiler()
     if cc is None:
         raise RuntimeError("backend 'c' needs a C compiler (cc, gcc or clang on PATH, or $CC)")
     prefix = "symkin_ik_"

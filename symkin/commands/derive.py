@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from .. import printing as P
-from ..cli import UserError, add_robot_args, load_robot
+from ..cli import UserError, add_robot_args, check_output_file, load_robot, writing
 from ..expr import as_expr
 from ..fileio import atomic_path
 from ..model import Convention, JointType
@@ -48,7 +48,15 @@ def add_args(p):
 
 def run(args) -> int:
     robot = load_robot(args)
-    fmt = args.format or SUFFIX_FORMAT.get(os.path.splitext(args.out or "")[1].lower(), "text")
+    fmt = args.format
+    if args.out:
+        check_output_file(args.out)
+        suffix = os.path.splitext(args.out)[1].lower()
+        if fmt is None and suffix and suffix not in SUFFIX_FORMAT:
+            raise UserError(f"--out {args.out!r}: no format for {suffix!r}; name the file "
+                            f"{', '.join(SUFFIX_FORMAT)} or give --format")
+        fmt = fmt or SUFFIX_FORMAT.get(suffix, "text")
+    fmt = fmt or "text"
     sections = [s for s in ("fk", "jacobian", "dynamics") if getattr(args, s)] or ["fk", "jacobian", "dynamics"]
     opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols)
     if args.budget is not None:
@@ -58,7 +66,8 @@ def run(args) -> int:
     doc, notation = derive(robot, sections, opts)
     out = P.render(doc, notation, fmt)
     if args.out:
-        write_atomic(args.out, out)
+        with writing(args.out):
+            write_atomic(args.out, out)
     else:
         print(out, end="")
     return 0
@@ -66,9 +75,6 @@ def run(args) -> int:
 
 def write_atomic(path: str, content: str):
     """Write ``content`` to a temporary file next to ``path``, then rename it into place."""
-    directory = os.path.dirname(os.path.abspath(path))
-    if not os.path.isdir(directory):
-        raise UserError(f"--out: directory {directory!r} does not exist")
     with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
         fh.write(content)
 

@@ -1,10 +1,9 @@
 """``symkin draw ROBOT --q Q --out arm.png [--ellipsoid] [--size WxH]``: the arm at a configuration."""
 from __future__ import annotations
 
-import os
 import re
 
-from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers
+from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, writing
 
 
 def add_args(p):
@@ -34,9 +33,7 @@ def run(args) -> int:
     size = parse_size(args.size)
     if not args.out.lower().endswith(".png"):
         raise UserError(f"--out {args.out!r}: symkin draw writes PNG files (name it .png)")
-    directory = os.path.dirname(os.path.abspath(args.out))
-    if not os.path.isdir(directory):
-        raise UserError(f"--out: directory {directory!r} does not exist")
+    check_output_file(args.out)
     robot = apply_params(load_robot(args), args.param)
     q = vector(parse_numbers(args.q, "q"), robot.n, "q")
     try:
@@ -48,6 +45,7 @@ def run(args) -> int:
         fig = drawing.draw(robot, q, ellipsoid=args.ellipsoid, size=size, title=args.title)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    drawing.save(fig, args.out)
+    with writing(args.out):
+        drawing.save(fig, args.out)
     print(f"wrote {args.out} ({size[0]}x{size[1]})")
     return 0
