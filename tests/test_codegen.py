@@ -359,6 +359,38 @@ def test_a_name_that_is_not_a_c_identifier_is_rejected(name, tmp_path, capsys):
         assert "error:" in capsys.readouterr().err and not (tmp_path / "o").exists()
 
 
+WEIRD_URDF = """<robot name="weird">
+  <link name="a"/>
+  <link name="b"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="c"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1 */ int evil; /* &quot;\\&quot;) ??/ #" type="revolute"><parent link="a"/><child link="b"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="j2&#10;import os; os.system('touch PWNED') &#x95a2;" type="revolute"><parent link="b"/><child link="c"/>
+    <origin xyz="1 0 0"/><axis xyz="0 1 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.skipif(not HAVE_CC, reason="needs a C compiler and make")
+def test_joint_names_cannot_inject_code(tmp_path, monkeypatch):
+    """URDF joint names may hold anything; in the generated C comment, C strings and Python they
+    stay text: the export builds with -Werror, and both the module and the library return them."""
+    import ctypes
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "weird.urdf").write_text(WEIRD_URDF, encoding="utf-8")
+    robot = symkin.load(str(tmp_path / "weird.urdf"))
+    names = ["j1 */ int evil; /* \"\\\") ??/ #", "j2\nimport os; os.system('touch PWNED') \u95a2"]
+    assert robot.joint_names == names
+    out = tmp_path / "out"
+    ex.export(robot, out, functions=["fk"], cflags=WERROR)
+    module = _import(out, "weird")
+    assert module.joint_names == names and not (tmp_path / "PWNED").exists()
+    lib = ctypes.CDLL(str(out / "libweird.so"))
+    lib.weird_joint_name.restype = ctypes.c_char_p
+    assert [lib.weird_joint_name(i).decode("utf-8") for i in range(2)] == names
+    assert np.allclose(module.fk(np.zeros(2))[:3, 3], [1, 0, 0])
+
+
 @pytest.mark.parametrize("argv, message", [
     (["export", "planar2r"], "--out"),
     (["export", "planar2r", "--out", "X", "--target", "rust"], "unknown target 'rust'"),

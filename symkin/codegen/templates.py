@@ -26,6 +26,7 @@ def environment() -> jinja2.Environment:
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined, trim_blocks=True,
                              lstrip_blocks=True, keep_trailing_newline=True, autoescape=False)
     env.filters["c_string"] = c_string
+    env.filters["c_comment"] = c_comment
     env.filters["py_float"] = py_float
     env.filters["c_float"] = c_float
     return env
@@ -57,19 +58,28 @@ def is_own(text: str) -> bool:
 
 
 def c_string(text: str) -> str:
-    """A C string literal (double quotes included)."""
+    """A C string literal (double quotes included) of ``text`` in UTF-8; only printable ASCII
+    stays as it is, every other byte is an octal escape, and ``?`` is escaped (no trigraphs)."""
     out = ['"']
-    for ch in str(text):
-        if ch in '\\"':
+    for b in str(text).encode("utf-8"):
+        ch = chr(b)
+        if ch in '\\"?':
             out.append("\\" + ch)
-        elif ch == "\n":
-            out.append("\\n")
-        elif 32 <= ord(ch) < 127:
+        elif 32 <= b < 127:
             out.append(ch)
         else:
-            out.append("\\%03o" % ord(ch) if ord(ch) < 256 else "?")
+            out.append("\\%03o" % b)
     out.append('"')
     return "".join(out)
+
+
+def c_comment(text: str) -> str:
+    """``text`` made safe inside a C block comment: no ``*/`` or ``/*``, no line breaks or control
+    characters, no trigraphs (a URDF joint name may hold anything)."""
+    s = "".join(ch if ch.isprintable() else " " for ch in str(text))
+    while "*/" in s or "/*" in s or "??" in s:
+        s = s.replace("*/", "* /").replace("/*", "/ *").replace("??", "? ?")
+    return s.rstrip("\\")
 
 
 def py_float(x: float) -> str:
