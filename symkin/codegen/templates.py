@@ -65,6 +65,8 @@ def c_string(text: str) -> str:
         ch = chr(b)
         if ch in '\\"?':
             out.append("\\" + ch)
+        elif ch == "\n":
+            out.append("\\n")
         elif 32 <= b < 127:
             out.append(ch)
         else:
