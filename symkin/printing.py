@@ -81,6 +81,11 @@ class JointName:
         return f"{b}_{{{self.sub}}}"
 
 
+def one_line(text: str) -> str:
+    """A name from a file (URDF joint names may hold anything) as one line of printable text."""
+    return " ".join("".join(ch if ch.isprintable() else " " for ch in str(text)).split())
+
+
 class Notation:
     """How one robot's symbols print, and which shorthand a document used.
 
@@ -113,9 +118,9 @@ class Notation:
         (URDF) names; ``textbook``: ``θ_i`` for revolute and ``d_i`` for prismatic joints (the spec's
         names when that would clash with a parameter); ``q``: ``q_i`` for every joint."""
         if style == "q":
-            return [JointName(k + 1, "q", str(k + 1), j.name) for k, j in enumerate(robot.joints)]
+            return [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.joints)]
         if style == "textbook":
-            names = [JointName(k + 1, "d" if j.type.value == "prismatic" else "theta", str(k + 1), j.name)
+            names = [JointName(k + 1, "d" if j.type.value == "prismatic" else "theta", str(k + 1), one_line(j.name))
                      for k, j in enumerate(robot.joints)]
             taken = {str(p) for p in robot.parameters}
             if not any(f"{jn.base}{jn.sub}" in taken or f"{jn.base}_{jn.sub}" in taken for jn in names):
@@ -124,13 +129,13 @@ class Notation:
         for k, j in enumerate(robot.joints):
             m = _SHORT_NAME.match(j.name)
             if m and "joint" not in j.name.lower():
-                names.append(JointName(k + 1, m.group(1), m.group(2), j.name))
+                names.append(JointName(k + 1, m.group(1), m.group(2), one_line(j.name)))
             else:
                 names.append(None)
         shown = [(jn.base, jn.sub) for jn in names if jn is not None]
         if None in names or len(set(shown)) != len(shown):
             # long (URDF) names or clashes: index-based q_i for every joint
-            names = [JointName(k + 1, "q", str(k + 1), j.name) for k, j in enumerate(robot.joints)]
+            names = [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.joints)]
         return names
 
     # -- shorthand ---------------------------------------------------------------

@@ -284,20 +284,45 @@ def _tex_engine():
     return None
 
 
-@pytest.mark.parametrize("name", ["planar2r", "stanford", "puma560"])
+HOSTILE_URDF = """<robot name="hostile">
+  <link name="a"/><link name="b"/><link name="c"/>
+  <joint name="\\input{/etc/hostname} $x^2$ 100%&#10;&#10;#_{}" type="revolute"><parent link="a"/><child link="b"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="`code` &lt;b&gt;" type="revolute"><parent link="b"/><child link="c"/><origin xyz="1 0 0"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+@pytest.mark.parametrize("name", ["planar2r", "stanford", "puma560", "hostile"])
 def test_latex_compiles(name, tmp_path):
+    """The built-ins, and a URDF whose joint names are TeX commands, math, blank lines: text."""
+    if name == "hostile":
+        (tmp_path / "hostile.urdf").write_text(HOSTILE_URDF)
+        name = str(tmp_path / "hostile.urdf")
     engine = _tex_engine()
     if engine is None:
         msg = "no TeX engine (pdflatex/lualatex) installed: the LaTeX output was not compiled"
         warnings.warn(msg)
         pytest.skip(msg)
-    tex = tmp_path / f"{name}.tex"
+    stem = os.path.basename(name).split(".")[0]
+    tex = tmp_path / f"{stem}.tex"
     assert main(["derive", name, "--format", "latex", "--out", str(tex)]) == 0
+    if stem == "hostile":
+        text = tex.read_text()
+        assert r"\textbackslash{}input\{/etc/hostname\}" in text and "\\input{/etc" not in text
     r = subprocess.run([engine, "-interaction=nonstopmode", "-halt-on-error", tex.name], cwd=tmp_path,
                        capture_output=True, text=True, timeout=180)
     assert r.returncode == 0, r.stdout[-3000:]
-    pdf = tmp_path / f"{name}.pdf"
+    pdf = tmp_path / f"{stem}.pdf"
     assert pdf.is_file() and pdf.read_bytes()[:5] == b"%PDF-"
+
+
+def test_names_from_a_urdf_print_on_one_line(tmp_path, capsys):
+    (tmp_path / "hostile.urdf").write_text(HOSTILE_URDF)
+    out = derive(capsys, str(tmp_path / "hostile.urdf"), "--fk")
+    rows = [line for line in out.splitlines() if "revolute" in line]
+    assert len(rows) == 2 and "100% #_{}" in rows[0]      # the blank lines are gone, the text kept
 
 
 # ----------------------------------------------------------------------------- big arms

@@ -217,7 +217,7 @@ class Derivation:
             rows = []
             for k, j in enumerate(joints):
                 t = j.table
-                rows.append([str(k + 1), j.name, j.type.value, self.value(sp.Matrix(t.get("axis", j.axis)).T),
+                rows.append([str(k + 1), P.one_line(j.name), j.type.value, self.value(sp.Matrix(t.get("axis", j.axis)).T),
                              self.value(sp.Matrix(t["point"]).T) if "point" in t else "-",
                              self.value(t.get("pitch", 0)) if j.type is not JointType.PRISMATIC else "∞",
                              self.value(j.twist.T)])
@@ -227,7 +227,7 @@ class Derivation:
             rows = []
             for k, j in enumerate(joints):
                 t = j.table
-                rows.append([str(k + 1), j.name, t.get("urdf_type", j.type.value),
+                rows.append([str(k + 1), P.one_line(j.name), t.get("urdf_type", j.type.value),
                              self.value(sp.Matrix(t["xyz"]).T) if "xyz" in t else "-",
                              self.value(sp.Matrix(t["rpy"]).T) if "rpy" in t else "-",
                              self.value(sp.Matrix(t.get("axis", list(j.axis))).T)])
