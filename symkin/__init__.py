@@ -12,10 +12,16 @@ from .model import Convention, Inertial, Joint, JointType, Robot
 __version__ = "0.1.0"
 
 __all__ = ["load", "builtin_names", "Robot", "Joint", "JointType", "Inertial", "Convention",
-           "SpecError", "ik", "__version__"]
+           "SpecError", "ik", "check_model", "__version__"]
 
 
 def ik(robot, target, q0=None, **options):
     """Inverse kinematics; see :func:`symkin.inverse_kinematics.solve`."""
     from .inverse_kinematics import solve
     return solve(robot, target, q0=q0, **options)
+
+
+def check_model(robot, samples=20, seed=0):
+    """The model's identities at random states; see :func:`symkin.checks.check_model`."""
+    from .checks import check_model as run
+    return run(robot, samples=samples, seed=seed)

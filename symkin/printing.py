@@ -21,6 +21,7 @@ import re
 import signal
 import threading
 import time
+import unicodedata
 from collections import Counter
 from dataclasses import dataclass, field
 
@@ -349,10 +350,10 @@ def matrix_text(M, notation: Notation | None = None, lhs: str = "") -> str:
 def grid_text(cells, lhs: str = "") -> str:
     rows = len(cells)
     cols = len(cells[0]) if rows else 0
-    widths = [max(_width(cells[i][j]) for i in range(rows)) for j in range(cols)]
+    widths = [max(display_width(cells[i][j]) for i in range(rows)) for j in range(cols)]
     lines = []
     prefix = f"{lhs} = " if lhs else ""
-    pad = " " * _width(prefix)
+    pad = " " * display_width(prefix)
     mid = (rows - 1) // 2
     for i in range(rows):
         if rows == 1:
@@ -363,14 +364,14 @@ def grid_text(cells, lhs: str = "") -> str:
             lb, rb = "⎣", "⎦"
         else:
             lb, rb = "⎢", "⎥"
-        body = "  ".join(cells[i][j] + " " * (widths[j] - _width(cells[i][j])) for j in range(cols))
+        body = "  ".join(cells[i][j] + " " * (widths[j] - display_width(cells[i][j])) for j in range(cols))
         lines.append((prefix if i == mid else pad) + f"{lb} {body} {rb}")
     return "\n".join(lines)
 
 
-def _width(s: str) -> int:
-    """Display width: combining marks take no column."""
-    return sum(1 for ch in s if ch not in (DOT, DDOT))
+def display_width(s: str) -> int:
+    """Display width in a terminal: combining marks (the dots of q̇, q̈) take no column."""
+    return sum(1 for ch in s if not unicodedata.combining(ch))
 
 
 # --------------------------------------------------------------------------- budgets
@@ -875,10 +876,10 @@ class TextRenderer(_Renderer):
 
     def b_table(self, b):
         cells = [[self.expr(h) for h in b.header]] + [[self.expr(c) for c in row] for row in b.rows]
-        widths = [max(_width(r[j]) for r in cells) for j in range(len(cells[0]))]
+        widths = [max(display_width(r[j]) for r in cells) for j in range(len(cells[0]))]
         lines = []
         for k, r in enumerate(cells):
-            lines.append("  ".join(c + " " * (widths[j] - _width(c)) for j, c in enumerate(r)).rstrip())
+            lines.append("  ".join(c + " " * (widths[j] - display_width(c)) for j, c in enumerate(r)).rstrip())
             if k == 0:
                 lines.append("  ".join("-" * w for w in widths))
         return "\n".join(lines)
@@ -892,7 +893,7 @@ class TextRenderer(_Renderer):
         lines += [f"  {jn.text()} = {name} (joint {jn.index})" for jn, name in joints]
         line = ""
         for it in items:                  # wrapped at about 100 columns
-            if line and _width(line) + _width(it) > 100:
+            if line and display_width(line) + display_width(it) > 100:
                 lines.append("  " + line.rstrip(", "))
                 line = ""
             line += it + ",  "

@@ -1,0 +1,185 @@
+"""Checks of a robot model at random states: the identities every correct model satisfies.
+
+``check_model(robot)`` (CLI: ``symkin check ROBOT``) evaluates the robot's CasADi functions at
+seeded random states within the joint limits and reports, for each identity, the worst
+violation next to its tolerance:
+
+* kinematics: ``R Rᵀ = I`` and ``det R = 1`` for every frame; the base Jacobian times ``q̇``
+  equals the central finite difference of the forward kinematics (``v = ṗ``, ``[ω] = Ṙ Rᵀ``);
+  the space and body Jacobians are the base one moved by the adjoint of the tool pose;
+* dynamics (when the robot has mass): ``M`` symmetric and positive definite; ``Ṁ − 2C``
+  skew-symmetric (``Ṁ`` differentiated exactly by CasADi); ``C q̇`` is the velocity part of the
+  inverse dynamics; energy balance ``d/dt (K + P) = q̇ᵀ τ`` along the frictionless forward
+  dynamics; forward dynamics inverts inverse dynamics (friction included); the Euler–Lagrange
+  and recursive Newton–Euler ``τ`` agree.
+
+Errors are relative to the size of the quantity (``|a - b| / max(1, |b|)``); the tolerances say
+what double precision leaves after a few hundred operations (1e-9), and what a central difference
+with step 1e-6 leaves (1e-6). ``M`` counts as positive definite when ``λ_min / λ_max > 1e-12``.
+"""
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import lie
+
+#: relative tolerance of identities evaluated in double precision
+TOL = 1e-9
+#: relative tolerance of the finite-difference check (central difference, step FD_STEP)
+FD_TOL = 1e-6
+FD_STEP = 1e-6
+#: M counts as positive definite when its smallest eigenvalue exceeds this fraction of the largest
+PD_TOL = 1e-12
+
+
+@dataclass
+class Check:
+    """One identity: the ``value`` found over the samples against ``bound``.
+
+    ``relation`` is ``"<="`` for a worst violation that must stay within a tolerance, ``">"`` for a
+    smallest margin that must stay above one (the eigenvalues of ``M``).
+    """
+    name: str
+    passed: bool
+    value: float
+    bound: float
+    relation: str = "<="
+    detail: str = ""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class CheckReport:
+    robot: str
+    samples: int
+    seed: int
+    checks: list
+
+    @property
+    def passed(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def as_dict(self) -> dict:
+        return {"robot": self.robot, "passed": self.passed, "samples": self.samples, "seed": self.seed,
+                "checks": [c.as_dict() for c in self.checks]}
+
+
+def _rel(a, b) -> float:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+
+
+def _check(name, values, tol, detail=""):
+    worst = float(max(values)) if values else 0.0
+    return Check(name, bool(worst <= tol), worst, tol, "<=", detail)
+
+
+def random_states(robot, samples: int, seed: int):
+    """``samples`` tuples ``(q, qd, qdd, tau)``: ``q`` uniform within the limits (a 2π-wide interval
+    where a limit is infinite), the rest standard normal."""
+    from .inverse_kinematics import sampling_box
+    rng = np.random.default_rng(seed)
+    lo, hi = sampling_box(np.array(robot.lower), np.array(robot.upper))
+    n = robot.n
+    return [(rng.uniform(lo, hi), rng.standard_normal(n), rng.standard_normal(n), rng.standard_normal(n))
+            for _ in range(samples)]
+
+
+def has_mass(robot) -> bool:
+    values = robot.parameter_values
+    for j in robot.joints:
+        m, inertia = j.link.mass.subs(values), j.link.inertia.subs(values)
+        if m != 0 or any(x != 0 for x in inertia) or j.motor_inertia.subs(values) != 0:
+            return True
+    return False
+
+
+def check_model(robot, samples: int = 20, seed: int = 0) -> CheckReport:
+    """All the checks of the module docstring, at ``samples`` seeded random states."""
+    if robot.free_parameters:
+        names = ", ".join(str(s) for s in robot.free_parameters)
+        raise ValueError(f"{robot.name} has parameters without a value ({names}); give them values "
+                         f"(--param NAME=VALUE, or robot.with_parameters)")
+    if samples < 1:
+        raise ValueError("samples must be at least 1")
+    states = random_states(robot, samples, seed)
+    checks = _kinematics(robot, states)
+    if has_mass(robot):
+        checks += _dynamics(robot, states)
+    return CheckReport(robot.name, samples, seed, checks)
+
+
+def _kinematics(robot, states):
+    frames, fk = robot.numeric("frames"), robot.numeric("fk")
+    J = {f: robot.numeric("jacobian", frame=f) for f in ("base", "space", "body")}
+    orth, jac_fd, moved = [], [], []
+    for q, qd, _, _ in states:
+        F = np.asarray(frames(q))                       # 4 x 4k: the link frames side by side
+        Ts = np.hsplit(F, F.shape[1] // 4) + [fk(q)]
+        for T in Ts:
+            R = np.asarray(T)[:3, :3]
+            orth.append(max(np.abs(R @ R.T - np.eye(3)).max(), abs(np.linalg.det(R) - 1.0)))
+        T0 = np.asarray(fk(q))
+        Tp, Tm = np.asarray(fk(q + FD_STEP * qd)), np.asarray(fk(q - FD_STEP * qd))
+        v = (Tp[:3, 3] - Tm[:3, 3]) / (2 * FD_STEP)
+        W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * FD_STEP) @ T0[:3, :3].T
+        Jb = np.asarray(J["base"](q))
+        w = [W[2, 1], W[0, 2], W[1, 0]]                # vee of the (skew) Ṙ Rᵀ
+        jac_fd.append(_rel(Jb @ qd, np.concatenate([v, w])))
+        # J_space = Ad(T) J_body; J_base = [[I, -p^], [0, I]] J_space (velocity of the tool origin)
+        Js, Jbody = np.asarray(J["space"](q)), np.asarray(J["body"](q))
+        Ad = np.asarray(lie.adjoint(T0), float)
+        shift = np.eye(6)
+        shift[:3, 3:] = -np.asarray(lie.hat(T0[:3, 3]), float)
+        moved.append(max(_rel(Ad @ Jbody, Js), _rel(shift @ Js, Jb)))
+    return [
+        _check("R Rᵀ = I, det R = 1 (every frame)", orth, TOL),
+        _check("J q̇ = d/dt FK (central difference)", jac_fd, FD_TOL, f"step {FD_STEP:g}"),
+        _check("J_space = Ad(T) J_body, J_base from J_space", moved, TOL),
+    ]
+
+
+def _dynamics(robot, states):
+    n = robot.n
+    fM, fC, fg = robot.function("M"), robot.function("C"), robot.function("g")
+    q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
+    Mq = fM(q)
+    skew = ca.Function("N", [q, qd], [ca.reshape(ca.jtimes(ca.vec(Mq), q, qd), n, n) - 2 * fC(q, qd)])
+    E = robot.function("kinetic_energy")(q, qd) + robot.function("potential_energy")(q)
+    dE = ca.Function("dE", [q, qd, qdd], [ca.jtimes(E, q, qd) + ca.jtimes(E, qd, qdd)])
+    tau_rigid = robot.numeric("tau", friction=False)
+    tau_full, qdd_full = robot.numeric("tau"), robot.numeric("qdd")
+    qdd_rigid = robot.numeric("qdd", friction=False)
+    tau_lagrange = robot.numeric("tau", friction=False, method="lagrange")
+    sym, ratio, sk, cqd, energy, inv, lag = [], [], [], [], [], [], []
+    for qv, qdv, qddv, tauv in states:
+        M = np.array(fM(qv))
+        scale = max(1.0, np.abs(M).max())
+        sym.append(np.abs(M - M.T).max() / scale)
+        ev = np.linalg.eigvalsh((M + M.T) / 2)
+        ratio.append(ev[0] / max(ev[-1], 1e-300))
+        S = np.array(skew(qv, qdv))
+        sk.append(np.abs(S + S.T).max() / max(1.0, np.abs(S).max()))
+        cqd.append(_rel(np.array(fC(qv, qdv)) @ qdv, tau_rigid(qv, qdv, np.zeros(n)) - np.array(fg(qv)).ravel()))
+        acc = qdd_rigid(qv, qdv, tauv)
+        power = float(qdv @ tauv)
+        energy.append(abs(float(dE(qv, qdv, acc)) - power) / max(1.0, abs(power)))
+        inv.append(_rel(tau_full(qv, qdv, qdd_full(qv, qdv, tauv)), tauv))
+        lag.append(_rel(tau_lagrange(qv, qdv, qddv), tau_rigid(qv, qdv, qddv)))
+    margin = float(min(ratio))
+    spd = Check("M positive definite (λ_min / λ_max)", margin > PD_TOL, margin, PD_TOL, ">",
+                "" if margin > PD_TOL else "M is singular or indefinite: a joint that moves no mass or inertia?")
+    return [
+        _check("M = Mᵀ", sym, TOL),
+        spd,
+        _check("Ṁ − 2C skew-symmetric", sk, TOL),
+        _check("C q̇ = τ(q, q̇, 0) − g", cqd, TOL),
+        _check("d/dt (K + P) = q̇ᵀ τ (no friction)", energy, TOL),
+        _check("τ(q, q̇, FD(q, q̇, τ)) = τ", inv, TOL),
+        _check("Euler–Lagrange τ = Newton–Euler τ", lag, TOL),
+    ]

@@ -1,0 +1,46 @@
+"""``symkin check ROBOT [--samples N] [--seed S] [--json]``: the model's identities at random states.
+
+Exit code 0 when every check passes, 1 when one fails (the table says which), 2 for bad input.
+"""
+from __future__ import annotations
+
+import json
+
+from ..cli import UserError, add_robot_args, apply_params, load_robot
+from ..printing import display_width
+
+
+def add_args(p):
+    add_robot_args(p)
+    p.add_argument("--samples", type=int, default=20, help="random states (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="give a parameter without a value in the spec a value (repeatable)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args) -> int:
+    from ..checks import check_model, has_mass
+    if args.samples < 1 or args.samples > 100000:
+        raise UserError("--samples: must be between 1 and 100000")
+    robot = apply_params(load_robot(args), args.param)
+    try:
+        report = check_model(robot, samples=args.samples, seed=args.seed)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    if args.json:
+        print(json.dumps(report.as_dict()))
+        return 0 if report.passed else 1
+    print(f"{robot.name}: {args.samples} random states within the joint limits (seed {args.seed})")
+    width = max(display_width(c.name) for c in report.checks)
+    for c in report.checks:
+        verdict = "ok" if c.passed else "FAILED"
+        name = c.name + " " * (width - display_width(c.name))
+        line = f"  {name}  {c.value:9.2e} {c.relation:>2} {c.bound:<7.0e}  {verdict}"
+        print(line + (f"  ({c.detail})" if c.detail else ""))
+    if not has_mass(robot):
+        print("  (no link has mass or inertia: the dynamics checks do not apply)")
+    failed = [c for c in report.checks if not c.passed]
+    print(f"all {len(report.checks)} checks passed" if not failed else
+          f"{len(failed)} of {len(report.checks)} checks FAILED")
+    return 0 if not failed else 1
