@@ -222,6 +222,8 @@ def run_robot(name, n, n_slow, budget, seed, peers):
                ("symkin.ik auto, backend casadi", dict(method="auto", backend="casadi"), n_slow),
                ("symkin.ik ipopt", dict(method="ipopt"), min(n_slow, 300))]
     for label, opts, count in configs:
+        if count == 0:
+            continue                            # --n-slow 0: the slow configurations are skipped
         tally = Tally(label)
         symkin.ik(robot, targets[0], **opts)   # build / compile outside the timing
         for k, T in enumerate(targets[:count]):
@@ -233,6 +235,8 @@ def run_robot(name, n, n_slow, budget, seed, peers):
 
     if peers:
         for label, (f, slow) in peer_solvers(path, tip, robot).items():
+            if slow and n_slow == 0:
+                continue
             tally = Tally(label)
             f(targets[0], mid)
             for T in targets[:(n_slow if slow else n)]:

@@ -7,9 +7,20 @@ from __future__ import annotations
 
 import numpy as np
 
-QUANTITIES = ("fk", "jacobian", "M", "C", "g", "tau", "qdd")
-NEEDS = {"fk": (), "jacobian": (), "M": (), "C": ("qd",), "g": (), "tau": ("qd", "qdd"),
-         "qdd": ("qd", "tau")}
+#: the quantities of the contract, then the further ones ``symkin eval`` offers
+QUANTITIES = ("fk", "jacobian", "M", "C", "g", "tau", "qdd",
+              "jacobian_dot", "jacobian_determinant", "manipulability", "statics",
+              "friction", "kinetic_energy", "potential_energy")
+#: the inputs of each quantity's function, in order
+INPUTS = {"fk": ("q",), "jacobian": ("q",), "M": ("q",), "C": ("q", "qd"), "g": ("q",),
+          "tau": ("q", "qd", "qdd"), "qdd": ("q", "qd", "tau"),
+          "jacobian_dot": ("q", "qd"), "jacobian_determinant": ("q",), "manipulability": ("q",),
+          "statics": ("q", "wrench"), "friction": ("qd",), "kinetic_energy": ("q", "qd"),
+          "potential_energy": ("q",)}
+#: quantities that take ``--frame``
+FRAMED = {"jacobian", "jacobian_dot", "statics"}
+#: quantities that depend on the kinematic parameters only
+KINEMATIC = {"fk", "jacobian", "jacobian_dot", "jacobian_determinant", "manipulability", "statics"}
 
 
 class InputError(ValueError):
@@ -27,7 +38,7 @@ def vector(value, n, name, expected=None):
 
 
 def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
-             params=None, friction=True):
+             params=None, friction=True, wrench=None):
     if quantity not in QUANTITIES:
         raise InputError(f"unknown quantity {quantity!r}; pick one of {', '.join(QUANTITIES)}")
     if params:
@@ -35,32 +46,35 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
             robot = robot.with_parameters(params)
         except KeyError as exc:
             raise InputError(str(exc.args[0])) from None
-    needed = robot.kinematic_symbols() if quantity in ("fk", "jacobian") else set(robot.free_parameters)
+    needed = robot.kinematic_symbols() if quantity in KINEMATIC else set(robot.free_parameters)
     missing = [s for s in robot.free_parameters if s in needed]
     if missing:
         raise InputError(f"parameter {missing[0]} has no value; give it with --param {missing[0]}=VALUE")
     # parameters the quantity does not depend on are passed as NaN (they cannot reach the result)
     pvec = [float("nan")] * len(robot.free_parameters)
     n = robot.n
-    given = {"qd": qd, "qdd": qdd, "tau": tau}
-    args = [vector(q, n, "q")]
-    for k in NEEDS[quantity]:
+    given = {"q": q, "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}
+    args = []
+    for k in INPUTS[quantity]:
         if given[k] is None:
             raise InputError(f"{quantity} needs --{k}")
-        args.append(vector(given[k], n, k))
-    if quantity == "fk":
-        T = np.array(robot.numeric("fk")(*args, *_p(pvec)))
-        if point is not None:
-            p = vector(point, 3, "point", "a point is X,Y,Z in tool coordinates")
-            return T[0:3, 0:3] @ p + T[0:3, 3]
-        return T
-    if quantity == "jacobian":
-        return robot.numeric("jacobian", frame=str(frame))(*args, *_p(pvec))
+        if k == "wrench":
+            args.append(vector(wrench, 6, "wrench", "a wrench is FX,FY,FZ,MX,MY,MZ (force first)"))
+        else:
+            args.append(vector(given[k], n, k))
     opts = {}
+    if quantity in FRAMED:
+        opts["frame"] = str(frame)
     if quantity in ("tau", "qdd"):
         opts["friction"] = bool(friction)
-    out = robot.numeric(quantity, **opts)(*args, *_p(pvec))
-    return np.asarray(out)
+    if quantity == "jacobian_determinant" and len(robot.task_rows()) != n:
+        raise InputError(f"jacobian_determinant: the task Jacobian of {robot.name} is "
+                         f"{len(robot.task_rows())}x{n}, not square; use manipulability")
+    out = np.asarray(robot.numeric(quantity, **opts)(*args, *_p(pvec)))
+    if quantity == "fk" and point is not None:
+        p = vector(point, 3, "point", "a point is X,Y,Z in tool coordinates")
+        return out[0:3, 0:3] @ p + out[0:3, 3]
+    return out
 
 
 def _p(pvec):

@@ -217,11 +217,11 @@ class RobotMethods:
         return numeric(self, quantity, **opts)
 
     def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
-                 params=None, friction=True):
+                 params=None, friction=True, wrench=None):
         """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`."""
         from .evaluate import evaluate
         return evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
-                        params=params, friction=friction)
+                        params=params, friction=friction, wrench=wrench)
 
 
     # ---------------------------------------------------------------- dynamics

@@ -73,6 +73,49 @@ def test_param_changes_a_value(capsys):
     assert rc == 0 and json.loads(out)["value"][0][3] == pytest.approx(3.0)
 
 
+def _value(capsys, *argv):
+    rc, out, err = run(capsys, "eval", *argv, "--json")
+    assert rc == 0, err
+    return np.array(json.loads(out)["value"], dtype=float)
+
+
+def test_the_further_quantities_of_the_2r_arm(capsys):
+    """Against closed forms (a1 = 1, a2 = 0.8) and against the contract's quantities."""
+    q, qd, F = "0.3,0.5", "0.7,-0.4", "1.5,-2,0,0,0,0.25"
+    qv, qdv, Fv = np.array([0.3, 0.5]), np.array([0.7, -0.4]), np.array([1.5, -2, 0, 0, 0, 0.25])
+    det = _value(capsys, "planar2r", "jacobian_determinant", "--q", q)
+    assert det == pytest.approx(1.0 * 0.8 * np.sin(0.5), rel=1e-12)                 # a1 a2 s_2
+    assert _value(capsys, "planar2r", "manipulability", "--q", q) == pytest.approx(abs(det), rel=1e-12)
+    J = _value(capsys, "planar2r", "jacobian", "--q", q)
+    assert np.allclose(_value(capsys, "planar2r", "statics", "--q", q, "--wrench", F), J.T @ Fv, atol=1e-12)
+    M = _value(capsys, "planar2r", "M", "--q", q)
+    K = _value(capsys, "planar2r", "kinetic_energy", "--q", q, "--qd", qd)
+    assert K == pytest.approx(0.5 * qdv @ M @ qdv, rel=1e-12)
+    # dP/dq = g, by central differences
+    h = 1e-6
+    dP = [(_value(capsys, "planar2r", "potential_energy", "--q", ",".join(map(str, qv + h * e)))
+           - _value(capsys, "planar2r", "potential_energy", "--q", ",".join(map(str, qv - h * e)))) / (2 * h)
+          for e in np.eye(2)]
+    assert np.allclose(dP, _value(capsys, "planar2r", "g", "--q", q), atol=1e-6)
+    # J̇ = dJ/dt along qd, by central differences
+    Jdot = _value(capsys, "planar2r", "jacobian_dot", "--q", q, "--qd", qd)
+    Jp = _value(capsys, "planar2r", "jacobian", "--q", ",".join(map(str, qv + h * qdv)))
+    Jm = _value(capsys, "planar2r", "jacobian", "--q", ",".join(map(str, qv - h * qdv)))
+    assert np.allclose(Jdot, (Jp - Jm) / (2 * h), atol=1e-6)
+    assert np.allclose(_value(capsys, "puma560", "friction", "--q", "0,0,0,0,0,0", "--qd", "0,0,0,0,0,0"), 0)
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["eval", "planar2r", "statics", "--q", "0,0"], "statics needs --wrench"),
+    (["eval", "planar2r", "statics", "--q", "0,0", "--wrench", "1,2"], "--wrench has 2 values"),
+    (["eval", "panda", "jacobian_determinant", "--q", "0,0,0,-1,0,1,0"], "6x7, not square; use manipulability"),
+    (["eval", "planar2r", "kinetic_energy", "--q", "0,0"], "kinetic_energy needs --qd"),
+])
+def test_further_quantities_check_their_inputs(capsys, argv, message):
+    rc, out, err = run(capsys, *argv)
+    assert rc == 2 and out == "" and err.startswith("error: ") and message in err, err
+
+
 def test_python_dash_m(tmp_path):
     import subprocess
     import sys

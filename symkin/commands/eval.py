@@ -17,7 +17,8 @@ def add_args(p):
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
     p.add_argument("--frame", default="base", choices=["base", "space", "body"],
-                   help="Jacobian frame (default base)")
+                   help="frame of jacobian, jacobian_dot and the statics wrench (default base)")
+    p.add_argument("--wrench", help="statics: the tool wrench FX,FY,FZ,MX,MY,MZ in --frame")
     p.add_argument("--point", help="fk: a point X,Y,Z in tool coordinates")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter's value for this call (repeatable)")
@@ -32,7 +33,7 @@ def run(args) -> int:
     value = robot.evaluate(
         args.quantity, parse_numbers(args.q, "q"), qd=parse_numbers(args.qd, "qd"),
         qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame,
-        point=parse_numbers(args.point, "point"),
+        point=parse_numbers(args.point, "point"), wrench=parse_numbers(args.wrench, "wrench"),
         friction=not args.no_friction)
     value = np.asarray(value, dtype=float) + 0.0      # + 0.0 turns -0.0 into 0.0
     if args.json:
