@@ -53,7 +53,7 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
     # parameters the quantity does not depend on are passed as NaN (they cannot reach the result)
     pvec = [float("nan")] * len(robot.free_parameters)
     n = robot.n
-    given = {"q": q, "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}
+    given = {"q": vector(q, n, "q"), "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}   # q checked always
     args = []
     for k in INPUTS[quantity]:
         if given[k] is None:
