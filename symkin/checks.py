@@ -6,7 +6,8 @@ violation next to its tolerance:
 
 * kinematics: ``R Rᵀ = I`` and ``det R = 1`` for every frame; the base Jacobian times ``q̇``
   equals the central finite difference of the forward kinematics (``v = ṗ``, ``[ω] = Ṙ Rᵀ``);
-  the space and body Jacobians are the base one moved by the adjoint of the tool pose;
+  the space and body Jacobians are the base one moved by the adjoint of the tool pose; ``J̇``
+  equals the central difference of ``J`` along ``q̇``;
 * dynamics (when the robot has mass): ``M`` symmetric and positive definite; ``Ṁ − 2C``
   skew-symmetric (``Ṁ`` differentiated exactly by CasADi); ``C q̇`` is the velocity part of the
   inverse dynamics; energy balance ``d/dt (K + P) = q̇ᵀ τ`` along the frictionless forward
@@ -117,7 +118,8 @@ def check_model(robot, samples: int = 20, seed: int = 0) -> CheckReport:
 def _kinematics(robot, states):
     frames, fk = robot.numeric("frames"), robot.numeric("fk")
     J = {f: robot.numeric("jacobian", frame=f) for f in ("base", "space", "body")}
-    orth, jac_fd, moved = [], [], []
+    Jdot = robot.numeric("jacobian_dot")
+    orth, jac_fd, moved, jdot_fd = [], [], [], []
     for q, qd, _, _ in states:
         F = np.asarray(frames(q))                       # 4 x 4k: the link frames side by side
         Ts = np.hsplit(F, F.shape[1] // 4) + [fk(q)]
@@ -137,10 +139,13 @@ def _kinematics(robot, states):
         shift = np.eye(6)
         shift[:3, 3:] = -np.asarray(lie.hat(T0[:3, 3]), float)
         moved.append(max(_rel(Ad @ Jbody, Js), _rel(shift @ Js, Jb)))
+        dJ = (np.asarray(J["base"](q + FD_STEP * qd)) - np.asarray(J["base"](q - FD_STEP * qd))) / (2 * FD_STEP)
+        jdot_fd.append(_rel(Jdot(q, qd), dJ))
     return [
         _check("R Rᵀ = I, det R = 1 (every frame)", orth, TOL),
         _check("J q̇ = d/dt FK (central difference)", jac_fd, FD_TOL, f"step {FD_STEP:g}"),
         _check("J_space = Ad(T) J_body, J_base from J_space", moved, TOL),
+        _check("J̇ = d/dt J (central difference)", jdot_fd, FD_TOL, f"step {FD_STEP:g}"),
     ]
 
 

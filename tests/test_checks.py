@@ -28,14 +28,14 @@ def run(capsys, *argv):
 def test_every_builtin_passes(capsys, name):
     rc, out, err = run(capsys, "check", name, "--samples", "5")
     assert rc == 0, out + err
-    assert "all 10 checks passed" in out
+    assert "all 11 checks passed" in out
 
 
 def test_a_urdf_arm_passes_and_json_lists_every_check(capsys):
     rc, out, _ = run(capsys, "check", str(urdf("ur_description/urdf/ur5_robot.urdf")), "--tip", "tool0",
                      "--samples", "5", "--json")
     report = json.loads(out)
-    assert rc == 0 and report["passed"] and report["robot"] == "ur5" and len(report["checks"]) == 10
+    assert rc == 0 and report["passed"] and report["robot"] == "ur5" and len(report["checks"]) == 11
     assert all(c["value"] <= c["bound"] for c in report["checks"] if c["relation"] == "<=")
 
 
@@ -56,7 +56,7 @@ def _spec(tmp_path, link1, link2):
 
 def test_a_massless_arm_gets_the_kinematics_checks_only(tmp_path, capsys):
     rc, out, _ = run(capsys, "check", _spec(tmp_path, "", ""))
-    assert rc == 0 and "all 3 checks passed" in out and "dynamics checks do not apply" in out
+    assert rc == 0 and "all 4 checks passed" in out and "dynamics checks do not apply" in out
 
 
 def test_a_joint_that_moves_nothing_makes_M_singular(tmp_path, capsys):
@@ -96,6 +96,12 @@ def test_a_wrong_jacobian_is_caught(monkeypatch):
     assert "J q̇ = d/dt FK (central difference)" in failed and not report.passed
 
 
+def test_a_wrong_jacobian_derivative_is_caught(monkeypatch):
+    _broken(monkeypatch, "jacobian_dot", 1.01)
+    report = check_model(symkin.load("stanford"), samples=5)
+    assert {c.name for c in report.checks if not c.passed} == {"J̇ = d/dt J (central difference)"}
+
+
 def test_free_parameters_need_values(tmp_path, capsys):
     path = tmp_path / "p.yaml"
     path.write_text(ARM.replace("a: 1", "a: L").replace("joints:", "parameters: {L: null}\njoints:")
@@ -103,7 +109,7 @@ def test_free_parameters_need_values(tmp_path, capsys):
     rc, _, err = run(capsys, "check", str(path))
     assert rc == 2 and err.startswith("error: ") and "(L)" in err and "--param" in err
     rc, out, _ = run(capsys, "check", str(path), "--param", "L=0.7")
-    assert rc == 0 and "all 10 checks passed" in out
+    assert rc == 0 and "all 11 checks passed" in out
 
 
 @pytest.mark.parametrize("argv, words", [
