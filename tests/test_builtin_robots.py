@@ -98,10 +98,7 @@ def _pinocchio(relpath, tip):
 
 
 def _dynamics(robot, quantity):
-    try:
-        return robot.function(quantity)
-    except ValueError as exc:
-        pytest.skip(f"{quantity!r} is not registered yet (symkin.dynamics): {exc}")
+    return robot.function(quantity)
 
 
 # ----------------------------------------------------------------------------

@@ -241,8 +241,6 @@ def test_python_module_rejects_bad_input_clearly(built):
 
 def test_ik_fragment_is_included_when_asked(ur5, built):
     out, _ = built
-    if not importlib.util.find_spec("symkin.codegen.ik"):
-        pytest.skip("symkin.codegen.ik not present")
     assert (out / "ur5_ik.c").is_file() and "ur5_ik(" in (out / "ur5.h").read_text()
     m = _import(out, "ur5")
     q = np.array([0.3, -1.0, 1.2, 0.4, 0.5, -0.2])

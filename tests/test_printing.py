@@ -357,3 +357,15 @@ def test_panda_finishes_and_says_where_the_full_entries_are():
     assert "symkin export panda" in r.stdout
     assert "T_0^7" in r.stdout and "A_7" in r.stdout
     assert "T_0^i = T_0^(i-1) A_i" in r.stdout       # the recursion is printed instead
+
+
+def test_float_round_off_left_by_simplification_is_dropped():
+    """Puma 560's g_1 is 0; its float terms cancel only to ~1e-16 (a 2,935-operation expression)."""
+    from symkin.commands.derive import Derivation, Options, chop_roundoff
+    robot = symkin.load("puma560")
+    d = Derivation(robot, Options())
+    g1 = d.simplify(robot.gravity_vector()[0], time.perf_counter() + 30).value
+    assert g1 == 0
+    c = sp.Symbol("c")
+    assert chop_roundoff(6.7e-16 * c + 59.35 * c ** 2, scale=170.0) == sp.Float(59.35) * c ** 2
+    assert chop_roundoff(4e-05 * c, scale=9.81) == sp.Float(4e-05) * c          # real coefficients stay

@@ -121,7 +121,9 @@ class Derivation:
         left = deadline - time.perf_counter()
         if left <= 0.05:
             return P.Simplified(expr, False)
-        return P.simplify(expr, min(self.o.entry_budget, left), self.collect, self.o.max_simplify_ops)
+        r = P.simplify(expr, min(self.o.entry_budget, left), self.collect, self.o.max_simplify_ops)
+        r.value = chop_roundoff(r.value, largest_number(expr))   # round-off of cancelled float terms
+        return r
 
     def simplify_matrix(self, M, deadline):
         out = sp.zeros(*M.shape)
@@ -420,10 +422,6 @@ class Derivation:
                                 r"M(q)\,\ddot q + C(q,\dot q)\,\dot q + g(q) + \tau_f(\dot q) = \tau"),
                            ", with C from the Christoffel symbols of M (so Ṁ − 2C is skew-symmetric) and gravity ",
                            self.value(r.gravity.T), " in the base frame."]))
-        if not hasattr(r, "mass_matrix"):
-            self.doc.add(Para(["The symbolic dynamics are not available in this version of symkin "
-                               "(Robot.mass_matrix is missing)."]))
-            return
         self.inertial_table()
         definitions = self.dynamics_definitions()
         if self.fk_too_long or r.n >= 7:
@@ -458,15 +456,13 @@ class Derivation:
             disp, el = self.elide(val)
             any_elided |= bool(el)
             self.doc.add(Equation(labels[name], disp))
-            if name == "C" and not el and r.n <= 3 and hasattr(r, "christoffel_symbols"):
+            if name == "C" and not el and r.n <= 3:
                 self.christoffel(deadline)
-        fr = None
-        if hasattr(r, "friction_torque"):
-            ok, fr = P.run_within(1.0, r.friction_torque, numeric=numeric)
-            if ok and fr is not None and any(x != 0 for x in sp.Matrix(fr)):
-                self.doc.add(Equation(Math("τ_f(q̇)", r"\tau_f(\dot q)"), sp.Matrix(fr)))
-            else:
-                fr = None
+        ok, fr = P.run_within(1.0, r.friction_torque, numeric=numeric)
+        if ok and fr is not None and any(x != 0 for x in sp.Matrix(fr)):
+            self.doc.add(Equation(Math("τ_f(q̇)", r"\tau_f(\dot q)"), sp.Matrix(fr)))
+        else:
+            fr = None
         if any_elided:
             self.doc.add(Para(["Entries shown as ⋯ are too long to print; the definitions:"]), *definitions,
                          self.export_note("M, C, g"))
@@ -595,6 +591,20 @@ def chop(expr, tol: float = 1e-9):
         elif abs(v - round(v)) < tol * max(1.0, abs(v)) and abs(v) < 1e6:
             reps[f] = sp.Integer(int(round(v)))
     return expr.xreplace(reps) if reps else expr
+
+
+def chop_roundoff(expr, scale: float, rel: float = 1e-13):
+    """Floats below ``rel * max(1, scale)`` become 0, ``scale`` being the largest number of the
+    expression before it was simplified: what float terms that cancelled leave behind
+    (``6.7e-16 c_4 s_5 ...``), far below any coefficient a robot's parameters produce."""
+    floats = as_expr(expr).atoms(sp.Float)
+    tol = rel * max(1.0, scale)
+    reps = {f: sp.Integer(0) for f in floats if abs(float(f)) < tol}
+    return expr.xreplace(reps) if reps else expr
+
+
+def largest_number(expr) -> float:
+    return max((abs(float(f)) for f in as_expr(expr).atoms(sp.Number) if f.is_finite), default=0.0)
 
 
 def derive(robot, sections=("fk", "jacobian", "dynamics"), options: Options | None = None):
