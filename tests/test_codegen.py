@@ -9,6 +9,7 @@ evaluates, in the same order, so results agree to rounding (observed <= 1e-14); 
 """
 from __future__ import annotations
 
+import ctypes
 import os
 import shutil
 import subprocess
@@ -420,7 +421,7 @@ def test_an_unknown_registry_function_is_a_clear_error(monkeypatch):
         catalog.collect(robot, ["M"])
 
 
-def test_free_parameters_must_be_given(tmp_path, capsys):
+def test_a_parameter_given_with_param_is_compiled_in(tmp_path, capsys):
     spec = tmp_path / "arm.yaml"
     spec.write_text(textwrap.dedent("""\
         name: onelink
@@ -429,12 +430,14 @@ def test_free_parameters_must_be_given(tmp_path, capsys):
         joints:
           - {name: q1, type: revolute, a: a1, alpha: 0, d: 0, theta: 0}
         """))
-    assert main(["export", str(spec), "--out", str(tmp_path / "o"), "--functions", "fk", "--no-build"]) == 2
-    assert "a1" in capsys.readouterr().err
+    assert main(["export", str(spec), "--out", str(tmp_path / "o"), "--functions", "fk,ik", "--no-build"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot export ik" in err and "a1" in err and "--param" in err
     assert main(["export", str(spec), "--out", str(tmp_path / "o"), "--functions", "fk", "--no-build",
                  "--param", "a1=0.5"]) == 0
-    assert "0.5" in (tmp_path / "o" / "onelink.c").read_text() or "5.0000000000000000e-01" in \
-        (tmp_path / "o" / "onelink.c").read_text()
+    text = (tmp_path / "o" / "onelink.c").read_text()
+    assert "0.5" in text or "5.0000000000000000e-01" in text
+    assert "onelink_n_params" not in text and "const double *p" not in text
 
 
 def test_out_must_be_a_writable_folder(tmp_path, capsys):
@@ -462,23 +465,63 @@ def test_no_friction_exports_the_rigid_body_dynamics(tmp_path, capsys):
     assert not np.allclose(rigid, full)
 
 
+PAYLOAD = ("name: payload\nconvention: dh\nparameters: {m: null, l: null}\ngravity: [0, -9.81, 0]\njoints:\n"
+           "  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0,"
+           " link: {mass: 2, com: [-0.5, 0, 0], inertia: [0, 0.1, 0.1, 0, 0, 0]}}\n"
+           "  - {name: q2, type: revolute, a: l, alpha: 0, d: 0, theta: 0,"
+           " link: {mass: m, com: [0, 0, 0], inertia: [0, 0, 0, 0, 0, 0]}}\n")
+
+
 def test_casadi_target_keeps_free_parameters_as_input_p(tmp_path, capsys):
-    """A payload mass left symbolic: the .casadi functions take it as `p`; C/Python ask for --param."""
+    """A payload mass m and a length l left symbolic: the .casadi functions take them as `p`."""
     import casadi
-    import symkin
-    from symkin.cli import main as cli_main
     spec = tmp_path / "payload.yaml"
-    spec.write_text("name: payload\nconvention: dh\nparameters: {m: null}\ngravity: [0, -9.81, 0]\njoints:\n"
-                    "  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0,"
-                    " link: {mass: m, com: [0, 0, 0], inertia: [0, 0, 0, 0, 0, 0]}}\n")
+    spec.write_text(PAYLOAD)
     out = tmp_path / "out"
-    assert cli_main(["export", str(spec), "--out", str(out), "--target", "casadi", "--functions", "M,g"]) == 0
+    assert main(["export", str(spec), "--out", str(out), "--target", "casadi", "--functions", "M,g"]) == 0
     g = casadi.Function.load(str(out / "payload_g.casadi"))
     assert g.name_in() == ["q", "p"]
-    assert float(g(0.0, 2.0)) == pytest.approx(2.0 * 9.81)          # m g l cos(q), l = 1
-    assert float(g(0.0, 2.0)) == pytest.approx(float(symkin.load(str(spec)).function("g")(0.0, 2.0)))
-    capsys.readouterr()
-    assert cli_main(["export", str(spec), "--out", str(tmp_path / "c"), "--target", "c"]) == 2
-    err = capsys.readouterr().err
-    assert "parameters without a value: m" in err and "--param" in err
-    assert not (tmp_path / "c").exists()
+    robot = symkin.load(str(spec))
+    fixed = robot.with_parameters({"m": 3.0, "l": 0.7}).function("g")
+    assert np.allclose(np.array(g([0.2, 0.4], [3.0, 0.7])), np.array(fixed([0.2, 0.4])), atol=1e-12)
+
+
+@pytest.mark.skipif(not HAVE_CC, reason="needs a C compiler and make")
+@pytest.mark.parametrize("backend", ["extension", "ctypes"])
+def test_c_and_python_targets_take_free_parameters_as_p(tmp_path, backend):
+    """The same p in C and in the NumPy-only module (a payload that changes without re-export):
+    equal to the robot with the values filled in, single states and batches (p shared)."""
+    spec = tmp_path / "payload.yaml"
+    spec.write_text(PAYLOAD)
+    robot = symkin.load(str(spec))
+    out = tmp_path / "out"
+    ex.export(robot, out, cflags=WERROR)
+    header = (out / "payload.h").read_text()
+    assert "int payload_M(const double *q, const double *p, double *M);" in header
+    assert "p[2] = { m, l }" in header and "PAYLOAD_N_PARAMS 2" in header
+    m = _import(out, "payload", backend)
+    assert m.BACKEND == backend and m.parameter_names == ["m", "l"]
+    rng = np.random.default_rng(7)
+    Q, V, A = rng.uniform(-2, 2, (3, 5, 2))
+    for pv in ([3.0, 0.7], [0.5, 1.2]):
+        fixed = robot.with_parameters(dict(zip(["m", "l"], pv)))
+        for q, v, a in zip(Q, V, A):
+            np.testing.assert_allclose(m.M(q, pv), np.array(fixed.function("M")(q)), atol=1e-12)
+            np.testing.assert_allclose(m.tau(q, v, a, pv), np.array(fixed.function("tau")(q, v, a)).ravel(), atol=1e-12)
+            np.testing.assert_allclose(m.jacobian(q, pv, frame="body"),
+                                       np.array(fixed.function("jacobian", frame="body")(q)), atol=1e-12)
+        batch = m.qdd(Q, V, A, pv)
+        assert batch.shape == (5, 2)
+        for k in range(5):
+            np.testing.assert_allclose(batch[k], m.qdd(Q[k], V[k], A[k], pv), atol=1e-12)
+    with pytest.raises(ValueError, match="p"):
+        m.M(Q[0], [1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="p"):
+        m.M(Q, np.ones((5, 2)))                  # one p for the whole batch
+    with pytest.raises(TypeError):
+        m.M(Q[0])
+    lib = ctypes.CDLL(str(out / "libpayload.so"))
+    lib.payload_param_name.restype = ctypes.c_char_p
+    assert lib.payload_n_params() == 2 and [lib.payload_param_name(i) for i in range(3)] == [b"m", b"l", None]
+
+

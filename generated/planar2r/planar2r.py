@@ -40,19 +40,21 @@ joint_names = ["q1", "q2"]
 #: joint limits (-inf/inf where the spec gives none)
 lower = np.array([-3.141592653589793, -3.141592653589793])
 upper = np.array([3.141592653589793, 3.141592653589793])
+#: the parameters without a value in the spec: the entries of every function's last input p
+parameter_names = []
 
 _HERE = os.path.dirname(os.path.abspath(__file__))
 _LIBRARY = os.path.join(_HERE, "libplanar2r.so")
 _FUNCTIONS = {
-    "fk": (1, (4, 4), "fk(q) -\u003e T_world_tool, shape (4, 4); inputs of shape (N, 2) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame in the world frame."),
-    "jacobian_base": (1, (6, 2), "jacobian_base(q) -\u003e J_base, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)."),
-    "jacobian_space": (1, (6, 2), "jacobian_space(q) -\u003e J_space, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)."),
-    "jacobian_body": (1, (6, 2), "jacobian_body(q) -\u003e J_body, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)."),
-    "M": (1, (2, 2), "M(q) -\u003e M, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nM(q): n x n joint-space mass matrix."),
-    "C": (2, (2, 2), "C(q, qd) -\u003e C, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nC(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)."),
-    "g": (1, (2,), "g(q) -\u003e g, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ng(q): n gravity torques."),
-    "tau": (3, (2,), "tau(q, qd, qdd) -\u003e tau, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)."),
-    "qdd": (3, (2,), "qdd(q, qd, tau) -\u003e qdd, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\nqdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)."),
+    "fk": (((2, True),), (4, 4), "fk(q) -\u003e T_world_tool, shape (4, 4); inputs of shape (N, 2) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame in the world frame."),
+    "jacobian_base": (((2, True),), (6, 2), "jacobian_base(q) -\u003e J_base, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)."),
+    "jacobian_space": (((2, True),), (6, 2), "jacobian_space(q) -\u003e J_space, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)."),
+    "jacobian_body": (((2, True),), (6, 2), "jacobian_body(q) -\u003e J_body, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)."),
+    "M": (((2, True),), (2, 2), "M(q) -\u003e M, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nM(q): n x n joint-space mass matrix."),
+    "C": (((2, True), (2, True)), (2, 2), "C(q, qd) -\u003e C, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nC(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)."),
+    "g": (((2, True),), (2,), "g(q) -\u003e g, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ng(q): n gravity torques."),
+    "tau": (((2, True), (2, True), (2, True)), (2,), "tau(q, qd, qdd) -\u003e tau, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)."),
+    "qdd": (((2, True), (2, True), (2, True)), (2,), "qdd(q, qd, tau) -\u003e qdd, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\nqdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)."),
 }
 
 
@@ -102,7 +104,9 @@ def _load_extension():
     return None
 
 
-def _ctypes_function(key, n_in, out_shape, doc):
+def _ctypes_function(key, inputs, out_shape, doc):
+    """``inputs``: ``(length, batched)`` per argument; p (batched False) is shared by a batch."""
+    n_in = len(inputs)
     lib = _clib()
     single = getattr(lib, f"{NAME}_{key}")
     batch = getattr(lib, f"{NAME}_{key}_batch")
@@ -116,13 +120,17 @@ def _ctypes_function(key, n_in, out_shape, doc):
             raise TypeError(f"{key}() takes {n_in} arguments ({len(args)} given)")
         arrays = [_as_f64(a) for a in args]
         lead = None
-        for i, a in enumerate(arrays):
-            if a.ndim == 1 and a.shape[0] == n:
+        for i, (a, (size, batched)) in enumerate(zip(arrays, inputs)):
+            if not batched:
+                if a.shape != (size,):
+                    raise ValueError(f"{key}(): argument {i + 1} (p) must have shape ({size},), got {a.shape}")
+                continue
+            if a.ndim == 1 and a.shape[0] == size:
                 this = None
-            elif a.ndim == 2 and a.shape[1] == n:
+            elif a.ndim == 2 and a.shape[1] == size:
                 this = a.shape[0]
             else:
-                raise ValueError(f"{key}(): argument {i + 1} must have shape ({n},) or (N, {n}), got {a.shape}")
+                raise ValueError(f"{key}(): argument {i + 1} must have shape ({size},) or (N, {size}), got {a.shape}")
             if i and this != lead:
                 raise ValueError(f"{key}(): the inputs must all be single states or all (N, {n}) with the same N")
             lead = this

@@ -11,7 +11,7 @@
 #include "puma560.h"
 
 #define NQ 6
-#define MAX_IN 3
+#define MAX_IN 4
 
 typedef int (*single_fn)(const double *const *in, double *out);
 typedef int (*batch_fn)(long n_states, const double *const *in, double *out);
@@ -20,6 +20,8 @@ typedef struct {
   const char *name;
   int n_in;
   const char *in_names[MAX_IN];
+  Py_ssize_t in_len[MAX_IN];   /* NQ, or the number of free parameters for p */
+  int in_batched[MAX_IN];      /* 1: one row per state in a batch; 0: p, shared by all states */
   int out_ndim;
   Py_ssize_t out_shape[2];
   Py_ssize_t out_size;
@@ -92,13 +94,22 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
       return NULL;
     }
   for (i = 0; i < s->n_in; ++i) {
-    Py_ssize_t lead;
+    Py_ssize_t lead, len = s->in_len[i];
     if (get_input(s, i, objs[i], &views[i], &owned[i]) != 0) goto fail;
     ++got;
-    if (views[i].ndim == 1 && views[i].shape[0] == NQ) lead = -1;
-    else if (views[i].ndim == 2 && views[i].shape[1] == NQ) lead = views[i].shape[0];
+    ptr[i] = (const double *)views[i].buf;
+    if (!s->in_batched[i]) {
+      if (views[i].ndim != 1 || views[i].shape[0] != len) {
+        PyErr_Format(PyExc_ValueError, "%s(): %s must have shape (%zd,) (one vector for every state)",
+                     s->name, s->in_names[i], len);
+        goto fail;
+      }
+      continue;
+    }
+    if (views[i].ndim == 1 && views[i].shape[0] == len) lead = -1;
+    else if (views[i].ndim == 2 && views[i].shape[1] == len) lead = views[i].shape[0];
     else {
-      PyErr_Format(PyExc_ValueError, "%s(): %s must have shape (%d,) or (N, %d)", s->name, s->in_names[i], NQ, NQ);
+      PyErr_Format(PyExc_ValueError, "%s(): %s must have shape (%zd,) or (N, %zd)", s->name, s->in_names[i], len, len);
       goto fail;
     }
     if (i > 0 && lead != n_states) {
@@ -107,7 +118,6 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
       goto fail;
     }
     n_states = lead;
-    ptr[i] = (const double *)views[i].buf;
   }
   if (n_states < 0) {
     if (!*s->single_shape)
@@ -150,7 +160,7 @@ fail:
 static int s_fk(const double *const *in, double *out) { return puma560_fk(in[0], out); }
 static int b_fk(long n_states, const double *const *in, double *out) { return puma560_fk_batch(n_states, in[0], out); }
 static PyObject *shape_fk = NULL;
-static const fspec spec_fk = { "fk", 1, { "q" }, 2, { 4, 4 }, 16, s_fk, b_fk, &shape_fk };
+static const fspec spec_fk = { "fk", 1, { "q" }, { 6 }, { 1 }, 2, { 4, 4 }, 16, s_fk, b_fk, &shape_fk };
 static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_fk, args, nargs, kwnames);
@@ -159,7 +169,7 @@ static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, 
 static int s_jacobian_base(const double *const *in, double *out) { return puma560_jacobian_base(in[0], out); }
 static int b_jacobian_base(long n_states, const double *const *in, double *out) { return puma560_jacobian_base_batch(n_states, in[0], out); }
 static PyObject *shape_jacobian_base = NULL;
-static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_base, b_jacobian_base, &shape_jacobian_base };
+static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, { 6 }, { 1 }, 2, { 6, 6 }, 36, s_jacobian_base, b_jacobian_base, &shape_jacobian_base };
 static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_base, args, nargs, kwnames);
@@ -168,7 +178,7 @@ static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssiz
 static int s_jacobian_space(const double *const *in, double *out) { return puma560_jacobian_space(in[0], out); }
 static int b_jacobian_space(long n_states, const double *const *in, double *out) { return puma560_jacobian_space_batch(n_states, in[0], out); }
 static PyObject *shape_jacobian_space = NULL;
-static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_space, b_jacobian_space, &shape_jacobian_space };
+static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, { 6 }, { 1 }, 2, { 6, 6 }, 36, s_jacobian_space, b_jacobian_space, &shape_jacobian_space };
 static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_space, args, nargs, kwnames);
@@ -177,7 +187,7 @@ static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssi
 static int s_jacobian_body(const double *const *in, double *out) { return puma560_jacobian_body(in[0], out); }
 static int b_jacobian_body(long n_states, const double *const *in, double *out) { return puma560_jacobian_body_batch(n_states, in[0], out); }
 static PyObject *shape_jacobian_body = NULL;
-static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, 2, { 6, 6 }, 36, s_jacobian_body, b_jacobian_body, &shape_jacobian_body };
+static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, { 6 }, { 1 }, 2, { 6, 6 }, 36, s_jacobian_body, b_jacobian_body, &shape_jacobian_body };
 static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_body, args, nargs, kwnames);
@@ -186,7 +196,7 @@ static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssiz
 static int s_M(const double *const *in, double *out) { return puma560_M(in[0], out); }
 static int b_M(long n_states, const double *const *in, double *out) { return puma560_M_batch(n_states, in[0], out); }
 static PyObject *shape_M = NULL;
-static const fspec spec_M = { "M", 1, { "q" }, 2, { 6, 6 }, 36, s_M, b_M, &shape_M };
+static const fspec spec_M = { "M", 1, { "q" }, { 6 }, { 1 }, 2, { 6, 6 }, 36, s_M, b_M, &shape_M };
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_M, args, nargs, kwnames);
@@ -195,7 +205,7 @@ static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 static int s_C(const double *const *in, double *out) { return puma560_C(in[0], in[1], out); }
 static int b_C(long n_states, const double *const *in, double *out) { return puma560_C_batch(n_states, in[0], in[1], out); }
 static PyObject *shape_C = NULL;
-static const fspec spec_C = { "C", 2, { "q", "qd" }, 2, { 6, 6 }, 36, s_C, b_C, &shape_C };
+static const fspec spec_C = { "C", 2, { "q", "qd" }, { 6, 6 }, { 1, 1 }, 2, { 6, 6 }, 36, s_C, b_C, &shape_C };
 static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_C, args, nargs, kwnames);
@@ -204,7 +214,7 @@ static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 static int s_g(const double *const *in, double *out) { return puma560_g(in[0], out); }
 static int b_g(long n_states, const double *const *in, double *out) { return puma560_g_batch(n_states, in[0], out); }
 static PyObject *shape_g = NULL;
-static const fspec spec_g = { "g", 1, { "q" }, 1, { 6, 0 }, 6, s_g, b_g, &shape_g };
+static const fspec spec_g = { "g", 1, { "q" }, { 6 }, { 1 }, 1, { 6, 0 }, 6, s_g, b_g, &shape_g };
 static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_g, args, nargs, kwnames);
@@ -213,7 +223,7 @@ static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 static int s_tau(const double *const *in, double *out) { return puma560_tau(in[0], in[1], in[2], out); }
 static int b_tau(long n_states, const double *const *in, double *out) { return puma560_tau_batch(n_states, in[0], in[1], in[2], out); }
 static PyObject *shape_tau = NULL;
-static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, 1, { 6, 0 }, 6, s_tau, b_tau, &shape_tau };
+static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 6, 0 }, 6, s_tau, b_tau, &shape_tau };
 static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_tau, args, nargs, kwnames);
@@ -222,7 +232,7 @@ static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs,
 static int s_qdd(const double *const *in, double *out) { return puma560_qdd(in[0], in[1], in[2], out); }
 static int b_qdd(long n_states, const double *const *in, double *out) { return puma560_qdd_batch(n_states, in[0], in[1], in[2], out); }
 static PyObject *shape_qdd = NULL;
-static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, 1, { 6, 0 }, 6, s_qdd, b_qdd, &shape_qdd };
+static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 6, 0 }, 6, s_qdd, b_qdd, &shape_qdd };
 static PyObject *py_qdd(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_qdd, args, nargs, kwnames);

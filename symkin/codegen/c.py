@@ -45,8 +45,10 @@ def casadi_body(exported, name: str) -> tuple[str, list[dict]]:
 def context_functions(exported, name, sizes):
     out = []
     for e, s in zip(exported, sizes):
+        # p (the free parameters) is one vector shared by every state of a batch; the others are per state
+        inputs = [dict(name=a, size=size, batched=(a != "p")) for a, size in zip(e.in_names, e.in_sizes)]
         out.append(dict(key=e.key, c_name=f"{name}_{e.key}", cs_name=f"{name}_cs_{e.key}",
-                        in_names=list(e.in_names), out_name=e.out_name, out_shape=list(e.out_shape),
+                        in_names=list(e.in_names), inputs=inputs, out_name=e.out_name, out_shape=list(e.out_shape),
                         rows=e.rows, cols=e.cols, out_size=e.out_size, summary=e.summary,
                         vector=len(e.out_shape) == 1, **s))
     return out

@@ -37,6 +37,7 @@ class Exported:
     quantity: str            # the registry name: fk, jacobian, M, ...
     function: ca.Function    # the registry's CasADi function (CasADi's column-major convention)
     in_names: tuple
+    in_sizes: tuple          # n for q, qd, qdd, tau; the number of free parameters for p
     out_name: str
     out_shape: tuple         # (rows, cols) for matrices, (n,) for vectors
     summary: str
@@ -88,7 +89,7 @@ def parse_list(text, allowed, what):
 def collect(robot, functions, allow_params=False) -> list[Exported]:
     """The exported functions for ``functions`` (registry names; ``jacobian`` gives three frames).
 
-    ``allow_params``: functions may keep the free parameters as their last input ``p`` (casadi target).
+    ``allow_params``: functions may keep the free parameters as their last input ``p``.
     """
     out = []
     for quantity in functions:
@@ -122,4 +123,5 @@ def _one(robot, quantity, key, allow_params=False, **opts) -> Exported:
         raise UserError(f"function {quantity!r} has {f.n_out()} outputs; export needs one")
     rows, cols = f.size_out(0)
     shape = (rows,) if (quantity in VECTOR_OUTPUTS and cols == 1) else (rows, cols)
-    return Exported(key, quantity, f, tuple(f.name_in()), f.name_out(0), shape, SUMMARY.get(key, key))
+    sizes = tuple(f.size1_in(i) for i in range(f.n_in()))
+    return Exported(key, quantity, f, tuple(f.name_in()), sizes, f.name_out(0), shape, SUMMARY.get(key, key))

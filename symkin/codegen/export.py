@@ -73,9 +73,9 @@ def _render(robot, targets, functions, name):
     if not targets:
         raise UserError("--target: give at least one of c, python, casadi")
     free = ", ".join(str(s) for s in robot.free_parameters)
-    if free and ({"c", "python"} & set(targets) or "ik" in functions):
-        raise UserError(f"cannot export C, Python or ik: parameters without a value: {free}; give them with "
-                        "--param NAME=VALUE (the casadi target alone keeps them as the last input p)")
+    if free and "ik" in functions:
+        raise UserError(f"cannot export ik: parameters without a value: {free}; give them with "
+                        "--param NAME=VALUE (the other functions keep them as their last input p)")
     ik = None
     if "ik" in functions:
         ik = _ik_fragments(robot, name)
@@ -88,7 +88,7 @@ def _render(robot, targets, functions, name):
     ctx = dict(name=name, macro=name.upper(), guard=f"SYMKIN_{name.upper()}_H", robot_name=robot.name,
                spec_hash=robot.spec_hash, symkin_version=__version__, casadi_version=ca.__version__,
                n=robot.n, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
-               pool=64, targets=targets)
+               pool=64, targets=targets, param_names=[str(s) for s in robot.free_parameters])
     files = {}
     need_c = "c" in targets or "python" in targets      # the Python module runs the compiled C
     if need_c:

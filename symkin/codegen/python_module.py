@@ -16,6 +16,8 @@ def python_context(functions, n):
         f["signature"] = f"{f['key']}({', '.join(f['in_names'])})"
         f["shape_text"] = _shape(shape)
         f["out_shape_py"] = _shape(shape)
+        f["inputs_py"] = "(" + ", ".join(f"({a['size']}, {a['batched']})" for a in f["inputs"]) + \
+            ("," if len(f["inputs"]) == 1 else "") + ")"
         batch = _shape((("N",) + shape))
         f["doc"] = (f"{f['signature']} -> {f['out_name']}, shape {_shape(shape)}; inputs of shape "
                     f"(N, {n}) give shape {batch}.\n\n{f['summary']}.")
