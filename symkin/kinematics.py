@@ -268,6 +268,11 @@ def singular_configurations(det, q):
             continue
         sols = []
         for qi in [s for s in q if s in f.free_symbols]:
+            ab = first_harmonic(f, qi) if len(f.free_symbols & qs) == 1 else None
+            if ab is not None:      # A sin q + B cos q = 0: q = atan2(-B, A) and that + pi
+                A, B = ab
+                sols.extend([{qi: sp.atan2(-B, A)}, {qi: sp.atan2(B, -A)}])
+                continue
             try:
                 vals = sp.solve(f, qi)
             except NotImplementedError:
@@ -275,6 +280,22 @@ def singular_configurations(det, q):
             sols.extend({qi: v} for v in vals)
         out[f] = sols
     return out
+
+
+def first_harmonic(expr, q):
+    """``(A, B)`` when ``expr`` is ``A sin(q) + B cos(q)`` with both nonzero, else ``None``."""
+    s, c = sp.Dummy("s"), sp.Dummy("c")
+    e = sp.expand(sp.expand_trig(expr)).xreplace({sp.sin(q): s, sp.cos(q): c})
+    if e.has(q):
+        return None
+    try:
+        poly = sp.Poly(e, s, c)
+    except sp.PolynomialError:
+        return None
+    A, B = poly.coeff_monomial(s), poly.coeff_monomial(c)
+    if poly.total_degree() != 1 or poly.coeff_monomial(1) != 0 or A == 0 or B == 0:
+        return None
+    return A, B
 
 
 def manipulability(E, J):

@@ -331,6 +331,10 @@ class LatexPrinter(_OrderedProducts, _SympyLatexPrinter):
     def _print_Float(self, expr):
         return _float_str(expr)
 
+    def _print_atan2(self, expr, exp=None):
+        y, x = expr.args
+        return r"\operatorname{atan2}\left(%s, %s\right)" % (self._print(y), self._print(x))
+
 
 def text(expr, notation: Notation | None = None) -> str:
     return TextPrinter(notation).doprint(expr)

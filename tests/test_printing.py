@@ -369,3 +369,23 @@ def test_float_round_off_left_by_simplification_is_dropped():
     c = sp.Symbol("c")
     assert chop_roundoff(6.7e-16 * c + 59.35 * c ** 2, scale=170.0) == sp.Float(59.35) * c ** 2
     assert chop_roundoff(4e-05 * c, scale=9.81) == sp.Float(4e-05) * c          # real coefficients stay
+
+
+def test_the_puma_elbow_singularity_is_solved_and_named(capsys):
+    """a_3 s_3 + d_4 c_3 = 0 (Spong): q_3 = atan2(-d_4, a_3) or atan2(d_4, -a_3), the arm stretched or folded."""
+    from symkin import kinematics as kin
+    robot = symkin.load("puma560")
+    a3, d4 = sp.symbols("a3 d4", real=True)
+    q3 = robot.q[2]
+    f = a3 * sp.sin(q3) + d4 * sp.cos(q3)
+    assert kin.first_harmonic(f, q3) == (a3, d4)
+    for g in (sp.sin(q3), sp.sin(q3) ** 2 + sp.cos(q3), sp.sin(q3) + 1, sp.sin(q3) * sp.cos(robot.q[1])):
+        assert kin.first_harmonic(g, q3) is None
+    sols = kin.singular_configurations(f, list(robot.q))[f]
+    assert [s[q3] for s in sols] == [sp.atan2(-d4, a3), sp.atan2(d4, -a3)]
+    for s in sols:                                  # both zero the factor, for the spec's numbers
+        value = f.subs(s).subs({a3: 0.0203, d4: 0.4318})
+        assert abs(float(value)) < 1e-12
+    out = derive(capsys, "puma560", "--jacobian")
+    line = next(l for l in out.splitlines() if "a_3 s_3 + d_4 c_3 = 0" in l)
+    assert "q_3 = atan2(-d_4, a_3) or q_3 = atan2(d_4, -a_3)" in line and "stretched out or folded back" in line

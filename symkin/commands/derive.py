@@ -397,6 +397,7 @@ class Derivation:
 
     def _meaning(self, factor):
         """A name for the common singular factors of planar/elbow arms."""
+        from .. import kinematics as kin
         r = self.robot
         syms = factor.free_symbols & set(r.q)
         if len(syms) == 1 and isinstance(factor, sp.sin):
@@ -409,6 +410,9 @@ class Derivation:
             k = list(r.q).index(q)
             if r.joints[k].type is JointType.PRISMATIC and factor == q:
                 return f"joint {k + 1} fully retracted"
+            if r.joints[k].type is JointType.REVOLUTE and kin.first_harmonic(factor, q) is not None:
+                # A s_k + B c_k = 0: the offset link after joint k points along the link before it
+                return f"joint {k + 1} where the links on either side of it line up: stretched out or folded back"
         return ""
 
     # -- dynamics --------------------------------------------------------------
