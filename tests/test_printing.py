@@ -389,3 +389,27 @@ def test_the_puma_elbow_singularity_is_solved_and_named(capsys):
     out = derive(capsys, "puma560", "--jacobian")
     line = next(l for l in out.splitlines() if "a_3 s_3 + d_4 c_3 = 0" in l)
     assert "q_3 = atan2(-d_4, a_3) or q_3 = atan2(d_4, -a_3)" in line and "stretched out or folded back" in line
+
+
+@pytest.mark.parametrize("name, factor, words", [
+    ("puma560", "a_2 c_2 + a_3 c_23 - d_4 s_23 = 0",
+     "the origin of frame 4, the same point as that of frames 5 and 6, lies in the plane of the axes of "
+     "joints 1 and 2: the shoulder singularity"),
+    ("ur5", "a_2 c_2 + a_3 c_23 + d_5 s_234 = 0",
+     "the origin of frame 5 lies in the plane of the axes of joints 1 and 2: the shoulder singularity"),
+])
+def test_shoulder_singularities_are_named(capsys, name, factor, words):
+    out = derive(capsys, name, "--jacobian")
+    line = next(l for l in out.splitlines() if factor in l)
+    assert words in line, line
+
+
+def test_a_factor_of_no_known_kind_gets_no_name():
+    from symkin import kinematics as kin
+    robot = symkin.load("puma560")
+    q = robot.q
+    assert kin.singular_plane(robot, sp.cos(q[1]) + sp.sin(q[2]) + sp.Rational(1, 3)) is None
+    a2 = {str(s): s for s in robot.parameters}["a2"]
+    assert kin.singular_plane(robot, a2 * sp.cos(q[1]) + sp.sin(q[1] + q[2])) is None
+    assert kin.singular_plane(robot, 2 * (sp.cos(q[1]) * a2 + sp.cos(q[1] + q[2]) * 0.0203
+                                          - 0.4318 * sp.sin(q[1] + q[2])))[0] == 4   # scaled: still found

@@ -413,6 +413,15 @@ class Derivation:
             if r.joints[k].type is JointType.REVOLUTE and kin.first_harmonic(factor, q) is not None:
                 # A s_k + B c_k = 0: the offset link after joint k points along the link before it
                 return f"joint {k + 1} where the links on either side of it line up: stretched out or folded back"
+        if len(syms) > 1:
+            found = kin.singular_plane(r, factor)
+            if found is not None:
+                k, same, joints = found
+                shared = f", the same point as that of frame{'s' if len(same) > 1 else ''} " + \
+                    ", ".join(map(str, same[:-1])) + (" and " if len(same) > 1 else "") + str(same[-1]) + "," if same else ""
+                axes = ", ".join(map(str, joints[:-1])) + f" and {joints[-1]}"
+                text = f"the origin of frame {k}{shared} lies in the plane of the axes of joints {axes}"
+                return text + (": the shoulder singularity" if joints[0] == 1 else "")
         return ""
 
     # -- dynamics --------------------------------------------------------------
