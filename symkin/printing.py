@@ -450,10 +450,10 @@ class Budget:
         raise BudgetExceeded(Budget._stack[-1].owner)
 
     def __exit__(self, exc_type, exc, tb):
-        signal.setitimer(signal.ITIMER_REAL, 0)
         self.elapsed = time.perf_counter() - self._t0
-        if not self._armed:
+        if not self._armed:             # unbounded (None, or not the main thread): leave any outer timer be
             return False
+        signal.setitimer(signal.ITIMER_REAL, 0)     # an alarm before this line finds _fire's frame check
         Budget._stack.pop()
         if Budget._stack:
             outer = Budget._stack[-1]

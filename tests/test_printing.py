@@ -154,6 +154,12 @@ def test_budget_abandons_long_work_and_nests():
     assert not outer.exceeded
     ok, v = P.run_within(1.0, lambda: 42)
     assert ok and v == 42
+    t0 = time.perf_counter()
+    with P.Budget(0.2) as outer:                # an unbounded inner block keeps the outer deadline
+        P.run_within(None, lambda: None)
+        while time.perf_counter() - t0 < 10.0:
+            sum(range(1000))
+    assert outer.exceeded and time.perf_counter() - t0 < 2.0
 
 
 @pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
