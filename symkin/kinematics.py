@@ -310,8 +310,8 @@ def singular_plane(robot, factor, samples: int = 6, seed: int = 0, tol: float = 
     """
     import numpy as np
     f = factor.subs(robot.parameter_values)
-    if f.free_symbols - set(robot.q) or not f.free_symbols:
-        return None
+    if robot.free_parameters or f.free_symbols - set(robot.q) or not f.free_symbols:
+        return None                     # parameters without values: nothing to evaluate the frames with
     fn = sp.lambdify(list(robot.q), f, "numpy")
     frames, Js = robot.numeric("frames"), robot.numeric("jacobian", frame="space")
     base = np.asarray(robot.base.subs(robot.parameter_values), dtype=float)
