@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import textwrap
+import warnings
 import importlib.util
 
 import casadi as ca
@@ -145,11 +146,26 @@ def test_c_program_linked_against_the_library_gives_the_casadi_numbers(ur5, buil
             single = lines[(e.key, "single")][k].reshape(e.out_shape)     # row-major, as documented
             np.testing.assert_allclose(single, want, atol=ATOL, rtol=0, err_msg=e.key)
             np.testing.assert_array_equal(batch[k], single, err_msg=e.key)
+    checked = []
     if shutil.which("valgrind"):
         run = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=all",
                               "-q", "./check", "in.txt"], cwd=tmp_path, capture_output=True, text=True)
         assert run.returncode == 0, run.stderr[-2000:]
         assert run.stdout == text
+        checked.append("valgrind")
+    # and the library's source itself under AddressSanitizer + UBSan (no valgrind needed)
+    build = subprocess.run([cc, "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
+                            f"-I{out}", "check.c", str(out / "ur5.c"), "-lm", "-o", "check_asan"],
+                           cwd=tmp_path, capture_output=True, text=True)
+    if build.returncode == 0:
+        run = subprocess.run(["./check_asan", "in.txt"], cwd=tmp_path, capture_output=True, text=True,
+                             env=dict(os.environ, ASAN_OPTIONS="detect_leaks=1"))
+        assert run.returncode == 0 and run.stderr == "", run.stderr[-2000:]
+        assert run.stdout == text
+        checked.append("asan")
+    if not checked:
+        warnings.warn("neither valgrind nor -fsanitize=address is available: the memory check did not run")
+        pytest.skip("no valgrind and no AddressSanitizer: the memory check did not run")
 
 
 def test_the_header_documents_every_function_and_the_storage_order(ur5, built):
