@@ -102,7 +102,12 @@ def test_the_further_quantities_of_the_2r_arm(capsys):
     Jp = _value(capsys, "planar2r", "jacobian", "--q", ",".join(map(str, qv + h * qdv)))
     Jm = _value(capsys, "planar2r", "jacobian", "--q", ",".join(map(str, qv - h * qdv)))
     assert np.allclose(Jdot, (Jp - Jm) / (2 * h), atol=1e-6)
-    assert np.allclose(_value(capsys, "puma560", "friction", "--q", "0,0,0,0,0,0", "--qd", "0,0,0,0,0,0"), 0)
+    # friction = tau - tau without friction (puma560 has viscous and Coulomb friction)
+    z, v = "0.1,-0.2,0.3,0,0.5,0", "1,-0.5,0.2,0,2,-1"
+    fr = _value(capsys, "puma560", "friction", "--q", z, "--qd", v)
+    full = _value(capsys, "puma560", "tau", "--q", z, "--qd", v, "--qdd", "0,0,0,0,0,0")
+    rigid = _value(capsys, "puma560", "tau", "--q", z, "--qd", v, "--qdd", "0,0,0,0,0,0", "--no-friction")
+    assert np.allclose(fr, full - rigid, atol=1e-9) and abs(fr[0]) > 1 and fr[3] == 0   # sign(0) = 0
 
 
 @pytest.mark.parametrize("argv, message", [
