@@ -121,12 +121,12 @@ def _kinematics(robot, states):
     Jdot = robot.numeric("jacobian_dot")
     orth, jac_fd, moved, jdot_fd = [], [], [], []
     for q, qd, _, _ in states:
-        F = np.asarray(frames(q))                       # 4 x 4k: the link frames side by side
-        Ts = np.hsplit(F, F.shape[1] // 4) + [fk(q)]
+        F = np.asarray(frames(q))                       # [T_1, ..., T_n, T_tool] side by side
+        Ts = np.hsplit(F, F.shape[1] // 4)
         for T in Ts:
-            R = np.asarray(T)[:3, :3]
+            R = T[:3, :3]
             orth.append(max(np.abs(R @ R.T - np.eye(3)).max(), abs(np.linalg.det(R) - 1.0)))
-        T0 = np.asarray(fk(q))
+        T0 = Ts[-1]                                      # the tool pose, fk(q)
         Tp, Tm = np.asarray(fk(q + FD_STEP * qd)), np.asarray(fk(q - FD_STEP * qd))
         v = (Tp[:3, 3] - Tm[:3, 3]) / (2 * FD_STEP)
         W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * FD_STEP) @ T0[:3, :3].T

@@ -67,10 +67,11 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
         opts["frame"] = str(frame)
     if quantity in ("tau", "qdd"):
         opts["friction"] = bool(friction)
-    if quantity == "jacobian_determinant" and len(robot.task_rows()) != n:
-        raise InputError(f"jacobian_determinant: the task Jacobian of {robot.name} is "
-                         f"{len(robot.task_rows())}x{n}, not square; use manipulability")
-    out = np.asarray(robot.numeric(quantity, **opts)(*args, *_p(pvec)))
+    try:
+        f = robot.numeric(quantity, **opts)
+    except ValueError as exc:           # the quantity does not exist for this robot (a builder refused)
+        raise InputError(f"{quantity}: {exc}") from None
+    out = np.asarray(f(*args, *_p(pvec)))
     if quantity == "fk" and point is not None:
         p = vector(point, 3, "point", "a point is X,Y,Z in tool coordinates")
         return out[0:3, 0:3] @ p + out[0:3, 3]

@@ -187,7 +187,8 @@ def _det(robot, chain, s):
     J = kin.jacobian(chain, s.q, kin.Frame.BASE)
     rows = robot.task_rows()
     if len(rows) != robot.n:
-        raise ValueError(f"the task Jacobian of {robot.name} is {len(rows)}x{robot.n}, not square")
+        raise ValueError(f"the task Jacobian of {robot.name} is {len(rows)}x{robot.n}, not square; "
+                         f"use manipulability")
     return make("jacobian_determinant", robot, s, ("q",), ca.det(J[rows, :]), "det_J")
 
 
