@@ -33,7 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 
 import symkin  # noqa: E402
-from symkin.urdf import load_urdf_text  # noqa: E402
+from symkin.io.urdf import load_urdf_text  # noqa: E402
 
 import robot_data  # noqa: E402
 

@@ -5,19 +5,23 @@
 >>> robot.forward_kinematics()        # SymPy 4x4, T_world_tool(q)
 >>> robot.function("jacobian")        # CasADi Function, J_base(q)
 """
-from .expr import SpecError
-from .loader import builtin_names, load
-from .model import Convention, Inertial, Joint, JointType, Robot
+from . import _moved
+from .errors import SpecError
+from .io import builtin_names, load
+from .model import Convention, Inertial, Joint, JointType, RobotModel
+from .robot import Robot
+from .version import __version__
 
-__version__ = "0.1.0"
 
-__all__ = ["load", "builtin_names", "Robot", "Joint", "JointType", "Inertial", "Convention",
+_moved.install()
+
+__all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType", "Inertial", "Convention",
            "SpecError", "ik", "check_model", "__version__"]
 
 
 def ik(robot, target, q0=None, **options):
-    """Inverse kinematics; see :func:`symkin.inverse_kinematics.solve`."""
-    from .inverse_kinematics import solve
+    """Inverse kinematics; see :func:`symkin.inverse_kinematics.solver.solve`."""
+    from .inverse_kinematics.solver import solve
     return solve(robot, target, q0=q0, **options)
 
 

@@ -15,6 +15,8 @@ import re
 import sys
 import warnings
 
+from .errors import UserError  # noqa: F401  (symkin.cli.UserError)
+
 COMMANDS = {
     "robots": "list the built-in robots: name, convention, dof",
     "eval": "numeric value of one quantity (fk, jacobian, M, C, g, tau, qdd)",
@@ -26,8 +28,6 @@ COMMANDS = {
 }
 
 
-class UserError(Exception):
-    """Bad input from the user: printed as one ``error:`` line, exit code 2."""
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -36,7 +36,7 @@ class ArgumentParser(argparse.ArgumentParser):
 
 
 def build_parser():
-    from . import __version__
+    from .version import __version__
     parser = ArgumentParser(prog="symkin", description="Symbolic kinematics and dynamics of robot arms.")
     parser.add_argument("--version", action="version", version=f"symkin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgumentParser)
@@ -62,7 +62,7 @@ def add_robot_args(p, chain_options=True):
 
 
 def load_robot(args):
-    from .loader import load
+    from .io import load
     return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None))
 
 
@@ -148,8 +148,7 @@ def writing(path: str, option: str = "--out"):
 
 
 def main(argv=None) -> int:
-    from .evaluate import InputError
-    from .expr import SpecError
+    from .errors import InputError, SpecError
     argv = join_negative_values(sys.argv[1:] if argv is None else list(argv))
     try:
         with warnings.catch_warnings():

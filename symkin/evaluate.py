@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .errors import InputError
+
 #: the quantities of the contract, then the further ones ``symkin eval`` offers
 QUANTITIES = ("fk", "jacobian", "M", "C", "g", "tau", "qdd",
               "jacobian_dot", "jacobian_determinant", "manipulability", "statics",
@@ -23,8 +25,6 @@ FRAMED = {"jacobian", "jacobian_dot", "statics"}
 KINEMATIC = {"fk", "jacobian", "jacobian_dot", "jacobian_determinant", "manipulability", "statics"}
 
 
-class InputError(ValueError):
-    """A numeric input that does not fit the robot."""
 
 
 def vector(value, n, name, expected=None):

@@ -61,22 +61,12 @@ def chain_sx(robot):
 def function(robot, quantity: str, **opts) -> ca.Function:
     """The CasADi Function of ``quantity`` (``fk``, ``jacobian``, ``M``, ``C``, ``g``, ``tau``, ``qdd``, ...)."""
     if quantity not in BUILDERS:
-        _load_builders()
-    if quantity not in BUILDERS:
         raise ValueError(f"unknown quantity {quantity!r}; pick one of {', '.join(sorted(BUILDERS))}")
     key = ("function", quantity, tuple(sorted(opts.items())))
     if key not in robot._cache:
         chain, s = chain_sx(robot)
         robot._cache[key] = BUILDERS[quantity](robot, chain, s, **opts)
     return robot._cache[key]
-
-
-def _load_builders():
-    # the dynamics module registers M, C, g, tau, qdd, ... on import
-    try:
-        from . import dynamics  # noqa: F401
-    except ImportError:  # pragma: no cover
-        pass
 
 
 def make(name, robot, s, in_names, out, out_name):

@@ -1,7 +1,7 @@
 """The convention-free robot model.
 
 Every loader (DH, modified DH, product of exponentials, URDF) produces the same
-:class:`Robot`: a serial chain of actuated :class:`Joint` s, each with
+:class:`RobotModel` (as a :class:`symkin.robot.Robot`, which adds the methods): a serial chain of actuated :class:`Joint` s, each with
 
 * ``pre``   -- a constant 4x4 transform from the previous link frame to the joint frame,
 * ``twist`` -- the joint's unit twist ``[v; w]`` (linear first) in the joint frame,
@@ -23,7 +23,6 @@ from typing import Optional
 
 import sympy as sp
 
-from .methods import RobotMethods
 
 
 class JointType(str, enum.Enum):
@@ -84,11 +83,11 @@ class Joint:
 
 
 @dataclass
-class Robot(RobotMethods):
+class RobotModel:
     """A serial manipulator: the data every algorithm in symkin reads.
 
-    The kinematics, dynamics and code-generation methods are attached in
-    :mod:`symkin.api` so that this module stays a plain data model.
+    Data only: the kinematics, dynamics and code-generation methods are those of its subclass
+    :class:`symkin.robot.Robot`, which every loader returns.
     """
     name: str
     convention: Convention

@@ -1,9 +1,36 @@
-"""Cheap, bounded simplification of SymPy results (the full textbook forms are the printer's job)."""
+"""SymPy helpers: model constants as SymPy numbers (:func:`number`, :func:`as_expr`) and a cheap, bounded
+simplification of results (:func:`tidy`; the full textbook forms are the printer's job)."""
 from __future__ import annotations
+
+import math
 
 import sympy as sp
 
-from .expr import as_expr
+
+def number(x) -> sp.Expr:
+    """A Python number as a SymPy number (integers stay exact)."""
+    if isinstance(x, bool):
+        raise TypeError("booleans are not numbers here")
+    if isinstance(x, int):
+        return sp.Integer(x)
+    if not math.isfinite(x):
+        raise ValueError(f"{x} is not a finite number")
+    if float(x).is_integer() and abs(x) < 1e15:
+        return sp.Integer(int(x))
+    return sp.Float(x)
+
+
+def as_expr(x) -> sp.Basic:
+    """A model constant as a SymPy object: SymPy objects pass, Python numbers convert.
+
+    Strings are refused: user text goes through :func:`parse_value`, never ``sympify``.
+    """
+    if isinstance(x, sp.Basic):
+        return x
+    if isinstance(x, (int, float)) and not isinstance(x, bool):
+        return number(x)
+    raise TypeError(f"expected a SymPy expression or a number, got {type(x).__name__}")
+
 
 # entries with more operations than this are returned as they are (simplifying them costs more
 # than it is worth, and large arms would hang)

@@ -35,7 +35,7 @@ import sympy as sp
 
 import symkin
 from symkin.cli import main
-from symkin.loader import builtin_names
+from symkin.io import builtin_names
 
 from robot_data import urdf
 

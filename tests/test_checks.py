@@ -14,7 +14,7 @@ import symkin
 from symkin import functions
 from symkin.checks import check_model
 from symkin.cli import main
-from symkin.loader import builtin_names
+from symkin.io import builtin_names
 from robot_data import urdf
 
 

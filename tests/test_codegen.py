@@ -13,7 +13,6 @@ import ctypes
 import os
 import shutil
 import subprocess
-import sys
 import textwrap
 import warnings
 import importlib.util
@@ -26,7 +25,7 @@ import symkin
 from symkin.cli import main
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
-from symkin.codegen.templates import is_own
+from symkin.codegen.render import is_own
 
 SEED = 20261213
 ATOL = 1e-10

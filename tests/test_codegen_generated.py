@@ -44,7 +44,6 @@ def test_export_from_a_wheel_install(tmp_path):
             shutil.copy(ROOT / name, src / name)
     shutil.copytree(ROOT / "symkin", src / "symkin", symlinks=True,
                     ignore=shutil.ignore_patterns("__pycache__"))
-    shutil.copytree(ROOT / "templates", src / "templates")
     build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path / "w"),
                             str(src)], capture_output=True, text=True, timeout=300)
     if build.returncode != 0:
@@ -57,9 +56,10 @@ def test_export_from_a_wheel_install(tmp_path):
     with zipfile.ZipFile(wheel) as z:
         names = z.namelist()
         z.extractall(tmp_path / "site")
-    templates = sorted(p.name for p in (ROOT / "templates").glob("*.j2"))
+    templates = sorted(p.name for p in (ROOT / "symkin" / "codegen" / "templates").glob("*.j2"))
+    assert templates
     for t in templates:
-        assert f"symkin/templates/{t}" in names
+        assert f"symkin/codegen/templates/{t}" in names
     code = ("import sys; sys.path.insert(0, sys.argv[1]); import symkin; "
             "assert symkin.__file__.startswith(sys.argv[1]), symkin.__file__; "
             "from symkin.cli import main; sys.exit(main(['export', 'planar2r', '--out', sys.argv[2], '--no-build']))")

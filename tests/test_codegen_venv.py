@@ -13,7 +13,6 @@ Tolerance 1e-10 absolute: the C is CasADi's own expression graph (agreement to r
 """
 from __future__ import annotations
 
-import json
 import os
 import shutil
 import subprocess

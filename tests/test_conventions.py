@@ -33,8 +33,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from symkin.spec import load_spec_text
-from symkin.urdf import load_urdf_text
+from symkin.io.spec import load_spec_text
+from symkin.io.urdf import load_urdf_text
 
 TOL = 1e-12
 FRAMES = ("base", "space", "body")

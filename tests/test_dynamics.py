@@ -22,7 +22,7 @@ import sympy as sp
 
 import symkin
 from symkin.cli import main
-from symkin.loader import builtin_names
+from symkin.io import builtin_names
 
 from robot_data import ARMS, urdf
 
@@ -383,7 +383,7 @@ def test_trig_zero_helper_can_fail():
 def test_recursive_algorithms_on_floats_match_the_sx_functions(loaded, name):
     """The recursive algorithms run unchanged on the NumPy engine (the 'double' twin of the SX code)."""
     from symkin import kinematics as kin
-    from symkin import rnea as rb
+    from symkin.dynamics import recursive as rb
     from symkin.engines import NUMPY
     r = loaded(name)
     tree = rb.compile_tree(kin.compile_chain(r, NUMPY))

@@ -19,7 +19,7 @@ import pytest
 
 import robot_data
 from robot_data import ARMS
-from symkin.urdf import load_urdf_text
+from symkin.io.urdf import load_urdf_text
 
 pin = pytest.importorskip("pinocchio")
 

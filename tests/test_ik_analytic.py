@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import symkin
-from symkin.ik_analytic import planar_2r, planar_3r
+from symkin.inverse_kinematics.analytic import planar_2r, planar_3r
 
 
 def fk_planar(a, q):

@@ -7,7 +7,7 @@ import sympy as sp
 
 import symkin
 from symkin import lie
-from symkin.spec import load_spec_text
+from symkin.io.spec import load_spec_text
 
 
 def zero(M):

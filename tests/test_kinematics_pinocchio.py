@@ -30,8 +30,7 @@ import numpy as np
 import pytest
 
 import robot_data
-import symkin
-from symkin.urdf import load_urdf_text
+from symkin.io.urdf import load_urdf_text
 
 pin = pytest.importorskip("pinocchio")
 

@@ -6,7 +6,7 @@ import sympy as sp
 import symkin
 from symkin import lie
 from symkin.engines import NUMPY
-from symkin.spec import load_spec_text
+from symkin.io.spec import load_spec_text
 
 # Lynch & Park, Example 4.1 (3R spatial open chain), L1 = L2 = 1, L3 = 0.5 -> home (L1 + L2... )
 RRR_SPACE = """

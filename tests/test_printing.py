@@ -367,7 +367,7 @@ def test_panda_finishes_and_says_where_the_full_entries_are():
 
 def test_float_round_off_left_by_simplification_is_dropped():
     """Puma 560's g_1 is 0; its float terms cancel only to ~1e-16 (a 2,935-operation expression)."""
-    from symkin.commands.derive import Derivation, Options, chop_roundoff
+    from symkin.printing.derivation import Derivation, Options, chop_roundoff
     robot = symkin.load("puma560")
     d = Derivation(robot, Options())
     g1 = d.simplify(robot.gravity_vector()[0], time.perf_counter() + 30).value

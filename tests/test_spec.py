@@ -7,8 +7,8 @@ import sympy as sp
 
 import symkin
 from symkin.cli import main
-from symkin.expr import SpecError, parse_value
-from symkin.spec import load_spec_text
+from symkin.io.expr import SpecError, parse_value
+from symkin.io.spec import load_spec_text
 
 GOOD = """
 name: arm

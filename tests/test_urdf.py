@@ -15,10 +15,10 @@ import pytest
 import sympy as sp
 
 from symkin.cli import main
-from symkin.expr import SpecError
+from symkin.io.expr import SpecError
 from symkin.model import Convention, JointType
-from symkin.spec import SpecWarning
-from symkin.urdf import load_urdf_text, sanitize_name
+from symkin.io.spec import SpecWarning
+from symkin.io.urdf import load_urdf_text, sanitize_name
 
 TOL = 1e-12
 
@@ -384,6 +384,6 @@ def test_default_xml_namespace_is_accepted():
   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
     <origin xyz="0 0 0.5"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
 </robot>"""
-    from symkin.urdf import load_urdf_text
+    from symkin.io.urdf import load_urdf_text
     r = load_urdf_text(text)
     assert r.n == 1 and r.joint_names == ["j1"] and r.upper == [1.0]

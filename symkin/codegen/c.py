@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from .templates import render
+from .render import render
 
 CODEGEN_OPTIONS = {
     "with_header": False,      # symkin writes NAME.h from a template

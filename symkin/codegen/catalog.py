@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import casadi as ca
 
-from ..cli import UserError
+from ..errors import UserError
 
 #: the quantities of CONTRACT §4, in the order they appear in generated files
 DEFAULT_FUNCTIONS = ("fk", "jacobian", "M", "C", "g", "tau", "qdd")

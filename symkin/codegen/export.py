@@ -1,7 +1,7 @@
 """``export(robot, out_dir, ...)``: write (and build) the generated code of one robot.
 
 Steps: collect the CasADi functions (:mod:`.catalog`), render every file into memory
-(:mod:`.c`, :mod:`.python_module`, :mod:`.casadi_files`, templates in ``templates/``),
+(:mod:`.c`, :mod:`.python_module`, :mod:`.casadi_files`, templates in ``codegen/templates/``),
 write them to a temporary folder next to ``out_dir``, build the shared library there
 (``make``), and only then move the files into ``out_dir``. A file already in ``out_dir``
 that symkin did not write (no symkin header, not listed in a symkin ``README.md`` there)
@@ -24,12 +24,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..cli import UserError
+from ..errors import UserError
 from . import catalog
 from .c import casadi_body, context_functions, render_c
 from .casadi_files import render_casadi
 from .python_module import python_context, render_python
-from .templates import is_own, render
+from .render import is_own, render
 from .toolchain import checked_cflags, find_compiler
 
 TARGETS = ("c", "python", "casadi")
@@ -65,7 +65,7 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
 
 
 def _render(robot, targets, functions, name):
-    from .. import __version__
+    from ..version import __version__
     import casadi as ca
     name = check_name(name or robot.name)
     targets = list(targets)

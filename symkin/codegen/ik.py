@@ -4,7 +4,7 @@
 
 * ``c``  -- a complete C translation unit (write it as e.g. ``NAME_ik.c`` and compile it with
   the rest; it depends on nothing but libm): CasADi's code of one damped-least-squares step
-  (:func:`symkin.ik_fast.step_function`, named ``<prefix>ik_step``) and ``<prefix>ik``, the loop
+  (:func:`symkin.inverse_kinematics.compiled.step_function`, named ``<prefix>ik_step``) and ``<prefix>ik``, the loop
   with stall detection and random restarts around it;
 * ``h``  -- the declarations, documented (``T_target`` is 4x4 row-major, like ``<prefix>fk``'s output);
 * ``py`` -- Python to append to the generated NumPy-only module: ``ik(T_target, q0=None, ...)``
@@ -13,7 +13,7 @@
   in NumPy on the module's own ``fk`` and ``jacobian(q, frame="body")``.
 
 :func:`compiled_ik` builds that C into a shared library in a cache directory and returns a
-ctypes-backed solver; :func:`symkin.inverse_kinematics.solve` uses it for ``backend="c"``.
+ctypes-backed solver; :func:`symkin.inverse_kinematics.solver.solve` uses it for ``backend="c"``.
 """
 from __future__ import annotations
 
@@ -27,7 +27,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import ik_fast
+from ..inverse_kinematics import compiled as ik_fast
 from . import toolchain
 
 #: extra steps after convergence, kept while the error still falls
@@ -36,7 +36,7 @@ CFLAGS = ["-O3", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 
 
 def _template_env():
-    from .templates import environment   # the codegen's strict jinja2 environment (templates/*.j2)
+    from .render import environment   # the codegen's strict jinja2 environment (templates/*.j2)
     return environment()
 
 
@@ -66,7 +66,7 @@ def render_ik_c(robot, prefix: str | None = None) -> dict:
 
     ``prefix`` starts every C symbol (default ``"<robot.name>_"``): ``<prefix>ik``, ``<prefix>ik_step``.
     """
-    from .. import __version__
+    from ..version import __version__
     prefix = f"{robot.name}_" if prefix is None else prefix
     f, step = _step_code(robot, prefix)
     n = robot.n

@@ -6,7 +6,7 @@ exists for speed: ctypes costs ~5 µs per call, the extension well under one.
 """
 from __future__ import annotations
 
-from .templates import render
+from .render import render
 
 
 def python_context(functions, n):

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2] / "generated"
 
 def expected(name: str) -> dict:
     """``{filename: text}`` of ``generated/<name>/`` (every target, the default functions)."""
-    from ..loader import load
+    from ..io import load
     from .export import render_files
     return render_files(load(name))
 
@@ -47,7 +47,7 @@ def differences(root: Path = ROOT, robots=ROBOTS) -> list[str]:
 
 
 def update(root: Path = ROOT, robots=ROBOTS) -> list[Path]:
-    from .templates import is_own
+    from .render import is_own
     written = []
     for name in robots:
         want = expected(name)

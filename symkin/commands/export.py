@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..cli import UserError, add_robot_args, apply_params, load_robot
+from ..cli import add_robot_args, apply_params, load_robot
 
 
 def add_args(p):

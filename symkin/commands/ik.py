@@ -48,8 +48,9 @@ def target_pose(robot, args):
 
 
 def run(args) -> int:
-    from ..evaluate import InputError, vector
-    from ..inverse_kinematics import solve
+    from ..errors import InputError
+    from ..evaluate import vector
+    from ..inverse_kinematics.solver import solve
     robot = load_robot(args)
     if robot.free_parameters:
         raise InputError(f"parameter {robot.free_parameters[0]} has no value; inverse kinematics needs numbers")

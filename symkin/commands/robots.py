@@ -9,7 +9,7 @@ def add_args(p):
 
 
 def run(args) -> int:
-    from ..loader import builtin_names, load
+    from ..io import builtin_names, load
     rows = []
     for name in builtin_names():
         r = load(name)

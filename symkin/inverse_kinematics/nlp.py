@@ -26,7 +26,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
-from .ik_fast import symbolic_pose
+from .compiled import symbolic_pose
 
 IPOPT_OPTIONS = {
     "ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes",
@@ -60,8 +60,8 @@ def nearest_solver(robot, position_only=False):
     """Stage 2's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n)]``."""
     key = ("ik_nlp_nearest", bool(position_only))
     if key not in robot._cache:
-        from . import lie
-        from .engines import CASADI
+        from .. import lie
+        from ..engines import CASADI
         n = robot.n
         q = ca.SX.sym("q", n)
         P = ca.SX.sym("p", 12 + n)

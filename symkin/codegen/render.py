@@ -1,7 +1,6 @@
 """The jinja2 environment of the generated files, and their headers.
 
-Templates live in the top-level ``templates/`` folder of the source tree; ``symkin/templates``
-is a symlink to it, so the wheel ships them as package data (``symkin/templates/*.j2``).
+Templates live in ``symkin/codegen/templates/*.j2``, shipped in the wheel as package data.
 The environment is strict (``StrictUndefined``): a typo in a template fails loudly.
 """
 from __future__ import annotations
@@ -21,7 +20,7 @@ COMMENT = {"c": ("/* ", " */"), "hash": ("# ", ""), "html": ("<!-- ", " -->")}
 
 @functools.lru_cache(maxsize=None)
 def environment() -> jinja2.Environment:
-    root = resources.files("symkin") / "templates"
+    root = resources.files("symkin.codegen") / "templates"
     loader = jinja2.FunctionLoader(lambda name: _load(root, name))
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined, trim_blocks=True,
                              lstrip_blocks=True, keep_trailing_newline=True, autoescape=False)
@@ -41,7 +40,7 @@ def _load(root, name):
 
 def header(style: str, template: str, robot_name: str, spec_hash: str) -> str:
     """The first line of a generated file: tool and version, template, robot, spec hash, do not edit."""
-    from .. import __version__
+    from ..version import __version__
     open_, close = COMMENT[style]
     return (f"{open_}{MARKER} {__version__} from templates/{template}: robot {robot_name}, "
             f"spec sha256 {spec_hash}. Do not edit: regenerate with `symkin export`.{close}")

@@ -34,10 +34,11 @@ import xml.etree.ElementTree as ET
 
 import sympy as sp
 
-from . import lie
-from .engines import SYMPY
+from .. import lie
+from ..engines import SYMPY
 from .expr import SpecError, number
-from .model import Convention, Inertial, Joint, JointType, Robot
+from ..model import Convention, Inertial, Joint, JointType
+from ..robot import Robot
 from .spec import SpecWarning, check_inertia, combine_inertials
 
 MOVING = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}

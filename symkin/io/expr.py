@@ -13,8 +13,8 @@ import math
 import sympy as sp
 
 
-class SpecError(ValueError):
-    """Bad input: the message names the field and says what is wrong."""
+from ..errors import SpecError  # noqa: F401  (re-exported: symkin.io.expr.SpecError)
+from ..symbolic import as_expr, number  # noqa: F401  (re-exported)
 
 
 _FUNCTIONS = {"sqrt": sp.sqrt, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan}
@@ -30,31 +30,6 @@ _BINOPS = {
 
 _ALLOWED_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Constant, ast.Name, ast.Load, ast.Call,
                   ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.USub, ast.UAdd)
-
-
-def number(x) -> sp.Expr:
-    """A Python number as a SymPy number (integers stay exact)."""
-    if isinstance(x, bool):
-        raise TypeError("booleans are not numbers here")
-    if isinstance(x, int):
-        return sp.Integer(x)
-    if not math.isfinite(x):
-        raise ValueError(f"{x} is not a finite number")
-    if float(x).is_integer() and abs(x) < 1e15:
-        return sp.Integer(int(x))
-    return sp.Float(x)
-
-
-def as_expr(x) -> sp.Basic:
-    """A model constant as a SymPy object: SymPy objects pass, Python numbers convert.
-
-    Strings are refused: user text goes through :func:`parse_value`, never ``sympify``.
-    """
-    if isinstance(x, sp.Basic):
-        return x
-    if isinstance(x, (int, float)) and not isinstance(x, bool):
-        return number(x)
-    raise TypeError(f"expected a SymPy expression or a number, got {type(x).__name__}")
 
 
 def parse_value(value, field: str, symbols: dict) -> sp.Expr:

@@ -22,10 +22,12 @@ from pathlib import Path
 import sympy as sp
 import yaml
 
-from . import lie
-from .engines import SYMPY
+from .. import lie
+from ..engines import SYMPY
+from ..errors import SpecWarning
 from .expr import SpecError, parse_value
-from .model import Convention, Inertial, Joint, JointType, Robot
+from ..model import Convention, Inertial, Joint, JointType
+from ..robot import Robot
 
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = {"pi", "sqrt", "sin", "cos", "tan"}
@@ -36,8 +38,6 @@ JOINT_KEYS = {"name", "type", "a", "alpha", "d", "theta", "limits", "velocity_li
 DH_FIELDS = ("a", "alpha", "d", "theta")
 
 
-class SpecWarning(UserWarning):
-    pass
 
 
 # ----------------------------------------------------------------------------

@@ -1,5 +1,5 @@
-"""The methods of :class:`symkin.model.Robot`: every quantity symbolically (SymPy) and as
-CasADi ``Function`` s, plus numeric evaluation.
+""":class:`Robot`: the robot model of :mod:`symkin.model` with its methods -- every quantity
+symbolically (SymPy) and as CasADi ``Function`` s, plus numeric evaluation.
 
 Symbolic results keep *all* spec parameters as symbols (``a1``, ``m2``, ...), which is what a
 textbook prints; pass ``numeric=True`` to substitute the values the spec gives.
@@ -7,11 +7,22 @@ textbook prints; pass ``numeric=True`` to substitute the values the spec gives.
 from __future__ import annotations
 
 import copy
+import dataclasses
 
+import numpy as np
 import sympy as sp
 
+from . import evaluate, functions
+from . import kinematics as kin
+from .dynamics import builders as dynamics
+from .engines import SYMPY
+from .model import RobotModel
+from .symbolic import tidy
 
-class RobotMethods:
+
+class Robot(RobotModel):
+    """A robot (:class:`~symkin.model.RobotModel`) and everything symkin computes of it."""
+
     # ------------------------------------------------------------------ symbols
     @property
     def q(self) -> sp.Matrix:
@@ -35,8 +46,6 @@ class RobotMethods:
 
     def chain(self, numeric=False):
         """The robot's constants as SymPy (``numeric=True`` substitutes parameter values)."""
-        from . import kinematics as kin
-        from .engines import SYMPY
         key = ("chain_sympy", numeric)
         if key not in self._cache:
             self._cache[key] = kin.compile_chain(self, SYMPY, numeric=numeric)
@@ -47,7 +56,7 @@ class RobotMethods:
             self._cache[key] = fn()
         return self._cache[key]
 
-    def with_parameters(self, values: dict) -> "RobotMethods":
+    def with_parameters(self, values: dict) -> "Robot":
         """A copy with parameter values set or changed (``{'m1': 2.0}``)."""
         new = copy.copy(self)
         new._cache = {}
@@ -62,9 +71,8 @@ class RobotMethods:
         new.source = self.source + "".join(f"\n# param {k}={v}" for k, v in sorted(values.items()))
         return new
 
-    def without_friction(self) -> "RobotMethods":
+    def without_friction(self) -> "Robot":
         """A copy whose joints have no viscous or Coulomb friction (the rigid-body dynamics alone)."""
-        import dataclasses
         new = copy.copy(self)
         new._cache = {}
         new.joints = [dataclasses.replace(j, viscous=sp.Integer(0), coulomb=sp.Integer(0)) for j in self.joints]
@@ -89,19 +97,16 @@ class RobotMethods:
         raw = self._memo(key, compute)
         if not simplify:
             return raw
-        from .symbolic import tidy
         return self._memo(key + ("tidy",), lambda: tidy(raw))
 
     def link_transforms(self, numeric=False, simplify=False):
         """The constant-plus-joint transforms ``A_i = T_{i-1}^{i}(q_i)`` (DH's A matrices), SymPy."""
-        from . import kinematics as kin
         c = self.chain(numeric)
         return self._tidied(("A", numeric), lambda: [
             c.pre[i] * kin.joint_motion(c, i, self.q[i]) * c.post[i] for i in range(self.n)], simplify)
 
     def frames(self, numeric=False, simplify=False):
         """``T_world_i`` of every link frame, then the tool, SymPy 4x4 each."""
-        from . import kinematics as kin
 
         def run():
             _, lf, T = kin.frames(self.chain(numeric), self.q)
@@ -116,18 +121,15 @@ class RobotMethods:
 
     def screw_axes(self, form="space", numeric=False):
         """``(M, [S_i])`` space-form or ``(M, [B_i])`` body-form screw axes at q = 0, SymPy."""
-        from . import kinematics as kin
         return self._memo(("screws", form, numeric), lambda: kin.screw_axes(self.chain(numeric), form))
 
     def poe_forward_kinematics(self, form="space", numeric=False):
         """``T(q)`` as ``e^[S1]q1 ... e^[Sn]qn M`` (space) or ``M e^[B1]q1 ... e^[Bn]qn`` (body)."""
-        from . import kinematics as kin
         return self._memo(("poe_fk", form, numeric),
                           lambda: kin.poe_forward_kinematics(self.chain(numeric), self.q, form))
 
     def jacobian(self, frame="base", numeric=False, simplify=False) -> sp.Matrix:
         """6 x n Jacobian (rows ``[v; w]``) in ``base``, ``space`` or ``body`` (CONTRACT section 1)."""
-        from . import kinematics as kin
         frame = kin.Frame.parse(frame)
         return self._tidied(("J", frame, numeric), lambda: kin.jacobian(self.chain(numeric), self.q, frame),
                             simplify)
@@ -146,14 +148,11 @@ class RobotMethods:
 
     def analytic_jacobian(self, convention="rpy", numeric=False):
         """Jacobian of ``[p; Euler angles]`` (``rpy`` or ``zyz`` rates)."""
-        from . import kinematics as kin
         return self._memo(("Ja", convention, numeric),
                           lambda: kin.analytic_jacobian(self.chain(numeric), self.q, convention))
 
     def jacobian_derivative(self, frame="base", numeric=False):
         """``J_dot(q, q_dot)``."""
-        from . import kinematics as kin
-        from .engines import SYMPY
         return self._memo(("Jdot", frame, numeric), lambda: kin.time_derivative(
             SYMPY, self.jacobian(frame, numeric), self.q, self.qd))
 
@@ -164,7 +163,6 @@ class RobotMethods:
         free parameters): cheap for any arm, unlike simplifying every symbolic entry. A row
         that vanishes at all samples but not identically would need a measure-zero coincidence.
         """
-        import numpy as np
 
         def run():
             rng = np.random.default_rng(0)
@@ -181,46 +179,37 @@ class RobotMethods:
 
     def jacobian_determinant(self, rows=None, numeric=False):
         """``det J`` of the square task part, factored (2R: ``a1*a2*sin(q2)``)."""
-        from . import kinematics as kin
         rows = self.task_rows() if rows is None else rows
         return self._memo(("detJ", tuple(rows), numeric),
                           lambda: kin.jacobian_determinant(self.jacobian("base", numeric), rows))
 
     def singular_configurations(self, numeric=False):
         """``{factor of det J: [{q_i: value}, ...]}``."""
-        from . import kinematics as kin
         return kin.singular_configurations(self.jacobian_determinant(numeric=numeric), list(self.q))
 
     def manipulability(self, numeric=False):
         """Yoshikawa's ``sqrt(det(J J^T))`` of the task Jacobian."""
-        from . import kinematics as kin
-        from .engines import SYMPY
         Jr = self.jacobian("base", numeric).extract(self.task_rows(), list(range(self.n)))
         return kin.manipulability(SYMPY, Jr)
 
     def joint_torques(self, wrench, frame="base", numeric=False):
         """Statics ``tau = J^T F`` for a tool wrench ``F = [f; m]`` in ``frame``."""
-        from . import kinematics as kin
-        from .engines import SYMPY
         return kin.joint_torques(SYMPY, self.jacobian(frame, numeric), wrench)
 
     # ------------------------------------------------------------------ CasADi
     def function(self, quantity, **opts):
         """CasADi ``Function`` of a quantity: ``fk``, ``jacobian`` (``frame=``), ``M``, ``C``, ``g``,
         ``tau``, ``qdd``, ``jacobian_dot``, ``analytic_jacobian``, ``manipulability``, ``frames``."""
-        from .functions import function
-        return function(self, quantity, **opts)
+        return functions.function(self, quantity, **opts)
 
     def numeric(self, quantity, **opts):
         """A fast NumPy callable of :meth:`function` (preallocated CasADi buffers, ~1 µs overhead)."""
-        from .functions import numeric
-        return numeric(self, quantity, **opts)
+        return functions.numeric(self, quantity, **opts)
 
     def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
                  params=None, friction=True, wrench=None):
         """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`."""
-        from .evaluate import evaluate
-        return evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
+        return evaluate.evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
                         params=params, friction=friction, wrench=wrench)
 
 
@@ -240,8 +229,6 @@ class RobotMethods:
         return self._cache[key]
 
     def _dyn(self, what, numeric, method, simplify):
-        from . import dynamics
-        from .symbolic import tidy
         key = ("dyn", what, bool(numeric), dynamics.Method.parse(method).value, bool(simplify))
         if key not in self._cache:
             value = dynamics.symbolic(self, what, numeric=numeric, method=method)

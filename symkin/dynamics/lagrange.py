@@ -17,9 +17,9 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from . import kinematics as kin
-from . import lie
-from .engines import CASADI, SYMPY
+from .. import kinematics as kin
+from .. import lie
+from ..engines import CASADI, SYMPY
 
 SYMPY_HALF = sp.Rational(1, 2)
 

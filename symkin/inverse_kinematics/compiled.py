@@ -23,8 +23,8 @@ from __future__ import annotations
 
 import casadi as ca
 
-from . import lie
-from .engines import CASADI
+from .. import lie
+from ..engines import CASADI
 
 #: default damping floor of the LM step (rad^2 scale); small enough for quadratic-like
 #: convergence near a regular solution, large enough to keep steps bounded near singularities

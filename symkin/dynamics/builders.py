@@ -24,9 +24,9 @@ from __future__ import annotations
 import casadi as ca
 
 from . import lagrange as lag
-from . import rnea as rb
-from .choices import Choice
-from .functions import builder, chain_sx, make
+from . import recursive as rb
+from ..choices import Choice
+from ..functions import builder, chain_sx, make
 
 
 class Method(Choice):

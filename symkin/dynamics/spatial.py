@@ -1,0 +1,154 @@
+"""Spatial algebra on pairs of 3-vectors, for the recursive algorithms.
+
+Conventions (the same as the rest of symkin and Pinocchio):
+
+* spatial motion vectors ``[v; w]`` and forces ``[f; n]`` are linear first, stored as pairs
+  ``(lin, ang)`` of 3-vectors (engine columns, 3 x 1);
+* a transform is ``(R, p)`` with ``T = T_parent_child``;
+* a spatial inertia is ``(m, h, Io)``: mass, first moment ``h = m c`` and the 3x3 rotational
+  inertia about the frame origin, i.e. the 6x6 matrix ``[[m 1, -[h]], [[h], Io]]``; ten
+  numbers, and closed under change of frame and under time differentiation.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from ..lie import hat
+
+try:
+    import casadi as ca
+except ImportError:  # pragma: no cover
+    ca = None
+
+# ----------------------------------------------------------------------------
+# 3-vector helpers that dispatch on the engine of their arguments
+
+
+def _is_sx(x):
+    return ca is not None and isinstance(x, ca.SX)
+
+
+def cross(a, b):
+    if _is_sx(a) or _is_sx(b):
+        return ca.cross(a, b)
+    if isinstance(a, sp.MatrixBase):
+        return a.cross(b)
+    return np.cross(a, b, axis=0)
+
+
+def dot(a, b):
+    if _is_sx(a) or _is_sx(b):
+        return ca.dot(a, b)
+    if isinstance(a, sp.MatrixBase):
+        return a.dot(b)
+    return float((a.T @ b)[0, 0])
+
+
+def _outer_sym(a, b):
+    """``a b^T + b a^T``."""
+    ab = a @ b.T
+    return ab + ab.T
+
+
+def _sym_rot(R, S):
+    """``R S R^T`` for a symmetric ``S``."""
+    return R @ S @ R.T
+
+
+# ----------------------------------------------------------------------------
+# spatial algebra; a transform is (R, p) with T = T_parent_child
+
+
+def motion_to_child(R, p, m):
+    """Motion ``(v, w)`` in parent coordinates -> child coordinates."""
+    v, w = m
+    return R.T @ (v - cross(p, w)), R.T @ w
+
+
+def force_to_parent(R, p, f):
+    """Force ``(f, n)`` in child coordinates -> parent coordinates."""
+    fp = R @ f[0]
+    return fp, R @ f[1] + cross(p, fp)
+
+
+def cross_motion(a, m):
+    """``a x m`` for motion vectors: ``(w x mv + v x mw, w x mw)``."""
+    v, w = a
+    return cross(w, m[0]) + cross(v, m[1]), cross(w, m[1])
+
+
+def cross_force(a, f):
+    """``a x* f`` for a motion ``a`` and a force ``f``: ``(w x f, w x n + v x f)``."""
+    v, w = a
+    return cross(w, f[0]), cross(w, f[1]) + cross(v, f[0])
+
+
+def add6(a, b):
+    return a[0] + b[0], a[1] + b[1]
+
+
+def sub6(a, b):
+    return a[0] - b[0], a[1] - b[1]
+
+
+def scale6(s, a):
+    return s * a[0], s * a[1]
+
+
+def dot6(a, b):
+    return dot(a[0], b[0]) + dot(a[1], b[1])
+
+
+@dataclass
+class Inertia:
+    """Spatial inertia ``(m, h, Io)``; see the module docstring."""
+    m: object
+    h: object
+    Io: object
+
+    def times(self, u):
+        """The force ``I u`` of a motion ``u = (v, w)``: ``(m v + w x h, Io w + h x v)``."""
+        v, w = u
+        return self.m * v + cross(w, self.h), self.Io @ w + cross(self.h, v)
+
+    def body_force(self, a, v):
+        """``I a + v x* (I v)``, the Newton-Euler force of a body with velocity ``v``, acceleration ``a``.
+
+        Written with ``b = a_lin + w x v_lin`` (the classical acceleration of the frame origin):
+        ``(m b + alpha x h + w x (w x h), Io alpha + h x b + w x (Io w))`` -- fewer products than
+        forming ``I v`` and ``v x* (I v)``.
+        """
+        vl, w = v
+        al, alpha = a
+        b = al + cross(w, vl)
+        lin = self.m * b + cross(alpha, self.h) + cross(w, cross(w, self.h))
+        ang = self.Io @ alpha + cross(self.h, b) + cross(w, self.Io @ w)
+        return lin, ang
+
+    def __add__(self, other):
+        return Inertia(self.m + other.m, self.h + other.h, self.Io + other.Io)
+
+    def to_parent(self, E, R, p):
+        """The same inertia in parent coordinates (``T_parent_child = (R, p)``).
+
+        ``h' = R h + m p``, ``Io' = R Io R^T - ([p][Rh] + [Rh][p]) - m [p][p]``.
+        """
+        h = R @ self.h
+        d = dot(p, h)
+        mp = self.m * p
+        # [a][b] + [b][a] = a b^T + b a^T - 2 (a.b) 1 ;  m [p][p] = (m p) p^T - m (p.p) 1
+        corr = _outer_sym(p, h) + mp @ p.T - (2 * d + dot(mp, p)) * E.eye(3)
+        return Inertia(self.m, h + mp, _sym_rot(R, self.Io) - corr)
+
+    def rate(self, E, u):
+        """``d/dt I = u x* I - I (u x)`` of an inertia moving with velocity ``u`` (mass rate 0).
+
+        ``h' = m v + w x h``, ``Io' = [w] Io - Io [w] - ([v][h] + [h][v])``.
+        """
+        v, w = u
+        WI = hat(w, E) @ self.Io
+        Io = WI + WI.T - (_outer_sym(v, self.h) - 2 * dot(v, self.h) * E.eye(3))
+        return Inertia(0, self.m * v + cross(w, self.h), Io)

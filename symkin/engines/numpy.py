@@ -1,0 +1,54 @@
+"""The NumPy engine: plain floats (numeric utilities, tests)."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import sympy as sp
+
+from .base import Engine
+
+
+class NumpyEngine(Engine):
+    name = "numpy"
+
+    def matrix(self, rows):
+        return np.array(rows, dtype=float).reshape(len(rows), -1)
+
+    def zeros(self, r, c=1):
+        return np.zeros((r, c))
+
+    def eye(self, n):
+        return np.eye(n)
+
+    def hstack(self, blocks):
+        return np.hstack(blocks)
+
+    def vstack(self, blocks):
+        return np.vstack(blocks)
+
+    def const(self, m, symbols=None):
+        if isinstance(m, sp.MatrixBase):
+            return np.array(m.evalf(), dtype=float)
+        return float(m)
+
+    sin = staticmethod(np.sin)
+    cos = staticmethod(np.cos)
+    sqrt = staticmethod(np.sqrt)
+    atan2 = staticmethod(np.arctan2)
+
+    @staticmethod
+    def acos(x):
+        return math.acos(min(1.0, max(-1.0, float(x))))
+
+    def if_else(self, cond, a, b):
+        return a if cond else b
+
+    def jacobian(self, f, x):  # pragma: no cover - numeric engine has no symbols
+        raise TypeError("the numpy engine cannot differentiate; use sympy or casadi")
+
+    def solve(self, A, b):
+        return np.linalg.solve(A, b)
+
+    def det(self, A):
+        return float(np.linalg.det(A))

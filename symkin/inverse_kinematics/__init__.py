@@ -1,0 +1,18 @@
+"""Inverse kinematics: ``symkin.ik(robot, T_target, q0=None, method=...)`` -> :class:`IKResult`.
+
+* :mod:`~symkin.inverse_kinematics.solver` -- ``solve`` (``symkin.ik``): the method dispatch,
+  the fast path ``lm`` with restarts and ``ipopt``;
+* :mod:`~symkin.inverse_kinematics.compiled` -- the damped-least-squares step as one CasADi SX
+  graph (what ``backend="c"`` and ``symkin export --functions ik`` compile);
+* :mod:`~symkin.inverse_kinematics.nlp` -- the IPOPT nonlinear programs;
+* :mod:`~symkin.inverse_kinematics.textbook` -- ``newton``, ``pinv``, ``transpose``, ``dls``;
+* :mod:`~symkin.inverse_kinematics.analytic` -- the closed forms;
+* :mod:`~symkin.inverse_kinematics.problem` -- what they share (result, checks, limits, restarts).
+"""
+from __future__ import annotations
+
+from .problem import (DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, Backend, IKMethod, IKResult, check_seed,
+                      check_target, midpoint, sampling_box, within_limits)
+
+__all__ = ["IKResult", "IKMethod", "Backend", "check_target", "check_seed", "sampling_box",
+           "midpoint", "within_limits", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET"]

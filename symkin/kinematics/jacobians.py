@@ -1,0 +1,98 @@
+"""Jacobians in the three frames, link Jacobians, the analytic Jacobian, J-dot, manipulability, statics."""
+from __future__ import annotations
+
+import sympy as sp
+
+from .. import lie
+from ..engines import CASADI, SYMPY
+from .chain import Chain, EulerConvention, Frame
+from .forward import forward_kinematics, frames, space_twists
+
+
+def space_jacobian_of(chain: Chain, S, upto=None):
+    """6 x n spatial Jacobian from the twists, with columns past ``upto`` zero."""
+    E = chain.E
+    cols = [S[i] if (upto is None or i <= upto) else E.zeros(6, 1) for i in range(chain.n)]
+    return E.hstack(cols) if cols else E.zeros(6, 0)
+
+
+def change_point(E, J_s, p):
+    """Spatial (world-origin) Jacobian -> velocity of world point ``p`` and w, in world axes."""
+    return E.vstack([J_s[0:3, :] - lie.hat(p, E) @ J_s[3:6, :], J_s[3:6, :]])
+
+
+def jacobian(chain: Chain, q, frame="base"):
+    """The 6 x n Jacobian of the tool frame in ``frame`` (``base``, ``space`` or ``body``)."""
+    frame = Frame.parse(frame)
+    E = chain.E
+    jf, _, T = frames(chain, q)
+    J_s = space_jacobian_of(chain, space_twists(chain, jf))
+    if frame is Frame.SPACE:
+        return J_s
+    if frame is Frame.BASE:
+        return change_point(E, J_s, T[0:3, 3:4])
+    return lie.adjoint(lie.se3_inverse(T, E), E) @ J_s
+
+
+def link_jacobians(chain: Chain, q):
+    """For every link i: ``(T_world_i, J_s^i)`` with the spatial Jacobian of link i (zero past i)."""
+    jf, lf, _ = frames(chain, q)
+    S = space_twists(chain, jf)
+    return [(lf[i], space_jacobian_of(chain, S, upto=i)) for i in range(chain.n)]
+
+
+def analytic_jacobian(chain: Chain, q, convention="rpy"):
+    """``J_a = diag(I, B(phi)^-1) J_base`` for Euler-angle rates (``rpy`` or ``zyz``).
+
+    Rows: ``[x_dot, y_dot, z_dot, phi_dot...]`` with the angles of
+    :func:`symkin.lie.matrix_to_rpy` / :func:`symkin.lie.matrix_to_zyz`.
+    Singular where ``B`` is (pitch = +-pi/2 for rpy, theta = 0, pi for zyz).
+    """
+    E = chain.E
+    convention = EulerConvention.parse(convention)
+    T = forward_kinematics(chain, q)
+    J = jacobian(chain, q, Frame.BASE)
+    if convention is EulerConvention.RPY:
+        ang = lie.matrix_to_rpy(T[0:3, 0:3], E)
+        B = lie.rpy_rate_matrix(*ang, engine=E)
+    else:
+        ang = lie.matrix_to_zyz(T[0:3, 0:3], E)
+        B = lie.zyz_rate_matrix(*ang, engine=E)
+    Binv = _inv3(E, B)
+    return E.vstack([J[0:3, :], Binv @ J[3:6, :]])
+
+
+def _inv3(E, B):
+    if E is SYMPY:
+        return sp.simplify(B.inv())
+    if E is CASADI:
+        import casadi as ca
+        return ca.inv(B)
+    import numpy as np
+    return np.linalg.inv(B)
+
+
+def time_derivative(E, J, q, qd):
+    """``d/dt J(q) = sum_k dJ/dq_k qd_k`` by differentiation."""
+    r, c = E.shape(J)
+    flat = E.column([J[i, j] for i in range(r) for j in range(c)])
+    d = E.jacobian(flat, q) @ qd
+    return E.matrix([[d[i * c + j, 0] for j in range(c)] for i in range(r)])
+
+
+def jacobian_derivative(chain: Chain, q, qd, frame="base"):
+    """``J_dot(q, qd)`` of :func:`jacobian` in ``frame``; ``J_dot qd + J qdd`` is the tool acceleration."""
+    return time_derivative(chain.E, jacobian(chain, q, frame), q, qd)
+
+
+def manipulability(E, J):
+    """Yoshikawa's ``w = sqrt(det(J J^T))`` of a (task) Jacobian."""
+    JJ = J @ J.T
+    if E is SYMPY:
+        return sp.sqrt(JJ.det(method="berkowitz"))
+    return E.sqrt(E.det(JJ))
+
+
+def joint_torques(E, J, F):
+    """Statics: the joint torques ``tau = J^T F`` that balance a wrench ``F = [f; m]``."""
+    return J.T @ lie._col(E, F)

@@ -1,0 +1,435 @@
+"""The document model of a derivation (headings, equations, tables) and its text, LaTeX and Markdown renderers."""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import sympy as sp
+
+from ..symbolic import as_expr
+from .notation import DDOT, DOT, GREEK, Notation
+from .printers import display_width, latex, matrix_text, text
+
+
+class Elided(sp.Symbol):
+    """A matrix entry too long to print: prints as ``⋯`` / ``\\cdots``."""
+
+    def __new__(cls, name="elided"):
+        return super().__new__(cls, name)
+
+    def _symkin_text(self, printer):
+        return "⋯"
+
+    def _symkin_latex(self, printer):
+        return r"\cdots"
+
+
+@dataclass
+class Math:
+    """Math given in both forms, e.g. ``Math("T_0^2", "T_0^{2}")``."""
+    text: str
+    latex: str
+
+
+@dataclass
+class Terms:
+    """A sum printed in the given order: ``[(coefficient, variable or None), ...]``
+    (``M_11 q̈_1 + M_12 q̈_2 + ...``, the way a textbook writes the equations of motion)."""
+    items: list
+
+    def render(self, printer_fn, mul: str):
+        out = ""
+        for coef, var in self.items:
+            coef = as_expr(coef)
+            if coef == 0:
+                continue
+            neg = coef.could_extract_minus_sign() and not coef.is_Add
+            c = -coef if neg else coef
+            if var is None:
+                body = printer_fn(c)
+                if c.is_Add:
+                    body = body
+            elif c == 1:
+                body = printer_fn(var)
+            else:
+                body = printer_fn(c)
+                if c.is_Add:
+                    body = ("(%s)" if mul == " " else r"\left(%s\right)") % body
+                body += mul + printer_fn(var)
+            if not out:
+                out = ("-" if neg else "") + body
+            else:
+                out += (" - " if neg else " + ") + body
+        return out or "0"
+
+
+@dataclass
+class Heading:
+    text: str
+    level: int = 2
+
+
+@dataclass
+class Para:
+    parts: list
+
+
+@dataclass
+class Equation:
+    """``lhs = rhs``; ``rhs`` is a SymPy expression or matrix, a :class:`Math`, or a list of those
+    (a chain ``lhs = r1 = r2``)."""
+    lhs: Math
+    rhs: object
+    note: str = ""
+
+
+@dataclass
+class Table:
+    header: list          # Math or str per column
+    rows: list            # lists of cells: SymPy objects, Math or str
+
+
+@dataclass
+class Bullets:
+    items: list           # each a list of parts, as in Para
+
+
+@dataclass
+class Legend:
+    """Placeholder: the shorthand the rest of the document used, filled in when rendering."""
+
+
+@dataclass
+class Document:
+    title: str
+    blocks: list = field(default_factory=list)
+
+    def add(self, *blocks):
+        self.blocks.extend(blocks)
+        return self
+
+
+def _legend_bullets(notation: Notation, fmt: str):
+    items = []
+    for (func, idx), expr in notation.legend_items():
+        name = notation.shorthand_name(func, idx)
+        if fmt == "text":
+            items.append(f"{name} = {'cos' if func == 'c' else 'sin'}({_plain_sum(idx, notation, 'text')})")
+        else:
+            lname = "%s_{%s}" % (func, notation.separator.join(str(i) for i in idx))
+            items.append("%s = \\%s(%s)" % (lname, "cos" if func == "c" else "sin", _plain_sum(idx, notation, "latex")))
+    return items
+
+
+def _plain_sum(idx, notation, fmt):
+    parts = [notation.joints[i - 1].text() if fmt == "text" else notation.joints[i - 1].latex() for i in idx]
+    return " + ".join(parts)
+
+
+def _joint_legend(notation: Notation, fmt: str):
+    """``q_1 = panda_joint1`` lines when the printed names differ from the spec's."""
+    out = []
+    for jn in notation.joints:
+        shown = jn.text()
+        if shown.replace("_", "") != jn.spec_name and GREEK.get(jn.base, jn.base) + jn.sub != jn.spec_name:
+            out.append((jn, jn.spec_name))
+    return out
+
+
+class _Renderer:
+    fmt = ""
+
+    def __init__(self, notation: Notation):
+        self.notation = notation
+
+    def render(self, doc: Document) -> str:
+        self.notation.reset()
+        body = [self.block(b) for b in doc.blocks if not isinstance(b, Legend)]
+        # the legend is printed where the document puts it, after every other block printed
+        out = []
+        it = iter(body)
+        for b in doc.blocks:
+            out.append(self.legend() if isinstance(b, Legend) else next(it))
+        return self.wrap(doc, [x for x in out if x])
+
+    def block(self, b):
+        return getattr(self, "b_" + type(b).__name__.lower())(b)
+
+    def legend(self):
+        raise NotImplementedError
+
+    def wrap(self, doc, blocks):
+        raise NotImplementedError
+
+
+class TextRenderer(_Renderer):
+    fmt = "text"
+
+    def expr(self, e):
+        if isinstance(e, Math):
+            return e.text
+        if isinstance(e, str):
+            return e
+        if isinstance(e, Terms):
+            return e.render(lambda x: text(x, self.notation), " ")
+        if isinstance(e, sp.MatrixBase) and e.rows > 1:
+            return "\n" + matrix_text(e, self.notation)
+        return text(e, self.notation)
+
+    def parts(self, parts):
+        return "".join(self.expr(p) for p in parts)
+
+    def b_heading(self, b):
+        line = "=" if b.level <= 1 else "-"
+        return f"{b.text}\n{line * len(b.text)}"
+
+    def b_para(self, b):
+        return self.parts(b.parts)
+
+    def b_bullets(self, b):
+        return "\n".join("  - " + self.parts(it) for it in b.items)
+
+    def b_equation(self, b):
+        rhs = b.rhs if isinstance(b.rhs, list) else [b.rhs]
+        if isinstance(rhs[-1], sp.MatrixBase) and rhs[-1].rows > 1:
+            lhs = " = ".join([b.lhs.text] + [self.expr(r) for r in rhs[:-1]])
+            s = matrix_text(rhs[-1], self.notation, lhs)
+        else:
+            s = b.lhs.text + "".join(" = " + self.expr(r) for r in rhs)
+        return s + (f"\n  ({b.note})" if b.note else "")
+
+    def b_table(self, b):
+        cells = [[self.expr(h) for h in b.header]] + [[self.expr(c) for c in row] for row in b.rows]
+        widths = [max(display_width(r[j]) for r in cells) for j in range(len(cells[0]))]
+        lines = []
+        for k, r in enumerate(cells):
+            lines.append("  ".join(c + " " * (widths[j] - display_width(c)) for j, c in enumerate(r)).rstrip())
+            if k == 0:
+                lines.append("  ".join("-" * w for w in widths))
+        return "\n".join(lines)
+
+    def legend(self):
+        items = _legend_bullets(self.notation, "text")
+        joints = _joint_legend(self.notation, "text")
+        if not items and not joints:
+            return ""
+        lines = ["Notation", "--------"]
+        lines += [f"  {jn.text()} = {name} (joint {jn.index})" for jn, name in joints]
+        line = ""
+        for it in items:                  # wrapped at about 100 columns
+            if line and display_width(line) + display_width(it) > 100:
+                lines.append("  " + line.rstrip(", "))
+                line = ""
+            line += it + ",  "
+        if line:
+            lines.append("  " + line.rstrip(", "))
+        return "\n".join(lines)
+
+    def wrap(self, doc, blocks):
+        title = f"{doc.title}\n{'=' * len(doc.title)}"
+        return "\n\n".join([title] + blocks) + "\n"
+
+
+_UNICODE_TEX = {v: "\\" + k for k, v in GREEK.items()}
+_UNICODE_TEX.update({"⋯": r"\cdots", "×": r"\times", "−": "-", "ᵀ": "^{T}", "²": "^{2}", "√": r"\surd",
+                     "Σ": r"\Sigma", "½": r"\tfrac{1}{2}", "∂": r"\partial", "∞": r"\infty", "·": r"\cdot",
+                     "→": r"\to", "Ṁ": r"\dot{M}", "≤": r"\le", "≥": r"\ge", "≈": r"\approx"})
+
+
+def latex_escape(s: str) -> str:
+    """Plain text for LaTeX: special characters escaped, Unicode math (θ, ⋯, Ṁ) as inline math,
+    `code` in typewriter."""
+    if "`" in s:
+        pieces = s.split("`")
+        return "".join(r"\texttt{%s}" % _latex_escape(p) if k % 2 else _latex_escape(p)
+                       for k, p in enumerate(pieces))
+    return _latex_escape(s)
+
+
+def _latex_escape(s: str) -> str:
+    rep = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
+           "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
+           "<": r"$<$", ">": r"$>$"}
+    out = []
+    i = 0
+    while i < len(s):
+        ch = s[i]
+        nxt = s[i + 1] if i + 1 < len(s) else ""
+        if nxt in (DOT, DDOT):
+            base = _UNICODE_TEX.get(ch, ch)
+            out.append("$\\%s{%s}$" % ("dot" if nxt == DOT else "ddot", base))
+            i += 2
+            continue
+        if ch in rep:
+            out.append(rep[ch])
+        elif ch in _UNICODE_TEX:
+            out.append("$%s$" % _UNICODE_TEX[ch])
+        elif ord(ch) > 127:
+            out.append("?")
+        else:
+            out.append(ch)
+        i += 1
+    return "".join(out)
+
+
+def _md_escape(s: str) -> str:
+    """Markdown-escape plain text, keeping `code` spans as they are."""
+    pieces = s.split("`")
+    if len(pieces) % 2 == 0:          # unbalanced: escape everything
+        pieces = [s]
+    return "`".join(p if k % 2 else re.sub(r"([_*|\\$])", r"\\\1", p) for k, p in enumerate(pieces))
+
+
+class LatexRenderer(_Renderer):
+    """A complete LaTeX document (``standalone=True``) or just its body."""
+    fmt = "latex"
+
+    def __init__(self, notation, standalone=True):
+        super().__init__(notation)
+        self.standalone = standalone
+
+    def math(self, e):
+        if isinstance(e, Math):
+            return e.latex
+        if isinstance(e, Terms):
+            return e.render(lambda x: latex(x, self.notation), r"\,")
+        if isinstance(e, sp.MatrixBase):
+            return self.matrix(e)
+        return latex(e, self.notation)
+
+    def matrix(self, M):
+        rows = [" & ".join(latex(M[i, j], self.notation) for j in range(M.cols)) for i in range(M.rows)]
+        return "\\begin{bmatrix}\n" + " \\\\\n".join(rows) + "\n\\end{bmatrix}"
+
+    def text_part(self, p):
+        if isinstance(p, str):
+            return self.escape(p)
+        return "$" + self.math(p) + "$"
+
+    def escape(self, s):
+        return latex_escape(s)
+
+    def parts(self, parts):
+        """Text and inline math; adjacent math parts share one ``$...$`` (``$a$$b$`` would read as display math)."""
+        out, math = [], []
+        for p in list(parts) + [""]:
+            if isinstance(p, str):
+                if math:
+                    out.append("$" + " ".join(math) + "$")
+                    math = []
+                out.append(self.escape(p))
+            else:
+                math.append(self.math(p))
+        return "".join(out)
+
+    def b_heading(self, b):
+        cmd = {1: "section*", 2: "section*", 3: "subsection*"}.get(b.level, "paragraph*")
+        return "\\%s{%s}" % (cmd, self.escape(b.text))
+
+    def b_para(self, b):
+        return self.parts(b.parts)
+
+    def b_bullets(self, b):
+        return "\\begin{itemize}\n" + "\n".join("\\item " + self.parts(it) for it in b.items) + "\n\\end{itemize}"
+
+    def display(self, body):
+        return "\\[\n\\fitwidth{$\\displaystyle\n" + body + "\n$}\n\\]"
+
+    def b_equation(self, b):
+        rhs = b.rhs if isinstance(b.rhs, list) else [b.rhs]
+        body = b.lhs.latex + "".join(" = " + self.math(r) for r in rhs)
+        out = self.display(body)
+        return out + ("\n" + self.escape(b.note) if b.note else "")
+
+    def b_table(self, b):
+        cols = len(b.header)
+        head = " & ".join(self.text_part(h) for h in b.header)
+        rows = [" & ".join(self.text_part(c) for c in row) + " \\\\" for row in b.rows]
+        return ("\\begin{center}\n\\begin{tabular}{" + "c" * cols + "}\n\\hline\n" + head + " \\\\\n\\hline\n"
+                + "\n".join(rows) + "\n\\hline\n\\end{tabular}\n\\end{center}")
+
+    def legend(self):
+        items = _legend_bullets(self.notation, "latex")
+        joints = _joint_legend(self.notation, "latex")
+        if not items and not joints:
+            return ""
+        out = [self.b_heading(Heading("Notation", 2))]
+        lines = ["$%s$ = %s (joint %d)" % (jn.latex(), self.escape(name), jn.index) for jn, name in joints]
+        if items:
+            lines.append(", ".join("$" + it + "$" for it in items))
+        return "\n".join(out) + "\n" + "\n\n".join(lines)
+
+    def wrap(self, doc, blocks):
+        body = "\n\n".join(blocks)
+        if not self.standalone:
+            return body + "\n"
+        return (PREAMBLE % {"title": self.escape(doc.title)}) + body + "\n\n\\end{document}\n"
+
+
+PREAMBLE = r"""%% Generated by symkin derive; compile with pdflatex.
+\documentclass[10pt]{article}
+\usepackage[a4paper,landscape,margin=1.5cm]{geometry}
+\usepackage{amsmath,amssymb}
+\usepackage{graphicx}
+%% shrink a display that is wider than the line (graphicx only: texlive-latex-base is enough)
+\newcommand{\fitwidth}[1]{\resizebox{\ifdim\width>\linewidth\linewidth\else\width\fi}{!}{#1}}
+\setcounter{MaxMatrixCols}{30}
+\allowdisplaybreaks
+\setlength{\parindent}{0pt}
+\setlength{\parskip}{0.6em}
+\begin{document}
+\begin{center}\Large %(title)s\end{center}
+
+"""
+
+
+class MarkdownRenderer(LatexRenderer):
+    """GitHub / MathJax Markdown: ``$...$`` inline, ``$$ ... $$`` display math."""
+    fmt = "markdown"
+
+    def escape(self, s):
+        return _md_escape(s)
+
+    def b_heading(self, b):
+        return "#" * (b.level + 1) + " " + b.text
+
+    def b_bullets(self, b):
+        return "\n".join("- " + self.parts(it) for it in b.items)
+
+    def display(self, body):
+        return "$$\n" + body + "\n$$"
+
+    def matrix(self, M):
+        # one line per matrix: MathJax in GitHub Markdown does not like blank-ish line breaks
+        rows = [" & ".join(latex(M[i, j], self.notation) for j in range(M.cols)) for i in range(M.rows)]
+        return "\\begin{bmatrix} " + " \\\\ ".join(rows) + " \\end{bmatrix}"
+
+    def b_table(self, b):
+        head = "| " + " | ".join(self.text_part(h) for h in b.header) + " |"
+        sep = "|" + "|".join("---" for _ in b.header) + "|"
+        rows = ["| " + " | ".join(self.text_part(c) for c in row) + " |" for row in b.rows]
+        return "\n".join([head, sep] + rows)
+
+    def legend(self):
+        items = _legend_bullets(self.notation, "latex")
+        joints = _joint_legend(self.notation, "latex")
+        if not items and not joints:
+            return ""
+        lines = [self.b_heading(Heading("Notation", 2)), ""]
+        lines += ["- $%s$ = `%s` (joint %d)" % (jn.latex(), name, jn.index) for jn, name in joints]
+        if items:
+            lines.append("- " + ", ".join("$" + it + "$" for it in items))
+        return "\n".join(lines)
+
+    def wrap(self, doc, blocks):
+        return "# " + doc.title + "\n\n" + "\n\n".join(blocks) + "\n"
+
+
+RENDERERS = {"text": TextRenderer, "latex": LatexRenderer, "markdown": MarkdownRenderer}
+
+
+def render(doc: Document, notation: Notation, fmt: str = "text", **options) -> str:
+    """Render a :class:`Document` as ``text``, ``latex`` (a complete document) or ``markdown``."""
+    if fmt not in RENDERERS:
+        raise ValueError(f"unknown format {fmt!r}; pick one of {', '.join(RENDERERS)}")
+    return RENDERERS[fmt](notation, **options).render(doc)

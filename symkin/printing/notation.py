@@ -1,0 +1,145 @@
+"""How one robot's symbols print: joint variables, their rates, parameters, the trig shorthand."""
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.printing.conventions import split_super_sub
+from sympy.printing.latex import LatexPrinter as _SympyLatexPrinter
+
+
+
+GREEK = {
+    "alpha": "α", "beta": "β", "gamma": "γ", "delta": "δ", "epsilon": "ε", "zeta": "ζ", "eta": "η",
+    "theta": "θ", "iota": "ι", "kappa": "κ", "lambda": "λ", "mu": "μ", "nu": "ν", "xi": "ξ",
+    "pi": "π", "rho": "ρ", "sigma": "σ", "tau": "τ", "phi": "φ", "chi": "χ", "psi": "ψ", "omega": "ω",
+    "Gamma": "Γ", "Delta": "Δ", "Theta": "Θ", "Lambda": "Λ", "Xi": "Ξ", "Sigma": "Σ", "Phi": "Φ",
+    "Psi": "Ψ", "Omega": "Ω",
+}
+_SHORT_NAME = re.compile(r"^([A-Za-z]{1,6}?)_?(\d+)$")
+DOT, DDOT = "\u0307", "\u0308"     # combining dot above, diaeresis
+
+
+def _text_name(name: str) -> str:
+    """``alpha1 -> α_1``, ``lc2 -> lc_2``, ``I_zz1 -> I_zz1`` (SymPy's sub/superscript convention)."""
+    base, sup, sub = split_super_sub(name)
+    base = GREEK.get(base, base)
+    out = base
+    if sub:
+        out += "_" + "".join(GREEK.get(s, s) for s in sub)
+    if sup:
+        out += "^" + "".join(GREEK.get(s, s) for s in sup)
+    return out
+
+
+def _latex_name(name: str) -> str:
+    return _SympyLatexPrinter()._print(sp.Symbol(name))
+
+
+@dataclass
+class JointName:
+    """How joint ``index`` (1-based) prints: ``base`` and ``sub`` (``theta`` and ``1``)."""
+    index: int
+    base: str
+    sub: str
+    spec_name: str
+
+    def text(self, dots: int = 0) -> str:
+        b = GREEK.get(self.base, self.base)
+        return b[0] + (DOT if dots == 1 else DDOT if dots == 2 else "") + b[1:] + f"_{self.sub}"
+
+    def latex(self, dots: int = 0) -> str:
+        b = ("\\" + self.base) if self.base in GREEK else self.base
+        if dots == 1:
+            b = r"\dot{%s}" % b
+        elif dots == 2:
+            b = r"\ddot{%s}" % b
+        return f"{b}_{{{self.sub}}}"
+
+
+def one_line(text: str) -> str:
+    """A name from a file (URDF joint names may hold anything) as one line of printable text."""
+    return " ".join("".join(ch if ch.isprintable() else " " for ch in str(text)).split())
+
+
+class Notation:
+    """How one robot's symbols print, and which shorthand a document used.
+
+    ``shorthand=False`` prints ``cos(q_1 + q_2)`` instead of ``c_12``.
+    """
+
+    def __init__(self, robot, shorthand: bool = True, joint_symbols: str = "spec"):
+        self.robot = robot
+        self.shorthand = shorthand
+        self.n = robot.n
+        if joint_symbols not in ("spec", "textbook", "q"):
+            raise ValueError(f"joint_symbols {joint_symbols!r}: pick one of spec, textbook, q")
+        self.joints: list[JointName] = self._joint_names(robot, joint_symbols)
+        self.q = list(robot.q)
+        self.qd = list(robot.qd)
+        self.qdd = list(robot.qdd)
+        # symbol -> (JointName, number of dots)
+        self.symbol_map = {}
+        for k, jn in enumerate(self.joints):
+            self.symbol_map[self.q[k]] = (jn, 0)
+            self.symbol_map[self.qd[k]] = (jn, 1)
+            self.symbol_map[self.qdd[k]] = (jn, 2)
+        self.index = {self.q[k]: k + 1 for k in range(self.n)}
+        self.separator = "," if self.n >= 10 else ""
+        self.used: dict[tuple, sp.Expr] = {}     # ("c", (1, 2)) -> cos(q1 + q2)
+
+    @staticmethod
+    def _joint_names(robot, style="spec") -> list[JointName]:
+        """``spec``: the spec's names (``q1 -> q_1``, ``theta2 -> θ_2``), index-based ``q_i`` for long
+        (URDF) names; ``textbook``: ``θ_i`` for revolute and ``d_i`` for prismatic joints (the spec's
+        names when that would clash with a parameter); ``q``: ``q_i`` for every joint."""
+        if style == "q":
+            return [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.joints)]
+        if style == "textbook":
+            names = [JointName(k + 1, "d" if j.type.value == "prismatic" else "theta", str(k + 1), one_line(j.name))
+                     for k, j in enumerate(robot.joints)]
+            taken = {str(p) for p in robot.parameters}
+            if not any(f"{jn.base}{jn.sub}" in taken or f"{jn.base}_{jn.sub}" in taken for jn in names):
+                return names
+        names = []
+        for k, j in enumerate(robot.joints):
+            m = _SHORT_NAME.match(j.name)
+            if m and "joint" not in j.name.lower():
+                names.append(JointName(k + 1, m.group(1), m.group(2), one_line(j.name)))
+            else:
+                names.append(None)
+        shown = [(jn.base, jn.sub) for jn in names if jn is not None]
+        if None in names or len(set(shown)) != len(shown):
+            # long (URDF) names or clashes: index-based q_i for every joint
+            names = [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.joints)]
+        return names
+
+    # -- shorthand ---------------------------------------------------------------
+    def trig_indices(self, arg):
+        """``q1 + q2 -> (1, 2)`` when ``arg`` is a sum of distinct joint angles, else ``None``."""
+        terms = sp.Add.make_args(arg)
+        idx = []
+        for t in terms:
+            if t not in self.index:
+                return None
+            idx.append(self.index[t])
+        if len(set(idx)) != len(idx):
+            return None
+        return tuple(sorted(idx))
+
+    def shorthand_name(self, func: str, indices) -> str:
+        return func + "_" + self.separator.join(str(i) for i in indices)
+
+    def note_used(self, func: str, indices, expr):
+        self.used[(func, tuple(indices))] = expr
+
+    def legend_items(self):
+        """``[(shorthand expr string key, full expression)]`` in a stable order: c before s, by length."""
+        return sorted(self.used.items(), key=lambda kv: (len(kv[0][1]), kv[0][1], kv[0][0]))
+
+    def reset(self):
+        self.used.clear()
+
+
+# --------------------------------------------------------------------------- printers
