@@ -9,6 +9,8 @@ dynamics module registers its own. Functions are cached on the robot.
 """
 from __future__ import annotations
 
+import re
+
 import casadi as ca
 
 from . import kinematics as kin
@@ -51,22 +53,28 @@ class Symbols:
 
 def chain_sx(robot):
     """The robot's chain in CasADi SX and its input symbols (cached)."""
-    key = ("chain_sx",)
-    if key not in robot._cache:
+    key = ("functions", "chain_sx")
+    if key not in robot.memo:
         s = Symbols(robot)
-        robot._cache[key] = (kin.compile_chain(robot, CASADI, s.param_map), s)
-    return robot._cache[key]
+        robot.memo[key] = (kin.compile_chain(robot, CASADI, s.param_map), s)
+    return robot.memo[key]
 
 
 def function(robot, quantity: str, **opts) -> ca.Function:
     """The CasADi Function of ``quantity`` (``fk``, ``jacobian``, ``M``, ``C``, ``g``, ``tau``, ``qdd``, ...)."""
     if quantity not in BUILDERS:
         raise ValueError(f"unknown quantity {quantity!r}; pick one of {', '.join(sorted(BUILDERS))}")
-    key = ("function", quantity, tuple(sorted(opts.items())))
-    if key not in robot._cache:
+    if opts.get("link", 0) is None:
+        del opts["link"]                      # the default: the single tip
+    elif "link" in opts:
+        opts["link"] = robot.link(opts["link"]).name
+        if robot.tips == [opts["link"]]:
+            del opts["link"]
+    key = ("functions", quantity, tuple(sorted(opts.items())))
+    if key not in robot.memo:
         chain, s = chain_sx(robot)
-        robot._cache[key] = BUILDERS[quantity](robot, chain, s, **opts)
-    return robot._cache[key]
+        robot.memo[key] = BUILDERS[quantity](robot, chain, s, **opts)
+    return robot.memo[key]
 
 
 def make(name, robot, s, in_names, out, out_name):
@@ -74,35 +82,46 @@ def make(name, robot, s, in_names, out, out_name):
     return ca.Function(f"{robot.name}_{name}", args, [out], names, [out_name])
 
 
+def link_suffix(robot, link) -> str:
+    """``""`` for the tool of a single-tip robot, else ``"_<link>"`` (as an identifier): function names
+    ``NAME_fk``, ``NAME_fk_<link>``."""
+    if link is None or robot.tips == [link]:
+        return ""
+    return "_" + re.sub(r"\W", "_", link)
+
+
 @builder("fk")
-def _fk(robot, chain, s):
-    return make("fk", robot, s, ("q",), kin.forward_kinematics(chain, s.q), "T_world_tool")
+def _fk(robot, chain, s, link=None):
+    out_name = "T_world_tool" if link is None or robot.tips == [link] else "T_world_link"
+    return make("fk" + link_suffix(robot, link), robot, s, ("q",), kin.forward_kinematics(chain, s.q, link), out_name)
 
 
 @builder("frames")
 def _frames(robot, chain, s):
-    """All link frames stacked: a 4 x 4n matrix [T_world_1, ..., T_world_n, T_world_tool]."""
-    _, lf, T = kin.frames(chain, s.q)
+    """Every moving link's frame, then the tool, stacked: a 4 x 4(n+1) matrix [T_world_1, ..., T_world_tool]."""
+    _, lf, T = kin.frames(chain, s.q, robot.tips[0])
     return make("frames", robot, s, ("q",), ca.horzcat(*lf, T), "T_world_links")
 
 
 @builder("jacobian")
-def _jacobian(robot, chain, s, frame="base"):
+def _jacobian(robot, chain, s, frame="base", link=None):
     frame = kin.Frame.parse(frame)
-    return make(f"jacobian_{frame.value}", robot, s, ("q",), kin.jacobian(chain, s.q, frame), f"J_{frame.value}")
+    return make(f"jacobian_{frame.value}" + link_suffix(robot, link), robot, s, ("q",),
+                kin.jacobian(chain, s.q, frame, link), f"J_{frame.value}")
 
 
 @builder("jacobian_dot")
-def _jacobian_dot(robot, chain, s, frame="base"):
+def _jacobian_dot(robot, chain, s, frame="base", link=None):
     frame = kin.Frame.parse(frame)
-    out = kin.jacobian_derivative(chain, s.q, s.qd, frame)
-    return make(f"jacobian_dot_{frame.value}", robot, s, ("q", "qd"), out, f"Jdot_{frame.value}")
+    out = kin.jacobian_derivative(chain, s.q, s.qd, frame, link)
+    return make(f"jacobian_dot_{frame.value}" + link_suffix(robot, link), robot, s, ("q", "qd"), out,
+                f"Jdot_{frame.value}")
 
 
 @builder("analytic_jacobian")
-def _analytic(robot, chain, s, convention="rpy"):
-    out = kin.analytic_jacobian(chain, s.q, convention)
-    return make(f"analytic_jacobian_{convention}", robot, s, ("q",), out, "J_a")
+def _analytic(robot, chain, s, convention="rpy", link=None):
+    out = kin.analytic_jacobian(chain, s.q, convention, link)
+    return make(f"analytic_jacobian_{convention}" + link_suffix(robot, link), robot, s, ("q",), out, "J_a")
 
 
 @builder("manipulability")
@@ -164,11 +183,13 @@ class NumericFunction:
 
 def numeric(robot, quantity: str, **opts) -> NumericFunction:
     """The fast NumPy callable of ``robot.function(quantity, **opts)`` (cached)."""
+    if opts.get("link", 0) is None:
+        del opts["link"]
     key = ("numeric", quantity, tuple(sorted(opts.items())))
-    if key not in robot._cache:
-        robot._cache[key] = NumericFunction(function(robot, quantity, **opts),
+    if key not in robot.memo:
+        robot.memo[key] = NumericFunction(function(robot, quantity, **opts),
                                             matrix=quantity not in VECTOR_QUANTITIES)
-    return robot._cache[key]
+    return robot.memo[key]
 
 
 @builder("jacobian_determinant")
@@ -183,12 +204,13 @@ def _det(robot, chain, s):
 
 
 @builder("statics")
-def _statics(robot, chain, s, frame="base"):
-    """``tau = J^T F``: joint torques balancing a tool wrench ``F = [f; m]`` given in ``frame``."""
+def _statics(robot, chain, s, frame="base", link=None):
+    """``tau = J^T F``: joint torques balancing a wrench ``F = [f; m]`` on the tool (or ``link``) in ``frame``."""
     frame = kin.Frame.parse(frame)
     F = ca.SX.sym("F", 6)
-    J = kin.jacobian(chain, s.q, frame)
+    J = kin.jacobian(chain, s.q, frame, link)
     names, args = s.inputs("q")
     names.insert(1, "F")
     args.insert(1, F)
-    return ca.Function(f"{robot.name}_statics_{frame.value}", args, [J.T @ F], names, ["tau"])
+    return ca.Function(f"{robot.name}_statics_{frame.value}" + link_suffix(robot, link), args, [J.T @ F],
+                       names, ["tau"])

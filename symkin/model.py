@@ -1,18 +1,24 @@
-"""The convention-free robot model.
+"""The convention-free robot model: data only.
 
-Every loader (DH, modified DH, product of exponentials, URDF) produces the same
-:class:`RobotModel` (as a :class:`symkin.robot.Robot`, which adds the methods): a serial chain of actuated :class:`Joint` s, each with
+Every loader (DH, modified DH, product of exponentials, URDF, MJCF) produces the same
+:class:`RobotModel` (as a :class:`symkin.robot.Robot`, which adds the methods): a fixed-base tree
+of moving :class:`Joint` s in depth-first order (a serial chain is the tree whose every joint's
+parent is the one before it), each with
 
-* ``pre``   -- a constant 4x4 transform from the previous link frame to the joint frame,
-* ``twist`` -- the joint's unit twist ``[v; w]`` (linear first) in the joint frame,
-* ``post``  -- a constant 4x4 transform from the moved joint frame to the link frame,
+* ``parent`` -- the index of the joint whose link carries it (``-1``: the base);
+* ``pre``    -- a constant 4x4 transform from the parent's link frame to the joint frame;
+* ``twist``  -- the joint's unit twist ``[v; w]`` (linear first) in the joint frame;
+* ``post``   -- a constant 4x4 transform from the moved joint frame to the link frame;
 
 so that the pose of link ``i`` in the world is::
 
-    T_world_i(q) = base * prod_k( pre_k * exp([twist_k] q_k) * post_k ) .
+    T_world_i(q) = T_world_parent(i)(q) * pre_i * exp([twist_i] q_i) * post_i ,   T_world_(-1) = base .
 
-Constants are SymPy expressions (numbers, or expressions over the spec's parameters).
-Nothing below this layer re-validates its input: the loaders do that once.
+A joint with ``mimic`` is not a coordinate of its own: it moves as ``multiplier * q_master + offset``,
+so ``n`` (the number of coordinates) counts the joints without ``mimic``. Named frames
+(:class:`Link`) sit at constant offsets on the moving links (or on the base); ``tips`` names the
+tool frames. Constants are SymPy expressions (numbers, or expressions over the spec's
+parameters). Nothing below this layer re-validates its input: the loaders do that once.
 """
 from __future__ import annotations
 
@@ -55,6 +61,23 @@ class Inertial:
 
 
 @dataclass
+class Mimic:
+    """``q_joint = multiplier * q_master + offset``; ``master`` is the index of a joint without mimic."""
+    master: int
+    multiplier: sp.Expr = sp.Integer(1)
+    offset: sp.Expr = sp.Integer(0)
+
+
+@dataclass
+class Link:
+    """A named frame at a constant ``offset`` (4x4) from the link frame of joint ``joint``
+    (``-1``: from the world frame, i.e. fixed to the base)."""
+    name: str
+    joint: int
+    offset: sp.Matrix = field(default_factory=lambda: sp.eye(4))
+
+
+@dataclass
 class Joint:
     name: str
     type: JointType
@@ -70,9 +93,18 @@ class Joint:
     motor_inertia: sp.Expr = sp.Integer(0)
     gear_ratio: sp.Expr = sp.Integer(1)
     viscous: sp.Expr = sp.Integer(0)
-    coulomb: sp.Expr = sp.Integer(0)
+    coulomb: sp.Expr = sp.Integer(0)            # Coulomb friction for qd > 0 (and qd < 0 unless coulomb_negative)
+    coulomb_negative: Optional[sp.Expr] = None  # its magnitude for qd < 0, when it differs (asymmetric)
+    friction_offset: sp.Expr = sp.Integer(0)    # a constant torque (force) offset, always present
+    parent: Optional[int] = None     # index of the parent joint (-1: the base); None: the previous joint
+    mimic: Optional[Mimic] = None
     # the table row this joint came from (for printing: DH parameters, screw data)
     table: dict = field(default_factory=dict)
+
+    @property
+    def has_friction(self) -> bool:
+        return any(x is not None and x != 0 for x in (self.viscous, self.coulomb, self.coulomb_negative,
+                                                       self.friction_offset))
 
     @property
     def axis(self) -> sp.Matrix:
@@ -82,12 +114,57 @@ class Joint:
         return self.twist[3:6, 0]
 
 
+MEMO_NAMESPACES = frozenset({"symbols", "kinematics", "dynamics", "functions", "numeric", "ik", "printing",
+                             "identification", "codegen"})
+
+
+class Memo:
+    """What has been computed from one robot, under namespaced keys ``(namespace, ...)``.
+
+    Every copy of a robot (:func:`copy.copy`, ``with_parameters``, ``without_friction``, an export
+    under another name) starts with a fresh memo, so no result of one model is ever served for another.
+    """
+
+    def __init__(self):
+        self._values = {}
+
+    @staticmethod
+    def _check(key):
+        if not (isinstance(key, tuple) and key and key[0] in MEMO_NAMESPACES):
+            raise KeyError(f"memo keys are tuples (namespace, ...) with a namespace in {sorted(MEMO_NAMESPACES)}; "
+                           f"got {key!r}")
+
+    def get(self, key: tuple, compute):
+        """The value under ``key``, computed by ``compute()`` on first use."""
+        self._check(key)
+        if key not in self._values:
+            self._values[key] = compute()
+        return self._values[key]
+
+    def __contains__(self, key) -> bool:
+        return key in self._values
+
+    def __getitem__(self, key):
+        return self._values[key]
+
+    def __setitem__(self, key, value):
+        self._check(key)
+        self._values[key] = value
+
+    def peek(self, key, default=None):
+        return self._values.get(key, default)
+
+    def __len__(self) -> int:
+        return len(self._values)
+
+
 @dataclass
 class RobotModel:
-    """A serial manipulator: the data every algorithm in symkin reads.
+    """A fixed-base robot (a serial chain or a tree): the data every algorithm in symkin reads.
 
     Data only: the kinematics, dynamics and code-generation methods are those of its subclass
-    :class:`symkin.robot.Robot`, which every loader returns.
+    :class:`symkin.robot.Robot`, which every loader returns. ``tool`` is the offset of the tool frame
+    on the last joint's link for a serial chain; trees (and URDFs) give ``links`` and ``tips`` instead.
     """
     name: str
     convention: Convention
@@ -99,23 +176,98 @@ class RobotModel:
     source: str = ""                                 # text of the spec, for hashing
     base_link: Optional[str] = None
     tip_link: Optional[str] = None
-    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+    links: list = field(default_factory=list)        # [Link]: every named frame (default: link1..n, tool)
+    tips: list = field(default_factory=list)         # names of the tool frames (default: the last link's tool)
+    notes: list = field(default_factory=list)        # what the loader decided (locked joints, ...), for headers
+    memo: Memo = field(default_factory=Memo, repr=False, compare=False)
+
+    def __post_init__(self):
+        for i, j in enumerate(self.joints):
+            if j.parent is None:
+                j.parent = i - 1
+        if not self.links:
+            self.links = [Link(j.link_name or f"link{i + 1}", i) for i, j in enumerate(self.joints)]
+            self.links.append(Link("tool", len(self.joints) - 1, self.tool))
+            self.tips = ["tool"]
+        elif not self.tips:
+            raise ValueError("a robot with named links needs its tips")
+
+    def __copy__(self):
+        """A shallow copy with a fresh :class:`Memo` (the copy may be renamed or changed)."""
+        cls = self.__class__
+        new = cls.__new__(cls)
+        new.__dict__.update(self.__dict__)
+        new.memo = Memo()
+        return new
+
+    @property
+    def _cache(self):           # the memo under its first-release name (symkin 0.1 code and plug-ins)
+        return self.memo
+
+    # -- coordinates -------------------------------------------------------------
+    @property
+    def coordinates(self) -> list[Joint]:
+        """The joints that are coordinates (no ``mimic``), in order: ``q`` has one entry per joint here."""
+        return [j for j in self.joints if j.mimic is None]
 
     @property
     def n(self) -> int:
-        return len(self.joints)
+        """The number of coordinates (actuated joints; mimic joints follow their master)."""
+        return sum(1 for j in self.joints if j.mimic is None)
+
+    @property
+    def coordinate_of(self) -> list[int]:
+        """For every joint (body), the index of the coordinate that moves it (its own, or its master's)."""
+        index, out = {}, []
+        for i, j in enumerate(self.joints):
+            if j.mimic is None:
+                index[i] = len(index)
+        for i, j in enumerate(self.joints):
+            out.append(index[i] if j.mimic is None else index[j.mimic.master])
+        return out
+
+    @property
+    def is_chain(self) -> bool:
+        """True for a serial chain: every joint's parent is the joint before it."""
+        return all(j.parent == i - 1 for i, j in enumerate(self.joints))
 
     @property
     def joint_names(self) -> list[str]:
-        return [j.name for j in self.joints]
+        return [j.name for j in self.coordinates]
 
     @property
     def lower(self) -> list[float]:
-        return [(-float("inf") if j.lower is None else float(j.lower)) for j in self.joints]
+        return [(-float("inf") if j.lower is None else float(j.lower)) for j in self.coordinates]
 
     @property
     def upper(self) -> list[float]:
-        return [(float("inf") if j.upper is None else float(j.upper)) for j in self.joints]
+        return [(float("inf") if j.upper is None else float(j.upper)) for j in self.coordinates]
+
+    # -- frames --------------------------------------------------------------------
+    @property
+    def link_names(self) -> list[str]:
+        return [lk.name for lk in self.links]
+
+    def link(self, name: str | None = None) -> Link:
+        """The named frame ``name``; ``None`` means the single tip (an error listing the tips if several)."""
+        if name is None:
+            if len(self.tips) != 1:
+                raise ValueError(f"{self.name} has {len(self.tips)} tips ({', '.join(self.tips)}); "
+                                 f"name one with link=... (--link NAME)")
+            name = self.tips[0]
+        for lk in self.links:
+            if lk.name == name:
+                return lk
+        shown = ", ".join(self.link_names[:12]) + (", ..." if len(self.links) > 12 else "")
+        raise ValueError(f"{self.name} has no link {name!r} (links: {shown})")
+
+    def ancestors(self, i: int) -> list[int]:
+        """The joints from the base to joint ``i`` (inclusive), base first; ``[]`` for ``i = -1``."""
+        out = []
+        while i >= 0:
+            out.append(i)
+            i = self.joints[i].parent
+        return out[::-1]
 
     @property
     def free_parameters(self) -> list[sp.Symbol]:

@@ -39,27 +39,22 @@ class Robot(RobotModel):
 
     def _symbols(self, kind):
         key = ("symbols", kind)
-        if key not in self._cache:
+        if key not in self.memo:
             fmt = {"q": "{}", "qd": "{}_dot", "qdd": "{}_ddot"}[kind]
-            self._cache[key] = sp.Matrix([sp.Symbol(fmt.format(j.name), real=True) for j in self.joints])
-        return self._cache[key]
+            self.memo[key] = sp.Matrix([sp.Symbol(fmt.format(j.name), real=True) for j in self.coordinates])
+        return self.memo[key]
 
     def chain(self, numeric=False):
         """The robot's constants as SymPy (``numeric=True`` substitutes parameter values)."""
-        key = ("chain_sympy", numeric)
-        if key not in self._cache:
-            self._cache[key] = kin.compile_chain(self, SYMPY, numeric=numeric)
-        return self._cache[key]
+        return self._memo(("kinematics", "chain_sympy", bool(numeric)),
+                          lambda: kin.compile_chain(self, SYMPY, numeric=numeric))
 
     def _memo(self, key, fn):
-        if key not in self._cache:
-            self._cache[key] = fn()
-        return self._cache[key]
+        return self.memo.get(key, fn)
 
     def with_parameters(self, values: dict) -> "Robot":
         """A copy with parameter values set or changed (``{'m1': 2.0}``)."""
         new = copy.copy(self)
-        new._cache = {}
         params = dict(self.parameters)
         by_name = {str(s): s for s in params}
         for name, v in values.items():
@@ -74,19 +69,20 @@ class Robot(RobotModel):
     def without_friction(self) -> "Robot":
         """A copy whose joints have no viscous or Coulomb friction (the rigid-body dynamics alone)."""
         new = copy.copy(self)
-        new._cache = {}
-        new.joints = [dataclasses.replace(j, viscous=sp.Integer(0), coulomb=sp.Integer(0)) for j in self.joints]
+        new.joints = [dataclasses.replace(j, viscous=sp.Integer(0), coulomb=sp.Integer(0), coulomb_negative=None,
+                                          friction_offset=sp.Integer(0)) for j in self.joints]
         new.source = self.source + "\n# friction removed"
         return new
 
     @property
     def has_friction(self) -> bool:
-        return any(j.viscous != 0 or j.coulomb != 0 for j in self.joints)
+        return any(j.has_friction for j in self.coordinates)
 
     def kinematic_symbols(self) -> set:
         """Parameters that the kinematics (FK, Jacobians) depend on."""
         out = set()
-        for m in [self.base, self.tool] + [x for j in self.joints for x in (j.pre, j.post, j.twist)]:
+        for m in [self.base] + [lk.offset for lk in self.links] + \
+                [x for j in self.joints for x in (j.pre, j.post, j.twist)]:
             out |= m.free_symbols
         return out
 
@@ -100,61 +96,74 @@ class Robot(RobotModel):
         return self._memo(key + ("tidy",), lambda: tidy(raw))
 
     def link_transforms(self, numeric=False, simplify=False):
-        """The constant-plus-joint transforms ``A_i = T_{i-1}^{i}(q_i)`` (DH's A matrices), SymPy."""
-        c = self.chain(numeric)
-        return self._tidied(("A", numeric), lambda: [
-            c.pre[i] * kin.joint_motion(c, i, self.q[i]) * c.post[i] for i in range(self.n)], simplify)
+        """The constant-plus-joint transforms ``A_i = T_{parent(i)}^{i}(q)`` (DH's A matrices), SymPy:
+        from the link frame of joint i's parent (or the base frame 0) to link frame i."""
+        def run():
+            c = self.chain(numeric)
+            qb = c.body_values(self.q)
+            return [c.pre[i] * kin.joint_motion(c, i, qb[i]) * c.post[i] for i in range(c.nb)]
+        return self._tidied(("kinematics", "A", numeric), run, simplify)
 
     def frames(self, numeric=False, simplify=False):
-        """``T_world_i`` of every link frame, then the tool, SymPy 4x4 each."""
+        """``T_world_i`` of every moving link's frame, then the tool (the first tip), SymPy 4x4 each."""
 
         def run():
-            _, lf, T = kin.frames(self.chain(numeric), self.q)
+            _, lf, T = kin.frames(self.chain(numeric), self.q, self.tips[0])
             return list(lf) + [T]
-        return self._tidied(("frames", numeric), run, simplify)
+        return self._tidied(("kinematics", "frames", numeric), run, simplify)
 
-    def forward_kinematics(self, numeric=False, simplify=False) -> sp.Matrix:
-        """``T_world_tool(q)``, SymPy 4x4 (``simplify=True``: ``cos(q1 + q2)`` rather than products)."""
-        return self.frames(numeric, simplify)[-1]
+    def forward_kinematics(self, numeric=False, simplify=False, link=None) -> sp.Matrix:
+        """``T_world_link(q)``, SymPy 4x4, of the tool (``link=None``: the single tip) or any named frame
+        (``robot.link_names``); ``simplify=True``: ``cos(q1 + q2)`` rather than products."""
+        name = self.link(link).name
+        return self._tidied(("kinematics", "fk", name, numeric),
+                            lambda: kin.forward_kinematics(self.chain(numeric), self.q, name), simplify)
 
     fk = forward_kinematics
 
-    def screw_axes(self, form="space", numeric=False):
+    def screw_axes(self, form="space", numeric=False, link=None):
         """``(M, [S_i])`` space-form or ``(M, [B_i])`` body-form screw axes at q = 0, SymPy."""
-        return self._memo(("screws", form, numeric), lambda: kin.screw_axes(self.chain(numeric), form))
+        name = self.link(link).name
+        return self._memo(("kinematics", "screws", form, numeric, name),
+                          lambda: kin.screw_axes(self.chain(numeric), form, name))
 
-    def poe_forward_kinematics(self, form="space", numeric=False):
+    def poe_forward_kinematics(self, form="space", numeric=False, link=None):
         """``T(q)`` as ``e^[S1]q1 ... e^[Sn]qn M`` (space) or ``M e^[B1]q1 ... e^[Bn]qn`` (body)."""
-        return self._memo(("poe_fk", form, numeric),
-                          lambda: kin.poe_forward_kinematics(self.chain(numeric), self.q, form))
+        name = self.link(link).name
+        return self._memo(("kinematics", "poe_fk", form, numeric, name),
+                          lambda: kin.poe_forward_kinematics(self.chain(numeric), self.q, form, name))
 
-    def jacobian(self, frame="base", numeric=False, simplify=False) -> sp.Matrix:
-        """6 x n Jacobian (rows ``[v; w]``) in ``base``, ``space`` or ``body`` (CONTRACT section 1)."""
+    def jacobian(self, frame="base", numeric=False, simplify=False, link=None) -> sp.Matrix:
+        """6 x n Jacobian (rows ``[v; w]``) of the tool (or the frame ``link``) in ``base``, ``space`` or
+        ``body`` (see docs/conventions.md)."""
         frame = kin.Frame.parse(frame)
-        return self._tidied(("J", frame, numeric), lambda: kin.jacobian(self.chain(numeric), self.q, frame),
-                            simplify)
+        name = self.link(link).name
+        return self._tidied(("kinematics", "J", frame, numeric, name),
+                            lambda: kin.jacobian(self.chain(numeric), self.q, frame, name), simplify)
 
-    def geometric_jacobian(self, numeric=False, simplify=False):
+    def geometric_jacobian(self, numeric=False, simplify=False, link=None):
         """Spong's geometric Jacobian: the ``base`` frame."""
-        return self.jacobian("base", numeric, simplify)
+        return self.jacobian("base", numeric, simplify, link)
 
-    def space_jacobian(self, numeric=False, simplify=False):
+    def space_jacobian(self, numeric=False, simplify=False, link=None):
         """``J_s`` of the product of exponentials (Pinocchio ``WORLD``)."""
-        return self.jacobian("space", numeric, simplify)
+        return self.jacobian("space", numeric, simplify, link)
 
-    def body_jacobian(self, numeric=False, simplify=False):
+    def body_jacobian(self, numeric=False, simplify=False, link=None):
         """``J_b`` in tool axes (Pinocchio ``LOCAL``)."""
-        return self.jacobian("body", numeric, simplify)
+        return self.jacobian("body", numeric, simplify, link)
 
-    def analytic_jacobian(self, convention="rpy", numeric=False):
+    def analytic_jacobian(self, convention="rpy", numeric=False, link=None):
         """Jacobian of ``[p; Euler angles]`` (``rpy`` or ``zyz`` rates)."""
-        return self._memo(("Ja", convention, numeric),
-                          lambda: kin.analytic_jacobian(self.chain(numeric), self.q, convention))
+        name = self.link(link).name
+        return self._memo(("kinematics", "Ja", convention, numeric, name),
+                          lambda: kin.analytic_jacobian(self.chain(numeric), self.q, convention, name))
 
-    def jacobian_derivative(self, frame="base", numeric=False):
+    def jacobian_derivative(self, frame="base", numeric=False, link=None):
         """``J_dot(q, q_dot)``."""
-        return self._memo(("Jdot", frame, numeric), lambda: kin.time_derivative(
-            SYMPY, self.jacobian(frame, numeric), self.q, self.qd))
+        name = self.link(link).name
+        return self._memo(("kinematics", "Jdot", frame, numeric, name), lambda: kin.time_derivative(
+            SYMPY, self.jacobian(frame, numeric, link=name), self.q, self.qd))
 
     def task_rows(self, samples: int = 3, tol: float = 1e-9):
         """Rows of the base Jacobian that are not identically zero (the first n of them): the task space.
@@ -175,12 +184,12 @@ class Robot(RobotModel):
                     args.append(rng.uniform(0.5, 1.5, nfree))
                 peak = np.maximum(peak, np.max(np.abs(f(*args)), axis=1))
             return [i for i in range(6) if peak[i] > tol][: self.n]
-        return self._memo(("task_rows", samples, tol), run)
+        return self._memo(("kinematics", "task_rows", samples, tol), run)
 
     def jacobian_determinant(self, rows=None, numeric=False):
         """``det J`` of the square task part, factored (2R: ``a1*a2*sin(q2)``)."""
         rows = self.task_rows() if rows is None else rows
-        return self._memo(("detJ", tuple(rows), numeric),
+        return self._memo(("kinematics", "detJ", tuple(rows), numeric),
                           lambda: kin.jacobian_determinant(self.jacobian("base", numeric), rows))
 
     def singular_configurations(self, numeric=False):
@@ -192,9 +201,9 @@ class Robot(RobotModel):
         Jr = self.jacobian("base", numeric).extract(self.task_rows(), list(range(self.n)))
         return kin.manipulability(SYMPY, Jr)
 
-    def joint_torques(self, wrench, frame="base", numeric=False):
-        """Statics ``tau = J^T F`` for a tool wrench ``F = [f; m]`` in ``frame``."""
-        return kin.joint_torques(SYMPY, self.jacobian(frame, numeric), wrench)
+    def joint_torques(self, wrench, frame="base", numeric=False, link=None):
+        """Statics ``tau = J^T F`` for a wrench ``F = [f; m]`` on the tool (or ``link``) in ``frame``."""
+        return kin.joint_torques(SYMPY, self.jacobian(frame, numeric, link=link), wrench)
 
     # ------------------------------------------------------------------ CasADi
     def function(self, quantity, **opts):
@@ -224,16 +233,16 @@ class Robot(RobotModel):
     def tau_symbols(self) -> sp.Matrix:
         """Joint torque symbols ``tau_<joint>`` (inputs of :meth:`forward_dynamics`)."""
         key = ("symbols", "tau")
-        if key not in self._cache:
-            self._cache[key] = sp.Matrix([sp.Symbol(f"tau_{j.name}", real=True) for j in self.joints])
-        return self._cache[key]
+        if key not in self.memo:
+            self.memo[key] = sp.Matrix([sp.Symbol(f"tau_{j.name}", real=True) for j in self.coordinates])
+        return self.memo[key]
 
     def _dyn(self, what, numeric, method, simplify):
-        key = ("dyn", what, bool(numeric), dynamics.Method.parse(method).value, bool(simplify))
-        if key not in self._cache:
+        key = ("dynamics", what, bool(numeric), dynamics.Method.parse(method).value, bool(simplify))
+        if key not in self.memo:
             value = dynamics.symbolic(self, what, numeric=numeric, method=method)
-            self._cache[key] = tidy(value) if simplify else value
-        return self._cache[key]
+            self.memo[key] = tidy(value) if simplify else value
+        return self.memo[key]
 
     def mass_matrix(self, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
         """``M(q)``, n x n, with the reflected motor inertia ``r^2 Jm`` on the diagonal."""

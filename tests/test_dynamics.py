@@ -383,11 +383,12 @@ def test_trig_zero_helper_can_fail():
 def test_recursive_algorithms_on_floats_match_the_sx_functions(loaded, name):
     """The recursive algorithms run unchanged on the NumPy engine (the 'double' twin of the SX code)."""
     from symkin import kinematics as kin
+    from symkin.dynamics import friction
     from symkin.dynamics import recursive as rb
     from symkin.engines import NUMPY
     r = loaded(name)
     tree = rb.compile_tree(kin.compile_chain(r, NUMPY))
-    arm = np.array([float(b.armature) for b in tree.bodies])
+    arm = np.array([float(a) for a in friction.reflected_inertia(tree.chain)])
     for q, qd, qdd in _states(r.n, k=2):
         ql, qdl = list(q), list(qd)
         M = np.array(rb.crba(tree, ql), dtype=float) + np.diag(arm)

@@ -140,9 +140,9 @@ class CompiledIK:
 
 def compiled_ik(robot) -> CompiledIK:
     """Compile (once, cached on disk by the source's hash, and on the robot) and load the C solver."""
-    key = ("ik_compiled",)
-    if key in robot._cache:
-        return robot._cache[key]
+    key = ("ik", "compiled",)
+    if key in robot.memo:
+        return robot.memo[key]
     cc = toolchain.find_compiler()
     if cc is None:
         raise RuntimeError("backend 'c' needs a C compiler (cc, gcc or clang on PATH, or $CC)")
@@ -162,5 +162,5 @@ def compiled_ik(robot) -> CompiledIK:
                 raise RuntimeError(f"compiling the IK solver failed:\n{proc.stderr[-2000:]}")
             os.replace(out, lib)
     solver = CompiledIK(lib, prefix, robot.n)
-    robot._cache[key] = solver
+    robot.memo[key] = solver
     return solver

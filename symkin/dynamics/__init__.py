@@ -8,6 +8,8 @@
 """
 from __future__ import annotations
 
-from .builders import Method, fast_M, fast_qdd, fast_tau, lagrangian_sx, lagrangian_sympy, symbolic, tree_sx
+from .builders import (Method, forward_dynamics, inverse_dynamics, lagrangian_sx, lagrangian_sympy, mass_matrix,
+                       symbolic, tree_sx)
 
-__all__ = ["Method", "fast_M", "fast_qdd", "fast_tau", "lagrangian_sx", "lagrangian_sympy", "symbolic", "tree_sx"]
+__all__ = ["Method", "forward_dynamics", "inverse_dynamics", "lagrangian_sx", "lagrangian_sympy", "mass_matrix",
+           "symbolic", "tree_sx"]

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from . import friction as fr
 from . import lagrange as lag
 from . import recursive as rb
 from ..choices import Choice
@@ -56,19 +57,19 @@ def _method(method, quantity) -> Method:
 
 def tree_sx(robot):
     """The robot's constants for :mod:`symkin.rnea` in CasADi SX, and its input symbols."""
-    key = ("tree_sx",)
-    if key not in robot._cache:
+    key = ("dynamics", "tree_sx",)
+    if key not in robot.memo:
         chain, s = chain_sx(robot)
-        robot._cache[key] = (rb.compile_tree(chain), s)
-    return robot._cache[key]
+        robot.memo[key] = (rb.compile_tree(chain), s)
+    return robot.memo[key]
 
 
 def lagrangian_sx(robot):
-    key = ("lagrangian_sx",)
-    if key not in robot._cache:
+    key = ("dynamics", "lagrangian_sx",)
+    if key not in robot.memo:
         chain, s = chain_sx(robot)
-        robot._cache[key] = lag.Lagrangian(chain, s.q, s.qd)
-    return robot._cache[key]
+        robot.memo[key] = lag.Lagrangian(chain, s.q, s.qd)
+    return robot.memo[key]
 
 
 def _col(items):
@@ -83,55 +84,39 @@ def _split(v, n):
     return [v[i] for i in range(n)]
 
 
-def friction_list(tree, qd):
-    out = []
-    for i, b in enumerate(tree.bodies):
-        f = b.viscous * qd[i]
-        if not _zero(b.coulomb):
-            f = f + b.coulomb * ca.sign(qd[i])
-        out.append(f)
-    return out
-
-
-def _zero(x):
-    try:
-        return bool(ca.SX(x).is_zero())
-    except (TypeError, RuntimeError, NotImplementedError):
-        return False
-
-
-def _armature_add(tree, M):
-    for i, b in enumerate(tree.bodies):
-        if not _zero(b.armature):
-            M[i][i] = M[i][i] + b.armature
-    return M
-
-
 # ----------------------------------------------------------------------------
-# fast expressions (lists of SX), shared by the builders
+# the assembled dynamics (lists in the tree's engine), shared by the CasADi builders and the SymPy results
 
 
-def fast_M(tree, q, kin=None):
-    return _armature_add(tree, rb.crba(tree, q, kin))
+def mass_matrix(tree, q, kin=None):
+    """``M(q)`` (nested lists): CRBA plus the reflected motor inertia."""
+    return fr.add_reflected_inertia(tree.chain, rb.crba(tree, q, kin))
 
 
-def fast_tau(tree, q, qd, qdd, friction=True, kin=None):
+def inverse_dynamics(tree, q, qd, qdd, friction=True, kin=None):
+    """``tau = M qdd + C qd + g (+ friction)`` by RNEA (a list)."""
+    E = tree.E
     tau = rb.rnea(tree, q, qd, qdd, kin=kin)
-    for i, b in enumerate(tree.bodies):
-        if not _zero(b.armature):
-            tau[i] = tau[i] + b.armature * qdd[i]
+    for k, a in enumerate(fr.reflected_inertia(tree.chain)):
+        if not E.is_zero(a):
+            tau[k] = tau[k] + a * qdd[k]
     if friction:
-        tau = [t + f for t, f in zip(tau, friction_list(tree, qd))]
+        tau = [t + f for t, f in zip(tau, fr.friction_torque(tree.chain, qd))]
     return tau
 
 
-def fast_qdd(tree, q, qd, tau, friction=True, kin=None, M=None):
-    """Forward dynamics by the structured solve ``L D L^T`` of the CRBA mass matrix."""
+def forward_dynamics(tree, q, qd, tau, friction=True, kin=None, M=None, aba=False):
+    """``qdd`` (a list): the structured solve ``L D L^T`` of the CRBA mass matrix, or (``aba=True``)
+    Featherstone's articulated-body algorithm."""
+    f = fr.friction_torque(tree.chain, qd) if friction else None
+    if aba:
+        tau = tau if f is None else [t - fi for t, fi in zip(tau, f)]
+        return rb.aba(tree, q, qd, tau, fr.reflected_inertia(tree.chain), kin=kin)
     kin = kin or rb.Kinematics(tree, q, qd)
-    M = fast_M(tree, q, kin) if M is None else M
+    M = mass_matrix(tree, q, kin) if M is None else M
     bias = rb.rnea(tree, q, qd, None, kin=kin)
-    if friction:
-        bias = [b + f for b, f in zip(bias, friction_list(tree, qd))]
+    if f is not None:
+        bias = [b + fi for b, fi in zip(bias, f)]
     return rb.ldl_solve(M, [tau[i] - bias[i] for i in range(tree.n)])
 
 
@@ -158,15 +143,15 @@ class _Fast:
     @property
     def M(self):
         if self._M is None:
-            self._M = fast_M(self.tree, self.q, self.kin)
+            self._M = mass_matrix(self.tree, self.q, self.kin)
         return self._M
 
 
 def _fast(robot) -> _Fast:
-    key = ("dynamics_fast",)
-    if key not in robot._cache:
-        robot._cache[key] = _Fast(robot)
-    return robot._cache[key]
+    key = ("dynamics", "dynamics_fast",)
+    if key not in robot.memo:
+        robot.memo[key] = _Fast(robot)
+    return robot.memo[key]
 
 
 def _make(name, robot, s, in_names, out, out_name):
@@ -204,7 +189,7 @@ def _build_tau(robot, chain, s, friction=True, method="rnea"):
     if _method(method, "tau") is Method.LAGRANGE:
         return make("tau", robot, s, names, lagrangian_sx(robot).tau(s.qdd, friction=friction), "tau")
     F = _fast(robot)
-    out = fast_tau(F.tree, F.q, F.qd, _split(s.qdd, robot.n), friction, kin=F.kin)
+    out = inverse_dynamics(F.tree, F.q, F.qd, _split(s.qdd, robot.n), friction, kin=F.kin)
     return _make("tau", robot, s, names, _col(out), "tau")
 
 
@@ -215,13 +200,11 @@ def _build_qdd(robot, chain, s, friction=True, method="rnea"):
     if method is Method.LAGRANGE:
         return make("qdd", robot, s, names, lagrangian_sx(robot).qdd(s.tau, friction=friction), "qdd")
     F = _fast(robot)
+    tau = _split(s.tau, robot.n)
     if method is Method.ABA:
-        tau = _split(s.tau, robot.n)
-        if friction:
-            tau = [t - f for t, f in zip(tau, friction_list(F.tree, F.qd))]
-        out = rb.aba(F.tree, F.q, F.qd, tau, [b.armature for b in F.tree.bodies], kin=F.kin)
+        out = forward_dynamics(F.tree, F.q, F.qd, tau, friction, kin=F.kin, aba=True)
         return _make("qdd_aba", robot, s, names, _col(out), "qdd")
-    out = fast_qdd(F.tree, F.q, F.qd, _split(s.tau, robot.n), friction, kin=F.kin, M=F.M)
+    out = forward_dynamics(F.tree, F.q, F.qd, tau, friction, kin=F.kin, M=F.M)
     return _make("qdd", robot, s, names, _col(out), "qdd")
 
 
@@ -246,13 +229,14 @@ def _build_P(robot, chain, s):
 
 
 def lagrangian_sympy(robot, numeric=False) -> lag.Lagrangian:
-    key = ("lagrangian_sympy", numeric)
-    if key not in robot._cache:
-        robot._cache[key] = lag.Lagrangian(robot.chain(numeric), robot.q, robot.qd)
-    return robot._cache[key]
+    key = ("dynamics", "lagrangian_sympy", numeric)
+    if key not in robot.memo:
+        robot.memo[key] = lag.Lagrangian(robot.chain(numeric), robot.q, robot.qd)
+    return robot.memo[key]
 
 
-__all__ = ["Method", "tree_sx", "lagrangian_sx", "lagrangian_sympy", "fast_M", "fast_tau", "fast_qdd"]
+__all__ = ["Method", "tree_sx", "lagrangian_sx", "lagrangian_sympy", "mass_matrix", "inverse_dynamics",
+           "forward_dynamics", "symbolic"]
 
 
 def _unit(n, k):
@@ -260,14 +244,14 @@ def _unit(n, k):
 
 
 def _tree_sympy(robot, numeric, chain):
-    key = ("tree_sympy", bool(numeric))
-    if key not in robot._cache:
-        robot._cache[key] = rb.compile_tree(chain)
-    return robot._cache[key]
+    key = ("dynamics", "tree_sympy", bool(numeric))
+    if key not in robot.memo:
+        robot.memo[key] = rb.compile_tree(chain)
+    return robot.memo[key]
 
 
 def symbolic(robot, what, numeric=False, method="rnea"):
-    """One symbolic (SymPy) dynamics quantity of ``robot``; see :class:`symkin.methods.RobotMethods`.
+    """One symbolic (SymPy) dynamics quantity of ``robot``; see :class:`symkin.robot.Robot`.
 
     ``what``: ``M``, ``C``, ``christoffel``, ``g``, ``friction``, ``K``, ``P``, ``tau``,
     ``tau_rigid``, ``qdd``, ``qdd_rigid``.
@@ -279,11 +263,7 @@ def symbolic(robot, what, numeric=False, method="rnea"):
     n = robot.n
     if method is Method.ABA:           # forward dynamics without a symbolic solve
         tree = _tree_sympy(robot, numeric, chain)
-        tau = list(robot.tau_symbols)
-        if what == "qdd":
-            fr = lag.friction_torque(chain, qd)
-            tau = [tau[i] - fr[i] for i in range(n)]
-        return sp.Matrix(rb.aba(tree, list(q), list(qd), tau, [b.armature for b in tree.bodies]))
+        return sp.Matrix(forward_dynamics(tree, list(q), list(qd), list(robot.tau_symbols), what == "qdd", aba=True))
     if what == "friction":
         return lag.friction_torque(chain, qd)
     if what == "P":
@@ -306,10 +286,7 @@ def symbolic(robot, what, numeric=False, method="rnea"):
     tree = _tree_sympy(robot, numeric, chain)
     ql = list(q)
     if what == "M":
-        M = rb.crba(tree, ql)
-        for i, b in enumerate(tree.bodies):
-            M[i][i] = M[i][i] + b.armature
-        return sp.Matrix(M)
+        return sp.Matrix(mass_matrix(tree, ql))
     if what == "g":
         return sp.Matrix(rb.rnea(tree, ql))
     if what == "C":

@@ -15,13 +15,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import sympy as sp
 
 from .. import kinematics as kin
 from .. import lie
-from ..engines import CASADI, SYMPY
+from . import friction
 
-SYMPY_HALF = sp.Rational(1, 2)
 
 
 @dataclass
@@ -50,27 +48,17 @@ def link_terms(chain, q) -> LinkTerms:
     return LinkTerms(p_com, Jv, Jw, I_world, mass)
 
 
-def _is_zero(E, x):
-    if E is SYMPY:
-        return x == 0
-    try:
-        return bool(x.is_zero())
-    except AttributeError:
-        return x == 0
-
-
 def mass_matrix(chain, q, armature=True, terms: LinkTerms | None = None):
     """``M(q)``, n x n, including the reflected motor inertia ``r^2 Jm`` when ``armature``."""
     E = chain.E
     t = terms or link_terms(chain, q)
-    n = chain.n
-    M = E.zeros(n, n)
-    for i in range(n):
-        if not _is_zero(E, t.mass[i]):
+    M = E.zeros(chain.n, chain.n)
+    for i in range(chain.nb):
+        if not E.is_zero(t.mass[i]):
             M = M + t.mass[i] * (t.Jv[i].T @ t.Jv[i])
         M = M + t.Jw[i].T @ t.I_world[i] @ t.Jw[i]
     if armature:
-        M = M + _diag(E, [chain.gear_ratio[i] ** 2 * chain.motor_inertia[i] for i in range(n)])
+        M = M + _diag(E, friction.reflected_inertia(chain))
     return M
 
 
@@ -88,7 +76,7 @@ def potential_energy(chain, q, terms: LinkTerms | None = None):
     """``P(q) = -sum_i m_i g^T p_ci`` (gravity ``chain.gravity`` in world coordinates)."""
     t = terms or link_terms(chain, q)
     P = 0
-    for i in range(chain.n):
+    for i in range(chain.nb):
         P = P - t.mass[i] * (chain.gravity.T @ t.p_com[i])[0, 0]
     return P
 
@@ -107,7 +95,7 @@ class MassDerivatives:
         self.E, self.M, self.q = E, M, q
         self.n = M.shape[0] if n is None else n
         self._d = {}
-        if E is not SYMPY and M is not None:
+        if M is not None:
             flat = E.column([M[i, j] for i in range(self.n) for j in range(i, self.n)])
             J = E.jacobian(flat, q)
             r = 0
@@ -139,13 +127,13 @@ def mass_derivatives_from_jacobians(chain, q, terms: LinkTerms) -> MassDerivativ
     out = MassDerivatives(E, None, q, n=n)
     for k in range(n):
         Y = E.zeros(n, n)
-        for i in range(n):
+        for i in range(chain.nb):
             Jv, Jw, Iw = terms.Jv[i], terms.Jw[i], terms.I_world[i]
             m = terms.mass[i]
-            if not _is_zero(E, m):
-                Y = Y + m * (Jv.T @ Jv.diff(q[k]))
+            if not E.is_zero(m):
+                Y = Y + m * (Jv.T @ E.diff(Jv, q[k]))
             a = Jw[:, k]
-            Y = Y + Jw.T @ (Iw @ Jw.diff(q[k]) + lie.hat(a, E) @ (Iw @ Jw))
+            Y = Y + Jw.T @ (Iw @ E.diff(Jw, q[k]) + lie.hat(a, E) @ (Iw @ Jw))
         for i in range(n):
             for j in range(i, n):
                 out._d[(i, j, k)] = Y[i, j] + Y[j, i]
@@ -156,7 +144,7 @@ def christoffel_symbols(E, M, q, dM: MassDerivatives | None = None):
     """``c[i][j][k] = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` (symmetric in j, k)."""
     dM = dM or MassDerivatives(E, M, q)
     n = dM.n
-    half = SYMPY_HALF if E is SYMPY else 0.5
+    half = E.half
     c = [[[None] * n for _ in range(n)] for _ in range(n)]
     for i in range(n):
         for j in range(n):
@@ -171,32 +159,9 @@ def coriolis_from_christoffel(E, c, qd):
                      for i in range(n)])
 
 
-def coriolis_matrix(chain, q, qd, M=None):
-    M = mass_matrix(chain, q) if M is None else M
-    return coriolis_from_christoffel(chain.E, christoffel_symbols(chain.E, M, q), qd)
-
-
-def friction_torque(chain, qd, sign=None):
-    """``viscous_i qd_i + coulomb_i sign(qd_i)`` (n x 1). ``sign`` is the exact sign (``sign(0) = 0``)."""
-    E = chain.E
-    sign = sign or _sign(E)
-    items = []
-    for i in range(chain.n):
-        f = chain.viscous[i] * qd[i]
-        if not _is_zero(E, chain.coulomb[i]):
-            f = f + chain.coulomb[i] * sign(qd[i])
-        items.append(f)
-    return E.column(items)
-
-
-def _sign(E):
-    if E is SYMPY:
-        return sp.sign
-    if E is CASADI:
-        import casadi as ca
-        return ca.sign
-    import numpy as np
-    return np.sign
+def friction_torque(chain, qd):
+    """The friction torques as an n x 1 column (:func:`symkin.dynamics.friction.friction_torque`)."""
+    return chain.E.column(friction.friction_torque(chain, qd))
 
 
 @dataclass
@@ -240,7 +205,7 @@ class Lagrangian:
     def mass_derivatives(self):
         """``dM_ij/dq_k``: from the link Jacobians with SymPy, by CasADi's AD of ``M`` with SX."""
         def make():
-            if self.chain.E is SYMPY:
+            if not self.chain.E.prefers_ad:
                 return mass_derivatives_from_jacobians(self.chain, self.q, self.terms)
             return MassDerivatives(self.chain.E, self.M, self.q)
         return self._get("dM", make)
@@ -264,4 +229,4 @@ class Lagrangian:
 
 
 __all__ = ["Lagrangian", "mass_matrix", "potential_energy", "kinetic_energy", "gravity_vector",
-           "christoffel_symbols", "coriolis_matrix", "friction_torque"]
+           "christoffel_symbols", "friction_torque"]

@@ -13,39 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-import sympy as sp
-
 from ..lie import hat
-
-try:
-    import casadi as ca
-except ImportError:  # pragma: no cover
-    ca = None
-
-# ----------------------------------------------------------------------------
-# 3-vector helpers that dispatch on the engine of their arguments
-
-
-def _is_sx(x):
-    return ca is not None and isinstance(x, ca.SX)
-
-
-def cross(a, b):
-    if _is_sx(a) or _is_sx(b):
-        return ca.cross(a, b)
-    if isinstance(a, sp.MatrixBase):
-        return a.cross(b)
-    return np.cross(a, b, axis=0)
-
-
-def dot(a, b):
-    if _is_sx(a) or _is_sx(b):
-        return ca.dot(a, b)
-    if isinstance(a, sp.MatrixBase):
-        return a.dot(b)
-    return float((a.T @ b)[0, 0])
-
 
 def _outer_sym(a, b):
     """``a b^T + b a^T``."""
@@ -53,37 +21,32 @@ def _outer_sym(a, b):
     return ab + ab.T
 
 
-def _sym_rot(R, S):
-    """``R S R^T`` for a symmetric ``S``."""
-    return R @ S @ R.T
-
-
 # ----------------------------------------------------------------------------
-# spatial algebra; a transform is (R, p) with T = T_parent_child
+# spatial algebra; a transform is (R, p) with T = T_parent_child; every function takes the engine E
 
 
-def motion_to_child(R, p, m):
+def motion_to_child(E, R, p, m):
     """Motion ``(v, w)`` in parent coordinates -> child coordinates."""
     v, w = m
-    return R.T @ (v - cross(p, w)), R.T @ w
+    return R.T @ (v - E.cross(p, w)), R.T @ w
 
 
-def force_to_parent(R, p, f):
+def force_to_parent(E, R, p, f):
     """Force ``(f, n)`` in child coordinates -> parent coordinates."""
     fp = R @ f[0]
-    return fp, R @ f[1] + cross(p, fp)
+    return fp, R @ f[1] + E.cross(p, fp)
 
 
-def cross_motion(a, m):
+def cross_motion(E, a, m):
     """``a x m`` for motion vectors: ``(w x mv + v x mw, w x mw)``."""
     v, w = a
-    return cross(w, m[0]) + cross(v, m[1]), cross(w, m[1])
+    return E.cross(w, m[0]) + E.cross(v, m[1]), E.cross(w, m[1])
 
 
-def cross_force(a, f):
+def cross_force(E, a, f):
     """``a x* f`` for a motion ``a`` and a force ``f``: ``(w x f, w x n + v x f)``."""
     v, w = a
-    return cross(w, f[0]), cross(w, f[1]) + cross(v, f[0])
+    return E.cross(w, f[0]), E.cross(w, f[1]) + E.cross(v, f[0])
 
 
 def add6(a, b):
@@ -98,8 +61,8 @@ def scale6(s, a):
     return s * a[0], s * a[1]
 
 
-def dot6(a, b):
-    return dot(a[0], b[0]) + dot(a[1], b[1])
+def dot6(E, a, b):
+    return E.dot(a[0], b[0]) + E.dot(a[1], b[1])
 
 
 @dataclass
@@ -109,12 +72,12 @@ class Inertia:
     h: object
     Io: object
 
-    def times(self, u):
+    def times(self, E, u):
         """The force ``I u`` of a motion ``u = (v, w)``: ``(m v + w x h, Io w + h x v)``."""
         v, w = u
-        return self.m * v + cross(w, self.h), self.Io @ w + cross(self.h, v)
+        return self.m * v + E.cross(w, self.h), self.Io @ w + E.cross(self.h, v)
 
-    def body_force(self, a, v):
+    def body_force(self, E, a, v):
         """``I a + v x* (I v)``, the Newton-Euler force of a body with velocity ``v``, acceleration ``a``.
 
         Written with ``b = a_lin + w x v_lin`` (the classical acceleration of the frame origin):
@@ -123,9 +86,9 @@ class Inertia:
         """
         vl, w = v
         al, alpha = a
-        b = al + cross(w, vl)
-        lin = self.m * b + cross(alpha, self.h) + cross(w, cross(w, self.h))
-        ang = self.Io @ alpha + cross(self.h, b) + cross(w, self.Io @ w)
+        b = al + E.cross(w, vl)
+        lin = self.m * b + E.cross(alpha, self.h) + E.cross(w, E.cross(w, self.h))
+        ang = self.Io @ alpha + E.cross(self.h, b) + E.cross(w, self.Io @ w)
         return lin, ang
 
     def __add__(self, other):
@@ -137,11 +100,11 @@ class Inertia:
         ``h' = R h + m p``, ``Io' = R Io R^T - ([p][Rh] + [Rh][p]) - m [p][p]``.
         """
         h = R @ self.h
-        d = dot(p, h)
+        d = E.dot(p, h)
         mp = self.m * p
         # [a][b] + [b][a] = a b^T + b a^T - 2 (a.b) 1 ;  m [p][p] = (m p) p^T - m (p.p) 1
-        corr = _outer_sym(p, h) + mp @ p.T - (2 * d + dot(mp, p)) * E.eye(3)
-        return Inertia(self.m, h + mp, _sym_rot(R, self.Io) - corr)
+        corr = _outer_sym(p, h) + mp @ p.T - (2 * d + E.dot(mp, p)) * E.eye(3)
+        return Inertia(self.m, h + mp, R @ self.Io @ R.T - corr)
 
     def rate(self, E, u):
         """``d/dt I = u x* I - I (u x)`` of an inertia moving with velocity ``u`` (mass rate 0).
@@ -150,5 +113,21 @@ class Inertia:
         """
         v, w = u
         WI = hat(w, E) @ self.Io
-        Io = WI + WI.T - (_outer_sym(v, self.h) - 2 * dot(v, self.h) * E.eye(3))
-        return Inertia(0, self.m * v + cross(w, self.h), Io)
+        Io = WI + WI.T - (_outer_sym(v, self.h) - 2 * E.dot(v, self.h) * E.eye(3))
+        return Inertia(0, self.m * v + E.cross(w, self.h), Io)
+
+    def matrix(self, E):
+        """The 6x6 matrix ``[[m 1, -[h]], [[h], Io]]``."""
+        H = hat(self.h, E)
+        return E.vstack([E.hstack([self.m * E.eye(3), -H]), E.hstack([H, self.Io])])
+
+
+def motion_matrix(E, R, p):
+    """6x6 ``X`` with ``v_child = X v_parent`` (so ``f_parent = X^T f_child``)."""
+    Rt = R.T
+    return E.vstack([E.hstack([Rt, -(Rt @ hat(p, E))]), E.hstack([E.zeros(3, 3), Rt])])
+
+
+def col6(E, a):
+    """A pair ``(lin, ang)`` as one 6x1 column."""
+    return E.vstack([a[0], a[1]])

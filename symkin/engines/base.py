@@ -1,5 +1,25 @@
-"""The engine interface every algorithm in symkin is written against (see :mod:`symkin.engines`)."""
+"""The engine interface every algorithm in symkin is written against (see :mod:`symkin.engines`).
+
+Algorithms never ask which engine they run on; they ask the engine: ``E.cross``, ``E.dot``,
+``E.sign``, ``E.inv``, ``E.is_zero`` (a structural zero: an exact 0 constant), ``E.value`` (the
+float of a constant, else ``None``), ``E.half`` (exact 1/2 in SymPy), ``E.clean`` (round-off of
+constants snapped to 0 and +-1), and ``E.select`` for piecewise definitions (numeric engines pick
+the branch; CasADi builds ``if_else``; SymPy picks when the conditions are decidable and takes the
+generic branch when they are symbolic).
+"""
 from __future__ import annotations
+
+#: constants within this of 0 or +-1 are round-off of exact values (``cos(pi/2) = 6e-17``)
+CLEAN_TOL = 1e-14
+
+
+def snap(f: float) -> float:
+    """``f`` with round-off around 0 and +-1 removed (below :data:`CLEAN_TOL`)."""
+    if abs(f) < CLEAN_TOL:
+        return 0.0
+    if abs(abs(f) - 1.0) < CLEAN_TOL:
+        return 1.0 if f > 0 else -1.0
+    return f
 
 
 class Engine:
@@ -49,7 +69,14 @@ class Engine:
         raise NotImplementedError
 
     # --- calculus and linear algebra ---------------------------------------
+    #: differentiate assembled expressions (CasADi's AD shares subexpressions) rather than their parts
+    prefers_ad = False
+
     def jacobian(self, f, x):
+        raise NotImplementedError
+
+    def diff(self, m, x):
+        """``dm/dx`` of a matrix ``m`` by one scalar symbol ``x`` (same shape)."""
         raise NotImplementedError
 
     def solve(self, A, b):
@@ -57,6 +84,57 @@ class Engine:
 
     def det(self, A):
         raise NotImplementedError
+
+    def inv(self, A):
+        raise NotImplementedError
+
+    def simplify(self, x):
+        """An algebraic clean-up where the engine has one (SymPy), else ``x``."""
+        return x
+
+    # --- 3-vectors ------------------------------------------------------------
+    def cross(self, a, b):
+        raise NotImplementedError
+
+    def dot(self, a, b):
+        """``a . b`` of two columns, a scalar."""
+        raise NotImplementedError
+
+    # --- scalars, constants, branches --------------------------------------------
+    half = 0.5
+
+    def sign(self, x):
+        raise NotImplementedError
+
+    def fabs(self, x):
+        raise NotImplementedError
+
+    def fmax(self, a, b):
+        raise NotImplementedError
+
+    def logic_and(self, a, b):
+        raise NotImplementedError
+
+    def value(self, x):
+        """The float value of a constant scalar, else ``None``."""
+        raise NotImplementedError
+
+    def is_zero(self, x) -> bool:
+        """True when ``x`` is the constant 0 (a structural zero), never for a symbolic expression."""
+        v = self.value(x)
+        return v is not None and v == 0.0
+
+    def clean(self, m):
+        """Snap float round-off of constants (``cos(pi/2) = 6e-17``) to exact 0 and +-1 (:func:`snap`)."""
+        raise NotImplementedError
+
+    def select(self, cases, default):
+        """A piecewise value: the first ``value()`` of ``cases = [(condition(), value()), ...]`` whose
+        condition holds, else ``default()``. Thunks, so numeric engines compute only the branch taken."""
+        for cond, value in cases:
+            if bool(cond()):
+                return value()
+        return default()
 
     def sum_sq(self, v):
         return sum(v[i, 0] ** 2 for i in range(v.shape[0]))

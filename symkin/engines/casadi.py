@@ -5,7 +5,9 @@ import casadi as ca
 import sympy as sp
 
 from ..symbolic import as_expr
-from .base import Engine
+import numpy as np
+
+from .base import Engine, snap
 
 
 class CasadiEngine(Engine):
@@ -49,14 +51,65 @@ class CasadiEngine(Engine):
     def if_else(self, cond, a, b):
         return ca.if_else(cond, a, b)
 
+    prefers_ad = True
+
     def jacobian(self, f, x):
         return ca.jacobian(f, x)
+
+    def diff(self, m, x):
+        return ca.reshape(ca.jacobian(ca.vec(m), x), m.shape[0], m.shape[1])
 
     def solve(self, A, b):
         return ca.solve(A, b)
 
     def det(self, A):
         return ca.det(A)
+
+    def inv(self, A):
+        return ca.inv(A)
+
+    def cross(self, a, b):
+        return ca.cross(a, b)
+
+    def dot(self, a, b):
+        return ca.dot(a, b)
+
+    sign = staticmethod(lambda x: ca.sign(x))
+    fabs = staticmethod(lambda x: ca.fabs(x))
+    fmax = staticmethod(lambda a, b: ca.fmax(a, b))
+    logic_and = staticmethod(lambda a, b: ca.logic_and(a, b))
+
+    def value(self, x):
+        try:
+            x = ca.SX(x)
+        except (NotImplementedError, TypeError, RuntimeError):
+            return None
+        return float(x) if x.is_constant() else None
+
+    def is_zero(self, x) -> bool:
+        try:
+            return bool(ca.SX(x).is_zero())
+        except (NotImplementedError, TypeError, RuntimeError):
+            return False
+
+    def clean(self, m):
+        m = ca.SX(m)
+        if m.is_constant():           # the usual case: one conversion instead of a loop over entries
+            return ca.SX(np.vectorize(snap, otypes=[float])(np.array(ca.DM(m))))
+        out = ca.SX(m)
+        for i in range(m.shape[0]):
+            for j in range(m.shape[1]):
+                if m[i, j].is_constant():
+                    out[i, j] = snap(float(m[i, j]))
+        return out
+
+    def select(self, cases, default):
+        """Every branch is built (SX has no lazy branches): ``if_else(c1, v1, if_else(c2, v2, ... default))``;
+        branches must be finite wherever their condition is false (guard denominators)."""
+        out = default()
+        for cond, value in reversed(list(cases)):
+            out = ca.if_else(cond(), value(), out)
+        return out
 
 
 def sympy_to_casadi(e, symbols):

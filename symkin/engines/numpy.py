@@ -6,7 +6,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from .base import Engine
+from .base import Engine, snap
 
 
 class NumpyEngine(Engine):
@@ -52,3 +52,31 @@ class NumpyEngine(Engine):
 
     def det(self, A):
         return float(np.linalg.det(A))
+
+    def inv(self, A):
+        return np.linalg.inv(A)
+
+    def cross(self, a, b):
+        return np.cross(a, b, axis=0)
+
+    def dot(self, a, b):
+        return float((np.asarray(a).T @ np.asarray(b))[0, 0])
+
+    sign = staticmethod(np.sign)
+    fabs = staticmethod(abs)
+
+    @staticmethod
+    def fmax(a, b):
+        return max(a, b)
+
+    @staticmethod
+    def logic_and(a, b):
+        return bool(a) and bool(b)
+
+    def value(self, x):
+        return float(x)
+
+    def clean(self, m):
+        if np.isscalar(m):
+            return snap(float(m))
+        return np.vectorize(snap, otypes=[float])(np.asarray(m, dtype=float))

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sympy as sp
 
 from ..symbolic import as_expr
-from .base import Engine
+from .base import Engine, snap
 
 
 class SympyEngine(Engine):
@@ -40,8 +40,57 @@ class SympyEngine(Engine):
     def jacobian(self, f, x):
         return sp.Matrix(f).jacobian(sp.Matrix(x))
 
+    def diff(self, m, x):
+        return m.diff(x)
+
     def solve(self, A, b):
         return A.LUsolve(b)
 
     def det(self, A):
         return A.det(method="berkowitz")
+
+    def inv(self, A):
+        return A.inv()
+
+    def simplify(self, x):
+        return sp.simplify(x)
+
+    def cross(self, a, b):
+        return a.cross(b)
+
+    def dot(self, a, b):
+        return a.dot(b)
+
+    half = sp.Rational(1, 2)
+    sign = staticmethod(sp.sign)
+    fabs = staticmethod(sp.Abs)
+
+    def fmax(self, a, b):
+        return sp.Max(a, b)
+
+    def logic_and(self, a, b):
+        return sp.And(a, b)
+
+    def value(self, x):
+        x = as_expr(x)
+        return float(x) if x.is_number else None
+
+    def is_zero(self, x) -> bool:
+        return as_expr(x) == 0
+
+    def clean(self, m):
+        def one(e):
+            if isinstance(e, sp.Float):
+                v = snap(float(e))
+                return sp.Integer(int(v)) if v in (0.0, 1.0, -1.0) else e
+            return e
+        return m.applyfunc(one) if isinstance(m, sp.MatrixBase) else one(m)
+
+    def select(self, cases, default):
+        """Decidable conditions (numeric SymPy) pick their branch; a symbolic condition does not hold,
+        so symbolic arguments get the generic ``default`` (the exact formula away from special cases)."""
+        for cond, value in cases:
+            c = cond()
+            if c is True or c is sp.true:
+                return value()
+        return default()

@@ -103,8 +103,8 @@ def solutions(robot, T_target):
 
 def _check_planar(robot):
     """The robot's FK must be the textbook planar arm's (checked once, at three configurations)."""
-    key = ("ik_analytic_checked",)
-    if robot._cache.get(key):
+    key = ("ik", "analytic_checked",)
+    if robot.memo.peek(key):
         return
     fk = robot.function("fk")
     names = ("a1", "a2", "a3")[:robot.n]
@@ -120,4 +120,4 @@ def _check_planar(robot):
         if not (abs(T[0, 3] - x) < 1e-9 and abs(T[1, 3] - y) < 1e-9 and np.allclose(T[0:2, 0:2], R, atol=1e-9)):
             raise ValueError(f"{robot.name!r} is not the textbook planar arm (links a1..a{robot.n} along x, "
                              f"axes along z); the analytic solution does not apply")
-    robot._cache[key] = True
+    robot.memo[key] = True

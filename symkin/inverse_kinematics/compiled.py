@@ -162,8 +162,8 @@ def chunk_function(robot, iterations, position_only=False, lam0=None):
     ``err_K = [position_error, rotation_error]`` at the returned ``q_K``. Cached on the robot.
     """
     lam0 = LAMBDA0 if lam0 is None else lam0
-    key = ("ik_chunk", int(iterations), bool(position_only), float(lam0), MAX_STEP)
-    cache = robot._cache
+    key = ("ik", "chunk", int(iterations), bool(position_only), float(lam0), MAX_STEP)
+    cache = robot.memo
     if key not in cache:
         step = step_function(robot, position_only, lam0)
         n = robot.n
@@ -184,15 +184,15 @@ def chunk_function(robot, iterations, position_only=False, lam0=None):
 
 def errors_function(robot):
     """``err(q, T_target) -> [position_error, rotation_error]`` (cached)."""
-    key = ("ik_errors",)
-    if key not in robot._cache:
+    key = ("ik", "errors",)
+    if key not in robot.memo:
         q = ca.SX.sym("q", robot.n)
         T_t = ca.SX.sym("T_target", 4, 4)
         T, _ = symbolic_pose(robot, q)
         perr, rerr = pose_errors_sx(T, T_t)
-        robot._cache[key] = ca.Function(f"{robot.name}_ik_errors", [q, T_t], [ca.vertcat(perr, rerr)],
+        robot.memo[key] = ca.Function(f"{robot.name}_ik_errors", [q, T_t], [ca.vertcat(perr, rerr)],
                                         ["q", "T_target"], ["err"])
-    return robot._cache[key]
+    return robot.memo[key]
 
 
 __all__ = ["LAMBDA0", "MAX_STEP", "CHECK_EVERY", "STALL_RATIO", "ATTEMPT_ITERATIONS", "step_function",

@@ -18,7 +18,7 @@ merely one near the path IPOPT took. (The rotation residual ``sin(theta) axis`` 
 vanishes at ``theta = pi``; stage 2 starts at the target, and the caller checks the errors.)
 
 Exact first and second derivatives come from CasADi. The target and the seed are NLP
-parameters, so each solver is created once per robot (cached on ``robot._cache``) and reused;
+parameters, so each solver is created once per robot (cached on ``robot.memo``) and reused;
 the caller polishes the answer with a few damped-least-squares steps.
 """
 from __future__ import annotations
@@ -39,8 +39,8 @@ IPOPT_OPTIONS = {
 
 def nlp_solver(robot, position_only=False):
     """Stage 1's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n), mu]``."""
-    key = ("ik_nlp", bool(position_only))
-    if key not in robot._cache:
+    key = ("ik", "nlp", bool(position_only))
+    if key not in robot.memo:
         n = robot.n
         q = ca.SX.sym("q", n)
         P = ca.SX.sym("p", 13 + n)
@@ -52,14 +52,14 @@ def nlp_solver(robot, position_only=False):
         f = ca.sumsqr(T[0:3, 3] - pt) + mu * ca.sumsqr(q - q0)
         if not position_only:
             f = f + (3 - ca.trace(Rt.T @ T[0:3, 0:3]))
-        robot._cache[key] = ca.nlpsol(f"{robot.name}_ik_nlp", "ipopt", {"x": q, "p": P, "f": f}, IPOPT_OPTIONS)
-    return robot._cache[key]
+        robot.memo[key] = ca.nlpsol(f"{robot.name}_ik_nlp", "ipopt", {"x": q, "p": P, "f": f}, IPOPT_OPTIONS)
+    return robot.memo[key]
 
 
 def nearest_solver(robot, position_only=False):
     """Stage 2's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n)]``."""
-    key = ("ik_nlp_nearest", bool(position_only))
-    if key not in robot._cache:
+    key = ("ik", "nlp_nearest", bool(position_only))
+    if key not in robot.memo:
         from .. import lie
         from ..engines import CASADI
         n = robot.n
@@ -72,9 +72,9 @@ def nearest_solver(robot, position_only=False):
             Rd = Rt.T @ T[0:3, 0:3]
             g = ca.vertcat(g, lie.vee(Rd - Rd.T, CASADI) / 2)
         f = ca.sumsqr(q - P[12:12 + n])
-        robot._cache[key] = ca.nlpsol(f"{robot.name}_ik_nearest", "ipopt", {"x": q, "p": P, "f": f, "g": g},
+        robot.memo[key] = ca.nlpsol(f"{robot.name}_ik_nearest", "ipopt", {"x": q, "p": P, "f": f, "g": g},
                                       IPOPT_OPTIONS)
-    return robot._cache[key]
+    return robot.memo[key]
 
 
 def _bounds(lower, upper):

@@ -79,7 +79,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     T = check_target(target)
     lo, hi = _limits(robot, lower, upper)
     if q0 is None and lower is None and upper is None:
-        q_seed = robot._cache[("ik_limits",)][2].copy()
+        q_seed = robot.memo[("ik", "limits")][2].copy()
     else:
         q_seed = check_seed(robot, q0, lo, hi)
     for name, v in (("tolerance", tolerance), ("time_budget", time_budget)):
@@ -114,11 +114,11 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
 
 def _limits(robot, lower, upper):
     if lower is None and upper is None:
-        key = ("ik_limits",)
-        if key not in robot._cache:
+        key = ("ik", "limits",)
+        if key not in robot.memo:
             lo, hi = np.array(robot.lower, dtype=float), np.array(robot.upper, dtype=float)
-            robot._cache[key] = (lo, hi, midpoint(lo, hi))
-        return robot._cache[key][:2]
+            robot.memo[key] = (lo, hi, midpoint(lo, hi))
+        return robot.memo[key][:2]
     lo = np.array(robot.lower if lower is None else lower, dtype=float).reshape(-1)
     hi = np.array(robot.upper if upper is None else upper, dtype=float).reshape(-1)
     if lo.shape[0] != robot.n or hi.shape[0] != robot.n or np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
@@ -130,8 +130,8 @@ def _limits(robot, lower, upper):
 
 def _prepare(robot, method, backend, position_only):
     """Build (once per robot; cached) what ``method`` will call."""
-    key = ("ik_prepared", method, backend, position_only)
-    if robot._cache.get(key):
+    key = ("ik", "prepared", method, backend, position_only)
+    if robot.memo.peek(key):
         return
     from . import compiled as ik_fast
     from . import nlp as ik_nlp
@@ -148,7 +148,7 @@ def _prepare(robot, method, backend, position_only):
     if method in (IKMethod.NEWTON, IKMethod.PINV, IKMethod.TRANSPOSE, IKMethod.DLS):
         robot.function("fk")
         robot.function("jacobian", frame="base" if position_only else "body")
-    robot._cache[key] = True
+    robot.memo[key] = True
 
 
 def _pick_backend(robot, backend, position_only):
@@ -157,8 +157,8 @@ def _pick_backend(robot, backend, position_only):
         return backend
     if position_only:
         return Backend.CASADI
-    key = ("ik_backend_auto",)
-    if key not in robot._cache:
+    key = ("ik", "backend_auto",)
+    if key not in robot.memo:
         from ..codegen.ik import compiled_ik
         from ..codegen import toolchain
         choice = Backend.CASADI
@@ -169,8 +169,8 @@ def _pick_backend(robot, backend, position_only):
             except (RuntimeError, OSError) as exc:
                 import warnings
                 warnings.warn(f"IK falls back to the CasADi backend: {exc}".splitlines()[0], stacklevel=3)
-        robot._cache[key] = choice
-    return robot._cache[key]
+        robot.memo[key] = choice
+    return robot.memo[key]
 
 
 # -- the fast path ------------------------------------------------------------

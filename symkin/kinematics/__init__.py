@@ -13,14 +13,15 @@ Frames (CONTRACT section 1), all Jacobians 6 x n with rows ``[v; w]``:
 from __future__ import annotations
 
 from .chain import Chain, ChainLink, EulerConvention, Frame, compile_chain
-from .forward import forward_kinematics, frames, joint_motion, poe_forward_kinematics, screw_axes
+from .forward import (body_poses, forward_kinematics, frame_pose, frames, joint_motion, poe_forward_kinematics,
+                      screw_axes, space_twists)
 from .jacobians import (analytic_jacobian, change_point, jacobian, jacobian_derivative, joint_torques,
-                        link_jacobians, manipulability, space_jacobian_of, space_twists, time_derivative)
+                        link_jacobians, manipulability, space_jacobian_of, time_derivative)
 from .singularities import (first_harmonic, jacobian_determinant, reduced_jacobian, singular_configurations,
                             singular_plane, task_rows)
 
 __all__ = ["Chain", "ChainLink", "EulerConvention", "Frame", "compile_chain", "forward_kinematics", "frames",
            "joint_motion", "poe_forward_kinematics", "screw_axes", "analytic_jacobian", "change_point",
            "jacobian", "jacobian_derivative", "joint_torques", "link_jacobians", "manipulability",
-           "space_jacobian_of", "space_twists", "time_derivative", "first_harmonic", "jacobian_determinant",
+           "space_jacobian_of", "space_twists", "time_derivative", "body_poses", "frame_pose", "first_harmonic", "jacobian_determinant",
            "reduced_jacobian", "singular_configurations", "singular_plane", "task_rows"]

@@ -1,7 +1,7 @@
 """A robot's constants converted into one engine (:class:`Chain`), and the frame choices."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import sympy as sp
 
@@ -39,7 +39,14 @@ class ChainLink:
 
 @dataclass
 class Chain:
-    """A robot's constants in one engine (see :func:`compile_chain`)."""
+    """A robot's constants in one engine (see :func:`compile_chain`): a tree of ``nb`` bodies (moving
+    joints, depth first) driven by ``n`` coordinates.
+
+    Body ``i`` hangs from body ``parent[i]`` (``-1``: the base) and moves with the joint value
+    ``mult[i] * q[coord[i]] + offset[i]`` (``mult = 1, offset = 0`` but for mimic joints). ``frames``
+    maps every named frame to ``(body, offset)``; ``tips`` are the tool frames, ``tool`` the offset of
+    the first tip (a serial chain's tool).
+    """
     E: Engine
     n: int
     types: list
@@ -54,6 +61,55 @@ class Chain:
     gear_ratio: list
     viscous: list
     coulomb: list
+    coulomb_negative: list = field(default_factory=list)   # None where symmetric
+    friction_offset: list = field(default_factory=list)
+    parent: list = field(default_factory=list)
+    coord: list = field(default_factory=list)
+    mult: list = field(default_factory=list)
+    offset: list = field(default_factory=list)
+    frames: dict = field(default_factory=dict)
+    tips: list = field(default_factory=list)
+    support: list = field(default_factory=list)             # support[i]: the bodies from the base to i
+
+    @property
+    def nb(self) -> int:
+        """The number of bodies (moving joints, mimic joints included)."""
+        return len(self.types)
+
+    @property
+    def mimic(self) -> bool:
+        return any(not self.plain(i) for i in range(self.nb))
+
+    def plain(self, i: int) -> bool:
+        """Body ``i`` moves with its own coordinate (no mimic)."""
+        return self.mult[i] is None
+
+    def body_values(self, q):
+        """The joint value of every body from the coordinates ``q`` (a list, or an engine column)."""
+        return [q[self.coord[i]] if self.plain(i) else self.mult[i] * q[self.coord[i]] + self.offset[i]
+                for i in range(self.nb)]
+
+    def body_rates(self, qd):
+        """The joint rate of every body from the coordinate rates ``qd`` (mimic: ``mult * qd_master``)."""
+        return [qd[self.coord[i]] if self.plain(i) else self.mult[i] * qd[self.coord[i]] for i in range(self.nb)]
+
+    def coordinate_body(self, k: int) -> int:
+        """The body whose own joint is coordinate ``k``."""
+        for i in range(self.nb):
+            if self.coord[i] == k and self.plain(i):
+                return i
+        raise IndexError(k)
+
+    def frame(self, name=None):
+        """``(body, offset)`` of a named frame; ``None``: the single tip."""
+        if name is None:
+            if len(self.tips) != 1:
+                raise ValueError(f"the robot has {len(self.tips)} tips ({', '.join(self.tips)}); name a link")
+            name = self.tips[0]
+        try:
+            return self.frames[name]
+        except KeyError:
+            raise ValueError(f"no link {name!r} (links: {', '.join(list(self.frames)[:12])})") from None
 
 
 def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool = False) -> Chain:
@@ -73,17 +129,31 @@ def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool =
         return E.const(x, symbols)
 
     js = robot.joints
+    coord = robot.coordinate_of
+    parent = [j.parent for j in js]
+    support = []
+    for i in range(len(js)):
+        support.append((support[parent[i]] if parent[i] >= 0 else []) + [i])
+    frames = {lk.name: (lk.joint, conv(lk.offset, f"link {lk.name!r}")) for lk in robot.links}
+    tool = frames[robot.tips[0]][1] if robot.tips else conv(robot.tool, "tool")
     return Chain(
-        E=E, n=len(js), types=[j.type for j in js],
+        E=E, n=robot.n, types=[j.type for j in js],
         pre=[conv(j.pre, f"joint {j.name!r}") for j in js], twist=[conv(j.twist, f"joint {j.name!r}") for j in js],
         post=[conv(j.post, f"joint {j.name!r}") for j in js],
-        base=conv(robot.base, "base"), tool=conv(robot.tool, "tool"), gravity=conv(robot.gravity, "gravity"),
+        base=conv(robot.base, "base"), tool=tool, gravity=conv(robot.gravity, "gravity"),
         links=[ChainLink(conv(j.link.mass, f"link of joint {j.name!r}"), conv(j.link.com, f"link of joint {j.name!r}"),
                          conv(j.link.inertia, f"link of joint {j.name!r}")) for j in js],
         motor_inertia=[conv(j.motor_inertia, f"motor of joint {j.name!r}") for j in js],
         gear_ratio=[conv(j.gear_ratio, f"motor of joint {j.name!r}") for j in js],
         viscous=[conv(j.viscous, f"friction of joint {j.name!r}") for j in js],
         coulomb=[conv(j.coulomb, f"friction of joint {j.name!r}") for j in js],
+        coulomb_negative=[None if j.coulomb_negative is None else conv(j.coulomb_negative, f"friction of joint {j.name!r}")
+                          for j in js],
+        friction_offset=[conv(j.friction_offset, f"friction of joint {j.name!r}") for j in js],
+        parent=parent, coord=coord,
+        mult=[None if j.mimic is None else conv(j.mimic.multiplier, f"mimic of joint {j.name!r}") for j in js],
+        offset=[None if j.mimic is None else conv(j.mimic.offset, f"mimic of joint {j.name!r}") for j in js],
+        frames=frames, tips=list(robot.tips), support=support,
     )
 
 

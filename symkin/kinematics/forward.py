@@ -10,26 +10,39 @@ def joint_motion(chain: Chain, i: int, qi):
     return lie.exp_twist(chain.twist[i], qi, chain.E)
 
 
-def frames(chain: Chain, q):
-    """Poses in the world of every frame of the chain.
-
-    Returns ``(joint_frames, link_frames, T_world_tool)``: ``joint_frames[i]`` is the
-    frame in which joint i's twist is given (before its motion), ``link_frames[i]`` the
-    frame of link i (the link joint i moves; DH frame i for DH robots).
-    """
-    T = chain.base
+def body_poses(chain: Chain, q):
+    """``(joint_frames, link_frames)``: the world pose of every body's joint frame (before its motion,
+    where its twist is given) and link frame (after it; DH frame i for DH robots)."""
+    qb = chain.body_values(q)
     joint_frames, link_frames = [], []
-    for i in range(chain.n):
-        T = T @ chain.pre[i]
+    for i in range(chain.nb):
+        p = chain.parent[i]
+        T = (chain.base if p < 0 else link_frames[p]) @ chain.pre[i]
         joint_frames.append(T)
-        T = T @ joint_motion(chain, i, q[i]) @ chain.post[i]
-        link_frames.append(T)
-    return joint_frames, link_frames, T @ chain.tool
+        link_frames.append(T @ joint_motion(chain, i, qb[i]) @ chain.post[i])
+    return joint_frames, link_frames
 
 
-def forward_kinematics(chain: Chain, q):
-    """``T_world_tool(q)``, 4x4."""
-    return frames(chain, q)[2]
+def frame_pose(chain: Chain, link_frames, link=None):
+    """``T_world_link`` of a named frame (``None``: the single tip) from the bodies' link frames."""
+    b, offset = chain.frame(link)
+    return (chain.base if b < 0 else link_frames[b]) @ offset
+
+
+def frames(chain: Chain, q, link=None):
+    """Poses in the world of every frame of the robot.
+
+    Returns ``(joint_frames, link_frames, T_world_link)``: per body (moving joint) the frame in
+    which its twist is given (before its motion) and the frame of the link it moves, and the pose
+    of the named frame ``link`` (default: the single tip, the tool).
+    """
+    jf, lf = body_poses(chain, q)
+    return jf, lf, frame_pose(chain, lf, link)
+
+
+def forward_kinematics(chain: Chain, q, link=None):
+    """``T_world_link(q)`` (default: the tool), 4x4."""
+    return frames(chain, q, link)[2]
 
 
 def space_twists(chain: Chain, joint_frames):
@@ -38,15 +51,21 @@ def space_twists(chain: Chain, joint_frames):
     return [lie.adjoint(Tj, E) @ chain.twist[i] for i, Tj in enumerate(joint_frames)]
 
 
-def screw_axes(chain: Chain, form="space"):
+def screw_axes(chain: Chain, form="space", link=None):
     """``(M, [S_1..S_n])`` (space form) or ``(M, [B_1..B_n])`` (body form) at the home pose q = 0.
 
     ``T(q) = exp([S_1] q_1) ... exp([S_n] q_n) M = M exp([B_1] q_1) ... exp([B_n] q_n)``
-    with ``B_i = Ad(M^-1) S_i`` (Lynch & Park, chapter 4).
+    with ``B_i = Ad(M^-1) S_i`` (Lynch & Park, chapter 4); ``M`` is the home pose of ``link`` (default:
+    the tool), and coordinates that do not move it have a zero screw.
     """
     E = chain.E
-    jf, _, M = frames(chain, [0] * chain.n)
-    S = space_twists(chain, jf)
+    if chain.mimic:
+        raise ValueError("the product-of-exponentials form needs one screw per coordinate; "
+                         "this robot has mimic joints")
+    jf, _, M = frames(chain, [0] * chain.n, link)
+    S_body = space_twists(chain, jf)
+    support = set(chain.support[chain.frame(link)[0]]) if chain.frame(link)[0] >= 0 else set()
+    S = [S_body[i] if i in support else E.zeros(6, 1) for i in range(chain.nb)]
     if form == "space":
         return M, S
     if form != "body":
@@ -55,10 +74,10 @@ def screw_axes(chain: Chain, form="space"):
     return M, [AdMinv @ s for s in S]
 
 
-def poe_forward_kinematics(chain: Chain, q, form="space"):
+def poe_forward_kinematics(chain: Chain, q, form="space", link=None):
     """FK by the product of exponentials in the space or the body form (equals :func:`forward_kinematics`)."""
     E = chain.E
-    M, axes = screw_axes(chain, form)
+    M, axes = screw_axes(chain, form, link)
     P = E.eye(4)
     for i, xi in enumerate(axes):
         P = P @ lie.exp_twist(xi, q[i], E)

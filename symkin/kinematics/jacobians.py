@@ -6,13 +6,20 @@ import sympy as sp
 from .. import lie
 from ..engines import CASADI, SYMPY
 from .chain import Chain, EulerConvention, Frame
-from .forward import forward_kinematics, frames, space_twists
+from .forward import body_poses, forward_kinematics, frames, space_twists
 
 
-def space_jacobian_of(chain: Chain, S, upto=None):
-    """6 x n spatial Jacobian from the twists, with columns past ``upto`` zero."""
+def space_jacobian_of(chain: Chain, S, body: int):
+    """6 x n spatial Jacobian of (a frame on) body ``body`` from the bodies' world twists ``S``: the
+    columns of the coordinates that move it (its support; a mimic body adds ``mult * S`` into its
+    master's column), zero elsewhere."""
     E = chain.E
-    cols = [S[i] if (upto is None or i <= upto) else E.zeros(6, 1) for i in range(chain.n)]
+    cols = [None] * chain.n
+    for i in (chain.support[body] if body >= 0 else []):
+        k = chain.coord[i]
+        s = S[i] if chain.plain(i) else chain.mult[i] * S[i]
+        cols[k] = s if cols[k] is None else cols[k] + s
+    cols = [E.zeros(6, 1) if c is None else c for c in cols]
     return E.hstack(cols) if cols else E.zeros(6, 0)
 
 
@@ -21,12 +28,12 @@ def change_point(E, J_s, p):
     return E.vstack([J_s[0:3, :] - lie.hat(p, E) @ J_s[3:6, :], J_s[3:6, :]])
 
 
-def jacobian(chain: Chain, q, frame="base"):
-    """The 6 x n Jacobian of the tool frame in ``frame`` (``base``, ``space`` or ``body``)."""
+def jacobian(chain: Chain, q, frame="base", link=None):
+    """The 6 x n Jacobian of the frame ``link`` (default: the tool) in ``frame`` (``base``, ``space``, ``body``)."""
     frame = Frame.parse(frame)
     E = chain.E
-    jf, _, T = frames(chain, q)
-    J_s = space_jacobian_of(chain, space_twists(chain, jf))
+    jf, lf, T = frames(chain, q, link)
+    J_s = space_jacobian_of(chain, space_twists(chain, jf), chain.frame(link)[0])
     if frame is Frame.SPACE:
         return J_s
     if frame is Frame.BASE:
@@ -35,13 +42,13 @@ def jacobian(chain: Chain, q, frame="base"):
 
 
 def link_jacobians(chain: Chain, q):
-    """For every link i: ``(T_world_i, J_s^i)`` with the spatial Jacobian of link i (zero past i)."""
-    jf, lf, _ = frames(chain, q)
+    """For every body i: ``(T_world_i, J_s^i)``, its link frame and spatial Jacobian (zero off its support)."""
+    jf, lf = body_poses(chain, q)
     S = space_twists(chain, jf)
-    return [(lf[i], space_jacobian_of(chain, S, upto=i)) for i in range(chain.n)]
+    return [(lf[i], space_jacobian_of(chain, S, i)) for i in range(chain.nb)]
 
 
-def analytic_jacobian(chain: Chain, q, convention="rpy"):
+def analytic_jacobian(chain: Chain, q, convention="rpy", link=None):
     """``J_a = diag(I, B(phi)^-1) J_base`` for Euler-angle rates (``rpy`` or ``zyz``).
 
     Rows: ``[x_dot, y_dot, z_dot, phi_dot...]`` with the angles of
@@ -50,8 +57,8 @@ def analytic_jacobian(chain: Chain, q, convention="rpy"):
     """
     E = chain.E
     convention = EulerConvention.parse(convention)
-    T = forward_kinematics(chain, q)
-    J = jacobian(chain, q, Frame.BASE)
+    T = forward_kinematics(chain, q, link)
+    J = jacobian(chain, q, Frame.BASE, link)
     if convention is EulerConvention.RPY:
         ang = lie.matrix_to_rpy(T[0:3, 0:3], E)
         B = lie.rpy_rate_matrix(*ang, engine=E)
@@ -80,9 +87,9 @@ def time_derivative(E, J, q, qd):
     return E.matrix([[d[i * c + j, 0] for j in range(c)] for i in range(r)])
 
 
-def jacobian_derivative(chain: Chain, q, qd, frame="base"):
-    """``J_dot(q, qd)`` of :func:`jacobian` in ``frame``; ``J_dot qd + J qdd`` is the tool acceleration."""
-    return time_derivative(chain.E, jacobian(chain, q, frame), q, qd)
+def jacobian_derivative(chain: Chain, q, qd, frame="base", link=None):
+    """``J_dot(q, qd)`` of :func:`jacobian` in ``frame``; ``J_dot qd + J qdd`` is the frame's acceleration."""
+    return time_derivative(chain.E, jacobian(chain, q, frame, link), q, qd)
 
 
 def manipulability(E, J):
