@@ -7,25 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import functions
 from .errors import InputError
-
-#: the quantities of the contract, then the further ones ``symkin eval`` offers
-QUANTITIES = ("fk", "jacobian", "M", "C", "g", "tau", "qdd",
-              "jacobian_dot", "jacobian_determinant", "manipulability", "statics",
-              "friction", "kinetic_energy", "potential_energy")
-#: the inputs of each quantity's function, in order
-INPUTS = {"fk": ("q",), "jacobian": ("q",), "M": ("q",), "C": ("q", "qd"), "g": ("q",),
-          "tau": ("q", "qd", "qdd"), "qdd": ("q", "qd", "tau"),
-          "jacobian_dot": ("q", "qd"), "jacobian_determinant": ("q",), "manipulability": ("q",),
-          "statics": ("q", "wrench"), "friction": ("qd",), "kinetic_energy": ("q", "qd"),
-          "potential_energy": ("q",)}
-#: quantities that take ``--frame``
-FRAMED = {"jacobian", "jacobian_dot", "statics"}
-#: quantities that depend on the kinematic parameters only
-KINEMATIC = {"fk", "jacobian", "jacobian_dot", "jacobian_determinant", "manipulability", "statics"}
-
-
-
 
 def vector(value, n, name, expected=None):
     """A finite vector of ``n`` numbers; ``expected`` says what ``n`` is (default: the robot's joints)."""
@@ -38,15 +21,18 @@ def vector(value, n, name, expected=None):
 
 
 def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
-             params=None, friction=True, wrench=None):
-    if quantity not in QUANTITIES:
-        raise InputError(f"unknown quantity {quantity!r}; pick one of {', '.join(QUANTITIES)}")
+             params=None, friction=True, wrench=None, link=None):
+    """The value of ``quantity`` (a name of :func:`symkin.functions.evaluable`) at one state, NumPy."""
+    names = functions.evaluable()
+    if quantity not in names:
+        raise InputError(f"unknown quantity {quantity!r}; pick one of {', '.join(names)}")
+    spec = functions.QUANTITIES[quantity]
     if params:
         try:
             robot = robot.with_parameters(params)
         except KeyError as exc:
             raise InputError(str(exc.args[0])) from None
-    needed = robot.kinematic_symbols() if quantity in KINEMATIC else set(robot.free_parameters)
+    needed = robot.kinematic_symbols() if spec.kinematic else set(robot.free_parameters)
     missing = [s for s in robot.free_parameters if s in needed]
     if missing:
         raise InputError(f"parameter {missing[0]} has no value; give it with --param {missing[0]}=VALUE")
@@ -55,7 +41,7 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
     n = robot.n
     given = {"q": vector(q, n, "q"), "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}   # q checked always
     args = []
-    for k in INPUTS[quantity]:
+    for k in spec.inputs:
         if given[k] is None:
             raise InputError(f"{quantity} needs --{k}")
         if k == "wrench":
@@ -63,10 +49,17 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
         else:
             args.append(vector(given[k], n, k))
     opts = {}
-    if quantity in FRAMED:
+    if "frame" in spec.options:
         opts["frame"] = str(frame)
-    if quantity in ("tau", "qdd"):
+    if "friction" in spec.options:
         opts["friction"] = bool(friction)
+    if "link" in spec.options:
+        try:
+            opts["link"] = robot.link(link).name
+        except ValueError as exc:
+            raise InputError(str(exc).replace("link=...", "--link")) from None
+    elif link is not None:
+        raise InputError(f"{quantity} takes no --link (it is a quantity of the whole robot)")
     try:
         f = robot.numeric(quantity, **opts)
     except ValueError as exc:           # the quantity does not exist for this robot (a builder refused)

@@ -185,6 +185,11 @@ class RobotModel:
         for i, j in enumerate(self.joints):
             if j.parent is None:
                 j.parent = i - 1
+            if not -1 <= j.parent < i:
+                raise ValueError(f"joint {j.name!r}: its parent must come before it (parent {j.parent}, index {i})")
+            if j.mimic is not None and not (0 <= j.mimic.master < len(self.joints)
+                                            and self.joints[j.mimic.master].mimic is None):
+                raise ValueError(f"joint {j.name!r}: a mimic joint follows a joint that is not a mimic joint")
         if not self.links:
             self.links = [Link(j.link_name or f"link{i + 1}", i) for i, j in enumerate(self.joints)]
             self.links.append(Link("tool", len(self.joints) - 1, self.tool))

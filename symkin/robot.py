@@ -216,10 +216,10 @@ class Robot(RobotModel):
         return functions.numeric(self, quantity, **opts)
 
     def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
-                 params=None, friction=True, wrench=None):
+                 params=None, friction=True, wrench=None, link=None):
         """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`."""
         return evaluate.evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
-                        params=params, friction=friction, wrench=wrench)
+                        params=params, friction=friction, wrench=wrench, link=link)
 
 
     # ---------------------------------------------------------------- dynamics

@@ -39,63 +39,63 @@ const char *panda_joint_name(int i);
 double panda_lower(int i);
 double panda_upper(int i);
 
-/* panda_fk: T_world_tool(q): the 4 x 4 pose of the tool frame in the world frame
+/* panda_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[7]
  *   output: T_world_tool[4 x 4, row-major] (16 doubles)
  */
 int panda_fk(const double *q, double *T_world_tool);
 int panda_fk_batch(long n_states, const double *q, double *T_world_tool);
 
-/* panda_jacobian_base: J_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)
+/* panda_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[7]
  *   output: J_base[6 x 7, row-major] (42 doubles)
  */
 int panda_jacobian_base(const double *q, double *J_base);
 int panda_jacobian_base_batch(long n_states, const double *q, double *J_base);
 
-/* panda_jacobian_space: J_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
+/* panda_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[7]
  *   output: J_space[6 x 7, row-major] (42 doubles)
  */
 int panda_jacobian_space(const double *q, double *J_space);
 int panda_jacobian_space_batch(long n_states, const double *q, double *J_space);
 
-/* panda_jacobian_body: J_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)
+/* panda_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[7]
  *   output: J_body[6 x 7, row-major] (42 doubles)
  */
 int panda_jacobian_body(const double *q, double *J_body);
 int panda_jacobian_body_batch(long n_states, const double *q, double *J_body);
 
-/* panda_M: M(q): n x n joint-space mass matrix
+/* panda_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[7]
  *   output: M[7 x 7, row-major] (49 doubles)
  */
 int panda_M(const double *q, double *M);
 int panda_M_batch(long n_states, const double *q, double *M);
 
-/* panda_C: C(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
+/* panda_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[7] qd[7]
  *   output: C[7 x 7, row-major] (49 doubles)
  */
 int panda_C(const double *q, const double *qd, double *C);
 int panda_C_batch(long n_states, const double *q, const double *qd, double *C);
 
-/* panda_g: g(q): n gravity torques
+/* panda_g: g(q): the gravity torques
  *   inputs: q[7]
  *   output: g[7] (7 doubles)
  */
 int panda_g(const double *q, double *g);
 int panda_g_batch(long n_states, const double *q, double *g);
 
-/* panda_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)
+/* panda_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[7] qd[7] qdd[7]
  *   output: tau[7] (7 doubles)
  */
 int panda_tau(const double *q, const double *qd, const double *qdd, double *tau);
 int panda_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
 
-/* panda_qdd: qdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)
+/* panda_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[7] qd[7] tau[7]
  *   output: qdd[7] (7 doubles)
  */

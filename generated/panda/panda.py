@@ -46,15 +46,15 @@ parameter_names = []
 _HERE = os.path.dirname(os.path.abspath(__file__))
 _LIBRARY = os.path.join(_HERE, "libpanda.so")
 _FUNCTIONS = {
-    "fk": (((7, True),), (4, 4), "fk(q) -\u003e T_world_tool, shape (4, 4); inputs of shape (N, 7) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame in the world frame."),
-    "jacobian_base": (((7, True),), (6, 7), "jacobian_base(q) -\u003e J_base, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)."),
-    "jacobian_space": (((7, True),), (6, 7), "jacobian_space(q) -\u003e J_space, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)."),
-    "jacobian_body": (((7, True),), (6, 7), "jacobian_body(q) -\u003e J_body, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)."),
-    "M": (((7, True),), (7, 7), "M(q) -\u003e M, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nM(q): n x n joint-space mass matrix."),
-    "C": (((7, True), (7, True)), (7, 7), "C(q, qd) -\u003e C, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nC(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)."),
-    "g": (((7, True),), (7,), "g(q) -\u003e g, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ng(q): n gravity torques."),
-    "tau": (((7, True), (7, True), (7, True)), (7,), "tau(q, qd, qdd) -\u003e tau, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)."),
-    "qdd": (((7, True), (7, True), (7, True)), (7,), "qdd(q, qd, tau) -\u003e qdd, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\nqdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)."),
+    "fk": (((7, True),), (4, 4), "fk(q) -\u003e T_world_tool, shape (4, 4); inputs of shape (N, 7) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame."),
+    "jacobian_base": (((7, True),), (6, 7), "jacobian_base(q) -\u003e J_base, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_base(q): 6 x n, velocity of the frame\u0027s origin and angular velocity, in world (base) axes, rows [v; w] (Spong\u0027s geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)."),
+    "jacobian_space": (((7, True),), (6, 7), "jacobian_space(q) -\u003e J_space, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)."),
+    "jacobian_body": (((7, True),), (6, 7), "jacobian_body(q) -\u003e J_body, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)."),
+    "M": (((7, True),), (7, 7), "M(q) -\u003e M, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)."),
+    "C": (((7, True), (7, True)), (7, 7), "C(q, qd) -\u003e C, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)."),
+    "g": (((7, True),), (7,), "g(q) -\u003e g, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ng(q): the gravity torques."),
+    "tau": (((7, True), (7, True), (7, True)), (7,), "tau(q, qd, qdd) -\u003e tau, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics."),
+    "qdd": (((7, True), (7, True), (7, True)), (7,), "qdd(q, qd, tau) -\u003e qdd, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out)."),
 }
 
 

@@ -253,15 +253,15 @@ static PyObject *py_spec_hash(PyObject *self, PyObject *unused) {
 }
 
 static PyMethodDef methods[] = {
-  { "fk", (PyCFunction)(void (*)(void))py_fk, METH_FASTCALL | METH_KEYWORDS, "fk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 2) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame in the world frame." },
-  { "jacobian_base", (PyCFunction)(void (*)(void))py_jacobian_base, METH_FASTCALL | METH_KEYWORDS, "jacobian_base(q) -> J_base, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)." },
-  { "jacobian_space", (PyCFunction)(void (*)(void))py_jacobian_space, METH_FASTCALL | METH_KEYWORDS, "jacobian_space(q) -> J_space, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)." },
-  { "jacobian_body", (PyCFunction)(void (*)(void))py_jacobian_body, METH_FASTCALL | METH_KEYWORDS, "jacobian_body(q) -> J_body, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)." },
-  { "M", (PyCFunction)(void (*)(void))py_M, METH_FASTCALL | METH_KEYWORDS, "M(q) -> M, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nM(q): n x n joint-space mass matrix." },
-  { "C", (PyCFunction)(void (*)(void))py_C, METH_FASTCALL | METH_KEYWORDS, "C(q, qd) -> C, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nC(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)." },
-  { "g", (PyCFunction)(void (*)(void))py_g, METH_FASTCALL | METH_KEYWORDS, "g(q) -> g, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ng(q): n gravity torques." },
-  { "tau", (PyCFunction)(void (*)(void))py_tau, METH_FASTCALL | METH_KEYWORDS, "tau(q, qd, qdd) -> tau, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)." },
-  { "qdd", (PyCFunction)(void (*)(void))py_qdd, METH_FASTCALL | METH_KEYWORDS, "qdd(q, qd, tau) -> qdd, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\nqdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)." },
+  { "fk", (PyCFunction)(void (*)(void))py_fk, METH_FASTCALL | METH_KEYWORDS, "fk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 2) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame." },
+  { "jacobian_base", (PyCFunction)(void (*)(void))py_jacobian_base, METH_FASTCALL | METH_KEYWORDS, "jacobian_base(q) -> J_base, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)." },
+  { "jacobian_space", (PyCFunction)(void (*)(void))py_jacobian_space, METH_FASTCALL | METH_KEYWORDS, "jacobian_space(q) -> J_space, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)." },
+  { "jacobian_body", (PyCFunction)(void (*)(void))py_jacobian_body, METH_FASTCALL | METH_KEYWORDS, "jacobian_body(q) -> J_body, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)." },
+  { "M", (PyCFunction)(void (*)(void))py_M, METH_FASTCALL | METH_KEYWORDS, "M(q) -> M, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)." },
+  { "C", (PyCFunction)(void (*)(void))py_C, METH_FASTCALL | METH_KEYWORDS, "C(q, qd) -> C, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)." },
+  { "g", (PyCFunction)(void (*)(void))py_g, METH_FASTCALL | METH_KEYWORDS, "g(q) -> g, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ng(q): the gravity torques." },
+  { "tau", (PyCFunction)(void (*)(void))py_tau, METH_FASTCALL | METH_KEYWORDS, "tau(q, qd, qdd) -> tau, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics." },
+  { "qdd", (PyCFunction)(void (*)(void))py_qdd, METH_FASTCALL | METH_KEYWORDS, "qdd(q, qd, tau) -> qdd, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out)." },
   {"_setup", py_setup, METH_VARARGS, "_setup(asarray, empty): the NumPy helpers the module uses"},
   {"spec_hash", py_spec_hash, METH_NOARGS, "the spec hash compiled into this extension"},
   {NULL, NULL, 0, NULL}

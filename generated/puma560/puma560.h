@@ -39,63 +39,63 @@ const char *puma560_joint_name(int i);
 double puma560_lower(int i);
 double puma560_upper(int i);
 
-/* puma560_fk: T_world_tool(q): the 4 x 4 pose of the tool frame in the world frame
+/* puma560_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[6]
  *   output: T_world_tool[4 x 4, row-major] (16 doubles)
  */
 int puma560_fk(const double *q, double *T_world_tool);
 int puma560_fk_batch(long n_states, const double *q, double *T_world_tool);
 
-/* puma560_jacobian_base: J_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)
+/* puma560_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[6]
  *   output: J_base[6 x 6, row-major] (36 doubles)
  */
 int puma560_jacobian_base(const double *q, double *J_base);
 int puma560_jacobian_base_batch(long n_states, const double *q, double *J_base);
 
-/* puma560_jacobian_space: J_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
+/* puma560_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[6]
  *   output: J_space[6 x 6, row-major] (36 doubles)
  */
 int puma560_jacobian_space(const double *q, double *J_space);
 int puma560_jacobian_space_batch(long n_states, const double *q, double *J_space);
 
-/* puma560_jacobian_body: J_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)
+/* puma560_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[6]
  *   output: J_body[6 x 6, row-major] (36 doubles)
  */
 int puma560_jacobian_body(const double *q, double *J_body);
 int puma560_jacobian_body_batch(long n_states, const double *q, double *J_body);
 
-/* puma560_M: M(q): n x n joint-space mass matrix
+/* puma560_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
  *   output: M[6 x 6, row-major] (36 doubles)
  */
 int puma560_M(const double *q, double *M);
 int puma560_M_batch(long n_states, const double *q, double *M);
 
-/* puma560_C: C(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
+/* puma560_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[6] qd[6]
  *   output: C[6 x 6, row-major] (36 doubles)
  */
 int puma560_C(const double *q, const double *qd, double *C);
 int puma560_C_batch(long n_states, const double *q, const double *qd, double *C);
 
-/* puma560_g: g(q): n gravity torques
+/* puma560_g: g(q): the gravity torques
  *   inputs: q[6]
  *   output: g[6] (6 doubles)
  */
 int puma560_g(const double *q, double *g);
 int puma560_g_batch(long n_states, const double *q, double *g);
 
-/* puma560_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)
+/* puma560_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[6] qd[6] qdd[6]
  *   output: tau[6] (6 doubles)
  */
 int puma560_tau(const double *q, const double *qd, const double *qdd, double *tau);
 int puma560_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
 
-/* puma560_qdd: qdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)
+/* puma560_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
  *   output: qdd[6] (6 doubles)
  */

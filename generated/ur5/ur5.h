@@ -39,63 +39,63 @@ const char *ur5_joint_name(int i);
 double ur5_lower(int i);
 double ur5_upper(int i);
 
-/* ur5_fk: T_world_tool(q): the 4 x 4 pose of the tool frame in the world frame
+/* ur5_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[6]
  *   output: T_world_tool[4 x 4, row-major] (16 doubles)
  */
 int ur5_fk(const double *q, double *T_world_tool);
 int ur5_fk_batch(long n_states, const double *q, double *T_world_tool);
 
-/* ur5_jacobian_base: J_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)
+/* ur5_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[6]
  *   output: J_base[6 x 6, row-major] (36 doubles)
  */
 int ur5_jacobian_base(const double *q, double *J_base);
 int ur5_jacobian_base_batch(long n_states, const double *q, double *J_base);
 
-/* ur5_jacobian_space: J_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
+/* ur5_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[6]
  *   output: J_space[6 x 6, row-major] (36 doubles)
  */
 int ur5_jacobian_space(const double *q, double *J_space);
 int ur5_jacobian_space_batch(long n_states, const double *q, double *J_space);
 
-/* ur5_jacobian_body: J_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)
+/* ur5_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[6]
  *   output: J_body[6 x 6, row-major] (36 doubles)
  */
 int ur5_jacobian_body(const double *q, double *J_body);
 int ur5_jacobian_body_batch(long n_states, const double *q, double *J_body);
 
-/* ur5_M: M(q): n x n joint-space mass matrix
+/* ur5_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
  *   output: M[6 x 6, row-major] (36 doubles)
  */
 int ur5_M(const double *q, double *M);
 int ur5_M_batch(long n_states, const double *q, double *M);
 
-/* ur5_C: C(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
+/* ur5_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[6] qd[6]
  *   output: C[6 x 6, row-major] (36 doubles)
  */
 int ur5_C(const double *q, const double *qd, double *C);
 int ur5_C_batch(long n_states, const double *q, const double *qd, double *C);
 
-/* ur5_g: g(q): n gravity torques
+/* ur5_g: g(q): the gravity torques
  *   inputs: q[6]
  *   output: g[6] (6 doubles)
  */
 int ur5_g(const double *q, double *g);
 int ur5_g_batch(long n_states, const double *q, double *g);
 
-/* ur5_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)
+/* ur5_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[6] qd[6] qdd[6]
  *   output: tau[6] (6 doubles)
  */
 int ur5_tau(const double *q, const double *qd, const double *qdd, double *tau);
 int ur5_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
 
-/* ur5_qdd: qdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)
+/* ur5_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
  *   output: qdd[6] (6 doubles)
  */

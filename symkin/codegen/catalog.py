@@ -6,28 +6,22 @@ from dataclasses import dataclass
 import casadi as ca
 
 from ..errors import UserError
+from ..kinematics import Frame
+from ..quantities import CORE, QUANTITIES, link_suffix
 
-#: the quantities of CONTRACT §4, in the order they appear in generated files
-DEFAULT_FUNCTIONS = ("fk", "jacobian", "M", "C", "g", "tau", "qdd")
+#: the quantities every export has by default (the contract's), in the order they appear in generated files
+DEFAULT_FUNCTIONS = CORE
 #: extra names accepted by ``--functions``
 OPTIONAL_FUNCTIONS = ("ik",)
-FRAMES = ("base", "space", "body")
-VECTOR_OUTPUTS = {"g", "tau", "qdd"}
+FRAMES = tuple(f.value for f in Frame)
 
-SUMMARY = {
-    "fk": "T_world_tool(q): the 4 x 4 pose of the tool frame in the world frame",
-    "jacobian_base": "J_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base "
-                     "frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)",
-    "jacobian_space": "J_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] "
-                      "(Pinocchio WORLD)",
-    "jacobian_body": "J_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] "
-                     "(Pinocchio LOCAL)",
-    "M": "M(q): n x n joint-space mass matrix",
-    "C": "C(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)",
-    "g": "g(q): n gravity torques",
-    "tau": "tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)",
-    "qdd": "qdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)",
-}
+
+def summary(quantity: str, frame: str | None = None) -> str:
+    """The one-line documentation of an exported function, from the quantity table."""
+    text = QUANTITIES[quantity].summary
+    if frame is not None:
+        text = f"J_{Frame.parse(frame).value}(q): 6 x n, {Frame.parse(frame).describe()}"
+    return text
 
 
 @dataclass(frozen=True)
@@ -92,16 +86,24 @@ def collect(robot, functions, allow_params=False) -> list[Exported]:
     ``allow_params``: functions may keep the free parameters as their last input ``p``.
     """
     out = []
+    # a robot with several tips exports the frame quantities once per tip: NAME_fk_<tip>, ...
+    tips = [None] if len(robot.tips) == 1 else list(robot.tips)
     for quantity in functions:
         if quantity == "ik":
             continue
-        if quantity == "jacobian":
-            for frame in FRAMES:
-                out.append(_one(robot, "jacobian", f"jacobian_{frame}", allow_params, frame=frame))
-        elif quantity in ("tau", "qdd"):
-            out.append(_one(robot, quantity, quantity, allow_params, friction=True))
-        else:
-            out.append(_one(robot, quantity, quantity, allow_params))
+        if quantity not in QUANTITIES:
+            raise UserError(f"--functions: unknown function {quantity!r}")
+        per_link = "link" in QUANTITIES[quantity].options
+        for tip in (tips if per_link else [None]):
+            link = {} if tip is None else {"link": tip}
+            suffix = "" if tip is None else link_suffix(robot, tip)
+            if quantity == "jacobian":
+                for frame in FRAMES:
+                    out.append(_one(robot, "jacobian", f"jacobian_{frame}{suffix}", allow_params, frame=frame, **link))
+            elif "friction" in QUANTITIES[quantity].options:
+                out.append(_one(robot, quantity, quantity + suffix, allow_params, friction=True, **link))
+            else:
+                out.append(_one(robot, quantity, quantity + suffix, allow_params, **link))
     return out
 
 
@@ -122,6 +124,9 @@ def _one(robot, quantity, key, allow_params=False, **opts) -> Exported:
     if f.n_out() != 1:
         raise UserError(f"function {quantity!r} has {f.n_out()} outputs; export needs one")
     rows, cols = f.size_out(0)
-    shape = (rows,) if (quantity in VECTOR_OUTPUTS and cols == 1) else (rows, cols)
+    shape = (rows,) if (QUANTITIES[quantity].vector and cols == 1) else (rows, cols)
     sizes = tuple(f.size1_in(i) for i in range(f.n_in()))
-    return Exported(key, quantity, f, tuple(f.name_in()), sizes, f.name_out(0), shape, SUMMARY.get(key, key))
+    text = summary(quantity, opts.get("frame"))
+    if opts.get("link"):
+        text += f" (link {opts['link']})"
+    return Exported(key, quantity, f, tuple(f.name_in()), sizes, f.name_out(0), shape, text)

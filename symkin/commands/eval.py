@@ -6,12 +6,12 @@ import json
 import numpy as np
 
 from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers
-from ..evaluate import QUANTITIES
+from ..functions import evaluable
 
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("quantity", metavar="QUANTITY", help=f"one of {', '.join(QUANTITIES)}")
+    p.add_argument("quantity", metavar="QUANTITY", help=f"one of {', '.join(evaluable())}")
     p.add_argument("--q", required=True, help="joint positions, comma-separated")
     p.add_argument("--qd", help="joint velocities")
     p.add_argument("--qdd", help="joint accelerations")
@@ -20,6 +20,9 @@ def add_args(p):
                    help="frame of jacobian, jacobian_dot and the statics wrench (default base)")
     p.add_argument("--wrench", help="statics: the tool wrench FX,FY,FZ,MX,MY,MZ in --frame")
     p.add_argument("--point", help="fk: a point X,Y,Z in tool coordinates")
+    p.add_argument("--link", default=None, metavar="NAME",
+                   help="fk, jacobian, jacobian_dot, statics: any link (frame) of the model "
+                        "(default: the tool; required when the robot has several tips)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter's value for this call (repeatable)")
     p.add_argument("--no-friction", action="store_true", help="tau/qdd: rigid-body terms only")
@@ -27,14 +30,14 @@ def add_args(p):
 
 
 def run(args) -> int:
-    if args.quantity not in QUANTITIES:
-        raise UserError(f"unknown quantity {args.quantity!r}; pick one of {', '.join(QUANTITIES)}")
+    if args.quantity not in evaluable():
+        raise UserError(f"unknown quantity {args.quantity!r}; pick one of {', '.join(evaluable())}")
     robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
         args.quantity, parse_numbers(args.q, "q"), qd=parse_numbers(args.qd, "qd"),
         qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame,
         point=parse_numbers(args.point, "point"), wrench=parse_numbers(args.wrench, "wrench"),
-        friction=not args.no_friction)
+        friction=not args.no_friction, link=args.link)
     value = np.asarray(value, dtype=float) + 0.0      # + 0.0 turns -0.0 into 0.0
     if args.json:
         print(json.dumps({"robot": robot.name, "quantity": args.quantity, "value": value.tolist()}))

@@ -27,7 +27,7 @@ from . import friction as fr
 from . import lagrange as lag
 from . import recursive as rb
 from ..choices import Choice
-from ..functions import builder, chain_sx, make
+from ..quantities import builder, chain_sx, make
 
 
 class Method(Choice):
@@ -160,14 +160,16 @@ def _make(name, robot, s, in_names, out, out_name):
     return make(name, robot, s, in_names, ca.cse(out), out_name)
 
 
-@builder("M")
+@builder("M", inputs=("q",), kind="matrix", options=("method",),
+         summary="M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)")
 def _build_M(robot, chain, s, method="rnea"):
     if _method(method, "M") is Method.LAGRANGE:
         return make("M", robot, s, ("q",), lagrangian_sx(robot).M, "M")
     return _make("M", robot, s, ("q",), _mat(_fast(robot).M), "M")
 
 
-@builder("C")
+@builder("C", inputs=("q", "qd"), kind="matrix", options=("method",),
+         summary="C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)")
 def _build_C(robot, chain, s, method="rnea"):
     if _method(method, "C") is Method.LAGRANGE:
         return make("C", robot, s, ("q", "qd"), lagrangian_sx(robot).C, "C")
@@ -175,7 +177,8 @@ def _build_C(robot, chain, s, method="rnea"):
     return _make("C", robot, s, ("q", "qd"), _mat(rb.coriolis_matrix(F.tree, F.q, F.qd, F.kin)), "C")
 
 
-@builder("g")
+@builder("g", inputs=("q",), kind="vector", options=("method",),
+         summary="g(q): the gravity torques")
 def _build_g(robot, chain, s, method="rnea"):
     if _method(method, "g") is Method.LAGRANGE:
         return make("g", robot, s, ("q",), lagrangian_sx(robot).g, "g")
@@ -183,7 +186,8 @@ def _build_g(robot, chain, s, method="rnea"):
     return _make("g", robot, s, ("q",), _col(rb.rnea(F.tree, F.q, kin=F.kin)), "g")
 
 
-@builder("tau")
+@builder("tau", inputs=("q", "qd", "qdd"), kind="vector", options=("friction", "method"),
+         summary="tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics")
 def _build_tau(robot, chain, s, friction=True, method="rnea"):
     names = ("q", "qd", "qdd")
     if _method(method, "tau") is Method.LAGRANGE:
@@ -193,7 +197,8 @@ def _build_tau(robot, chain, s, friction=True, method="rnea"):
     return _make("tau", robot, s, names, _col(out), "tau")
 
 
-@builder("qdd")
+@builder("qdd", inputs=("q", "qd", "tau"), kind="vector", options=("friction", "method"),
+         summary="qdd(q, qd, tau): forward dynamics (friction included, unless left out)")
 def _build_qdd(robot, chain, s, friction=True, method="rnea"):
     names = ("q", "qd", "tau")
     method = _method(method, "qdd")
@@ -208,18 +213,21 @@ def _build_qdd(robot, chain, s, friction=True, method="rnea"):
     return _make("qdd", robot, s, names, _col(out), "qdd")
 
 
-@builder("friction")
+@builder("friction", inputs=("qd",), kind="vector",
+         summary="tau_f(qd) = fv qd + fc sign(qd) (+ asymmetry, offset): the friction torques")
 def _build_friction(robot, chain, s):
     return make("friction", robot, s, ("qd",), lag.friction_torque(chain, s.qd), "tau_friction")
 
 
-@builder("kinetic_energy")
+@builder("kinetic_energy", inputs=("q", "qd"), kind="scalar",
+         summary="K(q, qd) = qd^T M qd / 2")
 def _build_K(robot, chain, s):
     M = _mat(_fast(robot).M)
     return make("kinetic_energy", robot, s, ("q", "qd"), (s.qd.T @ M @ s.qd) / 2, "K")
 
 
-@builder("potential_energy")
+@builder("potential_energy", inputs=("q",), kind="scalar",
+         summary="P(q) = -sum m_i g^T p_ci, with g(q) = dP/dq")
 def _build_P(robot, chain, s):
     return make("potential_energy", robot, s, ("q",), lag.potential_energy(chain, s.q), "P")
 

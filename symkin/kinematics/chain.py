@@ -20,6 +20,13 @@ class Frame(Choice):
     def what(cls):
         return "Jacobian frame"
 
+    def describe(self) -> str:
+        """What the Jacobian in this frame is, with Pinocchio's name for it."""
+        return {"base": "velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] "
+                        "(Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)",
+                "space": "the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)",
+                "body": "the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)"}[self.value]
+
 
 class EulerConvention(Choice):
     ZYZ = "zyz"

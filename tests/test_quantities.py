@@ -1,0 +1,59 @@
+"""The one table of quantities: eval, the export catalog and the docs all read it."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import symkin
+from symkin import functions
+from symkin.cli import main
+from symkin.codegen import catalog
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+
+
+def test_docs_table_is_the_quantity_table():
+    text = (DOCS / "cli.md").read_text(encoding="utf-8")
+    m = re.search(r"<!-- quantities: generated from symkin.quantities -->\n(.*?)<!-- /quantities -->", text, re.S)
+    assert m, "docs/cli.md lost its quantity table"
+    assert m.group(1) == functions.quantity_table(), "regenerate the table in docs/cli.md from quantity_table()"
+
+
+def test_every_quantity_evaluates_with_the_inputs_the_table_names(capsys):
+    r = symkin.load("puma560")
+    inputs = {"q": [0.1] * 6, "qd": [0.2] * 6, "qdd": [0.3] * 6, "tau": [1.0] * 6, "wrench": [1, 2, 3, 0.1, 0.2, 0.3]}
+    for name in functions.evaluable():
+        q = functions.QUANTITIES[name]
+        args = {k: inputs[k] for k in q.inputs}
+        value = r.evaluate(name, args.pop("q", inputs["q"]), **args)
+        shape = np.shape(value)
+        assert {"matrix": 2, "vector": 1, "scalar": 0}[q.kind] == len(shape), name
+
+
+def test_eval_choices_and_export_defaults_come_from_the_table(capsys):
+    assert catalog.DEFAULT_FUNCTIONS == functions.CORE
+    assert main(["eval", "planar2r", "nonsense", "--q", "0,0"]) == 2
+    err = capsys.readouterr().err
+    assert all(name in err for name in functions.evaluable())
+    e = {x.key: x for x in catalog.collect(symkin.load("planar2r"), ["g", "jacobian"])}
+    assert e["g"].out_shape == (2,) and e["g"].summary == functions.QUANTITIES["g"].summary
+    assert "LOCAL_WORLD_ALIGNED" in e["jacobian_base"].summary
+
+
+def test_link_applies_only_to_frame_quantities(capsys):
+    assert main(["eval", "planar2r", "fk", "--q", "0.1,0.2", "--link", "link1", "--json"]) == 0
+    assert main(["eval", "planar2r", "M", "--q", "0.1,0.2", "--link", "link1"]) == 2
+    assert "takes no --link" in capsys.readouterr().err
+    assert main(["eval", "planar2r", "fk", "--q", "0.1,0.2", "--link", "elbow"]) == 2
+    assert "no link 'elbow'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("link, index", [("link1", 0), ("link2", 1)])
+def test_fk_of_a_link_is_that_link_frame(link, index):
+    r = symkin.load("planar2r")
+    q = np.array([0.4, -0.9])
+    frames = np.asarray(r.numeric("frames")(q))
+    assert np.allclose(r.evaluate("fk", q, link=link), frames[:, 4 * index:4 * index + 4], atol=1e-14)
