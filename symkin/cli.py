@@ -41,12 +41,7 @@ def build_parser():
     parser.add_argument("--version", action="version", version=f"symkin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgumentParser)
     for name, help_text in COMMANDS.items():
-        try:
-            module = importlib.import_module(f"symkin.commands.{name}")
-        except ModuleNotFoundError as exc:
-            if exc.name != f"symkin.commands.{name}":
-                raise
-            continue
+        module = importlib.import_module(f"symkin.commands.{name}")
         p = sub.add_parser(name, help=help_text, description=help_text)
         module.add_args(p)
         p.set_defaults(_run=module.run)

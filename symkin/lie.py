@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from .engines import NUMPY, SYMPY, CASADI, engine_of
+from .engines import engine_of
 
 # ----------------------------------------------------------------------------
 # small helpers
@@ -23,17 +23,12 @@ def _E(engine, *xs):
 
 def _col(E, v):
     """Accept a list/tuple/1-D array or an n x 1 matrix; return an n x 1 matrix."""
-    if isinstance(v, (list, tuple)):
-        return E.column(list(v))
-    if E is NUMPY:
-        import numpy as np
-        return np.asarray(v, dtype=float).reshape(-1, 1)
-    shape = tuple(v.shape)
-    if len(shape) == 2 and shape[1] == 1:
-        return v
-    if len(shape) == 2 and shape[0] == 1:
-        return v.T
-    return E.column([v[i] for i in range(shape[0])])
+    return E.as_column(v)
+
+
+def _guard(E, small, x):
+    """``x``, or 1 where ``small()`` holds: a denominator that is safe in every branch (CasADi builds all)."""
+    return E.select([(small, lambda: 1)], lambda: x)
 
 
 # ----------------------------------------------------------------------------
@@ -94,77 +89,45 @@ def rotation_about_axis(axis, theta, engine=None):
 
 
 def exp_so3(w, engine=None):
-    """Exponential of an axis-angle vector ``w = axis * theta`` (closed form)."""
+    """Exponential of an axis-angle vector ``w = axis * theta`` (closed form, smooth through 0):
+    ``R = I + a [w] + b [w]^2``, ``a = sin(t)/t``, ``b = (1 - cos(t))/t^2``."""
     E = _E(engine, w)
     w = _col(E, w)
-    if E is CASADI:
-        import casadi as ca
-        th = ca.norm_2(w)
-        W = hat(w, E)
-        small = th < 1e-8
-        a = ca.if_else(small, 1 - th ** 2 / 6, ca.sin(th) / ca.if_else(small, 1, th))
-        b = ca.if_else(small, 0.5 - th ** 2 / 24, (1 - ca.cos(th)) / ca.if_else(small, 1, th ** 2))
-        return E.eye(3) + a * W + b * (W @ W)
     th = E.sqrt(E.sum_sq(w))
-    if E is SYMPY and not _is_zero_number(th) and not th.is_number:
-        return rotation_about_axis(w / th, th, E)
-    if float(th) < 1e-12:
-        return E.eye(3) + hat(w, E)
-    return rotation_about_axis(w / th, th, E)
-
-
-def _is_zero_number(x):
-    return getattr(x, "is_number", True) and float(x) == 0.0
+    small = lambda: th < 1e-8       # noqa: E731
+    ts = _guard(E, small, th)
+    a = E.select([(small, lambda: 1 - th ** 2 / 6)], lambda: E.sin(ts) / ts)
+    b = E.select([(small, lambda: E.half - th ** 2 / 24)], lambda: (1 - E.cos(ts)) / ts ** 2)
+    W = hat(w, E)
+    return E.eye(3) + a * W + b * (W @ W)
 
 
 def log_so3(R, engine=None):
     """Axis-angle vector ``w = axis * theta`` with ``exp_so3(w) = R`` and ``0 <= theta <= pi``.
 
-    Handles ``theta = 0`` (returns zeros) and ``theta = pi`` (axis from the symmetric part).
+    Handles ``theta = 0`` (a series) and ``theta`` near ``pi`` (the axis from the symmetric part,
+    its sign from the skew part). Symbolic arguments get the generic formula.
     """
     E = _E(engine, R)
-    if E is SYMPY and not R.free_symbols:
-        import numpy as np
-        import sympy as sp
-        return sp.Matrix(log_so3(np.array(R.evalf(), dtype=float), NUMPY))
     d = vee(R - R.T, E)                     # 2 sin(t) axis
     tr = R[0, 0] + R[1, 1] + R[2, 2]
     s = E.sqrt(E.sum_sq(d)) / 2             # sin(t) >= 0
     c = (tr - 1) / 2
     th = E.atan2(s, c)
-    if E is SYMPY:                          # symbolic: the generic branch
-        return d * (th / (2 * s))
-    if E is NUMPY:
-        import numpy as np
-        if th < 1e-6:
-            return d * (0.5 + th * th / 12)
-        if th < math.pi - 1e-3:
-            return d * (th / (2 * math.sin(th)))
-        B = (R + R.T) / 2 - c * np.eye(3)   # (1 - c) w w^T
-        k = int(np.argmax(np.diag(B)))
-        w = B[:, k:k + 1] / np.linalg.norm(B[:, k])
-        if float(w[:, 0] @ d[:, 0]) < 0:
-            w = -w
-        return w * th
-    import casadi as ca
-    small = th < 1e-6
-    generic = d * ca.if_else(small, 0.5 + th * th / 12, th / (2 * ca.if_else(small, 1, ca.sin(th))))
-    B = (R + R.T) / 2 - c * ca.SX.eye(3)
-    cols = [B[:, k] / ca.fmax(ca.norm_2(B[:, k]), 1e-300) for k in range(3)]
-    pick = ca.if_else(ca.logic_and(B[0, 0] >= B[1, 1], B[0, 0] >= B[2, 2]), cols[0],
-                      ca.if_else(B[1, 1] >= B[2, 2], cols[1], cols[2]))
-    pick = ca.if_else(ca.dot(pick, d) < 0, -pick, pick)
-    return ca.if_else(th < math.pi - 1e-3, generic, pick * th)
+    small = lambda: th < 1e-6               # noqa: E731
 
+    def generic():
+        return d * (th / (2 * E.sin(_guard(E, small, th))))
 
-def axis_angle(R, engine=None):
-    """``(axis, theta)`` of a rotation matrix (axis is 3x1; any unit axis when theta = 0)."""
-    E = _E(engine, R)
-    w = log_so3(R, E)
-    th = E.sqrt(E.sum_sq(w))
-    if E is NUMPY and th < 1e-12:
-        return E.column([0.0, 0.0, 1.0]), 0.0
-    return w / th, th
+    def near_pi():
+        B = (R + R.T) / 2 - c * E.eye(3)    # (1 - c) w w^T
+        cols = [B[:, k:k + 1] / E.fmax(E.sqrt(E.sum_sq(B[:, k:k + 1])), 1e-300) for k in range(3)]
+        pick = E.select([(lambda: E.logic_and(B[0, 0] >= B[1, 1], B[0, 0] >= B[2, 2]), lambda: cols[0]),
+                         (lambda: B[1, 1] >= B[2, 2], lambda: cols[1])], lambda: cols[2])
+        pick = E.select([(lambda: E.dot(pick, d) < 0, lambda: -pick)], lambda: pick)
+        return pick * th
+    return E.select([(small, lambda: d * (E.half + th * th / 12)), (lambda: th >= math.pi - 1e-3, near_pi)],
+                    generic)
 
 
 def is_rotation(R, tol=1e-9) -> bool:
@@ -197,9 +160,10 @@ def matrix_to_rpy(R, engine=None):
     E = _E(engine, R)
     cp = E.sqrt(R[2, 1] ** 2 + R[2, 2] ** 2)
     pitch = E.atan2(-R[2, 0], cp)
-    if E is NUMPY and cp < 1e-12:
-        return 0.0, pitch, math.atan2(-R[0, 1], R[1, 1])
-    return E.atan2(R[2, 1], R[2, 2]), pitch, E.atan2(R[1, 0], R[0, 0])
+    locked = lambda: cp < 1e-12             # noqa: E731  (gimbal lock: roll and yaw add up)
+    roll = E.select([(locked, lambda: 0)], lambda: E.atan2(R[2, 1], R[2, 2]))
+    yaw = E.select([(locked, lambda: E.atan2(-R[0, 1], R[1, 1]))], lambda: E.atan2(R[1, 0], R[0, 0]))
+    return roll, pitch, yaw
 
 
 def zyz_to_matrix(phi, theta, psi, engine=None):
@@ -213,11 +177,13 @@ def matrix_to_zyz(R, engine=None):
     E = _E(engine, R)
     st = E.sqrt(R[0, 2] ** 2 + R[1, 2] ** 2)
     theta = E.atan2(st, R[2, 2])
-    if E is NUMPY and st < 1e-12:
-        if R[2, 2] > 0:
-            return math.atan2(R[1, 0], R[0, 0]), 0.0, 0.0
-        return math.atan2(-R[0, 1], -R[0, 0]), math.pi, 0.0
-    return E.atan2(R[1, 2], R[0, 2]), theta, E.atan2(R[2, 1], -R[2, 0])
+    locked = lambda: st < 1e-12             # noqa: E731  (theta = 0 or pi: phi and psi add up)
+    up = lambda: E.logic_and(st < 1e-12, R[2, 2] > 0)    # noqa: E731
+    phi = E.select([(up, lambda: E.atan2(R[1, 0], R[0, 0])), (locked, lambda: E.atan2(-R[0, 1], -R[0, 0]))],
+                   lambda: E.atan2(R[1, 2], R[0, 2]))
+    theta = E.select([(up, lambda: 0), (locked, lambda: math.pi)], lambda: theta)
+    psi = E.select([(locked, lambda: 0)], lambda: E.atan2(R[2, 1], -R[2, 0]))
+    return phi, theta, psi
 
 
 def rpy_rate_matrix(roll, pitch, yaw, engine=None):
@@ -252,10 +218,6 @@ def quaternion_to_matrix(qt, engine=None):
 def matrix_to_quaternion(R, engine=None):
     """Unit quaternion ``[w, x, y, z]`` with ``w >= 0`` (Shepperd's method, numerically stable)."""
     E = _E(engine, R)
-    if E is SYMPY and not R.free_symbols:
-        import numpy as np
-        import sympy as sp
-        return sp.Matrix(matrix_to_quaternion(np.array(R.evalf(), dtype=float), NUMPY))
     tr = R[0, 0] + R[1, 1] + R[2, 2]
 
     def from_w():
@@ -274,21 +236,13 @@ def matrix_to_quaternion(R, engine=None):
         s = E.sqrt(1 + R[2, 2] - R[0, 0] - R[1, 1]) * 2
         return [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, s / 4]
 
-    if E is SYMPY:
-        return E.column(from_w())
-    if E is NUMPY:
-        import numpy as np
-        k = int(np.argmax([tr, R[0, 0], R[1, 1], R[2, 2]]))
-        q = np.array([from_w, from_x, from_y, from_z][k](), dtype=float)
-        q = q / np.linalg.norm(q)
-        return (q if q[0] >= 0 else -q).reshape(4, 1)
-    import casadi as ca
-    cands = [ca.vertcat(*f()) for f in (from_w, from_x, from_y, from_z)]
     d = [tr, R[0, 0], R[1, 1], R[2, 2]]
-    q = ca.if_else(ca.logic_and(ca.logic_and(d[0] >= d[1], d[0] >= d[2]), d[0] >= d[3]), cands[0],
-                   ca.if_else(ca.logic_and(d[1] >= d[2], d[1] >= d[3]), cands[1],
-                              ca.if_else(d[2] >= d[3], cands[2], cands[3])))
-    return ca.if_else(q[0] < 0, -q, q)
+    and3 = lambda a, b, c: E.logic_and(E.logic_and(a, b), c)     # noqa: E731
+    q = E.select([(lambda: and3(d[1] > d[0], d[1] >= d[2], d[1] >= d[3]), lambda: E.column(from_x())),
+                  (lambda: and3(d[2] > d[0], d[2] > d[1], d[2] >= d[3]), lambda: E.column(from_y())),
+                  (lambda: and3(d[3] > d[0], d[3] > d[1], d[3] > d[2]), lambda: E.column(from_z()))],
+                 lambda: E.column(from_w()))
+    return E.select([(lambda: q[0, 0] < 0, lambda: -q)], lambda: q)
 
 
 # ----------------------------------------------------------------------------
@@ -356,7 +310,7 @@ def exp_twist(xi, theta, engine=None):
     E = _E(engine, xi, theta)
     xi = _col(E, xi)
     v, w = xi[0:3, 0:1], xi[3:6, 0:1]
-    if _all_zero(w):
+    if all(E.is_zero(w[i, 0]) for i in range(3)):
         return transform(E.eye(3), v * theta, E)
     R = rotation_about_axis(w, theta, E)
     p = (E.eye(3) - R) @ (hat(w, E) @ v) + w @ (w.T @ v) * theta
@@ -364,33 +318,36 @@ def exp_twist(xi, theta, engine=None):
 
 
 def exp_se3(V, engine=None):
-    """Exponential of a general twist vector ``V = xi * theta`` (any magnitude)."""
+    """Exponential of a general twist vector ``V = [v; w] theta`` (any magnitude, smooth through 0):
+    ``R = exp_so3(w)``, ``p = (I + b [w] + c [w]^2) v`` with ``b = (1 - cos t)/t^2``, ``c = (t - sin t)/t^3``."""
     E = _E(engine, V)
     V = _col(E, V)
-    if E is NUMPY:
-        import numpy as np
-        th = float(np.linalg.norm(V[3:6]))
-        if th < 1e-12:
-            return transform(np.eye(3), V[0:3], E)
-        return exp_twist(V / th, th, E)
-    th = E.sqrt(E.sum_sq(V[3:6, 0:1]))
-    return exp_twist(V / th, th, E)
+    v, w = V[0:3, 0:1], V[3:6, 0:1]
+    th = E.sqrt(E.sum_sq(w))
+    small = lambda: th < 1e-6       # noqa: E731
+    ts = _guard(E, small, th)
+    b = E.select([(small, lambda: E.half - th ** 2 / 24)], lambda: (1 - E.cos(ts)) / ts ** 2)
+    c = E.select([(small, lambda: E.rational(1, 6) - th ** 2 / 120)], lambda: (ts - E.sin(ts)) / ts ** 3)
+    W = hat(w, E)
+    return transform(exp_so3(w, E), (E.eye(3) + b * W + c * (W @ W)) @ v, E)
 
 
 def log_se3(T, engine=None):
-    """Twist vector ``V = [v; w] theta`` with ``exp_se3(V) = T`` (numeric)."""
-    import numpy as np
-    T = np.asarray(T, dtype=float)
+    """Twist vector ``V = [v; w] theta`` with ``exp_se3(V) = T``, smooth through ``theta = 0``:
+    ``w = log_so3(R)``, ``v = p - [w] p / 2 + c2 [w]^2 p`` with ``c2 = (1 - (t/2) cot(t/2)) / t^2``
+    (``1/12 + t^2/720 + t^4/30240`` near 0)."""
+    E = _E(engine, T)
     R, p = T[0:3, 0:3], T[0:3, 3:4]
-    w = log_so3(R, NUMPY)
-    th = float(np.linalg.norm(w))
-    if th < 1e-12:
-        return np.vstack([p, np.zeros((3, 1))])
-    W = hat(w / th, NUMPY)
-    # G^-1(theta) = I/theta - W/2 + (1/theta - cot(theta/2)/2) W^2
-    Ginv = np.eye(3) / th - W / 2 + (1 / th - 0.5 / math.tan(th / 2)) * (W @ W)
-    v = Ginv @ p
-    return np.vstack([v * th, w])
+    w = log_so3(R, E)
+    th2 = E.sum_sq(w)
+    th = E.sqrt(th2)
+    small = lambda: th < 1e-3       # noqa: E731
+    ts = _guard(E, small, th)
+    c2 = E.select([(small, lambda: E.rational(1, 12) + th2 / 720 + th2 * th2 / 30240)],
+                  lambda: (1 - (ts / 2) * E.cos(ts / 2) / E.sin(ts / 2)) / (ts * ts))
+    W = hat(w, E)
+    v = p - (W @ p) / 2 + c2 * (W @ (W @ p))
+    return E.vstack([v, w])
 
 
 def screw_to_twist(axis, point=None, pitch=0, magnitude=1, engine=None):
@@ -420,10 +377,3 @@ def twist_to_screw(xi):
         return {"axis": v / nv if nv > 0 else v, "point": None, "pitch": math.inf, "magnitude": nv}
     return {"axis": w / nw, "point": np.cross(w, v) / nw ** 2, "pitch": float(w @ v) / nw ** 2,
             "magnitude": nw}
-
-
-def _all_zero(m):
-    try:
-        return all(float(m[i, 0]) == 0.0 for i in range(m.shape[0]))
-    except (TypeError, RuntimeError):
-        return False

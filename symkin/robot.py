@@ -223,7 +223,7 @@ class Robot(RobotModel):
 
 
     # ---------------------------------------------------------------- dynamics
-    # M(q) qdd + C(q, qd) qd + g(q) + friction(qd) = tau (CONTRACT section 1), symbolic (SymPy).
+    # M(q) qdd + C(q, qd) qd + g(q) + friction(qd) = tau (docs/conventions.md), symbolic (SymPy).
     # method="rnea" (default): the recursive algorithms of symkin.rnea run in SymPy (compact
     # expressions, seconds for 6-DoF arms); method="lagrange": the Euler-Lagrange derivation of
     # symkin.lagrange (link COM Jacobians, C from the Christoffel symbols of M), textbook style.

@@ -70,6 +70,4 @@ def test_index_links_resolve():
     links = re.findall(r"\]\(([^)#]+\.md)\)", text)
     assert len(links) >= 10
     for link in links:
-        if link in OPT_IN and not (DOCS / link).exists():
-            continue            # written by the code-generation / IK pages' owners
         assert (DOCS / link).is_file(), link

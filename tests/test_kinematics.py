@@ -78,8 +78,6 @@ def rand_q(robot, rng):
 def test_jacobians_match_finite_differences(name):
     """J_base qd = [p_dot; w] with p_dot and w = vee(R_dot R^T) by central differences (h = 1e-6,
     error O(h^2) ~ 1e-12 plus rounding 1e-16/h ~ 1e-10: tolerance 1e-7)."""
-    if name not in symkin.builtin_names():
-        pytest.skip(f"{name} is not a built-in yet")
     robot = symkin.load(name)
     fk = robot.function("fk")
     Jf = {f: robot.function("jacobian", frame=f) for f in ("base", "space", "body")}

@@ -45,8 +45,6 @@ def test_planar_rrr_closed_form():
 @pytest.mark.parametrize("name", ["planar2r", "stanford", "puma560", "panda"])
 @pytest.mark.parametrize("form", ["space", "body"])
 def test_poe_forms_equal_chain_fk(name, form):
-    if name not in symkin.builtin_names():
-        pytest.skip(f"{name} not built in")
     r = symkin.load(name)
     M, axes = r.screw_axes(form, numeric=True)
     M = np.array(M.evalf(), dtype=float)

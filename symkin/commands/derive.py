@@ -1,4 +1,4 @@
-"""``symkin derive ROBOT``: the symbolic equations, textbook style (CONTRACT section 3).
+"""``symkin derive ROBOT``: the symbolic equations, textbook style (docs/cli.md).
 
 Sections (all when none is named): ``--fk`` the joint table, each ``A_i`` and ``T_0^n``;
 ``--jacobian`` the Jacobian, ``det J`` factored and the singular configurations;

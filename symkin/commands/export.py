@@ -1,4 +1,4 @@
-"""``symkin export ROBOT --out DIR [--target c,python,casadi] [--functions ...]``: generated code (CONTRACT §4)."""
+"""``symkin export ROBOT --out DIR [--target c,python,casadi] [--functions ...]``: generated code (docs/codegen.md)."""
 from __future__ import annotations
 
 import sys

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from .spatial import (Inertia, add6, col6, cross_force, cross_motion, dot6, force_to_parent, motion_matrix,
                       motion_to_child, scale6, sub6)
+from ..linalg import ldl_solve  # noqa: F401  (re-exported)
 from .tree import Body, Kinematics, Tree, compile_tree  # noqa: F401  (re-exported)
 
 
@@ -164,24 +165,6 @@ def aba(tree: Tree, q, qd, tau, armature=None, kin: Kinematics | None = None):
         qdd[i] = (u[i] - (U[i].T @ a)[0, 0]) / D[i]
         acc[i] = a + S[i] * qdd[i]
     return qdd
-
-
-def ldl_solve(M, b):
-    """Solve ``M x = b`` for a symmetric positive definite ``M`` (nested lists) by ``L D L^T``."""
-    n = len(b)
-    L = [[0] * n for _ in range(n)]
-    D = [0] * n
-    for j in range(n):
-        D[j] = M[j][j] - sum((L[j][k] * L[j][k] * D[k] for k in range(j)), 0)
-        for i in range(j + 1, n):
-            L[i][j] = (M[i][j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), 0)) / D[j]
-    y = [0] * n
-    for i in range(n):
-        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), 0)
-    x = [0] * n
-    for i in range(n - 1, -1, -1):
-        x[i] = y[i] / D[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), 0)
-    return x
 
 
 __all__ = ["Tree", "Body", "Inertia", "Kinematics", "compile_tree", "rnea", "crba", "coriolis_matrix",

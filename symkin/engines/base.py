@@ -33,6 +33,21 @@ class Engine:
     def column(self, items):
         return self.matrix([[x] for x in items])
 
+    def as_column(self, v):
+        """A list/tuple, a 1-D array or an n x 1 (or 1 x n) matrix as an n x 1 matrix."""
+        if isinstance(v, (list, tuple)):
+            return self.column(list(v))
+        shape = tuple(v.shape)
+        if len(shape) == 2 and shape[1] == 1:
+            return v
+        if len(shape) == 2 and shape[0] == 1:
+            return v.T
+        return self.column([v[i] for i in range(shape[0])])
+
+    def rational(self, p: int, q: int):
+        """``p / q``, exact where the engine is (SymPy)."""
+        return p / q
+
     def zeros(self, r, c=1):
         raise NotImplementedError
 
@@ -69,6 +84,9 @@ class Engine:
         raise NotImplementedError
 
     # --- calculus and linear algebra ---------------------------------------
+    #: spec parameters stay symbols (SymPy: what a textbook prints); other engines take their values
+    keeps_parameters = False
+
     #: differentiate assembled expressions (CasADi's AD shares subexpressions) rather than their parts
     prefers_ad = False
 

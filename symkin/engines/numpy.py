@@ -73,6 +73,9 @@ class NumpyEngine(Engine):
     def logic_and(a, b):
         return bool(a) and bool(b)
 
+    def as_column(self, v):
+        return np.asarray(v, dtype=float).reshape(-1, 1)
+
     def value(self, x):
         return float(x)
 

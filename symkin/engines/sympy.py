@@ -61,7 +61,11 @@ class SympyEngine(Engine):
     def dot(self, a, b):
         return a.dot(b)
 
+    keeps_parameters = True
     half = sp.Rational(1, 2)
+
+    def rational(self, p: int, q: int):
+        return sp.Rational(p, q)
     sign = staticmethod(sp.sign)
     fabs = staticmethod(sp.Abs)
 

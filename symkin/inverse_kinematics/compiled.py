@@ -1,7 +1,7 @@
 """The fast IK path: damped least squares (Levenberg--Marquardt) as CasADi SX.
 
 One iteration, from ``q`` toward the target pose ``T_t`` (``T = fk(q)``, ``J_b`` the body
-Jacobian, CONTRACT section 1)::
+Jacobian, docs/conventions.md)::
 
     xi   = log(T^-1 T_t)                      # 6-vector [v; w], the body-frame pose error
     lam  = lam0 + 0.5 xi^T xi                 # Sugihara's damping: large far away, small near
@@ -25,6 +25,7 @@ import casadi as ca
 
 from .. import lie
 from ..engines import CASADI
+from ..linalg import ldl_solve
 
 #: default damping floor of the LM step (rad^2 scale); small enough for quadratic-like
 #: convergence near a regular solution, large enough to keep steps bounded near singularities
@@ -55,23 +56,6 @@ def symbolic_pose(robot, q):
     return fk(q), jb(q)
 
 
-def log_se3_sx(T):
-    """``[v; w]`` with ``exp([v; w]^) = T``, SX, smooth through ``theta = 0``."""
-    R, p = T[0:3, 0:3], T[0:3, 3]
-    w = lie.log_so3(R, CASADI)
-    th2 = ca.sumsqr(w)
-    th = ca.sqrt(th2)
-    W = lie.hat(w, CASADI)
-    # G^-1 = I - W/2 + c2 W^2, c2 = (1 - (th/2) cot(th/2)) / th^2 -> 1/12 + th^2/720 + th^4/30240
-    small = th < 1e-3
-    ths = ca.if_else(small, 1.0, th)
-    exact = (1 - (ths / 2) / ca.tan(ths / 2)) / (ths * ths)
-    series = 1.0 / 12 + th2 / 720 + th2 * th2 / 30240
-    c2 = ca.if_else(small, series, exact)
-    v = p - (W @ p) / 2 + c2 * (W @ (W @ p))
-    return ca.vertcat(v, w)
-
-
 def pose_errors_sx(T, T_t):
     """``(position_error, rotation_error)`` of ``T`` against ``T_t`` (SX scalars)."""
     dp = T_t[0:3, 3] - T[0:3, 3]
@@ -83,31 +67,9 @@ def pose_errors_sx(T, T_t):
 
 
 def spd_solve(A, b):
-    """``A^-1 b`` for a symmetric positive definite SX matrix, by an unrolled Cholesky."""
+    """``A^-1 b`` for a symmetric positive definite SX matrix (an unrolled ``L D L^T``)."""
     n = A.shape[0]
-    L = [[None] * n for _ in range(n)]
-    for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s = s - L[j][k] * L[j][k]
-        L[j][j] = ca.sqrt(s)
-        for i in range(j + 1, n):
-            s = A[i, j]
-            for k in range(j):
-                s = s - L[i][k] * L[j][k]
-            L[i][j] = s / L[j][j]
-    y = [None] * n
-    for i in range(n):
-        s = b[i]
-        for k in range(i):
-            s = s - L[i][k] * y[k]
-        y[i] = s / L[i][i]
-    x = [None] * n
-    for i in reversed(range(n)):
-        s = y[i]
-        for k in range(i + 1, n):
-            s = s - L[k][i] * x[k]
-        x[i] = s / L[i][i]
+    x = ldl_solve([[A[i, j] for j in range(n)] for i in range(n)], [b[i] for i in range(n)])
     return ca.vertcat(*x)
 
 
@@ -123,7 +85,7 @@ def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max
         e = T_t[0:3, 3] - T[0:3, 3]
         J = T[0:3, 0:3] @ J[0:3, :]
     else:
-        e = log_se3_sx(lie_inverse(T) @ T_t)
+        e = lie.log_se3(lie.se3_inverse(T, CASADI) @ T_t, CASADI)
     lam = lam0 + 0.5 * ca.sumsqr(e)
     m = J.shape[0]
     if n <= m:
@@ -134,11 +96,6 @@ def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max
     dq = dq * ca.fmin(1.0, max_step / ca.fmax(norm, 1e-300))
     q_next = ca.fmin(ca.fmax(q + dq, lower), upper)
     return q_next, perr, rerr
-
-
-def lie_inverse(T):
-    R, p = T[0:3, 0:3], T[0:3, 3]
-    return ca.vertcat(ca.horzcat(R.T, -(R.T @ p)), ca.horzcat(ca.SX.zeros(1, 3), ca.SX.ones(1, 1)))
 
 
 def step_function(robot, position_only=False, lam0=None, name=None):
@@ -196,4 +153,4 @@ def errors_function(robot):
 
 
 __all__ = ["LAMBDA0", "MAX_STEP", "CHECK_EVERY", "STALL_RATIO", "ATTEMPT_ITERATIONS", "step_function",
-           "chunk_function", "errors_function", "log_se3_sx", "pose_errors_sx", "spd_solve", "dls_step_sx"]
+           "chunk_function", "errors_function", "pose_errors_sx", "spd_solve", "dls_step_sx"]

@@ -77,10 +77,6 @@ def nearest_solver(robot, position_only=False):
     return robot.memo[key]
 
 
-def _bounds(lower, upper):
-    return np.where(np.isfinite(lower), lower, -np.inf), np.where(np.isfinite(upper), upper, np.inf)
-
-
 def _target_params(T):
     T = np.asarray(T, dtype=float)
     return np.concatenate([T[0:3, 0:3].reshape(-1, order="F"), T[0:3, 3]])
@@ -90,7 +86,7 @@ def solve_nlp(robot, T_target, q_start, q_ref, lower, upper, mu=1e-6, position_o
     """Stage 1 from ``q_start`` (pulled toward ``q_ref``): ``(q, iterations)``."""
     solver = nlp_solver(robot, position_only)
     p = np.concatenate([_target_params(T_target), np.asarray(q_ref, float), [mu]])
-    lo, hi = _bounds(lower, upper)
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     sol = solver(x0=np.clip(q_start, lo, hi), p=p, lbx=lo, ubx=hi)
     q = np.clip(np.array(sol["x"], dtype=float).reshape(-1), lo, hi)
     return q, int(solver.stats().get("iter_count", 0))
@@ -100,7 +96,7 @@ def solve_nearest(robot, T_target, q_start, q_ref, lower, upper, position_only=F
     """Stage 2 from a solution ``q_start``: the solution nearest ``q_ref``; ``(q, iterations)``."""
     solver = nearest_solver(robot, position_only)
     p = np.concatenate([_target_params(T_target), np.asarray(q_ref, float)])
-    lo, hi = _bounds(lower, upper)
+    lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     sol = solver(x0=np.clip(q_start, lo, hi), p=p, lbx=lo, ubx=hi, lbg=0, ubg=0)
     q = np.clip(np.array(sol["x"], dtype=float).reshape(-1), lo, hi)
     return q, int(solver.stats().get("iter_count", 0))

@@ -1,4 +1,4 @@
-"""The YAML robot spec (CONTRACT section 2) -> :class:`symkin.model.Robot`.
+"""The YAML robot spec (docs/spec.md) -> :class:`symkin.robot.Robot`.
 
 Validation happens here, once, with messages that name the field
 (``joints[1].a: unknown name 'os'``). Conventions:

@@ -3,7 +3,7 @@
 Written once against :mod:`symkin.engines`: each function takes a :class:`Chain` (the
 robot's constants converted into one engine) and joint vectors of that engine.
 
-Frames (CONTRACT section 1), all Jacobians 6 x n with rows ``[v; w]``:
+Frames (docs/conventions.md), all Jacobians 6 x n with rows ``[v; w]``:
 
 * ``base``  -- velocity of the tool origin and angular velocity, in world axes
   (Spong's geometric Jacobian; Pinocchio ``LOCAL_WORLD_ALIGNED``);

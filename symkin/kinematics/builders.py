@@ -50,9 +50,7 @@ def _analytic(robot, chain, s, convention="rpy", link=None):
          summary="w(q) = sqrt(det(J J^T)) of the task rows (Yoshikawa)")
 def _manip(robot, chain, s):
     J = kin.jacobian(chain, s.q, kin.Frame.BASE)
-    rows = robot.task_rows()
-    Jr = J[rows, :]
-    return make("manipulability", robot, s, ("q",), ca.sqrt(ca.fmax(ca.det(Jr @ Jr.T), 0)), "w")
+    return make("manipulability", robot, s, ("q",), kin.manipulability(chain.E, J[robot.task_rows(), :]), "w")
 
 
 @builder("jacobian_determinant", inputs=("q",), kind="scalar", kinematic=True,

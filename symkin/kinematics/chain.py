@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from ..choices import Choice
-from ..engines import SYMPY, Engine
+from ..engines import Engine
 from ..errors import SpecError
 from ..symbolic import as_expr
 
@@ -126,7 +126,7 @@ def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool =
     ``numeric=True`` the spec's parameter values are substituted first (SymPy then
     keeps only the parameters without a value symbolic).
     """
-    subs = robot.parameter_values if (numeric or E is not SYMPY) else {}
+    subs = robot.parameter_values if (numeric or not E.keeps_parameters) else {}
 
     def conv(x, where):
         x = as_expr(x) if not isinstance(x, sp.MatrixBase) else x

@@ -1,10 +1,7 @@
 """Jacobians in the three frames, link Jacobians, the analytic Jacobian, J-dot, manipulability, statics."""
 from __future__ import annotations
 
-import sympy as sp
-
 from .. import lie
-from ..engines import CASADI, SYMPY
 from .chain import Chain, EulerConvention, Frame
 from .forward import body_poses, forward_kinematics, frames, space_twists
 
@@ -65,18 +62,8 @@ def analytic_jacobian(chain: Chain, q, convention="rpy", link=None):
     else:
         ang = lie.matrix_to_zyz(T[0:3, 0:3], E)
         B = lie.zyz_rate_matrix(*ang, engine=E)
-    Binv = _inv3(E, B)
+    Binv = E.simplify(E.inv(B))
     return E.vstack([J[0:3, :], Binv @ J[3:6, :]])
-
-
-def _inv3(E, B):
-    if E is SYMPY:
-        return sp.simplify(B.inv())
-    if E is CASADI:
-        import casadi as ca
-        return ca.inv(B)
-    import numpy as np
-    return np.linalg.inv(B)
 
 
 def time_derivative(E, J, q, qd):
@@ -93,11 +80,9 @@ def jacobian_derivative(chain: Chain, q, qd, frame="base", link=None):
 
 
 def manipulability(E, J):
-    """Yoshikawa's ``w = sqrt(det(J J^T))`` of a (task) Jacobian."""
-    JJ = J @ J.T
-    if E is SYMPY:
-        return sp.sqrt(JJ.det(method="berkowitz"))
-    return E.sqrt(E.det(JJ))
+    """Yoshikawa's ``w = sqrt(det(J J^T))`` of a (task) Jacobian (round-off below 0 clamped to 0)."""
+    d = E.det(J @ J.T)
+    return E.sqrt(E.select([(lambda: d < 0, lambda: 0)], lambda: d))
 
 
 def joint_torques(E, J, F):

@@ -47,8 +47,6 @@ class Terms:
             c = -coef if neg else coef
             if var is None:
                 body = printer_fn(c)
-                if c.is_Add:
-                    body = body
             elif c == 1:
                 body = printer_fn(var)
             else:

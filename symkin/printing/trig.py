@@ -337,16 +337,3 @@ def _factor_plain(M):
     for f, e in factors:
         out *= collapse_trig(f) ** e
     return sp.factor(out)
-
-
-def _canonical(expr):
-    """Expanded, with every ``cos(x)^k`` (k >= 2) rewritten through ``1 - sin(x)^2``: a canonical
-    form of polynomials in single-angle sines and cosines (zero is recognised exactly)."""
-    e = sp.expand(sp.expand_trig(expr) if expr.has(sp.sin, sp.cos) else expr)
-    for _ in range(3):
-        cs = {p for p in e.atoms(sp.Pow) if isinstance(p.base, sp.cos) and p.exp.is_Integer and p.exp >= 2}
-        if not cs:
-            break
-        e = sp.expand(e.xreplace({p: p.base ** (int(p.exp) % 2) * (1 - sp.sin(p.base.args[0]) ** 2) ** (int(p.exp) // 2)
-                                  for p in cs}))
-    return e

@@ -21,7 +21,7 @@
 # link frames are these DH frames, so the numbers are the URDF's own (all inertial rpy are 0;
 # the massless panda_link8 merges into link 7). Do not edit them by hand, rerun the script.
 # Friction: the URDF's <dynamics damping="0.003" friction="0.0"> on every joint, as viscous
-# and Coulomb coefficients (CONTRACT section 3).
+# and Coulomb coefficients (docs/spec.md).
 name: panda
 convention: mdh
 parameters:
