@@ -21,6 +21,7 @@ MOVED = {
     "symkin.ik_fast": "symkin.inverse_kinematics.compiled",
     "symkin.ik_nlp": "symkin.inverse_kinematics.nlp",
     "symkin.methods": "symkin.robot",
+    "symkin.fileio": "symkin.output",
 }
 
 

@@ -126,6 +126,11 @@ def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None =
 
 def save(fig, path: str):
     """Save a figure as PNG at exactly its pixel size, atomically (temporary file, then rename)."""
-    from .fileio import atomic_path
-    with atomic_path(path, ".png") as tmp:
-        fig.savefig(tmp, format="png", dpi=fig.dpi)
+    from .output import atomic_path
+    with atomic_path(path) as tmp:
+        write_png(fig, tmp)
+
+
+def write_png(fig, path: str):
+    """The figure as PNG at exactly its pixel size, written to ``path`` as it is."""
+    fig.savefig(path, format="png", dpi=fig.dpi)

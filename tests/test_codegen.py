@@ -341,11 +341,19 @@ def test_a_foreign_file_is_kept_and_reported(tmp_path, capsys):
     assert (out / "notes.txt").read_text() == "unrelated\n"
     assert "warning:" in err and "planar2r.h" in err and "planar2r_fk.casadi" in err
     assert is_own((out / "planar2r.c").read_text())
-    # a second export replaces its own files (and still keeps the foreign ones)
-    (out / "planar2r.c").write_text((out / "planar2r.c").read_text() + "/* stale */\n")
+    # a second export replaces its own files (and still keeps the foreign ones); a file of its own
+    # that was edited since no longer has the recorded hash: it is foreign now, kept (--force replaces it)
+    (out / "planar2r.c").write_text((out / "planar2r.c").read_text() + "/* edited */\n")
+    (out / "planar2r.py").write_text("# not what symkin wrote\n")
+    (out / "planar2r.py").unlink()
     assert main(["export", "planar2r", "--out", str(out), "--no-build"]) == 0
-    assert "stale" not in (out / "planar2r.c").read_text()
+    err = capsys.readouterr().err
+    assert "edited" in (out / "planar2r.c").read_text() and "planar2r.c" in err and "--force" in err
+    assert is_own((out / "planar2r.py").read_text())                       # a missing own file comes back
     assert (out / "planar2r.h").read_text() == "/* mine */\n"
+    assert main(["export", "planar2r", "--out", str(out), "--no-build", "--force"]) == 0
+    assert "edited" not in (out / "planar2r.c").read_text()
+    assert (out / "planar2r.h").read_text() != "/* mine */\n"              # --force replaces foreign files too
 
 
 def test_a_failed_export_leaves_the_folder_untouched(tmp_path, monkeypatch):

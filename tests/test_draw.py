@@ -30,7 +30,8 @@ def test_draw_writes_a_png_of_the_requested_size(tmp_path, robot, q, size, capsy
     assert main(["draw", robot, "--q", q, "--out", str(out), "--ellipsoid", "--size", size]) == 0
     w, h = (int(v) for v in size.split("x"))
     assert png_size(out) == (w, h)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["arm.png"]     # written atomically
+    # written atomically (no temporary left); the manifest records it as symkin's
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".symkin-manifest.json", "arm.png"]
     assert "wrote" in capsys.readouterr().out
 
 

@@ -260,7 +260,7 @@ def test_out_is_atomic_and_format_follows_the_suffix(tmp_path, capsys):
     assert main(["derive", "planar2r", "--fk", "--out", str(target)]) == 0
     text = target.read_text()
     assert text.startswith("%") and r"\documentclass" in text and text.rstrip().endswith(r"\end{document}")
-    assert sorted(os.listdir(tmp_path)) == ["p.tex"]              # no temporary file left behind
+    assert sorted(os.listdir(tmp_path)) == [".symkin-manifest.json", "p.tex"]   # no temporary file left behind
     assert main(["derive", "planar2r", "--fk", "--out", str(tmp_path / "eqs")]) == 0   # no suffix: text
     assert (tmp_path / "eqs").read_text().startswith("planar2r: symbolic")
     capsys.readouterr()
@@ -270,7 +270,7 @@ def test_out_is_atomic_and_format_follows_the_suffix(tmp_path, capsys):
         err = capsys.readouterr().err
         assert err.startswith("error:") and err.count("\n") == 1 and words in err, err
     assert main(["derive", "planar2r", "--fk", "--out", str(tmp_path / "x.docx"), "--format", "markdown"]) == 0
-    assert sorted(os.listdir(tmp_path)) == ["eqs", "p.tex", "x.docx"]
+    assert sorted(os.listdir(tmp_path)) == [".symkin-manifest.json", "eqs", "p.tex", "x.docx"]
 
 
 def test_bad_robot_is_one_error_line(capsys):

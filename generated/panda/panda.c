@@ -8191,6 +8191,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "1ce27da6d26b1c01"; }
+const char *panda_source_hash(void) { return "0ad5437c663050d95fb371fc56d7f4548b43b91b0f1f2a177728b25c0965691a"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : NAN; }

@@ -32,6 +32,9 @@ extern "C" {
 int panda_n(void);
 /* The sha256 prefix of the spec this code was generated from (1ce27da6d26b1c01). */
 const char *panda_spec_hash(void);
+/* The sha256 of the sources this library was built from (panda.h, panda.c, ...; 64 hex
+   digits): panda.py checks it before it uses the library. */
+const char *panda_source_hash(void);
 /* The version of symkin that generated this code. */
 const char *panda_symkin_version(void);
 /* Joint i's name, lower and upper limit (+-INFINITY when unlimited); NULL / NAN for a bad i. */

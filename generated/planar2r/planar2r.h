@@ -32,6 +32,9 @@ extern "C" {
 int planar2r_n(void);
 /* The sha256 prefix of the spec this code was generated from (806e6d3127679cdb). */
 const char *planar2r_spec_hash(void);
+/* The sha256 of the sources this library was built from (planar2r.h, planar2r.c, ...; 64 hex
+   digits): planar2r.py checks it before it uses the library. */
+const char *planar2r_source_hash(void);
 /* The version of symkin that generated this code. */
 const char *planar2r_symkin_version(void);
 /* Joint i's name, lower and upper limit (+-INFINITY when unlimited); NULL / NAN for a bad i. */

@@ -5246,6 +5246,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "be984c478684fb06"; }
+const char *puma560_source_hash(void) { return "01366c3062f6f4361b4a2dfe97d926e9cd5180da20c0771ab7d801b0b8818bc5"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : NAN; }

@@ -32,6 +32,9 @@ extern "C" {
 int puma560_n(void);
 /* The sha256 prefix of the spec this code was generated from (be984c478684fb06). */
 const char *puma560_spec_hash(void);
+/* The sha256 of the sources this library was built from (puma560.h, puma560.c, ...; 64 hex
+   digits): puma560.py checks it before it uses the library. */
+const char *puma560_source_hash(void);
 /* The version of symkin that generated this code. */
 const char *puma560_symkin_version(void);
 /* Joint i's name, lower and upper limit (+-INFINITY when unlimited); NULL / NAN for a bad i. */

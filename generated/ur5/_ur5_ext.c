@@ -3,10 +3,13 @@
  * _ur5_ext: a small CPython extension that calls ur5.c directly, so that
  * ur5.py costs well under a microsecond per call (ctypes costs several). It needs
  * only the Python headers: arrays are read and written through the buffer protocol, and
- * ur5.py passes in the two NumPy helpers it uses (`_setup(asarray, empty)`).
+ * ur5.py passes in the two helpers it uses (`_setup(as_input, empty)`). Arguments,
+ * dtypes, shapes and finiteness are checked with the same messages as ur5.py's ctypes
+ * backend.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
 #include <string.h>
 #include "ur5.h"
 
@@ -30,7 +33,7 @@ typedef struct {
   PyObject **single_shape;   /* the cached shape tuple of one result */
 } fspec;
 
-static PyObject *asarray_ = NULL;   /* x -> np.ascontiguousarray(x, dtype=np.float64) */
+static PyObject *asarray_ = NULL;   /* (x, function, argument) -> float64 C-order array; TypeError if not real */
 static PyObject *empty_ = NULL;     /* np.empty */
 
 static int get_input(const fspec *s, int i, PyObject *obj, Py_buffer *view, PyObject **owned) {
@@ -47,13 +50,93 @@ static int get_input(const fspec *s, int i, PyObject *obj, Py_buffer *view, PyOb
     PyErr_SetString(PyExc_RuntimeError, "_ur5_ext: _setup() was not called");
     return -1;
   }
-  *owned = PyObject_CallOneArg(asarray_, obj);
+  /* ur5.py's _as_input: the same conversion and dtype errors as the ctypes backend */
+  *owned = PyObject_CallFunction(asarray_, "Oss", obj, s->name, s->in_names[i]);
   if (!*owned) return -1;
   if (PyObject_GetBuffer(*owned, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
     Py_CLEAR(*owned);
     return -1;
   }
-  (void)s; (void)i;
+  return 0;
+}
+
+/* The shape of a buffer as a tuple (for error messages that read as NumPy's shapes). */
+static PyObject *shape_of(const Py_buffer *v) {
+  PyObject *t = PyTuple_New(v->ndim);
+  int d;
+  if (!t) return NULL;
+  for (d = 0; d < v->ndim; ++d) {
+    PyObject *x = PyLong_FromSsize_t(v->shape[d]);
+    if (!x) { Py_DECREF(t); return NULL; }
+    PyTuple_SET_ITEM(t, d, x);
+  }
+  return t;
+}
+
+static int shape_error(const fspec *s, int i, const Py_buffer *v) {
+  PyObject *shape = shape_of(v);
+  if (!shape) return -1;
+  if (s->in_batched[i])
+    PyErr_Format(PyExc_ValueError, "%s(): %s must have shape (%zd,) or (N, %zd), got %R", s->name, s->in_names[i],
+                 s->in_len[i], s->in_len[i], shape);
+  else
+    PyErr_Format(PyExc_ValueError, "%s(): %s must have shape (%zd,) (one vector for every state), got %R",
+                 s->name, s->in_names[i], s->in_len[i], shape);
+  Py_DECREF(shape);
+  return -1;
+}
+
+/* 0 when every entry is finite, else a ValueError naming the first entry that is not. */
+static int check_finite(const fspec *s, int i, const Py_buffer *v) {
+  const double *x = (const double *)v->buf;
+  Py_ssize_t k, count = v->len / (Py_ssize_t)sizeof(double), len = s->in_len[i];
+  for (k = 0; k < count; ++k) {
+    if (isfinite(x[k])) continue;
+    {
+      const char *what = isnan(x[k]) ? "nan" : (x[k] > 0 ? "inf" : "-inf");
+      if (v->ndim == 2)
+        PyErr_Format(PyExc_ValueError, "%s(): %s must be finite; %s[%zd, %zd] is %s", s->name, s->in_names[i],
+                     s->in_names[i], k / len, k % len, what);
+      else
+        PyErr_Format(PyExc_ValueError, "%s(): %s must be finite; %s[%zd] is %s", s->name, s->in_names[i],
+                     s->in_names[i], k, what);
+    }
+    return -1;
+  }
+  return 0;
+}
+
+/* Positional and keyword arguments -> objs[0..n_in-1], with the ctypes backend's messages. */
+static int bind_args(const fspec *s, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames, PyObject **objs) {
+  Py_ssize_t k, nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+  int i;
+  if (nargs > s->n_in) {
+    PyErr_Format(PyExc_TypeError, "%s() takes %d argument%s (%zd given)", s->name, s->n_in,
+                 s->n_in == 1 ? "" : "s", nargs + nkw);
+    return -1;
+  }
+  for (i = 0; i < nargs; ++i) objs[i] = args[i];
+  for (k = 0; k < nkw; ++k) {
+    const char *kw = PyUnicode_AsUTF8(PyTuple_GET_ITEM(kwnames, k));
+    int j, found = -1;
+    if (!kw) return -1;
+    for (j = 0; j < s->n_in; ++j)
+      if (strcmp(kw, s->in_names[j]) == 0) found = j;
+    if (found < 0) {
+      PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%s'", s->name, kw);
+      return -1;
+    }
+    if (objs[found]) {
+      PyErr_Format(PyExc_TypeError, "%s() got multiple values for argument '%s'", s->name, kw);
+      return -1;
+    }
+    objs[found] = args[nargs + k];
+  }
+  for (i = 0; i < s->n_in; ++i)
+    if (!objs[i]) {
+      PyErr_Format(PyExc_TypeError, "%s() missing argument '%s'", s->name, s->in_names[i]);
+      return -1;
+    }
   return 0;
 }
 
@@ -63,61 +146,31 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
   PyObject *owned[MAX_IN] = {NULL};
   const double *ptr[MAX_IN];
   int got = 0, i, rc;
-  Py_ssize_t n_states = -1, nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+  Py_ssize_t n_states = -1;
   PyObject *out = NULL, *shape = NULL;
   Py_buffer ov;
 
-  if (nargs > s->n_in) {
-    PyErr_Format(PyExc_TypeError, "%s() takes %d arguments (%zd given)", s->name, s->n_in, nargs + nkw);
-    return NULL;
-  }
-  for (i = 0; i < nargs; ++i) objs[i] = args[i];
-  for (Py_ssize_t k = 0; k < nkw; ++k) {
-    const char *kw = PyUnicode_AsUTF8(PyTuple_GET_ITEM(kwnames, k));
-    int j, found = -1;
-    if (!kw) return NULL;
-    for (j = 0; j < s->n_in; ++j)
-      if (strcmp(kw, s->in_names[j]) == 0) found = j;
-    if (found < 0) {
-      PyErr_Format(PyExc_TypeError, "%s() got an unexpected keyword argument '%s'", s->name, kw);
-      return NULL;
-    }
-    if (objs[found]) {
-      PyErr_Format(PyExc_TypeError, "%s() got multiple values for argument '%s'", s->name, kw);
-      return NULL;
-    }
-    objs[found] = args[nargs + k];
-  }
-  for (i = 0; i < s->n_in; ++i)
-    if (!objs[i]) {
-      PyErr_Format(PyExc_TypeError, "%s() missing argument '%s'", s->name, s->in_names[i]);
-      return NULL;
-    }
+  if (bind_args(s, args, nargs, kwnames, objs) != 0) return NULL;
   for (i = 0; i < s->n_in; ++i) {
     Py_ssize_t lead, len = s->in_len[i];
     if (get_input(s, i, objs[i], &views[i], &owned[i]) != 0) goto fail;
     ++got;
     ptr[i] = (const double *)views[i].buf;
     if (!s->in_batched[i]) {
-      if (views[i].ndim != 1 || views[i].shape[0] != len) {
-        PyErr_Format(PyExc_ValueError, "%s(): %s must have shape (%zd,) (one vector for every state)",
-                     s->name, s->in_names[i], len);
-        goto fail;
-      }
+      if (views[i].ndim != 1 || views[i].shape[0] != len) { shape_error(s, i, &views[i]); goto fail; }
+      if (check_finite(s, i, &views[i]) != 0) goto fail;
       continue;
     }
     if (views[i].ndim == 1 && views[i].shape[0] == len) lead = -1;
     else if (views[i].ndim == 2 && views[i].shape[1] == len) lead = views[i].shape[0];
-    else {
-      PyErr_Format(PyExc_ValueError, "%s(): %s must have shape (%zd,) or (N, %zd)", s->name, s->in_names[i], len, len);
-      goto fail;
-    }
+    else { shape_error(s, i, &views[i]); goto fail; }
     if (i > 0 && lead != n_states) {
       PyErr_Format(PyExc_ValueError, "%s(): the inputs must all be single states or all (N, %d) with the same N",
                    s->name, NQ);
       goto fail;
     }
     n_states = lead;
+    if (check_finite(s, i, &views[i]) != 0) goto fail;
   }
   if (n_states < 0) {
     if (!*s->single_shape)
@@ -252,18 +305,24 @@ static PyObject *py_spec_hash(PyObject *self, PyObject *unused) {
   return PyUnicode_FromString(ur5_spec_hash());
 }
 
+static PyObject *py_source_hash(PyObject *self, PyObject *unused) {
+  (void)self; (void)unused;
+  return PyUnicode_FromString(ur5_source_hash());
+}
+
 static PyMethodDef methods[] = {
-  { "fk", (PyCFunction)(void (*)(void))py_fk, METH_FASTCALL | METH_KEYWORDS, "fk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 6) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame in the world frame." },
-  { "jacobian_base", (PyCFunction)(void (*)(void))py_jacobian_base, METH_FASTCALL | METH_KEYWORDS, "jacobian_base(q) -> J_base, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)." },
-  { "jacobian_space", (PyCFunction)(void (*)(void))py_jacobian_space, METH_FASTCALL | METH_KEYWORDS, "jacobian_space(q) -> J_space, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)." },
-  { "jacobian_body", (PyCFunction)(void (*)(void))py_jacobian_body, METH_FASTCALL | METH_KEYWORDS, "jacobian_body(q) -> J_body, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)." },
-  { "M", (PyCFunction)(void (*)(void))py_M, METH_FASTCALL | METH_KEYWORDS, "M(q) -> M, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nM(q): n x n joint-space mass matrix." },
-  { "C", (PyCFunction)(void (*)(void))py_C, METH_FASTCALL | METH_KEYWORDS, "C(q, qd) -> C, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nC(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)." },
-  { "g", (PyCFunction)(void (*)(void))py_g, METH_FASTCALL | METH_KEYWORDS, "g(q) -> g, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\ng(q): n gravity torques." },
-  { "tau", (PyCFunction)(void (*)(void))py_tau, METH_FASTCALL | METH_KEYWORDS, "tau(q, qd, qdd) -> tau, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)." },
-  { "qdd", (PyCFunction)(void (*)(void))py_qdd, METH_FASTCALL | METH_KEYWORDS, "qdd(q, qd, tau) -> qdd, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\nqdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)." },
+  { "fk", (PyCFunction)(void (*)(void))py_fk, METH_FASTCALL | METH_KEYWORDS, "fk($module, q)\n--\n\nfk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 6) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame in the world frame." },
+  { "jacobian_base", (PyCFunction)(void (*)(void))py_jacobian_base, METH_FASTCALL | METH_KEYWORDS, "jacobian_base($module, q)\n--\n\njacobian_base(q) -> J_base, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)." },
+  { "jacobian_space", (PyCFunction)(void (*)(void))py_jacobian_space, METH_FASTCALL | METH_KEYWORDS, "jacobian_space($module, q)\n--\n\njacobian_space(q) -> J_space, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)." },
+  { "jacobian_body", (PyCFunction)(void (*)(void))py_jacobian_body, METH_FASTCALL | METH_KEYWORDS, "jacobian_body($module, q)\n--\n\njacobian_body(q) -> J_body, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)." },
+  { "M", (PyCFunction)(void (*)(void))py_M, METH_FASTCALL | METH_KEYWORDS, "M($module, q)\n--\n\nM(q) -> M, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nM(q): n x n joint-space mass matrix." },
+  { "C", (PyCFunction)(void (*)(void))py_C, METH_FASTCALL | METH_KEYWORDS, "C($module, q, qd)\n--\n\nC(q, qd) -> C, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nC(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)." },
+  { "g", (PyCFunction)(void (*)(void))py_g, METH_FASTCALL | METH_KEYWORDS, "g($module, q)\n--\n\ng(q) -> g, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\ng(q): n gravity torques." },
+  { "tau", (PyCFunction)(void (*)(void))py_tau, METH_FASTCALL | METH_KEYWORDS, "tau($module, q, qd, qdd)\n--\n\ntau(q, qd, qdd) -> tau, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)." },
+  { "qdd", (PyCFunction)(void (*)(void))py_qdd, METH_FASTCALL | METH_KEYWORDS, "qdd($module, q, qd, tau)\n--\n\nqdd(q, qd, tau) -> qdd, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\nqdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)." },
   {"_setup", py_setup, METH_VARARGS, "_setup(asarray, empty): the NumPy helpers the module uses"},
   {"spec_hash", py_spec_hash, METH_NOARGS, "the spec hash compiled into this extension"},
+  {"source_hash", py_source_hash, METH_NOARGS, "the hash of the C sources compiled into this extension"},
   {NULL, NULL, 0, NULL}
 };
 

@@ -32,6 +32,9 @@ extern "C" {
 int ur5_n(void);
 /* The sha256 prefix of the spec this code was generated from (04cf95420c5787c3). */
 const char *ur5_spec_hash(void);
+/* The sha256 of the sources this library was built from (ur5.h, ur5.c, ...; 64 hex
+   digits): ur5.py checks it before it uses the library. */
+const char *ur5_source_hash(void);
 /* The version of symkin that generated this code. */
 const char *ur5_symkin_version(void);
 /* Joint i's name, lower and upper limit (+-INFINITY when unlimited); NULL / NAN for a bad i. */

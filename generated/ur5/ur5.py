@@ -6,7 +6,10 @@ when it was built for this Python (`make python`), else `libur5.so` through
 ctypes (`make`); `BACKEND` says which. Set SYMKIN_BACKEND=ctypes to force ctypes.
 
 Every function takes one state (arrays of shape (6,)) or a batch (shape (N, 6),
-the loop runs in C) and returns a NumPy array, stacked along a first axis for a batch:
+the loop runs in C) and returns a NumPy array, stacked along a first axis for a batch.
+Arguments may be given by name (`tau(q=..., qd=..., qdd=...)`); inputs must hold real, finite
+numbers (int or float arrays or lists: complex, bool or object arrays are a TypeError, a NaN or
+an infinity a ValueError), in both backends with the same messages:
 
     fk(q) -> shape (4, 4)
     jacobian_base(q) -> shape (6, 6)
@@ -28,15 +31,17 @@ import os
 
 import numpy as np
 
-NAME = "ur5"
-ROBOT = "ur5"
-SPEC_HASH = "04cf95420c5787c3"
-SYMKIN_VERSION = "0.1.0"
+NAME = 'ur5'
+ROBOT = 'ur5'
+SPEC_HASH = '04cf95420c5787c3'
+#: the sha256 of the C sources the compiled library must have been built from
+SOURCE_HASH = 'a5a4c07b113b8f911155ce4bed315782822133cde98e3006393e05fd59094bcc'
+SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
 n = 6
 #: joint names, base to tool
-joint_names = ["q1", "q2", "q3", "q4", "q5", "q6"]
+joint_names = ['q1', 'q2', 'q3', 'q4', 'q5', 'q6']
 #: joint limits (-inf/inf where the spec gives none)
 lower = np.array([-6.283185307179586, -6.283185307179586, -3.141592653589793, -6.283185307179586, -6.283185307179586, -6.283185307179586])
 upper = np.array([6.283185307179586, 6.283185307179586, 3.141592653589793, 6.283185307179586, 6.283185307179586, 6.283185307179586])
@@ -46,15 +51,15 @@ parameter_names = []
 _HERE = os.path.dirname(os.path.abspath(__file__))
 _LIBRARY = os.path.join(_HERE, "libur5.so")
 _FUNCTIONS = {
-    "fk": (((6, True),), (4, 4), "fk(q) -\u003e T_world_tool, shape (4, 4); inputs of shape (N, 6) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame in the world frame."),
-    "jacobian_base": (((6, True),), (6, 6), "jacobian_base(q) -\u003e J_base, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED)."),
-    "jacobian_space": (((6, True),), (6, 6), "jacobian_space(q) -\u003e J_space, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)."),
-    "jacobian_body": (((6, True),), (6, 6), "jacobian_body(q) -\u003e J_body, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL)."),
-    "M": (((6, True),), (6, 6), "M(q) -\u003e M, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nM(q): n x n joint-space mass matrix."),
-    "C": (((6, True), (6, True)), (6, 6), "C(q, qd) -\u003e C, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nC(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)."),
-    "g": (((6, True),), (6,), "g(q) -\u003e g, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\ng(q): n gravity torques."),
-    "tau": (((6, True), (6, True), (6, True)), (6,), "tau(q, qd, qdd) -\u003e tau, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics)."),
-    "qdd": (((6, True), (6, True), (6, True)), (6,), "qdd(q, qd, tau) -\u003e qdd, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\nqdd(q, qd, tau): n joint accelerations (forward dynamics, friction included)."),
+    'fk': (('q', ), ((6, True),), (4, 4), 'fk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 6) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame in the world frame.'),
+    'jacobian_base': (('q', ), ((6, True),), (6, 6), 'jacobian_base(q) -> J_base, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_base(q): 6 x n geometric Jacobian, velocity of the tool-frame origin in the base frame, rows [v; w] (Pinocchio LOCAL_WORLD_ALIGNED).'),
+    'jacobian_space': (('q', ), ((6, True),), (6, 6), 'jacobian_space(q) -> J_space, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_space(q): 6 x n spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD).'),
+    'jacobian_body': (('q', ), ((6, True),), (6, 6), 'jacobian_body(q) -> J_body, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nJ_body(q): 6 x n body Jacobian, expressed in the tool frame, rows [v; w] (Pinocchio LOCAL).'),
+    'M': (('q', ), ((6, True),), (6, 6), 'M(q) -> M, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nM(q): n x n joint-space mass matrix.'),
+    'C': (('q', 'qd', ), ((6, True), (6, True)), (6, 6), 'C(q, qd) -> C, shape (6, 6); inputs of shape (N, 6) give shape (N, 6, 6).\n\nC(q, qd): n x n Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew).'),
+    'g': (('q', ), ((6, True),), (6,), 'g(q) -> g, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\ng(q): n gravity torques.'),
+    'tau': (('q', 'qd', 'qdd', ), ((6, True), (6, True), (6, True)), (6,), 'tau(q, qd, qdd) -> tau, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): n joint torques (inverse dynamics).'),
+    'qdd': (('q', 'qd', 'tau', ), ((6, True), (6, True), (6, True)), (6,), 'qdd(q, qd, tau) -> qdd, shape (6,); inputs of shape (N, 6) give shape (N, 6).\n\nqdd(q, qd, tau): n joint accelerations (forward dynamics, friction included).'),
 }
 
 
@@ -62,11 +67,63 @@ def _as_f64(x):
     return np.ascontiguousarray(x, dtype=np.float64)
 
 
+def _as_input(x, key, name):
+    """Input ``name`` of ``key()`` as a C-order float64 array: TypeError unless it holds real
+    numbers (int or float; not complex, bool, strings or objects). Both backends call it."""
+    try:
+        a = np.asarray(x)
+    except ValueError as exc:                      # ragged nested lists
+        raise ValueError(f"{key}(): {name} must be an array of real numbers ({exc})") from None
+    if a.dtype.kind not in "iuf":
+        raise TypeError(f"{key}(): {name} must hold real numbers (int or float), got dtype {a.dtype}")
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _check_finite(a, key, name):
+    """ValueError naming the first entry of ``a`` that is NaN or infinite (as the extension does)."""
+    if not np.isfinite(a).all():
+        bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
+        raise ValueError(f"{key}(): {name} must be finite; {name}[{', '.join(map(str, bad))}] is {float(a[bad])!r}")
+
+
+_MISSING = object()
+
+
+def _bind(key, names, args, kwargs):
+    """Positional and keyword arguments -> one value per name, with the extension's messages."""
+    if len(args) > len(names):
+        raise TypeError(f"{key}() takes {len(names)} argument{'' if len(names) == 1 else 's'} "
+                        f"({len(args) + len(kwargs)} given)")
+    values = list(args) + [_MISSING] * (len(names) - len(args))
+    for kw, value in kwargs.items():
+        if kw not in names:
+            raise TypeError(f"{key}() got an unexpected keyword argument '{kw}'")
+        j = names.index(kw)
+        if values[j] is not _MISSING:
+            raise TypeError(f"{key}() got multiple values for argument '{kw}'")
+        values[j] = value
+    for name, value in zip(names, values):
+        if value is _MISSING:
+            raise TypeError(f"{key}() missing argument '{name}'")
+    return values
+
+
+def _check_built(path, spec_hash, source_hash, target):
+    """ImportError unless the compiled ``path`` was built from this module's spec and C sources."""
+    rebuild = f"rebuild it with `make -C {_HERE} clean {target}` (or re-run `symkin export`)"
+    if spec_hash != SPEC_HASH:
+        raise ImportError(f"{NAME}: {path} was built for another spec (hash {spec_hash}, this module "
+                          f"is {SPEC_HASH}); {rebuild}")
+    if source_hash != SOURCE_HASH:
+        raise ImportError(f"{NAME}: {path} was built from other sources than this module's (source hash "
+                          f"{source_hash}, this module expects {SOURCE_HASH}); {rebuild}")
+
+
 _lib_handle = None
 
 
 def _clib():
-    """The ctypes handle of libur5.so, checked against SPEC_HASH (loaded once)."""
+    """The ctypes handle of libur5.so, checked against SPEC_HASH and SOURCE_HASH (loaded once)."""
     global _lib_handle
     if _lib_handle is None:
         if not os.path.isfile(_LIBRARY):
@@ -80,10 +137,12 @@ def _clib():
                               f"`make -C {_HERE} clean all`") from None
         get_hash.restype = ctypes.c_char_p
         get_hash.argtypes = []
-        built = get_hash().decode()
-        if built != SPEC_HASH:
-            raise ImportError(f"{NAME}: {_LIBRARY} was built for another spec (hash {built}, this module "
-                              f"is {SPEC_HASH}); rebuild it with `make -C {_HERE} clean all`")
+        source = None
+        if hasattr(lib, "ur5_source_hash"):
+            lib.ur5_source_hash.restype = ctypes.c_char_p
+            lib.ur5_source_hash.argtypes = []
+            source = lib.ur5_source_hash().decode()
+        _check_built(_LIBRARY, get_hash().decode(), source, "all")
         _lib_handle = lib
     return _lib_handle
 
@@ -96,16 +155,17 @@ def _load_extension():
             spec = importlib.util.spec_from_file_location(f"_{NAME}_ext", path, loader=loader)
             module = importlib.util.module_from_spec(spec)
             loader.exec_module(module)
-            if module.spec_hash() != SPEC_HASH:
-                raise ImportError(f"{NAME}: {path} was built for another spec (hash {module.spec_hash()}, "
-                                  f"this module is {SPEC_HASH}); rebuild it with `make -C {_HERE} clean python`")
-            module._setup(_as_f64, np.empty)
+            source = module.source_hash() if hasattr(module, "source_hash") else None
+            _check_built(path, module.spec_hash(), source, "python")
+            module._setup(_as_input, np.empty)
             return module
     return None
 
 
-def _ctypes_function(key, inputs, out_shape, doc):
-    """``inputs``: ``(length, batched)`` per argument; p (batched False) is shared by a batch."""
+def _ctypes_function(key, names, inputs, out_shape, doc):
+    """``names``: the arguments; ``inputs``: ``(length, batched)`` per argument; p (batched False)
+    is shared by a batch. Checks and messages are the extension's."""
+    import inspect
     n_in = len(inputs)
     lib = _clib()
     single = getattr(lib, f"{NAME}_{key}")
@@ -115,25 +175,28 @@ def _ctypes_function(key, inputs, out_shape, doc):
     batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + 1)
     batch.restype = ctypes.c_int
 
-    def function(*args):
-        if len(args) != n_in:
-            raise TypeError(f"{key}() takes {n_in} arguments ({len(args)} given)")
-        arrays = [_as_f64(a) for a in args]
+    def function(*args, **kwargs):
+        arrays = []
         lead = None
-        for i, (a, (size, batched)) in enumerate(zip(arrays, inputs)):
+        for i, (name, value, (size, batched)) in enumerate(zip(names, _bind(key, names, args, kwargs), inputs)):
+            a = _as_input(value, key, name)
+            arrays.append(a)
             if not batched:
                 if a.shape != (size,):
-                    raise ValueError(f"{key}(): argument {i + 1} (p) must have shape ({size},), got {a.shape}")
+                    raise ValueError(f"{key}(): {name} must have shape ({size},) (one vector for every state), "
+                                     f"got {a.shape}")
+                _check_finite(a, key, name)
                 continue
             if a.ndim == 1 and a.shape[0] == size:
                 this = None
             elif a.ndim == 2 and a.shape[1] == size:
                 this = a.shape[0]
             else:
-                raise ValueError(f"{key}(): argument {i + 1} must have shape ({size},) or (N, {size}), got {a.shape}")
+                raise ValueError(f"{key}(): {name} must have shape ({size},) or (N, {size}), got {a.shape}")
             if i and this != lead:
                 raise ValueError(f"{key}(): the inputs must all be single states or all (N, {n}) with the same N")
             lead = this
+            _check_finite(a, key, name)
         pointers = [a.ctypes.data for a in arrays]
         if lead is None:
             out = np.empty(out_shape)
@@ -145,8 +208,10 @@ def _ctypes_function(key, inputs, out_shape, doc):
             raise RuntimeError(f"{key}(): the generated code returned {rc}")
         return out
 
-    function.__name__ = key
+    function.__name__ = function.__qualname__ = key
     function.__doc__ = doc
+    function.__signature__ = inspect.Signature(
+        [inspect.Parameter(a, inspect.Parameter.POSITIONAL_OR_KEYWORD) for a in names])
     return function
 
 
@@ -165,15 +230,15 @@ if _ext is not None:
 else:
     BACKEND = "ctypes"
     _clib()
-    fk = _ctypes_function("fk", *_FUNCTIONS["fk"])
-    jacobian_base = _ctypes_function("jacobian_base", *_FUNCTIONS["jacobian_base"])
-    jacobian_space = _ctypes_function("jacobian_space", *_FUNCTIONS["jacobian_space"])
-    jacobian_body = _ctypes_function("jacobian_body", *_FUNCTIONS["jacobian_body"])
-    M = _ctypes_function("M", *_FUNCTIONS["M"])
-    C = _ctypes_function("C", *_FUNCTIONS["C"])
-    g = _ctypes_function("g", *_FUNCTIONS["g"])
-    tau = _ctypes_function("tau", *_FUNCTIONS["tau"])
-    qdd = _ctypes_function("qdd", *_FUNCTIONS["qdd"])
+    fk = _ctypes_function('fk', *_FUNCTIONS['fk'])
+    jacobian_base = _ctypes_function('jacobian_base', *_FUNCTIONS['jacobian_base'])
+    jacobian_space = _ctypes_function('jacobian_space', *_FUNCTIONS['jacobian_space'])
+    jacobian_body = _ctypes_function('jacobian_body', *_FUNCTIONS['jacobian_body'])
+    M = _ctypes_function('M', *_FUNCTIONS['M'])
+    C = _ctypes_function('C', *_FUNCTIONS['C'])
+    g = _ctypes_function('g', *_FUNCTIONS['g'])
+    tau = _ctypes_function('tau', *_FUNCTIONS['tau'])
+    qdd = _ctypes_function('qdd', *_FUNCTIONS['qdd'])
 
 _JACOBIANS = {"base": jacobian_base, "space": jacobian_space, "body": jacobian_body}
 

@@ -11,9 +11,14 @@ transposed symbolically before generation, which costs nothing. The CasADi entry
 """
 from __future__ import annotations
 
+import hashlib
+
 import casadi as ca
 
 from .render import render
+
+#: NAME_source_hash()'s value while the sources are hashed (see :func:`seal_sources`)
+SOURCE_HASH_PLACEHOLDER = "0" * 64
 
 CODEGEN_OPTIONS = {
     "with_header": False,      # symkin writes NAME.h from a template
@@ -67,3 +72,45 @@ def render_c(ctx, casadi_text, ik=None) -> dict:
     if ik:
         files[f"{name}_ik.c"] = render("c_ik_unit.c.j2", "c", ik_c=ik["c"], **ctx)
     return files
+
+
+def library_sources(files: dict, name: str) -> list:
+    """The generated files ``libNAME.so`` is built from (``.c``/``.h``, not the extension or the
+    benchmark), sorted by name."""
+    skip = {f"_{name}_ext.c", f"{name}_bench.c"}
+    return sorted(f for f in files if f.endswith((".c", ".h")) and f not in skip)
+
+
+def source_hash(files: dict, name: str) -> str:
+    """sha256 over the library's sources (name, NUL, text, NUL for each, in name order), with the
+    value that ``NAME_source_hash()`` returns written as 64 zeros."""
+    h = hashlib.sha256()
+    seal = _seal_line(name, SOURCE_HASH_PLACEHOLDER)
+    for f in library_sources(files, name):
+        text = files[f]
+        if f == f"{name}.c":
+            text = text.replace(_seal_line(name, _sealed_value(text, name)), seal)
+        h.update(f.encode() + b"\0" + text.encode("utf-8") + b"\0")
+    return h.hexdigest()
+
+
+def seal_sources(files: dict, name: str) -> str:
+    """Write the hash of the library's sources into ``NAME.c`` (``NAME_source_hash()``, rendered
+    with the placeholder); returns it. The Python module checks it when it loads the library."""
+    digest = source_hash(files, name)
+    text = files[f"{name}.c"]
+    seal = _seal_line(name, SOURCE_HASH_PLACEHOLDER)
+    if text.count(seal) != 1:
+        raise AssertionError(f"{name}.c: expected one {seal!r}")
+    files[f"{name}.c"] = text.replace(seal, _seal_line(name, digest))
+    return digest
+
+
+def _seal_line(name, value):
+    return f'const char *{name}_source_hash(void) {{ return "{value}"; }}'
+
+
+def _sealed_value(text, name):
+    start = f'const char *{name}_source_hash(void) {{ return "'
+    i = text.find(start)
+    return text[i + len(start):i + len(start) + 64] if i >= 0 else SOURCE_HASH_PLACEHOLDER

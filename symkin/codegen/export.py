@@ -2,34 +2,33 @@
 
 Steps: collect the CasADi functions (:mod:`.catalog`), render every file into memory
 (:mod:`.c`, :mod:`.python_module`, :mod:`.casadi_files`, templates in ``codegen/templates/``),
-write them to a temporary folder next to ``out_dir``, build the shared library there
-(``make``), and only then move the files into ``out_dir``. A file already in ``out_dir``
-that symkin did not write (no symkin header, not listed in a symkin ``README.md`` there)
-is kept and reported.
+then, as one transaction of :mod:`symkin.output` under an exclusive lock on ``out_dir``: write
+them into a temporary folder next to ``out_dir``, build the shared library there (``make``), and
+only then swap the files into ``out_dir``. Ownership is the folder's ``.symkin-manifest.json``
+alone: files of an earlier export of the same name that this one does not produce are removed,
+a file symkin did not write (or that changed since) is kept and reported, or replaced with
+``force``. Any failure leaves ``out_dir`` as it was.
 """
 from __future__ import annotations
 
 import copy
-import fnmatch
-import hashlib
 import keyword
-import os
 import re
 import shutil
 import subprocess
 import sys
 import sysconfig
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import UserError
+from ..output import FolderTransaction, clean_temporaries
 from . import catalog
-from .c import casadi_body, context_functions, render_c
+from .c import SOURCE_HASH_PLACEHOLDER, casadi_body, context_functions, render_c, seal_sources
 from .casadi_files import render_casadi
 from .python_module import python_context, render_python
-from .render import is_own, render
+from .render import render
 from .toolchain import checked_cflags, find_compiler
 
 TARGETS = ("c", "python", "casadi")
@@ -47,6 +46,9 @@ class ExportResult:
     built: list = field(default_factory=list)        # build outputs
     build_seconds: float = 0.0
     build_skipped: str = ""                          # why nothing was built, if so
+    removed: list = field(default_factory=list)      # files of an earlier export that this one does not produce
+    changed: list = field(default_factory=list)      # files of an earlier export, changed since: kept
+    cleaned: list = field(default_factory=list)      # stale temporaries of killed exports, removed
 
 
 def check_name(name: str) -> str:
@@ -59,12 +61,6 @@ def check_name(name: str) -> str:
 
 def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None) -> dict:
     """Every generated file of the export, ``{filename: text}``, nothing written."""
-    files, readme_ctx = _render(robot, targets, functions, name)
-    files["README.md"] = _readme(readme_ctx, files)
-    return files
-
-
-def _render(robot, targets, functions, name):
     from ..version import __version__
     import casadi as ca
     name = check_name(name or robot.name)
@@ -95,8 +91,10 @@ def _render(robot, targets, functions, name):
         casadi_text, sizes = casadi_body(exported, name)
         fctx = context_functions(exported, name, sizes)
         python_context(fctx, robot.n)
-        cctx = dict(ctx, functions=fctx, max_out=max(f["out_size"] for f in fctx))
+        cctx = dict(ctx, functions=fctx, max_out=max(f["out_size"] for f in fctx),
+                    source_hash=SOURCE_HASH_PLACEHOLDER)
         files.update(render_c(cctx, casadi_text, ik=ik))
+        cctx["source_hash"] = seal_sources(files, name)
         if "python" in targets:
             files.update(render_python(cctx, ik=ik))
     if "casadi" in targets:
@@ -106,23 +104,10 @@ def _render(robot, targets, functions, name):
         build_outputs.append(f"lib{name}.so")
         if "python" in targets:
             build_outputs.append(f"_{name}_ext.*.so")   # the suffix depends on the Python: keep the pattern
-    readme_ctx = dict(ctx, build_outputs=build_outputs,
-                      function_keys=[e.key for e in exported] + (["ik"] if ik else []))
-    return files, readme_ctx
-
-
-def _readme(readme_ctx, files, exclude=()):
-    """README.md: what the export holds; it lists the files symkin wrote (minus kept foreign ones)."""
-    listing = []
-    for fname in sorted(files):
-        if fname in exclude or fname == "README.md":
-            continue
-        digest = "" if is_own(files[fname]) else hashlib.sha256(files[fname].encode()).hexdigest()
-        listing.append({"name": fname, "sha256": digest})
-    ctx = dict(readme_ctx, files=listing,
-               build_outputs=[b for b in readme_ctx["build_outputs"]
-                              if b not in exclude and not any(fnmatch.fnmatch(x, b) for x in exclude)])
-    return render("README.md.j2", "html", **ctx)
+    files["README.md"] = render("README.md.j2", "html", **dict(
+        ctx, build_outputs=build_outputs, files=sorted(files),
+        function_keys=[e.key for e in exported] + (["ik"] if ik else [])))
+    return files
 
 
 def _ik_fragments(robot, name):
@@ -141,26 +126,24 @@ def _ik_fragments(robot, name):
     return {k: str(frag[k]).rstrip("\n") for k in ("c", "h", "py")}
 
 
-def _umask():
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
-
-
 def _ext_suffix():
     return sysconfig.get_config_var("EXT_SUFFIX") or ".so"
 
 
 def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None, build=True,
-           cflags=None, warn=None) -> ExportResult:
-    """Render, build (when ``build`` and a C compiler and make exist) and move into ``out_dir``."""
+           cflags=None, warn=None, force=False, wait=True) -> ExportResult:
+    """Render, build (when ``build`` and a C compiler and make exist) and swap into ``out_dir``.
+
+    ``force`` replaces files in ``out_dir`` that symkin did not write there; ``wait=False`` fails at
+    once (UserError) when another symkin process is writing to ``out_dir``, instead of waiting.
+    """
     try:
-        return _export(robot, out_dir, targets, functions, name, build, cflags, warn)
+        return _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait)
     except OSError as exc:
         raise UserError(f"--out {out_dir}: cannot write: {exc.strerror or exc}") from None
 
 
-def _export(robot, out_dir, targets, functions, name, build, cflags, warn) -> ExportResult:
+def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait) -> ExportResult:
     warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
     name = check_name(name or robot.name)
     if cflags is not None:
@@ -171,48 +154,37 @@ def _export(robot, out_dir, targets, functions, name, build, cflags, warn) -> Ex
     out_dir = Path(out_dir)
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"--out {out_dir}: exists and is not a folder")
-    files, readme_ctx = _render(robot, targets, functions, name)
     result = ExportResult(out_dir)
-    owned_before = _owned_listing(out_dir)
-    candidates = list(files) + ["README.md"] + [b.replace(".*.so", _ext_suffix()) for b in readme_ctx["build_outputs"]]
-    foreign = [f for f in candidates if (out_dir / f).exists() and not _is_ours(out_dir / f, owned_before)]
-    files["README.md"] = _readme(readme_ctx, files, exclude=foreign)
-    parent = out_dir.resolve().parent
-    parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out_dir.name}.symkin-", dir=parent))
-    try:
+    with FolderTransaction(out_dir, f"export {name}", force=force, wait=wait) as tx:
+        files = render_files(robot, targets, functions, name)
         for fname, text in files.items():
-            with open(tmp / fname, "w", encoding="utf-8", newline="\n") as fh:
+            with open(tx.staging / fname, "w", encoding="utf-8", newline="\n") as fh:
                 fh.write(text)
         if build and f"{name}.c" in files:
-            _build(tmp, name, "python" in targets, cflags, result)
-        produced = sorted(p.name for p in tmp.iterdir() if p.is_file() and not p.name.endswith(".o"))
-        for fname in produced:
-            dest = out_dir / fname
-            if fname in foreign or (dest.exists() and not _is_ours(dest, owned_before)):
-                result.kept.append(fname)
-        if not out_dir.exists() and not result.kept:
-            for p in tmp.iterdir():
-                if p.name.endswith(".o"):
-                    p.unlink()
-            os.chmod(tmp, 0o777 & ~_umask())
-            os.rename(tmp, out_dir)            # one atomic step
-            tmp = None
-            result.written = [f for f in produced if f in files]
-        else:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            for fname in produced:
-                if fname in result.kept:
-                    continue
-                os.replace(tmp / fname, out_dir / fname)   # each file atomically
-                if fname in files:
-                    result.written.append(fname)
-    finally:
-        if tmp is not None:
-            shutil.rmtree(tmp, ignore_errors=True)
+            _build(tx.staging, name, "python" in targets, cflags, result)
+        for p in tx.staging.iterdir():
+            if p.name.endswith(".o"):
+                p.unlink()
+        outcome = tx.commit()
+    result.written = [f for f in outcome.written if f in files]
+    result.kept, result.removed, result.changed = outcome.kept, outcome.removed, outcome.changed
+    result.cleaned = outcome.cleaned
     for fname in result.kept:
-        warn(f"{out_dir / fname} exists and was not written by symkin; kept it, not overwritten")
+        warn(f"{out_dir / fname} exists and is not a file symkin wrote there (not recorded in .symkin-manifest.json, "
+             f"or changed since); kept it, not overwritten (--force replaces it)")
+    for fname in result.changed:
+        warn(f"{out_dir / fname} was written by an earlier export but has changed since; kept it "
+             f"(this export does not produce it; delete it if it is not needed)")
     return result
+
+
+def clean(out_dir) -> list:
+    """Remove the stale temporaries that killed exports left next to (or in) ``out_dir``; the
+    folder's contents are not touched. Returns the paths removed."""
+    try:
+        return clean_temporaries(out_dir)
+    except OSError as exc:
+        raise UserError(f"--out {out_dir}: cannot clean: {exc.strerror or exc}") from None
 
 
 def _build(tmp, name, python, cflags, result):
@@ -235,29 +207,3 @@ def _build(tmp, name, python, cflags, result):
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
         raise UserError(f"building lib{name}.so failed ({' '.join(cmd[1:3])}...): " + " | ".join(tail))
     result.built = sorted(p.name for p in tmp.iterdir() if p.suffix == ".so" or p.name.endswith(_ext_suffix()))
-
-
-def _owned_listing(out_dir: Path) -> set:
-    """Files a previous symkin export listed in DIR/README.md (for files without a header)."""
-    readme = out_dir / "README.md"
-    try:
-        text = readme.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
-        return set()
-    if not is_own(text):
-        return set()
-    return set(re.findall(r"^- `([^`]+)`", text, flags=re.M))
-
-
-def _is_ours(path: Path, owned_listing: set) -> bool:
-    if any(fnmatch.fnmatch(path.name, pattern) for pattern in owned_listing):
-        return True
-    try:
-        with open(path, "rb") as fh:
-            head = fh.read(200)
-    except OSError:
-        return False
-    try:
-        return is_own(head.decode("utf-8", errors="replace"))
-    except UnicodeDecodeError:  # pragma: no cover
-        return False

@@ -21,6 +21,8 @@ def python_context(functions, n):
         batch = _shape((("N",) + shape))
         f["doc"] = (f"{f['signature']} -> {f['out_name']}, shape {_shape(shape)}; inputs of shape "
                     f"(N, {n}) give shape {batch}.\n\n{f['summary']}.")
+        # CPython reads a builtin's signature from the start of its docstring (inspect.signature)
+        f["text_signature"] = f"{f['key']}($module, {', '.join(f['in_names'])})\n--\n\n"
     return functions
 
 

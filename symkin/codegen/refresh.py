@@ -1,6 +1,6 @@
 """Keep ``generated/`` current: the exports of the built-in robots, sources only.
 
-    python -m symkin.codegen.refresh            # rewrite generated/<robot>/ for every robot below
+    python -m symkin.codegen.refresh [--update] # rewrite generated/<robot>/ for every robot below
     python -m symkin.codegen.refresh --check    # exit 1 with a diff when generated/ is stale
 
 ``tests/test_codegen_generated.py`` runs the check.
@@ -74,6 +74,7 @@ def update(root: Path = ROOT, robots=ROBOTS) -> list[Path]:
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog=COMMAND, description=__doc__.splitlines()[0])
     p.add_argument("--check", action="store_true", help="compare only; exit 1 and show a diff if stale")
+    p.add_argument("--update", action="store_true", help="rewrite the stale files (the default)")
     p.add_argument("--root", type=Path, default=ROOT, help=f"the generated/ folder (default {ROOT})")
     p.add_argument("robots", nargs="*", default=list(ROBOTS), help=f"default: {' '.join(ROBOTS)}")
     args = p.parse_args(argv)

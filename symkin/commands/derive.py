@@ -14,7 +14,7 @@ import os
 
 from .. import printing as P
 from ..cli import UserError, add_robot_args, check_output_file, load_robot, writing
-from ..fileio import atomic_path
+from ..output import write_file
 from ..printing.derivation import Derivation, Options, chop, chop_roundoff, derive  # noqa: F401  (public here too)
 
 FORMATS = ("text", "latex", "markdown")
@@ -28,7 +28,9 @@ def add_args(p):
     p.add_argument("--dynamics", action="store_true", help="M, C, g and the equations of motion")
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="text (default; or from the --out suffix: .tex, .md), latex, markdown")
-    p.add_argument("--out", default=None, help="write to FILE (atomically) instead of stdout")
+    p.add_argument("--out", default=None, help="write to FILE (atomically) instead of stdout; an existing FILE "
+                   "is replaced only when it is an earlier output of symkin derive")
+    p.add_argument("--force", action="store_true", help="with --out: replace FILE even if symkin did not write it")
     p.add_argument("--no-shorthand", action="store_true", help="print cos(q_1 + q_2) instead of c_12")
     p.add_argument("--numeric", action="store_true", help="substitute the spec's parameter values")
     p.add_argument("--joint-symbols", choices=("spec", "textbook", "q"), default="spec",
@@ -59,13 +61,16 @@ def run(args) -> int:
     out = P.render(doc, notation, fmt)
     if args.out:
         with writing(args.out):
-            write_atomic(args.out, out)
+            write_text(args.out, out, force=args.force)
     else:
         print(out, end="")
     return 0
 
 
-def write_atomic(path: str, content: str):
-    """Write ``content`` to a temporary file next to ``path``, then rename it into place."""
-    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
-        fh.write(content)
+def write_text(path: str, content: str, force: bool = False):
+    """Write ``content`` to ``path`` through symkin's output layer (atomic; an existing file only
+    when it is an earlier ``derive`` output, or with ``force``)."""
+    def write(tmp):
+        with open(tmp, "w", encoding="utf-8") as fh:
+            fh.write(content)
+    write_file(path, "derive", write, force=force)

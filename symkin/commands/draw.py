@@ -16,6 +16,7 @@ def add_args(p):
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter's value (repeatable)")
     p.add_argument("--title", default=None, help="figure title")
+    p.add_argument("--force", action="store_true", help="replace the --out file even if symkin did not write it")
 
 
 def parse_size(text):
@@ -45,7 +46,9 @@ def run(args) -> int:
         fig = drawing.draw(robot, q, ellipsoid=args.ellipsoid, size=size, title=args.title)
     except ValueError as exc:
         raise UserError(str(exc)) from None
+    from ..output import write_file
     with writing(args.out):
-        drawing.save(fig, args.out)
+        # an existing file only when it is an earlier `symkin draw` output (or with --force)
+        write_file(args.out, "draw", lambda tmp: drawing.write_png(fig, tmp), force=args.force)
     print(f"wrote {args.out} ({size[0]}x{size[1]})")
     return 0

@@ -25,6 +25,12 @@ def add_args(p):
                    help="export the rigid-body dynamics alone (tau, qdd without the spec's friction)")
     p.add_argument("--no-build", action="store_true", help="write the sources only, do not run make")
     p.add_argument("--cflags", default=None, help="CFLAGS for the build (default: the Makefile's -O3 -Wall -Wextra)")
+    p.add_argument("--force", action="store_true",
+                   help="replace files in DIR that symkin did not write there (default: keep them, with a warning)")
+    p.add_argument("--no-wait", action="store_true",
+                   help="fail at once when another symkin process is writing to DIR (default: wait for it)")
+    p.add_argument("--clean", action="store_true",
+                   help="only remove the temporaries an interrupted export left next to DIR; export nothing")
 
 
 def run(args) -> int:
@@ -33,15 +39,23 @@ def run(args) -> int:
     targets = catalog.parse_list(args.target, export_module.TARGETS, "target")
     functions = catalog.parse_list(args.functions, catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS,
                                    "functions")
+    if args.clean:
+        removed = export_module.clean(args.out)
+        print(f"removed {len(removed)} stale temporar{'y' if len(removed) == 1 else 'ies'} of {args.out}"
+              + "".join(f"\n  {p}" for p in removed))
+        return 0
     t0 = time.perf_counter()
     robot = load_robot(args)
     robot = apply_params(robot, args.param)
     if args.no_friction:
         robot = robot.without_friction()
     result = export_module.export(robot, args.out, targets=targets, functions=functions, name=args.name,
-                           build=not args.no_build, cflags=args.cflags)
+                                  build=not args.no_build, cflags=args.cflags, force=args.force,
+                                  wait=not args.no_wait)
     total = time.perf_counter() - t0
     line = f"{robot.name}: wrote {len(result.written)} files to {result.out_dir}"
+    if result.removed:
+        line += f"; removed {len(result.removed)} of an earlier export ({', '.join(result.removed)})"
     if result.built:
         line += f"; built {', '.join(result.built)} ({result.build_seconds:.1f} s of {total:.1f} s)"
     elif result.build_skipped:

@@ -1,11 +1,11 @@
 """The document model of a derivation (headings, equations, tables) and its text, LaTeX and Markdown renderers."""
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass, field
 
 import sympy as sp
 
+from ..escaping import latex_char, markdown_code, markdown_text, visible
 from ..symbolic import as_expr
 from .notation import DDOT, DOT, GREEK, Notation
 from .printers import display_width, latex, matrix_text, text
@@ -247,9 +247,6 @@ def latex_escape(s: str) -> str:
 
 
 def _latex_escape(s: str) -> str:
-    rep = {"\\": r"\textbackslash{}", "&": r"\&", "%": r"\%", "$": r"\$", "#": r"\#", "_": r"\_",
-           "{": r"\{", "}": r"\}", "~": r"\textasciitilde{}", "^": r"\textasciicircum{}",
-           "<": r"$<$", ">": r"$>$"}
     out = []
     i = 0
     while i < len(s):
@@ -260,24 +257,22 @@ def _latex_escape(s: str) -> str:
             out.append("$\\%s{%s}$" % ("dot" if nxt == DOT else "ddot", base))
             i += 2
             continue
-        if ch in rep:
-            out.append(rep[ch])
-        elif ch in _UNICODE_TEX:
+        if ch in _UNICODE_TEX:
             out.append("$%s$" % _UNICODE_TEX[ch])
-        elif ord(ch) > 127:
-            out.append("?")
         else:
-            out.append(ch)
+            out.append(latex_char(ch))          # specials, line breaks, other non-ASCII: symkin.escaping
         i += 1
     return "".join(out)
 
 
 def _md_escape(s: str) -> str:
-    """Markdown-escape plain text, keeping `code` spans as they are."""
+    """Markdown-escape plain text (:func:`symkin.escaping.markdown_text`: no raw HTML, links or line
+    breaks), keeping balanced `code` spans as they are (HTML inside a code span is text)."""
+    s = visible(s)
     pieces = s.split("`")
     if len(pieces) % 2 == 0:          # unbalanced: escape everything
-        pieces = [s]
-    return "`".join(p if k % 2 else re.sub(r"([_*|\\$])", r"\\\1", p) for k, p in enumerate(pieces))
+        return markdown_text(s)
+    return "`".join(p if k % 2 else markdown_text(p) for k, p in enumerate(pieces))
 
 
 class LatexRenderer(_Renderer):
@@ -391,7 +386,7 @@ class MarkdownRenderer(LatexRenderer):
         return _md_escape(s)
 
     def b_heading(self, b):
-        return "#" * (b.level + 1) + " " + b.text
+        return "#" * (b.level + 1) + " " + self.escape(b.text)
 
     def b_bullets(self, b):
         return "\n".join("- " + self.parts(it) for it in b.items)
@@ -416,13 +411,13 @@ class MarkdownRenderer(LatexRenderer):
         if not items and not joints:
             return ""
         lines = [self.b_heading(Heading("Notation", 2)), ""]
-        lines += ["- $%s$ = `%s` (joint %d)" % (jn.latex(), name, jn.index) for jn, name in joints]
+        lines += ["- $%s$ = %s (joint %d)" % (jn.latex(), markdown_code(name), jn.index) for jn, name in joints]
         if items:
             lines.append("- " + ", ".join("$" + it + "$" for it in items))
         return "\n".join(lines)
 
     def wrap(self, doc, blocks):
-        return "# " + doc.title + "\n\n" + "\n\n".join(blocks) + "\n"
+        return "# " + self.escape(doc.title) + "\n\n" + "\n\n".join(blocks) + "\n"
 
 
 RENDERERS = {"text": TextRenderer, "latex": LatexRenderer, "markdown": MarkdownRenderer}
