@@ -154,8 +154,11 @@ def markdown_code(text: str) -> str:
     for ch in s:
         run = run + 1 if ch == "`" else 0
         longest = max(longest, run)
+    if not s:
+        return "` `"                    # CommonMark has no empty code span: one space
     fence = "`" * (longest + 1)
-    pad = " " if s.startswith(("`", " ")) or s.endswith(("`", " ")) else ""
+    # a code span drops one space at each end when it has both (and is not all spaces)
+    pad = " " if s.strip(" ") and (s.startswith(("`", " ")) or s.endswith(("`", " "))) else ""
     return f"{fence}{pad}{s}{pad}{fence}"
 
 

@@ -8,8 +8,8 @@ Backends, one module each; logic in Python, the shape of every file in a jinja2 
                           ``NAME_bench.c``;
 * :mod:`.python_module` -- ``NAME.py`` (NumPy only) and ``_NAME_ext.c`` (its CPython extension);
 * :mod:`.casadi_files` -- ``NAME_<key>.casadi``;
-* :mod:`.export`       -- rendering, building (``make``) in a temporary folder, moving into DIR,
-                          keeping foreign files;
+* :mod:`.export`       -- rendering, then one :mod:`symkin.output` transaction: build (``make``) in a
+                          temporary folder, swap into DIR; ownership by DIR's manifest;
 * :mod:`.refresh`      -- ``python -m symkin.codegen.refresh [--check]`` keeps ``generated/`` current.
 
 The C API, for each exported ``key`` in ``fk, jacobian_base, jacobian_space, jacobian_body, M, C,
@@ -29,7 +29,7 @@ The ``ik`` hook (``--functions ...,ik``): when ``symkin.codegen.ik`` exists, exp
 * appends ``h`` to ``NAME.h`` (inside its ``extern "C"`` block);
 * appends ``py`` to the end of ``NAME.py``, where ``np`` (NumPy), ``n``, ``fk``, ``jacobian``,
   ``_as_f64(x)`` and ``_clib()`` (the ctypes handle of ``libNAME.so``, checked against the spec
-  hash) are defined; the fragment defines ``ik(T_target, q0=None, ...)``.
+  and source hashes) are defined; the fragment defines ``ik(T_target, q0=None, ...)``.
 
 ``fk`` and ``jacobian`` are added to the export when ``ik`` is requested.
 """

@@ -163,9 +163,9 @@ class FolderTransaction:
         plan, final, pending = self._plan(staged)
         backup = self.staging / ".symkin-previous"
         backup.mkdir()
-        old_text = self.manifest.path.read_bytes() if self.manifest.existed else None
         done = []
         try:
+            _keep(self.manifest.path, backup / MANIFEST)
             if plan:
                 pending.write(atomic_path)
             for action, name in plan:
@@ -173,7 +173,7 @@ class FolderTransaction:
                 done.append((action, name))
             final.write(atomic_path)
         except BaseException:
-            self._roll_back(done, backup, old_text)
+            self._roll_back(done, backup)
             raise
         self._committed = True
         self.outcome.written = sorted(n for a, n in plan if a in ("install", "replace"))
@@ -233,28 +233,40 @@ class FolderTransaction:
             except OSError:
                 os.replace(new, dest)
         elif action == "replace":
-            try:
-                os.link(dest, backup / name)
-            except OSError:
-                shutil.copy2(dest, backup / name)
+            _keep(dest, backup / name)
             os.replace(new, dest)
         else:
             os.replace(dest, backup / name)
 
-    def _roll_back(self, done, backup, old_text):
+    def _roll_back(self, done, backup):
         for action, name in reversed(done):
             with contextlib.suppress(OSError):
                 if action == "install":
                     os.unlink(self.real / name)
                 else:
                     os.replace(backup / name, self.real / name)
-        with contextlib.suppress(OSError):
-            if old_text is None:
-                with contextlib.suppress(FileNotFoundError):
-                    os.unlink(self.manifest.path)
-            else:
-                with atomic_path(self.manifest.path) as tmp, open(tmp, "wb") as fh:
-                    fh.write(old_text)
+        _restore(backup / MANIFEST, self.manifest.path)
+
+
+def _keep(path: Path, backup: Path) -> None:
+    """Keep the current ``path`` (if any) as ``backup``: a hard link (same inode, times and mode),
+    else a copy."""
+    if _lstat(path) is None:
+        return
+    try:
+        os.link(path, backup)
+    except OSError:
+        shutil.copy2(path, backup)
+
+
+def _restore(backup: Path, path: Path) -> None:
+    """Put ``backup`` (from :func:`_keep`) back as ``path``; no backup: ``path`` did not exist."""
+    with contextlib.suppress(OSError):
+        if _lstat(backup) is not None:
+            os.replace(backup, path)
+        else:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(path)
 
 
 def write_file(path, kind: str, write, *, force: bool = False, wait: bool = True, on_wait=None,
@@ -283,7 +295,7 @@ def write_file(path, kind: str, write, *, force: bool = False, wait: bool = True
         if st is not None and not force and not manifest.owns(path.name, kind, old):
             raise UserError(f"{option} {path}: exists and is not an earlier output of `symkin {kind}` "
                             f"(see {MANIFEST}); give --force to replace it")
-        with Temporary(path, folder=False) as tmp:
+        with Temporary(path, folder=False) as tmp, Temporary(folder / MANIFEST, folder=True) as keep:
             if st is not None and stat.S_ISREG(st.st_mode):
                 os.chmod(tmp.path, stat.S_IMODE(st.st_mode))
             write(str(tmp.path))
@@ -293,11 +305,12 @@ def write_file(path, kind: str, write, *, force: bool = False, wait: bool = True
             pending = dict(files)
             if old is not None and old != digest:
                 pending[path.name] = Entry(kind, digest, (old,))
-            Manifest(folder, pending, existed=True).write(atomic_path)
+            _keep(manifest.path, keep.path / MANIFEST)
             try:
+                Manifest(folder, pending, existed=True).write(atomic_path)
                 os.replace(tmp.path, path)
             except BaseException:
-                manifest.write(atomic_path)
+                _restore(keep.path / MANIFEST, manifest.path)
                 raise
             Manifest(folder, files, existed=True).write(atomic_path)
         outcome.written = [path.name]
