@@ -28,6 +28,7 @@ import ctypes
 import importlib.machinery
 import importlib.util
 import os
+from math import isfinite as _isfinite
 
 import numpy as np
 
@@ -81,7 +82,7 @@ def _as_input(x, key, name):
 
 def _check_finite(a, key, name):
     """ValueError naming the first entry of ``a`` that is NaN or infinite (as the extension does)."""
-    if not np.isfinite(a).all():
+    if not (all(map(_isfinite, a.ravel().tolist())) if a.size <= 64 else np.isfinite(a).all()):
         bad = tuple(int(i) for i in np.argwhere(~np.isfinite(a))[0])
         raise ValueError(f"{key}(): {name} must be finite; {name}[{', '.join(map(str, bad))}] is {float(a[bad])!r}")
 
