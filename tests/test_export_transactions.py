@@ -181,23 +181,24 @@ def _source_hash_on_disk(folder: Path, name: str) -> str:
 
 
 @needs_cc
-@pytest.mark.parametrize("backend", ["extension", "ctypes"])
-def test_the_module_refuses_a_library_built_from_other_sources_of_the_same_spec(tmp_path, backend):
+def test_the_module_refuses_a_library_built_from_other_sources_of_the_same_spec(tmp_path):
     robot = symkin.load("planar2r")
     ex.export(robot, tmp_path / "a", targets=["python"], functions=["fk"])
     ex.export(robot, tmp_path / "b", targets=["python"], functions=["fk", "M"])
     check = ("import sys; sys.path.insert(0, sys.argv[1]); import ctypes, planar2r as m; "
              "lib = ctypes.CDLL(sys.argv[1] + '/libplanar2r.so'); lib.planar2r_source_hash.restype = ctypes.c_char_p; "
              "print(m.BACKEND, m.SOURCE_HASH, lib.planar2r_source_hash().decode())")
-    env = dict(os.environ, SYMKIN_BACKEND="ctypes" if backend == "ctypes" else "")
-    run = run_python(check, tmp_path / "b", env=env)
-    assert run.returncode == 0, run.stderr
-    got_backend, module_hash, lib_hash = run.stdout.split()
-    assert got_backend == backend and module_hash == lib_hash == _source_hash_on_disk(tmp_path / "b", "planar2r")
-    # a's module (same spec, other functions) next to b's library: refused, not silently used
+    on_disk = _source_hash_on_disk(tmp_path / "b", "planar2r")
+    envs = {b: dict(os.environ, SYMKIN_BACKEND="ctypes" if b == "ctypes" else "") for b in ("extension", "ctypes")}
+    for backend, env in envs.items():
+        run = run_python(check, tmp_path / "b", env=env)
+        assert run.returncode == 0, run.stderr
+        assert run.stdout.split() == [backend, on_disk, on_disk]
+    # a's module (same spec, other functions) next to b's library and extension: refused, not used
     shutil.copy(tmp_path / "a" / "planar2r.py", tmp_path / "b" / "planar2r.py")
-    run = run_python("import sys; sys.path.insert(0, sys.argv[1]); import planar2r", tmp_path / "b", env=env)
-    assert run.returncode != 0 and "built from other sources" in run.stderr, run.stderr
+    for backend, env in envs.items():
+        run = run_python("import sys; sys.path.insert(0, sys.argv[1]); import planar2r", tmp_path / "b", env=env)
+        assert run.returncode != 0 and "built from other sources" in run.stderr, (backend, run.stderr)
 
 
 # ---------------------------------------------------------------------------- all or nothing

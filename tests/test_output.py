@@ -320,6 +320,31 @@ def test_write_file_replaces_only_its_own_kind(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == [MANIFEST, "eqs.md"]
 
 
+def test_special_files_are_never_replaced(tmp_path):
+    fifo = tmp_path / "pipe.md"
+    os.mkfifo(fifo)
+    with pytest.raises(UserError, match="not a regular file"):
+        write_file(fifo, "derive", lambda tmp: Path(tmp).write_text("x"), force=True)
+    assert stat.S_ISFIFO(os.lstat(fifo).st_mode)
+    out = tmp_path / "gen"
+    out.mkdir()
+    os.mkfifo(out / "a.c")
+    (out / "b.c").mkdir()
+    res = export_like(out, {"a.c": "a\n", "b.c": "b\n"}, force=True)
+    assert res.kept == ["a.c", "b.c"] and stat.S_ISFIFO(os.lstat(out / "a.c").st_mode) and (out / "b.c").is_dir()
+
+
+def test_a_symbolic_link_is_foreign_and_force_replaces_the_link_not_its_target(tmp_path):
+    target = tmp_path / "elsewhere.c"
+    target.write_text("precious\n")
+    out = tmp_path / "gen"
+    out.mkdir()
+    (out / "a.c").symlink_to(target)
+    assert export_like(out, {"a.c": "a\n"}).kept == ["a.c"] and (out / "a.c").is_symlink()
+    assert export_like(out, {"a.c": "a\n"}, force=True).written == ["a.c"]
+    assert not (out / "a.c").is_symlink() and target.read_text() == "precious\n"
+
+
 def test_derive_out_refuses_to_replace_a_foreign_file(tmp_path, capsys):
     target = tmp_path / "notes.md"
     target.write_text("my notes\n")

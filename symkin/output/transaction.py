@@ -65,6 +65,11 @@ def _read_manifest(directory, force, option):
         raise UserError(f"{option}: {exc}; move it away, or give --force to replace it") from None
 
 
+def _replaceable(st) -> bool:
+    """A regular file or a symbolic link (the link is replaced, never its target)."""
+    return stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)
+
+
 def _lstat(path):
     try:
         return os.lstat(path)
@@ -189,12 +194,12 @@ class FolderTransaction:
             st = _lstat(real / name)
             if st is None:
                 plan.append(("install", name))
-            elif not stat.S_ISDIR(st.st_mode) and (m.owns(name, kind) or self.force):
+            elif _replaceable(st) and (m.owns(name, kind) or self.force):
                 plan.append(("replace", name))
                 old = file_sha256(real / name)
                 if old is not None and old != digest:
                     also[name] = (old,)
-            else:                                  # foreign (or a folder): never replaced without --force
+            else:                # foreign: replaced only with --force; a folder, device, FIFO: never
                 out.kept.append(name)
                 if name in files and files[name].kind == kind:
                     del files[name]
@@ -291,6 +296,9 @@ def write_file(path, kind: str, write, *, force: bool = False, wait: bool = True
         st = _lstat(path)
         if st is not None and stat.S_ISDIR(st.st_mode):
             raise UserError(f"{option} {path}: is a directory; give a file name")
+        if st is not None and not _replaceable(st):
+            raise UserError(f"{option} {path}: exists and is not a regular file (a device, FIFO or socket); "
+                            f"symkin does not replace it")
         old = file_sha256(path) if st is not None else None
         if st is not None and not force and not manifest.owns(path.name, kind, old):
             raise UserError(f"{option} {path}: exists and is not an earlier output of `symkin {kind}` "
