@@ -251,6 +251,29 @@ def test_the_lock_excludes_threads_of_one_process_too(tmp_path):
                 pass
 
 
+def test_where_folders_cannot_be_locked_a_lock_file_serves(tmp_path, monkeypatch):
+    """Some network file systems refuse flock() on a folder: the lock moves to FOLDER/.symkin-lock."""
+    import errno
+    from symkin.output import locking
+    real = locking._flock
+
+    def no_folder_locks(fd, wait):
+        if stat.S_ISDIR(os.fstat(fd).st_mode):
+            raise OSError(errno.ENOLCK, "No locks available")
+        return real(fd, wait)
+    monkeypatch.setattr(locking, "_flock", no_folder_locks)
+    with locked_folder(tmp_path, create=False):
+        assert (tmp_path / locking.LOCK_FILE).is_file()
+        with pytest.raises(Busy):
+            with locked_folder(tmp_path, wait=False, create=False):
+                pass
+    with locked_folder(tmp_path, wait=False, create=False):
+        pass
+    (tmp_path / ".gen.symkin-0123abcd").mkdir()                  # a stale staging folder (unlockable here)
+    res = export_like(tmp_path / "gen", {"a.c": "a\n"})
+    assert res.written == ["a.c"] and res.cleaned == [".gen.symkin-0123abcd"]
+
+
 # ---------------------------------------------------------------------------- SIGKILL midway
 
 KILLED = textwrap.dedent("""

@@ -40,11 +40,17 @@ def _flock(fd: int, wait: bool) -> None:
     fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
 
 
-def _try_flock(fd: int) -> bool:
+def _try_flock(fd: int, tolerate: bool = False) -> bool:
+    """Lock without waiting: False when another process holds it. With ``tolerate``, a file system
+    that cannot lock (some network ones, for folders) counts as unlocked: the callers that ask for
+    it (temporaries) hold the lock of the folder they are for."""
     try:
         _flock(fd, wait=False)
     except BlockingIOError:
         return False
+    except OSError as exc:
+        if not tolerate or exc.errno not in _NO_FOLDER_LOCKS:
+            raise
     return True
 
 
@@ -164,7 +170,7 @@ class Temporary:
             raise FileExistsError(f"cannot make a temporary next to {target}")
         self.path, self.folder, self._fd = path, folder, fd
         try:
-            _flock(fd, wait=True)
+            _try_flock(fd, tolerate=True)       # new: nobody else can hold it
             if folder:
                 with open(path / TEMP_MARKER, "w", encoding="utf-8") as fh:
                     fh.write(f"symkin temporary for {target.name}, process {os.getpid()}\n")
@@ -216,7 +222,7 @@ def remove_stale_temporaries(target) -> list:
         except OSError:
             continue
         try:
-            if not _try_flock(fd) or not _same_file(fd, path):
+            if not _try_flock(fd, tolerate=True) or not _same_file(fd, path):
                 continue                         # alive: its process still holds it
             if stat.S_ISDIR(st.st_mode):
                 entries = os.listdir(path)
