@@ -92,7 +92,10 @@ def manifest_is_coherent(folder: Path, kind: str):
 LIST_LINE_URDF = """<robot name="listy">
   <link name="a"/>
   <link name="b"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
-  <joint name="j1&#10;- `*`" type="revolute"><parent link="a"/><child link="b"/>
+  <link name="c"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="- `*`" type="revolute"><parent link="a"/><child link="b"/>
+    <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <joint name="j2&#10;- `*`" type="revolute"><parent link="b"/><child link="c"/>
     <axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
 </robot>
 """
