@@ -116,7 +116,7 @@ def test_auto_backend_falls_back_to_casadi_without_a_compiler(monkeypatch):
     robot = symkin.load("ur5")        # a fresh robot: nothing cached
     T = np.array(robot.function("fk")([0.1, -1.2, 1.0, 0.3, 0.8, -0.4]))
     res = symkin.ik(robot, T)
-    assert res.success and ("ik_compiled",) not in robot._cache
+    assert res.success and ("ik", "compiled") not in robot.memo
     with pytest.raises(RuntimeError, match="compiler"):
         symkin.ik(robot, T, backend="c")
 
