@@ -12,13 +12,19 @@ from .model import Convention, Inertial, Joint, JointType, Robot
 __version__ = "0.1.0"
 
 __all__ = ["load", "builtin_names", "Robot", "Joint", "JointType", "Inertial", "Convention",
-           "SpecError", "ik", "check_model", "__version__"]
+           "SpecError", "ik", "ik_all", "check_model", "__version__"]
 
 
 def ik(robot, target, q0=None, **options):
     """Inverse kinematics; see :func:`symkin.inverse_kinematics.solve`."""
     from .inverse_kinematics import solve
     return solve(robot, target, q0=q0, **options)
+
+
+def ik_all(robot, target, free=None, within_limits=False, **options):
+    """Every closed-form IK solution; see :func:`symkin.ik_closed_form.ik_all`."""
+    from .ik_closed_form import ik_all as solve_all
+    return solve_all(robot, target, free=free, within_limits=within_limits, **options)
 
 
 def check_model(robot, samples=20, seed=0):

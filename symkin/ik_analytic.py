@@ -13,6 +13,10 @@ q1 + q2 + q3``: the wrist point ``(x - a3 cos phi, y - a3 sin phi)`` is a 2R pro
 Each function returns a list of joint vectors (NumPy arrays): two branches inside the
 workspace, one on its boundary (the arm stretched or folded, where both branches
 coincide), none outside. Angles are wrapped to ``(-pi, pi]``.
+
+These are the textbook formulas for a given pair of link lengths. ``symkin.ik(robot, T,
+method="analytic")`` solves any planar arm (and every other arm with a closed form) from its
+joint axes instead: :mod:`symkin.ik_closed_form`.
 """
 from __future__ import annotations
 
@@ -62,62 +66,3 @@ def planar_3r(a1, a2, a3, x, y, phi):
     xw = float(x) - float(a3) * math.cos(phi)
     yw = float(y) - float(a3) * math.sin(phi)
     return [np.array([q1, q2, _wrap(float(phi) - q1 - q2)]) for q1, q2 in planar_2r(a1, a2, xw, yw)]
-
-
-# ----------------------------------------------------------------------------
-# the built-in planar arms
-
-
-def _lengths(robot, names):
-    values = {str(s): v for s, v in robot.parameters.items()}
-    out = []
-    for k in names:
-        if values.get(k) is None:
-            raise ValueError(f"{robot.name}: the analytic solution needs a value for parameter {k}")
-        out.append(float(values[k]))
-    return out
-
-
-def solutions(robot, T_target):
-    """Every closed-form solution for a built-in planar arm (``planar2r``, ``planar3r``).
-
-    The target is read in the plane of the arm: ``x, y`` from the position and
-    ``phi = atan2(R[1,0], R[0,0])`` (3R). For the 2R arm both branches reach the position
-    and at most one also has the target's orientation; :func:`symkin.inverse_kinematics.solve` keeps the
-    branches that meet its tolerance (position only, or the full pose). The robot's forward
-    kinematics is checked once against the textbook arm's (a spec that is not that arm is
-    rejected rather than answered wrongly). The list may be empty (outside the workspace).
-    """
-    T = np.asarray(T_target, dtype=float)
-    if robot.n == 2:
-        a1, a2 = _lengths(robot, ("a1", "a2"))
-        cands = planar_2r(a1, a2, T[0, 3], T[1, 3])
-    elif robot.n == 3:
-        a1, a2, a3 = _lengths(robot, ("a1", "a2", "a3"))
-        cands = planar_3r(a1, a2, a3, T[0, 3], T[1, 3], math.atan2(T[1, 0], T[0, 0]))
-    else:
-        raise ValueError(f"no analytic solution for {robot.name!r}: it is offered for the planar 2R and 3R arms")
-    _check_planar(robot)
-    return cands
-
-
-def _check_planar(robot):
-    """The robot's FK must be the textbook planar arm's (checked once, at three configurations)."""
-    key = ("ik_analytic_checked",)
-    if robot._cache.get(key):
-        return
-    fk = robot.function("fk")
-    names = ("a1", "a2", "a3")[:robot.n]
-    a = _lengths(robot, names)
-    rng = np.random.default_rng(0)
-    for _ in range(3):
-        q = rng.uniform(-np.pi, np.pi, robot.n)
-        T = np.array(fk(q))
-        c = np.cumsum(q)
-        x = sum(ai * math.cos(ci) for ai, ci in zip(a, c))
-        y = sum(ai * math.sin(ci) for ai, ci in zip(a, c))
-        R = np.array([[math.cos(c[-1]), -math.sin(c[-1])], [math.sin(c[-1]), math.cos(c[-1])]])
-        if not (abs(T[0, 3] - x) < 1e-9 and abs(T[1, 3] - y) < 1e-9 and np.allclose(T[0:2, 0:2], R, atol=1e-9)):
-            raise ValueError(f"{robot.name!r} is not the textbook planar arm (links a1..a{robot.n} along x, "
-                             f"axes along z); the analytic solution does not apply")
-    robot._cache[key] = True

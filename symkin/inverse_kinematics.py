@@ -24,8 +24,10 @@ Methods (:class:`IKMethod`):
 * textbook iterations, for teaching (plain Python loops over the CasADi FK/Jacobian):
   ``newton`` (inverse Jacobian, square only), ``pinv`` (pseudo-inverse), ``transpose``
   (Jacobian transpose with Buss's step length), ``dls`` (damped least squares, fixed damping).
-* ``analytic`` -- the closed forms of :mod:`symkin.ik_analytic` for the planar 2R/3R arms;
-  ``IKResult.solutions`` holds every branch, ``q`` the branch nearest the seed.
+* ``analytic`` -- the closed form derived from the arm's geometry (:mod:`symkin.ik_closed_form`:
+  spherical wrists, three parallel axes, planar arms and the SCARA, 7-DoF arms with a joint
+  given in ``free``); ``IKResult.solutions`` holds every solution, ``q`` the one nearest the seed
+  within the limits (else the nearest); an arm without a closed form raises ``NoClosedFormError``.
 
 An unreachable target is not an error: the result has ``success=False`` and the best ``q``
 found (smallest position + rotation error). Bad input (a NaN, a non-rigid target, a seed
@@ -215,7 +217,7 @@ class _Problem:
 
 def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, tolerance=DEFAULT_TOLERANCE,
           time_budget=DEFAULT_TIME_BUDGET, max_attempts=None, max_iterations=None, seed=0,
-          backend=Backend.AUTO, lower=None, upper=None, regularization=1e-6, damping=None) -> IKResult:
+          backend=Backend.AUTO, lower=None, upper=None, regularization=1e-6, damping=None, free=None) -> IKResult:
     """Inverse kinematics of the tool pose; see the module docstring.
 
     Parameters
@@ -236,6 +238,8 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     lower, upper : (n,) array_like, optional -- joint limits (default: the robot's).
     regularization : float -- ``mu`` of the IPOPT cost's pull toward ``q0``.
     damping : float, optional -- ``dls``: the fixed damping ``lambda`` (default 0.01).
+    free : dict, optional -- ``analytic``: ``{joint name: value}`` for joints given rather than solved
+        (``q7`` of a 7-DoF arm).
 
     Returns
     -------
@@ -245,6 +249,9 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     backend = Backend.parse(backend)
     check_numeric(robot)
     T = check_target(target)
+    if free and method is not IKMethod.ANALYTIC:
+        raise ValueError("free (joints given rather than solved) goes with method 'analytic'; for the numeric "
+                         "methods pin a joint with lower/upper")
     lo, hi = _limits(robot, lower, upper)
     if q0 is None and lower is None and upper is None:
         q_seed = robot._cache[("ik_limits",)][2].copy()
@@ -264,7 +271,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     prob.seed_given = q0 is not None
 
     if method is IKMethod.ANALYTIC:
-        return _analytic(prob, start)
+        return _analytic(prob, free)
     if method in (IKMethod.AUTO, IKMethod.LM):
         share = AUTO_LM_SHARE if method is IKMethod.AUTO else 1.0
         best = _run_lm(prob, backend, max_attempts, max_iterations, start + share * float(time_budget))
@@ -509,31 +516,22 @@ def _textbook_step(method, J, e, lam):
 # -- analytic -------------------------------------------------------------------
 
 
-def _analytic(prob, start):
-    from .ik_analytic import solutions
-    robot = prob.robot
-    cands = solutions(robot, prob.T)
-    good, best = [], None
-    for q in cands:
-        err = prob.errors(q)
-        inside = within_limits(q, prob.lower, prob.upper)
-        if prob.ok(err) and inside:
-            good.append(q)
-        key = (not (prob.ok(err) and inside), float(err[0] + err[1]), float(np.linalg.norm(q - prob.q0)))
-        if best is None or key < best[0]:
-            best = (key, q, err)
-    good.sort(key=lambda q: float(np.linalg.norm(q - prob.q0)))
-    if good:
-        q = good[0]
-        err = prob.errors(q)
-    elif best is not None:
-        q, err = best[1], best[2]
-    else:   # outside the workspace: no branch; report the seed
+def _analytic(prob, free):
+    """Every closed-form solution (:func:`symkin.ik_closed_form.ik_all`); ``q`` the one nearest
+    the seed within the limits (else the nearest of all)."""
+    from .ik_closed_form import ik_all
+    sols = ik_all(prob.robot, prob.T, free=free, position_only=prob.position_only)
+    cands = [np.array(q) for q in sols.solutions]
+    inside = [within_limits(q, prob.lower, prob.upper) for q in cands]
+    if cands:
+        k = min(range(len(cands)), key=lambda i: (not inside[i], float(np.linalg.norm(cands[i] - prob.q0))))
+        q = cands[k]
+    else:   # outside the workspace: no solution; report the seed
         q = prob.q0
-        err = prob.errors(q)
-    return IKResult(success=bool(good), q=np.array(q, dtype=float), position_error=float(err[0]),
-                    rotation_error=float(err[1]), iterations=0, time_s=time.perf_counter() - start,
-                    method=IKMethod.ANALYTIC.value, attempts=1, solutions=[np.array(s) for s in cands])
+    err = prob.errors(q)
+    return IKResult(success=bool(cands) and inside[k] and prob.ok(err), q=np.array(q, dtype=float),
+                    position_error=float(err[0]), rotation_error=float(err[1]), iterations=0,
+                    time_s=sols.time_s, method=IKMethod.ANALYTIC.value, attempts=1, solutions=cands)
 
 
 __all__ = ["solve", "IKResult", "IKMethod", "Backend", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET", "check_target"]

@@ -67,7 +67,8 @@ def test_builtin_planar_arms_through_symkin_ik():
         res = symkin.ik(robot, T, method="analytic", q0=np.add(q, 0.1))   # q0 picks the branch
         assert res.success and res.position_error < 1e-12 and res.rotation_error < 1e-12
         assert np.allclose(res.q, q, atol=1e-9)
-        assert len(res.solutions) == 2
+        # the full pose: both 3R elbows reach it; the 2R's other elbow points the tool elsewhere
+        assert len(res.solutions) == (1 if robot.n == 2 else 2)
         # position only: both elbows reach the point; q is the one nearer the seed
         res = symkin.ik(robot, T, method="analytic", position_only=True, q0=[0.0, 1.0, 0.0][:robot.n])
         assert res.success and res.q[1] > 0
@@ -75,11 +76,11 @@ def test_builtin_planar_arms_through_symkin_ik():
         assert all(abs(np.hypot(*np.subtract(fk_planar(a, s)[:2], T[:2, 3]))) < 1e-12 for s in res.solutions)
 
 
-def test_analytic_unreachable_and_wrong_robot():
+def test_analytic_unreachable_and_no_closed_form():
     robot = symkin.load("planar2r")
     T = np.eye(4)
     T[0, 3] = 5.0
     res = symkin.ik(robot, T, method="analytic")
     assert not res.success and res.solutions == []
-    with pytest.raises(ValueError, match="planar 2R and 3R"):
-        symkin.ik(symkin.load("ur5"), np.eye(4), method="analytic")
+    with pytest.raises(symkin.SpecError, match="no closed-form IK for panda: it has 7 joints"):
+        symkin.ik(symkin.load("panda"), np.eye(4), method="analytic")

@@ -54,16 +54,19 @@ def context_functions(exported, name, sizes):
     return out
 
 
-def render_c(ctx, casadi_text, ik=None) -> dict:
-    """``{filename: text}`` of the C target. ``ik`` is the IK fragment dict or None."""
+def render_c(ctx, casadi_text, ik=None, ik_all=None) -> dict:
+    """``{filename: text}`` of the C target. ``ik``, ``ik_all``: the IK fragment dicts or None."""
     name = ctx["name"]
-    objects = [f"{name}.o"] + ([f"{name}_ik.o"] if ik else [])
+    objects = [f"{name}.o"] + ([f"{name}_ik.o"] if ik else []) + ([f"{name}_ik_all.o"] if ik_all else [])
     files = {
-        f"{name}.h": render("c_header.h.j2", "c", ik_h=(ik or {}).get("h", ""), **ctx),
+        f"{name}.h": render("c_header.h.j2", "c", ik_h=(ik or {}).get("h", ""), ik_all_h=(ik_all or {}).get("h", ""),
+                            **ctx),
         f"{name}.c": render("c_source.c.j2", "c", casadi_code=casadi_text, **ctx),
         f"{name}_bench.c": render("c_bench.c.j2", "c", **ctx),
         "Makefile": render("Makefile.j2", "hash", objects=objects, **ctx),
     }
     if ik:
         files[f"{name}_ik.c"] = render("c_ik_unit.c.j2", "c", ik_c=ik["c"], **ctx)
+    if ik_all:
+        files[f"{name}_ik_all.c"] = ik_all["c"]
     return files

@@ -10,7 +10,7 @@ from ..cli import UserError
 #: the quantities of CONTRACT §4, in the order they appear in generated files
 DEFAULT_FUNCTIONS = ("fk", "jacobian", "M", "C", "g", "tau", "qdd")
 #: extra names accepted by ``--functions``
-OPTIONAL_FUNCTIONS = ("ik",)
+OPTIONAL_FUNCTIONS = ("ik", "ik_all")
 FRAMES = ("base", "space", "body")
 VECTOR_OUTPUTS = {"g", "tau", "qdd"}
 
@@ -93,7 +93,7 @@ def collect(robot, functions, allow_params=False) -> list[Exported]:
     """
     out = []
     for quantity in functions:
-        if quantity == "ik":
+        if quantity in ("ik", "ik_all"):
             continue
         if quantity == "jacobian":
             for frame in FRAMES:

@@ -82,6 +82,16 @@ def _render(robot, targets, functions, name):
         for needed in ("fk", "jacobian"):
             if needed not in functions:
                 functions.insert(0, needed)
+    ik_all = None
+    if "ik_all" in functions:
+        if free:
+            raise UserError(f"cannot export ik_all: parameters without a value: {free}; give them with "
+                            "--param NAME=VALUE")
+        from .ik_all import render_ik_all
+        ik_all = render_ik_all(robot, name)
+        for needed in ik_all["needs"]:
+            if needed not in functions:
+                functions.insert(0, needed)
     exported = catalog.collect(robot, functions, allow_params=bool(free))
     if not exported:
         raise UserError("--functions: nothing to export")
@@ -96,9 +106,9 @@ def _render(robot, targets, functions, name):
         fctx = context_functions(exported, name, sizes)
         python_context(fctx, robot.n)
         cctx = dict(ctx, functions=fctx, max_out=max(f["out_size"] for f in fctx))
-        files.update(render_c(cctx, casadi_text, ik=ik))
+        files.update(render_c(cctx, casadi_text, ik=ik, ik_all=ik_all))
         if "python" in targets:
-            files.update(render_python(cctx, ik=ik))
+            files.update(render_python(cctx, ik=ik, ik_all=ik_all))
     if "casadi" in targets:
         files.update(render_casadi(exported, name))
     build_outputs = []
@@ -107,7 +117,7 @@ def _render(robot, targets, functions, name):
         if "python" in targets:
             build_outputs.append(f"_{name}_ext.*.so")   # the suffix depends on the Python: keep the pattern
     readme_ctx = dict(ctx, build_outputs=build_outputs,
-                      function_keys=[e.key for e in exported] + (["ik"] if ik else []))
+                      function_keys=[e.key for e in exported] + (["ik"] if ik else []) + (["ik_all"] if ik_all else []))
     return files, readme_ctx
 
 

@@ -29,12 +29,13 @@ def _shape(shape):
     return "(" + ", ".join(items) + ("," if len(items) == 1 else "") + ")"
 
 
-def render_python(ctx, ik=None) -> dict:
+def render_python(ctx, ik=None, ik_all=None) -> dict:
     name = ctx["name"]
     keys = {f["key"] for f in ctx["functions"]}
     has_jacobian = {"jacobian_base", "jacobian_space", "jacobian_body"} <= keys
+    ext_ik_all = dict(n_free=ik_all["n_free"], max=ik_all["max"]) if ik_all else None
     return {
         f"{name}.py": render("python_module.py.j2", "hash", has_jacobian=has_jacobian,
-                             ik_py=(ik or {}).get("py", ""), **ctx),
-        f"_{name}_ext.c": render("python_ext.c.j2", "c", **ctx),
+                             ik_py=(ik or {}).get("py", ""), ik_all_py=(ik_all or {}).get("py", ""), **ctx),
+        f"_{name}_ext.c": render("python_ext.c.j2", "c", ik_all=ext_ik_all, **ctx),
     }

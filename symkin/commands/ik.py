@@ -1,7 +1,12 @@
 """``symkin ik ROBOT (--pose X,Y,Z,ROLL,PITCH,YAW | --target-q Q) [--q0 Q] [--position-only] [--json]``.
 
+``--all`` prints every closed-form solution (``symkin.ik_all``): ``{"robot", "solutions",
+"within_limits", "count", "time_s", "family", "notes"}``; ``--free NAME=VALUE`` gives a joint's
+value (a 7-DoF arm's closed form needs one), ``--within-limits`` keeps the solutions within the limits.
+
 Exit codes: 0 solved; 1 not solved (unreachable or out of time: ``success: false`` and the
-best ``q`` found are still printed); 2 bad input (one ``error:`` line).
+best ``q`` found are still printed; ``--all``: no solution, ``count: 0``); 2 bad input (one
+``error:`` line), also an arm without a closed form for ``--all`` / ``--method analytic``.
 """
 from __future__ import annotations
 
@@ -29,6 +34,11 @@ def add_args(p):
     p.add_argument("--tolerance", type=float, default=1e-5, help="success: both errors below this (m, rad)")
     p.add_argument("--time-budget", type=float, default=0.2, help="seconds for restarts (default 0.2)")
     p.add_argument("--seed", type=int, default=0, help="of the random restarts (default 0)")
+    p.add_argument("--all", action="store_true",
+                   help="every closed-form solution (from the arm's geometry; see docs/ik.md)")
+    p.add_argument("--free", action="append", default=[], metavar="NAME=VALUE",
+                   help="a joint given rather than solved (repeatable; e.g. q7 of a 7-DoF arm)")
+    p.add_argument("--within-limits", action="store_true", help="--all: only the solutions within the joint limits")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -47,6 +57,37 @@ def target_pose(robot, args):
     return np.array(robot.function("fk")(q), dtype=float)
 
 
+def parse_free(items) -> dict:
+    """``["q7=0.3", ...]`` -> ``{"q7": 0.3}`` (no eval)."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            out[name.strip()] = float(value) if sep and name.strip() else None
+        except ValueError:
+            out[name.strip()] = None
+        if out[name.strip()] is None or not np.isfinite(out[name.strip()]):
+            raise UserError(f"--free {item!r}: expected NAME=VALUE with a finite number")
+    return out
+
+
+def run_all(robot, T, args, free) -> int:
+    from ..ik_closed_form import ik_all
+    try:
+        res = ik_all(robot, T, free=free or None, within_limits=args.within_limits, position_only=args.position_only)
+    except ValueError as exc:     # no closed form (SpecError), a bad --free
+        raise UserError(str(exc).splitlines()[0]) from None
+    if args.json:
+        print(json.dumps(res.as_dict(robot.name)))
+    else:
+        with np.printoptions(precision=6, suppress=True, linewidth=120):
+            print(f"{res.count} solution(s) ({res.family}), {res.time_s * 1e3:.3f} ms")
+            for q, inside, notes in zip(res.solutions, res.within_limits, res.notes):
+                line = f"q: {np.array2string(q, separator=', ')}" + ("" if inside else "  (outside the limits)")
+                print(line + "".join(f"; {n}" for n in notes))
+    return 0 if res.count else 1
+
+
 def run(args) -> int:
     from ..evaluate import InputError, vector
     from ..inverse_kinematics import solve
@@ -54,6 +95,11 @@ def run(args) -> int:
     if robot.free_parameters:
         raise InputError(f"parameter {robot.free_parameters[0]} has no value; inverse kinematics needs numbers")
     T = target_pose(robot, args)
+    free = parse_free(args.free)
+    if args.all:
+        return run_all(robot, T, args, free)
+    if args.within_limits:
+        raise UserError("--within-limits goes with --all")
     q0 = None if args.q0 is None else vector(parse_numbers(args.q0, "q0"), robot.n, "q0")
     if not (args.tolerance > 0 and np.isfinite(args.tolerance)):
         raise UserError("--tolerance must be a positive number")
@@ -61,7 +107,8 @@ def run(args) -> int:
         raise UserError("--time-budget must be a positive number")
     try:
         res = solve(robot, T, q0=q0, method=args.method, position_only=args.position_only,
-                    tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed, backend=args.backend)
+                    tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed, backend=args.backend,
+                    free=free or None)
     except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
         raise UserError(str(exc).splitlines()[0]) from None
     if args.json:

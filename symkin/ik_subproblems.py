@@ -1,0 +1,318 @@
+"""The canonical subproblems of closed-form inverse kinematics, written once for three backends.
+
+Paden--Kahan subproblems 1--3 and IK-Geo's subproblem 4 (Elias & Wen, "IK-Geo: Unified Robot
+Inverse Kinematics Using Subproblem Decomposition", 2022), for a rotation ``Rot(k, theta)``
+about a unit axis ``k`` (Rodrigues), vectors as 3-tuples:
+
+* :func:`sp1` -- circle and point: ``Rot(k, theta) p1 = p2``, one solution
+  ``theta = atan2(k . (p1 x p2), p1 . p2 - (k . p1)(k . p2))``;
+* :func:`sp2` -- two circles: ``Rot(k1, theta1) Rot(k2, theta2) p1 = p2`` (IK-Geo writes
+  ``Rot(k2, theta2) p1 = Rot(k1, -theta1) p2``), up to two solutions: ``theta2`` by SP4
+  (``k1 . Rot(k2, theta2) p1 = k1 . p2``), then ``theta1`` by SP1;
+* :func:`sp3` -- circle and sphere: ``|Rot(k, theta) p1 - p2|^2 = d2``, up to two;
+  :func:`sp3_planar` measures the distance in the plane normal to ``k`` (the elbow of a
+  planar 2R);
+* :func:`sp4` -- circle and plane: ``h . Rot(k, theta) p = d``, up to two; it reduces to
+  :func:`trig` ``A cos(theta) + B sin(theta) = C`` with ``A = h . p - (k . h)(k . p)``,
+  ``B = h . (k x p)``, ``C = d - (k . h)(k . p)``, solved as
+  ``theta = atan2(B, A) + atan2(+-sqrt(A^2 + B^2 - C^2), C)`` (two ``atan2`` for both branches, one
+  where ``A`` and ``B`` are constants; the rotation's cosine and sine come from
+  ``(A C - B s, B C + A s)``, ``s = +-sqrt(...)``, without calling ``cos``/``sin``);
+* :func:`line_sphere` -- the prismatic analogue of SP3: ``|x + t v - o|^2 = d2``, a quadratic.
+
+Every function takes a *backend* ``B`` first and uses only ``+ - * /`` on its scalars and
+``B``'s methods, so the same code
+
+* solves numerically with Python floats (:class:`FloatBackend`, here),
+* writes the textbook derivation with SymPy (``symkin.ik_closed_form_text``),
+* writes C (``symkin.codegen.ik_all``).
+
+Branches are ``for s in B.signs(label)`` loops (``s`` = +1, -1); a branch without a real
+solution is dropped by ``if not B.require(cond): continue`` (or ``return`` in a generator).
+Where a subproblem has a continuum of solutions (its input lies on the rotation axis:
+``A = B = 0`` in :func:`trig`, a zero projection in :func:`sp1`) the representative
+``theta = 0`` is chosen and :meth:`FloatBackend.note` records it; where the two branches of a
+square root meet (discriminant zero: arm stretched, workspace boundary) that is noted too.
+"""
+from __future__ import annotations
+
+import math
+
+#: a squared length below TINY * scale^2 counts as zero (a point on the axis: a continuum)
+TINY = 1e-20
+#: a discriminant above -REL * (A^2 + B^2) is a real root (rounding), clamped to zero
+REL = 1e-10
+#: a discriminant below MEET * (A^2 + B^2): the two branches coincide (noted)
+MEET = 1e-12
+
+
+# ----------------------------------------------------------------------------
+# 3-vectors and 3x3 matrices as tuples, for any scalar type
+
+
+def dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def add(a, b):
+    return (a[0] + b[0], a[1] + b[1], a[2] + b[2])
+
+
+def sub(a, b):
+    return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
+
+
+def scale(s, a):
+    return (s * a[0], s * a[1], s * a[2])
+
+
+def norm2(a):
+    return dot(a, a)
+
+
+def rotate(k, c, s, v):
+    """``Rot(k, theta) v`` with ``c = cos(theta)``, ``s = sin(theta)`` (Rodrigues)."""
+    kv = k[0] * v[0] + k[1] * v[1] + k[2] * v[2]
+    f = kv - kv * c
+    return (v[0] * c + (k[1] * v[2] - k[2] * v[1]) * s + k[0] * f,
+            v[1] * c + (k[2] * v[0] - k[0] * v[2]) * s + k[1] * f,
+            v[2] * c + (k[0] * v[1] - k[1] * v[0]) * s + k[2] * f)
+
+
+def rotation_matrix(k, c, s):
+    """``Rot(k, theta)`` as a tuple of rows."""
+    t = 1 - c
+    x, y, z = k
+    return ((c + x * x * t, x * y * t - z * s, x * z * t + y * s),
+            (x * y * t + z * s, c + y * y * t, y * z * t - x * s),
+            (x * z * t - y * s, y * z * t + x * s, c + z * z * t))
+
+
+def matvec(A, v):
+    a, b, c = A
+    return (a[0] * v[0] + a[1] * v[1] + a[2] * v[2], b[0] * v[0] + b[1] * v[1] + b[2] * v[2],
+            c[0] * v[0] + c[1] * v[1] + c[2] * v[2])
+
+
+def matmul(A, C):
+    c0, c1, c2 = C
+    return tuple((a[0] * c0[0] + a[1] * c1[0] + a[2] * c2[0], a[0] * c0[1] + a[1] * c1[1] + a[2] * c2[1],
+                  a[0] * c0[2] + a[1] * c1[2] + a[2] * c2[2]) for a in A)
+
+
+def transpose(A):
+    a, b, c = A
+    return ((a[0], b[0], c[0]), (a[1], b[1], c[1]), (a[2], b[2], c[2]))
+
+
+def project(k, v):
+    """``v`` minus its component along the unit ``k``."""
+    return sub(v, scale(dot(k, v), k))
+
+
+# ----------------------------------------------------------------------------
+# the numeric backend
+
+
+class PolarAngles:
+    """Angles made from their cosine and sine (one ``atan2``, no ``cos``/``sin`` afterwards).
+
+    ``polar(y, x)`` is ``atan2(y, x)`` and remembers ``cos = x / r``, ``sin = y / r``
+    (``r = sqrt(x^2 + y^2)``) for :meth:`cos` and :meth:`sin` of that angle; subclasses give
+    ``_key`` (how an angle value is recognised) and the scalar functions ``_atan2``, ``_sqrt``,
+    ``_cos``, ``_sin``.
+    """
+
+    def polar(self, y, x):
+        r = self.sqrt(x * x + y * y)
+        t = self.atan2(y, x)
+        self._remember(t, x / r, y / r)
+        return t
+
+    def trig_angle(self, A, Bc, C, base, half, s, sr, degenerate):
+        """A root of ``A cos + Bc sin = C``: ``theta = base + s half`` (``base = atan2(Bc, A)``,
+        ``half = atan2(root, C)``, ``sr = s root``), remembering ``cos, sin ~ (A C - Bc sr, Bc C + A sr)``;
+        0 when ``degenerate``."""
+        X = self.select(degenerate, 1.0, A * C - Bc * sr)
+        Y = self.select(degenerate, 0.0, Bc * C + A * sr)
+        r = self.sqrt(X * X + Y * Y)
+        t = self.select(degenerate, 0.0, base + s * half)
+        self._remember(t, X / r, Y / r)
+        return t
+
+    def cos(self, t):
+        cs = self._recall(t)
+        return cs[0] if cs is not None else self._cos(t)
+
+    def sin(self, t):
+        cs = self._recall(t)
+        return cs[1] if cs is not None else self._sin(t)
+
+
+class FloatBackend(PolarAngles):
+    """Python floats: the solver's own backend.
+
+    ``notes`` holds the remarks of the branch being explored (singular continua, meeting
+    branches); :meth:`solution` stores the joint values with a copy of them.
+    """
+
+    def __init__(self):
+        self.notes = []
+        self.solutions = []
+        self._cs = {}
+
+    sqrt = staticmethod(math.sqrt)
+    atan2 = staticmethod(math.atan2)
+    _cos = staticmethod(math.cos)
+    _sin = staticmethod(math.sin)
+
+    def _remember(self, t, c, s):
+        self._cs[t] = (c, s)
+
+    def _recall(self, t):
+        return self._cs.get(t)
+
+    @staticmethod
+    def fmax(a, b):
+        return a if a > b else b
+
+    @staticmethod
+    def lt(a, b):
+        return a < b
+
+    @staticmethod
+    def both(a, b):
+        return a and b
+
+    @staticmethod
+    def either(a, b):
+        return a or b
+
+    @staticmethod
+    def negate(a):
+        return not a
+
+    @staticmethod
+    def select(cond, a, b):
+        return a if cond else b
+
+    @staticmethod
+    def require(cond):
+        return bool(cond)
+
+    def note(self, cond, text):
+        if cond:
+            self.notes.append(text)
+
+    def signs(self, label):
+        mark = len(self.notes)
+        for s in (1.0, -1.0):
+            yield s
+            del self.notes[mark:]
+
+    @staticmethod
+    def angle(joint, value):
+        return value
+
+    @staticmethod
+    def define(name, value, meaning=""):
+        return value
+
+    def solution(self, pairs):
+        """``pairs``: ``(axis, value)`` for every solved joint."""
+        self.solutions.append(([(a.index, v) for a, v in pairs], list(self.notes)))
+
+
+# ----------------------------------------------------------------------------
+# the subproblems
+
+
+def trig(B, A, Bc, C, label, size2=1.0):
+    """Every ``theta`` with ``A cos(theta) + Bc sin(theta) = C`` (a generator, up to two).
+
+    ``size2`` is the square of the typical size of ``A, Bc, C`` (1 for unit vectors, L^2 when
+    they are lengths, L^4 for squared lengths). ``A = Bc = 0`` with ``C = 0``: any angle solves
+    it (a continuum; theta = 0 is the representative, noted).
+    """
+    r2 = A * A + Bc * Bc
+    degenerate = B.lt(r2, TINY * size2)
+    disc = r2 - C * C
+    ok = B.either(B.both(degenerate, B.lt(C * C, 1e-18 * size2)),
+                  B.both(B.negate(degenerate), B.negate(B.lt(disc, -REL * r2))))
+    if not B.require(ok):
+        return
+    B.note(degenerate, f"{label} is arbitrary (a continuum of solutions); {label} = 0 chosen")
+    B.note(B.both(B.negate(degenerate), B.lt(disc, MEET * r2)),
+           f"{label}: its two branches meet (a singular configuration)")
+    root = B.sqrt(B.fmax(disc, 0.0))
+    base = B.atan2(Bc, A)        # a constant where A and Bc are (an elbow): one atan2 for both branches
+    half = B.atan2(root, C)
+    for s in B.signs(label):
+        yield B.trig_angle(A, Bc, C, base, half, s, s * root, degenerate)
+
+
+def sp4(B, h, k, p, d, label, size2=1.0, reverse=False):
+    """SP4, circle and plane: every ``theta`` with ``h . Rot(k, theta) p = d``
+    (``reverse``: ``h . Rot(k, -theta) p = d``). Generator, up to two solutions.
+    ``size2``: the square of the size of ``|h| |p|``."""
+    kh, kp = dot(k, h), dot(k, p)
+    A = dot(h, p) - kh * kp
+    Bc = dot(h, cross(k, p))
+    yield from trig(B, A, -Bc if reverse else Bc, d - kh * kp, label, size2)
+
+
+def sp1(B, k, p1, p2, label, scale2=1.0):
+    """SP1, circle and point: ``theta`` with ``Rot(k, theta) p1 = p2`` (``p1``, ``p2`` relative to
+    a point on the axis; their components along ``k`` and lengths are assumed equal).
+
+    A vector on the axis (zero projection) leaves ``theta`` free: 0 is chosen, and noted.
+    """
+    k1, k2 = dot(k, p1), dot(k, p2)
+    n1 = dot(p1, p1) - k1 * k1
+    n2 = dot(p2, p2) - k2 * k2
+    degenerate = B.either(B.lt(n1, TINY * scale2), B.lt(n2, TINY * scale2))
+    B.note(degenerate, f"{label} is arbitrary (the point lies on its axis: a singularity); {label} = 0 chosen")
+    return B.polar(B.select(degenerate, 0.0, dot(k, cross(p1, p2))), B.select(degenerate, 1.0, dot(p1, p2) - k1 * k2))
+
+
+def sp3(B, k, p1, p2, d2, label, scale2=1.0):
+    """SP3, circle and sphere: every ``theta`` with ``|Rot(k, theta) p1 - p2|^2 = d2``."""
+    yield from sp4(B, p2, k, p1, (dot(p1, p1) + dot(p2, p2) - d2) / 2, label, scale2 * scale2)
+
+
+def sp3_planar(B, k, p1, p2, d2, label, scale2=1.0):
+    """SP3 in the plane normal to ``k``: ``|P(Rot(k, theta) p1 - p2)|^2 = d2`` with ``P`` the
+    projection on that plane (the distance between two parallel axes' points, an elbow)."""
+    u, v = project(k, p1), project(k, p2)
+    yield from sp4(B, v, k, u, (dot(u, u) + dot(v, v) - d2) / 2, label, scale2 * scale2)
+
+
+def sp2(B, k1, k2, p1, p2, joint1, joint2, scale2=1.0):
+    """SP2, two circles: every ``(theta1, theta2)`` with ``Rot(k1, theta1) Rot(k2, theta2) p1 = p2``.
+
+    ``theta2`` first, by SP4 (``k1 . Rot(k2, theta2) p1 = k1 . p2``), registered as
+    ``joint2`` (``B.angle``), then ``theta1`` by SP1, registered as ``joint1`` (joints are
+    opaque to this module but for their ``name``). Generator of ``(theta1, theta2)``.
+    """
+    for t2 in sp4(B, k1, k2, p1, dot(k1, p2), joint2.name, scale2):
+        t2 = B.angle(joint2, t2)
+        w = rotate(k2, B.cos(t2), B.sin(t2), p1)
+        t1 = B.angle(joint1, sp1(B, k1, w, p2, joint1.name, scale2))
+        yield t1, t2
+
+
+def line_sphere(B, v, x, o, d2, label, scale2=1.0):
+    """Every ``t`` with ``|x + t v - o|^2 = d2`` for a unit ``v`` (a prismatic joint's SP3)."""
+    w = sub(x, o)
+    b = dot(v, w)
+    disc = b * b - dot(w, w) + d2
+    if not B.require(B.negate(B.lt(disc, -REL * scale2))):
+        return
+    B.note(B.lt(disc, MEET * scale2), f"{label}: its two branches meet (a singular configuration)")
+    root = B.sqrt(B.fmax(disc, 0.0))
+    for s in B.signs(label):
+        yield s * root - b
