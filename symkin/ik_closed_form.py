@@ -70,6 +70,7 @@ DUPLICATE_TOL = 1e-7
 DEFAULT_TOLERANCE = 1e-10
 
 TWO_PI = 2 * math.pi
+IDENTITY = ((1, 0, 0), (0, 1, 0), (0, 0, 1))
 
 
 class NoClosedFormError(SpecError):
@@ -181,7 +182,8 @@ def meet_point(a, b):
     d = sub(b.p, a.p)
     ta = dot(cross(d, b.w), n) / n2
     tb = dot(cross(d, a.w), n) / n2
-    return scale(0.5, add(add(a.p, scale(ta, a.w)), add(b.p, scale(tb, b.w))))
+    m = add(add(a.p, scale(ta, a.w)), add(b.p, scale(tb, b.w)))
+    return (m[0] / 2, m[1] / 2, m[2] / 2)
 
 
 def _revolute(*axes):
@@ -275,7 +277,7 @@ def constants(plan, axes, p_M, L, sqrt=math.sqrt):
         K.o = _rule_point(plan.rule, axes[0], axes[1], axes[2])
     elif plan.family == "three parallel axes":
         K.h = axes[1].w
-        K.signs = tuple(1.0 if float(dot(axes[i].w, K.h)) > 0 else -1.0 for i in (1, 2, 3))
+        K.signs = tuple(1 if float(dot(axes[i].w, K.h)) > 0 else -1 for i in (1, 2, 3))
         K.center = meet_point(axes[4], axes[5])
         K.u = _perpendicular(K.h, sqrt)
     elif plan.family == "planar":
@@ -283,7 +285,7 @@ def constants(plan, axes, p_M, L, sqrt=math.sqrt):
         K.revolute = rev
         K.prismatic = next((a for a in axes if a.prismatic), None)
         K.h = rev[0].w
-        K.signs = tuple(1.0 if float(dot(a.w, K.h)) > 0 else -1.0 for a in rev)
+        K.signs = tuple(1 if float(dot(a.w, K.h)) > 0 else -1 for a in rev)
         K.u = _perpendicular(K.h, sqrt)
     elif plan.family == "positioning arm":
         K.o = _rule_point(plan.rule, axes[0], axes[1], axes[2])
@@ -303,7 +305,7 @@ def target_pose(B, K, plan, R_g, p_g):
     if not plan.inverted:
         return R_g, p_g
     Rt = transpose(R_g)
-    return Rt, scale(-1.0, matvec(Rt, p_g))
+    return Rt, scale(-1, matvec(Rt, p_g))
 
 
 def run(B, plan, K, R_g, p_g):
@@ -338,7 +340,7 @@ def _undo(B, ax, t, y):
 
 def _rotation(B, ax, t):
     if ax.prismatic:
-        return ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+        return IDENTITY
     c, s = _cs(B, t)
     return rotation_matrix(ax.w, c, s)
 
@@ -390,7 +392,7 @@ def position3(B, K, a, b, c, x, y):
         o = K.o
         d2 = norm2(sub(x, o))
         if a.prismatic:
-            first = line_sphere(B, scale(-1.0, a.w), y, o, d2, a.name, L2)
+            first = line_sphere(B, scale(-1, a.w), y, o, d2, a.name, L2)
         else:
             first = sp3(B, a.w, sub(o, a.p), sub(y, a.p), d2, a.name, L2)
         for ta in first:
@@ -625,6 +627,35 @@ def reduce_chain(axes, free: dict):
         # right <- E_k right (E_k is applied before the later, already moved, ones)
         right = (matmul(Rk, right[0]), add(matvec(Rk, right[1]), tk))
     return out, left, right
+
+
+def reduce_target(B, axes, given: dict, R_g, p_g):
+    """``g`` with the given leading and trailing joints taken off, for any backend.
+
+    ``axes``: every joint's axis; ``given``: ``{index: value}`` of joints that are a prefix
+    and/or a suffix of the chain (``g = E_1 .. E_k g' E_m .. E_n``).
+    """
+    R, p = R_g, p_g
+    prefix = []
+    for ax in axes:
+        if ax.index not in given:
+            break
+        prefix.append(ax.index)
+    suffix = sorted((k for k in given if k not in prefix), reverse=True)
+    for k in prefix + suffix:
+        ax, v = axes[k], given[k]
+        if ax.prismatic:
+            Rk, tk = IDENTITY, scale(v, ax.w)
+        else:
+            Rk = rotation_matrix(ax.w, B.cos(v), B.sin(v))
+            tk = sub(ax.p, matvec(Rk, ax.p))
+        Rkt = transpose(Rk)
+        if k in prefix:          # g = E_k g'
+            R, p = matmul(Rkt, R), matvec(Rkt, sub(p, tk))
+        else:                    # g = g' E_k
+            R = matmul(R, Rkt)
+            p = sub(p, matvec(R, tk))
+    return R, p
 
 
 def reduced_target(R_g, p_g, left, right):
@@ -893,14 +924,14 @@ def candidates(analysis, T, free_idx):
     p_t = tuple(float(T[r, 3]) for r in range(3))
     R_g = matmul(R_t, transpose(a.R_M))                # g = T M^-1
     p_g = sub(p_t, matvec(R_g, a.p_M))
+    B = FloatBackend()
     if a.static:
-        _, left, right = reduce_chain(a.full_axes, free_idx)
         K = a.constants
+        R, p = reduce_target(B, a.full_axes, free_idx, R_g, p_g)
     else:
         reduced, left, right = reduce_chain(a.full_axes, free_idx)
         K = constants(a.plan, reduced, a.p_M, a.L)
-    R, p = reduced_target(R_g, p_g, left, right)
-    B = FloatBackend()
+        R, p = reduced_target(R_g, p_g, left, right)
     run(B, a.plan, K, R, p)
     out = []
     for pairs, notes in B.solutions:

@@ -137,10 +137,10 @@ class PolarAngles:
         """A root of ``A cos + Bc sin = C``: ``theta = base + s half`` (``base = atan2(Bc, A)``,
         ``half = atan2(root, C)``, ``sr = s root``), remembering ``cos, sin ~ (A C - Bc sr, Bc C + A sr)``;
         0 when ``degenerate``."""
-        X = self.select(degenerate, 1.0, A * C - Bc * sr)
-        Y = self.select(degenerate, 0.0, Bc * C + A * sr)
+        X = self.select(degenerate, 1, A * C - Bc * sr)
+        Y = self.select(degenerate, 0, Bc * C + A * sr)
         r = self.sqrt(X * X + Y * Y)
-        t = self.select(degenerate, 0.0, base + s * half)
+        t = self.select(degenerate, 0, base + s * half)
         self._remember(t, X / r, Y / r)
         return t
 
@@ -248,7 +248,7 @@ def trig(B, A, Bc, C, label, size2=1.0):
     B.note(degenerate, f"{label} is arbitrary (a continuum of solutions); {label} = 0 chosen")
     B.note(B.both(B.negate(degenerate), B.lt(disc, MEET * r2)),
            f"{label}: its two branches meet (a singular configuration)")
-    root = B.sqrt(B.fmax(disc, 0.0))
+    root = B.sqrt(B.fmax(disc, 0))
     base = B.atan2(Bc, A)        # a constant where A and Bc are (an elbow): one atan2 for both branches
     half = B.atan2(root, C)
     for s in B.signs(label):
@@ -276,7 +276,7 @@ def sp1(B, k, p1, p2, label, scale2=1.0):
     n2 = dot(p2, p2) - k2 * k2
     degenerate = B.either(B.lt(n1, TINY * scale2), B.lt(n2, TINY * scale2))
     B.note(degenerate, f"{label} is arbitrary (the point lies on its axis: a singularity); {label} = 0 chosen")
-    return B.polar(B.select(degenerate, 0.0, dot(k, cross(p1, p2))), B.select(degenerate, 1.0, dot(p1, p2) - k1 * k2))
+    return B.polar(B.select(degenerate, 0, dot(k, cross(p1, p2))), B.select(degenerate, 1, dot(p1, p2) - k1 * k2))
 
 
 def sp3(B, k, p1, p2, d2, label, scale2=1.0):
@@ -313,6 +313,6 @@ def line_sphere(B, v, x, o, d2, label, scale2=1.0):
     if not B.require(B.negate(B.lt(disc, -REL * scale2))):
         return
     B.note(B.lt(disc, MEET * scale2), f"{label}: its two branches meet (a singular configuration)")
-    root = B.sqrt(B.fmax(disc, 0.0))
+    root = B.sqrt(B.fmax(disc, 0))
     for s in B.signs(label):
         yield s * root - b

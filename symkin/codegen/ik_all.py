@@ -336,7 +336,7 @@ def free_joint_choice(robot):
 def render_ik_all(robot, name: str | None = None) -> dict:
     """``dict(c=..., h=..., py=..., needs=[...])`` for ``robot``; ``needs``: the exported functions the C calls."""
     from .. import __version__
-    from ..ik_closed_form import NoClosedFormError, analyze, constants, run
+    from ..ik_closed_form import NoClosedFormError, analyze, reduce_target, run
     from ..ik_subproblems import matmul, matvec, sub, transpose
     from .templates import render
     name = name or robot.name
@@ -359,7 +359,7 @@ def render_ik_all(robot, name: str | None = None) -> dict:
     p_g = sub(p_t, matvec(R_g, a.p_M))
     for i, k in enumerate(free):
         B.emit(f"sol[{k}] = free[{i}];")
-    R, p = _reduce_target(B, a, free, R_g, p_g)
+    R, p = reduce_target(B, a.full_axes, {k: CVal(B, f"free[{i}]") for i, k in enumerate(free)}, R_g, p_g)
     run(B, a.plan, a.constants, R, p)
     body = B.body()
     n = robot.n
@@ -388,24 +388,3 @@ def _duplicate_tol():
 def _fragment(template, ctx):
     from .templates import environment
     return environment().get_template(template).render(**ctx).rstrip("\n")
-
-
-def _reduce_target(B, a, free, R_g, p_g):
-    """``g`` with the given first/last joints taken off (``free[i]`` at run time)."""
-    from ..ik_subproblems import add, matmul, matvec, rotation_matrix, scale, sub, transpose
-    R, p = R_g, p_g
-    for i, k in enumerate(free):
-        ax = a.full_axes[k]
-        v = CVal(B, f"free[{i}]")
-        if ax.prismatic:
-            Rk, tk = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)), scale(v, ax.w)
-        else:
-            Rk = rotation_matrix(ax.w, B.cos(v), B.sin(v))
-            tk = sub(ax.p, matvec(Rk, ax.p))
-        Rkt = transpose(Rk)
-        if k == 0:               # g = E_k g'
-            R, p = matmul(Rkt, R), matvec(Rkt, sub(p, tk))
-        else:                    # g = g' E_k
-            R = matmul(R, Rkt)
-            p = sub(p, matvec(R, tk))
-    return R, p

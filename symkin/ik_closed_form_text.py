@@ -1,0 +1,347 @@
+"""The closed-form inverse kinematics as a textbook derivation.
+
+:func:`ik_derivation` runs the solution steps of :mod:`symkin.ik_closed_form` with SymPy instead
+of floats: the robot's parameters stay symbols (``a2``, ``d4``, ...), the target is
+``T = [[r_11, r_12, r_13, p_x], ..., [0, 0, 0, 1]]``, and each step becomes an equation the way a
+student writes it for the PUMA or the UR5::
+
+    q1 = atan2(p_x, -p_y) + atan2(±√(p_x² + p_y² - d3²), d3)
+    D  = (...)/(2 a2 √(a3² + d4²))
+    q3 = atan2(...) + atan2(±√(1 - D²), D)
+
+The result is an :class:`IKDerivation`: a list of :class:`IKStep` (the quantity, its SymPy value
+over the target entries, the parameters and the angles solved before it, and what it means),
+which :meth:`IKDerivation.document` turns into a :class:`symkin.printing.Document` and
+:func:`render_ik` into text, LaTeX or Markdown. :meth:`IKDerivation.solve` evaluates the steps
+numerically for every choice of the signs (a check against the numeric solver).
+"""
+from __future__ import annotations
+
+import cmath
+import itertools
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from . import printing as P
+from .ik_subproblems import PolarAngles
+
+#: step values with more operations than this are not simplified (printed as they come)
+SIMPLIFY_LIMIT = 600
+
+
+class PlusMinus(sp.Symbol):
+    """The sign of a step with two branches: prints as ``±`` (``\\pm``); evaluates as +1 or -1."""
+
+    def _symkin_text(self, printer):
+        return "±"
+
+    def _symkin_latex(self, printer):
+        return r"\pm"
+
+    _sympystr = _symkin_text
+    _latex = _symkin_latex
+
+
+@dataclass
+class IKStep:
+    """One line of the derivation: ``symbol = value``.
+
+    ``kind``: ``angle`` (a joint solved; ``joint`` is its index) or ``define`` (a named
+    intermediate: a point, a rotation, ``phi``, ``D``). ``symbol``/``value``: SymPy (a Symbol and
+    an expression, or matrices of them). ``sign``: the :class:`PlusMinus` of a two-branch step.
+    """
+    kind: str
+    name: str
+    symbol: object
+    value: object
+    meaning: str = ""
+    sign: object = None
+    joint: int | None = None
+
+
+@dataclass
+class IKDerivation:
+    """The closed form of one robot: :class:`IKStep` s in the order they are solved."""
+    robot: str
+    family: str
+    description: str
+    target: sp.Matrix                  # T with symbols r_ij, p_x, p_y, p_z
+    home: sp.Matrix                    # M = T(0), over the robot's parameters
+    joints: list                       # the joint symbols, in chain order
+    given: list                        # the joints given (their symbols)
+    steps: list = field(default_factory=list)
+    remarks: list = field(default_factory=list)
+    parameters: dict = field(default_factory=dict)   # symbol -> value, where the spec gives one
+
+    @property
+    def signs(self) -> list:
+        return [s.sign for s in self.steps if s.sign is not None]
+
+    @property
+    def max_solutions(self) -> int:
+        return 2 ** len(self.signs)
+
+    def solve(self, T, given=None, parameters=None) -> list:
+        """Evaluate the steps at the target ``T`` (4x4) for every choice of the signs.
+
+        Returns the joint vectors (chain order) of the branches whose square roots are real;
+        ``given``: ``{joint name: value}`` of the given joints; ``parameters``: values of parameters
+        without one. Nothing is checked or wrapped: this is the formula, for comparing with the solver.
+        """
+        T = np.asarray(T, dtype=float)
+        values = {s: float(v) for s, v in self.parameters.items() if v is not None}
+        values.update({sp.Symbol(str(k)) if isinstance(k, str) else k: float(v) for k, v in (parameters or {}).items()})
+        values.update({self.target[i, j]: float(T[i, j]) for i in range(3) for j in range(4)})
+        for g in self.given:
+            values[g] = float((given or {})[str(g)])
+        fns = self._compiled()
+        out = []
+        for choice in itertools.product((1.0, -1.0), repeat=len(self.signs)):
+            env = dict(values)
+            env.update(dict(zip(self.signs, choice)))
+            ok = True
+            for st_syms, args, f in fns:
+                got = f(*[env[a] for a in args])
+                for sym, x in zip(st_syms, got):
+                    x = complex(x)
+                    if not (abs(x.imag) <= 1e-9 * max(1.0, abs(x.real)) and math.isfinite(x.real)):
+                        ok = False
+                        break
+                    env[sym] = x.real
+                if not ok:
+                    break
+            if ok:
+                out.append(np.array([env[q] for q in self.joints]))
+        return out
+
+    def _compiled(self):
+        """Each step as a Python function of the symbols it reads (complex square roots)."""
+        if getattr(self, "_fns", None) is None:
+            fns = []
+            for st in self.steps:
+                syms, vals = zip(*_pairs(st.symbol, st.value))
+                args = sorted(set().union(*(sp.sympify(v).free_symbols for v in vals)), key=str)
+                f = sp.lambdify(args, list(vals), modules=[_COMPLEX, "math"])
+                fns.append((syms, args, f))
+            self._fns = fns
+        return self._fns
+
+    # -- printing ---------------------------------------------------------------
+    def document(self) -> P.Document:
+        doc = P.Document(f"{self.robot}: closed-form inverse kinematics")
+        doc.add(P.Para([f"Family: {self.family} ({self.description}). Target pose:"]),
+                P.Equation(P.Math("T", "T"), self.target),
+                P.Para(["The home pose M = T(q = 0) and g = T M⁻¹ (what the joints' screw motions must "
+                        "produce, g = e^[S_1]q_1 ⋯ e^[S_n]q_n):"]),
+                P.Equation(P.Math("M", "M"), self.home))
+        if self.given:
+            doc.add(P.Para(["Given: ", ", ".join(str(g) for g in self.given), " (folded into g)."]))
+        doc.add(P.Heading("Solution", 2))
+        for st in self.steps:
+            lhs = P.Math(P.text(st.symbol), P.latex(st.symbol)) if not isinstance(st.symbol, sp.MatrixBase) \
+                else P.Math(st.name, st.name)
+            doc.add(P.Equation(lhs, st.value, note=st.meaning))
+        n = len(self.signs)
+        doc.add(P.Para([f"Each ± is a branch: up to 2^{n} = {2 ** n} solutions. Angles are taken modulo 2π."]))
+        if self.remarks:
+            doc.add(P.Bullets([[r] for r in self.remarks]))
+        doc.add(P.Legend())
+        return doc
+
+
+def _atan2(y, x):
+    y, x = complex(y), complex(x)
+    if abs(y.imag) > 1e-9 * max(1.0, abs(y.real)) or abs(x.imag) > 1e-9 * max(1.0, abs(x.real)):
+        return complex("nan")
+    return math.atan2(y.real, x.real)
+
+
+#: lambdify's functions for the check: a negative square root gives a complex number (no branch)
+_COMPLEX = {"sqrt": cmath.sqrt, "atan2": _atan2, "sin": cmath.sin, "cos": cmath.cos, "Abs": abs}
+
+
+def _pairs(symbol, value):
+    if isinstance(symbol, sp.MatrixBase):
+        return list(zip(list(symbol), list(value)))
+    return [(symbol, value)]
+
+
+def _clean(e):
+    """A step's value, simplified when small (bounded time)."""
+    e = sp.sympify(e)
+    if sp.count_ops(e) > SIMPLIFY_LIMIT:
+        return e
+    r = P.simplify(e, budget=2.0)
+    return r.value
+
+
+class SympyBackend(PolarAngles):
+    """The solution steps as SymPy expressions (see :mod:`symkin.ik_subproblems`).
+
+    One pass: every two-branch step yields one :class:`PlusMinus`; every angle and named quantity
+    becomes a symbol that later steps use.
+    """
+
+    def __init__(self, robot):
+        self.robot = robot
+        self.steps = []
+        self.remarks = []
+        self.solution_symbols = None
+        self.count = 0
+        self._sign = None
+
+    sqrt = staticmethod(sp.sqrt)
+    atan2 = staticmethod(sp.atan2)
+
+    def cos(self, t):
+        return sp.cos(t)
+
+    def sin(self, t):
+        return sp.sin(t)
+
+    def polar(self, y, x):
+        return sp.atan2(_clean(y), _clean(x))
+
+    def trig_angle(self, A, Bc, C, base, half, s, sr, degenerate):
+        """``A cos + B sin = C``: ``atan2(B, A) + atan2(±sqrt(A² + B² - C²), C)``; where ``A`` and
+        ``B`` are constants, the textbook ``D = C / sqrt(A² + B²)`` and ``atan2(±sqrt(1 - D²), D)``."""
+        A, Bc, C = _clean(A), _clean(Bc), _clean(C)
+        if not (A.free_symbols | Bc.free_symbols) - set(self.robot.parameters) and (A != 0 or Bc != 0):
+            r = _clean(sp.sqrt(A * A + Bc * Bc))
+            self.count += 1
+            D = self.define(f"D_{self.count}", C / r, "the cosine of the angle to solve, by the law of cosines")
+            return sp.atan2(Bc, A) + sp.atan2(s * sp.sqrt(1 - D ** 2), D)
+        return sp.atan2(Bc, A) + sp.atan2(s * sp.sqrt(_clean(A * A + Bc * Bc - C * C)), C)
+
+    @staticmethod
+    def fmax(a, b):
+        return a
+
+    @staticmethod
+    def lt(a, b):
+        return False
+
+    @staticmethod
+    def both(a, b):
+        return bool(a) and bool(b)
+
+    @staticmethod
+    def either(a, b):
+        return bool(a) or bool(b)
+
+    @staticmethod
+    def negate(a):
+        return not a
+
+    @staticmethod
+    def select(cond, a, b):
+        return a if cond is True else b
+
+    @staticmethod
+    def require(cond):
+        return True
+
+    def note(self, cond, text):
+        pass
+
+    def signs(self, label):
+        sign = PlusMinus(f"pm_{len(self.steps)}_{label}")
+        self._sign = sign
+        yield sign
+
+    def _own_sign(self, value):
+        """The pending ± when ``value`` uses it (the step that owns the branch), else None."""
+        sign = self._sign
+        if sign is not None and sign in sp.sympify(value).free_symbols:
+            self._sign = None
+            return sign
+        return None
+
+    def angle(self, joint, value):
+        q = self.robot.q[joint.index]
+        value = _clean(value)
+        kind = "prismatic joint" if joint.prismatic else "joint"
+        self.steps.append(IKStep("angle", joint.name, q, value, f"{kind} {joint.name}", self._own_sign(value),
+                                 joint.index))
+        return q
+
+    def define(self, name, value, meaning=""):
+        if isinstance(value, tuple) and value and isinstance(value[0], tuple):      # a 3x3 matrix
+            M = sp.Matrix(value).applyfunc(_clean)
+            letter = name.split("_")[-1].lower()          # R_w -> w_11 ... (r_ij are the target's)
+            sym = sp.Matrix(3, 3, lambda i, j: sp.Symbol(f"{letter}_{i + 1}{j + 1}"))
+            self.steps.append(IKStep("define", name, sym, M, meaning))
+            return tuple(tuple(sym[i, j] for j in range(3)) for i in range(3))
+        if isinstance(value, tuple):                                              # a point
+            v = [_clean(x) for x in value]
+            if all(x.is_Atom for x in v):
+                return tuple(v)
+            sym = sp.Matrix([sp.Symbol(f"{name}_{c}") for c in "xyz"])
+            self.steps.append(IKStep("define", name, sym, sp.Matrix(v), meaning))
+            return tuple(sym)
+        v = _clean(value)
+        if v.is_Atom:
+            return v
+        sym = sp.Symbol(name)
+        self.steps.append(IKStep("define", name, sym, v, meaning, self._own_sign(v)))
+        return sym
+
+    def solution(self, pairs):
+        self.solution_symbols = [q for _, q in pairs]
+
+
+def ik_derivation(robot, free=None) -> IKDerivation:
+    """The closed form of ``robot`` (the joints named in ``free`` given) as textbook steps.
+
+    The family is found as :func:`symkin.ik_closed_form.ik_all` finds it (from the parameter
+    values); the steps keep the parameters symbolic. Raises ``NoClosedFormError`` like ``ik_all``.
+    """
+    from .ik_closed_form import analyze, chain_axes, constants, reduce_target, run
+    from .ik_subproblems import matmul, matvec, sub, transpose
+    names = list(free or {})
+    a = analyze(robot, {k: 0.0 for k in names} if names else None)
+    if not a.static:
+        raise ValueError("the derivation folds given joints only at the start or the end of the chain")
+    axes, (R_M, p_M) = chain_axes(robot, symbolic=True)
+    given_idx = [robot.joint_names.index(k) for k in names]
+    reduced = [ax for ax in axes if ax.index not in given_idx]
+    K = constants(a.plan, reduced, p_M, a.L, sqrt=sp.sqrt)
+    K.signs = a.constants.signs if hasattr(a.constants, "signs") else None
+    if hasattr(K, "center"):
+        K.center = tuple(sp.simplify(x) for x in K.center)
+    if getattr(K, "o", None) is not None:
+        K.o = tuple(sp.simplify(x) for x in K.o)
+    r = sp.Matrix(3, 3, lambda i, j: sp.Symbol(f"r_{i + 1}{j + 1}"))
+    pt = sp.Matrix([sp.Symbol(f"p_{c}") for c in "xyz"])
+    R_t = tuple(tuple(r[i, j] for j in range(3)) for i in range(3))
+    p_t = tuple(pt)
+    R_g = matmul(R_t, transpose(R_M))
+    p_g = sub(p_t, matvec(R_g, p_M))
+    B = SympyBackend(robot)
+    R, p = reduce_target(B, axes, {k: robot.q[k] for k in given_idx}, R_g, p_g)
+    run(B, a.plan, K, R, p)
+    target = sp.Matrix(4, 4, lambda i, j: r[i, j] if (i < 3 and j < 3) else (pt[i] if i < 3 else (1 if j == 3 else 0)))
+    home = sp.Matrix(4, 4, lambda i, j: R_M[i][j] if (i < 3 and j < 3) else (p_M[i] if i < 3 else (1 if j == 3 else 0)))
+    remarks = _remarks(a)
+    return IKDerivation(robot.name, a.family, a.plan.description, target, home, list(robot.q),
+                        [robot.q[k] for k in given_idx], B.steps, remarks, dict(robot.parameters))
+
+
+def _remarks(a) -> list:
+    fam = a.plan.family
+    out = ["A ± whose square root has a negative argument has no real solution: that branch (or the "
+           "whole target) is out of reach; where the argument is zero the two branches meet "
+           "(the arm stretched, a workspace boundary)."]
+    if fam in ("spherical wrist", "three parallel axes"):
+        out.append("Where atan2 would get (0, 0) the angle is arbitrary (a singular target, e.g. the wrist "
+                   "aligned): the solver takes 0 for it and the next step absorbs the rest.")
+    return out
+
+
+def render_ik(derivation: IKDerivation, robot, fmt: str = "text", shorthand: bool = True) -> str:
+    """``derivation`` as ``text``, ``latex`` (a complete document) or ``markdown``."""
+    notation = P.Notation(robot, shorthand=shorthand)
+    return P.render(derivation.document(), notation, fmt)
