@@ -59,11 +59,11 @@ from .ik_subproblems import (FloatBackend, add, cross, dot, line_sphere, matmul,
                              rotate, rotation_matrix, scale, sp1, sp2, sp3, sp3_planar, sp4, sub, transpose)
 
 #: two axes whose unit directions differ by less than this (|w_a x w_b|, rad) are parallel
-ANGLE_TOL = 1e-6
+ANGLE_TOL = 1e-5
 #: two axes closer than this times the arm's size meet (and a point this close is on an axis)
-LENGTH_TOL = 1e-6
+LENGTH_TOL = 1e-5
 #: Newton steps that polish each candidate against the robot's forward kinematics
-POLISH_STEPS = 3
+POLISH_STEPS = 10
 #: solutions closer than this (each joint, rad or m, revolute angles modulo 2 pi) are one
 DUPLICATE_TOL = 1e-7
 #: default acceptance: position error [m] and rotation error [rad] after polishing
@@ -893,13 +893,16 @@ class _Verifier:
         return pe < tol if self.position_only else max(pe, re) < tol
 
     def polish(self, q, tol):
-        """Up to :data:`POLISH_STEPS` Newton steps from ``q``; returns ``(q, position error, rotation error)``."""
+        """Up to :data:`POLISH_STEPS` Newton steps from ``q`` (the best iterate is kept: near a
+        singular configuration an early step may raise the error); returns ``(q, position error,
+        rotation error)``."""
         from . import lie
         from .engines import NUMPY
         q = np.array(q, dtype=float)
         (Tq,), (pe,), (re,) = self.errors(q[None, :])
+        best = (self._score(pe, re), q, pe, re)
         for _ in range(POLISH_STEPS):
-            if self.good(pe, re, tol * 1e-3):
+            if self.good(pe, re, tol * 1e-2):
                 break
             if self.position_only:
                 J = np.asarray(self.robot.numeric("jacobian", frame="base")(q), dtype=float)[:3, self.solve_idx]
@@ -907,14 +910,18 @@ class _Verifier:
             else:
                 J = np.asarray(self.robot.numeric("jacobian", frame="body")(q), dtype=float)[:, self.solve_idx]
                 e = lie.log_se3(lie.se3_inverse(Tq, NUMPY) @ self.T).reshape(-1)
-            dq = np.linalg.lstsq(J, e, rcond=1e-12)[0]
-            q2 = q.copy()
-            q2[self.solve_idx] += dq
-            (T2,), (pe2,), (re2,) = self.errors(q2[None, :])
-            if pe2 + (0 if self.position_only else re2) >= pe + (0 if self.position_only else re):
+            q = q.copy()
+            q[self.solve_idx] += np.linalg.lstsq(J, e, rcond=1e-12)[0]
+            (Tq,), (pe,), (re,) = self.errors(q[None, :])
+            if not np.isfinite(pe + re):
                 break
-            q, Tq, pe, re = q2, T2, pe2, re2
+            if self._score(pe, re) < best[0]:
+                best = (self._score(pe, re), q, pe, re)
+        _, q, pe, re = best
         return q, float(pe), float(re)
+
+    def _score(self, pe, re):
+        return pe if self.position_only else max(pe, re)
 
 
 def candidates(analysis, T, free_idx):
@@ -984,7 +991,7 @@ def ik_all(robot, target, free=None, within_limits=False, position_only=False, t
     Q = np.array([q for q, _ in raw], dtype=float).reshape(len(raw), robot.n)
     _, pes, res = ver.errors(Q)
     for (q, nts), pe, re in zip(raw, pes.tolist(), res.tolist()):
-        if not ver.good(pe, re, tolerance * 1e-3):
+        if not ver.good(pe, re, tolerance * 1e-2):
             q, pe, re = ver.polish(q, tolerance)
             q = q.tolist()
             if not ver.good(pe, re, tolerance):
