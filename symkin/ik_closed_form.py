@@ -311,6 +311,9 @@ def target_pose(B, K, plan, R_g, p_g):
 def run(B, plan, K, R_g, p_g):
     """Write the solution steps of ``plan`` for ``g = T M^-1 = (R_g, p_g)`` with backend ``B``."""
     R, p = target_pose(B, K, plan, R_g, p_g)
+    if plan.inverted:
+        R = B.define("R_v", R, "the rotation of g⁻¹ (the chain is solved inverted)")
+        p = B.define("p_v", p, "the position of g⁻¹")
     {"spherical wrist": _spherical_wrist, "three parallel axes": _three_parallel,
      "planar": _planar, "positioning arm": _positioning}[plan.family](B, K, R, p)
 

@@ -134,11 +134,13 @@ class IKDerivation:
         doc = P.Document(f"{self.robot}: closed-form inverse kinematics")
         doc.add(P.Para([f"Family: {self.family} ({self.description}). Target pose:"]),
                 P.Equation(P.Math("T", "T"), self.target),
-                P.Para(["The home pose M = T(q = 0) and g = T M⁻¹ (what the joints' screw motions must "
-                        "produce, g = e^[S_1]q_1 ⋯ e^[S_n]q_n):"]),
+                P.Para(["The home pose ", P.Math("M = T(0)", "M = T(0)"), "; the joints' screw motions must produce ",
+                        P.Math("g = T M⁻¹ = e^([S_1] q_1) ⋯ e^([S_n] q_n)",
+                               r"g = T M^{-1} = e^{[S_1] q_1} \cdots e^{[S_n] q_n}"), ":"]),
                 P.Equation(P.Math("M", "M"), self.home))
         if self.given:
-            doc.add(P.Para(["Given: ", ", ".join(str(g) for g in self.given), " (folded into g)."]))
+            doc.add(P.Para(["Given: "] + [x for k, g in enumerate(self.given) for x in ([", "] if k else []) + [g]]
+                           + [" (folded into g)."]))
         doc.add(P.Heading("Solution", 2))
         for st in self.steps:
             lhs = P.Math(P.text(st.symbol), P.latex(st.symbol)) if not isinstance(st.symbol, sp.MatrixBase) \
@@ -322,6 +324,9 @@ def ik_derivation(robot, free=None) -> IKDerivation:
     p_g = sub(p_t, matvec(R_g, p_M))
     B = SympyBackend(robot)
     R, p = reduce_target(B, axes, {k: robot.q[k] for k in given_idx}, R_g, p_g)
+    if given_idx:
+        R = B.define("R_g", R, "the rotation of g with the given joints taken off")
+        p = B.define("p_g", p, "the position of g with the given joints taken off")
     run(B, a.plan, K, R, p)
     target = sp.Matrix(4, 4, lambda i, j: r[i, j] if (i < 3 and j < 3) else (pt[i] if i < 3 else (1 if j == 3 else 0)))
     home = sp.Matrix(4, 4, lambda i, j: R_M[i][j] if (i < 3 and j < 3) else (p_M[i] if i < 3 else (1 if j == 3 else 0)))
