@@ -179,7 +179,7 @@ class CBackend(PolarAngles):
         return self.call("sqrt", x, py=math.sqrt)
 
     def atan2(self, y, x):
-        return self.call("atan2", y, x, py=math.atan2)
+        return self.call("ik_all_atan2_", y, x, py=math.atan2)
 
     def _sin(self, x):
         return self.call("sin", x, py=math.sin)
