@@ -56,7 +56,8 @@ import numpy as np
 
 from .expr import SpecError
 from .ik_subproblems import (FloatBackend, add, cross, dot, line_sphere, matmul, matvec, norm2, project,
-                             rotate, rotation_matrix, scale, sp1, sp2, sp3, sp3_planar, sp4, sub, transpose)
+                             rotate, rotation_matrix, scale, sp1, sp1_flagged, sp2, sp3, sp3_planar, sp4, sp4_first,
+                             sub, transpose)
 
 #: two axes whose unit directions differ by less than this (|w_a x w_b|, rad) are parallel
 ANGLE_TOL = 1e-5
@@ -274,6 +275,8 @@ def constants(plan, axes, p_M, L, sqrt=math.sqrt):
     if plan.family == "spherical wrist":
         K.center = meet_point(axes[3], axes[4])
         K.u = _unit(cross(axes[4].w, axes[5].w), sqrt)
+        w3, w4, w5 = (tuple(float(x) for x in ax.w) for ax in axes[3:6])
+        K.flip = abs(dot(w3, w4)) < ANGLE_TOL and abs(dot(w5, w4)) < ANGLE_TOL and _norm(cross(w3, w5)) < ANGLE_TOL
         K.o = _rule_point(plan.rule, axes[0], axes[1], axes[2])
     elif plan.family == "three parallel axes":
         K.h = axes[1].w
@@ -407,15 +410,39 @@ def position3(B, K, a, b, c, x, y):
         raise ValueError(f"unknown positioning rule {K.rule!r}")
 
 
-def orientation3(B, a, b, c, Rw, u):
+def orientation3(B, a, b, c, Rw, u, flip=False):
     """Every ``(ta, tb, tc)`` with ``Rot_a(ta) Rot_b(tb) Rot_c(tc) = Rw`` (three revolute axes
-    through one point): SP2 on ``w_c``, then SP1 on ``u`` (a unit vector normal to ``w_c``)."""
-    for ta, tb in sp2(B, a.w, b.w, c.w, matvec(Rw, c.w), a, b):
-        ca, sa = _cs(B, ta)
-        cb, sb = _cs(B, tb)
-        v = rotate(b.w, cb, -sb, rotate(a.w, ca, -sa, matvec(Rw, u)))
-        tc = B.angle(c, sp1(B, c.w, u, v, c.name))
-        yield ta, tb, tc
+    through one point): SP2 on ``w_c``, then SP1 on ``u`` (a unit vector normal to ``w_c``).
+
+    ``flip`` (``w_a``, ``w_c`` normal to ``w_b`` and parallel to each other, as in a PUMA's
+    wrist): one branch is solved and the other is its wrist flip
+    ``Rot_a(ta + pi) Rot_b(-tb) Rot_c(tc + pi)``, which is the same rotation (half the ``atan2``);
+    at the wrist singularity the flip lies on the same continuum and is dropped.
+    """
+    zc = matvec(Rw, c.w)
+    if not (flip and B.wrist_flip):
+        for ta, tb in sp2(B, a.w, b.w, c.w, zc, a, b):
+            yield ta, tb, B.angle(c, _wrist_last(B, a, b, c, Rw, u, ta, tb))
+        return
+    tb = sp4_first(B, a.w, b.w, c.w, dot(a.w, zc), b.name)
+    if tb is None:
+        return
+    cb, sb = _cs(B, tb)
+    ta, singular = sp1_flagged(B, a.w, rotate(b.w, cb, sb, c.w), zc, a.name)
+    tc = _wrist_last(B, a, b, c, Rw, u, ta, tb)
+    for s in B.signs(b.name):
+        if not B.require(B.either(B.negate(singular), B.lt(0, s))):
+            continue
+        turn = (1 - s) * (math.pi / 2)                  # 0, or pi for the flipped branch
+        yield B.angle(a, ta + turn), B.angle(b, s * tb), B.angle(c, tc + turn)
+
+
+def _wrist_last(B, a, b, c, Rw, u, ta, tb):
+    """``tc`` from ``Rot_c(tc) u = Rot_b(tb)^T Rot_a(ta)^T Rw u`` (SP1)."""
+    ca, sa = _cs(B, ta)
+    cb, sb = _cs(B, tb)
+    v = rotate(b.w, cb, -sb, rotate(a.w, ca, -sa, matvec(Rw, u)))
+    return sp1(B, c.w, u, v, c.name)
 
 
 def _spherical_wrist(B, K, R, p):
@@ -424,7 +451,7 @@ def _spherical_wrist(B, K, R, p):
     for t123 in position3(B, K, a[0], a[1], a[2], K.center, y):
         R123 = matmul(matmul(_rotation(B, a[0], t123[0]), _rotation(B, a[1], t123[1])), _rotation(B, a[2], t123[2]))
         Rw = B.define("R_w", matmul(transpose(R123), R), "the wrist's rotation Rot_4 Rot_5 Rot_6")
-        for t456 in orientation3(B, a[3], a[4], a[5], Rw, K.u):
+        for t456 in orientation3(B, a[3], a[4], a[5], Rw, K.u, K.flip):
             B.solution(list(zip(a, t123 + t456)))
 
 

@@ -197,6 +197,7 @@ class SympyBackend(PolarAngles):
 
     sqrt = staticmethod(sp.sqrt)
     atan2 = staticmethod(sp.atan2)
+    wrist_flip = False           # both wrist branches written out, as a textbook does
 
     def cos(self, t):
         return sp.cos(t)

@@ -121,11 +121,16 @@ def project(k, v):
 class PolarAngles:
     """Angles made from their cosine and sine (one ``atan2``, no ``cos``/``sin`` afterwards).
 
+    ``wrist_flip``: solve one branch of an orthogonal wrist and derive the other
+    (``symkin.ik_closed_form.orientation3``); the numeric backends do, the textbook does not.
+
     ``polar(y, x)`` is ``atan2(y, x)`` and remembers ``cos = x / r``, ``sin = y / r``
     (``r = sqrt(x^2 + y^2)``) for :meth:`cos` and :meth:`sin` of that angle; subclasses give
     ``_key`` (how an angle value is recognised) and the scalar functions ``_atan2``, ``_sqrt``,
     ``_cos``, ``_sin``.
     """
+
+    wrist_flip = True
 
     def polar(self, y, x):
         r = self.sqrt(x * x + y * y)
@@ -231,6 +236,25 @@ class FloatBackend(PolarAngles):
 # the subproblems
 
 
+def _trig_roots(B, A, Bc, C, label, size2):
+    """What both roots of ``A cos + Bc sin = C`` share: ``(degenerate, root, base, half)``, or None
+    when there is no real root (see :func:`trig`)."""
+    r2 = A * A + Bc * Bc
+    degenerate = B.lt(r2, TINY * size2)
+    disc = r2 - C * C
+    ok = B.either(B.both(degenerate, B.lt(C * C, 1e-18 * size2)),
+                  B.both(B.negate(degenerate), B.negate(B.lt(disc, -REL * r2))))
+    if not B.require(ok):
+        return None
+    B.note(degenerate, f"{label} is arbitrary (a continuum of solutions); {label} = 0 chosen")
+    B.note(B.both(B.negate(degenerate), B.lt(disc, MEET * r2)),
+           f"{label}: its two branches meet (a singular configuration)")
+    root = B.sqrt(B.fmax(disc, 0))
+    base = B.atan2(Bc, A)        # a constant where A and Bc are (an elbow): one atan2 for both branches
+    half = B.atan2(root, C)
+    return degenerate, root, base, half
+
+
 def trig(B, A, Bc, C, label, size2=1.0):
     """Every ``theta`` with ``A cos(theta) + Bc sin(theta) = C`` (a generator, up to two).
 
@@ -238,21 +262,23 @@ def trig(B, A, Bc, C, label, size2=1.0):
     they are lengths, L^4 for squared lengths). ``A = Bc = 0`` with ``C = 0``: any angle solves
     it (a continuum; theta = 0 is the representative, noted).
     """
-    r2 = A * A + Bc * Bc
-    degenerate = B.lt(r2, TINY * size2)
-    disc = r2 - C * C
-    ok = B.either(B.both(degenerate, B.lt(C * C, 1e-18 * size2)),
-                  B.both(B.negate(degenerate), B.negate(B.lt(disc, -REL * r2))))
-    if not B.require(ok):
+    shared = _trig_roots(B, A, Bc, C, label, size2)
+    if shared is None:
         return
-    B.note(degenerate, f"{label} is arbitrary (a continuum of solutions); {label} = 0 chosen")
-    B.note(B.both(B.negate(degenerate), B.lt(disc, MEET * r2)),
-           f"{label}: its two branches meet (a singular configuration)")
-    root = B.sqrt(B.fmax(disc, 0))
-    base = B.atan2(Bc, A)        # a constant where A and Bc are (an elbow): one atan2 for both branches
-    half = B.atan2(root, C)
+    degenerate, root, base, half = shared
     for s in B.signs(label):
         yield B.trig_angle(A, Bc, C, base, half, s, s * root, degenerate)
+
+
+def sp4_first(B, h, k, p, d, label, size2=1.0):
+    """The ``+`` root of SP4 alone (the caller derives the other), or None without a real root."""
+    kh, kp = dot(k, h), dot(k, p)
+    A, Bc, C = dot(h, p) - kh * kp, dot(h, cross(k, p)), d - kh * kp
+    shared = _trig_roots(B, A, Bc, C, label, size2)
+    if shared is None:
+        return None
+    degenerate, root, base, half = shared
+    return B.trig_angle(A, Bc, C, base, half, 1, root, degenerate)
 
 
 def sp4(B, h, k, p, d, label, size2=1.0, reverse=False):
@@ -271,12 +297,18 @@ def sp1(B, k, p1, p2, label, scale2=1.0):
 
     A vector on the axis (zero projection) leaves ``theta`` free: 0 is chosen, and noted.
     """
+    return sp1_flagged(B, k, p1, p2, label, scale2)[0]
+
+
+def sp1_flagged(B, k, p1, p2, label, scale2=1.0):
+    """:func:`sp1` and its condition ``degenerate`` (theta free)."""
     k1, k2 = dot(k, p1), dot(k, p2)
     n1 = dot(p1, p1) - k1 * k1
     n2 = dot(p2, p2) - k2 * k2
     degenerate = B.either(B.lt(n1, TINY * scale2), B.lt(n2, TINY * scale2))
     B.note(degenerate, f"{label} is arbitrary (the point lies on its axis: a singularity); {label} = 0 chosen")
-    return B.polar(B.select(degenerate, 0, dot(k, cross(p1, p2))), B.select(degenerate, 1, dot(p1, p2) - k1 * k2))
+    t = B.polar(B.select(degenerate, 0, dot(k, cross(p1, p2))), B.select(degenerate, 1, dot(p1, p2) - k1 * k2))
+    return t, degenerate
 
 
 def sp3(B, k, p1, p2, d2, label, scale2=1.0):
