@@ -248,7 +248,6 @@ class Plan:
     description: str                # the geometry the closed form rests on, in words
     inverted: bool = False          # solved as the inverted chain g^-1 = E_n^-1 ... E_1^-1
     rule: str | None = None         # positioning joints: bc_parallel | ab_parallel | ab_meet | bc_meet
-    uses_orientation: bool = True   # False: only the tool position enters (a residual check remains)
     overdetermined: bool = False    # fewer joints than pose equations: candidates must be checked by FK
 
 
@@ -552,9 +551,9 @@ _RULE_TEXT = {
 
 
 def _try6(chk, axes, inverted, reasons):
-    """A plan for a 6-joint chain read in this direction, or None (with the reasons)."""
+    """A plan for a 6-joint chain read in this direction (``inverted``: from the tool, so the
+    names come in reverse order), or None with the reasons appended."""
     a = axes
-    where = " (chain inverted)" if inverted else ""
     if _revolute(*a[3:6]) and chk.concurrent(a[3], a[4], a[5]):
         rule = _position_rule(chk, a[0], a[1], a[2])
         if rule is not None:
@@ -563,7 +562,7 @@ def _try6(chk, axes, inverted, reasons):
             return Plan("spherical wrist", desc, inverted, rule)
         reasons.append(f"the axes of {a[3].name}, {a[4].name}, {a[5].name} meet but those of {a[0].name}, "
                        f"{a[1].name}, {a[2].name} have no two consecutive ones parallel or meeting")
-    elif not inverted:
+    else:
         reasons.append(chk.why_not_concurrent(a[3], a[4], a[5]))
     if _revolute(*a[0:6]) and chk.parallel(a[1], a[2]) and chk.parallel(a[2], a[3]):
         if (chk.meet(a[4], a[5]) and _angle(a[0], a[1]) >= ANGLE_TOL and _angle(a[4], a[1]) >= ANGLE_TOL):
@@ -571,8 +570,8 @@ def _try6(chk, axes, inverted, reasons):
                     f"{a[4].name} and {a[5].name} meet")
             return Plan("three parallel axes", desc, inverted)
         reasons.append(f"the axes of {a[1].name}, {a[2].name}, {a[3].name} are parallel but {a[4].name} and "
-                       f"{a[5].name} do not meet{where}")
-    elif not inverted:
+                       f"{a[5].name} do not meet")
+    else:
         reasons.append(chk.why_not_parallel(a[1], a[2], a[3]))
     return None
 
@@ -589,11 +588,6 @@ def detect(axes, p_M, L, name="the arm"):
             plan = _try6(chk, chain, inverted, reasons)
             if plan is not None:
                 return plan
-        first = [a.reversed() for a in reversed(axes)]
-        if _revolute(*first[3:6]) and not chk.concurrent(first[3], first[4], first[5]):
-            reasons.append(chk.why_not_concurrent(axes[0], axes[1], axes[2]))
-        if not (chk.parallel(axes[2], axes[3]) and chk.parallel(axes[3], axes[4])):
-            reasons.append(chk.why_not_parallel(axes[2], axes[3], axes[4]))
         raise NoClosedFormError(f"no closed-form IK for {name}: " + "; ".join(dict.fromkeys(r for r in reasons if r))
                                 + "; use method='auto' (numeric IK)")
     if 2 <= n <= 4:
@@ -603,12 +597,12 @@ def detect(axes, p_M, L, name="the arm"):
                 and all(_angle(pa, rev[0]) < ANGLE_TOL for pa in pri):
             desc = (f"the axes of {', '.join(r.name for r in rev)} are parallel"
                     + (f"; {pri[0].name} slides along them" if pri else ""))
-            return Plan("planar", desc, uses_orientation=len(rev) == 3, overdetermined=n < 6)
+            return Plan("planar", desc, overdetermined=n < 6)
         if n == 3:
             rule = _position_rule(chk, *axes)
             if rule is not None:
                 desc = _RULE_TEXT[rule].format(a=axes[0].name, b=axes[1].name, c=axes[2].name)
-                return Plan("positioning arm", desc, rule=rule, uses_orientation=False, overdetermined=True)
+                return Plan("positioning arm", desc, rule=rule, overdetermined=True)
         raise NoClosedFormError(f"no closed-form IK for {name} ({names}): a closed form is known for planar arms "
                                 f"and the SCARA (parallel revolute axes, a prismatic joint along them) and for "
                                 f"3-joint positioning arms with two consecutive axes parallel or meeting; "
@@ -763,8 +757,8 @@ def analyze(robot, free=None) -> Analysis:
     free_idx = free_indices(robot, free)
     axes, (R_M, p_M) = chain_axes(robot)
     static = _is_static(axes, free_idx)
-    key = ("ik_closed_form", tuple(sorted(free_idx)), None if static else tuple(sorted(free_idx.items())))
-    if key in robot._cache:
+    key = ("ik_closed_form", tuple(sorted(free_idx)))
+    if static and key in robot._cache:
         return robot._cache[key]
     L = arm_size(axes, p_M)
     reduced, _, _ = reduce_chain(axes, free_idx if not static else {i: 0.0 for i in free_idx})
@@ -773,7 +767,8 @@ def analyze(robot, free=None) -> Analysis:
     K = constants(plan, reduced, p_M, L)
     out = Analysis(robot.name, robot.n, tuple(sorted(free_idx)), reduced, p_M, R_M, L, plan, K, static,
                    axes, _deviation(plan, K))
-    robot._cache[key] = out
+    if static:            # a given joint inside the chain moves the axes after it: analysed per call
+        robot._cache[key] = out
     return out
 
 

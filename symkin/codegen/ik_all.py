@@ -349,8 +349,9 @@ def render_ik_all(robot, name: str | None = None) -> dict:
         raise UserError(f"--functions ik_all: {exc}") from None
     if not a.static:   # pragma: no cover - free_joint_choice gives the first or the last joint
         raise UserError("--functions ik_all: the given joint must be the first or the last of the chain")
-    polish = a.deviation > POLISH_ABOVE
     check = a.plan.overdetermined
+    # Newton steps need a square Jacobian (six solved joints); an over-determined arm is checked instead
+    polish = a.deviation > POLISH_ABOVE and robot.n - len(free) == 6
     B = CBackend(f"{name}_ik_all_push_(q, count, sol, @NOTES@{', T' if (polish or check) else ''})")
     T = [[CVal(B, f"T[{4 * r + c}]") for c in range(3)] for r in range(3)]
     p_t = tuple(CVal(B, f"T[{4 * r + 3}]") for r in range(3))
