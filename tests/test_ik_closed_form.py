@@ -357,7 +357,8 @@ def test_cli_all(capsys):
                  ["ik", "panda", "--target-q", q, "--all", "--free", "q7"],
                  ["ik", "panda", "--target-q", q, "--all", "--free", "q7=nan"],
                  ["ik", "ur5", "--pose", "1,0,0,0,0,nan", "--all"],
-                 ["ik", "ur5", "--target-q", "0,0,0,0,0,0", "--within-limits"]):
+                 ["ik", "ur5", "--target-q", "0,0,0,0,0,0", "--within-limits"],
+                 ["ik", "panda", "--target-q", q, "--free", "q7=0.7"]):
         assert cli.main(argv) == 2
         out = capsys.readouterr()
         assert out.out == "" and out.err.startswith("error:") and out.err.count("\n") == 1

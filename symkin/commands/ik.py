@@ -100,6 +100,8 @@ def run(args) -> int:
         return run_all(robot, T, args, free)
     if args.within_limits:
         raise UserError("--within-limits goes with --all")
+    if free and args.method != "analytic":
+        raise UserError("--free goes with --all or --method analytic (the closed form)")
     q0 = None if args.q0 is None else vector(parse_numbers(args.q0, "q0"), robot.n, "q0")
     if not (args.tolerance > 0 and np.isfinite(args.tolerance)):
         raise UserError("--tolerance must be a positive number")
