@@ -16,13 +16,19 @@ from .version import __version__
 _moved.install()
 
 __all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType", "Inertial", "Convention",
-           "SpecError", "ik", "check_model", "__version__"]
+           "SpecError", "ik", "ik_all", "check_model", "__version__"]
 
 
 def ik(robot, target, q0=None, **options):
     """Inverse kinematics; see :func:`symkin.inverse_kinematics.solver.solve`."""
     from .inverse_kinematics.solver import solve
     return solve(robot, target, q0=q0, **options)
+
+
+def ik_all(robot, target, free=None, within_limits=False, **options):
+    """Every closed-form IK solution; see :func:`symkin.inverse_kinematics.closed_form.ik_all`."""
+    from .inverse_kinematics.closed_form import ik_all as solve_all
+    return solve_all(robot, target, free=free, within_limits=within_limits, **options)
 
 
 def check_model(robot, samples=20, seed=0):

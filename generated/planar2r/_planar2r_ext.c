@@ -51,7 +51,8 @@ static int get_input(const fspec *s, int i, PyObject *obj, Py_buffer *view, PyOb
     return -1;
   }
   /* planar2r.py's _as_input: the same conversion and dtype errors as the ctypes backend */
-  *owned = PyObject_CallFunction(asarray_, "Oss", obj, s->name, s->in_names[i]);
+  /* s is NULL for the ik_all method (its own argument handling): inputs T (0) and free (1) */
+  *owned = PyObject_CallFunction(asarray_, "Oss", obj, s ? s->name : "ik_all", s ? s->in_names[i] : (i == 0 ? "T" : "free"));
   if (!*owned) return -1;
   if (PyObject_GetBuffer(*owned, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
     Py_CLEAR(*owned);

@@ -12,7 +12,7 @@ from ..quantities import CORE, QUANTITIES, link_suffix
 #: the quantities every export has by default (the contract's), in the order they appear in generated files
 DEFAULT_FUNCTIONS = CORE
 #: extra names accepted by ``--functions``
-OPTIONAL_FUNCTIONS = ("ik",)
+OPTIONAL_FUNCTIONS = ("ik", "ik_all")
 FRAMES = tuple(f.value for f in Frame)
 
 
@@ -89,7 +89,7 @@ def collect(robot, functions, allow_params=False) -> list[Exported]:
     # a robot with several tips exports the frame quantities once per tip: NAME_fk_<tip>, ...
     tips = [None] if len(robot.tips) == 1 else list(robot.tips)
     for quantity in functions:
-        if quantity == "ik":
+        if quantity in ("ik", "ik_all"):
             continue
         if quantity not in QUANTITIES:
             raise UserError(f"--functions: unknown function {quantity!r}")
