@@ -54,16 +54,51 @@ def build_parser():
 
 
 def add_robot_args(p, chain_options=True):
-    """The ROBOT argument and, for URDFs, --base/--tip."""
-    p.add_argument("robot", metavar="ROBOT", help="built-in name, .yaml/.yml spec, or .urdf file")
+    """The ROBOT argument and, for description files (URDF, xacro, MJCF), the model options."""
+    p.add_argument("robot", metavar="ROBOT",
+                   help="built-in name, .yaml/.yml spec, .urdf, .xacro/.urdf.xacro, or MJCF .xml file")
     if chain_options:
-        p.add_argument("--base", default=None, help="URDF: the link the chain starts at (default: root)")
-        p.add_argument("--tip", default=None, help="URDF: the link the chain ends at (default: the single leaf)")
+        g = p.add_argument_group("description files (URDF, xacro, MJCF)")
+        g.add_argument("--base", default=None, help="the link the world frame is fixed to (default: the root)")
+        g.add_argument("--tip", default=None, metavar="LINK[,LINK...]",
+                       help="the tool frame(s) (default: every leaf, the whole tree)")
+        g.add_argument("--lock", action="append", default=[], metavar="JOINT=VALUE",
+                       help="lock a joint off the chains to the tips at VALUE (default 0 clipped into its "
+                            "limits); repeatable")
+        g.add_argument("--drop-below-tip", action="store_true",
+                       help="leave out what hangs below the tips (a hand on the flange): the bare arm")
+        g.add_argument("--xacro-arg", action="append", default=[], metavar="NAME=VALUE",
+                       help="an <xacro:arg> value for a .xacro file; repeatable")
 
 
 def load_robot(args):
     from .io import load
-    return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None))
+    return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None),
+                lock=_assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
+                drop_below_tip=getattr(args, "drop_below_tip", False),
+                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None)
+
+
+def _assignments(items, option, numeric=False):
+    """``["a=1", ...]`` -> ``{"a": 1.0}`` (``numeric``) or ``{"a": "1"}``; one error line for a bad item."""
+    out = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise UserError(f"{option} {item!r}: expected NAME=VALUE")
+        if name in out:
+            raise UserError(f"{option} {name}: given twice")
+        if numeric:
+            try:
+                out[name] = float(value)
+            except ValueError:
+                raise UserError(f"{option} {item!r}: {value!r} is not a number") from None
+            if not math.isfinite(out[name]):
+                raise UserError(f"{option} {item!r}: the value must be finite")
+        else:
+            out[name] = value
+    return out
 
 
 def parse_numbers(text, name):

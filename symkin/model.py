@@ -42,6 +42,7 @@ class Convention(str, enum.Enum):
     MDH = "mdh"
     POE = "poe"
     URDF = "urdf"
+    MJCF = "mjcf"
 
 
 @dataclass

@@ -1,5 +1,6 @@
 """Where the example-robot-data URDFs live (the wheel ships files, not a Python module),
-which chain of each arm the tests use, and the matching Pinocchio model."""
+which chain of each arm the tests use, and the matching Pinocchio model (the full model reduced
+by the same locks)."""
 from __future__ import annotations
 
 import functools
@@ -31,15 +32,15 @@ def urdf(relative: str) -> Path:
     return d / relative
 
 
-# Serial arms: (id, urdf path, base link, tip link); None means the default (root / single leaf).
-# Tips where the URDF has several leaves (or a gripper joint below the arm):
-# * panda: panda_link8, the flange (the hand and its mimic fingers are below it);
+# Serial arms: (id, urdf path, base link, tip link); None means the default (root / every leaf).
+# The whole robot is modelled; bodies below the tip belong to it, joints off the chain are locked:
+# * panda: panda_link8, the flange (the hand is fixed below it, its fingers locked at 0);
 # * ur*: tool0, the ROS-Industrial tool flange (ee_link and base are side leaves);
-# * kinova: j2s6s200_end_effector (the fingers are the other leaves);
+# * kinova: j2s6s200_end_effector (the fingers, fixed, are the other leaves);
 # * xarm7: link_eef, the single leaf (default);
-# * z1: link06, the flange (gripperStator/jointGripper, the gripper, are below it);
-# * so100: gripper, the link the wrist roll moves (the jaw joint below it is the gripper);
-# * so101: gripper_frame_link, the fixed gripper frame on the wrist-roll link (the jaw is the other leaf).
+# * z1: link06, the flange (the gripper below it, jointGripper locked at 0);
+# * so100: gripper, the link the wrist roll moves (the jaw joint below it locked at 0);
+# * so101: gripper_frame_link, the fixed gripper frame on the wrist-roll link (the jaw locked at 0).
 ARMS = [
     ("panda", "panda_description/urdf/panda.urdf", None, "panda_link8"),
     ("ur3", "ur_description/urdf/ur3_robot.urdf", None, "tool0"),
@@ -53,50 +54,97 @@ ARMS = [
 ]
 
 
-def truncated_urdf(text: str, base: str | None, tip: str) -> str:
-    """The URDF reduced to what symkin models for the chain ``base`` -> ``tip``.
-
-    Kept: the links from ``base`` to ``tip`` and the links rigidly (fixed-joint) attached to
-    them, except everything below ``tip``. Dropped: the links above ``base``, the subtree of
-    ``tip`` and side branches that start with a moving joint. Pinocchio's full model would
-    add those as bodies (the fingers of the Panda hang on joint 7 there); building Pinocchio
-    from this text gives the model symkin's dynamics should equal. Written independently of
-    ``symkin.urdf`` on purpose.
-    """
+def subtree_urdf(text: str, base: str | None) -> str:
+    """The URDF cut to the links at and below ``base`` (Pinocchio's root is then ``base``), without
+    geometry (irrelevant here, and it may name missing meshes) and without the elements that name
+    joints or links that are cut (transmissions, gazebo). Written independently of symkin on purpose."""
     root = ET.fromstring(text)
     joints = root.findall("joint")
-    parent_of = {j.find("child").get("link"): j for j in joints}
     kids = {}
     for j in joints:
         kids.setdefault(j.find("parent").get("link"), []).append(j)
     if base is None:
-        base = next(l.get("name") for l in root.findall("link") if l.get("name") not in parent_of)
-    chain, n = [tip], tip
-    while n != base:
-        n = parent_of[n].find("parent").get("link")
-        chain.append(n)
-    keep = set(chain)
-    stack = list(chain)
+        children = {j.find("child").get("link") for j in joints}
+        base = next(l.get("name") for l in root.findall("link") if l.get("name") not in children)
+    keep, stack = {base}, [base]
     while stack:
-        n = stack.pop()
-        if n == tip:
-            continue
-        for j in kids.get(n, []):
+        for j in kids.get(stack.pop(), []):
             c = j.find("child").get("link")
-            if j.get("type") == "fixed" and c not in keep:
-                keep.add(c)
-                stack.append(c)
+            keep.add(c)
+            stack.append(c)
     for el in list(root):
         if el.tag == "link":
             if el.get("name") not in keep:
                 root.remove(el)
-            else:                       # geometry is irrelevant here (and may name missing meshes)
+            else:
                 for g in el.findall("visual") + el.findall("collision"):
                     el.remove(g)
         elif el.tag == "joint":
-            p, c = el.find("parent").get("link"), el.find("child").get("link")
-            if p not in keep or c not in keep or c == base:
+            if el.find("parent").get("link") not in keep or el.find("child").get("link") not in keep:
                 root.remove(el)
-        elif el.tag != "material":      # transmissions, gazebo, ros2_control may name dropped joints
+        elif el.tag != "material":
             root.remove(el)
     return ET.tostring(root, encoding="unicode")
+
+
+def reduced_pinocchio_model(text: str, base: str | None, tips, lock: dict | None = None):
+    """Pinocchio's model of the URDF below ``base`` (``buildModelFromXML``, every body), reduced by
+    ``buildReducedModel`` with every moving joint that is not on a path from ``base`` to a tip locked:
+    at ``lock[name]``, else 0 clipped into its ``<limit>``; a ``<mimic>`` joint at ``multiplier *
+    value(master) + offset``. What symkin's whole-robot model must equal."""
+    import numpy as np
+    import pinocchio as pin
+    text = subtree_urdf(text, base)
+    root = ET.fromstring(text)
+    by_name = {j.get("name"): j for j in root.findall("joint")}
+    parent_of = {j.find("child").get("link"): j for j in root.findall("joint")}
+    children = {j.find("child").get("link") for j in root.findall("joint")}
+    base = base or next(l.get("name") for l in root.findall("link") if l.get("name") not in children)
+    tips = [tips] if isinstance(tips, str) else list(tips)
+    chain = set()
+    for t in tips:
+        n = t
+        while n != base:
+            j = parent_of[n]
+            chain.add(j.get("name"))
+            n = j.find("parent").get("link")
+    lock = dict(lock or {})
+
+    def value(name):
+        j = by_name[name]
+        m = j.find("mimic")
+        if m is not None:
+            return float(m.get("multiplier", 1)) * value(m.get("joint")) + float(m.get("offset", 0))
+        if name in lock:
+            return lock[name]
+        lim = j.find("limit")
+        v = 0.0
+        if lim is not None and j.get("type") != "continuous":
+            if lim.get("lower") is not None:
+                v = max(v, float(lim.get("lower")))
+            if lim.get("upper") is not None:
+                v = min(v, float(lim.get("upper")))
+        return v
+
+    # a locked joint named like a link (so100's "gripper") confuses buildReducedModel's frame lookup:
+    # it is renamed (it leaves the model anyway)
+    links = {l.get("name") for l in root.findall("link")}
+    renamed = {}
+    for name, j in by_name.items():
+        if name in links and j.get("type") != "fixed" and not (name in chain and name not in lock):
+            renamed[name + "__locked"] = name
+            j.set("name", name + "__locked")
+    model = pin.buildModelFromXML(ET.tostring(root, encoding="unicode"))
+    q_ref = pin.neutral(model)
+    locked = []
+    for jid in range(1, model.njoints):
+        name = renamed.get(model.names[jid], model.names[jid])
+        if name in chain and name not in lock:
+            continue
+        locked.append(jid)
+        jm = model.joints[jid]
+        if jm.nq == 2:
+            q_ref[jm.idx_q:jm.idx_q + 2] = [np.cos(value(name)), np.sin(value(name))]
+        else:
+            q_ref[jm.idx_q] = value(name)
+    return pin.buildReducedModel(model, locked, q_ref) if locked else model

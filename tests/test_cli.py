@@ -59,7 +59,9 @@ def test_eval_text_output(capsys):
     (["eval", "planar2r", "fk"], "required: --q"),
     (["eval", "planar2r", "fk", "--q", "0,0", "--param", "zz=1"], "--param: planar2r has no parameter 'zz'"),
     (["eval", "planar2r", "fk", "--q", "0,0", "--param", "a1"], "expected NAME=VALUE"),
-    (["eval", "planar2r", "fk", "--q", "0,0", "--tip", "x"], "--base and --tip choose a chain in a URDF"),
+    (["eval", "planar2r", "fk", "--q", "0,0", "--tip", "x"], "--tip chooses the model of a description file"),
+    (["eval", "planar2r", "fk", "--q", "0,0", "--lock", "q1=0"], "--lock chooses the model of a description file"),
+    (["eval", "planar2r", "fk", "--q", "0,0", "--lock", "q1"], "--lock 'q1': expected NAME=VALUE"),
     (["frobnicate"], "invalid choice"),
 ])
 def test_bad_input_is_one_error_line(capsys, argv, message):

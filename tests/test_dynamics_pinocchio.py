@@ -1,8 +1,8 @@
 """symkin's dynamics against Pinocchio on the example-robot-data arms.
 
-Pinocchio's model is built from the URDF truncated to symkin's chain
-(``robot_data.truncated_urdf``: links past the tip and side branches dropped, exactly the
-bodies symkin models), with symkin's gravity. Compared, on seeded random states:
+Pinocchio's model is the full model of the URDF (every body, the hand below the Panda's flange
+included) reduced by ``buildReducedModel`` with the joints off the chain locked as symkin locks them
+(``robot_data.reduced_pinocchio_model``), with symkin's gravity. Compared, on seeded random states:
 ``M`` vs ``crba``, ``g`` vs ``computeGeneralizedGravity``, ``C qd`` vs ``rnea(q, qd, 0) - g``,
 ``C`` vs ``computeCoriolisMatrix`` (Pinocchio's C is also the Christoffel one), ``tau`` vs
 ``rnea``, ``qdd`` (CRBA + LDL^T, and ABA) vs ``aba``. Pinocchio has no URDF friction in
@@ -33,7 +33,7 @@ def setup(arm_id):
     _, rel, base, tip = next(a for a in ARMS if a[0] == arm_id)
     text = robot_data.urdf(rel).read_text()
     robot = load_urdf_text(text, origin=rel, base=base, tip=tip)
-    model = pin.buildModelFromXML(robot_data.truncated_urdf(text, base, robot.tip_link))
+    model = robot_data.reduced_pinocchio_model(text, base, robot.tips)
     assert model.nv == robot.n
     model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
     f = {k: robot.function(k) for k in ("M", "C", "g")}

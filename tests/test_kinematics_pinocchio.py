@@ -6,10 +6,9 @@ joints, side bodies, unaligned and non-unit axes, prismatic and continuous joint
 symkin's CasADi functions are compared with Pinocchio at seeded random configurations
 within the joint limits.
 
-The Pinocchio model is built from the URDF truncated to symkin's chain
-(``robot_data.truncated_urdf``): Pinocchio's full model also has the bodies below the tip
-(the Panda's hand and fingers, the z1 gripper), which symkin's chain does not; with the
-truncated text both model the same bodies, so the inertias must agree too.
+The Pinocchio model is the full model of the URDF reduced with the joints off the chain locked
+(``robot_data.reduced_pinocchio_model``): the bodies below the tip (the Panda's hand and fingers,
+the z1 gripper) belong to the last moving link in both, so the inertias must agree too.
 
 Frame correspondences (CONTRACT section 1):
 
@@ -42,7 +41,7 @@ N_CONFIGS = 5
 def setup(text: str, base, tip):
     """symkin robot, its CasADi functions, Pinocchio model/data and the tip frame id."""
     robot = load_urdf_text(text, origin="<test>", base=base, tip=tip)
-    model = pin.buildModelFromXML(robot_data.truncated_urdf(text, base, robot.tip_link))
+    model = robot_data.reduced_pinocchio_model(text, base, robot.tips)
     funcs = {"fk": robot.function("fk")}
     for f in ("base", "space", "body"):
         funcs[f] = robot.function("jacobian", frame=f)
@@ -190,7 +189,8 @@ SYNTHETIC = """<?xml version="1.0"?>
   <joint name="camera_fix" type="fixed">
     <parent link="l1"/><child link="camera"/><origin xyz="-0.05 0.05 0.1" rpy="0 0 -1"/>
   </joint>
-  <link name="fan"><inertial><mass value="0.2"/><inertia ixx="0.001" iyy="0.001" izz="0.001"/></inertial></link>
+  <link name="fan"><inertial><mass value="0.2"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
   <joint name="fan_spin" type="continuous">
     <parent link="camera"/><child link="fan"/><axis xyz="0 1 0"/>
   </joint>
@@ -227,7 +227,7 @@ SYNTHETIC = """<?xml version="1.0"?>
     <parent link="l4"/><child link="flange"/><origin xyz="0 0 0.05" rpy="3.0 0 0"/>
   </joint>
   <link name="payload">
-    <inertial><mass value="5"/><inertia ixx="1" iyy="1" izz="1"/></inertial>
+    <inertial><mass value="5"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>
   </link>
   <joint name="payload_fix" type="fixed">
     <parent link="flange"/><child link="payload"/><origin xyz="0 0 0.1"/>
@@ -247,15 +247,20 @@ def test_synthetic_urdf_matches_pinocchio():
 
 
 def test_synthetic_inertials_merge_like_pinocchio():
-    """l1 carries bracket and camera (fixed to it; the fan behind a moving joint is dropped),
-    l4 carries the flange (the tip) but not the payload below the tip."""
+    """l1 carries bracket and camera (fixed to it) and the fan (behind a continuous joint off the
+    chain: locked at 0, folded in), l4 carries the flange (the tip) and the payload fixed below it;
+    with ``drop_below_tip`` the payload is left out (the bare flange)."""
     import warnings
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         robot, _, model, _ = setup(SYNTHETIC, None, "flange")
+        bare = load_urdf_text(SYNTHETIC, tip="flange", drop_below_tip=True)
     masses = [float(j.link.mass) for j in robot.joints]
-    assert masses == pytest.approx([2.5 + 0.7 + 0.3, 1.5, 0.8, 0.4 + 0.1], abs=1e-15)
+    assert masses == pytest.approx([2.5 + 0.7 + 0.3 + 0.2, 1.5, 0.8, 0.4 + 0.1 + 5], abs=1e-15)
     assert inertial_error(SYNTHETIC, None, "flange") < 1e-12
+    assert [float(j.link.mass) for j in bare.joints] == pytest.approx([3.7, 1.5, 0.8, 0.5], abs=1e-15)
+    assert any("drop-below-tip" in note for note in bare.notes)
+    assert any("fan_spin = 0" in note for note in robot.notes)
 
 
 def test_chain_from_a_non_root_base():

@@ -173,20 +173,25 @@ def test_inertial_origin_rpy_is_converted_into_the_link_frame():
     assert np.abs(num(L.inertia) - num(L.inertia).T).max() == 0.0
 
 
-def test_fixed_links_merge_into_the_moving_link_but_not_below_the_tip():
+def test_fixed_links_below_the_tip_belong_to_the_moving_link_unless_dropped():
     # point masses: b (1 kg at origin of b), c fixed to b at x = 1 (3 kg), d fixed below the tip c
     pm = '<inertial><mass value="{}"/><inertia ixx="0" iyy="0" izz="0"/></inertial>'
     text = robot(link("a", pm.format(50)), link("b", pm.format(1)), link("c", pm.format(3)), link("d", pm.format(7)),
                  joint("j", "revolute", "a", "b", axis="0 0 1", extra=LIM),
                  joint("bc", "fixed", "b", "c", "1 0 0"), joint("cd", "fixed", "c", "d", "0 5 0"))
-    r = load_urdf_text(text, tip="c")
+    r = load_urdf_text(text, tip="c", drop_below_tip=True)
     L = r.joints[0].link
-    assert float(L.mass) == 4.0                                    # a is the fixed base, d is below the tip
+    assert float(L.mass) == 4.0                                    # a is the fixed base, d is dropped
     assert np.allclose(num(L.com).ravel(), [0.75, 0, 0], atol=1e-15)
     # parallel axis: 1 kg at 0.75 m and 3 kg at 0.25 m from the COM, about y and z
     assert np.allclose(num(L.inertia), np.diag([0, 0.75, 0.75]), atol=1e-15)
-    r_all = load_urdf_text(text, tip="d")
-    assert float(r_all.joints[0].link.mass) == 11.0
+    assert any("drop-below-tip" in note for note in r.notes)
+    for tip in ("c", "d"):                                         # the whole robot: d counts
+        assert float(load_urdf_text(text, tip=tip).joints[0].link.mass) == 11.0
+    assert load_urdf_text(text, tip="c").notes == []
+    # every link is a named frame: the pose of d is reachable from a robot whose tip is c
+    T = np.array(load_urdf_text(text, tip="c").function("fk", link="d")([0.4]))
+    assert np.allclose(T, motion("r", [0, 0, 1], 0.4) @ origin([1, 5, 0], [0, 0, 0]), atol=TOL)
 
 
 def test_base_and_tip_choose_the_chain():
@@ -201,7 +206,7 @@ def test_name_and_source():
     assert r.name == "my_arm_2_0"
     assert sanitize_name("7dof") == "_7dof" and sanitize_name("", "x.y") == "x_y"
     a, b = load_urdf_text(FOLD), load_urdf_text(FOLD, tip="l2")
-    assert FOLD in a.source and "tip=tool" in a.source and "tip=l2" in b.source
+    assert FOLD in a.source and "tips=tool" in a.source and "tips=l2" in b.source
     assert a.spec_hash != b.spec_hash
     assert a.gravity == sp.Matrix([0, 0, -sp.Float(9.81)])
 
@@ -223,23 +228,33 @@ def error(text, **kw):
     return str(exc.value)
 
 
-def test_several_leaves_lists_them():
-    msg = error(TREE)
-    assert "2 leaves" in msg and "'left'" in msg and "'right'" in msg and "--tip" in msg
+def test_several_leaves_are_several_tips_and_side_branches_are_locked():
     import warnings
     with warnings.catch_warnings():
-        warnings.simplefilter("error")          # the fixed branch 'right' is merged, not a warning
-        assert load_urdf_text(TREE, tip="left").n == 2
-    with pytest.warns(SpecWarning, match="joint 'jl' starts a moving branch off the chain root -> right"):
-        assert load_urdf_text(TREE, tip="right").n == 1   # the moving branch to 'left' is not modelled
+        warnings.simplefilter("error")          # nothing is left out with a warning any more
+        whole = load_urdf_text(TREE)
+        right = load_urdf_text(TREE, tip="right")
+    assert whole.tips == ["left", "right"] and whole.joint_names == ["j0", "jl"]
+    with pytest.raises(ValueError, match="2 tips.*left, right"):
+        whole.function("fk")
+    assert load_urdf_text(TREE, tip="left").n == 2
+    # the moving branch to 'left' is locked at 0 (within its limits) and named in the notes
+    assert right.n == 1 and right.notes == ["locked at 0 (clipped into the limits), off the chains to the tips: jl = 0"]
+    assert load_urdf_text(TREE, tip=["left", "right"]).tips == ["left", "right"]
+    assert load_urdf_text(TREE, tip="right,left").tips == ["right", "left"]
 
 
-def test_a_moving_side_branch_is_reported_on_the_command_line(tmp_path, capsys):
-    path = tmp_path / "tree.urdf"
-    path.write_text(TREE)
-    assert main(["eval", str(path), "fk", "--tip", "right", "--q", "0.3"]) == 0
-    err = capsys.readouterr().err
-    assert err.count("warning:") == 1 and "'jl'" in err
+def test_locks_fold_the_branch_at_their_value():
+    """A lock at 0.5 rad: the locked link's frame turns with it; out of range and unknown names are errors."""
+    right = load_urdf_text(TREE, tip="right", lock={"jl": 0.5})
+    assert right.notes == ["locked by --lock: jl = 0.5"]
+    T = np.array(right.function("fk", link="left")([0.3]))
+    assert np.allclose(T, motion("r", [0, 0, 1], 0.3) @ motion("r", [0, 1, 0], 0.5), atol=TOL)
+    assert "outside the joint's limits [-1, 1]" in error(TREE, tip="right", lock={"jl": 1.5})
+    assert "no joint 'nope'" in error(TREE, tip="right", lock={"nope": 0})
+    assert "only revolute" in error(TREE, tip="left", lock={"jr": 0})
+    # a lock on a joint of the chain is Pinocchio's reduced model too: nothing left is an error
+    assert "no revolute" in error(TREE, tip="left", lock={"j0": 0.1, "jl": 0.2})
 
 
 def test_unknown_links_list_valid_names():
@@ -280,15 +295,39 @@ def test_unknown_joint_type():
     assert "joint 'j'" in msg and "'ball'" in msg
 
 
-def test_mimic_on_the_chain_is_an_error_off_it_is_not():
-    text = robot(link("a"), link("b"), link("c"), link("d"),
-                 joint("j1", "revolute", "a", "b", axis="0 0 1", extra=LIM),
-                 joint("j2", "revolute", "b", "c", axis="0 0 1", extra=LIM + '<mimic joint="j1" multiplier="2"/>'),
-                 joint("j3", "revolute", "b", "d", axis="0 0 1", extra=LIM))
-    msg = error(text, tip="c")
-    assert "joint 'j2'" in msg and "mimic" in msg and "'j1'" in msg
-    with pytest.warns(SpecWarning, match="joint 'j2' starts a moving branch"):
-        assert load_urdf_text(text, tip="d").joint_names == ["j1", "j3"]
+MIMIC = robot(link("a"), link("b"), link("c"), link("d"),
+              joint("j1", "revolute", "a", "b", axis="0 0 1", extra=LIM),
+              joint("j2", "revolute", "b", "c", axis="0 0 1", extra=LIM + '<mimic joint="j1" multiplier="2" offset="0.1"/>'),
+              joint("j3", "revolute", "b", "d", axis="0 0 1", extra=LIM))
+
+
+def test_mimic_joints_follow_their_master():
+    on = load_urdf_text(MIMIC, tip="c")               # j2 on the chain: not a coordinate
+    assert on.joint_names == ["j1"] and [j.name for j in on.joints] == ["j1", "j2"]
+    m = on.joints[1].mimic
+    assert (m.master, float(m.multiplier), float(m.offset)) == (0, 2.0, 0.1)
+    T = np.array(on.function("fk")([0.3]))
+    assert np.allclose(T, motion("r", [0, 0, 1], 0.3) @ motion("r", [0, 0, 1], 0.7), atol=TOL)
+    # off the chain, with its master a coordinate, it still moves with it (its mass is the robot's)
+    off = load_urdf_text(MIMIC, tip="d")
+    assert off.joint_names == ["j1", "j3"] and off.joints[1].mimic is not None
+    # with its master locked, it is locked too: at 2 * 0.2 + 0.1
+    locked = load_urdf_text(MIMIC, tip="d", lock={"j1": 0.2})
+    assert locked.joint_names == ["j3"] and "j2 = 0.5" in " ".join(locked.notes)
+    assert "lock 'j1' instead" in error(MIMIC, tip="d", lock={"j2": 0.2})
+
+
+@pytest.mark.parametrize("mimics, word", [
+    ({"j2": "j3", "j3": "j2"}, "cycle: j2 -> j3 -> j2"),
+    ({"j2": "j2"}, "cycle"),
+    ({"j2": "ghost"}, "no such joint"),
+])
+def test_bad_mimic(mimics, word):
+    items = [link("a"), link("b"), link("c"), link("d")]
+    for name, parent, child in (("j1", "a", "b"), ("j2", "b", "c"), ("j3", "c", "d")):
+        extra = LIM + (f'<mimic joint="{mimics[name]}"/>' if name in mimics else "")
+        items.append(joint(name, "revolute", parent, child, axis="0 0 1", extra=extra))
+    assert word in error(robot(*items))
 
 
 def test_zero_axis():
@@ -340,7 +379,10 @@ def run_cli(capsys, argv):
 
 
 @pytest.mark.parametrize("text, q, extra, word", [
-    (TREE, "0,0", [], "leaves"),
+    (TREE, "0,0", [], "2 tips"),
+    (TREE, "0", ["--tip", "right", "--lock", "jl=2"], "outside"),
+    (TREE, "0", ["--tip", "right", "--lock", "nope=0"], "nope"),
+    (TREE, "0", ["--tip", "left", "--base", "right"], "not below"),
     (robot(link("a"), link("b"), link("c"), joint("ab", "revolute", "a", "b", extra=LIM),
            joint("ac", "revolute", "a", "c", extra=LIM), joint("bc", "revolute", "b", "c", extra=LIM)),
      "0", [], "loop"),

@@ -1,12 +1,14 @@
 #!/usr/bin/env python
-"""Generate the link inertials of the built-in ``ur5`` and ``panda`` from example-robot-data URDFs.
+"""Generate the link inertials of the built-ins ``ur5``, ``panda`` and ``panda_hand`` from example-robot-data URDFs.
 
 A development tool, never needed at runtime: it writes numbers into
-``symkin/robots/{ur5,panda}.yaml``, which are then committed.
+``symkin/robots/{ur5,panda,panda_hand}.yaml``, which are then committed.
 
-For each robot, the URDF is cut down to the serial chain from the root to the tip link
-(links hanging off the chain beyond the tip, such as the Panda's hand and fingers, are
-dropped, so they are not merged into the last body), loaded with Pinocchio, and every
+For ``ur5`` and ``panda`` (bare flange), the URDF is cut down to the serial chain from the root to
+the tip link (links hanging off the chain beyond the tip, such as the Panda's hand and fingers, are
+dropped, so they are not merged into the last body); for ``panda_hand`` the whole URDF is loaded and
+the joints off the chain to the TCP (the fingers) are locked at 0 by ``buildReducedModel``, so the
+hand and fingers are merged into link 7. The model is loaded with Pinocchio, and every
 body's inertia (``model.inertias[i]``: mass, COM and inertia about the COM in joint frame i,
 fixed child links such as ``panda_link8`` and ``tool0`` already merged) is re-expressed in
 the DH link frame i of the built-in spec::
@@ -42,7 +44,10 @@ ROBOTS = ROOT / "symkin" / "robots"
 TARGETS = {
     "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0", "rz_pi"),
     "panda": ("panda_description/urdf/panda.urdf", "panda_link8", "identity"),
+    "panda_hand": ("panda_description/urdf/panda.urdf", "panda_hand_tcp", "identity"),
 }
+#: the built-ins whose URDF keeps every body, joints off the chain locked at 0
+WHOLE = {"panda_hand"}
 
 
 def robots_dir() -> Path:
@@ -76,6 +81,20 @@ def chain_only_urdf(text: str, tip: str) -> str:
     return ET.tostring(root, encoding="unicode")
 
 
+def locked_model(text: str, tip: str):
+    """Pinocchio's full model reduced with every joint that is not an ancestor of ``tip`` locked at 0."""
+    import pinocchio as pin
+    root = ET.fromstring(text)
+    parent_of = {j.find("child").get("link"): j for j in root.findall("joint")}
+    chain, link = set(), tip
+    while link in parent_of:
+        chain.add(parent_of[link].get("name"))
+        link = parent_of[link].find("parent").get("link")
+    model = pin.buildModelFromXML(text)
+    locked = [i for i in range(1, model.njoints) if model.names[i] not in chain]
+    return pin.buildReducedModel(model, locked, pin.neutral(model))
+
+
 def base_transform(kind: str) -> np.ndarray:
     B = np.eye(4)
     if kind == "rz_pi":
@@ -90,8 +109,9 @@ def snap_rotation(R: np.ndarray, tol=1e-9) -> np.ndarray:
     return S
 
 
-def fmt(x: float) -> str:
-    x = float(f"{x:.12g}")
+def fmt(x: float, digits: int = 12) -> str:
+    """12 significant digits (the URDFs' decimals survive), 17 for merged bodies (exact round trip)."""
+    x = float(f"{x:.{digits}g}")
     if x == 0:
         return "0"
     s = repr(x)
@@ -105,7 +125,10 @@ def dh_inertials(name: str):
 
     rel, tip, bkind = TARGETS[name]
     text = (robots_dir() / rel).read_text()
-    model = pin.buildModelFromXML(chain_only_urdf(text, tip))
+    if name in WHOLE:
+        model = locked_model(text, tip)
+    else:
+        model = pin.buildModelFromXML(chain_only_urdf(text, tip))
     data = model.createData()
     robot = symkin.load(name)
     if model.nq != robot.n:
@@ -130,16 +153,18 @@ def dh_inertials(name: str):
         Y = model.inertias[i + 1]
         # lengths in these URDFs have at most 6 decimals; the 1e-12 m left by the truncated
         # pi/2 of the URDF is rounded away (0.1 nm)
-        com = np.round(R.T @ (np.asarray(Y.lever) - p), 10)
+        com = R.T @ (np.asarray(Y.lever) - p)
+        if name not in WHOLE:
+            com = np.round(com, 10)
         I = R.T @ np.asarray(Y.inertia) @ R
         out.append((float(Y.mass), com, I))
     return out
 
 
-def link_line(indent: str, mass, com, I) -> str:
+def link_line(indent: str, mass, com, I, digits: int = 12) -> str:
     ixx, iyy, izz, ixy, ixz, iyz = I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]
-    return (f"{indent}link: {{mass: {fmt(mass)}, com: [{', '.join(fmt(c) for c in com)}], "
-            f"inertia: [{', '.join(fmt(v) for v in (ixx, iyy, izz, ixy, ixz, iyz))}]}}")
+    return (f"{indent}link: {{mass: {fmt(mass, digits)}, com: [{', '.join(fmt(c, digits) for c in com)}], "
+            f"inertia: [{', '.join(fmt(v, digits) for v in (ixx, iyy, izz, ixy, ixz, iyz))}]}}")
 
 
 LINK = re.compile(r"^(\s+)link: .*$")
@@ -156,7 +181,7 @@ def rewrite(name: str) -> tuple[str, str]:
         if m:
             if k >= len(inertials):
                 raise SystemExit(f"{path}: more link: lines than joints")
-            lines[n] = link_line(m.group(1), *inertials[k])
+            lines[n] = link_line(m.group(1), *inertials[k], digits=17 if name in WHOLE else 12)
             k += 1
     if k != len(inertials):
         raise SystemExit(f"{path}: expected {len(inertials)} link: lines (one per joint), found {k}")

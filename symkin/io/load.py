@@ -1,4 +1,4 @@
-"""``symkin.load``: a built-in name, a YAML spec or a URDF file -> Robot."""
+"""``symkin.load``: a built-in name, a YAML spec, or a description file (URDF, xacro, MJCF) -> Robot."""
 from __future__ import annotations
 
 from importlib import resources
@@ -7,6 +7,7 @@ from pathlib import Path
 from .expr import SpecError
 
 ROBOTS_PACKAGE = "symkin.robots"
+DESCRIPTIONS = "a .yaml/.yml spec, a .urdf, a .xacro/.urdf.xacro, or an MJCF .xml file"
 
 
 def builtin_names() -> list[str]:
@@ -17,36 +18,66 @@ def builtin_text(name: str) -> str:
     return resources.files(ROBOTS_PACKAGE).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
 
 
-def load(robot, base: str | None = None, tip: str | None = None):
-    """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a ``.urdf``.
+def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
+         xacro_args: dict | None = None):
+    """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
+    file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
-    ``base``/``tip`` pick the serial chain of a URDF (default: the root link and the single leaf).
+    For description files (see docs/spec.md, "Description files: the whole robot"): ``base`` is the
+    link the world frame is fixed to (default: the root), ``tip`` the tool frame(s) (a name, ``"a,b"``
+    or a list; default: every leaf), ``lock`` ``{joint: value}`` for joints off the chains to the tips
+    (default 0 clipped into the limits), ``drop_below_tip`` leaves out what hangs below the tips,
+    ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``.
     """
     from .spec import load_spec_text
+    from .xacro_files import is_xacro, xacro_to_urdf
     text = str(robot)
     path = Path(text)
     suffix = path.suffix.lower()
-    if suffix == ".urdf" or suffix in (".yaml", ".yml"):
+    model_options = dict(base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
+    if suffix in (".urdf", ".yaml", ".yml", ".xml") or is_xacro(text):
         if not path.is_file():
             raise SpecError(f"{text}: no such file")
+        if is_xacro(text):
+            from .urdf import load_urdf_text
+            return load_urdf_text(xacro_to_urdf(text, xacro_args), origin=text, **model_options)
+        _no_options(xacro_args=xacro_args)
         try:
             content = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
             raise SpecError(f"{text}: cannot read: {exc}") from None
-        if suffix == ".urdf":
+        if suffix == ".urdf" or (suffix == ".xml" and _root_tag(content) == "robot"):
             from .urdf import load_urdf_text
-            return load_urdf_text(content, origin=text, base=base, tip=tip)
-        _no_chain_options(base, tip)
+            return load_urdf_text(content, origin=text, **model_options)
+        if suffix == ".xml":
+            from .mjcf import load_mjcf
+            return load_mjcf(text, content, **model_options)
+        _no_options(**model_options)
         return load_spec_text(content, origin=text)
     if text in builtin_names():
-        _no_chain_options(base, tip)
+        _no_options(xacro_args=xacro_args, **model_options)
         return load_spec_text(builtin_text(text), origin=f"{text}.yaml")
     if path.exists():
-        raise SpecError(f"{text}: unknown file type; a robot is a .yaml/.yml spec or a .urdf file")
+        raise SpecError(f"{text}: unknown file type; a robot is {DESCRIPTIONS}")
     raise SpecError(f"unknown robot {text!r}: not a file, and not a built-in "
                     f"(built-ins: {', '.join(builtin_names())})")
 
 
-def _no_chain_options(base, tip):
-    if base is not None or tip is not None:
-        raise SpecError("--base and --tip choose a chain in a URDF; this robot is not a URDF")
+def _root_tag(text: str) -> str | None:
+    """The first element's tag of an XML text (cheap: no parse), e.g. ``robot`` or ``mujoco``."""
+    import re
+    body = re.sub(r"<\?.*?\?>|<!--.*?-->", "", text, flags=re.S)
+    m = re.search(r"<\s*([A-Za-z_][\w.:-]*)", body)
+    return m.group(1).split(":")[-1] if m else None
+
+
+_OPTION_NAMES = {"base": "--base", "tip": "--tip", "lock": "--lock", "drop_below_tip": "--drop-below-tip",
+                 "xacro_args": "--xacro-arg"}
+
+
+def _no_options(**given):
+    used = [_OPTION_NAMES[k] for k, v in given.items() if v]
+    if used:
+        what = "--xacro-arg applies to .xacro files" if used == ["--xacro-arg"] else \
+            f"{', '.join(used)} choose{'s' if len(used) == 1 else ''} the model of a description file (URDF, xacro, MJCF)"
+        raise SpecError(f"{what}; this robot is not one")

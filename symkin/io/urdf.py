@@ -1,25 +1,12 @@
-"""URDF -> :class:`symkin.model.Robot`: the serial chain between two links.
+"""URDF -> :class:`~symkin.io.description.Description` -> :class:`~symkin.robot.Robot` (the whole robot).
 
-The chain runs from ``base`` (default: the root link) to ``tip`` (default: the single
-leaf below ``base``; with several leaves the error lists them). The world frame is the
-``base`` link's frame (``robot.base`` is the identity) and the tool frame is the ``tip``
-link's frame. Along the chain
-
-* a ``revolute``/``prismatic``/``continuous`` joint becomes a :class:`~symkin.model.Joint` with
-  ``pre = origin(xyz, rpy)``, the unit twist of its ``<axis>`` (default ``1 0 0``) in the
-  child link frame and ``post = I``: the URDF link frames are symkin's link frames;
-* ``continuous`` is a revolute joint without position limits;
-* a ``fixed`` joint is folded into a constant: the next moving joint's ``pre``, or the
-  robot's ``tool`` after the last moving joint (so ``T_world_tool`` is the pose of ``tip``);
-* ``floating`` and ``planar`` joints, and a ``<mimic>`` joint on the chain, are errors.
-
-Mass properties follow Pinocchio's URDF parser, so that the dynamics agree with it: a
-moving link's inertial is its own ``<inertial>`` (origin ``xyz``/``rpy`` converted into the
-link frame) plus those of all links rigidly attached to it by fixed joints, except links
-below ``tip``, which are not part of the robot. Links before the first moving joint belong
-to the fixed base and carry no dynamics. A moving branch that leaves the chain elsewhere (a
-second arm on a torso, say) is left out with a :class:`~symkin.spec.SpecWarning`. ``<limit>`` gives the limits,
-``<dynamics damping friction>`` the viscous and Coulomb friction.
+The text is read into a description first (links with their ``<inertial>``, joints with parent,
+child, ``<origin>``, ``<axis>`` (default ``1 0 0``), type, ``<limit>``, ``<dynamics damping friction>``
+and ``<mimic joint multiplier offset>``); :func:`symkin.io.tree_builder.build` then models it as
+Pinocchio's ``buildModelFromUrdf`` does, reduced by the locks as ``buildReducedModel``: see that
+module for what a tip, a lock and ``drop_below_tip`` are. URDF link frames are symkin's link frames
+(a joint's ``pre`` is its origin, ``post`` the identity); ``continuous`` is a revolute joint without
+position limits; an inertial's ``origin xyz/rpy`` is converted into its link frame.
 
 The text is parsed by :mod:`xml.etree.ElementTree` after refusing DOCTYPE and entity
 declarations (no entity expansion, no "billion laughs"); every problem is a
@@ -36,26 +23,15 @@ import sympy as sp
 
 from .. import lie
 from ..engines import SYMPY
-from .expr import SpecError, number
-from ..model import Convention, Inertial, Joint, JointType
+from ..model import Inertial
 from ..robot import Robot
-from .spec import SpecWarning, check_inertia, combine_inertials
+from .description import ONE_DOF, Description, JointDesc, LinkDesc, Mimic, some
+from .expr import SpecError, number
+from .spec import SpecWarning, check_inertia
+from .tree_builder import build, sanitize_name  # noqa: F401  (sanitize_name: symkin.io.urdf.sanitize_name)
 
-MOVING = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}
-UNSUPPORTED = {"floating": "a floating joint (6 DoF) is not part of a serial arm",
-               "planar": "a planar joint (3 DoF) is not supported; symkin chains have 1-DoF joints"}
-KNOWN_TYPES = set(MOVING) | {"fixed"} | set(UNSUPPORTED)
+KNOWN_TYPES = set(ONE_DOF) | {"fixed", "floating", "planar"}
 _FORBIDDEN = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
-
-
-def sanitize_name(name: str | None, fallback: str = "robot") -> str:
-    """A robot name as an identifier ``[A-Za-z_][A-Za-z0-9_]*`` (other characters become ``_``)."""
-    s = re.sub(r"[^A-Za-z0-9_]", "_", (name or "").strip())
-    if not s:
-        s = re.sub(r"[^A-Za-z0-9_]", "_", fallback) or "robot"
-    if s[0].isdigit():
-        s = "_" + s
-    return s
 
 
 # ----------------------------------------------------------------------------
@@ -141,102 +117,7 @@ def _inertial(link_elem, where) -> Inertial:
 
 
 # ----------------------------------------------------------------------------
-# the tree
-
-
-class _Tree:
-    def __init__(self, root_elem):
-        self.links = {}        # name -> element
-        self.joints = {}       # name -> element
-        self.parent = {}       # child link -> joint name
-        self.children = {}     # link -> [joint names], document order
-        for el in root_elem.findall("link"):
-            name = el.get("name")
-            if not name:
-                raise SpecError("<link> without a name")
-            if name in self.links:
-                raise SpecError(f"link {name!r}: defined twice")
-            self.links[name] = el
-            self.children[name] = []
-        for el in root_elem.findall("joint"):
-            name = el.get("name")
-            if not name:
-                raise SpecError("<joint> without a name")
-            where = f"joint {name!r}"
-            if name in self.joints:
-                raise SpecError(f"{where}: defined twice")
-            jtype = el.get("type")
-            if jtype is None:
-                raise SpecError(f"{where}: missing type")
-            if jtype not in KNOWN_TYPES:
-                raise SpecError(f"{where}: unknown joint type {jtype!r} "
-                                f"(URDF types: {', '.join(sorted(KNOWN_TYPES))})")
-            ends = []
-            for tag in ("parent", "child"):
-                e = el.find(tag)
-                if e is None or not e.get("link"):
-                    raise SpecError(f"{where}: missing <{tag} link=...>")
-                if e.get("link") not in self.links:
-                    raise SpecError(f"{where}: <{tag}> link {e.get('link')!r} is not defined "
-                                    f"(links: {_some(self.links)})")
-                ends.append(e.get("link"))
-            p, c = ends
-            if c in self.parent:
-                raise SpecError(f"link {c!r} has two parent joints, {self.parent[c]!r} and {name!r}: "
-                                f"a kinematic loop; a URDF must be a tree")
-            self.joints[name] = el
-            self.parent[c] = name
-            self.children[p].append(name)
-        if not self.links:
-            raise SpecError("the URDF has no <link>")
-        self.roots = [n for n in self.links if n not in self.parent]
-        if not self.roots:
-            raise SpecError("the joints form a loop: every link has a parent, so there is no root link")
-        reached = set()
-        for r in self.roots:
-            reached |= set(self.subtree(r))
-        cut = [n for n in self.links if n not in reached]
-        if cut:
-            raise SpecError(f"the joints form a loop through links {_some(cut)}; a URDF must be a tree")
-
-    def jparent(self, joint):
-        return self.joints[joint].find("parent").get("link")
-
-    def jchild(self, joint):
-        return self.joints[joint].find("child").get("link")
-
-    def jtype(self, joint):
-        return self.joints[joint].get("type")
-
-    def subtree(self, link):
-        """Links at and below ``link``, depth first in document order."""
-        out, stack = [], [link]
-        while stack:
-            n = stack.pop()
-            out.append(n)
-            stack.extend(self.jchild(j) for j in reversed(self.children[n]))
-        return out
-
-    def path(self, base, tip):
-        """Joint names from ``base`` down to ``tip``, or None when tip is not below base."""
-        joints, n = [], tip
-        while n != base:
-            j = self.parent.get(n)
-            if j is None:
-                return None
-            joints.append(j)
-            n = self.jparent(j)
-        return joints[::-1]
-
-
-def _some(names, k=8):
-    names = list(names)
-    shown = ", ".join(repr(n) for n in names[:k])
-    return shown + (f", ... ({len(names)} in all)" if len(names) > k else "")
-
-
-# ----------------------------------------------------------------------------
-# the loader
+# the description
 
 
 def parse_xml(text: str, origin: str = "<urdf>"):
@@ -259,120 +140,76 @@ def parse_xml(text: str, origin: str = "<urdf>"):
     return root
 
 
-def load_urdf_text(text: str, origin: str = "<urdf>", base: str | None = None,
-                   tip: str | None = None) -> Robot:
-    """Build the serial chain ``base`` -> ``tip`` of a URDF (see the module docstring)."""
+def describe_urdf(text: str, origin: str = "<urdf>") -> Description:
+    """The :class:`~symkin.io.description.Description` of a URDF text."""
     root = parse_xml(text, origin)
-    tree = _Tree(root)
-
-    for role, name in (("base", base), ("tip", tip)):
-        if name is not None and name not in tree.links:
-            raise SpecError(f"{origin}: --{role} {name!r} is not a link of the URDF (links: {_some(tree.links)})")
-    if base is None:
-        if len(tree.roots) > 1:
-            raise SpecError(f"{origin}: several root links ({_some(tree.roots)}); pick one with --base")
-        base = tree.roots[0]
-    if tip is None:
-        leaves = [n for n in tree.subtree(base) if not tree.children[n]]
-        if len(leaves) != 1:
-            raise SpecError(f"{origin}: the tree below {base!r} has {len(leaves)} leaves "
-                            f"({_some(leaves, 12)}); pick the end link with --tip")
-        tip = leaves[0]
-    path = tree.path(base, tip)
-    if path is None:
-        raise SpecError(f"{origin}: --tip {tip!r} is not below --base {base!r}")
-
-    # the joints of the chain --------------------------------------------------
-    joints: list[Joint] = []
-    pending = sp.eye(4)
-    for jname in path:
-        el = tree.joints[jname]
-        where = f"joint {jname!r}"
-        jtype = el.get("type")
-        if jtype in UNSUPPORTED:
-            raise SpecError(f"{where}: type {jtype!r} is not supported: {UNSUPPORTED[jtype]}")
-        if el.find("mimic") is not None:
-            raise SpecError(f"{where}: a <mimic> joint on the chain is not supported "
-                            f"(its motion is tied to joint {el.find('mimic').get('joint')!r}); "
-                            f"choose a --tip above it")
-        T, xyz, rpy = _origin(el, where)
-        if jtype == "fixed":
-            pending = pending * T
-            continue
-        ax = _axis(el, where)
-        jt = MOVING[jtype]
-        twist = sp.Matrix.vstack(ax, sp.zeros(3, 1)) if jt is JointType.PRISMATIC \
-            else sp.Matrix.vstack(sp.zeros(3, 1), ax)
-        joint = Joint(name=jname, type=jt, twist=twist, pre=pending * T, post=sp.eye(4),
-                      link_name=tree.jchild(jname),
-                      table={"xyz": xyz, "rpy": rpy, "axis": list(ax), "urdf_type": jtype})
-        pending = sp.eye(4)
-        _limits(joint, el, jtype, where)
-        _dynamics(joint, el, where)
-        joints.append(joint)
-    if not joints:
-        raise SpecError(f"{origin}: no revolute, continuous or prismatic joint between {base!r} and {tip!r}")
-
-    # mass properties -------------------------------------------------------------
-    below_tip = set(tree.subtree(tip)) - {tip}
-    dropped = _moving_side_branches(tree, base, set(path), below_tip)
-    if dropped:
-        which = (f"joint {dropped[0]!r} starts a moving branch" if len(dropped) == 1 else
-                 f"joints {_some(dropped, 8)} start moving branches")
-        warnings.warn(f"{_basename(origin)}: {which} off the chain {base} -> {tip}, "
-                      f"left out of the model with {'its' if len(dropped) == 1 else 'their'} masses",
-                      SpecWarning)
-    for joint in joints:
-        joint.link = _rigid_body(tree, joint.link_name, below_tip)
-
-    name = sanitize_name(root.get("name"), fallback=_stem(origin))
-    source = f"{text}\n<!-- symkin chain: base={base} tip={tip} -->\n"
-    return Robot(name=name, convention=Convention.URDF, joints=joints, tool=pending, source=source,
-                 base_link=base, tip_link=tip)
+    links = {}
+    for el in root.findall("link"):
+        name = el.get("name")
+        if not name:
+            raise SpecError("<link> without a name")
+        if name in links:
+            raise SpecError(f"link {name!r}: defined twice")
+        links[name] = LinkDesc(name, _inertial(el, f"link {name!r}"))
+    if not links:
+        raise SpecError("the URDF has no <link>")
+    joints = {}
+    for el in root.findall("joint"):
+        jd = _joint(el, links)
+        if jd.name in joints:
+            raise SpecError(f"joint {jd.name!r}: defined twice")
+        joints[jd.name] = jd
+    return Description(name=root.get("name"), links=links, joints=joints, origin=origin, source=text,
+                       format="urdf")
 
 
-def _basename(origin):
-    return re.split(r"[\\/]", origin)[-1]
+def _joint(el, links) -> JointDesc:
+    name = el.get("name")
+    if not name:
+        raise SpecError("<joint> without a name")
+    where = f"joint {name!r}"
+    jtype = el.get("type")
+    if jtype is None:
+        raise SpecError(f"{where}: missing type")
+    if jtype not in KNOWN_TYPES:
+        raise SpecError(f"{where}: unknown joint type {jtype!r} "
+                        f"(URDF types: {', '.join(sorted(KNOWN_TYPES))})")
+    ends = []
+    for tag in ("parent", "child"):
+        e = el.find(tag)
+        if e is None or not e.get("link"):
+            raise SpecError(f"{where}: missing <{tag} link=...>")
+        if e.get("link") not in links:
+            raise SpecError(f"{where}: <{tag}> link {e.get('link')!r} is not defined "
+                            f"(links: {some(links)})")
+        ends.append(e.get("link"))
+    T, xyz, rpy = _origin(el, where)
+    jd = JointDesc(name=name, type=jtype, parent=ends[0], child=ends[1], origin=T,
+                   table={"xyz": xyz, "rpy": rpy, "urdf_type": jtype})
+    if jtype in ONE_DOF:
+        jd.axis = _axis(el, where)
+        jd.table["axis"] = list(jd.axis)
+        _limits(jd, el, jtype, where)
+        _dynamics(jd, el, where)
+        m = el.find("mimic")
+        if m is not None:
+            if not m.get("joint"):
+                raise SpecError(f"{where} <mimic>: missing joint=...")
+            w = f"{where} <mimic>"
+            mult = 1.0 if m.get("multiplier") is None else _float(m.get("multiplier"), w, "multiplier")
+            off = 0.0 if m.get("offset") is None else _float(m.get("offset"), w, "offset")
+            jd.mimic = Mimic(m.get("joint"), mult, off)
+    return jd
 
 
-def _stem(origin):
-    s = _basename(origin)
-    return s.rsplit(".", 1)[0] if "." in s else s
+def load_urdf_text(text: str, origin: str = "<urdf>", base: str | None = None, tip=None,
+                   lock: dict | None = None, drop_below_tip: bool = False) -> Robot:
+    """The robot a URDF text describes (see :mod:`symkin.io.tree_builder` for base, tip, lock and
+    drop_below_tip; ``tip`` is a link name, a comma-separated list or a list)."""
+    return build(describe_urdf(text, origin), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
 
 
-def _moving_side_branches(tree: _Tree, base: str, chain: set, below_tip: set) -> list[str]:
-    """The first moving joints of branches that leave the chain (not below ``tip``): not modelled."""
-    out, stack = [], [base]
-    while stack:
-        n = stack.pop()
-        for j in tree.children[n]:
-            c = tree.jchild(j)
-            if c in below_tip:
-                continue
-            if j in chain or tree.jtype(j) == "fixed":
-                stack.append(c)
-            else:
-                out.append(j)
-    return sorted(out)
-
-
-def _rigid_body(tree: _Tree, link: str, excluded: set) -> Inertial:
-    """The inertial of ``link`` and every link fixed to it (not in ``excluded``), in ``link``'s frame."""
-    total = _inertial(tree.links[link], f"link {link!r}")
-    stack = [(link, sp.eye(4))]
-    while stack:
-        n, T_n = stack.pop()
-        for j in tree.children[n]:
-            c = tree.jchild(j)
-            if tree.jtype(j) != "fixed" or c in excluded:
-                continue
-            T_c = T_n * _origin(tree.joints[j], f"joint {j!r}")[0]
-            total = combine_inertials(total, _inertial(tree.links[c], f"link {c!r}"), T_c)
-            stack.append((c, T_c))
-    return total
-
-
-def _limits(joint: Joint, el, jtype: str, where: str):
+def _limits(joint: JointDesc, el, jtype: str, where: str):
     lim = el.find("limit")
     if lim is None:
         return
@@ -391,7 +228,7 @@ def _limits(joint: Joint, el, jtype: str, where: str):
             setattr(joint, attr, vals[k])
 
 
-def _dynamics(joint: Joint, el, where: str):
+def _dynamics(joint: JointDesc, el, where: str):
     d = el.find("dynamics")
     if d is None:
         return

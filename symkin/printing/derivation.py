@@ -97,7 +97,7 @@ class Derivation:
         conv = {Convention.DH: "standard Denavit-Hartenberg (Spong)",
                 Convention.MDH: "modified Denavit-Hartenberg (Craig)",
                 Convention.POE: "product of exponentials (space-frame screws)",
-                Convention.URDF: "URDF joints"}[r.convention]
+                Convention.URDF: "URDF joints", Convention.MJCF: "MJCF (MuJoCo) joints"}[r.convention]
         parts = [f"{r.n} joints, {conv}. Joint variables: "]
         for k, q in enumerate(r.q):
             parts += [q, ", " if k < r.n - 1 else "."]
