@@ -143,10 +143,6 @@ class Description:
             n = self.joints[j].parent
         return joints[::-1]
 
-    def leaves(self, base: str) -> list[str]:
-        """The links below ``base`` without child joints, depth first."""
-        return [n for n in self.subtree(base) if not self.children[n]]
-
 
 def some(names, k=8) -> str:
     """``'a', 'b', ... (12 in all)``: a few names for a message."""

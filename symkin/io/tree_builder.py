@@ -76,7 +76,8 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     below = desc.subtree(base)
     below_set = set(below)
     if tips is None:
-        tips = [n for n in desc.leaves(base) if desc.links[n].leaf_tip
+        tips = [n for n in below if desc.links[n].leaf_tip
+                and not any(desc.links[c].leaf_tip for c in desc.subtree(n)[1:])
                 and any(desc.joints[j].moving for j in desc.path(base, n))]
         if not tips:
             raise SpecError(f"{origin}: no revolute, continuous or prismatic joint below {base!r}")

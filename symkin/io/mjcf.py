@@ -1,0 +1,186 @@
+"""MJCF (MuJoCo XML) -> :class:`~symkin.io.description.Description`, through MuJoCo's own compiler.
+
+The file is compiled by ``mujoco.MjModel.from_xml_path`` (the optional extra ``symkin[mujoco]``) and
+the description is read from the compiled model, so every MJCF rule is MuJoCo's: ``<default>``
+classes and ``childclass``, ``pos``/``quat``/``euler``/``axisangle``/``xyaxes``/``zaxis`` frames,
+``<compiler angle= eulerseq=>``, ``<include>``, ``<frame>``, ``<replicate>``, ``autolimits``, and the
+inertia of bodies without ``<inertial>`` from their geoms (``inertiafromgeom``, meshes included).
+What is read (every body's frame relative to its parent, its mass, COM and principal inertia):
+
+* a body is a link named after it (``body<id>`` when unnamed), the world body is the root ``world``;
+  a named ``<site>`` is a named frame on its body (a tip if ``--tip`` names it, never a default tip);
+* ``hinge`` = revolute, ``slide`` = prismatic, about ``axis`` through the anchor ``pos`` in the body
+  frame, measured from ``ref`` (MuJoCo's ``qpos - qpos0``); several joints in one body follow one
+  another as MuJoCo applies them; ``ball`` and ``free`` joints are an error on a modelled chain and
+  locked at their reference pose off it; a body without joints is welded to its parent;
+* ``range`` (where limited) gives the limits, ``armature`` the motor inertia (gear ratio 1: MuJoCo adds
+  it to the diagonal of M as symkin does), ``damping`` the viscous and ``frictionloss`` the Coulomb
+  friction; ``stiffness`` (a spring) is not modelled (a warning says so); ``<option gravity>`` the gravity;
+* the children of a body come in document order: joints are in MuJoCo's dof order.
+"""
+from __future__ import annotations
+
+import re
+import warnings
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import sympy as sp
+
+from ..errors import SpecError, SpecWarning
+from ..model import Inertial
+from ..symbolic import number
+from .description import Description, JointDesc, LinkDesc
+from .tree_builder import build
+
+INSTALL = "pip install 'symkin[mujoco]'"
+_FORBIDDEN = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
+_TYPES = {0: "free", 1: "ball", 2: "prismatic", 3: "revolute"}     # mjtJoint: FREE, BALL, SLIDE, HINGE
+
+
+def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dict | None = None,
+              drop_below_tip: bool = False):
+    """The robot an MJCF file describes (see :mod:`symkin.io.tree_builder` for the options)."""
+    return build(describe_mjcf(path, text), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
+
+
+def compile_mjcf(path: str, text: str):
+    """``mujoco.MjModel`` of the file; one :class:`SpecError` line for every problem."""
+    if _FORBIDDEN.search(text):
+        raise SpecError(f"{path}: DOCTYPE and ENTITY declarations are not accepted")
+    try:
+        import mujoco
+    except ImportError:
+        raise SpecError(f"{path}: reading MJCF files needs the mujoco package: {INSTALL}") from None
+    try:
+        return mujoco.MjModel.from_xml_path(str(path))
+    except Exception as exc:          # MuJoCo's compiler raises ValueError with its own message
+        msg = " ".join(str(exc).split())
+        raise SpecError(f"{path}: MuJoCo cannot compile it: {msg}") from None
+
+
+def describe_mjcf(path: str, text: str) -> Description:
+    """The :class:`~symkin.io.description.Description` of an MJCF file, from MuJoCo's compiled model."""
+    m = compile_mjcf(path, text)
+    bodies = [_name(m.body(b).name, f"body{b}") for b in range(m.nbody)]
+    bodies[0] = "world"
+    if len(set(bodies)) != len(bodies):
+        raise SpecError(f"{path}: two bodies share a name")
+    links = {name: LinkDesc(name) for name in bodies}
+    joints = {}
+    springs = []
+    for b in range(1, m.nbody):
+        body = bodies[b]
+        links[body].inertial = _inertial(m, b)
+        parent = bodies[m.body_parentid[b]]
+        T = _pose(m.body_pos[b], m.body_quat[b])
+        adr, count = int(m.body_jntadr[b]), int(m.body_jntnum[b])
+        if count == 0:
+            joints[f"{body}_weld"] = JointDesc(name=f"{body}_weld", type="fixed", parent=parent, child=body,
+                                               origin=T)
+            continue
+        for k, j in enumerate(range(adr, adr + count)):
+            name = _name(m.joint(j).name, f"joint{j}")
+            child = body if k == count - 1 else f"{body}/{name}"
+            if child != body:
+                links[child] = LinkDesc(child, frame=False, leaf_tip=False)
+            joints[name] = _joint(m, j, name, parent, child, T if k == 0 else sp.eye(4))
+            if m.jnt_stiffness[j] != 0:
+                springs.append(name)
+            parent = child
+    for s in range(m.nsite):
+        name = m.site(s).name
+        if not name:
+            continue
+        if name in links:
+            name = f"{name}_site"
+            if name in links:
+                continue
+        links[name] = LinkDesc(name, frame=True, leaf_tip=False)
+        joints[f"{name}_weld"] = JointDesc(name=f"{name}_weld", type="fixed", parent=bodies[m.site_bodyid[s]],
+                                           child=name, origin=_pose(m.site_pos[s], m.site_quat[s]))
+    if springs:
+        warnings.warn(f"{_basename(path)}: the joint stiffness (springs) of {', '.join(springs)} is not modelled",
+                      SpecWarning)
+    return Description(name=_model_name(text), links=links, joints=joints, origin=str(path), source=text,
+                       format="mjcf", gravity=sp.Matrix([number(float(x)) for x in m.opt.gravity]))
+
+
+def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
+    kind = _TYPES[int(m.jnt_type[j])]
+    p = [float(x) for x in m.jnt_pos[j]]
+    anchor, back = _translation(p), _translation([-x for x in p])
+    jd = JointDesc(name=name, type=kind, parent=parent, child=child, origin=T_parent_body * anchor, post=back,
+                   table={"xyz": [number(x) for x in p], "mjcf_type": {"revolute": "hinge", "prismatic": "slide"}
+                          .get(kind, kind)})
+    if kind in ("free", "ball"):
+        return jd
+    axis = np.asarray(m.jnt_axis[j], dtype=float)
+    jd.axis = sp.Matrix([number(float(x)) for x in axis / np.linalg.norm(axis)])
+    jd.table["axis"] = list(jd.axis)
+    jd.table["urdf_type"] = jd.table["mjcf_type"]
+    ref = float(m.qpos0[m.jnt_qposadr[j]])
+    if ref != 0:      # MuJoCo moves the joint by qpos - ref: exp(-[S] ref) joins the origin
+        R = _rotation_about(axis, -ref) if kind == "revolute" else None
+        jd.origin = jd.origin * (_homogeneous(R, [0, 0, 0]) if R is not None
+                                 else _translation(list(-ref * axis / np.linalg.norm(axis))))
+    if m.jnt_limited[j]:
+        jd.lower, jd.upper = (float(x) for x in m.jnt_range[j])
+    dof = int(m.jnt_dofadr[j])
+    jd.armature = number(float(m.dof_armature[dof]))
+    jd.viscous = number(float(m.dof_damping[dof]))
+    jd.coulomb = number(float(m.dof_frictionloss[dof]))
+    return jd
+
+
+def _inertial(m, b) -> Inertial:
+    R = _quat_matrix(m.body_iquat[b])
+    I = R @ np.diag(m.body_inertia[b]) @ R.T
+    I = (I + I.T) / 2
+    return Inertial(number(float(m.body_mass[b])), sp.Matrix([number(float(x)) for x in m.body_ipos[b]]),
+                    sp.Matrix(3, 3, [number(float(x)) for x in I.ravel()]))
+
+
+def _quat_matrix(q) -> np.ndarray:
+    w, x, y, z = (float(v) for v in q / np.linalg.norm(q))
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def _rotation_about(axis, angle) -> np.ndarray:
+    a = np.asarray(axis, dtype=float) / np.linalg.norm(axis)
+    K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+
+
+def _homogeneous(R, p) -> sp.Matrix:
+    T = sp.eye(4)
+    for r in range(3):
+        for c in range(3):
+            T[r, c] = number(float(R[r, c]))
+        T[r, 3] = number(float(p[r]))
+    return T
+
+
+def _pose(pos, quat) -> sp.Matrix:
+    return _homogeneous(_quat_matrix(quat), pos)
+
+
+def _translation(p) -> sp.Matrix:
+    return _homogeneous(np.eye(3), p)
+
+
+def _name(name: str, fallback: str) -> str:
+    return name if name else fallback
+
+
+def _model_name(text: str) -> str:
+    try:
+        return ET.fromstring(text).get("model") or ""
+    except ET.ParseError:
+        return ""
+
+
+def _basename(path) -> str:
+    return re.split(r"[\\/]", str(path))[-1]
