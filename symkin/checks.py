@@ -116,17 +116,30 @@ def check_model(robot, samples: int = 20, seed: int = 0) -> CheckReport:
 
 
 def _kinematics(robot, states):
-    frames, fk = robot.numeric("frames"), robot.numeric("fk")
-    J = {f: robot.numeric("jacobian", frame=f) for f in ("base", "space", "body")}
-    Jdot = robot.numeric("jacobian_dot")
+    """The kinematic identities of every tip (a tree has several)."""
+    frames = robot.numeric("frames")
     orth, jac_fd, moved, jdot_fd = [], [], [], []
     for q, qd, _, _ in states:
         F = np.asarray(frames(q))                       # [T_1, ..., T_n, T_tool] side by side
-        Ts = np.hsplit(F, F.shape[1] // 4)
-        for T in Ts:
+        for T in np.hsplit(F, F.shape[1] // 4):
             R = T[:3, :3]
             orth.append(max(np.abs(R @ R.T - np.eye(3)).max(), abs(np.linalg.det(R) - 1.0)))
-        T0 = Ts[-1]                                      # the tool pose, fk(q)
+    for tip in ([None] if len(robot.tips) == 1 else robot.tips):
+        _tip_kinematics(robot, states, tip, jac_fd, moved, jdot_fd)
+    return [
+        _check("R Rᵀ = I, det R = 1 (every frame)", orth, TOL),
+        _check("J q̇ = d/dt FK (central difference)", jac_fd, FD_TOL, f"step {FD_STEP:g}"),
+        _check("J_space = Ad(T) J_body, J_base from J_space", moved, TOL),
+        _check("J̇ = d/dt J (central difference)", jdot_fd, FD_TOL, f"step {FD_STEP:g}"),
+    ]
+
+
+def _tip_kinematics(robot, states, link, jac_fd, moved, jdot_fd):
+    fk = robot.numeric("fk", link=link)
+    J = {f: robot.numeric("jacobian", frame=f, link=link) for f in ("base", "space", "body")}
+    Jdot = robot.numeric("jacobian_dot", link=link)
+    for q, qd, _, _ in states:
+        T0 = np.asarray(fk(q))                          # the tool pose
         Tp, Tm = np.asarray(fk(q + FD_STEP * qd)), np.asarray(fk(q - FD_STEP * qd))
         v = (Tp[:3, 3] - Tm[:3, 3]) / (2 * FD_STEP)
         W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * FD_STEP) @ T0[:3, :3].T
@@ -141,12 +154,6 @@ def _kinematics(robot, states):
         moved.append(max(_rel(Ad @ Jbody, Js), _rel(shift @ Js, Jb)))
         dJ = (np.asarray(J["base"](q + FD_STEP * qd)) - np.asarray(J["base"](q - FD_STEP * qd))) / (2 * FD_STEP)
         jdot_fd.append(_rel(Jdot(q, qd), dJ))
-    return [
-        _check("R Rᵀ = I, det R = 1 (every frame)", orth, TOL),
-        _check("J q̇ = d/dt FK (central difference)", jac_fd, FD_TOL, f"step {FD_STEP:g}"),
-        _check("J_space = Ad(T) J_body, J_base from J_space", moved, TOL),
-        _check("J̇ = d/dt J (central difference)", jdot_fd, FD_TOL, f"step {FD_STEP:g}"),
-    ]
 
 
 def _dynamics(robot, states):

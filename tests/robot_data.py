@@ -148,3 +148,66 @@ def reduced_pinocchio_model(text: str, base: str | None, tips, lock: dict | None
         else:
             q_ref[jm.idx_q] = value(name)
     return pin.buildReducedModel(model, locked, q_ref) if locked else model
+
+
+def pinocchio_errors(robot, model, seed=0, states=3, frames=None):
+    """Worst relative errors (``|a - b| / max(1, |b|)``) of symkin's ``robot`` against the Pinocchio
+    ``model`` at seeded random states within the limits: ``M`` (crba), ``g``, ``C qd`` (rnea at zero
+    acceleration minus g), ``tau`` (rnea), ``qdd`` (aba; with mimic joints, which aba lacks, the solve
+    of crba and rnea), and for every frame in ``frames`` (default:
+    the tips) its pose and its base/body/space Jacobians. Coordinates are matched by joint name
+    (a continuous joint is (cos, sin) in Pinocchio)."""
+    import numpy as np
+    import pinocchio as pin
+    data = model.createData()
+    model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
+    n = robot.n
+    f = {k: robot.numeric(k) for k in ("M", "g")}
+    f["tau"] = robot.numeric("tau", friction=False)
+    f["qdd"] = robot.numeric("qdd", friction=False)
+    frames = list(robot.tips if frames is None else frames)
+    mimic = any(j.shortname() == "JointModelMimic" for j in model.joints)
+    err = {}
+
+    def worst(key, a, b):
+        a, b = np.asarray(a, float), np.asarray(b, float)
+        err[key] = max(err.get(key, 0.0), float(np.abs(a - b).max() / max(1.0, np.abs(b).max())))
+
+    rng = np.random.default_rng(seed)
+    lo, hi = np.maximum(np.array(robot.lower), -np.pi), np.minimum(np.array(robot.upper), np.pi)
+    for _ in range(states):
+        q, qd, qdd, tau = rng.uniform(lo, hi), *rng.uniform(-2, 2, (3, n))
+        qp, cols = pin.neutral(model), []
+        for k, name in enumerate(robot.joint_names):
+            jm = model.joints[model.getJointId(name)]
+            if jm.nq == 2:
+                qp[jm.idx_q:jm.idx_q + 2] = [np.cos(q[k]), np.sin(q[k])]
+            else:
+                qp[jm.idx_q] = q[k]
+            cols.append(jm.idx_v)
+        assert sorted(cols) == list(range(model.nv)), "the models have other coordinates"
+        v, a, t = np.zeros(n), np.zeros(n), np.zeros(n)
+        v[cols], a[cols], t[cols] = qd, qdd, tau
+        sel = np.ix_(cols, cols)
+        # pin 4.1's crba accumulates into the data of a model with mimic joints: a fresh one per call
+        M = pin.crba(model, model.createData() if mimic else data, qp).copy()
+        worst("M", f["M"](q), (np.triu(M) + np.triu(M, 1).T)[sel])
+        g = pin.computeGeneralizedGravity(model, data, qp)[cols]
+        worst("g", f["g"](q), g)
+        worst("C qd", robot.numeric("C")(q, qd) @ qd, pin.rnea(model, data, qp, v, np.zeros(n))[cols] - g)
+        worst("tau", f["tau"](q, qd, qdd), pin.rnea(model, data, qp, v, a)[cols])
+        if mimic:                                       # aba has no mimic joints
+            Mf = np.triu(M) + np.triu(M, 1).T
+            qdd_ref = np.linalg.solve(Mf, t - pin.rnea(model, data, qp, v, np.zeros(n)))[cols]
+        else:
+            qdd_ref = pin.aba(model, data, qp, v, t)[cols]
+        worst("qdd", f["qdd"](q, qd, tau), qdd_ref)
+        pin.framesForwardKinematics(model, data, qp)
+        pin.computeJointJacobians(model, data, qp)
+        for name in frames:
+            fid = model.getFrameId(name)
+            worst("fk", robot.numeric("fk", link=name)(q), data.oMf[fid].homogeneous)
+            for frame, ref in (("base", pin.LOCAL_WORLD_ALIGNED), ("body", pin.LOCAL), ("space", pin.WORLD)):
+                J = pin.getFrameJacobian(model, data, fid, ref)[:, cols]
+                worst(f"J_{frame}", robot.numeric("jacobian", frame=frame, link=name)(q), J)
+    return err

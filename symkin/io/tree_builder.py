@@ -49,12 +49,13 @@ def parse_tips(tip) -> list[str] | None:
 
 
 def sanitize_name(name: str | None, fallback: str = "robot") -> str:
-    """A robot name as an identifier ``[A-Za-z_][A-Za-z0-9_]*`` (other characters become ``_``)."""
-    s = re.sub(r"[^A-Za-z0-9_]", "_", (name or "").strip())
-    if not s:
-        s = re.sub(r"[^A-Za-z0-9_]", "_", fallback) or "robot"
-    if s[0].isdigit():
-        s = "_" + s
+    """A robot name as an identifier that C and CasADi accept: letters, digits and single underscores,
+    starting with a letter (``"2dof planar"`` -> ``"robot_2dof_planar"``)."""
+    def clean(text):
+        return re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", (text or "").strip())).strip("_")
+    s = clean(name) or clean(fallback) or "robot"
+    if not s[0].isalpha():
+        s = "robot_" + s
     return s
 
 
