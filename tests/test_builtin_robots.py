@@ -47,6 +47,7 @@ EXPECTED = {  # name: (convention, dof)
     "puma560": ("dh", 6),
     "ur5": ("dh", 6),
     "panda": ("mdh", 7),
+    "panda_hand": ("mdh", 7),
 }
 
 RNG_SEED = 20261213
@@ -308,6 +309,32 @@ def test_dynamics_equal_pinocchio(robots, name, tol):
         Mp = np.triu(Mp) + np.triu(Mp, 1).T
         np.testing.assert_allclose(np.array(M(q)), Mp, atol=tol)
         np.testing.assert_allclose(np.array(g(q)).ravel(), pin.computeGeneralizedGravity(model, data, q), atol=tol)
+
+
+# ----------------------------------------------------------------------------
+# panda_hand == the URDF's whole Panda to the TCP, fingers locked at 0
+
+
+def test_panda_hand_equals_the_reduced_full_urdf_model(robots):
+    """M, g and the TCP pose against Pinocchio's buildReducedModel of the full panda.urdf (fingers
+    locked at 0); the bare ``panda`` differs by the hand's 0.76 kg."""
+    import robot_data
+    pin = pytest.importorskip("pinocchio")
+    model = robot_data.reduced_pinocchio_model(urdf(PANDA[0]).read_text(), None, ["panda_hand_tcp"])
+    data = model.createData()
+    r, bare = robots["panda_hand"], robots["panda"]
+    assert r.tool != bare.tool and float(r.joints[-1].link.mass) == pytest.approx(0.735522 + 0.76, abs=1e-12)
+    fid = model.getFrameId("panda_hand_tcp")
+    M, g, fk = r.function("M"), r.function("g"), r.function("fk")
+    rng = np.random.default_rng(RNG_SEED)
+    for _ in range(5):
+        q = _random_q(r, rng)
+        Mp = pin.crba(model, data, q)
+        np.testing.assert_allclose(np.array(M(q)), np.triu(Mp) + np.triu(Mp, 1).T, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(np.array(g(q)).ravel(), pin.computeGeneralizedGravity(model, data, q),
+                                   rtol=0, atol=1e-10)
+        pin.framesForwardKinematics(model, data, q)
+        np.testing.assert_allclose(np.array(fk(q)), data.oMf[fid].homogeneous, rtol=0, atol=1e-12)
 
 
 # ----------------------------------------------------------------------------
