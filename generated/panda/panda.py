@@ -40,6 +40,8 @@ joint_names = ["q1", "q2", "q3", "q4", "q5", "q6", "q7"]
 #: joint limits (-inf/inf where the spec gives none)
 lower = np.array([-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973])
 upper = np.array([2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973])
+#: the tool frames
+tips = ["tool"]
 #: the parameters without a value in the spec: the entries of every function's last input p
 parameter_names = []
 

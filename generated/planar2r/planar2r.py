@@ -40,6 +40,8 @@ joint_names = ["q1", "q2"]
 #: joint limits (-inf/inf where the spec gives none)
 lower = np.array([-3.141592653589793, -3.141592653589793])
 upper = np.array([3.141592653589793, 3.141592653589793])
+#: the tool frames
+tips = ["tool"]
 #: the parameters without a value in the spec: the entries of every function's last input p
 parameter_names = []
 

@@ -40,6 +40,8 @@ joint_names = ["q1", "q2", "q3", "q4", "q5", "q6"]
 #: joint limits (-inf/inf where the spec gives none)
 lower = np.array([-2.792526803190927, -0.7853981633974483, -3.9269908169872414, -1.9198621771937625, -1.7453292519943295, -4.642575810304916])
 upper = np.array([2.792526803190927, 3.9269908169872414, 0.7853981633974483, 2.9670597283903604, 1.7453292519943295, 4.642575810304916])
+#: the tool frames
+tips = ["tool"]
 #: the parameters without a value in the spec: the entries of every function's last input p
 parameter_names = []
 

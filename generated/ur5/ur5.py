@@ -40,6 +40,8 @@ joint_names = ["q1", "q2", "q3", "q4", "q5", "q6"]
 #: joint limits (-inf/inf where the spec gives none)
 lower = np.array([-6.283185307179586, -6.283185307179586, -3.141592653589793, -6.283185307179586, -6.283185307179586, -6.283185307179586])
 upper = np.array([6.283185307179586, 6.283185307179586, 3.141592653589793, 6.283185307179586, 6.283185307179586, 6.283185307179586])
+#: the tool frames
+tips = ["tool"]
 #: the parameters without a value in the spec: the entries of every function's last input p
 parameter_names = []
 

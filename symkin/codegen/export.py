@@ -26,6 +26,7 @@ from pathlib import Path
 
 from ..errors import UserError
 from . import catalog
+from ..quantities import link_suffix
 from .c import casadi_body, context_functions, render_c
 from .casadi_files import render_casadi
 from .python_module import python_context, render_python
@@ -88,7 +89,8 @@ def _render(robot, targets, functions, name):
     ctx = dict(name=name, macro=name.upper(), guard=f"SYMKIN_{name.upper()}_H", robot_name=robot.name,
                spec_hash=robot.spec_hash, symkin_version=__version__, casadi_version=ca.__version__,
                n=robot.n, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
-               pool=64, targets=targets, param_names=[str(s) for s in robot.free_parameters])
+               pool=64, targets=targets, param_names=[str(s) for s in robot.free_parameters],
+               tips=list(robot.tips), tip_suffixes=[link_suffix(robot, t) for t in robot.tips])
     files = {}
     need_c = "c" in targets or "python" in targets      # the Python module runs the compiled C
     if need_c:

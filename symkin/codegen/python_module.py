@@ -29,12 +29,28 @@ def _shape(shape):
     return "(" + ", ".join(items) + ("," if len(items) == 1 else "") + ")"
 
 
+def links_context(ctx, keys):
+    """For a robot with several tips: ``[{name, fk, jacobian: {frame: key}}]`` of its per-tip functions
+    (``fk_<tip>``, ``jacobian_<frame>_<tip>``), for ``NAME.fk(q, link=...)``; ``[]`` for one tip."""
+    if len(ctx.get("tips", ())) < 2:
+        return []
+    out = []
+    for tip, suffix in zip(ctx["tips"], ctx["tip_suffixes"]):
+        jac = {f: f"jacobian_{f}{suffix}" for f in ("base", "space", "body")}
+        out.append({"name": tip, "fk": f"fk{suffix}" if f"fk{suffix}" in keys else None,
+                    "jacobian": jac if set(jac.values()) <= keys else None})
+    return out
+
+
 def render_python(ctx, ik=None) -> dict:
     name = ctx["name"]
     keys = {f["key"] for f in ctx["functions"]}
     has_jacobian = {"jacobian_base", "jacobian_space", "jacobian_body"} <= keys
+    links = links_context(ctx, keys)
+    links_py = render("python_links.py.j2", "hash", links=links, has_fk=any(t["fk"] for t in links),
+                      has_jacobian=any(t["jacobian"] for t in links), **ctx) if links else ""
     return {
-        f"{name}.py": render("python_module.py.j2", "hash", has_jacobian=has_jacobian,
+        f"{name}.py": render("python_module.py.j2", "hash", has_jacobian=has_jacobian, links_py=links_py,
                              ik_py=(ik or {}).get("py", ""), **ctx),
         f"_{name}_ext.c": render("python_ext.c.j2", "c", **ctx),
     }
