@@ -230,3 +230,57 @@ def test_a_xacro_without_the_extra_installed_says_how(tmp_path, monkeypatch, cap
     path.write_text(XACRO)
     monkeypatch.setitem(sys.modules, "xacro", None)
     _one_error(capsys, ["eval", str(path), "fk", "--q", "0,0"], ["pip install 'symkin[xacro]'"])
+
+
+# ------------------------------------------------------------------ derive and draw of a tree
+
+
+FORK = """<?xml version="1.0"?>
+<robot name="fork">
+  <link name="base"/>
+  <link name="torso"><inertial><mass value="3"/><inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.05"/></inertial></link>
+  <link name="left"><inertial><origin xyz="0.2 0 0"/><mass value="1"/><inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <link name="right"><inertial><origin xyz="0 0.2 0"/><mass value="1.5"/><inertia ixx="0.02" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.02"/></inertial></link>
+  <link name="hand"><inertial><mass value="0.5"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="waist" type="revolute"><parent link="base"/><child link="torso"/><origin xyz="0 0 0.5"/>
+    <axis xyz="0 0 1"/><limit lower="-2" upper="2" effort="5" velocity="1"/></joint>
+  <joint name="shoulder_l" type="revolute"><parent link="torso"/><child link="left"/><origin xyz="0 0.2 0.3"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="5" velocity="1"/></joint>
+  <joint name="shoulder_r" type="revolute"><parent link="torso"/><child link="right"/><origin xyz="0 -0.2 0.3"/>
+    <axis xyz="1 0 0"/><limit lower="-2" upper="2" effort="5" velocity="1"/></joint>
+  <joint name="wrist" type="fixed"><parent link="left"/><child link="hand"/><origin xyz="0.4 0 0"/></joint>
+</robot>
+"""
+
+
+def test_derive_of_a_tree_prints_every_branch_and_the_decisions(tmp_path, capsys):
+    path = tmp_path / "fork.urdf"
+    path.write_text(FORK)
+    assert main(["derive", str(path), "--fk", "--jacobian"]) == 0
+    out = capsys.readouterr().out
+    assert "A tree with 2 tool frames: hand, right" in out
+    assert "The pose of hand:" in out and "The pose of right:" in out and "A_1 A_2 T_hand" in out
+    assert "The geometric Jacobian of right" in out
+    assert main(["derive", str(path), "--fk", "--tip", "left", "--drop-below-tip"]) == 0
+    assert "--drop-below-tip: the 1 link(s) below the tips are left out" in capsys.readouterr().out
+    assert main(["derive", str(path), "--fk", "--tip", "hand"]) == 0
+    assert "Locked at 0 (clipped into the limits), off the chains to the tips: shoulder_r = 0." in \
+        capsys.readouterr().out
+
+
+def test_draw_of_a_tree(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    from symkin.drawing import tree_geometry
+    path = tmp_path / "fork.urdf"
+    path.write_text(FORK)
+    robot = symkin.load(str(path))
+    q = [0.3, -0.4, 0.5]
+    poses, segments, tips = tree_geometry(robot, q)
+    assert segments == [(0, 1), (1, 2), (1, 3), (2, 4), (3, 5)] and tips == [4, 5]
+    for k, tip in zip(tips, robot.tips):
+        assert np.abs(poses[k] - robot.numeric("fk", link=tip)(q)).max() < 1e-12
+    png = tmp_path / "fork.png"
+    assert main(["draw", str(path), "--q", "0.3,-0.4,0.5", "--out", str(png)]) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "wrote" in capsys.readouterr().out
+    _one_error(capsys, ["draw", str(path), "--q", "0.3,-0.4,0.5", "--out", str(png), "--ellipsoid"],
+               ["single tool frame"])

@@ -102,6 +102,7 @@ class Derivation:
         for k, q in enumerate(r.q):
             parts += [q, ", " if k < r.n - 1 else "."]
         self.doc.add(Para(parts))
+        self.model_notes()
         if r.parameters:
             valued = [(s, v) for s, v in r.parameters.items() if v is not None]
             free = [s for s, v in r.parameters.items() if v is None]
@@ -119,6 +120,21 @@ class Derivation:
             parts.append(".")
             self.doc.add(Para(parts))
         self.doc.add(Legend())
+
+    def model_notes(self):
+        """A tree's tool frames, mimic joints and what the loader decided (locks, --drop-below-tip)."""
+        r = self.robot
+        if len(r.tips) > 1:
+            self.doc.add(Para([f"A tree with {len(r.tips)} tool frames: {', '.join(r.tips)}; each joint's "
+                               "transform A_i starts at the link of its parent joint."]))
+        for j in r.joints:
+            if j.mimic is not None:
+                master = sp.Symbol(r.joints[j.mimic.master].name, real=True)
+                self.doc.add(Para([f"Joint {j.name} follows {r.joints[j.mimic.master].name} (mimic): ",
+                                   sp.Eq(sp.Symbol(j.name, real=True), j.mimic.multiplier * master + j.mimic.offset,
+                                         evaluate=False), "."]))
+        for note in r.notes:
+            self.doc.add(Para([note[0].upper() + note[1:] + "."]))
 
     # -- the joint table -------------------------------------------------------
     def table(self):
@@ -196,6 +212,11 @@ class Derivation:
             lhs = Math(f"e^([ξ_{i}] q_{i})", r"e^{[\xi_{%d}]\, q_{%d}}" % (i, i)) if poe else \
                 Math(f"A_{i}", f"A_{{{i}}}")
             self.doc.add(Equation(lhs, Ak_s))
+        if len(r.tips) > 1:
+            for tip in r.tips:
+                self.branch_pose(tip, deadline)
+            self.o.timings["fk"] = time.perf_counter() - t0
+            return
         T = r.forward_kinematics(numeric=self.o.numeric)
         n = r.n
         product_text = " ".join(f"A_{i}" for i in range(1, n + 1)) if n <= 4 else f"A_1 A_2 ⋯ A_{n}"
@@ -228,12 +249,34 @@ class Derivation:
                          self.export_note("T_0^n"))
         self.o.timings["fk"] = time.perf_counter() - t0
 
+    def branch_pose(self, tip, deadline):
+        """``T_0^tip`` of one tool frame of a tree: the A_i along its chain, then its constant offset."""
+        r = self.robot
+        chain = r.ancestors(r.link(tip).joint)
+        product = " ".join(f"A_{i + 1}" for i in chain) + " T_" + tip
+        T, _ = self.simplify_matrix(r.forward_kinematics(numeric=self.o.numeric, link=tip), deadline)
+        shown, elided = self.elide(T)
+        self.doc.add(Para([f"The pose of {tip}:"]),
+                     Equation(Math(f"T_0^{tip}", r"T_0^{\mathrm{%s}}" % P.one_line(tip).replace("_", r"\_")),
+                              [Math(product, product), shown]))
+        if elided:
+            self.fk_too_long = True
+
     # -- Jacobian --------------------------------------------------------------
     def jacobian(self):
         r = self.robot
         t0 = time.perf_counter()
         deadline = t0 + self.o.section_budget
         self.doc.add(Heading("Jacobian"))
+        if len(r.tips) > 1:
+            for tip in r.tips:
+                J, _ = self.simplify_matrix(r.jacobian("base", numeric=self.o.numeric, link=tip), deadline)
+                shown, _ = self.elide(J)
+                self.doc.add(Para([f"The geometric Jacobian of {tip} in the base frame, rows [v; ω]:"]),
+                             Equation(Math(f"J_{tip}", r"J_{\mathrm{%s}}" % P.one_line(tip).replace("_", r"\_")),
+                                      shown))
+            self.o.timings["jacobian"] = time.perf_counter() - t0
+            return
         self.doc.add(Para(["The geometric Jacobian in the base frame, rows [v; ω] (velocity of the tool origin "
                            "and angular velocity, base axes): ",
                            Math("[v; ω] = J(q) q̇", r"\begin{bmatrix} v \\ \omega \end{bmatrix} = J(q)\,\dot q"), "."]))
@@ -521,7 +564,7 @@ class Derivation:
         return self.doc
 
     def _fk_is_long(self):
-        T = self.robot.forward_kinematics(numeric=self.o.numeric)
+        T = self.robot.forward_kinematics(numeric=self.o.numeric, link=self.robot.tips[0])
         return P.size(T) > 20 * self.o.max_entry_ops
 
 
