@@ -1,6 +1,6 @@
 """Generated code vs Pinocchio: C per-call time, export time, Python call overhead, batch throughput.
 
-    python bench/bench_codegen.py [--robots panda,ur5] [--iterations 200000] [--batch 100000]
+    python bench/bench_codegen.py [--robots panda,panda_hand,ur5,allegro] [--iterations 200000] [--batch 100000]
 
 * C: the generated NAME_bench (``make bench``: every function in a tight loop over a pool of
   64 fixed states) next to bench/pinocchio_harness.cpp (Pinocchio 4 header-only, -O3, the same
@@ -12,6 +12,12 @@
 * Python: ``NAME.tau(q, qd, qdd)`` on one state (extension and ctypes backends) next to
   ``pinocchio.rnea`` from Python, in the same run; and 100,000 states in one batched call vs
   a Python loop over ``pinocchio.rnea``.
+Robots: the built-ins ``panda`` (bare flange), ``panda_hand`` (the arm with the Franka hand, the
+fingers locked: its C should stay within 10 % of ``panda``'s) and ``ur5``, and the trees of
+example-robot-data's URDFs: ``allegro`` (the 16-joint hand, four fingertips) and ``baxter`` (two
+arms, 14 joints); for these Pinocchio's model is the full URDF reduced by the same locks
+(tests/robot_data.reduced_pinocchio_model), and a tree's fk/jacobian rows are per tip
+(``fk_<tip>``: one Pinocchio forwardKinematics serves every tip).
 Prints ratios (generated / Pinocchio: below 1 means the generated code is faster).
 """
 from __future__ import annotations
@@ -36,6 +42,11 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 URDFS = {"panda": ("panda_description/urdf/panda.urdf", "panda_link8"),
          "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0")}
+#: built-ins whose Pinocchio model is the full URDF reduced by the locks (relative path, tips)
+WHOLE = {"panda_hand": ("panda_description/urdf/panda.urdf", ["panda_hand_tcp"])}
+#: trees loaded from example-robot-data's URDFs: name -> (relative path, --tip or None for every leaf)
+TREES = {"allegro": ("allegro_hand_description/urdf/allegro_right_hand.urdf", None),
+         "baxter": ("baxter_description/urdf/baxter.urdf", "left_gripper,right_gripper")}
 PINOCCHIO_OF = {"fk": "forwardKinematics", "jacobian_base": "computeJointJacobians",
                 "jacobian_space": "computeJointJacobians", "jacobian_body": "computeJointJacobians",
                 "M": "crba", "C": "computeCoriolisMatrix", "g": "computeGeneralizedGravity",
@@ -81,12 +92,26 @@ def harness() -> Path:
     return binary
 
 
-def pinocchio_model(robot):
-    import pinocchio as pin
+def load_robot(name):
+    """``(robot, what symkin export takes)``: a built-in by name, a tree from its URDF."""
+    import symkin
     from robot_data import urdf
+    if name in TREES:
+        rel, tip = TREES[name]
+        return symkin.load(str(urdf(rel)), tip=tip), [str(urdf(rel))] + (["--tip", tip] if tip else [])
+    return symkin.load(name), [name]
+
+
+def pinocchio_model(robot, name):
+    import pinocchio as pin
+    from robot_data import reduced_pinocchio_model, urdf
     from test_builtin_robots import _chain_only_urdf
-    rel, tip = URDFS[robot.name]
-    model = pin.buildModelFromXML(_chain_only_urdf(urdf(rel), tip))
+    if name in TREES or name in WHOLE:
+        rel, tips = TREES[name][0] if name in TREES else WHOLE[name][0], robot.tips
+        model = reduced_pinocchio_model(urdf(rel).read_text(), None, tips)
+    else:
+        rel, tip = URDFS[name]
+        model = pin.buildModelFromXML(_chain_only_urdf(urdf(rel), tip))
     model.armature = np.array([float(j.motor_inertia * j.gear_ratio ** 2) for j in robot.joints])
     return model
 
@@ -119,30 +144,38 @@ def timed(fn, number):
     return best / number
 
 
-def run(robot_name, iters, batch, out_root, binary):
-    import symkin
+def pinocchio_of(key):
+    """The Pinocchio algorithm a generated function is timed against (per-tip keys: fk_<tip>, ...)."""
+    if key in PINOCCHIO_OF:
+        return PINOCCHIO_OF[key]
+    return PINOCCHIO_OF["fk" if key.startswith("fk_") else "jacobian_base"]
+
+
+def run(name, iters, batch, out_root, binary):
     import pinocchio as pin
-    robot = symkin.load(robot_name)
+    robot, source = load_robot(name)
+    robot_name = robot.name
     out = out_root / robot_name
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "symkin", "export", robot_name, "--out", str(out)],
+    proc = subprocess.run([sys.executable, "-m", "symkin", "export", *source, "--out", str(out)],
                           capture_output=True, text=True, check=True)
     export_s = time.perf_counter() - t0
     make_s = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
     subprocess.run(["make", "-s", "-C", str(out), "bench"], check=True)
     gen = parse_table(subprocess.run([str(out / f"{robot_name}_bench"), str(iters)], capture_output=True,
                                      text=True, check=True).stdout)
-    model = pinocchio_model(robot)
+    model = pinocchio_model(robot, name)
     (out / "pinocchio_model.txt").write_text(model_text(model))
     ref = parse_table(subprocess.run([str(binary), str(out / "pinocchio_model.txt"), str(iters)],
                                      capture_output=True, text=True, check=True).stdout)
     print(f"\n== {robot_name} ({robot.n} joints): C, ns per call (same loop, same compiler, -O3)")
     print(f"{'generated':<16}{'ns':>9}   {'Pinocchio C++':<28}{'ns':>9}   ratio")
     for key, ns in gen.items():
-        pname = PINOCCHIO_OF[key]
+        pname = pinocchio_of(key)
         print(f"{key:<16}{ns:>9.1f}   {pname:<28}{ref[pname]:>9.1f}   {ns / ref[pname]:.2f}")
-    print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {robot_name}`; make {make_s:.2f} s)")
+    print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {' '.join(source)}`; "
+          f"make {make_s:.2f} s)")
 
     # Python
     sys.path.insert(0, str(out))
@@ -162,7 +195,8 @@ def run(robot_name, iters, batch, out_root, binary):
     t_ext = timed(lambda: mod.tau(q, qd, qdd), n_calls)
     t_ct = timed(lambda: mod_ct.tau(q, qd, qdd), n_calls // 10)
     t_pin = timed(lambda: pin.rnea(model, data, q, qd, qdd), n_calls)
-    t_fk = timed(lambda: mod.fk(q), n_calls)
+    link = {} if len(mod.tips) == 1 else {"link": mod.tips[0]}
+    t_fk = timed(lambda: mod.fk(q, **link), n_calls)
     t_pin_fk = timed(lambda: pin.forwardKinematics(model, data, q), n_calls)
     print(f"Python, one state: {robot_name}.tau {t_ext * 1e6:.2f} us ({mod.BACKEND}), {t_ct * 1e6:.2f} us (ctypes); "
           f"pinocchio.rnea {t_pin * 1e6:.2f} us; ratio {t_ext / t_pin:.2f}")
@@ -188,7 +222,7 @@ def run(robot_name, iters, batch, out_root, binary):
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--robots", default="panda,ur5")
+    p.add_argument("--robots", default="panda,panda_hand,ur5,allegro,baxter")
     p.add_argument("--iterations", type=int, default=200000)
     p.add_argument("--batch", type=int, default=100000)
     args = p.parse_args(argv)

@@ -111,7 +111,10 @@ def test_dynamics_and_kinematics_equal_mujoco(name):
         d.qvel[:] = 0
         mujoco.mj_forward(m, d)
         M = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, M)            # MuJoCo 3.3+: (model, data, dst)
+        try:
+            mujoco.mj_fullM(m, d, M)        # MuJoCo 3.3+: (model, data, dst)
+        except TypeError:
+            mujoco.mj_fullM(m, M, d.qM)     # earlier: (model, dst, qM)
         g = d.qfrc_bias[dofs].copy()
         assert _rel(f["M"](q), M[sel]) < REL
         assert _rel(f["g"](q), g) < REL
