@@ -107,7 +107,7 @@ def pinocchio_model(robot, name):
     from robot_data import reduced_pinocchio_model, urdf
     from test_builtin_robots import _chain_only_urdf
     if name in TREES or name in WHOLE:
-        rel, tips = TREES[name][0] if name in TREES else WHOLE[name][0], robot.tips
+        rel, tips = (TREES[name][0], robot.tips) if name in TREES else WHOLE[name]
         model = reduced_pinocchio_model(urdf(rel).read_text(), None, tips)
     else:
         rel, tip = URDFS[name]
