@@ -113,7 +113,7 @@ def test_solutions_match_pinocchio(arm, source, tip, free, family):
     pin = pytest.importorskip("pinocchio")
     robot = load(source, tip)
     text = robot_data.urdf(source).read_text(encoding="utf-8")
-    model = pin.buildModelFromXML(robot_data.truncated_urdf(text, None, robot.tip_link))
+    model = robot_data.reduced_pinocchio_model(text, None, robot.tips)
     data = model.createData()
     fid = model.getFrameId(robot.tip_link)
 

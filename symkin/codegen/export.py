@@ -25,6 +25,7 @@ from pathlib import Path
 from ..errors import UserError
 from ..output import FolderTransaction, clean_temporaries
 from . import catalog
+from ..quantities import link_suffix
 from .c import SOURCE_HASH_PLACEHOLDER, casadi_body, context_functions, render_c, seal_sources
 from .casadi_files import render_casadi
 from .python_module import python_context, render_python
@@ -94,7 +95,8 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
     ctx = dict(name=name, macro=name.upper(), guard=f"SYMKIN_{name.upper()}_H", robot_name=robot.name,
                spec_hash=robot.spec_hash, symkin_version=__version__, casadi_version=ca.__version__,
                n=robot.n, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
-               pool=64, targets=targets, param_names=[str(s) for s in robot.free_parameters])
+               pool=64, targets=targets, param_names=[str(s) for s in robot.free_parameters],
+               tips=list(robot.tips), tip_suffixes=[link_suffix(robot, t) for t in robot.tips])
     files = {}
     need_c = "c" in targets or "python" in targets      # the Python module runs the compiled C
     if need_c:

@@ -475,7 +475,7 @@ def _three_parallel(B, K, R, p):
             # Rot(h, phi) = Ra Rot6^T Rot5^T, phi = +-q2 +-q3 +-q4
             v = matvec(Ra, rotate(a[5].w, c6, -s6, rotate(a[4].w, c5, -s5, K.u)))
             phi = B.define("phi", sp1(B, h, K.u, v, f"{a[1].name} + {a[2].name} + {a[3].name}"),
-                           f"the sum of the parallel joints' angles")
+                           "the sum of the parallel joints' angles")
             cp, sphi = _cs(B, phi)
             # E2 E3 (point of axis 4) = E1^-1 y - Rot(h, phi) (c - point of axis 4): a planar 2R
             y2 = B.define("y2", sub(y1, rotate(h, cp, sphi, sub(c, a[3].p))),
