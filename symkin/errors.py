@@ -26,4 +26,14 @@ class SpecWarning(UserWarning):
     pass
 
 
-__all__ = ["SpecError", "InputError", "UserError", "SpecWarning"]
+__all__ = ["SpecError", "InputError", "UserError", "SpecWarning", "brief"]
+
+
+
+def brief(value, limit: int = 60) -> str:
+    """``repr(value)`` cut to about ``limit`` characters, for messages about user input of any size."""
+    try:
+        text = repr(value)
+    except RecursionError:
+        text = f"<{type(value).__name__}>"
+    return text if len(text) <= limit else text[: limit - 4] + " ..."

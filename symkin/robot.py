@@ -18,6 +18,8 @@ from .dynamics import builders as dynamics
 from .engines import SYMPY
 from .model import RobotModel
 from .symbolic import tidy
+from .physical import check_physical
+from .symbols import parameter_by_name, parameter_value, robot_symbols
 
 
 class Robot(RobotModel):
@@ -38,11 +40,23 @@ class Robot(RobotModel):
         return self._symbols("qdd")
 
     def _symbols(self, kind):
-        key = ("symbols", kind)
+        """The joint symbols of one role (:mod:`symkin.symbols`: distinct by construction, whatever the names)."""
+        key = ("symbols",)
         if key not in self._cache:
-            fmt = {"q": "{}", "qd": "{}_dot", "qdd": "{}_ddot"}[kind]
-            self._cache[key] = sp.Matrix([sp.Symbol(fmt.format(j.name), real=True) for j in self.joints])
-        return self._cache[key]
+            self._cache[key] = robot_symbols(self.joint_names, [s.name for s in self.parameters])
+        return sp.Matrix(self._cache[key][kind])
+
+    def symbol(self, name) -> sp.Symbol:
+        """The SymPy symbol of the parameter ``name`` (a string): ``robot.symbol("a1")``.
+
+        Parameters are :class:`symkin.symbols.RobotSymbol` s, so ``sympy.Symbol("a1")`` is not one of
+        them; use this (or :attr:`symbols`) to build expressions and substitutions."""
+        return parameter_by_name(self, name)
+
+    @property
+    def symbols(self) -> dict:
+        """``{name: symbol}`` of every parameter, in spec order."""
+        return {s.name: s for s in self.parameters}
 
     def chain(self, numeric=False):
         """The robot's constants as SymPy (``numeric=True`` substitutes parameter values)."""
@@ -57,19 +71,23 @@ class Robot(RobotModel):
         return self._cache[key]
 
     def with_parameters(self, values: dict) -> "Robot":
-        """A copy with parameter values set or changed (``{'m1': 2.0}``)."""
+        """A copy with parameter values set or changed: ``{'m1': 2.0}`` or ``{robot.symbol('m1'): 2.0}``.
+
+        Values are finite real numbers, or ``None`` to make a parameter symbolic again. The copy is
+        checked as a loaded robot is (:func:`symkin.physical.check_physical`: ``m1 = -2`` for a mass is
+        a ``SpecError``); an unknown name, or a SymPy symbol that is not the robot's, is a ``KeyError``.
+        """
         new = copy.copy(self)
         new._cache = {}
         params = dict(self.parameters)
-        by_name = {str(s): s for s in params}
-        for name, v in values.items():
-            if str(name) not in by_name:
-                raise KeyError(f"{self.name} has no parameter {name!r} "
-                               f"(parameters: {', '.join(by_name) or 'none'})")
-            params[by_name[str(name)]] = None if v is None else float(v)
+        shown = {}
+        for key, v in values.items():
+            sym = parameter_by_name(self, key)
+            params[sym] = parameter_value(v, sym.name)
+            shown[sym.name] = params[sym]
         new.parameters = params
-        new.source = self.source + "".join(f"\n# param {k}={v}" for k, v in sorted(values.items()))
-        return new
+        new.source = self.source + "".join(f"\n# param {k}={v}" for k, v in sorted(shown.items()))
+        return check_physical(new)
 
     def without_friction(self) -> "Robot":
         """A copy whose joints have no viscous or Coulomb friction (the rigid-body dynamics alone)."""
@@ -223,10 +241,7 @@ class Robot(RobotModel):
     @property
     def tau_symbols(self) -> sp.Matrix:
         """Joint torque symbols ``tau_<joint>`` (inputs of :meth:`forward_dynamics`)."""
-        key = ("symbols", "tau")
-        if key not in self._cache:
-            self._cache[key] = sp.Matrix([sp.Symbol(f"tau_{j.name}", real=True) for j in self.joints])
-        return self._cache[key]
+        return self._symbols("tau")
 
     def _dyn(self, what, numeric, method, simplify):
         key = ("dyn", what, bool(numeric), dynamics.Method.parse(method).value, bool(simplify))

@@ -166,7 +166,7 @@ def test_planar3r_fk_has_c123_entries(robots):
     r = robots["planar3r"]
     T = sp.simplify(r.forward_kinematics())
     q1, q2, q3 = r.q
-    a1, a2, a3 = sp.symbols("a1 a2 a3", real=True)
+    a1, a2, a3 = (r.symbol(k) for k in ("a1", "a2", "a3"))
     c = lambda e: sp.cos(e)  # noqa: E731
     s = lambda e: sp.sin(e)  # noqa: E731
     expected = sp.Matrix([
@@ -181,7 +181,7 @@ def test_planar3r_fk_has_c123_entries(robots):
 def test_scara_fk_is_spongs_closed_form(robots):
     r = robots["scara"]
     q1, q2, q3, q4 = r.q
-    a1, a2, d4 = sp.symbols("a1 a2 d4", real=True)
+    a1, a2, d4 = (r.symbol(k) for k in ("a1", "a2", "d4"))
     c12, s12, c4, s4 = sp.cos(q1 + q2), sp.sin(q1 + q2), sp.cos(q4), sp.sin(q4)
     expected = sp.Matrix([  # Spong, Hutchinson & Vidyasagar, T_0^4 of the SCARA example
         [c12 * c4 + s12 * s4, -c12 * s4 + s12 * c4, 0, a1 * sp.cos(q1) + a2 * c12],
@@ -199,7 +199,7 @@ def test_stanford_has_its_prismatic_joint_and_spongs_fk(robots):
     lo, hi = r.joints[2].lower, r.joints[2].upper
     assert (lo, hi) == pytest.approx((12 * 0.0254, 50 * 0.0254))
     q1, q2, d3, q4, q5, q6 = r.q
-    d2, d6 = sp.symbols("d2 d6", real=True)
+    d2, d6 = r.symbol("d2"), r.symbol("d6")
     c, s = sp.cos, sp.sin
     # Spong, Hutchinson & Vidyasagar, the Stanford manipulator's T_0^6 (third column and position)
     r13 = c(q1) * c(q2) * c(q4) * s(q5) + c(q1) * c(q5) * s(q2) - s(q1) * s(q4) * s(q5)

@@ -21,7 +21,7 @@ def r2():
 
 def test_planar2r_T02_closed_form(r2):
     q1, q2 = r2.q
-    a1, a2 = sp.symbols("a1 a2", real=True)
+    a1, a2 = r2.symbol("a1"), r2.symbol("a2")
     c1, s1, c12, s12 = sp.cos(q1), sp.sin(q1), sp.cos(q1 + q2), sp.sin(q1 + q2)
     expected = sp.Matrix([[c12, -s12, 0, a1 * c1 + a2 * c12],
                           [s12, c12, 0, a1 * s1 + a2 * s12],
@@ -31,7 +31,7 @@ def test_planar2r_T02_closed_form(r2):
 
 def test_planar2r_jacobian_and_determinant(r2):
     q1, q2 = r2.q
-    a1, a2 = sp.symbols("a1 a2", real=True)
+    a1, a2 = r2.symbol("a1"), r2.symbol("a2")
     s1, c1, s12, c12 = sp.sin(q1), sp.cos(q1), sp.sin(q1 + q2), sp.cos(q1 + q2)
     expected = sp.Matrix([[-a1 * s1 - a2 * s12, -a2 * s12], [a1 * c1 + a2 * c12, a2 * c12],
                           [0, 0], [0, 0], [0, 0], [1, 1]])
@@ -45,7 +45,7 @@ def test_planar2r_jacobian_and_determinant(r2):
 
 def test_planar2r_manipulability(r2):
     q2 = r2.q[1]
-    a1, a2 = sp.symbols("a1 a2", real=True)
+    a1, a2 = r2.symbol("a1"), r2.symbol("a2")
     w = r2.manipulability()
     assert sp.simplify(w ** 2 - (a1 * a2 * sp.sin(q2)) ** 2) == 0
 
@@ -56,7 +56,7 @@ def test_planar3r_T03_has_c123():
     q1, q2, q3 = r.q
     assert sp.simplify(T[0, 0] - sp.cos(q1 + q2 + q3)) == 0
     assert sp.simplify(T[1, 0] - sp.sin(q1 + q2 + q3)) == 0
-    a = sp.symbols("a1 a2 a3", real=True)
+    a = [r.symbol(k) for k in ("a1", "a2", "a3")]
     x = a[0] * sp.cos(q1) + a[1] * sp.cos(q1 + q2) + a[2] * sp.cos(q1 + q2 + q3)
     assert sp.simplify(T[0, 3] - x) == 0
 
@@ -173,7 +173,7 @@ def test_symbolic_parameters_become_inputs():
 
 def test_simplify_option_gives_textbook_forms(r2):
     q1, q2 = r2.q
-    a1, a2 = sp.symbols("a1 a2", real=True)
+    a1, a2 = r2.symbol("a1"), r2.symbol("a2")
     T = r2.forward_kinematics(simplify=True)
     assert T[0, 0] == sp.cos(q1 + q2)
     assert sp.expand(T[0, 3] - (a1 * sp.cos(q1) + a2 * sp.cos(q1 + q2))) == 0

@@ -38,7 +38,7 @@ def test_planar_rrr_closed_form():
     r = load_spec_text(RRR_SPACE)
     T = sp.simplify(r.forward_kinematics())
     t1, t2, t3 = r.q
-    L1, L2, L3 = sp.symbols("L1 L2 L3", real=True)
+    L1, L2, L3 = (r.symbol(k) for k in ("L1", "L2", "L3"))
     assert sp.simplify(T[0, 3] - (L1 * sp.cos(t1) + L2 * sp.cos(t1 + t2) + L3 * sp.cos(t1 + t2 + t3))) == 0
 
 
@@ -64,7 +64,7 @@ def test_poe_forms_equal_chain_fk(name, form):
 def test_space_screws_of_2r_are_textbook():
     r = symkin.load("planar2r")
     M, S = r.screw_axes("space")
-    a1 = sp.Symbol("a1", real=True)
+    a1 = r.symbol("a1")
     assert list(S[0]) == [0, 0, 0, 0, 0, 1]
     assert sp.simplify(S[1] - sp.Matrix([0, -a1, 0, 0, 0, 1])) == sp.zeros(6, 1)
     assert sp.simplify(r.poe_forward_kinematics("body") - r.forward_kinematics()) == sp.zeros(4, 4)

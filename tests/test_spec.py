@@ -131,7 +131,8 @@ def test_symbolic_mass_needs_a_param(tmp_path, capsys):
     spec.write_text(GOOD)
     assert main(["eval", str(spec), "fk", "--q", "0.3", "--json"]) == 0
     r = symkin.load(str(spec))
-    assert r.free_parameters == [sp.Symbol("m1", real=True)]
+    assert r.free_parameters == [r.symbol("m1")] == [r.symbols["m1"]]
+    assert r.free_parameters != [sp.Symbol("m1", real=True)]    # never found by its printed name
     if _has_dynamics():
         assert main(["eval", str(spec), "M", "--q", "0.3"]) == 2
         assert "parameter m1 has no value" in capsys.readouterr().err

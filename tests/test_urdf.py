@@ -199,7 +199,7 @@ def test_base_and_tip_choose_the_chain():
 def test_name_and_source():
     r = load_urdf_text(robot(link("a"), link("b"), joint("j", "revolute", "a", "b", extra=LIM), name="my-arm 2.0"))
     assert r.name == "my_arm_2_0"
-    assert sanitize_name("7dof") == "_7dof" and sanitize_name("", "x.y") == "x_y"
+    assert sanitize_name("7dof") == "robot_7dof" and sanitize_name("", "x.y") == "x_y"
     a, b = load_urdf_text(FOLD), load_urdf_text(FOLD, tip="l2")
     assert FOLD in a.source and "tip=tool" in a.source and "tip=l2" in b.source
     assert a.spec_hash != b.spec_hash

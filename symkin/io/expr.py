@@ -4,11 +4,18 @@ A value is a number or a string over the declared parameters, ``pi``, ``sqrt``, 
 ``cos``, ``tan``, with ``+ - * / **`` and parentheses. The string is parsed by
 :func:`ast.parse` and only a whitelist of node types is turned into SymPy objects;
 anything else raises :class:`SpecError` naming the field.
+
+Bounded before SymPy sees it, so that no spec value can hang the loader or exhaust memory
+(each violation is one ``SpecError``, found in microseconds): at most :data:`MAX_TEXT`
+characters, :data:`MAX_DIGITS` digits per number, :data:`MAX_NODES` operations and operands,
+:data:`MAX_DEPTH` levels of nesting, exponents up to :data:`MAX_EXPONENT`, every intermediate
+number within the range of a double, and at most :data:`MAX_TERMS` terms once expanded.
 """
 from __future__ import annotations
 
 import ast
 import math
+import re
 
 import sympy as sp
 
@@ -28,6 +35,67 @@ _BINOPS = {
 }
 
 
+MAX_TEXT = 2000
+MAX_DIGITS = 400          # a double has 17 significant digits and exponents up to 308
+MAX_NODES = 500
+MAX_DEPTH = 60
+MAX_EXPONENT = 100
+MAX_TERMS = 10_000
+DOUBLE_MAX = 1.7976931348623157e308
+#: a number as written in a spec value or on the command line: decimal, optional fraction and exponent
+DECIMAL = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+_LONG_NUMBER = re.compile(r"[0-9_]{%d,}" % (MAX_DIGITS + 1))
+
+
+def check_magnitude(value, field: str):
+    """A numeric SymPy value must lie within the range of a double (``1e400`` is refused)."""
+    if not value.is_number or value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
+        return value
+    if value.is_Integer:
+        big = abs(int(value)) > DOUBLE_MAX
+    elif value.is_Rational:
+        big = abs(value.p) > DOUBLE_MAX * value.q
+    else:
+        try:
+            z = complex(value)
+        except (TypeError, ValueError, OverflowError):
+            raise SpecError(f"{field}: a value out of the range of a double") from None
+        big = not (math.isfinite(z.real) and math.isfinite(z.imag))
+    if big:
+        raise SpecError(f"{field}: a value out of the range of a double (about 1.8e308)")
+    return value
+
+
+def expanded_terms(e) -> int:
+    """How many terms ``sympy.expand(e)`` would have, at most (sums, products, integer powers)."""
+    if e.is_Add:
+        return sum(expanded_terms(a) for a in e.args)
+    if e.is_Mul:
+        out = 1
+        for a in e.args:
+            out *= expanded_terms(a)
+            if out > MAX_TERMS:
+                return out
+        return out
+    if e.is_Pow and e.exp.is_Integer and int(e.exp) > 1:
+        k = expanded_terms(e.base)
+        return math.comb(int(e.exp) + k - 1, k - 1) if k > 1 else 1
+    return 1
+
+
+def _check_tree(tree, field):
+    """Bound the size and the nesting of the parsed expression, without recursion."""
+    count, stack = 0, [(tree, 0)]
+    while stack:
+        node, depth = stack.pop()
+        count += 1
+        if count > MAX_NODES:
+            raise SpecError(f"{field}: expression too large (more than {MAX_NODES} operations and operands)")
+        if depth > MAX_DEPTH:
+            raise SpecError(f"{field}: expression nested too deeply (more than {MAX_DEPTH} levels)")
+        stack.extend((child, depth + 1) for child in ast.iter_child_nodes(node))
+
+
 _ALLOWED_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Constant, ast.Name, ast.Load, ast.Call,
                   ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.USub, ast.UAdd)
 
@@ -40,6 +108,8 @@ def parse_value(value, field: str, symbols: dict) -> sp.Expr:
     if isinstance(value, bool) or value is None:
         raise SpecError(f"{field}: expected a number or an expression, got {value!r}")
     if isinstance(value, (int, float)):
+        if isinstance(value, int) and abs(value) > DOUBLE_MAX:
+            raise SpecError(f"{field}: a value out of the range of a double (about 1.8e308)")
         try:
             return number(value)
         except ValueError as exc:
@@ -49,12 +119,22 @@ def parse_value(value, field: str, symbols: dict) -> sp.Expr:
     text = value.strip()
     if not text:
         raise SpecError(f"{field}: empty expression")
-    if len(text) > 2000:
-        raise SpecError(f"{field}: expression too long")
+    if len(text) > MAX_TEXT:
+        raise SpecError(f"{field}: expression too long (more than {MAX_TEXT} characters)")
+    if _LONG_NUMBER.search(text):
+        raise SpecError(f"{field}: a number with more than {MAX_DIGITS} digits")
     try:
         tree = ast.parse(text, mode="eval")
-    except SyntaxError:
-        raise SpecError(f"{field}: cannot parse expression {value!r}") from None
+    except (SyntaxError, ValueError):
+        raise SpecError(f"{field}: cannot parse expression {_brief(value)}") from None
+    except (RecursionError, MemoryError):
+        raise SpecError(f"{field}: expression nested too deeply") from None
+    _check_tree(tree, field)
+    for node in ast.walk(tree):      # numbers as written in decimal: no 1_0, 0x10, 1j (Python-only syntax)
+        if isinstance(node, ast.Constant) and type(node.value) in (int, float, complex):
+            literal = ast.get_source_segment(text, node) or ""
+            if not DECIMAL.fullmatch(literal):
+                raise SpecError(f"{field}: {_brief(literal)} is not a decimal number (digits, '.', 'e')")
     for node in ast.walk(tree):
         if isinstance(node, ast.Name) and node.id not in symbols and node.id not in _CONSTANTS \
                 and node.id not in _FUNCTIONS:
@@ -65,19 +145,28 @@ def parse_value(value, field: str, symbols: dict) -> sp.Expr:
         if not isinstance(node, _ALLOWED_NODES):
             raise SpecError(f"{field}: {type(node).__name__.lower()} is not allowed in an expression")
     result = _build(tree.body, field, symbols)
+    if expanded_terms(result) > MAX_TERMS:
+        raise SpecError(f"{field}: the expression expands to more than {MAX_TERMS} terms")
     if result.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
         raise SpecError(f"{field}: division by zero or an infinite value")
     if result.has(sp.I) or (result.is_number and result.is_real is False):
-        raise SpecError(f"{field}: {value!r} is not a real number")
+        raise SpecError(f"{field}: {_brief(value)} is not a real number")
     if result.is_number and not math.isfinite(float(result)):
-        raise SpecError(f"{field}: {value!r} is out of the range of a double")   # 1e308*10
+        raise SpecError(f"{field}: {_brief(value)} is out of the range of a double")   # 1e308*10
     return result
+
+
+def _brief(value):
+    text = repr(value)
+    return text if len(text) <= 60 else text[:56] + " ..."
 
 
 def _build(node, field, symbols):
     if isinstance(node, ast.Constant):
         if isinstance(node.value, bool) or not isinstance(node.value, (int, float)):
             raise SpecError(f"{field}: only numbers are allowed as constants, got {node.value!r}")
+        if isinstance(node.value, int) and abs(node.value) > DOUBLE_MAX:
+            raise SpecError(f"{field}: a value out of the range of a double (about 1.8e308)")
         try:
             return number(node.value)
         except ValueError as exc:           # 1e400 parses to inf
@@ -91,12 +180,16 @@ def _build(node, field, symbols):
     if isinstance(node, ast.BinOp) and type(node.op) in _BINOPS:
         left = _build(node.left, field, symbols)
         right = _build(node.right, field, symbols)
-        if isinstance(node.op, ast.Pow) and right.is_number and abs(float(right)) > 100:
-            raise SpecError(f"{field}: exponent too large")
+        if isinstance(node.op, ast.Pow) and right.is_number and abs(float(right)) > MAX_EXPONENT:
+            raise SpecError(f"{field}: exponent too large (at most {MAX_EXPONENT})")
         try:
-            return _BINOPS[type(node.op)](left, right)
+            out = _BINOPS[type(node.op)](left, right)
         except ZeroDivisionError:
             raise SpecError(f"{field}: division by zero") from None
+        if isinstance(node.op, ast.Pow) and any(p.exp.is_number and abs(p.exp) > MAX_EXPONENT
+                                                for p in out.atoms(sp.Pow)):
+            raise SpecError(f"{field}: exponent too large (at most {MAX_EXPONENT}, powers of powers included)")
+        return check_magnitude(out, field)
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
         operand = _build(node.operand, field, symbols)
         return -operand if isinstance(node.op, ast.USub) else operand
@@ -108,7 +201,7 @@ def _build(node, field, symbols):
             raise SpecError(f"{field}: unknown name {name!r}")
         if node.keywords or len(node.args) != 1:
             raise SpecError(f"{field}: {name}() takes exactly one argument")
-        return _FUNCTIONS[name](_build(node.args[0], field, symbols))
+        return check_magnitude(_FUNCTIONS[name](_build(node.args[0], field, symbols)), field)
     if isinstance(node, ast.Attribute):
         raise SpecError(f"{field}: attribute access is not allowed")
     raise SpecError(f"{field}: {type(node).__name__.lower()} is not allowed in an expression")

@@ -20,17 +20,21 @@ import warnings
 from pathlib import Path
 
 import sympy as sp
-import yaml
 
 from .. import lie
+from .. import limits
+from .. import names as naming
 from ..engines import SYMPY
-from ..errors import SpecWarning
+from ..errors import SpecWarning, brief
+from ..physical import check_inertia_values, check_physical, numeric_value
+from ..symbols import parameter_symbol
 from .expr import SpecError, parse_value
+from .yamlsafe import load_yaml
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
 
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-RESERVED = {"pi", "sqrt", "sin", "cos", "tan"}
+RESERVED = set(naming.RESERVED)
 TOP_KEYS = {"name", "convention", "parameters", "gravity", "base", "tool", "joints", "home",
             "screw_frame", "description", "version"}
 JOINT_KEYS = {"name", "type", "a", "alpha", "d", "theta", "limits", "velocity_limit", "effort_limit",
@@ -97,15 +101,26 @@ def _pose(value, field, symbols):
     return lie.xyz_rpy(list(xyz), list(rpy), SYMPY)
 
 
-def _unit_axis(value, field, symbols):
+def _unit_axis(value, field, symbols, values=None):
+    """A unit axis: normalised (with a warning) and checked for zero -- literal or through parameters.
+
+    An axis over parameters is normalised symbolically (``[0, 0, k] -> [0, 0, k/|k|]``); with the
+    parameters' values known the same warning and zero check as for a literal apply now, else when
+    the values are given (:func:`symkin.physical.check_physical`)."""
     ax = _vector(value, 3, field, symbols)
-    if ax.free_symbols:
-        return ax
-    norm = math.sqrt(sum(float(x) ** 2 for x in ax))
+    comps = [numeric_value(x, values or {}) for x in ax]
+    if any(c is None for c in comps):          # a parameter without a value
+        return ax / sp.sqrt(sum(x ** 2 for x in ax))
+    norm = math.sqrt(sum(c ** 2 for c in comps))
+    if not math.isfinite(norm):
+        raise SpecError(f"{field}: the axis is not finite")
     if norm < 1e-12:
-        raise SpecError(f"{field}: zero axis")
+        raise SpecError(f"{field}: zero axis" + (" (with the parameters' values)" if ax.free_symbols else ""))
     if abs(norm - 1) > 1e-9:
-        warnings.warn(f"{field}: axis {list(map(float, ax))} is not unit length; normalised", SpecWarning)
+        warnings.warn(f"{field}: axis {[float(f'{c:.12g}') for c in comps]} is not unit length; normalised",
+                      SpecWarning)
+        if ax.free_symbols:
+            return ax / sp.sqrt(sum(x ** 2 for x in ax))
         ax = ax / sp.Float(norm) if any(isinstance(x, sp.Float) for x in ax) else ax / sp.sqrt(sum(x ** 2 for x in ax))
     return ax
 
@@ -126,14 +141,9 @@ def inertia_matrix(value, field, symbols):
 
 
 def check_inertia(I, field):
-    """A numeric inertia matrix must be positive semi-definite (symbolic ones pass unchecked)."""
-    if I.free_symbols:
-        return I
-    import numpy as np
-    ev = np.linalg.eigvalsh(np.array(I.evalf(), dtype=float))
-    if ev[0] < -1e-9 * max(1.0, abs(ev[-1])):
-        raise SpecError(f"{field}: the inertia matrix is not positive semi-definite "
-                        f"(eigenvalues {', '.join(f'{x:.6g}' for x in ev)})")
+    """A numeric inertia matrix must be finite and positive semi-definite (symbolic ones pass unchecked
+    here; :func:`symkin.physical.check_physical` checks them once their parameters have values)."""
+    check_inertia_values(I, field)
     return I
 
 
@@ -159,13 +169,7 @@ def combine_inertials(a: Inertial, b: Inertial, T_a_b) -> Inertial:
 
 
 def load_spec_text(text: str, origin: str = "<spec>") -> Robot:
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise SpecError(f"{origin}: malformed YAML{where}: {problem}") from None
+    data = load_yaml(text, origin)
     if not isinstance(data, dict):
         raise SpecError(f"{origin}: a robot spec is a YAML mapping with 'name', 'convention' and 'joints'")
     robot = build_robot(data, origin)
@@ -178,27 +182,29 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
     name = data.get("name")
     if name is None:
         stem = Path(origin).stem
-        name = stem if IDENTIFIER.match(stem) else None
+        name = stem if naming.robot_name_problem(stem) is None else None
         if name is None:
             raise SpecError("name: missing")
     if not isinstance(name, str) or not IDENTIFIER.match(name):
-        raise SpecError(f"name: {name!r} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
+        raise SpecError(f"name: {brief(name)} is not an identifier ([A-Za-z_][A-Za-z0-9_]*)")
+    naming.check_robot_name(name)
     conv = data.get("convention")
     try:
         convention = Convention(conv)
         if convention is Convention.URDF:
             raise ValueError
-    except ValueError:
-        raise SpecError(f"convention: {conv!r} is not one of dh, mdh, poe") from None
+    except (ValueError, TypeError):
+        raise SpecError(f"convention: {brief(conv)} is not one of dh, mdh, poe") from None
 
     # parameters ----------------------------------------------------------
     params = data.get("parameters") or {}
     _mapping(params, "parameters")
     symbols, values = {}, {}
     for pname, pval in params.items():
-        if not isinstance(pname, str) or not IDENTIFIER.match(pname) or pname in RESERVED:
-            raise SpecError(f"parameters: {pname!r} is not a usable parameter name")
-        sym = sp.Symbol(pname, real=True)
+        if not isinstance(pname, str) or not IDENTIFIER.match(pname):
+            raise SpecError(f"parameters: {brief(pname)} is not a usable parameter name (an identifier)")
+        naming.check_model_names([], [(f"parameters.{pname}", pname)])
+        sym = parameter_symbol(pname)
         symbols[pname] = sym
         if pval is None:
             values[sym] = None
@@ -211,6 +217,10 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
     joints_data = data.get("joints")
     if not isinstance(joints_data, list) or not joints_data:
         raise SpecError("joints: expected a non-empty list of joints")
+    if len(joints_data) > limits.MAX_ROWS:
+        raise SpecError(f"joints: {len(joints_data)} rows; a spec has at most {limits.MAX_ROWS}")
+    limits.check_joint_count(sum(1 for jd in joints_data if not (isinstance(jd, dict) and jd.get("type") == "fixed")),
+                             "joints")
 
     home = None
     if convention is Convention.POE:
@@ -224,30 +234,34 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
                 raise SpecError(f"{k}: only a poe spec has {k!r}")
     screw_frame = data.get("screw_frame", "space")
     if screw_frame not in ("space", "body"):
-        raise SpecError(f"screw_frame: {screw_frame!r} is not one of space, body")
+        raise SpecError(f"screw_frame: {brief(screw_frame)} is not one of space, body")
 
     joints: list[Joint] = []
     pending = sp.eye(4)      # constant transform of fixed rows not yet folded
-    names = set()
+    names = {}
     for i, jd in enumerate(joints_data):
         f = f"joints[{i}]"
         jd = _mapping(jd, f)
         _keys(jd, JOINT_KEYS, f)
         jname = jd.get("name", f"q{i + 1}")
         if not isinstance(jname, str) or not IDENTIFIER.match(jname):
-            raise SpecError(f"{f}.name: {jname!r} is not an identifier")
-        if jname in names or jname in symbols:
-            raise SpecError(f"{f}.name: {jname!r} is used twice")
-        names.add(jname)
+            raise SpecError(f"{f}.name: {brief(jname)} is not an identifier")
+        if jname in names:
+            raise SpecError(f"{f}.name: {jname!r} is used twice: {names[jname]}.name has it too")
+        if jname in symbols:
+            raise SpecError(f"{f}.name: joint {jname!r} has the name of parameter {jname!r} "
+                            f"(parameters.{jname}); rename one of them")
+        naming.check_model_names([(f"{f}.name", jname)])
+        names[jname] = f
         jtype = jd.get("type", "revolute")
         allowed = ("revolute", "prismatic", "fixed", "screw") if convention is Convention.POE else \
             ("revolute", "prismatic", "fixed")
         if jtype not in allowed:
-            raise SpecError(f"{f}.type: unknown joint type {jtype!r} (allowed: {', '.join(allowed)})")
+            raise SpecError(f"{f}.type: unknown joint type {brief(jtype)} (allowed: {', '.join(allowed)})")
         link = _link(jd.get("link"), f"{f}.link", symbols)
 
         if convention is Convention.POE:
-            joint, fixed_T = _poe_joint(jd, jtype, f, symbols)
+            joint, fixed_T = _poe_joint(jd, jtype, f, symbols, values)
             if screw_frame == "body":     # B_i in the home tool frame: S_i = Ad(M) B_i
                 joint.twist = lie.adjoint(home, SYMPY) * joint.twist
         else:
@@ -276,8 +290,9 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
         raise SpecError("joints: no actuated joint (all rows are fixed)")
     tool = pending * tool if convention is not Convention.POE else tool
 
-    return Robot(name=name, convention=convention, joints=joints, base=base, tool=tool,
-                 gravity=gravity, parameters=values)
+    robot = Robot(name=name, convention=convention, joints=joints, base=base, tool=tool,
+                  gravity=gravity, parameters=values)
+    return check_physical(robot)
 
 
 def _dh_joint(jd, jtype, convention, f, symbols):
@@ -303,7 +318,7 @@ def _dh_joint(jd, jtype, convention, f, symbols):
     return Joint(name="", type=JointType(jtype), twist=twist, pre=pre, post=post, table=table), None
 
 
-def _poe_joint(jd, jtype, f, symbols):
+def _poe_joint(jd, jtype, f, symbols, values=None):
     for k in DH_FIELDS:
         if k in jd:
             raise SpecError(f"{f}.{k}: a poe joint gives axis (and point, pitch), not DH parameters")
@@ -311,7 +326,7 @@ def _poe_joint(jd, jtype, f, symbols):
         raise SpecError(f"{f}.type: a poe chain has no fixed joints; put constant offsets in home")
     if "axis" not in jd:
         raise SpecError(f"{f}: missing field 'axis'")
-    w = _unit_axis(jd["axis"], f"{f}.axis", symbols)
+    w = _unit_axis(jd["axis"], f"{f}.axis", symbols, values)
     table = {"axis": w}
     if jtype == "prismatic":
         if "point" in jd or "pitch" in jd:

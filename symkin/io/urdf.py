@@ -35,7 +35,10 @@ import xml.etree.ElementTree as ET
 import sympy as sp
 
 from .. import lie
+from .. import limits
 from ..engines import SYMPY
+from ..names import check_model_names, sanitize_robot_name
+from ..physical import check_physical
 from .expr import SpecError, number
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
@@ -49,13 +52,9 @@ _FORBIDDEN = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 
 
 def sanitize_name(name: str | None, fallback: str = "robot") -> str:
-    """A robot name as an identifier ``[A-Za-z_][A-Za-z0-9_]*`` (other characters become ``_``)."""
-    s = re.sub(r"[^A-Za-z0-9_]", "_", (name or "").strip())
-    if not s:
-        s = re.sub(r"[^A-Za-z0-9_]", "_", fallback) or "robot"
-    if s[0].isdigit():
-        s = "_" + s
-    return s
+    """The robot name of a URDF's ``<robot name>``: :func:`symkin.names.sanitize_robot_name`
+    (``2dof_planar`` -> ``robot_2dof_planar``; a name every backend accepts)."""
+    return sanitize_robot_name(name, fallback)
 
 
 # ----------------------------------------------------------------------------
@@ -118,17 +117,21 @@ def _inertial(link_elem, where) -> Inertial:
         return Inertial.zero()
     where = f"{where} <inertial>"
     T, _, _ = _origin(el, where)
+    # an <inertial> needs <mass value> (as in urdfdom, the parser of ROS and Pinocchio, which refuses the
+    # file otherwise); a missing <inertia> or attribute reads as 0 (urdfdom would refuse those too)
     m = el.find("mass")
     if m is None or m.get("value") is None:
-        raise SpecError(f"{where}: missing <mass value=...>")
+        raise SpecError(f"{where}: missing <mass value=...> (an <inertial> needs one, as in urdfdom)")
     mass = _float(m.get("value"), f"{where} <mass>", "value")
     if mass < 0:
         raise SpecError(f"{where} <mass>: negative mass {mass}")
     ie = el.find("inertia")
     vals = {}
     for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
-        v = None if ie is None else ie.get(k)
-        vals[k] = 0.0 if v is None else _float(v, f"{where} <inertia>", k)
+        if ie is None or ie.get(k) is None:
+            vals[k] = 0.0
+            continue
+        vals[k] = _float(ie.get(k), f"{where} <inertia>", k)
     I = sp.Matrix([[vals["ixx"], vals["ixy"], vals["ixz"]],
                    [vals["ixy"], vals["iyy"], vals["iyz"]],
                    [vals["ixz"], vals["iyz"], vals["izz"]]]).applyfunc(number)
@@ -189,6 +192,8 @@ class _Tree:
             self.children[p].append(name)
         if not self.links:
             raise SpecError("the URDF has no <link>")
+        if len(self.links) > limits.MAX_LINKS:
+            raise SpecError(f"the URDF has {len(self.links)} links; symkin reads at most {limits.MAX_LINKS}")
         self.roots = [n for n in self.links if n not in self.parent]
         if not self.roots:
             raise SpecError("the joints form a loop: every link has a parent, so there is no root link")
@@ -283,6 +288,8 @@ def load_urdf_text(text: str, origin: str = "<urdf>", base: str | None = None,
         raise SpecError(f"{origin}: --tip {tip!r} is not below --base {base!r}")
 
     # the joints of the chain --------------------------------------------------
+    limits.check_joint_count(sum(1 for j in path if tree.jtype(j) in MOVING), f"{origin}: the chain {base} -> {tip}")
+    check_model_names([(f"joint {j!r}", j) for j in path if tree.jtype(j) in MOVING], where=_basename(origin))
     joints: list[Joint] = []
     pending = sp.eye(4)
     for jname in path:
@@ -327,8 +334,8 @@ def load_urdf_text(text: str, origin: str = "<urdf>", base: str | None = None,
 
     name = sanitize_name(root.get("name"), fallback=_stem(origin))
     source = f"{text}\n<!-- symkin chain: base={base} tip={tip} -->\n"
-    return Robot(name=name, convention=Convention.URDF, joints=joints, tool=pending, source=source,
-                 base_link=base, tip_link=tip)
+    return check_physical(Robot(name=name, convention=Convention.URDF, joints=joints, tool=pending, source=source,
+                                base_link=base, tip_link=tip))
 
 
 def _basename(origin):

@@ -1,0 +1,96 @@
+"""YAML for robot specs: PyYAML's safe loader, bounded and strict.
+
+* **Aliases are bounded**: anchors and aliases (``&link`` / ``*link``) may share a block, but the
+  document as it would be written out without them may hold at most :data:`MAX_NODES` nodes, counted
+  while it is composed, before anything is built -- a 1 kB "billion laughs" of nested aliases is
+  refused at once instead of taking minutes and gigabytes.
+* **Duplicate keys are errors** naming the key and its line (PyYAML silently keeps the last one).
+* Integers too long to be a number (``int`` refuses more than 4300 digits) and every other YAML
+  problem are one :class:`~symkin.errors.SpecError` with the line and column.
+"""
+from __future__ import annotations
+
+import yaml
+from yaml.composer import Composer
+from yaml.events import AliasEvent, MappingStartEvent, ScalarEvent, SequenceStartEvent
+
+from ..errors import SpecError
+
+#: nodes of the document with every alias written out in full
+MAX_NODES = 200_000
+#: characters of a scalar (a spec value is an expression of at most 2000 characters)
+MAX_SCALAR = 10_000
+
+
+class _BoundedLoader(yaml.SafeLoader):
+    """SafeLoader that counts the expanded size of aliases and refuses duplicate keys."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._expanded = {}        # id(node) -> nodes it stands for, aliases expanded
+        self._total = 0
+
+    def compose_node(self, parent, index):
+        if self.check_event(AliasEvent):
+            event = self.peek_event()
+            node = Composer.compose_node(self, parent, index)     # the anchored node, shared
+            self._count(self._expanded.get(id(node), 1), event)
+            return node
+        event = self.peek_event()
+        if isinstance(event, ScalarEvent) and len(event.value) > MAX_SCALAR:
+            raise _Refused(f"a value of {len(event.value)} characters (at most {MAX_SCALAR})", event)
+        before = self._total
+        node = Composer.compose_node(self, parent, index)
+        if isinstance(event, (ScalarEvent, SequenceStartEvent, MappingStartEvent)):
+            self._count(1, event)
+            self._expanded[id(node)] = self._total - before
+        return node
+
+    def _count(self, k, event):
+        self._total += k
+        if self._total > MAX_NODES:
+            raise _Refused(f"the document expands to more than {MAX_NODES} nodes "
+                           f"(anchors and aliases nested too deeply)", event)
+
+    def construct_mapping(self, node, deep=False):
+        if isinstance(node, yaml.MappingNode):
+            seen = {}
+            for key_node, _ in node.value:
+                if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
+                    continue
+                key = key_node.value
+                if key in seen:
+                    raise _Refused(f"duplicate key {key!r} (first at line {seen[key] + 1})", key_node)
+                seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
+
+
+class _Refused(Exception):
+    def __init__(self, message, where):
+        super().__init__(message)
+        self.mark = getattr(where, "start_mark", None)
+
+
+def load_yaml(text: str, origin: str = "<spec>"):
+    """The document of ``text`` (Python objects), or :class:`SpecError` naming ``origin`` and the line."""
+    loader = _BoundedLoader(text)
+    try:
+        return loader.get_single_data()
+    except _Refused as exc:
+        raise SpecError(f"{origin}: {exc}{_where(exc.mark)}") from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise SpecError(f"{origin}: malformed YAML{_where(mark)}: {problem}") from None
+    except (ValueError, RecursionError, MemoryError) as exc:   # int() of 5000 digits, nesting too deep
+        what = "nested too deeply" if isinstance(exc, RecursionError) else str(exc).splitlines()[0][:200]
+        raise SpecError(f"{origin}: malformed YAML: {what}") from None
+    finally:
+        loader.dispose()
+
+
+def _where(mark) -> str:
+    return f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+
+
+__all__ = ["load_yaml", "MAX_NODES"]

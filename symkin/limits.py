@@ -1,0 +1,39 @@
+"""Size limits, each with its reason (docs/spec.md, "Limits"): inputs beyond them are refused early,
+with a message that names the limit, instead of running for minutes or failing deep inside SymPy.
+
+Measured on one core of a 2-core machine (generic spatial chains, every joint revolute):
+
+* :data:`MAX_JOINTS` -- moving joints of a model. The mass matrix has n² entries and CasADi's
+  symbolic forward dynamics (an LU solve of ``M``) grows as n³: building ``qdd`` takes 0.9 s at 30
+  joints, 17 s at 100 and 176 s at 200 (``C``: 8 s at 100 joints, 36 s at 200); ``check`` builds
+  all of them.
+* :data:`MAX_ROWS` -- rows of a spec's ``joints`` list, fixed rows included, and :data:`MAX_LINKS`
+  -- links of a URDF: what a loader reads before the model is built (linear cost).
+* :data:`MAX_DERIVE_JOINTS` -- ``symkin derive``: the printed equations of a general spatial chain
+  grow exponentially with the number of joints (``T_0^n`` of 12 joints takes 9 s, of 13 joints
+  15 s, of 15 joints 26 s and of 20 more than 120 s; the whole derivation of 12 joints 41 s), and
+  are no longer readable long before that.
+* :data:`MAX_LAGRANGE_CHECK_JOINTS` -- ``symkin check`` compares the Euler--Lagrange torques with
+  the Newton--Euler ones up to this size; the Euler--Lagrange graph grows as n⁴ (8 s and three
+  million nodes at 30 joints). Beyond it that one check is reported as skipped.
+"""
+from __future__ import annotations
+
+from .errors import SpecError
+
+MAX_JOINTS = 100
+MAX_ROWS = 1000
+MAX_LINKS = 5000
+MAX_DERIVE_JOINTS = 12
+MAX_LAGRANGE_CHECK_JOINTS = 12
+
+
+def check_joint_count(n: int, where: str):
+    """``SpecError`` when a model would have more than :data:`MAX_JOINTS` moving joints."""
+    if n > MAX_JOINTS:
+        raise SpecError(f"{where}: {n} moving joints; symkin models at most {MAX_JOINTS} "
+                        f"(the dynamics grow as n² to n³; see 'Limits' in docs/spec.md)")
+
+
+__all__ = ["MAX_JOINTS", "MAX_ROWS", "MAX_LINKS", "MAX_DERIVE_JOINTS", "MAX_LAGRANGE_CHECK_JOINTS",
+           "check_joint_count"]
