@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from . import lie
+from .limits import MAX_LAGRANGE_CHECK_JOINTS
 
 #: relative tolerance of identities evaluated in double precision
 TOL = 1e-9
@@ -36,12 +37,20 @@ FD_STEP = 1e-6
 PD_TOL = 1e-12
 
 
+#: the stable identifier of each check (``symkin check --json``: ``checks[k].id``), in report order
+CHECK_IDS = ("rotations", "jacobian_fd", "jacobian_frames", "jacobian_dot_fd", "mass_symmetric",
+             "mass_positive_definite", "mdot_2c_skew", "coriolis_velocity", "energy_balance",
+             "forward_inverse_dynamics", "lagrange_newton_euler")
+
+
 @dataclass
 class Check:
     """One identity: the ``value`` found over the samples against ``bound``.
 
+    ``id`` is stable (:data:`CHECK_IDS`; scripts select checks by it), ``name`` is for people.
     ``relation`` is ``"<="`` for a worst violation that must stay within a tolerance, ``">"`` for a
-    smallest margin that must stay above one (the eigenvalues of ``M``).
+    smallest margin that must stay above one (the eigenvalues of ``M``). A value that is not finite
+    fails the check (JSON gives it as ``null``); ``skipped`` checks pass and say why in ``detail``.
     """
     name: str
     passed: bool
@@ -49,9 +58,13 @@ class Check:
     bound: float
     relation: str = "<="
     detail: str = ""
+    id: str = ""
+    skipped: bool = False
 
     def as_dict(self) -> dict:
-        return asdict(self)
+        d = asdict(self)
+        d["value"] = self.value if np.isfinite(self.value) else None
+        return {"id": d.pop("id"), **d}
 
 
 @dataclass
@@ -75,9 +88,9 @@ def _rel(a, b) -> float:
     return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
 
 
-def _check(name, values, tol, detail=""):
-    worst = float(max(values)) if values else 0.0
-    return Check(name, bool(worst <= tol), worst, tol, "<=", detail)
+def _check(ident, name, values, tol, detail=""):
+    worst = float(np.max(values)) if len(values) else 0.0      # NaN propagates: a NaN fails
+    return Check(name, bool(worst <= tol), worst, tol, "<=", detail, id=ident)
 
 
 def random_states(robot, samples: int, seed: int):
@@ -142,10 +155,10 @@ def _kinematics(robot, states):
         dJ = (np.asarray(J["base"](q + FD_STEP * qd)) - np.asarray(J["base"](q - FD_STEP * qd))) / (2 * FD_STEP)
         jdot_fd.append(_rel(Jdot(q, qd), dJ))
     return [
-        _check("R Rᵀ = I, det R = 1 (every frame)", orth, TOL),
-        _check("J q̇ = d/dt FK (central difference)", jac_fd, FD_TOL, f"step {FD_STEP:g}"),
-        _check("J_space = Ad(T) J_body, J_base from J_space", moved, TOL),
-        _check("J̇ = d/dt J (central difference)", jdot_fd, FD_TOL, f"step {FD_STEP:g}"),
+        _check("rotations", "R Rᵀ = I, det R = 1 (every frame)", orth, TOL),
+        _check("jacobian_fd", "J q̇ = d/dt FK (central difference)", jac_fd, FD_TOL, f"step {FD_STEP:g}"),
+        _check("jacobian_frames", "J_space = Ad(T) J_body, J_base from J_space", moved, TOL),
+        _check("jacobian_dot_fd", "J̇ = d/dt J (central difference)", jdot_fd, FD_TOL, f"step {FD_STEP:g}"),
     ]
 
 
@@ -160,7 +173,8 @@ def _dynamics(robot, states):
     tau_rigid = robot.numeric("tau", friction=False)
     tau_full, qdd_full = robot.numeric("tau"), robot.numeric("qdd")
     qdd_rigid = robot.numeric("qdd", friction=False)
-    tau_lagrange = robot.numeric("tau", friction=False, method="lagrange")
+    lagrange = n <= MAX_LAGRANGE_CHECK_JOINTS          # its graph grows as n^4 (symkin.limits)
+    tau_lagrange = robot.numeric("tau", friction=False, method="lagrange") if lagrange else None
     sym, ratio, sk, cqd, energy, inv, lag = [], [], [], [], [], [], []
     for qv, qdv, qddv, tauv in states:
         M = np.array(fM(qv))
@@ -175,16 +189,24 @@ def _dynamics(robot, states):
         power = float(qdv @ tauv)
         energy.append(abs(float(dE(qv, qdv, acc)) - power) / max(1.0, abs(power)))
         inv.append(_rel(tau_full(qv, qdv, qdd_full(qv, qdv, tauv)), tauv))
-        lag.append(_rel(tau_lagrange(qv, qdv, qddv), tau_rigid(qv, qdv, qddv)))
-    margin = float(min(ratio))
-    spd = Check("M positive definite (λ_min / λ_max)", margin > PD_TOL, margin, PD_TOL, ">",
-                "" if margin > PD_TOL else "M is singular or indefinite: a joint that moves no mass or inertia?")
+        if lagrange:
+            lag.append(_rel(tau_lagrange(qv, qdv, qddv), tau_rigid(qv, qdv, qddv)))
+    margin = float(np.min(ratio))
+    spd = Check("M positive definite (λ_min / λ_max)", bool(margin > PD_TOL), margin, PD_TOL, ">",
+                "" if margin > PD_TOL else "M is singular or indefinite: a joint that moves no mass or inertia?",
+                id="mass_positive_definite")
+    el_name = "Euler–Lagrange τ = Newton–Euler τ"
+    if lagrange:
+        el = _check("lagrange_newton_euler", el_name, lag, TOL)
+    else:
+        el = Check(el_name, True, 0.0, TOL, "<=", f"skipped: more than {MAX_LAGRANGE_CHECK_JOINTS} joints",
+                   id="lagrange_newton_euler", skipped=True)
     return [
-        _check("M = Mᵀ", sym, TOL),
+        _check("mass_symmetric", "M = Mᵀ", sym, TOL),
         spd,
-        _check("Ṁ − 2C skew-symmetric", sk, TOL),
-        _check("C q̇ = τ(q, q̇, 0) − g", cqd, TOL),
-        _check("d/dt (K + P) = q̇ᵀ τ (no friction)", energy, TOL),
-        _check("τ(q, q̇, FD(q, q̇, τ)) = τ", inv, TOL),
-        _check("Euler–Lagrange τ = Newton–Euler τ", lag, TOL),
+        _check("mdot_2c_skew", "Ṁ − 2C skew-symmetric", sk, TOL),
+        _check("coriolis_velocity", "C q̇ = τ(q, q̇, 0) − g", cqd, TOL),
+        _check("energy_balance", "d/dt (K + P) = q̇ᵀ τ (no friction)", energy, TOL),
+        _check("forward_inverse_dynamics", "τ(q, q̇, FD(q, q̇, τ)) = τ", inv, TOL),
+        el,
     ]

@@ -15,7 +15,7 @@ import re
 import sys
 import warnings
 
-from .errors import UserError  # noqa: F401  (symkin.cli.UserError)
+from .errors import UserError, brief  # noqa: F401  (symkin.cli.UserError)
 
 COMMANDS = {
     "robots": "list the built-in robots: name, convention, dof",
@@ -66,6 +66,19 @@ def load_robot(args):
     return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None))
 
 
+#: a number on the command line: decimal with optional sign, fraction and exponent (not Python's
+#: ``1_0`` or ``0x10``); ``inf`` and ``nan`` are read so that the finiteness checks can name them
+NUMBER = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|inf|infinity|nan)", re.IGNORECASE)
+
+
+def parse_number(text, what):
+    """One number as written in decimal (``NUMBER``), or one :class:`UserError` naming ``what``."""
+    t = str(text).strip()
+    if not NUMBER.fullmatch(t):
+        raise UserError(f"{what}: {brief(t)} is not a number (decimal digits, '.', 'e'; comma-separated)")
+    return float(t)
+
+
 def parse_numbers(text, name):
     """``"0.1,0.2,-1e-3"`` -> list of floats (no eval)."""
     if text is None:
@@ -73,13 +86,36 @@ def parse_numbers(text, name):
     items = [t.strip() for t in str(text).split(",")]
     if items == [""]:
         return []
-    out = []
-    for t in items:
-        try:
-            out.append(float(t))
-        except ValueError:
-            raise UserError(f"--{name}: {t!r} is not a number (give comma-separated numbers)") from None
-    return out
+    return [parse_number(t, f"--{name}") for t in items]
+
+
+def check_finite_option(value, option, low=None, high=None, low_open=False):
+    """A numeric option must be a finite number within ``[low, high]`` (``(low, high]`` with ``low_open``)."""
+    if value is None:
+        return value
+    ok = isinstance(value, (int, float)) and math.isfinite(value)
+    if ok and low is not None:
+        ok = value > low if low_open else value >= low
+    if ok and high is not None:
+        ok = value <= high
+    if not ok:
+        lo = "" if low is None else (f"above {low:g}" if low_open else f"at least {low:g}")
+        hi = "" if high is None else f"at most {high:g}"
+        rng = " and ".join(x for x in (lo, hi) if x)
+        raise UserError(f"{option}: {brief(value)} must be a finite number{(' ' + rng) if rng else ''}")
+    return value
+
+
+def print_json(obj, what: str):
+    """Print one JSON object; a value that is not finite is an error naming ``what`` (JSON has no
+    Infinity or NaN: ``json.dumps`` would write invalid JSON)."""
+    import json
+    try:
+        text = json.dumps(obj, allow_nan=False)
+    except ValueError:
+        raise UserError(f"{what} is not finite (an overflow, or a singular model at this state); "
+                        f"nothing printed") from None
+    print(text)
 
 
 _NEGATIVE = re.compile(r"^-(\d|\.\d)")
@@ -105,11 +141,8 @@ def parse_params(items):
     for item in items:
         name, sep, value = item.partition("=")
         if not sep or not name.strip():
-            raise UserError(f"--param {item!r}: expected NAME=VALUE")
-        try:
-            out[name.strip()] = float(value)
-        except ValueError:
-            raise UserError(f"--param {item!r}: {value!r} is not a number") from None
+            raise UserError(f"--param {brief(item)}: expected NAME=VALUE")
+        out[name.strip()] = parse_number(value, f"--param {brief(item)}")
         if not math.isfinite(out[name.strip()]):
             raise UserError(f"--param {item!r}: the value must be finite")
     return out
@@ -128,6 +161,7 @@ def apply_params(robot, items):
 
 def check_output_file(path: str, option: str = "--out") -> str:
     """A file path symkin may write: its directory exists, and it is not itself a directory."""
+    check_output_path(path, option)
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
         raise UserError(f"{option}: directory {directory!r} does not exist")
@@ -135,6 +169,15 @@ def check_output_file(path: str, option: str = "--out") -> str:
         raise UserError(f"{option} {path!r}: is a directory; give a file name")
     if not os.access(directory, os.W_OK):
         raise UserError(f"{option} {path!r}: the directory {directory!r} is not writable")
+    return path
+
+
+def check_output_path(path, option: str = "--out") -> str:
+    """An output path (file or directory) must be given: ``--out ""`` would mean the current directory."""
+    if path is None or not str(path).strip():
+        raise UserError(f"{option}: empty path; give a file or directory name")
+    if "\x00" in str(path):
+        raise UserError(f"{option}: the path contains a NUL character")
     return path
 
 
@@ -160,7 +203,9 @@ def main(argv=None) -> int:
             if not getattr(args, "_run", None):
                 parser.print_help()
                 return 2
-            return int(args._run(args) or 0)
+            rc = int(args._run(args) or 0)
+            sys.stdout.flush()          # a full disk on stdout fails here, inside the error handling
+            return rc
     except (UserError, SpecError, InputError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
@@ -168,13 +213,34 @@ def main(argv=None) -> int:
         print("error: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:
+        _drop_stdout()
         return 0
+    except OSError as exc:     # the environment, not the input: a full disk, a closed stdout, ...
+        try:
+            sys.stdout.flush()
+            where = f" ({exc.filename})" if getattr(exc, "filename", None) else ""
+        except OSError:
+            _drop_stdout()
+            where = " (standard output)"
+        print(f"error: cannot write the output{where}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
     except Exception as exc:  # a bug, not bad input: still one line, unless debugging
         if os.environ.get("SYMKIN_DEBUG"):
             raise
         print(f"error: internal error: {type(exc).__name__}: {exc} (set SYMKIN_DEBUG=1 for the traceback)",
               file=sys.stderr)
         return 2
+
+
+def _drop_stdout():
+    """Point stdout at /dev/null, so that the interpreter's last flush of what could not be written
+    does not fail again (and print a second, Python-made error) at exit."""
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        os.close(devnull)
+    except (OSError, ValueError, AttributeError):   # stdout without a file descriptor (tests)
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -120,7 +120,7 @@ def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None =
     if w_manip is not None:
         label += (f"\nmanipulability ellipsoid of J_v (w = {w_manip:.4g}; "
                   f"1 m/s per rad/s drawn as {scale:.3g} m)")
-    ax.set_title(label, fontsize=10)
+    ax.set_title(label, fontsize=10, parse_math=False)      # the user's text as written: no TeX
     return fig
 
 

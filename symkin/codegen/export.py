@@ -12,7 +12,6 @@ from __future__ import annotations
 import copy
 import fnmatch
 import hashlib
-import keyword
 import os
 import re
 import shutil
@@ -25,6 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..errors import UserError
+from ..names import check_export_name
 from . import catalog
 from .c import casadi_body, context_functions, render_c
 from .casadi_files import render_casadi
@@ -33,10 +33,6 @@ from .render import is_own, render
 from .toolchain import checked_cflags, find_compiler
 
 TARGETS = ("c", "python", "casadi")
-IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
-inline int long register restrict return short signed sizeof static struct switch typedef union unsigned
-void volatile while _Bool _Complex _Imaginary""".split())
 
 
 @dataclass
@@ -50,11 +46,8 @@ class ExportResult:
 
 
 def check_name(name: str) -> str:
-    if not isinstance(name, str) or not IDENTIFIER.match(name) or name in C_KEYWORDS or keyword.iskeyword(name):
-        raise UserError(f"robot name {name!r} is not a C identifier (letters, digits and _, not starting "
-                        f"with a digit, not a C or Python keyword); rename the robot in its spec "
-                        f"(`name:`) or pass --name")
-    return name
+    """The prefix of the generated files and symbols: :func:`symkin.names.check_export_name`."""
+    return check_export_name(name)
 
 
 def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None) -> dict:

@@ -1,8 +1,13 @@
 """The C toolchain: which compiler, and user compiler flags checked before they reach ``make``.
 
-``make`` hands ``CFLAGS`` to the shell in its recipes, so ``--cflags`` is split into tokens and
-each must look like a compiler flag (``-O2``, ``-march=native``, ``-DNAME=1``, ``-I/opt/include``);
-anything with shell syntax (``;``, ``$``, quotes, backticks, redirections) is refused.
+``--cflags`` is split into tokens and each must be on the allow-list of :func:`flag_problem`:
+optimisation (``-O2``, ``-Ofast``), target (``-march=native``, ``-mtune=``, ``-mavx2``), code generation
+``-f<option>`` (not ``-fplugin``, ``-fprofile-*``, ``-fdump-*``, ``-fuse-ld`` and the other options that
+load, run or write files), ``-D``/``-U`` macros, ``-W<warning>`` (not ``-Wl,``/``-Wa,``/``-Wp,``, which
+pass options on to other programs), ``-g``, ``-std=``, ``-pipe``. Everything else -- ``-B<dir>`` (run
+programs from ``dir``), ``-wrapper``, ``-specs=``, ``@file``, ``-o``, ``-I``/``-L`` paths, shell syntax -- is
+refused: ``make`` hands ``CFLAGS`` to the shell and the compiler driver, and a flag must not be able to
+run or read anything the user did not mean to.
 """
 from __future__ import annotations
 
@@ -11,7 +16,23 @@ import re
 import shlex
 import shutil
 
-_FLAG = re.compile(r"-[A-Za-z0-9_+=,./:@%-]+\Z")
+_VALUE = r"[A-Za-z0-9_.+,-]+"
+_ALLOWED = [
+    re.compile(r"-O(?:[0-3sgz]|fast)?"),
+    re.compile(r"-m(?:arch|tune|cpu|fpu|float-abi|abi)=" + _VALUE),
+    re.compile(r"-m(?:no-)?[a-z0-9][a-z0-9.-]*"),
+    re.compile(r"-f(?:no-)?[A-Za-z0-9][A-Za-z0-9-]*(?:=" + _VALUE + ")?"),
+    re.compile(r"-[DU][A-Za-z_][A-Za-z0-9_]*(?:=[A-Za-z0-9_.+-]*)?"),
+    re.compile(r"-W(?:no-)?[a-z0-9][a-z0-9=-]*"),
+    re.compile(r"-g(?:[0-3]|gdb|dwarf(?:-[2-5])?)?"),
+    re.compile(r"-std=(?:c|gnu)(?:89|90|99|9x|11|1x|17|18|2x|23)"),
+    re.compile(r"-pipe"),
+]
+#: ``-f`` options that load plugins, run or choose programs, or read or write files
+_F_DENIED = ("plugin", "profile", "auto-profile", "dump", "save-optimization-record", "stack-usage",
+             "callgraph-info", "debug-prefix-map", "file-prefix-map", "macro-prefix-map", "use-ld", "ld-path",
+             "coverage", "opt-info", "record-gcc-switches", "diagnostics-format", "lto-wrapper", "wrapper",
+             "specs", "sanitize-coverage", "instrument-functions-exclude-file-list")
 
 
 def find_compiler() -> str | None:
@@ -22,6 +43,19 @@ def find_compiler() -> str | None:
     return None
 
 
+def flag_problem(token: str) -> str | None:
+    """Why ``token`` is not accepted as a compiler flag (``None``: it is)."""
+    if not any(p.fullmatch(token) for p in _ALLOWED):
+        return (f"{token!r} is not a compiler flag symkin accepts (accepted: -O*, -march=/-mtune=/-m<feature>, "
+                f"-f<option>, -D/-U<macro>, -W<warning>, -g*, -std=, -pipe)")
+    if token.startswith("-f"):
+        name = token[2:].split("=", 1)[0]
+        name = name[3:] if name.startswith("no-") else name
+        if name.startswith(_F_DENIED):
+            return f"{token!r} is not accepted: -f{name} loads, runs or writes other files"
+    return None
+
+
 def checked_cflags(text: str) -> list[str]:
     """``"-O2 -march=native"`` -> ``["-O2", "-march=native"]``; ``ValueError`` for anything else."""
     try:
@@ -29,7 +63,7 @@ def checked_cflags(text: str) -> list[str]:
     except ValueError as exc:
         raise ValueError(f"cannot split {text!r}: {exc}") from None
     for t in tokens:
-        if not _FLAG.match(t):
-            raise ValueError(f"{t!r} is not a compiler flag (flags look like -O2 -march=native -DNAME=1; "
-                             f"shell syntax is not allowed)")
+        problem = flag_problem(t)
+        if problem:
+            raise ValueError(problem)
     return tokens

@@ -4,9 +4,7 @@ Exit code 0 when every check passes, 1 when one fails (the table says which), 2 
 """
 from __future__ import annotations
 
-import json
-
-from ..cli import UserError, add_robot_args, apply_params, load_robot
+from ..cli import UserError, add_robot_args, apply_params, load_robot, print_json
 from ..printing import display_width
 
 
@@ -29,12 +27,12 @@ def run(args) -> int:
     except ValueError as exc:
         raise UserError(str(exc)) from None
     if args.json:
-        print(json.dumps(report.as_dict()))
+        print_json(report.as_dict(), "a check value")
         return 0 if report.passed else 1
     print(f"{robot.name}: {args.samples} random states within the joint limits (seed {args.seed})")
     width = max(display_width(c.name) for c in report.checks)
     for c in report.checks:
-        verdict = "ok" if c.passed else "FAILED"
+        verdict = "skipped" if c.skipped else "ok" if c.passed else "FAILED"
         name = c.name + " " * (width - display_width(c.name))
         line = f"  {name}  {c.value:9.2e} {c.relation:>2} {c.bound:<7.0e}  {verdict}"
         print(line + (f"  ({c.detail})" if c.detail else ""))

@@ -13,7 +13,8 @@ import os
 
 
 from .. import printing as P
-from ..cli import UserError, add_robot_args, check_output_file, load_robot, writing
+from ..cli import UserError, add_robot_args, check_finite_option, check_output_file, load_robot, writing
+from ..limits import MAX_DERIVE_JOINTS, MAX_JOINTS
 from ..fileio import atomic_path
 from ..printing.derivation import Derivation, Options, chop, chop_roundoff, derive  # noqa: F401  (public here too)
 
@@ -38,11 +39,22 @@ def add_args(p):
                         "quarter of it, at least 2)")
 
 
+#: the longest --budget accepted, in seconds (an hour per section)
+MAX_BUDGET = 3600.0
+
+
 def run(args) -> int:
+    if args.budget is not None:
+        check_finite_option(args.budget, "--budget", low=0, high=MAX_BUDGET, low_open=True)
+    if args.out is not None:
+        check_output_file(args.out)
     robot = load_robot(args)
+    if robot.n > MAX_DERIVE_JOINTS:
+        raise UserError(f"{robot.name} has {robot.n} joints; symkin derive prints the equations of at most "
+                        f"{MAX_DERIVE_JOINTS} (they grow exponentially with the joints; see 'Limits' in "
+                        f"docs/spec.md); eval and export handle up to {MAX_JOINTS}")
     fmt = args.format
     if args.out:
-        check_output_file(args.out)
         suffix = os.path.splitext(args.out)[1].lower()
         if fmt is None and suffix and suffix not in SUFFIX_FORMAT:
             raise UserError(f"--out {args.out!r}: no format for {suffix!r}; name the file "

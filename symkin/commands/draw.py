@@ -4,6 +4,10 @@ from __future__ import annotations
 import re
 
 from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, writing
+from ..errors import brief
+
+#: the longest --title accepted
+MAX_TITLE = 200
 
 
 def add_args(p):
@@ -28,9 +32,21 @@ def parse_size(text):
     return w, h
 
 
+def check_title(title):
+    """A title is one line of printable text (it is drawn as it is written, no TeX)."""
+    if title is None:
+        return None
+    if len(title) > MAX_TITLE:
+        raise UserError(f"--title: {len(title)} characters; at most {MAX_TITLE}")
+    if not all(ch.isprintable() for ch in title):
+        raise UserError(f"--title {brief(title)}: give one line of printable text")
+    return title
+
+
 def run(args) -> int:
     from ..evaluate import vector
     size = parse_size(args.size)
+    check_title(args.title)
     if not args.out.lower().endswith(".png"):
         raise UserError(f"--out {args.out!r}: symkin draw writes PNG files (name it .png)")
     check_output_file(args.out)

@@ -1,12 +1,10 @@
 """``symkin eval ROBOT QUANTITY --q Q ...``: the numeric value of one quantity."""
 from __future__ import annotations
 
-import json
-
 import numpy as np
 
-from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers
-from ..evaluate import QUANTITIES
+from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers, print_json
+from ..evaluate import FRAMED, INPUTS, QUANTITIES
 
 
 def add_args(p):
@@ -16,7 +14,7 @@ def add_args(p):
     p.add_argument("--qd", help="joint velocities")
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
-    p.add_argument("--frame", default="base", choices=["base", "space", "body"],
+    p.add_argument("--frame", default=None, choices=["base", "space", "body"],
                    help="frame of jacobian, jacobian_dot and the statics wrench (default base)")
     p.add_argument("--wrench", help="statics: the tool wrench FX,FY,FZ,MX,MY,MZ in --frame")
     p.add_argument("--point", help="fk: a point X,Y,Z in tool coordinates")
@@ -26,18 +24,44 @@ def add_args(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def options_that_apply(quantity: str) -> set:
+    """The options of ``symkin eval`` that ``quantity`` reads (the others are refused, not ignored)."""
+    used = {k for k in INPUTS[quantity] if k != "q"}
+    if quantity in FRAMED:
+        used.add("frame")
+    if quantity == "fk":
+        used.add("point")
+    if quantity in ("tau", "qdd"):
+        used.add("no_friction")
+    return used
+
+
+def check_options(args):
+    given = {k for k in ("qd", "qdd", "tau", "frame", "wrench", "point") if getattr(args, k) is not None}
+    if args.no_friction:
+        given.add("no_friction")
+    extra = sorted(given - options_that_apply(args.quantity))
+    if extra:
+        flags = ", ".join("--" + k.replace("_", "-") for k in extra)
+        raise UserError(f"{args.quantity} does not take {flags}")
+
+
 def run(args) -> int:
     if args.quantity not in QUANTITIES:
         raise UserError(f"unknown quantity {args.quantity!r}; pick one of {', '.join(QUANTITIES)}")
+    check_options(args)
     robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
         args.quantity, parse_numbers(args.q, "q"), qd=parse_numbers(args.qd, "qd"),
-        qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame,
+        qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame or "base",
         point=parse_numbers(args.point, "point"), wrench=parse_numbers(args.wrench, "wrench"),
         friction=not args.no_friction)
     value = np.asarray(value, dtype=float) + 0.0      # + 0.0 turns -0.0 into 0.0
+    if not np.all(np.isfinite(value)):
+        raise UserError(f"{args.quantity} is not finite at this state (an overflow of the inputs or the "
+                        f"model's values, or a singular mass matrix); nothing printed")
     if args.json:
-        print(json.dumps({"robot": robot.name, "quantity": args.quantity, "value": value.tolist()}))
+        print_json({"robot": robot.name, "quantity": args.quantity, "value": value.tolist()}, args.quantity)
     else:
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(value)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..cli import add_robot_args, apply_params, load_robot
+from ..cli import add_robot_args, apply_params, check_output_path, load_robot
 
 
 def add_args(p):
@@ -33,6 +33,7 @@ def run(args) -> int:
     targets = catalog.parse_list(args.target, export_module.TARGETS, "target")
     functions = catalog.parse_list(args.functions, catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS,
                                    "functions")
+    check_output_path(args.out)
     t0 = time.perf_counter()
     robot = load_robot(args)
     robot = apply_params(robot, args.param)

@@ -5,11 +5,14 @@ best ``q`` found are still printed); 2 bad input (one ``error:`` line).
 """
 from __future__ import annotations
 
-import json
+import sys
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, load_robot, parse_numbers
+from ..cli import UserError, add_robot_args, check_finite_option, load_robot, parse_numbers, print_json
+
+#: the longest --time-budget accepted [s]
+MAX_TIME_BUDGET = 3600.0
 
 
 def add_args(p):
@@ -30,6 +33,8 @@ def add_args(p):
     p.add_argument("--time-budget", type=float, default=0.2, help="seconds for restarts (default 0.2)")
     p.add_argument("--seed", type=int, default=0, help="of the random restarts (default 0)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--verbose", action="store_true",
+                   help="print what the solver libraries (CasADi, IPOPT) reported, on stderr")
 
 
 def target_pose(robot, args):
@@ -56,18 +61,18 @@ def run(args) -> int:
         raise InputError(f"parameter {robot.free_parameters[0]} has no value; inverse kinematics needs numbers")
     T = target_pose(robot, args)
     q0 = None if args.q0 is None else vector(parse_numbers(args.q0, "q0"), robot.n, "q0")
-    if not (args.tolerance > 0 and np.isfinite(args.tolerance)):
-        raise UserError("--tolerance must be a positive number")
-    if not (args.time_budget > 0 and np.isfinite(args.time_budget)):
-        raise UserError("--time-budget must be a positive number")
+    check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
+    check_finite_option(args.time_budget, "--time-budget", low=0, high=MAX_TIME_BUDGET, low_open=True)
+    if args.seed < 0:
+        raise UserError("--seed must not be negative")
     try:
         res = solve(robot, T, q0=q0, method=args.method, position_only=args.position_only,
                     tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed, backend=args.backend)
     except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
         raise UserError(str(exc).splitlines()[0]) from None
+    report_messages(res.messages, args.verbose)
     if args.json:
-        d = res.as_dict(robot.name)
-        print(json.dumps(d))
+        print_json(res.as_dict(robot.name), "the IK result")
     else:
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(f"success: {str(res.success).lower()}")
@@ -77,3 +82,15 @@ def run(args) -> int:
             print(f"iterations: {res.iterations}, attempts: {res.attempts}, time: {res.time_s * 1e3:.3f} ms, "
                   f"method: {res.method}")
     return 0 if res.success else 1
+
+
+def report_messages(lines, verbose: bool):
+    """The solver libraries' output: all of it with ``--verbose``, else one summary line."""
+    if not lines:
+        return
+    if verbose:
+        for line in lines:
+            print(f"solver: {line}", file=sys.stderr)
+    else:
+        print(f"warning: the solver libraries reported {len(lines)} message{'s' if len(lines) != 1 else ''} "
+              f"(first: {lines[0].strip()[:120]}); --verbose shows them", file=sys.stderr)

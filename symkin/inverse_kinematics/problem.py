@@ -48,6 +48,7 @@ class IKResult:
     method: str
     attempts: int = 1                # the seed plus restarts
     solutions: list = field(default_factory=list)   # analytic: every branch
+    messages: list = field(default_factory=list)    # what the solver libraries printed (CasADi, IPOPT)
 
     def as_dict(self, robot_name=None) -> dict:
         d = {"success": bool(self.success), "q": [float(v) for v in self.q],
@@ -59,6 +60,8 @@ class IKResult:
 
 
 DEFAULT_TOLERANCE = 1e-5
+#: targets farther than this [m] are refused: squared errors of 1e154 m would overflow to infinity
+MAX_TARGET_DISTANCE = 1e6
 DEFAULT_TIME_BUDGET = 0.2
 #: ``auto``: the fraction of the time budget for the fast path's restarts before IPOPT takes over
 #: (restarts of the fast path solve hard targets sooner than IPOPT, which needs ~5 ms a solve)
@@ -83,6 +86,9 @@ def check_target(target) -> np.ndarray:
     (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
     if not all(map(math.isfinite, (a, b, c, x, d, e, f, y, g, h, i, z, *last))):
         raise ValueError("the IK target contains NaN or infinity; give a finite 4x4 pose")
+    if max(abs(x), abs(y), abs(z)) > MAX_TARGET_DISTANCE:
+        raise ValueError(f"the IK target's position is more than {MAX_TARGET_DISTANCE:g} m from the origin; "
+                         f"no arm reaches it (and its errors would overflow)")
     # R^T R - I, its six distinct entries
     worst = max(abs(a * a + d * d + g * g - 1), abs(b * b + e * e + h * h - 1), abs(c * c + f * f + i * i - 1),
                 abs(a * b + d * e + g * h), abs(a * c + d * f + g * i), abs(b * c + e * f + h * i))
@@ -155,6 +161,7 @@ class _Problem:
         self._errors = None
         self._rng = None
         self.seed_given = True
+        self.messages = []          # lines the solver libraries printed
 
     @property
     def rng(self):

@@ -82,9 +82,8 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
         q_seed = robot._cache[("ik_limits",)][2].copy()
     else:
         q_seed = check_seed(robot, q0, lo, hi)
-    for name, v in (("tolerance", tolerance), ("time_budget", time_budget)):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-            raise ValueError(f"{name} must be a positive number, got {v!r}")
+    check_options(tolerance=tolerance, time_budget=time_budget, regularization=regularization,
+                  damping=damping, max_attempts=max_attempts, max_iterations=max_iterations)
     if backend is Backend.C and position_only:
         raise ValueError("backend 'c' solves the full pose; use backend 'casadi' (or 'auto') for position_only")
     if method is not IKMethod.ANALYTIC:
@@ -109,7 +108,25 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     q, err = best.q, best.err
     return IKResult(success=prob.ok(err) and within_limits(q, lo, hi), q=q, position_error=float(err[0]),
                     rotation_error=float(err[1]), iterations=prob.iterations, time_s=time.perf_counter() - start,
-                    method=method.value, attempts=prob.attempts)
+                    method=method.value, attempts=prob.attempts, messages=prob.messages)
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def check_options(tolerance, time_budget, regularization, damping, max_attempts, max_iterations):
+    """Every numeric option finite and in range; one ``ValueError`` naming the option otherwise."""
+    for name, v in (("tolerance", tolerance), ("time_budget", time_budget)):
+        if not (_number(v) and v > 0):
+            raise ValueError(f"{name} must be a positive number, got {v!r}")
+    if not (_number(regularization) and regularization >= 0):
+        raise ValueError(f"regularization must be a finite number >= 0, got {regularization!r}")
+    if damping is not None and not (_number(damping) and damping > 0):
+        raise ValueError(f"damping must be a finite number > 0, got {damping!r}")
+    for name, v in (("max_attempts", max_attempts), ("max_iterations", max_iterations)):
+        if v is not None and not (isinstance(v, (int, np.integer)) and not isinstance(v, bool) and v >= 1):
+            raise ValueError(f"{name} must be a whole number >= 1, got {v!r}")
 
 
 def _limits(robot, lower, upper):
@@ -242,6 +259,14 @@ def _polish(prob, q, backend):
 
 
 def _run_ipopt(prob, best, max_attempts, mu, backend):
+    """IPOPT from the seed and random starts; what CasADi and IPOPT print goes to ``prob.messages``
+    (and the ``symkin.ik`` logger), not to the user's terminal."""
+    from .messages import captured_output
+    with captured_output(prob.messages):
+        return _run_ipopt_quiet(prob, best, max_attempts, mu, backend)
+
+
+def _run_ipopt_quiet(prob, best, max_attempts, mu, backend):
     from .nlp import solve_nearest, solve_nlp
     if best is None:
         best = _Best(prob.q0, prob.errors(prob.q0), prob.position_only)

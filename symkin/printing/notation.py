@@ -87,7 +87,22 @@ class Notation:
             self.symbol_map[self.qdd[k]] = (jn, 2)
         self.index = {self.q[k]: k + 1 for k in range(self.n)}
         self.separator = "," if self.n >= 10 else ""
+        # torques print as τ_<joint>; a parameter that would print like one of the robot's symbols
+        # prints as its spec name in ‹ › (text) or upright (LaTeX): symbols never print alike
+        self.torque_map = {tau: jn for tau, jn in zip(robot.tau_symbols, self.joints)}
+        self.renamed = self._disambiguate(robot)
         self.used: dict[tuple, sp.Expr] = {}     # ("c", (1, 2)) -> cos(q1 + q2)
+
+    def _disambiguate(self, robot) -> dict:
+        """``{parameter: (text, latex)}`` for the parameters whose usual print is already taken."""
+        taken = {jn.text(d) for jn in self.joints for d in range(3)} | {"τ_" + jn.sub for jn in self.joints}
+        out = {}
+        for sym in robot.parameters:
+            shown = _text_name(sym.name)
+            if shown in taken:
+                out[sym] = (f"‹{sym.name}›", r"\mathrm{%s}" % sym.name.replace("_", r"\_"))
+            taken.add(shown)
+        return out
 
     @staticmethod
     def _joint_names(robot, style="spec") -> list[JointName]:

@@ -78,6 +78,10 @@ class TextPrinter(_OrderedProducts, _SympyStrPrinter):
         if self.notation and expr in self.notation.symbol_map:
             jn, dots = self.notation.symbol_map[expr]
             return jn.text(dots)
+        if self.notation and expr in self.notation.torque_map:
+            return "τ_" + self.notation.torque_map[expr].sub
+        if self.notation and expr in self.notation.renamed:
+            return self.notation.renamed[expr][0]
         return _text_name(expr.name)
 
     def _print_Pow(self, expr, rational=False):
@@ -141,6 +145,10 @@ class LatexPrinter(_OrderedProducts, _SympyLatexPrinter):
         if self.notation and expr in self.notation.symbol_map:
             jn, dots = self.notation.symbol_map[expr]
             return jn.latex(dots)
+        if self.notation and expr in self.notation.torque_map:
+            return r"\tau_{%s}" % self.notation.torque_map[expr].sub
+        if self.notation and expr in self.notation.renamed:
+            return self.notation.renamed[expr][1]
         base, sup, sub = split_super_sub(expr.name)
         if len(base) > 1 and base.isalpha() and base not in GREEK and not sup:
             # one symbol, not a product: lc2 -> \mathit{lc}_{2} (not l c_2)
