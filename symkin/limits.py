@@ -7,8 +7,9 @@ Measured on one core of a 2-core machine (generic spatial chains, every joint re
   symbolic forward dynamics (an LU solve of ``M``) grows as n³: building ``qdd`` takes 0.9 s at 30
   joints, 17 s at 100 and 176 s at 200 (``C``: 8 s at 100 joints, 36 s at 200); ``check`` builds
   all of them.
-* :data:`MAX_ROWS` -- rows of a spec's ``joints`` list, fixed rows included, and :data:`MAX_LINKS`
-  -- links of a URDF: what a loader reads before the model is built (linear cost).
+* :data:`MAX_SPEC_BYTES` -- the text of a YAML spec (a 100-joint spec takes about 25 kB; PyYAML reads
+  about 50 kB a second), :data:`MAX_ROWS` -- rows of a spec's ``joints`` list, fixed rows included, and
+  :data:`MAX_LINKS` -- links of a URDF: what a loader reads before the model is built (linear cost).
 * :data:`MAX_DERIVE_JOINTS` -- ``symkin derive``: the printed equations of a general spatial chain
   grow exponentially with the number of joints (``T_0^n`` of 12 joints takes 9 s, of 13 joints
   15 s, of 15 joints 26 s and of 20 more than 120 s; the whole derivation of 12 joints 41 s), and
@@ -22,7 +23,8 @@ from __future__ import annotations
 from .errors import SpecError
 
 MAX_JOINTS = 100
-MAX_ROWS = 1000
+MAX_SPEC_BYTES = 100_000
+MAX_ROWS = 400
 MAX_LINKS = 5000
 MAX_DERIVE_JOINTS = 12
 MAX_LAGRANGE_CHECK_JOINTS = 12
@@ -35,5 +37,5 @@ def check_joint_count(n: int, where: str):
                         f"(the dynamics grow as n² to n³; see 'Limits' in docs/spec.md)")
 
 
-__all__ = ["MAX_JOINTS", "MAX_ROWS", "MAX_LINKS", "MAX_DERIVE_JOINTS", "MAX_LAGRANGE_CHECK_JOINTS",
+__all__ = ["MAX_JOINTS", "MAX_SPEC_BYTES", "MAX_ROWS", "MAX_LINKS", "MAX_DERIVE_JOINTS", "MAX_LAGRANGE_CHECK_JOINTS",
            "check_joint_count"]

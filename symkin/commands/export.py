@@ -5,6 +5,7 @@ import sys
 import time
 
 from ..cli import add_robot_args, apply_params, check_output_path, load_robot
+from ..names import check_export_name
 
 
 def add_args(p):
@@ -34,6 +35,8 @@ def run(args) -> int:
     functions = catalog.parse_list(args.functions, catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS,
                                    "functions")
     check_output_path(args.out)
+    if args.name is not None:
+        check_export_name(args.name)
     t0 = time.perf_counter()
     robot = load_robot(args)
     robot = apply_params(robot, args.param)

@@ -169,6 +169,9 @@ def combine_inertials(a: Inertial, b: Inertial, T_a_b) -> Inertial:
 
 
 def load_spec_text(text: str, origin: str = "<spec>") -> Robot:
+    if len(text) > limits.MAX_SPEC_BYTES:
+        raise SpecError(f"{origin}: {len(text)} characters; a robot spec has at most {limits.MAX_SPEC_BYTES} "
+                        f"(see 'Limits' in docs/spec.md)")
     data = load_yaml(text, origin)
     if not isinstance(data, dict):
         raise SpecError(f"{origin}: a robot spec is a YAML mapping with 'name', 'convention' and 'joints'")
