@@ -26,7 +26,7 @@ import casadi as ca
 import numpy as np
 
 from . import lie
-from .limits import MAX_LAGRANGE_CHECK_JOINTS
+from .limits import MAX_CHECK_JOINTS, MAX_LAGRANGE_CHECK_JOINTS
 
 #: relative tolerance of identities evaluated in double precision
 TOL = 1e-9
@@ -121,6 +121,9 @@ def check_model(robot, samples: int = 20, seed: int = 0) -> CheckReport:
                          f"(--param NAME=VALUE, or robot.with_parameters)")
     if samples < 1:
         raise ValueError("samples must be at least 1")
+    if robot.n > MAX_CHECK_JOINTS:
+        raise ValueError(f"{robot.name} has {robot.n} joints; symkin check runs on at most {MAX_CHECK_JOINTS} "
+                         f"(its cost grows as n³ and more; see 'Limits' in docs/spec.md)")
     states = random_states(robot, samples, seed)
     checks = _kinematics(robot, states)
     if has_mass(robot):

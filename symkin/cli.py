@@ -68,7 +68,7 @@ def load_robot(args):
 
 #: a number on the command line: decimal with optional sign, fraction and exponent (not Python's
 #: ``1_0`` or ``0x10``); ``inf`` and ``nan`` are read so that the finiteness checks can name them
-NUMBER = re.compile(r"[+-]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?|inf|infinity|nan)", re.IGNORECASE)
+NUMBER = re.compile(r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf|infinity|nan)", re.IGNORECASE)
 
 
 def parse_number(text, what):

@@ -14,6 +14,8 @@ Measured on one core of a 2-core machine (generic spatial chains, every joint re
   grow exponentially with the number of joints (``T_0^n`` of 12 joints takes 9 s, of 13 joints
   15 s, of 15 joints 26 s and of 20 more than 120 s; the whole derivation of 12 joints 41 s), and
   are no longer readable long before that.
+* :data:`MAX_CHECK_JOINTS` -- ``symkin check`` builds every dynamics function and differentiates
+  ``M`` and the energy exactly: 7 s at 40 joints, 47 s at 60 and 279 s at 100 (two states).
 * :data:`MAX_LAGRANGE_CHECK_JOINTS` -- ``symkin check`` compares the Euler--Lagrange torques with
   the Newton--Euler ones up to this size; the Euler--Lagrange graph grows as n⁴ (8 s and three
   million nodes at 30 joints). Beyond it that one check is reported as skipped.
@@ -27,6 +29,7 @@ MAX_SPEC_BYTES = 100_000
 MAX_ROWS = 400
 MAX_LINKS = 5000
 MAX_DERIVE_JOINTS = 12
+MAX_CHECK_JOINTS = 40
 MAX_LAGRANGE_CHECK_JOINTS = 12
 
 
@@ -37,5 +40,5 @@ def check_joint_count(n: int, where: str):
                         f"(the dynamics grow as n² to n³; see 'Limits' in docs/spec.md)")
 
 
-__all__ = ["MAX_JOINTS", "MAX_SPEC_BYTES", "MAX_ROWS", "MAX_LINKS", "MAX_DERIVE_JOINTS", "MAX_LAGRANGE_CHECK_JOINTS",
+__all__ = ["MAX_JOINTS", "MAX_SPEC_BYTES", "MAX_ROWS", "MAX_LINKS", "MAX_DERIVE_JOINTS", "MAX_CHECK_JOINTS", "MAX_LAGRANGE_CHECK_JOINTS",
            "check_joint_count"]

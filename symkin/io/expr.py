@@ -43,7 +43,7 @@ MAX_EXPONENT = 100
 MAX_TERMS = 10_000
 DOUBLE_MAX = 1.7976931348623157e308
 #: a number as written in a spec value or on the command line: decimal, optional fraction and exponent
-DECIMAL = re.compile(r"(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+DECIMAL = re.compile(r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _LONG_NUMBER = re.compile(r"[0-9_]{%d,}" % (MAX_DIGITS + 1))
 
 

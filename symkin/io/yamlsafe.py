@@ -73,8 +73,9 @@ class _Refused(Exception):
 
 def load_yaml(text: str, origin: str = "<spec>"):
     """The document of ``text`` (Python objects), or :class:`SpecError` naming ``origin`` and the line."""
-    loader = _BoundedLoader(text)
+    loader = None
     try:
+        loader = _BoundedLoader(text)        # the reader checks the characters here already
         return loader.get_single_data()
     except _Refused as exc:
         raise SpecError(f"{origin}: {exc}{_where(exc.mark)}") from None
@@ -86,7 +87,8 @@ def load_yaml(text: str, origin: str = "<spec>"):
         what = "nested too deeply" if isinstance(exc, RecursionError) else str(exc).splitlines()[0][:200]
         raise SpecError(f"{origin}: malformed YAML: {what}") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def _where(mark) -> str:
