@@ -191,6 +191,7 @@ def test_the_makefile_honours_cflags(built, tmp_path):
     timing = subprocess.run(["./ur5_bench", "1000"], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
     assert [line.split()[0] for line in timing.splitlines()] == [e.key for e in catalog.collect(
         symkin.load("ur5"), catalog.DEFAULT_FUNCTIONS)]
+    assert all(line.split()[2:] == ["ns/call"] and float(line.split()[1]) > 0 for line in timing.splitlines())
 
 
 def test_the_library_needs_only_libm_and_libc(built):

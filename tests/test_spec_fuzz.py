@@ -9,6 +9,7 @@ failed later in CasADi's function naming, or ran for more than 10 s of CPU.
 CI runs a fixed seed (``derandomize``) and a modest number of examples; before a release run many more:
 
     SYMKIN_FUZZ_EXAMPLES=2000 python -m pytest -q tests/test_spec_fuzz.py
+    SYMKIN_FUZZ_EXAMPLES=2000 SYMKIN_FUZZ_SEED=7 python -m pytest -q tests/test_spec_fuzz.py   # other inputs
 
 The CPU bound (2 s of process time per example) is a guard against hangs, not a speed measurement.
 """
@@ -23,6 +24,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 import yaml
 from hypothesis import HealthCheck, given, settings
+from hypothesis import seed as hypothesis_seed
 from hypothesis import strategies as st
 
 from symkin.errors import SpecError
@@ -30,9 +32,16 @@ from symkin.io.spec import build_robot, load_spec_text
 from symkin.io.urdf import load_urdf_text
 
 EXAMPLES = int(os.environ.get("SYMKIN_FUZZ_EXAMPLES", "60"))
+SEED = os.environ.get("SYMKIN_FUZZ_SEED")
 CPU_BOUND = 2.0
-FUZZ = settings(max_examples=EXAMPLES, deadline=None, derandomize=True, database=None,
-                suppress_health_check=list(HealthCheck))
+_SETTINGS = settings(max_examples=EXAMPLES, deadline=None, derandomize=SEED is None, database=None,
+                     suppress_health_check=list(HealthCheck))
+
+
+def FUZZ(test):
+    """The fuzzing settings: a fixed derandomised seed in CI, ``SYMKIN_FUZZ_SEED`` for other inputs."""
+    test = _SETTINGS(test)
+    return hypothesis_seed(int(SEED))(test) if SEED is not None else test
 
 PARAMS = ["a1", "a2", "d1", "m1", "I1", "k", "x_dot", "q1", "tau_1"]
 JOINT_NAMES = ["q1", "q2", "q3", "x", "x_dot", "tau_1", "dq1", "j"]
@@ -211,7 +220,7 @@ def test_the_fuzzer_reaches_robots():
     """The strategies are not all-reject: a good share of the generated specs and URDFs load."""
     loaded = {"urdf": [], "spec": []}
 
-    @settings(FUZZ, max_examples=40)
+    @settings(_SETTINGS, max_examples=40)
     @given(urdfs(), specs)
     def case(text, data):
         loaded["urdf"].append(within_bounds(lambda: load_urdf_text(text, "fuzz.urdf")) is not None)

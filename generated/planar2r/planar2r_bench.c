@@ -2,7 +2,7 @@
 /*
  * planar2r_bench: nanoseconds per call of each generated function, in a tight C loop
  * over a pool of 64 fixed pseudo-random states (so nothing is constant-folded).
- * Usage: ./planar2r_bench [iterations]   (default 200000). Output: one "function ns" line each.
+ * Usage: ./planar2r_bench [iterations]   (default 200000). Output: one "function  TIME ns/call" line each.
  */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
@@ -43,7 +43,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "fk", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "fk", (t1 - t0) / (double)iters);
   for (k = 0; k < 1000; ++k)
     planar2r_jacobian_base(in_[0] + (k % POOL) * N, out_);
   t0 = now_ns();
@@ -52,7 +52,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "jacobian_base", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "jacobian_base", (t1 - t0) / (double)iters);
   for (k = 0; k < 1000; ++k)
     planar2r_jacobian_space(in_[0] + (k % POOL) * N, out_);
   t0 = now_ns();
@@ -61,7 +61,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "jacobian_space", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "jacobian_space", (t1 - t0) / (double)iters);
   for (k = 0; k < 1000; ++k)
     planar2r_jacobian_body(in_[0] + (k % POOL) * N, out_);
   t0 = now_ns();
@@ -70,7 +70,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "jacobian_body", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "jacobian_body", (t1 - t0) / (double)iters);
   for (k = 0; k < 1000; ++k)
     planar2r_M(in_[0] + (k % POOL) * N, out_);
   t0 = now_ns();
@@ -79,7 +79,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "M", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "M", (t1 - t0) / (double)iters);
   for (k = 0; k < 1000; ++k)
     planar2r_C(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, out_);
   t0 = now_ns();
@@ -88,7 +88,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "C", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "C", (t1 - t0) / (double)iters);
   for (k = 0; k < 1000; ++k)
     planar2r_g(in_[0] + (k % POOL) * N, out_);
   t0 = now_ns();
@@ -97,7 +97,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "g", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "g", (t1 - t0) / (double)iters);
   for (k = 0; k < 1000; ++k)
     planar2r_tau(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, in_[2] + (k % POOL) * N, out_);
   t0 = now_ns();
@@ -106,7 +106,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "tau", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "tau", (t1 - t0) / (double)iters);
   for (k = 0; k < 1000; ++k)
     planar2r_qdd(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, in_[2] + (k % POOL) * N, out_);
   t0 = now_ns();
@@ -115,7 +115,7 @@ int main(int argc, char **argv) {
     sink_ += out_[0];
   }
   t1 = now_ns();
-  printf("%-16s %10.1f\n", "qdd", (t1 - t0) / (double)iters);
+  printf("%-16s %10.1f ns/call\n", "qdd", (t1 - t0) / (double)iters);
   if (sink_ == 12345.678) printf("%g\n", sink_);
   return 0;
 }

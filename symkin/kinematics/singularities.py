@@ -89,7 +89,7 @@ def singular_plane(robot, factor, samples: int = 6, seed: int = 0, tol: float = 
     f = factor.subs(robot.parameter_values)
     if robot.free_parameters or f.free_symbols - set(robot.q) or not f.free_symbols:
         return None                     # parameters without values: nothing to evaluate the frames with
-    fn = sp.lambdify(list(robot.q), f, "numpy")
+    fn = sp.lambdify(list(robot.q), f, "numpy", dummify=True)   # joint names are not Python names
     frames, Js = robot.numeric("frames"), robot.numeric("jacobian", frame="space")
     base = np.asarray(robot.base.subs(robot.parameter_values), dtype=float)
     rng = np.random.default_rng(seed)
