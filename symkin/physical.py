@@ -124,33 +124,48 @@ def _at_least(expr, bound, what, values):
         raise SpecError(f"{what} must not be negative, got {v:g}{_values_used(expr, values)}")
 
 
-def check_physical(robot):
-    """Raise :class:`SpecError` when a value of ``robot`` (parameters substituted) is not physical."""
+def check_physical(robot, changed=None):
+    """Raise :class:`SpecError` when a value of ``robot`` (parameters substituted) is not physical.
+
+    ``changed`` (a set of parameter symbols) limits the check to what depends on them: a robot
+    that passed before and got new values for those parameters (``with_parameters``)."""
     values = robot.parameter_values
-    check_rigid(robot.base, "base", values)
-    check_rigid(robot.tool, "tool", values)
+
+    def needed(x):
+        return changed is None or bool(getattr(x, "free_symbols", set()) & changed)
+
+    for name, T in (("base", robot.base), ("tool", robot.tool)):
+        if needed(T):
+            check_rigid(T, name, values)
     for k in range(3):
-        _finite(robot.gravity[k], f"gravity[{k}]", values)
+        if needed(robot.gravity[k]):
+            _finite(robot.gravity[k], f"gravity[{k}]", values)
     for j in robot.joints:
         w = f"joint {j.name!r}"
         for M in (j.pre, j.post):
-            for x in M:
-                _finite(x, w, values)
-        axis = _matrix_values(j.twist, values)
+            if needed(M):
+                for x in M:
+                    _finite(x, w, values)
+        axis = _matrix_values(j.twist, values) if needed(j.twist) else None
         if axis is not None and (not np.all(np.isfinite(axis)) or np.abs(axis).max() < 1e-12):
             raise SpecError(f"{w}: the joint axis is zero or not finite{_values_used(j.twist, values)}")
         link = j.link
-        _at_least(link.mass, 0, f"{w}: the link mass", values)
-        for x in link.com:
-            _finite(x, f"{w}: the link COM", values)
-        check_inertia_values(link.inertia, f"{w}: the link inertia", values)
-        _at_least(j.motor_inertia, 0, f"{w}: the motor inertia", values)
-        _finite(j.gear_ratio, f"{w}: the gear ratio", values)
-        g = numeric_value(j.gear_ratio, values)
-        if g == 0:
-            raise SpecError(f"{w}: the gear ratio must not be 0{_values_used(j.gear_ratio, values)}")
-        _at_least(j.viscous, 0, f"{w}: the viscous friction", values)
-        _at_least(j.coulomb, 0, f"{w}: the Coulomb friction", values)
+        if needed(link.mass):
+            _at_least(link.mass, 0, f"{w}: the link mass", values)
+        if needed(link.com):
+            for x in link.com:
+                _finite(x, f"{w}: the link COM", values)
+        if needed(link.inertia):
+            check_inertia_values(link.inertia, f"{w}: the link inertia", values)
+        if needed(j.motor_inertia):
+            _at_least(j.motor_inertia, 0, f"{w}: the motor inertia", values)
+        if needed(j.gear_ratio):
+            _finite(j.gear_ratio, f"{w}: the gear ratio", values)
+            if numeric_value(j.gear_ratio, values) == 0:
+                raise SpecError(f"{w}: the gear ratio must not be 0{_values_used(j.gear_ratio, values)}")
+        for label, x in (("viscous", j.viscous), ("Coulomb", j.coulomb)):
+            if needed(x):
+                _at_least(x, 0, f"{w}: the {label} friction", values)
     return robot
 
 

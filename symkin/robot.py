@@ -87,7 +87,7 @@ class Robot(RobotModel):
             shown[sym.name] = params[sym]
         new.parameters = params
         new.source = self.source + "".join(f"\n# param {k}={v}" for k, v in sorted(shown.items()))
-        return check_physical(new)
+        return check_physical(new, changed={parameter_by_name(self, k) for k in values})
 
     def without_friction(self) -> "Robot":
         """A copy whose joints have no viscous or Coulomb friction (the rigid-body dynamics alone)."""

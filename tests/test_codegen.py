@@ -367,7 +367,7 @@ def test_a_failed_export_leaves_the_folder_untouched(tmp_path, monkeypatch):
 def test_a_name_that_is_not_a_c_identifier_is_rejected(name, tmp_path, capsys):
     robot = symkin.load("planar2r")
     robot.name = name
-    with pytest.raises(symkin.cli.UserError, match="not a C identifier"):
+    with pytest.raises(symkin.cli.UserError, match="as the name of generated code"):
         ex.render_files(robot)
     if name:
         assert main(["export", "planar2r", "--out", str(tmp_path / "o"), "--name", name]) == 2

@@ -15,7 +15,6 @@ import warnings
 
 import numpy as np
 import pytest
-import sympy as sp
 
 import symkin
 from symkin.cli import main
