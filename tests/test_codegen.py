@@ -191,6 +191,7 @@ def test_the_makefile_honours_cflags(built, tmp_path):
     timing = subprocess.run(["./ur5_bench", "1000"], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
     assert [line.split()[0] for line in timing.splitlines()] == [e.key for e in catalog.collect(
         symkin.load("ur5"), catalog.DEFAULT_FUNCTIONS)]
+    assert all(line.split()[2:] == ["ns/call"] and float(line.split()[1]) > 0 for line in timing.splitlines())
 
 
 def test_the_library_needs_only_libm_and_libc(built):
@@ -374,7 +375,7 @@ def test_a_failed_export_leaves_the_folder_untouched(tmp_path, monkeypatch):
 def test_a_name_that_is_not_a_c_identifier_is_rejected(name, tmp_path, capsys):
     robot = symkin.load("planar2r")
     robot.name = name
-    with pytest.raises(symkin.cli.UserError, match="not a C identifier"):
+    with pytest.raises(symkin.cli.UserError, match="as the name of generated code"):
         ex.render_files(robot)
     if name:
         assert main(["export", "planar2r", "--out", str(tmp_path / "o"), "--name", name]) == 2

@@ -193,7 +193,7 @@ def test_latex_text_compiles_as_one_line_of_text(tmp_path):
 
 # ---------------------------------------------------------------------------- in the documents symkin writes
 
-HTML_URDF = """<robot name="html">
+HTML_URDF = """<robot name="hostile">
   <link name="a"/>
   <link name="b"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>
   <link name="c"><inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial></link>

@@ -63,7 +63,7 @@ def test_textbook_forms():
     ur5 = symkin.load("ur5")
     text = render_ik(ik_derivation(ur5), ur5, "text")
     assert "q_5 = atan2(± √(-D_1² + 1), D_1)" in text and "D_1 = r_13 s_1 - r_23 c_1" in text
-    assert "q_4 = φ - q_2 - q_3" in text
+    assert "q_4 = φ - q_2 - q_3" in text or "q_4 = -q_2 - q_3 + φ" in text      # the printer's term order
 
 
 @pytest.mark.parametrize("name", ["puma560", "ur5", "stanford"])

@@ -46,7 +46,7 @@ def test_eval_choices_and_export_defaults_come_from_the_table(capsys):
 def test_link_applies_only_to_frame_quantities(capsys):
     assert main(["eval", "planar2r", "fk", "--q", "0.1,0.2", "--link", "link1", "--json"]) == 0
     assert main(["eval", "planar2r", "M", "--q", "0.1,0.2", "--link", "link1"]) == 2
-    assert "takes no --link" in capsys.readouterr().err
+    assert "does not take --link" in capsys.readouterr().err
     assert main(["eval", "planar2r", "fk", "--q", "0.1,0.2", "--link", "elbow"]) == 2
     assert "no link 'elbow'" in capsys.readouterr().err
 

@@ -12,8 +12,6 @@ a file symkin did not write (or that changed since) is kept and reported, or rep
 from __future__ import annotations
 
 import copy
-import keyword
-import re
 import shutil
 import subprocess
 import sys
@@ -24,6 +22,7 @@ from pathlib import Path
 
 from ..errors import UserError
 from ..output import FolderTransaction, clean_temporaries
+from ..names import check_export_name
 from . import catalog
 from ..quantities import link_suffix
 from .c import SOURCE_HASH_PLACEHOLDER, casadi_body, context_functions, render_c, seal_sources
@@ -33,10 +32,6 @@ from .render import render
 from .toolchain import checked_cflags, find_compiler
 
 TARGETS = ("c", "python", "casadi")
-IDENTIFIER = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
-C_KEYWORDS = set("""auto break case char const continue default do double else enum extern float for goto if
-inline int long register restrict return short signed sizeof static struct switch typedef union unsigned
-void volatile while _Bool _Complex _Imaginary""".split())
 
 
 @dataclass
@@ -53,11 +48,8 @@ class ExportResult:
 
 
 def check_name(name: str) -> str:
-    if not isinstance(name, str) or not IDENTIFIER.match(name) or name in C_KEYWORDS or keyword.iskeyword(name):
-        raise UserError(f"robot name {name!r} is not a C identifier (letters, digits and _, not starting "
-                        f"with a digit, not a C or Python keyword); rename the robot in its spec "
-                        f"(`name:`) or pass --name")
-    return name
+    """The prefix of the generated files and symbols: :func:`symkin.names.check_export_name`."""
+    return check_export_name(name)
 
 
 def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None) -> dict:

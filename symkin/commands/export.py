@@ -4,7 +4,8 @@ from __future__ import annotations
 import sys
 import time
 
-from ..cli import add_robot_args, apply_params, load_robot
+from ..cli import add_robot_args, apply_params, check_output_path, load_robot
+from ..names import check_export_name
 
 
 def add_args(p):
@@ -44,6 +45,9 @@ def run(args) -> int:
         print(f"removed {len(removed)} stale temporar{'y' if len(removed) == 1 else 'ies'} of {args.out}"
               + "".join(f"\n  {p}" for p in removed))
         return 0
+    check_output_path(args.out)
+    if args.name is not None:
+        check_export_name(args.name)
     t0 = time.perf_counter()
     robot = load_robot(args)
     robot = apply_params(robot, args.param)

@@ -26,10 +26,12 @@ import re
 
 import sympy as sp
 
-from .. import lie
+from .. import lie, limits
 from ..engines import SYMPY
 from ..errors import SpecError
 from ..model import Convention, Joint, JointType, Link, Mimic
+from ..names import check_model_names, sanitize_robot_name
+from ..physical import check_physical
 from ..symbolic import number
 from .description import MULTI_DOF, Description, JointDesc, some
 from .spec import combine_inertials
@@ -49,14 +51,9 @@ def parse_tips(tip) -> list[str] | None:
 
 
 def sanitize_name(name: str | None, fallback: str = "robot") -> str:
-    """A robot name as an identifier that C and CasADi accept: letters, digits and single underscores,
-    starting with a letter (``"2dof planar"`` -> ``"robot_2dof_planar"``)."""
-    def clean(text):
-        return re.sub(r"_+", "_", re.sub(r"[^A-Za-z0-9_]", "_", (text or "").strip())).strip("_")
-    s = clean(name) or clean(fallback) or "robot"
-    if not s[0].isalpha():
-        s = "robot_" + s
-    return s
+    """A robot name every backend accepts (:func:`symkin.names.sanitize_robot_name`: ``"2dof planar"``
+    -> ``"robot_2dof_planar"``)."""
+    return sanitize_robot_name(name, fallback)
 
 
 def build(desc: Description, base: str | None = None, tip=None, lock: dict | None = None,
@@ -181,10 +178,13 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     options = f"base={base} tips={','.join(tips)} lock={sorted(lock.items())} drop_below_tip={bool(drop_below_tip)}"
     tool = next(lk.offset for lk in links if lk.name == tips[0]) if len(tips) == 1 else sp.eye(4)
     kw = {} if desc.gravity is None else {"gravity": desc.gravity}
-    return Robot(name=name, convention=Convention.MJCF if desc.format == "mjcf" else Convention.URDF,
-                 joints=joints, tool=tool, links=links, tips=list(tips), notes=desc.notes + notes,
-                 source=f"{desc.source}\n<!-- symkin model: {options} -->\n", base_link=base,
-                 tip_link=tips[0] if len(tips) == 1 else None, **kw)
+    limits.check_joint_count(len(joints), f"{_basename(origin)}: the model")
+    check_model_names([(f"joint {j.name!r}", j.name) for j in joints], where=_basename(origin))
+    robot = Robot(name=name, convention=Convention.MJCF if desc.format == "mjcf" else Convention.URDF,
+                  joints=joints, tool=tool, links=links, tips=list(tips), notes=desc.notes + notes,
+                  source=f"{desc.source}\n<!-- symkin model: {options} -->\n", base_link=base,
+                  tip_link=tips[0] if len(tips) == 1 else None, **kw)
+    return check_physical(robot)
 
 
 # ----------------------------------------------------------------------------------------

@@ -22,6 +22,7 @@ import xml.etree.ElementTree as ET
 import sympy as sp
 
 from .. import lie
+from .. import limits
 from ..engines import SYMPY
 from ..model import Inertial
 from ..robot import Robot
@@ -94,17 +95,21 @@ def _inertial(link_elem, where) -> Inertial:
         return Inertial.zero()
     where = f"{where} <inertial>"
     T, _, _ = _origin(el, where)
+    # an <inertial> needs <mass value> (as in urdfdom, the parser of ROS and Pinocchio, which refuses the
+    # file otherwise); a missing <inertia> or attribute reads as 0 (urdfdom would refuse those too)
     m = el.find("mass")
     if m is None or m.get("value") is None:
-        raise SpecError(f"{where}: missing <mass value=...>")
+        raise SpecError(f"{where}: missing <mass value=...> (an <inertial> needs one, as in urdfdom)")
     mass = _float(m.get("value"), f"{where} <mass>", "value")
     if mass < 0:
         raise SpecError(f"{where} <mass>: negative mass {mass}")
     ie = el.find("inertia")
     vals = {}
     for k in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
-        v = None if ie is None else ie.get(k)
-        vals[k] = 0.0 if v is None else _float(v, f"{where} <inertia>", k)
+        if ie is None or ie.get(k) is None:
+            vals[k] = 0.0
+            continue
+        vals[k] = _float(ie.get(k), f"{where} <inertia>", k)
     I = sp.Matrix([[vals["ixx"], vals["ixy"], vals["ixz"]],
                    [vals["ixy"], vals["iyy"], vals["iyz"]],
                    [vals["ixz"], vals["iyz"], vals["izz"]]]).applyfunc(number)
@@ -153,6 +158,8 @@ def describe_urdf(text: str, origin: str = "<urdf>") -> Description:
         links[name] = LinkDesc(name, _inertial(el, f"link {name!r}"))
     if not links:
         raise SpecError("the URDF has no <link>")
+    if len(links) > limits.MAX_LINKS:
+        raise SpecError(f"the URDF has {len(links)} links; symkin reads at most {limits.MAX_LINKS}")
     joints = {}
     for el in root.findall("joint"):
         jd = _joint(el, links)
