@@ -1,45 +1,68 @@
 """``symkin derive ROBOT``: the symbolic equations, textbook style (CONTRACT section 3).
 
-Sections (all when none is named): ``--fk`` the joint table, each ``A_i`` and ``T_0^n``;
-``--jacobian`` the Jacobian, ``det J`` factored and the singular configurations;
-``--dynamics`` ``M``, ``C``, ``g`` and the equations of motion. Formats: ``text`` (Unicode),
-``latex`` (a complete document), ``markdown`` (GitHub / MathJax math).
+Sections (all when none is named): the group flags ``--fk``, ``--jacobian``, ``--dynamics`` and
+``--section NAME`` (one quantity: ``M``, ``g``, ``T``, ``J``, ...; the registry of
+:mod:`symkin.printing.sections`, so a new section adds its name and flag here by itself).
+Formats: ``text`` (Unicode), ``latex`` (a complete document), ``markdown`` (GitHub / MathJax math),
+``json`` (every printed expression as a SymPy string) and ``pdf`` (the LaTeX through pdflatex).
 
 The derivation itself is :mod:`symkin.printing.derivation`; this module reads the arguments.
 """
 from __future__ import annotations
 
+import argparse
 import os
+import sys
 
-
-from .. import printing as P
 from ..cli import UserError, add_robot_args, check_output_file, load_robot, writing
 from ..fileio import atomic_path
-from ..printing.derivation import Derivation, Options, chop, chop_roundoff, derive  # noqa: F401  (public here too)
+from ..printing import sections as registry
+from ..printing.derivation import Options, derive
+from ..printing.output import render
+from ..printing.pipeline import DEFAULT_TERMS
 
-FORMATS = ("text", "latex", "markdown")
-SUFFIX_FORMAT = {".tex": "latex", ".md": "markdown", ".markdown": "markdown", ".txt": "text"}
+FORMATS = ("text", "latex", "markdown", "json", "pdf")
+SUFFIX_FORMAT = {".tex": "latex", ".md": "markdown", ".markdown": "markdown", ".txt": "text", ".json": "json",
+                 ".pdf": "pdf"}
 
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("--fk", action="store_true", help="the joint table, each A_i and T_0^n")
-    p.add_argument("--jacobian", action="store_true", help="the Jacobian, det J and the singular configurations")
-    p.add_argument("--dynamics", action="store_true", help="M, C, g and the equations of motion")
+    for group, help_text in registry.GROUPS.items():
+        p.add_argument(f"--{group}", action="store_true", dest=f"group_{group}", help=help_text)
+    p.add_argument("--section", action="append", default=[], metavar="NAME",
+                   help="only this quantity (repeatable, or comma-separated): " + ", ".join(registry.names()))
     p.add_argument("--format", choices=FORMATS, default=None,
-                   help="text (default; or from the --out suffix: .tex, .md), latex, markdown")
+                   help="text (default; or from the --out suffix: .tex, .md, .json, .pdf), latex, markdown, json, pdf")
     p.add_argument("--out", default=None, help="write to FILE (atomically) instead of stdout")
     p.add_argument("--no-shorthand", action="store_true", help="print cos(q_1 + q_2) instead of c_12")
     p.add_argument("--numeric", action="store_true", help="substitute the spec's parameter values")
     p.add_argument("--joint-symbols", choices=("spec", "textbook", "q"), default="spec",
                    help="joint variables as the spec names them (default), as θ_i / d_i by joint type, or q_i")
-    p.add_argument("--budget", type=float, default=None, metavar="SECONDS",
-                   help="time budget per section for simplification (default 8; each entry gets a "
-                        "quarter of it, at least 2)")
+    p.add_argument("--group-constants", action=argparse.BooleanOptionalAction, default=None,
+                   help="name the constant combinations of the dynamics K_1, K_2, ... and list them in a table "
+                        "(default: on when the inertial parameters are numbers)")
+    p.add_argument("--budget", type=int, default=DEFAULT_TERMS, metavar="TERMS",
+                   help=f"size budget in terms (default {DEFAULT_TERMS}): of the expansion of one expression "
+                        "and of the printed elements of one quantity")
+    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
-def run(args) -> int:
-    robot = load_robot(args)
+def _sections(args):
+    chosen = [g for g in registry.GROUPS if getattr(args, f"group_{g}", False)]
+    for item in args.section:
+        for name in item.split(","):
+            name = name.strip()
+            try:
+                registry.resolve([name])
+            except KeyError:
+                raise UserError(f"--section {name!r}: unknown section; pick one of "
+                                f"{', '.join(registry.names())}") from None
+            chosen.append(name)
+    return chosen
+
+
+def _format(args):
     fmt = args.format
     if args.out:
         check_output_file(args.out)
@@ -49,23 +72,44 @@ def run(args) -> int:
                             f"{', '.join(SUFFIX_FORMAT)} or give --format")
         fmt = fmt or SUFFIX_FORMAT.get(suffix, "text")
     fmt = fmt or "text"
-    sections = [s for s in ("fk", "jacobian", "dynamics") if getattr(args, s)] or ["fk", "jacobian", "dynamics"]
-    opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols)
-    if args.budget is not None:
-        if not args.budget > 0:
-            raise UserError("--budget: must be a positive number of seconds")
-        opts.set_budget(args.budget)
-    doc, notation = derive(robot, sections, opts)
-    out = P.render(doc, notation, fmt)
+    if fmt == "pdf":
+        from ..printing.pdf import require_pdflatex
+        if not args.out:
+            raise UserError("--format pdf writes a file: give --out FILE.pdf")
+        require_pdflatex()
+    return fmt
+
+
+def run(args) -> int:
+    fmt = _format(args)
+    chosen = _sections(args)
+    if args.budget <= 0:
+        raise UserError("--budget: must be a positive number of terms")
+    robot = load_robot(args)
+    progress = None
+    if not args.quiet:
+        from ..printing.progress import Progress
+        progress = Progress(sys.stderr)
+    opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols,
+                   group_constants=args.group_constants, budget=args.budget, progress=progress)
+    result = derive(robot, chosen, opts)
+    if fmt == "pdf":
+        from ..printing.pdf import compile_pdf
+        data = compile_pdf(render(result.document, result.notation, "latex"))
+        with writing(args.out):
+            write_atomic(args.out, data)
+        return 0
+    out = render(result.document, result.notation, fmt)
     if args.out:
         with writing(args.out):
             write_atomic(args.out, out)
     else:
-        print(out, end="")
+        sys.stdout.write(out)
     return 0
 
 
-def write_atomic(path: str, content: str):
-    """Write ``content`` to a temporary file next to ``path``, then rename it into place."""
-    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as fh:
+def write_atomic(path: str, content):
+    """Write ``content`` (text or bytes) to a temporary file next to ``path``, then rename it into place."""
+    mode, kw = ("wb", {}) if isinstance(content, bytes) else ("w", {"encoding": "utf-8"})
+    with atomic_path(path) as tmp, open(tmp, mode, **kw) as fh:
         fh.write(content)

@@ -8,20 +8,24 @@ Printing is a *view*: nothing here changes what a quantity is. The pieces:
 * :func:`collapse_trig` -- a fast, rule-based trigonometric simplifier for kinematic expressions:
   it expands to a sum of products and merges ``c_a c_b - s_a s_b -> c_{a+b}``,
   ``s_a c_b + c_a s_b -> s_{a+b}`` (and the differences) and ``s_a^2 + c_a^2 -> 1`` until nothing
-  changes, then collects the terms by parameter. It never runs SymPy's general ``simplify``.
-* :class:`Budget` -- a wall-clock budget (``SIGALRM``) so that a simplification that runs too long
-  is abandoned and the unsimplified form is printed instead; :func:`simplify` uses it.
+  changes, then collects the terms by parameter. It never runs SymPy's general ``simplify``, and it
+  is bounded by the size of the expansion (terms), never by time (:mod:`.trigpoly`).
 * :class:`TextPrinter` (Unicode, ``a_1 c_1 + a_2 c_12``) and :class:`LatexPrinter`
   (``a_{1} c_{1} + a_{2} c_{12}``), subclasses of SymPy's ``StrPrinter`` / ``LatexPrinter``.
 * :func:`matrix_text` -- a matrix as aligned rows between Unicode brackets, for a terminal.
+* the document of ``symkin derive`` (:mod:`.document`, :mod:`.derivation`, :mod:`.sections`) and
+  :func:`render` to text, LaTeX, Markdown or JSON.
 """
 from __future__ import annotations
 
-from .budget import Budget, BudgetExceeded, run_within
-from .document import (Bullets, Document, Elided, Equation, Heading, Legend, Math, Para, Table, Terms,
-                       latex_escape, render)
+from .document import (Bullets, ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math,
+                       Para, Table, Terms, latex_escape)
 from .notation import GREEK, JointName, Notation, one_line
+from .output import FORMATS, render
 from .printers import LatexPrinter, TextPrinter, display_width, grid_text, latex, matrix_text, text
 from .trig import Simplified, collapse_trig, det_collapsed, factored_determinant, simplify, size, tidy
 
-__all__ = ["Budget", "BudgetExceeded", "Bullets", "Document", "Elided", "Equation", "GREEK", "Heading", "JointName", "LatexPrinter", "Legend", "Math", "Notation", "Para", "Simplified", "Table", "Terms", "TextPrinter", "collapse_trig", "det_collapsed", "display_width", "factored_determinant", "grid_text", "latex", "latex_escape", "matrix_text", "one_line", "render", "run_within", "simplify", "size", "text", "tidy"]
+__all__ = ["Bullets", "ConstantTable", "Document", "Elements", "Elided", "Equation", "FORMATS", "GREEK", "Heading",
+           "JointName", "LatexPrinter", "Legend", "Math", "Notation", "Para", "Simplified", "Table", "Terms",
+           "TextPrinter", "collapse_trig", "det_collapsed", "display_width", "factored_determinant", "grid_text",
+           "latex", "latex_escape", "matrix_text", "one_line", "render", "simplify", "size", "text", "tidy"]

@@ -1,95 +1,198 @@
 """The textbook derivation of one robot as a :class:`~symkin.printing.Document` (what ``symkin derive`` prints).
 
-Sections: ``fk`` the joint table, each ``A_i`` and ``T_0^n``; ``jacobian`` the Jacobian, ``det J``
-factored and the singular configurations; ``dynamics`` ``M``, ``C``, ``g`` and the equations of
-motion.
+The sections (:mod:`symkin.printing.sections`): ``fk`` -- the joint table, each ``A_i``, ``T_0^n``
+(with the wrist centre and the rotation blocks of a spherical wrist); ``jacobian`` -- ``J``, ``det J``
+factored and the singular configurations; ``dynamics`` -- the link inertials, ``M``, ``C`` (its
+Christoffel symbols ``c_ijk`` and ``C_ij``), ``g``, the friction and the equations of motion.
 
-Big arms never hang: every simplification runs under a time budget and falls back to the
-unsimplified form; entries that are still too long are elided, the per-joint factors and the
-recursive definitions are printed instead, and the output says that the full entries are in
-the generated code (``symkin export``).
+Every printed expression goes through the fixed pipeline of :mod:`symkin.printing.pipeline` and is
+bounded by sizes, not by time, so the same input prints the same document on any machine. A matrix
+that fits the line prints whole; one that does not prints element by element (``M_11 = ...``, the
+upper triangle of a symmetric one). With numeric inertial parameters the constant combinations of
+the dynamics are named once (``K_1 = ...``, :mod:`symkin.printing.constants`).
 """
 from __future__ import annotations
 
+import contextlib
 import time
 from dataclasses import dataclass, field
 
 import sympy as sp
 
+from ..model import Convention
 from ..symbolic import as_expr
-from ..model import Convention, JointType
-from .. import printing as P
-from .document import Bullets, Document, Elided, Equation, Heading, Legend, Math, Para, Table
+from . import kinematic_sections  # noqa: F401  (the built-in sections register, in this order)
+from . import dynamic_sections  # noqa: F401,I001
+from . import sections as registry
+from .constants import NamedConstants
+from .document import ConstantTable, Document, Elements, Equation, Heading, Legend, Math, Para
+from .layout import LINE_PT, matrix_width_pt
+from .notation import Notation
+from .numbers import clean
+from .pipeline import DEFAULT_TERMS, Form, Simplifier, tidy
+from .printers import text
 
-@dataclass
-class Options:
-    shorthand: bool = True
-    numeric: bool = False
-    joint_symbols: str = "spec"      # spec | textbook (θ_i, d_i) | q
-    entry_budget: float = 2.0        # seconds of simplification per expression
-    section_budget: float = 8.0      # seconds of simplification (and symbolic dynamics) per section
-    max_entry_ops: int = 80          # longer entries are elided from printed matrices
-    max_simplify_ops: int = 3000     # larger expressions are not simplified at all
-    timings: dict = field(default_factory=dict)
-
-    def set_budget(self, seconds: float):
-        """``--budget``: ``seconds`` per section; each entry gets a quarter of it (at least 2 s)."""
-        self.section_budget = seconds
-        self.entry_budget = min(max(2.0, seconds / 4), seconds)
-
-
+ALL = ("fk", "jacobian", "dynamics")
 EXPORT_HINT = "symkin export {name} --out DIR"
 
 
+@dataclass
+class Options:
+    """How :func:`derive` prints.
+
+    ``group_constants``: name the constant combinations of the dynamics (``K_1 = ...``); ``None``
+    (default) does so when the inertial parameters are numbers. ``constants``: the
+    :class:`~symkin.printing.constants.NamedConstants` to use (the hook for other names, e.g. base
+    parameters). ``budget``: the size budget in terms -- of the expansion of one expression, and of
+    all the printed elements of one quantity (the Christoffel symbols of a 7-DoF arm are over it).
+    ``progress``: ``callable(title) -> context manager`` around each section (the CLI's stderr line).
+    """
+    shorthand: bool = True
+    numeric: bool = False
+    joint_symbols: str = "spec"      # spec | textbook (θ_i, d_i) | q
+    group_constants: bool | None = None
+    constants: NamedConstants | None = None
+    budget: int = DEFAULT_TERMS
+    progress: object = None
+    timings: dict = field(default_factory=dict)
+
+
+def inertials_are_numeric(robot) -> bool:
+    """True when no link mass, centre of mass, inertia or motor constant holds a parameter."""
+    for j in robot.joints:
+        L = j.link
+        for x in [L.mass, j.motor_inertia, j.gear_ratio] + list(L.com) + list(L.inertia):
+            if as_expr(x).free_symbols:
+                return False
+    return True
+
+
 class Derivation:
-    """Builds the :class:`~symkin.printing.Document` of one robot."""
+    """Builds the :class:`~symkin.printing.Document` of one robot; the section builders call its
+    helpers (:meth:`form`, :meth:`shown`, :meth:`matrix`, :meth:`add`)."""
 
-    def __init__(self, robot, options: Options):
+    def __init__(self, robot, options: Options | None = None):
+        o = options or Options()
         self.robot = robot
-        self.o = options
-        self.notation = P.Notation(robot, shorthand=options.shorthand, joint_symbols=options.joint_symbols)
+        self.o = o
+        self.notation = Notation(robot, shorthand=o.shorthand, joint_symbols=o.joint_symbols)
         self.collect = sorted(robot.parameters, key=str)
-        self.elided_any = False
         self.doc = Document(f"{robot.name}: symbolic kinematics and dynamics")
-        self.fk_too_long = False
+        self.doc.data.update(robot=robot.name, quantities={}, equations=[])
+        self.simplifier = Simplifier(robot, numeric=o.numeric, max_terms=o.budget)
+        group = inertials_are_numeric(robot) if o.group_constants is None else o.group_constants
+        values = {} if o.numeric else dict(robot.parameter_values)
+        taken = {str(s) for s in list(robot.parameters) + list(robot.q)}
+        self.constants = (o.constants or NamedConstants(values, taken)) if group else None
+        self._memo: dict = {}
+        self.incomplete: list = []          # quantities the budget left unexpanded or unprinted
 
-    # -- helpers ---------------------------------------------------------------
-    def simplify(self, expr, deadline):
-        """Simplify within the section's ``deadline`` (a perf_counter time); raw when out of time."""
-        expr = chop(expr)
-        left = deadline - time.perf_counter()
-        if left <= 0.05:
-            return P.Simplified(expr, False)
-        r = P.simplify(expr, min(self.o.entry_budget, left), self.collect, self.o.max_simplify_ops)
-        r.value = chop_roundoff(r.value, largest_number(expr))   # round-off of cancelled float terms
-        return r
+    # -- quantities ------------------------------------------------------------
+    def memo(self, key, fn):
+        if key not in self._memo:
+            self._memo[key] = fn()
+        return self._memo[key]
 
-    def simplify_matrix(self, M, deadline):
-        out = sp.zeros(*M.shape)
-        complete = True
-        for i in range(M.rows):
-            for j in range(M.cols):
-                r = self.simplify(M[i, j], deadline)
-                out[i, j] = r.value
-                complete &= r.complete
-        return out, complete
+    def once(self, key) -> bool:
+        """True the first time it is called with ``key`` (a heading printed once)."""
+        if ("once", key) in self._memo:
+            return False
+        self._memo[("once", key)] = True
+        return True
 
-    def elide(self, M):
-        """Replace entries longer than ``max_entry_ops`` by ``⋯``; return (matrix, how many)."""
-        out = sp.Matrix(M)
-        count = 0
-        for i in range(M.rows):
-            for j in range(M.cols):
-                if sp.count_ops(M[i, j]) > self.o.max_entry_ops:
-                    out[i, j] = Elided()
-                    count += 1
-        if count:
-            self.elided_any = True
-        return out, count
+    def value(self, x):
+        """A constant of the model (spec parameters substituted with ``--numeric``)."""
+        x = as_expr(x) if not isinstance(x, sp.MatrixBase) else x
+        if self.o.numeric:
+            x = x.subs(self.robot.parameter_values)
+        return x
 
-    def export_note(self, what):
-        return Para([f"{what}: the full entries are in the generated code "
-                     f"(`{EXPORT_HINT.format(name=self.robot.name)}`, or robot.function(...) in Python)."])
+    def form(self, expr) -> Form:
+        return self.simplifier.simplify(expr)
+
+    def present(self, f: Form, group: bool = False):
+        """The printed expression of a form: grouped into named constants, or tidied."""
+        if not f.complete:
+            return f.value
+        if group and self.constants is not None and f.terms is not None:
+            return self.constants.group(f)
+        return tidy(f.value, self.collect)
+
+    def shown(self, key, compute, group=False):
+        """The printed matrix of a quantity: each entry through the pipeline (memoised under ``key``),
+        recorded for the JSON output. ``compute()`` gives the raw SymPy matrix."""
+        def run():
+            M = sp.Matrix(compute())
+            out = sp.zeros(*M.shape)
+            for i in range(M.rows):
+                for j in range(M.cols):
+                    f = self.form(M[i, j])
+                    if not f.complete:
+                        self.incomplete.append((key, f.note))
+                    out[i, j] = self.present(f, group)
+            self.doc.data["quantities"][key] = out
+            return out
+        return self.memo(("shown", key, group), run)
+
+    # -- blocks ----------------------------------------------------------------
+    def add(self, *blocks):
+        for b in blocks:
+            self.doc.add(b)
+            for e in (b.items if isinstance(b, Elements) else [b] if isinstance(b, Equation) else []):
+                if e.key:
+                    rhs = e.rhs[-1] if isinstance(e.rhs, list) else e.rhs
+                    if isinstance(rhs, (sp.Basic, sp.MatrixBase)):
+                        self.doc.data["equations"].append((e.key, rhs))
+
+    def heading(self, title, level=2):
+        self.add(Heading(title, level))
+
+    def element(self, name, *idx) -> Math:
+        """``M_12`` / ``M_{12}`` (indices separated by commas from 10 joints on)."""
+        sep = "," if self.robot.n >= 10 else ""
+        sub = sep.join(str(i) for i in idx)
+        return Math(f"{name}_{sub}", "%s_{%s}" % (name, sub))
+
+    def fits(self, M, lhs_text="") -> bool:
+        # a quick bound first: every operation prints at least one character (about 3 pt)
+        if sum(max(sp.count_ops(M[i, j]) for i in range(M.rows)) for j in range(M.cols)) * 3.0 > LINE_PT:
+            return False
+        cells = [[text(M[i, j], self.notation) for j in range(M.cols)] for i in range(M.rows)]
+        return matrix_width_pt(cells, lhs_text) <= LINE_PT
+
+    def matrix(self, key, lhs: Math, M, name=None, symmetric=False, chain=(), element=None, rows=None,
+               intro=None):
+        """``lhs = M`` whole when it fits the line, else its non-zero elements one per equation
+        (upper triangle only when ``symmetric``; the first ``rows`` rows). ``element(i, j)`` names
+        an element (default ``name_ij``, 1-based); ``intro`` replaces the sentence before them."""
+        chain = list(chain)
+        if self.fits(M, " = ".join([lhs.text] + [c.text for c in chain])):
+            self.add(Equation(lhs, chain + [M], key=key))
+            return
+        name = name or key
+        element = element or (lambda i, j: self.element(name, i + 1, j + 1) if M.cols > 1
+                              else self.element(name, i + 1))
+        cells = [(i, j) for i in range(M.rows if rows is None else rows) for j in range(M.cols)
+                 if not symmetric or j >= i]
+        items = [Equation(element(i, j), M[i, j], key=f"{key}[{i + 1},{j + 1}]" if M.cols > 1 else f"{key}[{i + 1}]")
+                 for i, j in cells if M[i, j] != 0]
+        zeros = [element(i, j) for i, j in cells if M[i, j] == 0]
+        self.add(Para(intro or ["The elements of ", lhs,
+                                " (symmetric: the upper triangle)" if symmetric else "", ":"]))
+        if items:
+            self.add(Elements(items))
+        if zeros:
+            self.add(Para(self.zero_note(zeros)))
+
+    def zero_note(self, zeros):
+        if len(zeros) > 12:
+            return [f"The other {len(zeros)} elements are zero."]
+        joined = Math(" = ".join(z.text for z in zeros) + " = 0", " = ".join(z.latex for z in zeros) + " = 0")
+        return ["The other elements are zero: ", joined, "."]
+
+    def export_note(self, what: Math):
+        return Para(["The full ", what, " is in the generated code (",
+                     f"`{EXPORT_HINT.format(name=self.robot.name)}`, or robot.function(...) in Python)."])
 
     # -- header ----------------------------------------------------------------
     def header(self):
@@ -101,7 +204,7 @@ class Derivation:
         parts = [f"{r.n} joints, {conv}. Joint variables: "]
         for k, q in enumerate(r.q):
             parts += [q, ", " if k < r.n - 1 else "."]
-        self.doc.add(Para(parts))
+        self.add(Para(parts))
         if r.parameters:
             valued = [(s, v) for s, v in r.parameters.items() if v is not None]
             free = [s for s, v in r.parameters.items() if v is None]
@@ -109,7 +212,7 @@ class Derivation:
             if valued:
                 parts.append(", substituted: " if self.o.numeric else ", kept as symbols (the spec's values: ")
                 for k, (s, v) in enumerate(valued):
-                    parts += [sp.Eq(s, sp.Float(v), evaluate=False), ", " if k < len(valued) - 1 else ""]
+                    parts += [sp.Eq(s, clean(sp.Float(v), 0.0), evaluate=False), ", " if k < len(valued) - 1 else ""]
             if valued and not self.o.numeric:
                 parts.append(")")
             if free:
@@ -117,448 +220,96 @@ class Derivation:
                 for k, s in enumerate(free):
                     parts += [s, ", " if k < len(free) - 1 else ""]
             parts.append(".")
-            self.doc.add(Para(parts))
-        self.doc.add(Legend())
+            self.add(Para(parts))
+        self.add(Legend())
 
-    # -- the joint table -------------------------------------------------------
-    def table(self):
-        r = self.robot
-        joints = r.joints
-        q = list(r.q)
-        if r.convention in (Convention.DH, Convention.MDH) and all("a" in j.table for j in joints):
-            mdh = r.convention is Convention.MDH
-            if mdh:
-                header = ["i", Math("α_{i-1}", r"\alpha_{i-1}"), Math("a_{i-1}", r"a_{i-1}"),
-                          Math("d_i", "d_i"), Math("θ_i", r"\theta_i")]
-            else:
-                header = ["i", Math("a_i", "a_i"), Math("α_i", r"\alpha_i"), Math("d_i", "d_i"),
-                          Math("θ_i", r"\theta_i")]
-            rows = []
-            for k, j in enumerate(joints):
-                t = j.table
-                theta, d = t["theta"], t["d"]
-                if j.type is JointType.REVOLUTE:
-                    theta = q[k] + theta
-                else:
-                    d = d + q[k]
-                a, alpha = self.value(t["a"]), self.value(t["alpha"])
-                cells = [alpha, a] if mdh else [a, alpha]
-                rows.append([str(k + 1)] + cells + [self.value(d), self.value(theta)])
-            self.doc.add(Heading("Denavit-Hartenberg table" + (" (modified, Craig)" if mdh else "")),
-                         Table(header, rows))
-            if mdh:
-                self.doc.add(Para(["Each ", Math("A_i = Rx(α_{i-1}) Tx(a_{i-1}) Rz(θ_i) Tz(d_i)",
-                                                 r"A_i = R_x(\alpha_{i-1})\, T_x(a_{i-1})\, R_z(\theta_i)\, T_z(d_i)"), "."]))
-            else:
-                self.doc.add(Para(["Each ", Math("A_i = Rz(θ_i) Tz(d_i) Tx(a_i) Rx(α_i)",
-                                                 r"A_i = R_z(\theta_i)\, T_z(d_i)\, T_x(a_i)\, R_x(\alpha_i)"), "."]))
-        elif r.convention is Convention.POE:
-            header = ["i", "joint", "type", Math("ω_i", r"\omega_i"), Math("q_i", r"q_i"), Math("h_i", "h_i"),
-                      Math("ξ_i = [v; ω]", r"\xi_i = [v;\ \omega]")]
-            rows = []
-            for k, j in enumerate(joints):
-                t = j.table
-                rows.append([str(k + 1), P.one_line(j.name), j.type.value, self.value(sp.Matrix(t.get("axis", j.axis)).T),
-                             self.value(sp.Matrix(t["point"]).T) if "point" in t else "-",
-                             self.value(t.get("pitch", 0)) if j.type is not JointType.PRISMATIC else "∞",
-                             self.value(j.twist.T)])
-            self.doc.add(Heading("Screw axes (space frame, at q = 0)"), Table(header, rows))
-        else:
-            header = ["i", "joint", "type", "origin xyz", "origin rpy", "axis"]
-            rows = []
-            for k, j in enumerate(joints):
-                t = j.table
-                rows.append([str(k + 1), P.one_line(j.name), t.get("urdf_type", j.type.value),
-                             self.value(sp.Matrix(t["xyz"]).T) if "xyz" in t else "-",
-                             self.value(sp.Matrix(t["rpy"]).T) if "rpy" in t else "-",
-                             self.value(sp.Matrix(t.get("axis", list(j.axis))).T)])
-            self.doc.add(Heading("Joints"), Table(header, rows))
-
-    def value(self, x):
-        x = as_expr(x) if not isinstance(x, sp.MatrixBase) else x
-        if self.o.numeric:
-            x = x.subs(self.robot.parameter_values)
-        return x
-
-    # -- forward kinematics ----------------------------------------------------
-    def fk(self):
-        r = self.robot
-        t0 = time.perf_counter()
-        deadline = t0 + self.o.section_budget
-        self.table()
-        poe = r.convention is Convention.POE
-        self.doc.add(Heading("Forward kinematics"))
-        A = r.link_transforms(numeric=self.o.numeric)
-        for k, Ak in enumerate(A):
-            i = k + 1
-            Ak_s, _ = self.simplify_matrix(Ak, deadline)
-            Ak_s, _ = self.elide(Ak_s)
-            lhs = Math(f"e^([ξ_{i}] q_{i})", r"e^{[\xi_{%d}]\, q_{%d}}" % (i, i)) if poe else \
-                Math(f"A_{i}", f"A_{{{i}}}")
-            self.doc.add(Equation(lhs, Ak_s))
-        T = r.forward_kinematics(numeric=self.o.numeric)
-        n = r.n
-        product_text = " ".join(f"A_{i}" for i in range(1, n + 1)) if n <= 4 else f"A_1 A_2 ⋯ A_{n}"
-        product_latex = " ".join(f"A_{{{i}}}" for i in range(1, n + 1)) if n <= 4 else f"A_1 A_2 \\cdots A_{{{n}}}"
-        if poe:
-            product_text = " ".join(f"e^([ξ_{i}] q_{i})" for i in range(1, n + 1)) + " M"
-            product_latex = " ".join(r"e^{[\xi_{%d}] q_{%d}}" % (i, i) for i in range(1, n + 1)) + " M"
-        base_id = r.base == sp.eye(4)
-        tool_id = r.tool == sp.eye(4) or poe
-        if not base_id:
-            product_text, product_latex = "T_base " + product_text, r"T_{\mathrm{base}}\," + product_latex
-        if not tool_id:
-            product_text, product_latex = product_text + " T_tool", product_latex + r"\, T_{\mathrm{tool}}"
-        if not base_id:
-            self.doc.add(Equation(Math("T_base", r"T_{\mathrm{base}}"), self.value(r.base)))
-        if not tool_id:
-            self.doc.add(Equation(Math("T_tool", r"T_{\mathrm{tool}}"), self.value(r.tool)))
-        if poe:
-            self.doc.add(Equation(Math("M", "M"), self.value(r.tool)))
-        Ts, complete = self.simplify_matrix(T, deadline)
-        Ts_shown, elided = self.elide(Ts)
-        lhs = Math(f"T_0^{n}", f"T_0^{{{n}}}")
-        self.doc.add(Para(["The pose of the tool in the base frame:"]),
-                     Equation(lhs, [Math(product_text, product_latex), Ts_shown]))
-        if elided:
-            self.fk_too_long = True
-            self.doc.add(Para([f"{elided} of the 16 entries are too long to print ({'simplified' if complete else 'unsimplified: the simplification ran out of time'}); "
-                               "they follow from the recursion "]),
-                         Equation(Math("T_0^i", "T_0^{i}"), Math("T_0^(i-1) A_i,  T_0^0 = I", r"T_0^{i-1} A_i,\quad T_0^0 = I")),
-                         self.export_note("T_0^n"))
-        self.o.timings["fk"] = time.perf_counter() - t0
-
-    # -- Jacobian --------------------------------------------------------------
-    def jacobian(self):
-        r = self.robot
-        t0 = time.perf_counter()
-        deadline = t0 + self.o.section_budget
-        self.doc.add(Heading("Jacobian"))
-        self.doc.add(Para(["The geometric Jacobian in the base frame, rows [v; ω] (velocity of the tool origin "
-                           "and angular velocity, base axes): ",
-                           Math("[v; ω] = J(q) q̇", r"\begin{bmatrix} v \\ \omega \end{bmatrix} = J(q)\,\dot q"), "."]))
-        J = r.jacobian("base", numeric=self.o.numeric)
-        Js, complete = self.simplify_matrix(J, deadline)
-        shown, elided = self.elide(Js)
-        self.doc.add(Equation(Math("J", "J"), shown))
-        if elided:
-            self.doc.add(Para([f"{elided} entries are too long to print. Column i is "]),
-                         Bullets([[Math("J_i = [z_i × (p − p_i); z_i]", r"J_i = \begin{bmatrix} z_i \times (p - p_i) \\ z_i \end{bmatrix}"),
-                                   " for a revolute joint,"],
-                                  [Math("J_i = [z_i; 0]", r"J_i = \begin{bmatrix} z_i \\ 0 \end{bmatrix}"),
-                                   " for a prismatic joint,"]]),
-                         Para(["with z_i the axis of joint i and p_i a point on it (for DH: z_{i-1} and o_{i-1}, "
-                               "the third and fourth columns of T_0^{i-1}) and p the tool origin, in base coordinates."]),
-                         self.export_note("J"))
-        self.determinant(Js, deadline)
-        self.o.timings["jacobian"] = time.perf_counter() - t0
-
-    def determinant(self, Js, deadline):
-        r = self.robot
-        n = r.n
-        rows = r.task_rows()
-        if rows is None or len(rows) < n:
-            m = len(rows) if rows else "?"
-            self.doc.add(Para([f"The Jacobian has rank at most {m} < n = {n}: the arm is redundant in its "
-                               "task space and has no square determinant. It is singular where its rank "
-                               f"drops below {m}, i.e. where the manipulability ",
-                               Math("w = √det(J Jᵀ)", r"w = \sqrt{\det(J J^{T})}"), " vanishes."]))
-            return
-        rows = rows[:n]
-        names = ["v_x", "v_y", "v_z", "ω_x", "ω_y", "ω_z"]
-        det = None
-        left = deadline - time.perf_counter()
-        if left > 0.1:
-            ok, det = P.run_within(left, self._det, Js, rows)
-            if not ok:
-                det = None
-        task = "" if len(rows) == 6 else (" (the rows " + ", ".join(names[i] for i in rows) + " of J)")
-        if det is None:
-            self.doc.add(Para([f"det J{task}: no closed form within the time budget "
-                               f"({self.o.section_budget:g} s per section; raise it with --budget)."]))
-            return
-        lhs = Math("det J", r"\det J")
-        self.doc.add(Para([f"The determinant of the square task part{task}:"]), Equation(lhs, det))
-        if det == 0:
-            self.doc.add(Para(["det J vanishes identically: the arm is singular everywhere."]))
-            return
-        left = deadline - time.perf_counter()
-        ok, sing = P.run_within(max(left, 3.0), self._singular, det)
-        if not ok or sing is None:
-            self.doc.add(Para(["(The singular configurations were not solved for within the time budget.)"]))
-            return
-        items = []
-        for factor, sols in sing.items():
-            item = [chop(factor), " = 0"]
-            if sols and not factor.is_Symbol:
-                item.append(": ")
-                for k, s in enumerate(sols):
-                    (qi, v), = s.items()
-                    item += [sp.Eq(qi, v, evaluate=False)]
-                    if k < len(sols) - 1:
-                        item.append(" or ")
-            meaning = self._meaning(factor)
-            if meaning:
-                item.append(f" ({meaning})")
-            items.append(item)
-        if items:
-            self.doc.add(Para(["Singular configurations (det J = 0):"]), Bullets(items))
-        else:
-            self.doc.add(Para(["det J does not depend on the joint variables: no singular configurations."]))
-
-    def _det(self, Js, rows):
-        """det J: first the robot's own (factored) determinant, then the printer's collapse."""
-        r = self.robot
-        if r.n <= 3:
-            try:
-                return r.jacobian_determinant(rows=rows, numeric=self.o.numeric)
-            except (ValueError, NotImplementedError):
-                pass
-        J = chop(r.jacobian("base", numeric=self.o.numeric))
-        return chop(P.factored_determinant(J.extract(list(rows), list(range(r.n))),
-                                           budget=max(3.0, self.o.entry_budget)))
-
-    def _singular(self, det):
-        """``{factor: [{q_i: value}]}``; factors too big to solve in closed form are listed unsolved."""
-        from .. import kinematics as kin
-        q = list(self.robot.q)
-        out = {}
-        _, factors = sp.factor_list(det)
-        for f, _ in factors:
-            if not (f.free_symbols & set(q)):
-                continue
-            if len(f.free_symbols & set(q)) == 1 and sp.count_ops(f) <= 12:
-                out.update(kin.singular_configurations(f, q))
-            else:
-                out[f] = []
-        return out
-
-    def _meaning(self, factor):
-        """A name for the common singular factors of planar/elbow arms."""
-        from .. import kinematics as kin
-        r = self.robot
-        syms = factor.free_symbols & set(r.q)
-        if len(syms) == 1 and isinstance(factor, sp.sin):
-            q = next(iter(syms))
-            k = list(r.q).index(q)
-            if r.joints[k].type is JointType.REVOLUTE:
-                return f"joint {k + 1} at 0 or π: the links or axes on either side of it line up"
-        if len(syms) == 1:
-            q = next(iter(syms))
-            k = list(r.q).index(q)
-            if r.joints[k].type is JointType.PRISMATIC and factor == q:
-                return f"joint {k + 1} fully retracted"
-            if r.joints[k].type is JointType.REVOLUTE and kin.first_harmonic(factor, q) is not None:
-                # A s_k + B c_k = 0: the offset link after joint k points along the link before it
-                return f"joint {k + 1} where the links on either side of it line up: stretched out or folded back"
-        if len(syms) > 1:
-            found = kin.singular_plane(r, factor)
-            if found is not None:
-                k, same, joints = found
-                shared = f", the same point as that of frame{'s' if len(same) > 1 else ''} " + \
-                    ", ".join(map(str, same[:-1])) + (" and " if len(same) > 1 else "") + str(same[-1]) + "," if same else ""
-                axes = ", ".join(map(str, joints[:-1])) + f" and {joints[-1]}"
-                text = f"the origin of frame {k}{shared} lies in the plane of the axes of joints {axes}"
-                return text + (": the shoulder singularity" if joints[0] == 1 else "")
-        return ""
-
-    # -- dynamics --------------------------------------------------------------
-    def dynamics(self):
-        r = self.robot
-        t0 = time.perf_counter()
-        deadline = t0 + self.o.section_budget
-        self.doc.add(Heading("Dynamics"))
-        self.doc.add(Para(["The equations of motion ",
-                           Math("M(q) q̈ + C(q, q̇) q̇ + g(q) + τ_f(q̇) = τ",
-                                r"M(q)\,\ddot q + C(q,\dot q)\,\dot q + g(q) + \tau_f(\dot q) = \tau"),
-                           ", with C from the Christoffel symbols of M (so Ṁ − 2C is skew-symmetric) and gravity ",
-                           self.value(r.gravity.T), " in the base frame."]))
-        self.inertial_table()
-        definitions = self.dynamics_definitions()
-        if self.fk_too_long or r.n >= 7:
-            self.doc.add(Para(["The closed-form entries of M, C and g of this arm would run for pages; "
-                               "they follow from the definitions"]), *definitions,
-                         self.export_note("M, C, g"))
-            self.o.timings["dynamics"] = time.perf_counter() - t0
-            return
-        numeric = self.o.numeric
-        ok, M = P.run_within(max(deadline - time.perf_counter(), 0.1), r.mass_matrix, numeric=numeric)
-        results = {}
-        if ok:
-            results["M"] = M
-            ok, g = P.run_within(max(deadline - time.perf_counter(), 0.1), r.gravity_vector, numeric=numeric)
-            if ok:
-                results["g"] = g
-                ok, C = P.run_within(max(deadline - time.perf_counter(), 0.1), r.coriolis_matrix, numeric=numeric)
-                if ok:
-                    results["C"] = C
-        if len(results) < 3:
-            self.doc.add(Para([f"The symbolic {', '.join(x for x in 'MgC' if x not in results)} did not finish "
-                               f"within the time budget ({self.o.section_budget:g} s; raise it with --budget); "
-                               "the definitions:"]), *definitions, self.export_note("M, C, g"))
-        shown = {}
-        for name in ("M", "C", "g"):
-            if name not in results:
-                continue
-            shown[name], _ = self.simplify_matrix(sp.Matrix(results[name]), deadline)
-        any_elided = False
-        labels = {"M": Math("M(q)", "M(q)"), "C": Math("C(q, q̇)", r"C(q, \dot q)"), "g": Math("g(q)", "g(q)")}
-        for name, val in shown.items():
-            disp, el = self.elide(val)
-            any_elided |= bool(el)
-            self.doc.add(Equation(labels[name], disp))
-            if name == "C" and not el and r.n <= 3:
-                self.christoffel(deadline)
-        ok, fr = P.run_within(1.0, r.friction_torque, numeric=numeric)
-        if ok and fr is not None and any(x != 0 for x in sp.Matrix(fr)):
-            self.doc.add(Equation(Math("τ_f(q̇)", r"\tau_f(\dot q)"), sp.Matrix(fr)))
-        else:
-            fr = None
-        if any_elided:
-            self.doc.add(Para(["Entries shown as ⋯ are too long to print; the definitions:"]), *definitions,
-                         self.export_note("M, C, g"))
-        elif len(shown) == 3:
-            self.equations_of_motion(shown, fr)
-        self.o.timings["dynamics"] = time.perf_counter() - t0
-
-    def christoffel(self, deadline):
-        """The nonzero Christoffel symbols ``c_ijk`` (``j <= k``) of a small arm."""
-        left = deadline - time.perf_counter()
-        ok, c = P.run_within(max(left, 0.5), self.robot.christoffel_symbols, numeric=self.o.numeric)
-        if not ok or c is None:
-            return
-        n = self.robot.n
-        items = []
-        for i in range(n):
-            for j in range(n):
-                for k in range(j, n):
-                    v = self.simplify(c[i][j][k], deadline)
-                    if v.value != 0:
-                        items.append([Math(f"c_{i + 1}{j + 1}{k + 1} = ", "c_{%d%d%d} = " % (i + 1, j + 1, k + 1)),
-                                      v.value])
-        if items:
-            self.doc.add(Para(["The nonzero Christoffel symbols ",
-                               Math("c_ijk = ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)",
-                                    r"c_{ijk} = \tfrac{1}{2}\left(\frac{\partial M_{ij}}{\partial q_k} + "
-                                    r"\frac{\partial M_{ik}}{\partial q_j} - \frac{\partial M_{jk}}{\partial q_i}\right)"),
-                               " (symmetric in j, k; ", Math("C_ij = Σ_k c_ijk q̇_k", r"C_{ij} = \sum_k c_{ijk}\,\dot q_k"),
-                               "):"]), Bullets(items))
-
-    def equations_of_motion(self, shown, fr):
-        r = self.robot
-        n = r.n
-        M, C, g = shown["M"], shown["C"], shown["g"]
-        qd, qdd = r.qd, r.qdd
-        items = []
-        for i in range(n):
-            terms = [(M[i, j], qdd[j]) for j in range(n)]
-            Cq = P.tidy(sp.expand(sum((C[i, j] * qd[j] for j in range(n)), sp.Integer(0))), list(qd))
-            terms.append((Cq, None))
-            terms.append((g[i], None))
-            if fr is not None:
-                terms.append((sp.Matrix(fr)[i], None))
-            if sum(sp.count_ops(c) for c, _ in terms) > 4 * self.o.max_entry_ops:
-                items = None
-                break
-            items.append(Equation(Math(f"τ_{i + 1}", f"\\tau_{{{i + 1}}}"), P.Terms(terms)))
-        self.doc.add(Heading("Equations of motion", 3))
-        if items is None:
-            self.doc.add(Para(["Row by row the equations are too long to print; in matrix form they are the "
-                               "equation above with the M, C and g printed."]))
-        else:
-            self.doc.add(*items)
-
-    def inertial_table(self):
-        rows = []
-        for k, j in enumerate(self.robot.joints):
-            L = j.link
-            if L.mass == 0 and j.motor_inertia == 0:
-                continue
-            I = L.inertia
-            rows.append([str(k + 1), self.value(L.mass), self.value(L.com.T),
-                         self.value(sp.Matrix([I[0, 0], I[1, 1], I[2, 2], I[0, 1], I[0, 2], I[1, 2]]).T),
-                         self.value(j.motor_inertia), self.value(j.gear_ratio)])
-        if rows:
-            self.doc.add(Table(["i", Math("m_i", "m_i"), Math("r_ci (link frame)", r"r_{c,i}"),
-                                Math("I_xx I_yy I_zz I_xy I_xz I_yz", r"I_{xx}\ I_{yy}\ I_{zz}\ I_{xy}\ I_{xz}\ I_{yz}"),
-                                Math("J_m", "J_m"), Math("r", "r")], rows))
-
-    def dynamics_definitions(self):
-        return [
-            Equation(Math("M(q)", "M(q)"),
-                     Math("Σ_i [ m_i J_v,iᵀ J_v,i + J_ω,iᵀ R_i I_i R_iᵀ J_ω,i ] + diag(r_i² J_m,i)",
-                          r"\sum_i \left[ m_i J_{v,i}^T J_{v,i} + J_{\omega,i}^T R_i I_i R_i^T J_{\omega,i} \right]"
-                          r" + \mathrm{diag}(r_i^2 J_{m,i})")),
-            Equation(Math("c_ijk", "c_{ijk}"),
-                     Math("½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i),  C_ij = Σ_k c_ijk q̇_k",
-                          r"\frac{1}{2}\left(\frac{\partial M_{ij}}{\partial q_k} + \frac{\partial M_{ik}}{\partial q_j}"
-                          r" - \frac{\partial M_{jk}}{\partial q_i}\right),\quad C_{ij} = \sum_k c_{ijk}\,\dot q_k")),
-            Equation(Math("g_k(q)", "g_k(q)"),
-                     Math("∂P/∂q_k,  P = −Σ_i m_i g_0ᵀ r_c,i(q)",
-                          r"\frac{\partial P}{\partial q_k},\quad P = -\sum_i m_i\, g_0^T r_{c,i}(q)")),
-            Para(["with J_v,i, J_ω,i the Jacobians of the centre of mass of link i, R_i its orientation and "
-                  "r_c,i its centre of mass in the base frame, I_i its inertia about the centre of mass "
-                  "in link axes, and g_0 the gravity vector."]),
-        ]
+    # -- progress --------------------------------------------------------------
+    def section(self, title):
+        progress = self.o.progress
+        return progress(title) if progress is not None else contextlib.nullcontext()
 
     # -- all -------------------------------------------------------------------
-    def build(self, sections):
+    def build(self, requested=()):
+        """The document of the sections named (section names, aliases or groups; all when empty)."""
+        chosen = registry.resolve(list(requested))
+        self.doc.data["sections"] = [s.name for s in chosen]
         self.header()
-        if "fk" in sections:
-            self.fk()
-        if "jacobian" in sections:
-            self.jacobian()
-        if "dynamics" in sections:
-            if "fk" not in sections:
-                self.fk_too_long = self._fk_is_long()
-            self.dynamics()
-        if self.elided_any:
-            self.doc.add(Heading("Where the full entries are"),
-                         Para([f"Entries printed as ⋯ were too long for the page. The full expressions are in "
-                               f"the generated code: `{EXPORT_HINT.format(name=self.robot.name)}` "
-                               "(C, Python, CasADi), or in Python robot.function(\"fk\"), "
-                               "robot.function(\"jacobian\"), robot.function(\"M\"), ..."]))
+        done_groups = []
+        for s in chosen:
+            if s.group not in done_groups:
+                done_groups.append(s.group)
+            t0 = time.perf_counter()
+            with self.section(s.title):
+                s.build(self)
+            self.o.timings[s.name] = time.perf_counter() - t0
+        self.constant_table()
+        if self.incomplete:
+            names = sorted({k for k, _ in self.incomplete})
+            self.add(Heading("Where the full expressions are"),
+                     Para([f"Some expressions ({', '.join(names)}) were over the size budget of "
+                           f"{self.o.budget} terms (raise it with --budget) and are printed as computed, "
+                           f"unsimplified. The generated code has them all: "
+                           f"`{EXPORT_HINT.format(name=self.robot.name)}` (C, Python, CasADi), or in Python "
+                           "robot.function(\"M\") and the like."]))
+        self.doc.data["parameters"] = {} if self.o.numeric else dict(self.robot.parameter_values)
         return self.doc
 
-    def _fk_is_long(self):
-        T = self.robot.forward_kinematics(numeric=self.o.numeric)
-        return P.size(T) > 20 * self.o.max_entry_ops
+    def constant_table(self):
+        if self.constants is None or not self.constants.used():
+            self.doc.data["constants"] = []
+            return
+        used = self.constants.used()
+        self.notation.constant_rank = {c.symbol: k for k, c in enumerate(used)}
+        rows = [(c.symbol, c.definition, None if c.value is None else clean(sp.Float(c.value), 0.0)) for c in used]
+        self.add(Heading("Named constants"),
+                 Para(["The constant combinations of the parameters in the dynamics above, each named once "
+                       "(Armstrong, Khatib and Burdick; Corke): ", Math("K_j", "K_j"),
+                       ", with its value for the spec's parameters" if any(r[2] is not None for r in rows) else "",
+                       "."]),
+                 ConstantTable(rows))
+        self.doc.data["constants"] = [(c.symbol, c.definition, c.value) for c in used]
 
 
-def chop(expr, tol: float = 1e-9):
-    """For display: floats within ``tol`` of zero become 0, floats equal to integers become integers
-    (URDF ``rpy = pi/2`` gives ``cos = 6.1e-17`` and ``1.0``)."""
-    if isinstance(expr, sp.MatrixBase):
-        return expr.applyfunc(lambda e: chop(e, tol))
-    expr = as_expr(expr)
-    floats = expr.atoms(sp.Float)
-    if not floats:
-        return expr
-    reps = {}
-    for f in floats:
-        v = float(f)
-        if abs(v) < tol:
-            reps[f] = sp.Integer(0)
-        elif abs(v - round(v)) < tol * max(1.0, abs(v)) and abs(v) < 1e6:
-            reps[f] = sp.Integer(int(round(v)))
-    return expr.xreplace(reps) if reps else expr
+class Result:
+    """A derivation's document and notation, renderable: ``str(d)`` is the text, ``d.latex()``,
+    ``d.markdown()``, ``d.json()``; Jupyter shows it through ``_repr_markdown_`` / ``_repr_latex_``.
+    Unpacks as ``(document, notation)``."""
+
+    def __init__(self, document, notation):
+        self.document = document
+        self.notation = notation
+
+    def __iter__(self):
+        return iter((self.document, self.notation))
+
+    def render(self, fmt="text", **options) -> str:
+        from .output import render
+        return render(self.document, self.notation, fmt, **options)
+
+    def text(self):
+        return self.render("text")
+
+    def latex(self, standalone=True):
+        return self.render("latex", standalone=standalone)
+
+    def markdown(self):
+        return self.render("markdown")
+
+    def json(self):
+        return self.render("json")
+
+    def __str__(self):
+        return self.text()
+
+    def _repr_markdown_(self):
+        return self.markdown()
+
+    def _repr_latex_(self):
+        return self.latex(standalone=False)
 
 
-def chop_roundoff(expr, scale: float, rel: float = 1e-13):
-    """Floats below ``rel * max(1, scale)`` become 0, ``scale`` being the largest number of the
-    expression before it was simplified: what float terms that cancelled leave behind
-    (``6.7e-16 c_4 s_5 ...``), far below any coefficient a robot's parameters produce."""
-    floats = as_expr(expr).atoms(sp.Float)
-    tol = rel * max(1.0, scale)
-    reps = {f: sp.Integer(0) for f in floats if abs(float(f)) < tol}
-    return expr.xreplace(reps) if reps else expr
-
-
-def largest_number(expr) -> float:
-    return max((abs(float(f)) for f in as_expr(expr).atoms(sp.Number) if f.is_finite), default=0.0)
-
-
-def derive(robot, sections=("fk", "jacobian", "dynamics"), options: Options | None = None):
-    """``(Document, Notation)`` for ``robot``; render with :func:`symkin.printing.render`."""
-    d = Derivation(robot, options or Options())
-    return d.build(list(sections)), d.notation
+def derive(robot, sections=(), options: Options | None = None) -> Result:
+    """The derivation of ``robot``: a :class:`Result` (unpacks as ``(Document, Notation)``; render with
+    :func:`symkin.printing.render`). ``sections``: names of sections or groups (all when empty)."""
+    d = Derivation(robot, options)
+    return Result(d.build(list(sections)), d.notation)

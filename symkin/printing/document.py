@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from ..symbolic import as_expr
+from . import layout
 from .notation import DDOT, DOT, GREEK, Notation
 from .printers import display_width, latex, matrix_text, text
 
@@ -37,30 +38,32 @@ class Terms:
     (``M_11 q̈_1 + M_12 q̈_2 + ...``, the way a textbook writes the equations of motion)."""
     items: list
 
-    def render(self, printer_fn, mul: str):
-        out = ""
+    def pieces(self, printer_fn, mul: str, paren=("(", ")"), order=None):
+        """The printed terms, the first with its sign (``-M_11 q̈_1``), the others with theirs
+        (`` + M_12 q̈_2``); a sum without a variable is spread into its own terms."""
+        out = []
         for coef, var in self.items:
             coef = as_expr(coef)
             if coef == 0:
                 continue
-            neg = coef.could_extract_minus_sign() and not coef.is_Add
-            c = -coef if neg else coef
-            if var is None:
-                body = printer_fn(c)
-                if c.is_Add:
-                    body = body
-            elif c == 1:
-                body = printer_fn(var)
-            else:
-                body = printer_fn(c)
-                if c.is_Add:
-                    body = ("(%s)" if mul == " " else r"\left(%s\right)") % body
-                body += mul + printer_fn(var)
-            if not out:
-                out = ("-" if neg else "") + body
-            else:
-                out += (" - " if neg else " + ") + body
-        return out or "0"
+            parts = [coef] if var is not None or not coef.is_Add else (order or list)(sp.Add.make_args(coef))
+            for c in parts:
+                neg = c.could_extract_minus_sign() and not c.is_Add
+                c = -c if neg else c
+                if var is None:
+                    body = printer_fn(c)
+                elif c == 1:
+                    body = printer_fn(var)
+                else:
+                    body = printer_fn(c)
+                    if c.is_Add:
+                        body = paren[0] + body + paren[1]
+                    body += mul + printer_fn(var)
+                out.append((("-" if neg else "") if not out else (" - " if neg else " + ")) + body)
+        return out or ["0"]
+
+    def render(self, printer_fn, mul: str, paren=("(", ")"), order=None):
+        return "".join(self.pieces(printer_fn, mul, paren, order))
 
 
 @dataclass
@@ -77,10 +80,24 @@ class Para:
 @dataclass
 class Equation:
     """``lhs = rhs``; ``rhs`` is a SymPy expression or matrix, a :class:`Math`, or a list of those
-    (a chain ``lhs = r1 = r2``)."""
+    (a chain ``lhs = r1 = r2``). ``key`` names the expression in the JSON output (``M_11``)."""
     lhs: Math
     rhs: object
     note: str = ""
+    key: str = ""
+
+
+@dataclass
+class Elements:
+    """Equations one per line (a matrix element by element): one ``align*`` in LaTeX, so that they
+    break across pages; a long element is broken before a ``+``/``-`` into several lines."""
+    items: list           # of Equation, each with a scalar right-hand side
+
+
+@dataclass
+class ConstantTable:
+    """The named constants: ``rows`` of ``(symbol, definition, value or None)``."""
+    rows: list
 
 
 @dataclass
@@ -101,8 +118,11 @@ class Legend:
 
 @dataclass
 class Document:
+    """Blocks to print, and ``data``: what the JSON output adds to the printed expressions (the full
+    quantities, the parameters, the named constants)."""
     title: str
     blocks: list = field(default_factory=list)
+    data: dict = field(default_factory=dict)
 
     def add(self, *blocks):
         self.blocks.extend(blocks)
@@ -171,7 +191,7 @@ class TextRenderer(_Renderer):
         if isinstance(e, str):
             return e
         if isinstance(e, Terms):
-            return e.render(lambda x: text(x, self.notation), " ")
+            return e.render(lambda x: text(x, self.notation), " ", order=self.notation.order_terms)
         if isinstance(e, sp.MatrixBase) and e.rows > 1:
             return "\n" + matrix_text(e, self.notation)
         return text(e, self.notation)
@@ -195,8 +215,38 @@ class TextRenderer(_Renderer):
             lhs = " = ".join([b.lhs.text] + [self.expr(r) for r in rhs[:-1]])
             s = matrix_text(rhs[-1], self.notation, lhs)
         else:
-            s = b.lhs.text + "".join(" = " + self.expr(r) for r in rhs)
+            head = b.lhs.text + "".join(" = " + self.expr(r) for r in rhs[:-1]) + " = "
+            s = self.broken(head, rhs[-1])
         return s + (f"\n  ({b.note})" if b.note else "")
+
+    def broken(self, head, e, tail=""):
+        """``head + e + tail``, broken before a ``+``/``-`` when longer than a line."""
+        one = head + self.expr(e) + tail
+        if layout.text_columns(one) <= layout.TEXT_COLUMNS or not isinstance(e, (sp.Basic, Terms)):
+            return one
+        pieces = self.pieces(e)
+        if tail:
+            pieces.append((tail, tail))
+        indent = min(layout.text_columns(head), 24)
+        lines = layout.pack(pieces, layout.text_columns, layout.TEXT_COLUMNS - indent, which=0)
+        return head + ("\n" + " " * indent).join(lines)
+
+    def pieces(self, e):
+        pt = lambda x: text(x, self.notation)             # noqa: E731
+        if isinstance(e, Terms):
+            p = e.pieces(pt, " ", order=self.notation.order_terms)
+            return list(zip(p, p))
+        return layout.tokens(e, pt, order=self.notation.order_terms)
+
+    def b_elements(self, b):
+        return "\n".join(self.b_equation(e) for e in b.items)
+
+    def b_constanttable(self, b):
+        lines = []
+        for sym, definition, value in b.rows:
+            tail = "" if value is None else " = " + text(value, self.notation)
+            lines.append(self.broken(text(sym, self.notation) + " = ", definition, tail))
+        return "\n".join(lines)
 
     def b_table(self, b):
         cells = [[self.expr(h) for h in b.header]] + [[self.expr(c) for c in row] for row in b.rows]
@@ -292,7 +342,8 @@ class LatexRenderer(_Renderer):
         if isinstance(e, Math):
             return e.latex
         if isinstance(e, Terms):
-            return e.render(lambda x: latex(x, self.notation), r"\,")
+            return e.render(lambda x: latex(x, self.notation), r"\,", (r"\left(", r"\right)"),
+                            order=self.notation.order_terms)
         if isinstance(e, sp.MatrixBase):
             return self.matrix(e)
         return latex(e, self.notation)
@@ -333,13 +384,76 @@ class LatexRenderer(_Renderer):
         return "\\begin{itemize}\n" + "\n".join("\\item " + self.parts(it) for it in b.items) + "\n\\end{itemize}"
 
     def display(self, body):
-        return "\\[\n\\fitwidth{$\\displaystyle\n" + body + "\n$}\n\\]"
+        return "\\[\n" + body + "\n\\]"
+
+    def aligned(self, rows):
+        """``rows`` of ``lhs &= ...`` lines as one display that may break across pages."""
+        return "\\begin{align*}\n" + " \\\\\n".join(rows) + "\n\\end{align*}"
+
+    def align_rows(self, b):
+        """The ``align*`` rows of one equation: ``lhs &= first line``, then ``&\\quad {}+ ...``."""
+        rhs = b.rhs if isinstance(b.rhs, list) else [b.rhs]
+        head = b.lhs.latex + " &= " + "".join(self.math(r) + " = " for r in rhs[:-1])
+        return self.broken_rows(head, rhs[-1], [b.lhs.text] + [self._text(r) for r in rhs[:-1]])
+
+    def pieces(self, e):
+        """``(text, latex)`` pieces of a sum, to break into lines."""
+        pt, pl = (lambda x: text(x, self.notation)), (lambda x: latex(x, self.notation))
+        if isinstance(e, Terms):
+            order = self.notation.order_terms
+            return list(zip(e.pieces(pt, " ", order=order), e.pieces(pl, r"\,", (r"\bigl(", r"\bigr)"), order)))
+        return layout.tokens(e, pt, pl, (r"\bigl(", r"\bigr)"), order=self.notation.order_terms)
+
+    def broken_rows(self, head, e, head_text, tail=("", "")):
+        if not isinstance(e, (sp.Basic, Terms)) or isinstance(e, sp.MatrixBase):
+            return [head + self.math(e) + tail[1]]
+        pieces = self.pieces(e)
+        if tail[0]:
+            pieces.append(tail)
+        lines = layout.pack(pieces, layout.width_pt, layout.BREAK_PT, which=1)
+        return [head + lines[0]] + [r"&\quad {}" + ln for ln in lines[1:]]
+
+    def _text(self, r):
+        if isinstance(r, Math):
+            return r.text
+        if isinstance(r, Terms):
+            return r.render(lambda x: text(x, self.notation), " ", order=self.notation.order_terms)
+        return text(r, self.notation) if isinstance(r, sp.Basic) else str(r)
+
+    def long(self, b) -> bool:
+        rhs = b.rhs if isinstance(b.rhs, list) else [b.rhs]
+        last = rhs[-1]
+        if isinstance(last, sp.MatrixBase) or not isinstance(last, (sp.Basic, Terms)):
+            return False
+        whole = " = ".join([b.lhs.text] + [self._text(r) for r in rhs])
+        return layout.width_pt(whole) > layout.LINE_PT
 
     def b_equation(self, b):
-        rhs = b.rhs if isinstance(b.rhs, list) else [b.rhs]
-        body = b.lhs.latex + "".join(" = " + self.math(r) for r in rhs)
-        out = self.display(body)
+        if self.long(b):
+            out = self.aligned(self.align_rows(b))
+        else:
+            rhs = b.rhs if isinstance(b.rhs, list) else [b.rhs]
+            out = self.display(b.lhs.latex + "".join(" = " + self.math(r) for r in rhs))
         return out + ("\n" + self.escape(b.note) if b.note else "")
+
+    def b_elements(self, b):
+        rows = []
+        for e in b.items:
+            rows.extend(self.align_rows(e))
+        return self.aligned(rows)
+
+    def b_constanttable(self, b):
+        lines = ["\\begin{longtable}{@{}l p{0.66\\linewidth} r@{}}",
+                 "\\hline", "constant & definition & value \\\\", "\\hline", "\\endhead", "\\hline", "\\endfoot"]
+        for sym, definition, value in b.rows:
+            v = "" if value is None else "$" + latex(value, self.notation) + "$"
+            lines.append("$%s$ & $%s$ & %s \\\\" % (latex(sym, self.notation), self.inline_breakable(definition), v))
+        lines.append("\\end{longtable}")
+        return "\n".join(lines)
+
+    def inline_breakable(self, e):
+        """Inline math of a sum that TeX may break after each ``+``/``-`` (``\\allowbreak``)."""
+        return r"\allowbreak ".join(p[1] for p in self.pieces(e))
 
     def b_table(self, b):
         cols = len(b.header)
@@ -368,11 +482,9 @@ class LatexRenderer(_Renderer):
 
 PREAMBLE = r"""%% Generated by symkin derive; compile with pdflatex.
 \documentclass[10pt]{article}
-\usepackage[a4paper,landscape,margin=1.5cm]{geometry}
+\usepackage[a4paper,margin=2.2cm]{geometry}
 \usepackage{amsmath,amssymb}
-\usepackage{graphicx}
-%% shrink a display that is wider than the line (graphicx only: texlive-latex-base is enough)
-\newcommand{\fitwidth}[1]{\resizebox{\ifdim\width>\linewidth\linewidth\else\width\fi}{!}{#1}}
+\usepackage{longtable}
 \setcounter{MaxMatrixCols}{30}
 \allowdisplaybreaks
 \setlength{\parindent}{0pt}
@@ -398,6 +510,19 @@ class MarkdownRenderer(LatexRenderer):
 
     def display(self, body):
         return "$$\n" + body + "\n$$"
+
+    def aligned(self, rows):
+        return "$$\n\\begin{aligned}\n" + " \\\\\n".join(rows) + "\n\\end{aligned}\n$$"
+
+    def b_elements(self, b):
+        return "\n\n".join(self.b_equation(e) for e in b.items)
+
+    def b_constanttable(self, b):
+        lines = ["| constant | definition | value |", "|---|---|---|"]
+        for sym, definition, value in b.rows:
+            v = "" if value is None else "$" + latex(value, self.notation) + "$"
+            lines.append("| $%s$ | $%s$ | %s |" % (latex(sym, self.notation), latex(definition, self.notation), v))
+        return "\n".join(lines)
 
     def matrix(self, M):
         # one line per matrix: MathJax in GitHub Markdown does not like blank-ish line breaks

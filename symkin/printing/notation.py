@@ -88,6 +88,7 @@ class Notation:
         self.index = {self.q[k]: k + 1 for k in range(self.n)}
         self.separator = "," if self.n >= 10 else ""
         self.used: dict[tuple, sp.Expr] = {}     # ("c", (1, 2)) -> cos(q1 + q2)
+        self.constant_rank: dict = {}             # named constant K_j -> j: sums print K_1, K_2, ... first
 
     @staticmethod
     def _joint_names(robot, style="spec") -> list[JointName]:
@@ -114,6 +115,17 @@ class Notation:
             # long (URDF) names or clashes: index-based q_i for every joint
             names = [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.joints)]
         return names
+
+    def order_terms(self, terms):
+        """``terms`` (of a sum, in SymPy's order) with those holding named constants first, by number."""
+        if not self.constant_rank:
+            return list(terms)
+        rank = self.constant_rank
+        big = len(rank) + 1
+
+        def key(t):
+            return min((rank[s] for s in t.free_symbols if s in rank), default=big)
+        return sorted(terms, key=key)
 
     # -- shorthand ---------------------------------------------------------------
     def trig_indices(self, arg):

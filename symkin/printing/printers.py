@@ -9,11 +9,27 @@ from sympy.printing.latex import LatexPrinter as _SympyLatexPrinter
 from sympy.printing.str import StrPrinter as _SympyStrPrinter
 
 from .notation import GREEK, Notation, _text_name
+from .numbers import float_latex, float_text
+
+
+_KEYS: dict = {}
 
 
 def _factor_key(f, notation):
     """Textbook order of the factors of a product: number, parameters, c_i/s_i by joint index,
-    joint variables and rates, then the rest (sums, other functions)."""
+    joint variables and rates, then the rest (sums, other functions). Memoised per notation."""
+    cache = _KEYS.setdefault(id(notation), {}) if notation is not None else None
+    if cache is not None:
+        k = cache.get(f)
+        if k is None:
+            if len(cache) > 100000:
+                cache.clear()
+            k = cache[f] = _factor_key_of(f, notation)
+        return k
+    return _factor_key_of(f, notation)
+
+
+def _factor_key_of(f, notation):
     base = f.base if isinstance(f, sp.Pow) else f
     if f.is_Number:
         return (0, ())
@@ -57,6 +73,12 @@ class _OrderedProducts:
 
     def _print_Add(self, expr, order=None):
         return super()._print_Add(expr, order=order or self._base_order)
+
+    def _as_ordered_terms(self, expr, order=None):
+        terms = super()._as_ordered_terms(expr, order=order)
+        if self.notation is not None and expr.is_Add:
+            terms = self.notation.order_terms(terms)
+        return terms
 
 
 class TextPrinter(_OrderedProducts, _SympyStrPrinter):
@@ -115,14 +137,7 @@ class TextPrinter(_OrderedProducts, _SympyStrPrinter):
     _print_MutableDenseMatrix = _print_ImmutableDenseMatrix
 
     def _print_Float(self, expr):
-        return _float_str(expr)
-
-
-def _float_str(x) -> str:
-    v = float(x)
-    if v == int(v) and abs(v) < 1e15:
-        return f"{int(v)}.0"
-    return f"{v:.6g}"
+        return float_text(expr)
 
 
 class LatexPrinter(_OrderedProducts, _SympyLatexPrinter):
@@ -171,7 +186,18 @@ class LatexPrinter(_OrderedProducts, _SympyLatexPrinter):
         return self._trig(expr, "s", exp)
 
     def _print_Float(self, expr):
-        return _float_str(expr)
+        return float_latex(expr)
+
+    def _print_Mul(self, expr):
+        c, rest = expr.as_coeff_Mul()
+        if c.is_Rational and not c.is_Integer and rest != 1 and not rest.is_Number:
+            # a textbook's leading fraction, \tfrac{1}{2} K_7 c_3, not a tall \frac{K_7 c_3}{2}
+            neg = c < 0
+            body = self._print(rest)
+            if rest.is_Add:
+                body = r"\left(%s\right)" % body
+            return r"%s\tfrac{%d}{%d} %s" % ("- " if neg else "", abs(c.p), c.q, body)
+        return super()._print_Mul(expr)
 
     def _print_atan2(self, expr, exp=None):
         y, x = expr.args
@@ -219,5 +245,3 @@ def display_width(s: str) -> int:
     """Display width in a terminal: combining marks (the dots of q̇, q̈) take no column."""
     return sum(1 for ch in s if not unicodedata.combining(ch))
 
-
-# --------------------------------------------------------------------------- budgets

@@ -1,0 +1,136 @@
+"""Named constants: the q-independent coefficients of printed expressions, named once (``K_1 = ...``).
+
+Armstrong, Khatib & Burdick (1986) and Corke's "Puma dynamics" print each element of the PUMA's
+``M``, ``C`` and ``g`` as a short sum ``I_1 + I_2 c_2^2 + ...`` with the constant combinations of the
+inertial parameters named once, in a table. :class:`NamedConstants` does the same: each element is
+split by trigonometric monomial (:meth:`~symkin.printing.pipeline.Form.split`), and a coefficient
+that is a combination (a sum of several terms) becomes ``K_j``, or ``r K_j`` when it is a simple
+multiple ``r`` (``±1, ±2, ±1/2, ...``) of a constant named before. Single-term coefficients
+(``0.00576 d_3``) are printed where they stand.
+
+The hook: :meth:`NamedConstants.express` decides how a coefficient is written. Subclass it to name
+coefficients after other constants -- e.g. the symbolic base parameters of the identification
+(``robot.base_parameters()``): :meth:`preset` registers a constant with its definition, and
+``express`` may return any combination of registered symbols. Pass the instance to
+``Options(constants=...)``; the derivation lists every constant it used, with its definition and
+value, in the table.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+
+import sympy as sp
+
+SIMPLE_RATIOS = tuple(sorted({Fraction(p, q) * s for p in (1, 2, 3, 4) for q in (1, 2, 3, 4)
+                              for s in (1, -1)}, key=lambda r: (abs(r.numerator) + r.denominator, r < 0)))
+REL = 1e-12
+
+
+@dataclass
+class Constant:
+    symbol: sp.Symbol
+    definition: sp.Expr          # in the robot's parameters (symbols) and numbers
+    value: float | None          # at the spec's parameter values (None: a parameter has no value)
+    used: bool = False
+
+
+def _coefficients(expr, expanded=False) -> dict:
+    """``{parameter monomial: number}`` of a coefficient (expanded here unless ``expanded``)."""
+    out = {}
+    for t in sp.Add.make_args(expr if expanded else sp.expand(expr)):
+        c, rest = t.as_coeff_Mul()
+        out[rest] = out.get(rest, 0) + c
+    return {k: v for k, v in out.items() if v != 0}
+
+
+def _ratio(a: dict, b: dict):
+    """``r`` with ``a = r b`` term by term (to ``REL``) for a simple ``r``, else None."""
+    if a.keys() != b.keys():
+        return None
+    first = min(a, key=sp.default_sort_key)
+    r = float(a[first]) / float(b[first])
+    for simple in SIMPLE_RATIOS:
+        if abs(r - float(simple)) <= REL * abs(r):
+            break
+    else:
+        return None
+    exact = all(not isinstance(v, sp.Float) for v in list(a.values()) + list(b.values()))
+    for k in a:
+        x, y = a[k], b[k]
+        if exact:
+            if sp.Rational(simple.numerator, simple.denominator) * y != x:
+                return None
+        elif abs(float(x) - float(simple) * float(y)) > REL * max(abs(float(x)), 1e-300):
+            return None
+    return sp.Rational(simple.numerator, simple.denominator)
+
+
+class NamedConstants:
+    """Names ``K_1, K_2, ...`` for the constant combinations in printed expressions (module doc).
+
+    Parameters
+    ----------
+    values : dict Symbol -> float -- parameter values, for the value column of the table
+    taken : set of str -- names already in use (the robot's symbols): the prefix avoids them
+    prefix : str -- ``K`` (``K_1``), or the next free of ``K, Q, W``
+    """
+
+    def __init__(self, values=None, taken=(), prefix: str = "K"):
+        self.values = dict(values or {})
+        taken = set(taken)
+        for p in (prefix, "Q", "W", "Kc"):
+            if not any(t == p or t.startswith(p + "_") or (t.startswith(p) and t[len(p):].isdigit())
+                       for t in taken):
+                prefix = p
+                break
+        self.prefix = prefix
+        self.entries: list[Constant] = []
+        self._by_shape: dict = {}
+
+    # -- the hook -----------------------------------------------------------------
+    def preset(self, symbol, definition, value=None) -> Constant:
+        """Register a constant (e.g. a base parameter) that :meth:`express` may use."""
+        c = Constant(symbol, definition, self._value(definition) if value is None else value)
+        self.entries.append(c)
+        self._by_shape.setdefault(frozenset(_coefficients(definition)), []).append((c, _coefficients(definition)))
+        return c
+
+    def express(self, coefficient):
+        """``coefficient`` (an expanded sum of parameter monomials) as printed: ``r K_j`` for a
+        combination (a new ``K_j`` when no named constant is a simple multiple of it), the
+        coefficient itself when it is a single term."""
+        coefficient = sp.sympify(coefficient)
+        if not coefficient.is_Add:
+            return coefficient
+        coeffs = _coefficients(coefficient, expanded=True)
+        if len(coeffs) < 2:
+            return coefficient
+        for c, known in self._by_shape.get(frozenset(coeffs), []):
+            r = _ratio(coeffs, known)
+            if r is not None:
+                c.used = True
+                return r * c.symbol
+        symbol = sp.Symbol(f"{self.prefix}_{len(self.entries) + 1}", real=True)
+        c = self.preset(symbol, coefficient)
+        c.used = True
+        return symbol
+
+    # -- use --------------------------------------------------------------------
+    def group(self, form):
+        """A :class:`~symkin.printing.pipeline.Form` as ``sum_m express(coefficient_m) * monomial_m``."""
+        return sp.Add(*[self.express(coeff) * mono for mono, coeff in form.split()])
+
+    def _value(self, definition):
+        v = sp.sympify(definition).xreplace({s: sp.Float(x) for s, x in self.values.items()})
+        return float(v) if v.is_number else None
+
+    def used(self):
+        return [c for c in self.entries if c.used]
+
+    def symbol_values(self) -> dict:
+        """``{K_j: value}`` of the constants with a value (magnitudes for the round-off of C)."""
+        return {c.symbol: c.value for c in self.entries if c.value is not None}
+
+    def definitions(self) -> dict:
+        return {c.symbol: c.definition for c in self.entries}

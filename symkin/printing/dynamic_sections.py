@@ -1,0 +1,257 @@
+"""The dynamic sections of ``symkin derive``: the link inertials, ``M(q)``, ``C(q, q̇)`` through its
+Christoffel symbols, ``g(q)``, the friction and the equations of motion."""
+from __future__ import annotations
+
+import sympy as sp
+
+from . import sections
+from .document import Bullets, Elements, Equation, Heading, Math, Para, Table, Terms
+from .numbers import clean
+from .pipeline import tidy
+
+sections.add_group("dynamics", "M, C, g and the equations of motion")
+
+LABELS = {"M": Math("M(q)", "M(q)"), "C": Math("C(q, q̇)", r"C(q, \dot q)"), "g": Math("g(q)", "g(q)")}
+
+
+def _heading(d):
+    """The "Dynamics" heading and the form of the equations, once, before the first dynamic section."""
+    if not d.once("dynamics heading"):
+        return
+    r = d.robot
+    d.heading("Dynamics")
+    d.add(Para(["The equations of motion ",
+                Math("M(q) q̈ + C(q, q̇) q̇ + g(q) + τ_f(q̇) = τ",
+                     r"M(q)\,\ddot q + C(q,\dot q)\,\dot q + g(q) + \tau_f(\dot q) = \tau"),
+                ", with C from the Christoffel symbols of M (so ", Math("Ṁ − 2C", r"\dot M - 2C"),
+                " is skew-symmetric) and gravity ", _vector(d, clean(d.value(r.gravity))), " in the base frame."]))
+
+
+def _vector(d, v):
+    """A vector in prose: ``(0, 0, -9.81)``."""
+    from .printers import latex, text
+    return Math("(" + ", ".join(text(x, d.notation) for x in v) + ")",
+                r"(" + r",\ ".join(latex(x, d.notation) for x in v) + ")")
+
+
+def _M(d):
+    return d.shown("M", lambda: d.robot.mass_matrix(numeric=d.o.numeric), group=True)
+
+
+def _g(d):
+    return d.shown("g", lambda: d.robot.gravity_vector(numeric=d.o.numeric), group=True)
+
+
+# ----------------------------------------------------------------------------- inertials
+def build_inertia(d):
+    _heading(d)
+    rows = []
+    for k, j in enumerate(d.robot.joints):
+        L = j.link
+        if L.mass == 0 and j.motor_inertia == 0:
+            continue
+        I = L.inertia
+        rows.append([str(k + 1), clean(d.value(L.mass)), clean(d.value(L.com.T)),
+                     clean(d.value(sp.Matrix([I[0, 0], I[1, 1], I[2, 2]]).T)),
+                     clean(d.value(sp.Matrix([I[0, 1], I[0, 2], I[1, 2]]).T)),
+                     clean(d.value(j.motor_inertia)), clean(d.value(j.gear_ratio))])
+    if rows:
+        d.add(Para(["The links: mass, centre of mass ", Math("r_c", "r_c"), " in the link frame, the inertia about "
+                    "the centre of mass in link axes, and the motor's rotor inertia ", Math("J_m", "J_m"),
+                    " and gear ratio r (M gains ", Math("r² J_m", "r^2 J_m"), " on its diagonal):"]))
+        d.add(Table(["i", Math("m_i", "m_i"), Math("r_c", r"r_{c}"),
+                     Math("I_xx, I_yy, I_zz", r"I_{xx},\ I_{yy},\ I_{zz}"),
+                     Math("I_xy, I_xz, I_yz", r"I_{xy},\ I_{xz},\ I_{yz}"), Math("J_m", "J_m"), "r"], rows))
+
+
+# ----------------------------------------------------------------------------- M
+def build_M(d):
+    _heading(d)
+    M = _M(d)
+    d.matrix("M", LABELS["M"], M, name="M", symmetric=True)
+    _fallback(d, "M")
+
+
+# ----------------------------------------------------------------------------- C
+def christoffel(d):
+    """``{(i, j, k): c_ijk}`` (0-based, ``j <= k``) of the printed ``M``, non-zero ones, through the pipeline;
+    ``None`` when their size is over the budget."""
+    def run():
+        M, q, n = _M(d), list(d.robot.q), d.robot.n
+        if d.constants is not None:
+            d.simplifier.add_values(d.constants.symbol_values())
+        dM = {}
+        total = 0
+        out = {}
+        for i in range(n):
+            for j in range(n):
+                for k in range(j, n):
+                    e = (_diff(dM, M, i, j, q, k) + _diff(dM, M, i, k, q, j) - _diff(dM, M, j, k, q, i)) / 2
+                    if e == 0:
+                        continue
+                    f = d.form(e)
+                    if f.value == 0:
+                        continue
+                    total += f.size
+                    if total > d.o.budget or not f.complete:
+                        return None
+                    out[(i, j, k)] = d.present(f)
+        return out
+    return d.memo("christoffel", run)
+
+
+def coriolis(d):
+    """``C(q, q̇)`` with ``C_ij = sum_k c_ijk q̇_k`` from :func:`christoffel` (recorded for the JSON output);
+    ``None`` when the Christoffel symbols are over the budget."""
+    def run():
+        c = christoffel(d)
+        if c is None:
+            return None
+        n, qd = d.robot.n, list(d.robot.qd)
+        C = sp.Matrix(n, n, lambda i, j: sp.Add(*[c.get((i, min(j, k), max(j, k)), 0) * qd[k] for k in range(n)]))
+        d.doc.data["quantities"]["C"] = C
+        d.doc.data["quantities"]["christoffel"] = {"c_%d%d%d" % (i + 1, j + 1, k + 1): v for (i, j, k), v in c.items()}
+        return C
+    return d.memo("coriolis", run)
+
+
+def _diff(cache, M, a, b, q, k):
+    key = (min(a, b), max(a, b), k)
+    if key not in cache:
+        cache[key] = sp.diff(M[a, b], q[k])
+    return cache[key]
+
+
+def _c_symbol(d, i, j, k):
+    sep = "," if d.robot.n >= 10 else ""
+    return sp.Symbol(f"c_{sep.join(str(x + 1) for x in (i, j, k))}", real=True)
+
+
+def build_C(d):
+    _heading(d)
+    r, n = d.robot, d.robot.n
+    c = christoffel(d)
+    qd = list(r.qd)
+    definition = Math("c_ijk = ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)",
+                      r"c_{ijk} = \tfrac{1}{2}\left(\frac{\partial M_{ij}}{\partial q_k} + "
+                      r"\frac{\partial M_{ik}}{\partial q_j} - \frac{\partial M_{jk}}{\partial q_i}\right)")
+    sum_def = Math("C_ij = Σ_k c_ijk q̇_k", r"C_{ij} = \sum_k c_{ijk}\,\dot q_k")
+    if c is None:
+        d.add(Para(["C follows from M above through its Christoffel symbols ", definition, " (symmetric in j, k) and ",
+                    sum_def, f"; printed, they would be over the size budget of {d.o.budget} terms "
+                    "(raise it with --budget)."]), d.export_note(LABELS["C"]))
+        return
+
+    def cijk(i, j, k):
+        return c.get((i, min(j, k), max(j, k)), sp.Integer(0))
+    C = coriolis(d)
+    small = d.fits(C, "C(q, q̇)")
+    if small:
+        Cp = C.applyfunc(lambda e: d.present(d.form(e)))
+        d.add(Equation(LABELS["C"], Cp, key="C"))
+    items = [(d.element("c", i + 1, j + 1, k + 1), v) for (i, j, k), v in c.items()]
+    if not items:
+        if not small:
+            d.add(Equation(LABELS["C"], sp.zeros(n, n), key="C"))
+        return
+    intro = ["The nonzero Christoffel symbols ", definition, " (symmetric in j, k; ", sum_def, "):"]
+    if small:
+        d.add(Para(intro), Bullets([[Math(m.text + " = ", m.latex + " = "), v] for m, v in items]))
+        return
+    d.add(Para(intro), Elements([Equation(m, v, key=f"christoffel[{m.text}]") for m, v in items]))
+    Cs = sp.Matrix(n, n, lambda i, j: sp.Add(*[_c_symbol(d, i, min(j, k), max(j, k)) * qd[k]
+                                               for k in range(n) if cijk(i, j, k) != 0]))
+    elements = [Equation(d.element("C", i + 1, j + 1), Cs[i, j]) for i in range(n) for j in range(n) if Cs[i, j] != 0]
+    zeros = [d.element("C", i + 1, j + 1) for i in range(n) for j in range(n) if Cs[i, j] == 0]
+    d.add(Para(["and the elements of ", LABELS["C"], " in them:"]), Elements(elements))
+    if zeros:
+        d.add(Para(d.zero_note(zeros)))
+
+
+# ----------------------------------------------------------------------------- g
+def build_g(d):
+    _heading(d)
+    d.matrix("g", LABELS["g"], _g(d), name="g")
+    _fallback(d, "g")
+
+
+def _fallback(d, key):
+    if any(k == key for k, _ in d.incomplete):
+        d.add(Para([f"Elements of {key} over the size budget are printed as computed (unsimplified); "
+                    "they follow from the definitions"]), *dynamics_definitions(), d.export_note(LABELS[key]))
+
+
+# ----------------------------------------------------------------------------- friction
+def _friction(d):
+    return d.memo("friction", lambda: clean(sp.Matrix(d.robot.friction_torque(numeric=d.o.numeric))))
+
+
+def build_friction(d):
+    fr = _friction(d)
+    if any(x != 0 for x in fr):
+        _heading(d)
+        d.add(Equation(Math("τ_f(q̇)", r"\tau_f(\dot q)"), fr, key="friction"))
+
+
+# ----------------------------------------------------------------------------- the equations of motion
+def build_eom(d):
+    _heading(d)
+    r, n = d.robot, d.robot.n
+    M, g, fr = _M(d), _g(d), _friction(d)
+    C = coriolis(d)
+    qd, qdd = list(r.qd), list(r.qdd)
+    d.add(Heading("Equations of motion", 3))
+    limit = 4 * 80 * n                     # operations of all rows written out: a small arm's
+    if C is not None and sum(sp.count_ops(x) for x in list(M) + list(g)) <= limit:
+        rows = []
+        for i in range(n):
+            Cq = tidy(d.form(sp.Add(*[C[i, j] * qd[j] for j in range(n)])).value, qd)
+            rows.append([(M[i, j], qdd[j]) for j in range(n)] + [(Cq, None), (g[i], None), (fr[i], None)])
+        if sum(sp.count_ops(t) for row in rows for t, _ in row) <= limit:
+            d.add(*[Equation(Math(f"τ_{i + 1}", f"\\tau_{{{i + 1}}}"), Terms(row), key=f"tau[{i + 1}]")
+                    for i, row in enumerate(rows)])
+            return
+    # big arms: in terms of the elements printed above
+    d.add(Para(["In terms of the elements of M, C and g (", Math("M_ji = M_ij", "M_{ji} = M_{ij}"),
+                "" if C is not None else "; h = C(q, q̇) q̇", "):"]))
+    items = []
+    for i in range(n):
+        terms = [(_named("M", min(i, j), max(i, j)), qdd[j]) for j in range(n) if M[i, j] != 0]
+        if C is not None:
+            terms += [(_named("C", i, j), qd[j]) for j in range(n) if C[i, j] != 0]
+        else:
+            terms.append((sp.Symbol(f"h_{i + 1}"), None))
+        if g[i] != 0:
+            terms.append((_named("g", i), None))
+        terms.append((fr[i], None))
+        items.append(Equation(Math(f"τ_{i + 1}", f"\\tau_{{{i + 1}}}"), Terms(terms)))
+    d.add(Elements(items))
+
+
+def _named(name, *idx):
+    return sp.Symbol(f"{name}_{''.join(str(i + 1) for i in idx)}", real=True)
+
+
+def dynamics_definitions():
+    return [
+        Equation(Math("M(q)", "M(q)"),
+                 Math("Σ_i [ m_i J_v,iᵀ J_v,i + J_ω,iᵀ R_i I_i R_iᵀ J_ω,i ] + diag(r_i² J_m,i)",
+                      r"\sum_i \left[ m_i J_{v,i}^T J_{v,i} + J_{\omega,i}^T R_i I_i R_i^T J_{\omega,i} \right]"
+                      r" + \mathrm{diag}(r_i^2 J_{m,i})")),
+        Equation(Math("g_k(q)", "g_k(q)"),
+                 Math("∂P/∂q_k,  P = −Σ_i m_i g_0ᵀ r_c,i(q)",
+                      r"\frac{\partial P}{\partial q_k},\quad P = -\sum_i m_i\, g_0^T r_{c,i}(q)")),
+        Para(["with ", Math("J_v,i", r"J_{v,i}"), ", ", Math("J_ω,i", r"J_{\omega,i}"),
+              " the Jacobians of the centre of mass of link i, ", Math("R_i", "R_i"), " its orientation and ",
+              Math("r_c,i", r"r_{c,i}"), " its centre of mass in the base frame, ", Math("I_i", "I_i"),
+              " its inertia about the centre of mass in link axes, and ", Math("g_0", "g_0"),
+              " the gravity vector."]),
+    ]
+
+
+sections.register(sections.Section("inertia", "the link inertials", build_inertia, "dynamics"))
+sections.register(sections.Section("M", "M(q)", build_M, "dynamics"))
+sections.register(sections.Section("C", "C(q, q̇)", build_C, "dynamics", aliases=("christoffel",)))
+sections.register(sections.Section("g", "g(q)", build_g, "dynamics"))
+sections.register(sections.Section("friction", "the friction", build_friction, "dynamics"))
+sections.register(sections.Section("eom", "the equations of motion", build_eom, "dynamics", aliases=("tau",)))

@@ -1,0 +1,17 @@
+"""One entry point for every output format of a derivation: text, LaTeX, Markdown and JSON."""
+from __future__ import annotations
+
+from .document import RENDERERS
+from .json_out import render_json
+
+FORMATS = tuple(RENDERERS) + ("json",)
+
+
+def render(doc, notation, fmt: str = "text", **options) -> str:
+    """Render a :class:`~symkin.printing.Document` as ``text``, ``latex`` (a complete document;
+    ``standalone=False`` for its body), ``markdown`` or ``json``."""
+    if fmt == "json":
+        return render_json(doc, notation)
+    if fmt not in RENDERERS:
+        raise ValueError(f"unknown format {fmt!r}; pick one of {', '.join(FORMATS)}")
+    return RENDERERS[fmt](notation, **options).render(doc)

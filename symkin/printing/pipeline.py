@@ -1,0 +1,164 @@
+"""The fixed simplification pipeline of ``symkin derive``: every printed expression goes through it.
+
+For one expression:
+
+1. expand it (:class:`~symkin.printing.trigpoly.TrigAlgebra`) in the joint angles, and -- when the
+   arm has parallel joints -- in their absolute angles too (``q_2, q_2 + q_3``: the textbook's ``c_23``);
+2. reduce it modulo ``c^2 + s^2 = 1``: zero is recognised exactly, and float round-off below
+   ``1e-11`` of the expression's magnitude (the terms' sizes at the spec's parameter values) is
+   dropped;
+3. collapse each expansion into sums of angles, and keep the shortest (ties: the first);
+4. integer-valued floats become integers.
+
+Nothing is timed: the expansion has a budget of terms (``max_terms``), and an expression over it
+is returned as it was (cleaned), marked incomplete. The output is a function of the input alone.
+"""
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+
+import sympy as sp
+
+from ..symbolic import as_expr
+from .numbers import REL_ROUNDOFF, clean
+from .trigpoly import TooLarge, TrigAlgebra, size
+
+DEFAULT_TERMS = 20000
+
+
+@dataclass
+class Form:
+    """An expression in its printed form.
+
+    ``value`` (SymPy) equals the input up to the dropped round-off; ``terms`` and ``algebra`` are its
+    sparse terms (for grouping by trigonometric monomial), ``None`` when it was not expanded
+    (``complete`` False, ``note`` says why)."""
+    value: sp.Expr
+    terms: dict | None = None
+    algebra: TrigAlgebra | None = None
+    complete: bool = True
+    note: str = ""
+
+    @property
+    def size(self) -> int:
+        return size(self.terms) if self.terms is not None else sp.count_ops(self.value)
+
+    def split(self):
+        """``[(q-monomial, coefficient)]`` (see :meth:`TrigAlgebra.split`); one item for an
+        unexpanded form."""
+        if self.terms is None:
+            return [(sp.Integer(1), self.value)]
+        return self.algebra.split(self.terms)
+
+
+def parallel_runs(robot, samples: int = 3, tol: float = 1e-9):
+    """Runs ``[i, i+1, ...]`` (0-based) of consecutive revolute joints with parallel axes pointing the
+    same way at every configuration (the Puma's joints 2 and 3, the UR5's 2, 3 and 4): their angles
+    add up. Found from the axes (angular rows of the base Jacobian) at seeded random configurations."""
+    from ..model import JointType
+    n = robot.n
+    revolute = [j.type is JointType.REVOLUTE for j in robot.joints]
+    if n < 2 or sum(revolute) < 2:
+        return []
+    J = robot.jacobian("base")
+    rng = random.Random(0)
+    free = sorted((J.free_symbols - set(robot.q)), key=str)
+    values = dict(robot.parameter_values)
+    parallel = [revolute[i] and revolute[i + 1] for i in range(n - 1)]
+    for _ in range(samples):
+        point = {s: sp.Float(rng.uniform(-2.0, 2.0)) for s in robot.q}
+        point.update({s: sp.Float(values.get(s, rng.uniform(0.5, 1.5))) for s in free if s not in point})
+        W = J[3:6, :].xreplace(point).evalf()
+        for i in range(n - 1):
+            if not parallel[i]:
+                continue
+            a = [float(x) for x in W[:, i]]
+            b = [float(x) for x in W[:, i + 1]]
+            cross = (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+            dot = sum(x * y for x, y in zip(a, b))
+            if max(abs(c) for c in cross) > tol or dot <= 0:
+                parallel[i] = False
+    runs, run = [], []
+    for i in range(n - 1):
+        if parallel[i]:
+            run = run or [i]
+            run.append(i + 1)
+        elif run:
+            runs.append(run)
+            run = []
+    if run:
+        runs.append(run)
+    return runs
+
+
+def absolute_angles(n: int, runs):
+    """The angle basis with each run's cumulative sums: ``[(0,), (1,), (1, 2), (3,), ...]``."""
+    basis = [(i,) for i in range(n)]
+    for run in runs:
+        for k, i in enumerate(run):
+            basis[i] = tuple(run[:k + 1])
+    return basis
+
+
+class Simplifier:
+    """The pipeline (module doc) for the expressions of one robot.
+
+    ``values``: parameter values, for the magnitudes of terms (the spec's; with ``numeric`` there are
+    no parameters left). More values (named constants) can be added with :meth:`add_values`.
+    """
+
+    def __init__(self, robot, numeric: bool = False, max_terms: int = DEFAULT_TERMS):
+        self.robot = robot
+        self.max_terms = max_terms
+        values = {} if numeric else {s: v for s, v in robot.parameters.items() if v is not None}
+        rates = list(robot.qd) + list(robot.qdd)
+        self.algebras = [TrigAlgebra(robot.q, rates, values, None, max_terms)]
+        runs = parallel_runs(robot)
+        if runs:
+            self.algebras.append(TrigAlgebra(robot.q, rates, values, absolute_angles(robot.n, runs), max_terms))
+        self.runs = runs
+
+    def add_values(self, values: dict):
+        for alg in self.algebras:
+            alg.values.update(values)
+
+    def simplify(self, expr) -> Form:
+        expr = as_expr(expr)
+        if not expr.free_symbols:
+            return Form(clean(expr))
+        candidates = []
+        for alg in self.algebras:
+            try:
+                terms = alg.expand(expr)
+                scale = alg.scale(terms)
+                reduced = alg.chop(alg.canonical(terms), scale, REL_ROUNDOFF)
+                if not reduced:
+                    return Form(sp.Integer(0), {}, alg)
+                merged = alg.chop_sparse(alg.collapse(alg.chop(terms, scale, REL_ROUNDOFF)), scale, REL_ROUNDOFF)
+                candidates.append((size(merged), alg, merged))
+            except TooLarge:
+                continue
+        if not candidates:
+            return Form(clean(expr), complete=False,
+                        note=f"too large to expand within the budget of {self.max_terms} terms")
+        _, alg, merged = min(candidates, key=lambda c: c[0])
+        return Form(clean(alg.to_expr(merged), scale=0.0), merged, alg)
+
+    def simplify_matrix(self, M):
+        """``(list of Forms, row-major)`` of a matrix."""
+        M = sp.Matrix(M)
+        return [[self.simplify(M[i, j]) for j in range(M.cols)] for i in range(M.rows)]
+
+
+def tidy(expr, collect=(), max_ops: int = 400):
+    """The shortest of ``expr``, its common factors pulled out, and ``expr`` collected by ``collect``
+    (``a_1 (...) + d_6 (...)``); ``expr`` itself when it is long (SymPy's collect would be slow)."""
+    ops = sp.count_ops(expr)
+    if ops > max_ops or not expr.is_Add:
+        return sp.factor_terms(expr) if ops <= max_ops else expr
+    cands = [expr, sp.factor_terms(expr)]
+    syms = [s for s in collect if expr.has(s)]
+    if syms:
+        cands.append(sp.collect(expr, syms))
+    return min(cands, key=sp.count_ops)

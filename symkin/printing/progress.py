@@ -1,0 +1,43 @@
+"""Progress of ``symkin derive`` on stderr: one line per section that takes more than a second."""
+from __future__ import annotations
+
+import contextlib
+import sys
+import threading
+import time
+
+
+class Progress:
+    """``with progress("M(q)"): ...`` writes ``deriving M(q) …`` once the block has run for
+    ``threshold`` seconds and completes the line with its time (``… 4.1 s``) when it ends; a quicker
+    block writes nothing. Never writes to stdout."""
+
+    def __init__(self, stream=None, threshold: float = 1.0):
+        self.stream = stream if stream is not None else sys.stderr
+        self.threshold = threshold
+
+    @contextlib.contextmanager
+    def __call__(self, title):
+        lock = threading.Lock()
+        state = {"started": False, "done": False}
+
+        def start():
+            with lock:
+                if not state["done"]:
+                    self.stream.write(f"deriving {title} …")
+                    self.stream.flush()
+                    state["started"] = True
+
+        timer = threading.Timer(self.threshold, start)
+        timer.daemon = True
+        t0 = time.perf_counter()
+        timer.start()
+        try:
+            yield
+        finally:
+            timer.cancel()
+            with lock:
+                state["done"] = True
+                if state["started"]:
+                    self.stream.write(f" {time.perf_counter() - t0:.1f} s\n")
+                    self.stream.flush()
