@@ -1,5 +1,6 @@
 """Textbook printing and ``symkin derive``: shorthand, trigonometric collapse, determinants,
-the three formats (LaTeX compiled by a real TeX engine), budgets on big arms."""
+the three formats (LaTeX compiled by a real TeX engine), size budgets on big arms.
+(The big arms' documents -- determinism, completeness, JSON, PDF -- are in test_derive_textbook.py.)"""
 from __future__ import annotations
 
 import os
@@ -70,7 +71,8 @@ def test_numeric_substitutes_the_spec_values(capsys):
 def test_textbook_joint_symbols(capsys, tmp_path):
     """--joint-symbols textbook: θ_i for revolute, d_i for prismatic joints (Spong's Stanford arm)."""
     out = derive(capsys, "stanford", "--jacobian", "--joint-symbols", "textbook")
-    assert "det J = d_3² s_2 s_5" in out
+    det_line = next(line for line in out.splitlines() if line.startswith("det J = "))
+    assert det_line.endswith(" = d_3² s_2 s_5"), det_line   # through the wrist blocks: (-d_3² s_2) (-s_5)
     assert "d_3 = q3 (joint 3)" in out and "c_1 = cos(θ_1)" in out
     tex = derive(capsys, "stanford", "--fk", "--joint-symbols", "textbook", "--format", "latex")
     assert r"\theta_{1}" in tex and "d_{3}" in tex
@@ -115,7 +117,7 @@ def test_collapse_is_exact_on_kinematics(name):
     robot = symkin.load(name)
     T, J = robot.forward_kinematics(), robot.jacobian()
     for M in (T, J):
-        S = P.simplify(M, budget=5.0, collect=list(robot.parameters))
+        S = P.simplify(M, collect=list(robot.parameters))
         assert S.complete
         for seed in range(2):
             pt = _random_point(robot, seed)
@@ -134,7 +136,7 @@ def test_factored_determinants_match_textbooks():
         robot = symkin.load(name)
         p = {str(s): s for s in robot.parameters}
         J = robot.jacobian()
-        det = P.factored_determinant(J, budget=10.0)
+        det = P.factored_determinant(J)
         expected = closed(list(robot.q), p)
         assert sp.expand(sp.expand_trig(det - expected)) == 0, (name, det)
         pt = _random_point(robot, 3)
@@ -142,83 +144,29 @@ def test_factored_determinants_match_textbooks():
     assert sp.count_ops(det) < 40     # printed as a product of short factors
 
 
-def test_budget_abandons_long_work_and_nests():
+def test_expansion_budget_is_a_size_not_a_time():
+    """An expansion over its term budget stops at once, the same way on any machine."""
+    from symkin.printing.trigpoly import TooLarge, TrigAlgebra
+    x = sp.symbols("x0:20", real=True)
+    big = sp.Mul(*[sp.cos(xi) + sp.sin(xi) for xi in x])             # 2^20 terms when expanded
+    alg = TrigAlgebra(list(x), max_terms=5000)
     t0 = time.perf_counter()
-    with P.Budget(0.2) as b:
-        while True:
-            sum(range(1000))
-    assert b.exceeded and time.perf_counter() - t0 < 2.0
-    with P.Budget(5.0) as outer:
-        ok, _ = P.run_within(0.1, lambda: [sum(range(1000)) for _ in iter(int, 1)])
-        assert not ok
-    assert not outer.exceeded
-    ok, v = P.run_within(1.0, lambda: 42)
-    assert ok and v == 42
-    t0 = time.perf_counter()
-    with P.Budget(0.2) as outer:                # an unbounded inner block keeps the outer deadline
-        P.run_within(None, lambda: None)
-        while time.perf_counter() - t0 < 10.0:
-            sum(range(1000))
-    assert outer.exceeded and time.perf_counter() - t0 < 2.0
-
-
-@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
-def test_budget_survives_a_lost_alarm():
-    """The handler's exception is lost when it lands in a gc callback (Hypothesis installs one;
-    CI once ran 40 min that way): the alarm repeats, so the block is still left on time."""
-    import gc
-
-    lost = []
-
-    def slow_callback(phase, info):
-        if lost:
-            return
-        try:
-            time.sleep(0.001)      # the alarm arrives here, and gc discards the exception
-        except P.BudgetExceeded:
-            lost.append(phase)
-            raise
-
-    gc.callbacks.insert(0, slow_callback)
-    try:
-        for _ in range(5):         # until an alarm really lands in the callback (nearly always the first)
-            t0 = time.perf_counter()
-            with P.Budget(0.05) as b:
-                while time.perf_counter() - t0 < 20.0:
-                    gc.collect(0)
-            took = time.perf_counter() - t0
-            assert b.exceeded and took < 2.0, took
-            if lost:
-                break
-    finally:
-        gc.callbacks.remove(slow_callback)
-    assert lost, "no alarm landed in the gc callback"
-
-    t0 = time.perf_counter()
-    with P.Budget(0.05) as b:      # an exception swallowed by the block itself
-        try:
-            while True:
-                sum(range(1000))
-        except P.BudgetExceeded:
-            pass
-        while time.perf_counter() - t0 < 20.0:
-            sum(range(1000))
-    assert b.exceeded and time.perf_counter() - t0 < 2.0
-    with P.Budget(0.05) as b:      # nor can library code's `except Exception` eat it
-        while True:
-            try:
-                sum(range(1000))
-            except Exception:
-                pass
-    assert b.exceeded
+    with pytest.raises(TooLarge):
+        alg.expand(big)
+    assert time.perf_counter() - t0 < 10.0          # generous: the point is that it stops
+    small = TrigAlgebra(list(x), max_terms=5000).expand(sp.Mul(*[sp.cos(xi) + sp.sin(xi) for xi in x[:12]]))
+    assert len(small) == 2 ** 12
 
 
 def test_simplify_falls_back_to_the_raw_form():
     x = sp.symbols("x0:40", real=True)
     big = sp.Mul(*[sp.cos(xi) + sp.sin(xi) for xi in x[:14]])        # 2^14 terms when expanded
-    S = P.simplify(big, budget=0.2)
+    S = P.simplify(big, max_terms=4000)
     assert not S.complete and S.value == big
-    assert S.seconds < 3.0
+    smaller = sp.Mul(*[sp.cos(xi) + sp.sin(xi) for xi in x[:8]])
+    S = P.simplify(smaller, max_terms=4000)                          # within the budget it expands
+    point = {xi: 0.1 * k for k, xi in enumerate(x[:8])}
+    assert S.complete and abs(float((S.value - smaller).subs(point))) < 1e-12
 
 
 # ----------------------------------------------------------------------------- sections and formats
@@ -300,9 +248,10 @@ HOSTILE_URDF = """<robot name="hostile">
 """
 
 
-@pytest.mark.parametrize("name", ["planar2r", "stanford", "puma560", "hostile"])
+@pytest.mark.parametrize("name", ["planar2r", "hostile"])
 def test_latex_compiles(name, tmp_path):
-    """The built-ins, and a URDF whose joint names are TeX commands, math, blank lines: text."""
+    """A small built-in, and a URDF whose joint names are TeX commands, math, blank lines: text.
+    (The big arms compile, and are checked for their fonts, in test_derive_textbook.py.)"""
     if name == "hostile":
         (tmp_path / "hostile.urdf").write_text(HOSTILE_URDF)
         name = str(tmp_path / "hostile.urdf")
@@ -338,8 +287,7 @@ def test_urdf_arm_has_clean_numbers_and_a_factored_det(capsys):
     """A URDF's rpy = pi/2 leaves 6e-17 and 5e-12 in the constants; the printer chops them."""
     from robot_data import urdf
     path = str(urdf("ur_description/urdf/ur5_robot.urdf"))
-    # ~5 s here; a generous budget so that a slower machine prints the same closed form
-    out = derive(capsys, path, "--tip", "tool0", "--jacobian", "--budget", "120")
+    out = derive(capsys, path, "--tip", "tool0", "--jacobian")
     assert "e-1" not in out                         # no 6.12323e-17 noise
     det_line = next(line for line in out.splitlines() if line.startswith("det J = "))
     assert "s_3" in det_line and "s_5" in det_line  # elbow and wrist singularities
@@ -347,34 +295,40 @@ def test_urdf_arm_has_clean_numbers_and_a_factored_det(capsys):
 
 
 def test_a_tiny_budget_falls_back_instead_of_hanging(capsys):
-    """With 10 ms per section nothing can be simplified: the raw forms print, and det J says why."""
-    t0 = time.perf_counter()
-    out = derive(capsys, "stanford", "--fk", "--jacobian", "--budget", "0.01")
-    assert time.perf_counter() - t0 < 30.0          # generous: the point is that it returns
-    assert "T_0^6" in out and "det J: no closed form within the time budget" in out
-    assert main(["derive", "stanford", "--budget", "0"]) == 2
-    assert "--budget" in capsys.readouterr().err
+    """With a budget of 10 terms little can be expanded: what is over it prints as computed, det J
+    says why, and the document says where the full expressions are -- the same on any machine."""
+    out = derive(capsys, "stanford", "--fk", "--jacobian", "--budget", "10")
+    assert "T_0^6" in out and "det J" in out and "is over the size budget (10 terms" in out
+    assert "Where the full expressions are" in out and "symkin export stanford" in out
+    assert out == derive(capsys, "stanford", "--fk", "--jacobian", "--budget", "10")
+    for bad in ("0", "-3", "1.5"):
+        assert main(["derive", "stanford", "--budget", bad]) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("error:") and "--budget" in err and err.count("\n") == 1
 
 
-def test_panda_finishes_and_says_where_the_full_entries_are():
-    r = subprocess.run([sys.executable, "-m", "symkin", "derive", "panda"], capture_output=True, text=True,
-                       timeout=240)
+def test_panda_finishes_with_every_element_and_says_where_c_is():
+    """The Panda (7 joints): T_0^7 and M element by element, C over the default budget (its 100-odd
+    Christoffel symbols would fill a hundred pages): the definition and the generated code instead."""
+    r = subprocess.run([sys.executable, "-m", "symkin", "derive", "panda", "--quiet"], capture_output=True,
+                       text=True, timeout=600)
     assert r.returncode == 0, r.stderr
-    assert "symkin export panda" in r.stdout
-    assert "T_0^7" in r.stdout and "A_7" in r.stdout
-    assert "T_0^i = T_0^(i-1) A_i" in r.stdout       # the recursion is printed instead
+    assert r.stderr == ""
+    assert "A_7" in r.stdout and "T_0^7 = A_1 A_2 ⋯ A_7" in r.stdout and "r_11 = " in r.stdout
+    assert "M_11 = " in r.stdout and "M_77 = " in r.stdout and "⋯ " not in r.stdout.replace("A_1 A_2 ⋯ A_7", "")
+    assert "over the size budget" in r.stdout and "symkin export panda" in r.stdout
 
 
 def test_float_round_off_left_by_simplification_is_dropped():
     """Puma 560's g_1 is 0; its float terms cancel only to ~1e-16 (a 2,935-operation expression)."""
-    from symkin.printing.derivation import Derivation, Options, chop_roundoff
+    from symkin.printing.numbers import clean
+    from symkin.printing.pipeline import Simplifier
     robot = symkin.load("puma560")
-    d = Derivation(robot, Options())
-    g1 = d.simplify(robot.gravity_vector()[0], time.perf_counter() + 30).value
-    assert g1 == 0
+    assert Simplifier(robot).simplify(robot.gravity_vector()[0]).value == 0
     c = sp.Symbol("c")
-    assert chop_roundoff(6.7e-16 * c + 59.35 * c ** 2, scale=170.0) == sp.Float(59.35) * c ** 2
-    assert chop_roundoff(4e-05 * c, scale=9.81) == sp.Float(4e-05) * c          # real coefficients stay
+    assert clean(6.7e-16 * c + 59.35 * c ** 2, scale=170.0) == sp.Float(59.35) * c ** 2
+    assert clean(4e-05 * c, scale=9.81) == sp.Float(4e-05) * c          # real coefficients stay
+    assert clean(-1.0 * (1.0 * c + 0.2)) == -(c + sp.Float(0.2))         # no 1.0 factors
 
 
 def test_the_puma_elbow_singularity_is_solved_and_named(capsys):
@@ -392,7 +346,7 @@ def test_the_puma_elbow_singularity_is_solved_and_named(capsys):
     for s in sols:                                  # both zero the factor, for the spec's numbers
         value = f.subs(s).subs({a3: 0.0203, d4: 0.4318})
         assert abs(float(value)) < 1e-12
-    out = derive(capsys, "puma560", "--jacobian", "--budget", "120")
+    out = derive(capsys, "puma560", "--jacobian")
     line = next(l for l in out.splitlines() if "a_3 s_3 + d_4 c_3 = 0" in l)
     assert "q_3 = atan2(-d_4, a_3) or q_3 = atan2(d_4, -a_3)" in line and "stretched out or folded back" in line
 
@@ -405,7 +359,7 @@ def test_the_puma_elbow_singularity_is_solved_and_named(capsys):
      "the origin of frame 5 lies in the plane of the axes of joints 1 and 2: the shoulder singularity"),
 ])
 def test_shoulder_singularities_are_named(capsys, name, factor, words):
-    out = derive(capsys, name, "--jacobian", "--budget", "120")    # generous: a slower machine, same output
+    out = derive(capsys, name, "--jacobian")
     line = next(l for l in out.splitlines() if factor in l)
     assert words in line, line
 

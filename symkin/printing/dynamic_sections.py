@@ -46,22 +46,26 @@ def _g(d):
 def build_inertia(d):
     _heading(d)
     rows = []
-    for k, j in enumerate(d.robot.joints):
+    joints = d.robot.joints
+    motors = any(j.motor_inertia != 0 for j in joints)
+    for k, j in enumerate(joints):
         L = j.link
         if L.mass == 0 and j.motor_inertia == 0:
             continue
         I = L.inertia
         rows.append([str(k + 1), clean(d.value(L.mass)), clean(d.value(L.com.T)),
                      clean(d.value(sp.Matrix([I[0, 0], I[1, 1], I[2, 2]]).T)),
-                     clean(d.value(sp.Matrix([I[0, 1], I[0, 2], I[1, 2]]).T)),
-                     clean(d.value(j.motor_inertia)), clean(d.value(j.gear_ratio))])
+                     clean(d.value(sp.Matrix([I[0, 1], I[0, 2], I[1, 2]]).T))]
+                    + ([clean(d.value(j.motor_inertia)), clean(d.value(j.gear_ratio))] if motors else []))
     if rows:
+        motor_text = [", and the motor's rotor inertia ", Math("J_m", "J_m"), " and gear ratio r (M gains ",
+                      Math("r² J_m", "r^2 J_m"), " on its diagonal)"] if motors else []
         d.add(Para(["The links: mass, centre of mass ", Math("r_c", "r_c"), " in the link frame, the inertia about "
-                    "the centre of mass in link axes, and the motor's rotor inertia ", Math("J_m", "J_m"),
-                    " and gear ratio r (M gains ", Math("r² J_m", "r^2 J_m"), " on its diagonal):"]))
+                    "the centre of mass in link axes", *motor_text, ":"]))
         d.add(Table(["i", Math("m_i", "m_i"), Math("r_c", r"r_{c}"),
                      Math("I_xx, I_yy, I_zz", r"I_{xx},\ I_{yy},\ I_{zz}"),
-                     Math("I_xy, I_xz, I_yz", r"I_{xy},\ I_{xz},\ I_{yz}"), Math("J_m", "J_m"), "r"], rows))
+                     Math("I_xy, I_xz, I_yz", r"I_{xy},\ I_{xz},\ I_{yz}")]
+                    + ([Math("J_m", "J_m"), "r"] if motors else []), rows))
 
 
 # ----------------------------------------------------------------------------- M

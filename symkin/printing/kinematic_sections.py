@@ -8,6 +8,7 @@ from ..model import Convention, JointType
 from . import sections
 from .document import Bullets, Equation, Math, Para, Table
 from .notation import one_line
+from .printers import latex, text
 from .numbers import clean
 
 sections.add_group("fk", "the joint table, each A_i and T_0^n")
@@ -186,14 +187,25 @@ def build_det(d):
     rows = rows[:n]
     names = ["v_x", "v_y", "v_z", "ω_x", "ω_y", "ω_z"]
     latex_names = ["v_x", "v_y", "v_z", r"\omega_x", r"\omega_y", r"\omega_z"]
-    det = d.memo("detJ", lambda: _det(d, rows))
+    det, blocks = d.memo("detJ", lambda: _det(d, rows))
     task = [] if len(rows) == 6 else [" (the rows ", Math(", ".join(names[i] for i in rows),
                                                            ", ".join(latex_names[i] for i in rows)), " of J)"]
     if det is None:
-        d.add(Para(["The determinant of the square task part", *task, " is over the size budget "
-                    f"({d.o.budget} terms; raise it with --budget)."]))
+        d.add(Para([Math("det J", r"\det J"), ", the determinant of the square task part", *task,
+                    f", is over the size budget ({d.o.budget} terms; raise it with --budget)."]))
         return
-    d.add(Para(["The determinant of the square task part", *task, ":"]), Equation(Math("det J", r"\det J"), det, key="detJ"))
+    if blocks is None:
+        d.add(Para(["The determinant of the square task part", *task, ":"]),
+              Equation(Math("det J", r"\det J"), det, key="detJ"))
+    else:
+        d.add(Para(["At the wrist centre the Jacobian is block triangular (the wrist joints do not move the "
+                    "wrist centre), so its determinant is that of the arm block ", Math("J_11", "J_{11}"),
+                    " times that of the wrist block ", Math("J_22", "J_{22}"), ":"]),
+              Equation(Math("det J", r"\det J"), [Math("det J_11 det J_22", r"\det J_{11} \det J_{22}"),
+                                                   Math("(%s) (%s)" % (text(blocks[0], d.notation), text(blocks[1], d.notation)),
+                                                        r"\left(%s\right) \left(%s\right)" % (latex(blocks[0], d.notation),
+                                                                                              latex(blocks[1], d.notation))),
+                                                   det], key="detJ"))
     if det == 0:
         d.add(Para(["det J vanishes identically: the arm is singular everywhere."]))
         return
@@ -219,19 +231,45 @@ def build_det(d):
 
 
 def _det(d, rows):
-    """det J: first the robot's own (factored) determinant, then the printer's; None over the budget."""
+    """``(det J, wrist blocks or None)``; ``(None, None)`` over the budget. det J from the robot's own
+    (factored) determinant for small arms; with a spherical wrist from the two 3x3 blocks of the
+    Jacobian at the wrist centre (block triangular there: det J = det J_11 det J_22, Spong); else
+    from the printer's factored determinant."""
     from .trig import factored_determinant
     r = d.robot
     if r.n <= 3:
         try:
-            return clean(r.jacobian_determinant(rows=rows, numeric=d.o.numeric))
+            return clean(r.jacobian_determinant(rows=rows, numeric=d.o.numeric)), None
         except (ValueError, NotImplementedError):
             pass
     J = clean(r.jacobian("base", numeric=d.o.numeric))
-    sizes = [d.form(x).size for x in J]
-    if sum(sizes) > d.o.budget:
+    if sum(d.form(x).size for x in J) > d.o.budget:
+        return None, None
+    blocks = _wrist_blocks(d, J, rows)
+    if blocks is not None:
+        A, B = (clean(factored_determinant(X, max_terms=d.o.budget)) for X in blocks)
+        return sp.factor(A * B), (A, B)
+    return clean(factored_determinant(J.extract(list(rows), list(range(r.n))), max_terms=d.o.budget)), None
+
+
+def _wrist_blocks(d, J, rows):
+    """``(J_11, J_22)`` of the Jacobian moved to the wrist centre of a 6-joint spherical-wrist arm,
+    when its upper-right block is zero there; else None."""
+    from ..kinematics.wrist import spherical_wrist
+    r = d.robot
+    if r.n != 6 or list(rows) != list(range(6)) or r.convention not in (Convention.DH, Convention.MDH):
         return None
-    return clean(factored_determinant(J.extract(list(rows), list(range(r.n))), max_terms=d.o.budget))
+    found = spherical_wrist(r)
+    if found is None or found[0] != 3:
+        return None
+    frames = r.frames(numeric=d.o.numeric)
+    arm = (frames[-1][:3, 3] - frames[found[1] - 1][:3, 3]).applyfunc(clean)
+    Jc = sp.Matrix(J)
+    for i in range(6):
+        Jc[0:3, i] = J[0:3, i] - J[3:6, i].cross(arm)      # v at the wrist centre: v - ω × (p - p_c)
+    if any(d.form(x).value != 0 for x in Jc[0:3, 3:6]):
+        return None
+    return Jc[0:3, 0:3], Jc[3:6, 3:6]
 
 
 def _singular(d, det):
@@ -241,6 +279,7 @@ def _singular(d, det):
     out = {}
     _, factors = sp.factor_list(det)
     for f, _ in factors:
+        f = clean(f)
         if not (f.free_symbols & set(q)):
             continue
         if len(f.free_symbols & set(q)) == 1 and sp.count_ops(f) <= 12:

@@ -89,78 +89,46 @@ def simplify(expr, collect=None, max_terms: int = 4000) -> Simplified:
     return Simplified(tidy(value, collect), True, time.perf_counter() - t0)
 
 
-def det_collapsed(M, reduced: bool = True):
+def det_collapsed(M, reduced: bool = True, max_terms: int = 10 ** 5):
     """``det M`` of a matrix of polynomials in sines and cosines, small and exact.
 
-    Laplace expansion over memoised minors in polynomial arithmetic (SymPy ``Poly``), each minor
-    reduced modulo ``c_x^2 + s_x^2 = 1`` (every ``cos(x)^k`` with ``k >= 2`` rewritten), then the
-    result collapsed into sines and cosines of sums. A 6x6 arm Jacobian takes about a second.
+    Laplace expansion over memoised minors in the polynomial arithmetic of
+    :class:`~symkin.printing.trigpoly.TrigAlgebra`, each minor reduced modulo ``c_x^2 + s_x^2 = 1``
+    (float round-off below ``1e-12`` of the largest coefficient dropped), then the result collapsed
+    into sines and cosines of sums. ``reduced=False``: the plain polynomial (for factoring).
+    Raises :class:`~symkin.printing.trigpoly.TooLarge` past ``max_terms`` terms.
     """
     from itertools import combinations
     n = M.rows
     if n != M.cols:
         raise ValueError("det of a non-square matrix")
-    entries = [[sp.expand(sp.expand_trig(M[i, j])) for j in range(n)] for i in range(n)]
-    angles = sorted({f.args[0] for row in entries for e in row for f in e.atoms(sp.sin, sp.cos)},
-                    key=sp.default_sort_key)
-    trig = [f(x) for x in angles for f in (sp.cos, sp.sin)]
-    others = sorted(set().union(*[e.free_symbols for row in entries for e in row]), key=sp.default_sort_key)
-    gens = trig + others
-    if not gens:
-        return sp.Matrix(entries).det()
-    P = [[sp.Poly(e, *gens) for e in row] for row in entries]
-    pairs = [(2 * k, 2 * k + 1) for k in range(len(angles))]      # (cos index, sin index)
-
-    floats = any(isinstance(x, sp.Float) for row in entries for e in row for x in e.atoms(sp.Float))
+    angles = sorted({s for f in M.atoms(sp.sin, sp.cos) for s in f.args[0].free_symbols}, key=sp.default_sort_key)
+    alg = TrigAlgebra(angles, max_terms=max_terms)
+    P = [[alg.expand(M[i, j]) for j in range(n)] for i in range(n)]
+    scale = max((abs(float(c)) for row in P for e in row for c in e.values()), default=1.0)
 
     def reduce(p):
-        d = dict(p.as_dict())
-        if floats:      # float round-off (URDF numbers) would otherwise grow into noise terms
-            d = {m: c for m, c in d.items() if abs(float(c)) >= 1e-12}
-        changed = True
-        while changed:
-            changed = False
-            for mono in list(d):
-                if mono not in d:
-                    continue
-                for ci, si in pairs:
-                    if mono[ci] >= 2:
-                        c = d.pop(mono)
-                        m1 = list(mono)
-                        m1[ci] -= 2
-                        m2 = list(m1)
-                        m2[si] += 2
-                        for m, v in ((tuple(m1), c), (tuple(m2), -c)):
-                            d[m] = d.get(m, 0) + v
-                            if d[m] == 0 or (floats and abs(float(d[m])) < 1e-12):
-                                del d[m]
-                        changed = True
-                        break
-        return sp.Poly.from_dict(d, *gens, domain=p.domain) if d else sp.Poly(0, *gens)
+        if not reduced:
+            return p
+        return {m: c for m, c in alg.canonical(p).items()
+                if not (isinstance(c, float) and abs(c) < 1e-12 * scale ** n)}
 
-    zero = sp.Poly(0, *gens)
-    memo = {(): sp.Poly(1, *gens)}
-    if not reduced:
-        reduce = lambda p: p          # noqa: E731 - the plain determinant, for factoring
+    memo = {(): {0: 1}}
     for k in range(1, n + 1):
         col = k - 1
         for rows in combinations(range(n), k):
-            total = zero
+            total: dict = {}
             for pos, r in enumerate(rows):
                 e = P[r][col]
-                if e.is_zero:
-                    continue
                 m = memo.get(rows[:pos] + rows[pos + 1:])
-                if m is None or m.is_zero:
+                if not e or not m:
                     continue
-                term = e * m                       # expansion along the last column
-                total = total - term if (pos + col) % 2 else total + term
-            memo[rows] = reduce(total) if not total.is_zero else zero
-    d = memo[tuple(range(n))].as_expr()
+                total = alg.add(total, alg.mul(e, m), -1 if (pos + col) % 2 else 1)   # along the last column
+            memo[rows] = reduce(total)
+    d = memo[tuple(range(n))]
     if not reduced:
-        return d
-    out = _collapse(d, 10 ** 6)
-    return d if out is None else out
+        return alg.dense_expr(d)
+    return alg.to_expr(alg.collapse(d)) if d else sp.Integer(0)
 
 
 def factored_determinant(M, max_terms: int = 4000):
@@ -182,24 +150,12 @@ def factored_determinant(M, max_terms: int = 4000):
 
 
 def _factor_plain(M, max_terms):
-    d = det_collapsed(M, reduced=False)
-    if len(sp.Add.make_args(d)) > max_terms:
+    try:
+        d = det_collapsed(M, reduced=False, max_terms=max_terms)
+    except TooLarge:
         return None
     c, factors = sp.factor_list(d)
     out = c
     for f, e in factors:
         out *= collapse_trig(f) ** e
     return sp.factor(out)
-
-
-def _canonical(expr):
-    """Expanded, with every ``cos(x)^k`` (k >= 2) rewritten through ``1 - sin(x)^2``: a canonical
-    form of polynomials in single-angle sines and cosines (zero is recognised exactly)."""
-    e = sp.expand(sp.expand_trig(expr) if expr.has(sp.sin, sp.cos) else expr)
-    for _ in range(3):
-        cs = {p for p in e.atoms(sp.Pow) if isinstance(p.base, sp.cos) and p.exp.is_Integer and p.exp >= 2}
-        if not cs:
-            break
-        e = sp.expand(e.xreplace({p: p.base ** (int(p.exp) % 2) * (1 - sp.sin(p.base.args[0]) ** 2) ** (int(p.exp) // 2)
-                                  for p in cs}))
-    return e

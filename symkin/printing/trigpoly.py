@@ -258,6 +258,8 @@ class TrigAlgebra:
             while changed:
                 changed = False
                 for m in [m for m in out if (m >> shift) & FIELD >= 2]:
+                    if m not in out:            # cancelled by an earlier rewrite of this sweep
+                        continue
                     c = out.pop(m)
                     base = m - (2 << shift)
                     for mm, cc in ((base, c), (base + 2 * s_unit, -c)):
