@@ -87,6 +87,7 @@ class NamedConstants:
         self.prefix = prefix
         self.entries: list[Constant] = []
         self._by_shape: dict = {}
+        self._count = 0
 
     # -- the hook -----------------------------------------------------------------
     def preset(self, symbol, definition, value=None) -> Constant:
@@ -111,7 +112,8 @@ class NamedConstants:
             if r is not None:
                 c.used = True
                 return r * c.symbol
-        symbol = sp.Symbol(f"{self.prefix}_{len(self.entries) + 1}", real=True)
+        self._count += 1
+        symbol = sp.Symbol(f"{self.prefix}_{self._count}", real=True)
         c = self.preset(symbol, coefficient)
         c.used = True
         return symbol

@@ -26,7 +26,7 @@ from . import dynamic_sections  # noqa: F401,I001
 from . import sections as registry
 from .constants import NamedConstants
 from .document import ConstantTable, Document, Elements, Equation, Heading, Legend, Math, Para
-from .layout import LINE_PT, matrix_width_pt
+from .layout import LINE_PT, matrix_width_pt, width_pt
 from .notation import Notation
 from .numbers import clean
 from .pipeline import DEFAULT_TERMS, Form, Simplifier, tidy
@@ -159,6 +159,13 @@ class Derivation:
             return False
         cells = [[text(M[i, j], self.notation) for j in range(M.cols)] for i in range(M.rows)]
         return matrix_width_pt(cells, lhs_text) <= LINE_PT
+
+    def table_fits(self, header, rows) -> bool:
+        """Whether a table of these cells fits the line (estimated from their text forms)."""
+        def w(c):
+            return width_pt(c.text if isinstance(c, Math) else c if isinstance(c, str) else text(c, self.notation))
+        cols = len(header)
+        return sum(max(w(r[j]) for r in [header] + rows) + 12.0 for j in range(cols)) <= LINE_PT
 
     def matrix(self, key, lhs: Math, M, name=None, symmetric=False, chain=(), element=None, rows=None,
                intro=None):

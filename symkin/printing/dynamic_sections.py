@@ -45,9 +45,9 @@ def _g(d):
 # ----------------------------------------------------------------------------- inertials
 def build_inertia(d):
     _heading(d)
-    rows = []
     joints = d.robot.joints
     motors = any(j.motor_inertia != 0 for j in joints)
+    rows = []
     for k, j in enumerate(joints):
         L = j.link
         if L.mass == 0 and j.motor_inertia == 0:
@@ -57,15 +57,20 @@ def build_inertia(d):
                      clean(d.value(sp.Matrix([I[0, 0], I[1, 1], I[2, 2]]).T)),
                      clean(d.value(sp.Matrix([I[0, 1], I[0, 2], I[1, 2]]).T))]
                     + ([clean(d.value(j.motor_inertia)), clean(d.value(j.gear_ratio))] if motors else []))
-    if rows:
-        motor_text = [", and the motor's rotor inertia ", Math("J_m", "J_m"), " and gear ratio r (M gains ",
-                      Math("r² J_m", "r^2 J_m"), " on its diagonal)"] if motors else []
-        d.add(Para(["The links: mass, centre of mass ", Math("r_c", "r_c"), " in the link frame, the inertia about "
-                    "the centre of mass in link axes", *motor_text, ":"]))
-        d.add(Table(["i", Math("m_i", "m_i"), Math("r_c", r"r_{c}"),
-                     Math("I_xx, I_yy, I_zz", r"I_{xx},\ I_{yy},\ I_{zz}"),
-                     Math("I_xy, I_xz, I_yz", r"I_{xy},\ I_{xz},\ I_{yz}")]
-                    + ([Math("J_m", "J_m"), "r"] if motors else []), rows))
+    if not rows:
+        return
+    motor_text = [", and the motor's rotor inertia ", Math("J_m", "J_m"), " and gear ratio r (M gains ",
+                  Math("r² J_m", "r^2 J_m"), " on its diagonal)"] if motors else []
+    d.add(Para(["The links: mass, centre of mass ", Math("r_c", "r_c"), " in the link frame, the inertia about "
+                "the centre of mass in link axes", *motor_text, ":"]))
+    header = ["i", Math("m_i", "m_i"), Math("r_c", r"r_{c}"), Math("I_xx, I_yy, I_zz", r"I_{xx},\ I_{yy},\ I_{zz}"),
+              Math("I_xy, I_xz, I_yz", r"I_{xy},\ I_{xz},\ I_{yz}")] + ([Math("J_m", "J_m"), "r"] if motors else [])
+    if d.table_fits(header, rows):
+        d.add(Table(header, rows))
+        return
+    first = [0, 1, 2] + ([5, 6] if motors else [])        # too wide for the page: two tables
+    d.add(Table([header[c] for c in first], [[row[c] for c in first] for row in rows]),
+          Table([header[c] for c in (0, 3, 4)], [[row[c] for c in (0, 3, 4)] for row in rows]))
 
 
 # ----------------------------------------------------------------------------- M
@@ -140,10 +145,16 @@ def build_C(d):
                       r"c_{ijk} = \tfrac{1}{2}\left(\frac{\partial M_{ij}}{\partial q_k} + "
                       r"\frac{\partial M_{ik}}{\partial q_j} - \frac{\partial M_{jk}}{\partial q_i}\right)")
     sum_def = Math("C_ij = Σ_k c_ijk q̇_k", r"C_{ij} = \sum_k c_{ijk}\,\dot q_k")
+    displays = [Equation(Math("c_ijk", "c_{ijk}"),
+                         Math("½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)",
+                              r"\tfrac{1}{2}\left(\frac{\partial M_{ij}}{\partial q_k} + "
+                              r"\frac{\partial M_{ik}}{\partial q_j} - \frac{\partial M_{jk}}{\partial q_i}\right)")),
+                Equation(Math("C_ij", "C_{ij}"), Math("Σ_k c_ijk q̇_k", r"\sum_k c_{ijk}\,\dot q_k"))]
     if c is None:
-        d.add(Para(["C follows from M above through its Christoffel symbols ", definition, " (symmetric in j, k) and ",
-                    sum_def, f"; printed, they would be over the size budget of {d.o.budget} terms "
-                    "(raise it with --budget)."]), d.export_note(LABELS["C"]))
+        d.add(Para(["C follows from M above through its Christoffel symbols (symmetric in j, k):"]),
+              *displays,
+              Para([f"Printed, they would be over the size budget of {d.o.budget} terms (raise it with --budget)."]),
+              d.export_note(LABELS["C"]))
         return
 
     def cijk(i, j, k):
@@ -158,11 +169,12 @@ def build_C(d):
         if not small:
             d.add(Equation(LABELS["C"], sp.zeros(n, n), key="C"))
         return
-    intro = ["The nonzero Christoffel symbols ", definition, " (symmetric in j, k; ", sum_def, "):"]
+    intro = ["The nonzero Christoffel symbols (symmetric in j, k), ", definition, ", with ", sum_def, ":"]
     if small:
         d.add(Para(intro), Bullets([[Math(m.text + " = ", m.latex + " = "), v] for m, v in items]))
         return
-    d.add(Para(intro), Elements([Equation(m, v, key=f"christoffel[{m.text}]") for m, v in items]))
+    d.add(Para(["The Christoffel symbols of M (symmetric in j, k):"]), *displays,
+          Para(["the nonzero ones:"]), Elements([Equation(m, v, key=f"christoffel[{m.text}]") for m, v in items]))
     Cs = sp.Matrix(n, n, lambda i, j: sp.Add(*[_c_symbol(d, i, min(j, k), max(j, k)) * qd[k]
                                                for k in range(n) if cijk(i, j, k) != 0]))
     elements = [Equation(d.element("C", i + 1, j + 1), Cs[i, j]) for i in range(n) for j in range(n) if Cs[i, j] != 0]

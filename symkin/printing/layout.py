@@ -9,6 +9,7 @@ Markdown) or :data:`TEXT_COLUMNS` characters (text). Nothing is ever scaled.
 """
 from __future__ import annotations
 
+import re
 import unicodedata
 
 import sympy as sp
@@ -22,12 +23,18 @@ TEXT_COLUMNS = 100       # a line of the text format
 _BINARY = 12.2
 _WIDTHS = {".": 2.8, ",": 4.5, "(": 3.9, ")": 3.9, "[": 2.8, "]": 2.8, "=": 13.3, "√": 8.3, "/": 5.0,
            "π": 5.7, "·": 2.8, "⋯": 13.3, "×": 12.2, "∞": 10.0}
-_SUPERSCRIPTS = set("⁰¹²³⁴⁵⁶⁷⁸⁹")
+_SUPERSCRIPTS = set("⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺")
 _ENDS_SUBSCRIPT = set(" +-*/()=,[]^;") | _SUPERSCRIPTS
+
+
+_SUPER = str.maketrans("0123456789-+", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻⁺")
+_E_NOTATION = re.compile(r"(?<=\d)e([-+]?\d+)")
 
 
 def width_pt(text: str) -> float:
     """Estimated width (pt) of the LaTeX rendering of ``text``, the text printer's form of some math."""
+    # 3.3e-5 prints as 3.3 × 10^{-5}
+    text = _E_NOTATION.sub(lambda m: " × 10" + m.group(1).translate(_SUPER), text)
     w = 0.0
     sub = False
     i = 0
@@ -45,10 +52,12 @@ def width_pt(text: str) -> float:
             sub = False
         if ch == " ":
             # " + " / " - ": a binary operator with its spaces; other spaces vanish in math mode
-            if i + 2 < n and text[i + 1] in "+-" and text[i + 2] == " ":
+            if i + 2 < n and text[i + 1] in "+-×" and text[i + 2] == " ":
                 w += _BINARY
                 i += 3
                 continue
+            if i > 0 and text[i - 1] == ",":
+                w += 3.3                    # [a,\ b]
             i += 1
             continue
         if ch in _SUPERSCRIPTS:

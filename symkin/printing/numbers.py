@@ -61,7 +61,7 @@ def _mantissa_exponent(v: float):
 def float_text(v: float) -> str:
     """``3.3e-5``, ``0.4318``, ``62.6111``, ``1.2e+7`` -> ``1.2e7``; integer floats as ``2.0``."""
     v = float(v)
-    if v == int(v) and abs(v) < 1e15:
+    if v == int(v) and abs(v) < 1e6:
         return f"{int(v)}.0"
     m, e = _mantissa_exponent(v)
     return m if e is None else f"{m}e{e}"
@@ -70,7 +70,7 @@ def float_text(v: float) -> str:
 def float_latex(v: float) -> str:
     """``3.3 \\times 10^{-5}``; plain decimals as they are."""
     v = float(v)
-    if v == int(v) and abs(v) < 1e15:
+    if v == int(v) and abs(v) < 1e6:
         return f"{int(v)}.0"
     m, e = _mantissa_exponent(v)
     if e is None:
