@@ -120,6 +120,16 @@ def test_every_element_of_M_g_and_T_is_printed(documents, name):
     assert re.search(r"^M_11 = |^M\(q\) = ", text, re.M) and re.search(r"^r_11 = |T_0\^6 = ", text, re.M)
 
 
+def test_panda_prints_every_element_and_says_where_c_is(documents):
+    """The Panda (7 joints): T_0^7 and M element by element, C over the default budget (its 100-odd
+    Christoffel symbols would fill a hundred pages): their definition and the generated code instead."""
+    text = documents("panda")["text"]
+    assert "A_7" in text and "T_0^7 = A_1 A_2 ⋯ A_7" in text and re.search(r"^r_11 = ", text, re.M)
+    assert re.search(r"^M_11 = ", text, re.M) and re.search(r"^M_77 = ", text, re.M)
+    assert "⋯" not in text.replace("A_1 A_2 ⋯ A_7", "")
+    assert "over the size budget" in text and "symkin export panda" in text and "c_ijk = ½" in text
+
+
 # ----------------------------------------------------------------------------- what is printed is what is computed
 def _as_numbers(data, robot):
     """The JSON's quantities as NumPy functions of q (named constants, then the spec's values substituted)."""

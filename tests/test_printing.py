@@ -8,7 +8,6 @@ import random
 import re
 import shutil
 import subprocess
-import sys
 import time
 import warnings
 
@@ -305,18 +304,6 @@ def test_a_tiny_budget_falls_back_instead_of_hanging(capsys):
         assert main(["derive", "stanford", "--budget", bad]) == 2
         err = capsys.readouterr().err
         assert err.startswith("error:") and "--budget" in err and err.count("\n") == 1
-
-
-def test_panda_finishes_with_every_element_and_says_where_c_is():
-    """The Panda (7 joints): T_0^7 and M element by element, C over the default budget (its 100-odd
-    Christoffel symbols would fill a hundred pages): the definition and the generated code instead."""
-    r = subprocess.run([sys.executable, "-m", "symkin", "derive", "panda", "--quiet"], capture_output=True,
-                       text=True, timeout=600)
-    assert r.returncode == 0, r.stderr
-    assert r.stderr == ""
-    assert "A_7" in r.stdout and "T_0^7 = A_1 A_2 ⋯ A_7" in r.stdout and "r_11 = " in r.stdout
-    assert "M_11 = " in r.stdout and "M_77 = " in r.stdout and "⋯ " not in r.stdout.replace("A_1 A_2 ⋯ A_7", "")
-    assert "over the size budget" in r.stdout and "symkin export panda" in r.stdout
 
 
 def test_float_round_off_left_by_simplification_is_dropped():

@@ -110,6 +110,10 @@ class Derivation:
     def form(self, expr) -> Form:
         return self.simplifier.simplify(expr)
 
+    def forms(self, key):
+        """The :class:`~symkin.printing.pipeline.Form` of each entry of a quantity :meth:`shown` printed."""
+        return self._memo.get(("forms", key))
+
     def present(self, f: Form, group: bool = False):
         """The printed expression of a form: grouped into named constants, or tidied."""
         if not f.complete:
@@ -124,13 +128,15 @@ class Derivation:
         def run():
             M = sp.Matrix(compute())
             out = sp.zeros(*M.shape)
+            forms = [[None] * M.cols for _ in range(M.rows)]
             for i in range(M.rows):
                 for j in range(M.cols):
-                    f = self.form(M[i, j])
+                    f = forms[i][j] = self.form(M[i, j])
                     if not f.complete:
                         self.incomplete.append((key, f.note))
                     out[i, j] = self.present(f, group)
             self.doc.data["quantities"][key] = out
+            self._memo[("forms", key)] = forms
             return out
         return self.memo(("shown", key, group), run)
 

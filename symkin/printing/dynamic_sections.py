@@ -84,9 +84,17 @@ def build_M(d):
 # ----------------------------------------------------------------------------- C
 def christoffel(d):
     """``{(i, j, k): c_ijk}`` (0-based, ``j <= k``) of the printed ``M``, non-zero ones, through the pipeline;
-    ``None`` when their size is over the budget."""
+    ``None`` when their terms, all together, are over the budget."""
     def run():
         M, q, n = _M(d), list(d.robot.q), d.robot.n
+        forms = d.forms("M")
+        if forms is not None:          # an estimate first: far over the budget is not even computed
+            def dt(a, b, k):
+                return forms[a][b].derivative_terms(k)
+            estimate = sum(dt(i, j, k) + dt(i, k, j) + dt(j, k, i)
+                           for i in range(n) for j in range(n) for k in range(j, n))
+            if estimate > 2 * d.o.budget:
+                return None
         if d.constants is not None:
             d.simplifier.add_values(d.constants.symbol_values())
         dM = {}
@@ -101,7 +109,7 @@ def christoffel(d):
                     f = d.form(e)
                     if f.value == 0:
                         continue
-                    total += f.size
+                    total += f.length
                     if total > d.o.budget or not f.complete:
                         return None
                     out[(i, j, k)] = d.present(f)

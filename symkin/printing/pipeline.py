@@ -42,7 +42,26 @@ class Form:
 
     @property
     def size(self) -> int:
+        """Operations (about SymPy's ``count_ops``)."""
         return size(self.terms) if self.terms is not None else sp.count_ops(self.value)
+
+    @property
+    def length(self) -> int:
+        """Terms (of the unexpanded value: its top-level terms)."""
+        return len(self.terms) if self.terms is not None else len(sp.Add.make_args(self.value))
+
+    def derivative_terms(self, k: int) -> int:
+        """About how many terms ``d/dq_k`` of the grouped form has: one per factor holding ``q_k`` of
+        each distinct trigonometric monomial (an estimate, before any merging)."""
+        if self.terms is None:
+            return self.length
+        alg = self.algebra
+        seen = {}
+        for key in self.terms:
+            qpart = frozenset((f, e) for f, e in key if alg.is_q_factor(f))
+            if qpart not in seen:
+                seen[qpart] = sum(1 for f, _ in qpart if alg.depends_on(f, k))
+        return sum(seen.values())
 
     def split(self):
         """``[(q-monomial, coefficient)]`` (see :meth:`TrigAlgebra.split`); one item for an

@@ -340,6 +340,12 @@ class TrigAlgebra:
         key = self.gens[f[1]]
         return key[1]
 
+    def depends_on(self, f, k: int) -> bool:
+        """Whether sparse factor ``f`` depends on joint variable ``k`` (0-based)."""
+        if f[0] in ("c", "s"):
+            return k in f[1]
+        return self.q[k] in self.gens[f[1]][1].free_symbols
+
     def is_q_factor(self, f) -> bool:
         return f[0] in ("c", "s") or self.gens[f[1]][0] in ("v", "x")
 
