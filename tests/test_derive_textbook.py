@@ -141,8 +141,14 @@ def _as_numbers(data, robot):
 
     def fn(key):
         raw = data["quantities"][key]
-        M = sp.Matrix([[sp.sympify(x) for x in row] for row in raw]) if isinstance(raw[0], list) \
-            else sp.Matrix([sp.sympify(x) for x in raw])
+        if key == "M":                  # symmetric: each element once (sympify of the Panda's takes seconds)
+            assert all(raw[i][j] == raw[j][i] for i in range(robot.n) for j in range(i))
+            upper = {(i, j): sp.sympify(raw[i][j]) for i in range(robot.n) for j in range(i, robot.n)}
+            M = sp.Matrix(robot.n, robot.n, lambda i, j: upper[min(i, j), max(i, j)])
+        elif isinstance(raw[0], list):
+            M = sp.Matrix([[sp.sympify(x) for x in row] for row in raw])
+        else:
+            M = sp.Matrix([sp.sympify(x) for x in raw])
         M = M.xreplace(constants).xreplace(values)
         assert M.free_symbols <= set(qs), M.free_symbols - set(qs)
         return sp.lambdify(qs, M, "numpy")
