@@ -25,7 +25,7 @@ from . import kinematic_sections  # noqa: F401  (the built-in sections register,
 from . import dynamic_sections  # noqa: F401,I001
 from . import sections as registry
 from .constants import NamedConstants
-from .document import ConstantTable, Document, Elements, Equation, Heading, Legend, Math, Para
+from .document import ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para
 from .layout import LINE_PT, matrix_width_pt, width_pt
 from .notation import Notation
 from .numbers import clean
@@ -80,7 +80,9 @@ class Derivation:
         self.doc = Document(f"{robot.name}: symbolic kinematics and dynamics")
         self.doc.data.update(robot=robot.name, quantities={}, equations=[])
         self.simplifier = Simplifier(robot, numeric=o.numeric, max_terms=o.budget)
-        group = inertials_are_numeric(robot) if o.group_constants is None else o.group_constants
+        group = o.group_constants
+        if group is None:                   # auto: given constants, or numbers for the inertial parameters
+            group = o.constants is not None or inertials_are_numeric(robot)
         values = {} if o.numeric else dict(robot.parameter_values)
         taken = {str(s) for s in list(robot.parameters) + list(robot.q)}
         self.constants = (o.constants or NamedConstants(values, taken)) if group else None
@@ -127,15 +129,17 @@ class Derivation:
         recorded for the JSON output. ``compute()`` gives the raw SymPy matrix."""
         def run():
             M = sp.Matrix(compute())
-            out = sp.zeros(*M.shape)
+            out, full = sp.zeros(*M.shape), sp.zeros(*M.shape)
             forms = [[None] * M.cols for _ in range(M.rows)]
             for i in range(M.rows):
                 for j in range(M.cols):
                     f = forms[i][j] = self.form(M[i, j])
+                    full[i, j] = out[i, j] = self.present(f, group)
                     if not f.complete:
                         self.incomplete.append((key, f.note))
-                    out[i, j] = self.present(f, group)
-            self.doc.data["quantities"][key] = out
+                        if sp.count_ops(f.value) > self.o.budget:
+                            out[i, j] = Elided()      # printed as ⋯; the JSON keeps it whole
+            self.doc.data["quantities"][key] = full
             self._memo[("forms", key)] = forms
             return out
         return self.memo(("shown", key, group), run)
@@ -261,7 +265,8 @@ class Derivation:
             self.add(Heading("Where the full expressions are"),
                      Para([f"Some expressions ({', '.join(names)}) were over the size budget of "
                            f"{self.o.budget} terms (raise it with --budget) and are printed as computed, "
-                           f"unsimplified. The generated code has them all: "
+                           f"unsimplified (as ⋯ when even that is over it; the JSON output has them whole). "
+                           f"The generated code has them all: "
                            f"`{EXPORT_HINT.format(name=self.robot.name)}` (C, Python, CasADi), or in Python "
                            "robot.function(\"M\") and the like."]))
         self.doc.data["parameters"] = {} if self.o.numeric else dict(self.robot.parameter_values)

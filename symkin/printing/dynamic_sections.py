@@ -93,7 +93,7 @@ def christoffel(d):
                 return forms[a][b].derivative_terms(k)
             estimate = sum(dt(i, j, k) + dt(i, k, j) + dt(j, k, i)
                            for i in range(n) for j in range(n) for k in range(j, n))
-            if estimate > 2 * d.o.budget:
+            if estimate > d.o.budget:
                 return None
         if d.constants is not None:
             d.simplifier.add_values(d.constants.symbol_values())
@@ -127,7 +127,7 @@ def coriolis(d):
         n, qd = d.robot.n, list(d.robot.qd)
         C = sp.Matrix(n, n, lambda i, j: sp.Add(*[c.get((i, min(j, k), max(j, k)), 0) * qd[k] for k in range(n)]))
         d.doc.data["quantities"]["C"] = C
-        d.doc.data["quantities"]["christoffel"] = {"c_%d%d%d" % (i + 1, j + 1, k + 1): v for (i, j, k), v in c.items()}
+        d.doc.data["quantities"]["christoffel"] = {str(_c_symbol(d, i, j, k)): v for (i, j, k), v in c.items()}
         return C
     return d.memo("coriolis", run)
 

@@ -236,6 +236,14 @@ def _det(d, rows):
     Jacobian at the wrist centre (block triangular there: det J = det J_11 det J_22, Spong); else
     from the printer's factored determinant."""
     from .trig import factored_determinant
+    from .trigpoly import TooLarge
+    try:
+        return _det_within(d, rows, factored_determinant)
+    except TooLarge:
+        return None, None
+
+
+def _det_within(d, rows, factored_determinant):
     r = d.robot
     if r.n <= 3:
         try:

@@ -24,7 +24,7 @@ from ..symbolic import as_expr
 from .numbers import REL_ROUNDOFF, clean
 from .trigpoly import TooLarge, TrigAlgebra, size
 
-DEFAULT_TERMS = 20000
+DEFAULT_TERMS = 8000
 
 
 @dataclass

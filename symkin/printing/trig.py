@@ -131,6 +131,10 @@ def det_collapsed(M, reduced: bool = True, max_terms: int = 10 ** 5):
     return alg.to_expr(alg.collapse(d)) if d else sp.Integer(0)
 
 
+#: the most terms a determinant (reduced, or plain for the second route) may have to be factored
+FACTOR_TERMS = 1500
+
+
 def factored_determinant(M, max_terms: int = 4000):
     """``det M`` factored, in textbook form (``a_1 a_2 s_2``).
 
@@ -138,12 +142,18 @@ def factored_determinant(M, max_terms: int = 4000):
     and -- when that leaves a long factor -- the plain polynomial determinant factored first, each
     factor then collapsed (this one finds products such as ``(a_3 s_3 + d_4 c_3)(a_2 c_2 + a_3 c_23 -
     d_4 s_23)``). The second route is skipped for a matrix with float entries (factoring over the
-    reals only stalls) and when the plain determinant has more than ``max_terms`` terms.
+    reals only stalls) and when the plain determinant has more than ``max_terms`` (at most
+    :data:`FACTOR_TERMS`) terms; a reduced determinant of more than :data:`FACTOR_TERMS` terms is
+    returned unfactored. Raises :class:`~symkin.printing.trigpoly.TooLarge` when the Laplace
+    expansion itself is over ``max_terms`` terms.
     """
-    best = sp.factor(det_collapsed(M))
+    best = det_collapsed(M, max_terms=max_terms)
+    if len(sp.Add.make_args(best)) > FACTOR_TERMS:
+        return best                     # SymPy's factoring would take minutes: printed as it is
+    best = sp.factor(best)
     if M.atoms(sp.Float) or max((sp.count_ops(f) for f in sp.Mul.make_args(best)), default=0) <= 20:
         return best
-    plain = _factor_plain(M, max_terms)
+    plain = _factor_plain(M, min(max_terms, FACTOR_TERMS))
     if plain is not None and sp.count_ops(plain) < sp.count_ops(best):
         best = plain
     return best
