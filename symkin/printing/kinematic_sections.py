@@ -81,7 +81,10 @@ def build_A(d):
     A = r.link_transforms(numeric=d.o.numeric)
     for k in range(r.n):
         i = k + 1
-        lhs = Math(f"e^([ξ_{i}] q_{i})", r"e^{[\xi_{%d}]\, q_{%d}}" % (i, i)) if _poe(d) else Math(f"A_{i}", f"A_{{{i}}}")
+        if _poe(d):
+            lhs = Math(f"e^([ξ_{i}] q_{i})", r"e^{[\xi_{%d}]\, q_{%d}}" % (i, i))
+        else:
+            lhs = Math(f"A_{i}", f"A_{{{i}}}")
         M = d.shown(f"A_{i}", lambda k=k: A[k])
         d.matrix(f"A_{i}", lhs, M, name=f"(A_{i})" if not _poe(d) else f"E{i}")
 
@@ -198,14 +201,14 @@ def build_det(d):
         d.add(Para(["The determinant of the square task part", *task, ":"]),
               Equation(Math("det J", r"\det J"), det, key="detJ"))
     else:
+        A, B = blocks
+        product = Math(f"({text(A, d.notation)}) ({text(B, d.notation)})",
+                       r"\left(%s\right) \left(%s\right)" % (latex(A, d.notation), latex(B, d.notation)))
         d.add(Para(["At the wrist centre the Jacobian is block triangular (the wrist joints do not move the "
                     "wrist centre), so its determinant is that of the arm block ", Math("J_11", "J_{11}"),
                     " times that of the wrist block ", Math("J_22", "J_{22}"), ":"]),
-              Equation(Math("det J", r"\det J"), [Math("det J_11 det J_22", r"\det J_{11} \det J_{22}"),
-                                                   Math("(%s) (%s)" % (text(blocks[0], d.notation), text(blocks[1], d.notation)),
-                                                        r"\left(%s\right) \left(%s\right)" % (latex(blocks[0], d.notation),
-                                                                                              latex(blocks[1], d.notation))),
-                                                   det], key="detJ"))
+              Equation(Math("det J", r"\det J"),
+                       [Math("det J_11 det J_22", r"\det J_{11} \det J_{22}"), product, det], key="detJ"))
     if det == 0:
         d.add(Para(["det J vanishes identically: the arm is singular everywhere."]))
         return
