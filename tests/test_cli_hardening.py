@@ -109,7 +109,7 @@ def test_a_full_disk_on_stdout_is_one_error_line(argv):
     assert proc.stderr.startswith("error: cannot write the output") and proc.stderr.count("\n") == 1, proc.stderr
 
 
-@pytest.mark.parametrize("budget", ["inf", "1e30", "nan", "0", "-1", "3601"])
+@pytest.mark.parametrize("budget", ["inf", "1e30", "nan", "0", "-1", "1000001"])
 def test_derive_budget_must_be_finite_and_bounded(capsys, budget):
     rc, out, err = run(capsys, "derive", "planar2r", "--fk", "--budget", budget)
     assert rc == 2 and out == "" and "--budget" in one_error(err)

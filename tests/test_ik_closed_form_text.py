@@ -76,3 +76,21 @@ def test_latex_and_markdown(name):
     md = render_ik(d, robot, "markdown")
     assert md.startswith(f"# {name}: closed-form inverse kinematics") and "$$" in md and r"\pm" in md
     assert "±" not in tex
+
+
+@pytest.mark.parametrize("fmt", ["text", "latex", "markdown"])
+def test_derive_ik_section(capsys, fmt):
+    """``symkin derive ROBOT --ik``: the closed form in the derivation, in every format; not by default."""
+    from symkin.cli import main
+    assert main(["derive", "ur5", "--ik", "--quiet", "--format", fmt]) == 0
+    out = capsys.readouterr().out
+    assert "Closed-form inverse kinematics" in out and "three parallel axes" in out
+    assert ("atan2" in out) if fmt == "text" else ("atan2" in out or r"\operatorname{atan2}" in out)
+    assert main(["derive", "planar2r", "--quiet"]) == 0
+    assert "Closed-form inverse kinematics" not in capsys.readouterr().out
+
+
+def test_derive_ik_of_an_arm_without_a_closed_form(tmp_path, capsys):
+    from symkin.cli import main
+    assert main(["derive", "panda", "--ik", "--quiet"]) == 0      # 7 joints and no joint given
+    assert "No closed form" in capsys.readouterr().out

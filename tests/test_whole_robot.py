@@ -259,8 +259,9 @@ def test_derive_of_a_tree_prints_every_branch_and_the_decisions(tmp_path, capsys
     assert main(["derive", str(path), "--fk", "--jacobian"]) == 0
     out = capsys.readouterr().out
     assert "A tree with 2 tool frames: hand, right" in out
-    assert "The pose of hand:" in out and "The pose of right:" in out and "A_1 A_2 T_hand" in out
-    assert "The geometric Jacobian of right" in out
+    assert "The pose of hand in the base frame:" in out and "The pose of right in the base frame:" in out
+    assert "A_1 A_2 T_hand" in out
+    assert "The Jacobian of right" in out
     assert main(["derive", str(path), "--fk", "--tip", "left", "--drop-below-tip"]) == 0
     assert "--drop-below-tip: the 1 link(s) below the tips are left out" in capsys.readouterr().out
     assert main(["derive", str(path), "--fk", "--tip", "hand"]) == 0

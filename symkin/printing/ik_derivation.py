@@ -26,6 +26,7 @@ import numpy as np
 import sympy as sp
 
 from .. import printing as P
+from . import sections
 from ..inverse_kinematics.subproblems import PolarAngles
 
 #: step values with more operations than this are not simplified (printed as they come)
@@ -176,7 +177,7 @@ def _clean(e):
     e = sp.sympify(e)
     if sp.count_ops(e) > SIMPLIFY_LIMIT:
         return e
-    r = P.simplify(e, budget=2.0)
+    r = P.simplify(e)
     return r.value
 
 
@@ -351,3 +352,24 @@ def render_ik(derivation: IKDerivation, robot, fmt: str = "text", shorthand: boo
     """``derivation`` as ``text``, ``latex`` (a complete document) or ``markdown``."""
     notation = P.Notation(robot, shorthand=shorthand)
     return P.render(derivation.document(), notation, fmt)
+
+
+# ----------------------------------------------------------------------------- symkin derive --ik
+
+
+def build_ik(d):
+    """``symkin derive ROBOT --ik``: the closed form of the robot's inverse kinematics, textbook style."""
+    from ..inverse_kinematics.geometry import NoClosedFormError
+    d.heading("Closed-form inverse kinematics")
+    try:
+        derivation = ik_derivation(d.robot)
+    except (NoClosedFormError, ValueError) as exc:
+        d.add(P.Para([f"No closed form: {str(exc).splitlines()[0]}"]))
+        return
+    for block in derivation.document().blocks:
+        if not isinstance(block, P.Legend):
+            d.add(block)
+
+
+sections.add_group("ik", "the closed-form inverse kinematics (derived from the joint axes; not printed by default)")
+sections.register(sections.Section("ik", "the closed-form inverse kinematics", build_ik, "ik", default=False))
