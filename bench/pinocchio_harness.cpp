@@ -6,7 +6,8 @@
 //   then per joint: kind ax ay az parent  R(9, row-major) p(3)  mass c(3) I(6: xx xy yy xz yz zz)
 // kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU.
 // Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
-// computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba: the same loop as the
+// computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba, computeRNEADerivatives,
+// computeABADerivatives, computeMinverse: the same loop as the
 // generated NAME_bench.c (a pool of 64 fixed pseudo-random states, cycled).
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
@@ -14,6 +15,8 @@
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
+#include <pinocchio/algorithm/aba-derivatives.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -98,6 +101,12 @@ int main(int argc, char **argv) {
        [&]() { return data.g(0); });
   time("rnea", [&](int k) { pin::rnea(model, data, Q[k], V[k], A[k]); }, [&]() { return data.tau(0); });
   time("aba", [&](int k) { pin::aba(model, data, Q[k], V[k], A[k]); }, [&]() { return data.ddq(0); });
+  // A[k] serves as the torque of the forward-dynamics derivatives (any values do)
+  time("computeRNEADerivatives", [&](int k) { pin::computeRNEADerivatives(model, data, Q[k], V[k], A[k]); },
+       [&]() { return data.dtau_dq(0, n - 1) + data.dtau_dv(0, n - 1) + data.M(0, n - 1); });
+  time("computeABADerivatives", [&](int k) { pin::computeABADerivatives(model, data, Q[k], V[k], A[k]); },
+       [&]() { return data.ddq_dq(0, n - 1) + data.ddq_dv(0, n - 1) + data.Minv(0, n - 1); });
+  time("computeMinverse", [&](int k) { pin::computeMinverse(model, data, Q[k]); }, [&]() { return data.Minv(0, n - 1); });
   if (sink == 12345.678) std::printf("%g\n", sink);
   return 0;
 }

@@ -2,8 +2,10 @@
 
 The C API (documented in the generated header) is, for every exported function ``key``::
 
-    int NAME_<key>(const double *in_1, ..., double *out);                 /* one state  */
-    int NAME_<key>_batch(long n_states, const double *in_1, ..., double *out);  /* n_states */
+    int NAME_<key>(const double *in_1, ..., double *out_1, ...);                 /* one state  */
+    int NAME_<key>_batch(long n_states, const double *in_1, ..., double *out_1, ...);  /* n_states */
+
+(most functions have one output; ``rnea_derivatives`` and ``aba_derivatives`` have three)
 
 with matrices stored row-major (C order, NumPy's default): the CasADi output is
 transposed symbolically before generation, which costs nothing. The CasADi entry points
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from .operations import count_operations
 from .render import render
 
 CODEGEN_OPTIONS = {
@@ -37,7 +40,7 @@ def casadi_body(exported, name: str) -> tuple[str, list[dict]]:
         cg.add(f)
         sizes.append({"sz_arg": max(int(f.sz_arg()), 1), "sz_res": max(int(f.sz_res()), 1),
                       "sz_iw": max(int(f.sz_iw()), 1), "sz_w": max(int(f.sz_w()), 1),
-                      "ops": int(f.n_instructions())})
+                      "ops": int(f.n_instructions()), "operations": count_operations(f).text()})
     text = cg.dump()
     return text.rstrip() + "\n", sizes
 
@@ -47,10 +50,17 @@ def context_functions(exported, name, sizes):
     for e, s in zip(exported, sizes):
         # p (the free parameters) is one vector shared by every state of a batch; the others are per state
         inputs = [dict(name=a, size=size, batched=(a != "p")) for a, size in zip(e.in_names, e.in_sizes)]
+        # every output (offset: where it starts in one buffer holding them all, for the bench program)
+        outputs, offset = [], 0
+        for o in e.outputs:
+            outputs.append(dict(name=o.name, shape=list(o.shape), rows=o.rows, cols=o.cols, size=o.size,
+                                vector=o.vector, offset=offset))
+            offset += o.size
         out.append(dict(key=e.key, c_name=f"{name}_{e.key}", cs_name=f"{name}_cs_{e.key}",
                         in_names=list(e.in_names), inputs=inputs, out_name=e.out_name, out_shape=list(e.out_shape),
                         rows=e.rows, cols=e.cols, out_size=e.out_size, summary=e.summary,
-                        vector=len(e.out_shape) == 1, **s))
+                        vector=len(e.out_shape) == 1, outputs=outputs, n_out=len(outputs),
+                        out_names=[o.name for o in e.outputs], total_out=offset, **s))
     return out
 
 

@@ -12,28 +12,58 @@ from ..quantities import CORE, QUANTITIES, link_suffix
 #: the quantities every export has by default (the contract's), in the order they appear in generated files
 DEFAULT_FUNCTIONS = CORE
 #: extra names accepted by ``--functions``
-OPTIONAL_FUNCTIONS = ("ik",)
+OPTIONAL_FUNCTIONS = ("jacobian_dot", "dtau_dq", "dtau_dqd", "dqdd_dq", "dqdd_dqd", "dqdd_dtau", "Minv",
+                      "rnea_derivatives", "aba_derivatives", "ik")
 FRAMES = tuple(f.value for f in Frame)
 
 
 def summary(quantity: str, frame: str | None = None) -> str:
     """The one-line documentation of an exported function, from the quantity table."""
     text = QUANTITIES[quantity].summary
-    if frame is not None:
+    if frame is not None and quantity == "jacobian":
         text = f"J_{Frame.parse(frame).value}(q): 6 x n, {Frame.parse(frame).describe()}"
+    elif frame is not None:
+        text = f"{text}; frame {Frame.parse(frame).value}: {Frame.parse(frame).describe()}"
     return text
 
 
 @dataclass(frozen=True)
+class Output:
+    """One output of an exported function: its name and shape (``(rows, cols)``, or ``(n,)`` for a vector)."""
+    name: str
+    shape: tuple
+
+    @property
+    def size(self) -> int:
+        size = 1
+        for d in self.shape:
+            size *= d
+        return size
+
+    @property
+    def rows(self) -> int:
+        return self.shape[0]
+
+    @property
+    def cols(self) -> int:
+        return self.shape[1] if len(self.shape) == 2 else 1
+
+    @property
+    def vector(self) -> bool:
+        return len(self.shape) == 1
+
+
+@dataclass(frozen=True)
 class Exported:
-    """One exported function: ``key`` names it in C (``<prefix><key>``) and Python."""
-    key: str                 # fk, jacobian_base, ..., M, C, g, tau, qdd
+    """One exported function: ``key`` names it in C (``<prefix><key>``) and Python. It has one output
+    or several (``rnea_derivatives``: ``dtau_dq, dtau_dqd, M``); ``out_name``, ``out_shape``, ... describe
+    the first."""
+    key: str                 # fk, jacobian_base, ..., M, C, g, tau, qdd, rnea_derivatives, ...
     quantity: str            # the registry name: fk, jacobian, M, ...
     function: ca.Function    # the registry's CasADi function (CasADi's column-major convention)
     in_names: tuple
     in_sizes: tuple          # n for q, qd, qdd, tau; the number of free parameters for p
-    out_name: str
-    out_shape: tuple         # (rows, cols) for matrices, (n,) for vectors
+    outputs: tuple           # of Output, in the function's order
     summary: str
 
     @property
@@ -41,22 +71,31 @@ class Exported:
         return len(self.in_names)
 
     @property
+    def n_out(self) -> int:
+        return len(self.outputs)
+
+    @property
+    def out_name(self) -> str:
+        return self.outputs[0].name
+
+    @property
+    def out_shape(self) -> tuple:
+        return self.outputs[0].shape
+
+    @property
     def out_size(self) -> int:
-        size = 1
-        for d in self.out_shape:
-            size *= d
-        return size
+        return self.outputs[0].size
 
     @property
     def rows(self) -> int:
-        return self.out_shape[0]
+        return self.outputs[0].rows
 
     @property
     def cols(self) -> int:
-        return self.out_shape[1] if len(self.out_shape) == 2 else 1
+        return self.outputs[0].cols
 
     def c_function(self, name: str) -> ca.Function:
-        """The function as the C code computes it: dense output, stored row-major (C order).
+        """The function as the C code computes it: dense outputs, stored row-major (C order).
 
         CasADi stores matrices column-major; transposing the SX expression before code
         generation is free (a re-indexing) and gives NumPy's default order.
@@ -64,9 +103,10 @@ class Exported:
         f = self.function
         x = f.sx_in()
         out = f(*x)
-        if isinstance(out, (list, tuple)):
-            out = out[0]
-        return ca.Function(name, x, [ca.densify(out.T)], list(self.in_names), [self.out_name])
+        if not isinstance(out, (list, tuple)):
+            out = [out]
+        return ca.Function(name, x, [ca.densify(o.T) for o in out], list(self.in_names),
+                           [o.name for o in self.outputs])
 
 
 def parse_list(text, allowed, what):
@@ -97,9 +137,9 @@ def collect(robot, functions, allow_params=False) -> list[Exported]:
         for tip in (tips if per_link else [None]):
             link = {} if tip is None else {"link": tip}
             suffix = "" if tip is None else link_suffix(robot, tip)
-            if quantity == "jacobian":
+            if "frame" in QUANTITIES[quantity].options:      # jacobian, jacobian_dot: one function per frame
                 for frame in FRAMES:
-                    out.append(_one(robot, "jacobian", f"jacobian_{frame}{suffix}", allow_params, frame=frame, **link))
+                    out.append(_one(robot, quantity, f"{quantity}_{frame}{suffix}", allow_params, frame=frame, **link))
             elif "friction" in QUANTITIES[quantity].options:
                 out.append(_one(robot, quantity, quantity + suffix, allow_params, friction=True, **link))
             else:
@@ -121,12 +161,13 @@ def _one(robot, quantity, key, allow_params=False, **opts) -> Exported:
         if f.size_in(i) != (n, 1):
             raise UserError(f"function {quantity!r}: input {f.name_in(i)!r} has shape {f.size_in(i)}, "
                             f"expected ({n}, 1)")
-    if f.n_out() != 1:
-        raise UserError(f"function {quantity!r} has {f.n_out()} outputs; export needs one")
-    rows, cols = f.size_out(0)
-    shape = (rows,) if (QUANTITIES[quantity].vector and cols == 1) else (rows, cols)
+    vector = QUANTITIES[quantity].vector
+    outputs = []
+    for k in range(f.n_out()):
+        rows, cols = f.size_out(k)
+        outputs.append(Output(f.name_out(k), (rows,) if (vector and cols == 1) else (rows, cols)))
     sizes = tuple(f.size1_in(i) for i in range(f.n_in()))
     text = summary(quantity, opts.get("frame"))
     if opts.get("link"):
         text += f" (link {opts['link']})"
-    return Exported(key, quantity, f, tuple(f.name_in()), sizes, f.name_out(0), shape, text)
+    return Exported(key, quantity, f, tuple(f.name_in()), sizes, tuple(outputs), text)

@@ -28,6 +28,7 @@ from ..errors import UserError
 from . import catalog
 from .c import casadi_body, context_functions, render_c
 from .casadi_files import render_casadi
+from .operations import count_operations
 from .python_module import python_context, render_python
 from .render import is_own, render
 from .toolchain import checked_cflags, find_compiler
@@ -47,6 +48,7 @@ class ExportResult:
     built: list = field(default_factory=list)        # build outputs
     build_seconds: float = 0.0
     build_skipped: str = ""                          # why nothing was built, if so
+    operations: list = field(default_factory=list)   # (key, OperationCounts) of every exported function
 
 
 def check_name(name: str) -> str:
@@ -95,7 +97,7 @@ def _render(robot, targets, functions, name):
         casadi_text, sizes = casadi_body(exported, name)
         fctx = context_functions(exported, name, sizes)
         python_context(fctx, robot.n)
-        cctx = dict(ctx, functions=fctx, max_out=max(f["out_size"] for f in fctx))
+        cctx = dict(ctx, functions=fctx, max_out=max(f["total_out"] for f in fctx))
         files.update(render_c(cctx, casadi_text, ik=ik))
         if "python" in targets:
             files.update(render_python(cctx, ik=ik))
@@ -107,7 +109,8 @@ def _render(robot, targets, functions, name):
         if "python" in targets:
             build_outputs.append(f"_{name}_ext.*.so")   # the suffix depends on the Python: keep the pattern
     readme_ctx = dict(ctx, build_outputs=build_outputs,
-                      function_keys=[e.key for e in exported] + (["ik"] if ik else []))
+                      function_keys=[e.key for e in exported] + (["ik"] if ik else []),
+                      operations=[(e.key, count_operations(e.c_function(e.key))) for e in exported])
     return files, readme_ctx
 
 
@@ -172,7 +175,7 @@ def _export(robot, out_dir, targets, functions, name, build, cflags, warn) -> Ex
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"--out {out_dir}: exists and is not a folder")
     files, readme_ctx = _render(robot, targets, functions, name)
-    result = ExportResult(out_dir)
+    result = ExportResult(out_dir, operations=readme_ctx["operations"])
     owned_before = _owned_listing(out_dir)
     candidates = list(files) + ["README.md"] + [b.replace(".*.so", _ext_suffix()) for b in readme_ctx["build_outputs"]]
     foreign = [f for f in candidates if (out_dir / f).exists() and not _is_ours(out_dir / f, owned_before)]

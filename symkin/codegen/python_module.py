@@ -18,6 +18,14 @@ def python_context(functions, n):
         f["out_shape_py"] = _shape(shape)
         f["inputs_py"] = "(" + ", ".join(f"({a['size']}, {a['batched']})" for a in f["inputs"]) + \
             ("," if len(f["inputs"]) == 1 else "") + ")"
+        shapes = [tuple(o["shape"]) for o in f["outputs"]]
+        f["out_shapes_py"] = "(" + ", ".join(_shape(x) for x in shapes) + ("," if len(shapes) == 1 else "") + ")"
+        if len(shapes) > 1:
+            names = ", ".join(o["name"] for o in f["outputs"])
+            f["shape_text"] = ", ".join(_shape(x) for x in shapes)
+            f["doc"] = (f"{f['signature']} -> ({names}), shapes {f['shape_text']}; inputs of shape (N, {n}) "
+                        f"give each a leading axis N.\n\n{f['summary']}.")
+            continue
         batch = _shape((("N",) + shape))
         f["doc"] = (f"{f['signature']} -> {f['out_name']}, shape {_shape(shape)}; inputs of shape "
                     f"(N, {n}) give shape {batch}.\n\n{f['summary']}.")
@@ -33,8 +41,10 @@ def render_python(ctx, ik=None) -> dict:
     name = ctx["name"]
     keys = {f["key"] for f in ctx["functions"]}
     has_jacobian = {"jacobian_base", "jacobian_space", "jacobian_body"} <= keys
+    has_jacobian_dot = {"jacobian_dot_base", "jacobian_dot_space", "jacobian_dot_body"} <= keys
     return {
         f"{name}.py": render("python_module.py.j2", "hash", has_jacobian=has_jacobian,
+                             has_jacobian_dot=has_jacobian_dot,
                              ik_py=(ik or {}).get("py", ""), **ctx),
         f"_{name}_ext.c": render("python_ext.c.j2", "c", **ctx),
     }

@@ -49,4 +49,7 @@ def run(args) -> int:
         print(f"warning: {result.build_skipped}: the library was not built; run `make -C {result.out_dir}`",
               file=sys.stderr)
     print(line)
+    width = max((len(key) for key, _ in result.operations), default=0)
+    for key, counts in result.operations:          # the cost of each function, from its SX graph
+        print(f"  {key:<{width}}  {counts.text()}")
     return 0

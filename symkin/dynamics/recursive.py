@@ -166,15 +166,22 @@ def aba(tree: Tree, q, qd, tau, armature=None, kin: Kinematics | None = None):
     return qdd
 
 
-def ldl_solve(M, b):
-    """Solve ``M x = b`` for a symmetric positive definite ``M`` (nested lists) by ``L D L^T``."""
-    n = len(b)
+def ldl_factor(M):
+    """``M = L D L^T`` of a symmetric positive definite ``M`` (nested lists): ``(L, D)``, ``L`` unit lower."""
+    n = len(M)
     L = [[0] * n for _ in range(n)]
     D = [0] * n
     for j in range(n):
         D[j] = M[j][j] - sum((L[j][k] * L[j][k] * D[k] for k in range(j)), 0)
         for i in range(j + 1, n):
             L[i][j] = (M[i][j] - sum((L[i][k] * L[j][k] * D[k] for k in range(j)), 0)) / D[j]
+    return L, D
+
+
+def ldl_solve(M, b, factors=None):
+    """Solve ``M x = b`` for a symmetric positive definite ``M`` (nested lists) by ``L D L^T``."""
+    n = len(b)
+    L, D = factors or ldl_factor(M)
     y = [0] * n
     for i in range(n):
         y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), 0)
@@ -185,4 +192,4 @@ def ldl_solve(M, b):
 
 
 __all__ = ["Tree", "Body", "Inertia", "Kinematics", "compile_tree", "rnea", "crba", "coriolis_matrix",
-           "aba", "ldl_solve"]
+           "aba", "ldl_factor", "ldl_solve"]

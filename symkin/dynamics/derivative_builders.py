@@ -1,0 +1,270 @@
+"""CasADi builders of the dynamics derivatives: ``dtau_dq``, ``dtau_dqd``, ``dqdd_dq``, ``dqdd_dqd``,
+``dqdd_dtau``, ``Minv`` and the multi-output ``rnea_derivatives(q, qd, qdd) -> (dtau_dq, dtau_dqd, M)``
+and ``aba_derivatives(q, qd, tau) -> (dqdd_dq, dqdd_dqd, Minv)``.
+
+Each is built two ways from the same SX recursions: by the analytical recursions of
+:mod:`symkin.dynamics.derivatives` (``method="analytic"``) and by CasADi's algorithmic
+differentiation of the SX ``tau`` / ``qdd`` graphs (``method="ad"``). The default,
+``method="auto"``, builds both and keeps the one with fewer SX instructions (what the export
+compiles), the analytical one on a tie.
+
+Friction (``friction=True``, the default, as for ``tau`` and ``qdd``): the viscous term adds
+``diag(fv)`` to ``dtau/dqd``; the Coulomb term ``fc sign(qd)`` has derivative 0 away from
+``qd = 0`` (and none at 0), which is what both methods give. The reflected motor inertia is in
+``M``, ``Minv`` and hence in the forward-dynamics derivatives. ``dtau/dqdd`` is ``M`` and
+``dqdd/dtau`` is ``Minv``.
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from . import friction as fr
+from . import recursive as rb
+from .builders import _col, _fast, _mat, _split, _tree_sympy, forward_dynamics, inverse_dynamics
+from .derivatives import World, ldl_inverse, matmul, minverse, rnea_derivatives
+from ..choices import Choice
+from ..quantities import builder
+
+RNEA_OUTPUTS = ("dtau_dq", "dtau_dqd", "M")
+ABA_OUTPUTS = ("dqdd_dq", "dqdd_dqd", "Minv")
+
+
+class Differentiation(Choice):
+    AUTO = "auto"            # the one of the two with fewer SX instructions
+    ANALYTIC = "analytic"    # the analytical recursions (Carpentier & Mansard 2018)
+    AD = "ad"                # CasADi's algorithmic differentiation of the SX recursions
+
+    @classmethod
+    def what(cls):
+        return "differentiation method"
+
+
+def viscous(chain) -> list:
+    """``d tau_friction / d qd``: the viscous coefficient of every coordinate (Coulomb: 0 away from 0)."""
+    return [chain.viscous[chain.coordinate_body(k)] for k in range(chain.n)]
+
+
+def _plus_diagonal(A, d, E):
+    for k, x in enumerate(d):
+        if not E.is_zero(x):
+            A[k][k] = A[k][k] + x
+    return A
+
+
+class DerivativeTerms:
+    """The SX terms of one robot's derivative functions (built on demand, cached on the robot)."""
+
+    def __init__(self, robot):
+        self.F = F = _fast(robot)
+        self.tree, self.s, self.n = F.tree, F.s, robot.n
+        self.E = self.tree.E
+        self.armature = fr.reflected_inertia(self.tree.chain)
+        self._memo = {}
+
+    def _get(self, key, compute):
+        if key not in self._memo:
+            self._memo[key] = compute()
+        return self._memo[key]
+
+    @property
+    def world(self) -> World:
+        return self._get("world", lambda: World(self.tree, self.F.kin))
+
+    def minv(self, method="auto"):
+        """``M^-1`` (nested lists): ``"aba"`` the articulated-body recursion, ``"ldl"`` CRBA and ``L D L^T``,
+        ``"auto"`` the one with fewer SX instructions."""
+        if method == "auto":
+            def compute():
+                counts = {m: ca.Function("f", [self.s.q], [ca.cse(_mat(self.minv(m)))]).n_instructions()
+                          for m in self.minv_methods()}
+                return self.minv(min(counts, key=counts.get))
+            return self._get(("minv", "auto"), compute)
+        if method == "aba" and not self.tree.chain.mimic:
+            return self._get(("minv", "aba"), lambda: minverse(self.tree, self.F.q, self.armature, kin=self.F.kin,
+                                                               world=self.world))
+        return self._get(("minv", "ldl"), lambda: ldl_inverse(self.F.M))
+
+    def minv_methods(self):
+        return ["ldl"] if self.tree.chain.mimic else ["aba", "ldl"]
+
+    # -- analytical recursions (nested lists)
+    def rnea_analytic(self, qdd, friction, mass_matrix=True):
+        _, dq, dv, M = rnea_derivatives(self.tree, self.F.q, self.F.qd, qdd, mass_matrix=mass_matrix,
+                                        world=self.world)
+        if friction:
+            dv = _plus_diagonal(dv, viscous(self.tree.chain), self.E)
+        if M is not None:
+            M = _plus_diagonal(M, self.armature, self.E)
+        return dq, dv, M
+
+    def analytic_rnea(self, friction):
+        return self._get(("rnea", friction), lambda: [_mat(x) for x in
+                                                       self.rnea_analytic(_split(self.s.qdd, self.n), friction)])
+
+    def analytic_aba(self, friction):
+        def compute():
+            F, tree, n = self.F, self.tree, self.n
+            Minv = self.minv()
+            bias = rb.rnea(tree, F.q, F.qd, None, kin=F.kin)
+            if friction:
+                bias = [b + f for b, f in zip(bias, fr.friction_torque(tree.chain, F.qd))]
+            rhs = [self.s.tau[k] - bias[k] for k in range(n)]
+            qdd = [sum((Minv[i][j] * rhs[j] for j in range(n)), 0) for i in range(n)]
+            dq, dv, _ = self.rnea_analytic(qdd, friction, mass_matrix=False)
+            return [-_mat(matmul(Minv, dq)), -_mat(matmul(Minv, dv)), _mat(Minv)]
+        return self._get(("aba", friction), compute)
+
+    # -- algorithmic differentiation of the SX graphs
+    def tau_sx(self, friction):
+        F = self.F
+        return self._get(("tau", friction), lambda: _col(inverse_dynamics(
+            self.tree, F.q, F.qd, _split(self.s.qdd, self.n), friction, kin=F.kin)))
+
+    def qdd_sx(self, friction):
+        F = self.F
+        return self._get(("qdd", friction), lambda: _col(forward_dynamics(
+            self.tree, F.q, F.qd, _split(self.s.tau, self.n), friction, kin=F.kin, M=F.M)))
+
+    def ad(self, of, friction, pick):
+        """Jacobians of ``tau`` (``of="rnea"``: in q, qd, qdd) or ``qdd`` (``"aba"``: in q, qd, tau):
+        the blocks ``pick``, from one Jacobian in the stacked inputs when there are several (CasADi then
+        sweeps once per output, which is the cheaper)."""
+        s = self.s
+        y = self.tau_sx(friction) if of == "rnea" else self.qdd_sx(friction)
+        xs = [s.q, s.qd, s.qdd if of == "rnea" else s.tau]
+        if len(pick) == 1:
+            return [ca.jacobian(y, xs[pick[0]])]
+        J = ca.jacobian(y, ca.vertcat(*xs))
+        n = self.n
+        return [J[:, k * n:(k + 1) * n] for k in pick]
+
+
+def terms(robot) -> DerivativeTerms:
+    key = ("dynamics", "derivative_terms")
+    if key not in robot.memo:
+        robot.memo[key] = DerivativeTerms(robot)
+    return robot.memo[key]
+
+
+def _build(robot, s, name, in_names, out_names, candidates, method):
+    """The function of the candidate (``{method: () -> [SX outputs]}``) with the fewest instructions."""
+    m = Differentiation.parse(method)
+    names, args = s.inputs(*in_names)
+    best = None
+    for key in (list(candidates) if m is Differentiation.AUTO else [m.value]):
+        f = ca.Function(f"{robot.name}_{name}", args, ca.cse(list(candidates[key]())), names, list(out_names))
+        if best is None or f.n_instructions() < best.n_instructions():
+            best = f
+    return best
+
+
+def _rnea_candidates(robot, friction, pick):
+    T = terms(robot)
+    return {"analytic": lambda: [T.analytic_rnea(friction)[k] for k in pick],
+            "ad": lambda: T.ad("rnea", friction, pick)}
+
+
+def _aba_candidates(robot, friction, pick):
+    T = terms(robot)
+    return {"analytic": lambda: [T.analytic_aba(friction)[k] for k in pick],
+            "ad": lambda: T.ad("aba", friction, pick)}
+
+
+_RNEA_IN = ("q", "qd", "qdd")
+_ABA_IN = ("q", "qd", "tau")
+_OPTS = ("friction", "method")
+
+
+@builder("dtau_dq", inputs=_RNEA_IN, kind="matrix", options=_OPTS,
+         summary="d tau / d q (n x n): the partial derivative of inverse dynamics in q")
+def _build_dtau_dq(robot, chain, s, friction=True, method="auto"):
+    return _build(robot, s, "dtau_dq", _RNEA_IN, ["dtau_dq"], _rnea_candidates(robot, friction, [0]), method)
+
+
+@builder("dtau_dqd", inputs=_RNEA_IN, kind="matrix", options=_OPTS,
+         summary="d tau / d qd (n x n): the partial derivative of inverse dynamics in qd (viscous friction "
+                 "on the diagonal)")
+def _build_dtau_dqd(robot, chain, s, friction=True, method="auto"):
+    return _build(robot, s, "dtau_dqd", _RNEA_IN, ["dtau_dqd"], _rnea_candidates(robot, friction, [1]), method)
+
+
+@builder("dqdd_dq", inputs=_ABA_IN, kind="matrix", options=_OPTS,
+         summary="d qdd / d q (n x n) = -M^-1 d tau / d q at the forward-dynamics qdd")
+def _build_dqdd_dq(robot, chain, s, friction=True, method="auto"):
+    return _build(robot, s, "dqdd_dq", _ABA_IN, ["dqdd_dq"], _aba_candidates(robot, friction, [0]), method)
+
+
+@builder("dqdd_dqd", inputs=_ABA_IN, kind="matrix", options=_OPTS,
+         summary="d qdd / d qd (n x n) = -M^-1 d tau / d qd at the forward-dynamics qdd")
+def _build_dqdd_dqd(robot, chain, s, friction=True, method="auto"):
+    return _build(robot, s, "dqdd_dqd", _ABA_IN, ["dqdd_dqd"], _aba_candidates(robot, friction, [1]), method)
+
+
+class InverseMethod(Choice):
+    AUTO = "auto"    # the one of the two with fewer SX instructions
+    ABA = "aba"      # the articulated-body recursion (Carpentier 2018; Pinocchio's computeMinverse)
+    LDL = "ldl"      # the composite-rigid-body M and its L D L^T factors
+
+    @classmethod
+    def what(cls):
+        return "inverse mass matrix method"
+
+
+def _build_inverse(robot, s, name, method):
+    m = InverseMethod.parse(method).value
+    names, args = s.inputs("q")
+    return ca.Function(f"{robot.name}_{name}", args, [ca.cse(_mat(terms(robot).minv(m)))], names, [name])
+
+
+@builder("dqdd_dtau", inputs=("q",), kind="matrix", options=("method",),
+         summary="d qdd / d tau (n x n) = M^-1")
+def _build_dqdd_dtau(robot, chain, s, method="auto"):
+    return _build_inverse(robot, s, "dqdd_dtau", method)
+
+
+@builder("Minv", inputs=("q",), kind="matrix", options=("method",),
+         summary="M^-1(q) (n x n): the inverse mass matrix (the articulated-body recursion or L D L^T of M, "
+                 "whichever is shorter)")
+def _build_Minv(robot, chain, s, method="auto"):
+    return _build_inverse(robot, s, "Minv", method)
+
+
+@builder("rnea_derivatives", inputs=_RNEA_IN, kind="matrix", options=_OPTS, evaluable=False,
+         summary="(dtau_dq, dtau_dqd, M) at (q, qd, qdd): the partial derivatives of inverse dynamics "
+                 "in one pass (dtau/dqdd = M)")
+def _build_rnea_derivatives(robot, chain, s, friction=True, method="auto"):
+    return _build(robot, s, "rnea_derivatives", _RNEA_IN, RNEA_OUTPUTS,
+                  _rnea_candidates(robot, friction, [0, 1, 2]), method)
+
+
+@builder("aba_derivatives", inputs=_ABA_IN, kind="matrix", options=_OPTS, evaluable=False,
+         summary="(dqdd_dq, dqdd_dqd, Minv) at (q, qd, tau): the partial derivatives of forward dynamics "
+                 "in one pass (dqdd/dtau = M^-1)")
+def _build_aba_derivatives(robot, chain, s, friction=True, method="auto"):
+    return _build(robot, s, "aba_derivatives", _ABA_IN, ABA_OUTPUTS,
+                  _aba_candidates(robot, friction, [0, 1, 2]), method)
+
+
+# ----------------------------------------------------------------------------
+# symbolic (SymPy), for small arms
+
+
+def symbolic(robot, what, friction=True, numeric=False):
+    """``"rnea"``: ``(dtau_dq, dtau_dqd, M)`` as SymPy matrices in ``robot.q, robot.qd, robot.qdd``;
+    ``"Minv"``: ``M^-1(q)`` by the recursion (exact, unsimplified; sizeable beyond 3 joints)."""
+    import sympy as sp
+    chain = robot.chain(numeric)
+    tree = _tree_sympy(robot, numeric, chain)
+    E = tree.E
+    q, qd, qdd = list(robot.q), list(robot.qd), list(robot.qdd)
+    if what == "Minv":
+        return sp.Matrix(minverse(tree, q, fr.reflected_inertia(chain)))
+    if what != "rnea":
+        raise ValueError(f"unknown derivative {what!r}; pick rnea or Minv")
+    _, dq, dv, M = rnea_derivatives(tree, q, qd, qdd)
+    if friction:
+        dv = _plus_diagonal(dv, viscous(chain), E)
+    return sp.Matrix(dq), sp.Matrix(dv), sp.Matrix(_plus_diagonal(M, fr.reflected_inertia(chain), E))
+
+
+__all__ = ["Differentiation", "InverseMethod", "DerivativeTerms", "terms", "viscous", "symbolic", "RNEA_OUTPUTS", "ABA_OUTPUTS"]

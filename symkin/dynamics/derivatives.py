@@ -1,0 +1,293 @@
+"""Analytical derivatives of the rigid-body dynamics, written once over :class:`symkin.dynamics.tree.Tree`:
+the partial derivatives of inverse dynamics (RNEA), the inverse mass matrix, and the partial
+derivatives of forward dynamics (ABA).
+
+* :func:`rnea_derivatives` -- ``tau``, ``dtau/dq``, ``dtau/dqd`` and ``dtau/dqdd = M`` of the rigid
+  bodies in one forward and one backward pass (Carpentier & Mansard 2018, "Analytical derivatives
+  of rigid body dynamics algorithms", Algorithm 1; Pinocchio's ``computeRNEADerivatives``).
+* :func:`minverse` -- ``M^-1`` without forming ``M`` (Carpentier 2018, "Analytical inverse of the
+  joint space inertia matrix", the articulated-body recursion; Pinocchio's ``computeMinverse``),
+  reflected motor inertia included.
+* :func:`aba_derivatives` -- ``qdd``, ``dqdd/dq = -M^-1 dtau/dq``, ``dqdd/dqd = -M^-1 dtau/dqd``
+  and ``dqdd/dtau = M^-1``, with ``dtau/d(q, qd)`` evaluated at the forward-dynamics ``qdd``
+  (Carpentier & Mansard 2018, Section IV; Pinocchio's ``computeABADerivatives``).
+
+The recursions run in world coordinates, as the paper's: a change of ``q_j`` moves the subtree
+of body ``j`` rigidly, so in world coordinates every body of that subtree sees the same
+velocity and acceleration increments ``dV/dq_j = v_parent x S_j`` and ``dA/dq_j = a_parent x S_j
++ v_parent x dV/dq_j`` (``S_j``: the joint's motion subspace in world coordinates), and the rigid
+part of the motion cancels in ``S_i^T f_i``; the backward pass sums composite inertias ``Y``,
+their rates ``dY`` and momenta ``h`` (the ``B`` of the paper is ``m -> dY m + m x* h``).
+Friction and motor inertia are added by the callers (:mod:`symkin.dynamics.derivative_builders`):
+the viscous term contributes ``diag(fv)`` to ``dtau/dqd``; the Coulomb term's derivative is 0
+away from ``qd = 0`` (its sign function is flat there and undefined at 0).
+
+Each function returns nested lists over the robot's coordinates (mimic joints folded in by
+:meth:`Tree.project_matrix`, ``G^T A G``); the inverse mass matrix needs a tree without mimic
+joints (:func:`minverse` falls back to :func:`ldl_inverse`, ``M = L D L^T``, with mimic joints).
+"""
+from __future__ import annotations
+
+from .recursive import crba, ldl_factor
+from ..lie import hat
+from .spatial import Inertia, add6, cross_force, cross_motion, dot6, scale6, sub6
+from .tree import Kinematics, Tree
+
+
+def motion_to_parent(E, R, p, m):
+    """Motion ``(v, w)`` in child coordinates -> parent coordinates (``T_parent_child = (R, p)``)."""
+    w = R @ m[1]
+    return R @ m[0] + E.cross(p, w), w
+
+
+def _symmetric(E, entry):
+    """The symmetric 3x3 matrix with entries ``entry(r, c)`` computed for ``r <= c`` only."""
+    rows = [[None] * 3 for _ in range(3)]
+    for r in range(3):
+        for c in range(r, 3):
+            rows[r][c] = rows[c][r] = entry(r, c)
+    return E.matrix(rows)
+
+
+def world_inertia(E, Y: Inertia, R, p) -> Inertia:
+    """``Y`` in parent (world) coordinates, as :meth:`Inertia.to_parent` but computing the rotated
+    inertia ``R Io R^T`` and the parallel-axis terms once per symmetric pair."""
+    h = R @ Y.h
+    A = R @ Y.Io
+    mp = Y.m * p
+    d = 2 * E.dot(p, h) + E.dot(mp, p)
+
+    def entry(r, c):
+        x = sum((A[r, k] * R[c, k] for k in range(3)), 0) - p[r, 0] * h[c, 0] - h[r, 0] * p[c, 0] - mp[r, 0] * p[c, 0]
+        return x + d if r == c else x
+    return Inertia(Y.m, h + mp, _symmetric(E, entry))
+
+
+def inertia_rate(E, Y: Inertia, u) -> Inertia:
+    """``d/dt Y`` of an inertia moving with velocity ``u``, as :meth:`Inertia.rate` but symmetric-aware."""
+    v, w = u
+    WI = hat(w, E) @ Y.Io
+    d = 2 * E.dot(v, Y.h)
+
+    def entry(r, c):
+        x = WI[r, c] + WI[c, r] - v[r, 0] * Y.h[c, 0] - Y.h[r, 0] * v[c, 0]
+        return x + d if r == c else x
+    return Inertia(0, Y.m * v + E.cross(w, Y.h), _symmetric(E, entry))
+
+
+class World:
+    """What the derivative recursions share for one state: each body's placement in world
+    coordinates ``(R, p)``, its joint's motion subspace ``S`` there, its spatial inertia ``Y``
+    there, and the tree's subtrees (``subtree[i]``: ``i`` and its descendants, in order)."""
+
+    def __init__(self, tree: Tree, kin: Kinematics):
+        E = tree.E
+        self.tree, self.kin = tree, kin
+        self.R, self.p, self.S, self.Y = [], [], [], []
+        for i, b in enumerate(tree.bodies):
+            R, p = kin.X[i]
+            if b.parent >= 0:
+                Rp, pp = self.R[b.parent], self.p[b.parent]
+                R, p = Rp @ R, Rp @ p + pp
+            self.R.append(R)
+            self.p.append(p)
+            self.S.append(motion_to_parent(E, R, p, b.S))
+            self.Y.append(world_inertia(E, b.inertia, R, p))
+        nb = tree.nb
+        self.subtree = [[k for k in range(i, nb) if i in tree.ancestors(k)] for i in range(nb)]
+
+
+def world_state(tree: Tree, q, qd=None, kin: Kinematics | None = None, world: World | None = None) -> World:
+    if world is not None:
+        return world
+    if kin is None:
+        kin = Kinematics(tree, q, qd)
+    return World(tree, kin)
+
+
+def _zero6(E):
+    z = E.zeros(3, 1)
+    return z, z
+
+
+def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin=None, world=None):
+    """``(tau, dtau_dq, dtau_dqd, M)`` of the rigid bodies at ``(q, qd, qdd)`` (lists over the
+    coordinates; ``M`` is None when ``mass_matrix=False``). No motor inertia, no friction."""
+    E = tree.E
+    W = world_state(tree, q, qd, kin, world)
+    bodies, nb = tree.bodies, tree.nb
+    qdb, qddb = tree.body_rates(qd), tree.body_rates(qdd)
+    zero = E.zeros(3, 1)
+    a_base = ((-tree.gravity if gravity else zero), zero)
+    v, a = [None] * nb, [None] * nb
+    dVdq, dAdq, dAdv = [None] * nb, [None] * nb, [None] * nb
+    Y, dY, h, f = [], [], [], []
+    for i, b in enumerate(bodies):
+        S = W.S[i]
+        par = b.parent
+        vp = v[par] if par >= 0 else None
+        ap = a[par] if par >= 0 else a_base
+        own = scale6(qdb[i], S)
+        v[i] = own if vp is None else add6(vp, own)
+        dS = cross_motion(E, v[i], S)                        # d/dt S
+        a[i] = add6(add6(ap, scale6(qddb[i], S)), scale6(qdb[i], dS))
+        dAdq[i] = cross_motion(E, ap, S)
+        if vp is None:                                       # the body on the base: v_parent = 0
+            dAdv[i] = dS
+        else:
+            dVdq[i] = cross_motion(E, vp, S)
+            dAdq[i] = add6(dAdq[i], cross_motion(E, vp, dVdq[i]))
+            dAdv[i] = add6(dS, dVdq[i])
+        Yi = W.Y[i]
+        hi = Yi.times(E, v[i])
+        Y.append(Yi)
+        h.append(hi)
+        dY.append(inertia_rate(E, Yi, v[i]))
+        f.append(add6(Yi.times(E, a[i]), cross_force(E, v[i], hi)))
+    tau = [0] * nb
+    Dq = [[0] * nb for _ in range(nb)]
+    Dv = [[0] * nb for _ in range(nb)]
+    M = [[0] * nb for _ in range(nb)] if mass_matrix else None
+    Fa, Fq, Fv, Ft = [None] * nb, [None] * nb, [None] * nb, [None] * nb
+    for i in range(nb - 1, -1, -1):
+        S = W.S[i]
+        tau[i] = dot6(E, S, f[i])
+        Fa[i] = Y[i].times(E, S)                              # Y S (the columns of M)
+        dYS = dY[i].times(E, S)
+        Sxh = cross_force(E, S, h[i])
+        Ft[i] = sub6(dYS, Sxh)                                # B^T S
+        Fv[i] = add6(add6(dYS, Sxh), Y[i].times(E, dAdv[i]))  # B S + Y dA/dqd
+        Fq[i] = Y[i].times(E, dAdq[i])                        # B dV/dq + Y dA/dq
+        if dVdq[i] is not None:
+            Fq[i] = add6(Fq[i], add6(dY[i].times(E, dVdq[i]), cross_force(E, dVdq[i], h[i])))
+        for k in W.subtree[i]:
+            Dq[i][k] = dot6(E, S, Fq[k])
+            Dv[i][k] = dot6(E, S, Fv[k])
+            if M is not None:
+                M[i][k] = M[k][i] = dot6(E, S, Fa[k])
+            if k != i:
+                Dq[k][i] = dot6(E, Fa[k], dAdq[i]) + (0 if dVdq[i] is None else dot6(E, Ft[k], dVdq[i]))
+                Dv[k][i] = dot6(E, Fa[k], dAdv[i]) + dot6(E, Ft[k], S)
+        Fq[i] = add6(Fq[i], cross_force(E, S, f[i]))           # + S x* f: the subtree turning with q_i
+        par = bodies[i].parent
+        if par >= 0:
+            Y[par] = Y[par] + Y[i]
+            dY[par] = dY[par] + dY[i]
+            h[par] = add6(h[par], h[i])
+            f[par] = add6(f[par], f[i])
+    proj = tree.project_matrix
+    return tree.project(tau), proj(Dq), proj(Dv), (None if M is None else proj(M))
+
+
+# ----------------------------------------------------------------------------
+# the inverse mass matrix
+
+
+def _col(x):
+    """A pair of 3-vectors -> a list of six scalars."""
+    return [x[0][k, 0] for k in range(3)] + [x[1][k, 0] for k in range(3)]
+
+
+def _inertia_rows(E, Y):
+    """The 6x6 matrix of a spatial inertia as nested lists of scalars (symmetric)."""
+    m, hv, Io = Y.m, Y.h, Y.Io
+    hx, hy, hz = hv[0, 0], hv[1, 0], hv[2, 0]
+    H = [[0, -hz, hy], [hz, 0, -hx], [-hy, hx, 0]]
+    rows = [[m if r == c else 0 for c in range(3)] + [-H[r][c] for c in range(3)] for r in range(3)]
+    rows += [[H[r][c] for c in range(3)] + [Io[r, c] for c in range(3)] for r in range(3)]
+    return rows
+
+
+def _dot(a, b):
+    return sum((x * y for x, y in zip(a, b)), 0)
+
+
+def minverse(tree: Tree, q, armature=None, kin=None, world=None):
+    """``M^-1`` (nested lists, symmetric) of ``M_rb + diag(armature)`` (``armature``: per coordinate), by the recursion of Carpentier
+    (2018): a backward pass of articulated inertias in world coordinates and a forward pass, O(n^2)."""
+    E = tree.E
+    if tree.chain.mimic:          # the coupling of mimic joints is not a tree's: invert M = L D L^T
+        Mq = crba(tree, q, kin if kin is not None else (world.kin if world is not None else None))
+        for k in range(tree.n):
+            if armature is not None and not E.is_zero(armature[k]):
+                Mq[k][k] = Mq[k][k] + armature[k]
+        return ldl_inverse(Mq)
+    W = world_state(tree, q, None, kin, world)
+    bodies, nb = tree.bodies, tree.nb
+    IA = [_inertia_rows(E, W.Y[i]) for i in range(nb)]
+    S = [_col(W.S[i]) for i in range(nb)]
+    Minv = [[0] * nb for _ in range(nb)]
+    F = [None] * nb                       # F[k]: the force column of k accumulated up its path
+    UD = [None] * nb
+    for i in range(nb - 1, -1, -1):
+        Si, A = S[i], IA[i]
+        U = [_dot(A[r], Si) for r in range(6)]
+        D = _dot(Si, U)
+        if armature is not None and not E.is_zero(armature[i]):
+            D = D + armature[i]
+        Dinv = 1 / D
+        UD[i] = [u * Dinv for u in U]
+        Minv[i][i] = Dinv
+        sub = W.subtree[i]
+        for k in sub[1:]:
+            Minv[i][k] = -Dinv * _dot(Si, F[k])
+        par = bodies[i].parent
+        if par < 0:
+            continue
+        for k in sub:
+            col = [u * Minv[i][k] for u in U]
+            F[k] = col if k == i else [x + y for x, y in zip(F[k], col)]
+        Ap = IA[par]
+        for r in range(6):
+            for c in range(r, 6):
+                d = A[r][c] - UD[i][r] * U[c]
+                Ap[r][c] = Ap[r][c] + d
+                if c != r:
+                    Ap[c][r] = Ap[r][c]
+    Fw = [None] * nb                      # Fw[i][k], k >= i: S_j Minv[j][k] summed over the support of i
+    has_children = [len(W.subtree[i]) > 1 for i in range(nb)]
+    for i in range(nb):
+        par = bodies[i].parent
+        for k in range(i, nb):
+            if par >= 0:
+                Minv[i][k] = Minv[i][k] - _dot(UD[i], Fw[par][k])
+        if has_children[i]:
+            Fw[i] = {}
+            for k in range(i, nb):
+                col = [s * Minv[i][k] for s in S[i]]
+                Fw[i][k] = col if par < 0 else [x + y for x, y in zip(col, Fw[par][k])]
+    for i in range(nb):
+        for k in range(i + 1, nb):
+            Minv[k][i] = Minv[i][k]
+    return Minv
+
+
+def ldl_inverse(M):
+    """``M^-1`` (nested lists, symmetric) of a symmetric positive definite ``M`` from ``M = L D L^T``:
+    ``M^-1 = X^T D^-1 X`` with ``X = L^-1`` (unit lower triangular), about ``n^3 / 2`` products."""
+    n = len(M)
+    L, D = ldl_factor(M)
+    X = [[1 if i == j else 0 for j in range(n)] for i in range(n)]
+    for j in range(n):
+        for i in range(j + 1, n):
+            X[i][j] = -(L[i][j] + sum((L[i][k] * X[k][j] for k in range(j + 1, i)), 0))
+    Dinv = [1 / d for d in D]
+    Y = [[X[k][j] * Dinv[k] for j in range(n)] for k in range(n)]
+    out = [[0] * n for _ in range(n)]
+    for i in range(n):
+        for j in range(i, n):
+            out[i][j] = out[j][i] = sum((X[k][i] * Y[k][j] for k in range(j, n)), 0)
+    return out
+
+
+def matmul(A, B):
+    """``A B`` of nested lists (skipping structural zeros)."""
+    n, m, r = len(A), len(B), len(B[0])
+    out = [[0] * r for _ in range(n)]
+    for i in range(n):
+        for j in range(r):
+            out[i][j] = sum((A[i][k] * B[k][j] for k in range(m)), 0)
+    return out
+
+
+__all__ = ["World", "world_state", "motion_to_parent", "rnea_derivatives", "minverse", "ldl_inverse", "matmul"]
