@@ -24,6 +24,7 @@ COMMANDS = {
     "export": "generated code: C, a NumPy-only Python module, CasADi functions",
     "ik": "inverse kinematics",
     "draw": "draw the arm at a configuration (PNG)",
+    "plan": "trajectory optimisation: minimum-torque or minimum-time motion within the limits (IPOPT)",
     "check": "check the model's identities (R Rᵀ = I, J q̇ = d/dt FK, M SPD, Ṁ − 2C skew, ...) at random states",
 }
 

@@ -1,0 +1,126 @@
+"""``symkin plan ROBOT --from Q0 (--to Q1 | --pose X,Y,Z,ROLL,PITCH,YAW) [--duration T | --min-time]
+[--intervals N] [--out traj.csv] [--plot traj.png] [--json]``: trajectory optimisation (symkin.optimal_control).
+
+Exit codes: 0 solved; 1 not solved (IPOPT's status is printed, e.g. ``Infeasible_Problem_Detected`` for a
+duration too short for the torque limits, or an unreachable goal pose; no file is written); 2 bad input
+(one ``error:`` line). IPOPT's progress goes to stderr, the result to stdout.
+"""
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+
+from ..cli import UserError, add_robot_args, check_output_file, load_robot, parse_numbers, writing
+
+
+def add_args(p):
+    add_robot_args(p)
+    p.add_argument("--from", dest="start", required=True, metavar="Q0", help="start configuration (at rest)")
+    p.add_argument("--to", dest="goal", metavar="Q1",
+                   help="goal configuration (at rest); with --pose, the seed of the goal's IK")
+    p.add_argument("--pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
+                   help="goal tool pose: position [m] and roll-pitch-yaw [rad], R = Rz(yaw) Ry(pitch) Rx(roll)")
+    p.add_argument("--from-qd", metavar="QD0", help="start velocity (default 0)")
+    p.add_argument("--to-qd", metavar="QD1", help="goal velocity (default 0)")
+    when = p.add_mutually_exclusive_group()
+    when.add_argument("--duration", type=float, metavar="T",
+                      help="duration [s] (default: long enough for the velocity limits, at least 1 s)")
+    when.add_argument("--min-time", action="store_true", help="minimise the duration instead of the torques")
+    p.add_argument("--intervals", type=int, default=50, metavar="N",
+                   help="shooting intervals, torques held on each (default 50; N + 1 samples)")
+    p.add_argument("--substeps", type=int, default=1, metavar="S", help="RK4 steps per interval (default 1)")
+    p.add_argument("--acceleration-weight", type=float, default=1e-3, metavar="W",
+                   help="minimum torque: add W * integral |qdd|^2 to the cost (default 1e-3)")
+    p.add_argument("--no-friction", action="store_true", help="plan with the rigid-body dynamics alone")
+    p.add_argument("--backend", default="auto", choices=["auto", "c", "casadi"],
+                   help="dynamics as compiled C (cached) or in CasADi (default auto: C when a compiler is found)")
+    p.add_argument("--max-iterations", type=int, default=1000, metavar="K", help="IPOPT iterations (default 1000)")
+    p.add_argument("--out", metavar="traj.csv", help="write the samples: t, q_i, qd_i, tau_i (1-based)")
+    p.add_argument("--plot", metavar="traj.png", help="plot q, qd, tau against t with the limits")
+    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
+    p.add_argument("--json", action="store_true", help="print one JSON object (with the samples)")
+
+
+def _goal_pose(text):
+    from .. import lie
+    from ..engines import NUMPY
+    v = parse_numbers(text, "pose")
+    if len(v) != 6:
+        raise UserError(f"--pose needs 6 numbers X,Y,Z,ROLL,PITCH,YAW, got {len(v)}")
+    if not all(np.isfinite(v)):
+        raise UserError("--pose contains a value that is not a finite number")
+    return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
+
+
+def _progress(quiet):
+    if quiet:
+        return None
+    tty = sys.stderr.isatty()
+
+    def report(k, cost, defect):
+        line = f"plan: IPOPT iteration {k:4d}  cost {cost:.6g}  max defect {defect:.2e}"
+        print(("\r" + line) if tty else line, end="" if tty else "\n", file=sys.stderr, flush=True)
+    return report
+
+
+def run(args) -> int:
+    from ..optimal_control import PlanError, plan
+    for option in ("out", "plot"):
+        if getattr(args, option):
+            check_output_file(getattr(args, option), f"--{option}")
+    robot = load_robot(args)
+    if args.no_friction:
+        robot = robot.without_friction()
+    if args.goal is None and args.pose is None:
+        raise UserError("give the goal: --to Q1 or --pose X,Y,Z,ROLL,PITCH,YAW")
+    numbers = {k: parse_numbers(getattr(args, k), k.replace("_", "-")) for k in ("start", "goal", "from_qd", "to_qd")}
+    pose = None if args.pose is None else _goal_pose(args.pose)
+    report = _progress(args.quiet)
+    try:
+        traj = plan(robot, numbers["start"], numbers["goal"], pose=pose, duration=args.duration,
+                    min_time=args.min_time, intervals=args.intervals, start_qd=numbers["from_qd"],
+                    goal_qd=numbers["to_qd"], substeps=args.substeps, backend=args.backend,
+                    max_iterations=args.max_iterations, acceleration_weight=args.acceleration_weight,
+                    progress=report)
+    except PlanError as exc:
+        if report and sys.stderr.isatty():
+            print(file=sys.stderr)
+        print(f"error: {exc}", file=sys.stderr)
+        if args.json:
+            print(json.dumps({"robot": robot.name, "success": False, "status": "Unreachable_Goal_Pose"}))
+        return 1
+    except RuntimeError as exc:          # backend c without a working compiler
+        raise UserError(str(exc).splitlines()[0]) from None
+    if report and sys.stderr.isatty():
+        print(file=sys.stderr)
+    verdict = "solved" if traj.success else "NOT solved"
+    print(f"plan: {verdict} in {traj.iterations} IPOPT iterations ({traj.time_s:.2f} s): {traj.status}",
+          file=sys.stderr)
+    if traj.success:
+        if args.out:
+            with writing(args.out):
+                with open(args.out, "w", encoding="utf-8", newline="\n") as fh:
+                    fh.write(traj.csv_text())
+        if args.plot:
+            with writing(args.plot, "--plot"):
+                traj.plot(args.plot)
+    elif args.out or args.plot:
+        print("plan: no file written (the problem was not solved)", file=sys.stderr)
+    if args.json:
+        print(json.dumps(traj.as_dict()))
+    else:
+        eff = traj.limits["tau"][1]
+        peak = np.abs(traj.tau).max(axis=0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            used = np.where(np.isfinite(eff), peak / eff, np.nan)
+        print(f"success: {str(traj.success).lower()} ({traj.status})")
+        print(f"objective: minimum {traj.objective}; cost {traj.cost:.6g}")
+        print(f"duration: {traj.duration:.4f} s, {traj.intervals} intervals, {traj.intervals + 1} samples")
+        print(f"peak |tau|: {np.array2string(peak, precision=3, separator=', ')} N m"
+              + ("" if np.all(np.isnan(used)) else f" ({np.nanmax(used) * 100:.0f} % of the tightest limit)"))
+        print(f"iterations: {traj.iterations}, time: {traj.time_s:.3f} s, backend: {traj.backend}")
+        if args.out and traj.success:
+            print(f"wrote {args.out}")
+    return 0 if traj.success else 1
