@@ -75,7 +75,8 @@ def run(args) -> int:
         robot = robot.without_friction()
     if args.goal is None and args.pose is None:
         raise UserError("give the goal: --to Q1 or --pose X,Y,Z,ROLL,PITCH,YAW")
-    numbers = {k: parse_numbers(getattr(args, k), k.replace("_", "-")) for k in ("start", "goal", "from_qd", "to_qd")}
+    options = {"start": "from", "goal": "to", "from_qd": "from-qd", "to_qd": "to-qd"}
+    numbers = {k: parse_numbers(getattr(args, k), option) for k, option in options.items()}
     pose = None if args.pose is None else _goal_pose(args.pose)
     report = _progress(args.quiet)
     try:

@@ -1,0 +1,250 @@
+"""Derivatives of the dynamics (dtau_dq, dtau_dqd, dqdd_dq, dqdd_dqd, dqdd_dtau, Minv, rnea_derivatives,
+aba_derivatives), both methods (analytical recursions and algorithmic differentiation), against:
+
+* Pinocchio's ``computeRNEADerivatives``, ``computeABADerivatives`` and ``computeMinverse`` on the Panda, UR5
+  and xArm7 URDFs of example-robot-data (Pinocchio's model built from the URDF truncated to symkin's chain,
+  as in test_dynamics_pinocchio.py) and on random trees built through Pinocchio's API (test_trees.py), rigid
+  bodies (Pinocchio has no friction), 1e-9 relative to max(1, |reference|) (doubles from the same constants;
+  observed below 1e-12);
+* central finite differences (step 1e-6) of symkin's own ``tau`` and ``qdd`` with friction on (viscous and
+  Coulomb; |qd| > 0.2 keeps the Coulomb sign fixed), 1e-6 relative: the truncation error is ~1e-9 and the
+  rounding error ~1e-10 for these magnitudes;
+* identities: ``Minv M = I``, ``dqdd_dtau = Minv``, ``d qdd/dq = -Minv d tau/dq`` at the forward-dynamics
+  ``qdd``, the single-output functions equal the multi-output ones.
+"""
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pytest
+
+import robot_data
+import symkin
+from robot_data import ARMS
+from symkin.io.urdf import load_urdf_text
+
+pin = pytest.importorskip("pinocchio")
+
+SEED = 1111
+METHODS = ("analytic", "ad")
+
+
+def rel(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+
+
+@functools.lru_cache(maxsize=None)
+def arm(arm_id):
+    _, rel_path, base, tip = next(a for a in ARMS if a[0] == arm_id)
+    text = robot_data.urdf(rel_path).read_text()
+    robot = load_urdf_text(text, origin=rel_path, base=base, tip=tip).without_friction()
+    model = pin.buildModelFromXML(robot_data.truncated_urdf(text, base, robot.tip_link))
+    assert model.nv == robot.n
+    model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
+    return robot, model
+
+
+def pinocchio_state(robot, model, q):
+    """Pinocchio's configuration of symkin's ``q`` and the index of each coordinate in its velocity vector."""
+    qp = pin.neutral(model)
+    cols = []
+    for i, j in enumerate(robot.joints):
+        jm = model.joints[model.getJointId(j.name)]
+        if jm.nq == 2:                       # continuous joint: (cos, sin)
+            qp[jm.idx_q:jm.idx_q + 2] = [np.cos(q[i]), np.sin(q[i])]
+        else:
+            qp[jm.idx_q] = q[i]
+        cols.append(jm.idx_v)
+    return qp, np.array(cols)
+
+
+def symmetric(U):
+    return np.triu(U) + np.triu(U, 1).T
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("arm_id", ["panda", "ur5", "xarm7"])
+def test_derivatives_match_pinocchio(arm_id, method):
+    robot, model = arm(arm_id)
+    data = model.createData()
+    n = robot.n
+    rnead = robot.function("rnea_derivatives", method=method)
+    abad = robot.function("aba_derivatives", method=method)
+    minv = robot.function("Minv", method="aba" if method == "analytic" else "ldl")
+    rng = np.random.default_rng(SEED)
+    lo, hi = np.maximum(np.array(robot.lower), -np.pi), np.minimum(np.array(robot.upper), np.pi)
+    for _ in range(3):
+        q = rng.uniform(lo, hi)
+        qd, qdd, tau = rng.uniform(-2, 2, n), rng.uniform(-2, 2, n), rng.uniform(-20, 20, n)
+        qp, cols = pinocchio_state(robot, model, q)
+        v, a, t = np.zeros(n), np.zeros(n), np.zeros(n)
+        v[cols], a[cols], t[cols] = qd, qdd, tau
+        sel = np.ix_(cols, cols)
+        dq, dv, M = (np.asarray(x) for x in pin.computeRNEADerivatives(model, data, qp, v, a))
+        ours = [np.asarray(x) for x in rnead(q, qd, qdd)]
+        assert rel(ours[0], dq[sel]) < 1e-9
+        assert rel(ours[1], dv[sel]) < 1e-9
+        assert rel(ours[2], symmetric(M)[sel]) < 1e-9
+        aq, av, Minv = (np.asarray(x) for x in pin.computeABADerivatives(model, data, qp, v, t))
+        ours = [np.asarray(x) for x in abad(q, qd, tau)]
+        assert rel(ours[0], aq[sel]) < 1e-9
+        assert rel(ours[1], av[sel]) < 1e-9
+        assert rel(ours[2], symmetric(Minv)[sel]) < 1e-9
+        ref = symmetric(np.asarray(pin.computeMinverse(model, data, qp)))[sel]
+        assert rel(minv(q), ref) < 1e-9
+
+
+@pytest.mark.parametrize("name", ["branching", "star"])
+def test_tree_derivatives_match_pinocchio(name):
+    from test_trees import TREES, build
+    robot, model, _, _ = build(TREES[name], seed=5, prismatic=(1,))
+    data = model.createData()
+    rng = np.random.default_rng(SEED)
+    for method in METHODS:
+        rnead = robot.function("rnea_derivatives", method=method)
+        abad = robot.function("aba_derivatives", method=method)
+        q, v, a = (rng.uniform(-1.5, 1.5, robot.n) for _ in range(3))
+        ref = pin.computeRNEADerivatives(model, data, q, v, a)
+        for ours, theirs in zip(rnead(q, v, a), ref[:2] + (symmetric(np.asarray(ref[2])),)):
+            assert rel(ours, theirs) < 1e-9
+        ref = pin.computeABADerivatives(model, data, q, v, a)
+        for ours, theirs in zip(abad(q, v, a), ref[:2] + (symmetric(np.asarray(ref[2])),)):
+            assert rel(ours, theirs) < 1e-9
+        assert rel(robot.function("Minv", method="aba")(q), symmetric(np.asarray(pin.computeMinverse(model, data, q)))) < 1e-9
+
+
+def central(f, x, eps=1e-6):
+    cols = []
+    for k in range(len(x)):
+        e = np.zeros(len(x))
+        e[k] = eps
+        cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * eps))
+    return np.column_stack(cols)
+
+
+def friction_tree():
+    """A random tree (a prismatic joint, two branches) with viscous, asymmetric Coulomb and offset friction."""
+    import sympy as sp
+    from test_trees import build
+    robot, _, _, _ = build([-1, 0, 1, 0, 3], seed=4, prismatic=(3,))
+    for k, j in enumerate(robot.joints):
+        j.viscous, j.coulomb, j.friction_offset = sp.Float(0.1 + 0.05 * k), sp.Float(0.3), sp.Float(0.02 * k)
+        j.coulomb_negative = sp.Float(0.2) if k % 2 else None
+    return robot
+
+
+@pytest.mark.parametrize("name", ["puma560", "panda", "tree"])
+def test_derivatives_with_friction_match_finite_differences(name):
+    robot = friction_tree() if name == "tree" else symkin.load(name)
+    assert robot.has_friction
+    n = robot.n
+    tau, qdd = robot.numeric("tau"), robot.numeric("qdd")
+    rng = np.random.default_rng(SEED)
+    for method in METHODS:
+        for _ in range(2):
+            q = rng.uniform(-1, 1, n)
+            qd = rng.choice([-1, 1], n) * rng.uniform(0.2, 1.5, n)       # away from qd = 0 (Coulomb)
+            a, t = rng.uniform(-1, 1, n), rng.uniform(-5, 5, n)
+            assert rel(robot.function("dtau_dq", method=method)(q, qd, a), central(lambda x: tau(x, qd, a), q)) < 1e-6
+            assert rel(robot.function("dtau_dqd", method=method)(q, qd, a), central(lambda x: tau(q, x, a), qd)) < 1e-6
+            assert rel(robot.function("dqdd_dq", method=method)(q, qd, t), central(lambda x: qdd(x, qd, t), q)) < 1e-6
+            assert rel(robot.function("dqdd_dqd", method=method)(q, qd, t), central(lambda x: qdd(q, x, t), qd)) < 1e-6
+        assert rel(robot.function("dqdd_dtau")(q), central(lambda x: qdd(q, qd, x), t)) < 1e-6
+
+
+def test_coulomb_friction_adds_nothing_and_viscous_adds_its_diagonal():
+    robot = symkin.load("puma560")
+    rigid = robot.without_friction()
+    rng = np.random.default_rng(SEED)
+    q, qd, a = (rng.uniform(-1, 1, robot.n) for _ in range(3))
+    dv = np.asarray(robot.function("dtau_dqd")(q, qd, a)) - np.asarray(rigid.function("dtau_dqd")(q, qd, a))
+    viscous = np.array([float(j.viscous) for j in robot.coordinates])
+    assert np.any(viscous) and np.any([float(j.coulomb) for j in robot.coordinates])
+    assert np.allclose(dv, np.diag(viscous), atol=1e-12)
+    assert np.allclose(np.asarray(robot.function("dtau_dq")(q, qd, a)), np.asarray(rigid.function("dtau_dq")(q, qd, a)),
+                       atol=1e-12)
+
+
+@pytest.mark.parametrize("name", ["planar2r", "puma560", "ur5", "panda"])
+def test_identities_and_methods_agree(name):
+    robot = symkin.load(name)
+    n = robot.n
+    rng = np.random.default_rng(SEED)
+    q, qd, a, t = (rng.uniform(-1, 1, n) for _ in range(4))
+    M = np.asarray(robot.function("M")(q))
+    outs = {}
+    for method in METHODS:
+        outs[method] = [np.asarray(x) for x in robot.function("rnea_derivatives", method=method)(q, qd, a)]
+        outs[method] += [np.asarray(x) for x in robot.function("aba_derivatives", method=method)(q, qd, t)]
+    for x, y in zip(outs["analytic"], outs["ad"]):
+        assert rel(x, y) < 1e-10
+    dq, dv, M2 = (np.asarray(x) for x in robot.function("rnea_derivatives")(q, qd, a))
+    aq, av, Minv = (np.asarray(x) for x in robot.function("aba_derivatives")(q, qd, t))
+    assert rel(M2, M) < 1e-12
+    for method in ("aba", "ldl"):
+        assert np.abs(np.asarray(robot.function("Minv", method=method)(q)) @ M - np.eye(n)).max() < 1e-10
+    assert rel(robot.function("dqdd_dtau")(q), Minv) < 1e-12
+    # d qdd / d q = -M^-1 d tau / d q at the forward-dynamics acceleration
+    qdd = np.asarray(robot.numeric("qdd")(q, qd, t))
+    assert rel(aq, -Minv @ np.asarray(robot.function("dtau_dq")(q, qd, qdd))) < 1e-10
+    assert rel(av, -Minv @ np.asarray(robot.function("dtau_dqd")(q, qd, qdd))) < 1e-10
+    assert rel(robot.function("dtau_dq")(q, qd, a), dq) < 1e-12
+    assert rel(robot.function("dqdd_dqd")(q, qd, t), av) < 1e-12
+
+
+def test_the_export_keeps_the_method_with_fewer_instructions():
+    robot = symkin.load("ur5")
+    for name in ("rnea_derivatives", "dtau_dq", "aba_derivatives"):
+        counts = [robot.function(name, method=m).n_instructions() for m in METHODS]
+        assert robot.function(name).n_instructions() == min(counts)
+    assert robot.function("Minv").n_instructions() == min(robot.function("Minv", method=m).n_instructions()
+                                                          for m in ("aba", "ldl"))
+
+
+def test_mimic_robot_derivatives_are_the_projected_ones():
+    from test_trees import build
+    mimic = {2: (1, -0.5, 0.1)}
+    robot, _, _, _ = build([-1, 0, 1, 2], seed=9, mimic=mimic)
+    n = robot.n
+    rng = np.random.default_rng(SEED)
+    q, qd, a, t = (rng.uniform(-1, 1, n) for _ in range(4))
+    tau, qdd = robot.numeric("tau"), robot.numeric("qdd")
+    for method in METHODS:
+        d = robot.function("rnea_derivatives", method=method)(q, qd, a)
+        assert rel(d[0], central(lambda x: tau(x, qd, a), q)) < 1e-6
+        assert rel(d[1], central(lambda x: tau(q, x, a), qd)) < 1e-6
+        e = robot.function("aba_derivatives", method=method)(q, qd, t)
+        assert rel(e[0], central(lambda x: qdd(x, qd, t), q)) < 1e-6
+        assert rel(e[2], central(lambda x: qdd(q, qd, x), t)) < 1e-6
+    with pytest.raises(ValueError):
+        robot.function("Minv", method="sideways")
+
+
+def test_symbolic_derivatives_equal_the_casadi_functions():
+    from symkin.dynamics.derivative_builders import symbolic
+    import sympy as sp
+    robot = symkin.load("planar2r")
+    dq, dv, M = symbolic(robot, "rnea", numeric=True)
+    Minv = symbolic(robot, "Minv", numeric=True)
+    rng = np.random.default_rng(SEED)
+    q, qd, a = (rng.uniform(-1, 1, 2) for _ in range(3))
+    subs = dict(zip(list(robot.q) + list(robot.qd) + list(robot.qdd), list(q) + list(qd) + list(a)))
+    num = [np.array(sp.N(X.subs(subs)), dtype=float) for X in (dq, dv, M, Minv)]
+    ref = [np.asarray(x) for x in robot.function("rnea_derivatives")(q, qd, a)] + [np.asarray(robot.function("Minv")(q))]
+    for x, y in zip(num, ref):
+        assert rel(x, y) < 1e-12
+
+
+def test_eval_prints_the_derivatives(capsys):
+    import json
+    from symkin.cli import main
+    assert main(["eval", "planar2r", "dtau_dq", "--q", "0.1,0.2", "--qd", "0.3,0.4", "--qdd", "0.5,0.6", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    ref = symkin.load("planar2r").function("dtau_dq")([0.1, 0.2], [0.3, 0.4], [0.5, 0.6])
+    assert out["quantity"] == "dtau_dq" and np.allclose(out["value"], np.asarray(ref), atol=1e-14)
+    assert main(["eval", "planar2r", "Minv", "--q", "0.1,0.2", "--json"]) == 0
+    assert np.shape(json.loads(capsys.readouterr().out)["value"]) == (2, 2)
+    assert main(["eval", "planar2r", "dqdd_dq", "--q", "0.1,0.2", "--qd", "0,0"]) == 2
+    assert "needs --tau" in capsys.readouterr().err
