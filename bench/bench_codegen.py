@@ -1,10 +1,16 @@
-"""Generated code vs Pinocchio: C per-call time, export time, Python call overhead, batch throughput.
+"""Generated code vs Pinocchio: C per-call time, operation counts, export time, Python call overhead, batch throughput.
 
-    python bench/bench_codegen.py [--robots panda,ur5] [--iterations 200000] [--batch 100000]
+    python bench/bench_codegen.py [--robots panda,ur5] [--iterations 200000] [--batch 100000] [--repeat 5]
 
 * C: the generated NAME_bench (``make bench``: every function in a tight loop over a pool of
   64 fixed states) next to bench/pinocchio_harness.cpp (Pinocchio 4 header-only, -O3, the same
-  loop and pool), both built with the same compiler here. The harness takes about two
+  loop and pool), both built with the same compiler here, run alternately ``--repeat`` times (the
+  best time of each function is kept: the machine may be shared). The export holds the contract's functions
+  and the derivatives: ``rnea_derivatives`` (vs ``computeRNEADerivatives``), ``aba_derivatives`` (vs
+  ``computeABADerivatives``) and ``Minv`` (vs ``computeMinverse``); next to each time, its SX
+  instruction count and multiplications / additions / transcendental calls (from the SX graph), and
+  for the derivatives the instruction counts of both methods (analytical recursions, algorithmic
+  differentiation; the export keeps the smaller). The harness takes about two
   minutes to compile, so its binary is cached in bench/.cache (git-ignored) keyed by the
   source, the flags and the compiler version.
 * export: wall time of ``python -m symkin export ROBOT --out DIR`` (process start to built
@@ -39,7 +45,12 @@ URDFS = {"panda": ("panda_description/urdf/panda.urdf", "panda_link8"),
 PINOCCHIO_OF = {"fk": "forwardKinematics", "jacobian_base": "computeJointJacobians",
                 "jacobian_space": "computeJointJacobians", "jacobian_body": "computeJointJacobians",
                 "M": "crba", "C": "computeCoriolisMatrix", "g": "computeGeneralizedGravity",
-                "tau": "rnea", "qdd": "aba"}
+                "tau": "rnea", "qdd": "aba", "rnea_derivatives": "computeRNEADerivatives",
+                "aba_derivatives": "computeABADerivatives", "Minv": "computeMinverse"}
+#: what the benchmark exports: the contract's functions and the dynamics derivatives
+FUNCTIONS = "fk,jacobian,M,C,g,tau,qdd,rnea_derivatives,aba_derivatives,Minv"
+#: the methods of the derivative functions whose instruction counts are tabled
+METHODS = {"rnea_derivatives": ("analytic", "ad"), "aba_derivatives": ("analytic", "ad"), "Minv": ("aba", "ldl")}
 DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
            "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", "-DNDEBUG"]
 CXXFLAGS = ["-O3", "-std=c++17"]
@@ -114,34 +125,51 @@ def parse_table(text):
     return {line.split()[0]: float(line.split()[1]) for line in text.splitlines() if line.strip()}
 
 
+def operation_table(robot):
+    """``{key: OperationCounts}`` of every exported function, from the same SX graphs the export compiles."""
+    from symkin.codegen import catalog
+    from symkin.codegen.operations import count_operations
+    return {e.key: count_operations(e.c_function(e.key)) for e in catalog.collect(robot, FUNCTIONS.split(","))}
+
+
 def timed(fn, number):
     best = min(timeit.repeat(fn, number=number, repeat=5))
     return best / number
 
 
-def run(robot_name, iters, batch, out_root, binary):
+def run(robot_name, iters, batch, out_root, binary, repeat=1):
     import symkin
     import pinocchio as pin
     robot = symkin.load(robot_name)
     out = out_root / robot_name
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
-    proc = subprocess.run([sys.executable, "-m", "symkin", "export", robot_name, "--out", str(out)],
-                          capture_output=True, text=True, check=True)
+    proc = subprocess.run([sys.executable, "-m", "symkin", "export", robot_name, "--out", str(out),
+                           "--functions", FUNCTIONS], capture_output=True, text=True, check=True)
     export_s = time.perf_counter() - t0
     make_s = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
     subprocess.run(["make", "-s", "-C", str(out), "bench"], check=True)
-    gen = parse_table(subprocess.run([str(out / f"{robot_name}_bench"), str(iters)], capture_output=True,
-                                     text=True, check=True).stdout)
     model = pinocchio_model(robot)
     (out / "pinocchio_model.txt").write_text(model_text(model))
-    ref = parse_table(subprocess.run([str(binary), str(out / "pinocchio_model.txt"), str(iters)],
-                                     capture_output=True, text=True, check=True).stdout)
+    gen, ref = {}, {}
+    for _ in range(repeat):        # alternate the two programs; keep each function's best (a shared machine)
+        for table, cmd in ((gen, [str(out / f"{robot_name}_bench"), str(iters)]),
+                           (ref, [str(binary), str(out / "pinocchio_model.txt"), str(iters)])):
+            run = parse_table(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+            for k, ns in run.items():
+                table[k] = min(ns, table.get(k, ns))
+    counts = operation_table(robot)
     print(f"\n== {robot_name} ({robot.n} joints): C, ns per call (same loop, same compiler, -O3)")
-    print(f"{'generated':<16}{'ns':>9}   {'Pinocchio C++':<28}{'ns':>9}   ratio")
+    print(f"{'generated':<18}{'ns':>9}   {'Pinocchio C++':<26}{'ns':>9}  ratio  {'instr':>6} {'mul':>6} {'div':>4} "
+          f"{'add':>6} {'trans':>5}")
     for key, ns in gen.items():
         pname = PINOCCHIO_OF[key]
-        print(f"{key:<16}{ns:>9.1f}   {pname:<28}{ref[pname]:>9.1f}   {ns / ref[pname]:.2f}")
+        c = counts[key]
+        print(f"{key:<18}{ns:>9.1f}   {pname:<26}{ref[pname]:>9.1f}  {ns / ref[pname]:5.2f}  {c.instructions:>6} "
+              f"{c.multiplications:>6} {c.divisions:>4} {c.additions:>6} {c.transcendental:>5}")
+    for key, methods in METHODS.items():
+        both = ", ".join(f"{m} {robot.function(key, method=m).n_instructions()}" for m in methods)
+        print(f"  {key}: SX instructions by method: {both} (exported: {counts[key].instructions})")
     print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {robot_name}`; make {make_s:.2f} s)")
 
     # Python
@@ -191,6 +219,8 @@ def main(argv=None):
     p.add_argument("--robots", default="panda,ur5")
     p.add_argument("--iterations", type=int, default=200000)
     p.add_argument("--batch", type=int, default=100000)
+    p.add_argument("--repeat", type=int, default=5,
+                   help="runs of both C programs, alternating; the best time of each function is kept")
     args = p.parse_args(argv)
     binary = harness()
     cpu = ""
@@ -203,7 +233,7 @@ def main(argv=None):
     out_root = CACHE / "export"
     out_root.mkdir(parents=True, exist_ok=True)
     for name in args.robots.split(","):
-        run(name.strip(), args.iterations, args.batch, out_root, binary)
+        run(name.strip(), args.iterations, args.batch, out_root, binary, args.repeat)
 
 
 if __name__ == "__main__":

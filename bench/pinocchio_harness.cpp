@@ -8,7 +8,7 @@
 // Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
 // computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba, computeRNEADerivatives,
 // computeABADerivatives, computeMinverse: the same loop as the
-// generated NAME_bench.c (a pool of 64 fixed pseudo-random states, cycled).
+// generated NAME_bench.c (a pool of 64 fixed pseudo-random states, cycled; the best of 50 timed windows).
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
@@ -18,6 +18,7 @@
 #include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -83,12 +84,17 @@ int main(int argc, char **argv) {
     Q.push_back(q); V.push_back(v); A.push_back(a);
   }
   double sink = 0;
-  auto time = [&](const char *name, auto &&fn, auto &&read) {
+  const long WINDOWS = 50, per = iters / WINDOWS > 0 ? iters / WINDOWS : 1;
+  auto time = [&](const char *name, auto &&fn, auto &&read) {   // the best of WINDOWS timed windows
     for (long k = 0; k < 1000; ++k) fn(k % POOL);
-    auto t0 = std::chrono::steady_clock::now();
-    for (long k = 0; k < iters; ++k) { fn(k % POOL); sink += read(); }
-    auto t1 = std::chrono::steady_clock::now();
-    std::printf("%-28s %10.1f\n", name, std::chrono::duration<double, std::nano>(t1 - t0).count() / (double)iters);
+    double best = 1e300;
+    for (long w = 0; w < WINDOWS; ++w) {
+      auto t0 = std::chrono::steady_clock::now();
+      for (long k = 0; k < per; ++k) { fn(k % POOL); sink += read(); }
+      auto t1 = std::chrono::steady_clock::now();
+      best = std::min(best, std::chrono::duration<double, std::nano>(t1 - t0).count() / (double)per);
+    }
+    std::printf("%-28s %10.1f\n", name, best);
   };
   time("forwardKinematics", [&](int k) { pin::forwardKinematics(model, data, Q[k]); },
        [&]() { return data.oMi[model.njoints - 1].translation()(0); });

@@ -10,8 +10,8 @@ from __future__ import annotations
 import casadi as ca
 
 from .dynamics import builders as _dynamics  # noqa: F401  (registers M, C, g, tau, qdd, ...)
-from .dynamics import derivative_builders as _derivatives  # noqa: F401  (dtau_dq, ..., Minv, rnea_derivatives)
 from .kinematics import builders as _kinematics  # noqa: F401  (registers fk, jacobian, ...)
+from .dynamics import derivative_builders as _derivatives  # noqa: F401  (dtau_dq, ..., Minv, rnea_derivatives)
 from .quantities import (BUILDERS, CORE, QUANTITIES, Quantity, Symbols, builder, chain_sx,  # noqa: F401
                          evaluable, make, quantity_table)
 

@@ -42,6 +42,7 @@ double panda_upper(int i);
 /* panda_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[7]
  *   output: T_world_tool[4 x 4, row-major] (16 doubles)
+ *   cost: 80 mul, 0 div, 65 add, 14 transcendental (cos 7, sin 7), 5 other; 196 SX instructions
  */
 int panda_fk(const double *q, double *T_world_tool);
 int panda_fk_batch(long n_states, const double *q, double *T_world_tool);
@@ -49,6 +50,7 @@ int panda_fk_batch(long n_states, const double *q, double *T_world_tool);
 /* panda_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[7]
  *   output: J_base[6 x 7, row-major] (42 doubles)
+ *   cost: 134 mul, 0 div, 104 add, 12 transcendental (cos 6, sin 6), 11 other; 319 SX instructions
  */
 int panda_jacobian_base(const double *q, double *J_base);
 int panda_jacobian_base_batch(long n_states, const double *q, double *J_base);
@@ -56,6 +58,7 @@ int panda_jacobian_base_batch(long n_states, const double *q, double *J_base);
 /* panda_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[7]
  *   output: J_space[6 x 7, row-major] (42 doubles)
+ *   cost: 97 mul, 0 div, 68 add, 12 transcendental (cos 6, sin 6), 12 other; 246 SX instructions
  */
 int panda_jacobian_space(const double *q, double *J_space);
 int panda_jacobian_space_batch(long n_states, const double *q, double *J_space);
@@ -63,6 +66,7 @@ int panda_jacobian_space_batch(long n_states, const double *q, double *J_space);
 /* panda_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[7]
  *   output: J_body[6 x 7, row-major] (42 doubles)
+ *   cost: 292 mul, 0 div, 212 add, 14 transcendental (cos 7, sin 7), 7 other; 583 SX instructions
  */
 int panda_jacobian_body(const double *q, double *J_body);
 int panda_jacobian_body_batch(long n_states, const double *q, double *J_body);
@@ -70,6 +74,7 @@ int panda_jacobian_body_batch(long n_states, const double *q, double *J_body);
 /* panda_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[7]
  *   output: M[7 x 7, row-major] (49 doubles)
+ *   cost: 275 mul, 0 div, 249 add, 12 transcendental (cos 6, sin 6), 2 other; 671 SX instructions
  */
 int panda_M(const double *q, double *M);
 int panda_M_batch(long n_states, const double *q, double *M);
@@ -77,6 +82,7 @@ int panda_M_batch(long n_states, const double *q, double *M);
 /* panda_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[7] qd[7]
  *   output: C[7 x 7, row-major] (49 doubles)
+ *   cost: 1063 mul, 0 div, 1027 add, 12 transcendental (cos 6, sin 6), 4 other; 2271 SX instructions
  */
 int panda_C(const double *q, const double *qd, double *C);
 int panda_C_batch(long n_states, const double *q, const double *qd, double *C);
@@ -84,6 +90,7 @@ int panda_C_batch(long n_states, const double *q, const double *qd, double *C);
 /* panda_g: g(q): the gravity torques
  *   inputs: q[7]
  *   output: g[7] (7 doubles)
+ *   cost: 120 mul, 0 div, 81 add, 12 transcendental (cos 6, sin 6), 1 other; 259 SX instructions
  */
 int panda_g(const double *q, double *g);
 int panda_g_batch(long n_states, const double *q, double *g);
@@ -91,6 +98,7 @@ int panda_g_batch(long n_states, const double *q, double *g);
 /* panda_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[7] qd[7] qdd[7]
  *   output: tau[7] (7 doubles)
+ *   cost: 494 mul, 0 div, 394 add, 12 transcendental (cos 6, sin 6), 0 other; 994 SX instructions
  */
 int panda_tau(const double *q, const double *qd, const double *qdd, double *tau);
 int panda_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
@@ -98,6 +106,7 @@ int panda_tau_batch(long n_states, const double *q, const double *qd, const doub
 /* panda_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[7] qd[7] tau[7]
  *   output: qdd[7] (7 doubles)
+ *   cost: 914 mul, 28 div, 734 add, 12 transcendental (cos 6, sin 6), 1 other; 1806 SX instructions
  */
 int panda_qdd(const double *q, const double *qd, const double *tau, double *qdd);
 int panda_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);

@@ -42,6 +42,7 @@ double planar2r_upper(int i);
 /* planar2r_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[2]
  *   output: T_world_tool[4 x 4, row-major] (16 doubles)
+ *   cost: 10 mul, 0 div, 12 add, 4 transcendental (cos 2, sin 2), 1 other; 48 SX instructions
  */
 int planar2r_fk(const double *q, double *T_world_tool);
 int planar2r_fk_batch(long n_states, const double *q, double *T_world_tool);
@@ -49,6 +50,7 @@ int planar2r_fk_batch(long n_states, const double *q, double *T_world_tool);
 /* planar2r_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[2]
  *   output: J_base[6 x 2, row-major] (12 doubles)
+ *   cost: 6 mul, 0 div, 9 add, 4 transcendental (cos 2, sin 2), 2 other; 38 SX instructions
  */
 int planar2r_jacobian_base(const double *q, double *J_base);
 int planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base);
@@ -56,6 +58,7 @@ int planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base)
 /* planar2r_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[2]
  *   output: J_space[6 x 2, row-major] (12 doubles)
+ *   cost: 0 mul, 0 div, 2 add, 2 transcendental (cos 1, sin 1), 1 other; 20 SX instructions
  */
 int planar2r_jacobian_space(const double *q, double *J_space);
 int planar2r_jacobian_space_batch(long n_states, const double *q, double *J_space);
@@ -63,6 +66,7 @@ int planar2r_jacobian_space_batch(long n_states, const double *q, double *J_spac
 /* planar2r_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[2]
  *   output: J_body[6 x 2, row-major] (12 doubles)
+ *   cost: 18 mul, 0 div, 18 add, 4 transcendental (cos 2, sin 2), 1 other; 58 SX instructions
  */
 int planar2r_jacobian_body(const double *q, double *J_body);
 int planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body);
@@ -70,6 +74,7 @@ int planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body)
 /* planar2r_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[2]
  *   output: M[2 x 2, row-major] (4 doubles)
+ *   cost: 2 mul, 0 div, 4 add, 1 transcendental (cos 1), 0 other; 17 SX instructions
  */
 int planar2r_M(const double *q, double *M);
 int planar2r_M_batch(long n_states, const double *q, double *M);
@@ -77,6 +82,7 @@ int planar2r_M_batch(long n_states, const double *q, double *M);
 /* planar2r_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[2] qd[2]
  *   output: C[2 x 2, row-major] (4 doubles)
+ *   cost: 14 mul, 0 div, 10 add, 2 transcendental (cos 1, sin 1), 0 other; 39 SX instructions
  */
 int planar2r_C(const double *q, const double *qd, double *C);
 int planar2r_C_batch(long n_states, const double *q, const double *qd, double *C);
@@ -84,6 +90,7 @@ int planar2r_C_batch(long n_states, const double *q, const double *qd, double *C
 /* planar2r_g: g(q): the gravity torques
  *   inputs: q[2]
  *   output: g[2] (2 doubles)
+ *   cost: 12 mul, 0 div, 5 add, 4 transcendental (cos 2, sin 2), 0 other; 29 SX instructions
  */
 int planar2r_g(const double *q, double *g);
 int planar2r_g_batch(long n_states, const double *q, double *g);
@@ -91,6 +98,7 @@ int planar2r_g_batch(long n_states, const double *q, double *g);
 /* planar2r_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[2] qd[2] qdd[2]
  *   output: tau[2] (2 doubles)
+ *   cost: 23 mul, 0 div, 16 add, 4 transcendental (cos 2, sin 2), 0 other; 57 SX instructions
  */
 int planar2r_tau(const double *q, const double *qd, const double *qdd, double *tau);
 int planar2r_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
@@ -98,6 +106,7 @@ int planar2r_tau_batch(long n_states, const double *q, const double *qd, const d
 /* planar2r_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[2] qd[2] tau[2]
  *   output: qdd[2] (2 doubles)
+ *   cost: 26 mul, 3 div, 20 add, 4 transcendental (cos 2, sin 2), 0 other; 68 SX instructions
  */
 int planar2r_qdd(const double *q, const double *qd, const double *tau, double *qdd);
 int planar2r_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);

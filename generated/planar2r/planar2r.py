@@ -46,15 +46,15 @@ parameter_names = []
 _HERE = os.path.dirname(os.path.abspath(__file__))
 _LIBRARY = os.path.join(_HERE, "libplanar2r.so")
 _FUNCTIONS = {
-    "fk": (((2, True),), (4, 4), "fk(q) -\u003e T_world_tool, shape (4, 4); inputs of shape (N, 2) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame."),
-    "jacobian_base": (((2, True),), (6, 2), "jacobian_base(q) -\u003e J_base, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_base(q): 6 x n, velocity of the frame\u0027s origin and angular velocity, in world (base) axes, rows [v; w] (Spong\u0027s geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)."),
-    "jacobian_space": (((2, True),), (6, 2), "jacobian_space(q) -\u003e J_space, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)."),
-    "jacobian_body": (((2, True),), (6, 2), "jacobian_body(q) -\u003e J_body, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)."),
-    "M": (((2, True),), (2, 2), "M(q) -\u003e M, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)."),
-    "C": (((2, True), (2, True)), (2, 2), "C(q, qd) -\u003e C, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)."),
-    "g": (((2, True),), (2,), "g(q) -\u003e g, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ng(q): the gravity torques."),
-    "tau": (((2, True), (2, True), (2, True)), (2,), "tau(q, qd, qdd) -\u003e tau, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics."),
-    "qdd": (((2, True), (2, True), (2, True)), (2,), "qdd(q, qd, tau) -\u003e qdd, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out)."),
+    "fk": (((2, True),), ((4, 4),), "fk(q) -\u003e T_world_tool, shape (4, 4); inputs of shape (N, 2) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame."),
+    "jacobian_base": (((2, True),), ((6, 2),), "jacobian_base(q) -\u003e J_base, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_base(q): 6 x n, velocity of the frame\u0027s origin and angular velocity, in world (base) axes, rows [v; w] (Spong\u0027s geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)."),
+    "jacobian_space": (((2, True),), ((6, 2),), "jacobian_space(q) -\u003e J_space, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)."),
+    "jacobian_body": (((2, True),), ((6, 2),), "jacobian_body(q) -\u003e J_body, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)."),
+    "M": (((2, True),), ((2, 2),), "M(q) -\u003e M, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)."),
+    "C": (((2, True), (2, True)), ((2, 2),), "C(q, qd) -\u003e C, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)."),
+    "g": (((2, True),), ((2,),), "g(q) -\u003e g, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ng(q): the gravity torques."),
+    "tau": (((2, True), (2, True), (2, True)), ((2,),), "tau(q, qd, qdd) -\u003e tau, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics."),
+    "qdd": (((2, True), (2, True), (2, True)), ((2,),), "qdd(q, qd, tau) -\u003e qdd, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out)."),
 }
 
 
@@ -104,15 +104,16 @@ def _load_extension():
     return None
 
 
-def _ctypes_function(key, inputs, out_shape, doc):
-    """``inputs``: ``(length, batched)`` per argument; p (batched False) is shared by a batch."""
-    n_in = len(inputs)
+def _ctypes_function(key, inputs, out_shapes, doc):
+    """``inputs``: ``(length, batched)`` per argument; p (batched False) is shared by a batch.
+    ``out_shapes``: the shape of each output (several: the function returns a tuple)."""
+    n_in, n_out = len(inputs), len(out_shapes)
     lib = _clib()
     single = getattr(lib, f"{NAME}_{key}")
     batch = getattr(lib, f"{NAME}_{key}_batch")
-    single.argtypes = [ctypes.c_void_p] * (n_in + 1)
+    single.argtypes = [ctypes.c_void_p] * (n_in + n_out)
     single.restype = ctypes.c_int
-    batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + 1)
+    batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + n_out)
     batch.restype = ctypes.c_int
 
     def function(*args):
@@ -135,15 +136,14 @@ def _ctypes_function(key, inputs, out_shape, doc):
                 raise ValueError(f"{key}(): the inputs must all be single states or all (N, {n}) with the same N")
             lead = this
         pointers = [a.ctypes.data for a in arrays]
+        outs = [np.empty(shape if lead is None else (lead,) + shape) for shape in out_shapes]
         if lead is None:
-            out = np.empty(out_shape)
-            rc = single(*pointers, out.ctypes.data)
+            rc = single(*pointers, *(o.ctypes.data for o in outs))
         else:
-            out = np.empty((lead,) + out_shape)
-            rc = batch(lead, *pointers, out.ctypes.data)
+            rc = batch(lead, *pointers, *(o.ctypes.data for o in outs))
         if rc:
             raise RuntimeError(f"{key}(): the generated code returned {rc}")
-        return out
+        return outs[0] if n_out == 1 else tuple(outs)
 
     function.__name__ = key
     function.__doc__ = doc

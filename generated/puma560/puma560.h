@@ -42,6 +42,7 @@ double puma560_upper(int i);
 /* puma560_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[6]
  *   output: T_world_tool[4 x 4, row-major] (16 doubles)
+ *   cost: 61 mul, 0 div, 48 add, 12 transcendental (cos 6, sin 6), 4 other; 152 SX instructions
  */
 int puma560_fk(const double *q, double *T_world_tool);
 int puma560_fk_batch(long n_states, const double *q, double *T_world_tool);
@@ -49,6 +50,7 @@ int puma560_fk_batch(long n_states, const double *q, double *T_world_tool);
 /* puma560_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[6]
  *   output: J_base[6 x 6, row-major] (36 doubles)
+ *   cost: 91 mul, 0 div, 68 add, 10 transcendental (cos 5, sin 5), 9 other; 224 SX instructions
  */
 int puma560_jacobian_base(const double *q, double *J_base);
 int puma560_jacobian_base_batch(long n_states, const double *q, double *J_base);
@@ -56,6 +58,7 @@ int puma560_jacobian_base_batch(long n_states, const double *q, double *J_base);
 /* puma560_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[6]
  *   output: J_space[6 x 6, row-major] (36 doubles)
+ *   cost: 65 mul, 0 div, 45 add, 10 transcendental (cos 5, sin 5), 10 other; 176 SX instructions
  */
 int puma560_jacobian_space(const double *q, double *J_space);
 int puma560_jacobian_space_batch(long n_states, const double *q, double *J_space);
@@ -63,6 +66,7 @@ int puma560_jacobian_space_batch(long n_states, const double *q, double *J_space
 /* puma560_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[6]
  *   output: J_body[6 x 6, row-major] (36 doubles)
+ *   cost: 224 mul, 0 div, 157 add, 12 transcendental (cos 6, sin 6), 5 other; 444 SX instructions
  */
 int puma560_jacobian_body(const double *q, double *J_body);
 int puma560_jacobian_body_batch(long n_states, const double *q, double *J_body);
@@ -70,6 +74,7 @@ int puma560_jacobian_body_batch(long n_states, const double *q, double *J_body);
 /* puma560_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
  *   output: M[6 x 6, row-major] (36 doubles)
+ *   cost: 136 mul, 0 div, 114 add, 10 transcendental (cos 5, sin 5), 0 other; 351 SX instructions
  */
 int puma560_M(const double *q, double *M);
 int puma560_M_batch(long n_states, const double *q, double *M);
@@ -77,6 +82,7 @@ int puma560_M_batch(long n_states, const double *q, double *M);
 /* puma560_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[6] qd[6]
  *   output: C[6 x 6, row-major] (36 doubles)
+ *   cost: 605 mul, 0 div, 489 add, 10 transcendental (cos 5, sin 5), 5 other; 1214 SX instructions
  */
 int puma560_C(const double *q, const double *qd, double *C);
 int puma560_C_batch(long n_states, const double *q, const double *qd, double *C);
@@ -84,6 +90,7 @@ int puma560_C_batch(long n_states, const double *q, const double *qd, double *C)
 /* puma560_g: g(q): the gravity torques
  *   inputs: q[6]
  *   output: g[6] (6 doubles)
+ *   cost: 76 mul, 0 div, 45 add, 10 transcendental (cos 5, sin 5), 1 other; 159 SX instructions
  */
 int puma560_g(const double *q, double *g);
 int puma560_g_batch(long n_states, const double *q, double *g);
@@ -91,6 +98,7 @@ int puma560_g_batch(long n_states, const double *q, double *g);
 /* puma560_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[6] qd[6] qdd[6]
  *   output: tau[6] (6 doubles)
+ *   cost: 315 mul, 0 div, 238 add, 10 transcendental (cos 5, sin 5), 6 other; 642 SX instructions
  */
 int puma560_tau(const double *q, const double *qd, const double *qdd, double *tau);
 int puma560_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
@@ -98,6 +106,7 @@ int puma560_tau_batch(long n_states, const double *q, const double *qd, const do
 /* puma560_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
  *   output: qdd[6] (6 doubles)
+ *   cost: 532 mul, 21 div, 399 add, 10 transcendental (cos 5, sin 5), 6 other; 1060 SX instructions
  */
 int puma560_qdd(const double *q, const double *qd, const double *tau, double *qdd);
 int puma560_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);

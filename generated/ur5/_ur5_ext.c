@@ -12,9 +12,10 @@
 
 #define NQ 6
 #define MAX_IN 4
+#define MAX_OUT 3
 
-typedef int (*single_fn)(const double *const *in, double *out);
-typedef int (*batch_fn)(long n_states, const double *const *in, double *out);
+typedef int (*single_fn)(const double *const *in, double *const *out);
+typedef int (*batch_fn)(long n_states, const double *const *in, double *const *out);
 
 typedef struct {
   const char *name;
@@ -22,12 +23,13 @@ typedef struct {
   const char *in_names[MAX_IN];
   Py_ssize_t in_len[MAX_IN];   /* NQ, or the number of free parameters for p */
   int in_batched[MAX_IN];      /* 1: one row per state in a batch; 0: p, shared by all states */
-  int out_ndim;
-  Py_ssize_t out_shape[2];
-  Py_ssize_t out_size;
+  int n_out;                   /* 1, or several: the result is then a tuple */
+  int out_ndim[MAX_OUT];
+  Py_ssize_t out_shape[MAX_OUT][2];
+  Py_ssize_t out_size[MAX_OUT];
   single_fn single;
   batch_fn batch;
-  PyObject **single_shape;   /* the cached shape tuple of one result */
+  PyObject **single_shape;   /* the cached shape tuples of one result (n_out of them) */
 } fspec;
 
 static PyObject *asarray_ = NULL;   /* x -> np.ascontiguousarray(x, dtype=np.float64) */
@@ -64,8 +66,10 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
   const double *ptr[MAX_IN];
   int got = 0, i, rc;
   Py_ssize_t n_states = -1, nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
-  PyObject *out = NULL, *shape = NULL;
-  Py_buffer ov;
+  PyObject *outs[MAX_OUT] = {NULL}, *shape = NULL, *result = NULL;
+  Py_buffer ov[MAX_OUT];
+  double *optr[MAX_OUT];
+  int o, made = 0;
 
   if (nargs > s->n_in) {
     PyErr_Format(PyExc_TypeError, "%s() takes %d arguments (%zd given)", s->name, s->n_in, nargs + nkw);
@@ -119,120 +123,130 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
     }
     n_states = lead;
   }
-  if (n_states < 0) {
-    if (!*s->single_shape)
-      *s->single_shape = s->out_ndim == 1 ? Py_BuildValue("(n)", s->out_shape[0])
-                                          : Py_BuildValue("(nn)", s->out_shape[0], s->out_shape[1]);
-    shape = *s->single_shape;
-    Py_XINCREF(shape);
-  } else {
-    shape = s->out_ndim == 1 ? Py_BuildValue("(nn)", n_states, s->out_shape[0])
-                             : Py_BuildValue("(nnn)", n_states, s->out_shape[0], s->out_shape[1]);
+  for (o = 0; o < s->n_out; ++o) {
+    if (n_states < 0) {
+      if (!s->single_shape[o])
+        s->single_shape[o] = s->out_ndim[o] == 1 ? Py_BuildValue("(n)", s->out_shape[o][0])
+                                                 : Py_BuildValue("(nn)", s->out_shape[o][0], s->out_shape[o][1]);
+      shape = s->single_shape[o];
+      Py_XINCREF(shape);
+    } else {
+      shape = s->out_ndim[o] == 1 ? Py_BuildValue("(nn)", n_states, s->out_shape[o][0])
+                                  : Py_BuildValue("(nnn)", n_states, s->out_shape[o][0], s->out_shape[o][1]);
+    }
+    if (!shape) goto fail;
+    outs[o] = PyObject_CallOneArg(empty_, shape);
+    Py_CLEAR(shape);
+    if (!outs[o]) goto fail;
+    if (PyObject_GetBuffer(outs[o], &ov[o], PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) != 0) goto fail;
+    optr[o] = (double *)ov[o].buf;
+    ++made;
   }
-  if (!shape) goto fail;
-  out = PyObject_CallOneArg(empty_, shape);
-  Py_CLEAR(shape);
-  if (!out) goto fail;
-  if (PyObject_GetBuffer(out, &ov, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) != 0) goto fail;
   if (n_states < 0) {
-    rc = s->single(ptr, (double *)ov.buf);
+    rc = s->single(ptr, optr);
   } else if (n_states >= 64) {
     Py_BEGIN_ALLOW_THREADS
-    rc = s->batch((long)n_states, ptr, (double *)ov.buf);
+    rc = s->batch((long)n_states, ptr, optr);
     Py_END_ALLOW_THREADS
   } else {
-    rc = s->batch((long)n_states, ptr, (double *)ov.buf);
+    rc = s->batch((long)n_states, ptr, optr);
   }
-  PyBuffer_Release(&ov);
+  for (o = 0; o < made; ++o) PyBuffer_Release(&ov[o]);
+  made = 0;
   if (rc != 0) {
     PyErr_Format(PyExc_RuntimeError, "%s(): the generated code returned %d", s->name, rc);
     goto fail;
   }
   for (i = 0; i < got; ++i) { PyBuffer_Release(&views[i]); Py_XDECREF(owned[i]); }
-  return out;
+  if (s->n_out == 1) return outs[0];
+  result = PyTuple_New(s->n_out);
+  if (!result) { for (o = 0; o < s->n_out; ++o) Py_XDECREF(outs[o]); return NULL; }
+  for (o = 0; o < s->n_out; ++o) PyTuple_SET_ITEM(result, o, outs[o]);   /* steals the references */
+  return result;
 fail:
-  Py_XDECREF(out);
+  for (o = 0; o < made; ++o) PyBuffer_Release(&ov[o]);
+  for (o = 0; o < s->n_out; ++o) Py_XDECREF(outs[o]);
   for (i = 0; i < got; ++i) { PyBuffer_Release(&views[i]); Py_XDECREF(owned[i]); }
   for (; i < s->n_in; ++i) Py_XDECREF(owned[i]);
   return NULL;
 }
 
-static int s_fk(const double *const *in, double *out) { return ur5_fk(in[0], out); }
-static int b_fk(long n_states, const double *const *in, double *out) { return ur5_fk_batch(n_states, in[0], out); }
-static PyObject *shape_fk = NULL;
-static const fspec spec_fk = { "fk", 1, { "q" }, { 6 }, { 1 }, 2, { 4, 4 }, 16, s_fk, b_fk, &shape_fk };
+static int s_fk(const double *const *in, double *const *out) { return ur5_fk(in[0], out[0]); }
+static int b_fk(long n_states, const double *const *in, double *const *out) { return ur5_fk_batch(n_states, in[0], out[0]); }
+static PyObject *shape_fk[MAX_OUT] = {NULL};
+static const fspec spec_fk = { "fk", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 4, 4 } }, { 16 }, s_fk, b_fk, shape_fk };
 static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_fk, args, nargs, kwnames);
 }
 
-static int s_jacobian_base(const double *const *in, double *out) { return ur5_jacobian_base(in[0], out); }
-static int b_jacobian_base(long n_states, const double *const *in, double *out) { return ur5_jacobian_base_batch(n_states, in[0], out); }
-static PyObject *shape_jacobian_base = NULL;
-static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, { 6 }, { 1 }, 2, { 6, 6 }, 36, s_jacobian_base, b_jacobian_base, &shape_jacobian_base };
+static int s_jacobian_base(const double *const *in, double *const *out) { return ur5_jacobian_base(in[0], out[0]); }
+static int b_jacobian_base(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_base_batch(n_states, in[0], out[0]); }
+static PyObject *shape_jacobian_base[MAX_OUT] = {NULL};
+static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_jacobian_base, b_jacobian_base, shape_jacobian_base };
 static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_base, args, nargs, kwnames);
 }
 
-static int s_jacobian_space(const double *const *in, double *out) { return ur5_jacobian_space(in[0], out); }
-static int b_jacobian_space(long n_states, const double *const *in, double *out) { return ur5_jacobian_space_batch(n_states, in[0], out); }
-static PyObject *shape_jacobian_space = NULL;
-static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, { 6 }, { 1 }, 2, { 6, 6 }, 36, s_jacobian_space, b_jacobian_space, &shape_jacobian_space };
+static int s_jacobian_space(const double *const *in, double *const *out) { return ur5_jacobian_space(in[0], out[0]); }
+static int b_jacobian_space(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_space_batch(n_states, in[0], out[0]); }
+static PyObject *shape_jacobian_space[MAX_OUT] = {NULL};
+static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_jacobian_space, b_jacobian_space, shape_jacobian_space };
 static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_space, args, nargs, kwnames);
 }
 
-static int s_jacobian_body(const double *const *in, double *out) { return ur5_jacobian_body(in[0], out); }
-static int b_jacobian_body(long n_states, const double *const *in, double *out) { return ur5_jacobian_body_batch(n_states, in[0], out); }
-static PyObject *shape_jacobian_body = NULL;
-static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, { 6 }, { 1 }, 2, { 6, 6 }, 36, s_jacobian_body, b_jacobian_body, &shape_jacobian_body };
+static int s_jacobian_body(const double *const *in, double *const *out) { return ur5_jacobian_body(in[0], out[0]); }
+static int b_jacobian_body(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_body_batch(n_states, in[0], out[0]); }
+static PyObject *shape_jacobian_body[MAX_OUT] = {NULL};
+static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_jacobian_body, b_jacobian_body, shape_jacobian_body };
 static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_body, args, nargs, kwnames);
 }
 
-static int s_M(const double *const *in, double *out) { return ur5_M(in[0], out); }
-static int b_M(long n_states, const double *const *in, double *out) { return ur5_M_batch(n_states, in[0], out); }
-static PyObject *shape_M = NULL;
-static const fspec spec_M = { "M", 1, { "q" }, { 6 }, { 1 }, 2, { 6, 6 }, 36, s_M, b_M, &shape_M };
+static int s_M(const double *const *in, double *const *out) { return ur5_M(in[0], out[0]); }
+static int b_M(long n_states, const double *const *in, double *const *out) { return ur5_M_batch(n_states, in[0], out[0]); }
+static PyObject *shape_M[MAX_OUT] = {NULL};
+static const fspec spec_M = { "M", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_M, b_M, shape_M };
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_M, args, nargs, kwnames);
 }
 
-static int s_C(const double *const *in, double *out) { return ur5_C(in[0], in[1], out); }
-static int b_C(long n_states, const double *const *in, double *out) { return ur5_C_batch(n_states, in[0], in[1], out); }
-static PyObject *shape_C = NULL;
-static const fspec spec_C = { "C", 2, { "q", "qd" }, { 6, 6 }, { 1, 1 }, 2, { 6, 6 }, 36, s_C, b_C, &shape_C };
+static int s_C(const double *const *in, double *const *out) { return ur5_C(in[0], in[1], out[0]); }
+static int b_C(long n_states, const double *const *in, double *const *out) { return ur5_C_batch(n_states, in[0], in[1], out[0]); }
+static PyObject *shape_C[MAX_OUT] = {NULL};
+static const fspec spec_C = { "C", 2, { "q", "qd" }, { 6, 6 }, { 1, 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_C, b_C, shape_C };
 static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_C, args, nargs, kwnames);
 }
 
-static int s_g(const double *const *in, double *out) { return ur5_g(in[0], out); }
-static int b_g(long n_states, const double *const *in, double *out) { return ur5_g_batch(n_states, in[0], out); }
-static PyObject *shape_g = NULL;
-static const fspec spec_g = { "g", 1, { "q" }, { 6 }, { 1 }, 1, { 6, 0 }, 6, s_g, b_g, &shape_g };
+static int s_g(const double *const *in, double *const *out) { return ur5_g(in[0], out[0]); }
+static int b_g(long n_states, const double *const *in, double *const *out) { return ur5_g_batch(n_states, in[0], out[0]); }
+static PyObject *shape_g[MAX_OUT] = {NULL};
+static const fspec spec_g = { "g", 1, { "q" }, { 6 }, { 1 }, 1, { 1 }, { { 6, 0 } }, { 6 }, s_g, b_g, shape_g };
 static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_g, args, nargs, kwnames);
 }
 
-static int s_tau(const double *const *in, double *out) { return ur5_tau(in[0], in[1], in[2], out); }
-static int b_tau(long n_states, const double *const *in, double *out) { return ur5_tau_batch(n_states, in[0], in[1], in[2], out); }
-static PyObject *shape_tau = NULL;
-static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 6, 0 }, 6, s_tau, b_tau, &shape_tau };
+static int s_tau(const double *const *in, double *const *out) { return ur5_tau(in[0], in[1], in[2], out[0]); }
+static int b_tau(long n_states, const double *const *in, double *const *out) { return ur5_tau_batch(n_states, in[0], in[1], in[2], out[0]); }
+static PyObject *shape_tau[MAX_OUT] = {NULL};
+static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 1 }, { { 6, 0 } }, { 6 }, s_tau, b_tau, shape_tau };
 static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_tau, args, nargs, kwnames);
 }
 
-static int s_qdd(const double *const *in, double *out) { return ur5_qdd(in[0], in[1], in[2], out); }
-static int b_qdd(long n_states, const double *const *in, double *out) { return ur5_qdd_batch(n_states, in[0], in[1], in[2], out); }
-static PyObject *shape_qdd = NULL;
-static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 6, 0 }, 6, s_qdd, b_qdd, &shape_qdd };
+static int s_qdd(const double *const *in, double *const *out) { return ur5_qdd(in[0], in[1], in[2], out[0]); }
+static int b_qdd(long n_states, const double *const *in, double *const *out) { return ur5_qdd_batch(n_states, in[0], in[1], in[2], out[0]); }
+static PyObject *shape_qdd[MAX_OUT] = {NULL};
+static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 1 }, { { 6, 0 } }, { 6 }, s_qdd, b_qdd, shape_qdd };
 static PyObject *py_qdd(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_qdd, args, nargs, kwnames);

@@ -42,6 +42,7 @@ double ur5_upper(int i);
 /* ur5_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[6]
  *   output: T_world_tool[4 x 4, row-major] (16 doubles)
+ *   cost: 64 mul, 0 div, 52 add, 12 transcendental (cos 6, sin 6), 4 other; 162 SX instructions
  */
 int ur5_fk(const double *q, double *T_world_tool);
 int ur5_fk_batch(long n_states, const double *q, double *T_world_tool);
@@ -49,6 +50,7 @@ int ur5_fk_batch(long n_states, const double *q, double *T_world_tool);
 /* ur5_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[6]
  *   output: J_base[6 x 6, row-major] (36 doubles)
+ *   cost: 93 mul, 0 div, 71 add, 10 transcendental (cos 5, sin 5), 6 other; 230 SX instructions
  */
 int ur5_jacobian_base(const double *q, double *J_base);
 int ur5_jacobian_base_batch(long n_states, const double *q, double *J_base);
@@ -56,6 +58,7 @@ int ur5_jacobian_base_batch(long n_states, const double *q, double *J_base);
 /* ur5_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[6]
  *   output: J_space[6 x 6, row-major] (36 doubles)
+ *   cost: 66 mul, 0 div, 45 add, 10 transcendental (cos 5, sin 5), 9 other; 179 SX instructions
  */
 int ur5_jacobian_space(const double *q, double *J_space);
 int ur5_jacobian_space_batch(long n_states, const double *q, double *J_space);
@@ -63,6 +66,7 @@ int ur5_jacobian_space_batch(long n_states, const double *q, double *J_space);
 /* ur5_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[6]
  *   output: J_body[6 x 6, row-major] (36 doubles)
+ *   cost: 227 mul, 0 div, 159 add, 12 transcendental (cos 6, sin 6), 3 other; 451 SX instructions
  */
 int ur5_jacobian_body(const double *q, double *J_body);
 int ur5_jacobian_body_batch(long n_states, const double *q, double *J_body);
@@ -70,6 +74,7 @@ int ur5_jacobian_body_batch(long n_states, const double *q, double *J_body);
 /* ur5_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
  *   output: M[6 x 6, row-major] (36 doubles)
+ *   cost: 115 mul, 0 div, 85 add, 10 transcendental (cos 5, sin 5), 1 other; 285 SX instructions
  */
 int ur5_M(const double *q, double *M);
 int ur5_M_batch(long n_states, const double *q, double *M);
@@ -77,6 +82,7 @@ int ur5_M_batch(long n_states, const double *q, double *M);
 /* ur5_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[6] qd[6]
  *   output: C[6 x 6, row-major] (36 doubles)
+ *   cost: 572 mul, 0 div, 431 add, 10 transcendental (cos 5, sin 5), 5 other; 1125 SX instructions
  */
 int ur5_C(const double *q, const double *qd, double *C);
 int ur5_C_batch(long n_states, const double *q, const double *qd, double *C);
@@ -84,6 +90,7 @@ int ur5_C_batch(long n_states, const double *q, const double *qd, double *C);
 /* ur5_g: g(q): the gravity torques
  *   inputs: q[6]
  *   output: g[6] (6 doubles)
+ *   cost: 69 mul, 0 div, 40 add, 10 transcendental (cos 5, sin 5), 0 other; 145 SX instructions
  */
 int ur5_g(const double *q, double *g);
 int ur5_g_batch(long n_states, const double *q, double *g);
@@ -91,6 +98,7 @@ int ur5_g_batch(long n_states, const double *q, double *g);
 /* ur5_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[6] qd[6] qdd[6]
  *   output: tau[6] (6 doubles)
+ *   cost: 278 mul, 0 div, 203 add, 10 transcendental (cos 5, sin 5), 0 other; 543 SX instructions
  */
 int ur5_tau(const double *q, const double *qd, const double *qdd, double *tau);
 int ur5_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
@@ -98,6 +106,7 @@ int ur5_tau_batch(long n_states, const double *q, const double *qd, const double
 /* ur5_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
  *   output: qdd[6] (6 doubles)
+ *   cost: 480 mul, 21 div, 341 add, 10 transcendental (cos 5, sin 5), 1 other; 919 SX instructions
  */
 int ur5_qdd(const double *q, const double *qd, const double *tau, double *qdd);
 int ur5_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
