@@ -15,6 +15,7 @@ import sympy as sp
 from . import evaluate, functions
 from . import kinematics as kin
 from .dynamics import builders as dynamics
+from .dynamics import derivative_builders as dynamics_derivatives
 from .engines import SYMPY
 from .model import RobotModel
 from .symbolic import tidy
@@ -278,6 +279,22 @@ class Robot(RobotModel):
     def inverse_dynamics(self, friction=True, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
         """``tau = M qdd + C qd + g (+ friction)`` in ``robot.q``, ``robot.qd``, ``robot.qdd``."""
         return self._dyn("tau" if friction else "tau_rigid", numeric, method, simplify)
+
+    def inverse_dynamics_derivatives(self, friction=True, numeric=False):
+        """``(dtau/dq, dtau/dqd, dtau/dqdd = M)`` (SymPy, n x n each) by the analytical recursion of
+        Carpentier & Mansard; exact and unsimplified (small arms). CasADi: ``function("rnea_derivatives")``."""
+        key = ("dynamics", "rnea_derivatives", bool(friction), bool(numeric))
+        if key not in self.memo:
+            self.memo[key] = dynamics_derivatives.symbolic(self, "rnea", friction=friction, numeric=numeric)
+        return self.memo[key]
+
+    def inverse_mass_matrix(self, numeric=False) -> sp.Matrix:
+        """``M^-1(q)`` (SymPy) by the articulated-body recursion, without inverting ``M`` (small arms).
+        CasADi: ``function("Minv")``."""
+        key = ("dynamics", "Minv", bool(numeric))
+        if key not in self.memo:
+            self.memo[key] = dynamics_derivatives.symbolic(self, "Minv", numeric=numeric)
+        return self.memo[key]
 
     def forward_dynamics(self, friction=True, numeric=False, method="rnea"):
         """``qdd = M^-1 (tau - C qd - g - friction)`` in ``robot.tau_symbols``, by a symbolic LU solve

@@ -223,11 +223,10 @@ def test_mimic_robot_derivatives_are_the_projected_ones():
 
 
 def test_symbolic_derivatives_equal_the_casadi_functions():
-    from symkin.dynamics.derivative_builders import symbolic
     import sympy as sp
     robot = symkin.load("planar2r")
-    dq, dv, M = symbolic(robot, "rnea", numeric=True)
-    Minv = symbolic(robot, "Minv", numeric=True)
+    dq, dv, M = robot.inverse_dynamics_derivatives(numeric=True)
+    Minv = robot.inverse_mass_matrix(numeric=True)
     rng = np.random.default_rng(SEED)
     q, qd, a = (rng.uniform(-1, 1, 2) for _ in range(3))
     subs = dict(zip(list(robot.q) + list(robot.qd) + list(robot.qdd), list(q) + list(qd) + list(a)))

@@ -68,7 +68,20 @@ class DerivativeTerms:
 
     @property
     def world(self) -> World:
-        return self._get("world", lambda: World(self.tree, self.F.kin))
+        """The :class:`World` in the frame of body 0 or 1, whichever gives ``rnea_derivatives`` fewer
+        instructions (the frame near the base whose neighbours' placements stay sparse)."""
+        def compute():
+            frames = [0, 1] if self.tree.nb > 1 else [0]
+            if len(frames) == 1:
+                return World(self.tree, self.F.kin, 0)
+            counts = {}
+            for c in frames:
+                W = World(self.tree, self.F.kin, c)
+                _, dq, dv, M = rnea_derivatives(self.tree, self.F.q, self.F.qd, _split(self.s.qdd, self.n), world=W)
+                counts[c] = (ca.Function("f", [self.s.q, self.s.qd, self.s.qdd],
+                                         ca.cse([_mat(dq), _mat(dv), _mat(M)])).n_instructions(), W)
+            return min(counts.values(), key=lambda x: x[0])[1]
+        return self._get("world", compute)
 
     def minv(self, method="auto"):
         """``M^-1`` (nested lists): ``"aba"`` the articulated-body recursion, ``"ldl"`` CRBA and ``L D L^T``,
