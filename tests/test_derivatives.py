@@ -247,3 +247,19 @@ def test_eval_prints_the_derivatives(capsys):
     assert np.shape(json.loads(capsys.readouterr().out)["value"]) == (2, 2)
     assert main(["eval", "planar2r", "dqdd_dq", "--q", "0.1,0.2", "--qd", "0,0"]) == 2
     assert "needs --tau" in capsys.readouterr().err
+
+
+def test_free_parameters_are_the_last_input(tmp_path):
+    from pathlib import Path
+    text = (Path(symkin.__file__).parent / "robots" / "planar2r.yaml").read_text()
+    path = tmp_path / "p2.yaml"
+    path.write_text("\n".join("  m1: null" if line.startswith("  m1:") else line for line in text.splitlines()))
+    robot = symkin.load(str(path))
+    fixed = robot.with_parameters({"m1": 1.5})
+    args = ([0.1, 0.2], [0.3, -0.4], [1.0, 2.0])
+    for name in ("rnea_derivatives", "aba_derivatives", "Minv", "dtau_dqd"):
+        f, g = robot.function(name), fixed.function(name)
+        assert f.name_in()[-1] == "p"
+        outs_f, outs_g = f(*args[:g.n_in()], [1.5]), g(*args[:g.n_in()])
+        for a, b in zip(outs_f if isinstance(outs_f, tuple) else [outs_f], outs_g if isinstance(outs_g, tuple) else [outs_g]):
+            assert rel(a, b) < 1e-13

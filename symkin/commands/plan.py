@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, check_output_file, load_robot, parse_numbers, writing
+from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, writing
 
 
 def add_args(p):
@@ -34,6 +34,8 @@ def add_args(p):
     p.add_argument("--acceleration-weight", type=float, default=1e-3, metavar="W",
                    help="minimum torque: add W * integral |qdd|^2 to the cost (default 1e-3)")
     p.add_argument("--no-friction", action="store_true", help="plan with the rigid-body dynamics alone")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="give a parameter without a value in the spec a value (repeatable)")
     p.add_argument("--backend", default="auto", choices=["auto", "c", "casadi"],
                    help="dynamics as compiled C (cached) or in CasADi (default auto: C when a compiler is found)")
     p.add_argument("--max-iterations", type=int, default=1000, metavar="K", help="IPOPT iterations (default 1000)")
@@ -70,7 +72,7 @@ def run(args) -> int:
     for option in ("out", "plot"):
         if getattr(args, option):
             check_output_file(getattr(args, option), f"--{option}")
-    robot = load_robot(args)
+    robot = apply_params(load_robot(args), args.param)
     if args.no_friction:
         robot = robot.without_friction()
     if args.goal is None and args.pose is None:

@@ -61,6 +61,11 @@ class DerivativeTerms:
         self.armature = fr.reflected_inertia(self.tree.chain)
         self._memo = {}
 
+    def instructions(self, outputs, *in_names) -> int:
+        """The SX instruction count of a function of ``in_names`` (and ``p``) with these outputs."""
+        _, args = self.s.inputs(*in_names)
+        return ca.Function("count", args, ca.cse(list(outputs))).n_instructions()
+
     def _get(self, key, compute):
         if key not in self._memo:
             self._memo[key] = compute()
@@ -78,8 +83,7 @@ class DerivativeTerms:
             for c in frames:
                 W = World(self.tree, self.F.kin, c)
                 _, dq, dv, M = rnea_derivatives(self.tree, self.F.q, self.F.qd, _split(self.s.qdd, self.n), world=W)
-                counts[c] = (ca.Function("f", [self.s.q, self.s.qd, self.s.qdd],
-                                         ca.cse([_mat(dq), _mat(dv), _mat(M)])).n_instructions(), W)
+                counts[c] = (self.instructions([_mat(dq), _mat(dv), _mat(M)], "q", "qd", "qdd"), W)
             return min(counts.values(), key=lambda x: x[0])[1]
         return self._get("world", compute)
 
@@ -88,8 +92,7 @@ class DerivativeTerms:
         ``"auto"`` the one with fewer SX instructions."""
         if method == "auto":
             def compute():
-                counts = {m: ca.Function("f", [self.s.q], [ca.cse(_mat(self.minv(m)))]).n_instructions()
-                          for m in self.minv_methods()}
+                counts = {m: self.instructions([_mat(self.minv(m))], "q") for m in self.minv_methods()}
                 return self.minv(min(counts, key=counts.get))
             return self._get(("minv", "auto"), compute)
         if method == "aba" and not self.tree.chain.mimic:
