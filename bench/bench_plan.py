@@ -4,9 +4,9 @@
 
 Seeded random start and goal configurations inside the middle half of the joint ranges (at rest).
 Prints, per run, IPOPT's iterations and status, the wall and CPU time of the whole ``plan()`` call
-(building the NLP and solving it; the robot's functions and the compiled point functions are made
-once per process, first, and reported apart), and the time of the CLI ``symkin plan`` from process
-start. The CPU time is the better measure on a shared machine.
+(the first run also builds the NLP, which later runs of the same shape reuse; the robot's functions
+and the compiled point functions are made once per process, first, and reported apart), and the time
+of the CLI ``symkin plan`` from process start. The CPU time is the better measure on a shared machine.
 """
 from __future__ import annotations
 

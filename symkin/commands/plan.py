@@ -31,8 +31,8 @@ def add_args(p):
     p.add_argument("--intervals", type=int, default=50, metavar="N",
                    help="shooting intervals, torques held on each (default 50; N + 1 samples)")
     p.add_argument("--substeps", type=int, default=1, metavar="S", help="RK4 steps per interval (default 1)")
-    p.add_argument("--acceleration-weight", type=float, default=1e-3, metavar="W",
-                   help="minimum torque: add W * integral |qdd|^2 to the cost (default 1e-3)")
+    p.add_argument("--acceleration-weight", type=float, default=1e-2, metavar="W",
+                   help="minimum torque: add W * integral |qdd|^2 to the cost (default 1e-2)")
     p.add_argument("--no-friction", action="store_true", help="plan with the rigid-body dynamics alone")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="give a parameter without a value in the spec a value (repeatable)")

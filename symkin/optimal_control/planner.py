@@ -15,7 +15,7 @@ RK4, ``dt = h / S``):
 * boundary conditions: ``x_0 = (q_start, qd_start)``; ``x_N = (q_goal, qd_goal)``, or for a goal
   pose ``fk(q_N) = T_goal`` (position and orientation) with ``qd_N = qd_goal``;
 * cost: minimum torque ``h sum_k tau_k^T tau_k + w dt sum |a|^2 / 4`` (the integral of ``tau^T tau``, plus
-  ``w = 1e-3`` times the mean squared stage acceleration, which makes the optimum unique where moving a
+  ``w = 1e-2`` times the mean squared stage acceleration, which makes the optimum unique where moving a
   joint costs next to no torque), or minimum time ``T + 1e-3 h sum_k |tau_k / tau_max|^2 / n`` (the small
   torque term makes the solution unique).
 
@@ -40,7 +40,7 @@ SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 TIME_REGULARIZATION = 1e-3
 #: weight of the acceleration term in the minimum-torque cost ((N m)^2 per (rad/s^2)^2): makes the optimum
 #: unique where moving a joint costs next to no torque (light wrists)
-ACCELERATION_WEIGHT = 1e-3
+ACCELERATION_WEIGHT = 1e-2
 #: the RK4 stage times (fractions of a step) and weights
 RK4_C = (0.0, 0.5, 0.5, 1.0)
 
@@ -143,7 +143,7 @@ class _Transcription:
         tau = self.tau.map(4 * M)(Zq, Zv, self.A)
         return ca.vec(tau - ca.repmat(Ustep, 1, 4)), ca.vec(self.X[:, 1:] - end)
 
-    def hessian(self, J, rest, h):
+    def hessian(self, J, rest, h, p):
         """``hess_lag(x, p, lam_f, lam_g)`` for IPOPT (``g = [dynamics; rest]``).
 
         ``rest`` and the cost are differentiated by CasADi; the dynamics contribute ``Jz^T B Jz`` with
@@ -152,7 +152,7 @@ class _Transcription:
         with ``gbar = (d tau / d(z, a))^T lam`` (the stage points are bilinear in ``T`` and ``w``)."""
         n, M, nd = self.n, self.M, self.n_dynamics
         w = self.w
-        lam_f, lam_g, p = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nd + rest.shape[0]), ca.MX.sym("p", 0)
+        lam_f, lam_g = ca.MX.sym("lam_f"), ca.MX.sym("lam_g", nd + rest.shape[0])
         H = ca.hessian(lam_f * J + ca.dot(lam_g[nd:], rest), w)[0]
         lam = ca.reshape(lam_g[:nd], n, 4 * M)
         Zq, Zv, _ = self._stages(h / self.S)
@@ -165,8 +165,8 @@ class _Transcription:
             zs, gs = ca.MX.sym("z", 3 * n, 4 * M), ca.MX.sym("gbar", 3 * n, 4 * M)
             grad = ca.Function("gbar", [zs, lam_g], [ca.gradient(ca.dot(lam, self.tau.map(4 * M)(
                 zs[:n, :], zs[n:2 * n, :], zs[2 * n:, :])), zs)])
-            curvature = ca.Function("curvature", [w, gs], [ca.hessian(ca.dot(gs, points), w)[0]])
-            H = H + curvature(w, grad(points, lam_g))
+            curvature = ca.Function("curvature", [w, p, gs], [ca.hessian(ca.dot(gs, points), w)[0]])
+            H = H + curvature(w, p, grad(points, lam_g))
         return ca.Function("hess_lag", [w, p, lam_f, lam_g], [ca.triu(H)], ["x", "p", "lam_f", "lam_g"],
                            ["triu_hess_gamma_x_x"])
 
@@ -188,11 +188,11 @@ class _Transcription:
 
 
 class _Progress(ca.Callback):
-    """IPOPT's iteration callback: ``report(iteration, cost, max_defect)``."""
+    """IPOPT's iteration callback: ``report(iteration, cost, max_defect)`` when ``report`` is set."""
 
-    def __init__(self, nx, ng, report):
+    def __init__(self, nx, ng):
         ca.Callback.__init__(self)
-        self.nx, self.ng, self.report, self.k = nx, ng, report, 0
+        self.nx, self.ng, self.report, self.k = nx, ng, None, 0
         self.construct("plan_progress", {})
 
     def get_n_in(self):
@@ -218,10 +218,56 @@ class _Progress(ca.Callback):
         return ca.Sparsity(0, 0)
 
     def eval(self, arg):
+        if self.report is None:
+            return [0]
         g = np.asarray(arg[2], dtype=float).reshape(-1)
         self.report(self.k, float(arg[1]), float(np.abs(g).max()) if g.size else 0.0)
         self.k += 1
         return [0]
+
+
+def _solver_key(*options):
+    """The memo key of a solver (``None`` when an option cannot be part of one)."""
+    import json
+    *rest, solver_options = options
+    try:
+        extra = json.dumps(solver_options or {}, sort_keys=True)
+    except TypeError:
+        return None
+    return ("functions", "plan_solver", *[x.value if hasattr(x, "value") else x for x in rest], extra)
+
+
+def _build_solver(robot, N, S, min_time, pose, friction, backend, acceleration_weight, max_iterations, tolerance,
+                  solver_options):
+    """``(solver, transcription, progress callback, backend)`` of one problem shape; its parameters ``p`` are
+    the duration and, for a goal pose, ``T_goal`` (column-major), so one solver serves every start and goal."""
+    n = robot.n
+    tau_p, hess_p, used = point_functions(robot, friction=friction, backend=backend)
+    nlp = _Transcription(tau_p, hess_p, n, N, S, min_time)
+    p = ca.MX.sym("p", 1 + (16 if pose else 0))
+    T = nlp.T if min_time else p[0]
+    h = T / N
+    g_dyn, g_rest = nlp.constraints(h)
+    if pose:
+        T_goal = ca.reshape(p[1:], 4, 4)
+        Tq = robot.function("fk")(nlp.q_final)
+        Rd = Tq[0:3, 0:3].T @ T_goal[0:3, 0:3]
+        g_rest = ca.vertcat(g_rest, Tq[0:3, 3] - T_goal[0:3, 3],
+                            ca.vertcat(Rd[2, 1] - Rd[1, 2], Rd[0, 2] - Rd[2, 0], Rd[1, 0] - Rd[0, 1]))
+    g = ca.vertcat(g_dyn, g_rest)
+    _, _, _, eff = _limits(robot)
+    scale = np.where(np.isfinite(eff), eff, 1.0)
+    if min_time:
+        J = T + TIME_REGULARIZATION * h * ca.sumsqr(nlp.U / ca.DM(np.tile(scale[:, None], (1, N)))) / n
+    else:
+        J = h * ca.sumsqr(nlp.U) + float(acceleration_weight) * h / (4 * S) * ca.sumsqr(nlp.A)
+    cb = _Progress(nlp.w.shape[0], g.shape[0])
+    opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "hess_lag": nlp.hessian(J, g_rest, h, p),
+            "ipopt.max_iter": int(max_iterations), "ipopt.tol": float(tolerance), "ipopt.constr_viol_tol": 1e-9,
+            "ipopt.bound_relax_factor": 0.0, "ipopt.mumps_pivot_order": 0, "iteration_callback": cb,
+            **(solver_options or {})}
+    solver = ca.nlpsol("plan", "ipopt", {"x": nlp.w, "p": p, "f": J, "g": g}, opts)
+    return solver, nlp, cb, used
 
 
 def plan(robot, start, goal=None, *, pose=None, duration=None, min_time=False, intervals=50, start_qd=None,
@@ -290,24 +336,16 @@ def plan(robot, start, goal=None, *, pose=None, duration=None, min_time=False, i
     N = int(intervals)
     T0 = float(duration) if duration is not None else default_duration(q1 - q0, vel)
 
-    tau_p, hess_p, used = point_functions(robot, friction=friction, backend=backend)
-    S = int(substeps)
-    M = N * S
-    nlp = _Transcription(tau_p, hess_p, n, N, S, min_time)
-    T = nlp.T if min_time else T0
-    h = T / N
-    g_dyn, g_rest = nlp.constraints(h)
-    if T_goal is not None:
-        Tq = robot.function("fk")(nlp.q_final)
-        Rd = Tq[0:3, 0:3].T @ ca.DM(T_goal[0:3, 0:3])
-        g_rest = ca.vertcat(g_rest, Tq[0:3, 3] - ca.DM(T_goal[0:3, 3]),
-                            ca.vertcat(Rd[2, 1] - Rd[1, 2], Rd[0, 2] - Rd[2, 0], Rd[1, 0] - Rd[0, 1]))
-    g = ca.vertcat(g_dyn, g_rest)
-    scale = np.where(np.isfinite(eff), eff, 1.0)
-    if min_time:
-        J = T + TIME_REGULARIZATION * h * ca.sumsqr(nlp.U / ca.DM(np.tile(scale[:, None], (1, N)))) / n
-    else:
-        J = h * ca.sumsqr(nlp.U) + float(acceleration_weight) * h / (4 * S) * ca.sumsqr(nlp.A)
+    key = _solver_key(N, int(substeps), min_time, T_goal is not None, friction, backend, acceleration_weight,
+                      max_iterations, tolerance, solver_options)
+    built = robot.memo.get(key, lambda: _build_solver(robot, N, int(substeps), min_time, T_goal is not None,
+                                                      friction, backend, acceleration_weight, max_iterations,
+                                                      tolerance, solver_options)) if key else \
+        _build_solver(robot, N, int(substeps), min_time, T_goal is not None, friction, backend, acceleration_weight,
+                      max_iterations, tolerance, solver_options)
+    solver, nlp, cb, used = built
+    S, M = nlp.S, nlp.M
+    params = [T0] + ([] if T_goal is None else list(T_goal.reshape(-1, order="F")))
 
     # bounds: limits on every state of the integration grid, boundary states fixed
     X_lo = np.tile(np.concatenate([lo, -vel])[:, None], (1, M + 1))
@@ -328,19 +366,9 @@ def plan(robot, start, goal=None, *, pose=None, duration=None, min_time=False, i
     tau_f = robot.numeric("tau", friction=friction)
     ug = np.array([np.clip(tau_f(qg[k * S], qdg[k * S], qddg[k * S]), -eff, eff) for k in range(N)]).T
     x0 = np.clip(nlp.pack(Xg, Ag, ug, T0), lbx, ubx)
-    w, nx = nlp.w, nlp.w.shape[0]
-
-    opts = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "hess_lag": nlp.hessian(J, g_rest, h),
-            "ipopt.max_iter": int(max_iterations),
-            "ipopt.tol": float(tolerance), "ipopt.constr_viol_tol": 1e-9, "ipopt.bound_relax_factor": 0.0,
-            "ipopt.mumps_pivot_order": 0, **(solver_options or {})}
-    cb = None
-    if progress is not None:
-        cb = _Progress(nx, g.shape[0], progress)
-        opts["iteration_callback"] = cb
-    solver = ca.nlpsol("plan", "ipopt", {"x": w, "f": J, "g": g}, opts)
+    cb.report, cb.k = progress, 0
     t0 = time.perf_counter()
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0, ubg=0)
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0, ubg=0, p=params)
     elapsed = time.perf_counter() - t0
     stats = solver.stats()
     status = str(stats.get("return_status", "unknown"))
