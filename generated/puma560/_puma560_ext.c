@@ -12,7 +12,7 @@
 
 #define NQ 6
 #define MAX_IN 4
-#define MAX_OUT 3
+#define MAX_OUT 1
 
 typedef int (*single_fn)(const double *const *in, double *const *out);
 typedef int (*batch_fn)(long n_states, const double *const *in, double *const *out);
