@@ -101,7 +101,7 @@ def call_times(text, robot, n_calls):
     pin_rows = {}
     try:
         import pinocchio as pin
-        model = pin.buildModelFromXML(robot_data.truncated_urdf(text, None, robot.tip_link))
+        model = robot_data.reduced_pinocchio_model(text, None, robot.tips)
         model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
         data = model.createData()
         pin_rows = {

@@ -6,15 +6,19 @@
 //   then per joint: kind ax ay az parent  R(9, row-major) p(3)  mass c(3) I(6: xx xy yy xz yz zz)
 // kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU.
 // Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
-// computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba: the same loop as the
-// generated NAME_bench.c (a pool of 64 fixed pseudo-random states, cycled).
+// computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba, computeRNEADerivatives,
+// computeABADerivatives, computeMinverse: the same loop as the
+// generated NAME_bench.c (a pool of 64 fixed pseudo-random states, cycled; the best of 50 timed windows).
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
 #include <pinocchio/algorithm/jacobian.hpp>
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/rnea-derivatives.hpp>
+#include <pinocchio/algorithm/aba-derivatives.hpp>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -80,12 +84,17 @@ int main(int argc, char **argv) {
     Q.push_back(q); V.push_back(v); A.push_back(a);
   }
   double sink = 0;
-  auto time = [&](const char *name, auto &&fn, auto &&read) {
+  const long WINDOWS = 50, per = iters / WINDOWS > 0 ? iters / WINDOWS : 1;
+  auto time = [&](const char *name, auto &&fn, auto &&read) {   // the best of WINDOWS timed windows
     for (long k = 0; k < 1000; ++k) fn(k % POOL);
-    auto t0 = std::chrono::steady_clock::now();
-    for (long k = 0; k < iters; ++k) { fn(k % POOL); sink += read(); }
-    auto t1 = std::chrono::steady_clock::now();
-    std::printf("%-28s %10.1f\n", name, std::chrono::duration<double, std::nano>(t1 - t0).count() / (double)iters);
+    double best = 1e300;
+    for (long w = 0; w < WINDOWS; ++w) {
+      auto t0 = std::chrono::steady_clock::now();
+      for (long k = 0; k < per; ++k) { fn(k % POOL); sink += read(); }
+      auto t1 = std::chrono::steady_clock::now();
+      best = std::min(best, std::chrono::duration<double, std::nano>(t1 - t0).count() / (double)per);
+    }
+    std::printf("%-28s %10.1f\n", name, best);
   };
   time("forwardKinematics", [&](int k) { pin::forwardKinematics(model, data, Q[k]); },
        [&]() { return data.oMi[model.njoints - 1].translation()(0); });
@@ -98,6 +107,12 @@ int main(int argc, char **argv) {
        [&]() { return data.g(0); });
   time("rnea", [&](int k) { pin::rnea(model, data, Q[k], V[k], A[k]); }, [&]() { return data.tau(0); });
   time("aba", [&](int k) { pin::aba(model, data, Q[k], V[k], A[k]); }, [&]() { return data.ddq(0); });
+  // A[k] serves as the torque of the forward-dynamics derivatives (any values do)
+  time("computeRNEADerivatives", [&](int k) { pin::computeRNEADerivatives(model, data, Q[k], V[k], A[k]); },
+       [&]() { return data.dtau_dq(0, n - 1) + data.dtau_dv(0, n - 1) + data.M(0, n - 1); });
+  time("computeABADerivatives", [&](int k) { pin::computeABADerivatives(model, data, Q[k], V[k], A[k]); },
+       [&]() { return data.ddq_dq(0, n - 1) + data.ddq_dv(0, n - 1) + data.Minv(0, n - 1); });
+  time("computeMinverse", [&](int k) { pin::computeMinverse(model, data, Q[k]); }, [&]() { return data.Minv(0, n - 1); });
   if (sink == 12345.678) std::printf("%g\n", sink);
   return 0;
 }

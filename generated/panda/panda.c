@@ -8191,7 +8191,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "46575ceb2557074df9dfd1cdf83495ec98bf195e241f039fc71b77702c03cf6a"; }
+const char *panda_source_hash(void) { return "815a892e62e0103c80a07b1e397aaa893a87880fae66d606d6f3e57f8fc2f3b5"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : NAN; }

@@ -36,7 +36,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '46575ceb2557074df9dfd1cdf83495ec98bf195e241f039fc71b77702c03cf6a'
+SOURCE_HASH = '815a892e62e0103c80a07b1e397aaa893a87880fae66d606d6f3e57f8fc2f3b5'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
@@ -54,15 +54,15 @@ parameter_names = []
 _HERE = os.path.dirname(os.path.abspath(__file__))
 _LIBRARY = os.path.join(_HERE, "libpanda.so")
 _FUNCTIONS = {
-    'fk': (('q', ), ((7, True),), (4, 4), 'fk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 7) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame.'),
-    'jacobian_base': (('q', ), ((7, True),), (6, 7), "jacobian_base(q) -> J_base, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)."),
-    'jacobian_space': (('q', ), ((7, True),), (6, 7), 'jacobian_space(q) -> J_space, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD).'),
-    'jacobian_body': (('q', ), ((7, True),), (6, 7), 'jacobian_body(q) -> J_body, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL).'),
-    'M': (('q', ), ((7, True),), (7, 7), 'M(q) -> M, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal).'),
-    'C': (('q', 'qd', ), ((7, True), (7, True)), (7, 7), 'C(q, qd) -> C, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew).'),
-    'g': (('q', ), ((7, True),), (7,), 'g(q) -> g, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ng(q): the gravity torques.'),
-    'tau': (('q', 'qd', 'qdd', ), ((7, True), (7, True), (7, True)), (7,), 'tau(q, qd, qdd) -> tau, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics.'),
-    'qdd': (('q', 'qd', 'tau', ), ((7, True), (7, True), (7, True)), (7,), 'qdd(q, qd, tau) -> qdd, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out).'),
+    'fk': (('q', ), ((7, True),), ((4, 4),), 'fk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 7) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame.'),
+    'jacobian_base': (('q', ), ((7, True),), ((6, 7),), "jacobian_base(q) -> J_base, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)."),
+    'jacobian_space': (('q', ), ((7, True),), ((6, 7),), 'jacobian_space(q) -> J_space, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD).'),
+    'jacobian_body': (('q', ), ((7, True),), ((6, 7),), 'jacobian_body(q) -> J_body, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL).'),
+    'M': (('q', ), ((7, True),), ((7, 7),), 'M(q) -> M, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal).'),
+    'C': (('q', 'qd', ), ((7, True), (7, True)), ((7, 7),), 'C(q, qd) -> C, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew).'),
+    'g': (('q', ), ((7, True),), ((7,),), 'g(q) -> g, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ng(q): the gravity torques.'),
+    'tau': (('q', 'qd', 'qdd', ), ((7, True), (7, True), (7, True)), ((7,),), 'tau(q, qd, qdd) -> tau, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics.'),
+    'qdd': (('q', 'qd', 'tau', ), ((7, True), (7, True), (7, True)), ((7,),), 'qdd(q, qd, tau) -> qdd, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out).'),
 }
 
 
@@ -165,17 +165,18 @@ def _load_extension():
     return None
 
 
-def _ctypes_function(key, names, inputs, out_shape, doc):
+def _ctypes_function(key, names, inputs, out_shapes, doc):
     """``names``: the arguments; ``inputs``: ``(length, batched)`` per argument; p (batched False)
-    is shared by a batch. Checks and messages are the extension's."""
+    is shared by a batch; ``out_shapes``: the shape of each output (several: the function returns a
+    tuple). Checks and messages are the extension's."""
     import inspect
-    n_in = len(inputs)
+    n_in, n_out = len(inputs), len(out_shapes)
     lib = _clib()
     single = getattr(lib, f"{NAME}_{key}")
     batch = getattr(lib, f"{NAME}_{key}_batch")
-    single.argtypes = [ctypes.c_void_p] * (n_in + 1)
+    single.argtypes = [ctypes.c_void_p] * (n_in + n_out)
     single.restype = ctypes.c_int
-    batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + 1)
+    batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + n_out)
     batch.restype = ctypes.c_int
 
     def function(*args, **kwargs):
@@ -201,15 +202,14 @@ def _ctypes_function(key, names, inputs, out_shape, doc):
             lead = this
             _check_finite(a, key, name)
         pointers = [a.ctypes.data for a in arrays]
+        outs = [np.empty(shape if lead is None else (lead,) + shape) for shape in out_shapes]
         if lead is None:
-            out = np.empty(out_shape)
-            rc = single(*pointers, out.ctypes.data)
+            rc = single(*pointers, *(o.ctypes.data for o in outs))
         else:
-            out = np.empty((lead,) + out_shape)
-            rc = batch(lead, *pointers, out.ctypes.data)
+            rc = batch(lead, *pointers, *(o.ctypes.data for o in outs))
         if rc:
             raise RuntimeError(f"{key}(): the generated code returned {rc}")
-        return out
+        return outs[0] if n_out == 1 else tuple(outs)
 
     function.__name__ = function.__qualname__ = key
     function.__doc__ = doc

@@ -5246,7 +5246,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "be984c478684fb06"; }
-const char *puma560_source_hash(void) { return "6632cf515ae99988effcae45dc720495779875ef2e5b3cfd790f9ab0cc6a1696"; }
+const char *puma560_source_hash(void) { return "1a96b7fa2b2f56fc77819be1e18a35b8b4495e564f4afe7ade9a1f8255526fbf"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : NAN; }

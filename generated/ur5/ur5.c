@@ -4856,7 +4856,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "4a206a4f504a77f44afd9015889c8127bd9647e5ab64feacd7215ce93cd40dfb"; }
+const char *ur5_source_hash(void) { return "804414821fefa5c5654a674bc86ddb27eb6a576f70b0f573032dd9ff72c817ac"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : NAN; }

@@ -27,6 +27,7 @@ from . import catalog
 from ..quantities import link_suffix
 from .c import SOURCE_HASH_PLACEHOLDER, casadi_body, context_functions, render_c, seal_sources
 from .casadi_files import render_casadi
+from .operations import count_operations
 from .python_module import python_context, render_python
 from .render import render
 from .toolchain import checked_cflags, find_compiler
@@ -45,6 +46,7 @@ class ExportResult:
     removed: list = field(default_factory=list)      # files of an earlier export that this one does not produce
     changed: list = field(default_factory=list)      # files of an earlier export, changed since: kept
     cleaned: list = field(default_factory=list)      # stale temporaries of killed exports, removed
+    operations: list = field(default_factory=list)   # (key, OperationCounts) of every exported function
 
 
 def check_name(name: str) -> str:
@@ -54,6 +56,11 @@ def check_name(name: str) -> str:
 
 def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None) -> dict:
     """Every generated file of the export, ``{filename: text}``, nothing written."""
+    return _render(robot, targets, functions, name)[0]
+
+
+def _render(robot, targets, functions, name):
+    """``(files, operations)``: the generated files and the operation counts of every exported function."""
     from ..version import __version__
     import casadi as ca
     name = check_name(name or robot.name)
@@ -95,7 +102,7 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
         casadi_text, sizes = casadi_body(exported, name)
         fctx = context_functions(exported, name, sizes)
         python_context(fctx, robot.n)
-        cctx = dict(ctx, functions=fctx, max_out=max(f["out_size"] for f in fctx),
+        cctx = dict(ctx, functions=fctx, max_out=max(f["total_out"] for f in fctx),
                     source_hash=SOURCE_HASH_PLACEHOLDER)
         files.update(render_c(cctx, casadi_text, ik=ik, ik_all=ik_all))
         cctx["source_hash"] = seal_sources(files, name)
@@ -108,10 +115,11 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
         build_outputs.append(f"lib{name}.so")
         if "python" in targets:
             build_outputs.append(f"_{name}_ext.*.so")   # the suffix depends on the Python: keep the pattern
+    operations = [(e.key, count_operations(e.c_function(e.key))) for e in exported]
     files["README.md"] = render("README.md.j2", "html", **dict(
-        ctx, build_outputs=build_outputs, files=sorted(files),
+        ctx, build_outputs=build_outputs, files=sorted(files), operations=operations,
         function_keys=[e.key for e in exported] + (["ik"] if ik else []) + (["ik_all"] if ik_all else [])))
-    return files
+    return files, operations
 
 
 def _ik_fragments(robot, name):
@@ -160,7 +168,7 @@ def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force
         raise UserError(f"--out {out_dir}: exists and is not a folder")
     result = ExportResult(out_dir)
     with FolderTransaction(out_dir, f"export {name}", force=force, wait=wait) as tx:
-        files = render_files(robot, targets, functions, name)
+        files, result.operations = _render(robot, targets, functions, name)
         for fname, text in files.items():
             with open(tx.staging / fname, "w", encoding="utf-8", newline="\n") as fh:
                 fh.write(text)
