@@ -11,6 +11,8 @@ import casadi as ca
 
 from .dynamics import builders as _dynamics  # noqa: F401  (registers M, C, g, tau, qdd, ...)
 from .kinematics import builders as _kinematics  # noqa: F401  (registers fk, jacobian, ...)
+from .identification import base_parameters as _base  # noqa: F401  (registers base_regressor)
+from .identification import regressor as _identification  # noqa: F401  (registers regressor)
 from .quantities import (BUILDERS, CORE, QUANTITIES, Quantity, Symbols, builder, chain_sx,  # noqa: F401
                          evaluable, make, quantity_table)
 

@@ -16,11 +16,12 @@ from . import evaluate, functions
 from . import kinematics as kin
 from .dynamics import builders as dynamics
 from .engines import SYMPY
+from .identification.methods import IdentificationMethods
 from .model import RobotModel
 from .symbolic import tidy
 
 
-class Robot(RobotModel):
+class Robot(RobotModel, IdentificationMethods):
     """A robot (:class:`~symkin.model.RobotModel`) and everything symkin computes of it."""
 
     # ------------------------------------------------------------------ symbols

@@ -12,7 +12,7 @@ from ..quantities import CORE, QUANTITIES, link_suffix
 #: the quantities every export has by default (the contract's), in the order they appear in generated files
 DEFAULT_FUNCTIONS = CORE
 #: extra names accepted by ``--functions``
-OPTIONAL_FUNCTIONS = ("ik",)
+OPTIONAL_FUNCTIONS = ("ik", "regressor", "base_regressor")
 FRAMES = tuple(f.value for f in Frame)
 
 
