@@ -25,6 +25,8 @@ COMMANDS = {
     "ik": "inverse kinematics",
     "draw": "draw the arm at a configuration (PNG)",
     "check": "check the model's identities (R Rᵀ = I, J q̇ = d/dt FK, M SPD, Ṁ − 2C skew, ...) at random states",
+    "excite": "an excitation trajectory for identification (Fourier series, minimum cond(Y_b))",
+    "identify": "identify the dynamic parameters from measured positions and torques (CSV)",
 }
 
 

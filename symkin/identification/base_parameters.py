@@ -29,13 +29,13 @@ from fractions import Fraction
 
 import casadi as ca
 import numpy as np
-import scipy.linalg as sla
 import sympy as sp
 
 from ..model import JointType
 from . import parameters as par
 from ..quantities import builder, make
 from .exact import exact_beta
+from .linalg import pivoted
 from .regressor import joint_frame_function, regressor_sx, stacked
 
 #: columns whose norm is below this fraction of the largest have no effect
@@ -85,8 +85,7 @@ def _structure(robot, friction, rotor, seed):
     norms = np.linalg.norm(W, axis=0)
     live = [k for k in range(P) if norms[k] > ZERO_TOL * max(norms.max(), 1e-300)]
     Wn = W[:, live] / norms[live]
-    R, _ = sla.qr(Wn, mode="r", pivoting=True)
-    pivots = np.abs(np.diag(R))
+    pivots = np.abs(np.diag(np.linalg.qr(Wn[:, pivoted(Wn)], mode="r"))) if live else np.zeros(0)
     rank = int(np.sum(pivots > RANK_TOL * pivots[0])) if len(pivots) else 0
     # columns in priority order: per body its inertia, first moments, mass, then its drive (Khalil's
     # order: what a link absorbs of the links beyond; the mass and first moments of link j go into j-1)
@@ -94,8 +93,7 @@ def _structure(robot, friction, rotor, seed):
     diag = np.abs(np.diag(np.linalg.qr(Wn[:, order], mode="r"))) if live else np.zeros(0)
     keep = sorted(live[order[k]] for k in range(len(live)) if diag[k] > RANK_TOL)
     if len(keep) != rank:                     # ill-separated: the pivoted choice, in column order
-        _, _, piv = sla.qr(Wn, pivoting=True, mode="economic")
-        keep = sorted(live[k] for k in piv[:rank])
+        keep = sorted(live[k] for k in pivoted(Wn, rank))
     dep = [k for k in live if k not in keep]
     A, B = W[:, keep], W[:, dep]
     beta = np.linalg.lstsq(A, B, rcond=None)[0] if dep else np.zeros((len(keep), 0))

@@ -26,7 +26,6 @@ import math
 import random
 
 import numpy as np
-import scipy.linalg as sla
 import sympy as sp
 from sympy.polys.matrices import DomainMatrix
 from sympy.polys.rings import ring
@@ -34,6 +33,7 @@ from sympy.polys.rings import ring
 from ..dynamics import recursive as rb
 from ..engines.numpy import NumpyEngine
 from ..model import JointType
+from .linalg import pivoted
 from .parameters import layout, priority
 from .regressor import joint_frame_function, regressor_rows, stacked
 
@@ -287,11 +287,13 @@ def _polynomial(x, R):
 
 def _independent_rows(A, k):
     """``k`` row indices of ``A`` (floats) whose square subsystem is well conditioned, or ``None``."""
-    _, Rr, piv = sla.qr(A.T, pivoting=True, mode="economic")
-    dg = np.abs(np.diag(Rr))
-    if len(dg) < k or dg[k - 1] <= 1e-9 * max(dg[0], 1e-300):
+    if A.shape[0] < k:
         return None
-    return sorted(piv[:k])
+    piv = pivoted(A.T, k)
+    dg = np.abs(np.diag(np.linalg.qr(A[piv].T, mode="r")))
+    if dg.min() <= 1e-9 * max(dg.max(), 1e-300):
+        return None
+    return sorted(piv)
 
 
 def _global_relation(S, st, k):

@@ -371,6 +371,7 @@ def _motor_friction(joint, jd, f, symbols):
         joint.gear_ratio = parse_value(m.get("gear_ratio", 1), f"{f}.motor.gear_ratio", symbols)
     if "friction" in jd:
         fr = _mapping(jd["friction"], f"{f}.friction")
-        _keys(fr, {"viscous", "coulomb"}, f"{f}.friction")
+        _keys(fr, {"viscous", "coulomb", "offset"}, f"{f}.friction")
         joint.viscous = parse_value(fr.get("viscous", 0), f"{f}.friction.viscous", symbols)
         joint.coulomb = parse_value(fr.get("coulomb", 0), f"{f}.friction.coulomb", symbols)
+        joint.friction_offset = parse_value(fr.get("offset", 0), f"{f}.friction.offset", symbols)

@@ -1,0 +1,102 @@
+"""``symkin identify ROBOT DATA.csv [--method ls|wls|physical] [--json] [--out FILE] [--plot PNG]``:
+the robot's dynamic parameters from measured joint positions and torques."""
+from __future__ import annotations
+
+import json
+import os
+
+import numpy as np
+
+from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, writing
+
+
+def add_args(p):
+    add_robot_args(p)
+    p.add_argument("data", metavar="DATA.csv",
+                   help="CSV with columns t, q_1..q_n, tau_1..tau_n (and optionally qd_*, qdd_*)")
+    p.add_argument("--method", default="ls", choices=("ls", "wls", "physical"),
+                   help="ls: least squares on the base parameters (default); wls: weighted by each joint's "
+                        "residual variance; physical: physically consistent standard parameters (IPOPT)")
+    p.add_argument("--cutoff", type=float, default=None, metavar="HZ",
+                   help="low-pass cut-off for estimating qd, qdd when the CSV has none (default: 10 Hz, "
+                        "at most a fifth of the sampling rate)")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="write the identified robot (physical parameters): a YAML spec for a spec robot, "
+                        "a URDF for a URDF robot")
+    p.add_argument("--plot", default=None, metavar="PNG", help="plot measured and predicted torques per joint")
+    p.add_argument("--no-friction", action="store_true", help="leave the friction columns fv, fc, off out")
+    p.add_argument("--no-rotor", action="store_true", help="leave the rotor inertia columns Ia out")
+    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                   help="set a parameter's value (repeatable)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def run(args) -> int:
+    from ..fileio import atomic_path
+    from ..identification import output
+    from ..identification.data import read_csv
+    from ..identification.estimation import identify
+    robot = apply_params(load_robot(args), args.param)
+    if args.out:
+        check_output_file(args.out)
+        ok = output.suffix_for(robot)
+        if not args.out.lower().endswith(ok):
+            kind = "URDF" if ok == (".urdf",) else "YAML spec"
+            raise UserError(f"--out {args.out!r}: {robot.name} is written as a {kind}; name the file "
+                            f"{' or '.join(ok)}")
+    if args.plot:
+        check_output_file(args.plot, "--plot")
+        if not args.plot.lower().endswith(".png"):
+            raise UserError(f"--plot {args.plot!r}: the plot is a PNG file (name it .png)")
+    if args.cutoff is not None and not args.cutoff > 0:
+        raise UserError("--cutoff: must be a positive frequency in Hz")
+    if not os.path.isfile(args.data):
+        raise UserError(f"{args.data}: no such file")
+    samples = read_csv(args.data, robot.n, args.cutoff)
+    method = args.method
+    fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
+                   standard=bool(args.out))
+    note = f"{method} fit of {os.path.basename(args.data)} ({samples.N} samples)"
+    if args.out:
+        with writing(args.out), atomic_path(args.out) as tmp:
+            output.write_model(robot, fit.standard, tmp, note)
+    if args.plot:
+        from ..drawing import save
+        from ..identification.plotting import fit_figure
+        with writing(args.plot, "--plot"):
+            save(fit_figure(fit, robot.joint_names, robot.name), args.plot)
+    if args.json:
+        out = {"robot": robot.name, **fit.as_dict(), "joints": robot.joint_names,
+               "estimated_rates": samples.estimated, "cutoff": samples.cutoff}
+        if args.out:
+            out["out"] = args.out
+        if args.plot:
+            out["plot"] = args.plot
+        print(json.dumps(out))
+        return 0
+    print(report(robot, fit, samples))
+    for what, path in (("identified robot", args.out), ("plot", args.plot)):
+        if path:
+            print(f"wrote {path} ({what})")
+    return 0
+
+
+def report(robot, fit, samples) -> str:
+    """The text report: the estimates with their standard deviations, the residuals, cond(Y_b)."""
+    rates = (f"qd, qdd estimated ({samples.cutoff:g} Hz zero-phase low-pass, central differences)"
+             if samples.estimated else "qd, qdd from the file")
+    lines = [f"{robot.name}: {fit.method} on {fit.samples} samples, {rates}",
+             f"{len(fit.names)} base parameters; cond(Y_b) = {fit.cond:.4g} with unit-norm columns "
+             f"({fit.cond_raw:.4g} as is)", ""]
+    width = max(len(nm) for nm in fit.names + ["parameter"])
+    lines.append(f"  {'parameter':<{width}}  {'value':>13}  {'std':>11}  {'rel std':>9}")
+    for nm, v, s, r in zip(fit.names, fit.theta, fit.std, fit.rel_std):
+        rs = f"{r:8.2f}%" if np.isfinite(r) else "      inf"
+        lines.append(f"  {nm:<{width}}  {v:13.6g}  {s:11.3g}  {rs:>9}")
+    lines.append("")
+    lines.append("residual RMS per joint: " + ", ".join(f"{nm} {x:.4g}" for nm, x in
+                                                        zip(robot.joint_names, fit.residual_rms)))
+    if fit.standard is not None and fit.method == "physical":
+        lines.append(f"physically consistent standard parameters: {len(fit.standard)} (in --json and --out); "
+                     f"IPOPT iterations {fit.iterations}")
+    return "\n".join(lines)

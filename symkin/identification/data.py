@@ -1,0 +1,152 @@
+"""Measured data for identification: the CSV file, its checks, and the rates estimated from positions.
+
+The CSV has a header row and the columns ``t, q_1..q_n, tau_1..tau_n`` (1-based, SI units),
+optionally ``qd_1..qd_n`` and ``qdd_1..qdd_n`` (all of a kind or none); other columns are ignored.
+Without ``qd``/``qdd`` they are estimated as the identification literature does (Gautier's
+"parallel filtering"): the positions go through a zero-phase low-pass filter (4th-order Butterworth
+run forwards and backwards, ``scipy.signal.sosfiltfilt``) at ``cutoff`` Hz and are differentiated
+by central differences; the torques go through the same filter, so that noise above the cut-off
+leaves both sides of ``tau = Y pi`` alike; the first and last :data:`EDGE` samples are dropped (the
+one-sided differences there). Every problem is an :class:`~symkin.errors.InputError` naming the
+file, the line and the column.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+#: samples dropped at each end after estimating the rates
+EDGE = 5
+#: the default cut-off, Hz (at most a fifth of the sampling rate)
+CUTOFF = 10.0
+
+
+@dataclass
+class Samples:
+    """``N`` samples of a trajectory: ``t`` (N,), ``q``, ``qd``, ``qdd``, ``tau`` (N, n)."""
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    estimated: bool = False     # qd and qdd came from filtered positions
+    cutoff: float | None = None
+
+    @property
+    def N(self) -> int:
+        return len(self.t)
+
+
+def read_csv(path, n: int, cutoff: float | None = None, name: str | None = None) -> Samples:
+    """Read and check ``path`` for a robot with ``n`` joints; estimate the rates when absent."""
+    where = name or str(path)
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{where}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
+    if not rows:
+        raise InputError(f"{where}: the file is empty (it needs a header row: t, q_1..q_{n}, tau_1..tau_{n})")
+    header = [h.strip() for h in rows[0]]
+    col = {h: k for k, h in enumerate(header)}
+    if "t" not in col:
+        raise InputError(f"{where}: no column 't' (the header has {', '.join(header[:8]) or 'nothing'}); "
+                         f"identify reads t, q_1..q_{n}, tau_1..tau_{n}")
+    for kind in ("q", "tau"):
+        m = _count(col, kind)
+        if m != n:
+            if m == 0:
+                raise InputError(f"{where}: no columns {kind}_1..{kind}_{n} (identify reads t, q_1..q_{n}, "
+                                 f"tau_1..tau_{n})")
+            raise InputError(f"{where} has {kind}_1..{kind}_{m} ({m} joints); the robot has {n} joints")
+    rates = {kind: _count(col, kind) for kind in ("qd", "qdd")}
+    for kind, m in rates.items():
+        if m not in (0, n):
+            raise InputError(f"{where} has {kind}_1..{kind}_{m}; give all {n} {kind} columns or none")
+    names = ["t"] + [f"{k}_{i}" for k in ("q", "tau") + tuple(k for k in ("qd", "qdd") if rates[k])
+                     for i in range(1, n + 1)]
+    idx = [col[c] for c in names]
+    data = np.empty((len(rows) - 1, len(names)))
+    for r, row in enumerate(rows[1:]):
+        line = r + 2
+        if len(row) < len(header):
+            raise InputError(f"{where} line {line}: {len(row)} values, the header has {len(header)} columns")
+        for k, (c, j) in enumerate(zip(names, idx)):
+            text = row[j].strip()
+            try:
+                v = float(text)
+            except ValueError:
+                raise InputError(f"{where} line {line}, column {c}: {text!r} is not a number") from None
+            if not math.isfinite(v):
+                raise InputError(f"{where} line {line}, column {c}: {text} is not a finite number "
+                                 f"(remove or fill that row)")
+            data[r, k] = v
+    t = data[:, 0]
+    if len(t) >= 2 and np.any(np.diff(t) <= 0):
+        k = int(np.argmax(np.diff(t) <= 0))
+        raise InputError(f"{where} line {k + 3}: t = {t[k + 1]:g} does not increase (previous {t[k]:g})")
+    q, tau = data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n]
+    if rates["qd"] and rates["qdd"]:
+        return Samples(t, q, data[:, 1 + 2 * n:1 + 3 * n], data[:, 1 + 3 * n:1 + 4 * n], tau)
+    if rates["qd"] or rates["qdd"]:
+        raise InputError(f"{where}: give both qd_i and qdd_i columns, or neither (then both are estimated)")
+    return estimate_rates(t, q, tau, cutoff, where)
+
+
+def _count(col, kind) -> int:
+    m = 0
+    while f"{kind}_{m + 1}" in col:
+        m += 1
+    return m
+
+
+def estimate_rates(t, q, tau, cutoff=None, where="data") -> Samples:
+    """Zero-phase low-pass ``q`` and ``tau`` at ``cutoff`` Hz, ``qd``, ``qdd`` by central differences
+    (see the module docstring)."""
+    try:
+        from scipy.signal import butter, sosfiltfilt
+    except ImportError:
+        raise InputError(f"{where}: estimating qd and qdd needs SciPy's filters (pip install 'symkin[identify]'); "
+                         f"or give qd_i and qdd_i columns") from None
+    N = len(t)
+    need = 2 * EDGE + 16
+    if N < need:
+        raise InputError(f"{where}: {N} samples; estimating qd and qdd needs at least {need} "
+                         f"(or give qd_i and qdd_i columns)")
+    dt = np.diff(t)
+    h = float(np.mean(dt))
+    if np.max(np.abs(dt - h)) > 0.01 * h:
+        raise InputError(f"{where}: t is not uniformly sampled (steps from {dt.min():g} to {dt.max():g} s); "
+                         f"estimating qd and qdd needs a fixed rate (or give qd_i and qdd_i columns)")
+    fs = 1.0 / h
+    cutoff = min(CUTOFF, fs / 5) if cutoff is None else float(cutoff)
+    if not 0 < cutoff < fs / 2:
+        raise InputError(f"--cutoff {cutoff:g} Hz: must be above 0 and below half the sampling rate ({fs / 2:g} Hz)")
+    sos = butter(4, cutoff, fs=fs, output="sos")
+    qf = sosfiltfilt(sos, q, axis=0)
+    tf = sosfiltfilt(sos, tau, axis=0)
+    qd = np.gradient(qf, t, axis=0)
+    qdd = np.gradient(qd, t, axis=0)
+    s = slice(EDGE, N - EDGE)
+    return Samples(t[s], qf[s], qd[s], qdd[s], tf[s], estimated=True, cutoff=cutoff)
+
+
+def write_csv(path, t, columns: dict):
+    """Write ``t`` and the named ``(N, n)`` arrays as ``NAME_1..NAME_n`` columns (1-based)."""
+    header = ["t"]
+    blocks = [np.asarray(t, float).reshape(-1, 1)]
+    for name, arr in columns.items():
+        arr = np.atleast_2d(np.asarray(arr, float))
+        header += [f"{name}_{i + 1}" for i in range(arr.shape[1])]
+        blocks.append(arr)
+    data = np.hstack(blocks)
+    with open(path, "w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for row in data:
+            w.writerow([repr(float(x)) for x in row])

@@ -1,0 +1,259 @@
+"""Estimating the parameters from samples: least squares, weighted least squares, physically consistent.
+
+With ``W`` the base regressor stacked over the samples (``N n x b``) and ``y`` the stacked torques:
+
+* ``ls``: ``theta = argmin |W theta - y|^2``; covariance ``sigma^2 (W^T W)^-1`` with
+  ``sigma^2 = |r|^2 / (N n - b)``;
+* ``wls``: each joint's rows weighted by ``1 / sigma_j``, ``sigma_j^2`` the variance of that joint's
+  ordinary residuals (Gautier's weighting: joints with noisier torques count less); covariance
+  ``s^2 (W^T G^2 W)^-1`` with ``s^2`` the weighted residual variance;
+* ``physical``: the full standard parameters ``pi`` (ten per body, the drive parameters), constrained
+  to be physically consistent -- each body's pseudo-inertia ``J = [[Sigma, h], [h^T, m]]`` positive
+  definite (positive mass, the rotational inertia about the centre of mass positive definite and
+  satisfying the triangle inequalities; Wensing, Kim & Slotine 2017), ``Ia, fv, fc >= 0`` -- by
+  writing ``J = L L^T`` with ``L`` lower triangular (diagonal above a small positive bound): a CasADi
+  NLP solved by IPOPT. The fit term is the ``wls`` criterion written in the base parameters,
+  ``(K pi - theta_wls)^T W^T G^2 W (K pi - theta_wls)`` (equal to ``|G (W K pi - y)|^2`` up to a
+  constant), plus ``1e-6`` times a scaled distance to the robot's own (prior) parameters, which fixes
+  the combinations the data cannot see; the robot's own parameters are the starting point.
+
+Columns of ``W`` are scaled to unit norm before solving (the condition number :attr:`Fit.cond` is
+that of the scaled ``W``; :attr:`Fit.cond_raw` of ``W`` itself).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import InputError
+from . import parameters as par
+from .base_parameters import base_parameters
+from .regressor import joint_frame_function, stacked
+
+METHODS = ("ls", "wls", "physical")
+#: a base parameter whose scaled pivot is below this is not excited by the trajectory
+EXCITATION_TOL = 1e-7
+
+
+@dataclass
+class Fit:
+    """The result of :func:`identify`.
+
+    ``names``/``theta``/``std``: the base parameters, their estimates and standard deviations;
+    ``rel_std``: ``100 std / |theta|`` (%); ``predicted``: ``(N, n)`` torques of the estimate;
+    ``residual_rms``: per joint; ``cond``/``cond_raw``: of the stacked base regressor with unit-norm
+    columns / as is; ``standard``: the standard parameters (``physical``; else ``None``).
+    """
+    method: str
+    names: list
+    theta: np.ndarray
+    std: np.ndarray
+    predicted: np.ndarray
+    measured: np.ndarray
+    t: np.ndarray
+    cond: float
+    cond_raw: float
+    samples: int
+    standard: np.ndarray | None = None
+    standard_names: list = field(default_factory=list)
+    iterations: int | None = None
+
+    @property
+    def rel_std(self) -> np.ndarray:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(np.abs(self.theta) > 0, 100.0 * self.std / np.abs(self.theta), np.inf)
+
+    @property
+    def residual_rms(self) -> np.ndarray:
+        return np.sqrt(np.mean((self.predicted - self.measured) ** 2, axis=0))
+
+    def as_dict(self) -> dict:
+        out = {
+            "method": self.method, "samples": self.samples, "cond": self.cond, "cond_raw": self.cond_raw,
+            "residual_rms": self.residual_rms.tolist(),
+            "base_parameters": [{"name": nm, "value": float(v), "std": float(s), "rel_std": _finite(r)}
+                                for nm, v, s, r in zip(self.names, self.theta, self.std, self.rel_std)],
+        }
+        if self.standard is not None:
+            out["standard_parameters"] = [{"name": nm, "value": float(v)}
+                                          for nm, v in zip(self.standard_names, self.standard)]
+        return out
+
+
+def _finite(x):
+    return float(x) if math.isfinite(x) else None
+
+
+def needed_samples(b: int, n: int) -> int:
+    """The fewest samples for ``b`` base parameters with ``n`` joints: more rows than unknowns."""
+    return b // n + 1
+
+
+def base_regressor_rows(robot, samples, B) -> np.ndarray:
+    """``W`` (``N n x b``) of the base parameters ``B`` over ``samples``."""
+    if B.independent == base_parameters(robot, numeric=True, exact=False).independent:
+        f = "base_regressor"
+        W = stacked(robot, samples.q, samples.qd, samples.qdd, quantity=f)
+    else:
+        W = stacked(robot, samples.q, samples.qd, samples.qdd, quantity=joint_frame_function(robot))[:, B.independent]
+    return W
+
+
+def identify(robot, samples, method="ls", friction=True, rotor=True, standard=False, ipopt_options=None) -> Fit:
+    """Estimate the base (``ls``, ``wls``) or physically consistent standard (``physical``) parameters
+    of ``robot`` from ``samples`` (:class:`~symkin.identification.data.Samples`). ``standard=True``
+    also computes the physically consistent standard parameters for ``ls``/``wls`` (``Fit.standard``;
+    the reported base parameters stay the method's)."""
+    if method not in METHODS:
+        raise InputError(f"--method {method!r}: pick one of {', '.join(METHODS)}")
+    if robot.free_parameters:
+        names = ", ".join(map(str, robot.free_parameters))
+        raise InputError(f"parameters {names} have no value; give them with --param NAME=VALUE")
+    B = base_parameters(robot, numeric=True, friction=friction, rotor=rotor, exact=False)
+    n, b = robot.n, B.count
+    if samples.N < needed_samples(b, n):
+        raise InputError(f"{samples.N} samples are too few for the {b} base parameters of {robot.name}: "
+                         f"identification needs at least {needed_samples(b, n)} ({b} unknowns, {n} "
+                         f"equations per sample), and many more to average the noise")
+    W = base_regressor_rows(robot, samples, B)
+    y = samples.tau.reshape(-1)
+    norms = np.linalg.norm(W, axis=0)
+    scale = np.where(norms > 0, norms, 1.0)
+    Ws = W / scale
+    ols = _QR(Ws, y)
+    dg = np.abs(np.diag(ols.R))            # in column order: a column not excited beyond the ones before
+    missing = [k for k in range(b) if dg[k] <= EXCITATION_TOL * dg.max()]
+    if missing:
+        rank = b - len(missing)
+        shown = ", ".join(B.names[k] for k in missing[:12]) + (", ..." if len(missing) > 12 else "")
+        raise InputError(f"the trajectory does not excite the base parameter{'s' if len(missing) > 1 else ''} "
+                         f"{shown} (rank {rank} of {b}): record a richer trajectory, e.g. from symkin excite")
+    sv = np.linalg.svd(ols.R, compute_uv=False)                  # the singular values of Ws
+    cond = float(sv[0] / sv[-1])
+    sv_raw = np.linalg.svd(ols.R * scale, compute_uv=False)
+    cond_raw = float(sv_raw[0] / sv_raw[-1]) if sv_raw[-1] > 0 else math.inf
+    theta, cov = ols.solve(scale)
+    theta_ls, cov_ls, G = theta, cov, None
+    if method in ("wls", "physical") or standard:
+        r = (y - W @ theta).reshape(-1, n)
+        dof = max(samples.N - b / n, 1.0)
+        sig = np.sqrt(np.sum(r ** 2, axis=0) / dof)
+        sig = np.where(sig > 0, sig, max(sig.max(), 1e-12))
+        G = np.tile(1.0 / sig, samples.N)
+        theta, cov = _QR(Ws * G[:, None], y * G).solve(scale)
+        if method == "ls":
+            theta_w, theta, cov = theta, theta_ls, cov_ls
+    fit = Fit(method, list(B.names), theta, np.sqrt(np.maximum(np.diag(cov), 0)), None,
+              samples.tau, samples.t, cond, cond_raw, samples.N)
+    if method == "physical" or standard:
+        pi, iters = physical(robot, B, W * G[:, None], theta_w if method == "ls" else theta, friction, rotor,
+                             ipopt_options)
+        fit.standard, fit.standard_names, fit.iterations = pi, list(par.layout(robot).names), iters
+        if method == "physical":
+            fit.theta = B.K_numeric @ pi
+    fit.predicted = (W @ fit.theta).reshape(-1, n)
+    return fit
+
+
+class _QR:
+    """``R`` of the QR of ``[Ws y]`` (``Ws`` the column-scaled regressor; ``Q`` is never formed), and
+    least squares with it: ``R theta = Q^T y``, residual ``|r| = |R_{b+1,b+1}|``."""
+
+    def __init__(self, Ws, y):
+        b = Ws.shape[1]
+        Ra = np.linalg.qr(np.column_stack([Ws, y]), mode="r")
+        self.R, self.qy = Ra[:b, :b], Ra[:b, b]
+        self.res2 = float(Ra[b, b]) ** 2 if Ra.shape[0] > b else 0.0
+        self.rows = Ws.shape[0]
+
+    def solve(self, scale):
+        """``theta`` (unscaled) and its covariance ``s^2 (W^T W)^-1``, ``s^2`` the residual variance."""
+        b = self.R.shape[0]
+        Rinv = np.linalg.solve(self.R, np.eye(b))
+        z = Rinv @ self.qy
+        s2 = self.res2 / max(self.rows - b, 1)
+        cov = s2 * (Rinv @ Rinv.T)
+        return z / scale, cov / np.outer(scale, scale)
+
+
+# ----------------------------------------------------------------------------
+# physically consistent
+
+
+#: the smallest diagonal entry of the Cholesky factor of each pseudo-inertia
+CHOL_MIN = 1e-4
+#: the prior's weight against the fit (scaled)
+PRIOR_WEIGHT = 1e-6
+
+
+def _prior_scale(lay, pi0):
+    """A typical size of every standard parameter (where the prior is 0: 0.1 kg, 0.01 kg m, ...)."""
+    s = np.empty(lay.size)
+    mass = max([abs(pi0[c[0]]) for c in lay.body] + [0.1])
+    for cols in lay.body:
+        m = max(abs(pi0[cols[0]]), 0.1 * mass)
+        s[cols[0]] = m
+        s[cols[1]:cols[3] + 1] = m * 0.1
+        s[cols[4]:cols[9] + 1] = m * 0.01
+    for cols in lay.drive:
+        s[cols[0]] = 1e-3
+        s[cols[1]:cols[3] + 1] = 0.1
+    return np.maximum(np.abs(pi0), s)
+
+
+def physical(robot, B, Wg, theta, friction=True, rotor=True, ipopt_options=None):
+    """``(pi, iterations)``: the physically consistent standard parameters (see the module docstring);
+    ``Wg`` the weighted base regressor, ``theta`` the weighted least-squares estimate."""
+    import casadi as ca
+    lay = par.layout(robot)
+    P = lay.size
+    pi0 = par.numeric_values(robot)
+    H = Wg.T @ Wg
+    hscale = float(np.trace(H)) / H.shape[0]
+    K = B.K_numeric
+    s = _prior_scale(lay, pi0)
+    x, lbx, ubx, x0, parts = [], [], [], [], []
+    pi = [None] * P
+    for i, cols in enumerate(lay.body):
+        L = ca.SX.zeros(4, 4)
+        J0 = par.pseudo_inertia(pi0[list(cols)])
+        J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
+        L0 = np.linalg.cholesky(J0)
+        for r in range(4):
+            for c in range(r + 1):
+                v = ca.SX.sym(f"L{i}_{r}{c}")
+                L[r, c] = v
+                x.append(v)
+                x0.append(max(L0[r, c], CHOL_MIN) if r == c else L0[r, c])
+                lbx.append(CHOL_MIN if r == c else -np.inf)
+                ubx.append(np.inf)
+        phi = par.from_pseudo_inertia(L @ L.T)
+        for k, c in enumerate(cols):
+            pi[c] = phi[k]
+    for k, cols in enumerate(lay.drive):
+        for m, c in enumerate(cols):
+            kept = (m == 0 and rotor) or (m > 0 and friction)
+            if not kept:
+                pi[c] = ca.SX(pi0[c])
+                continue
+            v = ca.SX.sym(f"d{k}_{m}")
+            pi[c] = v
+            x.append(v)
+            x0.append(max(pi0[c], 0.0) if m < 3 else pi0[c])
+            lbx.append(0.0 if m < 3 else -np.inf)
+            ubx.append(np.inf)
+    piv = ca.vertcat(*pi)
+    e = ca.mtimes(ca.DM(K), piv) - ca.DM(theta)
+    fit = ca.mtimes([e.T, ca.DM(H / hscale), e])
+    dev = (piv - ca.DM(pi0)) / ca.DM(s)
+    obj = fit + PRIOR_WEIGHT * B.count * ca.sumsqr(dev) / P
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
+            "ipopt.tol": 1e-9, "ipopt.acceptable_tol": 1e-6, "ipopt.acceptable_iter": 10}
+    opts.update(ipopt_options or {})
+    solver = ca.nlpsol("physical", "ipopt", {"x": ca.vertcat(*x), "f": obj}, opts)
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx)
+    stats = solver.stats()
+    value = ca.Function("pi", [ca.vertcat(*x)], [piv])(sol["x"])
+    return np.asarray(value, float).ravel(), int(stats.get("iter_count", -1))

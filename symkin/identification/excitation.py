@@ -1,0 +1,190 @@
+"""Excitation trajectories: finite Fourier series that make the base regressor well conditioned.
+
+Each joint follows Swevers' periodic trajectory (period ``T``, ``omega = 2 pi / T``, ``K`` harmonics)::
+
+    q_i(t) = q0_i + sum_l [ a_il / (omega l) sin(omega l t) - b_il / (omega l) cos(omega l t) ]
+    qd_i   = sum_l [ a_il cos(omega l t) + b_il sin(omega l t) ]
+    qdd_i  = sum_l omega l [ -a_il sin(omega l t) + b_il cos(omega l t) ]
+
+The coefficients ``(q0, a, b)`` (``n (2K + 1)`` numbers) are chosen by CasADi/IPOPT to minimise
+``-log det(C)`` of the correlation matrix ``C = D W^T W D`` of the base regressor ``W`` stacked over
+``samples`` points of the period (``D`` scales ``W``'s columns to unit norm): ``C`` has unit diagonal,
+so ``det C <= 1`` with equality exactly when the columns are orthogonal (condition number 1); it is a
+smooth stand-in for ``cond(W)``, which is reported. Constraints, at ``8 K`` points per period of the
+highest harmonic (linear in the coefficients): positions within the joint limits (less a 5 % margin
+of the range; +-pi where a joint has none), speeds within the velocity limits (or ``max_velocity``),
+accelerations within ``max_acceleration``, and rest at ``t = 0`` (``qd = qdd = 0``, hence also at
+``t = T``), so the robot can start the trajectory from standstill and repeat it. IPOPT starts from
+``starts`` seeded random coefficients; the best optimum is kept.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from ..model import JointType
+
+
+@dataclass
+class Excitation:
+    """An optimised trajectory: ``coefficients`` (``2K + 1`` rows: ``q0``, ``a_1..a_K``, ``b_1..b_K``;
+    one column per joint), its period and harmonics, and ``cond`` (of the unit-column base regressor
+    over the samples of :meth:`sample` at the requested rate)."""
+    coefficients: np.ndarray
+    period: float
+    harmonics: int
+    cond: float = math.nan
+    objective: float = math.nan
+
+    def basis(self, t):
+        """``(Pq, Pv, Pa)``: the ``(len(t), 2K + 1)`` matrices with ``q = Pq coefficients`` etc."""
+        return fourier_basis(np.asarray(t, float), self.period, self.harmonics)
+
+    def sample(self, rate):
+        """``(t, q, qd, qdd)`` over one period at ``rate`` Hz (``t = 0, 1/rate, ...``, ``T`` excluded)."""
+        N = max(int(round(self.period * rate)), 1)
+        t = np.arange(N) / float(rate)
+        Pq, Pv, Pa = self.basis(t)
+        c = self.coefficients
+        return t, Pq @ c, Pv @ c, Pa @ c
+
+
+def fourier_basis(t, period, K):
+    w = 2 * math.pi / period
+    l = w * np.arange(1, K + 1)
+    S, C = np.sin(np.outer(t, l)), np.cos(np.outer(t, l))
+    one, zero = np.ones((len(t), 1)), np.zeros((len(t), 1))
+    return (np.hstack([one, S / l, -C / l]), np.hstack([zero, C, S]), np.hstack([zero, -S * l, C * l]))
+
+
+def limits(robot, max_velocity=None, max_acceleration=5.0, margin=0.05):
+    """``(lower, upper, vmax, amax)`` per joint (see the module docstring)."""
+    lo, hi, v = [], [], []
+    for j in robot.coordinates:
+        span = (-math.pi, math.pi) if j.type is not JointType.PRISMATIC else (-0.5, 0.5)
+        a = span[0] if j.lower is None or not math.isfinite(j.lower) else float(j.lower)
+        b = span[1] if j.upper is None or not math.isfinite(j.upper) else float(j.upper)
+        m = margin * (b - a)
+        lo.append(a + m)
+        hi.append(b - m)
+        vl = float(j.velocity_limit) if j.velocity_limit else None
+        v.append(min(x for x in (vl, max_velocity) if x is not None) if (vl or max_velocity) else 1.0)
+    n = robot.n
+    return np.array(lo), np.array(hi), np.array(v), np.full(n, float(max_acceleration))
+
+
+def excite(robot, harmonics=5, period=10.0, rate=500.0, seed=0, starts=3, samples=None,
+           max_velocity=None, max_acceleration=5.0, max_iter=300, friction=True, rotor=True) -> Excitation:
+    """Optimise an excitation trajectory for ``robot`` (see the module docstring)."""
+    import casadi as ca
+    from .base_parameters import base_parameters
+    from .regressor import joint_frame_function
+    if harmonics < 1 or period <= 0 or rate <= 0:
+        raise InputError("--harmonics must be at least 1, --period and --rate positive")
+    if robot.free_parameters:
+        names = ", ".join(map(str, robot.free_parameters))
+        raise InputError(f"parameters {names} have no value; give them with --param NAME=VALUE")
+    n, K = robot.n, int(harmonics)
+    lo, hi, vmax, amax = limits(robot, max_velocity, max_acceleration)
+    if np.any(hi <= lo):
+        raise InputError("a joint's limits leave no room to move (upper <= lower after the 5 % margin)")
+    B = base_parameters(robot, numeric=True, friction=friction, rotor=rotor, exact=False)
+    b = B.count
+    Ns = samples or max(40, 3 * -(-b // n))
+    t_opt = (np.arange(Ns) + 0.5) * period / Ns
+    f = joint_frame_function(robot)
+    Fm = f.map(Ns, "serial")
+    x = ca.MX.sym("x", (2 * K + 1) * n)
+    X = ca.reshape(x, 2 * K + 1, n)
+    Pq, Pv, Pa = fourier_basis(t_opt, period, K)
+    Y = Fm(ca.mtimes(ca.DM(Pq), X).T, ca.mtimes(ca.DM(Pv), X).T, ca.mtimes(ca.DM(Pa), X).T)
+    width = f.size_out(0)[1]
+    idx = np.concatenate([k * width + np.array(B.independent) for k in range(Ns)])
+    Yb = Y[:, idx.tolist()]
+    A = 0
+    for k in range(Ns):
+        Yk = Yb[:, k * b:(k + 1) * b]
+        A = A + ca.mtimes(Yk.T, Yk)
+    d = 1 / ca.sqrt(ca.diag(A) + 1e-300)
+    obj = -ca.log(ca.det(A * ca.mtimes(d, d.T)))
+    # linear constraints on a fine grid, and rest at t = 0
+    Nc = max(24 * K, 60)
+    tc = np.arange(Nc) * period / Nc
+    Cq, Cv, Ca = fourier_basis(tc, period, K)
+    _, Rv, Ra = fourier_basis(np.zeros(1), period, K)
+    g = [ca.vec(ca.mtimes(ca.DM(Cq), X)), ca.vec(ca.mtimes(ca.DM(Cv), X)), ca.vec(ca.mtimes(ca.DM(Ca), X)),
+         ca.vec(ca.mtimes(ca.DM(Rv), X)), ca.vec(ca.mtimes(ca.DM(Ra), X))]
+    lbg = np.concatenate([np.repeat(lo, Nc), np.repeat(-vmax, Nc), np.repeat(-amax, Nc), np.zeros(2 * n)])
+    ubg = np.concatenate([np.repeat(hi, Nc), np.repeat(vmax, Nc), np.repeat(amax, Nc), np.zeros(2 * n)])
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter),
+            "ipopt.hessian_approximation": "limited-memory", "ipopt.tol": 1e-6}
+    solver = ca.nlpsol("excite", "ipopt", {"x": x, "f": obj, "g": ca.vertcat(*g)}, opts)
+    rng = np.random.default_rng(seed)
+    best = None
+    for _ in range(max(1, int(starts))):
+        x0 = _start(rng, n, K, period, lo, hi, vmax, amax)
+        sol = solver(x0=x0, lbg=lbg, ubg=ubg)
+        val = float(sol["f"])
+        if math.isfinite(val) and (best is None or val < best[0]):
+            best = (val, np.asarray(sol["x"], float).ravel())
+    if best is None:
+        raise InputError("the excitation optimisation found no feasible trajectory; loosen the limits "
+                         "(--max-velocity, --max-acceleration) or change --period")
+    coef = best[1].reshape(n, 2 * K + 1).T
+    coef[1:] *= _shrink(coef, period, K, rate, lo, hi, vmax, amax)
+    ex = Excitation(coef, float(period), K, objective=best[0])
+    ex.cond = condition_number(robot, ex, rate, B)
+    return ex
+
+
+def _shrink(coef, period, K, rate, lo, hi, vmax, amax):
+    """The factor (at most 1) that brings the motion within the limits on the output grid too (the
+    optimisation constrains a coarser one)."""
+    t = np.arange(max(int(round(period * rate)), 1)) / float(rate)
+    Pq, Pv, Pa = fourier_basis(t, period, K)
+    q0 = coef[0]
+    motion = coef.copy()
+    motion[0] = 0
+    dq = Pq @ motion
+    s = 1.0
+    for peak, cap in ((np.max(np.abs(Pv @ motion), axis=0), vmax), (np.max(np.abs(Pa @ motion), axis=0), amax),
+                      (np.max(dq, axis=0), hi - q0), (np.max(-dq, axis=0), q0 - lo)):
+        with np.errstate(divide="ignore"):
+            s = min(s, float(np.min(np.where(peak > 0, cap / peak, np.inf))))
+    return min(1.0, s * (1 - 1e-9)) if s < 1.0 else 1.0
+
+
+def _start(rng, n, K, period, lo, hi, vmax, amax):
+    """Random coefficients well inside the limits, at rest at ``t = 0`` (a feasible start)."""
+    X = np.zeros((2 * K + 1, n))
+    X[0] = (lo + hi) / 2
+    a = rng.normal(size=(K, n))
+    a -= a.mean(axis=0)                       # sum_l a_l = 0: qd(0) = 0
+    bb = rng.normal(size=(K, n))
+    bb -= np.outer(np.arange(1, K + 1), (np.arange(1, K + 1) @ bb)) / np.sum(np.arange(1, K + 1) ** 2)
+    Pq, Pv, Pa = fourier_basis(np.linspace(0, period, 200), period, K)
+    X[1:K + 1], X[K + 1:] = a, bb
+    # scale the motion to a third of what the limits allow
+    Xm = X.copy()
+    Xm[0] = 0
+    s = np.inf
+    for P, cap in ((Pq, (hi - lo) / 2), (Pv, vmax), (Pa, amax)):
+        peak = np.max(np.abs(P @ Xm), axis=0)
+        s = min(s, float(np.min(cap / np.maximum(peak, 1e-12))))
+    X[1:] *= s / 3
+    return X.T.reshape(-1)
+
+
+def condition_number(robot, ex, rate, B=None) -> float:
+    """``cond`` of the unit-column base regressor over the trajectory sampled at ``rate``."""
+    from .base_parameters import base_parameters
+    from .regressor import joint_frame_function, stacked
+    B = B or base_parameters(robot, numeric=True, exact=False)
+    t, q, qd, qdd = ex.sample(rate)
+    W = stacked(robot, q, qd, qdd, quantity=joint_frame_function(robot))[:, B.independent]
+    W = W / np.maximum(np.linalg.norm(W, axis=0), 1e-300)
+    s = np.linalg.svd(W, compute_uv=False)
+    return float(s[0] / s[-1]) if s[-1] > 0 else math.inf
