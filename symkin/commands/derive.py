@@ -26,6 +26,8 @@ def add_args(p):
     p.add_argument("--fk", action="store_true", help="the joint table, each A_i and T_0^n")
     p.add_argument("--jacobian", action="store_true", help="the Jacobian, det J and the singular configurations")
     p.add_argument("--dynamics", action="store_true", help="M, C, g and the equations of motion")
+    p.add_argument("--base-parameters", action="store_true",
+                   help="the base dynamic parameters as combinations of the standard ones (not in the default set)")
     p.add_argument("--format", choices=FORMATS, default=None,
                    help="text (default; or from the --out suffix: .tex, .md), latex, markdown")
     p.add_argument("--out", default=None, help="write to FILE (atomically) instead of stdout")
@@ -49,13 +51,17 @@ def run(args) -> int:
                             f"{', '.join(SUFFIX_FORMAT)} or give --format")
         fmt = fmt or SUFFIX_FORMAT.get(suffix, "text")
     fmt = fmt or "text"
-    sections = [s for s in ("fk", "jacobian", "dynamics") if getattr(args, s)] or ["fk", "jacobian", "dynamics"]
+    sections = [s for s in ("fk", "jacobian", "dynamics") if getattr(args, s)] or \
+        ([] if args.base_parameters else ["fk", "jacobian", "dynamics"])
     opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols)
     if args.budget is not None:
         if not args.budget > 0:
             raise UserError("--budget: must be a positive number of seconds")
         opts.set_budget(args.budget)
     doc, notation = derive(robot, sections, opts)
+    if args.base_parameters:
+        from ..identification.derivation import blocks
+        doc.add(*blocks(robot, numeric=args.numeric))
     out = P.render(doc, notation, fmt)
     if args.out:
         with writing(args.out):
