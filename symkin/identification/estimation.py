@@ -13,8 +13,8 @@ With ``W`` the base regressor stacked over the samples (``N n x b``) and ``y`` t
   satisfying the triangle inequalities; Wensing, Kim & Slotine 2017), ``Ia, fv, fc >= 0`` -- by
   writing ``J = L L^T`` with ``L`` lower triangular (diagonal above a small positive bound): a CasADi
   NLP solved by IPOPT. The fit term is the ``wls`` criterion written in the base parameters,
-  ``(K pi - theta_wls)^T W^T G^2 W (K pi - theta_wls)`` (equal to ``|G (W K pi - y)|^2`` up to a
-  constant), plus ``1e-6`` times a scaled distance to the robot's own (prior) parameters, which fixes
+  ``(K pi - theta_wls)^T W^T G^2 W (K pi - theta_wls) / s^2`` (equal to ``|G (W K pi - y)|^2 / s^2`` up
+  to a constant: one standard deviation costs one), plus ``1e-3`` times a scaled distance to the robot's own (prior) parameters, which fixes
   the combinations the data cannot see; the robot's own parameters are the starting point.
 
 Columns of ``W`` are scaled to unit norm before solving (the condition number :attr:`Fit.cond` is
@@ -142,14 +142,16 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
         sig = np.sqrt(np.sum(r ** 2, axis=0) / dof)
         sig = np.where(sig > 0, sig, max(sig.max(), 1e-12))
         G = np.tile(1.0 / sig, samples.N)
-        theta, cov = _QR(Ws * G[:, None], y * G).solve(scale)
+        wqr = _QR(Ws * G[:, None], y * G)
+        theta, cov = wqr.solve(scale)
         if method == "ls":
             theta_w, theta, cov = theta, theta_ls, cov_ls
     fit = Fit(method, list(B.names), theta, np.sqrt(np.maximum(np.diag(cov), 0)), None,
               samples.tau, samples.t, cond, cond_raw, samples.N)
     if method == "physical" or standard:
-        pi, iters = physical(robot, B, W * G[:, None], theta_w if method == "ls" else theta, friction, rotor,
-                             ipopt_options)
+        # the wls criterion in the base parameters, in units of its residual variance
+        Rs = wqr.R * scale / math.sqrt(max(wqr.res2 / max(wqr.rows - b, 1), 1e-300))
+        pi, iters = physical(robot, B, Rs, theta_w if method == "ls" else theta, friction, rotor, ipopt_options)
         fit.standard, fit.standard_names, fit.iterations = pi, list(par.layout(robot).names), iters
         if method == "physical":
             fit.theta = B.K_numeric @ pi
@@ -182,10 +184,10 @@ class _QR:
 # physically consistent
 
 
+#: the prior's weight against the fit (the fit in units of the noise variance)
+PRIOR_WEIGHT = 1e-3
 #: the smallest diagonal entry of the Cholesky factor of each pseudo-inertia
 CHOL_MIN = 1e-4
-#: the prior's weight against the fit (scaled)
-PRIOR_WEIGHT = 1e-6
 
 
 def _prior_scale(lay, pi0):
@@ -203,15 +205,17 @@ def _prior_scale(lay, pi0):
     return np.maximum(np.abs(pi0), s)
 
 
-def physical(robot, B, Wg, theta, friction=True, rotor=True, ipopt_options=None):
-    """``(pi, iterations)``: the physically consistent standard parameters (see the module docstring);
-    ``Wg`` the weighted base regressor, ``theta`` the weighted least-squares estimate."""
+def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None):
+    """``(pi, iterations)``: the physically consistent standard parameters (see the module docstring).
+
+    Minimises ``|Rs (K pi - theta)|^2 + prior`` (``Rs^T Rs = W^T G^2 W / s^2``: a deviation of one
+    standard deviation costs one) over each body's Cholesky factor ``L`` (``J = L L^T``) and the drive
+    parameters (``Ia, fv, fc >= 0``), from the robot's own parameters (each ``J`` nudged positive
+    definite)."""
     import casadi as ca
     lay = par.layout(robot)
     P = lay.size
     pi0 = par.numeric_values(robot)
-    H = Wg.T @ Wg
-    hscale = float(np.trace(H)) / H.shape[0]
     K = B.K_numeric
     s = _prior_scale(lay, pi0)
     x, lbx, ubx, x0, parts = [], [], [], [], []
@@ -245,12 +249,14 @@ def physical(robot, B, Wg, theta, friction=True, rotor=True, ipopt_options=None)
             lbx.append(0.0 if m < 3 else -np.inf)
             ubx.append(np.inf)
     piv = ca.vertcat(*pi)
-    e = ca.mtimes(ca.DM(K), piv) - ca.DM(theta)
-    fit = ca.mtimes([e.T, ca.DM(H / hscale), e])
+    e = ca.mtimes(ca.DM(Rs), ca.mtimes(ca.DM(K), piv) - ca.DM(theta))
     dev = (piv - ca.DM(pi0)) / ca.DM(s)
-    obj = fit + PRIOR_WEIGHT * B.count * ca.sumsqr(dev) / P
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 500,
-            "ipopt.tol": 1e-9, "ipopt.acceptable_tol": 1e-6, "ipopt.acceptable_iter": 10}
+    obj = ca.sumsqr(e) + PRIOR_WEIGHT * B.count * ca.sumsqr(dev) / P
+    # the fit is in units of the noise variance, so changes of 1e-6 of it are far below statistical
+    # significance: IPOPT stops there rather than creeping along the directions the data cannot see
+    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1000,
+            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-2, "ipopt.acceptable_iter": 5,
+            "ipopt.acceptable_obj_change_tol": 1e-6}
     opts.update(ipopt_options or {})
     solver = ca.nlpsol("physical", "ipopt", {"x": ca.vertcat(*x), "f": obj}, opts)
     sol = solver(x0=x0, lbx=lbx, ubx=ubx)
