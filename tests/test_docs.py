@@ -37,7 +37,8 @@ def test_the_docs_exist():
     names = set(pages())
     for required in ("index.md", "conventions.md", "spec.md", "api.md", "cli.md",
                      "tutorials/planar2r.md", "tutorials/planar3r_ik.md", "tutorials/twist_exponential.md",
-                     "tutorials/stanford.md", "tutorials/geared_link.md", "tutorials/panda.md", "tutorials/own_arm.md"):
+                     "tutorials/stanford.md", "tutorials/geared_link.md", "tutorials/panda.md", "tutorials/own_arm.md",
+                     "identification.md", "tutorials/identify_your_arm.md"):
         assert required in names, required
 
 
