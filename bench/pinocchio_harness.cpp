@@ -6,7 +6,8 @@
 //   then per joint: kind ax ay az parent  R(9, row-major) p(3)  mass c(3) I(6: xx xy yy xz yz zz)
 // kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU.
 // Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
-// computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba: the same loop as the
+// computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba, computeJointTorqueRegressor
+// (bench/bench_identification.py): the same loop as the
 // generated NAME_bench.c (a pool of 64 fixed pseudo-random states, cycled).
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
@@ -14,6 +15,7 @@
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/aba.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -98,6 +100,8 @@ int main(int argc, char **argv) {
        [&]() { return data.g(0); });
   time("rnea", [&](int k) { pin::rnea(model, data, Q[k], V[k], A[k]); }, [&]() { return data.tau(0); });
   time("aba", [&](int k) { pin::aba(model, data, Q[k], V[k], A[k]); }, [&]() { return data.ddq(0); });
+  time("computeJointTorqueRegressor", [&](int k) { pin::computeJointTorqueRegressor(model, data, Q[k], V[k], A[k]); },
+       [&]() { return data.jointTorqueRegressor(0, 10 * n - 1); });
   if (sink == 12345.678) std::printf("%g\n", sink);
   return 0;
 }

@@ -170,8 +170,31 @@ def stacked(robot, Q, QD, QDD, quantity="regressor", params=None) -> np.ndarray:
     blocks = []
     for start in range(0, N, chunk):
         m = min(chunk, N - start)
-        F = robot.memo.get(("identification", "map", f.name(), m), lambda: f.map(m, "serial"))
-        out = F(*[a[:, start:start + m] for a in args]).full()
+        F = robot.memo.get(("identification", "map", f.name(), m), lambda: _Mapped(f, m))
+        out = F(*[a[:, start:start + m] for a in args])
         width = out.shape[1] // m
         blocks.append(out.reshape(n, m, width).transpose(1, 0, 2).reshape(m * n, width))
     return np.vstack(blocks)
+
+
+class _Mapped:
+    """``f`` (densified) mapped over ``m`` states and called through preallocated NumPy buffers
+    (no DM conversion of the large output)."""
+
+    def __init__(self, f, m):
+        x = f.sx_in()
+        dense = ca.Function(f.name() + "_dense", x, [ca.densify(f(*x))], f.name_in(), f.name_out())
+        F = dense.map(m, "serial")
+        self._buf, self._run = F.buffer()
+        self._ins = [np.zeros(F.nnz_in(i)) for i in range(F.n_in())]
+        self._out = np.zeros(F.nnz_out(0))
+        for i, a in enumerate(self._ins):
+            self._buf.set_arg(i, memoryview(a))
+        self._buf.set_res(0, memoryview(self._out))
+        self._shape = (F.size1_out(0), F.size2_out(0))
+
+    def __call__(self, *args):
+        for a, x in zip(self._ins, args):
+            a[:] = np.asarray(x, float).reshape(-1, order="F")
+        self._run()
+        return self._out.reshape(self._shape, order="F").copy()
