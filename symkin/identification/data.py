@@ -47,12 +47,12 @@ def read_csv(path, n: int, cutoff: float | None = None, name: str | None = None)
     where = name or str(path)
     try:
         with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
+            first = next(csv.reader(fh), None)
     except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"{where}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
-    if not rows:
+    if not first:
         raise InputError(f"{where}: the file is empty (it needs a header row: t, q_1..q_{n}, tau_1..tau_{n})")
-    header = [h.strip() for h in rows[0]]
+    header = [h.strip() for h in first]
     col = {h: k for k, h in enumerate(header)}
     if "t" not in col:
         raise InputError(f"{where}: no column 't' (the header has {', '.join(header[:8]) or 'nothing'}); "
@@ -71,6 +71,30 @@ def read_csv(path, n: int, cutoff: float | None = None, name: str | None = None)
     names = ["t"] + [f"{k}_{i}" for k in ("q", "tau") + tuple(k for k in ("qd", "qdd") if rates[k])
                      for i in range(1, n + 1)]
     idx = [col[c] for c in names]
+    data = _fast(path, idx, len(header))
+    if data is None:                       # something to report: find it, line by line
+        data = _slow(path, where, header, names, idx)
+    return _samples(data, n, rates, cutoff, where)
+
+
+def _fast(path, idx, width):
+    """The columns ``idx`` by NumPy's parser, or ``None`` when a row is short, a value is not a
+    number or not finite (the slow path then names it)."""
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = np.loadtxt(fh, delimiter=",", skiprows=1, ndmin=2)
+    except (ValueError, UnicodeDecodeError):
+        return None
+    if data.size == 0:
+        return np.empty((0, len(idx)))
+    if data.shape[1] != width or not np.all(np.isfinite(data[:, idx])):
+        return None
+    return data[:, idx]
+
+
+def _slow(path, where, header, names, idx):
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
     data = np.empty((len(rows) - 1, len(names)))
     for r, row in enumerate(rows[1:]):
         line = r + 2
@@ -86,6 +110,10 @@ def read_csv(path, n: int, cutoff: float | None = None, name: str | None = None)
                 raise InputError(f"{where} line {line}, column {c}: {text} is not a finite number "
                                  f"(remove or fill that row)")
             data[r, k] = v
+    return data
+
+
+def _samples(data, n, rates, cutoff, where):
     t = data[:, 0]
     if len(t) >= 2 and np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0))

@@ -30,6 +30,7 @@ import numpy as np
 from ..errors import InputError
 from . import parameters as par
 from .base_parameters import base_parameters
+from .linalg import gram
 from .regressor import joint_frame_function, stacked
 
 METHODS = ("ls", "wls", "physical")
@@ -173,7 +174,7 @@ class _QR:
         self.rows = Ws.shape[0]
         R = None
         try:
-            R = np.linalg.cholesky(Ws.T @ Ws).T
+            R = np.linalg.cholesky(gram(Ws)).T
             d = np.abs(np.diag(R))
             if not np.all(np.isfinite(R)) or d.min() < 1e-6 * d.max():
                 R = None
@@ -181,7 +182,7 @@ class _QR:
             pass
         if R is not None:
             self.R = R
-            self.qy = np.linalg.solve(R.T, Ws.T @ y)
+            self.qy = np.linalg.solve(R.T, gram(Ws, y))
             self.res2 = max(float(y @ y - self.qy @ self.qy), 0.0)
             return
         Ra = np.linalg.qr(np.column_stack([Ws, y]), mode="r")

@@ -20,3 +20,16 @@ def pivoted(A, k=None) -> list:
         for _ in range(2):                   # twice is enough (Kahan, Parlett)
             A[:, left] -= np.outer(u, u @ A[:, left])
     return order
+
+
+def gram(A, B=None) -> np.ndarray:
+    """``A^T A`` (or ``A^T B``) summed over blocks of rows small enough that the BLAS runs each product
+    on one thread: on a machine whose cores are busy, multi-threaded BLAS on a tall matrix can be
+    ten times slower than one thread, and the blocks cost nothing in arithmetic."""
+    B = A if B is None else B
+    B2 = B.reshape(B.shape[0], -1)
+    rows = max(8, 200000 // max(A.shape[1] * B2.shape[1], 1))
+    out = np.zeros((A.shape[1], B2.shape[1]))
+    for s in range(0, A.shape[0], rows):
+        out += A[s:s + rows].T @ B2[s:s + rows]
+    return out if B.ndim == 2 else out[:, 0]

@@ -166,14 +166,17 @@ def stacked(robot, Q, QD, QDD, quantity="regressor", params=None) -> np.ndarray:
     if robot.free_parameters:
         pv = np.asarray(params, float).reshape(-1, 1)
         args.append(np.repeat(pv, N, axis=1))
-    chunk = 4096
+    m = min(4096, N)                       # one mapped function per size: the last block is padded
+    F = robot.memo.get(("identification", "map", f.name(), m), lambda: _Mapped(f, m))
     blocks = []
-    for start in range(0, N, chunk):
-        m = min(chunk, N - start)
-        F = robot.memo.get(("identification", "map", f.name(), m), lambda: _Mapped(f, m))
-        out = F(*[a[:, start:start + m] for a in args])
+    for start in range(0, N, m):
+        part = [a[:, start:start + m] for a in args]
+        k = part[0].shape[1]
+        if k < m:
+            part = [np.hstack([x, np.repeat(x[:, -1:], m - k, axis=1)]) for x in part]
+        out = F(*part)
         width = out.shape[1] // m
-        blocks.append(out.reshape(n, m, width).transpose(1, 0, 2).reshape(m * n, width))
+        blocks.append(out.reshape(n, m, width).transpose(1, 0, 2)[:k].reshape(k * n, width))
     return np.vstack(blocks)
 
 
