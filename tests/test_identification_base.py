@@ -173,3 +173,23 @@ def test_urdf_base_parameters_are_numbers_and_name_no_effect_parameters():
     # joint 1 turns about the gravity axis: of link 1 only its inertia about that axis acts
     assert {f"{k}1" for k in ("M", "MX", "MY", "MZ", "XX", "XY", "XZ", "YY", "YZ")} <= set(B.no_effect)
     assert all(e.free_symbols <= set(par.symbols(robot)) for e in B.expressions)
+
+
+def test_tree_with_mimic_base_regressor_times_base_parameters_is_tau():
+    """A branching tree with a mimic joint (tests/test_trees.py): the structure runs over the parent
+    array and the mimic rows fold as tau does; the rank is Pinocchio's on the projected regressor."""
+    from test_trees import build
+    robot, model, G, o = build([-1, 0, 1, 2, 1, 0, 5], seed=3, mimic={4: (1, 0.7, 0.1)})
+    model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
+    check_base_regressor(robot)
+    data = model.createData()
+    rng = np.random.default_rng(SEED)
+    rows = []
+    for _ in range(200):
+        q, qd, qdd = rng.uniform(-2, 2, (3, robot.n))
+        rows.append(G.T @ pin.computeJointTorqueRegressor(model, data, G @ q + o, G @ qd, G @ qdd))
+    W = np.vstack(rows)
+    norms = np.linalg.norm(W, axis=0)
+    W = W[:, norms > 1e-9 * norms.max()]
+    s = np.linalg.svd(W / np.linalg.norm(W, axis=0), compute_uv=False)
+    assert robot.base_parameters(friction=False, rotor=False).count == int(np.sum(s > 1e-9 * s[0]))
