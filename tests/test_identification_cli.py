@@ -172,7 +172,7 @@ def test_identify_bad_input(planar_data, capsys, tmp_path):
     one_error(capsys, "identify", "planar2r", p, match="not uniformly sampled")
     # options
     good = str(d / "data.csv")
-    one_error(capsys, "identify", "planar2r", good, "--out", str(tmp_path / "x.urdf"), match="name the file .yaml or .yml")
+    one_error(capsys, "identify", "planar2r", good, "--out", str(tmp_path / "x.urdf"), match="written as .yaml or .yml")
     one_error(capsys, "identify", "planar2r", good, "--plot", str(tmp_path / "x.jpg"), match="PNG")
     one_error(capsys, "identify", "planar2r", good, "--method", "magic", match="invalid choice")
     one_error(capsys, "identify", "planar2r", str(tmp_path / "nope.csv"), match="no such file")

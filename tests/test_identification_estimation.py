@@ -193,3 +193,24 @@ def test_rates_estimated_from_positions():
     assert np.abs(S.qd - qd[dt.EDGE:-dt.EDGE]).max() < 1e-3 * np.abs(qd).max()
     fit = est.identify(b.robot, S, "ls")
     assert np.all(b.prediction_error(fit.theta) < b.sigma)
+
+
+def test_a_urdf_chain_written_as_a_poe_spec_has_the_same_dynamics(tmp_path):
+    """``--out x.yaml`` for a URDF robot: a poe spec whose mass matrix, gravity and inverse dynamics
+    (friction and rotor included) equal those of the URDF written with the same parameters."""
+    b = bench("ur5")
+    fit = est.identify(b.robot, b.samples, "physical")
+    yml, urdf = tmp_path / "ur5.yaml", tmp_path / "ur5.urdf"
+    output.write_model(b.robot, fit.standard, yml)
+    with pytest.warns(UserWarning):
+        output.write_model(b.robot, fit.standard, urdf)
+    spec, urdf_robot = load(str(yml)), load(str(urdf), tip=b.robot.tip_link)
+    assert spec.convention.value == "poe" and spec.n == b.robot.n
+    rng = np.random.default_rng(4)
+    f_spec, f_urdf = spec.numeric("tau"), urdf_robot.numeric("tau", friction=False)
+    Ia = fit.standard[[c[0] for c in par.layout(b.robot).drive]]
+    fv, fc, off = (fit.standard[[c[k] for c in par.layout(b.robot).drive]] for k in (1, 2, 3))
+    for _ in range(5):
+        q, qd, qdd = rng.uniform(-2, 2, (3, b.robot.n))
+        want = f_urdf(q, qd, qdd) + Ia * qdd + fv * qd + fc * np.sign(qd) + off
+        assert np.allclose(f_spec(q, qd, qdd), want, rtol=1e-9, atol=1e-9)

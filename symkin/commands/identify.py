@@ -21,8 +21,8 @@ def add_args(p):
                    help="low-pass cut-off for estimating qd, qdd when the CSV has none (default: 10 Hz, "
                         "at most a fifth of the sampling rate)")
     p.add_argument("--out", default=None, metavar="FILE",
-                   help="write the identified robot (physical parameters): a YAML spec for a spec robot, "
-                        "a URDF for a URDF robot")
+                   help="write the identified robot (physical parameters): .yaml/.yml a YAML spec (for a "
+                        "URDF chain: a poe spec), .urdf (URDF robots) the URDF with the identified inertials")
     p.add_argument("--plot", default=None, metavar="PNG", help="plot measured and predicted torques per joint")
     p.add_argument("--no-friction", action="store_true", help="leave the friction columns fv, fc, off out")
     p.add_argument("--no-rotor", action="store_true", help="leave the rotor inertia columns Ia out")
@@ -41,9 +41,8 @@ def run(args) -> int:
         check_output_file(args.out)
         ok = output.suffix_for(robot)
         if not args.out.lower().endswith(ok):
-            kind = "URDF" if ok == (".urdf",) else "YAML spec"
-            raise UserError(f"--out {args.out!r}: {robot.name} is written as a {kind}; name the file "
-                            f"{' or '.join(ok)}")
+            raise UserError(f"--out {args.out!r}: {robot.name}'s identified model is written as "
+                            f"{' or '.join(ok)} (a {'URDF or a ' if '.urdf' in ok else ''}YAML spec); name the file so")
     if args.plot:
         check_output_file(args.plot, "--plot")
         if not args.plot.lower().endswith(".png"):

@@ -5,11 +5,15 @@
   inertia about the centre of mass, in the link frame -- the spec's own convention), ``motor``
   (``inertia = Ia / r^2`` with the spec's gear ratio ``r``) and ``friction`` (``viscous``,
   ``coulomb``, ``offset``). Inertials that fixed rows carried are folded into the moving link.
-* A URDF robot gets its URDF back with each moving link's ``<inertial>`` replaced by the identified
-  body (the links rigidly attached to it, whose inertials the model had merged into it, lose
-  theirs) and each joint's ``<dynamics damping friction>`` set to ``fv`` and ``fc``. URDF has no
-  field for the rotor inertia ``Ia`` or the torque offset ``off``: they are written in an XML
-  comment before the joint, and a warning says so when any is not negligible.
+* A URDF robot, written as ``.urdf``, gets its URDF back with each moving link's ``<inertial>``
+  replaced by the identified body (the links rigidly attached to it, whose inertials the model had
+  merged into it, lose theirs) and each joint's ``<dynamics damping friction>`` set to ``fv`` and
+  ``fc``. URDF has no field for the rotor inertia ``Ia`` or the torque offset ``off``: they are
+  written in an XML comment before the joint, and a warning says so when any is not negligible.
+* A URDF serial chain written as ``.yaml``/``.yml`` becomes a ``poe`` spec with every identified
+  parameter: each joint's space-frame screw and the tool's home pose from the URDF's frames at
+  ``q = 0``, the links at home in base coordinates, ``motor.inertia = Ia`` (gear ratio 1). Trees and
+  mimic joints have no YAML form (an error says to write a URDF).
 """
 from __future__ import annotations
 
@@ -46,12 +50,24 @@ def bodies(robot, pi):
 
 
 def suffix_for(robot) -> tuple:
-    return (".urdf",) if robot.convention is Convention.URDF else SPEC_SUFFIXES
+    """The file suffixes ``identify --out`` can write for ``robot``."""
+    return (".urdf",) + SPEC_SUFFIXES if robot.convention is Convention.URDF else SPEC_SUFFIXES
+
+
+def model_text(robot, pi, kind, note=""):
+    """The identified robot as ``kind`` = ``"urdf"`` or ``"yaml"`` text (see the module docstring)."""
+    if robot.convention is Convention.URDF:
+        return urdf_text(robot, pi, note) if kind == "urdf" else poe_spec_text(robot, pi, note)
+    if kind != "yaml":
+        raise UserError(f"{robot.name} comes from a spec; its identified model is a YAML spec (.yaml)")
+    return spec_text(robot, pi, note)
 
 
 def write_model(robot, pi, path, note=""):
-    """Write ``robot`` with the standard parameters ``pi`` to ``path`` (see the module docstring)."""
-    text = urdf_text(robot, pi, note) if robot.convention is Convention.URDF else spec_text(robot, pi, note)
+    """Write ``robot`` with the standard parameters ``pi`` to ``path``: a URDF for ``.urdf``, a YAML
+    spec for ``.yaml``/``.yml`` (see the module docstring)."""
+    kind = "urdf" if str(path).lower().endswith(".urdf") else "yaml"
+    text = model_text(robot, pi, kind, note)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)
 
@@ -80,6 +96,57 @@ def spec_text(robot, pi, note=""):
     if note:
         data["description"] = note
     head = f"# {robot.name}: identified by symkin identify{(' -- ' + note) if note else ''}\n"
+    return head + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
+
+
+def poe_spec_text(robot, pi, note=""):
+    """A URDF serial chain as a ``poe`` YAML spec: each joint's space-frame screw and the tool's home
+    pose from the URDF's frames at ``q = 0``, the identified links at home in base coordinates."""
+    import re
+    if not robot.is_chain or len(robot.tips) != 1 or any(j.mimic is not None for j in robot.joints):
+        raise UserError(f"{robot.name} is a tree (or has mimic joints), which a YAML spec cannot describe; "
+                        f"write the identified model as a URDF (--out FILE.urdf)")
+    zero = np.zeros(robot.n)
+    joints = []
+    used = set()
+    for (inertial, drive), j in zip(bodies(robot, pi), robot.joints):
+        T = np.asarray(robot.numeric("fk", link=j.link_name)(zero), float)
+        R, p = T[:3, :3], T[:3, 3]
+        tw = np.array(j.twist.evalf(), float).ravel()
+        name = re.sub(r"\W", "_", j.name)
+        name = name if re.match(r"^[A-Za-z_]", name) else "q_" + name
+        while name in used:
+            name += "_"
+        used.add(name)
+        jd = {"name": name, "type": j.type.value}
+        if j.type.value == "prismatic":
+            jd["axis"] = [_num(x) for x in R @ tw[:3]]
+        else:
+            jd["axis"] = [_num(x) for x in R @ tw[3:]]
+            jd["point"] = [_num(x) for x in p + np.cross(R @ tw[3:], R @ tw[:3])]
+        if j.lower is not None and j.upper is not None:
+            jd["limits"] = [_num(j.lower), _num(j.upper)]
+        for k in ("velocity_limit", "effort_limit"):
+            if getattr(j, k):
+                jd[k] = _num(getattr(j, k))
+        m, c, Ic = inertial
+        Ib = R @ Ic @ R.T
+        jd["link"] = {"mass": _num(m), "com": [_num(x) for x in R @ c + p],
+                      "inertia": [_num(Ib[0, 0]), _num(Ib[1, 1]), _num(Ib[2, 2]), _num(Ib[0, 1]), _num(Ib[0, 2]),
+                                  _num(Ib[1, 2])]}
+        Ia, fv, fc, off = drive
+        jd["motor"] = {"inertia": _num(Ia), "gear_ratio": 1}
+        jd["friction"] = {"viscous": _num(fv), "coulomb": _num(fc), "offset": _num(off)}
+        joints.append(jd)
+    home = np.asarray(robot.numeric("fk")(zero), float)
+    data = {"name": robot.name, "convention": "poe",
+            "description": note or f"{robot.name}, identified by symkin identify",
+            "gravity": [_num(x) for x in np.array(robot.gravity.evalf(), float).ravel()],
+            "home": {"matrix": [[_num(x) for x in row] for row in home]}, "joints": joints}
+    if robot.base != sp.eye(4):
+        data["base"] = {"matrix": [[_num(x) for x in row] for row in np.array(robot.base.evalf(), float)]}
+    head = (f"# {robot.name}: identified by symkin identify, written as a product-of-exponentials spec\n"
+            f"# (screws and links at q = 0 from the URDF's frames; the URDF's link frames are not kept)\n")
     return head + yaml.safe_dump(data, sort_keys=False, default_flow_style=None, width=100)
 
 
