@@ -32,6 +32,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 
 def regressor_c(iters, out_root):
     import bench_codegen as bc
+
     import symkin
     binary = bc.harness()
     robot = symkin.load("panda")
@@ -93,10 +94,11 @@ def identify_timing(N, tmp):
 
 
 def base_parameters_timing():
-    import symkin
-    from robot_data import ARMS
-    from symkin.io.urdf import load_urdf_text
     import robot_data
+    from robot_data import ARMS
+
+    import symkin
+    from symkin.io.urdf import load_urdf_text
     print("\n== base_parameters() of a 7-DoF arm (a fresh robot: functions built, structure, coefficients)")
     out = {}
     t0 = time.perf_counter()

@@ -17,13 +17,20 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import sympy as sp
+from robot_data import ARMS
+from test_identification_regressor import (
+    SEED,
+    arm,
+    builtin,
+    pinocchio_of,
+    random_state,
+    rel,
+)
 
 import symkin
-from robot_data import ARMS
 from symkin.identification import parameters as par
 from symkin.io.load import builtin_names
 from symkin.io.spec import load_spec_text
-from test_identification_regressor import SEED, arm, builtin, pinocchio_of, random_state, rel
 
 pin = pytest.importorskip("pinocchio")
 

@@ -87,7 +87,8 @@ def test_excite_writes_the_trajectory_and_prints_the_condition_number(planar_dat
     lo, hi, v, a = ex.limits(robot)
     X = ex._start(np.random.default_rng(0), 2, 2, 4.0, lo, hi, v, a).reshape(2, 5).T
     assert rep["cond"] < 0.2 * ex.condition_number(robot, ex.Excitation(X, 4.0, 2), 50)
-    rows = list(csv.reader(open(out)))
+    with open(out) as fh:
+        rows = list(csv.reader(fh))
     assert rows[0] == ["t", "q_1", "q_2", "qd_1", "qd_2", "qdd_1", "qdd_2"] and len(rows) == 201
     arr = np.array(rows[1:], float)
     assert np.all(arr[:, 1:3] <= np.array(robot.upper)) and np.all(arr[:, 1:3] >= np.array(robot.lower))

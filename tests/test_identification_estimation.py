@@ -21,9 +21,10 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
-
 import robot_data
 from robot_data import ARMS
+from test_identification_regressor import arm
+
 from symkin.cli import main
 from symkin.identification import data as dt
 from symkin.identification import estimation as est
@@ -33,7 +34,6 @@ from symkin.identification import parameters as par
 from symkin.identification.base_parameters import base_parameters
 from symkin.io import load
 from symkin.io.urdf import load_urdf_text
-from test_identification_regressor import arm
 
 pin = pytest.importorskip("pinocchio")
 
@@ -146,14 +146,15 @@ def test_physical_model_loads_with_positive_definite_inertias_and_spd_mass_matri
 
 def test_identify_command_line_end_to_end(tmp_path, capsys):
     b = bench("ur5")
-    _, rel, _, tip = next(a for a in ARMS if a[0] == "ur5")
+    tip = next(a for a in ARMS if a[0] == "ur5")[3]
     urdf = tmp_path / "ur5_cad.urdf"
     urdf.write_text(b.robot.source.split("\n<!-- symkin chain:")[0])
     traj = tmp_path / "traj.csv"
     assert main(["excite", str(urdf), "--tip", tip, "--out", str(traj), "--harmonics", "2", "--period", "6",
                  "--rate", "100", "--starts", "1", "--samples", "30"]) == 0
     import csv
-    rows = list(csv.reader(open(traj)))
+    with open(traj) as fh:
+        rows = list(csv.reader(fh))
     n = b.robot.n
     assert rows[0] == ["t"] + [f"{k}_{i}" for k in ("q", "qd", "qdd") for i in range(1, n + 1)]
     arr = np.array(rows[1:], float)

@@ -18,11 +18,11 @@ import functools
 
 import numpy as np
 import pytest
-import sympy as sp
-
 import robot_data
-import symkin
+import sympy as sp
 from robot_data import ARMS
+
+import symkin
 from symkin.identification import parameters as par
 from symkin.identification.regressor import joint_frame_function
 from symkin.io.load import builtin_names
@@ -39,7 +39,7 @@ def rel(a, b):
     return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def arm(arm_id):
     """``(robot, Pinocchio model)`` of an example-robot-data arm (the model of the same bodies)."""
     _, relpath, base, tip = next(a for a in ARMS if a[0] == arm_id)
@@ -50,7 +50,7 @@ def arm(arm_id):
     return robot, model
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def builtin(name):
     """A built-in robot, loaded once for these tests (its functions are cached on it)."""
     return symkin.load(name)

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 import json
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, writing
+from ..cli import (
+    UserError,
+    add_robot_args,
+    apply_params,
+    check_output_file,
+    load_robot,
+    writing,
+)
 
 
 def add_args(p):

@@ -7,7 +7,14 @@ import os
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, writing
+from ..cli import (
+    UserError,
+    add_robot_args,
+    apply_params,
+    check_output_file,
+    load_robot,
+    writing,
+)
 
 
 def add_args(p):

@@ -32,8 +32,8 @@ import numpy as np
 import sympy as sp
 
 from ..model import JointType
-from . import parameters as par
 from ..quantities import builder, make
+from . import parameters as par
 from .exact import exact_beta
 from .linalg import pivoted
 from .regressor import joint_frame_function, regressor_sx, stacked
@@ -103,7 +103,7 @@ def _structure(robot, friction, rotor, seed):
             raise RuntimeError(f"base parameters: a dependent column is not a combination of the base ones "
                                f"(relative residual {res.max():.2e})")
     beta = _snap(beta, norms[keep], norms[dep])
-    g = lambda idx: [cols[k] for k in idx]    # noqa: E731  (candidate index -> column index)
+    g = lambda idx: [cols[k] for k in idx]
     return Structure(cols, g(keep), g(dep), g([k for k in range(P) if k not in live]), beta, pivots,
                      params, N)
 

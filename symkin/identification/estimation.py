@@ -237,7 +237,7 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None)
     pi0 = par.numeric_values(robot)
     K = B.K_numeric
     s = _prior_scale(lay, pi0)
-    x, lbx, ubx, x0, parts = [], [], [], [], []
+    x, lbx, ubx, x0 = [], [], [], []
     pi = [None] * P
     for i, cols in enumerate(lay.body):
         L = ca.SX.zeros(4, 4)

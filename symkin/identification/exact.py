@@ -180,8 +180,8 @@ def sampler(robot, numeric, params):
     R, *_ = ring(gens, sp.QQ) if gens else ring([sp.Dummy("one")], sp.QQ)
     try:
         conv = [np.array([[_P(R(sp.expand(e))) for e in row] for row in m.tolist()], dtype=object) for m in consts]
-    except Exception:              # not a polynomial in the parameters (sin(alpha), 1/a, sqrt, ...)
-        return None
+    except (sp.polys.polyerrors.PolynomialError, sp.polys.polyerrors.CoercionFailed, ValueError, TypeError):
+        return None                # not a polynomial in the parameters (sin(alpha), 1/a, sqrt, ...)
     it = iter(conv[1:])
     bodies = [dataclasses.replace(b, KR=next(it), Kp=next(it), v=next(it), w=next(it)) for b in tree.bodies]
     tree = dataclasses.replace(tree, bodies=bodies, gravity=conv[0])
@@ -195,8 +195,8 @@ def solve(A, b, R):
     k = len(A[0])
     try:                           # fraction-free (Bareiss): x = num / den over the polynomial ring
         num, den = M[:, :k].solve_den(M[:, k:])
-    except Exception:              # singular (a badly chosen set of rows)
-        return None
+    except (ZeroDivisionError, ValueError, sp.polys.matrices.exceptions.DMError):
+        return None                # singular (a badly chosen set of rows)
     den = K.to_sympy(den)
     return [sp.factor_terms(sp.cancel(e / den)) for e in num.to_Matrix()]
 
@@ -278,7 +278,7 @@ def _polynomial(x, R):
         return None
     out = []
     for e in x:
-        num, den = sp.fraction(sp.cancel(e))
+        _, den = sp.fraction(sp.cancel(e))
         if den.free_symbols:
             return None
         out.append(sp.expand(e))
@@ -360,16 +360,24 @@ class _Local:
 
     def _sample(self, j, p, count):
         """Exact and float rows (7 per sample) over the columns of bodies ``p`` and ``j``."""
-        from ..dynamics.spatial import add6, cross_motion, dot6, force_to_parent, motion_to_child, scale6
+        from ..dynamics.spatial import (
+            add6,
+            cross_motion,
+            dot6,
+            force_to_parent,
+            motion_to_child,
+            scale6,
+        )
         from ..dynamics.tree import joint_transform
         from .regressor import _unit_inertias
         R, rnd = self.R, self.rnd
         cols = list(self.lay.body[p]) + list(self.lay.body[j])
         b = self.S.tree.bodies[j]
         exact = []
+
+        def rat():
+            return sp.Rational(rnd.choice([-1, 1]) * rnd.randint(1, 9), rnd.randint(1, 9))
         for _ in range(count):
-            def rat():
-                return sp.Rational(rnd.choice([-1, 1]) * rnd.randint(1, 9), rnd.randint(1, 9))
             table = {}
             if b.kind is JointType.PRISMATIC:
                 qj = _P(R(rat()))
@@ -378,8 +386,7 @@ class _Local:
                 table["q"] = (_P(R((1 - t ** 2) / (1 + t ** 2))), _P(R(2 * t / (1 + t ** 2))))
                 qj = "q"
             E = _RingEngine(R, table)
-            vec = lambda: E.matrix([[rat()] for _ in range(3)])     # noqa: E731
-            vp, ap = (vec(), vec()), (vec(), vec())
+            vp, ap = (tuple(E.matrix([[rat()] for _ in range(3)]) for _ in range(2)) for _ in range(2))
             qd, qdd = _P(R(rat())), _P(R(rat()))
             Rm, pm = joint_transform(E, b, qj)
             v = add6(motion_to_child(E, Rm, pm, vp), scale6(qd, b.S))

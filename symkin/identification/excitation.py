@@ -45,7 +45,7 @@ class Excitation:
 
     def sample(self, rate):
         """``(t, q, qd, qdd)`` over one period at ``rate`` Hz (``t = 0, 1/rate, ...``, ``T`` excluded)."""
-        N = max(int(round(self.period * rate)), 1)
+        N = max(round(self.period * rate), 1)
         t = np.arange(N) / float(rate)
         Pq, Pv, Pa = self.basis(t)
         c = self.coefficients
@@ -80,6 +80,7 @@ def excite(robot, harmonics=5, period=10.0, rate=500.0, seed=0, starts=3, sample
            max_velocity=None, max_acceleration=5.0, max_iter=300, friction=True, rotor=True) -> Excitation:
     """Optimise an excitation trajectory for ``robot`` (see the module docstring)."""
     import casadi as ca
+
     from .base_parameters import base_parameters
     from .regressor import joint_frame_function
     if harmonics < 1 or period <= 0 or rate <= 0:
@@ -143,7 +144,7 @@ def excite(robot, harmonics=5, period=10.0, rate=500.0, seed=0, starts=3, sample
 def _shrink(coef, period, K, rate, lo, hi, vmax, amax):
     """The factor (at most 1) that brings the motion within the limits on the output grid too (the
     optimisation constrains a coarser one)."""
-    t = np.arange(max(int(round(period * rate)), 1)) / float(rate)
+    t = np.arange(max(round(period * rate), 1)) / float(rate)
     Pq, Pv, Pa = fourier_basis(t, period, K)
     q0 = coef[0]
     motion = coef.copy()
@@ -183,7 +184,7 @@ def condition_number(robot, ex, rate, B=None) -> float:
     from .base_parameters import base_parameters
     from .regressor import joint_frame_function, stacked
     B = B or base_parameters(robot, numeric=True, exact=False)
-    t, q, qd, qdd = ex.sample(rate)
+    _, q, qd, qdd = ex.sample(rate)
     W = stacked(robot, q, qd, qdd, quantity=joint_frame_function(robot))[:, B.independent]
     W = W / np.maximum(np.linalg.norm(W, axis=0), 1e-300)
     s = np.linalg.svd(W, compute_uv=False)

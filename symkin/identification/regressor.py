@@ -24,7 +24,14 @@ import sympy as sp
 
 from ..dynamics import recursive as rb
 from ..dynamics.builders import tree_sx
-from ..dynamics.spatial import Inertia, add6, cross_motion, dot6, motion_to_child, scale6
+from ..dynamics.spatial import (
+    Inertia,
+    add6,
+    cross_motion,
+    dot6,
+    motion_to_child,
+    scale6,
+)
 from ..quantities import builder, make
 from . import parameters as par
 
