@@ -65,7 +65,7 @@ def run(args) -> int:
     note = f"{method} fit of {os.path.basename(args.data)} ({samples.N} samples)"
     if args.out:
         with writing(args.out), atomic_path(args.out) as tmp:
-            output.write_model(robot, fit.standard, tmp, note)
+            output.write_model(robot, fit.standard, tmp, note, kind=output.kind_of(args.out))
     if args.plot:
         from ..drawing import save
         from ..identification.plotting import fit_figure

@@ -54,6 +54,11 @@ def suffix_for(robot) -> tuple:
     return (".urdf",) + SPEC_SUFFIXES if robot.convention is Convention.URDF else SPEC_SUFFIXES
 
 
+def kind_of(path) -> str:
+    """``"urdf"`` for a ``.urdf`` path, else ``"yaml"``."""
+    return "urdf" if str(path).lower().endswith(".urdf") else "yaml"
+
+
 def model_text(robot, pi, kind, note=""):
     """The identified robot as ``kind`` = ``"urdf"`` or ``"yaml"`` text (see the module docstring)."""
     if robot.convention is Convention.URDF:
@@ -63,10 +68,10 @@ def model_text(robot, pi, kind, note=""):
     return spec_text(robot, pi, note)
 
 
-def write_model(robot, pi, path, note=""):
-    """Write ``robot`` with the standard parameters ``pi`` to ``path``: a URDF for ``.urdf``, a YAML
-    spec for ``.yaml``/``.yml`` (see the module docstring)."""
-    kind = "urdf" if str(path).lower().endswith(".urdf") else "yaml"
+def write_model(robot, pi, path, note="", kind=None):
+    """Write ``robot`` with the standard parameters ``pi`` to ``path``: ``kind`` ``"urdf"`` or
+    ``"yaml"`` (default: from the suffix, ``.urdf`` or ``.yaml``/``.yml``; see the module docstring)."""
+    kind = kind or kind_of(path)
     text = model_text(robot, pi, kind, note)
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)
