@@ -7,7 +7,8 @@
 // kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU.
 // Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
 // computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba, computeRNEADerivatives,
-// computeABADerivatives, computeMinverse: the same loop as the
+// computeABADerivatives, computeMinverse, computeJointTorqueRegressor (bench/bench_identification.py):
+// the same loop as the
 // generated NAME_bench.c (a pool of 64 fixed pseudo-random states, cycled; the best of 50 timed windows).
 #include <pinocchio/multibody.hpp>
 #include <pinocchio/algorithm/kinematics.hpp>
@@ -17,6 +18,7 @@
 #include <pinocchio/algorithm/aba.hpp>
 #include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
+#include <pinocchio/algorithm/regressor.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -113,6 +115,8 @@ int main(int argc, char **argv) {
   time("computeABADerivatives", [&](int k) { pin::computeABADerivatives(model, data, Q[k], V[k], A[k]); },
        [&]() { return data.ddq_dq(0, n - 1) + data.ddq_dv(0, n - 1) + data.Minv(0, n - 1); });
   time("computeMinverse", [&](int k) { pin::computeMinverse(model, data, Q[k]); }, [&]() { return data.Minv(0, n - 1); });
+  time("computeJointTorqueRegressor", [&](int k) { pin::computeJointTorqueRegressor(model, data, Q[k], V[k], A[k]); },
+       [&]() { return data.jointTorqueRegressor(0, 10 * n - 1); });
   if (sink == 12345.678) std::printf("%g\n", sink);
   return 0;
 }

@@ -26,6 +26,8 @@ COMMANDS = {
     "draw": "draw the arm at a configuration (PNG)",
     "plan": "trajectory optimisation: minimum-torque or minimum-time motion within the limits (IPOPT)",
     "check": "check the model's identities (R Rᵀ = I, J q̇ = d/dt FK, M SPD, Ṁ − 2C skew, ...) at random states",
+    "excite": "an excitation trajectory for identification (Fourier series, minimum cond(Y_b))",
+    "identify": "identify the dynamic parameters from measured positions and torques (CSV)",
 }
 
 

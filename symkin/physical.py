@@ -163,7 +163,8 @@ def check_physical(robot, changed=None):
             _finite(j.gear_ratio, f"{w}: the gear ratio", values)
             if numeric_value(j.gear_ratio, values) == 0:
                 raise SpecError(f"{w}: the gear ratio must not be 0{_values_used(j.gear_ratio, values)}")
-        for label, x in (("viscous", j.viscous), ("Coulomb", j.coulomb)):
+        for label, x in (("viscous", j.viscous), ("Coulomb", j.coulomb),
+                         ("Coulomb (negative q̇)", 0 if j.coulomb_negative is None else j.coulomb_negative)):
             if needed(x):
                 _at_least(x, 0, f"{w}: the {label} friction", values)
     return robot

@@ -17,13 +17,14 @@ from . import kinematics as kin
 from .dynamics import builders as dynamics
 from .dynamics import derivative_builders as dynamics_derivatives
 from .engines import SYMPY
+from .identification.methods import IdentificationMethods
 from .model import RobotModel
 from .symbolic import tidy
 from .physical import check_physical
 from .symbols import parameter_by_name, parameter_value, robot_symbols
 
 
-class Robot(RobotModel):
+class Robot(RobotModel, IdentificationMethods):
     """A robot (:class:`~symkin.model.RobotModel`) and everything symkin computes of it."""
 
     # ------------------------------------------------------------------ symbols

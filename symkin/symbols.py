@@ -5,8 +5,9 @@ would *be* the velocity of joint ``x`` if velocities were named ``<joint>_dot``.
 :class:`RobotSymbol` s instead, whose identity is ``(role, index, name)``:
 
 * ``role`` -- :data:`POSITION` ``q_i``, :data:`VELOCITY` ``q̇_i``, :data:`ACCELERATION` ``q̈_i``,
-  :data:`TORQUE` ``τ_i`` (``index`` = the joint's 0-based number) or :data:`PARAMETER` (a spec
-  parameter; ``index`` 0, its name identifies it within a robot);
+  :data:`TORQUE` ``τ_i`` (``index`` = the joint's 0-based number), :data:`PARAMETER` (a spec
+  parameter; ``index`` 0, its name identifies it within a robot) or :data:`STANDARD` (a standard
+  dynamic parameter of identification, ``m_3``; ``index`` its column of the regressor);
 * a ``RobotSymbol`` never equals a plain ``Symbol`` of the same name (``sp.Symbol("a1", real=True)``
   is not the robot's parameter ``a1``: ask the robot, ``robot.symbol("a1")``), nor one of another role.
 
@@ -25,7 +26,9 @@ from sympy.core.cache import cacheit
 from .errors import SpecError
 
 POSITION, VELOCITY, ACCELERATION, TORQUE, PARAMETER = "q", "qd", "qdd", "tau", "parameter"
-ROLES = (POSITION, VELOCITY, ACCELERATION, TORQUE, PARAMETER)
+#: a standard dynamic parameter of identification (``m_3``, ``Izz_3``, ``fv_3``; index: its column)
+STANDARD = "standard"
+ROLES = (POSITION, VELOCITY, ACCELERATION, TORQUE, PARAMETER, STANDARD)
 _ROLE_ORDER = {r: k for k, r in enumerate(ROLES)}
 #: how :func:`joint_symbols` names each role's symbols (``{}`` is the joint's name)
 NAME_FORMAT = {POSITION: "{}", VELOCITY: "{}_dot", ACCELERATION: "{}_ddot", TORQUE: "tau_{}"}

@@ -241,9 +241,10 @@ def test_puma560_dynamic_parameters_are_corkes():
         assert float(j.link.mass) == pytest.approx(mass[i], abs=0)
         assert float(j.motor_inertia) == pytest.approx(Jm[i], rel=1e-15)
         assert float(j.gear_ratio) == pytest.approx(G[i], rel=1e-15)
-        # joint-side friction: viscous = G^2 B, coulomb = |G| mean(|Tc+|, |Tc-|)
+        # joint-side friction: viscous = G^2 B, Coulomb |G| Tc+ for qd > 0 and |G| |Tc-| for qd < 0
         assert float(j.viscous) == pytest.approx(G[i] ** 2 * B[i], rel=1e-12)
-        assert float(j.coulomb) == pytest.approx(abs(G[i]) * (abs(Tc[i][0]) + abs(Tc[i][1])) / 2, rel=1e-12)
+        assert float(j.coulomb) == pytest.approx(abs(G[i]) * Tc[i][0], rel=1e-12)
+        assert float(j.coulomb_negative) == pytest.approx(abs(G[i]) * abs(Tc[i][1]), rel=1e-12)
         assert (j.lower, j.upper) == pytest.approx(tuple(math.radians(v) for v in qlim_deg[i]), rel=1e-15)
 
 
@@ -506,3 +507,20 @@ def test_puma560_reproduces_corkes_published_numbers(robots):
     friction = viscous * qd + np.abs(G) * Tc_pos          # every qd > 0 here
     qdd = np.linalg.solve(Mq, tau - np.array(C(qn, qd)) @ qd - np.array(g(qn)).ravel() - friction)
     np.testing.assert_allclose(qdd, [-7.4102, -9.8432, -10.9694, -4.4314, -0.9881, 21.0228], **tol)
+
+
+def test_puma560_friction_is_corkes_asymmetric_coulomb():
+    """Corke's Puma 560 friction, from his published motor-side B, Tc = [Tc+, Tc-] and gear ratios G:
+    tau_f = G^2 B qd + |G| Tc+ (qd > 0) or |G| Tc- (qd < 0) (the Robotics Toolbox's friction() is its
+    negative); asymmetric, so joint 1 at +-1 rad/s differs by |G| (0.435 - 0.395) = 2.50 N m."""
+    G = np.array([-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686])
+    B = np.array([1.48e-3, 0.817e-3, 1.38e-3, 71.2e-6, 82.6e-6, 36.7e-6])
+    Tc = np.array([[0.395, -0.435], [0.126, -0.071], [0.132, -0.105], [11.2e-3, -16.9e-3],
+                   [9.26e-3, -14.5e-3], [3.96e-3, -10.5e-3]])
+    r = symkin.load("puma560")
+    rng = np.random.default_rng(3)
+    for qd in [np.ones(6), -np.ones(6), rng.uniform(-2, 2, 6)]:
+        expected = G ** 2 * B * qd + np.abs(G) * np.where(qd > 0, Tc[:, 0], Tc[:, 1])
+        assert np.allclose(r.evaluate("friction", np.zeros(6), qd=qd), expected, rtol=1e-12, atol=1e-12)
+    up, down = (r.evaluate("friction", np.zeros(6), qd=s * np.ones(6))[0] for s in (1, -1))
+    assert up + down == pytest.approx(-62.6111 * (0.435 - 0.395), rel=1e-12)

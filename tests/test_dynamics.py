@@ -157,10 +157,10 @@ def test_friction_model_sign_and_motor_inertia():
     q, qd, qdd = (rng.uniform(-1, 1, r.n) for _ in range(3))
     fric = np.array(r.function("tau")(q, qd, qdd) - r.function("tau", friction=False)(q, qd, qdd)).ravel()
     B = np.array([float(j.viscous) for j in r.joints])
-    Fc = np.array([float(j.coulomb) for j in r.joints])
-    np.testing.assert_allclose(fric, B * qd + Fc * np.sign(qd), rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(np.array(r.function("friction")(qd)).ravel(), B * qd + Fc * np.sign(qd),
-                               rtol=1e-12)
+    # Corke's asymmetric Coulomb friction: the positive side for qd > 0, the negative one for qd < 0
+    Fc = np.where(qd > 0, [float(j.coulomb) for j in r.joints], [-float(j.coulomb_negative) for j in r.joints])
+    np.testing.assert_allclose(fric, B * qd + Fc, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.array(r.function("friction")(qd)).ravel(), B * qd + Fc, rtol=1e-12)
     # the rotor inertia r^2 Jm sits on the diagonal of M: compare with the robot without motors
     bare = symkin.load("puma560")
     for j in bare.joints:

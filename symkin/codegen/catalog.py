@@ -13,7 +13,8 @@ from ..quantities import CORE, QUANTITIES, link_suffix
 DEFAULT_FUNCTIONS = CORE
 #: extra names accepted by ``--functions``
 OPTIONAL_FUNCTIONS = ("jacobian_dot", "dtau_dq", "dtau_dqd", "dqdd_dq", "dqdd_dqd", "dqdd_dtau", "Minv",
-                      "rnea_derivatives", "aba_derivatives", "ik", "ik_all")
+                      "rnea_derivatives", "aba_derivatives", "ik", "ik_all", "regressor",
+                      "base_regressor")
 FRAMES = tuple(f.value for f in Frame)
 
 

@@ -30,7 +30,7 @@ SUFFIX_FORMAT = {".tex": "latex", ".md": "markdown", ".markdown": "markdown", ".
 def add_args(p):
     add_robot_args(p)
     for group, help_text in registry.GROUPS.items():
-        p.add_argument(f"--{group}", action="store_true", dest=f"group_{group}", help=help_text)
+        p.add_argument(f"--{group.replace('_', '-')}", action="store_true", dest=f"group_{group}", help=help_text)
     p.add_argument("--section", action="append", default=[], metavar="NAME",
                    help="only this quantity (repeatable, or comma-separated): " + ", ".join(registry.names()))
     p.add_argument("--format", choices=FORMATS, default=None,

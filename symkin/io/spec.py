@@ -389,6 +389,14 @@ def _motor_friction(joint, jd, f, symbols):
         joint.gear_ratio = parse_value(m.get("gear_ratio", 1), f"{f}.motor.gear_ratio", symbols)
     if "friction" in jd:
         fr = _mapping(jd["friction"], f"{f}.friction")
-        _keys(fr, {"viscous", "coulomb"}, f"{f}.friction")
+        _keys(fr, {"viscous", "coulomb", "offset"}, f"{f}.friction")
         joint.viscous = parse_value(fr.get("viscous", 0), f"{f}.friction.viscous", symbols)
-        joint.coulomb = parse_value(fr.get("coulomb", 0), f"{f}.friction.coulomb", symbols)
+        coulomb = fr.get("coulomb", 0)
+        if isinstance(coulomb, (list, tuple)):      # [negative, positive]: an asymmetric Coulomb friction
+            if len(coulomb) != 2:
+                raise SpecError(f"{f}.friction.coulomb: a number, or [negative, positive] (two magnitudes)")
+            joint.coulomb_negative = parse_value(coulomb[0], f"{f}.friction.coulomb[0]", symbols)
+            joint.coulomb = parse_value(coulomb[1], f"{f}.friction.coulomb[1]", symbols)
+        else:
+            joint.coulomb = parse_value(coulomb, f"{f}.friction.coulomb", symbols)
+        joint.friction_offset = parse_value(fr.get("offset", 0), f"{f}.friction.offset", symbols)

@@ -24,6 +24,7 @@ from ..symbolic import as_expr
 from . import kinematic_sections  # noqa: F401  (the built-in sections register, in this order)
 from . import dynamic_sections  # noqa: F401,I001
 from . import ik_derivation  # noqa: F401,I001  (derive --ik)
+from . import base_parameters  # noqa: F401,I001  (derive --base-parameters)
 from . import sections as registry
 from .constants import NamedConstants
 from .document import (ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para,
