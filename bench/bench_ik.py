@@ -5,12 +5,17 @@ within a 5 ms budget per solve (wall time of the call).
 
     python bench/bench_ik.py                 # 10,000 targets each for Panda and UR5
     python bench/bench_ik.py --n 1000        # fewer
+    python bench/bench_ik.py --targets near-limits --near 0.05   # every joint within 5 % of a limit
     pip install -e '.[bench]'                # the peers: ikpy, roboticstoolbox-python
 
 Solvers: symkin's compiled fast path (the C that ``symkin export --functions ik`` writes,
 called through ctypes), ``symkin.ik`` with that backend and with the CasADi backend, IPOPT;
 and, when installed, Robotics Toolbox ``ik_LM`` (C++) and ``ikine_LM`` (Python), and ikpy.
-The slow solvers run on the first ``--n-slow`` targets only. Published for comparison
+The slow solvers run on the first ``--n-slow`` targets only. ``--targets`` picks the
+configurations the targets come from: ``uniform`` (TRAC-IK's protocol: uniform within the
+limits) and/or ``near-limits`` (each joint within ``--near`` of its range, 5 % by default, from
+its lower or upper limit, the side drawn at random per joint), the hard case for solvers that
+clamp at the limits. Published for comparison
 (TRAC-IK paper, same protocol): TRAC-IK 99.88 % / 0.37 ms (Panda), 99.17 % / 0.37 ms (UR5);
 KDL 62 % (Panda), 17 % (UR5).
 """
@@ -38,6 +43,18 @@ ROBOTS = {
     "ur5": ("ur_description/urdf/ur5_robot.urdf", "tool0"),
 }
 TOL = 1e-5
+
+
+def configurations(kind, lo, hi, n, rng, near=0.05):
+    """``(n, dof)`` joint vectors: ``uniform`` within the limits, or ``near-limits`` (each joint
+    within ``near`` times its range of its lower or upper limit, the side drawn per joint)."""
+    if kind == "uniform":
+        return rng.uniform(lo, hi, (n, len(lo)))
+    if kind != "near-limits":
+        raise ValueError(f"unknown --targets {kind!r} (uniform, near-limits)")
+    depth = rng.uniform(0.0, near, (n, len(lo))) * (hi - lo)
+    upper_side = rng.random((n, len(lo))) < 0.5
+    return np.where(upper_side, hi - depth, lo + depth)
 
 
 def urdf_path(rel):
@@ -176,7 +193,7 @@ def export_module(path, tip, name):
 # ----------------------------------------------------------------------------
 
 
-def run_robot(name, n, n_slow, budget, seed, peers):
+def run_robot(name, n, n_slow, budget, seed, peers, kind="uniform", near=0.05):
     rel, tip = ROBOTS[name]
     path = urdf_path(rel)
     robot = symkin.load(str(path), tip=tip)
@@ -184,7 +201,7 @@ def run_robot(name, n, n_slow, budget, seed, peers):
     lo, hi = np.array(robot.lower), np.array(robot.upper)
     mid = (lo + hi) / 2
     rng = np.random.default_rng(seed)
-    qs = rng.uniform(lo, hi, (n, robot.n))
+    qs = configurations(kind, lo, hi, n, rng, near)
     targets = [np.array(fk(q)) for q in qs]
     rows = []
 
@@ -248,7 +265,7 @@ def run_robot(name, n, n_slow, budget, seed, peers):
                 dt = time.perf_counter() - t
                 tally.add(dt, judge(fk, q, T, lo, hi, dt, budget))
             rows.append(tally.row())
-    return {"robot": name, "dof": robot.n, "targets": n, "step_us": step_us, "call_overhead_us": call_us,
+    return {"robot": name, "dof": robot.n, "targets": n, "kind": kind, "step_us": step_us, "call_overhead_us": call_us,
             "iterations_mean": float(np.mean(its)), "iterations_median": float(np.median(its)), "rows": rows}
 
 
@@ -260,13 +277,19 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--robots", default="panda,ur5")
     ap.add_argument("--no-peers", action="store_true")
+    ap.add_argument("--targets", default="uniform,near-limits",
+                    help="uniform and/or near-limits (comma-separated; default both)")
+    ap.add_argument("--near", type=float, default=0.05,
+                    help="near-limits: each joint within this fraction of its range of a limit (default 0.05)")
     ap.add_argument("--json", help="also write the results to this file")
     args = ap.parse_args(argv)
     results = []
-    for name in args.robots.split(","):
-        print(f"{name}: {args.n} targets (slow solvers: {min(args.n, args.n_slow)}), budget {args.budget * 1e3:g} ms, "
-              f"success = 1e-5 m / 1e-5 rad within limits", flush=True)
-        r = run_robot(name, args.n, min(args.n, args.n_slow), args.budget, args.seed, not args.no_peers)
+    for name, kind in ((r, k) for r in args.robots.split(",") for k in args.targets.split(",")):
+        what = "uniform" if kind == "uniform" else f"near the limits (within {args.near * 100:g} %)"
+        print(f"{name}, targets {what}: {args.n} targets (slow solvers: {min(args.n, args.n_slow)}), budget "
+              f"{args.budget * 1e3:g} ms, success = 1e-5 m / 1e-5 rad within limits", flush=True)
+        r = run_robot(name, args.n, min(args.n, args.n_slow), args.budget, args.seed, not args.no_peers, kind,
+                      args.near)
         results.append(r)
         print(f"  compiled fast path: {r['step_us']:.2f} us per DLS iteration, {r['call_overhead_us']:.1f} us "
               f"per call (ctypes, incl. one iteration), iterations per solve mean {r['iterations_mean']:.1f} / "

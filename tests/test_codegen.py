@@ -174,7 +174,7 @@ def test_the_header_documents_every_function_and_the_storage_order(ur5, built):
     for e in catalog.collect(ur5, catalog.DEFAULT_FUNCTIONS):
         sig = f"int ur5_{e.key}({''.join(f'const double *{a}, ' for a in e.in_names)}double *{e.out_name});"
         assert sig in h
-        assert f"int ur5_{e.key}_batch(long n_states," in h
+        assert f"long ur5_{e.key}_batch(long n_states," in h
 
 
 @needs_cc

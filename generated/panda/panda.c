@@ -4,12 +4,15 @@
  * the wrappers at the end give them the plain API documented in panda.h.
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include "panda.h"
 
-/* ---------------- CasADi section (internal entry points panda_cs_*) ---------------- */
+/* ---------------- CasADi section (static: internal entry points panda_cs_*) ---------------- */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
@@ -50,16 +53,16 @@
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 /* Configuration this file was compiled with */
-void panda_cs_casadi_version(int* major, int* minor, int* patch) {
+static void panda_cs_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
   *minor = 8;
   *patch = 2;
 }
-int panda_cs_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int panda_cs_casadi_real_size(void) { return (int) sizeof(casadi_real); }
+static int panda_cs_casadi_int_size(void) { return (int) sizeof(casadi_int); }
+static int panda_cs_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {7, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 4, 1};
@@ -271,62 +274,62 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-int panda_cs_fk_checkout(void) {
+static int panda_cs_fk_checkout(void) {
   return 0;
 }
 
-void panda_cs_fk_release(int mem) {
+static void panda_cs_fk_release(int mem) {
 }
 
-void panda_cs_fk_incref(void) {
+static void panda_cs_fk_incref(void) {
 }
 
-void panda_cs_fk_decref(void) {
+static void panda_cs_fk_decref(void) {
 }
 
-casadi_int panda_cs_fk_n_in(void) { return 1;}
+static casadi_int panda_cs_fk_n_in(void) { return 1;}
 
-casadi_int panda_cs_fk_n_out(void) { return 1;}
+static casadi_int panda_cs_fk_n_out(void) { return 1;}
 
-casadi_real panda_cs_fk_default_in(casadi_int i) {
+static casadi_real panda_cs_fk_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_fk_name_in(casadi_int i) {
+static const char* panda_cs_fk_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* panda_cs_fk_name_out(casadi_int i) {
+static const char* panda_cs_fk_name_out(casadi_int i) {
   switch (i) {
     case 0: return "T_world_tool";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_fk_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_fk_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_fk_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_fk_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     default: return 0;
   }
 }
 
-int panda_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -334,7 +337,7 @@ int panda_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, 
   return 0;
 }
 
-int panda_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -670,62 +673,62 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_jacobian_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_jacobian_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int panda_cs_jacobian_base_checkout(void) {
+static int panda_cs_jacobian_base_checkout(void) {
   return 0;
 }
 
-void panda_cs_jacobian_base_release(int mem) {
+static void panda_cs_jacobian_base_release(int mem) {
 }
 
-void panda_cs_jacobian_base_incref(void) {
+static void panda_cs_jacobian_base_incref(void) {
 }
 
-void panda_cs_jacobian_base_decref(void) {
+static void panda_cs_jacobian_base_decref(void) {
 }
 
-casadi_int panda_cs_jacobian_base_n_in(void) { return 1;}
+static casadi_int panda_cs_jacobian_base_n_in(void) { return 1;}
 
-casadi_int panda_cs_jacobian_base_n_out(void) { return 1;}
+static casadi_int panda_cs_jacobian_base_n_out(void) { return 1;}
 
-casadi_real panda_cs_jacobian_base_default_in(casadi_int i) {
+static casadi_real panda_cs_jacobian_base_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_jacobian_base_name_in(casadi_int i) {
+static const char* panda_cs_jacobian_base_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* panda_cs_jacobian_base_name_out(casadi_int i) {
+static const char* panda_cs_jacobian_base_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_base";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_jacobian_base_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_jacobian_base_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_jacobian_base_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_jacobian_base_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int panda_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -733,7 +736,7 @@ int panda_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
   return 0;
 }
 
-int panda_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -996,62 +999,62 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_jacobian_space(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_jacobian_space(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-int panda_cs_jacobian_space_checkout(void) {
+static int panda_cs_jacobian_space_checkout(void) {
   return 0;
 }
 
-void panda_cs_jacobian_space_release(int mem) {
+static void panda_cs_jacobian_space_release(int mem) {
 }
 
-void panda_cs_jacobian_space_incref(void) {
+static void panda_cs_jacobian_space_incref(void) {
 }
 
-void panda_cs_jacobian_space_decref(void) {
+static void panda_cs_jacobian_space_decref(void) {
 }
 
-casadi_int panda_cs_jacobian_space_n_in(void) { return 1;}
+static casadi_int panda_cs_jacobian_space_n_in(void) { return 1;}
 
-casadi_int panda_cs_jacobian_space_n_out(void) { return 1;}
+static casadi_int panda_cs_jacobian_space_n_out(void) { return 1;}
 
-casadi_real panda_cs_jacobian_space_default_in(casadi_int i) {
+static casadi_real panda_cs_jacobian_space_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_jacobian_space_name_in(casadi_int i) {
+static const char* panda_cs_jacobian_space_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* panda_cs_jacobian_space_name_out(casadi_int i) {
+static const char* panda_cs_jacobian_space_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_space";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_jacobian_space_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_jacobian_space_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_jacobian_space_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_jacobian_space_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int panda_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -1059,7 +1062,7 @@ int panda_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_
   return 0;
 }
 
-int panda_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1660,62 +1663,62 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_jacobian_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_jacobian_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f3(arg, res, iw, w, mem);
 }
 
-int panda_cs_jacobian_body_checkout(void) {
+static int panda_cs_jacobian_body_checkout(void) {
   return 0;
 }
 
-void panda_cs_jacobian_body_release(int mem) {
+static void panda_cs_jacobian_body_release(int mem) {
 }
 
-void panda_cs_jacobian_body_incref(void) {
+static void panda_cs_jacobian_body_incref(void) {
 }
 
-void panda_cs_jacobian_body_decref(void) {
+static void panda_cs_jacobian_body_decref(void) {
 }
 
-casadi_int panda_cs_jacobian_body_n_in(void) { return 1;}
+static casadi_int panda_cs_jacobian_body_n_in(void) { return 1;}
 
-casadi_int panda_cs_jacobian_body_n_out(void) { return 1;}
+static casadi_int panda_cs_jacobian_body_n_out(void) { return 1;}
 
-casadi_real panda_cs_jacobian_body_default_in(casadi_int i) {
+static casadi_real panda_cs_jacobian_body_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_jacobian_body_name_in(casadi_int i) {
+static const char* panda_cs_jacobian_body_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* panda_cs_jacobian_body_name_out(casadi_int i) {
+static const char* panda_cs_jacobian_body_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_body";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_jacobian_body_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_jacobian_body_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_jacobian_body_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_jacobian_body_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int panda_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -1723,7 +1726,7 @@ int panda_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_i
   return 0;
 }
 
-int panda_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -2413,62 +2416,62 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-int panda_cs_M_checkout(void) {
+static int panda_cs_M_checkout(void) {
   return 0;
 }
 
-void panda_cs_M_release(int mem) {
+static void panda_cs_M_release(int mem) {
 }
 
-void panda_cs_M_incref(void) {
+static void panda_cs_M_incref(void) {
 }
 
-void panda_cs_M_decref(void) {
+static void panda_cs_M_decref(void) {
 }
 
-casadi_int panda_cs_M_n_in(void) { return 1;}
+static casadi_int panda_cs_M_n_in(void) { return 1;}
 
-casadi_int panda_cs_M_n_out(void) { return 1;}
+static casadi_int panda_cs_M_n_out(void) { return 1;}
 
-casadi_real panda_cs_M_default_in(casadi_int i) {
+static casadi_real panda_cs_M_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_M_name_in(casadi_int i) {
+static const char* panda_cs_M_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* panda_cs_M_name_out(casadi_int i) {
+static const char* panda_cs_M_name_out(casadi_int i) {
   switch (i) {
     case 0: return "M";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_M_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_M_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_M_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_M_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int panda_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -2476,7 +2479,7 @@ int panda_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, c
   return 0;
 }
 
-int panda_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -4782,34 +4785,34 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f5(arg, res, iw, w, mem);
 }
 
-int panda_cs_C_checkout(void) {
+static int panda_cs_C_checkout(void) {
   return 0;
 }
 
-void panda_cs_C_release(int mem) {
+static void panda_cs_C_release(int mem) {
 }
 
-void panda_cs_C_incref(void) {
+static void panda_cs_C_incref(void) {
 }
 
-void panda_cs_C_decref(void) {
+static void panda_cs_C_decref(void) {
 }
 
-casadi_int panda_cs_C_n_in(void) { return 2;}
+static casadi_int panda_cs_C_n_in(void) { return 2;}
 
-casadi_int panda_cs_C_n_out(void) { return 1;}
+static casadi_int panda_cs_C_n_out(void) { return 1;}
 
-casadi_real panda_cs_C_default_in(casadi_int i) {
+static casadi_real panda_cs_C_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_C_name_in(casadi_int i) {
+static const char* panda_cs_C_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -4817,14 +4820,14 @@ const char* panda_cs_C_name_in(casadi_int i) {
   }
 }
 
-const char* panda_cs_C_name_out(casadi_int i) {
+static const char* panda_cs_C_name_out(casadi_int i) {
   switch (i) {
     case 0: return "C";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_C_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_C_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -4832,14 +4835,14 @@ const casadi_int* panda_cs_C_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* panda_cs_C_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_C_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int panda_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -4847,7 +4850,7 @@ int panda_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, c
   return 0;
 }
 
-int panda_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -5123,62 +5126,62 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_g(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_g(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f6(arg, res, iw, w, mem);
 }
 
-int panda_cs_g_checkout(void) {
+static int panda_cs_g_checkout(void) {
   return 0;
 }
 
-void panda_cs_g_release(int mem) {
+static void panda_cs_g_release(int mem) {
 }
 
-void panda_cs_g_incref(void) {
+static void panda_cs_g_incref(void) {
 }
 
-void panda_cs_g_decref(void) {
+static void panda_cs_g_decref(void) {
 }
 
-casadi_int panda_cs_g_n_in(void) { return 1;}
+static casadi_int panda_cs_g_n_in(void) { return 1;}
 
-casadi_int panda_cs_g_n_out(void) { return 1;}
+static casadi_int panda_cs_g_n_out(void) { return 1;}
 
-casadi_real panda_cs_g_default_in(casadi_int i) {
+static casadi_real panda_cs_g_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_g_name_in(casadi_int i) {
+static const char* panda_cs_g_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* panda_cs_g_name_out(casadi_int i) {
+static const char* panda_cs_g_name_out(casadi_int i) {
   switch (i) {
     case 0: return "g";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_g_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_g_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_g_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_g_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     default: return 0;
   }
 }
 
-int panda_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -5186,7 +5189,7 @@ int panda_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, c
   return 0;
 }
 
-int panda_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -6206,34 +6209,34 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_tau(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_tau(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f7(arg, res, iw, w, mem);
 }
 
-int panda_cs_tau_checkout(void) {
+static int panda_cs_tau_checkout(void) {
   return 0;
 }
 
-void panda_cs_tau_release(int mem) {
+static void panda_cs_tau_release(int mem) {
 }
 
-void panda_cs_tau_incref(void) {
+static void panda_cs_tau_incref(void) {
 }
 
-void panda_cs_tau_decref(void) {
+static void panda_cs_tau_decref(void) {
 }
 
-casadi_int panda_cs_tau_n_in(void) { return 3;}
+static casadi_int panda_cs_tau_n_in(void) { return 3;}
 
-casadi_int panda_cs_tau_n_out(void) { return 1;}
+static casadi_int panda_cs_tau_n_out(void) { return 1;}
 
-casadi_real panda_cs_tau_default_in(casadi_int i) {
+static casadi_real panda_cs_tau_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_tau_name_in(casadi_int i) {
+static const char* panda_cs_tau_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -6242,14 +6245,14 @@ const char* panda_cs_tau_name_in(casadi_int i) {
   }
 }
 
-const char* panda_cs_tau_name_out(casadi_int i) {
+static const char* panda_cs_tau_name_out(casadi_int i) {
   switch (i) {
     case 0: return "tau";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_tau_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_tau_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -6258,14 +6261,14 @@ const casadi_int* panda_cs_tau_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* panda_cs_tau_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_tau_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     default: return 0;
   }
 }
 
-int panda_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -6273,7 +6276,7 @@ int panda_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw,
   return 0;
 }
 
-int panda_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -8105,34 +8108,34 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int panda_cs_qdd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int panda_cs_qdd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f8(arg, res, iw, w, mem);
 }
 
-int panda_cs_qdd_checkout(void) {
+static int panda_cs_qdd_checkout(void) {
   return 0;
 }
 
-void panda_cs_qdd_release(int mem) {
+static void panda_cs_qdd_release(int mem) {
 }
 
-void panda_cs_qdd_incref(void) {
+static void panda_cs_qdd_incref(void) {
 }
 
-void panda_cs_qdd_decref(void) {
+static void panda_cs_qdd_decref(void) {
 }
 
-casadi_int panda_cs_qdd_n_in(void) { return 3;}
+static casadi_int panda_cs_qdd_n_in(void) { return 3;}
 
-casadi_int panda_cs_qdd_n_out(void) { return 1;}
+static casadi_int panda_cs_qdd_n_out(void) { return 1;}
 
-casadi_real panda_cs_qdd_default_in(casadi_int i) {
+static casadi_real panda_cs_qdd_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* panda_cs_qdd_name_in(casadi_int i) {
+static const char* panda_cs_qdd_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -8141,14 +8144,14 @@ const char* panda_cs_qdd_name_in(casadi_int i) {
   }
 }
 
-const char* panda_cs_qdd_name_out(casadi_int i) {
+static const char* panda_cs_qdd_name_out(casadi_int i) {
   switch (i) {
     case 0: return "qdd";
     default: return 0;
   }
 }
 
-const casadi_int* panda_cs_qdd_sparsity_in(casadi_int i) {
+static const casadi_int* panda_cs_qdd_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -8157,14 +8160,14 @@ const casadi_int* panda_cs_qdd_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* panda_cs_qdd_sparsity_out(casadi_int i) {
+static const casadi_int* panda_cs_qdd_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     default: return 0;
   }
 }
 
-int panda_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -8172,7 +8175,7 @@ int panda_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw,
   return 0;
 }
 
-int panda_cs_qdd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int panda_cs_qdd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -8191,34 +8194,52 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "46575ceb2557074df9dfd1cdf83495ec98bf195e241f039fc71b77702c03cf6a"; }
+const char *panda_source_hash(void) { return "7721856422f9c611ce3948540c06f44d66221d2a0d9c65867344aa4492a81de8"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : NAN; }
 double panda_upper(int i) { return (i >= 0 && i < 7) ? panda_upper_[i] : NAN; }
+
+/* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
+   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */
+static int panda_not_finite_(const double *x, long n) {
+  uint64_t b;
+  long i;
+  int bad = 0;
+  for (i = 0; i < n; ++i) {
+    memcpy(&b, x + i, sizeof b);
+    bad |= (int)((b & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL);
+  }
+  return bad;
+}
 
 int panda_fk(const double *q, double *T_world_tool) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[32];
+  if (!q || !T_world_tool) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = T_world_tool;
-  return panda_cs_fk(arg, res, iw, w, 0);
+  panda_cs_fk(arg, res, iw, w, 0);
+  return panda_not_finite_(T_world_tool, 16) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_fk_batch(long n_states, const double *q, double *T_world_tool) {
+long panda_fk_batch(long n_states, const double *q, double *T_world_tool) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[32];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !T_world_tool)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     res[0] = T_world_tool + k * 16;
-    if (panda_cs_fk(arg, res, iw, w, 0)) return 1;
+    panda_cs_fk(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 16)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int panda_jacobian_base(const double *q, double *J_base) {
@@ -8226,23 +8247,28 @@ int panda_jacobian_base(const double *q, double *J_base) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[48];
+  if (!q || !J_base) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_base;
-  return panda_cs_jacobian_base(arg, res, iw, w, 0);
+  panda_cs_jacobian_base(arg, res, iw, w, 0);
+  return panda_not_finite_(J_base, 42) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_jacobian_base_batch(long n_states, const double *q, double *J_base) {
+long panda_jacobian_base_batch(long n_states, const double *q, double *J_base) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[48];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_base)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     res[0] = J_base + k * 42;
-    if (panda_cs_jacobian_base(arg, res, iw, w, 0)) return 1;
+    panda_cs_jacobian_base(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 42)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int panda_jacobian_space(const double *q, double *J_space) {
@@ -8250,23 +8276,28 @@ int panda_jacobian_space(const double *q, double *J_space) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[45];
+  if (!q || !J_space) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_space;
-  return panda_cs_jacobian_space(arg, res, iw, w, 0);
+  panda_cs_jacobian_space(arg, res, iw, w, 0);
+  return panda_not_finite_(J_space, 42) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_jacobian_space_batch(long n_states, const double *q, double *J_space) {
+long panda_jacobian_space_batch(long n_states, const double *q, double *J_space) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[45];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_space)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     res[0] = J_space + k * 42;
-    if (panda_cs_jacobian_space(arg, res, iw, w, 0)) return 1;
+    panda_cs_jacobian_space(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 42)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int panda_jacobian_body(const double *q, double *J_body) {
@@ -8274,23 +8305,28 @@ int panda_jacobian_body(const double *q, double *J_body) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[51];
+  if (!q || !J_body) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_body;
-  return panda_cs_jacobian_body(arg, res, iw, w, 0);
+  panda_cs_jacobian_body(arg, res, iw, w, 0);
+  return panda_not_finite_(J_body, 42) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_jacobian_body_batch(long n_states, const double *q, double *J_body) {
+long panda_jacobian_body_batch(long n_states, const double *q, double *J_body) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[51];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_body)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     res[0] = J_body + k * 42;
-    if (panda_cs_jacobian_body(arg, res, iw, w, 0)) return 1;
+    panda_cs_jacobian_body(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 42)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int panda_M(const double *q, double *M) {
@@ -8298,23 +8334,28 @@ int panda_M(const double *q, double *M) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[69];
+  if (!q || !M) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = M;
-  return panda_cs_M(arg, res, iw, w, 0);
+  panda_cs_M(arg, res, iw, w, 0);
+  return panda_not_finite_(M, 49) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_M_batch(long n_states, const double *q, double *M) {
+long panda_M_batch(long n_states, const double *q, double *M) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[69];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !M)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     res[0] = M + k * 49;
-    if (panda_cs_M(arg, res, iw, w, 0)) return 1;
+    panda_cs_M(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 49)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int panda_C(const double *q, const double *qd, double *C) {
@@ -8322,25 +8363,30 @@ int panda_C(const double *q, const double *qd, double *C) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[253];
+  if (!q || !qd || !C) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   res[0] = C;
-  return panda_cs_C(arg, res, iw, w, 0);
+  panda_cs_C(arg, res, iw, w, 0);
+  return panda_not_finite_(C, 49) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_C_batch(long n_states, const double *q, const double *qd, double *C) {
+long panda_C_batch(long n_states, const double *q, const double *qd, double *C) {
   const casadi_real *arg[2] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[253];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !C)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     arg[1] = qd + k * 7;
     res[0] = C + k * 49;
-    if (panda_cs_C(arg, res, iw, w, 0)) return 1;
+    panda_cs_C(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 49)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int panda_g(const double *q, double *g) {
@@ -8348,23 +8394,28 @@ int panda_g(const double *q, double *g) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[40];
+  if (!q || !g) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = g;
-  return panda_cs_g(arg, res, iw, w, 0);
+  panda_cs_g(arg, res, iw, w, 0);
+  return panda_not_finite_(g, 7) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_g_batch(long n_states, const double *q, double *g) {
+long panda_g_batch(long n_states, const double *q, double *g) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[40];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !g)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     res[0] = g + k * 7;
-    if (panda_cs_g(arg, res, iw, w, 0)) return 1;
+    panda_cs_g(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 7)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int panda_tau(const double *q, const double *qd, const double *qdd, double *tau) {
@@ -8372,27 +8423,32 @@ int panda_tau(const double *q, const double *qd, const double *qdd, double *tau)
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[150];
+  if (!q || !qd || !qdd || !tau) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   arg[2] = qdd;
   res[0] = tau;
-  return panda_cs_tau(arg, res, iw, w, 0);
+  panda_cs_tau(arg, res, iw, w, 0);
+  return panda_not_finite_(tau, 7) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau) {
+long panda_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau) {
   const casadi_real *arg[3] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[150];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !qdd || !tau)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     arg[1] = qd + k * 7;
     arg[2] = qdd + k * 7;
     res[0] = tau + k * 7;
-    if (panda_cs_tau(arg, res, iw, w, 0)) return 1;
+    panda_cs_tau(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 7)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int panda_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
@@ -8400,25 +8456,30 @@ int panda_qdd(const double *q, const double *qd, const double *tau, double *qdd)
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[150];
+  if (!q || !qd || !tau || !qdd) return PANDA_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   arg[2] = tau;
   res[0] = qdd;
-  return panda_cs_qdd(arg, res, iw, w, 0);
+  panda_cs_qdd(arg, res, iw, w, 0);
+  return panda_not_finite_(qdd, 7) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
-int panda_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd) {
+long panda_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd) {
   const casadi_real *arg[3] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[150];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PANDA_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !tau || !qdd)) return PANDA_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 7;
     arg[1] = qd + k * 7;
     arg[2] = tau + k * 7;
     res[0] = qdd + k * 7;
-    if (panda_cs_qdd(arg, res, iw, w, 0)) return 1;
+    panda_cs_qdd(arg, res, iw, w, 0);
+    if (!first && panda_not_finite_(res[0], 7)) first = k + 1;
   }
-  return 0;
+  return first;
 }

@@ -3,20 +3,35 @@
  * panda: kinematics and dynamics of the robot `panda` (7 joints:
  * q1, q2, q3, q4, q5, q6, q7), generated from its spec by symkin.
  *
- * Conventions (symkin CONTRACT §1): SI units, angles in radians; 4 x 4 homogeneous
- * transforms T_a_b map frame-b coordinates to frame a; Jacobian rows are [v; w]
- * (linear first); M(q) qdd + C(q, qd) qd + g(q) + friction(qd) = tau.
+ * Conventions: SI units (m, kg, s, N, N m), angles in radians. A 4 x 4 homogeneous
+ * transform T_a_b maps frame-b coordinates to frame a (T_world_tool: the tool pose in the
+ * world frame). Jacobians are 6 x 7 with rows [v; w], linear velocity first; "base" and
+ * "space": expressed in the world frame (base: v of the tool origin, space: v of the point at
+ * the world origin), "body": in the tool frame. Dynamics: M(q) qdd + C(q, qd) qd + g(q)
+ * + friction(qd) = tau. README.md (shipped with these files) lists the files and how to build.
  *
- * Storage: every matrix output is dense and ROW-MAJOR (C order, as NumPy stores it):
- * element (i, j) of an r x c result is out[i * c + j]. Vectors (q, qd, qdd, tau, g)
+ * Storage: every matrix, input or output, is dense and ROW-MAJOR (C order, as NumPy stores
+ * it): element (i, j) of an r x c matrix is m[i * c + j]. Vectors (q, qd, qdd, tau, g)
  * have 7 entries. Inputs are read, outputs written; they must not overlap.
+ * Numbers are double.
  *
- * Every function returns 0 on success. The `_batch` variants evaluate `n_states`
- * states stored one after another (row i of an (n_states, 7) C-order array is
- * state i) and write their results one after another in the same way.
+ * Return codes (PANDA_OK, PANDA_NOT_FINITE, PANDA_BAD_ARGUMENT below): every function
+ * returns PANDA_OK (0) when its output is finite, PANDA_NOT_FINITE (1) when an entry of the
+ * output is NaN or infinite (the output is written all the same: e.g. qdd where M(q) is
+ * singular, or a NaN in an input), PANDA_BAD_ARGUMENT (-1) for a NULL pointer (nothing written).
+ *
+ * The `_batch` variants evaluate `n_states` states stored one after another (row i of an
+ * (n_states, 7) C-order array is state i) and write their results one after another in
+ * the same way. They return a long: 0 when every output is finite; k + 1 when state k is the
+ * first (lowest index) whose output is not finite (every state is still evaluated and
+ * written); PANDA_BAD_ARGUMENT (-1) for n_states < 0 or a NULL pointer (nothing written).
+ * A batch of one state returns what the single-state function returns.
  *
  * Thread safety: no global state; the work arrays live on the stack.
- * Depends on libm only. Build: `make` (libpanda.so), `make python`, `make bench`.
+ * Linkage: the functions declared here are the only external symbols of panda.c and
+ * panda_ik.c (CasADi's internals are static), so several robots link into one program.
+ * Depends on libm only. Build: `make` (libpanda.so, libpanda.a), `make python`,
+ * `make bench`; or CMake (CMakeLists.txt: targets symkin::panda and symkin::panda_static).
  */
 #ifndef SYMKIN_PANDA_H
 #define SYMKIN_PANDA_H
@@ -26,6 +41,9 @@ extern "C" {
 #endif
 
 #define PANDA_N 7
+#define PANDA_OK 0
+#define PANDA_NOT_FINITE 1
+#define PANDA_BAD_ARGUMENT (-1)
 #define PANDA_SPEC_HASH "2cb141c3a9543373"
 
 /* Number of joints (7). */
@@ -44,66 +62,66 @@ double panda_upper(int i);
 
 /* panda_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[7]
- *   output: T_world_tool[4 x 4, row-major] (16 doubles)
+ *   output: T_world_tool[4 x 4, row-major] (16 values)
  */
 int panda_fk(const double *q, double *T_world_tool);
-int panda_fk_batch(long n_states, const double *q, double *T_world_tool);
+long panda_fk_batch(long n_states, const double *q, double *T_world_tool);
 
 /* panda_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[7]
- *   output: J_base[6 x 7, row-major] (42 doubles)
+ *   output: J_base[6 x 7, row-major] (42 values)
  */
 int panda_jacobian_base(const double *q, double *J_base);
-int panda_jacobian_base_batch(long n_states, const double *q, double *J_base);
+long panda_jacobian_base_batch(long n_states, const double *q, double *J_base);
 
 /* panda_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[7]
- *   output: J_space[6 x 7, row-major] (42 doubles)
+ *   output: J_space[6 x 7, row-major] (42 values)
  */
 int panda_jacobian_space(const double *q, double *J_space);
-int panda_jacobian_space_batch(long n_states, const double *q, double *J_space);
+long panda_jacobian_space_batch(long n_states, const double *q, double *J_space);
 
 /* panda_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[7]
- *   output: J_body[6 x 7, row-major] (42 doubles)
+ *   output: J_body[6 x 7, row-major] (42 values)
  */
 int panda_jacobian_body(const double *q, double *J_body);
-int panda_jacobian_body_batch(long n_states, const double *q, double *J_body);
+long panda_jacobian_body_batch(long n_states, const double *q, double *J_body);
 
 /* panda_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[7]
- *   output: M[7 x 7, row-major] (49 doubles)
+ *   output: M[7 x 7, row-major] (49 values)
  */
 int panda_M(const double *q, double *M);
-int panda_M_batch(long n_states, const double *q, double *M);
+long panda_M_batch(long n_states, const double *q, double *M);
 
 /* panda_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[7] qd[7]
- *   output: C[7 x 7, row-major] (49 doubles)
+ *   output: C[7 x 7, row-major] (49 values)
  */
 int panda_C(const double *q, const double *qd, double *C);
-int panda_C_batch(long n_states, const double *q, const double *qd, double *C);
+long panda_C_batch(long n_states, const double *q, const double *qd, double *C);
 
 /* panda_g: g(q): the gravity torques
  *   inputs: q[7]
- *   output: g[7] (7 doubles)
+ *   output: g[7] (7 values)
  */
 int panda_g(const double *q, double *g);
-int panda_g_batch(long n_states, const double *q, double *g);
+long panda_g_batch(long n_states, const double *q, double *g);
 
 /* panda_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[7] qd[7] qdd[7]
- *   output: tau[7] (7 doubles)
+ *   output: tau[7] (7 values)
  */
 int panda_tau(const double *q, const double *qd, const double *qdd, double *tau);
-int panda_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
+long panda_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
 
 /* panda_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[7] qd[7] tau[7]
- *   output: qdd[7] (7 doubles)
+ *   output: qdd[7] (7 values)
  */
 int panda_qdd(const double *q, const double *qd, const double *tau, double *qdd);
-int panda_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
+long panda_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
 
 #ifdef __cplusplus
 }

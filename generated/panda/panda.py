@@ -36,7 +36,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '46575ceb2557074df9dfd1cdf83495ec98bf195e241f039fc71b77702c03cf6a'
+SOURCE_HASH = '7721856422f9c611ce3948540c06f44d66221d2a0d9c65867344aa4492a81de8'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
@@ -165,6 +165,17 @@ def _load_extension():
     return None
 
 
+def _status_error(key, rc, batch):
+    """The exception for a non-zero return code of the generated C (the extension's messages):
+    ``FloatingPointError`` for an output that is not finite (a batch names its first such state)."""
+    if rc > 0 and batch:
+        return FloatingPointError(f"{key}(): the result for state {rc - 1} (the first such) is not finite "
+                                  f"(NaN or infinity)")
+    if rc > 0:
+        return FloatingPointError(f"{key}(): the result is not finite (NaN or infinity)")
+    return RuntimeError(f"{key}(): the generated code returned {rc}")
+
+
 def _ctypes_function(key, names, inputs, out_shape, doc):
     """``names``: the arguments; ``inputs``: ``(length, batched)`` per argument; p (batched False)
     is shared by a batch. Checks and messages are the extension's."""
@@ -176,7 +187,7 @@ def _ctypes_function(key, names, inputs, out_shape, doc):
     single.argtypes = [ctypes.c_void_p] * (n_in + 1)
     single.restype = ctypes.c_int
     batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + 1)
-    batch.restype = ctypes.c_int
+    batch.restype = ctypes.c_long
 
     def function(*args, **kwargs):
         arrays = []
@@ -208,7 +219,7 @@ def _ctypes_function(key, names, inputs, out_shape, doc):
             out = np.empty((lead,) + out_shape)
             rc = batch(lead, *pointers, out.ctypes.data)
         if rc:
-            raise RuntimeError(f"{key}(): the generated code returned {rc}")
+            raise _status_error(key, rc, lead is not None)
         return out
 
     function.__name__ = function.__qualname__ = key

@@ -17,7 +17,7 @@
 #define MAX_IN 4
 
 typedef int (*single_fn)(const double *const *in, double *out);
-typedef int (*batch_fn)(long n_states, const double *const *in, double *out);
+typedef long (*batch_fn)(long n_states, const double *const *in, double *out);
 
 typedef struct {
   const char *name;
@@ -141,12 +141,24 @@ static int bind_args(const fspec *s, PyObject *const *args, Py_ssize_t nargs, Py
   return 0;
 }
 
+/* the return code of a generated function as an exception (the messages of planar2r.py's ctypes backend) */
+static void status_error(const fspec *s, long rc, Py_ssize_t n_states) {
+  if (rc > 0 && n_states >= 0)
+    PyErr_Format(PyExc_FloatingPointError, "%s(): the result for state %ld (the first such) is not finite "
+                 "(NaN or infinity)", s->name, rc - 1);
+  else if (rc > 0)
+    PyErr_Format(PyExc_FloatingPointError, "%s(): the result is not finite (NaN or infinity)", s->name);
+  else
+    PyErr_Format(PyExc_RuntimeError, "%s(): the generated code returned %ld", s->name, rc);
+}
+
 static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   PyObject *objs[MAX_IN] = {NULL};
   Py_buffer views[MAX_IN];
   PyObject *owned[MAX_IN] = {NULL};
   const double *ptr[MAX_IN];
-  int got = 0, i, rc;
+  int got = 0, i;
+  long rc;
   Py_ssize_t n_states = -1;
   PyObject *out = NULL, *shape = NULL;
   Py_buffer ov;
@@ -199,7 +211,7 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
   }
   PyBuffer_Release(&ov);
   if (rc != 0) {
-    PyErr_Format(PyExc_RuntimeError, "%s(): the generated code returned %d", s->name, rc);
+    status_error(s, rc, n_states);
     goto fail;
   }
   for (i = 0; i < got; ++i) { PyBuffer_Release(&views[i]); Py_XDECREF(owned[i]); }
@@ -212,7 +224,7 @@ fail:
 }
 
 static int s_fk(const double *const *in, double *out) { return planar2r_fk(in[0], out); }
-static int b_fk(long n_states, const double *const *in, double *out) { return planar2r_fk_batch(n_states, in[0], out); }
+static long b_fk(long n_states, const double *const *in, double *out) { return planar2r_fk_batch(n_states, in[0], out); }
 static PyObject *shape_fk = NULL;
 static const fspec spec_fk = { "fk", 1, { "q" }, { 2 }, { 1 }, 2, { 4, 4 }, 16, s_fk, b_fk, &shape_fk };
 static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -221,7 +233,7 @@ static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, 
 }
 
 static int s_jacobian_base(const double *const *in, double *out) { return planar2r_jacobian_base(in[0], out); }
-static int b_jacobian_base(long n_states, const double *const *in, double *out) { return planar2r_jacobian_base_batch(n_states, in[0], out); }
+static long b_jacobian_base(long n_states, const double *const *in, double *out) { return planar2r_jacobian_base_batch(n_states, in[0], out); }
 static PyObject *shape_jacobian_base = NULL;
 static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, { 2 }, { 1 }, 2, { 6, 2 }, 12, s_jacobian_base, b_jacobian_base, &shape_jacobian_base };
 static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -230,7 +242,7 @@ static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssiz
 }
 
 static int s_jacobian_space(const double *const *in, double *out) { return planar2r_jacobian_space(in[0], out); }
-static int b_jacobian_space(long n_states, const double *const *in, double *out) { return planar2r_jacobian_space_batch(n_states, in[0], out); }
+static long b_jacobian_space(long n_states, const double *const *in, double *out) { return planar2r_jacobian_space_batch(n_states, in[0], out); }
 static PyObject *shape_jacobian_space = NULL;
 static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, { 2 }, { 1 }, 2, { 6, 2 }, 12, s_jacobian_space, b_jacobian_space, &shape_jacobian_space };
 static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -239,7 +251,7 @@ static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssi
 }
 
 static int s_jacobian_body(const double *const *in, double *out) { return planar2r_jacobian_body(in[0], out); }
-static int b_jacobian_body(long n_states, const double *const *in, double *out) { return planar2r_jacobian_body_batch(n_states, in[0], out); }
+static long b_jacobian_body(long n_states, const double *const *in, double *out) { return planar2r_jacobian_body_batch(n_states, in[0], out); }
 static PyObject *shape_jacobian_body = NULL;
 static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, { 2 }, { 1 }, 2, { 6, 2 }, 12, s_jacobian_body, b_jacobian_body, &shape_jacobian_body };
 static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -248,7 +260,7 @@ static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssiz
 }
 
 static int s_M(const double *const *in, double *out) { return planar2r_M(in[0], out); }
-static int b_M(long n_states, const double *const *in, double *out) { return planar2r_M_batch(n_states, in[0], out); }
+static long b_M(long n_states, const double *const *in, double *out) { return planar2r_M_batch(n_states, in[0], out); }
 static PyObject *shape_M = NULL;
 static const fspec spec_M = { "M", 1, { "q" }, { 2 }, { 1 }, 2, { 2, 2 }, 4, s_M, b_M, &shape_M };
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -257,7 +269,7 @@ static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 }
 
 static int s_C(const double *const *in, double *out) { return planar2r_C(in[0], in[1], out); }
-static int b_C(long n_states, const double *const *in, double *out) { return planar2r_C_batch(n_states, in[0], in[1], out); }
+static long b_C(long n_states, const double *const *in, double *out) { return planar2r_C_batch(n_states, in[0], in[1], out); }
 static PyObject *shape_C = NULL;
 static const fspec spec_C = { "C", 2, { "q", "qd" }, { 2, 2 }, { 1, 1 }, 2, { 2, 2 }, 4, s_C, b_C, &shape_C };
 static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -266,7 +278,7 @@ static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 }
 
 static int s_g(const double *const *in, double *out) { return planar2r_g(in[0], out); }
-static int b_g(long n_states, const double *const *in, double *out) { return planar2r_g_batch(n_states, in[0], out); }
+static long b_g(long n_states, const double *const *in, double *out) { return planar2r_g_batch(n_states, in[0], out); }
 static PyObject *shape_g = NULL;
 static const fspec spec_g = { "g", 1, { "q" }, { 2 }, { 1 }, 1, { 2, 0 }, 2, s_g, b_g, &shape_g };
 static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -275,7 +287,7 @@ static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 }
 
 static int s_tau(const double *const *in, double *out) { return planar2r_tau(in[0], in[1], in[2], out); }
-static int b_tau(long n_states, const double *const *in, double *out) { return planar2r_tau_batch(n_states, in[0], in[1], in[2], out); }
+static long b_tau(long n_states, const double *const *in, double *out) { return planar2r_tau_batch(n_states, in[0], in[1], in[2], out); }
 static PyObject *shape_tau = NULL;
 static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, { 2, 2, 2 }, { 1, 1, 1 }, 1, { 2, 0 }, 2, s_tau, b_tau, &shape_tau };
 static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -284,7 +296,7 @@ static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs,
 }
 
 static int s_qdd(const double *const *in, double *out) { return planar2r_qdd(in[0], in[1], in[2], out); }
-static int b_qdd(long n_states, const double *const *in, double *out) { return planar2r_qdd_batch(n_states, in[0], in[1], in[2], out); }
+static long b_qdd(long n_states, const double *const *in, double *out) { return planar2r_qdd_batch(n_states, in[0], in[1], in[2], out); }
 static PyObject *shape_qdd = NULL;
 static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, { 2, 2, 2 }, { 1, 1, 1 }, 1, { 2, 0 }, 2, s_qdd, b_qdd, &shape_qdd };
 static PyObject *py_qdd(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {

@@ -4,12 +4,15 @@
  * the wrappers at the end give them the plain API documented in planar2r.h.
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include "planar2r.h"
 
-/* ---------------- CasADi section (internal entry points planar2r_cs_*) ---------------- */
+/* ---------------- CasADi section (static: internal entry points planar2r_cs_*) ---------------- */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
@@ -50,16 +53,16 @@
 #define casadi_s4 CASADI_PREFIX(s4)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 /* Configuration this file was compiled with */
-void planar2r_cs_casadi_version(int* major, int* minor, int* patch) {
+static void planar2r_cs_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
   *minor = 8;
   *patch = 2;
 }
-int planar2r_cs_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int planar2r_cs_casadi_real_size(void) { return (int) sizeof(casadi_real); }
+static int planar2r_cs_casadi_int_size(void) { return (int) sizeof(casadi_int); }
+static int planar2r_cs_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {2, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 4, 1};
@@ -121,62 +124,62 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_fk_checkout(void) {
+static int planar2r_cs_fk_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_fk_release(int mem) {
+static void planar2r_cs_fk_release(int mem) {
 }
 
-void planar2r_cs_fk_incref(void) {
+static void planar2r_cs_fk_incref(void) {
 }
 
-void planar2r_cs_fk_decref(void) {
+static void planar2r_cs_fk_decref(void) {
 }
 
-casadi_int planar2r_cs_fk_n_in(void) { return 1;}
+static casadi_int planar2r_cs_fk_n_in(void) { return 1;}
 
-casadi_int planar2r_cs_fk_n_out(void) { return 1;}
+static casadi_int planar2r_cs_fk_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_fk_default_in(casadi_int i) {
+static casadi_real planar2r_cs_fk_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_fk_name_in(casadi_int i) {
+static const char* planar2r_cs_fk_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* planar2r_cs_fk_name_out(casadi_int i) {
+static const char* planar2r_cs_fk_name_out(casadi_int i) {
   switch (i) {
     case 0: return "T_world_tool";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_fk_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_fk_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_fk_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_fk_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     default: return 0;
   }
 }
 
-int planar2r_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -184,7 +187,7 @@ int planar2r_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_i
   return 0;
 }
 
-int planar2r_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -236,62 +239,62 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_jacobian_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_jacobian_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_jacobian_base_checkout(void) {
+static int planar2r_cs_jacobian_base_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_jacobian_base_release(int mem) {
+static void planar2r_cs_jacobian_base_release(int mem) {
 }
 
-void planar2r_cs_jacobian_base_incref(void) {
+static void planar2r_cs_jacobian_base_incref(void) {
 }
 
-void planar2r_cs_jacobian_base_decref(void) {
+static void planar2r_cs_jacobian_base_decref(void) {
 }
 
-casadi_int planar2r_cs_jacobian_base_n_in(void) { return 1;}
+static casadi_int planar2r_cs_jacobian_base_n_in(void) { return 1;}
 
-casadi_int planar2r_cs_jacobian_base_n_out(void) { return 1;}
+static casadi_int planar2r_cs_jacobian_base_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_jacobian_base_default_in(casadi_int i) {
+static casadi_real planar2r_cs_jacobian_base_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_jacobian_base_name_in(casadi_int i) {
+static const char* planar2r_cs_jacobian_base_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* planar2r_cs_jacobian_base_name_out(casadi_int i) {
+static const char* planar2r_cs_jacobian_base_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_base";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_jacobian_base_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_jacobian_base_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_jacobian_base_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_jacobian_base_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int planar2r_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -299,7 +302,7 @@ int planar2r_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casad
   return 0;
 }
 
-int planar2r_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -333,62 +336,62 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_jacobian_space(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_jacobian_space(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_jacobian_space_checkout(void) {
+static int planar2r_cs_jacobian_space_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_jacobian_space_release(int mem) {
+static void planar2r_cs_jacobian_space_release(int mem) {
 }
 
-void planar2r_cs_jacobian_space_incref(void) {
+static void planar2r_cs_jacobian_space_incref(void) {
 }
 
-void planar2r_cs_jacobian_space_decref(void) {
+static void planar2r_cs_jacobian_space_decref(void) {
 }
 
-casadi_int planar2r_cs_jacobian_space_n_in(void) { return 1;}
+static casadi_int planar2r_cs_jacobian_space_n_in(void) { return 1;}
 
-casadi_int planar2r_cs_jacobian_space_n_out(void) { return 1;}
+static casadi_int planar2r_cs_jacobian_space_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_jacobian_space_default_in(casadi_int i) {
+static casadi_real planar2r_cs_jacobian_space_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_jacobian_space_name_in(casadi_int i) {
+static const char* planar2r_cs_jacobian_space_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* planar2r_cs_jacobian_space_name_out(casadi_int i) {
+static const char* planar2r_cs_jacobian_space_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_space";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_jacobian_space_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_jacobian_space_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_jacobian_space_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_jacobian_space_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int planar2r_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -396,7 +399,7 @@ int planar2r_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casa
   return 0;
 }
 
-int planar2r_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -468,62 +471,62 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_jacobian_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_jacobian_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f3(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_jacobian_body_checkout(void) {
+static int planar2r_cs_jacobian_body_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_jacobian_body_release(int mem) {
+static void planar2r_cs_jacobian_body_release(int mem) {
 }
 
-void planar2r_cs_jacobian_body_incref(void) {
+static void planar2r_cs_jacobian_body_incref(void) {
 }
 
-void planar2r_cs_jacobian_body_decref(void) {
+static void planar2r_cs_jacobian_body_decref(void) {
 }
 
-casadi_int planar2r_cs_jacobian_body_n_in(void) { return 1;}
+static casadi_int planar2r_cs_jacobian_body_n_in(void) { return 1;}
 
-casadi_int planar2r_cs_jacobian_body_n_out(void) { return 1;}
+static casadi_int planar2r_cs_jacobian_body_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_jacobian_body_default_in(casadi_int i) {
+static casadi_real planar2r_cs_jacobian_body_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_jacobian_body_name_in(casadi_int i) {
+static const char* planar2r_cs_jacobian_body_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* planar2r_cs_jacobian_body_name_out(casadi_int i) {
+static const char* planar2r_cs_jacobian_body_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_body";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_jacobian_body_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_jacobian_body_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_jacobian_body_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_jacobian_body_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int planar2r_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -531,7 +534,7 @@ int planar2r_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casad
   return 0;
 }
 
-int planar2r_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -562,62 +565,62 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_M_checkout(void) {
+static int planar2r_cs_M_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_M_release(int mem) {
+static void planar2r_cs_M_release(int mem) {
 }
 
-void planar2r_cs_M_incref(void) {
+static void planar2r_cs_M_incref(void) {
 }
 
-void planar2r_cs_M_decref(void) {
+static void planar2r_cs_M_decref(void) {
 }
 
-casadi_int planar2r_cs_M_n_in(void) { return 1;}
+static casadi_int planar2r_cs_M_n_in(void) { return 1;}
 
-casadi_int planar2r_cs_M_n_out(void) { return 1;}
+static casadi_int planar2r_cs_M_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_M_default_in(casadi_int i) {
+static casadi_real planar2r_cs_M_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_M_name_in(casadi_int i) {
+static const char* planar2r_cs_M_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* planar2r_cs_M_name_out(casadi_int i) {
+static const char* planar2r_cs_M_name_out(casadi_int i) {
   switch (i) {
     case 0: return "M";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_M_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_M_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_M_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_M_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int planar2r_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -625,7 +628,7 @@ int planar2r_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw
   return 0;
 }
 
-int planar2r_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -678,34 +681,34 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f5(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_C_checkout(void) {
+static int planar2r_cs_C_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_C_release(int mem) {
+static void planar2r_cs_C_release(int mem) {
 }
 
-void planar2r_cs_C_incref(void) {
+static void planar2r_cs_C_incref(void) {
 }
 
-void planar2r_cs_C_decref(void) {
+static void planar2r_cs_C_decref(void) {
 }
 
-casadi_int planar2r_cs_C_n_in(void) { return 2;}
+static casadi_int planar2r_cs_C_n_in(void) { return 2;}
 
-casadi_int planar2r_cs_C_n_out(void) { return 1;}
+static casadi_int planar2r_cs_C_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_C_default_in(casadi_int i) {
+static casadi_real planar2r_cs_C_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_C_name_in(casadi_int i) {
+static const char* planar2r_cs_C_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -713,14 +716,14 @@ const char* planar2r_cs_C_name_in(casadi_int i) {
   }
 }
 
-const char* planar2r_cs_C_name_out(casadi_int i) {
+static const char* planar2r_cs_C_name_out(casadi_int i) {
   switch (i) {
     case 0: return "C";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_C_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_C_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -728,14 +731,14 @@ const casadi_int* planar2r_cs_C_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* planar2r_cs_C_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_C_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int planar2r_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -743,7 +746,7 @@ int planar2r_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw
   return 0;
 }
 
-int planar2r_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -786,62 +789,62 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_g(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_g(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f6(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_g_checkout(void) {
+static int planar2r_cs_g_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_g_release(int mem) {
+static void planar2r_cs_g_release(int mem) {
 }
 
-void planar2r_cs_g_incref(void) {
+static void planar2r_cs_g_incref(void) {
 }
 
-void planar2r_cs_g_decref(void) {
+static void planar2r_cs_g_decref(void) {
 }
 
-casadi_int planar2r_cs_g_n_in(void) { return 1;}
+static casadi_int planar2r_cs_g_n_in(void) { return 1;}
 
-casadi_int planar2r_cs_g_n_out(void) { return 1;}
+static casadi_int planar2r_cs_g_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_g_default_in(casadi_int i) {
+static casadi_real planar2r_cs_g_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_g_name_in(casadi_int i) {
+static const char* planar2r_cs_g_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* planar2r_cs_g_name_out(casadi_int i) {
+static const char* planar2r_cs_g_name_out(casadi_int i) {
   switch (i) {
     case 0: return "g";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_g_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_g_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_g_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_g_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     default: return 0;
   }
 }
 
-int planar2r_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -849,7 +852,7 @@ int planar2r_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw
   return 0;
 }
 
-int planar2r_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -921,34 +924,34 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_tau(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_tau(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f7(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_tau_checkout(void) {
+static int planar2r_cs_tau_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_tau_release(int mem) {
+static void planar2r_cs_tau_release(int mem) {
 }
 
-void planar2r_cs_tau_incref(void) {
+static void planar2r_cs_tau_incref(void) {
 }
 
-void planar2r_cs_tau_decref(void) {
+static void planar2r_cs_tau_decref(void) {
 }
 
-casadi_int planar2r_cs_tau_n_in(void) { return 3;}
+static casadi_int planar2r_cs_tau_n_in(void) { return 3;}
 
-casadi_int planar2r_cs_tau_n_out(void) { return 1;}
+static casadi_int planar2r_cs_tau_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_tau_default_in(casadi_int i) {
+static casadi_real planar2r_cs_tau_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_tau_name_in(casadi_int i) {
+static const char* planar2r_cs_tau_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -957,14 +960,14 @@ const char* planar2r_cs_tau_name_in(casadi_int i) {
   }
 }
 
-const char* planar2r_cs_tau_name_out(casadi_int i) {
+static const char* planar2r_cs_tau_name_out(casadi_int i) {
   switch (i) {
     case 0: return "tau";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_tau_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_tau_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -973,14 +976,14 @@ const casadi_int* planar2r_cs_tau_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* planar2r_cs_tau_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_tau_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     default: return 0;
   }
 }
 
-int planar2r_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -988,7 +991,7 @@ int planar2r_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
   return 0;
 }
 
-int planar2r_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1071,34 +1074,34 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int planar2r_cs_qdd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int planar2r_cs_qdd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f8(arg, res, iw, w, mem);
 }
 
-int planar2r_cs_qdd_checkout(void) {
+static int planar2r_cs_qdd_checkout(void) {
   return 0;
 }
 
-void planar2r_cs_qdd_release(int mem) {
+static void planar2r_cs_qdd_release(int mem) {
 }
 
-void planar2r_cs_qdd_incref(void) {
+static void planar2r_cs_qdd_incref(void) {
 }
 
-void planar2r_cs_qdd_decref(void) {
+static void planar2r_cs_qdd_decref(void) {
 }
 
-casadi_int planar2r_cs_qdd_n_in(void) { return 3;}
+static casadi_int planar2r_cs_qdd_n_in(void) { return 3;}
 
-casadi_int planar2r_cs_qdd_n_out(void) { return 1;}
+static casadi_int planar2r_cs_qdd_n_out(void) { return 1;}
 
-casadi_real planar2r_cs_qdd_default_in(casadi_int i) {
+static casadi_real planar2r_cs_qdd_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* planar2r_cs_qdd_name_in(casadi_int i) {
+static const char* planar2r_cs_qdd_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -1107,14 +1110,14 @@ const char* planar2r_cs_qdd_name_in(casadi_int i) {
   }
 }
 
-const char* planar2r_cs_qdd_name_out(casadi_int i) {
+static const char* planar2r_cs_qdd_name_out(casadi_int i) {
   switch (i) {
     case 0: return "qdd";
     default: return 0;
   }
 }
 
-const casadi_int* planar2r_cs_qdd_sparsity_in(casadi_int i) {
+static const casadi_int* planar2r_cs_qdd_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -1123,14 +1126,14 @@ const casadi_int* planar2r_cs_qdd_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* planar2r_cs_qdd_sparsity_out(casadi_int i) {
+static const casadi_int* planar2r_cs_qdd_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s4;
     default: return 0;
   }
 }
 
-int planar2r_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -1138,7 +1141,7 @@ int planar2r_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_
   return 0;
 }
 
-int planar2r_cs_qdd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int planar2r_cs_qdd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1157,34 +1160,52 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "9fe8aa06d88d6d961e728fd8046503b3630469eaedc3fe07b1b46c5f7f6ae01e"; }
+const char *planar2r_source_hash(void) { return "0f9c9dec2d6443fd3bc03a35eaabe98f9ee553fc48734e13bdf03bc4b2cf2364"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : NAN; }
 double planar2r_upper(int i) { return (i >= 0 && i < 2) ? planar2r_upper_[i] : NAN; }
+
+/* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
+   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */
+static int planar2r_not_finite_(const double *x, long n) {
+  uint64_t b;
+  long i;
+  int bad = 0;
+  for (i = 0; i < n; ++i) {
+    memcpy(&b, x + i, sizeof b);
+    bad |= (int)((b & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL);
+  }
+  return bad;
+}
 
 int planar2r_fk(const double *q, double *T_world_tool) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[10];
+  if (!q || !T_world_tool) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = T_world_tool;
-  return planar2r_cs_fk(arg, res, iw, w, 0);
+  planar2r_cs_fk(arg, res, iw, w, 0);
+  return planar2r_not_finite_(T_world_tool, 16) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_fk_batch(long n_states, const double *q, double *T_world_tool) {
+long planar2r_fk_batch(long n_states, const double *q, double *T_world_tool) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[10];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !T_world_tool)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     res[0] = T_world_tool + k * 16;
-    if (planar2r_cs_fk(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_fk(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 16)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int planar2r_jacobian_base(const double *q, double *J_base) {
@@ -1192,23 +1213,28 @@ int planar2r_jacobian_base(const double *q, double *J_base) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[8];
+  if (!q || !J_base) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_base;
-  return planar2r_cs_jacobian_base(arg, res, iw, w, 0);
+  planar2r_cs_jacobian_base(arg, res, iw, w, 0);
+  return planar2r_not_finite_(J_base, 12) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base) {
+long planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[8];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_base)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     res[0] = J_base + k * 12;
-    if (planar2r_cs_jacobian_base(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_jacobian_base(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 12)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int planar2r_jacobian_space(const double *q, double *J_space) {
@@ -1216,23 +1242,28 @@ int planar2r_jacobian_space(const double *q, double *J_space) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[3];
+  if (!q || !J_space) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_space;
-  return planar2r_cs_jacobian_space(arg, res, iw, w, 0);
+  planar2r_cs_jacobian_space(arg, res, iw, w, 0);
+  return planar2r_not_finite_(J_space, 12) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_jacobian_space_batch(long n_states, const double *q, double *J_space) {
+long planar2r_jacobian_space_batch(long n_states, const double *q, double *J_space) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[3];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_space)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     res[0] = J_space + k * 12;
-    if (planar2r_cs_jacobian_space(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_jacobian_space(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 12)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int planar2r_jacobian_body(const double *q, double *J_body) {
@@ -1240,23 +1271,28 @@ int planar2r_jacobian_body(const double *q, double *J_body) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[12];
+  if (!q || !J_body) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_body;
-  return planar2r_cs_jacobian_body(arg, res, iw, w, 0);
+  planar2r_cs_jacobian_body(arg, res, iw, w, 0);
+  return planar2r_not_finite_(J_body, 12) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body) {
+long planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[12];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_body)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     res[0] = J_body + k * 12;
-    if (planar2r_cs_jacobian_body(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_jacobian_body(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 12)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int planar2r_M(const double *q, double *M) {
@@ -1264,23 +1300,28 @@ int planar2r_M(const double *q, double *M) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[5];
+  if (!q || !M) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = M;
-  return planar2r_cs_M(arg, res, iw, w, 0);
+  planar2r_cs_M(arg, res, iw, w, 0);
+  return planar2r_not_finite_(M, 4) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_M_batch(long n_states, const double *q, double *M) {
+long planar2r_M_batch(long n_states, const double *q, double *M) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[5];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !M)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     res[0] = M + k * 4;
-    if (planar2r_cs_M(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_M(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 4)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int planar2r_C(const double *q, const double *qd, double *C) {
@@ -1288,25 +1329,30 @@ int planar2r_C(const double *q, const double *qd, double *C) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[11];
+  if (!q || !qd || !C) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   res[0] = C;
-  return planar2r_cs_C(arg, res, iw, w, 0);
+  planar2r_cs_C(arg, res, iw, w, 0);
+  return planar2r_not_finite_(C, 4) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_C_batch(long n_states, const double *q, const double *qd, double *C) {
+long planar2r_C_batch(long n_states, const double *q, const double *qd, double *C) {
   const casadi_real *arg[2] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[11];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !C)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     arg[1] = qd + k * 2;
     res[0] = C + k * 4;
-    if (planar2r_cs_C(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_C(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 4)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int planar2r_g(const double *q, double *g) {
@@ -1314,23 +1360,28 @@ int planar2r_g(const double *q, double *g) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[8];
+  if (!q || !g) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = g;
-  return planar2r_cs_g(arg, res, iw, w, 0);
+  planar2r_cs_g(arg, res, iw, w, 0);
+  return planar2r_not_finite_(g, 2) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_g_batch(long n_states, const double *q, double *g) {
+long planar2r_g_batch(long n_states, const double *q, double *g) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[8];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !g)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     res[0] = g + k * 2;
-    if (planar2r_cs_g(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_g(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 2)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int planar2r_tau(const double *q, const double *qd, const double *qdd, double *tau) {
@@ -1338,27 +1389,32 @@ int planar2r_tau(const double *q, const double *qd, const double *qdd, double *t
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[13];
+  if (!q || !qd || !qdd || !tau) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   arg[2] = qdd;
   res[0] = tau;
-  return planar2r_cs_tau(arg, res, iw, w, 0);
+  planar2r_cs_tau(arg, res, iw, w, 0);
+  return planar2r_not_finite_(tau, 2) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau) {
+long planar2r_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau) {
   const casadi_real *arg[3] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[13];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !qdd || !tau)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     arg[1] = qd + k * 2;
     arg[2] = qdd + k * 2;
     res[0] = tau + k * 2;
-    if (planar2r_cs_tau(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_tau(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 2)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int planar2r_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
@@ -1366,25 +1422,30 @@ int planar2r_qdd(const double *q, const double *qd, const double *tau, double *q
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[13];
+  if (!q || !qd || !tau || !qdd) return PLANAR2R_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   arg[2] = tau;
   res[0] = qdd;
-  return planar2r_cs_qdd(arg, res, iw, w, 0);
+  planar2r_cs_qdd(arg, res, iw, w, 0);
+  return planar2r_not_finite_(qdd, 2) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
-int planar2r_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd) {
+long planar2r_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd) {
   const casadi_real *arg[3] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[13];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PLANAR2R_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !tau || !qdd)) return PLANAR2R_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 2;
     arg[1] = qd + k * 2;
     arg[2] = tau + k * 2;
     res[0] = qdd + k * 2;
-    if (planar2r_cs_qdd(arg, res, iw, w, 0)) return 1;
+    planar2r_cs_qdd(arg, res, iw, w, 0);
+    if (!first && planar2r_not_finite_(res[0], 2)) first = k + 1;
   }
-  return 0;
+  return first;
 }

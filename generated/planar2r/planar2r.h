@@ -3,20 +3,35 @@
  * planar2r: kinematics and dynamics of the robot `planar2r` (2 joints:
  * q1, q2), generated from its spec by symkin.
  *
- * Conventions (symkin CONTRACT §1): SI units, angles in radians; 4 x 4 homogeneous
- * transforms T_a_b map frame-b coordinates to frame a; Jacobian rows are [v; w]
- * (linear first); M(q) qdd + C(q, qd) qd + g(q) + friction(qd) = tau.
+ * Conventions: SI units (m, kg, s, N, N m), angles in radians. A 4 x 4 homogeneous
+ * transform T_a_b maps frame-b coordinates to frame a (T_world_tool: the tool pose in the
+ * world frame). Jacobians are 6 x 2 with rows [v; w], linear velocity first; "base" and
+ * "space": expressed in the world frame (base: v of the tool origin, space: v of the point at
+ * the world origin), "body": in the tool frame. Dynamics: M(q) qdd + C(q, qd) qd + g(q)
+ * + friction(qd) = tau. README.md (shipped with these files) lists the files and how to build.
  *
- * Storage: every matrix output is dense and ROW-MAJOR (C order, as NumPy stores it):
- * element (i, j) of an r x c result is out[i * c + j]. Vectors (q, qd, qdd, tau, g)
+ * Storage: every matrix, input or output, is dense and ROW-MAJOR (C order, as NumPy stores
+ * it): element (i, j) of an r x c matrix is m[i * c + j]. Vectors (q, qd, qdd, tau, g)
  * have 2 entries. Inputs are read, outputs written; they must not overlap.
+ * Numbers are double.
  *
- * Every function returns 0 on success. The `_batch` variants evaluate `n_states`
- * states stored one after another (row i of an (n_states, 2) C-order array is
- * state i) and write their results one after another in the same way.
+ * Return codes (PLANAR2R_OK, PLANAR2R_NOT_FINITE, PLANAR2R_BAD_ARGUMENT below): every function
+ * returns PLANAR2R_OK (0) when its output is finite, PLANAR2R_NOT_FINITE (1) when an entry of the
+ * output is NaN or infinite (the output is written all the same: e.g. qdd where M(q) is
+ * singular, or a NaN in an input), PLANAR2R_BAD_ARGUMENT (-1) for a NULL pointer (nothing written).
+ *
+ * The `_batch` variants evaluate `n_states` states stored one after another (row i of an
+ * (n_states, 2) C-order array is state i) and write their results one after another in
+ * the same way. They return a long: 0 when every output is finite; k + 1 when state k is the
+ * first (lowest index) whose output is not finite (every state is still evaluated and
+ * written); PLANAR2R_BAD_ARGUMENT (-1) for n_states < 0 or a NULL pointer (nothing written).
+ * A batch of one state returns what the single-state function returns.
  *
  * Thread safety: no global state; the work arrays live on the stack.
- * Depends on libm only. Build: `make` (libplanar2r.so), `make python`, `make bench`.
+ * Linkage: the functions declared here are the only external symbols of planar2r.c and
+ * planar2r_ik.c (CasADi's internals are static), so several robots link into one program.
+ * Depends on libm only. Build: `make` (libplanar2r.so, libplanar2r.a), `make python`,
+ * `make bench`; or CMake (CMakeLists.txt: targets symkin::planar2r and symkin::planar2r_static).
  */
 #ifndef SYMKIN_PLANAR2R_H
 #define SYMKIN_PLANAR2R_H
@@ -26,6 +41,9 @@ extern "C" {
 #endif
 
 #define PLANAR2R_N 2
+#define PLANAR2R_OK 0
+#define PLANAR2R_NOT_FINITE 1
+#define PLANAR2R_BAD_ARGUMENT (-1)
 #define PLANAR2R_SPEC_HASH "806e6d3127679cdb"
 
 /* Number of joints (2). */
@@ -44,66 +62,66 @@ double planar2r_upper(int i);
 
 /* planar2r_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[2]
- *   output: T_world_tool[4 x 4, row-major] (16 doubles)
+ *   output: T_world_tool[4 x 4, row-major] (16 values)
  */
 int planar2r_fk(const double *q, double *T_world_tool);
-int planar2r_fk_batch(long n_states, const double *q, double *T_world_tool);
+long planar2r_fk_batch(long n_states, const double *q, double *T_world_tool);
 
 /* planar2r_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[2]
- *   output: J_base[6 x 2, row-major] (12 doubles)
+ *   output: J_base[6 x 2, row-major] (12 values)
  */
 int planar2r_jacobian_base(const double *q, double *J_base);
-int planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base);
+long planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base);
 
 /* planar2r_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[2]
- *   output: J_space[6 x 2, row-major] (12 doubles)
+ *   output: J_space[6 x 2, row-major] (12 values)
  */
 int planar2r_jacobian_space(const double *q, double *J_space);
-int planar2r_jacobian_space_batch(long n_states, const double *q, double *J_space);
+long planar2r_jacobian_space_batch(long n_states, const double *q, double *J_space);
 
 /* planar2r_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[2]
- *   output: J_body[6 x 2, row-major] (12 doubles)
+ *   output: J_body[6 x 2, row-major] (12 values)
  */
 int planar2r_jacobian_body(const double *q, double *J_body);
-int planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body);
+long planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body);
 
 /* planar2r_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[2]
- *   output: M[2 x 2, row-major] (4 doubles)
+ *   output: M[2 x 2, row-major] (4 values)
  */
 int planar2r_M(const double *q, double *M);
-int planar2r_M_batch(long n_states, const double *q, double *M);
+long planar2r_M_batch(long n_states, const double *q, double *M);
 
 /* planar2r_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[2] qd[2]
- *   output: C[2 x 2, row-major] (4 doubles)
+ *   output: C[2 x 2, row-major] (4 values)
  */
 int planar2r_C(const double *q, const double *qd, double *C);
-int planar2r_C_batch(long n_states, const double *q, const double *qd, double *C);
+long planar2r_C_batch(long n_states, const double *q, const double *qd, double *C);
 
 /* planar2r_g: g(q): the gravity torques
  *   inputs: q[2]
- *   output: g[2] (2 doubles)
+ *   output: g[2] (2 values)
  */
 int planar2r_g(const double *q, double *g);
-int planar2r_g_batch(long n_states, const double *q, double *g);
+long planar2r_g_batch(long n_states, const double *q, double *g);
 
 /* planar2r_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[2] qd[2] qdd[2]
- *   output: tau[2] (2 doubles)
+ *   output: tau[2] (2 values)
  */
 int planar2r_tau(const double *q, const double *qd, const double *qdd, double *tau);
-int planar2r_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
+long planar2r_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
 
 /* planar2r_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[2] qd[2] tau[2]
- *   output: qdd[2] (2 doubles)
+ *   output: qdd[2] (2 values)
  */
 int planar2r_qdd(const double *q, const double *qd, const double *tau, double *qdd);
-int planar2r_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
+long planar2r_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
 
 #ifdef __cplusplus
 }

@@ -4,12 +4,15 @@
  * the wrappers at the end give them the plain API documented in puma560.h.
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include "puma560.h"
 
-/* ---------------- CasADi section (internal entry points puma560_cs_*) ---------------- */
+/* ---------------- CasADi section (static: internal entry points puma560_cs_*) ---------------- */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
@@ -50,18 +53,18 @@
 #define casadi_sign CASADI_PREFIX(sign)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
-casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
+static casadi_real casadi_sign(casadi_real x) { return x<0 ? -1 : x>0 ? 1 : x;}
 
 /* Configuration this file was compiled with */
-void puma560_cs_casadi_version(int* major, int* minor, int* patch) {
+static void puma560_cs_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
   *minor = 8;
   *patch = 2;
 }
-int puma560_cs_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int puma560_cs_casadi_real_size(void) { return (int) sizeof(casadi_real); }
+static int puma560_cs_casadi_int_size(void) { return (int) sizeof(casadi_int); }
+static int puma560_cs_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 4, 1};
@@ -228,62 +231,62 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-int puma560_cs_fk_checkout(void) {
+static int puma560_cs_fk_checkout(void) {
   return 0;
 }
 
-void puma560_cs_fk_release(int mem) {
+static void puma560_cs_fk_release(int mem) {
 }
 
-void puma560_cs_fk_incref(void) {
+static void puma560_cs_fk_incref(void) {
 }
 
-void puma560_cs_fk_decref(void) {
+static void puma560_cs_fk_decref(void) {
 }
 
-casadi_int puma560_cs_fk_n_in(void) { return 1;}
+static casadi_int puma560_cs_fk_n_in(void) { return 1;}
 
-casadi_int puma560_cs_fk_n_out(void) { return 1;}
+static casadi_int puma560_cs_fk_n_out(void) { return 1;}
 
-casadi_real puma560_cs_fk_default_in(casadi_int i) {
+static casadi_real puma560_cs_fk_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_fk_name_in(casadi_int i) {
+static const char* puma560_cs_fk_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* puma560_cs_fk_name_out(casadi_int i) {
+static const char* puma560_cs_fk_name_out(casadi_int i) {
   switch (i) {
     case 0: return "T_world_tool";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_fk_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_fk_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_fk_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_fk_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     default: return 0;
   }
 }
 
-int puma560_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -291,7 +294,7 @@ int puma560_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw
   return 0;
 }
 
-int puma560_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -531,62 +534,62 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_jacobian_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_jacobian_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int puma560_cs_jacobian_base_checkout(void) {
+static int puma560_cs_jacobian_base_checkout(void) {
   return 0;
 }
 
-void puma560_cs_jacobian_base_release(int mem) {
+static void puma560_cs_jacobian_base_release(int mem) {
 }
 
-void puma560_cs_jacobian_base_incref(void) {
+static void puma560_cs_jacobian_base_incref(void) {
 }
 
-void puma560_cs_jacobian_base_decref(void) {
+static void puma560_cs_jacobian_base_decref(void) {
 }
 
-casadi_int puma560_cs_jacobian_base_n_in(void) { return 1;}
+static casadi_int puma560_cs_jacobian_base_n_in(void) { return 1;}
 
-casadi_int puma560_cs_jacobian_base_n_out(void) { return 1;}
+static casadi_int puma560_cs_jacobian_base_n_out(void) { return 1;}
 
-casadi_real puma560_cs_jacobian_base_default_in(casadi_int i) {
+static casadi_real puma560_cs_jacobian_base_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_jacobian_base_name_in(casadi_int i) {
+static const char* puma560_cs_jacobian_base_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* puma560_cs_jacobian_base_name_out(casadi_int i) {
+static const char* puma560_cs_jacobian_base_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_base";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_jacobian_base_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_jacobian_base_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_jacobian_base_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_jacobian_base_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int puma560_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -594,7 +597,7 @@ int puma560_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi
   return 0;
 }
 
-int puma560_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -786,62 +789,62 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_jacobian_space(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_jacobian_space(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-int puma560_cs_jacobian_space_checkout(void) {
+static int puma560_cs_jacobian_space_checkout(void) {
   return 0;
 }
 
-void puma560_cs_jacobian_space_release(int mem) {
+static void puma560_cs_jacobian_space_release(int mem) {
 }
 
-void puma560_cs_jacobian_space_incref(void) {
+static void puma560_cs_jacobian_space_incref(void) {
 }
 
-void puma560_cs_jacobian_space_decref(void) {
+static void puma560_cs_jacobian_space_decref(void) {
 }
 
-casadi_int puma560_cs_jacobian_space_n_in(void) { return 1;}
+static casadi_int puma560_cs_jacobian_space_n_in(void) { return 1;}
 
-casadi_int puma560_cs_jacobian_space_n_out(void) { return 1;}
+static casadi_int puma560_cs_jacobian_space_n_out(void) { return 1;}
 
-casadi_real puma560_cs_jacobian_space_default_in(casadi_int i) {
+static casadi_real puma560_cs_jacobian_space_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_jacobian_space_name_in(casadi_int i) {
+static const char* puma560_cs_jacobian_space_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* puma560_cs_jacobian_space_name_out(casadi_int i) {
+static const char* puma560_cs_jacobian_space_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_space";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_jacobian_space_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_jacobian_space_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_jacobian_space_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_jacobian_space_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int puma560_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -849,7 +852,7 @@ int puma560_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casad
   return 0;
 }
 
-int puma560_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1310,62 +1313,62 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_jacobian_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_jacobian_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f3(arg, res, iw, w, mem);
 }
 
-int puma560_cs_jacobian_body_checkout(void) {
+static int puma560_cs_jacobian_body_checkout(void) {
   return 0;
 }
 
-void puma560_cs_jacobian_body_release(int mem) {
+static void puma560_cs_jacobian_body_release(int mem) {
 }
 
-void puma560_cs_jacobian_body_incref(void) {
+static void puma560_cs_jacobian_body_incref(void) {
 }
 
-void puma560_cs_jacobian_body_decref(void) {
+static void puma560_cs_jacobian_body_decref(void) {
 }
 
-casadi_int puma560_cs_jacobian_body_n_in(void) { return 1;}
+static casadi_int puma560_cs_jacobian_body_n_in(void) { return 1;}
 
-casadi_int puma560_cs_jacobian_body_n_out(void) { return 1;}
+static casadi_int puma560_cs_jacobian_body_n_out(void) { return 1;}
 
-casadi_real puma560_cs_jacobian_body_default_in(casadi_int i) {
+static casadi_real puma560_cs_jacobian_body_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_jacobian_body_name_in(casadi_int i) {
+static const char* puma560_cs_jacobian_body_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* puma560_cs_jacobian_body_name_out(casadi_int i) {
+static const char* puma560_cs_jacobian_body_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_body";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_jacobian_body_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_jacobian_body_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_jacobian_body_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_jacobian_body_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int puma560_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -1373,7 +1376,7 @@ int puma560_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi
   return 0;
 }
 
-int puma560_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1741,62 +1744,62 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-int puma560_cs_M_checkout(void) {
+static int puma560_cs_M_checkout(void) {
   return 0;
 }
 
-void puma560_cs_M_release(int mem) {
+static void puma560_cs_M_release(int mem) {
 }
 
-void puma560_cs_M_incref(void) {
+static void puma560_cs_M_incref(void) {
 }
 
-void puma560_cs_M_decref(void) {
+static void puma560_cs_M_decref(void) {
 }
 
-casadi_int puma560_cs_M_n_in(void) { return 1;}
+static casadi_int puma560_cs_M_n_in(void) { return 1;}
 
-casadi_int puma560_cs_M_n_out(void) { return 1;}
+static casadi_int puma560_cs_M_n_out(void) { return 1;}
 
-casadi_real puma560_cs_M_default_in(casadi_int i) {
+static casadi_real puma560_cs_M_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_M_name_in(casadi_int i) {
+static const char* puma560_cs_M_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* puma560_cs_M_name_out(casadi_int i) {
+static const char* puma560_cs_M_name_out(casadi_int i) {
   switch (i) {
     case 0: return "M";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_M_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_M_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_M_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_M_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int puma560_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -1804,7 +1807,7 @@ int puma560_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw,
   return 0;
 }
 
-int puma560_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -3043,34 +3046,34 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f5(arg, res, iw, w, mem);
 }
 
-int puma560_cs_C_checkout(void) {
+static int puma560_cs_C_checkout(void) {
   return 0;
 }
 
-void puma560_cs_C_release(int mem) {
+static void puma560_cs_C_release(int mem) {
 }
 
-void puma560_cs_C_incref(void) {
+static void puma560_cs_C_incref(void) {
 }
 
-void puma560_cs_C_decref(void) {
+static void puma560_cs_C_decref(void) {
 }
 
-casadi_int puma560_cs_C_n_in(void) { return 2;}
+static casadi_int puma560_cs_C_n_in(void) { return 2;}
 
-casadi_int puma560_cs_C_n_out(void) { return 1;}
+static casadi_int puma560_cs_C_n_out(void) { return 1;}
 
-casadi_real puma560_cs_C_default_in(casadi_int i) {
+static casadi_real puma560_cs_C_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_C_name_in(casadi_int i) {
+static const char* puma560_cs_C_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -3078,14 +3081,14 @@ const char* puma560_cs_C_name_in(casadi_int i) {
   }
 }
 
-const char* puma560_cs_C_name_out(casadi_int i) {
+static const char* puma560_cs_C_name_out(casadi_int i) {
   switch (i) {
     case 0: return "C";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_C_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_C_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -3093,14 +3096,14 @@ const casadi_int* puma560_cs_C_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* puma560_cs_C_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_C_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int puma560_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -3108,7 +3111,7 @@ int puma560_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw,
   return 0;
 }
 
-int puma560_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -3283,62 +3286,62 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_g(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_g(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f6(arg, res, iw, w, mem);
 }
 
-int puma560_cs_g_checkout(void) {
+static int puma560_cs_g_checkout(void) {
   return 0;
 }
 
-void puma560_cs_g_release(int mem) {
+static void puma560_cs_g_release(int mem) {
 }
 
-void puma560_cs_g_incref(void) {
+static void puma560_cs_g_incref(void) {
 }
 
-void puma560_cs_g_decref(void) {
+static void puma560_cs_g_decref(void) {
 }
 
-casadi_int puma560_cs_g_n_in(void) { return 1;}
+static casadi_int puma560_cs_g_n_in(void) { return 1;}
 
-casadi_int puma560_cs_g_n_out(void) { return 1;}
+static casadi_int puma560_cs_g_n_out(void) { return 1;}
 
-casadi_real puma560_cs_g_default_in(casadi_int i) {
+static casadi_real puma560_cs_g_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_g_name_in(casadi_int i) {
+static const char* puma560_cs_g_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* puma560_cs_g_name_out(casadi_int i) {
+static const char* puma560_cs_g_name_out(casadi_int i) {
   switch (i) {
     case 0: return "g";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_g_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_g_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_g_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_g_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int puma560_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -3346,7 +3349,7 @@ int puma560_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw,
   return 0;
 }
 
-int puma560_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -4011,34 +4014,34 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_tau(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_tau(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f7(arg, res, iw, w, mem);
 }
 
-int puma560_cs_tau_checkout(void) {
+static int puma560_cs_tau_checkout(void) {
   return 0;
 }
 
-void puma560_cs_tau_release(int mem) {
+static void puma560_cs_tau_release(int mem) {
 }
 
-void puma560_cs_tau_incref(void) {
+static void puma560_cs_tau_incref(void) {
 }
 
-void puma560_cs_tau_decref(void) {
+static void puma560_cs_tau_decref(void) {
 }
 
-casadi_int puma560_cs_tau_n_in(void) { return 3;}
+static casadi_int puma560_cs_tau_n_in(void) { return 3;}
 
-casadi_int puma560_cs_tau_n_out(void) { return 1;}
+static casadi_int puma560_cs_tau_n_out(void) { return 1;}
 
-casadi_real puma560_cs_tau_default_in(casadi_int i) {
+static casadi_real puma560_cs_tau_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_tau_name_in(casadi_int i) {
+static const char* puma560_cs_tau_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -4047,14 +4050,14 @@ const char* puma560_cs_tau_name_in(casadi_int i) {
   }
 }
 
-const char* puma560_cs_tau_name_out(casadi_int i) {
+static const char* puma560_cs_tau_name_out(casadi_int i) {
   switch (i) {
     case 0: return "tau";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_tau_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_tau_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -4063,14 +4066,14 @@ const casadi_int* puma560_cs_tau_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* puma560_cs_tau_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_tau_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int puma560_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -4078,7 +4081,7 @@ int puma560_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_i
   return 0;
 }
 
-int puma560_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -5160,34 +5163,34 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int puma560_cs_qdd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int puma560_cs_qdd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f8(arg, res, iw, w, mem);
 }
 
-int puma560_cs_qdd_checkout(void) {
+static int puma560_cs_qdd_checkout(void) {
   return 0;
 }
 
-void puma560_cs_qdd_release(int mem) {
+static void puma560_cs_qdd_release(int mem) {
 }
 
-void puma560_cs_qdd_incref(void) {
+static void puma560_cs_qdd_incref(void) {
 }
 
-void puma560_cs_qdd_decref(void) {
+static void puma560_cs_qdd_decref(void) {
 }
 
-casadi_int puma560_cs_qdd_n_in(void) { return 3;}
+static casadi_int puma560_cs_qdd_n_in(void) { return 3;}
 
-casadi_int puma560_cs_qdd_n_out(void) { return 1;}
+static casadi_int puma560_cs_qdd_n_out(void) { return 1;}
 
-casadi_real puma560_cs_qdd_default_in(casadi_int i) {
+static casadi_real puma560_cs_qdd_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* puma560_cs_qdd_name_in(casadi_int i) {
+static const char* puma560_cs_qdd_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -5196,14 +5199,14 @@ const char* puma560_cs_qdd_name_in(casadi_int i) {
   }
 }
 
-const char* puma560_cs_qdd_name_out(casadi_int i) {
+static const char* puma560_cs_qdd_name_out(casadi_int i) {
   switch (i) {
     case 0: return "qdd";
     default: return 0;
   }
 }
 
-const casadi_int* puma560_cs_qdd_sparsity_in(casadi_int i) {
+static const casadi_int* puma560_cs_qdd_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -5212,14 +5215,14 @@ const casadi_int* puma560_cs_qdd_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* puma560_cs_qdd_sparsity_out(casadi_int i) {
+static const casadi_int* puma560_cs_qdd_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int puma560_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -5227,7 +5230,7 @@ int puma560_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_i
   return 0;
 }
 
-int puma560_cs_qdd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int puma560_cs_qdd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -5246,34 +5249,52 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "be984c478684fb06"; }
-const char *puma560_source_hash(void) { return "6632cf515ae99988effcae45dc720495779875ef2e5b3cfd790f9ab0cc6a1696"; }
+const char *puma560_source_hash(void) { return "84ee35b12b3601ab4747c0dbbf229258c69532833ba4732347cdf937fea5d772"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : NAN; }
 double puma560_upper(int i) { return (i >= 0 && i < 6) ? puma560_upper_[i] : NAN; }
+
+/* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
+   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */
+static int puma560_not_finite_(const double *x, long n) {
+  uint64_t b;
+  long i;
+  int bad = 0;
+  for (i = 0; i < n; ++i) {
+    memcpy(&b, x + i, sizeof b);
+    bad |= (int)((b & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL);
+  }
+  return bad;
+}
 
 int puma560_fk(const double *q, double *T_world_tool) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[26];
+  if (!q || !T_world_tool) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = T_world_tool;
-  return puma560_cs_fk(arg, res, iw, w, 0);
+  puma560_cs_fk(arg, res, iw, w, 0);
+  return puma560_not_finite_(T_world_tool, 16) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_fk_batch(long n_states, const double *q, double *T_world_tool) {
+long puma560_fk_batch(long n_states, const double *q, double *T_world_tool) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[26];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !T_world_tool)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = T_world_tool + k * 16;
-    if (puma560_cs_fk(arg, res, iw, w, 0)) return 1;
+    puma560_cs_fk(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 16)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int puma560_jacobian_base(const double *q, double *J_base) {
@@ -5281,23 +5302,28 @@ int puma560_jacobian_base(const double *q, double *J_base) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[32];
+  if (!q || !J_base) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_base;
-  return puma560_cs_jacobian_base(arg, res, iw, w, 0);
+  puma560_cs_jacobian_base(arg, res, iw, w, 0);
+  return puma560_not_finite_(J_base, 36) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_jacobian_base_batch(long n_states, const double *q, double *J_base) {
+long puma560_jacobian_base_batch(long n_states, const double *q, double *J_base) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[32];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_base)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = J_base + k * 36;
-    if (puma560_cs_jacobian_base(arg, res, iw, w, 0)) return 1;
+    puma560_cs_jacobian_base(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int puma560_jacobian_space(const double *q, double *J_space) {
@@ -5305,23 +5331,28 @@ int puma560_jacobian_space(const double *q, double *J_space) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[32];
+  if (!q || !J_space) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_space;
-  return puma560_cs_jacobian_space(arg, res, iw, w, 0);
+  puma560_cs_jacobian_space(arg, res, iw, w, 0);
+  return puma560_not_finite_(J_space, 36) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_jacobian_space_batch(long n_states, const double *q, double *J_space) {
+long puma560_jacobian_space_batch(long n_states, const double *q, double *J_space) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[32];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_space)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = J_space + k * 36;
-    if (puma560_cs_jacobian_space(arg, res, iw, w, 0)) return 1;
+    puma560_cs_jacobian_space(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int puma560_jacobian_body(const double *q, double *J_body) {
@@ -5329,23 +5360,28 @@ int puma560_jacobian_body(const double *q, double *J_body) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[39];
+  if (!q || !J_body) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_body;
-  return puma560_cs_jacobian_body(arg, res, iw, w, 0);
+  puma560_cs_jacobian_body(arg, res, iw, w, 0);
+  return puma560_not_finite_(J_body, 36) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_jacobian_body_batch(long n_states, const double *q, double *J_body) {
+long puma560_jacobian_body_batch(long n_states, const double *q, double *J_body) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[39];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_body)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = J_body + k * 36;
-    if (puma560_cs_jacobian_body(arg, res, iw, w, 0)) return 1;
+    puma560_cs_jacobian_body(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int puma560_M(const double *q, double *M) {
@@ -5353,23 +5389,28 @@ int puma560_M(const double *q, double *M) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[42];
+  if (!q || !M) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = M;
-  return puma560_cs_M(arg, res, iw, w, 0);
+  puma560_cs_M(arg, res, iw, w, 0);
+  return puma560_not_finite_(M, 36) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_M_batch(long n_states, const double *q, double *M) {
+long puma560_M_batch(long n_states, const double *q, double *M) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[42];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !M)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = M + k * 36;
-    if (puma560_cs_M(arg, res, iw, w, 0)) return 1;
+    puma560_cs_M(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int puma560_C(const double *q, const double *qd, double *C) {
@@ -5377,25 +5418,30 @@ int puma560_C(const double *q, const double *qd, double *C) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[135];
+  if (!q || !qd || !C) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   res[0] = C;
-  return puma560_cs_C(arg, res, iw, w, 0);
+  puma560_cs_C(arg, res, iw, w, 0);
+  return puma560_not_finite_(C, 36) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_C_batch(long n_states, const double *q, const double *qd, double *C) {
+long puma560_C_batch(long n_states, const double *q, const double *qd, double *C) {
   const casadi_real *arg[2] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[135];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !C)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     arg[1] = qd + k * 6;
     res[0] = C + k * 36;
-    if (puma560_cs_C(arg, res, iw, w, 0)) return 1;
+    puma560_cs_C(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int puma560_g(const double *q, double *g) {
@@ -5403,23 +5449,28 @@ int puma560_g(const double *q, double *g) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[29];
+  if (!q || !g) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = g;
-  return puma560_cs_g(arg, res, iw, w, 0);
+  puma560_cs_g(arg, res, iw, w, 0);
+  return puma560_not_finite_(g, 6) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_g_batch(long n_states, const double *q, double *g) {
+long puma560_g_batch(long n_states, const double *q, double *g) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[29];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !g)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = g + k * 6;
-    if (puma560_cs_g(arg, res, iw, w, 0)) return 1;
+    puma560_cs_g(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 6)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int puma560_tau(const double *q, const double *qd, const double *qdd, double *tau) {
@@ -5427,27 +5478,32 @@ int puma560_tau(const double *q, const double *qd, const double *qdd, double *ta
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[111];
+  if (!q || !qd || !qdd || !tau) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   arg[2] = qdd;
   res[0] = tau;
-  return puma560_cs_tau(arg, res, iw, w, 0);
+  puma560_cs_tau(arg, res, iw, w, 0);
+  return puma560_not_finite_(tau, 6) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau) {
+long puma560_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau) {
   const casadi_real *arg[3] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[111];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !qdd || !tau)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     arg[1] = qd + k * 6;
     arg[2] = qdd + k * 6;
     res[0] = tau + k * 6;
-    if (puma560_cs_tau(arg, res, iw, w, 0)) return 1;
+    puma560_cs_tau(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 6)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int puma560_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
@@ -5455,25 +5511,30 @@ int puma560_qdd(const double *q, const double *qd, const double *tau, double *qd
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[104];
+  if (!q || !qd || !tau || !qdd) return PUMA560_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   arg[2] = tau;
   res[0] = qdd;
-  return puma560_cs_qdd(arg, res, iw, w, 0);
+  puma560_cs_qdd(arg, res, iw, w, 0);
+  return puma560_not_finite_(qdd, 6) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
-int puma560_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd) {
+long puma560_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd) {
   const casadi_real *arg[3] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[104];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return PUMA560_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !tau || !qdd)) return PUMA560_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     arg[1] = qd + k * 6;
     arg[2] = tau + k * 6;
     res[0] = qdd + k * 6;
-    if (puma560_cs_qdd(arg, res, iw, w, 0)) return 1;
+    puma560_cs_qdd(arg, res, iw, w, 0);
+    if (!first && puma560_not_finite_(res[0], 6)) first = k + 1;
   }
-  return 0;
+  return first;
 }

@@ -3,20 +3,35 @@
  * puma560: kinematics and dynamics of the robot `puma560` (6 joints:
  * q1, q2, q3, q4, q5, q6), generated from its spec by symkin.
  *
- * Conventions (symkin CONTRACT §1): SI units, angles in radians; 4 x 4 homogeneous
- * transforms T_a_b map frame-b coordinates to frame a; Jacobian rows are [v; w]
- * (linear first); M(q) qdd + C(q, qd) qd + g(q) + friction(qd) = tau.
+ * Conventions: SI units (m, kg, s, N, N m), angles in radians. A 4 x 4 homogeneous
+ * transform T_a_b maps frame-b coordinates to frame a (T_world_tool: the tool pose in the
+ * world frame). Jacobians are 6 x 6 with rows [v; w], linear velocity first; "base" and
+ * "space": expressed in the world frame (base: v of the tool origin, space: v of the point at
+ * the world origin), "body": in the tool frame. Dynamics: M(q) qdd + C(q, qd) qd + g(q)
+ * + friction(qd) = tau. README.md (shipped with these files) lists the files and how to build.
  *
- * Storage: every matrix output is dense and ROW-MAJOR (C order, as NumPy stores it):
- * element (i, j) of an r x c result is out[i * c + j]. Vectors (q, qd, qdd, tau, g)
+ * Storage: every matrix, input or output, is dense and ROW-MAJOR (C order, as NumPy stores
+ * it): element (i, j) of an r x c matrix is m[i * c + j]. Vectors (q, qd, qdd, tau, g)
  * have 6 entries. Inputs are read, outputs written; they must not overlap.
+ * Numbers are double.
  *
- * Every function returns 0 on success. The `_batch` variants evaluate `n_states`
- * states stored one after another (row i of an (n_states, 6) C-order array is
- * state i) and write their results one after another in the same way.
+ * Return codes (PUMA560_OK, PUMA560_NOT_FINITE, PUMA560_BAD_ARGUMENT below): every function
+ * returns PUMA560_OK (0) when its output is finite, PUMA560_NOT_FINITE (1) when an entry of the
+ * output is NaN or infinite (the output is written all the same: e.g. qdd where M(q) is
+ * singular, or a NaN in an input), PUMA560_BAD_ARGUMENT (-1) for a NULL pointer (nothing written).
+ *
+ * The `_batch` variants evaluate `n_states` states stored one after another (row i of an
+ * (n_states, 6) C-order array is state i) and write their results one after another in
+ * the same way. They return a long: 0 when every output is finite; k + 1 when state k is the
+ * first (lowest index) whose output is not finite (every state is still evaluated and
+ * written); PUMA560_BAD_ARGUMENT (-1) for n_states < 0 or a NULL pointer (nothing written).
+ * A batch of one state returns what the single-state function returns.
  *
  * Thread safety: no global state; the work arrays live on the stack.
- * Depends on libm only. Build: `make` (libpuma560.so), `make python`, `make bench`.
+ * Linkage: the functions declared here are the only external symbols of puma560.c and
+ * puma560_ik.c (CasADi's internals are static), so several robots link into one program.
+ * Depends on libm only. Build: `make` (libpuma560.so, libpuma560.a), `make python`,
+ * `make bench`; or CMake (CMakeLists.txt: targets symkin::puma560 and symkin::puma560_static).
  */
 #ifndef SYMKIN_PUMA560_H
 #define SYMKIN_PUMA560_H
@@ -26,6 +41,9 @@ extern "C" {
 #endif
 
 #define PUMA560_N 6
+#define PUMA560_OK 0
+#define PUMA560_NOT_FINITE 1
+#define PUMA560_BAD_ARGUMENT (-1)
 #define PUMA560_SPEC_HASH "be984c478684fb06"
 
 /* Number of joints (6). */
@@ -44,66 +62,66 @@ double puma560_upper(int i);
 
 /* puma560_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[6]
- *   output: T_world_tool[4 x 4, row-major] (16 doubles)
+ *   output: T_world_tool[4 x 4, row-major] (16 values)
  */
 int puma560_fk(const double *q, double *T_world_tool);
-int puma560_fk_batch(long n_states, const double *q, double *T_world_tool);
+long puma560_fk_batch(long n_states, const double *q, double *T_world_tool);
 
 /* puma560_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[6]
- *   output: J_base[6 x 6, row-major] (36 doubles)
+ *   output: J_base[6 x 6, row-major] (36 values)
  */
 int puma560_jacobian_base(const double *q, double *J_base);
-int puma560_jacobian_base_batch(long n_states, const double *q, double *J_base);
+long puma560_jacobian_base_batch(long n_states, const double *q, double *J_base);
 
 /* puma560_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[6]
- *   output: J_space[6 x 6, row-major] (36 doubles)
+ *   output: J_space[6 x 6, row-major] (36 values)
  */
 int puma560_jacobian_space(const double *q, double *J_space);
-int puma560_jacobian_space_batch(long n_states, const double *q, double *J_space);
+long puma560_jacobian_space_batch(long n_states, const double *q, double *J_space);
 
 /* puma560_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[6]
- *   output: J_body[6 x 6, row-major] (36 doubles)
+ *   output: J_body[6 x 6, row-major] (36 values)
  */
 int puma560_jacobian_body(const double *q, double *J_body);
-int puma560_jacobian_body_batch(long n_states, const double *q, double *J_body);
+long puma560_jacobian_body_batch(long n_states, const double *q, double *J_body);
 
 /* puma560_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
- *   output: M[6 x 6, row-major] (36 doubles)
+ *   output: M[6 x 6, row-major] (36 values)
  */
 int puma560_M(const double *q, double *M);
-int puma560_M_batch(long n_states, const double *q, double *M);
+long puma560_M_batch(long n_states, const double *q, double *M);
 
 /* puma560_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[6] qd[6]
- *   output: C[6 x 6, row-major] (36 doubles)
+ *   output: C[6 x 6, row-major] (36 values)
  */
 int puma560_C(const double *q, const double *qd, double *C);
-int puma560_C_batch(long n_states, const double *q, const double *qd, double *C);
+long puma560_C_batch(long n_states, const double *q, const double *qd, double *C);
 
 /* puma560_g: g(q): the gravity torques
  *   inputs: q[6]
- *   output: g[6] (6 doubles)
+ *   output: g[6] (6 values)
  */
 int puma560_g(const double *q, double *g);
-int puma560_g_batch(long n_states, const double *q, double *g);
+long puma560_g_batch(long n_states, const double *q, double *g);
 
 /* puma560_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[6] qd[6] qdd[6]
- *   output: tau[6] (6 doubles)
+ *   output: tau[6] (6 values)
  */
 int puma560_tau(const double *q, const double *qd, const double *qdd, double *tau);
-int puma560_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
+long puma560_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
 
 /* puma560_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
- *   output: qdd[6] (6 doubles)
+ *   output: qdd[6] (6 values)
  */
 int puma560_qdd(const double *q, const double *qd, const double *tau, double *qdd);
-int puma560_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
+long puma560_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
 
 #ifdef __cplusplus
 }

@@ -36,7 +36,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'be984c478684fb06'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '6632cf515ae99988effcae45dc720495779875ef2e5b3cfd790f9ab0cc6a1696'
+SOURCE_HASH = '84ee35b12b3601ab4747c0dbbf229258c69532833ba4732347cdf937fea5d772'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
@@ -165,6 +165,17 @@ def _load_extension():
     return None
 
 
+def _status_error(key, rc, batch):
+    """The exception for a non-zero return code of the generated C (the extension's messages):
+    ``FloatingPointError`` for an output that is not finite (a batch names its first such state)."""
+    if rc > 0 and batch:
+        return FloatingPointError(f"{key}(): the result for state {rc - 1} (the first such) is not finite "
+                                  f"(NaN or infinity)")
+    if rc > 0:
+        return FloatingPointError(f"{key}(): the result is not finite (NaN or infinity)")
+    return RuntimeError(f"{key}(): the generated code returned {rc}")
+
+
 def _ctypes_function(key, names, inputs, out_shape, doc):
     """``names``: the arguments; ``inputs``: ``(length, batched)`` per argument; p (batched False)
     is shared by a batch. Checks and messages are the extension's."""
@@ -176,7 +187,7 @@ def _ctypes_function(key, names, inputs, out_shape, doc):
     single.argtypes = [ctypes.c_void_p] * (n_in + 1)
     single.restype = ctypes.c_int
     batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + 1)
-    batch.restype = ctypes.c_int
+    batch.restype = ctypes.c_long
 
     def function(*args, **kwargs):
         arrays = []
@@ -208,7 +219,7 @@ def _ctypes_function(key, names, inputs, out_shape, doc):
             out = np.empty((lead,) + out_shape)
             rc = batch(lead, *pointers, out.ctypes.data)
         if rc:
-            raise RuntimeError(f"{key}(): the generated code returned {rc}")
+            raise _status_error(key, rc, lead is not None)
         return out
 
     function.__name__ = function.__qualname__ = key

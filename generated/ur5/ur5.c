@@ -4,12 +4,15 @@
  * the wrappers at the end give them the plain API documented in ur5.h.
  */
 #include <math.h>
+#include <stdint.h>
+#include <string.h>
 #include "ur5.h"
 
-/* ---------------- CasADi section (internal entry points ur5_cs_*) ---------------- */
+/* ---------------- CasADi section (static: internal entry points ur5_cs_*) ---------------- */
 #if defined(__GNUC__) || defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wunused-parameter"
+#pragma GCC diagnostic ignored "-Wunused-function"
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
@@ -49,16 +52,16 @@
 #define casadi_s3 CASADI_PREFIX(s3)
 #define casadi_sq CASADI_PREFIX(sq)
 
-casadi_real casadi_sq(casadi_real x) { return x*x;}
+static casadi_real casadi_sq(casadi_real x) { return x*x;}
 
 /* Configuration this file was compiled with */
-void ur5_cs_casadi_version(int* major, int* minor, int* patch) {
+static void ur5_cs_casadi_version(int* major, int* minor, int* patch) {
   *major = 3;
   *minor = 8;
   *patch = 2;
 }
-int ur5_cs_casadi_int_size(void) { return (int) sizeof(casadi_int); }
-int ur5_cs_casadi_real_size(void) { return (int) sizeof(casadi_real); }
+static int ur5_cs_casadi_int_size(void) { return (int) sizeof(casadi_int); }
+static int ur5_cs_casadi_real_size(void) { return (int) sizeof(casadi_real); }
 
 static const casadi_int casadi_s0[3] = {6, 1, 1};
 static const casadi_int casadi_s1[3] = {4, 4, 1};
@@ -235,62 +238,62 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_fk(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f0(arg, res, iw, w, mem);
 }
 
-int ur5_cs_fk_checkout(void) {
+static int ur5_cs_fk_checkout(void) {
   return 0;
 }
 
-void ur5_cs_fk_release(int mem) {
+static void ur5_cs_fk_release(int mem) {
 }
 
-void ur5_cs_fk_incref(void) {
+static void ur5_cs_fk_incref(void) {
 }
 
-void ur5_cs_fk_decref(void) {
+static void ur5_cs_fk_decref(void) {
 }
 
-casadi_int ur5_cs_fk_n_in(void) { return 1;}
+static casadi_int ur5_cs_fk_n_in(void) { return 1;}
 
-casadi_int ur5_cs_fk_n_out(void) { return 1;}
+static casadi_int ur5_cs_fk_n_out(void) { return 1;}
 
-casadi_real ur5_cs_fk_default_in(casadi_int i) {
+static casadi_real ur5_cs_fk_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_fk_name_in(casadi_int i) {
+static const char* ur5_cs_fk_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* ur5_cs_fk_name_out(casadi_int i) {
+static const char* ur5_cs_fk_name_out(casadi_int i) {
   switch (i) {
     case 0: return "T_world_tool";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_fk_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_fk_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_fk_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_fk_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s1;
     default: return 0;
   }
 }
 
-int ur5_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -298,7 +301,7 @@ int ur5_cs_fk_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, ca
   return 0;
 }
 
-int ur5_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -544,62 +547,62 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_jacobian_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_jacobian_base(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f1(arg, res, iw, w, mem);
 }
 
-int ur5_cs_jacobian_base_checkout(void) {
+static int ur5_cs_jacobian_base_checkout(void) {
   return 0;
 }
 
-void ur5_cs_jacobian_base_release(int mem) {
+static void ur5_cs_jacobian_base_release(int mem) {
 }
 
-void ur5_cs_jacobian_base_incref(void) {
+static void ur5_cs_jacobian_base_incref(void) {
 }
 
-void ur5_cs_jacobian_base_decref(void) {
+static void ur5_cs_jacobian_base_decref(void) {
 }
 
-casadi_int ur5_cs_jacobian_base_n_in(void) { return 1;}
+static casadi_int ur5_cs_jacobian_base_n_in(void) { return 1;}
 
-casadi_int ur5_cs_jacobian_base_n_out(void) { return 1;}
+static casadi_int ur5_cs_jacobian_base_n_out(void) { return 1;}
 
-casadi_real ur5_cs_jacobian_base_default_in(casadi_int i) {
+static casadi_real ur5_cs_jacobian_base_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_jacobian_base_name_in(casadi_int i) {
+static const char* ur5_cs_jacobian_base_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* ur5_cs_jacobian_base_name_out(casadi_int i) {
+static const char* ur5_cs_jacobian_base_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_base";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_jacobian_base_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_jacobian_base_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_jacobian_base_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_jacobian_base_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int ur5_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -607,7 +610,7 @@ int ur5_cs_jacobian_base_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
   return 0;
 }
 
-int ur5_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -802,62 +805,62 @@ static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_jacobian_space(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_jacobian_space(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f2(arg, res, iw, w, mem);
 }
 
-int ur5_cs_jacobian_space_checkout(void) {
+static int ur5_cs_jacobian_space_checkout(void) {
   return 0;
 }
 
-void ur5_cs_jacobian_space_release(int mem) {
+static void ur5_cs_jacobian_space_release(int mem) {
 }
 
-void ur5_cs_jacobian_space_incref(void) {
+static void ur5_cs_jacobian_space_incref(void) {
 }
 
-void ur5_cs_jacobian_space_decref(void) {
+static void ur5_cs_jacobian_space_decref(void) {
 }
 
-casadi_int ur5_cs_jacobian_space_n_in(void) { return 1;}
+static casadi_int ur5_cs_jacobian_space_n_in(void) { return 1;}
 
-casadi_int ur5_cs_jacobian_space_n_out(void) { return 1;}
+static casadi_int ur5_cs_jacobian_space_n_out(void) { return 1;}
 
-casadi_real ur5_cs_jacobian_space_default_in(casadi_int i) {
+static casadi_real ur5_cs_jacobian_space_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_jacobian_space_name_in(casadi_int i) {
+static const char* ur5_cs_jacobian_space_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* ur5_cs_jacobian_space_name_out(casadi_int i) {
+static const char* ur5_cs_jacobian_space_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_space";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_jacobian_space_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_jacobian_space_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_jacobian_space_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_jacobian_space_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int ur5_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -865,7 +868,7 @@ int ur5_cs_jacobian_space_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_in
   return 0;
 }
 
-int ur5_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1333,62 +1336,62 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_jacobian_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_jacobian_body(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f3(arg, res, iw, w, mem);
 }
 
-int ur5_cs_jacobian_body_checkout(void) {
+static int ur5_cs_jacobian_body_checkout(void) {
   return 0;
 }
 
-void ur5_cs_jacobian_body_release(int mem) {
+static void ur5_cs_jacobian_body_release(int mem) {
 }
 
-void ur5_cs_jacobian_body_incref(void) {
+static void ur5_cs_jacobian_body_incref(void) {
 }
 
-void ur5_cs_jacobian_body_decref(void) {
+static void ur5_cs_jacobian_body_decref(void) {
 }
 
-casadi_int ur5_cs_jacobian_body_n_in(void) { return 1;}
+static casadi_int ur5_cs_jacobian_body_n_in(void) { return 1;}
 
-casadi_int ur5_cs_jacobian_body_n_out(void) { return 1;}
+static casadi_int ur5_cs_jacobian_body_n_out(void) { return 1;}
 
-casadi_real ur5_cs_jacobian_body_default_in(casadi_int i) {
+static casadi_real ur5_cs_jacobian_body_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_jacobian_body_name_in(casadi_int i) {
+static const char* ur5_cs_jacobian_body_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* ur5_cs_jacobian_body_name_out(casadi_int i) {
+static const char* ur5_cs_jacobian_body_name_out(casadi_int i) {
   switch (i) {
     case 0: return "J_body";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_jacobian_body_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_jacobian_body_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_jacobian_body_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_jacobian_body_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int ur5_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -1396,7 +1399,7 @@ int ur5_cs_jacobian_body_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int
   return 0;
 }
 
-int ur5_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -1697,62 +1700,62 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_M(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f4(arg, res, iw, w, mem);
 }
 
-int ur5_cs_M_checkout(void) {
+static int ur5_cs_M_checkout(void) {
   return 0;
 }
 
-void ur5_cs_M_release(int mem) {
+static void ur5_cs_M_release(int mem) {
 }
 
-void ur5_cs_M_incref(void) {
+static void ur5_cs_M_incref(void) {
 }
 
-void ur5_cs_M_decref(void) {
+static void ur5_cs_M_decref(void) {
 }
 
-casadi_int ur5_cs_M_n_in(void) { return 1;}
+static casadi_int ur5_cs_M_n_in(void) { return 1;}
 
-casadi_int ur5_cs_M_n_out(void) { return 1;}
+static casadi_int ur5_cs_M_n_out(void) { return 1;}
 
-casadi_real ur5_cs_M_default_in(casadi_int i) {
+static casadi_real ur5_cs_M_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_M_name_in(casadi_int i) {
+static const char* ur5_cs_M_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* ur5_cs_M_name_out(casadi_int i) {
+static const char* ur5_cs_M_name_out(casadi_int i) {
   switch (i) {
     case 0: return "M";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_M_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_M_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_M_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_M_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int ur5_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -1760,7 +1763,7 @@ int ur5_cs_M_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, cas
   return 0;
 }
 
-int ur5_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -2908,34 +2911,34 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_C(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f5(arg, res, iw, w, mem);
 }
 
-int ur5_cs_C_checkout(void) {
+static int ur5_cs_C_checkout(void) {
   return 0;
 }
 
-void ur5_cs_C_release(int mem) {
+static void ur5_cs_C_release(int mem) {
 }
 
-void ur5_cs_C_incref(void) {
+static void ur5_cs_C_incref(void) {
 }
 
-void ur5_cs_C_decref(void) {
+static void ur5_cs_C_decref(void) {
 }
 
-casadi_int ur5_cs_C_n_in(void) { return 2;}
+static casadi_int ur5_cs_C_n_in(void) { return 2;}
 
-casadi_int ur5_cs_C_n_out(void) { return 1;}
+static casadi_int ur5_cs_C_n_out(void) { return 1;}
 
-casadi_real ur5_cs_C_default_in(casadi_int i) {
+static casadi_real ur5_cs_C_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_C_name_in(casadi_int i) {
+static const char* ur5_cs_C_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -2943,14 +2946,14 @@ const char* ur5_cs_C_name_in(casadi_int i) {
   }
 }
 
-const char* ur5_cs_C_name_out(casadi_int i) {
+static const char* ur5_cs_C_name_out(casadi_int i) {
   switch (i) {
     case 0: return "C";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_C_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_C_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -2958,14 +2961,14 @@ const casadi_int* ur5_cs_C_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* ur5_cs_C_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_C_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s2;
     default: return 0;
   }
 }
 
-int ur5_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -2973,7 +2976,7 @@ int ur5_cs_C_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, cas
   return 0;
 }
 
-int ur5_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 2*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -3134,62 +3137,62 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_g(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_g(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f6(arg, res, iw, w, mem);
 }
 
-int ur5_cs_g_checkout(void) {
+static int ur5_cs_g_checkout(void) {
   return 0;
 }
 
-void ur5_cs_g_release(int mem) {
+static void ur5_cs_g_release(int mem) {
 }
 
-void ur5_cs_g_incref(void) {
+static void ur5_cs_g_incref(void) {
 }
 
-void ur5_cs_g_decref(void) {
+static void ur5_cs_g_decref(void) {
 }
 
-casadi_int ur5_cs_g_n_in(void) { return 1;}
+static casadi_int ur5_cs_g_n_in(void) { return 1;}
 
-casadi_int ur5_cs_g_n_out(void) { return 1;}
+static casadi_int ur5_cs_g_n_out(void) { return 1;}
 
-casadi_real ur5_cs_g_default_in(casadi_int i) {
+static casadi_real ur5_cs_g_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_g_name_in(casadi_int i) {
+static const char* ur5_cs_g_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     default: return 0;
   }
 }
 
-const char* ur5_cs_g_name_out(casadi_int i) {
+static const char* ur5_cs_g_name_out(casadi_int i) {
   switch (i) {
     case 0: return "g";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_g_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_g_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_g_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_g_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int ur5_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -3197,7 +3200,7 @@ int ur5_cs_g_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, cas
   return 0;
 }
 
-int ur5_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 1*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -3762,34 +3765,34 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_tau(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_tau(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f7(arg, res, iw, w, mem);
 }
 
-int ur5_cs_tau_checkout(void) {
+static int ur5_cs_tau_checkout(void) {
   return 0;
 }
 
-void ur5_cs_tau_release(int mem) {
+static void ur5_cs_tau_release(int mem) {
 }
 
-void ur5_cs_tau_incref(void) {
+static void ur5_cs_tau_incref(void) {
 }
 
-void ur5_cs_tau_decref(void) {
+static void ur5_cs_tau_decref(void) {
 }
 
-casadi_int ur5_cs_tau_n_in(void) { return 3;}
+static casadi_int ur5_cs_tau_n_in(void) { return 3;}
 
-casadi_int ur5_cs_tau_n_out(void) { return 1;}
+static casadi_int ur5_cs_tau_n_out(void) { return 1;}
 
-casadi_real ur5_cs_tau_default_in(casadi_int i) {
+static casadi_real ur5_cs_tau_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_tau_name_in(casadi_int i) {
+static const char* ur5_cs_tau_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -3798,14 +3801,14 @@ const char* ur5_cs_tau_name_in(casadi_int i) {
   }
 }
 
-const char* ur5_cs_tau_name_out(casadi_int i) {
+static const char* ur5_cs_tau_name_out(casadi_int i) {
   switch (i) {
     case 0: return "tau";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_tau_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_tau_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -3814,14 +3817,14 @@ const casadi_int* ur5_cs_tau_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* ur5_cs_tau_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_tau_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int ur5_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -3829,7 +3832,7 @@ int ur5_cs_tau_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, c
   return 0;
 }
 
-int ur5_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -4770,34 +4773,34 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   return 0;
 }
 
-int ur5_cs_qdd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
+static int ur5_cs_qdd(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem){
   return casadi_f8(arg, res, iw, w, mem);
 }
 
-int ur5_cs_qdd_checkout(void) {
+static int ur5_cs_qdd_checkout(void) {
   return 0;
 }
 
-void ur5_cs_qdd_release(int mem) {
+static void ur5_cs_qdd_release(int mem) {
 }
 
-void ur5_cs_qdd_incref(void) {
+static void ur5_cs_qdd_incref(void) {
 }
 
-void ur5_cs_qdd_decref(void) {
+static void ur5_cs_qdd_decref(void) {
 }
 
-casadi_int ur5_cs_qdd_n_in(void) { return 3;}
+static casadi_int ur5_cs_qdd_n_in(void) { return 3;}
 
-casadi_int ur5_cs_qdd_n_out(void) { return 1;}
+static casadi_int ur5_cs_qdd_n_out(void) { return 1;}
 
-casadi_real ur5_cs_qdd_default_in(casadi_int i) {
+static casadi_real ur5_cs_qdd_default_in(casadi_int i) {
   switch (i) {
     default: return 0;
   }
 }
 
-const char* ur5_cs_qdd_name_in(casadi_int i) {
+static const char* ur5_cs_qdd_name_in(casadi_int i) {
   switch (i) {
     case 0: return "q";
     case 1: return "qd";
@@ -4806,14 +4809,14 @@ const char* ur5_cs_qdd_name_in(casadi_int i) {
   }
 }
 
-const char* ur5_cs_qdd_name_out(casadi_int i) {
+static const char* ur5_cs_qdd_name_out(casadi_int i) {
   switch (i) {
     case 0: return "qdd";
     default: return 0;
   }
 }
 
-const casadi_int* ur5_cs_qdd_sparsity_in(casadi_int i) {
+static const casadi_int* ur5_cs_qdd_sparsity_in(casadi_int i) {
   switch (i) {
     case 0: return casadi_s0;
     case 1: return casadi_s0;
@@ -4822,14 +4825,14 @@ const casadi_int* ur5_cs_qdd_sparsity_in(casadi_int i) {
   }
 }
 
-const casadi_int* ur5_cs_qdd_sparsity_out(casadi_int i) {
+static const casadi_int* ur5_cs_qdd_sparsity_out(casadi_int i) {
   switch (i) {
     case 0: return casadi_s3;
     default: return 0;
   }
 }
 
-int ur5_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3;
   if (sz_res) *sz_res = 1;
   if (sz_iw) *sz_iw = 0;
@@ -4837,7 +4840,7 @@ int ur5_cs_qdd_work(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, c
   return 0;
 }
 
-int ur5_cs_qdd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
+static int ur5_cs_qdd_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casadi_int *sz_iw, casadi_int *sz_w) {
   if (sz_arg) *sz_arg = 3*sizeof(const casadi_real*);
   if (sz_res) *sz_res = 1*sizeof(casadi_real*);
   if (sz_iw) *sz_iw = 0*sizeof(casadi_int);
@@ -4856,34 +4859,52 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "4a206a4f504a77f44afd9015889c8127bd9647e5ab64feacd7215ce93cd40dfb"; }
+const char *ur5_source_hash(void) { return "dc6d8e3a9ae1310666c603680db6c6862fd7dc08c0215c2484e45b209545c953"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : NAN; }
 double ur5_upper(int i) { return (i >= 0 && i < 6) ? ur5_upper_[i] : NAN; }
+
+/* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
+   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */
+static int ur5_not_finite_(const double *x, long n) {
+  uint64_t b;
+  long i;
+  int bad = 0;
+  for (i = 0; i < n; ++i) {
+    memcpy(&b, x + i, sizeof b);
+    bad |= (int)((b & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL);
+  }
+  return bad;
+}
 
 int ur5_fk(const double *q, double *T_world_tool) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[28];
+  if (!q || !T_world_tool) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = T_world_tool;
-  return ur5_cs_fk(arg, res, iw, w, 0);
+  ur5_cs_fk(arg, res, iw, w, 0);
+  return ur5_not_finite_(T_world_tool, 16) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_fk_batch(long n_states, const double *q, double *T_world_tool) {
+long ur5_fk_batch(long n_states, const double *q, double *T_world_tool) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[28];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !T_world_tool)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = T_world_tool + k * 16;
-    if (ur5_cs_fk(arg, res, iw, w, 0)) return 1;
+    ur5_cs_fk(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 16)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int ur5_jacobian_base(const double *q, double *J_base) {
@@ -4891,23 +4912,28 @@ int ur5_jacobian_base(const double *q, double *J_base) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[36];
+  if (!q || !J_base) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_base;
-  return ur5_cs_jacobian_base(arg, res, iw, w, 0);
+  ur5_cs_jacobian_base(arg, res, iw, w, 0);
+  return ur5_not_finite_(J_base, 36) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_jacobian_base_batch(long n_states, const double *q, double *J_base) {
+long ur5_jacobian_base_batch(long n_states, const double *q, double *J_base) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[36];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_base)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = J_base + k * 36;
-    if (ur5_cs_jacobian_base(arg, res, iw, w, 0)) return 1;
+    ur5_cs_jacobian_base(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int ur5_jacobian_space(const double *q, double *J_space) {
@@ -4915,23 +4941,28 @@ int ur5_jacobian_space(const double *q, double *J_space) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[33];
+  if (!q || !J_space) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_space;
-  return ur5_cs_jacobian_space(arg, res, iw, w, 0);
+  ur5_cs_jacobian_space(arg, res, iw, w, 0);
+  return ur5_not_finite_(J_space, 36) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_jacobian_space_batch(long n_states, const double *q, double *J_space) {
+long ur5_jacobian_space_batch(long n_states, const double *q, double *J_space) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[33];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_space)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = J_space + k * 36;
-    if (ur5_cs_jacobian_space(arg, res, iw, w, 0)) return 1;
+    ur5_cs_jacobian_space(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int ur5_jacobian_body(const double *q, double *J_body) {
@@ -4939,23 +4970,28 @@ int ur5_jacobian_body(const double *q, double *J_body) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[40];
+  if (!q || !J_body) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = J_body;
-  return ur5_cs_jacobian_body(arg, res, iw, w, 0);
+  ur5_cs_jacobian_body(arg, res, iw, w, 0);
+  return ur5_not_finite_(J_body, 36) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_jacobian_body_batch(long n_states, const double *q, double *J_body) {
+long ur5_jacobian_body_batch(long n_states, const double *q, double *J_body) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[40];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !J_body)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = J_body + k * 36;
-    if (ur5_cs_jacobian_body(arg, res, iw, w, 0)) return 1;
+    ur5_cs_jacobian_body(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int ur5_M(const double *q, double *M) {
@@ -4963,23 +4999,28 @@ int ur5_M(const double *q, double *M) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[32];
+  if (!q || !M) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = M;
-  return ur5_cs_M(arg, res, iw, w, 0);
+  ur5_cs_M(arg, res, iw, w, 0);
+  return ur5_not_finite_(M, 36) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_M_batch(long n_states, const double *q, double *M) {
+long ur5_M_batch(long n_states, const double *q, double *M) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[32];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !M)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = M + k * 36;
-    if (ur5_cs_M(arg, res, iw, w, 0)) return 1;
+    ur5_cs_M(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int ur5_C(const double *q, const double *qd, double *C) {
@@ -4987,25 +5028,30 @@ int ur5_C(const double *q, const double *qd, double *C) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[120];
+  if (!q || !qd || !C) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   res[0] = C;
-  return ur5_cs_C(arg, res, iw, w, 0);
+  ur5_cs_C(arg, res, iw, w, 0);
+  return ur5_not_finite_(C, 36) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_C_batch(long n_states, const double *q, const double *qd, double *C) {
+long ur5_C_batch(long n_states, const double *q, const double *qd, double *C) {
   const casadi_real *arg[2] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[120];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !C)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     arg[1] = qd + k * 6;
     res[0] = C + k * 36;
-    if (ur5_cs_C(arg, res, iw, w, 0)) return 1;
+    ur5_cs_C(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 36)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int ur5_g(const double *q, double *g) {
@@ -5013,23 +5059,28 @@ int ur5_g(const double *q, double *g) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[26];
+  if (!q || !g) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   res[0] = g;
-  return ur5_cs_g(arg, res, iw, w, 0);
+  ur5_cs_g(arg, res, iw, w, 0);
+  return ur5_not_finite_(g, 6) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_g_batch(long n_states, const double *q, double *g) {
+long ur5_g_batch(long n_states, const double *q, double *g) {
   const casadi_real *arg[1] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[26];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !g)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     res[0] = g + k * 6;
-    if (ur5_cs_g(arg, res, iw, w, 0)) return 1;
+    ur5_cs_g(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 6)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int ur5_tau(const double *q, const double *qd, const double *qdd, double *tau) {
@@ -5037,27 +5088,32 @@ int ur5_tau(const double *q, const double *qd, const double *qdd, double *tau) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[100];
+  if (!q || !qd || !qdd || !tau) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   arg[2] = qdd;
   res[0] = tau;
-  return ur5_cs_tau(arg, res, iw, w, 0);
+  ur5_cs_tau(arg, res, iw, w, 0);
+  return ur5_not_finite_(tau, 6) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau) {
+long ur5_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau) {
   const casadi_real *arg[3] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[100];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !qdd || !tau)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     arg[1] = qd + k * 6;
     arg[2] = qdd + k * 6;
     res[0] = tau + k * 6;
-    if (ur5_cs_tau(arg, res, iw, w, 0)) return 1;
+    ur5_cs_tau(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 6)) first = k + 1;
   }
-  return 0;
+  return first;
 }
 
 int ur5_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
@@ -5065,25 +5121,30 @@ int ur5_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[97];
+  if (!q || !qd || !tau || !qdd) return UR5_BAD_ARGUMENT;
   arg[0] = q;
   arg[1] = qd;
   arg[2] = tau;
   res[0] = qdd;
-  return ur5_cs_qdd(arg, res, iw, w, 0);
+  ur5_cs_qdd(arg, res, iw, w, 0);
+  return ur5_not_finite_(qdd, 6) ? UR5_NOT_FINITE : UR5_OK;
 }
 
-int ur5_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd) {
+long ur5_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd) {
   const casadi_real *arg[3] = {0};
   casadi_real *res[1] = {0};
   casadi_int iw[1];
   casadi_real w[97];
-  long k;
+  long k, first = 0;
+  if (n_states < 0) return UR5_BAD_ARGUMENT;
+  if (n_states > 0 && (!q || !qd || !tau || !qdd)) return UR5_BAD_ARGUMENT;
   for (k = 0; k < n_states; ++k) {
     arg[0] = q + k * 6;
     arg[1] = qd + k * 6;
     arg[2] = tau + k * 6;
     res[0] = qdd + k * 6;
-    if (ur5_cs_qdd(arg, res, iw, w, 0)) return 1;
+    ur5_cs_qdd(arg, res, iw, w, 0);
+    if (!first && ur5_not_finite_(res[0], 6)) first = k + 1;
   }
-  return 0;
+  return first;
 }

@@ -2,12 +2,15 @@
 
 The C API (documented in the generated header) is, for every exported function ``key``::
 
-    int NAME_<key>(const double *in_1, ..., double *out);                 /* one state  */
-    int NAME_<key>_batch(long n_states, const double *in_1, ..., double *out);  /* n_states */
+    int NAME_<key>(const double *in_1, ..., double *out);                  /* one state  */
+    long NAME_<key>_batch(long n_states, const double *in_1, ..., double *out);  /* n_states */
 
 with matrices stored row-major (C order, NumPy's default): the CasADi output is
 transposed symbolically before generation, which costs nothing. The CasADi entry points
-(``NAME_cs_<key>``, CasADi's own calling convention) are internal.
+(``NAME_cs_<key>``, CasADi's own calling convention) are internal: ``static``
+(:mod:`.linkage`). Return codes: 0 finite output, 1 an output entry not finite, -1 bad
+arguments; a batch returns ``k + 1`` for the first state ``k`` whose output is not finite.
+With ``precision="single"`` every ``double`` above is ``float`` (:data:`PRECISIONS`).
 """
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import hashlib
 
 import casadi as ca
 
+from .linkage import internal
 from .render import render
 
 #: NAME_source_hash()'s value while the sources are hashed (see :func:`seal_sources`)
@@ -32,9 +36,19 @@ CODEGEN_OPTIONS = {
 }
 
 
-def casadi_body(exported, name: str) -> tuple[str, list[dict]]:
-    """CasADi's generated C for all functions (row-major outputs), and their work sizes."""
-    opts = dict(CODEGEN_OPTIONS, prefix=f"{name}_cs")
+#: ``--precision``: the C type, the unsigned integer of its bits and their exponent field
+#: (all set: NaN or infinity). Single precision computes in float throughout: CasADi's code
+#: with ``casadi_real`` float, and <tgmath.h> so that ``sin`` of a float is ``sinf``.
+PRECISIONS = {
+    "double": dict(real="double", bits="uint64_t", exponent_mask="0x7FF0000000000000ULL", math_header="math.h"),
+    "single": dict(real="float", bits="uint32_t", exponent_mask="0x7F800000UL", math_header="tgmath.h"),
+}
+
+
+def casadi_body(exported, name: str, real: str = "double") -> tuple[str, list[dict]]:
+    """CasADi's generated C for all functions (row-major outputs; every function ``static``), and
+    their work sizes."""
+    opts = dict(CODEGEN_OPTIONS, prefix=f"{name}_cs", casadi_real=real)
     cg = ca.CodeGenerator(f"{name}.c", opts)
     sizes = []
     for e in exported:
@@ -43,7 +57,7 @@ def casadi_body(exported, name: str) -> tuple[str, list[dict]]:
         sizes.append({"sz_arg": max(int(f.sz_arg()), 1), "sz_res": max(int(f.sz_res()), 1),
                       "sz_iw": max(int(f.sz_iw()), 1), "sz_w": max(int(f.sz_w()), 1),
                       "ops": int(f.n_instructions())})
-    text = cg.dump()
+    text = internal(cg.dump())
     return text.rstrip() + "\n", sizes
 
 
@@ -69,12 +83,21 @@ def render_c(ctx, casadi_text, ik=None, ik_all=None) -> dict:
         f"{name}.c": render("c_source.c.j2", "c", casadi_code=casadi_text, **ctx),
         f"{name}_bench.c": render("c_bench.c.j2", "c", **ctx),
         "Makefile": render("Makefile.j2", "hash", objects=objects, **ctx),
+        "CMakeLists.txt": render("CMakeLists.txt.j2", "hash", sources=[o[:-2] + ".c" for o in objects],
+                                 cmake_version=cmake_version(ctx["symkin_version"]), **ctx),
     }
     if ik:
         files[f"{name}_ik.c"] = render("c_ik_unit.c.j2", "c", ik_c=ik["c"], **ctx)
     if ik_all:
         files[f"{name}_ik_all.c"] = ik_all["c"]
     return files
+
+
+def cmake_version(version: str) -> str:
+    """The leading ``major.minor.patch`` numbers of a version string (CMake's ``project(VERSION)``)."""
+    import re
+    m = re.match(r"\d+(\.\d+){0,3}", version)
+    return m.group(0) if m else "0"
 
 
 def library_sources(files: dict, name: str) -> list:

@@ -26,7 +26,7 @@ from ..errors import UserError
 from ..output import FolderTransaction, clean_temporaries
 from . import catalog
 from ..quantities import link_suffix
-from .c import SOURCE_HASH_PLACEHOLDER, casadi_body, context_functions, render_c, seal_sources
+from .c import PRECISIONS, SOURCE_HASH_PLACEHOLDER, casadi_body, context_functions, render_c, seal_sources
 from .casadi_files import render_casadi
 from .python_module import python_context, render_python
 from .render import render
@@ -60,8 +60,12 @@ def check_name(name: str) -> str:
     return name
 
 
-def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None) -> dict:
-    """Every generated file of the export, ``{filename: text}``, nothing written."""
+def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None,
+                 precision="double") -> dict:
+    """Every generated file of the export, ``{filename: text}``, nothing written.
+
+    ``precision``: ``double`` (default) or ``single`` (float C for microcontrollers: the C target
+    only, without ``ik``/``ik_all``; docs/codegen.md gives its accuracy)."""
     from ..version import __version__
     import casadi as ca
     name = check_name(name or robot.name)
@@ -69,6 +73,7 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
     functions = list(functions)
     if not targets:
         raise UserError("--target: give at least one of c, python, casadi")
+    _check_precision(precision, targets, functions)
     free = ", ".join(str(s) for s in robot.free_parameters)
     if free and "ik" in functions:
         raise UserError(f"cannot export ik: parameters without a value: {free}; give them with "
@@ -96,11 +101,12 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
                spec_hash=robot.spec_hash, symkin_version=__version__, casadi_version=ca.__version__,
                n=robot.n, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
                pool=64, targets=targets, param_names=[str(s) for s in robot.free_parameters],
-               tips=list(robot.tips), tip_suffixes=[link_suffix(robot, t) for t in robot.tips])
+               tips=list(robot.tips), tip_suffixes=[link_suffix(robot, t) for t in robot.tips],
+               precision=precision, **PRECISIONS[precision])
     files = {}
     need_c = "c" in targets or "python" in targets      # the Python module runs the compiled C
     if need_c:
-        casadi_text, sizes = casadi_body(exported, name)
+        casadi_text, sizes = casadi_body(exported, name, real=ctx["real"])
         fctx = context_functions(exported, name, sizes)
         python_context(fctx, robot.n)
         cctx = dict(ctx, functions=fctx, max_out=max(f["out_size"] for f in fctx),
@@ -113,13 +119,27 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
         files.update(render_casadi(exported, name))
     build_outputs = []
     if need_c:
-        build_outputs.append(f"lib{name}.so")
+        build_outputs.extend([f"lib{name}.so", f"lib{name}.a"])
         if "python" in targets:
             build_outputs.append(f"_{name}_ext.*.so")   # the suffix depends on the Python: keep the pattern
     files["README.md"] = render("README.md.j2", "html", **dict(
         ctx, build_outputs=build_outputs, files=sorted(files),
         function_keys=[e.key for e in exported] + (["ik"] if ik else []) + (["ik_all"] if ik_all else [])))
     return files
+
+
+def _check_precision(precision, targets, functions):
+    if precision not in PRECISIONS:
+        raise UserError(f"--precision: {precision!r} is not one of {', '.join(PRECISIONS)}")
+    if precision == "double":
+        return
+    if "python" in targets:
+        raise UserError("--precision single is for the C target (--target c); the Python module calls the "
+                        "double-precision C")
+    solvers = [f for f in functions if f in ("ik", "ik_all")]
+    if solvers:
+        raise UserError(f"--precision single: {', '.join(solvers)} are generated in double precision only; "
+                        f"export them separately")
 
 
 def _ik_fragments(robot, name):
@@ -143,19 +163,19 @@ def _ext_suffix():
 
 
 def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None, build=True,
-           cflags=None, warn=None, force=False, wait=True) -> ExportResult:
+           cflags=None, warn=None, force=False, wait=True, precision="double") -> ExportResult:
     """Render, build (when ``build`` and a C compiler and make exist) and swap into ``out_dir``.
 
     ``force`` replaces files in ``out_dir`` that symkin did not write there; ``wait=False`` fails at
     once (UserError) when another symkin process is writing to ``out_dir``, instead of waiting.
     """
     try:
-        return _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait)
+        return _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision)
     except OSError as exc:
         raise UserError(f"--out {out_dir}: cannot write: {exc.strerror or exc}") from None
 
 
-def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait) -> ExportResult:
+def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision) -> ExportResult:
     warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
     name = check_name(name or robot.name)
     if cflags is not None:
@@ -168,7 +188,7 @@ def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force
         raise UserError(f"--out {out_dir}: exists and is not a folder")
     result = ExportResult(out_dir)
     with FolderTransaction(out_dir, f"export {name}", force=force, wait=wait) as tx:
-        files = render_files(robot, targets, functions, name)
+        files = render_files(robot, targets, functions, name, precision)
         for fname, text in files.items():
             with open(tx.staging / fname, "w", encoding="utf-8", newline="\n") as fh:
                 fh.write(text)
@@ -218,4 +238,4 @@ def _build(tmp, name, python, cflags, result):
     if proc.returncode != 0:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
         raise UserError(f"building lib{name}.so failed ({' '.join(cmd[1:3])}...): " + " | ".join(tail))
-    result.built = sorted(p.name for p in tmp.iterdir() if p.suffix == ".so" or p.name.endswith(_ext_suffix()))
+    result.built = sorted(p.name for p in tmp.iterdir() if p.suffix in (".so", ".a") or p.name.endswith(_ext_suffix()))

@@ -32,6 +32,15 @@ from . import toolchain
 
 #: extra steps after convergence, kept while the error still falls
 POLISH = 2
+#: biased restarts: a joint near a limit is drawn within this fraction of its range from it
+NEAR_SHARE = 0.1
+#: every NEAR_EVERY-th restart is biased: each joint whose range is under 2 pi is put near one of
+#: its limits with probability NEAR_JOINT (bench/bench_ik.py --targets near-limits: the tail of
+#: the near-limit targets shortens, the uniform ones are unaffected within the noise)
+NEAR_EVERY = 3
+NEAR_JOINT = 0.5
+#: the exported Python ``ik``'s default time budget [s]: it restarts until then
+EXPORTED_TIME_BUDGET = 0.01
 CFLAGS = ["-O3", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 
 
@@ -53,12 +62,24 @@ def _py_list(values) -> str:
 
 
 def _step_code(robot, prefix):
+    """CasADi's C of the plain step and of the step with joints held (both ``static``, row-major T)."""
     import casadi as ca
-    f = ik_fast.step_function(robot, name=f"{prefix}ik_step")
-    cg = ca.CodeGenerator(f"{prefix}ik_step.c", {"with_header": False, "casadi_real": "double",
-                                                 "casadi_int": "long long int", "verbose": False})
+    from .linkage import internal
+    f = ik_fast.step_function(robot, name=f"{prefix}ik_step_cs", row_major=True)
+    g = ik_fast.step_function(robot, name=f"{prefix}ik_step_held_cs", row_major=True, fixed=True)
+    from .c import CODEGEN_OPTIONS
+    cg = ca.CodeGenerator(f"{prefix}ik_step.c", dict(CODEGEN_OPTIONS))
     cg.add(f)
-    return f, cg.dump().rstrip() + "\n"
+    cg.add(g)
+    sizes = {k: max(1, int(getattr(f, k)()), int(getattr(g, k)())) for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
+    return sizes, internal(cg.dump()).rstrip() + "\n"
+
+
+def _continuous(robot) -> list:
+    """1 for a revolute joint without limits (its IK result is wrapped into (-pi, pi]), else 0."""
+    from ..model import JointType
+    return [int(j.type is JointType.REVOLUTE and math.isinf(lo) and math.isinf(hi))
+            for j, lo, hi in zip(robot.coordinates, robot.lower, robot.upper)]
 
 
 def render_ik_c(robot, prefix: str | None = None) -> dict:
@@ -68,15 +89,15 @@ def render_ik_c(robot, prefix: str | None = None) -> dict:
     """
     from ..version import __version__
     prefix = f"{robot.name}_" if prefix is None else prefix
-    f, step = _step_code(robot, prefix)
+    sizes, step = _step_code(robot, prefix)
     n = robot.n
     sig = f"int {prefix}ik("
     ctx = dict(
         robot_name=robot.name, version=__version__, spec_hash=robot.spec_hash, prefix=prefix,
         PREFIX=prefix.upper(), n=n, step_code=step, lam0=repr(ik_fast.LAMBDA0), max_step=repr(ik_fast.MAX_STEP),
         lower=", ".join(_c_number(v) for v in robot.lower), upper=", ".join(_c_number(v) for v in robot.upper),
-        sz_arg=max(1, int(f.sz_arg())), sz_res=max(1, int(f.sz_res())), sz_iw=max(1, int(f.sz_iw())),
-        sz_w=max(1, int(f.sz_w())), check_every=ik_fast.CHECK_EVERY, polish=POLISH,
+        check_every=ik_fast.CHECK_EVERY, polish=POLISH, near_share=repr(NEAR_SHARE), near_every=NEAR_EVERY, near_joint=repr(NEAR_JOINT),
+        near_share_py=repr(NEAR_SHARE), time_budget_py=repr(EXPORTED_TIME_BUDGET), continuous_py=repr(_continuous(robot)), continuous=_continuous(robot), **sizes,
         stall_ratio=repr(ik_fast.STALL_RATIO), pad=" " * len(sig),
         lower_py=_py_list(robot.lower), upper_py=_py_list(robot.upper),
         lam0_py=repr(ik_fast.LAMBDA0), max_step_py=repr(ik_fast.MAX_STEP),

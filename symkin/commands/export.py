@@ -25,6 +25,9 @@ def add_args(p):
                    help="export the rigid-body dynamics alone (tau, qdd without the spec's friction)")
     p.add_argument("--no-build", action="store_true", help="write the sources only, do not run make")
     p.add_argument("--cflags", default=None, help="CFLAGS for the build (default: the Makefile's -O3 -Wall -Wextra)")
+    p.add_argument("--precision", default="double", choices=["double", "single"],
+                   help="C number type: double (default) or single (float C for microcontrollers; --target c "
+                        "only; accuracy in docs/codegen.md)")
     p.add_argument("--force", action="store_true",
                    help="replace files in DIR that symkin did not write there (default: keep them, with a warning)")
     p.add_argument("--no-wait", action="store_true",
@@ -51,7 +54,7 @@ def run(args) -> int:
         robot = robot.without_friction()
     result = export_module.export(robot, args.out, targets=targets, functions=functions, name=args.name,
                                   build=not args.no_build, cflags=args.cflags, force=args.force,
-                                  wait=not args.no_wait)
+                                  wait=not args.no_wait, precision=args.precision)
     total = time.perf_counter() - t0
     line = f"{robot.name}: wrote {len(result.written)} files to {result.out_dir}"
     if result.removed:

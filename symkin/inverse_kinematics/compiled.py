@@ -73,8 +73,13 @@ def spd_solve(A, b):
     return ca.vertcat(*x)
 
 
-def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max_step=None):
-    """One damped-least-squares step as SX: ``(q_next, position_error, rotation_error)`` at ``q``."""
+def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max_step=None, fixed=None):
+    """One damped-least-squares step as SX: ``(q_next, position_error, rotation_error)`` at ``q``.
+
+    ``fixed`` (SX n-vector of 0/1, optional): joints held where they are (their Jacobian columns
+    are zeroed), so the others solve for the whole error -- the step of an active set of joints
+    that sit at a limit the plain step pushes them past (:mod:`symkin.codegen.ik`'s loop).
+    """
     lam0 = LAMBDA0 if lam0 is None else lam0
     max_step = MAX_STEP if max_step is None else max_step
     T, J = symbolic_pose(robot, q)
@@ -86,6 +91,8 @@ def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max
         J = T[0:3, 0:3] @ J[0:3, :]
     else:
         e = lie.log_se3(lie.se3_inverse(T, CASADI) @ T_t, CASADI)
+    if fixed is not None:
+        J = J @ ca.diag(1 - fixed)
     lam = lam0 + 0.5 * ca.sumsqr(e)
     m = J.shape[0]
     if n <= m:
@@ -98,19 +105,28 @@ def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max
     return q_next, perr, rerr
 
 
-def step_function(robot, position_only=False, lam0=None, name=None):
-    """``step(q, T_target, lower, upper) -> (q_next, err)``; ``err = [position, rotation]`` at ``q``."""
+def step_function(robot, position_only=False, lam0=None, name=None, fixed=False, row_major=False):
+    """``step(q, T_target, lower, upper) -> (q_next, err)``; ``err = [position, rotation]`` at ``q``.
+
+    ``fixed=True`` adds a fifth input, ``fixed`` (n values, 1 = hold that joint; see
+    :func:`dls_step_sx`). ``row_major=True`` takes ``T_target`` as 16 numbers row by row (the
+    generated C's layout) instead of CasADi's column-major 4x4.
+    """
     n = robot.n
     q = ca.SX.sym("q", n)
-    T_t = ca.SX.sym("T_target", 4, 4)
+    T_in = ca.SX.sym("T_target", 16) if row_major else ca.SX.sym("T_target", 4, 4)
+    T_t = ca.reshape(T_in, 4, 4).T if row_major else T_in
     lo = ca.SX.sym("lower", n)
     hi = ca.SX.sym("upper", n)
-    q_next, perr, rerr = dls_step_sx(robot, q, T_t, lo, hi, lam0=lam0, position_only=position_only)
+    hold = ca.SX.sym("fixed", n) if fixed else None
+    q_next, perr, rerr = dls_step_sx(robot, q, T_t, lo, hi, lam0=lam0, position_only=position_only, fixed=hold)
     # FK and the Jacobian were expanded separately: merge their common subexpressions (~15 % fewer ops)
     out = ca.cse(ca.vertcat(q_next, perr, rerr))
     name = name or f"{robot.name}_ik_step"
-    return ca.Function(name, [q, T_t, lo, hi], [out[0:n], out[n:n + 2]],
-                       ["q", "T_target", "lower", "upper"], ["q_next", "err"])
+    ins, names = [q, T_in, lo, hi], ["q", "T_target", "lower", "upper"]
+    if fixed:
+        ins, names = ins + [hold], names + ["fixed"]
+    return ca.Function(name, ins, [out[0:n], out[n:n + 2]], names, ["q_next", "err"])
 
 
 def chunk_function(robot, iterations, position_only=False, lam0=None):
