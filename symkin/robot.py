@@ -165,8 +165,9 @@ class Robot(RobotModel):
         return self._memo(("kinematics", "Jdot", frame, numeric, name), lambda: kin.time_derivative(
             SYMPY, self.jacobian(frame, numeric, link=name), self.q, self.qd))
 
-    def task_rows(self, samples: int = 3, tol: float = 1e-9):
-        """Rows of the base Jacobian that are not identically zero (the first n of them): the task space.
+    def task_rows(self, samples: int = 3, tol: float = 1e-9, limit: bool = True):
+        """Rows of the base Jacobian that are not identically zero (the first n of them; all of them
+        with ``limit=False``: the directions the tool moves in at all): the task space.
 
         Found from the CasADi Jacobian at seeded random configurations (and random values of
         free parameters): cheap for any arm, unlike simplifying every symbolic entry. A row
@@ -183,8 +184,9 @@ class Robot(RobotModel):
                 if nfree:
                     args.append(rng.uniform(0.5, 1.5, nfree))
                 peak = np.maximum(peak, np.max(np.abs(f(*args)), axis=1))
-            return [i for i in range(6) if peak[i] > tol][: self.n]
-        return self._memo(("kinematics", "task_rows", samples, tol), run)
+            return [i for i in range(6) if peak[i] > tol]
+        rows = self._memo(("kinematics", "task_rows", samples, tol), run)
+        return list(rows[: self.n] if limit else rows)
 
     def jacobian_determinant(self, rows=None, numeric=False):
         """``det J`` of the square task part, factored (2R: ``a1*a2*sin(q2)``)."""

@@ -15,6 +15,7 @@ With ``precision="single"`` every ``double`` above is ``float`` (:data:`PRECISIO
 from __future__ import annotations
 
 import hashlib
+import re
 
 import casadi as ca
 
@@ -58,7 +59,18 @@ def casadi_body(exported, name: str, real: str = "double") -> tuple[str, list[di
                       "sz_iw": max(int(f.sz_iw()), 1), "sz_w": max(int(f.sz_w()), 1),
                       "ops": int(f.n_instructions())})
     text = internal(cg.dump())
+    if real == "float":
+        text = float_literals(text)
     return text.rstrip() + "\n", sizes
+
+
+_FLOATING = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)(?![\w.])")
+
+
+def float_literals(code: str) -> str:
+    """Every floating literal of CasADi's C as a float literal (``2.*a`` -> ``2.f*a``): with
+    ``casadi_real`` float, the arithmetic then stays in float (no promotion to double)."""
+    return _FLOATING.sub(lambda m: m.group(1) + "f", code)
 
 
 def context_functions(exported, name, sizes):
@@ -95,7 +107,6 @@ def render_c(ctx, casadi_text, ik=None, ik_all=None) -> dict:
 
 def cmake_version(version: str) -> str:
     """The leading ``major.minor.patch`` numbers of a version string (CMake's ``project(VERSION)``)."""
-    import re
     m = re.match(r"\d+(\.\d+){0,3}", version)
     return m.group(0) if m else "0"
 

@@ -1,4 +1,4 @@
-"""``symkin ik ROBOT (--pose X,Y,Z,ROLL,PITCH,YAW | --target-q Q) [--q0 Q] [--position-only] [--json]``.
+"""``symkin ik ROBOT (--pose X,Y,Z,ROLL,PITCH,YAW | --target-q Q) [--q0 Q] [--position-only | --mask C,...] [--json]``.
 
 ``--all`` prints every closed-form solution (``symkin.ik_all``): ``{"robot", "solutions",
 "within_limits", "count", "time_s", "family", "notes"}``; ``--free NAME=VALUE`` gives a joint's
@@ -25,6 +25,9 @@ def add_args(p):
     target.add_argument("--target-q", metavar="Q", help="target: the tool pose at these joint values")
     p.add_argument("--q0", metavar="Q", help="seed (default: the midpoint of the joint limits)")
     p.add_argument("--position-only", action="store_true", help="reach the position, any orientation")
+    p.add_argument("--mask", metavar="COMPONENTS",
+                   help="reach these task components only, e.g. x,y,yaw (x, y, z: position; rx, ry, rz or "
+                        "roll, pitch, yaw: rotation about the world axes); the others are free")
     p.add_argument("--method", default="auto",
                    choices=["auto", "lm", "ipopt", "newton", "pinv", "transpose", "dls", "analytic"],
                    help="solver (default auto: the fast damped-least-squares path, then IPOPT)")
@@ -98,6 +101,8 @@ def run(args) -> int:
     T = target_pose(robot, args)
     free = parse_free(args.free)
     if args.all:
+        if args.mask:
+            raise UserError("--mask does not go with --all (the closed form takes --position-only)")
         return run_all(robot, T, args, free)
     if args.within_limits:
         raise UserError("--within-limits goes with --all")
@@ -111,7 +116,7 @@ def run(args) -> int:
     try:
         res = solve(robot, T, q0=q0, method=args.method, position_only=args.position_only,
                     tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed, backend=args.backend,
-                    free=free or None)
+                    free=free or None, mask=args.mask)
     except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
         raise UserError(str(exc).splitlines()[0]) from None
     if args.json:
@@ -125,4 +130,6 @@ def run(args) -> int:
             print(f"rotation_error: {res.rotation_error:.3g} rad")
             print(f"iterations: {res.iterations}, attempts: {res.attempts}, time: {res.time_s * 1e3:.3f} ms, "
                   f"method: {res.method}")
+            if res.hint:
+                print(f"hint: {res.hint}")
     return 0 if res.success else 1

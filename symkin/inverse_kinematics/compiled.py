@@ -66,6 +66,28 @@ def pose_errors_sx(T, T_t):
     return ca.sqrt(ca.sumsqr(dp)), ca.atan2(s, c)
 
 
+def world_error_sx(T, T_t):
+    """``[p_t - p; w]`` with ``R_t = exp([w]) R``: the pose error along the base Jacobian's rows
+    (world axes), the components a task mask picks (:mod:`symkin.inverse_kinematics.task`)."""
+    w = lie.log_so3(T_t[0:3, 0:3] @ T[0:3, 0:3].T, CASADI)
+    return ca.vertcat(T_t[0:3, 3] - T[0:3, 3], w)
+
+
+def masked_errors_sx(T, T_t, mask):
+    """``(position_error, rotation_error)`` of the components in ``mask`` (6 bools): the norm of the
+    masked position components; the rotation angle when rx, ry, rz are all masked, else the norm of
+    the masked components of ``w`` (0 when none is)."""
+    e = world_error_sx(T, T_t)
+    pos = [i for i in range(3) if mask[i]]
+    rot = [i for i in range(3, 6) if mask[i]]
+    pe = ca.norm_2(e[pos]) if pos else ca.SX(0)
+    if len(rot) == 3:
+        re = pose_errors_sx(T, T_t)[1]
+    else:
+        re = ca.norm_2(e[rot]) if rot else ca.SX(0)
+    return pe, re
+
+
 def spd_solve(A, b):
     """``A^-1 b`` for a symmetric positive definite SX matrix (an unrolled ``L D L^T``)."""
     n = A.shape[0]
@@ -73,19 +95,28 @@ def spd_solve(A, b):
     return ca.vertcat(*x)
 
 
-def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max_step=None, fixed=None):
+def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max_step=None, fixed=None,
+                mask=None):
     """One damped-least-squares step as SX: ``(q_next, position_error, rotation_error)`` at ``q``.
 
     ``fixed`` (SX n-vector of 0/1, optional): joints held where they are (their Jacobian columns
     are zeroed), so the others solve for the whole error -- the step of an active set of joints
     that sit at a limit the plain step pushes them past (:mod:`symkin.codegen.ik`'s loop).
+    ``mask`` (6 bools, optional): solve for those task components only (world-frame errors
+    :func:`world_error_sx` and the base Jacobian's rows); the errors are :func:`masked_errors_sx`.
     """
     lam0 = LAMBDA0 if lam0 is None else lam0
     max_step = MAX_STEP if max_step is None else max_step
     T, J = symbolic_pose(robot, q)
     n = robot.n
     perr, rerr = pose_errors_sx(T, T_t)
-    if position_only:
+    if mask is not None and not position_only:
+        rows = [i for i in range(6) if mask[i]]
+        R = T[0:3, 0:3]
+        e = world_error_sx(T, T_t)[rows]
+        J = ca.vertcat(R @ J[0:3, :], R @ J[3:6, :])[rows, :]
+        perr, rerr = masked_errors_sx(T, T_t, mask)
+    elif position_only:
         # world-frame position error with the base Jacobian's linear rows: J_v = R J_b[v]
         e = T_t[0:3, 3] - T[0:3, 3]
         J = T[0:3, 0:3] @ J[0:3, :]
@@ -105,7 +136,7 @@ def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max
     return q_next, perr, rerr
 
 
-def step_function(robot, position_only=False, lam0=None, name=None, fixed=False, row_major=False):
+def step_function(robot, position_only=False, lam0=None, name=None, fixed=False, row_major=False, mask=None):
     """``step(q, T_target, lower, upper) -> (q_next, err)``; ``err = [position, rotation]`` at ``q``.
 
     ``fixed=True`` adds a fifth input, ``fixed`` (n values, 1 = hold that joint; see
@@ -119,7 +150,8 @@ def step_function(robot, position_only=False, lam0=None, name=None, fixed=False,
     lo = ca.SX.sym("lower", n)
     hi = ca.SX.sym("upper", n)
     hold = ca.SX.sym("fixed", n) if fixed else None
-    q_next, perr, rerr = dls_step_sx(robot, q, T_t, lo, hi, lam0=lam0, position_only=position_only, fixed=hold)
+    q_next, perr, rerr = dls_step_sx(robot, q, T_t, lo, hi, lam0=lam0, position_only=position_only, fixed=hold,
+                                     mask=mask)
     # FK and the Jacobian were expanded separately: merge their common subexpressions (~15 % fewer ops)
     out = ca.cse(ca.vertcat(q_next, perr, rerr))
     name = name or f"{robot.name}_ik_step"
@@ -129,16 +161,18 @@ def step_function(robot, position_only=False, lam0=None, name=None, fixed=False,
     return ca.Function(name, ins, [out[0:n], out[n:n + 2]], names, ["q_next", "err"])
 
 
-def chunk_function(robot, iterations, position_only=False, lam0=None):
+def chunk_function(robot, iterations, position_only=False, lam0=None, mask=None):
     """``chunk(q, T_target, lower, upper) -> (q_K, err_K)``: ``iterations`` DLS steps in one SX Function.
 
-    ``err_K = [position_error, rotation_error]`` at the returned ``q_K``. Cached on the robot.
+    ``err_K = [position_error, rotation_error]`` at the returned ``q_K`` (of the ``mask``'s
+    components with a mask). Cached on the robot.
     """
     lam0 = LAMBDA0 if lam0 is None else lam0
-    key = ("ik", "chunk", int(iterations), bool(position_only), float(lam0), MAX_STEP)
+    mask = None if mask is None else tuple(bool(m) for m in mask)
+    key = ("ik", "chunk", int(iterations), bool(position_only), float(lam0), MAX_STEP) + ((mask,) if mask else ())
     cache = robot.memo
     if key not in cache:
-        step = step_function(robot, position_only, lam0)
+        step = step_function(robot, position_only, lam0, mask=mask)
         n = robot.n
         q = ca.SX.sym("q", n)
         T_t = ca.SX.sym("T_target", 4, 4)
@@ -148,25 +182,28 @@ def chunk_function(robot, iterations, position_only=False, lam0=None):
         for _ in range(int(iterations)):
             x, _err = step(x, T_t, lo, hi)
         T, _ = symbolic_pose(robot, x)
-        perr, rerr = pose_errors_sx(T, T_t)
+        perr, rerr = pose_errors_sx(T, T_t) if mask is None else masked_errors_sx(T, T_t, mask)
         cache[key] = ca.Function(f"{robot.name}_ik_chunk{iterations}", [q, T_t, lo, hi],
                                  [x, ca.vertcat(perr, rerr)], ["q0", "T_target", "lower", "upper"],
                                  ["q", "err"])
     return cache[key]
 
 
-def errors_function(robot):
-    """``err(q, T_target) -> [position_error, rotation_error]`` (cached)."""
-    key = ("ik", "errors",)
+def errors_function(robot, mask=None):
+    """``err(q, T_target) -> [position_error, rotation_error]`` (of the ``mask``'s components with a
+    mask; cached)."""
+    mask = None if mask is None else tuple(bool(m) for m in mask)
+    key = ("ik", "errors",) + ((mask,) if mask else ())
     if key not in robot.memo:
         q = ca.SX.sym("q", robot.n)
         T_t = ca.SX.sym("T_target", 4, 4)
         T, _ = symbolic_pose(robot, q)
-        perr, rerr = pose_errors_sx(T, T_t)
+        perr, rerr = pose_errors_sx(T, T_t) if mask is None else masked_errors_sx(T, T_t, mask)
         robot.memo[key] = ca.Function(f"{robot.name}_ik_errors", [q, T_t], [ca.vertcat(perr, rerr)],
                                         ["q", "T_target"], ["err"])
     return robot.memo[key]
 
 
 __all__ = ["LAMBDA0", "MAX_STEP", "CHECK_EVERY", "STALL_RATIO", "ATTEMPT_ITERATIONS", "step_function",
-           "chunk_function", "errors_function", "pose_errors_sx", "spd_solve", "dls_step_sx"]
+           "chunk_function", "errors_function", "pose_errors_sx", "spd_solve", "dls_step_sx", "world_error_sx",
+           "masked_errors_sx"]

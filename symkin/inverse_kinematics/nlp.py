@@ -37,9 +37,23 @@ IPOPT_OPTIONS = {
 }
 
 
-def nlp_solver(robot, position_only=False):
-    """Stage 1's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n), mu]``."""
-    key = ("ik", "nlp", bool(position_only))
+def _masked(T, Rt, pt, mask):
+    """With a task mask (6 bools): the masked position residuals, and the masked components of the
+    world-frame rotation residual ``vee(R_t R^T - R R_t^T) / 2`` (``sin(theta) axis``)."""
+    from .. import lie
+    from ..engines import CASADI
+    R = T[0:3, 0:3]
+    dp = T[0:3, 3] - pt
+    Rw = Rt @ R.T
+    w = lie.vee(Rw - Rw.T, CASADI) / 2
+    return [dp[i] for i in range(3) if mask[i]], [w[i] for i in range(3) if mask[3 + i]]
+
+
+def nlp_solver(robot, position_only=False, mask=None):
+    """Stage 1's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n), mu]``.
+    With a ``mask``, the cost counts the masked task components only (all three rotations: the
+    chordal term below; some: the squares of their residuals)."""
+    key = ("ik", "nlp", bool(position_only)) + ((tuple(mask),) if mask else ())
     if key not in robot.memo:
         n = robot.n
         q = ca.SX.sym("q", n)
@@ -49,16 +63,22 @@ def nlp_solver(robot, position_only=False):
         q0 = P[12:12 + n]
         mu = P[12 + n]
         T, _ = symbolic_pose(robot, q)
-        f = ca.sumsqr(T[0:3, 3] - pt) + mu * ca.sumsqr(q - q0)
-        if not position_only:
+        if mask:
+            pos, rot = _masked(T, Rt, pt, mask)
+            f = ca.sumsqr(ca.vertcat(*pos)) + mu * ca.sumsqr(q - q0)
+            f = f + ((3 - ca.trace(Rt.T @ T[0:3, 0:3])) if all(mask[3:]) else ca.sumsqr(ca.vertcat(*rot)))
+        else:
+            f = ca.sumsqr(T[0:3, 3] - pt) + mu * ca.sumsqr(q - q0)
+        if not position_only and not mask:
             f = f + (3 - ca.trace(Rt.T @ T[0:3, 0:3]))
         robot.memo[key] = ca.nlpsol(f"{robot.name}_ik_nlp", "ipopt", {"x": q, "p": P, "f": f}, IPOPT_OPTIONS)
     return robot.memo[key]
 
 
-def nearest_solver(robot, position_only=False):
-    """Stage 2's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n)]``."""
-    key = ("ik", "nlp_nearest", bool(position_only))
+def nearest_solver(robot, position_only=False, mask=None):
+    """Stage 2's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n)]``.
+    With a ``mask``, the constraints are the masked task components' residuals."""
+    key = ("ik", "nlp_nearest", bool(position_only)) + ((tuple(mask),) if mask else ())
     if key not in robot.memo:
         from .. import lie
         from ..engines import CASADI
@@ -68,7 +88,10 @@ def nearest_solver(robot, position_only=False):
         Rt = ca.reshape(P[0:9], 3, 3)
         T, _ = symbolic_pose(robot, q)
         g = T[0:3, 3] - P[9:12]
-        if not position_only:
+        if mask:
+            pos, rot = _masked(T, Rt, P[9:12], mask)
+            g = ca.vertcat(*pos, *rot)
+        elif not position_only:
             Rd = Rt.T @ T[0:3, 0:3]
             g = ca.vertcat(g, lie.vee(Rd - Rd.T, CASADI) / 2)
         f = ca.sumsqr(q - P[12:12 + n])
@@ -82,9 +105,9 @@ def _target_params(T):
     return np.concatenate([T[0:3, 0:3].reshape(-1, order="F"), T[0:3, 3]])
 
 
-def solve_nlp(robot, T_target, q_start, q_ref, lower, upper, mu=1e-6, position_only=False):
+def solve_nlp(robot, T_target, q_start, q_ref, lower, upper, mu=1e-6, position_only=False, mask=None):
     """Stage 1 from ``q_start`` (pulled toward ``q_ref``): ``(q, iterations)``."""
-    solver = nlp_solver(robot, position_only)
+    solver = nlp_solver(robot, position_only, mask)
     p = np.concatenate([_target_params(T_target), np.asarray(q_ref, float), [mu]])
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     sol = solver(x0=np.clip(q_start, lo, hi), p=p, lbx=lo, ubx=hi)
@@ -92,9 +115,9 @@ def solve_nlp(robot, T_target, q_start, q_ref, lower, upper, mu=1e-6, position_o
     return q, int(solver.stats().get("iter_count", 0))
 
 
-def solve_nearest(robot, T_target, q_start, q_ref, lower, upper, position_only=False):
+def solve_nearest(robot, T_target, q_start, q_ref, lower, upper, position_only=False, mask=None):
     """Stage 2 from a solution ``q_start``: the solution nearest ``q_ref``; ``(q, iterations)``."""
-    solver = nearest_solver(robot, position_only)
+    solver = nearest_solver(robot, position_only, mask)
     p = np.concatenate([_target_params(T_target), np.asarray(q_ref, float)])
     lo, hi = np.asarray(lower, float), np.asarray(upper, float)
     sol = solver(x0=np.clip(q_start, lo, hi), p=p, lbx=lo, ubx=hi, lbg=0, ubg=0)

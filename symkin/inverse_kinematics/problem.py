@@ -47,12 +47,15 @@ class IKResult:
     time_s: float                    # wall time of the solve (after the one-time builds)
     method: str
     attempts: int = 1                # the seed plus restarts
+    hint: str = ""                   # out of reach in full: why, and which task components the arm meets
     solutions: list = field(default_factory=list)   # analytic: every branch
 
     def as_dict(self, robot_name=None) -> dict:
         d = {"success": bool(self.success), "q": [float(v) for v in self.q],
              "position_error": float(self.position_error), "rotation_error": float(self.rotation_error),
              "iterations": int(self.iterations), "time_s": float(self.time_s), "method": self.method}
+        if self.hint:
+            d["hint"] = self.hint
         if robot_name is not None:
             d = {"robot": robot_name, **d}
         return d
@@ -119,6 +122,17 @@ def midpoint(lower, upper):
     return (a + b) / 2
 
 
+def wrap_continuous(robot, q, lower, upper) -> np.ndarray:
+    """``q`` with every revolute joint whose limits are both infinite (a continuous joint) wrapped
+    into (-pi, pi]; the other joints unchanged."""
+    q = np.array(q, dtype=float)
+    for i, (j, lo, hi) in enumerate(zip(robot.coordinates, lower, upper)):
+        if j.type.value == "revolute" and math.isinf(lo) and math.isinf(hi):
+            y = math.remainder(q[i], 2 * math.pi)
+            q[i] = math.pi if y <= -math.pi else y
+    return q
+
+
 def within_limits(q, lower, upper, tol=1e-12) -> bool:
     return all(lo - tol <= x <= hi + tol for x, lo, hi in zip(np.asarray(q, float).tolist(),
                                                             np.asarray(lower, float).tolist(),
@@ -152,6 +166,7 @@ class _Problem:
         self.position_only, self.seed, self.deadline = position_only, seed, deadline
         self.iterations = 0
         self.attempts = 0
+        self.mask = None            # task components (6 bools; symkin.inverse_kinematics.task), None: the pose
         self._errors = None
         self._rng = None
         self.seed_given = True
@@ -165,7 +180,7 @@ class _Problem:
     def errors(self, q):
         if self._errors is None:
             from .compiled import errors_function
-            self._errors = errors_function(self.robot)
+            self._errors = errors_function(self.robot, self.mask)
         return np.array(self._errors(q, self.T), dtype=float).reshape(-1)
 
     def ok(self, err):

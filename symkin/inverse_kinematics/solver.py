@@ -43,13 +43,15 @@ import numpy as np
 from .compiled import check_numeric
 from .problem import (AUTO_LM_SHARE, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, Backend, IKMethod,
                       IKResult, _attempt_seeds, _Best, _Problem, check_seed, check_target, midpoint,
-                      within_limits)
+                      within_limits, wrap_continuous)
+from . import task
 from .textbook import run_textbook
 
 
 def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, tolerance=DEFAULT_TOLERANCE,
           time_budget=DEFAULT_TIME_BUDGET, max_attempts=None, max_iterations=None, seed=0,
-          backend=Backend.AUTO, lower=None, upper=None, regularization=1e-6, damping=None, free=None) -> IKResult:
+          backend=Backend.AUTO, lower=None, upper=None, regularization=1e-6, damping=None, free=None,
+          mask=None) -> IKResult:
     """Inverse kinematics of the tool pose; see the module docstring.
 
     Parameters
@@ -72,6 +74,14 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     damping : float, optional -- ``dls``: the fixed damping ``lambda`` (default 0.01).
     free : dict, optional -- ``analytic``: ``{joint name: value}`` for joints given rather than solved
         (``q7`` of a 7-DoF arm).
+    mask : str or sequence, optional -- the task components to reach (``"x,y,yaw"``, ``("x", "y", "rz")``
+        or six 0/1 flags; :mod:`symkin.inverse_kinematics.task`), the others free; the errors are then
+        those of the masked components. Every method takes it (``analytic``: when the components left
+        free are ones the arm cannot change, or the rotation of a position-only closed form).
+
+    A full-pose target of an arm that moves in fewer than six components (fewer than six joints, or
+    a planar arm) that it cannot match in full fails fast, with ``IKResult.hint`` naming the
+    components it can meet. Revolute joints without limits come back wrapped into (-pi, pi].
 
     Returns
     -------
@@ -92,16 +102,50 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     for name, v in (("tolerance", tolerance), ("time_budget", time_budget)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
             raise ValueError(f"{name} must be a positive number, got {v!r}")
-    if backend is Backend.C and position_only:
-        raise ValueError("backend 'c' solves the full pose; use backend 'casadi' (or 'auto') for position_only")
+    flags = task.parse_mask(mask)
+    flags = None if flags == task.FULL else flags
+    if flags is not None and position_only:
+        raise ValueError("give either position_only or mask (position_only is mask 'x,y,z')")
+    if backend is Backend.C and (position_only or flags):
+        raise ValueError("backend 'c' solves the full pose; use backend 'casadi' (or 'auto') for position_only "
+                         "or a mask")
+    asked = method
+    reach = task.full_pose_check(robot, T, float(tolerance)) if flags is None and not position_only else None
+    if reach is not None and reach.out_of_reach:     # the best q of what the arm can meet; not a success
+        flags = tuple(i in robot.task_rows() for i in range(6))
+    elif reach is not None and reach.overdetermined:
+        # a few fast-path attempts find a full pose that is there (a target made from a joint vector);
+        # more restarts, or IPOPT, would only find other least-squares minima
+        max_attempts = OVERDETERMINED_ATTEMPTS if max_attempts is None else max_attempts
+        method = IKMethod.LM if method is IKMethod.AUTO else method
     if method is not IKMethod.ANALYTIC:
-        backend = _pick_backend(robot, backend, position_only)
-        _prepare(robot, method, backend, position_only)
+        backend = _pick_backend(robot, backend, position_only or flags is not None)
+        _prepare(robot, method, backend, position_only, flags)
     # the clock starts after the one-time builds (CasADi functions, NLPs, the compiled C)
     start = time.perf_counter()
     prob = _Problem(robot, T, q_seed, lo, hi, float(tolerance), bool(position_only), seed, start + float(time_budget))
     prob.seed_given = q0 is not None
+    prob.mask = flags
+    result = _solve(prob, method, backend, max_attempts, max_iterations, regularization, damping, free, start)
+    result.q = wrap_continuous(robot, result.q, lo, hi)
+    result.method = asked.value
+    if reach is not None and (reach.out_of_reach or not result.success):
+        prob.mask = None                    # the full pose was asked: its errors, and why it is out of reach
+        prob._errors = None
+        err = prob.errors(result.q)
+        result.success = False
+        result.position_error, result.rotation_error = float(err[0]), float(err[1])
+        result.hint = reach.hint
+    return result
 
+
+#: attempts of a full-pose solve for an arm with fewer joints than the components it moves in
+#: (a full pose is reached only by coincidence, e.g. a target made from a joint vector)
+OVERDETERMINED_ATTEMPTS = 20
+
+
+def _solve(prob, method, backend, max_attempts, max_iterations, regularization, damping, free, start):
+    lo, hi, time_budget = prob.lower, prob.upper, prob.deadline - start
     if method is IKMethod.ANALYTIC:
         return _analytic(prob, free)
     if method in (IKMethod.AUTO, IKMethod.LM):
@@ -135,26 +179,26 @@ def _limits(robot, lower, upper):
     return lo, hi
 
 
-def _prepare(robot, method, backend, position_only):
+def _prepare(robot, method, backend, position_only, mask=None):
     """Build (once per robot; cached) what ``method`` will call."""
-    key = ("ik", "prepared", method, backend, position_only)
+    key = ("ik", "prepared", method, backend, position_only) + ((mask,) if mask else ())
     if robot.memo.peek(key):
         return
     from . import compiled as ik_fast
     from . import nlp as ik_nlp
-    ik_fast.errors_function(robot)
+    ik_fast.errors_function(robot, mask)
     if method in (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT):
         if backend is Backend.C:
             from ..codegen.ik import compiled_ik
             compiled_ik(robot)
         else:
-            ik_fast.chunk_function(robot, ik_fast.CHECK_EVERY, position_only)
+            ik_fast.chunk_function(robot, ik_fast.CHECK_EVERY, position_only, mask=mask)
     if method in (IKMethod.AUTO, IKMethod.IPOPT):
-        ik_nlp.nlp_solver(robot, position_only)
-        ik_nlp.nearest_solver(robot, position_only)
+        ik_nlp.nlp_solver(robot, position_only, mask)
+        ik_nlp.nearest_solver(robot, position_only, mask)
     if method in (IKMethod.NEWTON, IKMethod.PINV, IKMethod.TRANSPOSE, IKMethod.DLS):
         robot.function("fk")
-        robot.function("jacobian", frame="base" if position_only else "body")
+        robot.function("jacobian", frame="base" if position_only or mask else "body")
     robot.memo[key] = True
 
 
@@ -190,7 +234,7 @@ def _run_lm(prob, backend, max_attempts, max_iterations, deadline):
         return _run_lm_c(prob, max_attempts, iters, deadline)
     import casadi as ca
     CHUNK = ik_fast.CHECK_EVERY
-    F = ik_fast.chunk_function(prob.robot, CHUNK, prob.position_only)
+    F = ik_fast.chunk_function(prob.robot, CHUNK, prob.position_only, mask=prob.mask)
     T, lo, hi = ca.DM(prob.T), ca.DM(prob.lower), ca.DM(prob.upper)
     best = _Best(prob.q0, prob.errors(prob.q0), prob.position_only)
     saved, prob.deadline = prob.deadline, deadline
@@ -204,6 +248,8 @@ def _run_lm(prob, backend, max_attempts, max_iterations, deadline):
                 err = np.array(e, dtype=float).reshape(-1)
                 best.offer(np.array(x, dtype=float).reshape(-1), err)
                 if prob.ok(err):
+                    x, e = F(x, T, lo, hi)          # polish: one more chunk, kept when it is better
+                    best.offer(np.array(x, dtype=float).reshape(-1), np.array(e, dtype=float).reshape(-1))
                     return best
                 s = best._score(err)
                 if s > ik_fast.STALL_RATIO * prev:       # stalled: restart
@@ -239,7 +285,7 @@ def _polish(prob, q, backend):
     saved_q0, saved_att = prob.q0, prob.attempts
     prob.q0 = q
     try:
-        best = _run_lm(prob, backend if not prob.position_only else Backend.CASADI, 1, 30, math.inf)
+        best = _run_lm(prob, backend if not (prob.position_only or prob.mask) else Backend.CASADI, 1, 30, math.inf)
     finally:
         prob.q0, prob.attempts = saved_q0, saved_att
     return best
@@ -257,20 +303,20 @@ def _run_ipopt(prob, best, max_attempts, mu, backend):
             # from the seed, the nearest-solution program directly: for a seed near a solution
             # it finds the one nearest q0, where least squares may slide to another branch
             q, it = solve_nearest(prob.robot, prob.T, x0, prob.q0, prob.lower, prob.upper,
-                                  position_only=prob.position_only)
+                                  position_only=prob.position_only, mask=prob.mask)
             prob.iterations += it
             direct = _polish(prob, q, backend)
             best.offer(direct.q, direct.err)
             if prob.ok(direct.err):
                 break
         q, it = solve_nlp(prob.robot, prob.T, x0, prob.q0, prob.lower, prob.upper, mu=mu,
-                          position_only=prob.position_only)
+                          position_only=prob.position_only, mask=prob.mask)
         prob.iterations += it
         polished = _polish(prob, q, backend)
         if prob.ok(polished.err) and prob.seed_given:
             # stage 2: the solution nearest the seed q0 on the self-motion manifold
             q2, it = solve_nearest(prob.robot, prob.T, polished.q, prob.q0, prob.lower, prob.upper,
-                                   position_only=prob.position_only)
+                                   position_only=prob.position_only, mask=prob.mask)
             prob.iterations += it
             nearest = _polish(prob, q2, backend)
             if prob.ok(nearest.err):
@@ -288,7 +334,8 @@ def _analytic(prob, free):
     """Every closed-form solution (:func:`symkin.inverse_kinematics.closed_form.ik_all`); ``q`` the one nearest
     the seed within the limits (else the nearest of all)."""
     from .closed_form import ik_all
-    sols = ik_all(prob.robot, prob.T, free=free, position_only=prob.position_only)
+    T, position_only = _analytic_target(prob)
+    sols = ik_all(prob.robot, T, free=free, position_only=position_only)
     cands = [np.array(q) for q in sols.solutions]
     inside = [within_limits(q, prob.lower, prob.upper) for q in cands]
     if cands:
@@ -300,6 +347,21 @@ def _analytic(prob, free):
     return IKResult(success=bool(cands) and inside[k] and prob.ok(err), q=np.array(q, dtype=float),
                     position_error=float(err[0]), rotation_error=float(err[1]), iterations=0,
                     time_s=sols.time_s, method=IKMethod.ANALYTIC.value, attempts=1, solutions=cands)
+
+
+def _analytic_target(prob):
+    """The target and ``position_only`` the closed form solves for ``prob``'s mask: the components
+    left free must be ones the arm cannot change (projected onto the arm's own), or, for a mask of
+    position components only, the rotation (a position-only closed form)."""
+    if not prob.mask:
+        return prob.T, prob.position_only
+    moving = set(prob.robot.task_rows(limit=False))
+    free = [i for i in range(6) if not prob.mask[i] and i in moving]
+    if free and not (all(i >= 3 for i in free) and not any(prob.mask[3:])):
+        raise ValueError(f"method 'analytic' with mask {task.names(prob.mask)!r}: the closed form needs every "
+                         f"component {prob.robot.name} moves in ({task.names([i in moving for i in range(6)])}) "
+                         f"or its position only; use a numeric method (lm, ipopt, ...) for this mask")
+    return task.project_target(prob.robot, prob.T), bool(free)
 
 
 __all__ = ["solve", "IKResult", "IKMethod", "Backend", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET", "check_target"]

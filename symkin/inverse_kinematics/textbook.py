@@ -13,11 +13,13 @@ from .problem import IKMethod, _attempt_seeds, _Best
 def run_textbook(prob, method, max_attempts, max_iterations, damping):
     robot = prob.robot
     fk = robot.function("fk")
-    jac = robot.function("jacobian", frame="base" if prob.position_only else "body")
+    mask = prob.mask
+    jac = robot.function("jacobian", frame="base" if prob.position_only or mask else "body")
+    rows = [i for i in range(6) if mask[i]] if mask else None
     iters = int(max_iterations or (2000 if method is IKMethod.TRANSPOSE else 100))
     lam = 0.01 if damping is None else float(damping)
     if method is IKMethod.NEWTON:
-        m = 3 if prob.position_only else 6
+        m = 3 if prob.position_only else (len(rows) if mask else 6)
         if robot.n != m:
             raise ValueError(f"newton uses the inverse Jacobian, which needs a square {m}x{m} Jacobian; "
                              f"{robot.name} has {robot.n} joints (use method 'pinv' or 'dls')")
@@ -27,7 +29,10 @@ def run_textbook(prob, method, max_attempts, max_iterations, damping):
         for _ in range(iters):
             Tq = np.array(fk(x), dtype=float)
             J = np.array(jac(x), dtype=float)
-            if prob.position_only:
+            if mask:                   # world-frame task error, the base Jacobian's rows
+                w = np.asarray(lie.log_so3(prob.T[0:3, 0:3] @ Tq[0:3, 0:3].T, NUMPY), float).reshape(-1)
+                e, J = np.concatenate([prob.T[0:3, 3] - Tq[0:3, 3], w])[rows], J[rows, :]
+            elif prob.position_only:
                 e, J = prob.T[0:3, 3] - Tq[0:3, 3], J[0:3, :]
             else:
                 e = lie.log_se3(lie.se3_inverse(Tq, NUMPY) @ prob.T).reshape(-1)
