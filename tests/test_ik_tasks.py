@@ -121,6 +121,14 @@ def test_mask_on_a_six_dof_arm_leaves_the_other_components_free():
     assert position.success and position.rotation_error == 0.0
 
 
+@pytest.mark.parametrize("backend", ["c", "casadi"])
+def test_mask_with_either_backend_of_the_fast_path(planar2r, backend):
+    res = symkin.ik(planar2r, pose(1.2, 0.7, 0.0, yaw=2.0), q0=[0.3, 0.5], mask="x,y", method="lm", backend=backend)
+    assert res.success and res.position_error < TOL and res.rotation_error == 0.0
+    Tq = np.array(planar2r.function("fk")(res.q))
+    assert np.linalg.norm(Tq[:2, 3] - [1.2, 0.7]) < TOL
+
+
 def test_analytic_refuses_a_mask_its_closed_form_cannot_solve():
     with pytest.raises(ValueError, match="analytic.*mask 'x,y'"):
         symkin.ik(symkin.load("ur5"), pose(0.3, 0.2, 0.4), mask="x,y", method="analytic")
@@ -129,7 +137,7 @@ def test_analytic_refuses_a_mask_its_closed_form_cannot_solve():
 @pytest.mark.parametrize("argv, message", [
     (["--mask", "x,foo"], "unknown task component 'foo'"),
     (["--mask", "x,y", "--position-only"], "either position_only or mask"),
-    (["--mask", "x,y", "--backend", "c"], "backend 'c' solves the full pose"),
+    (["--position-only", "--backend", "c"], "backend 'c' solves the full pose or a mask"),
     (["--mask", "x,y", "--all"], "--mask does not go with --all"),
 ])
 def test_mask_errors_on_the_command_line(argv, message, capsys):
@@ -180,3 +188,37 @@ def test_targets_near_the_joint_limits_are_solved_as_reliably_as_in_the_middle()
             assert np.linalg.norm(Tq[:3, 3] - T[:3, 3]) < TOL
             solved += 1
     assert solved >= 198, solved
+
+
+needs_cc = pytest.mark.skipif(__import__("symkin.codegen.toolchain", fromlist=["x"]).find_compiler() is None,
+                              reason="no C compiler")
+
+
+@needs_cc
+def test_exported_ik_takes_a_mask_and_wraps_continuous_joints(tmp_path, monkeypatch):
+    """The generated module's ik (the C's NAME_ik_masked, and its NumPy fallback): a mask, and
+    continuous joints in (-pi, pi]."""
+    import importlib.util
+    spec = tmp_path / "wheel3.yaml"
+    spec.write_text("name: wheel3\nconvention: dh\njoints:\n"
+                    "  - {name: q1, type: revolute, a: 0.5, alpha: pi/2, d: 0.3, theta: 0}\n"
+                    "  - {name: q2, type: revolute, a: 0.4, alpha: 0, d: 0, theta: 0, limits: [-2, 2]}\n"
+                    "  - {name: q3, type: revolute, a: 0.3, alpha: 0, d: 0, theta: 0}\n")
+    out = tmp_path / "out"
+    assert main(["export", str(spec), "--out", str(out), "--functions", "fk,jacobian,ik", "--target", "python"]) == 0
+    robot = symkin.load(str(spec))
+    q_true = np.array([4.0, 0.4, -4.5])
+    T = np.array(robot.function("fk")(q_true))
+    for fallback in (False, True):
+        mod_spec = importlib.util.spec_from_file_location(f"wheel3_tasks_{fallback}", out / "wheel3.py")
+        mod = importlib.util.module_from_spec(mod_spec)
+        mod_spec.loader.exec_module(mod)
+        if fallback:
+            monkeypatch.setattr(mod, "_ik_load", lambda: None)
+        q, ok, err = mod.ik(T, q0=q_true + 0.05)
+        assert ok and np.all(q[[0, 2]] > -math.pi) and np.all(q[[0, 2]] <= math.pi), (fallback, q)
+        np.testing.assert_allclose(np.array(robot.function("fk")(q)), T, atol=1e-6)
+        q, ok, err = mod.ik(T, q0=q_true + 0.05, mask="x,y,z", time_budget=0.5)
+        assert ok and err[1] == 0.0 and np.linalg.norm(np.array(robot.function("fk")(q))[:3, 3] - T[:3, 3]) < TOL
+        with pytest.raises(ValueError, match="unknown task component"):
+            mod.ik(T, mask="x,w")

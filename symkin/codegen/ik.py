@@ -67,11 +67,12 @@ def _step_code(robot, prefix):
     from .linkage import internal
     f = ik_fast.step_function(robot, name=f"{prefix}ik_step_cs", row_major=True)
     g = ik_fast.step_function(robot, name=f"{prefix}ik_step_held_cs", row_major=True, fixed=True)
+    h = ik_fast.step_function(robot, name=f"{prefix}ik_step_masked_cs", row_major=True, fixed=True, weighted=True)
     from .c import CODEGEN_OPTIONS
     cg = ca.CodeGenerator(f"{prefix}ik_step.c", dict(CODEGEN_OPTIONS))
-    cg.add(f)
-    cg.add(g)
-    sizes = {k: max(1, int(getattr(f, k)()), int(getattr(g, k)())) for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
+    for fn in (f, g, h):
+        cg.add(fn)
+    sizes = {k: max(1, *(int(getattr(fn, k)()) for fn in (f, g, h))) for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
     return sizes, internal(cg.dump()).rstrip() + "\n"
 
 
@@ -94,7 +95,7 @@ def render_ik_c(robot, prefix: str | None = None) -> dict:
     sig = f"int {prefix}ik("
     ctx = dict(
         robot_name=robot.name, version=__version__, spec_hash=robot.spec_hash, prefix=prefix,
-        PREFIX=prefix.upper(), n=n, step_code=step, lam0=repr(ik_fast.LAMBDA0), max_step=repr(ik_fast.MAX_STEP),
+        PREFIX=prefix.upper(), n=n, step_code=step, pad_masked=" " * len(f"int {prefix}ik_masked("), lam0=repr(ik_fast.LAMBDA0), max_step=repr(ik_fast.MAX_STEP),
         lower=", ".join(_c_number(v) for v in robot.lower), upper=", ".join(_c_number(v) for v in robot.upper),
         check_every=ik_fast.CHECK_EVERY, polish=POLISH, near_share=repr(NEAR_SHARE), near_every=NEAR_EVERY, near_joint=repr(NEAR_JOINT),
         near_share_py=repr(NEAR_SHARE), time_budget_py=repr(EXPORTED_TIME_BUDGET), continuous_py=repr(_continuous(robot)), continuous=_continuous(robot), **sizes,
@@ -117,7 +118,7 @@ def cache_dir() -> Path:
 
 
 class CompiledIK:
-    """ctypes wrapper of a compiled ``<prefix>ik`` (see ``ik.h.j2`` for the C signature).
+    """ctypes wrapper of a compiled ``<prefix>ik_masked`` (see ``ik.h.j2`` for the C signature).
 
     The argument buffers and their pointers are made once; a call copies the inputs in
     (a few microseconds of Python around the C).
@@ -127,10 +128,10 @@ class CompiledIK:
         self.path = str(path)
         self.n = n
         self._lib = ctypes.CDLL(self.path)
-        fn = getattr(self._lib, f"{prefix}ik")
+        fn = getattr(self._lib, f"{prefix}ik_masked")
         dp = ctypes.POINTER(ctypes.c_double)
         ip = ctypes.POINTER(ctypes.c_int)
-        fn.argtypes = [dp, dp, dp, dp, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_double,
+        fn.argtypes = [dp, ip, dp, dp, dp, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_double,
                        ctypes.c_ulonglong, dp, dp, ip, ip]
         fn.restype = ctypes.c_int
         self._fn = fn
@@ -138,6 +139,7 @@ class CompiledIK:
         self._in = np.zeros((3, n))          # q0, lower, upper
         self._q = np.zeros(n)
         self._err = np.zeros(2)
+        self._mask = (ctypes.c_int * 6)()
         self._it = ctypes.c_int(0)
         self._att = ctypes.c_int(0)
         base = self._in.ctypes.data
@@ -147,15 +149,19 @@ class CompiledIK:
                       ctypes.byref(self._it), ctypes.byref(self._att))
 
     def __call__(self, T_target, q0, lower, upper, tolerance=1e-5, max_iterations=100, max_attempts=1,
-                 time_budget=0.0, seed=0):
-        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (copied row-major)."""
+                 time_budget=0.0, seed=0, mask=None):
+        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (copied row-major);
+        ``mask`` 6 flags (x, y, z, rx, ry, rz) or None for the full pose."""
         self._T[...] = T_target
         self._in[0] = q0
         self._in[1] = lower
         self._in[2] = upper
+        if mask is not None:
+            self._mask[:] = [int(bool(m)) for m in mask]
         T, q0p, lop, hip, qp, ep, itp, attp = self._ptrs
-        status = self._fn(T, q0p, lop, hip, float(tolerance), int(max_iterations), int(max_attempts),
-                          float(time_budget), int(seed) & 0xFFFFFFFFFFFFFFFF, qp, ep, itp, attp)
+        status = self._fn(T, None if mask is None else self._mask, q0p, lop, hip, float(tolerance),
+                          int(max_iterations), int(max_attempts), float(time_budget),
+                          int(seed) & 0xFFFFFFFFFFFFFFFF, qp, ep, itp, attp)
         return status, self._q.copy(), self._err.copy(), self._it.value, self._att.value
 
 

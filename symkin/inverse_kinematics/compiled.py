@@ -88,6 +88,14 @@ def masked_errors_sx(T, T_t, mask):
     return pe, re
 
 
+def weighted_errors_sx(T, T_t, weights):
+    """:func:`masked_errors_sx` with the mask an SX 6-vector of 0/1 weights."""
+    e = weights * world_error_sx(T, T_t)
+    angle = pose_errors_sx(T, T_t)[1]
+    all_rotations = weights[3] * weights[4] * weights[5]
+    return ca.norm_2(e[0:3]), ca.if_else(all_rotations > 0.5, angle, ca.norm_2(e[3:6]))
+
+
 def spd_solve(A, b):
     """``A^-1 b`` for a symmetric positive definite SX matrix (an unrolled ``L D L^T``)."""
     n = A.shape[0]
@@ -96,7 +104,7 @@ def spd_solve(A, b):
 
 
 def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max_step=None, fixed=None,
-                mask=None):
+                mask=None, weights=None):
     """One damped-least-squares step as SX: ``(q_next, position_error, rotation_error)`` at ``q``.
 
     ``fixed`` (SX n-vector of 0/1, optional): joints held where they are (their Jacobian columns
@@ -104,13 +112,20 @@ def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max
     that sit at a limit the plain step pushes them past (:mod:`symkin.codegen.ik`'s loop).
     ``mask`` (6 bools, optional): solve for those task components only (world-frame errors
     :func:`world_error_sx` and the base Jacobian's rows); the errors are :func:`masked_errors_sx`.
+    ``weights`` (SX 6-vector of 0/1, optional): the same with the mask an input (the exported C's
+    ``NAME_ik_masked``): the rows are multiplied by the weights instead of selected.
     """
     lam0 = LAMBDA0 if lam0 is None else lam0
     max_step = MAX_STEP if max_step is None else max_step
     T, J = symbolic_pose(robot, q)
     n = robot.n
     perr, rerr = pose_errors_sx(T, T_t)
-    if mask is not None and not position_only:
+    if weights is not None:
+        R = T[0:3, 0:3]
+        e = weights * world_error_sx(T, T_t)
+        J = ca.diag(weights) @ ca.vertcat(R @ J[0:3, :], R @ J[3:6, :])
+        perr, rerr = weighted_errors_sx(T, T_t, weights)
+    elif mask is not None and not position_only:
         rows = [i for i in range(6) if mask[i]]
         R = T[0:3, 0:3]
         e = world_error_sx(T, T_t)[rows]
@@ -136,12 +151,14 @@ def dls_step_sx(robot, q, T_t, lower, upper, lam0=None, position_only=False, max
     return q_next, perr, rerr
 
 
-def step_function(robot, position_only=False, lam0=None, name=None, fixed=False, row_major=False, mask=None):
+def step_function(robot, position_only=False, lam0=None, name=None, fixed=False, row_major=False, mask=None,
+                  weighted=False):
     """``step(q, T_target, lower, upper) -> (q_next, err)``; ``err = [position, rotation]`` at ``q``.
 
     ``fixed=True`` adds a fifth input, ``fixed`` (n values, 1 = hold that joint; see
     :func:`dls_step_sx`). ``row_major=True`` takes ``T_target`` as 16 numbers row by row (the
-    generated C's layout) instead of CasADi's column-major 4x4.
+    generated C's layout) instead of CasADi's column-major 4x4. ``weighted=True`` adds the input
+    ``weights`` (6 values 0/1: the task mask, :func:`dls_step_sx`).
     """
     n = robot.n
     q = ca.SX.sym("q", n)
@@ -150,14 +167,17 @@ def step_function(robot, position_only=False, lam0=None, name=None, fixed=False,
     lo = ca.SX.sym("lower", n)
     hi = ca.SX.sym("upper", n)
     hold = ca.SX.sym("fixed", n) if fixed else None
+    wts = ca.SX.sym("weights", 6) if weighted else None
     q_next, perr, rerr = dls_step_sx(robot, q, T_t, lo, hi, lam0=lam0, position_only=position_only, fixed=hold,
-                                     mask=mask)
+                                     mask=mask, weights=wts)
     # FK and the Jacobian were expanded separately: merge their common subexpressions (~15 % fewer ops)
     out = ca.cse(ca.vertcat(q_next, perr, rerr))
     name = name or f"{robot.name}_ik_step"
     ins, names = [q, T_in, lo, hi], ["q", "T_target", "lower", "upper"]
     if fixed:
         ins, names = ins + [hold], names + ["fixed"]
+    if weighted:
+        ins, names = ins + [wts], names + ["weights"]
     return ca.Function(name, ins, [out[0:n], out[n:n + 2]], names, ["q_next", "err"])
 
 

@@ -106,9 +106,9 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     flags = None if flags == task.FULL else flags
     if flags is not None and position_only:
         raise ValueError("give either position_only or mask (position_only is mask 'x,y,z')")
-    if backend is Backend.C and (position_only or flags):
-        raise ValueError("backend 'c' solves the full pose; use backend 'casadi' (or 'auto') for position_only "
-                         "or a mask")
+    if backend is Backend.C and position_only:
+        raise ValueError("backend 'c' solves the full pose or a mask; use backend 'casadi' (or 'auto') for "
+                         "position_only, or mask 'x,y,z'")
     asked = method
     reach = task.full_pose_check(robot, T, float(tolerance)) if flags is None and not position_only else None
     if reach is not None and reach.out_of_reach:     # the best q of what the arm can meet; not a success
@@ -119,7 +119,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
         max_attempts = OVERDETERMINED_ATTEMPTS if max_attempts is None else max_attempts
         method = IKMethod.LM if method is IKMethod.AUTO else method
     if method is not IKMethod.ANALYTIC:
-        backend = _pick_backend(robot, backend, position_only or flags is not None)
+        backend = _pick_backend(robot, backend, position_only)
         _prepare(robot, method, backend, position_only, flags)
     # the clock starts after the one-time builds (CasADi functions, NLPs, the compiled C)
     start = time.perf_counter()
@@ -266,7 +266,7 @@ def _run_lm_c(prob, max_attempts, iters, deadline):
     budget = max(deadline - time.perf_counter(), 1e-9)
     status, q, err, it, att = solver(prob.T, prob.q0, prob.lower, prob.upper, prob.tol, iters,
                                 2 ** 31 - 1 if max_attempts is None else int(max_attempts), budget,
-                                _c_seed(prob.seed))
+                                _c_seed(prob.seed), prob.mask)
     if status < 0:
         raise ValueError("the compiled IK rejected its input (non-finite target, seed or limits)")
     prob.iterations += it
@@ -285,7 +285,7 @@ def _polish(prob, q, backend):
     saved_q0, saved_att = prob.q0, prob.attempts
     prob.q0 = q
     try:
-        best = _run_lm(prob, backend if not (prob.position_only or prob.mask) else Backend.CASADI, 1, 30, math.inf)
+        best = _run_lm(prob, backend if not prob.position_only else Backend.CASADI, 1, 30, math.inf)
     finally:
         prob.q0, prob.attempts = saved_q0, saved_att
     return best
