@@ -8194,11 +8194,11 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "7721856422f9c611ce3948540c06f44d66221d2a0d9c65867344aa4492a81de8"; }
+const char *panda_source_hash(void) { return "68beaff95234e59e1e1ab65e4fa2eb2025ec7e3d9244302f07f73bc171cb7a21"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
-double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : NAN; }
-double panda_upper(int i) { return (i >= 0 && i < 7) ? panda_upper_[i] : NAN; }
+double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }
+double panda_upper(int i) { return (i >= 0 && i < 7) ? panda_upper_[i] : (double)NAN; }
 
 /* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
    bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */

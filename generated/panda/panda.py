@@ -36,7 +36,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '7721856422f9c611ce3948540c06f44d66221d2a0d9c65867344aa4492a81de8'
+SOURCE_HASH = '68beaff95234e59e1e1ab65e4fa2eb2025ec7e3d9244302f07f73bc171cb7a21'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -33,14 +33,14 @@ int main(int argc, char **argv) {
   for (a = 0; a < 3; ++a)
     for (i = 0; i < POOL * N; ++i) {
       s ^= s << 13; s ^= s >> 7; s ^= s << 17;
-      in_[a][i] = ((double)(s >> 11) / 9007199254740992.0) * 2.0 - 1.0;
+      in_[a][i] = (double)(((double)(s >> 11) / 9007199254740992.0) * 2.0 - 1.0);
     }
   for (k = 0; k < 1000; ++k)
     panda_fk(in_[0] + (k % POOL) * N, out_);
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_fk(in_[0] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "fk", (t1 - t0) / (double)iters);
@@ -49,7 +49,7 @@ int main(int argc, char **argv) {
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_jacobian_base(in_[0] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "jacobian_base", (t1 - t0) / (double)iters);
@@ -58,7 +58,7 @@ int main(int argc, char **argv) {
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_jacobian_space(in_[0] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "jacobian_space", (t1 - t0) / (double)iters);
@@ -67,7 +67,7 @@ int main(int argc, char **argv) {
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_jacobian_body(in_[0] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "jacobian_body", (t1 - t0) / (double)iters);
@@ -76,7 +76,7 @@ int main(int argc, char **argv) {
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_M(in_[0] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "M", (t1 - t0) / (double)iters);
@@ -85,7 +85,7 @@ int main(int argc, char **argv) {
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_C(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "C", (t1 - t0) / (double)iters);
@@ -94,7 +94,7 @@ int main(int argc, char **argv) {
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_g(in_[0] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "g", (t1 - t0) / (double)iters);
@@ -103,7 +103,7 @@ int main(int argc, char **argv) {
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_tau(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, in_[2] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "tau", (t1 - t0) / (double)iters);
@@ -112,7 +112,7 @@ int main(int argc, char **argv) {
   t0 = now_ns();
   for (k = 0; k < iters; ++k) {
     panda_qdd(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, in_[2] + (k % POOL) * N, out_);
-    sink_ += out_[0];
+    sink_ += (double)out_[0];
   }
   t1 = now_ns();
   printf("%-16s %10.1f\n", "qdd", (t1 - t0) / (double)iters);

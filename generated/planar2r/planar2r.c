@@ -1160,11 +1160,11 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "0f9c9dec2d6443fd3bc03a35eaabe98f9ee553fc48734e13bdf03bc4b2cf2364"; }
+const char *planar2r_source_hash(void) { return "3a12b4958714af0287d83c6dda7e849484f3184ede749df1d7bbab2e7c81e7c3"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
-double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : NAN; }
-double planar2r_upper(int i) { return (i >= 0 && i < 2) ? planar2r_upper_[i] : NAN; }
+double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }
+double planar2r_upper(int i) { return (i >= 0 && i < 2) ? planar2r_upper_[i] : (double)NAN; }
 
 /* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
    bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */

@@ -36,7 +36,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '0f9c9dec2d6443fd3bc03a35eaabe98f9ee553fc48734e13bdf03bc4b2cf2364'
+SOURCE_HASH = '3a12b4958714af0287d83c6dda7e849484f3184ede749df1d7bbab2e7c81e7c3'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

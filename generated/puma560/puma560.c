@@ -5249,11 +5249,11 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "be984c478684fb06"; }
-const char *puma560_source_hash(void) { return "84ee35b12b3601ab4747c0dbbf229258c69532833ba4732347cdf937fea5d772"; }
+const char *puma560_source_hash(void) { return "af9ef4407bb6c7d4ccd097318c42d9570ac464b0fda9b1826b4d3fa01df09e67"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
-double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : NAN; }
-double puma560_upper(int i) { return (i >= 0 && i < 6) ? puma560_upper_[i] : NAN; }
+double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }
+double puma560_upper(int i) { return (i >= 0 && i < 6) ? puma560_upper_[i] : (double)NAN; }
 
 /* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
    bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */

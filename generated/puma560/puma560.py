@@ -36,7 +36,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'be984c478684fb06'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '84ee35b12b3601ab4747c0dbbf229258c69532833ba4732347cdf937fea5d772'
+SOURCE_HASH = 'af9ef4407bb6c7d4ccd097318c42d9570ac464b0fda9b1826b4d3fa01df09e67'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -4859,11 +4859,11 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "dc6d8e3a9ae1310666c603680db6c6862fd7dc08c0215c2484e45b209545c953"; }
+const char *ur5_source_hash(void) { return "96862a5e1330677266dcd2652f52aa5b49cfe75a63fa0d46830d3b8d5300d388"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
-double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : NAN; }
-double ur5_upper(int i) { return (i >= 0 && i < 6) ? ur5_upper_[i] : NAN; }
+double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }
+double ur5_upper(int i) { return (i >= 0 && i < 6) ? ur5_upper_[i] : (double)NAN; }
 
 /* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
    bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */

@@ -36,7 +36,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'dc6d8e3a9ae1310666c603680db6c6862fd7dc08c0215c2484e45b209545c953'
+SOURCE_HASH = '96862a5e1330677266dcd2652f52aa5b49cfe75a63fa0d46830d3b8d5300d388'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
