@@ -5,7 +5,9 @@ Backends, one module each; logic in Python, the shape of every file in a jinja2 
 
 * :mod:`.catalog`      -- which registry functions (``robot.function(...)``) an export holds;
 * :mod:`.c`            -- ``NAME.c`` (CasADi ``CodeGenerator`` + wrappers), ``NAME.h``, ``Makefile``,
-                          ``NAME_bench.c``;
+                          ``CMakeLists.txt``, ``NAME_bench.c``; ``--precision single`` (float C);
+* :mod:`.linkage`      -- CasADi's functions made ``static``: only the header's API is exported;
+* :mod:`.precision`    -- the accuracy of a single-precision library against double;
 * :mod:`.python_module` -- ``NAME.py`` (NumPy only) and ``_NAME_ext.c`` (its CPython extension);
 * :mod:`.casadi_files` -- ``NAME_<key>.casadi``;
 * :mod:`.export`       -- rendering, then one :mod:`symkin.output` transaction: build (``make``) in a
@@ -16,7 +18,10 @@ The C API, for each exported ``key`` in ``fk, jacobian_base, jacobian_space, jac
 g, tau, qdd``::
 
     int NAME_<key>(const double *in_1, ..., double *out);   /* matrices row-major (C order) */
-    int NAME_<key>_batch(long n_states, const double *in_1, ..., double *out);
+    long NAME_<key>_batch(long n_states, const double *in_1, ..., double *out);
+
+returning 0 (finite output), 1 (an output entry NaN or infinite), -1 (bad arguments); a batch
+``k + 1`` for the first state ``k`` whose output is not finite (docs/codegen.md).
 
 e.g. ``int NAME_fk(const double *q, double *T_world_tool)`` (16 doubles, row-major) and
 ``int NAME_jacobian_body(const double *q, double *J_body)`` (6 x n, row-major).

@@ -7,7 +7,8 @@
 * :mod:`~symkin.inverse_kinematics.nlp` -- the IPOPT nonlinear programs;
 * :mod:`~symkin.inverse_kinematics.textbook` -- ``newton``, ``pinv``, ``transpose``, ``dls``;
 * :mod:`~symkin.inverse_kinematics.analytic` -- the closed forms;
-* :mod:`~symkin.inverse_kinematics.problem` -- what they share (result, checks, limits, restarts).
+* :mod:`~symkin.inverse_kinematics.problem` -- what they share (result, checks, limits, restarts);
+* :mod:`~symkin.inverse_kinematics.task` -- task masks, and what an arm can match of a full pose.
 """
 from __future__ import annotations
 
