@@ -157,10 +157,10 @@ def test_continuous_joints_come_back_wrapped(tmp_path):
     q_true = np.array([4.0, 0.4, -4.5])
     T = np.array(robot.function("fk")(q_true))
     for method in ("lm", "ipopt", "dls"):
-        res = symkin.ik(robot, T, q0=q_true + 0.05, method=method, mask="x,y,z", time_budget=2.0)
+        res = symkin.ik(robot, T, q0=q_true + 0.05, method=method, time_budget=2.0)
         assert res.success, method
         assert np.all(res.q[[0, 2]] > -math.pi) and np.all(res.q[[0, 2]] <= math.pi), (method, res.q)
-        np.testing.assert_allclose(np.array(robot.function("fk")(res.q))[:3, 3], T[:3, 3], atol=TOL)
+        np.testing.assert_allclose(np.array(robot.function("fk")(res.q)), T, atol=TOL)
         assert res.q[1] == pytest.approx(0.4, abs=1e-3) or abs(res.q[1]) <= 2      # limited joint untouched
 
 
