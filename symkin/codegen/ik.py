@@ -32,6 +32,11 @@ from . import toolchain
 
 #: extra steps after convergence, kept while the error still falls
 POLISH = 2
+#: the compiled loop checks for a stalled attempt every C_CHECK_EVERY steps (an attempt whose error
+#: did not fall below STALL_RATIO of the last check's is abandoned). 5 rather than the CasADi
+#: chunk's 10: a joint held at a limit plateaus within a few steps, and abandoning it sooner cut the
+#: near-limit tail by a third (bench/bench_ik.py --targets near-limits) at no cost to the rest
+C_CHECK_EVERY = 5
 #: biased restarts: a joint near a limit is drawn within this fraction of its range from it
 NEAR_SHARE = 0.1
 #: every NEAR_EVERY-th restart is biased: each joint whose range is under 2 pi is put near one of
@@ -97,7 +102,7 @@ def render_ik_c(robot, prefix: str | None = None) -> dict:
         robot_name=robot.name, version=__version__, spec_hash=robot.spec_hash, prefix=prefix,
         PREFIX=prefix.upper(), n=n, step_code=step, pad_masked=" " * len(f"int {prefix}ik_masked("), lam0=repr(ik_fast.LAMBDA0), max_step=repr(ik_fast.MAX_STEP),
         lower=", ".join(_c_number(v) for v in robot.lower), upper=", ".join(_c_number(v) for v in robot.upper),
-        check_every=ik_fast.CHECK_EVERY, polish=POLISH, near_share=repr(NEAR_SHARE), near_every=NEAR_EVERY, near_joint=repr(NEAR_JOINT),
+        check_every=C_CHECK_EVERY, polish=POLISH, near_share=repr(NEAR_SHARE), near_every=NEAR_EVERY, near_joint=repr(NEAR_JOINT),
         near_share_py=repr(NEAR_SHARE), time_budget_py=repr(EXPORTED_TIME_BUDGET), continuous_py=repr(_continuous(robot)), continuous=_continuous(robot), **sizes,
         stall_ratio=repr(ik_fast.STALL_RATIO), pad=" " * len(sig),
         lower_py=_py_list(robot.lower), upper_py=_py_list(robot.upper),

@@ -125,11 +125,15 @@ def midpoint(lower, upper):
 def wrap_continuous(robot, q, lower, upper) -> np.ndarray:
     """``q`` with every revolute joint whose limits are both infinite (a continuous joint) wrapped
     into (-pi, pi]; the other joints unchanged."""
+    revolute = robot.memo.get(("ik", "revolute"), lambda: tuple(
+        i for i, j in enumerate(robot.coordinates) if j.type.value == "revolute"))
+    wrap = [i for i in revolute if math.isinf(lower[i]) and math.isinf(upper[i])]
+    if not wrap:
+        return q
     q = np.array(q, dtype=float)
-    for i, (j, lo, hi) in enumerate(zip(robot.coordinates, lower, upper)):
-        if j.type.value == "revolute" and math.isinf(lo) and math.isinf(hi):
-            y = math.remainder(q[i], 2 * math.pi)
-            q[i] = math.pi if y <= -math.pi else y
+    for i in wrap:
+        y = math.remainder(q[i], 2 * math.pi)
+        q[i] = math.pi if y <= -math.pi else y
     return q
 
 
