@@ -122,12 +122,14 @@ def midpoint(lower, upper):
     return (a + b) / 2
 
 
-def wrap_continuous(robot, q, lower, upper) -> np.ndarray:
+def wrap_continuous(robot, q, lower=None, upper=None) -> np.ndarray:
     """``q`` with every revolute joint whose limits are both infinite (a continuous joint) wrapped
-    into (-pi, pi]; the other joints unchanged."""
-    revolute = robot.memo.get(("ik", "revolute"), lambda: tuple(
-        i for i, j in enumerate(robot.coordinates) if j.type.value == "revolute"))
-    wrap = [i for i in revolute if math.isinf(lower[i]) and math.isinf(upper[i])]
+    into (-pi, pi]; the other joints unchanged. ``lower``, ``upper``: the limits of the solve
+    (default: the robot's)."""
+    if lower is None and upper is None:
+        wrap = robot.memo.get(("ik", "continuous"), lambda: _continuous(robot, robot.lower, robot.upper))
+    else:
+        wrap = _continuous(robot, robot.lower if lower is None else lower, robot.upper if upper is None else upper)
     if not wrap:
         return q
     q = np.array(q, dtype=float)
@@ -135,6 +137,11 @@ def wrap_continuous(robot, q, lower, upper) -> np.ndarray:
         y = math.remainder(q[i], 2 * math.pi)
         q[i] = math.pi if y <= -math.pi else y
     return q
+
+
+def _continuous(robot, lower, upper):
+    return tuple(i for i, (j, lo, hi) in enumerate(zip(robot.coordinates, lower, upper))
+                 if j.type.value == "revolute" and math.isinf(lo) and math.isinf(hi))
 
 
 def within_limits(q, lower, upper, tol=1e-12) -> bool:

@@ -127,7 +127,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     prob.seed_given = q0 is not None
     prob.mask = flags
     result = _solve(prob, method, backend, max_attempts, max_iterations, regularization, damping, free, start)
-    result.q = wrap_continuous(robot, result.q, lo, hi)
+    result.q = wrap_continuous(robot, result.q, lower, upper)
     result.method = asked.value
     if reach is not None and (reach.out_of_reach or not result.success):
         prob.mask = None                    # the full pose was asked: its errors, and why it is out of reach

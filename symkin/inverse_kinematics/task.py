@@ -82,7 +82,7 @@ class Reach:
 def full_pose_check(robot, T, tolerance) -> Reach | None:
     """``None`` when the arm moves in all six components (a 6-DoF arm or more), else a
     :class:`Reach` with the hint to show when the solve fails."""
-    moving = tuple(robot.task_rows(limit=False))
+    moving = robot.memo.get(("ik", "moving"), lambda: tuple(robot.task_rows(limit=False)))
     if len(moving) == 6:
         return None
     T0 = _reference_pose(robot)
