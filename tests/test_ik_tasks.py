@@ -173,8 +173,8 @@ def near_limit_configurations(lo, hi, count, seed, near=0.05):
 
 def test_targets_near_the_joint_limits_are_solved_as_reliably_as_in_the_middle():
     """Panda, every joint within 5 % of a limit, at most 100 attempts from the midpoint (a count,
-    not a time: deterministic). Before: 189 of these 200 solved (clamped steps stall at the limits;
-    60 attempts: 90 % of 1,000); after: all but at most 2 (99.3 % of 1,000 at 60 attempts)."""
+    not a time: deterministic). Before: 189 of these 200 solved (clamped steps stall at the limits);
+    after: 199 (bench/bench_ik.py --targets near-limits: 98.1 % -> 100 % of 10,000 within 5 ms)."""
     panda = symkin.load("panda")
     lo, hi = np.array(panda.lower), np.array(panda.upper)
     fk = panda.function("fk")
