@@ -363,3 +363,25 @@ def test_cmake_builds_installs_and_a_consumer_finds_the_package(exports, tmp_pat
         rc, n, *p = _run([str(consumer / "build" / app)], tmp_path).split()
         assert rc == "0" and n == "6"
         np.testing.assert_allclose(np.array(p, float), T[:3, 3], atol=1e-12)
+
+
+@needs_cc
+@pytest.mark.skipif(shutil.which("cmake") is None, reason="no cmake")
+def test_cmake_accepts_a_robot_named_like_a_reserved_cmake_target(tmp_path):
+    """A robot called `test` (CMake reserves the target names test, all, install, ...): the targets
+    are symkin_test[_static] inside, symkin::test[_static] outside; used with add_subdirectory."""
+    out = tmp_path / "test"
+    ex.export(symkin.load("planar2r"), out, targets=["c"], functions=["fk"], name="test", build=False,
+              warn=lambda m: None)
+    app = tmp_path / "app"
+    app.mkdir()
+    (app / "CMakeLists.txt").write_text(f"cmake_minimum_required(VERSION 3.13)\nproject(app C)\n"
+                                        f"add_subdirectory({out.as_posix()} robot)\nadd_executable(app app.c)\n"
+                                        f"target_link_libraries(app PRIVATE symkin::test_static)\n")
+    (app / "app.c").write_text('#include <stdio.h>\n#include "test.h"\nint main(void) { double q[2] = {0.3, 0.4}, '
+                               'T[16]; int rc = test_fk(q, T); printf("%d %.17g\\n", rc, T[3]); return rc; }\n')
+    _run(["cmake", "-S", str(app), "-B", str(app / "build")], tmp_path)
+    _run(["cmake", "--build", str(app / "build")], tmp_path)
+    rc, x = _run([str(app / "build" / "app")], tmp_path).split()
+    assert rc == "0"
+    assert float(x) == pytest.approx(np.array(symkin.load("planar2r").function("fk")([0.3, 0.4]))[0, 3], abs=1e-12)

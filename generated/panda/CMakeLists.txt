@@ -4,8 +4,8 @@
 #   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build
 #   cmake --install build --prefix /opt/panda
 #
-# Targets: panda (shared, libpanda.so) and panda_static (static, libpanda.a), both
-# exported as symkin::panda and symkin::panda_static. After the install, a project uses them with
+# Targets: symkin::panda (shared, libpanda.so) and symkin::panda_static (static, libpanda.a).
+# After the install, a project uses them with
 #
 #   find_package(panda REQUIRED)                # -Dpanda_DIR=<prefix>/lib/cmake/panda or CMAKE_PREFIX_PATH
 #   target_link_libraries(app PRIVATE symkin::panda)
@@ -23,21 +23,25 @@ if(NOT MSVC)
   set(panda_LIBM m)
 endif()
 
-add_library(panda SHARED ${panda_SOURCES})
-add_library(panda_static STATIC ${panda_SOURCES})
-set_target_properties(panda_static PROPERTIES OUTPUT_NAME panda POSITION_INDEPENDENT_CODE ON)
-set_target_properties(panda PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+# the targets are symkin_panda[_static] here (never a name CMake reserves, like test or all),
+# exported as symkin::panda and symkin::panda_static
+add_library(symkin_panda SHARED ${panda_SOURCES})
+add_library(symkin_panda_static STATIC ${panda_SOURCES})
+set_target_properties(symkin_panda PROPERTIES OUTPUT_NAME panda EXPORT_NAME panda
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+set_target_properties(symkin_panda_static PROPERTIES OUTPUT_NAME panda EXPORT_NAME panda_static
+                      POSITION_INDEPENDENT_CODE ON)
 foreach(target panda panda_static)
-  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${target} PRIVATE ${panda_LIBM})
-  set_target_properties(${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-                                             PUBLIC_HEADER panda.h)
+  target_include_directories(symkin_${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(symkin_${target} PRIVATE ${panda_LIBM})
+  set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+                                                    PUBLIC_HEADER panda.h)
   # the same names as after find_package(), for add_subdirectory() users
-  add_library(symkin::${target} ALIAS ${target})
+  add_library(symkin::${target} ALIAS symkin_${target})
 endforeach()
 
-install(TARGETS panda panda_static EXPORT pandaTargets
+install(TARGETS symkin_panda symkin_panda_static EXPORT pandaTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
@@ -47,6 +51,6 @@ install(EXPORT pandaTargets NAMESPACE symkin:: DESTINATION ${CMAKE_INSTALL_LIBDI
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/pandaConfig.cmake
      "include(\"\${CMAKE_CURRENT_LIST_DIR}/pandaTargets.cmake\")\n")
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pandaConfigVersion.cmake
-                                 VERSION ${PROJECT_VERSION} COMPATIBILITY ExactVersion)
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pandaConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pandaConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/panda)

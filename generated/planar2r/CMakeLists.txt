@@ -4,8 +4,8 @@
 #   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build
 #   cmake --install build --prefix /opt/planar2r
 #
-# Targets: planar2r (shared, libplanar2r.so) and planar2r_static (static, libplanar2r.a), both
-# exported as symkin::planar2r and symkin::planar2r_static. After the install, a project uses them with
+# Targets: symkin::planar2r (shared, libplanar2r.so) and symkin::planar2r_static (static, libplanar2r.a).
+# After the install, a project uses them with
 #
 #   find_package(planar2r REQUIRED)                # -Dplanar2r_DIR=<prefix>/lib/cmake/planar2r or CMAKE_PREFIX_PATH
 #   target_link_libraries(app PRIVATE symkin::planar2r)
@@ -23,21 +23,25 @@ if(NOT MSVC)
   set(planar2r_LIBM m)
 endif()
 
-add_library(planar2r SHARED ${planar2r_SOURCES})
-add_library(planar2r_static STATIC ${planar2r_SOURCES})
-set_target_properties(planar2r_static PROPERTIES OUTPUT_NAME planar2r POSITION_INDEPENDENT_CODE ON)
-set_target_properties(planar2r PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+# the targets are symkin_planar2r[_static] here (never a name CMake reserves, like test or all),
+# exported as symkin::planar2r and symkin::planar2r_static
+add_library(symkin_planar2r SHARED ${planar2r_SOURCES})
+add_library(symkin_planar2r_static STATIC ${planar2r_SOURCES})
+set_target_properties(symkin_planar2r PROPERTIES OUTPUT_NAME planar2r EXPORT_NAME planar2r
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+set_target_properties(symkin_planar2r_static PROPERTIES OUTPUT_NAME planar2r EXPORT_NAME planar2r_static
+                      POSITION_INDEPENDENT_CODE ON)
 foreach(target planar2r planar2r_static)
-  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${target} PRIVATE ${planar2r_LIBM})
-  set_target_properties(${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-                                             PUBLIC_HEADER planar2r.h)
+  target_include_directories(symkin_${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(symkin_${target} PRIVATE ${planar2r_LIBM})
+  set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+                                                    PUBLIC_HEADER planar2r.h)
   # the same names as after find_package(), for add_subdirectory() users
-  add_library(symkin::${target} ALIAS ${target})
+  add_library(symkin::${target} ALIAS symkin_${target})
 endforeach()
 
-install(TARGETS planar2r planar2r_static EXPORT planar2rTargets
+install(TARGETS symkin_planar2r symkin_planar2r_static EXPORT planar2rTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
@@ -47,6 +51,6 @@ install(EXPORT planar2rTargets NAMESPACE symkin:: DESTINATION ${CMAKE_INSTALL_LI
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/planar2rConfig.cmake
      "include(\"\${CMAKE_CURRENT_LIST_DIR}/planar2rTargets.cmake\")\n")
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/planar2rConfigVersion.cmake
-                                 VERSION ${PROJECT_VERSION} COMPATIBILITY ExactVersion)
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/planar2rConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/planar2rConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/planar2r)

@@ -4,8 +4,8 @@
 #   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build
 #   cmake --install build --prefix /opt/puma560
 #
-# Targets: puma560 (shared, libpuma560.so) and puma560_static (static, libpuma560.a), both
-# exported as symkin::puma560 and symkin::puma560_static. After the install, a project uses them with
+# Targets: symkin::puma560 (shared, libpuma560.so) and symkin::puma560_static (static, libpuma560.a).
+# After the install, a project uses them with
 #
 #   find_package(puma560 REQUIRED)                # -Dpuma560_DIR=<prefix>/lib/cmake/puma560 or CMAKE_PREFIX_PATH
 #   target_link_libraries(app PRIVATE symkin::puma560)
@@ -23,21 +23,25 @@ if(NOT MSVC)
   set(puma560_LIBM m)
 endif()
 
-add_library(puma560 SHARED ${puma560_SOURCES})
-add_library(puma560_static STATIC ${puma560_SOURCES})
-set_target_properties(puma560_static PROPERTIES OUTPUT_NAME puma560 POSITION_INDEPENDENT_CODE ON)
-set_target_properties(puma560 PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+# the targets are symkin_puma560[_static] here (never a name CMake reserves, like test or all),
+# exported as symkin::puma560 and symkin::puma560_static
+add_library(symkin_puma560 SHARED ${puma560_SOURCES})
+add_library(symkin_puma560_static STATIC ${puma560_SOURCES})
+set_target_properties(symkin_puma560 PROPERTIES OUTPUT_NAME puma560 EXPORT_NAME puma560
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+set_target_properties(symkin_puma560_static PROPERTIES OUTPUT_NAME puma560 EXPORT_NAME puma560_static
+                      POSITION_INDEPENDENT_CODE ON)
 foreach(target puma560 puma560_static)
-  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${target} PRIVATE ${puma560_LIBM})
-  set_target_properties(${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-                                             PUBLIC_HEADER puma560.h)
+  target_include_directories(symkin_${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(symkin_${target} PRIVATE ${puma560_LIBM})
+  set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+                                                    PUBLIC_HEADER puma560.h)
   # the same names as after find_package(), for add_subdirectory() users
-  add_library(symkin::${target} ALIAS ${target})
+  add_library(symkin::${target} ALIAS symkin_${target})
 endforeach()
 
-install(TARGETS puma560 puma560_static EXPORT puma560Targets
+install(TARGETS symkin_puma560 symkin_puma560_static EXPORT puma560Targets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
@@ -47,6 +51,6 @@ install(EXPORT puma560Targets NAMESPACE symkin:: DESTINATION ${CMAKE_INSTALL_LIB
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/puma560Config.cmake
      "include(\"\${CMAKE_CURRENT_LIST_DIR}/puma560Targets.cmake\")\n")
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/puma560ConfigVersion.cmake
-                                 VERSION ${PROJECT_VERSION} COMPATIBILITY ExactVersion)
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/puma560Config.cmake ${CMAKE_CURRENT_BINARY_DIR}/puma560ConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/puma560)

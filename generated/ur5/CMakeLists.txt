@@ -4,8 +4,8 @@
 #   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release && cmake --build build
 #   cmake --install build --prefix /opt/ur5
 #
-# Targets: ur5 (shared, libur5.so) and ur5_static (static, libur5.a), both
-# exported as symkin::ur5 and symkin::ur5_static. After the install, a project uses them with
+# Targets: symkin::ur5 (shared, libur5.so) and symkin::ur5_static (static, libur5.a).
+# After the install, a project uses them with
 #
 #   find_package(ur5 REQUIRED)                # -Dur5_DIR=<prefix>/lib/cmake/ur5 or CMAKE_PREFIX_PATH
 #   target_link_libraries(app PRIVATE symkin::ur5)
@@ -23,21 +23,25 @@ if(NOT MSVC)
   set(ur5_LIBM m)
 endif()
 
-add_library(ur5 SHARED ${ur5_SOURCES})
-add_library(ur5_static STATIC ${ur5_SOURCES})
-set_target_properties(ur5_static PROPERTIES OUTPUT_NAME ur5 POSITION_INDEPENDENT_CODE ON)
-set_target_properties(ur5 PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+# the targets are symkin_ur5[_static] here (never a name CMake reserves, like test or all),
+# exported as symkin::ur5 and symkin::ur5_static
+add_library(symkin_ur5 SHARED ${ur5_SOURCES})
+add_library(symkin_ur5_static STATIC ${ur5_SOURCES})
+set_target_properties(symkin_ur5 PROPERTIES OUTPUT_NAME ur5 EXPORT_NAME ur5
+                      VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
+set_target_properties(symkin_ur5_static PROPERTIES OUTPUT_NAME ur5 EXPORT_NAME ur5_static
+                      POSITION_INDEPENDENT_CODE ON)
 foreach(target ur5 ur5_static)
-  target_include_directories(${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
-                                              $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${target} PRIVATE ${ur5_LIBM})
-  set_target_properties(${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
-                                             PUBLIC_HEADER ur5.h)
+  target_include_directories(symkin_${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                                     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(symkin_${target} PRIVATE ${ur5_LIBM})
+  set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
+                                                    PUBLIC_HEADER ur5.h)
   # the same names as after find_package(), for add_subdirectory() users
-  add_library(symkin::${target} ALIAS ${target})
+  add_library(symkin::${target} ALIAS symkin_${target})
 endforeach()
 
-install(TARGETS ur5 ur5_static EXPORT ur5Targets
+install(TARGETS symkin_ur5 symkin_ur5_static EXPORT ur5Targets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
@@ -47,6 +51,6 @@ install(EXPORT ur5Targets NAMESPACE symkin:: DESTINATION ${CMAKE_INSTALL_LIBDIR}
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/ur5Config.cmake
      "include(\"\${CMAKE_CURRENT_LIST_DIR}/ur5Targets.cmake\")\n")
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ur5ConfigVersion.cmake
-                                 VERSION ${PROJECT_VERSION} COMPATIBILITY ExactVersion)
+                                 VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ur5Config.cmake ${CMAKE_CURRENT_BINARY_DIR}/ur5ConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ur5)
