@@ -124,7 +124,7 @@ def test_header_declares_every_output_and_its_cost(ur5, built):
     h = (out / "ur5.h").read_text()
     assert ("int ur5_rnea_derivatives(const double *q, const double *qd, const double *qdd, double *dtau_dq, "
             "double *dtau_dqd, double *M);") in h
-    assert "int ur5_aba_derivatives_batch(long n_states, const double *q, const double *qd, const double *tau, " \
+    assert "long ur5_aba_derivatives_batch(long n_states, const double *q, const double *qd, const double *tau, " \
            "double *dqdd_dq, double *dqdd_dqd, double *Minv);" in h
     costs = [line for line in h.splitlines() if "cost:" in line]
     assert len(costs) == len(catalog.collect(ur5, FUNCTIONS))

@@ -18,7 +18,7 @@
 #define MAX_OUT 1
 
 typedef int (*single_fn)(const double *const *in, double *const *out);
-typedef int (*batch_fn)(long n_states, const double *const *in, double *const *out);
+typedef long (*batch_fn)(long n_states, const double *const *in, double *const *out);
 
 typedef struct {
   const char *name;
@@ -143,12 +143,24 @@ static int bind_args(const fspec *s, PyObject *const *args, Py_ssize_t nargs, Py
   return 0;
 }
 
+/* the return code of a generated function as an exception (the messages of ur5.py's ctypes backend) */
+static void status_error(const fspec *s, long rc, Py_ssize_t n_states) {
+  if (rc > 0 && n_states >= 0)
+    PyErr_Format(PyExc_FloatingPointError, "%s(): the result for state %ld (the first such) is not finite "
+                 "(NaN or infinity)", s->name, rc - 1);
+  else if (rc > 0)
+    PyErr_Format(PyExc_FloatingPointError, "%s(): the result is not finite (NaN or infinity)", s->name);
+  else
+    PyErr_Format(PyExc_RuntimeError, "%s(): the generated code returned %ld", s->name, rc);
+}
+
 static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   PyObject *objs[MAX_IN] = {NULL};
   Py_buffer views[MAX_IN];
   PyObject *owned[MAX_IN] = {NULL};
   const double *ptr[MAX_IN];
-  int got = 0, i, rc;
+  int got = 0, i;
+  long rc;
   Py_ssize_t n_states = -1;
   PyObject *outs[MAX_OUT] = {NULL}, *shape = NULL, *result = NULL;
   Py_buffer ov[MAX_OUT];
@@ -208,7 +220,7 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
   for (o = 0; o < made; ++o) PyBuffer_Release(&ov[o]);
   made = 0;
   if (rc != 0) {
-    PyErr_Format(PyExc_RuntimeError, "%s(): the generated code returned %d", s->name, rc);
+    status_error(s, rc, n_states);
     goto fail;
   }
   for (i = 0; i < got; ++i) { PyBuffer_Release(&views[i]); Py_XDECREF(owned[i]); }
@@ -226,7 +238,7 @@ fail:
 }
 
 static int s_fk(const double *const *in, double *const *out) { return ur5_fk(in[0], out[0]); }
-static int b_fk(long n_states, const double *const *in, double *const *out) { return ur5_fk_batch(n_states, in[0], out[0]); }
+static long b_fk(long n_states, const double *const *in, double *const *out) { return ur5_fk_batch(n_states, in[0], out[0]); }
 static PyObject *shape_fk[MAX_OUT] = {NULL};
 static const fspec spec_fk = { "fk", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 4, 4 } }, { 16 }, s_fk, b_fk, shape_fk };
 static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -235,7 +247,7 @@ static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, 
 }
 
 static int s_jacobian_base(const double *const *in, double *const *out) { return ur5_jacobian_base(in[0], out[0]); }
-static int b_jacobian_base(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_base_batch(n_states, in[0], out[0]); }
+static long b_jacobian_base(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_base_batch(n_states, in[0], out[0]); }
 static PyObject *shape_jacobian_base[MAX_OUT] = {NULL};
 static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_jacobian_base, b_jacobian_base, shape_jacobian_base };
 static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -244,7 +256,7 @@ static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssiz
 }
 
 static int s_jacobian_space(const double *const *in, double *const *out) { return ur5_jacobian_space(in[0], out[0]); }
-static int b_jacobian_space(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_space_batch(n_states, in[0], out[0]); }
+static long b_jacobian_space(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_space_batch(n_states, in[0], out[0]); }
 static PyObject *shape_jacobian_space[MAX_OUT] = {NULL};
 static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_jacobian_space, b_jacobian_space, shape_jacobian_space };
 static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -253,7 +265,7 @@ static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssi
 }
 
 static int s_jacobian_body(const double *const *in, double *const *out) { return ur5_jacobian_body(in[0], out[0]); }
-static int b_jacobian_body(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_body_batch(n_states, in[0], out[0]); }
+static long b_jacobian_body(long n_states, const double *const *in, double *const *out) { return ur5_jacobian_body_batch(n_states, in[0], out[0]); }
 static PyObject *shape_jacobian_body[MAX_OUT] = {NULL};
 static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_jacobian_body, b_jacobian_body, shape_jacobian_body };
 static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -262,7 +274,7 @@ static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssiz
 }
 
 static int s_M(const double *const *in, double *const *out) { return ur5_M(in[0], out[0]); }
-static int b_M(long n_states, const double *const *in, double *const *out) { return ur5_M_batch(n_states, in[0], out[0]); }
+static long b_M(long n_states, const double *const *in, double *const *out) { return ur5_M_batch(n_states, in[0], out[0]); }
 static PyObject *shape_M[MAX_OUT] = {NULL};
 static const fspec spec_M = { "M", 1, { "q" }, { 6 }, { 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_M, b_M, shape_M };
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -271,7 +283,7 @@ static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 }
 
 static int s_C(const double *const *in, double *const *out) { return ur5_C(in[0], in[1], out[0]); }
-static int b_C(long n_states, const double *const *in, double *const *out) { return ur5_C_batch(n_states, in[0], in[1], out[0]); }
+static long b_C(long n_states, const double *const *in, double *const *out) { return ur5_C_batch(n_states, in[0], in[1], out[0]); }
 static PyObject *shape_C[MAX_OUT] = {NULL};
 static const fspec spec_C = { "C", 2, { "q", "qd" }, { 6, 6 }, { 1, 1 }, 1, { 2 }, { { 6, 6 } }, { 36 }, s_C, b_C, shape_C };
 static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -280,7 +292,7 @@ static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 }
 
 static int s_g(const double *const *in, double *const *out) { return ur5_g(in[0], out[0]); }
-static int b_g(long n_states, const double *const *in, double *const *out) { return ur5_g_batch(n_states, in[0], out[0]); }
+static long b_g(long n_states, const double *const *in, double *const *out) { return ur5_g_batch(n_states, in[0], out[0]); }
 static PyObject *shape_g[MAX_OUT] = {NULL};
 static const fspec spec_g = { "g", 1, { "q" }, { 6 }, { 1 }, 1, { 1 }, { { 6, 0 } }, { 6 }, s_g, b_g, shape_g };
 static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -289,7 +301,7 @@ static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, P
 }
 
 static int s_tau(const double *const *in, double *const *out) { return ur5_tau(in[0], in[1], in[2], out[0]); }
-static int b_tau(long n_states, const double *const *in, double *const *out) { return ur5_tau_batch(n_states, in[0], in[1], in[2], out[0]); }
+static long b_tau(long n_states, const double *const *in, double *const *out) { return ur5_tau_batch(n_states, in[0], in[1], in[2], out[0]); }
 static PyObject *shape_tau[MAX_OUT] = {NULL};
 static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 1 }, { { 6, 0 } }, { 6 }, s_tau, b_tau, shape_tau };
 static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
@@ -298,7 +310,7 @@ static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs,
 }
 
 static int s_qdd(const double *const *in, double *const *out) { return ur5_qdd(in[0], in[1], in[2], out[0]); }
-static int b_qdd(long n_states, const double *const *in, double *const *out) { return ur5_qdd_batch(n_states, in[0], in[1], in[2], out[0]); }
+static long b_qdd(long n_states, const double *const *in, double *const *out) { return ur5_qdd_batch(n_states, in[0], in[1], in[2], out[0]); }
 static PyObject *shape_qdd[MAX_OUT] = {NULL};
 static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 1 }, { { 6, 0 } }, { 6 }, s_qdd, b_qdd, shape_qdd };
 static PyObject *py_qdd(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {

@@ -36,7 +36,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '804414821fefa5c5654a674bc86ddb27eb6a576f70b0f573032dd9ff72c817ac'
+SOURCE_HASH = '5a1448775a84d722ab012f51262b66c6802710f556ba09926bfb2a66e5fd8b07'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
@@ -165,6 +165,17 @@ def _load_extension():
     return None
 
 
+def _status_error(key, rc, batch):
+    """The exception for a non-zero return code of the generated C (the extension's messages):
+    ``FloatingPointError`` for an output that is not finite (a batch names its first such state)."""
+    if rc > 0 and batch:
+        return FloatingPointError(f"{key}(): the result for state {rc - 1} (the first such) is not finite "
+                                  f"(NaN or infinity)")
+    if rc > 0:
+        return FloatingPointError(f"{key}(): the result is not finite (NaN or infinity)")
+    return RuntimeError(f"{key}(): the generated code returned {rc}")
+
+
 def _ctypes_function(key, names, inputs, out_shapes, doc):
     """``names``: the arguments; ``inputs``: ``(length, batched)`` per argument; p (batched False)
     is shared by a batch; ``out_shapes``: the shape of each output (several: the function returns a
@@ -177,7 +188,7 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
     single.argtypes = [ctypes.c_void_p] * (n_in + n_out)
     single.restype = ctypes.c_int
     batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + n_out)
-    batch.restype = ctypes.c_int
+    batch.restype = ctypes.c_long
 
     def function(*args, **kwargs):
         arrays = []
@@ -208,7 +219,7 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
         else:
             rc = batch(lead, *pointers, *(o.ctypes.data for o in outs))
         if rc:
-            raise RuntimeError(f"{key}(): the generated code returned {rc}")
+            raise _status_error(key, rc, lead is not None)
         return outs[0] if n_out == 1 else tuple(outs)
 
     function.__name__ = function.__qualname__ = key

@@ -37,7 +37,7 @@ int main(int argc, char **argv) {
   for (a = 0; a < 3; ++a)
     for (i = 0; i < POOL * N; ++i) {
       s ^= s << 13; s ^= s >> 7; s ^= s << 17;
-      in_[a][i] = ((double)(s >> 11) / 9007199254740992.0) * 2.0 - 1.0;
+      in_[a][i] = (double)(((double)(s >> 11) / 9007199254740992.0) * 2.0 - 1.0);
     }
   for (k = 0; k < 1000; ++k)
     ur5_fk(in_[0] + (k % POOL) * N, out_ + 0);
@@ -46,7 +46,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_fk(in_[0] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;
@@ -59,7 +59,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_jacobian_base(in_[0] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;
@@ -72,7 +72,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_jacobian_space(in_[0] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;
@@ -85,7 +85,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_jacobian_body(in_[0] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;
@@ -98,7 +98,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_M(in_[0] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;
@@ -111,7 +111,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_C(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;
@@ -124,7 +124,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_g(in_[0] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;
@@ -137,7 +137,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_tau(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, in_[2] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;
@@ -150,7 +150,7 @@ int main(int argc, char **argv) {
     t0 = now_ns();
     for (k = 0; k < per; ++k) {
       ur5_qdd(in_[0] + (k % POOL) * N, in_[1] + (k % POOL) * N, in_[2] + (k % POOL) * N, out_ + 0);
-      sink_ += out_[0];
+      sink_ += (double)out_[0];
     }
     t1 = now_ns();
     if ((t1 - t0) / (double)per < best) best = (t1 - t0) / (double)per;

@@ -32,6 +32,20 @@ from . import toolchain
 
 #: extra steps after convergence, kept while the error still falls
 POLISH = 2
+#: the compiled loop checks for a stalled attempt every C_CHECK_EVERY steps (an attempt whose error
+#: did not fall below STALL_RATIO of the last check's is abandoned). 5 rather than the CasADi
+#: chunk's 10: a joint held at a limit plateaus within a few steps, and abandoning it sooner cut the
+#: near-limit tail by a third (bench/bench_ik.py --targets near-limits) at no cost to the rest
+C_CHECK_EVERY = 5
+#: biased restarts: a joint near a limit is drawn within this fraction of its range from it
+NEAR_SHARE = 0.1
+#: every NEAR_EVERY-th restart is biased: each joint whose range is under 2 pi is put near one of
+#: its limits with probability NEAR_JOINT (bench/bench_ik.py --targets near-limits: the tail of
+#: the near-limit targets shortens, the uniform ones are unaffected within the noise)
+NEAR_EVERY = 3
+NEAR_JOINT = 0.5
+#: the exported Python ``ik``'s default time budget [s]: it restarts until then
+EXPORTED_TIME_BUDGET = 0.01
 CFLAGS = ["-O3", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 
 
@@ -53,12 +67,25 @@ def _py_list(values) -> str:
 
 
 def _step_code(robot, prefix):
+    """CasADi's C of the plain step and of the step with joints held (both ``static``, row-major T)."""
     import casadi as ca
-    f = ik_fast.step_function(robot, name=f"{prefix}ik_step")
-    cg = ca.CodeGenerator(f"{prefix}ik_step.c", {"with_header": False, "casadi_real": "double",
-                                                 "casadi_int": "long long int", "verbose": False})
-    cg.add(f)
-    return f, cg.dump().rstrip() + "\n"
+    from .linkage import internal
+    f = ik_fast.step_function(robot, name=f"{prefix}ik_step_cs", row_major=True)
+    g = ik_fast.step_function(robot, name=f"{prefix}ik_step_held_cs", row_major=True, fixed=True)
+    h = ik_fast.step_function(robot, name=f"{prefix}ik_step_masked_cs", row_major=True, fixed=True, weighted=True)
+    from .c import CODEGEN_OPTIONS
+    cg = ca.CodeGenerator(f"{prefix}ik_step.c", dict(CODEGEN_OPTIONS))
+    for fn in (f, g, h):
+        cg.add(fn)
+    sizes = {k: max(1, *(int(getattr(fn, k)()) for fn in (f, g, h))) for k in ("sz_arg", "sz_res", "sz_iw", "sz_w")}
+    return sizes, internal(cg.dump()).rstrip() + "\n"
+
+
+def _continuous(robot) -> list:
+    """1 for a revolute joint without limits (its IK result is wrapped into (-pi, pi]), else 0."""
+    from ..model import JointType
+    return [int(j.type is JointType.REVOLUTE and math.isinf(lo) and math.isinf(hi))
+            for j, lo, hi in zip(robot.coordinates, robot.lower, robot.upper)]
 
 
 def render_ik_c(robot, prefix: str | None = None) -> dict:
@@ -68,15 +95,15 @@ def render_ik_c(robot, prefix: str | None = None) -> dict:
     """
     from ..version import __version__
     prefix = f"{robot.name}_" if prefix is None else prefix
-    f, step = _step_code(robot, prefix)
+    sizes, step = _step_code(robot, prefix)
     n = robot.n
     sig = f"int {prefix}ik("
     ctx = dict(
         robot_name=robot.name, version=__version__, spec_hash=robot.spec_hash, prefix=prefix,
-        PREFIX=prefix.upper(), n=n, step_code=step, lam0=repr(ik_fast.LAMBDA0), max_step=repr(ik_fast.MAX_STEP),
+        PREFIX=prefix.upper(), n=n, step_code=step, pad_masked=" " * len(f"int {prefix}ik_masked("), lam0=repr(ik_fast.LAMBDA0), max_step=repr(ik_fast.MAX_STEP),
         lower=", ".join(_c_number(v) for v in robot.lower), upper=", ".join(_c_number(v) for v in robot.upper),
-        sz_arg=max(1, int(f.sz_arg())), sz_res=max(1, int(f.sz_res())), sz_iw=max(1, int(f.sz_iw())),
-        sz_w=max(1, int(f.sz_w())), check_every=ik_fast.CHECK_EVERY, polish=POLISH,
+        check_every=C_CHECK_EVERY, polish=POLISH, near_share=repr(NEAR_SHARE), near_every=NEAR_EVERY, near_joint=repr(NEAR_JOINT),
+        near_share_py=repr(NEAR_SHARE), time_budget_py=repr(EXPORTED_TIME_BUDGET), continuous_py=repr(_continuous(robot)), continuous=_continuous(robot), **sizes,
         stall_ratio=repr(ik_fast.STALL_RATIO), pad=" " * len(sig),
         lower_py=_py_list(robot.lower), upper_py=_py_list(robot.upper),
         lam0_py=repr(ik_fast.LAMBDA0), max_step_py=repr(ik_fast.MAX_STEP),
@@ -96,7 +123,7 @@ def cache_dir() -> Path:
 
 
 class CompiledIK:
-    """ctypes wrapper of a compiled ``<prefix>ik`` (see ``ik.h.j2`` for the C signature).
+    """ctypes wrapper of a compiled ``<prefix>ik_masked`` (see ``ik.h.j2`` for the C signature).
 
     The argument buffers and their pointers are made once; a call copies the inputs in
     (a few microseconds of Python around the C).
@@ -106,10 +133,10 @@ class CompiledIK:
         self.path = str(path)
         self.n = n
         self._lib = ctypes.CDLL(self.path)
-        fn = getattr(self._lib, f"{prefix}ik")
+        fn = getattr(self._lib, f"{prefix}ik_masked")
         dp = ctypes.POINTER(ctypes.c_double)
         ip = ctypes.POINTER(ctypes.c_int)
-        fn.argtypes = [dp, dp, dp, dp, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_double,
+        fn.argtypes = [dp, ip, dp, dp, dp, ctypes.c_double, ctypes.c_int, ctypes.c_int, ctypes.c_double,
                        ctypes.c_ulonglong, dp, dp, ip, ip]
         fn.restype = ctypes.c_int
         self._fn = fn
@@ -117,6 +144,7 @@ class CompiledIK:
         self._in = np.zeros((3, n))          # q0, lower, upper
         self._q = np.zeros(n)
         self._err = np.zeros(2)
+        self._mask = (ctypes.c_int * 6)()
         self._it = ctypes.c_int(0)
         self._att = ctypes.c_int(0)
         base = self._in.ctypes.data
@@ -126,15 +154,19 @@ class CompiledIK:
                       ctypes.byref(self._it), ctypes.byref(self._att))
 
     def __call__(self, T_target, q0, lower, upper, tolerance=1e-5, max_iterations=100, max_attempts=1,
-                 time_budget=0.0, seed=0):
-        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (copied row-major)."""
+                 time_budget=0.0, seed=0, mask=None):
+        """``(status, q, err[2], iterations, attempts)``; ``T_target`` any 4x4 array (copied row-major);
+        ``mask`` 6 flags (x, y, z, rx, ry, rz) or None for the full pose."""
         self._T[...] = T_target
         self._in[0] = q0
         self._in[1] = lower
         self._in[2] = upper
+        if mask is not None:
+            self._mask[:] = [int(bool(m)) for m in mask]
         T, q0p, lop, hip, qp, ep, itp, attp = self._ptrs
-        status = self._fn(T, q0p, lop, hip, float(tolerance), int(max_iterations), int(max_attempts),
-                          float(time_budget), int(seed) & 0xFFFFFFFFFFFFFFFF, qp, ep, itp, attp)
+        status = self._fn(T, None if mask is None else self._mask, q0p, lop, hip, float(tolerance),
+                          int(max_iterations), int(max_attempts), float(time_budget),
+                          int(seed) & 0xFFFFFFFFFFFFFFFF, qp, ep, itp, attp)
         return status, self._q.copy(), self._err.copy(), self._it.value, self._att.value
 
 

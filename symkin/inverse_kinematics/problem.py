@@ -47,6 +47,7 @@ class IKResult:
     time_s: float                    # wall time of the solve (after the one-time builds)
     method: str
     attempts: int = 1                # the seed plus restarts
+    hint: str = ""                   # out of reach in full: why, and which task components the arm meets
     solutions: list = field(default_factory=list)   # analytic: every branch
     messages: list = field(default_factory=list)    # what the solver libraries printed (CasADi, IPOPT)
 
@@ -54,6 +55,8 @@ class IKResult:
         d = {"success": bool(self.success), "q": [float(v) for v in self.q],
              "position_error": float(self.position_error), "rotation_error": float(self.rotation_error),
              "iterations": int(self.iterations), "time_s": float(self.time_s), "method": self.method}
+        if self.hint:
+            d["hint"] = self.hint
         if robot_name is not None:
             d = {"robot": robot_name, **d}
         return d
@@ -125,6 +128,28 @@ def midpoint(lower, upper):
     return (a + b) / 2
 
 
+def wrap_continuous(robot, q, lower=None, upper=None) -> np.ndarray:
+    """``q`` with every revolute joint whose limits are both infinite (a continuous joint) wrapped
+    into (-pi, pi]; the other joints unchanged. ``lower``, ``upper``: the limits of the solve
+    (default: the robot's)."""
+    if lower is None and upper is None:
+        wrap = robot.memo.get(("ik", "continuous"), lambda: _continuous(robot, robot.lower, robot.upper))
+    else:
+        wrap = _continuous(robot, robot.lower if lower is None else lower, robot.upper if upper is None else upper)
+    if not wrap:
+        return q
+    q = np.array(q, dtype=float)
+    for i in wrap:
+        y = math.remainder(q[i], 2 * math.pi)
+        q[i] = math.pi if y <= -math.pi else y
+    return q
+
+
+def _continuous(robot, lower, upper):
+    return tuple(i for i, (j, lo, hi) in enumerate(zip(robot.coordinates, lower, upper))
+                 if j.type.value == "revolute" and math.isinf(lo) and math.isinf(hi))
+
+
 def within_limits(q, lower, upper, tol=1e-12) -> bool:
     return all(lo - tol <= x <= hi + tol for x, lo, hi in zip(np.asarray(q, float).tolist(),
                                                             np.asarray(lower, float).tolist(),
@@ -158,6 +183,7 @@ class _Problem:
         self.position_only, self.seed, self.deadline = position_only, seed, deadline
         self.iterations = 0
         self.attempts = 0
+        self.mask = None            # task components (6 bools; symkin.inverse_kinematics.task), None: the pose
         self._errors = None
         self._rng = None
         self.seed_given = True
@@ -172,7 +198,7 @@ class _Problem:
     def errors(self, q):
         if self._errors is None:
             from .compiled import errors_function
-            self._errors = errors_function(self.robot)
+            self._errors = errors_function(self.robot, self.mask)
         return np.array(self._errors(q, self.T), dtype=float).reshape(-1)
 
     def ok(self, err):
