@@ -173,11 +173,11 @@ def test_a_reexport_with_fewer_targets_leaves_nothing_stale(tmp_path):
 
 
 def _source_hash_on_disk(folder: Path, name: str) -> str:
-    """docs/codegen.md's rule: sha256 over the library's .c/.h files (not _NAME_ext.c, NAME_bench.c) in
+    """docs/codegen.md's rule: sha256 over the library's .c/.h/.inc files (not _NAME_ext.c, NAME_bench.c) in
     name order, each as name NUL text NUL, with the value NAME_source_hash() returns as 64 zeros."""
     h = hashlib.sha256()
     for p in sorted(folder.iterdir()):
-        if p.suffix in (".c", ".h") and p.name not in (f"_{name}_ext.c", f"{name}_bench.c"):
+        if p.suffix in (".c", ".h", ".inc") and p.name not in (f"_{name}_ext.c", f"{name}_bench.c"):
             text = re.sub(r'(source_hash\(void\) \{ return ")[0-9a-f]{64}"', r'\g<1>' + "0" * 64 + '"',
                           p.read_text(encoding="utf-8"))
             h.update(p.name.encode() + b"\0" + text.encode("utf-8") + b"\0")

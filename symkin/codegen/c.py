@@ -3,9 +3,11 @@
 The C API (documented in the generated header) is, for every exported function ``key``::
 
     int NAME_<key>(const double *in_1, ..., double *out_1, ...);                 /* one state  */
-    long NAME_<key>_batch(long n_states, const double *in_1, ..., double *out_1, ...);  /* n_states */
+    long NAME_<key>_batch(long n_states, const double *in_1, ..., double *out_1, ..., int threads);
+    long NAME_<key>_batch_f32(long n_states, const float *in_1, ..., float *out_1, ..., int threads);
 
-(most functions have one output; ``rnea_derivatives`` and ``aba_derivatives`` have three)
+(most functions have one output; ``rnea_derivatives`` and ``aba_derivatives`` have three; the
+batch entry points, vector kernels and threads, are written by :mod:`.batch` into ``NAME_batch.c``)
 
 with matrices stored row-major (C order, NumPy's default): the CasADi output is
 transposed symbolically before generation, which costs nothing. The CasADi entry points
@@ -98,7 +100,7 @@ def context_functions(exported, name, sizes):
 def render_c(ctx, casadi_text, ik=None, ik_all=None) -> dict:
     """``{filename: text}`` of the C target. ``ik``, ``ik_all``: the IK fragment dicts or None."""
     name = ctx["name"]
-    objects = [f"{name}.o"] + ([f"{name}_ik.o"] if ik else []) + ([f"{name}_ik_all.o"] if ik_all else [])
+    objects = [f"{name}.o", f"{name}_batch.o"] + ([f"{name}_ik.o"] if ik else []) + ([f"{name}_ik_all.o"] if ik_all else [])
     files = {
         f"{name}.h": render("c_header.h.j2", "c", ik_h=(ik or {}).get("h", ""), ik_all_h=(ik_all or {}).get("h", ""),
                             **ctx),
@@ -122,10 +124,10 @@ def cmake_version(version: str) -> str:
 
 
 def library_sources(files: dict, name: str) -> list:
-    """The generated files ``libNAME.so`` is built from (``.c``/``.h``, not the extension or the
-    benchmark), sorted by name."""
+    """The generated files ``libNAME.so`` is built from (``.c``/``.h``/``.inc``, not the extension or
+    the benchmark), sorted by name."""
     skip = {f"_{name}_ext.c", f"{name}_bench.c"}
-    return sorted(f for f in files if f.endswith((".c", ".h")) and f not in skip)
+    return sorted(f for f in files if f.endswith((".c", ".h", ".inc")) and f not in skip)
 
 
 def source_hash(files: dict, name: str) -> str:

@@ -25,6 +25,7 @@ from ..output import FolderTransaction, clean_temporaries
 from ..names import check_export_name
 from . import catalog
 from ..quantities import link_suffix
+from .batch import render_batch
 from .c import PRECISIONS, SOURCE_HASH_PLACEHOLDER, casadi_body, context_functions, render_c, seal_sources
 from .casadi_files import render_casadi
 from .operations import count_operations
@@ -111,6 +112,7 @@ def _render(robot, targets, functions, name, precision="double"):
         cctx = dict(ctx, functions=fctx, max_out=max(f["total_out"] for f in fctx),
                     source_hash=SOURCE_HASH_PLACEHOLDER)
         files.update(render_c(cctx, casadi_text, ik=ik, ik_all=ik_all))
+        files.update(render_batch(cctx, exported))      # NAME_batch.c, NAME_kernels.inc
         cctx["source_hash"] = seal_sources(files, name)
         if "python" in targets:
             files.update(render_python(cctx, ik=ik, ik_all=ik_all))

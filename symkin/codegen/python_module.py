@@ -9,13 +9,19 @@ from __future__ import annotations
 from .render import render
 
 
+#: the docstring's sentence on the keyword-only options of every generated function
+BATCH_OPTIONS = ("threads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 "
+                 "in and out, out= the array to write into and return")
+
+
 def python_context(functions, n):
     """Add the Python-facing texts (signature, shapes, docstring) to the function contexts."""
     for f in functions:
         shape = tuple(f["out_shape"])
         f["signature"] = f"{f['key']}({', '.join(f['in_names'])})"
         # CPython reads a builtin's signature from the start of its docstring (inspect.signature)
-        f["text_signature"] = f"{f['key']}($module, {', '.join(f['in_names'])})\n--\n\n"
+        f["text_signature"] = (f"{f['key']}($module, {', '.join(f['in_names'])}, *, threads=1, dtype=None, "
+                               f"out=None)\n--\n\n")
         f["shape_text"] = _shape(shape)
         f["out_shape_py"] = _shape(shape)
         f["inputs_py"] = "(" + ", ".join(f"({a['size']}, {a['batched']})" for a in f["inputs"]) + \
@@ -26,11 +32,12 @@ def python_context(functions, n):
             names = ", ".join(o["name"] for o in f["outputs"])
             f["shape_text"] = ", ".join(_shape(x) for x in shapes)
             f["doc"] = (f"{f['signature']} -> ({names}), shapes {f['shape_text']}; inputs of shape (N, {n}) "
-                        f"give each a leading axis N.\n\n{f['summary']}.")
+                        f"give each a leading axis N.\n\n{f['summary']}.\n\n{BATCH_OPTIONS} (a tuple of "
+                        f"{len(shapes)} arrays).")
             continue
         batch = _shape((("N",) + shape))
         f["doc"] = (f"{f['signature']} -> {f['out_name']}, shape {_shape(shape)}; inputs of shape "
-                    f"(N, {n}) give shape {batch}.\n\n{f['summary']}.")
+                    f"(N, {n}) give shape {batch}.\n\n{f['summary']}.\n\n{BATCH_OPTIONS}.")
     return functions
 
 

@@ -1,0 +1,291 @@
+"""Vectorised, multi-threaded batch kernels: ``NAME_batch.c`` and ``NAME_kernels.inc``.
+
+For every exported function the scalar C (CasADi's code generator, in ``NAME.c``) evaluates one
+state. The batch entry points evaluate ``W`` states per instruction stream instead: this module
+walks the CasADi SX algorithm of the function (``f.n_instructions()``, ``f.instruction_id(k)``,
+``instruction_input/output/constant``; one C variable per work-vector slot ``@k``) and writes every
+instruction as one operation on ``W``-wide vectors (GCC/Clang vector extensions), in the same
+order as the scalar code. A kernel reads ``W`` rows (states) of each row-major input, transposes
+them into structure-of-arrays vectors (``sk_get``: whole-row vector loads and ``W x W`` shuffle
+transposes), runs the instructions, and transposes every output back (``sk_put``); it also
+reports the lanes whose output is not finite (the return codes of ``NAME.h``).
+``templates/c_batch_kernels.inc.j2`` holds the vector helpers and the kernels;
+``NAME_batch.c`` (``templates/c_batch.c.j2``) includes it once per instruction set (AVX-512: W = 8,
+AVX2 + FMA: W = 4, else W = 2), picks the widest the CPU runs, pads the last block, writes large
+results with non-temporal stores, and splits the batch over threads.
+
+Operations map one to one onto vector operations (``+ - * /``, comparisons as masks, ``if_else``
+as a select, ``fabs``/``fmin``/``fmax``/``sign``/``copysign`` as bit operations and selects,
+``sqrt`` as the correctly rounded vector square root); ``sin`` and ``cos`` use a vectorised
+Cody-Waite reduction and fdlibm's polynomials (<= 1 ulp; a state with an argument beyond
+2^20 pi/2 is evaluated again by the scalar function), those of an input entry all at once
+before the rest; the other transcendental functions (``exp``, ``atan2``, ``pow``, ...) call libm
+lane by lane. A function with an instruction outside that list (e.g. a call node) keeps the
+scalar loop: its batch entry points still split over threads, and :func:`kernel` says why.
+An export with ``--precision single`` has no kernels (see :func:`render_batch`).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as ca
+
+from .render import render
+
+#: op -> C expression on vectors (a: first operand, b: second)
+_VECTOR = {
+    ca.OP_ASSIGN: "{a}",
+    ca.OP_ADD: "{a} + {b}",
+    ca.OP_SUB: "{a} - {b}",
+    ca.OP_MUL: "{a} * {b}",
+    ca.OP_DIV: "{a} / {b}",
+    ca.OP_NEG: "-{a}",
+    ca.OP_TWICE: "{a} + {a}",
+    ca.OP_SQ: "{a} * {a}",
+    ca.OP_INV: "sk_one() / {a}",
+    ca.OP_SQRT: "sk_sqrt({a})",
+    ca.OP_FABS: "sk_fabs({a})",
+    ca.OP_SIGN: "sk_sign({a})",
+    ca.OP_COPYSIGN: "sk_copysign({a}, {b})",
+    ca.OP_FMIN: "sk_fmin({a}, {b})",
+    ca.OP_FMAX: "sk_fmax({a}, {b})",
+    ca.OP_LT: "sk_true({a} < {b})",
+    ca.OP_LE: "sk_true({a} <= {b})",
+    ca.OP_EQ: "sk_true({a} == {b})",
+    ca.OP_NE: "sk_true({a} != {b})",
+    ca.OP_NOT: "sk_true({a} == sk_zero())",
+    ca.OP_AND: "sk_true(sk_nonzero({a}) & sk_nonzero({b}))",
+    ca.OP_OR: "sk_true(sk_nonzero({a}) | sk_nonzero({b}))",
+    ca.OP_IF_ELSE_ZERO: "sk_and({b}, sk_nonzero({a}))",
+}
+#: op -> the libm function applied lane by lane (the scalar code calls the same one)
+_LANEWISE_1 = {ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_TAN: "tan", ca.OP_ASIN: "asin", ca.OP_ACOS: "acos",
+               ca.OP_ATAN: "atan", ca.OP_FLOOR: "floor", ca.OP_CEIL: "ceil", ca.OP_ERF: "erf",
+               ca.OP_SINH: "sinh", ca.OP_COSH: "cosh", ca.OP_TANH: "tanh", ca.OP_ASINH: "asinh",
+               ca.OP_ACOSH: "acosh", ca.OP_ATANH: "atanh", ca.OP_LOG1P: "log1p", ca.OP_EXPM1: "expm1"}
+_LANEWISE_2 = {ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow", ca.OP_FMOD: "fmod", ca.OP_ATAN2: "atan2",
+               ca.OP_HYPOT: "hypot", ca.OP_REMAINDER: "remainder"}
+_TRIG = {ca.OP_SIN: "s", ca.OP_COS: "c"}
+_OP_NAMES = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_")}
+
+
+class Unsupported(Exception):
+    """An instruction the kernel generator does not vectorise (the function keeps the scalar loop)."""
+
+
+@dataclass
+class Kernel:
+    """The vector kernel of one exported function (``body`` empty when it is not vectorised)."""
+    key: str
+    n_x: int                      # doubles of all inputs of one state
+    n_y: int                      # doubles of all (row-major) outputs of one state
+    body: list = field(default_factory=list)   # C lines, indented
+    reason: str = ""              # why there is no kernel
+    n_ops: int = 0                # vector operations (instructions minus inputs, outputs and constants)
+
+    @property
+    def simd(self) -> bool:
+        return bool(self.body)
+
+
+def kernel(function: ca.Function, key: str, batched=None) -> Kernel:
+    """The vector kernel of ``function`` (dense outputs, row-major: :meth:`Exported.c_function`;
+    one or several, e.g. ``rnea_derivatives``).
+
+    ``batched[i]``: input ``i`` has one row per state (default); False for ``p``, one vector for all.
+    """
+    sizes = [function.nnz_in(i) for i in range(function.n_in())]
+    batched = [True] * len(sizes) if batched is None else list(batched)
+    out_sizes = [function.nnz_out(o) for o in range(function.n_out())]
+    k = Kernel(key, sum(sizes), sum(out_sizes))
+    if not function.is_a("SXFunction"):
+        k.reason = f"{function.class_name()} (only SX functions are vectorised)"
+        return k
+    if any(function.nnz_out(o) != function.numel_out(o) for o in range(function.n_out())):
+        k.reason = "an output is not dense"
+        return k
+    try:
+        k.body, k.n_ops = _body(function, sizes, batched, out_sizes)
+    except Unsupported as exc:
+        k.reason = f"instruction {exc} is not vectorised"
+    return k
+
+
+def _body(f: ca.Function, sizes, batched, out_sizes):
+    n = f.n_instructions()
+    ops = [f.instruction_id(i) for i in range(n)]
+    ins = [f.instruction_input(i) for i in range(n)]
+    outs = [f.instruction_output(i) for i in range(n)]
+    # outputs: entry k of output o is ys[(y_off[o] + k) * SK_W + lane]; the block buffer out holds
+    # output o's SK_W rows from out + SK_W * y_off[o]
+    y_off = [sum(out_sizes[:o]) for o in range(len(out_sizes))]
+    n_y = sum(out_sizes)
+    # the batched inputs, transposed into xs[k][lane] first (the entries of input i from offset[i])
+    offset, n_xs, lines = {}, 0, []
+    for arg, size in enumerate(sizes):
+        if batched[arg] and size:
+            offset[arg] = n_xs
+            lines += [f"sk_get(in[{arg}], {size}, {j0}, xs + {n_xs} * SK_W);" for j0 in _tiles(size)]
+            n_xs += size
+    # SSA names of the slot values: sin and cos of one value share one reduction; those of an input
+    # entry (most robot functions: sin q_i, cos q_i) are all computed first, in one loop
+    version, value_of_input, trig_of, origin = {}, [None] * n, {}, {}
+    for i, op in enumerate(ops):
+        if op in _TRIG:
+            v = (ins[i][0], version.get(ins[i][0], 0))
+            value_of_input[i] = v
+            trig_of.setdefault(v, set()).add(op)
+        if op != ca.OP_OUTPUT:
+            slot = outs[i][0]
+            version[slot] = version.get(slot, 0) + 1
+            if op == ca.OP_INPUT and batched[ins[i][0]]:
+                origin[(slot, version[slot])] = offset[ins[i][0]] + ins[i][1]
+    hoisted = {}      # xs entry -> its index in ts/tc (sin/cos of that input entry)
+    for v in trig_of:
+        if v in origin and origin[v] not in hoisted:
+            hoisted[origin[v]] = len(hoisted)
+    if hoisted:
+        entries = ", ".join(str(e) for e in hoisted)
+        lines.append(f"{{ static const int e[{len(hoisted)}] = {{ {entries} }}; "
+                     f"sk_sincos_entries(xs, e, {len(hoisted)}, ts, tc, &bad); }}")
+    used, written, pairs, n_ops = set(), set(), {}, len(hoisted)
+    for i, op in enumerate(ops):
+        a = [f"w{s}" for s in ins[i]]
+        if op == ca.OP_INPUT:
+            slot = outs[i][0]
+            arg, nz = ins[i]
+            if batched[arg]:      # entry nz of input arg, all lanes
+                lines.append(f"w{slot} = sk_ld(xs, {offset[arg] + nz});")
+            else:                 # p: one value for every state
+                lines.append(f"w{slot} = sk_set(in[{arg}][{nz}]);")
+        elif op == ca.OP_OUTPUT:
+            index, nz = outs[i]
+            lines.append(f"sk_st(ys, {y_off[index] + nz}, {a[0]});")
+            written.add(y_off[index] + nz)
+            used.update(ins[i])
+            continue
+        elif op == ca.OP_CONST:
+            slot = outs[i][0]
+            c = float(f.instruction_constant(i))
+            lines.append(f"w{slot} = sk_set({_c_double(c)});")
+        elif op in _TRIG:
+            slot = outs[i][0]
+            v = value_of_input[i]
+            if v in origin:
+                lines.append(f"w{slot} = sk_ld({'ts' if op == ca.OP_SIN else 'tc'}, {hoisted[origin[v]]});")
+            elif len(trig_of[v]) == 2:
+                if v not in pairs:
+                    pairs[v] = len(pairs)
+                    p = pairs[v]
+                    lines.append(f"sk_sincos({a[0]}, &s{p}, &c{p}, &bad);")
+                    n_ops += 1
+                lines.append(f"w{slot} = {_TRIG[op]}{pairs[v]};")
+            else:
+                lines.append(f"w{slot} = sk_{'sin' if op == ca.OP_SIN else 'cos'}({a[0]}, &bad);")
+                n_ops += 1
+        elif op in _VECTOR:
+            slot = outs[i][0]
+            expr = _VECTOR[op].format(a=a[0], b=a[1] if len(a) > 1 else "")
+            lines.append(f"w{slot} = {expr};")
+            n_ops += 1
+        elif op in _LANEWISE_1:
+            slot = outs[i][0]
+            lines.append(f"SK_LANEWISE1(w{slot}, {_LANEWISE_1[op]}, {a[0]});")
+            n_ops += 1
+        elif op in _LANEWISE_2:
+            slot = outs[i][0]
+            lines.append(f"SK_LANEWISE2(w{slot}, {_LANEWISE_2[op]}, {a[0]}, {a[1]});")
+            n_ops += 1
+        else:
+            raise Unsupported(_OP_NAMES.get(op, str(op)))
+        used.update(ins[i] if op not in (ca.OP_INPUT, ca.OP_CONST) else ())
+        used.add(outs[i][0])
+    if written != set(range(n_y)):
+        raise Unsupported("output (not every entry written)")
+    lines.append(f"*not_finite = sk_not_finite(ys, {n_y});")
+    for o, m in enumerate(out_sizes):
+        lines += [f"sk_put(ys + {y_off[o]} * SK_W, out + {y_off[o]} * SK_W, {m}, {j0});" for j0 in reversed(_tiles(m))]
+    slots = sorted(used)
+    decl = [f"SK_ALIGNED double xs[{max(n_xs, 1)} * SK_W], ys[{n_y} * SK_W];"]
+    if hoisted:
+        decl.append(f"SK_ALIGNED double ts[{len(hoisted)} * SK_W], tc[{len(hoisted)} * SK_W];")
+    decl += [f"skv {', '.join(f'w{s}' for s in slots[j:j + 16])};" for j in range(0, len(slots), 16)]
+    if pairs:
+        decl.append(f"skv {', '.join(f's{p}, c{p}' for p in range(len(pairs)))};")
+    if trig_of:     # the lanes whose sin/cos argument is beyond the vector reduction: redone by libm
+        decl.append("skm bad = sk_iset(0);")
+        lines.append("return sk_lanes_of(bad);")
+    else:
+        lines.append("return 0;")
+    return ["  " + line for line in decl + lines], n_ops
+
+
+def _tiles(m):
+    """The first entries of the tiles of SK_W entries of a row of m: 0, 8, 16, ... (8 = the widest SK_W;
+    sk_get/sk_put do 8 // SK_W vector tiles each)."""
+    return list(range(0, m, 8))
+
+
+def _c_double(x: float) -> str:
+    """A C double literal that reads back as exactly ``x`` (17 significant digits)."""
+    if x != x or x in (float("inf"), float("-inf")):
+        return {"inf": "HUGE_VAL", "-inf": "-HUGE_VAL"}.get(repr(x), "NAN")
+    text = "%.17g" % x
+    if "e" not in text and "." not in text and "n" not in text:
+        text += ".0"
+    return text
+
+
+def kernels(exported, name) -> list[Kernel]:
+    """The kernel of every exported function (in export order)."""
+    return [kernel(e.c_function(f"{name}_{e.key}"), e.key, [a != "p" for a in e.in_names]) for e in exported]
+
+
+#: names the kernel include file defines once per instruction set (suffixed by SK_ID)
+HELPERS = ("skv", "skm", "sku", "sk_set", "sk_iset", "sk_uset", "sk_zero", "sk_one", "sk_ld", "sk_st",
+           "sk_transpose", "sk_get", "sk_put", "sk_and", "sk_sel", "sk_nonzero", "sk_fabs", "sk_copysign",
+           "sk_sign", "sk_fmin", "sk_fmax", "sk_sqrt", "sk_ksin", "sk_kcos", "sk_sincos", "sk_sincos_entries",
+           "sk_stream", "sk_sin", "sk_cos", "sk_lanes_of", "sk_not_finite")
+#: a thread gets at least this many states (starting and joining a thread costs ~30 us, a state 10-100 ns)
+MIN_PER_THREAD = 4096
+
+
+def transpose_stages(w: int) -> list:
+    """The shuffles that transpose w vectors of w lanes in place: per stage h = 1, 2, 4, ... the pairs
+    (i, i + h) with their masks into the concatenation (u_i, u_j): the off-diagonal h x h blocks swap."""
+    stages, h = [], 1
+    while h < w:
+        pairs = []
+        for i in range(w):
+            if not i & h:
+                pairs.append((i, i | h, [p if not p & h else w + p - h for p in range(w)],
+                              [p + h if not p & h else w + p for p in range(w)]))
+        stages.append(pairs)
+        h *= 2
+    return stages
+
+
+def render_batch(ctx, exported) -> dict:
+    """``{NAME_batch.c, NAME_kernels.inc}`` for the C context ``ctx`` (``functions`` as in :mod:`.c`).
+
+    With ``--precision single`` (``ctx["real"]`` float) there are no vector kernels and no
+    ``NAME_kernels.inc``: the batch runs the float single-state function per state, over threads
+    (the kernels compute in double; a float32 pipeline on a desktop CPU uses the double export's
+    ``NAME_<key>_batch_f32`` instead: float in and out, as fast, more accurate)."""
+    name = ctx["name"]
+    single = ctx["real"] != "double"
+    if single:
+        ks = [Kernel(e.key, sum(e.in_sizes), sum(o.size for o in e.outputs),
+                     reason="--precision single (the kernels compute in double)") for e in exported]
+    else:
+        ks = kernels(exported, name)
+    functions = [dict(f, kernel=k) for f, k in zip(ctx["functions"], ks)]
+    bctx = dict(ctx, functions=functions, helpers=HELPERS, min_per_thread=MIN_PER_THREAD,
+                transposes={w: transpose_stages(w) for w in (2, 4, 8)}, vectors=not single,
+                max_in=max(len(f["inputs"]) for f in functions),
+                max_n_out=max(f["n_out"] for f in functions),
+                max_x=max(k.n_x for k in ks), max_y=max(k.n_y for k in ks))
+    files = {f"{name}_batch.c": render("c_batch.c.j2", "c", **bctx)}
+    if not single:
+        files[f"{name}_kernels.inc"] = render("c_batch_kernels.inc.j2", "c", **bctx)
+    return files
