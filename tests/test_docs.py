@@ -1,8 +1,7 @@
 """The docs cannot rot: every ```python block of a page runs, in order, in a fresh interpreter.
 
 The pages of docs/ run file by file (one subprocess each, the blocks concatenated so later blocks
-see earlier names). Pages written for other parts of the project (docs/codegen.md, docs/ik.md)
-run only when they start with ``<!-- test-docs: run -->``. The index's links must resolve.
+see earlier names); every page, none opted out. The index's links must resolve.
 """
 from __future__ import annotations
 
@@ -14,8 +13,6 @@ from pathlib import Path
 import pytest
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
-OPT_IN = {"codegen.md", "ik.md"}
-MARKER = "<!-- test-docs: run -->"
 BLOCK = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.S | re.M)
 
 
@@ -23,8 +20,6 @@ def pages():
     out = []
     for p in sorted(DOCS.rglob("*.md")):
         rel = p.relative_to(DOCS).as_posix()
-        if rel in OPT_IN and not p.read_text(encoding="utf-8").lstrip().startswith(MARKER):
-            continue
         out.append(rel)
     return out
 
