@@ -336,7 +336,9 @@ def free_joint_choice(robot):
 def render_ik_all(robot, name: str | None = None) -> dict:
     """``dict(c=..., h=..., py=..., needs=[...])`` for ``robot``; ``needs``: the exported functions the C calls."""
     from ..version import __version__
-    from ..inverse_kinematics.closed_form import NoClosedFormError, analyze, reduce_target, run
+    from ..inverse_kinematics.closed_form import NoClosedFormError, analyze
+    from ..inverse_kinematics.geometry import reduce_target
+    from ..inverse_kinematics.steps import run
     from ..inverse_kinematics.subproblems import matmul, matvec, sub, transpose
     from .render import render
     name = name or robot.name

@@ -303,7 +303,9 @@ def ik_derivation(robot, free=None) -> IKDerivation:
     The family is found as :func:`symkin.inverse_kinematics.closed_form.ik_all` finds it (from the parameter
     values); the steps keep the parameters symbolic. Raises ``NoClosedFormError`` like ``ik_all``.
     """
-    from ..inverse_kinematics.closed_form import analyze, chain_axes, constants, reduce_target, run
+    from ..inverse_kinematics.closed_form import analyze
+    from ..inverse_kinematics.geometry import chain_axes, reduce_target
+    from ..inverse_kinematics.steps import constants, run
     from ..inverse_kinematics.subproblems import matmul, matvec, sub, transpose
     names = list(free or {})
     a = analyze(robot, {k: 0.0 for k in names} if names else None)
