@@ -5,13 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from symkin.cli import main
-
-
-def run(capsys, *argv):
-    rc = main(list(argv))
-    out = capsys.readouterr()
-    return rc, out.out, out.err
+from helpers import run  # noqa: E402
 
 
 def test_robots_lists_builtins(capsys):

@@ -11,22 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symkin.cli import main
 from symkin.codegen.toolchain import checked_cflags, flag_problem
 from symkin import limits
+from helpers import run, one_error  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def run(capsys, *argv):
-    rc = main(list(argv))
-    out = capsys.readouterr()
-    return rc, out.out, out.err
-
-
-def one_error(err):
-    assert err.startswith("error: ") and err.count("\n") == 1 and "internal error" not in err, err
-    return err
 
 
 def chain_spec(n, name="chain"):

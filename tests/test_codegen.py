@@ -15,13 +15,13 @@ import shutil
 import subprocess
 import textwrap
 import warnings
-import importlib.util
 
 import casadi as ca
 import numpy as np
 import pytest
 
 import symkin
+from helpers import export_ur5, import_generated  # noqa: E402
 from symkin.cli import main
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
@@ -47,20 +47,7 @@ def _reference(robot, key, *args):
 
 
 def _import(path, name, backend=None):
-    old = os.environ.get("SYMKIN_BACKEND")
-    if backend:
-        os.environ["SYMKIN_BACKEND"] = backend
-    try:
-        spec = importlib.util.spec_from_file_location(f"{name}_{backend or 'auto'}_{id(path)}", path / f"{name}.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        if backend:
-            if old is None:
-                os.environ.pop("SYMKIN_BACKEND")
-            else:
-                os.environ["SYMKIN_BACKEND"] = old
-    return module
+    return import_generated(path, name, backend)
 
 
 @pytest.fixture(scope="module")
@@ -69,16 +56,8 @@ def ur5():
 
 
 @pytest.fixture(scope="module")
-def built(ur5, tmp_path_factory):
-    if not HAVE_CC:
-        pytest.skip("no C compiler / make")
-    out = tmp_path_factory.mktemp("export") / "ur5"
-    functions = list(catalog.DEFAULT_FUNCTIONS)
-    if importlib.util.find_spec("symkin.codegen.ik"):
-        functions.append("ik")
-    res = ex.export(ur5, out, functions=functions, cflags=WERROR)
-    assert "libur5.so" in res.built
-    return out, res
+def built(tmp_path_factory):
+    return export_ur5(tmp_path_factory, list(catalog.DEFAULT_FUNCTIONS) + ["ik"], cflags=WERROR)
 
 
 # ----------------------------------------------------------------------------

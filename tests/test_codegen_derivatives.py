@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import symkin
+from helpers import export_ur5  # noqa: E402
 from symkin.cli import main
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
@@ -38,13 +39,8 @@ def ur5():
 
 
 @pytest.fixture(scope="module")
-def built(ur5, tmp_path_factory):
-    if not HAVE_CC:
-        pytest.skip("no C compiler / make")
-    out = tmp_path_factory.mktemp("export") / "ur5"
-    res = ex.export(ur5, out, functions=FUNCTIONS, cflags="-O1 -Wall -Wextra -Werror")
-    assert "libur5.so" in res.built
-    return out, res
+def built(tmp_path_factory):
+    return export_ur5(tmp_path_factory, FUNCTIONS)
 
 
 def _reference(ur5, key, args):

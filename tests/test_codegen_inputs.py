@@ -9,15 +9,14 @@ The good calls are also checked against the in-memory CasADi functions (1e-12: s
 """
 from __future__ import annotations
 
-import importlib.util
 import inspect
-import os
 import shutil
 
 import numpy as np
 import pytest
 
 import symkin
+from helpers import import_generated  # noqa: E402
 from symkin.codegen import export as ex
 
 PAYLOAD = ("name: payload\nconvention: dh\nparameters: {m: null, l: null}\ngravity: [0, -9.81, 0]\njoints:\n"
@@ -29,18 +28,7 @@ KEYS = ("fk", "jacobian_base", "jacobian_space", "jacobian_body", "M", "C", "g",
 
 
 def _import(folder, backend=None):
-    old = os.environ.get("SYMKIN_BACKEND")
-    os.environ["SYMKIN_BACKEND"] = backend or ""
-    try:
-        spec = importlib.util.spec_from_file_location(f"payload_{backend}_{id(folder)}", folder / "payload.py")
-        module = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(module)
-    finally:
-        if old is None:
-            os.environ.pop("SYMKIN_BACKEND")
-        else:
-            os.environ["SYMKIN_BACKEND"] = old
-    return module
+    return import_generated(folder, "payload", backend)
 
 
 @pytest.fixture(scope="module")

@@ -23,6 +23,7 @@ import robot_data
 import symkin
 from robot_data import ARMS
 from symkin.io.urdf import load_urdf_text
+from helpers import pinocchio_state  # noqa: E402
 
 pin = pytest.importorskip("pinocchio")
 
@@ -44,20 +45,6 @@ def arm(arm_id):
     assert model.nv == robot.n
     model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
     return robot, model
-
-
-def pinocchio_state(robot, model, q):
-    """Pinocchio's configuration of symkin's ``q`` and the index of each coordinate in its velocity vector."""
-    qp = pin.neutral(model)
-    cols = []
-    for i, j in enumerate(robot.joints):
-        jm = model.joints[model.getJointId(j.name)]
-        if jm.nq == 2:                       # continuous joint: (cos, sin)
-            qp[jm.idx_q:jm.idx_q + 2] = [np.cos(q[i]), np.sin(q[i])]
-        else:
-            qp[jm.idx_q] = q[i]
-        cols.append(jm.idx_v)
-    return qp, np.array(cols)
 
 
 def symmetric(U):

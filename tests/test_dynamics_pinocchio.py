@@ -20,6 +20,7 @@ import pytest
 import robot_data
 from robot_data import ARMS
 from symkin.io.urdf import load_urdf_text
+from helpers import pinocchio_state  # noqa: E402
 
 pin = pytest.importorskip("pinocchio")
 
@@ -41,20 +42,6 @@ def setup(arm_id):
     f["qdd"] = robot.function("qdd", friction=False)
     f["qdd_aba"] = robot.function("qdd", friction=False, method="aba")
     return robot, model, f
-
-
-def pinocchio_state(robot, model, q):
-    """Pinocchio's configuration of symkin's ``q`` and the permutation of velocity indices."""
-    qp = pin.neutral(model)
-    cols = []
-    for i, j in enumerate(robot.joints):
-        jm = model.joints[model.getJointId(j.name)]
-        if jm.nq == 2:                       # continuous joint: (cos, sin)
-            qp[jm.idx_q:jm.idx_q + 2] = [np.cos(q[i]), np.sin(q[i])]
-        else:
-            qp[jm.idx_q] = q[i]
-        cols.append(jm.idx_v)
-    return qp, np.array(cols)
 
 
 def rel(a, b):

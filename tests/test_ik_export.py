@@ -13,6 +13,7 @@ import pytest
 import symkin
 from symkin.codegen.ik import render_ik_c
 from symkin.codegen.toolchain import find_compiler as compiler
+from helpers import WHEEL3  # noqa: E402
 
 CFLAGS = ["-O3", "-Wall", "-Wextra", "-Werror"]
 
@@ -147,10 +148,7 @@ def test_exported_ik_with_continuous_joints(cc, tmp_path, monkeypatch):
     if subprocess.run(["make", "--version"], capture_output=True).returncode != 0:
         pytest.skip("no make")
     spec = tmp_path / "wheel3.yaml"
-    spec.write_text("name: wheel3\nconvention: dh\njoints:\n"
-                    "  - {name: q1, type: revolute, a: 0.5, alpha: pi/2, d: 0.3, theta: 0}\n"
-                    "  - {name: q2, type: revolute, a: 0.4, alpha: 0, d: 0, theta: 0, limits: [-2, 2]}\n"
-                    "  - {name: q3, type: revolute, a: 0.3, alpha: 0, d: 0, theta: 0}\n")
+    spec.write_text(WHEEL3)
     out = tmp_path / "out"
     assert cli.main(["export", str(spec), "--out", str(out), "--functions", "fk,jacobian,ik"]) == 0
     monkeypatch.syspath_prepend(str(out))

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import symkin
-from symkin.cli import main
 from symkin.inverse_kinematics.messages import captured_output
+from helpers import run  # noqa: E402
 
 CONTRACT_KEYS = {"robot", "success", "q", "position_error", "rotation_error", "iterations", "time_s"}
 
@@ -45,12 +45,6 @@ def test_a_target_beyond_any_reach_is_refused(ur5, x):
     T[0, 3] = x
     with pytest.raises(ValueError, match="more than 1e\\+06 m"):
         symkin.ik(ur5, T)
-
-
-def run(capsys, *argv):
-    rc = main(list(argv))
-    out = capsys.readouterr()
-    return rc, out.out, out.err
 
 
 @pytest.mark.parametrize("argv, option", [

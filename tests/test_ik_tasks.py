@@ -17,6 +17,7 @@ from symkin import lie
 from symkin.cli import main
 from symkin.engines import NUMPY
 from symkin.inverse_kinematics.task import full_pose_check, parse_mask
+from helpers import WHEEL3  # noqa: E402
 
 TOL = 1e-5
 
@@ -149,10 +150,7 @@ def test_mask_errors_on_the_command_line(argv, message, capsys):
 def test_continuous_joints_come_back_wrapped(tmp_path):
     """A revolute joint without limits: its IK result is in (-pi, pi]. Before: 4.0 stayed 4.0."""
     spec = tmp_path / "wheel3.yaml"
-    spec.write_text("name: wheel3\nconvention: dh\njoints:\n"
-                    "  - {name: q1, type: revolute, a: 0.5, alpha: pi/2, d: 0.3, theta: 0}\n"
-                    "  - {name: q2, type: revolute, a: 0.4, alpha: 0, d: 0, theta: 0, limits: [-2, 2]}\n"
-                    "  - {name: q3, type: revolute, a: 0.3, alpha: 0, d: 0, theta: 0}\n")
+    spec.write_text(WHEEL3)
     robot = symkin.load(str(spec))
     q_true = np.array([4.0, 0.4, -4.5])
     T = np.array(robot.function("fk")(q_true))
@@ -200,10 +198,7 @@ def test_exported_ik_takes_a_mask_and_wraps_continuous_joints(tmp_path, monkeypa
     continuous joints in (-pi, pi]."""
     import importlib.util
     spec = tmp_path / "wheel3.yaml"
-    spec.write_text("name: wheel3\nconvention: dh\njoints:\n"
-                    "  - {name: q1, type: revolute, a: 0.5, alpha: pi/2, d: 0.3, theta: 0}\n"
-                    "  - {name: q2, type: revolute, a: 0.4, alpha: 0, d: 0, theta: 0, limits: [-2, 2]}\n"
-                    "  - {name: q3, type: revolute, a: 0.3, alpha: 0, d: 0, theta: 0}\n")
+    spec.write_text(WHEEL3)
     out = tmp_path / "out"
     assert main(["export", str(spec), "--out", str(out), "--functions", "fk,jacobian,ik", "--target", "python"]) == 0
     robot = symkin.load(str(spec))

@@ -6,23 +6,12 @@ import numpy as np
 import pytest
 
 import symkin
-from symkin.cli import main
 from symkin.names import check_export_name, export_name_problem, sanitize_robot_name
 from tests.robot_data import urdf
+from helpers import run, one_error  # noqa: E402
 
 LINK = ('<inertial><origin xyz="0.1 0 0"/><mass value="1.5"/>'
         '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.03"/></inertial>')
-
-
-def run(capsys, *argv):
-    rc = main(list(argv))
-    out = capsys.readouterr()
-    return rc, out.out, out.err
-
-
-def one_error(err):
-    assert err.startswith("error: ") and err.count("\n") == 1 and "internal error" not in err, err
-    return err
 
 
 def two_link_urdf(robot_name, joints=("j1", "j2")):

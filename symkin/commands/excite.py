@@ -2,16 +2,8 @@
 excitation trajectory for identification (finite Fourier series, minimum condition number)."""
 from __future__ import annotations
 
-import json
 
-from ..cli import (
-    UserError,
-    add_robot_args,
-    apply_params,
-    check_output_file,
-    load_robot,
-    writing,
-)
+from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, writing
 
 
 def add_args(p):
@@ -63,9 +55,9 @@ def run(args) -> int:
     with writing(args.out), atomic_path(args.out, ".csv") as tmp:
         write_csv(tmp, t, {"q": q, "qd": qd, "qdd": qdd})
     if args.json:
-        print(json.dumps({"robot": robot.name, "cond": ex.cond, "samples": len(t), "harmonics": ex.harmonics,
-                          "period": ex.period, "rate": args.rate, "out": args.out,
-                          "coefficients": ex.coefficients.T.tolist()}))
+        print_json({"robot": robot.name, "cond": ex.cond, "samples": len(t), "harmonics": ex.harmonics,
+                    "period": ex.period, "rate": args.rate, "out": args.out,
+                    "coefficients": ex.coefficients.T.tolist()}, "the excitation trajectory")
     else:
         print(f"{robot.name}: cond(Y_b) = {ex.cond:.4g} (unit-norm columns) over {len(t)} samples; "
               f"{ex.harmonics} harmonics, period {ex.period:g} s")

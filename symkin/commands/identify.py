@@ -2,19 +2,11 @@
 the robot's dynamic parameters from measured joint positions and torques."""
 from __future__ import annotations
 
-import json
 import os
 
 import numpy as np
 
-from ..cli import (
-    UserError,
-    add_robot_args,
-    apply_params,
-    check_output_file,
-    load_robot,
-    writing,
-)
+from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, writing
 
 
 def add_args(p):
@@ -78,7 +70,7 @@ def run(args) -> int:
             out["out"] = args.out
         if args.plot:
             out["plot"] = args.plot
-        print(json.dumps(out))
+        print_json(out, "the identified parameters")
         return 0
     print(report(robot, fit, samples))
     for what, path in (("identified robot", args.out), ("plot", args.plot)):

@@ -7,12 +7,12 @@ duration too short for the torque limits, or an unreachable goal pose; no file i
 """
 from __future__ import annotations
 
-import json
 import sys
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, writing
+from ..cli import (UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, print_json,
+                   writing)
 
 
 def add_args(p):
@@ -92,7 +92,7 @@ def run(args) -> int:
             print(file=sys.stderr)
         print(f"error: {exc}", file=sys.stderr)
         if args.json:
-            print(json.dumps({"robot": robot.name, "success": False, "status": "Unreachable_Goal_Pose"}))
+            print_json({"robot": robot.name, "success": False, "status": "Unreachable_Goal_Pose"}, "plan")
         return 1
     except RuntimeError as exc:          # backend c without a working compiler
         raise UserError(str(exc).splitlines()[0]) from None
@@ -112,7 +112,7 @@ def run(args) -> int:
     elif args.out or args.plot:
         print("plan: no file written (the problem was not solved)", file=sys.stderr)
     if args.json:
-        print(json.dumps(traj.as_dict()))
+        print_json(traj.as_dict(), "the planned trajectory")
     else:
         eff = traj.limits["tau"][1]
         peak = np.abs(traj.tau).max(axis=0)

@@ -54,10 +54,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import SpecError
-from .subproblems import (FloatBackend, matmul, matvec, sub, transpose)
+from .subproblems import FloatBackend, matmul, matvec, sub, transpose
 from .geometry import NoClosedFormError  # noqa: F401  (re-exported: the error of ik_all)
-from .geometry import (DEFAULT_TOLERANCE, DUPLICATE_TOL, POLISH_STEPS, Plan, TWO_PI, _angle, _point_line_distance, arm_size, chain_axes, detect, reduce_chain,
-                       reduce_target, reduced_target)
+from .geometry import (DEFAULT_TOLERANCE, DUPLICATE_TOL, POLISH_STEPS, Plan, TWO_PI, _angle, _point_line_distance, arm_size,
+                       chain_axes, detect, reduce_chain, reduce_target, reduced_target)
 
 from .steps import constants, run
 

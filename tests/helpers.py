@@ -1,0 +1,78 @@
+"""Helpers several test files share: the CLI in-process, the one-error-line rule, importing a generated
+module with a chosen backend, and Pinocchio's configuration of symkin's joint vector."""
+from __future__ import annotations
+
+import importlib.util
+import os
+
+import numpy as np
+
+from symkin.cli import main
+
+#: a 3R arm with two continuous joints (no limits): the exported IK must wrap them into (-pi, pi]
+WHEEL3 = ("name: wheel3\nconvention: dh\njoints:\n"
+          "  - {name: q1, type: revolute, a: 0.5, alpha: pi/2, d: 0.3, theta: 0}\n"
+          "  - {name: q2, type: revolute, a: 0.4, alpha: 0, d: 0, theta: 0, limits: [-2, 2]}\n"
+          "  - {name: q3, type: revolute, a: 0.3, alpha: 0, d: 0, theta: 0}\n")
+
+
+def run(capsys, *argv):
+    """``symkin ARGV`` in-process: ``(exit code, stdout, stderr)``."""
+    rc = main(list(argv))
+    out = capsys.readouterr()
+    return rc, out.out, out.err
+
+
+def one_error(err):
+    """``err`` is exactly one ``error:`` line and no internal error (symkin's rule for bad input)."""
+    assert err.startswith("error: ") and err.count("\n") == 1 and "internal error" not in err, err
+    return err
+
+
+def import_generated(folder, name, backend=None):
+    """The generated module ``folder/name.py`` imported afresh, with ``SYMKIN_BACKEND=backend`` while it
+    loads (``"ctypes"`` forces the ctypes fallback; ``None``/``""``: the extension when built)."""
+    old = os.environ.get("SYMKIN_BACKEND")
+    os.environ["SYMKIN_BACKEND"] = backend or ""
+    try:
+        spec = importlib.util.spec_from_file_location(f"{name}_{backend or 'auto'}_{id(folder)}", folder / f"{name}.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        if old is None:
+            os.environ.pop("SYMKIN_BACKEND")
+        else:
+            os.environ["SYMKIN_BACKEND"] = old
+    return module
+
+
+def pinocchio_state(robot, model, q):
+    """Pinocchio's configuration of symkin's ``q`` and the index of each coordinate in its velocity vector."""
+    import pinocchio as pin
+    qp = pin.neutral(model)
+    cols = []
+    for i, j in enumerate(robot.coordinates):
+        jm = model.joints[model.getJointId(j.name)]
+        if jm.nq == 2:                       # continuous joint: (cos, sin)
+            qp[jm.idx_q:jm.idx_q + 2] = [np.cos(q[i]), np.sin(q[i])]
+        else:
+            qp[jm.idx_q] = q[i]
+        cols.append(jm.idx_v)
+    return qp, np.array(cols)
+
+
+def export_ur5(tmp_path_factory, functions, cflags="-O1 -Wall -Wextra -Werror"):
+    """The built-in ur5 exported and built into a fresh folder: ``(folder, ExportResult)``; skips without
+    a C compiler and make."""
+    import shutil
+
+    import pytest
+
+    import symkin
+    from symkin.codegen import export as ex
+    if ex.find_compiler() is None or shutil.which("make") is None:
+        pytest.skip("no C compiler / make")
+    out = tmp_path_factory.mktemp("export") / "ur5"
+    res = ex.export(symkin.load("ur5"), out, functions=list(functions), cflags=cflags)
+    assert "libur5.so" in res.built
+    return out, res
