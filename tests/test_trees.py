@@ -216,3 +216,22 @@ def test_memo_is_fresh_on_copy_and_an_export_name_does_not_leak():
     assert r.function("M") is f and f.name() == "planar2r_M"
     with pytest.raises(KeyError, match="namespace"):
         r.memo[("nonsense",)] = 1
+
+
+def test_export_under_another_name_names_every_function_after_it(tmp_path):
+    """``symkin export planar2r --name arm --functions fk,M,ik``: every .casadi file holds a function
+    named arm_<key> (a shared cache once left planar2r_M next to arm_fk), and the caller's robot keeps
+    its own names."""
+    import casadi as ca
+
+    import symkin
+    from symkin.cli import main
+    r = symkin.load("planar2r")
+    before = r.function("M").name()
+    assert main(["export", "planar2r", "--name", "arm", "--functions", "fk,M,ik", "--target", "casadi",
+                 "--out", str(tmp_path / "arm")]) == 0
+    files = sorted(p.name for p in (tmp_path / "arm").glob("*.casadi"))
+    assert files and all(f.startswith("arm_") for f in files)
+    for f in files:
+        assert ca.Function.load(str(tmp_path / "arm" / f)).name() == f[:-len(".casadi")]
+    assert r.function("M").name() == before == "planar2r_M"

@@ -23,5 +23,14 @@ def saved_text(function) -> str:
 
 
 def render_casadi(exported, name) -> dict:
-    """``{filename: text}`` of the casadi target."""
-    return {f"{name}_{e.key}.casadi": saved_text(e.function) for e in exported}
+    """``{filename: text}`` of the casadi target: ``NAME_<key>.casadi`` holds the function ``NAME_<key>``
+    (renamed when the export's name is not the robot's: ``--name arm`` gives ``arm_M``, not ``planar2r_M``)."""
+    return {f"{name}_{e.key}.casadi": saved_text(_named(e.function, f"{name}_{e.key}")) for e in exported}
+
+
+def _named(f, name):
+    """``f`` under the name ``name`` (the same expression graph, inputs and outputs)."""
+    if f.name() == name:
+        return f
+    x = f.sx_in()
+    return type(f)(name, x, f.call(x), f.name_in(), f.name_out())

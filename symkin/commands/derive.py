@@ -1,4 +1,4 @@
-"""``symkin derive ROBOT``: the symbolic equations, textbook style (CONTRACT section 3).
+"""``symkin derive ROBOT``: the symbolic equations, textbook style (docs/cli.md).
 
 Sections (all when none is named): the group flags ``--fk``, ``--jacobian``, ``--dynamics`` and
 ``--section NAME`` (one quantity: ``M``, ``g``, ``T``, ``J``, ...; the registry of
