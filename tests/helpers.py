@@ -76,3 +76,17 @@ def export_ur5(tmp_path_factory, functions, cflags="-O1 -Wall -Wextra -Werror"):
     res = ex.export(symkin.load("ur5"), out, functions=list(functions), cflags=cflags)
     assert "libur5.so" in res.built
     return out, res
+
+
+#: a batch result equals the single-state one to this fraction of the result's largest entry (the vector
+#: kernels run CasADi's instructions in CasADi's order; only their sin/cos, <= 1 ulp, and FMA contraction
+#: differ: observed ~1e-15)
+BATCH_RTOL = 1e-12
+
+
+def assert_batch_close(batch, single, err_msg=""):
+    """``batch`` (one state's result from a batch call) equals ``single`` to ``BATCH_RTOL`` of the largest
+    entry of ``single`` (at least 1)."""
+    single = np.asarray(single)
+    scale = max(1.0, float(np.max(np.abs(single), initial=0.0)))
+    np.testing.assert_allclose(batch, single, rtol=0, atol=BATCH_RTOL * scale, err_msg=err_msg)

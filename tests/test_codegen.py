@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import export_ur5, import_generated  # noqa: E402
+from helpers import assert_batch_close, export_ur5, import_generated  # noqa: E402
 from symkin.cli import main
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
@@ -92,7 +92,7 @@ C_CALL = """
     for (i = 0; i < {size}; ++i) printf(" %.17g", out[i]);
     printf("\\n");
   }}
-  if (ur5_{key}_batch(K, {bargs}, batch)) return 5;
+  if (ur5_{key}_batch(K, {bargs}, batch, 1)) return 5;
   printf("{key} batch");
   for (i = 0; i < K * {size}; ++i) printf(" %.17g", batch[i]);
   printf("\\n");
@@ -123,7 +123,7 @@ def test_c_program_linked_against_the_library_gives_the_casadi_numbers(ur5, buil
             want = _reference(ur5, e.key, *(a[k] for a in ins))
             single = lines[(e.key, "single")][k].reshape(e.out_shape)     # row-major, as documented
             np.testing.assert_allclose(single, want, atol=ATOL, rtol=0, err_msg=e.key)
-            np.testing.assert_array_equal(batch[k], single, err_msg=e.key)
+            assert_batch_close(batch[k], single, err_msg=e.key)
     checked = []
     if shutil.which("valgrind"):
         run = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=all",
@@ -153,14 +153,17 @@ def test_the_header_documents_every_function_and_the_storage_order(ur5, built):
     for e in catalog.collect(ur5, catalog.DEFAULT_FUNCTIONS):
         sig = f"int ur5_{e.key}({''.join(f'const double *{a}, ' for a in e.in_names)}double *{e.out_name});"
         assert sig in h
-        assert f"long ur5_{e.key}_batch(long n_states," in h
+        ins = ''.join(f'const double *{a}, ' for a in e.in_names)
+        assert f"long ur5_{e.key}_batch(long n_states, {ins}double *{e.out_name}, int threads);" in h
+        assert f"long ur5_{e.key}_batch_f32(long n_states, {ins.replace('double', 'float')}float *{e.out_name}, " \
+               "int threads);" in h
 
 
 @needs_cc
 def test_the_makefile_honours_cflags(built, tmp_path):
     out, _ = built
     for f in out.iterdir():
-        if f.suffix in (".c", ".h") or f.name == "Makefile":
+        if f.suffix in (".c", ".h", ".inc") or f.name == "Makefile":
             shutil.copy(f, tmp_path / f.name)
     run = subprocess.run(["make", "-n", "all", "CFLAGS=-O1 -DSYMKIN_MARK"], cwd=tmp_path, capture_output=True,
                          text=True, check=True)
@@ -206,7 +209,7 @@ def test_python_module_matches_casadi_single_and_batched(ur5, built, backend):
             got = f(*args)
             assert got.shape == want.shape
             np.testing.assert_allclose(got, want, atol=ATOL, rtol=0, err_msg=key)
-            np.testing.assert_array_equal(batch[k], got)
+            assert_batch_close(batch[k], got, err_msg=key)
             np.testing.assert_array_equal(f(*[list(a) for a in args]), got)   # lists are converted
         assert batch.shape == (K,) + want.shape
     for frame in ("base", "space", "body"):

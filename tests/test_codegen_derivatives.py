@@ -4,7 +4,8 @@ The UR5 is exported once (C, Python, casadi; -O1 to keep the build short) with `
 ``aba_derivatives`` (three outputs each), ``Minv``, ``dtau_dq`` and ``jacobian_dot``. The C library
 (through ctypes, single and batched), the Python module (extension and ctypes backends) and the
 ``.casadi`` files must give CasADi's in-memory values to 1e-12 relative to max(1, |value|): they evaluate the
-same expressions in the same order (observed: identical bits).
+same expressions in the same order (observed: identical bits). A batched call (the vector kernels of
+NAME_batch.c) equals the single-state call to 1e-12 of the largest entry (helpers.assert_batch_close).
 """
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import export_ur5  # noqa: E402
+from helpers import assert_batch_close, export_ur5  # noqa: E402
 from symkin.cli import main
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
@@ -69,7 +70,7 @@ def test_c_library_gives_the_casadi_values_single_and_batched(ur5, built):
         single, batch = getattr(lib, f"ur5_{e.key}"), getattr(lib, f"ur5_{e.key}_batch")
         outs_b = [np.zeros((K,) + o.shape) for o in e.outputs]
         assert batch(ctypes.c_long(K), *[a.ctypes.data_as(ctypes.c_void_p) for a in ins[:e.n_in]],
-                     *[o.ctypes.data_as(ctypes.c_void_p) for o in outs_b]) == 0
+                     *[o.ctypes.data_as(ctypes.c_void_p) for o in outs_b], ctypes.c_int(1)) == 0
         for k in range(K):
             args = [np.ascontiguousarray(a[k]) for a in ins[:e.n_in]]
             outs = [np.zeros(o.shape) for o in e.outputs]
@@ -77,7 +78,7 @@ def test_c_library_gives_the_casadi_values_single_and_batched(ur5, built):
                           *[o.ctypes.data_as(ctypes.c_void_p) for o in outs]) == 0
             for got, got_b, want in zip(outs, outs_b, _reference(ur5, e.key, args)):
                 assert rel(got, want) < 1e-12, e.key
-                np.testing.assert_array_equal(got_b[k], got)
+                assert_batch_close(got_b[k], got, err_msg=e.key)
 
 
 @pytest.mark.parametrize("backend", [None, "ctypes"])
@@ -121,7 +122,7 @@ def test_header_declares_every_output_and_its_cost(ur5, built):
     assert ("int ur5_rnea_derivatives(const double *q, const double *qd, const double *qdd, double *dtau_dq, "
             "double *dtau_dqd, double *M);") in h
     assert "long ur5_aba_derivatives_batch(long n_states, const double *q, const double *qd, const double *tau, " \
-           "double *dqdd_dq, double *dqdd_dqd, double *Minv);" in h
+           "double *dqdd_dq, double *dqdd_dqd, double *Minv, int threads);" in h
     costs = [line for line in h.splitlines() if "cost:" in line]
     assert len(costs) == len(catalog.collect(ur5, FUNCTIONS))
     assert all("mul" in c and "add" in c and "transcendental" in c and "SX instructions" in c for c in costs)

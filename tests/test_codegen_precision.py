@@ -34,8 +34,9 @@ def test_single_precision_library_is_float_and_accurate(name, tmp_path):
               warn=lambda m: None)
     header = (out / f"{name}.h").read_text()
     assert f"int {name}_fk(const float *q, float *T_world_tool);" in header
-    assert f"long {name}_qdd_batch(long n_states, const float *q, const float *qd, const float *tau, float *qdd);" \
-        in header
+    assert f"long {name}_qdd_batch(long n_states, const float *q, const float *qd, const float *tau, float *qdd, " \
+        "int threads);" in header
+    assert "_batch_f32" not in header                  # the float variants of a double export only
     if shutil.which("nm"):
         undefined = set(subprocess.run(["nm", "-u", str(out / f"lib{name}.a")], capture_output=True, text=True,
                                        check=True).stdout.split())
@@ -64,4 +65,5 @@ def test_double_is_the_default_and_single_changes_only_the_c_number_type():
     single = ex.render_files(robot, targets=["c"], functions=["fk", "M"], precision="single")
     assert "const double *q" in double["planar2r.h"] and "float" not in double["planar2r.c"].split("symkin wrappers")[1]
     assert "const float *q" in single["planar2r.h"] and "#include <tgmath.h>" in single["planar2r.c"]
-    assert set(single) == set(double)
+    assert set(single) == set(double) - {"planar2r_kernels.inc"}      # no vector kernels in float
+    assert "_batch_f32(" in double["planar2r.h"] and "_batch_f32" not in single["planar2r.h"]

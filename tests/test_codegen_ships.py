@@ -139,13 +139,14 @@ int main(void) {
   printf("ok %d %d\n", rc, isfinite(out[0]) && isfinite(out[1]));
   rc = pointmass2r_qdd(q_sing, qd, tau, out);
   printf("singular %d %d\n", rc, isfinite(out[0]) && isfinite(out[1]));
-  rcb = pointmass2r_qdd_batch(4, Q, QD, TAU, out);
+  rcb = pointmass2r_qdd_batch(4, Q, QD, TAU, out, 2);
   printf("batch %ld\n", rcb);
   printf("batch_written %d\n", isfinite(out[6]) || isfinite(out[7]) ? 0 : 1);
-  printf("batch_ok %ld\n", pointmass2r_qdd_batch(2, Q, QD, TAU, out));
-  printf("fk_nan_input %ld\n", pointmass2r_fk_batch(3, QF, T));
-  printf("null %d %ld %ld\n", pointmass2r_fk(0, T), pointmass2r_fk_batch(1, QF, 0), pointmass2r_fk_batch(-1, QF, T));
-  printf("empty %ld\n", pointmass2r_fk_batch(0, 0, 0));
+  printf("batch_ok %ld\n", pointmass2r_qdd_batch(2, Q, QD, TAU, out, 1));
+  printf("fk_nan_input %ld\n", pointmass2r_fk_batch(3, QF, T, 0));
+  printf("null %d %ld %ld %ld\n", pointmass2r_fk(0, T), pointmass2r_fk_batch(1, QF, 0, 1),
+         pointmass2r_fk_batch(-1, QF, T, 1), pointmass2r_fk_batch(1, QF, T, -1));
+  printf("empty %ld\n", pointmass2r_fk_batch(0, 0, 0, 1));
   printf("macros %d %d %d\n", POINTMASS2R_OK, POINTMASS2R_NOT_FINITE, POINTMASS2R_BAD_ARGUMENT);
   return 0;
 }
@@ -180,7 +181,7 @@ def test_a_non_finite_output_is_a_return_code_and_a_batch_names_its_first_state(
     assert got["batch_written"] == "1"           # every state is still evaluated and written
     assert got["batch_ok"] == "0"
     assert got["fk_nan_input"] == "2"            # state 1 holds a NaN
-    assert got["null"] == "-1 -1 -1"
+    assert got["null"] == "-1 -1 -1 -1"          # NULL pointer, n_states < 0, threads < 0
     assert got["empty"] == "0"
     assert got["macros"] == "0 1 -1"
 

@@ -9,7 +9,8 @@ here with the in-memory CasADi functions and with Pinocchio on the URDF Panda.
 
 Tolerance 1e-10 absolute: the C is CasADi's own expression graph (agreement to rounding,
 ~1e-14) and Pinocchio computes the same quantities with other algorithms in doubles
-(observed ~1e-13 on M, tau up to ~100 N m).
+(observed ~1e-13 on M, tau up to ~100 N m). A batch (the vector kernels) equals the single-state
+calls to 1e-12 of the largest entry (helpers.assert_batch_close).
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ import numpy as np
 import pytest
 
 import symkin
+from helpers import assert_batch_close  # noqa: E402
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
 
@@ -115,8 +117,8 @@ def test_numpy_only_module_matches_casadi_single_and_batched(panda, results, bac
     for e in catalog.collect(panda, catalog.DEFAULT_FUNCTIONS):
         args = [q, qd, qdd][:e.n_in]      # qdd(q, qd, tau): qdd's third input is a torque
         assert r[e.key].shape == (K,) + e.out_shape
-        np.testing.assert_array_equal(r[e.key + "_batch"], r[e.key], err_msg=e.key)
         for k in range(K):
+            assert_batch_close(r[e.key + "_batch"][k], r[e.key][k], err_msg=e.key)
             want = np.array(e.function(*[a[k] for a in args])).reshape(e.out_shape)
             np.testing.assert_allclose(r[e.key][k], want, atol=ATOL, rtol=0, err_msg=e.key)
 
