@@ -17,10 +17,20 @@ project(panda VERSION 0.1.0 LANGUAGES C)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-set(panda_SOURCES panda.c)
+set(panda_SOURCES panda.c panda_batch.c)
 set(panda_LIBM "")
 if(NOT MSVC)
   set(panda_LIBM m)
+endif()
+# the _batch functions split a batch over POSIX threads; OFF (or no pthreads): the calling thread only
+option(panda_THREADS "split the _batch functions over threads (POSIX threads)" ON)
+set(panda_USE_THREADS OFF)
+if(panda_THREADS)
+  set(THREADS_PREFER_PTHREAD_FLAG ON)
+  find_package(Threads)
+  if(CMAKE_USE_PTHREADS_INIT)
+    set(panda_USE_THREADS ON)
+  endif()
 endif()
 
 # the targets are symkin_panda[_static] here (never a name CMake reserves, like test or all),
@@ -35,6 +45,11 @@ foreach(target panda panda_static)
   target_include_directories(symkin_${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                                      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(symkin_${target} PRIVATE ${panda_LIBM})
+  if(panda_USE_THREADS)
+    target_link_libraries(symkin_${target} PRIVATE Threads::Threads)
+  else()
+    target_compile_definitions(symkin_${target} PRIVATE SYMKIN_NO_THREADS)
+  endif()
   set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                                                     PUBLIC_HEADER panda.h)
   # the same names as after find_package(), for add_subdirectory() users
@@ -48,8 +63,14 @@ install(TARGETS symkin_panda symkin_panda_static EXPORT pandaTargets
         PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/panda)
 install(EXPORT pandaTargets NAMESPACE symkin:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/panda)
+# the static library needs the threads library at the consumer's link step: find it there too
+set(panda_CONFIG_DEPENDENCIES "")
+if(panda_USE_THREADS)
+  set(panda_CONFIG_DEPENDENCIES
+      "include(CMakeFindDependencyMacro)\nset(THREADS_PREFER_PTHREAD_FLAG ON)\nfind_dependency(Threads)\n")
+endif()
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/pandaConfig.cmake
-     "include(\"\${CMAKE_CURRENT_LIST_DIR}/pandaTargets.cmake\")\n")
+     "${panda_CONFIG_DEPENDENCIES}include(\"\${CMAKE_CURRENT_LIST_DIR}/pandaTargets.cmake\")\n")
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/pandaConfigVersion.cmake
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/pandaConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/pandaConfigVersion.cmake

@@ -3,9 +3,10 @@
  * _panda_ext: a small CPython extension that calls panda.c directly, so that
  * panda.py costs well under a microsecond per call (ctypes costs several). It needs
  * only the Python headers: arrays are read and written through the buffer protocol, and
- * panda.py passes in the two helpers it uses (`_setup(as_input, empty)`). Arguments,
- * dtypes, shapes and finiteness are checked with the same messages as panda.py's ctypes
- * backend.
+ * panda.py passes in the helpers it uses (`_setup(as_input, empty, options, out_arrays)`).
+ * Arguments, dtypes, shapes, finiteness and the options threads=, dtype=, out= are checked with the
+ * same messages as panda.py's ctypes backend (the options by the same Python functions).
+ * Batches run with the GIL released.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -18,7 +19,8 @@
 #define MAX_OUT 1
 
 typedef int (*single_fn)(const double *const *in, double *const *out);
-typedef long (*batch_fn)(long n_states, const double *const *in, double *const *out);
+typedef long (*batch_fn)(long n_states, const double *const *in, double *const *out, int threads);
+typedef long (*batch32_fn)(long n_states, const float *const *in, float *const *out, int threads);
 
 typedef struct {
   const char *name;
@@ -32,18 +34,28 @@ typedef struct {
   Py_ssize_t out_size[MAX_OUT];
   single_fn single;
   batch_fn batch;
+  batch32_fn batch32;
   PyObject **single_shape;   /* the cached shape tuples of one result (n_out of them) */
 } fspec;
 
 static PyObject *asarray_ = NULL;   /* (x, function, argument) -> float64 C-order array; TypeError if not real */
 static PyObject *empty_ = NULL;     /* np.empty */
+static PyObject *options_ = NULL;   /* (function, threads, dtype) -> (threads, float32?): panda.py's _options */
+static PyObject *float32_ = NULL;   /* np.float32 */
+static PyObject *one_ = NULL;       /* the int 1 (threads= when not given) */
+static PyObject *out_arrays_ = NULL;  /* (function, out, N or None, float32?, inputs) -> the arrays of out= */
 
-static int get_input(const fspec *s, int i, PyObject *obj, Py_buffer *view, PyObject **owned) {
+/* a buffer of doubles (floats when f32) in native order */
+static int is_real(const Py_buffer *view, int f32) {
+  const char c = f32 ? 'f' : 'd', *f = view->format;
+  return view->itemsize == (f32 ? 4 : 8) && f &&
+         ((f[0] == c && !f[1]) || ((f[0] == '<' || f[0] == '=' || f[0] == '@') && f[1] == c && !f[2]));
+}
+
+static int get_input(const fspec *s, int i, PyObject *obj, Py_buffer *view, PyObject **owned, int f32) {
   *owned = NULL;
   if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
-    const char *f = view->format;
-    if (view->itemsize == 8 && f && (strcmp(f, "d") == 0 || strcmp(f, "<d") == 0 || strcmp(f, "=d") == 0))
-      return 0;
+    if (is_real(view, f32)) return 0;
     PyBuffer_Release(view);
   } else {
     PyErr_Clear();
@@ -54,7 +66,8 @@ static int get_input(const fspec *s, int i, PyObject *obj, Py_buffer *view, PyOb
   }
   /* panda.py's _as_input: the same conversion and dtype errors as the ctypes backend */
   /* s is NULL for the ik_all method (its own argument handling): inputs T (0) and free (1) */
-  *owned = PyObject_CallFunction(asarray_, "Oss", obj, s ? s->name : "ik_all", s ? s->in_names[i] : (i == 0 ? "T" : "free"));
+  *owned = PyObject_CallFunction(asarray_, "OssO", obj, s ? s->name : "ik_all",
+                                 s ? s->in_names[i] : (i == 0 ? "T" : "free"), f32 ? Py_True : Py_False);
   if (!*owned) return -1;
   if (PyObject_GetBuffer(*owned, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) != 0) {
     Py_CLEAR(*owned);
@@ -90,13 +103,15 @@ static int shape_error(const fspec *s, int i, const Py_buffer *v) {
 }
 
 /* 0 when every entry is finite, else a ValueError naming the first entry that is not. */
-static int check_finite(const fspec *s, int i, const Py_buffer *v) {
+static int check_finite(const fspec *s, int i, const Py_buffer *v, int f32) {
   const double *x = (const double *)v->buf;
-  Py_ssize_t k, count = v->len / (Py_ssize_t)sizeof(double), len = s->in_len[i];
+  const float *x32 = (const float *)v->buf;
+  Py_ssize_t k, count = v->len / (Py_ssize_t)(f32 ? sizeof(float) : sizeof(double)), len = s->in_len[i];
   for (k = 0; k < count; ++k) {
-    if (isfinite(x[k])) continue;
+    const double xk = f32 ? (double)x32[k] : x[k];
+    if (isfinite(xk)) continue;
     {
-      const char *what = isnan(x[k]) ? "nan" : (x[k] > 0 ? "inf" : "-inf");
+      const char *what = isnan(xk) ? "nan" : (xk > 0 ? "inf" : "-inf");
       if (v->ndim == 2)
         PyErr_Format(PyExc_ValueError, "%s(): %s must be finite; %s[%zd, %zd] is %s", s->name, s->in_names[i],
                      s->in_names[i], k / len, k % len, what);
@@ -109,13 +124,29 @@ static int check_finite(const fspec *s, int i, const Py_buffer *v) {
   return 0;
 }
 
-/* Positional and keyword arguments -> objs[0..n_in-1], with the ctypes backend's messages. */
-static int bind_args(const fspec *s, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames, PyObject **objs) {
-  Py_ssize_t k, nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0;
+/* the keyword-only options, in this order (opts[k]: NULL when not given) */
+#define N_OPTIONS 3
+static const char *const option_names[N_OPTIONS] = {"threads", "dtype", "out"};
+
+/* Positional and keyword arguments -> objs[0..n_in-1] and opts[0..N_OPTIONS-1], with the ctypes
+ * backend's messages (which count the arguments other than the options). */
+static int bind_args(const fspec *s, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames, PyObject **objs,
+                     PyObject **opts) {
+  Py_ssize_t k, nkw = kwnames ? PyTuple_GET_SIZE(kwnames) : 0, n_options = 0;
   int i;
+  for (k = 0; k < nkw; ++k) {
+    const char *kw = PyUnicode_AsUTF8(PyTuple_GET_ITEM(kwnames, k));
+    int j;
+    if (!kw) return -1;
+    for (j = 0; j < N_OPTIONS; ++j)
+      if (strcmp(kw, option_names[j]) == 0) {
+        opts[j] = args[nargs + k];
+        ++n_options;
+      }
+  }
   if (nargs > s->n_in) {
     PyErr_Format(PyExc_TypeError, "%s() takes %d argument%s (%zd given)", s->name, s->n_in,
-                 s->n_in == 1 ? "" : "s", nargs + nkw);
+                 s->n_in == 1 ? "" : "s", nargs + nkw - n_options);
     return -1;
   }
   for (i = 0; i < nargs; ++i) objs[i] = args[i];
@@ -123,6 +154,9 @@ static int bind_args(const fspec *s, PyObject *const *args, Py_ssize_t nargs, Py
     const char *kw = PyUnicode_AsUTF8(PyTuple_GET_ITEM(kwnames, k));
     int j, found = -1;
     if (!kw) return -1;
+    for (j = 0; j < N_OPTIONS; ++j)
+      if (strcmp(kw, option_names[j]) == 0) found = -2;
+    if (found == -2) continue;
     for (j = 0; j < s->n_in; ++j)
       if (strcmp(kw, s->in_names[j]) == 0) found = j;
     if (found < 0) {
@@ -155,27 +189,39 @@ static void status_error(const fspec *s, long rc, Py_ssize_t n_states) {
 }
 
 static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
-  PyObject *objs[MAX_IN] = {NULL};
+  PyObject *objs[MAX_IN] = {NULL}, *opts[N_OPTIONS] = {NULL};
   Py_buffer views[MAX_IN];
   PyObject *owned[MAX_IN] = {NULL};
-  const double *ptr[MAX_IN];
-  int got = 0, i;
+  const void *ptr[MAX_IN];
+  int got = 0, i, threads = 1, f32 = 0;
   long rc;
   Py_ssize_t n_states = -1;
-  PyObject *outs[MAX_OUT] = {NULL}, *shape = NULL, *result = NULL;
+  PyObject *outs[MAX_OUT] = {NULL}, *shape = NULL, *result = NULL, *given = NULL;
   Py_buffer ov[MAX_OUT];
-  double *optr[MAX_OUT];
+  void *optr[MAX_OUT];
   int o, made = 0;
 
-  if (bind_args(s, args, nargs, kwnames, objs) != 0) return NULL;
+  if (bind_args(s, args, nargs, kwnames, objs, opts) != 0) return NULL;
+  if (opts[2] == Py_None) opts[2] = NULL;
+  if (opts[0] || (opts[1] && opts[1] != Py_None)) {   /* threads=, dtype=: checked by panda.py's _options */
+    PyObject *r;
+    if (!options_) {
+      PyErr_SetString(PyExc_RuntimeError, "_panda_ext: _setup() was not called");
+      return NULL;
+    }
+    r = PyObject_CallFunction(options_, "sOO", s->name, opts[0] ? opts[0] : one_, opts[1] ? opts[1] : Py_None);
+    if (!r) return NULL;
+    if (!PyArg_ParseTuple(r, "ip", &threads, &f32)) { Py_DECREF(r); return NULL; }
+    Py_DECREF(r);
+  }
   for (i = 0; i < s->n_in; ++i) {
     Py_ssize_t lead, len = s->in_len[i];
-    if (get_input(s, i, objs[i], &views[i], &owned[i]) != 0) goto fail;
+    if (get_input(s, i, objs[i], &views[i], &owned[i], f32) != 0) goto fail;
     ++got;
-    ptr[i] = (const double *)views[i].buf;
+    ptr[i] = views[i].buf;
     if (!s->in_batched[i]) {
       if (views[i].ndim != 1 || views[i].shape[0] != len) { shape_error(s, i, &views[i]); goto fail; }
-      if (check_finite(s, i, &views[i]) != 0) goto fail;
+      if (check_finite(s, i, &views[i], f32) != 0) goto fail;
       continue;
     }
     if (views[i].ndim == 1 && views[i].shape[0] == len) lead = -1;
@@ -187,9 +233,42 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
       goto fail;
     }
     n_states = lead;
-    if (check_finite(s, i, &views[i]) != 0) goto fail;
+    if (check_finite(s, i, &views[i], f32) != 0) goto fail;
+  }
+  if (opts[2]) {                            /* out=: checked by panda.py's _out_arrays */
+    PyObject *inputs, *lead = NULL;
+    if (!out_arrays_) {
+      PyErr_SetString(PyExc_RuntimeError, "_panda_ext: _setup() was not called");
+      goto fail;
+    }
+    inputs = PyTuple_New(s->n_in);
+    if (!inputs) goto fail;
+    for (i = 0; i < s->n_in; ++i) {
+      PyObject *a = owned[i] ? owned[i] : objs[i];
+      Py_INCREF(a);
+      PyTuple_SET_ITEM(inputs, i, a);
+    }
+    lead = n_states < 0 ? Py_None : PyLong_FromSsize_t(n_states);
+    if (lead == Py_None) Py_INCREF(lead);
+    given = lead ? PyObject_CallFunction(out_arrays_, "sOOOO", s->name, opts[2], lead, f32 ? Py_True : Py_False,
+                                         inputs) : NULL;
+    Py_XDECREF(lead);
+    Py_DECREF(inputs);
+    if (!given) goto fail;
+    if (!PyTuple_Check(given) || PyTuple_GET_SIZE(given) != s->n_out) {
+      PyErr_Format(PyExc_RuntimeError, "%s(): _out_arrays returned no tuple of %d arrays", s->name, s->n_out);
+      goto fail;
+    }
   }
   for (o = 0; o < s->n_out; ++o) {
+    if (given) {
+      outs[o] = PyTuple_GET_ITEM(given, o);
+      Py_INCREF(outs[o]);
+      if (PyObject_GetBuffer(outs[o], &ov[o], PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) != 0) goto fail;
+      optr[o] = ov[o].buf;
+      ++made;
+      continue;
+    }
     if (n_states < 0) {
       if (!s->single_shape[o])
         s->single_shape[o] = s->out_ndim[o] == 1 ? Py_BuildValue("(n)", s->out_shape[o][0])
@@ -201,21 +280,26 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
                                   : Py_BuildValue("(nnn)", n_states, s->out_shape[o][0], s->out_shape[o][1]);
     }
     if (!shape) goto fail;
-    outs[o] = PyObject_CallOneArg(empty_, shape);
+    outs[o] = f32 ? PyObject_CallFunctionObjArgs(empty_, shape, float32_, NULL) : PyObject_CallOneArg(empty_, shape);
     Py_CLEAR(shape);
     if (!outs[o]) goto fail;
     if (PyObject_GetBuffer(outs[o], &ov[o], PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) != 0) goto fail;
-    optr[o] = (double *)ov[o].buf;
+    optr[o] = ov[o].buf;
     ++made;
   }
-  if (n_states < 0) {
-    rc = s->single(ptr, optr);
-  } else if (n_states >= 64) {
+  Py_CLEAR(given);
+  if (n_states < 0 && !f32) {
+    rc = s->single((const double *const *)ptr, (double *const *)optr);
+  } else if (n_states < 0) {
+    rc = s->batch32(1, (const float *const *)ptr, (float *const *)optr, 1);
+  } else if (n_states >= 64 || threads != 1) {   /* the GIL is released while the batch runs */
     Py_BEGIN_ALLOW_THREADS
-    rc = s->batch((long)n_states, ptr, optr);
+    rc = f32 ? s->batch32((long)n_states, (const float *const *)ptr, (float *const *)optr, threads)
+             : s->batch((long)n_states, (const double *const *)ptr, (double *const *)optr, threads);
     Py_END_ALLOW_THREADS
   } else {
-    rc = s->batch((long)n_states, ptr, optr);
+    rc = f32 ? s->batch32((long)n_states, (const float *const *)ptr, (float *const *)optr, threads)
+             : s->batch((long)n_states, (const double *const *)ptr, (double *const *)optr, threads);
   }
   for (o = 0; o < made; ++o) PyBuffer_Release(&ov[o]);
   made = 0;
@@ -230,6 +314,7 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
   for (o = 0; o < s->n_out; ++o) PyTuple_SET_ITEM(result, o, outs[o]);   /* steals the references */
   return result;
 fail:
+  Py_XDECREF(given);
   for (o = 0; o < made; ++o) PyBuffer_Release(&ov[o]);
   for (o = 0; o < s->n_out; ++o) Py_XDECREF(outs[o]);
   for (i = 0; i < got; ++i) { PyBuffer_Release(&views[i]); Py_XDECREF(owned[i]); }
@@ -238,92 +323,106 @@ fail:
 }
 
 static int s_fk(const double *const *in, double *const *out) { return panda_fk(in[0], out[0]); }
-static long b_fk(long n_states, const double *const *in, double *const *out) { return panda_fk_batch(n_states, in[0], out[0]); }
+static long b_fk(long n_states, const double *const *in, double *const *out, int threads) { return panda_fk_batch(n_states, in[0], out[0], threads); }
+static long b32_fk(long n_states, const float *const *in, float *const *out, int threads) { return panda_fk_batch_f32(n_states, in[0], out[0], threads); }
 static PyObject *shape_fk[MAX_OUT] = {NULL};
-static const fspec spec_fk = { "fk", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 4, 4 } }, { 16 }, s_fk, b_fk, shape_fk };
+static const fspec spec_fk = { "fk", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 4, 4 } }, { 16 }, s_fk, b_fk, b32_fk, shape_fk };
 static PyObject *py_fk(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_fk, args, nargs, kwnames);
 }
 
 static int s_jacobian_base(const double *const *in, double *const *out) { return panda_jacobian_base(in[0], out[0]); }
-static long b_jacobian_base(long n_states, const double *const *in, double *const *out) { return panda_jacobian_base_batch(n_states, in[0], out[0]); }
+static long b_jacobian_base(long n_states, const double *const *in, double *const *out, int threads) { return panda_jacobian_base_batch(n_states, in[0], out[0], threads); }
+static long b32_jacobian_base(long n_states, const float *const *in, float *const *out, int threads) { return panda_jacobian_base_batch_f32(n_states, in[0], out[0], threads); }
 static PyObject *shape_jacobian_base[MAX_OUT] = {NULL};
-static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 6, 7 } }, { 42 }, s_jacobian_base, b_jacobian_base, shape_jacobian_base };
+static const fspec spec_jacobian_base = { "jacobian_base", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 6, 7 } }, { 42 }, s_jacobian_base, b_jacobian_base, b32_jacobian_base, shape_jacobian_base };
 static PyObject *py_jacobian_base(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_base, args, nargs, kwnames);
 }
 
 static int s_jacobian_space(const double *const *in, double *const *out) { return panda_jacobian_space(in[0], out[0]); }
-static long b_jacobian_space(long n_states, const double *const *in, double *const *out) { return panda_jacobian_space_batch(n_states, in[0], out[0]); }
+static long b_jacobian_space(long n_states, const double *const *in, double *const *out, int threads) { return panda_jacobian_space_batch(n_states, in[0], out[0], threads); }
+static long b32_jacobian_space(long n_states, const float *const *in, float *const *out, int threads) { return panda_jacobian_space_batch_f32(n_states, in[0], out[0], threads); }
 static PyObject *shape_jacobian_space[MAX_OUT] = {NULL};
-static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 6, 7 } }, { 42 }, s_jacobian_space, b_jacobian_space, shape_jacobian_space };
+static const fspec spec_jacobian_space = { "jacobian_space", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 6, 7 } }, { 42 }, s_jacobian_space, b_jacobian_space, b32_jacobian_space, shape_jacobian_space };
 static PyObject *py_jacobian_space(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_space, args, nargs, kwnames);
 }
 
 static int s_jacobian_body(const double *const *in, double *const *out) { return panda_jacobian_body(in[0], out[0]); }
-static long b_jacobian_body(long n_states, const double *const *in, double *const *out) { return panda_jacobian_body_batch(n_states, in[0], out[0]); }
+static long b_jacobian_body(long n_states, const double *const *in, double *const *out, int threads) { return panda_jacobian_body_batch(n_states, in[0], out[0], threads); }
+static long b32_jacobian_body(long n_states, const float *const *in, float *const *out, int threads) { return panda_jacobian_body_batch_f32(n_states, in[0], out[0], threads); }
 static PyObject *shape_jacobian_body[MAX_OUT] = {NULL};
-static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 6, 7 } }, { 42 }, s_jacobian_body, b_jacobian_body, shape_jacobian_body };
+static const fspec spec_jacobian_body = { "jacobian_body", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 6, 7 } }, { 42 }, s_jacobian_body, b_jacobian_body, b32_jacobian_body, shape_jacobian_body };
 static PyObject *py_jacobian_body(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_jacobian_body, args, nargs, kwnames);
 }
 
 static int s_M(const double *const *in, double *const *out) { return panda_M(in[0], out[0]); }
-static long b_M(long n_states, const double *const *in, double *const *out) { return panda_M_batch(n_states, in[0], out[0]); }
+static long b_M(long n_states, const double *const *in, double *const *out, int threads) { return panda_M_batch(n_states, in[0], out[0], threads); }
+static long b32_M(long n_states, const float *const *in, float *const *out, int threads) { return panda_M_batch_f32(n_states, in[0], out[0], threads); }
 static PyObject *shape_M[MAX_OUT] = {NULL};
-static const fspec spec_M = { "M", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 7, 7 } }, { 49 }, s_M, b_M, shape_M };
+static const fspec spec_M = { "M", 1, { "q" }, { 7 }, { 1 }, 1, { 2 }, { { 7, 7 } }, { 49 }, s_M, b_M, b32_M, shape_M };
 static PyObject *py_M(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_M, args, nargs, kwnames);
 }
 
 static int s_C(const double *const *in, double *const *out) { return panda_C(in[0], in[1], out[0]); }
-static long b_C(long n_states, const double *const *in, double *const *out) { return panda_C_batch(n_states, in[0], in[1], out[0]); }
+static long b_C(long n_states, const double *const *in, double *const *out, int threads) { return panda_C_batch(n_states, in[0], in[1], out[0], threads); }
+static long b32_C(long n_states, const float *const *in, float *const *out, int threads) { return panda_C_batch_f32(n_states, in[0], in[1], out[0], threads); }
 static PyObject *shape_C[MAX_OUT] = {NULL};
-static const fspec spec_C = { "C", 2, { "q", "qd" }, { 7, 7 }, { 1, 1 }, 1, { 2 }, { { 7, 7 } }, { 49 }, s_C, b_C, shape_C };
+static const fspec spec_C = { "C", 2, { "q", "qd" }, { 7, 7 }, { 1, 1 }, 1, { 2 }, { { 7, 7 } }, { 49 }, s_C, b_C, b32_C, shape_C };
 static PyObject *py_C(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_C, args, nargs, kwnames);
 }
 
 static int s_g(const double *const *in, double *const *out) { return panda_g(in[0], out[0]); }
-static long b_g(long n_states, const double *const *in, double *const *out) { return panda_g_batch(n_states, in[0], out[0]); }
+static long b_g(long n_states, const double *const *in, double *const *out, int threads) { return panda_g_batch(n_states, in[0], out[0], threads); }
+static long b32_g(long n_states, const float *const *in, float *const *out, int threads) { return panda_g_batch_f32(n_states, in[0], out[0], threads); }
 static PyObject *shape_g[MAX_OUT] = {NULL};
-static const fspec spec_g = { "g", 1, { "q" }, { 7 }, { 1 }, 1, { 1 }, { { 7, 0 } }, { 7 }, s_g, b_g, shape_g };
+static const fspec spec_g = { "g", 1, { "q" }, { 7 }, { 1 }, 1, { 1 }, { { 7, 0 } }, { 7 }, s_g, b_g, b32_g, shape_g };
 static PyObject *py_g(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_g, args, nargs, kwnames);
 }
 
 static int s_tau(const double *const *in, double *const *out) { return panda_tau(in[0], in[1], in[2], out[0]); }
-static long b_tau(long n_states, const double *const *in, double *const *out) { return panda_tau_batch(n_states, in[0], in[1], in[2], out[0]); }
+static long b_tau(long n_states, const double *const *in, double *const *out, int threads) { return panda_tau_batch(n_states, in[0], in[1], in[2], out[0], threads); }
+static long b32_tau(long n_states, const float *const *in, float *const *out, int threads) { return panda_tau_batch_f32(n_states, in[0], in[1], in[2], out[0], threads); }
 static PyObject *shape_tau[MAX_OUT] = {NULL};
-static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, { 7, 7, 7 }, { 1, 1, 1 }, 1, { 1 }, { { 7, 0 } }, { 7 }, s_tau, b_tau, shape_tau };
+static const fspec spec_tau = { "tau", 3, { "q", "qd", "qdd" }, { 7, 7, 7 }, { 1, 1, 1 }, 1, { 1 }, { { 7, 0 } }, { 7 }, s_tau, b_tau, b32_tau, shape_tau };
 static PyObject *py_tau(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_tau, args, nargs, kwnames);
 }
 
 static int s_qdd(const double *const *in, double *const *out) { return panda_qdd(in[0], in[1], in[2], out[0]); }
-static long b_qdd(long n_states, const double *const *in, double *const *out) { return panda_qdd_batch(n_states, in[0], in[1], in[2], out[0]); }
+static long b_qdd(long n_states, const double *const *in, double *const *out, int threads) { return panda_qdd_batch(n_states, in[0], in[1], in[2], out[0], threads); }
+static long b32_qdd(long n_states, const float *const *in, float *const *out, int threads) { return panda_qdd_batch_f32(n_states, in[0], in[1], in[2], out[0], threads); }
 static PyObject *shape_qdd[MAX_OUT] = {NULL};
-static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, { 7, 7, 7 }, { 1, 1, 1 }, 1, { 1 }, { { 7, 0 } }, { 7 }, s_qdd, b_qdd, shape_qdd };
+static const fspec spec_qdd = { "qdd", 3, { "q", "qd", "tau" }, { 7, 7, 7 }, { 1, 1, 1 }, 1, { 1 }, { { 7, 0 } }, { 7 }, s_qdd, b_qdd, b32_qdd, shape_qdd };
 static PyObject *py_qdd(PyObject *self, PyObject *const *args, Py_ssize_t nargs, PyObject *kwnames) {
   (void)self;
   return call(&spec_qdd, args, nargs, kwnames);
 }
 
 static PyObject *py_setup(PyObject *self, PyObject *args) {
-  PyObject *a, *e;
+  PyObject *a, *e, *op, *oa, *f32;
   (void)self;
-  if (!PyArg_ParseTuple(args, "OO", &a, &e)) return NULL;
+  if (!PyArg_ParseTuple(args, "OOOOO", &a, &e, &op, &oa, &f32)) return NULL;
   Py_INCREF(a); Py_XSETREF(asarray_, a);
   Py_INCREF(e); Py_XSETREF(empty_, e);
+  Py_INCREF(op); Py_XSETREF(options_, op);
+  Py_INCREF(oa); Py_XSETREF(out_arrays_, oa);
+  Py_INCREF(f32); Py_XSETREF(float32_, f32);
+  if (!one_) one_ = PyLong_FromLong(1);
+  if (!one_) return NULL;
   Py_RETURN_NONE;
 }
 
@@ -338,16 +437,16 @@ static PyObject *py_source_hash(PyObject *self, PyObject *unused) {
 }
 
 static PyMethodDef methods[] = {
-  { "fk", (PyCFunction)(void (*)(void))py_fk, METH_FASTCALL | METH_KEYWORDS, "fk($module, q)\n--\n\nfk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 7) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame." },
-  { "jacobian_base", (PyCFunction)(void (*)(void))py_jacobian_base, METH_FASTCALL | METH_KEYWORDS, "jacobian_base($module, q)\n--\n\njacobian_base(q) -> J_base, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)." },
-  { "jacobian_space", (PyCFunction)(void (*)(void))py_jacobian_space, METH_FASTCALL | METH_KEYWORDS, "jacobian_space($module, q)\n--\n\njacobian_space(q) -> J_space, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)." },
-  { "jacobian_body", (PyCFunction)(void (*)(void))py_jacobian_body, METH_FASTCALL | METH_KEYWORDS, "jacobian_body($module, q)\n--\n\njacobian_body(q) -> J_body, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)." },
-  { "M", (PyCFunction)(void (*)(void))py_M, METH_FASTCALL | METH_KEYWORDS, "M($module, q)\n--\n\nM(q) -> M, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)." },
-  { "C", (PyCFunction)(void (*)(void))py_C, METH_FASTCALL | METH_KEYWORDS, "C($module, q, qd)\n--\n\nC(q, qd) -> C, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)." },
-  { "g", (PyCFunction)(void (*)(void))py_g, METH_FASTCALL | METH_KEYWORDS, "g($module, q)\n--\n\ng(q) -> g, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ng(q): the gravity torques." },
-  { "tau", (PyCFunction)(void (*)(void))py_tau, METH_FASTCALL | METH_KEYWORDS, "tau($module, q, qd, qdd)\n--\n\ntau(q, qd, qdd) -> tau, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics." },
-  { "qdd", (PyCFunction)(void (*)(void))py_qdd, METH_FASTCALL | METH_KEYWORDS, "qdd($module, q, qd, tau)\n--\n\nqdd(q, qd, tau) -> qdd, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out)." },
-  {"_setup", py_setup, METH_VARARGS, "_setup(asarray, empty): the NumPy helpers the module uses"},
+  { "fk", (PyCFunction)(void (*)(void))py_fk, METH_FASTCALL | METH_KEYWORDS, "fk($module, q, *, threads=1, dtype=None, out=None)\n--\n\nfk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 7) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame.\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  { "jacobian_base", (PyCFunction)(void (*)(void))py_jacobian_base, METH_FASTCALL | METH_KEYWORDS, "jacobian_base($module, q, *, threads=1, dtype=None, out=None)\n--\n\njacobian_base(q) -> J_base, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  { "jacobian_space", (PyCFunction)(void (*)(void))py_jacobian_space, METH_FASTCALL | METH_KEYWORDS, "jacobian_space($module, q, *, threads=1, dtype=None, out=None)\n--\n\njacobian_space(q) -> J_space, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  { "jacobian_body", (PyCFunction)(void (*)(void))py_jacobian_body, METH_FASTCALL | METH_KEYWORDS, "jacobian_body($module, q, *, threads=1, dtype=None, out=None)\n--\n\njacobian_body(q) -> J_body, shape (6, 7); inputs of shape (N, 7) give shape (N, 6, 7).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  { "M", (PyCFunction)(void (*)(void))py_M, METH_FASTCALL | METH_KEYWORDS, "M($module, q, *, threads=1, dtype=None, out=None)\n--\n\nM(q) -> M, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  { "C", (PyCFunction)(void (*)(void))py_C, METH_FASTCALL | METH_KEYWORDS, "C($module, q, qd, *, threads=1, dtype=None, out=None)\n--\n\nC(q, qd) -> C, shape (7, 7); inputs of shape (N, 7) give shape (N, 7, 7).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  { "g", (PyCFunction)(void (*)(void))py_g, METH_FASTCALL | METH_KEYWORDS, "g($module, q, *, threads=1, dtype=None, out=None)\n--\n\ng(q) -> g, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ng(q): the gravity torques.\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  { "tau", (PyCFunction)(void (*)(void))py_tau, METH_FASTCALL | METH_KEYWORDS, "tau($module, q, qd, qdd, *, threads=1, dtype=None, out=None)\n--\n\ntau(q, qd, qdd) -> tau, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics.\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  { "qdd", (PyCFunction)(void (*)(void))py_qdd, METH_FASTCALL | METH_KEYWORDS, "qdd($module, q, qd, tau, *, threads=1, dtype=None, out=None)\n--\n\nqdd(q, qd, tau) -> qdd, shape (7,); inputs of shape (N, 7) give shape (N, 7).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return." },
+  {"_setup", py_setup, METH_VARARGS, "_setup(as_input, empty, options, out_arrays, float32): the helpers the module uses"},
   {"spec_hash", py_spec_hash, METH_NOARGS, "the spec hash compiled into this extension"},
   {"source_hash", py_source_hash, METH_NOARGS, "the hash of the C sources compiled into this extension"},
   {NULL, NULL, 0, NULL}

@@ -22,15 +22,22 @@
  *
  * The `_batch` variants evaluate `n_states` states stored one after another (row i of an
  * (n_states, 7) C-order array is state i) and write their results one after another in
- * the same way. They return a long: 0 when every output is finite; k + 1 when state k is the
- * first (lowest index) whose output is not finite (every state is still evaluated and
- * written); PANDA_BAD_ARGUMENT (-1) for n_states < 0 or a NULL pointer (nothing written).
- * A batch of one state returns what the single-state function returns.
+ * the same way; `threads` splits the batch over that many threads (0: one per core, 1: the
+ * calling thread only). They return a long: 0 when every output is finite; k + 1 when state k
+ * is the first (lowest index) whose output is not finite, whatever `threads` (every state is
+ * still evaluated and written); PANDA_BAD_ARGUMENT (-1) for n_states < 0, threads < 0 or a
+ * NULL pointer (nothing written). A batch of one state returns what the single-state function
+ * returns.
+ * They evaluate 8 (AVX-512), 4 (AVX2) or 2 states per instruction (panda_batch.c) and agree
+ * with the single-state functions to rounding (1e-12 of the largest entry); a state's results do
+ * not depend on the batch size, its position or `threads`. `_batch_f32`: float inputs and
+ * outputs, computed in double and rounded to float once (its return code looks at the floats).
  *
  * Thread safety: no global state; the work arrays live on the stack.
- * Linkage: the functions declared here are the only external symbols of panda.c and
- * panda_ik.c (CasADi's internals are static), so several robots link into one program.
- * Depends on libm only. Build: `make` (libpanda.so, libpanda.a), `make python`,
+ * Linkage: the functions declared here are the only external symbols of panda.c,
+ * panda_batch.c and panda_ik.c (CasADi's internals are static), so several robots link
+ * into one program.
+ * Depends on libm only (and libpthread where it is not part of libc). Build: `make` (libpanda.so, libpanda.a), `make python`,
  * `make bench`; or CMake (CMakeLists.txt: targets symkin::panda and symkin::panda_static).
  */
 #ifndef SYMKIN_PANDA_H
@@ -59,6 +66,8 @@ const char *panda_symkin_version(void);
 const char *panda_joint_name(int i);
 double panda_lower(int i);
 double panda_upper(int i);
+/* States the batch functions evaluate per instruction on this CPU: 8, 4, 2 (1: no vector kernels). */
+int panda_batch_lanes(void);
 
 /* panda_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[7]
@@ -66,7 +75,8 @@ double panda_upper(int i);
  *   cost: 80 mul, 0 div, 65 add, 14 transcendental (cos 7, sin 7), 5 other; 196 SX instructions
  */
 int panda_fk(const double *q, double *T_world_tool);
-long panda_fk_batch(long n_states, const double *q, double *T_world_tool);
+long panda_fk_batch(long n_states, const double *q, double *T_world_tool, int threads);
+long panda_fk_batch_f32(long n_states, const float *q, float *T_world_tool, int threads);
 
 /* panda_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[7]
@@ -74,7 +84,8 @@ long panda_fk_batch(long n_states, const double *q, double *T_world_tool);
  *   cost: 134 mul, 0 div, 104 add, 12 transcendental (cos 6, sin 6), 11 other; 319 SX instructions
  */
 int panda_jacobian_base(const double *q, double *J_base);
-long panda_jacobian_base_batch(long n_states, const double *q, double *J_base);
+long panda_jacobian_base_batch(long n_states, const double *q, double *J_base, int threads);
+long panda_jacobian_base_batch_f32(long n_states, const float *q, float *J_base, int threads);
 
 /* panda_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[7]
@@ -82,7 +93,8 @@ long panda_jacobian_base_batch(long n_states, const double *q, double *J_base);
  *   cost: 97 mul, 0 div, 68 add, 12 transcendental (cos 6, sin 6), 12 other; 246 SX instructions
  */
 int panda_jacobian_space(const double *q, double *J_space);
-long panda_jacobian_space_batch(long n_states, const double *q, double *J_space);
+long panda_jacobian_space_batch(long n_states, const double *q, double *J_space, int threads);
+long panda_jacobian_space_batch_f32(long n_states, const float *q, float *J_space, int threads);
 
 /* panda_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[7]
@@ -90,7 +102,8 @@ long panda_jacobian_space_batch(long n_states, const double *q, double *J_space)
  *   cost: 292 mul, 0 div, 212 add, 14 transcendental (cos 7, sin 7), 7 other; 583 SX instructions
  */
 int panda_jacobian_body(const double *q, double *J_body);
-long panda_jacobian_body_batch(long n_states, const double *q, double *J_body);
+long panda_jacobian_body_batch(long n_states, const double *q, double *J_body, int threads);
+long panda_jacobian_body_batch_f32(long n_states, const float *q, float *J_body, int threads);
 
 /* panda_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[7]
@@ -98,7 +111,8 @@ long panda_jacobian_body_batch(long n_states, const double *q, double *J_body);
  *   cost: 275 mul, 0 div, 249 add, 12 transcendental (cos 6, sin 6), 2 other; 671 SX instructions
  */
 int panda_M(const double *q, double *M);
-long panda_M_batch(long n_states, const double *q, double *M);
+long panda_M_batch(long n_states, const double *q, double *M, int threads);
+long panda_M_batch_f32(long n_states, const float *q, float *M, int threads);
 
 /* panda_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[7] qd[7]
@@ -106,7 +120,8 @@ long panda_M_batch(long n_states, const double *q, double *M);
  *   cost: 1063 mul, 0 div, 1027 add, 12 transcendental (cos 6, sin 6), 4 other; 2271 SX instructions
  */
 int panda_C(const double *q, const double *qd, double *C);
-long panda_C_batch(long n_states, const double *q, const double *qd, double *C);
+long panda_C_batch(long n_states, const double *q, const double *qd, double *C, int threads);
+long panda_C_batch_f32(long n_states, const float *q, const float *qd, float *C, int threads);
 
 /* panda_g: g(q): the gravity torques
  *   inputs: q[7]
@@ -114,7 +129,8 @@ long panda_C_batch(long n_states, const double *q, const double *qd, double *C);
  *   cost: 120 mul, 0 div, 81 add, 12 transcendental (cos 6, sin 6), 1 other; 259 SX instructions
  */
 int panda_g(const double *q, double *g);
-long panda_g_batch(long n_states, const double *q, double *g);
+long panda_g_batch(long n_states, const double *q, double *g, int threads);
+long panda_g_batch_f32(long n_states, const float *q, float *g, int threads);
 
 /* panda_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[7] qd[7] qdd[7]
@@ -122,7 +138,8 @@ long panda_g_batch(long n_states, const double *q, double *g);
  *   cost: 494 mul, 0 div, 394 add, 12 transcendental (cos 6, sin 6), 0 other; 994 SX instructions
  */
 int panda_tau(const double *q, const double *qd, const double *qdd, double *tau);
-long panda_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
+long panda_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau, int threads);
+long panda_tau_batch_f32(long n_states, const float *q, const float *qd, const float *qdd, float *tau, int threads);
 
 /* panda_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[7] qd[7] tau[7]
@@ -130,7 +147,8 @@ long panda_tau_batch(long n_states, const double *q, const double *qd, const dou
  *   cost: 914 mul, 28 div, 734 add, 12 transcendental (cos 6, sin 6), 1 other; 1806 SX instructions
  */
 int panda_qdd(const double *q, const double *qd, const double *tau, double *qdd);
-long panda_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
+long panda_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd, int threads);
+long panda_qdd_batch_f32(long n_states, const float *q, const float *qd, const float *tau, float *qdd, int threads);
 
 #ifdef __cplusplus
 }

@@ -17,10 +17,20 @@ project(planar2r VERSION 0.1.0 LANGUAGES C)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-set(planar2r_SOURCES planar2r.c)
+set(planar2r_SOURCES planar2r.c planar2r_batch.c)
 set(planar2r_LIBM "")
 if(NOT MSVC)
   set(planar2r_LIBM m)
+endif()
+# the _batch functions split a batch over POSIX threads; OFF (or no pthreads): the calling thread only
+option(planar2r_THREADS "split the _batch functions over threads (POSIX threads)" ON)
+set(planar2r_USE_THREADS OFF)
+if(planar2r_THREADS)
+  set(THREADS_PREFER_PTHREAD_FLAG ON)
+  find_package(Threads)
+  if(CMAKE_USE_PTHREADS_INIT)
+    set(planar2r_USE_THREADS ON)
+  endif()
 endif()
 
 # the targets are symkin_planar2r[_static] here (never a name CMake reserves, like test or all),
@@ -35,6 +45,11 @@ foreach(target planar2r planar2r_static)
   target_include_directories(symkin_${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                                      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(symkin_${target} PRIVATE ${planar2r_LIBM})
+  if(planar2r_USE_THREADS)
+    target_link_libraries(symkin_${target} PRIVATE Threads::Threads)
+  else()
+    target_compile_definitions(symkin_${target} PRIVATE SYMKIN_NO_THREADS)
+  endif()
   set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                                                     PUBLIC_HEADER planar2r.h)
   # the same names as after find_package(), for add_subdirectory() users
@@ -48,8 +63,14 @@ install(TARGETS symkin_planar2r symkin_planar2r_static EXPORT planar2rTargets
         PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/planar2r)
 install(EXPORT planar2rTargets NAMESPACE symkin:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/planar2r)
+# the static library needs the threads library at the consumer's link step: find it there too
+set(planar2r_CONFIG_DEPENDENCIES "")
+if(planar2r_USE_THREADS)
+  set(planar2r_CONFIG_DEPENDENCIES
+      "include(CMakeFindDependencyMacro)\nset(THREADS_PREFER_PTHREAD_FLAG ON)\nfind_dependency(Threads)\n")
+endif()
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/planar2rConfig.cmake
-     "include(\"\${CMAKE_CURRENT_LIST_DIR}/planar2rTargets.cmake\")\n")
+     "${planar2r_CONFIG_DEPENDENCIES}include(\"\${CMAKE_CURRENT_LIST_DIR}/planar2rTargets.cmake\")\n")
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/planar2rConfigVersion.cmake
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/planar2rConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/planar2rConfigVersion.cmake

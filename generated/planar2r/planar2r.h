@@ -22,15 +22,22 @@
  *
  * The `_batch` variants evaluate `n_states` states stored one after another (row i of an
  * (n_states, 2) C-order array is state i) and write their results one after another in
- * the same way. They return a long: 0 when every output is finite; k + 1 when state k is the
- * first (lowest index) whose output is not finite (every state is still evaluated and
- * written); PLANAR2R_BAD_ARGUMENT (-1) for n_states < 0 or a NULL pointer (nothing written).
- * A batch of one state returns what the single-state function returns.
+ * the same way; `threads` splits the batch over that many threads (0: one per core, 1: the
+ * calling thread only). They return a long: 0 when every output is finite; k + 1 when state k
+ * is the first (lowest index) whose output is not finite, whatever `threads` (every state is
+ * still evaluated and written); PLANAR2R_BAD_ARGUMENT (-1) for n_states < 0, threads < 0 or a
+ * NULL pointer (nothing written). A batch of one state returns what the single-state function
+ * returns.
+ * They evaluate 8 (AVX-512), 4 (AVX2) or 2 states per instruction (planar2r_batch.c) and agree
+ * with the single-state functions to rounding (1e-12 of the largest entry); a state's results do
+ * not depend on the batch size, its position or `threads`. `_batch_f32`: float inputs and
+ * outputs, computed in double and rounded to float once (its return code looks at the floats).
  *
  * Thread safety: no global state; the work arrays live on the stack.
- * Linkage: the functions declared here are the only external symbols of planar2r.c and
- * planar2r_ik.c (CasADi's internals are static), so several robots link into one program.
- * Depends on libm only. Build: `make` (libplanar2r.so, libplanar2r.a), `make python`,
+ * Linkage: the functions declared here are the only external symbols of planar2r.c,
+ * planar2r_batch.c and planar2r_ik.c (CasADi's internals are static), so several robots link
+ * into one program.
+ * Depends on libm only (and libpthread where it is not part of libc). Build: `make` (libplanar2r.so, libplanar2r.a), `make python`,
  * `make bench`; or CMake (CMakeLists.txt: targets symkin::planar2r and symkin::planar2r_static).
  */
 #ifndef SYMKIN_PLANAR2R_H
@@ -59,6 +66,8 @@ const char *planar2r_symkin_version(void);
 const char *planar2r_joint_name(int i);
 double planar2r_lower(int i);
 double planar2r_upper(int i);
+/* States the batch functions evaluate per instruction on this CPU: 8, 4, 2 (1: no vector kernels). */
+int planar2r_batch_lanes(void);
 
 /* planar2r_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[2]
@@ -66,7 +75,8 @@ double planar2r_upper(int i);
  *   cost: 10 mul, 0 div, 12 add, 4 transcendental (cos 2, sin 2), 1 other; 48 SX instructions
  */
 int planar2r_fk(const double *q, double *T_world_tool);
-long planar2r_fk_batch(long n_states, const double *q, double *T_world_tool);
+long planar2r_fk_batch(long n_states, const double *q, double *T_world_tool, int threads);
+long planar2r_fk_batch_f32(long n_states, const float *q, float *T_world_tool, int threads);
 
 /* planar2r_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[2]
@@ -74,7 +84,8 @@ long planar2r_fk_batch(long n_states, const double *q, double *T_world_tool);
  *   cost: 6 mul, 0 div, 9 add, 4 transcendental (cos 2, sin 2), 2 other; 38 SX instructions
  */
 int planar2r_jacobian_base(const double *q, double *J_base);
-long planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base);
+long planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base, int threads);
+long planar2r_jacobian_base_batch_f32(long n_states, const float *q, float *J_base, int threads);
 
 /* planar2r_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[2]
@@ -82,7 +93,8 @@ long planar2r_jacobian_base_batch(long n_states, const double *q, double *J_base
  *   cost: 0 mul, 0 div, 2 add, 2 transcendental (cos 1, sin 1), 1 other; 20 SX instructions
  */
 int planar2r_jacobian_space(const double *q, double *J_space);
-long planar2r_jacobian_space_batch(long n_states, const double *q, double *J_space);
+long planar2r_jacobian_space_batch(long n_states, const double *q, double *J_space, int threads);
+long planar2r_jacobian_space_batch_f32(long n_states, const float *q, float *J_space, int threads);
 
 /* planar2r_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[2]
@@ -90,7 +102,8 @@ long planar2r_jacobian_space_batch(long n_states, const double *q, double *J_spa
  *   cost: 18 mul, 0 div, 18 add, 4 transcendental (cos 2, sin 2), 1 other; 58 SX instructions
  */
 int planar2r_jacobian_body(const double *q, double *J_body);
-long planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body);
+long planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body, int threads);
+long planar2r_jacobian_body_batch_f32(long n_states, const float *q, float *J_body, int threads);
 
 /* planar2r_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[2]
@@ -98,7 +111,8 @@ long planar2r_jacobian_body_batch(long n_states, const double *q, double *J_body
  *   cost: 2 mul, 0 div, 4 add, 1 transcendental (cos 1), 0 other; 17 SX instructions
  */
 int planar2r_M(const double *q, double *M);
-long planar2r_M_batch(long n_states, const double *q, double *M);
+long planar2r_M_batch(long n_states, const double *q, double *M, int threads);
+long planar2r_M_batch_f32(long n_states, const float *q, float *M, int threads);
 
 /* planar2r_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[2] qd[2]
@@ -106,7 +120,8 @@ long planar2r_M_batch(long n_states, const double *q, double *M);
  *   cost: 14 mul, 0 div, 10 add, 2 transcendental (cos 1, sin 1), 0 other; 39 SX instructions
  */
 int planar2r_C(const double *q, const double *qd, double *C);
-long planar2r_C_batch(long n_states, const double *q, const double *qd, double *C);
+long planar2r_C_batch(long n_states, const double *q, const double *qd, double *C, int threads);
+long planar2r_C_batch_f32(long n_states, const float *q, const float *qd, float *C, int threads);
 
 /* planar2r_g: g(q): the gravity torques
  *   inputs: q[2]
@@ -114,7 +129,8 @@ long planar2r_C_batch(long n_states, const double *q, const double *qd, double *
  *   cost: 12 mul, 0 div, 5 add, 4 transcendental (cos 2, sin 2), 0 other; 29 SX instructions
  */
 int planar2r_g(const double *q, double *g);
-long planar2r_g_batch(long n_states, const double *q, double *g);
+long planar2r_g_batch(long n_states, const double *q, double *g, int threads);
+long planar2r_g_batch_f32(long n_states, const float *q, float *g, int threads);
 
 /* planar2r_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[2] qd[2] qdd[2]
@@ -122,7 +138,8 @@ long planar2r_g_batch(long n_states, const double *q, double *g);
  *   cost: 23 mul, 0 div, 16 add, 4 transcendental (cos 2, sin 2), 0 other; 57 SX instructions
  */
 int planar2r_tau(const double *q, const double *qd, const double *qdd, double *tau);
-long planar2r_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
+long planar2r_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau, int threads);
+long planar2r_tau_batch_f32(long n_states, const float *q, const float *qd, const float *qdd, float *tau, int threads);
 
 /* planar2r_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[2] qd[2] tau[2]
@@ -130,7 +147,8 @@ long planar2r_tau_batch(long n_states, const double *q, const double *qd, const 
  *   cost: 26 mul, 3 div, 20 add, 4 transcendental (cos 2, sin 2), 0 other; 68 SX instructions
  */
 int planar2r_qdd(const double *q, const double *qd, const double *tau, double *qdd);
-long planar2r_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
+long planar2r_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd, int threads);
+long planar2r_qdd_batch_f32(long n_states, const float *q, const float *qd, const float *tau, float *qdd, int threads);
 
 #ifdef __cplusplus
 }

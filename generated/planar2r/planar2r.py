@@ -9,7 +9,14 @@ Every function takes one state (arrays of shape (2,)) or a batch (shape (N, 2),
 the loop runs in C) and returns a NumPy array, stacked along a first axis for a batch.
 Arguments may be given by name (`tau(q=..., qd=..., qdd=...)`); inputs must hold real, finite
 numbers (int or float arrays or lists: complex, bool or object arrays are a TypeError, a NaN or
-an infinity a ValueError), in both backends with the same messages:
+an infinity a ValueError), in both backends with the same messages.
+A batch evaluates 8 (AVX-512), 4 (AVX2) or 2 states per instruction and agrees with the
+single-state call to rounding (1e-12 of the largest entry); a state's result does not depend on
+N, its position in the batch or `threads`. Three keyword-only options, checked alike by both
+backends: `threads=k` splits a batch over k threads (default 1; 0: one per core; the GIL is
+released meanwhile), `dtype=np.float32` gives float32 in and out (computed in double, rounded
+once), `out=` an array of the result's shape and dtype to write into (a tuple of them for a
+function with several outputs), which is returned:
 
     fk(q) -> shape (4, 4)
     jacobian_base(q) -> shape (6, 2)
@@ -27,6 +34,7 @@ Conventions: SI units, radians; Jacobian rows [v; w]; M qdd + C qd + g + frictio
 import ctypes
 import importlib.machinery
 import importlib.util
+import operator
 import os
 from math import isfinite as _isfinite
 
@@ -36,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '69ccfe3e95394cf443d354951dafc1134e014a67ce10f3129c136addafb6d0d3'
+SOURCE_HASH = '1178c33ace5d9c82dc3cf0047c273c0bc3aa0156fd4e9491da38044363ee2145'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
@@ -54,15 +62,15 @@ parameter_names = []
 _HERE = os.path.dirname(os.path.abspath(__file__))
 _LIBRARY = os.path.join(_HERE, "libplanar2r.so")
 _FUNCTIONS = {
-    'fk': (('q', ), ((2, True),), ((4, 4),), 'fk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 2) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame.'),
-    'jacobian_base': (('q', ), ((2, True),), ((6, 2),), "jacobian_base(q) -> J_base, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)."),
-    'jacobian_space': (('q', ), ((2, True),), ((6, 2),), 'jacobian_space(q) -> J_space, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD).'),
-    'jacobian_body': (('q', ), ((2, True),), ((6, 2),), 'jacobian_body(q) -> J_body, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL).'),
-    'M': (('q', ), ((2, True),), ((2, 2),), 'M(q) -> M, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal).'),
-    'C': (('q', 'qd', ), ((2, True), (2, True)), ((2, 2),), 'C(q, qd) -> C, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew).'),
-    'g': (('q', ), ((2, True),), ((2,),), 'g(q) -> g, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ng(q): the gravity torques.'),
-    'tau': (('q', 'qd', 'qdd', ), ((2, True), (2, True), (2, True)), ((2,),), 'tau(q, qd, qdd) -> tau, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics.'),
-    'qdd': (('q', 'qd', 'tau', ), ((2, True), (2, True), (2, True)), ((2,),), 'qdd(q, qd, tau) -> qdd, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out).'),
+    'fk': (('q', ), ((2, True),), ((4, 4),), 'fk(q) -> T_world_tool, shape (4, 4); inputs of shape (N, 2) give shape (N, 4, 4).\n\nT_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame.\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return.'),
+    'jacobian_base': (('q', ), ((2, True),), ((6, 2),), "jacobian_base(q) -> J_base, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return."),
+    'jacobian_space': (('q', ), ((2, True),), ((6, 2),), 'jacobian_space(q) -> J_space, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return.'),
+    'jacobian_body': (('q', ), ((2, True),), ((6, 2),), 'jacobian_body(q) -> J_body, shape (6, 2); inputs of shape (N, 2) give shape (N, 6, 2).\n\nJ_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return.'),
+    'M': (('q', ), ((2, True),), ((2, 2),), 'M(q) -> M, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nM(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return.'),
+    'C': (('q', 'qd', ), ((2, True), (2, True)), ((2, 2),), 'C(q, qd) -> C, shape (2, 2); inputs of shape (N, 2) give shape (N, 2, 2).\n\nC(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return.'),
+    'g': (('q', ), ((2, True),), ((2,),), 'g(q) -> g, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ng(q): the gravity torques.\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return.'),
+    'tau': (('q', 'qd', 'qdd', ), ((2, True), (2, True), (2, True)), ((2,),), 'tau(q, qd, qdd) -> tau, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\ntau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics.\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return.'),
+    'qdd': (('q', 'qd', 'tau', ), ((2, True), (2, True), (2, True)), ((2,),), 'qdd(q, qd, tau) -> qdd, shape (2,); inputs of shape (N, 2) give shape (N, 2).\n\nqdd(q, qd, tau): forward dynamics (friction included, unless left out).\n\nthreads=k splits a batch over k threads (0: one per core), dtype=np.float32 gives float32 in and out, out= the array to write into and return.'),
 }
 
 
@@ -70,16 +78,67 @@ def _as_f64(x):
     return np.ascontiguousarray(x, dtype=np.float64)
 
 
-def _as_input(x, key, name):
-    """Input ``name`` of ``key()`` as a C-order float64 array: TypeError unless it holds real
-    numbers (int or float; not complex, bool, strings or objects). Both backends call it."""
+def _as_input(x, key, name, f32=False):
+    """Input ``name`` of ``key()`` as a C-order float64 (float32 when ``f32``) array: TypeError
+    unless it holds real numbers (int or float; not complex, bool, strings or objects). Both
+    backends call it."""
     try:
         a = np.asarray(x)
     except ValueError as exc:                      # ragged nested lists
         raise ValueError(f"{key}(): {name} must be an array of real numbers ({exc})") from None
     if a.dtype.kind not in "iuf":
         raise TypeError(f"{key}(): {name} must hold real numbers (int or float), got dtype {a.dtype}")
-    return np.ascontiguousarray(a, dtype=np.float64)
+    return np.ascontiguousarray(a, dtype=np.float32 if f32 else np.float64)
+
+
+def _options(key, threads, dtype):
+    """``threads=`` and ``dtype=`` of a call -> ``(threads, f32)``, with the errors both backends
+    give (the extension calls this function)."""
+    if isinstance(threads, (bool, np.bool_)):
+        raise TypeError(f"{key}(): threads must be an int, got {type(threads).__name__}")
+    try:
+        t = operator.index(threads)
+    except TypeError:
+        raise TypeError(f"{key}(): threads must be an int, got {type(threads).__name__}") from None
+    if t < 0:
+        raise ValueError(f"{key}(): threads must be >= 0 (0: one per core), got {t}")
+    if dtype is None:
+        return min(t, 2 ** 31 - 1), False
+    try:
+        d = np.dtype(dtype)
+    except TypeError:
+        raise TypeError(f"{key}(): dtype must be float64 or float32, got {dtype!r}") from None
+    if d not in (np.float64, np.float32):
+        raise ValueError(f"{key}(): dtype must be float64 or float32, got {d}")
+    return min(t, 2 ** 31 - 1), d == np.float32
+
+
+def _out_arrays(key, out, lead, f32, inputs):
+    """``out=`` of a call -> the arrays to write into, one per output (``lead``: the batch size, None
+    for one state; ``inputs``: the input arrays), with the errors both backends give."""
+    shapes = _FUNCTIONS[key][2]
+    real = np.dtype(np.float32 if f32 else np.float64)
+    if len(shapes) == 1:
+        given = (out,)
+    elif isinstance(out, (tuple, list)) and len(out) == len(shapes):
+        given = tuple(out)
+    else:
+        raise TypeError(f"{key}(): out must be a tuple of {len(shapes)} arrays (one per output), "
+                        f"got {type(out).__name__}")
+    for i, (o, shape) in enumerate(zip(given, shapes)):
+        want = shape if lead is None else (lead,) + tuple(shape)
+        if not isinstance(o, np.ndarray):
+            raise TypeError(f"{key}(): out must be a NumPy array, got {type(o).__name__}")
+        if o.dtype != real or o.shape != want or not o.flags.c_contiguous or not o.flags.writeable:
+            raise ValueError(f"{key}(): out must be a writable C-contiguous {real} array of shape {want}, got "
+                             f"{'a read-only ' if not o.flags.writeable else 'a '}"
+                             f"{'' if o.flags.c_contiguous else 'non-contiguous '}{o.dtype} array of shape {o.shape}")
+        for name, a in zip(_FUNCTIONS[key][0], inputs):
+            if np.may_share_memory(o, a):
+                raise ValueError(f"{key}(): out overlaps input {name}")
+        if any(np.may_share_memory(o, other) for other in given[:i]):
+            raise ValueError(f"{key}(): the arrays of out overlap")
+    return given
 
 
 def _check_finite(a, key, name):
@@ -90,6 +149,8 @@ def _check_finite(a, key, name):
 
 
 _MISSING = object()
+#: the keyword-only options of every function, with their defaults
+_OPTIONS = {"threads": 1, "dtype": None, "out": None}
 
 
 def _bind(key, names, args, kwargs):
@@ -160,7 +221,7 @@ def _load_extension():
             loader.exec_module(module)
             source = module.source_hash() if hasattr(module, "source_hash") else None
             _check_built(path, module.spec_hash(), source, "python")
-            module._setup(_as_input, np.empty)
+            module._setup(_as_input, np.empty, _options, _out_arrays, np.float32)
             return module
     return None
 
@@ -185,16 +246,20 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
     lib = _clib()
     single = getattr(lib, f"{NAME}_{key}")
     batch = getattr(lib, f"{NAME}_{key}_batch")
+    batch32 = getattr(lib, f"{NAME}_{key}_batch_f32")
     single.argtypes = [ctypes.c_void_p] * (n_in + n_out)
     single.restype = ctypes.c_int
-    batch.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + n_out)
-    batch.restype = ctypes.c_long
+    for b in (batch, batch32):              # ctypes releases the GIL during the call
+        b.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + n_out) + [ctypes.c_int]
+        b.restype = ctypes.c_long
 
-    def function(*args, **kwargs):
+    def function(*args, threads=1, dtype=None, out=None, **kwargs):
+        values = _bind(key, names, args, kwargs)
+        threads, f32 = _options(key, threads, dtype)
         arrays = []
         lead = None
-        for i, (name, value, (size, batched)) in enumerate(zip(names, _bind(key, names, args, kwargs), inputs)):
-            a = _as_input(value, key, name)
+        for i, (name, value, (size, batched)) in enumerate(zip(names, values, inputs)):
+            a = _as_input(value, key, name, f32)
             arrays.append(a)
             if not batched:
                 if a.shape != (size,):
@@ -213,11 +278,16 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
             lead = this
             _check_finite(a, key, name)
         pointers = [a.ctypes.data for a in arrays]
-        outs = [np.empty(shape if lead is None else (lead,) + shape) for shape in out_shapes]
-        if lead is None:
+        if out is None:
+            outs = [np.empty(shape if lead is None else (lead,) + shape, dtype=np.float32 if f32 else np.float64)
+                    for shape in out_shapes]
+        else:
+            outs = _out_arrays(key, out, lead, f32, arrays)
+        if lead is None and not f32:
             rc = single(*pointers, *(o.ctypes.data for o in outs))
         else:
-            rc = batch(lead, *pointers, *(o.ctypes.data for o in outs))
+            rc = (batch32 if f32 else batch)(1 if lead is None else lead, *pointers, *(o.ctypes.data for o in outs),
+                                             threads)
         if rc:
             raise _status_error(key, rc, lead is not None)
         return outs[0] if n_out == 1 else tuple(outs)
@@ -225,7 +295,8 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
     function.__name__ = function.__qualname__ = key
     function.__doc__ = doc
     function.__signature__ = inspect.Signature(
-        [inspect.Parameter(a, inspect.Parameter.POSITIONAL_OR_KEYWORD) for a in names])
+        [inspect.Parameter(a, inspect.Parameter.POSITIONAL_OR_KEYWORD) for a in names]
+        + [inspect.Parameter(k, inspect.Parameter.KEYWORD_ONLY, default=v) for k, v in _OPTIONS.items()])
     return function
 
 
@@ -257,15 +328,15 @@ else:
 _JACOBIANS = {"base": jacobian_base, "space": jacobian_space, "body": jacobian_body}
 
 
-def jacobian(q, frame="base"):
+def jacobian(q, frame="base", *, threads=1, dtype=None, out=None):
     """jacobian(q, frame="base") -> shape (6, 2), or (N, 6, 2) for q of shape (N, 2).
 
     frame "base": velocity of the tool-frame origin in the base frame (Pinocchio
     LOCAL_WORLD_ALIGNED); "space": the spatial Jacobian (WORLD); "body": in the tool
-    frame (LOCAL). Rows are [v; w].
+    frame (LOCAL). Rows are [v; w]. threads=, dtype=, out= as for every function.
     """
     try:
         f = _JACOBIANS[frame]
     except (KeyError, TypeError):
         raise ValueError(f"unknown Jacobian frame {frame!r}; pick one of base, space, body") from None
-    return f(q)
+    return f(q, threads=threads, dtype=dtype, out=out)

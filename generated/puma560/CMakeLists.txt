@@ -17,10 +17,20 @@ project(puma560 VERSION 0.1.0 LANGUAGES C)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-set(puma560_SOURCES puma560.c)
+set(puma560_SOURCES puma560.c puma560_batch.c)
 set(puma560_LIBM "")
 if(NOT MSVC)
   set(puma560_LIBM m)
+endif()
+# the _batch functions split a batch over POSIX threads; OFF (or no pthreads): the calling thread only
+option(puma560_THREADS "split the _batch functions over threads (POSIX threads)" ON)
+set(puma560_USE_THREADS OFF)
+if(puma560_THREADS)
+  set(THREADS_PREFER_PTHREAD_FLAG ON)
+  find_package(Threads)
+  if(CMAKE_USE_PTHREADS_INIT)
+    set(puma560_USE_THREADS ON)
+  endif()
 endif()
 
 # the targets are symkin_puma560[_static] here (never a name CMake reserves, like test or all),
@@ -35,6 +45,11 @@ foreach(target puma560 puma560_static)
   target_include_directories(symkin_${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                                      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(symkin_${target} PRIVATE ${puma560_LIBM})
+  if(puma560_USE_THREADS)
+    target_link_libraries(symkin_${target} PRIVATE Threads::Threads)
+  else()
+    target_compile_definitions(symkin_${target} PRIVATE SYMKIN_NO_THREADS)
+  endif()
   set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                                                     PUBLIC_HEADER puma560.h)
   # the same names as after find_package(), for add_subdirectory() users
@@ -48,8 +63,14 @@ install(TARGETS symkin_puma560 symkin_puma560_static EXPORT puma560Targets
         PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/puma560)
 install(EXPORT puma560Targets NAMESPACE symkin:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/puma560)
+# the static library needs the threads library at the consumer's link step: find it there too
+set(puma560_CONFIG_DEPENDENCIES "")
+if(puma560_USE_THREADS)
+  set(puma560_CONFIG_DEPENDENCIES
+      "include(CMakeFindDependencyMacro)\nset(THREADS_PREFER_PTHREAD_FLAG ON)\nfind_dependency(Threads)\n")
+endif()
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/puma560Config.cmake
-     "include(\"\${CMAKE_CURRENT_LIST_DIR}/puma560Targets.cmake\")\n")
+     "${puma560_CONFIG_DEPENDENCIES}include(\"\${CMAKE_CURRENT_LIST_DIR}/puma560Targets.cmake\")\n")
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/puma560ConfigVersion.cmake
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/puma560Config.cmake ${CMAKE_CURRENT_BINARY_DIR}/puma560ConfigVersion.cmake

@@ -17,10 +17,20 @@ project(ur5 VERSION 0.1.0 LANGUAGES C)
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-set(ur5_SOURCES ur5.c)
+set(ur5_SOURCES ur5.c ur5_batch.c)
 set(ur5_LIBM "")
 if(NOT MSVC)
   set(ur5_LIBM m)
+endif()
+# the _batch functions split a batch over POSIX threads; OFF (or no pthreads): the calling thread only
+option(ur5_THREADS "split the _batch functions over threads (POSIX threads)" ON)
+set(ur5_USE_THREADS OFF)
+if(ur5_THREADS)
+  set(THREADS_PREFER_PTHREAD_FLAG ON)
+  find_package(Threads)
+  if(CMAKE_USE_PTHREADS_INIT)
+    set(ur5_USE_THREADS ON)
+  endif()
 endif()
 
 # the targets are symkin_ur5[_static] here (never a name CMake reserves, like test or all),
@@ -35,6 +45,11 @@ foreach(target ur5 ur5_static)
   target_include_directories(symkin_${target} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
                                                      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
   target_link_libraries(symkin_${target} PRIVATE ${ur5_LIBM})
+  if(ur5_USE_THREADS)
+    target_link_libraries(symkin_${target} PRIVATE Threads::Threads)
+  else()
+    target_compile_definitions(symkin_${target} PRIVATE SYMKIN_NO_THREADS)
+  endif()
   set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                                                     PUBLIC_HEADER ur5.h)
   # the same names as after find_package(), for add_subdirectory() users
@@ -48,8 +63,14 @@ install(TARGETS symkin_ur5 symkin_ur5_static EXPORT ur5Targets
         PUBLIC_HEADER DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(FILES README.md DESTINATION ${CMAKE_INSTALL_DATADIR}/ur5)
 install(EXPORT ur5Targets NAMESPACE symkin:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/ur5)
+# the static library needs the threads library at the consumer's link step: find it there too
+set(ur5_CONFIG_DEPENDENCIES "")
+if(ur5_USE_THREADS)
+  set(ur5_CONFIG_DEPENDENCIES
+      "include(CMakeFindDependencyMacro)\nset(THREADS_PREFER_PTHREAD_FLAG ON)\nfind_dependency(Threads)\n")
+endif()
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/ur5Config.cmake
-     "include(\"\${CMAKE_CURRENT_LIST_DIR}/ur5Targets.cmake\")\n")
+     "${ur5_CONFIG_DEPENDENCIES}include(\"\${CMAKE_CURRENT_LIST_DIR}/ur5Targets.cmake\")\n")
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/ur5ConfigVersion.cmake
                                  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMajorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/ur5Config.cmake ${CMAKE_CURRENT_BINARY_DIR}/ur5ConfigVersion.cmake

@@ -22,15 +22,22 @@
  *
  * The `_batch` variants evaluate `n_states` states stored one after another (row i of an
  * (n_states, 6) C-order array is state i) and write their results one after another in
- * the same way. They return a long: 0 when every output is finite; k + 1 when state k is the
- * first (lowest index) whose output is not finite (every state is still evaluated and
- * written); UR5_BAD_ARGUMENT (-1) for n_states < 0 or a NULL pointer (nothing written).
- * A batch of one state returns what the single-state function returns.
+ * the same way; `threads` splits the batch over that many threads (0: one per core, 1: the
+ * calling thread only). They return a long: 0 when every output is finite; k + 1 when state k
+ * is the first (lowest index) whose output is not finite, whatever `threads` (every state is
+ * still evaluated and written); UR5_BAD_ARGUMENT (-1) for n_states < 0, threads < 0 or a
+ * NULL pointer (nothing written). A batch of one state returns what the single-state function
+ * returns.
+ * They evaluate 8 (AVX-512), 4 (AVX2) or 2 states per instruction (ur5_batch.c) and agree
+ * with the single-state functions to rounding (1e-12 of the largest entry); a state's results do
+ * not depend on the batch size, its position or `threads`. `_batch_f32`: float inputs and
+ * outputs, computed in double and rounded to float once (its return code looks at the floats).
  *
  * Thread safety: no global state; the work arrays live on the stack.
- * Linkage: the functions declared here are the only external symbols of ur5.c and
- * ur5_ik.c (CasADi's internals are static), so several robots link into one program.
- * Depends on libm only. Build: `make` (libur5.so, libur5.a), `make python`,
+ * Linkage: the functions declared here are the only external symbols of ur5.c,
+ * ur5_batch.c and ur5_ik.c (CasADi's internals are static), so several robots link
+ * into one program.
+ * Depends on libm only (and libpthread where it is not part of libc). Build: `make` (libur5.so, libur5.a), `make python`,
  * `make bench`; or CMake (CMakeLists.txt: targets symkin::ur5 and symkin::ur5_static).
  */
 #ifndef SYMKIN_UR5_H
@@ -59,6 +66,8 @@ const char *ur5_symkin_version(void);
 const char *ur5_joint_name(int i);
 double ur5_lower(int i);
 double ur5_upper(int i);
+/* States the batch functions evaluate per instruction on this CPU: 8, 4, 2 (1: no vector kernels). */
+int ur5_batch_lanes(void);
 
 /* ur5_fk: T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame
  *   inputs: q[6]
@@ -66,7 +75,8 @@ double ur5_upper(int i);
  *   cost: 64 mul, 0 div, 52 add, 12 transcendental (cos 6, sin 6), 4 other; 162 SX instructions
  */
 int ur5_fk(const double *q, double *T_world_tool);
-long ur5_fk_batch(long n_states, const double *q, double *T_world_tool);
+long ur5_fk_batch(long n_states, const double *q, double *T_world_tool, int threads);
+long ur5_fk_batch_f32(long n_states, const float *q, float *T_world_tool, int threads);
 
 /* ur5_jacobian_base: J_base(q): 6 x n, velocity of the frame's origin and angular velocity, in world (base) axes, rows [v; w] (Spong's geometric Jacobian; Pinocchio LOCAL_WORLD_ALIGNED)
  *   inputs: q[6]
@@ -74,7 +84,8 @@ long ur5_fk_batch(long n_states, const double *q, double *T_world_tool);
  *   cost: 93 mul, 0 div, 71 add, 10 transcendental (cos 5, sin 5), 6 other; 230 SX instructions
  */
 int ur5_jacobian_base(const double *q, double *J_base);
-long ur5_jacobian_base_batch(long n_states, const double *q, double *J_base);
+long ur5_jacobian_base_batch(long n_states, const double *q, double *J_base, int threads);
+long ur5_jacobian_base_batch_f32(long n_states, const float *q, float *J_base, int threads);
 
 /* ur5_jacobian_space: J_space(q): 6 x n, the spatial Jacobian of the product of exponentials, rows [v; w] (Pinocchio WORLD)
  *   inputs: q[6]
@@ -82,7 +93,8 @@ long ur5_jacobian_base_batch(long n_states, const double *q, double *J_base);
  *   cost: 66 mul, 0 div, 45 add, 10 transcendental (cos 5, sin 5), 9 other; 179 SX instructions
  */
 int ur5_jacobian_space(const double *q, double *J_space);
-long ur5_jacobian_space_batch(long n_states, const double *q, double *J_space);
+long ur5_jacobian_space_batch(long n_states, const double *q, double *J_space, int threads);
+long ur5_jacobian_space_batch_f32(long n_states, const float *q, float *J_space, int threads);
 
 /* ur5_jacobian_body: J_body(q): 6 x n, the body Jacobian, expressed in the frame itself, rows [v; w] (Pinocchio LOCAL)
  *   inputs: q[6]
@@ -90,7 +102,8 @@ long ur5_jacobian_space_batch(long n_states, const double *q, double *J_space);
  *   cost: 227 mul, 0 div, 159 add, 12 transcendental (cos 6, sin 6), 3 other; 451 SX instructions
  */
 int ur5_jacobian_body(const double *q, double *J_body);
-long ur5_jacobian_body_batch(long n_states, const double *q, double *J_body);
+long ur5_jacobian_body_batch(long n_states, const double *q, double *J_body, int threads);
+long ur5_jacobian_body_batch_f32(long n_states, const float *q, float *J_body, int threads);
 
 /* ur5_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
@@ -98,7 +111,8 @@ long ur5_jacobian_body_batch(long n_states, const double *q, double *J_body);
  *   cost: 115 mul, 0 div, 85 add, 10 transcendental (cos 5, sin 5), 1 other; 285 SX instructions
  */
 int ur5_M(const double *q, double *M);
-long ur5_M_batch(long n_states, const double *q, double *M);
+long ur5_M_batch(long n_states, const double *q, double *M, int threads);
+long ur5_M_batch_f32(long n_states, const float *q, float *M, int threads);
 
 /* ur5_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[6] qd[6]
@@ -106,7 +120,8 @@ long ur5_M_batch(long n_states, const double *q, double *M);
  *   cost: 572 mul, 0 div, 431 add, 10 transcendental (cos 5, sin 5), 5 other; 1125 SX instructions
  */
 int ur5_C(const double *q, const double *qd, double *C);
-long ur5_C_batch(long n_states, const double *q, const double *qd, double *C);
+long ur5_C_batch(long n_states, const double *q, const double *qd, double *C, int threads);
+long ur5_C_batch_f32(long n_states, const float *q, const float *qd, float *C, int threads);
 
 /* ur5_g: g(q): the gravity torques
  *   inputs: q[6]
@@ -114,7 +129,8 @@ long ur5_C_batch(long n_states, const double *q, const double *qd, double *C);
  *   cost: 69 mul, 0 div, 40 add, 10 transcendental (cos 5, sin 5), 0 other; 145 SX instructions
  */
 int ur5_g(const double *q, double *g);
-long ur5_g_batch(long n_states, const double *q, double *g);
+long ur5_g_batch(long n_states, const double *q, double *g, int threads);
+long ur5_g_batch_f32(long n_states, const float *q, float *g, int threads);
 
 /* ur5_tau: tau(q, qd, qdd) = M qdd + C qd + g + friction(qd): inverse dynamics
  *   inputs: q[6] qd[6] qdd[6]
@@ -122,7 +138,8 @@ long ur5_g_batch(long n_states, const double *q, double *g);
  *   cost: 278 mul, 0 div, 203 add, 10 transcendental (cos 5, sin 5), 0 other; 543 SX instructions
  */
 int ur5_tau(const double *q, const double *qd, const double *qdd, double *tau);
-long ur5_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau);
+long ur5_tau_batch(long n_states, const double *q, const double *qd, const double *qdd, double *tau, int threads);
+long ur5_tau_batch_f32(long n_states, const float *q, const float *qd, const float *qdd, float *tau, int threads);
 
 /* ur5_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
@@ -130,7 +147,8 @@ long ur5_tau_batch(long n_states, const double *q, const double *qd, const doubl
  *   cost: 480 mul, 21 div, 341 add, 10 transcendental (cos 5, sin 5), 1 other; 919 SX instructions
  */
 int ur5_qdd(const double *q, const double *qd, const double *tau, double *qdd);
-long ur5_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd);
+long ur5_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd, int threads);
+long ur5_qdd_batch_f32(long n_states, const float *q, const float *qd, const float *tau, float *qdd, int threads);
 
 #ifdef __cplusplus
 }
