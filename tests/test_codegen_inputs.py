@@ -165,5 +165,5 @@ def test_signatures_and_docstrings_are_identical(modules):
             assert inspect.signature(f) == sig, (b, key)
             assert f.__doc__ == getattr(ext, key).__doc__, (b, key)
             assert f.__name__ == getattr(ext, key).__name__
-    assert str(inspect.signature(ext.tau)) == "(q, qd, qdd, p)"
-    assert str(inspect.signature(ext.jacobian)) == "(q, p, frame='base')"
+    assert str(inspect.signature(ext.tau)) == "(q, qd, qdd, p, *, threads=1, dtype=None, out=None)"
+    assert str(inspect.signature(ext.jacobian)) == "(q, p, frame='base', *, threads=1, dtype=None, out=None)"

@@ -80,4 +80,4 @@ def test_the_header_documents_the_per_tip_functions(exported):
 def test_a_single_tip_robot_keeps_its_names(tmp_path):
     files = ex.render_files(symkin.load("planar2r"), targets=["python"])
     text = files["planar2r.py"]
-    assert 'tips = ["tool"]' in text and "def jacobian(q, frame=\"base\"):" in text and "_LINKS" not in text
+    assert 'tips = ["tool"]' in text and "def jacobian(q, frame=\"base\", *, threads=1, dtype=None, out=None):" in text and "_LINKS" not in text

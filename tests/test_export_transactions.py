@@ -158,7 +158,8 @@ def test_a_reexport_with_fewer_targets_leaves_nothing_stale(tmp_path):
     assert cli(["export", str(heavy), "--out", out, "--functions", "fk,M", "--target", "c"]) == 0
     left = sorted(p.name for p in out.iterdir())
     assert left == sorted([MANIFEST, "CMakeLists.txt", "Makefile", "README.md", "controller.c", "libplanar2r.a",
-                           "libplanar2r.so", "planar2r.c", "planar2r.h", "planar2r_bench.c"])
+                           "libplanar2r.so", "planar2r.c", "planar2r.h", "planar2r_batch.c", "planar2r_bench.c",
+                           "planar2r_kernels.inc"])
     q = [0.3, -0.7]
     want = np.array(symkin.load(str(heavy)).function("M")(q))
     np.testing.assert_allclose(_lib_M(out, q), want, atol=1e-12)
