@@ -8195,7 +8195,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "7afea676400e6d632676ab9d81c386387f9d7cc682d184f8a8886692f73f9980"; }
+const char *panda_source_hash(void) { return "6aff9d9e704774644873a214cf231df1fa6fbf665ac1678a613e94a29afb6525"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }
@@ -8223,7 +8223,7 @@ int panda_fk(const double *q, double *T_world_tool) {
   arg[0] = q;
   res[0] = T_world_tool;
   panda_cs_fk(arg, res, iw, w, 0);
-  return (panda_not_finite_(T_world_tool, 16)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(T_world_tool, 16)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_jacobian_base(const double *q, double *J_base) {
@@ -8235,7 +8235,7 @@ int panda_jacobian_base(const double *q, double *J_base) {
   arg[0] = q;
   res[0] = J_base;
   panda_cs_jacobian_base(arg, res, iw, w, 0);
-  return (panda_not_finite_(J_base, 42)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(J_base, 42)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_jacobian_space(const double *q, double *J_space) {
@@ -8247,7 +8247,7 @@ int panda_jacobian_space(const double *q, double *J_space) {
   arg[0] = q;
   res[0] = J_space;
   panda_cs_jacobian_space(arg, res, iw, w, 0);
-  return (panda_not_finite_(J_space, 42)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(J_space, 42)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_jacobian_body(const double *q, double *J_body) {
@@ -8259,7 +8259,7 @@ int panda_jacobian_body(const double *q, double *J_body) {
   arg[0] = q;
   res[0] = J_body;
   panda_cs_jacobian_body(arg, res, iw, w, 0);
-  return (panda_not_finite_(J_body, 42)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(J_body, 42)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_M(const double *q, double *M) {
@@ -8271,7 +8271,7 @@ int panda_M(const double *q, double *M) {
   arg[0] = q;
   res[0] = M;
   panda_cs_M(arg, res, iw, w, 0);
-  return (panda_not_finite_(M, 49)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(M, 49)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_C(const double *q, const double *qd, double *C) {
@@ -8284,7 +8284,7 @@ int panda_C(const double *q, const double *qd, double *C) {
   arg[1] = qd;
   res[0] = C;
   panda_cs_C(arg, res, iw, w, 0);
-  return (panda_not_finite_(C, 49)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(qd, 7) || panda_not_finite_(C, 49)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_g(const double *q, double *g) {
@@ -8296,7 +8296,7 @@ int panda_g(const double *q, double *g) {
   arg[0] = q;
   res[0] = g;
   panda_cs_g(arg, res, iw, w, 0);
-  return (panda_not_finite_(g, 7)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(g, 7)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_tau(const double *q, const double *qd, const double *qdd, double *tau) {
@@ -8310,7 +8310,7 @@ int panda_tau(const double *q, const double *qd, const double *qdd, double *tau)
   arg[2] = qdd;
   res[0] = tau;
   panda_cs_tau(arg, res, iw, w, 0);
-  return (panda_not_finite_(tau, 7)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(qd, 7) || panda_not_finite_(qdd, 7) || panda_not_finite_(tau, 7)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
@@ -8324,5 +8324,5 @@ int panda_qdd(const double *q, const double *qd, const double *tau, double *qdd)
   arg[2] = tau;
   res[0] = qdd;
   panda_cs_qdd(arg, res, iw, w, 0);
-  return (panda_not_finite_(qdd, 7)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_(qd, 7) || panda_not_finite_(tau, 7) || panda_not_finite_(qdd, 7)) ? PANDA_NOT_FINITE : PANDA_OK;
 }

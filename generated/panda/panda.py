@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '7afea676400e6d632676ab9d81c386387f9d7cc682d184f8a8886692f73f9980'
+SOURCE_HASH = '6aff9d9e704774644873a214cf231df1fa6fbf665ac1678a613e94a29afb6525'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
@@ -276,7 +276,8 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
             if i and this != lead:
                 raise ValueError(f"{key}(): the inputs must all be single states or all (N, {n}) with the same N")
             lead = this
-            _check_finite(a, key, name)
+            if this is None:
+                _check_finite(a, key, name)
         pointers = [a.ctypes.data for a in arrays]
         if out is None:
             outs = [np.empty(shape if lead is None else (lead,) + shape, dtype=np.float32 if f32 else np.float64)
@@ -289,6 +290,10 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
             rc = (batch32 if f32 else batch)(1 if lead is None else lead, *pointers, *(o.ctypes.data for o in outs),
                                              threads)
         if rc:
+            if lead is not None:        # a batch checks its inputs itself (in cache, as it reads them):
+                for name, a, (size, batched) in zip(names, arrays, inputs):   # which one, if any?
+                    if batched:
+                        _check_finite(a, key, name)
             raise _status_error(key, rc, lead is not None)
         return outs[0] if n_out == 1 else tuple(outs)
 

@@ -325,9 +325,10 @@ static long sk_range(int fi, long begin, long end, const void *const *in, void *
     double *ys[SK_MAX_OUT] = {0};
     for (o = 0; o < f->n_out; ++o) ys[o] = yb + f->out_off[o];
     for (b = begin; b < end; ++b) {
+      int rc;
       sk_block(f, b, 1, 1, in, 1, xb, rows);
-      f->single(rows, ys);
-      if (sk_unblock(f, b, 1, 1, yb, 1, out) >= 0 && first < 0) first = b;
+      rc = f->single(rows, ys);                 /* non-zero: an input or a double result is not finite */
+      if ((sk_unblock(f, b, 1, 1, yb, 1, out) >= 0 || rc) && first < 0) first = b;
     }
     return first;
   }
@@ -369,6 +370,27 @@ static int sk_cores(void) {
 #else
   return 1;
 #endif
+}
+
+/* 1 when an input shared by every state (p) holds a NaN or an infinity: then every state fails (as
+ * the single-state function does), read from the bits as in panda.c */
+static int sk_shared_bad(const sk_fn *f, const void *const *in, int f32) {
+  int i, j, bad = 0;
+  for (i = 0; i < f->n_in; ++i) {
+    if (f->in_batched[i]) continue;
+    for (j = 0; j < f->in_size[i]; ++j) {
+      if (f32 || sizeof(sk_real) == 4) {
+        uint32_t u;
+        memcpy(&u, (const char *)in[i] + 4 * j, sizeof u);
+        bad |= (u & 0x7F800000UL) == 0x7F800000UL;
+      } else {
+        uint64_t u;
+        memcpy(&u, (const char *)in[i] + 8 * j, sizeof u);
+        bad |= (u & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL;
+      }
+    }
+  }
+  return bad;
 }
 
 /* the batch of function fi over `threads` threads; the return code of panda.h */
@@ -426,6 +448,7 @@ static long sk_batch(int fi, long n_states, const void *const *in, void *const *
     first = sk_range(fi, 0, n_states, in, out, f32, lanes, stream);
 #endif
   }
+  if (sk_shared_bad(f, in, f32)) return 1;    /* p is not finite: state 0 is the first that fails */
   return first < 0 ? 0 : first + 1;
 }
 

@@ -429,7 +429,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *restrict out, 
   sk_st(ys, 13, w19);
   sk_st(ys, 14, w19);
   sk_st(ys, 15, w0);
-  *not_finite = sk_not_finite(ys, 16);
+  *not_finite = sk_not_finite(ys, 16) | sk_not_finite(xs, 7);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 8);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 0);
   return sk_lanes_of(bad);
@@ -764,7 +764,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *res
   sk_st(ys, 40, w46);
   w45 = -w45;
   sk_st(ys, 41, w45);
-  *not_finite = sk_not_finite(ys, 42);
+  *not_finite = sk_not_finite(ys, 42) | sk_not_finite(xs, 7);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 40);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 24);
@@ -1030,7 +1030,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *re
   sk_st(ys, 40, w37);
   w44 = -w44;
   sk_st(ys, 41, w44);
-  *not_finite = sk_not_finite(ys, 42);
+  *not_finite = sk_not_finite(ys, 42) | sk_not_finite(xs, 7);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 40);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 24);
@@ -1634,7 +1634,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *res
   w18 = w18 * w18;
   w19 = w19 + w18;
   sk_st(ys, 41, w19);
-  *not_finite = sk_not_finite(ys, 42);
+  *not_finite = sk_not_finite(ys, 42) | sk_not_finite(xs, 7);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 40);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 42, 24);
@@ -2327,7 +2327,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *restrict out, i
   sk_st(ys, 46, w32);
   sk_st(ys, 47, w31);
   sk_st(ys, 48, w35);
-  *not_finite = sk_not_finite(ys, 49);
+  *not_finite = sk_not_finite(ys, 49) | sk_not_finite(xs, 7);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 49, 48);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 49, 40);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 49, 32);
@@ -4633,7 +4633,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *restrict out, i
   w65 = w65 + w122;
   sk_st(ys, 47, w65);
   sk_st(ys, 48, w70);
-  *not_finite = sk_not_finite(ys, 49);
+  *not_finite = sk_not_finite(ys, 49) | sk_not_finite(xs, 14);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 49, 48);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 49, 40);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 49, 32);
@@ -4913,7 +4913,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *restrict out, i
   sk_st(ys, 5, w36);
   w32 = -w32;
   sk_st(ys, 6, w32);
-  *not_finite = sk_not_finite(ys, 7);
+  *not_finite = sk_not_finite(ys, 7) | sk_not_finite(xs, 7);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 7, 0);
   return sk_lanes_of(bad);
 }
@@ -5931,7 +5931,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *restrict out,
   w9 = w9 * w130;
   w135 = w135 + w9;
   sk_st(ys, 6, w135);
-  *not_finite = sk_not_finite(ys, 7);
+  *not_finite = sk_not_finite(ys, 7) | sk_not_finite(xs, 21);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 7, 0);
   return sk_lanes_of(bad);
 }
@@ -7761,7 +7761,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *restrict out,
   sk_st(ys, 4, w113);
   sk_st(ys, 5, w134);
   sk_st(ys, 6, w5);
-  *not_finite = sk_not_finite(ys, 7);
+  *not_finite = sk_not_finite(ys, 7) | sk_not_finite(xs, 21);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 7, 0);
   return sk_lanes_of(bad);
 }
@@ -7827,12 +7827,13 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
       sk_block(f, b, cnt, SK_W, in, f32, xb, rows);
     redo = kern(rows, yb, &bad);
     if (redo) bad = (bad & ~redo) | sk_redo(f, redo, SK_W, rows, yb);
-    if (f32) {
-      const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);   /* float results: checked after rounding */
-      if (first < 0 && k >= 0) first = b + k;
+    bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
+    if (f32) {                                          /* float results: also checked after rounding */
+      const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);
+      if (k >= 0) bad |= 1 << k;
+      if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
       continue;
     }
-    bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
     if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
     if (!direct) sk_unblock(f, b, cnt, SK_W, yb, 0, out);
     else

@@ -1161,7 +1161,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "1178c33ace5d9c82dc3cf0047c273c0bc3aa0156fd4e9491da38044363ee2145"; }
+const char *planar2r_source_hash(void) { return "7945063904407ee121fc8b8eb8dae8500ba5ac80e1e7de07418dfca56dd74486"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }
@@ -1189,7 +1189,7 @@ int planar2r_fk(const double *q, double *T_world_tool) {
   arg[0] = q;
   res[0] = T_world_tool;
   planar2r_cs_fk(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(T_world_tool, 16)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(T_world_tool, 16)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_jacobian_base(const double *q, double *J_base) {
@@ -1201,7 +1201,7 @@ int planar2r_jacobian_base(const double *q, double *J_base) {
   arg[0] = q;
   res[0] = J_base;
   planar2r_cs_jacobian_base(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(J_base, 12)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(J_base, 12)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_jacobian_space(const double *q, double *J_space) {
@@ -1213,7 +1213,7 @@ int planar2r_jacobian_space(const double *q, double *J_space) {
   arg[0] = q;
   res[0] = J_space;
   planar2r_cs_jacobian_space(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(J_space, 12)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(J_space, 12)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_jacobian_body(const double *q, double *J_body) {
@@ -1225,7 +1225,7 @@ int planar2r_jacobian_body(const double *q, double *J_body) {
   arg[0] = q;
   res[0] = J_body;
   planar2r_cs_jacobian_body(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(J_body, 12)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(J_body, 12)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_M(const double *q, double *M) {
@@ -1237,7 +1237,7 @@ int planar2r_M(const double *q, double *M) {
   arg[0] = q;
   res[0] = M;
   planar2r_cs_M(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(M, 4)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(M, 4)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_C(const double *q, const double *qd, double *C) {
@@ -1250,7 +1250,7 @@ int planar2r_C(const double *q, const double *qd, double *C) {
   arg[1] = qd;
   res[0] = C;
   planar2r_cs_C(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(C, 4)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(qd, 2) || planar2r_not_finite_(C, 4)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_g(const double *q, double *g) {
@@ -1262,7 +1262,7 @@ int planar2r_g(const double *q, double *g) {
   arg[0] = q;
   res[0] = g;
   planar2r_cs_g(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(g, 2)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(g, 2)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_tau(const double *q, const double *qd, const double *qdd, double *tau) {
@@ -1276,7 +1276,7 @@ int planar2r_tau(const double *q, const double *qd, const double *qdd, double *t
   arg[2] = qdd;
   res[0] = tau;
   planar2r_cs_tau(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(tau, 2)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(qd, 2) || planar2r_not_finite_(qdd, 2) || planar2r_not_finite_(tau, 2)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
@@ -1290,5 +1290,5 @@ int planar2r_qdd(const double *q, const double *qd, const double *tau, double *q
   arg[2] = tau;
   res[0] = qdd;
   planar2r_cs_qdd(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(qdd, 2)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(qd, 2) || planar2r_not_finite_(tau, 2) || planar2r_not_finite_(qdd, 2)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }

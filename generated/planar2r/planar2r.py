@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '1178c33ace5d9c82dc3cf0047c273c0bc3aa0156fd4e9491da38044363ee2145'
+SOURCE_HASH = '7945063904407ee121fc8b8eb8dae8500ba5ac80e1e7de07418dfca56dd74486'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
@@ -276,7 +276,8 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
             if i and this != lead:
                 raise ValueError(f"{key}(): the inputs must all be single states or all (N, {n}) with the same N")
             lead = this
-            _check_finite(a, key, name)
+            if this is None:
+                _check_finite(a, key, name)
         pointers = [a.ctypes.data for a in arrays]
         if out is None:
             outs = [np.empty(shape if lead is None else (lead,) + shape, dtype=np.float32 if f32 else np.float64)
@@ -289,6 +290,10 @@ def _ctypes_function(key, names, inputs, out_shapes, doc):
             rc = (batch32 if f32 else batch)(1 if lead is None else lead, *pointers, *(o.ctypes.data for o in outs),
                                              threads)
         if rc:
+            if lead is not None:        # a batch checks its inputs itself (in cache, as it reads them):
+                for name, a, (size, batched) in zip(names, arrays, inputs):   # which one, if any?
+                    if batched:
+                        _check_finite(a, key, name)
             raise _status_error(key, rc, lead is not None)
         return outs[0] if n_out == 1 else tuple(outs)
 

@@ -280,7 +280,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *restrict out, 
   sk_st(ys, 13, w8);
   sk_st(ys, 14, w8);
   sk_st(ys, 15, w0);
-  *not_finite = sk_not_finite(ys, 16);
+  *not_finite = sk_not_finite(ys, 16) | sk_not_finite(xs, 2);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 8);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 0);
   return sk_lanes_of(bad);
@@ -332,7 +332,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *res
   sk_st(ys, 9, w0);
   sk_st(ys, 10, w3);
   sk_st(ys, 11, w3);
-  *not_finite = sk_not_finite(ys, 12);
+  *not_finite = sk_not_finite(ys, 12) | sk_not_finite(xs, 2);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 8);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 0);
   return sk_lanes_of(bad);
@@ -366,7 +366,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *re
   sk_st(ys, 9, w0);
   sk_st(ys, 10, w2);
   sk_st(ys, 11, w2);
-  *not_finite = sk_not_finite(ys, 12);
+  *not_finite = sk_not_finite(ys, 12) | sk_not_finite(xs, 2);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 8);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 0);
   return sk_lanes_of(bad);
@@ -438,7 +438,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *res
   sk_st(ys, 9, w5);
   sk_st(ys, 10, w0);
   sk_st(ys, 11, w0);
-  *not_finite = sk_not_finite(ys, 12);
+  *not_finite = sk_not_finite(ys, 12) | sk_not_finite(xs, 2);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 8);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 0);
   return sk_lanes_of(bad);
@@ -469,7 +469,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *restrict out, i
   sk_st(ys, 1, w0);
   sk_st(ys, 2, w0);
   sk_st(ys, 3, w1);
-  *not_finite = sk_not_finite(ys, 4);
+  *not_finite = sk_not_finite(ys, 4) | sk_not_finite(xs, 2);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 4, 0);
   return sk_lanes_of(bad);
 }
@@ -522,7 +522,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *restrict out, i
   sk_st(ys, 2, w9);
   w9 = sk_set(0.0);
   sk_st(ys, 3, w9);
-  *not_finite = sk_not_finite(ys, 4);
+  *not_finite = sk_not_finite(ys, 4) | sk_not_finite(xs, 4);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 4, 0);
   return sk_lanes_of(bad);
 }
@@ -564,7 +564,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *restrict out, i
   w0 = w0 + w4;
   sk_st(ys, 0, w0);
   sk_st(ys, 1, w3);
-  *not_finite = sk_not_finite(ys, 2);
+  *not_finite = sk_not_finite(ys, 2) | sk_not_finite(xs, 2);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 2, 0);
   return sk_lanes_of(bad);
 }
@@ -636,7 +636,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *restrict out,
   w0 = w0 + w7;
   sk_st(ys, 0, w0);
   sk_st(ys, 1, w2);
-  *not_finite = sk_not_finite(ys, 2);
+  *not_finite = sk_not_finite(ys, 2) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 2, 0);
   return sk_lanes_of(bad);
 }
@@ -719,7 +719,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *restrict out,
   w8 = w8 - w4;
   sk_st(ys, 0, w8);
   sk_st(ys, 1, w6);
-  *not_finite = sk_not_finite(ys, 2);
+  *not_finite = sk_not_finite(ys, 2) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 2, 0);
   return sk_lanes_of(bad);
 }
@@ -785,12 +785,13 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
       sk_block(f, b, cnt, SK_W, in, f32, xb, rows);
     redo = kern(rows, yb, &bad);
     if (redo) bad = (bad & ~redo) | sk_redo(f, redo, SK_W, rows, yb);
-    if (f32) {
-      const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);   /* float results: checked after rounding */
-      if (first < 0 && k >= 0) first = b + k;
+    bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
+    if (f32) {                                          /* float results: also checked after rounding */
+      const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);
+      if (k >= 0) bad |= 1 << k;
+      if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
       continue;
     }
-    bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
     if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
     if (!direct) sk_unblock(f, b, cnt, SK_W, yb, 0, out);
     else

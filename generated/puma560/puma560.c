@@ -5308,7 +5308,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "6401a4884ddb790b"; }
-const char *puma560_source_hash(void) { return "547cdbad4a3262b09a14c75e1cf0bc12acbd9b099f54425568cd0d9d9be7ccb2"; }
+const char *puma560_source_hash(void) { return "2fca207edab939fc6d9f11c3c67fcea08ea9e1912b3e98df99b3fe8cb752d42f"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }
@@ -5336,7 +5336,7 @@ int puma560_fk(const double *q, double *T_world_tool) {
   arg[0] = q;
   res[0] = T_world_tool;
   puma560_cs_fk(arg, res, iw, w, 0);
-  return (puma560_not_finite_(T_world_tool, 16)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(T_world_tool, 16)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_jacobian_base(const double *q, double *J_base) {
@@ -5348,7 +5348,7 @@ int puma560_jacobian_base(const double *q, double *J_base) {
   arg[0] = q;
   res[0] = J_base;
   puma560_cs_jacobian_base(arg, res, iw, w, 0);
-  return (puma560_not_finite_(J_base, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(J_base, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_jacobian_space(const double *q, double *J_space) {
@@ -5360,7 +5360,7 @@ int puma560_jacobian_space(const double *q, double *J_space) {
   arg[0] = q;
   res[0] = J_space;
   puma560_cs_jacobian_space(arg, res, iw, w, 0);
-  return (puma560_not_finite_(J_space, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(J_space, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_jacobian_body(const double *q, double *J_body) {
@@ -5372,7 +5372,7 @@ int puma560_jacobian_body(const double *q, double *J_body) {
   arg[0] = q;
   res[0] = J_body;
   puma560_cs_jacobian_body(arg, res, iw, w, 0);
-  return (puma560_not_finite_(J_body, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(J_body, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_M(const double *q, double *M) {
@@ -5384,7 +5384,7 @@ int puma560_M(const double *q, double *M) {
   arg[0] = q;
   res[0] = M;
   puma560_cs_M(arg, res, iw, w, 0);
-  return (puma560_not_finite_(M, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(M, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_C(const double *q, const double *qd, double *C) {
@@ -5397,7 +5397,7 @@ int puma560_C(const double *q, const double *qd, double *C) {
   arg[1] = qd;
   res[0] = C;
   puma560_cs_C(arg, res, iw, w, 0);
-  return (puma560_not_finite_(C, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(qd, 6) || puma560_not_finite_(C, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_g(const double *q, double *g) {
@@ -5409,7 +5409,7 @@ int puma560_g(const double *q, double *g) {
   arg[0] = q;
   res[0] = g;
   puma560_cs_g(arg, res, iw, w, 0);
-  return (puma560_not_finite_(g, 6)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(g, 6)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_tau(const double *q, const double *qd, const double *qdd, double *tau) {
@@ -5423,7 +5423,7 @@ int puma560_tau(const double *q, const double *qd, const double *qdd, double *ta
   arg[2] = qdd;
   res[0] = tau;
   puma560_cs_tau(arg, res, iw, w, 0);
-  return (puma560_not_finite_(tau, 6)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(qd, 6) || puma560_not_finite_(qdd, 6) || puma560_not_finite_(tau, 6)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
@@ -5437,5 +5437,5 @@ int puma560_qdd(const double *q, const double *qd, const double *tau, double *qd
   arg[2] = tau;
   res[0] = qdd;
   puma560_cs_qdd(arg, res, iw, w, 0);
-  return (puma560_not_finite_(qdd, 6)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_(qd, 6) || puma560_not_finite_(tau, 6) || puma560_not_finite_(qdd, 6)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }

@@ -385,7 +385,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *restrict out, 
   sk_st(ys, 13, w5);
   sk_st(ys, 14, w5);
   sk_st(ys, 15, w0);
-  *not_finite = sk_not_finite(ys, 16);
+  *not_finite = sk_not_finite(ys, 16) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 8);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 0);
   return sk_lanes_of(bad);
@@ -624,7 +624,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *res
   sk_st(ys, 33, w18);
   sk_st(ys, 34, w27);
   sk_st(ys, 35, w30);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -818,7 +818,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *re
   sk_st(ys, 33, w14);
   sk_st(ys, 34, w28);
   sk_st(ys, 35, w31);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -1281,7 +1281,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *res
   w11 = w11 * w11;
   w28 = w28 + w11;
   sk_st(ys, 35, w28);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -1651,7 +1651,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *restrict out, i
   sk_st(ys, 34, w27);
   w27 = sk_set(0.19410450566800005);
   sk_st(ys, 35, w27);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -2891,7 +2891,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *restrict out, i
   sk_st(ys, 34, w50);
   w50 = sk_set(0.0);
   sk_st(ys, 35, w50);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 12);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -3068,7 +3068,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *restrict out, i
   sk_st(ys, 4, w19);
   w19 = sk_set(0.0);
   sk_st(ys, 5, w19);
-  *not_finite = sk_not_finite(ys, 6);
+  *not_finite = sk_not_finite(ys, 6) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 6, 0);
   return sk_lanes_of(bad);
 }
@@ -3755,7 +3755,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *restrict out,
   w79 = w79 + w110;
   w104 = w104 + w79;
   sk_st(ys, 5, w104);
-  *not_finite = sk_not_finite(ys, 6);
+  *not_finite = sk_not_finite(ys, 6) | sk_not_finite(xs, 18);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 6, 0);
   return sk_lanes_of(bad);
 }
@@ -4860,7 +4860,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *restrict out,
   sk_st(ys, 3, w49);
   sk_st(ys, 4, w92);
   sk_st(ys, 5, w20);
-  *not_finite = sk_not_finite(ys, 6);
+  *not_finite = sk_not_finite(ys, 6) | sk_not_finite(xs, 18);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 6, 0);
   return sk_lanes_of(bad);
 }
@@ -4926,12 +4926,13 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
       sk_block(f, b, cnt, SK_W, in, f32, xb, rows);
     redo = kern(rows, yb, &bad);
     if (redo) bad = (bad & ~redo) | sk_redo(f, redo, SK_W, rows, yb);
-    if (f32) {
-      const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);   /* float results: checked after rounding */
-      if (first < 0 && k >= 0) first = b + k;
+    bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
+    if (f32) {                                          /* float results: also checked after rounding */
+      const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);
+      if (k >= 0) bad |= 1 << k;
+      if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
       continue;
     }
-    bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
     if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
     if (!direct) sk_unblock(f, b, cnt, SK_W, yb, 0, out);
     else

@@ -11,6 +11,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 #include "ur5.h"
 
@@ -107,6 +108,29 @@ static int check_finite(const fspec *s, int i, const Py_buffer *v, int f32) {
   const double *x = (const double *)v->buf;
   const float *x32 = (const float *)v->buf;
   Py_ssize_t k, count = v->len / (Py_ssize_t)(f32 ? sizeof(float) : sizeof(double)), len = s->in_len[i];
+  /* first the whole array at once from the bits (exponent all ones), a loop the compiler vectorises
+   * (for a batch this is most of the call's time outside the kernels); then, only when an entry is
+   * not finite, find the first one */
+  unsigned bad = 0;
+  if (f32) {
+    uint32_t u;
+    for (k = 0; k < count; ++k) { memcpy(&u, x32 + k, sizeof u); bad |= (u & 0x7F800000u) == 0x7F800000u; }
+  } else {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    /* the exponent is in the high 32-bit word: 32-bit compares vectorise with SSE2 already (64-bit
+     * ones need SSE4.1), which makes this pass run at memory speed */
+    const char *c = (const char *)v->buf;
+    uint32_t hi;
+    for (k = 0; k < count; ++k) { memcpy(&hi, c + 8 * k + 4, sizeof hi); bad |= (hi & 0x7FF00000u) == 0x7FF00000u; }
+#else
+    uint64_t u;
+    for (k = 0; k < count; ++k) {
+      memcpy(&u, x + k, sizeof u);
+      bad |= (u & 0x7FF0000000000000ull) == 0x7FF0000000000000ull;
+    }
+#endif
+  }
+  if (!bad) return 0;
   for (k = 0; k < count; ++k) {
     const double xk = f32 ? (double)x32[k] : x[k];
     if (isfinite(xk)) continue;
@@ -233,7 +257,9 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
       goto fail;
     }
     n_states = lead;
-    if (check_finite(s, i, &views[i], f32) != 0) goto fail;
+    /* a batch checks its inputs itself, block by block while they are in cache (the return code);
+     * which entry is not finite is looked up only then, below */
+    if (lead < 0 && check_finite(s, i, &views[i], f32) != 0) goto fail;
   }
   if (opts[2]) {                            /* out=: checked by ur5.py's _out_arrays */
     PyObject *inputs, *lead = NULL;
@@ -304,6 +330,9 @@ static PyObject *call(const fspec *s, PyObject *const *args, Py_ssize_t nargs, P
   for (o = 0; o < made; ++o) PyBuffer_Release(&ov[o]);
   made = 0;
   if (rc != 0) {
+    if (n_states >= 0)               /* a non-finite input of a batch: the ValueError of the ctypes backend */
+      for (i = 0; i < s->n_in; ++i)
+        if (s->in_batched[i] && check_finite(s, i, &views[i], f32) != 0) goto fail;
     status_error(s, rc, n_states);
     goto fail;
   }

@@ -4860,7 +4860,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "34bc55dd4588f2f4339015d33dfa03ca926f5cff1c2ab2eb0dd7b2c99b0d9089"; }
+const char *ur5_source_hash(void) { return "f5ffcc764676b4c1ffc7caa3e02511e474462f7aec995762df1b1b5ba8200c7f"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }
@@ -4888,7 +4888,7 @@ int ur5_fk(const double *q, double *T_world_tool) {
   arg[0] = q;
   res[0] = T_world_tool;
   ur5_cs_fk(arg, res, iw, w, 0);
-  return (ur5_not_finite_(T_world_tool, 16)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(T_world_tool, 16)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_jacobian_base(const double *q, double *J_base) {
@@ -4900,7 +4900,7 @@ int ur5_jacobian_base(const double *q, double *J_base) {
   arg[0] = q;
   res[0] = J_base;
   ur5_cs_jacobian_base(arg, res, iw, w, 0);
-  return (ur5_not_finite_(J_base, 36)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(J_base, 36)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_jacobian_space(const double *q, double *J_space) {
@@ -4912,7 +4912,7 @@ int ur5_jacobian_space(const double *q, double *J_space) {
   arg[0] = q;
   res[0] = J_space;
   ur5_cs_jacobian_space(arg, res, iw, w, 0);
-  return (ur5_not_finite_(J_space, 36)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(J_space, 36)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_jacobian_body(const double *q, double *J_body) {
@@ -4924,7 +4924,7 @@ int ur5_jacobian_body(const double *q, double *J_body) {
   arg[0] = q;
   res[0] = J_body;
   ur5_cs_jacobian_body(arg, res, iw, w, 0);
-  return (ur5_not_finite_(J_body, 36)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(J_body, 36)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_M(const double *q, double *M) {
@@ -4936,7 +4936,7 @@ int ur5_M(const double *q, double *M) {
   arg[0] = q;
   res[0] = M;
   ur5_cs_M(arg, res, iw, w, 0);
-  return (ur5_not_finite_(M, 36)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(M, 36)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_C(const double *q, const double *qd, double *C) {
@@ -4949,7 +4949,7 @@ int ur5_C(const double *q, const double *qd, double *C) {
   arg[1] = qd;
   res[0] = C;
   ur5_cs_C(arg, res, iw, w, 0);
-  return (ur5_not_finite_(C, 36)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(qd, 6) || ur5_not_finite_(C, 36)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_g(const double *q, double *g) {
@@ -4961,7 +4961,7 @@ int ur5_g(const double *q, double *g) {
   arg[0] = q;
   res[0] = g;
   ur5_cs_g(arg, res, iw, w, 0);
-  return (ur5_not_finite_(g, 6)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(g, 6)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_tau(const double *q, const double *qd, const double *qdd, double *tau) {
@@ -4975,7 +4975,7 @@ int ur5_tau(const double *q, const double *qd, const double *qdd, double *tau) {
   arg[2] = qdd;
   res[0] = tau;
   ur5_cs_tau(arg, res, iw, w, 0);
-  return (ur5_not_finite_(tau, 6)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(qd, 6) || ur5_not_finite_(qdd, 6) || ur5_not_finite_(tau, 6)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
@@ -4989,5 +4989,5 @@ int ur5_qdd(const double *q, const double *qd, const double *tau, double *qdd) {
   arg[2] = tau;
   res[0] = qdd;
   ur5_cs_qdd(arg, res, iw, w, 0);
-  return (ur5_not_finite_(qdd, 6)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_(qd, 6) || ur5_not_finite_(tau, 6) || ur5_not_finite_(qdd, 6)) ? UR5_NOT_FINITE : UR5_OK;
 }

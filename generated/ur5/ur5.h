@@ -16,15 +16,16 @@
  * Numbers are double.
  *
  * Return codes (UR5_OK, UR5_NOT_FINITE, UR5_BAD_ARGUMENT below): every function
- * returns UR5_OK (0) when its output is finite, UR5_NOT_FINITE (1) when an entry of the
- * output is NaN or infinite (the output is written all the same: e.g. qdd where M(q) is
- * singular, or a NaN in an input), UR5_BAD_ARGUMENT (-1) for a NULL pointer (nothing written).
+ * returns UR5_OK (0) when its inputs and output are finite, UR5_NOT_FINITE (1) when an
+ * entry of an input or of the output is NaN or infinite (the output is written all the same: e.g.
+ * qdd where M(q) is singular), UR5_BAD_ARGUMENT (-1) for a NULL pointer (nothing written).
  *
  * The `_batch` variants evaluate `n_states` states stored one after another (row i of an
  * (n_states, 6) C-order array is state i) and write their results one after another in
  * the same way; `threads` splits the batch over that many threads (0: one per core, 1: the
- * calling thread only). They return a long: 0 when every output is finite; k + 1 when state k
- * is the first (lowest index) whose output is not finite, whatever `threads` (every state is
+ * calling thread only). They return a long: 0 when every input and output is finite; k + 1 when
+ * state k is the first (lowest index) with an input or output entry that is not finite (a
+ * non-finite p: state 0), whatever `threads` (every state is
  * still evaluated and written); UR5_BAD_ARGUMENT (-1) for n_states < 0, threads < 0 or a
  * NULL pointer (nothing written). A batch of one state returns what the single-state function
  * returns.

@@ -395,7 +395,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *restrict out, 
   sk_st(ys, 13, w26);
   sk_st(ys, 14, w26);
   sk_st(ys, 15, w0);
-  *not_finite = sk_not_finite(ys, 16);
+  *not_finite = sk_not_finite(ys, 16) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 8);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 0);
   return sk_lanes_of(bad);
@@ -641,7 +641,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *res
   sk_st(ys, 34, w32);
   w28 = -w28;
   sk_st(ys, 35, w28);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -839,7 +839,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *re
   sk_st(ys, 34, w28);
   w14 = -w14;
   sk_st(ys, 35, w14);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -1309,7 +1309,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *res
   w12 = w12 * w12;
   w6 = w6 + w12;
   sk_st(ys, 35, w6);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -1612,7 +1612,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *restrict out, i
   sk_st(ys, 33, w11);
   sk_st(ys, 34, w31);
   sk_st(ys, 35, w13);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -2762,7 +2762,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *restrict out, i
   sk_st(ys, 34, w95);
   w95 = sk_set(0.0);
   sk_st(ys, 35, w95);
-  *not_finite = sk_not_finite(ys, 36);
+  *not_finite = sk_not_finite(ys, 36) | sk_not_finite(xs, 12);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 32);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 24);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 36, 16);
@@ -2925,7 +2925,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *restrict out, i
   w6 = sk_set(0.0);
   sk_st(ys, 4, w6);
   sk_st(ys, 5, w6);
-  *not_finite = sk_not_finite(ys, 6);
+  *not_finite = sk_not_finite(ys, 6) | sk_not_finite(xs, 6);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 6, 0);
   return sk_lanes_of(bad);
 }
@@ -3489,7 +3489,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *restrict out,
   sk_st(ys, 3, w56);
   sk_st(ys, 4, w67);
   sk_st(ys, 5, w73);
-  *not_finite = sk_not_finite(ys, 6);
+  *not_finite = sk_not_finite(ys, 6) | sk_not_finite(xs, 18);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 6, 0);
   return sk_lanes_of(bad);
 }
@@ -4429,7 +4429,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *restrict out,
   sk_st(ys, 3, w52);
   sk_st(ys, 4, w78);
   sk_st(ys, 5, w37);
-  *not_finite = sk_not_finite(ys, 6);
+  *not_finite = sk_not_finite(ys, 6) | sk_not_finite(xs, 18);
   sk_put(ys + 0 * SK_W, out + 0 * SK_W, 6, 0);
   return sk_lanes_of(bad);
 }
@@ -4495,12 +4495,13 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
       sk_block(f, b, cnt, SK_W, in, f32, xb, rows);
     redo = kern(rows, yb, &bad);
     if (redo) bad = (bad & ~redo) | sk_redo(f, redo, SK_W, rows, yb);
-    if (f32) {
-      const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);   /* float results: checked after rounding */
-      if (first < 0 && k >= 0) first = b + k;
+    bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
+    if (f32) {                                          /* float results: also checked after rounding */
+      const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);
+      if (k >= 0) bad |= 1 << k;
+      if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
       continue;
     }
-    bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
     if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
     if (!direct) sk_unblock(f, b, cnt, SK_W, yb, 0, out);
     else

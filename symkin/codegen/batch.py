@@ -202,7 +202,9 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
         used.add(outs[i][0])
     if written != set(range(n_y)):
         raise Unsupported("output (not every entry written)")
-    lines.append(f"*not_finite = sk_not_finite(ys, {n_y});")
+    # the lanes with a NaN or an infinity in an output or in a (batched) input: the inputs are in xs,
+    # in cache, so this costs a few vector operations (the single-state functions check both too)
+    lines.append(f"*not_finite = sk_not_finite(ys, {n_y})" + (f" | sk_not_finite(xs, {n_xs});" if n_xs else ";"))
     for o, m in enumerate(out_sizes):
         lines += [f"sk_put(ys + {y_off[o]} * SK_W, out + {y_off[o]} * SK_W, {m}, {j0});" for j0 in reversed(_tiles(m))]
     slots = sorted(used)
