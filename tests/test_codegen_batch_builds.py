@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -417,3 +418,24 @@ def test_a_single_precision_batch_runs_over_threads(tmp_path):
         np.testing.assert_array_equal(results[3], results[1])
         np.testing.assert_array_equal(results[0], results[1])
         np.testing.assert_array_equal(results[1], _c_single(lib, f"planar2r_{key}", args, shapes, np.float32)[0])
+
+
+@pytest.mark.parametrize("backend", ["extension", "ctypes"])
+def test_fast_math_flags_do_not_break_the_batches(planar2r_out, tmp_path, backend):
+    """``--cflags -ffast-math`` is allowed: NAME_batch.c keeps IEEE semantics (its sin/cos carry rounding
+    errors that reassociation would cancel: without the pragma, batches of angles near 1e3 were off by
+    100 %), and a NaN input is still found and named (from the bits, not isfinite())."""
+    var = _copy_sources(planar2r_out, tmp_path / "fast")
+    assert _make(var, f"{WERROR} -O3 -ffast-math", targets=("all", "python")) == ""
+    m = import_generated(var, "planar2r", backend)
+    assert m.BACKEND == backend
+    rng = np.random.default_rng(SEED + 23)
+    q = rng.uniform(-1e3, 1e3, (2 * MIN + 7, 2))
+    qd, qdd = rng.uniform(-3, 3, (2, len(q), 2))
+    for key, args in (("fk", (q,)), ("M", (q,)), ("tau", (q, qd, qdd))):
+        got = getattr(m, key)(*args, threads=2)
+        for k in range(0, len(q), 61):
+            assert_batch_close(got[k], getattr(m, key)(*[a[k] for a in args]), err_msg=f"{key} state {k}")
+    q[MIN + 3, 1] = -np.inf
+    with pytest.raises(ValueError, match=re.escape(f"fk(): q must be finite; q[{MIN + 3}, 1] is -inf")):
+        m.fk(q, threads=2)

@@ -8195,7 +8195,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "6aff9d9e704774644873a214cf231df1fa6fbf665ac1678a613e94a29afb6525"; }
+const char *panda_source_hash(void) { return "a71a30b102e1a71a0f6c87611e7e08536d8643239b2de53ac098a783ed4467e0"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '6aff9d9e704774644873a214cf231df1fa6fbf665ac1678a613e94a29afb6525'
+SOURCE_HASH = 'a71a30b102e1a71a0f6c87611e7e08536d8643239b2de53ac098a783ed4467e0'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

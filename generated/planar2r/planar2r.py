@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '7945063904407ee121fc8b8eb8dae8500ba5ac80e1e7de07418dfca56dd74486'
+SOURCE_HASH = '512883f1cfe97c61b29cf3544c5a7e1eef274b1e96b0f981fbc8da8b98137119'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

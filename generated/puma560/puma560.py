@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = '6401a4884ddb790b'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '2fca207edab939fc6d9f11c3c67fcea08ea9e1912b3e98df99b3fe8cb752d42f'
+SOURCE_HASH = 'c0ef0155cf224d2f35cfeaa546450e9aafa904e90edc6657f2e657aa7528e2b5'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -131,11 +131,24 @@ static int check_finite(const fspec *s, int i, const Py_buffer *v, int f32) {
 #endif
   }
   if (!bad) return 0;
-  for (k = 0; k < count; ++k) {
-    const double xk = f32 ? (double)x32[k] : x[k];
-    if (isfinite(xk)) continue;
+  for (k = 0; k < count; ++k) {      /* from the bits too: -ffast-math cannot compile this away */
+    uint64_t u;
+    int nonfinite, nan, negative;
+    if (f32) {
+      uint32_t w;
+      memcpy(&w, x32 + k, sizeof w);
+      nonfinite = (w & 0x7F800000u) == 0x7F800000u;
+      nan = nonfinite && (w & 0x007FFFFFu);
+      negative = (w >> 31) != 0;
+    } else {
+      memcpy(&u, x + k, sizeof u);
+      nonfinite = (u & 0x7FF0000000000000ull) == 0x7FF0000000000000ull;
+      nan = nonfinite && (u & 0x000FFFFFFFFFFFFFull);
+      negative = (u >> 63) != 0;
+    }
+    if (!nonfinite) continue;
     {
-      const char *what = isnan(xk) ? "nan" : (xk > 0 ? "inf" : "-inf");
+      const char *what = nan ? "nan" : (negative ? "-inf" : "inf");
       if (v->ndim == 2)
         PyErr_Format(PyExc_ValueError, "%s(): %s must be finite; %s[%zd, %zd] is %s", s->name, s->in_names[i],
                      s->in_names[i], k / len, k % len, what);

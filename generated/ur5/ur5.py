@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'f5ffcc764676b4c1ffc7caa3e02511e474462f7aec995762df1b1b5ba8200c7f'
+SOURCE_HASH = 'cef6bed35097fe8a10b9c5802d56fed2edaaecf139546815e8cc3a9ff1266af6'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -45,6 +45,14 @@
 #if defined(__linux__) && !defined(_GNU_SOURCE)
 #define _GNU_SOURCE 1   /* sched_getaffinity */
 #endif
+/* The vector sin/cos carry their rounding errors in tails (Cody-Waite): reassociation (-ffast-math,
+ * -fassociative-math) would cancel them. This file is compiled with IEEE semantics whatever the
+ * flags; the rest of the export follows the flags. */
+#if defined(__clang__)
+#pragma float_control(precise, on)
+#elif defined(__GNUC__)
+#pragma GCC optimize("no-fast-math", "no-associative-math", "no-reciprocal-math", "no-finite-math-only")
+#endif
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
