@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import ctypes
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -420,22 +419,43 @@ def test_a_single_precision_batch_runs_over_threads(tmp_path):
         np.testing.assert_array_equal(results[1], _c_single(lib, f"planar2r_{key}", args, shapes, np.float32)[0])
 
 
+FAST_MATH_CHECK = """
+import sys
+import numpy as np
+from helpers import assert_batch_close, import_generated
+from pathlib import Path
+folder, backend, n = Path(sys.argv[1]), sys.argv[2], int(sys.argv[3])
+m = import_generated(folder, "planar2r", backend)
+assert m.BACKEND == backend, m.BACKEND
+rng = np.random.default_rng(int(sys.argv[4]))
+q = rng.uniform(-1e3, 1e3, (n, 2))
+qd, qdd = rng.uniform(-3, 3, (2, n, 2))
+for key, args in (("fk", (q,)), ("M", (q,)), ("tau", (q, qd, qdd))):
+    got = getattr(m, key)(*args, threads=2)
+    for k in range(0, n, 61):
+        assert_batch_close(got[k], getattr(m, key)(*[a[k] for a in args]), err_msg=f"{key} state {k}")
+q[n // 2, 1] = -np.inf
+try:
+    m.fk(q, threads=2)
+except ValueError as exc:
+    assert str(exc) == f"fk(): q must be finite; q[{n // 2}, 1] is -inf", exc
+else:
+    raise AssertionError("no ValueError")
+print("ok")
+"""
+
+
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
 def test_fast_math_flags_do_not_break_the_batches(planar2r_out, tmp_path, backend):
     """``--cflags -ffast-math`` is allowed: NAME_batch.c keeps IEEE semantics (its sin/cos carry rounding
     errors that reassociation would cancel: without the pragma, batches of angles near 1e3 were off by
-    100 %), and a NaN input is still found and named (from the bits, not isfinite())."""
+    100 %), and a NaN input is still found and named (from the bits, not isfinite()). In a child
+    process: GCC links crtfastmath.o into a -ffast-math library, which sets flush-to-zero for the
+    whole process that loads it."""
     var = _copy_sources(planar2r_out, tmp_path / "fast")
     assert _make(var, f"{WERROR} -O3 -ffast-math", targets=("all", "python")) == ""
-    m = import_generated(var, "planar2r", backend)
-    assert m.BACKEND == backend
-    rng = np.random.default_rng(SEED + 23)
-    q = rng.uniform(-1e3, 1e3, (2 * MIN + 7, 2))
-    qd, qdd = rng.uniform(-3, 3, (2, len(q), 2))
-    for key, args in (("fk", (q,)), ("M", (q,)), ("tau", (q, qd, qdd))):
-        got = getattr(m, key)(*args, threads=2)
-        for k in range(0, len(q), 61):
-            assert_batch_close(got[k], getattr(m, key)(*[a[k] for a in args]), err_msg=f"{key} state {k}")
-    q[MIN + 3, 1] = -np.inf
-    with pytest.raises(ValueError, match=re.escape(f"fk(): q must be finite; q[{MIN + 3}, 1] is -inf")):
-        m.fk(q, threads=2)
+    tests = os.path.dirname(os.path.abspath(__file__))
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([tests, os.environ.get("PYTHONPATH", "")]))
+    run = subprocess.run([sys.executable, "-c", FAST_MATH_CHECK, str(var), backend, str(2 * MIN + 7), str(SEED + 23)],
+                         capture_output=True, text=True, env=env)
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-3000:]
