@@ -18,10 +18,12 @@ The C API, for each exported ``key`` in ``fk, jacobian_base, jacobian_space, jac
 g, tau, qdd``::
 
     int NAME_<key>(const double *in_1, ..., double *out);   /* matrices row-major (C order) */
-    long NAME_<key>_batch(long n_states, const double *in_1, ..., double *out);
+    long NAME_<key>_batch(long n_states, const double *in_1, ..., double *out, int threads);
+    long NAME_<key>_batch_f32(long n_states, const float *in_1, ..., float *out, int threads);
 
-returning 0 (finite output), 1 (an output entry NaN or infinite), -1 (bad arguments); a batch
-``k + 1`` for the first state ``k`` whose output is not finite (docs/codegen.md).
+returning 0 (finite), 1 (an input or output entry NaN or infinite), -1 (bad arguments); a batch
+``k + 1`` for the first such state ``k``, whatever ``threads`` (docs/codegen.md; the batch
+kernels: :mod:`.batch`).
 
 e.g. ``int NAME_fk(const double *q, double *T_world_tool)`` (16 doubles, row-major) and
 ``int NAME_jacobian_body(const double *q, double *J_body)`` (6 x n, row-major).

@@ -46,10 +46,10 @@ def accuracy(robot, library, keys=("fk", "M", "tau", "qdd"), count: int = 1000, 
         e = exported[key]
         fn = getattr(lib, f"{name}_{key}_batch")
         fn.restype = ctypes.c_long
-        fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (e.n_in + 1)
+        fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (e.n_in + 1) + [ctypes.c_int]   # ..., threads
         ins = [np.ascontiguousarray(data[a], dtype=np.float32) for a in e.in_names]
         res = np.empty((count,) + tuple(e.out_shape), dtype=np.float32)
-        rc = fn(count, *[a.ctypes.data for a in ins], res.ctypes.data)
+        rc = fn(count, *[a.ctypes.data for a in ins], res.ctypes.data, 0)
         if rc != 0:
             raise FloatingPointError(f"{name}_{key}_batch returned {rc}")
         errors = np.empty(count)

@@ -86,7 +86,8 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
         paths[t] = desc.path(base, t)
 
     # what belongs to the model -----------------------------------------------------
-    on_chain = {j for p in paths.values() for j in p}
+    chain_order = list(dict.fromkeys(j for p in paths.values() for j in p))   # base to tip, tip by tip
+    on_chain = set(chain_order)
     scope = below_set
     dropped = set()
     if drop_below_tip:
@@ -100,7 +101,7 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
                if desc.joints[j].mimic is not None and desc.joints[j].one_dof}
 
     coordinates = set()
-    for j in on_chain:
+    for j in chain_order:             # in order: the error names the joint nearest the base, every run
         jd = desc.joints[j]
         if jd.type in MULTI_DOF:
             raise SpecError(f"joint {j!r}: type {jd.type!r} is not supported: {MULTI_DOF[jd.type]} on the "
