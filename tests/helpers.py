@@ -61,9 +61,22 @@ def pinocchio_state(robot, model, q):
     return qp, np.array(cols)
 
 
+#: the ur5 export tests/test_codegen_batch.py and tests/test_codegen_derivatives.py share (built once a session)
+UR5_WITH_DERIVATIVES = ('fk', 'jacobian', 'M', 'C', 'g', 'tau', 'qdd', 'rnea_derivatives', 'aba_derivatives', 'Minv', 'dtau_dq', 'jacobian_dot')
+UR5_CFLAGS = "-O2 -Wall -Wextra -Werror"
+_EXPORTS = {}
+
+
 def export_ur5(tmp_path_factory, functions, cflags="-O1 -Wall -Wextra -Werror"):
-    """The built-in ur5 exported and built into a fresh folder: ``(folder, ExportResult)``; skips without
-    a C compiler and make."""
+    """The built-in ur5 exported and built into a folder: ``(folder, ExportResult)``, made once per session
+    for each (functions, cflags) -- callers must not change the folder; skips without a C compiler and make."""
+    key = (tuple(functions), cflags)
+    if key not in _EXPORTS:
+        _EXPORTS[key] = _export_ur5(tmp_path_factory, functions, cflags)
+    return _EXPORTS[key]
+
+
+def _export_ur5(tmp_path_factory, functions, cflags):
     import shutil
 
     import pytest

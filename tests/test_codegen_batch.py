@@ -28,9 +28,8 @@ import time
 import numpy as np
 import pytest
 
-from helpers import assert_batch_close, export_ur5, import_generated  # noqa: E402
+from helpers import UR5_CFLAGS, UR5_WITH_DERIVATIVES, assert_batch_close, export_ur5, import_generated  # noqa: E402
 from symkin.codegen import batch as batch_module
-from symkin.codegen import catalog
 from symkin.codegen import export as ex
 from test_codegen_ships import declared, defined_globals
 
@@ -107,8 +106,7 @@ def _background(call):
 
 @pytest.fixture(scope="module")
 def ur5_out(tmp_path_factory):
-    return export_ur5(tmp_path_factory, list(catalog.DEFAULT_FUNCTIONS) + ["rnea_derivatives", "aba_derivatives"],
-                      cflags=WERROR)[0]
+    return export_ur5(tmp_path_factory, UR5_WITH_DERIVATIVES, cflags=UR5_CFLAGS)[0]
 
 
 @pytest.fixture(scope="module")

@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close, export_ur5  # noqa: E402
+from helpers import UR5_CFLAGS, UR5_WITH_DERIVATIVES, assert_batch_close, export_ur5  # noqa: E402
 from symkin.cli import main
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
@@ -41,7 +41,7 @@ def ur5():
 
 @pytest.fixture(scope="module")
 def built(tmp_path_factory):
-    return export_ur5(tmp_path_factory, FUNCTIONS)
+    return export_ur5(tmp_path_factory, UR5_WITH_DERIVATIVES, cflags=UR5_CFLAGS)     # shared with test_codegen_batch
 
 
 def _reference(ur5, key, args):
@@ -124,10 +124,10 @@ def test_header_declares_every_output_and_its_cost(ur5, built):
     assert "long ur5_aba_derivatives_batch(long n_states, const double *q, const double *qd, const double *tau, " \
            "double *dqdd_dq, double *dqdd_dqd, double *Minv, int threads);" in h
     costs = [line for line in h.splitlines() if "cost:" in line]
-    assert len(costs) == len(catalog.collect(ur5, FUNCTIONS))
+    assert len(costs) == len(catalog.collect(ur5, UR5_WITH_DERIVATIVES))
     assert all("mul" in c and "add" in c and "transcendental" in c and "SX instructions" in c for c in costs)
     keys = [k for k, _ in res.operations]
-    assert keys[:2] == ["fk", "tau"] and "rnea_derivatives" in keys
+    assert keys == [e.key for e in catalog.collect(ur5, UR5_WITH_DERIVATIVES)] and "rnea_derivatives" in keys
 
 
 def test_operation_counts_come_from_the_sx_graph():
