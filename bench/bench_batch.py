@@ -77,14 +77,13 @@ def export(robot_name, functions):
 
 def scalar_bench(out, name, iterations, runs=3):
     """ns per call of every function: the best of ``runs`` runs of NAME_bench (each the best of its windows)."""
+    from bench_codegen import parse_table
     best = {}
     for _ in range(runs):
         text = subprocess.run([str(out / f"{name}_bench"), str(iterations)], capture_output=True, text=True,
                               check=True).stdout
-        for line in text.splitlines():
-            if line.strip():
-                key, ns = line.split()[0], float(line.split()[1])
-                best[key] = min(best.get(key, ns), ns)
+        for key, ns in parse_table(text).items():
+            best[key] = min(best.get(key, ns), ns)
     return best
 
 

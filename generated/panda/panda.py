@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'a71a30b102e1a71a0f6c87611e7e08536d8643239b2de53ac098a783ed4467e0'
+SOURCE_HASH = 'f2978affaccd01052b8547761abdf47c5a38ad5f1c63bef04e08f9ec04e377f3'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '512883f1cfe97c61b29cf3544c5a7e1eef274b1e96b0f981fbc8da8b98137119'
+SOURCE_HASH = 'be989e521a7167e94922eddbc6df9d393312a92ff0cdf58b8b17388ec6575092'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = '6401a4884ddb790b'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'c0ef0155cf224d2f35cfeaa546450e9aafa904e90edc6657f2e657aa7528e2b5'
+SOURCE_HASH = '0a4ddd80ce666fce06dd6aad508cffe2e67cf8e41cc55de52b34939af55e2ece'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'cef6bed35097fe8a10b9c5802d56fed2edaaecf139546815e8cc3a9ff1266af6'
+SOURCE_HASH = '3a3de8f4b07b02cba69605a9b06a683c7f4aa3354ba446662209fe61f4a8195e'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -165,13 +165,24 @@ static const sk_fn sk_fns[SK_N_FUNCTIONS] = {
   { "qdd", 3, { 6, 6, 6 }, { 1, 1, 1 }, 1, { 6 }, { 0 }, 6, 1, sk_s_qdd },
 };
 
-/* 1 when one of x[0 .. n - 1] is NaN or infinite (all exponent bits set), from the bits */
+/* 1 when one of x[0 .. n - 1] is NaN or infinite (all exponent bits set), from the bits (as in
+ * ur5.c: -ffinite-math-only cannot compile it away) */
 static int sk_not_finite_f(const float *x, long n) {
   uint32_t u, bad = 0;
   long i;
   for (i = 0; i < n; ++i) {
     memcpy(&u, x + i, sizeof u);
     bad |= (u & 0x7F800000UL) == 0x7F800000UL;
+  }
+  return bad != 0;
+}
+
+static int sk_not_finite_d(const double *x, long n) {
+  uint64_t u, bad = 0;
+  long i;
+  for (i = 0; i < n; ++i) {
+    memcpy(&u, x + i, sizeof u);
+    bad |= (u & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL;
   }
   return bad != 0;
 }
@@ -381,23 +392,13 @@ static int sk_cores(void) {
 }
 
 /* 1 when an input shared by every state (p) holds a NaN or an infinity: then every state fails (as
- * the single-state function does), read from the bits as in ur5.c */
+ * the single-state function does) */
 static int sk_shared_bad(const sk_fn *f, const void *const *in, int f32) {
-  int i, j, bad = 0;
-  for (i = 0; i < f->n_in; ++i) {
-    if (f->in_batched[i]) continue;
-    for (j = 0; j < f->in_size[i]; ++j) {
-      if (f32 || sizeof(sk_real) == 4) {
-        uint32_t u;
-        memcpy(&u, (const char *)in[i] + 4 * j, sizeof u);
-        bad |= (u & 0x7F800000UL) == 0x7F800000UL;
-      } else {
-        uint64_t u;
-        memcpy(&u, (const char *)in[i] + 8 * j, sizeof u);
-        bad |= (u & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL;
-      }
-    }
-  }
+  int i, bad = 0;
+  for (i = 0; i < f->n_in; ++i)
+    if (!f->in_batched[i])
+      bad |= f32 || sizeof(sk_real) == 4 ? sk_not_finite_f((const float *)in[i], f->in_size[i])
+                                          : sk_not_finite_d((const double *)in[i], f->in_size[i]);
   return bad;
 }
 

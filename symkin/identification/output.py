@@ -94,7 +94,7 @@ def spec_text(robot, pi, note=""):
                       "inertia": [_num(I[0, 0]), _num(I[1, 1]), _num(I[2, 2]), _num(I[0, 1]), _num(I[0, 2]),
                                   _num(I[1, 2])]}
         Ia, fv, fc, off = drive
-        r = float(sp.sympify(j.gear_ratio).subs(robot.parameter_values))
+        r = float(sp.sympify(j.gear_ratio, strict=True).subs(robot.parameter_values))
         if Ia != 0 or "motor" in jd:
             jd["motor"] = {"inertia": _num(Ia / r ** 2), "gear_ratio": _num(r)}
         jd["friction"] = {"viscous": _num(fv), "coulomb": _num(fc), "offset": _num(off)}

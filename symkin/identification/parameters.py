@@ -142,7 +142,7 @@ def standard_values(robot, numeric=False) -> list:
         subs = robot.parameter_values if numeric else {}
 
         def val(x):
-            x = sp.sympify(x)
+            x = sp.sympify(x, strict=True)        # model values, never text
             return x.subs(subs) if subs else x
         chain = robot.chain(numeric)
         ia = reflected_inertia(chain)
@@ -160,7 +160,7 @@ def standard_values(robot, numeric=False) -> list:
                 else:
                     cn = val(cn)
                     fc, off = (cp + cn) / 2, off + (cp - cn) / 2
-                out += [sp.sympify(ia[k]), val(j.viscous), fc, off]
+                out += [sp.sympify(ia[k], strict=True), val(j.viscous), fc, off]
         return out
     return robot.memo.get(("identification", "standard_values", bool(numeric)), run)
 

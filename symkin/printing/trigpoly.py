@@ -172,7 +172,7 @@ class TrigAlgebra:
         """``expr`` as ``{monomial: coefficient}``; raises :class:`TooLarge` past the budget."""
         memo: dict = {}
         self.work = 0
-        return self._rec(sp.sympify(expr), memo)
+        return self._rec(sp.sympify(expr, strict=True), memo)
 
     def _atom(self, e) -> dict:
         kind = "x" if self.q_dependent(e) else "p"
