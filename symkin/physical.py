@@ -83,14 +83,21 @@ def _finite(expr, what, values):
     return v
 
 
+def _finite_matrix(M, what: str, values):
+    """``M`` (SymPy) as floats with ``values`` substituted, or None while an entry stays symbolic;
+    SpecError when an entry is not finite."""
+    A = _matrix_values(M, values)
+    if A is not None and not np.all(np.isfinite(A)):
+        raise SpecError(f"{what}: an entry is not a finite real number{_values_used(M, values)}")
+    return A
+
+
 def check_rigid(T, what: str, values=None):
     """A numeric 4x4 (SymPy) must be a rigid transform; symbolic entries without values pass."""
     values = values or {}
-    A = _matrix_values(T, values)
+    A = _finite_matrix(T, what, values)
     if A is None:
         return
-    if not np.all(np.isfinite(A)):
-        raise SpecError(f"{what}: an entry is not a finite real number{_values_used(T, values)}")
     R = A[:3, :3]
     if np.abs(A[3] - [0, 0, 0, 1]).max() > 0 or np.abs(R @ R.T - np.eye(3)).max() > ROTATION_TOL \
             or abs(np.linalg.det(R) - 1) > ROTATION_TOL:
@@ -101,11 +108,9 @@ def check_rigid(T, what: str, values=None):
 def check_inertia_values(I, what: str, values=None):
     """A 3x3 inertia about the COM: finite, symmetric, positive semi-definite (symbolic entries pass)."""
     values = values or {}
-    A = _matrix_values(I, values)
+    A = _finite_matrix(I, what, values)
     if A is None:
         return
-    if not np.all(np.isfinite(A)):
-        raise SpecError(f"{what}: an entry is not a finite real number{_values_used(I, values)}")
     scale = max(1.0, float(np.abs(A).max()))
     B = A / scale                               # eigenvalues of entries near 1e308 would overflow
     if np.abs(B - B.T).max() > 1e-12:
