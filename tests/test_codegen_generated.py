@@ -1,4 +1,4 @@
-"""``generated/`` is current, and an export works from a wheel (non-editable) install.
+"""``generated/`` is current, and an export works from a wheel (non-editable) install and an editable one.
 
 ``generated/<robot>/`` holds the committed exports of the built-in robots; regenerating them
 must give the same bytes. When this fails, the message shows the diff and the command that
@@ -34,38 +34,71 @@ def test_generated_folder_holds_sources_only():
     assert not [f for f in tracked.stdout.split() if f.endswith((".so", ".o"))]
 
 
-def test_export_from_a_wheel_install(tmp_path):
-    """Build the wheel from a copy of the sources, import symkin from the unpacked wheel only,
-    and export: the templates must ship inside the package."""
+def _source_copy(tmp_path: Path) -> Path:
     src = tmp_path / "src"
     src.mkdir()
-    for name in ("pyproject.toml", "README.md"):
+    for name in ("pyproject.toml", "setup.py", "README.md"):
         if (ROOT / name).exists():
             shutil.copy(ROOT / name, src / name)
-    shutil.copytree(ROOT / "symkin", src / "symkin", symlinks=True,
-                    ignore=shutil.ignore_patterns("__pycache__"))
-    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(tmp_path / "w"),
-                            str(src)], capture_output=True, text=True, timeout=300)
-    if build.returncode != 0:
-        text = build.stdout + build.stderr
-        if any(s in text for s in ("No matching distribution", "Could not find a version", "connection",
-                                   "Network is unreachable", "Temporary failure")):
-            pytest.skip("cannot fetch the build backend (offline)")
-        pytest.fail(text[-3000:])
+    for name in ("symkin", "templates"):
+        shutil.copytree(ROOT / name, src / name, symlinks=True, ignore=shutil.ignore_patterns("__pycache__"))
+    return src
+
+
+def _venv(root: Path) -> Path:
+    """A venv that sees the packages installed here (sympy, casadi, setuptools) but not symkin's own
+    editable install: its site-packages comes first on sys.path, so the symkin installed into it wins."""
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", "--system-site-packages", str(root)], check=True)
+    return root / "bin" / "python"
+
+
+def _pip_install(py: Path, *args) -> None:
+    run = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps",
+                          "--no-index", "--no-build-isolation", *args], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, (run.stdout + run.stderr)[-3000:]
+
+
+WHERE = ("import sys, symkin; from symkin.codegen.render import template_root; "
+         "print(symkin.__file__); print(template_root())")
+
+
+def test_export_from_a_wheel_installed_in_a_venv(tmp_path):
+    """Build the wheel from a copy of the sources (offline: the setuptools installed here), install it
+    in a venv, and export from there: the top-level templates/ ships inside the package as
+    symkin/_templates/, and the files equal generated/ byte for byte."""
+    src = _source_copy(tmp_path)
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-index", "--no-build-isolation",
+                            "-q", "-w", str(tmp_path / "w"), str(src)], capture_output=True, text=True, timeout=300)
+    assert build.returncode == 0, (build.stdout + build.stderr)[-3000:]
     wheel = next((tmp_path / "w").glob("symkin-*.whl"))
     with zipfile.ZipFile(wheel) as z:
         names = z.namelist()
-        z.extractall(tmp_path / "site")
-    templates = sorted(p.name for p in (ROOT / "symkin" / "codegen" / "templates").glob("*.j2"))
+    templates = sorted(p.name for p in (ROOT / "templates").glob("*.j2"))
     assert templates
-    for t in templates:
-        assert f"symkin/codegen/templates/{t}" in names
-    code = ("import sys; sys.path.insert(0, sys.argv[1]); import symkin; "
-            "assert symkin.__file__.startswith(sys.argv[1]), symkin.__file__; "
-            "from symkin.cli import main; sys.exit(main(['export', 'planar2r', '--out', sys.argv[2], '--no-build']))")
-    run = subprocess.run([sys.executable, "-c", code, str(tmp_path / "site"), str(tmp_path / "out")],
-                         cwd=tmp_path, capture_output=True, text=True)
+    assert sorted(n.split("/")[-1] for n in names if n.startswith("symkin/_templates/")) == templates
+    assert not [n for n in names if n.startswith("templates/")]
+    py = _venv(tmp_path / "env")
+    _pip_install(py, str(wheel))
+    site = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                          check=True, capture_output=True, text=True).stdout.strip()
+    where = subprocess.run([str(py), "-I", "-c", WHERE], cwd=tmp_path, capture_output=True, text=True)
+    assert where.returncode == 0, where.stderr
+    module, root = where.stdout.split()
+    assert module.startswith(site) and root == str(Path(site) / "symkin" / "_templates")
+    run = subprocess.run([str(py), "-I", "-m", "symkin", "export", "planar2r", "--out", str(tmp_path / "out"),
+                          "--no-build"], cwd=tmp_path, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     for f in (ROOT / "generated" / "planar2r").iterdir():
         if f.name != ".gitignore":
             assert (tmp_path / "out" / f.name).read_bytes() == f.read_bytes(), f.name
+
+
+def test_an_editable_install_reads_the_top_level_templates(tmp_path):
+    """``pip install -e .``: symkin runs from the source tree and renders from its templates/ folder."""
+    src = _source_copy(tmp_path)
+    py = _venv(tmp_path / "env")
+    _pip_install(py, "-e", str(src))
+    where = subprocess.run([str(py), "-I", "-c", WHERE], cwd=tmp_path, capture_output=True, text=True)
+    assert where.returncode == 0, where.stderr
+    module, root = where.stdout.split()
+    assert module == str(src / "symkin" / "__init__.py") and root == str(src / "templates")

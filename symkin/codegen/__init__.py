@@ -1,7 +1,7 @@
 """Code generation: ``symkin export ROBOT --out DIR [--target c,python,casadi] [--functions ...]``.
 
 Backends, one module each; logic in Python, the shape of every file in a jinja2 template
-(``symkin/codegen/templates/*.j2``, shipped in the wheel as package data):
+(the top-level ``templates/*.j2``, shipped in the wheel as package data):
 
 * :mod:`.catalog`      -- which registry functions (``robot.function(...)``) an export holds;
 * :mod:`.c`            -- ``NAME.c`` (CasADi ``CodeGenerator`` + wrappers), ``NAME.h``, ``Makefile``,

@@ -1,7 +1,7 @@
 """``export(robot, out_dir, ...)``: write (and build) the generated code of one robot.
 
 Steps: collect the CasADi functions (:mod:`.catalog`), render every file into memory
-(:mod:`.c`, :mod:`.python_module`, :mod:`.casadi_files`, templates in ``codegen/templates/``),
+(:mod:`.c`, :mod:`.python_module`, :mod:`.casadi_files`, templates in the top-level ``templates/``),
 then, as one transaction of :mod:`symkin.output` under an exclusive lock on ``out_dir``: write
 them into a temporary folder next to ``out_dir``, build the shared library there (``make``), and
 only then swap the files into ``out_dir``. Ownership is the folder's ``.symkin-manifest.json``
