@@ -38,7 +38,7 @@ def run_cli(name, fmt):
 def sections(name):
     sys.path.insert(0, str(ROOT))
     import symkin
-    from symkin.printing.derivation import Options, derive
+    from symkin.report.derivation import Options, derive
     opts = Options()
     derive(symkin.load(name), [], opts)
     return opts.timings

@@ -29,7 +29,7 @@ ROOT = Path(__file__).resolve().parents[1]
 FORMATS = ("text", "latex", "markdown", "json")
 SCRIPT = r"""
 import sys, symkin
-from symkin.printing.derivation import derive, Options
+from symkin.report.derivation import derive, Options
 name, out, tip = sys.argv[1], sys.argv[2], (sys.argv[3] if len(sys.argv) > 3 else None)
 result = derive(symkin.load(name, tip=tip), [], Options())
 for fmt in ("text", "latex", "markdown", "json"):
@@ -291,8 +291,8 @@ def test_group_constants_default_and_switches(capsys):
 def test_constants_hook_takes_preset_names():
     """The hook for base parameters: a preset constant is used wherever its definition (or a simple
     multiple of it) is a coefficient, and new ones continue the numbering."""
-    from symkin.printing.constants import NamedConstants
-    from symkin.printing.derivation import Options, derive
+    from symkin.report.constants import NamedConstants
+    from symkin.report.derivation import Options, derive
     robot = symkin.load("puma560")
     first = json.loads(derive(robot, ["M"], Options()).json())
     k2 = next(c for c in first["constants"] if c["name"] == "K_2")
@@ -328,8 +328,8 @@ def test_unknown_section_is_one_error_line(capsys):
 
 
 def test_a_new_section_is_a_few_lines(capsys):
-    from symkin.printing import sections
-    from symkin.printing.document import Para
+    from symkin.report import sections
+    from symkin.report.document import Para
 
     def build(d):
         d.heading("Hello")
@@ -384,7 +384,7 @@ def test_json_format_and_suffix(tmp_path, capsys):
 
 
 def test_result_renders_in_jupyter():
-    from symkin.printing.derivation import Options, derive
+    from symkin.report.derivation import Options, derive
     result = derive(symkin.load("planar2r"), ["M", "T"], Options())
     md = result._repr_markdown_()
     assert md.startswith("# planar2r") and "$$" in md
@@ -395,7 +395,7 @@ def test_result_renders_in_jupyter():
 
 
 def test_progress_is_one_line_on_stderr_per_slow_section(capsys):
-    from symkin.printing.progress import Progress
+    from symkin.report.progress import Progress
     stream = io.StringIO()
     p = Progress(stream, threshold=0.05)
     with p("M(q)"):

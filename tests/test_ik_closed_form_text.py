@@ -1,4 +1,4 @@
-"""The textbook derivation of the closed-form IK (symkin.printing.ik_derivation).
+"""The textbook derivation of the closed-form IK (symkin.report.ik_derivation).
 
 The steps are SymPy expressions over the robot's parameters and the target's entries; evaluated
 at seeded random targets for every choice of the ± signs (IKDerivation.solve), they must give
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import symkin
-from symkin.printing.ik_derivation import IKDerivation, ik_derivation, render_ik
+from symkin.report.ik_derivation import IKDerivation, ik_derivation, render_ik
 
 
 def same_sets(a, b, tol=1e-8):

@@ -2,11 +2,11 @@
 
 Sections (all when none is named): the group flags ``--fk``, ``--jacobian``, ``--dynamics`` and
 ``--section NAME`` (one quantity: ``M``, ``g``, ``T``, ``J``, ...; the registry of
-:mod:`symkin.printing.sections`, so a new section adds its name and flag here by itself).
+:mod:`symkin.report.sections`, so a new section adds its name and flag here by itself).
 Formats: ``text`` (Unicode), ``latex`` (a complete document), ``markdown`` (GitHub / MathJax math),
 ``json`` (every printed expression as a SymPy string) and ``pdf`` (the LaTeX through pdflatex).
 
-The derivation itself is :mod:`symkin.printing.derivation`; this module reads the arguments.
+The derivation itself is :mod:`symkin.report.derivation`; this module reads the arguments.
 """
 from __future__ import annotations
 
@@ -17,10 +17,10 @@ import sys
 from ..cli import UserError, add_robot_args, check_output_file, load_robot, writing
 from ..limits import MAX_DERIVE_JOINTS, MAX_JOINTS
 from ..output import write_file
-from ..printing import sections as registry
-from ..printing.derivation import Options, derive
-from ..printing.output import render
 from ..printing.pipeline import DEFAULT_TERMS
+from ..report import sections as registry
+from ..report.derivation import Options, derive
+from ..report.formats import render
 
 FORMATS = ("text", "latex", "markdown", "json", "pdf")
 SUFFIX_FORMAT = {".tex": "latex", ".md": "markdown", ".markdown": "markdown", ".txt": "text", ".json": "json",
@@ -77,7 +77,7 @@ def _format(args):
         fmt = fmt or SUFFIX_FORMAT.get(suffix, "text")
     fmt = fmt or "text"
     if fmt == "pdf":
-        from ..printing.pdf import require_pdflatex
+        from ..report.pdf import require_pdflatex
         if not args.out:
             raise UserError("--format pdf writes a file: give --out FILE.pdf")
         require_pdflatex()
@@ -100,13 +100,13 @@ def run(args) -> int:
                         f"docs/spec.md); eval and export handle up to {MAX_JOINTS}")
     progress = None
     if not args.quiet:
-        from ..printing.progress import Progress
+        from ..report.progress import Progress
         progress = Progress(sys.stderr)
     opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols,
                    group_constants=args.group_constants, budget=args.budget, progress=progress)
     result = derive(robot, chosen, opts)
     if fmt == "pdf":
-        from ..printing.pdf import compile_pdf
+        from ..report.pdf import compile_pdf
         data = compile_pdf(render(result.document, result.notation, "latex"))
         with writing(args.out):
             write_atomic(args.out, data, force=args.force)

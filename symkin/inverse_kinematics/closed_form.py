@@ -31,7 +31,7 @@ Every other arm raises :class:`NoClosedFormError` naming the axes that do not me
 parallel, and pointing at the numeric ``symkin.ik(..., method="auto")``.
 
 The solution steps are the subproblems of :mod:`symkin.inverse_kinematics.subproblems`, written once against a
-backend: floats here, SymPy in :mod:`symkin.printing.ik_derivation` (the textbook derivation), C in
+backend: floats here, SymPy in :mod:`symkin.report.ik_derivation` (the textbook derivation), C in
 :mod:`symkin.codegen.ik_all` (``symkin export --functions ik_all``).
 
 Each candidate is checked by the robot's forward kinematics and polished by up to

@@ -24,7 +24,7 @@ Every function takes a *backend* ``B`` first and uses only ``+ - * /`` on its sc
 ``B``'s methods, so the same code
 
 * solves numerically with Python floats (:class:`FloatBackend`, here),
-* writes the textbook derivation with SymPy (``symkin.printing.ik_derivation``),
+* writes the textbook derivation with SymPy (``symkin.report.ik_derivation``),
 * writes C (``symkin.codegen.ik_all``).
 
 Branches are ``for s in B.signs(label)`` loops (``s`` = +1, -1); a branch without a real

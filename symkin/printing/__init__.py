@@ -13,19 +13,17 @@ Printing is a *view*: nothing here changes what a quantity is. The pieces:
 * :class:`TextPrinter` (Unicode, ``a_1 c_1 + a_2 c_12``) and :class:`LatexPrinter`
   (``a_{1} c_{1} + a_{2} c_{12}``), subclasses of SymPy's ``StrPrinter`` / ``LatexPrinter``.
 * :func:`matrix_text` -- a matrix as aligned rows between Unicode brackets, for a terminal.
-* the document of ``symkin derive`` (:mod:`.document`, :mod:`.derivation`, :mod:`.sections`) and
-  :func:`render` to text, LaTeX, Markdown or JSON.
+* :class:`~symkin.printing.pipeline.Simplifier` -- the fixed simplification pipeline every
+  expression of ``symkin derive`` goes through.
+
+The document of ``symkin derive`` that arranges these expressions is :mod:`symkin.report`.
 """
 from __future__ import annotations
 
-from .document import (Bullets, ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math,
-                       Para, Table, Terms, latex_escape)
 from .notation import GREEK, JointName, Notation, one_line
-from .output import FORMATS, render
 from .printers import LatexPrinter, TextPrinter, display_width, grid_text, latex, matrix_text, text
 from .trig import Simplified, collapse_trig, det_collapsed, factored_determinant, simplify, size, tidy
 
-__all__ = ["Bullets", "ConstantTable", "Document", "Elements", "Elided", "Equation", "FORMATS", "GREEK", "Heading",
-           "JointName", "LatexPrinter", "Legend", "Math", "Notation", "Para", "Simplified", "Table", "Terms",
-           "TextPrinter", "collapse_trig", "det_collapsed", "display_width", "factored_determinant", "grid_text",
-           "latex", "latex_escape", "matrix_text", "one_line", "render", "simplify", "size", "text", "tidy"]
+__all__ = ["GREEK", "JointName", "LatexPrinter", "Notation", "Simplified", "TextPrinter", "collapse_trig",
+           "det_collapsed", "display_width", "factored_determinant", "grid_text", "latex", "matrix_text", "one_line",
+           "simplify", "size", "text", "tidy"]

@@ -22,6 +22,7 @@ import sympy as sp
 
 from ..symbolic import as_expr
 from .numbers import REL_ROUNDOFF, clean
+
 from .trigpoly import TooLarge, TrigAlgebra, size
 
 DEFAULT_TERMS = 8000
@@ -176,16 +177,3 @@ class Simplifier:
         """``(list of Forms, row-major)`` of a matrix."""
         M = sp.Matrix(M)
         return [[self.simplify(M[i, j]) for j in range(M.cols)] for i in range(M.rows)]
-
-
-def tidy(expr, collect=(), max_ops: int = 400):
-    """The shortest of ``expr``, its common factors pulled out, and ``expr`` collected by ``collect``
-    (``a_1 (...) + d_6 (...)``); ``expr`` itself when it is long (SymPy's collect would be slow)."""
-    ops = sp.count_ops(expr)
-    if ops > max_ops or not expr.is_Add:
-        return sp.factor_terms(expr) if ops <= max_ops else expr
-    cands = [expr, sp.factor_terms(expr)]
-    syms = [s for s in collect if expr.has(s)]
-    if syms:
-        cands.append(sp.collect(expr, syms))
-    return min(cands, key=sp.count_ops)

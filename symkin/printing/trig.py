@@ -43,10 +43,17 @@ def _collapse(expr, max_terms):
         return None
 
 
-def tidy(expr, collect=None):
-    """The shortest of ``expr``, its common factors pulled out, and ``expr`` collected by ``collect``."""
+def tidy(expr, collect=(), max_ops: int = 400):
+    """The shortest of ``expr``, its common factors pulled out, and ``expr`` collected by ``collect``
+    (``a_1 (...) + d_6 (...)``); ``expr`` itself when it has more than ``max_ops`` operations (SymPy's
+    collect would be slow). The last step of :func:`collapse_trig` and of ``symkin derive``'s pipeline."""
+    ops = sp.count_ops(expr)
+    if ops > max_ops:
+        return expr
+    if not expr.is_Add:
+        return sp.factor_terms(expr)
     cands = [expr, sp.factor_terms(expr)]
-    syms = [s for s in (collect or []) if expr.has(s)]
+    syms = [s for s in (collect or ()) if expr.has(s)]
     if syms:
         cands.append(sp.collect(expr, syms))
     return min(cands, key=sp.count_ops)

@@ -1,14 +1,17 @@
 """One entry point for every output format of a derivation: text, LaTeX, Markdown and JSON."""
 from __future__ import annotations
 
-from .document import RENDERERS
 from .json_out import render_json
+from .latex import LatexRenderer
+from .markdown import MarkdownRenderer
+from .text import TextRenderer
 
+RENDERERS = {"text": TextRenderer, "latex": LatexRenderer, "markdown": MarkdownRenderer}
 FORMATS = tuple(RENDERERS) + ("json",)
 
 
 def render(doc, notation, fmt: str = "text", **options) -> str:
-    """Render a :class:`~symkin.printing.Document` as ``text``, ``latex`` (a complete document;
+    """Render a :class:`~symkin.report.Document` as ``text``, ``latex`` (a complete document;
     ``standalone=False`` for its body), ``markdown`` or ``json``."""
     if fmt == "json":
         return render_json(doc, notation)

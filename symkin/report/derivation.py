@@ -1,6 +1,6 @@
-"""The textbook derivation of one robot as a :class:`~symkin.printing.Document` (what ``symkin derive`` prints).
+"""The textbook derivation of one robot as a :class:`~symkin.report.Document` (what ``symkin derive`` prints).
 
-The sections (:mod:`symkin.printing.sections`): ``fk`` -- the joint table, each ``A_i``, ``T_0^n``
+The sections (:mod:`symkin.report.sections`): ``fk`` -- the joint table, each ``A_i``, ``T_0^n``
 (with the wrist centre and the rotation blocks of a spherical wrist); ``jacobian`` -- ``J``, ``det J``
 factored and the singular configurations; ``dynamics`` -- the link inertials, ``M``, ``C`` (its
 Christoffel symbols ``c_ijk`` and ``C_ij``), ``g``, the friction and the equations of motion.
@@ -9,7 +9,7 @@ Every printed expression goes through the fixed pipeline of :mod:`symkin.printin
 bounded by sizes, not by time, so the same input prints the same document on any machine. A matrix
 that fits the line prints whole; one that does not prints element by element (``M_11 = ...``, the
 upper triangle of a symmetric one). With numeric inertial parameters the constant combinations of
-the dynamics are named once (``K_1 = ...``, :mod:`symkin.printing.constants`).
+the dynamics are named once (``K_1 = ...``, :mod:`symkin.report.constants`).
 """
 from __future__ import annotations
 
@@ -20,6 +20,11 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from ..model import Convention
+from ..printing.notation import Notation, one_line
+from ..printing.numbers import clean
+from ..printing.pipeline import DEFAULT_TERMS, Form, Simplifier
+from ..printing.printers import text
+from ..printing.trig import tidy
 from ..symbolic import as_expr
 from . import kinematic_sections  # noqa: F401  (the built-in sections register, in this order)
 from . import dynamic_sections  # noqa: F401,I001
@@ -27,13 +32,9 @@ from . import ik_derivation  # noqa: F401,I001  (derive --ik)
 from . import base_parameters  # noqa: F401,I001  (derive --base-parameters)
 from . import sections as registry
 from .constants import NamedConstants
-from .document import (ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para,
-                       latex_escape)
+from .document import ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para
+from .latex import latex_escape
 from .layout import LINE_PT, matrix_width_pt, width_pt
-from .notation import Notation, one_line
-from .numbers import clean
-from .pipeline import DEFAULT_TERMS, Form, Simplifier, tidy
-from .printers import text
 
 ALL = ("fk", "jacobian", "dynamics")
 EXPORT_HINT = "symkin export {name} --out DIR"
@@ -45,7 +46,7 @@ class Options:
 
     ``group_constants``: name the constant combinations of the dynamics (``K_1 = ...``); ``None``
     (default) does so when the inertial parameters are numbers. ``constants``: the
-    :class:`~symkin.printing.constants.NamedConstants` to use (the hook for other names, e.g. base
+    :class:`~symkin.report.constants.NamedConstants` to use (the hook for other names, e.g. base
     parameters). ``budget``: the size budget in terms -- of the expansion of one expression, and of
     all the printed elements of one quantity (the Christoffel symbols of a 7-DoF arm are over it).
     ``progress``: ``callable(title) -> context manager`` around each section (the CLI's stderr line).
@@ -71,7 +72,7 @@ def inertials_are_numeric(robot) -> bool:
 
 
 class Derivation:
-    """Builds the :class:`~symkin.printing.Document` of one robot; the section builders call its
+    """Builds the :class:`~symkin.report.Document` of one robot; the section builders call its
     helpers (:meth:`form`, :meth:`shown`, :meth:`matrix`, :meth:`add`)."""
 
     def __init__(self, robot, options: Options | None = None):
@@ -321,7 +322,7 @@ class Result:
         return iter((self.document, self.notation))
 
     def render(self, fmt="text", **options) -> str:
-        from .output import render
+        from .formats import render
         return render(self.document, self.notation, fmt, **options)
 
     def text(self):
@@ -348,6 +349,6 @@ class Result:
 
 def derive(robot, sections=(), options: Options | None = None) -> Result:
     """The derivation of ``robot``: a :class:`Result` (unpacks as ``(Document, Notation)``; render with
-    :func:`symkin.printing.render`). ``sections``: names of sections or groups (all when empty)."""
+    :func:`symkin.report.render`). ``sections``: names of sections or groups (all when empty)."""
     d = Derivation(robot, options)
     return Result(d.build(list(sections)), d.notation)

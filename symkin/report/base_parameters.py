@@ -7,7 +7,7 @@ frame it is named after (``ZZ1R``, ``MX2R``) equal to the standard parameters it
     ZZ_{1R} = I_{zz1} + I_{a1} + I_{yy2} + a_{1}^{2} m_{2} + ...   (LaTeX, Markdown)
 
 followed by the base parameters that are one standard parameter alone and the parameters without
-effect. The blocks are those of :mod:`symkin.printing.document`, so the three formats come from its
+effect. The blocks are those of :mod:`symkin.report.document`, so the three formats come from its
 renderers.
 """
 from __future__ import annotations

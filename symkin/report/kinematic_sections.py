@@ -5,11 +5,12 @@ from __future__ import annotations
 import sympy as sp
 
 from ..model import Convention, JointType
+from ..printing.notation import one_line
+from ..printing.numbers import clean
+from ..printing.printers import latex, text
 from . import sections
-from .document import Bullets, Equation, Math, Para, Table, latex_escape
-from .notation import one_line
-from .printers import latex, text
-from .numbers import clean
+from .document import Bullets, Equation, Math, Para, Table
+from .latex import latex_escape
 
 sections.add_group("fk", "the joint table, each A_i and T_0^n")
 sections.add_group("jacobian", "the Jacobian, det J and the singular configurations")
@@ -270,8 +271,8 @@ def _det(d, rows):
     (factored) determinant for small arms; with a spherical wrist from the two 3x3 blocks of the
     Jacobian at the wrist centre (block triangular there: det J = det J_11 det J_22, Spong); else
     from the printer's factored determinant."""
-    from .trig import factored_determinant
-    from .trigpoly import TooLarge
+    from ..printing.trig import factored_determinant
+    from ..printing.trigpoly import TooLarge
     try:
         return _det_within(d, rows, factored_determinant)
     except TooLarge:

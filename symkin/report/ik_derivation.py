@@ -11,7 +11,7 @@ student writes it for the PUMA or the UR5::
 
 The result is an :class:`IKDerivation`: a list of :class:`IKStep` (the quantity, its SymPy value
 over the target entries, the parameters and the angles solved before it, and what it means),
-which :meth:`IKDerivation.document` turns into a :class:`symkin.printing.Document` and
+which :meth:`IKDerivation.document` turns into a :class:`~symkin.report.Document` and
 :func:`render_ik` into text, LaTeX or Markdown. :meth:`IKDerivation.solve` evaluates the steps
 numerically for every choice of the signs (a check against the numeric solver).
 """
@@ -26,8 +26,10 @@ import numpy as np
 import sympy as sp
 
 from .. import printing as P
-from . import sections
 from ..inverse_kinematics.subproblems import PolarAngles
+from . import sections
+from .document import Bullets, Document, Equation, Heading, Legend, Math, Para
+from .formats import render
 
 #: step values with more operations than this are not simplified (printed as they come)
 SIMPLIFY_LIMIT = 600
@@ -131,27 +133,27 @@ class IKDerivation:
         return self._fns
 
     # -- printing ---------------------------------------------------------------
-    def document(self) -> P.Document:
-        doc = P.Document(f"{self.robot}: closed-form inverse kinematics")
-        doc.add(P.Para([f"Family: {self.family} ({self.description}). Target pose:"]),
-                P.Equation(P.Math("T", "T"), self.target),
-                P.Para(["The home pose ", P.Math("M = T(0)", "M = T(0)"), "; the joints' screw motions must produce ",
-                        P.Math("g = T M⁻¹ = e^([S_1] q_1) ⋯ e^([S_n] q_n)",
+    def document(self) -> Document:
+        doc = Document(f"{self.robot}: closed-form inverse kinematics")
+        doc.add(Para([f"Family: {self.family} ({self.description}). Target pose:"]),
+                Equation(Math("T", "T"), self.target),
+                Para(["The home pose ", Math("M = T(0)", "M = T(0)"), "; the joints' screw motions must produce ",
+                        Math("g = T M⁻¹ = e^([S_1] q_1) ⋯ e^([S_n] q_n)",
                                r"g = T M^{-1} = e^{[S_1] q_1} \cdots e^{[S_n] q_n}"), ":"]),
-                P.Equation(P.Math("M", "M"), self.home))
+                Equation(Math("M", "M"), self.home))
         if self.given:
-            doc.add(P.Para(["Given: "] + [x for k, g in enumerate(self.given) for x in ([", "] if k else []) + [g]]
+            doc.add(Para(["Given: "] + [x for k, g in enumerate(self.given) for x in ([", "] if k else []) + [g]]
                            + [" (folded into g)."]))
-        doc.add(P.Heading("Solution", 2))
+        doc.add(Heading("Solution", 2))
         for st in self.steps:
-            lhs = P.Math(P.text(st.symbol), P.latex(st.symbol)) if not isinstance(st.symbol, sp.MatrixBase) \
-                else P.Math(st.name, st.name)
-            doc.add(P.Equation(lhs, st.value, note=st.meaning))
+            lhs = Math(P.text(st.symbol), P.latex(st.symbol)) if not isinstance(st.symbol, sp.MatrixBase) \
+                else Math(st.name, st.name)
+            doc.add(Equation(lhs, st.value, note=st.meaning))
         n = len(self.signs)
-        doc.add(P.Para([f"Each ± is a branch: up to 2^{n} = {2 ** n} solutions. Angles are taken modulo 2π."]))
+        doc.add(Para([f"Each ± is a branch: up to 2^{n} = {2 ** n} solutions. Angles are taken modulo 2π."]))
         if self.remarks:
-            doc.add(P.Bullets([[r] for r in self.remarks]))
-        doc.add(P.Legend())
+            doc.add(Bullets([[r] for r in self.remarks]))
+        doc.add(Legend())
         return doc
 
 
@@ -353,7 +355,7 @@ def _remarks(a) -> list:
 def render_ik(derivation: IKDerivation, robot, fmt: str = "text", shorthand: bool = True) -> str:
     """``derivation`` as ``text``, ``latex`` (a complete document) or ``markdown``."""
     notation = P.Notation(robot, shorthand=shorthand)
-    return P.render(derivation.document(), notation, fmt)
+    return render(derivation.document(), notation, fmt)
 
 
 # ----------------------------------------------------------------------------- symkin derive --ik
@@ -366,10 +368,10 @@ def build_ik(d):
     try:
         derivation = ik_derivation(d.robot)
     except (NoClosedFormError, ValueError) as exc:
-        d.add(P.Para([f"No closed form: {str(exc).splitlines()[0]}"]))
+        d.add(Para([f"No closed form: {str(exc).splitlines()[0]}"]))
         return
     for block in derivation.document().blocks:
-        if not isinstance(block, P.Legend):
+        if not isinstance(block, Legend):
             d.add(block)
 
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import sympy as sp
 
+from ..printing.numbers import clean
+from ..printing.trig import tidy
 from . import sections
 from .document import Bullets, Elements, Equation, Heading, Math, Para, Table, Terms
-from .numbers import clean
-from .pipeline import tidy
 
 sections.add_group("dynamics", "M, C, g and the equations of motion")
 
@@ -29,7 +29,7 @@ def _heading(d):
 
 def _vector(d, v):
     """A vector in prose: ``(0, 0, -9.81)``."""
-    from .printers import latex, text
+    from ..printing.printers import latex, text
     return Math("(" + ", ".join(text(x, d.notation) for x in v) + ")",
                 r"(" + r",\ ".join(latex(x, d.notation) for x in v) + ")")
 

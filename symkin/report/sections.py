@@ -5,7 +5,7 @@ several (``--dynamics`` = inertia, M, C, g, friction, eom). The derivation runs 
 asked for in registry order, each with a progress line (``deriving M(q) … 4.1 s``), and their
 builders add blocks to the document and quantities to its data::
 
-    from symkin.printing import sections
+    from symkin.report import sections
 
     def build_ik(d):                       # d: the Derivation (robot, notation, options, helpers)
         d.heading("Closed-form inverse kinematics")
@@ -14,8 +14,8 @@ builders add blocks to the document and quantities to its data::
     sections.add_group("ik", "the closed-form inverse kinematics")      # gives the --ik flag
     sections.register(sections.Section("ik", "the inverse kinematics", build_ik, group="ik"))
 
-The built-in sections register themselves in :mod:`symkin.printing.kinematic_sections` and
-:mod:`symkin.printing.dynamic_sections` (imported by :mod:`symkin.printing.derivation`).
+The built-in sections register themselves in :mod:`symkin.report.kinematic_sections` and
+:mod:`symkin.report.dynamic_sections` (imported by :mod:`symkin.report.derivation`).
 """
 from __future__ import annotations
 
