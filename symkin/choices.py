@@ -23,3 +23,14 @@ class Choice(str, enum.Enum):
             return cls(str(value).lower())
         except ValueError:
             raise ValueError(f"unknown {cls.what()} {value!r}; pick one of {cls.hint()}") from None
+
+
+class Runtime(Choice):
+    """Where the numeric functions of a solve run (``backend=`` of ``symkin.ik`` and ``symkin.plan``)."""
+    AUTO = "auto"       # C when a compiler is available (compiled once, cached on disk), else CasADi
+    CASADI = "casadi"   # CasADi's virtual machine, no compiler needed
+    C = "c"             # the generated C, compiled once per robot (needs a C compiler)
+
+    @classmethod
+    def what(cls):
+        return "backend"

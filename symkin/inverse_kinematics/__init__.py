@@ -6,14 +6,17 @@
   graph (what ``backend="c"`` and ``symkin export --functions ik`` compile);
 * :mod:`~symkin.inverse_kinematics.nlp` -- the IPOPT nonlinear programs;
 * :mod:`~symkin.inverse_kinematics.textbook` -- ``newton``, ``pinv``, ``transpose``, ``dls``;
-* :mod:`~symkin.inverse_kinematics.analytic` -- the closed forms;
+* :mod:`~symkin.inverse_kinematics.analytic` -- the closed forms of the planar arms;
+* :mod:`~symkin.inverse_kinematics.closed_form` -- every solution from the geometry of the axes
+  (``symkin.ik_all``), one subpackage with its three backends;
 * :mod:`~symkin.inverse_kinematics.problem` -- what they share (result, checks, limits, restarts);
 * :mod:`~symkin.inverse_kinematics.task` -- task masks, and what an arm can match of a full pose.
 """
 from __future__ import annotations
 
-from .problem import (DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, Backend, IKMethod, IKResult, check_seed,
+from ..choices import Runtime
+from .problem import (DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, IKMethod, IKResult, check_seed,
                       check_target, midpoint, sampling_box, within_limits)
 
-__all__ = ["IKResult", "IKMethod", "Backend", "check_target", "check_seed", "sampling_box",
+__all__ = ["IKResult", "IKMethod", "Runtime", "check_target", "check_seed", "sampling_box",
            "midpoint", "within_limits", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET"]

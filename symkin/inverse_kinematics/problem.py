@@ -26,16 +26,6 @@ class IKMethod(Choice):
         return "IK method"
 
 
-class Backend(Choice):
-    AUTO = "auto"       # C when a compiler is available (compiled once, cached on disk), else CasADi
-    CASADI = "casadi"   # CasADi's virtual machine, no compiler needed
-    C = "c"             # the generated C, compiled once per robot (needs a C compiler)
-
-    @classmethod
-    def what(cls):
-        return "IK backend"
-
-
 @dataclass
 class IKResult:
     """The outcome of one IK solve. Errors are of ``q`` (the solution or the best found)."""

@@ -40,8 +40,9 @@ import time
 
 import numpy as np
 
+from ..choices import Runtime
 from .compiled import check_numeric
-from .problem import (AUTO_LM_SHARE, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, Backend, IKMethod,
+from .problem import (AUTO_LM_SHARE, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, IKMethod,
                       IKResult, _attempt_seeds, _Best, _Problem, check_seed, check_target, midpoint,
                       within_limits, wrap_continuous)
 from . import task
@@ -50,7 +51,7 @@ from .textbook import run_textbook
 
 def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, tolerance=DEFAULT_TOLERANCE,
           time_budget=DEFAULT_TIME_BUDGET, max_attempts=None, max_iterations=None, seed=0,
-          backend=Backend.AUTO, lower=None, upper=None, regularization=1e-6, damping=None, free=None,
+          backend=Runtime.AUTO, lower=None, upper=None, regularization=1e-6, damping=None, free=None,
           mask=None) -> IKResult:
     """Inverse kinematics of the tool pose; see the module docstring.
 
@@ -88,7 +89,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     IKResult
     """
     method = IKMethod.parse(method)
-    backend = Backend.parse(backend)
+    backend = Runtime.parse(backend)
     check_numeric(robot)
     T = check_target(target)
     if free and method is not IKMethod.ANALYTIC:
@@ -105,7 +106,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     flags = None if flags == task.FULL else flags
     if flags is not None and position_only:
         raise ValueError("give either position_only or mask (position_only is mask 'x,y,z')")
-    if backend is Backend.C and position_only:
+    if backend is Runtime.C and position_only:
         raise ValueError("backend 'c' solves the full pose or a mask; use backend 'casadi' (or 'auto') for "
                          "position_only, or mask 'x,y,z'")
     asked = method
@@ -205,7 +206,7 @@ def _prepare(robot, method, backend, position_only, mask=None):
     from . import nlp as ik_nlp
     ik_fast.errors_function(robot, mask)
     if method in (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT):
-        if backend is Backend.C:
+        if backend is Runtime.C:
             from ..codegen.ik import compiled_ik
             compiled_ik(robot)
         else:
@@ -221,19 +222,19 @@ def _prepare(robot, method, backend, position_only, mask=None):
 
 def _pick_backend(robot, backend, position_only):
     """``auto``: the compiled C when it builds (a compiler is found), else CasADi; position-only is CasADi."""
-    if backend is not Backend.AUTO:
+    if backend is not Runtime.AUTO:
         return backend
     if position_only:
-        return Backend.CASADI
+        return Runtime.CASADI
     key = ("ik", "backend_auto",)
     if key not in robot.memo:
         from ..codegen.ik import compiled_ik
         from ..codegen import toolchain
-        choice = Backend.CASADI
+        choice = Runtime.CASADI
         if toolchain.find_compiler() is not None:
             try:
                 compiled_ik(robot)
-                choice = Backend.C
+                choice = Runtime.C
             except (RuntimeError, OSError) as exc:
                 import warnings
                 warnings.warn(f"IK falls back to the CasADi backend: {exc}".splitlines()[0], stacklevel=3)
@@ -247,7 +248,7 @@ def _pick_backend(robot, backend, position_only):
 def _run_lm(prob, backend, max_attempts, max_iterations, deadline):
     from . import compiled as ik_fast
     iters = int(max_iterations or ik_fast.ATTEMPT_ITERATIONS)
-    if backend is Backend.C:
+    if backend is Runtime.C:
         return _run_lm_c(prob, max_attempts, iters, deadline)
     import casadi as ca
     CHUNK = ik_fast.CHECK_EVERY
@@ -302,7 +303,7 @@ def _polish(prob, q, backend):
     saved_q0, saved_att = prob.q0, prob.attempts
     prob.q0 = q
     try:
-        best = _run_lm(prob, backend if not prob.position_only else Backend.CASADI, 1, 30, math.inf)
+        best = _run_lm(prob, backend if not prob.position_only else Runtime.CASADI, 1, 30, math.inf)
     finally:
         prob.q0, prob.attempts = saved_q0, saved_att
     return best
@@ -389,4 +390,4 @@ def _analytic_target(prob):
     return task.project_target(prob.robot, prob.T), bool(free)
 
 
-__all__ = ["solve", "IKResult", "IKMethod", "Backend", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET", "check_target"]
+__all__ = ["solve", "IKResult", "IKMethod", "Runtime", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET", "check_target"]

@@ -11,8 +11,9 @@ constraint Jacobian comes from the exported ``rnea_derivatives`` (:mod:`.dynamic
     >>> traj = plan(symkin.load("panda"), start=q0, goal=q1, duration=2.0, intervals=50)
     >>> traj.success, traj.tau.shape          # (True, (51, 7))
 """
-from .dynamics import Backend, point_functions
+from ..choices import Runtime
+from .dynamics import point_functions
 from .planner import PlanError, default_duration, plan, quintic
 from .trajectory import Trajectory
 
-__all__ = ["plan", "Trajectory", "PlanError", "Backend", "point_functions", "default_duration", "quintic"]
+__all__ = ["plan", "Trajectory", "PlanError", "Runtime", "point_functions", "default_duration", "quintic"]

@@ -17,17 +17,7 @@ from __future__ import annotations
 
 import casadi as ca
 
-from ..choices import Choice
-
-
-class Backend(Choice):
-    AUTO = "auto"        # compiled C when a C compiler is found, else CasADi
-    C = "c"
-    CASADI = "casadi"
-
-    @classmethod
-    def what(cls):
-        return "plan backend"
+from ..choices import Runtime
 
 
 def _sx_functions(robot, friction):
@@ -46,19 +36,19 @@ def _sx_functions(robot, friction):
 def point_functions(robot, friction=True, backend="auto"):
     """``(tau, hess, backend_used)``: ``tau(q, qd, qdd)`` callable on MX whose derivatives CasADi takes
     from ``rnea_derivatives``, and ``hess(q, qd, qdd, lam)`` (cached on the robot)."""
-    backend = Backend.parse(backend)
+    backend = Runtime.parse(backend)
     key = ("codegen", "plan_point_functions", bool(friction), backend.value)
     if key not in robot.memo:
         tau, jac, hess = _sx_functions(robot, friction)
         out = None
-        if backend is not Backend.CASADI:
+        if backend is not Runtime.CASADI:
             from ..codegen import compiled
             try:
                 tag = f"{robot.name}_plan_{'friction' if friction else 'rigid'}"
                 ext = compiled.compiled_functions([tau, jac, hess], tag)
-                out = (ext[0], ext[2], Backend.C)
+                out = (ext[0], ext[2], Runtime.C)
             except (RuntimeError, OSError):
-                if backend is Backend.C:
+                if backend is Runtime.C:
                     raise
         if out is None:
             n = robot.n
@@ -68,6 +58,6 @@ def point_functions(robot, friction=True, backend="auto"):
             f = ca.Function(tau.name(), [q, qd, qdd], [tau(q, qd, qdd)], ["q", "qd", "qdd"], ["tau"],
                             {"custom_jacobian": J, "jac_penalty": 0, "enable_forward": False,
                              "enable_reverse": False, "enable_fd": False})
-            out = (f, hess, Backend.CASADI)
+            out = (f, hess, Runtime.CASADI)
         robot.memo[key] = out
     return robot.memo[key]

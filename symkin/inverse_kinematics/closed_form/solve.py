@@ -30,9 +30,10 @@ from the robot's name:
 Every other arm raises :class:`NoClosedFormError` naming the axes that do not meet or are not
 parallel, and pointing at the numeric ``symkin.ik(..., method="auto")``.
 
-The solution steps are the subproblems of :mod:`symkin.inverse_kinematics.subproblems`, written once against a
-backend: floats here, SymPy in :mod:`symkin.report.ik_derivation` (the textbook derivation), C in
-:mod:`symkin.codegen.ik_all` (``symkin export --functions ik_all``).
+The solution steps are the subproblems of :mod:`.subproblems`, written once against a backend
+(:class:`~.backend.Backend`): floats here (:mod:`.float_backend`), SymPy for the textbook
+derivation (:mod:`.sympy_backend`, printed by :mod:`symkin.report.ik_derivation`), C for
+``symkin export --functions ik_all`` (:mod:`.c_backend`, :mod:`symkin.codegen.ik_all`).
 
 Each candidate is checked by the robot's forward kinematics and polished by up to
 :data:`POLISH_STEPS` Newton steps (the geometry of a URDF is parallel/concurrent only to its
@@ -53,13 +54,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SpecError
-from .subproblems import FloatBackend, matmul, matvec, sub, transpose
+from ...errors import SpecError
+from .float_backend import FloatBackend
 from .geometry import NoClosedFormError  # noqa: F401  (re-exported: the error of ik_all)
 from .geometry import (DEFAULT_TOLERANCE, DUPLICATE_TOL, POLISH_STEPS, Plan, TWO_PI, _angle, _point_line_distance, arm_size,
                        chain_axes, detect, reduce_chain, reduce_target, reduced_target)
 
 from .steps import constants, run
+from .subproblems import matmul, matvec, sub, transpose
 
 
 # ----------------------------------------------------------------------------
@@ -122,7 +124,7 @@ def _is_static(axes, free_idx):
 def analyze(robot, free=None) -> Analysis:
     """The closed form of ``robot`` with the joints in ``free`` given (their values only matter
     when a given joint sits inside the chain); cached per set of given joints."""
-    from .compiled import check_numeric
+    from ..compiled import check_numeric
     check_numeric(robot)
     free_idx = free_indices(robot, free)
     axes, (R_M, p_M) = chain_axes(robot)
@@ -244,7 +246,7 @@ def _fk_batch(robot):
     """``fk`` mapped over :data:`_BATCH` configurations (one CasADi call; cached on the robot)."""
     key = ("ik", "closed_form_fk_map",)
     if key not in robot.memo:
-        from ..functions import NumericFunction
+        from ...functions import NumericFunction
         robot.memo[key] = NumericFunction(robot.function("fk").map(_BATCH), matrix=True)
     return robot.memo[key]
 
@@ -291,8 +293,8 @@ class _Verifier:
         """Up to :data:`POLISH_STEPS` Newton steps from ``q`` (the best iterate is kept: near a
         singular configuration an early step may raise the error); returns ``(q, position error,
         rotation error)``."""
-        from .. import lie
-        from ..engines import NUMPY
+        from ... import lie
+        from ...engines import NUMPY
         q = np.array(q, dtype=float)
         (Tq,), (pe,), (re,) = self.errors(q[None, :])
         best = (self._score(pe, re), q, pe, re)
@@ -370,7 +372,7 @@ def ik_all(robot, target, free=None, within_limits=False, position_only=False, t
     NoClosedFormError (a ``SpecError``) when no closed form applies; ``ValueError`` for a target
     that is not a finite rigid transform or a bad ``free``.
     """
-    from .problem import check_target
+    from ..problem import check_target
     T = check_target(target)
     if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
         raise SpecError(f"tolerance must be a positive number, got {tolerance!r}")

@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 
 
-from ..errors import SpecError
+from ...errors import SpecError
 from .subproblems import (add, cross, dot, matmul, matvec, norm2, project,
                              rotation_matrix, scale, sub, transpose)
 
@@ -74,7 +74,7 @@ def chain_axes(robot, symbolic=False):
     Returns ``(axes, (R_M, p_M))``.
     """
     import sympy as sp
-    from ..model import JointType
+    from ...model import JointType
     key = ("ik", "closed_form_axes", bool(symbolic))
     if key in robot.memo:
         return robot.memo[key]

@@ -23,20 +23,21 @@ about a unit axis ``k`` (Rodrigues), vectors as 3-tuples:
 Every function takes a *backend* ``B`` first and uses only ``+ - * /`` on its scalars and
 ``B``'s methods, so the same code
 
-* solves numerically with Python floats (:class:`FloatBackend`, here),
-* writes the textbook derivation with SymPy (``symkin.report.ik_derivation``),
-* writes C (``symkin.codegen.ik_all``).
+* solves numerically with Python floats (:class:`~.float_backend.FloatBackend`),
+* writes the textbook derivation with SymPy (:class:`~.sympy_backend.SympyBackend`, printed by
+  ``symkin.report.ik_derivation``),
+* writes C (:class:`~.c_backend.CBackend`, exported by ``symkin.codegen.ik_all``).
+
+What a backend must provide is written once, as the abstract class :class:`~.backend.Backend`.
 
 Branches are ``for s in B.signs(label)`` loops (``s`` = +1, -1); a branch without a real
 solution is dropped by ``if not B.require(cond): continue`` (or ``return`` in a generator).
 Where a subproblem has a continuum of solutions (its input lies on the rotation axis:
 ``A = B = 0`` in :func:`trig`, a zero projection in :func:`sp1`) the representative
-``theta = 0`` is chosen and :meth:`FloatBackend.note` records it; where the two branches of a
+``theta = 0`` is chosen and :meth:`Backend.note <.backend.Backend.note>` records it; where the two branches of a
 square root meet (discriminant zero: arm stretched, workspace boundary) that is noted too.
 """
 from __future__ import annotations
-
-import math
 
 #: a squared length below TINY * scale^2 counts as zero (a point on the axis: a continuum)
 TINY = 1e-20
@@ -112,124 +113,6 @@ def transpose(A):
 def project(k, v):
     """``v`` minus its component along the unit ``k``."""
     return sub(v, scale(dot(k, v), k))
-
-
-# ----------------------------------------------------------------------------
-# the numeric backend
-
-
-class PolarAngles:
-    """Angles made from their cosine and sine (one ``atan2``, no ``cos``/``sin`` afterwards).
-
-    ``wrist_flip``: solve one branch of an orthogonal wrist and derive the other
-    (``symkin.inverse_kinematics.closed_form.orientation3``); the numeric backends do, the textbook does not.
-
-    ``polar(y, x)`` is ``atan2(y, x)`` and remembers ``cos = x / r``, ``sin = y / r``
-    (``r = sqrt(x^2 + y^2)``) for :meth:`cos` and :meth:`sin` of that angle; subclasses give
-    ``_key`` (how an angle value is recognised) and the scalar functions ``_atan2``, ``_sqrt``,
-    ``_cos``, ``_sin``.
-    """
-
-    wrist_flip = True
-
-    def polar(self, y, x):
-        r = self.sqrt(x * x + y * y)
-        t = self.atan2(y, x)
-        self._remember(t, x / r, y / r)
-        return t
-
-    def trig_angle(self, A, Bc, C, base, half, s, sr, degenerate):
-        """A root of ``A cos + Bc sin = C``: ``theta = base + s half`` (``base = atan2(Bc, A)``,
-        ``half = atan2(root, C)``, ``sr = s root``), remembering ``cos, sin ~ (A C - Bc sr, Bc C + A sr)``;
-        0 when ``degenerate``."""
-        X = self.select(degenerate, 1, A * C - Bc * sr)
-        Y = self.select(degenerate, 0, Bc * C + A * sr)
-        r = self.sqrt(X * X + Y * Y)
-        t = self.select(degenerate, 0, base + s * half)
-        self._remember(t, X / r, Y / r)
-        return t
-
-    def cos(self, t):
-        cs = self._recall(t)
-        return cs[0] if cs is not None else self._cos(t)
-
-    def sin(self, t):
-        cs = self._recall(t)
-        return cs[1] if cs is not None else self._sin(t)
-
-
-class FloatBackend(PolarAngles):
-    """Python floats: the solver's own backend.
-
-    ``notes`` holds the remarks of the branch being explored (singular continua, meeting
-    branches); :meth:`solution` stores the joint values with a copy of them.
-    """
-
-    def __init__(self):
-        self.notes = []
-        self.solutions = []
-        self._cs = {}
-
-    sqrt = staticmethod(math.sqrt)
-    atan2 = staticmethod(math.atan2)
-    _cos = staticmethod(math.cos)
-    _sin = staticmethod(math.sin)
-
-    def _remember(self, t, c, s):
-        self._cs[t] = (c, s)
-
-    def _recall(self, t):
-        return self._cs.get(t)
-
-    @staticmethod
-    def fmax(a, b):
-        return a if a > b else b
-
-    @staticmethod
-    def lt(a, b):
-        return a < b
-
-    @staticmethod
-    def both(a, b):
-        return a and b
-
-    @staticmethod
-    def either(a, b):
-        return a or b
-
-    @staticmethod
-    def negate(a):
-        return not a
-
-    @staticmethod
-    def select(cond, a, b):
-        return a if cond else b
-
-    @staticmethod
-    def require(cond):
-        return bool(cond)
-
-    def note(self, cond, text):
-        if cond:
-            self.notes.append(text)
-
-    def signs(self, label):
-        mark = len(self.notes)
-        for s in (1.0, -1.0):
-            yield s
-            del self.notes[mark:]
-
-    @staticmethod
-    def angle(joint, value):
-        return value
-
-    @staticmethod
-    def define(name, value, meaning=""):
-        return value
-
-    def solution(self, pairs):
-        """``pairs``: ``(axis, value)`` for every solved joint."""
-        self.solutions.append(([(a.index, v) for a, v in pairs], list(self.notes)))
 
 
 # ----------------------------------------------------------------------------
