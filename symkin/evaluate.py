@@ -22,11 +22,8 @@ def vector(value, n, name, expected=None):
 
 def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
              params=None, friction=True, wrench=None, link=None):
-    """The value of ``quantity`` (a name of :func:`symkin.functions.evaluable`) at one state, NumPy."""
-    names = functions.evaluable()
-    if quantity not in names:
-        raise InputError(f"unknown quantity {quantity!r}; pick one of {', '.join(names)}")
-    spec = functions.QUANTITIES[quantity]
+    """The value of ``quantity`` (a name of :func:`symkin.quantities.evaluable`) at one state, NumPy."""
+    spec = functions.evaluable_quantity(quantity)
     if params:
         try:
             robot = robot.with_parameters(params)
@@ -65,7 +62,7 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
     except ValueError as exc:           # the quantity does not exist for this robot (a builder refused)
         raise InputError(f"{quantity}: {exc}") from None
     out = np.asarray(f(*args, *_p(pvec)))
-    if quantity == "fk" and point is not None:
+    if "point" in spec.extras and point is not None:        # fk: the point's world coordinates
         p = vector(point, 3, "point", "a point is X,Y,Z in tool coordinates")
         return out[0:3, 0:3] @ p + out[0:3, 3]
     return out

@@ -1,9 +1,9 @@
 """CasADi ``Function`` s of a robot by quantity name (``robot.function("M")``), and their fast
 NumPy callables (``robot.numeric("M")``).
 
-The quantities and their builders are registered in :mod:`symkin.quantities` by
-:mod:`symkin.kinematics.builders` and :mod:`symkin.dynamics.builders`, both imported here, so the
-table is complete wherever this module is. Functions are cached on the robot (``robot.memo``).
+The quantities are declared in :mod:`symkin.quantities` on their builders
+(:mod:`symkin.kinematics.builders`, :mod:`symkin.dynamics.builders`, ..., all imported here), so
+the table is complete wherever this module is. Functions are cached on the robot (``robot.memo``).
 """
 from __future__ import annotations
 
@@ -14,8 +14,9 @@ from .kinematics import builders as _kinematics  # noqa: F401  (registers fk, ja
 from .dynamics import derivative_builders as _derivatives  # noqa: F401  (dtau_dq, ..., Minv, rnea_derivatives)
 from .identification import base_parameters as _base  # noqa: F401  (registers base_regressor)
 from .identification import regressor as _identification  # noqa: F401  (registers regressor)
-from .quantities import (BUILDERS, CORE, QUANTITIES, Quantity, Symbols, builder, chain_sx,  # noqa: F401
-                         evaluable, make, quantity_table)
+from .kinematics.sx import chain_sx
+from .quantities import (CORE, QUANTITIES, Quantity, builder, evaluable, evaluable_quantity,  # noqa: F401
+                         exportable, quantity_table, users_of)
 
 
 def function(robot, quantity: str, **opts) -> ca.Function:
@@ -31,7 +32,7 @@ def function(robot, quantity: str, **opts) -> ca.Function:
     key = ("functions", quantity, tuple(sorted(opts.items())))
     if key not in robot.memo:
         chain, s = chain_sx(robot)
-        robot.memo[key] = BUILDERS[quantity](robot, chain, s, **opts)
+        robot.memo[key] = QUANTITIES[quantity].build(robot, chain, s, **opts)
     return robot.memo[key]
 
 

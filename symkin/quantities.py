@@ -1,11 +1,26 @@
-"""The one table of quantities symkin computes, and what their CasADi builders share.
+"""The one table of quantities symkin computes. CasADi-free: a table, not an algorithm.
 
-Each quantity is registered once, with :func:`builder`, as a :class:`Quantity`: its name, inputs,
-kind of value, one-line summary and options. ``symkin eval`` (its choices and input checks), the
-export catalog (shapes and the documentation of generated functions) and the docs tables
-(:func:`quantity_table`) are all read from :data:`QUANTITIES`. The builders live with their
-algorithms (:mod:`symkin.kinematics.builders`, :mod:`symkin.dynamics.builders`);
-:mod:`symkin.functions` imports them all and builds ``robot.function(name)``.
+Each quantity is declared once, on its builder, with :func:`builder`: its name, inputs, kind of
+value, one-line summary, the builder's options, and what the command line offers of it. Everything
+else is read from :data:`QUANTITIES`:
+
+* ``symkin eval``: its choices (:func:`evaluable`), the options each quantity takes
+  (:meth:`Quantity.eval_options`; the others are refused), the help of ``--frame``, ``--link``,
+  ``--no-friction`` (:func:`users_of`), the input checks of :mod:`symkin.evaluate`;
+* ``symkin export``: the names ``--functions`` accepts (:func:`exportable`, plus the IK fragments of
+  :mod:`symkin.codegen.catalog`), the shapes and the documentation of each generated function;
+* the docs: the table in docs/cli.md (:func:`quantity_table`, kept current by a test).
+
+The builders live with their algorithms (:mod:`symkin.kinematics.builders`,
+:mod:`symkin.dynamics.builders`, ...); :mod:`symkin.functions` imports them all, so the table is
+complete wherever that module is imported. Adding a quantity is one decorated builder::
+
+    @builder("com", inputs=("q",), kind="vector", kinematic=False,
+             summary="p_com(q): the centre of mass of the whole robot in the world frame")
+    def _com(robot, chain, s):
+        return make("com", robot, s, ("q",), ..., "p_com")
+
+and one test of its value against an independent reference (docs/architecture.md).
 
 Every function takes ``q`` first, then (as the quantity needs) ``qd``, ``qdd`` / ``tau``, and, when
 the robot has parameters without a value, a last input ``p`` with those parameters in spec order
@@ -17,10 +32,15 @@ import re
 from dataclasses import dataclass
 from typing import Callable
 
-import casadi as ca
+from .errors import InputError
 
-from . import kinematics as kin
-from .engines import CASADI
+#: the kinds of value: ``matrix`` (2-D in NumPy), ``vector`` (1-D), ``scalar`` (a float)
+KINDS = ("matrix", "vector", "scalar")
+#: the builder options that ``symkin eval`` and ``symkin export`` expose (``method`` and
+#: ``convention`` are Python-only), and the command-line flag of each
+CLI_FLAGS = {"frame": "frame", "link": "link", "friction": "no_friction"}
+#: what ``symkin eval`` does with a value after the function (``fk --point``)
+EXTRAS = ("point",)
 
 
 @dataclass(frozen=True)
@@ -28,10 +48,11 @@ class Quantity:
     """One quantity symkin computes: how to build its CasADi Function and how to present it.
 
     ``inputs`` are the function's inputs in order (``q``, ``qd``, ``qdd``, ``tau``, ``wrench``; the
-    free parameters ``p`` come last when the robot has any); ``kind`` is ``matrix``, ``vector``
-    (1-D in NumPy) or ``scalar``; ``options`` the keyword options the builder takes (``frame``,
-    ``link``, ``friction``, ``method``, ``convention``); ``kinematic``: depends on the kinematic
-    parameters only; ``evaluable``: offered by ``symkin eval``.
+    free parameters ``p`` come last when the robot has any); ``kind`` is one of :data:`KINDS`;
+    ``options`` the keyword options the builder takes (``frame``, ``link``, ``friction``, ``method``,
+    ``convention``); ``extras`` what ``symkin eval`` applies to the value (:data:`EXTRAS`);
+    ``kinematic``: depends on the kinematic parameters only; ``evaluable``: offered by
+    ``symkin eval``; ``exportable``: accepted by ``symkin export --functions``.
     """
     name: str
     build: Callable
@@ -41,89 +62,84 @@ class Quantity:
     options: frozenset = frozenset()
     kinematic: bool = False
     evaluable: bool = True
+    exportable: bool = True
+    extras: tuple = ()
 
     @property
     def vector(self) -> bool:
         return self.kind != "matrix"
 
+    def eval_options(self) -> set:
+        """The options of ``symkin eval`` this quantity reads (its inputs after ``q``, the flags of its
+        builder options, its extras); ``symkin eval`` refuses the others."""
+        used = {k for k in self.inputs if k != "q"}
+        used |= {flag for opt, flag in CLI_FLAGS.items() if opt in self.options}
+        return used | set(self.extras)
 
-#: every quantity, in registration order (kinematics, then dynamics)
+
+#: every quantity, in registration order (kinematics, then dynamics, ...)
 QUANTITIES: dict[str, Quantity] = {}
-#: the builders by name (``QUANTITIES[name].build``)
-BUILDERS: dict[str, Callable] = {}
-KINDS = ("matrix", "vector", "scalar")
 
 
-def builder(name, *, inputs, kind, summary, options=(), kinematic=False, evaluable=True):
-    """Register the builder of quantity ``name`` (see :class:`Quantity`)."""
+def builder(name, *, inputs, kind, summary, options=(), kinematic=False, evaluable=True, exportable=True,
+            extras=()):
+    """Declare quantity ``name`` on its CasADi builder ``fn(robot, chain, s, **options)`` (see :class:`Quantity`)."""
     if kind not in KINDS:
-        raise ValueError(f"kind {kind!r}: pick one of {KINDS}")
+        raise ValueError(f"quantity {name!r}: kind {kind!r}; pick one of {KINDS}")
+    unknown = set(extras) - set(EXTRAS)
+    if unknown:
+        raise ValueError(f"quantity {name!r}: unknown extras {sorted(unknown)}; pick from {EXTRAS}")
 
     def deco(fn):
-        QUANTITIES[name] = Quantity(name, fn, tuple(inputs), kind, summary, frozenset(options), kinematic, evaluable)
-        BUILDERS[name] = fn
+        if name in QUANTITIES and QUANTITIES[name].build is not fn:
+            raise ValueError(f"quantity {name!r} is declared twice")
+        QUANTITIES[name] = Quantity(name, fn, tuple(inputs), kind, summary, frozenset(options), kinematic,
+                                    evaluable, exportable, tuple(extras))
         return fn
     return deco
 
 
-#: the quantities every robot has (listed first)
+#: the quantities every robot has (listed first; the default of ``symkin export --functions``)
 CORE = ("fk", "jacobian", "M", "C", "g", "tau", "qdd")
+
+
+def _ordered(keep) -> list[str]:
+    rest = [q.name for q in QUANTITIES.values() if keep(q) and q.name not in CORE]
+    return [k for k in CORE if k in QUANTITIES and keep(QUANTITIES[k])] + rest
 
 
 def evaluable() -> list[str]:
     """The names ``symkin eval`` offers: the core ones, then the rest in registration order."""
-    rest = [q.name for q in QUANTITIES.values() if q.evaluable and q.name not in CORE]
-    return [k for k in CORE if k in QUANTITIES] + rest
+    return _ordered(lambda q: q.evaluable)
+
+
+def exportable() -> list[str]:
+    """The quantities ``symkin export --functions`` accepts, in the same order."""
+    return _ordered(lambda q: q.exportable)
+
+
+def evaluable_quantity(name: str) -> Quantity:
+    """The :class:`Quantity` ``symkin eval`` / ``robot.evaluate`` computes under ``name``, or an
+    :class:`~symkin.errors.InputError` listing the choices."""
+    names = evaluable()
+    if name not in names:
+        raise InputError(f"unknown quantity {name!r}; pick one of {', '.join(names)}")
+    return QUANTITIES[name]
+
+
+def users_of(option: str) -> list[str]:
+    """The evaluable quantities that read ``symkin eval``'s ``option`` (``frame``, ``link``, ``no_friction``, ``point``)."""
+    return [k for k in evaluable() if option in QUANTITIES[k].eval_options()]
 
 
 def quantity_table() -> str:
     """The Markdown table of the quantities (docs/cli.md carries it; a test keeps it current)."""
-    rows = ["| quantity | inputs | value | options | |", "|---|---|---|---|---|"]
+    rows = ["| quantity | inputs | value | options | export | |", "|---|---|---|---|---|---|"]
     for q in map(QUANTITIES.get, evaluable()):
-        if q.evaluable:
-            opts = ", ".join(f"--{o.replace('_', '-')}" for o in sorted(q.options) if o in CLI_OPTIONS)
-            rows.append(f"| `{q.name}` | {', '.join(q.inputs)} | {q.kind} | {opts or '-'} | {q.summary} |")
+        opts = ", ".join("--" + o.replace("_", "-") for o in sorted(q.eval_options() - set(q.inputs)))
+        rows.append(f"| `{q.name}` | {', '.join(q.inputs)} | {q.kind} | {opts or '-'} | "
+                    f"{'yes' if q.exportable else '-'} | {q.summary} |")
     return "\n".join(rows) + "\n"
-
-
-#: the options a user can give on the command line (the others are Python-only)
-CLI_OPTIONS = {"frame", "link", "friction"}
-
-
-class Symbols:
-    """The SX inputs of one robot's functions."""
-
-    def __init__(self, robot):
-        n = robot.n
-        self.q = ca.SX.sym("q", n)
-        self.qd = ca.SX.sym("qd", n)
-        self.qdd = ca.SX.sym("qdd", n)
-        self.tau = ca.SX.sym("tau", n)
-        free = robot.free_parameters
-        self.p = ca.SX.sym("p", len(free))
-        self.param_map = {s: self.p[i] for i, s in enumerate(free)}
-        self.has_p = bool(free)
-
-    def inputs(self, *names):
-        args = [getattr(self, k) for k in names]
-        if self.has_p:
-            names = names + ("p",)
-            args.append(self.p)
-        return list(names), args
-
-
-def chain_sx(robot):
-    """The robot's chain in CasADi SX and its input symbols (cached)."""
-    key = ("functions", "chain_sx")
-    if key not in robot.memo:
-        s = Symbols(robot)
-        robot.memo[key] = (kin.compile_chain(robot, CASADI, s.param_map), s)
-    return robot.memo[key]
-
-
-def make(name, robot, s, in_names, out, out_name):
-    names, args = s.inputs(*in_names)
-    return ca.Function(f"{robot.name}_{name}", args, [out], names, [out_name])
 
 
 def link_suffix(robot, link) -> str:

@@ -5,6 +5,8 @@ A check that cannot fail is worth nothing, so each one is also run on a model br
 """
 from __future__ import annotations
 
+import dataclasses
+
 import json
 
 import casadi as ca
@@ -73,13 +75,13 @@ def test_a_joint_that_moves_nothing_makes_M_singular(tmp_path, capsys):
 
 
 def _broken(monkeypatch, quantity, factor):
-    original = functions.BUILDERS[quantity]
+    original = functions.QUANTITIES[quantity].build
 
     def broken(robot, chain, s, **opts):
         f = original(robot, chain, s, **opts)
         args = [ca.SX.sym(f.name_in(i), f.size1_in(i), f.size2_in(i)) for i in range(f.n_in())]
         return ca.Function(f.name(), args, [factor * f(*args)], f.name_in(), f.name_out())
-    monkeypatch.setitem(functions.BUILDERS, quantity, broken)
+    monkeypatch.setitem(functions.QUANTITIES, quantity, dataclasses.replace(functions.QUANTITIES[quantity], build=broken))
 
 
 def test_a_wrong_coriolis_matrix_is_caught(monkeypatch):

@@ -1,6 +1,7 @@
 """The one table of quantities: eval, the export catalog and the docs all read it."""
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -57,3 +58,60 @@ def test_fk_of_a_link_is_that_link_frame(link, index):
     q = np.array([0.4, -0.9])
     frames = np.asarray(r.numeric("frames")(q))
     assert np.allclose(r.evaluate("fk", q, link=link), frames[:, 4 * index:4 * index + 4], atol=1e-14)
+
+
+def test_export_names_are_the_exportable_quantities_and_the_fragments():
+    names = catalog.function_names()
+    assert names[:len(functions.CORE)] == list(functions.CORE)
+    assert set(names) == ({k for k, q in functions.QUANTITIES.items() if q.exportable} | set(catalog.FRAGMENTS))
+    assert {"ik", "ik_all"} <= set(catalog.FRAGMENTS) and not hasattr(catalog, "OPTIONAL_FUNCTIONS")
+    assert "frames" not in names and "statics" not in names          # not exportable (C has no such entry)
+
+
+def test_eval_options_follow_the_table():
+    """The options each quantity takes, written out here by hand (what the contract says)."""
+    want = {"fk": {"link", "point"}, "jacobian": {"frame", "link"}, "M": set(), "C": {"qd"},
+            "tau": {"qd", "qdd", "no_friction"}, "qdd": {"qd", "tau", "no_friction"},
+            "statics": {"wrench", "frame", "link"}, "jacobian_dot": {"qd", "frame", "link"},
+            "dqdd_dtau": set(), "friction": {"qd"}}
+    for name, options in want.items():
+        assert functions.QUANTITIES[name].eval_options() == options, name
+    assert functions.users_of("point") == ["fk"]
+
+
+def test_a_new_quantity_is_one_decorator(request, capsys):
+    """Declared on its builder, a quantity is in eval's choices and help, the export catalog and the table."""
+    import casadi as ca
+    from symkin.kinematics.sx import make
+    from symkin.quantities import builder
+
+    request.addfinalizer(lambda: functions.QUANTITIES.pop("tool_height", None))
+
+    @builder("tool_height", inputs=("q",), kind="scalar", options=("link",), kinematic=True,
+             summary="z(q): the height of the tool above the base")
+    def _height(robot, chain, s, link=None):
+        T = robot.function("fk", link=link)(s.q)
+        return make("tool_height", robot, s, ("q",), T[2, 3], "z")
+
+    assert "tool_height" in functions.evaluable() and "tool_height" in catalog.function_names()
+    assert "`tool_height` | q | scalar | --link | yes |" in functions.quantity_table()
+    r = symkin.load("puma560")
+    q = np.array([0.1, -0.4, 0.3, 0.2, 0.5, -0.1])
+    assert main(["eval", "puma560", "tool_height", "--q", ",".join(map(str, q)), "--json"]) == 0
+    value = json.loads(capsys.readouterr().out)["value"]
+    assert abs(value - r.evaluate("fk", q)[2, 3]) < 1e-12            # the independent route: fk's z
+    assert main(["eval", "puma560", "tool_height", "--q", ",".join(map(str, q)), "--qd", "0,0,0,0,0,0"]) == 2
+    assert "tool_height does not take --qd" in capsys.readouterr().err
+    (e,) = catalog.collect(r, ["tool_height"])
+    assert e.key == "tool_height" and e.out_shape == (1,) and e.summary.startswith("z(q)")
+    with pytest.raises(SystemExit):
+        main(["eval", "--help"])
+    assert "tool_height" in capsys.readouterr().out
+
+
+def test_the_table_is_casadi_free():
+    import ast
+    src = Path(symkin.quantities.__file__).read_text(encoding="utf-8")
+    imported = {a.name.split(".")[0] for n in ast.walk(ast.parse(src)) if isinstance(n, ast.Import) for a in n.names}
+    imported |= {(n.module or "").split(".")[0] for n in ast.walk(ast.parse(src)) if isinstance(n, ast.ImportFrom)}
+    assert "casadi" not in imported and "kinematics" not in imported

@@ -40,6 +40,7 @@ The ``ik`` hook (``--functions ...,ik``): when ``symkin.codegen.ik`` exists, exp
 
 ``fk`` and ``jacobian`` are added to the export when ``ik`` is requested.
 """
+from . import ik, ik_all  # noqa: F401,I001  (declare the ik and ik_all fragments in the catalog)
 from .catalog import DEFAULT_FUNCTIONS
 from .export import TARGETS, ExportResult, render_files
 

@@ -1,21 +1,58 @@
-"""Which CasADi functions an export contains, with their C/Python shapes and documentation."""
+"""Which functions an export contains, with their C/Python shapes and documentation.
+
+Two kinds of entry, both named by ``--functions``:
+
+* the exportable quantities of the table (:mod:`symkin.quantities`, ``exportable=True``): a CasADi
+  Function each (one per frame for ``jacobian``, one per tip on a tree), collected by :func:`collect`;
+* the *fragments* (:data:`FRAGMENTS`): functions with a renderer of their own that writes C, a header
+  part and Python (``ik``, ``ik_all``), declared with :func:`fragment` where they are rendered
+  (:mod:`symkin.codegen.ik`, :mod:`symkin.codegen.ik_all`; ``symkin.codegen`` imports both).
+
+:func:`function_names` is what ``--functions`` accepts and lists in its help.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Callable
 
 import casadi as ca
 
 from ..errors import UserError
+from ..functions import CORE, QUANTITIES, exportable
 from ..kinematics import Frame
-from ..quantities import CORE, QUANTITIES, link_suffix
+from ..quantities import link_suffix
 
 #: the quantities every export has by default (the contract's), in the order they appear in generated files
 DEFAULT_FUNCTIONS = CORE
-#: extra names accepted by ``--functions``
-OPTIONAL_FUNCTIONS = ("jacobian_dot", "dtau_dq", "dtau_dqd", "dqdd_dq", "dqdd_dqd", "dqdd_dtau", "Minv",
-                      "rnea_derivatives", "aba_derivatives", "ik", "ik_all", "regressor",
-                      "base_regressor")
 FRAMES = tuple(f.value for f in Frame)
+
+
+@dataclass(frozen=True)
+class Fragment:
+    """An exported function with its own renderer: ``render(robot, name) -> {"c", "h", "py"[, "needs"]}``
+    (the C unit, its declarations for ``NAME.h``, the Python for ``NAME.py``, and the functions it
+    calls, added to the export). ``needs``: those known before rendering."""
+    name: str
+    render: Callable
+    summary: str
+    needs: tuple = ()
+
+
+#: the fragments by name, in declaration order
+FRAGMENTS: dict[str, Fragment] = {}
+
+
+def fragment(name, *, summary, needs=()):
+    """Declare the renderer of the fragment ``name`` (see :class:`Fragment`)."""
+    def deco(fn):
+        FRAGMENTS[name] = Fragment(name, fn, summary, tuple(needs))
+        return fn
+    return deco
+
+
+def function_names() -> list[str]:
+    """Every name ``symkin export --functions`` accepts: the exportable quantities, then the fragments."""
+    return exportable() + [k for k in FRAGMENTS if k not in QUANTITIES]
 
 
 def summary(quantity: str, frame: str | None = None) -> str:
@@ -110,17 +147,6 @@ class Exported:
                            [o.name for o in self.outputs])
 
 
-def parse_list(text, allowed, what):
-    items = [t.strip() for t in str(text).split(",") if t.strip()]
-    if not items:
-        raise UserError(f"--{what}: give a comma-separated list of {', '.join(allowed)}")
-    for t in items:
-        if t not in allowed:
-            raise UserError(f"--{what}: unknown {what[:-1] if what.endswith('s') else what} {t!r}; "
-                            f"pick from {', '.join(allowed)}")
-    return list(dict.fromkeys(items))
-
-
 def collect(robot, functions, allow_params=False) -> list[Exported]:
     """The exported functions for ``functions`` (registry names; ``jacobian`` gives three frames).
 
@@ -130,10 +156,10 @@ def collect(robot, functions, allow_params=False) -> list[Exported]:
     # a robot with several tips exports the frame quantities once per tip: NAME_fk_<tip>, ...
     tips = [None] if len(robot.tips) == 1 else list(robot.tips)
     for quantity in functions:
-        if quantity in ("ik", "ik_all"):
+        if quantity in FRAGMENTS:
             continue
-        if quantity not in QUANTITIES:
-            raise UserError(f"--functions: unknown function {quantity!r}")
+        if quantity not in QUANTITIES or not QUANTITIES[quantity].exportable:
+            raise UserError(f"--functions: unknown function {quantity!r}; pick from {', '.join(function_names())}")
         per_link = "link" in QUANTITIES[quantity].options
         for tip in (tips if per_link else [None]):
             link = {} if tip is None else {"link": tip}

@@ -11,7 +11,6 @@ a file symkin did not write (or that changed since) is kept and reported, or rep
 """
 from __future__ import annotations
 
-import copy
 import shutil
 import subprocess
 import sys
@@ -75,25 +74,12 @@ def _render(robot, targets, functions, name, precision="double"):
         raise UserError("--target: give at least one of c, python, casadi")
     _check_precision(precision, targets, functions)
     free = ", ".join(str(s) for s in robot.free_parameters)
-    if free and "ik" in functions:
-        raise UserError(f"cannot export ik: parameters without a value: {free}; give them with "
-                        "--param NAME=VALUE (the other functions keep them as their last input p)")
-    ik = None
-    if "ik" in functions:
-        ik = _ik_fragments(robot, name)
-        for needed in ("fk", "jacobian"):
+    fragments = {key: _fragment(robot, name, key, free) for key in functions if key in catalog.FRAGMENTS}
+    for key, texts in fragments.items():          # the functions a fragment calls join the export
+        for needed in catalog.FRAGMENTS[key].needs + tuple(texts.get("needs", ())):
             if needed not in functions:
                 functions.insert(0, needed)
-    ik_all = None
-    if "ik_all" in functions:
-        if free:
-            raise UserError(f"cannot export ik_all: parameters without a value: {free}; give them with "
-                            "--param NAME=VALUE")
-        from .ik_all import render_ik_all
-        ik_all = render_ik_all(robot, name)
-        for needed in ik_all["needs"]:
-            if needed not in functions:
-                functions.insert(0, needed)
+    ik, ik_all = fragments.get("ik"), fragments.get("ik_all")
     exported = catalog.collect(robot, functions, allow_params=bool(free))
     if not exported:
         raise UserError("--functions: nothing to export")
@@ -126,7 +112,7 @@ def _render(robot, targets, functions, name, precision="double"):
     operations = [(e.key, count_operations(e.c_function(e.key))) for e in exported]
     files["README.md"] = render("README.md.j2", "html", **dict(
         ctx, build_outputs=build_outputs, files=sorted(files), operations=operations,
-        function_keys=[e.key for e in exported] + (["ik"] if ik else []) + (["ik_all"] if ik_all else [])))
+        function_keys=[e.key for e in exported] + list(fragments)))
     return files, operations
 
 
@@ -144,20 +130,16 @@ def _check_precision(precision, targets, functions):
                         f"export them separately")
 
 
-def _ik_fragments(robot, name):
-    try:
-        from . import ik as ik_module
-    except ImportError:
-        raise UserError("--functions ik: code generation for ik is not available "
-                        "(symkin.codegen.ik is not installed)") from None
-    if name != robot.name:            # the fragment names its library after robot.name
-        robot = copy.copy(robot)
-        robot.name = name
-    frag = ik_module.render_ik_c(robot, f"{name}_")
-    missing = {"c", "h", "py"} - set(frag)
+def _fragment(robot, name, key, free):
+    """The texts of the catalog's fragment ``key`` (``ik``, ``ik_all``) for the export ``name``."""
+    if free:
+        raise UserError(f"cannot export {key}: parameters without a value: {free}; give them with "
+                        "--param NAME=VALUE (the other functions keep them as their last input p)")
+    texts = catalog.FRAGMENTS[key].render(robot, name)
+    missing = {"c", "h", "py"} - set(texts)
     if missing:
-        raise UserError(f"--functions ik: symkin.codegen.ik gave no {', '.join(sorted(missing))} fragment")
-    return {k: str(frag[k]).rstrip("\n") for k in ("c", "h", "py")}
+        raise UserError(f"--functions {key}: its renderer gave no {', '.join(sorted(missing))} part")
+    return texts
 
 
 def _ext_suffix():

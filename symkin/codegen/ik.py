@@ -17,6 +17,7 @@ ctypes-backed solver; :func:`symkin.inverse_kinematics.solver.solve` uses it for
 """
 from __future__ import annotations
 
+import copy
 import ctypes
 import hashlib
 import math
@@ -29,6 +30,7 @@ import numpy as np
 
 from ..inverse_kinematics import compiled as ik_fast
 from . import toolchain
+from .catalog import fragment
 
 #: extra steps after convergence, kept while the error still falls
 POLISH = 2
@@ -86,6 +88,17 @@ def _continuous(robot) -> list:
     from ..model import JointType
     return [int(j.type is JointType.REVOLUTE and math.isinf(lo) and math.isinf(hi))
             for j, lo, hi in zip(robot.coordinates, robot.lower, robot.upper)]
+
+
+@fragment("ik", needs=("fk", "jacobian"),
+          summary="NAME_ik(T_target, q0, ...): damped-least-squares IK in C with restarts, and NAME.ik in Python")
+def ik_fragment(robot, name: str) -> dict:
+    """The ``c``, ``h``, ``py`` texts of ``--functions ik`` for the export ``name`` (its library and symbols)."""
+    if name != robot.name:            # the fragment names its library after robot.name
+        robot = copy.copy(robot)
+        robot.name = name
+    frag = render_ik_c(robot, f"{name}_")
+    return {k: str(frag[k]).rstrip("\n") for k in ("c", "h", "py")}
 
 
 def render_ik_c(robot, prefix: str | None = None) -> dict:

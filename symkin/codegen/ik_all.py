@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 
 from ..errors import UserError
+from .catalog import fragment
 from ..inverse_kinematics.closed_form.c_backend import CBackend, CVal
 
 #: the geometry's deviation from the exact structure above which the C polishes each solution
@@ -61,6 +62,7 @@ def free_joint_choice(robot):
                     f"given leaves a closed form ({reasons[0]})")
 
 
+@fragment("ik_all", summary="NAME_ik_all(T, q): every closed-form IK solution in C (up to 8), and NAME.ik_all in Python")
 def render_ik_all(robot, name: str | None = None) -> dict:
     """``dict(c=..., h=..., py=..., needs=[...])`` for ``robot``; ``needs``: the exported functions the C calls."""
     from ..version import __version__

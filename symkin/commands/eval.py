@@ -4,7 +4,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers, print_json
-from ..functions import QUANTITIES, evaluable
+from ..functions import evaluable, evaluable_quantity, users_of
 
 
 def add_args(p):
@@ -15,47 +15,36 @@ def add_args(p):
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
     p.add_argument("--frame", default=None, choices=["base", "space", "body"],
-                   help="frame of jacobian, jacobian_dot and the statics wrench (default base)")
-    p.add_argument("--wrench", help="statics: the tool wrench FX,FY,FZ,MX,MY,MZ in --frame")
-    p.add_argument("--point", help="fk: a point X,Y,Z in tool coordinates")
+                   help=f"{_names('frame')}: the frame of the Jacobian and of the wrench (default base)")
+    p.add_argument("--wrench", help=f"{_names('wrench')}: the tool wrench FX,FY,FZ,MX,MY,MZ in --frame")
+    p.add_argument("--point", help=f"{_names('point')}: a point X,Y,Z in tool coordinates")
     p.add_argument("--link", default=None, metavar="NAME",
-                   help="fk, jacobian, jacobian_dot, statics: any link (frame) of the model "
+                   help=f"{_names('link')}: any link (frame) of the model "
                         "(default: the tool; required when the robot has several tips)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter's value for this call (repeatable)")
-    p.add_argument("--no-friction", action="store_true", help="tau/qdd: rigid-body terms only")
+    p.add_argument("--no-friction", action="store_true", help=f"{_names('no_friction')}: rigid-body terms only")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def options_that_apply(quantity: str) -> set:
-    """The options of ``symkin eval`` that ``quantity`` reads (the others are refused, not ignored)."""
-    spec = QUANTITIES[quantity]
-    used = {k for k in spec.inputs if k != "q"}
-    if "frame" in spec.options:
-        used.add("frame")
-    if "link" in spec.options:
-        used.add("link")
-    if quantity == "fk":
-        used.add("point")
-    if "friction" in spec.options:
-        used.add("no_friction")
-    return used
+def _names(option: str) -> str:
+    """``fk, jacobian, ...``: the quantities that read ``option`` (from the quantity table)."""
+    return ", ".join(users_of(option))
 
 
-def check_options(args):
+def check_options(args, spec):
+    """Refuse the options ``spec`` does not read (:meth:`~symkin.quantities.Quantity.eval_options`), not ignore them."""
     given = {k for k in ("qd", "qdd", "tau", "frame", "wrench", "point", "link") if getattr(args, k) is not None}
     if args.no_friction:
         given.add("no_friction")
-    extra = sorted(given - options_that_apply(args.quantity))
+    extra = sorted(given - spec.eval_options())
     if extra:
         flags = ", ".join("--" + k.replace("_", "-") for k in extra)
         raise UserError(f"{args.quantity} does not take {flags}")
 
 
 def run(args) -> int:
-    if args.quantity not in evaluable():
-        raise UserError(f"unknown quantity {args.quantity!r}; pick one of {', '.join(evaluable())}")
-    check_options(args)
+    check_options(args, evaluable_quantity(args.quantity))
     robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
         args.quantity, parse_numbers(args.q, "q"), qd=parse_numbers(args.qd, "qd"),

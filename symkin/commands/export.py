@@ -4,7 +4,7 @@ from __future__ import annotations
 import sys
 import time
 
-from ..cli import add_robot_args, apply_params, check_output_path, load_robot
+from ..cli import UserError, add_robot_args, apply_params, check_output_path, load_robot
 from ..names import check_export_name
 
 
@@ -17,8 +17,8 @@ def add_args(p):
                    help="comma-separated: c, python, casadi (default: all three; python needs the C library "
                         "and writes the C sources too)")
     p.add_argument("--functions", default=",".join(catalog.DEFAULT_FUNCTIONS),
-                   help=f"comma-separated: {', '.join(catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS)} "
-                        "(default: all but ik)")
+                   help=f"comma-separated: {', '.join(catalog.function_names())} "
+                        f"(default: {','.join(catalog.DEFAULT_FUNCTIONS)})")
     p.add_argument("--name", default=None, help="prefix of files and C symbols (default: the robot's name)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="give a parameter without a value in the spec a value (repeatable)")
@@ -37,12 +37,23 @@ def add_args(p):
                    help="only remove the temporaries an interrupted export left next to DIR; export nothing")
 
 
+def parse_list(text, allowed, what):
+    """The comma-separated names of ``--<what>``, each one of ``allowed``, without repeats."""
+    items = [t.strip() for t in str(text).split(",") if t.strip()]
+    if not items:
+        raise UserError(f"--{what}: give a comma-separated list of {', '.join(allowed)}")
+    for t in items:
+        if t not in allowed:
+            raise UserError(f"--{what}: unknown {what[:-1] if what.endswith('s') else what} {t!r}; "
+                            f"pick from {', '.join(allowed)}")
+    return list(dict.fromkeys(items))
+
+
 def run(args) -> int:
     from ..codegen import catalog
     from ..codegen import export as export_module
-    targets = catalog.parse_list(args.target, export_module.TARGETS, "target")
-    functions = catalog.parse_list(args.functions, catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS,
-                                   "functions")
+    targets = parse_list(args.target, export_module.TARGETS, "target")
+    functions = parse_list(args.functions, catalog.function_names(), "functions")
     if args.clean:
         removed = export_module.clean(args.out)
         print(f"removed {len(removed)} stale temporar{'y' if len(removed) == 1 else 'ies'} of {args.out}"

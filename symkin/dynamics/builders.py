@@ -27,7 +27,8 @@ from . import friction as fr
 from . import lagrange as lag
 from . import recursive as rb
 from ..choices import Choice
-from ..quantities import builder, chain_sx, make
+from ..kinematics.sx import chain_sx, make
+from ..quantities import builder
 
 
 class Method(Choice):
@@ -213,20 +214,20 @@ def _build_qdd(robot, chain, s, friction=True, method="rnea"):
     return _make("qdd", robot, s, names, _col(out), "qdd")
 
 
-@builder("friction", inputs=("qd",), kind="vector",
+@builder("friction", inputs=("qd",), kind="vector", exportable=False,
          summary="tau_f(qd) = fv qd + fc sign(qd) (+ asymmetry, offset): the friction torques")
 def _build_friction(robot, chain, s):
     return make("friction", robot, s, ("qd",), lag.friction_torque(chain, s.qd), "tau_friction")
 
 
-@builder("kinetic_energy", inputs=("q", "qd"), kind="scalar",
+@builder("kinetic_energy", inputs=("q", "qd"), kind="scalar", exportable=False,
          summary="K(q, qd) = qd^T M qd / 2")
 def _build_K(robot, chain, s):
     M = _mat(_fast(robot).M)
     return make("kinetic_energy", robot, s, ("q", "qd"), (s.qd.T @ M @ s.qd) / 2, "K")
 
 
-@builder("potential_energy", inputs=("q",), kind="scalar",
+@builder("potential_energy", inputs=("q",), kind="scalar", exportable=False,
          summary="P(q) = -sum m_i g^T p_ci, with g(q) = dP/dq")
 def _build_P(robot, chain, s):
     return make("potential_energy", robot, s, ("q",), lag.potential_energy(chain, s.q), "P")

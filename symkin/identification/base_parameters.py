@@ -32,7 +32,8 @@ import numpy as np
 import sympy as sp
 
 from ..model import JointType
-from ..quantities import builder, make
+from ..kinematics.sx import make
+from ..quantities import builder
 from . import parameters as par
 from .exact import exact_beta
 from .linalg import pivoted

@@ -32,7 +32,8 @@ from ..dynamics.spatial import (
     motion_to_child,
     scale6,
 )
-from ..quantities import builder, make
+from ..kinematics.sx import make
+from ..quantities import builder
 from . import parameters as par
 
 

@@ -4,17 +4,18 @@ from __future__ import annotations
 import casadi as ca
 
 from .. import kinematics as kin
-from ..quantities import builder, link_suffix, make
+from ..quantities import builder, link_suffix
+from .sx import make
 
 
-@builder("fk", inputs=("q",), kind="matrix", options=("link",), kinematic=True,
+@builder("fk", inputs=("q",), kind="matrix", options=("link",), kinematic=True, extras=("point",),
          summary="T_world_tool(q): the 4 x 4 pose of the tool frame (or of a named link) in the world frame")
 def _fk(robot, chain, s, link=None):
     out_name = "T_world_tool" if link is None or robot.tips == [link] else "T_world_link"
     return make("fk" + link_suffix(robot, link), robot, s, ("q",), kin.forward_kinematics(chain, s.q, link), out_name)
 
 
-@builder("frames", inputs=("q",), kind="matrix", kinematic=True, evaluable=False,
+@builder("frames", inputs=("q",), kind="matrix", kinematic=True, evaluable=False, exportable=False,
          summary="[T_world_1, ..., T_world_tool]: every moving link's pose, then the tool's, side by side")
 def _frames(robot, chain, s):
     """Every moving link's frame, then the tool, stacked: a 4 x 4(n+1) matrix [T_world_1, ..., T_world_tool]."""
@@ -40,20 +41,20 @@ def _jacobian_dot(robot, chain, s, frame="base", link=None):
 
 
 @builder("analytic_jacobian", inputs=("q",), kind="matrix", options=("convention", "link"), kinematic=True,
-         evaluable=False, summary="J_a(q): the Jacobian of [p; Euler angles] (rpy or zyz rates)")
+         evaluable=False, exportable=False, summary="J_a(q): the Jacobian of [p; Euler angles] (rpy or zyz rates)")
 def _analytic(robot, chain, s, convention="rpy", link=None):
     out = kin.analytic_jacobian(chain, s.q, convention, link)
     return make(f"analytic_jacobian_{convention}" + link_suffix(robot, link), robot, s, ("q",), out, "J_a")
 
 
-@builder("manipulability", inputs=("q",), kind="scalar", kinematic=True,
+@builder("manipulability", inputs=("q",), kind="scalar", kinematic=True, exportable=False,
          summary="w(q) = sqrt(det(J J^T)) of the task rows (Yoshikawa)")
 def _manip(robot, chain, s):
     J = kin.jacobian(chain, s.q, kin.Frame.BASE)
     return make("manipulability", robot, s, ("q",), kin.manipulability(chain.E, J[robot.task_rows(), :]), "w")
 
 
-@builder("jacobian_determinant", inputs=("q",), kind="scalar", kinematic=True,
+@builder("jacobian_determinant", inputs=("q",), kind="scalar", kinematic=True, exportable=False,
          summary="det J(q) of the square task Jacobian")
 def _det(robot, chain, s):
     """``det`` of the square task part of the base Jacobian (rows ``robot.task_rows()``)."""
@@ -66,6 +67,7 @@ def _det(robot, chain, s):
 
 
 @builder("statics", inputs=("q", "wrench"), kind="vector", options=("frame", "link"), kinematic=True,
+         exportable=False,
          summary="tau = J^T F: the joint torques that balance a wrench F = [f; m] on the tool, given in the Jacobian's frame")
 def _statics(robot, chain, s, frame="base", link=None):
     """``tau = J^T F``: joint torques balancing a wrench ``F = [f; m]`` on the tool (or ``link``) in ``frame``."""
