@@ -5,15 +5,27 @@
 >>> robot.forward_kinematics()        # SymPy 4x4, T_world_tool(q)
 >>> robot.function("jacobian")        # CasADi Function, J_base(q)
 """
-from . import _moved
 from .errors import SpecError
+from .inverse_kinematics import c_solver as _ik_c_solver
 from .io import builtin_names, load
 from .model import Convention, Inertial, Joint, JointType, RobotModel
 from .robot import Robot
 from .version import __version__
 
 
-_moved.install()
+def _compiled_ik(robot):
+    from .codegen.ik import compiled_ik
+    return compiled_ik(robot)
+
+
+def _have_compiler() -> bool:
+    from .codegen.toolchain import find_compiler
+    return find_compiler() is not None
+
+
+# symkin.ik(..., backend="c") runs the C that code generation writes and builds: handed to the IK
+# package here, where both are in reach (code generation depends on the IK package, not back)
+_ik_c_solver.provide(_compiled_ik, _have_compiler)
 
 __all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType", "Inertial", "Convention",
            "SpecError", "ik", "ik_all", "check_model", "__version__"]

@@ -1,7 +1,7 @@
 """Numeric evaluation of one quantity (what ``symkin eval`` prints).
 
 Inputs are checked here (lengths, finiteness, needed vectors, free parameters) and
-problems raise :class:`symkin.expr.SpecError` / ``ValueError`` with a message for the user.
+problems raise :class:`symkin.errors.SpecError` / ``ValueError`` with a message for the user.
 """
 from __future__ import annotations
 

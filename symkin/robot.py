@@ -246,9 +246,9 @@ class Robot(RobotModel, IdentificationMethods):
 
     # ---------------------------------------------------------------- dynamics
     # M(q) qdd + C(q, qd) qd + g(q) + friction(qd) = tau (docs/conventions.md), symbolic (SymPy).
-    # method="rnea" (default): the recursive algorithms of symkin.rnea run in SymPy (compact
+    # method="rnea" (default): the recursive algorithms of symkin.dynamics.recursive run in SymPy (compact
     # expressions, seconds for 6-DoF arms); method="lagrange": the Euler-Lagrange derivation of
-    # symkin.lagrange (link COM Jacobians, C from the Christoffel symbols of M), textbook style.
+    # symkin.dynamics.lagrange (link COM Jacobians, C from the Christoffel symbols of M), textbook style.
     # Both are exact and equal; neither simplifies unless simplify=True (cheap expand/trigsimp).
 
     @property

@@ -19,12 +19,7 @@ from __future__ import annotations
 
 import copy
 import ctypes
-import hashlib
 import math
-import os
-import subprocess
-import tempfile
-from pathlib import Path
 
 import numpy as np
 
@@ -130,11 +125,6 @@ def render_ik_c(robot, prefix: str | None = None) -> dict:
 # the compiled solver used by symkin.ik(..., backend="c")
 
 
-def cache_dir() -> Path:
-    root = os.environ.get("SYMKIN_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "symkin")
-    return Path(root) / "ik"
-
-
 class CompiledIK:
     """ctypes wrapper of a compiled ``<prefix>ik_masked`` (see ``ik.h.j2`` for the C signature).
 
@@ -188,24 +178,11 @@ def compiled_ik(robot) -> CompiledIK:
     key = ("ik", "compiled",)
     if key in robot.memo:
         return robot.memo[key]
-    cc = toolchain.find_compiler()
-    if cc is None:
+    if toolchain.find_compiler() is None:
         raise RuntimeError("backend 'c' needs a C compiler (cc, gcc or clang on PATH, or $CC)")
     prefix = "symkin_ik_"
     texts = render_ik_c(robot, prefix)
-    digest = hashlib.sha256((texts["c"] + " ".join(CFLAGS)).encode()).hexdigest()[:20]
-    d = cache_dir()
-    d.mkdir(parents=True, exist_ok=True)
-    lib = d / f"{robot.name}_{digest}.so"
-    if not lib.is_file():
-        with tempfile.TemporaryDirectory(dir=d) as tmp:
-            src = Path(tmp) / "ik.c"
-            src.write_text(texts["c"], encoding="utf-8")
-            out = Path(tmp) / "ik.so"
-            proc = subprocess.run([cc, *CFLAGS, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise RuntimeError(f"compiling the IK solver failed:\n{proc.stderr[-2000:]}")
-            os.replace(out, lib)
+    lib = toolchain.build_cached(texts["c"], f"ik_{robot.name}", CFLAGS)
     solver = CompiledIK(lib, prefix, robot.n)
     robot.memo[key] = solver
     return solver

@@ -1,4 +1,9 @@
-"""The C toolchain: which compiler, and user compiler flags checked before they reach ``make``.
+"""The C toolchain: which compiler, one compile-and-cache step, and user compiler flags checked
+before they reach ``make``.
+
+:func:`build_cached` is the one way symkin compiles C for its own use (the CasADi externals of
+:mod:`.compiled`, the runtime IK solver of :mod:`.ik`): a shared library in :func:`cache_dir`, named
+by a tag and the hash of the source and flags, built once and reused by later processes.
 
 ``--cflags`` is split into tokens and each must be on the allow-list of :func:`flag_problem`:
 optimisation (``-O2``, ``-Ofast``), target (``-march=native``, ``-mtune=``, ``-mavx2``), code generation
@@ -11,10 +16,14 @@ run or read anything the user did not mean to.
 """
 from __future__ import annotations
 
+import hashlib
 import os
 import re
 import shlex
 import shutil
+import subprocess
+import tempfile
+from pathlib import Path
 
 _VALUE = r"[A-Za-z0-9_.+,-]+"
 _ALLOWED = [
@@ -41,6 +50,39 @@ def find_compiler() -> str | None:
         if cc and shutil.which(cc):
             return cc
     return None
+
+
+def cache_dir() -> Path:
+    """Where compiled libraries are kept: ``$SYMKIN_CACHE``, default ``~/.cache/symkin``."""
+    return Path(os.environ.get("SYMKIN_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "symkin"))
+
+
+def build_cached(source: str, tag: str, flags) -> Path:
+    """The shared library of the C ``source`` compiled with ``flags`` (and ``-lm``): built once into
+    :func:`cache_dir` as ``<tag>_<hash>.so`` (the hash of the source and the flags), then reused.
+
+    ``RuntimeError`` when there is no C compiler or the build fails (the compiler's message ends it).
+    The library appears at its final name only when complete (written beside it, then renamed),
+    so processes that build the same library at once never load half of one.
+    """
+    cc = find_compiler()
+    if cc is None:
+        raise RuntimeError("compiling needs a C compiler (cc, gcc or clang on PATH, or $CC)")
+    flags = list(flags)
+    digest = hashlib.sha256((source + " ".join(flags)).encode()).hexdigest()[:20]
+    d = cache_dir()
+    d.mkdir(parents=True, exist_ok=True)
+    lib = d / f"{tag}_{digest}.so"
+    if not lib.is_file():
+        with tempfile.TemporaryDirectory(dir=d) as tmp:
+            src = Path(tmp) / f"{tag}.c"
+            src.write_text(source, encoding="utf-8")
+            out = Path(tmp) / "lib.so"
+            proc = subprocess.run([cc, *flags, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise RuntimeError(f"compiling {tag} failed:\n{proc.stderr[-2000:]}")
+            os.replace(out, lib)
+    return lib
 
 
 def flag_problem(token: str) -> str | None:

@@ -4,8 +4,9 @@ Exit code 0 when every check passes, 1 when one fails (the table says which), 2 
 """
 from __future__ import annotations
 
-from ..cli import UserError, add_robot_args, apply_params, load_robot, print_json
+from ..errors import UserError
 from ..printing import display_width
+from .options import add_robot_args, apply_params, load_robot, print_json
 
 
 def add_args(p):

@@ -14,13 +14,14 @@ import argparse
 import os
 import sys
 
-from ..cli import UserError, add_robot_args, check_output_file, load_robot, writing
+from ..errors import UserError
 from ..limits import MAX_DERIVE_JOINTS, MAX_JOINTS
 from ..output import write_file
 from ..printing.pipeline import DEFAULT_TERMS
 from ..report import sections as registry
 from ..report.derivation import Options, derive
 from ..report.formats import render
+from .options import add_robot_args, check_output_file, load_robot, writing
 
 FORMATS = ("text", "latex", "markdown", "json", "pdf")
 SUFFIX_FORMAT = {".tex": "latex", ".md": "markdown", ".markdown": "markdown", ".txt": "text", ".json": "json",

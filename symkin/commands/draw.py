@@ -3,8 +3,9 @@ from __future__ import annotations
 
 import re
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, writing
+from ..errors import UserError
 from ..errors import brief
+from .options import add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, writing
 
 #: the longest --title accepted
 MAX_TITLE = 200

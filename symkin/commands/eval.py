@@ -3,8 +3,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers, print_json
+from ..errors import UserError
 from ..functions import evaluable, evaluable_quantity, users_of
+from .options import add_robot_args, apply_params, load_robot, parse_numbers, print_json
 
 
 def add_args(p):

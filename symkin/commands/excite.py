@@ -3,7 +3,8 @@ excitation trajectory for identification (finite Fourier series, minimum conditi
 from __future__ import annotations
 
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, writing
+from ..errors import UserError
+from .options import add_robot_args, apply_params, check_output_file, load_robot, print_json, writing
 
 
 def add_args(p):

@@ -4,8 +4,9 @@ from __future__ import annotations
 import sys
 import time
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_path, load_robot
+from ..errors import UserError
 from ..names import check_export_name
+from .options import add_robot_args, apply_params, check_output_path, load_robot
 
 
 def add_args(p):

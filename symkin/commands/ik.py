@@ -14,7 +14,8 @@ import sys
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, check_finite_option, load_robot, parse_numbers, print_json
+from ..errors import UserError
+from .options import add_robot_args, check_finite_option, load_robot, parse_numbers, print_json
 
 #: the longest --time-budget accepted [s]
 MAX_TIME_BUDGET = 3600.0

@@ -11,8 +11,9 @@ import sys
 
 import numpy as np
 
-from ..cli import (UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, print_json,
-                   writing)
+from ..errors import UserError
+from .options import (add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, print_json,
+                      writing)
 
 
 def add_args(p):

@@ -1,7 +1,7 @@
 """``symkin robots``: the built-in robots, one per line: name, convention, dof."""
 from __future__ import annotations
 
-from ..cli import print_json
+from .options import print_json
 
 
 def add_args(p):

@@ -2,10 +2,10 @@
 
 Two derivations of the same equations, both written once against the engines:
 
-* :mod:`symkin.lagrange` -- Euler-Lagrange from the link COM Jacobians (``M``, ``P``, ``g = dP/dq``,
+* :mod:`symkin.dynamics.lagrange` -- Euler-Lagrange from the link COM Jacobians (``M``, ``P``, ``g = dP/dq``,
   ``C`` from the Christoffel symbols of ``M``): the textbook truth, used for the symbolic
   (SymPy) results and as a check;
-* :mod:`symkin.rnea` -- recursive algorithms (RNEA for ``tau`` and ``g``, CRBA for ``M``, the
+* :mod:`symkin.dynamics.recursive` -- recursive algorithms (RNEA for ``tau`` and ``g``, CRBA for ``M``, the
   Echeandia-Wensing recursion for the Christoffel ``C``, CRBA + ``L D L^T`` for ``qdd``): the
   fast CasADi SX functions ``robot.function("M" | "C" | "g" | "tau" | "qdd")``; the
   articulated-body algorithm is ``robot.function("qdd", method="aba")``.
@@ -57,7 +57,7 @@ def _method(method, quantity) -> Method:
 
 
 def tree_sx(robot):
-    """The robot's constants for :mod:`symkin.rnea` in CasADi SX, and its input symbols."""
+    """The robot's constants for :mod:`symkin.dynamics.recursive` in CasADi SX, and its input symbols."""
     key = ("dynamics", "tree_sx",)
     if key not in robot.memo:
         chain, s = chain_sx(robot)

@@ -7,7 +7,7 @@
   ``Gamma_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2`` (so ``Mdot - 2C`` is skew);
 * ``tau = M qdd + C qd + g + friction(qd)``; ``qdd = solve(M, tau - C qd - g - friction)``.
 
-This is the textbook truth the fast recursive functions (:mod:`symkin.rnea`) are checked
+This is the textbook truth the fast recursive functions (:mod:`symkin.dynamics.recursive`) are checked
 against. With SymPy the derivatives of ``M`` are taken once per entry and cached, and no
 expression is expanded or simplified here (simplification belongs to the caller/printer).
 """

@@ -41,6 +41,7 @@ import time
 import numpy as np
 
 from ..choices import Runtime
+from . import c_solver
 from .compiled import check_numeric
 from .problem import (AUTO_LM_SHARE, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, IKMethod,
                       IKResult, _attempt_seeds, _Best, _Problem, check_seed, check_target, midpoint,
@@ -207,8 +208,7 @@ def _prepare(robot, method, backend, position_only, mask=None):
     ik_fast.errors_function(robot, mask)
     if method in (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT):
         if backend is Runtime.C:
-            from ..codegen.ik import compiled_ik
-            compiled_ik(robot)
+            c_solver.solver(robot)
         else:
             ik_fast.chunk_function(robot, ik_fast.CHECK_EVERY, position_only, mask=mask)
     if method in (IKMethod.AUTO, IKMethod.IPOPT):
@@ -228,12 +228,10 @@ def _pick_backend(robot, backend, position_only):
         return Runtime.CASADI
     key = ("ik", "backend_auto",)
     if key not in robot.memo:
-        from ..codegen.ik import compiled_ik
-        from ..codegen import toolchain
         choice = Runtime.CASADI
-        if toolchain.find_compiler() is not None:
+        if c_solver.available():
             try:
-                compiled_ik(robot)
+                c_solver.solver(robot)
                 choice = Runtime.C
             except (RuntimeError, OSError) as exc:
                 import warnings
@@ -279,8 +277,7 @@ def _run_lm(prob, backend, max_attempts, max_iterations, deadline):
 
 
 def _run_lm_c(prob, max_attempts, iters, deadline):
-    from ..codegen.ik import compiled_ik
-    solver = compiled_ik(prob.robot)
+    solver = c_solver.solver(prob.robot)
     budget = max(deadline - time.perf_counter(), 1e-9)
     status, q, err, it, att = solver(prob.T, prob.q0, prob.lower, prob.upper, prob.tol, iters,
                                 2 ** 31 - 1 if max_attempts is None else int(max_attempts), budget,

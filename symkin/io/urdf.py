@@ -10,7 +10,7 @@ position limits; an inertial's ``origin xyz/rpy`` is converted into its link fra
 
 The text is parsed by :mod:`xml.etree.ElementTree` after refusing DOCTYPE and entity
 declarations (no entity expansion, no "billion laughs"); every problem is a
-:class:`~symkin.expr.SpecError` naming the element (``joint 'j3': ...``).
+:class:`~symkin.errors.SpecError` naming the element (``joint 'j3': ...``).
 """
 from __future__ import annotations
 

@@ -1,0 +1,169 @@
+"""What the subcommands share: the ROBOT argument and its model options, numbers and ``NAME=VALUE``
+items from the command line, JSON on stdout, and checked output paths.
+
+Every helper raises :class:`~symkin.errors.UserError` with one line for the user (``main`` in
+:mod:`symkin.cli` prints it as ``error: ...`` and returns 2).
+"""
+from __future__ import annotations
+
+import contextlib
+import math
+import os
+import re
+
+from ..errors import UserError, brief
+
+
+def add_robot_args(p, chain_options=True):
+    """The ROBOT argument and, for description files (URDF, xacro, MJCF), the model options."""
+    p.add_argument("robot", metavar="ROBOT",
+                   help="built-in name, .yaml/.yml spec, .urdf, .xacro/.urdf.xacro, or MJCF .xml file")
+    if chain_options:
+        g = p.add_argument_group("description files (URDF, xacro, MJCF)")
+        g.add_argument("--base", default=None, help="the link the world frame is fixed to (default: the root)")
+        g.add_argument("--tip", default=None, metavar="LINK[,LINK...]",
+                       help="the tool frame(s) (default: every leaf, the whole tree)")
+        g.add_argument("--lock", action="append", default=[], metavar="JOINT=VALUE",
+                       help="lock a joint off the chains to the tips at VALUE (default 0 clipped into its "
+                            "limits); repeatable")
+        g.add_argument("--drop-below-tip", action="store_true",
+                       help="leave out what hangs below the tips (a hand on the flange): the bare arm")
+        g.add_argument("--xacro-arg", action="append", default=[], metavar="NAME=VALUE",
+                       help="an <xacro:arg> value for a .xacro file; repeatable")
+
+
+def load_robot(args):
+    from ..io import load
+    return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None),
+                lock=_assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
+                drop_below_tip=getattr(args, "drop_below_tip", False),
+                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None)
+
+
+def _assignments(items, option, numeric=False):
+    """``["a=1", ...]`` -> ``{"a": 1.0}`` (``numeric``) or ``{"a": "1"}``; one error line for a bad item."""
+    out = {}
+    for item in items or []:
+        name, sep, value = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise UserError(f"{option} {item!r}: expected NAME=VALUE")
+        if name in out:
+            raise UserError(f"{option} {name}: given twice")
+        if numeric:
+            try:
+                out[name] = float(value)
+            except ValueError:
+                raise UserError(f"{option} {item!r}: {value!r} is not a number") from None
+            if not math.isfinite(out[name]):
+                raise UserError(f"{option} {item!r}: the value must be finite")
+        else:
+            out[name] = value
+    return out
+
+
+#: a number on the command line: decimal with optional sign, fraction and exponent (not Python's
+#: ``1_0`` or ``0x10``); ``inf`` and ``nan`` are read so that the finiteness checks can name them
+NUMBER = re.compile(r"[+-]?(?:(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|inf|infinity|nan)", re.IGNORECASE)
+
+
+def parse_number(text, what):
+    """One number as written in decimal (``NUMBER``), or one :class:`UserError` naming ``what``."""
+    t = str(text).strip()
+    if not NUMBER.fullmatch(t):
+        raise UserError(f"{what}: {brief(t)} is not a number (decimal digits, '.', 'e'; comma-separated)")
+    return float(t)
+
+
+def parse_numbers(text, name):
+    """``"0.1,0.2,-1e-3"`` -> list of floats (no eval)."""
+    if text is None:
+        return None
+    items = [t.strip() for t in str(text).split(",")]
+    if items == [""]:
+        return []
+    return [parse_number(t, f"--{name}") for t in items]
+
+
+def check_finite_option(value, option, low=None, high=None, low_open=False):
+    """A numeric option must be a finite number within ``[low, high]`` (``(low, high]`` with ``low_open``)."""
+    if value is None:
+        return value
+    ok = isinstance(value, (int, float)) and math.isfinite(value)
+    if ok and low is not None:
+        ok = value > low if low_open else value >= low
+    if ok and high is not None:
+        ok = value <= high
+    if not ok:
+        lo = "" if low is None else (f"above {low:g}" if low_open else f"at least {low:g}")
+        hi = "" if high is None else f"at most {high:g}"
+        rng = " and ".join(x for x in (lo, hi) if x)
+        raise UserError(f"{option}: {brief(value)} must be a finite number{(' ' + rng) if rng else ''}")
+    return value
+
+
+def print_json(obj, what: str):
+    """Print one JSON object; a value that is not finite is an error naming ``what`` (JSON has no
+    Infinity or NaN: ``json.dumps`` would write invalid JSON)."""
+    import json
+    try:
+        text = json.dumps(obj, allow_nan=False)
+    except ValueError:
+        raise UserError(f"{what} is not finite (an overflow, or a singular model at this state); "
+                        f"nothing printed") from None
+    print(text)
+
+
+def parse_params(items):
+    """``["m1=2.0", ...]`` -> ``{"m1": 2.0}`` (no eval)."""
+    out = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise UserError(f"--param {brief(item)}: expected NAME=VALUE")
+        out[name.strip()] = parse_number(value, f"--param {brief(item)}")
+        if not math.isfinite(out[name.strip()]):
+            raise UserError(f"--param {item!r}: the value must be finite")
+    return out
+
+
+def apply_params(robot, items):
+    """The robot with ``--param NAME=VALUE`` items applied (one place for every command)."""
+    params = parse_params(items)
+    if not params:
+        return robot
+    try:
+        return robot.with_parameters(params)
+    except KeyError as exc:
+        raise UserError(f"--param: {exc.args[0]}") from None
+
+
+def check_output_file(path: str, option: str = "--out") -> str:
+    """A file path symkin may write: its directory exists, and it is not itself a directory."""
+    check_output_path(path, option)
+    directory = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(directory):
+        raise UserError(f"{option}: directory {directory!r} does not exist")
+    if os.path.isdir(path):
+        raise UserError(f"{option} {path!r}: is a directory; give a file name")
+    if not os.access(directory, os.W_OK):
+        raise UserError(f"{option} {path!r}: the directory {directory!r} is not writable")
+    return path
+
+
+def check_output_path(path, option: str = "--out") -> str:
+    """An output path (file or directory) must be given: ``--out ""`` would mean the current directory."""
+    if path is None or not str(path).strip():
+        raise UserError(f"{option}: empty path; give a file or directory name")
+    if "\x00" in str(path):
+        raise UserError(f"{option}: the path contains a NUL character")
+    return path
+
+
+@contextlib.contextmanager
+def writing(path: str, option: str = "--out"):
+    """``with writing(path): ...`` -- an ``OSError`` while writing ``path`` is one ``error:`` line."""
+    try:
+        yield
+    except OSError as exc:
+        raise UserError(f"{option} {path!r}: cannot write: {exc.strerror or exc}") from None

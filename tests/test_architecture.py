@@ -1,0 +1,248 @@
+"""The layout the project promises, checked over the source itself (docs/architecture.md).
+
+* no import cycle between packages: every import, at module level or inside a function, read from
+  the syntax trees; a node is a subpackage of ``symkin`` (``symkin.codegen``, with everything below
+  it) or one module at the top (``symkin.model``); ``symkin`` itself is the public facade;
+* CasADi is imported only by the engines, the builders of CasADi functions and NLPs, and code
+  generation (the list below: a new importer must be added here, on purpose);
+* the export CLI's walk from ``commands/export.py`` to the written files never climbs back into a
+  package it has called down from (traced call by call);
+* one compile-and-cache step (``toolchain.build_cached``) in one cache folder;
+* the README's layout names every package and folder there is, and nothing that is not.
+"""
+from __future__ import annotations
+
+import ast
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "symkin"
+
+#: imports the syntax tree cannot see: ``cli.build_parser`` loads each subcommand by name
+DYNAMIC = {"symkin.cli": ["symkin.commands"]}
+
+#: the modules outside ``symkin/engines/`` that may import casadi, and why
+CASADI_IMPORTERS = {
+    # the builders of the quantities' CasADi Functions (declared in symkin.quantities)
+    "symkin.functions", "symkin.kinematics.builders", "symkin.kinematics.sx", "symkin.dynamics.builders",
+    "symkin.dynamics.derivative_builders", "symkin.identification.regressor",
+    "symkin.identification.base_parameters",
+    # builders of solvers: the IK step and NLPs, the planner's NLP, identification's programs
+    "symkin.inverse_kinematics.compiled", "symkin.inverse_kinematics.nlp", "symkin.inverse_kinematics.solver",
+    "symkin.optimal_control.dynamics", "symkin.optimal_control.planner",
+    "symkin.identification.estimation", "symkin.identification.excitation",
+    # the model checks build their identities (M-dot - 2C skew, ...) as CasADi Functions
+    "symkin.checks",
+}
+
+
+def _modules() -> dict:
+    out = {}
+    for p in PACKAGE.rglob("*.py"):
+        parts = list(p.relative_to(ROOT).with_suffix("").parts)
+        if parts[-1] == "__init__":
+            parts = parts[:-1]
+        out[".".join(parts)] = p
+    return out
+
+
+MODULES = _modules()
+
+
+def _imports(name: str, path: Path):
+    """``(imported module, line)`` for every import in the file, module and function level."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for a in node.names:
+                yield a.name, node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")[:len(package.split(".")) - (node.level - 1)]
+                mod = ".".join(base + ([node.module] if node.module else []))
+            else:
+                mod = node.module or ""
+            for a in node.names:
+                full = f"{mod}.{a.name}"
+                yield (full if full in MODULES else mod), node.lineno
+    for target in DYNAMIC.get(name, ()):
+        yield target, 0
+
+
+def _node(module: str) -> str:
+    parts = module.split(".")
+    if len(parts) == 1:
+        return "symkin"
+    if (PACKAGE / parts[1]).is_dir():
+        return "symkin." + parts[1]
+    return module
+
+
+def _package_graph():
+    edges = {}
+    for name, path in MODULES.items():
+        for target, line in _imports(name, path):
+            if target.split(".")[0] != "symkin":
+                continue
+            a, b = _node(name), _node(target)
+            if a != b:
+                edges.setdefault(a, {}).setdefault(b, f"{name}:{line} imports {target}")
+    return edges
+
+
+def _cycles(edges):
+    """The strongly connected components with more than one node (Tarjan)."""
+    index, low, stack, on, out = {}, {}, [], set(), []
+
+    def visit(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in edges.get(v, {}):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                out.append(sorted(comp))
+
+    for v in list(edges):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def test_the_import_scan_sees_imports_at_every_level():
+    edges = _package_graph()
+    assert "symkin.codegen" in edges["symkin.commands"]                     # inside functions (lazy)
+    assert "symkin.inverse_kinematics" in edges["symkin.codegen"]             # at module level
+    assert _cycles({"a": {"b": ""}, "b": {"c": ""}, "c": {"a": ""}, "d": {"a": ""}}) == [["a", "b", "c"]]
+
+
+def test_no_import_cycle_between_packages():
+    edges = _package_graph()
+    cycles = _cycles(edges)
+    detail = ["%s: %s" % (" <-> ".join(c), "; ".join(edges[a][b] for a in c for b in c if b in edges.get(a, {})))
+              for c in cycles]
+    assert not cycles, "import cycles between packages:\n" + "\n".join(detail)
+
+
+def test_casadi_is_imported_only_by_engines_builders_and_codegen():
+    users = {name for name, path in MODULES.items()
+             if any(t.split(".")[0] == "casadi" for t, _ in _imports(name, path))}
+    allowed = {n for n in users if n.startswith(("symkin.engines", "symkin.codegen"))} | CASADI_IMPORTERS
+    assert users - allowed == set(), f"casadi imported outside engines/builders/codegen: {sorted(users - allowed)}"
+    assert "symkin.quantities" not in users                                  # the table is CasADi-free
+    assert CASADI_IMPORTERS <= users, f"listed but no longer importing casadi: {sorted(CASADI_IMPORTERS - users)}"
+
+
+#: packages a walk passes through by design in both directions: the model's memo calls the compute
+#: function it is given, and the engines run the callables of lie.py (callbacks, not climbing back)
+TRANSPARENT = {"model", "robot", "engines", "lie"}
+
+
+_PREFIX = str(PACKAGE) + "/"
+
+
+def _package_of(filename: str, _seen={}):          # noqa: B006 - a cache: called for every call traced
+    if filename not in _seen:
+        rel = filename[len(_PREFIX):].split("/") if filename.startswith(_PREFIX) else None
+        _seen[filename] = None if rel is None else (rel[0][:-3] if len(rel) == 1 else rel[0])
+    return _seen[filename]
+
+
+def test_the_export_walk_never_climbs_back(tmp_path, monkeypatch):
+    """``symkin export`` (every target, the core functions and both IK fragments), traced: no call
+    enters a package that is already below another one on the call stack."""
+    from symkin.cli import main
+    import symkin
+    symkin.load("planar2r")                       # loading is not the walk
+    stack, back = [], set()
+
+    def profile(frame, event, arg):
+        pkg = _package_of(frame.f_code.co_filename)
+        if pkg is None or pkg in TRANSPARENT:
+            return
+        if event == "call":
+            if pkg in stack and stack[-1] != pkg:
+                back.add(" > ".join(stack[stack.index(pkg):] + [pkg]) + f" ({frame.f_code.co_name})")
+            stack.append(pkg)
+        elif event == "return" and stack and stack[-1] == pkg:
+            stack.pop()
+
+    sys.setprofile(profile)
+    try:
+        rc = main(["export", "planar2r", "--out", str(tmp_path / "out"), "--no-build",
+                   "--functions", "fk,jacobian,M,tau,ik,ik_all"])
+    finally:
+        sys.setprofile(None)
+    assert rc == 0
+    assert "commands" in str(stack) or not stack                       # the trace ran (and unwound)
+    assert not back, "the export walk climbs back:\n" + "\n".join(sorted(back))
+
+
+def test_one_compile_and_cache_step(tmp_path, monkeypatch):
+    from symkin.codegen import toolchain
+    if toolchain.find_compiler() is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path))
+    assert toolchain.cache_dir() == tmp_path
+    src = "double twice(double x) { return 2 * x; }\n"
+    lib = toolchain.build_cached(src, "twice", ["-O1", "-fPIC", "-shared"])
+    assert lib.parent == tmp_path and lib.name.startswith("twice_") and lib.is_file()
+    stamp = lib.stat().st_mtime_ns
+    assert toolchain.build_cached(src, "twice", ["-O1", "-fPIC", "-shared"]) == lib     # built once
+    assert lib.stat().st_mtime_ns == stamp
+    assert toolchain.build_cached(src, "twice", ["-O2", "-fPIC", "-shared"]) != lib     # flags are in the key
+    import ctypes
+    f = ctypes.CDLL(str(lib)).twice
+    f.restype, f.argtypes = ctypes.c_double, [ctypes.c_double]
+    assert f(1.25) == 2.5
+    with pytest.raises(RuntimeError, match="compiling broken failed"):
+        toolchain.build_cached("this is not C", "broken", ["-fPIC", "-shared"])
+    assert sorted(p.name.split("_")[0] for p in tmp_path.iterdir()) == ["twice", "twice"]   # no half-built file
+    users = [n for n, p in MODULES.items() if n != "symkin.codegen.toolchain"
+             and re.search(r"\bsubprocess\.run\(\[cc\b|\[cc, \*", p.read_text(encoding="utf-8"))]
+    assert users == [], f"compiling outside toolchain.build_cached: {users}"
+    cache = [n for n, p in MODULES.items() if re.search(r"environ[^\n]*SYMKIN_CACHE", p.read_text(encoding="utf-8"))]
+    assert cache == ["symkin.codegen.toolchain"], cache
+
+
+def _layout_block() -> str:
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(r"^## Layout\n+```\n(.*?)^```", text, re.S | re.M)
+    assert m, "README.md lost its ## Layout block"
+    return m.group(1)
+
+
+def test_the_readme_layout_is_the_tree():
+    block = _layout_block()
+    # the first column of each entry (continuation lines are indented under the description)
+    heads = [re.split(r"\s{2,}", line.strip())[0] for line in block.splitlines()
+             if line.strip() and len(line) - len(line.lstrip()) < 8]
+    folders = {t[:-1] for h in heads for t in h.split() if t.endswith("/")}
+    packages = {p.name for p in PACKAGE.iterdir() if (p / "__init__.py").is_file()}
+    top = {p.name for p in ROOT.iterdir() if p.is_dir() and not p.name.startswith((".", "_"))
+           and p.name not in ("build",) and not p.name.endswith(".egg-info")}
+    assert packages - folders == set(), f"packages missing from the README layout: {sorted(packages - folders)}"
+    assert top - folders == set(), f"folders missing from the README layout: {sorted(top - folders)}"
+    assert folders - packages - top == set(), f"the layout names folders that do not exist: {sorted(folders - packages - top)}"
+    roots = {p.stem for p in PACKAGE.glob("*.py") if not p.name.startswith("_")}
+    named = {t[:-3] for h in heads for t in h.split() if t.endswith(".py")}
+    assert roots - named == set(), f"top-level modules missing from the README layout: {sorted(roots - named)}"
+    anywhere = {p.stem for p in PACKAGE.rglob("*.py")}
+    assert named - anywhere == set(), f"the layout names modules that do not exist: {sorted(named - anywhere)}"
