@@ -4,19 +4,48 @@
 >>> robot = symkin.load("planar2r")
 >>> robot.forward_kinematics()        # SymPy 4x4, T_world_tool(q)
 >>> robot.function("jacobian")        # CasADi Function, J_base(q)
-"""
-from . import _moved
-from .errors import SpecError
-from .io import builtin_names, load
-from .model import Convention, Inertial, Joint, JointType, RobotModel
-from .robot import Robot
-from .version import __version__
 
+The names below are imported on first use (PEP 562), so ``import symkin`` and the command line's
+``symkin --help`` do not pay for SymPy and CasADi until a robot is loaded.
+"""
+from __future__ import annotations
+
+import importlib
+
+from . import _moved
+from .version import __version__
 
 _moved.install()
 
+#: public name -> (module, attribute), imported when first asked for
+_LAZY = {
+    "load": ("symkin.io.load", "load"),
+    "builtin_names": ("symkin.io.load", "builtin_names"),
+    "Robot": ("symkin.robot", "Robot"),
+    "RobotModel": ("symkin.model", "RobotModel"),
+    "Joint": ("symkin.model", "Joint"),
+    "JointType": ("symkin.model", "JointType"),
+    "Inertial": ("symkin.model", "Inertial"),
+    "Convention": ("symkin.model", "Convention"),
+    "SpecError": ("symkin.errors", "SpecError"),
+}
+
 __all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType", "Inertial", "Convention",
            "SpecError", "ik", "ik_all", "check_model", "__version__"]
+
+
+def __getattr__(name):
+    try:
+        module, attribute = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'symkin' has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module), attribute)
+    globals()[name] = value          # later lookups are plain attribute reads
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def ik(robot, target, q0=None, **options):

@@ -38,17 +38,33 @@ class ArgumentParser(argparse.ArgumentParser):
         raise UserError(f"{self.prog}: {message}")
 
 
-def build_parser():
+def build_parser(argv=None):
+    """The parser. Only the subcommand that ``argv`` names is imported and given its options (each
+    command module may import SymPy, CasADi or matplotlib): ``symkin --help`` and ``symkin robots``
+    start without them. With no command in ``argv`` (or ``argv=None`` and no ``sys.argv``-style
+    hint), every subcommand is built, as the documentation tests need."""
     from .version import __version__
     parser = ArgumentParser(prog="symkin", description="Symbolic kinematics and dynamics of robot arms.")
     parser.add_argument("--version", action="version", version=f"symkin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgumentParser)
+    wanted = _command_in(argv) if argv is not None else None
     for name, help_text in COMMANDS.items():
-        module = importlib.import_module(f"symkin.commands.{name}")
         p = sub.add_parser(name, help=help_text, description=help_text)
-        module.add_args(p)
-        p.set_defaults(_run=module.run)
+        if argv is None or name == wanted:
+            module = importlib.import_module(f"symkin.commands.{name}")
+            module.add_args(p)
+            p.set_defaults(_run=module.run)
     return parser
+
+
+def _command_in(argv):
+    """The subcommand ``argv`` names: its first word that is not an option (``None`` if there is none)."""
+    for token in argv:
+        if token == "--":
+            return None
+        if not token.startswith("-"):
+            return token
+    return None
 
 
 def add_robot_args(p, chain_options=True):
@@ -231,7 +247,7 @@ def main(argv=None) -> int:
             warnings.simplefilter("default")
             # one "warning: ..." line per warning (catch_warnings restores showwarning afterwards)
             warnings.showwarning = lambda message, *rest, **kw: print(f"warning: {message}", file=sys.stderr)
-            parser = build_parser()
+            parser = build_parser(argv)
             args = parser.parse_args(argv)
             if not getattr(args, "_run", None):
                 parser.print_help()

@@ -23,7 +23,6 @@ import re
 import shutil
 import sys
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -89,19 +88,17 @@ def _tasks():
 
 
 def _background(call):
-    """Run ``call`` in a Python thread; returns ``(thread, times)`` (``times["start"/"end"]``)."""
-    ready, times = threading.Event(), {}
+    """Run ``call`` in a Python thread, started before this returns."""
+    ready = threading.Event()
 
     def run():
         ready.set()
-        times["start"] = time.perf_counter()
         call()
-        times["end"] = time.perf_counter()
 
     t = threading.Thread(target=run)
     t.start()
     ready.wait()
-    return t, times
+    return t
 
 
 @pytest.fixture(scope="module")
@@ -184,7 +181,7 @@ def test_results_do_not_depend_on_the_thread_count(ur5_mods):
     big = _states(6, 7 * 8 * MIN, SEED + 1)     # chunks of ~15 ms each: all 7 threads alive at once
     before, seen = _tasks(), 0
     for _ in range(5):                          # the calling Python thread + 6 batch threads
-        t, _times = _background(lambda: ur5_mods["extension"].aba_derivatives(*big, threads=7))
+        t = _background(lambda: ur5_mods["extension"].aba_derivatives(*big, threads=7))
         while t.is_alive():
             seen = max(seen, _tasks() - before)
         t.join()
@@ -389,33 +386,45 @@ def test_a_large_batch_written_past_the_caches_equals_small_batches(ur5_mods):
         np.testing.assert_array_equal(f(*args, out=buf), big, err_msg=key)
 
 
-def _python_runs_during(call):
-    """Whether this thread runs Python while ``call`` (tens of ms of C) runs in another thread: that
-    thread sets an event right before the call; with the GIL held by the call, this thread's wait can
-    only return after it (lag >= its duration); with the GIL released it returns at once (lag ~ 0)."""
-    interval = sys.getswitchinterval()
-    sys.setswitchinterval(1e-5)
-    try:
-        t, times = _background(call)
-        woke = time.perf_counter()
+def _python_runs_during(call_into, shape, attempts=20):
+    """Whether this thread runs Python while a C call runs in another thread -- told by synchronisation,
+    not by time: the call fills ``out`` (NaN before the call) state after state, so seeing its first
+    state written while its last is still NaN can only happen while the call is running. A call that
+    holds the GIL never lets this thread look in between: it sees all NaN before and everything written
+    after, on any machine and under any load. Repeated (``attempts``) because the system may not
+    schedule this thread at all during one call; the first sighting answers."""
+    for _ in range(attempts):
+        out = np.full(shape, np.nan)
+        entering = threading.Event()
+
+        def run():
+            entering.set()
+            call_into(out)
+        t = threading.Thread(target=run)
+        t.start()
+        entering.wait()
+        seen = False
+        while t.is_alive() and not seen:
+            seen = not np.isnan(out[0, 0]) and bool(np.isnan(out[-1, -1]))
         t.join()
-    finally:
-        sys.setswitchinterval(interval)
-    return woke - times["start"] < 0.5 * (times["end"] - times["start"])
+        assert not np.isnan(out).any()                  # the call did write every state
+        if seen:
+            return True
+    return False
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
 def test_python_threads_run_while_a_batch_runs(ur5_out, ur5_mods, backend):
-    """The GIL is released during a batch: another Python thread keeps running through the call (and the
-    check tells: a ctypes.PyDLL call of the same C function, which holds the GIL, fails it)."""
+    """The GIL is released during a batch: another Python thread runs while the call is provably still
+    writing its output (and the check tells: a ctypes.PyDLL call of the same C function, which holds
+    the GIL, fails it)."""
     m = ur5_mods[backend]
     q, qd, tau = _states(6, 100000, SEED + 7)
-    assert _python_runs_during(lambda: m.qdd(q, qd, tau, threads=1))
+    assert _python_runs_during(lambda out: m.qdd(q, qd, tau, threads=1, out=out), q.shape)
     held = ctypes.PyDLL(str(ur5_out / "libur5.so")).ur5_qdd_batch
     held.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 4 + [ctypes.c_int]
-    out = np.empty_like(q)
-    pointers = [len(q)] + [a.ctypes.data for a in (q, qd, tau, out)] + [1]      # no Python work in the call
-    assert not _python_runs_during(lambda: held(*pointers))
+    ins = [len(q)] + [a.ctypes.data for a in (q, qd, tau)]          # no Python work in the call
+    assert not _python_runs_during(lambda out: held(*ins, out.ctypes.data, 1), q.shape, attempts=3)
 
 
 def test_the_c_batch_api_checks_its_arguments(ur5_lib):

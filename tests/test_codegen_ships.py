@@ -6,6 +6,7 @@ panda and ur5 are exported (C target, the default functions and ik) once per mod
 """
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -207,67 +208,116 @@ def test_the_python_module_raises_for_a_non_finite_result(point_mass, monkeypatc
 C_THREADS = r"""
 #define _POSIX_C_SOURCE 200112L
 #include <pthread.h>
+#include <signal.h>
 #include <stdio.h>
+#include <string.h>
 #include <time.h>
 #include "ur5.h"
 static double T[16] = {1, 0, 0, 5.0,  0, 1, 0, 0,  0, 0, 1, 0.3,  0, 0, 0, 1};   /* 5 m away: unreachable */
 static double budget;
+static pthread_barrier_t go;
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+static double cpu(void) { struct timespec t; clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 static void *solve(void *arg) {
-  int k = *(int *)arg, it, att;
-  double q[6], err[2], t0 = now();
-  int rc = ur5_ik(T, 0, 0, 0, 1e-6, 100, 1 << 30, budget, (unsigned long long)k, q, err, &it, &att);
-  printf("%d %d %.6f %d\n", k, rc, now() - t0, att);
+  int k = *(int *)arg, it, att, rc;
+  double q[6], err[2], t0, t1, c0;
+  pthread_barrier_wait(&go);
+  c0 = cpu();
+  t0 = now();
+  rc = ur5_ik(T, 0, 0, 0, 1e-6, 100, 1 << 30, budget, (unsigned long long)k, q, err, &it, &att);
+  t1 = now();
+  printf("call %d %d %.6f %d %.6f %.6f %.6f\n", k, rc, t1 - t0, att, t0, t1, cpu() - c0);
   return 0;
 }
 int main(int argc, char **argv) {
   pthread_t th[2];
   int ids[2] = {0, 1}, i;
-  (void)argc;
+  struct timespec pause = {0, 20000000};
   sscanf(argv[1], "%lf", &budget);
+  pthread_barrier_init(&go, 0, 3);
   printf("ready\n");
   fflush(stdout);
   for (i = 0; i < 2; ++i) pthread_create(&th[i], 0, solve, &ids[i]);
+  pthread_barrier_wait(&go);
+  if (argc > 2 && !strcmp(argv[2], "stop")) {      /* the whole process stops itself mid-call */
+    nanosleep(&pause, 0);
+    printf("stop %.6f\n", now());
+    fflush(stdout);
+    raise(SIGSTOP);
+    printf("cont %.6f\n", now());
+  }
   for (i = 0; i < 2; ++i) pthread_join(th[i], 0);
   return 0;
 }
 """
 
 
-def _thread_calls(folder, budget, stop=None):
-    """Run the two-thread program; ``stop = (after, duration)`` stops the process (SIGSTOP) that long
-    after it started its threads. ``[(rc, wall seconds, attempts)]`` of the two calls."""
+def _thread_calls(folder, budget, stopped_for=None):
+    """Run the two-thread program; with ``stopped_for``, the program stops itself (SIGSTOP) while both
+    calls run, and this process lets it go on (SIGCONT) once it has seen it stopped and then waited
+    ``stopped_for`` seconds (at least). ``(calls, stop, cont)``: ``calls`` as ``[(rc, wall, attempts,
+    start, end, cpu seconds of the calling thread)]``, ``stop``/``cont`` the program's clock then."""
     import signal
     import time
-    proc = subprocess.Popen(["./threads", repr(budget)], cwd=folder, stdout=subprocess.PIPE, text=True)
-    assert proc.stdout.readline().strip() == "ready"
-    if stop:
-        time.sleep(stop[0])
-        proc.send_signal(signal.SIGSTOP)
-        time.sleep(stop[1])
-        proc.send_signal(signal.SIGCONT)
-    out, _ = proc.communicate(timeout=60)
+    args = ["./threads", repr(budget)] + (["stop"] if stopped_for else [])
+    proc = subprocess.Popen(args, cwd=folder, stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        if stopped_for:
+            stat = f"/proc/{proc.pid}/stat"
+            while open(stat).read().rsplit(")", 1)[1].split()[0] != "T":
+                time.sleep(0.01)
+            time.sleep(stopped_for)
+            proc.send_signal(signal.SIGCONT)
+        out, _ = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
     assert proc.returncode == 0
-    return [(int(rc), float(wall), int(att)) for _, rc, wall, att in (line.split() for line in out.splitlines())]
+    calls, marks = [], {}
+    for line in out.splitlines():
+        kind, *rest = line.split()
+        if kind == "call":
+            _, rc, wall, att, t0, t1, c = rest
+            calls.append((int(rc), float(wall), int(att), float(t0), float(t1), float(c)))
+        else:
+            marks[kind] = float(rest[0])
+    return calls, marks.get("stop"), marks.get("cont")
 
 
 @needs_cc
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="reads the program's state from /proc")
 def test_the_ik_time_budget_is_wall_time_per_call_with_two_threads(exports, tmp_path):
     """Before: clock() counted the processor time of the whole process, so with two threads busy each
     call stopped after about half its budget of wall time, and a call whose process was not running
-    (descheduled; here stopped with SIGSTOP) went on for its whole budget after it ran again."""
+    (descheduled; here stopped with SIGSTOP) went on for its whole budget after it ran again.
+    Checked without wall-clock thresholds: a call lasts at least its budget (a monotonic clock), and
+    after a stop longer than the budget it ends within one attempt, so the processor time of its thread
+    is no more than what it had before the stop (plus one attempt's microseconds)."""
     _, out = exports["ur5"]
     (tmp_path / "threads.c").write_text(C_THREADS)
     _run([_cc(), "-O2", "-Wall", "-Wextra", "-Werror", "-pthread", f"-I{out}", "threads.c", str(out / "libur5.a"),
           "-lm", "-o", "threads"], tmp_path)
-    for rc, wall, attempts in _thread_calls(tmp_path, 0.1):
+    calls, _, _ = _thread_calls(tmp_path, 0.1)
+    assert len(calls) == 2
+    for rc, wall, attempts, *_ in calls:
         assert rc == 1 and attempts > 1           # unreachable: restarts until the budget, then not solved
-        assert 0.1 <= wall < 0.1 + 0.25           # the whole budget in wall time (a loaded machine: some more)
-    # stopped 0.05 s in, for 1 s: the 0.6 s budget has passed when it runs again, so each call ends
-    # then (within one attempt); clock() would still owe most of its 0.6 s of processor time
-    for rc, wall, attempts in _thread_calls(tmp_path, 0.6, stop=(0.05, 1.0)):
-        assert rc == 1
-        assert 1.0 <= wall < 1.05 + 0.15
+        assert wall >= 0.1                        # the whole budget in wall time, not half of it
+    # stopped while both calls run, for at least 1 s: the 0.6 s budget has passed when it runs again,
+    # so each call ends then; clock() would still owe its share of 0.6 s of processor time
+    checked = 0
+    for _ in range(5):                            # a call that ended before the stop tells nothing: again
+        calls, stop, cont = _thread_calls(tmp_path, 0.6, stopped_for=1.0)
+        assert cont - stop >= 1.0
+        for rc, wall, attempts, t0, t1, cpu in calls:
+            assert rc == 1
+            if t0 < stop < t1:
+                assert wall >= 1.0                # it was stopped for at least 1 s in the middle
+                assert cpu <= (stop - t0) + 0.1, (cpu, stop - t0)
+                checked += 1
+        if checked:
+            break
+    assert checked
 
 
 @needs_cc

@@ -398,12 +398,15 @@ def test_progress_is_one_line_on_stderr_per_slow_section(capsys):
     from symkin.printing.progress import Progress
     stream = io.StringIO()
     p = Progress(stream, threshold=0.05)
-    with p("M(q)"):
-        time.sleep(0.3)
+    with p("M(q)"):                       # a slow section: it ends only once its line has started
+        for _ in range(6000):
+            if stream.getvalue():
+                break
+            time.sleep(0.01)
     with p("g(q)"):
         pass                                                   # quick: nothing
     line = stream.getvalue()
-    assert re.fullmatch(r"deriving M\(q\) … 0\.\d s\n", line), line
+    assert re.fullmatch(r"deriving M\(q\) … \d+\.\d s\n", line), line
     assert main(["derive", "planar2r", "--quiet"]) == 0
     out, err = capsys.readouterr()
     assert err == "" and "deriving" not in out

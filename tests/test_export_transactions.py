@@ -3,7 +3,7 @@ cannot go stale, a failed build that changes nothing, a SIGKILL that leaves only
 two exports to one folder at once, and names that cannot break the generated files.
 
 Builds are of planar2r's fk and M (or a 2-joint spec), under a second each. Slow builds are a
-compiler wrapper that sleeps (``CC``); killed processes are killed by the process group we started.
+compiler wrapper that waits for a file the test creates (``CC``); killed processes are killed by the process group we started.
 A folder is compared before and after by a snapshot (name, bytes, mode, inode, mtime of each entry).
 """
 from __future__ import annotations
@@ -62,11 +62,13 @@ def symkin_cmd(*args) -> list:
     return [sys.executable, "-m", "symkin", *map(str, args)]
 
 
-def slow_cc(tmp_path: Path, seconds: float) -> Path:
-    """A C compiler that sleeps before it links libNAME.so (so an export holds its lock a while)."""
+def slow_cc(tmp_path: Path, gate: Path) -> Path:
+    """A C compiler that, before it links libNAME.so, waits until the file ``gate`` exists: an export
+    holds its lock until the test lets it go (synchronised, not timed)."""
     cc = ex.find_compiler()
     script = tmp_path / "slow-cc"
-    script.write_text(f'#!/bin/sh\ncase "$*" in *"-o lib"*) sleep {seconds};; esac\nexec {shutil.which(cc)} "$@"\n')
+    script.write_text(f'#!/bin/sh\ncase "$*" in *"-o lib"*) while [ ! -e "{gate}" ]; do sleep 0.02; done;; esac\n'
+                      f'exec {shutil.which(cc)} "$@"\n')
     script.chmod(0o755)
     return script
 
@@ -233,7 +235,7 @@ def test_an_export_whose_build_fails_leaves_the_folder_exactly_as_it_was(tmp_pat
 
 def _killed_export(tmp_path: Path, out: Path) -> list:
     """Start an export whose compiler hangs, SIGKILL it (its whole process group) midway."""
-    env = dict(os.environ, PYTHONPATH=str(ROOT), CC=str(slow_cc(tmp_path, 600)))
+    env = dict(os.environ, PYTHONPATH=str(ROOT), CC=str(slow_cc(tmp_path, tmp_path / "never")))
     proc = subprocess.Popen(symkin_cmd("export", "planar2r", "--out", out, "--functions", "fk,M"), env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:
@@ -285,24 +287,26 @@ def test_two_exports_to_one_folder_take_turns(tmp_path):
     spec.write_text(FRICTION_SPEC)
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    for seconds in ("4", "2"):
-        (tmp_path / seconds).mkdir()
+    gate = tmp_path / "go"                      # both compilers link only once this file exists
+    for which in ("first", "second"):
+        (tmp_path / which).mkdir()
     common = ["export", spec, "--out", out, "--functions", "tau", "--target", "c,python"]
     procs = []
 
-    def start(*extra, seconds):
-        p = subprocess.Popen(symkin_cmd(*common, *extra), env=dict(env, CC=str(slow_cc(tmp_path / seconds, seconds))),
+    def start(*extra, which):
+        p = subprocess.Popen(symkin_cmd(*common, *extra), env=dict(env, CC=str(slow_cc(tmp_path / which, gate))),
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         procs.append(p)
         return p
     try:
-        first = start(seconds="4")
+        first = start(which="first")
         wait_for(lambda: temporaries(out), what="the first export to take the lock")
-        second = start("--no-friction", seconds="2")
+        second = start("--no-friction", which="second")
         assert "waiting for another symkin process" in second.stderr.readline()
         fast = subprocess.run(symkin_cmd(*common, "--no-wait"), env=env, capture_output=True, text=True, timeout=120)
         assert fast.returncode == 2
         assert fast.stderr.count("\n") == 1 and "another symkin process is writing" in fast.stderr, fast.stderr
+        gate.touch()                            # the first export links, commits and lets the second in
         for p in (first, second):
             _, err = p.communicate(timeout=120)
             assert p.returncode == 0, err

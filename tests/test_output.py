@@ -220,14 +220,20 @@ def test_a_second_writer_fails_fast_or_waits(tmp_path):
         with pytest.raises(UserError, match="another symkin process is writing"):
             export_like(out, {"a.c": "a\n"}, wait=False)
         assert sorted(p.name for p in out.iterdir()) == []
-        waited, result = [], {}
+        waited, result, waiting = [], {}, threading.Event()
+
+        def on_wait():
+            waited.append(time.monotonic())
+            waiting.set()
 
         def second():
-            result["r"] = export_like(out, {"a.c": "a\n"}, on_wait=lambda: waited.append(time.monotonic()))
+            result["r"] = export_like(out, {"a.c": "a\n"}, on_wait=on_wait)
         t = threading.Thread(target=second)
         t.start()
-        t.join(1.0)
-        assert t.is_alive() and waited, "the second writer must wait while the first holds the lock"
+        # synchronised, not timed: the second writer says it waits, and is still waiting (the holder
+        # has not been told to let go, so it cannot have finished)
+        assert waiting.wait(60), "the second writer must wait while the first holds the lock"
+        assert t.is_alive() and not result
         released = time.monotonic()
         holder.stdin.write("go\n")
         holder.stdin.flush()

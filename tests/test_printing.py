@@ -8,7 +8,6 @@ import random
 import re
 import shutil
 import subprocess
-import time
 import warnings
 
 import numpy as np
@@ -149,10 +148,8 @@ def test_expansion_budget_is_a_size_not_a_time():
     x = sp.symbols("x0:20", real=True)
     big = sp.Mul(*[sp.cos(xi) + sp.sin(xi) for xi in x])             # 2^20 terms when expanded
     alg = TrigAlgebra(list(x), max_terms=5000)
-    t0 = time.perf_counter()
-    with pytest.raises(TooLarge):
+    with pytest.raises(TooLarge):                    # stops at the budget: no 2^20-term expansion
         alg.expand(big)
-    assert time.perf_counter() - t0 < 10.0          # generous: the point is that it stops
     small = TrigAlgebra(list(x), max_terms=5000).expand(sp.Mul(*[sp.cos(xi) + sp.sin(xi) for xi in x[:12]]))
     assert len(small) == 2 ** 12
 

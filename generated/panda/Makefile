@@ -22,7 +22,15 @@ all: libpanda.so libpanda.a
 %.o: %.c panda.h
 	$(CC) $(CFLAGS) $(THREADS) -fPIC -c $< -o $@
 
-panda_batch.o: panda_kernels.inc
+# BATCH_FLAGS: which vector kernels panda_batch.o holds. Empty (a plain `make`): every variant
+# (AVX-512, AVX2 + FMA, the base), each CPU running the widest it has -- for a library that moves
+# between machines. `symkin export` builds the variant of the machine it runs on alone
+# (e.g. BATCH_FLAGS=-DSYMKIN_BATCH_ONLY_AVX2: a third of the compile time; another CPU gets the
+# scalar loop) unless given --portable.
+BATCH_FLAGS ?=
+
+panda_batch.o: panda_batch.c panda_kernels.inc panda.h
+	$(CC) $(CFLAGS) $(BATCH_FLAGS) $(THREADS) -fPIC -c $< -o $@
 
 libpanda.so: $(OBJECTS)
 	$(CC) $(CFLAGS) $(THREADS) -shared -o $@ $(OBJECTS) $(LDFLAGS) -lm

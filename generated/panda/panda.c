@@ -8195,7 +8195,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "f2978affaccd01052b8547761abdf47c5a38ad5f1c63bef04e08f9ec04e377f3"; }
+const char *panda_source_hash(void) { return "624b6813761358c271ce51a74653da6625acf28c71d3d7df7a0b8564f7ac3ce3"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

@@ -22,7 +22,15 @@ all: libplanar2r.so libplanar2r.a
 %.o: %.c planar2r.h
 	$(CC) $(CFLAGS) $(THREADS) -fPIC -c $< -o $@
 
-planar2r_batch.o: planar2r_kernels.inc
+# BATCH_FLAGS: which vector kernels planar2r_batch.o holds. Empty (a plain `make`): every variant
+# (AVX-512, AVX2 + FMA, the base), each CPU running the widest it has -- for a library that moves
+# between machines. `symkin export` builds the variant of the machine it runs on alone
+# (e.g. BATCH_FLAGS=-DSYMKIN_BATCH_ONLY_AVX2: a third of the compile time; another CPU gets the
+# scalar loop) unless given --portable.
+BATCH_FLAGS ?=
+
+planar2r_batch.o: planar2r_batch.c planar2r_kernels.inc planar2r.h
+	$(CC) $(CFLAGS) $(BATCH_FLAGS) $(THREADS) -fPIC -c $< -o $@
 
 libplanar2r.so: $(OBJECTS)
 	$(CC) $(CFLAGS) $(THREADS) -shared -o $@ $(OBJECTS) $(LDFLAGS) -lm

@@ -1161,7 +1161,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "be989e521a7167e94922eddbc6df9d393312a92ff0cdf58b8b17388ec6575092"; }
+const char *planar2r_source_hash(void) { return "f00098e7bc5f99841e2ca69a6c75c5ef74e3781cac3ac86c63d0d28a7b2f0510"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'be989e521a7167e94922eddbc6df9d393312a92ff0cdf58b8b17388ec6575092'
+SOURCE_HASH = 'f00098e7bc5f99841e2ca69a6c75c5ef74e3781cac3ac86c63d0d28a7b2f0510'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -22,7 +22,15 @@ all: libpuma560.so libpuma560.a
 %.o: %.c puma560.h
 	$(CC) $(CFLAGS) $(THREADS) -fPIC -c $< -o $@
 
-puma560_batch.o: puma560_kernels.inc
+# BATCH_FLAGS: which vector kernels puma560_batch.o holds. Empty (a plain `make`): every variant
+# (AVX-512, AVX2 + FMA, the base), each CPU running the widest it has -- for a library that moves
+# between machines. `symkin export` builds the variant of the machine it runs on alone
+# (e.g. BATCH_FLAGS=-DSYMKIN_BATCH_ONLY_AVX2: a third of the compile time; another CPU gets the
+# scalar loop) unless given --portable.
+BATCH_FLAGS ?=
+
+puma560_batch.o: puma560_batch.c puma560_kernels.inc puma560.h
+	$(CC) $(CFLAGS) $(BATCH_FLAGS) $(THREADS) -fPIC -c $< -o $@
 
 libpuma560.so: $(OBJECTS)
 	$(CC) $(CFLAGS) $(THREADS) -shared -o $@ $(OBJECTS) $(LDFLAGS) -lm

@@ -5308,7 +5308,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "6401a4884ddb790b"; }
-const char *puma560_source_hash(void) { return "0a4ddd80ce666fce06dd6aad508cffe2e67cf8e41cc55de52b34939af55e2ece"; }
+const char *puma560_source_hash(void) { return "751f46bfb6e0310a70f36ee3528b35c33819cd8b3892b921ebbd01545168fc24"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

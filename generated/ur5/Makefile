@@ -22,7 +22,15 @@ all: libur5.so libur5.a
 %.o: %.c ur5.h
 	$(CC) $(CFLAGS) $(THREADS) -fPIC -c $< -o $@
 
-ur5_batch.o: ur5_kernels.inc
+# BATCH_FLAGS: which vector kernels ur5_batch.o holds. Empty (a plain `make`): every variant
+# (AVX-512, AVX2 + FMA, the base), each CPU running the widest it has -- for a library that moves
+# between machines. `symkin export` builds the variant of the machine it runs on alone
+# (e.g. BATCH_FLAGS=-DSYMKIN_BATCH_ONLY_AVX2: a third of the compile time; another CPU gets the
+# scalar loop) unless given --portable.
+BATCH_FLAGS ?=
+
+ur5_batch.o: ur5_batch.c ur5_kernels.inc ur5.h
+	$(CC) $(CFLAGS) $(BATCH_FLAGS) $(THREADS) -fPIC -c $< -o $@
 
 libur5.so: $(OBJECTS)
 	$(CC) $(CFLAGS) $(THREADS) -shared -o $@ $(OBJECTS) $(LDFLAGS) -lm

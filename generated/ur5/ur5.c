@@ -4860,7 +4860,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "3a3de8f4b07b02cba69605a9b06a683c7f4aa3354ba446662209fe61f4a8195e"; }
+const char *ur5_source_hash(void) { return "b2ee560124ca55345c4f9cfe30f0efe12d9ee3691368bc7e19aaea1b9f982080"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '3a3de8f4b07b02cba69605a9b06a683c7f4aa3354ba446662209fe61f4a8195e'
+SOURCE_HASH = 'b2ee560124ca55345c4f9cfe30f0efe12d9ee3691368bc7e19aaea1b9f982080'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

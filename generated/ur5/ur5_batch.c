@@ -38,7 +38,8 @@
  * neither (or -DSYMKIN_NO_THREADS), one thread.
  *
  * Compile-time options: -DSYMKIN_BATCH_SCALAR (no vector kernels: the single-state function in a
- * loop), -DSYMKIN_NO_DISPATCH (only the variant the compiler flags give), -DSYMKIN_BATCH_LANES=4
+ * loop), -DSYMKIN_NO_DISPATCH (only the variant the compiler flags give), -DSYMKIN_BATCH_ONLY_AVX512,
+ * -DSYMKIN_BATCH_ONLY_AVX2, -DSYMKIN_BATCH_ONLY_BASE (that variant alone), -DSYMKIN_BATCH_LANES=4
  * (use no variant wider than that), -DSYMKIN_GENERIC_VECTORS (no x86 intrinsics or dispatch: the
  * portable code other architectures get), -DSYMKIN_NO_THREADS.
  */
@@ -65,7 +66,22 @@
 #endif
 #if SK_SIMD && defined(__x86_64__) && !defined(SYMKIN_GENERIC_VECTORS)
 #define SK_X86_64 1
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 9 && !defined(SYMKIN_IMMINTRIN)
+/* the seven intrinsics the kernels use, as GCC's own builtins (what <immintrin.h> defines them as):
+ * parsing <immintrin.h> is most of the compile time of a small export's batch file */
+typedef double __m128d __attribute__((__vector_size__(16), __may_alias__));
+typedef double __m256d __attribute__((__vector_size__(32), __may_alias__));
+typedef double __m512d __attribute__((__vector_size__(64), __may_alias__));
+#define _mm_sqrt_pd(a) __builtin_ia32_sqrtpd(a)
+#define _mm256_sqrt_pd(a) __builtin_ia32_sqrtpd256(a)
+#define _mm512_sqrt_pd(a) __builtin_ia32_sqrtpd512_mask((a), (a), (unsigned char)-1, 4)
+#define _mm_stream_pd(p, a) __builtin_ia32_movntpd((p), (a))
+#define _mm256_stream_pd(p, a) __builtin_ia32_movntpd256((p), (a))
+#define _mm512_stream_pd(p, a) __builtin_ia32_movntpd512((p), (a))
+#define _mm_sfence() __builtin_ia32_sfence()
+#else
 #include <immintrin.h>
+#endif
 #else
 #define SK_X86_64 0
 #endif
@@ -255,7 +271,21 @@ static int sk_redo(const sk_fn *f, int lanes, int w, const double *const *rows, 
 #define SK_CAT_(a, b) a##_##b
 #define SK_CAT(a, b) SK_CAT_(a, b)
 #define SK_ID(x) SK_CAT(x, SK_PASS)
-#if SK_DISPATCH && !defined(__AVX512F__)
+/* -DSYMKIN_BATCH_ONLY_AVX512 | _AVX2 | _BASE: compile that one variant alone (what `symkin export`
+ * builds for the machine it runs on: a third of the compile time); a CPU without it gets the scalar loop */
+#if defined(SYMKIN_BATCH_ONLY_AVX512) || defined(SYMKIN_BATCH_ONLY_AVX2) || defined(SYMKIN_BATCH_ONLY_BASE)
+#define SK_ANY_ONLY 1
+#else
+#define SK_ANY_ONLY 0
+#endif
+#if SK_DISPATCH && defined(SYMKIN_BATCH_ONLY_AVX512) && !defined(__AVX512F__)
+#define SK_ONLY_PASS 1          /* the AVX-512 pass alone */
+#elif SK_DISPATCH && defined(SYMKIN_BATCH_ONLY_AVX2) && !(defined(__AVX2__) && defined(__FMA__)) && !defined(__AVX512F__)
+#define SK_ONLY_PASS 2          /* the AVX2 pass alone */
+#else
+#define SK_ONLY_PASS 0          /* the base pass (what the compiler flags give), with the others unless one was asked */
+#endif
+#if SK_DISPATCH && !defined(__AVX512F__) && (!SK_ANY_ONLY || SK_ONLY_PASS == 1)
 #define SK_HAVE_AVX512 1
 #define SK_PASS avx512
 #define SK_W 8
@@ -265,7 +295,7 @@ static int sk_redo(const sk_fn *f, int lanes, int w, const double *const *rows, 
 #undef SK_W
 #undef SK_TARGET
 #endif
-#if SK_DISPATCH && !(defined(__AVX2__) && defined(__FMA__)) && !defined(__AVX512F__)
+#if SK_DISPATCH && !(defined(__AVX2__) && defined(__FMA__)) && !defined(__AVX512F__) && (!SK_ANY_ONLY || SK_ONLY_PASS == 2)
 #define SK_HAVE_AVX2 1
 #define SK_PASS avx2
 #define SK_W 4
@@ -275,6 +305,8 @@ static int sk_redo(const sk_fn *f, int lanes, int w, const double *const *rows, 
 #undef SK_W
 #undef SK_TARGET
 #endif
+#if SK_ONLY_PASS == 0
+#define SK_HAVE_BASE 1
 #define SK_PASS base
 #if defined(__AVX512F__)
 #define SK_W 8
@@ -292,6 +324,7 @@ static int sk_redo(const sk_fn *f, int lanes, int w, const double *const *rows, 
 #undef SK_W
 #undef SK_TARGET
 #endif
+#endif
 
 #if defined(SYMKIN_BATCH_LANES)
 #define SK_LANES_CAP (SYMKIN_BATCH_LANES)
@@ -307,7 +340,7 @@ static int sk_lanes(void) {
 #if defined(SK_HAVE_AVX2)
   if (SK_LANES_CAP >= 4 && __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma")) return 4;
 #endif
-#if SK_SIMD
+#if defined(SK_HAVE_BASE)
   return SK_BASE_W;
 #else
   return 1;
@@ -333,7 +366,9 @@ static long sk_range(int fi, long begin, long end, const void *const *in, void *
 #if defined(SK_HAVE_AVX2)
     if (lanes == 4) return sk_run_avx2(fi, begin, end, in, out, f32, stream);
 #endif
+#if defined(SK_HAVE_BASE)
     return sk_run_base(fi, begin, end, in, out, f32, stream);
+#endif
   }
 #endif
   (void)lanes;

@@ -31,6 +31,7 @@ from .casadi_files import render_casadi
 from .operations import count_operations
 from .python_module import python_context, render_python
 from .render import render
+from . import toolchain
 from .toolchain import checked_cflags, find_compiler
 
 TARGETS = ("c", "python", "casadi")
@@ -165,19 +166,23 @@ def _ext_suffix():
 
 
 def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None, build=True,
-           cflags=None, warn=None, force=False, wait=True, precision="double") -> ExportResult:
+           cflags=None, warn=None, force=False, wait=True, precision="double", portable=False) -> ExportResult:
     """Render, build (when ``build`` and a C compiler and make exist) and swap into ``out_dir``.
 
     ``force`` replaces files in ``out_dir`` that symkin did not write there; ``wait=False`` fails at
     once (UserError) when another symkin process is writing to ``out_dir``, instead of waiting.
+    ``portable`` builds every batch-kernel variant (AVX-512, AVX2, base) into the library instead of
+    this machine's alone (see the Makefile's ``BATCH_FLAGS``).
     """
     try:
-        return _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision)
+        return _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision,
+                       portable)
     except OSError as exc:
         raise UserError(f"--out {out_dir}: cannot write: {exc.strerror or exc}") from None
 
 
-def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision) -> ExportResult:
+def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision,
+            portable=False) -> ExportResult:
     warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
     name = check_name(name or robot.name)
     if cflags is not None:
@@ -195,7 +200,7 @@ def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force
             with open(tx.staging / fname, "w", encoding="utf-8", newline="\n") as fh:
                 fh.write(text)
         if build and f"{name}.c" in files:
-            _build(tx.staging, name, "python" in targets, cflags, result)
+            _build(tx.staging, name, "python" in targets, cflags, result, portable)
         for p in tx.staging.iterdir():
             if p.name.endswith(".o"):
                 p.unlink()
@@ -221,7 +226,7 @@ def clean(out_dir) -> list:
         raise UserError(f"--out {out_dir}: cannot clean: {exc.strerror or exc}") from None
 
 
-def _build(tmp, name, python, cflags, result):
+def _build(tmp, name, python, cflags, result, portable=False):
     cc = find_compiler()
     make = shutil.which("make")
     if cc is None or make is None:
@@ -232,12 +237,21 @@ def _build(tmp, name, python, cflags, result):
            f"PY_INCLUDE={sysconfig.get_paths()['include']}", f"EXT_SUFFIX={_ext_suffix()}"]
     if cflags is not None:
         cmd.append(f"CFLAGS={cflags}")       # checked by checked_cflags: no shell syntax
+    flags = toolchain.batch_flags(cc, portable)
+    if flags:
+        cmd.append(f"BATCH_FLAGS={flags}")   # this machine's vector kernels alone (docs/codegen.md)
     if python and not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
         cmd.remove("python")          # no Python headers: the module falls back to ctypes
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
+    sources = [p.name for p in tmp.iterdir() if p.suffix in (".c", ".h", ".inc") or p.name == "Makefile"]
+    key = toolchain.build_key(tmp, sources, cmd[1:])
+    cached = toolchain.restore_build(key, tmp)
+    if cached is None:
+        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
+        if proc.returncode != 0:
+            tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
+            raise UserError(f"building lib{name}.so failed ({' '.join(cmd[1:3])}...): " + " | ".join(tail))
     result.build_seconds = time.perf_counter() - t0
-    if proc.returncode != 0:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
-        raise UserError(f"building lib{name}.so failed ({' '.join(cmd[1:3])}...): " + " | ".join(tail))
     result.built = sorted(p.name for p in tmp.iterdir() if p.suffix in (".so", ".a") or p.name.endswith(_ext_suffix()))
+    if cached is None:
+        toolchain.store_build(key, tmp, result.built)

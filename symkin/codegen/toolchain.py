@@ -67,3 +67,101 @@ def checked_cflags(text: str) -> list[str]:
         if problem:
             raise ValueError(problem)
     return tokens
+
+
+_HOST_ISA: dict = {}
+
+
+def host_batch_variant(cc: str | None) -> str | None:
+    """The batch-kernel variant of the machine this runs on, as the compiler sees it with
+    ``-march=native``: ``"avx512"`` (avx512f + avx512dq), ``"avx2"`` (avx2 + fma) or ``"base"``;
+    ``None`` when the compiler cannot tell (then every variant is built). Asked once per compiler."""
+    import subprocess
+    if cc is None:
+        return None
+    if cc not in _HOST_ISA:
+        try:
+            proc = subprocess.run([cc, "-march=native", "-dM", "-E", "-x", "c", os.devnull],
+                                  capture_output=True, text=True, timeout=60)
+            macros = set(re.findall(r"#define (__\w+__)", proc.stdout)) if proc.returncode == 0 else None
+        except (OSError, subprocess.SubprocessError):
+            macros = None
+        if not macros or "__x86_64__" not in macros:
+            _HOST_ISA[cc] = None if not macros else "base"
+        elif {"__AVX512F__", "__AVX512DQ__"} <= macros:
+            _HOST_ISA[cc] = "avx512"
+        elif {"__AVX2__", "__FMA__"} <= macros:
+            _HOST_ISA[cc] = "avx2"
+        else:
+            _HOST_ISA[cc] = "base"
+    return _HOST_ISA[cc]
+
+
+def batch_flags(cc: str | None, portable: bool) -> str:
+    """``BATCH_FLAGS`` for the Makefile: empty (every variant) when ``portable`` or the host is
+    unknown, else the host's variant alone (``-DSYMKIN_BATCH_ONLY_AVX2``)."""
+    variant = None if portable else host_batch_variant(cc)
+    return f"-DSYMKIN_BATCH_ONLY_{variant.upper()}" if variant else ""
+
+
+# ---------------------------------------------------------------------------- the build cache
+
+#: the environment variable naming a folder where built libraries are kept by the hash of their
+#: sources and build command (the test suite points it into pytest's cache): an export whose sources
+#: are unchanged is not compiled again. Unset: every export compiles.
+BUILD_CACHE_ENV = "SYMKIN_BUILD_CACHE"
+
+
+def build_key(folder, sources, command) -> str:
+    """The hash of the build inputs: each source's name and bytes, the build command, the compiler's
+    version line."""
+    import hashlib
+    import subprocess
+    from pathlib import Path
+    h = hashlib.sha256()
+    for name in sorted(sources):
+        h.update(name.encode() + b"\0" + (Path(folder) / name).read_bytes() + b"\0")
+    h.update("\0".join(command).encode())
+    cc = next((c.split("=", 1)[1] for c in command if c.startswith("CC=")), None)
+    if cc:
+        try:
+            h.update(subprocess.run([cc, "--version"], capture_output=True, timeout=60).stdout.split(b"\n")[0])
+        except (OSError, subprocess.SubprocessError):
+            h.update(b"?")
+    return h.hexdigest()
+
+
+def _cache_entry(key):
+    from pathlib import Path
+    root = os.environ.get(BUILD_CACHE_ENV)
+    return Path(root) / key[:40] if root else None
+
+
+def restore_build(key, folder) -> list[str] | None:
+    """Copy the cached build of ``key`` into ``folder``; the names copied, or ``None`` (no cache, a miss)."""
+    entry = _cache_entry(key)
+    if entry is None or not (entry / "COMPLETE").is_file():
+        return None
+    names = (entry / "COMPLETE").read_text().split()
+    for name in names:
+        shutil.copy2(entry / name, os.path.join(folder, name))
+    return names
+
+
+def store_build(key, folder, names) -> None:
+    """Keep ``names`` of ``folder`` as the build of ``key`` (written aside, then renamed in whole;
+    a failure to cache is not an error of the export)."""
+    import tempfile
+    entry = _cache_entry(key)
+    if entry is None or entry.exists():
+        return
+    try:
+        entry.parent.mkdir(parents=True, exist_ok=True)
+        tmp = tempfile.mkdtemp(dir=entry.parent, prefix=".tmp-")
+        for name in names:
+            shutil.copy2(os.path.join(folder, name), os.path.join(tmp, name))
+        with open(os.path.join(tmp, "COMPLETE"), "w") as fh:
+            fh.write("\n".join(names) + "\n")
+        os.rename(tmp, entry)
+    except OSError:
+        shutil.rmtree(locals().get("tmp", ""), ignore_errors=True)

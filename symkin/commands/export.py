@@ -26,6 +26,10 @@ def add_args(p):
                    help="export the rigid-body dynamics alone (tau, qdd without the spec's friction)")
     p.add_argument("--no-build", action="store_true", help="write the sources only, do not run make")
     p.add_argument("--cflags", default=None, help="CFLAGS for the build (default: the Makefile's -O3 -Wall -Wextra)")
+    p.add_argument("--portable", action="store_true",
+                   help="build every batch-kernel variant (AVX-512, AVX2 + FMA, base; each CPU runs the widest it "
+                        "has) instead of this machine's alone: for a library that moves to other machines "
+                        "(about three times the build time)")
     p.add_argument("--precision", default="double", choices=["double", "single"],
                    help="C number type: double (default) or single (float C for microcontrollers; --target c "
                         "only; accuracy in docs/codegen.md)")
@@ -57,7 +61,7 @@ def run(args) -> int:
     if args.no_friction:
         robot = robot.without_friction()
     result = export_module.export(robot, args.out, targets=targets, functions=functions, name=args.name,
-                                  build=not args.no_build, cflags=args.cflags, force=args.force,
+                                  build=not args.no_build, cflags=args.cflags, force=args.force, portable=args.portable,
                                   wait=not args.no_wait, precision=args.precision)
     total = time.perf_counter() - t0
     line = f"{robot.name}: wrote {len(result.written)} files to {result.out_dir}"

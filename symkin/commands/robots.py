@@ -11,12 +11,11 @@ def add_args(p):
 
 
 def run(args) -> int:
-    from ..io import builtin_names, load
+    from ..io.load import builtin_names, builtin_summary
     from ..robots import notes
     rows = []
     for name in builtin_names():
-        r = load(name)
-        row = {"name": name, "convention": r.convention.value, "dof": r.n}
+        row = builtin_summary(name)
         if args.details:
             row.update(source=notes.SOURCES.get(name, ""), differences=notes.DIFFERENCES.get(name, []))
         rows.append(row)

@@ -4,7 +4,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-from .expr import SpecError
+from ..errors import SpecError
 
 ROBOTS_PACKAGE = "symkin.robots"
 DESCRIPTIONS = "a .yaml/.yml spec, a .urdf, a .xacro/.urdf.xacro, or an MJCF .xml file"
@@ -12,6 +12,16 @@ DESCRIPTIONS = "a .yaml/.yml spec, a .urdf, a .xacro/.urdf.xacro, or an MJCF .xm
 
 def builtin_names() -> list[str]:
     return sorted(p.name[:-5] for p in resources.files(ROBOTS_PACKAGE).iterdir() if p.name.endswith(".yaml"))
+
+
+def builtin_summary(name: str) -> dict:
+    """``{"name", "convention", "dof"}`` of a built-in, read from its YAML alone (no SymPy): what
+    ``symkin robots`` lists. ``dof`` counts the joints that are coordinates (not fixed, no mimic);
+    tests/test_builtin_robots.py checks it against the loaded model."""
+    import yaml
+    spec = yaml.safe_load(builtin_text(name))
+    joints = [j for j in spec.get("joints", []) if str(j.get("type", "revolute")) != "fixed" and not j.get("mimic")]
+    return {"name": name, "convention": str(spec.get("convention", "dh")), "dof": len(joints)}
 
 
 def builtin_text(name: str) -> str:

@@ -1,0 +1,199 @@
+"""The README's two set-up commands are what a new user and CI run (issue: the README's test command
+passes on a fresh machine).
+
+* CI's command is the README's, word for word (``.ci/run`` reads it from the README);
+* every third-party module that symkin or the tests import is installed by ``pip install -e '.[test]'``
+  (a core dependency or the ``test`` extra), or the tests that need it skip with the reason shown;
+* a fresh venv from a clean copy of the repository installs with the README's install command and
+  plain ``pytest`` (no ``python -m``, so the working directory is not on ``sys.path``) collects every
+  test of this run;
+* the command line and ``import symkin`` start without SymPy, CasADi or matplotlib (the start-up
+  time is measured in bench/, never here).
+"""
+from __future__ import annotations
+
+import ast
+import os
+import re
+import shutil
+import subprocess
+import sys
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _readme_block(title):
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    m = re.search(re.escape(title) + r"[^\n]*\n+```sh\n(.+?)\n```", text, re.S)
+    assert m, f"README.md has no sh block under {title!r}"
+    return m.group(1).strip()
+
+
+def test_ci_runs_the_readme_test_command_word_for_word():
+    command = _readme_block("Install and run the tests")
+    printed = subprocess.run([sys.executable, str(ROOT / ".ci" / "readme_command.py")], capture_output=True,
+                             text=True, check=True).stdout.strip()
+    assert printed == command == "pip install -e '.[test]' && pytest -q"
+    run = (ROOT / ".ci" / "run").read_text()
+    assert 'command="$(python3 .ci/readme_command.py)"' in run and 'bash -c "$command"' in run
+    # nothing else in .ci/run installs symkin or runs the tests (only system packages before it)
+    code = [line for line in run[:run.index('command="$(python3')].splitlines() if not line.lstrip().startswith("#")]
+    assert not any("pytest" in line or "pip install" in line for line in code), code
+
+
+# ---------------------------------------------------------------------------- dependencies
+
+
+def _requirement_names(reqs):
+    return {re.split(r"[\s<>=!~\[;]", r, maxsplit=1)[0].lower().replace("_", "-") for r in reqs}
+
+
+def _installed_by_the_readme():
+    tomllib = pytest.importorskip("tomllib", reason="reads pyproject.toml with Python 3.11's tomllib")
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    return _requirement_names(project["dependencies"] + project["optional-dependencies"]["test"])
+
+
+#: modules the tests use only where installed: each test that needs one skips with the reason shown
+#: (pytest.importorskip), and the README's command does not install them (heavy or not on every machine)
+OPTIONAL = {"roboticstoolbox", "torch", "jax", "jaxlib", "adam", "dask", "distributed", "pyarrow", "ikpy",
+            "spatialmath"}
+
+
+#: modules installed under another distribution's name, or by a dependency that requires them
+ALIASES = {"pinocchio": "pin", "mpmath": "sympy", "yaml": "pyyaml", "markdown_it": "markdown-it-py"}
+
+
+def _imports(path):
+    """Top-level module names imported by ``path``: ``(name, guarded)``, guarded when inside a
+    ``try`` or a function (imported only when the code that needs it runs)."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    found = []
+
+    def visit(node, guarded):
+        for child in ast.iter_child_nodes(node):
+            g = guarded or isinstance(child, (ast.Try, ast.FunctionDef, ast.AsyncFunctionDef))
+            if isinstance(child, ast.Import):
+                found.extend((a.name.split(".")[0], guarded) for a in child.names)
+            elif isinstance(child, ast.ImportFrom) and child.level == 0 and child.module:
+                found.append((child.module.split(".")[0], guarded))
+            visit(child, g)
+    visit(tree, False)
+    return found
+
+
+def _third_party(module):
+    if module in sys.stdlib_module_names or module in ("symkin", "tests", "helpers", "robot_data", "conftest",
+                                                        "__future__"):
+        return False
+    return not (ROOT / "tests" / f"{module}.py").exists()
+
+
+def test_every_module_the_code_and_tests_import_is_installed_by_the_readme_command():
+    installed = _installed_by_the_readme()
+    dists = metadata.packages_distributions()
+    missing = []
+    for path in sorted(list((ROOT / "symkin").rglob("*.py")) + list((ROOT / "tests").glob("*.py"))):
+        for module, _guarded in _imports(path):
+            if not _third_party(module) or module in OPTIONAL:
+                continue
+            names = {d.lower().replace("_", "-") for d in dists.get(module, [module])} | {ALIASES.get(module, module)}
+            if not names & installed:
+                missing.append(f"{path.relative_to(ROOT)}: {module} ({', '.join(sorted(names))})")
+    assert not missing, "not installed by pip install -e '.[test]':\n" + "\n".join(sorted(set(missing)))
+
+
+def test_optional_modules_are_skipped_with_a_reason_not_failed():
+    """A test file that imports an optional module does so through pytest.importorskip (or inside a
+    guarded block), never at its top level."""
+    bad = []
+    for path in sorted((ROOT / "tests").glob("*.py")):
+        for module, guarded in _imports(path):
+            if module in OPTIONAL and not guarded:
+                bad.append(f"{path.name}: import {module}")
+    assert not bad, bad
+
+
+# ---------------------------------------------------------------------------- start-up
+
+LIGHT = ("sympy", "casadi", "matplotlib", "scipy", "pinocchio", "mujoco")
+
+
+@pytest.mark.parametrize("code", [
+    "import symkin",
+    "from symkin.cli import main; main(['--help'])",
+    "from symkin.cli import main; main(['robots'])",
+])
+def test_the_command_line_and_the_package_start_without_the_heavy_libraries(code):
+    probe = (f"import sys\ntry:\n    {code}\nexcept SystemExit:\n    pass\n"
+             f"print('LOADED:' + ' '.join(m for m in {LIGHT!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, cwd=ROOT,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT)))
+    assert out.returncode == 0, out.stderr
+    loaded = out.stdout.strip().splitlines()[-1]
+    assert loaded == "LOADED:", f"{code}: imported {loaded[7:]}"
+
+
+def test_the_lazy_names_of_the_package_are_the_documented_ones():
+    import symkin
+    for name in symkin.__all__:
+        assert getattr(symkin, name) is not None, name
+    assert symkin.load("planar2r").n == 2
+    with pytest.raises(AttributeError):
+        symkin.no_such_name  # noqa: B018
+
+
+# ---------------------------------------------------------------------------- a fresh venv
+
+
+def _clean_copy(dest):
+    """The files git tracks (a fresh clone's content, with this checkout's uncommitted edits)."""
+    if shutil.which("git") and (ROOT / ".git").exists():
+        files = subprocess.run(["git", "ls-files", "-z", "--cached", "--others", "--exclude-standard"], cwd=ROOT,
+                               capture_output=True, check=True).stdout.split(b"\0")
+        for f in filter(None, files):
+            src = ROOT / f.decode()
+            if src.is_file():
+                (dest / f.decode()).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(src, dest / f.decode())
+    else:
+        shutil.copytree(ROOT, dest, dirs_exist_ok=True,
+                        ignore=shutil.ignore_patterns(".git", "__pycache__", "*.egg-info", ".pytest_cache", "build"))
+
+
+@pytest.mark.skipif(sys.version_info < (3, 11), reason="python -P (no working directory on sys.path) needs 3.11")
+def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects_every_test(tmp_path, request):
+    """The README's install command in a new venv (``--system-site-packages``: the dependencies this
+    machine has are reused, so it is quick; the test above checks that [test] names them all),
+    then the README's test command's collection step, run the way the ``pytest`` script runs it."""
+    copy = tmp_path / "symkin"
+    copy.mkdir()
+    _clean_copy(copy)
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    py = venv / "bin" / "python"
+    install = _readme_block("Install and run the tests").split("&&")[0].split()
+    assert install[:2] == ["pip", "install"]
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
+    env.update(PIP_DISABLE_PIP_VERSION_CHECK="1", PATH=f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}")
+    proc = subprocess.run([str(py), "-m", *[a.strip("'") for a in install], "-q"],
+                          cwd=copy, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    # `pytest` runs as a script: python -P keeps the working directory off sys.path as the script does
+    proc = subprocess.run([str(py), "-P", "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"], cwd=copy,
+                          env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
+    m = re.search(r"^(\d+) tests? collected", proc.stdout, re.M)
+    assert m, proc.stdout[-2000:]
+    found = subprocess.run([str(py), "-P", "-c", "import symkin; print(symkin.__file__)"], cwd=tmp_path, env=env,
+                           capture_output=True, text=True).stdout.strip()
+    assert found.startswith(str(copy)), found           # the copy's symkin, not this checkout's
+    session = request.session
+    everything = not request.config.option.keyword and not request.config.option.markexpr and \
+        [Path(a).resolve() for a in request.config.args] in ([ROOT / "tests"], [ROOT])
+    if everything:
+        assert int(m.group(1)) == len(session.items)
