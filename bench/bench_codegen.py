@@ -14,7 +14,9 @@
   minutes to compile, so its binary is cached in bench/.cache (git-ignored) keyed by the
   source, the flags and the compiler version.
 * export: wall time of ``python -m symkin export ROBOT --out DIR`` (process start to built
-  library), and the make part of it.
+  library), and the make part of it; and (``--export-times``, also alone with ``--only-export``) the
+  wall time of the default export, of ``--functions tau`` and of ``--portable`` (best of
+  ``--repeat`` fresh exports each, no build cache).
 * Python: ``NAME.tau(q, qd, qdd)`` on one state (extension and ctypes backends) next to
   ``pinocchio.rnea`` from Python, in the same run; and 100,000 states in one batched call vs
   a Python loop over ``pinocchio.rnea``.
@@ -248,6 +250,30 @@ def run(name, iters, batch, out_root, binary, repeat=1):
               f"({batch / t_loop / 1e6:.3f} M states/s); speed-up {t_loop / t_batch:.0f}x; max |diff| {err:.1e}")
 
 
+def export_times(names, repeat, out_root):
+    """Best wall time of a fresh ``symkin export`` (process start to built library, no build cache):
+    the default functions, ``--functions tau``, and the default functions with ``--portable``."""
+    env = {k: v for k, v in os.environ.items() if k != "SYMKIN_BUILD_CACHE"}
+    print("\n== export wall time, best of %d (process start to built library and extension)" % repeat)
+    print(f"{'robot':<12}{'default':>10}{'(make)':>9}{'tau':>9}{'(make)':>9}{'--portable':>12}{'(make)':>9}")
+    for name in names:
+        _, source = load_robot(name)
+        row = []
+        for extra in ([], ["--functions", "tau"], ["--portable"]):
+            best = (float("inf"), 0.0)
+            for _ in range(repeat):
+                out = out_root / f"times-{name}"
+                shutil.rmtree(out, ignore_errors=True)
+                t0 = time.perf_counter()
+                proc = subprocess.run([sys.executable, "-m", "symkin", "export", *source, "--out", str(out), *extra],
+                                      capture_output=True, text=True, check=True, env=env)
+                wall = time.perf_counter() - t0
+                make = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
+                best = min(best, (wall, make))
+            row += list(best)
+        print(f"{name:<12}" + "".join(f"{v:>10.2f}{m:>9.2f}" for v, m in zip(row[::2], row[1::2])))
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robots", default="panda,panda_hand,ur5,allegro,baxter")
@@ -255,7 +281,15 @@ def main(argv=None):
     p.add_argument("--batch", type=int, default=100000)
     p.add_argument("--repeat", type=int, default=5,
                    help="runs of both C programs, alternating; the best time of each function is kept")
+    p.add_argument("--export-times", action="store_true",
+                   help="also the wall time of default, --functions tau and --portable exports")
+    p.add_argument("--only-export", action="store_true", help="only the export wall times (no Pinocchio harness)")
     args = p.parse_args(argv)
+    if args.only_export:
+        out_root = CACHE / "export"
+        out_root.mkdir(parents=True, exist_ok=True)
+        export_times([n.strip() for n in args.robots.split(",")], args.repeat, out_root)
+        return
     binary = harness()
     cpu = ""
     try:
@@ -268,6 +302,8 @@ def main(argv=None):
     out_root.mkdir(parents=True, exist_ok=True)
     for name in args.robots.split(","):
         run(name.strip(), args.iterations, args.batch, out_root, binary, args.repeat)
+    if args.export_times:
+        export_times([n.strip() for n in args.robots.split(",")], args.repeat, out_root)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ def builtin_summary(name: str) -> dict:
     ``symkin robots`` lists. ``dof`` counts the joints that are coordinates (not fixed, no mimic);
     tests/test_builtin_robots.py checks it against the loaded model."""
     import yaml
-    spec = yaml.safe_load(builtin_text(name))
+    spec = yaml.load(builtin_text(name), Loader=getattr(yaml, "CSafeLoader", yaml.SafeLoader))
     joints = [j for j in spec.get("joints", []) if str(j.get("type", "revolute")) != "fixed" and not j.get("mimic")]
     return {"name": name, "convention": str(spec.get("convention", "dh")), "dof": len(joints)}
 
