@@ -10,7 +10,7 @@ import types
 
 from .subproblems import (add, cross, dot, line_sphere, matmul, matvec, norm2, project,
                              rotate, rotation_matrix, scale, sp1, sp1_flagged, sp2, sp3, sp3_planar, sp4, sp4_first,
-                             sub, transpose)
+                             sp4_unit, sub, transpose, unit_discriminant, TINY, WRIST_TINY)
 from .geometry import (ANGLE_TOL, IDENTITY, _norm,
                        meet_point)
 
@@ -47,6 +47,7 @@ def constants(plan, axes, p_M, L, sqrt=math.sqrt):
         K.signs = tuple(1 if float(dot(axes[i].w, K.h)) > 0 else -1 for i in (1, 2, 3))
         K.center = meet_point(axes[4], axes[5])
         K.u = _perpendicular(K.h, sqrt)
+        K.u6 = _perpendicular(axes[5].w, sqrt)
     elif plan.family == "planar":
         rev = [a for a in axes if not a.prismatic]
         K.revolute = rev
@@ -182,23 +183,38 @@ def orientation3(B, a, b, c, Rw, u, flip=False):
     wrist): one branch is solved and the other is its wrist flip
     ``Rot_a(ta + pi) Rot_b(-tb) Rot_c(tc + pi)``, which is the same rotation (half the ``atan2``);
     at the wrist singularity the flip lies on the same continuum and is dropped.
+
+    ``tb`` comes from ``|w_a x Rw w_c|`` (:func:`.subproblems.unit_discriminant`), so a wrist
+    1e-9 rad from its singularity keeps both branches. At the singularity (``Rot_b w_c = +-w_a``:
+    only ``ta +- tc`` is fixed) ``ta = 0`` is the representative and the note says so.
     """
     zc = matvec(Rw, c.w)
     if not (flip and B.wrist_flip):
-        for ta, tb in sp2(B, a.w, b.w, c.w, zc, a, b):
+        for ta, tb in sp2(B, a.w, b.w, c.w, zc, a, b, unit=True):
             yield ta, tb, B.angle(c, _wrist_last(B, a, b, c, Rw, u, ta, tb))
         return
-    tb = sp4_first(B, a.w, b.w, c.w, dot(a.w, zc), b.name)
+    tb = sp4_first(B, a.w, b.w, c.w, dot(a.w, zc), b.name, disc=unit_discriminant(a.w, b.w, c.w, zc))
     if tb is None:
         return
     cb, sb = _cs(B, tb)
-    ta, singular = sp1_flagged(B, a.w, rotate(b.w, cb, sb, c.w), zc, a.name)
+    wc = rotate(b.w, cb, sb, c.w)
+    ta, singular = sp1_flagged(B, a.w, wc, zc, a.name, note=False, tiny=WRIST_TINY)
+    _note_wrist(B, singular, dot(a.w, wc), a.name, f"the axes of {a.name} and {c.name} are aligned", a.name, c.name,
+                f"{a.name} = 0 chosen")
     tc = _wrist_last(B, a, b, c, Rw, u, ta, tb)
     for s in B.signs(b.name):
         if not B.require(B.either(B.negate(singular), B.lt(0, s))):
             continue
         turn = (1 - s) * (math.pi / 2)                  # 0, or pi for the flipped branch
         yield B.angle(a, ta + turn), B.angle(b, s * tb), B.angle(c, tc + turn)
+
+
+def _note_wrist(B, singular, aligned, free, why, terms, last, choice):
+    """The note of a wrist singularity: ``free`` is arbitrary because of ``why``; ``aligned`` the
+    cosine between the two aligned axes (+-1): only ``terms + last`` (or ``- last``) is fixed."""
+    for sign, cond in (("+", B.lt(0, aligned)), ("-", B.lt(aligned, 0))):
+        B.note(B.both(singular, cond),
+               f"{free} is arbitrary (the wrist singularity: {why}; only {terms} {sign} {last} is fixed); {choice}")
 
 
 def _wrist_last(B, a, b, c, Rw, u, ta, tb):
@@ -231,27 +247,116 @@ def _three_parallel(B, K, R, p):
         Ra = matmul(rotation_matrix(a[0].w, c1, -s1), R)           # Rot_1^T R = Rot_234 Rot_5 Rot_6
         y1 = B.define("y1", _undo(B, a[0], t1, y), f"the point with {a[0].name} undone")
         # h . Rot5 w6 = h . Ra w6 (Rot_234 leaves h alone)
-        for t5 in sp4(B, h, a[4].w, a[5].w, dot(h, matvec(Ra, a[5].w)), a[4].name):
+        for t5 in sp4_unit(B, h, a[4].w, a[5].w, matvec(Ra, a[5].w), a[4].name):
             t5 = B.angle(a[4], t5)
-            c5, s5 = _cs(B, t5)
-            # Rot6 (Ra^T h) = Rot5^T h
-            t6 = B.angle(a[5], sp1(B, a[5].w, matvec(transpose(Ra), h), rotate(a[4].w, c5, -s5, h), a[5].name))
-            c6, s6 = _cs(B, t6)
-            # Rot(h, phi) = Ra Rot6^T Rot5^T, phi = +-q2 +-q3 +-q4
-            v = matvec(Ra, rotate(a[5].w, c6, -s6, rotate(a[4].w, c5, -s5, K.u)))
-            phi = B.define("phi", sp1(B, h, K.u, v, f"{a[1].name} + {a[2].name} + {a[3].name}"),
-                           "the sum of the parallel joints' angles")
-            cp, sphi = _cs(B, phi)
-            # E2 E3 (point of axis 4) = E1^-1 y - Rot(h, phi) (c - point of axis 4): a planar 2R
-            y2 = B.define("y2", sub(y1, rotate(h, cp, sphi, sub(c, a[3].p))),
-                          f"where the axis of {a[3].name} must be")
-            for t3 in sp3_planar(B, a[2].w, sub(a[3].p, a[2].p), sub(a[1].p, a[2].p),
-                                 norm2(project(h, sub(y2, a[1].p))), a[2].name, L2):
-                t3 = B.angle(a[2], t3)
-                x3 = _apply(B, a[2], t3, a[3].p)
-                t2 = B.angle(a[1], sp1(B, a[1].w, sub(x3, a[1].p), sub(y2, a[1].p), a[1].name, L2))
-                t4 = B.angle(a[3], s4 * (phi - s2 * t2 - s3 * t3))
-                B.solution(list(zip(a, (t1, t2, t3, t4, t5, t6))))
+            for t6, phi in _wrist_splits(B, K, Ra, y1, t5):
+                cp, sphi = _cs(B, phi)
+                # E2 E3 (point of axis 4) = E1^-1 y - Rot(h, phi) (c - point of axis 4): a planar 2R
+                y2 = B.define("y2", sub(y1, rotate(h, cp, sphi, sub(c, a[3].p))),
+                              f"where the axis of {a[3].name} must be")
+                for t3 in sp3_planar(B, a[2].w, sub(a[3].p, a[2].p), sub(a[1].p, a[2].p),
+                                     norm2(project(h, sub(y2, a[1].p))), a[2].name, L2):
+                    t3 = B.angle(a[2], t3)
+                    x3 = _apply(B, a[2], t3, a[3].p)
+                    t2 = B.angle(a[1], sp1(B, a[1].w, sub(x3, a[1].p), sub(y2, a[1].p), a[1].name, L2))
+                    t4 = B.angle(a[3], s4 * (phi - s2 * t2 - s3 * t3))
+                    B.solution(list(zip(a, (t1, t2, t3, t4, t5, t6))))
+
+
+#: where the split must move for the elbow to reach, it moves until ``cos^2`` of the elbow's angle is
+#: ``ELBOW_MARGIN`` (1.4e-6 rad inside its reach: two elbow solutions, 2.8e-6 rad apart)
+ELBOW_MARGIN = 1 - 1e-12
+#: a wrist this near its singularity (``|sin q5|^2``) may move the split of ``phi`` and ``q6`` so that
+#: the elbow reaches: the orientation then changes by the move times ``|sin q5|``, which must stay
+#: below :data:`MOVE_COST` rad (the rounding the split carries there: 1e-16 / |sin q5| rad)
+NEAR_WRIST = 1e-14
+MOVE_COST = 1e-15
+
+
+def _signed_sum(names, signs):
+    text = " ".join(f"{'-' if s < 0 else '+'} {n}" for n, s in zip(names, signs))
+    return text[2:] if text.startswith("+ ") else "-" + text[2:]
+
+
+def _wrist_splits(B, K, Ra, y1, t5):
+    """``(q6, phi)`` of a three-parallel-axes arm for one ``q5`` (``phi = q2 + q3 + q4`` with the
+    axes' signs): a generator (one pair).
+
+    Regular: ``Rot6 (Ra^T h) = Rot5^T h`` (SP1) gives ``q6``, then the orientation gives ``phi``.
+    At the wrist singularity (``Rot5 w6 = +-h``: the last axis parallel to the other three) only
+    ``phi +- q6`` is fixed, and the split moves the wrist point on a circle about axis 4's point:
+    ``q6 = 0`` is the representative where the elbow (joints 2, 3) then reaches the wrist point;
+    where it does not, the split nearest it with which the elbow reaches (``|e - Rot(h, phi) f|``
+    just inside the elbow's reach, ``e`` the point seen from axis 2, ``f`` the wrist point from
+    axis 4: SP4, the root nearer ``q6 = 0``), and ``q6`` from the orientation (SP1). Near the
+    singularity (``|sin q5| < 1e-7``) ``q6`` and ``phi`` are each known only to ``1e-16 / |sin q5|``
+    (their sum exactly): the same move keeps an elbow near its reach from being lost. The C
+    writes every path and selects.
+    """
+    a, h = K.axes, K.h
+    c5, s5 = _cs(B, t5)
+    label = _signed_sum([x.name for x in a[1:4]], K.signs)
+    p1, p2 = matvec(transpose(Ra), h), rotate(a[4].w, c5, -s5, h)
+    t6r, singular = sp1_flagged(B, a[5].w, p1, p2, a[5].name, note=False, tiny=WRIST_TINY)
+    near = B.lt(norm2(cross(a[5].w, p2)), NEAR_WRIST)
+    if near is False:                        # a regular target (floats), or the textbook's steps
+        t6 = B.angle(a[5], t6r)
+        yield t6, B.define("phi", _phi(B, K, Ra, t6, c5, s5, label), "the sum of the parallel joints' angles")
+        return
+    phi0 = _phi(B, K, Ra, t6r, c5, s5, label)      # with q6 = 0 where singular
+    e = project(h, sub(y1, a[1].p))
+    f = project(h, sub(K.center, a[3].p))
+    l3, l2 = norm2(project(h, sub(a[3].p, a[2].p))), norm2(project(h, sub(a[1].p, a[2].p)))
+    cp0, sp0 = _cs(B, phi0)
+    d0 = (l2 + l3 - norm2(sub(e, rotate(h, cp0, sp0, f)))) / 2   # the elbow's SP3: d0^2 <= l2 l3 where it reaches
+    keep = B.lt(d0 * d0, l2 * l3)
+    use = B.both(near, B.negate(keep))
+    aligned = dot(h, rotate(a[4].w, c5, s5, a[5].w))
+    why = f"the axis of {a[5].name} is parallel to those of {a[1].name}, {a[2].name}, {a[3].name}"
+    _note_wrist(B, B.both(singular, keep), aligned, a[5].name, why, label, a[5].name, f"{a[5].name} = 0 chosen")
+    _note_wrist(B, B.both(singular, use), aligned, a[5].name, why, label, a[5].name,
+                f"{a[5].name} = 0 would put the wrist point out of the elbow's reach: the {a[5].name} nearest 0 "
+                f"with which the elbow reaches chosen")
+    B.note(B.both(B.negate(singular), use),
+           f"near the wrist singularity {a[5].name} and {label} are ill-conditioned (their sum is not): "
+           f"the split nearest the computed one with which the elbow reaches chosen")
+    # e . Rot(h, phi) f = dd: the elbow just inside its reach on the side d0 left it, clamped to the circle
+    edge = B.sqrt(ELBOW_MARGIN * (l2 * l3))
+    rho2 = l2 + l3 - 2 * B.select(B.lt(d0, 0), -edge, edge)
+    A, Bc = dot(e, f), dot(e, cross(h, f))
+    r2 = A * A + Bc * Bc
+    r = B.sqrt(r2)
+    dd = (norm2(e) + norm2(f) - rho2) / 2
+    C = B.select(B.lt(dd, -r), -r, B.select(B.lt(r, dd), r, dd))
+    root = B.sqrt(B.fmax(r2 - C * C, 0))
+    base, half = B.atan2(Bc, A), B.atan2(root, C)
+    flat = B.lt(r2, TINY * K.L2 * K.L2)
+    plus = B.trig_angle(A, Bc, C, base, half, 1, root, flat)
+    minus = B.trig_angle(A, Bc, C, base, half, -1, -root, flat)
+    cpp, spp = _cs(B, plus)
+    cpm, spm = _cs(B, minus)
+    nearer = B.lt(cpm * cp0 + spm * sp0, cpp * cp0 + spp * sp0)
+    phi_s = B.select(nearer, plus, minus)                                   # the root nearer phi0
+    cps, sps = _cs(B, phi_s)
+    # off the singularity the move must cost less than MOVE_COST: |2 sin(move / 2)|^2 |sin q5|^2 small
+    chord2 = norm2(sub((cps, sps, 0), (cp0, sp0, 0)))
+    if not B.require(B.either(B.negate(use), B.either(singular,
+                                                      B.lt(chord2 * norm2(cross(a[5].w, p2)), MOVE_COST ** 2)))):
+        return
+    # Rot6 = Rot5^T Rot(h, -phi) Ra: q6 from a unit vector normal to w6 (SP1)
+    u6 = K.u6
+    v6 = rotate(a[4].w, c5, -s5, rotate(h, cps, -sps, matvec(Ra, u6)))
+    t6s = sp1_flagged(B, a[5].w, u6, v6, a[5].name, note=False)[0]
+    t6 = B.angle(a[5], B.select(use, t6s, t6r))
+    yield t6, B.define("phi", B.select(use, phi_s, phi0), "the sum of the parallel joints' angles")
+
+
+def _phi(B, K, Ra, t6, c5, s5, label):
+    """``phi``, the rotation about the parallel axes: ``Rot(h, phi) = Ra Rot6^T Rot5^T`` (SP1 on ``u``)."""
+    a = K.axes
+    c6, s6 = _cs(B, t6)
+    v = matvec(Ra, rotate(a[5].w, c6, -s6, rotate(a[4].w, c5, -s5, K.u)))
+    return sp1(B, K.h, K.u, v, label)
 
 
 def _planar(B, K, R, p):

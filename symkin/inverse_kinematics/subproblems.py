@@ -40,6 +40,11 @@ import math
 
 #: a squared length below TINY * scale^2 counts as zero (a point on the axis: a continuum)
 TINY = 1e-20
+#: a wrist whose axes are this close to aligned (|sin|^2 of the angle between them) is at its
+#: singularity: the representative of the continuum then misses the target by at most pi * 1e-13
+#: (radians; times the arm's size in metres), below the solver's tolerance; farther, both
+#: branches are solved (their angles to ~1e-16 / |sin|, which the sum of the aligned joints absorbs)
+WRIST_TINY = 1e-26
 #: a discriminant above -REL * (A^2 + B^2) is a real root (rounding), clamped to zero
 REL = 1e-10
 #: a discriminant below MEET * (A^2 + B^2): the two branches coincide (noted)
@@ -236,12 +241,14 @@ class FloatBackend(PolarAngles):
 # the subproblems
 
 
-def _trig_roots(B, A, Bc, C, label, size2):
+def _trig_roots(B, A, Bc, C, label, size2, disc=None):
     """What both roots of ``A cos + Bc sin = C`` share: ``(degenerate, root, base, half)``, or None
-    when there is no real root (see :func:`trig`)."""
+    when there is no real root (see :func:`trig`). ``disc``: ``A^2 + Bc^2 - C^2`` computed by the
+    caller without the cancellation of that difference (:func:`unit_discriminant`)."""
     r2 = A * A + Bc * Bc
     degenerate = B.lt(r2, TINY * size2)
-    disc = r2 - C * C
+    if disc is None:
+        disc = r2 - C * C
     ok = B.either(B.both(degenerate, B.lt(C * C, 1e-18 * size2)),
                   B.both(B.negate(degenerate), B.negate(B.lt(disc, -REL * r2))))
     if not B.require(ok):
@@ -255,14 +262,14 @@ def _trig_roots(B, A, Bc, C, label, size2):
     return degenerate, root, base, half
 
 
-def trig(B, A, Bc, C, label, size2=1.0):
+def trig(B, A, Bc, C, label, size2=1.0, disc=None):
     """Every ``theta`` with ``A cos(theta) + Bc sin(theta) = C`` (a generator, up to two).
 
     ``size2`` is the square of the typical size of ``A, Bc, C`` (1 for unit vectors, L^2 when
     they are lengths, L^4 for squared lengths). ``A = Bc = 0`` with ``C = 0``: any angle solves
-    it (a continuum; theta = 0 is the representative, noted).
+    it (a continuum; theta = 0 is the representative, noted). ``disc``: see :func:`_trig_roots`.
     """
-    shared = _trig_roots(B, A, Bc, C, label, size2)
+    shared = _trig_roots(B, A, Bc, C, label, size2, disc)
     if shared is None:
         return
     degenerate, root, base, half = shared
@@ -270,25 +277,41 @@ def trig(B, A, Bc, C, label, size2=1.0):
         yield B.trig_angle(A, Bc, C, base, half, s, s * root, degenerate)
 
 
-def sp4_first(B, h, k, p, d, label, size2=1.0):
+def unit_discriminant(h, k, p, v):
+    """``A^2 + Bc^2 - C^2`` of SP4 ``h . Rot(k, theta) p = h . v`` for unit ``h``, ``k``, ``p``, ``v``
+    (an orientation step: ``v`` is ``p`` carried by a rotation), written without cancellation:
+    ``|h x v|^2 - (k . h)^2 - (k . p)^2 + 2 (h . v)(k . h)(k . p)``. The difference
+    ``1 - (h . v)^2`` of the plain form loses every digit where ``h . v`` is near +-1 (the wrist
+    near its singularity: ``q5 = 1e-9`` came out as 0 or 1e-8); ``|h x v|^2`` keeps them."""
+    kh, kp, hv = dot(k, h), dot(k, p), dot(h, v)
+    return norm2(cross(h, v)) - kh * kh - kp * kp + 2 * hv * kh * kp
+
+
+def sp4_first(B, h, k, p, d, label, size2=1.0, disc=None):
     """The ``+`` root of SP4 alone (the caller derives the other), or None without a real root."""
     kh, kp = dot(k, h), dot(k, p)
     A, Bc, C = dot(h, p) - kh * kp, dot(h, cross(k, p)), d - kh * kp
-    shared = _trig_roots(B, A, Bc, C, label, size2)
+    shared = _trig_roots(B, A, Bc, C, label, size2, disc)
     if shared is None:
         return None
     degenerate, root, base, half = shared
     return B.trig_angle(A, Bc, C, base, half, 1, root, degenerate)
 
 
-def sp4(B, h, k, p, d, label, size2=1.0, reverse=False):
+def sp4(B, h, k, p, d, label, size2=1.0, reverse=False, disc=None):
     """SP4, circle and plane: every ``theta`` with ``h . Rot(k, theta) p = d``
     (``reverse``: ``h . Rot(k, -theta) p = d``). Generator, up to two solutions.
-    ``size2``: the square of the size of ``|h| |p|``."""
+    ``size2``: the square of the size of ``|h| |p|``; ``disc``: see :func:`_trig_roots`."""
     kh, kp = dot(k, h), dot(k, p)
     A = dot(h, p) - kh * kp
     Bc = dot(h, cross(k, p))
-    yield from trig(B, A, -Bc if reverse else Bc, d - kh * kp, label, size2)
+    yield from trig(B, A, -Bc if reverse else Bc, d - kh * kp, label, size2, disc)
+
+
+def sp4_unit(B, h, k, p, v, label):
+    """SP4 for unit vectors, ``h . Rot(k, theta) p = h . v`` (``v``: ``p`` carried by the target
+    rotation), with the discriminant of :func:`unit_discriminant`. Generator, up to two."""
+    yield from sp4(B, h, k, p, dot(h, v), label, disc=unit_discriminant(h, k, p, v))
 
 
 def sp1(B, k, p1, p2, label, scale2=1.0):
@@ -300,14 +323,18 @@ def sp1(B, k, p1, p2, label, scale2=1.0):
     return sp1_flagged(B, k, p1, p2, label, scale2)[0]
 
 
-def sp1_flagged(B, k, p1, p2, label, scale2=1.0):
-    """:func:`sp1` and its condition ``degenerate`` (theta free)."""
-    k1, k2 = dot(k, p1), dot(k, p2)
-    n1 = dot(p1, p1) - k1 * k1
-    n2 = dot(p2, p2) - k2 * k2
-    degenerate = B.either(B.lt(n1, TINY * scale2), B.lt(n2, TINY * scale2))
-    B.note(degenerate, f"{label} is arbitrary (the point lies on its axis: a singularity); {label} = 0 chosen")
-    t = B.polar(B.select(degenerate, 0, dot(k, cross(p1, p2))), B.select(degenerate, 1, dot(p1, p2) - k1 * k2))
+def sp1_flagged(B, k, p1, p2, label, scale2=1.0, note=True, tiny=TINY):
+    """:func:`sp1` and its condition ``degenerate`` (theta free); ``note=False``: the caller says
+    what the free angle means (a wrist singularity) instead of the generic note; ``tiny``: the
+    threshold of a zero projection (:data:`WRIST_TINY` for a wrist's unit vectors)."""
+    # the projections normal to the unit k as k x p: |k x p|^2 rather than |p|^2 - (k . p)^2, which
+    # cancels to rounding noise where p is nearly along k (a wrist 1e-8 rad from its singularity)
+    c1, c2 = cross(k, p1), cross(k, p2)
+    n1, n2 = norm2(c1), norm2(c2)
+    degenerate = B.either(B.lt(n1, tiny * scale2), B.lt(n2, tiny * scale2))
+    if note:
+        B.note(degenerate, f"{label} is arbitrary (the point lies on its axis: a singularity); {label} = 0 chosen")
+    t = B.polar(B.select(degenerate, 0, dot(k, cross(p1, p2))), B.select(degenerate, 1, dot(c1, c2)))
     return t, degenerate
 
 
@@ -323,14 +350,17 @@ def sp3_planar(B, k, p1, p2, d2, label, scale2=1.0):
     yield from sp4(B, v, k, u, (dot(u, u) + dot(v, v) - d2) / 2, label, scale2 * scale2)
 
 
-def sp2(B, k1, k2, p1, p2, joint1, joint2, scale2=1.0):
+def sp2(B, k1, k2, p1, p2, joint1, joint2, scale2=1.0, unit=False):
     """SP2, two circles: every ``(theta1, theta2)`` with ``Rot(k1, theta1) Rot(k2, theta2) p1 = p2``.
 
     ``theta2`` first, by SP4 (``k1 . Rot(k2, theta2) p1 = k1 . p2``), registered as
     ``joint2`` (``B.angle``), then ``theta1`` by SP1, registered as ``joint1`` (joints are
     opaque to this module but for their ``name``). Generator of ``(theta1, theta2)``.
+    ``unit``: ``p1``, ``p2`` are unit vectors (an orientation), the discriminant of SP4 is
+    :func:`unit_discriminant`'s.
     """
-    for t2 in sp4(B, k1, k2, p1, dot(k1, p2), joint2.name, scale2):
+    disc = unit_discriminant(k1, k2, p1, p2) if unit else None
+    for t2 in sp4(B, k1, k2, p1, dot(k1, p2), joint2.name, scale2, disc=disc):
         t2 = B.angle(joint2, t2)
         w = rotate(k2, B.cos(t2), B.sin(t2), p1)
         t1 = B.angle(joint1, sp1(B, k1, w, p2, joint1.name, scale2))
