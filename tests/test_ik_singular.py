@@ -124,6 +124,11 @@ def distances(sols, q):
     return np.abs(wrapped(sols - q)).max(axis=1) if len(sols) else np.zeros(0)
 
 
+def pairwise(A, B):
+    """Max-joint distances (modulo 2 pi) between the rows of A (N, a, 6) and B (N, b, 6): (N, a, b), NaN for padding."""
+    return np.abs(wrapped(A[:, :, None, :] - B[:, None, :, :])).max(axis=3)
+
+
 @pytest.mark.parametrize("arm, source", ARMS, ids=IDS)
 def test_every_target_keeps_its_branches(arm, source, library):
     robot = load(source)
@@ -134,15 +139,16 @@ def test_every_target_keeps_its_branches(arm, source, library):
     sign = np.sign(Qg[:, 4])
     ref, ref_count = solve(fk(Qg))
     assert ref_count.min() >= 1
+    valid_ref = ~np.isnan(ref[:, :, 0])
     # targets with two generic solutions within 0.05 rad, or two shoulder (q1) values within 0.01 rad
     # (an elbow or a shoulder near its reach: two branches about to meet) are near a second singularity,
     # whose sensitivity the nearly aligned wrist multiplies: their joint distances are not compared
     # (their counts and forward kinematics are)
-    def meeting(sols):
-        q1 = np.unique(np.round(sols[:, 0], 7))
-        return (any(distances(sols[:i], sols[i]).min() < 0.05 for i in range(1, len(sols)))
-                or (len(q1) > 1 and np.abs(wrapped(q1 - np.roll(q1, 1))).min() < 0.01))
-    other = np.array([meeting(ref[k, :ref_count[k]]) for k in range(N)])
+    self_d = pairwise(ref, ref)
+    self_d[:, np.arange(8), np.arange(8)] = np.inf
+    dq1 = np.abs(wrapped(ref[:, :, None, 0] - ref[:, None, :, 0]))
+    other = np.nanmin(np.where(np.isnan(self_d), np.inf, self_d), axis=(1, 2)) < 0.05
+    other |= np.any((dq1 > 1e-7) & (dq1 < 0.01), axis=(1, 2))
     assert other.mean() < 0.05
     for eps in EPS:
         Q = Qg.copy()
@@ -150,25 +156,131 @@ def test_every_target_keeps_its_branches(arm, source, library):
         T = fk(Q)
         sols, count = solve(T)
         assert count.min() >= 1, (eps, Q[count.argmin()])               # no target without a solution
-        got = np.concatenate([sols[k, :count[k]] for k in range(N)])
-        Tq = fk(got)
-        owner = np.repeat(np.arange(N), count)
-        assert np.abs(Tq - T[owner]).max() < 1e-9, eps
-        for k in range(N):
-            mine = sols[k, :count[k]]
-            generic = ref[k, :ref_count[k]]
-            if eps > 0:
-                assert count[k] == ref_count[k], (eps, Q[k], mine, generic)
-                if other[k] or eps < 1e-9:
-                    continue
-                tol = 1e-6 + 1e-12 / eps
-                assert distances(mine, Q[k]).min() < tol, (eps, Q[k], mine)
-                for g in generic:
-                    assert distances(mine, g).min() < 1e-2 + tol, (eps, Q[k], g, mine)
-            else:
-                for g in generic:
-                    if abs(np.sin(g[4])) > 1e-3:
-                        assert distances(mine, g).min() < 1e-2, (Q[k], g, mine)
-                near = 1e-4 if other[k] else 1e-9     # a shoulder near its reach knows q1 (and q5) less well
-                rep = (np.abs(wrapped(mine[:, 0] - Q[k, 0])) < near) & (np.abs(np.sin(mine[:, 4])) < near)
-                assert rep.any(), (Q[k], mine)
+        valid = ~np.isnan(sols[:, :, 0])
+        got = sols[valid]
+        owner = np.nonzero(valid)[0]
+        assert np.abs(fk(got) - T[owner]).max() < 1e-9, eps
+        to_ref = np.nan_to_num(pairwise(ref, sols), nan=np.inf).min(axis=2)       # (N, 8): generic to nearest
+        to_q = np.where(valid, np.abs(wrapped(sols - Q[:, None, :])).max(axis=2), np.inf).min(axis=1)
+        if eps > 0:
+            bad = np.nonzero(count != ref_count)[0]
+            assert len(bad) == 0, (eps, Q[bad[:1]], sols[bad[:1]], ref[bad[:1]])
+            if eps < 1e-9:
+                continue
+            tol = 1e-6 + 1e-12 / eps
+            bad = np.nonzero(~other & (to_q >= tol))[0]
+            assert len(bad) == 0, (eps, Q[bad[:1]], sols[bad[:1]])
+            bad = np.nonzero(~other[:, None] & valid_ref & (to_ref >= 1e-2 + tol))[0]
+            assert len(bad) == 0, (eps, Q[bad[:1]], sols[bad[:1]], ref[bad[:1]])
+        else:
+            regular = valid_ref & (np.abs(np.sin(ref[:, :, 4])) > 1e-3)
+            bad = np.nonzero(~other[:, None] & regular & (to_ref >= 1e-2))[0]
+            assert len(bad) == 0, (Q[bad[:1]], sols[bad[:1]], ref[bad[:1]])
+            near = np.where(other, 1e-4, 1e-9)[:, None]     # a shoulder near its reach knows q1 (and q5) less well
+            rep = valid & (np.abs(wrapped(sols[:, :, 0] - Q[:, None, 0])) < near) & (np.abs(np.sin(sols[:, :, 4])) < near)
+            bad = np.nonzero(~rep.any(axis=1))[0]
+            assert len(bad) == 0, (Q[bad[:1]], sols[bad[:1]])
+
+
+def test_python_solver_agrees_and_the_numeric_solver_finds_nothing_more(library):
+    """On a subsample the Python solver (symkin.ik_all, the same steps with floats) returns the C's
+    solutions, and Levenberg--Marquardt seeded at every generic-case solution converges only to
+    solutions the closed form has (or, at the singularity, to the continuum it represents)."""
+    for arm, source in (("ur3_urdf", ARMS[0][1]), ("puma560", "puma560")):
+        robot = load(source)
+        fk = poe_fk(robot)
+        solve = library(arm)
+        Qg = configurations(robot, GENERIC, 7)[:12]
+        ref, ref_count = solve(fk(Qg))
+        compared = {}
+        for eps in EPS:
+            Q = Qg.copy()
+            Q[:, 4] = eps * np.sign(Qg[:, 4])
+            T = fk(Q)
+            sols, count = solve(T)
+            for k in range(len(Q)):
+                mine = sols[k, :count[k]]
+                res = symkin.ik_all(robot, T[k])
+                assert res.count == count[k] and np.abs(wrapped(res.solutions - mine)).max() < 1e-9, (eps, Q[k])
+                if eps == 0:
+                    assert all(res.notes[i] for i in range(res.count) if abs(np.sin(mine[i, 4])) < 1e-12)
+                for g in ref[k, :ref_count[k]][:4]:
+                    num = symkin.ik(robot, T[k], q0=g, method="lm", tolerance=1e-12)
+                    if not num.success or (eps < 1e-9 and abs(np.sin(num.q[4])) < 1e-6):
+                        continue               # not converged, or onto the (near-)continuum
+                    # LM stops at a pose error of 1e-12, which a wrist |sin q5| from aligned leaves
+                    # 1e-12 / |sin q5| loose in q4, q6
+                    tol = 1e-6 + 1e-11 / abs(np.sin(num.q[4]))
+                    assert distances(mine, num.q).min() < tol, (eps, Q[k], num.q, mine)
+                    compared[eps] = compared.get(eps, 0) + 1
+        assert all(compared.get(eps, 0) >= 10 for eps in EPS), compared
+
+
+# the issue's examples, each lost before (zero solutions, two of eight lost, a wrong reason)
+UR3_SINGULAR = [1.012884, 3.106463, 0.48816, -2.250125, 0.0, 1.196864]
+
+
+@pytest.mark.parametrize("q5", [0.0, 1e-9])
+def test_ur3_at_its_wrist_singularity_gets_the_representative(q5):
+    robot = load(ARMS[0][1])
+    fk = robot.numeric("fk")
+    q = np.array(UR3_SINGULAR)
+    q[4] = q5
+    T = np.array(fk(q))
+    res = symkin.ik_all(robot, T)
+    assert res.count >= 1
+    for s in res.solutions:
+        assert np.abs(np.array(fk(s)) - T).max() < 1e-9
+    if q5 == 0:
+        # the representative keeps q1 and q5, and the sum of the rotations about the parallel axes
+        s = res.solutions[0]
+        assert abs(wrapped(s[0] - q[0])) < 1e-9 and abs(np.sin(s[4])) < 1e-12
+        assert abs(wrapped((s[1] + s[2] + s[3] + s[5]) - (q[1] + q[2] + q[3] + q[5]))) < 1e-9
+        note = " ".join(res.notes[0])
+        assert ("wrist_3_joint is arbitrary (the wrist singularity" in note
+                and "only shoulder_lift_joint + elbow_joint + wrist_1_joint + wrist_3_joint is fixed" in note
+                and "wrist_3_joint = 0 would put the wrist point out of the elbow's reach" in note)
+    else:
+        assert distances(res.solutions, q).min() < 1e-6
+
+
+def test_puma_near_its_wrist_singularity_keeps_all_eight():
+    robot = symkin.load("puma560")
+    fk = robot.numeric("fk")
+    for q5 in (1e-10, 1e-9, 3e-9, 1e-8):
+        q = np.array([0.2, 0.5, -0.7, 0.6, q5, 0.3])
+        res = symkin.ik_all(robot, np.array(fk(q)))
+        assert res.count == 8 and distances(res.solutions, q).min() < 1e-6, q5
+        flip = q + np.array([0, 0, 0, np.pi, -2 * q5, np.pi])
+        assert distances(res.solutions, flip).min() < 1e-6, q5
+
+
+IIWA = """name: iiwa14
+convention: dh
+joints:
+  - {name: q1, type: revolute, a: 0, alpha: -pi/2, d: 0.36, theta: 0}
+  - {name: q2, type: revolute, a: 0, alpha: pi/2, d: 0, theta: 0}
+  - {name: q3, type: revolute, a: 0, alpha: pi/2, d: 0.42, theta: 0}
+  - {name: q4, type: revolute, a: 0, alpha: -pi/2, d: 0, theta: 0}
+  - {name: q5, type: revolute, a: 0, alpha: -pi/2, d: 0.4, theta: 0}
+  - {name: q6, type: revolute, a: 0, alpha: pi/2, d: 0, theta: 0}
+  - {name: q7, type: revolute, a: 0, alpha: 0, d: 0.126, theta: 0}
+"""
+
+
+def test_iiwa_with_its_elbow_given_names_the_real_reason(tmp_path):
+    spec = tmp_path / "iiwa14.yaml"
+    spec.write_text(IIWA)
+    robot = symkin.load(str(spec))
+    q = np.array([0.3, -0.4, 0.5, 1.1, -0.6, 0.7, 0.2])
+    T = np.array(robot.numeric("fk")(q))
+    with pytest.raises(symkin.SpecError) as err:
+        symkin.ik_all(robot, T, free={"q4": q[3]})
+    msg = str(err.value)
+    assert "no two consecutive" not in msg and "\n" not in msg
+    assert "the axes of q1, q2, q3 meet in one point and so do those of q5, q6, q7" in msg
+    assert "a reachable pose has a continuum of solutions" in msg
+    assert "with q1 or q2 or q3 or q5 or q6 or q7 given instead there is one; use method='auto'" in msg
+    # what the message offers works
+    res = symkin.ik_all(robot, T, free={"q3": q[2]})
+    assert res.count >= 1 and distances(res.solutions, q).min() < 1e-7

@@ -133,13 +133,37 @@ def analyze(robot, free=None) -> Analysis:
     L = arm_size(axes, p_M)
     reduced, _, _ = reduce_chain(axes, free_idx if not static else {i: 0.0 for i in free_idx})
     given = f" with {', '.join(robot.joint_names[i] for i in sorted(free_idx))} given" if free_idx else ""
-    plan = detect(reduced, p_M, L, name=f"{robot.name}{given}")
+    try:
+        plan = detect(reduced, p_M, L, name=f"{robot.name}{given}")
+    except NoClosedFormError as exc:
+        msg, tail = str(exc), "; use method='auto' (numeric IK)"
+        alt = _other_choices(robot, axes, free_idx, p_M, L)
+        if alt and msg.endswith(tail):
+            msg = msg[:-len(tail)] + f"; with {alt} given instead there is one" + tail
+        raise NoClosedFormError(msg) from None
     K = constants(plan, reduced, p_M, L)
     out = Analysis(robot.name, robot.n, tuple(sorted(free_idx)), reduced, p_M, R_M, L, plan, K, static,
                    axes, _deviation(plan, K))
     if static:            # a given joint inside the chain moves the axes after it: analysed per call
         robot.memo[key] = out
     return out
+
+
+def _other_choices(robot, axes, free_idx, p_M, L):
+    """The joints of a 7-joint arm with one joint given whose value, given instead, leaves a
+    closed form (``"q1 or q7"``; a joint inside the chain tried at a generic value, 0.4 rad), or ``""``."""
+    if len(free_idx) != 1 or robot.n != 7:
+        return ""
+    ok = []
+    for i in range(robot.n):
+        if i in free_idx:
+            continue
+        try:
+            detect(reduce_chain(axes, {i: 0.4})[0], p_M, L)
+            ok.append(robot.joint_names[i])
+        except NoClosedFormError:
+            pass
+    return " or ".join(ok)
 
 
 def _deviation(plan, K):

@@ -225,6 +225,22 @@ def _position_rule(chk, a, b, c):
     return None
 
 
+def _names(axes):
+    return ", ".join(x.name for x in sorted(axes, key=lambda x: x.index))
+
+
+def _why_no_rule(chk, a, b, c):
+    """Why no positioning rule applies to joints a, b, c (after "the axes of ... meet but")."""
+    names = f"{a.name}, {b.name}, {c.name}"
+    if _revolute(a, b, c) and chk.parallel(a, b) and chk.parallel(b, c):
+        return f"those of {names} are all parallel (they cannot move the wrist point along them)"
+    if chk.meet(a, b) or chk.meet(b, c) or chk.parallel(a, b) or chk.parallel(b, c):
+        return (f"of {names} the consecutive ones that are parallel or meet do not leave the third to place the "
+                f"wrist point (a prismatic joint normal to the parallel axes, or the third axis through "
+                f"the meeting point)")
+    return f"those of {names} have no two consecutive ones parallel or meeting"
+
+
 _RULE_TEXT = {
     "bc_parallel": "the axes of {b} and {c} are parallel",
     "ab_parallel": "the axes of {a} and {b} are parallel",
@@ -243,8 +259,14 @@ def _try6(chk, axes, inverted, reasons):
             desc = (f"the axes of {a[3].name}, {a[4].name}, {a[5].name} meet in one point; "
                     + _RULE_TEXT[rule].format(a=a[0].name, b=a[1].name, c=a[2].name))
             return Plan("spherical wrist", desc, inverted, rule)
-        reasons.append(f"the axes of {a[3].name}, {a[4].name}, {a[5].name} meet but those of {a[0].name}, "
-                       f"{a[1].name}, {a[2].name} have no two consecutive ones parallel or meeting")
+        if _revolute(*a[0:3]) and chk.concurrent(a[0], a[1], a[2]):
+            first, last = sorted((a[0:3], a[3:6]), key=lambda t: min(x.index for x in t))
+            reasons.append(f"the axes of {_names(first)} meet in one point and so do those of {_names(last)}: the "
+                           f"two points stay a fixed distance apart, so a reachable pose has a continuum of "
+                           f"solutions (the arm turning about the line through the two points)")
+        else:
+            reasons.append(f"the axes of {a[3].name}, {a[4].name}, {a[5].name} meet but "
+                           + _why_no_rule(chk, a[0], a[1], a[2]))
     else:
         reasons.append(chk.why_not_concurrent(a[3], a[4], a[5]))
     if _revolute(*a[0:6]) and chk.parallel(a[1], a[2]) and chk.parallel(a[2], a[3]):
