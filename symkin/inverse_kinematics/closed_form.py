@@ -40,10 +40,14 @@ rounding); candidates that miss the target by more than ``tolerance`` are droppe
 angles are wrapped into ``(-pi, pi]``; where that value is outside the joint's limits but
 ``value +- 2 pi`` is inside, that one is reported. ``within_limits`` flags each solution
 (``within_limits=True`` keeps only those). Duplicates (within :data:`DUPLICATE_TOL`) are merged.
-Singular targets: where a subproblem has a continuum of solutions (the wrist singularity
-``q5 = 0``, a point on a joint axis) the representative with that joint at 0 is returned and
-its ``notes`` say so; where two branches meet (the elbow stretched) the single solution is
-returned, noted as well.
+Singular targets: where a subproblem has a continuum of solutions the representative is
+returned and its ``notes`` say which sum is fixed and which split was chosen: a point on a joint
+axis (that joint 0); the wrist singularity ``q5 = 0`` of a spherical wrist (``q4 = 0``, only
+``q4 +- q6`` fixed) and of three parallel axes (only ``q2 + q3 + q4 +- q6`` fixed, and the split moves
+the wrist point: ``q6 = 0`` where the elbow then reaches, else the ``q6`` nearest 0 with which it
+does -- :func:`.steps._wrist_splits`). Near the wrist singularity every regular branch is returned
+(``q5`` and the SP1 projections from cross products, :func:`.subproblems.unit_discriminant`). Where two
+branches meet (the elbow stretched) the single solution is returned, noted as well.
 """
 from __future__ import annotations
 
