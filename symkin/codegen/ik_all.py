@@ -243,6 +243,26 @@ class CBackend(PolarAngles):
         self.emit(f"if (!{cond.code}) {leave}")
         return True
 
+    def when(self, cond, compute, fallback):
+        """``compute()`` inside ``if (cond) { ... }``, into variables that hold ``fallback`` otherwise."""
+        if isinstance(cond, bool):
+            return compute() if cond else fallback
+        names = []
+        for v in fallback:
+            self.counter += 1
+            names.append(f"w{self.counter}")
+            self.emit(f"double {names[-1]} = {self.code(v)};")
+        self.emit(f"if ({cond.code}) {{")
+        self.depth += 1
+        self.scopes.append({})
+        out = compute()
+        for n, v in zip(names, out):
+            self.emit(f"{n} = {self.code(v)};")
+        self.scopes.pop()
+        self.depth -= 1
+        self.emit("}")
+        return tuple(CVal(self, n) for n in names)
+
     def note(self, cond, text):
         """A remark's condition: a solution under it may duplicate a sibling (checked in push)."""
         if cond is True or isinstance(cond, CVal):

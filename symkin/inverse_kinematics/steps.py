@@ -320,35 +320,37 @@ def _wrist_splits(B, K, Ra, y1, t5):
     B.note(B.both(B.negate(singular), use),
            f"near the wrist singularity {a[5].name} and {label} are ill-conditioned (their sum is not): "
            f"the split nearest the computed one with which the elbow reaches chosen")
-    # e . Rot(h, phi) f = dd: the elbow just inside its reach on the side d0 left it, clamped to the circle
-    edge = B.sqrt(ELBOW_MARGIN * (l2 * l3))
-    rho2 = l2 + l3 - 2 * B.select(B.lt(d0, 0), -edge, edge)
-    A, Bc = dot(e, f), dot(e, cross(h, f))
-    r2 = A * A + Bc * Bc
-    r = B.sqrt(r2)
-    dd = (norm2(e) + norm2(f) - rho2) / 2
-    C = B.select(B.lt(dd, -r), -r, B.select(B.lt(r, dd), r, dd))
-    root = B.sqrt(B.fmax(r2 - C * C, 0))
-    base, half = B.atan2(Bc, A), B.atan2(root, C)
-    flat = B.lt(r2, TINY * K.L2 * K.L2)
-    plus = B.trig_angle(A, Bc, C, base, half, 1, root, flat)
-    minus = B.trig_angle(A, Bc, C, base, half, -1, -root, flat)
-    cpp, spp = _cs(B, plus)
-    cpm, spm = _cs(B, minus)
-    nearer = B.lt(cpm * cp0 + spm * sp0, cpp * cp0 + spp * sp0)
-    phi_s = B.select(nearer, plus, minus)                                   # the root nearer phi0
-    cps, sps = _cs(B, phi_s)
-    # off the singularity the move must cost less than MOVE_COST: |2 sin(move / 2)|^2 |sin q5|^2 small
-    chord2 = norm2(sub((cps, sps, 0), (cp0, sp0, 0)))
+    # e . Rot(h, phi) f = dd: the elbow just inside its reach on the side d0 left it, clamped to the
+    # circle; computed only where it is used (the C: inside an if)
+    def moved():
+        edge = B.sqrt(ELBOW_MARGIN * (l2 * l3))
+        rho2 = l2 + l3 - 2 * B.select(B.lt(d0, 0), -edge, edge)
+        A, Bc = dot(e, f), dot(e, cross(h, f))
+        r2 = A * A + Bc * Bc
+        r = B.sqrt(r2)
+        dd = (norm2(e) + norm2(f) - rho2) / 2
+        C = B.select(B.lt(dd, -r), -r, B.select(B.lt(r, dd), r, dd))
+        root = B.sqrt(B.fmax(r2 - C * C, 0))
+        base, half = B.atan2(Bc, A), B.atan2(root, C)
+        flat = B.lt(r2, TINY * K.L2 * K.L2)
+        plus = B.trig_angle(A, Bc, C, base, half, 1, root, flat)
+        minus = B.trig_angle(A, Bc, C, base, half, -1, -root, flat)
+        cpp, spp = _cs(B, plus)
+        cpm, spm = _cs(B, minus)
+        nearer = B.lt(cpm * cp0 + spm * sp0, cpp * cp0 + spp * sp0)       # the root nearer phi0
+        phi_s, cps, sps = B.select(nearer, plus, minus), B.select(nearer, cpp, cpm), B.select(nearer, spp, spm)
+        # Rot6 = Rot5^T Rot(h, -phi) Ra: q6 from a unit vector normal to w6 (SP1)
+        v6 = rotate(a[4].w, c5, -s5, rotate(h, cps, -sps, matvec(Ra, K.u6)))
+        t6s = sp1_flagged(B, a[5].w, K.u6, v6, a[5].name, note=False)[0]
+        chord2 = (cps - cp0) * (cps - cp0) + (sps - sp0) * (sps - sp0)         # |2 sin(move / 2)|^2
+        return phi_s, cps, sps, t6s, chord2
+    phi, cp, sphi, t6, chord2 = B.when(use, moved, (phi0, cp0, sp0, t6r, 0.0))
+    # off the singularity the move must cost less than MOVE_COST: |2 sin(move / 2)| |sin q5| small
     if not B.require(B.either(B.negate(use), B.either(singular,
                                                       B.lt(chord2 * norm2(cross(a[5].w, p2)), MOVE_COST ** 2)))):
         return
-    # Rot6 = Rot5^T Rot(h, -phi) Ra: q6 from a unit vector normal to w6 (SP1)
-    u6 = K.u6
-    v6 = rotate(a[4].w, c5, -s5, rotate(h, cps, -sps, matvec(Ra, u6)))
-    t6s = sp1_flagged(B, a[5].w, u6, v6, a[5].name, note=False)[0]
-    t6 = B.angle(a[5], B.select(use, t6s, t6r))
-    yield t6, B.define("phi", B.select(use, phi_s, phi0), "the sum of the parallel joints' angles")
+    B._remember(phi, cp, sphi)
+    yield B.angle(a[5], t6), B.define("phi", phi, "the sum of the parallel joints' angles")
 
 
 def _phi(B, K, Ra, t6, c5, s5, label):

@@ -214,6 +214,12 @@ class FloatBackend(PolarAngles):
     def require(cond):
         return bool(cond)
 
+    @staticmethod
+    def when(cond, compute, fallback):
+        """``compute()`` (a tuple of scalars) where ``cond`` holds, else ``fallback``: work only some
+        targets need (the C writes it inside an ``if``)."""
+        return compute() if cond else fallback
+
     def note(self, cond, text):
         if cond:
             self.notes.append(text)
