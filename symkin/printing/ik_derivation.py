@@ -347,6 +347,10 @@ def _remarks(a) -> list:
     if fam in ("spherical wrist", "three parallel axes"):
         out.append("Where atan2 would get (0, 0) the angle is arbitrary (a singular target, e.g. the wrist "
                    "aligned): the solver takes 0 for it and the next step absorbs the rest.")
+    if fam == "three parallel axes":
+        out.append("At the wrist singularity the split between the last joint and the sum of the parallel "
+                   "joints also moves the wrist point: where the last joint at 0 leaves it out of the elbow's "
+                   "reach, the solver takes the value nearest 0 with which the elbow reaches.")
     return out
 
 
