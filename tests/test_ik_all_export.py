@@ -83,6 +83,17 @@ def test_exported_ik_all_equals_the_solver(name, free, cc, tmp_path, monkeypatch
             want = symkin.ik_all(robot, T).solutions
             got = mod.ik_all(T)
         assert got.shape == want.shape and np.abs(got - want).max(initial=0) < 1e-9
+    if robot.n == 6 and name != "planar2r":
+        # at and near the wrist singularity (q5 = 0, 1e-9): the same solutions, none lost
+        # (tests/test_ik_singular.py checks 2,000 targets per arm on the same C)
+        for q in qs[:40]:
+            for q5 in (0.0, 1e-9):
+                q = q.copy()
+                q[4] = q5
+                T = np.array(robot.numeric("fk")(q))
+                want = symkin.ik_all(robot, T).solutions
+                got = mod.ik_all(T)
+                assert len(got) >= 1 and got.shape == want.shape and np.abs(got - want).max() < 1e-9, (q, got, want)
     # the batch form, padded with NaN
     if free:
         vals = qs[:, 6:7]
