@@ -290,8 +290,9 @@ def _wrist_splits(B, K, Ra, y1, t5):
     just inside the elbow's reach, ``e`` the point seen from axis 2, ``f`` the wrist point from
     axis 4: SP4, the root nearer ``q6 = 0``), and ``q6`` from the orientation (SP1). Near the
     singularity (``|sin q5| < 1e-7``) ``q6`` and ``phi`` are each known only to ``1e-16 / |sin q5|``
-    (their sum exactly): the same move keeps an elbow near its reach from being lost. The C
-    writes every path and selects.
+    (their sum exactly): the same move keeps an elbow near its reach from being lost, where it
+    changes the orientation by less than :data:`MOVE_COST`. The C selects between the paths; the
+    move itself is computed only where it is used (``B.when``).
     """
     a, h = K.axes, K.h
     c5, s5 = _cs(B, t5)

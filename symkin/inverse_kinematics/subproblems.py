@@ -28,7 +28,8 @@ Every function takes a *backend* ``B`` first and uses only ``+ - * /`` on its sc
 * writes C (``symkin.codegen.ik_all``).
 
 Branches are ``for s in B.signs(label)`` loops (``s`` = +1, -1); a branch without a real
-solution is dropped by ``if not B.require(cond): continue`` (or ``return`` in a generator).
+solution is dropped by ``if not B.require(cond): continue`` (or ``return`` in a generator);
+work only some targets need is ``B.when(cond, compute, fallback)`` (an ``if`` in the C).
 Where a subproblem has a continuum of solutions (its input lies on the rotation axis:
 ``A = B = 0`` in :func:`trig`, a zero projection in :func:`sp1`) the representative
 ``theta = 0`` is chosen and :meth:`FloatBackend.note` records it; where the two branches of a
