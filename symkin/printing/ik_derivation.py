@@ -248,6 +248,11 @@ class SympyBackend(PolarAngles):
     def require(cond):
         return True
 
+    @staticmethod
+    def when(cond, compute, fallback):
+        """The textbook writes the regular case: the work only singular targets need is left out."""
+        return compute() if cond is True else fallback
+
     def note(self, cond, text):
         pass
 
