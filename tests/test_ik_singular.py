@@ -2,7 +2,8 @@
 
 Targets T = fk(q) from seeded random configurations within the limits with q5 set to +-eps,
 eps in {0, 1e-12, 1e-9, 1e-6}, for the UR3/UR5/UR10 URDFs of example-robot-data, the built-in
-UR5 and the PUMA 560. Checked, over 2,000 targets per arm and eps, on the exported C (the code
+UR5, the PUMA 560 and the Stanford arm (a spherical wrist after a prismatic joint, whose joint
+distances below wrap modulo 2 pi as well: its prismatic values stay within +-pi m). Checked, over 2,000 targets per arm and eps, on the exported C (the code
 ``symkin export --functions ik_all`` writes, compiled here into one library; the Python solver
 runs the same steps -- compared on a subsample):
 
@@ -40,7 +41,8 @@ N = 2000
 EPS = (0.0, 1e-12, 1e-9, 1e-6)
 GENERIC = 1e-6
 ARMS = [("ur3_urdf", "ur_description/urdf/ur3_robot.urdf"), ("ur5_urdf", "ur_description/urdf/ur5_robot.urdf"),
-        ("ur10_urdf", "ur_description/urdf/ur10_robot.urdf"), ("ur5", "ur5"), ("puma560", "puma560")]
+        ("ur10_urdf", "ur_description/urdf/ur10_robot.urdf"), ("ur5", "ur5"), ("puma560", "puma560"),
+        ("stanford", "stanford")]
 IDS = [a[0] for a in ARMS]
 
 
