@@ -89,7 +89,7 @@ def library(tmp_path_factory):
         (folder / f"{name}_ik_all.c").write_text(texts["c"])
         sources.append(str(folder / f"{name}_ik_all.c"))
     lib = folder / "libik_singular.so"
-    proc = subprocess.run([cc, "-O1", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-o", str(lib), *sources,
+    proc = subprocess.run([cc, "-O0", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC", "-o", str(lib), *sources,
                            "-lm"], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     dll = ctypes.CDLL(str(lib))
