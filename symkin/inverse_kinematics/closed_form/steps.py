@@ -350,7 +350,7 @@ def _wrist_splits(B, K, Ra, y1, t5):
     if not B.require(B.either(B.negate(use), B.either(singular,
                                                       B.lt(chord2 * norm2(cross(a[5].w, p2)), MOVE_COST ** 2)))):
         return
-    B._remember(phi, cp, sphi)
+    B.remember(phi, cp, sphi)
     yield B.angle(a[5], t6), B.define("phi", phi, "the sum of the parallel joints' angles")
 
 
