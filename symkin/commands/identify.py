@@ -54,6 +54,9 @@ def run(args) -> int:
     method = args.method
     fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
                    standard=bool(args.out))
+    if args.out and fit.nonphysical:
+        from ..identification.feasible import refusal
+        raise UserError(refusal(fit))
     note = f"{method} fit of {os.path.basename(args.data)} ({samples.N} samples)"
     if args.out:
         with writing(args.out), atomic_path(args.out) as tmp:
@@ -88,10 +91,21 @@ def report(robot, fit, samples) -> str:
              f"({fit.cond_raw:.4g} as is)", ""]
     width = max(len(nm) for nm in fit.names + ["parameter"])
     lines.append(f"  {'parameter':<{width}}  {'value':>13}  {'std':>11}  {'rel std':>9}")
-    for nm, v, s, r in zip(fit.names, fit.theta, fit.std, fit.rel_std):
+    bounds = fit.base_bound or [None] * len(fit.names)
+    for nm, v, s, r, bd in zip(fit.names, fit.theta, fit.std, fit.rel_std, bounds):
         rs = f"{r:8.2f}%" if np.isfinite(r) else "      inf"
-        lines.append(f"  {nm:<{width}}  {v:13.6g}  {s:11.3g}  {rs:>9}")
+        mark = {"at": "  at bound 0", "beyond": "  below bound 0 (not physical)"}.get(bd, "")
+        lines.append(f"  {nm:<{width}}  {v:13.6g}  {s:11.3g}  {rs:>9}{mark}")
     lines.append("")
+    if fit.moves:
+        shown = ", ".join(f"{m.name} {m.before:.4g} -> {m.after:.4g}" for m in fit.moves[:8])
+        lines.append(f"projected onto the physically feasible set ({len(fit.moves)} values, largest move "
+                     f"{max(m.moved for m in fit.moves):.3g}): {shown}{', ...' if len(fit.moves) > 8 else ''}")
+    if fit.standard is not None and fit.at_bound:
+        names = [nm for nm in fit.standard_names if nm in fit.at_bound]
+        lines.append(f"standard parameters at a bound ({len(names)}): {', '.join(names)}")
+    if fit.nonphysical:
+        lines.append("not physically consistent: " + "; ".join(fit.nonphysical))
     lines.append("residual RMS per joint: " + ", ".join(f"{nm} {x:.4g}" for nm, x in
                                                         zip(robot.joint_names, fit.residual_rms)))
     if fit.standard is not None and fit.method == "physical":

@@ -29,13 +29,19 @@ import numpy as np
 
 from ..errors import InputError
 from . import parameters as par
+from . import feasible
 from .base_parameters import base_parameters
+from .feasible import typical
 from .linalg import gram
 from .regressor import joint_frame_function, stacked
 
 METHODS = ("ls", "wls", "physical")
 #: a base parameter whose scaled pivot is below this is not excited by the trajectory
 EXCITATION_TOL = 1e-7
+#: the physical fit's noise scale is at least this fraction of the (weighted) torques' RMS
+FIT_FLOOR = 1e-6
+#: an estimate's round-off: ROUNDOFF_FACTOR eps cond^2 |theta_scaled| (scaled by each column's norm)
+ROUNDOFF_FACTOR = 10.0
 
 
 @dataclass
@@ -60,6 +66,12 @@ class Fit:
     standard: np.ndarray | None = None
     standard_names: list = field(default_factory=list)
     iterations: int | None = None
+    moves: list = field(default_factory=list)          # feasible.Move: what the projection changed
+    nonphysical: list = field(default_factory=list)    # ls/wls: values outside the feasible set
+    at_bound: set = field(default_factory=set)         # standard parameters at a bound
+    base_bound: list = field(default_factory=list)     # per base parameter: "at", "beyond" or None
+    roundoff: np.ndarray = field(default_factory=lambda: np.zeros(0))   # per base parameter
+    roundoff_rel: float = 0.0
 
     @property
     def rel_std(self) -> np.ndarray:
@@ -74,12 +86,21 @@ class Fit:
         out = {
             "method": self.method, "samples": self.samples, "cond": self.cond, "cond_raw": self.cond_raw,
             "residual_rms": self.residual_rms.tolist(),
-            "base_parameters": [{"name": nm, "value": float(v), "std": float(s), "rel_std": _finite(r)}
-                                for nm, v, s, r in zip(self.names, self.theta, self.std, self.rel_std)],
+            "base_parameters": [{"name": nm, "value": float(v), "std": float(s), "rel_std": _finite(r),
+                                 "at_bound": bd == "at", "beyond_bound": bd == "beyond"}
+                                for nm, v, s, r, bd in zip(self.names, self.theta, self.std, self.rel_std,
+                                                           self.base_bound or [None] * len(self.names))],
         }
         if self.standard is not None:
-            out["standard_parameters"] = [{"name": nm, "value": float(v)}
-                                          for nm, v in zip(self.standard_names, self.standard)]
+            moved = {m.name: m for m in self.moves}
+            out["standard_parameters"] = [
+                {"name": nm, "value": float(v), "at_bound": nm in self.at_bound,
+                 "projected_from": moved[nm].before if nm in moved else None}
+                for nm, v in zip(self.standard_names, self.standard)]
+            out["projection"] = [{"name": m.name, "before": m.before, "after": m.after, "moved": m.moved}
+                                 for m in self.moves]
+        if self.nonphysical:
+            out["nonphysical"] = list(self.nonphysical)
         return out
 
 
@@ -149,15 +170,76 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
             theta_w, theta, cov = theta, theta_ls, cov_ls
     fit = Fit(method, list(B.names), theta, np.sqrt(np.maximum(np.diag(cov), 0)), None,
               samples.tau, samples.t, cond, cond_raw, samples.N)
+    # the solver's round-off: normal equations lose cond^2 (the Gram matrix), |dz| <~ eps cond^2 |z|
+    fit.roundoff_rel = ROUNDOFF_FACTOR * np.finfo(float).eps * cond ** 2
+    fit.roundoff = fit.roundoff_rel * np.linalg.norm(theta * scale) / scale
     if method == "physical" or standard:
-        # the wls criterion in the base parameters, in units of its residual variance
-        Rs = wqr.R * scale / math.sqrt(max(wqr.res2 / max(wqr.rows - b, 1), 1e-300))
+        # the wls criterion in the base parameters, in units of its residual variance (at least
+        # FIT_FLOOR of the weighted torques' RMS: noise-free data has no residual to scale by)
+        floor = (FIT_FLOOR ** 2) * float(np.sum((y * G) ** 2)) / max(wqr.rows, 1)
+        Rs = wqr.R * scale / math.sqrt(max(wqr.res2 / max(wqr.rows - b, 1), floor, 1e-300))
         pi, iters = physical(robot, B, Rs, theta_w if method == "ls" else theta, friction, rotor, ipopt_options)
-        fit.standard, fit.standard_names, fit.iterations = pi, list(par.layout(robot).names), iters
-        if method == "physical":
-            fit.theta = B.K_numeric @ pi
+        fit.standard_names, fit.iterations = list(par.layout(robot).names), iters
+        settle(fit, robot, B, pi, friction, rotor, ipopt_options)
+    fit.base_bound = base_bounds(robot, B, fit)
     fit.predicted = (W @ fit.theta).reshape(-1, n)
     return fit
+
+
+def settle(fit, robot, B, pi, friction=True, rotor=True, ipopt_options=None):
+    """The standard parameters of ``fit`` from the physical solution ``pi`` (see
+    :mod:`~symkin.identification.feasible`): ``physical`` -- ``pi`` projected onto the feasible set
+    (its base parameters those of the projection); ``ls``/``wls`` -- the completion of the method's own
+    estimates next to ``pi``, projected when it is outside the set by round-off only, else
+    ``fit.standard = None`` and ``fit.nonphysical`` names the values (``--out`` refuses)."""
+    if fit.method == "physical":
+        fit.standard, fit.moves = feasible.project(robot, pi)
+        fit.theta = B.K_numeric @ fit.standard
+    else:
+        s = feasible.tolerance_scale(robot)
+        alone = feasible.base_alone(robot, B)
+        bad = [r for r, c in alone.items() if fit.theta[r] < -max(feasible.ROUNDOFF * s[c], fit.roundoff[r])]
+        fit.nonphysical = [f"{B.names[r]} = {fit.theta[r]:.4g}" for r in bad]
+        theta = fit.theta.copy()
+        theta[bad] = 0.0                             # the rest is judged without the ones named already
+        pc = feasible.completion(robot, B, pi, theta)
+        tol = max(feasible.ROUNDOFF, fit.roundoff_rel)
+        if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:   # search another completion
+            pe, _ = physical(robot, B, None, theta, friction, rotor, ipopt_options, start=pi, exact=True)
+            pc = feasible.completion(robot, B, feasible.project(robot, pe)[0], theta)
+        fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
+        for i in feasible.bad_bodies(robot, pc, tol):
+            cols = par.layout(robot).body[i]
+            rows = [r for r in range(B.count) if np.any(B.K_numeric[r, list(cols)] != 0)]
+            shown = ", ".join(f"{B.names[r]} = {fit.theta[r]:.4g}" for r in rows[:6]) + (", ..." if len(rows) > 6 else "")
+            fit.nonphysical.append(f"no mass distribution of body {robot.joints[i].name} has {shown}")
+        if fit.nonphysical:
+            fit.standard, fit.moves = None, []
+        else:
+            fit.standard, fit.moves = feasible.project(robot, pc)
+    if fit.standard is not None:
+        fit.at_bound = feasible.at_bound(robot, fit.standard)
+
+
+def _drive_values(robot, pi, tol=feasible.ROUNDOFF):
+    """The names and values of the drive parameters of ``pi`` below their bound beyond round-off."""
+    lay, s = par.layout(robot), feasible.tolerance_scale(robot)
+    bad = [c for c in feasible.drive_bounded(robot) if pi[c] < -tol * s[c]]
+    return [lay.names[c] for c in bad], [pi[c] for c in bad]
+
+
+def base_bounds(robot, B, fit) -> list:
+    """Per base parameter: ``"at"`` (at its bound), ``"beyond"`` (an unconstrained estimate below it) or
+    ``None``; only the base parameters that are one ``Ia``/``fv``/``fc`` alone have a bound of their own."""
+    s = feasible.tolerance_scale(robot)
+    out = [None] * len(fit.theta)
+    for r, c in feasible.base_alone(robot, B).items():
+        v = fit.theta[r]
+        if v < -max(feasible.ROUNDOFF * s[c], fit.roundoff[r] if len(fit.roundoff) else 0.0):
+            out[r] = "beyond"
+        elif v <= feasible.AT_BOUND * s[c]:
+            out[r] = "at"
+    return out
 
 
 class _QR:
@@ -209,39 +291,26 @@ PRIOR_WEIGHT = 1e-3
 CHOL_MIN = 1e-4
 
 
-def _prior_scale(lay, pi0):
-    """A typical size of every standard parameter (where the prior is 0: 0.1 kg, 0.01 kg m, ...)."""
-    s = np.empty(lay.size)
-    mass = max([abs(pi0[c[0]]) for c in lay.body] + [0.1])
-    for cols in lay.body:
-        m = max(abs(pi0[cols[0]]), 0.1 * mass)
-        s[cols[0]] = m
-        s[cols[1]:cols[3] + 1] = m * 0.1
-        s[cols[4]:cols[9] + 1] = m * 0.01
-    for cols in lay.drive:
-        s[cols[0]] = 1e-3
-        s[cols[1]:cols[3] + 1] = 0.1
-    return np.maximum(np.abs(pi0), s)
-
-
-def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None):
+def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None, start=None, exact=False):
     """``(pi, iterations)``: the physically consistent standard parameters (see the module docstring).
 
     Minimises ``|Rs (K pi - theta)|^2 + prior`` (``Rs^T Rs = W^T G^2 W / s^2``: a deviation of one
     standard deviation costs one) over each body's Cholesky factor ``L`` (``J = L L^T``) and the drive
     parameters (``Ia, fv, fc >= 0``), from the robot's own parameters (each ``J`` nudged positive
-    definite)."""
+    definite) or from ``start``. ``exact=True``: the prior alone subject to ``K pi = theta`` (a
+    physical model with exactly these base parameters, if there is one)."""
     import casadi as ca
     lay = par.layout(robot)
     P = lay.size
     pi0 = par.numeric_values(robot)
+    ps = pi0 if start is None else np.asarray(start, float)
     K = B.K_numeric
-    s = _prior_scale(lay, pi0)
+    s = typical(robot)
     x, lbx, ubx, x0 = [], [], [], []
     pi = [None] * P
     for i, cols in enumerate(lay.body):
         L = ca.SX.zeros(4, 4)
-        J0 = par.pseudo_inertia(pi0[list(cols)])
+        J0 = par.pseudo_inertia(ps[list(cols)])
         J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
         L0 = np.linalg.cholesky(J0)
         for r in range(4):
@@ -264,21 +333,27 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None)
             v = ca.SX.sym(f"d{k}_{m}")
             pi[c] = v
             x.append(v)
-            x0.append(max(pi0[c], 0.0) if m < 3 else pi0[c])
+            x0.append(max(ps[c], 0.0) if m < 3 else ps[c])
             lbx.append(0.0 if m < 3 else -np.inf)
             ubx.append(np.inf)
     piv = ca.vertcat(*pi)
-    e = ca.mtimes(ca.DM(Rs), ca.mtimes(ca.DM(K), piv) - ca.DM(theta))
     dev = (piv - ca.DM(pi0)) / ca.DM(s)
-    obj = ca.sumsqr(e) + PRIOR_WEIGHT * B.count * ca.sumsqr(dev) / P
+    prior = PRIOR_WEIGHT * B.count * ca.sumsqr(dev) / P
+    nlp = {"x": ca.vertcat(*x)}
+    if exact:
+        rows = np.abs(K) @ s                          # each base parameter's typical size
+        nlp.update(f=prior, g=ca.mtimes(ca.DM(K / rows[:, None]), piv) - ca.DM(theta / rows))
+    else:
+        e = ca.mtimes(ca.DM(Rs), ca.mtimes(ca.DM(K), piv) - ca.DM(theta))
+        nlp["f"] = ca.sumsqr(e) + prior
     # the fit is in units of the noise variance, so changes of 1e-6 of it are far below statistical
     # significance: IPOPT stops there rather than creeping along the directions the data cannot see
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1000,
-            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-2, "ipopt.acceptable_iter": 5,
+            "ipopt.tol": 1e-8, "ipopt.mu_strategy": "adaptive", "ipopt.acceptable_tol": 1e-2, "ipopt.acceptable_iter": 5,
             "ipopt.acceptable_obj_change_tol": 1e-6}
     opts.update(ipopt_options or {})
-    solver = ca.nlpsol("physical", "ipopt", {"x": ca.vertcat(*x), "f": obj}, opts)
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx)
+    solver = ca.nlpsol("physical", "ipopt", nlp, opts)
+    sol = solver(x0=x0, lbx=lbx, ubx=ubx, **({"lbg": 0, "ubg": 0} if exact else {}))
     stats = solver.stats()
     value = ca.Function("pi", [ca.vertcat(*x)], [piv])(sol["x"])
     return np.asarray(value, float).ravel(), int(stats.get("iter_count", -1))

@@ -1,0 +1,183 @@
+"""``identify --out`` always writes a model that loads (issue: specs with friction -1e-8 that symkin refused).
+
+Simulated experiments: the built-in robot's own inverse dynamics (``tau``) plus, with friction on, a
+known viscous and Coulomb friction ``fv qd + fc sign(qd)`` added to the torques, plus Gaussian noise
+of 0, 0.01 or 0.5 N m; an excitation of random (fixed-seed) Fourier coefficients, 2 harmonics over
+4 s at 50 Hz. Through the command line (``identify ROBOT DATA.csv --method M --out FILE --json``):
+
+* ``physical`` always writes; ``ls``/``wls`` either write or refuse with one ``error:`` line that names
+  the non-physical estimates and points at ``--method physical`` (nothing written);
+* every written file loads with ``symkin.load`` and its ``tau`` predicts the noiseless torques of a
+  *held-out* trajectory (other random coefficients) within 3x the noise (noise 0: 1e-6 of the torque
+  RMS), friction included;
+* the report marks the parameters at a bound and lists what the projection moved (after >= 0 for the
+  drive values; |after - before| = moved);
+* regression: the frictionless UR5, six noise seeds, ``ls`` and ``physical`` (the issue's case), and
+  ``symkin eval FILE tau`` on the written file.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import symkin
+from symkin.cli import main
+from symkin.identification import data as dt
+from symkin.identification import estimation as est
+from symkin.identification import excitation as ex
+from symkin.identification import feasible, output
+from symkin.identification import parameters as par
+
+PERIOD, RATE, K = 4.0, 50.0, 2
+_ROBOTS, _TRAJ = {}, {}
+
+
+def robot(name):
+    if name not in _ROBOTS:
+        r = symkin.load(name)
+        _ROBOTS[name] = (r, r.numeric("tau"))
+    return _ROBOTS[name]
+
+
+def trajectory(name, seed):
+    """``(t, q, qd, qdd)``: seed 0 an optimised excitation (few iterations), else random feasible Fourier
+    coefficients (held out)."""
+    key = (name, seed)
+    if key not in _TRAJ and seed == 0:
+        r, _ = robot(name)
+        _TRAJ[key] = ex.excite(r, harmonics=K, period=PERIOD, rate=RATE, seed=1, starts=1, samples=30,
+                               max_iter=40).sample(RATE)
+    if key not in _TRAJ:
+        r, _ = robot(name)
+        lo, hi, vmax, amax = ex.limits(r)
+        X = ex._start(np.random.default_rng(seed), r.n, K, PERIOD, lo, hi, vmax, amax).reshape(r.n, 2 * K + 1).T
+        _TRAJ[key] = ex.Excitation(X * np.r_[1.0, np.full(2 * K, 2.0)][:, None], PERIOD, K).sample(RATE)
+    return _TRAJ[key]
+
+
+def truth(name, friction, q, qd, qdd):
+    r, tau = robot(name)
+    T = np.array([np.asarray(tau(*x), float).ravel() for x in zip(q, qd, qdd)])
+    if friction:
+        rng = np.random.default_rng(42)
+        T = T + rng.uniform(0.5, 2.0, r.n) * qd + rng.uniform(0.2, 1.0, r.n) * np.sign(qd)
+    return T
+
+
+def experiment(tmp_path, name, friction, noise, seed=0):
+    t, q, qd, qdd = trajectory(name, 0)
+    T = truth(name, friction, q, qd, qdd) + np.random.default_rng(seed).normal(size=q.shape) * noise
+    path = tmp_path / f"{name}_{int(friction)}_{noise}_{seed}.csv"
+    dt.write_csv(path, t, {"q": q, "qd": qd, "qdd": qdd, "tau": T})
+    return path
+
+
+def identify(capsys, name, data, method, out, cli=True):
+    """``identify NAME DATA --method M --out OUT --json``: ``(exit code, stdout, stderr)``; ``cli=False``
+    the same steps in-process on the cached robot (its base parameters are built once)."""
+    if cli:
+        code = main(["identify", name, str(data), "--method", method, "--out", str(out), "--json"])
+        captured = capsys.readouterr()
+        return code, captured.out, captured.err
+    r, _ = robot(name)
+    fit = est.identify(r, dt.read_csv(data, r.n), method, standard=True)
+    if fit.nonphysical:
+        return 2, "", f"error: {feasible.refusal(fit)}\n"
+    output.write_model(r, fit.standard, out, "test")
+    return 0, json.dumps(fit.as_dict()), ""
+
+
+def check_written_or_refused(capsys, tmp_path, name, friction, noise, method, seed=0, cli=False):
+    data = experiment(tmp_path, name, friction, noise, seed)
+    out = tmp_path / f"id_{method}_{seed}.yaml"
+    code, stdout, err = identify(capsys, name, data, method, out, cli)
+    if code == 2:
+        assert method != "physical", err
+        assert err.startswith("error: --out: the ") and err.count("\n") == 1, err
+        assert "not physically consistent" in err and "--method physical" in err and " = " in err, err
+        assert not out.exists()
+        return None
+    assert code == 0, err
+    rep = json.loads(stdout)
+    loaded = symkin.load(str(out))               # the point of the issue: it always loads
+    assert loaded.n == robot(name)[0].n
+    # held out: another trajectory, the noiseless truth
+    t, q, qd, qdd = trajectory(name, 7)
+    want = truth(name, friction, q, qd, qdd)
+    tau = loaded.numeric("tau")
+    got = np.array([np.asarray(tau(*x), float).ravel() for x in zip(q, qd, qdd)])
+    rms = np.sqrt(np.mean((got - want) ** 2, axis=0))
+    tol = 3 * noise if noise else 1e-6 * np.sqrt(np.mean(want ** 2))
+    assert np.all(rms <= tol), (rms, tol)
+    # the report: the projection's moves and the parameters at a bound
+    std = {p["name"]: p for p in rep["standard_parameters"]}
+    for m in rep["projection"]:
+        assert abs(abs(m["after"] - m["before"]) - m["moved"]) <= 1e-15 * max(1.0, abs(m["before"]))
+        assert std[m["name"]]["projected_from"] == m["before"] and std[m["name"]]["value"] == m["after"]
+    r, _ = robot(name)
+    for c in feasible.drive_bounded(r):
+        p = std[par.layout(r).names[c]]
+        assert p["value"] >= 0
+        assert p["at_bound"] == (p["value"] <= feasible.AT_BOUND * feasible.tolerance_scale(r)[c])
+    assert all({"at_bound", "beyond_bound"} <= set(p) for p in rep["base_parameters"])
+    return rep
+
+
+CASES = ([("planar2r", f, s, m) for f in (False, True) for s in (0.0, 0.01, 0.5) for m in ("ls", "wls", "physical")]
+         + [("ur5", f, s, m) for f, s, m in [(False, 0.0, "ls"), (True, 0.0, "wls"), (True, 0.01, "physical"),
+                                             (False, 0.5, "physical"), (True, 0.5, "ls")]]
+         + [("panda", True, 0.01, "physical")])
+
+
+@pytest.mark.parametrize("name,friction,noise,method", CASES)
+def test_every_written_model_loads_and_predicts_held_out_torques(capsys, tmp_path, name, friction, noise, method):
+    rep = check_written_or_refused(capsys, tmp_path, name, friction, noise, method, cli=name == "planar2r")
+    if noise == 0 or method == "physical":
+        assert rep is not None                   # exact data has physical estimates; physical always writes
+
+
+@pytest.mark.parametrize("method", ["ls", "physical"])
+def test_frictionless_ur5_six_noise_seeds(capsys, tmp_path, method):
+    written = 0
+    for seed in range(6):
+        rep = check_written_or_refused(capsys, tmp_path, "ur5", False, 0.01, method, seed, cli=seed == 0)
+        written += rep is not None
+        if rep is not None and seed == 0:
+            path = tmp_path / f"id_{method}_0.yaml"
+            assert main(["eval", str(path), "tau", "--q", "0.1,0.2,0.3,0.4,0.5,0.6", "--qd", "1,1,1,1,1,1",
+                         "--qdd", "0,0,0,0,0,0", "--json"]) == 0
+            assert len(json.loads(capsys.readouterr().out)["value"]) == 6
+    assert written == 6 or method == "ls"
+
+
+def test_projection_moves_values_onto_the_feasible_set():
+    """Independent of the solver: a vector with friction -8.6e-9 and a body with a negative pseudo-inertia
+    eigenvalue comes back with friction 0 and every eigenvalue at least MARGIN tr(J); the moves are listed."""
+    r, _ = robot("planar2r")
+    lay = par.layout(r)
+    pi = par.numeric_values(r).copy()
+    fv = lay.index("fv_1")
+    pi[fv] = -8.6e-9
+    cols = list(lay.body[1])
+    J = par.pseudo_inertia(pi[cols])
+    w, V = np.linalg.eigh(J)
+    w[0] = -1e-6
+    pi[cols] = par.from_pseudo_inertia((V * w) @ V.T)
+    assert feasible.violations(r, pi)             # beyond round-off: named
+    out, moves = feasible.project(r, pi)
+    assert out[fv] == 0 and {m.name for m in moves} >= {"fv_1"}
+    Jp = par.pseudo_inertia(out[cols])
+    assert np.linalg.eigvalsh(Jp)[0] >= 0.99 * feasible.MARGIN * np.trace(Jp)
+    assert feasible.violations(r, out) == []
+    m, _, Ic = par.to_inertial(out[cols])
+    assert m > 0 and np.linalg.eigvalsh(Ic)[0] > 0
+
+
+def test_text_report_marks_bounds_and_moves(capsys, tmp_path):
+    data = experiment(tmp_path, "planar2r", False, 0.0)
+    code = main(["identify", "planar2r", str(data), "--method", "physical", "--out", str(tmp_path / "p.yaml")])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "at bound 0" in out and "standard parameters at a bound" in out and "fv_1" in out
