@@ -110,7 +110,8 @@ def test_identify_text_report(planar_data, capsys):
 def test_identify_out_writes_a_spec_symkin_loads(planar_data, capsys, tmp_path):
     d = planar_data[0]
     spec = tmp_path / "planar2r_identified.yaml"
-    code, out, _ = run(capsys, "identify", "planar2r", str(d / "data.csv"), "--out", str(spec), "--json")
+    code, out, _ = run(capsys, "identify", "planar2r", str(d / "data.csv"), "--method", "physical", "--out",
+                       str(spec), "--json")
     assert code == 0 and json.loads(out)["out"] == str(spec)
     robot = symkin.load(str(spec))
     assert robot.n == 2 and robot.joints[0].link.mass > 0
