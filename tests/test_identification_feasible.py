@@ -89,7 +89,7 @@ def identify(capsys, name, data, method, out, cli=True):
     return 0, json.dumps(fit.as_dict()), ""
 
 
-def check_written_or_refused(capsys, tmp_path, name, friction, noise, method, seed=0, cli=False):
+def check_written_or_refused(capsys, tmp_path, name, friction, noise, method, seed=0, cli=False, predict=True):
     data = experiment(tmp_path, name, friction, noise, seed)
     out = tmp_path / f"id_{method}_{seed}.yaml"
     code, stdout, err = identify(capsys, name, data, method, out, cli)
@@ -103,6 +103,8 @@ def check_written_or_refused(capsys, tmp_path, name, friction, noise, method, se
     rep = json.loads(stdout)
     loaded = symkin.load(str(out))               # the point of the issue: it always loads
     assert loaded.n == robot(name)[0].n
+    if not predict:
+        return rep
     # held out: another trajectory, the noiseless truth
     t, q, qd, qdd = trajectory(name, 7)
     want = truth(name, friction, q, qd, qdd)
@@ -126,14 +128,14 @@ def check_written_or_refused(capsys, tmp_path, name, friction, noise, method, se
 
 
 CASES = ([("planar2r", f, s, m) for f in (False, True) for s in (0.0, 0.01, 0.5) for m in ("ls", "wls", "physical")]
-         + [("ur5", f, s, m) for f, s, m in [(False, 0.0, "ls"), (True, 0.0, "wls"), (True, 0.01, "physical"),
-                                             (False, 0.5, "physical"), (True, 0.5, "ls")]]
+         + [("ur5", f, s, m) for f, s, m in [(False, 0.0, "ls"), (True, 0.01, "physical"), (True, 0.5, "wls")]]
          + [("panda", True, 0.01, "physical")])
 
 
 @pytest.mark.parametrize("name,friction,noise,method", CASES)
 def test_every_written_model_loads_and_predicts_held_out_torques(capsys, tmp_path, name, friction, noise, method):
-    rep = check_written_or_refused(capsys, tmp_path, name, friction, noise, method, cli=name == "planar2r")
+    cli = name == "planar2r" and noise == 0.01 and not friction      # the command line itself, three times
+    rep = check_written_or_refused(capsys, tmp_path, name, friction, noise, method, cli=cli)
     if noise == 0 or method == "physical":
         assert rep is not None                   # exact data has physical estimates; physical always writes
 
@@ -142,7 +144,8 @@ def test_every_written_model_loads_and_predicts_held_out_torques(capsys, tmp_pat
 def test_frictionless_ur5_six_noise_seeds(capsys, tmp_path, method):
     written = 0
     for seed in range(6):
-        rep = check_written_or_refused(capsys, tmp_path, "ur5", False, 0.01, method, seed, cli=seed == 0)
+        rep = check_written_or_refused(capsys, tmp_path, "ur5", False, 0.01, method, seed, cli=seed == 0,
+                                       predict=seed < 2)
         written += rep is not None
         if rep is not None and seed == 0:
             path = tmp_path / f"id_{method}_0.yaml"

@@ -299,26 +299,55 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None,
     parameters (``Ia, fv, fc >= 0``), from the robot's own parameters (each ``J`` nudged positive
     definite) or from ``start``. ``exact=True``: the prior alone subject to ``K pi = theta`` (a
     physical model with exactly these base parameters, if there is one)."""
+    lay = par.layout(robot)
+    pi0 = par.numeric_values(robot)
+    ps = pi0 if start is None else np.asarray(start, float)
+    K, b = B.K_numeric, B.count
+    if exact:        # parametric in theta alone: built once per robot
+        key = ("identification", "physical_exact", tuple(B.names), bool(friction), bool(rotor),
+               tuple(sorted((ipopt_options or {}).items())))
+        solver, value, lbx, ubx = robot.memo.get(key, lambda: _physical_nlp(robot, B, friction, rotor, None,
+                                                                           ipopt_options))
+    else:            # the data as constants: a parametric Rs would make building the Hessian 4x slower
+        solver, value, lbx, ubx = _physical_nlp(robot, B, friction, rotor, Rs, ipopt_options)
+    x0 = []
+    for cols in lay.body:
+        J0 = par.pseudo_inertia(ps[list(cols)])
+        J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
+        L0 = np.linalg.cholesky(J0)
+        x0 += [max(L0[r, c], CHOL_MIN) if r == c else L0[r, c] for r in range(4) for c in range(r + 1)]
+    for cols in lay.drive:
+        for m, c in enumerate(cols):
+            if (m == 0 and rotor) or (m > 0 and friction):
+                x0.append(max(ps[c], 0.0) if m < 3 else ps[c])
+    if exact:
+        rows = np.abs(K) @ typical(robot)
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0, ubg=0, p=np.asarray(theta, float) / rows)
+    else:
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, p=np.asarray(theta, float))
+    stats = solver.stats()
+    return np.asarray(value(sol["x"]), float).ravel(), int(stats.get("iter_count", -1))
+
+
+def _physical_nlp(robot, B, friction, rotor, Rs, ipopt_options):
+    """The NLP of :func:`physical` for ``robot``: ``(solver, pi(x), lbx, ubx)``, parametric in ``theta``;
+    ``Rs=None``: the ``exact`` problem (``theta`` scaled by each base parameter's typical size)."""
+    exact = Rs is None
     import casadi as ca
     lay = par.layout(robot)
     P = lay.size
     pi0 = par.numeric_values(robot)
-    ps = pi0 if start is None else np.asarray(start, float)
-    K = B.K_numeric
+    K, b = B.K_numeric, B.count
     s = typical(robot)
-    x, lbx, ubx, x0 = [], [], [], []
+    x, lbx, ubx = [], [], []
     pi = [None] * P
     for i, cols in enumerate(lay.body):
         L = ca.SX.zeros(4, 4)
-        J0 = par.pseudo_inertia(ps[list(cols)])
-        J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
-        L0 = np.linalg.cholesky(J0)
         for r in range(4):
             for c in range(r + 1):
                 v = ca.SX.sym(f"L{i}_{r}{c}")
                 L[r, c] = v
                 x.append(v)
-                x0.append(max(L0[r, c], CHOL_MIN) if r == c else L0[r, c])
                 lbx.append(CHOL_MIN if r == c else -np.inf)
                 ubx.append(np.inf)
         phi = par.from_pseudo_inertia(L @ L.T)
@@ -333,27 +362,26 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None,
             v = ca.SX.sym(f"d{k}_{m}")
             pi[c] = v
             x.append(v)
-            x0.append(max(ps[c], 0.0) if m < 3 else ps[c])
             lbx.append(0.0 if m < 3 else -np.inf)
             ubx.append(np.inf)
     piv = ca.vertcat(*pi)
     dev = (piv - ca.DM(pi0)) / ca.DM(s)
-    prior = PRIOR_WEIGHT * B.count * ca.sumsqr(dev) / P
-    nlp = {"x": ca.vertcat(*x)}
+    prior = PRIOR_WEIGHT * b * ca.sumsqr(dev) / P
+    xv = ca.vertcat(*x)
+    nlp = {"x": xv}
     if exact:
         rows = np.abs(K) @ s                          # each base parameter's typical size
-        nlp.update(f=prior, g=ca.mtimes(ca.DM(K / rows[:, None]), piv) - ca.DM(theta / rows))
+        t = ca.SX.sym("theta", b)
+        nlp.update(f=prior, g=ca.mtimes(ca.DM(K / rows[:, None]), piv) - t, p=t)
     else:
-        e = ca.mtimes(ca.DM(Rs), ca.mtimes(ca.DM(K), piv) - ca.DM(theta))
-        nlp["f"] = ca.sumsqr(e) + prior
+        t = ca.SX.sym("theta", b)
+        e = ca.mtimes(ca.DM(Rs), ca.mtimes(ca.DM(K), piv) - t)
+        nlp.update(f=ca.sumsqr(e) + prior, p=t)
     # the fit is in units of the noise variance, so changes of 1e-6 of it are far below statistical
     # significance: IPOPT stops there rather than creeping along the directions the data cannot see
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1000,
-            "ipopt.tol": 1e-8, "ipopt.mu_strategy": "adaptive", "ipopt.acceptable_tol": 1e-2, "ipopt.acceptable_iter": 5,
-            "ipopt.acceptable_obj_change_tol": 1e-6}
+            "ipopt.tol": 1e-8, "ipopt.mu_strategy": "adaptive", "ipopt.acceptable_tol": 1e-2,
+            "ipopt.acceptable_iter": 5, "ipopt.acceptable_obj_change_tol": 1e-6}
     opts.update(ipopt_options or {})
     solver = ca.nlpsol("physical", "ipopt", nlp, opts)
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx, **({"lbg": 0, "ubg": 0} if exact else {}))
-    stats = solver.stats()
-    value = ca.Function("pi", [ca.vertcat(*x)], [piv])(sol["x"])
-    return np.asarray(value, float).ravel(), int(stats.get("iter_count", -1))
+    return solver, ca.Function("pi", [xv], [piv]), lbx, ubx
