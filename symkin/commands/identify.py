@@ -1,5 +1,6 @@
-"""``symkin identify ROBOT DATA.csv [--method ls|wls|physical] [--json] [--out FILE] [--plot PNG]``:
-the robot's dynamic parameters from measured joint positions and torques."""
+"""``symkin identify ROBOT DATA... [--method ls|wls|physical] [--json] [--out FILE] [--plot PNG]
+[--dask ADDRESS|local:N]``: the robot's dynamic parameters from measured joint positions and torques
+(one CSV in memory, or a log of many CSV/Parquet/NPZ files streamed)."""
 from __future__ import annotations
 
 import os
@@ -11,8 +12,16 @@ from ..cli import UserError, add_robot_args, apply_params, check_output_file, lo
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("data", metavar="DATA.csv",
-                   help="CSV with columns t, q_1..q_n, tau_1..tau_n (and optionally qd_*, qdd_*)")
+    p.add_argument("data", metavar="DATA", nargs="+",
+                   help="CSV with columns t, q_1..q_n, tau_1..tau_n (and optionally qd_*, qdd_*); or many "
+                        "files and globs (.csv, .parquet, .npz), streamed in chunks")
+    p.add_argument("--dask", default=None, metavar="ADDRESS|local:N",
+                   help="run the chunks as Dask tasks on the scheduler at ADDRESS, or on a local cluster of "
+                        "N workers (pip install 'symkin[dask]')")
+    p.add_argument("--chunk-rows", type=int, default=None, metavar="N",
+                   help="rows per chunk when streaming (default 65536; memory: about 30 N n doubles)")
+    p.add_argument("--progress", action="store_true",
+                   help="show rows, rows/s and the time left on stderr even when it is not a terminal")
     p.add_argument("--method", default="ls", choices=("ls", "wls", "physical"),
                    help="ls: least squares on the base parameters (default); wls: weighted by each joint's "
                         "residual variance; physical: physically consistent standard parameters (IPOPT)")
@@ -48,16 +57,31 @@ def run(args) -> int:
             raise UserError(f"--plot {args.plot!r}: the plot is a PNG file (name it .png)")
     if args.cutoff is not None and not args.cutoff > 0:
         raise UserError("--cutoff: must be a positive frequency in Hz")
-    if not os.path.isfile(args.data):
-        raise UserError(f"{args.data}: no such file")
-    samples = read_csv(args.data, robot.n, args.cutoff)
     method = args.method
-    fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
-                   standard=bool(args.out))
+    if args.chunk_rows is not None and not args.chunk_rows >= 1:
+        raise UserError("--chunk-rows: must be a positive number of rows")
+    if streamed(args):
+        if args.plot:
+            raise UserError("--plot draws one file read in memory; a streamed log (several files, Parquet, "
+                            "NPZ, --dask or --chunk-rows) keeps no per-sample torques to plot")
+        from ..identification.stream import identify_log
+        from ..identification.logs import CHUNK
+        fit, samples = identify_log(robot, args.data, method, friction=not args.no_friction,
+                                    rotor=not args.no_rotor, standard=bool(args.out), cutoff=args.cutoff,
+                                    chunk=args.chunk_rows or CHUNK, dask=args.dask, progress=args.progress)
+        source = f"{len(samples.files)} files" if len(samples.files) > 1 else os.path.basename(samples.files[0])
+    else:
+        data = args.data[0]
+        if not os.path.isfile(data):
+            raise UserError(f"{data}: no such file")
+        samples = read_csv(data, robot.n, args.cutoff)
+        fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
+                       standard=bool(args.out))
+        source = os.path.basename(data)
     if args.out and fit.nonphysical:
         from ..identification.feasible import refusal
         raise UserError(refusal(fit))
-    note = f"{method} fit of {os.path.basename(args.data)} ({samples.N} samples)"
+    note = f"{method} fit of {source} ({fit.samples} samples)"
     if args.out:
         with writing(args.out), atomic_path(args.out) as tmp:
             output.write_model(robot, fit.standard, tmp, note, kind=output.kind_of(args.out))
@@ -69,6 +93,8 @@ def run(args) -> int:
     if args.json:
         out = {"robot": robot.name, **fit.as_dict(), "joints": robot.joint_names,
                "estimated_rates": samples.estimated, "cutoff": samples.cutoff}
+        if hasattr(samples, "files"):
+            out.update(files=samples.files, rows_per_second=samples.rows_per_s)
         if args.out:
             out["out"] = args.out
         if args.plot:
@@ -80,6 +106,14 @@ def run(args) -> int:
         if path:
             print(f"wrote {path} ({what})")
     return 0
+
+
+def streamed(args) -> bool:
+    """Whether ``identify`` streams (several files or globs, not a CSV, ``--dask``, ``--chunk-rows``)."""
+    import glob
+    d = args.data
+    return (len(d) > 1 or glob.has_magic(d[0]) or not d[0].lower().endswith(".csv") or args.dask is not None
+            or args.chunk_rows is not None)
 
 
 def report(robot, fit, samples) -> str:

@@ -32,8 +32,8 @@ from . import parameters as par
 from . import feasible
 from .base_parameters import base_parameters
 from .feasible import typical
-from .linalg import gram
 from .regressor import joint_frame_function, stacked
+from .stream import Normal
 
 METHODS = ("ls", "wls", "physical")
 #: a base parameter whose scaled pivot is below this is not excited by the trajectory
@@ -72,6 +72,7 @@ class Fit:
     base_bound: list = field(default_factory=list)     # per base parameter: "at", "beyond" or None
     roundoff: np.ndarray = field(default_factory=lambda: np.zeros(0))   # per base parameter
     roundoff_rel: float = 0.0
+    rms: np.ndarray | None = None                      # residual RMS per joint from the normal equations
 
     @property
     def rel_std(self) -> np.ndarray:
@@ -80,6 +81,8 @@ class Fit:
 
     @property
     def residual_rms(self) -> np.ndarray:
+        if self.predicted is None or self.measured is None:
+            return self.rms                              # a streamed log: from the normal equations
         return np.sqrt(np.mean((self.predicted - self.measured) ** 2, axis=0))
 
     def as_dict(self) -> dict:
@@ -140,11 +143,31 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
                          f"identification needs at least {needed_samples(b, n)} ({b} unknowns, {n} "
                          f"equations per sample), and many more to average the noise")
     W = base_regressor_rows(robot, samples, B)
-    y = samples.tau.reshape(-1)
-    norms = np.linalg.norm(W, axis=0)
+    fit = solve(robot, B, Normal.of(W, samples.tau), method, friction, rotor, standard, ipopt_options, W=W,
+                y=samples.tau.reshape(-1))
+    fit.predicted = (W @ fit.theta).reshape(-1, n)
+    fit.measured, fit.t = samples.tau, samples.t
+    return fit
+
+
+def solve(robot, B, normal, method="ls", friction=True, rotor=True, standard=False, ipopt_options=None,
+          W=None, y=None) -> Fit:
+    """The estimate of :func:`identify` from the normal equations ``normal``
+    (:class:`~symkin.identification.stream.Normal`: a whole log streamed, or one in-memory chunk);
+    ``W``, ``y`` (the stacked base regressor and torques, when in memory) allow Householder QR when the
+    Gram matrix is too ill-conditioned."""
+    n, b = robot.n, B.count
+    N = normal.samples
+    if N < needed_samples(b, n):
+        raise InputError(f"{N} samples are too few for the {b} base parameters of {robot.name}: "
+                         f"identification needs at least {needed_samples(b, n)} ({b} unknowns, {n} "
+                         f"equations per sample), and many more to average the noise")
+    A = normal.gram()
+    norms = np.sqrt(np.maximum(np.diag(A), 0.0))
     scale = np.where(norms > 0, norms, 1.0)
-    Ws = W / scale
-    ols = _QR(Ws, y)
+    ss = np.outer(scale, scale)
+    Ws = None if W is None else W / scale
+    ols = _QR.from_normal(A / ss, normal.Wty.sum(axis=0) / scale, float(normal.yty.sum()), N * n, Ws, y)
     dg = np.abs(np.diag(ols.R))            # in column order: a column not excited beyond the ones before
     missing = [k for k in range(b) if dg[k] <= EXCITATION_TOL * dg.max()]
     if missing:
@@ -157,32 +180,35 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
     sv_raw = np.linalg.svd(ols.R * scale, compute_uv=False)
     cond_raw = float(sv_raw[0] / sv_raw[-1]) if sv_raw[-1] > 0 else math.inf
     theta, cov = ols.solve(scale)
-    theta_ls, cov_ls, G = theta, cov, None
+    theta_ls, cov_ls, g = theta, cov, None
     if method in ("wls", "physical") or standard:
-        r = (y - W @ theta).reshape(-1, n)
-        dof = max(samples.N - b / n, 1.0)
-        sig = np.sqrt(np.sum(r ** 2, axis=0) / dof)
+        dof = max(N - b / n, 1.0)
+        sig = np.sqrt(normal.residual2(theta) / dof)
         sig = np.where(sig > 0, sig, max(sig.max(), 1e-12))
-        G = np.tile(1.0 / sig, samples.N)
-        wqr = _QR(Ws * G[:, None], y * G)
+        g = 1.0 / sig
+        g2 = g ** 2
+        yty_w = float(g2 @ normal.yty)
+        wqr = _QR.from_normal(normal.gram(g2) / ss, (g2 @ normal.Wty) / scale, yty_w,
+                              N * n, None if W is None else Ws * np.tile(g, N)[:, None],
+                              None if W is None else y * np.tile(g, N))
         theta, cov = wqr.solve(scale)
         if method == "ls":
             theta_w, theta, cov = theta, theta_ls, cov_ls
     fit = Fit(method, list(B.names), theta, np.sqrt(np.maximum(np.diag(cov), 0)), None,
-              samples.tau, samples.t, cond, cond_raw, samples.N)
+              None, None, cond, cond_raw, N)
     # the solver's round-off: normal equations lose cond^2 (the Gram matrix), |dz| <~ eps cond^2 |z|
     fit.roundoff_rel = ROUNDOFF_FACTOR * np.finfo(float).eps * cond ** 2
     fit.roundoff = fit.roundoff_rel * np.linalg.norm(theta * scale) / scale
     if method == "physical" or standard:
         # the wls criterion in the base parameters, in units of its residual variance (at least
         # FIT_FLOOR of the weighted torques' RMS: noise-free data has no residual to scale by)
-        floor = (FIT_FLOOR ** 2) * float(np.sum((y * G) ** 2)) / max(wqr.rows, 1)
+        floor = (FIT_FLOOR ** 2) * yty_w / max(wqr.rows, 1)
         Rs = wqr.R * scale / math.sqrt(max(wqr.res2 / max(wqr.rows - b, 1), floor, 1e-300))
         pi, iters = physical(robot, B, Rs, theta_w if method == "ls" else theta, friction, rotor, ipopt_options)
         fit.standard_names, fit.iterations = list(par.layout(robot).names), iters
         settle(fit, robot, B, pi, friction, rotor, ipopt_options)
     fit.base_bound = base_bounds(robot, B, fit)
-    fit.predicted = (W @ fit.theta).reshape(-1, n)
+    fit.rms = np.sqrt(normal.residual2(fit.theta) / max(N, 1))
     return fit
 
 
@@ -251,12 +277,16 @@ class _QR:
     within ``1e-6`` of the largest: squaring loses at most twelve of sixteen digits, far below the
     estimates' standard deviations); otherwise Householder QR."""
 
-    def __init__(self, Ws, y):
-        b = Ws.shape[1]
-        self.rows = Ws.shape[0]
+    @classmethod
+    def from_normal(cls, A, c, yy, rows, Ws=None, y=None):
+        """From ``A = Ws^T Ws``, ``c = Ws^T y``, ``yy = y^T y`` (``rows`` of them); ``Ws``, ``y`` when
+        at hand for Householder QR if ``A`` is too ill-conditioned, else an error."""
+        self = cls.__new__(cls)
+        b = A.shape[0]
+        self.rows = rows
         R = None
         try:
-            R = np.linalg.cholesky(gram(Ws)).T
+            R = np.linalg.cholesky(A).T
             d = np.abs(np.diag(R))
             if not np.all(np.isfinite(R)) or d.min() < 1e-6 * d.max():
                 R = None
@@ -264,12 +294,17 @@ class _QR:
             pass
         if R is not None:
             self.R = R
-            self.qy = np.linalg.solve(R.T, gram(Ws, y))
-            self.res2 = max(float(y @ y - self.qy @ self.qy), 0.0)
-            return
+            self.qy = np.linalg.solve(R.T, c)
+            self.res2 = max(float(yy - self.qy @ self.qy), 0.0)
+            return self
+        if Ws is None:
+            raise InputError("the log's base regressor is too ill-conditioned for the normal equations that a "
+                             "streamed log is reduced to (some base parameters are barely excited): record a "
+                             "richer trajectory, e.g. from symkin excite, or identify one file that fits in memory")
         Ra = np.linalg.qr(np.column_stack([Ws, y]), mode="r")
         self.R, self.qy = Ra[:b, :b], Ra[:b, b]
         self.res2 = float(Ra[b, b]) ** 2 if Ra.shape[0] > b else 0.0
+        return self
 
     def solve(self, scale):
         """``theta`` (unscaled) and its covariance ``s^2 (W^T W)^-1``, ``s^2`` the residual variance."""

@@ -33,3 +33,46 @@ def gram(A, B=None) -> np.ndarray:
     for s in range(0, A.shape[0], rows):
         out += A[s:s + rows].T @ B2[s:s + rows]
     return out if B.ndim == 2 else out[:, 0]
+
+
+def _openblas():
+    """``(get, set)`` of the thread count of NumPy's bundled OpenBLAS, or ``None`` (another BLAS)."""
+    import ctypes
+    import glob
+    import os
+    folder = os.path.join(os.path.dirname(np.__file__), os.pardir, "numpy.libs")
+    for path in glob.glob(os.path.join(folder, "*openblas*")):
+        try:
+            lib = ctypes.CDLL(path)
+        except OSError:
+            continue
+        for suffix in ("scipy_openblas_%s_num_threads64_", "openblas_%s_num_threads64_", "openblas_%s_num_threads"):
+            get, put = getattr(lib, suffix % "get", None), getattr(lib, suffix % "set", None)
+            if get is not None and put is not None:
+                put.argtypes = [ctypes.c_int]
+                return get, put
+    return None
+
+
+_BLAS = []
+
+
+class one_blas_thread:
+    """``with one_blas_thread(): ...`` -- NumPy's OpenBLAS on one thread inside (products of tall
+    blocks then run at full speed on a busy machine, see :func:`gram`); ``.active`` says whether it
+    could (else :func:`gram`'s small blocks are the way)."""
+
+    def __enter__(self):
+        if not _BLAS:
+            _BLAS.append(_openblas())
+        self.lib = _BLAS[0]
+        self.active = self.lib is not None
+        if self.active:
+            self.old = int(self.lib[0]())
+            self.lib[1](1)
+        return self
+
+    def __exit__(self, *exc):
+        if self.active:
+            self.lib[1](self.old)
+        return False

@@ -1,0 +1,376 @@
+"""Identification as a sum over samples: the normal equations of a log, chunk by chunk.
+
+Least squares need only ``W^T W``, ``W^T y`` and ``y^T y`` (``b x b``, ``b``, ``1``), and the weighted
+fit the same per joint: :class:`Normal` holds, per joint ``j``, ``W_j^T W_j``, ``W_j^T y_j``,
+``y_j^T y_j`` and the sample count; two of them add (:meth:`Normal.__add__`), so a log streams
+(memory: the normal equations, ``n b^2`` doubles, plus one chunk) and distributes (each Dask task
+returns the :class:`Normal` of its files; the client adds them in file order, the same code).
+:func:`~symkin.identification.estimation.solve` estimates from a :class:`Normal`; the in-memory
+``identify`` is the one-chunk case.
+
+Rates from positions, chunk by chunk: the zero-phase filter (``sosfiltfilt``) runs over each chunk
+with :func:`overlap` samples of the neighbouring chunks on both sides (the filter's impulse response
+decays below ``1e-16`` within them), so the samples kept equal the whole-file result to round-off;
+at a file's own ends the window is the file's end, handled exactly as for the whole file (odd
+extension, ``EDGE`` samples dropped). Central differences need one neighbour, inside the overlap.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+from . import data as dt
+from . import logs
+from .linalg import gram, one_blas_thread
+
+#: the filter's transient is below this (relative) at the end of the overlap
+DECAY = 1e-16
+#: base-regressor rows per evaluation (bounds the W block: rows * n * b doubles)
+EVAL_ROWS = 4096
+
+
+@dataclass
+class Normal:
+    """The normal equations of ``samples`` samples: per joint ``WtW[j]``, ``Wty[j]``, ``yty[j]``."""
+    WtW: np.ndarray
+    Wty: np.ndarray
+    yty: np.ndarray
+    samples: int = 0
+    files: int = 0
+
+    @classmethod
+    def zeros(cls, n, b):
+        return cls(np.zeros((n, b, b)), np.zeros((n, b)), np.zeros(n), 0, 0)
+
+    @classmethod
+    def of(cls, W, tau):
+        """From the stacked base regressor ``W`` (``N n x b``, state-major) and ``tau`` (``N x n``)."""
+        N, n = tau.shape
+        out = cls.zeros(n, W.shape[1])
+        for s in range(0, N, EVAL_ROWS):
+            Wk = W[s * n:(s + EVAL_ROWS) * n].reshape(-1, n, W.shape[1])
+            out.add_rows(np.ascontiguousarray(Wk.transpose(1, 0, 2)), tau[s:s + EVAL_ROWS])
+        return out
+
+    def add_rows(self, Wj, tau):
+        """Accumulate ``Wj`` (``n x N x b``: joint by joint, C-contiguous) and ``tau`` (``N x n``)."""
+        with one_blas_thread() as blas:
+            for j in range(tau.shape[1]):
+                A = Wj[j]
+                self.WtW[j] += A.T @ A if blas.active else gram(A)
+                self.Wty[j] += A.T @ tau[:, j] if blas.active else gram(A, tau[:, j])
+                self.yty[j] += float(tau[:, j] @ tau[:, j])
+        self.samples += tau.shape[0]
+
+    def gram(self, weights=None) -> np.ndarray:
+        """``sum_j w_j W_j^T W_j`` (``w = 1`` by default)."""
+        return self.WtW.sum(axis=0) if weights is None else np.einsum("j,jab->ab", weights, self.WtW)
+
+    def __add__(self, other):
+        return Normal(self.WtW + other.WtW, self.Wty + other.Wty, self.yty + other.yty,
+                      self.samples + other.samples, self.files + other.files)
+
+    @property
+    def n(self):
+        return self.WtW.shape[0]
+
+    def residual2(self, theta) -> np.ndarray:
+        """Per joint ``|y_j - W_j theta|^2``."""
+        quad = np.einsum("jab,a,b->j", self.WtW, theta, theta)
+        return np.maximum(self.yty - 2 * self.Wty @ theta + quad, 0.0)
+
+
+# ----------------------------------------------------------------------------
+# rates chunk by chunk
+
+
+def filter_of(h, cutoff, where="data"):
+    """``(sos, cutoff)`` of the zero-phase filter of :func:`~symkin.identification.data.estimate_rates`
+    at sampling step ``h``."""
+    from scipy.signal import butter
+    fs = 1.0 / h
+    cutoff = min(dt.CUTOFF, fs / 5) if cutoff is None else float(cutoff)
+    if not 0 < cutoff < fs / 2:
+        raise InputError(f"--cutoff {cutoff:g} Hz: must be above 0 and below half the sampling rate ({fs / 2:g} Hz)")
+    return butter(4, cutoff, fs=fs, output="sos"), cutoff
+
+
+def overlap(sos) -> int:
+    """Samples on each side of a chunk after which the filter's transient is below :data:`DECAY`
+    (from its slowest pole), plus its padding and the differences' two neighbours."""
+    from scipy.signal import sos2zpk
+    _, p, _ = sos2zpk(sos)
+    r = float(np.max(np.abs(p)))
+    decay = math.ceil(math.log(DECAY) / math.log(r)) if 0 < r < 1 else 1000
+    return decay + 3 * (2 * len(sos) + 1) + 4
+
+
+def windows(chunks, L):
+    """From ``(first_row, array)`` chunks of one file: ``(window, lo, hi, first, last)`` with every row
+    of the file in exactly one ``window[lo:hi]`` and ``L`` rows (or the file's end) around it."""
+    buf, buf_start, out_start = None, 0, 0
+    for _, arr in chunks:
+        buf = arr if buf is None else np.vstack([buf, arr])
+        end = buf_start + len(buf)
+        stop = end - L
+        if stop - out_start >= L:                    # enough for a window with L rows of look-ahead
+            w0 = max(0, out_start - L)
+            win = buf[w0 - buf_start:]
+            yield win, out_start - w0, stop - w0, w0 == 0, False
+            out_start = stop
+            keep = max(0, out_start - L)
+            buf, buf_start = buf[keep - buf_start:], keep
+    if buf is None:
+        return
+    w0 = max(0, out_start - L)
+    win = buf[w0 - buf_start:]
+    yield win, out_start - w0, len(win), w0 == 0, True
+
+
+def rates(win, lo, hi, first, last, sos, n):
+    """``(t, q, qd, qdd, tau)`` of ``win[lo:hi]`` (columns ``t, q, tau``) by the zero-phase filter and
+    central differences over the whole window; the file's first/last ``EDGE`` samples dropped."""
+    from scipy.signal import sosfiltfilt
+    t, q, tau = win[:, 0], win[:, 1:1 + n], win[:, 1 + n:1 + 2 * n]
+    qf = sosfiltfilt(sos, q, axis=0)
+    tf = sosfiltfilt(sos, tau, axis=0)
+    qd = np.gradient(qf, t, axis=0)
+    qdd = np.gradient(qd, t, axis=0)
+    a = max(lo, dt.EDGE) if first else lo
+    b = min(hi, len(win) - dt.EDGE) if last else hi
+    s = slice(a, b)
+    return t[s], qf[s], qd[s], qdd[s], tf[s]
+
+
+def file_states(path, lay, n, cutoff=None, chunk=logs.CHUNK):
+    """``(t, q, qd, qdd, tau)`` blocks of one file (rates from the file, or estimated by chunks)."""
+    it = logs.blocks(path, lay, chunk)
+    if lay.rates:
+        prev_t = None
+        for start, arr in it:
+            _check_time(path, arr[:, 0], start, prev_t)
+            prev_t = arr[-1, 0]
+            yield arr[:, 0], arr[:, 1:1 + n], arr[:, 1 + 2 * n:1 + 3 * n], arr[:, 1 + 3 * n:1 + 4 * n], \
+                arr[:, 1 + n:1 + 2 * n]
+        return
+    first = next(it, None)
+    if first is None:
+        raise InputError(f"{path}: no data rows")
+    start0, arr0 = first
+    t0 = arr0[:, 0]
+    if len(t0) < 2:
+        raise InputError(f"{path}: too few samples to estimate qd and qdd (or give qd_i and qdd_i columns)")
+    h = float(np.mean(np.diff(t0)))
+    sos, cutoff = filter_of(h, cutoff, path)
+    L = overlap(sos)
+    state = {"prev": None, "h": h}
+
+    def checked():
+        for start, arr in _chain([(start0, arr0)], it):
+            _check_time(path, arr[:, 0], start, state["prev"], h)
+            state["prev"] = arr[-1, 0]
+            yield start, arr
+    total = 0
+    for win, lo, hi, f0, f1 in windows(checked(), L):
+        if f0 and f1 and len(win) < 2 * dt.EDGE + 16:
+            raise InputError(f"{path}: {len(win)} samples; estimating qd and qdd needs at least "
+                             f"{2 * dt.EDGE + 16} (or give qd_i and qdd_i columns)")
+        out = rates(win, lo, hi, f0, f1, sos, n)
+        total += len(out[0])
+        if len(out[0]):
+            yield out
+
+
+def _chain(a, b):
+    yield from a
+    yield from b
+
+
+def _check_time(path, t, start, prev, h=None):
+    full = t if prev is None else np.concatenate([[prev], t])
+    d = np.diff(full)
+    if len(d) and np.any(d <= 0):
+        k = int(np.argmax(d <= 0))
+        row = start + k + (0 if prev is None else -1) + 2
+        raise InputError(f"{path} row {row}: t = {full[k + 1]:g} does not increase (previous {full[k]:g})")
+    if h is not None and len(d) and np.max(np.abs(d - h)) > 0.01 * h:
+        raise InputError(f"{path}: t is not uniformly sampled (steps from {d.min():g} to {d.max():g} s); "
+                         f"estimating qd and qdd needs a fixed rate (or give qd_i and qdd_i columns)")
+
+
+# ----------------------------------------------------------------------------
+# the normal equations of files
+
+
+def regressor_function(robot, B):
+    """The CasADi function whose columns are ``B``'s base regressor (and the column selection)."""
+    from .base_parameters import base_parameters
+    from .regressor import joint_frame_function
+    if B.independent == base_parameters(robot, numeric=True, exact=False).independent:
+        return robot.function("base_regressor"), None
+    return joint_frame_function(robot), list(B.independent)
+
+
+def states_normal(robot, B, states, progress=None) -> Normal:
+    """The :class:`Normal` of ``(t, q, qd, qdd, tau)`` blocks."""
+    Y = block_regressor(robot, B)
+    out = Normal.zeros(robot.n, B.count)
+    for t, q, qd, qdd, tau in states:
+        for s in range(0, len(t), EVAL_ROWS):
+            e = slice(s, s + EVAL_ROWS)
+            out.add_rows(Y(q[e], qd[e], qdd[e]), tau[e])
+        if progress is not None:
+            progress.add(len(t))
+    return out
+
+
+def block_regressor(robot, B):
+    """``Y(q, qd, qdd)`` -> ``(n, k, b)`` (joint by joint) for up to :data:`EVAL_ROWS` states: the base
+    regressor compiled to C once (cached on disk), mapped over the block; CasADi's virtual machine
+    when there is no C compiler."""
+    key = ("identification", "block_regressor", tuple(B.names))
+    return robot.memo.get(key, lambda: _BlockRegressor(robot, B))
+
+
+class _BlockRegressor:
+    def __init__(self, robot, B):
+        import re
+
+        import casadi as ca
+        f, self.cols = regressor_function(robot, B)
+        x = f.sx_in()
+        tag = re.sub(r"\W", "_", f"symkin_{robot.name}_{f.name()}")
+        dense = ca.Function(f"{tag}_dense", x, [ca.densify(f(*x))])
+        try:
+            from ..codegen import compiled
+            dense = compiled.compiled_functions([dense], tag)[0]
+            self.backend = "c"
+        except (RuntimeError, OSError):
+            self.backend = "casadi"
+        self.m, self.n = EVAL_ROWS, robot.n
+        F = dense.map(self.m, "serial")
+        self._buf, self._run = F.buffer()
+        self._ins = [np.zeros(F.nnz_in(i)) for i in range(F.n_in())]
+        self._out = np.zeros(F.nnz_out(0))
+        for i, a in enumerate(self._ins):
+            self._buf.set_arg(i, memoryview(a))
+        self._buf.set_res(0, memoryview(self._out))
+        self.width = F.size2_out(0) // self.m
+
+    def __call__(self, q, qd, qdd):
+        k, m, n = len(q), self.m, self.n
+        for a, x in zip(self._ins, (q, qd, qdd)):
+            x = np.asarray(x, float)
+            if k < m:
+                x = np.vstack([x, np.repeat(x[-1:], m - k, axis=0)])
+            a[:] = x.reshape(-1)            # (m, n) C order = the n x m input, column-major
+        self._run()
+        W = self._out.reshape(m, self.width, n)[:k]      # column-major n x (m b): [state, column, joint]
+        if self.cols is not None:
+            W = W[:, self.cols, :]
+        return np.ascontiguousarray(W.transpose(2, 0, 1))
+
+
+def file_normal(robot, B, path, lay, cutoff=None, chunk=logs.CHUNK, progress=None) -> Normal:
+    """The :class:`Normal` of one file."""
+    out = states_normal(robot, B, file_states(path, lay, robot.n, cutoff, chunk), progress)
+    out.files = 1
+    return out
+
+
+class Progress:
+    """``rows, rows/s, time left`` on stderr (one line rewritten in place; only on a terminal unless
+    ``force``)."""
+
+    def __init__(self, total_rows=None, total_bytes=None, force=False, stream=None):
+        self.stream = stream or sys.stderr
+        self.on = force or bool(getattr(self.stream, "isatty", lambda: False)())
+        self.total, self.rows, self.t0, self.last = total_rows, 0, time.perf_counter(), 0.0
+
+    def add(self, k):
+        self.rows += k
+        now = time.perf_counter()
+        if self.on and now - self.last > 0.5:
+            self.last = now
+            self.show(now)
+
+    def show(self, now=None):
+        now = now or time.perf_counter()
+        rate = self.rows / max(now - self.t0, 1e-9)
+        left = ""
+        if self.total:
+            left = f", {max(self.total - self.rows, 0) / max(rate, 1e-9):.0f} s left ({100 * self.rows / self.total:.0f} %)"
+        self.stream.write(f"\r{self.rows:,} rows, {rate:,.0f} rows/s{left}   ")
+        self.stream.flush()
+
+    def done(self):
+        if self.on:
+            self.show()
+            self.stream.write("\n")
+            self.stream.flush()
+
+    @property
+    def rate(self):
+        return self.rows / max(time.perf_counter() - self.t0, 1e-9)
+
+
+def log_normal(robot, B, files, cutoff=None, chunk=logs.CHUNK, dask=None, progress=False, friction=True,
+               rotor=True) -> Normal:
+    """The :class:`Normal` of a log (files already expanded): file by file here, or one Dask task per
+    file on the cluster ``dask`` (an address, ``local:N`` or a ``distributed.Client``); the sums are
+    added in file order either way."""
+    lay = logs.check_same(files, robot.n)
+    if dask is None:
+        total, _ = logs.size_hint(files)
+        bar = Progress(total, force=progress is True)
+        parts = [file_normal(robot, B, f, lay, cutoff, chunk, bar) for f in files]
+        bar.done()
+    else:
+        from .cluster import map_files
+        parts = map_files(robot, B, files, lay, cutoff, chunk, dask, friction, rotor)
+    out = Normal.zeros(robot.n, B.count)
+    for p in parts:
+        out = out + p
+    return out
+
+
+@dataclass
+class LogInfo:
+    """What a streamed identification read: ``files``, ``estimated`` (rates from positions), the
+    ``cutoff`` (Hz, of the first file), ``rows_per_s`` (wall clock, reading to normal equations)."""
+    files: list
+    estimated: bool
+    cutoff: float | None
+    rows_per_s: float
+    seconds: float
+
+
+def identify_log(robot, patterns, method="ls", friction=True, rotor=True, standard=False, cutoff=None,
+                 chunk=logs.CHUNK, dask=None, progress=False, ipopt_options=None):
+    """``(Fit, LogInfo)``: :func:`~symkin.identification.estimation.identify` over a log (files and
+    globs: CSV, Parquet, NPZ), streamed chunk by chunk or (``dask``) on a Dask cluster."""
+    from .base_parameters import base_parameters
+    from .estimation import METHODS, solve
+    if method not in METHODS:
+        raise InputError(f"--method {method!r}: pick one of {', '.join(METHODS)}")
+    if robot.free_parameters:
+        names = ", ".join(map(str, robot.free_parameters))
+        raise InputError(f"parameters {names} have no value; give them with --param NAME=VALUE")
+    files = logs.expand(patterns)
+    lay = logs.check_same(files, robot.n)
+    B = base_parameters(robot, numeric=True, friction=friction, rotor=rotor, exact=False)
+    t0 = time.perf_counter()
+    normal = log_normal(robot, B, files, cutoff, chunk, dask, progress, friction, rotor)
+    seconds = time.perf_counter() - t0
+    fit = solve(robot, B, normal, method, friction, rotor, standard, ipopt_options)
+    fc = None
+    if not lay.rates:
+        first = next(logs.blocks(files[0], lay, 64), None)
+        if first is not None and len(first[1]) >= 2:
+            fc = filter_of(float(np.mean(np.diff(first[1][:, 0]))), cutoff)[1]
+    return fit, LogInfo(files, not lay.rates, fc, normal.samples / max(seconds, 1e-9), seconds)
