@@ -1,4 +1,5 @@
-"""``symkin eval ROBOT QUANTITY --q Q ...``: the numeric value of one quantity."""
+"""``symkin eval ROBOT QUANTITY --q Q ...``: the numeric value of one quantity; ``--input LOG... --out
+OUT.parquet|csv``: its values at every state of a log (:mod:`symkin.batch`)."""
 from __future__ import annotations
 
 import numpy as np
@@ -10,7 +11,12 @@ from ..functions import QUANTITIES, evaluable
 def add_args(p):
     add_robot_args(p)
     p.add_argument("quantity", metavar="QUANTITY", help=f"one of {', '.join(evaluable())}")
-    p.add_argument("--q", required=True, help="joint positions, comma-separated")
+    p.add_argument("--q", default=None, help="joint positions, comma-separated (required without --input)")
+    p.add_argument("--input", nargs="+", default=None, metavar="FILE_OR_GLOB",
+                   help="evaluate at every state of these files (.csv, .parquet, .npz; columns q_i and, as the "
+                        "quantity needs, qd_i, qdd_i, tau_i), streamed in chunks; needs --out")
+    p.add_argument("--out", default=None, metavar="OUT.parquet|csv",
+                   help="with --input: the file of values (columns t, then NAME_1.. or NAME_i_j)")
     p.add_argument("--qd", help="joint velocities")
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
@@ -55,6 +61,10 @@ def check_options(args):
 def run(args) -> int:
     if args.quantity not in evaluable():
         raise UserError(f"unknown quantity {args.quantity!r}; pick one of {', '.join(evaluable())}")
+    if args.input is not None or args.out is not None:
+        return run_batch(args)
+    if args.q is None:
+        raise UserError("--q is required (or --input FILE... --out OUT.parquet for a whole log)")
     check_options(args)
     robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
@@ -71,4 +81,26 @@ def run(args) -> int:
     else:
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(value)
+    return 0
+
+
+def run_batch(args) -> int:
+    """``--input ... --out ...``: the quantity over a log, written as a table."""
+    import sys
+
+    from ..batch import evaluate
+    from ..cli import check_output_file, writing
+    if args.input is None or args.out is None:
+        raise UserError("--input and --out go together: symkin eval ROBOT QUANTITY --input FILE... --out OUT.parquet")
+    given = [k for k in ("q", "qd", "qdd", "tau", "frame", "wrench", "point", "link") if getattr(args, k) is not None]
+    if given:
+        raise UserError(f"--input reads the states from the files; {', '.join('--' + k for k in given)} "
+                        f"do not apply")
+    check_output_file(args.out)
+    if not args.out.lower().endswith((".parquet", ".pq", ".csv")):
+        raise UserError(f"--out {args.out!r}: batch values are written as .parquet or .csv")
+    robot = apply_params(load_robot(args), args.param)
+    with writing(args.out):
+        rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction)
+    print(f"wrote {args.out} ({rows} rows of {args.quantity})", file=sys.stderr)
     return 0

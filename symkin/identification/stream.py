@@ -231,49 +231,23 @@ def states_normal(robot, B, states, progress=None) -> Normal:
 
 def block_regressor(robot, B):
     """``Y(q, qd, qdd)`` -> ``(n, k, b)`` (joint by joint) for up to :data:`EVAL_ROWS` states: the base
-    regressor compiled to C once (cached on disk), mapped over the block; CasADi's virtual machine
-    when there is no C compiler."""
+    regressor through :class:`symkin.batch.BlockFunction` (compiled to C once, cached on disk)."""
     key = ("identification", "block_regressor", tuple(B.names))
     return robot.memo.get(key, lambda: _BlockRegressor(robot, B))
 
 
 class _BlockRegressor:
     def __init__(self, robot, B):
-        import re
-
-        import casadi as ca
+        from ..batch import BlockFunction
         f, self.cols = regressor_function(robot, B)
-        x = f.sx_in()
-        tag = re.sub(r"\W", "_", f"symkin_{robot.name}_{f.name()}")
-        dense = ca.Function(f"{tag}_dense", x, [ca.densify(f(*x))])
-        try:
-            from ..codegen import compiled
-            dense = compiled.compiled_functions([dense], tag)[0]
-            self.backend = "c"
-        except (RuntimeError, OSError):
-            self.backend = "casadi"
-        self.m, self.n = EVAL_ROWS, robot.n
-        F = dense.map(self.m, "serial")
-        self._buf, self._run = F.buffer()
-        self._ins = [np.zeros(F.nnz_in(i)) for i in range(F.n_in())]
-        self._out = np.zeros(F.nnz_out(0))
-        for i, a in enumerate(self._ins):
-            self._buf.set_arg(i, memoryview(a))
-        self._buf.set_res(0, memoryview(self._out))
-        self.width = F.size2_out(0) // self.m
+        self.F = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_stream", EVAL_ROWS)
+        self.backend = self.F.backend
 
     def __call__(self, q, qd, qdd):
-        k, m, n = len(q), self.m, self.n
-        for a, x in zip(self._ins, (q, qd, qdd)):
-            x = np.asarray(x, float)
-            if k < m:
-                x = np.vstack([x, np.repeat(x[-1:], m - k, axis=0)])
-            a[:] = x.reshape(-1)            # (m, n) C order = the n x m input, column-major
-        self._run()
-        W = self._out.reshape(m, self.width, n)[:k]      # column-major n x (m b): [state, column, joint]
+        W = self.F(q, qd, qdd)                          # (k, n, columns)
         if self.cols is not None:
-            W = W[:, self.cols, :]
-        return np.ascontiguousarray(W.transpose(2, 0, 1))
+            W = W[:, :, self.cols]
+        return np.ascontiguousarray(W.transpose(1, 0, 2))
 
 
 def file_normal(robot, B, path, lay, cutoff=None, chunk=logs.CHUNK, progress=None) -> Normal:

@@ -1,0 +1,192 @@
+"""Batch evaluation of a quantity over many states: a log (files), or arrays in memory.
+
+``symkin.batch.evaluate(robot, "tau", dataset)`` evaluates ``robot.function(name)`` at every state
+of ``dataset``:
+
+* a file, a glob or a list of them (``.csv``, ``.parquet``, ``.npz``, columns named as ``identify``
+  reads them: ``q_1..q_n`` and, as the quantity needs them, ``qd_*``, ``qdd_*``, ``tau_*``; a ``t``
+  column is carried over), read in chunks;
+* a mapping of arrays ``{"q": (N, n), "qd": ..., ...}``.
+
+It returns the values, ``(N, rows)`` for a vector quantity, ``(N, rows, cols)`` for a matrix one
+(``N`` values for a scalar), or with ``out="values.parquet"`` (or ``.csv``) streams them to that
+file, chunk by chunk, and returns the number of rows written: columns ``t`` (when the input has it),
+then ``NAME_1..NAME_r`` (a vector) or ``NAME_i_j`` (a matrix, 1-based), written to a temporary file
+renamed at the end (an error leaves nothing). Each chunk runs the function compiled to C once
+(cached on disk) and mapped over :data:`BLOCK` states; CasADi's virtual machine without a compiler.
+The command line is ``symkin eval ROBOT QUANTITY --input FILE_OR_GLOB... --out OUT.parquet|csv``.
+"""
+from __future__ import annotations
+
+import os
+import re
+
+import numpy as np
+
+from .errors import InputError
+
+#: states per evaluation of the mapped function
+BLOCK = 4096
+
+
+class BlockFunction:
+    """``f`` (an SX Function of vector inputs) densified, compiled to C when a compiler is there, and
+    mapped over :data:`BLOCK` states; called with ``(k, size_in)`` arrays (``k <= BLOCK``) it returns
+    ``(k, rows, cols)`` values."""
+
+    def __init__(self, f, tag, m=BLOCK):
+        import casadi as ca
+        x = f.sx_in()
+        tag = re.sub(r"\W", "_", tag)
+        y = f(*x)
+        dense = ca.Function(f"{tag}_dense", x, [ca.densify(y if f.n_out() == 1 else y[0])])
+        self.backend = "casadi"
+        try:
+            from .codegen import compiled
+            dense = compiled.compiled_functions([dense], tag)[0]
+            self.backend = "c"
+        except (RuntimeError, OSError):
+            pass
+        self.m = m
+        self.rows, self.cols = f.size1_out(0), f.size2_out(0)
+        self.sizes = [f.size1_in(i) * f.size2_in(i) for i in range(f.n_in())]
+        F = dense.map(m, "serial")
+        self._buf, self._run = F.buffer()
+        self._ins = [np.zeros(F.nnz_in(i)) for i in range(F.n_in())]
+        self._out = np.zeros(F.nnz_out(0))
+        for i, a in enumerate(self._ins):
+            self._buf.set_arg(i, memoryview(a))
+        self._buf.set_res(0, memoryview(self._out))
+
+    def __call__(self, *args):
+        k, m = len(args[0]), self.m
+        for a, x in zip(self._ins, args):
+            x = np.asarray(x, float).reshape(k, -1)
+            if k < m:
+                x = np.vstack([x, np.repeat(x[-1:], m - k, axis=0)])
+            a[:] = x.reshape(-1)             # (m, size) C order = size x m column-major
+        self._run()
+        # the output rows x (m cols) column-major: [state, col, row]
+        return self._out.reshape(m, self.cols, self.rows)[:k].transpose(0, 2, 1).copy()
+
+
+def block_function(robot, name, **opts):
+    """The :class:`BlockFunction` of ``robot.function(name, **opts)`` (cached on the robot)."""
+    key = ("functions", "batch_block", name, tuple(sorted(opts.items())))
+    if key not in robot.memo:
+        f = robot.function(name, **opts)
+        robot.memo[key] = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_batch")
+    return robot.memo[key]
+
+
+def _inputs(name):
+    from .functions import QUANTITIES
+    if name not in QUANTITIES:
+        from .functions import evaluable
+        raise InputError(f"unknown quantity {name!r}; pick one of {', '.join(evaluable())}")
+    ins = tuple(QUANTITIES[name].inputs)
+    bad = [i for i in ins if i not in ("q", "qd", "qdd", "tau")]
+    if bad:
+        raise InputError(f"{name} takes {', '.join(bad)}, which a log has no column for; batch evaluation "
+                         f"covers the quantities of q, qd, qdd and tau")
+    return ins
+
+
+def columns(name, rows, cols, kind):
+    """The output column names of ``name`` (see the module docstring)."""
+    if kind == "scalar" or rows * cols == 1:
+        return [name]
+    if kind != "matrix":
+        return [f"{name}_{i + 1}" for i in range(rows * cols)]
+    return [f"{name}_{i + 1}_{j + 1}" for i in range(rows) for j in range(cols)]
+
+
+def evaluate(robot, name, dataset, out=None, chunk=None, friction=True):
+    """The values of quantity ``name`` over ``dataset``, or (``out``) the number of rows written to it
+    (see the module docstring)."""
+    from .functions import QUANTITIES
+    from .identification import logs
+    ins = _inputs(name)
+    if robot.free_parameters:
+        names = ", ".join(map(str, robot.free_parameters))
+        raise InputError(f"parameters {names} have no value; give them with --param NAME=VALUE")
+    opts = {"friction": friction} if "friction" in QUANTITIES[name].options else {}
+    F = block_function(robot, name, **opts)
+    kind = QUANTITIES[name].kind
+    names = columns(name, F.rows, F.cols, kind)
+    chunk = chunk or logs.CHUNK
+    if isinstance(dataset, dict):
+        arrays = [np.atleast_2d(np.asarray(dataset[k], float)) for k in ins]
+        vals = np.concatenate([F(*(a[s:s + BLOCK] for a in arrays)) for s in range(0, len(arrays[0]), BLOCK)]) \
+            if len(arrays[0]) else np.zeros((0, F.rows, F.cols))
+        return _shape(vals, kind)
+    files = logs.expand([dataset] if isinstance(dataset, (str, os.PathLike)) else list(dataset))
+    if out is not None and os.path.abspath(out) in {os.path.abspath(f) for f in files}:
+        raise InputError(f"--out {out}: it is one of the input files; write the values elsewhere")
+    need = [f"{k}_{i}" for k in ins for i in range(1, robot.n + 1)]
+    first_cols = None
+    for f in files:
+        cols = logs.header(f)
+        missing = [c for c in need if c not in cols]
+        if missing:
+            raise InputError(f"{f}: no column{'s' if len(missing) > 1 else ''} {', '.join(missing[:6])} "
+                             f"({name} needs {', '.join(k + '_1..' + k + '_' + str(robot.n) for k in ins)})")
+        has_t = "t" in cols
+        if first_cols is None:
+            first_cols = (cols, has_t)
+        elif has_t != first_cols[1]:
+            raise InputError(f"{f}: its columns differ from {files[0]}'s (one has t, the other not)")
+    has_t = first_cols[1]
+    lay = logs.Layout(tuple((["t"] if has_t else []) + need), False)
+
+    def chunks():
+        for f in files:
+            for _, arr in logs.blocks(f, lay, chunk):
+                k0 = 1 if has_t else 0
+                parts = [arr[:, k0 + j * robot.n:k0 + (j + 1) * robot.n] for j in range(len(ins))]
+                vals = np.concatenate([F(*(p[s:s + BLOCK] for p in parts)) for s in range(0, len(arr), BLOCK)])
+                yield (arr[:, 0] if has_t else None), vals.reshape(len(arr), -1)
+    if out is None:
+        got = [v for _, v in chunks()]
+        vals = np.concatenate(got) if got else np.zeros((0, F.rows * F.cols))
+        return _shape(vals.reshape(-1, F.rows, F.cols), kind)
+    return write_table(out, (["t"] if has_t else []) + names, chunks())
+
+
+def _shape(vals, kind):
+    if kind == "scalar":
+        return vals.reshape(len(vals))
+    if kind != "matrix":
+        return vals.reshape(len(vals), -1)
+    return vals
+
+
+def write_table(path, names, chunks) -> int:
+    """Write ``(t or None, values)`` chunks as a table to ``path`` (``.parquet`` or ``.csv``) through a
+    temporary file renamed at the end; the number of rows."""
+    from .output import atomic_path
+    low = str(path).lower()
+    if not low.endswith((".parquet", ".pq", ".csv")):
+        raise InputError(f"--out {path!r}: batch values are written as .parquet or .csv")
+    rows = 0
+    with atomic_path(path) as tmp:
+        if low.endswith(".csv"):
+            with open(tmp, "w", encoding="utf-8", newline="") as fh:
+                fh.write(",".join(names) + "\n")
+                for t, v in chunks:
+                    block = v if t is None else np.column_stack([t, v])
+                    np.savetxt(fh, block, delimiter=",", fmt="%.17g")
+                    rows += len(block)
+        else:
+            from .identification.logs import _pyarrow
+            _pyarrow("writing Parquet")
+            import pyarrow as pa
+            import pyarrow.parquet as pq
+            schema = pa.schema([(c, pa.float64()) for c in names])
+            with pq.ParquetWriter(str(tmp), schema) as w:
+                for t, v in chunks:
+                    block = v if t is None else np.column_stack([t, v])
+                    w.write_table(pa.Table.from_arrays([pa.array(block[:, k]) for k in range(block.shape[1])],
+                                                       schema=schema))
+                    rows += len(block)
+    return rows
