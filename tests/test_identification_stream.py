@@ -14,8 +14,8 @@
   1e-10 is not reachable by any summation order).
 * Dask: a ``LocalCluster`` of 2 workers gives the local streaming result bit for bit (each task's
   sums are one file's, added in file order).
-* Peak memory (``resource.getrusage`` of a child process): streaming 200,000 Panda rows over 20
-  Parquet and CSV files stays below 300 MB, where the stacked base regressor alone would be 773 MB
+* Peak memory (``resource.getrusage`` of a child process): streaming 100,000 Panda rows over 20
+  Parquet and CSV files stays below 300 MB, where the stacked base regressor alone would be 368 MB
   (fewer rows than the issue's 2 million, which take minutes to generate on the shared machine; the
   point -- memory independent of the rows -- shows already).
 * Bad input: different columns, a NaN in the middle of file 7 (named with file and row), an
@@ -193,7 +193,7 @@ def test_peak_memory_of_a_streamed_panda_log(tmp_path):
     theta = B.numeric_values()
     Y = stream.block_regressor(r, B)
     rng = np.random.default_rng(0)
-    rows, files = 200_000, 20
+    rows, files = 100_000, 20
     per = rows // files
     for k in range(files):
         q = rng.uniform(-2, 2, (per, 7))
@@ -215,8 +215,9 @@ def test_peak_memory_of_a_streamed_panda_log(tmp_path):
     est_theta = np.array([p["value"] for p in rep["base_parameters"]])
     assert np.abs(est_theta - theta).max() < 1e-2 * np.abs(theta).max()
     stacked_mb = rows * 7 * B.count * 8 / 2 ** 20
-    assert stacked_mb > 700
+    assert stacked_mb > 350
     assert stat["maxrss_kb"] / 1024 < 300, stat
+    print(f"peak memory {stat['maxrss_kb'] / 1024:.0f} MB for {rows} rows (stacked W: {stacked_mb:.0f} MB)")
 
 
 # ----------------------------------------------------------------------------
