@@ -10,6 +10,13 @@
   torques from symkin's own model plus noise), ``ls``, ``wls`` and ``physical``; the first call
   includes building the CasADi functions, the second is warm; and ``symkin identify`` on the same
   data as a CSV, process start to exit. Target: under 2 s.
+* streaming (``--stream-rows``, default 400,000): ``identify --method ls`` of a Panda log of that
+  many rows over 8 Parquet files (positions, rates and torques given), rows per second from reading
+  to the normal equations, on this machine and on a 2-worker ``LocalCluster`` (``--dask``), and the
+  fraction of the machine's floating-point rate the accumulation ``W_j^T W_j`` (``2 n b^2`` flop per
+  row: 67 kflop for the Panda's 69 base parameters) reaches, against one NumPy ``A^T A`` of the
+  same shape per core; and ``symkin eval panda tau --input ... --out tau.parquet`` rows per second.
+  Goal: 1 million rows/s on 2 cores.
 * base_parameters(): a fresh 7-DoF robot each time, the built-in Panda (symbolic geometry: exact
   coefficients) and the example-robot-data Panda and xArm7 URDFs (numeric). Target: under 10 s.
 """
@@ -116,23 +123,83 @@ def base_parameters_timing():
     return out
 
 
+def streaming_timing(rows, tmp, dask=True):
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    import symkin
+    from symkin import batch
+    from symkin.identification import stream
+    from symkin.identification.base_parameters import base_parameters
+    from symkin.identification.linalg import one_blas_thread
+    print(f"\n== streaming identify ls: a Panda log of {rows:,} rows over 8 Parquet files")
+    robot = symkin.load("panda")
+    B = base_parameters(robot, numeric=True, exact=False)
+    theta = B.numeric_values()
+    Y = stream.block_regressor(robot, B)
+    rng = np.random.default_rng(0)
+    files, per = [], rows // 8
+    for k in range(8):
+        q = rng.uniform(-2, 2, (per, 7))
+        qd, qdd = rng.normal(size=(2, per, 7))
+        T = np.concatenate([np.einsum("jkb,b->kj", Y(q[s:s + 4096], qd[s:s + 4096], qdd[s:s + 4096]), theta)
+                            for s in range(0, per, 4096)]) + rng.normal(size=(per, 7)) * 0.01
+        cols = {"t": (k * per + np.arange(per)) * 1e-3}
+        for name, a in (("q", q), ("qd", qd), ("qdd", qdd), ("tau", T)):
+            for i in range(7):
+                cols[f"{name}_{i + 1}"] = a[:, i]
+        path = tmp / f"log{k}.parquet"
+        pq.write_table(pa.table(cols), path)
+        files.append(str(path))
+    out = {}
+    fit, info = stream.identify_log(robot, files, "ls")
+    out["local"] = info.rows_per_s
+    print(f"this machine: {info.rows_per_s:,.0f} rows/s ({info.seconds:.1f} s; evaluation backend {Y.backend})")
+    flop = 2 * 7 * B.count ** 2
+    A = rng.normal(size=(4096, B.count))
+    with one_blas_thread():
+        t0 = time.perf_counter()
+        for _ in range(20):
+            A.T @ A
+        peak = 20 * 2 * 4096 * B.count ** 2 / (time.perf_counter() - t0)
+    print(f"accumulation: {flop / 1e3:.0f} kflop per row; NumPy A^T A on one core {peak / 1e9:.1f} GFlop/s; "
+          f"streaming reaches {info.rows_per_s * flop / peak:.0%} of one core's rate "
+          f"({info.rows_per_s * flop / (2 * peak):.0%} of two)")
+    if dask:
+        _, dinfo = stream.identify_log(robot, files, "ls", dask="local:2")
+        out["dask"] = dinfo.rows_per_s
+        print(f"LocalCluster, 2 workers: {dinfo.rows_per_s:,.0f} rows/s ({dinfo.seconds:.1f} s including the "
+              f"cluster's start and each worker's set-up)")
+    t0 = time.perf_counter()
+    n = batch.evaluate(robot, "tau", files, out=str(tmp / "tau.parquet"))
+    out["eval"] = n / (time.perf_counter() - t0)
+    print(f"eval tau --input: {out['eval']:,.0f} rows/s")
+    return out
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--iterations", type=int, default=200000)
     p.add_argument("--samples", type=int, default=10000)
     p.add_argument("--skip-c", action="store_true", help="leave the C comparison out (no compiler, no harness)")
+    p.add_argument("--stream-rows", type=int, default=400000)
+    p.add_argument("--no-dask", action="store_true", help="leave the LocalCluster run out")
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
         ratio = None if args.skip_c else regressor_c(args.iterations, tmp)
         ident = identify_timing(args.samples, tmp)
         base = base_parameters_timing()
+        streamed = streaming_timing(args.stream_rows, tmp, dask=not args.no_dask)
     print("\n== summary")
     if ratio is not None:
         print(f"regressor C / Pinocchio computeJointTorqueRegressor: {ratio:.2f} (target <= 0.5)")
     print(f"identify ls on {args.samples} Panda samples: {ident['ls'][1]:.2f} s warm, {ident['ls'][0]:.2f} s cold "
           f"(target < 2 s)")
     print(f"base_parameters() of the Panda: {max(base.values()):.2f} s at most (target < 10 s)")
+    print(f"streaming identify ls from Parquet: {streamed['local']:,.0f} rows/s here"
+          + (f", {streamed['dask']:,.0f} rows/s on 2 Dask workers" if "dask" in streamed else "")
+          + f"; eval tau --input {streamed['eval']:,.0f} rows/s (goal 1,000,000 rows/s)")
 
 
 if __name__ == "__main__":

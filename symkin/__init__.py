@@ -28,6 +28,7 @@ _LAZY = {
     "Inertial": ("symkin.model", "Inertial"),
     "Convention": ("symkin.model", "Convention"),
     "SpecError": ("symkin.errors", "SpecError"),
+    "batch": ("symkin.batch", None),             # the module: symkin.batch.evaluate(robot, name, dataset)
 }
 
 __all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType", "Inertial", "Convention",
@@ -39,7 +40,8 @@ def __getattr__(name):
         module, attribute = _LAZY[name]
     except KeyError:
         raise AttributeError(f"module 'symkin' has no attribute {name!r}") from None
-    value = getattr(importlib.import_module(module), attribute)
+    value = importlib.import_module(module)
+    value = value if attribute is None else getattr(value, attribute)
     globals()[name] = value          # later lookups are plain attribute reads
     return value
 
