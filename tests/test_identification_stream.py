@@ -301,3 +301,19 @@ def test_eval_input_writes_tau_for_every_state(tmp_path, capsys):
     assert np.abs(got[123] - M(states[0][0][123])).max() < 1e-12
     one_error(capsys, ["eval", "planar2r", "tau", "--input", str(tmp_path / "s*"), "--out", str(tmp_path / "s0.parquet")],
               "one of the input files")
+
+
+def test_progress_line_has_rows_rate_and_time_left():
+    import io
+    buf = io.StringIO()
+    bar = stream.Progress(total_rows=1000, force=True, stream=buf)
+    bar.add(250)
+    bar.done()
+    text = buf.getvalue()
+    assert text.startswith("\r250 rows, ") and " rows/s, " in text and " s left (25 %)" in text
+    assert text.endswith("\n")
+    quiet = io.StringIO()                        # not a terminal, not forced: nothing on stderr
+    bar = stream.Progress(total_rows=1000, stream=quiet)
+    bar.add(10)
+    bar.done()
+    assert quiet.getvalue() == ""
