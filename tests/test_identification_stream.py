@@ -179,10 +179,17 @@ def test_dask_local_cluster_gives_the_same_result(tmp_path):
 
 
 MEMORY = """
-import resource, sys, json
+import sys
 from symkin.cli import main
-code = main(["identify", "panda", *sys.argv[1:], "--method", "ls", "--json"])
-print(json.dumps({"code": code, "maxrss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}), file=sys.stderr)
+sys.exit(main(["identify", "panda", *sys.argv[1:], "--method", "ls", "--json"]))
+"""
+# Linux keeps a process's peak RSS across fork and exec: a child of the (large) pytest process would
+# report pytest's size. So a small launcher starts the measured process and reads its peak with
+# getrusage(RUSAGE_CHILDREN) (the launcher's own pages are fresh after its exec).
+LAUNCH = """
+import json, resource, subprocess, sys
+code = subprocess.call(sys.argv[1:])
+print(json.dumps({"code": code, "maxrss_kb": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss}), file=sys.stderr)
 """
 
 
@@ -206,8 +213,8 @@ def test_peak_memory_of_a_streamed_panda_log(tmp_path):
     script = tmp_path / "run.py"
     script.write_text(MEMORY)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.run([sys.executable, str(script), str(tmp_path / "*.parquet"), str(tmp_path / "*.csv")],
-                          capture_output=True, text=True, env=env, timeout=600)
+    proc = subprocess.run([sys.executable, "-c", LAUNCH, sys.executable, str(script), str(tmp_path / "*.parquet"),
+                           str(tmp_path / "*.csv")], capture_output=True, text=True, env=env, timeout=600)
     stat = json.loads(proc.stderr.strip().splitlines()[-1])
     assert stat["code"] == 0, proc.stderr
     rep = json.loads(proc.stdout)
