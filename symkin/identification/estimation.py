@@ -29,13 +29,19 @@ import numpy as np
 
 from ..errors import InputError
 from . import parameters as par
+from . import feasible
 from .base_parameters import base_parameters
-from .linalg import gram
+from .feasible import typical
 from .regressor import joint_frame_function, stacked
+from .stream import Normal
 
 METHODS = ("ls", "wls", "physical")
 #: a base parameter whose scaled pivot is below this is not excited by the trajectory
 EXCITATION_TOL = 1e-7
+#: the physical fit's noise scale is at least this fraction of the (weighted) torques' RMS
+FIT_FLOOR = 1e-6
+#: an estimate's round-off: ROUNDOFF_FACTOR eps cond^2 |theta_scaled| (scaled by each column's norm)
+ROUNDOFF_FACTOR = 10.0
 
 
 @dataclass
@@ -60,6 +66,13 @@ class Fit:
     standard: np.ndarray | None = None
     standard_names: list = field(default_factory=list)
     iterations: int | None = None
+    moves: list = field(default_factory=list)          # feasible.Move: what the projection changed
+    nonphysical: list = field(default_factory=list)    # ls/wls: values outside the feasible set
+    at_bound: set = field(default_factory=set)         # standard parameters at a bound
+    base_bound: list = field(default_factory=list)     # per base parameter: "at", "beyond" or None
+    roundoff: np.ndarray = field(default_factory=lambda: np.zeros(0))   # per base parameter
+    roundoff_rel: float = 0.0
+    rms: np.ndarray | None = None                      # residual RMS per joint from the normal equations
 
     @property
     def rel_std(self) -> np.ndarray:
@@ -68,18 +81,29 @@ class Fit:
 
     @property
     def residual_rms(self) -> np.ndarray:
+        if self.predicted is None or self.measured is None:
+            return self.rms                              # a streamed log: from the normal equations
         return np.sqrt(np.mean((self.predicted - self.measured) ** 2, axis=0))
 
     def as_dict(self) -> dict:
         out = {
             "method": self.method, "samples": self.samples, "cond": self.cond, "cond_raw": self.cond_raw,
             "residual_rms": self.residual_rms.tolist(),
-            "base_parameters": [{"name": nm, "value": float(v), "std": float(s), "rel_std": _finite(r)}
-                                for nm, v, s, r in zip(self.names, self.theta, self.std, self.rel_std)],
+            "base_parameters": [{"name": nm, "value": float(v), "std": float(s), "rel_std": _finite(r),
+                                 "at_bound": bd == "at", "beyond_bound": bd == "beyond"}
+                                for nm, v, s, r, bd in zip(self.names, self.theta, self.std, self.rel_std,
+                                                           self.base_bound or [None] * len(self.names))],
         }
         if self.standard is not None:
-            out["standard_parameters"] = [{"name": nm, "value": float(v)}
-                                          for nm, v in zip(self.standard_names, self.standard)]
+            moved = {m.name: m for m in self.moves}
+            out["standard_parameters"] = [
+                {"name": nm, "value": float(v), "at_bound": nm in self.at_bound,
+                 "projected_from": moved[nm].before if nm in moved else None}
+                for nm, v in zip(self.standard_names, self.standard)]
+            out["projection"] = [{"name": m.name, "before": m.before, "after": m.after, "moved": m.moved}
+                                 for m in self.moves]
+        if self.nonphysical:
+            out["nonphysical"] = list(self.nonphysical)
         return out
 
 
@@ -119,11 +143,31 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
                          f"identification needs at least {needed_samples(b, n)} ({b} unknowns, {n} "
                          f"equations per sample), and many more to average the noise")
     W = base_regressor_rows(robot, samples, B)
-    y = samples.tau.reshape(-1)
-    norms = np.linalg.norm(W, axis=0)
+    fit = solve(robot, B, Normal.of(W, samples.tau), method, friction, rotor, standard, ipopt_options, W=W,
+                y=samples.tau.reshape(-1))
+    fit.predicted = (W @ fit.theta).reshape(-1, n)
+    fit.measured, fit.t = samples.tau, samples.t
+    return fit
+
+
+def solve(robot, B, normal, method="ls", friction=True, rotor=True, standard=False, ipopt_options=None,
+          W=None, y=None) -> Fit:
+    """The estimate of :func:`identify` from the normal equations ``normal``
+    (:class:`~symkin.identification.stream.Normal`: a whole log streamed, or one in-memory chunk);
+    ``W``, ``y`` (the stacked base regressor and torques, when in memory) allow Householder QR when the
+    Gram matrix is too ill-conditioned."""
+    n, b = robot.n, B.count
+    N = normal.samples
+    if N < needed_samples(b, n):
+        raise InputError(f"{N} samples are too few for the {b} base parameters of {robot.name}: "
+                         f"identification needs at least {needed_samples(b, n)} ({b} unknowns, {n} "
+                         f"equations per sample), and many more to average the noise")
+    A = normal.gram()
+    norms = np.sqrt(np.maximum(np.diag(A), 0.0))
     scale = np.where(norms > 0, norms, 1.0)
-    Ws = W / scale
-    ols = _QR(Ws, y)
+    ss = np.outer(scale, scale)
+    Ws = None if W is None else W / scale
+    ols = _QR.from_normal(A / ss, normal.Wty.sum(axis=0) / scale, float(normal.yty.sum()), N * n, Ws, y)
     dg = np.abs(np.diag(ols.R))            # in column order: a column not excited beyond the ones before
     missing = [k for k in range(b) if dg[k] <= EXCITATION_TOL * dg.max()]
     if missing:
@@ -136,28 +180,92 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
     sv_raw = np.linalg.svd(ols.R * scale, compute_uv=False)
     cond_raw = float(sv_raw[0] / sv_raw[-1]) if sv_raw[-1] > 0 else math.inf
     theta, cov = ols.solve(scale)
-    theta_ls, cov_ls, G = theta, cov, None
+    theta_ls, cov_ls, g = theta, cov, None
     if method in ("wls", "physical") or standard:
-        r = (y - W @ theta).reshape(-1, n)
-        dof = max(samples.N - b / n, 1.0)
-        sig = np.sqrt(np.sum(r ** 2, axis=0) / dof)
+        dof = max(N - b / n, 1.0)
+        sig = np.sqrt(normal.residual2(theta) / dof)
         sig = np.where(sig > 0, sig, max(sig.max(), 1e-12))
-        G = np.tile(1.0 / sig, samples.N)
-        wqr = _QR(Ws * G[:, None], y * G)
+        g = 1.0 / sig
+        g2 = g ** 2
+        yty_w = float(g2 @ normal.yty)
+        wqr = _QR.from_normal(normal.gram(g2) / ss, (g2 @ normal.Wty) / scale, yty_w,
+                              N * n, None if W is None else Ws * np.tile(g, N)[:, None],
+                              None if W is None else y * np.tile(g, N))
         theta, cov = wqr.solve(scale)
         if method == "ls":
             theta_w, theta, cov = theta, theta_ls, cov_ls
     fit = Fit(method, list(B.names), theta, np.sqrt(np.maximum(np.diag(cov), 0)), None,
-              samples.tau, samples.t, cond, cond_raw, samples.N)
+              None, None, cond, cond_raw, N)
+    # the solver's round-off: normal equations lose cond^2 (the Gram matrix), |dz| <~ eps cond^2 |z|
+    fit.roundoff_rel = ROUNDOFF_FACTOR * np.finfo(float).eps * cond ** 2
+    fit.roundoff = fit.roundoff_rel * np.linalg.norm(theta * scale) / scale
     if method == "physical" or standard:
-        # the wls criterion in the base parameters, in units of its residual variance
-        Rs = wqr.R * scale / math.sqrt(max(wqr.res2 / max(wqr.rows - b, 1), 1e-300))
+        # the wls criterion in the base parameters, in units of its residual variance (at least
+        # FIT_FLOOR of the weighted torques' RMS: noise-free data has no residual to scale by)
+        floor = (FIT_FLOOR ** 2) * yty_w / max(wqr.rows, 1)
+        Rs = wqr.R * scale / math.sqrt(max(wqr.res2 / max(wqr.rows - b, 1), floor, 1e-300))
         pi, iters = physical(robot, B, Rs, theta_w if method == "ls" else theta, friction, rotor, ipopt_options)
-        fit.standard, fit.standard_names, fit.iterations = pi, list(par.layout(robot).names), iters
-        if method == "physical":
-            fit.theta = B.K_numeric @ pi
-    fit.predicted = (W @ fit.theta).reshape(-1, n)
+        fit.standard_names, fit.iterations = list(par.layout(robot).names), iters
+        settle(fit, robot, B, pi, friction, rotor, ipopt_options)
+    fit.base_bound = base_bounds(robot, B, fit)
+    fit.rms = np.sqrt(normal.residual2(fit.theta) / max(N, 1))
     return fit
+
+
+def settle(fit, robot, B, pi, friction=True, rotor=True, ipopt_options=None):
+    """The standard parameters of ``fit`` from the physical solution ``pi`` (see
+    :mod:`~symkin.identification.feasible`): ``physical`` -- ``pi`` projected onto the feasible set
+    (its base parameters those of the projection); ``ls``/``wls`` -- the completion of the method's own
+    estimates next to ``pi``, projected when it is outside the set by round-off only, else
+    ``fit.standard = None`` and ``fit.nonphysical`` names the values (``--out`` refuses)."""
+    if fit.method == "physical":
+        fit.standard, fit.moves = feasible.project(robot, pi)
+        fit.theta = B.K_numeric @ fit.standard
+    else:
+        s = feasible.tolerance_scale(robot)
+        alone = feasible.base_alone(robot, B)
+        bad = [r for r, c in alone.items() if fit.theta[r] < -max(feasible.ROUNDOFF * s[c], fit.roundoff[r])]
+        fit.nonphysical = [f"{B.names[r]} = {fit.theta[r]:.4g}" for r in bad]
+        theta = fit.theta.copy()
+        theta[bad] = 0.0                             # the rest is judged without the ones named already
+        pc = feasible.completion(robot, B, pi, theta)
+        tol = max(feasible.ROUNDOFF, fit.roundoff_rel)
+        if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:   # search another completion
+            pe, _ = physical(robot, B, None, theta, friction, rotor, ipopt_options, start=pi, exact=True)
+            pc = feasible.completion(robot, B, feasible.project(robot, pe)[0], theta)
+        fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
+        for i in feasible.bad_bodies(robot, pc, tol):
+            cols = par.layout(robot).body[i]
+            rows = [r for r in range(B.count) if np.any(B.K_numeric[r, list(cols)] != 0)]
+            shown = ", ".join(f"{B.names[r]} = {fit.theta[r]:.4g}" for r in rows[:6]) + (", ..." if len(rows) > 6 else "")
+            fit.nonphysical.append(f"no mass distribution of body {robot.joints[i].name} has {shown}")
+        if fit.nonphysical:
+            fit.standard, fit.moves = None, []
+        else:
+            fit.standard, fit.moves = feasible.project(robot, pc)
+    if fit.standard is not None:
+        fit.at_bound = feasible.at_bound(robot, fit.standard)
+
+
+def _drive_values(robot, pi, tol=feasible.ROUNDOFF):
+    """The names and values of the drive parameters of ``pi`` below their bound beyond round-off."""
+    lay, s = par.layout(robot), feasible.tolerance_scale(robot)
+    bad = [c for c in feasible.drive_bounded(robot) if pi[c] < -tol * s[c]]
+    return [lay.names[c] for c in bad], [pi[c] for c in bad]
+
+
+def base_bounds(robot, B, fit) -> list:
+    """Per base parameter: ``"at"`` (at its bound), ``"beyond"`` (an unconstrained estimate below it) or
+    ``None``; only the base parameters that are one ``Ia``/``fv``/``fc`` alone have a bound of their own."""
+    s = feasible.tolerance_scale(robot)
+    out = [None] * len(fit.theta)
+    for r, c in feasible.base_alone(robot, B).items():
+        v = fit.theta[r]
+        if v < -max(feasible.ROUNDOFF * s[c], fit.roundoff[r] if len(fit.roundoff) else 0.0):
+            out[r] = "beyond"
+        elif v <= feasible.AT_BOUND * s[c]:
+            out[r] = "at"
+    return out
 
 
 class _QR:
@@ -169,12 +277,16 @@ class _QR:
     within ``1e-6`` of the largest: squaring loses at most twelve of sixteen digits, far below the
     estimates' standard deviations); otherwise Householder QR."""
 
-    def __init__(self, Ws, y):
-        b = Ws.shape[1]
-        self.rows = Ws.shape[0]
+    @classmethod
+    def from_normal(cls, A, c, yy, rows, Ws=None, y=None):
+        """From ``A = Ws^T Ws``, ``c = Ws^T y``, ``yy = y^T y`` (``rows`` of them); ``Ws``, ``y`` when
+        at hand for Householder QR if ``A`` is too ill-conditioned, else an error."""
+        self = cls.__new__(cls)
+        b = A.shape[0]
+        self.rows = rows
         R = None
         try:
-            R = np.linalg.cholesky(gram(Ws)).T
+            R = np.linalg.cholesky(A).T
             d = np.abs(np.diag(R))
             if not np.all(np.isfinite(R)) or d.min() < 1e-6 * d.max():
                 R = None
@@ -182,12 +294,17 @@ class _QR:
             pass
         if R is not None:
             self.R = R
-            self.qy = np.linalg.solve(R.T, gram(Ws, y))
-            self.res2 = max(float(y @ y - self.qy @ self.qy), 0.0)
-            return
+            self.qy = np.linalg.solve(R.T, c)
+            self.res2 = max(float(yy - self.qy @ self.qy), 0.0)
+            return self
+        if Ws is None:
+            raise InputError("the log's base regressor is too ill-conditioned for the normal equations that a "
+                             "streamed log is reduced to (some base parameters are barely excited): record a "
+                             "richer trajectory, e.g. from symkin excite, or identify one file that fits in memory")
         Ra = np.linalg.qr(np.column_stack([Ws, y]), mode="r")
         self.R, self.qy = Ra[:b, :b], Ra[:b, b]
         self.res2 = float(Ra[b, b]) ** 2 if Ra.shape[0] > b else 0.0
+        return self
 
     def solve(self, scale):
         """``theta`` (unscaled) and its covariance ``s^2 (W^T W)^-1``, ``s^2`` the residual variance."""
@@ -209,47 +326,63 @@ PRIOR_WEIGHT = 1e-3
 CHOL_MIN = 1e-4
 
 
-def _prior_scale(lay, pi0):
-    """A typical size of every standard parameter (where the prior is 0: 0.1 kg, 0.01 kg m, ...)."""
-    s = np.empty(lay.size)
-    mass = max([abs(pi0[c[0]]) for c in lay.body] + [0.1])
-    for cols in lay.body:
-        m = max(abs(pi0[cols[0]]), 0.1 * mass)
-        s[cols[0]] = m
-        s[cols[1]:cols[3] + 1] = m * 0.1
-        s[cols[4]:cols[9] + 1] = m * 0.01
-    for cols in lay.drive:
-        s[cols[0]] = 1e-3
-        s[cols[1]:cols[3] + 1] = 0.1
-    return np.maximum(np.abs(pi0), s)
-
-
-def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None):
+def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None, start=None, exact=False):
     """``(pi, iterations)``: the physically consistent standard parameters (see the module docstring).
 
     Minimises ``|Rs (K pi - theta)|^2 + prior`` (``Rs^T Rs = W^T G^2 W / s^2``: a deviation of one
     standard deviation costs one) over each body's Cholesky factor ``L`` (``J = L L^T``) and the drive
     parameters (``Ia, fv, fc >= 0``), from the robot's own parameters (each ``J`` nudged positive
-    definite)."""
+    definite) or from ``start``. ``exact=True``: the prior alone subject to ``K pi = theta`` (a
+    physical model with exactly these base parameters, if there is one)."""
+    lay = par.layout(robot)
+    pi0 = par.numeric_values(robot)
+    ps = pi0 if start is None else np.asarray(start, float)
+    K, b = B.K_numeric, B.count
+    if exact:        # parametric in theta alone: built once per robot
+        key = ("identification", "physical_exact", tuple(B.names), bool(friction), bool(rotor),
+               tuple(sorted((ipopt_options or {}).items())))
+        solver, value, lbx, ubx = robot.memo.get(key, lambda: _physical_nlp(robot, B, friction, rotor, None,
+                                                                           ipopt_options))
+    else:            # the data as constants: a parametric Rs would make building the Hessian 4x slower
+        solver, value, lbx, ubx = _physical_nlp(robot, B, friction, rotor, Rs, ipopt_options)
+    x0 = []
+    for cols in lay.body:
+        J0 = par.pseudo_inertia(ps[list(cols)])
+        J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
+        L0 = np.linalg.cholesky(J0)
+        x0 += [max(L0[r, c], CHOL_MIN) if r == c else L0[r, c] for r in range(4) for c in range(r + 1)]
+    for cols in lay.drive:
+        for m, c in enumerate(cols):
+            if (m == 0 and rotor) or (m > 0 and friction):
+                x0.append(max(ps[c], 0.0) if m < 3 else ps[c])
+    if exact:
+        rows = np.abs(K) @ typical(robot)
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0, ubg=0, p=np.asarray(theta, float) / rows)
+    else:
+        sol = solver(x0=x0, lbx=lbx, ubx=ubx, p=np.asarray(theta, float))
+    stats = solver.stats()
+    return np.asarray(value(sol["x"]), float).ravel(), int(stats.get("iter_count", -1))
+
+
+def _physical_nlp(robot, B, friction, rotor, Rs, ipopt_options):
+    """The NLP of :func:`physical` for ``robot``: ``(solver, pi(x), lbx, ubx)``, parametric in ``theta``;
+    ``Rs=None``: the ``exact`` problem (``theta`` scaled by each base parameter's typical size)."""
+    exact = Rs is None
     import casadi as ca
     lay = par.layout(robot)
     P = lay.size
     pi0 = par.numeric_values(robot)
-    K = B.K_numeric
-    s = _prior_scale(lay, pi0)
-    x, lbx, ubx, x0 = [], [], [], []
+    K, b = B.K_numeric, B.count
+    s = typical(robot)
+    x, lbx, ubx = [], [], []
     pi = [None] * P
     for i, cols in enumerate(lay.body):
         L = ca.SX.zeros(4, 4)
-        J0 = par.pseudo_inertia(pi0[list(cols)])
-        J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
-        L0 = np.linalg.cholesky(J0)
         for r in range(4):
             for c in range(r + 1):
                 v = ca.SX.sym(f"L{i}_{r}{c}")
                 L[r, c] = v
                 x.append(v)
-                x0.append(max(L0[r, c], CHOL_MIN) if r == c else L0[r, c])
                 lbx.append(CHOL_MIN if r == c else -np.inf)
                 ubx.append(np.inf)
         phi = par.from_pseudo_inertia(L @ L.T)
@@ -264,21 +397,26 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None)
             v = ca.SX.sym(f"d{k}_{m}")
             pi[c] = v
             x.append(v)
-            x0.append(max(pi0[c], 0.0) if m < 3 else pi0[c])
             lbx.append(0.0 if m < 3 else -np.inf)
             ubx.append(np.inf)
     piv = ca.vertcat(*pi)
-    e = ca.mtimes(ca.DM(Rs), ca.mtimes(ca.DM(K), piv) - ca.DM(theta))
     dev = (piv - ca.DM(pi0)) / ca.DM(s)
-    obj = ca.sumsqr(e) + PRIOR_WEIGHT * B.count * ca.sumsqr(dev) / P
+    prior = PRIOR_WEIGHT * b * ca.sumsqr(dev) / P
+    xv = ca.vertcat(*x)
+    nlp = {"x": xv}
+    if exact:
+        rows = np.abs(K) @ s                          # each base parameter's typical size
+        t = ca.SX.sym("theta", b)
+        nlp.update(f=prior, g=ca.mtimes(ca.DM(K / rows[:, None]), piv) - t, p=t)
+    else:
+        t = ca.SX.sym("theta", b)
+        e = ca.mtimes(ca.DM(Rs), ca.mtimes(ca.DM(K), piv) - t)
+        nlp.update(f=ca.sumsqr(e) + prior, p=t)
     # the fit is in units of the noise variance, so changes of 1e-6 of it are far below statistical
     # significance: IPOPT stops there rather than creeping along the directions the data cannot see
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1000,
-            "ipopt.tol": 1e-8, "ipopt.acceptable_tol": 1e-2, "ipopt.acceptable_iter": 5,
-            "ipopt.acceptable_obj_change_tol": 1e-6}
+            "ipopt.tol": 1e-8, "ipopt.mu_strategy": "adaptive", "ipopt.acceptable_tol": 1e-2,
+            "ipopt.acceptable_iter": 5, "ipopt.acceptable_obj_change_tol": 1e-6}
     opts.update(ipopt_options or {})
-    solver = ca.nlpsol("physical", "ipopt", {"x": ca.vertcat(*x), "f": obj}, opts)
-    sol = solver(x0=x0, lbx=lbx, ubx=ubx)
-    stats = solver.stats()
-    value = ca.Function("pi", [ca.vertcat(*x)], [piv])(sol["x"])
-    return np.asarray(value, float).ravel(), int(stats.get("iter_count", -1))
+    solver = ca.nlpsol("physical", "ipopt", nlp, opts)
+    return solver, ca.Function("pi", [xv], [piv]), lbx, ubx
