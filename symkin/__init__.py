@@ -4,12 +4,15 @@
 >>> robot = symkin.load("planar2r")
 >>> robot.forward_kinematics()        # SymPy 4x4, T_world_tool(q)
 >>> robot.function("jacobian")        # CasADi Function, J_base(q)
+
+The names below are imported on first use (PEP 562), so ``import symkin`` and the command line's
+``symkin --help`` do not pay for SymPy and CasADi until a robot is loaded.
 """
-from .errors import SpecError
-from .inverse_kinematics import c_solver as _ik_c_solver
-from .io import builtin_names, load
-from .model import Convention, Inertial, Joint, JointType, RobotModel
-from .robot import Robot
+from __future__ import annotations
+
+import importlib
+
+from . import compiled_ik as _compiled_ik_door
 from .version import __version__
 
 
@@ -19,16 +22,46 @@ def _compiled_ik(robot):
 
 
 def _have_compiler() -> bool:
-    from .codegen.toolchain import find_compiler
+    from .toolchain import find_compiler
     return find_compiler() is not None
 
 
-# symkin.ik(..., backend="c") runs the C that code generation writes and builds: handed to the IK
-# package here, where both are in reach (code generation depends on the IK package, not back)
-_ik_c_solver.provide(_compiled_ik, _have_compiler)
+# symkin.ik(robot, ..., backend="c") runs the C that code generation writes and builds: handed to the
+# IK solver here, where both are in reach (code generation depends on the IK package, not back)
+_compiled_ik_door.provide(_compiled_ik, _have_compiler)
+
+
+#: public name -> (module, attribute), imported when first asked for
+_LAZY = {
+    "load": ("symkin.io.load", "load"),
+    "builtin_names": ("symkin.io.load", "builtin_names"),
+    "Robot": ("symkin.robot", "Robot"),
+    "RobotModel": ("symkin.model", "RobotModel"),
+    "Joint": ("symkin.model", "Joint"),
+    "JointType": ("symkin.model", "JointType"),
+    "Inertial": ("symkin.model", "Inertial"),
+    "Convention": ("symkin.model", "Convention"),
+    "SpecError": ("symkin.errors", "SpecError"),
+    "batch": ("symkin.batch", None),             # the module: symkin.batch.evaluate(robot, name, dataset)
+}
 
 __all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType", "Inertial", "Convention",
            "SpecError", "ik", "ik_all", "check_model", "__version__"]
+
+
+def __getattr__(name):
+    try:
+        module, attribute = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'symkin' has no attribute {name!r}") from None
+    value = importlib.import_module(module)
+    value = value if attribute is None else getattr(value, attribute)
+    globals()[name] = value          # later lookups are plain attribute reads
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def ik(robot, target, q0=None, **options):

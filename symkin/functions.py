@@ -15,8 +15,12 @@ from .dynamics import derivative_builders as _derivatives  # noqa: F401  (dtau_d
 from .identification import base_parameters as _base  # noqa: F401  (registers base_regressor)
 from .identification import regressor as _identification  # noqa: F401  (registers regressor)
 from .kinematics.sx import chain_sx
-from .quantities import (CORE, QUANTITIES, Quantity, builder, evaluable, evaluable_quantity,  # noqa: F401
-                         exportable, quantity_table, users_of)
+from .quantities import (CORE, MODULE_ORDER, QUANTITIES, Quantity, builder, evaluable,  # noqa: F401
+                         evaluable_quantity, exportable, quantity_table, users_of)
+
+#: the listings (eval's choices, --functions, the docs table) follow this order, whatever was imported first
+MODULE_ORDER[:] = [_dynamics.__name__, _kinematics.__name__, _derivatives.__name__, _identification.__name__,
+                   _base.__name__]
 
 
 def function(robot, quantity: str, **opts) -> ca.Function:

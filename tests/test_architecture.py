@@ -37,6 +37,8 @@ CASADI_IMPORTERS = {
     "symkin.identification.estimation", "symkin.identification.excitation",
     # the model checks build their identities (M-dot - 2C skew, ...) as CasADi Functions
     "symkin.checks",
+    # CasADi externals (toolchain.compiled_functions) and their block evaluation over a log
+    "symkin.toolchain", "symkin.batch",
 }
 
 
@@ -133,6 +135,14 @@ def test_the_import_scan_sees_imports_at_every_level():
     assert _cycles({"a": {"b": ""}, "b": {"c": ""}, "c": {"a": ""}, "d": {"a": ""}}) == [["a", "b", "c"]]
 
 
+def test_every_import_of_symkin_names_a_module_that_exists():
+    """The moved flat paths of 0.1 (``symkin.fileio``, ``symkin.spec``, ...) are gone: nothing imports them."""
+    stale = sorted(f"{name}:{line} imports {target}" for name, path in MODULES.items()
+                   for target, line in _imports(name, path)
+                   if target.split(".")[0] == "symkin" and target not in MODULES)
+    assert not stale, "imports of modules that do not exist:\n" + "\n".join(stale)
+
+
 def test_no_import_cycle_between_packages():
     edges = _package_graph()
     cycles = _cycles(edges)
@@ -196,7 +206,7 @@ def test_the_export_walk_never_climbs_back(tmp_path, monkeypatch):
 
 
 def test_one_compile_and_cache_step(tmp_path, monkeypatch):
-    from symkin.codegen import toolchain
+    from symkin import toolchain
     if toolchain.find_compiler() is None:
         pytest.skip("no C compiler")
     monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path))
@@ -215,11 +225,11 @@ def test_one_compile_and_cache_step(tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="compiling broken failed"):
         toolchain.build_cached("this is not C", "broken", ["-fPIC", "-shared"])
     assert sorted(p.name.split("_")[0] for p in tmp_path.iterdir()) == ["twice", "twice"]   # no half-built file
-    users = [n for n, p in MODULES.items() if n != "symkin.codegen.toolchain"
+    users = [n for n, p in MODULES.items() if n != "symkin.toolchain"
              and re.search(r"\bsubprocess\.run\(\[cc\b|\[cc, \*", p.read_text(encoding="utf-8"))]
     assert users == [], f"compiling outside toolchain.build_cached: {users}"
     cache = [n for n, p in MODULES.items() if re.search(r"environ[^\n]*SYMKIN_CACHE", p.read_text(encoding="utf-8"))]
-    assert cache == ["symkin.codegen.toolchain"], cache
+    assert cache == ["symkin.toolchain"], cache
 
 
 def _layout_block() -> str:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from symkin.codegen.toolchain import checked_cflags, flag_problem
+from symkin.toolchain import checked_cflags, flag_problem
 from symkin import limits
 from helpers import run, one_error  # noqa: E402
 

@@ -12,7 +12,7 @@ import pytest
 
 import symkin
 from symkin.codegen.ik import render_ik_c
-from symkin.codegen.toolchain import find_compiler as compiler
+from symkin.toolchain import find_compiler as compiler
 from helpers import WHEEL3  # noqa: E402
 
 CFLAGS = ["-O3", "-Wall", "-Wextra", "-Werror"]

@@ -188,7 +188,7 @@ def test_targets_near_the_joint_limits_are_solved_as_reliably_as_in_the_middle()
     assert solved >= 198, solved
 
 
-needs_cc = pytest.mark.skipif(__import__("symkin.codegen.toolchain", fromlist=["x"]).find_compiler() is None,
+needs_cc = pytest.mark.skipif(__import__("symkin.toolchain", fromlist=["x"]).find_compiler() is None,
                               reason="no C compiler")
 
 

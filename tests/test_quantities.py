@@ -115,3 +115,16 @@ def test_the_table_is_casadi_free():
     imported = {a.name.split(".")[0] for n in ast.walk(ast.parse(src)) if isinstance(n, ast.Import) for a in n.names}
     imported |= {(n.module or "").split(".")[0] for n in ast.walk(ast.parse(src)) if isinstance(n, ast.ImportFrom)}
     assert "casadi" not in imported and "kinematics" not in imported
+
+
+def test_the_listing_order_does_not_depend_on_what_was_imported_first(tmp_path):
+    """In a fresh interpreter that imports the identification builders before anything else."""
+    import subprocess
+    import sys
+    code = ("import symkin.identification.base_parameters; from symkin import functions; "
+            "print(','.join(functions.evaluable()))")
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True,
+                         env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == ",".join(functions.evaluable())

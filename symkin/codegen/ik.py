@@ -24,7 +24,7 @@ import math
 import numpy as np
 
 from ..inverse_kinematics import compiled as ik_fast
-from . import toolchain
+from .. import toolchain
 from .catalog import fragment
 
 #: extra steps after convergence, kept while the error still falls

@@ -30,7 +30,7 @@ def add_args(p):
 
 
 def run(args) -> int:
-    from ..fileio import atomic_path
+    from ..output import atomic_path
     from ..identification.data import write_csv
     from ..identification.excitation import excite
     if not args.out.lower().endswith(".csv"):

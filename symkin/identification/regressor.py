@@ -32,6 +32,7 @@ from ..dynamics.spatial import (
     motion_to_child,
     scale6,
 )
+from ..engines.casadi import bound_buffers
 from ..kinematics.sx import make
 from ..quantities import builder
 from . import parameters as par
@@ -196,12 +197,7 @@ class _Mapped:
         x = f.sx_in()
         dense = ca.Function(f.name() + "_dense", x, [ca.densify(f(*x))], f.name_in(), f.name_out())
         F = dense.map(m, "serial")
-        self._buf, self._run = F.buffer()
-        self._ins = [np.zeros(F.nnz_in(i)) for i in range(F.n_in())]
-        self._out = np.zeros(F.nnz_out(0))
-        for i, a in enumerate(self._ins):
-            self._buf.set_arg(i, memoryview(a))
-        self._buf.set_res(0, memoryview(self._out))
+        (self._buf, self._run), self._ins, self._out = bound_buffers(F)
         self._shape = (F.size1_out(0), F.size2_out(0))
 
     def __call__(self, *args):

@@ -40,8 +40,8 @@ import time
 
 import numpy as np
 
+from .. import compiled_ik as c_solver  # the one door to the compiled C (backend="c")
 from ..choices import Runtime
-from . import c_solver
 from .compiled import check_numeric
 from .problem import (AUTO_LM_SHARE, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, IKMethod,
                       IKResult, _attempt_seeds, _Best, _Problem, check_seed, check_target, midpoint,

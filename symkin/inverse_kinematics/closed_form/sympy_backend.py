@@ -55,7 +55,7 @@ def _clean(e):
 
 
 class SympyBackend(Backend):
-    """The solution steps as SymPy expressions (see :mod:`symkin.inverse_kinematics.subproblems`).
+    """The solution steps as SymPy expressions (see :mod:`symkin.inverse_kinematics.closed_form.subproblems`).
 
     One pass: every two-branch step yields one :class:`PlusMinus`; every angle and named quantity
     becomes a symbol that later steps use.
@@ -120,6 +120,15 @@ class SympyBackend(Backend):
     @staticmethod
     def require(cond):
         return True
+
+    @staticmethod
+    def when(cond, compute, fallback):
+        """The textbook writes the regular case: the work only singular targets need is left out."""
+        return compute() if cond is True else fallback
+
+    @staticmethod
+    def remember(t, c, s):
+        pass
 
     def note(self, cond, text):
         pass

@@ -2,10 +2,11 @@
 
 The C of the solver is written and built by code generation (:func:`symkin.codegen.ik.compiled_ik`:
 the damped-least-squares step from CasADi's code generator, the loop from a template, compiled once
-with :func:`symkin.codegen.toolchain.build_cached`). Code generation depends on this package (the
+with :func:`symkin.toolchain.build_cached`). Code generation depends on this package (the
 step it compiles is :func:`symkin.inverse_kinematics.compiled.step_function`), so this package does
-not import it back: the package that composes both, ``symkin`` itself, hands the builder in with
-:func:`provide` when it is imported. :func:`solver` is all the IK solver calls.
+not import it back: ``symkin`` itself (its ``__init__``, which composes the packages) hands the builder
+in with :func:`provide` when it is imported. :func:`solver` is all the IK solver calls. This module
+imports nothing, so that ``import symkin`` stays light.
 """
 from __future__ import annotations
 
@@ -23,7 +24,7 @@ def provide(build: Callable, available: Callable[[], bool]) -> None:
 
 def _provider():
     if not _PROVIDER:
-        raise RuntimeError("backend 'c': no compiled IK is provided (import symkin first)")
+        raise RuntimeError("backend 'c': no compiled IK is provided (import symkin provides it)")
     return _PROVIDER[0]
 
 
