@@ -25,6 +25,7 @@ import sympy as sp
 import yaml
 
 from ..errors import SpecWarning, UserError
+from ..io.yamlsafe import load_yaml
 from ..model import Convention
 from . import parameters as par
 
@@ -78,7 +79,7 @@ def write_model(robot, pi, path, note="", kind=None):
 
 
 def spec_text(robot, pi, note=""):
-    data = yaml.safe_load(robot.source)
+    data = load_yaml(robot.source, robot.name)      # YAML 1.2 numbers, as the spec was read
     if not isinstance(data, dict) or "joints" not in data:
         raise UserError(f"{robot.name}: its spec text is not available to write the identified model")
     moving = [k for k, jd in enumerate(data["joints"]) if jd.get("type", "revolute") != "fixed"]

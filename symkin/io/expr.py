@@ -42,19 +42,49 @@ MAX_DEPTH = 60
 MAX_EXPONENT = 100
 MAX_TERMS = 10_000
 DOUBLE_MAX = 1.7976931348623157e308
+_DOUBLE_MAX_INT = int(DOUBLE_MAX)
+_MAX_BITS = math.ceil(MAX_DIGITS * math.log2(10))
 #: a number as written in a spec value or on the command line: decimal, optional fraction and exponent
 DECIMAL = re.compile(r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _LONG_NUMBER = re.compile(r"[0-9_]{%d,}" % (MAX_DIGITS + 1))
+#: leading zeros of a number in an expression (YAML 1.2 and urdfdom read ``010`` as 10; Python refuses it)
+_LEADING_ZEROS = re.compile(r"(?<![\w.])0+(?=[0-9])", re.ASCII)
+#: YAML 1.1 forms that are not numbers in YAML 1.2 (symkin's YAML): sexagesimal, hexadecimal, octal, binary
+_YAML11_NUMBER = re.compile(r"[-+]?(?:[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?|0[xob][0-9a-fA-F_]+"
+                            r"|[0-9]+(?:_[0-9]+)+(?:\.[0-9_]*)?)", re.ASCII)
+
+
+#: a number in a URDF or MJCF attribute: urdfdom's grammar (``std::istream >> double``, classic locale)
+SIGNED_DECIMAL = re.compile(r"[-+]?" + DECIMAL.pattern)
+
+
+def read_decimal(text: str, what: str) -> float:
+    """The float an attribute's token means, read as urdfdom does (ASCII digits, an optional ``.``
+    and exponent, an optional sign): ``1_0``, ``0x1``, ``inf``, ``nan``, ``１`` (fullwidth) and ``١``
+    (Arabic-Indic), which Python's ``float()`` accepts, are one :class:`SpecError` naming ``what``."""
+    if isinstance(text, str) and text.lstrip("+-").lower() in ("inf", "infinity", "nan"):
+        raise SpecError(f"{what}: {_brief(text)} is not a finite number")
+    if not isinstance(text, str) or not SIGNED_DECIMAL.fullmatch(text):
+        raise SpecError(f"{what}: {_brief(text)} is not a number (ASCII digits, an optional '.' and "
+                        f"exponent, as urdfdom reads them)")
+    x = float(text)
+    if not math.isfinite(x):
+        raise SpecError(f"{what}: {_brief(text)} is out of the range of a double")
+    return x
 
 
 def check_magnitude(value, field: str):
-    """A numeric SymPy value must lie within the range of a double (``1e400`` is refused)."""
+    """A numeric SymPy value must lie within the range of a double (``1e400`` is refused), and an exact
+    rational's numerator and denominator have at most :data:`MAX_DIGITS` digits each
+    (``((1+1/10**100)**100)**100`` is refused at its first power, before its digits explode)."""
     if not value.is_number or value.has(sp.zoo, sp.nan, sp.oo, -sp.oo):
         return value
-    if value.is_Integer:
-        big = abs(int(value)) > DOUBLE_MAX
-    elif value.is_Rational:
-        big = abs(value.p) > DOUBLE_MAX * value.q
+    for r in value.atoms(sp.Rational):
+        if max(abs(r.p).bit_length(), r.q.bit_length()) > _MAX_BITS:
+            raise SpecError(f"{field}: an exact number with more than {MAX_DIGITS} digits in its numerator or "
+                            f"denominator")
+    if value.is_Rational:           # integers compared exactly: no float overflow for 1/7**400
+        big = abs(value.p) > _DOUBLE_MAX_INT * value.q
     else:
         try:
             z = complex(value)
@@ -123,6 +153,10 @@ def parse_value(value, field: str, symbols: dict) -> sp.Expr:
         raise SpecError(f"{field}: expression too long (more than {MAX_TEXT} characters)")
     if _LONG_NUMBER.search(text):
         raise SpecError(f"{field}: a number with more than {MAX_DIGITS} digits")
+    if _YAML11_NUMBER.fullmatch(text):
+        raise SpecError(f"{field}: {_brief(value)} is not a number: symkin reads YAML 1.2, where numbers are "
+                        f"decimal (no sexagesimal 1:30, no 1_0, 0x1F, 0o17, 0b11)")
+    text = _LEADING_ZEROS.sub("", text)
     try:
         tree = ast.parse(text, mode="eval")
     except (SyntaxError, ValueError):

@@ -30,6 +30,7 @@ import sympy as sp
 from ..errors import SpecError, SpecWarning
 from ..model import Inertial
 from ..symbolic import number
+from .expr import read_decimal
 from .description import Description, JointDesc, LinkDesc
 from .tree_builder import build
 
@@ -44,10 +45,47 @@ def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dic
     return build(describe_mjcf(path, text), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
 
 
+#: MJCF attributes that hold numbers (MuJoCo's schema): checked against urdfdom's grammar before compiling
+NUMERIC_ATTRIBUTES = frozenset("""
+    pos quat axisangle xyaxes zaxis euler axis range ref springref stiffness damping frictionloss armature
+    mass diaginertia fullinertia size fromto density gravity timestep margin gap friction solref solimp
+    ctrlrange forcerange actuatorfrcrange gear kp kv springdamper offset count ipos iquat fitscale
+    settotalmass boundmass boundinertia polycoef
+""".split())
+#: direction attributes MuJoCo normalises (squaring their entries): beyond this they overflow to NaN
+_DIRECTIONS = {"axis": 3, "zaxis": 3, "xyaxes": 6, "quat": 4, "axisangle": 3}
+MAX_DIRECTION = 1e150
+
+
+def check_numbers(text: str, path: str):
+    """Every numeric attribute of the file is ASCII decimal (``0x1``, ``inf``, ``nan``, which MuJoCo's
+    ``strtod`` would accept, are refused), and no direction overflows when MuJoCo normalises it
+    (``axis="1e200 0 0"``): one :class:`SpecError` naming the element and the attribute."""
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return                      # MuJoCo's compiler says what is malformed, with the line
+    for el in root.iter():
+        if not isinstance(el.tag, str):
+            continue
+        for attr, value in el.attrib.items():
+            if attr not in NUMERIC_ATTRIBUTES:
+                continue
+            name = el.get("name")
+            what = f"{_basename(path)}: <{el.tag}{f' name={name!r}' if name else ''}> {attr}"
+            values = [read_decimal(tok, what) for tok in re.split(r"[ \t\n\r]+", value.strip(" \t\n\r"))
+                      if tok]
+            k = _DIRECTIONS.get(attr)
+            if k is not None and any(abs(x) > MAX_DIRECTION for x in values[:k]):
+                raise SpecError(f"{what}={value!r}: a direction with entries beyond {MAX_DIRECTION:g} overflows "
+                                f"when MuJoCo normalises it; give it at a moderate length (a unit vector)")
+
+
 def compile_mjcf(path: str, text: str):
     """``mujoco.MjModel`` of the file; one :class:`SpecError` line for every problem."""
     if _FORBIDDEN.search(text):
         raise SpecError(f"{path}: DOCTYPE and ENTITY declarations are not accepted")
+    check_numbers(text, path)
     try:
         import mujoco
     except ImportError:

@@ -27,7 +27,7 @@ from ..engines import SYMPY
 from ..model import Inertial
 from ..robot import Robot
 from .description import ONE_DOF, Description, JointDesc, LinkDesc, Mimic, some
-from .expr import SpecError, number
+from .expr import SpecError, number, read_decimal
 from .spec import SpecWarning, check_inertia
 from .tree_builder import build, sanitize_name  # noqa: F401  (sanitize_name: symkin.io.urdf.sanitize_name)
 
@@ -42,20 +42,14 @@ _FORBIDDEN = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 def _floats(text, count, where, attr):
     if text is None:
         return None
-    parts = text.split()
+    parts = [p for p in re.split(r"[ \t\n\r]+", text) if p]     # XML whitespace (urdfdom splits on spaces)
     if len(parts) != count:
         raise SpecError(f"{where}: {attr}={text!r}: expected {count} numbers")
     return [_float(p, where, attr) for p in parts]
 
 
 def _float(text, where, attr):
-    try:
-        x = float(text)
-    except (TypeError, ValueError):
-        raise SpecError(f"{where}: {attr}={text!r} is not a number") from None
-    if not math.isfinite(x):
-        raise SpecError(f"{where}: {attr}={text!r} is not a finite number")
-    return x
+    return read_decimal(text, f"{where}: {attr}")
 
 
 def _origin(elem, where):
@@ -74,7 +68,8 @@ def _axis(elem, where):
     values = [1.0, 0.0, 0.0]
     if a is not None and a.get("xyz") is not None:
         values = _floats(a.get("xyz"), 3, f"{where} <axis>", "xyz")
-    norm = math.sqrt(sum(x * x for x in values))
+    big = max(abs(x) for x in values)
+    norm = big * math.sqrt(sum((x / big) ** 2 for x in values)) if big > 0 else 0.0   # no overflow at 1e200
     if norm < 1e-12:
         raise SpecError(f"{where} <axis>: zero axis")
     ax = sp.Matrix([number(x) for x in values])

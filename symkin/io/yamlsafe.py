@@ -5,10 +5,18 @@
   while it is composed, before anything is built -- a 1 kB "billion laughs" of nested aliases is
   refused at once instead of taking minutes and gigabytes.
 * **Duplicate keys are errors** naming the key and its line (PyYAML silently keeps the last one).
+* **Numbers are YAML 1.2's** (the core schema), not PyYAML's YAML 1.1: an unquoted scalar is an
+  integer when it is ``[-+]?[0-9]+`` (decimal: ``010`` is 10, not 8) and a float when it is
+  ``[-+]?(.[0-9]+|[0-9]+(.[0-9]*)?)([eE][-+]?[0-9]+)?`` (``1e3`` is a number, as in YAML 1.2) or
+  ``.inf``/``.nan`` (refused later as not finite). YAML 1.1's other forms -- sexagesimal ``1:30``,
+  ``1_0``, ``0x1F``, ``0o17``, ``0b11`` -- stay strings, which the spec's value parser refuses with an
+  error naming the field (they are not decimal numbers), quoted or not.
 * Integers too long to be a number (``int`` refuses more than 4300 digits) and every other YAML
   problem are one :class:`~symkin.errors.SpecError` with the line and column.
 """
 from __future__ import annotations
+
+import re
 
 import yaml
 from yaml.composer import Composer
@@ -22,8 +30,29 @@ MAX_NODES = 200_000
 MAX_SCALAR = 10_000
 
 
+_INT_TAG, _FLOAT_TAG = "tag:yaml.org,2002:int", "tag:yaml.org,2002:float"
+#: YAML 1.2 core schema: https://yaml.org/spec/1.2.2/#1032-tag-resolution
+YAML12_INT = re.compile(r"^[-+]?[0-9]+$")
+YAML12_FLOAT = re.compile(r"^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?"
+                          r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$")
+
+
+def _yaml12_resolvers(resolvers: dict) -> dict:
+    """PyYAML's implicit resolvers without its YAML 1.1 int and float, plus YAML 1.2's."""
+    out = {}
+    for first, items in resolvers.items():
+        out[first] = [(tag, rx) for tag, rx in items if tag not in (_INT_TAG, _FLOAT_TAG)]
+    for tag, rx, firsts in ((_INT_TAG, YAML12_INT, "-+0123456789"),
+                            (_FLOAT_TAG, YAML12_FLOAT, "-+.0123456789")):
+        for first in firsts:
+            out.setdefault(first, []).append((tag, rx))
+    return out
+
+
 class _BoundedLoader(yaml.SafeLoader):
     """SafeLoader that counts the expanded size of aliases and refuses duplicate keys."""
+
+    yaml_implicit_resolvers = _yaml12_resolvers(yaml.SafeLoader.yaml_implicit_resolvers)
 
     def __init__(self, stream):
         super().__init__(stream)
@@ -63,6 +92,25 @@ class _BoundedLoader(yaml.SafeLoader):
                     raise _Refused(f"duplicate key {key!r} (first at line {seen[key] + 1})", key_node)
                 seen[key] = key_node.start_mark.line
         return super().construct_mapping(node, deep=deep)
+
+
+def _construct_int(loader, node):
+    """A YAML 1.2 integer: decimal whatever its leading zeros (PyYAML reads ``010`` as octal 8)."""
+    return int(loader.construct_scalar(node), 10)
+
+
+def _construct_float(loader, node):
+    value = loader.construct_scalar(node)
+    low = value.lower()
+    if low in (".inf", "+.inf", "-.inf"):
+        return float("-inf") if low.startswith("-") else float("inf")
+    if low == ".nan":
+        return float("nan")
+    return float(value)
+
+
+_BoundedLoader.add_constructor(_INT_TAG, _construct_int)
+_BoundedLoader.add_constructor(_FLOAT_TAG, _construct_float)
 
 
 class _Refused(Exception):
