@@ -91,7 +91,7 @@ def build_A(d):
 
 # ----------------------------------------------------------------------------- T_0^n
 def _product(d):
-    r, n = d.robot, d.robot.n
+    r, n = d.robot, len(d.robot.joints)           # one A_i per moving joint, mimic joints included
     if _poe(d):
         t = " ".join(f"e^([ξ_{i}] q_{i})" for i in range(1, n + 1)) + " M"
         la = " ".join(r"e^{[\xi_{%d}] q_{%d}}" % (i, i) for i in range(1, n + 1)) + " M"
@@ -112,7 +112,7 @@ def _T_element(i, j):
 
 
 def build_T(d):
-    r, n = d.robot, d.robot.n
+    r, n = d.robot, len(d.robot.joints)
     if "A" not in d.doc.data.get("sections", []):
         d.heading("Forward kinematics")
     if r.base != sp.eye(4):
@@ -340,14 +340,14 @@ def _meaning(d, factor):
     if len(syms) == 1 and isinstance(factor, sp.sin):
         q = next(iter(syms))
         k = list(r.q).index(q)
-        if r.joints[k].type is JointType.REVOLUTE:
+        if r.coordinates[k].type is JointType.REVOLUTE:
             return f"joint {k + 1} at 0 or π: the links or axes on either side of it line up"
     if len(syms) == 1:
         q = next(iter(syms))
         k = list(r.q).index(q)
-        if r.joints[k].type is JointType.PRISMATIC and factor == q:
+        if r.coordinates[k].type is JointType.PRISMATIC and factor == q:
             return f"joint {k + 1} fully retracted"
-        if r.joints[k].type is JointType.REVOLUTE and kin.first_harmonic(factor, q) is not None:
+        if r.coordinates[k].type is JointType.REVOLUTE and kin.first_harmonic(factor, q) is not None:
             return f"joint {k + 1} where the links on either side of it line up: stretched out or folded back"
     if len(syms) > 1:
         found = kin.singular_plane(r, factor)

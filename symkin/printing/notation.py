@@ -111,15 +111,15 @@ class Notation:
         (URDF) names; ``textbook``: ``θ_i`` for revolute and ``d_i`` for prismatic joints (the spec's
         names when that would clash with a parameter); ``q``: ``q_i`` for every joint."""
         if style == "q":
-            return [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.joints)]
+            return [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.coordinates)]
         if style == "textbook":
             names = [JointName(k + 1, "d" if j.type.value == "prismatic" else "theta", str(k + 1), one_line(j.name))
-                     for k, j in enumerate(robot.joints)]
+                     for k, j in enumerate(robot.coordinates)]
             taken = {str(p) for p in robot.parameters}
             if not any(f"{jn.base}{jn.sub}" in taken or f"{jn.base}_{jn.sub}" in taken for jn in names):
                 return names
         names = []
-        for k, j in enumerate(robot.joints):
+        for k, j in enumerate(robot.coordinates):
             m = _SHORT_NAME.match(j.name)
             if m and "joint" not in j.name.lower():
                 names.append(JointName(k + 1, m.group(1), m.group(2), one_line(j.name)))
@@ -128,7 +128,7 @@ class Notation:
         shown = [(jn.base, jn.sub) for jn in names if jn is not None]
         if None in names or len(set(shown)) != len(shown):
             # long (URDF) names or clashes: index-based q_i for every joint
-            names = [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.joints)]
+            names = [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.coordinates)]
         return names
 
     def order_terms(self, terms):
