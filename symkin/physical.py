@@ -10,7 +10,9 @@ The rules (``SpecError`` naming the joint and the parameter values used):
 
 * every constant (DH/URDF transforms, axes, ``base``, ``tool``, gravity, mass properties, motor and
   friction data) is a finite real number -- no ``inf`` from ``1e400``-like values, no NaN;
-* mass >= 0; the inertia about the COM symmetric and positive semi-definite;
+* mass >= 0; the inertia about the COM symmetric and positive semi-definite relative to its scale
+  (smallest eigenvalue >= -1e-6 times the largest, minus 1e-15 kg m²: ``ixx = -9e-10, iyy = izz = 1e-9``
+  is refused);
 * motor inertia >= 0; gear ratio non-zero (its sign, the motor's direction as in the Robotics
   Toolbox's ``G``, does not enter the dynamics, which use ``r^2 J_m``); viscous and Coulomb friction >= 0;
 * ``base`` and ``tool`` rigid transforms: ``R R^T = I`` and ``det R = +1`` (to 1e-6), last row ``[0 0 0 1]``;
@@ -27,6 +29,11 @@ from .errors import SpecError
 
 #: tolerance of the rotation test of base and tool (as for a literal ``matrix:``)
 ROTATION_TOL = 1e-6
+#: positive semi-definite inertia: the smallest eigenvalue may be below 0 by this fraction of the largest
+#: (a file's 6-digit rounding), plus :data:`PSD_ATOL` kg m² (inertias that are zero up to rounding noise,
+#: as the 1e-20 of some iCub links; far below any body's inertia: a 1 mg, 1 mm bead has 4e-13)
+PSD_RTOL = 1e-6
+PSD_ATOL = 1e-15
 
 
 def _values_used(expr, values) -> str:
@@ -116,7 +123,7 @@ def check_inertia_values(I, what: str, values=None):
     if np.abs(B - B.T).max() > 1e-12:
         raise SpecError(f"{what}: the inertia matrix is not symmetric{_values_used(I, values)}")
     ev = np.linalg.eigvalsh((B + B.T) / 2)
-    if ev[0] < -1e-9 * max(1.0 / scale, abs(ev[-1])):
+    if ev[0] < -(PSD_RTOL * max(abs(ev[0]), abs(ev[-1])) + PSD_ATOL / scale):
         raise SpecError(f"{what}: the inertia matrix is not positive semi-definite (eigenvalues "
                         f"{', '.join(f'{x * scale:.6g}' for x in ev)}){_values_used(I, values)}")
 

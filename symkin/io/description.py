@@ -28,7 +28,7 @@ MULTI_DOF = {"floating": "a floating joint (6 DoF)", "planar": "a planar joint (
 class LinkDesc:
     """A link (URDF) or body (MJCF): its inertial in its own frame.
 
-    ``frame``: it becomes a named frame of the robot (``robot.links``); ``leaf_tip``: as a leaf it is
+    ``problem``: see the field. ``frame``: it becomes a named frame of the robot (``robot.links``); ``leaf_tip``: as a leaf it is
     a default tip (MJCF sites are frames, not default tips; the hidden frames between the joints of
     one MuJoCo body are neither).
     """
@@ -36,6 +36,9 @@ class LinkDesc:
     inertial: Inertial = field(default_factory=Inertial.zero)
     frame: bool = True
     leaf_tip: bool = True
+    #: why the inertial is not physical (a non-PSD inertia), or None: an error when the body moves with
+    #: the model, a note when it cannot affect the modelled dynamics (fixed to the base, outside the model)
+    problem: Optional[str] = None
 
 
 @dataclass

@@ -153,8 +153,8 @@ def combine_inertials(a: Inertial, b: Inertial, T_a_b) -> Inertial:
     cb = R * b.com + p
     Ib = R * b.inertia * R.T
     m = a.mass + b.mass
-    if m == 0:
-        return Inertial.zero()
+    if m == 0:                      # massless bodies keep their rotational inertia (as in Pinocchio)
+        return Inertial(sp.Integer(0), sp.zeros(3, 1), a.inertia + Ib)
     c = (a.mass * a.com + b.mass * cb) / m
 
     def shift(mass, d):

@@ -18,6 +18,10 @@ file describes, as Pinocchio's ``buildModelFromUrdf`` followed by ``buildReduced
   model, bodies and joints: the bare-flange arm.
 * Joints come in depth-first order over ``children`` (Pinocchio's order for URDF, MuJoCo's for MJCF);
   every link (MJCF: body and site) in the model is a named frame (``robot.links``).
+* A link with mass 0 and an inertia keeps its inertia (as Pinocchio does; a note names it). An inertia
+  that is not physical (not positive semi-definite relative to its scale) is an error on a body that
+  moves with the model and a note on one that cannot affect the modelled dynamics: fixed to the base,
+  above ``base``, below a tip left out (example-robot-data's TIAGo antennas).
 """
 from __future__ import annotations
 
@@ -148,6 +152,7 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     index = {}                                   # modelled joint name -> index
     links = [Link(base, -1, sp.eye(4))] if desc.links[base].frame else []
     where = {base: (-1, sp.eye(4))}              # link -> (body index, T_body_link)
+    massless, moving = [], set()                  # links with mass 0 and an inertia; links that move
     for n in below:
         if n not in scope or n == base:
             continue
@@ -165,8 +170,21 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
         ld = desc.links[n]
         if ld.frame:
             links.append(Link(n, body, T))
-        if body >= 0 and ld.inertial.mass != 0:
+        if body >= 0 and not _is_zero(ld.inertial):
+            if ld.problem is not None:
+                raise SpecError(ld.problem)
             joints[body].link = combine_inertials(joints[body].link, ld.inertial, T)
+            if ld.inertial.mass == 0:
+                massless.append(n)
+            moving.add(n)
+    if massless:
+        notes.append("massless links with an inertia (mass 0; the inertia is kept, as Pinocchio does): "
+                     + ", ".join(massless))
+    ignored = [n for n, ld in desc.links.items() if ld.problem is not None and n not in moving]
+    if ignored:
+        notes.append("inertias that are not physical, on bodies that cannot affect the modelled dynamics "
+                     "(fixed to the base or outside the model), ignored: "
+                     + "; ".join(_problem(desc.links[n].problem) for n in ignored))
     for j, i in index.items():
         if j in masters:
             root, mult, off = masters[j]
@@ -262,6 +280,16 @@ def _resolve_mimic(desc: Description, name: str):
         seen.append(m.master)
         j = m.master
     return j, mult, off
+
+
+def _is_zero(inertial) -> bool:
+    return inertial.mass == 0 and all(x == 0 for x in inertial.inertia)
+
+
+def _problem(message: str) -> str:
+    """``link 'a' <inertial> <inertia>: the inertia matrix is ...`` -> ``link 'a': the inertia matrix is ...``"""
+    head, _, rest = message.partition(": ")
+    return f"{head.split(' <')[0]}: {rest}" if rest else message
 
 
 def _fmt(x) -> str:

@@ -83,11 +83,12 @@ def _axis(elem, where):
     return ax
 
 
-def _inertial(link_elem, where) -> Inertial:
-    """The link's ``<inertial>`` in the link frame (zero when there is none)."""
+def _inertial(link_elem, where):
+    """The link's ``<inertial>`` in the link frame (zero when there is none), and why its inertia is not
+    physical (None when it is)."""
     el = link_elem.find("inertial")
     if el is None:
-        return Inertial.zero()
+        return Inertial.zero(), None
     where = f"{where} <inertial>"
     T, _, _ = _origin(el, where)
     # an <inertial> needs <mass value> (as in urdfdom, the parser of ROS and Pinocchio, which refuses the
@@ -108,12 +109,16 @@ def _inertial(link_elem, where) -> Inertial:
     I = sp.Matrix([[vals["ixx"], vals["ixy"], vals["ixz"]],
                    [vals["ixy"], vals["iyy"], vals["iyz"]],
                    [vals["ixz"], vals["iyz"], vals["izz"]]]).applyfunc(number)
-    check_inertia(I, f"{where} <inertia>")
+    try:
+        check_inertia(I, f"{where} <inertia>")
+        problem = None
+    except SpecError as exc:            # decided by the builder: an error if the body moves with the model
+        problem = str(exc)
     R = T[0:3, 0:3]
     if R != sp.eye(3):
         I = R * I * R.T
         I = (I + I.T) / 2
-    return Inertial(number(mass), T[0:3, 3:4], I)
+    return Inertial(number(mass), T[0:3, 3:4], I), problem
 
 
 # ----------------------------------------------------------------------------
@@ -150,7 +155,8 @@ def describe_urdf(text: str, origin: str = "<urdf>") -> Description:
             raise SpecError("<link> without a name")
         if name in links:
             raise SpecError(f"link {name!r}: defined twice")
-        links[name] = LinkDesc(name, _inertial(el, f"link {name!r}"))
+        inertial, problem = _inertial(el, f"link {name!r}")
+        links[name] = LinkDesc(name, inertial, problem=problem)
     if not links:
         raise SpecError("the URDF has no <link>")
     if len(links) > limits.MAX_LINKS:

@@ -50,8 +50,8 @@ def build_inertia(d):
     rows = []
     for k, j in enumerate(joints):
         L = j.link
-        if L.mass == 0 and j.motor_inertia == 0:
-            continue
+        if L.mass == 0 and j.motor_inertia == 0 and all(x == 0 for x in L.inertia):
+            continue                    # a massless link with an inertia is listed: its inertia counts
         I = L.inertia
         rows.append([str(k + 1), clean(d.value(L.mass)), clean(d.value(L.com.T)),
                      clean(d.value(sp.Matrix([I[0, 0], I[1, 1], I[2, 2]]).T)),
