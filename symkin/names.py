@@ -12,7 +12,8 @@
   installed (``numpy``, ``sys``, ``casadi``, ...), which ``import NAME`` would shadow or be shadowed by.
 * **Joint and parameter names** (:func:`check_model_names`): none may be a reserved name
   (:data:`RESERVED`: what spec expressions and printed equations already use), a parameter may not
-  share a name with a joint, and no two joints may print alike (:func:`printable`).
+  share a name with a joint, nor print like the trig shorthand (``c_1``, ``s12``: :func:`shorthand_clash`),
+  and no two joints may print alike (:func:`printable`).
 
 Symbols are never looked up by these names (see :mod:`symkin.symbols`); the rules keep the printed
 equations and the generated code unambiguous.
@@ -148,6 +149,23 @@ def printable(name) -> str:
     return " ".join("".join(ch if ch.isprintable() else " " for ch in text).split())
 
 
+def shorthand_clash(name):
+    """``(printed, meaning)`` when parameter ``name`` would print like the trig shorthand of the
+    equations -- ``c_1``, ``c1``, ``s12``, ``c_23``, ``c1_2`` (SymPy prints trailing digits and ``_``
+    parts as a subscript) -- else None."""
+    from sympy.printing.conventions import split_super_sub
+    base, sup, sub = split_super_sub(str(name))
+    if base not in ("c", "s") or sup or not sub or not all(x.isdigit() and x.isascii() for x in sub):
+        return None
+    digits = "".join(sub)
+    func = "cos" if base == "c" else "sin"
+    angle = " + ".join(f"q_{d}" for d in digits) if len(digits) > 1 else f"q_{digits}"
+    meaning = f"{func}({angle})" if len(digits) > 1 else f"{func} q_{digits}"
+    if len(digits) > 1:
+        meaning += f" (or {func} q_{digits} on a robot of {digits} joints or more)"
+    return f"{base}_{digits}", meaning
+
+
 def check_model_names(joints, parameters=(), where: str = ""):
     """The joint and parameter name rules (module docstring); :class:`SpecError` names both sides.
 
@@ -169,6 +187,10 @@ def check_model_names(joints, parameters=(), where: str = ""):
                             f"rename one of them")
         seen[key] = (field, name)
     for field, name in parameters:
+        clash = shorthand_clash(name)
+        if clash:
+            raise SpecError(f"{prefix}{field}: parameter {name!r} prints as {clash[0]}, the shorthand of "
+                            f"{clash[1]} in symkin's equations (c_i = cos q_i, s_ij = sin(q_i + q_j)); rename it")
         hit = seen.get(printable(name))
         if hit:
             raise SpecError(f"{prefix}{field}: parameter {name!r} has the name of {hit[0]} {hit[1]!r}; "
@@ -176,4 +198,5 @@ def check_model_names(joints, parameters=(), where: str = ""):
 
 
 __all__ = ["ROBOT_NAME", "RESERVED", "check_robot_name", "sanitize_robot_name", "robot_name_problem",
-           "check_export_name", "export_name_problem", "check_model_names", "printable"]
+           "check_export_name", "export_name_problem", "check_model_names", "printable",
+           "shorthand_clash"]

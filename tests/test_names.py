@@ -161,3 +161,34 @@ def test_urdf_joints_that_print_alike_are_an_error_naming_both(capsys, tmp_path,
     rc, _, err = run(capsys, "eval", str(path), "fk", "--q", "0,0")
     assert rc == 2 and "prints like" in one_error(err)
     assert repr(a) in err and repr(b) in err
+
+
+# ----------------------------------------------------------------------------- the trig shorthand (issue 24)
+
+_SHORT_SPEC = """
+name: arm
+convention: dh
+parameters: {{{p}: 0.5}}
+joints:
+  - {{name: q1, type: revolute, a: {p}, alpha: 0, d: 0, theta: 0}}
+  - {{name: q2, type: revolute, a: 1, alpha: 0, d: 0, theta: 0}}
+"""
+
+
+@pytest.mark.parametrize("name, shown, meaning", [("c_1", "c_1", "cos q_1"), ("s12", "s_12", "sin(q_1 + q_2)"),
+                                                  ("c_23", "c_23", "cos(q_2 + q_3)"), ("s_1", "s_1", "sin q_1"),
+                                                  ("c12", "c_12", "cos(q_1 + q_2)"), ("c1_2", "c_12", "cos(q_1 + q_2)")])
+def test_parameters_that_print_like_the_shorthand_are_an_error_naming_both(name, shown, meaning):
+    """``derive`` printed a parameter c_1 exactly like c_1 = cos q_1 (and s12 like sin(q1 + q2))."""
+    from symkin.errors import SpecError
+    from symkin.io.spec import load_spec_text
+    with pytest.raises(SpecError) as info:
+        load_spec_text(_SHORT_SPEC.format(p=name))
+    msg = str(info.value)
+    assert f"parameters.{name}: parameter {name!r} prints as {shown}" in msg and meaning in msg
+
+
+@pytest.mark.parametrize("name", ["lc1", "C1", "cc1", "c_x", "c", "sa1", "c1a"])
+def test_names_near_the_shorthand_are_fine(name):
+    from symkin.io.spec import load_spec_text
+    load_spec_text(_SHORT_SPEC.format(p=name))
