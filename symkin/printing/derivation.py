@@ -280,13 +280,18 @@ class Derivation:
                 s.build(self)
             self.o.timings[s.name] = time.perf_counter() - t0
         self.constant_table()
-        if self.incomplete:
+        skipped = [x["quantity"] for x in self.doc.data.get("skipped", [])]
+        if self.incomplete or skipped:
             names = sorted({k for k, _ in self.incomplete})
+            printed = (f"Some expressions ({', '.join(names)}) were over the size budget of "
+                       f"{self.o.budget} terms (raise it with --budget) and are printed as computed, "
+                       f"unsimplified (as ⋯ when even that is over it; the JSON output has them whole). "
+                       if names else "")
+            if skipped:
+                printed += (f"{'These' if len(skipped) > 1 else 'This'} were not derived, being over the "
+                            f"budget: {', '.join(skipped)}. ")
             self.add(Heading("Where the full expressions are"),
-                     Para([f"Some expressions ({', '.join(names)}) were over the size budget of "
-                           f"{self.o.budget} terms (raise it with --budget) and are printed as computed, "
-                           f"unsimplified (as ⋯ when even that is over it; the JSON output has them whole). "
-                           f"The generated code has them all: "
+                     Para([printed + "The generated code has them all: "
                            f"`{EXPORT_HINT.format(name=self.robot.name)}` (C, Python, CasADi), or in Python "
                            "robot.function(\"M\") and the like."]))
         self.doc.data["parameters"] = {} if self.o.numeric else dict(self.robot.parameter_values)

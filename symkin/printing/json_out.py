@@ -86,6 +86,7 @@ def render_json(doc, notation) -> str:
                       for sym, defn, val in constants],
         "quantities": {k: value(v) for k, v in data.get("quantities", {}).items()},
         "equations": [{"name": k, "expr": value(v)} for k, v in data.get("equations", [])],
+        "skipped": list(data.get("skipped", [])),        # quantities over the size budget, not derived
     }
     out["symbols"] = {k: symbols.get(k, {"kind": "symbol", "name": str(sym)}) for sym, k in names.map.items()}
     return json.dumps(out, indent=1, ensure_ascii=False) + "\n"

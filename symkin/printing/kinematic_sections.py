@@ -6,6 +6,7 @@ import sympy as sp
 
 from ..model import Convention, JointType
 from . import sections
+from .bounded import bounded_pose, skipped
 from .document import Bullets, Equation, Math, Para, Table, latex_escape
 from .notation import one_line
 from .printers import latex, text
@@ -126,8 +127,12 @@ def build_T(d):
             _branch_pose(d, tip)
         return
     wrist(d)
-    T = d.shown("T", lambda: r.forward_kinematics(numeric=d.o.numeric))
     lhs = Math(f"T_0^{n}", f"T_0^{{{n}}}")
+    pose = bounded_pose(d)
+    if pose is None:
+        skipped(d, "T", lhs, "its elements together expand to more")
+        return
+    T = d.shown("T", lambda: pose)
     d.add(Para(["The pose of the tool in the base frame:"]))
     product = _product(d)
     intro = [Math(f"T_0^{n} = {product.text} = [R p; 0 1]",
@@ -149,7 +154,11 @@ def _branch_pose(d, tip):
     chain = r.ancestors(r.link(tip).joint)
     product = Math(" ".join(f"A_{i + 1}" for i in chain) + f" T_{one_line(tip)}",
                    " ".join(f"A_{{{i + 1}}}" for i in chain) + r"\, T_{\mathrm{%s}}" % latex_escape(one_line(tip)))
-    T = d.shown(f"T[{tip}]", lambda: r.forward_kinematics(numeric=d.o.numeric, link=tip))
+    pose = bounded_pose(d, tip)
+    if pose is None:
+        skipped(d, f"T[{tip}]", _tip_math("T_0^", "T_0^", tip), "its elements together expand to more")
+        return
+    T = d.shown(f"T[{tip}]", lambda: pose)
     d.add(Para([f"The pose of {one_line(tip)} in the base frame:"]))
     d.matrix(f"T[{tip}]", _tip_math("T_0^", "T_0^", tip), T, chain=[product], element=_T_element, rows=3,
              name=f"T_{one_line(tip)}")
@@ -194,9 +203,15 @@ def build_J(d):
                 Math("[v; ω] = J(q) q̇", r"\begin{bmatrix} v \\ \omega \end{bmatrix} = J(q)\,\dot q"), "."]))
     if len(r.tips) > 1:
         for tip in r.tips:
+            if bounded_pose(d, tip) is None:        # J's first rows are as large as the pose's position
+                skipped(d, f"J[{tip}]", _tip_math("J_", "J_", tip), "so is the pose it differentiates")
+                continue
             J = d.shown(f"J[{tip}]", lambda tip=tip: r.jacobian("base", numeric=d.o.numeric, link=tip))
             d.add(Para([f"The Jacobian of {one_line(tip)} (its columns for the joints that do not move it are zero):"]))
             d.matrix(f"J[{tip}]", _tip_math("J_", "J_", tip), J, name=f"J_{one_line(tip)}")
+        return
+    if bounded_pose(d) is None:
+        skipped(d, "J", Math("J", "J"), "so is the pose it differentiates")
         return
     J = d.shown("J", lambda: r.jacobian("base", numeric=d.o.numeric))
     d.matrix("J", Math("J", "J"), J)
@@ -220,6 +235,9 @@ def build_det(d):
                     Math("w = √det(J Jᵀ)", r"w = \sqrt{\det(J J^{T})}"), " vanishes."]))
         return
     rows = rows[:n]
+    if bounded_pose(d) is None:
+        skipped(d, "detJ", Math("det J", r"\det J"), "so is the pose its Jacobian differentiates")
+        return
     names = ["v_x", "v_y", "v_z", "ω_x", "ω_y", "ω_z"]
     latex_names = ["v_x", "v_y", "v_z", r"\omega_x", r"\omega_y", r"\omega_z"]
     det, blocks = d.memo("detJ", lambda: _det(d, rows))
@@ -266,10 +284,10 @@ def build_det(d):
 
 
 def _det(d, rows):
-    """``(det J, wrist blocks or None)``; ``(None, None)`` over the budget. det J from the robot's own
-    (factored) determinant for small arms; with a spherical wrist from the two 3x3 blocks of the
-    Jacobian at the wrist centre (block triangular there: det J = det J_11 det J_22, Spong); else
-    from the printer's factored determinant."""
+    """``(det J, wrist blocks or None)``; ``(None, None)`` over the budget. det J with a spherical
+    wrist from the two 3x3 blocks of the Jacobian at the wrist centre (block triangular there:
+    det J = det J_11 det J_22, Spong); else from the printer's factored determinant -- both within
+    the budget of terms (``theta: 10**100*a1`` made SymPy's trigsimp of det J run for minutes)."""
     from .trig import factored_determinant
     from .trigpoly import TooLarge
     try:
@@ -279,12 +297,7 @@ def _det(d, rows):
 
 
 def _det_within(d, rows, factored_determinant):
-    r = d.robot
-    if r.n <= 3:
-        try:
-            return clean(r.jacobian_determinant(rows=rows, numeric=d.o.numeric)), None
-        except (ValueError, NotImplementedError):
-            pass
+    r = d.robot      # every route is bounded by the budget (SymPy's simplify/trigsimp of det J is not)
     J = clean(r.jacobian("base", numeric=d.o.numeric))
     if sum(d.form(x).size for x in J) > d.o.budget:
         return None, None

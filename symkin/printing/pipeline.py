@@ -81,22 +81,22 @@ def parallel_runs(robot, samples: int = 3, tol: float = 1e-9):
     revolute = [j.type is JointType.REVOLUTE for j in coords]
     if n < 2 or sum(revolute) < 2:
         return []
-    if len(robot.tips) == 1:
-        J = robot.jacobian("base")
-    else:   # a tree: each joint's column from a tool frame it moves (the others' are exact zeros)
-        Js = [robot.jacobian("base", link=t) for t in robot.tips]
-        J = sp.Matrix.hstack(*[next((Jt[:, k] for Jt in Js if any(x != 0 for x in Jt[:, k])), Js[0][:, k])
-                               for k in range(n)])
+    # the axes from the numeric (CasADi) Jacobian: the symbolic one of a URDF chain with general
+    # origins took longer than the whole derivation should
+    import numpy as np
+    fs = [robot.numeric("jacobian", frame="base", link=t if len(robot.tips) > 1 else None) for t in robot.tips]
     # joint i + 1 must hang from joint i (always so on a chain; on a tree only along one branch)
     linked = [coords[i + 1].parent >= 0 and robot.joints[coords[i + 1].parent] is coords[i] for i in range(n - 1)]
     rng = random.Random(0)
-    free = sorted((J.free_symbols - set(robot.q)), key=str)
-    values = dict(robot.parameter_values)
+    nfree = len(robot.free_parameters)
     parallel = [revolute[i] and revolute[i + 1] and linked[i] for i in range(n - 1)]
     for _ in range(samples):
-        point = {s: sp.Float(rng.uniform(-2.0, 2.0)) for s in robot.q}
-        point.update({s: sp.Float(values.get(s, rng.uniform(0.5, 1.5))) for s in free if s not in point})
-        W = J[3:6, :].xreplace(point).evalf()
+        q = [rng.uniform(-2.0, 2.0) for _ in range(n)]
+        args = [np.array(q)] + ([np.array([rng.uniform(0.5, 1.5) for _ in range(nfree)])] if nfree else [])
+        Js = [np.asarray(f(*args), dtype=float) for f in fs]
+        # a tree: each joint's column from a tool frame it moves (the others' are exact zeros)
+        W = np.column_stack([next((Jt[3:6, k] for Jt in Js if np.any(Jt[:, k] != 0)), Js[0][3:6, k])
+                             for k in range(n)])
         for i in range(n - 1):
             if not parallel[i]:
                 continue

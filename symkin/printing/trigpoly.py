@@ -31,6 +31,9 @@ from .trigmerge import SORT_KEY, factor_order, merge_all, reduce_pythagoras, siz
 BITS = 16
 FIELD = (1 << BITS) - 1
 MAX_EXPONENT = 4000           # far below the 16-bit field: an exponent never spills into the next
+#: cos(k q) is expanded in cos q, sin q up to this k (a polynomial of degree k); beyond it (``cos(10**100 a1)``
+#: of a determinant in a1) it is kept as it is: the expansion would take k steps
+MAX_MULTIPLE = 32
 
 
 class TooLarge(Exception):
@@ -214,10 +217,10 @@ class TrigAlgebra:
         multiples, rest = {}, []
         for t in sp.Add.make_args(arg):
             coeff, base = t.as_coeff_Mul()
-            if base in self.qindex and coeff.is_Integer:
+            if base in self.qindex and coeff.is_Integer and abs(int(coeff)) <= MAX_MULTIPLE:
                 multiples[self.qindex[base]] = multiples.get(self.qindex[base], 0) + int(coeff)
             elif self.q_dependent(t):
-                return self._atom(e)            # cos(q1**2), cos(q1/2): kept as they are
+                return self._atom(e)            # cos(q1**2), cos(q1/2), cos(10**100 q1): kept as they are
             else:
                 rest.append(t)
         in_basis = {}
