@@ -124,3 +124,16 @@ def test_rationals_with_too_many_digits_are_refused(text):
     """(1 + 1e-100)**100 has 10,001 digits in its numerator and denominator: refused at once."""
     with pytest.raises(SpecError, match="f: an exact number with more than 400 digits"):
         parse_value(text, "f", {})
+
+
+def test_mjcf_numbers_of_an_included_file(tmp_path, capsys):
+    """The same check reaches a file the model <include>s (MuJoCo printed its raw warning line, then
+    symkin an internal error)."""
+    pytest.importorskip("mujoco")
+    (tmp_path / "main.xml").write_text('<mujoco model="m"><worldbody><include file="arm.xml"/></worldbody></mujoco>')
+    (tmp_path / "arm.xml").write_text('<mujoco><body name="b" pos="0 0 1"><joint name="j" type="hinge" '
+                                      'axis="1e200 0 0"/><geom type="sphere" size="0.1" mass="1"/></body></mujoco>')
+    assert main(["eval", str(tmp_path / "main.xml"), "fk", "--q", "0.1"]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: arm.xml: <joint name='j'> axis") and "WARNING" not in captured.out

@@ -20,6 +20,7 @@ What is read (every body's frame relative to its parent, its mass, COM and princ
 """
 from __future__ import annotations
 
+import os
 import re
 import warnings
 import xml.etree.ElementTree as ET
@@ -27,6 +28,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import sympy as sp
 
+from .. import limits
 from ..errors import SpecError, SpecWarning
 from ..model import Inertial
 from ..symbolic import number
@@ -60,11 +62,38 @@ MAX_DIRECTION = 1e150
 def check_numbers(text: str, path: str):
     """Every numeric attribute of the file is ASCII decimal (``0x1``, ``inf``, ``nan``, which MuJoCo's
     ``strtod`` would accept, are refused), and no direction overflows when MuJoCo normalises it
-    (``axis="1e200 0 0"``): one :class:`SpecError` naming the element and the attribute."""
+    (``axis="1e200 0 0"``): one :class:`SpecError` naming the element and the attribute. Files it
+    ``<include>``s are checked too (found as MuJoCo finds them; a file that cannot be read is left to
+    MuJoCo's compiler)."""
+    folder = os.path.dirname(os.path.abspath(str(path)))
+    todo, seen = [(str(path), text)], set()
+    while todo and len(seen) < _MAX_INCLUDES:
+        name, body = todo.pop()
+        seen.add(os.path.abspath(name))
+        root = _check_file(body, name)
+        if root is None:
+            continue
+        for el in root.iter("include"):     # MuJoCo resolves <include file> from the main file's folder
+            target = os.path.join(folder, el.get("file") or "")
+            if os.path.abspath(target) in seen or not os.path.isfile(target):
+                continue                    # MuJoCo's compiler reports a missing file
+            try:
+                if os.path.getsize(target) > limits.MAX_SPEC_BYTES:
+                    continue
+                with open(target, encoding="utf-8") as fh:
+                    todo.append((target, fh.read()))
+            except (OSError, UnicodeDecodeError):
+                continue
+
+
+_MAX_INCLUDES = 100
+
+
+def _check_file(text: str, path: str):
     try:
         root = ET.fromstring(text)
     except ET.ParseError:
-        return                      # MuJoCo's compiler says what is malformed, with the line
+        return None                 # MuJoCo's compiler says what is malformed, with the line
     for el in root.iter():
         if not isinstance(el.tag, str):
             continue
@@ -79,6 +108,7 @@ def check_numbers(text: str, path: str):
             if k is not None and any(abs(x) > MAX_DIRECTION for x in values[:k]):
                 raise SpecError(f"{what}={value!r}: a direction with entries beyond {MAX_DIRECTION:g} overflows "
                                 f"when MuJoCo normalises it; give it at a moderate length (a unit vector)")
+    return root
 
 
 def compile_mjcf(path: str, text: str):
@@ -154,6 +184,9 @@ def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
     if kind in ("free", "ball"):
         return jd
     axis = np.asarray(m.jnt_axis[j], dtype=float)
+    if not np.all(np.isfinite(axis)) or not np.linalg.norm(axis) > 0:   # e.g. from an <include>d file
+        raise SpecError(f"joint {name!r}: MuJoCo compiled its axis to {[float(x) for x in axis]}; give a finite, non-zero axis "
+                        f"of moderate length")
     jd.axis = sp.Matrix([number(float(x)) for x in axis / np.linalg.norm(axis)])
     jd.table["axis"] = list(jd.axis)
     jd.table["urdf_type"] = jd.table["mjcf_type"]
