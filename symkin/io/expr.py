@@ -48,7 +48,7 @@ _MAX_BITS = math.ceil(MAX_DIGITS * math.log2(10))
 DECIMAL = re.compile(r"(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 _LONG_NUMBER = re.compile(r"[0-9_]{%d,}" % (MAX_DIGITS + 1))
 #: leading zeros of a number in an expression (YAML 1.2 and urdfdom read ``010`` as 10; Python refuses it)
-_LEADING_ZEROS = re.compile(r"(?<![\w.])0+(?=[0-9])", re.ASCII)
+_LEADING_ZEROS = re.compile(r"(?<![\w.])0+(?=[0-9])")
 #: YAML 1.1 forms that are not numbers in YAML 1.2 (symkin's YAML): sexagesimal, hexadecimal, octal, binary
 _YAML11_NUMBER = re.compile(r"[-+]?(?:[0-9][0-9_]*(?::[0-5]?[0-9])+(?:\.[0-9_]*)?|0[xob][0-9a-fA-F_]+"
                             r"|[0-9]+(?:_[0-9]+)+(?:\.[0-9_]*)?)", re.ASCII)
@@ -69,7 +69,7 @@ def read_decimal(text: str, what: str) -> float:
                         f"exponent, as urdfdom reads them)")
     x = float(text)
     if not math.isfinite(x):
-        raise SpecError(f"{what}: {_brief(text)} is out of the range of a double")
+        raise SpecError(f"{what}: {_brief(text)} is not a finite number (out of the range of a double)")
     return x
 
 
@@ -154,8 +154,8 @@ def parse_value(value, field: str, symbols: dict) -> sp.Expr:
     if _LONG_NUMBER.search(text):
         raise SpecError(f"{field}: a number with more than {MAX_DIGITS} digits")
     if _YAML11_NUMBER.fullmatch(text):
-        raise SpecError(f"{field}: {_brief(value)} is not a number: symkin reads YAML 1.2, where numbers are "
-                        f"decimal (no sexagesimal 1:30, no 1_0, 0x1F, 0o17, 0b11)")
+        raise SpecError(f"{field}: {_brief(value)} is not a decimal number (symkin reads YAML 1.2: no "
+                        f"sexagesimal 1:30, no 1_0, 0x1F, 0o17, 0b11)")
     text = _LEADING_ZEROS.sub("", text)
     try:
         tree = ast.parse(text, mode="eval")
