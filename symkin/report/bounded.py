@@ -15,8 +15,8 @@ from __future__ import annotations
 import sympy as sp
 
 from ..kinematics.forward import joint_motion
-from .numbers import REL_ROUNDOFF
-from .trigpoly import TooLarge, TrigAlgebra
+from ..printing.numbers import REL_ROUNDOFF
+from ..printing.trigpoly import TooLarge, TrigAlgebra
 
 
 def bounded_pose(d, link=None):
