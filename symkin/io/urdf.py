@@ -27,7 +27,7 @@ from ..engines import SYMPY
 from ..model import Inertial
 from ..robot import Robot
 from .description import ONE_DOF, Description, JointDesc, LinkDesc, Mimic, some
-from .expr import SpecError, number
+from .expr import SpecError, number, read_decimal
 from .spec import SpecWarning, check_inertia
 from .tree_builder import build, sanitize_name  # noqa: F401  (sanitize_name: symkin.io.urdf.sanitize_name)
 
@@ -42,20 +42,14 @@ _FORBIDDEN = re.compile(r"<!\s*(DOCTYPE|ENTITY)", re.IGNORECASE)
 def _floats(text, count, where, attr):
     if text is None:
         return None
-    parts = text.split()
+    parts = [p for p in re.split(r"[ \t\n\r]+", text) if p]     # XML whitespace (urdfdom splits on spaces)
     if len(parts) != count:
         raise SpecError(f"{where}: {attr}={text!r}: expected {count} numbers")
     return [_float(p, where, attr) for p in parts]
 
 
 def _float(text, where, attr):
-    try:
-        x = float(text)
-    except (TypeError, ValueError):
-        raise SpecError(f"{where}: {attr}={text!r} is not a number") from None
-    if not math.isfinite(x):
-        raise SpecError(f"{where}: {attr}={text!r} is not a finite number")
-    return x
+    return read_decimal(text, f"{where}: {attr}")
 
 
 def _origin(elem, where):
@@ -74,7 +68,8 @@ def _axis(elem, where):
     values = [1.0, 0.0, 0.0]
     if a is not None and a.get("xyz") is not None:
         values = _floats(a.get("xyz"), 3, f"{where} <axis>", "xyz")
-    norm = math.sqrt(sum(x * x for x in values))
+    big = max(abs(x) for x in values)
+    norm = big * math.sqrt(sum((x / big) ** 2 for x in values)) if big > 0 else 0.0   # no overflow at 1e200
     if norm < 1e-12:
         raise SpecError(f"{where} <axis>: zero axis")
     ax = sp.Matrix([number(x) for x in values])
@@ -88,11 +83,12 @@ def _axis(elem, where):
     return ax
 
 
-def _inertial(link_elem, where) -> Inertial:
-    """The link's ``<inertial>`` in the link frame (zero when there is none)."""
+def _inertial(link_elem, where):
+    """The link's ``<inertial>`` in the link frame (zero when there is none), and why its inertia is not
+    physical (None when it is)."""
     el = link_elem.find("inertial")
     if el is None:
-        return Inertial.zero()
+        return Inertial.zero(), None
     where = f"{where} <inertial>"
     T, _, _ = _origin(el, where)
     # an <inertial> needs <mass value> (as in urdfdom, the parser of ROS and Pinocchio, which refuses the
@@ -113,12 +109,16 @@ def _inertial(link_elem, where) -> Inertial:
     I = sp.Matrix([[vals["ixx"], vals["ixy"], vals["ixz"]],
                    [vals["ixy"], vals["iyy"], vals["iyz"]],
                    [vals["ixz"], vals["iyz"], vals["izz"]]]).applyfunc(number)
-    check_inertia(I, f"{where} <inertia>")
+    try:
+        check_inertia(I, f"{where} <inertia>")
+        problem = None
+    except SpecError as exc:            # decided by the builder: an error if the body moves with the model
+        problem = str(exc)
     R = T[0:3, 0:3]
     if R != sp.eye(3):
         I = R * I * R.T
         I = (I + I.T) / 2
-    return Inertial(number(mass), T[0:3, 3:4], I)
+    return Inertial(number(mass), T[0:3, 3:4], I), problem
 
 
 # ----------------------------------------------------------------------------
@@ -155,7 +155,8 @@ def describe_urdf(text: str, origin: str = "<urdf>") -> Description:
             raise SpecError("<link> without a name")
         if name in links:
             raise SpecError(f"link {name!r}: defined twice")
-        links[name] = LinkDesc(name, _inertial(el, f"link {name!r}"))
+        inertial, problem = _inertial(el, f"link {name!r}")
+        links[name] = LinkDesc(name, inertial, problem=problem)
     if not links:
         raise SpecError("the URDF has no <link>")
     if len(links) > limits.MAX_LINKS:
