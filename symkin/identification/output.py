@@ -25,7 +25,7 @@ import sympy as sp
 import yaml
 
 from ..errors import SpecWarning, UserError
-from ..io.yamlsafe import load_yaml
+from ..yamlsafe import load_yaml
 from ..model import Convention
 from . import parameters as par
 

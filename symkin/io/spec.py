@@ -28,10 +28,10 @@ from ..engines import SYMPY
 from ..errors import SpecWarning, brief
 from ..physical import check_inertia_values, check_physical, numeric_value
 from ..symbols import parameter_symbol
-from .expr import SpecError, parse_value
-from .yamlsafe import load_yaml
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
+from ..yamlsafe import load_yaml
+from .expr import SpecError, parse_value
 
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = set(naming.RESERVED)
