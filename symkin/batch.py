@@ -173,8 +173,8 @@ def write_table(path, names, chunks) -> int:
                     np.savetxt(fh, block, delimiter=",", fmt="%.17g")
                     rows += len(block)
         else:
-            from .logs import _pyarrow
-            _pyarrow("writing Parquet")
+            from .logs import require_pyarrow
+            require_pyarrow("writing Parquet")
             import pyarrow as pa
             import pyarrow.parquet as pq
             schema = pa.schema([(c, pa.float64()) for c in names])

@@ -57,7 +57,8 @@ def expand(patterns) -> list:
     return out
 
 
-def _pyarrow(what):
+def require_pyarrow(what):
+    """An :class:`~symkin.errors.InputError` saying how to install pyarrow, unless it imports."""
     try:
         import pyarrow  # noqa: F401
     except ImportError:
@@ -81,7 +82,7 @@ def header(path) -> list:
                     a = z[k]
                     names += [k] if a.ndim == 1 else [f"{k}_{i + 1}" for i in range(a.shape[1])]
                 return names
-        _pyarrow(f"{path}: reading Parquet")
+        require_pyarrow(f"{path}: reading Parquet")
         import pyarrow.parquet as pq
         return list(pq.ParquetFile(path).schema_arrow.names)
     except InputError:
@@ -261,7 +262,7 @@ def _npz_blocks(path, lay, chunk):
 
 
 def _parquet_blocks(path, lay, chunk):
-    _pyarrow(f"{path}: reading Parquet")
+    require_pyarrow(f"{path}: reading Parquet")
     import pyarrow.parquet as pq
     try:
         f = pq.ParquetFile(path)

@@ -256,3 +256,23 @@ def test_the_readme_layout_is_the_tree():
     assert roots - named == set(), f"top-level modules missing from the README layout: {sorted(roots - named)}"
     anywhere = {p.stem for p in PACKAGE.rglob("*.py")}
     assert named - anywhere == set(), f"the layout names modules that do not exist: {sorted(named - anywhere)}"
+
+
+def test_no_private_name_is_imported_across_packages():
+    """``from .x import _helper`` only inside one package (or one top-level module): a name another
+    package needs is public."""
+    found = []
+    for name, path in MODULES.items():
+        package = name if path.name == "__init__.py" else name.rpartition(".")[0]
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("symkin")):
+                if node.level:
+                    base = package.split(".")[:len(package.split(".")) - (node.level - 1)]
+                    mod = ".".join(base + ([node.module] if node.module else []))
+                else:
+                    mod = node.module
+                for a in node.names:
+                    private = a.name.startswith("_") and not a.name.startswith("__")
+                    if private and _node(mod) != _node(name):
+                        found.append(f"{name}:{node.lineno} imports {mod}.{a.name}")
+    assert not found, "private names imported across packages:\n" + "\n".join(found)

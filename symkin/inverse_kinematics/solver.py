@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 
@@ -98,7 +99,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
                          "methods pin a joint with lower/upper")
     lo, hi = _limits(robot, lower, upper)
     if q0 is None and lower is None and upper is None:
-        q_seed = robot.memo[("ik", "limits")][2].copy()
+        q_seed = _spec_limits(robot).middle.copy()
     else:
         q_seed = check_seed(robot, q0, lo, hi)
     check_options(tolerance=tolerance, time_budget=time_budget, regularization=regularization,
@@ -182,13 +183,24 @@ def check_options(tolerance, time_budget, regularization, damping, max_attempts,
             raise ValueError(f"{name} must be a whole number >= 1, got {v!r}")
 
 
+class _SpecLimits(NamedTuple):
+    lower: np.ndarray
+    upper: np.ndarray
+    middle: np.ndarray           # the default seed
+
+
+def _spec_limits(robot) -> _SpecLimits:
+    """The spec's joint limits as arrays, and their midpoint (memoised on the robot)."""
+    def compute():
+        lo, hi = np.array(robot.lower, dtype=float), np.array(robot.upper, dtype=float)
+        return _SpecLimits(lo, hi, midpoint(lo, hi))
+    return robot.memo.get(("ik", "limits"), compute)
+
+
 def _limits(robot, lower, upper):
     if lower is None and upper is None:
-        key = ("ik", "limits",)
-        if key not in robot.memo:
-            lo, hi = np.array(robot.lower, dtype=float), np.array(robot.upper, dtype=float)
-            robot.memo[key] = (lo, hi, midpoint(lo, hi))
-        return robot.memo[key][:2]
+        spec = _spec_limits(robot)
+        return spec.lower, spec.upper
     lo = np.array(robot.lower if lower is None else lower, dtype=float).reshape(-1)
     hi = np.array(robot.upper if upper is None else upper, dtype=float).reshape(-1)
     if lo.shape[0] != robot.n or hi.shape[0] != robot.n or np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
