@@ -35,6 +35,13 @@ class JointType(str, enum.Enum):
     REVOLUTE = "revolute"
     PRISMATIC = "prismatic"
     SCREW = "screw"
+    FREE = "free"              # free-flyer: q = [x, y, z, qx, qy, qz, qw], v = [v; w] in the body frame
+    SPHERICAL = "spherical"    # ball: q = [qx, qy, qz, qw], v = w in the body frame
+    PLANAR = "planar"          # q = [x, y, cos t, sin t], v = [vx, vy, wz] in the body frame
+
+
+#: ``(nq, nv)`` of every joint type (1-DoF joints: ``(1, 1)``); see :mod:`symkin.joints`
+JOINT_DIMENSIONS = {JointType.FREE: (7, 6), JointType.SPHERICAL: (4, 3), JointType.PLANAR: (4, 3)}
 
 
 class Convention(str, enum.Enum):
@@ -106,6 +113,20 @@ class Joint:
     def has_friction(self) -> bool:
         return any(x is not None and x != 0 for x in (self.viscous, self.coulomb, self.coulomb_negative,
                                                        self.friction_offset))
+
+    @property
+    def nq(self) -> int:
+        """The size of this joint's configuration (7 free-flyer, 4 spherical and planar, else 1)."""
+        return JOINT_DIMENSIONS.get(self.type, (1, 1))[0]
+
+    @property
+    def nv(self) -> int:
+        """The size of this joint's velocity (6 free-flyer, 3 spherical and planar, else 1)."""
+        return JOINT_DIMENSIONS.get(self.type, (1, 1))[1]
+
+    @property
+    def multi_dof(self) -> bool:
+        return self.type in JOINT_DIMENSIONS
 
     @property
     def axis(self) -> sp.Matrix:
@@ -218,8 +239,30 @@ class RobotModel:
 
     @property
     def n(self) -> int:
-        """The number of coordinates (actuated joints; mimic joints follow their master)."""
-        return sum(1 for j in self.joints if j.mimic is None)
+        """The number of velocity coordinates ``nv`` (the size of ``qd``, ``tau``, ``M``): the actuated
+        joints of a fixed-base robot (mimic joints follow their master), plus 6 for a free base."""
+        return sum(j.nv for j in self.joints if j.mimic is None)
+
+    @property
+    def nq(self) -> int:
+        """The size of the configuration ``q`` (a free-flyer takes 7 entries for its 6 DoF, a
+        spherical or planar joint 4 for 3); ``nq = nv = n`` without multi-DoF joints."""
+        return sum(j.nq for j in self.joints if j.mimic is None)
+
+    @property
+    def nv(self) -> int:
+        """The size of the velocity ``v`` (= ``n``)."""
+        return self.n
+
+    @property
+    def multi_dof(self) -> bool:
+        """True when a joint has several DoF (free-flyer, spherical, planar): ``q`` lives on a Lie group."""
+        return any(j.multi_dof for j in self.joints)
+
+    @property
+    def floating(self) -> bool:
+        """True for a free-flying base (the first joint is a free-flyer)."""
+        return bool(self.joints) and self.joints[0].type is JointType.FREE
 
     @property
     def coordinate_of(self) -> list[int]:
@@ -243,11 +286,24 @@ class RobotModel:
 
     @property
     def lower(self) -> list[float]:
-        return [(-float("inf") if j.lower is None else float(j.lower)) for j in self.coordinates]
+        """Lower bounds of ``q`` (nq entries; a multi-DoF joint's entries are unbounded, its
+        quaternion components within [-1, 1] as Pinocchio's ``lowerPositionLimit``)."""
+        return self._bounds(-1)
 
     @property
     def upper(self) -> list[float]:
-        return [(float("inf") if j.upper is None else float(j.upper)) for j in self.coordinates]
+        return self._bounds(1)
+
+    def _bounds(self, sign):
+        out = []
+        for j in self.coordinates:
+            if j.multi_dof:
+                from .joints import configuration_bounds
+                out.extend(configuration_bounds(j.type, sign))
+            else:
+                lim = j.lower if sign < 0 else j.upper
+                out.append(sign * float("inf") if lim is None else float(lim))
+        return out
 
     # -- frames --------------------------------------------------------------------
     @property

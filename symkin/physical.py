@@ -151,7 +151,7 @@ def check_physical(robot, changed=None):
             if needed(M):
                 for x in M:
                     _finite(x, w, values)
-        axis = _matrix_values(j.twist, values) if needed(j.twist) else None
+        axis = _matrix_values(j.twist, values) if needed(j.twist) and not j.multi_dof else None
         if axis is not None and (not np.all(np.isfinite(axis)) or np.abs(axis).max() < 1e-12):
             raise SpecError(f"{w}: the joint axis is zero or not finite{_values_used(j.twist, values)}")
         link = j.link

@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 import sympy as sp
 
-from . import evaluate, functions
+from . import evaluate, floating, functions
 from . import kinematics as kin
 from .dynamics import builders as dynamics
 from .dynamics import derivative_builders as dynamics_derivatives
@@ -105,6 +105,28 @@ class Robot(RobotModel, IdentificationMethods):
                 [x for j in self.joints for x in (j.pre, j.post, j.twist)]:
             out |= m.free_symbols
         return out
+
+    # ------------------------------------------------------- configuration space
+    # q has nq entries, v (= qd) nv: a free-flyer is [x, y, z, qx, qy, qz, qw] / [v; w] in the body
+    # frame, as Pinocchio (symkin.joints, docs/conventions.md); nq = nv = n without multi-DoF joints.
+
+    def neutral(self) -> np.ndarray:
+        """The neutral configuration (nq entries): joints at 0, quaternions at the identity."""
+        return floating.neutral(self)
+
+    def random_configuration(self, seed=None, box: float = 1.0) -> np.ndarray:
+        """A random configuration (``seed``: an int or a ``numpy.random.Generator``): joints within their
+        limits, base positions in ``[-box, box]``, rotations uniform."""
+        return floating.random_configuration(self, seed, box)
+
+    def integrate(self, q, v) -> np.ndarray:
+        """``q (+) v``: the configuration reached from ``q`` with the constant velocity ``v`` in unit time."""
+        return np.array(floating.integrate(self, floating.check_q(self, q), floating.check_v(self, v)), dtype=float)
+
+    def difference(self, q0, q1) -> np.ndarray:
+        """``q1 (-) q0``: the velocity ``v`` (nv entries) with ``integrate(q0, v) = q1``."""
+        return np.array(floating.difference(self, floating.check_q(self, q0, "q0"), floating.check_q(self, q1, "q1")),
+                        dtype=float)
 
     # -------------------------------------------------------------- kinematics
     def _tidied(self, key, compute, simplify):

@@ -130,7 +130,7 @@ class _Fast:
     def __init__(self, robot):
         self.tree, self.s = tree_sx(robot)
         n = robot.n
-        self.q, self.qd = _split(self.s.q, n), _split(self.s.qd, n)
+        self.q, self.qd = _split(self.s.q, robot.nq), _split(self.s.qd, n)
         self._kin = None
         self._M = None
 

@@ -35,6 +35,7 @@ class Body:
     axis: int | None  # k when w = +-e_k (a coordinate axis), else None
     axis_sign: int
     v_zero: bool
+    multi: tuple | None = None   # (JointType, member, nq) for a body of a multi-DoF joint (symkin.joints)
 
     @property
     def S(self):
@@ -124,7 +125,8 @@ def compile_tree(chain) -> Tree:
         Ic = Rp @ link.inertia @ Rp.T
         Io = Ic + mass * (E.dot(c, c) * E.eye(3) - c @ c.T)
         inertia = Inertia(mass, E.clean(mass * c), E.clean(Io))
-        bodies.append(Body(chain.types[i], p, K[0:3, 0:3], K[0:3, 3:4], v, w, inertia, axis, sign, v_zero))
+        bodies.append(Body(chain.types[i], p, K[0:3, 0:3], K[0:3, 3:4], v, w, inertia, axis, sign, v_zero,
+                           chain.multi[i]))
     return Tree(E, bodies, chain.gravity, chain)
 
 
@@ -144,7 +146,13 @@ def _rotation(E, b: Body, c, s):
 
 
 def joint_transform(E, b: Body, qi):
-    """``(R, p)`` of ``T_parent_body = K exp([xi] q)``."""
+    """``(R, p)`` of ``T_parent_body = K exp([xi] q)`` (a multi-DoF joint: ``K`` times its placement)."""
+    if b.multi is not None:
+        if b.multi[1] > 0:
+            return b.KR, b.Kp
+        from ..joints import placement
+        Rj, pj = placement(E, b.multi[0], qi)
+        return b.KR @ Rj, b.KR @ pj + b.Kp
     if b.kind is JointType.PRISMATIC:
         return b.KR, b.KR @ (qi * b.v) + b.Kp
     Rj = _rotation(E, b, E.cos(qi), E.sin(qi))
@@ -176,3 +184,9 @@ class Kinematics:
                 R, p = self.X[i]
                 own = scale6(self.qdb[i], b.S)
                 self.v.append(own if b.parent < 0 else add6(motion_to_child(E, R, p, self.v[b.parent]), own))
+            # the bodies of a multi-DoF joint share its child frame: each gets the joint's whole velocity
+            # (S_k is constant in that frame, so its rate is v x S_k, and sum_k v x S_k qd_k = v_parent x S qd)
+            for i in range(tree.nb - 1, -1, -1):
+                b = tree.bodies[i]
+                if b.multi is not None and b.multi[1] > 0:
+                    self.v[i - 1] = self.v[i]

@@ -19,7 +19,7 @@ def builtin_text(name: str) -> str:
 
 
 def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
-         xacro_args: dict | None = None):
+         xacro_args: dict | None = None, floating_base: bool = False):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
@@ -27,8 +27,18 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     link the world frame is fixed to (default: the root), ``tip`` the tool frame(s) (a name, ``"a,b"``
     or a list; default: every leaf), ``lock`` ``{joint: value}`` for joints off the chains to the tips
     (default 0 clipped into the limits), ``drop_below_tip`` leaves out what hangs below the tips,
-    ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``.
+    ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``. ``floating_base=True`` puts any robot on a
+    free-flyer joint (``q = [x, y, z, qx, qy, qz, qw, joints...]``, docs/conventions.md); for a
+    description file the ``base`` link is the floating body.
     """
+    robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base)
+    if floating_base and not robot.floating:
+        from ..floating import float_base
+        robot = float_base(robot)
+    return robot
+
+
+def _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base):
     from .spec import load_spec_text
     from .xacro_files import is_xacro, xacro_to_urdf
     text = str(robot)
@@ -40,7 +50,8 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
             raise SpecError(f"{text}: no such file")
         if is_xacro(text):
             from .urdf import load_urdf_text
-            return load_urdf_text(xacro_to_urdf(text, xacro_args), origin=text, **model_options)
+            return load_urdf_text(xacro_to_urdf(text, xacro_args), origin=text, floating_base=floating_base,
+                                  **model_options)
         _no_options(xacro_args=xacro_args)
         try:
             content = path.read_text(encoding="utf-8")
@@ -48,10 +59,10 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
             raise SpecError(f"{text}: cannot read: {exc}") from None
         if suffix == ".urdf" or (suffix == ".xml" and _root_tag(content) == "robot"):
             from .urdf import load_urdf_text
-            return load_urdf_text(content, origin=text, **model_options)
+            return load_urdf_text(content, origin=text, floating_base=floating_base, **model_options)
         if suffix == ".xml":
             from .mjcf import load_mjcf
-            return load_mjcf(text, content, **model_options)
+            return load_mjcf(text, content, floating_base=floating_base, **model_options)
         _no_options(**model_options)
         return load_spec_text(content, origin=text)
     if text in builtin_names():

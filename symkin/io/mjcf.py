@@ -11,8 +11,9 @@ What is read (every body's frame relative to its parent, its mass, COM and princ
   a named ``<site>`` is a named frame on its body (a tip if ``--tip`` names it, never a default tip);
 * ``hinge`` = revolute, ``slide`` = prismatic, about ``axis`` through the anchor ``pos`` in the body
   frame, measured from ``ref`` (MuJoCo's ``qpos - qpos0``); several joints in one body follow one
-  another as MuJoCo applies them; ``ball`` and ``free`` joints are an error on a modelled chain and
-  locked at their reference pose off it; a body without joints is welded to its parent;
+  another as MuJoCo applies them; ``ball`` is a spherical joint about its anchor, ``free`` (or
+  ``<freejoint/>``) a free-flyer whose configuration is the body's pose in the world (an unnamed one
+  is named ``<body>_free``); a body without joints is welded to its parent;
 * ``range`` (where limited) gives the limits, ``armature`` the motor inertia (gear ratio 1: MuJoCo adds
   it to the diagonal of M as symkin does), ``damping`` the viscous and ``frictionloss`` the Coulomb
   friction; ``stiffness`` (a spring) is not modelled (a warning says so); ``<option gravity>`` the gravity;
@@ -39,9 +40,10 @@ _TYPES = {0: "free", 1: "ball", 2: "prismatic", 3: "revolute"}     # mjtJoint: F
 
 
 def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dict | None = None,
-              drop_below_tip: bool = False):
+              drop_below_tip: bool = False, floating_base: bool = False):
     """The robot an MJCF file describes (see :mod:`symkin.io.tree_builder` for the options)."""
-    return build(describe_mjcf(path, text), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
+    return build(describe_mjcf(path, text), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip,
+                 floating_base=floating_base)
 
 
 def compile_mjcf(path: str, text: str):
@@ -80,11 +82,14 @@ def describe_mjcf(path: str, text: str) -> Description:
                                                origin=T)
             continue
         for k, j in enumerate(range(adr, adr + count)):
-            name = _name(m.joint(j).name, f"joint{j}")
+            unnamed = not m.joint(j).name
+            name = _name(m.joint(j).name, f"{body}_{_TYPES[int(m.jnt_type[j])]}" if _TYPES[int(m.jnt_type[j])]
+                         in ("free", "ball") else f"joint{j}")
             child = body if k == count - 1 else f"{body}/{name}"
             if child != body:
                 links[child] = LinkDesc(child, frame=False, leaf_tip=False)
             joints[name] = _joint(m, j, name, parent, child, T if k == 0 else sp.eye(4))
+            joints[name].table["unnamed"] = unnamed
             if m.jnt_stiffness[j] != 0:
                 springs.append(name)
             parent = child
@@ -113,7 +118,10 @@ def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
     jd = JointDesc(name=name, type=kind, parent=parent, child=child, origin=T_parent_body * anchor, post=back,
                    table={"xyz": [number(x) for x in p], "mjcf_type": {"revolute": "hinge", "prismatic": "slide"}
                           .get(kind, kind)})
-    if kind in ("free", "ball"):
+    if kind == "free":       # qpos is the body's pose in the world (its pos/quat are only qpos0)
+        jd.origin, jd.post = sp.eye(4), sp.eye(4)
+        return jd
+    if kind == "ball":
         return jd
     axis = np.asarray(m.jnt_axis[j], dtype=float)
     jd.axis = sp.Matrix([number(float(x)) for x in axis / np.linalg.norm(axis)])

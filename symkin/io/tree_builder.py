@@ -36,7 +36,9 @@ from ..symbolic import number
 from .description import MULTI_DOF, Description, JointDesc, some
 from .spec import combine_inertials
 
-_TYPES = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC}
+_TYPES = {"revolute": JointType.REVOLUTE, "continuous": JointType.REVOLUTE, "prismatic": JointType.PRISMATIC,
+          "floating": JointType.FREE, "free": JointType.FREE, "ball": JointType.SPHERICAL,
+          "planar": JointType.PLANAR}
 
 
 def parse_tips(tip) -> list[str] | None:
@@ -57,8 +59,9 @@ def sanitize_name(name: str | None, fallback: str = "robot") -> str:
 
 
 def build(desc: Description, base: str | None = None, tip=None, lock: dict | None = None,
-          drop_below_tip: bool = False):
-    """The :class:`~symkin.robot.Robot` of ``desc`` (see the module docstring)."""
+          drop_below_tip: bool = False, floating_base: bool = False):
+    """The :class:`~symkin.robot.Robot` of ``desc`` (see the module docstring); ``floating_base``
+    puts the ``base`` link on a free-flyer joint (its inertial then counts)."""
     from ..robot import Robot
     origin = desc.origin
     kind = "body" if desc.format == "mjcf" else "link"
@@ -103,10 +106,9 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     coordinates = set()
     for j in chain_order:             # in order: the error names the joint nearest the base, every run
         jd = desc.joints[j]
-        if jd.type in MULTI_DOF:
-            raise SpecError(f"joint {j!r}: type {jd.type!r} is not supported: {MULTI_DOF[jd.type]} on the "
-                            f"chain to a tip; symkin models fixed-base robots of 1-DoF joints "
-                            f"(--base LINK below it models what hangs from it)")
+        if jd.type in MULTI_DOF and jd.type in ("free", "floating") and floating_base:
+            raise SpecError(f"{_describe(jd)}: the description already floats below --base {base!r}; "
+                            f"leave out --floating-base, or pass --base {jd.child!r} to float that body")
         if not jd.moving:
             continue
         root = masters[j][0] if j in masters else j
@@ -155,6 +157,9 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
         jd = desc.joints[j]
         body, T = where[jd.parent]
         if j in modelled:
+            if jd.type in ("free", "floating") and body >= 0:
+                raise SpecError(f"{_describe(jd)}: a free joint below a moving joint is not supported; "
+                                f"pass --base {jd.child!r} to model what hangs from it")
             joints.append(_joint(jd, T, body))
             index[j] = len(joints) - 1
             where[n] = (index[j], sp.eye(4))
@@ -185,7 +190,17 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
                   joints=joints, tool=tool, links=links, tips=list(tips), notes=desc.notes + notes,
                   source=f"{desc.source}\n<!-- symkin model: {options} -->\n", base_link=base,
                   tip_link=tips[0] if len(tips) == 1 else None, **kw)
+    if floating_base:
+        from ..floating import float_base
+        robot = float_base(robot, desc.links[base].inertial)
     return check_physical(robot)
+
+
+def _describe(jd: JointDesc) -> str:
+    """``joint 'x'``, or for MuJoCo's unnamed free joint ``free joint of body 'pelvis'``."""
+    if jd.table.get("unnamed"):
+        return f"{jd.table.get('mjcf_type', jd.type)} joint of body {jd.child!r}"
+    return f"joint {jd.name!r}"
 
 
 # ----------------------------------------------------------------------------------------
@@ -197,6 +212,9 @@ def _twist(jd: JointDesc) -> sp.Matrix:
 
 
 def _joint(jd: JointDesc, T_parent, parent: int) -> Joint:
+    if jd.type in MULTI_DOF:
+        return Joint(name=jd.name, type=_TYPES[jd.type], twist=sp.zeros(6, 1), pre=T_parent * jd.origin,
+                     post=jd.post, link_name=jd.child, parent=parent, table=dict(jd.table))
     return Joint(name=jd.name, type=_TYPES[jd.type], twist=_twist(jd), pre=T_parent * jd.origin,
                  post=jd.post, lower=jd.lower, upper=jd.upper, velocity_limit=jd.velocity_limit,
                  effort_limit=jd.effort_limit, link_name=jd.child, motor_inertia=jd.armature,

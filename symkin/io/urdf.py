@@ -210,10 +210,13 @@ def _joint(el, links) -> JointDesc:
 
 
 def load_urdf_text(text: str, origin: str = "<urdf>", base: str | None = None, tip=None,
-                   lock: dict | None = None, drop_below_tip: bool = False) -> Robot:
-    """The robot a URDF text describes (see :mod:`symkin.io.tree_builder` for base, tip, lock and
-    drop_below_tip; ``tip`` is a link name, a comma-separated list or a list)."""
-    return build(describe_urdf(text, origin), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
+                   lock: dict | None = None, drop_below_tip: bool = False, floating_base: bool = False) -> Robot:
+    """The robot a URDF text describes (see :mod:`symkin.io.tree_builder` for base, tip, lock,
+    drop_below_tip and floating_base; ``tip`` is a link name, a comma-separated list or a list).
+    ``floating`` joints are free-flyers, ``planar`` joints move in the x-y plane of their frame (as
+    Pinocchio's ``JointModelPlanar``; the axis is not read)."""
+    return build(describe_urdf(text, origin), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip,
+                 floating_base=floating_base)
 
 
 def _limits(joint: JointDesc, el, jtype: str, where: str):

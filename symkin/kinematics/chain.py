@@ -77,6 +77,23 @@ class Chain:
     frames: dict = field(default_factory=dict)
     tips: list = field(default_factory=list)
     support: list = field(default_factory=list)             # support[i]: the bodies from the base to i
+    # joints of several DoF (symkin.joints) are ``nv`` bodies in a row, one velocity coordinate each:
+    # the first carries the joint's whole motion (from ``nq`` entries of q at ``qcoord``), the others
+    # none; all share the joint's child frame, where the columns of S are constant
+    qcoord: list = field(default_factory=list)              # per body: index into q (multi-DoF: the slice start)
+    multi: list = field(default_factory=list)               # per body: None, or (JointType, member, nq)
+    nq: int = 0
+    body_of_joint: list = field(default_factory=list)       # model joint index -> its last body
+
+    def __post_init__(self):
+        if not self.qcoord:
+            self.qcoord = list(self.coord)
+        if not self.multi:
+            self.multi = [None] * len(self.types)
+        if not self.nq:
+            self.nq = self.n
+        if not self.body_of_joint:
+            self.body_of_joint = list(range(len(self.types)))
 
     @property
     def nb(self) -> int:
@@ -91,10 +108,21 @@ class Chain:
         """Body ``i`` moves with its own coordinate (no mimic)."""
         return self.mult[i] is None
 
+    @property
+    def multi_dof(self) -> bool:
+        return any(m is not None for m in self.multi)
+
     def body_values(self, q):
-        """The joint value of every body from the coordinates ``q`` (a list, or an engine column)."""
-        return [q[self.coord[i]] if self.plain(i) else self.mult[i] * q[self.coord[i]] + self.offset[i]
-                for i in range(self.nb)]
+        """The joint value of every body from the configuration ``q`` (a list, or an engine column): a
+        number, for the first body of a multi-DoF joint the list of its ``nq`` entries, ``None`` for the others."""
+        out = []
+        for i in range(self.nb):
+            m, k = self.multi[i], self.qcoord[i]
+            if m is not None:
+                out.append([q[k + r] for r in range(m[2])] if m[1] == 0 else None)
+            else:
+                out.append(q[k] if self.plain(i) else self.mult[i] * q[k] + self.offset[i])
+        return out
 
     def body_rates(self, qd):
         """The joint rate of every body from the coordinate rates ``qd`` (mimic: ``mult * qd_master``)."""
@@ -135,16 +163,15 @@ def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool =
             _check_real(orig, x, where, subs)
         return E.const(x, symbols)
 
-    js = robot.joints
-    coord = robot.coordinate_of
-    parent = [j.parent for j in js]
+    js, coord, qcoord, parent, multi, last, src = _expand(robot)
     support = []
     for i in range(len(js)):
         support.append((support[parent[i]] if parent[i] >= 0 else []) + [i])
-    frames = {lk.name: (lk.joint, conv(lk.offset, f"link {lk.name!r}")) for lk in robot.links}
+    frames = {lk.name: (lk.joint if lk.joint < 0 else last[lk.joint], conv(lk.offset, f"link {lk.name!r}"))
+              for lk in robot.links}
     tool = frames[robot.tips[0]][1] if robot.tips else conv(robot.tool, "tool")
     return Chain(
-        E=E, n=robot.n, types=[j.type for j in js],
+        E=E, n=robot.n, nq=robot.nq, qcoord=qcoord, multi=multi, body_of_joint=last, types=[j.type for j in js],
         pre=[conv(j.pre, f"joint {j.name!r}") for j in js], twist=[conv(j.twist, f"joint {j.name!r}") for j in js],
         post=[conv(j.post, f"joint {j.name!r}") for j in js],
         base=conv(robot.base, "base"), tool=tool, gravity=conv(robot.gravity, "gravity"),
@@ -162,6 +189,60 @@ def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool =
         offset=[None if j.mimic is None else conv(j.mimic.offset, f"mimic of joint {j.name!r}") for j in js],
         frames=frames, tips=list(robot.tips), support=support,
     )
+
+
+def _expand(robot):
+    """The bodies of the robot's joints: a 1-DoF joint is one body, a joint of ``nv`` DoF ``nv`` bodies
+    (see :class:`Chain`). Returns ``(joints, v index, q index, parent, multi, last body of each joint,
+    joint of each body)``; for a robot of 1-DoF joints, the joints themselves."""
+    import dataclasses
+    from .. import joints as multidof
+    from ..model import Inertial
+    js = robot.joints
+    if not any(j.multi_dof for j in js):
+        coord = robot.coordinate_of
+        qc, k = [], 0
+        return js, coord, list(coord), [j.parent for j in js], [None] * len(js), list(range(len(js))), \
+            list(range(len(js)))
+    bodies, vco, qco, parent, multi, last, src = [], [], [], [], [], [], []
+    vi = qi = 0
+    own_v, own_q = {}, {}
+    for idx, j in enumerate(js):
+        p = -1 if j.parent < 0 else last[j.parent]
+        if j.mimic is not None:
+            m = j.mimic.master
+            bodies.append(j)
+            vco.append(own_v[m])
+            qco.append(own_q[m])
+            parent.append(p)
+            multi.append(None)
+        elif not j.multi_dof:
+            own_v[idx], own_q[idx] = vi, qi
+            bodies.append(j)
+            vco.append(vi)
+            qco.append(qi)
+            parent.append(p)
+            multi.append(None)
+            vi, qi = vi + 1, qi + 1
+        else:
+            own_v[idx], own_q[idx] = vi, qi
+            cols = multidof.motion_subspace(j.type)
+            nv = len(cols)
+            for k, S in enumerate(cols):
+                b = dataclasses.replace(
+                    j, twist=S, pre=j.pre if k == 0 else sp.eye(4), post=j.post if k == nv - 1 else sp.eye(4),
+                    link=j.link if k == nv - 1 else Inertial.zero(),
+                    motor_inertia=sp.Integer(0), viscous=sp.Integer(0), coulomb=sp.Integer(0),
+                    coulomb_negative=None, friction_offset=sp.Integer(0))
+                bodies.append(b)
+                vco.append(vi + k)
+                qco.append(qi if k == 0 else None)
+                parent.append(p if k == 0 else len(bodies) - 2)
+                multi.append((j.type, k, j.nq))
+            vi, qi = vi + nv, qi + j.nq
+        last.append(len(bodies) - 1)
+        src.extend([idx] * (len(bodies) - len(src)))
+    return bodies, vco, qco, parent, multi, last, src
 
 
 def _check_real(orig, x, where, subs):

@@ -6,7 +6,15 @@ from .chain import Chain
 
 
 def joint_motion(chain: Chain, i: int, qi):
-    """``exp([xi_i] q_i)``; the common DH cases are written out so SymPy stays clean."""
+    """``exp([xi_i] q_i)``; the common DH cases are written out so SymPy stays clean. A multi-DoF
+    joint's first body moves by the joint's placement (:func:`symkin.joints.placement` of its ``nq``
+    entries ``qi``), its other bodies not at all."""
+    m = chain.multi[i]
+    if m is not None:
+        if m[1] > 0:
+            return chain.E.eye(4)
+        from ..joints import placement
+        return lie.transform(*placement(chain.E, m[0], qi), chain.E)
     return lie.exp_twist(chain.twist[i], qi, chain.E)
 
 
@@ -18,8 +26,10 @@ def body_poses(chain: Chain, q):
     for i in range(chain.nb):
         p = chain.parent[i]
         T = (chain.base if p < 0 else link_frames[p]) @ chain.pre[i]
-        joint_frames.append(T)
-        link_frames.append(T @ joint_motion(chain, i, qb[i]) @ chain.post[i])
+        A = T @ joint_motion(chain, i, qb[i])
+        # a multi-DoF joint's S is constant in its child frame (after the motion); a 1-DoF twist in both
+        joint_frames.append(A if chain.multi[i] is not None else T)
+        link_frames.append(A @ chain.post[i])
     return joint_frames, link_frames
 
 
