@@ -12,6 +12,7 @@ import casadi as ca
 from .dynamics import builders as _dynamics  # noqa: F401  (registers M, C, g, tau, qdd, ...)
 from .kinematics import builders as _kinematics  # noqa: F401  (registers fk, jacobian, ...)
 from .dynamics import derivative_builders as _derivatives  # noqa: F401  (dtau_dq, ..., Minv, rnea_derivatives)
+from .dynamics import centroidal as _centroidal  # noqa: F401  (com, jacobian_com, Ag, dAg_v, integrate, difference)
 from .identification import base_parameters as _base  # noqa: F401  (registers base_regressor)
 from .identification import regressor as _identification  # noqa: F401  (registers regressor)
 from .quantities import (BUILDERS, CORE, QUANTITIES, Quantity, Symbols, builder, chain_sx,  # noqa: F401

@@ -96,6 +96,7 @@ class Symbols:
     def __init__(self, robot):
         n = robot.n
         self.q = ca.SX.sym("q", robot.nq)
+        self.q1 = ca.SX.sym("q1", robot.nq)
         self.qd = ca.SX.sym("qd", n)
         self.qdd = ca.SX.sym("qdd", n)
         self.tau = ca.SX.sym("tau", n)

@@ -148,11 +148,24 @@ class DerivativeTerms:
         s = self.s
         y = self.tau_sx(friction) if of == "rnea" else self.qdd_sx(friction)
         xs = [s.q, s.qd, s.qdd if of == "rnea" else s.tau]
+        chain = self.tree.chain
+        if chain.multi_dof:     # in the tangent space: d y(q (+) dv) / d dv = dy/dq T(q)
+            T = _tangent(chain, s.q, self.n)
+            out = []
+            for k in pick:
+                J = ca.jacobian(y, xs[k])
+                out.append(J @ T if k == 0 else J)
+            return out
         if len(pick) == 1:
             return [ca.jacobian(y, xs[pick[0]])]
         J = ca.jacobian(y, ca.vertcat(*xs))
         n = self.n
         return [J[:, k * n:(k + 1) * n] for k in pick]
+
+
+def _tangent(chain, q, nv):
+    """The ``nq x nv`` map ``d (q (+) dv) / d dv`` at 0, column by column from :meth:`Chain.q_rate`."""
+    return ca.horzcat(*[chain.q_rate(q, [1 if r == c else 0 for r in range(nv)]) for c in range(nv)])
 
 
 def terms(robot) -> DerivativeTerms:
@@ -167,6 +180,9 @@ def _build(robot, s, name, in_names, out_names, candidates, method):
     m = Differentiation.parse(method)
     names, args = s.inputs(*in_names)
     best = None
+    if m is not Differentiation.AUTO and m.value not in candidates:
+        raise ValueError(f"{robot.name} has multi-DoF joints: its derivatives are taken in the tangent space by "
+                         f"algorithmic differentiation (method 'ad' or 'auto'), not {m.value!r}")
     for key in (list(candidates) if m is Differentiation.AUTO else [m.value]):
         f = ca.Function(f"{robot.name}_{name}", args, ca.cse(list(candidates[key]())), names, list(out_names))
         if best is None or f.n_instructions() < best.n_instructions():
@@ -176,12 +192,16 @@ def _build(robot, s, name, in_names, out_names, candidates, method):
 
 def _rnea_candidates(robot, friction, pick):
     T = terms(robot)
+    if robot.multi_dof:       # the analytical recursions are written for 1-DoF joints
+        return {"ad": lambda: T.ad("rnea", friction, pick)}
     return {"analytic": lambda: [T.analytic_rnea(friction)[k] for k in pick],
             "ad": lambda: T.ad("rnea", friction, pick)}
 
 
 def _aba_candidates(robot, friction, pick):
     T = terms(robot)
+    if robot.multi_dof:
+        return {"ad": lambda: T.ad("aba", friction, pick)}
     return {"analytic": lambda: [T.analytic_aba(friction)[k] for k in pick],
             "ad": lambda: T.ad("aba", friction, pick)}
 

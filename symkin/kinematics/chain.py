@@ -124,6 +124,35 @@ class Chain:
                 out.append(q[k] if self.plain(i) else self.mult[i] * q[k] + self.offset[i])
         return out
 
+    def q_rate(self, q, v):
+        """``dq/dt`` (an nq x 1 engine column) of the configuration ``q`` moving with the velocity ``v``:
+        ``v`` itself without multi-DoF joints, else ``T(q) v`` (:func:`symkin.joints.tangent_map`)."""
+        E = self.E
+        if not self.multi_dof:
+            return E.column([v[k] for k in range(self.n)])
+        from ..joints import tangent_map
+        out = [None] * self.nq
+        for i in range(self.nb):
+            m, k = self.multi[i], self.qcoord[i]
+            if m is None:
+                if self.plain(i):
+                    out[k] = v[self.coord[i]]
+            elif m[1] == 0:
+                T = tangent_map(E, m[0], [q[k + r] for r in range(m[2])])
+                vs = [v[self.coord[i] + c] for c in range(len(T[0]))]
+                for r, row in enumerate(T):
+                    out[k + r] = sum((x * y for x, y in zip(row, vs)), 0)
+        return E.column(out)
+
+    def along(self, expr, q, v):
+        """``d expr / dt`` of an expression of ``q`` as ``q`` moves with velocity ``v`` (the
+        derivative in the tangent space, contracted with ``v``)."""
+        E = self.E
+        r, c = E.shape(expr)
+        flat = E.column([expr[i, j] for i in range(r) for j in range(c)])
+        d = E.jacobian(flat, q) @ self.q_rate(q, v)
+        return E.matrix([[d[i * c + j, 0] for j in range(c)] for i in range(r)])
+
     def body_rates(self, qd):
         """The joint rate of every body from the coordinate rates ``qd`` (mimic: ``mult * qd_master``)."""
         return [qd[self.coord[i]] if self.plain(i) else self.mult[i] * qd[self.coord[i]] for i in range(self.nb)]

@@ -75,7 +75,10 @@ def time_derivative(E, J, q, qd):
 
 
 def jacobian_derivative(chain: Chain, q, qd, frame="base", link=None):
-    """``J_dot(q, qd)`` of :func:`jacobian` in ``frame``; ``J_dot qd + J qdd`` is the frame's acceleration."""
+    """``J_dot(q, qd)`` of :func:`jacobian` in ``frame``; ``J_dot qd + J qdd`` is the frame's acceleration
+    (with multi-DoF joints ``qd`` is the velocity ``v`` and ``q`` moves as ``q (+) v dt``)."""
+    if chain.multi_dof:
+        return chain.along(jacobian(chain, q, frame, link), q, qd)
     return time_derivative(chain.E, jacobian(chain, q, frame, link), q, qd)
 
 
