@@ -130,6 +130,17 @@ class DerivativeTerms:
             return [-_mat(matmul(Minv, dq)), -_mat(matmul(Minv, dv)), _mat(Minv)]
         return self._get(("aba", friction), compute)
 
+    def tangent_aba(self, friction):
+        """``(-Minv dtau/dq, -Minv dtau/dqd, Minv)`` at the forward-dynamics ``qdd``, the ``dtau`` taken
+        in the tangent space (robots with multi-DoF joints)."""
+        def compute():
+            s = self.s
+            qdd = self.qdd_sx(friction)
+            dq, dv = (ca.substitute(J, s.qdd, qdd) for J in self.ad("rnea", friction, [0, 1]))
+            Minv = _mat(self.minv())
+            return [-(Minv @ dq), -(Minv @ dv), Minv]
+        return self._get(("tangent_aba", friction), compute)
+
     # -- algorithmic differentiation of the SX graphs
     def tau_sx(self, friction):
         F = self.F
@@ -200,8 +211,8 @@ def _rnea_candidates(robot, friction, pick):
 
 def _aba_candidates(robot, friction, pick):
     T = terms(robot)
-    if robot.multi_dof:
-        return {"ad": lambda: T.ad("aba", friction, pick)}
+    if robot.multi_dof:       # the chain rule on the tangent-space rnea derivatives (AD of ABA is far longer)
+        return {"ad": lambda: [T.tangent_aba(friction)[k] for k in pick]}
     return {"analytic": lambda: [T.analytic_aba(friction)[k] for k in pick],
             "ad": lambda: T.ad("aba", friction, pick)}
 

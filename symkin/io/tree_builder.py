@@ -150,6 +150,7 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     index = {}                                   # modelled joint name -> index
     links = [Link(base, -1, sp.eye(4))] if desc.links[base].frame else []
     where = {base: (-1, sp.eye(4))}              # link -> (body index, T_body_link)
+    base_inertial = desc.links[base].inertial
     for n in below:
         if n not in scope or n == base:
             continue
@@ -172,6 +173,8 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
             links.append(Link(n, body, T))
         if body >= 0 and ld.inertial.mass != 0:
             joints[body].link = combine_inertials(joints[body].link, ld.inertial, T)
+        elif body < 0 and ld.inertial.mass != 0:         # fixed to the base: counts when it floats
+            base_inertial = combine_inertials(base_inertial, ld.inertial, T)
     for j, i in index.items():
         if j in masters:
             root, mult, off = masters[j]
@@ -192,7 +195,7 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
                   tip_link=tips[0] if len(tips) == 1 else None, **kw)
     if floating_base:
         from ..floating import float_base
-        robot = float_base(robot, desc.links[base].inertial)
+        robot = float_base(robot, base_inertial)
     return check_physical(robot)
 
 

@@ -230,12 +230,16 @@ def _expand(robot):
     js = robot.joints
     if not any(j.multi_dof for j in js):
         coord = robot.coordinate_of
-        qc, k = [], 0
         return js, coord, list(coord), [j.parent for j in js], [None] * len(js), list(range(len(js))), \
             list(range(len(js)))
     bodies, vco, qco, parent, multi, last, src = [], [], [], [], [], [], []
     vi = qi = 0
     own_v, own_q = {}, {}
+    for idx, j in enumerate(js):          # a mimic joint may come before its master
+        if j.mimic is None:
+            own_v[idx], own_q[idx] = vi, qi
+            vi, qi = vi + j.nv, qi + j.nq
+    vi = qi = 0
     for idx, j in enumerate(js):
         p = -1 if j.parent < 0 else last[j.parent]
         if j.mimic is not None:
@@ -246,7 +250,6 @@ def _expand(robot):
             parent.append(p)
             multi.append(None)
         elif not j.multi_dof:
-            own_v[idx], own_q[idx] = vi, qi
             bodies.append(j)
             vco.append(vi)
             qco.append(qi)
@@ -254,7 +257,6 @@ def _expand(robot):
             multi.append(None)
             vi, qi = vi + 1, qi + 1
         else:
-            own_v[idx], own_q[idx] = vi, qi
             cols = multidof.motion_subspace(j.type)
             nv = len(cols)
             for k, S in enumerate(cols):
