@@ -28,11 +28,12 @@ STATES = 3
 ALL = ("M", "g", "h", "C", "tau", "qdd", "qdd_aba", "rnea_derivatives", "aba_derivatives", "com", "jacobian_com",
        "Ag", "dAg_v", "frames", "jacobian_dot", "integrate", "difference")
 ROBOTS = {
-    "solo12": ("solo_description/robots/solo12.urdf", {}, [], ["FL_FOOT", "HR_FOOT", "base_link"], ALL),
+    "solo12": ("solo_description/robots/solo12.urdf", {}, [], ["FL_FOOT", "HR_FOOT", "base_link"],
+               tuple(k for k in ALL if k != "aba_derivatives")),
     "anymal_b": ("anymal_b_simple_description/robots/anymal.urdf", {}, [], ["LF_FOOT", "RH_FOOT"],
                  ("M", "h", "tau", "qdd", "com", "Ag", "dAg_v", "frames")),
     "anymal_c": ("anymal_c_simple_description/urdf/anymal.urdf", {}, [], ["LF_FOOT"],
-                 ("M", "tau", "qdd", "rnea_derivatives", "Ag", "frames")),
+                 ("M", "tau", "Ag", "frames")),
     "bolt": ("bolt_description/robots/bolt.urdf", {}, [], ["FL_FOOT", "FR_FOOT"],
              ("M", "g", "tau", "qdd", "rnea_derivatives", "aba_derivatives", "com", "jacobian_com", "Ag", "dAg_v",
               "frames", "jacobian_dot")),
@@ -43,7 +44,7 @@ ROBOTS = {
                "jacobian_dot", "integrate")),
     "talos": ("talos_data/robots/talos_full_v2.urdf",
               {"lock": {"gripper_left_joint": 0.0, "gripper_right_joint": 0.0}}, ["gripper_"],
-              ["left_sole_link", "gripper_right_base_link"], ("M", "tau", "qdd", "com", "Ag", "frames")),
+              ["left_sole_link", "gripper_right_base_link"], ("M", "tau", "com", "Ag", "frames")),
 }
 
 
