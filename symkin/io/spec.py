@@ -214,7 +214,7 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
         else:
             values[sym] = _number(pval, f"parameters.{pname}", {})
     gravity = _vector(data.get("gravity", [0, 0, -9.81]), 3, "gravity", symbols)
-    base = _pose(data["base"], "base", symbols) if "base" in data else sp.eye(4)
+    base, floating, base_link = _base(data.get("base"), symbols)
     tool = _pose(data["tool"], "tool", symbols) if "tool" in data else sp.eye(4)
 
     joints_data = data.get("joints")
@@ -257,8 +257,8 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
         naming.check_model_names([(f"{f}.name", jname)])
         names[jname] = f
         jtype = jd.get("type", "revolute")
-        allowed = ("revolute", "prismatic", "fixed", "screw") if convention is Convention.POE else \
-            ("revolute", "prismatic", "fixed")
+        allowed = ("revolute", "prismatic", "fixed", "screw", "spherical") if convention is Convention.POE else \
+            ("revolute", "prismatic", "fixed", "spherical", "planar")
         if jtype not in allowed:
             raise SpecError(f"{f}.type: unknown joint type {brief(jtype)} (allowed: {', '.join(allowed)})")
         link = _link(jd.get("link"), f"{f}.link", symbols)
@@ -286,6 +286,11 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
         pending = sp.eye(4)
         if link is not None:
             joint.link = link
+        if joint.multi_dof:
+            for k in ("limits", "motor", "friction", "velocity_limit", "effort_limit"):
+                if k in jd:
+                    raise SpecError(f"{f}.{k}: a {jtype} joint has no {k} (its configuration is a rotation, "
+                                    f"unbounded; symkin reads 1-DoF limits only)")
         _limits(joint, jd, f, symbols)
         _motor_friction(joint, jd, f, symbols)
         joints.append(joint)
@@ -295,7 +300,33 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
 
     robot = Robot(name=name, convention=convention, joints=joints, base=base, tool=tool,
                   gravity=gravity, parameters=values)
+    if floating:
+        from ..floating import float_base
+        robot = float_base(robot, base_link)
     return check_physical(robot)
+
+
+def _base(value, symbols):
+    """``base``: a pose (``{xyz, rpy}`` / ``{matrix}``), ``floating`` (a free-flyer base), or
+    ``{floating: true, xyz, rpy, link: {mass, com, inertia}}`` (placed at the pose at the neutral
+    configuration; the floating body's inertial in the base frame). Returns ``(pose, floating, inertial)``."""
+    if value is None:
+        return sp.eye(4), False, None
+    if value == "floating":
+        return sp.eye(4), True, None
+    if isinstance(value, dict) and "floating" in value:
+        rest = dict(value)
+        fl = rest.pop("floating")
+        if not isinstance(fl, bool):
+            raise SpecError(f"base.floating: {brief(fl)} is not true or false")
+        link = _link(rest.pop("link", None), "base.link", symbols) if fl else None
+        if "link" in rest:
+            raise SpecError("base.link: only a floating base has a link")
+        pose = _pose(rest, "base", symbols) if rest else sp.eye(4)
+        return pose, fl, link
+    if isinstance(value, str):
+        raise SpecError(f"base: {brief(value)} is not a pose ({{xyz, rpy}} or {{matrix}}) or 'floating'")
+    return _pose(value, "base", symbols), False, None
 
 
 def _dh_joint(jd, jtype, convention, f, symbols):
@@ -313,6 +344,11 @@ def _dh_joint(jd, jtype, convention, f, symbols):
     if jtype == "fixed":
         return None, (z * x if convention is Convention.DH else x * z)
     twist = sp.Matrix([0, 0, 0, 0, 0, 1]) if jtype == "revolute" else sp.Matrix([0, 0, 1, 0, 0, 0])
+    if jtype in ("spherical", "planar"):
+        # a ball about the frame's origin, or a planar joint in its x-y plane, before Rz(theta) Tz(d) Tx(a) Rx(alpha)
+        twist = sp.zeros(6, 1)
+        pre, post = (sp.eye(4), z * x) if convention is Convention.DH else (x, z)
+        return Joint(name="", type=JointType(jtype), twist=twist, pre=pre, post=post, table=table), None
     # the joint motion (about / along z) commutes with Rz(theta) Tz(d)
     if convention is Convention.DH:
         pre, post = sp.eye(4), z * x
@@ -327,6 +363,15 @@ def _poe_joint(jd, jtype, f, symbols, values=None):
             raise SpecError(f"{f}.{k}: a poe joint gives axis (and point, pitch), not DH parameters")
     if jtype == "fixed":
         raise SpecError(f"{f}.type: a poe chain has no fixed joints; put constant offsets in home")
+    if jtype == "spherical":     # a ball about `point` (base coordinates at home)
+        for k in ("axis", "pitch"):
+            if k in jd:
+                raise SpecError(f"{f}.{k}: a spherical joint has only a point (its centre)")
+        if "point" not in jd:
+            raise SpecError(f"{f}: missing field 'point' (the centre of the spherical joint)")
+        p = _vector(jd["point"], 3, f"{f}.point", symbols)
+        return Joint(name="", type=JointType.SPHERICAL, twist=sp.zeros(6, 1), pre=lie.translation(*p, SYMPY),
+                     post=lie.translation(*(-p), SYMPY), table={"point": p}), None
     if "axis" not in jd:
         raise SpecError(f"{f}: missing field 'axis'")
     w = _unit_axis(jd["axis"], f"{f}.axis", symbols, values)
