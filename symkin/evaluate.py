@@ -20,6 +20,26 @@ def vector(value, n, name, expected=None):
     return v
 
 
+def _dims(robot, which):
+    return (f"{robot.name} has nq = {robot.nq} configuration entries and nv = {robot.nv} velocity entries "
+            f"(docs/conventions.md)" if which == "nq" else
+            f"velocities, accelerations and torques have nv = {robot.nv} entries (nq = {robot.nq})")
+
+
+def configuration(robot, q, name="q"):
+    """``q`` checked: ``nq`` finite numbers whose quaternions (and ``cos, sin`` pairs) are unit to 1e-6."""
+    from .floating import unit_errors
+    if not robot.multi_dof:
+        return vector(q, robot.n, name)
+    v = vector(q, robot.nq, name, _dims(robot, "nq"))
+    bad = unit_errors(robot, v)
+    if bad:
+        joint, norm = bad[0]
+        raise InputError(f"--{name}: the quaternion of joint {joint!r} has norm {norm:.9g}, not 1 "
+                         f"(a rotation needs a unit quaternion [qx, qy, qz, qw])")
+    return v
+
+
 def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
              params=None, friction=True, wrench=None, link=None):
     """The value of ``quantity`` (a name of :func:`symkin.functions.evaluable`) at one state, NumPy."""
@@ -39,15 +59,17 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
     # parameters the quantity does not depend on are passed as NaN (they cannot reach the result)
     pvec = [float("nan")] * len(robot.free_parameters)
     n = robot.n
-    given = {"q": vector(q, n, "q"), "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}   # q checked always
+    given = {"q": configuration(robot, q), "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}   # q checked always
     args = []
     for k in spec.inputs:
         if given[k] is None:
             raise InputError(f"{quantity} needs --{k}")
         if k == "wrench":
             args.append(vector(wrench, 6, "wrench", "a wrench is FX,FY,FZ,MX,MY,MZ (force first)"))
+        elif k == "q":
+            args.append(given[k])
         else:
-            args.append(vector(given[k], n, k))
+            args.append(vector(given[k], n, k, _dims(robot, "nv") if robot.multi_dof else None))
     opts = {}
     if "frame" in spec.options:
         opts["frame"] = str(frame)

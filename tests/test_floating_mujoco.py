@@ -32,11 +32,12 @@ def models():
 
 
 def to_mujoco(robot, m, q):
-    """MuJoCo's qpos of symkin's q (joint by joint, quaternions reordered)."""
+    """MuJoCo's qpos of symkin's q (the joints in the same order, quaternions reordered)."""
+    assert robot.n == m.nv and len(robot.coordinates) == m.njnt
     qpos = np.zeros(m.nq)
     k = 0
-    for j in robot.coordinates:
-        adr = m.jnt_qposadr[m.joint(j.name if j.name != "torso_free" else 0).id]
+    for jid, j in enumerate(robot.coordinates):
+        adr = m.jnt_qposadr[jid]
         block = np.asarray(q[k:k + j.nq])
         if j.type.value == "free":
             qpos[adr:adr + 7] = np.r_[block[:3], block[6], block[3:6]]
@@ -48,13 +49,29 @@ def to_mujoco(robot, m, q):
     return qpos
 
 
-def velocity_map(q, nv):
-    """``P`` with ``qvel = P v`` (the free joint comes first)."""
+def velocity_map(robot, q):
+    """``P`` with ``qvel = P v``: each free joint's linear velocity rotated into world axes."""
     from symkin.joints import quaternion_matrix
     from symkin.engines import NUMPY
-    P = np.eye(nv)
-    P[0:3, 0:3] = np.asarray(quaternion_matrix(NUMPY, *q[3:7]), dtype=float)
+    P = np.eye(robot.nv)
+    iq = iv = 0
+    for j in robot.coordinates:
+        if j.type.value == "free":
+            P[iv:iv + 3, iv:iv + 3] = np.asarray(quaternion_matrix(NUMPY, *q[iq + 3:iq + 7]), dtype=float)
+        iq, iv = iq + j.nq, iv + j.nv
     return P
+
+
+def free_bias(robot, q, v):
+    """``dP/dt v``: each free joint's ``R (w x v_body)``."""
+    P = velocity_map(robot, q)
+    out = np.zeros(robot.nv)
+    iq = iv = 0
+    for j in robot.coordinates:
+        if j.type.value == "free":
+            out[iv:iv + 3] = P[iv:iv + 3, iv:iv + 3] @ np.cross(v[iv + 3:iv + 6], v[iv:iv + 3])
+        iq, iv = iq + j.nq, iv + j.nv
+    return out
 
 
 def states(robot, count=4):
@@ -75,15 +92,14 @@ def test_mass_matrix_and_rne(models):
     M, tau = robot.numeric("M"), robot.numeric("tau", friction=False)
     for q, v, a in states(robot):
         d.qpos[:] = to_mujoco(robot, m, q)
-        P = velocity_map(q, robot.nv)
+        P = velocity_map(robot, q)
         d.qvel[:] = P @ v
         mujoco.mj_forward(m, d)
         Mmj = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, Mmj)
         assert np.abs(M(q) - P.T @ Mmj @ P).max() < TOL
         # mj_rne with the acceleration MuJoCo sees: d/dt (P v) = P a + [R (w x v_body); 0]
-        qacc = P @ a
-        qacc[0:3] += P[0:3, 0:3] @ np.cross(v[3:6], v[0:3])
+        qacc = P @ a + free_bias(robot, q, v)
         d.qacc[:] = qacc
         out = np.zeros(m.nv)
         mujoco.mj_rne(m, d, 1, out)
@@ -96,7 +112,7 @@ def test_kinematics_and_jacobians(models):
         d.qpos[:] = to_mujoco(robot, m, q)
         mujoco.mj_kinematics(m, d)
         mujoco.mj_comPos(m, d)
-        P = velocity_map(q, robot.nv)
+        P = velocity_map(robot, q)
         for body in ("torso", "upper_arm", "forearm", "thigh"):
             b = m.body(body).id
             T = robot.numeric("fk", link=body)(q)
@@ -116,7 +132,7 @@ def test_integrate_matches_mujoco(models):
     robot, m, d = models
     for q, v, _ in states(robot, 3):
         qpos = to_mujoco(robot, m, q)
-        P = velocity_map(q, robot.nv)
+        P = velocity_map(robot, q)
         # MuJoCo's free joint moves the position by v_world dt (not the SE(3) exponential): compare the
         # rotations (the quaternion parts) and the 1-DoF joints, whose updates agree
         mujoco.mj_integratePos(m, qpos, P @ v, 1.0)
@@ -125,3 +141,36 @@ def test_integrate_matches_mujoco(models):
             a, b = mine[lo:hi], qpos[lo:hi]
             assert min(np.abs(a - b).max(), np.abs(a + b).max()) < 1e-12
         assert np.abs(mine[11:] - qpos[11:]).max() < 1e-12
+
+
+def test_mujoco_testdata_model(capsys):
+    """MuJoCo's own test model (five free bodies, a ball joint, hinges, a slide): nq, nv and M, tau."""
+    path = Path(mujoco.__file__).parent / "testdata" / "model.xml"
+    if not path.is_file():
+        pytest.skip("mujoco's testdata/model.xml is not there")
+    with pytest.warns(Warning, match="stiffness"):
+        robot = symkin.load(str(path))
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    assert (robot.nq, robot.nv) == (m.nq, m.nv)
+    assert sum(j.type.value == "free" for j in robot.joints) == 5
+    assert "head_free" in robot.joint_names                 # the unnamed free joint of body 'head'
+    M, tau = robot.numeric("M"), robot.numeric("tau", friction=False)
+    for q, v, a in states(robot, 2):
+        d.qpos[:] = to_mujoco(robot, m, q)
+        P = velocity_map(robot, q)
+        d.qvel[:] = P @ v
+        mujoco.mj_forward(m, d)
+        Mmj = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, Mmj)
+        Mmj -= np.diag(m.dof_armature)
+        assert np.abs(M(q) - np.diag(_armature(robot)) - P.T @ Mmj @ P).max() < 1e-9 * max(1, np.abs(Mmj).max())
+        d.qacc[:] = P @ a + free_bias(robot, q, v)
+        out = np.zeros(m.nv)
+        mujoco.mj_rne(m, d, 1, out)
+        mine = tau(q, v, a) - _armature(robot) * a
+        assert np.abs(mine - P.T @ out).max() < 1e-9 * max(1.0, np.abs(out).max())
+
+
+def _armature(robot):
+    return np.array([float(j.motor_inertia) if j.nv == 1 else 0.0 for j in robot.coordinates for _ in range(j.nv)])

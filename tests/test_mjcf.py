@@ -160,14 +160,14 @@ def test_what_the_loader_reads():
     assert [float(x) for x in p.gravity] == [0, -1.5, -9.7]
 
 
-def test_free_and_ball_joints_on_a_chain_are_errors(capsys):
+def test_free_and_ball_joints_on_a_chain_are_modelled(capsys):
+    """MuJoCo's test model floats (five free joints, one ball joint); tests/test_floating_mujoco.py
+    checks its dynamics against MuJoCo."""
     if not MUJOCO_MODEL.is_file():
         pytest.skip("mujoco's testdata/model.xml is not there")
-    assert main(["eval", str(MUJOCO_MODEL), "M", "--q", "0"]) == 2
+    assert main(["eval", str(MUJOCO_MODEL), "M", "--q", "0", "--base", "head", "--tip", "wheel_0"]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert err[-1].startswith("error: joint ") and "'free' is not supported" in err[-1] and "--base" in err[-1]
-    assert main(["eval", str(MUJOCO_MODEL), "M", "--q", "0,0", "--base", "head", "--tip", "wheel_0"]) == 2
-    assert "'ball' is not supported" in capsys.readouterr().err
+    assert err[-1].startswith("error: ") and "nq" in err[-1]
 
 
 def test_mjcf_errors_are_one_line(tmp_path, capsys):

@@ -69,7 +69,7 @@ def test_nothing_is_executed(tmp_path, capsys):
 BAD = {
     "malformed YAML": ("name: [unclosed\n", "malformed YAML"),
     "missing DH field": (GOOD.replace("    alpha: 0\n", ""), "joints[0]: missing DH field 'alpha'"),
-    "unknown joint type": (GOOD.replace("type: revolute", "type: spherical"), "joints[0].type: unknown joint type 'spherical'"),
+    "unknown joint type": (GOOD.replace("type: revolute", "type: cylindrical"), "joints[0].type: unknown joint type 'cylindrical'"),
     "zero axis": ("name: p\nconvention: poe\nhome: {xyz: [1, 0, 0]}\njoints:\n  - {name: t1, type: revolute, axis: [0, 0, 0], point: [0, 0, 0]}\n",
                   "joints[0].axis: zero axis"),
     "bad convention": (GOOD.replace("convention: dh", "convention: xyz"), "convention: 'xyz' is not one of"),

@@ -285,10 +285,11 @@ def test_loops():
     assert "loop" in error(ring)
 
 
-@pytest.mark.parametrize("jtype", ["floating", "planar"])
-def test_floating_and_planar_are_errors(jtype):
-    msg = error(robot(link("a"), link("b"), joint("free", jtype, "a", "b")))
-    assert "joint 'free'" in msg and jtype in msg and "not supported" in msg
+@pytest.mark.parametrize("jtype, nq, nv", [("floating", 7, 6), ("planar", 4, 3)])
+def test_floating_and_planar_are_modelled(jtype, nq, nv):
+    """tests/test_floating_*.py check them against Pinocchio."""
+    r = load_urdf_text(robot(link("a"), link("b"), joint("free", jtype, "a", "b")))
+    assert (r.nq, r.nv) == (nq, nv) and r.joints[0].type.value == {"floating": "free"}.get(jtype, jtype)
 
 
 def test_unknown_joint_type():
@@ -389,7 +390,8 @@ def run_cli(capsys, argv):
      "0", [], "loop"),
     ('<robot name="x"><link name="a"></robot>', "0", [], "malformed XML"),
     (robot(link("a"), link("b"), joint("j", "revolute", "a", "b", axis="0 0 0", extra=LIM)), "0", [], "zero axis"),
-    (robot(link("a"), link("b"), joint("free", "floating", "a", "b")), "0", [], "floating"),
+    (robot(link("a"), link("b"), joint("free", "floating", "a", "b")), "0", [], "nq = 7"),
+    (robot(link("a"), link("b"), joint("free", "floating", "a", "b")), "0,0,0,0,0,0,2", [], "norm 2"),
     (TREE, "0,0", ["--tip", "nowhere"], "nowhere"),
     (TREE, "0,0,0", ["--tip", "left"], "--q"),
 ])

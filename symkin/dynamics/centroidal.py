@@ -105,7 +105,7 @@ def _build_integrate(robot, chain, s):
     return make("integrate", robot, s, ("q", "qd"), ca.vertcat(*out), "q_next")
 
 
-@builder("difference", inputs=("q", "q1"), kind="vector",
+@builder("difference", inputs=("q", "q1"), kind="vector", evaluable=False,
          summary="q1 (-) q: the velocity v with integrate(q, v) = q1 (Lie-group difference)")
 def _build_difference(robot, chain, s):
     from ..engines import CASADI

@@ -119,6 +119,7 @@ def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
                    table={"xyz": [number(x) for x in p], "mjcf_type": {"revolute": "hinge", "prismatic": "slide"}
                           .get(kind, kind)})
     if kind == "free":       # qpos is the body's pose in the world (its pos/quat are only qpos0)
+        jd.table["reference"] = jd.origin * jd.post          # where it is locked off the chains: qpos0
         jd.origin, jd.post = sp.eye(4), sp.eye(4)
         return jd
     if kind == "ball":

@@ -165,7 +165,8 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
             index[j] = len(joints) - 1
             where[n] = (index[j], sp.eye(4))
         else:
-            motion = sp.eye(4) if j not in values else lie.exp_twist(_twist(jd), number(values[j]), SYMPY)
+            motion = jd.table.get("reference", sp.eye(4)) if j not in values else \
+                lie.exp_twist(_twist(jd), number(values[j]), SYMPY)
             where[n] = (body, T * jd.origin * motion * jd.post)
         body, T = where[n]
         ld = desc.links[n]
