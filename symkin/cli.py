@@ -55,6 +55,9 @@ def add_robot_args(p, chain_options=True):
     """The ROBOT argument and, for description files (URDF, xacro, MJCF), the model options."""
     p.add_argument("robot", metavar="ROBOT",
                    help="built-in name, .yaml/.yml spec, .urdf, .xacro/.urdf.xacro, or MJCF .xml file")
+    p.add_argument("--floating-base", action="store_true",
+                   help="put the robot on a free-flyer joint: q = [x, y, z, qx, qy, qz, qw, joints...] (nq), "
+                        "velocities [v; w] of the base in its own frame, then the joints (nv)")
     if chain_options:
         g = p.add_argument_group("description files (URDF, xacro, MJCF)")
         g.add_argument("--base", default=None, help="the link the world frame is fixed to (default: the root)")
@@ -74,7 +77,8 @@ def load_robot(args):
     return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None),
                 lock=_assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
                 drop_below_tip=getattr(args, "drop_below_tip", False),
-                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None)
+                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None,
+                floating_base=getattr(args, "floating_base", False))
 
 
 def _assignments(items, option, numeric=False):

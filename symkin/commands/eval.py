@@ -10,8 +10,9 @@ from ..functions import QUANTITIES, evaluable
 def add_args(p):
     add_robot_args(p)
     p.add_argument("quantity", metavar="QUANTITY", help=f"one of {', '.join(evaluable())}")
-    p.add_argument("--q", required=True, help="joint positions, comma-separated")
-    p.add_argument("--qd", help="joint velocities")
+    p.add_argument("--q", required=True, help="the configuration, comma-separated: nq entries (a free-flyer "
+                                              "x, y, z, qx, qy, qz, qw first, a unit quaternion)")
+    p.add_argument("--qd", help="the velocity v: nv entries (a free-flyer [v; w] in its own frame first)")
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
     p.add_argument("--frame", default=None, choices=["base", "space", "body"],
@@ -67,7 +68,8 @@ def run(args) -> int:
         raise UserError(f"{args.quantity} is not finite at this state (an overflow of the inputs or the "
                         f"model's values, or a singular mass matrix); nothing printed")
     if args.json:
-        print_json({"robot": robot.name, "quantity": args.quantity, "value": value.tolist()}, args.quantity)
+        print_json({"robot": robot.name, "quantity": args.quantity, "nq": robot.nq, "nv": robot.nv,
+                    "value": value.tolist()}, args.quantity)
     else:
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(value)
