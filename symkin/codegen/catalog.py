@@ -14,7 +14,7 @@ DEFAULT_FUNCTIONS = CORE
 #: extra names accepted by ``--functions``
 OPTIONAL_FUNCTIONS = ("jacobian_dot", "dtau_dq", "dtau_dqd", "dqdd_dq", "dqdd_dqd", "dqdd_dtau", "Minv",
                       "rnea_derivatives", "aba_derivatives", "ik", "ik_all", "regressor",
-                      "base_regressor")
+                      "base_regressor", "com", "jacobian_com", "Ag", "dAg_v", "integrate", "difference")
 FRAMES = tuple(f.value for f in Frame)
 
 
@@ -155,10 +155,10 @@ def _one(robot, quantity, key, allow_params=False, **opts) -> Exported:
         raise UserError(f"function {quantity!r} is not available for {robot.name}: {exc}") from None
     except TypeError as exc:   # a builder that does not (yet) take an option such as friction=
         raise UserError(f"function {quantity!r} cannot be built with {opts}: {exc}") from None
-    n = robot.n
     for i in range(f.n_in()):
         if allow_params and f.name_in(i) == "p":
             continue
+        n = robot.nq if f.name_in(i) in ("q", "q1") else robot.n    # configurations nq, velocities nv
         if f.size_in(i) != (n, 1):
             raise UserError(f"function {quantity!r}: input {f.name_in(i)!r} has shape {f.size_in(i)}, "
                             f"expected ({n}, 1)")
