@@ -5,6 +5,8 @@ problems raise :class:`symkin.expr.SpecError` / ``ValueError`` with a message fo
 """
 from __future__ import annotations
 
+from .floating import unit_errors
+
 import numpy as np
 
 from . import functions
@@ -28,7 +30,6 @@ def _dims(robot, which):
 
 def configuration(robot, q, name="q"):
     """``q`` checked: ``nq`` finite numbers whose quaternions (and ``cos, sin`` pairs) are unit to 1e-6."""
-    from .floating import unit_errors
     if not robot.multi_dof:
         return vector(q, robot.n, name)
     v = vector(q, robot.nq, name, _dims(robot, "nq"))

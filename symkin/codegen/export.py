@@ -99,7 +99,7 @@ def _render(robot, targets, functions, name, precision="double"):
         raise UserError("--functions: nothing to export")
     ctx = dict(name=name, macro=name.upper(), guard=f"SYMKIN_{name.upper()}_H", robot_name=robot.name,
                spec_hash=robot.spec_hash, symkin_version=__version__, casadi_version=ca.__version__,
-               n=robot.n, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
+               n=robot.n, nq=robot.nq, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
                pool=64, targets=targets, param_names=[str(s) for s in robot.free_parameters],
                tips=list(robot.tips), tip_suffixes=[link_suffix(robot, t) for t in robot.tips],
                precision=precision, **PRECISIONS[precision])

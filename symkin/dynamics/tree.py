@@ -15,6 +15,8 @@ and results map back through :meth:`Tree.project` / :meth:`Tree.project_matrix` 
 """
 from __future__ import annotations
 
+from ..joints import placement
+
 from dataclasses import dataclass
 
 from ..engines import Engine
@@ -150,7 +152,6 @@ def joint_transform(E, b: Body, qi):
     if b.multi is not None:
         if b.multi[1] > 0:
             return b.KR, b.Kp
-        from ..joints import placement
         Rj, pj = placement(E, b.multi[0], qi)
         return b.KR @ Rj, b.KR @ pj + b.Kp
     if b.kind is JointType.PRISMATIC:

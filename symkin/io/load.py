@@ -1,6 +1,8 @@
 """``symkin.load``: a built-in name, a YAML spec, or a description file (URDF, xacro, MJCF) -> Robot."""
 from __future__ import annotations
 
+from ..floating import float_base
+
 from importlib import resources
 from pathlib import Path
 
@@ -33,7 +35,6 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     """
     robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base)
     if floating_base and not robot.floating:
-        from ..floating import float_base
         robot = float_base(robot)
     return robot
 

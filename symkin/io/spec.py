@@ -14,6 +14,8 @@ The joint variable is added to ``theta`` (revolute) or ``d`` (prismatic).
 """
 from __future__ import annotations
 
+from ..floating import float_base
+
 import math
 import re
 import warnings
@@ -301,7 +303,6 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
     robot = Robot(name=name, convention=convention, joints=joints, base=base, tool=tool,
                   gravity=gravity, parameters=values)
     if floating:
-        from ..floating import float_base
         robot = float_base(robot, base_link)
     return check_physical(robot)
 

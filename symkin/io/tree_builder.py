@@ -21,6 +21,8 @@ file describes, as Pinocchio's ``buildModelFromUrdf`` followed by ``buildReduced
 """
 from __future__ import annotations
 
+from ..floating import float_base
+
 import math
 import re
 
@@ -195,7 +197,6 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
                   source=f"{desc.source}\n<!-- symkin model: {options} -->\n", base_link=base,
                   tip_link=tips[0] if len(tips) == 1 else None, **kw)
     if floating_base:
-        from ..floating import float_base
         robot = float_base(robot, base_inertial)
     return check_physical(robot)
 

@@ -1,6 +1,9 @@
 """A robot's constants converted into one engine (:class:`Chain`), and the frame choices."""
 from __future__ import annotations
 
+from .. import joints as multidof
+from ..model import Inertial
+
 from dataclasses import dataclass, field
 
 import sympy as sp
@@ -130,7 +133,6 @@ class Chain:
         E = self.E
         if not self.multi_dof:
             return E.column([v[k] for k in range(self.n)])
-        from ..joints import tangent_map
         out = [None] * self.nq
         for i in range(self.nb):
             m, k = self.multi[i], self.qcoord[i]
@@ -138,7 +140,7 @@ class Chain:
                 if self.plain(i):
                     out[k] = v[self.coord[i]]
             elif m[1] == 0:
-                T = tangent_map(E, m[0], [q[k + r] for r in range(m[2])])
+                T = multidof.tangent_map(E, m[0], [q[k + r] for r in range(m[2])])
                 vs = [v[self.coord[i] + c] for c in range(len(T[0]))]
                 for r, row in enumerate(T):
                     out[k + r] = sum((x * y for x, y in zip(row, vs)), 0)
@@ -225,8 +227,6 @@ def _expand(robot):
     (see :class:`Chain`). Returns ``(joints, v index, q index, parent, multi, last body of each joint,
     joint of each body)``; for a robot of 1-DoF joints, the joints themselves."""
     import dataclasses
-    from .. import joints as multidof
-    from ..model import Inertial
     js = robot.joints
     if not any(j.multi_dof for j in js):
         coord = robot.coordinate_of

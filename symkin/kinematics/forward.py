@@ -1,6 +1,8 @@
 """Forward kinematics: the pose of every frame, and the product of exponentials."""
 from __future__ import annotations
 
+from ..joints import placement
+
 from .. import lie
 from .chain import Chain
 
@@ -13,7 +15,6 @@ def joint_motion(chain: Chain, i: int, qi):
     if m is not None:
         if m[1] > 0:
             return chain.E.eye(4)
-        from ..joints import placement
         return lie.transform(*placement(chain.E, m[0], qi), chain.E)
     return lie.exp_twist(chain.twist[i], qi, chain.E)
 
