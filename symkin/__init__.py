@@ -19,8 +19,15 @@ __all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType",
            "SpecError", "ik", "ik_all", "check_model", "__version__"]
 
 
-def ik(robot, target, q0=None, **options):
-    """Inverse kinematics; see :func:`symkin.inverse_kinematics.solver.solve`."""
+def ik(robot, target, q0=None, weights=None, fixed=None, **options):
+    """Inverse kinematics; see :func:`symkin.inverse_kinematics.solver.solve`. A dict of frame targets
+    ``{frame: pose_or_position}`` (with ``weights`` and ``fixed`` frames) is solved by
+    :func:`symkin.inverse_kinematics.multi.solve_targets`."""
+    if isinstance(target, dict) or fixed:
+        from .inverse_kinematics.multi import solve_targets
+        return solve_targets(robot, dict(target or {}), q0=q0, weights=weights, fixed=fixed or (), **options)
+    if weights is not None:
+        raise ValueError("weights go with a dict of frame targets")
     from .inverse_kinematics.solver import solve
     return solve(robot, target, q0=q0, **options)
 
