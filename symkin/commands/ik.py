@@ -22,11 +22,17 @@ MAX_TIME_BUDGET = 3600.0
 
 def add_args(p):
     add_robot_args(p)
-    target = p.add_mutually_exclusive_group(required=True)
+    target = p.add_mutually_exclusive_group(required=False)
     target.add_argument("--pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
                         help="target tool pose: position [m] and roll-pitch-yaw [rad], R = Rz(yaw) Ry(pitch) Rx(roll)")
     target.add_argument("--target-q", metavar="Q", help="target: the tool pose at these joint values")
-    p.add_argument("--q0", metavar="Q", help="seed (default: the midpoint of the joint limits)")
+    target.add_argument("--target", action="append", default=None, metavar="FRAME=X,Y,Z[,ROLL,PITCH,YAW]",
+                        help="a frame's target position (or pose); repeatable: several frames at once "
+                             "(whole-body IK, on the Lie group of a floating base)")
+    p.add_argument("--fixed", action="append", default=[], metavar="FRAME",
+                   help="with --target: a frame held where it is at --q0 (a foot); repeatable")
+    p.add_argument("--q0", metavar="Q", help="seed (default: the midpoint of the joint limits; "
+                                             "--target: the neutral configuration)")
     p.add_argument("--position-only", action="store_true", help="reach the position, any orientation")
     p.add_argument("--mask", metavar="COMPONENTS",
                    help="reach these task components only, e.g. x,y,yaw (x, y, z: position; rx, ry, rz or "
@@ -103,6 +109,10 @@ def run(args) -> int:
     robot = load_robot(args)
     if robot.free_parameters:
         raise InputError(f"parameter {robot.free_parameters[0]} has no value; inverse kinematics needs numbers")
+    if args.target or args.fixed:
+        return run_targets(robot, args)
+    if args.pose is None and args.target_q is None:
+        raise UserError("give --pose, --target-q or --target FRAME=X,Y,Z[,ROLL,PITCH,YAW]")
     T = target_pose(robot, args)
     free = parse_free(args.free)
     if args.all:
@@ -137,6 +147,55 @@ def run(args) -> int:
                   f"method: {res.method}")
             if res.hint:
                 print(f"hint: {res.hint}")
+    return 0 if res.success else 1
+
+
+def parse_targets(items) -> dict:
+    """``["hand=0.3,0.1,1.0", "foot=0,0,0,0,0,1.57"]`` -> ``{frame: xyz (3,) or pose (4, 4)}``."""
+    from .. import lie
+    from ..engines import NUMPY
+    out = {}
+    for item in items or []:
+        name, sep, values = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise UserError(f"--target {item!r}: expected FRAME=X,Y,Z[,ROLL,PITCH,YAW]")
+        if name in out:
+            raise UserError(f"--target {name}: given twice")
+        v = parse_numbers(values, f"target {name}")
+        if len(v) not in (3, 6):
+            raise UserError(f"--target {name}: 3 numbers (a position) or 6 (position, roll, pitch, yaw), got {len(v)}")
+        if not all(np.isfinite(v)):
+            raise UserError(f"--target {name}: a value is not a finite number")
+        out[name] = np.array(v) if len(v) == 3 else np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
+    return out
+
+
+def run_targets(robot, args) -> int:
+    import symkin
+    from ..evaluate import configuration
+    for flag in ("all", "position_only", "within_limits"):
+        if getattr(args, flag):
+            raise UserError(f"--{flag.replace('_', '-')} does not go with --target")
+    if args.mask or args.free or args.method != "auto":
+        raise UserError("--mask, --free and --method do not go with --target (several frames: one solver)")
+    targets = parse_targets(args.target)
+    q0 = None if args.q0 is None else configuration(robot, parse_numbers(args.q0, "q0"), "q0")
+    check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
+    try:
+        res = symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance)
+    except ValueError as exc:
+        raise UserError(str(exc).splitlines()[0]) from None
+    if args.json:
+        print_json(res.as_dict(robot.name), "the IK result")
+    else:
+        with np.printoptions(precision=6, suppress=True, linewidth=120):
+            print(f"success: {str(res.success).lower()}")
+            print(f"q: {np.array2string(res.q, separator=', ')}")
+            for name, (pe, re) in res.errors.items():
+                rot = "" if re != re else f", rotation {re:.3g} rad"
+                print(f"{name}: position {pe:.3g} m{rot}" + (" (fixed)" if name in args.fixed else ""))
+            print(f"iterations: {res.iterations}, time: {res.time_s * 1e3:.3f} ms")
     return 0 if res.success else 1
 
 

@@ -1,0 +1,118 @@
+"""Multi-target (whole-body) IK: ``symkin.ik(robot, {frame: target}, fixed=[...], weights=...)``.
+
+Targets are the frames' poses at seeded random configurations (so they are reachable); checked
+with symkin's forward kinematics, which tests/test_floating_pinocchio.py checks against Pinocchio:
+talos on a free base with both feet fixed reaches hand poses (every one within 1e-5, feet moved
+less than 1e-8 m, quaternion unit, joints within limits); the allegro hand reaches four fingertip
+positions; the CLI's --target/--fixed."""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import symkin
+from helpers import one_error, run
+from robot_data import robots_dir
+
+FEET = ["left_sole_link", "right_sole_link"]
+HANDS = ["gripper_left_base_link", "gripper_right_base_link"]
+
+
+def _path(rel):
+    d = robots_dir()
+    if d is None or not (d / rel).is_file():
+        pytest.skip(f"example-robot-data does not ship {rel}")
+    return str(d / rel)
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return symkin.load(_path("talos_data/robots/talos_full_v2.urdf"), floating_base=True,
+                       lock={"gripper_left_joint": 0.0, "gripper_right_joint": 0.0})
+
+
+def test_talos_feet_fixed_hands_reach(talos):
+    r = talos
+    fk = {n: r.numeric("fk", link=n) for n in FEET + HANDS}
+    rng = np.random.default_rng(4)
+    lo, hi = np.array(r.lower), np.array(r.upper)
+    upper_body = [7 + k - 1 for k, name in enumerate(r.joint_names) if name.startswith(("arm_", "torso_"))]
+    q0 = r.neutral()
+    q0[2] = 1.05
+    solved, worst_foot = 0, 0.0
+    trials = 12
+    for _ in range(trials):
+        qt = q0.copy()
+        qt[upper_body] = rng.uniform(np.maximum(lo[upper_body], -1.5), np.minimum(hi[upper_body], 1.5))
+        res = symkin.ik(r, {h: fk[h](qt) for h in HANDS}, q0=q0, fixed=FEET)
+        for h in HANDS:
+            T = fk[h](res.q)
+            assert np.abs(T[:3, 3] - fk[h](qt)[:3, 3]).max() < 1e-5 or not res.success
+        solved += res.success
+        worst_foot = max(worst_foot, *(np.abs(fk[f](res.q)[:3, 3] - fk[f](q0)[:3, 3]).max() for f in FEET))
+        assert abs(np.linalg.norm(res.q[3:7]) - 1) < 1e-12
+        assert np.all(res.q[7:] >= lo[7:] - 1e-12) and np.all(res.q[7:] <= hi[7:] + 1e-12)
+    assert solved == trials
+    assert worst_foot < 1e-8
+
+
+def test_talos_pelvis_height_and_a_hand_position(talos):
+    """Mixed targets: the base frame's position and one hand position (3-vectors), feet fixed, with weights."""
+    r = talos
+    q0 = r.neutral()
+    q0[2] = 1.05
+    fk = r.numeric("fk", link="base_link")
+    target_base = fk(q0)[:3, 3] + [0.0, 0.0, -0.05]
+    hand = r.numeric("fk", link=HANDS[0])(q0)[:3, 3] + [0.1, 0.05, 0.0]
+    res = symkin.ik(r, {"base_link": target_base, HANDS[0]: hand}, q0=q0, fixed=FEET,
+                    weights={"base_link": 10.0})
+    assert res.success, res.errors
+    assert np.abs(fk(res.q)[:3, 3] - target_base).max() < 1e-5
+    assert np.isnan(res.errors[HANDS[0]][1])          # a position target has no rotation error
+
+
+def test_allegro_four_fingertips():
+    r = symkin.load(_path("allegro_hand_description/urdf/allegro_right_hand.urdf"))
+    tips = list(r.tips)
+    assert len(tips) == 4
+    fk = {t: r.numeric("fk", link=t) for t in tips}
+    rng = np.random.default_rng(9)
+    lo, hi = np.array(r.lower), np.array(r.upper)
+    ok = 0
+    for _ in range(10):
+        qt = rng.uniform(lo, hi)
+        res = symkin.ik(r, {t: fk[t](qt)[:3, 3] for t in tips}, q0=(lo + hi) / 2)
+        ok += res.success and all(np.abs(fk[t](res.q)[:3, 3] - fk[t](qt)[:3, 3]).max() < 1e-5 for t in tips)
+        assert np.all(res.q >= lo - 1e-12) and np.all(res.q <= hi + 1e-12)
+    assert ok >= 9          # a target near a limit may have another, unreachable-from-the-seed branch
+
+
+def test_errors():
+    r = symkin.load("planar2r")
+    with pytest.raises(ValueError, match="no link"):
+        symkin.ik(r, {"nowhere": [1, 0, 0]})
+    with pytest.raises(ValueError, match="both a target and fixed"):
+        symkin.ik(r, {"tool": [1, 0, 0]}, fixed=["tool"])
+    with pytest.raises(ValueError, match="position"):
+        symkin.ik(r, {"tool": [1, 0]})
+    with pytest.raises(ValueError, match="weights"):
+        symkin.ik(r, {"tool": [1, 0, 0]}, weights={"tool": -1})
+
+
+def test_cli_targets(capsys):
+    path = _path("allegro_hand_description/urdf/allegro_right_hand.urdf")
+    r = symkin.load(path)
+    qt = (np.array(r.lower) + np.array(r.upper)) / 2 + 0.1
+    args = []
+    for t in r.tips[:2]:
+        p = r.numeric("fk", link=t)(qt)[:3, 3]
+        args += ["--target", f"{t}=" + ",".join(f"{x:.12f}" for x in p)]
+    rc, out, err = run(capsys, "ik", path, *args, "--fixed", r.tips[2], "--json")
+    data = json.loads(out)
+    assert rc == 0 and data["success"] and set(data["errors"]) == set(r.tips[:3])
+    rc, _, err = run(capsys, "ik", path, "--target", "link_3.0_tip=1,2")
+    assert rc == 2 and "3 numbers" in one_error(err)
+    rc, _, err = run(capsys, "ik", path, "--target", "nowhere=1,2,3")
+    assert rc == 2 and "nowhere" in one_error(err)
