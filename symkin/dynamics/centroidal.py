@@ -19,7 +19,8 @@ import casadi as ca
 
 from .. import floating, lie
 from ..kinematics.jacobians import link_jacobians
-from ..quantities import builder, make
+from ..kinematics.sx import make
+from ..quantities import builder
 
 
 def _bodies(chain, q):

@@ -29,7 +29,7 @@ from .. import floating, lie
 from ..engines import CASADI
 from ..kinematics import jacobian as frame_jacobian
 from ..kinematics import forward_kinematics
-from ..quantities import chain_sx
+from ..kinematics.sx import chain_sx
 
 
 @dataclass
