@@ -45,7 +45,17 @@ class Robot(RobotModel, IdentificationMethods):
         """The joint symbols of one role (:mod:`symkin.symbols`: distinct by construction, whatever the names)."""
         key = ("symbols",)
         if key not in self.memo:
-            self.memo[key] = robot_symbols(self.joint_names, [s.name for s in self.parameters])
+            params = [s.name for s in self.parameters]
+            if self.multi_dof:       # q: nq entries (x, y, z, qx, ... of a free-flyer), the rates nv
+                from .joints import Q_LABELS, V_LABELS
+                qn = [n for j in self.coordinates for n in
+                      ([f"{j.name}_{lb}" for lb in Q_LABELS[j.type]] if j.multi_dof else [j.name])]
+                vn = [n for j in self.coordinates for n in
+                      ([f"{j.name}_{lb}" for lb in V_LABELS[j.type]] if j.multi_dof else [j.name])]
+                a, b = robot_symbols(qn, params), robot_symbols(vn, params + qn)
+                self.memo[key] = {k: (a[k] if k == "q" else b[k]) for k in a}
+            else:
+                self.memo[key] = robot_symbols(self.joint_names, params)
         return sp.Matrix(self.memo[key][kind])
 
     def symbol(self, name) -> sp.Symbol:

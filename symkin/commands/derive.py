@@ -94,6 +94,12 @@ def run(args) -> int:
     if not 0 < args.budget <= MAX_BUDGET:
         raise UserError(f"--budget: must be a number of terms from 1 to {MAX_BUDGET}")
     robot = load_robot(args)
+    if robot.multi_dof:
+        j = next(j for j in robot.joints if j.multi_dof)
+        from ..joints import Q_LABELS
+        raise UserError(f"{robot.name} has a {j.type.value} joint {j.name!r} (q: {', '.join(Q_LABELS[j.type])}); "
+                        f"symkin derive prints robots of 1-DoF joints only: evaluate or export its quantities "
+                        f"(symkin eval, symkin export; robot.mass_matrix() in Python), docs/conventions.md")
     if robot.n > MAX_DERIVE_JOINTS:
         raise UserError(f"{robot.name} has {robot.n} joints; symkin derive prints the equations of at most "
                         f"{MAX_DERIVE_JOINTS} (they grow exponentially with the joints; see 'Limits' in "

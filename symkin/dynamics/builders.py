@@ -65,7 +65,14 @@ def tree_sx(robot):
     return robot.memo[key]
 
 
+def _no_lagrange(robot):
+    if robot.multi_dof:
+        raise ValueError(f"{robot.name} has multi-DoF joints: method 'lagrange' differentiates in q, which is not "
+                         f"the velocity's coordinates here; use method 'rnea'")
+
+
 def lagrangian_sx(robot):
+    _no_lagrange(robot)
     key = ("dynamics", "lagrangian_sx",)
     if key not in robot.memo:
         chain, s = chain_sx(robot)
@@ -238,6 +245,7 @@ def _build_P(robot, chain, s):
 
 
 def lagrangian_sympy(robot, numeric=False) -> lag.Lagrangian:
+    _no_lagrange(robot)
     key = ("dynamics", "lagrangian_sympy", numeric)
     if key not in robot.memo:
         robot.memo[key] = lag.Lagrangian(robot.chain(numeric), robot.q, robot.qd)

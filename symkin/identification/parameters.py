@@ -167,6 +167,9 @@ def standard_values(robot, numeric=False) -> list:
 
 def standard_parameters(robot, numeric=False):
     """``(names, values)``: see the module docstring and :func:`standard_values`."""
+    if robot.multi_dof:
+        raise ValueError(f"{robot.name} has multi-DoF joints: the identification model (standard parameters, "
+                         f"regressor) is written for 1-DoF joints")
     return list(layout(robot).names), list(standard_values(robot, numeric))
 
 

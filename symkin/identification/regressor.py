@@ -133,6 +133,9 @@ def symbolic(robot, numeric=False, frame="link") -> sp.Matrix:
 
 def regressor_sx(robot, frame="link"):
     """``(Y, symbols)``: the regressor in CasADi SX over the robot's input symbols (cached)."""
+    if robot.multi_dof:
+        raise ValueError(f"{robot.name} has multi-DoF joints: the identification model (standard parameters, "
+                         f"regressor) is written for 1-DoF joints")
     def run():
         tree, s = tree_sx(robot)
         n = robot.n
