@@ -11,6 +11,11 @@ weights=None, fixed=[frames])``.
   ``q <- integrate(q, dv)``, so a floating base's quaternion stays unit; 1-DoF joints stay within
   their limits (a joint at a limit drops out of the step that would push it past).
 
+A target far from the seed may sit behind a joint limit: after the seed, up to ``restarts`` attempts
+draw the joints that no fixed frame depends on (arms, torso) uniformly within their limits (seeded by
+``seed``) until one succeeds or ``time_budget`` seconds have passed; the best attempt is returned
+(fixed frames first, then the target errors). Each step is capped at ``MAX_STEP`` per entry.
+
 Each iteration is the Levenberg-Marquardt step of the weighted task errors under the linearised
 constraints, a KKT solve ``[H J_f^T; J_f 0] [dv; mu] = [J_t^T W e_t; e_f]`` with ``H = J_t^T W J_t +
 lambda I``. The errors and Jacobians of all frames come from one CasADi function (compiled once per
@@ -30,6 +35,10 @@ from ..engines import CASADI
 from ..kinematics import jacobian as frame_jacobian
 from ..kinematics import forward_kinematics
 from ..kinematics.sx import chain_sx
+
+
+#: the largest step of one iteration (rad or m per velocity entry)
+MAX_STEP = 0.25
 
 
 @dataclass
@@ -131,8 +140,9 @@ class _Group:
         return out
 
 
-def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tolerance=1e-5, max_iterations=200,
-                  damping=1e-6, lower=None, upper=None, **unused) -> MultiIKResult:
+def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tolerance=1e-5, max_iterations=100,
+                  damping=1e-6, lower=None, upper=None, restarts=20, time_budget=2.0, seed=0,
+                  **unused) -> MultiIKResult:
     """Reach several frame targets at once; see the module docstring."""
     if unused:
         raise ValueError(f"multi-target IK does not take {', '.join(sorted(unused))}")
@@ -186,43 +196,75 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         e = e.ravel()
         return e[:6 * nt] * w_sqrt, J[:6 * nt] * w_sqrt[:, None], e[6 * nt:], J[6 * nt:]
 
-    et, Jt, ef, Jf = evaluate(q)
-    it = 0
-    for it in range(1, max_iterations + 1):
-        err_t = np.abs(et[W > 0] / w_sqrt[W > 0]).max() if nt else 0.0
-        err_f = np.abs(ef).max() if fixed else 0.0
-        if err_t < tolerance and err_f < 1e-10:
-            break
-        lam = damping + 1e-3 * float(et @ et)
-        # an active set for the limits: a 1-DoF joint whose step would cross its limit moves onto it, and
-        # the others are solved again with that motion given (three passes at most)
-        given = np.zeros(nv)
-        free = np.ones(nv, dtype=bool)
-        for _ in range(3):
-            A, b = Jt[:, free], et - Jt @ given
-            H = A.T @ A + lam * np.eye(int(free.sum()))
-            g = A.T @ b
-            if fixed:
-                C, c = Jf[:, free], ef - Jf @ given
-                K = np.block([[H, C.T], [C, -1e-12 * np.eye(nf)]])
-                try:
-                    x = np.linalg.solve(K, np.r_[g, c])[:H.shape[0]]
-                except np.linalg.LinAlgError:          # redundant fixed rows
-                    x = np.linalg.lstsq(K, np.r_[g, c], rcond=None)[0][:H.shape[0]]
-            else:
-                x = np.linalg.solve(H, g)
-            dv = given.copy()
-            dv[free] = x
-            step = q[iq1] + dv[iv1]
-            over = (step < lo1 - 1e-12) | (step > hi1 + 1e-12)
-            if not over.any():
-                break
-            k = iv1[over]
-            given[k] = np.clip(step[over], lo1[over], hi1[over]) - q[iq1][over]
-            free[k] = False
-        q = group.integrate(q, dv)
-        q[iq1] = np.clip(q[iq1], lo1, hi1)
+    def descend(q, iterations):
         et, Jt, ef, Jf = evaluate(q)
+        it = 0
+        for it in range(1, max_iterations + 1):
+            err_t = np.abs(et[W > 0] / w_sqrt[W > 0]).max() if nt else 0.0
+            err_f = np.abs(ef).max() if fixed else 0.0
+            if err_t < tolerance and err_f < 1e-10:
+                break
+            lam = damping + 1e-3 * float(et @ et)
+            # an active set for the limits: a 1-DoF joint whose step would cross its limit moves onto it, and
+            # the others are solved again with that motion given (three passes at most)
+            given = np.zeros(nv)
+            free = np.ones(nv, dtype=bool)
+            for _ in range(3):
+                A, b = Jt[:, free], et - Jt @ given
+                H = A.T @ A + lam * np.eye(int(free.sum()))
+                g = A.T @ b
+                if fixed:
+                    C, c = Jf[:, free], ef - Jf @ given
+                    K = np.block([[H, C.T], [C, -1e-12 * np.eye(nf)]])
+                    try:
+                        x = np.linalg.solve(K, np.r_[g, c])[:H.shape[0]]
+                    except np.linalg.LinAlgError:          # redundant fixed rows
+                        x = np.linalg.lstsq(K, np.r_[g, c], rcond=None)[0][:H.shape[0]]
+                else:
+                    x = np.linalg.solve(H, g)
+                dv = given.copy()
+                dv[free] = x
+                step = q[iq1] + dv[iv1]
+                over = (step < lo1 - 1e-12) | (step > hi1 + 1e-12)
+                if not over.any():
+                    break
+                k = iv1[over]
+                given[k] = np.clip(step[over], lo1[over], hi1[over]) - q[iq1][over]
+                free[k] = False
+            big = np.abs(dv).max()
+            if big > MAX_STEP:              # a trust region: far steps of the linearisation drift
+                dv *= MAX_STEP / big
+            q = group.integrate(q, dv)
+            q[iq1] = np.clip(q[iq1], lo1, hi1)
+            et, Jt, ef, Jf = evaluate(q)
+        return q, it
+
+    def score(q):
+        et, _, ef, _ = evaluate(q)
+        return float(np.abs(ef).max()) if fixed else 0.0, float(np.abs(et / np.where(w_sqrt > 0, w_sqrt, 1)).max()) if nt else 0.0
+
+    # the seed, then restarts that draw the joints no fixed frame depends on (arms, torso) within their
+    # limits, the others at the seed: a target far from the seed may sit behind a joint limit
+    _, J0, _, Jf0 = evaluate(q)
+    tied = np.abs(Jf0).max(axis=0) > 0 if fixed else np.zeros(nv, dtype=bool)
+    rng = np.random.default_rng(seed)
+    seed_q, best, total, attempts = q.copy(), None, 0, 0
+    while attempts < max(1, restarts + 1):
+        start = seed_q.copy()
+        if attempts:
+            pick = ~tied[iv1]
+            start[iq1[pick]] = rng.uniform(np.maximum(lo1[pick], -np.pi), np.minimum(hi1[pick], np.pi))
+        qa, used = descend(start, max_iterations)
+        total += used
+        attempts += 1
+        sf, st = score(qa)
+        if best is None or (sf, st) < best[0] or (sf < 1e-10 and st < best[0][1]):
+            best = ((sf, st), qa)
+        if sf < 1e-10 and st < tolerance:
+            break
+        if time.perf_counter() - t0 > time_budget:
+            break
+    q, it = best[1], total
     e = f(q, *args_T)[0].ravel()
     errors = {}
     for k, name in enumerate(frames):
@@ -230,7 +272,7 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         re = float(np.linalg.norm(e[6 * k + 3:6 * k + 6])) if (k >= nt or full[k]) else float("nan")
         errors[name] = (pe, re)
     ok = all(p < tolerance and (r != r or r < tolerance) for p, r in errors.values())
-    return MultiIKResult(bool(ok), q, errors, it, time.perf_counter() - t0)
+    return MultiIKResult(bool(ok), q, errors, it, time.perf_counter() - t0, attempts)
 
 
 def _one_dof_entries(robot):
