@@ -81,6 +81,16 @@ class Backend(abc.ABC):
         fails (the caller drops the branch: ``if not B.require(c): continue``)."""
 
     @abc.abstractmethod
+    def when(self, cond, compute, fallback):
+        """``compute()`` (a tuple of scalars) where ``cond`` holds, else ``fallback`` (a tuple of the
+        same length): work only some targets need (the C writes it inside an ``if``)."""
+
+    @abc.abstractmethod
+    def remember(self, t, c, s):
+        """``cos t = c`` and ``sin t = s`` are known (an angle selected between two whose cosines are
+        known): later :meth:`cos`/:meth:`sin` of ``t`` may reuse them; a backend may ignore it."""
+
+    @abc.abstractmethod
     def note(self, cond, text):
         """A remark on the current branch where ``cond`` holds (a singular continuum, meeting branches)."""
 
@@ -132,6 +142,9 @@ class PolarAngles(Backend):
         t = self.select(degenerate, 0, base + s * half)
         self._remember(t, X / r, Y / r)
         return t
+
+    def remember(self, t, c, s):
+        self._remember(t, c, s)
 
     def cos(self, t):
         cs = self._recall(t)

@@ -57,6 +57,10 @@ class FloatBackend(PolarAngles):
     def require(cond):
         return bool(cond)
 
+    @staticmethod
+    def when(cond, compute, fallback):
+        return compute() if cond else fallback
+
     def note(self, cond, text):
         if cond:
             self.notes.append(text)

@@ -41,10 +41,14 @@ rounding); candidates that miss the target by more than ``tolerance`` are droppe
 angles are wrapped into ``(-pi, pi]``; where that value is outside the joint's limits but
 ``value +- 2 pi`` is inside, that one is reported. ``within_limits`` flags each solution
 (``within_limits=True`` keeps only those). Duplicates (within :data:`DUPLICATE_TOL`) are merged.
-Singular targets: where a subproblem has a continuum of solutions (the wrist singularity
-``q5 = 0``, a point on a joint axis) the representative with that joint at 0 is returned and
-its ``notes`` say so; where two branches meet (the elbow stretched) the single solution is
-returned, noted as well.
+Singular targets: where a subproblem has a continuum of solutions the representative is
+returned and its ``notes`` say which sum is fixed and which split was chosen: a point on a joint
+axis (that joint 0); the wrist singularity ``q5 = 0`` of a spherical wrist (``q4 = 0``, only
+``q4 +- q6`` fixed) and of three parallel axes (only ``q2 + q3 + q4 +- q6`` fixed, and the split moves
+the wrist point: ``q6 = 0`` where the elbow then reaches, else the ``q6`` nearest 0 with which it
+does -- :func:`.steps._wrist_splits`). Near the wrist singularity every regular branch is returned
+(``q5`` and the SP1 projections from cross products, :func:`.subproblems.unit_discriminant`). Where two
+branches meet (the elbow stretched) the single solution is returned, noted as well.
 """
 from __future__ import annotations
 
@@ -135,13 +139,37 @@ def analyze(robot, free=None) -> Analysis:
     L = arm_size(axes, p_M)
     reduced, _, _ = reduce_chain(axes, free_idx if not static else {i: 0.0 for i in free_idx})
     given = f" with {', '.join(robot.joint_names[i] for i in sorted(free_idx))} given" if free_idx else ""
-    plan = detect(reduced, p_M, L, name=f"{robot.name}{given}")
+    try:
+        plan = detect(reduced, p_M, L, name=f"{robot.name}{given}")
+    except NoClosedFormError as exc:
+        msg, tail = str(exc), "; use method='auto' (numeric IK)"
+        alt = _other_choices(robot, axes, free_idx, p_M, L)
+        if alt and msg.endswith(tail):
+            msg = msg[:-len(tail)] + f"; with {alt} given instead there is one" + tail
+        raise NoClosedFormError(msg) from None
     K = constants(plan, reduced, p_M, L)
     out = Analysis(robot.name, robot.n, tuple(sorted(free_idx)), reduced, p_M, R_M, L, plan, K, static,
                    axes, _deviation(plan, K))
     if static:            # a given joint inside the chain moves the axes after it: analysed per call
         robot.memo[key] = out
     return out
+
+
+def _other_choices(robot, axes, free_idx, p_M, L):
+    """The joints of a 7-joint arm with one joint given whose value, given instead, leaves a
+    closed form (``"q1 or q7"``; a joint inside the chain tried at a generic value, 0.4 rad), or ``""``."""
+    if len(free_idx) != 1 or robot.n != 7:
+        return ""
+    ok = []
+    for i in range(robot.n):
+        if i in free_idx:
+            continue
+        try:
+            detect(reduce_chain(axes, {i: 0.4})[0], p_M, L)
+            ok.append(robot.joint_names[i])
+        except NoClosedFormError:
+            pass
+    return " or ".join(ok)
 
 
 def _deviation(plan, K):
