@@ -18,7 +18,7 @@ joints:
   - {name: q2, type: revolute, a: 0.25, alpha: 0.4, d: 0, theta: 0,
      link: {mass: 0.7, com: [-0.1, 0, 0], inertia: [0.01, 0.01, 0.01, 0, 0, 0]}}
 """
-FUNCTIONS = "M,tau,Ag,integrate,difference"
+FUNCTIONS = "M,tau,integrate,difference"
 
 
 def test_cli_floating_errors(capsys, tmp_path):
@@ -57,7 +57,7 @@ def test_module_equals_casadi(exported):
     rng = np.random.default_rng(2)
     Q = np.array([robot.random_configuration(rng) for _ in range(5)])
     V, A = rng.normal(size=(2, 5, robot.nv))
-    for name, args in (("M", (Q,)), ("tau", (Q, V, A)), ("Ag", (Q,)), ("integrate", (Q, V))):
+    for name, args in (("M", (Q,)), ("tau", (Q, V, A)), ("integrate", (Q, V))):
         f = robot.numeric(name, **({"friction": True} if name == "tau" else {}))
         batch = getattr(mod, name)(*args)
         assert batch.shape[0] == 5

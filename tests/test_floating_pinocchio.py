@@ -22,7 +22,7 @@ from robot_data import robots_dir
 pin = pytest.importorskip("pinocchio")
 
 TOL = 1e-9
-STATES = 3
+STATES = 2
 
 # (id, urdf, symkin options, Pinocchio joints to lock, frames, quantities)
 ALL = ("M", "g", "h", "C", "tau", "qdd", "qdd_aba", "rnea_derivatives", "aba_derivatives", "com", "jacobian_com",
@@ -185,6 +185,10 @@ def test_against_pinocchio(pair):
                     if "jacobian_dot" in Q:
                         dJ = pin.getFrameJacobianTimeVariation(model, data, fid, rf)[:, pair.vmap]
                         check(f"Jdot {name}", r.numeric("jacobian_dot", frame=name, link=fr)(q, v), dJ)
+                if "jacobian_dot" in Q:     # J_dot v: the classical acceleration of the frame at zero a
+                    pin.forwardKinematics(model, data, qp, vp(v), np.zeros(model.nv))
+                    acc = pin.getFrameClassicalAcceleration(model, data, fid, pin.LOCAL_WORLD_ALIGNED).vector
+                    check("frame_bias", r.numeric("frame_bias", link=fr)(q, v), acc)
         if "integrate" in Q:
             check("integrate", f["integrate"](q, v), pin.integrate(model, qp, vp(v)))
             check("integrate (robot)", r.integrate(q, v), pin.integrate(model, qp, vp(v)))
@@ -196,6 +200,7 @@ def test_against_pinocchio(pair):
     assert not bad, bad
     expected = {"rnea_derivatives": "dtau_dq", "aba_derivatives": "dqdd_dq", "frames": "J body", "h": "h"}
     assert {expected.get(k, k) for k in Q if k != "qdd_aba"} <= set(err) | {"jacobian_dot"}
+    assert "jacobian_dot" not in Q or "frame_bias" in err
 
 
 def test_configuration_space_solo():

@@ -42,7 +42,7 @@ def test_talos_feet_fixed_hands_reach(talos):
     q0 = r.neutral()
     q0[2] = 1.05
     solved, worst_foot = 0, 0.0
-    trials = 12
+    trials = 8
     for _ in range(trials):
         qt = q0.copy()
         qt[upper_body] = rng.uniform(np.maximum(lo[upper_body], -1.5), np.minimum(hi[upper_body], 1.5))

@@ -40,6 +40,16 @@ def _jacobian_dot(robot, chain, s, frame="base", link=None):
                 f"Jdot_{frame.value}")
 
 
+@builder("frame_bias", inputs=("q", "qd"), kind="vector", options=("frame", "link"), kinematic=True,
+         summary="J_dot(q, qd) qd: the frame's acceleration at zero qdd (the bias of a contact constraint "
+                 "J qdd + J_dot qd = 0; frame base: the classical acceleration of its origin)")
+def _frame_bias(robot, chain, s, frame="base", link=None):
+    frame = kin.Frame.parse(frame)
+    out = kin.jacobian_derivative(chain, s.q, s.qd, frame, link) @ s.qd
+    return make(f"frame_bias_{frame.value}" + link_suffix(robot, link), robot, s, ("q", "qd"), out,
+                f"Jdot_qd_{frame.value}")
+
+
 @builder("analytic_jacobian", inputs=("q",), kind="matrix", options=("convention", "link"), kinematic=True,
          evaluable=False, exportable=False, summary="J_a(q): the Jacobian of [p; Euler angles] (rpy or zyz rates)")
 def _analytic(robot, chain, s, convention="rpy", link=None):
