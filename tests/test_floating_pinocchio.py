@@ -11,8 +11,6 @@ The functions of a robot are built once per module (the fixture); talos checks a
 """
 from __future__ import annotations
 
-import re
-
 import numpy as np
 import pytest
 
@@ -64,11 +62,7 @@ class Pair:
             pytest.skip(f"example-robot-data does not ship {rel}")
         path = str(d / rel)
         self.robot = symkin.load(path, floating_base=True, **opts)
-        text = open(path, encoding="utf-8").read()
-        # symkin leaves out the inertia of massless links (bolt's feet: mass 0, inertia 5e-7): so does Pinocchio's
-        text = re.sub(r'(<mass value="0(?:\.0*)?"\s*/>\s*<inertia)[^/]*/>', r'\1 ixx="0" ixy="0" ixz="0" iyy="0" '
-                      r'iyz="0" izz="0"/>', text)
-        model = pin.buildModelFromXML(text, pin.JointModelFreeFlyer())
+        model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
         if locked:
             ids = [model.getJointId(n) for n in model.names if any(n.startswith(p) for p in locked)]
             model = pin.buildReducedModel(model, ids, pin.neutral(model))

@@ -18,6 +18,10 @@ file describes, as Pinocchio's ``buildModelFromUrdf`` followed by ``buildReduced
   model, bodies and joints: the bare-flange arm.
 * Joints come in depth-first order over ``children`` (Pinocchio's order for URDF, MuJoCo's for MJCF);
   every link (MJCF: body and site) in the model is a named frame (``robot.links``).
+* A link with mass 0 and an inertia keeps its inertia (as Pinocchio does; a note names it). An inertia
+  that is not physical (not positive semi-definite relative to its scale) is an error on a body that
+  moves with the model and a note on one that cannot affect the modelled dynamics: fixed to the base,
+  above ``base``, below a tip left out (example-robot-data's TIAGo antennas).
 """
 from __future__ import annotations
 
@@ -152,7 +156,12 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     index = {}                                   # modelled joint name -> index
     links = [Link(base, -1, sp.eye(4))] if desc.links[base].frame else []
     where = {base: (-1, sp.eye(4))}              # link -> (body index, T_body_link)
-    base_inertial = desc.links[base].inertial
+    massless, moving = [], set()                  # links with mass 0 and an inertia; links that move
+    base_inertial = desc.links[base].inertial     # the floating body's, with what is fixed to it
+    if floating_base:
+        if desc.links[base].problem is not None:
+            raise SpecError(desc.links[base].problem)
+        moving.add(base)
     for n in below:
         if n not in scope or n == base:
             continue
@@ -174,10 +183,26 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
         ld = desc.links[n]
         if ld.frame:
             links.append(Link(n, body, T))
-        if body >= 0 and ld.inertial.mass != 0:
+        if body >= 0 and not _is_zero(ld.inertial):
+            if ld.problem is not None:
+                raise SpecError(ld.problem)
             joints[body].link = combine_inertials(joints[body].link, ld.inertial, T)
-        elif body < 0 and ld.inertial.mass != 0:         # fixed to the base: counts when it floats
+            if ld.inertial.mass == 0:
+                massless.append(n)
+            moving.add(n)
+        elif body < 0 and floating_base and not _is_zero(ld.inertial):   # fixed to a floating base: counts
+            if ld.problem is not None:
+                raise SpecError(ld.problem)
             base_inertial = combine_inertials(base_inertial, ld.inertial, T)
+            moving.add(n)
+    if massless:
+        notes.append("massless links with an inertia (mass 0; the inertia is kept, as Pinocchio does): "
+                     + ", ".join(massless))
+    ignored = [n for n, ld in desc.links.items() if ld.problem is not None and n not in moving]
+    if ignored:
+        notes.append("inertias that are not physical, on bodies that cannot affect the modelled dynamics "
+                     "(fixed to the base or outside the model), ignored: "
+                     + "; ".join(_problem(desc.links[n].problem) for n in ignored))
     for j, i in index.items():
         if j in masters:
             root, mult, off = masters[j]
@@ -285,6 +310,16 @@ def _resolve_mimic(desc: Description, name: str):
         seen.append(m.master)
         j = m.master
     return j, mult, off
+
+
+def _is_zero(inertial) -> bool:
+    return inertial.mass == 0 and all(x == 0 for x in inertial.inertia)
+
+
+def _problem(message: str) -> str:
+    """``link 'a' <inertial> <inertia>: the inertia matrix is ...`` -> ``link 'a': the inertia matrix is ...``"""
+    head, _, rest = message.partition(": ")
+    return f"{head.split(' <')[0]}: {rest}" if rest else message
 
 
 def _fmt(x) -> str:
