@@ -54,7 +54,7 @@ def run(args) -> int:
     if args.input is not None or args.out is not None:
         return run_batch(args)
     if args.q is None:
-        raise UserError("--q is required (or --input FILE... --out OUT.parquet for a whole log)")
+        raise UserError("the following arguments are required: --q (or --input FILE... --out OUT.parquet for a log)")
     check_options(args, spec)
     robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
