@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import glob
-import math
 import os
 from dataclasses import dataclass
 
@@ -281,7 +280,3 @@ def size_hint(files) -> tuple:
     if all(c is not None for c in counts):
         return sum(counts), None
     return None, sum(os.path.getsize(f) for f in files)
-
-
-def finite_or_none(x):
-    return x if x is not None and math.isfinite(x) else None

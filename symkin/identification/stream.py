@@ -168,20 +168,18 @@ def file_states(path, lay, n, cutoff=None, chunk=logs.CHUNK):
     h = float(np.mean(np.diff(t0)))
     sos, cutoff = filter_of(h, cutoff, path)
     L = overlap(sos)
-    state = {"prev": None, "h": h}
+    state = {"prev": None}
 
     def checked():
         for start, arr in _chain([(start0, arr0)], it):
             _check_time(path, arr[:, 0], start, state["prev"], h)
             state["prev"] = arr[-1, 0]
             yield start, arr
-    total = 0
     for win, lo, hi, f0, f1 in windows(checked(), L):
         if f0 and f1 and len(win) < 2 * dt.EDGE + 16:
             raise InputError(f"{path}: {len(win)} samples; estimating qd and qdd needs at least "
                              f"{2 * dt.EDGE + 16} (or give qd_i and qdd_i columns)")
         out = rates(win, lo, hi, f0, f1, sos, n)
-        total += len(out[0])
         if len(out[0]):
             yield out
 
