@@ -101,9 +101,10 @@ def columns(name, rows, cols, kind):
     return [f"{name}_{i + 1}_{j + 1}" for i in range(rows) for j in range(cols)]
 
 
-def evaluate(robot, name, dataset, out=None, chunk=None, friction=True):
+def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=None):
     """The values of quantity ``name`` over ``dataset``, or (``out``) the number of rows written to it
-    (see the module docstring)."""
+    (see the module docstring). ``dask`` (an address, ``local:N`` or a ``distributed.Client``): one
+    task per file evaluates it on a worker; the client writes the files' values in order."""
     from .functions import QUANTITIES
     from .identification import logs
     ins = _inputs(name)
@@ -140,17 +141,32 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True):
     lay = logs.Layout(tuple((["t"] if has_t else []) + need), False)
 
     def chunks():
+        if dask is not None:
+            from .identification.cluster import map_tasks
+            for part in map_tasks(robot, _file_values, [(name, opts, f, lay, len(ins), chunk) for f in files], dask):
+                yield from part
+            return
         for f in files:
-            for _, arr in logs.blocks(f, lay, chunk):
-                k0 = 1 if has_t else 0
-                parts = [arr[:, k0 + j * robot.n:k0 + (j + 1) * robot.n] for j in range(len(ins))]
-                vals = np.concatenate([F(*(p[s:s + BLOCK] for p in parts)) for s in range(0, len(arr), BLOCK)])
-                yield (arr[:, 0] if has_t else None), vals.reshape(len(arr), -1)
+            yield from _file_values(robot, name, opts, f, lay, len(ins), chunk)
     if out is None:
         got = [v for _, v in chunks()]
         vals = np.concatenate(got) if got else np.zeros((0, F.rows * F.cols))
         return _shape(vals.reshape(-1, F.rows, F.cols), kind)
     return write_table(out, (["t"] if has_t else []) + names, chunks())
+
+
+def _file_values(robot, name, opts, path, lay, inputs, chunk):
+    """``(t or None, values)`` per chunk of one file (a list: what a Dask task returns)."""
+    from .identification import logs
+    F = block_function(robot, name, **opts)
+    has_t = lay.names[0] == "t"
+    out = []
+    for _, arr in logs.blocks(path, lay, chunk):
+        k0 = 1 if has_t else 0
+        parts = [arr[:, k0 + j * robot.n:k0 + (j + 1) * robot.n] for j in range(inputs)]
+        vals = np.concatenate([F(*(p[s:s + BLOCK] for p in parts)) for s in range(0, len(arr), BLOCK)])
+        out.append(((arr[:, 0].copy() if has_t else None), vals.reshape(len(arr), -1)))
+    return out
 
 
 def _shape(vals, kind):

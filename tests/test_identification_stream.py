@@ -168,14 +168,24 @@ def test_streamed_rates_equal_in_memory(tmp_path):
 
 
 def test_dask_local_cluster_gives_the_same_result(tmp_path):
-    pytest.importorskip("distributed")
+    """One LocalCluster of 2 worker processes for identify and eval (the cluster's start is the cost)."""
+    distributed = pytest.importorskip("distributed")
     for k in range(3):
         t, q, qd, qdd = excitation("planar2r", 50.0, 4.0, seed=k + 1)
         write(tmp_path / f"run{k}.parquet", columns(t, q=q, qd=qd, qdd=qdd, tau=torques("planar2r", q, qd, qdd, k)))
     files = [str(tmp_path / "*.parquet")]
     local, _ = stream.identify_log(robot("planar2r"), files, "wls")
-    dask, _ = stream.identify_log(robot("planar2r"), files, "wls", dask="local:2")
-    assert np.array_equal(local.theta, dask.theta) and np.array_equal(local.std, dask.std)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as lc, \
+            distributed.Client(lc) as client:
+        dask, _ = stream.identify_log(robot("planar2r"), files, "wls", dask=client)
+        assert np.array_equal(local.theta, dask.theta) and np.array_equal(local.std, dask.std)
+        (tmp_path / "out").mkdir()
+        out_local, out_dask = tmp_path / "out" / "tau_local.parquet", tmp_path / "out" / "tau_dask.parquet"
+        assert batch.evaluate(robot("planar2r"), "tau", files, out=str(out_local)) == 600
+        assert batch.evaluate(robot("planar2r"), "tau", files, out=str(out_dask), dask=client) == 600
+    a, b = pq.read_table(out_local), pq.read_table(out_dask)
+    assert a.column_names == b.column_names == ["t", "tau_1", "tau_2"]
+    assert all(np.array_equal(a.column(c).to_numpy(), b.column(c).to_numpy()) for c in a.column_names)
 
 
 MEMORY = """
@@ -276,6 +286,10 @@ def test_bad_logs(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(cluster, "CONNECT_TIMEOUT", 1)
     one_error(capsys, base + ["--dask", "tcp://127.0.0.1:9"], "cannot reach the scheduler")
     assert not out.exists()
+    values = tmp_path / "tau.parquet"
+    one_error(capsys, ["eval", "planar2r", "tau", "--input", str(tmp_path / "f*.csv"), "--out", str(values),
+                       "--dask", "tcp://127.0.0.1:9"], "cannot reach the scheduler")
+    assert not values.exists() and not [p for p in tmp_path.iterdir() if "tau" in p.name]
     one_error(capsys, ["identify", "planar2r", str(tmp_path / "nothing*.csv")], "no file matches")
 
 

@@ -17,6 +17,9 @@ def add_args(p):
                         "quantity needs, qd_i, qdd_i, tau_i), streamed in chunks; needs --out")
     p.add_argument("--out", default=None, metavar="OUT.parquet|csv",
                    help="with --input: the file of values (columns t, then NAME_1.. or NAME_i_j)")
+    p.add_argument("--dask", default=None, metavar="ADDRESS|local:N",
+                   help="with --input: one Dask task per file on the scheduler at ADDRESS or a local cluster of N "
+                        "workers (pip install 'symkin[dask]')")
     p.add_argument("--qd", help="joint velocities")
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
@@ -51,7 +54,7 @@ def check_options(args, spec):
 
 def run(args) -> int:
     spec = evaluable_quantity(args.quantity)
-    if args.input is not None or args.out is not None:
+    if args.input is not None or args.out is not None or args.dask is not None:
         return run_batch(args)
     if args.q is None:
         raise UserError("the following arguments are required: --q (or --input FILE... --out OUT.parquet for a log)")
@@ -80,6 +83,8 @@ def run_batch(args) -> int:
 
     from ..batch import evaluate
     from ..cli import check_output_file, writing
+    if args.dask is not None and args.input is None:
+        raise UserError("--dask evaluates a log: give --input FILE... --out OUT.parquet")
     if args.input is None or args.out is None:
         raise UserError("--input and --out go together: symkin eval ROBOT QUANTITY --input FILE... --out OUT.parquet")
     given = [k for k in ("q", "qd", "qdd", "tau", "frame", "wrench", "point", "link") if getattr(args, k) is not None]
@@ -91,6 +96,7 @@ def run_batch(args) -> int:
         raise UserError(f"--out {args.out!r}: batch values are written as .parquet or .csv")
     robot = apply_params(load_robot(args), args.param)
     with writing(args.out):
-        rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction)
+        rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction,
+                        dask=args.dask)
     print(f"wrote {args.out} ({rows} rows of {args.quantity})", file=sys.stderr)
     return 0

@@ -83,7 +83,43 @@ def map_files(robot, B, files, lay, cutoff, chunk, address, friction=True, rotor
                    for f in files]
         return c.gather(futures)
     finally:
-        c.close()
+        if not hasattr(address, "submit"):
+            c.close()
+        if cluster is not None:
+            cluster.close()
+        quiet.setLevel(level)
+
+
+def _run(spec, fn, args):
+    """On a worker: ``fn(robot, *args)`` with the robot unpickled once per worker process."""
+    if spec not in _WORKER:
+        import pickle
+        _WORKER[spec] = pickle.loads(spec)
+    return fn(_WORKER[spec], *args)
+
+
+def map_tasks(robot, fn, arglist, address):
+    """``fn(robot, *args)`` for each ``args`` of ``arglist`` as Dask tasks; yields the results in order
+    (one held at a time on the client)."""
+    import copy
+    import pickle
+    spec = pickle.dumps(copy.copy(robot))
+    quiet = logging.getLogger("distributed")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)
+    try:
+        c, cluster = client(address)
+    except BaseException:
+        quiet.setLevel(level)
+        raise
+    try:
+        futures = [c.submit(_run, spec, fn, args, pure=False) for args in arglist]
+        for f in futures:
+            yield f.result()
+            f.release()
+    finally:
+        if not hasattr(address, "submit"):
+            c.close()
         if cluster is not None:
             cluster.close()
         quiet.setLevel(level)
