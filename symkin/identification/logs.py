@@ -191,6 +191,7 @@ def _csv_blocks(path, lay, chunk):
     except ImportError:
         pc = None
     if pc is not None:
+        yielded = False
         try:
             opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width))
             conv = pc.ConvertOptions(include_columns=list(lay.names),
@@ -202,16 +203,17 @@ def _csv_blocks(path, lay, chunk):
                 pending.append(arr)
                 while sum(len(a) for a in pending) >= chunk:
                     both = np.vstack(pending)
+                    yielded = True
                     yield both[:chunk]
                     pending = [both[chunk:]] if len(both) > chunk else []
             if pending and sum(len(a) for a in pending):
                 yield np.vstack(pending)
             return
-        except Exception as exc:   # noqa: BLE001 -- a value pyarrow cannot read: find it line by line
-            for _ in _csv_python(path, lay, chunk, cols, idx):
-                pass
-            raise InputError(f"{path}: cannot read: {exc}") from None
-        return
+        except Exception as exc:   # noqa: BLE001 -- what pyarrow cannot read (a spaced header, a bad value)
+            if yielded:            # find the bad value line by line, or give pyarrow's reason
+                for _ in _csv_python(path, lay, chunk, cols, idx):
+                    pass
+                raise InputError(f"{path}: cannot read: {exc}") from None
     yield from _csv_python(path, lay, chunk, cols, idx)
 
 
