@@ -177,7 +177,7 @@ def blocks(path, lay: Layout, chunk=CHUNK):
         if bad.any():
             r, c = np.argwhere(bad)[0]
             line = f" (line {start + r + 2})" if low.endswith(".csv") else ""
-            raise InputError(f"{path} row {start + r + 1}{line}, column {lay.names[c]}: {arr[r, c]!r} is not a "
+            raise InputError(f"{path} row {start + r + 1}{line}, column {lay.names[c]}: {float(arr[r, c])} is not a "
                              f"finite number (remove or fill that row)")
         yield start, arr
         start += len(arr)
