@@ -50,7 +50,7 @@ def test_eval_text_output(capsys):
     (["eval", "planar2r", "fk", "--q", "0,0", "--point", "1,2"], "--point has 2 values; a point is X,Y,Z"),
     (["eval", "planar2r", "speed", "--q", "0,0"], "unknown quantity 'speed'"),
     (["eval", "planar2r", "jacobian", "--q", "0,0", "--frame", "tool"], "invalid choice"),
-    (["eval", "planar2r", "fk"], "--q is required"),
+    (["eval", "planar2r", "fk"], "required: --q"),
     (["eval", "planar2r", "fk", "--q", "0,0", "--param", "zz=1"], "--param: planar2r has no parameter 'zz'"),
     (["eval", "planar2r", "fk", "--q", "0,0", "--param", "a1"], "expected NAME=VALUE"),
     (["eval", "planar2r", "fk", "--q", "0,0", "--tip", "x"], "--tip chooses the model of a description file"),
