@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import csv
 import glob
-import math
 import os
 from dataclasses import dataclass
 
@@ -178,7 +177,7 @@ def blocks(path, lay: Layout, chunk=CHUNK):
         if bad.any():
             r, c = np.argwhere(bad)[0]
             line = f" (line {start + r + 2})" if low.endswith(".csv") else ""
-            raise InputError(f"{path} row {start + r + 1}{line}, column {lay.names[c]}: {arr[r, c]!r} is not a "
+            raise InputError(f"{path} row {start + r + 1}{line}, column {lay.names[c]}: {float(arr[r, c])} is not a "
                              f"finite number (remove or fill that row)")
         yield start, arr
         start += len(arr)
@@ -192,6 +191,7 @@ def _csv_blocks(path, lay, chunk):
     except ImportError:
         pc = None
     if pc is not None:
+        yielded = False
         try:
             opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width))
             conv = pc.ConvertOptions(include_columns=list(lay.names),
@@ -203,16 +203,17 @@ def _csv_blocks(path, lay, chunk):
                 pending.append(arr)
                 while sum(len(a) for a in pending) >= chunk:
                     both = np.vstack(pending)
+                    yielded = True
                     yield both[:chunk]
                     pending = [both[chunk:]] if len(both) > chunk else []
             if pending and sum(len(a) for a in pending):
                 yield np.vstack(pending)
             return
-        except Exception as exc:   # noqa: BLE001 -- a value pyarrow cannot read: find it line by line
-            for _ in _csv_python(path, lay, chunk, cols, idx):
-                pass
-            raise InputError(f"{path}: cannot read: {exc}") from None
-        return
+        except Exception as exc:   # noqa: BLE001 -- what pyarrow cannot read (a spaced header, a bad value)
+            if yielded:            # find the bad value line by line, or give pyarrow's reason
+                for _ in _csv_python(path, lay, chunk, cols, idx):
+                    pass
+                raise InputError(f"{path}: cannot read: {exc}") from None
     yield from _csv_python(path, lay, chunk, cols, idx)
 
 
@@ -281,7 +282,3 @@ def size_hint(files) -> tuple:
     if all(c is not None for c in counts):
         return sum(counts), None
     return None, sum(os.path.getsize(f) for f in files)
-
-
-def finite_or_none(x):
-    return x if x is not None and math.isfinite(x) else None
