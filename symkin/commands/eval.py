@@ -11,7 +11,8 @@ from ..functions import evaluable, evaluable_quantity, users_of
 def add_args(p):
     add_robot_args(p)
     p.add_argument("quantity", metavar="QUANTITY", help=f"one of {', '.join(evaluable())}")
-    p.add_argument("--q", default=None, help="joint positions, comma-separated (required without --input)")
+    p.add_argument("--q", default=None, help="the configuration, comma-separated (required without --input): nq "
+                                             "entries (a free-flyer x, y, z, qx, qy, qz, qw first, a unit quaternion)")
     p.add_argument("--input", nargs="+", default=None, metavar="FILE_OR_GLOB",
                    help="evaluate at every state of these files (.csv, .parquet, .npz; columns q_i and, as the "
                         "quantity needs, qd_i, qdd_i, tau_i), streamed in chunks; needs --out")
@@ -20,7 +21,7 @@ def add_args(p):
     p.add_argument("--dask", default=None, metavar="ADDRESS|local:N",
                    help="with --input: one Dask task per file on the scheduler at ADDRESS or a local cluster of N "
                         "workers (pip install 'symkin[dask]')")
-    p.add_argument("--qd", help="joint velocities")
+    p.add_argument("--qd", help="the velocity v: nv entries (a free-flyer [v; w] in its own frame first)")
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
     p.add_argument("--frame", default=None, choices=["base", "space", "body"],
@@ -70,7 +71,8 @@ def run(args) -> int:
         raise UserError(f"{args.quantity} is not finite at this state (an overflow of the inputs or the "
                         f"model's values, or a singular mass matrix); nothing printed")
     if args.json:
-        print_json({"robot": robot.name, "quantity": args.quantity, "value": value.tolist()}, args.quantity)
+        print_json({"robot": robot.name, "quantity": args.quantity, "nq": robot.nq, "nv": robot.nv,
+                    "value": value.tolist()}, args.quantity)
     else:
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(value)
