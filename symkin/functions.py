@@ -12,6 +12,7 @@ import casadi as ca
 from .dynamics import builders as _dynamics  # noqa: F401  (registers M, C, g, tau, qdd, ...)
 from .kinematics import builders as _kinematics  # noqa: F401  (registers fk, jacobian, ...)
 from .dynamics import derivative_builders as _derivatives  # noqa: F401  (dtau_dq, ..., Minv, rnea_derivatives)
+from .dynamics import centroidal as _centroidal  # noqa: F401  (com, jacobian_com, Ag, dAg_v, integrate, difference)
 from .identification import base_parameters as _base  # noqa: F401  (registers base_regressor)
 from .identification import regressor as _identification  # noqa: F401  (registers regressor)
 from .kinematics.sx import chain_sx
@@ -19,8 +20,8 @@ from .quantities import (CORE, MODULE_ORDER, QUANTITIES, Quantity, builder, eval
                          evaluable_quantity, exportable, quantity_table, users_of)
 
 #: the listings (eval's choices, --functions, the docs table) follow this order, whatever was imported first
-MODULE_ORDER[:] = [_dynamics.__name__, _kinematics.__name__, _derivatives.__name__, _identification.__name__,
-                   _base.__name__]
+MODULE_ORDER[:] = [_dynamics.__name__, _kinematics.__name__, _derivatives.__name__, _centroidal.__name__,
+                   _identification.__name__, _base.__name__]
 
 
 def function(robot, quantity: str, **opts) -> ca.Function:

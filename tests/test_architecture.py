@@ -29,10 +29,11 @@ DYNAMIC = {"symkin.cli": ["symkin.commands"]}
 CASADI_IMPORTERS = {
     # the builders of the quantities' CasADi Functions (declared in symkin.quantities)
     "symkin.functions", "symkin.kinematics.builders", "symkin.kinematics.sx", "symkin.dynamics.builders",
-    "symkin.dynamics.derivative_builders", "symkin.identification.regressor",
+    "symkin.dynamics.derivative_builders", "symkin.dynamics.centroidal", "symkin.identification.regressor",
     "symkin.identification.base_parameters",
     # builders of solvers: the IK step and NLPs, the planner's NLP, identification's programs
     "symkin.inverse_kinematics.compiled", "symkin.inverse_kinematics.nlp", "symkin.inverse_kinematics.solver",
+    "symkin.inverse_kinematics.multi",
     "symkin.optimal_control.dynamics", "symkin.optimal_control.planner",
     "symkin.identification.estimation", "symkin.identification.excitation",
     # the model checks build their identities (M-dot - 2C skew, ...) as CasADi Functions

@@ -12,13 +12,17 @@ from .options import add_robot_args, apply_params, load_robot, parse_numbers, pr
 def add_args(p):
     add_robot_args(p)
     p.add_argument("quantity", metavar="QUANTITY", help=f"one of {', '.join(evaluable())}")
-    p.add_argument("--q", default=None, help="joint positions, comma-separated (required without --input)")
+    p.add_argument("--q", default=None, help="the configuration, comma-separated (required without --input): nq "
+                                             "entries (a free-flyer x, y, z, qx, qy, qz, qw first, a unit quaternion)")
     p.add_argument("--input", nargs="+", default=None, metavar="FILE_OR_GLOB",
                    help="evaluate at every state of these files (.csv, .parquet, .npz; columns q_i and, as the "
                         "quantity needs, qd_i, qdd_i, tau_i), streamed in chunks; needs --out")
     p.add_argument("--out", default=None, metavar="OUT.parquet|csv",
                    help="with --input: the file of values (columns t, then NAME_1.. or NAME_i_j)")
-    p.add_argument("--qd", help="joint velocities")
+    p.add_argument("--dask", default=None, metavar="ADDRESS|local:N",
+                   help="with --input: one Dask task per file on the scheduler at ADDRESS or a local cluster of N "
+                        "workers (pip install 'symkin[dask]')")
+    p.add_argument("--qd", help="the velocity v: nv entries (a free-flyer [v; w] in its own frame first)")
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
     p.add_argument("--frame", default=None, choices=["base", "space", "body"],
@@ -52,10 +56,10 @@ def check_options(args, spec):
 
 def run(args) -> int:
     spec = evaluable_quantity(args.quantity)
-    if args.input is not None or args.out is not None:
+    if args.input is not None or args.out is not None or args.dask is not None:
         return run_batch(args)
     if args.q is None:
-        raise UserError("--q is required (or --input FILE... --out OUT.parquet for a whole log)")
+        raise UserError("the following arguments are required: --q (or --input FILE... --out OUT.parquet for a log)")
     check_options(args, spec)
     robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
@@ -68,7 +72,8 @@ def run(args) -> int:
         raise UserError(f"{args.quantity} is not finite at this state (an overflow of the inputs or the "
                         f"model's values, or a singular mass matrix); nothing printed")
     if args.json:
-        print_json({"robot": robot.name, "quantity": args.quantity, "value": value.tolist()}, args.quantity)
+        print_json({"robot": robot.name, "quantity": args.quantity, "nq": robot.nq, "nv": robot.nv,
+                    "value": value.tolist()}, args.quantity)
     else:
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(value)
@@ -81,6 +86,8 @@ def run_batch(args) -> int:
 
     from ..batch import evaluate
     from .options import check_output_file, writing
+    if args.dask is not None and args.input is None:
+        raise UserError("--dask evaluates a log: give --input FILE... --out OUT.parquet")
     if args.input is None or args.out is None:
         raise UserError("--input and --out go together: symkin eval ROBOT QUANTITY --input FILE... --out OUT.parquet")
     given = [k for k in ("q", "qd", "qdd", "tau", "frame", "wrench", "point", "link") if getattr(args, k) is not None]
@@ -92,6 +99,7 @@ def run_batch(args) -> int:
         raise UserError(f"--out {args.out!r}: batch values are written as .parquet or .csv")
     robot = apply_params(load_robot(args), args.param)
     with writing(args.out):
-        rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction)
+        rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction,
+                        dask=args.dask)
     print(f"wrote {args.out} ({rows} rows of {args.quantity})", file=sys.stderr)
     return 0

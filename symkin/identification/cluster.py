@@ -11,37 +11,8 @@ from __future__ import annotations
 
 import logging
 
+from ..cluster import CONNECT_TIMEOUT, client, map_tasks  # noqa: F401  (the generic part, importable here too)
 from ..errors import InputError
-
-#: seconds to wait for a scheduler before giving up
-CONNECT_TIMEOUT = 10
-
-
-def client(address):
-    """A ``distributed.Client`` for ``address`` (``local:N`` starts a local cluster of N worker
-    processes, one thread each); an unreachable scheduler is an :class:`InputError`."""
-    try:
-        import distributed
-    except ImportError:
-        raise InputError("--dask needs dask.distributed (pip install 'symkin[dask]')") from None
-    if hasattr(address, "submit"):
-        return address, None
-    address = str(address)
-    if address.startswith("local:"):
-        try:
-            k = int(address.split(":", 1)[1])
-        except ValueError:
-            k = 0
-        if k < 1:
-            raise InputError(f"--dask {address}: local:N needs a positive number of workers N")
-        cluster = distributed.LocalCluster(n_workers=k, threads_per_worker=1, processes=True,
-                                           dashboard_address=None, silence_logs=logging.CRITICAL)
-        return distributed.Client(cluster), cluster
-    try:
-        return distributed.Client(address, timeout=CONNECT_TIMEOUT), None
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise InputError(f"--dask {address}: cannot reach the scheduler ({str(exc).splitlines()[0][:200]})") from None
-
 
 _WORKER = {}
 
@@ -83,7 +54,8 @@ def map_files(robot, B, files, lay, cutoff, chunk, address, friction=True, rotor
                    for f in files]
         return c.gather(futures)
     finally:
-        c.close()
+        if not hasattr(address, "submit"):
+            c.close()
         if cluster is not None:
             cluster.close()
         quiet.setLevel(level)
