@@ -95,7 +95,8 @@ def test_random_targets_from_midpoint(arm):
     (the default method, with the fast path evaluated by CasADi: no compiler involved)."""
     robot, pfk = arm
     qs, targets = random_targets(robot, 200, seed=1)
-    rate = check_batch(robot, pfk, qs, targets, backend="casadi")
+    # restarts bounded by their count, not by the clock: the same attempts on a loaded machine
+    rate = check_batch(robot, pfk, qs, targets, backend="casadi", max_attempts=100, time_budget=600.0)
     assert rate >= 0.99
 
 
@@ -106,7 +107,7 @@ def test_random_targets_compiled_backend(arm):
     if compiler() is None:
         pytest.skip("no C compiler")
     qs, targets = random_targets(robot, 200, seed=2)
-    rate = check_batch(robot, pfk, qs, targets, backend="c", method="lm")
+    rate = check_batch(robot, pfk, qs, targets, backend="c", method="lm", max_attempts=100, time_budget=600.0)
     assert rate >= 0.99
 
 
@@ -166,7 +167,8 @@ def test_jacobian_transpose_converges_position_only():
     robot = symkin.load("planar3r")
     fk = robot.function("fk")
     T = np.array(fk([0.4, 0.7, -0.5]))
-    res = symkin.ik(robot, T, q0=[0.2, 0.9, -0.3], method="transpose", position_only=True, max_attempts=1)
+    res = symkin.ik(robot, T, q0=[0.2, 0.9, -0.3], method="transpose", position_only=True, max_attempts=1,
+                    time_budget=60.0)          # one attempt, however slow the machine: no time dependence
     assert res.success and res.position_error < TOL
     assert np.allclose(np.array(fk(res.q))[:2, 3], T[:2, 3], atol=TOL)
 
@@ -215,7 +217,7 @@ def test_target_at_a_singular_configuration(ur5):
         assert res.success
         assert np.allclose(np.array(fk(res.q)), T, atol=2e-5)
     T_near = np.array(fk(q_s + 0.2))
-    res = symkin.ik(ur5, T_near, q0=q_s, method="newton", max_attempts=1)
+    res = symkin.ik(ur5, T_near, q0=q_s, method="newton", max_attempts=1, time_budget=60.0)
     assert not res.success and np.allclose(res.q, q_s)
 
 
@@ -312,7 +314,7 @@ def test_cli_unreachable_exits_1_with_best_q(capsys):
     (["ur5", "--target-q", "0,0"], "--target-q"),
     (["ur5", "--target-q", "0,0,0,0,0,0", "--q0", "0,nan,0,0,0,0"], "--q0"),
     (["ur5", "--pose", "0.3,0,0.3,0,0,0", "--target-q", "0,0,0,0,0,0"], "not allowed"),
-    (["ur5"], "required"),
+    (["ur5"], "give --pose, --target-q or --target"),
     (["ur5", "--pose", "0.3,0,0.3,0,0,0", "--method", "magic"], "invalid choice"),
     (["nosuchrobot", "--pose", "0.3,0,0.3,0,0,0"], "unknown robot"),
     (["panda", "--pose", "0.3,0,0.3,0,0,0", "--method", "newton"], "square"),
