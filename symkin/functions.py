@@ -14,6 +14,7 @@ from .kinematics import builders as _kinematics  # noqa: F401  (registers fk, ja
 from .dynamics import derivative_builders as _derivatives  # noqa: F401  (dtau_dq, ..., Minv, rnea_derivatives)
 from .identification import base_parameters as _base  # noqa: F401  (registers base_regressor)
 from .identification import regressor as _identification  # noqa: F401  (registers regressor)
+from .constraints import builders as _constraints  # noqa: F401  (constraint, constraint_jacobian, ..., M_reduced)
 from .quantities import (BUILDERS, CORE, QUANTITIES, Quantity, Symbols, builder, chain_sx,  # noqa: F401
                          evaluable, make, quantity_table)
 

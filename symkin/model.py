@@ -180,6 +180,8 @@ class RobotModel:
     links: list = field(default_factory=list)        # [Link]: every named frame (default: link1..n, tool)
     tips: list = field(default_factory=list)         # names of the tool frames (default: the last link's tool)
     notes: list = field(default_factory=list)        # what the loader decided (locked joints, ...), for headers
+    constraints: list = field(default_factory=list)  # [symkin.constraints.Constraint]: closed loops, contacts
+    actuated: list = field(default_factory=list)     # names of the independent (actuated) coordinates; [] = automatic
     memo: Memo = field(default_factory=Memo, repr=False, compare=False)
 
     def __post_init__(self):

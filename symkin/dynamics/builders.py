@@ -199,9 +199,12 @@ def _build_tau(robot, chain, s, friction=True, method="rnea"):
 
 @builder("qdd", inputs=("q", "qd", "tau"), kind="vector", options=("friction", "method"),
          summary="qdd(q, qd, tau): forward dynamics (friction included, unless left out)")
-def _build_qdd(robot, chain, s, friction=True, method="rnea"):
+def _build_qdd(robot, chain, s, friction=True, method="rnea", baumgarte=(0.0, 0.0)):
     names = ("q", "qd", "tau")
     method = _method(method, "qdd")
+    if robot.constraints:            # a closed loop or a contact: the constrained dynamics (symkin.constraints)
+        from ..constraints.builders import build_qdd
+        return build_qdd(robot, s, friction, baumgarte)
     if method is Method.LAGRANGE:
         return make("qdd", robot, s, names, lagrangian_sx(robot).qdd(s.tau, friction=friction), "qdd")
     F = _fast(robot)

@@ -19,7 +19,7 @@ def builtin_text(name: str) -> str:
 
 
 def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
-         xacro_args: dict | None = None):
+         xacro_args: dict | None = None, contacts=None, actuated=None, ignore_constraints: bool = False):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
@@ -28,7 +28,18 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     or a list; default: every leaf), ``lock`` ``{joint: value}`` for joints off the chains to the tips
     (default 0 clipped into the limits), ``drop_below_tip`` leaves out what hangs below the tips,
     ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``.
+
+    Closed loops and contacts (docs/constraints.md): ``contacts=["foot", "hand:pose"]`` holds those
+    frames on the world (point or pose contacts, at where they are at q = 0, or ``{"foot": [x, y, z]}``);
+    ``actuated=["q1", ...]`` names the independent coordinates; ``ignore_constraints=True`` keeps the
+    open tree (the spec's ``constraints:`` and MJCF ``<equality>`` left out, said in ``robot.notes``).
     """
+    robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, ignore_constraints)
+    from ..constraints.sources import closing
+    return closing(robot, contacts=contacts, actuated=actuated, ignore=ignore_constraints)
+
+
+def _load(robot, base, tip, lock, drop_below_tip, xacro_args, ignore_constraints):
     from .spec import load_spec_text
     from .xacro_files import is_xacro, xacro_to_urdf
     text = str(robot)
@@ -51,7 +62,7 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
             return load_urdf_text(content, origin=text, **model_options)
         if suffix == ".xml":
             from .mjcf import load_mjcf
-            return load_mjcf(text, content, **model_options)
+            return load_mjcf(text, content, ignore_constraints=ignore_constraints, **model_options)
         _no_options(**model_options)
         return load_spec_text(content, origin=text)
     if text in builtin_names():

@@ -39,9 +39,14 @@ _TYPES = {0: "free", 1: "ball", 2: "prismatic", 3: "revolute"}     # mjtJoint: F
 
 
 def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dict | None = None,
-              drop_below_tip: bool = False):
-    """The robot an MJCF file describes (see :mod:`symkin.io.tree_builder` for the options)."""
-    return build(describe_mjcf(path, text), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
+              drop_below_tip: bool = False, ignore_constraints: bool = False):
+    """The robot an MJCF file describes (see :mod:`symkin.io.tree_builder` for the options), with its
+    ``<equality>`` constraints and ``<option>`` flags (:mod:`symkin.constraints.mjcf`)."""
+    from ..constraints.mjcf import read_equalities, read_options
+    desc = describe_mjcf(path, text)
+    robot = build(desc, base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
+    read_options(robot, desc.compiled, _basename(path))
+    return read_equalities(robot, desc.compiled, _basename(path), ignore=ignore_constraints)
 
 
 def compile_mjcf(path: str, text: str):
@@ -102,8 +107,10 @@ def describe_mjcf(path: str, text: str) -> Description:
     if springs:
         warnings.warn(f"{_basename(path)}: the joint stiffness (springs) of {', '.join(springs)} is not modelled",
                       SpecWarning)
-    return Description(name=_model_name(text), links=links, joints=joints, origin=str(path), source=text,
+    desc = Description(name=_model_name(text), links=links, joints=joints, origin=str(path), source=text,
                        format="mjcf", gravity=sp.Matrix([number(float(x)) for x in m.opt.gravity]))
+    desc.compiled = m          # the MjModel (equalities and options: symkin.constraints.mjcf)
+    return desc
 
 
 def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:

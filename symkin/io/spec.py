@@ -36,7 +36,7 @@ from ..robot import Robot
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = set(naming.RESERVED)
 TOP_KEYS = {"name", "convention", "parameters", "gravity", "base", "tool", "joints", "home",
-            "screw_frame", "description", "version"}
+            "screw_frame", "description", "version", "constraints", "actuated"}
 JOINT_KEYS = {"name", "type", "a", "alpha", "d", "theta", "limits", "velocity_limit", "effort_limit",
               "link", "motor", "friction", "axis", "point", "pitch", "description"}
 DH_FIELDS = ("a", "alpha", "d", "theta")
@@ -295,7 +295,11 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
 
     robot = Robot(name=name, convention=convention, joints=joints, base=base, tool=tool,
                   gravity=gravity, parameters=values)
-    return check_physical(robot)
+    robot = check_physical(robot)
+    if "constraints" in data or "actuated" in data:      # closed loops (symkin.constraints)
+        from ..constraints.sources import spec_constraints
+        spec_constraints(robot, data.get("constraints") or [], data.get("actuated"), symbols)
+    return robot
 
 
 def _dh_joint(jd, jtype, convention, f, symbols):

@@ -1,0 +1,145 @@
+"""The CasADi builders of the constraint quantities (registered in :mod:`symkin.quantities`):
+``constraint`` (phi), ``constraint_jacobian`` (Phi_q), ``constraint_bias`` (gamma), the constrained
+forward dynamics (``qdd`` of a constrained robot, :func:`build_qdd`) and its ``constraint_forces``
+(lambda), the null-space map ``null_space`` (S), the reduced model ``M_reduced`` / ``h_reduced`` and
+``tau_actuated``, the inverse dynamics of a parallel robot.
+
+The equations (docs/constraints.md)::
+
+    M(q) qdd + h(q, qd) = tau + Phi_q^T lambda,        Phi_q qdd = gamma - 2 alpha Phi_q qd - beta^2 phi
+
+with ``h = C qd + g (+ friction)`` and Baumgarte's stabilisation ``alpha, beta`` (default 0: the exact
+constrained acceleration). Solved by the Schur complement: ``a = M^-1 (tau - h)`` by the tree's
+``L D L^T``, ``(Phi M^-1 Phi^T) lambda = gamma_s - Phi a``, ``qdd = a + M^-1 Phi^T lambda``.
+With the independent coordinates ``i`` and the dependent ones ``d`` (``Phi_d`` square and regular)::
+
+    qd = S qd_i,   S = [I; -Phi_d^-1 Phi_i],   qdd = S qdd_i + sigma,   sigma_d = Phi_d^-1 gamma,
+    M_r = S^T M S,   h_r = S^T (h + M sigma),   M_r qdd_i + h_r = tau_i (the actuators on i).
+"""
+from __future__ import annotations
+
+import casadi as ca
+
+from ..dynamics import builders as dyn
+from ..dynamics import recursive as rb
+from ..quantities import builder, chain_sx, make
+from .kinematics import constraint_terms, prepare
+
+
+def _terms(robot, with_bias=True):
+    key = ("functions", "constraint_terms", bool(with_bias))
+    if key not in robot.memo:
+        if not robot.constraints:
+            raise ValueError(f"{robot.name} has no constraints (closed loops or contacts)")
+        chain, s = chain_sx(robot)
+        prepared = prepare(robot, chain.E, s.param_map)
+        robot.memo[key] = constraint_terms(robot, chain, s.q, s.qd, prepared, with_bias)
+    return robot.memo[key]
+
+
+@builder("constraint", inputs=("q",), kind="vector", kinematic=True,
+         summary="phi(q): the constraint residual (closed loops, contacts), zero when the loops are closed")
+def _phi(robot, chain, s):
+    return make("constraint", robot, s, ("q",), _terms(robot, False)[0], "phi")
+
+
+@builder("constraint_jacobian", inputs=("q",), kind="matrix", kinematic=True,
+         summary="Phi_q(q): the m x n constraint Jacobian (Phi_q qd = 0 along the constrained motion)")
+def _Phi(robot, chain, s):
+    return make("constraint_jacobian", robot, s, ("q",), _terms(robot, False)[1], "Phi_q")
+
+
+@builder("constraint_bias", inputs=("q", "qd"), kind="vector", kinematic=True,
+         summary="gamma(q, qd) = -d(Phi_q qd)/dq qd: the acceleration bias, Phi_q qdd = gamma")
+def _gamma(robot, chain, s):
+    return make("constraint_bias", robot, s, ("q", "qd"), _terms(robot)[2], "gamma")
+
+
+def _col(x):
+    return ca.vertcat(*x)
+
+
+def constrained(robot, s, tau, friction=True, baumgarte=(0.0, 0.0)):
+    """``(qdd, lambda)`` (SX) of the constrained forward dynamics (see the module docstring)."""
+    F = dyn._fast(robot)
+    n = robot.n
+    phi, Phi, gamma = _terms(robot)
+    alpha, beta = (float(x) for x in baumgarte)
+    if alpha:
+        gamma = gamma - 2 * alpha * (Phi @ s.qd)
+    if beta:
+        gamma = gamma - beta ** 2 * phi
+    h = dyn.inverse_dynamics(F.tree, F.q, F.qd, [0] * n, friction, kin=F.kin)
+    a = rb.ldl_solve(F.M, [tau[i] - h[i] for i in range(n)])
+    m = Phi.shape[0]
+    cols = [rb.ldl_solve(F.M, [Phi[k, i] for i in range(n)]) for k in range(m)]   # M^-1 Phi^T, column k
+    MiPt = ca.horzcat(*[_col(c) for c in cols])
+    D = Phi @ MiPt
+    lam = ca.solve(D, gamma - Phi @ _col(a))
+    qdd = _col(a) + MiPt @ lam
+    return qdd, lam
+
+
+def build_qdd(robot, s, friction=True, baumgarte=(0.0, 0.0)):
+    """``qdd(q, qd, tau)`` of a constrained robot (what ``robot.function("qdd")`` gives for one)."""
+    qdd, _ = constrained(robot, s, [s.tau[i] for i in range(robot.n)], friction, baumgarte)
+    return make("qdd", robot, s, ("q", "qd", "tau"), ca.cse(qdd), "qdd")
+
+
+@builder("constraint_forces", inputs=("q", "qd", "tau"), kind="vector", options=("friction", "baumgarte"),
+         summary="lambda(q, qd, tau): the constraint forces (M qdd + h = tau + Phi_q^T lambda), per constraint row")
+def _lambda(robot, chain, s, friction=True, baumgarte=(0.0, 0.0)):
+    _, lam = constrained(robot, s, [s.tau[i] for i in range(robot.n)], friction, baumgarte)
+    return make("constraint_forces", robot, s, ("q", "qd", "tau"), ca.cse(lam), "lambda")
+
+
+def _reduction(robot):
+    """``(S, sigma, ind)``: the null-space map, the acceleration offset and the independent coordinates."""
+    from .coordinates import independent_coordinates
+    _, Phi, gamma = _terms(robot)
+    ind, dep = independent_coordinates(robot)
+    n = robot.n
+    Pd, Pi = Phi[:, dep], Phi[:, ind]
+    X = ca.solve(Pd, ca.horzcat(-Pi, gamma))
+    S = ca.SX.zeros(n, len(ind))
+    sigma = ca.SX.zeros(n, 1)
+    for r, k in enumerate(ind):
+        S[k, r] = 1
+    for r, k in enumerate(dep):
+        S[k, :] = X[r, 0:len(ind)]
+        sigma[k] = X[r, len(ind)]
+    return S, sigma, ind
+
+
+@builder("null_space", inputs=("q",), kind="matrix", kinematic=True,
+         summary="S(q): qd = S qd_i, the n x n_i map from the independent (actuated) velocities")
+def _S(robot, chain, s):
+    S, _, _ = _reduction(robot)
+    return make("null_space", robot, s, ("q",), S, "S")
+
+
+@builder("M_reduced", inputs=("q",), kind="matrix",
+         summary="M_r(q) = S^T M S: the mass matrix in the independent coordinates")
+def _Mr(robot, chain, s):
+    S, _, _ = _reduction(robot)
+    M = dyn._mat(dyn._fast(robot).M)
+    return make("M_reduced", robot, s, ("q",), ca.cse(S.T @ M @ S), "M_r")
+
+
+@builder("h_reduced", inputs=("q", "qd"), kind="vector", options=("friction",),
+         summary="h_r(q, qd) = S^T (h + M sigma): the bias of the reduced model, M_r qdd_i + h_r = tau_i")
+def _hr(robot, chain, s, friction=True):
+    F = dyn._fast(robot)
+    S, sigma, _ = _reduction(robot)
+    M = dyn._mat(F.M)
+    h = _col(dyn.inverse_dynamics(F.tree, F.q, F.qd, [0] * robot.n, friction, kin=F.kin))
+    return make("h_reduced", robot, s, ("q", "qd"), ca.cse(S.T @ (h + M @ sigma)), "h_r")
+
+
+@builder("tau_actuated", inputs=("q", "qd", "qdd"), kind="vector", options=("friction",),
+         summary="tau_a = S^T (M qdd + h): the actuator torques of a parallel robot for a motion (q, qd, qdd)")
+def _tau_a(robot, chain, s, friction=True):
+    F = dyn._fast(robot)
+    S, _, _ = _reduction(robot)
+    tau = _col(dyn.inverse_dynamics(F.tree, F.q, F.qd, [s.qdd[i] for i in range(robot.n)], friction, kin=F.kin))
+    return make("tau_actuated", robot, s, ("q", "qd", "qdd"), ca.cse(S.T @ tau), "tau_a")

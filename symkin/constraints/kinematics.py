@@ -1,0 +1,84 @@
+"""The constraint residual ``phi(q)``, its Jacobian ``Phi_q`` and the acceleration bias ``gamma``
+(``Phi_q qdd = gamma``), written once against the engines (CasADi SX for the functions, SymPy for the
+printed equations).
+
+``Phi_q`` is the Jacobian of the constraint *velocity* ``Phi_q qd``: ``d phi / dq`` for the point and
+joint rows; for the rotation rows of a pose the relative angular velocity ``J_w,a - J_w,b`` (world
+axes), which equals ``d phi / dq`` wherever the constraint holds. ``gamma = -d(Phi_q qd)/dq qd``.
+"""
+from __future__ import annotations
+
+from .. import kinematics as kin
+
+
+def _joint_index(robot, name):
+    for i, j in enumerate(robot.joints):
+        if j.name == name:
+            return i
+    raise ValueError(f"no joint {name!r}")
+
+
+def prepare(robot, E, symbols=None, numeric=False, constraints=None):
+    """The constraints' constants in engine ``E``: ``[(constraint, a_offset, b_offset, coefficients)]``
+    (parameter values substituted as :func:`symkin.kinematics.compile_chain` does)."""
+    import sympy as sp
+    subs = robot.parameter_values if (numeric or not E.keeps_parameters) else {}
+
+    def conv(x):
+        x = sp.sympify(x) if not isinstance(x, sp.MatrixBase) else x
+        return E.const(x.subs(subs) if subs else x, symbols)
+    cs = robot.constraints if constraints is None else constraints
+    return [(c, conv(c.a_offset), conv(c.b_offset), [conv(k) for k in c.polynomial]) for c in cs]
+
+
+def residual_rows(robot, chain, q, prepared):
+    """``(phi rows, angular rows or None)`` of one constraint: a list of scalars, and for a pose the 3 x n
+    relative angular-velocity Jacobian of its rotation rows (world axes)."""
+    E = chain.E
+    c, a_off, b_off, coefs = prepared
+    if c.type == "joint":
+        qb = chain.body_values(q)
+        qa = qb[_joint_index(robot, c.a)]
+        x = qb[_joint_index(robot, c.b)] if c.b else 0
+        f = 0
+        for k, coef in enumerate(coefs):
+            f = f + coef * (x ** k if k else 1)
+        return [qa - f], None
+    Ta = kin.forward_kinematics(chain, q, c.a) @ a_off
+    Tb = b_off if c.b is None else kin.forward_kinematics(chain, q, c.b) @ b_off
+    rows = [Ta[i, 3] - Tb[i, 3] for i in range(3)]
+    W = None
+    if c.type == "pose":
+        Ra, Rb = Ta[0:3, 0:3], Tb[0:3, 0:3]
+        Rrel = Rb.T @ Ra
+        v = [(Rrel[2, 1] - Rrel[1, 2]) / 2, (Rrel[0, 2] - Rrel[2, 0]) / 2, (Rrel[1, 0] - Rrel[0, 1]) / 2]
+        w = Rb @ E.column(v)
+        rows += [w[i, 0] for i in range(3)]
+        Ja = kin.jacobian(chain, q, kin.Frame.BASE, c.a)[3:6, :]
+        W = Ja if c.b is None else Ja - kin.jacobian(chain, q, kin.Frame.BASE, c.b)[3:6, :]
+    return rows, W
+
+
+def constraint_terms(robot, chain, q, qd, prepared, with_bias=True):
+    """``(phi, Phi_q, gamma)`` as engine matrices (m x 1, m x n, m x 1) of the prepared constraints
+    (:func:`prepare`; ``gamma`` is None unless ``with_bias``)."""
+    E = chain.E
+    n = robot.n
+    qcol = E.as_column(q)
+    phi, jac = [], []
+    for item in prepared:
+        c = item[0]
+        rows, W = residual_rows(robot, chain, q, item)
+        J = E.jacobian(E.column(rows), qcol)
+        for k in c.axes:
+            phi.append(rows[k])
+            jac.append([W[k - 3, j] for j in range(n)] if (W is not None and k >= 3) else [J[k, j] for j in range(n)])
+    if not phi:
+        raise ValueError(f"{robot.name} has no constraints")
+    Phi = E.matrix(jac)
+    gamma = None
+    if with_bias:
+        qdcol = E.as_column(qd)
+        v = Phi @ qdcol
+        gamma = -(E.jacobian(v, qcol) @ qdcol)
+    return E.column(phi), Phi, gamma
