@@ -16,7 +16,7 @@ from .version import __version__
 _moved.install()
 
 __all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType", "Inertial", "Convention",
-           "SpecError", "ik", "ik_all", "check_model", "__version__"]
+           "SpecError", "ik", "ik_all", "check_model", "assemble", "__version__"]
 
 
 def ik(robot, target, q0=None, **options):
@@ -35,3 +35,10 @@ def check_model(robot, samples=20, seed=0):
     """The model's identities at random states; see :func:`symkin.checks.check_model`."""
     from .checks import check_model as run
     return run(robot, samples=samples, seed=seed)
+
+
+def assemble(robot, q_independent, seed=None, **options):
+    """The full joint vector of a closed mechanism from its independent coordinates (Newton's method,
+    the branch chosen by ``seed``); see :func:`symkin.constraints.assemble.assemble`."""
+    from .constraints.assemble import assemble as run
+    return run(robot, q_independent, seed=seed, **options)

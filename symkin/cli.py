@@ -28,6 +28,7 @@ COMMANDS = {
     "check": "check the model's identities (R Rᵀ = I, J q̇ = d/dt FK, M SPD, Ṁ − 2C skew, ...) at random states",
     "excite": "an excitation trajectory for identification (Fourier series, minimum cond(Y_b))",
     "identify": "identify the dynamic parameters from measured positions and torques (CSV)",
+    "assemble": "close the loops of a parallel robot: every joint from the independent ones (Newton)",
 }
 
 
@@ -67,6 +68,14 @@ def add_robot_args(p, chain_options=True):
                        help="leave out what hangs below the tips (a hand on the flange): the bare arm")
         g.add_argument("--xacro-arg", action="append", default=[], metavar="NAME=VALUE",
                        help="an <xacro:arg> value for a .xacro file; repeatable")
+    c = p.add_argument_group("closed loops and contacts")
+    c.add_argument("--actuated", default=None, metavar="JOINT[,JOINT...]",
+                   help="the actuated (independent) joints of a closed mechanism (default: the spec's "
+                        "actuated:, else a rank-revealing choice)")
+    c.add_argument("--ignore-constraints", action="store_true",
+                   help="leave the closed loops out (spec constraints:, MJCF <equality>): the open tree")
+    c.add_argument("--contact", action="append", default=[], metavar="FRAME[:point|pose]",
+                   help="hold FRAME on the world where it is at q = 0 (a point contact, or a pose); repeatable")
 
 
 def load_robot(args):
@@ -74,7 +83,9 @@ def load_robot(args):
     return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None),
                 lock=_assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
                 drop_below_tip=getattr(args, "drop_below_tip", False),
-                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None)
+                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None,
+                contacts=getattr(args, "contact", None) or None, actuated=getattr(args, "actuated", None),
+                ignore_constraints=getattr(args, "ignore_constraints", False))
 
 
 def _assignments(items, option, numeric=False):

@@ -18,13 +18,14 @@ from .dynamics import builders as dynamics
 from .dynamics import derivative_builders as dynamics_derivatives
 from .engines import SYMPY
 from .identification.methods import IdentificationMethods
+from .constraints.methods import ConstraintMethods
 from .model import RobotModel
 from .symbolic import tidy
 from .physical import check_physical
 from .symbols import parameter_by_name, parameter_value, robot_symbols
 
 
-class Robot(RobotModel, IdentificationMethods):
+class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
     """A robot (:class:`~symkin.model.RobotModel`) and everything symkin computes of it."""
 
     # ------------------------------------------------------------------ symbols

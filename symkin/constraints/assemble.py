@@ -15,6 +15,7 @@ import numpy as np
 
 from ..errors import InputError
 from .coordinates import independent_coordinates
+from .model import row_names
 
 
 class AssemblyError(InputError):
@@ -67,22 +68,18 @@ def assemble(robot, q_independent, seed=None, tol: float = 1e-12, max_iterations
     while err > tol and it < max_iterations:
         it += 1
         Pd = np.atleast_2d(jac_f(q))[:, dep]
-        step = np.linalg.lstsq(Pd, -r, rcond=None)[0]
-        t = 1.0
-        while True:
-            trial = q.copy()
-            trial[dep] += t * step
-            rt = np.atleast_1d(phi_f(trial))
-            et = float(np.max(np.abs(rt)))
-            if et < err or t < 1e-4:
-                break
-            t /= 2
-        if et >= err and t < 1e-4:
+        trial, rt, et = _step(phi_f, q, dep, r, err, np.linalg.lstsq(Pd, -r, rcond=None)[0])
+        if et >= err:            # Newton's step does not help (a singular Phi_d): Levenberg-Marquardt steps
+            A, g = Pd.T @ Pd, Pd.T @ r
+            mu = 1e-6 * max(1.0, float(np.trace(A)))
+            while et >= err and mu < 1e8:
+                trial, rt, et = _step(phi_f, q, dep, r, err, -np.linalg.solve(A + mu * np.eye(len(dep)), g), halve=False)
+                mu *= 10
+        if et >= err:
             break
         q, r, err = trial, rt, et
     if not err <= tol:
         worst = int(np.argmax(np.abs(r)))
-        from .model import row_names
         raise AssemblyError(f"cannot close the loops of {robot.name} at "
                             f"{', '.join(f'{names[k]} = {q[k]:.6g}' for k in ind)}: Newton stopped after {it} "
                             f"iterations with residual {err:.3g} (row {row_names(robot.constraints)[worst]}); "
@@ -90,3 +87,16 @@ def assemble(robot, q_independent, seed=None, tol: float = 1e-12, max_iterations
     if full:
         return Assembly(q, err, it, ind, dep)
     return q
+
+
+def _step(phi_f, q, dep, r, err, step, halve=True):
+    """The step (halved while ``|phi|`` does not decrease, with ``halve``): ``(q, phi, |phi|_inf)``."""
+    t = 1.0
+    while True:
+        trial = q.copy()
+        trial[dep] += t * step
+        rt = np.atleast_1d(phi_f(trial))
+        et = float(np.max(np.abs(rt)))
+        if et < err or not halve or t < 1e-4:
+            return trial, rt, et
+        t /= 2

@@ -4,6 +4,7 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
+from ..constraints.sources import closing
 from .expr import SpecError
 
 ROBOTS_PACKAGE = "symkin.robots"
@@ -35,7 +36,6 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     open tree (the spec's ``constraints:`` and MJCF ``<equality>`` left out, said in ``robot.notes``).
     """
     robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, ignore_constraints)
-    from ..constraints.sources import closing
     return closing(robot, contacts=contacts, actuated=actuated, ignore=ignore_constraints)
 
 

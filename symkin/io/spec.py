@@ -32,6 +32,7 @@ from .expr import SpecError, parse_value
 from .yamlsafe import load_yaml
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
+from ..constraints.sources import spec_constraints
 
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = set(naming.RESERVED)
@@ -297,7 +298,6 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
                   gravity=gravity, parameters=values)
     robot = check_physical(robot)
     if "constraints" in data or "actuated" in data:      # closed loops (symkin.constraints)
-        from ..constraints.sources import spec_constraints
         spec_constraints(robot, data.get("constraints") or [], data.get("actuated"), symbols)
     return robot
 

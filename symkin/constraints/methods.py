@@ -1,0 +1,51 @@
+"""The constraint methods of :class:`symkin.robot.Robot` (symbolic, SymPy): ``phi``, ``Phi_q``, ``gamma``,
+the constrained dynamics of small mechanisms, and the independent coordinates."""
+from __future__ import annotations
+
+import sympy as sp
+
+from ..engines import SYMPY
+
+
+class ConstraintMethods:
+    """Mixed into :class:`symkin.robot.Robot`."""
+
+    def _constraint_terms(self, numeric=False):
+        key = ("kinematics", "constraint_terms", bool(numeric))
+        if key not in self.memo:
+            from .kinematics import constraint_terms, prepare
+            if not self.constraints:
+                raise ValueError(f"{self.name} has no constraints (closed loops or contacts)")
+            chain = self.chain(numeric)
+            prepared = prepare(self, SYMPY, numeric=numeric)
+            self.memo[key] = constraint_terms(self, chain, list(self.q), list(self.qd), prepared)
+        return self.memo[key]
+
+    def constraint_residual(self, numeric=False) -> sp.Matrix:
+        """``phi(q)`` (m x 1, SymPy): zero when every loop is closed and every contact held."""
+        return self._constraint_terms(numeric)[0]
+
+    def constraint_jacobian(self, numeric=False) -> sp.Matrix:
+        """``Phi_q(q)`` (m x n, SymPy): ``Phi_q qd = 0`` along the constrained motion."""
+        return self._constraint_terms(numeric)[1]
+
+    def constraint_bias(self, numeric=False) -> sp.Matrix:
+        """``gamma(q, qd)`` (m x 1, SymPy): ``Phi_q qdd = gamma``."""
+        return self._constraint_terms(numeric)[2]
+
+    @property
+    def constraint_rows(self) -> list[str]:
+        """The names of the constraint rows (``loop.x``, ``loop.y``, ...): the rows of phi, Phi_q, lambda."""
+        from .model import row_names
+        return row_names(self.constraints)
+
+    def independent_coordinates(self) -> list[str]:
+        """The independent coordinates (the actuated joints, or a rank-revealing choice)."""
+        from .coordinates import independent_coordinates
+        ind, _ = independent_coordinates(self)
+        return [self.joint_names[k] for k in ind]
+
+    def assemble(self, q_independent, seed=None, **options):
+        """:func:`symkin.assemble` of this robot."""
+        from .assemble import assemble
+        return assemble(self, q_independent, seed=seed, **options)

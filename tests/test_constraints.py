@@ -1,0 +1,120 @@
+"""Closed loops (symkin.constraints) on the built-in four-bar, against independent references.
+
+* Pinocchio's constrained dynamics (``pin.constraintDynamics`` with a CONTACT_3D rigid constraint model
+  between the rocker tip and the ground pivot, LOCAL_WORLD_ALIGNED, proximal mu = 1e-9 for its
+  out-of-plane row) on a Pinocchio model built from the spec's constants (tests/pin_constraints.py):
+  ``qdd`` and ``lambda`` to 1e-9 at seeded random assembled states and torques.
+* Freudenstein's equation: the closed form and Newton's assembly agree to 1e-12 on both branches.
+* Identities: ``Phi_q qdd = gamma`` to 1e-12 along an RK4 motion; the reduced model
+  ``M_r qdd_i + h_r = tau_i`` equals the KKT solution; ``tau_actuated`` inverts it; the total energy of
+  the unforced linkage drifts by less than 1e-7 J over 1 s of RK4 at dt = 1 ms (its energy is ~1 J).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import symkin
+from symkin.constraints import closed_form as cf
+from symkin.constraints.assemble import AssemblyError
+
+from helpers import one_error, run
+from pin_constraints import constrained_dynamics, constraint_models, pinocchio_model
+
+SEED = 20261224
+
+
+@pytest.fixture(scope="module")
+def fourbar():
+    return symkin.load("fourbar")
+
+
+def _dims(robot):
+    v = {s.name: x for s, x in robot.parameters.items()}
+    return v["a"], v["b"], v["c"], v["d"]
+
+
+def _state(robot, rng):
+    """An assembled configuration and a velocity along the constraints."""
+    for _ in range(20):
+        q1 = rng.uniform(-np.pi, np.pi)
+        sols = cf.fourbar_joints(*_dims(robot), q1)
+        if sols:
+            q = sols[rng.integers(len(sols))]
+            S = robot.numeric("null_space")(q)
+            return q, (S @ rng.normal(size=S.shape[1])).ravel()
+    raise AssertionError("no assembly found")
+
+
+def test_qdd_and_lambda_equal_pinocchio(fourbar):
+    rng = np.random.default_rng(SEED)
+    model, frames = pinocchio_model(fourbar)
+    cms = constraint_models(fourbar, model, frames)
+    qdd, lam = fourbar.numeric("qdd"), fourbar.numeric("constraint_forces")
+    for _ in range(5):
+        q, v = _state(fourbar, rng)
+        tau = rng.normal(size=3)
+        ddq, lam_pin = constrained_dynamics(model, cms, q, v, tau, mu=1e-9)
+        np.testing.assert_allclose(qdd(q, v, tau), ddq, rtol=0, atol=1e-9 * max(1, np.max(np.abs(ddq))))
+        assert abs(lam_pin[2]) < 1e-9                    # the out-of-plane row, left out by axes: [x, y]
+        np.testing.assert_allclose(lam(q, v, tau), lam_pin[:2], rtol=0, atol=1e-9 * max(1, np.max(np.abs(lam_pin))))
+
+
+def test_freudenstein_equals_newton_on_both_branches(fourbar):
+    rng = np.random.default_rng(SEED + 1)
+    a, b, c, d = _dims(fourbar)
+    for _ in range(10):
+        q1 = rng.uniform(-np.pi, np.pi)
+        for q in cf.fourbar_joints(a, b, c, d, q1):
+            seed = q + rng.uniform(-0.1, 0.1, 3)
+            got = symkin.assemble(fourbar, [q1], seed=seed, full=True)
+            assert got.iterations <= 6
+            np.testing.assert_allclose(np.angle(np.exp(1j * (got.q - q))), 0, atol=1e-12)
+            theta4 = got.q.sum() - np.pi
+            scale = 1 + sum(abs(k) for k in cf.freudenstein_constants(a, b, c, d))    # the size of its terms
+            assert abs(cf.freudenstein_residual(a, b, c, d, q1, theta4)) < 1e-12 * scale
+
+
+def _rk4(f, x, dt):
+    k1 = f(x)
+    k2 = f(x + dt / 2 * k1)
+    k3 = f(x + dt / 2 * k2)
+    k4 = f(x + dt * k3)
+    return x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+def test_identities_along_an_rk4_motion(fourbar):
+    rng = np.random.default_rng(SEED + 2)
+    n = fourbar.n
+    qdd, gamma, Phi = fourbar.numeric("qdd"), fourbar.numeric("constraint_bias"), fourbar.numeric("constraint_jacobian")
+    K, P = fourbar.numeric("kinetic_energy"), fourbar.numeric("potential_energy")
+    Mr, hr, S = fourbar.numeric("M_reduced"), fourbar.numeric("h_reduced"), fourbar.numeric("null_space")
+    tau_a = fourbar.numeric("tau_actuated")
+    q, v = _state(fourbar, rng)
+    x = np.concatenate([q, v])
+    zero = np.zeros(n)
+    f = lambda x: np.concatenate([x[n:], qdd(x[:n], x[n:], zero)])
+    E0 = K(q, v) + P(q)
+    worst = 0.0
+    for k in range(1000):
+        x = _rk4(f, x, 1e-3)
+        q, v = x[:n], x[n:]
+        a = qdd(q, v, zero)
+        worst = max(worst, float(np.max(np.abs(Phi(q) @ a - gamma(q, v)))))
+        if k % 100 == 0:                                 # the reduced model is the KKT solution
+            tau = np.array([rng.normal(), 0.0, 0.0])
+            a = qdd(q, v, tau)
+            ai = np.linalg.solve(Mr(q), tau[:1] - hr(q, v))
+            np.testing.assert_allclose(ai, a[:1], atol=1e-10 * max(1, abs(a[0])))
+            np.testing.assert_allclose(tau_a(q, v, a), tau[:1], atol=1e-9)
+            np.testing.assert_allclose((S(q) @ v[:1]).ravel(), v, atol=1e-8)
+    assert worst < 1e-12 * 1e2          # entries of ~1e2 rad/s^2: 1e-12 relative
+    assert abs(K(q, v) + P(q) - E0) < 1e-7
+
+
+def test_unreachable_assembly_is_an_error_with_the_residual(capsys):
+    rc, out, err = run(capsys, "assemble", "fourbar", "--q", "0.3", "--seed", "0.3,1,2")
+    assert rc == 0 and "0.544496" in out
+    # a crank longer than the others cannot turn: the Grashof spec with d too long
+    rc, out, err = run(capsys, "assemble", "fourbar", "--q", "0.3", "--param", "d=1.0")
+    assert rc == 1 and "residual" in one_error(err)
