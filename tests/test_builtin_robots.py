@@ -48,6 +48,9 @@ EXPECTED = {  # name: (convention, dof)
     "ur5": ("dh", 6),
     "panda": ("mdh", 7),
     "panda_hand": ("mdh", 7),
+    "fourbar": ("dh", 3),          # closed loops (tests/test_constraints.py, tests/test_parallel_robots.py)
+    "fivebar": ("poe", 4),
+    "delta": ("poe", 12),
 }
 
 RNG_SEED = 20261213
@@ -126,13 +129,16 @@ def test_loads_with_values_limits_and_inertials(robots, name):
     # every parameter has a value, so `symkin eval` works with no --param
     assert r.free_parameters == []
     # ... and the lengths stay symbols in symbolic output
-    consts = set().union(*(j.pre.free_symbols | j.post.free_symbols for j in r.joints), r.tool.free_symbols)
+    consts = set().union(*(j.pre.free_symbols | j.post.free_symbols | j.twist.free_symbols for j in r.joints),
+                         r.tool.free_symbols, *(c.a_offset.free_symbols | c.b_offset.free_symbols
+                                                for c in r.constraints))
     assert consts and consts <= set(r.parameters)
     for j in r.joints:
         assert j.lower is not None and j.upper is not None and j.lower < j.upper, j.name
         # twist angles are exact multiples of pi/2 (written pi/2, never 1.5708)
-        alpha = j.table["alpha"]
-        assert (2 * alpha / sp.pi).is_integer, (j.name, alpha)
+        if "alpha" in j.table:
+            alpha = j.table["alpha"]
+            assert (2 * alpha / sp.pi).is_integer, (j.name, alpha)
     assert sum(float(j.link.mass.subs(r.parameter_values)) for j in r.joints) > 0
 
 

@@ -39,7 +39,7 @@ RESERVED = set(naming.RESERVED)
 TOP_KEYS = {"name", "convention", "parameters", "gravity", "base", "tool", "joints", "home",
             "screw_frame", "description", "version", "constraints", "actuated"}
 JOINT_KEYS = {"name", "type", "a", "alpha", "d", "theta", "limits", "velocity_limit", "effort_limit",
-              "link", "motor", "friction", "axis", "point", "pitch", "description"}
+              "link", "motor", "friction", "axis", "point", "pitch", "description", "parent"}
 DH_FIELDS = ("a", "alpha", "d", "theta")
 
 
@@ -283,6 +283,8 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
             pending = pending * fixed_T
             continue
         joint.name = jname
+        if "parent" in jd:                      # a tree: the joint hangs from an earlier joint's link (or the base)
+            joint.parent = _parent(jd["parent"], f, [j.name for j in joints], pending)
         joint.pre = pending * joint.pre
         pending = sp.eye(4)
         if link is not None:
@@ -300,6 +302,19 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
     if "constraints" in data or "actuated" in data:      # closed loops (symkin.constraints)
         spec_constraints(robot, data.get("constraints") or [], data.get("actuated"), symbols)
     return robot
+
+
+def _parent(value, f, earlier, pending):
+    """``parent: NAME`` (an earlier moving joint, whose link carries this one) or ``parent: base``."""
+    if pending != sp.eye(4):
+        raise SpecError(f"{f}.parent: a joint with a parent cannot follow a fixed row (put the offset in the "
+                        f"parent's rows or in this row)")
+    if value == "base":
+        return -1
+    if not isinstance(value, str) or value not in earlier:
+        raise SpecError(f"{f}.parent: {brief(value)} is not an earlier joint (joints so far: "
+                        f"{', '.join(earlier) or 'none'}) or base")
+    return earlier.index(value)
 
 
 def _dh_joint(jd, jtype, convention, f, symbols):

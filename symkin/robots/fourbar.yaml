@@ -18,18 +18,21 @@ parameters:
 gravity: [0, -9.81, 0]
 joints:
   - name: q1
+    limits: [-pi, pi]
     a: a
     alpha: 0
     d: 0
     theta: 0
     link: {mass: m1, com: [-a/2, 0, 0], inertia: [0, m1*a**2/12, m1*a**2/12, 0, 0, 0]}
   - name: q2
+    limits: [-pi, pi]
     a: b
     alpha: 0
     d: 0
     theta: 0
     link: {mass: m2, com: [-b/2, 0, 0], inertia: [0, m2*b**2/12, m2*b**2/12, 0, 0, 0]}
   - name: q3
+    limits: [-pi, pi]
     a: c
     alpha: 0
     d: 0

@@ -13,6 +13,9 @@ SOURCES = {
     "stanford": "Stanford arm, RRP with a spherical wrist (Spong, Hutchinson & Vidyasagar, Sec. 3.3)",
     "ur5": "Universal Robots UR5, UR's published standard DH parameters",
     "panda": "Franka Emika Panda, Franka's modified DH parameters",
+    "fourbar": "planar four-bar linkage, a Grashof crank-rocker closed by a point constraint (Freudenstein's equation)",
+    "fivebar": "planar five-bar parallel robot (RR-RRR), two actuated cranks",
+    "delta": "Delta robot with the ABB IRB 360-1/1600 dimensions of Williams, 'The Delta Parallel Robot: Kinematics Solutions'",
 }
 
 DIFFERENCES = {
