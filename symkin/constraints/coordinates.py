@@ -101,8 +101,8 @@ def finish(robot, policy="error"):
         names = row_names(robot.constraints)
         bad = ", ".join(names[i] for i in redundant)
         if policy != "error" and set(redundant) == set(zero):
-            still = ("holds parts that do not move relative to each other in this model (fixed or locked "
-                     "joints between them)")
+            still = ("identically zero (the parts do not move relative to each other along them: the "
+                     "out-of-plane rows of a planar loop, or parts fixed or locked together)")
         else:
             still = ("redundant (a combination of the other rows at every configuration, e.g. the "
                      "out-of-plane row of a planar loop)")

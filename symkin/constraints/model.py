@@ -51,8 +51,8 @@ class Constraint:
 
     def describe(self) -> str:
         if self.type == "joint":
-            rhs = " + ".join(f"{c}*{self.b}^{k}" if k else f"{c}" for k, c in enumerate(self.polynomial)) \
-                if self.b else f"{self.polynomial[0] if self.polynomial else 0}"
+            x = sp.Symbol(self.b or "_")
+            rhs = sum((sp.nsimplify(c) if sp.sympify(c).is_number else c) * x ** k for k, c in enumerate(self.polynomial))
             return f"{self.name}: joint {self.a} = {rhs}"
         where = "the world" if self.b is None else f"frame {self.b!r}"
         axes = "" if len(self.axes) == len(AXES[self.type]) else f" (rows {', '.join(AXES[self.type][k] for k in self.axes)})"

@@ -45,8 +45,8 @@ def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dic
     from ..constraints.mjcf import read_equalities, read_options
     desc = describe_mjcf(path, text)
     robot = build(desc, base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
-    read_options(robot, desc.compiled, _basename(path))
-    return read_equalities(robot, desc.compiled, _basename(path), ignore=ignore_constraints)
+    read_equalities(robot, desc.compiled, _basename(path), ignore=ignore_constraints)   # errors first
+    return read_options(robot, desc.compiled, _basename(path))
 
 
 def compile_mjcf(path: str, text: str):
