@@ -118,3 +118,73 @@ def test_unreachable_assembly_is_an_error_with_the_residual(capsys):
     # a crank longer than the others cannot turn: the Grashof spec with d too long
     rc, out, err = run(capsys, "assemble", "fourbar", "--q", "0.3", "--param", "d=1.0")
     assert rc == 1 and "residual" in one_error(err)
+
+
+CONSTRAINED = ["qdd", "constraint", "constraint_jacobian", "constraint_bias", "constraint_forces", "null_space",
+               "M_reduced", "h_reduced", "tau_actuated"]
+
+
+def test_exported_c_and_python_equal_the_casadi_functions(fourbar, tmp_path):
+    """The export catalog carries the constrained functions: the generated module (through the built C
+    library when a compiler is there, else NumPy) equals the CasADi functions to 1e-12."""
+    import shutil
+
+    from symkin.codegen.export import export
+    from helpers import import_generated
+    res = export(fourbar, tmp_path, targets=("c", "python"), functions=CONSTRAINED,
+                 build=bool(shutil.which("cc") or shutil.which("gcc")) and bool(shutil.which("make")))
+    mod = import_generated(tmp_path, "fourbar")
+    rng = np.random.default_rng(SEED + 5)
+    q, v = _state(fourbar, rng)
+    tau, a = rng.normal(size=3), rng.normal(size=3)
+    args = {"q": (q,), "qd": (q, v), "tau": (q, v, tau), "qdd": (q, v, a)}
+    for name in CONSTRAINED:
+        spec = symkin.functions.QUANTITIES[name]
+        x = (q, v, tau) if spec.inputs == ("q", "qd", "tau") else (q, v, a) if spec.inputs == ("q", "qd", "qdd") \
+            else (q, v) if spec.inputs == ("q", "qd") else (q,)
+        want = np.asarray(fourbar.numeric(name)(*x))
+        got = np.asarray(getattr(mod, name)(*x))
+        np.testing.assert_allclose(got.reshape(want.shape), want, rtol=0, atol=1e-12 * max(1, np.max(np.abs(want))))
+    assert res.built or res.build_skipped
+
+
+SPEC = """name: bar4
+convention: dh
+parameters: {d: 0.4}
+joints:
+  - {name: q1, a: 0.1, alpha: 0, d: 0, theta: 0}
+  - {name: q2, a: 0.35, alpha: 0, d: 0, theta: 0}
+  - {name: q3, a: 0.3, alpha: 0, d: 0, theta: 0}
+constraints:
+"""
+
+
+@pytest.mark.parametrize("entry, words", [
+    ("  - {name: loop, type: point, a: tool, b: world, b_offset: {xyz: [d, 0, 0]}}",
+     ["over-constrained", "rank 2 of 3", "loop.z"]),
+    ("  - {name: loop, type: point, a: tool, b: wrist, b_offset: {xyz: [d, 0, 0]}, axes: [x, y]}",
+     ["constraints[0] (loop).b", "'wrist' is not a frame", "link1"]),
+    ("  - {name: loop, type: point, a: tool, b: world, b_offset: {xyz: [d, 0, 0]}, axes: [x, y]}\n"
+     "  - {name: again, type: point, a: tool, b: world, b_offset: {xyz: [d, 0, 0]}, axes: [y]}",
+     ["over-constrained", "again.y"]),
+    ("  - {name: loop, type: joint, a: q1, b: q9}", ["'q9' is not a joint"]),
+    ("  - {name: loop, type: point, a: tool, axes: [w]}", ["'w' is not a row"]),
+])
+def test_bad_constraints_are_one_error_line(tmp_path, capsys, entry, words):
+    path = tmp_path / "bar4.yaml"
+    path.write_text(SPEC + entry + "\n")
+    rc, out, err = run(capsys, "eval", str(path), "constraint", "--q", "0.1,0.2,0.3")
+    one_error(err)
+    assert rc == 2 and all(w in err for w in words), err
+
+
+def test_actuated_and_ignore_constraints_on_the_command_line(capsys):
+    rc, out, err = run(capsys, "eval", "fourbar", "qdd", "--q", "0.3,0.5,-2.2", "--qd", "0,0,0", "--tau", "0,0,0",
+                       "--actuated", "q1,q2")
+    assert rc == 2 and "1 degree of freedom" in one_error(err)
+    rc, out, err = run(capsys, "eval", "fourbar", "null_space", "--q", "0.3,0.5,-2.2", "--actuated", "q2", "--json")
+    assert rc == 0
+    rc, out, err = run(capsys, "eval", "fourbar", "constraint", "--q", "0.3,0.5,-2.2", "--ignore-constraints")
+    assert rc == 2 and "no constraints" in one_error(err)
+    rc, out, err = run(capsys, "eval", "planar2r", "M", "--q", "0.3,0.5", "--contact", "nope")
+    assert rc == 2 and "'nope' is not a frame" in one_error(err)

@@ -14,7 +14,8 @@ DEFAULT_FUNCTIONS = CORE
 #: extra names accepted by ``--functions``
 OPTIONAL_FUNCTIONS = ("jacobian_dot", "dtau_dq", "dtau_dqd", "dqdd_dq", "dqdd_dqd", "dqdd_dtau", "Minv",
                       "rnea_derivatives", "aba_derivatives", "ik", "ik_all", "regressor",
-                      "base_regressor")
+                      "base_regressor", "constraint", "constraint_jacobian", "constraint_bias",
+                      "constraint_forces", "null_space", "M_reduced", "h_reduced", "tau_actuated")
 FRAMES = tuple(f.value for f in Frame)
 
 

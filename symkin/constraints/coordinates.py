@@ -94,7 +94,7 @@ def finish(robot, policy="error"):
     structurally redundant rows out with a note and a warning (MJCF), ``"error"`` refuses them (spec)."""
     if not robot.constraints:
         return robot
-    check_frames(robot, robot.constraints, where="")
+    check_frames(robot, robot.constraints)
     _fresh(robot)
     kept, redundant, zero = independent_rows(robot)
     if redundant:
