@@ -188,3 +188,17 @@ def test_actuated_and_ignore_constraints_on_the_command_line(capsys):
     assert rc == 2 and "no constraints" in one_error(err)
     rc, out, err = run(capsys, "eval", "planar2r", "M", "--q", "0.3,0.5", "--contact", "nope")
     assert rc == 2 and "'nope' is not a frame" in one_error(err)
+
+
+def test_statics_by_virtual_work_holds_the_linkage_still(fourbar):
+    """tau_a = S^T J^T F (plus the gravity torque h_r(q, 0)) on the crank, the environment pushing back
+    -F on the coupler's far end: the constrained forward dynamics gives qdd = 0 (1e-10)."""
+    rng = np.random.default_rng(SEED + 6)
+    q, _ = _state(fourbar, rng)
+    zero = np.zeros(3)
+    F = np.array([rng.normal(), rng.normal(), 0, 0, 0, rng.normal()])
+    ta = fourbar.evaluate("statics_actuated", q, wrench=F, link="link2")
+    J = fourbar.numeric("jacobian", link="link2")(q)
+    tau = np.zeros(3)
+    tau[0] = ta[0] + fourbar.numeric("h_reduced")(q, zero)[0]
+    np.testing.assert_allclose(fourbar.numeric("qdd")(q, zero, tau - J.T @ F), 0, atol=1e-10)

@@ -23,9 +23,12 @@ def test_docs_table_is_the_quantity_table():
 
 
 def test_every_quantity_evaluates_with_the_inputs_the_table_names(capsys):
-    r = symkin.load("puma560")
+    from symkin.constraints.builders import CONSTRAINT_QUANTITIES
+    plain = symkin.load("puma560")
+    loop = symkin.load("puma560", contacts=["tool"])       # the constrained quantities: the tool held, 3 DoF left
     inputs = {"q": [0.1] * 6, "qd": [0.2] * 6, "qdd": [0.3] * 6, "tau": [1.0] * 6, "wrench": [1, 2, 3, 0.1, 0.2, 0.3]}
     for name in functions.evaluable():
+        r = loop if name in CONSTRAINT_QUANTITIES else plain
         q = functions.QUANTITIES[name]
         args = {k: inputs[k] for k in q.inputs}
         value = r.evaluate(name, args.pop("q", inputs["q"]), **args)

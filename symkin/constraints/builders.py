@@ -143,3 +143,24 @@ def _tau_a(robot, chain, s, friction=True):
     S, _, _ = _reduction(robot)
     tau = _col(dyn.inverse_dynamics(F.tree, F.q, F.qd, [s.qdd[i] for i in range(robot.n)], friction, kin=F.kin))
     return make("tau_actuated", robot, s, ("q", "qd", "qdd"), ca.cse(S.T @ tau), "tau_a")
+
+
+@builder("statics_actuated", inputs=("q", "wrench"), kind="vector", options=("frame", "link"), kinematic=True,
+         summary="tau_a = S^T J^T F: the actuator torques that balance a wrench F on the tool through the closed loops (virtual work)")
+def _statics_a(robot, chain, s, frame="base", link=None):
+    from .. import kinematics as kin
+    from ..quantities import link_suffix
+    frame = kin.Frame.parse(frame)
+    S, _, _ = _reduction(robot)
+    F = ca.SX.sym("F", 6)
+    J = kin.jacobian(chain, s.q, frame, link)
+    names, args = s.inputs("q")
+    names.insert(1, "F")
+    args.insert(1, F)
+    return ca.Function(f"{robot.name}_statics_actuated_{frame.value}" + link_suffix(robot, link), args,
+                       [S.T @ (J.T @ F)], names, ["tau_a"])
+
+
+#: the quantities that exist only for a robot with constraints (closed loops or contacts)
+CONSTRAINT_QUANTITIES = ("constraint", "constraint_jacobian", "constraint_bias", "constraint_forces", "null_space",
+                         "M_reduced", "h_reduced", "tau_actuated", "statics_actuated")
