@@ -200,5 +200,5 @@ def test_statics_by_virtual_work_holds_the_linkage_still(fourbar):
     ta = fourbar.evaluate("statics_actuated", q, wrench=F, link="link2")
     J = fourbar.numeric("jacobian", link="link2")(q)
     tau = np.zeros(3)
-    tau[0] = ta[0] + fourbar.numeric("h_reduced")(q, zero)[0]
+    tau[0] = float(np.atleast_1d(ta)[0] + np.atleast_1d(fourbar.numeric("h_reduced")(q, zero))[0])
     np.testing.assert_allclose(fourbar.numeric("qdd")(q, zero, tau - J.T @ F), 0, atol=1e-10)
