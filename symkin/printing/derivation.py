@@ -25,6 +25,7 @@ from . import kinematic_sections  # noqa: F401  (the built-in sections register,
 from . import dynamic_sections  # noqa: F401,I001
 from . import ik_derivation  # noqa: F401,I001  (derive --ik)
 from . import base_parameters  # noqa: F401,I001  (derive --base-parameters)
+from ..constraints import printing as _loops  # noqa: F401,I001  (derive --loops: closed loops and contacts)
 from . import sections as registry
 from .constants import NamedConstants
 from .document import (ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para,
