@@ -34,7 +34,7 @@ def test_the_docs_exist():
                      "tutorials/planar2r.md", "tutorials/planar3r_ik.md", "tutorials/twist_exponential.md",
                      "tutorials/stanford.md", "tutorials/geared_link.md", "tutorials/panda.md", "tutorials/own_arm.md",
                      "tutorials/whole_robot.md", "identification.md",
-                     "tutorials/identify_your_arm.md"):
+                     "tutorials/identify_your_arm.md", "constraints.md", "tutorials/fourbar.md", "tutorials/delta.md"):
         assert required in names, required
 
 
