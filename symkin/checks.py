@@ -173,6 +173,7 @@ def _tip_kinematics(robot, states, link, jac_fd, moved, jdot_fd):
 
 
 def _dynamics(robot, states):
+    robot = robot.open_tree() if robot.constraints else robot     # the tree's identities (closed loops: docs/constraints.md)
     n = robot.n
     fM, fC, fg = robot.function("M"), robot.function("C"), robot.function("g")
     q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)

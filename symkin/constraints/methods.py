@@ -45,6 +45,14 @@ class ConstraintMethods:
         ind, _ = independent_coordinates(self)
         return [self.joint_names[k] for k in ind]
 
+    def open_tree(self):
+        """A copy without the constraints: the tree the loops were cut into (every joint a coordinate)."""
+        import copy
+        new = copy.copy(self)
+        new.constraints, new.actuated = [], []
+        new.source = self.source + "\n# constraints removed (the open tree)"
+        return new
+
     def assemble(self, q_independent, seed=None, **options):
         """:func:`symkin.assemble` of this robot."""
         from .assemble import assemble
