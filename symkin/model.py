@@ -182,6 +182,7 @@ class RobotModel:
     notes: list = field(default_factory=list)        # what the loader decided (locked joints, ...), for headers
     constraints: list = field(default_factory=list)  # [symkin.constraints.Constraint]: closed loops, contacts
     actuated: list = field(default_factory=list)     # names of the independent (actuated) coordinates; [] = automatic
+    gravity_compensation: list = field(default_factory=list)  # [(frame, point, c m)]: MJCF gravcomp (dynamics.gravcomp)
     memo: Memo = field(default_factory=Memo, repr=False, compare=False)
 
     def __post_init__(self):

@@ -111,8 +111,9 @@ def test_mujoco_test_model_names_what_symkin_does_not_model():
     with pytest.warns(SpecWarning) as record:
         r = symkin.load(str(MUJOCO_MODEL), tip="body9")
     text = "\n".join(str(w.message) for w in record)
-    for word in ("gravcomp", "tendons", "fluid forces", "actuators"):
+    for word in ("tendons", "fluid forces", "actuators"):
         assert word in text and any(word in n for n in r.notes), word
+    assert any("gravcomp modelled" in n and "head (0.5)" in n for n in r.notes)      # modelled: a note
     # its <weld> holds a free body that is locked off the chains: left out, and said
     assert any("equality0" in n for n in r.notes) and r.constraints == []
 
@@ -135,6 +136,46 @@ def test_gravity_and_damper_flags_are_modelled(tmp_path):
     d.qpos[:], d.qvel[:], d.qfrc_applied[:] = [0.4], [1.5], [0.2]
     mujoco.mj_forward(m, d)
     np.testing.assert_allclose(r.numeric("qdd")([0.4], [1.5], [0.2]), d.qacc, atol=1e-12)
+
+
+GRAVCOMP = """<mujoco model="gc">
+  <worldbody>
+    <body name="a" pos="0 0 0.5">
+      <joint name="j1" type="hinge" axis="0 1 0" damping="0.1"/>
+      <inertial pos="0.1 0 0.05" mass="1.0" diaginertia="1e-3 2e-3 3e-3"/>
+      <body name="b" pos="0.3 0 0" gravcomp="0.5">
+        <joint name="j2" type="hinge" axis="1 0 0"/>
+        <inertial pos="0.1 0.02 0" mass="0.7" diaginertia="1e-3 1e-3 1e-3"/>
+        <body name="c" pos="0.2 0 0" gravcomp="1">
+          <inertial pos="0.05 0 0" mass="0.3" diaginertia="1e-4 1e-4 1e-4"/>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+</mujoco>"""
+
+
+def test_gravcomp_is_modelled_as_mujoco_applies_it(tmp_path):
+    """MuJoCo's passive qfrc_gravcomp, folded into g(q): qdd equals MuJoCo's qacc, and tau inverts it
+    (1e-9 relative), with a half-compensated body and a floating welded one; P + P_c is the potential."""
+    path = tmp_path / "gc.xml"
+    path.write_text(GRAVCOMP)
+    r = symkin.load(str(path))
+    assert any("gravcomp modelled" in n and "b (0.5), c (1)" in n for n in r.notes)
+    m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(8)
+    for _ in range(3):
+        q, v, tau = rng.uniform(-2, 2, 2), rng.normal(size=2), rng.normal(size=2)
+        d.qpos[:], d.qvel[:], d.qfrc_applied[:] = q, v, tau
+        mujoco.mj_forward(m, d)
+        assert _rel(r.numeric("qdd")(q, v, tau), d.qacc) < 1e-9
+        assert _rel(r.numeric("tau")(q, v, d.qacc), tau) < 1e-9
+        assert _rel(r.numeric("g", method="lagrange")(q), r.numeric("g")(q)) < 1e-12
+    # the potential's gradient is g (finite differences, 1e-6)
+    P, g, q, h = r.numeric("potential_energy"), r.numeric("g"), np.array([0.3, -0.4]), 1e-6
+    fd = [(P(q + h * e) - P(q - h * e)) / (2 * h) for e in np.eye(2)]
+    np.testing.assert_allclose(fd, g(q), atol=1e-6)
 
 
 def test_tendon_equality_is_an_error_and_ignore_constraints_keeps_the_open_tree(tmp_path, capsys):

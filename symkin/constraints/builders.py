@@ -59,6 +59,14 @@ def _col(x):
     return ca.vertcat(*x)
 
 
+def _bias(robot, qdd, friction):
+    """``M qdd + h`` (``qdd = 0``: ``h = C qd + g + friction``) as an SX column, gravity compensation included."""
+    F = dyn._fast(robot)
+    chain, s = chain_sx(robot)
+    out = _col(dyn.inverse_dynamics(F.tree, F.q, F.qd, qdd, friction, kin=F.kin))
+    return dyn._plus_gravcomp(robot, chain, s, out)
+
+
 def constrained(robot, s, tau, friction=True, baumgarte=(0.0, 0.0)):
     """``(qdd, lambda)`` (SX) of the constrained forward dynamics (see the module docstring)."""
     F = dyn._fast(robot)
@@ -69,7 +77,7 @@ def constrained(robot, s, tau, friction=True, baumgarte=(0.0, 0.0)):
         gamma = gamma - 2 * alpha * (Phi @ s.qd)
     if beta:
         gamma = gamma - beta ** 2 * phi
-    h = dyn.inverse_dynamics(F.tree, F.q, F.qd, [0] * n, friction, kin=F.kin)
+    h = _bias(robot, [0] * n, friction)
     a = rb.ldl_solve(F.M, [tau[i] - h[i] for i in range(n)])
     m = Phi.shape[0]
     cols = [rb.ldl_solve(F.M, [Phi[k, i] for i in range(n)]) for k in range(m)]   # M^-1 Phi^T, column k
@@ -132,7 +140,7 @@ def _hr(robot, chain, s, friction=True):
     F = dyn._fast(robot)
     S, sigma, _ = _reduction(robot)
     M = dyn._mat(F.M)
-    h = _col(dyn.inverse_dynamics(F.tree, F.q, F.qd, [0] * robot.n, friction, kin=F.kin))
+    h = _bias(robot, [0] * robot.n, friction)
     return make("h_reduced", robot, s, ("q", "qd"), ca.cse(S.T @ (h + M @ sigma)), "h_r")
 
 
@@ -141,7 +149,7 @@ def _hr(robot, chain, s, friction=True):
 def _tau_a(robot, chain, s, friction=True):
     F = dyn._fast(robot)
     S, _, _ = _reduction(robot)
-    tau = _col(dyn.inverse_dynamics(F.tree, F.q, F.qd, [s.qdd[i] for i in range(robot.n)], friction, kin=F.kin))
+    tau = _bias(robot, [s.qdd[i] for i in range(robot.n)], friction)
     return make("tau_actuated", robot, s, ("q", "qd", "qdd"), ca.cse(S.T @ tau), "tau_a")
 
 

@@ -16,7 +16,8 @@ MuJoCo's equality constraints are soft (``solref``, ``solimp``); symkin's are ex
 Inactive equalities (``active="false"``) are left out with a note. Modelled options:
 ``<flag gravity="disable">`` (gravity 0), ``damper="disable"`` (no joint damping),
 ``frictionloss="disable"`` (no Coulomb friction), ``equality``/``constraint="disable"`` (no
-equality read). Named and not modelled: ``gravcomp``, tendons, fluid forces (``density``,
+equality read), ``gravcomp`` (the force ``-c m g`` at each body's centre of mass, in ``g(q)``:
+:mod:`symkin.dynamics.gravcomp`). Named and not modelled: tendons, fluid forces (``density``,
 ``viscosity``, ``wind``), actuators whose force depends on the state (position or velocity servos,
 ``biasprm``), with activation dynamics, or on a tendon or site transmission.
 """
@@ -74,11 +75,7 @@ def read_options(robot, m, basename):
         modelled.append('frictionloss="disable" (no Coulomb friction)')
     if modelled:
         robot.notes.append(f"{basename}: <flag> modelled: " + ", ".join(modelled))
-    comp = [(m.body(b).name or f"body{b}", float(m.body_gravcomp[b])) for b in range(1, m.nbody)
-            if m.body_gravcomp[b] != 0]
-    if comp:
-        _warn(robot, f"{basename}: gravcomp of {', '.join(f'{n} ({c:g})' for n, c in comp[:6])}"
-                     f"{' ...' if len(comp) > 6 else ''} is not modelled: g(q) is the full gravity torque")
+    _gravcomp(robot, m, basename)
     if m.ntendon:
         names = [m.tendon(t).name or f"tendon{t}" for t in range(m.ntendon)]
         _warn(robot, f"{basename}: tendons {', '.join(names[:6])}{' ...' if len(names) > 6 else ''} are not "
@@ -102,6 +99,35 @@ def read_options(robot, m, basename):
         robot.notes.append(f"{basename}: actuators {', '.join(plain[:6])}{' ...' if len(plain) > 6 else ''} are "
                            f"motors on joints: tau = gear * ctrl")
     return robot
+
+
+def _gravcomp(robot, m, basename):
+    """``gravcomp``: the compensation force ``-c m g`` at the body's centre of mass, in ``g(q)``
+    (:mod:`symkin.dynamics.gravcomp`); a body outside the model is named, a compensation routed to the
+    actuators (``actuatorgravcomp``) too (it is then not a passive force)."""
+    frames = set(robot.link_names)
+    modelled, outside = [], []
+    for b in range(1, m.nbody):
+        c = float(m.body_gravcomp[b])
+        if c == 0 or m.body_mass[b] == 0:
+            continue
+        name = m.body(b).name or f"body{b}"
+        if name not in frames:
+            outside.append(name)
+            continue
+        point = sp.Matrix([number(float(x)) for x in m.body_ipos[b]])      # the centre of mass, body frame
+        robot.gravity_compensation = list(robot.gravity_compensation) + [(name, point, number(c * float(m.body_mass[b])))]
+        modelled.append(f"{name} ({c:g})")
+    if modelled:
+        robot.notes.append(f"{basename}: gravcomp modelled (the force -gravcomp m g at each body's centre of mass, "
+                           f"in g(q)): {', '.join(modelled[:6])}{' ...' if len(modelled) > 6 else ''}")
+    routed = [m.joint(j).name or f"joint{j}" for j in range(m.njnt)
+              if hasattr(m, "jnt_actgravcomp") and m.jnt_actgravcomp[j]]
+    if routed:
+        _warn(robot, f"{basename}: actuatorgravcomp of {', '.join(routed[:6])}: MuJoCo routes the compensation "
+                     f"through the actuators (clamped by their force ranges); symkin models it as passive")
+    if outside:
+        robot.notes.append(f"{basename}: gravcomp of bodies outside the model (no effect on it): {', '.join(outside[:6])}")
 
 
 def read_equalities(robot, m, basename, ignore=False):

@@ -181,9 +181,16 @@ def _build_C(robot, chain, s, method="rnea"):
          summary="g(q): the gravity torques")
 def _build_g(robot, chain, s, method="rnea"):
     if _method(method, "g") is Method.LAGRANGE:
-        return make("g", robot, s, ("q",), lagrangian_sx(robot).g, "g")
+        return make("g", robot, s, ("q",), _plus_gravcomp(robot, chain, s, lagrangian_sx(robot).g), "g")
     F = _fast(robot)
-    return _make("g", robot, s, ("q",), _col(rb.rnea(F.tree, F.q, kin=F.kin)), "g")
+    return _make("g", robot, s, ("q",), _plus_gravcomp(robot, chain, s, _col(rb.rnea(F.tree, F.q, kin=F.kin))), "g")
+
+
+def _plus_gravcomp(robot, chain, s, x, sign=1):
+    """``x + sign * dP_c/dq``: MuJoCo's gravity compensation of bodies (:mod:`symkin.dynamics.gravcomp`)."""
+    from .gravcomp import torque
+    t = torque(robot, chain, s.q) if robot.gravity_compensation else None
+    return x if t is None else x + sign * t
 
 
 @builder("tau", inputs=("q", "qd", "qdd"), kind="vector", options=("friction", "method"),
@@ -191,10 +198,10 @@ def _build_g(robot, chain, s, method="rnea"):
 def _build_tau(robot, chain, s, friction=True, method="rnea"):
     names = ("q", "qd", "qdd")
     if _method(method, "tau") is Method.LAGRANGE:
-        return make("tau", robot, s, names, lagrangian_sx(robot).tau(s.qdd, friction=friction), "tau")
+        return make("tau", robot, s, names, _plus_gravcomp(robot, chain, s, lagrangian_sx(robot).tau(s.qdd, friction=friction)), "tau")
     F = _fast(robot)
     out = inverse_dynamics(F.tree, F.q, F.qd, _split(s.qdd, robot.n), friction, kin=F.kin)
-    return _make("tau", robot, s, names, _col(out), "tau")
+    return _make("tau", robot, s, names, _plus_gravcomp(robot, chain, s, _col(out)), "tau")
 
 
 @builder("qdd", inputs=("q", "qd", "tau"), kind="vector", options=("friction", "method"),
@@ -205,10 +212,12 @@ def _build_qdd(robot, chain, s, friction=True, method="rnea", baumgarte=(0.0, 0.
     if robot.constraints:            # a closed loop or a contact: the constrained dynamics (symkin.constraints)
         from ..constraints.builders import build_qdd
         return build_qdd(robot, s, friction, baumgarte)
+    tau_in = _plus_gravcomp(robot, chain, s, s.tau, -1)          # the compensation acts as a torque
     if method is Method.LAGRANGE:
-        return make("qdd", robot, s, names, lagrangian_sx(robot).qdd(s.tau, friction=friction), "qdd")
+        return make("qdd", robot, s, names, ca.substitute(lagrangian_sx(robot).qdd(s.tau, friction=friction), s.tau,
+                                                          tau_in), "qdd")
     F = _fast(robot)
-    tau = _split(s.tau, robot.n)
+    tau = _split(tau_in, robot.n)
     if method is Method.ABA:
         out = forward_dynamics(F.tree, F.q, F.qd, tau, friction, kin=F.kin, aba=True)
         return _make("qdd_aba", robot, s, names, _col(out), "qdd")
@@ -232,7 +241,10 @@ def _build_K(robot, chain, s):
 @builder("potential_energy", inputs=("q",), kind="scalar",
          summary="P(q) = -sum m_i g^T p_ci, with g(q) = dP/dq")
 def _build_P(robot, chain, s):
-    return make("potential_energy", robot, s, ("q",), lag.potential_energy(chain, s.q), "P")
+    from .gravcomp import potential
+    P = lag.potential_energy(chain, s.q)
+    Pc = potential(robot, chain, s.q)
+    return make("potential_energy", robot, s, ("q",), P if Pc is None else P + Pc, "P")
 
 
 # ----------------------------------------------------------------------------
@@ -248,6 +260,12 @@ def lagrangian_sympy(robot, numeric=False) -> lag.Lagrangian:
 
 __all__ = ["Method", "tree_sx", "lagrangian_sx", "lagrangian_sympy", "mass_matrix", "inverse_dynamics",
            "forward_dynamics", "symbolic"]
+
+
+def _gravcomp_sympy(robot, chain, q, g):
+    from .gravcomp import torque
+    t = torque(robot, chain, q) if robot.gravity_compensation else None
+    return g if t is None else g + t
 
 
 def _unit(n, k):
@@ -278,7 +296,9 @@ def symbolic(robot, what, numeric=False, method="rnea"):
     if what == "friction":
         return lag.friction_torque(chain, qd)
     if what == "P":
-        return lag.potential_energy(chain, q)
+        from .gravcomp import potential
+        Pc = potential(robot, chain, list(q))
+        return lag.potential_energy(chain, q) + (0 if Pc is None else Pc)
     get = (lambda w: robot._dyn(w, numeric, method, False))
     if what in ("tau", "tau_rigid"):
         out = get("M") * qdd + get("C") * qd + get("g")
@@ -292,14 +312,14 @@ def symbolic(robot, what, numeric=False, method="rnea"):
         return (qd.T * get("M") * qd)[0, 0] / 2
     if method is Method.LAGRANGE:
         L = lagrangian_sympy(robot, numeric)
-        return {"M": lambda: L.M, "C": lambda: L.C, "g": lambda: L.g,
+        return {"M": lambda: L.M, "C": lambda: L.C, "g": lambda: _gravcomp_sympy(robot, chain, list(q), L.g),
                 "christoffel": lambda: L.christoffel}[what]()
     tree = _tree_sympy(robot, numeric, chain)
     ql = list(q)
     if what == "M":
         return sp.Matrix(mass_matrix(tree, ql))
     if what == "g":
-        return sp.Matrix(rb.rnea(tree, ql))
+        return _gravcomp_sympy(robot, chain, ql, sp.Matrix(rb.rnea(tree, ql)))
     if what == "C":
         return sp.Matrix(rb.coriolis_matrix(tree, ql, list(qd)))
     if what == "christoffel":
