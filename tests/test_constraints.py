@@ -205,7 +205,7 @@ def test_statics_by_virtual_work_holds_the_linkage_still(fourbar):
 
 
 def test_derive_prints_the_closure_in_freudensteins_form_and_the_reduced_model(fourbar, capsys):
-    from symkin.constraints.printing import _null_space
+    from symkin.constraints.report import _null_space
     rc, out, err = run(capsys, "derive", "fourbar", "--loops", "--quiet")
     assert rc == 0
     for text in ("K_1 cos θ_4 − K_2 cos θ_2 + K_3 = cos(θ_2 - θ_4)", "K_3 = (a² - b² + c² + d²)/(2 a c)",

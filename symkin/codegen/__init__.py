@@ -1,7 +1,7 @@
 """Code generation: ``symkin export ROBOT --out DIR [--target c,python,casadi] [--functions ...]``.
 
 Backends, one module each; logic in Python, the shape of every file in a jinja2 template
-(``symkin/codegen/templates/*.j2``, shipped in the wheel as package data):
+(the top-level ``templates/*.j2``, shipped in the wheel as package data):
 
 * :mod:`.catalog`      -- which registry functions (``robot.function(...)``) an export holds;
 * :mod:`.c`            -- ``NAME.c`` (CasADi ``CodeGenerator`` + wrappers), ``NAME.h``, ``Makefile``,
@@ -40,6 +40,7 @@ The ``ik`` hook (``--functions ...,ik``): when ``symkin.codegen.ik`` exists, exp
 
 ``fk`` and ``jacobian`` are added to the export when ``ik`` is requested.
 """
+from . import ik, ik_all  # noqa: F401,I001  (declare the ik and ik_all fragments in the catalog)
 from .catalog import DEFAULT_FUNCTIONS
 from .export import TARGETS, ExportResult, render_files
 

@@ -22,7 +22,8 @@ import casadi as ca
 
 from ..dynamics import builders as dyn
 from ..dynamics import recursive as rb
-from ..quantities import builder, chain_sx, make
+from ..kinematics.sx import chain_sx, make
+from ..quantities import builder
 from .kinematics import constraint_terms, prepare
 
 
@@ -154,6 +155,7 @@ def _tau_a(robot, chain, s, friction=True):
 
 
 @builder("statics_actuated", inputs=("q", "wrench"), kind="vector", options=("frame", "link"), kinematic=True,
+         exportable=False,
          summary="tau_a = S^T J^T F: the actuator torques that balance a wrench F on the tool through the closed loops (virtual work)")
 def _statics_a(robot, chain, s, frame="base", link=None):
     from .. import kinematics as kin

@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..printing import sections
-from ..printing.document import Equation, Heading, Math, Para
+from ..report import sections
+from ..report.document import Equation, Heading, Math, Para
 
 sections.add_group("loops", "the closed loops and contacts: closure equations, Phi_q, reduced dynamics, statics")
 
