@@ -111,7 +111,7 @@ def test_mujoco_test_model_names_what_symkin_does_not_model():
     with pytest.warns(SpecWarning) as record:
         r = symkin.load(str(MUJOCO_MODEL), tip="body9")
     text = "\n".join(str(w.message) for w in record)
-    for word in ("tendons", "fluid forces", "actuators"):
+    for word in ("tendons", "fluid forces", "actuators", 'energy="enable"', 'fwdinv="enable"'):
         assert word in text and any(word in n for n in r.notes), word
     assert any("gravcomp modelled" in n and "head (0.5)" in n for n in r.notes)      # modelled: a note
     # its <weld> holds a free body that is locked off the chains: left out, and said

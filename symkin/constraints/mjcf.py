@@ -16,7 +16,8 @@ MuJoCo's equality constraints are soft (``solref``, ``solimp``); symkin's are ex
 Inactive equalities (``active="false"``) are left out with a note. Modelled options:
 ``<flag gravity="disable">`` (gravity 0), ``damper="disable"`` (no joint damping),
 ``frictionloss="disable"`` (no Coulomb friction), ``equality``/``constraint="disable"`` (no
-equality read), ``gravcomp`` (the force ``-c m g`` at each body's centre of mass, in ``g(q)``:
+equality read), the other flags (``contact="disable"``, ``energy="enable"``, ...: a warning
+names them; they do not change what symkin computes), ``gravcomp`` (the force ``-c m g`` at each body's centre of mass, in ``g(q)``:
 :mod:`symkin.dynamics.gravcomp`). Named and not modelled: tendons, fluid forces (``density``,
 ``viscosity``, ``wind``), actuators whose force depends on the state (position or velocity servos,
 ``biasprm``), with activation dynamics, or on a tendon or site transmission.
@@ -75,6 +76,10 @@ def read_options(robot, m, basename):
         modelled.append('frictionloss="disable" (no Coulomb friction)')
     if modelled:
         robot.notes.append(f"{basename}: <flag> modelled: " + ", ".join(modelled))
+    others = _other_flags(m, off)
+    if others:
+        _warn(robot, f"{basename}: <flag> {', '.join(others)} not modelled: symkin has no contacts, joint-limit or "
+                     f"actuator forces and no solver, so its quantities are those of the rigid model either way")
     _gravcomp(robot, m, basename)
     if m.ntendon:
         names = [m.tendon(t).name or f"tendon{t}" for t in range(m.ntendon)]
@@ -128,6 +133,25 @@ def _gravcomp(robot, m, basename):
                      f"through the actuators (clamped by their force ranges); symkin models it as passive")
     if outside:
         robot.notes.append(f"{basename}: gravcomp of bodies outside the model (no effect on it): {', '.join(outside[:6])}")
+
+
+#: the <flag> bits modelled (or read) above
+_READ = ("mjDSBL_GRAVITY", "mjDSBL_DAMPER", "mjDSBL_FRICTIONLOSS", "mjDSBL_EQUALITY", "mjDSBL_CONSTRAINT")
+
+
+def _other_flags(m, off):
+    """``contact="disable"``, ``energy="enable"``, ...: the flags set away from MuJoCo's defaults that
+    symkin does not read."""
+    import mujoco
+    out = []
+    for name in dir(mujoco.mjtDisableBit):
+        if name.startswith("mjDSBL_") and name not in _READ and off & int(getattr(mujoco.mjtDisableBit, name)):
+            out.append(f'{name[7:].lower()}="disable"')
+    on = int(m.opt.enableflags)
+    for name in dir(mujoco.mjtEnableBit):
+        if name.startswith("mjENBL_") and on & int(getattr(mujoco.mjtEnableBit, name)):
+            out.append(f'{name[7:].lower()}="enable"')
+    return out
 
 
 def read_equalities(robot, m, basename, ignore=False):
