@@ -110,7 +110,12 @@ def _simplified(m):
 
 
 def _null_space(robot, numeric):
-    """``(det Phi_d, Delta S)``: ``S = (Delta S) / Delta``, by the adjugate of the dependent columns."""
+    """``(det Phi_d, Delta S)``: ``S = (Delta S) / Delta``, by the adjugate of the dependent columns
+    (memoised on the robot)."""
+    return robot.memo.get(("printing", "loops_null_space", bool(numeric)), lambda: _compute_null_space(robot, numeric))
+
+
+def _compute_null_space(robot, numeric):
     from .coordinates import independent_coordinates
     ind, dep = independent_coordinates(robot)
     Phi = robot.constraint_jacobian(numeric=numeric)
