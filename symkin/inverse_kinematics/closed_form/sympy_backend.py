@@ -121,6 +121,15 @@ class SympyBackend(Backend):
     def require(cond):
         return True
 
+    @staticmethod
+    def when(cond, compute, fallback):
+        """The textbook writes the regular case: the work only singular targets need is left out."""
+        return compute() if cond is True else fallback
+
+    @staticmethod
+    def remember(t, c, s):
+        pass
+
     def note(self, cond, text):
         pass
 
