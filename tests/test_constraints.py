@@ -220,6 +220,8 @@ def test_derive_prints_the_closure_in_freudensteins_form_and_the_reduced_model(f
     np.testing.assert_allclose(S, fourbar.numeric("null_space")(q), atol=1e-12)
     M = np.array(fourbar.mass_matrix(numeric=True).subs(subs).evalf(), dtype=float)
     np.testing.assert_allclose(S.T @ M @ S, fourbar.numeric("M_reduced")(q), atol=1e-12)
+    Mr = np.array(fourbar.reduced_mass_matrix().subs(subs).evalf(), dtype=float)       # the SymPy method
+    np.testing.assert_allclose(Mr, fourbar.numeric("M_reduced")(q), atol=1e-12)
 
 
 def test_ignore_constraints_is_stated_in_derives_header(capsys):

@@ -45,6 +45,18 @@ class ConstraintMethods:
         ind, _ = independent_coordinates(self)
         return [self.joint_names[k] for k in ind]
 
+    def null_space(self, numeric=False) -> sp.Matrix:
+        """``S(q)`` (n x n_i, SymPy): ``qd = S qd_i``, from the adjugate of ``Phi_d`` (small mechanisms)."""
+        from .report import _null_space
+        det, N = _null_space(self, numeric)
+        return N / det
+
+    def reduced_mass_matrix(self, numeric=False) -> sp.Matrix:
+        """``M_r = S^T M S`` (SymPy) in the independent coordinates (small mechanisms: its size grows fast)."""
+        from .report import _null_space, reduced_numerator
+        det, _ = _null_space(self, numeric)
+        return reduced_numerator(self, numeric) / det ** 2
+
     def open_tree(self):
         """A copy without the constraints: the tree the loops were cut into (every joint a coordinate)."""
         import copy

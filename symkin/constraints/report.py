@@ -99,9 +99,16 @@ def build_reduced(d):
                 Math("Φ_q", r"\Phi_q"), "; Δ = 0 is a singularity of the closed mechanism):"]))
     d.add(Equation(Math("Δ", r"\Delta"), det, key="det_Phi_d"))
     d.matrix("S", Math("Δ S", r"\Delta\, S"), N, name="ΔS")
-    M = r.mass_matrix(numeric=d.o.numeric)
-    Mr = d.memo(("loops", "Mr"), lambda: _simplified(N.T * M * N))
+    Mr = reduced_numerator(r, d.o.numeric)
     d.matrix("M_r", Math("Δ² M_r", r"\Delta^2 M_r"), Mr, name="Δ²M_r", symmetric=True)
+
+
+def reduced_numerator(robot, numeric):
+    """``Delta^2 M_r = (Delta S)^T M (Delta S)``, simplified entry by entry (memoised on the robot)."""
+    def run():
+        _, N = _null_space(robot, numeric)
+        return _simplified(N.T * robot.mass_matrix(numeric=numeric) * N)
+    return robot.memo.get(("printing", "loops_reduced_numerator", bool(numeric)), run)
 
 
 def _simplified(m):
