@@ -9,7 +9,8 @@ independent references:
 * the inverse dynamics of the parallel robot: ``tau_actuated`` for a motion of the platform makes the
   constrained forward dynamics reproduce that motion (only the shoulders torqued).
 The contacts of a quadruped need a floating base: here a fixed-base 3-DoF leg whose foot is held by a
-point contact (``contacts=["foot"]``), 0 DoF left, and a 4-DoF leg (1 DoF left).
+point contact (``contacts=["foot"]``), 0 DoF left, and a 4-DoF leg (1 DoF left); a pose contact
+(CONTACT_6D) on the Panda's flange, its self-motion left.
 """
 from __future__ import annotations
 
@@ -147,3 +148,25 @@ def test_a_leg_on_a_point_contact_equals_pinocchio(tmp_path, extra):
     ddq, lam_pin = _pin_check(r, q, v, tau)
     _close(r.numeric("qdd")(q, v, tau), ddq)
     _close(r.numeric("constraint_forces")(q, v, tau), lam_pin)
+
+
+def test_a_pose_contact_on_a_seven_joint_arm_equals_pinocchio():
+    """The Panda's flange welded where it is at a bent pose (a `pose` contact: 6 rows, the self-motion
+    left): qdd and the contact wrench lambda = [f; m] vs Pinocchio's CONTACT_6D, LOCAL_WORLD_ALIGNED
+    (friction left out: Pinocchio's model has none)."""
+    bent = np.array([0.3, -0.5, 0.2, -1.8, 0.1, 1.4, 0.5])
+    foot = symkin.load("panda").numeric("fk")(bent)[:3, 3]
+    r = symkin.load("panda", contacts={"tool:pose": foot.tolist()})
+    # the contact's orientation is the flange's at q = 0: make it the bent pose's (the weld holds it there)
+    import sympy as sp
+    T = r.numeric("fk")(bent)
+    r.constraints[0].b_offset = sp.Matrix(T.tolist())
+    r.memo = type(r.memo)()
+    rng = np.random.default_rng(SEED + 4)
+    S = r.numeric("null_space")(bent)
+    assert S.shape == (7, 1) and np.max(np.abs(r.numeric("constraint")(bent))) < 1e-12
+    v = (S @ rng.normal(size=1)).ravel()
+    tau = rng.normal(size=7)
+    ddq, lam_pin = _pin_check(r, bent, v, tau)
+    _close(r.numeric("qdd", friction=False)(bent, v, tau), ddq)
+    _close(r.numeric("constraint_forces", friction=False)(bent, v, tau), lam_pin)
