@@ -100,7 +100,7 @@ def _check_file(text: str, path: str):
     except ET.ParseError:
         return None                 # MuJoCo's compiler says what is malformed, with the line
     for el in root.iter():
-        if not isinstance(el.tag, str):
+        if not isinstance(el.tag, str) or el.tag == "flag":     # <flag gravity="disable">: keywords, not numbers
             continue
         for attr, value in el.attrib.items():
             if attr not in NUMERIC_ATTRIBUTES:
