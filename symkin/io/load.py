@@ -1,7 +1,6 @@
 """``symkin.load``: a built-in name, a YAML spec, or a description file (URDF, xacro, MJCF) -> Robot."""
 from __future__ import annotations
 
-from ..floating import float_base
 
 from importlib import resources
 from pathlib import Path
@@ -31,7 +30,8 @@ def builtin_text(name: str) -> str:
 
 
 def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
-         xacro_args: dict | None = None, floating_base: bool = False):
+         xacro_args: dict | None = None, floating_base: bool = False, contacts=None, actuated=None,
+         ignore_constraints: bool = False):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
@@ -42,14 +42,21 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``. ``floating_base=True`` puts any robot on a
     free-flyer joint (``q = [x, y, z, qx, qy, qz, qw, joints...]``, docs/conventions.md); for a
     description file the ``base`` link is the floating body.
+
+    Closed loops and contacts (docs/constraints.md): ``contacts=["foot", "hand:pose"]`` holds those
+    frames on the world (point or pose contacts, at where they are at q = 0, or ``{"foot": [x, y, z]}``);
+    ``actuated=["q1", ...]`` names the independent coordinates; ``ignore_constraints=True`` keeps the
+    open tree (the spec's ``constraints:`` and MJCF ``<equality>`` left out, said in ``robot.notes``).
     """
-    robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base)
+    from ..constraints.sources import closing
+    from ..floating import float_base
+    robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, ignore_constraints)
     if floating_base and not robot.floating:
         robot = float_base(robot)
-    return robot
+    return closing(robot, contacts=contacts, actuated=actuated, ignore=ignore_constraints)
 
 
-def _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base):
+def _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, ignore_constraints):
     from .spec import load_spec_text
     from .xacro_files import is_xacro, xacro_to_urdf
     text = str(robot)
@@ -73,7 +80,8 @@ def _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base):
             return load_urdf_text(content, origin=text, floating_base=floating_base, **model_options)
         if suffix == ".xml":
             from .mjcf import load_mjcf
-            return load_mjcf(text, content, floating_base=floating_base, **model_options)
+            return load_mjcf(text, content, floating_base=floating_base, ignore_constraints=ignore_constraints,
+                             **model_options)
         _no_options(**model_options)
         return load_spec_text(content, origin=text)
     if text in builtin_names():
