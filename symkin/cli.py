@@ -30,6 +30,7 @@ COMMANDS = {
     "check": "check the model's identities (R Rᵀ = I, J q̇ = d/dt FK, M SPD, Ṁ − 2C skew, ...) at random states",
     "excite": "an excitation trajectory for identification (Fourier series, minimum cond(Y_b))",
     "identify": "identify the dynamic parameters from measured positions and torques (CSV)",
+    "assemble": "close the loops of a parallel robot: every joint from the independent ones (Newton)",
 }
 
 

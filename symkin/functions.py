@@ -15,6 +15,7 @@ from .dynamics import derivative_builders as _derivatives  # noqa: F401  (dtau_d
 from .dynamics import centroidal as _centroidal  # noqa: F401  (com, jacobian_com, Ag, dAg_v, integrate, difference)
 from .identification import base_parameters as _base  # noqa: F401  (registers base_regressor)
 from .identification import regressor as _identification  # noqa: F401  (registers regressor)
+from .constraints import builders as _constraints  # noqa: F401  (constraint, constraint_jacobian, ..., M_reduced)
 from .kinematics.sx import chain_sx
 from .quantities import (CORE, MODULE_ORDER, QUANTITIES, Quantity, builder, evaluable,  # noqa: F401
                          evaluable_quantity, exportable, quantity_table, users_of)

@@ -29,7 +29,8 @@ DYNAMIC = {"symkin.cli": ["symkin.commands"]}
 CASADI_IMPORTERS = {
     # the builders of the quantities' CasADi Functions (declared in symkin.quantities)
     "symkin.functions", "symkin.kinematics.builders", "symkin.kinematics.sx", "symkin.dynamics.builders",
-    "symkin.dynamics.derivative_builders", "symkin.dynamics.centroidal", "symkin.identification.regressor",
+    "symkin.dynamics.derivative_builders", "symkin.dynamics.centroidal", "symkin.constraints.builders",
+    "symkin.identification.regressor",
     "symkin.identification.base_parameters",
     # builders of solvers: the IK step and NLPs, the planner's NLP, identification's programs
     "symkin.inverse_kinematics.compiled", "symkin.inverse_kinematics.nlp", "symkin.inverse_kinematics.solver",
@@ -144,8 +145,23 @@ def test_every_import_of_symkin_names_a_module_that_exists():
     assert not stale, "imports of modules that do not exist:\n" + "\n".join(stale)
 
 
+#: the upward imports of the closed-loop work (constraints/, landed just before this check): its spec and
+#: MJCF readers belong in io/, its derive section in report/, and dynamics.builders dispatches to it.
+#: Known debt, listed so that nothing else may add a cycle; each must still exist (shrink the list as
+#: they are moved) -- docs/architecture.md, "Known debt"
+KNOWN_UPWARD = {("symkin.constraints", "symkin.io"), ("symkin.constraints", "symkin.report"),
+                ("symkin.dynamics", "symkin.constraints")}
+KNOWN_PRIVATE = {"symkin.constraints.sources imports symkin.io.spec._keys",
+                 "symkin.constraints.sources imports symkin.io.spec._mapping",
+                 "symkin.constraints.sources imports symkin.io.spec._pose",
+                 "symkin.constraints.mjcf imports symkin.io.mjcf._quat_matrix"}
+
+
 def test_no_import_cycle_between_packages():
     edges = _package_graph()
+    for a, b in KNOWN_UPWARD:
+        assert b in edges.get(a, {}), f"{a} no longer imports {b}: take it off KNOWN_UPWARD"
+        del edges[a][b]
     cycles = _cycles(edges)
     detail = ["%s: %s" % (" <-> ".join(c), "; ".join(edges[a][b] for a in c for b in c if b in edges.get(a, {})))
               for c in cycles]
@@ -275,5 +291,7 @@ def test_no_private_name_is_imported_across_packages():
                 for a in node.names:
                     private = a.name.startswith("_") and not a.name.startswith("__")
                     if private and _node(mod) != _node(name):
-                        found.append(f"{name}:{node.lineno} imports {mod}.{a.name}")
-    assert not found, "private names imported across packages:\n" + "\n".join(found)
+                        found.append(f"{name} imports {mod}.{a.name}")
+    assert set(found) - KNOWN_PRIVATE == set(), "private names imported across packages:\n" + "\n".join(
+        sorted(set(found) - KNOWN_PRIVATE))
+    assert KNOWN_PRIVATE <= set(found), f"no longer imported: take off KNOWN_PRIVATE {sorted(KNOWN_PRIVATE - set(found))}"

@@ -33,6 +33,14 @@ def add_robot_args(p, chain_options=True):
                        help="leave out what hangs below the tips (a hand on the flange): the bare arm")
         g.add_argument("--xacro-arg", action="append", default=[], metavar="NAME=VALUE",
                        help="an <xacro:arg> value for a .xacro file; repeatable")
+    c = p.add_argument_group("closed loops and contacts")
+    c.add_argument("--actuated", default=None, metavar="JOINT[,JOINT...]",
+                   help="the actuated (independent) joints of a closed mechanism (default: the spec's "
+                        "actuated:, else a rank-revealing choice)")
+    c.add_argument("--ignore-constraints", action="store_true",
+                   help="leave the closed loops out (spec constraints:, MJCF <equality>): the open tree")
+    c.add_argument("--contact", action="append", default=[], metavar="FRAME[:point|pose]",
+                   help="hold FRAME on the world where it is at q = 0 (a point contact, or a pose); repeatable")
 
 
 def load_robot(args):
@@ -41,7 +49,9 @@ def load_robot(args):
                 lock=_assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
                 drop_below_tip=getattr(args, "drop_below_tip", False),
                 xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None,
-                floating_base=getattr(args, "floating_base", False))
+                floating_base=getattr(args, "floating_base", False),
+                contacts=getattr(args, "contact", None) or None, actuated=getattr(args, "actuated", None),
+                ignore_constraints=getattr(args, "ignore_constraints", False))
 
 
 def _assignments(items, option, numeric=False):

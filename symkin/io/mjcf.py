@@ -43,10 +43,14 @@ _TYPES = {0: "free", 1: "ball", 2: "prismatic", 3: "revolute"}     # mjtJoint: F
 
 
 def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dict | None = None,
-              drop_below_tip: bool = False, floating_base: bool = False):
-    """The robot an MJCF file describes (see :mod:`symkin.io.tree_builder` for the options)."""
-    return build(describe_mjcf(path, text), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip,
-                 floating_base=floating_base)
+              drop_below_tip: bool = False, floating_base: bool = False, ignore_constraints: bool = False):
+    """The robot an MJCF file describes (see :mod:`symkin.io.tree_builder` for the options), with its
+    ``<equality>`` constraints and ``<option>`` flags (:mod:`symkin.constraints.mjcf`)."""
+    from ..constraints.mjcf import read_equalities, read_options
+    desc = describe_mjcf(path, text)
+    robot = build(desc, base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip, floating_base=floating_base)
+    read_equalities(robot, desc.compiled, _basename(path), ignore=ignore_constraints)   # errors first
+    return read_options(robot, desc.compiled, _basename(path))
 
 
 #: MJCF attributes that hold numbers (MuJoCo's schema): checked against urdfdom's grammar before compiling
@@ -97,7 +101,7 @@ def _check_file(text: str, path: str):
     except ET.ParseError:
         return None                 # MuJoCo's compiler says what is malformed, with the line
     for el in root.iter():
-        if not isinstance(el.tag, str):
+        if not isinstance(el.tag, str) or el.tag == "flag":     # <flag gravity="disable">: keywords, not numbers
             continue
         for attr, value in el.attrib.items():
             if attr not in NUMERIC_ATTRIBUTES:
@@ -175,8 +179,10 @@ def describe_mjcf(path: str, text: str) -> Description:
     if springs:
         warnings.warn(f"{_basename(path)}: the joint stiffness (springs) of {', '.join(springs)} is not modelled",
                       SpecWarning)
-    return Description(name=_model_name(text), links=links, joints=joints, origin=str(path), source=text,
+    desc = Description(name=_model_name(text), links=links, joints=joints, origin=str(path), source=text,
                        format="mjcf", gravity=sp.Matrix([number(float(x)) for x in m.opt.gravity]))
+    desc.compiled = m          # the MjModel (equalities and options: symkin.constraints.mjcf)
+    return desc
 
 
 def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
