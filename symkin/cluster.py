@@ -6,6 +6,7 @@ task per item, the robot sent once and unpickled once per worker process. Batch 
 """
 from __future__ import annotations
 
+import contextlib
 import logging
 
 from .errors import InputError
@@ -52,12 +53,10 @@ def _run(spec, fn, args):
     return fn(_ROBOTS[spec], *args)
 
 
-def map_tasks(robot, fn, arglist, address):
-    """``fn(robot, *args)`` for each ``args`` of ``arglist`` as Dask tasks; yields the results in order
-    (one held at a time on the client)."""
-    import copy
-    import pickle
-    spec = pickle.dumps(copy.copy(robot))
+@contextlib.contextmanager
+def connected(address):
+    """The client of :func:`client` for the duration of a ``with``, then closed (unless the caller gave
+    its own client); the scheduler's shutdown chatter is kept off the user's terminal."""
     quiet = logging.getLogger("distributed")
     level = quiet.level
     quiet.setLevel(logging.CRITICAL)
@@ -67,13 +66,23 @@ def map_tasks(robot, fn, arglist, address):
         quiet.setLevel(level)
         raise
     try:
-        futures = [c.submit(_run, spec, fn, args, pure=False) for args in arglist]
-        for f in futures:
-            yield f.result()
-            f.release()
+        yield c
     finally:
         if not hasattr(address, "submit"):
             c.close()
         if cluster is not None:
             cluster.close()
         quiet.setLevel(level)
+
+
+def map_tasks(robot, fn, arglist, address):
+    """``fn(robot, *args)`` for each ``args`` of ``arglist`` as Dask tasks; yields the results in order
+    (one held at a time on the client)."""
+    import copy
+    import pickle
+    spec = pickle.dumps(copy.copy(robot))
+    with connected(address) as c:
+        futures = [c.submit(_run, spec, fn, args, pure=False) for args in arglist]
+        for f in futures:
+            yield f.result()
+            f.release()

@@ -9,9 +9,7 @@ a local directory with a ``LocalCluster``).
 """
 from __future__ import annotations
 
-import logging
-
-from ..cluster import CONNECT_TIMEOUT, client, map_tasks  # noqa: F401  (the generic part, importable here too)
+from ..cluster import CONNECT_TIMEOUT, client, connected, map_tasks  # noqa: F401  (the generic part, importable here too)
 from ..errors import InputError
 
 _WORKER = {}
@@ -41,21 +39,7 @@ def map_files(robot, B, files, lay, cutoff, chunk, address, friction=True, rotor
         spec = pickle.dumps(copy.copy(robot))          # a fresh memo: the model, no compiled functions
     except Exception as exc:                      # noqa: BLE001
         raise InputError(f"--dask: {robot.name} cannot be sent to the workers ({exc})") from None
-    quiet = logging.getLogger("distributed")
-    level = quiet.level
-    quiet.setLevel(logging.CRITICAL)               # its shutdown chatter is not the user's business
-    try:
-        c, cluster = client(address)
-    except BaseException:
-        quiet.setLevel(level)
-        raise
-    try:
+    with connected(address) as c:
         futures = [c.submit(_task, spec, list(B.names), friction, rotor, f, lay, cutoff, chunk, pure=False)
                    for f in files]
         return c.gather(futures)
-    finally:
-        if not hasattr(address, "submit"):
-            c.close()
-        if cluster is not None:
-            cluster.close()
-        quiet.setLevel(level)
