@@ -237,6 +237,20 @@ class Robot(RobotModel, IdentificationMethods):
         """A fast NumPy callable of :meth:`function` (preallocated CasADi buffers, ~1 µs overhead)."""
         return functions.numeric(self, quantity, **opts)
 
+    def jax(self, quantity, **opts):
+        """The quantity as a JAX function (``robot.jax("tau")(q, qd, qdd)``): the array code of the
+        ``--target jax`` export, built in-process; inputs ``(..., n)``, works under ``jax.jit``,
+        ``jax.vmap``, ``jax.grad``/``jacfwd`` (docs/codegen.md#jax-and-pytorch). Needs ``symkin[jax]``."""
+        from .codegen.learning import array_function
+        return array_function(self, "jax", quantity, **opts)
+
+    def torch(self, quantity, **opts):
+        """The quantity as a PyTorch function (``robot.torch("qdd")(q, qd, tau)``): the array code of the
+        ``--target torch`` export, built in-process; autograd, ``torch.compile``, ``torch.func.vmap``
+        (docs/codegen.md#jax-and-pytorch). Needs ``symkin[torch]``."""
+        from .codegen.learning import array_function
+        return array_function(self, "torch", quantity, **opts)
+
     def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
                  params=None, friction=True, wrench=None, link=None):
         """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`."""

@@ -103,3 +103,57 @@ def assert_batch_close(batch, single, err_msg=""):
     single = np.asarray(single)
     scale = max(1.0, float(np.max(np.abs(single), initial=0.0)))
     np.testing.assert_allclose(batch, single, rtol=0, atol=BATCH_RTOL * scale, err_msg=err_msg)
+
+
+#: the robots and functions of the JAX/PyTorch exports tests/test_codegen_jax.py and test_codegen_torch.py share
+LEARNING_ROBOTS = ("panda", "ur5", "allegro")
+LEARNING_FUNCTIONS = {
+    "panda": ["fk", "jacobian", "M", "C", "g", "tau", "qdd", "jacobian_dot", "dtau_dq", "dtau_dqd", "dqdd_dq",
+              "dqdd_dqd", "dqdd_dtau", "Minv", "rnea_derivatives", "aba_derivatives", "regressor"],
+    "ur5": ["fk", "jacobian", "M", "C", "g", "tau", "qdd", "rnea_derivatives", "aba_derivatives", "regressor"],
+    "allegro": ["fk", "jacobian", "M", "C", "g", "tau", "qdd", "rnea_derivatives"],
+}
+ALLEGRO = "allegro_hand_description/urdf/allegro_right_hand.urdf"
+_LEARNING = {}
+
+
+def learning_export(tmp_path_factory, robot_name):
+    """``(robot, folder, {key: Exported})``: the robot exported with ``--target jax,torch`` (no C, nothing
+    built), written once per session and shared by the JAX and PyTorch tests."""
+    if robot_name not in _LEARNING:
+        import symkin
+        from symkin.codegen import catalog
+        from symkin.codegen import export as ex
+        if robot_name == "allegro":
+            import robot_data
+            robot = symkin.load(str(robot_data.urdf(ALLEGRO)))
+        else:
+            robot = symkin.load(robot_name)
+        out = tmp_path_factory.mktemp("learning") / robot.name
+        functions = LEARNING_FUNCTIONS[robot_name]
+        ex.export(robot, out, targets=["jax", "torch"], functions=functions)
+        exported = {e.key: e for e in catalog.collect(robot, functions)}
+        _LEARNING[robot_name] = (robot, out, exported)
+    return _LEARNING[robot_name]
+
+
+def reference_values(exported, args):
+    """CasADi's in-memory values of an exported function at one state: a list of arrays of the outputs' shapes."""
+    out = exported.function(*[np.asarray(a, dtype=float) for a in args])
+    out = out if isinstance(out, (list, tuple)) else [out]
+    return [np.array(o).reshape(s.shape) for o, s in zip(out, exported.outputs)]
+
+
+def learning_inputs(robot, exported, batch, seed):
+    """Random inputs of ``exported`` with leading shape ``batch``: q within the limits (or [-pi, pi]), the
+    others in [-1, 1] (tau: the inverse dynamics' scale, [-5, 5])."""
+    rng = np.random.default_rng(seed)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    args = []
+    for name, size in zip(exported.in_names, exported.in_sizes):
+        if name == "q":
+            args.append(rng.uniform(lo, hi, tuple(batch) + (size,)))
+        else:
+            args.append(rng.uniform(-1, 1, tuple(batch) + (size,)) * (5.0 if name == "tau" else 1.0))
+    return args

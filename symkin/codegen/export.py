@@ -29,11 +29,15 @@ from .batch import render_batch
 from .c import PRECISIONS, SOURCE_HASH_PLACEHOLDER, casadi_body, context_functions, render_c, seal_sources
 from .casadi_files import render_casadi
 from .operations import count_operations
+from .learning import ARRAY_TARGETS, left_out, render_array_modules
 from .python_module import python_context, render_python
 from .render import render
 from .toolchain import checked_cflags, find_compiler
 
+#: the default targets
 TARGETS = ("c", "python", "casadi")
+#: every target ``--target`` accepts: the default ones and the array-code modules for JAX and PyTorch
+ALL_TARGETS = TARGETS + ARRAY_TARGETS
 
 
 @dataclass
@@ -72,7 +76,13 @@ def _render(robot, targets, functions, name, precision="double"):
     targets = list(targets)
     functions = list(functions)
     if not targets:
-        raise UserError("--target: give at least one of c, python, casadi")
+        raise UserError(f"--target: give at least one of {', '.join(ALL_TARGETS)}")
+    for t in targets:
+        if t not in ALL_TARGETS:
+            raise UserError(f"--target: unknown target {t!r}; pick from {', '.join(ALL_TARGETS)}")
+    native = [t for t in targets if t in TARGETS]
+    if not native:       # only JAX/PyTorch modules: ik and ik_all have no array code (learning.NOT_ARRAY_CODE)
+        functions = [f for f in functions if f not in ("ik", "ik_all")]
     _check_precision(precision, targets, functions)
     free = ", ".join(str(s) for s in robot.free_parameters)
     if free and "ik" in functions:
@@ -118,6 +128,9 @@ def _render(robot, targets, functions, name, precision="double"):
             files.update(render_python(cctx, ik=ik, ik_all=ik_all))
     if "casadi" in targets:
         files.update(render_casadi(exported, name))
+    array_targets = [t for t in targets if t in ARRAY_TARGETS]
+    if array_targets:
+        files.update(render_array_modules(ctx, exported, array_targets))
     build_outputs = []
     if need_c:
         build_outputs.extend([f"lib{name}.so", f"lib{name}.a"])
@@ -189,6 +202,10 @@ def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"--out {out_dir}: exists and is not a folder")
     result = ExportResult(out_dir)
+    if any(t in ARRAY_TARGETS for t in targets):
+        for f, why in left_out(functions):
+            warn(f"{f} is not in the {'/'.join(t for t in targets if t in ARRAY_TARGETS)} module: it is {why}"
+                 + ("" if any(t in TARGETS for t in targets) else "; export it with --target c,python"))
     with FolderTransaction(out_dir, f"export {name}", force=force, wait=wait) as tx:
         files, result.operations = _render(robot, targets, functions, name, precision)
         for fname, text in files.items():

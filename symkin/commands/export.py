@@ -14,8 +14,9 @@ def add_args(p):
     add_robot_args(p)
     p.add_argument("--out", required=True, metavar="DIR", help="output folder (created if missing)")
     p.add_argument("--target", default=",".join(export_module.TARGETS),
-                   help="comma-separated: c, python, casadi (default: all three; python needs the C library "
-                        "and writes the C sources too)")
+                   help="comma-separated: c, python, casadi, jax, torch (default: c,python,casadi; python needs "
+                        "the C library and writes the C sources too; jax and torch write NAME_jax.py / "
+                        "NAME_torch.py, array code that needs only JAX or PyTorch)")
     p.add_argument("--functions", default=",".join(catalog.DEFAULT_FUNCTIONS),
                    help=f"comma-separated: {', '.join(catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS)} "
                         "(default: all but ik)")
@@ -40,7 +41,7 @@ def add_args(p):
 def run(args) -> int:
     from ..codegen import catalog
     from ..codegen import export as export_module
-    targets = catalog.parse_list(args.target, export_module.TARGETS, "target")
+    targets = catalog.parse_list(args.target, export_module.ALL_TARGETS, "target")
     functions = catalog.parse_list(args.functions, catalog.DEFAULT_FUNCTIONS + catalog.OPTIONAL_FUNCTIONS,
                                    "functions")
     if args.clean:

@@ -1,0 +1,221 @@
+"""The JAX target (``symkin export --target jax``, ``robot.jax(name)``).
+
+Every exported function of the Panda, the UR5 and the allegro hand (a 16-joint tree with four tips)
+equals CasADi's in-memory evaluation of the same function to 1e-12 relative to max(1, |value|) in
+float64, for batch shapes (), (1,), (7,), (3, 5) (each state against its own CasADi call); under
+``jax.jit``, ``jax.vmap`` and ``lax.scan`` the same values. Gradients are checked against symkin's
+analytic derivatives, an independent construction (CasADi's symbolic differentiation of the SX graph
+before code generation, against JAX's forward mode through the generated array code): ``jacfwd`` of
+``tau`` equals ``rnea_derivatives``, of ``qdd`` equals ``aba_derivatives``, to 1e-9. float32 stays
+within the accuracy table of docs/codegen.md. Skips, with the reason shown, when JAX is not installed.
+"""
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+jax = pytest.importorskip("jax", reason="JAX is not installed (pip install 'symkin[jax]')")
+jax.config.update("jax_enable_x64", True)
+import jax.numpy as jnp  # noqa: E402
+
+from helpers import (LEARNING_ROBOTS, import_generated, learning_export, learning_inputs,  # noqa: E402
+                     one_error, reference_values, run)
+
+SEED = 2027
+BATCHES = [(), (1,), (7,), (3, 5)]
+RTOL = 1e-12
+#: float32 results: normwise relative error bounds (docs/codegen.md, "JAX and PyTorch")
+F32 = {"fk": 2e-6, "M": 2e-6, "tau": 5e-6, "qdd": 5e-4}
+
+
+def rel(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+
+
+@pytest.fixture(scope="module", params=LEARNING_ROBOTS)
+def exported(request, tmp_path_factory):
+    robot, folder, functions = learning_export(tmp_path_factory, request.param)
+    return robot, import_generated(folder, f"{robot.name}_jax"), functions
+
+
+def _outputs(y):
+    return list(y) if isinstance(y, tuple) else [y]
+
+
+def test_every_function_equals_casadi_for_every_batch_shape(exported):
+    robot, module, functions = exported
+    assert module.n == robot.n and module.joint_names == list(robot.joint_names) and module.BACKEND == "jax"
+    assert set(module.FUNCTIONS) == set(functions)
+    for k, (key, e) in enumerate(functions.items()):
+        for batch in BATCHES:
+            args = learning_inputs(robot, e, batch, SEED + k)
+            got = [np.asarray(y) for y in _outputs(getattr(module, key)(*args))]
+            assert len(got) == e.n_out
+            for y, o in zip(got, e.outputs):
+                assert y.shape == tuple(batch) + tuple(o.shape) and y.dtype == np.float64, (key, batch, y.shape)
+            for idx in np.ndindex(*batch):
+                want = reference_values(e, [a[idx] for a in args])
+                for y, w, o in zip(got, want, e.outputs):
+                    assert rel(y[idx], w) < RTOL, (robot.name, key, o.name, batch, idx, rel(y[idx], w))
+
+
+def test_dispatchers_pick_the_frame_and_the_link(exported):
+    robot, module, functions = exported
+    q = learning_inputs(robot, functions[next(iter(functions))], (2,), SEED)[0]
+    if len(robot.tips) == 1:
+        for frame in ("base", "space", "body"):
+            assert np.array_equal(module.jacobian(q, frame=frame), getattr(module, f"jacobian_{frame}")(q))
+        with pytest.raises(ValueError, match="unknown Jacobian frame 'tool'"):
+            module.jacobian(q, frame="tool")
+    else:
+        from symkin.quantities import link_suffix
+        tip = robot.tips[1]
+        assert np.array_equal(module.fk(q, link=tip), getattr(module, f"fk{link_suffix(robot, tip)}")(q))
+        assert np.array_equal(module.jacobian(q, frame="body", link=tip),
+                              getattr(module, f"jacobian_body{link_suffix(robot, tip)}")(q))
+        with pytest.raises(ValueError, match="name one with link="):
+            module.fk(q)
+
+
+def _panda(tmp_path_factory):
+    robot, folder, functions = learning_export(tmp_path_factory, "panda")
+    return robot, import_generated(folder, f"{robot.name}_jax"), functions
+
+
+def test_jit_and_vmap_give_the_same_values(tmp_path_factory):
+    robot, module, functions = _panda(tmp_path_factory)
+    q, qd, qdd = learning_inputs(robot, functions["tau"], (3, 5), SEED)
+    eager = np.asarray(module.tau(q, qd, qdd))
+    jitted = jax.jit(module.tau)
+    assert rel(jitted(q, qd, qdd), eager) < RTOL
+    assert rel(jitted(q[0, 0], qd[0, 0], qdd[0, 0]), eager[0, 0]) < RTOL     # a new shape: traced again
+    mapped = jax.vmap(jax.vmap(module.tau))(q, qd, qdd)
+    assert rel(mapped, eager) < RTOL
+    # vmap with an unbatched argument, and broadcasting inside the function: (3, 5, n) with (n,)
+    assert rel(jax.vmap(module.M)(q[0]), module.M(q[0])) < RTOL
+    assert rel(module.tau(q, qd[0, 0], qdd), module.tau(q, np.broadcast_to(qd[0, 0], q.shape), qdd)) < RTOL
+    assert rel(jax.vmap(module.tau, in_axes=(0, None, 0))(q[0], qd[0, 0], qdd[0]),
+               module.tau(q[0], qd[0, 0], qdd[0])) < RTOL
+
+
+def test_jacfwd_of_tau_and_qdd_equal_the_analytic_derivatives(tmp_path_factory):
+    robot, module, functions = _panda(tmp_path_factory)
+    for k in range(3):
+        q, qd, qdd = learning_inputs(robot, functions["tau"], (), SEED + 10 + k)
+        dq, dqd = jax.jacfwd(module.tau, argnums=(0, 1))(q, qd, qdd)
+        want = reference_values(functions["rnea_derivatives"], [q, qd, qdd])
+        assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9
+        assert rel(jax.jacrev(module.tau, argnums=2)(q, qd, qdd), want[2]) < 1e-9       # d tau / d qdd = M
+        tau = reference_values(functions["tau"], [q, qd, qdd])[0]
+        dq, dqd, dtau = jax.jacfwd(module.qdd, argnums=(0, 1, 2))(q, qd, tau)
+        want = reference_values(functions["aba_derivatives"], [q, qd, tau])
+        assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9 and rel(dtau, want[2]) < 1e-9
+    # grad of a scalar loss through a batch: the sum of the per-state gradients
+    q, qd, qdd = learning_inputs(robot, functions["tau"], (4,), SEED)
+    g = jax.grad(lambda q: jnp.sum(module.g(q) ** 2))(q)
+    for i in range(4):
+        J = reference_values(functions["rnea_derivatives"], [q[i], 0 * qd[i], 0 * qdd[i]])[0]   # dg/dq
+        gi = reference_values(functions["g"], [q[i]])[0]
+        assert rel(g[i], 2 * J.T @ gi) < 1e-9
+
+
+def test_lax_scan_integrates_like_a_python_loop(tmp_path_factory):
+    """Semi-implicit Euler steps of qdd under lax.scan equal the same steps with CasADi's qdd."""
+    robot, module, functions = _panda(tmp_path_factory)
+    q0, qd0, tau = learning_inputs(robot, functions["qdd"], (), SEED)
+    dt = 1e-3
+
+    def step(state, _):
+        q, qd = state
+        qd = qd + dt * module.qdd(q, qd, tau)
+        return (q + dt * qd, qd), q
+
+    (q, qd), _ = jax.lax.scan(step, (jnp.asarray(q0), jnp.asarray(qd0)), None, length=5)
+    qr, qdr = q0, qd0
+    for _ in range(5):
+        qdr = qdr + dt * reference_values(functions["qdd"], [qr, qdr, tau])[0]
+        qr = qr + dt * qdr
+    assert rel(q, qr) < 1e-12 and rel(qd, qdr) < 1e-12
+
+
+def test_float32_stays_within_the_documented_accuracy(tmp_path_factory):
+    robot, module, functions = _panda(tmp_path_factory)
+    for key, bound in F32.items():
+        e = functions[key]
+        args = learning_inputs(robot, e, (50,), SEED + 3)
+        if key == "qdd":                     # tau of the inverse dynamics, as bench_precision does
+            args[2] = np.asarray(module.tau(args[0], args[1], learning_inputs(robot, e, (50,), SEED + 4)[2] / 5))
+        y32 = np.asarray(getattr(module, key)(*[a.astype(np.float32) for a in args]))
+        assert y32.dtype == np.float32
+        y64 = np.asarray(getattr(module, key)(*[a.astype(np.float32).astype(np.float64) for a in args]))
+        axes = tuple(range(1, y64.ndim))
+        err = np.abs(y32 - y64).max(axis=axes) / np.abs(y64).max(axis=axes)
+        assert err.max() < bound, (key, err.max())
+
+
+def test_bad_inputs_name_the_argument_and_the_shape(tmp_path_factory):
+    robot, module, functions = _panda(tmp_path_factory)
+    q = np.zeros(7)
+    with pytest.raises(ValueError, match=r"tau\(\): qd must have shape \(\.\.\., 7\), got \(6,\)"):
+        module.tau(q, np.zeros(6), q)
+    with pytest.raises(ValueError, match=r"M\(\): q must have shape \(\.\.\., 7\), got \(\)"):
+        module.M(np.float64(1.0))
+    with pytest.raises(TypeError, match=r"M\(\): q must be a float32 or float64 array of shape \(\.\.\., 7\), "
+                                         r"got dtype int64"):
+        module.M(np.zeros(7, dtype=np.int64))
+    with pytest.raises(TypeError, match=r"tau\(\): qdd must be a float32 or float64 array"):
+        module.tau(q, q, jnp.zeros(7, dtype=jnp.int32))
+    with pytest.raises(ValueError, match=r"tau\(\): qd has shape \(5, 7\): its leading dimensions \(5,\) do not "
+                                         r"broadcast with those of q \(\(3,\)\); expected shape \(\.\.\., 7\)"):
+        module.tau(np.zeros((3, 7)), np.zeros((5, 7)), np.zeros((3, 7)))
+    with pytest.raises(TypeError, match=r"q must be an array of real numbers"):
+        module.M("not a number")
+    # the same checks hold under jit (shapes and dtypes are known when tracing)
+    with pytest.raises(ValueError, match=r"qd must have shape \(\.\.\., 7\)"):
+        jax.jit(module.tau)(q, np.zeros(6), q)
+    # lists are converted; a (7,) list is one state
+    assert rel(module.M(list(np.linspace(-1, 1, 7))), module.M(np.linspace(-1, 1, 7))) == 0
+
+
+def test_robot_jax_in_process_equals_the_module(tmp_path_factory):
+    robot, module, functions = _panda(tmp_path_factory)
+    q, qd, qdd = learning_inputs(robot, functions["tau"], (3,), SEED)
+    assert rel(robot.jax("tau")(q, qd, qdd), module.tau(q, qd, qdd)) == 0
+    assert robot.jax("tau") is robot.jax("tau", friction=True)                # cached
+    assert rel(robot.jax("jacobian", frame="body")(q), module.jacobian_body(q)) == 0
+    without = robot.jax("tau", friction=False)(q, qd, qdd)
+    assert rel(without[0], robot.without_friction().numeric("tau")(q[0], qd[0], qdd[0])) < RTOL
+    assert rel(without[0], module.tau(q[0], qd[0], qdd[0])) > 1e-6         # the Panda's spec has friction
+    from symkin.errors import UserError
+    with pytest.raises(UserError, match="ik_all has no JAX version"):
+        robot.jax("ik_all")
+    with pytest.raises(UserError, match="unknown function 'taux'"):
+        robot.jax("taux")
+
+
+def test_the_module_needs_only_jax(tmp_path_factory):
+    """Importing and calling the generated module with symkin, CasADi and SymPy made unimportable."""
+    robot, folder, functions = learning_export(tmp_path_factory, "ur5")
+    code = ("import sys\nfor m in ('symkin', 'casadi', 'sympy', 'torch'):\n    sys.modules[m] = None\n"
+            f"sys.path.insert(0, {str(folder)!r})\nimport ur5_jax, jax\n"
+            "print(jax.jit(ur5_jax.M)(jax.numpy.zeros((2, 6))).shape)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert r.stdout.strip() == "(2, 6, 6)"
+
+
+def test_cli_exports_the_jax_module(tmp_path, capsys):
+    rc, out, err = run(capsys, "export", "planar2r", "--out", str(tmp_path / "p"), "--target", "jax",
+                       "--functions", "M,tau,ik_all")
+    assert rc == 0, err
+    assert "ik_all is not in the jax module" in err
+    files = sorted(p.name for p in (tmp_path / "p").iterdir())
+    assert "planar2r_jax.py" in files and "planar2r.c" not in files and "README.md" in files
+    module = import_generated(tmp_path / "p", "planar2r_jax")
+    assert set(module.FUNCTIONS) == {"M", "tau"}
+    rc, out, err = run(capsys, "export", "planar2r", "--out", str(tmp_path / "q"), "--target", "jaxx")
+    assert rc == 2 and "unknown target 'jaxx'" in one_error(err)
