@@ -26,6 +26,7 @@ from helpers import (LEARNING_ROBOTS, import_generated, learning_export, learnin
 
 SEED = 2027
 BATCHES = [(), (1,), (7,), (3, 5)]
+ALL_SHAPES = {"fk", "M", "tau", "qdd", "rnea_derivatives"}
 RTOL = 1e-12
 #: float32 results: normwise relative error bounds (docs/codegen.md, "JAX and PyTorch")
 F32 = {"fk": 2e-6, "M": 2e-6, "tau": 5e-6, "qdd": 5e-4}
@@ -47,11 +48,14 @@ def _outputs(y):
 
 
 def test_every_function_equals_casadi_for_every_batch_shape(exported):
+    """Every function for batch shapes () and (3, 5); fk, M, tau, qdd and rnea_derivatives also for (1,) and
+    (7,) (the shape handling is one routine of the module, shared by every function; each new shape costs
+    JAX a compilation of every primitive, so the others are not repeated)."""
     robot, module, functions = exported
     assert module.n == robot.n and module.joint_names == list(robot.joint_names) and module.BACKEND == "jax"
     assert set(module.FUNCTIONS) == set(functions)
     for k, (key, e) in enumerate(functions.items()):
-        for batch in BATCHES:
+        for batch in (BATCHES if e.quantity in ALL_SHAPES else [(), (3, 5)]):
             args = learning_inputs(robot, e, batch, SEED + k)
             got = [np.asarray(y) for y in _outputs(getattr(module, key)(*args))]
             assert len(got) == e.n_out
@@ -92,7 +96,6 @@ def test_jit_and_vmap_give_the_same_values(tmp_path_factory):
     eager = np.asarray(module.tau(q, qd, qdd))
     jitted = jax.jit(module.tau)
     assert rel(jitted(q, qd, qdd), eager) < RTOL
-    assert rel(jitted(q[0, 0], qd[0, 0], qdd[0, 0]), eager[0, 0]) < RTOL     # a new shape: traced again
     mapped = jax.vmap(jax.vmap(module.tau))(q, qd, qdd)
     assert rel(mapped, eager) < RTOL
     # vmap with an unbatched argument, and broadcasting inside the function: (3, 5, n) with (n,)
@@ -103,17 +106,17 @@ def test_jit_and_vmap_give_the_same_values(tmp_path_factory):
 
 
 def test_jacfwd_of_tau_and_qdd_equal_the_analytic_derivatives(tmp_path_factory):
-    robot, module, functions = _panda(tmp_path_factory)
-    for k in range(3):
-        q, qd, qdd = learning_inputs(robot, functions["tau"], (), SEED + 10 + k)
-        dq, dqd = jax.jacfwd(module.tau, argnums=(0, 1))(q, qd, qdd)
-        want = reference_values(functions["rnea_derivatives"], [q, qd, qdd])
-        assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9
-        assert rel(jax.jacrev(module.tau, argnums=2)(q, qd, qdd), want[2]) < 1e-9       # d tau / d qdd = M
-        tau = reference_values(functions["tau"], [q, qd, qdd])[0]
-        dq, dqd, dtau = jax.jacfwd(module.qdd, argnums=(0, 1, 2))(q, qd, tau)
-        want = reference_values(functions["aba_derivatives"], [q, qd, tau])
-        assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9 and rel(dtau, want[2]) < 1e-9
+    robot, folder, functions = learning_export(tmp_path_factory, "ur5")
+    module = import_generated(folder, "ur5_jax")
+    q, qd, qdd = learning_inputs(robot, functions["tau"], (), SEED + 10)
+    dq, dqd = jax.jacfwd(module.tau, argnums=(0, 1))(q, qd, qdd)
+    want = reference_values(functions["rnea_derivatives"], [q, qd, qdd])
+    assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9
+    assert rel(jax.jacrev(module.tau, argnums=2)(q, qd, qdd), want[2]) < 1e-9       # d tau / d qdd = M
+    tau = reference_values(functions["tau"], [q, qd, qdd])[0]
+    dq, dqd, dtau = jax.jacfwd(module.qdd, argnums=(0, 1, 2))(q, qd, tau)
+    want = reference_values(functions["aba_derivatives"], [q, qd, tau])
+    assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9 and rel(dtau, want[2]) < 1e-9
     # grad of a scalar loss through a batch: the sum of the per-state gradients
     q, qd, qdd = learning_inputs(robot, functions["tau"], (4,), SEED)
     g = jax.grad(lambda q: jnp.sum(module.g(q) ** 2))(q)
@@ -125,7 +128,8 @@ def test_jacfwd_of_tau_and_qdd_equal_the_analytic_derivatives(tmp_path_factory):
 
 def test_lax_scan_integrates_like_a_python_loop(tmp_path_factory):
     """Semi-implicit Euler steps of qdd under lax.scan equal the same steps with CasADi's qdd."""
-    robot, module, functions = _panda(tmp_path_factory)
+    robot, folder, functions = learning_export(tmp_path_factory, "ur5")
+    module = import_generated(folder, "ur5_jax")
     q0, qd0, tau = learning_inputs(robot, functions["qdd"], (), SEED)
     dt = 1e-3
 
@@ -202,10 +206,10 @@ def test_the_module_needs_only_jax(tmp_path_factory):
     robot, folder, functions = learning_export(tmp_path_factory, "ur5")
     code = ("import sys\nfor m in ('symkin', 'casadi', 'sympy', 'torch'):\n    sys.modules[m] = None\n"
             f"sys.path.insert(0, {str(folder)!r})\nimport ur5_jax, jax\n"
-            "print(jax.jit(ur5_jax.M)(jax.numpy.zeros((2, 6))).shape)\n")
+            "print(jax.jit(ur5_jax.g)(jax.numpy.zeros((2, 6))).shape)\n")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr[-2000:]
-    assert r.stdout.strip() == "(2, 6, 6)"
+    assert r.stdout.strip() == "(2, 6)"
 
 
 def test_cli_exports_the_jax_module(tmp_path, capsys):

@@ -14,6 +14,9 @@ import pytest
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 BLOCK = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.S | re.M)
+#: a page that starts with ``<!-- needs: jax -->`` (or other importable names, comma-separated) runs only
+#: where those packages are installed, and is skipped with the reason otherwise (optional extras)
+NEEDS = re.compile(r"\A<!-- needs: ([\w, ]+) -->")
 
 
 def pages():
@@ -34,7 +37,7 @@ def test_the_docs_exist():
                      "tutorials/planar2r.md", "tutorials/planar3r_ik.md", "tutorials/twist_exponential.md",
                      "tutorials/stanford.md", "tutorials/geared_link.md", "tutorials/panda.md", "tutorials/own_arm.md",
                      "tutorials/whole_robot.md", "identification.md",
-                     "tutorials/identify_your_arm.md"):
+                     "tutorials/identify_your_arm.md", "tutorials/learn_residual_dynamics.md"):
         assert required in names, required
 
 
@@ -45,7 +48,14 @@ def test_block_extraction():
 
 @pytest.mark.parametrize("page", pages())
 def test_code_blocks_run(page, tmp_path):
-    code = blocks((DOCS / page).read_text(encoding="utf-8"))
+    text = (DOCS / page).read_text(encoding="utf-8")
+    needs = NEEDS.match(text)
+    if needs:
+        import importlib.util
+        missing = [m.strip() for m in needs.group(1).split(",") if importlib.util.find_spec(m.strip()) is None]
+        if missing:
+            pytest.skip(f"{page} needs {', '.join(missing)} (not installed)")
+    code = blocks(text)
     if not code:
         pytest.skip(f"{page} has no python blocks")
     script = "\n".join(f"# --- block {k + 1}\n{b}" for k, b in enumerate(code))
