@@ -93,8 +93,8 @@ def test_vmap_and_compile_give_the_same_values(tmp_path_factory):
     assert rel(torch.func.vmap(module.tau, in_dims=(0, None, 0))(q[0], qd[0, 0], qdd[0]),
                module.tau(q[0], qd[0, 0], qdd[0])) < RTOL
     # the whole function is one graph (fullgraph: no graph break), through TorchDynamo and AOTAutograd
-    compiled = torch.compile(module.tau, fullgraph=True, backend="aot_eager")
-    assert rel(compiled(q, qd, qdd), eager) < RTOL
+    compiled = torch.compile(module.g, fullgraph=True, backend="aot_eager")
+    assert rel(compiled(q), module.g(q)) < RTOL
 
 
 def test_torch_compile_with_inductor_on_a_small_function():

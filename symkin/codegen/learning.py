@@ -113,9 +113,7 @@ def render_array_modules(ctx, exported, backends) -> dict:
         module = module_name(ctx["name"], backend)
         files[f"{module}.py"] = render(
             "array_module.py.j2", "hash", backend=backend, library=LIBRARY[backend], module=module,
-            functions=functions, dispatch=dispatch_context(ctx, functions),
-            stack="jnp.stack" if backend == "jax" else "torch.stack", axis="axis" if backend == "jax" else "dim",
-            **ctx)
+            functions=functions, dispatch=dispatch_context(ctx, functions), **ctx)
     return files
 
 
