@@ -48,14 +48,15 @@ def _outputs(y):
 
 
 def test_every_function_equals_casadi_for_every_batch_shape(exported):
-    """Every function for batch shapes () and (3, 5); fk, M, tau, qdd and rnea_derivatives also for (1,) and
+    """Every function for the batch shape (3, 5); fk, M, tau, qdd and rnea_derivatives also for (), (1,) and
     (7,) (the shape handling is one routine of the module, shared by every function; each new shape costs
-    JAX a compilation of every primitive, so the others are not repeated)."""
+    eager JAX a compilation of every primitive, so the others are not repeated; tests/test_codegen_torch.py
+    runs every function at every shape)."""
     robot, module, functions = exported
     assert module.n == robot.n and module.joint_names == list(robot.joint_names) and module.BACKEND == "jax"
     assert set(module.FUNCTIONS) == set(functions)
     for k, (key, e) in enumerate(functions.items()):
-        for batch in (BATCHES if e.quantity in ALL_SHAPES else [(), (3, 5)]):
+        for batch in (BATCHES if e.quantity in ALL_SHAPES else [(3, 5)]):
             args = learning_inputs(robot, e, batch, SEED + k)
             got = [np.asarray(y) for y in _outputs(getattr(module, key)(*args))]
             assert len(got) == e.n_out
