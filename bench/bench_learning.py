@@ -144,6 +144,8 @@ def main(argv=None):
     p.add_argument("--no-torch", action="store_true")
     p.add_argument("--no-adam", action="store_true")
     p.add_argument("--no-compile-torch", action="store_true", help="eager PyTorch only (Inductor compiles take minutes)")
+    p.add_argument("--torch-compile", default="tau,M,qdd,rnea_derivatives",
+                   help="the functions to torch.compile (Inductor; minutes for the large ones)")
     args = p.parse_args(argv)
     batches = [int(b) for b in args.batches.split(",")]
     functions = args.functions.split(",")
@@ -176,7 +178,7 @@ def main(argv=None):
         for name in functions:
             eager = robot.torch(name)
             columns.setdefault("symkin torch (eager)", {})[name] = eager
-            if not args.no_compile_torch:
+            if not args.no_compile_torch and name in args.torch_compile.split(","):
                 f = torch.compile(eager, dynamic=True)
                 Q, V, A = [torch.from_numpy(x) for x in states(1000)]
                 t0 = time.perf_counter()
@@ -209,8 +211,12 @@ def main(argv=None):
             return jax.block_until_ready(f(*a))
         return f(*args_of(name, Q, V, A, T))
 
+    print("compile times (first call, 1000 states):")
+    for (who, name), s in compile_s.items():
+        print(f"  {who:<14} {name:<18} {s:.1f} s", flush=True)
     print(f"\nPanda (example-robot-data, no fingers, 7 joints), float64; us per call (ns per state)")
     header = ["function", "N"] + list(columns)
+    print(" | ".join(header), flush=True)
     rows = []
     for name in functions:
         for n in batches:
@@ -230,13 +236,12 @@ def main(argv=None):
                 t = best(lambda: call(col, name, f, Q, V, A, T), reps)
                 row.append(f"{t * 1e6:.0f} ({t / n * 1e9:.0f})" + ("" if diff < 1e-6 else f" diff {diff:.1e}"))
             rows.append(row)
+            print(" | ".join(row), flush=True)
+    print()
     widths = [max(len(r[i]) for r in rows + [header]) for i in range(len(header))]
     print(" | ".join(h.ljust(w) for h, w in zip(header, widths)))
     for r in rows:
         print(" | ".join(c.ljust(w) for c, w in zip(r, widths)))
-    print("\ncompile times (first call, 1000 states):")
-    for (who, name), s in compile_s.items():
-        print(f"  {who:<14} {name:<18} {s:.1f} s")
     print(f"load average after: {os.getloadavg()}")
 
 
