@@ -14,7 +14,7 @@ best of ``--repeats`` runs, in microseconds per call and ns per state:
 * symkin PyTorch: ``torch.compile(robot.torch(name), dynamic=True)`` (Inductor, float64; one compile
   for every N), and eager PyTorch;
 * ADAM JAX: ``jax.jit(jax.vmap(...))`` of ``KinDynComputations`` (when it runs with the installed JAX);
-  ADAM PyTorch: ``KinDynComputationsBatch`` (float64);
+  ADAM PyTorch: ``KinDynComputationsBatch`` (float64; batches up to 1,000 only: it takes ~7 ms per state);
 * symkin C batch: the exported Python module's batch call, ``NAME.tau(Q, V, A, threads=1)``
   (vector kernels, one thread).
 
@@ -225,7 +225,7 @@ def main(argv=None):
             ref = first(cmod.__dict__[name](*args_of(name, Q, V, A, T)))
             row = [name, str(n)]
             for col, fs in columns.items():
-                if name not in fs or (n >= 100000 and "eager" in col and name == "rnea_derivatives"):
+                if name not in fs or (n > 1000 and col.startswith("ADAM torch")):    # ~7 ms per state
                     row.append("-")
                     continue
                 f = fs[name]

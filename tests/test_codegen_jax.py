@@ -195,6 +195,10 @@ def test_robot_jax_in_process_equals_the_module(tmp_path_factory):
     without = robot.jax("tau", friction=False)(q, qd, qdd)
     assert rel(without[0], robot.without_friction().numeric("tau")(q[0], qd[0], qdd[0])) < RTOL
     assert rel(without[0], module.tau(q[0], qd[0], qdd[0])) > 1e-6         # the Panda's spec has friction
+    import symkin
+    small = symkin.load("planar2r")          # base_regressor (its base parameters take seconds for the Panda)
+    Y = small.jax("base_regressor")(q[:, :2], qd[:, :2], qdd[:, :2])
+    assert rel(Y[1], np.array(small.function("base_regressor")(q[1, :2], qd[1, :2], qdd[1, :2]))) < RTOL
     from symkin.errors import UserError
     with pytest.raises(UserError, match="ik_all has no JAX version"):
         robot.jax("ik_all")
