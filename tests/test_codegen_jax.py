@@ -19,7 +19,7 @@ import pytest
 
 jax = pytest.importorskip("jax", reason="JAX is not installed (pip install 'symkin[jax]')")
 jax.config.update("jax_enable_x64", True)
-import jax.numpy as jnp  # noqa: E402
+jnp = jax.numpy
 
 from helpers import (LEARNING_ROBOTS, import_generated, learning_export, learning_inputs,  # noqa: E402
                      one_error, reference_values, run)
