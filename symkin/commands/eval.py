@@ -1,61 +1,61 @@
-"""``symkin eval ROBOT QUANTITY --q Q ...``: the numeric value of one quantity."""
+"""``symkin eval ROBOT QUANTITY --q Q ...``: the numeric value of one quantity; ``--input LOG... --out
+OUT.parquet|csv``: its values at every state of a log (:mod:`symkin.batch`)."""
 from __future__ import annotations
 
 import numpy as np
 
 from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers, print_json
-from ..functions import QUANTITIES, evaluable
+from ..functions import evaluable, evaluable_quantity, users_of
 
 
 def add_args(p):
     add_robot_args(p)
     p.add_argument("quantity", metavar="QUANTITY", help=f"one of {', '.join(evaluable())}")
-    p.add_argument("--q", required=True, help="joint positions, comma-separated")
+    p.add_argument("--q", default=None, help="joint positions, comma-separated (required without --input)")
+    p.add_argument("--input", nargs="+", default=None, metavar="FILE_OR_GLOB",
+                   help="evaluate at every state of these files (.csv, .parquet, .npz; columns q_i and, as the "
+                        "quantity needs, qd_i, qdd_i, tau_i), streamed in chunks; needs --out")
+    p.add_argument("--out", default=None, metavar="OUT.parquet|csv",
+                   help="with --input: the file of values (columns t, then NAME_1.. or NAME_i_j)")
     p.add_argument("--qd", help="joint velocities")
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
     p.add_argument("--frame", default=None, choices=["base", "space", "body"],
-                   help="frame of jacobian, jacobian_dot and the statics wrench (default base)")
-    p.add_argument("--wrench", help="statics: the tool wrench FX,FY,FZ,MX,MY,MZ in --frame")
-    p.add_argument("--point", help="fk: a point X,Y,Z in tool coordinates")
+                   help=f"{_names('frame')}: the frame of the Jacobian and of the wrench (default base)")
+    p.add_argument("--wrench", help=f"{_names('wrench')}: the tool wrench FX,FY,FZ,MX,MY,MZ in --frame")
+    p.add_argument("--point", help=f"{_names('point')}: a point X,Y,Z in tool coordinates")
     p.add_argument("--link", default=None, metavar="NAME",
-                   help="fk, jacobian, jacobian_dot, statics: any link (frame) of the model "
+                   help=f"{_names('link')}: any link (frame) of the model "
                         "(default: the tool; required when the robot has several tips)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter's value for this call (repeatable)")
-    p.add_argument("--no-friction", action="store_true", help="tau/qdd: rigid-body terms only")
+    p.add_argument("--no-friction", action="store_true", help=f"{_names('no_friction')}: rigid-body terms only")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def options_that_apply(quantity: str) -> set:
-    """The options of ``symkin eval`` that ``quantity`` reads (the others are refused, not ignored)."""
-    spec = QUANTITIES[quantity]
-    used = {k for k in spec.inputs if k != "q"}
-    if "frame" in spec.options:
-        used.add("frame")
-    if "link" in spec.options:
-        used.add("link")
-    if quantity == "fk":
-        used.add("point")
-    if "friction" in spec.options:
-        used.add("no_friction")
-    return used
+def _names(option: str) -> str:
+    """``fk, jacobian, ...``: the quantities that read ``option`` (from the quantity table)."""
+    return ", ".join(users_of(option))
 
 
-def check_options(args):
+def check_options(args, spec):
+    """Refuse the options ``spec`` does not read (:meth:`~symkin.quantities.Quantity.eval_options`), not ignore them."""
     given = {k for k in ("qd", "qdd", "tau", "frame", "wrench", "point", "link") if getattr(args, k) is not None}
     if args.no_friction:
         given.add("no_friction")
-    extra = sorted(given - options_that_apply(args.quantity))
+    extra = sorted(given - spec.eval_options())
     if extra:
         flags = ", ".join("--" + k.replace("_", "-") for k in extra)
         raise UserError(f"{args.quantity} does not take {flags}")
 
 
 def run(args) -> int:
-    if args.quantity not in evaluable():
-        raise UserError(f"unknown quantity {args.quantity!r}; pick one of {', '.join(evaluable())}")
-    check_options(args)
+    spec = evaluable_quantity(args.quantity)
+    if args.input is not None or args.out is not None:
+        return run_batch(args)
+    if args.q is None:
+        raise UserError("--q is required (or --input FILE... --out OUT.parquet for a whole log)")
+    check_options(args, spec)
     robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
         args.quantity, parse_numbers(args.q, "q"), qd=parse_numbers(args.qd, "qd"),
@@ -71,4 +71,26 @@ def run(args) -> int:
     else:
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(value)
+    return 0
+
+
+def run_batch(args) -> int:
+    """``--input ... --out ...``: the quantity over a log, written as a table."""
+    import sys
+
+    from ..batch import evaluate
+    from ..cli import check_output_file, writing
+    if args.input is None or args.out is None:
+        raise UserError("--input and --out go together: symkin eval ROBOT QUANTITY --input FILE... --out OUT.parquet")
+    given = [k for k in ("q", "qd", "qdd", "tau", "frame", "wrench", "point", "link") if getattr(args, k) is not None]
+    if given:
+        raise UserError(f"--input reads the states from the files; {', '.join('--' + k for k in given)} "
+                        f"do not apply")
+    check_output_file(args.out)
+    if not args.out.lower().endswith((".parquet", ".pq", ".csv")):
+        raise UserError(f"--out {args.out!r}: batch values are written as .parquet or .csv")
+    robot = apply_params(load_robot(args), args.param)
+    with writing(args.out):
+        rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction)
+    print(f"wrote {args.out} ({rows} rows of {args.quantity})", file=sys.stderr)
     return 0

@@ -30,9 +30,10 @@ from the robot's name:
 Every other arm raises :class:`NoClosedFormError` naming the axes that do not meet or are not
 parallel, and pointing at the numeric ``symkin.ik(..., method="auto")``.
 
-The solution steps are the subproblems of :mod:`symkin.inverse_kinematics.subproblems`, written once against a
-backend: floats here, SymPy in :mod:`symkin.printing.ik_derivation` (the textbook derivation), C in
-:mod:`symkin.codegen.ik_all` (``symkin export --functions ik_all``).
+The solution steps are the subproblems of :mod:`.subproblems`, written once against a backend
+(:class:`~.backend.Backend`): floats here (:mod:`.float_backend`), SymPy for the textbook
+derivation (:mod:`.sympy_backend`, printed by :mod:`symkin.report.ik_derivation`), C for
+``symkin export --functions ik_all`` (:mod:`.c_backend`, :mod:`symkin.codegen.ik_all`).
 
 Each candidate is checked by the robot's forward kinematics and polished by up to
 :data:`POLISH_STEPS` Newton steps (the geometry of a URDF is parallel/concurrent only to its
@@ -40,10 +41,14 @@ rounding); candidates that miss the target by more than ``tolerance`` are droppe
 angles are wrapped into ``(-pi, pi]``; where that value is outside the joint's limits but
 ``value +- 2 pi`` is inside, that one is reported. ``within_limits`` flags each solution
 (``within_limits=True`` keeps only those). Duplicates (within :data:`DUPLICATE_TOL`) are merged.
-Singular targets: where a subproblem has a continuum of solutions (the wrist singularity
-``q5 = 0``, a point on a joint axis) the representative with that joint at 0 is returned and
-its ``notes`` say so; where two branches meet (the elbow stretched) the single solution is
-returned, noted as well.
+Singular targets: where a subproblem has a continuum of solutions the representative is
+returned and its ``notes`` say which sum is fixed and which split was chosen: a point on a joint
+axis (that joint 0); the wrist singularity ``q5 = 0`` of a spherical wrist (``q4 = 0``, only
+``q4 +- q6`` fixed) and of three parallel axes (only ``q2 + q3 + q4 +- q6`` fixed, and the split moves
+the wrist point: ``q6 = 0`` where the elbow then reaches, else the ``q6`` nearest 0 with which it
+does -- :func:`.steps._wrist_splits`). Near the wrist singularity every regular branch is returned
+(``q5`` and the SP1 projections from cross products, :func:`.subproblems.unit_discriminant`). Where two
+branches meet (the elbow stretched) the single solution is returned, noted as well.
 """
 from __future__ import annotations
 
@@ -53,13 +58,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import SpecError
-from .subproblems import FloatBackend, matmul, matvec, sub, transpose
+from ...errors import SpecError
+from .float_backend import FloatBackend
 from .geometry import NoClosedFormError  # noqa: F401  (re-exported: the error of ik_all)
 from .geometry import (DEFAULT_TOLERANCE, DUPLICATE_TOL, POLISH_STEPS, Plan, TWO_PI, _angle, _point_line_distance, arm_size,
                        chain_axes, detect, reduce_chain, reduce_target, reduced_target)
 
 from .steps import constants, run
+from .subproblems import matmul, matvec, sub, transpose
 
 
 # ----------------------------------------------------------------------------
@@ -122,7 +128,7 @@ def _is_static(axes, free_idx):
 def analyze(robot, free=None) -> Analysis:
     """The closed form of ``robot`` with the joints in ``free`` given (their values only matter
     when a given joint sits inside the chain); cached per set of given joints."""
-    from .compiled import check_numeric
+    from ..compiled import check_numeric
     check_numeric(robot)
     free_idx = free_indices(robot, free)
     axes, (R_M, p_M) = chain_axes(robot)
@@ -133,13 +139,37 @@ def analyze(robot, free=None) -> Analysis:
     L = arm_size(axes, p_M)
     reduced, _, _ = reduce_chain(axes, free_idx if not static else {i: 0.0 for i in free_idx})
     given = f" with {', '.join(robot.joint_names[i] for i in sorted(free_idx))} given" if free_idx else ""
-    plan = detect(reduced, p_M, L, name=f"{robot.name}{given}")
+    try:
+        plan = detect(reduced, p_M, L, name=f"{robot.name}{given}")
+    except NoClosedFormError as exc:
+        msg, tail = str(exc), "; use method='auto' (numeric IK)"
+        alt = _other_choices(robot, axes, free_idx, p_M, L)
+        if alt and msg.endswith(tail):
+            msg = msg[:-len(tail)] + f"; with {alt} given instead there is one" + tail
+        raise NoClosedFormError(msg) from None
     K = constants(plan, reduced, p_M, L)
     out = Analysis(robot.name, robot.n, tuple(sorted(free_idx)), reduced, p_M, R_M, L, plan, K, static,
                    axes, _deviation(plan, K))
     if static:            # a given joint inside the chain moves the axes after it: analysed per call
         robot.memo[key] = out
     return out
+
+
+def _other_choices(robot, axes, free_idx, p_M, L):
+    """The joints of a 7-joint arm with one joint given whose value, given instead, leaves a
+    closed form (``"q1 or q7"``; a joint inside the chain tried at a generic value, 0.4 rad), or ``""``."""
+    if len(free_idx) != 1 or robot.n != 7:
+        return ""
+    ok = []
+    for i in range(robot.n):
+        if i in free_idx:
+            continue
+        try:
+            detect(reduce_chain(axes, {i: 0.4})[0], p_M, L)
+            ok.append(robot.joint_names[i])
+        except NoClosedFormError:
+            pass
+    return " or ".join(ok)
 
 
 def _deviation(plan, K):
@@ -244,7 +274,7 @@ def _fk_batch(robot):
     """``fk`` mapped over :data:`_BATCH` configurations (one CasADi call; cached on the robot)."""
     key = ("ik", "closed_form_fk_map",)
     if key not in robot.memo:
-        from ..functions import NumericFunction
+        from ...functions import NumericFunction
         robot.memo[key] = NumericFunction(robot.function("fk").map(_BATCH), matrix=True)
     return robot.memo[key]
 
@@ -291,8 +321,8 @@ class _Verifier:
         """Up to :data:`POLISH_STEPS` Newton steps from ``q`` (the best iterate is kept: near a
         singular configuration an early step may raise the error); returns ``(q, position error,
         rotation error)``."""
-        from .. import lie
-        from ..engines import NUMPY
+        from ... import lie
+        from ...engines import NUMPY
         q = np.array(q, dtype=float)
         (Tq,), (pe,), (re,) = self.errors(q[None, :])
         best = (self._score(pe, re), q, pe, re)
@@ -370,7 +400,7 @@ def ik_all(robot, target, free=None, within_limits=False, position_only=False, t
     NoClosedFormError (a ``SpecError``) when no closed form applies; ``ValueError`` for a target
     that is not a finite rigid transform or a bad ``free``.
     """
-    from .problem import check_target
+    from ..problem import check_target
     T = check_target(target)
     if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance > 0):
         raise SpecError(f"tolerance must be a positive number, got {tolerance!r}")
