@@ -228,3 +228,7 @@ def test_cli_exports_the_jax_module(tmp_path, capsys):
     assert set(module.FUNCTIONS) == {"M", "tau"}
     rc, out, err = run(capsys, "export", "planar2r", "--out", str(tmp_path / "q"), "--target", "jaxx")
     assert rc == 2 and "unknown target 'jaxx'" in one_error(err)
+    rc, out, err = run(capsys, "export", "planar2r", "--out", str(tmp_path / "r"), "--target", "jax",
+                       "--precision", "single")
+    assert rc == 2 and "computes in the dtype of its inputs" in one_error(err)
+    assert not (tmp_path / "r").exists()

@@ -138,6 +138,10 @@ def _check_precision(precision, targets, functions):
     if "python" in targets:
         raise UserError("--precision single is for the C target (--target c); the Python module calls the "
                         "double-precision C")
+    arrays = [t for t in targets if t in ARRAY_TARGETS]
+    if arrays:
+        raise UserError(f"--precision single is for the C target (--target c); the {'/'.join(arrays)} module "
+                        "computes in the dtype of its inputs (float32 inputs give float32 results)")
     solvers = [f for f in functions if f in ("ik", "ik_all")]
     if solvers:
         raise UserError(f"--precision single: {', '.join(solvers)} are generated in double precision only; "
