@@ -20,6 +20,7 @@ What is read (every body's frame relative to its parent, its mass, COM and princ
 """
 from __future__ import annotations
 
+import os
 import re
 import warnings
 import xml.etree.ElementTree as ET
@@ -27,9 +28,11 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import sympy as sp
 
+from .. import limits
 from ..errors import SpecError, SpecWarning
 from ..model import Inertial
 from ..symbolic import number
+from .expr import read_decimal
 from .description import Description, JointDesc, LinkDesc
 from .tree_builder import build
 
@@ -44,10 +47,75 @@ def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dic
     return build(describe_mjcf(path, text), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
 
 
+#: MJCF attributes that hold numbers (MuJoCo's schema): checked against urdfdom's grammar before compiling
+NUMERIC_ATTRIBUTES = frozenset("""
+    pos quat axisangle xyaxes zaxis euler axis range ref springref stiffness damping frictionloss armature
+    mass diaginertia fullinertia size fromto density gravity timestep margin gap friction solref solimp
+    ctrlrange forcerange actuatorfrcrange gear kp kv springdamper offset count ipos iquat fitscale
+    settotalmass boundmass boundinertia polycoef
+""".split())
+#: direction attributes MuJoCo normalises (squaring their entries): beyond this they overflow to NaN
+_DIRECTIONS = {"axis": 3, "zaxis": 3, "xyaxes": 6, "quat": 4, "axisangle": 3}
+MAX_DIRECTION = 1e150
+
+
+def check_numbers(text: str, path: str):
+    """Every numeric attribute of the file is ASCII decimal (``0x1``, ``inf``, ``nan``, which MuJoCo's
+    ``strtod`` would accept, are refused), and no direction overflows when MuJoCo normalises it
+    (``axis="1e200 0 0"``): one :class:`SpecError` naming the element and the attribute. Files it
+    ``<include>``s are checked too (found as MuJoCo finds them; a file that cannot be read is left to
+    MuJoCo's compiler)."""
+    folder = os.path.dirname(os.path.abspath(str(path)))
+    todo, seen = [(str(path), text)], set()
+    while todo and len(seen) < _MAX_INCLUDES:
+        name, body = todo.pop()
+        seen.add(os.path.abspath(name))
+        root = _check_file(body, name)
+        if root is None:
+            continue
+        for el in root.iter("include"):     # MuJoCo resolves <include file> from the main file's folder
+            target = os.path.join(folder, el.get("file") or "")
+            if os.path.abspath(target) in seen or not os.path.isfile(target):
+                continue                    # MuJoCo's compiler reports a missing file
+            try:
+                if os.path.getsize(target) > limits.MAX_SPEC_BYTES:
+                    continue
+                with open(target, encoding="utf-8") as fh:
+                    todo.append((target, fh.read()))
+            except (OSError, UnicodeDecodeError):
+                continue
+
+
+_MAX_INCLUDES = 100
+
+
+def _check_file(text: str, path: str):
+    try:
+        root = ET.fromstring(text)
+    except ET.ParseError:
+        return None                 # MuJoCo's compiler says what is malformed, with the line
+    for el in root.iter():
+        if not isinstance(el.tag, str):
+            continue
+        for attr, value in el.attrib.items():
+            if attr not in NUMERIC_ATTRIBUTES:
+                continue
+            name = el.get("name")
+            what = f"{_basename(path)}: <{el.tag}{f' name={name!r}' if name else ''}> {attr}"
+            values = [read_decimal(tok, what) for tok in re.split(r"[ \t\n\r]+", value.strip(" \t\n\r"))
+                      if tok]
+            k = _DIRECTIONS.get(attr)
+            if k is not None and any(abs(x) > MAX_DIRECTION for x in values[:k]):
+                raise SpecError(f"{what}={value!r}: a direction with entries beyond {MAX_DIRECTION:g} overflows "
+                                f"when MuJoCo normalises it; give it at a moderate length (a unit vector)")
+    return root
+
+
 def compile_mjcf(path: str, text: str):
     """``mujoco.MjModel`` of the file; one :class:`SpecError` line for every problem."""
     if _FORBIDDEN.search(text):
         raise SpecError(f"{path}: DOCTYPE and ENTITY declarations are not accepted")
+    check_numbers(text, path)
     try:
         import mujoco
     except ImportError:
@@ -116,6 +184,9 @@ def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
     if kind in ("free", "ball"):
         return jd
     axis = np.asarray(m.jnt_axis[j], dtype=float)
+    if not np.all(np.isfinite(axis)) or not np.linalg.norm(axis) > 0:   # e.g. from an <include>d file
+        raise SpecError(f"joint {name!r}: MuJoCo compiled its axis to {[float(x) for x in axis]}; give a finite, non-zero axis "
+                        f"of moderate length")
     jd.axis = sp.Matrix([number(float(x)) for x in axis / np.linalg.norm(axis)])
     jd.table["axis"] = list(jd.axis)
     jd.table["urdf_type"] = jd.table["mjcf_type"]
