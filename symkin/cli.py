@@ -67,6 +67,15 @@ def add_robot_args(p, chain_options=True):
                        help="leave out what hangs below the tips (a hand on the flange): the bare arm")
         g.add_argument("--xacro-arg", action="append", default=[], metavar="NAME=VALUE",
                        help="an <xacro:arg> value for a .xacro file; repeatable")
+        g.add_argument("--xacro-env", action="append", default=[], metavar="NAME",
+                       help="let the xacro read this environment variable ($(env NAME), $(optenv NAME)); "
+                            "repeatable (default: none -- a xacro is expanded in a sandbox process with an "
+                            "empty environment, reading only its own folder, no commands, no file writes)")
+        g.add_argument("--xacro-package", action="append", default=[], metavar="NAME=DIR",
+                       help="$(find NAME) is DIR, and the xacro may read files there; repeatable")
+        g.add_argument("--trust-xacro", action="store_true",
+                       help="allow any ${...} Python expression xacro allows (default: arithmetic, "
+                            "literals, property references and xacro's functions only); the sandbox stays")
 
 
 def load_robot(args):
@@ -74,7 +83,10 @@ def load_robot(args):
     return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None),
                 lock=_assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
                 drop_below_tip=getattr(args, "drop_below_tip", False),
-                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None)
+                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None,
+                xacro_env=tuple(getattr(args, "xacro_env", []) or ()),
+                xacro_packages=_assignments(getattr(args, "xacro_package", []), "--xacro-package") or None,
+                trust_xacro=getattr(args, "trust_xacro", False))
 
 
 def _assignments(items, option, numeric=False):

@@ -19,7 +19,8 @@ def builtin_text(name: str) -> str:
 
 
 def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
-         xacro_args: dict | None = None):
+         xacro_args: dict | None = None, xacro_env=(), xacro_packages: dict | None = None,
+         trust_xacro: bool = False):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
@@ -27,7 +28,10 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     link the world frame is fixed to (default: the root), ``tip`` the tool frame(s) (a name, ``"a,b"``
     or a list; default: every leaf), ``lock`` ``{joint: value}`` for joints off the chains to the tips
     (default 0 clipped into the limits), ``drop_below_tip`` leaves out what hangs below the tips,
-    ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``.
+    ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``; a xacro is expanded in a sandbox process
+    (docs/spec.md, "xacro files") that sees only the environment variables ``xacro_env`` names, reads
+    only its own folder and the ``xacro_packages`` ``{name: folder}`` (``$(find name)``), and
+    evaluates only plain expressions unless ``trust_xacro``.
     """
     from .spec import load_spec_text
     from .xacro_files import is_xacro, xacro_to_urdf
@@ -40,8 +44,10 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
             raise SpecError(f"{text}: no such file")
         if is_xacro(text):
             from .urdf import load_urdf_text
-            return load_urdf_text(xacro_to_urdf(text, xacro_args), origin=text, **model_options)
-        _no_options(xacro_args=xacro_args)
+            urdf = xacro_to_urdf(text, xacro_args, env=xacro_env, packages=xacro_packages, trust=trust_xacro)
+            return load_urdf_text(urdf, origin=text, **model_options)
+        _no_options(xacro_args=xacro_args, xacro_env=xacro_env, xacro_packages=xacro_packages,
+                    trust_xacro=trust_xacro)
         try:
             content = path.read_text(encoding="utf-8")
         except (OSError, UnicodeDecodeError) as exc:
@@ -55,7 +61,8 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
         _no_options(**model_options)
         return load_spec_text(content, origin=text)
     if text in builtin_names():
-        _no_options(xacro_args=xacro_args, **model_options)
+        _no_options(xacro_args=xacro_args, xacro_env=xacro_env, xacro_packages=xacro_packages,
+                    trust_xacro=trust_xacro, **model_options)
         return load_spec_text(builtin_text(text), origin=f"{text}.yaml")
     if path.exists():
         raise SpecError(f"{text}: unknown file type; a robot is {DESCRIPTIONS}")
@@ -72,12 +79,14 @@ def _root_tag(text: str) -> str | None:
 
 
 _OPTION_NAMES = {"base": "--base", "tip": "--tip", "lock": "--lock", "drop_below_tip": "--drop-below-tip",
-                 "xacro_args": "--xacro-arg"}
+                 "xacro_args": "--xacro-arg", "xacro_env": "--xacro-env", "xacro_packages": "--xacro-package",
+                 "trust_xacro": "--trust-xacro"}
 
 
 def _no_options(**given):
     used = [_OPTION_NAMES[k] for k, v in given.items() if v]
     if used:
-        what = "--xacro-arg applies to .xacro files" if used == ["--xacro-arg"] else \
+        xacro_only = [u for u in used if u.startswith(("--xacro", "--trust-xacro"))]
+        what = f"{', '.join(used)} appl{'ies' if len(used) == 1 else 'y'} to .xacro files" if xacro_only == used else \
             f"{', '.join(used)} choose{'s' if len(used) == 1 else ''} the model of a description file (URDF, xacro, MJCF)"
         raise SpecError(f"{what}; this robot is not one")
