@@ -204,8 +204,9 @@ def apply_params(robot, items):
         raise UserError(f"--param: {exc.args[0]}") from None
 
 
-def check_output_file(path: str, option: str = "--out") -> str:
-    """A file path symkin may write: its directory exists, and it is not itself a directory."""
+def check_output_file(path: str, option: str = "--out", kind: str | None = None, force: bool = False) -> str:
+    """A file path symkin may write: its directory exists, and it is not itself a directory; with
+    ``kind``, what is there now may be replaced (an earlier ``symkin KIND`` output, or ``force``)."""
     check_output_path(path, option)
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
@@ -214,7 +215,20 @@ def check_output_file(path: str, option: str = "--out") -> str:
         raise UserError(f"{option} {path!r}: is a directory; give a file name")
     if not os.access(directory, os.W_OK):
         raise UserError(f"{option} {path!r}: the directory {directory!r} is not writable")
+    if kind is not None:
+        from .output import check_replaceable
+        check_replaceable(path, kind, force=force, option=option)
     return path
+
+
+def write_output(path: str, kind: str, write, *, force: bool = False, option: str = "--out") -> None:
+    """Every file a command writes goes through here: ``write(tmp_path)`` fills a temporary file that
+    :func:`symkin.output.write_file` renames over ``path`` (never following a link there), replacing
+    an existing file only when it is an earlier ``symkin KIND`` output or with ``force``; an OSError
+    (a full disk, a read-only folder) is one ``error:`` line and nothing is left behind."""
+    from .output import write_file
+    with writing(path, option):
+        write_file(path, kind, write, force=force, option=option)
 
 
 def check_output_path(path, option: str = "--out") -> str:

@@ -14,9 +14,8 @@ import argparse
 import os
 import sys
 
-from ..cli import UserError, add_robot_args, check_output_file, load_robot, writing
+from ..cli import UserError, add_robot_args, check_output_file, load_robot, write_output
 from ..limits import MAX_DERIVE_JOINTS, MAX_JOINTS
-from ..output import write_file
 from ..printing import sections as registry
 from ..printing.derivation import Options, derive
 from ..printing.output import render
@@ -68,7 +67,7 @@ def _sections(args):
 def _format(args):
     fmt = args.format
     if args.out is not None:
-        check_output_file(args.out)            # an empty --out is an error, not stdout
+        check_output_file(args.out, kind="derive", force=args.force)   # an empty --out is an error, not stdout
     if args.out:
         suffix = os.path.splitext(args.out)[1].lower()
         if fmt is None and suffix and suffix not in SUFFIX_FORMAT:
@@ -108,13 +107,11 @@ def run(args) -> int:
     if fmt == "pdf":
         from ..printing.pdf import compile_pdf
         data = compile_pdf(render(result.document, result.notation, "latex"))
-        with writing(args.out):
-            write_atomic(args.out, data, force=args.force)
+        write_atomic(args.out, data, force=args.force)
         return 0
     out = render(result.document, result.notation, fmt)
     if args.out:
-        with writing(args.out):
-            write_atomic(args.out, out, force=args.force)
+        write_atomic(args.out, out, force=args.force)
     else:
         sys.stdout.write(out)
     return 0
@@ -128,4 +125,4 @@ def write_atomic(path: str, content, force: bool = False):
     def write(tmp):
         with open(tmp, mode, **kw) as fh:
             fh.write(content)
-    write_file(path, "derive", write, force=force)
+    write_output(path, "derive", write, force=force)

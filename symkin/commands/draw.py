@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import re
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, writing
+from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, write_output
 from ..errors import brief
 
 #: the longest --title accepted
@@ -50,7 +50,7 @@ def run(args) -> int:
     check_title(args.title)
     if not args.out.lower().endswith(".png"):
         raise UserError(f"--out {args.out!r}: symkin draw writes PNG files (name it .png)")
-    check_output_file(args.out)
+    check_output_file(args.out, kind="draw", force=args.force)
     robot = apply_params(load_robot(args), args.param)
     q = vector(parse_numbers(args.q, "q"), robot.n, "q")
     try:
@@ -62,9 +62,7 @@ def run(args) -> int:
         fig = drawing.draw(robot, q, ellipsoid=args.ellipsoid, size=size, title=args.title)
     except ValueError as exc:
         raise UserError(str(exc)) from None
-    from ..output import write_file
-    with writing(args.out):
-        # an existing file only when it is an earlier `symkin draw` output (or with --force)
-        write_file(args.out, "draw", lambda tmp: drawing.write_png(fig, tmp), force=args.force)
+    # an existing file only when it is an earlier `symkin draw` output (or with --force)
+    write_output(args.out, "draw", lambda tmp: drawing.write_png(fig, tmp), force=args.force)
     print(f"wrote {args.out} ({size[0]}x{size[1]})")
     return 0

@@ -3,7 +3,7 @@ excitation trajectory for identification (finite Fourier series, minimum conditi
 from __future__ import annotations
 
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, writing
+from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, write_output
 
 
 def add_args(p):
@@ -25,16 +25,16 @@ def add_args(p):
     p.add_argument("--no-rotor", action="store_true", help="leave the rotor inertia columns out of the criterion")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter's value (repeatable)")
+    p.add_argument("--force", action="store_true", help="replace the --out file even if symkin did not write it")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run(args) -> int:
-    from ..fileio import atomic_path
     from ..identification.data import write_csv
     from ..identification.excitation import excite
     if not args.out.lower().endswith(".csv"):
         raise UserError(f"--out {args.out!r}: the trajectory is a CSV file (name it .csv)")
-    check_output_file(args.out)
+    check_output_file(args.out, kind="excite", force=args.force)
     for name in ("harmonics", "starts"):
         if getattr(args, name) < 1:
             raise UserError(f"--{name}: must be at least 1")
@@ -52,8 +52,7 @@ def run(args) -> int:
                 starts=args.starts, samples=args.samples, max_velocity=args.max_velocity,
                 max_acceleration=args.max_acceleration, friction=not args.no_friction, rotor=not args.no_rotor)
     t, q, qd, qdd = ex.sample(args.rate)
-    with writing(args.out), atomic_path(args.out, ".csv") as tmp:
-        write_csv(tmp, t, {"q": q, "qd": qd, "qdd": qdd})
+    write_output(args.out, "excite", lambda tmp: write_csv(tmp, t, {"q": q, "qd": qd, "qdd": qdd}), force=args.force)
     if args.json:
         print_json({"robot": robot.name, "cond": ex.cond, "samples": len(t), "harmonics": ex.harmonics,
                     "period": ex.period, "rate": args.rate, "out": args.out,

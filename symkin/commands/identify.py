@@ -6,7 +6,7 @@ import os
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, writing
+from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, write_output
 
 
 def add_args(p):
@@ -27,23 +27,24 @@ def add_args(p):
     p.add_argument("--no-rotor", action="store_true", help="leave the rotor inertia columns Ia out")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter's value (repeatable)")
+    p.add_argument("--force", action="store_true",
+                   help="replace the --out/--plot files even if symkin did not write them")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run(args) -> int:
-    from ..fileio import atomic_path
     from ..identification import output
     from ..identification.data import read_csv
     from ..identification.estimation import identify
     robot = apply_params(load_robot(args), args.param)
     if args.out:
-        check_output_file(args.out)
+        check_output_file(args.out, kind="identify", force=args.force)
         ok = output.suffix_for(robot)
         if not args.out.lower().endswith(ok):
             raise UserError(f"--out {args.out!r}: {robot.name}'s identified model is written as "
                             f"{' or '.join(ok)} (a {'URDF or a ' if '.urdf' in ok else ''}YAML spec); name the file so")
     if args.plot:
-        check_output_file(args.plot, "--plot")
+        check_output_file(args.plot, "--plot", kind="identify", force=args.force)
         if not args.plot.lower().endswith(".png"):
             raise UserError(f"--plot {args.plot!r}: the plot is a PNG file (name it .png)")
     if args.cutoff is not None and not args.cutoff > 0:
@@ -56,13 +57,14 @@ def run(args) -> int:
                    standard=bool(args.out))
     note = f"{method} fit of {os.path.basename(args.data)} ({samples.N} samples)"
     if args.out:
-        with writing(args.out), atomic_path(args.out) as tmp:
-            output.write_model(robot, fit.standard, tmp, note, kind=output.kind_of(args.out))
+        write_output(args.out, "identify", lambda tmp: output.write_model(robot, fit.standard, tmp, note,
+                                                                           kind=output.kind_of(args.out)),
+                     force=args.force)
     if args.plot:
-        from ..drawing import save
+        from ..drawing import write_png
         from ..identification.plotting import fit_figure
-        with writing(args.plot, "--plot"):
-            save(fit_figure(fit, robot.joint_names, robot.name), args.plot)
+        figure = fit_figure(fit, robot.joint_names, robot.name)
+        write_output(args.plot, "identify", lambda tmp: write_png(figure, tmp), force=args.force, option="--plot")
     if args.json:
         out = {"robot": robot.name, **fit.as_dict(), "joints": robot.joint_names,
                "estimated_rates": samples.estimated, "cutoff": samples.cutoff}

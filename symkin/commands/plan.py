@@ -12,7 +12,7 @@ import sys
 import numpy as np
 
 from ..cli import (UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, print_json,
-                   writing)
+                   write_output)
 
 
 def add_args(p):
@@ -41,6 +41,8 @@ def add_args(p):
     p.add_argument("--max-iterations", type=int, default=1000, metavar="K", help="IPOPT iterations (default 1000)")
     p.add_argument("--out", metavar="traj.csv", help="write the samples: t, q_i, qd_i, tau_i (1-based)")
     p.add_argument("--plot", metavar="traj.png", help="plot q, qd, tau against t with the limits")
+    p.add_argument("--force", action="store_true",
+                   help="replace the --out/--plot files even if symkin did not write them")
     p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print one JSON object (with the samples)")
 
@@ -71,7 +73,7 @@ def run(args) -> int:
     from ..optimal_control import PlanError, plan
     for option in ("out", "plot"):
         if getattr(args, option):
-            check_output_file(getattr(args, option), f"--{option}")
+            check_output_file(getattr(args, option), f"--{option}", kind="plan", force=args.force)
     robot = apply_params(load_robot(args), args.param)
     if args.no_friction:
         robot = robot.without_friction()
@@ -103,12 +105,14 @@ def run(args) -> int:
           file=sys.stderr)
     if traj.success:
         if args.out:
-            with writing(args.out):
-                with open(args.out, "w", encoding="utf-8", newline="\n") as fh:
-                    fh.write(traj.csv_text())
+            text = traj.csv_text()
+
+            def write_csv(tmp):
+                with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
+                    fh.write(text)
+            write_output(args.out, "plan", write_csv, force=args.force)
         if args.plot:
-            with writing(args.plot, "--plot"):
-                traj.plot(args.plot)
+            write_output(args.plot, "plan", traj.plot, force=args.force, option="--plot")
     elif args.out or args.plot:
         print("plan: no file written (the problem was not solved)", file=sys.stderr)
     if args.json:

@@ -79,5 +79,5 @@ class Trajectory:
         fig.suptitle(title or f"{self.robot}: {self.objective}-optimal plan, {self.duration:.3f} s, "
                               f"{self.intervals} intervals")
         fig.tight_layout()
-        fig.savefig(path, dpi=110)
+        fig.savefig(path, dpi=110, format="png")
         plt.close(fig)

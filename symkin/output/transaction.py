@@ -274,6 +274,26 @@ def _restore(backup: Path, path: Path) -> None:
                 os.unlink(path)
 
 
+def check_replaceable(path, kind: str, *, force: bool = False, option: str = "--out") -> None:
+    """Before the work: the UserError :func:`write_file` would raise for what is at ``path`` now (a
+    folder, a device, a link or a file that is not an earlier ``kind`` output without ``force``)."""
+    path = Path(os.path.abspath(path))
+    st = _lstat(path)
+    if st is None:
+        return
+    if stat.S_ISDIR(st.st_mode):
+        raise UserError(f"{option} {path}: is a directory; give a file name")
+    if not _replaceable(st):
+        raise UserError(f"{option} {path}: exists and is not a regular file (a device, FIFO or socket); "
+                        f"symkin does not replace it")
+    if force:
+        return
+    manifest = _read_manifest(path.parent, force, option)
+    if not manifest.owns(path.name, kind):
+        raise UserError(f"{option} {path}: exists and is not an earlier output of `symkin {kind}` "
+                        f"(see {MANIFEST}); give --force to replace it")
+
+
 def write_file(path, kind: str, write, *, force: bool = False, wait: bool = True, on_wait=None,
                option: str = "--out") -> Outcome:
     """Write one output file through ``write(tmp_path)``, atomically, under the folder's lock.
