@@ -124,6 +124,22 @@ def parse_number(text, what):
     return float(t)
 
 
+def number_option(text):
+    """``type=`` of a numeric option: decimal as written (:data:`NUMBER`), not Python's ``1_0``/fullwidth digits."""
+    t = str(text).strip()
+    if not NUMBER.fullmatch(t):
+        raise argparse.ArgumentTypeError(f"{brief(t)} is not a number (decimal digits, '.', 'e')")
+    return float(t)
+
+
+def integer_option(text):
+    """``type=`` of an integer option: ASCII decimal digits with an optional sign."""
+    t = str(text).strip()
+    if not re.fullmatch(r"[+-]?[0-9]{1,30}", t):
+        raise argparse.ArgumentTypeError(f"{brief(t)} is not an integer (decimal digits)")
+    return int(t)
+
+
 def parse_numbers(text, name):
     """``"0.1,0.2,-1e-3"`` -> list of floats (no eval)."""
     if text is None:

@@ -32,6 +32,38 @@ MAX_DERIVE_JOINTS = 12
 MAX_CHECK_JOINTS = 40
 MAX_LAGRANGE_CHECK_JOINTS = 12
 
+# Sizes the commands' options ask for (docs/cli.md, "Bounds"): each is checked before anything is
+# allocated, so that a short command line cannot exhaust the memory or run for hours.
+#: ``excite --harmonics``: the constraint grid has 24 K points, its matrices 48 K^2 n entries
+MAX_HARMONICS = 50
+#: ``excite --samples``: points per period in the optimised criterion (each one a regressor in the NLP)
+MAX_EXCITE_SAMPLES = 2000
+#: ``excite --starts``: IPOPT runs, each up to its iteration limit
+MAX_STARTS = 100
+#: ``excite``: rows of the written trajectory, ``--period x --rate``
+MAX_TRAJECTORY_ROWS = 200_000
+#: ``excite``/``identify``: entries of the stacked regressor (rows x joints x parameters), 400 MB
+MAX_REGRESSOR_ENTRIES = 50_000_000
+#: ``excite --period`` and ``plan --duration``, seconds
+MAX_PERIOD = 3600.0
+#: ``plan --intervals``, ``--substeps`` and their product (the NLP grows linearly with it)
+MAX_INTERVALS = 1000
+MAX_SUBSTEPS = 20
+MAX_PLAN_STEPS = 5000
+#: ``plan --max-iterations``
+MAX_ITERATIONS = 100_000
+#: magnitudes of a pose (``plan --pose``, metres and radians) and of joint values given on the command line
+MAX_POSITION = 1e3
+MAX_ANGLE = 1e3
+#: ``identify`` data: rows, bytes, the longest header line, magnitudes of every value, the smallest time step
+MAX_DATA_ROWS = 1_000_000
+MAX_DATA_BYTES = 256_000_000
+MAX_HEADER_CHARS = 65_536
+MAX_DATA_VALUE = 1e9
+MIN_TIME_STEP = 1e-9
+#: ``--seed``: NumPy's generators take 0 .. 2^63 - 1 here
+MAX_SEED = 2 ** 63 - 1
+
 
 def check_joint_count(n: int, where: str):
     """``SpecError`` when a model would have more than :data:`MAX_JOINTS` moving joints."""
@@ -41,4 +73,7 @@ def check_joint_count(n: int, where: str):
 
 
 __all__ = ["MAX_JOINTS", "MAX_SPEC_BYTES", "MAX_ROWS", "MAX_LINKS", "MAX_DERIVE_JOINTS", "MAX_CHECK_JOINTS", "MAX_LAGRANGE_CHECK_JOINTS",
-           "check_joint_count"]
+           "check_joint_count", "MAX_HARMONICS", "MAX_EXCITE_SAMPLES", "MAX_STARTS", "MAX_TRAJECTORY_ROWS",
+           "MAX_REGRESSOR_ENTRIES", "MAX_PERIOD", "MAX_INTERVALS", "MAX_SUBSTEPS", "MAX_PLAN_STEPS", "MAX_ITERATIONS",
+           "MAX_POSITION", "MAX_ANGLE", "MAX_DATA_ROWS", "MAX_DATA_BYTES", "MAX_HEADER_CHARS", "MAX_DATA_VALUE",
+           "MIN_TIME_STEP", "MAX_SEED"]

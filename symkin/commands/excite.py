@@ -2,24 +2,38 @@
 excitation trajectory for identification (finite Fourier series, minimum condition number)."""
 from __future__ import annotations
 
+import math
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, write_output
+from ..cli import (UserError, add_robot_args, apply_params, check_finite_option, check_output_file, integer_option,
+                   load_robot, number_option, print_json, write_output)
+from ..limits import (MAX_EXCITE_SAMPLES, MAX_HARMONICS, MAX_PERIOD, MAX_REGRESSOR_ENTRIES, MAX_SEED, MAX_STARTS,
+                      MAX_TRAJECTORY_ROWS)
+
+#: the largest --rate, Hz
+MAX_RATE = 100_000.0
+#: the fewest samples per period
+MIN_ROWS = 10
 
 
 def add_args(p):
     add_robot_args(p)
     p.add_argument("--out", required=True, metavar="CSV", help="write t, q_i, qd_i, qdd_i (1-based) here")
-    p.add_argument("--harmonics", type=int, default=5, help="harmonics per joint (default 5)")
-    p.add_argument("--period", type=float, default=10.0, help="period in s (default 10)")
-    p.add_argument("--rate", type=float, default=500.0, help="samples per second in the CSV (default 500)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random starts (default 0)")
-    p.add_argument("--starts", type=int, default=3, help="optimisations from random starts (default 3)")
-    p.add_argument("--samples", type=int, default=None,
+    p.add_argument("--harmonics", type=integer_option, default=5,
+                   help=f"harmonics per joint (default 5; at most {MAX_HARMONICS})")
+    p.add_argument("--period", type=number_option, default=10.0,
+                   help=f"period in s (default 10; at most {MAX_PERIOD:g})")
+    p.add_argument("--rate", type=number_option, default=500.0,
+                   help=f"samples per second in the CSV (default 500); --period x --rate from {MIN_ROWS} (and "
+                        f"2 K + 1) to {MAX_TRAJECTORY_ROWS} samples")
+    p.add_argument("--seed", type=integer_option, default=0, help="seed of the random starts (default 0)")
+    p.add_argument("--starts", type=integer_option, default=3,
+                   help=f"optimisations from random starts (default 3; at most {MAX_STARTS})")
+    p.add_argument("--samples", type=integer_option, default=None,
                    help="points per period the condition number is optimised over (default: 3 per base "
-                        "parameter and joint, at least 40)")
-    p.add_argument("--max-velocity", type=float, default=None, metavar="V",
+                        f"parameter and joint, at least 40; at most {MAX_EXCITE_SAMPLES})")
+    p.add_argument("--max-velocity", type=number_option, default=None, metavar="V",
                    help="cap on every joint speed (default: the joint's velocity limit, or 1 where none)")
-    p.add_argument("--max-acceleration", type=float, default=5.0, metavar="A",
+    p.add_argument("--max-acceleration", type=number_option, default=5.0, metavar="A",
                    help="cap on every joint acceleration (default 5 rad/s^2 or m/s^2)")
     p.add_argument("--no-friction", action="store_true", help="leave the friction columns out of the criterion")
     p.add_argument("--no-rotor", action="store_true", help="leave the rotor inertia columns out of the criterion")
@@ -29,25 +43,48 @@ def add_args(p):
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+#: columns of the regressor per joint (10 inertial, rotor inertia, viscous, Coulomb, offset)
+PARAMETERS_PER_JOINT = 14
+
+
+def check_sizes(args):
+    """Every size option within its bound (docs/cli.md, "Bounds"), before anything is allocated."""
+    check_finite_option(args.period, "--period", 0, MAX_PERIOD, low_open=True)
+    check_finite_option(args.rate, "--rate", 0, MAX_RATE, low_open=True)
+    check_finite_option(args.max_acceleration, "--max-acceleration", 0, 1e6, low_open=True)
+    check_finite_option(args.max_velocity, "--max-velocity", 0, 1e6, low_open=True)
+    for name, high in (("harmonics", MAX_HARMONICS), ("starts", MAX_STARTS)):
+        value = getattr(args, name)
+        if not 1 <= value <= high:
+            raise UserError(f"--{name} {value}: must be from 1 to {high} (docs/cli.md, 'Bounds')")
+    if args.samples is not None and not 2 <= args.samples <= MAX_EXCITE_SAMPLES:
+        raise UserError(f"--samples {args.samples}: must be from 2 to {MAX_EXCITE_SAMPLES} (docs/cli.md, 'Bounds')")
+    if not 0 <= args.seed <= MAX_SEED:
+        raise UserError(f"--seed {args.seed}: must be from 0 to 2^63 - 1")
+    rows = round(args.period * args.rate)
+    if rows > MAX_TRAJECTORY_ROWS:
+        raise UserError(f"--period x --rate: {args.period:g} s at {args.rate:g} Hz is {rows} samples; at most "
+                        f"{MAX_TRAJECTORY_ROWS} (docs/cli.md, 'Bounds'): lower --rate")
+    need = max(MIN_ROWS, 2 * args.harmonics + 1)
+    if rows < need:
+        raise UserError(f"--period x --rate: {args.period:g} s at {args.rate:g} Hz is {rows} sample"
+                        f"{'' if rows == 1 else 's'} per period; {args.harmonics} harmonics need at least {need} "
+                        f"(the rate above twice the highest harmonic's frequency): raise --rate or --period")
+
+
 def run(args) -> int:
     from ..identification.data import write_csv
     from ..identification.excitation import excite
     if not args.out.lower().endswith(".csv"):
         raise UserError(f"--out {args.out!r}: the trajectory is a CSV file (name it .csv)")
     check_output_file(args.out, kind="excite", force=args.force)
-    for name in ("harmonics", "starts"):
-        if getattr(args, name) < 1:
-            raise UserError(f"--{name}: must be at least 1")
-    for name in ("period", "rate", "max_acceleration"):
-        if not getattr(args, name) > 0:
-            raise UserError(f"--{name.replace('_', '-')}: must be positive")
-    if args.max_velocity is not None and not args.max_velocity > 0:
-        raise UserError("--max-velocity: must be positive")
-    if args.samples is not None and args.samples < 2:
-        raise UserError("--samples: must be at least 2")
-    if args.period * args.rate > 1e7:
-        raise UserError("--period x --rate: more than 10 million samples; lower --rate")
+    check_sizes(args)
     robot = apply_params(load_robot(args), args.param)
+    rows = round(args.period * args.rate)
+    if rows * robot.n * PARAMETERS_PER_JOINT * robot.n > MAX_REGRESSOR_ENTRIES:
+        raise UserError(f"--period x --rate: {rows} samples of {robot.n} joints make a regressor of more than "
+                        f"{MAX_REGRESSOR_ENTRIES:.0e} entries (its condition number is computed over all); "
+                        f"lower --rate or --period (docs/cli.md, 'Bounds')")
     ex = excite(robot, harmonics=args.harmonics, period=args.period, rate=args.rate, seed=args.seed,
                 starts=args.starts, samples=args.samples, max_velocity=args.max_velocity,
                 max_acceleration=args.max_acceleration, friction=not args.no_friction, rotor=not args.no_rotor)
@@ -58,7 +95,9 @@ def run(args) -> int:
                     "period": ex.period, "rate": args.rate, "out": args.out,
                     "coefficients": ex.coefficients.T.tolist()}, "the excitation trajectory")
     else:
-        print(f"{robot.name}: cond(Y_b) = {ex.cond:.4g} (unit-norm columns) over {len(t)} samples; "
+        cond = f"{ex.cond:.4g}" if math.isfinite(ex.cond) else \
+            "infinite (the trajectory does not excite every base parameter: more --harmonics or --samples)"
+        print(f"{robot.name}: cond(Y_b) = {cond} (unit-norm columns) over {len(t)} samples; "
               f"{ex.harmonics} harmonics, period {ex.period:g} s")
         print(f"wrote {args.out}")
     return 0

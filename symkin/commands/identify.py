@@ -6,7 +6,12 @@ import os
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, print_json, write_output
+from ..cli import (UserError, add_robot_args, apply_params, check_output_file, load_robot, number_option, print_json,
+                   write_output)
+from ..limits import MAX_REGRESSOR_ENTRIES
+
+#: columns of the regressor per joint (10 inertial, rotor inertia, viscous, Coulomb, offset)
+PARAMETERS_PER_JOINT = 14
 
 
 def add_args(p):
@@ -16,7 +21,7 @@ def add_args(p):
     p.add_argument("--method", default="ls", choices=("ls", "wls", "physical"),
                    help="ls: least squares on the base parameters (default); wls: weighted by each joint's "
                         "residual variance; physical: physically consistent standard parameters (IPOPT)")
-    p.add_argument("--cutoff", type=float, default=None, metavar="HZ",
+    p.add_argument("--cutoff", type=number_option, default=None, metavar="HZ",
                    help="low-pass cut-off for estimating qd, qdd when the CSV has none (default: 10 Hz, "
                         "at most a fifth of the sampling rate)")
     p.add_argument("--out", default=None, metavar="FILE",
@@ -53,8 +58,19 @@ def run(args) -> int:
         raise UserError(f"{args.data}: no such file")
     samples = read_csv(args.data, robot.n, args.cutoff)
     method = args.method
-    fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
-                   standard=bool(args.out))
+    columns = PARAMETERS_PER_JOINT * robot.n
+    if samples.N * robot.n * columns > MAX_REGRESSOR_ENTRIES:
+        raise UserError(f"{args.data}: {samples.N} samples of {robot.n} joints make a regressor of more than "
+                        f"{MAX_REGRESSOR_ENTRIES:.0e} entries; subsample the file (docs/cli.md, 'Bounds')")
+    try:
+        fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
+                       standard=bool(args.out))
+    except np.linalg.LinAlgError as exc:
+        raise UserError(f"{args.data}: the least-squares problem cannot be solved with these samples ({exc}); "
+                        f"check the units and the magnitudes") from None
+    if not _finite(fit):
+        raise UserError(f"{args.data}: the fit is not finite (an overflow: check the units and the magnitudes of "
+                        f"the samples); nothing written")
     note = f"{method} fit of {os.path.basename(args.data)} ({samples.N} samples)"
     if args.out:
         write_output(args.out, "identify", lambda tmp: output.write_model(robot, fit.standard, tmp, note,
@@ -81,20 +97,41 @@ def run(args) -> int:
     return 0
 
 
+def _finite(fit) -> bool:
+    """The estimates, their standard deviations where defined, the residuals and cond are finite numbers."""
+    values = [fit.theta, fit.residual_rms] + ([fit.standard] if fit.standard is not None else [])
+    try:
+        return all(np.all(np.isfinite(np.asarray(v, float))) for v in values)
+    except (TypeError, ValueError):
+        return False
+
+
+def _g(x, spec, missing="n/a") -> str:
+    """``format(x, spec)``, or ``missing`` (padded alike) for a value that is not finite: no inf/nan printed."""
+    try:
+        ok = np.isfinite(float(x))
+    except (TypeError, ValueError):
+        ok = False
+    if ok:
+        return format(float(x), spec)
+    width = "".join(ch for ch in spec.split(".")[0] if ch.isdigit())
+    return missing.rjust(int(width)) if width else missing
+
+
 def report(robot, fit, samples) -> str:
     """The text report: the estimates with their standard deviations, the residuals, cond(Y_b)."""
     rates = (f"qd, qdd estimated ({samples.cutoff:g} Hz zero-phase low-pass, central differences)"
              if samples.estimated else "qd, qdd from the file")
     lines = [f"{robot.name}: {fit.method} on {fit.samples} samples, {rates}",
-             f"{len(fit.names)} base parameters; cond(Y_b) = {fit.cond:.4g} with unit-norm columns "
-             f"({fit.cond_raw:.4g} as is)", ""]
+             f"{len(fit.names)} base parameters; cond(Y_b) = {_g(fit.cond, '.4g', 'infinite')} with unit-norm "
+             f"columns ({_g(fit.cond_raw, '.4g', 'infinite')} as is)", ""]
     width = max(len(nm) for nm in fit.names + ["parameter"])
     lines.append(f"  {'parameter':<{width}}  {'value':>13}  {'std':>11}  {'rel std':>9}")
     for nm, v, s, r in zip(fit.names, fit.theta, fit.std, fit.rel_std):
-        rs = f"{r:8.2f}%" if np.isfinite(r) else "      inf"
-        lines.append(f"  {nm:<{width}}  {v:13.6g}  {s:11.3g}  {rs:>9}")
+        rs = f"{r:8.2f}%" if np.isfinite(r) else "n/a"
+        lines.append(f"  {nm:<{width}}  {_g(v, '13.6g')}  {_g(s, '11.3g')}  {rs:>9}")
     lines.append("")
-    lines.append("residual RMS per joint: " + ", ".join(f"{nm} {x:.4g}" for nm, x in
+    lines.append("residual RMS per joint: " + ", ".join(f"{nm} {_g(x, '.4g')}" for nm, x in
                                                         zip(robot.joint_names, fit.residual_rms)))
     if fit.standard is not None and fit.method == "physical":
         lines.append(f"physically consistent standard parameters: {len(fit.standard)} (in --json and --out); "

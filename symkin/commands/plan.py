@@ -11,8 +11,9 @@ import sys
 
 import numpy as np
 
-from ..cli import (UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, print_json,
-                   write_output)
+from ..cli import (UserError, add_robot_args, apply_params, check_output_file, integer_option, load_robot,
+                   number_option, parse_numbers, print_json, write_output)
+from ..limits import MAX_ANGLE, MAX_INTERVALS, MAX_PERIOD, MAX_POSITION, MAX_SUBSTEPS
 
 
 def add_args(p):
@@ -25,20 +26,23 @@ def add_args(p):
     p.add_argument("--from-qd", metavar="QD0", help="start velocity (default 0)")
     p.add_argument("--to-qd", metavar="QD1", help="goal velocity (default 0)")
     when = p.add_mutually_exclusive_group()
-    when.add_argument("--duration", type=float, metavar="T",
-                      help="duration [s] (default: long enough for the velocity limits, at least 1 s)")
+    when.add_argument("--duration", type=number_option, metavar="T",
+                      help=f"duration [s] (default: long enough for the velocity limits, at least 1 s; at most "
+                           f"{MAX_PERIOD:g})")
     when.add_argument("--min-time", action="store_true", help="minimise the duration instead of the torques")
-    p.add_argument("--intervals", type=int, default=50, metavar="N",
-                   help="shooting intervals, torques held on each (default 50; N + 1 samples)")
-    p.add_argument("--substeps", type=int, default=1, metavar="S", help="RK4 steps per interval (default 1)")
-    p.add_argument("--acceleration-weight", type=float, default=1e-2, metavar="W",
+    p.add_argument("--intervals", type=integer_option, default=50, metavar="N",
+                   help=f"shooting intervals, torques held on each (default 50; N + 1 samples; at most {MAX_INTERVALS})")
+    p.add_argument("--substeps", type=integer_option, default=1, metavar="S",
+                   help=f"RK4 steps per interval (default 1; at most {MAX_SUBSTEPS})")
+    p.add_argument("--acceleration-weight", type=number_option, default=1e-2, metavar="W",
                    help="minimum torque: add W * integral |qdd|^2 to the cost (default 1e-2)")
     p.add_argument("--no-friction", action="store_true", help="plan with the rigid-body dynamics alone")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="give a parameter without a value in the spec a value (repeatable)")
     p.add_argument("--backend", default="auto", choices=["auto", "c", "casadi"],
                    help="dynamics as compiled C (cached) or in CasADi (default auto: C when a compiler is found)")
-    p.add_argument("--max-iterations", type=int, default=1000, metavar="K", help="IPOPT iterations (default 1000)")
+    p.add_argument("--max-iterations", type=integer_option, default=1000, metavar="K",
+                   help="IPOPT iterations (default 1000)")
     p.add_argument("--out", metavar="traj.csv", help="write the samples: t, q_i, qd_i, tau_i (1-based)")
     p.add_argument("--plot", metavar="traj.png", help="plot q, qd, tau against t with the limits")
     p.add_argument("--force", action="store_true",
@@ -55,6 +59,9 @@ def _goal_pose(text):
         raise UserError(f"--pose needs 6 numbers X,Y,Z,ROLL,PITCH,YAW, got {len(v)}")
     if not all(np.isfinite(v)):
         raise UserError("--pose contains a value that is not a finite number")
+    if max(abs(x) for x in v[:3]) > MAX_POSITION or max(abs(x) for x in v[3:]) > MAX_ANGLE:
+        raise UserError(f"--pose: the position must be within {MAX_POSITION:g} m and the angles within "
+                        f"{MAX_ANGLE:g} rad (docs/cli.md, 'Bounds')")
     return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
 
 

@@ -14,16 +14,31 @@ from __future__ import annotations
 
 import csv
 import math
+import os
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from ..errors import InputError
+from ..limits import MAX_DATA_BYTES, MAX_DATA_ROWS, MAX_DATA_VALUE, MAX_HEADER_CHARS, MIN_TIME_STEP
+
+#: a number as urdfdom reads one: ASCII decimal, optional sign, fraction and exponent (no ``1_0``,
+#: no ``0x1F``, no fullwidth or Arabic-Indic digits, no ``inf``/``nan``)
+NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+#: the bytes a data row may hold (the fast path parses only files made of these)
+_PLAIN = re.compile(rb"[0-9eE.+\-,\s]*")
 
 #: samples dropped at each end after estimating the rates
 EDGE = 5
 #: the default cut-off, Hz (at most a fifth of the sampling rate)
 CUTOFF = 10.0
+#: the lowest cut-off, as a fraction of the sampling rate (below it Butterworth's design is singular)
+MIN_CUTOFF = 1e-6
+
+
+def _brief(text, limit=40):
+    return repr(text) if len(text) <= limit else repr(text[:limit]) + "..."
 
 
 @dataclass
@@ -45,10 +60,14 @@ class Samples:
 def read_csv(path, n: int, cutoff: float | None = None, name: str | None = None) -> Samples:
     """Read and check ``path`` for a robot with ``n`` joints; estimate the rates when absent."""
     where = name or str(path)
+    _check_size(path, where)
     try:
         with open(path, newline="", encoding="utf-8") as fh:
-            first = next(csv.reader(fh), None)
-    except (OSError, UnicodeDecodeError) as exc:
+            line = fh.readline(MAX_HEADER_CHARS + 1)
+        if len(line) > MAX_HEADER_CHARS:
+            raise InputError(f"{where}: the header row is longer than {MAX_HEADER_CHARS} characters")
+        first = next(csv.reader([line]), None)
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
         raise InputError(f"{where}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
     if not first:
         raise InputError(f"{where}: the file is empty (it needs a header row: t, q_1..q_{n}, tau_1..tau_{n})")
@@ -77,9 +96,38 @@ def read_csv(path, n: int, cutoff: float | None = None, name: str | None = None)
     return _samples(data, n, rates, cutoff, where)
 
 
+def _check_size(path, where):
+    """At most :data:`MAX_DATA_BYTES` bytes and :data:`MAX_DATA_ROWS` rows, counted before parsing."""
+    try:
+        size = os.path.getsize(path)
+    except OSError as exc:
+        raise InputError(f"{where}: cannot read: {exc.strerror or exc}") from None
+    if size > MAX_DATA_BYTES:
+        raise InputError(f"{where}: {size} bytes; identify reads at most {MAX_DATA_BYTES // 1_000_000} MB "
+                         f"(docs/cli.md, 'Bounds')")
+    rows = -1
+    last = b"\n"
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            rows += block.count(b"\n")
+            last = block[-1:]
+            if rows > MAX_DATA_ROWS:
+                raise InputError(f"{where}: more than {MAX_DATA_ROWS} data rows; identify reads at most "
+                                 f"{MAX_DATA_ROWS} (docs/cli.md, 'Bounds'): subsample the file")
+    if last != b"\n":
+        rows += 1
+    if rows > MAX_DATA_ROWS:
+        raise InputError(f"{where}: more than {MAX_DATA_ROWS} data rows; identify reads at most "
+                         f"{MAX_DATA_ROWS} (docs/cli.md, 'Bounds'): subsample the file")
+
+
 def _fast(path, idx, width):
     """The columns ``idx`` by NumPy's parser, or ``None`` when a row is short, a value is not a
-    number or not finite (the slow path then names it)."""
+    number as written in decimal, or not finite (the slow path then names it)."""
+    with open(path, "rb") as fh:
+        fh.readline()
+        if not _PLAIN.fullmatch(fh.read()):
+            return None
     try:
         with open(path, encoding="utf-8") as fh:
             data = np.loadtxt(fh, delimiter=",", skiprows=1, ndmin=2)
@@ -87,14 +135,18 @@ def _fast(path, idx, width):
         return None
     if data.size == 0:
         return np.empty((0, len(idx)))
-    if data.shape[1] != width or not np.all(np.isfinite(data[:, idx])):
+    if data.shape[1] != width or not np.all(np.isfinite(data[:, idx])) or \
+            np.any(np.abs(data[:, idx]) > MAX_DATA_VALUE):
         return None
     return data[:, idx]
 
 
 def _slow(path, where, header, names, idx):
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows = list(csv.reader(fh))
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except (UnicodeDecodeError, csv.Error) as exc:
+        raise InputError(f"{where}: cannot read: {exc}") from None
     data = np.empty((len(rows) - 1, len(names)))
     for r, row in enumerate(rows[1:]):
         line = r + 2
@@ -102,13 +154,13 @@ def _slow(path, where, header, names, idx):
             raise InputError(f"{where} line {line}: {len(row)} values, the header has {len(header)} columns")
         for k, (c, j) in enumerate(zip(names, idx)):
             text = row[j].strip()
-            try:
-                v = float(text)
-            except ValueError:
-                raise InputError(f"{where} line {line}, column {c}: {text!r} is not a number") from None
-            if not math.isfinite(v):
-                raise InputError(f"{where} line {line}, column {c}: {text} is not a finite number "
-                                 f"(remove or fill that row)")
+            if not NUMBER.fullmatch(text):
+                raise InputError(f"{where} line {line}, column {c}: {_brief(text)} is not a number (ASCII "
+                                 f"decimal digits, '.', an optional exponent)")
+            v = float(text)
+            if not math.isfinite(v) or abs(v) > MAX_DATA_VALUE:
+                raise InputError(f"{where} line {line}, column {c}: {_brief(text)} is beyond {MAX_DATA_VALUE:g} "
+                                 f"in magnitude (docs/cli.md, 'Bounds'; SI units)")
             data[r, k] = v
     return data
 
@@ -118,6 +170,10 @@ def _samples(data, n, rates, cutoff, where):
     if len(t) >= 2 and np.any(np.diff(t) <= 0):
         k = int(np.argmax(np.diff(t) <= 0))
         raise InputError(f"{where} line {k + 3}: t = {t[k + 1]:g} does not increase (previous {t[k]:g})")
+    if len(t) >= 2 and np.any(np.diff(t) < MIN_TIME_STEP):
+        k = int(np.argmax(np.diff(t) < MIN_TIME_STEP))
+        raise InputError(f"{where} line {k + 3}: the time step {t[k + 1] - t[k]:g} s is below {MIN_TIME_STEP:g} s "
+                         f"(docs/cli.md, 'Bounds')")
     q, tau = data[:, 1:1 + n], data[:, 1 + n:1 + 2 * n]
     if rates["qd"] and rates["qdd"]:
         return Samples(t, q, data[:, 1 + 2 * n:1 + 3 * n], data[:, 1 + 3 * n:1 + 4 * n], tau)
@@ -153,11 +209,15 @@ def estimate_rates(t, q, tau, cutoff=None, where="data") -> Samples:
                          f"estimating qd and qdd needs a fixed rate (or give qd_i and qdd_i columns)")
     fs = 1.0 / h
     cutoff = min(CUTOFF, fs / 5) if cutoff is None else float(cutoff)
-    if not 0 < cutoff < fs / 2:
-        raise InputError(f"--cutoff {cutoff:g} Hz: must be above 0 and below half the sampling rate ({fs / 2:g} Hz)")
-    sos = butter(4, cutoff, fs=fs, output="sos")
-    qf = sosfiltfilt(sos, q, axis=0)
-    tf = sosfiltfilt(sos, tau, axis=0)
+    if not MIN_CUTOFF * fs <= cutoff < fs / 2:
+        raise InputError(f"--cutoff {cutoff:g} Hz: must be from {MIN_CUTOFF * fs:g} Hz (a millionth of the sampling "
+                         f"rate) to below half the sampling rate ({fs / 2:g} Hz)")
+    try:
+        sos = butter(4, cutoff, fs=fs, output="sos")
+        qf = sosfiltfilt(sos, q, axis=0)
+        tf = sosfiltfilt(sos, tau, axis=0)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        raise InputError(f"--cutoff {cutoff:g} Hz: the low-pass filter cannot be built at this rate ({exc})") from None
     qd = np.gradient(qf, t, axis=0)
     qdd = np.gradient(qd, t, axis=0)
     s = slice(EDGE, N - EDGE)
@@ -173,6 +233,8 @@ def write_csv(path, t, columns: dict):
         header += [f"{name}_{i + 1}" for i in range(arr.shape[1])]
         blocks.append(arr)
     data = np.hstack(blocks)
+    if not np.all(np.isfinite(data)):
+        raise InputError("the samples to write are not all finite numbers")
     with open(path, "w", newline="", encoding="utf-8") as fh:
         w = csv.writer(fh)
         w.writerow(header)

@@ -31,6 +31,7 @@ from ..errors import SpecError, SpecWarning
 from ..model import Inertial
 from ..symbolic import number
 from .description import Description, JointDesc, LinkDesc
+from .mjcf_scan import check_mjcf
 from .tree_builder import build
 
 INSTALL = "pip install 'symkin[mujoco]'"
@@ -48,6 +49,7 @@ def compile_mjcf(path: str, text: str):
     """``mujoco.MjModel`` of the file; one :class:`SpecError` line for every problem."""
     if _FORBIDDEN.search(text):
         raise SpecError(f"{path}: DOCTYPE and ENTITY declarations are not accepted")
+    check_mjcf(path, text)                 # includes and body counts, before the compiler runs
     try:
         import mujoco
     except ImportError:

@@ -33,6 +33,7 @@ import numpy as np
 from .dynamics import point_functions
 from .trajectory import Trajectory
 from ..errors import InputError
+from ..limits import MAX_ANGLE, MAX_INTERVALS, MAX_ITERATIONS, MAX_PERIOD, MAX_PLAN_STEPS, MAX_SUBSTEPS
 
 #: IPOPT statuses that count as solved
 SOLVED = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
@@ -60,6 +61,9 @@ def _state(value, n, what):
         raise InputError(f"{what} has {v.shape[0]} values; the robot has {n} joints")
     if not np.all(np.isfinite(v)):
         raise InputError(f"{what} contains a value that is not a finite number")
+    if np.any(np.abs(v) > MAX_ANGLE):
+        raise InputError(f"{what}: {np.max(np.abs(v)):g} is beyond {MAX_ANGLE:g} in magnitude (rad, m, rad/s or "
+                         f"m/s; docs/cli.md, 'Bounds')")
     return v
 
 
@@ -314,14 +318,19 @@ def plan(robot, start, goal=None, *, pose=None, duration=None, min_time=False, i
     qd1 = np.zeros(n) if goal_qd is None else _state(goal_qd, n, "--to-qd")
     _within(robot, qd0, -vel, vel, "--from-qd", "velocity limits")
     _within(robot, qd1, -vel, vel, "--to-qd", "velocity limits")
-    if not (isinstance(intervals, (int, np.integer)) and intervals >= 1):
-        raise InputError(f"--intervals must be a positive integer, got {intervals!r}")
-    if not (isinstance(substeps, (int, np.integer)) and substeps >= 1):
-        raise InputError(f"substeps must be a positive integer, got {substeps!r}")
-    if not (np.isfinite(acceleration_weight) and acceleration_weight >= 0):
-        raise InputError(f"the acceleration weight must be a number >= 0, got {acceleration_weight!r}")
-    if duration is not None and not (np.isfinite(duration) and duration > 0):
-        raise InputError(f"--duration must be a positive number of seconds, got {duration!r}")
+    if not (isinstance(intervals, (int, np.integer)) and 1 <= intervals <= MAX_INTERVALS):
+        raise InputError(f"--intervals must be an integer from 1 to {MAX_INTERVALS}, got {intervals!r}")
+    if not (isinstance(substeps, (int, np.integer)) and 1 <= substeps <= MAX_SUBSTEPS):
+        raise InputError(f"--substeps must be an integer from 1 to {MAX_SUBSTEPS}, got {substeps!r}")
+    if intervals * substeps > MAX_PLAN_STEPS:
+        raise InputError(f"--intervals x --substeps = {intervals * substeps}: at most {MAX_PLAN_STEPS} integration "
+                         f"steps (docs/cli.md, 'Bounds')")
+    if not (isinstance(max_iterations, (int, np.integer)) and 1 <= max_iterations <= MAX_ITERATIONS):
+        raise InputError(f"--max-iterations must be an integer from 1 to {MAX_ITERATIONS}, got {max_iterations!r}")
+    if not (np.isfinite(acceleration_weight) and 0 <= acceleration_weight <= 1e6):
+        raise InputError(f"the acceleration weight must be a number from 0 to 1e6, got {acceleration_weight!r}")
+    if duration is not None and not (np.isfinite(duration) and 0 < duration <= MAX_PERIOD):
+        raise InputError(f"--duration must be a positive number of seconds, at most {MAX_PERIOD:g}, got {duration!r}")
     q1 = None if goal is None else _state(goal, n, "--to")
     if q1 is not None:
         _within(robot, q1, lo, hi, "--to")
@@ -335,6 +344,8 @@ def plan(robot, start, goal=None, *, pose=None, duration=None, min_time=False, i
         raise InputError("give the goal: --to Q1 or --pose X,Y,Z,ROLL,PITCH,YAW")
     N = int(intervals)
     T0 = float(duration) if duration is not None else default_duration(q1 - q0, vel)
+    if not (math.isfinite(T0) and 0 < T0 <= MAX_PERIOD):
+        raise InputError(f"the duration the velocity limits need, {T0:g} s, is beyond {MAX_PERIOD:g} s; give --duration")
 
     key = _solver_key(N, int(substeps), min_time, T_goal is not None, friction, backend, acceleration_weight,
                       max_iterations, tolerance, solver_options)

@@ -25,6 +25,8 @@ from pathlib import Path
 
 MANIFEST = ".symkin-manifest.json"
 FORMAT = "symkin-manifest/1"
+#: a manifest symkin writes lists file names and hashes; anything larger is not one of its own
+MAX_MANIFEST_BYTES = 16 << 20
 
 
 class ManifestError(ValueError):
@@ -94,10 +96,13 @@ class Manifest:
             return cls(directory)
         if not stat.S_ISREG(st.st_mode):
             raise ManifestError(f"{path} is not a regular file")
+        if st.st_size > MAX_MANIFEST_BYTES:
+            raise ManifestError(f"{path} is not a symkin manifest (larger than {MAX_MANIFEST_BYTES >> 20} MB)")
         try:
             data = json.loads(path.read_bytes().decode("utf-8"))
-        except (UnicodeDecodeError, ValueError) as exc:
-            raise ManifestError(f"{path} is not a symkin manifest ({exc})") from None
+        except (UnicodeDecodeError, ValueError, RecursionError) as exc:
+            what = "nested too deeply" if isinstance(exc, RecursionError) else " ".join(str(exc).split())[:120]
+            raise ManifestError(f"{path} is not a symkin manifest ({what})") from None
         if not isinstance(data, dict) or data.get("format") != FORMAT or not isinstance(data.get("files"), dict):
             raise ManifestError(f"{path} is not a symkin manifest (no \"format\": \"{FORMAT}\")")
         files = {}
