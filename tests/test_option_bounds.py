@@ -25,7 +25,7 @@ NOT_FINITE = re.compile(r"(?<![A-Za-z_])[-+]?(inf|nan|infinity)(?![A-Za-z_])", r
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--harmonics", "1000", "--period", "1", "--rate", "100"], "--harmonics 1000: must be from 1 to 50"),
+    (["--harmonics", "1000", "--period", "1", "--rate", "100"], "--harmonics 1000: must be at least 1 and at most 50"),
     (["--harmonics", "100000"], "--harmonics"),
     (["--samples", "100000000"], "--samples"),
     (["--period", "1e6", "--rate", "10"], "--period"),
@@ -110,7 +110,7 @@ def test_tiny_time_steps_and_cutoffs_are_refused(good, tmp_path, capsys):
 
 def test_a_huge_header_field_is_one_error(tmp_path, capsys):
     path = tmp_path / "wide.csv"
-    path.write_text("t," + "x" * 131072 + ",q_1,q_2,tau_1,tau_2\n0,0,0,0,0,0\n")
+    path.write_text("t," + "x" * 200000 + ",q_1,q_2,tau_1,tau_2\n0,0,0,0,0,0\n")
     assert "header" in _identify_error(capsys, str(path))
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from ..cli import (UserError, add_robot_args, apply_params, check_finite_option, check_output_file, integer_option,
+from ..cli import (UserError, add_robot_args, apply_params, check_output_file, integer_option,
                    load_robot, number_option, print_json, write_output)
 from ..limits import (MAX_EXCITE_SAMPLES, MAX_HARMONICS, MAX_PERIOD, MAX_REGRESSOR_ENTRIES, MAX_SEED, MAX_STARTS,
                       MAX_TRAJECTORY_ROWS)
@@ -49,16 +49,17 @@ PARAMETERS_PER_JOINT = 14
 
 def check_sizes(args):
     """Every size option within its bound (docs/cli.md, "Bounds"), before anything is allocated."""
-    check_finite_option(args.period, "--period", 0, MAX_PERIOD, low_open=True)
-    check_finite_option(args.rate, "--rate", 0, MAX_RATE, low_open=True)
-    check_finite_option(args.max_acceleration, "--max-acceleration", 0, 1e6, low_open=True)
-    check_finite_option(args.max_velocity, "--max-velocity", 0, 1e6, low_open=True)
-    for name, high in (("harmonics", MAX_HARMONICS), ("starts", MAX_STARTS)):
+    for option, value, high in (("--period", args.period, MAX_PERIOD), ("--rate", args.rate, MAX_RATE),
+                                ("--max-acceleration", args.max_acceleration, 1e6),
+                                ("--max-velocity", args.max_velocity, 1e6)):
+        if value is not None and not (math.isfinite(value) and 0 < value <= high):
+            raise UserError(f"--{option.lstrip('-')}: {value:g} must be positive and at most {high:g} "
+                            f"(docs/cli.md, 'Bounds')")
+    for name, low, high in (("harmonics", 1, MAX_HARMONICS), ("starts", 1, MAX_STARTS),
+                            ("samples", 2, MAX_EXCITE_SAMPLES)):
         value = getattr(args, name)
-        if not 1 <= value <= high:
-            raise UserError(f"--{name} {value}: must be from 1 to {high} (docs/cli.md, 'Bounds')")
-    if args.samples is not None and not 2 <= args.samples <= MAX_EXCITE_SAMPLES:
-        raise UserError(f"--samples {args.samples}: must be from 2 to {MAX_EXCITE_SAMPLES} (docs/cli.md, 'Bounds')")
+        if value is not None and not low <= value <= high:
+            raise UserError(f"--{name} {value}: must be at least {low} and at most {high} (docs/cli.md, 'Bounds')")
     if not 0 <= args.seed <= MAX_SEED:
         raise UserError(f"--seed {args.seed}: must be from 0 to 2^63 - 1")
     rows = round(args.period * args.rate)

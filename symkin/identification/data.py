@@ -154,6 +154,9 @@ def _slow(path, where, header, names, idx):
             raise InputError(f"{where} line {line}: {len(row)} values, the header has {len(header)} columns")
         for k, (c, j) in enumerate(zip(names, idx)):
             text = row[j].strip()
+            if re.fullmatch(r"[+-]?(inf|infinity|nan)", text, re.IGNORECASE):
+                raise InputError(f"{where} line {line}, column {c}: {text} is not a finite number "
+                                 f"(remove or fill that row)")
             if not NUMBER.fullmatch(text):
                 raise InputError(f"{where} line {line}, column {c}: {_brief(text)} is not a number (ASCII "
                                  f"decimal digits, '.', an optional exponent)")
