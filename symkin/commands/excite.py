@@ -92,7 +92,7 @@ def run(args) -> int:
     t, q, qd, qdd = ex.sample(args.rate)
     write_output(args.out, "excite", lambda tmp: write_csv(tmp, t, {"q": q, "qd": qd, "qdd": qdd}), force=args.force)
     if args.json:
-        print_json({"robot": robot.name, "cond": ex.cond, "samples": len(t), "harmonics": ex.harmonics,
+        print_json({"robot": robot.name, "cond": ex.cond if math.isfinite(ex.cond) else None, "samples": len(t), "harmonics": ex.harmonics,
                     "period": ex.period, "rate": args.rate, "out": args.out,
                     "coefficients": ex.coefficients.T.tolist()}, "the excitation trajectory")
     else:

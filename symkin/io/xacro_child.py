@@ -25,13 +25,19 @@ Protocol: one JSON object on stdin (``path``, ``mappings``, ``roots``, ``package
 """
 import json
 import os
-import resource
 import sys
+
+try:
+    import resource
+except ImportError:          # not POSIX: the wall-clock timeout of the parent remains
+    resource = None
 
 REFUSED = []
 
 
 def _limits(cfg):
+    if resource is None:
+        return
     cpu = int(cfg["cpu_s"])
     resource.setrlimit(resource.RLIMIT_CPU, (cpu, cpu + 1))
     resource.setrlimit(resource.RLIMIT_AS, (int(cfg["memory_bytes"]),) * 2)
