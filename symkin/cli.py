@@ -56,7 +56,13 @@ def add_robot_args(p, chain_options=True):
     p.add_argument("robot", metavar="ROBOT",
                    help="built-in name, .yaml/.yml spec, .urdf, .xacro/.urdf.xacro, or MJCF .xml file")
     if chain_options:
-        g = p.add_argument_group("description files (URDF, xacro, MJCF)")
+        g = p.add_argument_group(
+            "description files (URDF, xacro, MJCF)",
+            "A .xacro file is a program: symkin expands it in a separate sandbox process with an empty "
+            "environment (--xacro-env), reading only the xacro's own folder and --xacro-package folders, "
+            "never writing files or running commands, within 20 s CPU and 1 GiB; ${...} may hold "
+            "arithmetic, literals, property references and xacro's functions only (--trust-xacro: any "
+            "expression xacro allows, still sandboxed). See 'xacro files' in docs/spec.md.")
         g.add_argument("--base", default=None, help="the link the world frame is fixed to (default: the root)")
         g.add_argument("--tip", default=None, metavar="LINK[,LINK...]",
                        help="the tool frame(s) (default: every leaf, the whole tree)")
