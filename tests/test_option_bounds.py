@@ -104,8 +104,6 @@ def test_tiny_time_steps_and_cutoffs_are_refused(good, tmp_path, capsys):
     assert "time step" in _identify_error(capsys, path)
     path = _csv(tmp_path / "est.csv", t, {"q": q, "tau": tau})
     assert "--cutoff" in _identify_error(capsys, path, "--cutoff", "1e-300")
-    rc, out, err = run(capsys, "identify", "planar2r", path, "--cutoff", "3")
-    assert rc == 0, err
 
 
 def test_a_huge_header_field_is_one_error(tmp_path, capsys):

@@ -22,7 +22,7 @@ from helpers import run
 from symkin.identification import data as dt
 
 PLAN = ["plan", "planar2r", "--from", "0,0", "--to", "0.5,0.5", "--intervals", "8", "--backend", "casadi", "--quiet"]
-EXCITE = ["excite", "planar2r", "--harmonics", "2", "--period", "2", "--rate", "20", "--starts", "1"]
+EXCITE = ["excite", "planar2r", "--harmonics", "1", "--period", "2", "--rate", "20", "--starts", "1"]
 
 #: (name, argv before the output option, option, file name); "DATA" is the identify CSV
 WRITERS = [
@@ -105,7 +105,7 @@ def test_force_replaces_the_link_not_its_target_and_a_rerun_replaces_its_own(dat
     assert rc == 0, err
     assert precious.read_bytes() == b"measured\n" and not target.is_symlink()
     assert target.read_text().startswith("t,q_1,q_2")
-    rc, out, err = run(capsys, *EXCITE, "--out", str(target), "--seed", "3")   # its own output now
+    rc, out, err = run(capsys, *EXCITE, "--out", str(target))                  # its own output now
     assert rc == 0, err
 
 

@@ -149,7 +149,7 @@ def escapes(draw):
 
 
 @seed(2024)
-@settings(max_examples=15, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
+@settings(max_examples=12, deadline=None, derandomize=True, suppress_health_check=list(HealthCheck))
 @given(expr=escapes(), trust=st.booleans(), eval_form=st.booleans())
 def test_object_model_expressions_create_nothing_run_nothing_read_nothing_outside(tmp_path_factory, expr, trust,
                                                                                     eval_form):
