@@ -1,7 +1,7 @@
 """``export(robot, out_dir, ...)``: write (and build) the generated code of one robot.
 
 Steps: collect the CasADi functions (:mod:`.catalog`), render every file into memory
-(:mod:`.c`, :mod:`.python_module`, :mod:`.casadi_files`, templates in ``codegen/templates/``),
+(:mod:`.c`, :mod:`.python_module`, :mod:`.casadi_files`, templates in the top-level ``templates/``),
 then, as one transaction of :mod:`symkin.output` under an exclusive lock on ``out_dir``: write
 them into a temporary folder next to ``out_dir``, build the shared library there (``make``), and
 only then swap the files into ``out_dir``. Ownership is the folder's ``.symkin-manifest.json``
@@ -11,7 +11,6 @@ a file symkin did not write (or that changed since) is kept and reported, or rep
 """
 from __future__ import annotations
 
-import copy
 import shutil
 import subprocess
 import sys
@@ -31,6 +30,7 @@ from .casadi_files import render_casadi
 from .operations import count_operations
 from .python_module import python_context, render_python
 from .render import render
+from . import toolchain
 from .toolchain import checked_cflags, find_compiler
 
 TARGETS = ("c", "python", "casadi")
@@ -75,25 +75,12 @@ def _render(robot, targets, functions, name, precision="double"):
         raise UserError("--target: give at least one of c, python, casadi")
     _check_precision(precision, targets, functions)
     free = ", ".join(str(s) for s in robot.free_parameters)
-    if free and "ik" in functions:
-        raise UserError(f"cannot export ik: parameters without a value: {free}; give them with "
-                        "--param NAME=VALUE (the other functions keep them as their last input p)")
-    ik = None
-    if "ik" in functions:
-        ik = _ik_fragments(robot, name)
-        for needed in ("fk", "jacobian"):
+    fragments = {key: _fragment(robot, name, key, free) for key in functions if key in catalog.FRAGMENTS}
+    for key, texts in fragments.items():          # the functions a fragment calls join the export
+        for needed in catalog.FRAGMENTS[key].needs + tuple(texts.get("needs", ())):
             if needed not in functions:
                 functions.insert(0, needed)
-    ik_all = None
-    if "ik_all" in functions:
-        if free:
-            raise UserError(f"cannot export ik_all: parameters without a value: {free}; give them with "
-                            "--param NAME=VALUE")
-        from .ik_all import render_ik_all
-        ik_all = render_ik_all(robot, name)
-        for needed in ik_all["needs"]:
-            if needed not in functions:
-                functions.insert(0, needed)
+    ik, ik_all = fragments.get("ik"), fragments.get("ik_all")
     exported = catalog.collect(robot, functions, allow_params=bool(free))
     if not exported:
         raise UserError("--functions: nothing to export")
@@ -126,7 +113,7 @@ def _render(robot, targets, functions, name, precision="double"):
     operations = [(e.key, count_operations(e.c_function(e.key))) for e in exported]
     files["README.md"] = render("README.md.j2", "html", **dict(
         ctx, build_outputs=build_outputs, files=sorted(files), operations=operations,
-        function_keys=[e.key for e in exported] + (["ik"] if ik else []) + (["ik_all"] if ik_all else [])))
+        function_keys=[e.key for e in exported] + list(fragments)))
     return files, operations
 
 
@@ -144,20 +131,16 @@ def _check_precision(precision, targets, functions):
                         f"export them separately")
 
 
-def _ik_fragments(robot, name):
-    try:
-        from . import ik as ik_module
-    except ImportError:
-        raise UserError("--functions ik: code generation for ik is not available "
-                        "(symkin.codegen.ik is not installed)") from None
-    if name != robot.name:            # the fragment names its library after robot.name
-        robot = copy.copy(robot)
-        robot.name = name
-    frag = ik_module.render_ik_c(robot, f"{name}_")
-    missing = {"c", "h", "py"} - set(frag)
+def _fragment(robot, name, key, free):
+    """The texts of the catalog's fragment ``key`` (``ik``, ``ik_all``) for the export ``name``."""
+    if free:
+        raise UserError(f"cannot export {key}: parameters without a value: {free}; give them with "
+                        "--param NAME=VALUE (the other functions keep them as their last input p)")
+    texts = catalog.FRAGMENTS[key].render(robot, name)
+    missing = {"c", "h", "py"} - set(texts)
     if missing:
-        raise UserError(f"--functions ik: symkin.codegen.ik gave no {', '.join(sorted(missing))} fragment")
-    return {k: str(frag[k]).rstrip("\n") for k in ("c", "h", "py")}
+        raise UserError(f"--functions {key}: its renderer gave no {', '.join(sorted(missing))} part")
+    return texts
 
 
 def _ext_suffix():
@@ -165,19 +148,23 @@ def _ext_suffix():
 
 
 def export(robot, out_dir, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, name=None, build=True,
-           cflags=None, warn=None, force=False, wait=True, precision="double") -> ExportResult:
+           cflags=None, warn=None, force=False, wait=True, precision="double", portable=False) -> ExportResult:
     """Render, build (when ``build`` and a C compiler and make exist) and swap into ``out_dir``.
 
     ``force`` replaces files in ``out_dir`` that symkin did not write there; ``wait=False`` fails at
     once (UserError) when another symkin process is writing to ``out_dir``, instead of waiting.
+    ``portable`` builds every batch-kernel variant (AVX-512, AVX2, base) into the library instead of
+    this machine's alone (see the Makefile's ``BATCH_FLAGS``).
     """
     try:
-        return _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision)
+        return _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision,
+                       portable)
     except OSError as exc:
         raise UserError(f"--out {out_dir}: cannot write: {exc.strerror or exc}") from None
 
 
-def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision) -> ExportResult:
+def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force, wait, precision,
+            portable=False) -> ExportResult:
     warn = warn or (lambda msg: print(f"warning: {msg}", file=sys.stderr))
     name = check_name(name or robot.name)
     if cflags is not None:
@@ -195,7 +182,7 @@ def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force
             with open(tx.staging / fname, "w", encoding="utf-8", newline="\n") as fh:
                 fh.write(text)
         if build and f"{name}.c" in files:
-            _build(tx.staging, name, "python" in targets, cflags, result)
+            _build(tx.staging, name, "python" in targets, cflags, result, portable)
         for p in tx.staging.iterdir():
             if p.name.endswith(".o"):
                 p.unlink()
@@ -221,7 +208,7 @@ def clean(out_dir) -> list:
         raise UserError(f"--out {out_dir}: cannot clean: {exc.strerror or exc}") from None
 
 
-def _build(tmp, name, python, cflags, result):
+def _build(tmp, name, python, cflags, result, portable=False):
     cc = find_compiler()
     make = shutil.which("make")
     if cc is None or make is None:
@@ -232,12 +219,21 @@ def _build(tmp, name, python, cflags, result):
            f"PY_INCLUDE={sysconfig.get_paths()['include']}", f"EXT_SUFFIX={_ext_suffix()}"]
     if cflags is not None:
         cmd.append(f"CFLAGS={cflags}")       # checked by checked_cflags: no shell syntax
+    flags = toolchain.batch_flags(cc, portable)
+    if flags:
+        cmd.append(f"BATCH_FLAGS={flags}")   # this machine's vector kernels alone (docs/codegen.md)
     if python and not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
         cmd.remove("python")          # no Python headers: the module falls back to ctypes
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
+    sources = [p.name for p in tmp.iterdir() if p.suffix in (".c", ".h", ".inc") or p.name == "Makefile"]
+    key = toolchain.build_key(tmp, sources, cmd[1:])
+    cached = toolchain.restore_build(key, tmp)
+    if cached is None:
+        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
+        if proc.returncode != 0:
+            tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
+            raise UserError(f"building lib{name}.so failed ({' '.join(cmd[1:3])}...): " + " | ".join(tail))
     result.build_seconds = time.perf_counter() - t0
-    if proc.returncode != 0:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
-        raise UserError(f"building lib{name}.so failed ({' '.join(cmd[1:3])}...): " + " | ".join(tail))
     result.built = sorted(p.name for p in tmp.iterdir() if p.suffix in (".so", ".a") or p.name.endswith(_ext_suffix()))
+    if cached is None:
+        toolchain.store_build(key, tmp, result.built)
