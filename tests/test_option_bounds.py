@@ -194,3 +194,8 @@ def test_mjcf_include_errors_name_the_file_never_its_content(tmp_path, capsys):
         rc, out, err = run(capsys, "eval", str(model), "M", "--q", "0")
         msg = one_error(err)
         assert rc == 2 and ref in msg and "secret_root" not in err and "child_name" not in err, msg
+
+
+def test_check_seed_is_bounded_and_named(capsys):
+    rc, _, err = run(capsys, "check", "planar2r", "--seed", "-1")
+    assert rc == 2 and "--seed" in one_error(err)

@@ -4,14 +4,17 @@ Exit code 0 when every check passes, 1 when one fails (the table says which), 2 
 """
 from __future__ import annotations
 
-from ..cli import UserError, add_robot_args, apply_params, load_robot, print_json
+import math
+
+from ..cli import UserError, add_robot_args, apply_params, integer_option, load_robot, print_json
+from ..limits import MAX_SEED
 from ..printing import display_width
 
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("--samples", type=int, default=20, help="random states (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
+    p.add_argument("--samples", type=integer_option, default=20, help="random states (default 20)")
+    p.add_argument("--seed", type=integer_option, default=0, help="seed of the random states (default 0)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="give a parameter without a value in the spec a value (repeatable)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -21,6 +24,8 @@ def run(args) -> int:
     from ..checks import check_model, has_mass
     if args.samples < 1 or args.samples > 100000:
         raise UserError("--samples: must be between 1 and 100000")
+    if not 0 <= args.seed <= MAX_SEED:
+        raise UserError(f"--seed {args.seed}: must be from 0 to 2^63 - 1")
     robot = apply_params(load_robot(args), args.param)
     try:
         report = check_model(robot, samples=args.samples, seed=args.seed)
@@ -34,7 +39,8 @@ def run(args) -> int:
     for c in report.checks:
         verdict = "skipped" if c.skipped else "ok" if c.passed else "FAILED"
         name = c.name + " " * (width - display_width(c.name))
-        line = f"  {name}  {c.value:9.2e} {c.relation:>2} {c.bound:<7.0e}  {verdict}"
+        value = f"{c.value:9.2e}" if math.isfinite(c.value) else "not finite"
+        line = f"  {name}  {value:>9} {c.relation:>2} {c.bound:<7.0e}  {verdict}"
         print(line + (f"  ({c.detail})" if c.detail else ""))
     if not has_mass(robot):
         print("  (no link has mass or inertia: the dynamics checks do not apply)")
