@@ -6,15 +6,15 @@ from __future__ import annotations
 
 import math
 
-from ..cli import UserError, add_robot_args, apply_params, integer_option, load_robot, print_json
+from ..cli import UserError, add_robot_args, apply_params, load_robot, print_json
 from ..limits import MAX_SEED
 from ..printing import display_width
 
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("--samples", type=integer_option, default=20, help="random states (default 20)")
-    p.add_argument("--seed", type=integer_option, default=0, help="seed of the random states (default 0)")
+    p.add_argument("--samples", type=int, default=20, help="random states (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random states (default 0)")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="give a parameter without a value in the spec a value (repeatable)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
