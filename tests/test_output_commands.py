@@ -33,6 +33,7 @@ WRITERS = [
     ("plan --plot", PLAN, "--plot", "traj.png"),
     ("identify --out", ["identify", "planar2r", "DATA"], "--out", "model.yaml"),
     ("identify --plot", ["identify", "planar2r", "DATA"], "--plot", "fit.png"),
+    ("eval --input", ["eval", "planar2r", "tau", "--input", "DATA"], "--out", "values.csv"),
 ]
 IDS = [w[0] for w in WRITERS]
 

@@ -1,5 +1,6 @@
-"""``symkin identify ROBOT DATA.csv [--method ls|wls|physical] [--json] [--out FILE] [--plot PNG]``:
-the robot's dynamic parameters from measured joint positions and torques."""
+"""``symkin identify ROBOT DATA... [--method ls|wls|physical] [--json] [--out FILE] [--plot PNG]
+[--dask ADDRESS|local:N]``: the robot's dynamic parameters from measured joint positions and torques
+(one CSV in memory, or a log of many CSV/Parquet/NPZ files streamed)."""
 from __future__ import annotations
 
 import os
@@ -16,8 +17,16 @@ PARAMETERS_PER_JOINT = 14
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("data", metavar="DATA.csv",
-                   help="CSV with columns t, q_1..q_n, tau_1..tau_n (and optionally qd_*, qdd_*)")
+    p.add_argument("data", metavar="DATA", nargs="+",
+                   help="CSV with columns t, q_1..q_n, tau_1..tau_n (and optionally qd_*, qdd_*); or many "
+                        "files and globs (.csv, .parquet, .npz), streamed in chunks")
+    p.add_argument("--dask", default=None, metavar="ADDRESS|local:N",
+                   help="run the chunks as Dask tasks on the scheduler at ADDRESS, or on a local cluster of "
+                        "N workers (pip install 'symkin[dask]')")
+    p.add_argument("--chunk-rows", type=int, default=None, metavar="N",
+                   help="rows per chunk when streaming (default 65536; memory: about 30 N n doubles)")
+    p.add_argument("--progress", action="store_true",
+                   help="show rows, rows/s and the time left on stderr even when it is not a terminal")
     p.add_argument("--method", default="ls", choices=("ls", "wls", "physical"),
                    help="ls: least squares on the base parameters (default); wls: weighted by each joint's "
                         "residual variance; physical: physically consistent standard parameters (IPOPT)")
@@ -54,24 +63,43 @@ def run(args) -> int:
             raise UserError(f"--plot {args.plot!r}: the plot is a PNG file (name it .png)")
     if args.cutoff is not None and not args.cutoff > 0:
         raise UserError("--cutoff: must be a positive frequency in Hz")
-    if not os.path.isfile(args.data):
-        raise UserError(f"{args.data}: no such file")
-    samples = read_csv(args.data, robot.n, args.cutoff)
     method = args.method
-    columns = PARAMETERS_PER_JOINT * robot.n
-    if samples.N * robot.n * columns > MAX_REGRESSOR_ENTRIES:
-        raise UserError(f"{args.data}: {samples.N} samples of {robot.n} joints make a regressor of more than "
-                        f"{MAX_REGRESSOR_ENTRIES:.0e} entries; subsample the file (docs/cli.md, 'Bounds')")
-    try:
-        fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
-                       standard=bool(args.out))
-    except np.linalg.LinAlgError as exc:
-        raise UserError(f"{args.data}: the least-squares problem cannot be solved with these samples ({exc}); "
-                        f"check the units and the magnitudes") from None
+    if args.chunk_rows is not None and not args.chunk_rows >= 1:
+        raise UserError("--chunk-rows: must be a positive number of rows")
+    if streamed(args):
+        if args.plot:
+            raise UserError("--plot draws one file read in memory; a streamed log (several files, Parquet, "
+                            "NPZ, --dask or --chunk-rows) keeps no per-sample torques to plot")
+        from ..identification.stream import identify_log
+        from ..identification.logs import CHUNK
+        fit, samples = identify_log(robot, args.data, method, friction=not args.no_friction,
+                                    rotor=not args.no_rotor, standard=bool(args.out), cutoff=args.cutoff,
+                                    chunk=args.chunk_rows or CHUNK, dask=args.dask, progress=args.progress)
+        source = f"{len(samples.files)} files" if len(samples.files) > 1 else os.path.basename(samples.files[0])
+    else:
+        data = args.data[0]
+        if not os.path.isfile(data):
+            raise UserError(f"{data}: no such file")
+        samples = read_csv(data, robot.n, args.cutoff)
+        columns = PARAMETERS_PER_JOINT * robot.n
+        if samples.N * robot.n * columns > MAX_REGRESSOR_ENTRIES:
+            raise UserError(f"{data}: {samples.N} samples of {robot.n} joints make a regressor of more than "
+                            f"{MAX_REGRESSOR_ENTRIES:.0e} entries; subsample the file, or stream it with "
+                            f"--chunk-rows (docs/cli.md, 'Bounds')")
+        try:
+            fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
+                           standard=bool(args.out))
+        except np.linalg.LinAlgError as exc:
+            raise UserError(f"{data}: the least-squares problem cannot be solved with these samples ({exc}); "
+                            f"check the units and the magnitudes") from None
+        source = os.path.basename(data)
     if not _finite(fit):
-        raise UserError(f"{args.data}: the fit is not finite (an overflow: check the units and the magnitudes of "
+        raise UserError(f"{source}: the fit is not finite (an overflow: check the units and the magnitudes of "
                         f"the samples); nothing written")
-    note = f"{method} fit of {os.path.basename(args.data)} ({samples.N} samples)"
+    if args.out and fit.nonphysical:
+        from ..identification.feasible import refusal
+        raise UserError(refusal(fit))
+    note = f"{method} fit of {source} ({fit.samples} samples)"
     if args.out:
         write_output(args.out, "identify", lambda tmp: output.write_model(robot, fit.standard, tmp, note,
                                                                            kind=output.kind_of(args.out)),
@@ -84,6 +112,8 @@ def run(args) -> int:
     if args.json:
         out = {"robot": robot.name, **fit.as_dict(), "joints": robot.joint_names,
                "estimated_rates": samples.estimated, "cutoff": samples.cutoff}
+        if hasattr(samples, "files"):
+            out.update(files=samples.files, rows_per_second=samples.rows_per_s)
         if args.out:
             out["out"] = args.out
         if args.plot:
@@ -118,6 +148,14 @@ def _g(x, spec, missing="n/a") -> str:
     return missing.rjust(int(width)) if width else missing
 
 
+def streamed(args) -> bool:
+    """Whether ``identify`` streams (several files or globs, not a CSV, ``--dask``, ``--chunk-rows``)."""
+    import glob
+    d = args.data
+    return (len(d) > 1 or glob.has_magic(d[0]) or not d[0].lower().endswith(".csv") or args.dask is not None
+            or args.chunk_rows is not None)
+
+
 def report(robot, fit, samples) -> str:
     """The text report: the estimates with their standard deviations, the residuals, cond(Y_b)."""
     rates = (f"qd, qdd estimated ({samples.cutoff:g} Hz zero-phase low-pass, central differences)"
@@ -127,10 +165,21 @@ def report(robot, fit, samples) -> str:
              f"columns ({_g(fit.cond_raw, '.4g', 'infinite')} as is)", ""]
     width = max(len(nm) for nm in fit.names + ["parameter"])
     lines.append(f"  {'parameter':<{width}}  {'value':>13}  {'std':>11}  {'rel std':>9}")
-    for nm, v, s, r in zip(fit.names, fit.theta, fit.std, fit.rel_std):
+    bounds = fit.base_bound or [None] * len(fit.names)
+    for nm, v, s, r, bd in zip(fit.names, fit.theta, fit.std, fit.rel_std, bounds):
         rs = f"{r:8.2f}%" if np.isfinite(r) else "n/a"
-        lines.append(f"  {nm:<{width}}  {_g(v, '13.6g')}  {_g(s, '11.3g')}  {rs:>9}")
+        mark = {"at": "  at bound 0", "beyond": "  below bound 0 (not physical)"}.get(bd, "")
+        lines.append(f"  {nm:<{width}}  {_g(v, '13.6g')}  {_g(s, '11.3g')}  {rs:>9}{mark}")
     lines.append("")
+    if fit.moves:
+        shown = ", ".join(f"{m.name} {m.before:.4g} -> {m.after:.4g}" for m in fit.moves[:8])
+        lines.append(f"projected onto the physically feasible set ({len(fit.moves)} values, largest move "
+                     f"{max(m.moved for m in fit.moves):.3g}): {shown}{', ...' if len(fit.moves) > 8 else ''}")
+    if fit.standard is not None and fit.at_bound:
+        names = [nm for nm in fit.standard_names if nm in fit.at_bound]
+        lines.append(f"standard parameters at a bound ({len(names)}): {', '.join(names)}")
+    if fit.nonphysical:
+        lines.append("not physically consistent: " + "; ".join(fit.nonphysical))
     lines.append("residual RMS per joint: " + ", ".join(f"{nm} {_g(x, '.4g')}" for nm, x in
                                                         zip(robot.joint_names, fit.residual_rms)))
     if fit.standard is not None and fit.method == "physical":

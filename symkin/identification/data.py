@@ -113,12 +113,13 @@ def _check_size(path, where):
             last = block[-1:]
             if rows > MAX_DATA_ROWS:
                 raise InputError(f"{where}: more than {MAX_DATA_ROWS} data rows; identify reads at most "
-                                 f"{MAX_DATA_ROWS} (docs/cli.md, 'Bounds'): subsample the file")
+                                 f"{MAX_DATA_ROWS} in memory (docs/cli.md, 'Bounds'): stream it with --chunk-rows, or subsample it")
     if last != b"\n":
         rows += 1
     if rows > MAX_DATA_ROWS:
         raise InputError(f"{where}: more than {MAX_DATA_ROWS} data rows; identify reads at most "
-                         f"{MAX_DATA_ROWS} (docs/cli.md, 'Bounds'): subsample the file")
+                         f"{MAX_DATA_ROWS} in memory (docs/cli.md, 'Bounds'): stream it with --chunk-rows, "
+                         f"or subsample it")
 
 
 def _fast(path, idx, width):
