@@ -90,6 +90,11 @@ def run_batch(args) -> int:
     if given:
         raise UserError(f"--input reads the states from the files; {', '.join('--' + k for k in given)} "
                         f"do not apply")
+    import glob
+    import os
+    inputs = {os.path.abspath(f) for pattern in args.input for f in (glob.glob(pattern) or [pattern])}
+    if os.path.abspath(args.out) in inputs:
+        raise UserError(f"--out {args.out}: it is one of the input files; write the values elsewhere")
     check_output_file(args.out, kind="eval", force=args.force)
     if not args.out.lower().endswith((".parquet", ".pq", ".csv")):
         raise UserError(f"--out {args.out!r}: batch values are written as .parquet or .csv")
