@@ -1,6 +1,8 @@
 """``symkin.load``: a built-in name, a YAML spec, or a description file (URDF, xacro, MJCF) -> Robot."""
 from __future__ import annotations
 
+from ..floating import float_base
+
 from importlib import resources
 from pathlib import Path
 
@@ -30,7 +32,7 @@ def builtin_text(name: str) -> str:
 
 def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
          xacro_args: dict | None = None, xacro_env=(), xacro_packages: dict | None = None,
-         trust_xacro: bool = False):
+         trust_xacro: bool = False, floating_base: bool = False):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
@@ -41,8 +43,19 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``; a xacro is expanded in a sandbox process
     (docs/spec.md, "xacro files") that sees only the environment variables ``xacro_env`` names, reads
     only its own folder and the ``xacro_packages`` ``{name: folder}`` (``$(find name)``), and
-    evaluates only plain expressions unless ``trust_xacro``.
+    evaluates only plain expressions unless ``trust_xacro``. ``floating_base=True`` puts any robot on a
+    free-flyer joint (``q = [x, y, z, qx, qy, qz, qw, joints...]``, docs/conventions.md); for a
+    description file the ``base`` link is the floating body.
     """
+    xacro = dict(env=xacro_env, packages=xacro_packages, trust=trust_xacro)
+    robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, xacro)
+    if floating_base and not robot.floating:
+        robot = float_base(robot)
+    return robot
+
+
+def _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, xacro):
+    xacro_env, xacro_packages, trust_xacro = xacro["env"], xacro["packages"], xacro["trust"]
     from .spec import load_spec_text
     from .xacro_files import is_xacro, xacro_to_urdf
     text = str(robot)
@@ -55,7 +68,7 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
         if is_xacro(text):
             from .urdf import load_urdf_text
             urdf = xacro_to_urdf(text, xacro_args, env=xacro_env, packages=xacro_packages, trust=trust_xacro)
-            return load_urdf_text(urdf, origin=text, **model_options)
+            return load_urdf_text(urdf, origin=text, floating_base=floating_base, **model_options)
         _no_options(xacro_args=xacro_args, xacro_env=xacro_env, xacro_packages=xacro_packages,
                     trust_xacro=trust_xacro)
         try:
@@ -64,10 +77,10 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
             raise SpecError(f"{text}: cannot read: {exc}") from None
         if suffix == ".urdf" or (suffix == ".xml" and _root_tag(content) == "robot"):
             from .urdf import load_urdf_text
-            return load_urdf_text(content, origin=text, **model_options)
+            return load_urdf_text(content, origin=text, floating_base=floating_base, **model_options)
         if suffix == ".xml":
             from .mjcf import load_mjcf
-            return load_mjcf(text, content, **model_options)
+            return load_mjcf(text, content, floating_base=floating_base, **model_options)
         _no_options(**model_options)
         return load_spec_text(content, origin=text)
     if text in builtin_names():
