@@ -28,6 +28,7 @@ COMMANDS = {
     "check": "check the model's identities (R Rᵀ = I, J q̇ = d/dt FK, M SPD, Ṁ − 2C skew, ...) at random states",
     "excite": "an excitation trajectory for identification (Fourier series, minimum cond(Y_b))",
     "identify": "identify the dynamic parameters from measured positions and torques (CSV)",
+    "assemble": "close the loops of a parallel robot: every joint from the independent ones (Newton)",
 }
 
 
@@ -101,6 +102,14 @@ def add_robot_args(p, chain_options=True):
         g.add_argument("--trust-xacro", action="store_true",
                        help="allow any ${...} Python expression xacro allows (default: arithmetic, "
                             "literals, property references and xacro's functions only); the sandbox stays")
+    c = p.add_argument_group("closed loops and contacts")
+    c.add_argument("--actuated", default=None, metavar="JOINT[,JOINT...]",
+                   help="the actuated (independent) joints of a closed mechanism (default: the spec's "
+                        "actuated:, else a rank-revealing choice)")
+    c.add_argument("--ignore-constraints", action="store_true",
+                   help="leave the closed loops out (spec constraints:, MJCF <equality>): the open tree")
+    c.add_argument("--contact", action="append", default=[], metavar="FRAME[:point|pose]",
+                   help="hold FRAME on the world where it is at q = 0 (a point contact, or a pose); repeatable")
 
 
 def load_robot(args):
@@ -112,7 +121,9 @@ def load_robot(args):
                 xacro_env=tuple(getattr(args, "xacro_env", []) or ()),
                 xacro_packages=_assignments(getattr(args, "xacro_package", []), "--xacro-package") or None,
                 trust_xacro=getattr(args, "trust_xacro", False),
-                floating_base=getattr(args, "floating_base", False))
+                floating_base=getattr(args, "floating_base", False),
+                contacts=getattr(args, "contact", None) or None, actuated=getattr(args, "actuated", None),
+                ignore_constraints=getattr(args, "ignore_constraints", False))
 
 
 def _assignments(items, option, numeric=False):

@@ -34,13 +34,14 @@ from .expr import SpecError, parse_value
 from .yamlsafe import load_yaml
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
+from ..constraints.sources import spec_constraints
 
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = set(naming.RESERVED)
 TOP_KEYS = {"name", "convention", "parameters", "gravity", "base", "tool", "joints", "home",
-            "screw_frame", "description", "version"}
+            "screw_frame", "description", "version", "constraints", "actuated"}
 JOINT_KEYS = {"name", "type", "a", "alpha", "d", "theta", "limits", "velocity_limit", "effort_limit",
-              "link", "motor", "friction", "axis", "point", "pitch", "description"}
+              "link", "motor", "friction", "axis", "point", "pitch", "description", "parent"}
 DH_FIELDS = ("a", "alpha", "d", "theta")
 
 
@@ -284,6 +285,8 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
             pending = pending * fixed_T
             continue
         joint.name = jname
+        if "parent" in jd:                      # a tree: the joint hangs from an earlier joint's link (or the base)
+            joint.parent = _parent(jd["parent"], f, [j.name for j in joints], pending)
         joint.pre = pending * joint.pre
         pending = sp.eye(4)
         if link is not None:
@@ -304,7 +307,23 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
                   gravity=gravity, parameters=values)
     if floating:
         robot = float_base(robot, base_link)
-    return check_physical(robot)
+    robot = check_physical(robot)
+    if "constraints" in data or "actuated" in data:      # closed loops (symkin.constraints)
+        spec_constraints(robot, data.get("constraints") or [], data.get("actuated"), symbols)
+    return robot
+
+
+def _parent(value, f, earlier, pending):
+    """``parent: NAME`` (an earlier moving joint, whose link carries this one) or ``parent: base``."""
+    if pending != sp.eye(4):
+        raise SpecError(f"{f}.parent: a joint with a parent cannot follow a fixed row (put the offset in the "
+                        f"parent's rows or in this row)")
+    if value == "base":
+        return -1
+    if not isinstance(value, str) or value not in earlier:
+        raise SpecError(f"{f}.parent: {brief(value)} is not an earlier joint (joints so far: "
+                        f"{', '.join(earlier) or 'none'}) or base")
+    return earlier.index(value)
 
 
 def _base(value, symbols):
