@@ -168,6 +168,7 @@ def test_mujoco_testdata_model(capsys):
         d.qacc[:] = P @ a + free_bias(robot, q, v)
         out = np.zeros(m.nv)
         mujoco.mj_rne(m, d, 1, out)
+        out -= d.qfrc_gravcomp          # the head's gravcomp="0.5": symkin's g holds it, MuJoCo's passive forces
         mine = tau(q, v, a) - _armature(robot) * a
         assert np.abs(mine - P.T @ out).max() < 1e-9 * max(1.0, np.abs(out).max())
 

@@ -36,4 +36,8 @@ def torque(robot, chain, q):
     if P is None:
         return None
     E = chain.E
-    return E.jacobian(E.column([P]) if not hasattr(P, "shape") else P, E.as_column(q)).T
+    dq = E.jacobian(E.column([P]) if not hasattr(P, "shape") else P, E.as_column(q)).T
+    if getattr(robot, "nq", robot.n) == getattr(robot, "nv", robot.n):
+        return dq
+    from ..floating import tangent_map          # a multi-DoF joint: the derivative in the tangent space
+    return tangent_map(robot, q, E).T @ dq
