@@ -17,7 +17,8 @@ import warnings
 from .errors import UserError, brief  # noqa: F401  (symkin.cli.UserError)
 # the subcommands' shared helpers, importable from here as before
 from .commands.options import (add_robot_args, apply_params, check_finite_option, check_output_file,  # noqa: F401
-                               check_output_path, load_robot, parse_number, parse_numbers, print_json, writing)
+                               check_output_path, integer_option, load_robot, number_option, parse_number,
+                               parse_numbers, print_json, write_output, writing)
 
 COMMANDS = {
     "robots": "list the built-in robots: name, convention, dof",

@@ -150,7 +150,9 @@ def test_every_import_of_symkin_names_a_module_that_exists():
 #: Known debt, listed so that nothing else may add a cycle; each must still exist (shrink the list as
 #: they are moved) -- docs/architecture.md, "Known debt"
 KNOWN_UPWARD = {("symkin.constraints", "symkin.io"), ("symkin.constraints", "symkin.report"),
-                ("symkin.dynamics", "symkin.constraints")}
+                ("symkin.dynamics", "symkin.constraints"),
+                # the JAX/PyTorch targets (landed just before this check): a Robot method calls code generation
+                ("symkin.robot", "symkin.codegen")}
 KNOWN_PRIVATE = {"symkin.constraints.sources imports symkin.io.spec._keys",
                  "symkin.constraints.sources imports symkin.io.spec._mapping",
                  "symkin.constraints.sources imports symkin.io.spec._pose",

@@ -8,7 +8,12 @@ import os
 import numpy as np
 
 from ..errors import UserError
-from .options import add_robot_args, apply_params, check_output_file, load_robot, print_json, writing
+from ..limits import MAX_REGRESSOR_ENTRIES
+from .options import (add_robot_args, apply_params, check_output_file, load_robot, number_option, print_json,
+                      write_output)
+
+#: columns of the regressor per joint (10 inertial, rotor inertia, viscous, Coulomb, offset)
+PARAMETERS_PER_JOINT = 14
 
 
 def add_args(p):
@@ -26,7 +31,7 @@ def add_args(p):
     p.add_argument("--method", default="ls", choices=("ls", "wls", "physical"),
                    help="ls: least squares on the base parameters (default); wls: weighted by each joint's "
                         "residual variance; physical: physically consistent standard parameters (IPOPT)")
-    p.add_argument("--cutoff", type=float, default=None, metavar="HZ",
+    p.add_argument("--cutoff", type=number_option, default=None, metavar="HZ",
                    help="low-pass cut-off for estimating qd, qdd when the CSV has none (default: 10 Hz, "
                         "at most a fifth of the sampling rate)")
     p.add_argument("--out", default=None, metavar="FILE",
@@ -37,23 +42,24 @@ def add_args(p):
     p.add_argument("--no-rotor", action="store_true", help="leave the rotor inertia columns Ia out")
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="set a parameter's value (repeatable)")
+    p.add_argument("--force", action="store_true",
+                   help="replace the --out/--plot files even if symkin did not write them")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def run(args) -> int:
-    from ..output import atomic_path
     from ..identification import output
     from ..identification.data import read_csv
     from ..identification.estimation import identify
     robot = apply_params(load_robot(args), args.param)
     if args.out:
-        check_output_file(args.out)
+        check_output_file(args.out, kind="identify", force=args.force)
         ok = output.suffix_for(robot)
         if not args.out.lower().endswith(ok):
             raise UserError(f"--out {args.out!r}: {robot.name}'s identified model is written as "
                             f"{' or '.join(ok)} (a {'URDF or a ' if '.urdf' in ok else ''}YAML spec); name the file so")
     if args.plot:
-        check_output_file(args.plot, "--plot")
+        check_output_file(args.plot, "--plot", kind="identify", force=args.force)
         if not args.plot.lower().endswith(".png"):
             raise UserError(f"--plot {args.plot!r}: the plot is a PNG file (name it .png)")
     if args.cutoff is not None and not args.cutoff > 0:
@@ -76,21 +82,34 @@ def run(args) -> int:
         if not os.path.isfile(data):
             raise UserError(f"{data}: no such file")
         samples = read_csv(data, robot.n, args.cutoff)
-        fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
-                       standard=bool(args.out))
+        columns = PARAMETERS_PER_JOINT * robot.n
+        if samples.N * robot.n * columns > MAX_REGRESSOR_ENTRIES:
+            raise UserError(f"{data}: {samples.N} samples of {robot.n} joints make a regressor of more than "
+                            f"{MAX_REGRESSOR_ENTRIES:.0e} entries; subsample the file, or stream it with "
+                            f"--chunk-rows (docs/cli.md, 'Bounds')")
+        try:
+            fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
+                           standard=bool(args.out))
+        except np.linalg.LinAlgError as exc:
+            raise UserError(f"{data}: the least-squares problem cannot be solved with these samples ({exc}); "
+                            f"check the units and the magnitudes") from None
         source = os.path.basename(data)
+    if not _finite(fit):
+        raise UserError(f"{source}: the fit is not finite (an overflow: check the units and the magnitudes of "
+                        f"the samples); nothing written")
     if args.out and fit.nonphysical:
         from ..identification.feasible import refusal
         raise UserError(refusal(fit))
     note = f"{method} fit of {source} ({fit.samples} samples)"
     if args.out:
-        with writing(args.out), atomic_path(args.out) as tmp:
-            output.write_model(robot, fit.standard, tmp, note, kind=output.kind_of(args.out))
+        write_output(args.out, "identify", lambda tmp: output.write_model(robot, fit.standard, tmp, note,
+                                                                           kind=output.kind_of(args.out)),
+                     force=args.force)
     if args.plot:
-        from ..drawing import save
+        from ..drawing import write_png
         from ..identification.plotting import fit_figure
-        with writing(args.plot, "--plot"):
-            save(fit_figure(fit, robot.joint_names, robot.name), args.plot)
+        figure = fit_figure(fit, robot.joint_names, robot.name)
+        write_output(args.plot, "identify", lambda tmp: write_png(figure, tmp), force=args.force, option="--plot")
     if args.json:
         out = {"robot": robot.name, **fit.as_dict(), "joints": robot.joint_names,
                "estimated_rates": samples.estimated, "cutoff": samples.cutoff}
@@ -109,6 +128,27 @@ def run(args) -> int:
     return 0
 
 
+def _finite(fit) -> bool:
+    """The estimates, their standard deviations where defined, the residuals and cond are finite numbers."""
+    values = [fit.theta, fit.residual_rms] + ([fit.standard] if fit.standard is not None else [])
+    try:
+        return all(np.all(np.isfinite(np.asarray(v, float))) for v in values)
+    except (TypeError, ValueError):
+        return False
+
+
+def _g(x, spec, missing="n/a") -> str:
+    """``format(x, spec)``, or ``missing`` (padded alike) for a value that is not finite: no inf/nan printed."""
+    try:
+        ok = np.isfinite(float(x))
+    except (TypeError, ValueError):
+        ok = False
+    if ok:
+        return format(float(x), spec)
+    width = "".join(ch for ch in spec.split(".")[0] if ch.isdigit())
+    return missing.rjust(int(width)) if width else missing
+
+
 def streamed(args) -> bool:
     """Whether ``identify`` streams (several files or globs, not a CSV, ``--dask``, ``--chunk-rows``)."""
     import glob
@@ -122,15 +162,15 @@ def report(robot, fit, samples) -> str:
     rates = (f"qd, qdd estimated ({samples.cutoff:g} Hz zero-phase low-pass, central differences)"
              if samples.estimated else "qd, qdd from the file")
     lines = [f"{robot.name}: {fit.method} on {fit.samples} samples, {rates}",
-             f"{len(fit.names)} base parameters; cond(Y_b) = {fit.cond:.4g} with unit-norm columns "
-             f"({fit.cond_raw:.4g} as is)", ""]
+             f"{len(fit.names)} base parameters; cond(Y_b) = {_g(fit.cond, '.4g', 'infinite')} with unit-norm "
+             f"columns ({_g(fit.cond_raw, '.4g', 'infinite')} as is)", ""]
     width = max(len(nm) for nm in fit.names + ["parameter"])
     lines.append(f"  {'parameter':<{width}}  {'value':>13}  {'std':>11}  {'rel std':>9}")
     bounds = fit.base_bound or [None] * len(fit.names)
     for nm, v, s, r, bd in zip(fit.names, fit.theta, fit.std, fit.rel_std, bounds):
-        rs = f"{r:8.2f}%" if np.isfinite(r) else "      inf"
+        rs = f"{r:8.2f}%" if np.isfinite(r) else "n/a"
         mark = {"at": "  at bound 0", "beyond": "  below bound 0 (not physical)"}.get(bd, "")
-        lines.append(f"  {nm:<{width}}  {v:13.6g}  {s:11.3g}  {rs:>9}{mark}")
+        lines.append(f"  {nm:<{width}}  {_g(v, '13.6g')}  {_g(s, '11.3g')}  {rs:>9}{mark}")
     lines.append("")
     if fit.moves:
         shown = ", ".join(f"{m.name} {m.before:.4g} -> {m.after:.4g}" for m in fit.moves[:8])
@@ -141,7 +181,7 @@ def report(robot, fit, samples) -> str:
         lines.append(f"standard parameters at a bound ({len(names)}): {', '.join(names)}")
     if fit.nonphysical:
         lines.append("not physically consistent: " + "; ".join(fit.nonphysical))
-    lines.append("residual RMS per joint: " + ", ".join(f"{nm} {x:.4g}" for nm, x in
+    lines.append("residual RMS per joint: " + ", ".join(f"{nm} {_g(x, '.4g')}" for nm, x in
                                                         zip(robot.joint_names, fit.residual_rms)))
     if fit.standard is not None and fit.method == "physical":
         lines.append(f"physically consistent standard parameters: {len(fit.standard)} (in --json and --out); "

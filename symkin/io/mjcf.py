@@ -35,6 +35,7 @@ from ..model import Inertial
 from ..symbolic import number
 from .expr import read_decimal
 from .description import Description, JointDesc, LinkDesc
+from .mjcf_scan import check_mjcf
 from .tree_builder import build
 
 INSTALL = "pip install 'symkin[mujoco]'"
@@ -122,6 +123,7 @@ def compile_mjcf(path: str, text: str):
     if _FORBIDDEN.search(text):
         raise SpecError(f"{path}: DOCTYPE and ENTITY declarations are not accepted")
     check_numbers(text, path)
+    check_mjcf(path, text)                 # includes and body counts, before the compiler runs
     try:
         import mujoco
     except ImportError:
