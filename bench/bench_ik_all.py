@@ -31,7 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import symkin  # noqa: E402
 from symkin.codegen.export import export  # noqa: E402
-from symkin.codegen.toolchain import find_compiler  # noqa: E402
+from symkin.toolchain import find_compiler  # noqa: E402
 
 HARNESS = r"""
 #define _POSIX_C_SOURCE 199309L

@@ -12,10 +12,24 @@ from __future__ import annotations
 
 import importlib
 
-from . import _moved
+from . import compiled_ik as _compiled_ik_door
 from .version import __version__
 
-_moved.install()
+
+def _compiled_ik(robot):
+    from .codegen.ik import compiled_ik
+    return compiled_ik(robot)
+
+
+def _have_compiler() -> bool:
+    from .toolchain import find_compiler
+    return find_compiler() is not None
+
+
+# symkin.ik(robot, ..., backend="c") runs the C that code generation writes and builds: handed to the
+# IK solver here, where both are in reach (code generation depends on the IK package, not back)
+_compiled_ik_door.provide(_compiled_ik, _have_compiler)
+
 
 #: public name -> (module, attribute), imported when first asked for
 _LAZY = {

@@ -36,13 +36,14 @@ class BlockFunction:
 
     def __init__(self, f, tag, m=BLOCK):
         import casadi as ca
+        from .engines.casadi import bound_buffers
         x = f.sx_in()
         tag = re.sub(r"\W", "_", tag)
         y = f(*x)
         dense = ca.Function(f"{tag}_dense", x, [ca.densify(y if f.n_out() == 1 else y[0])])
         self.backend = "casadi"
         try:
-            from .codegen import compiled
+            from . import toolchain as compiled
             dense = compiled.compiled_functions([dense], tag)[0]
             self.backend = "c"
         except (RuntimeError, OSError):
@@ -50,13 +51,7 @@ class BlockFunction:
         self.m = m
         self.rows, self.cols = f.size1_out(0), f.size2_out(0)
         self.sizes = [f.size1_in(i) * f.size2_in(i) for i in range(f.n_in())]
-        F = dense.map(m, "serial")
-        self._buf, self._run = F.buffer()
-        self._ins = [np.zeros(F.nnz_in(i)) for i in range(F.n_in())]
-        self._out = np.zeros(F.nnz_out(0))
-        for i, a in enumerate(self._ins):
-            self._buf.set_arg(i, memoryview(a))
-        self._buf.set_res(0, memoryview(self._out))
+        (self._buf, self._run), self._ins, self._out = bound_buffers(dense.map(m, "serial"))
 
     def __call__(self, *args):
         k, m = len(args[0]), self.m
@@ -80,9 +75,9 @@ def block_function(robot, name, **opts):
 
 
 def _inputs(name):
-    from .functions import QUANTITIES
+    from .quantities import QUANTITIES
     if name not in QUANTITIES:
-        from .functions import evaluable
+        from .quantities import evaluable
         raise InputError(f"unknown quantity {name!r}; pick one of {', '.join(evaluable())}")
     ins = tuple(QUANTITIES[name].inputs)
     bad = [i for i in ins if i not in ("q", "qd", "qdd", "tau")]
@@ -106,8 +101,8 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
     (see the module docstring; an existing ``out`` is replaced only when it is an earlier output of
     ``symkin eval``, or with ``force``). ``dask`` (an address, ``local:N`` or a ``distributed.Client``):
     one task per file evaluates it on a worker; the client writes the files' values in order."""
-    from .functions import QUANTITIES
-    from .identification import logs
+    from .quantities import QUANTITIES
+    from . import logs
     ins = _inputs(name)
     if robot.free_parameters:
         names = ", ".join(map(str, robot.free_parameters))
@@ -143,7 +138,7 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
 
     def chunks():
         if dask is not None:
-            from .identification.cluster import map_tasks
+            from .cluster import map_tasks
             for part in map_tasks(robot, _file_values, [(name, opts, f, lay, len(ins), chunk) for f in files], dask):
                 yield from part
             return
@@ -158,7 +153,7 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
 
 def _file_values(robot, name, opts, path, lay, inputs, chunk):
     """``(t or None, values)`` per chunk of one file (a list: what a Dask task returns)."""
-    from .identification import logs
+    from . import logs
     F = block_function(robot, name, **opts)
     has_t = lay.names[0] == "t"
     out = []
@@ -201,8 +196,8 @@ def write_table(path, names, chunks, force=False) -> int:
                     np.savetxt(fh, block, delimiter=",", fmt="%.17g")
                     rows += len(block)
         else:
-            from .identification.logs import _pyarrow
-            _pyarrow("writing Parquet")
+            from .logs import require_pyarrow
+            require_pyarrow("writing Parquet")
             import pyarrow as pa
             import pyarrow.parquet as pq
             schema = pa.schema([(c, pa.float64()) for c in names])

@@ -44,6 +44,13 @@ class JointType(str, enum.Enum):
 JOINT_DIMENSIONS = {JointType.FREE: (7, 6), JointType.SPHERICAL: (4, 3), JointType.PLANAR: (4, 3)}
 
 
+def configuration_bounds(kind: JointType, sign: int) -> list[float]:
+    """Bounds of the ``nq`` entries: positions unbounded, quaternion and ``cos, sin`` within [-1, 1]."""
+    inf = sign * float("inf")
+    return {JointType.FREE: [inf] * 3 + [float(sign)] * 4, JointType.SPHERICAL: [float(sign)] * 4,
+            JointType.PLANAR: [inf] * 2 + [float(sign)] * 2}[kind]
+
+
 class Convention(str, enum.Enum):
     DH = "dh"
     MDH = "mdh"
@@ -301,7 +308,6 @@ class RobotModel:
         out = []
         for j in self.coordinates:
             if j.multi_dof:
-                from .joints import configuration_bounds
                 out.extend(configuration_bounds(j.type, sign))
             else:
                 lim = j.lower if sign < 0 else j.upper

@@ -17,7 +17,7 @@ import pytest
 import symkin
 from symkin import cli
 from symkin.codegen.ik_all import render_ik_all
-from symkin.codegen.toolchain import find_compiler
+from symkin.toolchain import find_compiler
 
 CFLAGS = ["-O3", "-Wall", "-Wextra", "-Werror"]
 

@@ -35,7 +35,7 @@ import pytest
 import robot_data
 import symkin
 from symkin.codegen.ik_all import render_ik_all
-from symkin.codegen.toolchain import find_compiler
+from symkin.toolchain import find_compiler
 
 N = 2000
 EPS = (0.0, 1e-12, 1e-9, 1e-6)

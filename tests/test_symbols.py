@@ -222,7 +222,7 @@ def import_module(path, name):
 ])
 def test_renamed_robot_generates_the_same_python_module(tmp_path, name, jnames, pnames):
     from symkin.codegen import export as ex
-    from symkin.codegen import toolchain
+    from symkin import toolchain
     if toolchain.find_compiler() is None:
         pytest.skip("no C compiler")
     data, robot = original(name)

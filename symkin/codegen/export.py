@@ -31,8 +31,8 @@ from .operations import count_operations
 from .learning import ARRAY_TARGETS, left_out, render_array_modules
 from .python_module import python_context, render_python
 from .render import render
-from . import toolchain
-from .toolchain import checked_cflags, find_compiler
+from .. import toolchain
+from ..toolchain import checked_cflags, find_compiler
 
 #: the default targets
 TARGETS = ("c", "python", "casadi")

@@ -9,7 +9,7 @@ import sys
 
 import numpy as np
 
-from ..cli import add_robot_args, apply_params, load_robot, parse_numbers, print_json
+from .options import add_robot_args, apply_params, load_robot, parse_numbers, print_json
 
 
 def add_args(p):

@@ -6,9 +6,10 @@ from __future__ import annotations
 
 import math
 
-from ..cli import UserError, add_robot_args, apply_params, load_robot, print_json
+from ..errors import UserError
 from ..limits import MAX_SEED
 from ..printing import display_width
+from .options import add_robot_args, apply_params, load_robot, print_json
 
 
 def add_args(p):
@@ -18,7 +19,6 @@ def add_args(p):
     p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                    help="give a parameter without a value in the spec a value (repeatable)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-
 
 def run(args) -> int:
     from ..checks import check_model, has_mass

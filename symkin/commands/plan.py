@@ -11,9 +11,10 @@ import sys
 
 import numpy as np
 
-from ..cli import (UserError, add_robot_args, apply_params, check_output_file, integer_option, load_robot,
-                   number_option, parse_numbers, print_json, write_output)
+from ..errors import UserError
 from ..limits import MAX_ANGLE, MAX_INTERVALS, MAX_PERIOD, MAX_POSITION, MAX_SUBSTEPS
+from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot,
+                      number_option, parse_numbers, print_json, write_output)
 
 
 def add_args(p):

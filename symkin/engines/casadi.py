@@ -146,3 +146,16 @@ def sympy_to_casadi(e, symbols):
     if e.func in funcs:
         return funcs[e.func](args[0])
     raise TypeError(f"cannot convert {e} to CasADi")
+
+
+def bound_buffers(F):
+    """``(run, inputs, output)``: ``F``'s evaluation buffer bound to NumPy arrays, one per input and
+    one for the first output (their nonzeros, column-major); ``run()`` evaluates in place, with no
+    DM conversion (the way to call a large mapped function)."""
+    buf, run = F.buffer()
+    inputs = [np.zeros(F.nnz_in(i)) for i in range(F.n_in())]
+    output = np.zeros(F.nnz_out(0))
+    for i, a in enumerate(inputs):
+        buf.set_arg(i, memoryview(a))
+    buf.set_res(0, memoryview(output))
+    return (buf, run), inputs, output

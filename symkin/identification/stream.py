@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import InputError
 from . import data as dt
-from . import logs
+from .. import logs
 from .linalg import gram, one_blas_thread
 
 #: the filter's transient is below this (relative) at the end of the overlap

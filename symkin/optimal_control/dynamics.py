@@ -9,7 +9,7 @@ The transcription (:mod:`.planner`) imposes the dynamics as inverse dynamics at 
 * ``hess(q, qd, qdd, lam)``: the Hessian of ``lam^T tau`` in ``(q, qd, qdd)`` (``3n x 3n``), by CasADi's
   algorithmic differentiation of the SX recursion, for IPOPT's exact Newton steps.
 
-With ``backend="c"`` the three are C, compiled once into the cache (:mod:`symkin.codegen.compiled`; the
+With ``backend="c"`` the three are C, compiled once into the cache (:mod:`symkin.toolchain`; the
 Jacobian under the name ``jac_<tau>``, where CasADi's external loader looks for it); with
 ``backend="casadi"`` they run in CasADi's SX virtual machine (no compiler needed; slower).
 """
@@ -42,7 +42,7 @@ def point_functions(robot, friction=True, backend="auto"):
         tau, jac, hess = _sx_functions(robot, friction)
         out = None
         if backend is not Runtime.CASADI:
-            from ..codegen import compiled
+            from .. import toolchain as compiled
             try:
                 tag = f"{robot.name}_plan_{'friction' if friction else 'rigid'}"
                 ext = compiled.compiled_functions([tau, jac, hess], tag)
