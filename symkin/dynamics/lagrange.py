@@ -228,5 +228,23 @@ class Lagrangian:
         return self.chain.E.solve(self.M, rhs)
 
 
-__all__ = ["Lagrangian", "mass_matrix", "potential_energy", "kinetic_energy", "gravity_vector",
+def link_energies(chain, q, qd, terms: LinkTerms | None = None):
+    """The course notes' energies, link by link: ``[(K_i, P_i)]`` with
+    ``K_i = m_i v_ci^T v_ci / 2 + w_i^T (R_i I_i R_i^T) w_i / 2`` (``v_ci = Jv_i qd``, ``w_i = Jw_i qd``)
+    and ``P_i = -m_i g^T p_ci``; then the motors' ``r_k^2 Jm_k qd_k^2 / 2`` (a list, one per coordinate).
+    Their sum is ``K = qd^T M qd / 2`` and ``P`` of :func:`potential_energy` (SymPy or CasADi)."""
+    E = chain.E
+    t = terms or link_terms(chain, q)
+    out = []
+    for i in range(chain.nb):
+        v = t.Jv[i] @ qd
+        w = t.Jw[i] @ qd
+        K = (t.mass[i] * (v.T @ v)[0, 0] + (w.T @ t.I_world[i] @ w)[0, 0]) * E.half
+        P = -t.mass[i] * (chain.gravity.T @ t.p_com[i])[0, 0]
+        out.append((K, P))
+    motors = [a * qd[k] ** 2 * E.half for k, a in enumerate(friction.reflected_inertia(chain))]
+    return out, motors
+
+
+__all__ = ["Lagrangian", "link_energies", "mass_matrix", "potential_energy", "kinetic_energy", "gravity_vector",
            "christoffel_symbols", "friction_torque"]

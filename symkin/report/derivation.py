@@ -30,9 +30,10 @@ from . import kinematic_sections  # noqa: F401  (the built-in sections register,
 from . import dynamic_sections  # noqa: F401,I001
 from . import ik_derivation  # noqa: F401,I001  (derive --ik)
 from . import base_parameters  # noqa: F401,I001  (derive --base-parameters)
+from . import lagrange_steps  # noqa: F401,I001  (derive --steps)
 from . import sections as registry
 from .constants import NamedConstants
-from .document import ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para
+from .document import ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para, Terms
 from .latex import latex_escape
 from .layout import LINE_PT, matrix_width_pt, width_pt
 
@@ -155,6 +156,9 @@ class Derivation:
             for e in (b.items if isinstance(b, Elements) else [b] if isinstance(b, Equation) else []):
                 if e.key:
                     rhs = e.rhs[-1] if isinstance(e.rhs, list) else e.rhs
+                    if isinstance(rhs, Terms):
+                        rhs = sp.Add(*[as_expr(c) * (1 if v is None else v) for c, v in rhs.items]) * \
+                            (sp.Rational(1, 2) if rhs.half else 1)
                     if isinstance(rhs, (sp.Basic, sp.MatrixBase)):
                         self.doc.data["equations"].append((e.key, rhs))
 

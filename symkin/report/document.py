@@ -36,6 +36,7 @@ class Terms:
     """A sum printed in the given order: ``[(coefficient, variable or None), ...]``
     (``M_11 q̈_1 + M_12 q̈_2 + ...``, the way a textbook writes the equations of motion)."""
     items: list
+    half: bool = False        # printed as ½ (...): a kinetic energy, ½ q̇ᵀ M q̇
 
     def pieces(self, printer_fn, mul: str, paren=("(", ")"), order=None):
         """The printed terms, the first with its sign (``-M_11 q̈_1``), the others with theirs
@@ -59,6 +60,10 @@ class Terms:
                         body = paren[0] + body + paren[1]
                     body += mul + printer_fn(var)
                 out.append((("-" if neg else "") if not out else (" - " if neg else " + ")) + body)
+        if self.half and out:
+            latex = paren[0] != "("
+            out[0] = (r"\tfrac{1}{2}\bigl(" if latex else "½ (") + out[0]
+            out[-1] += r"\bigr)" if latex else ")"
         return out or ["0"]
 
     def render(self, printer_fn, mul: str, paren=("(", ")"), order=None):
