@@ -256,10 +256,11 @@ def test_matrices_that_do_not_fit_print_element_by_element(documents):
         element = bool(re.match(r"[MCc]_\d+ = ", line)) or (element and line.startswith("        "))
         if element:
             assert display_width(line) <= 100, line
-    # the wrist: its centre, the rotation blocks; C through c_ijk and C_ij
+    # the wrist: its centre, the rotation blocks; C q̇ joint by joint (the c_ijk behind --christoffel)
     assert "A spherical wrist: the axes of joints 4, 5 and 6 meet at the origin of frame 4" in text
     assert "R_0^3 = " in text and "R_3^6 = " in text
-    assert re.search(r"^c_112 = ", text, re.M) and re.search(r"^C_11 = c_112 q̇_2 \+ c_113 q̇_3", text, re.M)
+    assert re.search(r"^\(C q̇\)_1 = ", text, re.M) and re.search(r"^\(C q̇\)_6 = ", text, re.M)
+    assert not re.search(r"^c_112 = ", text, re.M)
     latex = documents("puma560")["latex"]
     assert r"\begin{align*}" in latex and r"&\quad {}" in latex and r"\resizebox" not in latex
 

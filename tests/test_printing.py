@@ -180,6 +180,8 @@ def test_dynamics_section_of_the_2r_arm(capsys):
     assert "- a_1 lc_2 m_2 s_2 q̇_2 (2 q̇_1 + q̇_2)" in out and "+ a_1 lc_2 m_2 s_2 q̇_1²" in out
     assert "τ_1 = " in out and "τ_2 = " in out
     # Christoffel symbols c_ijk = (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) / 2: c_112 = dM_11/dq_2 / 2
+    assert "c_112" not in out                      # the Christoffel symbols: behind --christoffel
+    out = derive(capsys, "planar2r", "--dynamics", "--christoffel")
     assert "c_112 = -a_1 lc_2 m_2 s_2" in out and "c_211 = a_1 lc_2 m_2 s_2" in out
     assert out.index("C(q, q̇) =") < out.index("c_112") < out.index("g(q) =")
 

@@ -48,6 +48,13 @@ def add_args(p):
     p.add_argument("--budget", type=int, default=DEFAULT_TERMS, metavar="TERMS",
                    help=f"size budget in terms (default {DEFAULT_TERMS}): of the expansion of one expression "
                         "and of the printed elements of one quantity")
+    p.add_argument("--no-friction", action="store_true", help="leave the friction out (the rigid-body dynamics)")
+    p.add_argument("--christoffel", action="store_true",
+                   help="print C through its Christoffel symbols c_ijk (default: C q̇, one line per joint)")
+    p.add_argument("--body-only", action="store_true",
+                   help="with --format latex: the document's body, no preamble (for Beamer or one's notes)")
+    p.add_argument("--element", default=None, metavar="NAME",
+                   help="print one matrix element: M_11, C_12, g_2, J_31, T_14, M_1,10 (from 10 joints on)")
     p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
@@ -76,6 +83,8 @@ def _format(args):
                             f"{', '.join(SUFFIX_FORMAT)} or give --format")
         fmt = fmt or SUFFIX_FORMAT.get(suffix, "text")
     fmt = fmt or "text"
+    if getattr(args, "body_only", False) and fmt != "latex":
+        raise UserError(f"--body-only: only with --format latex (not {fmt})")
     if fmt == "pdf":
         from ..report.pdf import require_pdflatex
         if not args.out:
@@ -94,6 +103,13 @@ def run(args) -> int:
     if not 0 < args.budget <= MAX_BUDGET:
         raise UserError(f"--budget: must be a number of terms from 1 to {MAX_BUDGET}")
     robot = load_robot(args)
+    element = None
+    if args.element is not None:
+        from ..report.element import parse_element
+        element = parse_element(args.element, robot.n)
+        chosen = [element.section]
+    if args.no_friction:
+        robot = robot.without_friction()
     if robot.n > MAX_DERIVE_JOINTS:
         raise UserError(f"{robot.name} has {robot.n} joints; symkin derive prints the equations of at most "
                         f"{MAX_DERIVE_JOINTS} (they grow exponentially with the joints; see 'Limits' in "
@@ -103,15 +119,19 @@ def run(args) -> int:
         from ..report.progress import Progress
         progress = Progress(sys.stderr)
     opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols,
-                   group_constants=args.group_constants, budget=args.budget, progress=progress)
+                   group_constants=args.group_constants, budget=args.budget, progress=progress,
+                   christoffel=args.christoffel)
     result = derive(robot, chosen, opts)
+    if element is not None:
+        from ..report.element import select_element
+        result = select_element(result, element)
     if fmt == "pdf":
         from ..report.pdf import compile_pdf
         data = compile_pdf(render(result.document, result.notation, "latex"))
         with writing(args.out):
             write_atomic(args.out, data, force=args.force)
         return 0
-    out = render(result.document, result.notation, fmt)
+    out = render(result.document, result.notation, fmt, **({"standalone": False} if args.body_only else {}))
     if args.out:
         with writing(args.out):
             write_atomic(args.out, out, force=args.force)

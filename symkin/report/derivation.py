@@ -59,6 +59,7 @@ class Options:
     constants: NamedConstants | None = None
     budget: int = DEFAULT_TERMS
     progress: object = None
+    christoffel: bool = False        # C by its Christoffel symbols (default: C q̇ element by element)
     timings: dict = field(default_factory=dict)
 
 
@@ -274,6 +275,11 @@ class Derivation:
     def build(self, requested=()):
         """The document of the sections named (section names, aliases or groups; all when empty)."""
         chosen = registry.resolve(list(requested))
+        self.requested = list(requested)
+        if any(s.name == "steps" for s in chosen) and self.constants is not None and self.o.constants is None \
+                and self.constants.prefix == "K":       # K_i are the links' kinetic energies there
+            taken = {str(s) for s in list(self.robot.parameters) + list(self.robot.q)} | {"K"}
+            self.constants = NamedConstants(self.constants.values, taken)
         self.doc.data["sections"] = [s.name for s in chosen]
         self.header()
         done_groups = []

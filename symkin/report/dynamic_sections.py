@@ -20,9 +20,11 @@ def _heading(d):
         return
     r = d.robot
     d.heading("Dynamics")
+    fric = r.has_friction
     d.add(Para(["The equations of motion ",
-                Math("M(q) q̈ + C(q, q̇) q̇ + g(q) + τ_f(q̇) = τ",
-                     r"M(q)\,\ddot q + C(q,\dot q)\,\dot q + g(q) + \tau_f(\dot q) = \tau"),
+                Math("M(q) q̈ + C(q, q̇) q̇ + g(q)" + (" + τ_f(q̇)" if fric else "") + " = τ",
+                     r"M(q)\,\ddot q + C(q,\dot q)\,\dot q + g(q)" + (r" + \tau_f(\dot q)" if fric else "")
+                     + r" = \tau"),
                 ", with C from the Christoffel symbols of M (so ", Math("Ṁ − 2C", r"\dot M - 2C"),
                 " is skew-symmetric) and gravity ", _vector(d, clean(d.value(r.gravity))), " in the base frame."]))
 
@@ -168,6 +170,23 @@ def build_C(d):
     def cijk(i, j, k):
         return c.get((i, min(j, k), max(j, k)), sp.Integer(0))
     C = coriolis(d)
+    asked = set(getattr(d, "requested", ()))
+    if not (d.o.christoffel or "christoffel" in asked):
+        if "C" in asked or d.fits(C, "C(q, q̇)"):     # --section C, or a small arm: the matrix itself
+            d.matrix("C", LABELS["C"], C.applyfunc(lambda e: d.present(d.form(e))), name="C")
+        else:                        # the default: C q̇, one line per joint
+            Cq = [d.present(d.form(sp.Add(*[C[i, j] * qd[j] for j in range(n)]))) for i in range(n)]
+            d.add(Para(["The Coriolis and centrifugal terms ", Math("C(q, q̇) q̇", r"C(q,\dot q)\,\dot q"),
+                        ", joint by joint (C from the Christoffel symbols ", definition, ", ", sum_def,
+                        "; --christoffel prints them, --section C prints C):"]))
+            items = [Equation(Math(f"(C q̇)_{i + 1}", r"(C\dot q)_{%d}" % (i + 1)), v, key=f"Cqd[{i + 1}]")
+                     for i, v in enumerate(Cq) if v != 0]
+            if items:
+                d.add(Elements(items))
+            zeros = [Math(f"(C q̇)_{i + 1}", r"(C\dot q)_{%d}" % (i + 1)) for i, v in enumerate(Cq) if v == 0]
+            if zeros:
+                d.add(Para(d.zero_note(zeros)))
+        return
     small = d.fits(C, "C(q, q̇)")
     if small:
         Cp = C.applyfunc(lambda e: d.present(d.form(e)))
