@@ -183,7 +183,7 @@ def test_dynamics_section_of_the_2r_arm(capsys):
     assert "c_112" not in out                      # the Christoffel symbols: behind --christoffel
     out = derive(capsys, "planar2r", "--dynamics", "--christoffel")
     assert "c_112 = -a_1 lc_2 m_2 s_2" in out and "c_211 = a_1 lc_2 m_2 s_2" in out
-    assert out.index("C(q, q̇) =") < out.index("c_112") < out.index("g(q) =")
+    assert out.index("C(q, q̇) =") < out.index("c_112") < out.index("\ng(q) =")
 
 
 def test_markdown_math_is_balanced_and_has_no_raw_functions(capsys):
