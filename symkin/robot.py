@@ -94,6 +94,12 @@ class Robot(RobotModel, IdentificationMethods):
         new.source = self.source + "\n# friction removed"
         return new
 
+    def with_symbolic_inertia(self) -> "Robot":
+        """A copy whose links' masses, centres of mass and inertias are symbols ``m1``, ``cx1``, ``Ixx1``, ...
+        valued as the spec (:mod:`symkin.symbolic_inertia`)."""
+        from .symbolic_inertia import with_symbolic_inertia
+        return with_symbolic_inertia(self)
+
     @property
     def has_friction(self) -> bool:
         return any(j.has_friction for j in self.coordinates)

@@ -48,6 +48,9 @@ def add_args(p):
     p.add_argument("--budget", type=int, default=DEFAULT_TERMS, metavar="TERMS",
                    help=f"size budget in terms (default {DEFAULT_TERMS}): of the expansion of one expression "
                         "and of the printed elements of one quantity")
+    p.add_argument("--symbolic-inertia", action="store_true",
+                   help="every link's mass m_i, centre of mass (cx_i, cy_i, cz_i) and inertia Ixx_i ... Iyz_i as "
+                        "symbols (the spec's numbers are their values)")
     p.add_argument("--no-friction", action="store_true", help="leave the friction out (the rigid-body dynamics)")
     p.add_argument("--christoffel", action="store_true",
                    help="print C through its Christoffel symbols c_ijk (default: C q̇, one line per joint)")
@@ -110,6 +113,8 @@ def run(args) -> int:
         chosen = [element.section]
     if args.no_friction:
         robot = robot.without_friction()
+    if args.symbolic_inertia:
+        robot = robot.with_symbolic_inertia()
     if robot.n > MAX_DERIVE_JOINTS:
         raise UserError(f"{robot.name} has {robot.n} joints; symkin derive prints the equations of at most "
                         f"{MAX_DERIVE_JOINTS} (they grow exponentially with the joints; see 'Limits' in "

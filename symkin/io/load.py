@@ -28,8 +28,16 @@ def builtin_text(name: str) -> str:
     return resources.files(ROBOTS_PACKAGE).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
 
 
-def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
-         xacro_args: dict | None = None):
+def load(robot, *args, symbolic_inertia: bool = False, **kwargs):
+    """Load a robot (:func:`_load`: a built-in name, a spec, a URDF, a xacro or an MJCF file, and its
+    options); ``symbolic_inertia=True``: every link's mass, centre of mass and inertia as symbols
+    (:meth:`~symkin.robot.Robot.with_symbolic_inertia`)."""
+    r = _load(robot, *args, **kwargs)
+    return r.with_symbolic_inertia() if symbolic_inertia else r
+
+
+def _load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
+          xacro_args: dict | None = None):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 

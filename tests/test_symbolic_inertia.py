@@ -1,0 +1,44 @@
+"""``--symbolic-inertia`` / ``symbolic_inertia=True`` (issue 28): every link's mass, centre of mass and
+inertia as symbols valued as the spec, so that substituting the values gives the numeric model back."""
+from __future__ import annotations
+
+import numpy as np
+import sympy as sp
+
+import symkin
+from helpers import run
+
+
+def test_puma560_symbolic_M_equals_the_numeric_one():
+    numeric = symkin.load("puma560")
+    robot = symkin.load("puma560", symbolic_inertia=True)
+    names = {s.name for s in robot.parameters}
+    assert {"m2", "cx2", "cy2", "cz2", "Ixx2", "Iyy2", "Izz2", "Ixy2", "Ixz2", "Iyz2"} <= names
+    M = robot.mass_matrix()                      # SymPy, in the inertial symbols
+    assert {"m6", "Izz6", "cx6"} <= {s.name for s in M.free_symbols}
+    values = robot.parameter_values
+    f = sp.lambdify([list(robot.q)] + list(values), M, "numpy")
+    Mn = numeric.function("M")                   # CasADi, the spec's numbers from the start
+    rng = np.random.default_rng(28)
+    for _ in range(5):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        a = np.array(f(q, *[float(v) for v in values.values()]), dtype=float)
+        b = np.array(Mn(q))
+        assert np.allclose(a, b, rtol=0, atol=1e-12), np.abs(a - b).max()
+    # and the compiled function of the symbolic robot uses the values too
+    assert np.allclose(np.array(robot.function("M")(q)), b, atol=1e-12)
+
+
+def test_names_values_and_what_stays(capsys):
+    base = symkin.load("planar2r")
+    r = base.with_symbolic_inertia()
+    p = r.symbols
+    assert r.joints[0].link.mass is p["m1"]                 # the spec's own m1 is kept
+    assert r.parameters[p["cx1"]] == -0.5 and r.parameters[p["Izz2"]] == 0.0427
+    assert "lc1" not in p and "I1" not in p                 # only the replaced inertials used them
+    assert "a1" in p
+    rc, out, _ = run(capsys, "derive", "planar2r", "--symbolic-inertia", "--section", "M", "--quiet")
+    assert rc == 0 and "M_22 = Izz_2 + a_2² m_2 + 2 a_2 cx_2 m_2 + cx_2² m_2 + cy_2² m_2" in out
+    rc, out, _ = run(capsys, "derive", "planar2r", "--symbolic-inertia", "--numeric", "--section", "M", "--quiet")
+    rc, ref, _ = run(capsys, "derive", "planar2r", "--numeric", "--section", "M", "--quiet")
+    assert out.split("Dynamics")[1] == ref.split("Dynamics")[1]
