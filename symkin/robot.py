@@ -94,6 +94,21 @@ class Robot(RobotModel, IdentificationMethods):
         new.source = self.source + "\n# friction removed"
         return new
 
+    # ------------------------------------------------------------------ display
+    def _summary(self):
+        from .report.derivation import summary
+        return summary(self)
+
+    def __repr__(self) -> str:
+        """A short summary: name, joints, convention and the joint table (not the dataclass's fields)."""
+        return self._summary().text().rstrip("\n")
+
+    def _repr_markdown_(self):
+        return self._summary().markdown()
+
+    def _repr_latex_(self):
+        return self._summary().latex(standalone=False)
+
     def with_symbolic_inertia(self) -> "Robot":
         """A copy whose links' masses, centres of mass and inertias are symbols ``m1``, ``cx1``, ``Ixx1``, ...
         valued as the spec (:mod:`symkin.symbolic_inertia`)."""

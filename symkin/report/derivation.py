@@ -85,7 +85,6 @@ class Derivation:
         self.collect = sorted(robot.parameters, key=str)
         self.doc = Document(f"{robot.name}: symbolic kinematics and dynamics")
         self.doc.data.update(robot=robot.name, quantities={}, equations=[])
-        self.simplifier = Simplifier(robot, numeric=o.numeric, max_terms=o.budget)
         group = o.group_constants
         if group is None:                   # auto: given constants, or numbers for the inertial parameters
             group = o.constants is not None or inertials_are_numeric(robot)
@@ -94,6 +93,13 @@ class Derivation:
         self.constants = (o.constants or NamedConstants(values, taken)) if group else None
         self._memo: dict = {}
         self.incomplete: list = []          # quantities the budget left unexpanded or unprinted
+
+    @property
+    def simplifier(self) -> Simplifier:
+        """The printing pipeline (made on first use: it looks at the Jacobian for parallel joints)."""
+        if "simplifier" not in self.__dict__:
+            self.__dict__["simplifier"] = Simplifier(self.robot, numeric=self.o.numeric, max_terms=self.o.budget)
+        return self.__dict__["simplifier"]
 
     # -- quantities ------------------------------------------------------------
     def memo(self, key, fn):
@@ -360,6 +366,26 @@ class Result:
 
     def _repr_latex_(self):
         return self.latex(standalone=False)
+
+
+def summary(robot) -> Result:
+    """A robot in a few lines: its name, joints and convention, and its joint table (``repr(robot)``,
+    and ``_repr_markdown_`` / ``_repr_latex_`` in Jupyter). Cheap: nothing is derived."""
+    d = Derivation(robot, Options())
+    r = robot
+    kinds = "".join("P" if j.type.value == "prismatic" else "R" for j in r.coordinates)
+    conv = {Convention.DH: "standard DH", Convention.MDH: "modified DH", Convention.POE: "product of exponentials",
+            Convention.URDF: "URDF joints", Convention.MJCF: "MJCF joints"}.get(r.convention, str(r.convention.value))
+    d.doc.title = f"{r.name}: {r.n} joints ({kinds}), {conv}"
+    parts = ["Joint variables: "]
+    for k, q in enumerate(r.q):
+        parts += [q, ", " if k < r.n - 1 else ""]
+    valued = [s for s, v in r.parameters.items() if v is not None]
+    parts.append(f"; {len(r.parameters)} parameters ({len(valued)} with values)." if r.parameters else ".")
+    d.add(Para(parts))
+    registry.SECTIONS["table"].build(d)
+    d.doc.blocks = [b for b in d.doc.blocks if not (isinstance(b, Para) and b is not d.doc.blocks[0])]
+    return Result(d.doc, d.notation)
 
 
 def derive(robot, sections=(), options: Options | None = None) -> Result:
