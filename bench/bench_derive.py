@@ -20,12 +20,14 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 TARGETS = {"puma560": 30.0, "ur5": 30.0, "panda": 60.0}
+#: issue 28: the worked solution and the symbolic inertias of the Puma, at most 60 s each
+EXTRA_TARGETS = {("puma560", "--steps"): 60.0, ("puma560", "--symbolic-inertia"): 60.0}
 
 
-def run_cli(name, fmt):
+def run_cli(name, fmt, extra=()):
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t = time.perf_counter()
-    r = subprocess.run([sys.executable, "-m", "symkin", "derive", name, "--quiet", "--format", fmt],
+    r = subprocess.run([sys.executable, "-m", "symkin", "derive", name, "--quiet", "--format", fmt, *extra],
                        capture_output=True, text=True, env=dict(os.environ, PYTHONPATH=str(ROOT)))
     wall = time.perf_counter() - t
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -67,6 +69,13 @@ def main():
         if args.sections:
             t = sections(name)
             print("           " + ", ".join(f"{k} {v:.1f}" for k, v in t.items()))
+    for (name, flag), target in EXTRA_TARGETS.items():
+        if name not in args.robots:
+            continue
+        wall, cpu, out = run_cli(name, args.format, [flag])
+        label = f"{name} {flag}"
+        print(f"{label:10s} {wall:8.1f} {cpu:8.1f} {target:>9} {out.count(chr(10)):7d} {len(out):9d}"
+              f"{' ok' if wall <= target else ' OVER'}")
 
 
 if __name__ == "__main__":
