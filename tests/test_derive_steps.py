@@ -13,7 +13,7 @@ import pytest
 import sympy as sp
 
 import symkin
-from helpers import one_error, run
+from helpers import run
 from symkin.io.spec import load_spec_text
 from symkin.report import lagrange_steps
 from symkin.report.derivation import Options, derive

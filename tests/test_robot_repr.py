@@ -1,7 +1,6 @@
 """``repr(robot)``: a short summary (name, joints, convention, the joint table), and the Jupyter forms (issue 28)."""
 from __future__ import annotations
 
-import time
 
 import symkin
 from symkin.io.spec import load_spec_text

@@ -184,7 +184,6 @@ def build_steps(d):
     total_size = sum(d.form(x).size for x in printed_K + printed_P)
     limit = 4 * 80 * n
     small = forms_ok and total_size <= limit
-    qd, qdd, q = list(r.qd), list(r.qdd), list(r.q)
     Ktot = sp.Add(*printed_K) + sp.Add(*[m for _, m in motors])
     Ptot = sp.Add(*printed_P)
     sumK = Math("Σ_i K_i" + (" + Σ_k K_m,k" if motors else ""), r"\sum_i K_i" + (r" + \sum_k K_{m,k}" if motors else ""))
@@ -230,7 +229,7 @@ def build_steps(d):
 
 
 def _joint_expanded(d, s, k):
-    r, n = d.robot, d.robot.n
+    r = d.robot
     qd, qdd = list(r.qd), list(r.qdd)
     dk = r.qd[k]
     qk = r.q[k]
