@@ -32,7 +32,7 @@ _LAZY = {
 }
 
 __all__ = ["load", "builtin_names", "Robot", "RobotModel", "Joint", "JointType", "Inertial", "Convention",
-           "SpecError", "ik", "ik_all", "check_model", "__version__"]
+           "SpecError", "ik", "ik_all", "check_model", "assemble", "__version__"]
 
 
 def __getattr__(name):
@@ -50,8 +50,15 @@ def __dir__():
     return sorted(set(globals()) | set(_LAZY))
 
 
-def ik(robot, target, q0=None, **options):
-    """Inverse kinematics; see :func:`symkin.inverse_kinematics.solver.solve`."""
+def ik(robot, target, q0=None, weights=None, fixed=None, **options):
+    """Inverse kinematics; see :func:`symkin.inverse_kinematics.solver.solve`. A dict of frame targets
+    ``{frame: pose_or_position}`` (with ``weights`` and ``fixed`` frames) is solved by
+    :func:`symkin.inverse_kinematics.multi.solve_targets`."""
+    if isinstance(target, dict) or fixed:
+        from .inverse_kinematics.multi import solve_targets
+        return solve_targets(robot, dict(target or {}), q0=q0, weights=weights, fixed=fixed or (), **options)
+    if weights is not None:
+        raise ValueError("weights go with a dict of frame targets")
     from .inverse_kinematics.solver import solve
     return solve(robot, target, q0=q0, **options)
 
@@ -66,3 +73,10 @@ def check_model(robot, samples=20, seed=0):
     """The model's identities at random states; see :func:`symkin.checks.check_model`."""
     from .checks import check_model as run
     return run(robot, samples=samples, seed=seed)
+
+
+def assemble(robot, q_independent, seed=None, **options):
+    """The full joint vector of a closed mechanism from its independent coordinates (Newton's method,
+    the branch chosen by ``seed``); see :func:`symkin.constraints.assemble.assemble`."""
+    from .constraints.assemble import assemble as run
+    return run(robot, q_independent, seed=seed, **options)

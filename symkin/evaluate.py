@@ -5,6 +5,8 @@ problems raise :class:`symkin.expr.SpecError` / ``ValueError`` with a message fo
 """
 from __future__ import annotations
 
+from .floating import unit_errors
+
 import numpy as np
 
 from . import functions
@@ -17,6 +19,25 @@ def vector(value, n, name, expected=None):
         raise InputError(f"--{name} has {v.shape[0]} values; {expected or f'the robot has {n} joints'}")
     if not np.all(np.isfinite(v)):
         raise InputError(f"--{name} contains a value that is not a finite number")
+    return v
+
+
+def _dims(robot, which):
+    return (f"{robot.name} has nq = {robot.nq} configuration entries and nv = {robot.nv} velocity entries "
+            f"(docs/conventions.md)" if which == "nq" else
+            f"velocities, accelerations and torques have nv = {robot.nv} entries (nq = {robot.nq})")
+
+
+def configuration(robot, q, name="q"):
+    """``q`` checked: ``nq`` finite numbers whose quaternions (and ``cos, sin`` pairs) are unit to 1e-6."""
+    if not robot.multi_dof:
+        return vector(q, robot.n, name)
+    v = vector(q, robot.nq, name, _dims(robot, "nq"))
+    bad = unit_errors(robot, v)
+    if bad:
+        joint, norm = bad[0]
+        raise InputError(f"--{name}: the quaternion of joint {joint!r} has norm {norm:.9g}, not 1 "
+                         f"(a rotation needs a unit quaternion [qx, qy, qz, qw])")
     return v
 
 
@@ -36,15 +57,17 @@ def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", poin
     # parameters the quantity does not depend on are passed as NaN (they cannot reach the result)
     pvec = [float("nan")] * len(robot.free_parameters)
     n = robot.n
-    given = {"q": vector(q, n, "q"), "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}   # q checked always
+    given = {"q": configuration(robot, q), "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}   # q checked always
     args = []
     for k in spec.inputs:
         if given[k] is None:
             raise InputError(f"{quantity} needs --{k}")
         if k == "wrench":
             args.append(vector(wrench, 6, "wrench", "a wrench is FX,FY,FZ,MX,MY,MZ (force first)"))
+        elif k == "q":
+            args.append(given[k])
         else:
-            args.append(vector(given[k], n, k))
+            args.append(vector(given[k], n, k, _dims(robot, "nv") if robot.multi_dof else None))
     opts = {}
     if "frame" in spec.options:
         opts["frame"] = str(frame)

@@ -1,6 +1,7 @@
 """``symkin.load``: a built-in name, a YAML spec, or a description file (URDF, xacro, MJCF) -> Robot."""
 from __future__ import annotations
 
+
 from importlib import resources
 from pathlib import Path
 
@@ -28,16 +29,9 @@ def builtin_text(name: str) -> str:
     return resources.files(ROBOTS_PACKAGE).joinpath(f"{name}.yaml").read_text(encoding="utf-8")
 
 
-def load(robot, *args, symbolic_inertia: bool = False, **kwargs):
-    """Load a robot (:func:`_load`: a built-in name, a spec, a URDF, a xacro or an MJCF file, and its
-    options); ``symbolic_inertia=True``: every link's mass, centre of mass and inertia as symbols
-    (:meth:`~symkin.robot.Robot.with_symbolic_inertia`)."""
-    r = _load(robot, *args, **kwargs)
-    return r.with_symbolic_inertia() if symbolic_inertia else r
-
-
-def _load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
-          xacro_args: dict | None = None):
+def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
+         xacro_args: dict | None = None, floating_base: bool = False, contacts=None, actuated=None,
+         ignore_constraints: bool = False, symbolic_inertia: bool = False):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
@@ -45,8 +39,27 @@ def _load(robot, base: str | None = None, tip=None, lock: dict | None = None, dr
     link the world frame is fixed to (default: the root), ``tip`` the tool frame(s) (a name, ``"a,b"``
     or a list; default: every leaf), ``lock`` ``{joint: value}`` for joints off the chains to the tips
     (default 0 clipped into the limits), ``drop_below_tip`` leaves out what hangs below the tips,
-    ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``.
+    ``xacro_args`` ``{name: value}`` for ``<xacro:arg>``. ``floating_base=True`` puts any robot on a
+    free-flyer joint (``q = [x, y, z, qx, qy, qz, qw, joints...]``, docs/conventions.md); for a
+    description file the ``base`` link is the floating body.
+
+    Closed loops and contacts (docs/constraints.md): ``contacts=["foot", "hand:pose"]`` holds those
+    frames on the world (point or pose contacts, at where they are at q = 0, or ``{"foot": [x, y, z]}``);
+    ``actuated=["q1", ...]`` names the independent coordinates; ``ignore_constraints=True`` keeps the
+    open tree (the spec's ``constraints:`` and MJCF ``<equality>`` left out, said in ``robot.notes``).
+    ``symbolic_inertia=True``: every link's mass, centre of mass and inertia as symbols
+    (:meth:`~symkin.robot.Robot.with_symbolic_inertia`).
     """
+    from ..constraints.sources import closing
+    from ..floating import float_base
+    robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, ignore_constraints)
+    if floating_base and not robot.floating:
+        robot = float_base(robot)
+    robot = closing(robot, contacts=contacts, actuated=actuated, ignore=ignore_constraints)
+    return robot.with_symbolic_inertia() if symbolic_inertia else robot
+
+
+def _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, ignore_constraints):
     from .spec import load_spec_text
     from .xacro_files import is_xacro, xacro_to_urdf
     text = str(robot)
@@ -58,7 +71,8 @@ def _load(robot, base: str | None = None, tip=None, lock: dict | None = None, dr
             raise SpecError(f"{text}: no such file")
         if is_xacro(text):
             from .urdf import load_urdf_text
-            return load_urdf_text(xacro_to_urdf(text, xacro_args), origin=text, **model_options)
+            return load_urdf_text(xacro_to_urdf(text, xacro_args), origin=text, floating_base=floating_base,
+                                  **model_options)
         _no_options(xacro_args=xacro_args)
         try:
             content = path.read_text(encoding="utf-8")
@@ -66,10 +80,11 @@ def _load(robot, base: str | None = None, tip=None, lock: dict | None = None, dr
             raise SpecError(f"{text}: cannot read: {exc}") from None
         if suffix == ".urdf" or (suffix == ".xml" and _root_tag(content) == "robot"):
             from .urdf import load_urdf_text
-            return load_urdf_text(content, origin=text, **model_options)
+            return load_urdf_text(content, origin=text, floating_base=floating_base, **model_options)
         if suffix == ".xml":
             from .mjcf import load_mjcf
-            return load_mjcf(text, content, **model_options)
+            return load_mjcf(text, content, floating_base=floating_base, ignore_constraints=ignore_constraints,
+                             **model_options)
         _no_options(**model_options)
         return load_spec_text(content, origin=text)
     if text in builtin_names():

@@ -17,7 +17,8 @@ class Symbols:
 
     def __init__(self, robot):
         n = robot.n
-        self.q = ca.SX.sym("q", n)
+        self.q = ca.SX.sym("q", robot.nq)      # configurations: nq entries (a free-flyer 7 for 6 DoF)
+        self.q1 = ca.SX.sym("q1", robot.nq)
         self.qd = ca.SX.sym("qd", n)
         self.qdd = ca.SX.sym("qdd", n)
         self.tau = ca.SX.sym("tau", n)
