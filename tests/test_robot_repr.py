@@ -26,3 +26,9 @@ def test_repr_of_other_conventions_and_prismatic_joints():
     r = load_spec_text("name: slider\nconvention: poe\nhome: {xyz: [0, 0, 0], rpy: [0, 0, 0]}\n"
                        "joints:\n  - {name: x, type: prismatic, axis: [1, 0, 0]}\n")
     assert repr(r).startswith("slider: 1 joints (P), product of exponentials")
+
+
+def test_repr_of_a_floating_base():
+    text = repr(symkin.load("planar2r", floating_base=True))
+    assert text.splitlines()[0] == "planar2r: nq = 9, nv = 8, standard DH"
+    assert "root_joint (free)" in text and "q2 (revolute)" in text

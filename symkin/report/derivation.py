@@ -377,10 +377,15 @@ def summary(robot) -> Result:
     kinds = "".join("P" if j.type.value == "prismatic" else "R" for j in r.coordinates)
     conv = {Convention.DH: "standard DH", Convention.MDH: "modified DH", Convention.POE: "product of exponentials",
             Convention.URDF: "URDF joints", Convention.MJCF: "MJCF joints"}.get(r.convention, str(r.convention.value))
-    d.doc.title = f"{r.name}: {r.n} joints ({kinds}), {conv}"
-    parts = ["Joint variables: "]
-    for k, q in enumerate(r.q):
-        parts += [q, ", " if k < r.n - 1 else ""]
+    if getattr(r, "multi_dof", False):       # a free-flyer or another multi-DoF joint: name the joints
+        kinds = ", ".join(f"{one_line(j.name)} ({j.type.value})" for j in r.joints)
+        d.doc.title = f"{r.name}: nq = {r.nq}, nv = {r.nv}, {conv}"
+        parts = [f"Joints: {kinds}"]
+    else:
+        d.doc.title = f"{r.name}: {r.n} joints ({kinds}), {conv}"
+        parts = ["Joint variables: "]
+        for k, q in enumerate(r.q):
+            parts += [q, ", " if k < r.n - 1 else ""]
     valued = [s for s, v in r.parameters.items() if v is not None]
     parts.append(f"; {len(r.parameters)} parameters ({len(valued)} with values)." if r.parameters else ".")
     d.add(Para(parts))
