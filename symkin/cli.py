@@ -76,7 +76,13 @@ def add_robot_args(p, chain_options=True):
                    help="put the robot on a free-flyer joint: q = [x, y, z, qx, qy, qz, qw, joints...] (nq), "
                         "velocities [v; w] of the base in its own frame, then the joints (nv)")
     if chain_options:
-        g = p.add_argument_group("description files (URDF, xacro, MJCF)")
+        g = p.add_argument_group(
+            "description files (URDF, xacro, MJCF)",
+            "A .xacro file is a program: symkin expands it in a separate sandbox process with an empty "
+            "environment (--xacro-env), reading only the xacro's own folder and --xacro-package folders, "
+            "never writing files or running commands, within 20 s CPU and 1 GiB; ${...} may hold "
+            "arithmetic, literals, property references and xacro's functions only (--trust-xacro: any "
+            "expression xacro allows, still sandboxed). See 'xacro files' in docs/spec.md.")
         g.add_argument("--base", default=None, help="the link the world frame is fixed to (default: the root)")
         g.add_argument("--tip", default=None, metavar="LINK[,LINK...]",
                        help="the tool frame(s) (default: every leaf, the whole tree)")
@@ -87,6 +93,15 @@ def add_robot_args(p, chain_options=True):
                        help="leave out what hangs below the tips (a hand on the flange): the bare arm")
         g.add_argument("--xacro-arg", action="append", default=[], metavar="NAME=VALUE",
                        help="an <xacro:arg> value for a .xacro file; repeatable")
+        g.add_argument("--xacro-env", action="append", default=[], metavar="NAME",
+                       help="let the xacro read this environment variable ($(env NAME), $(optenv NAME)); "
+                            "repeatable (default: none -- a xacro is expanded in a sandbox process with an "
+                            "empty environment, reading only its own folder, no commands, no file writes)")
+        g.add_argument("--xacro-package", action="append", default=[], metavar="NAME=DIR",
+                       help="$(find NAME) is DIR, and the xacro may read files there; repeatable")
+        g.add_argument("--trust-xacro", action="store_true",
+                       help="allow any ${...} Python expression xacro allows (default: arithmetic, "
+                            "literals, property references and xacro's functions only); the sandbox stays")
     c = p.add_argument_group("closed loops and contacts")
     c.add_argument("--actuated", default=None, metavar="JOINT[,JOINT...]",
                    help="the actuated (independent) joints of a closed mechanism (default: the spec's "
@@ -103,6 +118,9 @@ def load_robot(args):
                 lock=_assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
                 drop_below_tip=getattr(args, "drop_below_tip", False),
                 xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None,
+                xacro_env=tuple(getattr(args, "xacro_env", []) or ()),
+                xacro_packages=_assignments(getattr(args, "xacro_package", []), "--xacro-package") or None,
+                trust_xacro=getattr(args, "trust_xacro", False),
                 floating_base=getattr(args, "floating_base", False),
                 contacts=getattr(args, "contact", None) or None, actuated=getattr(args, "actuated", None),
                 ignore_constraints=getattr(args, "ignore_constraints", False))
@@ -141,6 +159,22 @@ def parse_number(text, what):
     if not NUMBER.fullmatch(t):
         raise UserError(f"{what}: {brief(t)} is not a number (decimal digits, '.', 'e'; comma-separated)")
     return float(t)
+
+
+def number_option(text):
+    """``type=`` of a numeric option: decimal as written (:data:`NUMBER`), not Python's ``1_0``/fullwidth digits."""
+    t = str(text).strip()
+    if not NUMBER.fullmatch(t):
+        raise argparse.ArgumentTypeError(f"{brief(t)} is not a number (decimal digits, '.', 'e')")
+    return float(t)
+
+
+def integer_option(text):
+    """``type=`` of an integer option: ASCII decimal digits with an optional sign."""
+    t = str(text).strip()
+    if not re.fullmatch(r"[+-]?[0-9]{1,30}", t):
+        raise argparse.ArgumentTypeError(f"{brief(t)} is not an integer (decimal digits)")
+    return int(t)
 
 
 def parse_numbers(text, name):
@@ -223,8 +257,9 @@ def apply_params(robot, items):
         raise UserError(f"--param: {exc.args[0]}") from None
 
 
-def check_output_file(path: str, option: str = "--out") -> str:
-    """A file path symkin may write: its directory exists, and it is not itself a directory."""
+def check_output_file(path: str, option: str = "--out", kind: str | None = None, force: bool = False) -> str:
+    """A file path symkin may write: its directory exists, and it is not itself a directory; with
+    ``kind``, what is there now may be replaced (an earlier ``symkin KIND`` output, or ``force``)."""
     check_output_path(path, option)
     directory = os.path.dirname(os.path.abspath(path))
     if not os.path.isdir(directory):
@@ -233,7 +268,20 @@ def check_output_file(path: str, option: str = "--out") -> str:
         raise UserError(f"{option} {path!r}: is a directory; give a file name")
     if not os.access(directory, os.W_OK):
         raise UserError(f"{option} {path!r}: the directory {directory!r} is not writable")
+    if kind is not None:
+        from .output import check_replaceable
+        check_replaceable(path, kind, force=force, option=option)
     return path
+
+
+def write_output(path: str, kind: str, write, *, force: bool = False, option: str = "--out") -> None:
+    """Every file a command writes goes through here: ``write(tmp_path)`` fills a temporary file that
+    :func:`symkin.output.write_file` renames over ``path`` (never following a link there), replacing
+    an existing file only when it is an earlier ``symkin KIND`` output or with ``force``; an OSError
+    (a full disk, a read-only folder) is one ``error:`` line and nothing is left behind."""
+    from .output import write_file
+    with writing(path, option):
+        write_file(path, kind, write, force=force, option=option)
 
 
 def check_output_path(path, option: str = "--out") -> str:

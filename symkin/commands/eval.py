@@ -18,6 +18,8 @@ def add_args(p):
                         "quantity needs, qd_i, qdd_i, tau_i), streamed in chunks; needs --out")
     p.add_argument("--out", default=None, metavar="OUT.parquet|csv",
                    help="with --input: the file of values (columns t, then NAME_1.. or NAME_i_j)")
+    p.add_argument("--force", action="store_true",
+                   help="with --out: replace the file even if symkin did not write it")
     p.add_argument("--dask", default=None, metavar="ADDRESS|local:N",
                    help="with --input: one Dask task per file on the scheduler at ADDRESS or a local cluster of N "
                         "workers (pip install 'symkin[dask]')")
@@ -59,6 +61,8 @@ def run(args) -> int:
         return run_batch(args)
     if args.q is None:
         raise UserError("the following arguments are required: --q (or --input FILE... --out OUT.parquet for a log)")
+    if args.force:
+        raise UserError("--force applies with --input FILE... --out FILE")
     check_options(args, spec)
     robot = apply_params(load_robot(args), args.param)
     value = robot.evaluate(
@@ -93,12 +97,17 @@ def run_batch(args) -> int:
     if given:
         raise UserError(f"--input reads the states from the files; {', '.join('--' + k for k in given)} "
                         f"do not apply")
-    check_output_file(args.out)
+    import glob
+    import os
+    inputs = {os.path.abspath(f) for pattern in args.input for f in (glob.glob(pattern) or [pattern])}
+    if os.path.abspath(args.out) in inputs:
+        raise UserError(f"--out {args.out}: it is one of the input files; write the values elsewhere")
+    check_output_file(args.out, kind="eval", force=args.force)
     if not args.out.lower().endswith((".parquet", ".pq", ".csv")):
         raise UserError(f"--out {args.out!r}: batch values are written as .parquet or .csv")
     robot = apply_params(load_robot(args), args.param)
     with writing(args.out):
         rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction,
-                        dask=args.dask)
+                        dask=args.dask, force=args.force)
     print(f"wrote {args.out} ({rows} rows of {args.quantity})", file=sys.stderr)
     return 0
