@@ -32,7 +32,7 @@ def builtin_text(name: str) -> str:
 def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
          xacro_args: dict | None = None, xacro_env=(), xacro_packages: dict | None = None,
          trust_xacro: bool = False, floating_base: bool = False, contacts=None, actuated=None,
-         ignore_constraints: bool = False):
+         ignore_constraints: bool = False, symbolic_inertia: bool = False):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
@@ -51,6 +51,8 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     frames on the world (point or pose contacts, at where they are at q = 0, or ``{"foot": [x, y, z]}``);
     ``actuated=["q1", ...]`` names the independent coordinates; ``ignore_constraints=True`` keeps the
     open tree (the spec's ``constraints:`` and MJCF ``<equality>`` left out, said in ``robot.notes``).
+    ``symbolic_inertia=True``: every link's mass, centre of mass and inertia as symbols
+    (:meth:`~symkin.robot.Robot.with_symbolic_inertia`).
     """
     from ..constraints.sources import closing
     from ..floating import float_base
@@ -58,7 +60,8 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, ignore_constraints, xacro)
     if floating_base and not robot.floating:
         robot = float_base(robot)
-    return closing(robot, contacts=contacts, actuated=actuated, ignore=ignore_constraints)
+    robot = closing(robot, contacts=contacts, actuated=actuated, ignore=ignore_constraints)
+    return robot.with_symbolic_inertia() if symbolic_inertia else robot
 
 
 def _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, ignore_constraints, xacro):
