@@ -258,8 +258,11 @@ def test_mass_matrix_spd_and_skew_property(loaded, name):
 
 @pytest.mark.parametrize("name", ROBOTS)
 def test_energy_balance(loaded, name):
-    """Along the frictionless motion qdd = FD(q, qd, tau): d/dt (K + P) = qd^T tau."""
+    """Along the frictionless motion qdd = FD(q, qd, tau): d/dt (K + P) = qd^T tau (for a closed
+    mechanism, of its open tree: the constrained balance at assembled states is in test_constraints)."""
     r = loaded(name)
+    if getattr(r, "constraints", None):
+        r = r.open_tree()
     n = r.n
     q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
     E = r.function("kinetic_energy")(q, qd) + r.function("potential_energy")(q)

@@ -21,6 +21,7 @@ from robot_data import ARMS
 from test_identification_regressor import (
     SEED,
     arm,
+    PINOCCHIO_BUILTINS,
     builtin,
     pinocchio_of,
     random_state,
@@ -65,7 +66,7 @@ def check_base_regressor(robot):
         assert rel(f(q, qd, qdd) @ pib, tau(q, qd, qdd)) < 1e-10
 
 
-@pytest.mark.parametrize("name", builtin_names())
+@pytest.mark.parametrize("name", PINOCCHIO_BUILTINS)
 def test_base_parameter_count_is_the_rank_builtin(name):
     robot = builtin(name)
     assert robot.base_parameters(numeric=True, friction=False, rotor=False).count == \

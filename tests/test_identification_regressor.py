@@ -50,6 +50,14 @@ def arm(arm_id):
     return robot, model
 
 
+#: built-ins whose revolute axes do not pass through their joint frames' origins (the trees of the
+#: closed mechanisms, written with offsets): Pinocchio's revolute joints turn about an axis through the
+#: joint frame's origin, so no Pinocchio model has their joint-frame parameters. Their tau = Y pi
+#: identity is checked with every other built-in's.
+OFF_AXIS = {"delta", "fivebar"}
+PINOCCHIO_BUILTINS = [n for n in builtin_names() if n not in OFF_AXIS]
+
+
 @functools.cache
 def builtin(name):
     """A built-in robot, loaded once for these tests (its functions are cached on it)."""
@@ -73,7 +81,7 @@ def pinocchio_of(robot):
         if j.type.value == "prismatic":
             jm = pin.JointModelPrismaticUnaligned(tw[:3])
         else:
-            assert np.allclose(tw[:3], 0)
+            assert np.allclose(tw[:3], 0), f"{robot.name}.{j.name}: axis off the joint frame's origin"
             jm = pin.JointModelRevoluteUnaligned(tw[3:])
         jid = model.addJoint(0 if j.parent < 0 else ids[j.parent], jm, pin.SE3(K[:3, :3], K[:3, 3]), j.name)
         P = num(j.post)
@@ -138,7 +146,7 @@ def test_regressor_matches_pinocchio_urdf(arm_id):
         assert rel(Y[:, body_columns(robot)], pinocchio_regressor(robot, model, q, qd, qdd)) < TOL
 
 
-@pytest.mark.parametrize("name", builtin_names())
+@pytest.mark.parametrize("name", PINOCCHIO_BUILTINS)
 def test_regressor_matches_pinocchio_builtin(name):
     """The joint-frame regressor is Pinocchio's; the link-frame one is it times the change of frame."""
     robot = builtin(name)
