@@ -24,6 +24,7 @@ import re
 import numpy as np
 
 from .errors import InputError
+from .suggest import QUANTITY_ALIASES, did_you_mean
 
 #: states per evaluation of the mapped function
 BLOCK = 4096
@@ -83,7 +84,8 @@ def _inputs(name):
     from .functions import QUANTITIES
     if name not in QUANTITIES:
         from .functions import evaluable
-        raise InputError(f"unknown quantity {name!r}; pick one of {', '.join(evaluable())}")
+        raise InputError(f"unknown quantity {name!r}{did_you_mean(name, evaluable(), QUANTITY_ALIASES)} "
+                         f"(quantities: {', '.join(evaluable())})")
     ins = tuple(QUANTITIES[name].inputs)
     bad = [i for i in ins if i not in ("q", "qd", "qdd", "tau")]
     if bad:

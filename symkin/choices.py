@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import enum
 
+from .suggest import did_you_mean
+
 
 class Choice(str, enum.Enum):
     """A string enum with :meth:`parse`; subclasses name themselves in :meth:`what`."""
@@ -22,7 +24,8 @@ class Choice(str, enum.Enum):
         try:
             return cls(str(value).lower())
         except ValueError:
-            raise ValueError(f"unknown {cls.what()} {value!r}; pick one of {cls.hint()}") from None
+            hint = did_you_mean(value, [m.value for m in cls])
+            raise ValueError(f"unknown {cls.what()} {value!r}{hint} (pick one of {cls.hint()})") from None
 
 
 class Runtime(Choice):

@@ -35,7 +35,8 @@ COMMANDS = {
 
 class ArgumentParser(argparse.ArgumentParser):
     def error(self, message):  # argparse would print usage and exit; we raise instead
-        raise UserError(f"{self.prog}: {message}")
+        from .suggest import argparse_hint
+        raise UserError(f"{self.prog}: {message}{argparse_hint(message, self)}")
 
 
 def build_parser(argv=None):
@@ -54,6 +55,7 @@ def build_parser(argv=None):
             module = importlib.import_module(f"symkin.commands.{name}")
             module.add_args(p)
             p.set_defaults(_run=module.run)
+            parser.command_parser = p      # its options, for "did you mean" on an unrecognized one
     return parser
 
 

@@ -17,12 +17,14 @@ from .identification import regressor as _identification  # noqa: F401  (registe
 from .kinematics.sx import chain_sx
 from .quantities import (CORE, QUANTITIES, Quantity, builder, evaluable, evaluable_quantity,  # noqa: F401
                          exportable, quantity_table, users_of)
+from .suggest import QUANTITY_ALIASES, did_you_mean
 
 
 def function(robot, quantity: str, **opts) -> ca.Function:
     """The CasADi Function of ``quantity`` (``fk``, ``jacobian``, ``M``, ``C``, ``g``, ``tau``, ``qdd``, ...)."""
     if quantity not in QUANTITIES:
-        raise ValueError(f"unknown quantity {quantity!r}; pick one of {', '.join(QUANTITIES)}")
+        raise ValueError(f"unknown quantity {quantity!r}{did_you_mean(quantity, QUANTITIES, QUANTITY_ALIASES)} "
+                         f"(quantities: {', '.join(QUANTITIES)})")
     if opts.get("link", 0) is None:
         del opts["link"]                      # the default: the single tip
     elif "link" in opts:

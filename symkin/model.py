@@ -29,6 +29,8 @@ from typing import Optional
 
 import sympy as sp
 
+from .suggest import did_you_mean, tool_frame
+
 
 
 class JointType(str, enum.Enum):
@@ -258,14 +260,16 @@ class RobotModel:
         """The named frame ``name``; ``None`` means the single tip (an error listing the tips if several)."""
         if name is None:
             if len(self.tips) != 1:
+                best = tool_frame(self.tips)
+                hint = f"; the tool flange is probably {best!r}" if best else ""
                 raise ValueError(f"{self.name} has {len(self.tips)} tips ({', '.join(self.tips)}); "
-                                 f"name one with link=... (--link NAME)")
+                                 f"name one with link=... (--link NAME){hint}")
             name = self.tips[0]
         for lk in self.links:
             if lk.name == name:
                 return lk
         shown = ", ".join(self.link_names[:12]) + (", ..." if len(self.links) > 12 else "")
-        raise ValueError(f"{self.name} has no link {name!r} (links: {shown})")
+        raise ValueError(f"{self.name} has no link {name!r}{did_you_mean(name, self.link_names)} (links: {shown})")
 
     def ancestors(self, i: int) -> list[int]:
         """The joints from the base to joint ``i`` (inclusive), base first; ``[]`` for ``i = -1``."""

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from .errors import InputError
+from .suggest import QUANTITY_ALIASES, did_you_mean
 
 #: the kinds of value: ``matrix`` (2-D in NumPy), ``vector`` (1-D), ``scalar`` (a float)
 KINDS = ("matrix", "vector", "scalar")
@@ -123,7 +124,8 @@ def evaluable_quantity(name: str) -> Quantity:
     :class:`~symkin.errors.InputError` listing the choices."""
     names = evaluable()
     if name not in names:
-        raise InputError(f"unknown quantity {name!r}; pick one of {', '.join(names)}")
+        raise InputError(f"unknown quantity {name!r}{did_you_mean(name, names, QUANTITY_ALIASES)} "
+                         f"(quantities: {', '.join(names)})")
     return QUANTITIES[name]
 
 

@@ -24,6 +24,7 @@ import sympy as sp
 from sympy.core.cache import cacheit
 
 from .errors import SpecError
+from .suggest import did_you_mean
 
 POSITION, VELOCITY, ACCELERATION, TORQUE, PARAMETER = "q", "qd", "qdd", "tau", "parameter"
 #: a standard dynamic parameter of identification (``m_3``, ``Izz_3``, ``fv_3``; index: its column)
@@ -118,7 +119,8 @@ def parameter_by_name(robot, key) -> RobotSymbol:
         for s in params:
             if s.name == key:
                 return s
-    raise KeyError(f"{robot.name} has no parameter {key!r} (parameters: {listing})")
+    hint = did_you_mean(key, [s.name for s in params]) if isinstance(key, str) else ""
+    raise KeyError(f"{robot.name} has no parameter {key!r}{hint} (parameters: {listing})")
 
 
 def parameter_value(value, name: str):

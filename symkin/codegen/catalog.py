@@ -21,6 +21,7 @@ from ..errors import UserError
 from ..functions import CORE, QUANTITIES, exportable
 from ..kinematics import Frame
 from ..quantities import link_suffix
+from ..suggest import QUANTITY_ALIASES, did_you_mean
 
 #: the quantities every export has by default (the contract's), in the order they appear in generated files
 DEFAULT_FUNCTIONS = CORE
@@ -159,7 +160,9 @@ def collect(robot, functions, allow_params=False) -> list[Exported]:
         if quantity in FRAGMENTS:
             continue
         if quantity not in QUANTITIES or not QUANTITIES[quantity].exportable:
-            raise UserError(f"--functions: unknown function {quantity!r}; pick from {', '.join(function_names())}")
+            hint = did_you_mean(quantity, function_names(), QUANTITY_ALIASES)
+            raise UserError(f"--functions: unknown function {quantity!r}{hint} "
+                            f"(functions: {', '.join(function_names())})")
         per_link = "link" in QUANTITIES[quantity].options
         for tip in (tips if per_link else [None]):
             link = {} if tip is None else {"link": tip}

@@ -21,6 +21,7 @@ from ..printing.pipeline import DEFAULT_TERMS
 from ..report import sections as registry
 from ..report.derivation import Options, derive
 from ..report.formats import render
+from ..suggest import did_you_mean
 
 FORMATS = ("text", "latex", "markdown", "json", "pdf")
 SUFFIX_FORMAT = {".tex": "latex", ".md": "markdown", ".markdown": "markdown", ".txt": "text", ".json": "json",
@@ -59,8 +60,8 @@ def _sections(args):
             try:
                 registry.resolve([name])
             except KeyError:
-                raise UserError(f"--section {name!r}: unknown section; pick one of "
-                                f"{', '.join(registry.names())}") from None
+                raise UserError(f"--section {name!r}: unknown section{did_you_mean(name, registry.names())} "
+                                f"(sections: {', '.join(registry.names())})") from None
             chosen.append(name)
     return chosen
 

@@ -6,6 +6,7 @@ import time
 
 from ..cli import UserError, add_robot_args, apply_params, check_output_path, load_robot
 from ..names import check_export_name
+from ..suggest import QUANTITY_ALIASES, did_you_mean
 
 
 def add_args(p):
@@ -48,8 +49,8 @@ def parse_list(text, allowed, what):
         raise UserError(f"--{what}: give a comma-separated list of {', '.join(allowed)}")
     for t in items:
         if t not in allowed:
-            raise UserError(f"--{what}: unknown {what[:-1] if what.endswith('s') else what} {t!r}; "
-                            f"pick from {', '.join(allowed)}")
+            raise UserError(f"--{what}: unknown {what[:-1] if what.endswith('s') else what} {t!r}"
+                            f"{did_you_mean(t, allowed, QUANTITY_ALIASES)} (pick from {', '.join(allowed)})")
     return list(dict.fromkeys(items))
 
 

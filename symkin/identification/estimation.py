@@ -34,6 +34,7 @@ from .base_parameters import base_parameters
 from .feasible import typical
 from .regressor import joint_frame_function, stacked
 from .stream import Normal
+from ..suggest import did_you_mean
 
 METHODS = ("ls", "wls", "physical")
 #: a base parameter whose scaled pivot is below this is not excited by the trajectory
@@ -132,7 +133,7 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
     also computes the physically consistent standard parameters for ``ls``/``wls`` (``Fit.standard``;
     the reported base parameters stay the method's)."""
     if method not in METHODS:
-        raise InputError(f"--method {method!r}: pick one of {', '.join(METHODS)}")
+        raise InputError(f"--method {method!r}: pick one of {', '.join(METHODS)}{did_you_mean(method, METHODS)}")
     if robot.free_parameters:
         names = ", ".join(map(str, robot.free_parameters))
         raise InputError(f"parameters {names} have no value; give them with --param NAME=VALUE")

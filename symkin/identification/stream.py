@@ -27,6 +27,7 @@ from ..errors import InputError
 from . import data as dt
 from . import logs
 from .linalg import gram, one_blas_thread
+from ..suggest import did_you_mean
 
 #: the filter's transient is below this (relative) at the end of the overlap
 DECAY = 1e-16
@@ -331,7 +332,7 @@ def identify_log(robot, patterns, method="ls", friction=True, rotor=True, standa
     from .base_parameters import base_parameters
     from .estimation import METHODS, solve
     if method not in METHODS:
-        raise InputError(f"--method {method!r}: pick one of {', '.join(METHODS)}")
+        raise InputError(f"--method {method!r}: pick one of {', '.join(METHODS)}{did_you_mean(method, METHODS)}")
     if robot.free_parameters:
         names = ", ".join(map(str, robot.free_parameters))
         raise InputError(f"parameters {names} have no value; give them with --param NAME=VALUE")

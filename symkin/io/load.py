@@ -5,6 +5,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import SpecError
+from ..suggest import did_you_mean
 
 ROBOTS_PACKAGE = "symkin.robots"
 DESCRIPTIONS = "a .yaml/.yml spec, a .urdf, a .xacro/.urdf.xacro, or an MJCF .xml file"
@@ -47,7 +48,7 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     model_options = dict(base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip)
     if suffix in (".urdf", ".yaml", ".yml", ".xml") or is_xacro(text):
         if not path.is_file():
-            raise SpecError(f"{text}: no such file")
+            raise SpecError(f"{text}: no such file{_near_file(path)}")
         if is_xacro(text):
             from .urdf import load_urdf_text
             return load_urdf_text(xacro_to_urdf(text, xacro_args), origin=text, **model_options)
@@ -69,8 +70,18 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
         return load_spec_text(builtin_text(text), origin=f"{text}.yaml")
     if path.exists():
         raise SpecError(f"{text}: unknown file type; a robot is {DESCRIPTIONS}")
-    raise SpecError(f"unknown robot {text!r}: not a file, and not a built-in "
-                    f"(built-ins: {', '.join(builtin_names())})")
+    raise SpecError(f"unknown robot {text!r}{did_you_mean(text, builtin_names())} (not a file, and not a "
+                    f"built-in; built-ins: {', '.join(builtin_names())})")
+
+
+def _near_file(path: Path) -> str:
+    """``"; did you mean 'arm.yaml'?"`` for a file name close to one in the same folder."""
+    try:
+        folder = path.parent if str(path.parent) else Path(".")
+        names = [p.name for p in folder.iterdir() if p.is_file()][:500]
+    except OSError:
+        return ""
+    return did_you_mean(path.name, names)
 
 
 def _root_tag(text: str) -> str | None:

@@ -32,6 +32,7 @@ from .expr import SpecError, parse_value
 from .yamlsafe import load_yaml
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
+from ..suggest import did_you_mean
 
 IDENTIFIER = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 RESERVED = set(naming.RESERVED)
@@ -57,7 +58,8 @@ def _mapping(value, field):
 def _keys(d, allowed, field):
     for k in d:
         if k not in allowed:
-            raise SpecError(f"{field}: unknown field {k!r} (allowed: {', '.join(sorted(allowed))})")
+            raise SpecError(f"{field}: unknown field {k!r}{did_you_mean(k, sorted(allowed))} "
+                            f"(allowed: {', '.join(sorted(allowed))})")
 
 
 def _vector(value, n, field, symbols):
@@ -197,7 +199,8 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
         if convention is Convention.URDF:
             raise ValueError
     except (ValueError, TypeError):
-        raise SpecError(f"convention: {brief(conv)} is not one of dh, mdh, poe") from None
+        raise SpecError(f"convention: {brief(conv)} is not one of dh, mdh, poe"
+                        f"{did_you_mean(conv, ('dh', 'mdh', 'poe'))}") from None
 
     # parameters ----------------------------------------------------------
     params = data.get("parameters") or {}
@@ -260,7 +263,8 @@ def build_robot(data: dict, origin: str = "<spec>") -> Robot:
         allowed = ("revolute", "prismatic", "fixed", "screw") if convention is Convention.POE else \
             ("revolute", "prismatic", "fixed")
         if jtype not in allowed:
-            raise SpecError(f"{f}.type: unknown joint type {brief(jtype)} (allowed: {', '.join(allowed)})")
+            raise SpecError(f"{f}.type: unknown joint type {brief(jtype)}{did_you_mean(jtype, allowed)} "
+                            f"(allowed: {', '.join(allowed)})")
         link = _link(jd.get("link"), f"{f}.link", symbols)
 
         if convention is Convention.POE:

@@ -36,6 +36,7 @@ from ..errors import SpecError
 from ..model import Convention, Joint, JointType, Link, Mimic
 from ..names import check_model_names, sanitize_robot_name
 from ..physical import check_physical
+from ..suggest import did_you_mean
 from ..symbolic import number
 from .description import MULTI_DOF, Description, JointDesc, some
 from .spec import combine_inertials
@@ -69,8 +70,8 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     tips = parse_tips(tip)
     for role, name in [("base", base)] + [("tip", t) for t in tips or []]:
         if name is not None and name not in desc.links:
-            raise SpecError(f"{origin}: --{role} {name!r} is not a {kind} of the description "
-                            f"({kind}s: {some(desc.links)})")
+            raise SpecError(f"{origin}: --{role} {name!r} is not a {kind} of the description"
+                            f"{did_you_mean(name, desc.links)} ({kind}s: {some(desc.links)})")
     if base is None:
         if len(desc.roots) > 1:
             raise SpecError(f"{origin}: several root links ({some(desc.roots)}); pick one with --base")
@@ -229,7 +230,8 @@ def _check_locks(desc: Description, lock: dict, in_scope: set, origin: str) -> d
     for name, value in lock.items():
         jd = desc.joints.get(name)
         if jd is None:
-            raise SpecError(f"--lock {name}: no joint {name!r} in {_basename(origin)} (joints: {some(desc.joints)})")
+            raise SpecError(f"--lock {name}: no joint {name!r} in {_basename(origin)}{did_you_mean(name, desc.joints)} "
+                            f"(joints: {some(desc.joints)})")
         if name not in in_scope and name not in mastered:
             raise SpecError(f"--lock {name}: joint {name!r} is not part of the model (it is above --base or "
                             f"below a tip left out)")

@@ -9,6 +9,7 @@ from ..choices import Choice
 from ..engines import Engine
 from ..errors import SpecError
 from ..symbolic import as_expr
+from ..suggest import did_you_mean
 
 
 class Frame(Choice):
@@ -116,7 +117,8 @@ class Chain:
         try:
             return self.frames[name]
         except KeyError:
-            raise ValueError(f"no link {name!r} (links: {', '.join(list(self.frames)[:12])})") from None
+            raise ValueError(f"no link {name!r}{did_you_mean(name, self.frames)} "
+                             f"(links: {', '.join(list(self.frames)[:12])})") from None
 
 
 def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool = False) -> Chain:

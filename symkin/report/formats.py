@@ -5,6 +5,7 @@ from .json_out import render_json
 from .latex import LatexRenderer
 from .markdown import MarkdownRenderer
 from .text import TextRenderer
+from ..suggest import did_you_mean
 
 RENDERERS = {"text": TextRenderer, "latex": LatexRenderer, "markdown": MarkdownRenderer}
 FORMATS = tuple(RENDERERS) + ("json",)
@@ -16,5 +17,5 @@ def render(doc, notation, fmt: str = "text", **options) -> str:
     if fmt == "json":
         return render_json(doc, notation)
     if fmt not in RENDERERS:
-        raise ValueError(f"unknown format {fmt!r}; pick one of {', '.join(FORMATS)}")
+        raise ValueError(f"unknown format {fmt!r}{did_you_mean(fmt, FORMATS)} (pick one of {', '.join(FORMATS)})")
     return RENDERERS[fmt](notation, **options).render(doc)

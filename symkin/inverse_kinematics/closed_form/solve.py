@@ -66,6 +66,7 @@ from .geometry import (DEFAULT_TOLERANCE, DUPLICATE_TOL, POLISH_STEPS, Plan, TWO
 
 from .steps import constants, run
 from .subproblems import matmul, matvec, sub, transpose
+from ...suggest import did_you_mean
 
 
 # ----------------------------------------------------------------------------
@@ -102,7 +103,8 @@ def free_indices(robot, free):
     out = {}
     for name, value in free.items():
         if name not in names:
-            raise SpecError(f"free: {robot.name} has no joint {name!r} (joints: {', '.join(names)})")
+            raise SpecError(f"free: {robot.name} has no joint {name!r}{did_you_mean(name, names)} "
+                            f"(joints: {', '.join(names)})")
         try:
             v = float(value)
         except (TypeError, ValueError):
