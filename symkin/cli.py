@@ -28,6 +28,8 @@ COMMANDS = {
     "check": "check the model's identities (R Rᵀ = I, J q̇ = d/dt FK, M SPD, Ṁ − 2C skew, ...) at random states",
     "excite": "an excitation trajectory for identification (Fourier series, minimum cond(Y_b))",
     "identify": "identify the dynamic parameters from measured positions and torques (CSV)",
+    "init": "write a commented template robot spec (SPEC.yaml) to start from",
+    "simulate": "torques of the robot's own model along a trajectory, with seeded noise (to try identify)",
 }
 
 
