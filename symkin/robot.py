@@ -238,8 +238,12 @@ class Robot(RobotModel, IdentificationMethods):
         return functions.numeric(self, quantity, **opts)
 
     def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
-                 params=None, friction=True, wrench=None, link=None):
-        """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`."""
+                 params=None, friction=True, wrench=None, link=None, deg=False):
+        """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`. ``deg=True``: the
+        revolute entries of ``q`` are degrees (:mod:`symkin.units`)."""
+        if deg:
+            from .units import to_radians
+            q = to_radians(self, q)
         return evaluate.evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
                         params=params, friction=friction, wrench=wrench, link=link)
 

@@ -13,6 +13,8 @@ MAX_TITLE = 200
 def add_args(p):
     add_robot_args(p)
     p.add_argument("--q", required=True, help="joint positions, comma-separated")
+    p.add_argument("--degrees", action="store_true",
+                   help="--q: joint angles (revolute joints) in degrees, not radians")
     p.add_argument("--out", required=True, help="PNG file to write")
     p.add_argument("--ellipsoid", action="store_true",
                    help="draw the manipulability ellipsoid of the linear Jacobian at the tool")
@@ -52,7 +54,8 @@ def run(args) -> int:
         raise UserError(f"--out {args.out!r}: symkin draw writes PNG files (name it .png)")
     check_output_file(args.out)
     robot = apply_params(load_robot(args), args.param)
-    q = vector(parse_numbers(args.q, "q"), robot.n, "q")
+    from ..units import joint_positions
+    q = vector(joint_positions(robot, parse_numbers(args.q, "q"), "--q", args.degrees), robot.n, "q")
     try:
         import matplotlib  # noqa: F401
     except ImportError:

@@ -17,6 +17,8 @@ def add_args(p):
                         "quantity needs, qd_i, qdd_i, tau_i), streamed in chunks; needs --out")
     p.add_argument("--out", default=None, metavar="OUT.parquet|csv",
                    help="with --input: the file of values (columns t, then NAME_1.. or NAME_i_j)")
+    p.add_argument("--degrees", action="store_true",
+                   help="--q: joint angles (revolute joints) in degrees, not radians")
     p.add_argument("--qd", help="joint velocities")
     p.add_argument("--qdd", help="joint accelerations")
     p.add_argument("--tau", help="joint torques/forces")
@@ -57,8 +59,9 @@ def run(args) -> int:
         raise UserError("--q is required (or --input FILE... --out OUT.parquet for a whole log)")
     check_options(args, spec)
     robot = apply_params(load_robot(args), args.param)
+    from ..units import joint_positions
     value = robot.evaluate(
-        args.quantity, parse_numbers(args.q, "q"), qd=parse_numbers(args.qd, "qd"),
+        args.quantity, joint_positions(robot, parse_numbers(args.q, "q"), "--q", args.degrees), qd=parse_numbers(args.qd, "qd"),
         qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame or "base",
         point=parse_numbers(args.point, "point"), wrench=parse_numbers(args.wrench, "wrench"),
         friction=not args.no_friction, link=args.link)
@@ -83,6 +86,7 @@ def run_batch(args) -> int:
     if args.input is None or args.out is None:
         raise UserError("--input and --out go together: symkin eval ROBOT QUANTITY --input FILE... --out OUT.parquet")
     given = [k for k in ("q", "qd", "qdd", "tau", "frame", "wrench", "point", "link") if getattr(args, k) is not None]
+    given += ["degrees"] if args.degrees else []
     if given:
         raise UserError(f"--input reads the states from the files; {', '.join('--' + k for k in given)} "
                         f"do not apply")

@@ -27,6 +27,8 @@ def add_args(p):
                         help="target tool pose: position [m] and roll-pitch-yaw [rad], R = Rz(yaw) Ry(pitch) Rx(roll)")
     target.add_argument("--target-q", metavar="Q", help="target: the tool pose at these joint values")
     p.add_argument("--q0", metavar="Q", help="seed (default: the midpoint of the joint limits)")
+    p.add_argument("--degrees", action="store_true",
+                   help="--q0, --target-q (revolute joints) and the ROLL,PITCH,YAW of --pose in degrees, not radians")
     p.add_argument("--position-only", action="store_true", help="reach the position, any orientation")
     p.add_argument("--mask", metavar="COMPONENTS",
                    help="reach these task components only, e.g. x,y,yaw (x, y, z: position; rx, ry, rz or "
@@ -60,8 +62,12 @@ def target_pose(robot, args):
             raise UserError(f"--pose needs 6 numbers X,Y,Z,ROLL,PITCH,YAW, got {len(v)}")
         if not all(np.isfinite(v)):
             raise UserError("--pose contains a value that is not a finite number")
+        if getattr(args, "degrees", False):
+            v = v[:3] + [float(np.radians(a)) for a in v[3:]]
         return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
-    q = vector(parse_numbers(args.target_q, "target-q"), robot.n, "target-q")
+    from ..units import joint_positions
+    q = vector(joint_positions(robot, parse_numbers(args.target_q, "target-q"), "--target-q",
+                               getattr(args, "degrees", False)), robot.n, "target-q")
     return np.array(robot.function("fk")(q), dtype=float)
 
 
@@ -113,7 +119,9 @@ def run(args) -> int:
         raise UserError("--within-limits goes with --all")
     if free and args.method != "analytic":
         raise UserError("--free goes with --all or --method analytic (the closed form)")
-    q0 = None if args.q0 is None else vector(parse_numbers(args.q0, "q0"), robot.n, "q0")
+    from ..units import joint_positions
+    q0 = None if args.q0 is None else vector(joint_positions(robot, parse_numbers(args.q0, "q0"), "--q0", args.degrees),
+                                             robot.n, "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     check_finite_option(args.time_budget, "--time-budget", low=0, high=MAX_TIME_BUDGET, low_open=True)
     if args.seed < 0:

@@ -1,0 +1,59 @@
+"""Joint angles as users type them: ``--degrees`` (``deg=True`` in the API) reads the positions of
+revolute joints in degrees, and a configuration that looks wrong is a warning, not an error.
+
+Only positions are converted (``--q``, ``--q0``, ``--target-q``, ``draw --q``, the roll, pitch and
+yaw of ``ik --pose``); prismatic joints stay in metres, velocities, accelerations and every printed
+result stay SI (rad, rad/s, m). The warnings (``warnings.warn``: the CLI prints one ``warning:``
+line each; the value is still computed):
+
+* a revolute joint's ``|q| > 2 pi`` read in radians: it looks like degrees (``--degrees``?);
+* a coordinate outside its joint limits.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+from .model import JointType
+
+
+def revolute_mask(robot) -> list[bool]:
+    """Per coordinate: is it an angle (a revolute joint)?"""
+    return [j.type is JointType.REVOLUTE for j in robot.coordinates]
+
+
+def to_radians(robot, q, degrees: bool = True) -> list:
+    """``q`` with its revolute entries converted from degrees (when ``degrees``); other entries as given.
+    A vector of the wrong length is returned as is (the caller's length check names it)."""
+    q = [float(x) for x in q]
+    if not degrees or len(q) != robot.n:
+        return q
+    return [math.radians(x) if rev else x for x, rev in zip(q, revolute_mask(robot))]
+
+
+def check_configuration(robot, q, option: str = "--q", degrees: bool = False) -> None:
+    """Warn (never raise) when ``q`` (radians and metres) looks like degrees or leaves the joint limits."""
+    q = [float(x) for x in q]
+    if len(q) != robot.n:
+        return
+    names = robot.joint_names
+    if not degrees:
+        big = [f"{n} = {x:g}" for n, x, rev in zip(names, q, revolute_mask(robot)) if rev and abs(x) > 2 * math.pi]
+        if big:
+            warnings.warn(f"{option}: {', '.join(big)} rad (|q| > 2 pi on a revolute joint): degrees? "
+                          f"give --degrees (deg=True) if so", stacklevel=2)
+    out = []
+    for n, x, lo, hi, rev in zip(names, q, robot.lower, robot.upper, revolute_mask(robot)):
+        if x < lo - 1e-9 or x > hi + 1e-9:
+            unit = "deg" if (degrees and rev) else ("rad" if rev else "m")
+            scale = (180 / math.pi) if (degrees and rev) else 1.0
+            out.append(f"{n} = {x * scale:g} outside [{lo * scale:g}, {hi * scale:g}] {unit}")
+    if out:
+        warnings.warn(f"{option}: {'; '.join(out)} (the joint limits); computed anyway", stacklevel=2)
+
+
+def joint_positions(robot, q, option: str = "--q", degrees: bool = False) -> list:
+    """``q`` as typed -> radians/metres, with the warnings of :func:`check_configuration`."""
+    q = to_radians(robot, q, degrees)
+    check_configuration(robot, q, option, degrees)
+    return q
