@@ -103,9 +103,11 @@ def columns(name, rows, cols, kind):
     return [f"{name}_{i + 1}_{j + 1}" for i in range(rows) for j in range(cols)]
 
 
-def evaluate(robot, name, dataset, out=None, chunk=None, friction=True):
+def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=None, force=False):
     """The values of quantity ``name`` over ``dataset``, or (``out``) the number of rows written to it
-    (see the module docstring)."""
+    (see the module docstring; an existing ``out`` is replaced only when it is an earlier output of
+    ``symkin eval``, or with ``force``). ``dask`` (an address, ``local:N`` or a ``distributed.Client``):
+    one task per file evaluates it on a worker; the client writes the files' values in order."""
     from .functions import QUANTITIES
     from .identification import logs
     ins = _inputs(name)
@@ -142,17 +144,32 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True):
     lay = logs.Layout(tuple((["t"] if has_t else []) + need), False)
 
     def chunks():
+        if dask is not None:
+            from .identification.cluster import map_tasks
+            for part in map_tasks(robot, _file_values, [(name, opts, f, lay, len(ins), chunk) for f in files], dask):
+                yield from part
+            return
         for f in files:
-            for _, arr in logs.blocks(f, lay, chunk):
-                k0 = 1 if has_t else 0
-                parts = [arr[:, k0 + j * robot.n:k0 + (j + 1) * robot.n] for j in range(len(ins))]
-                vals = np.concatenate([F(*(p[s:s + BLOCK] for p in parts)) for s in range(0, len(arr), BLOCK)])
-                yield (arr[:, 0] if has_t else None), vals.reshape(len(arr), -1)
+            yield from _file_values(robot, name, opts, f, lay, len(ins), chunk)
     if out is None:
         got = [v for _, v in chunks()]
         vals = np.concatenate(got) if got else np.zeros((0, F.rows * F.cols))
         return _shape(vals.reshape(-1, F.rows, F.cols), kind)
-    return write_table(out, (["t"] if has_t else []) + names, chunks())
+    return write_table(out, (["t"] if has_t else []) + names, chunks(), force=force)
+
+
+def _file_values(robot, name, opts, path, lay, inputs, chunk):
+    """``(t or None, values)`` per chunk of one file (a list: what a Dask task returns)."""
+    from .identification import logs
+    F = block_function(robot, name, **opts)
+    has_t = lay.names[0] == "t"
+    out = []
+    for _, arr in logs.blocks(path, lay, chunk):
+        k0 = 1 if has_t else 0
+        parts = [arr[:, k0 + j * robot.n:k0 + (j + 1) * robot.n] for j in range(inputs)]
+        vals = np.concatenate([F(*(p[s:s + BLOCK] for p in parts)) for s in range(0, len(arr), BLOCK)])
+        out.append(((arr[:, 0].copy() if has_t else None), vals.reshape(len(arr), -1)))
+    return out
 
 
 def _shape(vals, kind):
@@ -163,20 +180,26 @@ def _shape(vals, kind):
     return vals
 
 
-def write_table(path, names, chunks) -> int:
-    """Write ``(t or None, values)`` chunks as a table to ``path`` (``.parquet`` or ``.csv``) through a
-    temporary file renamed at the end; the number of rows."""
-    from .output import atomic_path
+def write_table(path, names, chunks, force=False) -> int:
+    """Write ``(t or None, values)`` chunks as a table to ``path`` (``.parquet`` or ``.csv``) through
+    symkin's output layer (a temporary file renamed at the end, never through a link, an existing file
+    only when it is an earlier ``symkin eval`` output or with ``force``); the number of rows."""
+    from .output import write_file
     low = str(path).lower()
     if not low.endswith((".parquet", ".pq", ".csv")):
         raise InputError(f"--out {path!r}: batch values are written as .parquet or .csv")
     rows = 0
-    with atomic_path(path) as tmp:
+
+    def fill(tmp):
+        nonlocal rows
         if low.endswith(".csv"):
             with open(tmp, "w", encoding="utf-8", newline="") as fh:
                 fh.write(",".join(names) + "\n")
                 for t, v in chunks:
                     block = v if t is None else np.column_stack([t, v])
+                    if not np.all(np.isfinite(block)):
+                        raise InputError(f"--out {path}: a value is not finite (an overflow of the inputs); "
+                                         f"nothing written")
                     np.savetxt(fh, block, delimiter=",", fmt="%.17g")
                     rows += len(block)
         else:
@@ -191,4 +214,5 @@ def write_table(path, names, chunks) -> int:
                     w.write_table(pa.Table.from_arrays([pa.array(block[:, k]) for k in range(block.shape[1])],
                                                        schema=schema))
                     rows += len(block)
+    write_file(path, "eval", fill, force=force)
     return rows

@@ -14,9 +14,8 @@ import argparse
 import os
 import sys
 
-from ..cli import UserError, add_robot_args, check_output_file, load_robot, writing
+from ..cli import UserError, add_robot_args, check_output_file, load_robot, write_output
 from ..limits import MAX_DERIVE_JOINTS, MAX_JOINTS
-from ..output import write_file
 from ..printing.pipeline import DEFAULT_TERMS
 from ..report import sections as registry
 from ..report.derivation import Options, derive
@@ -69,7 +68,7 @@ def _sections(args):
 def _format(args):
     fmt = args.format
     if args.out is not None:
-        check_output_file(args.out)            # an empty --out is an error, not stdout
+        check_output_file(args.out, kind="derive", force=args.force)   # an empty --out is an error, not stdout
     if args.out:
         suffix = os.path.splitext(args.out)[1].lower()
         if fmt is None and suffix and suffix not in SUFFIX_FORMAT:
@@ -95,6 +94,12 @@ def run(args) -> int:
     if not 0 < args.budget <= MAX_BUDGET:
         raise UserError(f"--budget: must be a number of terms from 1 to {MAX_BUDGET}")
     robot = load_robot(args)
+    if robot.multi_dof:
+        j = next(j for j in robot.joints if j.multi_dof)
+        from ..joints import Q_LABELS
+        raise UserError(f"{robot.name} has a {j.type.value} joint {j.name!r} (q: {', '.join(Q_LABELS[j.type])}); "
+                        f"symkin derive prints robots of 1-DoF joints only: evaluate or export its quantities "
+                        f"(symkin eval, symkin export; robot.mass_matrix() in Python), docs/conventions.md")
     if robot.n > MAX_DERIVE_JOINTS:
         raise UserError(f"{robot.name} has {robot.n} joints; symkin derive prints the equations of at most "
                         f"{MAX_DERIVE_JOINTS} (they grow exponentially with the joints; see 'Limits' in "
@@ -109,13 +114,11 @@ def run(args) -> int:
     if fmt == "pdf":
         from ..report.pdf import compile_pdf
         data = compile_pdf(render(result.document, result.notation, "latex"))
-        with writing(args.out):
-            write_atomic(args.out, data, force=args.force)
+        write_atomic(args.out, data, force=args.force)
         return 0
     out = render(result.document, result.notation, fmt)
     if args.out:
-        with writing(args.out):
-            write_atomic(args.out, out, force=args.force)
+        write_atomic(args.out, out, force=args.force)
     else:
         sys.stdout.write(out)
     return 0
@@ -129,4 +132,4 @@ def write_atomic(path: str, content, force: bool = False):
     def write(tmp):
         with open(tmp, mode, **kw) as fh:
             fh.write(content)
-    write_file(path, "derive", write, force=force)
+    write_output(path, "derive", write, force=force)
