@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 import sys
 
-from ..cli import UserError, check_output_file
+from ..cli import UserError, check_output_file, write_output
 
 
 def add_args(p):
@@ -14,7 +14,6 @@ def add_args(p):
 
 def run(args) -> int:
     from ..io.spec_template import template
-    from ..output import write_file
     path = args.spec
     check_output_file(path, "SPEC.yaml")
     if not path.lower().endswith((".yaml", ".yml")):
@@ -26,6 +25,6 @@ def run(args) -> int:
     def write(tmp):
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)
-    write_file(path, "init", write, option="SPEC.yaml")
+    write_output(path, "init", write, option="SPEC.yaml")
     print(f"wrote {path}", file=sys.stderr)
     return 0

@@ -7,7 +7,7 @@ from __future__ import annotations
 import sys
 
 from ..cli import (UserError, add_robot_args, apply_params, check_finite_option, check_output_file, load_robot,
-                   parse_numbers)
+                   parse_numbers, write_output)
 
 
 def add_args(p):
@@ -33,10 +33,9 @@ def run(args) -> int:
 
     from ..identification.data import write_csv
     from ..identification.simulate import read_trajectory, simulate
-    from ..output import write_file
     if not args.out.lower().endswith(".csv"):
         raise UserError(f"--out {args.out!r}: the measurements are a CSV file (name it .csv)")
-    check_output_file(args.out)
+    check_output_file(args.out, kind="simulate", force=args.force)
     check_finite_option(args.noise, "--noise", low=0)
     friction = parse_numbers(args.friction, "friction")
     if friction is not None:
@@ -49,7 +48,7 @@ def run(args) -> int:
     tau = simulate(robot, q, qd, qdd, noise=args.noise, seed=args.seed, friction=friction)
     if not np.all(np.isfinite(tau)):
         raise UserError("the simulated torques are not finite (an overflow of the trajectory); nothing written")
-    write_file(args.out, "simulate", lambda tmp: write_csv(tmp, t, {"q": q, "qd": qd, "qdd": qdd, "tau": tau}),
+    write_output(args.out, "simulate", lambda tmp: write_csv(tmp, t, {"q": q, "qd": qd, "qdd": qdd, "tau": tau}),
                force=args.force)
     fr = "the model's friction" if friction is None else \
         f"friction {friction[0]:g} qd + {friction[1]:g} sign(qd) on every joint"
