@@ -33,6 +33,7 @@ from .python_module import python_context, render_python
 from .render import render
 from . import toolchain
 from .toolchain import checked_cflags, find_compiler
+from ..suggest import did_you_mean
 
 #: the default targets
 TARGETS = ("c", "python", "casadi")
@@ -79,7 +80,8 @@ def _render(robot, targets, functions, name, precision="double"):
         raise UserError(f"--target: give at least one of {', '.join(ALL_TARGETS)}")
     for t in targets:
         if t not in ALL_TARGETS:
-            raise UserError(f"--target: unknown target {t!r}; pick from {', '.join(ALL_TARGETS)}")
+            raise UserError(f"--target: unknown target {t!r}{did_you_mean(t, ALL_TARGETS)} "
+                            f"(pick from {', '.join(ALL_TARGETS)})")
     native = [t for t in targets if t in TARGETS]
     if not native:       # only JAX/PyTorch modules: ik and ik_all have no array code (learning.NOT_ARRAY_CODE)
         functions = [f for f in functions if f not in ("ik", "ik_all")]

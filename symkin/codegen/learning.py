@@ -16,6 +16,7 @@ from ..quantities import QUANTITIES, link_suffix
 from . import catalog
 from .array_code import Unsupported, translate
 from .render import render
+from ..suggest import QUANTITY_ALIASES, did_you_mean
 
 #: the array targets of ``symkin export --target``
 ARRAY_TARGETS = ("jax", "torch")
@@ -130,7 +131,8 @@ def array_function(robot, backend: str, quantity: str, **opts):
     if quantity in NOT_ARRAY_CODE:
         raise UserError(f"{quantity} has no {LIBRARY[backend]} version: it is {NOT_ARRAY_CODE[quantity]}")
     if quantity not in QUANTITIES:
-        raise UserError(f"unknown function {quantity!r}; pick one of {', '.join(QUANTITIES)}")
+        raise UserError(f"unknown function {quantity!r}{did_you_mean(quantity, QUANTITIES, QUANTITY_ALIASES)} "
+                        f"(pick one of {', '.join(QUANTITIES)})")
     if "friction" in QUANTITIES[quantity].options:
         opts.setdefault("friction", True)
     if "frame" in QUANTITIES[quantity].options:

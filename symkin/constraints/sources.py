@@ -16,6 +16,7 @@ import sympy as sp
 from ..errors import SpecError, brief
 from .coordinates import axes_of
 from .model import TYPES, WORLD, Constraint
+from ..suggest import did_you_mean
 
 KEYS = {"name", "type", "a", "b", "a_offset", "b_offset", "axes", "polynomial", "description"}
 
@@ -103,7 +104,8 @@ def add_contacts(robot, contacts):
     for frame, kind, point in items:
         if frame not in names:
             shown = ", ".join(sorted(names)[:12]) + (", ..." if len(names) > 12 else "")
-            raise SpecError(f"contacts: {frame!r} is not a frame of {robot.name} (frames: {shown})")
+            raise SpecError(f"contacts: {frame!r} is not a frame of {robot.name}{did_you_mean(frame, sorted(names))} "
+                            f"(frames: {shown})")
         T0 = robot.forward_kinematics(numeric=True, link=frame).subs({s: 0 for s in robot.q})
         T = sp.Matrix(T0)
         if point is not None:

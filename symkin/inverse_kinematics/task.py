@@ -23,6 +23,7 @@ hint names the components it can meet (``robot.task_rows()``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from ..suggest import did_you_mean
 
 import numpy as np
 
@@ -51,8 +52,8 @@ def parse_mask(mask):
         for item in items:
             name = ALIASES.get(str(item).strip().lower(), str(item).strip().lower())
             if name not in COMPONENTS:
-                raise ValueError(f"mask: unknown task component {item!r}; use {', '.join(COMPONENTS)} "
-                                 f"(or roll, pitch, yaw for rx, ry, rz)")
+                raise ValueError(f"mask: unknown task component {item!r}{did_you_mean(item, COMPONENTS)}; use "
+                                 f"{', '.join(COMPONENTS)} (or roll, pitch, yaw for rx, ry, rz)")
             chosen.add(name)
         flags = tuple(c in chosen for c in COMPONENTS)
     if not any(flags):
