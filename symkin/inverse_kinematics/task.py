@@ -23,9 +23,10 @@ hint names the components it can meet (``robot.task_rows()``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from ..suggest import did_you_mean
 
 import numpy as np
+
+from ..suggest import did_you_mean
 
 COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
 ALIASES = {"roll": "rx", "pitch": "ry", "yaw": "rz"}
