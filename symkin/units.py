@@ -7,7 +7,8 @@ result stay SI (rad, rad/s, m). The warnings (``warnings.warn``: the CLI prints 
 line each; the value is still computed):
 
 * a revolute joint's ``|q| > 2 pi`` read in radians: it looks like degrees (``--degrees``?);
-* a coordinate outside its joint limits.
+* a coordinate outside its joint limits (a zero-width range ``lower == upper``, which URDFs write as a
+  placeholder beside the effort and velocity limits, is not checked).
 """
 from __future__ import annotations
 
@@ -44,7 +45,7 @@ def check_configuration(robot, q, option: str = "--q", degrees: bool = False) ->
                           f"give --degrees (deg=True) if so", stacklevel=2)
     out = []
     for n, x, lo, hi, rev in zip(names, q, robot.lower, robot.upper, revolute_mask(robot)):
-        if x < lo - 1e-9 or x > hi + 1e-9:
+        if hi > lo and (x < lo - 1e-9 or x > hi + 1e-9):     # lower == upper: a URDF's placeholder, no range
             unit = "deg" if (degrees and rev) else ("rad" if rev else "m")
             scale = (180 / math.pi) if (degrees and rev) else 1.0
             out.append(f"{n} = {x * scale:g} outside [{lo * scale:g}, {hi * scale:g}] {unit}")
