@@ -17,8 +17,12 @@ from .identification import base_parameters as _base  # noqa: F401  (registers b
 from .identification import regressor as _identification  # noqa: F401  (registers regressor)
 from .constraints import builders as _constraints  # noqa: F401  (constraint, constraint_jacobian, ..., M_reduced)
 from .kinematics.sx import chain_sx
-from .quantities import (CORE, QUANTITIES, Quantity, builder, evaluable, evaluable_quantity,  # noqa: F401
-                         exportable, quantity_table, users_of)
+from .quantities import (CORE, MODULE_ORDER, QUANTITIES, Quantity, builder, evaluable,  # noqa: F401
+                         evaluable_quantity, exportable, quantity_table, users_of)
+
+#: the listings (eval's choices, --functions, the docs table) follow this order, whatever was imported first
+MODULE_ORDER[:] = [_dynamics.__name__, _kinematics.__name__, _derivatives.__name__, _centroidal.__name__,
+                   _identification.__name__, _base.__name__]
 from .suggest import QUANTITY_ALIASES, did_you_mean
 
 

@@ -26,7 +26,7 @@ import numpy as np
 import sympy as sp
 
 from . import lie
-from .model import JOINT_DIMENSIONS, JointType
+from .model import JOINT_DIMENSIONS, JointType, configuration_bounds  # noqa: F401 (configuration_bounds: public here)
 
 __all__ = ["dimensions", "motion_subspace", "placement", "integrate", "difference", "tangent_map", "neutral",
            "random_configuration", "configuration_bounds", "quaternion_multiply", "quaternion_exp",
@@ -187,13 +187,6 @@ def random_configuration(kind: JointType, rng: np.random.Generator, box: float =
     if kind is JointType.SPHERICAL:
         return [float(x) for x in quat]
     return [float(x) for x in rng.uniform(-box, box, 3)] + [float(x) for x in quat]
-
-
-def configuration_bounds(kind: JointType, sign: int) -> list[float]:
-    """Bounds of the ``nq`` entries: positions unbounded, quaternion and ``cos, sin`` within [-1, 1]."""
-    inf = sign * float("inf")
-    return {JointType.FREE: [inf] * 3 + [float(sign)] * 4, JointType.SPHERICAL: [float(sign)] * 4,
-            JointType.PLANAR: [inf] * 2 + [float(sign)] * 2}[kind]
 
 
 #: what a configuration entry of each joint is (for labels: ``base_x``, ``base_qw``, ...)

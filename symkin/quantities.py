@@ -78,8 +78,12 @@ class Quantity:
         return used | set(self.extras)
 
 
-#: every quantity, in registration order (kinematics, then dynamics, ...)
+#: every quantity, in registration order (which depends on what was imported first: listings use
+#: :data:`MODULE_ORDER`)
 QUANTITIES: dict[str, Quantity] = {}
+#: the order of the builder modules in every listing (set by :mod:`symkin.functions`, which imports
+#: them all); a quantity declared elsewhere comes after them. Within a module: declaration order.
+MODULE_ORDER: list = []
 
 
 def builder(name, *, inputs, kind, summary, options=(), kinematic=False, evaluable=True, exportable=True,
@@ -104,8 +108,13 @@ def builder(name, *, inputs, kind, summary, options=(), kinematic=False, evaluab
 CORE = ("fk", "jacobian", "M", "C", "g", "tau", "qdd")
 
 
+def _rank(q: Quantity) -> int:
+    module = q.build.__module__
+    return MODULE_ORDER.index(module) if module in MODULE_ORDER else len(MODULE_ORDER)
+
+
 def _ordered(keep) -> list[str]:
-    rest = [q.name for q in QUANTITIES.values() if keep(q) and q.name not in CORE]
+    rest = [q.name for q in sorted(QUANTITIES.values(), key=_rank) if keep(q) and q.name not in CORE]
     return [k for k in CORE if k in QUANTITIES and keep(QUANTITIES[k])] + rest
 
 

@@ -105,6 +105,27 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
         new.source = self.source + "\n# friction removed"
         return new
 
+    # ------------------------------------------------------------------ display
+    def _summary(self):
+        from .report.derivation import summary
+        return summary(self)
+
+    def __repr__(self) -> str:
+        """A short summary: name, joints, convention and the joint table (not the dataclass's fields)."""
+        return self._summary().text().rstrip("\n")
+
+    def _repr_markdown_(self):
+        return self._summary().markdown()
+
+    def _repr_latex_(self):
+        return self._summary().latex(standalone=False)
+
+    def with_symbolic_inertia(self) -> "Robot":
+        """A copy whose links' masses, centres of mass and inertias are symbols ``m1``, ``cx1``, ``Ixx1``, ...
+        valued as the spec (:mod:`symkin.symbolic_inertia`)."""
+        from .symbolic_inertia import with_symbolic_inertia
+        return with_symbolic_inertia(self)
+
     @property
     def has_friction(self) -> bool:
         return any(j.has_friction for j in self.coordinates)
@@ -297,9 +318,9 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     # ---------------------------------------------------------------- dynamics
     # M(q) qdd + C(q, qd) qd + g(q) + friction(qd) = tau (docs/conventions.md), symbolic (SymPy).
-    # method="rnea" (default): the recursive algorithms of symkin.rnea run in SymPy (compact
+    # method="rnea" (default): the recursive algorithms of symkin.dynamics.recursive run in SymPy (compact
     # expressions, seconds for 6-DoF arms); method="lagrange": the Euler-Lagrange derivation of
-    # symkin.lagrange (link COM Jacobians, C from the Christoffel symbols of M), textbook style.
+    # symkin.dynamics.lagrange (link COM Jacobians, C from the Christoffel symbols of M), textbook style.
     # Both are exact and equal; neither simplifies unless simplify=True (cheap expand/trigsimp).
 
     @property

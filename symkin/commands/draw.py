@@ -3,8 +3,8 @@ from __future__ import annotations
 
 import re
 
-from ..cli import UserError, add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, write_output
-from ..errors import brief
+from ..errors import UserError, brief
+from .options import add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, write_output
 
 #: the longest --title accepted
 MAX_TITLE = 200

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..cli import UserError, add_robot_args, apply_params, load_robot, parse_numbers, print_json
+from ..errors import UserError
 from ..functions import evaluable, evaluable_quantity, users_of
+from .options import add_robot_args, apply_params, load_robot, parse_numbers, print_json
 
 
 def add_args(p):
@@ -91,7 +92,7 @@ def run_batch(args) -> int:
     import sys
 
     from ..batch import evaluate
-    from ..cli import check_output_file, writing
+    from .options import check_output_file, writing
     if args.dask is not None and args.input is None:
         raise UserError("--dask evaluates a log: give --input FILE... --out OUT.parquet")
     if args.input is None or args.out is None:

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import math
 
-from ..cli import (UserError, add_robot_args, apply_params, check_output_file, integer_option,
-                   load_robot, number_option, print_json, write_output)
+from ..errors import UserError
 from ..limits import (MAX_EXCITE_SAMPLES, MAX_HARMONICS, MAX_PERIOD, MAX_REGRESSOR_ENTRIES, MAX_SEED, MAX_STARTS,
                       MAX_TRAJECTORY_ROWS)
+from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot,
+                      number_option, print_json, write_output)
 
 #: the largest --rate, Hz
 MAX_RATE = 100_000.0

@@ -7,9 +7,10 @@ import os
 
 import numpy as np
 
-from ..cli import (UserError, add_robot_args, apply_params, check_output_file, load_robot, number_option, print_json,
-                   write_output)
+from ..errors import UserError
 from ..limits import MAX_REGRESSOR_ENTRIES
+from .options import (add_robot_args, apply_params, check_output_file, load_robot, number_option, print_json,
+                      write_output)
 
 #: columns of the regressor per joint (10 inertial, rotor inertia, viscous, Coulomb, offset)
 PARAMETERS_PER_JOINT = 14
@@ -71,7 +72,7 @@ def run(args) -> int:
             raise UserError("--plot draws one file read in memory; a streamed log (several files, Parquet, "
                             "NPZ, --dask or --chunk-rows) keeps no per-sample torques to plot")
         from ..identification.stream import identify_log
-        from ..identification.logs import CHUNK
+        from ..logs import CHUNK
         fit, samples = identify_log(robot, args.data, method, friction=not args.no_friction,
                                     rotor=not args.no_rotor, standard=bool(args.out), cutoff=args.cutoff,
                                     chunk=args.chunk_rows or CHUNK, dask=args.dask, progress=args.progress)

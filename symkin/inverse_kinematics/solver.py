@@ -37,9 +37,11 @@ from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 
+from .. import compiled_ik as c_solver  # the one door to the compiled C (backend="c")
 from ..choices import Runtime
 from .compiled import check_numeric
 from .problem import (AUTO_LM_SHARE, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, IKMethod,
@@ -97,7 +99,7 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
                          "methods pin a joint with lower/upper")
     lo, hi = _limits(robot, lower, upper)
     if q0 is None and lower is None and upper is None:
-        q_seed = robot.memo[("ik", "limits")][2].copy()
+        q_seed = _spec_limits(robot).middle.copy()
     else:
         q_seed = check_seed(robot, q0, lo, hi)
     check_options(tolerance=tolerance, time_budget=time_budget, regularization=regularization,
@@ -181,13 +183,24 @@ def check_options(tolerance, time_budget, regularization, damping, max_attempts,
             raise ValueError(f"{name} must be a whole number >= 1, got {v!r}")
 
 
+class _SpecLimits(NamedTuple):
+    lower: np.ndarray
+    upper: np.ndarray
+    middle: np.ndarray           # the default seed
+
+
+def _spec_limits(robot) -> _SpecLimits:
+    """The spec's joint limits as arrays, and their midpoint (memoised on the robot)."""
+    def compute():
+        lo, hi = np.array(robot.lower, dtype=float), np.array(robot.upper, dtype=float)
+        return _SpecLimits(lo, hi, midpoint(lo, hi))
+    return robot.memo.get(("ik", "limits"), compute)
+
+
 def _limits(robot, lower, upper):
     if lower is None and upper is None:
-        key = ("ik", "limits",)
-        if key not in robot.memo:
-            lo, hi = np.array(robot.lower, dtype=float), np.array(robot.upper, dtype=float)
-            robot.memo[key] = (lo, hi, midpoint(lo, hi))
-        return robot.memo[key][:2]
+        spec = _spec_limits(robot)
+        return spec.lower, spec.upper
     lo = np.array(robot.lower if lower is None else lower, dtype=float).reshape(-1)
     hi = np.array(robot.upper if upper is None else upper, dtype=float).reshape(-1)
     if lo.shape[0] != robot.n or hi.shape[0] != robot.n or np.any(np.isnan(lo)) or np.any(np.isnan(hi)):
@@ -207,8 +220,7 @@ def _prepare(robot, method, backend, position_only, mask=None):
     ik_fast.errors_function(robot, mask)
     if method in (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT):
         if backend is Runtime.C:
-            from ..codegen.ik import compiled_ik
-            compiled_ik(robot)
+            c_solver.solver(robot)
         else:
             ik_fast.chunk_function(robot, ik_fast.CHECK_EVERY, position_only, mask=mask)
     if method in (IKMethod.AUTO, IKMethod.IPOPT):
@@ -228,12 +240,10 @@ def _pick_backend(robot, backend, position_only):
         return Runtime.CASADI
     key = ("ik", "backend_auto",)
     if key not in robot.memo:
-        from ..codegen.ik import compiled_ik
-        from ..codegen import toolchain
         choice = Runtime.CASADI
-        if toolchain.find_compiler() is not None:
+        if c_solver.available():
             try:
-                compiled_ik(robot)
+                c_solver.solver(robot)
                 choice = Runtime.C
             except (RuntimeError, OSError) as exc:
                 import warnings
@@ -279,8 +289,7 @@ def _run_lm(prob, backend, max_attempts, max_iterations, deadline):
 
 
 def _run_lm_c(prob, max_attempts, iters, deadline):
-    from ..codegen.ik import compiled_ik
-    solver = compiled_ik(prob.robot)
+    solver = c_solver.solver(prob.robot)
     budget = max(deadline - time.perf_counter(), 1e-9)
     status, q, err, it, att = solver(prob.T, prob.q0, prob.lower, prob.upper, prob.tol, iters,
                                 2 ** 31 - 1 if max_attempts is None else int(max_attempts), budget,

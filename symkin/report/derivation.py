@@ -30,10 +30,11 @@ from . import kinematic_sections  # noqa: F401  (the built-in sections register,
 from . import dynamic_sections  # noqa: F401,I001
 from . import ik_derivation  # noqa: F401,I001  (derive --ik)
 from . import base_parameters  # noqa: F401,I001  (derive --base-parameters)
+from . import lagrange_steps  # noqa: F401,I001  (derive --steps)
 from ..constraints import report as _loops  # noqa: F401,I001  (derive --loops: closed loops and contacts)
 from . import sections as registry
 from .constants import NamedConstants
-from .document import ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para
+from .document import ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para, Terms
 from .latex import latex_escape
 from .layout import LINE_PT, matrix_width_pt, width_pt
 
@@ -59,6 +60,7 @@ class Options:
     constants: NamedConstants | None = None
     budget: int = DEFAULT_TERMS
     progress: object = None
+    christoffel: bool = False        # C by its Christoffel symbols (default: C q̇ element by element)
     timings: dict = field(default_factory=dict)
 
 
@@ -84,7 +86,6 @@ class Derivation:
         self.collect = sorted(robot.parameters, key=str)
         self.doc = Document(f"{robot.name}: symbolic kinematics and dynamics")
         self.doc.data.update(robot=robot.name, quantities={}, equations=[])
-        self.simplifier = Simplifier(robot, numeric=o.numeric, max_terms=o.budget)
         group = o.group_constants
         if group is None:                   # auto: given constants, or numbers for the inertial parameters
             group = o.constants is not None or inertials_are_numeric(robot)
@@ -93,6 +94,13 @@ class Derivation:
         self.constants = (o.constants or NamedConstants(values, taken)) if group else None
         self._memo: dict = {}
         self.incomplete: list = []          # quantities the budget left unexpanded or unprinted
+
+    @property
+    def simplifier(self) -> Simplifier:
+        """The printing pipeline (made on first use: it looks at the Jacobian for parallel joints)."""
+        if "simplifier" not in self.__dict__:
+            self.__dict__["simplifier"] = Simplifier(self.robot, numeric=self.o.numeric, max_terms=self.o.budget)
+        return self.__dict__["simplifier"]
 
     # -- quantities ------------------------------------------------------------
     def memo(self, key, fn):
@@ -156,6 +164,9 @@ class Derivation:
             for e in (b.items if isinstance(b, Elements) else [b] if isinstance(b, Equation) else []):
                 if e.key:
                     rhs = e.rhs[-1] if isinstance(e.rhs, list) else e.rhs
+                    if isinstance(rhs, Terms):
+                        rhs = sp.Add(*[as_expr(c) * (1 if v is None else v) for c, v in rhs.items]) * \
+                            (sp.Rational(1, 2) if rhs.half else 1)
                     if isinstance(rhs, (sp.Basic, sp.MatrixBase)):
                         self.doc.data["equations"].append((e.key, rhs))
 
@@ -271,6 +282,11 @@ class Derivation:
     def build(self, requested=()):
         """The document of the sections named (section names, aliases or groups; all when empty)."""
         chosen = registry.resolve(list(requested))
+        self.requested = list(requested)
+        if any(s.name == "steps" for s in chosen) and self.constants is not None and self.o.constants is None \
+                and self.constants.prefix == "K":       # K_i are the links' kinetic energies there
+            taken = {str(s) for s in list(self.robot.parameters) + list(self.robot.q)} | {"K"}
+            self.constants = NamedConstants(self.constants.values, taken)
         self.doc.data["sections"] = [s.name for s in chosen]
         self.header()
         done_groups = []
@@ -351,6 +367,31 @@ class Result:
 
     def _repr_latex_(self):
         return self.latex(standalone=False)
+
+
+def summary(robot) -> Result:
+    """A robot in a few lines: its name, joints and convention, and its joint table (``repr(robot)``,
+    and ``_repr_markdown_`` / ``_repr_latex_`` in Jupyter). Cheap: nothing is derived."""
+    d = Derivation(robot, Options())
+    r = robot
+    kinds = "".join("P" if j.type.value == "prismatic" else "R" for j in r.coordinates)
+    conv = {Convention.DH: "standard DH", Convention.MDH: "modified DH", Convention.POE: "product of exponentials",
+            Convention.URDF: "URDF joints", Convention.MJCF: "MJCF joints"}.get(r.convention, str(r.convention.value))
+    if getattr(r, "multi_dof", False):       # a free-flyer or another multi-DoF joint: name the joints
+        kinds = ", ".join(f"{one_line(j.name)} ({j.type.value})" for j in r.joints)
+        d.doc.title = f"{r.name}: nq = {r.nq}, nv = {r.nv}, {conv}"
+        parts = [f"Joints: {kinds}"]
+    else:
+        d.doc.title = f"{r.name}: {r.n} joints ({kinds}), {conv}"
+        parts = ["Joint variables: "]
+        for k, q in enumerate(r.q):
+            parts += [q, ", " if k < r.n - 1 else ""]
+    valued = [s for s, v in r.parameters.items() if v is not None]
+    parts.append(f"; {len(r.parameters)} parameters ({len(valued)} with values)." if r.parameters else ".")
+    d.add(Para(parts))
+    registry.SECTIONS["table"].build(d)
+    d.doc.blocks = [b for b in d.doc.blocks if not (isinstance(b, Para) and b is not d.doc.blocks[0])]
+    return Result(d.doc, d.notation)
 
 
 def derive(robot, sections=(), options: Options | None = None) -> Result:

@@ -65,7 +65,7 @@ def _is_num(x):
 
 
 class CBackend(PolarAngles):
-    """Writes the solution steps as C statements (see :mod:`symkin.inverse_kinematics.subproblems`).
+    """Writes the solution steps as C statements (see :mod:`symkin.inverse_kinematics.closed_form.subproblems`).
 
     Constants fold (``0 * x``, ``1 * x``, ``x + 0``, numbers); every other operation becomes
     ``const double tK = ...;`` once per scope (common subexpressions are reused); temporaries

@@ -55,7 +55,7 @@ def _clean(e):
 
 
 class SympyBackend(Backend):
-    """The solution steps as SymPy expressions (see :mod:`symkin.inverse_kinematics.subproblems`).
+    """The solution steps as SymPy expressions (see :mod:`symkin.inverse_kinematics.closed_form.subproblems`).
 
     One pass: every two-branch step yields one :class:`PlusMinus`; every angle and named quantity
     becomes a symbol that later steps use.
