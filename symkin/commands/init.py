@@ -5,7 +5,8 @@ from __future__ import annotations
 import os
 import sys
 
-from ..cli import UserError, check_output_file, write_output
+from ..errors import UserError
+from .options import check_output_file, write_output
 
 
 def add_args(p):

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import sys
 
-from ..cli import (UserError, add_robot_args, apply_params, check_finite_option, check_output_file, load_robot,
-                   parse_numbers, write_output)
+from ..errors import UserError
+from .options import (add_robot_args, apply_params, check_finite_option, check_output_file, load_robot, parse_numbers,
+                      write_output)
 
 
 def add_args(p):
