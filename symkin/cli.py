@@ -32,12 +32,15 @@ COMMANDS = {
     "excite": "an excitation trajectory for identification (Fourier series, minimum cond(Y_b))",
     "identify": "identify the dynamic parameters from measured positions and torques (CSV)",
     "assemble": "close the loops of a parallel robot: every joint from the independent ones (Newton)",
+    "init": "write a commented template robot spec (SPEC.yaml) to start from",
+    "simulate": "torques of the robot's own model along a trajectory, with seeded noise (to try identify)",
 }
 
 
 class ArgumentParser(argparse.ArgumentParser):
     def error(self, message):  # argparse would print usage and exit; we raise instead
-        raise UserError(f"{self.prog}: {message}")
+        from .suggest import argparse_hint
+        raise UserError(f"{self.prog}: {message}{argparse_hint(message, self)}")
 
 
 def build_parser(argv=None):
@@ -56,6 +59,7 @@ def build_parser(argv=None):
             module = importlib.import_module(f"symkin.commands.{name}")
             module.add_args(p)
             p.set_defaults(_run=module.run)
+            parser.command_parser = p      # its options, for "did you mean" on an unrecognized one
     return parser
 
 

@@ -23,12 +23,14 @@ from .quantities import (CORE, MODULE_ORDER, QUANTITIES, Quantity, builder, eval
 #: the listings (eval's choices, --functions, the docs table) follow this order, whatever was imported first
 MODULE_ORDER[:] = [_dynamics.__name__, _kinematics.__name__, _derivatives.__name__, _centroidal.__name__,
                    _identification.__name__, _base.__name__]
+from .suggest import QUANTITY_ALIASES, did_you_mean
 
 
 def function(robot, quantity: str, **opts) -> ca.Function:
     """The CasADi Function of ``quantity`` (``fk``, ``jacobian``, ``M``, ``C``, ``g``, ``tau``, ``qdd``, ...)."""
     if quantity not in QUANTITIES:
-        raise ValueError(f"unknown quantity {quantity!r}; pick one of {', '.join(QUANTITIES)}")
+        raise ValueError(f"unknown quantity {quantity!r}{did_you_mean(quantity, QUANTITIES, QUANTITY_ALIASES)} "
+                         f"(quantities: {', '.join(QUANTITIES)})")
     if opts.get("link", 0) is None:
         del opts["link"]                      # the default: the single tip
     elif "link" in opts:

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..suggest import did_you_mean
+
 COMPONENTS = ("x", "y", "z", "rx", "ry", "rz")
 ALIASES = {"roll": "rx", "pitch": "ry", "yaw": "rz"}
 POSITION = (True, True, True, False, False, False)
@@ -51,8 +53,8 @@ def parse_mask(mask):
         for item in items:
             name = ALIASES.get(str(item).strip().lower(), str(item).strip().lower())
             if name not in COMPONENTS:
-                raise ValueError(f"mask: unknown task component {item!r}; use {', '.join(COMPONENTS)} "
-                                 f"(or roll, pitch, yaw for rx, ry, rz)")
+                raise ValueError(f"mask: unknown task component {item!r}{did_you_mean(item, COMPONENTS)}; use "
+                                 f"{', '.join(COMPONENTS)} (or roll, pitch, yaw for rx, ry, rz)")
             chosen.add(name)
         flags = tuple(c in chosen for c in COMPONENTS)
     if not any(flags):
