@@ -20,6 +20,16 @@ def number(x) -> sp.Expr:
     return sp.Float(x)
 
 
+def homogeneous(R, p) -> sp.Matrix:
+    """The 4x4 transform of a numeric rotation ``R`` (3x3) and translation ``p`` (3), as SymPy numbers."""
+    T = sp.eye(4)
+    for r in range(3):
+        for c in range(3):
+            T[r, c] = number(float(R[r][c]))
+        T[r, 3] = number(float(p[r]))
+    return T
+
+
 def as_expr(x) -> sp.Basic:
     """A model constant as a SymPy object: SymPy objects pass, Python numbers convert.
 

@@ -21,7 +21,6 @@ import ctypes
 import os
 import re
 import shutil
-import sys
 import threading
 
 import numpy as np

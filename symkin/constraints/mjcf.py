@@ -30,19 +30,10 @@ import numpy as np
 import sympy as sp
 
 from ..errors import SpecError, SpecWarning
-from ..symbolic import number
+from ..symbolic import homogeneous, number
 from .model import Constraint
 
 _EQ = {0: "connect", 1: "weld", 2: "joint", 3: "tendon", 4: "flex"}
-
-
-def _mat(R, p):
-    T = sp.eye(4)
-    for r in range(3):
-        for c in range(3):
-            T[r, c] = number(float(R[r, c]))
-        T[r, 3] = number(float(p[r]))
-    return T
 
 
 def _quat(q):
@@ -202,15 +193,15 @@ def read_equalities(robot, m, basename, ignore=False):
         sites = int(m.eq_objtype[e]) == int(mujoco.mjtObj.mjOBJ_SITE)
         if sites:
             b1, b2 = int(m.site_bodyid[o1]), int(m.site_bodyid[o2])
-            T1 = _mat(_quat(m.site_quat[o1]), m.site_pos[o1])
-            T2 = _mat(_quat(m.site_quat[o2]), m.site_pos[o2])
+            T1 = homogeneous(_quat(m.site_quat[o1]), m.site_pos[o1])
+            T2 = homogeneous(_quat(m.site_quat[o2]), m.site_pos[o2])
         else:
             b1, b2 = o1, o2
             if kind == "connect":
-                T1, T2 = _mat(np.eye(3), data[0:3]), _mat(np.eye(3), data[3:6])
+                T1, T2 = homogeneous(np.eye(3), data[0:3]), homogeneous(np.eye(3), data[3:6])
             else:                  # weld: body2 at relpose in body1, the rows at the anchor (in body2)
-                anchor = _mat(np.eye(3), data[0:3])
-                T1, T2 = _mat(_quat(data[6:10]), data[3:6]) * anchor, anchor
+                anchor = homogeneous(np.eye(3), data[0:3])
+                T1, T2 = homogeneous(_quat(data[6:10]), data[3:6]) * anchor, anchor
         n1, n2 = body_name[b1], body_name[b2]
         missing = [n for n in (n1, n2) if n != "world" and n not in frames]
         if missing:

@@ -32,7 +32,7 @@ import sympy as sp
 from .. import limits
 from ..errors import SpecError, SpecWarning
 from ..model import Inertial
-from ..symbolic import number
+from ..symbolic import homogeneous, number
 from .expr import read_decimal
 from .description import Description, JointDesc, LinkDesc
 from .mjcf_scan import check_mjcf
@@ -210,7 +210,7 @@ def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
     ref = float(m.qpos0[m.jnt_qposadr[j]])
     if ref != 0:      # MuJoCo moves the joint by qpos - ref: exp(-[S] ref) joins the origin
         R = _rotation_about(axis, -ref) if kind == "revolute" else None
-        jd.origin = jd.origin * (_homogeneous(R, [0, 0, 0]) if R is not None
+        jd.origin = jd.origin * (homogeneous(R, [0, 0, 0]) if R is not None
                                  else _translation(list(-ref * axis / np.linalg.norm(axis))))
     if m.jnt_limited[j]:
         jd.lower, jd.upper = (float(x) for x in m.jnt_range[j])
@@ -242,21 +242,12 @@ def _rotation_about(axis, angle) -> np.ndarray:
     return np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
 
 
-def _homogeneous(R, p) -> sp.Matrix:
-    T = sp.eye(4)
-    for r in range(3):
-        for c in range(3):
-            T[r, c] = number(float(R[r, c]))
-        T[r, 3] = number(float(p[r]))
-    return T
-
-
 def _pose(pos, quat) -> sp.Matrix:
-    return _homogeneous(_quat_matrix(quat), pos)
+    return homogeneous(_quat_matrix(quat), pos)
 
 
 def _translation(p) -> sp.Matrix:
-    return _homogeneous(np.eye(3), p)
+    return homogeneous(np.eye(3), p)
 
 
 def _name(name: str, fallback: str) -> str:
