@@ -42,7 +42,8 @@ def environment() -> jinja2.Environment:
     root = template_root()
     loader = jinja2.FunctionLoader(lambda name: _load(root, name))
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined, trim_blocks=True,
-                             lstrip_blocks=True, keep_trailing_newline=True, autoescape=False)
+                             lstrip_blocks=True, keep_trailing_newline=True, autoescape=False,
+                             bytecode_cache=_bytecode_cache())
     env.filters["c_string"] = c_string
     env.filters["c_comment"] = c_comment
     env.filters["py_float"] = py_float
@@ -52,6 +53,19 @@ def environment() -> jinja2.Environment:
     env.filters["markdown_text"] = markdown_text
     env.filters["markdown_code"] = markdown_code
     return env
+
+
+def _bytecode_cache():
+    """The compiled templates kept in symkin's cache folder (keyed by jinja2 on each template's source
+    checksum, so an edited template is compiled again): compiling the templates was a fifth of a small
+    export's time. ``None`` (compile every time) when the folder cannot be made."""
+    from ..toolchain import cache_dir
+    folder = cache_dir() / f"templates-jinja{jinja2.__version__}"
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    return jinja2.FileSystemBytecodeCache(str(folder))
 
 
 def _load(root, name):
