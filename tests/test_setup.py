@@ -167,15 +167,24 @@ def _clean_copy(dest):
 
 @pytest.mark.skipif(sys.version_info < (3, 11), reason="python -P (no working directory on sys.path) needs 3.11")
 def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects_every_test(tmp_path, request):
-    """The README's install command in a new venv (``--system-site-packages``: the dependencies this
-    machine has are reused, so it is quick; the test above checks that [test] names them all),
+    """The README's install command in a new venv that also sees the packages of the environment
+    running this test (so the dependencies are reused, and it is quick; the test above checks that
+    [test] names them all),
     then the README's test command's collection step, run the way the ``pytest`` script runs it."""
     copy = tmp_path / "symkin"
     copy.mkdir()
     _clean_copy(copy)
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)], check=True)
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
     py = venv / "bin" / "python"
+    # the packages of the environment running this test, seen by the new venv after its own (so the
+    # two collect with the same optional packages; the .pth files of that environment, such as its
+    # own editable symkin, are not run: only the folders are added)
+    purelib = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                             capture_output=True, text=True, check=True).stdout.strip()
+    import site
+    here = [p for p in site.getsitepackages() + [site.getusersitepackages()] if os.path.isdir(p)]
+    Path(purelib, "zz_environment_under_test.pth").write_text("".join(f"{p}\n" for p in here))
     install = _readme_block("Install and run the tests").split("&&")[0].split()
     assert install[:2] == ["pip", "install"]
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
