@@ -166,7 +166,7 @@ def _clean_copy(dest):
 
 
 @pytest.mark.skipif(sys.version_info < (3, 11), reason="python -P (no working directory on sys.path) needs 3.11")
-def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects_every_test(tmp_path, request):
+def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects_every_test(tmp_path):
     """The README's install command in a new venv that also sees the packages of the environment
     running this test (so the dependencies are reused, and it is quick; the test above checks that
     [test] names them all),
@@ -175,16 +175,18 @@ def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects
     copy.mkdir()
     _clean_copy(copy)
     venv = tmp_path / "venv"
-    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    inside_a_venv = sys.prefix != sys.base_prefix
+    subprocess.run([sys.executable, "-m", "venv", *([] if inside_a_venv else ["--system-site-packages"]), str(venv)],
+                   check=True)
     py = venv / "bin" / "python"
-    # the packages of the environment running this test, seen by the new venv after its own (so the
-    # two collect with the same optional packages; the .pth files of that environment, such as its
-    # own editable symkin, are not run: only the folders are added)
-    purelib = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
-                             capture_output=True, text=True, check=True).stdout.strip()
-    import site
-    here = [p for p in site.getsitepackages() + [site.getusersitepackages()] if os.path.isdir(p)]
-    Path(purelib, "zz_environment_under_test.pth").write_text("".join(f"{p}\n" for p in here))
+    if inside_a_venv:
+        # the new venv sees the packages of the venv running this test (their .pth files processed, as
+        # in that venv), after its own, not those of the base interpreter: both collect the same tests
+        purelib = subprocess.run([str(py), "-c", "import sysconfig; print(sysconfig.get_paths()['purelib'])"],
+                                 capture_output=True, text=True, check=True).stdout.strip()
+        import site
+        lines = [f"import site; site.addsitedir({p!r})\n" for p in site.getsitepackages() if os.path.isdir(p)]
+        Path(purelib, "zz_environment_under_test.pth").write_text("".join(lines))
     install = _readme_block("Install and run the tests").split("&&")[0].split()
     assert install[:2] == ["pip", "install"]
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
@@ -201,8 +203,9 @@ def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects
     found = subprocess.run([str(py), "-P", "-c", "import symkin; print(symkin.__file__)"], cwd=tmp_path, env=env,
                            capture_output=True, text=True).stdout.strip()
     assert found.startswith(str(copy)), found           # the copy's symkin, not this checkout's
-    session = request.session
-    everything = not request.config.option.keyword and not request.config.option.markexpr and \
-        [Path(a).resolve() for a in request.config.args] in ([ROOT / "tests"], [ROOT])
-    if everything:
-        assert int(m.group(1)) == len(session.items)
+    # the same collection of this checkout, by the interpreter running the tests: the same count
+    here = subprocess.run([sys.executable, "-P", "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
+                          cwd=ROOT, env=env, capture_output=True, text=True)
+    n = re.search(r"^(\d+) tests? collected", here.stdout, re.M)
+    assert here.returncode == 0 and n, here.stdout[-2000:] + here.stderr[-2000:]
+    assert int(m.group(1)) == int(n.group(1))
