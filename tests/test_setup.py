@@ -39,10 +39,11 @@ def test_ci_runs_the_readme_test_command_word_for_word():
                              text=True, check=True).stdout.strip()
     assert printed == command == "pip install -e '.[test]' && pytest -q"
     run = (ROOT / ".ci" / "run").read_text()
-    assert 'command="$(python3 .ci/readme_command.py)"' in run and 'bash -c "$command"' in run
-    # nothing else in .ci/run installs symkin or runs the tests (only system packages before it)
-    code = [line for line in run[:run.index('command="$(python3')].splitlines() if not line.lstrip().startswith("#")]
-    assert not any("pytest" in line or "pip install" in line for line in code), code
+    code = [line.strip() for line in run.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    assert code[-1] == command                        # the last thing CI does is the README's command
+    assert 'readme="$(python3 .ci/readme_command.py)"' in run and f'[ "$readme" != "{command}" ]' in run
+    # nothing before it installs symkin or runs the tests (only system packages)
+    assert not any("pytest" in line or "pip install" in line for line in code[:-1] if "readme" not in line), code
 
 
 # ---------------------------------------------------------------------------- dependencies
