@@ -62,6 +62,18 @@ PINOCCHIO_OF = {"fk": "forwardKinematics", "jacobian_base": "computeJointJacobia
                 "aba_derivatives": "computeABADerivatives", "Minv": "computeMinverse"}
 #: what the benchmark exports: the contract's functions and the dynamics derivatives
 FUNCTIONS = "fk,jacobian,M,C,g,tau,qdd,rnea_derivatives,aba_derivatives,Minv"
+#: floating-base robots (free-flyer root, Pinocchio's JointModelFreeFlyer): name -> (URDF, symkin export
+#: options, Pinocchio joints locked (prefixes; at the neutral configuration), the functions exported)
+FLOATING = {"solo12": ("solo_description/robots/solo12.urdf", [], [], "M,tau,qdd,rnea_derivatives,aba_derivatives"),
+            "talos": ("talos_data/robots/talos_full_v2.urdf",
+                      ["--lock", "gripper_left_joint=0", "--lock", "gripper_right_joint=0"], ["gripper_"],
+                      "M,tau,qdd,rnea_derivatives,aba_derivatives")}
+#: floating robots standing on point contacts (the feet held on the world): name -> (floating robot, feet);
+#: the constrained qdd (and lambda) vs Pinocchio's constraintDynamics with CONTACT_3D models
+CONTACTS = {"solo12_stance": ("solo12", ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]),
+            "anymal_stance": ("anymal", ["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"])}
+FLOATING["anymal"] = ("anymal_b_simple_description/robots/anymal.urdf", [], [], "M,tau,qdd")
+CONSTRAINED_FUNCTIONS = "qdd,constraint_forces"
 #: the methods of the derivative functions whose instruction counts are tabled
 METHODS = {"rnea_derivatives": ("analytic", "ad"), "aba_derivatives": ("analytic", "ad"), "Minv": ("aba", "ldl")}
 DEFINES = ["-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
@@ -106,19 +118,46 @@ def harness() -> Path:
 
 
 def load_robot(name):
-    """``(robot, what symkin export takes)``: a built-in by name, a tree from its URDF."""
+    """``(robot, what symkin export takes)``: a built-in by name, a tree from its URDF, a floating robot
+    (``--floating-base``), one standing on contacts (``--contact FOOT`` each)."""
     import symkin
     from robot_data import urdf
+    if name in CONTACTS or name in FLOATING:
+        base, feet = CONTACTS[name] if name in CONTACTS else (name, [])
+        rel, opts, _, _ = FLOATING[base]
+        args = [str(urdf(rel)), "--floating-base", *opts] + [x for f in feet for x in ("--contact", f)]
+        lock = {opts[k + 1].split("=")[0]: float(opts[k + 1].split("=")[1]) for k in range(0, len(opts), 2)}
+        return symkin.load(str(urdf(rel)), floating_base=True, contacts=feet or None,
+                           **({"lock": lock} if lock else {})), args
     if name in TREES:
         rel, tip = TREES[name]
         return symkin.load(str(urdf(rel)), tip=tip), [str(urdf(rel))] + (["--tip", tip] if tip else [])
     return symkin.load(name), [name]
 
 
+def functions_of(name):
+    if name in CONTACTS:
+        return CONSTRAINED_FUNCTIONS
+    return FLOATING[name][3] if name in FLOATING else FUNCTIONS
+
+
 def pinocchio_model(robot, name):
+    """Pinocchio's model of the robot, and its contacts ``[(kind, joint id, SE3 on the joint)]``."""
     import pinocchio as pin
     from robot_data import reduced_pinocchio_model, urdf
     from test_builtin_robots import _chain_only_urdf
+    if name in CONTACTS or name in FLOATING:
+        base, feet = CONTACTS[name] if name in CONTACTS else (name, [])
+        rel, _, locked, _ = FLOATING[base]
+        model = pin.buildModelFromUrdf(str(urdf(rel)), pin.JointModelFreeFlyer())
+        if locked:
+            ids = [model.getJointId(n) for n in model.names if any(n.startswith(p) for p in locked)]
+            model = pin.buildReducedModel(model, ids, pin.neutral(model))
+        model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
+        assert (model.nq, model.nv) == (robot.nq, robot.nv), (model.nq, model.nv, robot.nq, robot.nv)
+        contacts = [("C3", model.frames[model.getFrameId(f)].parentJoint, model.frames[model.getFrameId(f)].placement)
+                    for f in feet]
+        return model, contacts
     if name in TREES or name in WHOLE:
         rel, tips = (TREES[name][0], robot.tips) if name in TREES else WHOLE[name]
         model = reduced_pinocchio_model(urdf(rel).read_text(), None, tips)
@@ -126,10 +165,10 @@ def pinocchio_model(robot, name):
         rel, tip = URDFS[name]
         model = pin.buildModelFromXML(_chain_only_urdf(urdf(rel), tip))
     model.armature = np.array([float(j.motor_inertia * j.gear_ratio ** 2) for j in robot.joints])
-    return model
+    return model, []
 
 
-def model_text(model) -> str:
+def model_text(model, contacts=()) -> str:
     lines = [f"{model.njoints - 1} " + " ".join(repr(float(x)) for x in model.gravity.linear)]
     for i in range(1, model.njoints):
         kind = model.joints[i].shortname().replace("JointModel", "")   # RX RY RZ PX PY PZ, or ...Unaligned
@@ -137,6 +176,8 @@ def model_text(model) -> str:
         if kind in ("RevoluteUnaligned", "PrismaticUnaligned"):
             axis = list(model.joints[i].extract().axis)
             kind = "RU" if kind.startswith("Revolute") else "PU"
+        elif kind == "FreeFlyer":
+            kind = "FF"
         elif kind not in ("RX", "RY", "RZ", "PX", "PY", "PZ"):
             raise SystemExit(f"joint kind {kind} is not supported by the harness")
         M = model.jointPlacements[i]
@@ -145,6 +186,10 @@ def model_text(model) -> str:
         nums = axis + [model.parents[i]] + list(M.rotation.ravel()) + list(M.translation) + [Y.mass] + \
             list(Y.lever) + [I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
         lines.append(kind + " " + " ".join(repr(float(x)) if not isinstance(x, int) else str(x) for x in nums))
+    if contacts:
+        lines.append(str(len(contacts)))
+        for kind, joint, M in contacts:
+            lines.append(f"{kind} {joint} " + " ".join(repr(float(x)) for x in list(M.rotation.ravel()) + list(M.translation)))
     return "\n".join(lines) + "\n"
 
 
@@ -152,11 +197,11 @@ def parse_table(text):
     return {line.split()[0]: float(line.split()[1]) for line in text.splitlines() if line.strip()}
 
 
-def operation_table(robot):
+def operation_table(robot, functions=FUNCTIONS):
     """``{key: OperationCounts}`` of every exported function, from the same SX graphs the export compiles."""
     from symkin.codegen import catalog
     from symkin.codegen.operations import count_operations
-    return {e.key: count_operations(e.c_function(e.key)) for e in catalog.collect(robot, FUNCTIONS.split(","))}
+    return {e.key: count_operations(e.c_function(e.key)) for e in catalog.collect(robot, functions.split(","))}
 
 
 def timed(fn, number):
@@ -164,8 +209,10 @@ def timed(fn, number):
     return best / number
 
 
-def pinocchio_of(key):
+def pinocchio_of(key, constrained=False):
     """The Pinocchio algorithm a generated function is timed against (per-tip keys: fk_<tip>, ...)."""
+    if constrained and key in ("qdd", "constraint_forces"):
+        return "constraintDynamics"
     if key in PINOCCHIO_OF:
         return PINOCCHIO_OF[key]
     return PINOCCHIO_OF["fk" if key.startswith("fk_") else "jacobian_base"]
@@ -178,13 +225,16 @@ def run(name, iters, batch, out_root, binary, repeat=1):
     out = out_root / robot_name
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
+    functions = functions_of(name)
     proc = subprocess.run([sys.executable, "-m", "symkin", "export", *source, "--out", str(out),
-                           "--functions", FUNCTIONS], capture_output=True, text=True, check=True)
+                           "--functions", functions], capture_output=True, text=True)
+    if proc.returncode:
+        raise SystemExit(f"export of {name} failed:\n{proc.stderr}")
     export_s = time.perf_counter() - t0
     make_s = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
     subprocess.run(["make", "-s", "-C", str(out), "bench"], check=True)
-    model = pinocchio_model(robot, name)
-    (out / "pinocchio_model.txt").write_text(model_text(model))
+    model, contacts = pinocchio_model(robot, name)
+    (out / "pinocchio_model.txt").write_text(model_text(model, contacts))
     gen, ref = {}, {}
     for _ in range(repeat):        # alternate the two programs; keep each function's best (a shared machine)
         for table, cmd in ((gen, [str(out / f"{robot_name}_bench"), str(iters)]),
@@ -192,21 +242,32 @@ def run(name, iters, batch, out_root, binary, repeat=1):
             run = parse_table(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
             for k, ns in run.items():
                 table[k] = min(ns, table.get(k, ns))
-    counts = operation_table(robot)
-    print(f"\n== {robot_name} ({robot.n} joints): C, ns per call (same loop, same compiler, -O3)")
+    counts = operation_table(robot, functions)
+    what = f"nq = {robot.nq}, nv = {robot.nv}" if robot.multi_dof else f"{robot.n} joints"
+    if robot.constraints:
+        what += f", {len(robot.constraint_rows)} constraint rows"
+    print(f"\n== {robot_name} ({what}): C, ns per call (same loop, same compiler, -O3)")
     print(f"{'generated':<18}{'ns':>9}   {'Pinocchio C++':<26}{'ns':>9}  ratio  {'instr':>6} {'mul':>6} {'div':>4} "
           f"{'add':>6} {'trans':>5}")
     for key, ns in gen.items():
-        pname = pinocchio_of(key)
+        pname = pinocchio_of(key, bool(robot.constraints))
         c = counts[key]
         print(f"{key:<18}{ns:>9.1f}   {pname:<26}{ref[pname]:>9.1f}  {ns / ref[pname]:5.2f}  {c.instructions:>6} "
               f"{c.multiplications:>6} {c.divisions:>4} {c.additions:>6} {c.transcendental:>5}")
+    if robot.constraints:
+        both = gen["qdd"] + gen["constraint_forces"]
+        print(f"{'qdd + lambda':<18}{both:>9.1f}   {'constraintDynamics':<26}{ref['constraintDynamics']:>9.1f}  "
+              f"{both / ref['constraintDynamics']:5.2f}  (two generated calls vs one: Pinocchio returns both)")
     for key, methods in METHODS.items():
+        if key not in functions.split(","):
+            continue
         both = ", ".join(f"{m} {robot.function(key, method=m).n_instructions()}" for m in methods)
         print(f"  {key}: SX instructions by method: {both} (exported: {counts[key].instructions})")
     print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {' '.join(source)}`; "
           f"make {make_s:.2f} s)")
 
+    if robot.multi_dof:         # the Python section below draws fixed-base states
+        return
     # Python
     sys.path.insert(0, str(out))
     import importlib

@@ -4,7 +4,12 @@
 // MODEL.txt, written by bench_codegen.py from a Pinocchio model parsed from a URDF:
 //   nj  gx gy gz
 //   then per joint: kind ax ay az parent  R(9, row-major) p(3)  mass c(3) I(6: xx xy yy xz yz zz)
-// kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU.
+// kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU, FF (free-flyer: q = [p; quaternion x y z w],
+// nq = 7, nv = 6; its axis is ignored).
+// Then optionally "nc" and per contact: C3 (point) or C6 (pose) joint R(9) p(3): a rigid constraint
+// (RigidConstraintModel, LOCAL_WORLD_ALIGNED) between that placement on the joint and the world; with
+// contacts, constraintDynamics (mu = 0, one iteration: the plain KKT solve) is timed too.
+// States: q uniform in [-1, 1] with each free-flyer's quaternion normalised, v, a in [-1, 1].
 // Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
 // computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba, computeRNEADerivatives,
 // computeABADerivatives, computeMinverse, computeJointTorqueRegressor (bench/bench_identification.py):
@@ -19,6 +24,8 @@
 #include <pinocchio/algorithm/rnea-derivatives.hpp>
 #include <pinocchio/algorithm/aba-derivatives.hpp>
 #include <pinocchio/algorithm/regressor.hpp>
+#include <pinocchio/algorithm/constrained-dynamics.hpp>
+#include <pinocchio/algorithm/joint-configuration.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -31,7 +38,10 @@
 
 namespace pin = pinocchio;
 
-static pin::Model read_model(const char *path) {
+typedef PINOCCHIO_STD_VECTOR_WITH_EIGEN_ALLOCATOR(pin::RigidConstraintModel) ContactModels;
+typedef PINOCCHIO_STD_VECTOR_WITH_EIGEN_ALLOCATOR(pin::RigidConstraintData) ContactDatas;
+
+static pin::Model read_model(const char *path, ContactModels &contacts) {
   std::ifstream in(path);
   int nj;
   double gx, gy, gz;
@@ -60,18 +70,34 @@ static pin::Model read_model(const char *path) {
     else if (kind == "PZ") id = model.addJoint(parent, pin::JointModelPZ(), placement, name);
     else if (kind == "RU") id = model.addJoint(parent, pin::JointModelRevoluteUnaligned(axis), placement, name);
     else if (kind == "PU") id = model.addJoint(parent, pin::JointModelPrismaticUnaligned(axis), placement, name);
+    else if (kind == "FF") id = model.addJoint(parent, pin::JointModelFreeFlyer(), placement, name);
     else { std::cerr << "unknown joint kind " << kind << "\n"; std::exit(2); }
     Eigen::Matrix3d Ic;
     Ic << I[0], I[1], I[3], I[1], I[2], I[4], I[3], I[4], I[5];
     model.appendBodyToJoint(id, pin::Inertia(m, c, Ic), pin::SE3::Identity());
   }
   model.gravity.linear(Eigen::Vector3d(gx, gy, gz));
+  int nc = 0;
+  if (in >> nc) {
+    for (int c = 0; c < nc; ++c) {
+      std::string kind;
+      int joint;
+      Eigen::Matrix3d R;
+      Eigen::Vector3d p;
+      in >> kind >> joint;
+      for (int r = 0; r < 3; ++r) for (int k = 0; k < 3; ++k) in >> R(r, k);
+      in >> p(0) >> p(1) >> p(2);
+      contacts.push_back(pin::RigidConstraintModel(kind == "C6" ? pin::CONTACT_6D : pin::CONTACT_3D, model,
+                                                   (pin::JointIndex)joint, pin::SE3(R, p), pin::LOCAL_WORLD_ALIGNED));
+    }
+  }
   return model;
 }
 
 int main(int argc, char **argv) {
   if (argc < 3) { std::cerr << "usage: pinocchio_harness MODEL.txt ITERATIONS\n"; return 2; }
-  pin::Model model = read_model(argv[1]);
+  ContactModels contacts;
+  pin::Model model = read_model(argv[1], contacts);
   long iters = std::atol(argv[2]);
   pin::Data data(model);
   const int POOL = 64, n = model.nv;
@@ -79,8 +105,9 @@ int main(int argc, char **argv) {
   unsigned long long s = 88172645463325252ULL;
   auto rnd = [&]() { s ^= s << 13; s ^= s >> 7; s ^= s << 17; return ((double)(s >> 11) / 9007199254740992.0) * 2.0 - 1.0; };
   for (int k = 0; k < POOL; ++k) {
-    Eigen::VectorXd q(n), v(n), a(n);
-    for (int i = 0; i < n; ++i) q(i) = rnd();
+    Eigen::VectorXd q(model.nq), v(n), a(n);
+    for (int i = 0; i < model.nq; ++i) q(i) = rnd();
+    pin::normalize(model, q);                 // unit quaternions of the free-flyers (nothing else changes)
     for (int i = 0; i < n; ++i) v(i) = rnd();
     for (int i = 0; i < n; ++i) a(i) = rnd();
     Q.push_back(q); V.push_back(v); A.push_back(a);
@@ -117,6 +144,14 @@ int main(int argc, char **argv) {
   time("computeMinverse", [&](int k) { pin::computeMinverse(model, data, Q[k]); }, [&]() { return data.Minv(0, n - 1); });
   time("computeJointTorqueRegressor", [&](int k) { pin::computeJointTorqueRegressor(model, data, Q[k], V[k], A[k]); },
        [&]() { return data.jointTorqueRegressor(0, 10 * n - 1); });
+  if (!contacts.empty()) {
+    ContactDatas cdatas;
+    for (const auto &cm : contacts) cdatas.push_back(pin::RigidConstraintData(cm));
+    pin::initConstraintDynamics(model, data, contacts, cdatas);
+    pin::ProximalSettings settings(1e-12, 0.0, 1);
+    time("constraintDynamics", [&](int k) { pin::constraintDynamics(model, data, Q[k], V[k], A[k], contacts, cdatas, settings); },
+         [&]() { return data.ddq(0) + data.lambda_c(0); });
+  }
   if (sink == 12345.678) std::printf("%g\n", sink);
   return 0;
 }

@@ -16,8 +16,26 @@ def ldl_factor(M):
     return L, D
 
 
-def ldl_solve(M, b, factors=None):
-    """Solve ``M x = b`` for a symmetric positive definite ``M`` (nested lists) by ``L D L^T``."""
+def elimination_order(n, parents):
+    """The elimination order of the ``n x n`` mass matrix of a tree of bodies (``parents[i]``: the parent
+    body of body ``i``, -1 at the root; bodies and coordinates in tree order): ``None`` (natural) for a
+    serial chain, whose ``M`` is dense anyway; else the reversed order, children before parents, which
+    factors without fill-in (Featherstone's ``L^T D L``: the branches of a tree stay decoupled)."""
+    if all(p == i - 1 for i, p in enumerate(parents)):
+        return None
+    return list(range(n - 1, -1, -1))
+
+
+def ldl_solve(M, b, factors=None, order=None):
+    """Solve ``M x = b`` for a symmetric positive definite ``M`` (nested lists) by ``L D L^T``;
+    ``order``: the elimination order (a permutation of the rows, :func:`elimination_order`)."""
+    if order is not None:
+        p = list(order)
+        xp = ldl_solve([[M[i][j] for j in p] for i in p], [b[i] for i in p], factors)
+        x = [0] * len(b)
+        for i, pi in enumerate(p):
+            x[pi] = xp[i]
+        return x
     n = len(b)
     L, D = factors or ldl_factor(M)
     y = [0] * n
@@ -27,3 +45,50 @@ def ldl_solve(M, b, factors=None):
     for i in range(n - 1, -1, -1):
         x[i] = y[i] / D[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), 0)
     return x
+
+
+def ldl_forward(L, b):
+    """``y`` with ``L y = b`` (``L`` unit lower, nested lists)."""
+    y = [0] * len(b)
+    for i in range(len(b)):
+        y[i] = b[i] - sum((L[i][k] * y[k] for k in range(i)), 0)
+    return y
+
+
+def ldl_backward(L, D, y):
+    """``x`` with ``D L^T x = y``: the second half of :func:`ldl_solve`."""
+    n = len(y)
+    x = [0] * n
+    for i in range(n - 1, -1, -1):
+        x[i] = y[i] / D[i] - sum((L[k][i] * x[k] for k in range(i + 1, n)), 0)
+    return x
+
+
+def kkt_solve(M, Phi, r, gamma, order=None):
+    """``(x, lam)`` of the saddle-point system ``M x = r + Phi^T lam``, ``Phi x = gamma`` (``M``: n x n
+    symmetric positive definite, ``Phi``: m x n of full row rank; nested lists) by the Schur complement
+    on the factors of ``M``: with ``M = L D L^T`` and ``Y = L^-1 Phi^T``, ``K = Y^T D^-1 Y = Phi M^-1 Phi^T``,
+    ``K lam = gamma - Phi M^-1 r`` (``K`` by ``L D L^T`` too) and ``x = L^-T D^-1 (L^-1 r + Y lam)``.
+
+    ``order`` (a permutation of ``range(n)``) is the elimination order: for the mass matrix of a tree,
+    children before parents (the reversed joint order) factors without fill-in (Featherstone's
+    ``L^T D L``), so the structural zeros of ``M`` and ``Phi`` stay zeros in the unrolled graph."""
+    n, m = len(r), len(gamma)
+    p = list(order) if order is not None else list(range(n))
+    L, D = ldl_factor([[M[i][j] for j in p] for i in p])
+    Y = [ldl_forward(L, [Phi[k][i] for i in p]) for k in range(m)]          # column k of L^-1 Phi^T
+    z = ldl_forward(L, [r[i] for i in p])
+    Dz = [z[i] / D[i] for i in range(n)]
+    DY = [[Y[k][i] / D[i] for i in range(n)] for k in range(m)]
+    K = [[0] * m for _ in range(m)]
+    for a in range(m):
+        for b in range(a, m):
+            K[a][b] = K[b][a] = sum((DY[a][i] * Y[b][i] for i in range(n)), 0)
+    rhs = [gamma[k] - sum((Y[k][i] * Dz[i] for i in range(n)), 0) for k in range(m)]
+    lam = ldl_solve(K, rhs)
+    w = [z[i] + sum((Y[k][i] * lam[k] for k in range(m)), 0) for i in range(n)]
+    xp = ldl_backward(L, D, w)
+    x = [0] * n
+    for i, pi in enumerate(p):
+        x[pi] = xp[i]
+    return x, lam

@@ -9,8 +9,10 @@ The equations (docs/constraints.md)::
     M(q) qdd + h(q, qd) = tau + Phi_q^T lambda,        Phi_q qdd = gamma - 2 alpha Phi_q qd - beta^2 phi
 
 with ``h = C qd + g (+ friction)`` and Baumgarte's stabilisation ``alpha, beta`` (default 0: the exact
-constrained acceleration). Solved by the Schur complement: ``a = M^-1 (tau - h)`` by the tree's
-``L D L^T``, ``(Phi M^-1 Phi^T) lambda = gamma_s - Phi a``, ``qdd = a + M^-1 Phi^T lambda``.
+constrained acceleration). Solved by the Schur complement (:func:`symkin.linalg.kkt_solve`):
+``a = M^-1 (tau - h)``, ``(Phi M^-1 Phi^T) lambda = gamma_s - Phi a``, ``qdd = a + M^-1 Phi^T lambda``,
+on one ``L D L^T`` of ``M`` eliminated leaves first (no fill-in over the tree: the legs of a
+quadruped stay decoupled but for the base).
 With the independent coordinates ``i`` and the dependent ones ``d`` (``Phi_d`` square and regular)::
 
     qd = S qd_i,   S = [I; -Phi_d^-1 Phi_i],   qdd = S qdd_i + sigma,   sigma_d = Phi_d^-1 gamma,
@@ -23,6 +25,7 @@ import casadi as ca
 from ..dynamics import builders as dyn
 from ..dynamics import recursive as rb
 from ..kinematics.sx import chain_sx, make
+from ..linalg import elimination_order, kkt_solve
 from ..quantities import builder
 from .kinematics import constraint_terms, prepare
 
@@ -68,37 +71,43 @@ def _bias(robot, qdd, friction):
     return dyn._plus_gravcomp(robot, chain, s, out)
 
 
-def constrained(robot, s, tau, friction=True, baumgarte=(0.0, 0.0)):
-    """``(qdd, lambda)`` (SX) of the constrained forward dynamics (see the module docstring)."""
+def constrained(robot, s, friction=True, baumgarte=(0.0, 0.0)):
+    """``(qdd, lambda)`` (SX, of the inputs ``s.q, s.qd, s.tau``) of the constrained forward dynamics (see
+    the module docstring); built once per robot and options (``qdd`` and ``constraint_forces`` share it)."""
+    alpha, beta = (float(x) for x in baumgarte)
+    key = ("functions", "constrained", bool(friction), alpha, beta)
+    if key not in robot.memo:
+        robot.memo[key] = _constrained(robot, s, [s.tau[i] for i in range(robot.n)], friction, alpha, beta)
+    return robot.memo[key]
+
+
+def _constrained(robot, s, tau, friction, alpha, beta):
     F = dyn._fast(robot)
     n = robot.n
     phi, Phi, gamma = _terms(robot)
-    alpha, beta = (float(x) for x in baumgarte)
     if alpha:
         gamma = gamma - 2 * alpha * (Phi @ s.qd)
     if beta:
         gamma = gamma - beta ** 2 * phi
     h = _bias(robot, [0] * n, friction)
-    a = rb.ldl_solve(F.M, [tau[i] - h[i] for i in range(n)])
     m = Phi.shape[0]
-    cols = [rb.ldl_solve(F.M, [Phi[k, i] for i in range(n)]) for k in range(m)]   # M^-1 Phi^T, column k
-    MiPt = ca.horzcat(*[_col(c) for c in cols])
-    D = Phi @ MiPt
-    lam = ca.solve(D, gamma - Phi @ _col(a))
-    qdd = _col(a) + MiPt @ lam
+    M = F.M
+    x, lam = kkt_solve(M, [[Phi[k, i] for i in range(n)] for k in range(m)], [tau[i] - h[i] for i in range(n)],
+                       [gamma[k] for k in range(m)], order=elimination_order(n, F.tree.chain.parent))
+    qdd, lam = _col(x), _col(lam)
     return qdd, lam
 
 
 def build_qdd(robot, s, friction=True, baumgarte=(0.0, 0.0)):
     """``qdd(q, qd, tau)`` of a constrained robot (what ``robot.function("qdd")`` gives for one)."""
-    qdd, _ = constrained(robot, s, [s.tau[i] for i in range(robot.n)], friction, baumgarte)
+    qdd, _ = constrained(robot, s, friction, baumgarte)
     return make("qdd", robot, s, ("q", "qd", "tau"), ca.cse(qdd), "qdd")
 
 
 @builder("constraint_forces", inputs=("q", "qd", "tau"), kind="vector", options=("friction", "baumgarte"),
          summary="lambda(q, qd, tau): the constraint forces (M qdd + h = tau + Phi_q^T lambda), per constraint row")
 def _lambda(robot, chain, s, friction=True, baumgarte=(0.0, 0.0)):
-    _, lam = constrained(robot, s, [s.tau[i] for i in range(robot.n)], friction, baumgarte)
+    _, lam = constrained(robot, s, friction, baumgarte)
     return make("constraint_forces", robot, s, ("q", "qd", "tau"), ca.cse(lam), "lambda")
 
 

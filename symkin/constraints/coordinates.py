@@ -13,7 +13,7 @@ import warnings
 
 import numpy as np
 
-from ..errors import SpecError, SpecWarning
+from ..errors import InputError, SpecError, SpecWarning
 from .model import AXES, WORLD, row_names
 
 SAMPLES = 3
@@ -27,7 +27,7 @@ def _samples(robot, f, extra=()):
     nfree = len(robot.free_parameters)
     out = []
     for _ in range(SAMPLES):
-        args = [rng.uniform(lo, hi)]
+        args = [robot.random_configuration(rng) if robot.multi_dof else rng.uniform(lo, hi)]
         args += [rng.normal(size=robot.n) for _ in extra]
         if nfree:
             args.append(rng.uniform(0.5, 1.5, nfree))
@@ -131,6 +131,9 @@ def _fresh(robot):
 def check_actuated(robot, names):
     """The actuated joints: coordinates of the robot, as many as the mobility, determining the others."""
     coords = robot.joint_names
+    if robot.multi_dof:
+        raise SpecError(f"--actuated: {robot.name} has multi-DoF joints (a floating base); its constrained dynamics "
+                        f"needs no independent coordinates (qdd and constraint_forces: the KKT form)")
     for name in names:
         if name not in coords:
             raise SpecError(f"--actuated {name}: not a joint coordinate of {robot.name} "
@@ -155,6 +158,10 @@ def independent_coordinates(robot):
     """``(independent, dependent)`` coordinate indices: the actuated joints when named (spec
     ``actuated:``, ``--actuated``), else the columns left by a column-pivoted QR of ``Phi_q`` at a seeded
     random configuration (its pivots, the best-conditioned columns, are the dependent coordinates)."""
+    if robot.multi_dof:
+        raise InputError(f"{robot.name} has multi-DoF joints (a floating base): symkin splits the coordinates of "
+                         f"1-DoF joints only (independent coordinates, null_space, M_reduced, h_reduced, "
+                         f"tau_actuated, assemble); its constrained dynamics is qdd and constraint_forces (the KKT form)")
     key = ("kinematics", "independent_coordinates", tuple(robot.actuated))
     if key in robot.memo:
         return robot.memo[key]

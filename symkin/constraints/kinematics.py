@@ -5,6 +5,9 @@ printed equations).
 ``Phi_q`` is the Jacobian of the constraint *velocity* ``Phi_q qd``: ``d phi / dq`` for the point and
 joint rows; for the rotation rows of a pose the relative angular velocity ``J_w,a - J_w,b`` (world
 axes), which equals ``d phi / dq`` wherever the constraint holds. ``gamma = -d(Phi_q qd)/dq qd``.
+With multi-DoF joints (a floating base) ``qd`` is the velocity ``v`` (nv entries) and the derivatives
+are taken in the tangent space: ``Phi_q = d phi / dq T(q)`` (``T``: :func:`symkin.joints.tangent_map`,
+``dq/dt = T(q) v``), ``gamma = -d(Phi_q v)/dt`` as ``q`` moves with ``v`` (Pinocchio's convention).
 """
 from __future__ import annotations
 
@@ -31,9 +34,10 @@ def prepare(robot, E, symbols=None, numeric=False, constraints=None):
     return [(c, conv(c.a_offset), conv(c.b_offset), [conv(k) for k in c.polynomial]) for c in cs]
 
 
-def residual_rows(robot, chain, q, prepared):
+def residual_rows(robot, chain, q, prepared, link_frames=None):
     """``(phi rows, angular rows or None)`` of one constraint: a list of scalars, and for a pose the 3 x n
-    relative angular-velocity Jacobian of its rotation rows (world axes)."""
+    relative angular-velocity Jacobian of its rotation rows (world axes). ``link_frames``: the bodies'
+    poses (:func:`symkin.kinematics.body_poses`) when the caller has them (computed once for all rows)."""
     E = chain.E
     c, a_off, b_off, coefs = prepared
     if c.type == "joint":
@@ -44,8 +48,10 @@ def residual_rows(robot, chain, q, prepared):
         for k, coef in enumerate(coefs):
             f = f + coef * (x ** k if k else 1)
         return [qa - f], None
-    Ta = kin.forward_kinematics(chain, q, c.a) @ a_off
-    Tb = b_off if c.b is None else kin.forward_kinematics(chain, q, c.b) @ b_off
+    if link_frames is None:
+        link_frames = kin.body_poses(chain, q)[1]
+    Ta = kin.frame_pose(chain, link_frames, c.a) @ a_off
+    Tb = b_off if c.b is None else kin.frame_pose(chain, link_frames, c.b) @ b_off
     rows = [Ta[i, 3] - Tb[i, 3] for i in range(3)]
     W = None
     if c.type == "pose":
@@ -65,20 +71,34 @@ def constraint_terms(robot, chain, q, qd, prepared, with_bias=True):
     E = chain.E
     n = robot.n
     qcol = E.as_column(q)
-    phi, jac = [], []
+    T = tangent(chain, q, n) if chain.multi_dof else None
+    qdcol = E.as_column(qd) if with_bias else None
+    qdot = None if qdcol is None else (chain.q_rate(qcol, qdcol) if chain.multi_dof else qdcol)
+    phi, jac, vel = [], [], []
+    link_frames = kin.body_poses(chain, q)[1] if any(item[0].type != "joint" for item in prepared) else None
     for item in prepared:
         c = item[0]
-        rows, W = residual_rows(robot, chain, q, item)
-        J = E.jacobian(E.column(rows), qcol)
+        rows, W = residual_rows(robot, chain, q, item, link_frames)
+        col = E.column(rows)
+        J = E.jacobian(col, qcol)
+        if T is not None:
+            J = J @ T
+        dv = None if qdot is None else E.jvp(col, qcol, qdot)        # the rows' rates, Phi_q qd
         for k in c.axes:
             phi.append(rows[k])
-            jac.append([W[k - 3, j] for j in range(n)] if (W is not None and k >= 3) else [J[k, j] for j in range(n)])
+            rot = W is not None and k >= 3
+            jac.append([W[k - 3, j] for j in range(n)] if rot else [J[k, j] for j in range(n)])
+            if dv is not None:
+                vel.append((W[k - 3:k - 2, :] @ qdcol)[0, 0] if rot else dv[k, 0])
     if not phi:
         raise ValueError(f"{robot.name} has no constraints")
     Phi = E.matrix(jac)
-    gamma = None
-    if with_bias:
-        qdcol = E.as_column(qd)
-        v = Phi @ qdcol
-        gamma = -(E.jacobian(v, qcol) @ qdcol)
+    # gamma = -d(Phi_q qd)/dt at qdd = 0: one more directional derivative of the rates (forward mode)
+    gamma = None if qdot is None else -E.jvp(E.column(vel), qcol, qdot)
     return E.column(phi), Phi, gamma
+
+def tangent(chain, q, nv):
+    """The ``nq x nv`` map ``T(q)`` with ``dq/dt = T(q) v``, column by column from :meth:`Chain.q_rate`."""
+    E = chain.E
+    cols = [chain.q_rate(q, [1 if r == c else 0 for r in range(nv)]) for c in range(nv)]
+    return E.matrix([[cols[c][r, 0] for c in range(nv)] for r in range(chain.nq)])

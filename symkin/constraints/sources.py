@@ -95,7 +95,8 @@ def parse_contacts(contacts) -> list[tuple]:
 
 def add_contacts(robot, contacts):
     """The robot with a contact per item: the frame held at a world point (default: where it is at
-    q = 0; a pose contact holds its orientation there too)."""
+    q = 0, or at the neutral configuration of a robot with multi-DoF joints; a pose contact holds its
+    orientation there too)."""
     items = parse_contacts(contacts)
     if not items:
         return robot
@@ -106,8 +107,10 @@ def add_contacts(robot, contacts):
             shown = ", ".join(sorted(names)[:12]) + (", ..." if len(names) > 12 else "")
             raise SpecError(f"contacts: {frame!r} is not a frame of {robot.name}{did_you_mean(frame, sorted(names))} "
                             f"(frames: {shown})")
-        T0 = robot.forward_kinematics(numeric=True, link=frame).subs({s: 0 for s in robot.q})
-        T = sp.Matrix(T0)
+        if robot.multi_dof:           # at the neutral configuration (a floating base: at the origin, upright)
+            T = sp.Matrix(robot.numeric("fk", link=frame)(robot.neutral()).tolist())
+        else:
+            T = sp.Matrix(robot.forward_kinematics(numeric=True, link=frame).subs({s: 0 for s in robot.q}))
         if point is not None:
             T[0:3, 3] = sp.Matrix([sp.Float(x) for x in point])
         if kind == "point":

@@ -26,6 +26,7 @@ import casadi as ca
 from . import friction as fr
 from . import lagrange as lag
 from . import recursive as rb
+from ..linalg import elimination_order
 from ..choices import Choice
 from ..kinematics.sx import chain_sx, make
 from ..quantities import builder
@@ -125,7 +126,7 @@ def forward_dynamics(tree, q, qd, tau, friction=True, kin=None, M=None, aba=Fals
     bias = rb.rnea(tree, q, qd, None, kin=kin)
     if f is not None:
         bias = [b + fi for b, fi in zip(bias, f)]
-    return rb.ldl_solve(M, [tau[i] - bias[i] for i in range(tree.n)])
+    return rb.ldl_solve(M, [tau[i] - bias[i] for i in range(tree.n)], order=elimination_order(tree.n, tree.chain.parent))
 
 
 # ----------------------------------------------------------------------------

@@ -93,6 +93,10 @@ class Engine:
     def jacobian(self, f, x):
         raise NotImplementedError
 
+    def jvp(self, f, x, d):
+        """``(df/dx) d``: the derivative of the column ``f`` along the direction ``d`` (a column like ``x``)."""
+        return self.jacobian(f, x) @ d
+
     def diff(self, m, x):
         """``dm/dx`` of a matrix ``m`` by one scalar symbol ``x`` (same shape)."""
         raise NotImplementedError

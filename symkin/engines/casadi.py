@@ -56,6 +56,9 @@ class CasadiEngine(Engine):
     def jacobian(self, f, x):
         return ca.jacobian(f, x)
 
+    def jvp(self, f, x, d):          # forward mode: one sweep, not the whole Jacobian
+        return ca.jtimes(f, x, d)
+
     def diff(self, m, x):
         return ca.reshape(ca.jacobian(ca.vec(m), x), m.shape[0], m.shape[1])
 
