@@ -4,11 +4,24 @@ dynamics, the inverse mass matrix, damped least squares)."""
 from __future__ import annotations
 
 
-def ldl_factor(M):
-    """``M = L D L^T`` of a symmetric positive definite ``M`` (nested lists): ``(L, D)``, ``L`` unit lower."""
+def ldl_factor(M, shared=False):
+    """``M = L D L^T`` of a symmetric positive definite ``M`` (nested lists): ``(L, D)``, ``L`` unit lower.
+
+    ``shared``: the products ``L[j][k] D[k]`` are formed once per column and reused by every row (one
+    multiplication per term instead of two, and one division per column): the form of the tree solves;
+    the default keeps the unrolled graph of the serial chains' forward dynamics as it is."""
     n = len(M)
     L = [[0] * n for _ in range(n)]
     D = [0] * n
+    if shared:
+        LD = [[0] * n for _ in range(n)]                   # LD[j][k] = L[j][k] D[k]
+        for j in range(n):
+            D[j] = M[j][j] - sum((L[j][k] * LD[j][k] for k in range(j)), 0)
+            inv = 1 / D[j]
+            for i in range(j + 1, n):
+                LD[i][j] = M[i][j] - sum((L[i][k] * LD[j][k] for k in range(j)), 0)
+                L[i][j] = LD[i][j] * inv
+        return L, D
     for j in range(n):
         D[j] = M[j][j] - sum((L[j][k] * L[j][k] * D[k] for k in range(j)), 0)
         for i in range(j + 1, n):
@@ -31,7 +44,8 @@ def ldl_solve(M, b, factors=None, order=None):
     ``order``: the elimination order (a permutation of the rows, :func:`elimination_order`)."""
     if order is not None:
         p = list(order)
-        xp = ldl_solve([[M[i][j] for j in p] for i in p], [b[i] for i in p], factors)
+        Mp = [[M[i][j] for j in p] for i in p]
+        xp = ldl_solve(Mp, [b[i] for i in p], factors or ldl_factor(Mp, shared=True))
         x = [0] * len(b)
         for i, pi in enumerate(p):
             x[pi] = xp[i]
@@ -75,19 +89,20 @@ def kkt_solve(M, Phi, r, gamma, order=None):
     ``L^T D L``), so the structural zeros of ``M`` and ``Phi`` stay zeros in the unrolled graph."""
     n, m = len(r), len(gamma)
     p = list(order) if order is not None else list(range(n))
-    L, D = ldl_factor([[M[i][j] for j in p] for i in p])
+    L, D = ldl_factor([[M[i][j] for j in p] for i in p], shared=True)
     Y = [ldl_forward(L, [Phi[k][i] for i in p]) for k in range(m)]          # column k of L^-1 Phi^T
     z = ldl_forward(L, [r[i] for i in p])
-    Dz = [z[i] / D[i] for i in range(n)]
-    DY = [[Y[k][i] / D[i] for i in range(n)] for k in range(m)]
+    Di = [1 / d for d in D]                                               # n divisions, then products
+    Dz = [z[i] * Di[i] for i in range(n)]
+    DY = [[Y[k][i] * Di[i] for i in range(n)] for k in range(m)]
     K = [[0] * m for _ in range(m)]
     for a in range(m):
         for b in range(a, m):
             K[a][b] = K[b][a] = sum((DY[a][i] * Y[b][i] for i in range(n)), 0)
     rhs = [gamma[k] - sum((Y[k][i] * Dz[i] for i in range(n)), 0) for k in range(m)]
-    lam = ldl_solve(K, rhs)
-    w = [z[i] + sum((Y[k][i] * lam[k] for k in range(m)), 0) for i in range(n)]
-    xp = ldl_backward(L, D, w)
+    lam = ldl_solve(K, rhs, ldl_factor(K, shared=True))
+    w = [Dz[i] + sum((DY[k][i] * lam[k] for k in range(m)), 0) for i in range(n)]       # D^-1 (z + Y lam)
+    xp = ldl_backward(L, [1] * n, w)
     x = [0] * n
     for i, pi in enumerate(p):
         x[pi] = xp[i]

@@ -31,14 +31,61 @@ from .kinematics import constraint_terms, prepare
 
 
 def _terms(robot, with_bias=True):
+    """``(phi, Phi_q, gamma)`` (SX); ``gamma`` of the point and pose rows by the recursive bias
+    accelerations (:func:`_frame_bias_rows`), of the joint rows by differentiation."""
     key = ("functions", "constraint_terms", bool(with_bias))
     if key not in robot.memo:
         if not robot.constraints:
             raise ValueError(f"{robot.name} has no constraints (closed loops or contacts)")
         chain, s = chain_sx(robot)
         prepared = prepare(robot, chain.E, s.param_map)
-        robot.memo[key] = constraint_terms(robot, chain, s.q, s.qd, prepared, with_bias)
+        joint_rows = with_bias and any(c.type == "joint" for c in robot.constraints)
+        phi, Phi, gamma_ad = constraint_terms(robot, chain, s.q, s.qd, prepared, joint_rows)
+        gamma = None
+        if with_bias:
+            rows = _frame_bias_rows(robot, chain, s, prepared)
+            gamma = ca.vertcat(*[gamma_ad[k] if g is None else g for k, g in enumerate(rows)])
+        robot.memo[key] = (phi, Phi, gamma)
     return robot.memo[key]
+
+
+def _frame_bias_rows(robot, chain, s, prepared):
+    """``gamma`` of every constraint row (``None`` for joint rows): ``-(J_dot qd)`` of the relative
+    motion, from the bodies' velocities and bias accelerations (:func:`symkin.dynamics.recursive.
+    bias_accelerations`, the forward pass of RNEA): the classical acceleration of a point ``p`` of a
+    body, ``R (a + alpha x p + w x (v + w x p))``, and the angular one ``R alpha`` (world axes)."""
+    from .. import kinematics as kin
+    E = chain.E
+    F = dyn._fast(robot)
+    acc = rb.bias_accelerations(F.tree, F.q, F.qd, kin=F.kin)
+    _, link_frames = kin.body_poses(chain, s.q)
+
+    def motion(frame, offset):
+        """(classical acceleration of the point, angular acceleration), world axes, of frame * offset."""
+        b, off = chain.frame(frame)
+        if b < 0:
+            return E.zeros(3, 1), E.zeros(3, 1)
+        P = chain.post[b]
+        T_link = link_frames[b]
+        R = T_link[0:3, 0:3] @ P[0:3, 0:3].T                  # the moving joint frame in the world
+        local = P @ off @ offset                               # the point in the moving joint frame
+        p = local[0:3, 3]
+        v, w = F.kin.v[b]
+        a, alpha = acc[b]
+        lin = a + E.cross(alpha, p) + E.cross(w, v + E.cross(w, p))
+        return R @ lin, R @ alpha
+    out = []
+    for c, a_off, b_off, _ in prepared:
+        if c.type == "joint":
+            out += [None] * c.rows
+            continue
+        la, wa = motion(c.a, a_off)
+        if c.b is not None:
+            lb, wb = motion(c.b, b_off)
+            la, wa = la - lb, wa - wb
+        for k in c.axes:
+            out.append(-(la[k, 0] if k < 3 else wa[k - 3, 0]))
+    return out
 
 
 @builder("constraint", inputs=("q",), kind="vector", kinematic=True,

@@ -66,6 +66,20 @@ def rnea(tree: Tree, q, qd=None, qdd=None, gravity=True, kin: Kinematics | None 
     return tree.project(tau)
 
 
+def bias_accelerations(tree: Tree, q, qd, kin: Kinematics | None = None):
+    """The spatial acceleration ``(a, alpha)`` of every body (its moving joint frame, its own axes) at
+    ``qdd = 0`` without gravity: ``J_dot qd`` of each body, the forward pass of :func:`rnea`."""
+    E = tree.E
+    kin = _state(tree, q, qd, kin)
+    zero = E.zeros(3, 1)
+    acc = []
+    for i, b in enumerate(tree.bodies):
+        R, p = kin.X[i]
+        a = (zero, zero) if b.parent < 0 else motion_to_child(E, R, p, acc[b.parent])
+        acc.append(add6(a, cross_motion(E, kin.v[i], scale6(kin.qdb[i], b.S))))
+    return acc
+
+
 def crba(tree: Tree, q, kin: Kinematics | None = None):
     """The rigid-body mass matrix (nested lists, symmetric, coordinates) by composite rigid bodies."""
     E = tree.E
@@ -167,5 +181,5 @@ def aba(tree: Tree, q, qd, tau, armature=None, kin: Kinematics | None = None):
     return qdd
 
 
-__all__ = ["Tree", "Body", "Inertia", "Kinematics", "compile_tree", "rnea", "crba", "coriolis_matrix",
+__all__ = ["Tree", "Body", "Inertia", "Kinematics", "compile_tree", "rnea", "bias_accelerations", "crba", "coriolis_matrix",
            "aba", "ldl_factor", "ldl_solve"]
