@@ -26,6 +26,14 @@ example-robot-data's URDFs: ``allegro`` (the 16-joint hand, four fingertips) and
 arms, 14 joints); for these Pinocchio's model is the full URDF reduced by the same locks
 (tests/robot_data.reduced_pinocchio_model), and a tree's fk/jacobian rows are per tip
 (``fk_<tip>``: one Pinocchio forwardKinematics serves every tip).
+Floating bases (Pinocchio's ``JointModelFreeFlyer`` root, the harness's ``FF`` joint): ``solo12``,
+``anymal`` (b) and ``talos`` (full, grippers locked) with ``--floating-base``: ``M``, ``tau``, ``qdd``
+and the derivatives vs ``crba``, ``rnea``, ``aba``, ``computeRNEADerivatives``, ``computeABADerivatives``;
+their states draw q in [-1, 1] with each quaternion normalised. Robots standing on point contacts
+(``solo12_stance``, ``anymal_stance``: the four feet, ``--contact FOOT``): the constrained ``qdd`` and
+``constraint_forces`` vs ``constraintDynamics`` (CONTACT_3D, LOCAL_WORLD_ALIGNED, mu = 0, one
+iteration: the plain KKT solve, which returns both), also their sum. The Python section is for the
+fixed-base robots only. ``--export-only`` builds the exports, ``--reuse`` times them again.
 Prints ratios (generated / Pinocchio: below 1 means the generated code is faster).
 """
 from __future__ import annotations
@@ -218,21 +226,31 @@ def pinocchio_of(key, constrained=False):
     return PINOCCHIO_OF["fk" if key.startswith("fk_") else "jacobian_base"]
 
 
-def run(name, iters, batch, out_root, binary, repeat=1):
-    import pinocchio as pin
+def export_robot(name, out_root, reuse=False):
+    """``(robot, out dir, export wall s, make s)``: ``symkin export`` of the bench robot ``name`` (its
+    functions) and its bench program built; ``reuse``: keep an export already there (times None)."""
     robot, source = load_robot(name)
-    robot_name = robot.name
-    out = out_root / robot_name
+    out = out_root / name
+    if reuse and (out / f"{robot.name}_bench").exists():
+        return robot, out, None, None
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
-    functions = functions_of(name)
     proc = subprocess.run([sys.executable, "-m", "symkin", "export", *source, "--out", str(out),
-                           "--functions", functions], capture_output=True, text=True)
+                           "--functions", functions_of(name)], capture_output=True, text=True)
     if proc.returncode:
         raise SystemExit(f"export of {name} failed:\n{proc.stderr}")
     export_s = time.perf_counter() - t0
     make_s = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
-    subprocess.run(["make", "-s", "-C", str(out), "bench"], check=True)
+    subprocess.run(["make", "-s", "-C", str(out), "bench"], check=True, capture_output=True)
+    return robot, out, export_s, make_s
+
+
+def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
+    import pinocchio as pin
+    robot, out, export_s, make_s = export_robot(name, out_root, reuse)
+    _, source = load_robot(name)
+    robot_name = robot.name
+    functions = functions_of(name)
     model, contacts = pinocchio_model(robot, name)
     (out / "pinocchio_model.txt").write_text(model_text(model, contacts))
     gen, ref = {}, {}
@@ -246,7 +264,7 @@ def run(name, iters, batch, out_root, binary, repeat=1):
     what = f"nq = {robot.nq}, nv = {robot.nv}" if robot.multi_dof else f"{robot.n} joints"
     if robot.constraints:
         what += f", {len(robot.constraint_rows)} constraint rows"
-    print(f"\n== {robot_name} ({what}): C, ns per call (same loop, same compiler, -O3)")
+    print(f"\n== {name} ({what}): C, ns per call (same loop, same compiler, -O3)")
     print(f"{'generated':<18}{'ns':>9}   {'Pinocchio C++':<26}{'ns':>9}  ratio  {'instr':>6} {'mul':>6} {'div':>4} "
           f"{'add':>6} {'trans':>5}")
     for key, ns in gen.items():
@@ -263,8 +281,9 @@ def run(name, iters, batch, out_root, binary, repeat=1):
             continue
         both = ", ".join(f"{m} {robot.function(key, method=m).n_instructions()}" for m in methods)
         print(f"  {key}: SX instructions by method: {both} (exported: {counts[key].instructions})")
-    print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {' '.join(source)}`; "
-          f"make {make_s:.2f} s)")
+    if export_s is not None:
+        print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {' '.join(source)}`; "
+              f"make {make_s:.2f} s)")
 
     if robot.multi_dof:         # the Python section below draws fixed-base states
         return
@@ -345,7 +364,19 @@ def main(argv=None):
     p.add_argument("--export-times", action="store_true",
                    help="also the wall time of default, --functions tau and --portable exports")
     p.add_argument("--only-export", action="store_true", help="only the export wall times (no Pinocchio harness)")
+    p.add_argument("--reuse", action="store_true",
+                   help="keep the exports already in bench/.cache/export (time them again, no new export)")
+    p.add_argument("--export-only", action="store_true",
+                   help="only export and build the robots' bench programs (no Pinocchio harness)")
     args = p.parse_args(argv)
+    if args.export_only:
+        out_root = CACHE / "export"
+        out_root.mkdir(parents=True, exist_ok=True)
+        for name in args.robots.split(","):
+            _, out, export_s, make_s = export_robot(name.strip(), out_root, args.reuse)
+            print(f"{name}: exported to {out}" + ("" if export_s is None else f" in {export_s:.1f} s (make {make_s:.1f} s)"),
+                  flush=True)
+        return
     if args.only_export:
         out_root = CACHE / "export"
         out_root.mkdir(parents=True, exist_ok=True)
@@ -362,7 +393,7 @@ def main(argv=None):
     out_root = CACHE / "export"
     out_root.mkdir(parents=True, exist_ok=True)
     for name in args.robots.split(","):
-        run(name.strip(), args.iterations, args.batch, out_root, binary, args.repeat)
+        run(name.strip(), args.iterations, args.batch, out_root, binary, args.repeat, args.reuse)
     if args.export_times:
         export_times([n.strip() for n in args.robots.split(",")], args.repeat, out_root)
 

@@ -134,3 +134,13 @@ def test_the_command_line_gives_the_same(solo, capsys):
     # the CLI's contacts are at the neutral configuration's feet: lambda does not depend on where the
     # points are (no Baumgarte term), so it equals the stance robot's (the URDF has no friction)
     _close(got, f["constraint_forces"](q, v, tau))
+
+
+def test_no_coordinate_reduction_on_a_floating_base(solo):
+    """The independent-coordinate reduction is for 1-DoF mechanisms: one clear error on a floating base."""
+    from symkin.errors import InputError
+    robot = solo[0]
+    for call in (robot.independent_coordinates, lambda: robot.function("null_space"),
+                 lambda: symkin.assemble(robot, [0.0] * 6)):
+        with pytest.raises(InputError, match="multi-DoF joints .a floating base.*KKT form"):
+            call()
