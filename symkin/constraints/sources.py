@@ -11,6 +11,7 @@ Spec entries (docs/spec.md, "Closed loops and contacts")::
 """
 from __future__ import annotations
 
+import numpy as np
 import sympy as sp
 
 from ..errors import SpecError, brief
@@ -100,15 +101,21 @@ def add_contacts(robot, contacts):
     items = parse_contacts(contacts)
     if not items:
         return robot
+    from .. import kinematics as kin
+    from ..engines import NUMPY
     names = set(robot.link_names)
     made = []
+    poses = None
     for frame, kind, point in items:
         if frame not in names:
             shown = ", ".join(sorted(names)[:12]) + (", ..." if len(names) > 12 else "")
             raise SpecError(f"contacts: {frame!r} is not a frame of {robot.name}{did_you_mean(frame, sorted(names))} "
                             f"(frames: {shown})")
         if robot.multi_dof:           # at the neutral configuration (a floating base: at the origin, upright)
-            T = sp.Matrix(robot.numeric("fk", link=frame)(robot.neutral()).tolist())
+            if poses is None:
+                chain = kin.compile_chain(robot, NUMPY, numeric=True)
+                poses = (chain, kin.body_poses(chain, robot.neutral())[1])
+            T = sp.Matrix(np.asarray(kin.frame_pose(poses[0], poses[1], frame), dtype=float).tolist())
         else:
             T = sp.Matrix(robot.forward_kinematics(numeric=True, link=frame).subs({s: 0 for s in robot.q}))
         if point is not None:
