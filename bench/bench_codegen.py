@@ -241,7 +241,11 @@ def export_robot(name, out_root, reuse=False):
         raise SystemExit(f"export of {name} failed:\n{proc.stderr}")
     export_s = time.perf_counter() - t0
     make_s = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
-    subprocess.run(["make", "-s", "-C", str(out), "bench"], check=True, capture_output=True)
+    # the bench program against the library the export built (`make bench` would rebuild the batch
+    # kernels for every CPU variant: three times the export's own build)
+    cc = os.environ.get("CC") or shutil.which("cc") or "cc"
+    subprocess.run([cc, "-O3", "-pthread", "-o", f"{robot.name}_bench", f"{robot.name}_bench.c", f"lib{robot.name}.a",
+                    "-lm"], cwd=out, check=True, capture_output=True)
     return robot, out, export_s, make_s
 
 
@@ -279,7 +283,13 @@ def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
     for key, methods in METHODS.items():
         if key not in functions.split(","):
             continue
-        both = ", ".join(f"{m} {robot.function(key, method=m).n_instructions()}" for m in methods)
+        counted = []
+        for m in methods:
+            try:
+                counted.append(f"{m} {robot.function(key, method=m).n_instructions()}")
+            except ValueError:          # e.g. no analytical recursions for multi-DoF joints
+                counted.append(f"{m} n/a")
+        both = ", ".join(counted)
         print(f"  {key}: SX instructions by method: {both} (exported: {counts[key].instructions})")
     if export_s is not None:
         print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {' '.join(source)}`; "
