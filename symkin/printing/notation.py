@@ -93,6 +93,7 @@ class Notation:
         self.renamed = self._disambiguate(robot)
         self.used: dict[tuple, sp.Expr] = {}     # ("c", (1, 2)) -> cos(q1 + q2)
         self.constant_rank: dict = {}             # named constant K_j -> j: sums print K_1, K_2, ... first
+        self.by_magnitude = False                 # --numeric: sums by decreasing |coefficient|
 
     def _disambiguate(self, robot) -> dict:
         """``{parameter: (text, latex)}`` for the parameters whose usual print is already taken."""
@@ -131,16 +132,50 @@ class Notation:
             names = [JointName(k + 1, "q", str(k + 1), one_line(j.name)) for k, j in enumerate(robot.coordinates)]
         return names
 
-    def order_terms(self, terms):
-        """``terms`` (of a sum, in SymPy's order) with those holding named constants first, by number."""
-        if not self.constant_rank:
-            return list(terms)
+    def term_key(self, t):
+        """The textbook place of one term of a sum: by the joints its rates (``q̇_j q̇_k``, ``q̈_j``,
+        ``sgn(q̇_j)``) hold, then by the joints its trigonometric factors and joint variables hold,
+        then by degree, then by named constant (``K_1 + K_2 c_2² + K_3 c_2 s_2 + K_4 c_23² ...``)."""
+        rates, joints, degree, sgn = [], set(), 0, 0
+        for f in sp.Mul.make_args(t):
+            if f.is_Number:
+                continue
+            base, e = f.as_base_exp()
+            e = int(e) if e.is_Integer and e > 0 else 1
+            if isinstance(base, (sp.sin, sp.cos)):
+                joints.update(self.trig_indices(base.args[0]) or (99,))
+                degree += e
+            elif isinstance(base, sp.sign) and base.args[0] in self.symbol_map:
+                jn, dots = self.symbol_map[base.args[0]]
+                rates.append((jn.index, dots))
+                sgn += 1
+            elif base in self.symbol_map:
+                jn, dots = self.symbol_map[base]
+                if dots == 0:
+                    joints.add(jn.index)
+                    degree += e
+                else:
+                    rates += [(jn.index, dots)] * e
         rank = self.constant_rank
-        big = len(rank) + 1
+        const = min((rank[s] for s in t.free_symbols if s in rank), default=len(rank) + 1)
+        return (tuple(sorted(rates)), tuple(sorted(joints)), degree, sgn, const)
 
-        def key(t):
-            return min((rank[s] for s in t.free_symbols if s in rank), default=big)
-        return sorted(terms, key=key)
+    def order_terms(self, terms):
+        """``terms`` (of a sum, in SymPy's order) in the textbook order of :meth:`term_key` (one order
+        for every element of M, C q̇, g and τ); by decreasing magnitude of the numeric coefficient
+        when ``by_magnitude`` (``--numeric``). A sum with ``sgn(q̇)`` (the friction) ends with its
+        constant: ``F_v q̇ + F_c sgn(q̇) + F_0``."""
+        terms = list(terms)
+        if len(terms) < 2:
+            return terms
+        keys = [self.term_key(t) for t in terms]
+        if any(k[3] for k in keys):
+            keys = [(k[0] == () and k[1] == (),) + k for k in keys]
+        if self.by_magnitude:
+            mags = [abs(float(t.as_coeff_Mul()[0])) for t in terms]
+            keys = [(-m,) + k for m, k in zip(mags, keys)]
+        order = sorted(range(len(terms)), key=lambda i: keys[i])
+        return [terms[i] for i in order]
 
     # -- shorthand ---------------------------------------------------------------
     def trig_indices(self, arg):

@@ -132,6 +132,9 @@ class TextPrinter(_OrderedProducts, _SympyStrPrinter):
     def _print_Pi(self, expr):
         return "π"
 
+    def _print_sign(self, expr):
+        return "sgn(%s)" % self._print(expr.args[0])
+
     def _print_Equality(self, expr):
         return "%s = %s" % (self._print(expr.lhs), self._print(expr.rhs))
 
@@ -186,6 +189,10 @@ class LatexPrinter(_OrderedProducts, _SympyLatexPrinter):
 
     def _print_Pi(self, expr):
         return r"\pi"
+
+    def _print_sign(self, expr, exp=None):
+        body = r"\operatorname{sgn}\left(%s\right)" % self._print(expr.args[0])
+        return body if exp is None else r"%s^{%s}" % (body, exp)
 
     def _print_cos(self, expr, exp=None):
         return self._trig(expr, "c", exp)

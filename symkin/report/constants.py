@@ -5,8 +5,13 @@ Armstrong, Khatib & Burdick (1986) and Corke's "Puma dynamics" print each elemen
 inertial parameters named once, in a table. :class:`NamedConstants` does the same: each element is
 split by trigonometric monomial (:meth:`~symkin.printing.pipeline.Form.split`), and a coefficient
 that is a combination (a sum of several terms) becomes ``K_j``, or ``r K_j`` when it is a simple
-multiple ``r`` (``±1, ±2, ±1/2, ...``) of a constant named before. Single-term coefficients
-(``0.00576 d_3``) are printed where they stand.
+multiple ``r`` (``±1, ±2, ±1/2, ...``) of a constant named before. With ``numbers`` (numeric
+inertial parameters) a single-term coefficient holding a float (``0.00576 d_3``, ``0.0171365``) is
+named too, so no printed coefficient mixes a number with a length; exact ones (``a_1 a_2 m_2``,
+``1/2``) print where they stand. With ``drop_zero`` a combination whose value at the spec's
+parameters is 0 (the UR5's ``0.3758 d_5 d_6 − 0.0309283 d_5``: its centre of mass sits at ``d_6``)
+is left out with its terms and listed in :attr:`NamedConstants.vanished`. :meth:`group` names the
+constants in reading order: the monomials sorted by ``order`` (the notation's textbook term order).
 
 The hook: :meth:`NamedConstants.express` decides how a coefficient is written. Subclass it to name
 coefficients after other constants -- e.g. the symbolic base parameters of the identification
@@ -25,6 +30,8 @@ import sympy as sp
 SIMPLE_RATIOS = tuple(sorted({Fraction(p, q) * s for p in (1, 2, 3, 4) for q in (1, 2, 3, 4)
                               for s in (1, -1)}, key=lambda r: (abs(r.numerator) + r.denominator, r < 0)))
 REL = 1e-12
+#: a combination is 0 when its value is below this fraction of the sum of its terms' sizes
+ZERO_REL = 1e-10
 
 
 @dataclass
@@ -74,10 +81,18 @@ class NamedConstants:
     values : dict Symbol -> float -- parameter values, for the value column of the table
     taken : set of str -- names already in use (the robot's symbols): the prefix avoids them
     prefix : str -- ``K`` (``K_1``), or the next free of ``K, Q, W``
+    numbers : bool -- also name single-term coefficients holding a float (module doc)
+    drop_zero : bool -- leave out the combinations whose value is 0 (module doc)
+    order : callable(monomial) -> key, or None -- the order :meth:`group` names constants in
     """
 
-    def __init__(self, values=None, taken=(), prefix: str = "K"):
+    def __init__(self, values=None, taken=(), prefix: str = "K", numbers: bool = False, drop_zero: bool = False,
+                 order=None):
         self.values = dict(values or {})
+        self.numbers = numbers
+        self.drop_zero = drop_zero
+        self.order = order
+        self.vanished: list = []         # the definitions of the combinations left out (value 0)
         taken = set(taken)
         for p in (prefix, "Q", "W", "Kc"):
             if not any(t == p or t.startswith(p + "_") or (t.startswith(p) and t[len(p):].isdigit())
@@ -98,14 +113,20 @@ class NamedConstants:
         return c
 
     def express(self, coefficient):
-        """``coefficient`` (an expanded sum of parameter monomials) as printed: ``r K_j`` for a
-        combination (a new ``K_j`` when no named constant is a simple multiple of it), the
-        coefficient itself when it is a single term."""
+        """``coefficient`` (an expanded sum of parameter monomials) as printed: 0 when it vanishes
+        (``drop_zero``), ``r K_j`` for a combination or (``numbers``) a term holding a float (a new
+        ``K_j`` when no named constant is a simple multiple of it), else the coefficient itself."""
         coefficient = sp.sympify(coefficient)
-        if not coefficient.is_Add:
+        if self.drop_zero and self._vanishes(coefficient):
+            shape = _coefficients(coefficient)
+            if not any(_ratio(shape, _coefficients(v)) is not None for v in self.vanished):
+                self.vanished.append(coefficient)
+            return sp.Integer(0)
+        floats = self.numbers and bool(coefficient.atoms(sp.Float))
+        if not coefficient.is_Add and not floats:
             return coefficient
         coeffs = _coefficients(coefficient, expanded=True)
-        if len(coeffs) < 2:
+        if len(coeffs) < 2 and not floats:
             return coefficient
         for c, known in self._by_shape.get(frozenset(coeffs), []):
             r = _ratio(coeffs, known)
@@ -118,10 +139,26 @@ class NamedConstants:
         c.used = True
         return symbol
 
+    def _vanishes(self, coefficient) -> bool:
+        """Whether the value of ``coefficient`` at :attr:`values` is 0 (to ``ZERO_REL`` of its terms)."""
+        if not coefficient.free_symbols:
+            return False
+        sizes = []
+        for t in sp.Add.make_args(sp.expand(coefficient)):
+            v = t.xreplace({s: sp.Float(x) for s, x in self.values.items()})
+            if not v.is_number:
+                return False
+            sizes.append(float(v))
+        scale = sum(abs(x) for x in sizes)
+        return scale > 0 and abs(sum(sizes)) <= ZERO_REL * scale
+
     # -- use --------------------------------------------------------------------
     def group(self, form):
         """A :class:`~symkin.printing.pipeline.Form` as ``sum_m express(coefficient_m) * monomial_m``."""
-        return sp.Add(*[self.express(coeff) * mono for mono, coeff in form.split()])
+        items = form.split()
+        if self.order is not None:
+            items = sorted(items, key=lambda mc: self.order(mc[0]))
+        return sp.Add(*[self.express(coeff) * mono for mono, coeff in items])
 
     def _value(self, definition):
         v = sp.sympify(definition).xreplace({s: sp.Float(x) for s, x in self.values.items()})

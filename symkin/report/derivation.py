@@ -91,9 +91,17 @@ class Derivation:
             group = o.constants is not None or inertials_are_numeric(robot)
         values = {} if o.numeric else dict(robot.parameter_values)
         taken = {str(s) for s in list(robot.parameters) + list(robot.q)}
-        self.constants = (o.constants or NamedConstants(values, taken)) if group else None
+        self.constants = (o.constants or self._new_constants(values, taken)) if group else None
+        self.notation.by_magnitude = o.numeric
         self._memo: dict = {}
         self.incomplete: list = []          # quantities the budget left unexpanded or unprinted
+
+    def _new_constants(self, values, taken):
+        """The named constants of this derivation: floats named too and the combinations that
+        vanish at the spec's values left out when the inertial parameters are numbers (not with
+        ``--numeric``, which prints the numbers), named in the notation's term order."""
+        numbers = not self.o.numeric and inertials_are_numeric(self.robot)
+        return NamedConstants(values, taken, numbers=numbers, drop_zero=numbers, order=self.notation.term_key)
 
     @property
     def simplifier(self) -> Simplifier:
@@ -135,6 +143,8 @@ class Derivation:
             return f.value
         if group and self.constants is not None and f.terms is not None:
             return self.constants.group(f)
+        if group and self.constants is not None and f.value.is_number:      # a constant element (M_66)
+            return self.constants.express(f.value)
         return tidy(f.value, self.collect)
 
     def shown(self, key, compute, group=False):
@@ -286,7 +296,7 @@ class Derivation:
         if any(s.name == "steps" for s in chosen) and self.constants is not None and self.o.constants is None \
                 and self.constants.prefix == "K":       # K_i are the links' kinetic energies there
             taken = {str(s) for s in list(self.robot.parameters) + list(self.robot.q)} | {"K"}
-            self.constants = NamedConstants(self.constants.values, taken)
+            self.constants = self._new_constants(self.constants.values, taken)
         self.doc.data["sections"] = [s.name for s in chosen]
         self.header()
         done_groups = []
@@ -321,13 +331,22 @@ class Derivation:
             return
         used = self.constants.used()
         self.notation.constant_rank = {c.symbol: k for k, c in enumerate(used)}
-        rows = [(c.symbol, c.definition, None if c.value is None else clean(sp.Float(c.value), 0.0)) for c in used]
+        rows = [(c.symbol, c.definition, None if c.value is None or c.definition.is_number
+                 else clean(sp.Float(c.value), 0.0)) for c in used]
         self.add(Heading("Named constants"),
-                 Para(["The constant combinations of the parameters in the dynamics above, each named once "
+                 Para(["The constant coefficients of the dynamics above, each named once "
                        "(Armstrong, Khatib and Burdick; Corke): ", Math("K_j", "K_j"),
                        ", with its value for the spec's parameters" if any(r[2] is not None for r in rows) else "",
                        "."]),
                  ConstantTable(rows))
+        vanished = getattr(self.constants, "vanished", [])
+        if vanished:
+            parts = [f"{'These combinations are' if len(vanished) > 1 else 'This combination is'} 0 at the spec's "
+                     "parameter values, so the terms they multiply are left out: "]
+            for k, v in enumerate(vanished):
+                parts += [sp.factor_terms(clean(v)), ", " if k < len(vanished) - 1 else ""]
+            self.add(Para(parts + ["."]))
+        self.doc.data["vanished"] = [str(v) for v in vanished]
         self.doc.data["constants"] = [(c.symbol, c.definition, c.value) for c in used]
 
 

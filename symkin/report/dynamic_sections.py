@@ -225,8 +225,18 @@ def _fallback(d, key):
 
 
 # ----------------------------------------------------------------------------- friction
+def moving(expr):
+    """``expr`` with ``|sgn(q̇)|`` written as 1, its value for ``q̇ ≠ 0`` (an asymmetric Coulomb
+    friction, Corke's Puma: ``½ (F_c+ + F_c−) sgn(q̇) + ½ (F_c+ − F_c−) |sgn(q̇)|``)."""
+    return expr.replace(lambda e: isinstance(e, sp.Abs) and isinstance(e.args[0], sp.sign), lambda e: sp.Integer(1))
+
+
 def _friction(d):
-    return d.memo("friction", lambda: clean(sp.Matrix(d.robot.friction_torque(numeric=d.o.numeric))))
+    def run():
+        raw = clean(sp.Matrix(d.robot.friction_torque(numeric=d.o.numeric)))
+        d._memo["friction asymmetric"] = raw.has(sp.Abs)
+        return moving(raw)
+    return d.memo("friction", run)
 
 
 def build_friction(d):
@@ -234,6 +244,11 @@ def build_friction(d):
     if any(x != 0 for x in fr):
         _heading(d)
         d.add(Equation(Math("τ_f(q̇)", r"\tau_f(\dot q)"), fr, key="friction"))
+        if d._memo.get("friction asymmetric"):
+            d.add(Para(["The Coulomb friction differs by direction (", Math("F_c+ ≠ F_c−", r"F_{c+} \neq F_{c-}"),
+                        "): written for moving joints, ", Math("q̇_k ≠ 0", r"\dot q_k \neq 0"), " (where ",
+                        Math("|sgn(q̇_k)| = 1", r"|\operatorname{sgn}(\dot q_k)| = 1"),
+                        "); at rest a joint's Coulomb term is 0."]))
 
 
 # ----------------------------------------------------------------------------- the equations of motion
