@@ -445,3 +445,114 @@ def test_spherical_wrists_are_found():
     assert spherical_wrist(symkin.load("stanford")) == (3, 3)
     assert spherical_wrist(symkin.load("ur5")) is None
     assert spherical_wrist(symkin.load("planar3r")) is None
+
+
+# ----------------------------------------------------------------------------- 6 DoF on a slide (issue 28, part 3)
+def _terms_of_line(rhs):
+    """The top-level terms of a printed sum (``K_1 + K_2 c_2² - K_3 c_2 s_2``), signs dropped."""
+    out, depth, cur = [], 0, ""
+    for i, ch in enumerate(rhs):
+        depth += ch in "([" and 1 or ch in ")]" and -1 or 0
+        if depth == 0 and ch in "+-" and rhs[i - 1: i] == " " and rhs[i + 1: i + 2] == " ":
+            out.append(cur.strip())
+            cur = ""
+        else:
+            cur += ch
+    out.append(cur.strip())
+    return [t for t in out if t]
+
+
+def _printed_elements(text, name):
+    """``{M_11: 'K_1 + ...'}`` from the text (continuation lines joined)."""
+    out, key = {}, None
+    for line in text.splitlines():
+        m = re.match(rf"^({name}_\d+) = (.*)$", line)
+        if m:
+            key = m.group(1)
+            out[key] = m.group(2)
+        elif key and line.startswith(" " * 7) and line.strip():
+            out[key] += " " + line.strip()
+        else:
+            key = None
+    return out
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5"])
+def test_dynamics_read_well_at_6_dof(documents, name):
+    """No printed coefficient of M, C or g mixes a float with a length (every float is a named
+    constant), no named constant is 0, and the terms of every M_ij come in one order: by the joints
+    their factors hold (c_23: joints 2 and 3), then by degree -- checked on the printed text."""
+    docs = documents(name)
+    data = json.loads(docs["json"])
+    for key in ("M", "g", "C"):
+        raw = data["quantities"].get(key)
+        if raw is None:
+            continue
+        cells = [x for row in raw for x in (row if isinstance(row, list) else [row])]
+        for cell in cells:
+            assert not sp.sympify(cell).atoms(sp.Float), (name, key, cell)
+    for c in data["constants"]:
+        assert abs(c["value"]) > 1e-9, (name, c)
+    assert not re.search(r"^K_\d+ = .* = 0$", docs["text"], re.M)
+    joint = re.compile(r"\b[cs]_(\d+)(²|³)?")
+    elements = _printed_elements(docs["text"], "M")
+    assert len(elements) >= 10
+    for element, rhs in elements.items():
+        keys = []
+        for term in _terms_of_line(rhs):
+            factors = joint.findall(term)
+            joints = tuple(sorted({int(d) for f, _ in factors for d in f}))
+            degree = sum(1 + (e == "²") + 2 * (e == "³") for _, e in factors)
+            keys.append((joints, degree))
+        assert keys == sorted(keys), (name, element, rhs)
+
+
+def test_ur5_leaves_out_the_constants_that_vanish(documents):
+    """The UR5's centres of mass make some combinations 0 at the spec's values (K_24 = −1.8433 d_6 +
+    0.151704 with d_6 = 0.0823): their terms are gone from M and g, said once, and what is printed
+    still equals symkin's numeric M and g to 1e-12 at seeded states."""
+    docs = documents("ur5")
+    data = json.loads(docs["json"])
+    assert data["vanished"] and "are 0 at the spec's parameter values" in docs["text"]
+    values = {sp.Symbol(k): v["value"] for k, v in data["symbols"].items() if v["kind"] == "parameter"}
+    for v in data["vanished"]:
+        assert abs(float(sp.sympify(v).xreplace(values))) < 1e-12
+    robot = symkin.load("ur5")
+    fn = _as_numbers(data, robot)
+    M, g = robot.numeric("M"), robot.numeric("g")
+    rng = np.random.default_rng(28)
+    for _ in range(3):
+        q = rng.uniform(-3.0, 3.0, robot.n)
+        for key, f in (("M", M), ("g", g)):
+            expected = np.array(f(q), dtype=float).reshape(-1)
+            got = np.array(fn(key)(*q), dtype=float).reshape(-1)
+            assert np.max(np.abs(got - expected)) <= 1e-12 * max(1.0, np.max(np.abs(expected))), key
+
+
+def test_friction_prints_sgn_for_moving_joints(documents):
+    """The Puma's asymmetric Coulomb friction: sgn(q̇), no |sign(q̇)| (1 for a moving joint), the
+    same order in every τ_f,k (viscous, Coulomb, constant); it equals the model at nonzero rates."""
+    docs = documents("puma560")
+    text = docs["text"]
+    assert "sgn(q̇_1)" in text and "Abs(" not in text and "sign(" not in text
+    assert r"\operatorname{sgn}" in docs["latex"]
+    rows = re.findall(r"[⎡⎢⎣] (\S+ q̇_(\d) [+-] \S+ sgn\(q̇_(\d)\) [+-] \S+) +[⎤⎥⎦]", text)
+    assert len(rows) == 6 and all(a == b for _, a, b in rows)
+    data = json.loads(docs["json"])
+    fr = next(e["expr"] for e in data["equations"] if e["name"] == "friction")
+    robot = symkin.load("puma560")
+    qd = [0.3, -0.7, 1.1, -0.2, 0.5, -1.4]
+    at = {sp.Symbol(str(s)): v for s, v in zip(robot.qd, qd)}
+    got = [float(x.xreplace(at)) for x in sp.Matrix(sp.sympify(fr))]
+    expected = [float(sp.sympify(x).xreplace(dict(zip(robot.qd, qd)))) for x in robot.friction_torque(numeric=True)]
+    assert np.allclose(got, expected, rtol=1e-12, atol=1e-12)
+
+
+def test_numeric_terms_by_decreasing_magnitude():
+    """--numeric: the dominant 1.60186 c_2² of the Puma's M_11 comes first after the constant."""
+    from symkin.report.derivation import Options, derive
+    robot = symkin.load("puma560")
+    text = derive(robot, ["M"], Options(numeric=True)).text()
+    rhs = _printed_elements(text, "M")["M_11"]
+    mags = [abs(float(re.match(r"-?\s*([\d.e-]+)", t).group(1))) for t in _terms_of_line(rhs)]
+    assert mags == sorted(mags, reverse=True) and rhs.startswith("2.16522 + 1.60186 c_2²")

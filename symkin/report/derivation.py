@@ -97,11 +97,12 @@ class Derivation:
         self.incomplete: list = []          # quantities the budget left unexpanded or unprinted
 
     def _new_constants(self, values, taken):
-        """The named constants of this derivation: floats named too and the combinations that
-        vanish at the spec's values left out when the inertial parameters are numbers (not with
-        ``--numeric``, which prints the numbers), named in the notation's term order."""
-        numbers = not self.o.numeric and inertials_are_numeric(self.robot)
-        return NamedConstants(values, taken, numbers=numbers, drop_zero=numbers, order=self.notation.term_key)
+        """The named constants of this derivation, named in the notation's term order: floats named
+        too, and the combinations that vanish at the spec's values left out when the inertial
+        parameters are numbers (neither with ``--numeric``, which prints the numbers)."""
+        numeric_inertials = inertials_are_numeric(self.robot)
+        return NamedConstants(values, taken, numbers=not self.o.numeric, order=self.notation.term_key,
+                              drop_zero=not self.o.numeric and numeric_inertials)
 
     @property
     def simplifier(self) -> Simplifier:
@@ -346,7 +347,7 @@ class Derivation:
             for k, v in enumerate(vanished):
                 parts += [sp.factor_terms(clean(v)), ", " if k < len(vanished) - 1 else ""]
             self.add(Para(parts + ["."]))
-        self.doc.data["vanished"] = [str(v) for v in vanished]
+        self.doc.data["vanished"] = list(vanished)
         self.doc.data["constants"] = [(c.symbol, c.definition, c.value) for c in used]
 
 

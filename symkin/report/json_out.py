@@ -87,6 +87,7 @@ def render_json(doc, notation) -> str:
         "quantities": {k: value(v) for k, v in data.get("quantities", {}).items()},
         "equations": [{"name": k, "expr": value(v)} for k, v in data.get("equations", [])],
         "skipped": list(data.get("skipped", [])),        # quantities over the size budget, not derived
+        "vanished": [s(v) for v in data.get("vanished", [])],   # combinations 0 at the spec's values, left out
     }
     out["symbols"] = {k: symbols.get(k, {"kind": "symbol", "name": str(sym)}) for sym, k in names.map.items()}
     return json.dumps(out, indent=1, ensure_ascii=False) + "\n"
