@@ -188,10 +188,24 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def forward_kinematics(self, numeric=False, simplify=False, link=None) -> sp.Matrix:
         """``T_world_link(q)``, SymPy 4x4, of the tool (``link=None``: the single tip) or any named frame
-        (``robot.link_names``); ``simplify=True``: ``cos(q1 + q2)`` rather than products."""
+        (``robot.link_names``); ``simplify=True``: the textbook form ``derive`` prints, ``a1*cos(q1) +
+        a2*cos(q1 + q2)`` (:meth:`printed_form`)."""
         name = self.link(link).name
-        return self._tidied(("kinematics", "fk", name, numeric),
-                            lambda: kin.forward_kinematics(self.chain(numeric), self.q, name), simplify)
+        key = ("kinematics", "fk", name, numeric)
+        raw = self._memo(key, lambda: kin.forward_kinematics(self.chain(numeric), self.q, name))
+        if not simplify:
+            return raw
+        return self._memo(key + ("printed",), lambda: self.printed_form(raw, numeric))
+
+    def printed_form(self, M, numeric=False) -> sp.Matrix:
+        """``M`` through ``symkin derive``'s printing pipeline (:mod:`symkin.printing.pipeline`):
+        expanded in the joint angles (and the absolute angles of parallel joints: ``cos(q1 + q2)``),
+        reduced modulo ``c² + s² = 1``, float round-off (``2.08e-12*sin(q2)`` of a URDF's origins)
+        dropped, collapsed into sums of angles. Bounded by sizes: an entry over the budget is
+        returned as computed."""
+        from .printing.pipeline import Simplifier
+        simplifier = self._memo(("printing", "simplifier", numeric), lambda: Simplifier(self, numeric=numeric))
+        return sp.Matrix(M).applyfunc(lambda e: simplifier.simplify(e).value)
 
     fk = forward_kinematics
 

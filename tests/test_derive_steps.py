@@ -146,7 +146,7 @@ def test_every_format(planar2r_steps, fmt):
     out = planar2r_steps.render(fmt)
     if fmt == "json":
         data = json.loads(out)
-        assert data["sections"] == ["steps"]
+        assert data["sections"] == ["fk_steps", "jacobian_steps", "statics", "steps"]
         names = [e["name"] for e in data["equations"]]
         assert {"K[1]", "P[2]", "K", "P", "dL_dqd[2]", "ddt_dL_dqd[2]", "dL_dq[2]", "steps_tau[2]"} <= set(names)
         assert "Jv_c2" in data["quantities"]

@@ -179,3 +179,34 @@ def test_simplify_option_gives_textbook_forms(r2):
     assert J[1, 1] == a2 * sp.cos(q1 + q2)
     # the raw form is kept as well (cached separately) and equal
     assert zero(r2.forward_kinematics() - T)
+
+
+def test_forward_kinematics_simplify_is_the_textbook_form():
+    """``simplify=True`` goes through derive's pipeline: planar2r and planar3r give Spong's closed
+    forms exactly (structurally, no simplify in the check), and equal the raw pose."""
+    for name in ("planar2r", "planar3r"):
+        r = symkin.load(name)
+        q = list(r.q)
+        a = [r.symbol(f"a{i + 1}") for i in range(r.n)]
+        angle = [sum(q[:k + 1]) for k in range(r.n)]
+        T = r.forward_kinematics(simplify=True)
+        assert T[0, 0] == sp.cos(angle[-1]) and T[1, 0] == sp.sin(angle[-1]) and T[0, 1] == -sp.sin(angle[-1])
+        assert T[0, 3] == sp.Add(*[a[k] * sp.cos(angle[k]) for k in range(r.n)])
+        assert T[1, 3] == sp.Add(*[a[k] * sp.sin(angle[k]) for k in range(r.n)])
+        assert zero(r.forward_kinematics() - T)
+
+
+def test_forward_kinematics_simplify_drops_urdf_round_off():
+    """The UR5 URDF (example-robot-data): its origins' round-off (``2.08e-12*sin(...)``) is gone from
+    the tidied pose, which still equals the raw pose at seeded states (1e-9, the dropped round-off)."""
+    from robot_data import urdf
+    r = symkin.load(str(urdf("ur_description/urdf/ur5_robot.urdf")), tip="tool0")
+    T = r.forward_kinematics(simplify=True)
+    floats = [abs(float(f)) for f in T.atoms(sp.Float)]
+    assert floats and min(floats) > 1e-6
+    raw = sp.lambdify(list(r.q), r.forward_kinematics(), "numpy")
+    tidy = sp.lambdify(list(r.q), T, "numpy")
+    rng = np.random.default_rng(28)
+    for _ in range(3):
+        q = rng.uniform(-3, 3, r.n)
+        assert np.allclose(np.array(raw(*q), dtype=float), np.array(tidy(*q), dtype=float), atol=1e-9)
