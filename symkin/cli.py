@@ -27,6 +27,7 @@ COMMANDS = {
     "export": "generated code: C, a NumPy-only Python module, CasADi functions",
     "ik": "inverse kinematics",
     "draw": "draw the arm at a configuration (PNG)",
+    "traj": "a simple joint trajectory, rest to rest: quintic or trapezoidal velocity (CSV, plot)",
     "plan": "trajectory optimisation: minimum-torque or minimum-time motion within the limits (IPOPT)",
     "check": "check the model's identities (R Rᵀ = I, J q̇ = d/dt FK, M SPD, Ṁ − 2C skew, ...) at random states",
     "excite": "an excitation trajectory for identification (Fourier series, minimum cond(Y_b))",

@@ -5,6 +5,8 @@ tool; a tree from each link's frame to its children's and to its tool frames), w
 triad (x red, y green, z blue) at each, a larger one at each tool frame, and optionally the manipulability ellipsoid ``{J_v q̇ : |q̇| <= 1}`` of the base Jacobian's
 linear rows at the tool (semi-axes: the singular values of ``J_v`` in m/s per rad/s, scaled so
 the largest is 0.4 x the arm's reach; the title gives the scale). Planar arms (every frame in the base xy-plane) are drawn in 2-D, others in 3-D.
+``labels`` names the frames ``{0}, {1}, ...``, the tool and each joint (at the frame its axis
+passes through); ``view`` turns a 3-D drawing; :func:`animate` writes a GIF of a trajectory.
 
 Numbers come from ``robot.function("frames")`` (every link frame and the first tool frame),
 ``robot.function("fk", link=...)`` for the other tips of a tree, and ``robot.function("jacobian")``.
@@ -55,8 +57,49 @@ def is_planar(poses, tol=1e-9) -> bool:
     return all(abs(T[2, 3]) < tol and abs(abs(T[2, 2]) - 1) < tol for T in poses)
 
 
-def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None = None):
-    """A matplotlib ``Figure`` of ``robot`` at ``q`` (``size`` in pixels at 100 dpi)."""
+def label_places(robot, nposes):
+    """``[(pose index, text)]``: the frames ``{0}``, ``{1}``, ... and the tool, and each joint's name at
+    the frame its axis passes through (frame i − 1 in standard DH, frame i otherwise)."""
+    from .model import Convention
+    from .printing.notation import one_line
+    nb = len(robot.joints)
+    out = [(k, "{%d}" % k) for k in range(nb + 1)] + [(k, one_line(t)) for k, t in zip(range(nb + 1, nposes), robot.tips)]
+    dh = robot.convention is Convention.DH
+    for i, j in enumerate(robot.joints):
+        out.append((i if dh else i + 1, one_line(j.name)))
+    return out
+
+
+def merged_labels(robot, origins, tol=1e-6):
+    """``[(point, frames text, joints text)]``: the labels of :func:`label_places`, those at one point
+    joined (the Puma's wrist: ``{4} {5} {6}``, ``q4, q5, q6``)."""
+    groups: list = []
+    for k, name in label_places(robot, len(origins)):
+        p = origins[k]
+        for g in groups:
+            if np.linalg.norm(g[0] - p) <= tol:
+                break
+        else:
+            g = (p, [], [])
+            groups.append(g)
+        (g[1] if name.startswith("{") else g[2]).append(name)
+    return [(p, " ".join(f), ", ".join(j)) for p, f, j in groups]
+
+
+def bounds_of(robot, qs):
+    """``(centre, half)`` of a cube (3-D) or square (planar) holding the arm at every ``q`` of ``qs``."""
+    pts = np.vstack([np.array([T[0:3, 3] for T in tree_geometry(robot, q)[0]]) for q in qs])
+    centre = (pts.max(axis=0) + pts.min(axis=0)) / 2
+    reach = max(float(np.max(np.linalg.norm(pts - pts[0], axis=1))), 1e-3)
+    half = max(float(np.max(pts.max(axis=0) - pts.min(axis=0))) / 2, 0.12 * reach) * 1.15
+    return centre, half
+
+
+def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None = None, labels: bool = False,
+         view=None, bounds=None):
+    """A matplotlib ``Figure`` of ``robot`` at ``q`` (``size`` in pixels at 100 dpi). ``labels``: the
+    frames ``{i}``, the tool and the joints' names; ``view``: ``(azimuth, elevation)`` in degrees of a
+    3-D drawing; ``bounds``: ``(centre, half)`` of the drawn region (the frames of an animation)."""
     import matplotlib
     matplotlib.use("Agg", force=False)
     from matplotlib.figure import Figure
@@ -103,7 +146,21 @@ def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None =
             p = origins[tips[0]]
             ax.plot(p[0] + pts[0], p[1] + pts[1], "-", color="tab:purple", lw=1.5, zorder=1)
             ax.fill(p[0] + pts[0], p[1] + pts[1], color="tab:purple", alpha=0.12, zorder=1)
-        ax.set_aspect("equal", adjustable="datalim")
+        if labels:
+            for p, frames_text, joints_text in merged_labels(robot, origins):
+                for text_, dy, colour in ((frames_text, -12, "0.35"), (joints_text, 8, "0.05")):
+                    if text_:
+                        ax.annotate(text_, (p[0], p[1]), textcoords="offset points", xytext=(6, dy), fontsize=8,
+                                    color=colour, zorder=5, annotation_clip=False)
+        if view is not None:
+            raise ValueError("--view: a planar arm is drawn in 2-D (in its xy-plane); --view turns 3-D drawings")
+        if bounds is not None:
+            c, half = bounds
+            ax.set_xlim(c[0] - half, c[0] + half)
+            ax.set_ylim(c[1] - half, c[1] + half)
+            ax.set_aspect("equal", adjustable="box")
+        else:
+            ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
         ax.set_xlabel("x (m)")
         ax.set_ylabel("y (m)")
@@ -128,9 +185,18 @@ def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None =
             p = origins[tips[0]]
             ax.plot_surface(p[0] + E[0], p[1] + E[1], p[2] + E[2], color="tab:purple", alpha=0.18, linewidth=0)
             pts_all.append((p[:, None] + E.reshape(3, -1)).T)
+        if labels:
+            for p, frames_text, joints_text in merged_labels(robot, origins):
+                for text_, off, colour in ((frames_text, 0.05, "0.35"), (joints_text, -0.07, "0.05")):
+                    if text_:
+                        ax.text(p[0], p[1], p[2] + off * reach, text_, fontsize=8, color=colour)
+        if view is not None:
+            ax.view_init(elev=view[1], azim=view[0])
         allp = np.vstack(pts_all)
         centre = (allp.max(axis=0) + allp.min(axis=0)) / 2
         half = max(float(np.max(allp.max(axis=0) - allp.min(axis=0))) / 2, triad) * 1.1
+        if bounds is not None:
+            centre, half = bounds
         ax.set_xlim(centre[0] - half, centre[0] + half)
         ax.set_ylim(centre[1] - half, centre[1] + half)
         ax.set_zlim(centre[2] - half, centre[2] + half)
@@ -148,6 +214,31 @@ def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None =
                   f"1 m/s per rad/s drawn as {scale:.3g} m)")
     ax.set_title(label, fontsize=10, parse_math=False)      # the user's text as written: no TeX
     return fig
+
+
+def animate(robot, times, qs, path: str, size=(640, 480), title: str | None = None, labels: bool = False,
+            view=None, max_frames: int = 200):
+    """A GIF of the arm along a trajectory (``qs[k]`` at ``times[k]``), written to ``path`` as it is:
+    one frame per sample (evenly subsampled to at most ``max_frames``), each shown for its time step
+    (at least 20 ms, GIF's resolution is 10 ms), the same axes in every frame. Returns the frame count."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from PIL import Image
+    times = np.asarray(times, dtype=float)
+    qs = np.asarray(qs, dtype=float)
+    pick = np.unique(np.linspace(0, len(qs) - 1, min(len(qs), max_frames)).round().astype(int))
+    bounds = bounds_of(robot, qs[pick])
+    frames = []
+    for k in pick:
+        label = (title + "  " if title else "") + f"t = {times[k]:.3g} s"
+        fig = draw(robot, qs[k], size=size, title=label, labels=labels, view=view, bounds=bounds)
+        canvas = FigureCanvasAgg(fig)
+        canvas.draw()
+        rgba = np.asarray(canvas.buffer_rgba())
+        frames.append(Image.fromarray(rgba[:, :, :3].copy()).convert("P", palette=Image.ADAPTIVE))
+    steps = np.diff(times[pick]) if len(pick) > 1 else np.array([0.1])
+    durations = [max(20, int(round(1000 * float(dt)))) for dt in np.append(steps, steps[-1])]
+    frames[0].save(path, format="GIF", save_all=True, append_images=frames[1:], duration=durations, loop=0)
+    return len(frames)
 
 
 def save(fig, path: str):

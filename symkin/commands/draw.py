@@ -1,21 +1,31 @@
-"""``symkin draw ROBOT --q Q --out arm.png [--ellipsoid] [--size WxH]``: the arm at a configuration."""
+"""``symkin draw ROBOT --q Q --out arm.png [--ellipsoid] [--size WxH] [--labels] [--view AZIM,ELEV]``: the
+arm at a configuration; ``--trajectory traj.csv --out arm.gif``: an animation along a trajectory."""
 from __future__ import annotations
 
 import re
 
 from ..errors import UserError, brief
-from .options import add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, write_output
+from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot, parse_numbers,
+                      write_output)
 
-#: the longest --title accepted
+#: the longest --title accepted, the most --frames
 MAX_TITLE = 200
+MAX_FRAMES = 2000
 
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("--q", required=True, help="joint positions, comma-separated")
+    p.add_argument("--q", help="joint positions, comma-separated (or --trajectory)")
+    p.add_argument("--trajectory", metavar="TRAJ.csv",
+                   help="animate the arm along a trajectory (CSV columns t, q_i, ...: symkin traj, plan, excite) "
+                        "into a GIF --out")
+    p.add_argument("--frames", type=integer_option, default=200, metavar="N",
+                   help=f"--trajectory: at most N frames, evenly picked from the samples (default 200, at most {MAX_FRAMES})")
+    p.add_argument("--labels", action="store_true", help="name the frames {0}, {1}, ..., the tool and the joints")
+    p.add_argument("--view", metavar="AZIM,ELEV", help="the viewing direction of a 3-D drawing, in degrees")
     p.add_argument("--degrees", action="store_true",
                    help="--q: joint angles (revolute joints) in degrees, not radians")
-    p.add_argument("--out", required=True, help="PNG file to write")
+    p.add_argument("--out", required=True, help="PNG file to write (a GIF with --trajectory)")
     p.add_argument("--ellipsoid", action="store_true",
                    help="draw the manipulability ellipsoid of the linear Jacobian at the tool")
     p.add_argument("--size", default="800x600", help="image size in pixels, WxH (default 800x600)")
@@ -46,23 +56,61 @@ def check_title(title):
     return title
 
 
+def parse_view(text):
+    if text is None:
+        return None
+    values = parse_numbers(text, "--view")
+    if len(values) != 2 or not all(-360 <= v <= 360 for v in values):
+        raise UserError(f"--view {text!r}: give AZIM,ELEV in degrees (each from -360 to 360), e.g. 30,20")
+    return tuple(values)
+
+
 def run(args) -> int:
     from ..evaluate import vector
     size = parse_size(args.size)
     check_title(args.title)
-    if not args.out.lower().endswith(".png"):
-        raise UserError(f"--out {args.out!r}: symkin draw writes PNG files (name it .png)")
+    view = parse_view(args.view)
+    animated = args.trajectory is not None
+    suffix = ".gif" if animated else ".png"
+    if not args.out.lower().endswith(suffix):
+        raise UserError(f"--out {args.out!r}: symkin draw {'--trajectory writes a GIF' if animated else 'writes PNG files'}"
+                        f" (name it {suffix})")
+    if animated and args.q is not None:
+        raise UserError("give --q (one drawing) or --trajectory (an animation), not both")
+    if not animated and args.q is None:
+        raise UserError("give the configuration: --q Q (or --trajectory TRAJ.csv for an animation)")
+    if animated and args.ellipsoid:
+        raise UserError("--ellipsoid: drawn on a single configuration (--q), not along a --trajectory")
+    if not 1 <= args.frames <= MAX_FRAMES:
+        raise UserError(f"--frames {args.frames}: give 1 to {MAX_FRAMES}")
     check_output_file(args.out, kind="draw", force=args.force)
     robot = apply_params(load_robot(args), args.param)
-    from ..units import joint_positions
-    q = vector(joint_positions(robot, parse_numbers(args.q, "q"), "--q", args.degrees), robot.n, "q")
+    if animated:
+        from ..identification.simulate import read_trajectory
+        t, qs, _, _ = read_trajectory(args.trajectory, robot.n)
+    else:
+        from ..units import joint_positions
+        q = vector(joint_positions(robot, parse_numbers(args.q, "q"), "--q", args.degrees), robot.n, "q")
     try:
         import matplotlib  # noqa: F401
+        if animated:
+            import PIL  # noqa: F401
     except ImportError:
-        raise UserError("symkin draw needs matplotlib: pip install 'symkin[draw]'") from None
+        raise UserError("symkin draw needs matplotlib (and pillow for a GIF): pip install 'symkin[draw]'") from None
     from .. import drawing
+    if animated:
+        count = []
+        try:
+            write_output(args.out, "draw", lambda tmp: count.append(drawing.animate(
+                robot, t, qs, tmp, size=size, title=args.title, labels=args.labels, view=view,
+                max_frames=args.frames)), force=args.force)
+        except ValueError as exc:
+            raise UserError(str(exc)) from None
+        print(f"wrote {args.out} ({size[0]}x{size[1]}, {count[0]} frames)")
+        return 0
     try:
-        fig = drawing.draw(robot, q, ellipsoid=args.ellipsoid, size=size, title=args.title)
+        fig = drawing.draw(robot, q, ellipsoid=args.ellipsoid, size=size, title=args.title, labels=args.labels,
+                           view=view)
     except ValueError as exc:
         raise UserError(str(exc)) from None
     # an existing file only when it is an earlier `symkin draw` output (or with --force)
