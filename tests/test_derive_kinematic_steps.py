@@ -30,7 +30,7 @@ def test_planar2r_matches_spong(capsys):
     spong_J = sp.Matrix([[-a1 * s1 - a2 * s12, -a2 * s12], [a1 * c1 + a2 * c12, a2 * c12],
                          [0, 0], [0, 0], [0, 0], [1, 1]])
     assert sp.simplify(sp.Matrix.hstack(*s.columns) - spong_J) == sp.zeros(6, 2)
-    fx, fy, fz, nx, ny, nz = FORCE
+    fx, fy, nz = FORCE[0], FORCE[1], FORCE[5]
     spong_tau = [(-a1 * s1 - a2 * s12) * fx + (a1 * c1 + a2 * c12) * fy + nz, -a2 * s12 * fx + a2 * c12 * fy + nz]
     assert all(sp.simplify(t - e) == 0 for t, e in zip(s.torque(), spong_tau))
     rc, out, _ = run(capsys, "derive", "planar2r", "--section", "fk_steps,jacobian_steps,statics", "--quiet")

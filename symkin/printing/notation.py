@@ -163,8 +163,8 @@ class Notation:
     def order_terms(self, terms):
         """``terms`` (of a sum, in SymPy's order) in the textbook order of :meth:`term_key` (one order
         for every element of M, C q̇, g and τ) once the document names constants; by decreasing
-        magnitude of the numeric coefficient when ``by_magnitude`` (``--numeric``); else as given. A sum with ``sgn(q̇)`` (the friction) ends with its
-        constant: ``F_v q̇ + F_c sgn(q̇) + F_0``."""
+        magnitude of the numeric coefficient when ``by_magnitude`` (``--numeric``); else as given. A sum with ``sgn(q̇)`` (the friction) or without
+        trigonometric factors ends with its constant: ``F_v q̇ + F_c sgn(q̇) + F_0``."""
         terms = list(terms)
         if len(terms) < 2:
             return terms
@@ -172,7 +172,8 @@ class Notation:
         friction = any(k[3] for k in keys)
         if not (self.constant_rank or self.by_magnitude or friction):
             return terms                # a small symbolic arm: SymPy's order (Spong's I_1 + I_2 + a_1² m_2 + ...)
-        if friction:
+        if friction or not any(t.has(sp.sin, sp.cos) for t in terms):
+            # the constant last: F_v q̇ + F_c sgn(q̇) + F_0, a mimic joint's 0.5 q_1 + 0.1
             keys = [(k[0] == () and k[1] == (),) + k for k in keys]
         if self.by_magnitude:
             mags = [abs(float(t.as_coeff_Mul()[0])) for t in terms]

@@ -145,8 +145,6 @@ class Derivation:
             return f.value
         if group and self.constants is not None and f.terms is not None:
             return self.constants.group(f)
-        if group and self.constants is not None and f.value.is_number:      # a constant element (M_66)
-            return self.constants.express(f.value)
         return tidy(f.value, self.collect)
 
     def shown(self, key, compute, group=False):

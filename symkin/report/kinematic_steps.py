@@ -19,7 +19,7 @@ import sympy as sp
 
 from ..model import Convention, JointType
 from . import sections
-from .document import Equation, Heading, Math, Para
+from .document import Equation, Math, Para
 
 FORCE = sp.symbols("f_x f_y f_z n_x n_y n_z", real=True)
 
@@ -147,7 +147,7 @@ class _NoHeading:
 
 
 def build_statics(d):
-    r, n = d.robot, d.robot.n
+    r = d.robot
     d.heading("Worked solution: statics")
     if not supported(r):
         d.add(Para(["τ = Jᵀ F: the joint torques that hold a wrench F at the tool (the Jacobian section prints J)."]))
