@@ -163,8 +163,8 @@ class Notation:
     def order_terms(self, terms):
         """``terms`` (of a sum, in SymPy's order) in the textbook order of :meth:`term_key` (one order
         for every element of M, C q̇, g and τ) once the document names constants; by decreasing
-        magnitude of the numeric coefficient when ``by_magnitude`` (``--numeric``); else as given. A sum with ``sgn(q̇)`` (the friction) or without
-        trigonometric factors ends with its constant: ``F_v q̇ + F_c sgn(q̇) + F_0``."""
+        magnitude of the numeric coefficient when ``by_magnitude`` (``--numeric``); else as given. A
+        sum with ``sgn(q̇)`` (the friction) or without trigonometric factors ends with its constant: ``F_v q̇ + F_c sgn(q̇) + F_0``."""
         terms = list(terms)
         if len(terms) < 2:
             return terms
