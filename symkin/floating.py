@@ -137,3 +137,32 @@ def tangent_map(robot, q, E):
         else:
             rows[sq.start][sv.start] = 1
     return E.matrix(rows)
+
+
+def fixed_base(robot):
+    """The limbs of a floating-base ``robot`` on a fixed base: its free-flyer removed, the base body's
+    frame as the world frame (the inverse of :func:`float_base`). Frames on the base body stay on it.
+
+    What ``symkin derive`` prints a floating robot's kinematics relative to its base with; raises
+    ``ValueError`` unless the first joint is the only multi-DoF one.
+    """
+    if not robot.floating:
+        raise ValueError(f"{robot.name} has no free-flyer base")
+    root = robot.joints[0]
+    if root.post != sp.eye(4):
+        raise ValueError(f"{robot.name}: the free-flyer {root.name!r} has a constant transform after its motion")
+    rest = [j for j in robot.joints[1:] if j.multi_dof]
+    if rest:
+        raise ValueError(f"{robot.name}: joint {rest[0].name!r} is {rest[0].type.value} (several DoF)")
+    new = copy.copy(robot)
+    shifted = []
+    for j in robot.joints[1:]:
+        m = None if j.mimic is None else Mimic(j.mimic.master - 1, j.mimic.multiplier, j.mimic.offset)
+        shifted.append(dataclasses.replace(j, parent=j.parent - 1, mimic=m))
+    new.joints = shifted
+    new.links = [Link(lk.name, lk.joint - 1, lk.offset) for lk in robot.links]
+    new.base = sp.eye(4)
+    new.base_link = root.link_name or new.base_link
+    new.notes = [n for n in robot.notes if not n.startswith("floating base:")]
+    new.source = robot.source + "\n# fixed base\n"
+    return new

@@ -107,12 +107,15 @@ def run(args) -> int:
     if not 0 < args.budget <= MAX_BUDGET:
         raise UserError(f"--budget: must be a number of terms from 1 to {MAX_BUDGET}")
     robot = load_robot(args)
-    if robot.multi_dof:
-        j = next(j for j in robot.joints if j.multi_dof)
-        from ..joints import Q_LABELS
-        raise UserError(f"{robot.name} has a {j.type.value} joint {j.name!r} (q: {', '.join(Q_LABELS[j.type])}); "
-                        f"symkin derive prints robots of 1-DoF joints only: evaluate or export its quantities "
-                        f"(symkin eval, symkin export; robot.mass_matrix() in Python), docs/conventions.md")
+    floating = robot.multi_dof
+    if floating:                     # a free-flyer base on 1-DoF limbs prints; other multi-DoF joints do not
+        from ..report.floating_base import unsupported
+        reason = unsupported(robot)
+        if reason:
+            raise UserError(reason)
+        if args.element is not None:
+            raise UserError(f"--element: not for a floating-base robot ({robot.name}); --section M prints M "
+                            "in its blocks")
     element = None
     if args.element is not None:
         from ..report.element import parse_element
@@ -122,8 +125,9 @@ def run(args) -> int:
         robot = robot.without_friction()
     if args.symbolic_inertia:
         robot = robot.with_symbolic_inertia()
-    if robot.n > MAX_DERIVE_JOINTS:
-        raise UserError(f"{robot.name} has {robot.n} joints; symkin derive prints the equations of at most "
+    joints = robot.n - 6 if floating else robot.n
+    if joints > MAX_DERIVE_JOINTS:
+        raise UserError(f"{robot.name} has {joints} joints{' on its floating base' if floating else ''}; symkin derive prints the equations of at most "
                         f"{MAX_DERIVE_JOINTS} (they grow exponentially with the joints; see 'Limits' in "
                         f"docs/spec.md); eval and export handle up to {MAX_JOINTS}")
     progress = None
@@ -133,7 +137,11 @@ def run(args) -> int:
     opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols,
                    group_constants=args.group_constants, budget=args.budget, progress=progress,
                    christoffel=args.christoffel)
-    result = derive(robot, chosen, opts)
+    if floating:
+        from ..report.floating_base import derive_floating
+        result = derive_floating(robot, chosen, opts)
+    else:
+        result = derive(robot, chosen, opts)
     if element is not None:
         from ..report.element import select_element
         result = select_element(result, element)

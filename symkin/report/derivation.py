@@ -281,7 +281,7 @@ class Derivation:
     # -- all -------------------------------------------------------------------
     def build(self, requested=()):
         """The document of the sections named (section names, aliases or groups; all when empty)."""
-        chosen = registry.resolve(list(requested))
+        chosen = self.sections(list(requested))
         self.requested = list(requested)
         if any(s.name == "steps" for s in chosen) and self.constants is not None and self.o.constants is None \
                 and self.constants.prefix == "K":       # K_i are the links' kinetic energies there
@@ -314,6 +314,11 @@ class Derivation:
                            "robot.function(\"M\") and the like."]))
         self.doc.data["parameters"] = {} if self.o.numeric else dict(self.robot.parameter_values)
         return self.doc
+
+    def sections(self, requested):
+        """The :class:`~symkin.report.sections.Section` s to build for the names asked for (a floating
+        base replaces some, :mod:`symkin.report.floating_base`)."""
+        return registry.resolve(requested)
 
     def constant_table(self):
         if self.constants is None or not self.constants.used():

@@ -1,0 +1,124 @@
+"""``symkin derive`` of a floating-base robot: the base pose from the quaternion, the limbs relative to
+the base, and ``M`` in its blocks. What it prints (the JSON quantities, evaluated at seeded random
+states) is checked against symkin's numeric path of the floating robot (CasADi, spatial algorithms:
+``fk``, ``jacobian`` with ``--frame base``, ``M``) and against Pinocchio's ``crba`` on solo12 with a
+free flyer (one leg moving, the others locked at 0, to keep the test fast). Tolerance 1e-9 relative."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as sp
+
+import symkin
+from helpers import one_error, run
+from robot_data import urdf
+from symkin.report.floating_base import BASE_NAMES, derive_floating
+
+SPEC = """name: hopper
+convention: dh
+base: {floating: true, link: {mass: 2.0, com: [0.01, 0.02, -0.03], inertia: [0.02, 0.03, 0.04, 0.001, 0, 0.002]}}
+joints:
+  - {name: q1, type: revolute, a: 0.3, alpha: 1.2, d: 0.1, theta: 0,
+     link: {mass: 1.0, com: [-0.15, 0.01, 0], inertia: [0.01, 0.02, 0.02, 0, 0, 0]}}
+  - {name: q2, type: revolute, a: 0.25, alpha: 0.4, d: 0, theta: 0,
+     link: {mass: 0.7, com: [-0.1, 0, 0.02], inertia: [0.01, 0.01, 0.01, 0, 0, 0]}}
+"""
+TOL = 1e-9
+
+
+def relerr(a, b):
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    assert a.shape == b.shape
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+
+
+@pytest.fixture(scope="module")
+def hopper(tmp_path_factory):
+    path = tmp_path_factory.mktemp("floating_derive") / "hopper.yaml"
+    path.write_text(SPEC)
+    robot = symkin.load(str(path))
+    return path, robot, derive_floating(robot, ["T", "J", "inertia", "M", "g"])
+
+
+def _evaluator(fixed_q, robot):
+    """``f(expr, q)``: a printed expression at the floating robot's ``q`` (base symbols, joint symbols, values)."""
+    base = [sp.Symbol(n, real=True) for n in BASE_NAMES]
+    symbols = base + list(fixed_q)
+    values = robot.parameter_values
+
+    def f(expr, q):
+        sub = {s: float(x) for s, x in zip(symbols, q)} | values
+        return np.array(sp.Matrix(expr).xreplace(sub).evalf(), dtype=float)
+    return f
+
+
+def skew(p):
+    return np.array([[0, -p[2], p[1]], [p[2], 0, -p[0]], [-p[1], p[0], 0]])
+
+
+def test_printed_quantities_match_numeric(hopper):
+    _, robot, result = hopper
+    data = result.document.data
+    Q = data["quantities"]
+    assert data["floating"] and (data["nq"], data["nv"]) == (9, 8)
+    fixed_q = [s for s in sp.Matrix(Q["M"]).free_symbols | sp.Matrix(Q["T"]).free_symbols
+               if s.name in ("q1", "q2")]
+    fixed_q = sorted(fixed_q, key=lambda s: s.name)
+    ev = _evaluator(fixed_q, robot)
+    M, fk, J = robot.numeric("M"), robot.numeric("fk"), robot.numeric("jacobian", frame="base")
+    rng = np.random.default_rng(3)
+    for _ in range(3):
+        q = robot.random_configuration(rng)
+        assert relerr(ev(Q["M"], q), M(q)) < TOL
+        Tw = ev(Q["T_world_base"], q) @ ev(Q["T"], q)          # T_world^f = T_world^base T_0^f
+        assert relerr(Tw, fk(q)) < TOL
+        R, p, Jl = ev(Q["R_base"], q), ev(Q["T"], q)[:3, 3], ev(Q["J"], q)
+        inner = np.block([[np.eye(3), -skew(p), Jl[:3]], [np.zeros((3, 3)), np.eye(3), Jl[3:]]])
+        assert relerr(np.kron(np.eye(2), R) @ inner, J(q)) < TOL
+        Mq = ev(Q["M"], q)
+        assert relerr(Mq[:3, :3], np.eye(3) * 3.7) < TOL     # the total mass in the top-left block
+
+
+def test_printed_text(hopper):
+    _, _, result = hopper
+    text = result.text()
+    for piece in ("q_w", "w last (Pinocchio's order", "in its own frame", "R(q_b) =", "T_world^base",
+                  "M_bb", "M_bj", "M_jj", "T_world^f(q) = T_world^base(q_b) T_0^f", "LOCAL_WORLD_ALIGNED",
+                  "The base body 'base' (moved by the free-flyer)"):
+        assert piece in text, piece
+    assert "C(q, v), g(q) and the equations of motion depend on the base orientation" in text
+
+
+def test_solo12_printed_M_vs_pinocchio():
+    pin = pytest.importorskip("pinocchio")
+    path = str(urdf("solo_description/robots/solo12.urdf"))
+    moving = ["FL_HAA", "FL_HFE", "FL_KFE"]
+    model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    others = [n for n in model.names[2:] if n not in moving]
+    robot = symkin.load(path, floating_base=True, tip="FL_FOOT", lock={n: 0.0 for n in others})
+    assert robot.joint_names[1:] == moving
+    model = pin.buildReducedModel(model, [model.getJointId(n) for n in others], pin.neutral(model))
+    data = model.createData()
+    result = derive_floating(robot, ["M"])
+    Mp = result.document.data["quantities"]["M"]
+    fixed_q = sorted((s for s in sp.Matrix(Mp).free_symbols if s.name in moving), key=lambda s: moving.index(s.name))
+    ev = _evaluator(fixed_q, robot)
+    rng = np.random.default_rng(5)
+    q = robot.random_configuration(rng)
+    Mpin = pin.crba(model, data, q)                  # same q layout: [x, y, z, qx, qy, qz, qw, legs]
+    Mpin = np.triu(Mpin) + np.triu(Mpin, 1).T
+    assert relerr(ev(Mp, q), Mpin) < TOL
+
+
+def test_cli(capsys, hopper, tmp_path):
+    path, _, _ = hopper
+    rc, out, _ = run(capsys, "derive", str(path), "--section", "M", "--quiet")
+    assert rc == 0 and "M_bb" in out and "Base pose" in out
+    rc, _, err = run(capsys, "derive", str(path), "--section", "ik")
+    assert rc == 2 and "not for a floating-base robot" in one_error(err)
+    rc, _, err = run(capsys, "derive", str(path), "--element", "M_11")
+    assert rc == 2 and "--element" in one_error(err)
+    ball = tmp_path / "ball.yaml"
+    ball.write_text(SPEC.replace("name: q2, type: revolute", "name: s2, type: spherical"))
+    rc, _, err = run(capsys, "derive", str(ball))
+    assert rc == 2 and "spherical joint 's2'" in one_error(err)
