@@ -62,6 +62,9 @@ def random_states(robot, N, rng):
     """``(Q, QD, QDD)`` of ``N`` random states: angles in [-pi, pi], prismatic joints within their
     limits (or [-1, 1] m), rates and accelerations in [-2, 2]."""
     n = robot.n
+    if robot.multi_dof:       # a floating base: configurations on the group (unit quaternions), nv rates
+        Q = np.array([robot.random_configuration(rng) for _ in range(N)])
+        return Q, rng.uniform(-2, 2, (N, n)), rng.uniform(-2, 2, (N, n))
     lo, hi = np.full(n, -np.pi), np.full(n, np.pi)
     for k, j in enumerate(robot.coordinates):
         if j.type is JointType.PRISMATIC:
@@ -219,6 +222,7 @@ def _base_parameters(robot, numeric, friction, rotor, exact):
     lay = par.layout(robot)
     P = lay.size
     exact_done, solved = False, None
+    exact = exact and not robot.multi_dof      # the rational states are of 1-DoF joints: a floating base keeps beta
     if exact and _symbolic_geometry(robot, numeric):
         solved = exact_beta(robot, numeric, st)
         if solved is not None:

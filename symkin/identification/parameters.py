@@ -64,12 +64,14 @@ def layout(robot) -> Layout:
 
 
 def _layout(robot) -> Layout:
-    names, body, drive = [], [], [None] * robot.n
+    names, body, drive = [], [], [None] * len(robot.coordinates)
     coord = robot.coordinate_of
     for i, j in enumerate(robot.joints):
         body.append(tuple(range(len(names), len(names) + len(BODY))))
         names += [f"{p}_{i + 1}" for p in BODY]
-        if j.mimic is None:
+        if j.multi_dof:                # a free-flyer (or ball, planar) joint has no drive: no rotor, no friction
+            drive[coord[i]] = ()
+        elif j.mimic is None:
             drive[coord[i]] = tuple(range(len(names), len(names) + len(DRIVE)))
             names += [f"{p}_{i + 1}" for p in DRIVE]
     return Layout(tuple(names), tuple(body), tuple(drive))
@@ -145,13 +147,14 @@ def standard_values(robot, numeric=False) -> list:
             x = sp.sympify(x, strict=True)        # model values, never text
             return x.subs(subs) if subs else x
         chain = robot.chain(numeric)
-        ia = reflected_inertia(chain)
+        ia = reflected_inertia(chain)          # per velocity coordinate
+        vstart = np.cumsum([0] + [c.nv for c in robot.coordinates])
         out = []
         for i, j in enumerate(robot.joints):
             L = j.link
             out += [sp.expand(v) for v in inertial_vector(val(L.mass), L.com.subs(subs) if subs else L.com,
                                                            L.inertia.subs(subs) if subs else L.inertia)]
-            if j.mimic is None:
+            if j.mimic is None and not j.multi_dof:
                 k = robot.coordinate_of[i]
                 cp, cn = val(j.coulomb), j.coulomb_negative
                 off = val(j.friction_offset)
@@ -160,16 +163,13 @@ def standard_values(robot, numeric=False) -> list:
                 else:
                     cn = val(cn)
                     fc, off = (cp + cn) / 2, off + (cp - cn) / 2
-                out += [sp.sympify(ia[k], strict=True), val(j.viscous), fc, off]
+                out += [sp.sympify(ia[vstart[k]], strict=True), val(j.viscous), fc, off]
         return out
     return robot.memo.get(("identification", "standard_values", bool(numeric)), run)
 
 
 def standard_parameters(robot, numeric=False):
     """``(names, values)``: see the module docstring and :func:`standard_values`."""
-    if robot.multi_dof:
-        raise ValueError(f"{robot.name} has multi-DoF joints: the identification model (standard parameters, "
-                         f"regressor) is written for 1-DoF joints")
     return list(layout(robot).names), list(standard_values(robot, numeric))
 
 
@@ -198,7 +198,7 @@ def priority(robot, column):
         if column in cols:
             return (i, _BODY_PRIORITY[column - cols[0]])
         k = robot.coordinate_of[i]
-        if robot.joints[i].mimic is None and column in lay.drive[k]:
+        if robot.joints[i].mimic is None and lay.drive[k] and column in lay.drive[k]:
             return (i, 10 + column - lay.drive[k][0])
     raise IndexError(column)
 
@@ -209,6 +209,8 @@ def drive_columns(robot, friction=True, rotor=True) -> list:
     lay = layout(robot)
     drop = set()
     for cols in lay.drive:
+        if not cols:                       # a multi-DoF joint: no drive columns
+            continue
         if not rotor:
             drop.add(cols[0])
         if not friction:

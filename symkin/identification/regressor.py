@@ -32,6 +32,7 @@ from ..dynamics.spatial import (
     motion_to_child,
     scale6,
 )
+from .. import joints as J
 from ..engines.casadi import bound_buffers
 from ..kinematics.sx import make
 from ..quantities import builder
@@ -69,8 +70,8 @@ def regressor_rows(tree, q, qd, qdd, kin=None, frame="link") -> list:
     kin = kin if kin is not None and kin.v is not None else rb.Kinematics(tree, q, qd)
     qddb = tree.body_rates(qdd)
     units = _unit_inertias(E)
-    width = len(par.BODY) * tree.nb + len(par.DRIVE) * tree.n
     body_cols = _body_columns(chain)
+    width = sum(len(c) for c in body_cols) + sum(len(c) for c in _drive_columns(chain) if c is not None)
     rows = [[0] * width for _ in range(tree.nb)]
     zero = E.zeros(3, 1)
     a_base = (-tree.gravity, zero)
@@ -94,6 +95,8 @@ def regressor_rows(tree, q, qd, qdd, kin=None, frame="link") -> list:
     out = [tree.project([rows[i][c] for i in range(tree.nb)]) for c in range(width)]
     Y = [[out[c][k] for c in range(width)] for k in range(tree.n)]
     for k, cols in enumerate(_drive_columns(chain)):
+        if cols is None:                   # a velocity coordinate of a multi-DoF joint: no drive
+            continue
         Y[k][cols[0]] = qdd[k]
         Y[k][cols[1]] = qd[k]
         Y[k][cols[2]] = E.sign(qd[k])
@@ -101,19 +104,36 @@ def regressor_rows(tree, q, qd, qdd, kin=None, frame="link") -> list:
     return Y
 
 
+def _carries_link(chain, i) -> bool:
+    """Body ``i`` holds a link's ten parameters: every body but the leading (massless) members of a
+    multi-DoF joint, whose link is on its last member (:mod:`symkin.kinematics.chain`)."""
+    m = chain.multi[i]
+    return m is None or m[1] == J.dimensions(m[0])[1] - 1
+
+
+def _has_drive(chain, i) -> bool:
+    return chain.plain(i) and chain.multi[i] is None
+
+
 def _body_columns(chain):
     cols, at = [], 0
     for i in range(chain.nb):
+        if not _carries_link(chain, i):
+            cols.append(range(at, at))
+            continue
         cols.append(range(at, at + len(par.BODY)))
-        at += len(par.BODY) + (len(par.DRIVE) if chain.plain(i) else 0)
+        at += len(par.BODY) + (len(par.DRIVE) if _has_drive(chain, i) else 0)
     return cols
 
 
 def _drive_columns(chain):
+    """Per velocity coordinate, its four drive columns (``None`` for those of a multi-DoF joint)."""
     out, at = [None] * chain.n, 0
     for i in range(chain.nb):
+        if not _carries_link(chain, i):
+            continue
         at += len(par.BODY)
-        if chain.plain(i):
+        if _has_drive(chain, i):
             out[chain.coord[i]] = range(at, at + len(par.DRIVE))
             at += len(par.DRIVE)
     return out
@@ -134,13 +154,10 @@ def symbolic(robot, numeric=False, frame="link") -> sp.Matrix:
 
 def regressor_sx(robot, frame="link"):
     """``(Y, symbols)``: the regressor in CasADi SX over the robot's input symbols (cached)."""
-    if robot.multi_dof:
-        raise ValueError(f"{robot.name} has multi-DoF joints: the identification model (standard parameters, "
-                         f"regressor) is written for 1-DoF joints")
     def run():
         tree, s = tree_sx(robot)
         n = robot.n
-        Y = regressor_rows(tree, [s.q[k] for k in range(n)], [s.qd[k] for k in range(n)],
+        Y = regressor_rows(tree, [s.q[k] for k in range(robot.nq)], [s.qd[k] for k in range(n)],
                            [s.qdd[k] for k in range(n)], frame=frame)
         return ca.vertcat(*[ca.horzcat(*[ca.SX(x) if not isinstance(x, ca.SX) else x for x in r]) for r in Y]), s
     return robot.memo.get(("identification", "regressor_sx", frame), run)
@@ -172,7 +189,7 @@ def stacked(robot, Q, QD, QDD, quantity="regressor", params=None) -> np.ndarray:
     ``Q, QD, QDD``: ``(N, n)`` arrays; ``quantity``: a name or a CasADi Function; ``params``: the
     free parameters' values when the robot has any."""
     Q, QD, QDD = (np.atleast_2d(np.asarray(x, float)) for x in (Q, QD, QDD))
-    N, n = Q.shape
+    N, n = QD.shape                        # Q has nq columns, the rates nv = n (the rows of Y)
     f = robot.function(quantity) if isinstance(quantity, str) else quantity
     args = [Q.T, QD.T, QDD.T]
     if robot.free_parameters:

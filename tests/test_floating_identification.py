@@ -1,0 +1,72 @@
+"""The regressor ``tau = Y(q, v, a) pi`` and the base parameters of a floating-base robot, against
+Pinocchio on example-robot-data's solo12 with a free flyer (``JointModelFreeFlyer``):
+
+* ``Y pi`` equals ``pin.rnea`` (the six base rows are the base wrench) and symkin's ``tau``;
+* ``Y``'s inertial columns equal ``computeJointTorqueRegressor`` column for column (the base body's
+  ten first: Pinocchio's order mapped by ``PINOCCHIO_ORDER``);
+* the number of base parameters without the drive columns equals the numerical rank of Pinocchio's
+  regressor stacked over 60 random states, and ``Y_b pi_b = tau``.
+
+Seeded states; tolerances 1e-9 relative (``Y pi``, ``Y``), rank by singular values above 1e-9 of the
+largest."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import symkin
+from robot_data import urdf
+from symkin.identification import parameters as par
+
+pin = pytest.importorskip("pinocchio")
+TOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def solo():
+    path = str(urdf("solo_description/robots/solo12.urdf"))
+    robot = symkin.load(path, floating_base=True)
+    model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
+    assert robot.joint_names[1:] == list(model.names[2:])     # the same q and v layout
+    return robot, model, model.createData()
+
+
+def relerr(a, b):
+    return float(np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max()))
+
+
+def test_regressor_vs_pinocchio(solo):
+    r, model, data = solo
+    Y = r.numeric("regressor")
+    pi = par.numeric_values(r)
+    lay = par.layout(r)
+    assert lay.drive[0] == () and len(pi) == 10 * 13 + 4 * 12      # no drive on the free-flyer
+    cols = [lay.body[i][k] for i in range(len(r.joints)) for k in par.PINOCCHIO_ORDER]
+    tau = r.numeric("tau")
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        q = r.random_configuration(rng)
+        v, a = rng.uniform(-2, 2, (2, r.nv))
+        Yq = Y(q, v, a)
+        assert Yq.shape == (18, len(pi))
+        assert relerr(Yq @ pi, pin.rnea(model, data, q, v, a)) < TOL
+        assert relerr(Yq @ pi, tau(q, v, a)) < TOL
+        assert relerr(Yq[:, cols], pin.computeJointTorqueRegressor(model, data, q, v, a)) < TOL
+
+
+def test_base_parameters_vs_pinocchio_rank(solo):
+    r, model, data = solo
+    rng = np.random.default_rng(4)
+    W = np.vstack([pin.computeJointTorqueRegressor(model, data, r.random_configuration(rng),
+                                                   *rng.uniform(-2, 2, (2, r.nv))) for _ in range(60)])
+    s = np.linalg.svd(W, compute_uv=False)
+    rank = int(np.sum(s > 1e-9 * s[0]))
+    inertial = r.base_parameters(numeric=True, friction=False, rotor=False)
+    assert inertial.count == rank
+    full = r.base_parameters(numeric=True)
+    assert full.count == rank + 4 * 12           # each joint's Ia, fv, fc, off identifiable on top
+    Yb, pib = r.numeric("base_regressor"), full.numeric_values()
+    q = r.random_configuration(rng)
+    v, a = rng.uniform(-2, 2, (2, r.nv))
+    assert relerr(Yb(q, v, a) @ pib, r.numeric("tau")(q, v, a)) < TOL
