@@ -70,3 +70,68 @@ def test_base_parameters_vs_pinocchio_rank(solo):
     q = r.random_configuration(rng)
     v, a = rng.uniform(-2, 2, (2, r.nv))
     assert relerr(Yb(q, v, a) @ pib, r.numeric("tau")(q, v, a)) < TOL
+
+
+HOPPER = """name: hopper
+convention: dh
+base: {floating: true, link: {mass: 2.0, com: [0.01, 0.02, -0.03], inertia: [0.02, 0.03, 0.04, 0.001, 0, 0.002]}}
+joints:
+  - {name: q1, type: revolute, a: 0.3, alpha: 1.2, d: 0.1, theta: 0, friction: {viscous: 0.3, coulomb: 0.1},
+     link: {mass: 1.0, com: [-0.15, 0.01, 0], inertia: [0.01, 0.02, 0.02, 0, 0, 0]}}
+  - {name: q2, type: revolute, a: 0.25, alpha: 0.4, d: 0, theta: 0,
+     link: {mass: 0.7, com: [-0.1, 0, 0.02], inertia: [0.01, 0.01, 0.01, 0, 0, 0]}}
+"""
+
+
+@pytest.fixture(scope="module")
+def hopper_data(tmp_path_factory):
+    """A floating robot and a CSV of its exact torques (base wrench rows included) at random states."""
+    from symkin.identification.data import write_csv
+    d = tmp_path_factory.mktemp("floating_identify")
+    spec = d / "hopper.yaml"
+    spec.write_text(HOPPER)
+    r = symkin.load(str(spec))
+    rng = np.random.default_rng(8)
+    N = 60
+    Q = np.array([r.random_configuration(rng) for _ in range(N)])
+    V, A = rng.uniform(-2, 2, (2, N, r.nv))
+    tau = r.numeric("tau")
+    T = np.array([tau(q, v, a) for q, v, a in zip(Q, V, A)])
+    path = d / "data.csv"
+    write_csv(path, np.arange(N) * 0.01, {"q": Q, "qd": V, "qdd": A, "tau": T})
+    return spec, r, d, (Q, V, A, T)
+
+
+def test_identify_floating_recovers_base_parameters(capsys, hopper_data):
+    import json
+    from helpers import run
+    spec, r, d, _ = hopper_data
+    rc, out, err = run(capsys, "identify", str(spec), str(d / "data.csv"), "--json")
+    assert rc == 0, err
+    got = json.loads(out)
+    bp = r.base_parameters(numeric=True)
+    theta = np.array([p["value"] for p in got["base_parameters"]])
+    assert [p["name"] for p in got["base_parameters"]] == bp.names
+    assert relerr(theta, bp.numeric_values()) < 1e-7
+    assert got["joints"][:6] == [f"root_joint_{x}" for x in ("vx", "vy", "vz", "wx", "wy", "wz")]
+
+
+def test_identify_floating_refusals(capsys, hopper_data):
+    from helpers import one_error, run
+    from symkin.identification.data import write_csv
+    spec, r, d, (Q, V, A, T) = hopper_data
+    t = np.arange(len(Q)) * 0.01
+    cases = {
+        "joints_only.csv": ({"q": Q, "qd": V, "qdd": A, "tau": T[:, 6:]}, "the wrench on the base"),
+        "no_rates.csv": ({"q": Q, "tau": T}, "not estimated from quaternions"),
+        "short_q.csv": ({"q": Q[:, :8], "qd": V, "qdd": A, "tau": T}, "nq = 9"),
+    }
+    bad = Q.copy()
+    bad[3, 3:7] *= 1.5
+    cases["not_unit.csv"] = ({"q": bad, "qd": V, "qdd": A, "tau": T}, "line 5: the quaternion of joint 'root_joint'")
+    for name, (cols, msg) in cases.items():
+        write_csv(d / name, t, cols)
+        rc, _, err = run(capsys, "identify", str(spec), str(d / name))
+        assert rc == 2 and msg in one_error(err), (name, err)
+    rc, _, err = run(capsys, "identify", str(spec), str(d / "data.csv"), "--out", str(d / "x.yaml"))
+    assert rc == 2 and "floating base" in one_error(err)

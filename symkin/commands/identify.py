@@ -67,6 +67,11 @@ def run(args) -> int:
     method = args.method
     if args.chunk_rows is not None and not args.chunk_rows >= 1:
         raise UserError("--chunk-rows: must be a positive number of rows")
+    floating = robot.nq != robot.nv
+    if floating and (args.out or streamed(args)):
+        raise UserError(f"{robot.name} has a floating base: identify fits it from one CSV file and reports the "
+                        f"base parameters (text, --json); {'--out (writing the identified model)' if args.out else 'a streamed log'} "
+                        f"is for fixed-base robots")
     if streamed(args):
         if args.plot:
             raise UserError("--plot draws one file read in memory; a streamed log (several files, Parquet, "
@@ -81,7 +86,7 @@ def run(args) -> int:
         data = args.data[0]
         if not os.path.isfile(data):
             raise UserError(f"{data}: no such file")
-        samples = read_csv(data, robot.n, args.cutoff)
+        samples = read_csv(data, robot.n, args.cutoff, robot=robot)
         columns = PARAMETERS_PER_JOINT * robot.n
         if samples.N * robot.n * columns > MAX_REGRESSOR_ENTRIES:
             raise UserError(f"{data}: {samples.N} samples of {robot.n} joints make a regressor of more than "
@@ -108,10 +113,10 @@ def run(args) -> int:
     if args.plot:
         from ..drawing import write_png
         from ..identification.plotting import fit_figure
-        figure = fit_figure(fit, robot.joint_names, robot.name)
+        figure = fit_figure(fit, row_names(robot), robot.name)
         write_output(args.plot, "identify", lambda tmp: write_png(figure, tmp), force=args.force, option="--plot")
     if args.json:
-        out = {"robot": robot.name, **fit.as_dict(), "joints": robot.joint_names,
+        out = {"robot": robot.name, **fit.as_dict(), "joints": row_names(robot),
                "estimated_rates": samples.estimated, "cutoff": samples.cutoff}
         if hasattr(samples, "files"):
             out.update(files=samples.files, rows_per_second=samples.rows_per_s)
@@ -126,6 +131,14 @@ def run(args) -> int:
         if path:
             print(f"wrote {path} ({what})")
     return 0
+
+
+def row_names(robot) -> list:
+    """A name per row of ``tau`` (per velocity coordinate): the joints, and ``root_joint_vx ... _wz``
+    for the six base-wrench rows of a floating base."""
+    from ..joints import V_LABELS
+    return [nm for j in robot.coordinates
+            for nm in ([f"{j.name}_{lb}" for lb in V_LABELS[j.type]] if j.multi_dof else [j.name])]
 
 
 def _finite(fit) -> bool:
@@ -182,7 +195,7 @@ def report(robot, fit, samples) -> str:
     if fit.nonphysical:
         lines.append("not physically consistent: " + "; ".join(fit.nonphysical))
     lines.append("residual RMS per joint: " + ", ".join(f"{nm} {_g(x, '.4g')}" for nm, x in
-                                                        zip(robot.joint_names, fit.residual_rms)))
+                                                        zip(row_names(robot), fit.residual_rms)))
     if fit.standard is not None and fit.method == "physical":
         lines.append(f"physically consistent standard parameters: {len(fit.standard)} (in --json and --out); "
                      f"IPOPT iterations {fit.iterations}")

@@ -57,8 +57,12 @@ class Samples:
         return len(self.t)
 
 
-def read_csv(path, n: int, cutoff: float | None = None, name: str | None = None) -> Samples:
-    """Read and check ``path`` for a robot with ``n`` joints; estimate the rates when absent."""
+def read_csv(path, n: int, cutoff: float | None = None, name: str | None = None, robot=None) -> Samples:
+    """Read and check ``path`` for a robot with ``n`` joints; estimate the rates when absent.
+
+    ``robot`` with ``nq != nv`` (a floating base): :func:`read_floating_csv`."""
+    if robot is not None and robot.nq != robot.nv:
+        return read_floating_csv(path, robot, name)
     where = name or str(path)
     _check_size(path, where)
     try:
@@ -244,3 +248,63 @@ def write_csv(path, t, columns: dict):
         w.writerow(header)
         for row in data:
             w.writerow([repr(float(x)) for x in row])
+
+
+def read_floating_csv(path, robot, name: str | None = None) -> Samples:
+    """The samples of a floating-base robot (``nq != nv``): the columns ``t``, ``q_1..q_nq`` (the base
+    position and unit quaternion ``x, y, z, qx, qy, qz, qw`` first), ``qd_1..qd_nv`` and
+    ``qdd_1..qdd_nv`` (the base velocity ``[v; w]`` in its own frame first, and its rate) and
+    ``tau_1..tau_nv``, whose first six are the **base wrench** (force, then torque, in the base frame:
+    zero while the robot flies, the contact wrenches' share ``J_c^T f`` otherwise). Every column is
+    required: the rates are not estimated (finite differences of quaternions are not a velocity), and
+    data with the joint torques alone are refused (the base rows are what identifies the parameters
+    from base motion). Each quaternion must be unit to 1e-6 (an error names the line)."""
+    from ..floating import unit_errors
+    where = name or str(path)
+    nq, nv = robot.nq, robot.nv
+    joints = sum(1 for j in robot.coordinates if not j.multi_dof)
+    _check_size(path, where)
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            line = fh.readline(MAX_HEADER_CHARS + 1)
+        first = next(csv.reader([line]), None) if len(line) <= MAX_HEADER_CHARS else None
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise InputError(f"{where}: cannot read: {getattr(exc, 'strerror', None) or exc}") from None
+    need = f"t, q_1..q_{nq}, qd_1..qd_{nv}, qdd_1..qdd_{nv}, tau_1..tau_{nv}"
+    if not first:
+        raise InputError(f"{where}: no header row; a floating-base robot's data has the columns {need}")
+    col = {h.strip(): k for k, h in enumerate(first)}
+    if "t" not in col:
+        raise InputError(f"{where}: no column 't'; {robot.name} (a floating base) reads {need}")
+    for kind, size in (("q", nq), ("qd", nv), ("qdd", nv), ("tau", nv)):
+        m = _count(col, kind)
+        if m == size:
+            continue
+        if kind == "tau" and m == joints:
+            raise InputError(f"{where} has tau_1..tau_{m}, the joint torques only; {robot.name} has a floating base: "
+                             f"give tau_1..tau_{nv}, the first six the wrench on the base (force, torque, base "
+                             f"frame; zero in flight), then the {joints} joint torques")
+        if kind in ("qd", "qdd") and m == 0:
+            raise InputError(f"{where}: no columns {kind}_1..{kind}_{nv}; for a floating base identify reads the "
+                             f"velocity v (the base's [v; w] in its own frame first) and its rate from the file "
+                             f"(they are not estimated from quaternions): {need}")
+        raise InputError(f"{where} has {kind}_1..{kind}_{m} ({m} columns); {robot.name} has "
+                         f"{'nq' if kind == 'q' else 'nv'} = {size} (a floating base: {need})")
+    names = ["t"] + [f"{k}_{i}" for k, size in (("q", nq), ("tau", nv), ("qd", nv), ("qdd", nv))
+                     for i in range(1, size + 1)]
+    idx = [col[c] for c in names]
+    data = _fast(path, idx, len(first))
+    if data is None:
+        data = _slow(path, where, [h.strip() for h in first], names, idx)
+    t = data[:, 0]
+    if len(t) >= 2 and np.any(np.diff(t) <= 0):
+        k = int(np.argmax(np.diff(t) <= 0))
+        raise InputError(f"{where} line {k + 3}: t = {t[k + 1]:g} does not increase (previous {t[k]:g})")
+    q = data[:, 1:1 + nq]
+    for r in range(len(t)):
+        bad = unit_errors(robot, q[r])
+        if bad:
+            jn, nrm = bad[0]
+            raise InputError(f"{where} line {r + 2}: the quaternion of joint {jn!r} has norm {nrm:.6g}, not 1")
+    a = 1 + nq
+    return Samples(t, q, data[:, a + nv:a + 2 * nv], data[:, a + 2 * nv:a + 3 * nv], data[:, a:a + nv])

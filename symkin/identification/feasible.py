@@ -67,7 +67,7 @@ def typical(robot) -> np.ndarray:
         s[cols[1]:cols[3] + 1] = m * 0.1
         s[cols[4]:cols[9] + 1] = m * 0.01
     for cols in lay.drive:
-        if cols is None:
+        if not cols:
             continue
         s[cols[0]] = 1e-3
         s[cols[1]:cols[3] + 1] = 0.1
