@@ -5,7 +5,9 @@ of ``dataset``:
 
 * a file, a glob or a list of them (``.csv``, ``.parquet``, ``.npz``, columns named as ``identify``
   reads them: ``q_1..q_n`` and, as the quantity needs them, ``qd_*``, ``qdd_*``, ``tau_*``; a ``t``
-  column is carried over), read in chunks;
+  column is carried over), read in chunks; with a floating base (``nq != nv``) ``q_1..q_nq`` hold the
+  configuration with its unit quaternions (a row with a non-unit one is an error naming it) and the
+  rates and torques ``nv`` columns;
 * a mapping of arrays ``{"q": (N, n), "qd": ..., ...}``.
 
 It returns the values, ``(N, rows)`` for a vector quantity, ``(N, rows, cols)`` for a matrix one
@@ -116,20 +118,29 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
     chunk = chunk or logs.CHUNK
     if isinstance(dataset, dict):
         arrays = [np.atleast_2d(np.asarray(dataset[k], float)) for k in ins]
+        for k, a in zip(ins, arrays):
+            if a.shape[1] != _width(robot, k):
+                raise InputError(f"{k}: {a.shape[1]} columns; {robot.name} has {'nq' if k == 'q' else 'nv'} = "
+                                 f"{_width(robot, k)}")
+        if robot.multi_dof and "q" in ins:
+            check_unit(robot, "q", 0, arrays[ins.index("q")])
         vals = np.concatenate([F(*(a[s:s + BLOCK] for a in arrays)) for s in range(0, len(arrays[0]), BLOCK)]) \
             if len(arrays[0]) else np.zeros((0, F.rows, F.cols))
         return _shape(vals, kind)
     files = logs.expand([dataset] if isinstance(dataset, (str, os.PathLike)) else list(dataset))
     if out is not None and os.path.abspath(out) in {os.path.abspath(f) for f in files}:
         raise InputError(f"--out {out}: it is one of the input files; write the values elsewhere")
-    need = [f"{k}_{i}" for k in ins for i in range(1, robot.n + 1)]
+    need = [f"{k}_{i}" for k in ins for i in range(1, _width(robot, k) + 1)]
     first_cols = None
     for f in files:
         cols = logs.header(f)
         missing = [c for c in need if c not in cols]
         if missing:
+            sizes = ", ".join(f"{k}_1..{k}_{_width(robot, k)}" for k in ins)
+            conv = (f"; {robot.name} has nq = {robot.nq} (q: the quaternions, w last) and nv = {robot.nv} "
+                    f"(the rates, tau)" if robot.nq != robot.nv else "")
             raise InputError(f"{f}: no column{'s' if len(missing) > 1 else ''} {', '.join(missing[:6])} "
-                             f"({name} needs {', '.join(k + '_1..' + k + '_' + str(robot.n) for k in ins)})")
+                             f"({name} needs {sizes}{conv})")
         has_t = "t" in cols
         if first_cols is None:
             first_cols = (cols, has_t)
@@ -141,11 +152,11 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
     def chunks():
         if dask is not None:
             from .cluster import map_tasks
-            for part in map_tasks(robot, _file_values, [(name, opts, f, lay, len(ins), chunk) for f in files], dask):
+            for part in map_tasks(robot, _file_values, [(name, opts, f, lay, ins, chunk) for f in files], dask):
                 yield from part
             return
         for f in files:
-            yield from _file_values(robot, name, opts, f, lay, len(ins), chunk)
+            yield from _file_values(robot, name, opts, f, lay, ins, chunk)
     if out is None:
         got = [v for _, v in chunks()]
         vals = np.concatenate(got) if got else np.zeros((0, F.rows * F.cols))
@@ -153,15 +164,38 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
     return write_table(out, (["t"] if has_t else []) + names, chunks(), force=force)
 
 
-def _file_values(robot, name, opts, path, lay, inputs, chunk):
+def _width(robot, kind) -> int:
+    """Columns of one input: ``nq`` for ``q``, ``nv`` for the rates and torques."""
+    return robot.nq if kind == "q" else robot.nv
+
+
+def check_unit(robot, path, start, Q):
+    """An :class:`InputError` naming the first row of ``Q`` whose quaternions are not unit (to 1e-6)."""
+    from .floating import unit_errors
+    for r in range(len(Q)):
+        bad = unit_errors(robot, Q[r])
+        if bad:
+            jn, nrm = bad[0]
+            line = f" (line {start + r + 2})" if str(path).lower().endswith(".csv") else ""
+            raise InputError(f"{path} row {start + r + 1}{line}: the quaternion of joint {jn!r} has norm {nrm:.6g}, "
+                             f"not 1 (q_{{i}} columns of a multi-DoF joint hold a unit quaternion; symkin does not "
+                             f"normalise it)")
+
+
+def _file_values(robot, name, opts, path, lay, ins, chunk):
     """``(t or None, values)`` per chunk of one file (a list: what a Dask task returns)."""
     from . import logs
     F = block_function(robot, name, **opts)
     has_t = lay.names[0] == "t"
     out = []
-    for _, arr in logs.blocks(path, lay, chunk):
-        k0 = 1 if has_t else 0
-        parts = [arr[:, k0 + j * robot.n:k0 + (j + 1) * robot.n] for j in range(inputs)]
+    widths = [_width(robot, k) for k in ins]
+    for start, arr in logs.blocks(path, lay, chunk):
+        parts, at = [], 1 if has_t else 0
+        for w in widths:
+            parts.append(arr[:, at:at + w])
+            at += w
+        if robot.multi_dof and "q" in ins:
+            check_unit(robot, path, start, parts[ins.index("q")])
         vals = np.concatenate([F(*(p[s:s + BLOCK] for p in parts)) for s in range(0, len(arr), BLOCK)])
         out.append(((arr[:, 0].copy() if has_t else None), vals.reshape(len(arr), -1)))
     return out
