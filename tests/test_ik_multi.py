@@ -56,6 +56,9 @@ def test_talos_feet_fixed_hands_reach(talos):
         assert np.all(res.q[7:] >= lo[7:] - 1e-12) and np.all(res.q[7:] <= hi[7:] + 1e-12)
     assert solved == trials
     assert worst_foot < 1e-8
+    # the compiled functions (C when a compiler is found) and CasADi's virtual machine take the same steps
+    same = symkin.ik(r, {h: fk[h](qt) for h in HANDS}, q0=q0, fixed=FEET, backend="casadi")
+    assert np.abs(same.q - res.q).max() < 1e-9 and same.iterations == res.iterations
 
 
 def test_talos_pelvis_height_and_a_hand_position(talos):
@@ -67,7 +70,7 @@ def test_talos_pelvis_height_and_a_hand_position(talos):
     target_base = fk(q0)[:3, 3] + [0.0, 0.0, -0.05]
     hand = r.numeric("fk", link=HANDS[0])(q0)[:3, 3] + [0.1, 0.05, 0.0]
     res = symkin.ik(r, {"base_link": target_base, HANDS[0]: hand}, q0=q0, fixed=FEET,
-                    weights={"base_link": 10.0})
+                    weights={"base_link": 10.0}, backend="casadi")
     assert res.success, res.errors
     assert np.abs(fk(res.q)[:3, 3] - target_base).max() < 1e-5
     assert np.isnan(res.errors[HANDS[0]][1])          # a position target has no rotation error
@@ -83,7 +86,7 @@ def test_allegro_four_fingertips():
     ok = 0
     for _ in range(10):
         qt = rng.uniform(lo, hi)
-        res = symkin.ik(r, {t: fk[t](qt)[:3, 3] for t in tips}, q0=(lo + hi) / 2)
+        res = symkin.ik(r, {t: fk[t](qt)[:3, 3] for t in tips}, q0=(lo + hi) / 2, backend="casadi")
         ok += res.success and all(np.abs(fk[t](res.q)[:3, 3] - fk[t](qt)[:3, 3]).max() < 1e-5 for t in tips)
         assert np.all(res.q >= lo - 1e-12) and np.all(res.q <= hi + 1e-12)
     assert ok >= 9          # a target near a limit may have another, unreachable-from-the-seed branch
@@ -109,7 +112,7 @@ def test_cli_targets(capsys):
     for t in r.tips[:2]:
         p = r.numeric("fk", link=t)(qt)[:3, 3]
         args += ["--target", f"{t}=" + ",".join(f"{x:.12f}" for x in p)]
-    rc, out, err = run(capsys, "ik", path, *args, "--fixed", r.tips[2], "--json")
+    rc, out, err = run(capsys, "ik", path, *args, "--fixed", r.tips[2], "--json", "--backend", "casadi")
     data = json.loads(out)
     assert rc == 0 and data["success"] and set(data["errors"]) == set(r.tips[:3])
     rc, _, err = run(capsys, "ik", path, "--target", "link_3.0_tip=1,2")

@@ -18,9 +18,13 @@ draw the joints that no fixed frame depends on (arms, torso) uniformly within th
 
 Each iteration is the Levenberg-Marquardt step of the weighted task errors under the linearised
 constraints, a KKT solve ``[H J_f^T; J_f 0] [dv; mu] = [J_t^T W e_t; e_f]`` with ``H = J_t^T W J_t +
-lambda I``. The errors and Jacobians of all frames come from one CasADi function (compiled once per
-robot and set of frames, cached on the robot): position errors ``p_t - p`` and rotation errors
-``log(R_t R^T)`` in world axes, the rows of the ``base`` (LOCAL_WORLD_ALIGNED) Jacobians.
+lambda I``. The errors and Jacobians of all frames come from one CasADi function: position errors
+``p_t - p`` and rotation errors ``log(R_t R^T)`` in world axes, the rows of the ``base``
+(LOCAL_WORLD_ALIGNED) Jacobians; it and the group step ``integrate(q, dv)`` are compiled to C once per
+robot and set of frames (``backend="auto"``: when a compiler is found; ``"casadi"``: CasADi's virtual
+machine) and cached on the robot and on disk (:mod:`symkin.inverse_kinematics.multi_step`), and the
+KKT system is one dense LAPACK solve: an iteration on talos (36 DoF, four frames) takes tens of
+microseconds (bench/bench_ik_multi.py).
 """
 from __future__ import annotations
 
@@ -35,6 +39,7 @@ from ..engines import CASADI
 from ..kinematics import jacobian as frame_jacobian
 from ..kinematics import forward_kinematics
 from ..kinematics.sx import chain_sx
+from . import multi_step
 
 
 #: the largest step of one iteration (rad or m per velocity entry)
@@ -110,38 +115,21 @@ def task_function(robot, frames):
     return robot.memo[key]
 
 
-class _Group:
-    """``integrate`` of one robot in NumPy without the per-call bookkeeping: 1-DoF joints add, the
-    multi-DoF joints go through :func:`symkin.joints.integrate`; quaternions renormalised."""
-
-    def __init__(self, robot):
-        from .. import joints
-        from ..engines import NUMPY
-        self.J, self.E = joints, NUMPY
-        self.multi, iq1, iv1 = [], [], []
-        iq = iv = 0
+def group_indices(robot):
+    """``(q indices, v indices)`` of the 1-DoF joints (arrays; cached on the robot)."""
+    def run():
+        iq1, iv1, iq, iv = [], [], 0, 0
         for j in robot.coordinates:
-            if j.multi_dof:
-                self.multi.append((j.type, slice(iq, iq + j.nq), slice(iv, iv + j.nv), joints.unit_parts(j.type)))
-            else:
+            if not j.multi_dof:
                 iq1.append(iq)
                 iv1.append(iv)
             iq, iv = iq + j.nq, iv + j.nv
-        self.iq1, self.iv1 = np.array(iq1, dtype=int), np.array(iv1, dtype=int)
-
-    def integrate(self, q, dv):
-        out = q.copy()
-        out[self.iq1] += dv[self.iv1]
-        for kind, sq, sv, units in self.multi:
-            seg = np.array(self.J.integrate(self.E, kind, list(q[sq]), list(dv[sv])), dtype=float)
-            for a, b in units:
-                seg[a:b] /= np.linalg.norm(seg[a:b])
-            out[sq] = seg
-        return out
+        return np.array(iq1, dtype=int), np.array(iv1, dtype=int)
+    return robot.memo.get(("ik", "group_indices"), run)
 
 
 def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tolerance=1e-5, max_iterations=100,
-                  damping=1e-6, lower=None, upper=None, restarts=20, time_budget=2.0, seed=0,
+                  damping=1e-6, lower=None, upper=None, restarts=20, time_budget=2.0, seed=0, backend="auto",
                   **unused) -> MultiIKResult:
     """Reach several frame targets at once; see the module docstring."""
     if unused:
@@ -170,7 +158,6 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         q[iq] = min(max(q[iq], lo[iq]), hi[iq])
     q = np.asarray(q, dtype=float)
     frames = list(targets) + fixed
-    f = task_function(robot, frames)
     fk = {name: robot.numeric("fk", link=name) for name in fixed}
     goals, full, wrows = [], [], []
     for name in targets:
@@ -183,59 +170,86 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
     nt = len(targets)
     W = np.concatenate(wrows) if wrows else np.zeros(0)
     args_T = [np.asarray(T, dtype=float) for T in goals]
-    group = robot.memo.get(("ik", "group"), lambda: _Group(robot))
+    if backend not in ("auto", "c", "casadi"):
+        raise ValueError(f"backend {backend!r}: auto, c or casadi")
+    fns = multi_step.functions(robot, frames, MAX_STEP, backend)
+    tasks, advance = fns.tasks, fns.advance
+    for k, T in enumerate(args_T):
+        tasks.set(1 + k, T)
+    advance.set(2, lo)
+    advance.set(3, hi)
     t0 = time.perf_counter()
     nv = robot.nv
-    iq1, iv1 = group.iq1, group.iv1
+    iq1, iv1 = group_indices(robot)
     lo1, hi1 = lo[iq1], hi[iq1]
     w_sqrt = W ** 0.5
-    nf = 6 * len(fixed)
+    positive = W > 0
+    nf, nt6 = 6 * len(fixed), 6 * nt
+    K = np.zeros((nv + nf, nv + nf))          # the KKT matrix of a step with every joint free
+    K[nv:, nv:] = -1e-12 * np.eye(nf)
+    diag = np.arange(nv)
+    rhs = np.zeros(nv + nf)
 
     def evaluate(q):
-        e, J = f(q, *args_T)
-        e = e.ravel()
-        return e[:6 * nt] * w_sqrt, J[:6 * nt] * w_sqrt[:, None], e[6 * nt:], J[6 * nt:]
+        tasks.ins[0][:] = q
+        e, J = tasks.run()
+        return e[:nt6] * w_sqrt, J[:nt6] * w_sqrt[:, None], e[nt6:].copy(), J[nt6:].copy()
+
+    def solve_masked(et, Jt, ef, Jf, lam, free, given):
+        """The LM step with the joints not ``free`` held (their motion ``given``): ``(dv, mu)``. Held
+        columns are zeroed, so the KKT matrix keeps its size (preallocated, no reassembly)."""
+        some = given_any[0]                    # some joints held (else free is all ones, given zero)
+        A = Jt * free if some else Jt
+        b = et - Jt @ given if some else et
+        H = A.T @ A
+        H[diag, diag] += lam
+        g = A.T @ b
+        if not fixed:
+            x = np.linalg.solve(H, g)
+            return (x * free + given, None) if some else (x, None)
+        C = Jf * free if some else Jf
+        K[:nv, :nv] = H
+        K[:nv, nv:] = C.T
+        K[nv:, :nv] = C
+        rhs[:nv] = g
+        rhs[nv:] = ef - Jf @ given if some else ef
+        try:
+            x = np.linalg.solve(K, rhs)
+        except np.linalg.LinAlgError:          # redundant fixed rows
+            x = np.linalg.lstsq(K, rhs, rcond=None)[0]
+        return (x[:nv] * free + given if some else x[:nv]), x[nv:]
+
+    given_any = [False]
+    n1 = len(iv1)
 
     def descend(q, iterations):
         et, Jt, ef, Jf = evaluate(q)
         it = 0
+        free, given = np.ones(nv), np.zeros(nv)
         for it in range(1, max_iterations + 1):
-            err_t = np.abs(et[W > 0] / w_sqrt[W > 0]).max() if nt else 0.0
+            err_t = np.abs(et[positive] / w_sqrt[positive]).max() if nt else 0.0
             err_f = np.abs(ef).max() if fixed else 0.0
             if err_t < tolerance and err_f < 1e-10:
                 break
             lam = damping + 1e-3 * float(et @ et)
-            # an active set for the limits: a 1-DoF joint whose step would cross its limit moves onto it, and
-            # the others are solved again with that motion given (three passes at most)
-            given = np.zeros(nv)
-            free = np.ones(nv, dtype=bool)
-            for _ in range(3):
-                A, b = Jt[:, free], et - Jt @ given
-                H = A.T @ A + lam * np.eye(int(free.sum()))
-                g = A.T @ b
-                if fixed:
-                    C, c = Jf[:, free], ef - Jf @ given
-                    K = np.block([[H, C.T], [C, -1e-12 * np.eye(nf)]])
-                    try:
-                        x = np.linalg.solve(K, np.r_[g, c])[:H.shape[0]]
-                    except np.linalg.LinAlgError:          # redundant fixed rows
-                        x = np.linalg.lstsq(K, np.r_[g, c], rcond=None)[0][:H.shape[0]]
-                else:
-                    x = np.linalg.solve(H, g)
-                dv = given.copy()
-                dv[free] = x
+            held = np.zeros(n1, dtype=bool)    # the 1-DoF joints this step holds at a limit
+            bound = np.zeros(n1)
+            for _ in range(4):
+                # a joint whose step would cross its limit moves onto it and is held there; the others
+                # are solved again with that motion given
+                free[iv1] = ~held
+                given[iv1] = np.where(held, bound - q[iq1], 0.0)
+                given_any[0] = bool(held.any())
+                dv, mu = solve_masked(et, Jt, ef, Jf, lam, free, given)
                 step = q[iq1] + dv[iv1]
-                over = (step < lo1 - 1e-12) | (step > hi1 + 1e-12)
+                over = ((step < lo1 - 1e-12) | (step > hi1 + 1e-12)) & ~held
                 if not over.any():
                     break
-                k = iv1[over]
-                given[k] = np.clip(step[over], lo1[over], hi1[over]) - q[iq1][over]
-                free[k] = False
-            big = np.abs(dv).max()
-            if big > MAX_STEP:              # a trust region: far steps of the linearisation drift
-                dv *= MAX_STEP / big
-            q = group.integrate(q, dv)
-            q[iq1] = np.clip(q[iq1], lo1, hi1)
+                bound = np.where(over, np.clip(step, lo1, hi1), bound)
+                held |= over
+            advance.ins[0][:] = q
+            advance.ins[1][:] = dv
+            q = advance.run()[0].copy()        # capped at MAX_STEP, on the group, within the limits
             et, Jt, ef, Jf = evaluate(q)
         return q, it
 
@@ -265,7 +279,8 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         if time.perf_counter() - t0 > time_budget:
             break
     q, it = best[1], total
-    e = f(q, *args_T)[0].ravel()
+    tasks.ins[0][:] = q
+    e = tasks.run()[0].copy()
     errors = {}
     for k, name in enumerate(frames):
         pe = float(np.linalg.norm(e[6 * k:6 * k + 3]))
