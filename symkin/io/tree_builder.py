@@ -145,7 +145,7 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     if locked_mimic:
         notes.append("mimic joints locked with their master: "
                      + ", ".join(f"{j} = {_fmt(values[j])}" for j in locked_mimic))
-    neutral = [j for j in in_scope if desc.joints[j].type in MULTI_DOF]
+    neutral = [j for j in in_scope if desc.joints[j].type in MULTI_DOF and j not in modelled]
     if neutral:
         notes.append("joints of several DoF off the chains, locked at their neutral: " + ", ".join(neutral))
     if drop_below_tip and dropped:
