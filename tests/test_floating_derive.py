@@ -122,3 +122,22 @@ def test_cli(capsys, hopper, tmp_path):
     ball.write_text(SPEC.replace("name: q2, type: revolute", "name: s2, type: spherical"))
     rc, _, err = run(capsys, "derive", str(ball))
     assert rc == 2 and "spherical joint 's2'" in one_error(err)
+
+
+def test_mjcf_freejoint(capsys, tmp_path):
+    """An MJCF <freejoint/> body with one hinge: printed, its free joint named after the body and not
+    listed among locked joints; the world pose of the arm's frame through the printed base pose."""
+    xml = tmp_path / "flyer.xml"
+    xml.write_text("""<mujoco model="flyer"><worldbody>
+      <body name="torso" pos="0 0 1"><freejoint/><geom type="box" size="0.1 0.1 0.1" mass="2"/>
+        <body name="arm" pos="0.2 0 0"><joint name="hinge" type="hinge" axis="0 1 0"/>
+          <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="0.5"/></body></body>
+    </worldbody></mujoco>""")
+    rc, out, _ = run(capsys, "derive", str(xml), "--fk", "--quiet")
+    assert rc == 0 and "free-flyer 'torso_free' moves the base body 'torso'" in out
+    assert "locked at their neutral" not in out
+    robot = symkin.load(str(xml))
+    Q = derive_floating(robot, ["T"]).document.data["quantities"]
+    q = robot.random_configuration(np.random.default_rng(1))
+    ev = _evaluator([s for s in sp.Matrix(Q["T"]).free_symbols if s.name == "hinge"], robot)
+    assert relerr(ev(Q["T_world_base"], q) @ ev(Q["T"], q), robot.numeric("fk")(q)) < TOL
