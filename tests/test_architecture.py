@@ -34,7 +34,7 @@ CASADI_IMPORTERS = {
     "symkin.identification.base_parameters",
     # builders of solvers: the IK step and NLPs, the planner's NLP, identification's programs
     "symkin.inverse_kinematics.compiled", "symkin.inverse_kinematics.nlp", "symkin.inverse_kinematics.solver",
-    "symkin.inverse_kinematics.multi",
+    "symkin.inverse_kinematics.multi", "symkin.inverse_kinematics.multi_step",
     "symkin.optimal_control.dynamics", "symkin.optimal_control.planner",
     "symkin.identification.estimation", "symkin.identification.excitation",
     # the model checks build their identities (M-dot - 2C skew, ...) as CasADi Functions
