@@ -112,8 +112,8 @@ def test_solo12_printed_M_vs_pinocchio():
 
 def test_cli(capsys, hopper, tmp_path):
     path, _, _ = hopper
-    rc, out, _ = run(capsys, "derive", str(path), "--section", "M", "--quiet")
-    assert rc == 0 and "M_bb" in out and "Base pose" in out
+    rc, out, _ = run(capsys, "derive", str(path), "--section", "table", "--quiet")
+    assert rc == 0 and "Base pose" in out and "R(q_b) =" in out and "nq = 9, nv = 8" in out
     rc, _, err = run(capsys, "derive", str(path), "--section", "ik")
     assert rc == 2 and "not for a floating-base robot" in one_error(err)
     rc, _, err = run(capsys, "derive", str(path), "--element", "M_11")
