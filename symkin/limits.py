@@ -3,10 +3,13 @@ with a message that names the limit, instead of running for minutes or failing d
 
 Measured on one core of a 2-core machine (generic spatial chains, every joint revolute):
 
-* :data:`MAX_JOINTS` -- moving joints of a model. The mass matrix has n² entries and CasADi's
-  symbolic forward dynamics (an LU solve of ``M``) grows as n³: building ``qdd`` takes 0.9 s at 30
-  joints, 17 s at 100 and 176 s at 200 (``C``: 8 s at 100 joints, 36 s at 200); ``check`` builds
-  all of them.
+* :data:`MAX_JOINTS` -- moving joints of a model. Real robots fit with room to spare
+  (example-robot-data's tiago_dual has 101 moving joints with its two hands, talos 32, a humanoid with
+  two five-finger hands about 80); the bound stops a hostile file, not a robot. The mass matrix has
+  n² entries and CasADi's symbolic forward dynamics (an LU solve of ``M``) grows as n³: building
+  ``qdd`` takes 0.9 s at 30 joints, 17 s at 100 and 176 s at 200 on a generic serial chain (``C``:
+  8 s at 100 joints, 36 s at 200; the articulated-body ``qdd``, ``method="aba"``, grows as n: 2 s
+  for tiago_dual); ``derive`` and ``check`` have their own, smaller bounds below.
 * :data:`MAX_SPEC_BYTES` -- the text of a YAML spec (a 100-joint spec takes about 25 kB; PyYAML reads
   about 50 kB a second), :data:`MAX_ROWS` -- rows of a spec's ``joints`` list, fixed rows included, and
   :data:`MAX_LINKS` -- links of a URDF: what a loader reads before the model is built (linear cost).
@@ -24,7 +27,7 @@ from __future__ import annotations
 
 from .errors import SpecError
 
-MAX_JOINTS = 100
+MAX_JOINTS = 200
 MAX_SPEC_BYTES = 100_000
 MAX_ROWS = 400
 MAX_LINKS = 5000

@@ -150,21 +150,27 @@ def reduced_pinocchio_model(text: str, base: str | None, tips, lock: dict | None
     return pin.buildReducedModel(model, locked, q_ref) if locked else model
 
 
-def pinocchio_errors(robot, model, seed=0, states=3, frames=None):
+ALL = ("M", "g", "C qd", "tau", "qdd")
+
+
+def pinocchio_errors(robot, model, seed=0, states=3, frames=None, quantities=ALL, qdd_method="rnea"):
     """Worst relative errors (``|a - b| / max(1, |b|)``) of symkin's ``robot`` against the Pinocchio
     ``model`` at seeded random states within the limits: ``M`` (crba), ``g``, ``C qd`` (rnea at zero
     acceleration minus g), ``tau`` (rnea), ``qdd`` (aba; with mimic joints, which aba lacks, the solve
     of crba and rnea), and for every frame in ``frames`` (default:
     the tips) its pose and its base/body/space Jacobians. Coordinates are matched by joint name
-    (a continuous joint is (cos, sin) in Pinocchio)."""
+    (a continuous joint is (cos, sin) in Pinocchio). ``quantities``: the subset of :data:`ALL`
+    compared; ``qdd_method``: symkin's forward dynamics (``"aba"`` builds in linear time, for the
+    100-joint models)."""
     import numpy as np
     import pinocchio as pin
     data = model.createData()
     model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
     n = robot.n
-    f = {k: robot.numeric(k) for k in ("M", "g")}
-    f["tau"] = robot.numeric("tau", friction=False)
-    f["qdd"] = robot.numeric("qdd", friction=False)
+    build = {"M": lambda: robot.numeric("M"), "g": lambda: robot.numeric("g"),
+             "C qd": lambda: robot.numeric("C"), "tau": lambda: robot.numeric("tau", friction=False),
+             "qdd": lambda: robot.numeric("qdd", friction=False, method=qdd_method)}
+    f = {k: build[k]() for k in quantities}
     frames = list(robot.tips if frames is None else frames)
     mimic = any(j.shortname() == "JointModelMimic" for j in model.joints)
     err = {}
@@ -191,17 +197,22 @@ def pinocchio_errors(robot, model, seed=0, states=3, frames=None):
         sel = np.ix_(cols, cols)
         # pin 4.1's crba accumulates into the data of a model with mimic joints: a fresh one per call
         M = pin.crba(model, model.createData() if mimic else data, qp).copy()
-        worst("M", f["M"](q), (np.triu(M) + np.triu(M, 1).T)[sel])
+        if "M" in f:
+            worst("M", f["M"](q), (np.triu(M) + np.triu(M, 1).T)[sel])
         g = pin.computeGeneralizedGravity(model, data, qp)[cols]
-        worst("g", f["g"](q), g)
-        worst("C qd", robot.numeric("C")(q, qd) @ qd, pin.rnea(model, data, qp, v, np.zeros(n))[cols] - g)
-        worst("tau", f["tau"](q, qd, qdd), pin.rnea(model, data, qp, v, a)[cols])
-        if mimic:                                       # aba has no mimic joints
-            Mf = np.triu(M) + np.triu(M, 1).T
-            qdd_ref = np.linalg.solve(Mf, t - pin.rnea(model, data, qp, v, np.zeros(n)))[cols]
-        else:
-            qdd_ref = pin.aba(model, data, qp, v, t)[cols]
-        worst("qdd", f["qdd"](q, qd, tau), qdd_ref)
+        if "g" in f:
+            worst("g", f["g"](q), g)
+        if "C qd" in f:
+            worst("C qd", f["C qd"](q, qd) @ qd, pin.rnea(model, data, qp, v, np.zeros(n))[cols] - g)
+        if "tau" in f:
+            worst("tau", f["tau"](q, qd, qdd), pin.rnea(model, data, qp, v, a)[cols])
+        if "qdd" in f:
+            if mimic:                                       # aba has no mimic joints
+                Mf = np.triu(M) + np.triu(M, 1).T
+                qdd_ref = np.linalg.solve(Mf, t - pin.rnea(model, data, qp, v, np.zeros(n)))[cols]
+            else:
+                qdd_ref = pin.aba(model, data, qp, v, t)[cols]
+            worst("qdd", f["qdd"](q, qd, tau), qdd_ref)
         pin.framesForwardKinematics(model, data, qp)
         pin.computeJointJacobians(model, data, qp)
         for name in frames:

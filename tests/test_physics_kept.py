@@ -70,8 +70,7 @@ def test_the_bolt_feet_count():
     assert max(err.values()) < REL, err
 
 
-@pytest.mark.parametrize("name, tip, n", [("tiago_no_hand", None, 12), ("tiago", "arm_tool_link", 8),
-                                          ("tiago_dual", "arm_left_tool_link,arm_right_tool_link", 15)])
+@pytest.mark.parametrize("name, tip, n", [("tiago_no_hand", None, 12), ("tiago", "arm_tool_link", 8)])
 def test_tiago_loads_and_equals_pinocchio(name, tip, n):
     """The antennas (1e-6 kg, fixed to the base) are a note; the dynamics equal Pinocchio's."""
     rel = TIAGO.format(name)
@@ -81,6 +80,20 @@ def test_tiago_loads_and_equals_pinocchio(name, tip, n):
     assert ANTENNA in note and "positive semi-definite" in note
     model = robot_data.reduced_pinocchio_model(robot_data.urdf(rel).read_text(), None, robot.tips)
     err = robot_data.pinocchio_errors(robot, model, seed=24, states=2, frames=[])
+    assert max(err.values()) < REL, err
+
+
+def test_the_whole_tiago_dual_loads_and_equals_pinocchio():
+    """101 moving joints (two arms, two hands, head, torso, wheels, casters): over the old limit of
+    100, within MAX_JOINTS. M, g, tau and the articulated-body qdd (which builds in linear time) at two
+    seeded states, against Pinocchio's model of the same file."""
+    rel = TIAGO.format("tiago_dual")
+    robot = symkin.load(str(robot_data.urdf(rel)))
+    assert robot.n == 101 and any(ANTENNA in x for x in robot.notes)
+    model = robot_data.reduced_pinocchio_model(robot_data.urdf(rel).read_text(), None, robot.tips)
+    assert model.nv == 101
+    err = robot_data.pinocchio_errors(robot, model, seed=24, states=2, frames=[],
+                                      quantities=("M", "g", "tau", "qdd"), qdd_method="aba")
     assert max(err.values()) < REL, err
 
 
