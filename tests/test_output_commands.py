@@ -6,7 +6,7 @@ The read-only folder and the full disk are real file systems (a tmpfs mounted re
 filled to the last byte) when the tests run as root where mounting works; elsewhere the full disk is
 simulated (every write in the process fails with ENOSPC) and the read-only case is skipped.
 Before this change ``plan --out`` wrote through the link (``open(path, "w")``), and ``plan``, ``excite``
-and ``identify`` replaced foreign files."""
+and ``identify`` replaced foreign files; ``export --out LINK`` wrote into the folder the link points to."""
 from __future__ import annotations
 
 import contextlib
@@ -210,3 +210,52 @@ def test_a_read_only_folder_is_one_error_line(writer, data_csv, read_only, capsy
     rc, out, err = run(capsys, *_argv(writer, data_csv, read_only / writer[3]))
     assert rc == 2 and "not writable" in one_error(err)
     assert os.listdir(read_only) == []
+
+
+# ------------------------------------------------------------------ export --out DIR: a link at the folder
+
+EXPORT = ["export", "planar2r", "--no-build", "--target", "python", "--functions", "fk"]
+
+
+@pytest.mark.parametrize("force", [False, True], ids=["", "force"])
+@pytest.mark.parametrize("dangling", [False, True], ids=["to-a-folder", "dangling"])
+def test_export_into_a_link_is_refused_and_writes_nothing(tmp_path, capsys, dangling, force):
+    """``export --out LINK``: one error line, with or without --force; the folder the link points to
+    (with a file of the user's) and the link stay as they were, and nothing is left next to the link."""
+    outside = tmp_path / "outside"
+    if not dangling:
+        outside.mkdir()
+        (outside / "planar2r.py").write_bytes(b"# the user's own\n")
+    here = tmp_path / "here"
+    here.mkdir()
+    link = here / "gen"
+    link.symlink_to(outside)
+    rc, out, err = run(capsys, *EXPORT, "--out", str(link), *(["--force"] if force else []))
+    assert rc == 2 and "symbolic link" in one_error(err) and str(link) in err
+    assert link.is_symlink() and os.readlink(link) == str(outside) and os.listdir(here) == ["gen"]
+    if dangling:
+        assert not outside.exists()
+    else:
+        assert os.listdir(outside) == ["planar2r.py"] and (outside / "planar2r.py").read_bytes() == b"# the user's own\n"
+    rc, out, err = run(capsys, "export", "planar2r", "--out", str(link), "--clean")
+    assert rc == 2 and "symbolic link" in one_error(err) and os.listdir(here) == ["gen"]
+
+
+def test_export_below_a_linked_parent_folder_writes_where_the_path_leads(tmp_path, capsys):
+    """A link among the folders above ``--out`` is the user's path (macOS's /tmp): followed. A foreign
+    file in the folder is kept byte-identical (replaced with --force only); no temporaries are left
+    beside the folder or the link, and the link stays a link."""
+    real = tmp_path / "real"
+    (real / "gen").mkdir(parents=True)
+    (real / "gen" / "planar2r.py").write_bytes(b"# the user's own\n")
+    (tmp_path / "via").symlink_to(real)
+    target = tmp_path / "via" / "gen"
+    rc, out, err = run(capsys, *EXPORT, "--out", str(target))
+    assert rc == 0 and "planar2r.py" in err and "--force" in err, err
+    assert (real / "gen" / "planar2r.py").read_bytes() == b"# the user's own\n"
+    assert {".symkin-manifest.json", "planar2r.c", "planar2r.py"} <= set(os.listdir(real / "gen"))
+    assert (tmp_path / "via").is_symlink() and sorted(os.listdir(tmp_path)) == ["real", "via"]
+    assert sorted(os.listdir(real)) == ["gen"]
+    rc, out, err = run(capsys, *EXPORT, "--out", str(target), "--force")
+    assert rc == 0, err
+    assert (real / "gen" / "planar2r.py").read_bytes() != b"# the user's own\n" and sorted(os.listdir(real)) == ["gen"]

@@ -96,6 +96,7 @@ class FolderTransaction:
 
     def __enter__(self):
         d = self.directory
+        refuse_link(d, self.option)
         if d.exists() and not d.is_dir():
             raise UserError(f"{self.option} {d}: exists and is not a folder")
         self._stack = contextlib.ExitStack()
@@ -274,6 +275,23 @@ def _restore(backup: Path, path: Path) -> None:
                 os.unlink(path)
 
 
+def refuse_link(directory, option: str = "--out") -> None:
+    """UserError when the output folder ``directory`` itself is a symbolic link: symkin writes into
+    the folder named, never through a link (whoever made the link chose where the files would go),
+    and does not replace the link either (not even with ``--force``: that replaces files in the folder).
+    Links among the folders above it are part of the path the user gave and are followed."""
+    d = Path(directory)
+    st = _lstat(d)
+    if st is None or not stat.S_ISLNK(st.st_mode):
+        return
+    try:
+        to = os.readlink(d)
+    except OSError:
+        to = "?"
+    raise UserError(f"{option} {d}: is a symbolic link (to {to}); symkin does not write through a link, "
+                    f"nor replace it (--force neither): give the folder itself, or remove the link")
+
+
 def check_replaceable(path, kind: str, *, force: bool = False, option: str = "--out") -> None:
     """Before the work: the UserError :func:`write_file` would raise for what is at ``path`` now (a
     folder, a device, a link or a file that is not an earlier ``kind`` output without ``force``)."""
@@ -351,6 +369,7 @@ def clean_temporaries(directory) -> list:
     """Remove the stale temporaries that killed runs left next to (and in) ``directory``, under its
     lock (waiting for a live writer); returns their paths. ``directory`` itself is not touched."""
     directory = Path(directory)
+    refuse_link(directory)
     real = directory.resolve()
     if not real.is_dir():
         return remove_stale_temporaries(real)
