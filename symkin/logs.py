@@ -14,18 +14,25 @@ columns. Formats, by suffix:
 
 :func:`blocks` yields ``(rows, columns)`` arrays of at most ``chunk`` rows with their first row's
 index; a value that is not a finite number is an :class:`~symkin.errors.InputError` naming the file,
-the row (1-based data row; for a CSV also its line) and the column.
+the row (1-based data row; for a CSV also its line) and the column. A CSV's values follow the number
+grammar of every other file symkin reads (urdfdom's: ASCII decimal digits, an optional sign, ``.``
+and exponent, :data:`symkin.identification.data.NUMBER`): ``1_0``, ``0x1F``, ``1:30``, fullwidth or
+Arabic-Indic digits, ``inf``, ``nan`` and an empty cell are refused, not read as numbers (Python's
+``float()`` reads ``1_0`` as 10). Parquet and NPZ columns must be numeric (a column of strings is refused).
 """
 from __future__ import annotations
 
 import csv
 import glob
+import math
 import os
+import re
 from dataclasses import dataclass
 
 import numpy as np
 
 from .errors import InputError
+from .identification.data import NUMBER
 
 SUFFIXES = (".csv", ".parquet", ".pq", ".npz")
 #: rows per chunk by default
@@ -195,12 +202,13 @@ def _csv_blocks(path, lay, chunk):
         yielded = False
         try:
             opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width))
-            conv = pc.ConvertOptions(include_columns=list(lay.names),
-                                     column_types={c: "float64" for c in lay.names})
+            conv = pc.ConvertOptions(include_columns=list(lay.names),             # as text: the grammar first
+                                     column_types={c: "string" for c in lay.names})
             reader = pc.open_csv(path, read_options=opts, convert_options=conv)
-            pending = []
+            pending, row = [], 0
             for batch in reader:
-                arr = np.column_stack([batch.column(c).to_numpy(zero_copy_only=False) for c in lay.names])
+                arr = np.column_stack([_arrow_numbers(path, batch.column(c), c, row) for c in lay.names])
+                row += len(arr)
                 pending.append(arr)
                 while sum(len(a) for a in pending) >= chunk:
                     both = np.vstack(pending)
@@ -210,7 +218,9 @@ def _csv_blocks(path, lay, chunk):
             if pending and sum(len(a) for a in pending):
                 yield np.vstack(pending)
             return
-        except Exception as exc:   # noqa: BLE001 -- what pyarrow cannot read (a spaced header, a bad value)
+        except InputError:
+            raise
+        except Exception as exc:   # noqa: BLE001 -- what pyarrow cannot read (a spaced header, a short row)
             if yielded:            # find the bad value line by line, or give pyarrow's reason
                 for _ in _csv_python(path, lay, chunk, cols, idx):
                     pass
@@ -227,12 +237,13 @@ def _csv_python(path, lay, chunk, cols, idx):
             line += 1
             if len(row) < len(cols):
                 raise InputError(f"{path} line {line}: {len(row)} values, the header has {len(cols)} columns")
-            try:
-                buf.append([float(row[j]) for j in idx])
-            except ValueError:
-                bad = next(c for c, j in zip(lay.names, idx) if not _number(row[j]))
-                raise InputError(f"{path} line {line}, column {bad}: {row[cols.index(bad)].strip()!r} is not a "
-                                 f"number") from None
+            values = []
+            for c, j in zip(lay.names, idx):
+                text = row[j].strip()
+                if not NUMBER.fullmatch(text) or not math.isfinite(float(text)):
+                    raise InputError(_not_a_number(path, line - 1, c, text))
+                values.append(float(text))
+            buf.append(values)
             if len(buf) == chunk:
                 yield np.array(buf)
                 buf = []
@@ -240,23 +251,60 @@ def _csv_python(path, lay, chunk, cols, idx):
             yield np.array(buf)
 
 
-def _number(text):
+#: the grammar in RE2 (pyarrow's regular expressions), whitespace around the number allowed
+_ARROW_NUMBER = r"^\s*" + NUMBER.pattern + r"\s*$"
+
+
+def _not_a_number(path, row, column, text):
+    """The message for the CSV cell ``text`` (data row ``row``, 1-based) that is not a number."""
+    shown = repr(text) if len(text) <= 40 else repr(text[:40]) + "..."
+    where = f"{path} row {row} (line {row + 1}), column {column}: {shown}"
+    if NUMBER.fullmatch(text):                                       # 1e400
+        return f"{where} is beyond the range of a double (remove or fill that row)"
+    if re.fullmatch(r"[+-]?(inf|infinity|nan(\(\w*\))?)", text, re.IGNORECASE):
+        return f"{where} is not a finite number (remove or fill that row)"
+    return f"{where} is not a number (ASCII decimal digits, an optional sign, '.' and exponent; docs/cli.md, 'Bounds')"
+
+
+def _arrow_numbers(path, column, name, first_row):
+    """A pyarrow text column as floats, every cell in the grammar of :data:`NUMBER`.
+
+    pyarrow's own parser (the fast path) refuses every text outside the grammar except the spellings
+    of infinity and NaN (``inf``, ``-Infinity``, ``nan(1)``; tests/test_number_grammar.py checks
+    this against the grammar), and those give values that are not finite: so a column that casts
+    and is finite is in the grammar. Otherwise the first cell outside the grammar, or not finite
+    (``1e400`` overflows), is named."""
+    import pyarrow as pa
+    import pyarrow.compute as pac
+    trimmed = pac.utf8_trim_whitespace(column)
     try:
-        float(text)
-        return True
-    except ValueError:
-        return False
+        values = pac.cast(trimmed, pa.float64()).to_numpy(zero_copy_only=False)
+        bad = np.flatnonzero(~np.isfinite(values))
+    except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+        ok = pac.fill_null(pac.match_substring_regex(column, pattern=_ARROW_NUMBER), False)
+        bad = np.flatnonzero(~ok.to_numpy(zero_copy_only=False))
+    if len(bad):
+        r = int(bad[0])
+        raise InputError(_not_a_number(path, first_row + r + 1, name, (column[r].as_py() or "").strip()))
+    return values
+
+
+def _numeric_column(path, name, dtype):
+    """InputError unless a Parquet/NPZ column holds numbers (strings would go through ``float()``)."""
+    if getattr(dtype, "kind", "f") not in "fiub":
+        raise InputError(f"{path}: column {name} holds {dtype}, not numbers (write it as floating point)")
 
 
 def _npz_blocks(path, lay, chunk):
     with np.load(path) as z:
         cols = []
         for name in lay.names:
+            a = z[name] if name in z.files else z[name.rsplit("_", 1)[0]]
+            _numeric_column(path, name, a.dtype)
             if name in z.files:
-                cols.append(np.asarray(z[name], float).reshape(-1))
+                cols.append(np.asarray(a, float).reshape(-1))
             else:
-                kind, i = name.rsplit("_", 1)
-                cols.append(np.asarray(z[kind], float)[:, int(i) - 1])
+                cols.append(np.asarray(a, float)[:, int(name.rsplit("_", 1)[1]) - 1])
     data = np.column_stack(cols)
     for s in range(0, len(data), chunk):
         yield data[s:s + chunk]
@@ -268,8 +316,12 @@ def _parquet_blocks(path, lay, chunk):
     try:
         f = pq.ParquetFile(path)
         for batch in f.iter_batches(batch_size=chunk, columns=list(lay.names)):
-            yield np.column_stack([batch.column(c).to_numpy(zero_copy_only=False).astype(float, copy=False)
-                                   for c in lay.names])
+            cols = []
+            for c in lay.names:
+                a = batch.column(c).to_numpy(zero_copy_only=False)
+                _numeric_column(path, c, a.dtype)
+                cols.append(a.astype(float, copy=False))
+            yield np.column_stack(cols)
     except InputError:
         raise
     except Exception as exc:                         # noqa: BLE001 -- pyarrow's errors

@@ -137,3 +137,91 @@ def test_mjcf_numbers_of_an_included_file(tmp_path, capsys):
     captured = capsys.readouterr()
     err = captured.err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("error: arm.xml: <joint name='j'> axis") and "WARNING" not in captured.out
+
+
+# ------------------------------------------------------------------------ streamed logs (identify, eval --input)
+
+BAD_CELLS = ["1_0", "0x1F", "inf", "-nan", "1:30", "\uff11", "\u0661", "1e", "", "1e400"]
+
+
+@pytest.fixture(scope="module")
+def log_lines():
+    """A 40-row planar2r log (t, q, qd, qdd, tau columns; the values need not be consistent to be read)."""
+    import numpy as np
+    rng = np.random.default_rng(24)
+    head = "t," + ",".join(f"{k}_{i}" for k in ("q", "qd", "qdd", "tau") for i in (1, 2))
+    rows = [",".join([f"{0.01 * r:.2f}"] + [f"{x:.6f}" for x in rng.normal(size=8)]) for r in range(40)]
+    return [head] + rows
+
+
+def _bad_log(tmp_path, lines, cell, row=17):
+    """The log with data row ``row`` (1-based; line row + 1), column q_2, replaced by ``cell``."""
+    lines = list(lines)
+    cells = lines[row].split(",")
+    cells[2] = cell
+    lines[row] = ",".join(cells)
+    path = tmp_path / "log.csv"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+COMMANDS = {"identify": lambda p, out: ["identify", "planar2r", str(p), "--chunk-rows", "16", "--method", "ls"],
+            "eval --input": lambda p, out: ["eval", "planar2r", "tau", "--input", str(p), "--out", str(out)]}
+
+
+CASES = ([(cell, "eval --input") for cell in BAD_CELLS]           # eval and identify read through one reader:
+         + [(cell, "identify") for cell in ("1_0", "nan", "1:30")])   # every cell once, identify on three
+
+
+@pytest.mark.parametrize("arrow", [True, False], ids=["pyarrow", "csv-module"])
+@pytest.mark.parametrize("cell, command", CASES, ids=[f"{c!r}-{k}" for c, k in CASES])
+def test_a_streamed_log_follows_the_number_grammar(tmp_path, capsys, monkeypatch, log_lines, cell, command, arrow):
+    """``1_0`` (10 to Python's float()), ``0x1F``, ``inf``, ``nan``, ``1:30``, fullwidth and Arabic-Indic
+    digits, a bare exponent and an empty cell: one error line naming the file, the row and the column,
+    exit 2, nothing written; with pyarrow's reader and with Python's csv module (pyarrow absent)."""
+    if arrow:
+        pytest.importorskip("pyarrow.csv")
+    else:
+        import sys
+        monkeypatch.setitem(sys.modules, "pyarrow.csv", None)       # import fails: the csv module reads
+    path = _bad_log(tmp_path, log_lines, cell)
+    out = tmp_path / "values.csv"
+    rc = main(COMMANDS[command](path, out))
+    err = capsys.readouterr().err
+    assert rc == 2 and err.startswith("error: ") and err.count("\n") == 1 and "internal error" not in err, err
+    assert f"{path} row 17 (line 18), column q_2" in err, err
+    assert ("finite" in err) == ("inf" in cell or "nan" in cell) and ("range of a double" in err) == (cell == "1e400"), err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["log.csv"]
+
+
+def test_a_good_log_with_every_decimal_form_is_read(tmp_path, log_lines):
+    """``+1``, ``.5``, ``5.``, ``2E-3`` and spaces around a value are numbers (urdfdom reads them too)."""
+    from symkin import batch
+    import symkin
+    r = symkin.load("planar2r")
+    forms = ["+1", ".5", "5.", "2E-3", " 0.25 "]
+    fk = r.numeric("fk")
+    for k, form in enumerate(forms):
+        (tmp_path / str(k)).mkdir()
+        T = batch.evaluate(r, "fk", str(_bad_log(tmp_path / str(k), log_lines, form)))
+        assert T.shape == (40, 4, 4)
+        assert abs(T[16] - fk([float(log_lines[17].split(",")[1]), float(form)])).max() < 1e-12
+
+
+def test_pyarrow_reads_no_finite_number_outside_the_grammar():
+    """The streamed reader's fast path trusts pyarrow's parser to refuse what the grammar refuses,
+    except spellings of infinity and NaN (which are then refused as not finite): checked here on the
+    forms Python, C and other tools read as numbers."""
+    import math
+    pa = pytest.importorskip("pyarrow")
+    import pyarrow.compute as pac
+    from symkin.identification.data import NUMBER
+    forms = ["1_0", "0x1F", "0X1p3", "1:30", "\uff11", "\u0661\u0662", "1e", "e5", ".", "+", "-", "", "1.2.3",
+             "1e5.5", "--1", "+-1", "1d5", "0b11", "0o7", "1f", "1.5f", "1,5", ".e3", "1ee5", "\u00a01",
+             "1\u2009", "nan(1)", "inF", "Infinity", "-nan", "1e400"]
+    for text in forms:
+        try:
+            v = pac.cast(pa.array([text.strip()]), pa.float64())[0].as_py()
+        except (pa.ArrowInvalid, pa.ArrowNotImplementedError):
+            continue
+        assert NUMBER.fullmatch(text.strip()) or not math.isfinite(v), (text, v)
