@@ -69,7 +69,12 @@ def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None =
     w, h = size
     fig = Figure(figsize=(w / 100.0, h / 100.0), dpi=100)
     origins = np.array([T[0:3, 3] for T in poses])
-    reach = max(float(np.max(np.linalg.norm(origins - origins[0], axis=1))), 1e-3)
+    with np.errstate(all="ignore"):
+        reach = max(float(np.max(np.linalg.norm(origins - origins[0], axis=1))), 1e-3)
+    if not (np.isfinite(reach) and reach < 1e150 and all(np.all(np.isfinite(T)) for T in poses)
+            and (Jv is None or np.all(np.isfinite(Jv)))):
+        raise ValueError(f"{robot.name} at this q reaches beyond the range a drawing can hold (its frames or "
+                         f"Jacobian overflow a double); nothing drawn: give the lengths in moderate units")
     triad = 0.12 * reach
     planar = is_planar(poses)
     U = s = None

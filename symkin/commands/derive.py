@@ -133,16 +133,21 @@ def run(args) -> int:
     opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols,
                    group_constants=args.group_constants, budget=args.budget, progress=progress,
                    christoffel=args.christoffel)
-    result = derive(robot, chosen, opts)
-    if element is not None:
-        from ..report.element import select_element
-        result = select_element(result, element)
-    if fmt == "pdf":
-        from ..report.pdf import compile_pdf
-        data = compile_pdf(render(result.document, result.notation, "latex"))
-        write_atomic(args.out, data, force=args.force)
-        return 0
-    out = render(result.document, result.notation, fmt, **({"standalone": False} if args.body_only else {}))
+    try:
+        result = derive(robot, chosen, opts)
+        if element is not None:
+            from ..report.element import select_element
+            result = select_element(result, element)
+        if fmt == "pdf":
+            from ..report.pdf import compile_pdf
+            data = compile_pdf(render(result.document, result.notation, "latex"))
+            write_atomic(args.out, data, force=args.force)
+            return 0
+        out = render(result.document, result.notation, fmt, **({"standalone": False} if args.body_only else {}))
+    except OverflowError:       # products of the model's numbers beyond a double: never printed as inf/nan
+        raise UserError(f"{robot.name}: a number in its equations overflows a double (products of the model's "
+                        f"lengths, masses and inertias beyond 1.8e308); nothing printed: give the values in "
+                        f"units that keep them moderate") from None
     if args.out:
         write_atomic(args.out, out, force=args.force)
     else:

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 
 from ..errors import UserError
-from .options import add_robot_args, check_finite_option, load_robot, parse_numbers, print_json
+from .options import add_robot_args, check_finite_option, check_finite_result, load_robot, parse_numbers, print_json
 
 #: the longest --time-budget accepted [s]
 MAX_TIME_BUDGET = 3600.0
@@ -101,6 +101,7 @@ def run_all(robot, T, args, free) -> int:
     if args.json:
         print_json(res.as_dict(robot.name), "ik")
     else:
+        check_finite_result("ik", *res.solutions)
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(f"{res.count} solution(s) ({res.family}), {res.time_s * 1e3:.3f} ms")
             for q, inside, notes in zip(res.solutions, res.within_limits, res.notes):
@@ -147,6 +148,7 @@ def run(args) -> int:
     if args.json:
         print_json(res.as_dict(robot.name), "the IK result")
     else:
+        check_finite_result("the IK result", res.q, res.position_error, res.rotation_error)
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(f"success: {str(res.success).lower()}")
             print(f"q: {np.array2string(res.q, separator=', ')}")
@@ -198,6 +200,8 @@ def run_targets(robot, args) -> int:
     if args.json:
         print_json(res.as_dict(robot.name), "the IK result")
     else:
+        check_finite_result("the IK result", res.q, *(pe for pe, _ in res.errors.values()),
+                            *(re for _, re in res.errors.values() if re == re))     # NaN: no rotation asked
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(f"success: {str(res.success).lower()}")
             print(f"q: {np.array2string(res.q, separator=', ')}")

@@ -147,6 +147,16 @@ def print_json(obj, what: str):
     print(text)
 
 
+def check_finite_result(what: str, *values):
+    """The text output's counterpart of :func:`print_json`: a value to be printed that is not finite
+    is one error line (never ``inf`` or ``nan`` on the screen)."""
+    import numpy as np
+    for v in values:
+        if not np.all(np.isfinite(np.asarray(v, dtype=float))):
+            raise UserError(f"{what} is not finite (an overflow, or a singular model at this state); "
+                            f"nothing printed")
+
+
 def parse_params(items):
     """``["m1=2.0", ...]`` -> ``{"m1": 2.0}`` (no eval)."""
     out = {}

@@ -131,10 +131,16 @@ def run(args) -> int:
         with np.errstate(divide="ignore", invalid="ignore"):
             used = np.where(np.isfinite(eff), peak / eff, np.nan)
         print(f"success: {str(traj.success).lower()} ({traj.status})")
-        print(f"objective: minimum {traj.objective}; cost {traj.cost:.6g}")
-        print(f"duration: {traj.duration:.4f} s, {traj.intervals} intervals, {traj.intervals + 1} samples")
-        print(f"peak |tau|: {np.array2string(peak, precision=3, separator=', ')} N m"
-              + ("" if np.all(np.isnan(used)) else f" ({np.nanmax(used) * 100:.0f} % of the tightest limit)"))
+        finite = "not finite (the solver met an overflow)"
+        print(f"objective: minimum {traj.objective}; cost "
+              + (f"{traj.cost:.6g}" if np.isfinite(traj.cost) else finite))
+        print(f"duration: " + (f"{traj.duration:.4f} s" if np.isfinite(traj.duration) else finite)
+              + f", {traj.intervals} intervals, {traj.intervals + 1} samples")
+        if not np.all(np.isfinite(peak)):
+            print(f"peak |tau|: {finite}")
+        else:
+            print(f"peak |tau|: {np.array2string(peak, precision=3, separator=', ')} N m"
+                  + ("" if np.all(np.isnan(used)) else f" ({np.nanmax(used) * 100:.0f} % of the tightest limit)"))
         print(f"iterations: {traj.iterations}, time: {traj.time_s:.3f} s, backend: {traj.backend}")
         if args.out and traj.success:
             print(f"wrote {args.out}")

@@ -29,6 +29,8 @@ from fractions import Fraction
 
 import casadi as ca
 import numpy as np
+
+from ..errors import InputError
 import sympy as sp
 
 from ..model import JointType
@@ -82,7 +84,12 @@ def _structure(robot, friction, rotor, seed):
     P = len(cols)
     N = max(40, -(-3 * P // robot.n))
     params = list(rng.uniform(0.5, 1.5, len(robot.free_parameters)))
-    W = stacked(robot, *random_states(robot, N, rng), quantity=joint_frame_function(robot), params=params)[:, cols]
+    with np.errstate(over="ignore", invalid="ignore"):
+        W = stacked(robot, *random_states(robot, N, rng), quantity=joint_frame_function(robot), params=params)[:, cols]
+    if not np.all(np.isfinite(W)):
+        raise InputError(f"{robot.name}: its regressor at random states is not finite (products of the model's "
+                         f"lengths overflow a double), so its base parameters are undefined: give the lengths "
+                         f"in moderate units")
     norms = np.linalg.norm(W, axis=0)
     live = [k for k in range(P) if norms[k] > ZERO_TOL * max(norms.max(), 1e-300)]
     Wn = W[:, live] / norms[live]

@@ -186,6 +186,9 @@ def condition_number(robot, ex, rate, B=None) -> float:
     B = B or base_parameters(robot, numeric=True, exact=False)
     _, q, qd, qdd = ex.sample(rate)
     W = stacked(robot, q, qd, qdd, quantity=joint_frame_function(robot))[:, B.independent]
+    if W.size == 0 or not np.all(np.isfinite(W)):
+        raise InputError(f"{robot.name}: the regressor along the trajectory is not finite (an overflow of the "
+                         f"model's lengths or of the motion); its condition number is undefined")
     W = W / np.maximum(np.linalg.norm(W, axis=0), 1e-300)
     s = np.linalg.svd(W, compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else math.inf

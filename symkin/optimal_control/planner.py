@@ -318,6 +318,12 @@ def plan(robot, start, goal=None, *, pose=None, duration=None, min_time=False, i
     qd1 = np.zeros(n) if goal_qd is None else _state(goal_qd, n, "--to-qd")
     _within(robot, qd0, -vel, vel, "--from-qd", "velocity limits")
     _within(robot, qd1, -vel, vel, "--to-qd", "velocity limits")
+    with np.errstate(all="ignore"):
+        tau0 = robot.numeric("tau", friction=friction)(q0, qd0, np.ones(n))
+    if not np.all(np.isfinite(tau0)):
+        raise InputError(f"{robot.name}'s dynamics at --from are not finite (products of the model's masses, "
+                         f"lengths and inertias overflow a double); nothing planned: give the values in "
+                         f"moderate units")
     if not (isinstance(intervals, (int, np.integer)) and 1 <= intervals <= MAX_INTERVALS):
         raise InputError(f"--intervals must be an integer from 1 to {MAX_INTERVALS}, got {intervals!r}")
     if not (isinstance(substeps, (int, np.integer)) and 1 <= substeps <= MAX_SUBSTEPS):

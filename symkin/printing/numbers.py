@@ -8,6 +8,8 @@ are exact SymPy numbers already and stay so; a float ``0.5`` stays ``0.5``.
 """
 from __future__ import annotations
 
+import math
+
 import sympy as sp
 
 from ..symbolic import as_expr
@@ -58,9 +60,17 @@ def _mantissa_exponent(v: float):
     return m, int(e)
 
 
-def float_text(v: float) -> str:
-    """``3.3e-5``, ``0.4318``, ``62.6111``, ``1.2e+7`` -> ``1.2e7``; integer floats as ``2.0``."""
+def _finite(v) -> float:
     v = float(v)
+    if not math.isfinite(v):
+        raise OverflowError(f"a number of the equations is {v} (an overflow of the model's values)")
+    return v
+
+
+def float_text(v: float) -> str:
+    """``3.3e-5``, ``0.4318``, ``62.6111``, ``1.2e+7`` -> ``1.2e7``; integer floats as ``2.0``.
+    A value that is not finite is an ``OverflowError`` (never printed as ``inf`` or ``nan``)."""
+    v = _finite(v)
     if v == int(v) and abs(v) < 1e6:
         return f"{int(v)}.0"
     m, e = _mantissa_exponent(v)
@@ -68,8 +78,8 @@ def float_text(v: float) -> str:
 
 
 def float_latex(v: float) -> str:
-    """``3.3 \\times 10^{-5}``; plain decimals as they are."""
-    v = float(v)
+    """``3.3 \\times 10^{-5}``; plain decimals as they are (not finite: ``OverflowError``)."""
+    v = _finite(v)
     if v == int(v) and abs(v) < 1e6:
         return f"{int(v)}.0"
     m, e = _mantissa_exponent(v)
