@@ -194,7 +194,8 @@ def run_targets(robot, args) -> int:
     q0 = None if args.q0 is None else configuration(robot, parse_numbers(args.q0, "q0"), "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     try:
-        res = symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance)
+        with np.errstate(over="ignore", invalid="ignore"):      # an overflow: the result is checked below
+            res = symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance)
     except ValueError as exc:
         raise UserError(str(exc).splitlines()[0]) from None
     if args.json:
