@@ -22,6 +22,7 @@ from .commands.options import (add_robot_args, apply_params, check_finite_option
 
 COMMANDS = {
     "robots": "list the built-in robots: name, convention, dof",
+    "info": "what symkin models of a robot: joints, limits, frames, tips, locks, mimic joints, masses, nq/nv",
     "eval": "numeric value of one quantity (fk, jacobian, M, C, g, tau, qdd)",
     "derive": "the symbolic equations, textbook style",
     "export": "generated code: C, a NumPy-only Python module, CasADi functions",

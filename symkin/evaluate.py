@@ -31,6 +31,11 @@ def _dims(robot, which):
 def configuration(robot, q, name="q"):
     """``q`` checked: ``nq`` finite numbers whose quaternions (and ``cos, sin`` pairs) are unit to 1e-6."""
     if not robot.multi_dof:
+        size = np.asarray(q, dtype=float).size
+        if size != robot.n and len(robot.tips) > 1:
+            from .io.tips import length_hint
+            hint = length_hint(robot, size)
+            return vector(q, robot.n, name, f"the robot has {robot.n} joints{hint}" if hint else None)
         return vector(q, robot.n, name)
     v = vector(q, robot.nq, name, _dims(robot, "nq"))
     bad = unit_errors(robot, v)

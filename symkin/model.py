@@ -29,7 +29,7 @@ from typing import Optional
 
 import sympy as sp
 
-from .suggest import did_you_mean, tool_frame
+from .suggest import did_you_mean
 
 
 
@@ -213,6 +213,9 @@ class RobotModel:
     constraints: list = field(default_factory=list)  # [symkin.constraints.Constraint]: closed loops, contacts
     actuated: list = field(default_factory=list)     # names of the independent (actuated) coordinates; [] = automatic
     gravity_compensation: list = field(default_factory=list)  # [(frame, point, c m)]: MJCF gravcomp (dynamics.gravcomp)
+    locked: dict = field(default_factory=dict)       # description files: locked joint name -> its value
+    configurations: dict = field(default_factory=dict)  # named configurations (SRDF group states): name -> q (nq)
+    semantics: Optional[object] = None               # the SRDF read (symkin.io.srdf.Semantics), or None
     memo: Memo = field(default_factory=Memo, repr=False, compare=False)
 
     def __post_init__(self):
@@ -325,8 +328,9 @@ class RobotModel:
         """The named frame ``name``; ``None`` means the single tip (an error listing the tips if several)."""
         if name is None:
             if len(self.tips) != 1:
-                best = tool_frame(self.tips)
-                hint = f"; the tool flange is probably {best!r}" if best else ""
+                from .io.tips import suggest_tool
+                best, why = suggest_tool(self)
+                hint = f"; the tool frame is probably {best!r} ({why})" if best else ""
                 raise ValueError(f"{self.name} has {len(self.tips)} tips ({', '.join(self.tips)}); "
                                  f"name one with link=... (--link NAME){hint}")
             name = self.tips[0]

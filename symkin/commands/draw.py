@@ -4,7 +4,7 @@ from __future__ import annotations
 import re
 
 from ..errors import UserError, brief
-from .options import add_robot_args, apply_params, check_output_file, load_robot, parse_numbers, write_output
+from .options import add_robot_args, configuration_option, apply_params, check_output_file, load_robot, parse_numbers, write_output
 
 #: the longest --title accepted
 MAX_TITLE = 200
@@ -54,8 +54,7 @@ def run(args) -> int:
         raise UserError(f"--out {args.out!r}: symkin draw writes PNG files (name it .png)")
     check_output_file(args.out, kind="draw", force=args.force)
     robot = apply_params(load_robot(args), args.param)
-    from ..units import joint_positions
-    q = vector(joint_positions(robot, parse_numbers(args.q, "q"), "--q", args.degrees), robot.n, "q")
+    q = vector(configuration_option(robot, args.q, "--q", args.degrees), robot.n, "q")
     try:
         import matplotlib  # noqa: F401
     except ImportError:

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import UserError
 from ..functions import evaluable, evaluable_quantity, users_of
-from .options import add_robot_args, apply_params, load_robot, parse_numbers, print_json
+from .options import add_robot_args, configuration_option, apply_params, load_robot, parse_numbers, print_json
 
 
 def add_args(p):
@@ -68,9 +68,8 @@ def run(args) -> int:
         raise UserError("--force applies with --input FILE... --out FILE")
     check_options(args, spec)
     robot = apply_params(load_robot(args), args.param)
-    from ..units import joint_positions
     value = robot.evaluate(
-        args.quantity, joint_positions(robot, parse_numbers(args.q, "q"), "--q", args.degrees), qd=parse_numbers(args.qd, "qd"),
+        args.quantity, configuration_option(robot, args.q, "--q", args.degrees), qd=parse_numbers(args.qd, "qd"),
         qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame or "base",
         point=parse_numbers(args.point, "point"), wrench=parse_numbers(args.wrench, "wrench"),
         friction=not args.no_friction, link=args.link)

@@ -15,7 +15,7 @@ import sys
 import numpy as np
 
 from ..errors import UserError
-from .options import add_robot_args, check_finite_option, load_robot, parse_numbers, print_json
+from .options import add_robot_args, configuration_option, check_finite_option, load_robot, parse_numbers, print_json
 
 #: the longest --time-budget accepted [s]
 MAX_TIME_BUDGET = 3600.0
@@ -72,8 +72,7 @@ def target_pose(robot, args):
         if getattr(args, "degrees", False):
             v = v[:3] + [float(np.radians(a)) for a in v[3:]]
         return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
-    from ..units import joint_positions
-    q = vector(joint_positions(robot, parse_numbers(args.target_q, "target-q"), "--target-q",
+    q = vector(configuration_option(robot, args.target_q, "--target-q",
                                getattr(args, "degrees", False)), robot.n, "target-q")
     return np.array(robot.function("fk")(q), dtype=float)
 
@@ -130,8 +129,7 @@ def run(args) -> int:
         raise UserError("--within-limits goes with --all")
     if free and args.method != "analytic":
         raise UserError("--free goes with --all or --method analytic (the closed form)")
-    from ..units import joint_positions
-    q0 = None if args.q0 is None else vector(joint_positions(robot, parse_numbers(args.q0, "q0"), "--q0", args.degrees),
+    q0 = None if args.q0 is None else vector(configuration_option(robot, args.q0, "--q0", args.degrees),
                                              robot.n, "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     check_finite_option(args.time_budget, "--time-budget", low=0, high=MAX_TIME_BUDGET, low_open=True)

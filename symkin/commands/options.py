@@ -38,6 +38,9 @@ def add_robot_args(p, chain_options=True):
                             "limits); repeatable")
         g.add_argument("--drop-below-tip", action="store_true",
                        help="leave out what hangs below the tips (a hand on the flange): the bare arm")
+        g.add_argument("--srdf", default=None, metavar="FILE",
+                       help="the SRDF whose group states are named configurations (--q ready); default: "
+                            "STEM.srdf beside the file, or ../srdf/STEM.srdf")
         g.add_argument("--xacro-arg", action="append", default=[], metavar="NAME=VALUE",
                        help="an <xacro:arg> value for a .xacro file; repeatable")
         g.add_argument("--xacro-env", action="append", default=[], metavar="NAME",
@@ -70,7 +73,25 @@ def load_robot(args):
                 trust_xacro=getattr(args, "trust_xacro", False),
                 floating_base=getattr(args, "floating_base", False),
                 contacts=getattr(args, "contact", None) or None, actuated=getattr(args, "actuated", None),
-                ignore_constraints=getattr(args, "ignore_constraints", False))
+                ignore_constraints=getattr(args, "ignore_constraints", False), srdf=getattr(args, "srdf", None))
+
+
+#: a configuration given by name (``--q ready``): an identifier, not a number
+_CONFIG_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
+
+
+def configuration_option(robot, text, option: str = "--q", degrees: bool = False):
+    """A configuration as typed: comma-separated numbers (degrees for revolute joints with
+    ``degrees``), or the name of one of ``robot.configurations`` (an SRDF group state, in radians);
+    with the warnings of :func:`symkin.units.joint_positions` (limits, degrees by mistake)."""
+    from ..units import joint_positions
+    if text is None:
+        return None
+    t = str(text).strip()
+    if _CONFIG_NAME.fullmatch(t) and t.lower() not in ("inf", "infinity", "nan"):
+        from ..io.srdf import named_configuration
+        return joint_positions(robot, named_configuration(robot, t, option), option, False)
+    return joint_positions(robot, parse_numbers(t, option.lstrip("-")), option, degrees)
 
 
 def _assignments(items, option, numeric=False):

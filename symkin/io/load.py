@@ -33,7 +33,7 @@ def builtin_text(name: str) -> str:
 def load(robot, base: str | None = None, tip=None, lock: dict | None = None, drop_below_tip: bool = False,
          xacro_args: dict | None = None, xacro_env=(), xacro_packages: dict | None = None,
          trust_xacro: bool = False, floating_base: bool = False, contacts=None, actuated=None,
-         ignore_constraints: bool = False, symbolic_inertia: bool = False):
+         ignore_constraints: bool = False, symbolic_inertia: bool = False, srdf=None):
     """Load a robot: a built-in name (``symkin robots``), a ``.yaml``/``.yml`` spec, or a description
     file: ``.urdf``, ``.xacro``/``.urdf.xacro`` (through the ``xacro`` package) or MJCF ``.xml``.
 
@@ -53,15 +53,22 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     ``actuated=["q1", ...]`` names the independent coordinates; ``ignore_constraints=True`` keeps the
     open tree (the spec's ``constraints:`` and MJCF ``<equality>`` left out, said in ``robot.notes``).
     ``symbolic_inertia=True``: every link's mass, centre of mass and inertia as symbols
-    (:meth:`~symkin.robot.Robot.with_symbolic_inertia`).
+    (:meth:`~symkin.robot.Robot.with_symbolic_inertia`). ``srdf``: the SRDF file whose group states
+    become ``robot.configurations`` (default: ``STEM.srdf`` beside a description file, or
+    ``../srdf/STEM.srdf``; :mod:`symkin.io.srdf`).
     """
     from ..constraints.sources import closing
     from ..floating import float_base
     xacro = dict(env=xacro_env, packages=xacro_packages, trust=trust_xacro)
+    robot_arg = robot
     robot = _load(robot, base, tip, lock, drop_below_tip, xacro_args, floating_base, ignore_constraints, xacro)
     if floating_base and not robot.floating:
         robot = float_base(robot)
     robot = closing(robot, contacts=contacts, actuated=actuated, ignore=ignore_constraints)
+    from .srdf import attach
+    text = str(robot_arg)
+    description = Path(text).suffix.lower() in (".urdf", ".xml", ".xacro") or text.lower().endswith(".urdf.xacro")
+    robot = attach(robot, srdf, origin=text if description and Path(text).is_file() else None)
     return robot.with_symbolic_inertia() if symbolic_inertia else robot
 
 

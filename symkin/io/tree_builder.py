@@ -221,7 +221,8 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     robot = Robot(name=name, convention=Convention.MJCF if desc.format == "mjcf" else Convention.URDF,
                   joints=joints, tool=tool, links=links, tips=list(tips), notes=desc.notes + notes,
                   source=f"{desc.source}\n<!-- symkin model: {options} -->\n", base_link=base,
-                  tip_link=tips[0] if len(tips) == 1 else None, **kw)
+                  tip_link=tips[0] if len(tips) == 1 else None, locked={j: float(v) for j, v in values.items()},
+                  **kw)
     if floating_base:
         robot = float_base(robot, base_inertial)
     return check_physical(robot)

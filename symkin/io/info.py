@@ -1,0 +1,154 @@
+"""What a loaded robot is, for ``symkin info``: its joints (type, limits, role), frames, tips and why,
+locked and mimic joints, masses, ``nq``/``nv``, the base, named configurations, the quantities one
+can ask for, and what the loader noted.
+
+:func:`describe` returns a JSON-ready dict (the ``--json`` output); :func:`text` prints it for a person.
+Every fact is read from the :class:`~symkin.robot.Robot` symkin models, so what ``info`` says is what
+``eval``, ``derive`` and ``export`` compute with.
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from .tips import coordinate_tips, explain, suggest_tool
+
+
+def _num(x):
+    """A float for a number, a string for a symbolic expression, ``None`` for ``None``."""
+    if x is None:
+        return None
+    try:
+        return float(x)
+    except (TypeError, ValueError):
+        return str(x)
+
+
+def _parent(robot, j) -> str:
+    return "base" if j.parent < 0 else robot.joints[j.parent].name
+
+
+def describe(robot, source: str, default_tips: bool | None = None, warnings=()) -> dict:
+    """The facts of ``robot`` (loaded from ``source``) as a dict of JSON values."""
+    from ..quantities import QUANTITIES, evaluable
+    on = coordinate_tips(robot)
+    joints = []
+    moved = {}
+    for lk in robot.links:
+        moved.setdefault(lk.joint, lk.name)
+    for i, j in enumerate(robot.joints):
+        row = {"name": j.name, "type": j.type.value, "role": "mimic" if j.mimic is not None else "coordinate",
+               "parent": _parent(robot, j), "link": j.link_name or moved.get(i), "lower": _num(j.lower), "upper": _num(j.upper),
+               "velocity_limit": _num(j.velocity_limit), "effort_limit": _num(j.effort_limit),
+               "mass": _num(j.link.mass), "tips": on.get(j.name, []), "nq": j.nq, "nv": j.nv}
+        if j.mimic is not None:
+            row["mimic"] = {"master": robot.joints[j.mimic.master].name, "multiplier": _num(j.mimic.multiplier),
+                            "offset": _num(j.mimic.offset)}
+        joints.append(row)
+    masses = [j.link.mass for j in robot.joints]
+    total = sp.nsimplify(0) + sum(masses, sp.Integer(0))
+    constrained = bool(robot.constraints)
+    quantities = [n for n in evaluable()
+                  if constrained or not QUANTITIES[n].build.__module__.startswith("symkin.constraints")]
+    tool, reason = suggest_tool(robot)
+    sem = robot.semantics
+    groups = {}
+    if sem is not None:
+        from .srdf import group_joints
+        groups = {name: group_joints(sem, robot, name) for name in sem.groups}
+    frames = [{"name": lk.name, "moved_by": "base" if lk.joint < 0 else robot.joints[lk.joint].name}
+              for lk in robot.links]
+    return {
+        "robot": robot.name, "source": str(source), "convention": robot.convention.value,
+        "n": robot.n, "nq": robot.nq, "nv": robot.nv, "floating": bool(robot.floating),
+        "base": robot.base_link or "base", "gravity": [_num(g) for g in robot.gravity],
+        "joints": joints,
+        "coordinates": [j.name for j in robot.coordinates],
+        "mimic": [j["name"] for j in joints if j["role"] == "mimic"],
+        "locked": dict(robot.locked),
+        "frames": frames,
+        "tips": list(robot.tips), "default_tips": default_tips,
+        "tool": tool, "tool_reason": reason, "tips_explained": explain(robot, default_tips),
+        "total_mass": _num(total),
+        "configurations": {k: [float(x) for x in v] for k, v in robot.configurations.items()},
+        "srdf": None if sem is None else {"path": sem.path, "groups": groups,
+                                          "end_effectors": [{"name": n, "parent_link": p, "group": g}
+                                                            for n, p, g in sem.end_effectors],
+                                          "not_used": dict(sem.unused)},
+        "constraints": [c.name for c in robot.constraints],
+        "quantities": quantities,
+        "free_parameters": [str(s) for s in robot.free_parameters],
+        "notes": list(robot.notes), "warnings": [str(w) for w in warnings],
+    }
+
+
+def _range(lo, hi, unit) -> str:
+    if lo is None and hi is None:
+        return "unlimited"
+    f = (lambda x: "-inf" if x is None else (f"{x:.4g}" if isinstance(x, float) else str(x)))
+    return f"[{f(lo)}, {f(hi) if hi is not None else 'inf'}] {unit}"
+
+
+def text(info: dict) -> str:
+    """``describe``'s dict as the report ``symkin info`` prints."""
+    lines = [f"{info['robot']} ({info['convention']}, from {info['source']})",
+             f"  nq = {info['nq']} configuration entries, nv = {info['nv']} velocities; n = {info['n']} joints "
+             f"({len(info['coordinates'])} coordinates, {len(info['mimic'])} mimic)"
+             + ("; floating base" if info["floating"] else ""),
+             f"  base: {info['base']} (the world frame); gravity {info['gravity']}"]
+    total = info["total_mass"]
+    lines.append(f"  moving mass: {total:.6g} kg" if isinstance(total, float) else f"  moving mass: {total}")
+    lines.append("")
+    lines.append("joints (in q order; parent, moved link, limits, moving mass):")
+    width = max([len(j["name"]) for j in info["joints"]] + [5])
+    for j in info["joints"]:
+        unit = "m" if j["type"] == "prismatic" else "rad"
+        role = "" if j["role"] == "coordinate" else \
+            f"  mimic: {j['mimic']['multiplier']:g} * {j['mimic']['master']} + {j['mimic']['offset']:g}" \
+            if isinstance(j["mimic"]["multiplier"], float) else f"  mimic of {j['mimic']['master']}"
+        mass = j["mass"]
+        m = f"{mass:.4g} kg" if isinstance(mass, float) else f"{mass}"
+        lim = _range(j["lower"], j["upper"], unit) if j["nq"] == 1 else f"nq {j['nq']}, nv {j['nv']}"
+        extra = []
+        if j["velocity_limit"] is not None:
+            extra.append(f"v <= {j['velocity_limit']:.4g}" if isinstance(j["velocity_limit"], float)
+                         else f"v <= {j['velocity_limit']}")
+        if j["effort_limit"] is not None:
+            extra.append(f"effort <= {j['effort_limit']:.4g}" if isinstance(j["effort_limit"], float)
+                         else f"effort <= {j['effort_limit']}")
+        lines.append(f"  {j['name']:<{width}}  {j['type']:<9}  {j['parent']} -> {j['link']}  {lim}"
+                     + (f" ({', '.join(extra)})" if extra else "") + f"  {m}{role}")
+    if info["locked"]:
+        lines.append("locked (folded into constants, not coordinates): "
+                     + ", ".join(f"{k} = {v:g}" for k, v in info["locked"].items()))
+    lines.append("")
+    lines += info["tips_explained"]
+    frames = info["frames"]
+    shown = ", ".join(f["name"] for f in frames[:20]) + (f", ... ({len(frames)} frames)" if len(frames) > 20 else "")
+    lines.append(f"frames (--link NAME): {shown}")
+    if info["configurations"]:
+        lines.append("")
+        lines.append(f"named configurations (--q NAME, from {info['srdf']['path']}):")
+        for name, q in info["configurations"].items():
+            lines.append(f"  {name}: {', '.join(f'{x:.6g}' for x in q)}")
+    if info["srdf"] is not None:
+        sr = info["srdf"]
+        if sr["groups"]:
+            lines.append("SRDF groups: " + "; ".join(f"{g} ({', '.join(js) or 'no joints of the model'})"
+                                                     for g, js in sr["groups"].items()))
+        if sr["not_used"]:
+            lines.append("SRDF elements not used (collisions and planning): "
+                         + ", ".join(f"{k} x{v}" for k, v in sr["not_used"].items()))
+    if info["constraints"]:
+        lines.append(f"constraints: {', '.join(info['constraints'])}")
+    if info["free_parameters"]:
+        lines.append(f"symbolic parameters without a value (--param NAME=VALUE): {', '.join(info['free_parameters'])}")
+    lines.append("")
+    lines.append("quantities (symkin eval ROBOT QUANTITY): " + ", ".join(info["quantities"]))
+    if len(info["tips"]) > 1:
+        lines.append("  fk, jacobian, jacobian_dot, statics and the other frame quantities need --link FRAME "
+                     "(several tips)")
+    for note in info["notes"]:
+        lines.append(f"note: {note}")
+    for w in info["warnings"]:
+        lines.append(f"warning: {w}")
+    return "\n".join(lines)
