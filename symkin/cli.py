@@ -49,6 +49,7 @@ def build_parser(argv=None):
     command module may import SymPy, CasADi or matplotlib): ``symkin --help`` and ``symkin robots``
     start without them. With no command in ``argv`` (or ``argv=None`` and no ``sys.argv``-style
     hint), every subcommand is built, as the documentation tests need."""
+    from .commands import verbosity
     from .version import __version__
     parser = ArgumentParser(prog="symkin", description="Symbolic kinematics and dynamics of robot arms.")
     parser.add_argument("--version", action="version", version=f"symkin {__version__}")
@@ -59,6 +60,7 @@ def build_parser(argv=None):
         if argv is None or name == wanted:
             module = importlib.import_module(f"symkin.commands.{name}")
             module.add_args(p)
+            verbosity.add_args(p)          # --verbose / --quiet: one policy for every command
             p.set_defaults(_run=module.run)
             parser.command_parser = p      # its options, for "did you mean" on an unrecognized one
     return parser
@@ -104,6 +106,8 @@ def main(argv=None) -> int:
             if not getattr(args, "_run", None):
                 parser.print_help()
                 return 2
+            from .commands import verbosity
+            verbosity.configure(args)
             rc = int(args._run(args) or 0)
             sys.stdout.flush()          # a full disk on stdout fails here, inside the error handling
             return rc

@@ -143,9 +143,10 @@ def test_operation_counts_come_from_the_sx_graph():
 def test_export_prints_the_operation_counts(tmp_path, capsys):
     assert main(["export", "planar2r", "--out", str(tmp_path / "p"), "--no-build", "--target", "casadi",
                  "--functions", "tau,rnea_derivatives,aba_derivatives,Minv"]) == 0
-    out = capsys.readouterr().out.splitlines()
-    assert out[0].startswith("planar2r: wrote")
-    rows = {line.split()[0]: line for line in out[1:]}
+    captured = capsys.readouterr()
+    out = captured.out.splitlines()
+    assert captured.err.startswith("planar2r: wrote")            # what was written: stderr; the counts: stdout
+    rows = {line.split()[0]: line for line in out}
     assert set(rows) == {"tau", "rnea_derivatives", "aba_derivatives", "Minv"}
     f = symkin.load("planar2r").function("rnea_derivatives")
     assert f"{count_operations(f).multiplications} mul" in rows["rnea_derivatives"]

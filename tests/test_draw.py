@@ -32,7 +32,7 @@ def test_draw_writes_a_png_of_the_requested_size(tmp_path, robot, q, size, capsy
     assert png_size(out) == (w, h)
     # written atomically (no temporary left); the manifest records it as symkin's
     assert sorted(p.name for p in tmp_path.iterdir()) == [".symkin-manifest.json", "arm.png"]
-    assert "wrote" in capsys.readouterr().out
+    assert "wrote" in capsys.readouterr().err
 
 
 def test_default_size(tmp_path):

@@ -132,12 +132,13 @@ def test_cli_plan_writes_csv_and_json(panda, tmp_path, capsys):
     q0, q1 = seeded_states(panda, seed=SEED + 2)
     out = tmp_path / "traj.csv"
     argv = ["plan", "panda", "--from", ",".join(repr(float(x)) for x in q0), "--to", ",".join(repr(float(x)) for x in q1),
-            "--duration", "1.5", "--intervals", "20", "--out", str(out), "--plot", str(tmp_path / "traj.png"), "--json"]
+            "--duration", "1.5", "--intervals", "20", "--out", str(out), "--plot", str(tmp_path / "traj.png"), "--json", "--verbose"]
     assert main(argv) == 0
     cap = capsys.readouterr()
     d = json.loads(cap.out)
     assert d["success"] is True and d["status"] == "Solve_Succeeded" and d["intervals"] == 20
-    assert "plan: IPOPT iteration" in cap.err and "plan: solved" in cap.err
+    assert "plan: IPOPT iteration" in cap.err and "plan: solved" in cap.err     # --verbose: every iteration
+    assert f"wrote {out} (the trajectory)" in cap.err and "traj.png (the plot)" in cap.err
     rows = list(csv.reader(out.open()))
     assert rows[0] == ["t"] + [f"q_{i}" for i in range(1, 8)] + [f"qd_{i}" for i in range(1, 8)] + \
         [f"tau_{i}" for i in range(1, 8)]

@@ -16,7 +16,9 @@ from symkin.cli import main
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 #: what a command may say on stderr besides an error: it wrote a file, a warning, a progress line
-QUIET = re.compile(r"^(wrote |warning: |\S+: \d+ samples of tau |plan: IPOPT iteration |plan: \w+ in \d+ IPOPT |\w[\w ]* … [\d.]+ s$)")
+#: (a progress line: ``deriving M(q) … 4.1 s``, ``excite: optimising ... … 10.7 s``; export's ``NAME: wrote N files``)
+QUIET = re.compile(r"^(wrote |\w+: wrote \d+ files |warning: |\S+: \d+ samples of tau |plan: IPOPT iteration "
+                   r"|plan: \w+ in \d+ IPOPT |\w[\w ]*(: [^…]+)? … [\d.]+ s$)")
 
 
 def taste_lines():

@@ -282,6 +282,6 @@ def test_draw_of_a_tree(tmp_path, capsys):
         assert np.abs(poses[k] - robot.numeric("fk", link=tip)(q)).max() < 1e-12
     png = tmp_path / "fork.png"
     assert main(["draw", str(path), "--q", "0.3,-0.4,0.5", "--out", str(png)]) == 0
-    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "wrote" in capsys.readouterr().out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and "wrote" in capsys.readouterr().err
     _one_error(capsys, ["draw", str(path), "--q", "0.3,-0.4,0.5", "--out", str(png), "--ellipsoid"],
                ["single tool frame"])

@@ -21,6 +21,7 @@ from ..report import sections as registry
 from ..report.derivation import Options, derive
 from ..report.formats import render
 from .options import add_robot_args, check_output_file, load_robot, write_output
+from .verbosity import wrote
 from ..suggest import did_you_mean
 
 FORMATS = ("text", "latex", "markdown", "json", "pdf")
@@ -59,7 +60,6 @@ def add_args(p):
                    help="with --format latex: the document's body, no preamble (for Beamer or one's notes)")
     p.add_argument("--element", default=None, metavar="NAME",
                    help="print one matrix element: M_11, C_12, g_2, J_31, T_14, M_1,10 (from 10 joints on)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
 def _sections(args):
@@ -126,10 +126,8 @@ def run(args) -> int:
         raise UserError(f"{robot.name} has {robot.n} joints; symkin derive prints the equations of at most "
                         f"{MAX_DERIVE_JOINTS} (they grow exponentially with the joints; see 'Limits' in "
                         f"docs/spec.md); eval and export handle up to {MAX_JOINTS}")
-    progress = None
-    if not args.quiet:
-        from ..report.progress import Progress
-        progress = Progress(sys.stderr)
+    from .verbosity import progress as policy_progress
+    progress = policy_progress("deriving ")
     opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols,
                    group_constants=args.group_constants, budget=args.budget, progress=progress,
                    christoffel=args.christoffel)
@@ -141,10 +139,12 @@ def run(args) -> int:
         from ..report.pdf import compile_pdf
         data = compile_pdf(render(result.document, result.notation, "latex"))
         write_atomic(args.out, data, force=args.force)
+        wrote(args.out)
         return 0
     out = render(result.document, result.notation, fmt, **({"standalone": False} if args.body_only else {}))
     if args.out:
         write_atomic(args.out, out, force=args.force)
+        wrote(args.out)
     else:
         sys.stdout.write(out)
     return 0

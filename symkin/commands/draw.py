@@ -4,7 +4,8 @@ from __future__ import annotations
 import re
 
 from ..errors import UserError, brief
-from .options import add_robot_args, configuration_option, apply_params, check_output_file, load_robot, parse_numbers, write_output
+from .verbosity import wrote
+from .options import add_robot_args, configuration_option, apply_params, check_output_file, load_robot, write_output
 
 #: the longest --title accepted
 MAX_TITLE = 200
@@ -66,5 +67,5 @@ def run(args) -> int:
         raise UserError(str(exc)) from None
     # an existing file only when it is an earlier `symkin draw` output (or with --force)
     write_output(args.out, "draw", lambda tmp: drawing.write_png(fig, tmp), force=args.force)
-    print(f"wrote {args.out} ({size[0]}x{size[1]})")
+    wrote(args.out, f"{size[0]}x{size[1]}")
     return 0

@@ -88,7 +88,6 @@ def run(args) -> int:
 
 def run_batch(args) -> int:
     """``--input ... --out ...``: the quantity over a log, written as a table."""
-    import sys
 
     from ..batch import evaluate
     from .options import check_output_file, writing
@@ -113,5 +112,6 @@ def run_batch(args) -> int:
     with writing(args.out):
         rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction,
                         dask=args.dask, force=args.force)
-    print(f"wrote {args.out} ({rows} rows of {args.quantity})", file=sys.stderr)
+    from .verbosity import wrote
+    wrote(args.out, f"{rows} rows of {args.quantity}")
     return 0

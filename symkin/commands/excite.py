@@ -7,6 +7,7 @@ import math
 from ..errors import UserError
 from ..limits import (MAX_EXCITE_SAMPLES, MAX_HARMONICS, MAX_PERIOD, MAX_REGRESSOR_ENTRIES, MAX_SEED, MAX_STARTS,
                       MAX_TRAJECTORY_ROWS)
+from .verbosity import step, wrote
 from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot,
                       number_option, print_json, write_output)
 
@@ -87,11 +88,14 @@ def run(args) -> int:
         raise UserError(f"--period x --rate: {rows} samples of {robot.n} joints make a regressor of more than "
                         f"{MAX_REGRESSOR_ENTRIES:.0e} entries (its condition number is computed over all); "
                         f"lower --rate or --period (docs/cli.md, 'Bounds')")
-    ex = excite(robot, harmonics=args.harmonics, period=args.period, rate=args.rate, seed=args.seed,
-                starts=args.starts, samples=args.samples, max_velocity=args.max_velocity,
-                max_acceleration=args.max_acceleration, friction=not args.no_friction, rotor=not args.no_rotor)
+    with step(f"excite: optimising the excitation trajectory ({args.starts} start{'s' if args.starts != 1 else ''}, "
+              f"{args.harmonics} harmonics)"):
+        ex = excite(robot, harmonics=args.harmonics, period=args.period, rate=args.rate, seed=args.seed,
+                    starts=args.starts, samples=args.samples, max_velocity=args.max_velocity,
+                    max_acceleration=args.max_acceleration, friction=not args.no_friction, rotor=not args.no_rotor)
     t, q, qd, qdd = ex.sample(args.rate)
     write_output(args.out, "excite", lambda tmp: write_csv(tmp, t, {"q": q, "qd": qd, "qdd": qdd}), force=args.force)
+    wrote(args.out, f"{len(t)} samples")
     if args.json:
         print_json({"robot": robot.name, "cond": ex.cond if math.isfinite(ex.cond) else None, "samples": len(t), "harmonics": ex.harmonics,
                     "period": ex.period, "rate": args.rate, "out": args.out,
@@ -101,5 +105,4 @@ def run(args) -> int:
             "infinite (the trajectory does not excite every base parameter: more --harmonics or --samples)"
         print(f"{robot.name}: cond(Y_b) = {cond} (unit-norm columns) over {len(t)} samples; "
               f"{ex.harmonics} harmonics, period {ex.period:g} s")
-        print(f"wrote {args.out}")
     return 0

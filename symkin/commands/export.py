@@ -6,6 +6,7 @@ import time
 
 from ..errors import UserError
 from ..names import check_export_name
+from .verbosity import say, step
 from .options import add_robot_args, apply_params, check_output_path, load_robot
 from ..suggest import QUANTITY_ALIASES, did_you_mean
 
@@ -74,9 +75,11 @@ def run(args) -> int:
     robot = apply_params(robot, args.param)
     if args.no_friction:
         robot = robot.without_friction()
-    result = export_module.export(robot, args.out, targets=targets, functions=functions, name=args.name,
-                                  build=not args.no_build, cflags=args.cflags, force=args.force, portable=args.portable,
-                                  wait=not args.no_wait, precision=args.precision)
+    what = "generating" + ("" if args.no_build else " and building")
+    with step(f"export: {what} {args.name or robot.name} ({', '.join(targets)}: {len(functions)} functions)"):
+        result = export_module.export(robot, args.out, targets=targets, functions=functions, name=args.name,
+                                      build=not args.no_build, cflags=args.cflags, force=args.force,
+                                      portable=args.portable, wait=not args.no_wait, precision=args.precision)
     total = time.perf_counter() - t0
     line = f"{robot.name}: wrote {len(result.written)} files to {result.out_dir}"
     if result.removed:
@@ -87,7 +90,7 @@ def run(args) -> int:
         line += f"; not built ({result.build_skipped}): run `make -C {result.out_dir}`"
         print(f"warning: {result.build_skipped}: the library was not built; run `make -C {result.out_dir}`",
               file=sys.stderr)
-    print(line)
+    say(line)
     width = max((len(key) for key, _ in result.operations), default=0)
     for key, counts in result.operations:          # the cost of each function, from its SX graph
         print(f"  {key:<{width}}  {counts.text()}")

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import UserError
 from ..limits import MAX_REGRESSOR_ENTRIES
+from .verbosity import step, wrote
 from .options import (add_robot_args, apply_params, check_output_file, load_robot, number_option, print_json,
                       write_output)
 
@@ -88,8 +89,9 @@ def run(args) -> int:
                             f"{MAX_REGRESSOR_ENTRIES:.0e} entries; subsample the file, or stream it with "
                             f"--chunk-rows (docs/cli.md, 'Bounds')")
         try:
-            fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
-                           standard=bool(args.out))
+            with step(f"identify: {method} fit of {samples.N} samples of {robot.n} joints"):
+                fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
+                               standard=bool(args.out))
         except np.linalg.LinAlgError as exc:
             raise UserError(f"{data}: the least-squares problem cannot be solved with these samples ({exc}); "
                             f"check the units and the magnitudes") from None
@@ -108,7 +110,8 @@ def run(args) -> int:
     if args.plot:
         from ..drawing import write_png
         from ..identification.plotting import fit_figure
-        figure = fit_figure(fit, robot.joint_names, robot.name)
+        from ..identification.plotting import joint_units
+        figure = fit_figure(fit, robot.joint_names, robot.name, joint_units(robot))
         write_output(args.plot, "identify", lambda tmp: write_png(figure, tmp), force=args.force, option="--plot")
     if args.json:
         out = {"robot": robot.name, **fit.as_dict(), "joints": robot.joint_names,
@@ -120,11 +123,11 @@ def run(args) -> int:
         if args.plot:
             out["plot"] = args.plot
         print_json(out, "the identified parameters")
-        return 0
-    print(report(robot, fit, samples))
+    else:
+        print(report(robot, fit, samples))
     for what, path in (("identified robot", args.out), ("plot", args.plot)):
         if path:
-            print(f"wrote {path} ({what})")
+            wrote(path, what)
     return 0
 
 

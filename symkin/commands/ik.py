@@ -55,8 +55,6 @@ def add_args(p):
                    help="a joint given rather than solved (repeatable; e.g. q7 of a 7-DoF arm)")
     p.add_argument("--within-limits", action="store_true", help="--all: only the solutions within the joint limits")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--verbose", action="store_true",
-                   help="print what the solver libraries (CasADi, IPOPT) reported, on stderr")
 
 
 def target_pose(robot, args):
@@ -141,7 +139,7 @@ def run(args) -> int:
                     free=free or None, mask=args.mask)
     except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
         raise UserError(str(exc).splitlines()[0]) from None
-    report_messages(res.messages, args.verbose)
+    report_messages(res.messages)
     if args.json:
         print_json(res.as_dict(robot.name), "the IK result")
     else:
@@ -206,11 +204,12 @@ def run_targets(robot, args) -> int:
     return 0 if res.success else 1
 
 
-def report_messages(lines, verbose: bool):
-    """The solver libraries' output: all of it with ``--verbose``, else one summary line."""
-    if not lines:
+def report_messages(lines):
+    """The solver libraries' output: all of it with ``--verbose``, else one summary line (none with ``--quiet``)."""
+    from .verbosity import quiet, verbose
+    if not lines or quiet():
         return
-    if verbose:
+    if verbose():
         for line in lines:
             print(f"solver: {line}", file=sys.stderr)
     else:

@@ -3,7 +3,6 @@ written); an existing file is never replaced."""
 from __future__ import annotations
 
 import os
-import sys
 
 from ..errors import UserError
 from .options import check_output_file, write_output
@@ -27,5 +26,6 @@ def run(args) -> int:
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)
     write_output(path, "init", write, option="SPEC.yaml")
-    print(f"wrote {path}", file=sys.stderr)
+    from .verbosity import wrote
+    wrote(path)
     return 0

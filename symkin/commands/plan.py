@@ -13,6 +13,7 @@ import numpy as np
 
 from ..errors import UserError
 from ..limits import MAX_ANGLE, MAX_INTERVALS, MAX_PERIOD, MAX_POSITION, MAX_SUBSTEPS
+from .verbosity import say, wrote
 from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot,
                       number_option, parse_numbers, print_json, write_output)
 
@@ -48,7 +49,6 @@ def add_args(p):
     p.add_argument("--plot", metavar="traj.png", help="plot q, qd, tau against t with the limits")
     p.add_argument("--force", action="store_true",
                    help="replace the --out/--plot files even if symkin did not write them")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print one JSON object (with the samples)")
 
 
@@ -66,10 +66,14 @@ def _goal_pose(text):
     return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
 
 
-def _progress(quiet):
-    if quiet:
-        return None
+def _progress():
+    """IPOPT's iterations: every one on its own line with --verbose; on a terminal one line rewritten
+    in place; otherwise none (the summary line says how many there were)."""
+    from .verbosity import quiet, verbose
     tty = sys.stderr.isatty()
+    if quiet() or not (tty or verbose()):
+        return None
+    tty = tty and not verbose()
 
     def report(k, cost, defect):
         line = f"plan: IPOPT iteration {k:4d}  cost {cost:.6g}  max defect {defect:.2e}"
@@ -90,7 +94,7 @@ def run(args) -> int:
     options = {"start": "from", "goal": "to", "from_qd": "from-qd", "to_qd": "to-qd"}
     numbers = {k: parse_numbers(getattr(args, k), option) for k, option in options.items()}
     pose = None if args.pose is None else _goal_pose(args.pose)
-    report = _progress(args.quiet)
+    report = _progress()
     try:
         traj = plan(robot, numbers["start"], numbers["goal"], pose=pose, duration=args.duration,
                     min_time=args.min_time, intervals=args.intervals, start_qd=numbers["from_qd"],
@@ -109,8 +113,7 @@ def run(args) -> int:
     if report and sys.stderr.isatty():
         print(file=sys.stderr)
     verdict = "solved" if traj.success else "NOT solved"
-    print(f"plan: {verdict} in {traj.iterations} IPOPT iterations ({traj.time_s:.2f} s): {traj.status}",
-          file=sys.stderr)
+    say(f"plan: {verdict} in {traj.iterations} IPOPT iterations ({traj.time_s:.2f} s): {traj.status}")
     if traj.success:
         if args.out:
             text = traj.csv_text()
@@ -119,10 +122,12 @@ def run(args) -> int:
                 with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
                     fh.write(text)
             write_output(args.out, "plan", write_csv, force=args.force)
+            wrote(args.out, "the trajectory")
         if args.plot:
             write_output(args.plot, "plan", traj.plot, force=args.force, option="--plot")
+            wrote(args.plot, "the plot")
     elif args.out or args.plot:
-        print("plan: no file written (the problem was not solved)", file=sys.stderr)
+        say("plan: no file written (the problem was not solved)")
     if args.json:
         print_json(traj.as_dict(), "the planned trajectory")
     else:
@@ -136,6 +141,4 @@ def run(args) -> int:
         print(f"peak |tau|: {np.array2string(peak, precision=3, separator=', ')} N m"
               + ("" if np.all(np.isnan(used)) else f" ({np.nanmax(used) * 100:.0f} % of the tightest limit)"))
         print(f"iterations: {traj.iterations}, time: {traj.time_s:.3f} s, backend: {traj.backend}")
-        if args.out and traj.success:
-            print(f"wrote {args.out}")
     return 0 if traj.success else 1

@@ -55,5 +55,6 @@ def run(args) -> int:
         f"friction {friction[0]:g} qd + {friction[1]:g} sign(qd) on every joint"
     print(f"{robot.name}: {len(t)} samples of tau from symkin's model, {fr}, Gaussian noise sigma = "
           f"{args.noise:g} (seed {args.seed})", file=sys.stderr)
-    print(f"wrote {args.out}", file=sys.stderr)
+    from .verbosity import wrote
+    wrote(args.out)
     return 0

@@ -10,11 +10,13 @@ import time
 class Progress:
     """``with progress("M(q)"): ...`` writes ``deriving M(q) …`` once the block has run for
     ``threshold`` seconds and completes the line with its time (``… 4.1 s``) when it ends; a quicker
-    block writes nothing. Never writes to stdout."""
+    block writes nothing; ``threshold <= 0`` writes the line of every block, at its start. ``prefix``
+    replaces ``deriving `` (other commands: ``excite: optimising …``). Never writes to stdout."""
 
-    def __init__(self, stream=None, threshold: float = 1.0):
+    def __init__(self, stream=None, threshold: float = 1.0, prefix: str = "deriving "):
         self.stream = stream if stream is not None else sys.stderr
         self.threshold = threshold
+        self.prefix = prefix
 
     @contextlib.contextmanager
     def __call__(self, title):
@@ -24,14 +26,17 @@ class Progress:
         def start():
             with lock:
                 if not state["done"]:
-                    self.stream.write(f"deriving {title} …")
+                    self.stream.write(f"{self.prefix}{title} …")
                     self.stream.flush()
                     state["started"] = True
 
         timer = threading.Timer(self.threshold, start)
         timer.daemon = True
         t0 = time.perf_counter()
-        timer.start()
+        if self.threshold <= 0:
+            start()
+        else:
+            timer.start()
         try:
             yield
         finally:
