@@ -33,7 +33,7 @@ def configuration(robot, q, name="q"):
     if not robot.multi_dof:
         size = np.asarray(q, dtype=float).size
         if size != robot.n and len(robot.tips) > 1:
-            from .io.tips import length_hint
+            from .suggest import length_hint
             hint = length_hint(robot, size)
             return vector(q, robot.n, name, f"the robot has {robot.n} joints{hint}" if hint else None)
         return vector(q, robot.n, name)

@@ -49,7 +49,10 @@ class NumericFunction:
 
     ``fn(q, ...)`` returns a fresh array: 2-D for matrix quantities (fk, jacobian, M, C, ...,
     even when a dimension is 1), 1-D for vector quantities (g, tau, qdd, statics), a float for
-    scalars. Not re-entrant: one call at a time per object.
+    scalars. A batch -- an input of shape ``(N, size)``, e.g. ``N`` configurations ``(N, n)`` --
+    returns the ``N`` results stacked on a leading axis (``(N, 4, 4)`` for fk, ``(N, n)`` for tau,
+    ``(N,)`` for a scalar); inputs given once (a single vector) are used for every row. Not
+    re-entrant: one call at a time per object.
     """
 
     def __init__(self, f: ca.Function, matrix: bool = True):
@@ -74,6 +77,22 @@ class NumericFunction:
         import numpy as np
         if len(args) != len(self._args):
             raise TypeError(f"{self.function.name()} takes {len(self._args)} arguments, got {len(args)}")
+        arrays = [np.asarray(x, dtype=float) for x in args]
+        rows = {a.shape[0] for a, size in zip(arrays, self._sizes) if a.ndim == 2 and a.size != size
+                and a.shape[1] == size}
+        if not rows:
+            return self._one(arrays)
+        if len(rows) > 1:
+            raise ValueError(f"{self.function.name()}: batched inputs of different lengths {sorted(rows)}")
+        n_rows = rows.pop()
+        batched = [a.ndim == 2 and a.size != size and a.shape[1] == size for a, size in zip(arrays, self._sizes)]
+        results = [self._one([a[i] if b else a for a, b in zip(arrays, batched)]) for i in range(n_rows)]
+        if isinstance(results[0], tuple) if results else False:
+            return tuple(np.stack([r[k] for r in results]) for k in range(len(results[0])))
+        return np.stack([np.asarray(r, dtype=float) for r in results]) if results else np.zeros((0,))
+
+    def _one(self, args):
+        import numpy as np
         for a, x, size in zip(self._args, args, self._sizes):
             x = np.asarray(x, dtype=float)
             if x.size != size:
@@ -93,8 +112,12 @@ class NumericFunction:
         return results[0] if len(results) == 1 else tuple(results)
 
 
-def numeric(robot, quantity: str, **opts) -> NumericFunction:
-    """The fast NumPy callable of ``robot.function(quantity, **opts)`` (cached)."""
+def numeric(robot, quantity: str, deg: bool = False, **opts):
+    """The fast NumPy callable of ``robot.function(quantity, **opts)`` (cached): NumPy in, NumPy out,
+    one state or a batch (:class:`NumericFunction`). ``deg=True``: the callable reads the revolute
+    entries of ``q`` (its first input) in degrees (prismatic entries stay metres; results stay SI)."""
+    if deg:
+        return DegreesFunction(robot, quantity, numeric(robot, quantity, **opts))
     if opts.get("link", 0) is None:
         del opts["link"]
     key = ("numeric", quantity, tuple(sorted(opts.items())))
@@ -102,3 +125,25 @@ def numeric(robot, quantity: str, **opts) -> NumericFunction:
         robot.memo[key] = NumericFunction(function(robot, quantity, **opts),
                                           matrix=not QUANTITIES[quantity].vector)
     return robot.memo[key]
+
+
+class DegreesFunction:
+    """A :class:`NumericFunction` whose first input ``q`` has its revolute entries in degrees."""
+
+    def __init__(self, robot, quantity, fn):
+        import numpy as np
+        from .units import revolute_mask
+        if QUANTITIES[quantity].inputs[:1] != ("q",):
+            raise ValueError(f"deg=True converts q; {quantity} does not take q first")
+        if robot.multi_dof:
+            raise ValueError("deg=True is for robots of 1-DoF joints (a free-flyer's q holds a quaternion)")
+        self.function = fn.function
+        self._fn = fn
+        self._mask = np.array(revolute_mask(robot), dtype=bool)
+
+    def __call__(self, q, *rest):
+        import numpy as np
+        q = np.array(q, dtype=float)
+        if q.shape[-1:] == self._mask.shape:
+            q[..., self._mask] = np.radians(q[..., self._mask])
+        return self._fn(q, *rest)

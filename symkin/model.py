@@ -328,7 +328,7 @@ class RobotModel:
         """The named frame ``name``; ``None`` means the single tip (an error listing the tips if several)."""
         if name is None:
             if len(self.tips) != 1:
-                from .io.tips import suggest_tool
+                from .suggest import suggest_tool
                 best, why = suggest_tool(self)
                 hint = f"; the tool frame is probably {best!r} ({why})" if best else ""
                 raise ValueError(f"{self.name} has {len(self.tips)} tips ({', '.join(self.tips)}); "

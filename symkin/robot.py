@@ -287,9 +287,13 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
         ``tau``, ``qdd``, ``jacobian_dot``, ``analytic_jacobian``, ``manipulability``, ``frames``."""
         return functions.function(self, quantity, **opts)
 
-    def numeric(self, quantity, **opts):
-        """A fast NumPy callable of :meth:`function` (preallocated CasADi buffers, ~1 µs overhead)."""
-        return functions.numeric(self, quantity, **opts)
+    def numeric(self, quantity, deg=False, **opts):
+        """The numeric door: a fast NumPy callable of ``quantity`` (``robot.numeric("M")(q)``), NumPy in
+        and out, one state or a batch ``(N, n)`` stacked on a leading axis, ~1 µs overhead (preallocated
+        CasADi buffers); options as :meth:`function` (``frame=``, ``link=``, ``friction=``), ``deg=True``
+        for ``q`` in degrees. :meth:`function` is the CasADi door, :meth:`evaluate` the checked one-shot
+        call ``symkin eval`` runs."""
+        return functions.numeric(self, quantity, deg=deg, **opts)
 
     def jax(self, quantity, **opts):
         """The quantity as a JAX function (``robot.jax("tau")(q, qd, qdd)``): the array code of the
@@ -307,8 +311,11 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
                  params=None, friction=True, wrench=None, link=None, deg=False):
-        """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`. ``deg=True``: the
-        revolute entries of ``q`` are degrees (:mod:`symkin.units`)."""
+        """What ``symkin eval`` prints: one quantity at one state, every input checked (lengths,
+        finiteness, unit quaternions, parameters without a value) with an error message for the user,
+        plus the CLI's extras (``point=``, ``params=``); see :mod:`symkin.evaluate`. It calls
+        :meth:`numeric` (use that in loops: no checks, no lookups). ``deg=True``: the revolute entries
+        of ``q`` are degrees (:mod:`symkin.units`)."""
         if deg:
             from .units import to_radians
             q = to_radians(self, q)

@@ -396,7 +396,7 @@ def test_result_renders_in_jupyter():
 
 
 def test_progress_is_one_line_on_stderr_per_slow_section(capsys):
-    from symkin.report.progress import Progress
+    from symkin.commands.progress import Progress
     stream = io.StringIO()
     p = Progress(stream, threshold=0.05)
     with p("M(q)"):                       # a slow section: it ends only once its line has started

@@ -59,11 +59,11 @@ def detail(message: str) -> None:
 
 
 def progress(prefix: str = ""):
-    """The :class:`~symkin.report.progress.Progress` of this policy (``with step(title): ...``): a line
+    """The :class:`~symkin.commands.progress.Progress` of this policy (``with step(title): ...``): a line
     once a step runs past 1 s; with ``--verbose`` for every step; ``None`` with ``--quiet``."""
     if _level == QUIET:
         return None
-    from ..report.progress import Progress
+    from .progress import Progress
     return Progress(sys.stderr, threshold=0.0 if _level == VERBOSE else 1.0, prefix=prefix)
 
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from .tips import coordinate_tips, explain, suggest_tool
+from ..suggest import coordinate_tips, explain, suggest_tool
 
 
 def _num(x):

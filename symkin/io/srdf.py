@@ -139,19 +139,20 @@ def configuration_from_state(robot, values: dict, name: str, quiet: bool = False
     """The configuration (nq entries) of a group state ``{joint: value}``: coordinates it names take
     its value, the others their neutral value (0 clipped into the limits; a multi-DoF joint its
     identity); joints it names that are not coordinates of this model are a warning (unless ``quiet``)."""
-    from ..floating import _segments
     q = [float(x) for x in robot.neutral()]
     named = set()
-    for j, sq, _ in _segments(robot):
+    at = 0
+    for j in robot.coordinates:
+        start, at = at, at + j.nq
         if j.multi_dof:
             continue
         if j.name in values:
-            q[sq.start] = float(values[j.name])
+            q[start] = float(values[j.name])
             named.add(j.name)
         else:
             lo = -math.inf if j.lower is None else float(j.lower)
             hi = math.inf if j.upper is None else float(j.upper)
-            q[sq.start] = min(max(0.0, lo), hi)
+            q[start] = min(max(0.0, lo), hi)
     others = [n for n in values if n not in named]
     if others and not quiet:
         why = []

@@ -6,8 +6,7 @@
   constants of :mod:`.constants` and the line breaking of :mod:`.layout`;
 * :mod:`.document` -- the document model (headings, paragraphs, equations, tables);
 * one renderer per format: :mod:`.text`, :mod:`.latex`, :mod:`.markdown`, :mod:`.json_out`, and
-  :func:`render` (:mod:`.formats`) to pick one by name; :mod:`.pdf` runs pdflatex on the LaTeX;
-* :mod:`.progress` -- the ``deriving M(q) … 4.1 s`` lines on stderr.
+  :func:`render` (:mod:`.formats`) to pick one by name; :mod:`.pdf` runs pdflatex on the LaTeX.
 
 Every expression is printed by :mod:`symkin.printing` (notation, printers, the simplification
 pipeline); this package only arranges them.

@@ -1,4 +1,5 @@
-"""Progress of ``symkin derive`` on stderr: one line per section that takes more than a second."""
+"""Progress lines on stderr (``deriving M(q) … 4.1 s``, ``excite: optimising … 10.7 s``): one line per step that
+takes more than a second, or every step (``--verbose``, :mod:`symkin.commands.verbosity`)."""
 from __future__ import annotations
 
 import contextlib
