@@ -187,12 +187,15 @@ def _dynamics(robot, states):
     lagrange = n <= MAX_LAGRANGE_CHECK_JOINTS          # its graph grows as n^4 (symkin.limits)
     tau_lagrange = robot.numeric("tau", friction=False, method="lagrange") if lagrange else None
     sym, ratio, sk, cqd, energy, inv, lag = [], [], [], [], [], [], []
+    weakest = None
     for qv, qdv, qddv, tauv in states:
         M = np.array(fM(qv))
         scale = max(1.0, np.abs(M).max())
         sym.append(np.abs(M - M.T).max() / scale)
-        ev = np.linalg.eigvalsh((M + M.T) / 2)
+        ev, vecs = np.linalg.eigh((M + M.T) / 2)
         ratio.append(ev[0] / max(ev[-1], 1e-300))
+        if ratio[-1] <= min(ratio):
+            weakest = np.abs(vecs[:, 0])            # the direction M hardly resists, at the worst state
         S = np.array(skew(qv, qdv))
         sk.append(np.abs(S + S.T).max() / max(1.0, np.abs(S).max()))
         cqd.append(_rel(np.array(fC(qv, qdv)) @ qdv, tau_rigid(qv, qdv, np.zeros(n)) - np.array(fg(qv)).ravel()))
@@ -203,8 +206,15 @@ def _dynamics(robot, states):
         if lagrange:
             lag.append(_rel(tau_lagrange(qv, qdv, qddv), tau_rigid(qv, qdv, qddv)))
     margin = float(np.min(ratio))
-    spd = Check("M positive definite (λ_min / λ_max)", bool(margin > PD_TOL), margin, PD_TOL, ">",
-                "" if margin > PD_TOL else "M is singular or indefinite: a joint that moves no mass or inertia?",
+    hint = ""
+    if not margin > PD_TOL and weakest is not None and np.all(np.isfinite(weakest)):
+        names = [robot.joint_names[i] for i in np.flatnonzero(weakest >= 0.5 * weakest.max())]
+        hint = (f"M is singular or indefinite along joint{'s' if len(names) > 1 else ''} {', '.join(names)}: "
+                f"{'they move' if len(names) > 1 else 'it moves'} no mass or inertia (a massless link, or "
+                f"a link whose inertia is zero about the joint axis)?")
+    if not margin > PD_TOL and not hint:
+        hint = "M is singular or indefinite: a joint that moves no mass or inertia?"
+    spd = Check("M positive definite (λ_min / λ_max)", bool(margin > PD_TOL), margin, PD_TOL, ">", hint,
                 id="mass_positive_definite")
     el_name = "Euler–Lagrange τ = Newton–Euler τ"
     if lagrange:

@@ -68,6 +68,7 @@ def test_a_joint_that_moves_nothing_makes_M_singular(tmp_path, capsys):
     assert rc == 1 and "checks FAILED" in out
     line = next(l for l in out.splitlines() if "positive definite" in l)
     assert "FAILED" in line and "moves no mass" in line
+    assert "along joint q2:" in line                    # the joint whose link is the point on its axis
     for ok in ("R Rᵀ", "M = Mᵀ", "Ṁ − 2C", "Euler–Lagrange"):     # what does not need M⁻¹ still holds
         assert next(l for l in out.splitlines() if ok in l).endswith("ok")
     rc, out, _ = run(capsys, "check", _spec(tmp_path, ", " + ROD, ", " + ROD))

@@ -14,13 +14,14 @@ import numpy as np
 from ..errors import UserError
 from ..limits import MAX_ANGLE, MAX_INTERVALS, MAX_PERIOD, MAX_POSITION, MAX_SUBSTEPS
 from .verbosity import say, wrote
-from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot,
+from .options import (add_robot_args, apply_params, check_output_file, configuration_option, integer_option, load_robot,
                       number_option, parse_numbers, print_json, write_output)
 
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("--from", dest="start", required=True, metavar="Q0", help="start configuration (at rest)")
+    p.add_argument("--from", dest="start", required=True, metavar="Q0",
+                   help="start configuration (at rest): numbers, or a named configuration (SRDF group state)")
     p.add_argument("--to", dest="goal", metavar="Q1",
                    help="goal configuration (at rest); with --pose, the seed of the goal's IK")
     p.add_argument("--pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
@@ -92,7 +93,8 @@ def run(args) -> int:
     if args.goal is None and args.pose is None:
         raise UserError("give the goal: --to Q1 or --pose X,Y,Z,ROLL,PITCH,YAW")
     options = {"start": "from", "goal": "to", "from_qd": "from-qd", "to_qd": "to-qd"}
-    numbers = {k: parse_numbers(getattr(args, k), option) for k, option in options.items()}
+    numbers = {k: (configuration_option(robot, getattr(args, k), f"--{option}") if k in ("start", "goal")
+                   else parse_numbers(getattr(args, k), option)) for k, option in options.items()}
     pose = None if args.pose is None else _goal_pose(args.pose)
     report = _progress()
     try:
