@@ -107,7 +107,8 @@ def test_derive_budget_must_be_finite_and_bounded(capsys, budget):
 @pytest.mark.parametrize("title", ["$\\bad$", "\\bad", "$x^{$", "50%$"])
 def test_draw_titles_are_plain_text(capsys, tmp_path, title):
     pytest.importorskip("matplotlib")
-    rc, out, err = run(capsys, "draw", "planar2r", "--q", "0,0", "--out", str(tmp_path / "a.png"), "--title", title)
+    rc, out, err = run(capsys, "draw", "planar2r", "--q", "0,0", "--out", str(tmp_path / "a.png"), "--title", title,
+                       "--quiet")                                 # --quiet: no 'wrote' line; no warning either
     assert rc == 0 and err == "" and (tmp_path / "a.png").stat().st_size > 1000
 
 

@@ -2,8 +2,9 @@
 
 * stdout holds the result only (numbers, a report, JSON).
 * stderr, by default: ``wrote FILE`` for every file written, one progress line for a step that runs
-  past a second (``deriving M(q) … 4.1 s``, ``excite: optimising … 10.7 s``), one summary line of a
-  solver, warnings, errors.
+  past a second (``deriving M(q) … 4.1 s``, ``excite: optimising … 10.7 s``: on a terminal opened
+  after a second and closed with the time; in a log written whole when the step ends, and not at all
+  for a step that fails), one summary line of a solver, warnings, errors.
 * ``--quiet``: the result and the errors (and warnings) only: no ``wrote``, progress or summary lines.
 * ``--verbose``: also a progress line for every slow step however quick it was (opened when it
   starts, closed with its time), and the solver libraries' own output (IPOPT iterations, CasADi).
@@ -64,7 +65,8 @@ def progress(prefix: str = ""):
     if _level == QUIET:
         return None
     from .progress import Progress
-    return Progress(sys.stderr, threshold=0.0 if _level == VERBOSE else 1.0, prefix=prefix)
+    live = bool(getattr(sys.stderr, "isatty", lambda: False)())
+    return Progress(sys.stderr, threshold=0.0 if _level == VERBOSE else 1.0, prefix=prefix, live=live)
 
 
 @contextlib.contextmanager
