@@ -122,6 +122,10 @@ def test_named_configuration_on_a_reduced_model_warns_and_computes(capsys):
     rc, out, err = run(capsys, "eval", str(urdf(PANDA)), "fk", "--tip", "panda_hand_tcp", "--q", "default")
     assert rc == 0 and "[[" in out
     assert err.startswith("warning: ") and "panda_finger_joint1 (locked)" in err
+    import symkin                                           # the Python API: robot.configurations, robot.locked
+    arm = symkin.load(str(urdf(PANDA)), tip="panda_hand_tcp")
+    assert len(arm.configurations["default"]) == arm.nq == 7
+    assert arm.locked == {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
 
 
 def test_named_configuration_errors(capsys):
@@ -153,5 +157,7 @@ def test_info_of_a_builtin(capsys):
     assert d["nq"] == 6 and d["tips"] == ["tool"] and d["coordinates"] == [f"q{i}" for i in range(1, 7)]
     assert d["total_mass"] == pytest.approx(sum(j["mass"] for j in d["joints"]))
     assert "M" in d["quantities"] and "constraint" not in d["quantities"]
+    d = info(capsys, "planar2r")                          # masses through the spec's parameters m1, m2
+    assert [j["mass"] for j in d["joints"]] == [1.0, 0.8] and d["total_mass"] == pytest.approx(1.8)
     rc, _, err = run(capsys, "info", "pumma560")
     assert rc == 2 and "did you mean 'puma560'?" in one_error(err)

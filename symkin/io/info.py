@@ -13,10 +13,13 @@ import sympy as sp
 from ..suggest import coordinate_tips, explain, suggest_tool
 
 
-def _num(x):
-    """A float for a number, a string for a symbolic expression, ``None`` for ``None``."""
+def _num(x, values=None):
+    """A float for a number (after the parameters' ``values``), a string for a symbolic expression,
+    ``None`` for ``None``."""
     if x is None:
         return None
+    if values and isinstance(x, sp.Basic):
+        x = x.subs(values)
     try:
         return float(x)
     except (TypeError, ValueError):
@@ -31,6 +34,7 @@ def describe(robot, source: str, default_tips: bool | None = None, warnings=()) 
     """The facts of ``robot`` (loaded from ``source``) as a dict of JSON values."""
     from ..quantities import QUANTITIES, evaluable
     on = coordinate_tips(robot)
+    values = robot.parameter_values
     joints = []
     moved = {}
     for lk in robot.links:
@@ -39,13 +43,12 @@ def describe(robot, source: str, default_tips: bool | None = None, warnings=()) 
         row = {"name": j.name, "type": j.type.value, "role": "mimic" if j.mimic is not None else "coordinate",
                "parent": _parent(robot, j), "link": j.link_name or moved.get(i), "lower": _num(j.lower), "upper": _num(j.upper),
                "velocity_limit": _num(j.velocity_limit), "effort_limit": _num(j.effort_limit),
-               "mass": _num(j.link.mass), "tips": on.get(j.name, []), "nq": j.nq, "nv": j.nv}
+               "mass": _num(j.link.mass, values), "tips": on.get(j.name, []), "nq": j.nq, "nv": j.nv}
         if j.mimic is not None:
             row["mimic"] = {"master": robot.joints[j.mimic.master].name, "multiplier": _num(j.mimic.multiplier),
                             "offset": _num(j.mimic.offset)}
         joints.append(row)
-    masses = [j.link.mass for j in robot.joints]
-    total = sp.nsimplify(0) + sum(masses, sp.Integer(0))
+    total = sum((sp.sympify(j.link.mass) for j in robot.joints), sp.Integer(0))
     constrained = bool(robot.constraints)
     quantities = [n for n in evaluable()
                   if constrained or not QUANTITIES[n].build.__module__.startswith("symkin.constraints")]
@@ -68,7 +71,7 @@ def describe(robot, source: str, default_tips: bool | None = None, warnings=()) 
         "frames": frames,
         "tips": list(robot.tips), "default_tips": default_tips,
         "tool": tool, "tool_reason": reason, "tips_explained": explain(robot, default_tips),
-        "total_mass": _num(total),
+        "total_mass": _num(total, values),
         "configurations": {k: [float(x) for x in v] for k, v in robot.configurations.items()},
         "srdf": None if sem is None else {"path": sem.path, "groups": groups,
                                           "end_effectors": [{"name": n, "parent_link": p, "group": g}
@@ -91,7 +94,7 @@ def _range(lo, hi, unit) -> str:
 def text(info: dict) -> str:
     """``describe``'s dict as the report ``symkin info`` prints."""
     lines = [f"{info['robot']} ({info['convention']}, from {info['source']})",
-             f"  nq = {info['nq']} configuration entries, nv = {info['nv']} velocities; n = {info['n']} joints "
+             f"  nq = {info['nq']} configuration entries, nv = {info['nv']} velocities; {len(info['joints'])} joints "
              f"({len(info['coordinates'])} coordinates, {len(info['mimic'])} mimic)"
              + ("; floating base" if info["floating"] else ""),
              f"  base: {info['base']} (the world frame); gravity {info['gravity']}"]
