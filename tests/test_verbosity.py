@@ -13,7 +13,7 @@ from symkin.cli import main
 
 
 @pytest.mark.parametrize("argv", [
-    ["derive", "planar2r", "--section", "M", "--out", "{d}/M.md"],
+    ["derive", "planar2r", "--fk", "--out", "{d}/fk.md"],
     ["init", "{d}/arm.yaml"],
     ["eval", "planar2r", "M", "--q", "0.1,0.2"],
 ])
@@ -30,8 +30,8 @@ def test_quiet_success_prints_nothing_on_stderr(capsys, tmp_path, argv):
 
 
 def test_verbose_prints_a_progress_line_per_step(capsys, tmp_path):
-    rc, out, err = run(capsys, "derive", "planar2r", "--section", "M,g", "--verbose")
-    assert rc == 0 and "M" in out
+    rc, out, err = run(capsys, "derive", "planar2r", "--fk", "--verbose")
+    assert rc == 0 and "T" in out
     lines = err.splitlines()
     assert any(ln.startswith("deriving ") and ln.endswith(" s") for ln in lines), err
     rc, out, err = run(capsys, "excite", "planar2r", "--out", str(tmp_path / "e.csv"), "--starts", "1",
