@@ -15,7 +15,8 @@ import sys
 import numpy as np
 
 from ..errors import UserError
-from .options import add_robot_args, check_finite_option, check_finite_result, load_robot, parse_numbers, print_json
+from .options import (add_robot_args, check_finite_option, check_finite_result, configuration_option, load_robot,
+                      parse_numbers, print_json)
 
 #: the longest --time-budget accepted [s]
 MAX_TIME_BUDGET = 3600.0
@@ -55,8 +56,6 @@ def add_args(p):
                    help="a joint given rather than solved (repeatable; e.g. q7 of a 7-DoF arm)")
     p.add_argument("--within-limits", action="store_true", help="--all: only the solutions within the joint limits")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--verbose", action="store_true",
-                   help="print what the solver libraries (CasADi, IPOPT) reported, on stderr")
 
 
 def target_pose(robot, args):
@@ -72,8 +71,7 @@ def target_pose(robot, args):
         if getattr(args, "degrees", False):
             v = v[:3] + [float(np.radians(a)) for a in v[3:]]
         return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
-    from ..units import joint_positions
-    q = vector(joint_positions(robot, parse_numbers(args.target_q, "target-q"), "--target-q",
+    q = vector(configuration_option(robot, args.target_q, "--target-q",
                                getattr(args, "degrees", False)), robot.n, "target-q")
     return np.array(robot.function("fk")(q), dtype=float)
 
@@ -131,8 +129,7 @@ def run(args) -> int:
         raise UserError("--within-limits goes with --all")
     if free and args.method != "analytic":
         raise UserError("--free goes with --all or --method analytic (the closed form)")
-    from ..units import joint_positions
-    q0 = None if args.q0 is None else vector(joint_positions(robot, parse_numbers(args.q0, "q0"), "--q0", args.degrees),
+    q0 = None if args.q0 is None else vector(configuration_option(robot, args.q0, "--q0", args.degrees),
                                              robot.n, "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     check_finite_option(args.time_budget, "--time-budget", low=0, high=MAX_TIME_BUDGET, low_open=True)
@@ -144,7 +141,7 @@ def run(args) -> int:
                     free=free or None, mask=args.mask)
     except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
         raise UserError(str(exc).splitlines()[0]) from None
-    report_messages(res.messages, args.verbose)
+    report_messages(res.messages)
     if args.json:
         print_json(res.as_dict(robot.name), "the IK result")
     else:
@@ -213,11 +210,12 @@ def run_targets(robot, args) -> int:
     return 0 if res.success else 1
 
 
-def report_messages(lines, verbose: bool):
-    """The solver libraries' output: all of it with ``--verbose``, else one summary line."""
-    if not lines:
+def report_messages(lines):
+    """The solver libraries' output: all of it with ``--verbose``, else one summary line (none with ``--quiet``)."""
+    from .verbosity import quiet, verbose
+    if not lines or quiet():
         return
-    if verbose:
+    if verbose():
         for line in lines:
             print(f"solver: {line}", file=sys.stderr)
     else:
