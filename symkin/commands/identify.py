@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import UserError
 from ..limits import MAX_REGRESSOR_ENTRIES
+from .verbosity import step, wrote
 from .options import (add_robot_args, apply_params, check_output_file, load_robot, number_option, print_json,
                       write_output)
 
@@ -93,8 +94,9 @@ def run(args) -> int:
                             f"{MAX_REGRESSOR_ENTRIES:.0e} entries; subsample the file, or stream it with "
                             f"--chunk-rows (docs/cli.md, 'Bounds')")
         try:
-            fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
-                           standard=bool(args.out))
+            with step(f"identify: {method} fit of {samples.N} samples of {robot.n} joints"):
+                fit = identify(robot, samples, method, friction=not args.no_friction, rotor=not args.no_rotor,
+                               standard=bool(args.out))
         except np.linalg.LinAlgError as exc:
             raise UserError(f"{data}: the least-squares problem cannot be solved with these samples ({exc}); "
                             f"check the units and the magnitudes") from None
@@ -113,7 +115,8 @@ def run(args) -> int:
     if args.plot:
         from ..drawing import write_png
         from ..identification.plotting import fit_figure
-        figure = fit_figure(fit, row_names(robot), robot.name)
+        from ..identification.plotting import joint_units
+        figure = fit_figure(fit, row_names(robot), robot.name, row_units(robot, joint_units(robot)))
         write_output(args.plot, "identify", lambda tmp: write_png(figure, tmp), force=args.force, option="--plot")
     if args.json:
         out = {"robot": robot.name, **fit.as_dict(), "joints": row_names(robot),
@@ -125,11 +128,11 @@ def run(args) -> int:
         if args.plot:
             out["plot"] = args.plot
         print_json(out, "the identified parameters")
-        return 0
-    print(report(robot, fit, samples))
+    else:
+        print(report(robot, fit, samples))
     for what, path in (("identified robot", args.out), ("plot", args.plot)):
         if path:
-            print(f"wrote {path} ({what})")
+            wrote(path, what)
     return 0
 
 
@@ -139,6 +142,21 @@ def row_names(robot) -> list:
     from ..joints import V_LABELS
     return [nm for j in robot.coordinates
             for nm in ([f"{j.name}_{lb}" for lb in V_LABELS[j.type]] if j.multi_dof else [j.name])]
+
+
+def row_units(robot, units) -> list:
+    """``units`` (one per coordinate joint) spread over the rows of ``tau``: ``N`` for the base force
+    rows of a free-flyer, ``N m`` for its torque rows (``N m`` for the rows of other multi-DoF joints)."""
+    from ..model import JointType
+    out = []
+    for j, u in zip(robot.coordinates, units):
+        if j.type is JointType.FREE:
+            out += ["N"] * 3 + ["N m"] * 3
+        elif j.multi_dof:
+            out += (["N", "N", "N m"] if j.type is JointType.PLANAR else ["N m"] * j.nv)
+        else:
+            out.append(u)
+    return out
 
 
 def _finite(fit) -> bool:
