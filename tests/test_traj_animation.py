@@ -57,9 +57,9 @@ def test_traj_cli_then_gif(tmp_path, capsys):
     last = [float(x) for x in rows[-1]]
     assert last[0] == 1.5 and np.allclose(last[1:3], [np.pi / 2, -np.pi / 4]) and np.allclose(last[3:5], 0)
     gif = tmp_path / "arm.gif"
-    rc, stdout, _ = run(capsys, "draw", "planar2r", "--trajectory", str(out), "--out", str(gif), "--size", "160x120",
-                        "--labels")
-    assert rc == 0 and "6 frames" in stdout
+    rc, _, err = run(capsys, "draw", "planar2r", "--trajectory", str(out), "--out", str(gif), "--size", "160x120",
+                     "--labels")
+    assert rc == 0 and "6 frames" in err
     with Image.open(gif) as im:
         assert im.format == "GIF" and im.n_frames == 6 and im.size == (160, 120)
     rc, _, _ = run(capsys, "draw", "planar2r", "--trajectory", str(out), "--out", str(gif), "--size", "160x120",

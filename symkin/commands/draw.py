@@ -5,8 +5,9 @@ from __future__ import annotations
 import re
 
 from ..errors import UserError, brief
-from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot, parse_numbers,
-                      write_output)
+from .verbosity import wrote
+from .options import (add_robot_args, apply_params, check_output_file, configuration_option, integer_option,
+                      load_robot, parse_numbers, write_output)
 
 #: the longest --title accepted, the most --frames
 MAX_TITLE = 200
@@ -89,8 +90,7 @@ def run(args) -> int:
         from ..identification.simulate import read_trajectory
         t, qs, _, _ = read_trajectory(args.trajectory, robot.n)
     else:
-        from ..units import joint_positions
-        q = vector(joint_positions(robot, parse_numbers(args.q, "q"), "--q", args.degrees), robot.n, "q")
+        q = vector(configuration_option(robot, args.q, "--q", args.degrees), robot.n, "q")
     try:
         import matplotlib  # noqa: F401
         if animated:
@@ -106,7 +106,7 @@ def run(args) -> int:
                 max_frames=args.frames)), force=args.force)
         except ValueError as exc:
             raise UserError(str(exc)) from None
-        print(f"wrote {args.out} ({size[0]}x{size[1]}, {count[0]} frames)")
+        wrote(args.out, f"{size[0]}x{size[1]}, {count[0]} frames")
         return 0
     try:
         fig = drawing.draw(robot, q, ellipsoid=args.ellipsoid, size=size, title=args.title, labels=args.labels,
@@ -115,5 +115,5 @@ def run(args) -> int:
         raise UserError(str(exc)) from None
     # an existing file only when it is an earlier `symkin draw` output (or with --force)
     write_output(args.out, "draw", lambda tmp: drawing.write_png(fig, tmp), force=args.force)
-    print(f"wrote {args.out} ({size[0]}x{size[1]})")
+    wrote(args.out, f"{size[0]}x{size[1]}")
     return 0

@@ -15,7 +15,8 @@ import sys
 import numpy as np
 
 from ..errors import UserError
-from .options import add_robot_args, check_finite_option, load_robot, parse_numbers, print_json
+from .options import (add_robot_args, check_finite_option, check_finite_result, configuration_option, load_robot,
+                      parse_numbers, print_json)
 
 #: the longest --time-budget accepted [s]
 MAX_TIME_BUDGET = 3600.0
@@ -55,8 +56,6 @@ def add_args(p):
                    help="a joint given rather than solved (repeatable; e.g. q7 of a 7-DoF arm)")
     p.add_argument("--within-limits", action="store_true", help="--all: only the solutions within the joint limits")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--verbose", action="store_true",
-                   help="print what the solver libraries (CasADi, IPOPT) reported, on stderr")
 
 
 def target_pose(robot, args):
@@ -72,8 +71,7 @@ def target_pose(robot, args):
         if getattr(args, "degrees", False):
             v = v[:3] + [float(np.radians(a)) for a in v[3:]]
         return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
-    from ..units import joint_positions
-    q = vector(joint_positions(robot, parse_numbers(args.target_q, "target-q"), "--target-q",
+    q = vector(configuration_option(robot, args.target_q, "--target-q",
                                getattr(args, "degrees", False)), robot.n, "target-q")
     return np.array(robot.function("fk")(q), dtype=float)
 
@@ -101,6 +99,7 @@ def run_all(robot, T, args, free) -> int:
     if args.json:
         print_json(res.as_dict(robot.name), "ik")
     else:
+        check_finite_result("ik", *res.solutions)
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(f"{res.count} solution(s) ({res.family}), {res.time_s * 1e3:.3f} ms")
             for q, inside, notes in zip(res.solutions, res.within_limits, res.notes):
@@ -130,8 +129,7 @@ def run(args) -> int:
         raise UserError("--within-limits goes with --all")
     if free and args.method != "analytic":
         raise UserError("--free goes with --all or --method analytic (the closed form)")
-    from ..units import joint_positions
-    q0 = None if args.q0 is None else vector(joint_positions(robot, parse_numbers(args.q0, "q0"), "--q0", args.degrees),
+    q0 = None if args.q0 is None else vector(configuration_option(robot, args.q0, "--q0", args.degrees),
                                              robot.n, "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     check_finite_option(args.time_budget, "--time-budget", low=0, high=MAX_TIME_BUDGET, low_open=True)
@@ -143,10 +141,11 @@ def run(args) -> int:
                     free=free or None, mask=args.mask)
     except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
         raise UserError(str(exc).splitlines()[0]) from None
-    report_messages(res.messages, args.verbose)
+    report_messages(res.messages)
     if args.json:
         print_json(res.as_dict(robot.name), "the IK result")
     else:
+        check_finite_result("the IK result", res.q, res.position_error, res.rotation_error)
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(f"success: {str(res.success).lower()}")
             print(f"q: {np.array2string(res.q, separator=', ')}")
@@ -192,12 +191,15 @@ def run_targets(robot, args) -> int:
     q0 = None if args.q0 is None else configuration(robot, parse_numbers(args.q0, "q0"), "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     try:
-        res = symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance)
-    except ValueError as exc:
+        with np.errstate(over="ignore", invalid="ignore"):      # an overflow: the result is checked below
+            res = symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance, backend=args.backend)
+    except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
         raise UserError(str(exc).splitlines()[0]) from None
     if args.json:
         print_json(res.as_dict(robot.name), "the IK result")
     else:
+        check_finite_result("the IK result", res.q, *(pe for pe, _ in res.errors.values()),
+                            *(re for _, re in res.errors.values() if re == re))     # NaN: no rotation asked
         with np.printoptions(precision=6, suppress=True, linewidth=120):
             print(f"success: {str(res.success).lower()}")
             print(f"q: {np.array2string(res.q, separator=', ')}")
@@ -208,11 +210,12 @@ def run_targets(robot, args) -> int:
     return 0 if res.success else 1
 
 
-def report_messages(lines, verbose: bool):
-    """The solver libraries' output: all of it with ``--verbose``, else one summary line."""
-    if not lines:
+def report_messages(lines):
+    """The solver libraries' output: all of it with ``--verbose``, else one summary line (none with ``--quiet``)."""
+    from .verbosity import quiet, verbose
+    if not lines or quiet():
         return
-    if verbose:
+    if verbose():
         for line in lines:
             print(f"solver: {line}", file=sys.stderr)
     else:

@@ -13,13 +13,15 @@ import numpy as np
 
 from ..errors import UserError
 from ..limits import MAX_ANGLE, MAX_INTERVALS, MAX_PERIOD, MAX_POSITION, MAX_SUBSTEPS
-from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot,
+from .verbosity import say, wrote
+from .options import (add_robot_args, apply_params, check_output_file, configuration_option, integer_option, load_robot,
                       number_option, parse_numbers, print_json, write_output)
 
 
 def add_args(p):
     add_robot_args(p)
-    p.add_argument("--from", dest="start", required=True, metavar="Q0", help="start configuration (at rest)")
+    p.add_argument("--from", dest="start", required=True, metavar="Q0",
+                   help="start configuration (at rest): numbers, or a named configuration (SRDF group state)")
     p.add_argument("--to", dest="goal", metavar="Q1",
                    help="goal configuration (at rest); with --pose, the seed of the goal's IK")
     p.add_argument("--pose", metavar="X,Y,Z,ROLL,PITCH,YAW",
@@ -48,7 +50,6 @@ def add_args(p):
     p.add_argument("--plot", metavar="traj.png", help="plot q, qd, tau against t with the limits")
     p.add_argument("--force", action="store_true",
                    help="replace the --out/--plot files even if symkin did not write them")
-    p.add_argument("--quiet", action="store_true", help="no progress on stderr")
     p.add_argument("--json", action="store_true", help="print one JSON object (with the samples)")
 
 
@@ -66,10 +67,14 @@ def _goal_pose(text):
     return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
 
 
-def _progress(quiet):
-    if quiet:
-        return None
+def _progress():
+    """IPOPT's iterations: every one on its own line with --verbose; on a terminal one line rewritten
+    in place; otherwise none (the summary line says how many there were)."""
+    from .verbosity import quiet, verbose
     tty = sys.stderr.isatty()
+    if quiet() or not (tty or verbose()):
+        return None
+    tty = tty and not verbose()
 
     def report(k, cost, defect):
         line = f"plan: IPOPT iteration {k:4d}  cost {cost:.6g}  max defect {defect:.2e}"
@@ -88,9 +93,10 @@ def run(args) -> int:
     if args.goal is None and args.pose is None:
         raise UserError("give the goal: --to Q1 or --pose X,Y,Z,ROLL,PITCH,YAW")
     options = {"start": "from", "goal": "to", "from_qd": "from-qd", "to_qd": "to-qd"}
-    numbers = {k: parse_numbers(getattr(args, k), option) for k, option in options.items()}
+    numbers = {k: (configuration_option(robot, getattr(args, k), f"--{option}") if k in ("start", "goal")
+                   else parse_numbers(getattr(args, k), option)) for k, option in options.items()}
     pose = None if args.pose is None else _goal_pose(args.pose)
-    report = _progress(args.quiet)
+    report = _progress()
     try:
         traj = plan(robot, numbers["start"], numbers["goal"], pose=pose, duration=args.duration,
                     min_time=args.min_time, intervals=args.intervals, start_qd=numbers["from_qd"],
@@ -109,8 +115,7 @@ def run(args) -> int:
     if report and sys.stderr.isatty():
         print(file=sys.stderr)
     verdict = "solved" if traj.success else "NOT solved"
-    print(f"plan: {verdict} in {traj.iterations} IPOPT iterations ({traj.time_s:.2f} s): {traj.status}",
-          file=sys.stderr)
+    say(f"plan: {verdict} in {traj.iterations} IPOPT iterations ({traj.time_s:.2f} s): {traj.status}")
     if traj.success:
         if args.out:
             text = traj.csv_text()
@@ -119,10 +124,12 @@ def run(args) -> int:
                 with open(tmp, "w", encoding="utf-8", newline="\n") as fh:
                     fh.write(text)
             write_output(args.out, "plan", write_csv, force=args.force)
+            wrote(args.out, "the trajectory")
         if args.plot:
             write_output(args.plot, "plan", traj.plot, force=args.force, option="--plot")
+            wrote(args.plot, "the plot")
     elif args.out or args.plot:
-        print("plan: no file written (the problem was not solved)", file=sys.stderr)
+        say("plan: no file written (the problem was not solved)")
     if args.json:
         print_json(traj.as_dict(), "the planned trajectory")
     else:
@@ -131,11 +138,15 @@ def run(args) -> int:
         with np.errstate(divide="ignore", invalid="ignore"):
             used = np.where(np.isfinite(eff), peak / eff, np.nan)
         print(f"success: {str(traj.success).lower()} ({traj.status})")
-        print(f"objective: minimum {traj.objective}; cost {traj.cost:.6g}")
-        print(f"duration: {traj.duration:.4f} s, {traj.intervals} intervals, {traj.intervals + 1} samples")
-        print(f"peak |tau|: {np.array2string(peak, precision=3, separator=', ')} N m"
-              + ("" if np.all(np.isnan(used)) else f" ({np.nanmax(used) * 100:.0f} % of the tightest limit)"))
+        finite = "not finite (the solver met an overflow)"
+        print(f"objective: minimum {traj.objective}; cost "
+              + (f"{traj.cost:.6g}" if np.isfinite(traj.cost) else finite))
+        print(f"duration: " + (f"{traj.duration:.4f} s" if np.isfinite(traj.duration) else finite)
+              + f", {traj.intervals} intervals, {traj.intervals + 1} samples")
+        if not np.all(np.isfinite(peak)):
+            print(f"peak |tau|: {finite}")
+        else:
+            print(f"peak |tau|: {np.array2string(peak, precision=3, separator=', ')} N m"
+                  + ("" if np.all(np.isnan(used)) else f" ({np.nanmax(used) * 100:.0f} % of the tightest limit)"))
         print(f"iterations: {traj.iterations}, time: {traj.time_s:.3f} s, backend: {traj.backend}")
-        if args.out and traj.success:
-            print(f"wrote {args.out}")
     return 0 if traj.success else 1

@@ -4,9 +4,8 @@ Toolbox's ``jtraj`` / ``trapezoidal``; :mod:`symkin.optimal_control.trajectories
 columns ``t, q_i, qd_i, qdd_i`` (what ``symkin draw --trajectory``, ``simulate`` and ``identify`` read)."""
 from __future__ import annotations
 
-import sys
-
 from ..errors import UserError
+from .verbosity import wrote
 from .options import (add_robot_args, apply_params, check_output_file, integer_option, load_robot, number_option,
                       parse_numbers, write_output)
 
@@ -66,7 +65,7 @@ def run(args) -> int:
                      option="--plot")
     for path in (args.out, args.plot):
         if path:
-            print(f"wrote {path}", file=sys.stderr)
+            wrote(path)
     return 0
 
 
