@@ -16,6 +16,11 @@ from symkin.report.derivation import Options, derive
 from symkin.report.kinematic_steps import FORCE, kinematic_steps
 
 
+def _zero(e):
+    """``e`` is 0 once its sums of angles are expanded (cheap, exact)."""
+    return sp.expand(sp.expand_trig(e)) == 0
+
+
 def test_planar2r_matches_spong(capsys):
     """Spong, Hutchinson & Vidyasagar (the two-link planar elbow of ch. 3 and 4): T_0^2 of the planar elbow, its Jacobian columns
     and τ = Jᵀ F in closed form, quoted here; and the printed worked solution shows them."""
@@ -26,13 +31,13 @@ def test_planar2r_matches_spong(capsys):
     c1, s1, c12, s12 = sp.cos(q1), sp.sin(q1), sp.cos(q1 + q2), sp.sin(q1 + q2)
     spong_T = sp.Matrix([[c12, -s12, 0, a1 * c1 + a2 * c12], [s12, c12, 0, a1 * s1 + a2 * s12],
                          [0, 0, 1, 0], [0, 0, 0, 1]])
-    assert sp.simplify(s.T[-1] - spong_T) == sp.zeros(4, 4)
+    assert all(_zero(x) for x in s.T[-1] - spong_T)
     spong_J = sp.Matrix([[-a1 * s1 - a2 * s12, -a2 * s12], [a1 * c1 + a2 * c12, a2 * c12],
                          [0, 0], [0, 0], [0, 0], [1, 1]])
-    assert sp.simplify(sp.Matrix.hstack(*s.columns) - spong_J) == sp.zeros(6, 2)
+    assert all(_zero(x) for x in sp.Matrix.hstack(*s.columns) - spong_J)
     fx, fy, nz = FORCE[0], FORCE[1], FORCE[5]
     spong_tau = [(-a1 * s1 - a2 * s12) * fx + (a1 * c1 + a2 * c12) * fy + nz, -a2 * s12 * fx + a2 * c12 * fy + nz]
-    assert all(sp.simplify(t - e) == 0 for t, e in zip(s.torque(), spong_tau))
+    assert all(_zero(t - e) for t, e in zip(s.torque(), spong_tau))
     rc, out, _ = run(capsys, "derive", "planar2r", "--section", "fk_steps,jacobian_steps,statics", "--quiet")
     assert rc == 0
     assert "T_0^2 = T_0^1 A_2 = " in out and "a_1 c_1 + a_2 c_12" in out
@@ -41,7 +46,7 @@ def test_planar2r_matches_spong(capsys):
     # the printed τ = Jᵀ F (JSON) is Spong's
     tau = json.loads(derive(r, ["statics"], Options()).json())["quantities"]["steps_statics"]
     names = {str(x): x for x in list(r.parameters) + list(r.q) + list(FORCE)}
-    assert all(sp.simplify(sp.sympify(t, locals=names) - e) == 0 for t, e in zip(tau, spong_tau))
+    assert all(_zero(sp.sympify(t, locals=names) - e) for t, e in zip(tau, spong_tau))
 
 
 @pytest.mark.parametrize("name", ["puma560", "stanford", "panda"])
