@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import importlib
 
-from . import compiled_ik as _compiled_ik_door
+from .inverse_kinematics import c_solver as _compiled_ik_door
 from .version import __version__
 
 

@@ -20,7 +20,7 @@ from .engines import SYMPY
 from .identification.methods import IdentificationMethods
 from .constraints.methods import ConstraintMethods
 from .model import RobotModel
-from .symbolic import tidy
+from .sympy_helpers import tidy
 from .physical import check_physical
 from .symbols import parameter_by_name, parameter_value, robot_symbols
 
@@ -122,8 +122,8 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def with_symbolic_inertia(self) -> "Robot":
         """A copy whose links' masses, centres of mass and inertias are symbols ``m1``, ``cx1``, ``Ixx1``, ...
-        valued as the spec (:mod:`symkin.symbolic_inertia`)."""
-        from .symbolic_inertia import with_symbolic_inertia
+        valued as the spec (:mod:`symkin.dynamics.symbolic_inertia`)."""
+        from .dynamics.symbolic_inertia import with_symbolic_inertia
         return with_symbolic_inertia(self)
 
     @property
@@ -163,7 +163,7 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
     # -------------------------------------------------------------- kinematics
     def _tidied(self, key, compute, simplify):
         """``compute()`` memoised under ``key``; with ``simplify`` its cheap tidy (expand + trigsimp
-        of entries small enough, :func:`symkin.symbolic.tidy`), memoised too."""
+        of entries small enough, :func:`symkin.sympy_helpers.tidy`), memoised too."""
         raw = self._memo(key, compute)
         if not simplify:
             return raw

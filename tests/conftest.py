@@ -2,7 +2,7 @@
 
 * Exports share their builds: ``SYMKIN_BUILD_CACHE`` points into pytest's cache (``.pytest_cache``),
   so an export whose sources, build command and compiler are those of an earlier one (in this run or
-  an earlier run) copies that build instead of compiling again (symkin/codegen/toolchain.py). A test
+  an earlier run) copies that build instead of compiling again (symkin/toolchain.py). A test
   that needs a fresh compile changes its sources, flags or compiler, which changes the key.
 """
 from __future__ import annotations

@@ -59,7 +59,7 @@ def test_bad_input_is_one_error_line(tmp_path, capsys, args, words, monkeypatch)
 
 def test_geometry_is_the_textbook_2r_arm():
     """The drawn joint origins are (0,0), (a1 c1, a1 s1), (a1 c1 + a2 c12, ...) with a1 = 1.0, a2 = 0.8."""
-    from symkin.drawing import arm_geometry, is_planar
+    from symkin.report.drawing import arm_geometry, is_planar
     robot = symkin.load("planar2r")
     q1, q2 = 0.7, -1.1
     poses, Jv = arm_geometry(robot, [q1, q2])
@@ -76,7 +76,7 @@ def test_geometry_is_the_textbook_2r_arm():
 
 def test_ellipse_axes_are_the_singular_values(tmp_path):
     """The ellipse is U diag(s) of J_v (2R: w = a1 a2 |s2| = product of the semi-axes before scaling)."""
-    from symkin import drawing
+    from symkin.report import drawing
     robot = symkin.load("planar2r")
     fig = drawing.draw(robot, [0.2, 1.3], ellipsoid=True, size=(300, 200))
     title = fig.axes[0].get_title()

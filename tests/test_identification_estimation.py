@@ -29,7 +29,7 @@ from symkin.cli import main
 from symkin.identification import data as dt
 from symkin.identification import estimation as est
 from symkin.identification import excitation as ex
-from symkin.identification import output
+from symkin.io import identified as output
 from symkin.identification import parameters as par
 from symkin.identification.base_parameters import base_parameters
 from symkin.io import load

@@ -27,7 +27,8 @@ from symkin.cli import main
 from symkin.identification import data as dt
 from symkin.identification import estimation as est
 from symkin.identification import excitation as ex
-from symkin.identification import feasible, output
+from symkin.identification import feasible
+from symkin.io import identified as output
 from symkin.identification import parameters as par
 
 PERIOD, RATE, K = 4.0, 50.0, 2

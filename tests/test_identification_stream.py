@@ -283,7 +283,7 @@ def test_bad_logs(tmp_path, capsys, monkeypatch):
     (tmp_path / "f9.csv").unlink()
     # an unreachable scheduler
     pytest.importorskip("distributed")
-    monkeypatch.setattr("symkin.cluster.CONNECT_TIMEOUT", 1)
+    monkeypatch.setattr("symkin.batch.cluster.CONNECT_TIMEOUT", 1)
     one_error(capsys, base + ["--dask", "tcp://127.0.0.1:9"], "cannot reach the scheduler")
     assert not out.exists()
     values = tmp_path / "tau.parquet"

@@ -14,7 +14,7 @@ from symkin.cli import main
 from symkin.io.expr import SpecError, parse_value, read_decimal
 from symkin.io.spec import load_spec_text
 from symkin.io.urdf import load_urdf_text
-from symkin.yamlsafe import load_yaml
+from symkin.io.yamlsafe import load_yaml
 
 SPEC = """
 name: arm

@@ -271,7 +271,7 @@ def test_derive_of_a_tree_prints_every_branch_and_the_decisions(tmp_path, capsys
 
 def test_draw_of_a_tree(tmp_path, capsys):
     pytest.importorskip("matplotlib")
-    from symkin.drawing import tree_geometry
+    from symkin.report.drawing import tree_geometry
     path = tmp_path / "fork.urdf"
     path.write_text(FORK)
     robot = symkin.load(str(path))

@@ -60,7 +60,7 @@ def run(args) -> int:
         import matplotlib  # noqa: F401
     except ImportError:
         raise UserError("symkin draw needs matplotlib: pip install 'symkin[draw]'") from None
-    from .. import drawing
+    from ..report import drawing
     try:
         fig = drawing.draw(robot, q, ellipsoid=args.ellipsoid, size=size, title=args.title)
     except ValueError as exc:

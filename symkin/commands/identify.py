@@ -48,13 +48,13 @@ def add_args(p):
 
 
 def run(args) -> int:
-    from ..identification import output
+    from ..io import identified
     from ..identification.data import read_csv
     from ..identification.estimation import identify
     robot = apply_params(load_robot(args), args.param)
     if args.out:
         check_output_file(args.out, kind="identify", force=args.force)
-        ok = output.suffix_for(robot)
+        ok = identified.suffix_for(robot)
         if not args.out.lower().endswith(ok):
             raise UserError(f"--out {args.out!r}: {robot.name}'s identified model is written as "
                             f"{' or '.join(ok)} (a {'URDF or a ' if '.urdf' in ok else ''}YAML spec); name the file so")
@@ -72,7 +72,7 @@ def run(args) -> int:
             raise UserError("--plot draws one file read in memory; a streamed log (several files, Parquet, "
                             "NPZ, --dask or --chunk-rows) keeps no per-sample torques to plot")
         from ..identification.stream import identify_log
-        from ..logs import CHUNK
+        from ..batch.logs import CHUNK
         fit, samples = identify_log(robot, args.data, method, friction=not args.no_friction,
                                     rotor=not args.no_rotor, standard=bool(args.out), cutoff=args.cutoff,
                                     chunk=args.chunk_rows or CHUNK, dask=args.dask, progress=args.progress)
@@ -102,11 +102,11 @@ def run(args) -> int:
         raise UserError(refusal(fit))
     note = f"{method} fit of {source} ({fit.samples} samples)"
     if args.out:
-        write_output(args.out, "identify", lambda tmp: output.write_model(robot, fit.standard, tmp, note,
-                                                                           kind=output.kind_of(args.out)),
+        write_output(args.out, "identify", lambda tmp: identified.write_model(robot, fit.standard, tmp, note,
+                                                                           kind=identified.kind_of(args.out)),
                      force=args.force)
     if args.plot:
-        from ..drawing import write_png
+        from ..report.drawing import write_png
         from ..identification.plotting import fit_figure
         figure = fit_figure(fit, robot.joint_names, robot.name)
         write_output(args.plot, "identify", lambda tmp: write_png(figure, tmp), force=args.force, option="--plot")

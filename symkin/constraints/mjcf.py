@@ -30,7 +30,7 @@ import numpy as np
 import sympy as sp
 
 from ..errors import SpecError, SpecWarning
-from ..symbolic import homogeneous, number
+from ..sympy_helpers import homogeneous, number
 from .model import Constraint
 
 _EQ = {0: "connect", 1: "weld", 2: "joint", 3: "tendon", 4: "flex"}

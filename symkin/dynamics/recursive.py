@@ -22,7 +22,7 @@ from __future__ import annotations
 
 from .spatial import (Inertia, add6, col6, cross_force, cross_motion, dot6, force_to_parent, motion_matrix,
                       motion_to_child, scale6, sub6)
-from ..linalg import ldl_factor, ldl_solve  # noqa: F401  (re-exported)
+from ..ldl import ldl_factor, ldl_solve  # noqa: F401  (re-exported)
 from .tree import Body, Kinematics, Tree, compile_tree  # noqa: F401  (re-exported)
 
 

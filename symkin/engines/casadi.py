@@ -4,7 +4,7 @@ from __future__ import annotations
 import casadi as ca
 import sympy as sp
 
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 import numpy as np
 
 from .base import Engine, snap

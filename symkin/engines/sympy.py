@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 from .base import Engine, snap
 
 

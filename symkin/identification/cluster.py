@@ -9,7 +9,7 @@ a local directory with a ``LocalCluster``).
 """
 from __future__ import annotations
 
-from ..cluster import CONNECT_TIMEOUT, client, connected, map_tasks  # noqa: F401  (the generic part, importable here too)
+from ..batch.cluster import connected
 from ..errors import InputError
 
 _WORKER = {}

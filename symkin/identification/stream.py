@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import InputError
 from . import data as dt
-from .. import logs
+from ..batch import logs
 from .linalg import gram, one_blas_thread
 from ..suggest import did_you_mean
 

@@ -15,8 +15,15 @@
 from __future__ import annotations
 
 from ..choices import Runtime
-from .problem import (DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, IKMethod, IKResult, check_seed,
-                      check_target, midpoint, sampling_box, within_limits)
 
 __all__ = ["IKResult", "IKMethod", "Runtime", "check_target", "check_seed", "sampling_box",
            "midpoint", "within_limits", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET"]
+
+
+def __getattr__(name):
+    """The names of :mod:`.problem`, imported on first use (PEP 562): ``import symkin`` reaches
+    :mod:`.c_solver` through this package and must not pay for NumPy."""
+    if name in __all__:
+        from . import problem
+        return getattr(problem, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

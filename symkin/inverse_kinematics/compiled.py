@@ -25,7 +25,7 @@ import casadi as ca
 
 from .. import lie
 from ..engines import CASADI
-from ..linalg import ldl_solve
+from ..ldl import ldl_solve
 
 #: default damping floor of the LM step (rad^2 scale); small enough for quadratic-like
 #: convergence near a regular solution, large enough to keep steps bounded near singularities

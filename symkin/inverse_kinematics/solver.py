@@ -41,7 +41,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .. import compiled_ik as c_solver  # the one door to the compiled C (backend="c")
+from . import c_solver  # the one door to the compiled C (backend="c")
 from ..choices import Runtime
 from .compiled import check_numeric
 from .problem import (AUTO_LM_SHARE, DEFAULT_TIME_BUDGET, DEFAULT_TOLERANCE, IKMethod,

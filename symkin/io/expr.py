@@ -21,7 +21,7 @@ import sympy as sp
 
 
 from ..errors import SpecError  # noqa: F401  (re-exported: symkin.io.expr.SpecError)
-from ..symbolic import as_expr, number  # noqa: F401  (re-exported)
+from ..sympy_helpers import as_expr, number  # noqa: F401  (re-exported)
 
 
 _FUNCTIONS = {"sqrt": sp.sqrt, "sin": sp.sin, "cos": sp.cos, "tan": sp.tan}

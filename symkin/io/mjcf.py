@@ -32,7 +32,7 @@ import sympy as sp
 from .. import limits
 from ..errors import SpecError, SpecWarning
 from ..model import Inertial
-from ..symbolic import homogeneous, number
+from ..sympy_helpers import homogeneous, number
 from .expr import read_decimal
 from .description import Description, JointDesc, LinkDesc
 from .mjcf_scan import check_mjcf

@@ -33,7 +33,7 @@ from ..symbols import parameter_symbol
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
 from ..constraints.sources import spec_constraints
-from ..yamlsafe import load_yaml
+from .yamlsafe import load_yaml
 from .expr import SpecError, parse_value
 from ..suggest import did_you_mean
 

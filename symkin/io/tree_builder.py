@@ -39,7 +39,7 @@ from ..model import Convention, Joint, JointType, Link, Mimic
 from ..names import check_model_names, sanitize_robot_name
 from ..physical import check_physical
 from ..suggest import did_you_mean
-from ..symbolic import number
+from ..sympy_helpers import number
 from .description import MULTI_DOF, Description, JointDesc, some
 from .spec import combine_inertials
 

@@ -11,7 +11,7 @@ import sympy as sp
 from ..choices import Choice
 from ..engines import Engine
 from ..errors import SpecError
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 from ..suggest import did_you_mean
 
 

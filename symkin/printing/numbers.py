@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 
 #: relative size below which a float is round-off (float terms that cancelled leave ~1e-16 of the
 #: terms they came from; a robot's own numbers are never 1e-11 of the largest one in an expression)

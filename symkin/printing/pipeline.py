@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 from .numbers import REL_ROUNDOFF, clean
 
 from .trigpoly import TooLarge, TrigAlgebra, size

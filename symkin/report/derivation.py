@@ -25,7 +25,7 @@ from ..printing.numbers import clean
 from ..printing.pipeline import DEFAULT_TERMS, Form, Simplifier
 from ..printing.printers import text
 from ..printing.trig import tidy
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 from . import kinematic_sections  # noqa: F401  (the built-in sections register, in this order)
 from . import dynamic_sections  # noqa: F401,I001
 from . import ik_derivation  # noqa: F401,I001  (derive --ik)

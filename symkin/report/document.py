@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 
 
 class Elided(sp.Symbol):

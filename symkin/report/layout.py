@@ -14,7 +14,7 @@ import unicodedata
 
 import sympy as sp
 
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 
 LINE_PT = 470.0          # \textwidth of the portrait page (A4, 2.2 cm margins), in pt
 BREAK_PT = 385.0         # a line of a broken equation, after its "M_{11} =" and the continuation indent

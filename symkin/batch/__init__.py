@@ -15,6 +15,9 @@ then ``NAME_1..NAME_r`` (a vector) or ``NAME_i_j`` (a matrix, 1-based), written 
 renamed at the end (an error leaves nothing). Each chunk runs the function compiled to C once
 (cached on disk) and mapped over :data:`BLOCK` states; CasADi's virtual machine without a compiler.
 The command line is ``symkin eval ROBOT QUANTITY --input FILE_OR_GLOB... --out OUT.parquet|csv``.
+
+:mod:`.logs` reads the logs (CSV, Parquet, NPZ; identification streams them too) and :mod:`.cluster`
+runs one task per file on Dask (``--dask``).
 """
 from __future__ import annotations
 
@@ -23,8 +26,8 @@ import re
 
 import numpy as np
 
-from .errors import InputError
-from .suggest import QUANTITY_ALIASES, did_you_mean
+from ..errors import InputError
+from ..suggest import QUANTITY_ALIASES, did_you_mean
 
 #: states per evaluation of the mapped function
 BLOCK = 4096
@@ -37,14 +40,14 @@ class BlockFunction:
 
     def __init__(self, f, tag, m=BLOCK):
         import casadi as ca
-        from .engines.casadi import bound_buffers
+        from ..engines.casadi import bound_buffers
         x = f.sx_in()
         tag = re.sub(r"\W", "_", tag)
         y = f(*x)
         dense = ca.Function(f"{tag}_dense", x, [ca.densify(y if f.n_out() == 1 else y[0])])
         self.backend = "casadi"
         try:
-            from . import toolchain as compiled
+            from .. import toolchain as compiled
             dense = compiled.compiled_functions([dense], tag)[0]
             self.backend = "c"
         except (RuntimeError, OSError):
@@ -76,9 +79,9 @@ def block_function(robot, name, **opts):
 
 
 def _inputs(name):
-    from .quantities import QUANTITIES
+    from ..quantities import QUANTITIES
     if name not in QUANTITIES:
-        from .quantities import evaluable
+        from ..quantities import evaluable
         raise InputError(f"unknown quantity {name!r}{did_you_mean(name, evaluable(), QUANTITY_ALIASES)} "
                          f"(quantities: {', '.join(evaluable())})")
     ins = tuple(QUANTITIES[name].inputs)
@@ -103,7 +106,7 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
     (see the module docstring; an existing ``out`` is replaced only when it is an earlier output of
     ``symkin eval``, or with ``force``). ``dask`` (an address, ``local:N`` or a ``distributed.Client``):
     one task per file evaluates it on a worker; the client writes the files' values in order."""
-    from .quantities import QUANTITIES
+    from ..quantities import QUANTITIES
     from . import logs
     ins = _inputs(name)
     if robot.free_parameters:
@@ -179,7 +182,7 @@ def write_table(path, names, chunks, force=False) -> int:
     """Write ``(t or None, values)`` chunks as a table to ``path`` (``.parquet`` or ``.csv``) through
     symkin's output layer (a temporary file renamed at the end, never through a link, an existing file
     only when it is an earlier ``symkin eval`` output or with ``force``); the number of rows."""
-    from .output import write_file
+    from ..output import write_file
     low = str(path).lower()
     if not low.endswith((".parquet", ".pq", ".csv")):
         raise InputError(f"--out {path!r}: batch values are written as .parquet or .csv")

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
+from ..errors import InputError
 
 SUFFIXES = (".csv", ".parquet", ".pq", ".npz")
 #: rows per chunk by default

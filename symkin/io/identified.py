@@ -25,9 +25,9 @@ import sympy as sp
 import yaml
 
 from ..errors import SpecWarning, UserError
-from ..yamlsafe import load_yaml
+from .yamlsafe import load_yaml
 from ..model import Convention
-from . import parameters as par
+from ..identification import parameters as par
 
 SPEC_SUFFIXES = (".yaml", ".yml")
 

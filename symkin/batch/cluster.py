@@ -9,7 +9,7 @@ from __future__ import annotations
 import contextlib
 import logging
 
-from .errors import InputError
+from ..errors import InputError
 
 #: seconds to wait for a scheduler before giving up
 CONNECT_TIMEOUT = 10

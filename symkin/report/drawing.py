@@ -152,7 +152,7 @@ def draw(robot, q, ellipsoid: bool = False, size=(800, 600), title: str | None =
 
 def save(fig, path: str):
     """Save a figure as PNG at exactly its pixel size, atomically (temporary file, then rename)."""
-    from .output import atomic_path
+    from ..output import atomic_path
     with atomic_path(path) as tmp:
         write_png(fig, tmp)
 

@@ -21,8 +21,8 @@ import dataclasses
 
 import sympy as sp
 
-from .model import Inertial
-from .symbols import parameter_symbol
+from ..model import Inertial
+from ..symbols import parameter_symbol
 
 INERTIA_NAMES = (("Ixx", 0, 0), ("Iyy", 1, 1), ("Izz", 2, 2), ("Ixy", 0, 1), ("Ixz", 0, 2), ("Iyz", 1, 2))
 

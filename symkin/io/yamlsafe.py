@@ -22,7 +22,7 @@ import yaml
 from yaml.composer import Composer
 from yaml.events import AliasEvent, MappingStartEvent, ScalarEvent, SequenceStartEvent
 
-from .errors import SpecError
+from ..errors import SpecError
 
 #: nodes of the document with every alias written out in full
 MAX_NODES = 200_000
