@@ -251,9 +251,10 @@ def run(name, iters, batch, out_root, binary, repeat=1):
 
 
 def export_times(names, repeat, out_root):
-    """Best wall time of a fresh ``symkin export`` (process start to built library, no build cache):
+    """Best wall time of a fresh ``symkin export`` (process start to built library, an empty cache folder):
     the default functions, ``--functions tau``, and the default functions with ``--portable``."""
-    env = {k: v for k, v in os.environ.items() if k != "SYMKIN_BUILD_CACHE"}
+    import tempfile
+    env = dict(os.environ)
     print("\n== export wall time, best of %d (process start to built library and extension)" % repeat)
     print(f"{'robot':<12}{'default':>10}{'(make)':>9}{'tau':>9}{'(make)':>9}{'--portable':>12}{'(make)':>9}")
     for name in names:
@@ -264,10 +265,12 @@ def export_times(names, repeat, out_root):
             for _ in range(repeat):
                 out = out_root / f"times-{name}"
                 shutil.rmtree(out, ignore_errors=True)
+                env["SYMKIN_CACHE"] = tempfile.mkdtemp(prefix="symkin-bench-")      # no earlier build to reuse
                 t0 = time.perf_counter()
                 proc = subprocess.run([sys.executable, "-m", "symkin", "export", *source, "--out", str(out), *extra],
                                       capture_output=True, text=True, check=True, env=env)
                 wall = time.perf_counter() - t0
+                shutil.rmtree(env["SYMKIN_CACHE"], ignore_errors=True)
                 make = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
                 best = min(best, (wall, make))
             row += list(best)

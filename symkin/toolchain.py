@@ -1,10 +1,13 @@
 """The C toolchain: which compiler, one compile-and-cache step, and user compiler flags checked
 before they reach ``make``.
 
-:func:`build_cached` is the one way symkin compiles C for its own use (the CasADi externals of
-:func:`compiled_functions`, the runtime IK solver of :mod:`symkin.codegen.ik`): a shared library in
-:func:`cache_dir`, named by a tag and the hash of the source and flags, built once and reused by
-later processes. A leaf: code generation, the planner, batch evaluation and the IK solver use it.
+:func:`cached_build` is the one build step: a command (the compiler, or ``make`` in an export's folder)
+run over its sources once per key -- the hash of the sources, the command and the compiler's version --
+its outputs kept in :func:`cache_dir` and copied back by later builds of the same key, in this process
+or another. :func:`build_cached` is its one-file form, how symkin compiles C for its own use (the
+CasADi externals of :func:`compiled_functions`, the runtime IK solver of :mod:`symkin.codegen.ik`);
+``symkin export`` runs the export's ``make`` through :func:`cached_build`, so an unchanged export is
+not compiled twice. A leaf: code generation, the planner, batch evaluation and the IK solver use it.
 
 :func:`compiled_functions` writes CasADi functions with CasADi's code generator, compiles them with
 :func:`build_cached` and returns ``casadi.external`` functions with the same names and signatures: an
@@ -63,32 +66,118 @@ def cache_dir() -> Path:
     return Path(os.environ.get("SYMKIN_CACHE") or os.path.join(os.path.expanduser("~"), ".cache", "symkin"))
 
 
+#: the file of a cache entry that lists its outputs
+_LISTING = "BUILT"
+_COMPILER_ID: dict = {}
+
+
+class BuildFailed(RuntimeError):
+    """A build that failed: ``str()`` is ``compiling <tag> failed:`` and the end of the compiler's
+    message; :attr:`output` is the whole of it."""
+
+    def __init__(self, tag: str, command, output: str):
+        super().__init__(f"compiling {tag} failed:\n{output[-2000:]}")
+        self.tag, self.command, self.output = tag, list(command), output
+
+
+def compiler_id(cc: str) -> str:
+    """The first line of ``cc --version`` (asked once per compiler and process): part of every key."""
+    if cc not in _COMPILER_ID:
+        try:
+            out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=60).stdout
+            _COMPILER_ID[cc] = (out.splitlines() or ["?"])[0]
+        except (OSError, subprocess.SubprocessError):
+            _COMPILER_ID[cc] = "?"
+    return _COMPILER_ID[cc]
+
+
+def build_key(inputs: dict, command, cc: str) -> str:
+    """The hash of a build: each input's name and bytes, the command, the compiler's version line."""
+    h = hashlib.sha256()
+    for name in sorted(inputs):
+        data = inputs[name]
+        h.update(name.encode() + b"\0" + (data.encode() if isinstance(data, str) else data) + b"\0")
+    h.update("\0".join(command).encode() + b"\0" + compiler_id(cc).encode())
+    return h.hexdigest()[:20]
+
+
+def cached_build(folder, sources, tag: str, command, cc: str, outputs) -> tuple:
+    """Run ``command`` in ``folder`` (which holds ``sources``) once per key, the one build step of symkin.
+
+    The key (:func:`build_key`) hashes the sources' bytes, the command and the compiler; the outputs
+    (``outputs``: their names, or a function of the folder giving them) are kept in
+    :func:`cache_dir` as ``<tag>_<key>/``, written aside and renamed whole, so an interrupted or
+    concurrent build is never half reused. Later builds of the same key copy them into ``folder``
+    instead of running ``command``. Returns ``(the entry, the output names, True when reused)``, the
+    entry ``None`` when the cache folder cannot be written; :class:`BuildFailed` when the command
+    fails (nothing is cached)."""
+    folder = Path(folder)
+    entry = cache_dir() / f"{tag}_{build_key({n: (folder / n).read_bytes() for n in sources}, command, cc)}"
+    names = _restore(entry, folder)
+    if names is not None:
+        return entry, names, True
+    proc = subprocess.run(list(command), cwd=folder, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildFailed(tag, command, (proc.stderr or proc.stdout).strip())
+    names = sorted(outputs(folder) if callable(outputs) else outputs)
+    try:
+        _store(entry, folder, names)
+    except OSError:                      # an unwritable cache: the build stands, uncached
+        entry = None
+    return entry, names, False
+
+
+def _restore(entry: Path, folder: Path):
+    """The names of ``entry`` copied into ``folder`` (``folder`` is the entry: nothing copied), or
+    ``None`` when there is no such entry."""
+    try:
+        names = (entry / _LISTING).read_text(encoding="utf-8").split()
+    except OSError:
+        return None
+    if folder != entry:
+        for name in names:
+            shutil.copy2(entry / name, folder / name)
+    return names
+
+
+def _store(entry: Path, folder: Path, names) -> None:
+    """Keep ``names`` of ``folder`` as ``entry``: copied into a folder beside it, renamed whole (a
+    concurrent build that renamed first wins; the two are the same build)."""
+    entry.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(dir=entry.parent, prefix=".tmp-"))
+    try:
+        for name in names:
+            shutil.copy2(folder / name, tmp / name)
+        (tmp / _LISTING).write_text("\n".join(names) + "\n", encoding="utf-8")
+        try:
+            os.rename(tmp, entry)
+        except OSError:
+            if not (entry / _LISTING).is_file():
+                raise
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def build_cached(source: str, tag: str, flags) -> Path:
-    """The shared library of the C ``source`` compiled with ``flags`` (and ``-lm``): built once into
-    :func:`cache_dir` as ``<tag>_<hash>.so`` (the hash of the source and the flags), then reused.
+    """The shared library of the C ``source`` compiled with ``flags`` (and ``-lm``), built once by
+    :func:`cached_build` into :func:`cache_dir` (``<tag>_<key>/<tag>.so``) and reused by later processes.
 
     ``RuntimeError`` when there is no C compiler or the build fails (the compiler's message ends it).
-    The library appears at its final name only when complete (written beside it, then renamed),
-    so processes that build the same library at once never load half of one.
     """
     cc = find_compiler()
     if cc is None:
         raise RuntimeError("compiling needs a C compiler (cc, gcc or clang on PATH, or $CC)")
-    flags = list(flags)
-    digest = hashlib.sha256((source + " ".join(flags)).encode()).hexdigest()[:20]
-    d = cache_dir()
-    d.mkdir(parents=True, exist_ok=True)
-    lib = d / f"{tag}_{digest}.so"
-    if not lib.is_file():
-        with tempfile.TemporaryDirectory(dir=d) as tmp:
-            src = Path(tmp) / f"{tag}.c"
-            src.write_text(source, encoding="utf-8")
-            out = Path(tmp) / "lib.so"
-            proc = subprocess.run([cc, *flags, "-o", str(out), str(src), "-lm"], capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise RuntimeError(f"compiling {tag} failed:\n{proc.stderr[-2000:]}")
-            os.replace(out, lib)
-    return lib
+    src, lib = f"{tag}.c", f"{tag}.so"
+    command = [cc, *flags, "-o", lib, src, "-lm"]
+    entry = cache_dir() / f"{tag}_{build_key({src: source}, command, cc)}"
+    if _restore(entry, entry) is None:
+        cache_dir().mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=cache_dir(), prefix=".tmp-") as tmp:
+            (Path(tmp) / src).write_bytes(source.encode())
+            entry, _, _ = cached_build(tmp, [src], tag, command, cc, [lib])
+        if entry is None:
+            raise RuntimeError(f"compiling {tag}: cannot write the cache folder {cache_dir()}")
+    return entry / lib
 
 
 def flag_problem(token: str) -> str | None:
@@ -150,69 +239,6 @@ def batch_flags(cc: str | None, portable: bool) -> str:
     unknown, else the host's variant alone (``-DSYMKIN_BATCH_ONLY_AVX2``)."""
     variant = None if portable else host_batch_variant(cc)
     return f"-DSYMKIN_BATCH_ONLY_{variant.upper()}" if variant else ""
-
-
-# ---------------------------------------------------------------------------- the build cache
-
-#: the environment variable naming a folder where built libraries are kept by the hash of their
-#: sources and build command (the test suite points it into pytest's cache): an export whose sources
-#: are unchanged is not compiled again. Unset: every export compiles.
-BUILD_CACHE_ENV = "SYMKIN_BUILD_CACHE"
-
-
-def build_key(folder, sources, command) -> str:
-    """The hash of the build inputs: each source's name and bytes, the build command, the compiler's
-    version line."""
-    import hashlib
-    import subprocess
-    from pathlib import Path
-    h = hashlib.sha256()
-    for name in sorted(sources):
-        h.update(name.encode() + b"\0" + (Path(folder) / name).read_bytes() + b"\0")
-    h.update("\0".join(command).encode())
-    cc = next((c.split("=", 1)[1] for c in command if c.startswith("CC=")), None)
-    if cc:
-        try:
-            h.update(subprocess.run([cc, "--version"], capture_output=True, timeout=60).stdout.split(b"\n")[0])
-        except (OSError, subprocess.SubprocessError):
-            h.update(b"?")
-    return h.hexdigest()
-
-
-def _cache_entry(key):
-    from pathlib import Path
-    root = os.environ.get(BUILD_CACHE_ENV)
-    return Path(root) / key[:40] if root else None
-
-
-def restore_build(key, folder) -> list[str] | None:
-    """Copy the cached build of ``key`` into ``folder``; the names copied, or ``None`` (no cache, a miss)."""
-    entry = _cache_entry(key)
-    if entry is None or not (entry / "COMPLETE").is_file():
-        return None
-    names = (entry / "COMPLETE").read_text().split()
-    for name in names:
-        shutil.copy2(entry / name, os.path.join(folder, name))
-    return names
-
-
-def store_build(key, folder, names) -> None:
-    """Keep ``names`` of ``folder`` as the build of ``key`` (written aside, then renamed in whole;
-    a failure to cache is not an error of the export)."""
-    import tempfile
-    entry = _cache_entry(key)
-    if entry is None or entry.exists():
-        return
-    try:
-        entry.parent.mkdir(parents=True, exist_ok=True)
-        tmp = tempfile.mkdtemp(dir=entry.parent, prefix=".tmp-")
-        for name in names:
-            shutil.copy2(os.path.join(folder, name), os.path.join(tmp, name))
-        with open(os.path.join(tmp, "COMPLETE"), "w") as fh:
-            fh.write("\n".join(names) + "\n")
-        os.rename(tmp, entry)
-    except OSError:
-        shutil.rmtree(locals().get("tmp", ""), ignore_errors=True)
 
 
 #: the C flags of the cached libraries (-O1: compiles several times faster than -O3 on long

@@ -1,9 +1,11 @@
 """Session-wide test settings.
 
-* Exports share their builds: ``SYMKIN_BUILD_CACHE`` points into pytest's cache (``.pytest_cache``),
-  so an export whose sources, build command and compiler are those of an earlier one (in this run or
-  an earlier run) copies that build instead of compiling again (symkin/toolchain.py). A test
-  that needs a fresh compile changes its sources, flags or compiler, which changes the key.
+* Builds are shared: ``SYMKIN_CACHE`` (symkin's one cache folder, :func:`symkin.toolchain.cache_dir`)
+  points into pytest's cache (``.pytest_cache``), so an export, a CasADi external or a compiled IK
+  solver whose sources, build command and compiler are those of an earlier build (in this run or an
+  earlier run) copies that build instead of compiling again (:func:`symkin.toolchain.cached_build`).
+  A test that needs a fresh compile changes its sources, flags or compiler, which changes the key,
+  or points ``SYMKIN_CACHE`` at a folder of its own.
 """
 from __future__ import annotations
 
@@ -12,8 +14,8 @@ import tempfile
 
 
 def pytest_configure(config):
-    if os.environ.get("SYMKIN_BUILD_CACHE"):
+    if os.environ.get("SYMKIN_CACHE"):
         return
     cache = getattr(config, "cache", None)
-    folder = cache.mkdir("symkin-builds") if cache is not None else tempfile.mkdtemp(prefix="symkin-builds-")
-    os.environ["SYMKIN_BUILD_CACHE"] = str(folder)
+    folder = cache.mkdir("symkin-cache") if cache is not None else tempfile.mkdtemp(prefix="symkin-cache-")
+    os.environ["SYMKIN_CACHE"] = str(folder)

@@ -7,7 +7,8 @@
   generation (the list below: a new importer must be added here, on purpose);
 * the export CLI's walk from ``commands/export.py`` to the written files never climbs back into a
   package it has called down from (traced call by call);
-* one compile-and-cache step (``toolchain.build_cached``) in one cache folder;
+* one compile-and-cache step (``toolchain.cached_build``, its one-file form ``build_cached``) in one
+  cache folder, used by the exports too;
 * the README's layout names every package and folder there is, and nothing that is not.
 """
 from __future__ import annotations
@@ -232,7 +233,7 @@ def test_one_compile_and_cache_step(tmp_path, monkeypatch):
     assert toolchain.cache_dir() == tmp_path
     src = "double twice(double x) { return 2 * x; }\n"
     lib = toolchain.build_cached(src, "twice", ["-O1", "-fPIC", "-shared"])
-    assert lib.parent == tmp_path and lib.name.startswith("twice_") and lib.is_file()
+    assert lib.parent.parent == tmp_path and lib.parent.name.startswith("twice_") and lib.is_file()
     stamp = lib.stat().st_mtime_ns
     assert toolchain.build_cached(src, "twice", ["-O1", "-fPIC", "-shared"]) == lib     # built once
     assert lib.stat().st_mtime_ns == stamp
@@ -246,7 +247,9 @@ def test_one_compile_and_cache_step(tmp_path, monkeypatch):
     assert sorted(p.name.split("_")[0] for p in tmp_path.iterdir()) == ["twice", "twice"]   # no half-built file
     users = [n for n, p in MODULES.items() if n != "symkin.toolchain"
              and re.search(r"\bsubprocess\.run\(\[cc\b|\[cc, \*", p.read_text(encoding="utf-8"))]
-    assert users == [], f"compiling outside toolchain.build_cached: {users}"
+    users += [n for n, p in MODULES.items() if n.startswith("symkin.codegen")
+              and any(t == "subprocess" for t, _ in _imports(n, p))]               # make runs in the toolchain too
+    assert users == [], f"compiling outside toolchain.cached_build: {users}"
     cache = [n for n, p in MODULES.items() if re.search(r"environ[^\n]*SYMKIN_CACHE", p.read_text(encoding="utf-8"))]
     assert cache == ["symkin.toolchain"], cache
 
@@ -297,3 +300,36 @@ def test_no_private_name_is_imported_across_packages():
     assert set(found) - KNOWN_PRIVATE == set(), "private names imported across packages:\n" + "\n".join(
         sorted(set(found) - KNOWN_PRIVATE))
     assert KNOWN_PRIVATE <= set(found), f"no longer imported: take off KNOWN_PRIVATE {sorted(KNOWN_PRIVATE - set(found))}"
+
+
+def test_an_export_builds_through_the_one_cache(tmp_path, monkeypatch):
+    """``symkin export`` runs its ``make`` through ``toolchain.cached_build``: the libraries land in the
+    one cache folder, an unchanged export copies them back instead of compiling, a changed source
+    builds again, and the exported folder keeps its Makefile and CMake build."""
+    from symkin import toolchain
+    from symkin.cli import main
+    import shutil
+    if toolchain.find_compiler() is None or shutil.which("make") is None:
+        pytest.skip("no C compiler or make")
+    monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path / "cache"))
+    runs = []
+    real = toolchain.subprocess.run
+
+    def counting(cmd, *a, **k):
+        runs.append(Path(cmd[0]).name)
+        return real(cmd, *a, **k)
+
+    monkeypatch.setattr(toolchain.subprocess, "run", counting)
+    args = ["export", "planar2r", "--functions", "fk", "--target", "c"]
+    assert main(args + ["--out", str(tmp_path / "a")]) == 0
+    assert runs.count("make") == 1
+    entries = [p for p in (tmp_path / "cache").iterdir() if p.name.startswith("export_planar2r_")]
+    assert len(entries) == 1 and (entries[0] / "libplanar2r.so").is_file()
+    assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    assert runs.count("make") == 1                                   # reused, not compiled again
+    for out in ("a", "b"):
+        folder = tmp_path / out
+        assert {"Makefile", "CMakeLists.txt", "libplanar2r.so"} <= {p.name for p in folder.iterdir()}
+    assert (tmp_path / "a" / "libplanar2r.so").read_bytes() == (tmp_path / "b" / "libplanar2r.so").read_bytes()
+    assert main(args + ["--out", str(tmp_path / "c"), "--name", "other"]) == 0
+    assert runs.count("make") == 2                                   # other sources: another build

@@ -12,7 +12,6 @@ a file symkin did not write (or that changed since) is kept and reported, or rep
 from __future__ import annotations
 
 import shutil
-import subprocess
 import sys
 import sysconfig
 import time
@@ -249,14 +248,14 @@ def _build(tmp, name, python, cflags, result, portable=False):
         cmd.remove("python")          # no Python headers: the module falls back to ctypes
     t0 = time.perf_counter()
     sources = [p.name for p in tmp.iterdir() if p.suffix in (".c", ".h", ".inc") or p.name == "Makefile"]
-    key = toolchain.build_key(tmp, sources, cmd[1:])
-    cached = toolchain.restore_build(key, tmp)
-    if cached is None:
-        proc = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True)
-        if proc.returncode != 0:
-            tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
-            raise UserError(f"building lib{name}.so failed ({' '.join(cmd[1:3])}...): " + " | ".join(tail))
+    try:
+        _, result.built, _ = toolchain.cached_build(tmp, sources, f"export_{name}", cmd, cc, _built)
+    except toolchain.BuildFailed as exc:
+        tail = exc.output.splitlines()[-5:]
+        raise UserError(f"building lib{name}.so failed ({' '.join(cmd[1:3])}...): " + " | ".join(tail)) from None
     result.build_seconds = time.perf_counter() - t0
-    result.built = sorted(p.name for p in tmp.iterdir() if p.suffix in (".so", ".a") or p.name.endswith(_ext_suffix()))
-    if cached is None:
-        toolchain.store_build(key, tmp, result.built)
+
+
+def _built(folder) -> list:
+    """What ``make`` builds in an export's folder: the libraries and the extension module."""
+    return [p.name for p in Path(folder).iterdir() if p.suffix in (".so", ".a") or p.name.endswith(_ext_suffix())]
