@@ -38,10 +38,11 @@ def function(robot, quantity: str, **opts) -> ca.Function:
         if robot.tips == [opts["link"]]:
             del opts["link"]
     key = ("functions", quantity, tuple(sorted(opts.items())))
-    if key not in robot.memo:
+
+    def compute():
         chain, s = chain_sx(robot)
-        robot.memo[key] = QUANTITIES[quantity].build(robot, chain, s, **opts)
-    return robot.memo[key]
+        return QUANTITIES[quantity].build(robot, chain, s, **opts)
+    return robot.memo.get(key, compute)
 
 
 class NumericFunction:
@@ -98,7 +99,5 @@ def numeric(robot, quantity: str, **opts) -> NumericFunction:
     if opts.get("link", 0) is None:
         del opts["link"]
     key = ("numeric", quantity, tuple(sorted(opts.items())))
-    if key not in robot.memo:
-        robot.memo[key] = NumericFunction(function(robot, quantity, **opts),
-                                          matrix=not QUANTITIES[quantity].vector)
-    return robot.memo[key]
+    return robot.memo.get(key, lambda: NumericFunction(function(robot, quantity, **opts),
+                                                       matrix=not QUANTITIES[quantity].vector))

@@ -154,15 +154,17 @@ class Memo:
 
     Every copy of a robot (:func:`copy.copy`, ``with_parameters``, ``without_friction``, an export
     under another name) starts with a fresh memo, so no result of one model is ever served for another.
+    One idiom reads and fills it: ``robot.memo.get(key, compute)`` (there is no ``memo[key]``). The
+    memos of one computation (a derivation, a Lagrangian) are ``Memo(namespaces=None)``: any key.
     """
 
-    def __init__(self):
+    def __init__(self, namespaces=MEMO_NAMESPACES):
         self._values = {}
+        self._namespaces = namespaces
 
-    @staticmethod
-    def _check(key):
-        if not (isinstance(key, tuple) and key and key[0] in MEMO_NAMESPACES):
-            raise KeyError(f"memo keys are tuples (namespace, ...) with a namespace in {sorted(MEMO_NAMESPACES)}; "
+    def _check(self, key):
+        if self._namespaces is not None and not (isinstance(key, tuple) and key and key[0] in self._namespaces):
+            raise KeyError(f"memo keys are tuples (namespace, ...) with a namespace in {sorted(self._namespaces)}; "
                            f"got {key!r}")
 
     def get(self, key: tuple, compute):
@@ -173,17 +175,8 @@ class Memo:
         return self._values[key]
 
     def __contains__(self, key) -> bool:
+        """Whether ``key`` has been computed (a question only: values are read and stored by :meth:`get`)."""
         return key in self._values
-
-    def __getitem__(self, key):
-        return self._values[key]
-
-    def __setitem__(self, key, value):
-        self._check(key)
-        self._values[key] = value
-
-    def peek(self, key, default=None):
-        return self._values.get(key, default)
 
     def __len__(self) -> int:
         return len(self._values)

@@ -44,20 +44,19 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def _symbols(self, kind):
         """The joint symbols of one role (:mod:`symkin.symbols`: distinct by construction, whatever the names)."""
-        key = ("symbols",)
-        if key not in self.memo:
+
+        def compute():
             params = [s.name for s in self.parameters]
-            if self.multi_dof:       # q: nq entries (x, y, z, qx, ... of a free-flyer), the rates nv
-                from .joints import Q_LABELS, V_LABELS
-                qn = [n for j in self.coordinates for n in
-                      ([f"{j.name}_{lb}" for lb in Q_LABELS[j.type]] if j.multi_dof else [j.name])]
-                vn = [n for j in self.coordinates for n in
-                      ([f"{j.name}_{lb}" for lb in V_LABELS[j.type]] if j.multi_dof else [j.name])]
-                a, b = robot_symbols(qn, params), robot_symbols(vn, params + qn)
-                self.memo[key] = {k: (a[k] if k == "q" else b[k]) for k in a}
-            else:
-                self.memo[key] = robot_symbols(self.joint_names, params)
-        return sp.Matrix(self.memo[key][kind])
+            if not self.multi_dof:
+                return robot_symbols(self.joint_names, params)
+            from .joints import Q_LABELS, V_LABELS     # q: nq entries (x, y, z, qx, ... of a free-flyer), the rates nv
+            qn = [n for j in self.coordinates for n in
+                  ([f"{j.name}_{lb}" for lb in Q_LABELS[j.type]] if j.multi_dof else [j.name])]
+            vn = [n for j in self.coordinates for n in
+                  ([f"{j.name}_{lb}" for lb in V_LABELS[j.type]] if j.multi_dof else [j.name])]
+            a, b = robot_symbols(qn, params), robot_symbols(vn, params + qn)
+            return {k: (a[k] if k == "q" else b[k]) for k in a}
+        return sp.Matrix(self.memo.get(("symbols",), compute)[kind])
 
     def symbol(self, name) -> sp.Symbol:
         """The SymPy symbol of the parameter ``name`` (a string): ``robot.symbol("a1")``.
@@ -73,11 +72,9 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def chain(self, numeric=False):
         """The robot's constants as SymPy (``numeric=True`` substitutes parameter values)."""
-        return self._memo(("kinematics", "chain_sympy", bool(numeric)),
+        return self.memo.get(("kinematics", "chain_sympy", bool(numeric)),
                           lambda: kin.compile_chain(self, SYMPY, numeric=numeric))
 
-    def _memo(self, key, fn):
-        return self.memo.get(key, fn)
 
     def with_parameters(self, values: dict) -> "Robot":
         """A copy with parameter values set or changed: ``{'m1': 2.0}`` or ``{robot.symbol('m1'): 2.0}``.
@@ -164,10 +161,10 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
     def _tidied(self, key, compute, simplify):
         """``compute()`` memoised under ``key``; with ``simplify`` its cheap tidy (expand + trigsimp
         of entries small enough, :func:`symkin.sympy_helpers.tidy`), memoised too."""
-        raw = self._memo(key, compute)
+        raw = self.memo.get(key, compute)
         if not simplify:
             return raw
-        return self._memo(key + ("tidy",), lambda: tidy(raw))
+        return self.memo.get(key + ("tidy",), lambda: tidy(raw))
 
     def link_transforms(self, numeric=False, simplify=False):
         """The constant-plus-joint transforms ``A_i = T_{parent(i)}^{i}(q)`` (DH's A matrices), SymPy:
@@ -198,13 +195,13 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
     def screw_axes(self, form="space", numeric=False, link=None):
         """``(M, [S_i])`` space-form or ``(M, [B_i])`` body-form screw axes at q = 0, SymPy."""
         name = self.link(link).name
-        return self._memo(("kinematics", "screws", form, numeric, name),
+        return self.memo.get(("kinematics", "screws", form, numeric, name),
                           lambda: kin.screw_axes(self.chain(numeric), form, name))
 
     def poe_forward_kinematics(self, form="space", numeric=False, link=None):
         """``T(q)`` as ``e^[S1]q1 ... e^[Sn]qn M`` (space) or ``M e^[B1]q1 ... e^[Bn]qn`` (body)."""
         name = self.link(link).name
-        return self._memo(("kinematics", "poe_fk", form, numeric, name),
+        return self.memo.get(("kinematics", "poe_fk", form, numeric, name),
                           lambda: kin.poe_forward_kinematics(self.chain(numeric), self.q, form, name))
 
     def jacobian(self, frame="base", numeric=False, simplify=False, link=None) -> sp.Matrix:
@@ -230,13 +227,13 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
     def analytic_jacobian(self, convention="rpy", numeric=False, link=None):
         """Jacobian of ``[p; Euler angles]`` (``rpy`` or ``zyz`` rates)."""
         name = self.link(link).name
-        return self._memo(("kinematics", "Ja", convention, numeric, name),
+        return self.memo.get(("kinematics", "Ja", convention, numeric, name),
                           lambda: kin.analytic_jacobian(self.chain(numeric), self.q, convention, name))
 
     def jacobian_derivative(self, frame="base", numeric=False, link=None):
         """``J_dot(q, q_dot)``."""
         name = self.link(link).name
-        return self._memo(("kinematics", "Jdot", frame, numeric, name), lambda: kin.time_derivative(
+        return self.memo.get(("kinematics", "Jdot", frame, numeric, name), lambda: kin.time_derivative(
             SYMPY, self.jacobian(frame, numeric, link=name), self.q, self.qd))
 
     def task_rows(self, samples: int = 3, tol: float = 1e-9, limit: bool = True):
@@ -259,13 +256,13 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
                     args.append(rng.uniform(0.5, 1.5, nfree))
                 peak = np.maximum(peak, np.max(np.abs(f(*args)), axis=1))
             return [i for i in range(6) if peak[i] > tol]
-        rows = self._memo(("kinematics", "task_rows", samples, tol), run)
+        rows = self.memo.get(("kinematics", "task_rows", samples, tol), run)
         return list(rows[: self.n] if limit else rows)
 
     def jacobian_determinant(self, rows=None, numeric=False):
         """``det J`` of the square task part, factored (2R: ``a1*a2*sin(q2)``)."""
         rows = self.task_rows() if rows is None else rows
-        return self._memo(("kinematics", "detJ", tuple(rows), numeric),
+        return self.memo.get(("kinematics", "detJ", tuple(rows), numeric),
                           lambda: kin.jacobian_determinant(self.jacobian("base", numeric), rows))
 
     def singular_configurations(self, numeric=False):
@@ -330,10 +327,11 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def _dyn(self, what, numeric, method, simplify):
         key = ("dynamics", what, bool(numeric), dynamics.Method.parse(method).value, bool(simplify))
-        if key not in self.memo:
+
+        def compute():
             value = dynamics.symbolic(self, what, numeric=numeric, method=method)
-            self.memo[key] = tidy(value) if simplify else value
-        return self.memo[key]
+            return tidy(value) if simplify else value
+        return self.memo.get(key, compute)
 
     def mass_matrix(self, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
         """``M(q)``, n x n, with the reflected motor inertia ``r^2 Jm`` on the diagonal."""
@@ -374,17 +372,14 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
         """``(dtau/dq, dtau/dqd, dtau/dqdd = M)`` (SymPy, n x n each) by the analytical recursion of
         Carpentier & Mansard; exact and unsimplified (small arms). CasADi: ``function("rnea_derivatives")``."""
         key = ("dynamics", "rnea_derivatives", bool(friction), bool(numeric))
-        if key not in self.memo:
-            self.memo[key] = dynamics_derivatives.symbolic(self, "rnea", friction=friction, numeric=numeric)
-        return self.memo[key]
+        return self.memo.get(key, lambda: dynamics_derivatives.symbolic(self, "rnea", friction=friction,
+                                                                        numeric=numeric))
 
     def inverse_mass_matrix(self, numeric=False) -> sp.Matrix:
         """``M^-1(q)`` (SymPy) by the articulated-body recursion, without inverting ``M`` (small arms).
         CasADi: ``function("Minv")``."""
         key = ("dynamics", "Minv", bool(numeric))
-        if key not in self.memo:
-            self.memo[key] = dynamics_derivatives.symbolic(self, "Minv", numeric=numeric)
-        return self.memo[key]
+        return self.memo.get(key, lambda: dynamics_derivatives.symbolic(self, "Minv", numeric=numeric))
 
     def forward_dynamics(self, friction=True, numeric=False, method="rnea"):
         """``qdd = M^-1 (tau - C qd - g - friction)`` in ``robot.tau_symbols``, by a symbolic LU solve

@@ -333,3 +333,12 @@ def test_an_export_builds_through_the_one_cache(tmp_path, monkeypatch):
     assert (tmp_path / "a" / "libplanar2r.so").read_bytes() == (tmp_path / "b" / "libplanar2r.so").read_bytes()
     assert main(args + ["--out", str(tmp_path / "c"), "--name", "other"]) == 0
     assert runs.count("make") == 2                                   # other sources: another build
+
+
+def test_one_memo_idiom():
+    """Every memo is a ``model.Memo`` read and filled by ``memo.get(key, compute)``: no ``memo[key]``,
+    no ``if key not in memo`` (docs/architecture.md)."""
+    pattern = re.compile(r"\b_?memo\[|\bif \w+ not in [\w.]*memo\b|\bif \w+ in [\w.]*memo:\n\s*return")
+    found = [f"{n}:{text[:m.start()].count(chr(10)) + 1}" for n, p in MODULES.items() if n != "symkin.model"
+             for text in [p.read_text(encoding="utf-8")] for m in pattern.finditer(text)]
+    assert found == [], "memo read or filled without memo.get(key, compute): " + ", ".join(found)

@@ -215,7 +215,7 @@ def test_memo_is_fresh_on_copy_and_an_export_name_does_not_leak():
     assert other.function("M").name() == "arm_M"
     assert r.function("M") is f and f.name() == "planar2r_M"
     with pytest.raises(KeyError, match="namespace"):
-        r.memo[("nonsense",)] = 1
+        r.memo.get(("nonsense",), lambda: 1)
 
 
 def test_export_under_another_name_names_every_function_after_it(tmp_path):

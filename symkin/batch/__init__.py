@@ -72,10 +72,11 @@ class BlockFunction:
 def block_function(robot, name, **opts):
     """The :class:`BlockFunction` of ``robot.function(name, **opts)`` (cached on the robot)."""
     key = ("functions", "batch_block", name, tuple(sorted(opts.items())))
-    if key not in robot.memo:
+
+    def compute():
         f = robot.function(name, **opts)
-        robot.memo[key] = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_batch")
-    return robot.memo[key]
+        return BlockFunction(f, f"symkin_{robot.name}_{f.name()}_batch")
+    return robot.memo.get(key, compute)
 
 
 def _inputs(name):

@@ -176,13 +176,13 @@ class CompiledIK:
 def compiled_ik(robot) -> CompiledIK:
     """Compile (once, cached on disk by the source's hash, and on the robot) and load the C solver."""
     key = ("ik", "compiled",)
-    if key in robot.memo:
-        return robot.memo[key]
-    if toolchain.find_compiler() is None:
-        raise RuntimeError("backend 'c' needs a C compiler (cc, gcc or clang on PATH, or $CC)")
-    prefix = "symkin_ik_"
-    texts = render_ik_c(robot, prefix)
-    lib = toolchain.build_cached(texts["c"], f"ik_{robot.name}", CFLAGS)
-    solver = CompiledIK(lib, prefix, robot.n)
-    robot.memo[key] = solver
-    return solver
+
+    def compute():
+        if toolchain.find_compiler() is None:
+            raise RuntimeError("backend 'c' needs a C compiler (cc, gcc or clang on PATH, or $CC)")
+        prefix = "symkin_ik_"
+        texts = render_ik_c(robot, prefix)
+        lib = toolchain.build_cached(texts["c"], f"ik_{robot.name}", CFLAGS)
+        solver = CompiledIK(lib, prefix, robot.n)
+        return solver
+    return robot.memo.get(key, compute)

@@ -138,23 +138,23 @@ def array_function(robot, backend: str, quantity: str, **opts):
     if "frame" in QUANTITIES[quantity].options:
         opts.setdefault("frame", "base")
     key = ("codegen", "array_function", backend, quantity, tuple(sorted(opts.items())))
-    if key in robot.memo:
-        return robot.memo[key]
-    _require(backend)
-    link = opts.get("link")
-    name = quantity + (f"_{opts['frame']}" if "frame" in opts else "")
-    if link is not None and robot.tips != [link]:
-        name += link_suffix(robot, link)
-    e = catalog._one(robot, quantity, name, allow_params=True, **opts)
-    module = module_name(robot.name, backend)
-    text = render_array_modules(_context(robot), [e], [backend])[f"{module}.py"]
-    filename = f"<symkin {module} {name} {robot.spec_hash[:12]}>"
-    linecache.cache[filename] = (len(text), None, text.splitlines(True), filename)   # readable tracebacks
-    namespace = {"__name__": f"symkin_generated_{module}"}
-    exec(compile(text, filename, "exec"), namespace)     # the generated module's text, never user text
-    fn = namespace[name]
-    robot.memo[key] = fn
-    return fn
+
+    def compute():
+        _require(backend)
+        link = opts.get("link")
+        name = quantity + (f"_{opts['frame']}" if "frame" in opts else "")
+        if link is not None and robot.tips != [link]:
+            name += link_suffix(robot, link)
+        e = catalog._one(robot, quantity, name, allow_params=True, **opts)
+        module = module_name(robot.name, backend)
+        text = render_array_modules(_context(robot), [e], [backend])[f"{module}.py"]
+        filename = f"<symkin {module} {name} {robot.spec_hash[:12]}>"
+        linecache.cache[filename] = (len(text), None, text.splitlines(True), filename)   # readable tracebacks
+        namespace = {"__name__": f"symkin_generated_{module}"}
+        exec(compile(text, filename, "exec"), namespace)     # the generated module's text, never user text
+        fn = namespace[name]
+        return fn
+    return robot.memo.get(key, compute)
 
 
 def _require(backend):

@@ -94,19 +94,34 @@ def parse_free(items) -> dict:
 
 def run_all(robot, T, args, free) -> int:
     from ..inverse_kinematics.closed_form import ik_all
-    try:
-        res = ik_all(robot, T, free=free or None, within_limits=args.within_limits, position_only=args.position_only)
-    except ValueError as exc:     # no closed form (SpecError), a bad --free
-        raise UserError(str(exc).splitlines()[0]) from None
-    if args.json:
-        print_json(res.as_dict(robot.name), "ik")
-    else:
-        with np.printoptions(precision=6, suppress=True, linewidth=120):
-            print(f"{res.count} solution(s) ({res.family}), {res.time_s * 1e3:.3f} ms")
-            for q, inside, notes in zip(res.solutions, res.within_limits, res.notes):
-                line = f"q: {np.array2string(q, separator=', ')}" + ("" if inside else "  (outside the limits)")
-                print(line + "".join(f"; {n}" for n in notes))
+    res = solved(lambda: ik_all(robot, T, free=free or None, within_limits=args.within_limits,   # no closed form
+                                position_only=args.position_only))                            # (SpecError), bad --free
+
+    def lines():
+        yield f"{res.count} solution(s) ({res.family}), {res.time_s * 1e3:.3f} ms"
+        for q, inside, notes in zip(res.solutions, res.within_limits, res.notes):
+            line = f"q: {np.array2string(q, separator=', ')}" + ("" if inside else "  (outside the limits)")
+            yield line + "".join(f"; {n}" for n in notes)
+    show(res, robot, args, "ik", lines)
     return 0 if res.count else 1
+
+
+def solved(solve, errors=(ValueError,)):
+    """``solve()``; its ``errors`` (bad input) become one ``error:`` line."""
+    try:
+        return solve()
+    except errors as exc:
+        raise UserError(str(exc).splitlines()[0]) from None
+
+
+def show(res, robot, args, what: str, lines) -> None:
+    """The result as JSON (``--json``) or as the lines ``lines()`` gives, NumPy printing 6 digits."""
+    if args.json:
+        print_json(res.as_dict(robot.name), what)
+        return
+    with np.printoptions(precision=6, suppress=True, linewidth=120):
+        for line in lines():
+            print(line)
 
 
 def run(args) -> int:
@@ -137,25 +152,22 @@ def run(args) -> int:
     check_finite_option(args.time_budget, "--time-budget", low=0, high=MAX_TIME_BUDGET, low_open=True)
     if args.seed < 0:
         raise UserError("--seed must not be negative")
-    try:
-        res = solve(robot, T, q0=q0, method=args.method, position_only=args.position_only,
-                    tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed, backend=args.backend,
-                    free=free or None, mask=args.mask)
-    except (ValueError, RuntimeError) as exc:   # bad input; backend c without a working compiler
-        raise UserError(str(exc).splitlines()[0]) from None
+    res = solved(lambda: solve(robot, T, q0=q0, method=args.method, position_only=args.position_only,
+                               tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed,
+                               backend=args.backend, free=free or None, mask=args.mask),
+                 (ValueError, RuntimeError))        # bad input; backend c without a working compiler
     report_messages(res.messages, args.verbose)
-    if args.json:
-        print_json(res.as_dict(robot.name), "the IK result")
-    else:
-        with np.printoptions(precision=6, suppress=True, linewidth=120):
-            print(f"success: {str(res.success).lower()}")
-            print(f"q: {np.array2string(res.q, separator=', ')}")
-            print(f"position_error: {res.position_error:.3g} m")
-            print(f"rotation_error: {res.rotation_error:.3g} rad")
-            print(f"iterations: {res.iterations}, attempts: {res.attempts}, time: {res.time_s * 1e3:.3f} ms, "
-                  f"method: {res.method}")
-            if res.hint:
-                print(f"hint: {res.hint}")
+
+    def lines():
+        yield f"success: {str(res.success).lower()}"
+        yield f"q: {np.array2string(res.q, separator=', ')}"
+        yield f"position_error: {res.position_error:.3g} m"
+        yield f"rotation_error: {res.rotation_error:.3g} rad"
+        yield (f"iterations: {res.iterations}, attempts: {res.attempts}, time: {res.time_s * 1e3:.3f} ms, "
+               f"method: {res.method}")
+        if res.hint:
+            yield f"hint: {res.hint}"
+    show(res, robot, args, "the IK result", lines)
     return 0 if res.success else 1
 
 
@@ -191,20 +203,16 @@ def run_targets(robot, args) -> int:
     targets = parse_targets(args.target)
     q0 = None if args.q0 is None else configuration(robot, parse_numbers(args.q0, "q0"), "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
-    try:
-        res = symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance)
-    except ValueError as exc:
-        raise UserError(str(exc).splitlines()[0]) from None
-    if args.json:
-        print_json(res.as_dict(robot.name), "the IK result")
-    else:
-        with np.printoptions(precision=6, suppress=True, linewidth=120):
-            print(f"success: {str(res.success).lower()}")
-            print(f"q: {np.array2string(res.q, separator=', ')}")
-            for name, (pe, re) in res.errors.items():
-                rot = "" if re != re else f", rotation {re:.3g} rad"
-                print(f"{name}: position {pe:.3g} m{rot}" + (" (fixed)" if name in args.fixed else ""))
-            print(f"iterations: {res.iterations}, time: {res.time_s * 1e3:.3f} ms")
+    res = solved(lambda: symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance))
+
+    def lines():
+        yield f"success: {str(res.success).lower()}"
+        yield f"q: {np.array2string(res.q, separator=', ')}"
+        for name, (pe, re) in res.errors.items():
+            rot = "" if re != re else f", rotation {re:.3g} rad"
+            yield f"{name}: position {pe:.3g} m{rot}" + (" (fixed)" if name in args.fixed else "")
+        yield f"iterations: {res.iterations}, time: {res.time_s * 1e3:.3f} ms"
+    show(res, robot, args, "the IK result", lines)
     return 0 if res.success else 1
 
 

@@ -29,13 +29,14 @@ from .kinematics import constraint_terms, prepare
 
 def _terms(robot, with_bias=True):
     key = ("functions", "constraint_terms", bool(with_bias))
-    if key not in robot.memo:
+
+    def compute():
         if not robot.constraints:
             raise ValueError(f"{robot.name} has no constraints (closed loops or contacts)")
         chain, s = chain_sx(robot)
         prepared = prepare(robot, chain.E, s.param_map)
-        robot.memo[key] = constraint_terms(robot, chain, s.q, s.qd, prepared, with_bias)
-    return robot.memo[key]
+        return constraint_terms(robot, chain, s.q, s.qd, prepared, with_bias)
+    return robot.memo.get(key, compute)
 
 
 @builder("constraint", inputs=("q",), kind="vector", kinematic=True,

@@ -156,21 +156,21 @@ def independent_coordinates(robot):
     ``actuated:``, ``--actuated``), else the columns left by a column-pivoted QR of ``Phi_q`` at a seeded
     random configuration (its pivots, the best-conditioned columns, are the dependent coordinates)."""
     key = ("kinematics", "independent_coordinates", tuple(robot.actuated))
-    if key in robot.memo:
-        return robot.memo[key]
-    coords = robot.joint_names
-    if robot.actuated:
-        ind = [coords.index(a) for a in robot.actuated]
-    else:
-        import scipy.linalg
-        P = _samples(robot, robot.numeric("constraint_jacobian"))[0]
-        _, _, piv = scipy.linalg.qr(P, pivoting=True)
-        dep = sorted(piv[:P.shape[0]].tolist())
-        ind = [k for k in range(robot.n) if k not in dep]
-    ind = sorted(ind)
-    dep = [k for k in range(robot.n) if k not in ind]
-    robot.memo[key] = (ind, dep)
-    return ind, dep
+
+    def compute():
+        coords = robot.joint_names
+        if robot.actuated:
+            ind = [coords.index(a) for a in robot.actuated]
+        else:
+            import scipy.linalg
+            P = _samples(robot, robot.numeric("constraint_jacobian"))[0]
+            _, _, piv = scipy.linalg.qr(P, pivoting=True)
+            dep = sorted(piv[:P.shape[0]].tolist())
+            ind = [k for k in range(robot.n) if k not in dep]
+        ind = sorted(ind)
+        dep = [k for k in range(robot.n) if k not in ind]
+        return ind, dep
+    return robot.memo.get(key, compute)
 
 
 def axes_of(kind, items, field):

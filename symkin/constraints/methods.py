@@ -12,14 +12,15 @@ class ConstraintMethods:
 
     def _constraint_terms(self, numeric=False):
         key = ("kinematics", "constraint_terms", bool(numeric))
-        if key not in self.memo:
+
+        def compute():
             from .kinematics import constraint_terms, prepare
             if not self.constraints:
                 raise ValueError(f"{self.name} has no constraints (closed loops or contacts)")
             chain = self.chain(numeric)
             prepared = prepare(self, SYMPY, numeric=numeric)
-            self.memo[key] = constraint_terms(self, chain, list(self.q), list(self.qd), prepared)
-        return self.memo[key]
+            return constraint_terms(self, chain, list(self.q), list(self.qd), prepared)
+        return self.memo.get(key, compute)
 
     def constraint_residual(self, numeric=False) -> sp.Matrix:
         """``phi(q)`` (m x 1, SymPy): zero when every loop is closed and every contact held."""

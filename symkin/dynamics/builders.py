@@ -59,10 +59,11 @@ def _method(method, quantity) -> Method:
 def tree_sx(robot):
     """The robot's constants for :mod:`symkin.dynamics.recursive` in CasADi SX, and its input symbols."""
     key = ("dynamics", "tree_sx",)
-    if key not in robot.memo:
+
+    def compute():
         chain, s = chain_sx(robot)
-        robot.memo[key] = (rb.compile_tree(chain), s)
-    return robot.memo[key]
+        return (rb.compile_tree(chain), s)
+    return robot.memo.get(key, compute)
 
 
 def _no_lagrange(robot):
@@ -74,10 +75,11 @@ def _no_lagrange(robot):
 def lagrangian_sx(robot):
     _no_lagrange(robot)
     key = ("dynamics", "lagrangian_sx",)
-    if key not in robot.memo:
+
+    def compute():
         chain, s = chain_sx(robot)
-        robot.memo[key] = lag.Lagrangian(chain, s.q, s.qd)
-    return robot.memo[key]
+        return lag.Lagrangian(chain, s.q, s.qd)
+    return robot.memo.get(key, compute)
 
 
 def _col(items):
@@ -157,9 +159,7 @@ class _Fast:
 
 def _fast(robot) -> _Fast:
     key = ("dynamics", "dynamics_fast",)
-    if key not in robot.memo:
-        robot.memo[key] = _Fast(robot)
-    return robot.memo[key]
+    return robot.memo.get(key, lambda: _Fast(robot))
 
 
 def _make(name, robot, s, in_names, out, out_name):
@@ -262,9 +262,7 @@ def _build_P(robot, chain, s):
 def lagrangian_sympy(robot, numeric=False) -> lag.Lagrangian:
     _no_lagrange(robot)
     key = ("dynamics", "lagrangian_sympy", numeric)
-    if key not in robot.memo:
-        robot.memo[key] = lag.Lagrangian(robot.chain(numeric), robot.q, robot.qd)
-    return robot.memo[key]
+    return robot.memo.get(key, lambda: lag.Lagrangian(robot.chain(numeric), robot.q, robot.qd))
 
 
 __all__ = ["Method", "tree_sx", "lagrangian_sx", "lagrangian_sympy", "mass_matrix", "inverse_dynamics",
@@ -283,9 +281,7 @@ def _unit(n, k):
 
 def _tree_sympy(robot, numeric, chain):
     key = ("dynamics", "tree_sympy", bool(numeric))
-    if key not in robot.memo:
-        robot.memo[key] = rb.compile_tree(chain)
-    return robot.memo[key]
+    return robot.memo.get(key, lambda: rb.compile_tree(chain))
 
 
 def symbolic(robot, what, numeric=False, method="rnea"):

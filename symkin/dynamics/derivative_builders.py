@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import casadi as ca
 
+from ..model import Memo
 from . import friction as fr
 from . import recursive as rb
 from .builders import _col, _fast, _mat, _split, _tree_sympy, forward_dynamics, inverse_dynamics
@@ -59,7 +60,7 @@ class DerivativeTerms:
         self.tree, self.s, self.n = F.tree, F.s, robot.n
         self.E = self.tree.E
         self.armature = fr.reflected_inertia(self.tree.chain)
-        self._memo = {}
+        self._memo = Memo(namespaces=None)
 
     def instructions(self, outputs, *in_names) -> int:
         """The SX instruction count of a function of ``in_names`` (and ``p``) with these outputs."""
@@ -67,14 +68,13 @@ class DerivativeTerms:
         return ca.Function("count", args, ca.cse(list(outputs))).n_instructions()
 
     def _get(self, key, compute):
-        if key not in self._memo:
-            self._memo[key] = compute()
-        return self._memo[key]
+        return self._memo.get(key, compute)
 
     @property
     def world(self) -> World:
         """The :class:`World` in the frame of body 0 or 1, whichever gives ``rnea_derivatives`` fewer
         instructions (the frame near the base whose neighbours' placements stay sparse)."""
+
         def compute():
             frames = [0, 1] if self.tree.nb > 1 else [0]
             if len(frames) == 1:
@@ -133,6 +133,7 @@ class DerivativeTerms:
     def tangent_aba(self, friction):
         """``(-Minv dtau/dq, -Minv dtau/dqd, Minv)`` at the forward-dynamics ``qdd``, the ``dtau`` taken
         in the tangent space (robots with multi-DoF joints)."""
+
         def compute():
             s = self.s
             qdd = self.qdd_sx(friction)
@@ -181,9 +182,7 @@ def _tangent(chain, q, nv):
 
 def terms(robot) -> DerivativeTerms:
     key = ("dynamics", "derivative_terms")
-    if key not in robot.memo:
-        robot.memo[key] = DerivativeTerms(robot)
-    return robot.memo[key]
+    return robot.memo.get(key, lambda: DerivativeTerms(robot))
 
 
 def _build(robot, s, name, in_names, out_names, candidates, method):

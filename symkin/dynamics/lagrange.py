@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from .. import kinematics as kin
 from .. import lie
+from ..model import Memo
 from . import friction
 
 
@@ -170,12 +171,10 @@ class Lagrangian:
     chain: object
     q: object
     qd: object
-    _memo: dict = field(default_factory=dict)
+    _memo: Memo = field(default_factory=lambda: Memo(namespaces=None), repr=False, compare=False)
 
     def _get(self, key, fn):
-        if key not in self._memo:
-            self._memo[key] = fn()
-        return self._memo[key]
+        return self._memo.get(key, fn)
 
     @property
     def terms(self):

@@ -190,8 +190,8 @@ def chunk_function(robot, iterations, position_only=False, lam0=None, mask=None)
     lam0 = LAMBDA0 if lam0 is None else lam0
     mask = None if mask is None else tuple(bool(m) for m in mask)
     key = ("ik", "chunk", int(iterations), bool(position_only), float(lam0), MAX_STEP) + ((mask,) if mask else ())
-    cache = robot.memo
-    if key not in cache:
+
+    def compute():
         step = step_function(robot, position_only, lam0, mask=mask)
         n = robot.n
         q = ca.SX.sym("q", n)
@@ -203,10 +203,9 @@ def chunk_function(robot, iterations, position_only=False, lam0=None, mask=None)
             x, _err = step(x, T_t, lo, hi)
         T, _ = symbolic_pose(robot, x)
         perr, rerr = pose_errors_sx(T, T_t) if mask is None else masked_errors_sx(T, T_t, mask)
-        cache[key] = ca.Function(f"{robot.name}_ik_chunk{iterations}", [q, T_t, lo, hi],
-                                 [x, ca.vertcat(perr, rerr)], ["q0", "T_target", "lower", "upper"],
-                                 ["q", "err"])
-    return cache[key]
+        return ca.Function(f"{robot.name}_ik_chunk{iterations}", [q, T_t, lo, hi],
+                           [x, ca.vertcat(perr, rerr)], ["q0", "T_target", "lower", "upper"], ["q", "err"])
+    return robot.memo.get(key, compute)
 
 
 def errors_function(robot, mask=None):
@@ -214,14 +213,15 @@ def errors_function(robot, mask=None):
     mask; cached)."""
     mask = None if mask is None else tuple(bool(m) for m in mask)
     key = ("ik", "errors",) + ((mask,) if mask else ())
-    if key not in robot.memo:
+
+    def compute():
         q = ca.SX.sym("q", robot.n)
         T_t = ca.SX.sym("T_target", 4, 4)
         T, _ = symbolic_pose(robot, q)
         perr, rerr = pose_errors_sx(T, T_t) if mask is None else masked_errors_sx(T, T_t, mask)
-        robot.memo[key] = ca.Function(f"{robot.name}_ik_errors", [q, T_t], [ca.vertcat(perr, rerr)],
-                                        ["q", "T_target"], ["err"])
-    return robot.memo[key]
+        return ca.Function(f"{robot.name}_ik_errors", [q, T_t], [ca.vertcat(perr, rerr)],
+                           ["q", "T_target"], ["err"])
+    return robot.memo.get(key, compute)
 
 
 __all__ = ["LAMBDA0", "MAX_STEP", "CHECK_EVERY", "STALL_RATIO", "ATTEMPT_ITERATIONS", "step_function",

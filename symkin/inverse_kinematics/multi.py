@@ -93,21 +93,21 @@ def _weights(weights, frame, full):
 def task_function(robot, frames):
     """CasADi ``(q, T_1..T_k) -> (e, J)``: stacked 6-row errors and base Jacobians of ``frames`` (cached)."""
     key = ("ik", "multi", tuple(frames))
-    if key in robot.memo:
-        return robot.memo[key]
-    chain, s = chain_sx(robot)
-    Ts = [ca.SX.sym(f"T{k}", 4, 4) for k in range(len(frames))]
-    errs, jacs = [], []
-    for name, Tt in zip(frames, Ts):
-        T = forward_kinematics(chain, s.q, name)
-        R, p = T[0:3, 0:3], T[0:3, 3]
-        errs += [Tt[0:3, 3] - p, lie.log_so3(Tt[0:3, 0:3] @ R.T, CASADI)]
-        jacs.append(frame_jacobian(chain, s.q, "base", name))
-    args = [s.q] + Ts + ([s.p] if s.has_p else [])
-    f = ca.Function(f"{robot.name}_ik_tasks", args, ca.cse([ca.vertcat(*errs), ca.vertcat(*jacs)]))
-    from ..functions import NumericFunction
-    robot.memo[key] = NumericFunction(f)
-    return robot.memo[key]
+
+    def compute():
+        chain, s = chain_sx(robot)
+        Ts = [ca.SX.sym(f"T{k}", 4, 4) for k in range(len(frames))]
+        errs, jacs = [], []
+        for name, Tt in zip(frames, Ts):
+            T = forward_kinematics(chain, s.q, name)
+            R, p = T[0:3, 0:3], T[0:3, 3]
+            errs += [Tt[0:3, 3] - p, lie.log_so3(Tt[0:3, 0:3] @ R.T, CASADI)]
+            jacs.append(frame_jacobian(chain, s.q, "base", name))
+        args = [s.q] + Ts + ([s.p] if s.has_p else [])
+        f = ca.Function(f"{robot.name}_ik_tasks", args, ca.cse([ca.vertcat(*errs), ca.vertcat(*jacs)]))
+        from ..functions import NumericFunction
+        return NumericFunction(f)
+    return robot.memo.get(key, compute)
 
 
 class _Group:

@@ -54,7 +54,8 @@ def nlp_solver(robot, position_only=False, mask=None):
     With a ``mask``, the cost counts the masked task components only (all three rotations: the
     chordal term below; some: the squares of their residuals)."""
     key = ("ik", "nlp", bool(position_only)) + ((tuple(mask),) if mask else ())
-    if key not in robot.memo:
+
+    def compute():
         n = robot.n
         q = ca.SX.sym("q", n)
         P = ca.SX.sym("p", 13 + n)
@@ -71,15 +72,16 @@ def nlp_solver(robot, position_only=False, mask=None):
             f = ca.sumsqr(T[0:3, 3] - pt) + mu * ca.sumsqr(q - q0)
         if not position_only and not mask:
             f = f + (3 - ca.trace(Rt.T @ T[0:3, 0:3]))
-        robot.memo[key] = ca.nlpsol(f"{robot.name}_ik_nlp", "ipopt", {"x": q, "p": P, "f": f}, IPOPT_OPTIONS)
-    return robot.memo[key]
+        return ca.nlpsol(f"{robot.name}_ik_nlp", "ipopt", {"x": q, "p": P, "f": f}, IPOPT_OPTIONS)
+    return robot.memo.get(key, compute)
 
 
 def nearest_solver(robot, position_only=False, mask=None):
     """Stage 2's cached ``nlpsol``; parameters ``p = [vec(R_t) (9, column-major), p_t (3), q0 (n)]``.
     With a ``mask``, the constraints are the masked task components' residuals."""
     key = ("ik", "nlp_nearest", bool(position_only)) + ((tuple(mask),) if mask else ())
-    if key not in robot.memo:
+
+    def compute():
         from .. import lie
         from ..engines import CASADI
         n = robot.n
@@ -95,9 +97,8 @@ def nearest_solver(robot, position_only=False, mask=None):
             Rd = Rt.T @ T[0:3, 0:3]
             g = ca.vertcat(g, lie.vee(Rd - Rd.T, CASADI) / 2)
         f = ca.sumsqr(q - P[12:12 + n])
-        robot.memo[key] = ca.nlpsol(f"{robot.name}_ik_nearest", "ipopt", {"x": q, "p": P, "f": f, "g": g},
-                                      IPOPT_OPTIONS)
-    return robot.memo[key]
+        return ca.nlpsol(f"{robot.name}_ik_nearest", "ipopt", {"x": q, "p": P, "f": f, "g": g}, IPOPT_OPTIONS)
+    return robot.memo.get(key, compute)
 
 
 def _target_params(T):

@@ -191,6 +191,7 @@ class _SpecLimits(NamedTuple):
 
 def _spec_limits(robot) -> _SpecLimits:
     """The spec's joint limits as arrays, and their midpoint (memoised on the robot)."""
+
     def compute():
         lo, hi = np.array(robot.lower, dtype=float), np.array(robot.upper, dtype=float)
         return _SpecLimits(lo, hi, midpoint(lo, hi))
@@ -213,23 +214,24 @@ def _limits(robot, lower, upper):
 def _prepare(robot, method, backend, position_only, mask=None):
     """Build (once per robot; cached) what ``method`` will call."""
     key = ("ik", "prepared", method, backend, position_only) + ((mask,) if mask else ())
-    if robot.memo.peek(key):
-        return
-    from . import compiled as ik_fast
-    from . import nlp as ik_nlp
-    ik_fast.errors_function(robot, mask)
-    if method in (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT):
-        if backend is Runtime.C:
-            c_solver.solver(robot)
-        else:
-            ik_fast.chunk_function(robot, ik_fast.CHECK_EVERY, position_only, mask=mask)
-    if method in (IKMethod.AUTO, IKMethod.IPOPT):
-        ik_nlp.nlp_solver(robot, position_only, mask)
-        ik_nlp.nearest_solver(robot, position_only, mask)
-    if method in (IKMethod.NEWTON, IKMethod.PINV, IKMethod.TRANSPOSE, IKMethod.DLS):
-        robot.function("fk")
-        robot.function("jacobian", frame="base" if position_only or mask else "body")
-    robot.memo[key] = True
+
+    def build():
+        from . import compiled as ik_fast
+        from . import nlp as ik_nlp
+        ik_fast.errors_function(robot, mask)
+        if method in (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT):
+            if backend is Runtime.C:
+                c_solver.solver(robot)
+            else:
+                ik_fast.chunk_function(robot, ik_fast.CHECK_EVERY, position_only, mask=mask)
+        if method in (IKMethod.AUTO, IKMethod.IPOPT):
+            ik_nlp.nlp_solver(robot, position_only, mask)
+            ik_nlp.nearest_solver(robot, position_only, mask)
+        if method in (IKMethod.NEWTON, IKMethod.PINV, IKMethod.TRANSPOSE, IKMethod.DLS):
+            robot.function("fk")
+            robot.function("jacobian", frame="base" if position_only or mask else "body")
+        return True
+    robot.memo.get(key, build)
 
 
 def _pick_backend(robot, backend, position_only):
@@ -239,7 +241,8 @@ def _pick_backend(robot, backend, position_only):
     if position_only:
         return Runtime.CASADI
     key = ("ik", "backend_auto",)
-    if key not in robot.memo:
+
+    def compute():
         choice = Runtime.CASADI
         if c_solver.available():
             try:
@@ -248,8 +251,8 @@ def _pick_backend(robot, backend, position_only):
             except (RuntimeError, OSError) as exc:
                 import warnings
                 warnings.warn(f"IK falls back to the CasADi backend: {exc}".splitlines()[0], stacklevel=3)
-        robot.memo[key] = choice
-    return robot.memo[key]
+        return choice
+    return robot.memo.get(key, compute)
 
 
 # -- the fast path ------------------------------------------------------------

@@ -38,10 +38,11 @@ class Symbols:
 def chain_sx(robot):
     """The robot's chain in CasADi SX and its input symbols (cached)."""
     key = ("functions", "chain_sx")
-    if key not in robot.memo:
+
+    def compute():
         s = Symbols(robot)
-        robot.memo[key] = (compile_chain(robot, CASADI, s.param_map), s)
-    return robot.memo[key]
+        return (compile_chain(robot, CASADI, s.param_map), s)
+    return robot.memo.get(key, compute)
 
 
 def make(name, robot, s, in_names, out, out_name):

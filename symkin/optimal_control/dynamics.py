@@ -38,7 +38,8 @@ def point_functions(robot, friction=True, backend="auto"):
     from ``rnea_derivatives``, and ``hess(q, qd, qdd, lam)`` (cached on the robot)."""
     backend = Runtime.parse(backend)
     key = ("codegen", "plan_point_functions", bool(friction), backend.value)
-    if key not in robot.memo:
+
+    def compute():
         tau, jac, hess = _sx_functions(robot, friction)
         out = None
         if backend is not Runtime.CASADI:
@@ -59,5 +60,5 @@ def point_functions(robot, friction=True, backend="auto"):
                             {"custom_jacobian": J, "jac_penalty": 0, "enable_forward": False,
                              "enable_reverse": False, "enable_fd": False})
             out = (f, hess, Runtime.CASADI)
-        robot.memo[key] = out
-    return robot.memo[key]
+        return out
+    return robot.memo.get(key, compute)

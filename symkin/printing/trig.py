@@ -120,19 +120,19 @@ def det_collapsed(M, reduced: bool = True, max_terms: int = 10 ** 5):
         return {m: c for m, c in alg.canonical(p).items()
                 if not (isinstance(c, float) and abs(c) < 1e-12 * scale ** n)}
 
-    memo = {(): {0: 1}}
+    minors = {(): {0: 1}}
     for k in range(1, n + 1):
         col = k - 1
         for rows in combinations(range(n), k):
             total: dict = {}
             for pos, r in enumerate(rows):
                 e = P[r][col]
-                m = memo.get(rows[:pos] + rows[pos + 1:])
+                m = minors.get(rows[:pos] + rows[pos + 1:])
                 if not e or not m:
                     continue
                 total = alg.add(total, alg.mul(e, m), -1 if (pos + col) % 2 else 1)   # along the last column
-            memo[rows] = reduce(total)
-    d = memo[tuple(range(n))]
+            minors[rows] = reduce(total)
+    d = minors[tuple(range(n))]
     if not reduced:
         return alg.dense_expr(d)
     return alg.to_expr(alg.collapse(d)) if d else sp.Integer(0)

@@ -26,6 +26,7 @@ from fractions import Fraction
 
 import sympy as sp
 
+from ..model import Memo
 from .trigmerge import SORT_KEY, factor_order, merge_all, reduce_pythagoras, size  # noqa: F401 (size: public here)
 
 BITS = 16
@@ -173,7 +174,7 @@ class TrigAlgebra:
     # ------------------------------------------------------------------ SymPy -> terms
     def expand(self, expr) -> dict:
         """``expr`` as ``{monomial: coefficient}``; raises :class:`TooLarge` past the budget."""
-        memo: dict = {}
+        memo = Memo(namespaces=None)
         self.work = 0
         return self._rec(sp.sympify(expr, strict=True), memo)
 
@@ -182,9 +183,9 @@ class TrigAlgebra:
         return {self.gen((kind, e)): 1}
 
     def _rec(self, e, memo):
-        r = memo.get(e)
-        if r is not None:
-            return r
+        return memo.get(e, lambda: self._terms(e, memo))
+
+    def _terms(self, e, memo):
         if e.is_Number:
             v = _number(e)
             r = ({} if v == 0 else {0: v}) if v is not None else self._atom(e)
@@ -208,7 +209,6 @@ class TrigAlgebra:
             r = self._trig(e, memo)
         else:
             r = self._atom(e)
-        memo[e] = r
         return r
 
     def _trig(self, e, memo):

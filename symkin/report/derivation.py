@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from ..model import Convention
+from ..model import Convention, Memo
 from ..printing.notation import Notation, one_line
 from ..printing.numbers import clean
 from ..printing.pipeline import DEFAULT_TERMS, Form, Simplifier
@@ -92,7 +92,8 @@ class Derivation:
         values = {} if o.numeric else dict(robot.parameter_values)
         taken = {str(s) for s in list(robot.parameters) + list(robot.q)}
         self.constants = (o.constants or NamedConstants(values, taken)) if group else None
-        self._memo: dict = {}
+        self._memo = Memo(namespaces=None)
+        self._forms: dict = {}             # the forms of each quantity shown, for the JSON output
         self.incomplete: list = []          # quantities the budget left unexpanded or unprinted
 
     @property
@@ -104,15 +105,13 @@ class Derivation:
 
     # -- quantities ------------------------------------------------------------
     def memo(self, key, fn):
-        if key not in self._memo:
-            self._memo[key] = fn()
-        return self._memo[key]
+        return self._memo.get(key, fn)
 
     def once(self, key) -> bool:
         """True the first time it is called with ``key`` (a heading printed once)."""
         if ("once", key) in self._memo:
             return False
-        self._memo[("once", key)] = True
+        self._memo.get(("once", key), lambda: True)
         return True
 
     def value(self, x):
@@ -127,7 +126,7 @@ class Derivation:
 
     def forms(self, key):
         """The :class:`~symkin.printing.pipeline.Form` of each entry of a quantity :meth:`shown` printed."""
-        return self._memo.get(("forms", key))
+        return self._forms.get(key)
 
     def present(self, f: Form, group: bool = False):
         """The printed expression of a form: grouped into named constants, or tidied."""
@@ -153,7 +152,7 @@ class Derivation:
                         if sp.count_ops(f.value) > self.o.budget:
                             out[i, j] = Elided()      # printed as ⋯; the JSON keeps it whole
             self.doc.data["quantities"][key] = full
-            self._memo[("forms", key)] = forms
+            self._forms[key] = forms
             return out
         return self.memo(("shown", key, group), run)
 

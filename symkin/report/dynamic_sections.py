@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from ..model import Memo
 from ..printing.numbers import clean
 from ..printing.trig import tidy
 from . import sections
@@ -99,7 +100,7 @@ def christoffel(d):
                 return None
         if d.constants is not None:
             d.simplifier.add_values(d.constants.symbol_values())
-        dM = {}
+        dM = Memo(namespaces=None)
         total = 0
         out = {}
         for i in range(n):
@@ -136,9 +137,7 @@ def coriolis(d):
 
 def _diff(cache, M, a, b, q, k):
     key = (min(a, b), max(a, b), k)
-    if key not in cache:
-        cache[key] = sp.diff(M[a, b], q[k])
-    return cache[key]
+    return cache.get(key, lambda: sp.diff(M[a, b], q[k]))
 
 
 def _c_symbol(d, i, j, k):

@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 import sympy as sp
 
 from ..dynamics import lagrange as lag
+from ..model import Memo
 from ..printing.printers import latex, text
 from . import sections
 from .document import Elements, Equation, Heading, Math, Para, Terms
@@ -45,12 +46,10 @@ class Steps:
     K_motor: list
     friction: list
     L: sp.Expr = None
-    _memo: dict = field(default_factory=dict)
+    _memo: Memo = field(default_factory=lambda: Memo(namespaces=None), repr=False, compare=False)
 
     def _get(self, key, fn):
-        if key not in self._memo:
-            self._memo[key] = fn()
-        return self._memo[key]
+        return self._memo.get(key, fn)
 
     def dL_dqd(self, k):
         return self._get(("p", k), lambda: sp.diff(self.L, self.robot.qd[k]))

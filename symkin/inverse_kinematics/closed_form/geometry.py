@@ -76,27 +76,27 @@ def chain_axes(robot, symbolic=False):
     import sympy as sp
     from ...model import JointType
     key = ("ik", "closed_form_axes", bool(symbolic))
-    if key in robot.memo:
-        return robot.memo[key]
-    M, S = robot.screw_axes("space", numeric=not symbolic)
-    conv = sp.simplify if symbolic else _snap
-    axes = []
-    for i, (j, s) in enumerate(zip(robot.coordinates, S)):
-        if j.type is JointType.SCREW:
-            raise NoClosedFormError(f"no closed-form IK for {robot.name}: joint {j.name!r} is a screw joint; "
-                                    f"use method='auto' (numeric IK)")
-        v = tuple(s[k, 0] for k in range(3))
-        w = tuple(s[k, 0] for k in range(3, 6))
-        if j.type is JointType.PRISMATIC:
-            axes.append(Axis(i, j.name, True, tuple(conv(x) for x in v), (0.0, 0.0, 0.0) if not symbolic
-                             else (sp.Integer(0),) * 3))
-        else:
-            p = cross(w, v)             # for a unit w and v = -w x q: the point of the axis nearest the origin
-            axes.append(Axis(i, j.name, False, tuple(conv(x) for x in w), tuple(conv(x) for x in p)))
-    R_M = tuple(tuple(conv(M[r, c]) for c in range(3)) for r in range(3))
-    p_M = tuple(conv(M[r, 3]) for r in range(3))
-    robot.memo[key] = (axes, (R_M, p_M))
-    return robot.memo[key]
+
+    def compute():
+        M, S = robot.screw_axes("space", numeric=not symbolic)
+        conv = sp.simplify if symbolic else _snap
+        axes = []
+        for i, (j, s) in enumerate(zip(robot.coordinates, S)):
+            if j.type is JointType.SCREW:
+                raise NoClosedFormError(f"no closed-form IK for {robot.name}: joint {j.name!r} is a screw joint; "
+                                        f"use method='auto' (numeric IK)")
+            v = tuple(s[k, 0] for k in range(3))
+            w = tuple(s[k, 0] for k in range(3, 6))
+            if j.type is JointType.PRISMATIC:
+                axes.append(Axis(i, j.name, True, tuple(conv(x) for x in v), (0.0, 0.0, 0.0) if not symbolic
+                                 else (sp.Integer(0),) * 3))
+            else:
+                p = cross(w, v)             # for a unit w and v = -w x q: the point of the axis nearest the origin
+                axes.append(Axis(i, j.name, False, tuple(conv(x) for x in w), tuple(conv(x) for x in p)))
+        R_M = tuple(tuple(conv(M[r, c]) for c in range(3)) for r in range(3))
+        p_M = tuple(conv(M[r, 3]) for r in range(3))
+        return (axes, (R_M, p_M))
+    return robot.memo.get(key, compute)
 
 
 def arm_size(axes, p_M) -> float:

@@ -135,9 +135,13 @@ def analyze(robot, free=None) -> Analysis:
     free_idx = free_indices(robot, free)
     axes, (R_M, p_M) = chain_axes(robot)
     static = _is_static(axes, free_idx)
-    key = ("ik", "closed_form", tuple(sorted(free_idx)))
-    if static and key in robot.memo:
-        return robot.memo[key]
+    if not static:        # a given joint inside the chain moves the axes after it: analysed per call
+        return _analysis(robot, free_idx, axes, R_M, p_M, static)
+    return robot.memo.get(("ik", "closed_form", tuple(sorted(free_idx))),
+                          lambda: _analysis(robot, free_idx, axes, R_M, p_M, static))
+
+
+def _analysis(robot, free_idx, axes, R_M, p_M, static) -> Analysis:
     L = arm_size(axes, p_M)
     reduced, _, _ = reduce_chain(axes, free_idx if not static else {i: 0.0 for i in free_idx})
     given = f" with {', '.join(robot.joint_names[i] for i in sorted(free_idx))} given" if free_idx else ""
@@ -150,11 +154,8 @@ def analyze(robot, free=None) -> Analysis:
             msg = msg[:-len(tail)] + f"; with {alt} given instead there is one" + tail
         raise NoClosedFormError(msg) from None
     K = constants(plan, reduced, p_M, L)
-    out = Analysis(robot.name, robot.n, tuple(sorted(free_idx)), reduced, p_M, R_M, L, plan, K, static,
-                   axes, _deviation(plan, K))
-    if static:            # a given joint inside the chain moves the axes after it: analysed per call
-        robot.memo[key] = out
-    return out
+    return Analysis(robot.name, robot.n, tuple(sorted(free_idx)), reduced, p_M, R_M, L, plan, K, static,
+                    axes, _deviation(plan, K))
 
 
 def _other_choices(robot, axes, free_idx, p_M, L):
@@ -275,10 +276,11 @@ _BATCH = 8
 def _fk_batch(robot):
     """``fk`` mapped over :data:`_BATCH` configurations (one CasADi call; cached on the robot)."""
     key = ("ik", "closed_form_fk_map",)
-    if key not in robot.memo:
+
+    def compute():
         from ...functions import NumericFunction
-        robot.memo[key] = NumericFunction(robot.function("fk").map(_BATCH), matrix=True)
-    return robot.memo[key]
+        return NumericFunction(robot.function("fk").map(_BATCH), matrix=True)
+    return robot.memo.get(key, compute)
 
 
 def _errors(T_q, T):
