@@ -149,7 +149,6 @@ def _hr(robot, chain, s, friction=True):
 @builder("tau_actuated", inputs=("q", "qd", "qdd"), kind="vector", options=("friction",),
          summary="tau_a = S^T (M qdd + h): the actuator torques of a parallel robot for a motion (q, qd, qdd)")
 def _tau_a(robot, chain, s, friction=True):
-    F = dyn._fast(robot)
     S, _, _ = _reduction(robot)
     tau = _bias(robot, [s.qdd[i] for i in range(robot.n)], friction)
     return make("tau_actuated", robot, s, ("q", "qd", "qdd"), ca.cse(S.T @ tau), "tau_a")

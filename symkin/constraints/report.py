@@ -94,7 +94,6 @@ def build_reduced(d):
                     f"(robot.function(\"null_space\"), \"M_reduced\", \"h_reduced\", \"tau_actuated\")."]))
         return
     det, N = d.memo(("loops", "S"), lambda: _null_space(r, d.o.numeric))
-    D = sp.Symbol("Δ", real=True)
     d.add(Para(["with ", Math("Δ = det Φ_d", r"\Delta = \det\Phi_d"), " (the dependent columns of ",
                 Math("Φ_q", r"\Phi_q"), "; Δ = 0 is a singularity of the closed mechanism):"]))
     d.add(Equation(Math("Δ", r"\Delta"), det, key="det_Phi_d"))

@@ -338,7 +338,7 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None,
     lay = par.layout(robot)
     pi0 = par.numeric_values(robot)
     ps = pi0 if start is None else np.asarray(start, float)
-    K, b = B.K_numeric, B.count
+    K = B.K_numeric
     if exact:        # parametric in theta alone: built once per robot
         key = ("identification", "physical_exact", tuple(B.names), bool(friction), bool(rotor),
                tuple(sorted((ipopt_options or {}).items())))
