@@ -18,16 +18,11 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from .operations import INFIX
+
 #: backend -> (module alias in the generated code, {op: expression format})
 _COMMON = {
-    ca.OP_ASSIGN: "{a}",
-    ca.OP_ADD: "{a} + {b}",
-    ca.OP_SUB: "{a} - {b}",
-    ca.OP_MUL: "{a} * {b}",
-    ca.OP_DIV: "{a} / {b}",
-    ca.OP_NEG: "-{a}",
-    ca.OP_TWICE: "{a} + {a}",
-    ca.OP_SQ: "{a} * {a}",
+    **INFIX,
     ca.OP_INV: "1.0 / {a}",
     ca.OP_POW: "{a} ** {b}",
     ca.OP_CONSTPOW: "{a} ** {b}",

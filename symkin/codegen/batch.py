@@ -30,18 +30,12 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from .operations import INFIX
 from .render import render
 
 #: op -> C expression on vectors (a: first operand, b: second)
 _VECTOR = {
-    ca.OP_ASSIGN: "{a}",
-    ca.OP_ADD: "{a} + {b}",
-    ca.OP_SUB: "{a} - {b}",
-    ca.OP_MUL: "{a} * {b}",
-    ca.OP_DIV: "{a} / {b}",
-    ca.OP_NEG: "-{a}",
-    ca.OP_TWICE: "{a} + {a}",
-    ca.OP_SQ: "{a} * {a}",
+    **INFIX,
     ca.OP_INV: "sk_one() / {a}",
     ca.OP_SQRT: "sk_sqrt({a})",
     ca.OP_FABS: "sk_fabs({a})",

@@ -11,6 +11,18 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+#: op -> its infix expression, the same in C (scalars or vector lanes), NumPy, JAX and PyTorch
+#: (``{a}``, ``{b}``: the operands); the code writers add what their languages spell differently
+INFIX = {
+    ca.OP_ASSIGN: "{a}",
+    ca.OP_ADD: "{a} + {b}",
+    ca.OP_SUB: "{a} - {b}",
+    ca.OP_MUL: "{a} * {b}",
+    ca.OP_DIV: "{a} / {b}",
+    ca.OP_NEG: "-{a}",
+    ca.OP_TWICE: "{a} + {a}",
+    ca.OP_SQ: "{a} * {a}",
+}
 _MUL = {ca.OP_MUL, ca.OP_SQ}                                 # x * y, x^2
 _DIV = {ca.OP_DIV, ca.OP_INV}                                # x / y, 1 / x
 _ADD = {ca.OP_ADD, ca.OP_SUB, ca.OP_TWICE}                   # x + y, x - y, 2 x
