@@ -50,15 +50,6 @@ def pose_errors(T, T_t):
     return float(np.linalg.norm(T[:3, 3] - T_t[:3, 3])), float(min(ang, np.linalg.norm(w)) if ang < 1e-3 else ang)
 
 
-@pytest.fixture(scope="module", autouse=True)
-def private_cache(tmp_path_factory):
-    """Compiled solvers go to a fresh directory, not ~/.cache/symkin."""
-    mp = pytest.MonkeyPatch()
-    mp.setenv("SYMKIN_CACHE", str(tmp_path_factory.mktemp("symkin_cache")))
-    yield
-    mp.undo()
-
-
 @pytest.fixture(scope="module", params=sorted(ARMS))
 def arm(request):
     rel, tip = ARMS[request.param]
