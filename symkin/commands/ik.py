@@ -15,7 +15,8 @@ import sys
 import numpy as np
 
 from ..errors import UserError
-from .options import add_robot_args, check_finite_option, load_robot, parse_numbers, print_json
+from .options import (add_robot_args, check_finite_option, check_finite_result, configuration_option, load_robot,
+                      parse_numbers, print_json)
 
 #: the longest --time-budget accepted [s]
 MAX_TIME_BUDGET = 3600.0
@@ -55,8 +56,6 @@ def add_args(p):
                    help="a joint given rather than solved (repeatable; e.g. q7 of a 7-DoF arm)")
     p.add_argument("--within-limits", action="store_true", help="--all: only the solutions within the joint limits")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--verbose", action="store_true",
-                   help="print what the solver libraries (CasADi, IPOPT) reported, on stderr")
 
 
 def target_pose(robot, args):
@@ -72,8 +71,7 @@ def target_pose(robot, args):
         if getattr(args, "degrees", False):
             v = v[:3] + [float(np.radians(a)) for a in v[3:]]
         return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
-    from ..units import joint_positions
-    q = vector(joint_positions(robot, parse_numbers(args.target_q, "target-q"), "--target-q",
+    q = vector(configuration_option(robot, args.target_q, "--target-q",
                                getattr(args, "degrees", False)), robot.n, "target-q")
     return np.array(robot.function("fk")(q), dtype=float)
 
@@ -102,7 +100,7 @@ def run_all(robot, T, args, free) -> int:
         for q, inside, notes in zip(res.solutions, res.within_limits, res.notes):
             line = f"q: {np.array2string(q, separator=', ')}" + ("" if inside else "  (outside the limits)")
             yield line + "".join(f"; {n}" for n in notes)
-    show(res, robot, args, "ik", lines)
+    show(res, robot, args, "ik", lines, res.solutions)
     return 0 if res.count else 1
 
 
@@ -114,11 +112,13 @@ def solved(solve, errors=(ValueError,)):
         raise UserError(str(exc).splitlines()[0]) from None
 
 
-def show(res, robot, args, what: str, lines) -> None:
-    """The result as JSON (``--json``) or as the lines ``lines()`` gives, NumPy printing 6 digits."""
+def show(res, robot, args, what: str, lines, finite=()) -> None:
+    """The result as JSON (``--json``) or as the lines ``lines()`` gives, NumPy printing 6 digits, once
+    the numbers ``finite`` are checked finite (else one error, never ``inf`` or ``nan`` in the text)."""
     if args.json:
         print_json(res.as_dict(robot.name), what)
         return
+    check_finite_result(what, *finite)
     with np.printoptions(precision=6, suppress=True, linewidth=120):
         for line in lines():
             print(line)
@@ -145,8 +145,7 @@ def run(args) -> int:
         raise UserError("--within-limits goes with --all")
     if free and args.method != "analytic":
         raise UserError("--free goes with --all or --method analytic (the closed form)")
-    from ..units import joint_positions
-    q0 = None if args.q0 is None else vector(joint_positions(robot, parse_numbers(args.q0, "q0"), "--q0", args.degrees),
+    q0 = None if args.q0 is None else vector(configuration_option(robot, args.q0, "--q0", args.degrees),
                                              robot.n, "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     check_finite_option(args.time_budget, "--time-budget", low=0, high=MAX_TIME_BUDGET, low_open=True)
@@ -156,7 +155,7 @@ def run(args) -> int:
                                tolerance=args.tolerance, time_budget=args.time_budget, seed=args.seed,
                                backend=args.backend, free=free or None, mask=args.mask),
                  (ValueError, RuntimeError))        # bad input; backend c without a working compiler
-    report_messages(res.messages, args.verbose)
+    report_messages(res.messages)
 
     def lines():
         yield f"success: {str(res.success).lower()}"
@@ -167,7 +166,7 @@ def run(args) -> int:
                f"method: {res.method}")
         if res.hint:
             yield f"hint: {res.hint}"
-    show(res, robot, args, "the IK result", lines)
+    show(res, robot, args, "the IK result", lines, [res.q, res.position_error, res.rotation_error])
     return 0 if res.success else 1
 
 
@@ -203,7 +202,8 @@ def run_targets(robot, args) -> int:
     targets = parse_targets(args.target)
     q0 = None if args.q0 is None else configuration(robot, parse_numbers(args.q0, "q0"), "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
-    res = solved(lambda: symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance))
+    with np.errstate(over="ignore", invalid="ignore"):      # an overflow: the result is checked below
+        res = solved(lambda: symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance))
 
     def lines():
         yield f"success: {str(res.success).lower()}"
@@ -212,15 +212,17 @@ def run_targets(robot, args) -> int:
             rot = "" if re != re else f", rotation {re:.3g} rad"
             yield f"{name}: position {pe:.3g} m{rot}" + (" (fixed)" if name in args.fixed else "")
         yield f"iterations: {res.iterations}, time: {res.time_s * 1e3:.3f} ms"
-    show(res, robot, args, "the IK result", lines)
+    show(res, robot, args, "the IK result", lines, [res.q, *(pe for pe, _ in res.errors.values()),
+                                                    *(re for _, re in res.errors.values() if re == re)])  # NaN: no rotation asked
     return 0 if res.success else 1
 
 
-def report_messages(lines, verbose: bool):
-    """The solver libraries' output: all of it with ``--verbose``, else one summary line."""
-    if not lines:
+def report_messages(lines):
+    """The solver libraries' output: all of it with ``--verbose``, else one summary line (none with ``--quiet``)."""
+    from .verbosity import quiet, verbose
+    if not lines or quiet():
         return
-    if verbose:
+    if verbose():
         for line in lines:
             print(f"solver: {line}", file=sys.stderr)
     else:

@@ -20,12 +20,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..batch.logs import NUMBER
 from ..errors import InputError
 from ..limits import MAX_DATA_BYTES, MAX_DATA_ROWS, MAX_DATA_VALUE, MAX_HEADER_CHARS, MIN_TIME_STEP
 
-#: a number as urdfdom reads one: ASCII decimal, optional sign, fraction and exponent (no ``1_0``,
-#: no ``0x1F``, no fullwidth or Arabic-Indic digits, no ``inf``/``nan``)
-NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 #: the bytes a data row may hold (the fast path parses only files made of these)
 _PLAIN = re.compile(rb"[0-9eE.+\-,\s]*")
 
