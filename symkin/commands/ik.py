@@ -203,7 +203,9 @@ def run_targets(robot, args) -> int:
     q0 = None if args.q0 is None else configuration(robot, parse_numbers(args.q0, "q0"), "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     with np.errstate(over="ignore", invalid="ignore"):      # an overflow: the result is checked below
-        res = solved(lambda: symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance))
+        res = solved(lambda: symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance,
+                                       backend=args.backend),
+                     (ValueError, RuntimeError))    # bad input; backend c without a working compiler
 
     def lines():
         yield f"success: {str(res.success).lower()}"
