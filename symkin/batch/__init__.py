@@ -175,7 +175,7 @@ def _width(robot, kind) -> int:
 
 def check_unit(robot, path, start, Q):
     """An :class:`InputError` naming the first row of ``Q`` whose quaternions are not unit (to 1e-6)."""
-    from .floating import unit_errors
+    from ..floating import unit_errors
     for r in range(len(Q)):
         bad = unit_errors(robot, Q[r])
         if bad:
