@@ -77,7 +77,7 @@ def test_traj_cli_then_gif(tmp_path, capsys):
 
 def test_labels_name_frames_joints_and_tool():
     pytest.importorskip("matplotlib")
-    from symkin import drawing
+    from symkin.report import drawing
     fig = drawing.draw(symkin.load("planar2r"), [0.5, 0.7], size=(320, 240), labels=True)
     texts = {t.get_text() for t in fig.axes[0].texts}
     assert {"{0}", "{1}", "{2}", "q1", "q2", "tool"} <= texts

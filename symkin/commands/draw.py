@@ -97,7 +97,7 @@ def run(args) -> int:
             import PIL  # noqa: F401
     except ImportError:
         raise UserError("symkin draw needs matplotlib (and pillow for a GIF): pip install 'symkin[draw]'") from None
-    from .. import drawing
+    from ..report import drawing
     if animated:
         count = []
         try:

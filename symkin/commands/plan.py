@@ -141,7 +141,7 @@ def run(args) -> int:
         finite = "not finite (the solver met an overflow)"
         print(f"objective: minimum {traj.objective}; cost "
               + (f"{traj.cost:.6g}" if np.isfinite(traj.cost) else finite))
-        print(f"duration: " + (f"{traj.duration:.4f} s" if np.isfinite(traj.duration) else finite)
+        print("duration: " + (f"{traj.duration:.4f} s" if np.isfinite(traj.duration) else finite)
               + f", {traj.intervals} intervals, {traj.intervals + 1} samples")
         if not np.all(np.isfinite(peak)):
             print(f"peak |tau|: {finite}")

@@ -100,6 +100,4 @@ def functions(robot, frames, max_step, backend="auto"):
     """The :class:`MultiIKFunctions` of ``robot`` for ``frames`` (cached on the robot)."""
     from .multi import task_function
     key = ("ik", "multi_compiled", tuple(frames), float(max_step), backend)
-    if key not in robot.memo:
-        robot.memo[key] = MultiIKFunctions(robot, task_function(robot, frames).function, max_step, backend)
-    return robot.memo[key]
+    return robot.memo.get(key, lambda: MultiIKFunctions(robot, task_function(robot, frames).function, max_step, backend))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import sympy as sp
 
+from ..model import Memo
 from ..printing.numbers import clean
 from ..printing.trig import tidy
 from . import sections
@@ -99,7 +100,7 @@ def christoffel(d):
                 return None
         if d.constants is not None:
             d.simplifier.add_values(d.constants.symbol_values())
-        dM = {}
+        dM = Memo(namespaces=None)
         total = 0
         out = {}
         for i in range(n):
@@ -136,9 +137,7 @@ def coriolis(d):
 
 def _diff(cache, M, a, b, q, k):
     key = (min(a, b), max(a, b), k)
-    if key not in cache:
-        cache[key] = sp.diff(M[a, b], q[k])
-    return cache[key]
+    return cache.get(key, lambda: sp.diff(M[a, b], q[k]))
 
 
 def _c_symbol(d, i, j, k):
@@ -231,12 +230,16 @@ def moving(expr):
     return expr.replace(lambda e: isinstance(e, sp.Abs) and isinstance(e.args[0], sp.sign), lambda e: sp.Integer(1))
 
 
-def _friction(d):
+def _friction_parts(d):
+    """``(τ_f written for moving joints, whether it had |sgn(q̇)|)``."""
     def run():
         raw = clean(sp.Matrix(d.robot.friction_torque(numeric=d.o.numeric)))
-        d._memo["friction asymmetric"] = raw.has(sp.Abs)
-        return moving(raw)
+        return moving(raw), raw.has(sp.Abs)
     return d.memo("friction", run)
+
+
+def _friction(d):
+    return _friction_parts(d)[0]
 
 
 def build_friction(d):
@@ -244,7 +247,7 @@ def build_friction(d):
     if any(x != 0 for x in fr):
         _heading(d)
         d.add(Equation(Math("τ_f(q̇)", r"\tau_f(\dot q)"), fr, key="friction"))
-        if d._memo.get("friction asymmetric"):
+        if _friction_parts(d)[1]:
             d.add(Para(["The Coulomb friction differs by direction (", Math("F_c+ ≠ F_c−", r"F_{c+} \neq F_{c-}"),
                         "): written for moving joints, ", Math("q̇_k ≠ 0", r"\dot q_k \neq 0"), " (where ",
                         Math("|sgn(q̇_k)| = 1", r"|\operatorname{sgn}(\dot q_k)| = 1"),

@@ -28,7 +28,7 @@ from ..joints import Q_LABELS
 from ..printing.numbers import clean
 from . import sections as registry
 from .derivation import Derivation, Options, Result
-from .document import Equation, Heading, Math, Para, Table
+from .document import Equation, Math, Para, Table
 
 #: the printed symbols of the base configuration (x, y, z, qx, qy, qz, qw)
 BASE_NAMES = ("x_b", "y_b", "z_b", "q_x", "q_y", "q_z", "q_w")

@@ -16,7 +16,7 @@ columns. Formats, by suffix:
 index; a value that is not a finite number is an :class:`~symkin.errors.InputError` naming the file,
 the row (1-based data row; for a CSV also its line) and the column. A CSV's values follow the number
 grammar of every other file symkin reads (urdfdom's: ASCII decimal digits, an optional sign, ``.``
-and exponent, :data:`symkin.identification.data.NUMBER`): ``1_0``, ``0x1F``, ``1:30``, fullwidth or
+and exponent, :data:`NUMBER`): ``1_0``, ``0x1F``, ``1:30``, fullwidth or
 Arabic-Indic digits, ``inf``, ``nan`` and an empty cell are refused, not read as numbers (Python's
 ``float()`` reads ``1_0`` as 10). Parquet and NPZ columns must be numeric (a column of strings is refused).
 """
@@ -31,8 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import InputError
-from .identification.data import NUMBER
+from ..errors import InputError
+
+#: a number as urdfdom reads one: ASCII decimal, optional sign, fraction and exponent (no ``1_0``,
+#: no ``0x1F``, no fullwidth or Arabic-Indic digits, no ``inf``/``nan``); identification's CSV reader
+#: (:mod:`symkin.identification.data`) reads the same grammar
+NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 SUFFIXES = (".csv", ".parquet", ".pq", ".npz")
 #: rows per chunk by default

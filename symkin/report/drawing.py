@@ -60,8 +60,8 @@ def is_planar(poses, tol=1e-9) -> bool:
 def label_places(robot, nposes):
     """``[(pose index, text)]``: the frames ``{0}``, ``{1}``, ... and the tool, and each joint's name at
     the frame its axis passes through (frame i − 1 in standard DH, frame i otherwise)."""
-    from .model import Convention
-    from .printing.notation import one_line
+    from ..model import Convention
+    from ..printing.notation import one_line
     nb = len(robot.joints)
     out = [(k, "{%d}" % k) for k in range(nb + 1)] + [(k, one_line(t)) for k, t in zip(range(nb + 1, nposes), robot.tips)]
     dh = robot.convention is Convention.DH
@@ -248,7 +248,7 @@ def animate(robot, times, qs, path: str, size=(640, 480), title: str | None = No
 
 def save(fig, path: str):
     """Save a figure as PNG at exactly its pixel size, atomically (temporary file, then rename)."""
-    from .output import atomic_path
+    from ..output import atomic_path
     with atomic_path(path) as tmp:
         write_png(fig, tmp)
 
