@@ -29,7 +29,7 @@ from typing import Optional
 
 import sympy as sp
 
-from .suggest import did_you_mean, tool_frame
+from .suggest import did_you_mean
 
 
 
@@ -154,15 +154,17 @@ class Memo:
 
     Every copy of a robot (:func:`copy.copy`, ``with_parameters``, ``without_friction``, an export
     under another name) starts with a fresh memo, so no result of one model is ever served for another.
+    One idiom reads and fills it: ``robot.memo.get(key, compute)`` (there is no ``memo[key]``). The
+    memos of one computation (a derivation, a Lagrangian) are ``Memo(namespaces=None)``: any key.
     """
 
-    def __init__(self):
+    def __init__(self, namespaces=MEMO_NAMESPACES):
         self._values = {}
+        self._namespaces = namespaces
 
-    @staticmethod
-    def _check(key):
-        if not (isinstance(key, tuple) and key and key[0] in MEMO_NAMESPACES):
-            raise KeyError(f"memo keys are tuples (namespace, ...) with a namespace in {sorted(MEMO_NAMESPACES)}; "
+    def _check(self, key):
+        if self._namespaces is not None and not (isinstance(key, tuple) and key and key[0] in self._namespaces):
+            raise KeyError(f"memo keys are tuples (namespace, ...) with a namespace in {sorted(self._namespaces)}; "
                            f"got {key!r}")
 
     def get(self, key: tuple, compute):
@@ -173,17 +175,8 @@ class Memo:
         return self._values[key]
 
     def __contains__(self, key) -> bool:
+        """Whether ``key`` has been computed (a question only: values are read and stored by :meth:`get`)."""
         return key in self._values
-
-    def __getitem__(self, key):
-        return self._values[key]
-
-    def __setitem__(self, key, value):
-        self._check(key)
-        self._values[key] = value
-
-    def peek(self, key, default=None):
-        return self._values.get(key, default)
 
     def __len__(self) -> int:
         return len(self._values)
@@ -213,6 +206,9 @@ class RobotModel:
     constraints: list = field(default_factory=list)  # [symkin.constraints.Constraint]: closed loops, contacts
     actuated: list = field(default_factory=list)     # names of the independent (actuated) coordinates; [] = automatic
     gravity_compensation: list = field(default_factory=list)  # [(frame, point, c m)]: MJCF gravcomp (dynamics.gravcomp)
+    locked: dict = field(default_factory=dict)       # description files: locked joint name -> its value
+    configurations: dict = field(default_factory=dict)  # named configurations (SRDF group states): name -> q (nq)
+    semantics: Optional[object] = None               # the SRDF read (symkin.io.srdf.Semantics), or None
     memo: Memo = field(default_factory=Memo, repr=False, compare=False)
 
     def __post_init__(self):
@@ -325,8 +321,9 @@ class RobotModel:
         """The named frame ``name``; ``None`` means the single tip (an error listing the tips if several)."""
         if name is None:
             if len(self.tips) != 1:
-                best = tool_frame(self.tips)
-                hint = f"; the tool flange is probably {best!r}" if best else ""
+                from .suggest import suggest_tool
+                best, why = suggest_tool(self)
+                hint = f"; the tool frame is probably {best!r} ({why})" if best else ""
                 raise ValueError(f"{self.name} has {len(self.tips)} tips ({', '.join(self.tips)}); "
                                  f"name one with link=... (--link NAME){hint}")
             name = self.tips[0]

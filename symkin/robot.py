@@ -20,7 +20,7 @@ from .engines import SYMPY
 from .identification.methods import IdentificationMethods
 from .constraints.methods import ConstraintMethods
 from .model import RobotModel
-from .symbolic import tidy
+from .sympy_helpers import tidy
 from .physical import check_physical
 from .symbols import parameter_by_name, parameter_value, robot_symbols
 
@@ -44,20 +44,19 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def _symbols(self, kind):
         """The joint symbols of one role (:mod:`symkin.symbols`: distinct by construction, whatever the names)."""
-        key = ("symbols",)
-        if key not in self.memo:
+
+        def compute():
             params = [s.name for s in self.parameters]
-            if self.multi_dof:       # q: nq entries (x, y, z, qx, ... of a free-flyer), the rates nv
-                from .joints import Q_LABELS, V_LABELS
-                qn = [n for j in self.coordinates for n in
-                      ([f"{j.name}_{lb}" for lb in Q_LABELS[j.type]] if j.multi_dof else [j.name])]
-                vn = [n for j in self.coordinates for n in
-                      ([f"{j.name}_{lb}" for lb in V_LABELS[j.type]] if j.multi_dof else [j.name])]
-                a, b = robot_symbols(qn, params), robot_symbols(vn, params + qn)
-                self.memo[key] = {k: (a[k] if k == "q" else b[k]) for k in a}
-            else:
-                self.memo[key] = robot_symbols(self.joint_names, params)
-        return sp.Matrix(self.memo[key][kind])
+            if not self.multi_dof:
+                return robot_symbols(self.joint_names, params)
+            from .joints import Q_LABELS, V_LABELS     # q: nq entries (x, y, z, qx, ... of a free-flyer), the rates nv
+            qn = [n for j in self.coordinates for n in
+                  ([f"{j.name}_{lb}" for lb in Q_LABELS[j.type]] if j.multi_dof else [j.name])]
+            vn = [n for j in self.coordinates for n in
+                  ([f"{j.name}_{lb}" for lb in V_LABELS[j.type]] if j.multi_dof else [j.name])]
+            a, b = robot_symbols(qn, params), robot_symbols(vn, params + qn)
+            return {k: (a[k] if k == "q" else b[k]) for k in a}
+        return sp.Matrix(self.memo.get(("symbols",), compute)[kind])
 
     def symbol(self, name) -> sp.Symbol:
         """The SymPy symbol of the parameter ``name`` (a string): ``robot.symbol("a1")``.
@@ -73,11 +72,9 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def chain(self, numeric=False):
         """The robot's constants as SymPy (``numeric=True`` substitutes parameter values)."""
-        return self._memo(("kinematics", "chain_sympy", bool(numeric)),
+        return self.memo.get(("kinematics", "chain_sympy", bool(numeric)),
                           lambda: kin.compile_chain(self, SYMPY, numeric=numeric))
 
-    def _memo(self, key, fn):
-        return self.memo.get(key, fn)
 
     def with_parameters(self, values: dict) -> "Robot":
         """A copy with parameter values set or changed: ``{'m1': 2.0}`` or ``{robot.symbol('m1'): 2.0}``.
@@ -122,8 +119,8 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def with_symbolic_inertia(self) -> "Robot":
         """A copy whose links' masses, centres of mass and inertias are symbols ``m1``, ``cx1``, ``Ixx1``, ...
-        valued as the spec (:mod:`symkin.symbolic_inertia`)."""
-        from .symbolic_inertia import with_symbolic_inertia
+        valued as the spec (:mod:`symkin.dynamics.symbolic_inertia`)."""
+        from .dynamics.symbolic_inertia import with_symbolic_inertia
         return with_symbolic_inertia(self)
 
     @property
@@ -163,11 +160,11 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
     # -------------------------------------------------------------- kinematics
     def _tidied(self, key, compute, simplify):
         """``compute()`` memoised under ``key``; with ``simplify`` its cheap tidy (expand + trigsimp
-        of entries small enough, :func:`symkin.symbolic.tidy`), memoised too."""
-        raw = self._memo(key, compute)
+        of entries small enough, :func:`symkin.sympy_helpers.tidy`), memoised too."""
+        raw = self.memo.get(key, compute)
         if not simplify:
             return raw
-        return self._memo(key + ("tidy",), lambda: tidy(raw))
+        return self.memo.get(key + ("tidy",), lambda: tidy(raw))
 
     def link_transforms(self, numeric=False, simplify=False):
         """The constant-plus-joint transforms ``A_i = T_{parent(i)}^{i}(q)`` (DH's A matrices), SymPy:
@@ -188,23 +185,38 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def forward_kinematics(self, numeric=False, simplify=False, link=None) -> sp.Matrix:
         """``T_world_link(q)``, SymPy 4x4, of the tool (``link=None``: the single tip) or any named frame
-        (``robot.link_names``); ``simplify=True``: ``cos(q1 + q2)`` rather than products."""
+        (``robot.link_names``); ``simplify=True``: the textbook form ``derive`` prints, ``a1*cos(q1) +
+        a2*cos(q1 + q2)`` (:meth:`printed_form`)."""
         name = self.link(link).name
-        return self._tidied(("kinematics", "fk", name, numeric),
-                            lambda: kin.forward_kinematics(self.chain(numeric), self.q, name), simplify)
+        key = ("kinematics", "fk", name, numeric)
+        raw = self.memo.get(key, lambda: kin.forward_kinematics(self.chain(numeric), self.q, name))
+        if not simplify:
+            return raw
+        return self.memo.get(key + ("printed",), lambda: self.printed_form(raw, numeric))
+
+    def printed_form(self, M, numeric=False) -> sp.Matrix:
+        """``M`` through ``symkin derive``'s printing pipeline (:mod:`symkin.printing.pipeline`):
+        expanded in the joint angles (and the absolute angles of parallel joints: ``cos(q1 + q2)``),
+        reduced modulo ``c² + s² = 1``, float round-off (``2.08e-12*sin(q2)`` of a URDF's origins)
+        dropped, collapsed into sums of angles. Bounded by sizes: an entry over the budget is
+        returned as computed."""
+        from .printing.pipeline import Simplifier
+        simplifier = self.memo.get(("kinematics", "printing pipeline", numeric),
+                                   lambda: Simplifier(self, numeric=numeric))
+        return sp.Matrix(M).applyfunc(lambda e: simplifier.simplify(e).value)
 
     fk = forward_kinematics
 
     def screw_axes(self, form="space", numeric=False, link=None):
         """``(M, [S_i])`` space-form or ``(M, [B_i])`` body-form screw axes at q = 0, SymPy."""
         name = self.link(link).name
-        return self._memo(("kinematics", "screws", form, numeric, name),
+        return self.memo.get(("kinematics", "screws", form, numeric, name),
                           lambda: kin.screw_axes(self.chain(numeric), form, name))
 
     def poe_forward_kinematics(self, form="space", numeric=False, link=None):
         """``T(q)`` as ``e^[S1]q1 ... e^[Sn]qn M`` (space) or ``M e^[B1]q1 ... e^[Bn]qn`` (body)."""
         name = self.link(link).name
-        return self._memo(("kinematics", "poe_fk", form, numeric, name),
+        return self.memo.get(("kinematics", "poe_fk", form, numeric, name),
                           lambda: kin.poe_forward_kinematics(self.chain(numeric), self.q, form, name))
 
     def jacobian(self, frame="base", numeric=False, simplify=False, link=None) -> sp.Matrix:
@@ -230,13 +242,13 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
     def analytic_jacobian(self, convention="rpy", numeric=False, link=None):
         """Jacobian of ``[p; Euler angles]`` (``rpy`` or ``zyz`` rates)."""
         name = self.link(link).name
-        return self._memo(("kinematics", "Ja", convention, numeric, name),
+        return self.memo.get(("kinematics", "Ja", convention, numeric, name),
                           lambda: kin.analytic_jacobian(self.chain(numeric), self.q, convention, name))
 
     def jacobian_derivative(self, frame="base", numeric=False, link=None):
         """``J_dot(q, q_dot)``."""
         name = self.link(link).name
-        return self._memo(("kinematics", "Jdot", frame, numeric, name), lambda: kin.time_derivative(
+        return self.memo.get(("kinematics", "Jdot", frame, numeric, name), lambda: kin.time_derivative(
             SYMPY, self.jacobian(frame, numeric, link=name), self.q, self.qd))
 
     def task_rows(self, samples: int = 3, tol: float = 1e-9, limit: bool = True):
@@ -259,13 +271,13 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
                     args.append(rng.uniform(0.5, 1.5, nfree))
                 peak = np.maximum(peak, np.max(np.abs(f(*args)), axis=1))
             return [i for i in range(6) if peak[i] > tol]
-        rows = self._memo(("kinematics", "task_rows", samples, tol), run)
+        rows = self.memo.get(("kinematics", "task_rows", samples, tol), run)
         return list(rows[: self.n] if limit else rows)
 
     def jacobian_determinant(self, rows=None, numeric=False):
         """``det J`` of the square task part, factored (2R: ``a1*a2*sin(q2)``)."""
         rows = self.task_rows() if rows is None else rows
-        return self._memo(("kinematics", "detJ", tuple(rows), numeric),
+        return self.memo.get(("kinematics", "detJ", tuple(rows), numeric),
                           lambda: kin.jacobian_determinant(self.jacobian("base", numeric), rows))
 
     def singular_configurations(self, numeric=False):
@@ -287,9 +299,13 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
         ``tau``, ``qdd``, ``jacobian_dot``, ``analytic_jacobian``, ``manipulability``, ``frames``."""
         return functions.function(self, quantity, **opts)
 
-    def numeric(self, quantity, **opts):
-        """A fast NumPy callable of :meth:`function` (preallocated CasADi buffers, ~1 µs overhead)."""
-        return functions.numeric(self, quantity, **opts)
+    def numeric(self, quantity, deg=False, **opts):
+        """The numeric door: a fast NumPy callable of ``quantity`` (``robot.numeric("M")(q)``), NumPy in
+        and out, one state or a batch ``(N, n)`` stacked on a leading axis, ~1 µs overhead (preallocated
+        CasADi buffers); options as :meth:`function` (``frame=``, ``link=``, ``friction=``), ``deg=True``
+        for ``q`` in degrees. :meth:`function` is the CasADi door, :meth:`evaluate` the checked one-shot
+        call ``symkin eval`` runs."""
+        return functions.numeric(self, quantity, deg=deg, **opts)
 
     def jax(self, quantity, **opts):
         """The quantity as a JAX function (``robot.jax("tau")(q, qd, qdd)``): the array code of the
@@ -307,8 +323,11 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def evaluate(self, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
                  params=None, friction=True, wrench=None, link=None, deg=False):
-        """Numeric value (NumPy) of a CLI quantity; see :mod:`symkin.evaluate`. ``deg=True``: the
-        revolute entries of ``q`` are degrees (:mod:`symkin.units`)."""
+        """What ``symkin eval`` prints: one quantity at one state, every input checked (lengths,
+        finiteness, unit quaternions, parameters without a value) with an error message for the user,
+        plus the CLI's extras (``point=``, ``params=``); see :mod:`symkin.evaluate`. It calls
+        :meth:`numeric` (use that in loops: no checks, no lookups). ``deg=True``: the revolute entries
+        of ``q`` are degrees (:mod:`symkin.units`)."""
         if deg:
             from .units import to_radians
             q = to_radians(self, q)
@@ -330,10 +349,11 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
 
     def _dyn(self, what, numeric, method, simplify):
         key = ("dynamics", what, bool(numeric), dynamics.Method.parse(method).value, bool(simplify))
-        if key not in self.memo:
+
+        def compute():
             value = dynamics.symbolic(self, what, numeric=numeric, method=method)
-            self.memo[key] = tidy(value) if simplify else value
-        return self.memo[key]
+            return tidy(value) if simplify else value
+        return self.memo.get(key, compute)
 
     def mass_matrix(self, numeric=False, method="rnea", simplify=False) -> sp.Matrix:
         """``M(q)``, n x n, with the reflected motor inertia ``r^2 Jm`` on the diagonal."""
@@ -374,17 +394,14 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
         """``(dtau/dq, dtau/dqd, dtau/dqdd = M)`` (SymPy, n x n each) by the analytical recursion of
         Carpentier & Mansard; exact and unsimplified (small arms). CasADi: ``function("rnea_derivatives")``."""
         key = ("dynamics", "rnea_derivatives", bool(friction), bool(numeric))
-        if key not in self.memo:
-            self.memo[key] = dynamics_derivatives.symbolic(self, "rnea", friction=friction, numeric=numeric)
-        return self.memo[key]
+        return self.memo.get(key, lambda: dynamics_derivatives.symbolic(self, "rnea", friction=friction,
+                                                                        numeric=numeric))
 
     def inverse_mass_matrix(self, numeric=False) -> sp.Matrix:
         """``M^-1(q)`` (SymPy) by the articulated-body recursion, without inverting ``M`` (small arms).
         CasADi: ``function("Minv")``."""
         key = ("dynamics", "Minv", bool(numeric))
-        if key not in self.memo:
-            self.memo[key] = dynamics_derivatives.symbolic(self, "Minv", numeric=numeric)
-        return self.memo[key]
+        return self.memo.get(key, lambda: dynamics_derivatives.symbolic(self, "Minv", numeric=numeric))
 
     def forward_dynamics(self, friction=True, numeric=False, method="rnea"):
         """``qdd = M^-1 (tau - C qd - g - friction)`` in ``robot.tau_symbols``, by a symbolic LU solve

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..errors import UserError
 from ..functions import evaluable, evaluable_quantity, users_of
-from .options import add_robot_args, apply_params, load_robot, parse_numbers, print_json
+from .options import add_robot_args, configuration_option, apply_params, load_robot, parse_numbers, print_json
 
 
 def add_args(p):
@@ -68,9 +68,8 @@ def run(args) -> int:
         raise UserError("--force applies with --input FILE... --out FILE")
     check_options(args, spec)
     robot = apply_params(load_robot(args), args.param)
-    from ..units import joint_positions
     value = robot.evaluate(
-        args.quantity, joint_positions(robot, parse_numbers(args.q, "q"), "--q", args.degrees), qd=parse_numbers(args.qd, "qd"),
+        args.quantity, configuration_option(robot, args.q, "--q", args.degrees), qd=parse_numbers(args.qd, "qd"),
         qdd=parse_numbers(args.qdd, "qdd"), tau=parse_numbers(args.tau, "tau"), frame=args.frame or "base",
         point=parse_numbers(args.point, "point"), wrench=parse_numbers(args.wrench, "wrench"),
         friction=not args.no_friction, link=args.link)
@@ -89,7 +88,6 @@ def run(args) -> int:
 
 def run_batch(args) -> int:
     """``--input ... --out ...``: the quantity over a log, written as a table."""
-    import sys
 
     from ..batch import evaluate
     from .options import check_output_file, writing
@@ -114,5 +112,6 @@ def run_batch(args) -> int:
     with writing(args.out):
         rows = evaluate(robot, args.quantity, args.input, out=args.out, friction=not args.no_friction,
                         dask=args.dask, force=args.force)
-    print(f"wrote {args.out} ({rows} rows of {args.quantity})", file=sys.stderr)
+    from .verbosity import wrote
+    wrote(args.out, f"{rows} rows of {args.quantity}")
     return 0

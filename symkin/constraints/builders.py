@@ -9,7 +9,7 @@ The equations (docs/constraints.md)::
     M(q) qdd + h(q, qd) = tau + Phi_q^T lambda,        Phi_q qdd = gamma - 2 alpha Phi_q qd - beta^2 phi
 
 with ``h = C qd + g (+ friction)`` and Baumgarte's stabilisation ``alpha, beta`` (default 0: the exact
-constrained acceleration). Solved by the Schur complement (:func:`symkin.linalg.kkt_solve`):
+constrained acceleration). Solved by the Schur complement (:func:`symkin.ldl.kkt_solve`):
 ``a = M^-1 (tau - h)``, ``(Phi M^-1 Phi^T) lambda = gamma_s - Phi a``, ``qdd = a + M^-1 Phi^T lambda``,
 on one ``L D L^T`` of ``M`` eliminated leaves first (no fill-in over the tree: the legs of a
 quadruped stay decoupled but for the base).
@@ -25,7 +25,7 @@ import casadi as ca
 from ..dynamics import builders as dyn
 from ..dynamics import recursive as rb
 from ..kinematics.sx import chain_sx, make
-from ..linalg import elimination_order, kkt_solve
+from ..ldl import elimination_order, kkt_solve
 from ..quantities import builder
 from .kinematics import constraint_terms, prepare
 
@@ -34,7 +34,8 @@ def _terms(robot, with_bias=True):
     """``(phi, Phi_q, gamma)`` (SX); ``gamma`` of the point and pose rows by the recursive bias
     accelerations (:func:`_frame_bias_rows`), of the joint rows by differentiation."""
     key = ("functions", "constraint_terms", bool(with_bias))
-    if key not in robot.memo:
+
+    def compute():
         if not robot.constraints:
             raise ValueError(f"{robot.name} has no constraints (closed loops or contacts)")
         chain, s = chain_sx(robot)
@@ -45,8 +46,8 @@ def _terms(robot, with_bias=True):
         if with_bias:
             rows = _frame_bias_rows(robot, chain, s, prepared)
             gamma = ca.vertcat(*[gamma_ad[k] if g is None else g for k, g in enumerate(rows)])
-        robot.memo[key] = (phi, Phi, gamma)
-    return robot.memo[key]
+        return phi, Phi, gamma
+    return robot.memo.get(key, compute)
 
 
 def _frame_bias_rows(robot, chain, s, prepared):
@@ -123,9 +124,8 @@ def constrained(robot, s, friction=True, baumgarte=(0.0, 0.0)):
     the module docstring); built once per robot and options (``qdd`` and ``constraint_forces`` share it)."""
     alpha, beta = (float(x) for x in baumgarte)
     key = ("functions", "constrained", bool(friction), alpha, beta)
-    if key not in robot.memo:
-        robot.memo[key] = _constrained(robot, s, [s.tau[i] for i in range(robot.n)], friction, alpha, beta)
-    return robot.memo[key]
+    return robot.memo.get(key, lambda: _constrained(robot, s, [s.tau[i] for i in range(robot.n)], friction, alpha,
+                                                     beta))
 
 
 def _constrained(robot, s, tau, friction, alpha, beta):
@@ -204,7 +204,6 @@ def _hr(robot, chain, s, friction=True):
 @builder("tau_actuated", inputs=("q", "qd", "qdd"), kind="vector", options=("friction",),
          summary="tau_a = S^T (M qdd + h): the actuator torques of a parallel robot for a motion (q, qd, qdd)")
 def _tau_a(robot, chain, s, friction=True):
-    F = dyn._fast(robot)
     S, _, _ = _reduction(robot)
     tau = _bias(robot, [s.qdd[i] for i in range(robot.n)], friction)
     return make("tau_actuated", robot, s, ("q", "qd", "qdd"), ca.cse(S.T @ tau), "tau_a")

@@ -29,6 +29,8 @@ from fractions import Fraction
 
 import casadi as ca
 import numpy as np
+
+from ..errors import InputError
 import sympy as sp
 
 from ..model import JointType
@@ -62,6 +64,9 @@ def random_states(robot, N, rng):
     """``(Q, QD, QDD)`` of ``N`` random states: angles in [-pi, pi], prismatic joints within their
     limits (or [-1, 1] m), rates and accelerations in [-2, 2]."""
     n = robot.n
+    if robot.multi_dof:       # a floating base: configurations on the group (unit quaternions), nv rates
+        Q = np.array([robot.random_configuration(rng) for _ in range(N)])
+        return Q, rng.uniform(-2, 2, (N, n)), rng.uniform(-2, 2, (N, n))
     lo, hi = np.full(n, -np.pi), np.full(n, np.pi)
     for k, j in enumerate(robot.coordinates):
         if j.type is JointType.PRISMATIC:
@@ -82,7 +87,12 @@ def _structure(robot, friction, rotor, seed):
     P = len(cols)
     N = max(40, -(-3 * P // robot.n))
     params = list(rng.uniform(0.5, 1.5, len(robot.free_parameters)))
-    W = stacked(robot, *random_states(robot, N, rng), quantity=joint_frame_function(robot), params=params)[:, cols]
+    with np.errstate(over="ignore", invalid="ignore"):
+        W = stacked(robot, *random_states(robot, N, rng), quantity=joint_frame_function(robot), params=params)[:, cols]
+    if not np.all(np.isfinite(W)):
+        raise InputError(f"{robot.name}: its regressor at random states is not finite (products of the model's "
+                         f"lengths overflow a double), so its base parameters are undefined: give the lengths "
+                         f"in moderate units")
     norms = np.linalg.norm(W, axis=0)
     live = [k for k in range(P) if norms[k] > ZERO_TOL * max(norms.max(), 1e-300)]
     Wn = W[:, live] / norms[live]
@@ -219,6 +229,7 @@ def _base_parameters(robot, numeric, friction, rotor, exact):
     lay = par.layout(robot)
     P = lay.size
     exact_done, solved = False, None
+    exact = exact and not robot.multi_dof      # the rational states are of 1-DoF joints: a floating base keeps beta
     if exact and _symbolic_geometry(robot, numeric):
         solved = exact_beta(robot, numeric, st)
         if solved is not None:

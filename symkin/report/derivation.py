@@ -19,18 +19,19 @@ from dataclasses import dataclass, field
 
 import sympy as sp
 
-from ..model import Convention
+from ..model import Convention, Memo
 from ..printing.notation import Notation, one_line
 from ..printing.numbers import clean
 from ..printing.pipeline import DEFAULT_TERMS, Form, Simplifier
 from ..printing.printers import text
 from ..printing.trig import tidy
-from ..symbolic import as_expr
+from ..sympy_helpers import as_expr
 from . import kinematic_sections  # noqa: F401  (the built-in sections register, in this order)
 from . import dynamic_sections  # noqa: F401,I001
 from . import ik_derivation  # noqa: F401,I001  (derive --ik)
 from . import base_parameters  # noqa: F401,I001  (derive --base-parameters)
 from . import lagrange_steps  # noqa: F401,I001  (derive --steps)
+from . import kinematic_steps  # noqa: F401,I001  (derive --steps: FK, J and statics, before the dynamics)
 from ..constraints import report as _loops  # noqa: F401,I001  (derive --loops: closed loops and contacts)
 from . import sections as registry
 from .constants import NamedConstants
@@ -91,9 +92,19 @@ class Derivation:
             group = o.constants is not None or inertials_are_numeric(robot)
         values = {} if o.numeric else dict(robot.parameter_values)
         taken = {str(s) for s in list(robot.parameters) + list(robot.q)}
-        self.constants = (o.constants or NamedConstants(values, taken)) if group else None
-        self._memo: dict = {}
+        self.constants = (o.constants or self._new_constants(values, taken)) if group else None
+        self.notation.by_magnitude = o.numeric
+        self._memo = Memo(namespaces=None)
+        self._forms: dict = {}             # the forms of each quantity shown, for the JSON output
         self.incomplete: list = []          # quantities the budget left unexpanded or unprinted
+
+    def _new_constants(self, values, taken):
+        """The named constants of this derivation, named in the notation's term order: floats named
+        too, and the combinations that vanish at the spec's values left out when the inertial
+        parameters are numbers (neither with ``--numeric``, which prints the numbers)."""
+        numeric_inertials = inertials_are_numeric(self.robot)
+        return NamedConstants(values, taken, numbers=not self.o.numeric, order=self.notation.term_key,
+                              drop_zero=not self.o.numeric and numeric_inertials)
 
     @property
     def simplifier(self) -> Simplifier:
@@ -104,15 +115,13 @@ class Derivation:
 
     # -- quantities ------------------------------------------------------------
     def memo(self, key, fn):
-        if key not in self._memo:
-            self._memo[key] = fn()
-        return self._memo[key]
+        return self._memo.get(key, fn)
 
     def once(self, key) -> bool:
         """True the first time it is called with ``key`` (a heading printed once)."""
         if ("once", key) in self._memo:
             return False
-        self._memo[("once", key)] = True
+        self._memo.get(("once", key), lambda: True)
         return True
 
     def value(self, x):
@@ -127,7 +136,7 @@ class Derivation:
 
     def forms(self, key):
         """The :class:`~symkin.printing.pipeline.Form` of each entry of a quantity :meth:`shown` printed."""
-        return self._memo.get(("forms", key))
+        return self._forms.get(key)
 
     def present(self, f: Form, group: bool = False):
         """The printed expression of a form: grouped into named constants, or tidied."""
@@ -153,7 +162,7 @@ class Derivation:
                         if sp.count_ops(f.value) > self.o.budget:
                             out[i, j] = Elided()      # printed as ⋯; the JSON keeps it whole
             self.doc.data["quantities"][key] = full
-            self._memo[("forms", key)] = forms
+            self._forms[key] = forms
             return out
         return self.memo(("shown", key, group), run)
 
@@ -281,12 +290,12 @@ class Derivation:
     # -- all -------------------------------------------------------------------
     def build(self, requested=()):
         """The document of the sections named (section names, aliases or groups; all when empty)."""
-        chosen = registry.resolve(list(requested))
+        chosen = self.sections(list(requested))
         self.requested = list(requested)
         if any(s.name == "steps" for s in chosen) and self.constants is not None and self.o.constants is None \
                 and self.constants.prefix == "K":       # K_i are the links' kinetic energies there
             taken = {str(s) for s in list(self.robot.parameters) + list(self.robot.q)} | {"K"}
-            self.constants = NamedConstants(self.constants.values, taken)
+            self.constants = self._new_constants(self.constants.values, taken)
         self.doc.data["sections"] = [s.name for s in chosen]
         self.header()
         done_groups = []
@@ -315,19 +324,33 @@ class Derivation:
         self.doc.data["parameters"] = {} if self.o.numeric else dict(self.robot.parameter_values)
         return self.doc
 
+    def sections(self, requested):
+        """The :class:`~symkin.report.sections.Section` s to build for the names asked for (a floating
+        base replaces some, :mod:`symkin.report.floating_base`)."""
+        return registry.resolve(requested)
+
     def constant_table(self):
         if self.constants is None or not self.constants.used():
             self.doc.data["constants"] = []
             return
         used = self.constants.used()
         self.notation.constant_rank = {c.symbol: k for k, c in enumerate(used)}
-        rows = [(c.symbol, c.definition, None if c.value is None else clean(sp.Float(c.value), 0.0)) for c in used]
+        rows = [(c.symbol, c.definition, None if c.value is None or c.definition.is_number
+                 else clean(sp.Float(c.value), 0.0)) for c in used]
         self.add(Heading("Named constants"),
-                 Para(["The constant combinations of the parameters in the dynamics above, each named once "
+                 Para(["The constant coefficients of the dynamics above, each named once "
                        "(Armstrong, Khatib and Burdick; Corke): ", Math("K_j", "K_j"),
                        ", with its value for the spec's parameters" if any(r[2] is not None for r in rows) else "",
                        "."]),
                  ConstantTable(rows))
+        vanished = getattr(self.constants, "vanished", [])
+        if vanished:
+            parts = [f"{'These combinations are' if len(vanished) > 1 else 'This combination is'} 0 at the spec's "
+                     "parameter values, so the terms they multiply are left out: "]
+            for k, v in enumerate(vanished):
+                parts += [sp.factor_terms(clean(v)), ", " if k < len(vanished) - 1 else ""]
+            self.add(Para(parts + ["."]))
+        self.doc.data["vanished"] = list(vanished)
         self.doc.data["constants"] = [(c.symbol, c.definition, c.value) for c in used]
 
 
