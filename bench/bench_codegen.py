@@ -150,7 +150,7 @@ def functions_of(name):
 
 
 def pinocchio_model(robot, name):
-    """Pinocchio's model of the robot, and its contacts ``[(kind, joint id, SE3 on the joint)]``."""
+    """Pinocchio's model of the robot (the same constants as symkin's)."""
     import pinocchio as pin
     from robot_data import reduced_pinocchio_model, urdf
     from test_builtin_robots import _chain_only_urdf
@@ -163,9 +163,7 @@ def pinocchio_model(robot, name):
             model = pin.buildReducedModel(model, ids, pin.neutral(model))
         model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
         assert (model.nq, model.nv) == (robot.nq, robot.nv), (model.nq, model.nv, robot.nq, robot.nv)
-        contacts = [("C3", model.frames[model.getFrameId(f)].parentJoint, model.frames[model.getFrameId(f)].placement)
-                    for f in feet]
-        return model, contacts
+        return model
     if name in TREES or name in WHOLE:
         rel, tips = (TREES[name][0], robot.tips) if name in TREES else WHOLE[name]
         model = reduced_pinocchio_model(urdf(rel).read_text(), None, tips)
@@ -173,7 +171,14 @@ def pinocchio_model(robot, name):
         rel, tip = URDFS[name]
         model = pin.buildModelFromXML(_chain_only_urdf(urdf(rel), tip))
     model.armature = np.array([float(j.motor_inertia * j.gear_ratio ** 2) for j in robot.joints])
-    return model, []
+    return model
+
+
+def pinocchio_contacts(model, name):
+    """The feet of a robot standing on the world (``CONTACTS``): ``[(kind, joint id, SE3 on the joint)]``."""
+    feet = CONTACTS[name][1] if name in CONTACTS else []
+    return [("C3", model.frames[model.getFrameId(f)].parentJoint, model.frames[model.getFrameId(f)].placement)
+            for f in feet]
 
 
 def model_text(model, contacts=()) -> str:
@@ -255,8 +260,8 @@ def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
     _, source = load_robot(name)
     robot_name = robot.name
     functions = functions_of(name)
-    model, contacts = pinocchio_model(robot, name)
-    (out / "pinocchio_model.txt").write_text(model_text(model, contacts))
+    model = pinocchio_model(robot, name)
+    (out / "pinocchio_model.txt").write_text(model_text(model, pinocchio_contacts(model, name)))
     gen, ref = {}, {}
     for _ in range(repeat):        # alternate the two programs; keep each function's best (a shared machine)
         for table, cmd in ((gen, [str(out / f"{robot_name}_bench"), str(iters)]),
