@@ -245,7 +245,8 @@ def export_robot(name, out_root, reuse=False):
     if proc.returncode:
         raise SystemExit(f"export of {name} failed:\n{proc.stderr}")
     export_s = time.perf_counter() - t0
-    make_s = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
+    found = re.search(r"\(([\d.]+) s of", proc.stdout + proc.stderr)        # "built ... (X s of Y s)"
+    make_s = float(found.group(1)) if found else float("nan")
     # the bench program against the library the export built (`make bench` would rebuild the batch
     # kernels for every CPU variant: three times the export's own build)
     cc = os.environ.get("CC") or shutil.which("cc") or "cc"
@@ -366,7 +367,8 @@ def export_times(names, repeat, out_root):
                                       capture_output=True, text=True, check=True, env=env)
                 wall = time.perf_counter() - t0
                 shutil.rmtree(env["SYMKIN_CACHE"], ignore_errors=True)
-                make = float(re.search(r"\(([\d.]+) s of", proc.stdout).group(1))
+                found = re.search(r"\(([\d.]+) s of", proc.stdout + proc.stderr)
+                make = float(found.group(1)) if found else float("nan")
                 best = min(best, (wall, make))
             row += list(best)
         print(f"{name:<12}" + "".join(f"{v:>10.2f}{m:>9.2f}" for v, m in zip(row[::2], row[1::2])))
