@@ -71,8 +71,6 @@ def render_files(robot, targets=TARGETS, functions=catalog.DEFAULT_FUNCTIONS, na
 
 def _render(robot, targets, functions, name, precision="double"):
     """``(files, operations)``: the generated files and the operation counts of every exported function."""
-    from ..version import __version__
-    import casadi as ca
     name = check_name(name or robot.name)
     targets = list(targets)
     functions = list(functions)
@@ -96,23 +94,11 @@ def _render(robot, targets, functions, name, precision="double"):
     exported = catalog.collect(robot, functions, allow_params=bool(free))
     if not exported:
         raise UserError("--functions: nothing to export")
-    ctx = dict(name=name, macro=name.upper(), guard=f"SYMKIN_{name.upper()}_H", robot_name=robot.name,
-               spec_hash=robot.spec_hash, symkin_version=__version__, casadi_version=ca.__version__,
-               n=robot.n, nq=robot.nq, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
-               pool=64, targets=targets, param_names=[str(s) for s in robot.free_parameters],
-               tips=list(robot.tips), tip_suffixes=[link_suffix(robot, t) for t in robot.tips],
-               precision=precision, **PRECISIONS[precision])
+    ctx = _context(robot, name, targets, precision)
     files = {}
     need_c = "c" in targets or "python" in targets      # the Python module runs the compiled C
     if need_c:
-        casadi_text, sizes = casadi_body(exported, name, real=ctx["real"])
-        fctx = context_functions(exported, name, sizes)
-        python_context(fctx, robot.n)
-        cctx = dict(ctx, functions=fctx, max_out=max(f["total_out"] for f in fctx),
-                    source_hash=SOURCE_HASH_PLACEHOLDER)
-        files.update(render_c(cctx, casadi_text, ik=ik, ik_all=ik_all))
-        files.update(render_batch(cctx, exported))      # NAME_batch.c, NAME_kernels.inc
-        cctx["source_hash"] = seal_sources(files, name)
+        cctx = _c_files(ctx, exported, files, ik, ik_all)
         if "python" in targets:
             files.update(render_python(cctx, ik=ik, ik_all=ik_all))
     if "casadi" in targets:
@@ -130,6 +116,50 @@ def _render(robot, targets, functions, name, precision="double"):
         ctx, build_outputs=build_outputs, files=sorted(files), operations=operations,
         function_keys=[e.key for e in exported] + list(fragments)))
     return files, operations
+
+
+def _context(robot, name, targets=("c",), precision="double") -> dict:
+    """The template context every generated file shares."""
+    from ..version import __version__
+    import casadi as ca
+    return dict(name=name, macro=name.upper(), guard=f"SYMKIN_{name.upper()}_H", robot_name=robot.name,
+                spec_hash=robot.spec_hash, symkin_version=__version__, casadi_version=ca.__version__,
+                n=robot.n, nq=robot.nq, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
+                pool=64, targets=list(targets), param_names=[str(s) for s in robot.free_parameters],
+                tips=list(robot.tips), tip_suffixes=[link_suffix(robot, t) for t in robot.tips],
+                precision=precision, **PRECISIONS[precision])
+
+
+def _c_files(ctx, exported, files, ik=None, ik_all=None) -> dict:
+    """Render the C library (``NAME.h``, ``NAME.c``, ``NAME_batch.c``, ``NAME_kernels.inc``, the
+    Makefile, ...) of ``exported`` into ``files``; the C context."""
+    name = ctx["name"]
+    casadi_text, sizes = casadi_body(exported, name, real=ctx["real"])
+    fctx = context_functions(exported, name, sizes)
+    python_context(fctx, ctx["n"])
+    cctx = dict(ctx, functions=fctx, max_out=max(f["total_out"] for f in fctx),
+                source_hash=SOURCE_HASH_PLACEHOLDER)
+    files.update(render_c(cctx, casadi_text, ik=ik, ik_all=ik_all))
+    files.update(render_batch(cctx, exported))      # NAME_batch.c, NAME_kernels.inc
+    cctx["source_hash"] = seal_sources(files, name)
+    return cctx
+
+
+def batch_library_source(robot, exported, name) -> str:
+    """One C translation unit with the single-state functions and the batch entry points
+    (``NAME_<key>_batch``, vector kernels, threads) of ``exported`` (:class:`~.catalog.Exported`),
+    headers and kernels inlined: what :func:`symkin.toolchain.build_cached` compiles for symkin's own
+    use of a batch kernel (e.g. the streamed identification's regressor)."""
+    name = check_name(name)
+    files = {}
+    _c_files(_context(robot, name), exported, files)
+    header, kernels = files[f"{name}.h"], files[f"{name}_kernels.inc"]
+
+    def inline(text):
+        text = text.replace(f'#include "{name}_kernels.inc"', kernels)
+        return text.replace(f'#include "{name}.h"', header)
+    # sched_getaffinity (the batch's thread count) needs _GNU_SOURCE before any system header
+    return "#define _GNU_SOURCE 1\n" + inline(files[f"{name}_batch.c"]) + "\n" + inline(files[f"{name}.c"])
 
 
 def _check_precision(precision, targets, functions):

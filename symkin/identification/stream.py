@@ -216,16 +216,38 @@ def regressor_function(robot, B):
 
 
 def states_normal(robot, B, states, progress=None) -> Normal:
-    """The :class:`Normal` of ``(t, q, qd, qdd, tau)`` blocks."""
-    Y = block_regressor(robot, B)
+    """The :class:`Normal` of ``(t, q, qd, qdd, tau)`` blocks: through the compiled SIMD kernel of
+    :mod:`.kernel` when there is a C compiler, else the regressor by CasADi's virtual machine and
+    NumPy's products."""
+    K = regressor_kernel(robot, B)
+    Y = block_regressor(robot, B) if K is None else None
     out = Normal.zeros(robot.n, B.count)
     for t, q, qd, qdd, tau in states:
-        for s in range(0, len(t), EVAL_ROWS):
-            e = slice(s, s + EVAL_ROWS)
-            out.add_rows(Y(q[e], qd[e], qdd[e]), tau[e])
+        if K is not None:
+            K.accumulate(q, qd, qdd, tau, out)
+        else:
+            for s in range(0, len(t), EVAL_ROWS):
+                e = slice(s, s + EVAL_ROWS)
+                out.add_rows(Y(q[e], qd[e], qdd[e]), tau[e])
         if progress is not None:
             progress.add(len(t))
     return out
+
+
+def regressor_kernel(robot, B):
+    """The :class:`~symkin.identification.kernel.RegressorKernel` of ``B`` (built once per robot), or
+    ``None`` without a C compiler (or when ``$SYMKIN_NO_KERNEL`` is set)."""
+    import os
+
+    def build():
+        if os.environ.get("SYMKIN_NO_KERNEL"):
+            return None
+        from .kernel import RegressorKernel
+        try:
+            return RegressorKernel(robot, B)
+        except (RuntimeError, OSError):
+            return None
+    return robot.memo.get(("identification", "regressor_kernel", tuple(B.names)), build)
 
 
 def block_regressor(robot, B):
