@@ -136,7 +136,7 @@ def streaming_timing(rows, tmp, dask=True):
     robot = symkin.load("panda")
     B = base_parameters(robot, numeric=True, exact=False)
     theta = B.numeric_values()
-    Y = stream.block_regressor(robot, B)
+    Y = stream.regressor_rows(robot, B).rows
     rng = np.random.default_rng(0)
     files, per = [], rows // 8
     for k in range(8):

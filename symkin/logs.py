@@ -92,8 +92,9 @@ def header(path) -> list:
         raise InputError(f"{path}: cannot read: {exc}") from None
 
 
-def rows(path) -> int | None:
-    """The number of data rows when cheap to know (Parquet metadata, NPZ), else ``None``."""
+def rows(path, exact=False) -> int | None:
+    """The number of data rows when cheap to know (Parquet metadata, NPZ), else ``None``; ``exact``:
+    a CSV's too (its lines after the header, counted in blocks of bytes)."""
     low = path.lower()
     if low.endswith((".parquet", ".pq")):
         import pyarrow.parquet as pq
@@ -101,7 +102,18 @@ def rows(path) -> int | None:
     if low.endswith(".npz"):
         with np.load(path) as z:
             return int(len(z[z.files[0]]))
-    return None
+    if not exact:
+        return None
+    count, last = 0, b"\n"
+    with open(path, "rb") as fh:
+        while True:
+            block = fh.read(1 << 24)
+            if not block:
+                break
+            count += block.count(b"\n")
+            last = block[-1:]
+    count += last != b"\n"                        # a last line without its newline
+    return max(count - 1, 0)                       # the header
 
 
 @dataclass(frozen=True)

@@ -8,10 +8,13 @@
   between any two evaluation orders and the differences divide it by h (h^2), so that is the
   relative 1e-12 of the rates (measured: 1.4e-12 of max |qd|); an overlap of 60 samples instead fails
   by orders of magnitude.
-* Streaming ``ls``/``wls`` over a log split into CSV, Parquet and NPZ files equal the in-memory
-  ``identify`` of the concatenated samples to 1e-10 (relative to the largest estimate); ``physical``
-  to IPOPT's tolerance (1e-6: the interior-point iterates react to 1e-13 changes of the sums, so
-  1e-10 is not reachable by any summation order).
+* Streaming ``ls``/``wls``/``physical`` over a log split into CSV, Parquet and NPZ files (chunks of
+  97 rows) equal the in-memory ``identify`` of the concatenated samples to 1e-10 (relative to the
+  largest estimate): both sum the same blocks of states into double-double totals
+  (:mod:`symkin.identification.accumulate`), so the interior-point solver of ``physical``, which
+  reacts to the last bits of its data (summed in another order the estimates differ by up to 3e-5 on
+  a Puma log), gets the same normal equations. The compiled kernel's sums equal those of CasADi's
+  virtual machine (the fallback without a compiler) to 1e-13.
 * Dask: a ``LocalCluster`` of 2 workers gives the local streaming result bit for bit (each task's
   sums are one file's, added in file order).
 * Peak memory (``resource.getrusage`` of a child process): streaming 100,000 Panda rows over 20
@@ -145,7 +148,7 @@ def test_streamed_log_equals_in_memory(tmp_path):
     cat = dt.Samples(*(np.concatenate([p[i] for p in pieces]) for i in range(5)))
     logs_ = sorted(str(p) for p in tmp_path.iterdir())
     r = robot(name)
-    for method, tol in (("ls", 1e-10), ("wls", 1e-10), ("physical", 1e-6)):
+    for method, tol in (("ls", 1e-10), ("wls", 1e-10), ("physical", 1e-10)):
         mem = est.identify(r, cat, method)
         got, info = stream.identify_log(r, logs_, method, chunk=97)
         assert info.files == logs_ and got.samples == mem.samples
@@ -208,7 +211,7 @@ def test_peak_memory_of_a_streamed_panda_log(tmp_path):
     from symkin.identification.base_parameters import base_parameters
     B = base_parameters(r, numeric=True, exact=False)
     theta = B.numeric_values()
-    Y = stream.block_regressor(r, B)
+    Y = stream.regressor_rows(r, B).rows
     rng = np.random.default_rng(0)
     rows, files = 100_000, 20
     per = rows // files

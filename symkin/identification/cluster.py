@@ -1,9 +1,12 @@
 """Identification on a Dask cluster (``--dask ADDRESS`` or ``--dask local:N``; ``pip install 'symkin[dask]'``).
 
-One task per file: the worker unpickles the robot (its model, not its compiled functions), builds the base regressor function once per worker process, streams its file chunk by
-chunk exactly as :func:`~symkin.identification.stream.file_normal` does on one machine, and
-returns the file's :class:`~symkin.identification.stream.Normal` (``n b^2`` doubles); the client adds
-them in file order, the same reduction as the local path, so the estimate is the same to the last bit.
+One task per file: the worker unpickles the robot (its model, not its compiled functions), builds the
+regressor kernel once per worker process, streams its file chunk by chunk exactly as
+:func:`~symkin.identification.stream.file_part` does on one machine (the file's first sample is the
+log's sample ``offset``, counted by the client), and returns the file's
+:class:`~symkin.identification.accumulate.Part` (its totals, ``n b^2`` doubles, and the states of at most
+two unfinished blocks); the client merges them in file order, the same reduction as the local path,
+so the estimate is the same to the last bit.
 The files must be readable by the workers under the same paths (a shared file system; tested:
 a local directory with a ``LocalCluster``).
 """
@@ -15,10 +18,10 @@ from ..errors import InputError
 _WORKER = {}
 
 
-def _task(spec, B_names, friction, rotor, path, lay, cutoff, chunk):
-    """On a worker: the :class:`Normal` of one file."""
+def _task(spec, B_names, friction, rotor, path, offset, lay, cutoff, chunk):
+    """On a worker: the :class:`~symkin.identification.accumulate.Part` of one file."""
     from .base_parameters import base_parameters
-    from .stream import file_normal
+    from .stream import file_part
     key = (spec, friction, rotor)
     if key not in _WORKER:
         import pickle
@@ -28,11 +31,12 @@ def _task(spec, B_names, friction, rotor, path, lay, cutoff, chunk):
     robot, B = _WORKER[key]
     if list(B.names) != list(B_names):
         raise RuntimeError("the worker's base parameters differ from the client's")
-    return file_normal(robot, B, path, lay, cutoff, chunk)
+    return file_part(robot, B, path, lay, offset, cutoff, chunk)
 
 
-def map_files(robot, B, files, lay, cutoff, chunk, address, friction=True, rotor=True):
-    """The :class:`Normal` of each file, in file order, from Dask tasks."""
+def map_files(robot, B, files, offsets, lay, cutoff, chunk, address, friction=True, rotor=True):
+    """The :class:`~symkin.identification.accumulate.Part` of each file (its first sample the log's
+    ``offsets[i]``), in file order, from Dask tasks."""
     import copy
     import pickle
     try:
@@ -40,6 +44,6 @@ def map_files(robot, B, files, lay, cutoff, chunk, address, friction=True, rotor
     except Exception as exc:                      # noqa: BLE001
         raise InputError(f"--dask: {robot.name} cannot be sent to the workers ({exc})") from None
     with connected(address) as c:
-        futures = [c.submit(_task, spec, list(B.names), friction, rotor, f, lay, cutoff, chunk, pure=False)
-                   for f in files]
+        futures = [c.submit(_task, spec, list(B.names), friction, rotor, f, o, lay, cutoff, chunk, pure=False)
+                   for f, o in zip(files, offsets)]
         return c.gather(futures)

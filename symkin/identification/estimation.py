@@ -33,7 +33,7 @@ from . import feasible
 from .base_parameters import base_parameters
 from .feasible import typical
 from .regressor import joint_frame_function, stacked
-from .stream import Normal
+from .stream import Normal, samples_normal
 from ..suggest import did_you_mean
 
 METHODS = ("ls", "wls", "physical")
@@ -144,7 +144,8 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
                          f"identification needs at least {needed_samples(b, n)} ({b} unknowns, {n} "
                          f"equations per sample), and many more to average the noise")
     W = base_regressor_rows(robot, samples, B)
-    fit = solve(robot, B, Normal.of(W, samples.tau), method, friction, rotor, standard, ipopt_options, W=W,
+    normal = samples_normal(robot, B, samples.q, samples.qd, samples.qdd, samples.tau)
+    fit = solve(robot, B, normal, method, friction, rotor, standard, ipopt_options, W=W,
                 y=samples.tau.reshape(-1))
     fit.predicted = (W @ fit.theta).reshape(-1, n)
     fit.measured, fit.t = samples.tau, samples.t

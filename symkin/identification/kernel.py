@@ -22,14 +22,12 @@ from __future__ import annotations
 import ctypes
 import os
 import re
-from concurrent.futures import ThreadPoolExecutor
+import threading
 
 import numpy as np
 
 #: states per evaluation of the kernel (the block's regressor, ``ROWS * sum m_j`` doubles, stays in cache)
 ROWS = 1024
-#: partial sums (and threads) per chunk
-LANES = 2
 
 
 def nonzero_columns(Y) -> list:
@@ -75,23 +73,21 @@ class RegressorKernel:
         dp = ctypes.POINTER(ctypes.c_double)
         fn.restype = ctypes.c_long
         fn.argtypes = [ctypes.c_long] + [dp] * (3 + len(keep)) + [ctypes.c_int]
-        self._fn, self._keep, self._dp = fn, keep, dp
+        self._fn, self.keep, self._dp = fn, keep, dp
         self.backend = "c-simd"
-        self._pool = None
-        self._buffers = [[np.empty((ROWS, len(self.nz[j]))) for j in keep] for _ in range(LANES)]
-        self._inputs = [np.empty((3, ROWS, n)) for _ in range(LANES)]
-
-    def __getstate__(self):          # a robot's memo is not sent to Dask workers; be explicit anyway
-        raise TypeError("a compiled RegressorKernel is not picklable")
+        self._local = threading.local()
 
     # ------------------------------------------------------------------ one block
 
-    def _block(self, lane, q, qd, qdd):
-        """The compressed regressor rows ``[(k, m_j)]`` of up to :data:`ROWS` states (lane's buffers)."""
+    def block(self, q, qd, qdd):
+        """The compressed regressor rows ``[(k, m_j)]`` (joints ``keep``) of up to :data:`ROWS` states, in
+        this thread's buffers (valid until its next call)."""
         k = len(q)
-        X = self._inputs[lane]
+        if not hasattr(self._local, "outs"):
+            self._local.X = np.empty((3, ROWS, self.n))
+            self._local.outs = [np.empty((ROWS, len(self.nz[j]))) for j in self.keep]
+        X, outs = self._local.X, self._local.outs
         X[0, :k], X[1, :k], X[2, :k] = q, qd, qdd
-        outs = self._buffers[lane]
         ptr = [X[i].ctypes.data_as(self._dp) for i in range(3)] + [o.ctypes.data_as(self._dp) for o in outs]
         code = self._fn(k, *ptr, 1)
         if code < 0:
@@ -99,52 +95,46 @@ class RegressorKernel:
         return [o[:k] for o in outs]
 
     def rows(self, q, qd, qdd):
-        """The base regressor ``(n, k, b)`` (joint by joint, zeros included) of up to :data:`ROWS` states."""
-        k = len(q)
-        W = np.zeros((self.n, k, self.b))
-        for j, A in zip(self._keep, self._block(0, q, qd, qdd)):
-            W[j][:, self.nz[j]] = A
-        return W
+        """The base regressor ``(n, k, b)`` (joint by joint, zeros included) of ``k`` states."""
+        return full_rows(self, q, qd, qdd)
 
-    # ------------------------------------------------------------------ a chunk
 
-    def _lane(self, lane, q, qd, qdd, tau, starts):
-        """The compressed sums ``(G_j, g_j, yy_j)`` of the blocks starting at ``starts``."""
-        G = [np.zeros((len(self.nz[j]),) * 2) for j in self._keep]
-        g = [np.zeros(len(self.nz[j])) for j in self._keep]
-        yy = np.zeros(self.n)
-        for s in starts:
-            e = slice(s, s + ROWS)
-            T = tau[e]
-            for i, (j, A) in enumerate(zip(self._keep, self._block(lane, q[e], qd[e], qdd[e]))):
-                G[i] += A.T @ A
-                g[i] += A.T @ T[:, j]
-            yy += np.einsum("kj,kj->j", T, T)
-        return G, g, yy
 
-    def accumulate(self, q, qd, qdd, tau, normal):
-        """Add the states' ``W_j^T W_j``, ``W_j^T tau_j``, ``tau_j^T tau_j`` to ``normal`` (a
-        :class:`~symkin.identification.stream.Normal`)."""
-        from .linalg import one_blas_thread
-        N = len(q)
-        if N == 0:
-            return normal
-        q, qd, qdd, tau = (np.ascontiguousarray(a, dtype=float) for a in (q, qd, qdd, tau))
-        starts = list(range(0, N, ROWS))
-        parts = [starts[i::LANES] for i in range(LANES)]
-        with one_blas_thread():
-            if len(starts) == 1 or (os.cpu_count() or 1) == 1:
-                sums = [self._lane(i, q, qd, qdd, tau, p) for i, p in enumerate(parts) if p]
-            else:
-                if self._pool is None:
-                    self._pool = ThreadPoolExecutor(LANES, thread_name_prefix="symkin-identify")
-                futures = [self._pool.submit(self._lane, i, q, qd, qdd, tau, p) for i, p in enumerate(parts) if p]
-                sums = [fu.result() for fu in futures]
-        for G, g, yy in sums:
-            for i, j in enumerate(self._keep):
-                ix = self.nz[j]
-                normal.WtW[j][np.ix_(ix, ix)] += G[i]
-                normal.Wty[j][ix] += g[i]
-            normal.yty += yy
-        normal.samples += N
-        return normal
+def full_rows(ev, q, qd, qdd):
+    """The base regressor ``(n, k, b)`` of ``k`` states from an evaluator's compressed blocks."""
+    k = len(q)
+    W = np.zeros((ev.n, k, ev.b))
+    for s in range(0, k, ROWS):
+        e = slice(s, s + ROWS)
+        for j, A in zip(ev.keep, ev.block(q[e], qd[e], qdd[e])):
+            W[j][e][:, ev.nz[j]] = A
+    return W
+
+
+class CasadiRows:
+    """:class:`RegressorKernel`'s ``block`` without a C compiler: the same columns by CasADi's virtual
+    machine (:class:`symkin.batch.BlockFunction`)."""
+
+    def __init__(self, robot, B):
+        from ..batch import BlockFunction
+        from .stream import regressor_function
+        f, self.cols = regressor_function(robot, B)
+        x = f.sx_in()
+        Y = f(*x)
+        if self.cols is not None:
+            Y = Y[:, self.cols]
+        self.n, self.b = robot.n, Y.size2()
+        self.nz = nonzero_columns(Y)
+        self.keep = [j for j in range(self.n) if self.nz[j]]
+        self.F = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_stream", ROWS)
+        self.backend = self.F.backend
+
+    def block(self, q, qd, qdd):
+        W = self.F(q, qd, qdd)                          # (k, n, columns)
+        if self.cols is not None:
+            W = W[:, :, self.cols]
+        return [np.ascontiguousarray(W[:, j, self.nz[j]]) for j in self.keep]
+
+    def rows(self, q, qd, qdd):
+        """The base regressor ``(n, k, b)`` (joint by joint, zeros included) of ``k`` states."""
+        return full_rows(self, q, qd, qdd)

@@ -2,11 +2,11 @@
 
 Least squares need only ``W^T W``, ``W^T y`` and ``y^T y`` (``b x b``, ``b``, ``1``), and the weighted
 fit the same per joint: :class:`Normal` holds, per joint ``j``, ``W_j^T W_j``, ``W_j^T y_j``,
-``y_j^T y_j`` and the sample count; two of them add (:meth:`Normal.__add__`), so a log streams
-(memory: the normal equations, ``n b^2`` doubles, plus one chunk) and distributes (each Dask task
-returns the :class:`Normal` of its files; the client adds them in file order, the same code).
-:func:`~symkin.identification.estimation.solve` estimates from a :class:`Normal`; the in-memory
-``identify`` is the one-chunk case.
+``y_j^T y_j`` and the sample count, so a log streams (memory: the normal equations, ``n b^2``
+doubles, plus one chunk) and distributes (each Dask task returns the sums of its file). The sums are
+those of :mod:`.accumulate` (blocks of states at fixed places of the log, double-double totals)
+evaluated by the compiled kernel of :mod:`.kernel`; the in-memory ``identify`` sums the same blocks,
+so every path hands :func:`~symkin.identification.estimation.solve` the same normal equations.
 
 Rates from positions, chunk by chunk: the zero-phase filter (``sosfiltfilt``) runs over each chunk
 with :func:`overlap` samples of the neighbouring chunks on both sides (the filter's impulse response
@@ -26,13 +26,10 @@ import numpy as np
 from ..errors import InputError
 from . import data as dt
 from .. import logs
-from .linalg import gram, one_blas_thread
 from ..suggest import did_you_mean
 
 #: the filter's transient is below this (relative) at the end of the overlap
 DECAY = 1e-16
-#: base-regressor rows per evaluation (bounds the W block: rows * n * b doubles)
-EVAL_ROWS = 4096
 
 
 @dataclass
@@ -47,26 +44,6 @@ class Normal:
     @classmethod
     def zeros(cls, n, b):
         return cls(np.zeros((n, b, b)), np.zeros((n, b)), np.zeros(n), 0, 0)
-
-    @classmethod
-    def of(cls, W, tau):
-        """From the stacked base regressor ``W`` (``N n x b``, state-major) and ``tau`` (``N x n``)."""
-        N, n = tau.shape
-        out = cls.zeros(n, W.shape[1])
-        for s in range(0, N, EVAL_ROWS):
-            Wk = W[s * n:(s + EVAL_ROWS) * n].reshape(-1, n, W.shape[1])
-            out.add_rows(np.ascontiguousarray(Wk.transpose(1, 0, 2)), tau[s:s + EVAL_ROWS])
-        return out
-
-    def add_rows(self, Wj, tau):
-        """Accumulate ``Wj`` (``n x N x b``: joint by joint, C-contiguous) and ``tau`` (``N x n``)."""
-        with one_blas_thread() as blas:
-            for j in range(tau.shape[1]):
-                A = Wj[j]
-                self.WtW[j] += A.T @ A if blas.active else gram(A)
-                self.Wty[j] += A.T @ tau[:, j] if blas.active else gram(A, tau[:, j])
-                self.yty[j] += float(tau[:, j] @ tau[:, j])
-        self.samples += tau.shape[0]
 
     def gram(self, weights=None) -> np.ndarray:
         """``sum_j w_j W_j^T W_j`` (``w = 1`` by default)."""
@@ -215,67 +192,50 @@ def regressor_function(robot, B):
     return joint_frame_function(robot), list(B.independent)
 
 
-def states_normal(robot, B, states, progress=None) -> Normal:
-    """The :class:`Normal` of ``(t, q, qd, qdd, tau)`` blocks: through the compiled SIMD kernel of
-    :mod:`.kernel` when there is a C compiler, else the regressor by CasADi's virtual machine and
-    NumPy's products."""
-    K = regressor_kernel(robot, B)
-    Y = block_regressor(robot, B) if K is None else None
-    out = Normal.zeros(robot.n, B.count)
-    for t, q, qd, qdd, tau in states:
-        if K is not None:
-            K.accumulate(q, qd, qdd, tau, out)
-        else:
-            for s in range(0, len(t), EVAL_ROWS):
-                e = slice(s, s + EVAL_ROWS)
-                out.add_rows(Y(q[e], qd[e], qdd[e]), tau[e])
-        if progress is not None:
-            progress.add(len(t))
-    return out
-
-
-def regressor_kernel(robot, B):
-    """The :class:`~symkin.identification.kernel.RegressorKernel` of ``B`` (built once per robot), or
-    ``None`` without a C compiler (or when ``$SYMKIN_NO_KERNEL`` is set)."""
+def regressor_rows(robot, B):
+    """The evaluator of the base regressor's non-zero columns per joint (built once per robot): the
+    compiled :class:`~symkin.identification.kernel.RegressorKernel`, or without a C compiler (or with
+    ``$SYMKIN_NO_KERNEL`` set) :class:`~symkin.identification.kernel.CasadiRows`."""
     import os
 
     def build():
-        if os.environ.get("SYMKIN_NO_KERNEL"):
-            return None
-        from .kernel import RegressorKernel
-        try:
-            return RegressorKernel(robot, B)
-        except (RuntimeError, OSError):
-            return None
-    return robot.memo.get(("identification", "regressor_kernel", tuple(B.names)), build)
+        from .kernel import CasadiRows, RegressorKernel
+        if not os.environ.get("SYMKIN_NO_KERNEL"):
+            try:
+                return RegressorKernel(robot, B)
+            except (RuntimeError, OSError):
+                pass
+        return CasadiRows(robot, B)
+    return robot.memo.get(("identification", "regressor_rows", tuple(B.names),
+                           bool(os.environ.get("SYMKIN_NO_KERNEL"))), build)
 
 
-def block_regressor(robot, B):
-    """``Y(q, qd, qdd)`` -> ``(n, k, b)`` (joint by joint) for up to :data:`EVAL_ROWS` states: the base
-    regressor through :class:`symkin.batch.BlockFunction` (compiled to C once, cached on disk)."""
-    key = ("identification", "block_regressor", tuple(B.names))
-    return robot.memo.get(key, lambda: _BlockRegressor(robot, B))
+def samples_normal(robot, B, q, qd, qdd, tau) -> Normal:
+    """The :class:`Normal` of states in memory (the log's sums of :mod:`.accumulate`, one stretch)."""
+    from .accumulate import Accumulator
+    rows = regressor_rows(robot, B)
+    acc = Accumulator(rows)
+    acc.feed(q, qd, qdd, tau)
+    return acc.finish().normal(rows, B)
 
 
-class _BlockRegressor:
-    def __init__(self, robot, B):
-        from ..batch import BlockFunction
-        f, self.cols = regressor_function(robot, B)
-        self.F = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_stream", EVAL_ROWS)
-        self.backend = self.F.backend
-
-    def __call__(self, q, qd, qdd):
-        W = self.F(q, qd, qdd)                          # (k, n, columns)
-        if self.cols is not None:
-            W = W[:, :, self.cols]
-        return np.ascontiguousarray(W.transpose(1, 0, 2))
+def file_part(robot, B, path, lay, offset, cutoff=None, chunk=logs.CHUNK, progress=None):
+    """The :class:`~symkin.identification.accumulate.Part` of one file whose first sample is the log's
+    sample ``offset`` (what a Dask task returns)."""
+    from .accumulate import Accumulator
+    acc = Accumulator(regressor_rows(robot, B), offset, keep_head=True)
+    for t, q, qd, qdd, tau in file_states(path, lay, robot.n, cutoff, chunk):
+        acc.feed(q, qd, qdd, tau)
+        if progress is not None:
+            progress.add(len(t))
+    return acc.part()
 
 
-def file_normal(robot, B, path, lay, cutoff=None, chunk=logs.CHUNK, progress=None) -> Normal:
-    """The :class:`Normal` of one file."""
-    out = states_normal(robot, B, file_states(path, lay, robot.n, cutoff, chunk), progress)
-    out.files = 1
-    return out
+def file_samples(path, lay) -> int:
+    """The samples a file gives (its rows; without rate columns less the dropped ends), counted from
+    the metadata (Parquet, NPZ) or the lines (CSV)."""
+    rows = logs.rows(path, exact=True)
+    return rows if lay.rates else max(rows - 2 * dt.EDGE, 0)
 
 
 class Progress:
@@ -317,20 +277,24 @@ class Progress:
 def log_normal(robot, B, files, cutoff=None, chunk=logs.CHUNK, dask=None, progress=False, friction=True,
                rotor=True) -> Normal:
     """The :class:`Normal` of a log (files already expanded): file by file here, or one Dask task per
-    file on the cluster ``dask`` (an address, ``local:N`` or a ``distributed.Client``); the sums are
-    added in file order either way."""
+    file on the cluster ``dask`` (an address, ``local:N`` or a ``distributed.Client``); the parts are
+    merged in file order either way (:func:`~symkin.identification.accumulate.merge`)."""
+    from .accumulate import merge
     lay = logs.check_same(files, robot.n)
+    offsets, total = [], 0
+    for f in files:
+        offsets.append(total)
+        total += file_samples(f, lay)
     if dask is None:
-        total, _ = logs.size_hint(files)
         bar = Progress(total, force=progress is True)
-        parts = [file_normal(robot, B, f, lay, cutoff, chunk, bar) for f in files]
+        parts = [file_part(robot, B, f, lay, o, cutoff, chunk, bar) for f, o in zip(files, offsets)]
         bar.done()
     else:
         from .cluster import map_files
-        parts = map_files(robot, B, files, lay, cutoff, chunk, dask, friction, rotor)
-    out = Normal.zeros(robot.n, B.count)
-    for p in parts:
-        out = out + p
+        parts = map_files(robot, B, files, offsets, lay, cutoff, chunk, dask, friction, rotor)
+    rows = regressor_rows(robot, B)
+    out = merge(rows, parts).normal(rows, B)
+    out.files = len(files)
     return out
 
 

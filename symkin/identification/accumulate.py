@@ -1,0 +1,169 @@
+"""The normal equations of a sequence of states, summed the same way however the sequence is cut.
+
+The states of a log (all files, in order) are grouped into blocks of
+:data:`~symkin.identification.kernel.ROWS` states at fixed places -- block ``k`` holds the states
+``k ROWS .. (k + 1) ROWS - 1`` of the whole log, whatever the files, chunks or Dask tasks -- and each
+block's compressed sums (``A_j^T A_j``, ``A_j^T tau_j``, ``tau_j^T tau_j``, :mod:`.kernel`) are added
+into double-double totals (:class:`Sums`: a high and a low double per entry, the low one collecting
+each addition's rounding error), so the order in which blocks are added changes the totals by about
+``1e-32`` of their size, far below one rounding of the final doubles. The in-memory ``identify``,
+the streamed log and a Dask cluster therefore hand the solver the same normal equations (in practice
+bit for bit), and the estimates of every method -- ``physical`` included, whose interior-point solver
+reacts to the last bits of its data -- agree.
+
+:class:`Accumulator` takes states in chunks of any size starting at a global index ``offset``: the
+states before the first block boundary are kept aside (``head``), the complete blocks are summed, the
+rest waits for the next chunk; at the end the unfinished block is ``tail``. A :class:`Part` (``head``,
+sums, ``tail``) is what one file (one Dask task) returns; :func:`merge` joins parts in log order,
+completing the blocks that straddle two files.
+"""
+from __future__ import annotations
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+from .kernel import ROWS
+
+#: threads that evaluate and sum blocks at once (the kernel and the BLAS release the GIL)
+THREADS = 2
+
+
+def _two_sum(hi, lo, x):
+    """``hi + lo += x`` in double-double, in place (Knuth's two-sum)."""
+    s = hi + x
+    bp = s - hi
+    lo += (hi - (s - bp)) + (x - bp)
+    hi[...] = s
+
+
+class Sums:
+    """Double-double totals of the compressed normal equations (per kept joint ``G``, ``g``; ``yy``)."""
+
+    def __init__(self, sizes, n):
+        self.G = [np.zeros((2, m, m)) for m in sizes]
+        self.g = [np.zeros((2, m)) for m in sizes]
+        self.yy = np.zeros((2, n))
+        self.samples = 0
+
+    def add(self, G, g, yy, k):
+        for i in range(len(self.G)):
+            _two_sum(self.G[i][0], self.G[i][1], G[i])
+            _two_sum(self.g[i][0], self.g[i][1], g[i])
+        _two_sum(self.yy[0], self.yy[1], yy)
+        self.samples += k
+
+    def merge(self, other):
+        for mine, theirs in zip(self.G + self.g + [self.yy], other.G + other.g + [other.yy]):
+            _two_sum(mine[0], mine[1], theirs[0])
+            _two_sum(mine[0], mine[1], theirs[1])
+        self.samples += other.samples
+
+    def normal(self, rows, B):
+        """The :class:`~symkin.identification.stream.Normal` (full ``b`` columns) of these totals."""
+        from .stream import Normal
+        out = Normal.zeros(rows.n, B.count)
+        for i, j in enumerate(rows.keep):
+            ix = rows.nz[j]
+            out.WtW[j][np.ix_(ix, ix)] = self.G[i][0] + self.G[i][1]
+            out.Wty[j][ix] = self.g[i][0] + self.g[i][1]
+        out.yty[:] = self.yy[0] + self.yy[1]
+        out.samples = self.samples
+        return out
+
+
+@dataclass
+class Part:
+    """What one stretch of the log gives: its states before its first block boundary (``head``), the
+    totals of its complete blocks, its states after the last boundary (``tail``)."""
+    head: tuple
+    sums: Sums
+    tail: tuple
+    files: int = 1
+
+
+def _empty(n):
+    return tuple(np.zeros((0, n)) for _ in range(4))
+
+
+def _cat(a, b):
+    return tuple(np.concatenate([x, y]) for x, y in zip(a, b))
+
+
+class Accumulator:
+    """Feed ``(q, qd, qdd, tau)`` chunks from the global state index ``offset`` on (see the module
+    docstring); :meth:`part` at the end."""
+
+    def __init__(self, rows, offset=0, keep_head=False):
+        self.rows, self.n = rows, rows.n
+        self.sums = Sums([len(rows.nz[j]) for j in rows.keep], rows.n)
+        self.carry = _empty(self.n)
+        self.head = _empty(self.n)
+        # states before the first boundary: kept aside (a Dask task's), or summed as a block when the
+        # log starts here (offset 0)
+        self.before = (-offset) % ROWS if keep_head else 0
+        self._pool = None
+
+    def feed(self, q, qd, qdd, tau):
+        chunk = tuple(np.asarray(a, float).reshape(-1, self.n) for a in (q, qd, qdd, tau))
+        if self.before:
+            k = min(self.before, len(chunk[0]))
+            self.head = _cat(self.head, tuple(a[:k] for a in chunk))
+            chunk = tuple(a[k:] for a in chunk)
+            self.before -= k
+        data = _cat(self.carry, chunk) if len(self.carry[0]) else chunk
+        full = len(data[0]) // ROWS * ROWS
+        if full:
+            self._blocks(tuple(np.ascontiguousarray(a[:full]) for a in data))
+        self.carry = tuple(a[full:].copy() for a in data)
+
+    def _block(self, data, s):
+        from .linalg import gram
+        q, qd, qdd, tau = (a[s:s + ROWS] for a in data)
+        G, g = [], []
+        for j, A in zip(self.rows.keep, self.rows.block(q, qd, qdd)):
+            G.append(A.T @ A if self._blas else gram(A))
+            g.append(A.T @ tau[:, j] if self._blas else gram(A, tau[:, j]))
+        return G, g, np.einsum("kj,kj->j", tau, tau), len(q)
+
+    def _blocks(self, data):
+        from .linalg import one_blas_thread
+        starts = range(0, len(data[0]), ROWS)
+        with one_blas_thread() as blas:
+            self._blas = blas.active
+            if len(starts) == 1 or (os.cpu_count() or 1) == 1:
+                results = (self._block(data, s) for s in starts)
+            else:
+                if self._pool is None:
+                    self._pool = ThreadPoolExecutor(THREADS, thread_name_prefix="symkin-identify")
+                results = self._pool.map(lambda s: self._block(data, s), starts)
+            for G, g, yy, k in results:
+                self.sums.add(G, g, yy, k)
+
+    def part(self) -> Part:
+        """The :class:`Part` of everything fed (the unfinished block as ``tail``)."""
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+        return Part(self.head, self.sums, self.carry)
+
+    def finish(self) -> Sums:
+        """The totals, the unfinished last block summed too (the end of the log)."""
+        if len(self.carry[0]):
+            self._blocks(self.carry)
+            self.carry = _empty(self.n)
+        self.part()
+        return self.sums
+
+
+def merge(rows, parts) -> Sums:
+    """The totals of a log from its :class:`Part` s in log order (each part's ``head`` completes the
+    block the previous part's ``tail`` began)."""
+    acc = Accumulator(rows)
+    for p in parts:
+        acc.feed(*p.head)             # the carry is now empty when the offsets were right (else the
+        acc.sums.merge(p.sums)        # totals are still right, only their blocks fall elsewhere)
+        acc.feed(*p.tail)
+    return acc.finish()
