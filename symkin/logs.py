@@ -107,7 +107,7 @@ def rows(path, exact=False) -> int | None:
     count, last = 0, b"\n"
     with open(path, "rb") as fh:
         while True:
-            block = fh.read(1 << 24)
+            block = fh.read(1 << 20)
             if not block:
                 break
             count += block.count(b"\n")

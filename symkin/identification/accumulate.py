@@ -133,7 +133,7 @@ class Accumulator:
         starts = range(0, len(data[0]), ROWS)
         with one_blas_thread() as blas:
             self._blas = blas.active
-            if len(starts) == 1 or (os.cpu_count() or 1) == 1:
+            if len(starts) == 1 or (os.cpu_count() or 1) == 1 or not self.rows.threadsafe:
                 results = (self._block(data, s) for s in starts)
             else:
                 if self._pool is None:

@@ -75,6 +75,7 @@ class RegressorKernel:
         fn.argtypes = [ctypes.c_long] + [dp] * (3 + len(keep)) + [ctypes.c_int]
         self._fn, self.keep, self._dp = fn, keep, dp
         self.backend = "c-simd"
+        self.threadsafe = True                         # each thread has its buffers
         self._local = threading.local()
 
     # ------------------------------------------------------------------ one block
@@ -128,6 +129,7 @@ class CasadiRows:
         self.keep = [j for j in range(self.n) if self.nz[j]]
         self.F = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_stream", ROWS)
         self.backend = self.F.backend
+        self.threadsafe = False                        # one set of CasADi buffers
 
     def block(self, q, qd, qdd):
         W = self.F(q, qd, qdd)                          # (k, n, columns)
