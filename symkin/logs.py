@@ -175,16 +175,29 @@ def check_same(files, n) -> Layout:
     return first
 
 
-def blocks(path, lay: Layout, chunk=CHUNK):
-    """``(first_row, array)`` chunks of ``path``'s columns ``lay.names`` (``(rows, width)`` floats)."""
+def row_groups(path) -> list | None:
+    """The row counts of a Parquet file's row groups (``None`` for the other formats)."""
+    if not path.lower().endswith((".parquet", ".pq")):
+        return None
+    require_pyarrow(f"{path}: reading Parquet")
+    import pyarrow.parquet as pq
+    meta = pq.ParquetFile(path).metadata
+    return [int(meta.row_group(i).num_rows) for i in range(meta.num_row_groups)]
+
+
+def blocks(path, lay: Layout, chunk=CHUNK, groups=None):
+    """``(first_row, array)`` chunks of ``path``'s columns ``lay.names`` (``(rows, width)`` floats);
+    ``groups``: ``(first, stop)`` row groups of a Parquet file alone."""
     low = path.lower()
+    start = 0
     if low.endswith(".csv"):
         gen = _csv_blocks(path, lay, chunk)
     elif low.endswith(".npz"):
         gen = _npz_blocks(path, lay, chunk)
     else:
-        gen = _parquet_blocks(path, lay, chunk)
-    start = 0
+        gen = _parquet_blocks(path, lay, chunk, groups)
+        if groups is not None:
+            start = sum(row_groups(path)[:groups[0]])
     for arr in gen:
         bad = ~np.isfinite(arr)
         if bad.any():
@@ -274,12 +287,13 @@ def _npz_blocks(path, lay, chunk):
         yield data[s:s + chunk]
 
 
-def _parquet_blocks(path, lay, chunk):
+def _parquet_blocks(path, lay, chunk, groups=None):
     require_pyarrow(f"{path}: reading Parquet")
     import pyarrow.parquet as pq
     try:
         f = pq.ParquetFile(path)
-        for batch in f.iter_batches(batch_size=chunk, columns=list(lay.names)):
+        which = None if groups is None else list(range(*groups))
+        for batch in f.iter_batches(batch_size=chunk, columns=list(lay.names), row_groups=which):
             yield np.column_stack([batch.column(c).to_numpy(zero_copy_only=False).astype(float, copy=False)
                                    for c in lay.names])
     except InputError:

@@ -169,14 +169,25 @@ def test_streamed_rates_equal_in_memory(tmp_path):
     assert np.abs(got.theta - mem.theta).max() <= 1e-10 * np.abs(mem.theta).max()
 
 
-def test_dask_local_cluster_gives_the_same_result(tmp_path):
-    """One LocalCluster of 2 worker processes for identify and eval (the cluster's start is the cost)."""
+def test_dask_local_cluster_gives_the_same_result(tmp_path, monkeypatch):
+    """One LocalCluster of 2 worker processes for identify and eval (the cluster's start is the cost);
+    the last file's row groups of 50 rows are split into tasks of 100 rows."""
     distributed = pytest.importorskip("distributed")
+    pieces = []
     for k in range(3):
         t, q, qd, qdd = excitation("planar2r", 50.0, 4.0, seed=k + 1)
-        write(tmp_path / f"run{k}.parquet", columns(t, q=q, qd=qd, qdd=qdd, tau=torques("planar2r", q, qd, qdd, k)))
+        pieces.append((t, q, qd, qdd, torques("planar2r", q, qd, qdd, k)))
+        pq.write_table(pa.table(columns(t, q=q, qd=qd, qdd=qdd, tau=pieces[-1][4])),
+                       tmp_path / f"run{k}.parquet", row_group_size=50 if k == 2 else None)
     files = [str(tmp_path / "*.parquet")]
+    monkeypatch.setattr(stream, "TASK_ROWS", 100)
+    from symkin import logs
+    work = stream.tasks(logs.expand(files), logs.check_same(logs.expand(files), 2))
+    assert [(Path(f).name, g, o) for f, g, o in work] == [("run0.parquet", None, 0), ("run1.parquet", None, 200),
+                                                          ("run2.parquet", (0, 2), 400), ("run2.parquet", (2, 4), 500)]
     local, _ = stream.identify_log(robot("planar2r"), files, "wls")
+    whole = est.identify(robot("planar2r"), dt.Samples(*(np.concatenate(x) for x in zip(*pieces))), "wls")
+    assert np.array_equal(local.theta, whole.theta)           # the same blocks and sums as in memory
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as lc, \
             distributed.Client(lc) as client:
         dask, _ = stream.identify_log(robot("planar2r"), files, "wls", dask=client)

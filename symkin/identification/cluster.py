@@ -1,6 +1,7 @@
 """Identification on a Dask cluster (``--dask ADDRESS`` or ``--dask local:N``; ``pip install 'symkin[dask]'``).
 
-One task per file: the worker unpickles the robot (its model, not its compiled functions), builds the
+One task per file, or per run of row groups of a large Parquet file with rate columns
+(:func:`~symkin.identification.stream.tasks`): the worker unpickles the robot (its model, not its compiled functions), builds the
 regressor kernel once per worker process, streams its file chunk by chunk exactly as
 :func:`~symkin.identification.stream.file_part` does on one machine (the file's first sample is the
 log's sample ``offset``, counted by the client), and returns the file's
@@ -18,8 +19,8 @@ from ..errors import InputError
 _WORKER = {}
 
 
-def _task(spec, B_names, friction, rotor, path, offset, lay, cutoff, chunk):
-    """On a worker: the :class:`~symkin.identification.accumulate.Part` of one file."""
+def _task(spec, B_names, friction, rotor, path, groups, offset, lay, cutoff, chunk):
+    """On a worker: the :class:`~symkin.identification.accumulate.Part` of one file (or row groups)."""
     from .base_parameters import base_parameters
     from .stream import file_part
     key = (spec, friction, rotor)
@@ -31,12 +32,12 @@ def _task(spec, B_names, friction, rotor, path, offset, lay, cutoff, chunk):
     robot, B = _WORKER[key]
     if list(B.names) != list(B_names):
         raise RuntimeError("the worker's base parameters differ from the client's")
-    return file_part(robot, B, path, lay, offset, cutoff, chunk)
+    return file_part(robot, B, path, lay, offset, cutoff, chunk, groups=groups)
 
 
-def map_files(robot, B, files, offsets, lay, cutoff, chunk, address, friction=True, rotor=True):
-    """The :class:`~symkin.identification.accumulate.Part` of each file (its first sample the log's
-    ``offsets[i]``), in file order, from Dask tasks."""
+def map_files(robot, B, work, lay, cutoff, chunk, address, friction=True, rotor=True):
+    """The :class:`~symkin.identification.accumulate.Part` of each ``(path, groups, offset)`` of ``work``
+    (:func:`~symkin.identification.stream.tasks`), in log order, from Dask tasks."""
     import copy
     import pickle
     try:
@@ -44,6 +45,6 @@ def map_files(robot, B, files, offsets, lay, cutoff, chunk, address, friction=Tr
     except Exception as exc:                      # noqa: BLE001
         raise InputError(f"--dask: {robot.name} cannot be sent to the workers ({exc})") from None
     with connected(address) as c:
-        futures = [c.submit(_task, spec, list(B.names), friction, rotor, f, o, lay, cutoff, chunk, pure=False)
-                   for f, o in zip(files, offsets)]
+        futures = [c.submit(_task, spec, list(B.names), friction, rotor, f, g, o, lay, cutoff, chunk, pure=False)
+                   for f, g, o in work]
         return c.gather(futures)

@@ -125,9 +125,10 @@ def rates(win, lo, hi, first, last, sos, n):
     return t[s], qf[s], qd[s], qdd[s], tf[s]
 
 
-def file_states(path, lay, n, cutoff=None, chunk=logs.CHUNK):
-    """``(t, q, qd, qdd, tau)`` blocks of one file (rates from the file, or estimated by chunks)."""
-    it = logs.blocks(path, lay, chunk)
+def file_states(path, lay, n, cutoff=None, chunk=logs.CHUNK, groups=None):
+    """``(t, q, qd, qdd, tau)`` blocks of one file (rates from the file, or estimated by chunks);
+    ``groups``: only those row groups of a Parquet file with rate columns (see :func:`tasks`)."""
+    it = logs.blocks(path, lay, chunk, groups)
     if lay.rates:
         prev_t = None
         for start, arr in it:
@@ -219,16 +220,43 @@ def samples_normal(robot, B, q, qd, qdd, tau) -> Normal:
     return acc.finish().normal(rows, B)
 
 
-def file_part(robot, B, path, lay, offset, cutoff=None, chunk=logs.CHUNK, progress=None):
-    """The :class:`~symkin.identification.accumulate.Part` of one file whose first sample is the log's
-    sample ``offset`` (what a Dask task returns)."""
+def file_part(robot, B, path, lay, offset, cutoff=None, chunk=logs.CHUNK, progress=None, groups=None):
+    """The :class:`~symkin.identification.accumulate.Part` of one file (or of its row groups
+    ``groups``) whose first sample is the log's sample ``offset`` (what a Dask task returns)."""
     from .accumulate import Accumulator
     acc = Accumulator(regressor_rows(robot, B), offset, keep_head=True)
-    for t, q, qd, qdd, tau in file_states(path, lay, robot.n, cutoff, chunk):
+    for t, q, qd, qdd, tau in file_states(path, lay, robot.n, cutoff, chunk, groups):
         acc.feed(q, qd, qdd, tau)
         if progress is not None:
             progress.add(len(t))
     return acc.part()
+
+
+#: rows per task at least, when a Parquet file with rate columns is split at its row groups
+TASK_ROWS = 1 << 20
+
+
+def tasks(files, lay, task_rows=None) -> list:
+    """``(path, groups, offset)`` per task of a log: a Parquet file with rate columns in runs of its
+    row groups of at least ``task_rows`` rows (``groups = (first, stop)``), any other file whole
+    (``groups = None``: the filter's windows need the whole file); ``offset`` the log's index of the
+    task's first sample."""
+    task_rows = TASK_ROWS if task_rows is None else task_rows
+    out, total = [], 0
+    for f in files:
+        sizes = logs.row_groups(f) if lay.rates else None
+        if not sizes or len(sizes) == 1:
+            out.append((f, None, total))
+            total += file_samples(f, lay)
+            continue
+        first, rows = 0, 0
+        for g, size in enumerate(sizes):
+            rows += size
+            if rows >= task_rows or g == len(sizes) - 1:
+                out.append((f, (first, g + 1), total))
+                total += rows
+                first, rows = g + 1, 0
+    return out
 
 
 def file_samples(path, lay) -> int:
@@ -276,22 +304,21 @@ class Progress:
 
 def log_normal(robot, B, files, cutoff=None, chunk=logs.CHUNK, dask=None, progress=False, friction=True,
                rotor=True) -> Normal:
-    """The :class:`Normal` of a log (files already expanded): file by file here, or one Dask task per
-    file on the cluster ``dask`` (an address, ``local:N`` or a ``distributed.Client``); the parts are
-    merged in file order either way (:func:`~symkin.identification.accumulate.merge`)."""
+    """The :class:`Normal` of a log (files already expanded): task by task (:func:`tasks`: a file, or
+    row groups of a large Parquet file) here, or one Dask task each on the cluster ``dask`` (an
+    address, ``local:N`` or a ``distributed.Client``); the parts are merged in log order either way
+    (:func:`~symkin.identification.accumulate.merge`)."""
     from .accumulate import merge
     lay = logs.check_same(files, robot.n)
-    offsets, total = [], 0
-    for f in files:
-        offsets.append(total)
-        total += file_samples(f, lay)
+    work = tasks(files, lay)
     if dask is None:
+        total, _ = logs.size_hint(files)
         bar = Progress(total, force=progress is True)
-        parts = [file_part(robot, B, f, lay, o, cutoff, chunk, bar) for f, o in zip(files, offsets)]
+        parts = [file_part(robot, B, f, lay, o, cutoff, chunk, bar, g) for f, g, o in work]
         bar.done()
     else:
         from .cluster import map_files
-        parts = map_files(robot, B, files, offsets, lay, cutoff, chunk, dask, friction, rotor)
+        parts = map_files(robot, B, work, lay, cutoff, chunk, dask, friction, rotor)
     rows = regressor_rows(robot, B)
     out = merge(rows, parts).normal(rows, B)
     out.files = len(files)
