@@ -1,6 +1,6 @@
 """Streamed identification of a Panda log: rows per second, in memory vs streamed, and peak memory.
 
-    python bench/bench_stream.py [--rows 400000] [--memory-rows 2000000] [--no-dask]
+    python bench/bench_stream.py [--rows 400000] [--memory-rows 2000000] [--no-dask] [--only-memory]
 
 * evaluation and accumulation alone (arrays in memory, no reading): the compiled SIMD kernel of
   the base regressor's non-zero columns (symkin.identification.kernel) and, for comparison, the
@@ -182,13 +182,15 @@ def main(argv=None):
     p.add_argument("--rows", type=int, default=400_000)
     p.add_argument("--memory-rows", type=int, default=2_000_000)
     p.add_argument("--no-dask", action="store_true")
+    p.add_argument("--only-memory", action="store_true", help="the peak-memory run alone")
     args = p.parse_args(argv)
     print(f"load average before: {os.getloadavg()}")
     robot, B = panda()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        kernels(robot, B)
-        streamed(robot, B, args.rows, tmp, dask=not args.no_dask)
+        if not args.only_memory:
+            kernels(robot, B)
+            streamed(robot, B, args.rows, tmp, dask=not args.no_dask)
         if args.memory_rows:
             (tmp / "mem").mkdir()
             memory(robot, B, args.memory_rows, tmp / "mem")

@@ -29,7 +29,7 @@ from .errors import InputError
 
 SUFFIXES = (".csv", ".parquet", ".pq", ".npz")
 #: rows per chunk by default
-CHUNK = 65536
+CHUNK = 16384
 
 
 def expand(patterns) -> list:
@@ -219,7 +219,7 @@ def _csv_blocks(path, lay, chunk):
     if pc is not None:
         yielded = False
         try:
-            opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width))
+            opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width), use_threads=False)
             conv = pc.ConvertOptions(include_columns=list(lay.names),
                                      column_types={c: "float64" for c in lay.names})
             reader = pc.open_csv(path, read_options=opts, convert_options=conv)
@@ -291,7 +291,7 @@ def _parquet_blocks(path, lay, chunk, groups=None):
     require_pyarrow(f"{path}: reading Parquet")
     import pyarrow.parquet as pq
     try:
-        f = pq.ParquetFile(path)
+        f = pq.ParquetFile(path, pre_buffer=False, buffer_size=1 << 20)    # read column pages as needed
         which = None if groups is None else list(range(*groups))
         for batch in f.iter_batches(batch_size=chunk, columns=list(lay.names), row_groups=which):
             yield np.column_stack([batch.column(c).to_numpy(zero_copy_only=False).astype(float, copy=False)

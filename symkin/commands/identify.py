@@ -25,7 +25,7 @@ def add_args(p):
                    help="run the chunks as Dask tasks on the scheduler at ADDRESS, or on a local cluster of "
                         "N workers (pip install 'symkin[dask]')")
     p.add_argument("--chunk-rows", type=int, default=None, metavar="N",
-                   help="rows per chunk when streaming (default 65536; memory: about 30 N n doubles)")
+                   help="rows per chunk when streaming (default 16384; memory: about 30 N n doubles)")
     p.add_argument("--progress", action="store_true",
                    help="show rows, rows/s and the time left on stderr even when it is not a terminal")
     p.add_argument("--method", default="ls", choices=("ls", "wls", "physical"),

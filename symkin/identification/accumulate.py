@@ -107,26 +107,35 @@ class Accumulator:
         self._pool = None
 
     def feed(self, q, qd, qdd, tau):
-        chunk = tuple(np.asarray(a, float).reshape(-1, self.n) for a in (q, qd, qdd, tau))
+        chunk = tuple(np.asarray(a, float).reshape(-1, self.n) for a in (q, qd, qdd, tau))   # views
         if self.before:
             k = min(self.before, len(chunk[0]))
             self.head = _cat(self.head, tuple(a[:k] for a in chunk))
             chunk = tuple(a[k:] for a in chunk)
             self.before -= k
-        data = _cat(self.carry, chunk) if len(self.carry[0]) else chunk
-        full = len(data[0]) // ROWS * ROWS
+        if len(self.carry[0]):                         # complete the block begun before
+            k = min(ROWS - len(self.carry[0]), len(chunk[0]))
+            self.carry = _cat(self.carry, tuple(a[:k] for a in chunk))
+            chunk = tuple(a[k:] for a in chunk)
+            if len(self.carry[0]) < ROWS:
+                return
+            self._blocks(self.carry)
+            self.carry = _empty(self.n)
+        full = len(chunk[0]) // ROWS * ROWS
         if full:
-            self._blocks(tuple(np.ascontiguousarray(a[:full]) for a in data))
-        self.carry = tuple(a[full:].copy() for a in data)
+            self._blocks(tuple(a[:full] for a in chunk))
+        self.carry = tuple(a[full:].copy() for a in chunk)
 
     def _block(self, data, s):
         from .linalg import gram
         q, qd, qdd, tau = (a[s:s + ROWS] for a in data)
+        # the torques joint by joint, contiguous: the same products whatever the layout of the input
+        T = np.ascontiguousarray(tau.T)
         G, g = [], []
         for j, A in zip(self.rows.keep, self.rows.block(q, qd, qdd)):
             G.append(A.T @ A if self._blas else gram(A))
-            g.append(A.T @ tau[:, j] if self._blas else gram(A, tau[:, j]))
-        return G, g, np.einsum("kj,kj->j", tau, tau), len(q)
+            g.append(A.T @ T[j] if self._blas else gram(A, T[j]))
+        return G, g, np.einsum("jk,jk->j", T, T), len(q)
 
     def _blocks(self, data):
         from .linalg import one_blas_thread
