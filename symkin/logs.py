@@ -207,6 +207,23 @@ def blocks(path, lay: Layout, chunk=CHUNK, groups=None):
                              f"finite number (remove or fill that row)")
         yield start, arr
         start += len(arr)
+    release_memory()
+
+
+def release_memory():
+    """Give the memory freed after a file back to the system (pyarrow's pool keeps it otherwise, and
+    so does glibc's malloc in its arenas): the peak of a long log stays that of one file's chunk."""
+    import sys
+    if "pyarrow" in sys.modules:
+        try:
+            sys.modules["pyarrow"].default_memory_pool().release_unused()
+        except AttributeError:
+            pass
+    try:
+        import ctypes
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def _csv_blocks(path, lay, chunk):
