@@ -27,10 +27,6 @@
 """
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +35,7 @@ import pytest
 import symkin
 from symkin import batch
 from symkin.cli import main
-from symkin.identification import cluster, stream
+from symkin.identification import stream
 from symkin.identification import data as dt
 from symkin.identification import estimation as est
 from symkin.identification import excitation as ex
@@ -47,7 +43,6 @@ from symkin.identification import excitation as ex
 pa = pytest.importorskip("pyarrow")
 pq = pytest.importorskip("pyarrow.parquet")
 
-ROOT = Path(__file__).resolve().parents[1]
 _ROBOTS = {}
 
 

@@ -33,7 +33,7 @@ from . import feasible
 from .base_parameters import base_parameters
 from .feasible import typical
 from .regressor import joint_frame_function, stacked
-from .stream import Normal, samples_normal
+from .stream import samples_normal
 from ..suggest import did_you_mean
 
 METHODS = ("ls", "wls", "physical")

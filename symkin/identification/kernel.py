@@ -20,7 +20,6 @@ Without a C compiler :class:`RegressorKernel` is not available (``RuntimeError``
 from __future__ import annotations
 
 import ctypes
-import os
 import re
 import threading
 
