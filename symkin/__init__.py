@@ -31,6 +31,17 @@ def _have_compiler() -> bool:
 _compiled_ik_door.provide(_compiled_ik, _have_compiler)
 
 
+def _compiled_batch(robot, function, name):
+    from .codegen.kernel_library import compiled_batch
+    return compiled_batch(robot, function, name)
+
+
+# the streamed identification's regressor kernel, written and built by code generation (which
+# depends on the identification package, not back)
+from .identification import compiled_kernel as _kernel_door  # noqa: E402
+_kernel_door.provide(_compiled_batch)
+
+
 #: public name -> (module, attribute), imported when first asked for
 _LAZY = {
     "load": ("symkin.io.load", "load"),

@@ -208,3 +208,26 @@ class _Mapped:
             a[:] = np.asarray(x, float).reshape(-1, order="F")
         self._run()
         return self._out.reshape(self._shape, order="F").copy()
+
+
+def nonzero_columns(Y) -> list:
+    """Per row of the SX matrix ``Y``: the columns whose entry is not structurally zero."""
+    return [[c for c in range(Y.size2()) if Y.has_nz(j, c) and not Y[j, c].is_zero()] for j in range(Y.size1())]
+
+
+def rows_function(robot, B):
+    """``(g, nz, keep)``: the CasADi function of ``q, qd, qdd`` whose output ``y<j+1>`` is row ``j`` of
+    ``B``'s base regressor on its columns ``nz[j]`` that are not structurally zero, for the joints
+    ``keep`` that have any (what :mod:`.kernel` compiles); cached on the robot."""
+    def build():
+        from .stream import regressor_function
+        f, cols = regressor_function(robot, B)
+        x = f.sx_in()
+        Y = f(*x)
+        if cols is not None:
+            Y = Y[:, cols]
+        nz = nonzero_columns(Y)
+        keep = [j for j in range(robot.n) if nz[j]]
+        outs = [ca.densify(Y[j, nz[j]].T) for j in keep]
+        return ca.Function("rows", x, outs, ["q", "qd", "qdd"], [f"y{j + 1}" for j in keep]), nz, keep
+    return robot.memo.get(("identification", "rows_function", tuple(B.names)), build)
