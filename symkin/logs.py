@@ -308,7 +308,7 @@ def _parquet_blocks(path, lay, chunk, groups=None):
     require_pyarrow(f"{path}: reading Parquet")
     import pyarrow.parquet as pq
     try:
-        f = pq.ParquetFile(path, pre_buffer=False, buffer_size=1 << 20)    # read column pages as needed
+        f = pq.ParquetFile(path, pre_buffer=False, buffer_size=1 << 16)    # read column pages as needed
         which = None if groups is None else list(range(*groups))
         for batch in f.iter_batches(batch_size=chunk, columns=list(lay.names), row_groups=which):
             yield np.column_stack([batch.column(c).to_numpy(zero_copy_only=False).astype(float, copy=False)
