@@ -7,7 +7,8 @@
   generation (the list below: a new importer must be added here, on purpose);
 * the export CLI's walk from ``commands/export.py`` to the written files never climbs back into a
   package it has called down from (traced call by call);
-* one compile-and-cache step (``toolchain.build_cached``) in one cache folder;
+* one compile-and-cache step (``toolchain.cached_build``, its one-file form ``build_cached``) in one
+  cache folder, used by the exports too;
 * the README's layout names every package and folder there is, and nothing that is not.
 """
 from __future__ import annotations
@@ -34,7 +35,7 @@ CASADI_IMPORTERS = {
     "symkin.identification.base_parameters",
     # builders of solvers: the IK step and NLPs, the planner's NLP, identification's programs
     "symkin.inverse_kinematics.compiled", "symkin.inverse_kinematics.nlp", "symkin.inverse_kinematics.solver",
-    "symkin.inverse_kinematics.multi",
+    "symkin.inverse_kinematics.multi", "symkin.inverse_kinematics.multi_step",
     "symkin.optimal_control.dynamics", "symkin.optimal_control.planner",
     "symkin.identification.estimation", "symkin.identification.excitation",
     # the model checks build their identities (M-dot - 2C skew, ...) as CasADi Functions
@@ -232,7 +233,7 @@ def test_one_compile_and_cache_step(tmp_path, monkeypatch):
     assert toolchain.cache_dir() == tmp_path
     src = "double twice(double x) { return 2 * x; }\n"
     lib = toolchain.build_cached(src, "twice", ["-O1", "-fPIC", "-shared"])
-    assert lib.parent == tmp_path and lib.name.startswith("twice_") and lib.is_file()
+    assert lib.parent.parent == tmp_path and lib.parent.name.startswith("twice_") and lib.is_file()
     stamp = lib.stat().st_mtime_ns
     assert toolchain.build_cached(src, "twice", ["-O1", "-fPIC", "-shared"]) == lib     # built once
     assert lib.stat().st_mtime_ns == stamp
@@ -246,7 +247,9 @@ def test_one_compile_and_cache_step(tmp_path, monkeypatch):
     assert sorted(p.name.split("_")[0] for p in tmp_path.iterdir()) == ["twice", "twice"]   # no half-built file
     users = [n for n, p in MODULES.items() if n != "symkin.toolchain"
              and re.search(r"\bsubprocess\.run\(\[cc\b|\[cc, \*", p.read_text(encoding="utf-8"))]
-    assert users == [], f"compiling outside toolchain.build_cached: {users}"
+    users += [n for n, p in MODULES.items() if n.startswith("symkin.codegen")
+              and any(t == "subprocess" for t, _ in _imports(n, p))]               # make runs in the toolchain too
+    assert users == [], f"compiling outside toolchain.cached_build: {users}"
     cache = [n for n, p in MODULES.items() if re.search(r"environ[^\n]*SYMKIN_CACHE", p.read_text(encoding="utf-8"))]
     assert cache == ["symkin.toolchain"], cache
 
@@ -297,3 +300,41 @@ def test_no_private_name_is_imported_across_packages():
     assert set(found) - KNOWN_PRIVATE == set(), "private names imported across packages:\n" + "\n".join(
         sorted(set(found) - KNOWN_PRIVATE))
     assert KNOWN_PRIVATE <= set(found), f"no longer imported: take off KNOWN_PRIVATE {sorted(KNOWN_PRIVATE - set(found))}"
+
+
+def test_an_export_builds_through_the_one_cache(tmp_path, monkeypatch):
+    """``symkin export`` runs its ``make`` through ``toolchain.cached_build``: the libraries land in the
+    one cache folder (the suite's, tests/conftest.py), an unchanged export copies them back instead of
+    compiling, and the exported folder keeps its Makefile and CMake build."""
+    from symkin import toolchain
+    from symkin.cli import main
+    import shutil
+    if toolchain.find_compiler() is None or shutil.which("make") is None:
+        pytest.skip("no C compiler or make")
+    runs = []
+    real = toolchain.subprocess.run
+
+    def counting(cmd, *a, **k):
+        runs.append(Path(cmd[0]).name)
+        return real(cmd, *a, **k)
+
+    monkeypatch.setattr(toolchain.subprocess, "run", counting)
+    args = ["export", "planar2r", "--functions", "fk", "--target", "c", "--name", "cache_probe"]
+    assert main(args + ["--out", str(tmp_path / "a")]) == 0
+    made = runs.count("make")                          # 1, or 0 when an earlier run of the suite built it
+    entries = [p for p in toolchain.cache_dir().iterdir() if p.name.startswith("export_cache_probe_")]
+    assert entries and any((p / "libcache_probe.so").is_file() for p in entries)
+    assert main(args + ["--out", str(tmp_path / "b")]) == 0
+    assert runs.count("make") == made                  # reused, not compiled again
+    for out in ("a", "b"):
+        assert {"Makefile", "CMakeLists.txt", "libcache_probe.so"} <= {p.name for p in (tmp_path / out).iterdir()}
+    assert (tmp_path / "a" / "libcache_probe.so").read_bytes() == (tmp_path / "b" / "libcache_probe.so").read_bytes()
+
+
+def test_one_memo_idiom():
+    """Every memo is a ``model.Memo`` read and filled by ``memo.get(key, compute)``: no ``memo[key]``,
+    no ``if key not in memo`` (docs/architecture.md)."""
+    pattern = re.compile(r"\b_?memo\[|\bif \w+ not in [\w.]*memo\b|\bif \w+ in [\w.]*memo:\n\s*return")
+    found = [f"{n}:{text[:m.start()].count(chr(10)) + 1}" for n, p in MODULES.items() if n != "symkin.model"
+             for text in [p.read_text(encoding="utf-8")] for m in pattern.finditer(text)]
+    assert found == [], "memo read or filled without memo.get(key, compute): " + ", ".join(found)

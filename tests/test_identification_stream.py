@@ -176,7 +176,7 @@ def test_dask_local_cluster_gives_the_same_result(tmp_path, monkeypatch):
                        tmp_path / f"run{k}.parquet", row_group_size=50 if k == 2 else None)
     files = [str(tmp_path / "*.parquet")]
     monkeypatch.setattr(stream, "TASK_ROWS", 100)
-    from symkin import logs
+    from symkin.batch import logs
     work = stream.tasks(logs.expand(files), logs.check_same(logs.expand(files), 2))
     assert [(Path(f).name, g, o) for f, g, o in work] == [("run0.parquet", None, 0), ("run1.parquet", None, 200),
                                                           ("run2.parquet", (0, 2), 400), ("run2.parquet", (2, 4), 500)]
@@ -339,7 +339,7 @@ def test_bad_logs(tmp_path, capsys, monkeypatch):
     (tmp_path / "f9.csv").unlink()
     # an unreachable scheduler
     pytest.importorskip("distributed")
-    monkeypatch.setattr("symkin.cluster.CONNECT_TIMEOUT", 1)
+    monkeypatch.setattr("symkin.batch.cluster.CONNECT_TIMEOUT", 1)
     one_error(capsys, base + ["--dask", "tcp://127.0.0.1:9"], "cannot reach the scheduler")
     assert not out.exists()
     values = tmp_path / "tau.parquet"

@@ -29,13 +29,14 @@ from .kinematics import constraint_terms, prepare
 
 def _terms(robot, with_bias=True):
     key = ("functions", "constraint_terms", bool(with_bias))
-    if key not in robot.memo:
+
+    def compute():
         if not robot.constraints:
             raise ValueError(f"{robot.name} has no constraints (closed loops or contacts)")
         chain, s = chain_sx(robot)
         prepared = prepare(robot, chain.E, s.param_map)
-        robot.memo[key] = constraint_terms(robot, chain, s.q, s.qd, prepared, with_bias)
-    return robot.memo[key]
+        return constraint_terms(robot, chain, s.q, s.qd, prepared, with_bias)
+    return robot.memo.get(key, compute)
 
 
 @builder("constraint", inputs=("q",), kind="vector", kinematic=True,
@@ -148,7 +149,6 @@ def _hr(robot, chain, s, friction=True):
 @builder("tau_actuated", inputs=("q", "qd", "qdd"), kind="vector", options=("friction",),
          summary="tau_a = S^T (M qdd + h): the actuator torques of a parallel robot for a motion (q, qd, qdd)")
 def _tau_a(robot, chain, s, friction=True):
-    F = dyn._fast(robot)
     S, _, _ = _reduction(robot)
     tau = _bias(robot, [s.qdd[i] for i in range(robot.n)], friction)
     return make("tau_actuated", robot, s, ("q", "qd", "qdd"), ca.cse(S.T @ tau), "tau_a")

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import InputError
 from . import data as dt
-from .. import logs
+from ..batch import logs
 from ..suggest import did_you_mean
 
 #: the filter's transient is below this (relative) at the end of the overlap
