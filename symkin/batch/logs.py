@@ -40,7 +40,7 @@ NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
 
 SUFFIXES = (".csv", ".parquet", ".pq", ".npz")
 #: rows per chunk by default
-CHUNK = 65536
+CHUNK = 16384
 
 
 def expand(patterns) -> list:
@@ -103,8 +103,9 @@ def header(path) -> list:
         raise InputError(f"{path}: cannot read: {exc}") from None
 
 
-def rows(path) -> int | None:
-    """The number of data rows when cheap to know (Parquet metadata, NPZ), else ``None``."""
+def rows(path, exact=False) -> int | None:
+    """The number of data rows when cheap to know (Parquet metadata, NPZ), else ``None``; ``exact``:
+    a CSV's too (its lines after the header, counted in blocks of bytes)."""
     low = path.lower()
     if low.endswith((".parquet", ".pq")):
         import pyarrow.parquet as pq
@@ -112,7 +113,18 @@ def rows(path) -> int | None:
     if low.endswith(".npz"):
         with np.load(path) as z:
             return int(len(z[z.files[0]]))
-    return None
+    if not exact:
+        return None
+    count, last = 0, b"\n"
+    with open(path, "rb") as fh:
+        while True:
+            block = fh.read(1 << 20)
+            if not block:
+                break
+            count += block.count(b"\n")
+            last = block[-1:]
+    count += last != b"\n"                        # a last line without its newline
+    return max(count - 1, 0)                       # the header
 
 
 @dataclass(frozen=True)
@@ -174,16 +186,29 @@ def check_same(files, n) -> Layout:
     return first
 
 
-def blocks(path, lay: Layout, chunk=CHUNK):
-    """``(first_row, array)`` chunks of ``path``'s columns ``lay.names`` (``(rows, width)`` floats)."""
+def row_groups(path) -> list | None:
+    """The row counts of a Parquet file's row groups (``None`` for the other formats)."""
+    if not path.lower().endswith((".parquet", ".pq")):
+        return None
+    require_pyarrow(f"{path}: reading Parquet")
+    import pyarrow.parquet as pq
+    meta = pq.ParquetFile(path).metadata
+    return [int(meta.row_group(i).num_rows) for i in range(meta.num_row_groups)]
+
+
+def blocks(path, lay: Layout, chunk=CHUNK, groups=None):
+    """``(first_row, array)`` chunks of ``path``'s columns ``lay.names`` (``(rows, width)`` floats);
+    ``groups``: ``(first, stop)`` row groups of a Parquet file alone."""
     low = path.lower()
+    start = 0
     if low.endswith(".csv"):
         gen = _csv_blocks(path, lay, chunk)
     elif low.endswith(".npz"):
         gen = _npz_blocks(path, lay, chunk)
     else:
-        gen = _parquet_blocks(path, lay, chunk)
-    start = 0
+        gen = _parquet_blocks(path, lay, chunk, groups)
+        if groups is not None:
+            start = sum(row_groups(path)[:groups[0]])
     for arr in gen:
         bad = ~np.isfinite(arr)
         if bad.any():
@@ -193,6 +218,23 @@ def blocks(path, lay: Layout, chunk=CHUNK):
                              f"finite number (remove or fill that row)")
         yield start, arr
         start += len(arr)
+    release_memory()
+
+
+def release_memory():
+    """Give the memory freed after a file back to the system (pyarrow's pool keeps it otherwise, and
+    so does glibc's malloc in its arenas): the peak of a long log stays that of one file's chunk."""
+    import sys
+    if "pyarrow" in sys.modules:
+        try:
+            sys.modules["pyarrow"].default_memory_pool().release_unused()
+        except AttributeError:
+            pass
+    try:
+        import ctypes
+        ctypes.CDLL(None).malloc_trim(0)
+    except (OSError, AttributeError):
+        pass
 
 
 def _csv_blocks(path, lay, chunk):
@@ -205,7 +247,7 @@ def _csv_blocks(path, lay, chunk):
     if pc is not None:
         yielded = False
         try:
-            opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width))
+            opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width), use_threads=False)
             conv = pc.ConvertOptions(include_columns=list(lay.names),             # as text: the grammar first
                                      column_types={c: "string" for c in lay.names})
             reader = pc.open_csv(path, read_options=opts, convert_options=conv)
@@ -314,12 +356,13 @@ def _npz_blocks(path, lay, chunk):
         yield data[s:s + chunk]
 
 
-def _parquet_blocks(path, lay, chunk):
+def _parquet_blocks(path, lay, chunk, groups=None):
     require_pyarrow(f"{path}: reading Parquet")
     import pyarrow.parquet as pq
     try:
-        f = pq.ParquetFile(path)
-        for batch in f.iter_batches(batch_size=chunk, columns=list(lay.names)):
+        f = pq.ParquetFile(path, pre_buffer=False, buffer_size=1 << 16)    # read column pages as needed
+        which = None if groups is None else list(range(*groups))
+        for batch in f.iter_batches(batch_size=chunk, columns=list(lay.names), row_groups=which):
             cols = []
             for c in lay.names:
                 a = batch.column(c).to_numpy(zero_copy_only=False)

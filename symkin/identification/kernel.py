@@ -1,0 +1,103 @@
+"""The streamed identification's inner loop: the base regressor's non-zero columns, block by block.
+
+Per joint ``j`` only the columns of the base regressor that are not structurally zero are computed
+(on a serial chain row ``j`` depends on the bodies from ``j`` on: for the Panda 44, 45, 39, 32, 25,
+18, 11 of the 69 columns), as one output ``y_j`` of the CasADi function
+:func:`~symkin.identification.regressor.rows_function`. :class:`RegressorKernel` runs it through the
+export's batch kernels (:mod:`symkin.codegen.batch`: ``W`` states per vector instruction, AVX-512,
+AVX2 or SSE2), compiled once into symkin's cache by code generation (handed in through
+:mod:`.compiled_kernel`); :class:`CasadiRows` gives the same columns without a C compiler. Each
+block of :data:`ROWS` states fills ``(ROWS, m_j)`` arrays, which :mod:`.accumulate` turns into
+``A_j^T A_j`` (a symmetric rank-k update of the ``m_j x m_j`` block alone: ``sum_j m_j^2``
+multiply-adds per state instead of ``n b^2``, 7,576 against 33,327 for the Panda), ``A_j^T tau_j``
+and ``tau_j^T tau_j``.
+"""
+from __future__ import annotations
+
+import ctypes
+import re
+import threading
+
+import numpy as np
+
+#: states per evaluation of the kernel (the block's regressor, ``ROWS * sum m_j`` doubles, stays in cache)
+ROWS = 1024
+
+
+class RegressorKernel:
+    """``block(q, qd, qdd)``: the base regressor's columns that can be non-zero, joint by joint, through
+    the compiled batch kernel (see the module docstring)."""
+
+    def __init__(self, robot, B):
+        from . import compiled_kernel
+        from .regressor import rows_function
+        g, self.nz, keep = rows_function(robot, B)
+        self.n, self.b = robot.n, B.count
+        name = re.sub(r"\W", "_", f"sk_{robot.name}")[:40] + "_ident"
+        self._lib, fn = compiled_kernel.build(robot, g, name)
+        dp = ctypes.POINTER(ctypes.c_double)
+        fn.restype = ctypes.c_long
+        fn.argtypes = [ctypes.c_long] + [dp] * (3 + len(keep)) + [ctypes.c_int]
+        self._fn, self.keep, self._dp = fn, keep, dp
+        self.backend = "c-simd"
+        self.threadsafe = True                         # each thread has its buffers
+        self._local = threading.local()
+
+    # ------------------------------------------------------------------ one block
+
+    def block(self, q, qd, qdd):
+        """The compressed regressor rows ``[(k, m_j)]`` (joints ``keep``) of up to :data:`ROWS` states, in
+        this thread's buffers (valid until its next call)."""
+        k = len(q)
+        if not hasattr(self._local, "outs"):
+            self._local.X = np.empty((3, ROWS, self.n))
+            self._local.outs = [np.empty((ROWS, len(self.nz[j]))) for j in self.keep]
+        X, outs = self._local.X, self._local.outs
+        X[0, :k], X[1, :k], X[2, :k] = q, qd, qdd
+        ptr = [X[i].ctypes.data_as(self._dp) for i in range(3)] + [o.ctypes.data_as(self._dp) for o in outs]
+        code = self._fn(k, *ptr, 1)
+        if code < 0:
+            raise RuntimeError("the regressor kernel refused its arguments")
+        return [o[:k] for o in outs]
+
+    def rows(self, q, qd, qdd):
+        """The base regressor ``(n, k, b)`` (joint by joint, zeros included) of ``k`` states."""
+        return full_rows(self, q, qd, qdd)
+
+
+
+def full_rows(ev, q, qd, qdd):
+    """The base regressor ``(n, k, b)`` of ``k`` states from an evaluator's compressed blocks."""
+    k = len(q)
+    W = np.zeros((ev.n, k, ev.b))
+    for s in range(0, k, ROWS):
+        e = slice(s, s + ROWS)
+        for j, A in zip(ev.keep, ev.block(q[e], qd[e], qdd[e])):
+            W[j][e][:, ev.nz[j]] = A
+    return W
+
+
+class CasadiRows:
+    """:class:`RegressorKernel`'s ``block`` without a C compiler: the same columns by CasADi's virtual
+    machine (:class:`symkin.batch.BlockFunction`)."""
+
+    def __init__(self, robot, B):
+        from ..batch import BlockFunction
+        from .regressor import rows_function
+        from .stream import regressor_function
+        f, self.cols = regressor_function(robot, B)
+        _, self.nz, self.keep = rows_function(robot, B)
+        self.n, self.b = robot.n, B.count
+        self.F = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_stream", ROWS)
+        self.backend = self.F.backend
+        self.threadsafe = False                        # one set of CasADi buffers
+
+    def block(self, q, qd, qdd):
+        W = self.F(q, qd, qdd)                          # (k, n, columns)
+        if self.cols is not None:
+            W = W[:, :, self.cols]
+        return [np.ascontiguousarray(W[:, j, self.nz[j]]) for j in self.keep]
+
+    def rows(self, q, qd, qdd):
+        """The base regressor ``(n, k, b)`` (joint by joint, zeros included) of ``k`` states."""
+        return full_rows(self, q, qd, qdd)
