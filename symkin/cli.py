@@ -111,6 +111,7 @@ def main(argv=None) -> int:
             verbosity.configure(args)
             rc = int(args._run(args) or 0)
             sys.stdout.flush()          # a full disk on stdout fails here, inside the error handling
+            verbosity.finish(rc == 0)   # the held progress lines: written on success, dropped on failure
             return rc
     except (UserError, SpecError, InputError) as exc:
         print(f"error: {exc}", file=sys.stderr)

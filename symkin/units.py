@@ -32,8 +32,9 @@ def to_radians(robot, q, degrees: bool = True) -> list:
     return [math.radians(x) if rev else x for x, rev in zip(q, revolute_mask(robot))]
 
 
-def check_configuration(robot, q, option: str = "--q", degrees: bool = False) -> None:
-    """Warn (never raise) when ``q`` (radians and metres) looks like degrees or leaves the joint limits."""
+def check_configuration(robot, q, option: str = "--q", degrees: bool = False, limits: bool = True) -> None:
+    """Warn (never raise) when ``q`` (radians and metres) looks like degrees or leaves the joint limits
+    (``limits=False``: a caller that refuses a configuration outside them says so itself)."""
     q = [float(x) for x in q]
     if len(q) != robot.n:
         return
@@ -44,7 +45,7 @@ def check_configuration(robot, q, option: str = "--q", degrees: bool = False) ->
             warnings.warn(f"{option}: {', '.join(big)} rad (|q| > 2 pi on a revolute joint): degrees? "
                           f"give --degrees (deg=True) if so", stacklevel=2)
     out = []
-    for n, x, lo, hi, rev in zip(names, q, robot.lower, robot.upper, revolute_mask(robot)):
+    for n, x, lo, hi, rev in zip(names, q, robot.lower, robot.upper, revolute_mask(robot)) if limits else ():
         if hi > lo and (x < lo - 1e-9 or x > hi + 1e-9):     # lower == upper: a URDF's placeholder, no range
             unit = "deg" if (degrees and rev) else ("rad" if rev else "m")
             scale = (180 / math.pi) if (degrees and rev) else 1.0
@@ -53,8 +54,8 @@ def check_configuration(robot, q, option: str = "--q", degrees: bool = False) ->
         warnings.warn(f"{option}: {'; '.join(out)} (the joint limits); computed anyway", stacklevel=2)
 
 
-def joint_positions(robot, q, option: str = "--q", degrees: bool = False) -> list:
+def joint_positions(robot, q, option: str = "--q", degrees: bool = False, limits: bool = True) -> list:
     """``q`` as typed -> radians/metres, with the warnings of :func:`check_configuration`."""
     q = to_radians(robot, q, degrees)
-    check_configuration(robot, q, option, degrees)
+    check_configuration(robot, q, option, degrees, limits)
     return q

@@ -145,7 +145,8 @@ def test_export_prints_the_operation_counts(tmp_path, capsys):
                  "--functions", "tau,rnea_derivatives,aba_derivatives,Minv"]) == 0
     captured = capsys.readouterr()
     out = captured.out.splitlines()
-    assert captured.err.startswith("planar2r: wrote")            # what was written: stderr; the counts: stdout
+    # what was written: stderr (after a progress line when the export took more than a second); the counts: stdout
+    assert [ln for ln in captured.err.splitlines() if " … " not in ln][0].startswith("planar2r: wrote")
     rows = {line.split()[0]: line for line in out}
     assert set(rows) == {"tau", "rnea_derivatives", "aba_derivatives", "Minv"}
     f = symkin.load("planar2r").function("rnea_derivatives")

@@ -168,12 +168,12 @@ def test_cli_bad_input_is_one_error_line_exit_2(extra, message, capsys):
 def test_cli_infeasible_duration_exits_1_with_the_solver_status(tmp_path, capsys):
     out = tmp_path / "traj.csv"
     assert main(["plan", "panda", "--from", "0,0,0,-1.5,0,1.5,0", "--to", "2,1,1,-0.5,1,2.5,1", "--duration", "0.1",
-                 "--intervals", "10", "--out", str(out), "--json", "--quiet"]) == 1
+                 "--intervals", "10", "--out", str(out), "--json"]) == 1
     cap = capsys.readouterr()
     d = json.loads(cap.out)
     assert d["success"] is False and d["status"] in ("Infeasible_Problem_Detected", "Restoration_Failed",
                                                      "Local_Infeasibility", "Maximum_Iterations_Exceeded")
-    assert d["status"] in cap.err and not out.exists()
+    assert d["status"] in cap.err and not out.exists()          # the summary line names it (not with --quiet)
 
 
 def test_cli_unreachable_pose_exits_1(capsys):

@@ -80,18 +80,19 @@ def load_robot(args):
 _CONFIG_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_.-]*")
 
 
-def configuration_option(robot, text, option: str = "--q", degrees: bool = False):
+def configuration_option(robot, text, option: str = "--q", degrees: bool = False, limits: bool = True):
     """A configuration as typed: comma-separated numbers (degrees for revolute joints with
     ``degrees``), or the name of one of ``robot.configurations`` (an SRDF group state, in radians);
-    with the warnings of :func:`symkin.units.joint_positions` (limits, degrees by mistake)."""
+    with the warnings of :func:`symkin.units.joint_positions` (limits -- unless ``limits=False``, for a
+    command that refuses a configuration outside them --, degrees by mistake)."""
     from ..units import joint_positions
     if text is None:
         return None
     t = str(text).strip()
     if _CONFIG_NAME.fullmatch(t) and t.lower() not in ("inf", "infinity", "nan"):
         from ..io.srdf import named_configuration
-        return joint_positions(robot, named_configuration(robot, t, option), option, False)
-    return joint_positions(robot, parse_numbers(t, option.lstrip("-")), option, degrees)
+        return joint_positions(robot, named_configuration(robot, t, option), option, False, limits)
+    return joint_positions(robot, parse_numbers(t, option.lstrip("-")), option, degrees, limits)
 
 
 def _assignments(items, option, numeric=False):

@@ -93,8 +93,10 @@ def run(args) -> int:
     if args.goal is None and args.pose is None:
         raise UserError("give the goal: --to Q1 or --pose X,Y,Z,ROLL,PITCH,YAW")
     options = {"start": "from", "goal": "to", "from_qd": "from-qd", "to_qd": "to-qd"}
-    numbers = {k: (configuration_option(robot, getattr(args, k), f"--{option}") if k in ("start", "goal")
-                   else parse_numbers(getattr(args, k), option)) for k, option in options.items()}
+    # (no "outside the limits" warning: the planner refuses such a start or goal with an error)
+    numbers = {k: (configuration_option(robot, getattr(args, k), f"--{option}", limits=False)
+                   if k in ("start", "goal") else parse_numbers(getattr(args, k), option))
+               for k, option in options.items()}
     pose = None if args.pose is None else _goal_pose(args.pose)
     report = _progress()
     try:

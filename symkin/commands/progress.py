@@ -14,9 +14,12 @@ class Progress:
     block writes nothing; ``threshold <= 0`` writes the line of every block, at its start. ``prefix``
     replaces ``deriving `` (other commands: ``excite: optimising …``). ``live=False`` (stderr is not a
     terminal: a log, a pipe) writes the whole line once a slow block has ended, and nothing for a block
-    that raised, so that an error stays the only line. Never writes to stdout."""
+    that raised, so that an error stays the only line; ``hold`` (a callable) receives that line instead of
+    the stream (the CLI writes it only if the command succeeds). Never writes to stdout."""
 
-    def __init__(self, stream=None, threshold: float = 1.0, prefix: str = "deriving ", live: bool = True):
+    def __init__(self, stream=None, threshold: float = 1.0, prefix: str = "deriving ", live: bool = True,
+                 hold=None):
+        self.hold = hold
         self.stream = stream if stream is not None else sys.stderr
         self.threshold = threshold
         self.prefix = prefix
@@ -39,8 +42,12 @@ class Progress:
             yield                                       # (a step that fails says nothing: the error does)
             elapsed = time.perf_counter() - t0
             if elapsed >= self.threshold:
-                self.stream.write(f"{self.prefix}{title} … {elapsed:.1f} s\n")
-                self.stream.flush()
+                line = f"{self.prefix}{title} … {elapsed:.1f} s\n"
+                if self.hold is not None:
+                    self.hold(line)
+                else:
+                    self.stream.write(line)
+                    self.stream.flush()
             return
         timer = threading.Timer(self.threshold, start)
         timer.daemon = True

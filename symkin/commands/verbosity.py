@@ -3,8 +3,9 @@
 * stdout holds the result only (numbers, a report, JSON).
 * stderr, by default: ``wrote FILE`` for every file written, one progress line for a step that runs
   past a second (``deriving M(q) … 4.1 s``, ``excite: optimising … 10.7 s``: on a terminal opened
-  after a second and closed with the time; in a log written whole when the step ends, and not at all
-  for a step that fails), one summary line of a solver, warnings, errors.
+  after a second and closed with the time; in a log written whole after the step, before the next line
+  on stderr or when the command ends, and not at all when the command fails: the error is then the only
+  line), one summary line of a solver, warnings, errors.
 * ``--quiet``: the result and the errors (and warnings) only: no ``wrote``, progress or summary lines.
 * ``--verbose``: also a progress line for every slow step however quick it was (opened when it
   starts, closed with its time), and the solver libraries' own output (IPOPT iterations, CasADi).
@@ -18,6 +19,9 @@ import sys
 
 QUIET, NORMAL, VERBOSE = 0, 1, 2
 _level = NORMAL
+#: progress lines of finished steps not yet written (stderr is not a terminal): written before the next
+#: line on stderr and when the command succeeds, dropped when it fails -- the error is then the only line
+_pending: list[str] = []
 
 
 def add_args(p):
@@ -32,6 +36,20 @@ def add_args(p):
 def configure(args) -> None:
     global _level
     _level = QUIET if getattr(args, "quiet", False) else VERBOSE if getattr(args, "verbose", False) else NORMAL
+    _pending.clear()
+
+
+def hold(line: str) -> None:
+    """A finished step's progress line (with its newline), written with the next stderr line or at the end."""
+    _pending.append(line)
+
+
+def finish(ok: bool) -> None:
+    """The command ended: write the held progress lines if it succeeded, drop them if it failed."""
+    if ok and _pending:
+        sys.stderr.write("".join(_pending))
+        sys.stderr.flush()
+    _pending.clear()
 
 
 def quiet() -> bool:
@@ -45,6 +63,7 @@ def verbose() -> bool:
 def say(message: str) -> None:
     """A line on stderr (a summary, ``wrote``), unless ``--quiet``."""
     if _level > QUIET:
+        finish(True)
         print(message, file=sys.stderr, flush=True)
 
 
@@ -66,7 +85,7 @@ def progress(prefix: str = ""):
         return None
     from .progress import Progress
     live = bool(getattr(sys.stderr, "isatty", lambda: False)())
-    return Progress(sys.stderr, threshold=0.0 if _level == VERBOSE else 1.0, prefix=prefix, live=live)
+    return Progress(sys.stderr, threshold=0.0 if _level == VERBOSE else 1.0, prefix=prefix, live=live, hold=hold)
 
 
 @contextlib.contextmanager
