@@ -3,7 +3,8 @@ of M, g and T printed, the JSON equal to ``symkin eval``, the PDF at the body fo
 numbers and prose, sections, progress, formats and bad input.
 
 The documents of the big arms are derived once per session in subprocesses (the determinism test
-derives puma560 and ur5 a second time, under CPU load and another ``PYTHONHASHSEED``)."""
+derives puma560 and ur5 a second time, with a clock that jumps an hour at every reading and another
+``PYTHONHASHSEED``)."""
 from __future__ import annotations
 
 import io
@@ -25,12 +26,22 @@ import symkin
 from symkin.cli import main
 from symkin.printing import display_width
 
+from run_once import once
+
 ROOT = Path(__file__).resolve().parents[1]
 FORMATS = ("text", "latex", "markdown", "json")
 SCRIPT = r"""
-import sys, symkin
+import itertools, sys, time
+if sys.argv[4] == "slow-clock":
+    # a machine far slower than any real one: every reading of every clock is an hour after the last
+    # (a derivation whose output depended on elapsed time -- a time budget -- would print differently)
+    for name in ("perf_counter", "monotonic", "time", "process_time", "thread_time"):
+        ticks = itertools.count(1)
+        setattr(time, name, lambda ticks=ticks: 3600.0 * next(ticks))
+        setattr(time, name + "_ns", lambda ticks=ticks: 3600 * 10**9 * next(ticks))
+import symkin
 from symkin.report.derivation import derive, Options
-name, out, tip = sys.argv[1], sys.argv[2], (sys.argv[3] if len(sys.argv) > 3 else None)
+name, out, tip = sys.argv[1], sys.argv[2], (sys.argv[3] or None)
 result = derive(symkin.load(name, tip=tip), [], Options())
 for fmt in ("text", "latex", "markdown", "json"):
     with open(f"{out}.{fmt}", "w", encoding="utf-8") as fh:
@@ -43,37 +54,34 @@ def _ur10():
     return str(urdf("ur_description/urdf/ur10_robot.urdf"))
 
 
-def _derive_files(name, directory, seed, tip=None, load=False):
-    """Derive ``name`` in a subprocess (``PYTHONHASHSEED=seed``), optionally under CPU load; the four
-    formats as ``{fmt: text}``."""
+def _derive_files(name, directory, seed, tip=None, slow_clock=False):
+    """Derive ``name`` in a subprocess (``PYTHONHASHSEED=seed``), optionally with every clock jumping an
+    hour at each reading; the four formats as ``{fmt: text}``."""
     env = dict(os.environ, PYTHONHASHSEED=str(seed), PYTHONPATH=str(ROOT))
     stem = directory / f"{Path(name).stem}-{seed}"
-    burners = []
-    if load:       # two busy loops on a two-core machine: the derivation gets a fraction of a core
-        burners = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
-    try:
-        cmd = [sys.executable, "-c", SCRIPT, name, str(stem)] + ([tip] if tip else [])
-        r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
-    finally:
-        for b in burners:
-            b.kill()
-            b.wait()
+    cmd = [sys.executable, "-c", SCRIPT, name, str(stem), tip or "", "slow-clock" if slow_clock else "real-clock"]
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
     assert r.returncode == 0, r.stderr[-3000:]
     return {fmt: Path(f"{stem}.{fmt}").read_text(encoding="utf-8") for fmt in FORMATS}
 
 
 @pytest.fixture(scope="session")
 def documents(tmp_path_factory):
-    """``documents(name)``: the four formats of the full derivation of a built-in (or ``"ur10"``)."""
+    """``documents(name)``: the four formats of the full derivation of a built-in (or ``"ur10"``), derived
+    once per test run (shared by the pytest-xdist workers, tests/run_once.py)."""
     directory = tmp_path_factory.mktemp("derive")
     cache = {}
 
     def get(name):
         if name not in cache:
-            if name == "ur10":
-                cache[name] = _derive_files(_ur10(), directory, 0, tip="tool0")
-            else:
-                cache[name] = _derive_files(name, directory, 0)
+            def build(folder):
+                if name == "ur10":
+                    _derive_files(_ur10(), folder, 0, tip="tool0")
+                else:
+                    _derive_files(name, folder, 0)
+            folder = once(tmp_path_factory, f"derive-{name}", build)
+            stem = Path(_ur10() if name == "ur10" else name).stem
+            cache[name] = {fmt: (folder / f"{stem}-0.{fmt}").read_text(encoding="utf-8") for fmt in FORMATS}
         return cache[name]
     get.directory = directory
     return get
@@ -82,10 +90,11 @@ def documents(tmp_path_factory):
 # ----------------------------------------------------------------------------- determinism
 @pytest.mark.parametrize("name", ["puma560", "ur5"])
 def test_same_bytes_under_load_and_another_hash_seed(documents, name):
-    """Simplification is bounded by sizes, not by the clock: a loaded machine (and another set/dict
-    order of SymPy's objects) prints the very same document in every format."""
+    """Simplification is bounded by sizes, not by the clock: a machine too slow for any time budget
+    (every clock reading an hour after the last: what CPU load does to a time budget, to the extreme)
+    and another set/dict order of SymPy's objects print the very same document in every format."""
     first = documents(name)
-    second = _derive_files(name, documents.directory, 4242, load=True)
+    second = _derive_files(name, documents.directory, 4242, slow_clock=True)
     for fmt in FORMATS:
         assert first[fmt] == second[fmt], fmt
 

@@ -88,7 +88,7 @@ def _imports(path):
 
 
 def _third_party(module):
-    if module in sys.stdlib_module_names or module in ("symkin", "tests", "helpers", "robot_data", "conftest",
+    if module in sys.stdlib_module_names or module in ("symkin", "tests", "helpers", "robot_data", "run_once", "conftest",
                                                         "__future__"):
         return False
     return not (ROOT / "tests" / f"{module}.py").exists()
