@@ -21,6 +21,7 @@ from ..report import sections as registry
 from ..report.derivation import Options, derive
 from ..report.formats import render
 from .options import add_robot_args, check_output_file, load_robot, write_output
+from .verbosity import wrote
 from ..suggest import did_you_mean
 
 FORMATS = ("text", "latex", "markdown", "json", "pdf")
@@ -59,7 +60,6 @@ def add_args(p):
                    help="with --format latex: the document's body, no preamble (for Beamer or one's notes)")
     p.add_argument("--element", default=None, metavar="NAME",
                    help="print one matrix element: M_11, C_12, g_2, J_31, T_14, M_1,10 (from 10 joints on)")
-    p.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
 
 
 def _sections(args):
@@ -107,12 +107,15 @@ def run(args) -> int:
     if not 0 < args.budget <= MAX_BUDGET:
         raise UserError(f"--budget: must be a number of terms from 1 to {MAX_BUDGET}")
     robot = load_robot(args)
-    if robot.multi_dof:
-        j = next(j for j in robot.joints if j.multi_dof)
-        from ..joints import Q_LABELS
-        raise UserError(f"{robot.name} has a {j.type.value} joint {j.name!r} (q: {', '.join(Q_LABELS[j.type])}); "
-                        f"symkin derive prints robots of 1-DoF joints only: evaluate or export its quantities "
-                        f"(symkin eval, symkin export; robot.mass_matrix() in Python), docs/conventions.md")
+    floating = robot.multi_dof
+    if floating:                     # a free-flyer base on 1-DoF limbs prints; other multi-DoF joints do not
+        from ..report.floating_base import unsupported
+        reason = unsupported(robot)
+        if reason:
+            raise UserError(reason)
+        if args.element is not None:
+            raise UserError(f"--element: not for a floating-base robot ({robot.name}); --section M prints M "
+                            "in its blocks")
     element = None
     if args.element is not None:
         from ..report.element import parse_element
@@ -122,29 +125,39 @@ def run(args) -> int:
         robot = robot.without_friction()
     if args.symbolic_inertia:
         robot = robot.with_symbolic_inertia()
-    if robot.n > MAX_DERIVE_JOINTS:
-        raise UserError(f"{robot.name} has {robot.n} joints; symkin derive prints the equations of at most "
+    joints = robot.n - 6 if floating else robot.n
+    if joints > MAX_DERIVE_JOINTS:
+        raise UserError(f"{robot.name} has {joints} joints{' on its floating base' if floating else ''}; symkin derive prints the equations of at most "
                         f"{MAX_DERIVE_JOINTS} (they grow exponentially with the joints; see 'Limits' in "
                         f"docs/spec.md); eval and export handle up to {MAX_JOINTS}")
-    progress = None
-    if not args.quiet:
-        from ..report.progress import Progress
-        progress = Progress(sys.stderr)
+    from .verbosity import progress as policy_progress
+    progress = policy_progress("deriving ")
     opts = Options(shorthand=not args.no_shorthand, numeric=args.numeric, joint_symbols=args.joint_symbols,
                    group_constants=args.group_constants, budget=args.budget, progress=progress,
                    christoffel=args.christoffel)
-    result = derive(robot, chosen, opts)
-    if element is not None:
-        from ..report.element import select_element
-        result = select_element(result, element)
-    if fmt == "pdf":
-        from ..report.pdf import compile_pdf
-        data = compile_pdf(render(result.document, result.notation, "latex"))
-        write_atomic(args.out, data, force=args.force)
-        return 0
-    out = render(result.document, result.notation, fmt, **({"standalone": False} if args.body_only else {}))
+    try:
+        if floating:
+            from ..report.floating_base import derive_floating
+            result = derive_floating(robot, chosen, opts)
+        else:
+            result = derive(robot, chosen, opts)
+        if element is not None:
+            from ..report.element import select_element
+            result = select_element(result, element)
+        if fmt == "pdf":
+            from ..report.pdf import compile_pdf
+            data = compile_pdf(render(result.document, result.notation, "latex"))
+            write_atomic(args.out, data, force=args.force)
+            wrote(args.out)
+            return 0
+        out = render(result.document, result.notation, fmt, **({"standalone": False} if args.body_only else {}))
+    except OverflowError:       # products of the model's numbers beyond a double: never printed as inf/nan
+        raise UserError(f"{robot.name}: a number in its equations overflows a double (products of the model's "
+                        f"lengths, masses and inertias beyond 1.8e308); nothing printed: give the values in "
+                        f"units that keep them moderate") from None
     if args.out:
         write_atomic(args.out, out, force=args.force)
+        wrote(args.out)
     else:
         sys.stdout.write(out)
     return 0

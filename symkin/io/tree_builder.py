@@ -145,7 +145,7 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     if locked_mimic:
         notes.append("mimic joints locked with their master: "
                      + ", ".join(f"{j} = {_fmt(values[j])}" for j in locked_mimic))
-    neutral = [j for j in in_scope if desc.joints[j].type in MULTI_DOF]
+    neutral = [j for j in in_scope if desc.joints[j].type in MULTI_DOF and j not in modelled]
     if neutral:
         notes.append("joints of several DoF off the chains, locked at their neutral: " + ", ".join(neutral))
     if drop_below_tip and dropped:
@@ -221,7 +221,8 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     robot = Robot(name=name, convention=Convention.MJCF if desc.format == "mjcf" else Convention.URDF,
                   joints=joints, tool=tool, links=links, tips=list(tips), notes=desc.notes + notes,
                   source=f"{desc.source}\n<!-- symkin model: {options} -->\n", base_link=base,
-                  tip_link=tips[0] if len(tips) == 1 else None, **kw)
+                  tip_link=tips[0] if len(tips) == 1 else None, locked={j: float(v) for j, v in values.items()},
+                  **kw)
     if floating_base:
         robot = float_base(robot, base_inertial)
     return check_physical(robot)

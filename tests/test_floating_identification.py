@@ -1,0 +1,137 @@
+"""The regressor ``tau = Y(q, v, a) pi`` and the base parameters of a floating-base robot, against
+Pinocchio on example-robot-data's solo12 with a free flyer (``JointModelFreeFlyer``):
+
+* ``Y pi`` equals ``pin.rnea`` (the six base rows are the base wrench) and symkin's ``tau``;
+* ``Y``'s inertial columns equal ``computeJointTorqueRegressor`` column for column (the base body's
+  ten first: Pinocchio's order mapped by ``PINOCCHIO_ORDER``);
+* the number of base parameters without the drive columns equals the numerical rank of Pinocchio's
+  regressor stacked over 60 random states, and ``Y_b pi_b = tau``.
+
+Seeded states; tolerances 1e-9 relative (``Y pi``, ``Y``), rank by singular values above 1e-9 of the
+largest."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import symkin
+from robot_data import urdf
+from symkin.identification import parameters as par
+
+pin = pytest.importorskip("pinocchio")
+TOL = 1e-9
+
+
+@pytest.fixture(scope="module")
+def solo():
+    path = str(urdf("solo_description/robots/solo12.urdf"))
+    robot = symkin.load(path, floating_base=True)
+    model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
+    model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
+    assert robot.joint_names[1:] == list(model.names[2:])     # the same q and v layout
+    return robot, model, model.createData()
+
+
+def relerr(a, b):
+    return float(np.abs(np.asarray(a) - np.asarray(b)).max() / max(1.0, np.abs(b).max()))
+
+
+def test_regressor_vs_pinocchio(solo):
+    r, model, data = solo
+    Y = r.numeric("regressor")
+    pi = par.numeric_values(r)
+    lay = par.layout(r)
+    assert lay.drive[0] == () and len(pi) == 10 * 13 + 4 * 12      # no drive on the free-flyer
+    cols = [lay.body[i][k] for i in range(len(r.joints)) for k in par.PINOCCHIO_ORDER]
+    tau = r.numeric("tau")
+    rng = np.random.default_rng(2)
+    for _ in range(3):
+        q = r.random_configuration(rng)
+        v, a = rng.uniform(-2, 2, (2, r.nv))
+        Yq = Y(q, v, a)
+        assert Yq.shape == (18, len(pi))
+        assert relerr(Yq @ pi, pin.rnea(model, data, q, v, a)) < TOL
+        assert relerr(Yq @ pi, tau(q, v, a)) < TOL
+        assert relerr(Yq[:, cols], pin.computeJointTorqueRegressor(model, data, q, v, a)) < TOL
+
+
+def test_base_parameters_vs_pinocchio_rank(solo):
+    r, model, data = solo
+    rng = np.random.default_rng(4)
+    W = np.vstack([pin.computeJointTorqueRegressor(model, data, r.random_configuration(rng),
+                                                   *rng.uniform(-2, 2, (2, r.nv))) for _ in range(60)])
+    s = np.linalg.svd(W, compute_uv=False)
+    rank = int(np.sum(s > 1e-9 * s[0]))
+    inertial = r.base_parameters(numeric=True, friction=False, rotor=False)
+    assert inertial.count == rank
+    full = r.base_parameters(numeric=True)
+    assert full.count == rank + 4 * 12           # each joint's Ia, fv, fc, off identifiable on top
+    Yb, pib = r.numeric("base_regressor"), full.numeric_values()
+    q = r.random_configuration(rng)
+    v, a = rng.uniform(-2, 2, (2, r.nv))
+    assert relerr(Yb(q, v, a) @ pib, r.numeric("tau")(q, v, a)) < TOL
+
+
+HOPPER = """name: hopper
+convention: dh
+base: {floating: true, link: {mass: 2.0, com: [0.01, 0.02, -0.03], inertia: [0.02, 0.03, 0.04, 0.001, 0, 0.002]}}
+joints:
+  - {name: q1, type: revolute, a: 0.3, alpha: 1.2, d: 0.1, theta: 0, friction: {viscous: 0.3, coulomb: 0.1},
+     link: {mass: 1.0, com: [-0.15, 0.01, 0], inertia: [0.01, 0.02, 0.02, 0, 0, 0]}}
+  - {name: q2, type: revolute, a: 0.25, alpha: 0.4, d: 0, theta: 0,
+     link: {mass: 0.7, com: [-0.1, 0, 0.02], inertia: [0.01, 0.01, 0.01, 0, 0, 0]}}
+"""
+
+
+@pytest.fixture(scope="module")
+def hopper_data(tmp_path_factory):
+    """A floating robot and a CSV of its exact torques (base wrench rows included) at random states."""
+    from symkin.identification.data import write_csv
+    d = tmp_path_factory.mktemp("floating_identify")
+    spec = d / "hopper.yaml"
+    spec.write_text(HOPPER)
+    r = symkin.load(str(spec))
+    rng = np.random.default_rng(8)
+    N = 60
+    Q = np.array([r.random_configuration(rng) for _ in range(N)])
+    V, A = rng.uniform(-2, 2, (2, N, r.nv))
+    tau = r.numeric("tau")
+    T = np.array([tau(q, v, a) for q, v, a in zip(Q, V, A)])
+    path = d / "data.csv"
+    write_csv(path, np.arange(N) * 0.01, {"q": Q, "qd": V, "qdd": A, "tau": T})
+    return spec, r, d, (Q, V, A, T)
+
+
+def test_identify_floating_recovers_base_parameters(capsys, hopper_data):
+    import json
+    from helpers import run
+    spec, r, d, _ = hopper_data
+    rc, out, err = run(capsys, "identify", str(spec), str(d / "data.csv"), "--json")
+    assert rc == 0, err
+    got = json.loads(out)
+    bp = r.base_parameters(numeric=True)
+    theta = np.array([p["value"] for p in got["base_parameters"]])
+    assert [p["name"] for p in got["base_parameters"]] == bp.names
+    assert relerr(theta, bp.numeric_values()) < 1e-7
+    assert got["joints"][:6] == [f"root_joint_{x}" for x in ("vx", "vy", "vz", "wx", "wy", "wz")]
+
+
+def test_identify_floating_refusals(capsys, hopper_data):
+    from helpers import one_error, run
+    from symkin.identification.data import write_csv
+    spec, r, d, (Q, V, A, T) = hopper_data
+    t = np.arange(len(Q)) * 0.01
+    cases = {
+        "joints_only.csv": ({"q": Q, "qd": V, "qdd": A, "tau": T[:, 6:]}, "the wrench on the base"),
+        "no_rates.csv": ({"q": Q, "tau": T}, "not estimated from quaternions"),
+        "short_q.csv": ({"q": Q[:, :8], "qd": V, "qdd": A, "tau": T}, "nq = 9"),
+    }
+    bad = Q.copy()
+    bad[3, 3:7] *= 1.5
+    cases["not_unit.csv"] = ({"q": bad, "qd": V, "qdd": A, "tau": T}, "line 5: the quaternion of joint 'root_joint'")
+    for name, (cols, msg) in cases.items():
+        write_csv(d / name, t, cols)
+        rc, _, err = run(capsys, "identify", str(spec), str(d / name))
+        assert rc == 2 and msg in one_error(err), (name, err)
+    rc, _, err = run(capsys, "identify", str(spec), str(d / "data.csv"), "--out", str(d / "x.yaml"))
+    assert rc == 2 and "floating base" in one_error(err)
