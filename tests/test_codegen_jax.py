@@ -17,12 +17,20 @@ import sys
 import numpy as np
 import pytest
 
-jax = pytest.importorskip("jax", reason="JAX is not installed (pip install 'symkin[jax]')")
-jax.config.update("jax_enable_x64", True)
-jnp = jax.numpy
+from helpers import (LEARNING_ROBOTS, import_generated, learning_export, learning_inputs, one_error,
+                     reference_values, run)
 
-from helpers import (LEARNING_ROBOTS, import_generated, learning_export, learning_inputs,  # noqa: E402
-                     one_error, reference_values, run)
+#: JAX, imported by the first test of this file that runs (not at collection: a worker that runs none of
+#: these tests never pays for the import)
+jax = jnp = None
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _jax():
+    global jax, jnp
+    jax = pytest.importorskip("jax", reason="JAX is not installed (pip install 'symkin[jax]')")
+    jax.config.update("jax_enable_x64", True)
+    jnp = jax.numpy
 
 SEED = 2027
 BATCHES = [(), (1,), (7,), (3, 5)]

@@ -16,11 +16,17 @@ import sys
 import numpy as np
 import pytest
 
-torch = pytest.importorskip("torch", reason="PyTorch is not installed (pip install 'symkin[torch]'; not part of "
-                                            "the test extra)")
+from helpers import LEARNING_ROBOTS, import_generated, learning_export, learning_inputs, reference_values, run
 
-from helpers import (LEARNING_ROBOTS, import_generated, learning_export, learning_inputs,  # noqa: E402
-                     reference_values, run)
+#: PyTorch, imported by the first test of this file that runs (not at collection)
+torch = None
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _torch():
+    global torch
+    torch = pytest.importorskip("torch", reason="PyTorch is not installed (pip install 'symkin[torch]'; not part "
+                                                "of the test extra)")
 
 SEED = 2028
 BATCHES = [(), (1,), (7,), (3, 5)]

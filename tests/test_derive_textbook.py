@@ -7,8 +7,10 @@ derives puma560 and ur5 a second time, with a clock that jumps an hour at every 
 ``PYTHONHASHSEED``)."""
 from __future__ import annotations
 
+import ast
 import io
 import json
+import math
 import os
 import random
 import re
@@ -140,27 +142,52 @@ def test_panda_prints_every_element_and_says_where_c_is(documents):
 
 
 # ----------------------------------------------------------------------------- what is printed is what is computed
+#: what the JSON's expressions may contain: arithmetic, these functions and constants, and names (the
+#: constants, the parameters, the joints)
+_FUNCTIONS = {"sin": math.sin, "cos": math.cos, "tan": math.tan, "sqrt": math.sqrt, "exp": math.exp,
+              "atan2": math.atan2, "Abs": abs, "pi": math.pi, "E": math.e}
+_NODES = (ast.Expression, ast.BinOp, ast.UnaryOp, ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow, ast.USub, ast.UAdd,
+          ast.Call, ast.Name, ast.Load, ast.Constant)
+
+
+def _numeric(text):
+    """The expression ``text`` (SymPy's ``str`` form, as the JSON holds it) as a Python function of a
+    ``{name: float}`` mapping: parsed by Python's own parser into a tree that may hold only arithmetic,
+    the functions of ``_FUNCTIONS``, names and numbers (checked node by node) -- a reading independent of
+    SymPy's, and fast on the Panda's thousands of terms."""
+    tree = ast.parse(text, mode="eval")
+    for node in ast.walk(tree):
+        assert isinstance(node, _NODES), (type(node).__name__, text[:200])
+        if isinstance(node, ast.Constant):
+            assert isinstance(node.value, (int, float)), text[:200]
+        if isinstance(node, ast.Call):
+            assert isinstance(node.func, ast.Name) and node.func.id in _FUNCTIONS and not node.keywords
+    code = compile(tree, "<json>", "eval")
+    return lambda values: eval(code, {"__builtins__": {}, **_FUNCTIONS}, values)  # noqa: S307 (checked above)
+
+
 def _as_numbers(data, robot):
-    """The JSON's quantities as NumPy functions of q (named constants, then the spec's values substituted)."""
-    constants = {sp.Symbol(c["name"]): sp.sympify(c["definition"]) for c in data["constants"]}
-    values = {sp.Symbol(k): v["value"] for k, v in data["symbols"].items() if v["kind"] == "parameter"}
-    qs = [sp.Symbol(k) for k, v in sorted(((k, v) for k, v in data["symbols"].items()
-                                           if v["kind"] == "joint position"), key=lambda kv: kv[1]["index"])]
+    """The JSON's quantities as functions of q (the named constants from their definitions in the spec's
+    values, then the expressions), read without SymPy."""
+    values = {k: float(v["value"]) for k, v in data["symbols"].items() if v["kind"] == "parameter"}
+    for c in data["constants"]:                       # in order: a constant uses only the ones before it
+        values[c["name"]] = float(_numeric(c["definition"])(dict(values)))
+    qs = [k for k, v in sorted(((k, v) for k, v in data["symbols"].items() if v["kind"] == "joint position"),
+                               key=lambda kv: kv[1]["index"])]
     assert len(qs) == robot.n
 
     def fn(key):
         raw = data["quantities"][key]
-        if key == "M":                  # symmetric: each element once (sympify of the Panda's takes seconds)
+        if key == "M":                  # symmetric: each element once
             assert all(raw[i][j] == raw[j][i] for i in range(robot.n) for j in range(i))
-            upper = {(i, j): sp.sympify(raw[i][j]) for i in range(robot.n) for j in range(i, robot.n)}
-            M = sp.Matrix(robot.n, robot.n, lambda i, j: upper[min(i, j), max(i, j)])
-        elif isinstance(raw[0], list):
-            M = sp.Matrix([[sp.sympify(x) for x in row] for row in raw])
-        else:
-            M = sp.Matrix([sp.sympify(x) for x in raw])
-        M = M.xreplace(constants).xreplace(values)
-        assert M.free_symbols <= set(qs), M.free_symbols - set(qs)
-        return sp.lambdify(qs, M, "numpy")
+        rows = raw if isinstance(raw[0], list) else [[x] for x in raw]
+        cells = [[_numeric(str(x)) for x in row] for row in rows]
+
+        def at(*q):
+            env = dict(values, **dict(zip(qs, map(float, q))))
+            out = np.array([[float(c(env)) for c in row] for row in cells])
+            return out if isinstance(raw[0], list) else out.ravel()
+        return at
     return fn
 
 

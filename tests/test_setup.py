@@ -196,7 +196,9 @@ def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects
                           cwd=copy, env=env, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     # `pytest` runs as a script: python -P keeps the working directory off sys.path as the script does
-    proc = subprocess.run([str(py), "-P", "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"], cwd=copy,
+    # (-n 0: collected once in this process, not once per pytest-xdist worker: the count is the same)
+    proc = subprocess.run([str(py), "-P", "-m", "pytest", "--collect-only", "-q", "-n", "0", "-p", "no:cacheprovider"],
+                          cwd=copy,
                           env=env, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
     m = re.search(r"^(\d+) tests? collected", proc.stdout, re.M)
@@ -205,7 +207,8 @@ def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects
                            capture_output=True, text=True).stdout.strip()
     assert found.startswith(str(copy)), found           # the copy's symkin, not this checkout's
     # the same collection of this checkout, by the interpreter running the tests: the same count
-    here = subprocess.run([sys.executable, "-P", "-m", "pytest", "--collect-only", "-q", "-p", "no:cacheprovider"],
+    here = subprocess.run([sys.executable, "-P", "-m", "pytest", "--collect-only", "-q", "-n", "0", "-p",
+                           "no:cacheprovider"],
                           cwd=ROOT, env=env, capture_output=True, text=True)
     n = re.search(r"^(\d+) tests? collected", here.stdout, re.M)
     assert here.returncode == 0 and n, here.stdout[-2000:] + here.stderr[-2000:]
