@@ -40,15 +40,17 @@ def hopper(tmp_path_factory):
     return path, robot, derive_floating(robot, ["T", "J", "inertia", "M", "g"])
 
 
-def _evaluator(fixed_q, robot):
-    """``f(expr, q)``: a printed expression at the floating robot's ``q`` (base symbols, joint symbols, values)."""
+def _evaluator(fixed_q, robot, constants=()):
+    """``f(expr, q)``: a printed expression at the floating robot's ``q`` (the document's named constants by
+    their definitions, then base symbols, joint symbols, values)."""
     base = [sp.Symbol(n, real=True) for n in BASE_NAMES]
     symbols = base + list(fixed_q)
     values = robot.parameter_values
+    named = {c: definition for c, definition, _ in constants}
 
     def f(expr, q):
         sub = {s: float(x) for s, x in zip(symbols, q)} | values
-        return np.array(sp.Matrix(expr).xreplace(sub).evalf(), dtype=float)
+        return np.array(sp.Matrix(expr).xreplace(named).xreplace(sub).evalf(), dtype=float)
     return f
 
 
@@ -64,7 +66,7 @@ def test_printed_quantities_match_numeric(hopper):
     fixed_q = [s for s in sp.Matrix(Q["M"]).free_symbols | sp.Matrix(Q["T"]).free_symbols
                if s.name in ("q1", "q2")]
     fixed_q = sorted(fixed_q, key=lambda s: s.name)
-    ev = _evaluator(fixed_q, robot)
+    ev = _evaluator(fixed_q, robot, data.get("constants", []))
     M, fk, J = robot.numeric("M"), robot.numeric("fk"), robot.numeric("jacobian", frame="base")
     rng = np.random.default_rng(3)
     for _ in range(3):
@@ -102,7 +104,7 @@ def test_solo12_printed_M_vs_pinocchio():
     result = derive_floating(robot, ["M"])
     Mp = result.document.data["quantities"]["M"]
     fixed_q = sorted((s for s in sp.Matrix(Mp).free_symbols if s.name in moving), key=lambda s: moving.index(s.name))
-    ev = _evaluator(fixed_q, robot)
+    ev = _evaluator(fixed_q, robot, result.document.data.get("constants", []))
     rng = np.random.default_rng(5)
     q = robot.random_configuration(rng)
     Mpin = pin.crba(model, data, q)                  # same q layout: [x, y, z, qx, qy, qz, qw, legs]
@@ -137,7 +139,8 @@ def test_mjcf_freejoint(capsys, tmp_path):
     assert rc == 0 and "free-flyer 'torso_free' moves the base body 'torso'" in out
     assert "locked at their neutral" not in out
     robot = symkin.load(str(xml))
-    Q = derive_floating(robot, ["T"]).document.data["quantities"]
+    data = derive_floating(robot, ["T"]).document.data
+    Q = data["quantities"]
     q = robot.random_configuration(np.random.default_rng(1))
-    ev = _evaluator([s for s in sp.Matrix(Q["T"]).free_symbols if s.name == "hinge"], robot)
+    ev = _evaluator([s for s in sp.Matrix(Q["T"]).free_symbols if s.name == "hinge"], robot, data.get("constants", []))
     assert relerr(ev(Q["T_world_base"], q) @ ev(Q["T"], q), robot.numeric("fk")(q)) < TOL

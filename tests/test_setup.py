@@ -66,7 +66,7 @@ OPTIONAL = {"roboticstoolbox", "torch", "jax", "jaxlib", "adam", "dask", "distri
 
 
 #: modules installed under another distribution's name, or by a dependency that requires them
-ALIASES = {"pinocchio": "pin", "mpmath": "sympy", "yaml": "pyyaml", "markdown_it": "markdown-it-py"}
+ALIASES = {"pinocchio": "pin", "mpmath": "sympy", "PIL": "matplotlib", "yaml": "pyyaml", "markdown_it": "markdown-it-py"}
 
 
 def _imports(path):

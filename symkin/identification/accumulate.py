@@ -84,8 +84,8 @@ class Part:
     files: int = 1
 
 
-def _empty(n):
-    return tuple(np.zeros((0, n)) for _ in range(4))
+def _empty(widths):
+    return tuple(np.zeros((0, w)) for w in widths)
 
 
 def _cat(a, b):
@@ -98,16 +98,18 @@ class Accumulator:
 
     def __init__(self, rows, offset=0, keep_head=False):
         self.rows, self.n = rows, rows.n
+        # (q, qd, qdd, tau) widths: a floating base's q has nq coordinates (its quaternion), the others nv
+        self.widths = (getattr(rows, "nq", rows.n), rows.n, rows.n, rows.n)
         self.sums = Sums([len(rows.nz[j]) for j in rows.keep], rows.n)
-        self.carry = _empty(self.n)
-        self.head = _empty(self.n)
+        self.carry = _empty(self.widths)
+        self.head = _empty(self.widths)
         # states before the first boundary: kept aside (a Dask task's), or summed as a block when the
         # log starts here (offset 0)
         self.before = (-offset) % ROWS if keep_head else 0
         self._pool = None
 
     def feed(self, q, qd, qdd, tau):
-        chunk = tuple(np.asarray(a, float).reshape(-1, self.n) for a in (q, qd, qdd, tau))   # views
+        chunk = tuple(np.asarray(a, float).reshape(-1, w) for a, w in zip((q, qd, qdd, tau), self.widths))  # views
         if self.before:
             k = min(self.before, len(chunk[0]))
             self.head = _cat(self.head, tuple(a[:k] for a in chunk))
@@ -120,7 +122,7 @@ class Accumulator:
             if len(self.carry[0]) < ROWS:
                 return
             self._blocks(self.carry)
-            self.carry = _empty(self.n)
+            self.carry = _empty(self.widths)
         full = len(chunk[0]) // ROWS * ROWS
         if full:
             self._blocks(tuple(a[:full] for a in chunk))
@@ -162,7 +164,7 @@ class Accumulator:
         """The totals, the unfinished last block summed too (the end of the log)."""
         if len(self.carry[0]):
             self._blocks(self.carry)
-            self.carry = _empty(self.n)
+            self.carry = _empty(self.widths)
         self.part()
         return self.sums
 

@@ -32,7 +32,7 @@ class RegressorKernel:
         from . import compiled_kernel
         from .regressor import rows_function
         g, self.nz, keep = rows_function(robot, B)
-        self.n, self.b = robot.n, B.count
+        self.n, self.nq, self.b = robot.n, robot.nq, B.count
         name = re.sub(r"\W", "_", f"sk_{robot.name}")[:40] + "_ident"
         self._lib, fn = compiled_kernel.build(robot, g, name)
         dp = ctypes.POINTER(ctypes.c_double)
@@ -50,10 +50,10 @@ class RegressorKernel:
         this thread's buffers (valid until its next call)."""
         k = len(q)
         if not hasattr(self._local, "outs"):
-            self._local.X = np.empty((3, ROWS, self.n))
+            self._local.X = [np.empty((ROWS, w)) for w in (self.nq, self.n, self.n)]   # q: nq (a quaternion)
             self._local.outs = [np.empty((ROWS, len(self.nz[j]))) for j in self.keep]
         X, outs = self._local.X, self._local.outs
-        X[0, :k], X[1, :k], X[2, :k] = q, qd, qdd
+        X[0][:k], X[1][:k], X[2][:k] = q, qd, qdd
         ptr = [X[i].ctypes.data_as(self._dp) for i in range(3)] + [o.ctypes.data_as(self._dp) for o in outs]
         code = self._fn(k, *ptr, 1)
         if code < 0:
@@ -87,7 +87,7 @@ class CasadiRows:
         from .stream import regressor_function
         f, self.cols = regressor_function(robot, B)
         _, self.nz, self.keep = rows_function(robot, B)
-        self.n, self.b = robot.n, B.count
+        self.n, self.nq, self.b = robot.n, robot.nq, B.count
         self.F = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_stream", ROWS)
         self.backend = self.F.backend
         self.threadsafe = False                        # one set of CasADi buffers
