@@ -72,3 +72,29 @@ def test_main_resets_the_policy_between_calls(capsys, tmp_path):
     assert main(["init", str(tmp_path / "a.yaml"), "--quiet"]) == 0
     assert main(["init", str(tmp_path / "b.yaml")]) == 0
     assert capsys.readouterr().err == f"wrote {tmp_path / 'b.yaml'}\n"
+
+
+def test_a_slow_steps_progress_line_comes_before_wrote_and_is_dropped_when_the_command_fails(capsys, tmp_path,
+                                                                                          monkeypatch):
+    """In a log (stderr not a terminal) a step past a second gets its line once it ends, before the
+    next stderr line (``wrote``); a command that fails later prints only its error, whatever the
+    machine's speed. The clock is made slow (every reading 10 s after the last), not waited for."""
+    import itertools
+
+    from symkin.commands import derive as derive_command
+    from symkin.commands import progress
+    from symkin.errors import UserError
+    ticks = itertools.count()
+    monkeypatch.setattr(progress.time, "perf_counter", lambda: 10.0 * next(ticks))
+    out = tmp_path / "fk.md"
+    rc, _, err = run(capsys, "derive", "planar2r", "--fk", "--out", str(out))
+    lines = err.splitlines()
+    assert rc == 0 and out.exists() and len(lines) >= 2, err
+    assert all(" … " in ln and ln.endswith(" s") for ln in lines[:-1]), err     # the steps' lines, then
+    assert lines[-1] == f"wrote {out}"                                          # what was written
+
+    def full_disk(*args, **kwargs):
+        raise UserError("--out: cannot write: No space left on device")
+    monkeypatch.setattr(derive_command, "write_atomic", full_disk)
+    rc, _, err = run(capsys, "derive", "planar2r", "--fk", "--out", str(tmp_path / "again.md"))
+    assert rc == 2 and err == "error: --out: cannot write: No space left on device\n", err
