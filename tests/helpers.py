@@ -157,3 +157,24 @@ def learning_inputs(robot, exported, batch, seed):
         else:
             args.append(rng.uniform(-1, 1, tuple(batch) + (size,)) * (5.0 if name == "tau" else 1.0))
     return args
+
+
+#: a floating base carrying a 2R leg (the floating-base tests' small robot: derive, eval --input, identify)
+HOPPER = """name: hopper
+convention: dh
+base: {floating: true, link: {mass: 2.0, com: [0.01, 0.02, -0.03], inertia: [0.02, 0.03, 0.04, 0.001, 0, 0.002]}}
+joints:
+  - {name: q1, type: revolute, a: 0.3, alpha: 1.2, d: 0.1, theta: 0,
+     link: {mass: 1.0, com: [-0.15, 0.01, 0], inertia: [0.01, 0.02, 0.02, 0, 0, 0]}}
+  - {name: q2, type: revolute, a: 0.25, alpha: 0.4, d: 0, theta: 0,
+     link: {mass: 0.7, com: [-0.1, 0, 0.02], inertia: [0.01, 0.01, 0.01, 0, 0, 0]}}
+"""
+
+
+def floating_states(robot, seed, count):
+    """``(Q, V, A)``: ``count`` seeded random configurations of ``robot`` (unit quaternions: ``(count, nq)``)
+    and rates, accelerations in [-2, 2] (``(count, nv)``)."""
+    rng = np.random.default_rng(seed)
+    Q = np.array([robot.random_configuration(rng) for _ in range(count)])
+    V, A = rng.uniform(-2, 2, (2, count, robot.nv))
+    return Q, V, A

@@ -10,19 +10,11 @@ import pytest
 import sympy as sp
 
 import symkin
-from helpers import one_error, run
+from helpers import HOPPER, one_error, run
 from robot_data import urdf
 from symkin.report.floating_base import BASE_NAMES, derive_floating
 
-SPEC = """name: hopper
-convention: dh
-base: {floating: true, link: {mass: 2.0, com: [0.01, 0.02, -0.03], inertia: [0.02, 0.03, 0.04, 0.001, 0, 0.002]}}
-joints:
-  - {name: q1, type: revolute, a: 0.3, alpha: 1.2, d: 0.1, theta: 0,
-     link: {mass: 1.0, com: [-0.15, 0.01, 0], inertia: [0.01, 0.02, 0.02, 0, 0, 0]}}
-  - {name: q2, type: revolute, a: 0.25, alpha: 0.4, d: 0, theta: 0,
-     link: {mass: 0.7, com: [-0.1, 0, 0.02], inertia: [0.01, 0.01, 0.01, 0, 0, 0]}}
-"""
+SPEC = HOPPER
 TOL = 1e-9
 
 

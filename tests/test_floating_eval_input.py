@@ -9,19 +9,11 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import one_error, run
+from helpers import HOPPER, floating_states, one_error, run
 from symkin import batch
 from symkin.identification.data import write_csv
 
-SPEC = """name: hopper
-convention: dh
-base: {floating: true, link: {mass: 2.0, com: [0.01, 0.02, -0.03], inertia: [0.02, 0.03, 0.04, 0.001, 0, 0.002]}}
-joints:
-  - {name: q1, type: revolute, a: 0.3, alpha: 1.2, d: 0.1, theta: 0,
-     link: {mass: 1.0, com: [-0.15, 0.01, 0], inertia: [0.01, 0.02, 0.02, 0, 0, 0]}}
-  - {name: q2, type: revolute, a: 0.25, alpha: 0.4, d: 0, theta: 0,
-     link: {mass: 0.7, com: [-0.1, 0, 0.02], inertia: [0.01, 0.01, 0.01, 0, 0, 0]}}
-"""
+SPEC = HOPPER
 
 
 @pytest.fixture(scope="module")
@@ -30,10 +22,8 @@ def log(tmp_path_factory):
     spec = d / "hopper.yaml"
     spec.write_text(SPEC)
     r = symkin.load(str(spec))
-    rng = np.random.default_rng(12)
     N = 40
-    Q = np.array([r.random_configuration(rng) for _ in range(N)])
-    V, A = rng.uniform(-2, 2, (2, N, r.nv))
+    Q, V, A = floating_states(r, 12, N)
     write_csv(d / "log.csv", np.arange(N) * 0.01, {"q": Q, "qd": V, "qdd": A})
     return spec, r, d, (Q, V, A)
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import helpers
 import symkin
 from robot_data import urdf
 from symkin.identification import parameters as par
@@ -72,15 +73,9 @@ def test_base_parameters_vs_pinocchio_rank(solo):
     assert relerr(Yb(q, v, a) @ pib, r.numeric("tau")(q, v, a)) < TOL
 
 
-HOPPER = """name: hopper
-convention: dh
-base: {floating: true, link: {mass: 2.0, com: [0.01, 0.02, -0.03], inertia: [0.02, 0.03, 0.04, 0.001, 0, 0.002]}}
-joints:
-  - {name: q1, type: revolute, a: 0.3, alpha: 1.2, d: 0.1, theta: 0, friction: {viscous: 0.3, coulomb: 0.1},
-     link: {mass: 1.0, com: [-0.15, 0.01, 0], inertia: [0.01, 0.02, 0.02, 0, 0, 0]}}
-  - {name: q2, type: revolute, a: 0.25, alpha: 0.4, d: 0, theta: 0,
-     link: {mass: 0.7, com: [-0.1, 0, 0.02], inertia: [0.01, 0.01, 0.01, 0, 0, 0]}}
-"""
+#: the hopper with viscous and Coulomb friction on its first joint (identified too)
+HOPPER = helpers.HOPPER.replace("d: 0.1, theta: 0,", "d: 0.1, theta: 0, friction: {viscous: 0.3, coulomb: 0.1},")
+assert "friction" in HOPPER
 
 
 @pytest.fixture(scope="module")
@@ -91,10 +86,8 @@ def hopper_data(tmp_path_factory):
     spec = d / "hopper.yaml"
     spec.write_text(HOPPER)
     r = symkin.load(str(spec))
-    rng = np.random.default_rng(8)
     N = 60
-    Q = np.array([r.random_configuration(rng) for _ in range(N)])
-    V, A = rng.uniform(-2, 2, (2, N, r.nv))
+    Q, V, A = helpers.floating_states(r, 8, N)
     tau = r.numeric("tau")
     T = np.array([tau(q, v, a) for q, v, a in zip(Q, V, A)])
     path = d / "data.csv"

@@ -15,8 +15,8 @@ import sys
 import numpy as np
 
 from ..errors import UserError
-from .options import (add_robot_args, check_finite_option, check_finite_result, configuration_option, load_robot,
-                      parse_numbers, print_json)
+from .options import (add_robot_args, assignments, check_finite_option, check_finite_result, configuration_option,
+                      load_robot, parse_numbers, print_json)
 
 #: the longest --time-budget accepted [s]
 MAX_TIME_BUDGET = 3600.0
@@ -175,13 +175,7 @@ def parse_targets(items) -> dict:
     from .. import lie
     from ..engines import NUMPY
     out = {}
-    for item in items or []:
-        name, sep, values = item.partition("=")
-        name = name.strip()
-        if not sep or not name:
-            raise UserError(f"--target {item!r}: expected FRAME=X,Y,Z[,ROLL,PITCH,YAW]")
-        if name in out:
-            raise UserError(f"--target {name}: given twice")
+    for name, values in assignments(items, "--target", form="FRAME=X,Y,Z[,ROLL,PITCH,YAW]").items():
         v = parse_numbers(values, f"target {name}")
         if len(v) not in (3, 6):
             raise UserError(f"--target {name}: 3 numbers (a position) or 6 (position, roll, pitch, yaw), got {len(v)}")

@@ -65,11 +65,11 @@ def add_robot_args(p, chain_options=True):
 def load_robot(args):
     from ..io import load
     return load(args.robot, base=getattr(args, "base", None), tip=getattr(args, "tip", None),
-                lock=_assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
+                lock=assignments(getattr(args, "lock", []), "--lock", numeric=True) or None,
                 drop_below_tip=getattr(args, "drop_below_tip", False),
-                xacro_args=_assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None,
+                xacro_args=assignments(getattr(args, "xacro_arg", []), "--xacro-arg") or None,
                 xacro_env=tuple(getattr(args, "xacro_env", []) or ()),
-                xacro_packages=_assignments(getattr(args, "xacro_package", []), "--xacro-package") or None,
+                xacro_packages=assignments(getattr(args, "xacro_package", []), "--xacro-package") or None,
                 trust_xacro=getattr(args, "trust_xacro", False),
                 floating_base=getattr(args, "floating_base", False),
                 contacts=getattr(args, "contact", None) or None, actuated=getattr(args, "actuated", None),
@@ -95,14 +95,15 @@ def configuration_option(robot, text, option: str = "--q", degrees: bool = False
     return joint_positions(robot, parse_numbers(t, option.lstrip("-")), option, degrees, limits)
 
 
-def _assignments(items, option, numeric=False):
-    """``["a=1", ...]`` -> ``{"a": 1.0}`` (``numeric``) or ``{"a": "1"}``; one error line for a bad item."""
+def assignments(items, option, numeric=False, form="NAME=VALUE"):
+    """``["a=1", ...]`` -> ``{"a": 1.0}`` (``numeric``) or ``{"a": "1"}``; one error line for a bad item
+    (``form``: what an item looks like, named in the error)."""
     out = {}
     for item in items or []:
         name, sep, value = item.partition("=")
         name = name.strip()
         if not sep or not name:
-            raise UserError(f"{option} {item!r}: expected NAME=VALUE")
+            raise UserError(f"{option} {item!r}: expected {form}")
         if name in out:
             raise UserError(f"{option} {name}: given twice")
         if numeric:
