@@ -190,9 +190,6 @@ def _build(robot, s, name, in_names, out_names, candidates, method):
     m = Differentiation.parse(method)
     names, args = s.inputs(*in_names)
     best = None
-    if m is not Differentiation.AUTO and m.value not in candidates:
-        raise ValueError(f"{robot.name} has multi-DoF joints: its derivatives are taken in the tangent space by "
-                         f"algorithmic differentiation (method 'ad' or 'auto'), not {m.value!r}")
     for key in (list(candidates) if m is Differentiation.AUTO else [m.value]):
         f = ca.Function(f"{robot.name}_{name}", args, ca.cse(list(candidates[key]())), names, list(out_names))
         if best is None or f.n_instructions() < best.n_instructions():
@@ -202,16 +199,15 @@ def _build(robot, s, name, in_names, out_names, candidates, method):
 
 def _rnea_candidates(robot, friction, pick):
     T = terms(robot)
-    if robot.multi_dof:       # the analytical recursions are written for 1-DoF joints
-        return {"ad": lambda: T.ad("rnea", friction, pick)}
     return {"analytic": lambda: [T.analytic_rnea(friction)[k] for k in pick],
             "ad": lambda: T.ad("rnea", friction, pick)}
 
 
 def _aba_candidates(robot, friction, pick):
     T = terms(robot)
-    if robot.multi_dof:       # the chain rule on the tangent-space rnea derivatives (AD of ABA is far longer)
-        return {"ad": lambda: [T.tangent_aba(friction)[k] for k in pick]}
+    if robot.multi_dof:       # AD of ABA itself is far longer: the chain rule on the tangent-space AD of rnea
+        return {"analytic": lambda: [T.analytic_aba(friction)[k] for k in pick],
+                "ad": lambda: [T.tangent_aba(friction)[k] for k in pick]}
     return {"analytic": lambda: [T.analytic_aba(friction)[k] for k in pick],
             "ad": lambda: T.ad("aba", friction, pick)}
 

@@ -29,6 +29,7 @@ joints (:func:`minverse` falls back to :func:`ldl_inverse`, ``M = L D L^T``, wit
 """
 from __future__ import annotations
 
+from ..joints import dimensions
 from .recursive import crba, ldl_factor
 from ..lie import hat
 from .spatial import Inertia, add6, cross_force, cross_motion, dot6, scale6, sub6
@@ -157,6 +158,24 @@ def world_state(tree: Tree, q, qd=None, kin: Kinematics | None = None, world: Wo
     return World(tree, kin)
 
 
+def joint_heads(tree: Tree) -> list:
+    """The first body of each body's joint (itself for a 1-DoF joint; the bodies of a multi-DoF joint
+    are consecutive, :mod:`symkin.kinematics.chain`)."""
+    return [i if b.multi is None else i - b.multi[1] for i, b in enumerate(tree.bodies)]
+
+
+def joint_width(tree: Tree, i: int) -> int:
+    """The number of bodies (velocity coordinates) of the joint whose first body is ``i``."""
+    return 1 if tree.bodies[i].multi is None else dimensions(tree.bodies[i].multi[0])[1]
+
+
+def _sum6(E, ms):
+    out = ms[0]
+    for m in ms[1:]:
+        out = add6(out, m)
+    return out
+
+
 def _zero6(E):
     z = E.zeros(3, 1)
     return z, z
@@ -174,15 +193,24 @@ def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin
     v, a = [None] * nb, [None] * nb
     dVdq, dAdq, dAdv = [None] * nb, [None] * nb, [None] * nb
     Y, dY, h, f = [], [], [], []
+    head = joint_heads(tree)
     for i, b in enumerate(bodies):
         S = W.S[i]
-        par = b.parent
+        par = bodies[head[i]].parent                         # the parent of the body's joint
         vp = v[par] if par >= 0 else None
         ap = a[par] if par >= 0 else a_base
-        own = scale6(qdb[i], S)
-        v[i] = own if vp is None else add6(vp, own)
+        if b.multi is None:
+            own = scale6(qdb[i], S)
+            v[i] = own if vp is None else add6(vp, own)
+            a[i] = add6(add6(ap, scale6(qddb[i], S)), scale6(qdb[i], cross_motion(E, v[i], S)))
+        elif head[i] == i:                                   # a multi-DoF joint: its bodies share v and a
+            cols = range(i, i + joint_width(tree, i))
+            own = _sum6(E, [scale6(qdb[k], W.S[k]) for k in cols])
+            v_j = own if vp is None else add6(vp, own)
+            a_j = add6(add6(ap, _sum6(E, [scale6(qddb[k], W.S[k]) for k in cols])), cross_motion(E, v_j, own))
+            for k in cols:
+                v[k], a[k] = v_j, a_j
         dS = cross_motion(E, v[i], S)                        # d/dt S
-        a[i] = add6(add6(ap, scale6(qddb[i], S)), scale6(qdb[i], dS))
         dAdq[i] = cross_motion(E, ap, S)
         if vp is None:                                       # the body on the base: v_parent = 0
             dAdv[i] = dS
@@ -200,7 +228,7 @@ def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin
     Dq = [[0] * nb for _ in range(nb)]
     Dv = [[0] * nb for _ in range(nb)]
     M = [[0] * nb for _ in range(nb)] if mass_matrix else None
-    Fa, Fq, Fv, Ft = [None] * nb, [None] * nb, [None] * nb, [None] * nb
+    Fa, Fq, Fv, Ft, Fq0 = [None] * nb, [None] * nb, [None] * nb, [None] * nb, [None] * nb
     for i in range(nb - 1, -1, -1):
         S = W.S[i]
         tau[i] = dot6(E, S, f[i])
@@ -212,8 +240,10 @@ def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin
         Fq[i] = Y[i].times(E, dAdq[i])                        # B dV/dq + Y dA/dq
         if dVdq[i] is not None:
             Fq[i] = add6(Fq[i], add6(dY[i].times(E, dVdq[i]), cross_force(E, dVdq[i], h[i])))
+        Fq0[i] = Fq[i]
         for k in W.subtree[i]:
-            Dq[i][k] = dot6(E, S, Fq[k])
+            # within one multi-DoF joint S_i turns with q_k too, which cancels the S_k x* f term
+            Dq[i][k] = dot6(E, S, Fq0[k] if head[k] == head[i] else Fq[k])
             Dv[i][k] = dot6(E, S, Fv[k])
             if M is not None:
                 M[i][k] = M[k][i] = dot6(E, S, Fa[k])
