@@ -42,41 +42,6 @@ def motion_to_parent(E, R, p, m):
     return R @ m[0] + E.cross(p, w), w
 
 
-def _symmetric(E, entry):
-    """The symmetric 3x3 matrix with entries ``entry(r, c)`` computed for ``r <= c`` only."""
-    rows = [[None] * 3 for _ in range(3)]
-    for r in range(3):
-        for c in range(r, 3):
-            rows[r][c] = rows[c][r] = entry(r, c)
-    return E.matrix(rows)
-
-
-def world_inertia(E, Y: Inertia, R, p) -> Inertia:
-    """``Y`` in parent (world) coordinates, as :meth:`Inertia.to_parent` but computing the rotated
-    inertia ``R Io R^T`` and the parallel-axis terms once per symmetric pair."""
-    h = R @ Y.h
-    A = R @ Y.Io
-    mp = Y.m * p
-    d = 2 * E.dot(p, h) + E.dot(mp, p)
-
-    def entry(r, c):
-        x = sum((A[r, k] * R[c, k] for k in range(3)), 0) - p[r, 0] * h[c, 0] - h[r, 0] * p[c, 0] - mp[r, 0] * p[c, 0]
-        return x + d if r == c else x
-    return Inertia(Y.m, h + mp, _symmetric(E, entry))
-
-
-def inertia_rate(E, Y: Inertia, u) -> Inertia:
-    """``d/dt Y`` of an inertia moving with velocity ``u``, as :meth:`Inertia.rate` but symmetric-aware."""
-    v, w = u
-    WI = hat(w, E) @ Y.Io
-    d = 2 * E.dot(v, Y.h)
-
-    def entry(r, c):
-        x = WI[r, c] + WI[c, r] - v[r, 0] * Y.h[c, 0] - Y.h[r, 0] * v[c, 0]
-        return x + d if r == c else x
-    return Inertia(0, Y.m * v + E.cross(w, Y.h), _symmetric(E, entry))
-
-
 def _compose(A, B):
     """``A B`` of placements ``(R, p)``; ``None`` is the identity."""
     if A is None:
@@ -144,7 +109,7 @@ class World:
             else:
                 R, p = placements[i]
                 self.S.append(motion_to_parent(E, R, p, b.S))
-                self.Y.append(world_inertia(E, b.inertia, R, p))
+                self.Y.append(b.inertia.to_parent(E, R, p))
         nb = tree.nb
         self.subtree = [[k for k in range(i, nb) if i in tree.ancestors(k)] for i in range(nb)]
 
@@ -222,7 +187,7 @@ def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin
         hi = Yi.times(E, v[i])
         Y.append(Yi)
         h.append(hi)
-        dY.append(inertia_rate(E, Yi, v[i]))
+        dY.append(Yi.rate(E, v[i]))
         f.append(add6(Yi.times(E, a[i]), cross_force(E, v[i], hi)))
     tau = [0] * nb
     Dq = [[0] * nb for _ in range(nb)]

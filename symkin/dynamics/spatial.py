@@ -15,10 +15,14 @@ from dataclasses import dataclass
 
 from ..lie import hat
 
-def _outer_sym(a, b):
-    """``a b^T + b a^T``."""
-    ab = a @ b.T
-    return ab + ab.T
+
+def symmetric(E, entry):
+    """The symmetric 3x3 matrix with entries ``entry(r, c)``, computed for ``r <= c`` only."""
+    rows = [[None] * 3 for _ in range(3)]
+    for r in range(3):
+        for c in range(r, 3):
+            rows[r][c] = rows[c][r] = entry(r, c)
+    return E.matrix(rows)
 
 
 # ----------------------------------------------------------------------------
@@ -99,12 +103,18 @@ class Inertia:
 
         ``h' = R h + m p``, ``Io' = R Io R^T - ([p][Rh] + [Rh][p]) - m [p][p]``.
         """
+        # [a][b] + [b][a] = a b^T + b a^T - 2 (a.b) 1 ;  m [p][p] = (m p) p^T - m (p.p) 1; each symmetric
+        # pair of entries computed once
         h = R @ self.h
-        d = E.dot(p, h)
+        A = R @ self.Io
         mp = self.m * p
-        # [a][b] + [b][a] = a b^T + b a^T - 2 (a.b) 1 ;  m [p][p] = (m p) p^T - m (p.p) 1
-        corr = _outer_sym(p, h) + mp @ p.T - (2 * d + E.dot(mp, p)) * E.eye(3)
-        return Inertia(self.m, h + mp, R @ self.Io @ R.T - corr)
+        d = 2 * E.dot(p, h) + E.dot(mp, p)
+
+        def entry(r, c):
+            x = sum((A[r, k] * R[c, k] for k in range(3)), 0) - p[r, 0] * h[c, 0] - h[r, 0] * p[c, 0] \
+                - mp[r, 0] * p[c, 0]
+            return x + d if r == c else x
+        return Inertia(self.m, h + mp, symmetric(E, entry))
 
     def rate(self, E, u):
         """``d/dt I = u x* I - I (u x)`` of an inertia moving with velocity ``u`` (mass rate 0).
@@ -113,8 +123,13 @@ class Inertia:
         """
         v, w = u
         WI = hat(w, E) @ self.Io
-        Io = WI + WI.T - (_outer_sym(v, self.h) - 2 * E.dot(v, self.h) * E.eye(3))
-        return Inertia(0, self.m * v + E.cross(w, self.h), Io)
+        d = 2 * E.dot(v, self.h)
+        h = self.h
+
+        def entry(r, c):
+            x = WI[r, c] + WI[c, r] - v[r, 0] * h[c, 0] - h[r, 0] * v[c, 0]
+            return x + d if r == c else x
+        return Inertia(0, self.m * v + E.cross(w, h), symmetric(E, entry))
 
     def matrix(self, E):
         """The 6x6 matrix ``[[m 1, -[h]], [[h], Io]]``."""
