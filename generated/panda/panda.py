@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '624b6813761358c271ce51a74653da6625acf28c71d3d7df7a0b8564f7ac3ce3'
+SOURCE_HASH = '690b8609738ca42debed68d425881bd4c1662e13478813010c6ef528ab4d69e7'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

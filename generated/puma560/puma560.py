@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = '6401a4884ddb790b'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '751f46bfb6e0310a70f36ee3528b35c33819cd8b3892b921ebbd01545168fc24'
+SOURCE_HASH = 'b87a1ff3a0489b938c1b0d7e63c151cbeaa79a67a2ec00259fd942bee72a75d9'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

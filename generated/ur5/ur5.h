@@ -109,7 +109,7 @@ long ur5_jacobian_body_batch_f32(long n_states, const float *q, float *J_body, i
 /* ur5_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
  *   output: M[6 x 6, row-major] (36 values)
- *   cost: 115 mul, 0 div, 85 add, 10 transcendental (cos 5, sin 5), 1 other; 285 SX instructions
+ *   cost: 107 mul, 0 div, 93 add, 10 transcendental (cos 5, sin 5), 1 other; 289 SX instructions
  */
 int ur5_M(const double *q, double *M);
 long ur5_M_batch(long n_states, const double *q, double *M, int threads);
@@ -118,7 +118,7 @@ long ur5_M_batch_f32(long n_states, const float *q, float *M, int threads);
 /* ur5_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[6] qd[6]
  *   output: C[6 x 6, row-major] (36 values)
- *   cost: 572 mul, 0 div, 431 add, 10 transcendental (cos 5, sin 5), 5 other; 1125 SX instructions
+ *   cost: 541 mul, 0 div, 432 add, 10 transcendental (cos 5, sin 5), 5 other; 1095 SX instructions
  */
 int ur5_C(const double *q, const double *qd, double *C);
 long ur5_C_batch(long n_states, const double *q, const double *qd, double *C, int threads);
@@ -145,7 +145,7 @@ long ur5_tau_batch_f32(long n_states, const float *q, const float *qd, const flo
 /* ur5_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
  *   output: qdd[6] (6 values)
- *   cost: 480 mul, 21 div, 341 add, 10 transcendental (cos 5, sin 5), 1 other; 919 SX instructions
+ *   cost: 472 mul, 21 div, 349 add, 10 transcendental (cos 5, sin 5), 1 other; 923 SX instructions
  */
 int ur5_qdd(const double *q, const double *qd, const double *tau, double *qdd);
 long ur5_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd, int threads);

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'b2ee560124ca55345c4f9cfe30f0efe12d9ee3691368bc7e19aaea1b9f982080'
+SOURCE_HASH = 'cc4b5df4755918b089564cb66830ad6c72c0b1500e3bde330449fd8e0b4034cd'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
