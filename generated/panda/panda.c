@@ -7923,23 +7923,24 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "690b8609738ca42debed68d425881bd4c1662e13478813010c6ef528ab4d69e7"; }
+const char *panda_source_hash(void) { return "6d6d0c6980ed013f538054f2815bb216605c0cdb5f13d3097179827edce019bc"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }
 double panda_upper(int i) { return (i >= 0 && i < 7) ? panda_upper_[i] : (double)NAN; }
 
 /* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
-   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */
+   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away: the exponent plus
+   one in its lowest bit carries into the sign bit exactly when the exponent is all ones, and the
+   entries' sums are or-ed (no branch, no compare: the compiler vectorises the loop). */
 static int panda_not_finite_(const double *x, long n) {
-  uint64_t b;
+  uint64_t b, acc = 0;
   long i;
-  int bad = 0;
   for (i = 0; i < n; ++i) {
     memcpy(&b, x + i, sizeof b);
-    bad |= (int)((b & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL);
+    acc |= (b & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
-  return bad;
+  return (int)(acc >> 63);
 }
 
 int panda_fk(const double *q, double *T_world_tool) {

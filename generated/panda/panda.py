@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '690b8609738ca42debed68d425881bd4c1662e13478813010c6ef528ab4d69e7'
+SOURCE_HASH = '6d6d0c6980ed013f538054f2815bb216605c0cdb5f13d3097179827edce019bc'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

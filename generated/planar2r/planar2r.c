@@ -1161,23 +1161,24 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "f00098e7bc5f99841e2ca69a6c75c5ef74e3781cac3ac86c63d0d28a7b2f0510"; }
+const char *planar2r_source_hash(void) { return "90bfddc8bb0ec3d859453bdedfe3210ad548f046f2dbd70783188a4a52efec1f"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }
 double planar2r_upper(int i) { return (i >= 0 && i < 2) ? planar2r_upper_[i] : (double)NAN; }
 
 /* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
-   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */
+   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away: the exponent plus
+   one in its lowest bit carries into the sign bit exactly when the exponent is all ones, and the
+   entries' sums are or-ed (no branch, no compare: the compiler vectorises the loop). */
 static int planar2r_not_finite_(const double *x, long n) {
-  uint64_t b;
+  uint64_t b, acc = 0;
   long i;
-  int bad = 0;
   for (i = 0; i < n; ++i) {
     memcpy(&b, x + i, sizeof b);
-    bad |= (int)((b & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL);
+    acc |= (b & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
-  return bad;
+  return (int)(acc >> 63);
 }
 
 int planar2r_fk(const double *q, double *T_world_tool) {

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'f00098e7bc5f99841e2ca69a6c75c5ef74e3781cac3ac86c63d0d28a7b2f0510'
+SOURCE_HASH = '90bfddc8bb0ec3d859453bdedfe3210ad548f046f2dbd70783188a4a52efec1f'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -5217,23 +5217,24 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "6401a4884ddb790b"; }
-const char *puma560_source_hash(void) { return "b87a1ff3a0489b938c1b0d7e63c151cbeaa79a67a2ec00259fd942bee72a75d9"; }
+const char *puma560_source_hash(void) { return "1864dd3a04920d9d4e4f67fe905fd55182bede729c94d8ce7a88d4087b2e0a0d"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }
 double puma560_upper(int i) { return (i >= 0 && i < 6) ? puma560_upper_[i] : (double)NAN; }
 
 /* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
-   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */
+   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away: the exponent plus
+   one in its lowest bit carries into the sign bit exactly when the exponent is all ones, and the
+   entries' sums are or-ed (no branch, no compare: the compiler vectorises the loop). */
 static int puma560_not_finite_(const double *x, long n) {
-  uint64_t b;
+  uint64_t b, acc = 0;
   long i;
-  int bad = 0;
   for (i = 0; i < n; ++i) {
     memcpy(&b, x + i, sizeof b);
-    bad |= (int)((b & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL);
+    acc |= (b & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
-  return bad;
+  return (int)(acc >> 63);
 }
 
 int puma560_fk(const double *q, double *T_world_tool) {

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = '6401a4884ddb790b'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'b87a1ff3a0489b938c1b0d7e63c151cbeaa79a67a2ec00259fd942bee72a75d9'
+SOURCE_HASH = '1864dd3a04920d9d4e4f67fe905fd55182bede729c94d8ce7a88d4087b2e0a0d'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -184,23 +184,23 @@ static const sk_fn sk_fns[SK_N_FUNCTIONS] = {
 /* 1 when one of x[0 .. n - 1] is NaN or infinite (all exponent bits set), from the bits (as in
  * puma560.c: -ffinite-math-only cannot compile it away) */
 static int sk_not_finite_f(const float *x, long n) {
-  uint32_t u, bad = 0;
+  uint32_t u, acc = 0;
   long i;
-  for (i = 0; i < n; ++i) {
+  for (i = 0; i < n; ++i) {   /* the exponent plus one carries into the sign bit iff it is all ones */
     memcpy(&u, x + i, sizeof u);
-    bad |= (u & 0x7F800000UL) == 0x7F800000UL;
+    acc |= (u & 0x7F800000UL) + 0x00800000UL;
   }
-  return bad != 0;
+  return (int)(acc >> 31);
 }
 
 static int sk_not_finite_d(const double *x, long n) {
-  uint64_t u, bad = 0;
+  uint64_t u, acc = 0;
   long i;
   for (i = 0; i < n; ++i) {
     memcpy(&u, x + i, sizeof u);
-    bad |= (u & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL;
+    acc |= (u & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
-  return bad != 0;
+  return (int)(acc >> 63);
 }
 
 /* states b .. b + cnt - 1 (doubles, or floats when f32) copied as doubles into a block of w rows per

@@ -4839,23 +4839,24 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "cc4b5df4755918b089564cb66830ad6c72c0b1500e3bde330449fd8e0b4034cd"; }
+const char *ur5_source_hash(void) { return "3454b9147d3630fd4f22c31ccbeb640833acd03ce1dca83ddfef22594e696b56"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }
 double ur5_upper(int i) { return (i >= 0 && i < 6) ? ur5_upper_[i] : (double)NAN; }
 
 /* 1 when an entry of x[0..n) is NaN or infinite (all exponent bits set), else 0. Read from the
-   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away. */
+   bits, so that -ffast-math (-ffinite-math-only) cannot compile the check away: the exponent plus
+   one in its lowest bit carries into the sign bit exactly when the exponent is all ones, and the
+   entries' sums are or-ed (no branch, no compare: the compiler vectorises the loop). */
 static int ur5_not_finite_(const double *x, long n) {
-  uint64_t b;
+  uint64_t b, acc = 0;
   long i;
-  int bad = 0;
   for (i = 0; i < n; ++i) {
     memcpy(&b, x + i, sizeof b);
-    bad |= (int)((b & 0x7FF0000000000000ULL) == 0x7FF0000000000000ULL);
+    acc |= (b & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
-  return bad;
+  return (int)(acc >> 63);
 }
 
 int ur5_fk(const double *q, double *T_world_tool) {

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'cc4b5df4755918b089564cb66830ad6c72c0b1500e3bde330449fd8e0b4034cd'
+SOURCE_HASH = '3454b9147d3630fd4f22c31ccbeb640833acd03ce1dca83ddfef22594e696b56'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -46,8 +46,10 @@ CODEGEN_OPTIONS = {
 #: (all set: NaN or infinity). Single precision computes in float throughout: CasADi's code
 #: with ``casadi_real`` float, and <tgmath.h> so that ``sin`` of a float is ``sinf``.
 PRECISIONS = {
-    "double": dict(real="double", bits="uint64_t", exponent_mask="0x7FF0000000000000ULL", math_header="math.h"),
-    "single": dict(real="float", bits="uint32_t", exponent_mask="0x7F800000UL", math_header="tgmath.h"),
+    "double": dict(real="double", bits="uint64_t", exponent_mask="0x7FF0000000000000ULL",
+                   exponent_one="0x0010000000000000ULL", sign_bit="63", math_header="math.h"),
+    "single": dict(real="float", bits="uint32_t", exponent_mask="0x7F800000UL",
+                   exponent_one="0x00800000UL", sign_bit="31", math_header="tgmath.h"),
 }
 
 
