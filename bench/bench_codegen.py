@@ -80,7 +80,7 @@ FLOATING = {"solo12": ("solo_description/robots/solo12.urdf", [], [], "M,tau,qdd
 #: the constrained qdd (and lambda) vs Pinocchio's constraintDynamics with CONTACT_3D models
 CONTACTS = {"solo12_stance": ("solo12", ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]),
             "anymal_stance": ("anymal", ["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"])}
-FLOATING["anymal"] = ("anymal_b_simple_description/robots/anymal.urdf", [], [], "M,tau,qdd")
+FLOATING["anymal"] = ("anymal_b_simple_description/robots/anymal.urdf", [], [], "M,tau,qdd,rnea_derivatives,aba_derivatives")
 CONSTRAINED_FUNCTIONS = "qdd,constraint_forces"
 #: the methods of the derivative functions whose instruction counts are tabled
 METHODS = {"rnea_derivatives": ("analytic", "ad"), "aba_derivatives": ("analytic", "ad"), "Minv": ("aba", "ldl")}

@@ -85,6 +85,10 @@ def _compare(robot, model, frames, states=3, seed=5):
     data = model.createData()
     rng = np.random.default_rng(seed)
     M, tau, qdd = robot.numeric("M"), robot.numeric("tau", friction=False), robot.numeric("qdd", friction=False)
+    # both derivations of the derivatives: the analytical recursions over the joints' columns, and AD in the
+    # tangent space
+    rnea_d = {m: robot.function("rnea_derivatives", friction=False, method=m) for m in ("analytic", "ad")}
+    aba_d = {m: robot.function("aba_derivatives", friction=False, method=m) for m in ("analytic", "ad")}
     for _ in range(states):
         q = robot.random_configuration(rng)
         v, a, t = rng.uniform(-1.5, 1.5, (3, robot.nv))
@@ -92,9 +96,14 @@ def _compare(robot, model, frames, states=3, seed=5):
         assert np.abs(M(q) - (np.triu(Mp) + np.triu(Mp, 1).T)).max() < 1e-10
         assert np.abs(tau(q, v, a) - pin.rnea(model, data, q, v, a)).max() < 1e-10
         assert np.abs(qdd(q, v, t) - pin.aba(model, data, q, v, t)).max() < 1e-9
-        dq, dv, _ = pin.computeRNEADerivatives(model, data, q, v, a)
-        mine = robot.function("rnea_derivatives", friction=False)(q, v, a)
-        assert np.abs(np.array(mine[0]) - dq).max() < 1e-9 and np.abs(np.array(mine[1]) - dv).max() < 1e-9
+        dq, dv = (x.copy() for x in pin.computeRNEADerivatives(model, data, q, v, a)[:2])   # data's, reused below
+        pin.computeABADerivatives(model, data, q, v, t)
+        for m in rnea_d:
+            mine = rnea_d[m](q, v, a)
+            assert np.abs(np.array(mine[0]) - dq).max() < 1e-9 and np.abs(np.array(mine[1]) - dv).max() < 1e-9, m
+            mine = aba_d[m](q, v, t)
+            assert np.abs(np.array(mine[0]) - data.ddq_dq).max() < 1e-8, m
+            assert np.abs(np.array(mine[1]) - data.ddq_dv).max() < 1e-8, m
         pin.computeJointJacobians(model, data, q)
         pin.updateFramePlacements(model, data)
         for name, fid in frames:
