@@ -231,9 +231,11 @@ def pinocchio_of(key, constrained=False):
     return PINOCCHIO_OF["fk" if key.startswith("fk_") else "jacobian_base"]
 
 
-def export_robot(name, out_root, reuse=False):
+def export_robot(name, out_root, reuse=False, c_only=False):
     """``(robot, out dir, export wall s, make s)``: ``symkin export`` of the bench robot ``name`` (its
-    functions) and its bench program built; ``reuse``: keep an export already there (times None)."""
+    functions) and its bench program built; ``reuse``: keep an export already there (times None);
+    ``c_only``: export the sources alone and compile ``NAME.c`` with the Makefile's flags, no batch
+    kernels (times None: a loaded machine's shortcut)."""
     robot, source = load_robot(name)
     out = out_root / name
     if reuse and (out / f"{robot.name}_bench").exists():
@@ -241,7 +243,8 @@ def export_robot(name, out_root, reuse=False):
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-m", "symkin", "export", *source, "--out", str(out),
-                           "--functions", functions_of(name)], capture_output=True, text=True)
+                           "--functions", functions_of(name)] + (["--no-build"] if c_only else []),
+                          capture_output=True, text=True)
     if proc.returncode:
         raise SystemExit(f"export of {name} failed:\n{proc.stderr}")
     export_s = time.perf_counter() - t0
@@ -250,38 +253,48 @@ def export_robot(name, out_root, reuse=False):
     # the bench program against the library the export built (`make bench` would rebuild the batch
     # kernels for every CPU variant: three times the export's own build)
     cc = os.environ.get("CC") or shutil.which("cc") or "cc"
-    subprocess.run([cc, "-O3", "-pthread", "-o", f"{robot.name}_bench", f"{robot.name}_bench.c", f"lib{robot.name}.a",
-                    "-lm"], cwd=out, check=True, capture_output=True)
+    if c_only:
+        subprocess.run([cc, "-O3", "-Wall", "-Wextra", "-c", f"{robot.name}.c", "-o", f"{robot.name}.o"], cwd=out,
+                       check=True, capture_output=True)
+        export_s = make_s = None
+    subprocess.run([cc, "-O3", "-pthread", "-o", f"{robot.name}_bench", f"{robot.name}_bench.c",
+                    f"{robot.name}.o" if c_only else f"lib{robot.name}.a", "-lm"], cwd=out, check=True,
+                   capture_output=True)
     return robot, out, export_s, make_s
 
 
-def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
+def run(name, iters, batch, out_root, binary, repeat=1, reuse=False, c_only=False):
     import pinocchio as pin
-    robot, out, export_s, make_s = export_robot(name, out_root, reuse)
+    robot, out, export_s, make_s = export_robot(name, out_root, reuse, c_only)
     _, source = load_robot(name)
     robot_name = robot.name
     functions = functions_of(name)
     model = pinocchio_model(robot, name)
     (out / "pinocchio_model.txt").write_text(model_text(model, pinocchio_contacts(model, name)))
-    gen, ref = {}, {}
+    gen, ref, ratios = {}, {}, {}
     for _ in range(repeat):        # alternate the two programs; keep each function's best (a shared machine)
+        this = {}
         for table, cmd in ((gen, [str(out / f"{robot_name}_bench"), str(iters)]),
                            (ref, [str(binary), str(out / "pinocchio_model.txt"), str(iters)])):
             run = parse_table(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+            this[id(table)] = run
             for k, ns in run.items():
                 table[k] = min(ns, table.get(k, ns))
+        for k, ns in this[id(gen)].items():      # the ratio of this repeat (the two runs next to each other)
+            ratios.setdefault(k, []).append(ns / this[id(ref)][pinocchio_of(k, bool(robot.constraints))])
     counts = operation_table(robot, functions)
     what = f"nq = {robot.nq}, nv = {robot.nv}" if robot.multi_dof else f"{robot.n} joints"
     if robot.constraints:
         what += f", {len(robot.constraint_rows)} constraint rows"
     print(f"\n== {name} ({what}): C, ns per call (same loop, same compiler, -O3)")
     print(f"{'generated':<18}{'ns':>9}   {'Pinocchio C++':<26}{'ns':>9}  ratio  {'instr':>6} {'mul':>6} {'div':>4} "
-          f"{'add':>6} {'trans':>5}")
+          f"{'add':>6} {'trans':>5}  ratio per repeat (min-max)")
     for key, ns in gen.items():
         pname = pinocchio_of(key, bool(robot.constraints))
         c = counts[key]
         print(f"{key:<18}{ns:>9.1f}   {pname:<26}{ref[pname]:>9.1f}  {ns / ref[pname]:5.2f}  {c.instructions:>6} "
-              f"{c.multiplications:>6} {c.divisions:>4} {c.additions:>6} {c.transcendental:>5}")
+              f"{c.multiplications:>6} {c.divisions:>4} {c.additions:>6} {c.transcendental:>5}  "
+              f"{min(ratios[key]):.2f}-{max(ratios[key]):.2f}")
     if robot.constraints:
         both = gen["qdd"] + gen["constraint_forces"]
         print(f"{'qdd + lambda':<18}{both:>9.1f}   {'constraintDynamics':<26}{ref['constraintDynamics']:>9.1f}  "
@@ -386,6 +399,11 @@ def main(argv=None):
     p.add_argument("--only-export", action="store_true", help="only the export wall times (no Pinocchio harness)")
     p.add_argument("--reuse", action="store_true",
                    help="keep the exports already in bench/.cache/export (time them again, no new export)")
+    p.add_argument("--c-only", action="store_true",
+                   help="export the sources and compile NAME.c alone for the bench program (no batch kernels, "
+                        "no export time): the shortcut on a loaded machine")
+    p.add_argument("--harness", type=Path, default=None,
+                   help="a Pinocchio harness binary already compiled from bench/pinocchio_harness.cpp")
     p.add_argument("--export-only", action="store_true",
                    help="only export and build the robots' bench programs (no Pinocchio harness)")
     args = p.parse_args(argv)
@@ -393,7 +411,7 @@ def main(argv=None):
         out_root = CACHE / "export"
         out_root.mkdir(parents=True, exist_ok=True)
         for name in args.robots.split(","):
-            _, out, export_s, make_s = export_robot(name.strip(), out_root, args.reuse)
+            _, out, export_s, make_s = export_robot(name.strip(), out_root, args.reuse, args.c_only)
             print(f"{name}: exported to {out}" + ("" if export_s is None else f" in {export_s:.1f} s (make {make_s:.1f} s)"),
                   flush=True)
         return
@@ -402,7 +420,7 @@ def main(argv=None):
         out_root.mkdir(parents=True, exist_ok=True)
         export_times([n.strip() for n in args.robots.split(",")], args.repeat, out_root)
         return
-    binary = harness()
+    binary = args.harness or harness()
     cpu = ""
     try:
         cpu = next(line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name"))
@@ -413,7 +431,7 @@ def main(argv=None):
     out_root = CACHE / "export"
     out_root.mkdir(parents=True, exist_ok=True)
     for name in args.robots.split(","):
-        run(name.strip(), args.iterations, args.batch, out_root, binary, args.repeat, args.reuse)
+        run(name.strip(), args.iterations, args.batch, out_root, binary, args.repeat, args.reuse, args.c_only)
     if args.export_times:
         export_times([n.strip() for n in args.robots.split(",")], args.repeat, out_root)
 
