@@ -17,6 +17,14 @@
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
+/* SYMKIN_LARGE marks the functions of more than 50,000 instructions: GCC compiles them at -O1
+   (its -O3 passes take minutes on straight-line code of that size and gain a few per cent);
+   -DSYMKIN_LARGE_O3 keeps the command line's level */
+#if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
+#define SYMKIN_LARGE __attribute__((optimize("O1")))
+#else
+#define SYMKIN_LARGE
+#endif
 
 /* How to prefix internal symbols */
 #ifdef CASADI_CODEGEN_PREFIX
@@ -7923,7 +7931,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "6d6d0c6980ed013f538054f2815bb216605c0cdb5f13d3097179827edce019bc"; }
+const char *panda_source_hash(void) { return "3594012627f8f55e90a04f52f668579088aaaa91cbcc7d8550329237dd55ce2b"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

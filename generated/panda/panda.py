@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '6d6d0c6980ed013f538054f2815bb216605c0cdb5f13d3097179827edce019bc'
+SOURCE_HASH = '3594012627f8f55e90a04f52f668579088aaaa91cbcc7d8550329237dd55ce2b'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -17,6 +17,14 @@
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
+/* SYMKIN_LARGE marks the functions of more than 50,000 instructions: GCC compiles them at -O1
+   (its -O3 passes take minutes on straight-line code of that size and gain a few per cent);
+   -DSYMKIN_LARGE_O3 keeps the command line's level */
+#if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
+#define SYMKIN_LARGE __attribute__((optimize("O1")))
+#else
+#define SYMKIN_LARGE
+#endif
 
 /* How to prefix internal symbols */
 #ifdef CASADI_CODEGEN_PREFIX
@@ -1161,7 +1169,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "90bfddc8bb0ec3d859453bdedfe3210ad548f046f2dbd70783188a4a52efec1f"; }
+const char *planar2r_source_hash(void) { return "777abd4a2de0c6dfa7b4e0163c2fc46aa8303323e0d731010fb72e6f107ad45d"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '90bfddc8bb0ec3d859453bdedfe3210ad548f046f2dbd70783188a4a52efec1f'
+SOURCE_HASH = '777abd4a2de0c6dfa7b4e0163c2fc46aa8303323e0d731010fb72e6f107ad45d'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -49,6 +49,14 @@ typedef long long skm __attribute__((vector_size(SK_W * 8)));
 typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
+/* the kernels of more than 50,000 instructions at -O1 with GCC, as SYMKIN_LARGE in planar2r.c */
+#ifndef SK_LARGE
+#if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
+#define SK_LARGE __attribute__((optimize("O1")))
+#else
+#define SK_LARGE
+#endif
+#endif
 /* fn applied lane by lane: libm, as in the scalar code */
 #define SK_LANEWISE1(w, fn, a) do { int l_; for (l_ = 0; l_ < SK_W; ++l_) (w)[l_] = fn((a)[l_]); } while (0)
 #define SK_LANEWISE2(w, fn, a, b) do { int l_; for (l_ = 0; l_ < SK_W; ++l_) (w)[l_] = fn((a)[l_], (b)[l_]); } while (0)

@@ -17,6 +17,14 @@
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
+/* SYMKIN_LARGE marks the functions of more than 50,000 instructions: GCC compiles them at -O1
+   (its -O3 passes take minutes on straight-line code of that size and gain a few per cent);
+   -DSYMKIN_LARGE_O3 keeps the command line's level */
+#if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
+#define SYMKIN_LARGE __attribute__((optimize("O1")))
+#else
+#define SYMKIN_LARGE
+#endif
 
 /* How to prefix internal symbols */
 #ifdef CASADI_CODEGEN_PREFIX
@@ -5217,7 +5225,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "6401a4884ddb790b"; }
-const char *puma560_source_hash(void) { return "1864dd3a04920d9d4e4f67fe905fd55182bede729c94d8ce7a88d4087b2e0a0d"; }
+const char *puma560_source_hash(void) { return "780d495d1657057354a214d9879624abf3f138bc248e0da353cbe7144c2dfede"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = '6401a4884ddb790b'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '1864dd3a04920d9d4e4f67fe905fd55182bede729c94d8ce7a88d4087b2e0a0d'
+SOURCE_HASH = '780d495d1657057354a214d9879624abf3f138bc248e0da353cbe7144c2dfede'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

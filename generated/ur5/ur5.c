@@ -17,6 +17,14 @@
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
+/* SYMKIN_LARGE marks the functions of more than 50,000 instructions: GCC compiles them at -O1
+   (its -O3 passes take minutes on straight-line code of that size and gain a few per cent);
+   -DSYMKIN_LARGE_O3 keeps the command line's level */
+#if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
+#define SYMKIN_LARGE __attribute__((optimize("O1")))
+#else
+#define SYMKIN_LARGE
+#endif
 
 /* How to prefix internal symbols */
 #ifdef CASADI_CODEGEN_PREFIX
@@ -4839,7 +4847,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "3454b9147d3630fd4f22c31ccbeb640833acd03ce1dca83ddfef22594e696b56"; }
+const char *ur5_source_hash(void) { return "093445e1b238847fb707eabf58d95b240dc17cad9177f87dfa252499440142ce"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '3454b9147d3630fd4f22c31ccbeb640833acd03ce1dca83ddfef22594e696b56'
+SOURCE_HASH = '093445e1b238847fb707eabf58d95b240dc17cad9177f87dfa252499440142ce'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

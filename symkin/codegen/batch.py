@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import casadi as ca
 
+from . import c as c_target
 from .operations import INFIX
 from .render import render
 
@@ -277,6 +278,7 @@ def render_batch(ctx, exported) -> dict:
         ks = kernels(exported, name)
     functions = [dict(f, kernel=k) for f, k in zip(ctx["functions"], ks)]
     bctx = dict(ctx, functions=functions, helpers=HELPERS, min_per_thread=MIN_PER_THREAD,
+                large_ops=c_target.LARGE_FUNCTION, large_function=f"{c_target.LARGE_FUNCTION:,}",
                 transposes={w: transpose_stages(w) for w in (2, 4, 8)}, vectors=not single,
                 max_in=max(len(f["inputs"]) for f in functions),
                 max_n_out=max(f["n_out"] for f in functions),

@@ -53,6 +53,12 @@ PRECISIONS = {
 }
 
 
+#: functions of more SX instructions than this are marked ``SYMKIN_LARGE`` in the C: GCC compiles them at
+#: -O1 (docs/codegen.md: the -O3 passes on straight-line code of this size take minutes of CPU and gain a
+#: few per cent); ``-DSYMKIN_LARGE_O3`` keeps the command line's level
+LARGE_FUNCTION = 50_000
+
+
 def casadi_body(exported, name: str, real: str = "double") -> tuple[str, list[dict]]:
     """CasADi's generated C for all functions (row-major outputs; every function ``static``), and
     their work sizes."""
@@ -66,6 +72,12 @@ def casadi_body(exported, name: str, real: str = "double") -> tuple[str, list[di
                       "sz_iw": max(int(f.sz_iw()), 1), "sz_w": max(int(f.sz_w()), 1),
                       "ops": int(f.n_instructions()), "operations": count_operations(f).text()})
     text = internal(cg.dump())
+    for e, size in zip(exported, sizes):
+        if size["ops"] > LARGE_FUNCTION:
+            text, found = re.subn(rf"(/\* {name}_cs_{re.escape(e.key)}:[^\n]*\*/\n)(static int casadi_f\d+\()",
+                                  r"\1SYMKIN_LARGE \2", text, count=1)
+            if not found:
+                raise ValueError(f"CasADi's C for {e.key}: its definition was not found")
     if real == "float":
         text = float_literals(text)
     return text.rstrip() + "\n", sizes
@@ -106,7 +118,7 @@ def render_c(ctx, casadi_text, ik=None, ik_all=None) -> dict:
     files = {
         f"{name}.h": render("c_header.h.j2", "c", ik_h=(ik or {}).get("h", ""), ik_all_h=(ik_all or {}).get("h", ""),
                             **ctx),
-        f"{name}.c": render("c_source.c.j2", "c", casadi_code=casadi_text, **ctx),
+        f"{name}.c": render("c_source.c.j2", "c", casadi_code=casadi_text, large_function=f"{LARGE_FUNCTION:,}", **ctx),
         f"{name}_bench.c": render("c_bench.c.j2", "c", **ctx),
         "Makefile": render("Makefile.j2", "hash", objects=objects, **ctx),
         "CMakeLists.txt": render("CMakeLists.txt.j2", "hash", sources=[o[:-2] + ".c" for o in objects],

@@ -22,7 +22,7 @@ from ..model import Memo
 from . import friction as fr
 from . import recursive as rb
 from .builders import _col, _fast, _mat, _split, _tree_sympy, forward_dynamics, inverse_dynamics
-from .derivatives import World, ldl_inverse, matmul, minverse, rnea_derivatives
+from .derivatives import World, ldl_inverse, minverse, rnea_derivatives
 from ..choices import Choice
 from ..quantities import builder
 
@@ -73,10 +73,13 @@ class DerivativeTerms:
     @property
     def world(self) -> World:
         """The :class:`World` in the frame of body 0 or 1, whichever gives ``rnea_derivatives`` fewer
-        instructions (the frame near the base whose neighbours' placements stay sparse)."""
+        instructions (the frame near the base whose neighbours' placements stay sparse); body 0's when both
+        belong to one multi-DoF joint (they share its child frame)."""
 
         def compute():
-            frames = [0, 1] if self.tree.nb > 1 else [0]
+            bodies = self.tree.bodies
+            same = len(bodies) > 1 and bodies[1].multi is not None and bodies[1].multi[1] > 0   # one joint's frame
+            frames = [0, 1] if self.tree.nb > 1 and not same else [0]
             if len(frames) == 1:
                 return World(self.tree, self.F.kin, 0)
             counts = {}
@@ -127,7 +130,8 @@ class DerivativeTerms:
             rhs = [self.s.tau[k] - bias[k] for k in range(n)]
             qdd = [sum((Minv[i][j] * rhs[j] for j in range(n)), 0) for i in range(n)]
             dq, dv, _ = self.rnea_analytic(qdd, friction, mass_matrix=False)
-            return [-_mat(matmul(Minv, dq)), -_mat(matmul(Minv, dv)), _mat(Minv)]
+            Mi = _mat(Minv)         # the products in CasADi (C++), not scalar by scalar in Python
+            return [-(Mi @ _mat(dq)), -(Mi @ _mat(dv)), Mi]
         return self._get(("aba", friction), compute)
 
     def tangent_aba(self, friction):

@@ -327,14 +327,4 @@ def ldl_inverse(M):
     return out
 
 
-def matmul(A, B):
-    """``A B`` of nested lists (skipping structural zeros)."""
-    n, m, r = len(A), len(B), len(B[0])
-    out = [[0] * r for _ in range(n)]
-    for i in range(n):
-        for j in range(r):
-            out[i][j] = sum((A[i][k] * B[k][j] for k in range(m)), 0)
-    return out
-
-
-__all__ = ["World", "world_state", "frame_placements", "motion_to_parent", "rnea_derivatives", "minverse", "ldl_inverse", "matmul"]
+__all__ = ["World", "world_state", "frame_placements", "motion_to_parent", "rnea_derivatives", "minverse", "ldl_inverse"]
