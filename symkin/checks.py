@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from . import lie
+from .joints import sampling_box
 from .limits import MAX_CHECK_JOINTS, MAX_LAGRANGE_CHECK_JOINTS
 
 #: relative tolerance of identities evaluated in double precision
@@ -96,7 +97,6 @@ def _check(ident, name, values, tol, detail=""):
 def random_states(robot, samples: int, seed: int):
     """``samples`` tuples ``(q, qd, qdd, tau)``: ``q`` uniform within the limits (a 2π-wide interval
     where a limit is infinite), the rest standard normal."""
-    from .inverse_kinematics import sampling_box
     rng = np.random.default_rng(seed)
     lo, hi = sampling_box(np.array(robot.lower), np.array(robot.upper))
     n = robot.n

@@ -1,5 +1,7 @@
-"""CasADi ``Function`` s of a robot by quantity name (``robot.function("M")``), and their fast
-NumPy callables (``robot.numeric("M")``).
+"""CasADi ``Function`` s of a robot by quantity name (``robot.function("M")``), their fast
+NumPy callables (``robot.numeric("M")``), and the checked value at one state that ``symkin eval``
+prints (``robot.evaluate("M", q)``: inputs checked by :mod:`symkin.units`, problems raise
+:class:`symkin.errors.InputError` with a message for the user).
 
 The quantities are declared in :mod:`symkin.quantities` on their builders
 (:mod:`symkin.kinematics.builders`, :mod:`symkin.dynamics.builders`, ..., all imported here), so
@@ -8,6 +10,7 @@ the table is complete wherever this module is. Functions are cached on the robot
 from __future__ import annotations
 
 import casadi as ca
+import numpy as np
 
 from .dynamics import builders as _dynamics  # noqa: F401  (registers M, C, g, tau, qdd, ...)
 from .kinematics import builders as _kinematics  # noqa: F401  (registers fk, jacobian, ...)
@@ -16,6 +19,7 @@ from .dynamics import centroidal as _centroidal  # noqa: F401  (com, jacobian_co
 from .identification import base_parameters as _base  # noqa: F401  (registers base_regressor)
 from .identification import regressor as _identification  # noqa: F401  (registers regressor)
 from .constraints import builders as _constraints  # noqa: F401  (constraint, constraint_jacobian, ..., M_reduced)
+from .errors import InputError
 from .kinematics.sx import chain_sx
 from .quantities import (CORE, MODULE_ORDER, QUANTITIES, Quantity, builder, evaluable,  # noqa: F401
                          evaluable_quantity, exportable, quantity_table, users_of)
@@ -24,6 +28,7 @@ from .quantities import (CORE, MODULE_ORDER, QUANTITIES, Quantity, builder, eval
 MODULE_ORDER[:] = [_dynamics.__name__, _kinematics.__name__, _derivatives.__name__, _centroidal.__name__,
                    _identification.__name__, _base.__name__]
 from .suggest import QUANTITY_ALIASES, did_you_mean
+from .units import configuration, expected_sizes, revolute_mask, vector
 
 
 def function(robot, quantity: str, **opts) -> ca.Function:
@@ -57,7 +62,6 @@ class NumericFunction:
     """
 
     def __init__(self, f: ca.Function, matrix: bool = True):
-        import numpy as np
         self.function = f
         self.matrix = matrix
         self._buf, self._eval = f.buffer()
@@ -75,7 +79,6 @@ class NumericFunction:
             self._buf.set_res(i, memoryview(out))
 
     def __call__(self, *args):
-        import numpy as np
         if len(args) != len(self._args):
             raise TypeError(f"{self.function.name()} takes {len(self._args)} arguments, got {len(args)}")
         arrays = [np.asarray(x, dtype=float) for x in args]
@@ -93,7 +96,6 @@ class NumericFunction:
         return np.stack([np.asarray(r, dtype=float) for r in results]) if results else np.zeros((0,))
 
     def _one(self, args):
-        import numpy as np
         for a, x, size in zip(self._args, args, self._sizes):
             x = np.asarray(x, dtype=float)
             if x.size != size:
@@ -130,8 +132,6 @@ class DegreesFunction:
     """A :class:`NumericFunction` whose first input ``q`` has its revolute entries in degrees."""
 
     def __init__(self, robot, quantity, fn):
-        import numpy as np
-        from .units import revolute_mask
         if QUANTITIES[quantity].inputs[:1] != ("q",):
             raise ValueError(f"deg=True converts q; {quantity} does not take q first")
         if robot.multi_dof:
@@ -141,8 +141,61 @@ class DegreesFunction:
         self._mask = np.array(revolute_mask(robot), dtype=bool)
 
     def __call__(self, q, *rest):
-        import numpy as np
         q = np.array(q, dtype=float)
         if q.shape[-1:] == self._mask.shape:
             q[..., self._mask] = np.radians(q[..., self._mask])
         return self._fn(q, *rest)
+
+
+def evaluate(robot, quantity, q, qd=None, qdd=None, tau=None, frame="base", point=None,
+             params=None, friction=True, wrench=None, link=None):
+    """The value of ``quantity`` (a name of :func:`symkin.quantities.evaluable`) at one state, NumPy."""
+    spec = evaluable_quantity(quantity)
+    if params:
+        try:
+            robot = robot.with_parameters(params)
+        except KeyError as exc:
+            raise InputError(str(exc.args[0])) from None
+    needed = robot.kinematic_symbols() if spec.kinematic else set(robot.free_parameters)
+    missing = [s for s in robot.free_parameters if s in needed]
+    if missing:
+        raise InputError(f"parameter {missing[0]} has no value; give it with --param {missing[0]}=VALUE")
+    # parameters the quantity does not depend on are passed as NaN (they cannot reach the result)
+    pvec = [float("nan")] * len(robot.free_parameters)
+    n = robot.n
+    given = {"q": configuration(robot, q), "qd": qd, "qdd": qdd, "tau": tau, "wrench": wrench}   # q checked always
+    args = []
+    for k in spec.inputs:
+        if given[k] is None:
+            raise InputError(f"{quantity} needs --{k}")
+        if k == "wrench":
+            args.append(vector(wrench, 6, "wrench", "a wrench is FX,FY,FZ,MX,MY,MZ (force first)"))
+        elif k == "q":
+            args.append(given[k])
+        else:
+            args.append(vector(given[k], n, k, expected_sizes(robot, "nv") if robot.multi_dof else None))
+    opts = {}
+    if "frame" in spec.options:
+        opts["frame"] = str(frame)
+    if "friction" in spec.options:
+        opts["friction"] = bool(friction)
+    if "link" in spec.options:
+        try:
+            opts["link"] = robot.link(link).name
+        except ValueError as exc:
+            raise InputError(str(exc).replace("link=...", "--link")) from None
+    elif link is not None:
+        raise InputError(f"{quantity} takes no --link (it is a quantity of the whole robot)")
+    try:
+        f = robot.numeric(quantity, **opts)
+    except ValueError as exc:           # the quantity does not exist for this robot (a builder refused)
+        raise InputError(f"{quantity}: {exc}") from None
+    out = np.asarray(f(*args, *_p(pvec)))
+    if "point" in spec.extras and point is not None:        # fk: the point's world coordinates
+        p = vector(point, 3, "point", "a point is X,Y,Z in tool coordinates")
+        return out[0:3, 0:3] @ p + out[0:3, 3]
+    return out
+
+
+def _p(pvec):
+    return [pvec] if pvec else []

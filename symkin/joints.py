@@ -29,8 +29,16 @@ from . import lie
 from .model import JOINT_DIMENSIONS, JointType, configuration_bounds  # noqa: F401 (configuration_bounds: public here)
 
 __all__ = ["dimensions", "motion_subspace", "placement", "integrate", "difference", "tangent_map", "neutral",
-           "random_configuration", "configuration_bounds", "quaternion_multiply", "quaternion_exp",
-           "quaternion_matrix"]
+           "random_configuration", "configuration_bounds", "sampling_box", "quaternion_multiply",
+           "quaternion_exp", "quaternion_matrix"]
+
+
+def sampling_box(lower, upper):
+    """Finite intervals to draw configurations from (IK restarts, the model checks' states): the limits,
+    or a 2 pi wide interval where one is infinite."""
+    a = np.where(np.isfinite(lower), lower, np.where(np.isfinite(upper), upper - 2 * np.pi, -np.pi))
+    b = np.where(np.isfinite(upper), upper, a + 2 * np.pi)
+    return a, b
 
 
 def dimensions(kind: JointType) -> tuple[int, int]:

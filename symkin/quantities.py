@@ -6,7 +6,7 @@ else is read from :data:`QUANTITIES`:
 
 * ``symkin eval``: its choices (:func:`evaluable`), the options each quantity takes
   (:meth:`Quantity.eval_options`; the others are refused), the help of ``--frame``, ``--link``,
-  ``--no-friction`` (:func:`users_of`), the input checks of :mod:`symkin.evaluate`;
+  ``--no-friction`` (:func:`users_of`), the input checks of :func:`symkin.functions.evaluate`;
 * ``symkin export``: the names ``--functions`` accepts (:func:`exportable`, plus the IK fragments of
   :mod:`symkin.codegen.catalog`), the shapes and the documentation of each generated function;
 * the docs: the table in docs/cli.md (:func:`quantity_table`, kept current by a test).

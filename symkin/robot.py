@@ -12,7 +12,7 @@ import dataclasses
 import numpy as np
 import sympy as sp
 
-from . import evaluate, floating, functions
+from . import floating, functions
 from . import kinematics as kin
 from .dynamics import builders as dynamics
 from .dynamics import derivative_builders as dynamics_derivatives
@@ -325,14 +325,14 @@ class Robot(RobotModel, IdentificationMethods, ConstraintMethods):
                  params=None, friction=True, wrench=None, link=None, deg=False):
         """What ``symkin eval`` prints: one quantity at one state, every input checked (lengths,
         finiteness, unit quaternions, parameters without a value) with an error message for the user,
-        plus the CLI's extras (``point=``, ``params=``); see :mod:`symkin.evaluate`. It calls
+        plus the CLI's extras (``point=``, ``params=``); see :func:`symkin.functions.evaluate`. It calls
         :meth:`numeric` (use that in loops: no checks, no lookups). ``deg=True``: the revolute entries
         of ``q`` are degrees (:mod:`symkin.units`)."""
         if deg:
             from .units import to_radians
             q = to_radians(self, q)
-        return evaluate.evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
-                        params=params, friction=friction, wrench=wrench, link=link)
+        return functions.evaluate(self, quantity, q, qd=qd, qdd=qdd, tau=tau, frame=frame, point=point,
+                                  params=params, friction=friction, wrench=wrench, link=link)
 
 
     # ---------------------------------------------------------------- dynamics

@@ -1,4 +1,5 @@
-"""Joint angles as users type them: ``--degrees`` (``deg=True`` in the API) reads the positions of
+"""Joint vectors as users type them: lengths and finiteness (:func:`vector`), unit quaternions
+(:func:`configuration`, the errors name the option), and ``--degrees`` (``deg=True`` in the API) reads the positions of
 revolute joints in degrees, and a configuration that looks wrong is a warning, not an error.
 
 Only positions are converted (``--q``, ``--q0``, ``--target-q``, ``draw --q``, the roll, pitch and
@@ -15,7 +16,12 @@ from __future__ import annotations
 import math
 import warnings
 
+import numpy as np
+
+from .errors import InputError
+from .floating import unit_errors
 from .model import JointType
+from .suggest import length_hint
 
 
 def revolute_mask(robot) -> list[bool]:
@@ -59,3 +65,37 @@ def joint_positions(robot, q, option: str = "--q", degrees: bool = False, limits
     q = to_radians(robot, q, degrees)
     check_configuration(robot, q, option, degrees, limits)
     return q
+
+
+def vector(value, n, name, expected=None):
+    """A finite vector of ``n`` numbers; ``expected`` says what ``n`` is (default: the robot's joints)."""
+    v = np.asarray(value, dtype=float).reshape(-1)
+    if v.shape[0] != n:
+        raise InputError(f"--{name} has {v.shape[0]} values; {expected or f'the robot has {n} joints'}")
+    if not np.all(np.isfinite(v)):
+        raise InputError(f"--{name} contains a value that is not a finite number")
+    return v
+
+
+def expected_sizes(robot, which) -> str:
+    """What the vectors of a multi-DoF robot hold (``which``: ``"nq"`` or ``"nv"``), for a length error."""
+    return (f"{robot.name} has nq = {robot.nq} configuration entries and nv = {robot.nv} velocity entries "
+            f"(docs/conventions.md)" if which == "nq" else
+            f"velocities, accelerations and torques have nv = {robot.nv} entries (nq = {robot.nq})")
+
+
+def configuration(robot, q, name="q"):
+    """``q`` checked: ``nq`` finite numbers whose quaternions (and ``cos, sin`` pairs) are unit to 1e-6."""
+    if not robot.multi_dof:
+        size = np.asarray(q, dtype=float).size
+        if size != robot.n and len(robot.tips) > 1:
+            hint = length_hint(robot, size)
+            return vector(q, robot.n, name, f"the robot has {robot.n} joints{hint}" if hint else None)
+        return vector(q, robot.n, name)
+    v = vector(q, robot.nq, name, expected_sizes(robot, "nq"))
+    bad = unit_errors(robot, v)
+    if bad:
+        joint, norm = bad[0]
+        raise InputError(f"--{name}: the quaternion of joint {joint!r} has norm {norm:.9g}, not 1 "
+                         f"(a rotation needs a unit quaternion [qx, qy, qz, qw])")
+    return v

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..inverse_kinematics.problem import sampling_box
+from ..joints import sampling_box
 from . import catalog
 
 

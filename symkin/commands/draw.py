@@ -67,7 +67,7 @@ def parse_view(text):
 
 
 def run(args) -> int:
-    from ..evaluate import vector
+    from ..units import vector
     size = parse_size(args.size)
     check_title(args.title)
     view = parse_view(args.view)

@@ -61,7 +61,7 @@ def add_args(p):
 def target_pose(robot, args):
     from .. import lie
     from ..engines import NUMPY
-    from ..evaluate import vector
+    from ..units import vector
     if args.pose is not None:
         v = parse_numbers(args.pose, "pose")
         if len(v) != 6:
@@ -126,7 +126,7 @@ def show(res, robot, args, what: str, lines, finite=()) -> None:
 
 def run(args) -> int:
     from ..errors import InputError
-    from ..evaluate import vector
+    from ..units import vector
     from ..inverse_kinematics.solver import solve
     robot = load_robot(args)
     if robot.free_parameters:
@@ -187,7 +187,7 @@ def parse_targets(items) -> dict:
 
 def run_targets(robot, args) -> int:
     import symkin
-    from ..evaluate import configuration
+    from ..units import configuration
     for flag in ("all", "position_only", "within_limits"):
         if getattr(args, flag):
             raise UserError(f"--{flag.replace('_', '-')} does not go with --target")

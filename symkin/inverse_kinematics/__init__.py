@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from ..choices import Runtime
 
-__all__ = ["IKResult", "IKMethod", "Runtime", "check_target", "check_seed", "sampling_box",
+__all__ = ["IKResult", "IKMethod", "Runtime", "check_target", "check_seed",
            "midpoint", "within_limits", "DEFAULT_TOLERANCE", "DEFAULT_TIME_BUDGET"]
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..choices import Choice
+from ..joints import sampling_box
 
 
 class IKMethod(Choice):
@@ -104,13 +105,6 @@ def check_seed(robot, q0, lower, upper) -> np.ndarray:
     if not np.all(np.isfinite(q)):
         raise ValueError("q0 contains NaN or infinity; give finite joint values")
     return np.clip(q, lower, upper)
-
-
-def sampling_box(lower, upper):
-    """Finite intervals to draw restarts from: the limits, or a 2 pi wide interval where one is infinite."""
-    a = np.where(np.isfinite(lower), lower, np.where(np.isfinite(upper), upper - 2 * np.pi, -np.pi))
-    b = np.where(np.isfinite(upper), upper, a + 2 * np.pi)
-    return a, b
 
 
 def midpoint(lower, upper):
