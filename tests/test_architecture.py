@@ -9,6 +9,9 @@
   package it has called down from (traced call by call);
 * one compile-and-cache step (``toolchain.cached_build``, its one-file form ``build_cached``) in one
   cache folder, used by the exports too;
+* the root holds the entry points (:data:`ENTRY_POINTS`) and leaves only: every other top-level
+  module imports nothing from symkin but other leaves (and the engine interface), and is shared by
+  at least two users (a helper with one user lives in that user's package);
 * the README's layout names every package and folder there is, and nothing that is not.
 """
 from __future__ import annotations
@@ -158,6 +161,38 @@ KNOWN_PRIVATE = {"symkin.constraints.sources imports symkin.io.spec._keys",
                  "symkin.constraints.sources imports symkin.io.spec._mapping",
                  "symkin.constraints.sources imports symkin.io.spec._pose",
                  "symkin.constraints.mjcf imports symkin.io.mjcf._quat_matrix"}
+
+
+#: the top-level modules that are not leaves: the entry points, which reach down into the packages
+ENTRY_POINTS = {
+    "symkin.robot": "Robot: its methods reach every quantity, the report and the exports",
+    "symkin.functions": "a quantity's name -> its CasADi Function (imports every builder to register it)",
+    "symkin.cli": "the command line (loads commands/)",
+    "symkin.__main__": "python -m symkin",
+}
+#: the one package the leaves may import: the engine interface (it imports leaves only)
+LEAF_PACKAGES = {"symkin.engines"}
+
+
+def _root_modules():
+    return sorted(n for n, p in MODULES.items() if n.count(".") == 1 and p.name != "__init__.py")
+
+
+def test_the_root_holds_entry_points_and_shared_leaves():
+    """A top-level module is an entry point or a leaf: it imports from symkin only other leaves (and
+    ``engines/``), and at least two others use it -- with one user it moves into that user's package."""
+    edges = _package_graph()
+    roots = _root_modules()
+    assert set(ENTRY_POINTS) <= set(roots), f"entry points that are gone: {sorted(set(ENTRY_POINTS) - set(roots))}"
+    leaves = set(roots) - set(ENTRY_POINTS)
+    allowed = leaves | LEAF_PACKAGES
+    climbing = [f"{leaf} is no leaf: {why}" for leaf in sorted(allowed) for target, why in edges.get(leaf, {}).items()
+                if target not in allowed]
+    assert climbing == [], "top-level modules that import more than leaves (move them next to their users, " \
+        "or split off the part that does):\n" + "\n".join(climbing)
+    users = {leaf: sorted(a for a in edges if leaf in edges[a]) for leaf in leaves}
+    lonely = [f"{leaf} (used only by {u or 'nobody'})" for leaf, u in sorted(users.items()) if len(u) < 2]
+    assert lonely == [], "top-level helpers with one user belong in that user's package: " + ", ".join(lonely)
 
 
 def test_no_import_cycle_between_packages():
