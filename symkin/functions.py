@@ -46,7 +46,7 @@ def function(robot, quantity: str, **opts) -> ca.Function:
 
     def compute():
         chain, s = chain_sx(robot)
-        return QUANTITIES[quantity].build(robot, chain, s, **opts)
+        return QUANTITIES[quantity].builder_for(robot)(robot, chain, s, **opts)
     return robot.memo.get(key, compute)
 
 

@@ -13,7 +13,8 @@ else is read from :data:`QUANTITIES`:
 
 The builders live with their algorithms (:mod:`symkin.kinematics.builders`,
 :mod:`symkin.dynamics.builders`, ...); :mod:`symkin.functions` imports them all, so the table is
-complete wherever that module is imported. Adding a quantity is one decorated builder::
+complete wherever that module is imported; a builder that replaces a quantity's own for some robots
+(the ``qdd`` of a closed loop) is declared with :func:`variant`. Adding a quantity is one decorated builder::
 
     @builder("com", inputs=("q",), kind="vector", kinematic=False,
              summary="p_com(q): the centre of mass of the whole robot in the world frame")
@@ -70,6 +71,11 @@ class Quantity:
     def vector(self) -> bool:
         return self.kind != "matrix"
 
+    def builder_for(self, robot) -> Callable:
+        """The builder of this quantity for ``robot``: the first :func:`variant` whose condition
+        holds (the constrained ``qdd`` of a closed loop), else :attr:`build`."""
+        return next((fn for when, fn in VARIANTS.get(self.name, ()) if when(robot)), self.build)
+
     def eval_options(self) -> set:
         """The options of ``symkin eval`` this quantity reads (its inputs after ``q``, the flags of its
         builder options, its extras); ``symkin eval`` refuses the others."""
@@ -81,6 +87,8 @@ class Quantity:
 #: every quantity, in registration order (which depends on what was imported first: listings use
 #: :data:`MODULE_ORDER`)
 QUANTITIES: dict[str, Quantity] = {}
+#: the builders that replace a quantity's own for some robots: ``{name: [(when, fn), ...]}`` (:func:`variant`)
+VARIANTS: dict[str, list] = {}
 #: the order of the builder modules in every listing (set by :mod:`symkin.functions`, which imports
 #: them all); a quantity declared elsewhere comes after them. Within a module: declaration order.
 MODULE_ORDER: list = []
@@ -100,6 +108,19 @@ def builder(name, *, inputs, kind, summary, options=(), kinematic=False, evaluab
             raise ValueError(f"quantity {name!r} is declared twice")
         QUANTITIES[name] = Quantity(name, fn, tuple(inputs), kind, summary, frozenset(options), kinematic,
                                     evaluable, exportable, tuple(extras))
+        return fn
+    return deco
+
+
+def variant(name, *, when):
+    """Declare ``fn(robot, chain, s, **options)`` the builder of quantity ``name`` for the robots where
+    ``when(robot)`` holds, with the quantity's own inputs, kind and options: the constrained ``qdd``
+    is declared with the constraints (:mod:`symkin.constraints.builders`), and the dynamics' builder
+    knows nothing of it."""
+    def deco(fn):
+        entries = VARIANTS.setdefault(name, [])
+        if fn not in [f for _, f in entries]:
+            entries.append((when, fn))
         return fn
     return deco
 

@@ -149,20 +149,6 @@ def test_every_import_of_symkin_names_a_module_that_exists():
     assert not stale, "imports of modules that do not exist:\n" + "\n".join(stale)
 
 
-#: the upward imports of the closed-loop work (constraints/, landed just before this check): its spec and
-#: MJCF readers belong in io/, its derive section in report/, and dynamics.builders dispatches to it.
-#: Known debt, listed so that nothing else may add a cycle; each must still exist (shrink the list as
-#: they are moved) -- docs/architecture.md, "Known debt"
-KNOWN_UPWARD = {("symkin.constraints", "symkin.io"), ("symkin.constraints", "symkin.report"),
-                ("symkin.dynamics", "symkin.constraints"),
-                # the JAX/PyTorch targets (landed just before this check): a Robot method calls code generation
-                ("symkin.robot", "symkin.codegen")}
-KNOWN_PRIVATE = {"symkin.constraints.sources imports symkin.io.spec._keys",
-                 "symkin.constraints.sources imports symkin.io.spec._mapping",
-                 "symkin.constraints.sources imports symkin.io.spec._pose",
-                 "symkin.constraints.mjcf imports symkin.io.mjcf._quat_matrix"}
-
-
 #: the top-level modules that are not leaves: the entry points, which reach down into the packages
 ENTRY_POINTS = {
     "symkin.robot": "Robot: its methods reach every quantity, the report and the exports",
@@ -197,9 +183,6 @@ def test_the_root_holds_entry_points_and_shared_leaves():
 
 def test_no_import_cycle_between_packages():
     edges = _package_graph()
-    for a, b in KNOWN_UPWARD:
-        assert b in edges.get(a, {}), f"{a} no longer imports {b}: take it off KNOWN_UPWARD"
-        del edges[a][b]
     cycles = _cycles(edges)
     detail = ["%s: %s" % (" <-> ".join(c), "; ".join(edges[a][b] for a in c for b in c if b in edges.get(a, {})))
               for c in cycles]
@@ -332,9 +315,7 @@ def test_no_private_name_is_imported_across_packages():
                     private = a.name.startswith("_") and not a.name.startswith("__")
                     if private and _node(mod) != _node(name):
                         found.append(f"{name} imports {mod}.{a.name}")
-    assert set(found) - KNOWN_PRIVATE == set(), "private names imported across packages:\n" + "\n".join(
-        sorted(set(found) - KNOWN_PRIVATE))
-    assert KNOWN_PRIVATE <= set(found), f"no longer imported: take off KNOWN_PRIVATE {sorted(KNOWN_PRIVATE - set(found))}"
+    assert found == [], "private names imported across packages:\n" + "\n".join(sorted(set(found)))
 
 
 def test_an_export_builds_through_the_one_cache(tmp_path, monkeypatch):

@@ -2,7 +2,7 @@
 
 ``generated/<robot>/`` holds the committed exports of the built-in robots; regenerating them
 must give the same bytes. When this fails, the message shows the diff and the command that
-refreshes them: ``python -m symkin.codegen.refresh``.
+refreshes them: ``python -m symkin.robots.refresh``.
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 
-from symkin.codegen import refresh
+from symkin.robots import refresh
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -205,14 +205,14 @@ def test_statics_by_virtual_work_holds_the_linkage_still(fourbar):
 
 
 def test_derive_prints_the_closure_in_freudensteins_form_and_the_reduced_model(fourbar):
-    from symkin.constraints.report import _null_space
+    from symkin.constraints.reduced import adjugate_null_space
     from symkin.report.derivation import Options, derive
     out = derive(fourbar, ["loops"], Options()).render("text")
     for text in ("K_1 cos θ_4 − K_2 cos θ_2 + K_3 = cos(θ_2 - θ_4)", "K_3 = (a² - b² + c² + d²)/(2 a c)",
                  "Δ = b c s_3", "Δ² M_r", "τ_a = Sᵀ Jᵀ F", "Φ_q ="):
         assert text in out, text
     # the printed S and M_r (the same memoised expressions) are the numeric ones
-    det, N = _null_space(fourbar, numeric=False)
+    det, N = adjugate_null_space(fourbar, numeric=False)
     rng = np.random.default_rng(SEED + 7)
     q, _ = _state(fourbar, rng)
     subs = dict(zip(fourbar.q, q)) | fourbar.parameter_values

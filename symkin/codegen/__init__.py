@@ -11,8 +11,10 @@ Backends, one module each; logic in Python, the shape of every file in a jinja2 
 * :mod:`.python_module` -- ``NAME.py`` (NumPy only) and ``_NAME_ext.c`` (its CPython extension);
 * :mod:`.casadi_files` -- ``NAME_<key>.casadi``;
 * :mod:`.export`       -- rendering, then one :mod:`symkin.output` transaction: build (``make``) in a
-                          temporary folder, swap into DIR; ownership by DIR's manifest;
-* :mod:`.refresh`      -- ``python -m symkin.codegen.refresh [--check]`` keeps ``generated/`` current.
+                          temporary folder, swap into DIR; ownership by DIR's manifest.
+
+``python -m symkin.robots.refresh [--check]`` keeps ``generated/`` current (it loads the built-in
+robots, so it lives beside them: this package never imports the loaders).
 
 The C API, for each exported ``key`` in ``fk, jacobian_base, jacobian_space, jacobian_body, M, C,
 g, tau, qdd``::

@@ -1,6 +1,6 @@
 """The CasADi builders of the constraint quantities (registered in :mod:`symkin.quantities`):
 ``constraint`` (phi), ``constraint_jacobian`` (Phi_q), ``constraint_bias`` (gamma), the constrained
-forward dynamics (``qdd`` of a constrained robot, :func:`build_qdd`) and its ``constraint_forces``
+forward dynamics (``qdd`` of a constrained robot, :func:`constrained_qdd`) and its ``constraint_forces``
 (lambda), the null-space map ``null_space`` (S), the reduced model ``M_reduced`` / ``h_reduced`` and
 ``tau_actuated``, the inverse dynamics of a parallel robot.
 
@@ -26,7 +26,7 @@ from ..dynamics import builders as dyn
 from ..dynamics import recursive as rb
 from ..kinematics.sx import chain_sx, make
 from ..ldl import elimination_order, kkt_solve
-from ..quantities import builder
+from ..quantities import builder, variant
 from .kinematics import constraint_terms, prepare
 
 
@@ -145,8 +145,11 @@ def _constrained(robot, s, tau, friction, alpha, beta):
     return qdd, lam
 
 
-def build_qdd(robot, s, friction=True, baumgarte=(0.0, 0.0)):
-    """``qdd(q, qd, tau)`` of a constrained robot (what ``robot.function("qdd")`` gives for one)."""
+@variant("qdd", when=lambda robot: bool(robot.constraints))
+def constrained_qdd(robot, chain, s, friction=True, method="rnea", baumgarte=(0.0, 0.0)):
+    """``qdd(q, qd, tau)`` of a constrained robot (what ``robot.function("qdd")`` gives for one; the
+    ``method`` is checked, the KKT solve is the one way)."""
+    dyn.Method.parse(method)
     qdd, _ = constrained(robot, s, friction, baumgarte)
     return make("qdd", robot, s, ("q", "qd", "tau"), ca.cse(qdd), "qdd")
 

@@ -48,14 +48,14 @@ class ConstraintMethods:
 
     def null_space(self, numeric=False) -> sp.Matrix:
         """``S(q)`` (n x n_i, SymPy): ``qd = S qd_i``, from the adjugate of ``Phi_d`` (small mechanisms)."""
-        from .report import _null_space
-        det, N = _null_space(self, numeric)
+        from .reduced import adjugate_null_space
+        det, N = adjugate_null_space(self, numeric)
         return N / det
 
     def reduced_mass_matrix(self, numeric=False) -> sp.Matrix:
         """``M_r = S^T M S`` (SymPy) in the independent coordinates (small mechanisms: its size grows fast)."""
-        from .report import _null_space, reduced_numerator
-        det, _ = _null_space(self, numeric)
+        from .reduced import adjugate_null_space, reduced_numerator
+        det, _ = adjugate_null_space(self, numeric)
         return reduced_numerator(self, numeric) / det ** 2
 
     def open_tree(self):

@@ -216,11 +216,10 @@ def _build_tau(robot, chain, s, friction=True, method="rnea"):
 @builder("qdd", inputs=("q", "qd", "tau"), kind="vector", options=("friction", "method"),
          summary="qdd(q, qd, tau): forward dynamics (friction included, unless left out)")
 def _build_qdd(robot, chain, s, friction=True, method="rnea", baumgarte=(0.0, 0.0)):
+    """(A closed loop or a contact has its own builder, :func:`symkin.constraints.builders.constrained_qdd`;
+    ``baumgarte`` is its option, accepted and unused here.)"""
     names = ("q", "qd", "tau")
     method = _method(method, "qdd")
-    if robot.constraints:            # a closed loop or a contact: the constrained dynamics (symkin.constraints)
-        from ..constraints.builders import build_qdd
-        return build_qdd(robot, s, friction, baumgarte)
     tau_in = _plus_gravcomp(robot, chain, s, s.tau, -1)          # the compensation acts as a torque
     if method is Method.LAGRANGE:
         return make("qdd", robot, s, names, ca.substitute(lagrangian_sx(robot).qdd(s.tau, friction=friction), s.tau,

@@ -57,7 +57,7 @@ def load(robot, base: str | None = None, tip=None, lock: dict | None = None, dro
     become ``robot.configurations`` (default: ``STEM.srdf`` beside a description file, or
     ``../srdf/STEM.srdf``; :mod:`symkin.io.srdf`).
     """
-    from ..constraints.sources import closing
+    from .constraint_sources import closing
     from ..floating import float_base
     xacro = dict(env=xacro_env, packages=xacro_packages, trust=trust_xacro)
     robot_arg = robot

@@ -46,8 +46,8 @@ _TYPES = {0: "free", 1: "ball", 2: "prismatic", 3: "revolute"}     # mjtJoint: F
 def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dict | None = None,
               drop_below_tip: bool = False, floating_base: bool = False, ignore_constraints: bool = False):
     """The robot an MJCF file describes (see :mod:`symkin.io.tree_builder` for the options), with its
-    ``<equality>`` constraints and ``<option>`` flags (:mod:`symkin.constraints.mjcf`)."""
-    from ..constraints.mjcf import read_equalities, read_options
+    ``<equality>`` constraints and ``<option>`` flags (:mod:`symkin.io.mjcf_equalities`)."""
+    from .mjcf_equalities import read_equalities, read_options
     desc = describe_mjcf(path, text)
     robot = build(desc, base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip, floating_base=floating_base)
     read_equalities(robot, desc.compiled, _basename(path), ignore=ignore_constraints)   # errors first
@@ -183,7 +183,7 @@ def describe_mjcf(path: str, text: str) -> Description:
                       SpecWarning)
     desc = Description(name=_model_name(text), links=links, joints=joints, origin=str(path), source=text,
                        format="mjcf", gravity=sp.Matrix([number(float(x)) for x in m.opt.gravity]))
-    desc.compiled = m          # the MjModel (equalities and options: symkin.constraints.mjcf)
+    desc.compiled = m          # the MjModel (equalities and options: symkin.io.mjcf_equalities)
     return desc
 
 

@@ -32,7 +32,7 @@ from ..physical import check_inertia_values, check_physical, numeric_value
 from ..symbols import parameter_symbol
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
-from ..constraints.sources import spec_constraints
+from .constraint_sources import spec_constraints
 from .yamlsafe import load_yaml
 from .expr import SpecError, parse_value
 from ..suggest import did_you_mean

@@ -2,7 +2,7 @@
 
 * :mod:`.derivation` -- :func:`derive` builds the :class:`Document` of a robot from the sections
   asked for (the registry :mod:`.sections`; the built-in ones in :mod:`.kinematic_sections`,
-  :mod:`.dynamic_sections`, :mod:`.ik_derivation` and :mod:`.base_parameters`), with the named
+  :mod:`.dynamic_sections`, :mod:`.ik_derivation`, :mod:`.base_parameters` and :mod:`.closed_loops`), with the named
   constants of :mod:`.constants` and the line breaking of :mod:`.layout`;
 * :mod:`.document` -- the document model (headings, paragraphs, equations, tables);
 * one renderer per format: :mod:`.text`, :mod:`.latex`, :mod:`.markdown`, :mod:`.json_out`, and

@@ -32,7 +32,7 @@ from . import ik_derivation  # noqa: F401,I001  (derive --ik)
 from . import base_parameters  # noqa: F401,I001  (derive --base-parameters)
 from . import lagrange_steps  # noqa: F401,I001  (derive --steps)
 from . import kinematic_steps  # noqa: F401,I001  (derive --steps: FK, J and statics, before the dynamics)
-from ..constraints import report as _loops  # noqa: F401,I001  (derive --loops: closed loops and contacts)
+from . import closed_loops  # noqa: F401,I001  (derive --loops: closed loops and contacts)
 from . import sections as registry
 from .constants import NamedConstants
 from .document import ConstantTable, Document, Elements, Elided, Equation, Heading, Legend, Math, Para, Terms

@@ -6,8 +6,9 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..report import sections
-from ..report.document import Equation, Heading, Math, Para
+from ..constraints.reduced import adjugate_null_space, reduced_numerator
+from . import sections
+from .document import Equation, Heading, Math, Para
 
 sections.add_group("loops", "the closed loops and contacts: closure equations, Phi_q, reduced dynamics, statics")
 
@@ -93,47 +94,13 @@ def build_reduced(d):
         d.add(Para([f"{r.name} has {r.n} joints: S and M_r are in the generated code "
                     f"(robot.function(\"null_space\"), \"M_reduced\", \"h_reduced\", \"tau_actuated\")."]))
         return
-    det, N = d.memo(("loops", "S"), lambda: _null_space(r, d.o.numeric))
+    det, N = d.memo(("loops", "S"), lambda: adjugate_null_space(r, d.o.numeric))
     d.add(Para(["with ", Math("Δ = det Φ_d", r"\Delta = \det\Phi_d"), " (the dependent columns of ",
                 Math("Φ_q", r"\Phi_q"), "; Δ = 0 is a singularity of the closed mechanism):"]))
     d.add(Equation(Math("Δ", r"\Delta"), det, key="det_Phi_d"))
     d.matrix("S", Math("Δ S", r"\Delta\, S"), N, name="ΔS")
     Mr = reduced_numerator(r, d.o.numeric)
     d.matrix("M_r", Math("Δ² M_r", r"\Delta^2 M_r"), Mr, name="Δ²M_r", symmetric=True)
-
-
-def reduced_numerator(robot, numeric):
-    """``Delta^2 M_r = (Delta S)^T M (Delta S)``, simplified entry by entry (memoised on the robot)."""
-    def run():
-        _, N = _null_space(robot, numeric)
-        return _simplified(N.T * robot.mass_matrix(numeric=numeric) * N)
-    return robot.memo.get(("printing", "loops_reduced_numerator", bool(numeric)), run)
-
-
-def _simplified(m):
-    """Each entry simplified when it is small enough (SymPy's simplify is exponential in size)."""
-    return m.applyfunc(lambda x: sp.simplify(x) if sp.count_ops(x) <= 400 else x)
-
-
-def _null_space(robot, numeric):
-    """``(det Phi_d, Delta S)``: ``S = (Delta S) / Delta``, by the adjugate of the dependent columns
-    (memoised on the robot)."""
-    return robot.memo.get(("printing", "loops_null_space", bool(numeric)), lambda: _compute_null_space(robot, numeric))
-
-
-def _compute_null_space(robot, numeric):
-    from .coordinates import independent_coordinates
-    ind, dep = independent_coordinates(robot)
-    Phi = robot.constraint_jacobian(numeric=numeric)
-    Pd, Pi = Phi[:, dep], Phi[:, ind]
-    det = sp.simplify(Pd.det()) if len(dep) <= 3 else Pd.det()
-    X = _simplified(-Pd.adjugate() * Pi)
-    S = sp.zeros(robot.n, len(ind))
-    for k, i in enumerate(ind):
-        S[i, k] = det
-    for k, i in enumerate(dep):
-        S[i, :] = X[k, :]
-    return det, S
 
 
 def build_statics(d):

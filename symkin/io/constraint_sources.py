@@ -1,5 +1,6 @@
 """Where constraints come from: a spec's ``constraints:`` section, ``symkin.load(..., contacts=[...])``,
-and MJCF ``<equality>`` (:mod:`symkin.constraints.mjcf`).
+and MJCF ``<equality>`` (:mod:`symkin.io.mjcf_equalities`); the constraints themselves are
+:mod:`symkin.constraints`.
 
 Spec entries (docs/spec.md, "Closed loops and contacts")::
 
@@ -14,18 +15,18 @@ from __future__ import annotations
 import numpy as np
 import sympy as sp
 
+from ..constraints.coordinates import axes_of
+from ..constraints.model import TYPES, WORLD, Constraint
 from ..errors import SpecError, brief
-from .coordinates import axes_of
-from .model import TYPES, WORLD, Constraint
 from ..suggest import did_you_mean
+from .expr import parse_value
 
 KEYS = {"name", "type", "a", "b", "a_offset", "b_offset", "axes", "polynomial", "description"}
 
 
 def from_spec(entries, symbols) -> list[Constraint]:
     """The ``constraints:`` list of a spec (values may use the spec's parameters)."""
-    from ..io.expr import parse_value
-    from ..io.spec import _keys, _mapping, _pose
+    from .spec import _keys, _mapping, _pose          # spec.py imports this module
     if not isinstance(entries, list):
         raise SpecError("constraints: expected a list of constraints")
     out, names = [], set()
@@ -145,7 +146,7 @@ def closing(robot, contacts=None, actuated=None, ignore=False):
     """The loaded robot's constraints finished: ``ignore`` (``--ignore-constraints``) leaves them out with a
     note, ``contacts`` adds contacts, ``actuated`` names the independent coordinates; then checked
     (:func:`symkin.constraints.coordinates.finish`: an MJCF's redundant rows are left out with a note)."""
-    from .coordinates import finish
+    from ..constraints.coordinates import finish
     if ignore and robot.constraints:
         names = ", ".join(c.name for c in robot.constraints)
         robot.notes.append(f"--ignore-constraints: the constraints {names} are left out; this is the open tree")

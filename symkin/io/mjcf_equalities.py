@@ -29,15 +29,15 @@ import warnings
 import numpy as np
 import sympy as sp
 
+from ..constraints.model import Constraint
 from ..errors import SpecError, SpecWarning
 from ..sympy_helpers import homogeneous, number
-from .model import Constraint
 
 _EQ = {0: "connect", 1: "weld", 2: "joint", 3: "tendon", 4: "flex"}
 
 
 def _quat(q):
-    from ..io.mjcf import _quat_matrix
+    from .mjcf import _quat_matrix              # mjcf.py imports this module
     return _quat_matrix(np.asarray(q, dtype=float))
 
 

@@ -1,7 +1,8 @@
-"""Keep ``generated/`` current: the exports of the built-in robots, sources only.
+"""Keep ``generated/`` current: the exports of the built-in robots, sources only (here, beside the
+robots, because it loads them: code generation itself never imports the loaders).
 
-    python -m symkin.codegen.refresh [--update] # rewrite generated/<robot>/ for every robot below
-    python -m symkin.codegen.refresh --check    # exit 1 with a diff when generated/ is stale
+    python -m symkin.robots.refresh [--update] # rewrite generated/<robot>/ for every robot below
+    python -m symkin.robots.refresh --check    # exit 1 with a diff when generated/ is stale
 
 ``tests/test_codegen_generated.py`` runs the check.
 """
@@ -13,14 +14,14 @@ import sys
 from pathlib import Path
 
 ROBOTS = ("planar2r", "puma560", "ur5", "panda")
-COMMAND = "python -m symkin.codegen.refresh"
+COMMAND = "python -m symkin.robots.refresh"
 ROOT = Path(__file__).resolve().parents[2] / "generated"
 
 
 def expected(name: str) -> dict:
     """``{filename: text}`` of ``generated/<name>/`` (every target, the default functions)."""
+    from ..codegen.export import render_files
     from ..io import load
-    from .export import render_files
     return render_files(load(name))
 
 
@@ -47,7 +48,7 @@ def differences(root: Path = ROOT, robots=ROBOTS) -> list[str]:
 
 
 def update(root: Path = ROOT, robots=ROBOTS) -> list[Path]:
-    from .render import is_own
+    from ..codegen.render import is_own
     written = []
     for name in robots:
         want = expected(name)
