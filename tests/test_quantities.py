@@ -131,3 +131,31 @@ def test_the_listing_order_does_not_depend_on_what_was_imported_first(tmp_path):
                          env={"PYTHONPATH": str(root), "PATH": "/usr/bin:/bin"})
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == ",".join(functions.evaluable())
+
+
+def test_a_variant_replaces_the_builder_for_the_robots_it_names(request):
+    """``quantities.variant``: the constrained ``qdd`` is declared with the constraints, and a variant
+    applies to the robots its condition names only (the others keep the quantity's own builder)."""
+    import casadi as ca
+    from symkin.constraints.builders import constrained_qdd
+    from symkin.kinematics.sx import make
+    from symkin.quantities import VARIANTS, variant
+
+    qdd = functions.QUANTITIES["qdd"]
+    assert qdd.builder_for(symkin.load("fourbar")) is constrained_qdd
+    arm, probe = symkin.load("planar2r"), symkin.load("planar2r")
+    assert qdd.builder_for(arm) is qdd.build
+    before = list(VARIANTS.get("g", []))
+    request.addfinalizer(lambda: VARIANTS.__setitem__("g", before))
+
+    def weightless(robot, chain, s):
+        return make("g", robot, s, ("q",), ca.SX.zeros(robot.n, 1), "g")
+    for _ in range(2):                                               # declaring it again changes nothing
+        variant("g", when=lambda robot: robot is probe)(weightless)
+    assert VARIANTS["g"] == before + [(VARIANTS["g"][-1][0], weightless)]
+    q = np.array([0.3, -0.5])
+    assert np.abs(probe.evaluate("g", q)).max() == 0.0
+    a1, lc1, lc2, m1, m2, g0 = 1.0, 0.5, 0.4, 1.0, 0.8, 9.81        # robots/planar2r.yaml, gravity along -y
+    c1, c12 = np.cos(q[0]), np.cos(q[0] + q[1])
+    textbook = [(m1 * lc1 + m2 * a1) * g0 * c1 + m2 * lc2 * g0 * c12, m2 * lc2 * g0 * c12]
+    assert np.allclose(arm.evaluate("g", q), textbook, rtol=0, atol=1e-12)     # the other robot: its own g
