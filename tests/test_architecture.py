@@ -17,6 +17,7 @@
 from __future__ import annotations
 
 import ast
+import functools
 import re
 import sys
 from pathlib import Path
@@ -61,9 +62,20 @@ def _modules() -> dict:
 MODULES = _modules()
 
 
-def _imports(name: str, path: Path):
+@functools.lru_cache(maxsize=None)
+def _tree(path: Path) -> ast.Module:
+    """The syntax tree of one file (parsed once for all the checks)."""
+    return ast.parse(path.read_text(encoding="utf-8"))
+
+
+@functools.lru_cache(maxsize=None)
+def _imports(name: str, path: Path) -> tuple:
     """``(imported module, line)`` for every import in the file, module and function level."""
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return tuple(_scan(name, path))
+
+
+def _scan(name: str, path: Path):
+    tree = _tree(path)
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -92,6 +104,12 @@ def _node(module: str) -> str:
 
 
 def _package_graph():
+    """``{package: {package it imports: the first such import}}`` (a fresh copy: callers may edit it)."""
+    return {a: dict(b) for a, b in _graph().items()}
+
+
+@functools.lru_cache(maxsize=None)
+def _graph():
     edges = {}
     for name, path in MODULES.items():
         for target, line in _imports(name, path):
@@ -304,7 +322,7 @@ def test_no_private_name_is_imported_across_packages():
     found = []
     for name, path in MODULES.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in ast.walk(_tree(path)):
             if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("symkin")):
                 if node.level:
                     base = package.split(".")[:len(package.split(".")) - (node.level - 1)]
