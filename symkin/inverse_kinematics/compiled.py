@@ -11,7 +11,7 @@ Jacobian, docs/conventions.md)::
 The whole iteration is one SX expression graph (FK, Jacobian, log map, solve and clamp
 share subexpressions), so CasADi evaluates a step with no Python in between; a
 "chunk" of ``K`` iterations is the step unrolled ``K`` times into one SX Function, which is
-what :func:`symkin.inverse_kinematics.solve` calls. The same step is what the exported C loops over
+what :func:`symkin.inverse_kinematics.solver.solve` calls. The same step is what the exported C loops over
 (:mod:`symkin.codegen.ik`).
 
 Errors reported everywhere (and used for success):
