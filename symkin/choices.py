@@ -29,7 +29,8 @@ class Choice(str, enum.Enum):
 
 
 class Runtime(Choice):
-    """Where the numeric functions of a solve run (``backend=`` of ``symkin.ik`` and ``symkin.optimal_control.planner.plan``)."""
+    """Where the numeric functions of a solve run (``backend=`` of ``symkin.ik`` and
+    ``symkin.optimal_control.planner.plan``)."""
     AUTO = "auto"       # C when a compiler is available (compiled once, cached on disk), else CasADi
     CASADI = "casadi"   # CasADi's virtual machine, no compiler needed
     C = "c"             # the generated C, compiled once per robot (needs a C compiler)
