@@ -12,7 +12,8 @@
 * the root holds the entry points (:data:`ENTRY_POINTS`) and leaves only: every other top-level
   module imports nothing from symkin but other leaves (and the engine interface), and is shared by
   at least two users (a helper with one user lives in that user's package);
-* the README's layout names every package and folder there is, and nothing that is not.
+* the README's layout names every package and folder there is, and nothing that is not; a dotted
+  ``symkin.x.y`` in the code or the docs names something that exists.
 """
 from __future__ import annotations
 
@@ -372,3 +373,56 @@ def test_one_memo_idiom():
     found = [f"{n}:{text[:m.start()].count(chr(10)) + 1}" for n, p in MODULES.items() if n != "symkin.model"
              for text in [p.read_text(encoding="utf-8")] for m in pattern.finditer(text)]
     assert found == [], "memo read or filled without memo.get(key, compute): " + ", ".join(found)
+
+
+def _names(body) -> dict:
+    """The names a module or class body defines or imports: ``{name: its class body or None}``."""
+    out = {}
+    for node in body:
+        if isinstance(node, ast.ClassDef):
+            out[node.name] = node.body
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            out[node.name] = None
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            out.update({(a.asname or a.name).split(".")[0]: None for a in node.names})
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            for target in (node.targets if isinstance(node, ast.Assign) else [node.target]):
+                out.update({n.id: None for n in ast.walk(target) if isinstance(n, ast.Name)})
+        elif isinstance(node, (ast.If, ast.Try)):
+            out.update(_names(node.body + getattr(node, "orelse", []) + getattr(node, "finalbody", [])))
+    return out
+
+
+def _listed(tree) -> set:
+    """The strings of a module's ``__all__`` and the keys of its ``_LAZY`` table (literals)."""
+    out = set()
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") in ("__all__", "_LAZY") for t in node.targets):
+            values = node.value.keys if isinstance(node.value, ast.Dict) else getattr(node.value, "elts", [])
+            out |= {v.value for v in values if isinstance(v, ast.Constant)}
+    return out
+
+
+def _resolves(ref: str) -> bool:
+    parts = ref.split(".")
+    i = max(k for k in range(1, len(parts) + 1) if ".".join(parts[:k]) in MODULES)
+    scope = _names(_tree(MODULES[".".join(parts[:i])]).body)
+    for k, part in enumerate(parts[i:]):
+        if part not in scope:                                 # a lazy facade (PEP 562) serves what it lists
+            return k == 0 and "__getattr__" in scope and part in _listed(_tree(MODULES[".".join(parts[:i])]))
+        if scope[part] is None:
+            return True                                       # a function or value: its attributes are not read
+        scope = _names(scope[part])
+    return True
+
+
+def test_the_docs_name_modules_and_functions_that_exist():
+    """``symkin.x.y`` in a docstring, a comment or the docs names a module, class, function or value
+    that exists (a moved function leaves no stale path behind), read from the syntax trees."""
+    texts = [(n, p.read_text(encoding="utf-8")) for n, p in MODULES.items()]
+    texts += [(str(p.relative_to(ROOT)), p.read_text(encoding="utf-8"))
+              for p in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]]
+    stale = sorted({f"{where}: {m.group(1)}" for where, text in texts
+                    for m in re.finditer(r"`{1,2}~?(symkin(?:\.[A-Za-z_]\w*)+)", text)
+                    if not _resolves(m.group(1)) and m.group(1) not in ("symkin.spec", "symkin.fileio")})
+    assert stale == [], "names of things that do not exist:\n" + "\n".join(stale)
