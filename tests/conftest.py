@@ -6,11 +6,19 @@
   earlier run) copies that build instead of compiling again (:func:`symkin.toolchain.cached_build`).
   A test that needs a fresh compile changes its sources, flags or compiler, which changes the key,
   or points ``SYMKIN_CACHE`` at a folder of its own.
+* Bytecode is cached even where ``PYTHONDONTWRITEBYTECODE`` is set (some machines set it for every
+  process): without the caches, each test process rewrites and compiles every test module again
+  (11 s of CPU per pytest-xdist worker, 3 s with them), and every subprocess that imports symkin
+  compiles its modules again. The caches are the usual ``__pycache__`` folders, which git ignores.
 """
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
+
+if os.environ.pop("PYTHONDONTWRITEBYTECODE", None) is not None:
+    sys.dont_write_bytecode = False
 
 
 def pytest_configure(config):

@@ -1,16 +1,18 @@
-"""The docs cannot rot: every ```python block of a page runs, in order, in a fresh interpreter.
+"""The docs cannot rot: every ```python block of a page runs, in order, in a fresh process.
 
-The pages of docs/ run file by file (one subprocess each, the blocks concatenated so later blocks
-see earlier names); every page, none opted out. The index's links must resolve.
+The pages of docs/ run file by file (one process each, the blocks concatenated so later blocks
+see earlier names); every page, none opted out. The index's links must resolve. Each page runs as
+``python doc_script.py`` would, in a child of a fork server that has imported NumPy, SymPy and
+CasADi but nothing of symkin (:mod:`fresh_python`): the page imports symkin itself.
 """
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+
+import fresh_python
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 BLOCK = re.compile(r"^```python[ \t]*\n(.*?)^```[ \t]*$", re.S | re.M)
@@ -61,9 +63,8 @@ def test_code_blocks_run(page, tmp_path):
         pytest.skip(f"{page} has no python blocks")
     script = "\n".join(f"# --- block {k + 1}\n{b}" for k, b in enumerate(code))
     (tmp_path / "doc_script.py").write_text(script, encoding="utf-8")
-    r = subprocess.run([sys.executable, "doc_script.py"], cwd=tmp_path, capture_output=True, text=True,
-                       timeout=300, env=_env())
-    assert r.returncode == 0, f"{page}:\n{r.stderr[-3000:]}"
+    rc, output = fresh_python.run(tmp_path / "doc_script.py", tmp_path, env=_env())
+    assert rc == 0, f"{page}:\n{output[-3000:]}"
 
 
 def _env():

@@ -1,0 +1,128 @@
+"""Run a Python script as ``python SCRIPT`` would, in a fresh process, without paying for the imports
+of NumPy, SymPy and CasADi every time.
+
+One *zygote* per test process (``python fresh_python.py``, started on first use) imports those
+third-party packages and nothing of symkin, then forks one child per script. The child is a new
+process that imports symkin itself (no attribute, cache or generated module another test set up),
+with the working directory, environment, ``sys.argv`` and ``sys.path[0]`` of ``python SCRIPT`` run
+there; its stdout and stderr (the C libraries' output too: the file descriptors are redirected) go to
+a file, and its exit status is the one ``python SCRIPT`` gives: 0, the ``SystemExit`` code, or 1 with
+the traceback on stderr for an uncaught exception.
+
+What a fork cannot give is another hash seed or other interpreter flags: tests that need those
+(``PYTHONHASHSEED``, ``-X``) start ``sys.executable`` themselves.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+#: imported once by the zygote (each costs 0.1-0.5 s per interpreter); symkin is NOT among them
+PRELOAD = ("numpy", "sympy", "casadi", "yaml", "jinja2", "scipy.linalg")
+
+_lock = threading.Lock()
+_zygote = None
+
+
+def run(script, cwd, env=None, timeout=300):
+    """``(returncode, output)`` of ``python SCRIPT`` run in ``cwd`` with ``env`` (default: this process's
+    environment); ``output`` is stdout and stderr as written."""
+    global _zygote
+    cwd = Path(cwd)
+    log = cwd / f".{Path(script).name}.out"
+    request = json.dumps(dict(script=str(script), cwd=str(cwd), env=dict(env or os.environ), log=str(log),
+                              timeout=timeout))
+    with _lock:
+        if _zygote is None or _zygote.poll() is not None:
+            _zygote = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                       text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+        _zygote.stdin.write(request + "\n")
+        _zygote.stdin.flush()
+        reply = _zygote.stdout.readline()
+    if not reply:
+        raise RuntimeError("the zygote of fresh_python died")
+    code = json.loads(reply)["code"]
+    if code == "timeout":
+        raise TimeoutError(f"{script} ran for more than {timeout} s")
+    output = log.read_text(encoding="utf-8", errors="replace") if log.exists() else ""
+    return code, output
+
+
+# ----------------------------------------------------------------------------- the zygote
+
+def _child(req):
+    import runpy
+    import traceback
+    fd = os.open(req["log"], os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
+    os.close(fd)
+    devnull = os.open(os.devnull, os.O_RDONLY)
+    os.dup2(devnull, 0)
+    os.close(devnull)
+    sys.stdin = open(0, closefd=False)
+    sys.stdout = open(1, "w", closefd=False)
+    sys.stderr = open(2, "w", closefd=False)
+    os.chdir(req["cwd"])
+    os.environ.clear()
+    os.environ.update(req["env"])
+    script = req["script"]
+    sys.argv = [script]
+    sys.path[0] = str(Path(script).resolve().parent)
+    code = 0
+    try:
+        runpy.run_path(script, run_name="__main__")
+    except SystemExit as exc:
+        if exc.code is None or isinstance(exc.code, int):
+            code = exc.code or 0
+        else:
+            print(exc.code, file=sys.stderr)
+            code = 1
+    except BaseException:          # noqa: BLE001 -- what the interpreter does with an uncaught exception
+        traceback.print_exc()
+        code = 1
+    try:
+        sys.stdout.flush()
+        sys.stderr.flush()
+    finally:
+        os._exit(code)
+
+
+def _serve():
+    import importlib
+    import signal
+    import time
+    for name in PRELOAD:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            pass
+    requests, replies = sys.stdin, sys.stdout
+    for line in requests:
+        req = json.loads(line)
+        pid = os.fork()
+        if pid == 0:
+            _child(req)
+        deadline = time.monotonic() + req["timeout"]
+        while True:
+            done, status = os.waitpid(pid, os.WNOHANG)
+            if done:
+                code = os.waitstatus_to_exitcode(status)
+                break
+            if time.monotonic() > deadline:
+                os.kill(pid, signal.SIGKILL)
+                os.waitpid(pid, 0)
+                code = "timeout"
+                break
+            time.sleep(0.01)
+        replies.write(json.dumps(dict(code=code)) + "\n")
+        replies.flush()
+
+
+if __name__ == "__main__":
+    sys.path.pop(0)            # this folder (tests/) is not on a script's path
+    _serve()
