@@ -25,6 +25,7 @@ run or read anything the user did not mean to.
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import os
 import re
@@ -116,15 +117,41 @@ def cached_build(folder, sources, tag: str, command, cc: str, outputs) -> tuple:
     names = _restore(entry, folder)
     if names is not None:
         return entry, names, True
-    proc = subprocess.run(list(command), cwd=folder, capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise BuildFailed(tag, command, (proc.stderr or proc.stdout).strip())
-    names = sorted(outputs(folder) if callable(outputs) else outputs)
-    try:
-        _store(entry, folder, names)
-    except OSError:                      # an unwritable cache: the build stands, uncached
-        entry = None
+    with _building(entry):               # a concurrent build of the same key: wait for it, then reuse it
+        names = _restore(entry, folder)
+        if names is not None:
+            return entry, names, True
+        proc = subprocess.run(list(command), cwd=folder, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise BuildFailed(tag, command, (proc.stderr or proc.stdout).strip())
+        names = sorted(outputs(folder) if callable(outputs) else outputs)
+        try:
+            _store(entry, folder, names)
+        except OSError:                      # an unwritable cache: the build stands, uncached
+            entry = None
     return entry, names, False
+
+
+@contextlib.contextmanager
+def _building(entry: Path):
+    """Hold the lock of the build ``entry`` (``flock`` on ``.ENTRY.lock`` beside it; released when the
+    process dies), so that two processes or threads building the same key at once compile it once.
+    Without a writable cache folder or ``fcntl``, no lock."""
+    try:
+        import fcntl
+        entry.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(entry.parent / f".{entry.name}.lock", os.O_RDWR | os.O_CREAT, 0o666)
+    except (ImportError, OSError):
+        yield
+        return
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX)
+        except OSError:                  # a file system without locks: build unlocked
+            pass
+        yield
+    finally:
+        os.close(fd)
 
 
 def _restore(entry: Path, folder: Path):

@@ -244,7 +244,8 @@ def test_one_compile_and_cache_step(tmp_path, monkeypatch):
     assert f(1.25) == 2.5
     with pytest.raises(RuntimeError, match="compiling broken failed"):
         toolchain.build_cached("this is not C", "broken", ["-fPIC", "-shared"])
-    assert sorted(p.name.split("_")[0] for p in tmp_path.iterdir()) == ["twice", "twice"]   # no half-built file
+    built = [p.name for p in tmp_path.iterdir() if not p.name.endswith(".lock")]    # the builds' locks stay
+    assert sorted(n.split("_")[0] for n in built) == ["twice", "twice"]   # no half-built file
     users = [n for n, p in MODULES.items() if n != "symkin.toolchain"
              and re.search(r"\bsubprocess\.run\(\[cc\b|\[cc, \*", p.read_text(encoding="utf-8"))]
     users += [n for n, p in MODULES.items() if n.startswith("symkin.codegen")

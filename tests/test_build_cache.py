@@ -1,0 +1,56 @@
+"""The one build cache (:func:`symkin.toolchain.cached_build`): two builds of one key at the same time
+compile once; the second waits for the first and copies its outputs."""
+from __future__ import annotations
+
+import sys
+import threading
+
+from symkin import toolchain
+
+#: a "compiler" that marks that it started, waits until told to go, then writes its output
+COMMAND = [sys.executable, "-c",
+           "import os, sys, time\n"
+           "open(sys.argv[1], 'a').write('started\\n')\n"
+           "while not os.path.exists(sys.argv[2]): time.sleep(0.005)\n"
+           "open('out.bin', 'w').write(open('src.c').read())\n"]
+
+
+def test_two_builds_of_one_key_at_once_compile_once(tmp_path, monkeypatch):
+    monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path / "cache"))
+    starts, go = tmp_path / "starts.txt", tmp_path / "go"
+    command = COMMAND + [str(starts), str(go)]
+    folders = []
+    for k in range(2):
+        folder = tmp_path / f"build{k}"
+        folder.mkdir()
+        (folder / "src.c").write_text("int x;\n")
+        folders.append(folder)
+
+    at_the_lock = threading.Event()
+    real = toolchain._building
+
+    def building(entry):              # says when the second build has reached the lock
+        if threading.current_thread().name == "second":
+            at_the_lock.set()
+        return real(entry)
+
+    monkeypatch.setattr(toolchain, "_building", building)
+    results = {}
+
+    def build(k):
+        results[k] = toolchain.cached_build(folders[k], ["src.c"], "demo", command, "cc", ["out.bin"])
+
+    first = threading.Thread(target=build, args=(0,), name="first")
+    first.start()
+    while not (starts.exists() and starts.read_text()):   # the first build is compiling
+        first.join(0.005)
+    second = threading.Thread(target=build, args=(1,), name="second")
+    second.start()
+    assert at_the_lock.wait(60)
+    # without the lock the second build starts a compile of its own now (a second "started")
+    go.write_text("")
+    first.join(60)
+    second.join(60)
+    assert starts.read_text() == "started\n"          # one compile
+    assert results[0][2] is False and results[1][2] is True
+    assert (folders[1] / "out.bin").read_text() == "int x;\n"
