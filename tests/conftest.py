@@ -17,8 +17,21 @@ import os
 import sys
 import tempfile
 
+import pytest
+
 if os.environ.pop("PYTHONDONTWRITEBYTECODE", None) is not None:
     sys.dont_write_bytecode = False
+
+
+#: how many tests this run deselected (``-k``, ``-m``, ``--deselect``): a run that deselected none and ran
+#: the default paths has collected every test (``test_setup`` compares that count with a fresh venv's)
+DESELECTED = pytest.StashKey[int]()
+
+
+def pytest_deselected(items):
+    config = items[0].config if items else None
+    if config is not None:
+        config.stash[DESELECTED] = config.stash.get(DESELECTED, 0) + len(items)
 
 
 def pytest_configure(config):

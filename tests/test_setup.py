@@ -23,6 +23,8 @@ from pathlib import Path
 
 import pytest
 
+import conftest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -167,7 +169,7 @@ def _clean_copy(dest):
 
 
 @pytest.mark.skipif(sys.version_info < (3, 11), reason="python -P (no working directory on sys.path) needs 3.11")
-def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects_every_test(tmp_path):
+def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects_every_test(tmp_path, request):
     """The README's install command in a new venv that also sees the packages of the environment
     running this test (so the dependencies are reused, and it is quick; the test above checks that
     [test] names them all),
@@ -206,10 +208,22 @@ def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects
     found = subprocess.run([str(py), "-P", "-c", "import symkin; print(symkin.__file__)"], cwd=tmp_path, env=env,
                            capture_output=True, text=True).stdout.strip()
     assert found.startswith(str(copy)), found           # the copy's symkin, not this checkout's
-    # the same collection of this checkout, by the interpreter running the tests: the same count
+    assert int(m.group(1)) == _whole_collection(request, env)
+
+
+def _whole_collection(request, env):
+    """How many tests this checkout has: this run's own collection when it collected them all (the
+    default paths, nothing deselected), else a collection of this checkout by the interpreter running
+    the tests."""
+    config = request.config
+    whole = ([str(Path(a)) for a in config.args] in ([], [str(ROOT / "tests")], ["tests"])
+             and not config.option.keyword and not config.option.markexpr
+             and config.stash.get(conftest.DESELECTED, 0) == 0)
+    if whole:
+        return len(request.session.items)
     here = subprocess.run([sys.executable, "-P", "-m", "pytest", "--collect-only", "-q", "-n", "0", "-p",
                            "no:cacheprovider"],
                           cwd=ROOT, env=env, capture_output=True, text=True)
     n = re.search(r"^(\d+) tests? collected", here.stdout, re.M)
     assert here.returncode == 0 and n, here.stdout[-2000:] + here.stderr[-2000:]
-    assert int(m.group(1)) == int(n.group(1))
+    return int(n.group(1))
