@@ -21,7 +21,7 @@ import numpy as np
 from .errors import InputError
 from .floating import unit_errors
 from .model import JointType
-from .suggest import length_hint
+from .suggest import chains, coordinate_tips, suggest_tool
 
 
 def revolute_mask(robot) -> list[bool]:
@@ -99,3 +99,24 @@ def configuration(robot, q, name="q"):
         raise InputError(f"--{name}: the quaternion of joint {joint!r} has norm {norm:.9g}, not 1 "
                          f"(a rotation needs a unit quaternion [qx, qy, qz, qw])")
     return v
+
+
+def length_hint(robot, given: int) -> str:
+    """For a configuration of the wrong length on a robot of several tips: which joints the model
+    has because of which tip, and the ``--tip`` that leaves them out (``""`` when it does not help)."""
+    if len(robot.tips) < 2:
+        return ""
+    tool, reason = suggest_tool(robot)
+    if tool is None:
+        shown = ", ".join(robot.tips[:6]) + (f", ... ({len(robot.tips)} tips)" if len(robot.tips) > 6 else "")
+        return f" (the model is the union of the chains to its tips {shown}; --tip LINK keeps one; symkin info lists them)"
+    main = set(chains(robot).get(tool, []))
+    on = coordinate_tips(robot)
+    side = [j.name for j in robot.coordinates if not j.multi_dof and j.name not in main]
+    if not side:
+        return ""
+    shown = ", ".join(f"{n} (on the chain to the tip {on[n][0]})" if on.get(n) else n for n in side[:4])
+    more = f" and {len(side) - 4} more" if len(side) > 4 else ""
+    return (f"; the model holds the chain to every tip (by default every leaf), so {shown}{more} {'is a coordinate' if len(side) == 1 else 'are coordinates'}"
+            f": --tip {tool} models the chain to {tool} alone ({reason}; {len(robot.coordinates) - len(side)} "
+            f"coordinates)")

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..suggest import coordinate_tips, explain, suggest_tool
+from ..suggest import chains, coordinate_tips, suggest_tool
 
 
 def _num(x, values=None):
@@ -155,3 +155,46 @@ def text(info: dict) -> str:
     for w in info["warnings"]:
         lines.append(f"warning: {w}")
     return "\n".join(lines)
+
+
+def explain(robot, default_tips: bool | None = None) -> list[str]:
+    """Lines that say which frames are the tips and why, why each coordinate is one (when there are
+    several tips), and how to choose another tool frame."""
+    tips = list(robot.tips)
+    lines = []
+    if default_tips is None:
+        how = ""
+    elif default_tips:
+        how = " (by default every leaf of the tree is a tip, so the model is the whole tree)"
+    else:
+        how = " (chosen with --tip)"
+    if robot.convention.value not in ("urdf", "mjcf"):
+        how = " (the spec's tool frame)" if tips == ["tool"] else how
+    lines.append(f"tips: {', '.join(tips)}{how}")
+    if len(tips) > 1:
+        on = coordinate_tips(robot)
+        tool, _ = suggest_tool(robot)
+        main = set(chains(robot).get(tool, []))
+        if tool is not None:
+            side = [j for j in robot.coordinates if not j.multi_dof and j.name not in main and on.get(j.name)]
+            for j in side[:12]:
+                lines.append(f"  {j.name} is a coordinate because it is on the chain to the tip {on[j.name][0]}")
+            if len(side) > 12:
+                lines.append(f"  ... and {len(side) - 12} more joints off the chain to {tool}")
+        else:
+            coords = {j.name for j in robot.coordinates}
+            per_tip = chains(robot)
+            for t in tips[:12]:
+                names = [n for n in per_tip.get(t, []) if n in coords]
+                lines.append(f"  chain to {t}: {', '.join(names) or 'no coordinates'}")
+            if len(tips) > 12:
+                lines.append(f"  ... and {len(tips) - 12} more tips")
+    tool, reason = suggest_tool(robot)
+    if len(tips) > 1:
+        if tool is not None:
+            lines.append(f"tool frame: probably {tool} ({reason}); --tip {tool} models the chain to it alone "
+                         f"(the joints off it locked at 0, clipped into the limits), or keep the whole tree and "
+                         f"name it per quantity with --link {tool} (link= in Python)")
+        else:
+            lines.append("tool frame: name one with --tip LINK (the chain to it alone) or --link LINK per quantity")
+    return lines
