@@ -29,6 +29,7 @@ import sympy as sp
 
 SIMPLE_RATIOS = tuple(sorted({Fraction(p, q) * s for p in (1, 2, 3, 4) for q in (1, 2, 3, 4)
                               for s in (1, -1)}, key=lambda r: (abs(r.numerator) + r.denominator, r < 0)))
+_SIMPLE_FLOATS = tuple(float(r) for r in SIMPLE_RATIOS)
 REL = 1e-12
 #: a combination is 0 when its value is below this fraction of the sum of its terms' sizes
 ZERO_REL = 1e-10
@@ -51,14 +52,20 @@ def _coefficients(expr, expanded=False) -> dict:
     return {k: v for k, v in out.items() if v != 0}
 
 
-def _ratio(a: dict, b: dict):
-    """``r`` with ``a = r b`` term by term (to ``REL``) for a simple ``r``, else None."""
+def _ratio(a: dict, b: dict, first=None, b_floats=None):
+    """``r`` with ``a = r b`` term by term (to ``REL``) for a simple ``r``, else None.
+
+    ``first``: the first of their (equal) keys in SymPy's default order, and ``b_floats``: ``b``'s
+    values as floats, when the caller knows them already (the same answer, without recomputing)."""
     if a.keys() != b.keys():
         return None
-    first = min(a, key=sp.default_sort_key)
-    r = float(a[first]) / float(b[first])
-    for simple in SIMPLE_RATIOS:
-        if abs(r - float(simple)) <= REL * abs(r):
+    if first is None:
+        first = min(a, key=sp.default_sort_key)
+    if b_floats is None:
+        b_floats = {k: float(v) for k, v in b.items()}
+    r = float(a[first]) / b_floats[first]
+    for simple, f in zip(SIMPLE_RATIOS, _SIMPLE_FLOATS):
+        if abs(r - f) <= REL * abs(r):
             break
     else:
         return None
@@ -68,8 +75,10 @@ def _ratio(a: dict, b: dict):
         if exact:
             if sp.Rational(simple.numerator, simple.denominator) * y != x:
                 return None
-        elif abs(float(x) - float(simple) * float(y)) > REL * max(abs(float(x)), 1e-300):
-            return None
+        else:
+            fx = float(x)
+            if abs(fx - f * b_floats[k]) > REL * max(abs(fx), 1e-300):
+                return None
     return sp.Rational(simple.numerator, simple.denominator)
 
 
@@ -101,7 +110,8 @@ class NamedConstants:
                 break
         self.prefix = prefix
         self.entries: list[Constant] = []
-        self._by_shape: dict = {}
+        self._by_shape: dict = {}         # frozenset of monomials -> [(constant, coefficients, as floats)]
+        self._firsts: dict = {}
         self._count = 0
 
     # -- the hook -----------------------------------------------------------------
@@ -109,8 +119,15 @@ class NamedConstants:
         """Register a constant (e.g. a base parameter) that :meth:`express` may use."""
         c = Constant(symbol, definition, self._value(definition) if value is None else value)
         self.entries.append(c)
-        self._by_shape.setdefault(frozenset(_coefficients(definition)), []).append((c, _coefficients(definition)))
+        shape = _coefficients(definition)
+        self._by_shape.setdefault(frozenset(shape), []).append((c, shape, {k: float(v) for k, v in shape.items()}))
         return c
+
+    def _first_key(self, shape):
+        """The first monomial of ``shape`` in SymPy's default order (what :func:`_ratio` divides by)."""
+        if shape not in self._firsts:
+            self._firsts[shape] = min(shape, key=sp.default_sort_key)
+        return self._firsts[shape]
 
     def express(self, coefficient):
         """``coefficient`` (an expanded sum of parameter monomials) as printed: 0 when it vanishes
@@ -128,8 +145,11 @@ class NamedConstants:
         coeffs = _coefficients(coefficient, expanded=True)
         if len(coeffs) < 2 and not floats:
             return coefficient
-        for c, known in self._by_shape.get(frozenset(coeffs), []):
-            r = _ratio(coeffs, known)
+        shape = frozenset(coeffs)
+        candidates = self._by_shape.get(shape, [])
+        first = self._first_key(shape) if candidates else None
+        for c, known, known_floats in candidates:
+            r = _ratio(coeffs, known, first, known_floats)
             if r is not None:
                 c.used = True
                 return r * c.symbol
@@ -145,7 +165,7 @@ class NamedConstants:
             return False
         sizes = []
         for t in sp.Add.make_args(sp.expand(coefficient)):
-            v = t.xreplace({s: sp.Float(x) for s, x in self.values.items()})
+            v = t.xreplace(self._float_values())
             if not v.is_number:
                 return False
             sizes.append(float(v))
@@ -161,8 +181,15 @@ class NamedConstants:
         return sp.Add(*[self.express(coeff) * mono for mono, coeff in items])
 
     def _value(self, definition):
-        v = sp.sympify(definition).xreplace({s: sp.Float(x) for s, x in self.values.items()})
+        v = sp.sympify(definition).xreplace(self._float_values())
         return float(v) if v.is_number else None
+
+    def _float_values(self) -> dict:
+        """``{parameter: Float(value)}`` of :attr:`values`, made once (and again if ``values`` changes)."""
+        key = tuple(self.values.items())
+        if getattr(self, "_floats_of", None) != key:
+            self._floats_of, self._floats = key, {s: sp.Float(x) for s, x in self.values.items()}
+        return self._floats
 
     def used(self):
         return [c for c in self.entries if c.used]

@@ -43,6 +43,28 @@ ALL = ("fk", "jacobian", "dynamics")
 EXPORT_HINT = "symkin export {name} --out DIR"
 
 
+def _too_many_operations(M, line_pt) -> bool:
+    """Whether the widest element of each column, in operations, at 3 pt each, sums to more than
+    ``line_pt``: a quick bound for :meth:`Derivation.fits` (every operation prints at least one
+    character, about 3 pt).
+
+    It stops at the first element that takes the sum over the budget, and a sum of ``k`` terms counts
+    as its ``k - 1`` additions before ``count_ops`` walks the whole expression (``count_ops`` is at
+    least that): the answer is that of summing every column's ``count_ops`` maximum."""
+    total = 0
+    for j in range(M.cols):
+        widest = 0
+        for i in range(M.rows):
+            e = M[i, j]
+            if (total + max(widest, len(sp.Add.make_args(e)) - 1)) * 3.0 > line_pt:
+                return True
+            widest = max(widest, sp.count_ops(e))
+            if (total + widest) * 3.0 > line_pt:
+                return True
+        total += widest
+    return False
+
+
 @dataclass
 class Options:
     """How :func:`derive` prints.
@@ -189,8 +211,7 @@ class Derivation:
         return Math(f"{name}_{sub}", "%s_{%s}" % (name, sub))
 
     def fits(self, M, lhs_text="") -> bool:
-        # a quick bound first: every operation prints at least one character (about 3 pt)
-        if sum(max(sp.count_ops(M[i, j]) for i in range(M.rows)) for j in range(M.cols)) * 3.0 > LINE_PT:
+        if _too_many_operations(M, LINE_PT):
             return False
         cells = [[text(M[i, j], self.notation) for j in range(M.cols)] for i in range(M.rows)]
         return matrix_width_pt(cells, lhs_text) <= LINE_PT
