@@ -1,6 +1,8 @@
-"""Functions above ``symkin.codegen.c.LARGE_FUNCTION`` SX instructions are marked ``SYMKIN_LARGE`` in
-``NAME.c`` and ``SK_LARGE`` in the vector kernels (GCC compiles them at -O1, docs/codegen.md), the others
-not; the marked C compiles warning-free. The threshold is lowered so that a small arm has both kinds."""
+"""The C wrappers and large functions. Functions above ``symkin.codegen.c.LARGE_FUNCTION`` SX
+instructions are marked ``SYMKIN_LARGE`` in ``NAME.c`` and ``SK_LARGE`` in the vector kernels (GCC
+compiles them at -O1, docs/codegen.md), the others not, and the marked C compiles warning-free (the
+threshold lowered so that a small arm has both kinds). A symmetric output (``M``) has its non-finite
+check read the upper triangle only."""
 from __future__ import annotations
 
 import re
@@ -32,3 +34,11 @@ def test_large_functions_are_marked_and_compile(monkeypatch, tmp_path):
     proc = subprocess.run([cc, "-O3", "-Wall", "-Wextra", "-Werror", "-c", "planar2r.c"], cwd=tmp_path,
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
+
+
+def test_a_symmetric_output_is_checked_on_its_upper_triangle():
+    robot = symkin.load("planar2r")
+    source = ex.render_files(robot, targets=["c"], functions=["M", "tau"])["planar2r.c"]
+    assert "planar2r_not_finite_upper_(M, 2)" in source and "planar2r_not_finite_(tau, 2)" in source
+    alone = ex.render_files(robot, targets=["c"], functions=["tau"])["planar2r.c"]
+    assert "not_finite_upper_" not in alone       # no unused static helper (-Werror builds)

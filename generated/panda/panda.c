@@ -7931,7 +7931,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "3594012627f8f55e90a04f52f668579088aaaa91cbcc7d8550329237dd55ce2b"; }
+const char *panda_source_hash(void) { return "b996439a6e53f5a7c7a6ac27d2a30a62bea1d9ec875f0572dac272c04855cab8"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }
@@ -7949,6 +7949,16 @@ static int panda_not_finite_(const double *x, long n) {
     acc |= (b & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
   return (int)(acc >> 63);
+}
+
+/* the same for a symmetric n x n matrix (row-major), reading its upper triangle: the lower one holds
+   the same values */
+static int panda_not_finite_upper_(const double *x, long n) {
+  long i;
+  int bad = 0;
+  for (i = 0; i < n; ++i)
+    bad |= panda_not_finite_(x + i * n + i, n - i);
+  return bad;
 }
 
 int panda_fk(const double *q, double *T_world_tool) {
@@ -8008,7 +8018,7 @@ int panda_M(const double *q, double *M) {
   arg[0] = q;
   res[0] = M;
   panda_cs_M(arg, res, iw, w, 0);
-  return (panda_not_finite_(q, 7) || panda_not_finite_(M, 49)) ? PANDA_NOT_FINITE : PANDA_OK;
+  return (panda_not_finite_(q, 7) || panda_not_finite_upper_(M, 7)) ? PANDA_NOT_FINITE : PANDA_OK;
 }
 
 int panda_C(const double *q, const double *qd, double *C) {

@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '3594012627f8f55e90a04f52f668579088aaaa91cbcc7d8550329237dd55ce2b'
+SOURCE_HASH = 'b996439a6e53f5a7c7a6ac27d2a30a62bea1d9ec875f0572dac272c04855cab8'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -1169,7 +1169,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "777abd4a2de0c6dfa7b4e0163c2fc46aa8303323e0d731010fb72e6f107ad45d"; }
+const char *planar2r_source_hash(void) { return "750697d1a69b0679d783792c1c43aa4977e8d503cda9cf9061d43f630b90fccd"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }
@@ -1187,6 +1187,16 @@ static int planar2r_not_finite_(const double *x, long n) {
     acc |= (b & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
   return (int)(acc >> 63);
+}
+
+/* the same for a symmetric n x n matrix (row-major), reading its upper triangle: the lower one holds
+   the same values */
+static int planar2r_not_finite_upper_(const double *x, long n) {
+  long i;
+  int bad = 0;
+  for (i = 0; i < n; ++i)
+    bad |= planar2r_not_finite_(x + i * n + i, n - i);
+  return bad;
 }
 
 int planar2r_fk(const double *q, double *T_world_tool) {
@@ -1246,7 +1256,7 @@ int planar2r_M(const double *q, double *M) {
   arg[0] = q;
   res[0] = M;
   planar2r_cs_M(arg, res, iw, w, 0);
-  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_(M, 4)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
+  return (planar2r_not_finite_(q, 2) || planar2r_not_finite_upper_(M, 2)) ? PLANAR2R_NOT_FINITE : PLANAR2R_OK;
 }
 
 int planar2r_C(const double *q, const double *qd, double *C) {

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '777abd4a2de0c6dfa7b4e0163c2fc46aa8303323e0d731010fb72e6f107ad45d'
+SOURCE_HASH = '750697d1a69b0679d783792c1c43aa4977e8d503cda9cf9061d43f630b90fccd'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

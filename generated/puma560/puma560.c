@@ -5225,7 +5225,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "6401a4884ddb790b"; }
-const char *puma560_source_hash(void) { return "780d495d1657057354a214d9879624abf3f138bc248e0da353cbe7144c2dfede"; }
+const char *puma560_source_hash(void) { return "685940ad333ab754981d8b3750a59eacecdc56edf290ca45288a20df02df3e7e"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }
@@ -5243,6 +5243,16 @@ static int puma560_not_finite_(const double *x, long n) {
     acc |= (b & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
   return (int)(acc >> 63);
+}
+
+/* the same for a symmetric n x n matrix (row-major), reading its upper triangle: the lower one holds
+   the same values */
+static int puma560_not_finite_upper_(const double *x, long n) {
+  long i;
+  int bad = 0;
+  for (i = 0; i < n; ++i)
+    bad |= puma560_not_finite_(x + i * n + i, n - i);
+  return bad;
 }
 
 int puma560_fk(const double *q, double *T_world_tool) {
@@ -5302,7 +5312,7 @@ int puma560_M(const double *q, double *M) {
   arg[0] = q;
   res[0] = M;
   puma560_cs_M(arg, res, iw, w, 0);
-  return (puma560_not_finite_(q, 6) || puma560_not_finite_(M, 36)) ? PUMA560_NOT_FINITE : PUMA560_OK;
+  return (puma560_not_finite_(q, 6) || puma560_not_finite_upper_(M, 6)) ? PUMA560_NOT_FINITE : PUMA560_OK;
 }
 
 int puma560_C(const double *q, const double *qd, double *C) {

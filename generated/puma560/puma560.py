@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = '6401a4884ddb790b'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '780d495d1657057354a214d9879624abf3f138bc248e0da353cbe7144c2dfede'
+SOURCE_HASH = '685940ad333ab754981d8b3750a59eacecdc56edf290ca45288a20df02df3e7e'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -4847,7 +4847,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "093445e1b238847fb707eabf58d95b240dc17cad9177f87dfa252499440142ce"; }
+const char *ur5_source_hash(void) { return "2437acdc9a724fc580a2fc4498d5c10a6573ef84ade572e3bb2d497f476a412a"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }
@@ -4865,6 +4865,16 @@ static int ur5_not_finite_(const double *x, long n) {
     acc |= (b & 0x7FF0000000000000ULL) + 0x0010000000000000ULL;
   }
   return (int)(acc >> 63);
+}
+
+/* the same for a symmetric n x n matrix (row-major), reading its upper triangle: the lower one holds
+   the same values */
+static int ur5_not_finite_upper_(const double *x, long n) {
+  long i;
+  int bad = 0;
+  for (i = 0; i < n; ++i)
+    bad |= ur5_not_finite_(x + i * n + i, n - i);
+  return bad;
 }
 
 int ur5_fk(const double *q, double *T_world_tool) {
@@ -4924,7 +4934,7 @@ int ur5_M(const double *q, double *M) {
   arg[0] = q;
   res[0] = M;
   ur5_cs_M(arg, res, iw, w, 0);
-  return (ur5_not_finite_(q, 6) || ur5_not_finite_(M, 36)) ? UR5_NOT_FINITE : UR5_OK;
+  return (ur5_not_finite_(q, 6) || ur5_not_finite_upper_(M, 6)) ? UR5_NOT_FINITE : UR5_OK;
 }
 
 int ur5_C(const double *q, const double *qd, double *C) {

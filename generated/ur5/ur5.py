@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '093445e1b238847fb707eabf58d95b240dc17cad9177f87dfa252499440142ce'
+SOURCE_HASH = '2437acdc9a724fc580a2fc4498d5c10a6573ef84ade572e3bb2d497f476a412a'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

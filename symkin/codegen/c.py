@@ -53,6 +53,19 @@ PRECISIONS = {
 }
 
 
+def symmetric_outputs(f: ca.Function) -> list[bool]:
+    """Per output: a square matrix whose entries ``(i, j)`` and ``(j, i)`` are one SX node (``M``,
+    ``M^-1``): the non-finite check of the C wrapper then reads its upper triangle only."""
+    ys = f(*f.sx_in())
+    ys = ys if isinstance(ys, (list, tuple)) else [ys]
+    out = []
+    for y in ys:
+        n = y.shape[0]
+        out.append(n > 1 and y.shape == (n, n) and all(ca.is_equal(y[i, j], y[j, i], 0)
+                                                       for i in range(n) for j in range(i + 1, n)))
+    return out
+
+
 #: functions of more SX instructions than this are marked ``SYMKIN_LARGE`` in the C: GCC compiles them at
 #: -O1 (docs/codegen.md: the -O3 passes on straight-line code of this size take minutes of CPU and gain a
 #: few per cent); ``-DSYMKIN_LARGE_O3`` keeps the command line's level
@@ -70,7 +83,8 @@ def casadi_body(exported, name: str, real: str = "double") -> tuple[str, list[di
         cg.add(f)
         sizes.append({"sz_arg": max(int(f.sz_arg()), 1), "sz_res": max(int(f.sz_res()), 1),
                       "sz_iw": max(int(f.sz_iw()), 1), "sz_w": max(int(f.sz_w()), 1),
-                      "ops": int(f.n_instructions()), "operations": count_operations(f).text()})
+                      "ops": int(f.n_instructions()), "operations": count_operations(f).text(),
+                      "symmetric": symmetric_outputs(f)})
     text = internal(cg.dump())
     for e, size in zip(exported, sizes):
         if size["ops"] > LARGE_FUNCTION:
@@ -99,9 +113,11 @@ def context_functions(exported, name, sizes):
         inputs = [dict(name=a, size=size, batched=(a != "p")) for a, size in zip(e.in_names, e.in_sizes)]
         # every output (offset: where it starts in one buffer holding them all, for the bench program)
         outputs, offset = [], 0
-        for o in e.outputs:
+        s = dict(s)
+        symmetric = s.pop("symmetric")
+        for o, sym in zip(e.outputs, symmetric):
             outputs.append(dict(name=o.name, shape=list(o.shape), rows=o.rows, cols=o.cols, size=o.size,
-                                vector=o.vector, offset=offset))
+                                vector=o.vector, offset=offset, symmetric=sym))
             offset += o.size
         out.append(dict(key=e.key, c_name=f"{name}_{e.key}", cs_name=f"{name}_cs_{e.key}",
                         in_names=list(e.in_names), inputs=inputs, out_name=e.out_name, out_shape=list(e.out_shape),
