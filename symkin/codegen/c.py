@@ -69,7 +69,7 @@ def symmetric_outputs(f: ca.Function) -> list[bool]:
 #: functions of more SX instructions than this are marked ``SYMKIN_LARGE`` in the C: GCC compiles them at
 #: -O1 (docs/codegen.md: the -O3 passes on straight-line code of this size take minutes of CPU and gain a
 #: few per cent); ``-DSYMKIN_LARGE_O3`` keeps the command line's level
-LARGE_FUNCTION = 50_000
+LARGE_FUNCTION = 30_000
 
 
 def casadi_body(exported, name: str, real: str = "double") -> tuple[str, list[dict]]:
