@@ -17,7 +17,7 @@
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
-/* SYMKIN_LARGE marks the functions of more than 50,000 instructions: GCC compiles them at -O1
+/* SYMKIN_LARGE marks the functions of more than 30,000 instructions: GCC compiles them at -O1
    (its -O3 passes take minutes on straight-line code of that size and gain a few per cent);
    -DSYMKIN_LARGE_O3 keeps the command line's level */
 #if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
@@ -7931,7 +7931,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "b996439a6e53f5a7c7a6ac27d2a30a62bea1d9ec875f0572dac272c04855cab8"; }
+const char *panda_source_hash(void) { return "632b134d74493bdfe428e77ac005536e0d87085125dc980b03f555109931a0ee"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

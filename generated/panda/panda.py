@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'b996439a6e53f5a7c7a6ac27d2a30a62bea1d9ec875f0572dac272c04855cab8'
+SOURCE_HASH = '632b134d74493bdfe428e77ac005536e0d87085125dc980b03f555109931a0ee'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

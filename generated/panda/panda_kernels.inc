@@ -49,7 +49,7 @@ typedef long long skm __attribute__((vector_size(SK_W * 8)));
 typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
-/* the kernels of more than 50,000 instructions at -O1 with GCC, as SYMKIN_LARGE in panda.c */
+/* the kernels of more than 30,000 instructions at -O1 with GCC, as SYMKIN_LARGE in panda.c */
 #ifndef SK_LARGE
 #if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
 #define SK_LARGE __attribute__((optimize("O1")))

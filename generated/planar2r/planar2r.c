@@ -17,7 +17,7 @@
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
-/* SYMKIN_LARGE marks the functions of more than 50,000 instructions: GCC compiles them at -O1
+/* SYMKIN_LARGE marks the functions of more than 30,000 instructions: GCC compiles them at -O1
    (its -O3 passes take minutes on straight-line code of that size and gain a few per cent);
    -DSYMKIN_LARGE_O3 keeps the command line's level */
 #if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
@@ -1169,7 +1169,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "750697d1a69b0679d783792c1c43aa4977e8d503cda9cf9061d43f630b90fccd"; }
+const char *planar2r_source_hash(void) { return "93fddf0575772510f127d959294c8230a0b0b0586e0737dd3c2fcf423a8834aa"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '750697d1a69b0679d783792c1c43aa4977e8d503cda9cf9061d43f630b90fccd'
+SOURCE_HASH = '93fddf0575772510f127d959294c8230a0b0b0586e0737dd3c2fcf423a8834aa'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -17,7 +17,7 @@
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
-/* SYMKIN_LARGE marks the functions of more than 50,000 instructions: GCC compiles them at -O1
+/* SYMKIN_LARGE marks the functions of more than 30,000 instructions: GCC compiles them at -O1
    (its -O3 passes take minutes on straight-line code of that size and gain a few per cent);
    -DSYMKIN_LARGE_O3 keeps the command line's level */
 #if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
@@ -5225,7 +5225,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "6401a4884ddb790b"; }
-const char *puma560_source_hash(void) { return "685940ad333ab754981d8b3750a59eacecdc56edf290ca45288a20df02df3e7e"; }
+const char *puma560_source_hash(void) { return "362bb87c8c47b853ad538009b82b9a1bd2ccc09732a47474239b1689281b745e"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

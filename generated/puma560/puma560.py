@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = '6401a4884ddb790b'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '685940ad333ab754981d8b3750a59eacecdc56edf290ca45288a20df02df3e7e'
+SOURCE_HASH = '362bb87c8c47b853ad538009b82b9a1bd2ccc09732a47474239b1689281b745e'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

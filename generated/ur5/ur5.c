@@ -17,7 +17,7 @@
 #pragma GCC diagnostic ignored "-Wmissing-prototypes"
 #pragma GCC diagnostic ignored "-Wmissing-declarations"
 #endif
-/* SYMKIN_LARGE marks the functions of more than 50,000 instructions: GCC compiles them at -O1
+/* SYMKIN_LARGE marks the functions of more than 30,000 instructions: GCC compiles them at -O1
    (its -O3 passes take minutes on straight-line code of that size and gain a few per cent);
    -DSYMKIN_LARGE_O3 keeps the command line's level */
 #if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
@@ -4847,7 +4847,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "2437acdc9a724fc580a2fc4498d5c10a6573ef84ade572e3bb2d497f476a412a"; }
+const char *ur5_source_hash(void) { return "a4e243eb4c15e2f0192a1579e64fc08d0a0e44f83d177906eb8f066f82204d95"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }

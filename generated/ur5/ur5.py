@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '2437acdc9a724fc580a2fc4498d5c10a6573ef84ade572e3bb2d497f476a412a'
+SOURCE_HASH = 'a4e243eb4c15e2f0192a1579e64fc08d0a0e44f83d177906eb8f066f82204d95'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
