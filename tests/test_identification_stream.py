@@ -93,12 +93,14 @@ def columns(t, **blocks):
 # ----------------------------------------------------------------------------
 
 
-def split_rates(arr, cuts, sos, L):
+def split_rates(arr, cuts, sos, L, seed=0):
+    """The rates of windows cut at ``cuts``, the rows handed over in chunks cut elsewhere."""
+    other = np.sort(np.random.default_rng(seed).choice(np.arange(1, len(arr)), size=5, replace=False))
     chunks, start = [], 0
-    for p in np.split(arr, cuts):
+    for p in np.split(arr, other):
         chunks.append((start, p))
         start += len(p)
-    got = [stream.rates(*w, sos, 2) for w in stream.windows(iter(chunks), L)]
+    got = [stream.rates(*w, sos, 2) for w in stream.windows(iter(chunks), L, len(arr), [0, *cuts, len(arr)])]
     return [np.vstack([g[k] for g in got]) for k in (1, 2, 3)]
 
 
@@ -115,7 +117,7 @@ def test_rates_over_random_chunk_boundaries_equal_the_whole_file():
     scale = np.abs(q).max()
     for trial in range(3):
         cuts = np.sort(rng.choice(np.arange(1, len(t)), size=6, replace=False))
-        qf, qd, qdd = split_rates(arr, cuts, sos, L)
+        qf, qd, qdd = split_rates(arr, cuts, sos, L, trial)
         assert qd.shape == whole.qd.shape
         assert np.abs(qf - whole.q).max() <= 1e-12 * scale
         # one ulp of the filtered positions is divided by h (h^2) in the differences: the same
@@ -164,10 +166,18 @@ def test_streamed_rates_equal_in_memory(tmp_path):
     assert np.abs(got.theta - mem.theta).max() <= 1e-10 * np.abs(mem.theta).max()
 
 
-def test_dask_local_cluster_gives_the_same_result(tmp_path, monkeypatch):
-    """One LocalCluster of 2 worker processes for identify and eval (the cluster's start is the cost);
-    the last file's row groups of 50 rows are split into tasks of 100 rows."""
+@pytest.fixture(scope="module")
+def dask_client():
+    """One LocalCluster of 2 worker processes for the module's Dask tests (its start is the cost)."""
     distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as lc, \
+            distributed.Client(lc) as client:
+        yield client
+
+
+def test_dask_local_cluster_gives_the_same_result(tmp_path, monkeypatch, dask_client):
+    """identify and eval on the cluster; the last file's row groups of 50 rows are split into tasks of
+    100 rows."""
     pieces = []
     for k in range(3):
         t, q, qd, qdd = excitation("planar2r", 50.0, 4.0, seed=k + 1)
@@ -178,22 +188,90 @@ def test_dask_local_cluster_gives_the_same_result(tmp_path, monkeypatch):
     monkeypatch.setattr(stream, "TASK_ROWS", 100)
     from symkin.batch import logs
     work = stream.tasks(logs.expand(files), logs.check_same(logs.expand(files), 2))
-    assert [(Path(f).name, g, o) for f, g, o in work] == [("run0.parquet", None, 0), ("run1.parquet", None, 200),
-                                                          ("run2.parquet", (0, 2), 400), ("run2.parquet", (2, 4), 500)]
+    assert [(Path(w.path).name, w.part and (w.part.start, w.part.stop), w.offset) for w in work] == [
+        ("run0.parquet", None, 0), ("run1.parquet", None, 200), ("run2.parquet", (0, 100), 400),
+        ("run2.parquet", (100, 200), 500)]
     local, _ = stream.identify_log(robot("planar2r"), files, "wls")
     whole = est.identify(robot("planar2r"), dt.Samples(*(np.concatenate(x) for x in zip(*pieces))), "wls")
     assert np.array_equal(local.theta, whole.theta)           # the same blocks and sums as in memory
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as lc, \
-            distributed.Client(lc) as client:
-        dask, _ = stream.identify_log(robot("planar2r"), files, "wls", dask=client)
-        assert np.array_equal(local.theta, dask.theta) and np.array_equal(local.std, dask.std)
-        (tmp_path / "out").mkdir()
-        out_local, out_dask = tmp_path / "out" / "tau_local.parquet", tmp_path / "out" / "tau_dask.parquet"
-        assert batch.evaluate(robot("planar2r"), "tau", files, out=str(out_local)) == 600
-        assert batch.evaluate(robot("planar2r"), "tau", files, out=str(out_dask), dask=client) == 600
+    client = dask_client
+    dask, _ = stream.identify_log(robot("planar2r"), files, "wls", dask=client)
+    assert np.array_equal(local.theta, dask.theta) and np.array_equal(local.std, dask.std)
+    (tmp_path / "out").mkdir()
+    out_local, out_dask = tmp_path / "out" / "tau_local.parquet", tmp_path / "out" / "tau_dask.parquet"
+    assert batch.evaluate(robot("planar2r"), "tau", files, out=str(out_local)) == 600
+    assert batch.evaluate(robot("planar2r"), "tau", files, out=str(out_dask), dask=client) == 600
     a, b = pq.read_table(out_local), pq.read_table(out_dask)
     assert a.column_names == b.column_names == ["t", "tau_1", "tau_2"]
     assert all(np.array_equal(a.column(c).to_numpy(), b.column(c).to_numpy()) for c in a.column_names)
+
+
+def test_csv_and_npz_files_split_into_tasks(tmp_path, monkeypatch, dask_client):
+    """A CSV cut at line starts and NPZ files (stored: memory-mapped; deflated; Fortran order) cut at
+    rows give, as tasks of 150 samples here and on the cluster, the in-memory sums bit for bit; without
+    rate columns, filter windows cut between tasks (each reading its windows' overlap) give the uncut
+    file's estimate bit for bit."""
+    from symkin.batch import logs
+    r = robot("planar2r")
+    pieces, rng = [], np.random.default_rng(2)
+    for k, (suffix, save) in enumerate(((".csv", None), (".npz", np.savez), (".npz", np.savez_compressed))):
+        t, q, qd, qdd = excitation("planar2r", 50.0, 8.0, seed=k + 1)                 # 400 rows each
+        tau = torques("planar2r", q, qd, qdd, k)
+        pieces.append((t, q, qd, qdd, tau))
+        path = tmp_path / "rates" / f"run{k}{suffix}"
+        path.parent.mkdir(exist_ok=True)
+        if save is None:
+            write(path, columns(t, q=q, qd=qd, qdd=qdd, tau=tau))
+        else:                                                     # 2-D arrays, one in Fortran order
+            save(path, t=t, q=np.asfortranarray(q), qd=qd, qdd=qdd, tau=tau)
+    files = sorted(str(p) for p in (tmp_path / "rates").iterdir())
+    lay = logs.check_same(files, 2)
+    monkeypatch.setattr(stream, "TASK_ROWS", 150)
+    work = stream.tasks(files, lay)
+    assert [(Path(w.path).name, w.part.start, w.part.stop, w.offset) for w in work] == [
+        (f"run{k}{s}", a, b, 400 * k + a) for k, s in enumerate((".csv", ".npz", ".npz"))
+        for a, b in ((0, 150), (150, 300), (300, 400))]
+    lines = Path(files[0]).read_bytes().splitlines(keepends=True)          # the byte offsets: line starts
+    assert work[1].part.byte == sum(map(len, lines[:151])) and work[1].part.byte_stop == sum(map(len, lines[:301]))
+    assert work[2].part.byte_stop == len(b"".join(lines))
+    whole = est.identify(r, dt.Samples(*(np.concatenate(x) for x in zip(*pieces))), "wls")
+    local, _ = stream.identify_log(r, files, "wls", chunk=64)
+    dask, _ = stream.identify_log(r, files, "wls", chunk=64, dask=dask_client)
+    assert np.array_equal(local.theta, whole.theta) and np.array_equal(dask.theta, whole.theta)
+    # positions and torques alone: the filter's windows (chunks of 64 rows) cut between tasks
+    t = np.arange(3000) * 0.02
+    q = np.column_stack([np.sin(0.7 * t) + 0.3 * np.sin(2.1 * t), np.cos(0.5 * t)])
+    tau = np.column_stack([3.0 * q[:, 0] + np.cos(t), 2.0 * q[:, 1]]) + rng.normal(size=q.shape) * 0.01
+    (tmp_path / "pos").mkdir()
+    write(tmp_path / "pos" / "a.csv", columns(t, q=q, tau=tau))
+    np.savez_compressed(tmp_path / "pos" / "b.npz", t=t, q=q, tau=tau)
+    files = sorted(str(p) for p in (tmp_path / "pos").iterdir())
+    monkeypatch.setattr(stream, "TASK_ROWS", 10 ** 9)
+    uncut, _ = stream.identify_log(r, files, "ls", chunk=64)
+    monkeypatch.setattr(stream, "TASK_ROWS", 700)
+    work = stream.tasks(files, logs.check_same(files, 2), 64)
+    assert len(work) == 8 and all(w.part.start > 0 for w in work[1:4])
+    cut, _ = stream.identify_log(r, files, "ls", chunk=64)
+    assert np.array_equal(cut.theta, uncut.theta)       # (on the cluster the same tasks: not rerun, the
+    #                                                     workers' import of scipy.signal alone takes seconds)
+    assert cut.samples == 2 * (3000 - 2 * dt.EDGE)
+
+
+def test_npz_rows_equal_numpy_load(tmp_path):
+    """Rows read from NPZ members (stored and deflated, C and Fortran order) equal numpy.load's."""
+    from symkin.batch.npz import NpzLog
+    rng = np.random.default_rng(8)
+    arrays = {"t": rng.normal(size=500), "q": np.asfortranarray(rng.normal(size=(500, 3))),
+              "tau": rng.normal(size=(500, 3)).astype(np.float32), "k": np.arange(500)}
+    names = ["t", "q_1", "q_3", "tau_2", "k", "q_2"]
+    for save in (np.savez, np.savez_compressed):
+        path = tmp_path / f"{save.__name__}.npz"
+        save(path, **arrays)
+        want = np.column_stack([arrays[c[:-2]][:, int(c[-1]) - 1] if "_" in c else arrays[c] for c in names])
+        with NpzLog(path) as z:
+            assert z.rows(names) == 500 and set(z.names()) >= set(names)
+            for a, b in ((0, 500), (3, 77), (77, 300), (10, 20), (499, 500)):   # forward and back
+                assert np.array_equal(z.block(names, a, b), want[a:b].astype(float))
 
 
 def random_states(name, N, seed=0):

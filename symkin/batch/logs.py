@@ -9,11 +9,13 @@ columns. Formats, by suffix:
   else Python's ``csv`` module);
 * ``.parquet``/``.pq``: through ``pyarrow.parquet`` in record batches of the chunk size;
 * ``.npz``: NumPy arrays named like the columns (``t``, ``q_1``, ...) or 2-D ``q``, ``tau``, ``qd``,
-  ``qdd`` (``N x n``) and ``t``; an NPZ file is read whole (zip members cannot be read in part), so
-  split a large NPZ log into files.
+  ``qdd`` (``N x n``) and ``t``, read by rows (:mod:`.npz`: memory-mapped when stored uncompressed,
+  decompressed as a stream when deflated).
 
 :func:`blocks` yields ``(rows, columns)`` arrays of at most ``chunk`` rows with their first row's
-index; a value that is not a finite number is an :class:`~symkin.errors.InputError` naming the file,
+index, of the whole file or of a :class:`Span` of its rows (what one Dask task reads: a CSV from a byte
+offset at a line start, :class:`CsvIndex`; an NPZ by row range; a Parquet file from the row groups
+that hold the span); a value that is not a finite number is an :class:`~symkin.errors.InputError` naming the file,
 the row (1-based data row; for a CSV also its line) and the column. A CSV's values follow the number
 grammar of every other file symkin reads (urdfdom's: ASCII decimal digits, an optional sign, ``.``
 and exponent, :data:`NUMBER`): ``1_0``, ``0x1F``, ``1:30``, fullwidth or
@@ -22,6 +24,7 @@ Arabic-Indic digits, ``inf``, ``nan`` and an empty cell are refused, not read as
 """
 from __future__ import annotations
 
+import bisect
 import csv
 import glob
 import math
@@ -86,12 +89,9 @@ def header(path) -> list:
                 raise InputError(f"{path}: the file is empty (it needs a header row)")
             return [h.strip() for h in first]
         if low.endswith(".npz"):
-            with np.load(path) as z:
-                names = []
-                for k in z.files:
-                    a = z[k]
-                    names += [k] if a.ndim == 1 else [f"{k}_{i + 1}" for i in range(a.shape[1])]
-                return names
+            from .npz import NpzLog
+            with NpzLog(path) as z:
+                return z.names()
         require_pyarrow(f"{path}: reading Parquet")
         import pyarrow.parquet as pq
         return list(pq.ParquetFile(path).schema_arrow.names)
@@ -103,28 +103,87 @@ def header(path) -> list:
         raise InputError(f"{path}: cannot read: {exc}") from None
 
 
-def rows(path, exact=False) -> int | None:
-    """The number of data rows when cheap to know (Parquet metadata, NPZ), else ``None``; ``exact``:
-    a CSV's too (its lines after the header, counted in blocks of bytes)."""
+def rows(path, exact=False, names=None) -> int | None:
+    """The number of data rows when cheap to know (Parquet metadata, NPZ headers: of the arrays of
+    the columns ``names``, or of ``t``), else ``None``; ``exact``: a CSV's too (its lines after the
+    header, :class:`CsvIndex`)."""
     low = path.lower()
     if low.endswith((".parquet", ".pq")):
         import pyarrow.parquet as pq
         return int(pq.ParquetFile(path).metadata.num_rows)
     if low.endswith(".npz"):
-        with np.load(path) as z:
-            return int(len(z[z.files[0]]))
+        from .npz import NpzLog
+        with NpzLog(path) as z:
+            if names is None:
+                names = ["t"] if "t" in z.column_of else z.names()[:1]
+            return z.rows(names)
     if not exact:
         return None
-    count, last = 0, b"\n"
-    with open(path, "rb") as fh:
-        while True:
-            block = fh.read(1 << 20)
-            if not block:
-                break
-            count += block.count(b"\n")
-            last = block[-1:]
-    count += last != b"\n"                        # a last line without its newline
-    return max(count - 1, 0)                       # the header
+    return csv_index(path).rows
+
+
+class CsvIndex:
+    """Where a CSV's lines start, from one pass over its bytes: the number of newlines before each
+    block of :attr:`BLOCK` bytes. ``rows`` are the lines after the header (a last line without its
+    newline counted); :meth:`byte_of` the offset of a data row's first byte (reading one block)."""
+    BLOCK = 1 << 20
+
+    def __init__(self, path):
+        self.path, self.before, count, size, last = path, [], 0, 0, b"\n"
+        with open(path, "rb") as fh:
+            while True:
+                block = fh.read(self.BLOCK)
+                if not block:
+                    break
+                self.before.append(count)
+                count += block.count(b"\n")
+                size += len(block)
+                last = block[-1:]
+        self.size = size
+        self.rows = max(count + (last != b"\n") - 1, 0)          # less the header
+
+    def byte_of(self, row) -> int:
+        """The offset of data row ``row`` (0-based; ``rows``: the file's end)."""
+        if row >= self.rows:
+            return self.size
+        target = row + 1                          # the newline that ends the line before it (1-based)
+        k = bisect.bisect_left(self.before, target) - 1
+        with open(self.path, "rb") as fh:
+            fh.seek(k * self.BLOCK)
+            block = fh.read(self.BLOCK)
+        at = np.flatnonzero(np.frombuffer(block, np.uint8) == 10)
+        return k * self.BLOCK + int(at[target - self.before[k] - 1]) + 1
+
+
+_INDEX = {}
+
+
+def csv_index(path) -> CsvIndex:
+    """The :class:`CsvIndex` of ``path`` (kept while the file's size and time stay the same)."""
+    st = os.stat(path)
+    key = (os.path.abspath(path), st.st_size, st.st_mtime_ns)
+    if key not in _INDEX:
+        _INDEX.clear() if len(_INDEX) > 4096 else None
+        _INDEX[key] = CsvIndex(path)
+    return _INDEX[key]
+
+
+@dataclass(frozen=True)
+class Span:
+    """Data rows ``start .. stop - 1`` of a file (0-based); of a CSV also the byte offsets of the first
+    row and of the row after the last (line starts, from :class:`CsvIndex`)."""
+    start: int
+    stop: int
+    byte: int | None = None
+    byte_stop: int | None = None
+
+
+def span(path, start, stop) -> Span:
+    """The :class:`Span` of rows ``[start, stop)`` of ``path`` (with its byte offsets for a CSV)."""
+    if path.lower().endswith(".csv"):
+        index = csv_index(path)
+        return Span(start, stop, index.byte_of(start), index.byte_of(stop))
+    return Span(start, stop)
 
 
 @dataclass(frozen=True)
@@ -196,19 +255,17 @@ def row_groups(path) -> list | None:
     return [int(meta.row_group(i).num_rows) for i in range(meta.num_row_groups)]
 
 
-def blocks(path, lay: Layout, chunk=CHUNK, groups=None):
+def blocks(path, lay: Layout, chunk=CHUNK, part: Span | None = None):
     """``(first_row, array)`` chunks of ``path``'s columns ``lay.names`` (``(rows, width)`` floats);
-    ``groups``: ``(first, stop)`` row groups of a Parquet file alone."""
+    ``part``: only that :class:`Span` of its rows (the first row's index is then ``part.start``)."""
     low = path.lower()
-    start = 0
+    start = 0 if part is None else part.start
     if low.endswith(".csv"):
-        gen = _csv_blocks(path, lay, chunk)
+        gen = _csv_blocks(path, lay, chunk, part)
     elif low.endswith(".npz"):
-        gen = _npz_blocks(path, lay, chunk)
+        gen = _npz_blocks(path, lay, chunk, part)
     else:
-        gen = _parquet_blocks(path, lay, chunk, groups)
-        if groups is not None:
-            start = sum(row_groups(path)[:groups[0]])
+        gen = _parquet_blocks(path, lay, chunk, part)
     for arr in gen:
         bad = ~np.isfinite(arr)
         if bad.any():
@@ -237,7 +294,7 @@ def release_memory():
         pass
 
 
-def _csv_blocks(path, lay, chunk):
+def _csv_blocks(path, lay, chunk, part=None):
     cols = header(path)
     idx = [cols.index(c) for c in lay.names]
     try:
@@ -245,56 +302,86 @@ def _csv_blocks(path, lay, chunk):
     except ImportError:
         pc = None
     if pc is not None:
-        yielded = False
+        yielded, row = False, 0
         try:
-            opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width), use_threads=False)
+            opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width), use_threads=False,
+                                  column_names=cols, skip_rows=1 if part is None else 0)
             conv = pc.ConvertOptions(include_columns=list(lay.names),             # as text: the grammar first
                                      column_types={c: "string" for c in lay.names})
-            reader = pc.open_csv(path, read_options=opts, convert_options=conv)
-            pending, row = [], 0
-            for batch in reader:
-                arr = np.column_stack([_arrow_numbers(path, batch.column(c), c, row) for c in lay.names])
-                row += len(arr)
-                pending.append(arr)
-                while sum(len(a) for a in pending) >= chunk:
-                    both = np.vstack(pending)
-                    yielded = True
-                    yield both[:chunk]
-                    pending = [both[chunk:]] if len(both) > chunk else []
-            if pending and sum(len(a) for a in pending):
-                yield np.vstack(pending)
+            import pyarrow as pa
+            with pa.OSFile(path) as fh:                  # native reads (a Python file would be read ahead)
+                if part is not None:
+                    fh.seek(part.byte)
+                reader = pc.open_csv(fh, read_options=opts, convert_options=conv,
+                                     parse_options=pc.ParseOptions(ignore_empty_lines=False))
+                first = 0 if part is None else part.start
+                left = math.inf if part is None else part.stop - part.start
+                pending = []
+                for batch in reader:
+                    if len(batch) > left:                # the span's last rows (the reader reads on)
+                        batch = batch.slice(0, left)
+                    left -= len(batch)
+                    arr = np.column_stack([_arrow_numbers(path, batch.column(c), c, first + row) for c in lay.names])
+                    row += len(arr)
+                    pending.append(arr)
+                    while sum(len(a) for a in pending) >= chunk:
+                        both = np.vstack(pending)
+                        yielded = True
+                        yield both[:chunk]
+                        pending = [both[chunk:]] if len(both) > chunk else []
+                    if not left:
+                        break
+                if pending and sum(len(a) for a in pending):
+                    yield np.vstack(pending)
+            if part is not None and row != part.stop - part.start:
+                raise InputError(f"{path}: rows {part.start + 1}..{part.stop} read as {row} rows (a line break "
+                                 f"inside a quoted cell?); a log's CSV has one line per row")
             return
         except InputError:
             raise
-        except Exception as exc:   # noqa: BLE001 -- what pyarrow cannot read (a spaced header, a short row)
+        except Exception as exc:   # noqa: BLE001 -- what pyarrow cannot read (a short row, an empty line)
             if yielded:            # find the bad value line by line, or give pyarrow's reason
-                for _ in _csv_python(path, lay, chunk, cols, idx):
+                for _ in _csv_python(path, lay, chunk, cols, idx, part):
                     pass
                 raise InputError(f"{path}: cannot read: {exc}") from None
-    yield from _csv_python(path, lay, chunk, cols, idx)
+    yield from _csv_python(path, lay, chunk, cols, idx, part)
 
 
-def _csv_python(path, lay, chunk, cols, idx):
-    with open(path, newline="", encoding="utf-8") as fh:
-        reader = csv.reader(fh)
-        next(reader)
-        buf, line = [], 1
-        for row in reader:
-            line += 1
-            if len(row) < len(cols):
-                raise InputError(f"{path} line {line}: {len(row)} values, the header has {len(cols)} columns")
-            values = []
-            for c, j in zip(lay.names, idx):
-                text = row[j].strip()
-                if not NUMBER.fullmatch(text) or not math.isfinite(float(text)):
-                    raise InputError(_not_a_number(path, line - 1, c, text))
-                values.append(float(text))
-            buf.append(values)
-            if len(buf) == chunk:
-                yield np.array(buf)
-                buf = []
-        if buf:
+def _lines(path, part):
+    """The text lines of ``path`` (all after the header, or those of ``part``)."""
+    with open(path, "rb") as fh:
+        if part is None:
+            fh.readline()
+            stop = None
+        else:
+            fh.seek(part.byte)
+            stop = part.byte_stop
+        while stop is None or fh.tell() < stop:
+            line = fh.readline()
+            if not line:
+                return
+            yield line.decode("utf-8")
+
+
+def _csv_python(path, lay, chunk, cols, idx, part=None):
+    reader = csv.reader(_lines(path, part))
+    buf, line = [], 1 if part is None else part.start + 1
+    for row in reader:
+        line += 1
+        if len(row) < len(cols):
+            raise InputError(f"{path} line {line}: {len(row)} values, the header has {len(cols)} columns")
+        values = []
+        for c, j in zip(lay.names, idx):
+            text = row[j].strip()
+            if not NUMBER.fullmatch(text) or not math.isfinite(float(text)):
+                raise InputError(_not_a_number(path, line - 1, c, text))
+            values.append(float(text))
+        buf.append(values)
+        if len(buf) == chunk:
             yield np.array(buf)
+            buf = []
+    if buf:
+        yield np.array(buf)
 
 
 #: the grammar in RE2 (pyarrow's regular expressions), whitespace around the number allowed
@@ -341,34 +428,38 @@ def _numeric_column(path, name, dtype):
         raise InputError(f"{path}: column {name} holds {dtype}, not numbers (write it as floating point)")
 
 
-def _npz_blocks(path, lay, chunk):
-    with np.load(path) as z:
-        cols = []
-        for name in lay.names:
-            a = z[name] if name in z.files else z[name.rsplit("_", 1)[0]]
-            _numeric_column(path, name, a.dtype)
-            if name in z.files:
-                cols.append(np.asarray(a, float).reshape(-1))
-            else:
-                cols.append(np.asarray(a, float)[:, int(name.rsplit("_", 1)[1]) - 1])
-    data = np.column_stack(cols)
-    for s in range(0, len(data), chunk):
-        yield data[s:s + chunk]
+def _npz_blocks(path, lay, chunk, part=None):
+    from .npz import NpzLog
+    with NpzLog(path) as z:
+        N = z.rows(lay.names)
+        a, b = (0, N) if part is None else (part.start, min(part.stop, N))
+        for s in range(a, b, chunk):
+            yield z.block(lay.names, s, min(s + chunk, b))
 
 
-def _parquet_blocks(path, lay, chunk, groups=None):
+def _parquet_blocks(path, lay, chunk, part=None):
     require_pyarrow(f"{path}: reading Parquet")
     import pyarrow.parquet as pq
     try:
         f = pq.ParquetFile(path, pre_buffer=False, buffer_size=1 << 16)    # read column pages as needed
-        which = None if groups is None else list(range(*groups))
+        which, row, start, stop = None, 0, 0, None
+        if part is not None:                         # the row groups that hold the span
+            sizes = [f.metadata.row_group(g).num_rows for g in range(f.metadata.num_row_groups)]
+            ends = np.cumsum(sizes)
+            which = [g for g in range(len(sizes)) if ends[g] > part.start and ends[g] - sizes[g] < part.stop]
+            row = int(ends[which[0]] - sizes[which[0]]) if which else 0
+            start, stop = part.start, part.stop
         for batch in f.iter_batches(batch_size=chunk, columns=list(lay.names), row_groups=which):
             cols = []
             for c in lay.names:
                 a = batch.column(c).to_numpy(zero_copy_only=False)
                 _numeric_column(path, c, a.dtype)
                 cols.append(a.astype(float, copy=False))
-            yield np.column_stack(cols)
+            arr = np.column_stack(cols)
+            lo, hi = max(start - row, 0), len(arr) if stop is None else min(stop - row, len(arr))
+            row += len(arr)
+            if hi > lo:
+                yield arr[lo:hi] if (lo, hi) != (0, len(arr)) else arr
     except InputError:
         raise
     except Exception as exc:                         # noqa: BLE001 -- pyarrow's errors

@@ -19,7 +19,7 @@ from ..errors import InputError
 _WORKER = {}
 
 
-def _task(spec, B_names, friction, rotor, path, groups, offset, lay, cutoff, chunk):
+def _task(spec, B_names, friction, rotor, task, lay, cutoff, chunk):
     """On a worker: the :class:`~symkin.identification.accumulate.Part` of one file (or row groups)."""
     from .base_parameters import base_parameters
     from .stream import file_part
@@ -32,12 +32,12 @@ def _task(spec, B_names, friction, rotor, path, groups, offset, lay, cutoff, chu
     robot, B = _WORKER[key]
     if list(B.names) != list(B_names):
         raise RuntimeError("the worker's base parameters differ from the client's")
-    return file_part(robot, B, path, lay, offset, cutoff, chunk, groups=groups)
+    return file_part(robot, B, task, lay, cutoff, chunk)
 
 
 def map_files(robot, B, work, lay, cutoff, chunk, address, friction=True, rotor=True):
-    """The :class:`~symkin.identification.accumulate.Part` of each ``(path, groups, offset)`` of ``work``
-    (:func:`~symkin.identification.stream.tasks`), in log order, from Dask tasks."""
+    """The :class:`~symkin.identification.accumulate.Part` of each :class:`~symkin.identification.stream.Task`
+    of ``work`` (:func:`~symkin.identification.stream.tasks`), in log order, from Dask tasks."""
     import copy
     import pickle
     try:
@@ -45,6 +45,6 @@ def map_files(robot, B, work, lay, cutoff, chunk, address, friction=True, rotor=
     except Exception as exc:                      # noqa: BLE001
         raise InputError(f"--dask: {robot.name} cannot be sent to the workers ({exc})") from None
     with connected(address) as c:
-        futures = [c.submit(_task, spec, list(B.names), friction, rotor, f, g, o, lay, cutoff, chunk, pure=False)
-                   for f, g, o in work]
+        futures = [c.submit(_task, spec, list(B.names), friction, rotor, task, lay, cutoff, chunk, pure=False)
+                   for task in work]
         return c.gather(futures)

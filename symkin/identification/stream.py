@@ -3,14 +3,17 @@
 Least squares need only ``W^T W``, ``W^T y`` and ``y^T y`` (``b x b``, ``b``, ``1``), and the weighted
 fit the same per joint: :class:`Normal` holds, per joint ``j``, ``W_j^T W_j``, ``W_j^T y_j``,
 ``y_j^T y_j`` and the sample count, so a log streams (memory: the normal equations, ``n b^2``
-doubles, plus one chunk) and distributes (each Dask task returns the sums of its file). The sums are
+doubles, plus one chunk) and distributes (each Dask task returns the sums of its :class:`Task`: a file,
+or a piece of a large one). The sums are
 those of :mod:`.accumulate` (blocks of states at fixed places of the log, double-double totals)
 evaluated by the compiled kernel of :mod:`.kernel`; the in-memory ``identify`` sums the same blocks,
 so every path hands :func:`~symkin.identification.estimation.solve` the same normal equations.
 
-Rates from positions, chunk by chunk: the zero-phase filter (``sosfiltfilt``) runs over each chunk
-with :func:`overlap` samples of the neighbouring chunks on both sides (the filter's impulse response
-decays below ``1e-16`` within them), so the samples kept equal the whole-file result to round-off;
+Rates from positions, window by window: the zero-phase filter (``sosfiltfilt``) runs over each
+window of :func:`plan` (rows ``k S .. (k + 1) S`` of the file, ``S`` the chunk size) with
+:func:`overlap` rows of the neighbouring windows on both sides (the filter's impulse response
+decays below ``1e-16`` within them), so the samples kept equal the whole-file result to round-off,
+and the windows are the same whatever reads the file (in chunks here, in pieces on Dask workers);
 at a file's own ends the window is the file's end, handled exactly as for the whole file (odd
 extension, ``EDGE`` samples dropped). Central differences need one neighbour, inside the overlap.
 """
@@ -88,26 +91,38 @@ def overlap(sos) -> int:
     return decay + 3 * (2 * len(sos) + 1) + 4
 
 
-def windows(chunks, L):
-    """From ``(first_row, array)`` chunks of one file: ``(window, lo, hi, first, last)`` with every row
-    of the file in exactly one ``window[lo:hi]`` and ``L`` rows (or the file's end) around it."""
-    buf, buf_start, out_start = None, 0, 0
-    for _, arr in chunks:
-        buf = arr if buf is None else np.vstack([buf, arr])
-        end = buf_start + len(buf)
-        stop = end - L
-        if stop - out_start >= L:                    # enough for a window with L rows of look-ahead
-            w0 = max(0, out_start - L)
-            win = buf[w0 - buf_start:]
-            yield win, out_start - w0, stop - w0, w0 == 0, False
-            out_start = stop
-            keep = max(0, out_start - L)
-            buf, buf_start = buf[keep - buf_start:], keep
-    if buf is None:
-        return
-    w0 = max(0, out_start - L)
-    win = buf[w0 - buf_start:]
-    yield win, out_start - w0, len(win), w0 == 0, True
+def plan(rows, step) -> list:
+    """The window boundaries of a file of ``rows`` rows: ``0, step, 2 step, ..., rows`` (each window
+    filters its rows with :func:`overlap` rows more on both sides). The boundaries depend on the file
+    alone, not on how it is read or cut into tasks, so every path filters the same windows."""
+    return list(range(0, rows, max(int(step), 1))) + [rows]
+
+
+def windows(chunks, L, rows, cuts):
+    """From ``(first_row, array)`` chunks of one file of ``rows`` rows that cover its rows
+    ``max(0, cuts[0] - L) .. min(rows, cuts[-1] + L)``: ``(window, lo, hi, first, last)`` per
+    ``[cuts[k], cuts[k + 1])`` with ``window[lo:hi]`` those rows and ``L`` rows (or the file's end)
+    around them; ``first``/``last``: the window holds the file's first/last row."""
+    buf, buf_start, k = None, 0, 0
+    for start, arr in chunks:
+        if buf is None:
+            buf, buf_start = arr, start
+        else:
+            buf = np.vstack([buf, arr])
+        while k < len(cuts) - 1:
+            o0, o1 = cuts[k], cuts[k + 1]
+            w0, w1 = max(0, o0 - L), min(rows, o1 + L)
+            if buf_start + len(buf) < w1:
+                break
+            yield buf[w0 - buf_start:w1 - buf_start], o0 - w0, o1 - w0, w0 == 0, w1 == rows
+            k += 1
+            if k < len(cuts) - 1:                    # keep what the next window needs
+                keep = max(0, cuts[k] - L)
+                if keep > buf_start:
+                    buf, buf_start = buf[keep - buf_start:], keep
+    if k < len(cuts) - 1:
+        got = buf_start + (0 if buf is None else len(buf))
+        raise InputError(f"file ends after row {got}, its lines counted {rows} rows")
 
 
 def rates(win, lo, hi, first, last, sos, n):
@@ -125,10 +140,25 @@ def rates(win, lo, hi, first, last, sos, n):
     return t[s], qf[s], qd[s], qdd[s], tf[s]
 
 
-def file_states(path, lay, n, cutoff=None, chunk=logs.CHUNK, groups=None):
-    """``(t, q, qd, qdd, tau)`` blocks of one file (rates from the file, or estimated by chunks);
-    ``groups``: only those row groups of a Parquet file with rate columns (see :func:`tasks`)."""
-    it = logs.blocks(path, lay, chunk, groups)
+@dataclass(frozen=True)
+class Task:
+    """One piece of a log (one Dask task): the rows ``part`` of ``path`` (a
+    :class:`~symkin.batch.logs.Span`, ``None``: the whole file), whose first sample is the log's
+    sample ``offset``; for a file whose rates are estimated also the window boundaries ``cuts`` of
+    the rows it turns into samples (:func:`plan`), the file's ``rows`` and its sampling step ``h``."""
+    path: str
+    part: logs.Span | None
+    offset: int
+    cuts: tuple | None = None
+    rows: int | None = None
+    h: float | None = None
+
+
+def task_states(task, lay, n, cutoff=None, chunk=logs.CHUNK):
+    """``(t, q, qd, qdd, tau)`` blocks of one :class:`Task` (rates from the file, or estimated window
+    by window)."""
+    path = task.path
+    it = logs.blocks(path, lay, chunk, task.part)
     if lay.rates:
         prev_t = None
         for start, arr in it:
@@ -137,35 +167,31 @@ def file_states(path, lay, n, cutoff=None, chunk=logs.CHUNK, groups=None):
             yield arr[:, 0], arr[:, 1:1 + n], arr[:, 1 + 2 * n:1 + 3 * n], arr[:, 1 + 3 * n:1 + 4 * n], \
                 arr[:, 1 + n:1 + 2 * n]
         return
-    first = next(it, None)
-    if first is None:
-        raise InputError(f"{path}: no data rows")
-    start0, arr0 = first
-    t0 = arr0[:, 0]
-    if len(t0) < 2:
-        raise InputError(f"{path}: too few samples to estimate qd and qdd (or give qd_i and qdd_i columns)")
-    h = float(np.mean(np.diff(t0)))
-    sos, cutoff = filter_of(h, cutoff, path)
+    h = task.h
+    sos, _ = filter_of(h, cutoff, path)
     L = overlap(sos)
     state = {"prev": None}
 
     def checked():
-        for start, arr in _chain([(start0, arr0)], it):
+        for start, arr in it:
             _check_time(path, arr[:, 0], start, state["prev"], h)
             state["prev"] = arr[-1, 0]
             yield start, arr
-    for win, lo, hi, f0, f1 in windows(checked(), L):
-        if f0 and f1 and len(win) < 2 * dt.EDGE + 16:
-            raise InputError(f"{path}: {len(win)} samples; estimating qd and qdd needs at least "
-                             f"{2 * dt.EDGE + 16} (or give qd_i and qdd_i columns)")
-        out = rates(win, lo, hi, f0, f1, sos, n)
-        if len(out[0]):
-            yield out
+    try:
+        for win, lo, hi, f0, f1 in windows(checked(), L, task.rows, task.cuts):
+            out = rates(win, lo, hi, f0, f1, sos, n)
+            if len(out[0]):
+                yield out
+    except InputError as exc:
+        if str(exc).startswith("file ends"):
+            raise InputError(f"{path}: {exc} (an empty line?)") from None
+        raise
 
 
-def _chain(a, b):
-    yield from a
-    yield from b
+def file_states(path, lay, n, cutoff=None, chunk=logs.CHUNK):
+    """``(t, q, qd, qdd, tau)`` blocks of one whole file."""
+    for task in tasks([path], lay, chunk, cutoff, task_rows=math.inf):
+        yield from task_states(task, lay, n, cutoff, chunk)
 
 
 def _check_time(path, t, start, prev, h=None):
@@ -220,50 +246,95 @@ def samples_normal(robot, B, q, qd, qdd, tau) -> Normal:
     return acc.finish().normal(rows, B)
 
 
-def file_part(robot, B, path, lay, offset, cutoff=None, chunk=logs.CHUNK, progress=None, groups=None):
-    """The :class:`~symkin.identification.accumulate.Part` of one file (or of its row groups
-    ``groups``) whose first sample is the log's sample ``offset`` (what a Dask task returns)."""
+def file_part(robot, B, task, lay, cutoff=None, chunk=logs.CHUNK, progress=None):
+    """The :class:`~symkin.identification.accumulate.Part` of one :class:`Task` (what a Dask task
+    returns)."""
     from .accumulate import Accumulator
-    acc = Accumulator(regressor_rows(robot, B), offset, keep_head=True)
-    for t, q, qd, qdd, tau in file_states(path, lay, robot.n, cutoff, chunk, groups):
+    acc = Accumulator(regressor_rows(robot, B), task.offset, keep_head=True)
+    for t, q, qd, qdd, tau in task_states(task, lay, robot.n, cutoff, chunk):
         acc.feed(q, qd, qdd, tau)
         if progress is not None:
             progress.add(len(t))
     return acc.part()
 
 
-#: rows per task at least, when a Parquet file with rate columns is split at its row groups
+#: samples per task at least, when a large file is cut into several tasks
 TASK_ROWS = 1 << 20
 
 
-def tasks(files, lay, task_rows=None) -> list:
-    """``(path, groups, offset)`` per task of a log: a Parquet file with rate columns in runs of its
-    row groups of at least ``task_rows`` rows (``groups = (first, stop)``), any other file whole
-    (``groups = None``: the filter's windows need the whole file); ``offset`` the log's index of the
-    task's first sample."""
+def tasks(files, lay, chunk=logs.CHUNK, cutoff=None, task_rows=None) -> list:
+    """The :class:`Task` s of a log, in order: a file of more than ``task_rows`` samples is cut into
+    tasks of at least that many -- a Parquet file with rate columns at its row groups, a CSV at line
+    starts (the byte offsets from one pass over its newlines), an NPZ at rows; a file whose rates are
+    estimated at the boundaries of its filter windows (:func:`plan`, steps of ``chunk`` rows), each
+    task reading its windows' overlap too -- so every cut gives the samples of the uncut file, bit for
+    bit. ``offset``: the log's index of the task's first sample."""
     task_rows = TASK_ROWS if task_rows is None else task_rows
     out, total = [], 0
     for f in files:
-        sizes = logs.row_groups(f) if lay.rates else None
-        if not sizes or len(sizes) == 1:
-            out.append((f, None, total))
-            total += file_samples(f, lay)
+        N = logs.rows(f, exact=True, names=lay.names)
+        if lay.rates:
+            pieces = _runs(logs.row_groups(f), N, task_rows)
+            for a, b in pieces:
+                out.append(Task(f, None if (a, b) == (0, N) else logs.span(f, a, b), total + a))
+            total += N
             continue
-        first, rows = 0, 0
-        for g, size in enumerate(sizes):
-            rows += size
-            if rows >= task_rows or g == len(sizes) - 1:
-                out.append((f, (first, g + 1), total))
-                total += rows
-                first, rows = g + 1, 0
+        h, L = _step(f, lay, chunk, cutoff, N)
+        cuts = plan(N, max(chunk, L))
+        groups, cur = [], [cuts[0]]
+        for c in cuts[1:]:
+            cur.append(c)
+            if c - cur[0] >= task_rows:
+                groups.append(cur)
+                cur = [c]
+        if len(cur) > 1:
+            if groups and cur[-1] - cur[0] < task_rows / 2:
+                groups[-1] += cur[1:]
+            else:
+                groups.append(cur)
+        kept = N - 2 * dt.EDGE
+        for g in groups:
+            a, b = max(0, g[0] - L), min(N, g[-1] + L)
+            part = None if (a, b) == (0, N) else logs.span(f, a, b)
+            out.append(Task(f, part, total + min(max(g[0] - dt.EDGE, 0), kept), tuple(g), N, h))
+        total += kept
     return out
 
 
-def file_samples(path, lay) -> int:
-    """The samples a file gives (its rows; without rate columns less the dropped ends), counted from
-    the metadata (Parquet, NPZ) or the lines (CSV)."""
-    rows = logs.rows(path, exact=True)
-    return rows if lay.rates else max(rows - 2 * dt.EDGE, 0)
+def _runs(groups, N, task_rows):
+    """Row ranges of at least ``task_rows`` rows (at row group boundaries when ``groups`` are given;
+    a short last range joins the one before)."""
+    if N <= task_rows:
+        return [(0, N)]
+    edges = list(np.cumsum(groups)) if groups else list(range(task_rows, N, task_rows)) + [N]
+    out, a = [], 0
+    for e in edges:
+        if e - a >= task_rows or e == N:
+            out.append((a, int(e)))
+            a = int(e)
+    if len(out) > 1 and out[-1][1] - out[-1][0] < task_rows / 2 and not groups:
+        out[-2:] = [(out[-2][0], N)]
+    return out
+
+
+def _step(path, lay, chunk, cutoff, N):
+    """``(h, L)``: a file's sampling step (the mean over its first ``chunk`` rows) and its filter's
+    :func:`overlap`; the errors of a file too short to estimate rates."""
+    need = 2 * dt.EDGE + 16
+    if N < 2:
+        raise InputError(f"{path}: too few samples to estimate qd and qdd (or give qd_i and qdd_i columns)")
+    if N < need:
+        raise InputError(f"{path}: {N} samples; estimating qd and qdd needs at least {need} "
+                         f"(or give qd_i and qdd_i columns)")
+    first = next(logs.blocks(path, lay, chunk), None)
+    if first is None:
+        raise InputError(f"{path}: no data rows")
+    t0 = first[1][:min(chunk, N), 0]
+    h = float(np.mean(np.diff(t0)))
+    if not h > 0:
+        _check_time(path, t0, 0, None)
+    sos, _ = filter_of(h, cutoff, path)
+    return h, overlap(sos)
 
 
 class Progress:
@@ -310,11 +381,11 @@ def log_normal(robot, B, files, cutoff=None, chunk=logs.CHUNK, dask=None, progre
     (:func:`~symkin.identification.accumulate.merge`)."""
     from .accumulate import merge
     lay = logs.check_same(files, robot.n)
-    work = tasks(files, lay)
+    work = tasks(files, lay, chunk, cutoff)
     if dask is None:
         total, _ = logs.size_hint(files)
         bar = Progress(total, force=progress is True)
-        parts = [file_part(robot, B, f, lay, o, cutoff, chunk, bar, g) for f, g, o in work]
+        parts = [file_part(robot, B, task, lay, cutoff, chunk, bar) for task in work]
         bar.done()
     else:
         from .cluster import map_files
