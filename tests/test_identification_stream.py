@@ -238,6 +238,11 @@ def test_csv_and_npz_files_split_into_tasks(tmp_path, monkeypatch, dask_client):
     local, _ = stream.identify_log(r, files, "wls", chunk=64)
     dask, _ = stream.identify_log(r, files, "wls", chunk=64, dask=dask_client)
     assert np.array_equal(local.theta, whole.theta) and np.array_equal(dask.theta, whole.theta)
+    monkeypatch.setattr(batch, "TASK_ROWS", 150)                # eval: the same pieces on the cluster
+    values = batch.evaluate(r, "tau", files, dask=dask_client)
+    f = r.numeric("tau")
+    want = np.array([f(*x) for p in pieces for x in zip(p[1], p[2], p[3])])
+    assert values.shape == (1200, 2) and np.abs(values - want).max() <= 1e-12 * np.abs(want).max()
     # positions and torques alone: the filter's windows (chunks of 64 rows) cut between tasks
     t = np.arange(3000) * 0.02
     q = np.column_stack([np.sin(0.7 * t) + 0.3 * np.sin(2.1 * t), np.cos(0.5 * t)])

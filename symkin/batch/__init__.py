@@ -19,7 +19,8 @@ renamed at the end (an error leaves nothing). Each chunk runs the function compi
 The command line is ``symkin eval ROBOT QUANTITY --input FILE_OR_GLOB... --out OUT.parquet|csv``.
 
 :mod:`.logs` reads the logs (CSV, Parquet, NPZ; identification streams them too) and :mod:`.cluster`
-runs one task per file on Dask (``--dask``).
+runs them on Dask (``--dask``): one task per file, or per piece of :data:`TASK_ROWS` rows of a larger
+one (a Parquet file at its row groups, a CSV at line starts, an NPZ at rows).
 """
 from __future__ import annotations
 
@@ -33,6 +34,8 @@ from ..suggest import QUANTITY_ALIASES, did_you_mean
 
 #: states per evaluation of the mapped function
 BLOCK = 4096
+#: rows per Dask task at least: a larger file is cut into pieces (:func:`~symkin.batch.logs.pieces`)
+TASK_ROWS = 1 << 20
 
 
 class BlockFunction:
@@ -156,8 +159,10 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
     def chunks():
         if dask is not None:
             from .cluster import map_tasks
-            for part in map_tasks(robot, _file_values, [(name, opts, f, lay, ins, chunk) for f in files], dask):
-                yield from part
+            work = [(name, opts, f, lay, ins, chunk, part) for f in files
+                    for part in logs.pieces(f, logs.rows(f, exact=True, names=lay.names), TASK_ROWS)]
+            for values in map_tasks(robot, _file_values, work, dask):
+                yield from values
             return
         for f in files:
             yield from _file_values(robot, name, opts, f, lay, ins, chunk)
@@ -186,14 +191,15 @@ def check_unit(robot, path, start, Q):
                              f"normalise it)")
 
 
-def _file_values(robot, name, opts, path, lay, ins, chunk):
-    """``(t or None, values)`` per chunk of one file (a list: what a Dask task returns)."""
+def _file_values(robot, name, opts, path, lay, ins, chunk, part=None):
+    """``(t or None, values)`` per chunk of one file, or of its :class:`~symkin.batch.logs.Span`
+    ``part`` (a list: what a Dask task returns)."""
     from . import logs
     F = block_function(robot, name, **opts)
     has_t = lay.names[0] == "t"
     out = []
     widths = [_width(robot, k) for k in ins]
-    for start, arr in logs.blocks(path, lay, chunk):
+    for start, arr in logs.blocks(path, lay, chunk, part):
         parts, at = [], 1 if has_t else 0
         for w in widths:
             parts.append(arr[:, at:at + w])

@@ -186,6 +186,24 @@ def span(path, start, stop) -> Span:
     return Span(start, stop)
 
 
+def pieces(path, N, task_rows) -> list:
+    """``path`` (``N`` rows) as :class:`Span` s of at least ``task_rows`` rows (``[None]``: the whole
+    file in one piece): a Parquet file at its row groups, a CSV or NPZ anywhere (a short last piece
+    joins the one before)."""
+    if N <= task_rows:
+        return [None]
+    groups = row_groups(path)
+    edges = [int(e) for e in np.cumsum(groups)] if groups else list(range(task_rows, N, task_rows)) + [N]
+    runs, a = [], 0
+    for e in edges:
+        if e - a >= task_rows or e == N:
+            runs.append((a, e))
+            a = e
+    if len(runs) > 1 and runs[-1][1] - runs[-1][0] < task_rows / 2 and not groups:
+        runs[-2:] = [(runs[-2][0], N)]
+    return [span(path, a, b) for a, b in runs] if len(runs) > 1 else [None]
+
+
 @dataclass(frozen=True)
 class Layout:
     """The columns a log must have: ``names`` in the order :func:`blocks` returns them."""

@@ -274,9 +274,8 @@ def tasks(files, lay, chunk=logs.CHUNK, cutoff=None, task_rows=None) -> list:
     for f in files:
         N = logs.rows(f, exact=True, names=lay.names)
         if lay.rates:
-            pieces = _runs(logs.row_groups(f), N, task_rows)
-            for a, b in pieces:
-                out.append(Task(f, None if (a, b) == (0, N) else logs.span(f, a, b), total + a))
+            for part in logs.pieces(f, N, task_rows):
+                out.append(Task(f, part, total + (part.start if part else 0)))
             total += N
             continue
         h, L = _step(f, lay, chunk, cutoff, N)
@@ -298,22 +297,6 @@ def tasks(files, lay, chunk=logs.CHUNK, cutoff=None, task_rows=None) -> list:
             part = None if (a, b) == (0, N) else logs.span(f, a, b)
             out.append(Task(f, part, total + min(max(g[0] - dt.EDGE, 0), kept), tuple(g), N, h))
         total += kept
-    return out
-
-
-def _runs(groups, N, task_rows):
-    """Row ranges of at least ``task_rows`` rows (at row group boundaries when ``groups`` are given;
-    a short last range joins the one before)."""
-    if N <= task_rows:
-        return [(0, N)]
-    edges = list(np.cumsum(groups)) if groups else list(range(task_rows, N, task_rows)) + [N]
-    out, a = [], 0
-    for e in edges:
-        if e - a >= task_rows or e == N:
-            out.append((a, int(e)))
-            a = int(e)
-    if len(out) > 1 and out[-1][1] - out[-1][0] < task_rows / 2 and not groups:
-        out[-2:] = [(out[-2][0], N)]
     return out
 
 
