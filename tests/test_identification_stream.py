@@ -313,6 +313,42 @@ def test_sums_equal_the_one_state_regressor(kernel, monkeypatch):
         assert not np.any(W[:, j, out])
 
 
+def test_without_a_compiler_the_numbers_are_the_same(tmp_path, monkeypatch, capsys):
+    """No C compiler (PATH without cc, gcc or clang and no $CC: the toolchain's documented lookup
+    finds none): identify (in memory, streamed, the command) and batch.evaluate run in CasADi's
+    virtual machine, warn why they are slower, and give the compiled kernel's numbers to 1e-12."""
+    from symkin import toolchain
+    from symkin.identification.base_parameters import base_parameters
+    t, q, qd, qdd = excitation("planar2r", 50.0, 8.0, seed=15)        # cond 66: round-off ~ eps cond^2
+    S = dt.Samples(t, q, qd, qdd, torques("planar2r", q, qd, qdd))
+    path = tmp_path / "log.parquet"
+    write(path, columns(t, q=q, qd=qd, qdd=qdd, tau=S.tau))
+    r = robot("planar2r")
+    assert stream.regressor_rows(r, base_parameters(r, numeric=True, exact=False)).backend == "c-simd"
+    fit = est.identify(r, S, "ls")
+    assert fit.cond < 100
+    want = [fit.theta, est.identify(r, S, "wls").theta, stream.identify_log(r, [str(path)], "ls")[0].theta]
+    tau = batch.evaluate(r, "tau", {"q": q, "qd": qd, "qdd": qdd})
+    assert batch.block_function(r, "tau").backend == "c"
+    monkeypatch.setenv("PATH", str(tmp_path))
+    monkeypatch.delenv("CC", raising=False)
+    assert toolchain.find_compiler() is None
+    bare = symkin.load("planar2r")                                    # a fresh memo: nothing compiled yet
+    with pytest.warns(UserWarning, match=r"needs a C compiler.*CasADi's virtual machine.*10 times slower"):
+        got = [est.identify(bare, S, m).theta for m in ("ls", "wls")]
+    got.append(stream.identify_log(bare, [str(path)], "ls")[0].theta)
+    assert stream.regressor_rows(bare, base_parameters(bare, numeric=True, exact=False)).backend == "casadi"
+    for a, b in zip(got, want):
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
+    with pytest.warns(UserWarning, match=r"needs a C compiler.*CasADi's virtual machine.*slower"):
+        values = batch.evaluate(bare, "tau", {"q": q, "qd": qd, "qdd": qdd})
+    assert batch.block_function(bare, "tau").backend == "casadi"
+    assert np.abs(values - tau).max() <= 1e-12 * np.abs(tau).max()
+    assert main(["identify", "planar2r", str(path)]) == 0                 # the command says why, once
+    err = capsys.readouterr().err
+    assert err.count("warning: compiling needs a C compiler") == 1 and "10 times slower" in err, err
+
+
 def test_sums_do_not_depend_on_how_the_log_is_cut():
     """Fed in one piece, in random chunks, or as parts (files, Dask tasks) merged: the same totals."""
     from symkin.identification import accumulate as acc

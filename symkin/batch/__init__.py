@@ -43,7 +43,7 @@ class BlockFunction:
     mapped over :data:`BLOCK` states; called with ``(k, size_in)`` arrays (``k <= BLOCK``) it returns
     ``(k, rows, cols)`` values."""
 
-    def __init__(self, f, tag, m=BLOCK):
+    def __init__(self, f, tag, m=BLOCK, warn=True):
         import casadi as ca
         from ..engines.casadi import bound_buffers
         x = f.sx_in()
@@ -55,8 +55,12 @@ class BlockFunction:
             from .. import toolchain as compiled
             dense = compiled.compiled_functions([dense], tag)[0]
             self.backend = "c"
-        except (RuntimeError, OSError):
-            pass
+        except (RuntimeError, OSError) as exc:
+            if warn:
+                import warnings
+                reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                warnings.warn(f"{reason}: {f.name()} is evaluated in CasADi's virtual machine instead of compiled C, "
+                              f"slower (same numbers); install a C compiler for the fast path", stacklevel=2)
         self.m = m
         self.rows, self.cols = f.size1_out(0), f.size2_out(0)
         self.sizes = [f.size1_in(i) * f.size2_in(i) for i in range(f.n_in())]

@@ -14,11 +14,13 @@ def compiled_batch(robot, function, name):
     each, vector outputs), as a ctypes function; ``RuntimeError`` without a C compiler."""
     from .catalog import Exported, Output
     from .export import batch_library_source
+    cc = toolchain.find_compiler()
+    if cc is None:                  # before writing the source (a second or more for a 7-DoF arm)
+        raise RuntimeError("compiling needs a C compiler (cc, gcc or clang on PATH, or $CC)")
     key = function.name()
     outputs = tuple(Output(function.name_out(k), (function.nnz_out(k),)) for k in range(function.n_out()))
     sizes = tuple(function.nnz_in(i) for i in range(function.n_in()))
     ex = Exported(key, key, function, tuple(function.name_in()), sizes, outputs, f"{key} of {robot.name}")
-    cc = toolchain.find_compiler()
     variant = toolchain.host_batch_variant(cc)
     flags = ["-O2", "-fPIC", "-shared", "-pthread"] + ([f"-DSYMKIN_BATCH_ONLY_{variant.upper()}"] if variant else [])
     lib = ctypes.CDLL(str(toolchain.build_cached(batch_library_source(robot, [ex], name), name, flags)))

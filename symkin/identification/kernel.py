@@ -88,7 +88,7 @@ class CasadiRows:
         f, self.cols = regressor_function(robot, B)
         _, self.nz, self.keep = rows_function(robot, B)
         self.n, self.nq, self.b = robot.n, robot.nq, B.count
-        self.F = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_stream", ROWS)
+        self.F = BlockFunction(f, f"symkin_{robot.name}_{f.name()}_stream", ROWS, warn=False)
         self.backend = self.F.backend
         self.threadsafe = False                        # one set of CasADi buffers
 

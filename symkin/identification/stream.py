@@ -219,6 +219,11 @@ def regressor_function(robot, B):
     return joint_frame_function(robot), list(B.independent)
 
 
+#: how much slower CasADi's virtual machine evaluates and sums the regressor than the compiled kernel
+#: (measured on the Panda and the UR5, bench/bench_identification.py --no-compiler)
+SLOWER = "about 10 times"
+
+
 def regressor_rows(robot, B):
     """The evaluator of the base regressor's non-zero columns per joint (built once per robot): the
     compiled :class:`~symkin.identification.kernel.RegressorKernel`, or without a C compiler (or with
@@ -230,8 +235,12 @@ def regressor_rows(robot, B):
         if not os.environ.get("SYMKIN_NO_KERNEL"):
             try:
                 return RegressorKernel(robot, B)
-            except (RuntimeError, OSError):
-                pass
+            except (RuntimeError, OSError) as exc:
+                import warnings
+                reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                warnings.warn(f"{reason}: the identification regressor of {robot.name} runs in CasADi's virtual "
+                              f"machine instead of the compiled SIMD kernel, {SLOWER} slower (same numbers); "
+                              f"install a C compiler for the fast path", stacklevel=2)
         return CasadiRows(robot, B)
     return robot.memo.get(("identification", "regressor_rows", tuple(B.names),
                            bool(os.environ.get("SYMKIN_NO_KERNEL"))), build)
