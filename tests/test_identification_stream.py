@@ -27,6 +27,7 @@
 """
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -329,20 +330,26 @@ def test_without_a_compiler_the_numbers_are_the_same(tmp_path, monkeypatch, caps
     assert fit.cond < 100
     want = [fit.theta, est.identify(r, S, "wls").theta, stream.identify_log(r, [str(path)], "ls")[0].theta]
     tau = batch.evaluate(r, "tau", {"q": q, "qd": qd, "qdd": qdd})
-    assert batch.block_function(r, "tau").backend == "c"
+    assert batch.block_function(r, "tau", friction=True).backend == "c"
     monkeypatch.setenv("PATH", str(tmp_path))
     monkeypatch.delenv("CC", raising=False)
     assert toolchain.find_compiler() is None
     bare = symkin.load("planar2r")                                    # a fresh memo: nothing compiled yet
-    with pytest.warns(UserWarning, match=r"needs a C compiler.*CasADi's virtual machine.*10 times slower"):
+    import warnings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         got = [est.identify(bare, S, m).theta for m in ("ls", "wls")]
-    got.append(stream.identify_log(bare, [str(path)], "ls")[0].theta)
+        got.append(stream.identify_log(bare, [str(path)], "ls")[0].theta)
+        values = batch.evaluate(bare, "tau", {"q": q, "qd": qd, "qdd": qdd})
+    said = {str(w.message) for w in caught}
+    assert any(re.match(r"compiling needs a C compiler.*regressor of planar2r runs in CasADi's virtual machine.*"
+                        r"about 10 times slower", m) for m in said), said
+    assert any(re.match(r"compiling needs a C compiler.*planar2r_tau is evaluated in CasADi's virtual machine.*"
+                        r"slower", m) for m in said), said
     assert stream.regressor_rows(bare, base_parameters(bare, numeric=True, exact=False)).backend == "casadi"
+    assert batch.block_function(bare, "tau", friction=True).backend == "casadi"
     for a, b in zip(got, want):
         assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max()
-    with pytest.warns(UserWarning, match=r"needs a C compiler.*CasADi's virtual machine.*slower"):
-        values = batch.evaluate(bare, "tau", {"q": q, "qd": qd, "qdd": qdd})
-    assert batch.block_function(bare, "tau").backend == "casadi"
     assert np.abs(values - tau).max() <= 1e-12 * np.abs(tau).max()
     assert main(["identify", "planar2r", str(path)]) == 0                 # the command says why, once
     err = capsys.readouterr().err

@@ -285,15 +285,27 @@ def blocks(path, lay: Layout, chunk=CHUNK, part: Span | None = None):
     else:
         gen = _parquet_blocks(path, lay, chunk, part)
     for arr in gen:
-        bad = ~np.isfinite(arr)
-        if bad.any():
+        # a value that is not finite makes its column's sum not finite (so does an overflow of the sum:
+        # then the values themselves are looked at)
+        if not np.isfinite(np.add.reduce(arr, axis=0)).all() and not np.isfinite(arr).all():
+            bad = ~np.isfinite(arr)
             r, c = np.argwhere(bad)[0]
             line = f" (line {start + r + 2})" if low.endswith(".csv") else ""
             raise InputError(f"{path} row {start + r + 1}{line}, column {lay.names[c]}: {float(arr[r, c])} is not a "
                              f"finite number (remove or fill that row)")
         yield start, arr
         start += len(arr)
-    release_memory()
+        _READ[0] += len(arr)
+    if _READ[0] >= RELEASE_ROWS:
+        _READ[0] = 0
+        release_memory()
+
+
+#: rows read between two :func:`release_memory` (after the file that passes them): each release
+#: makes the next allocations fault their pages in again, a third of the reading's time when done
+#: after every file of 50,000 rows
+RELEASE_ROWS = 1 << 20
+_READ = [0]
 
 
 def release_memory():
@@ -339,7 +351,8 @@ def _csv_blocks(path, lay, chunk, part=None):
                     if len(batch) > left:                # the span's last rows (the reader reads on)
                         batch = batch.slice(0, left)
                     left -= len(batch)
-                    arr = np.column_stack([_arrow_numbers(path, batch.column(c), c, first + row) for c in lay.names])
+                    arr = _stack([_arrow_numbers(path, batch.column(c), c, first + row) for c in lay.names],
+                                 batch.num_rows)
                     row += len(arr)
                     pending.append(arr)
                     while sum(len(a) for a in pending) >= chunk:
@@ -440,6 +453,16 @@ def _arrow_numbers(path, column, name, first_row):
     return values
 
 
+def _stack(columns, rows=None) -> np.ndarray:
+    """``(rows, len(columns))`` floats in Fortran order: each column one contiguous copy (a row-major
+    ``column_stack`` writes with a stride and costs as much as the reading)."""
+    rows = len(columns[0]) if rows is None else rows
+    out = np.empty((len(columns), rows))
+    for k, c in enumerate(columns):
+        out[k] = c
+    return out.T
+
+
 def _numeric_column(path, name, dtype):
     """InputError unless a Parquet/NPZ column holds numbers (strings would go through ``float()``)."""
     if getattr(dtype, "kind", "f") not in "fiub":
@@ -472,8 +495,8 @@ def _parquet_blocks(path, lay, chunk, part=None):
             for c in lay.names:
                 a = batch.column(c).to_numpy(zero_copy_only=False)
                 _numeric_column(path, c, a.dtype)
-                cols.append(a.astype(float, copy=False))
-            arr = np.column_stack(cols)
+                cols.append(a)
+            arr = _stack(cols, batch.num_rows)
             lo, hi = max(start - row, 0), len(arr) if stop is None else min(stop - row, len(arr))
             row += len(arr)
             if hi > lo:

@@ -153,9 +153,9 @@ class NpzLog:
 
     def block(self, names, a, b) -> np.ndarray:
         """Rows ``[a, b)`` of the columns ``names`` as a ``(b - a, len(names))`` float array."""
-        out = np.empty((b - a, len(names)))
+        out = np.empty((len(names), b - a))                 # column by column, contiguous (Fortran order)
         for k, c in enumerate(names):
             m, col = self.column_of[c]
             m.check(c)
-            out[:, k] = m.read(a, b, col)
-        return out
+            out[k] = m.read(a, b, col)
+        return out.T

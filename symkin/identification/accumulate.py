@@ -40,36 +40,45 @@ def _two_sum(hi, lo, x):
 
 
 class Sums:
-    """Double-double totals of the compressed normal equations (per kept joint ``G``, ``g``; ``yy``)."""
+    """Double-double totals of the compressed normal equations, in one flat buffer ``hi`` + ``lo``:
+    per kept joint ``G`` (``m x m``) and ``g`` (``m``), then ``yy`` (``n``); :meth:`add` is one
+    two-sum over it per block."""
 
     def __init__(self, sizes, n):
-        self.G = [np.zeros((2, m, m)) for m in sizes]
-        self.g = [np.zeros((2, m)) for m in sizes]
-        self.yy = np.zeros((2, n))
+        self.sizes, self.n = list(sizes), n
+        ends = np.cumsum([0] + [m * m + m for m in self.sizes])
+        self.at = [(int(a), int(a) + m * m, int(b)) for a, b, m in zip(ends[:-1], ends[1:], self.sizes)]
+        self.total = np.zeros((2, int(ends[-1]) + n))
         self.samples = 0
 
-    def add(self, G, g, yy, k):
-        for i in range(len(self.G)):
-            _two_sum(self.G[i][0], self.G[i][1], G[i])
-            _two_sum(self.g[i][0], self.g[i][1], g[i])
-        _two_sum(self.yy[0], self.yy[1], yy)
+    def block(self) -> np.ndarray:
+        """A flat buffer for one block's sums (what :meth:`add` takes)."""
+        return np.empty(self.total.shape[1])
+
+    def views(self, flat):
+        """``(G, g)`` per kept joint and ``yy``: views into ``flat``."""
+        return [(flat[a:b].reshape(m, m), flat[b:c]) for (a, b, c), m in zip(self.at, self.sizes)], flat[-self.n:]
+
+    def add(self, flat, k):
+        _two_sum(self.total[0], self.total[1], flat)
         self.samples += k
 
     def merge(self, other):
-        for mine, theirs in zip(self.G + self.g + [self.yy], other.G + other.g + [other.yy]):
-            _two_sum(mine[0], mine[1], theirs[0])
-            _two_sum(mine[0], mine[1], theirs[1])
+        _two_sum(self.total[0], self.total[1], other.total[0])
+        _two_sum(self.total[0], self.total[1], other.total[1])
         self.samples += other.samples
 
     def normal(self, rows, B):
         """The :class:`~symkin.identification.stream.Normal` (full ``b`` columns) of these totals."""
         from .stream import Normal
         out = Normal.zeros(rows.n, B.count)
-        for i, j in enumerate(rows.keep):
+        both = self.total[0] + self.total[1]
+        parts, yy = self.views(both)
+        for (G, g), j in zip(parts, rows.keep):
             ix = rows.nz[j]
-            out.WtW[j][np.ix_(ix, ix)] = self.G[i][0] + self.G[i][1]
-            out.Wty[j][ix] = self.g[i][0] + self.g[i][1]
-        out.yty[:] = self.yy[0] + self.yy[1]
+            out.WtW[j][np.ix_(ix, ix)] = G
+            out.Wty[j][ix] = g
+        out.yty[:] = yy
         out.samples = self.samples
         return out
 
@@ -133,11 +142,16 @@ class Accumulator:
         q, qd, qdd, tau = (a[s:s + ROWS] for a in data)
         # the torques joint by joint, contiguous: the same products whatever the layout of the input
         T = np.ascontiguousarray(tau.T)
-        G, g = [], []
-        for j, A in zip(self.rows.keep, self.rows.block(q, qd, qdd)):
-            G.append(A.T @ A if self._blas else gram(A))
-            g.append(A.T @ T[j] if self._blas else gram(A, T[j]))
-        return G, g, np.einsum("jk,jk->j", T, T), len(q)
+        flat = self.sums.block()
+        parts, yy = self.sums.views(flat)
+        for j, A, (G, g) in zip(self.rows.keep, self.rows.block(q, qd, qdd), parts):
+            if self._blas:
+                np.matmul(A.T, A, out=G)
+                np.matmul(A.T, T[j], out=g)
+            else:
+                G[...], g[...] = gram(A), gram(A, T[j])
+        np.einsum("jk,jk->j", T, T, out=yy)
+        return flat, len(q)
 
     def _blocks(self, data):
         from .linalg import one_blas_thread
@@ -150,8 +164,8 @@ class Accumulator:
                 if self._pool is None:
                     self._pool = ThreadPoolExecutor(THREADS, thread_name_prefix="symkin-identify")
                 results = self._pool.map(lambda s: self._block(data, s), starts)
-            for G, g, yy, k in results:
-                self.sums.add(G, g, yy, k)
+            for flat, k in results:
+                self.sums.add(flat, k)
 
     def part(self) -> Part:
         """The :class:`Part` of everything fed (the unfinished block as ``tail``)."""

@@ -260,11 +260,51 @@ def file_part(robot, B, task, lay, cutoff=None, chunk=logs.CHUNK, progress=None)
     returns)."""
     from .accumulate import Accumulator
     acc = Accumulator(regressor_rows(robot, B), task.offset, keep_head=True)
-    for t, q, qd, qdd, tau in task_states(task, lay, robot.n, cutoff, chunk):
+    for t, q, qd, qdd, tau in prefetched(task_states(task, lay, robot.n, cutoff, chunk)):
         acc.feed(q, qd, qdd, tau)
         if progress is not None:
             progress.add(len(t))
     return acc.part()
+
+
+def prefetched(items, depth=2):
+    """``items`` (a generator) run on a thread of its own, at most ``depth`` items ahead: the next
+    chunk is read and filtered while the kernel and the BLAS work on this one (both release the GIL).
+    An exception of the generator is raised here, in order; leaving early stops the thread."""
+    import queue
+    import threading
+    box, stop, done = queue.Queue(depth), threading.Event(), object()
+
+    def put(item) -> bool:
+        while not stop.is_set():
+            try:
+                box.put(item, timeout=0.1)
+                return True
+            except queue.Full:
+                continue
+        return False
+
+    def run():
+        try:
+            for x in items:
+                if not put((None, x)):
+                    return
+            put((None, done))
+        except BaseException as exc:              # noqa: BLE001 -- handed to the consumer
+            put((exc, None))
+    thread = threading.Thread(target=run, name="symkin-read", daemon=True)
+    thread.start()
+    try:
+        while True:
+            exc, x = box.get()
+            if exc is not None:
+                raise exc
+            if x is done:
+                return
+            yield x
+    finally:
+        stop.set()
+        thread.join()
 
 
 #: samples per task at least, when a large file is cut into several tasks
