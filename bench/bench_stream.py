@@ -11,6 +11,12 @@
 * ``identify --method ls`` in memory (``estimation.identify`` on the arrays: its stacked regressor,
   the same sums) and streamed from ``--rows`` rows over 8 Parquet files, and on a 2-worker
   ``LocalCluster``; ``eval tau --input`` rows per second;
+* end to end: ``symkin identify panda 'log*.parquet' --method ls`` as a process (start to exit; wall
+  and the child's CPU seconds from ``getrusage``), and the streamed path's stages one at a time
+  (reading Parquet into chunks; the compiled kernel alone; kernel and accumulation; the whole
+  ``identify_log``), each the best of three, wall and CPU;
+* without a C compiler (``PATH`` without cc, gcc, clang; a fresh robot): CasADi's virtual machine
+  against the compiled kernel, evaluation and accumulation per CPU-second;
 * ``--memory-rows`` (default 2,000,000; 0 skips it): a synthetic Panda log of that many rows over 20
   files (10 Parquet, 10 CSV) identified (``ls``, ``wls``, ``physical``) by ``symkin identify`` in a
   fresh process; its peak RSS from ``getrusage(RUSAGE_CHILDREN)`` of a small launcher (the issue's
@@ -91,6 +97,7 @@ def kernels(robot, B, rows=200_000):
     print(f"NumPy A^T A (1024 x {B.count}) on one core: {peak / 1e9:.1f} GFlop/s; the rank-k updates at "
           f"{rows / cpu:,.0f} rows per CPU-second are {2 * mac * rows / cpu / 1e9:.1f} GFlop/s "
           f"({2 * mac * rows / cpu / peak:.0%} of it, evaluation included)")
+    no_compiler(robot.name, q[:20_000], qd[:20_000], qdd[:20_000], tau[:20_000], rows / cpu)
     os.environ["SYMKIN_NO_KERNEL"] = "1"
     try:
         k = rows // 10
@@ -101,6 +108,98 @@ def kernels(robot, B, rows=200_000):
     finally:
         del os.environ["SYMKIN_NO_KERNEL"]
     return rows / wall, rows / cpu
+
+
+def no_compiler(name, q, qd, qdd, tau, compiled_rate):
+    """Evaluation and accumulation with no C compiler to be found (a fresh robot, PATH emptied)."""
+    import warnings
+
+    import symkin
+    from symkin.identification import stream
+    from symkin.identification.base_parameters import base_parameters
+    saved = {k: os.environ.get(k) for k in ("PATH", "CC")}
+    os.environ["PATH"], _ = "/nonexistent", os.environ.pop("CC", None)
+    try:
+        bare = symkin.load(name)
+        B = base_parameters(bare, numeric=True, exact=False)
+        with warnings.catch_warnings(record=True) as said:
+            warnings.simplefilter("always")
+            stream.samples_normal(bare, B, q[:2048], qd[:2048], qdd[:2048], tau[:2048])
+        k = len(q)
+        _, wall, cpu = timed(lambda: stream.samples_normal(bare, B, q, qd, qdd, tau))
+        print(f"no C compiler ({stream.regressor_rows(bare, B).backend}, CasADi's virtual machine): {k / cpu:,.0f} "
+              f"rows per CPU-second, {compiled_rate / (k / cpu):.1f} times slower than the compiled kernel; "
+              f"warning: {str(said[0].message)[:90] if said else '(none)'}...")
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
+def stages(robot, B, files):
+    """The streamed path's parts one at a time, best of three (rows/s wall, rows per CPU-second)."""
+    from symkin.batch import logs
+    from symkin.identification import stream
+    lay = logs.check_same(files, robot.n)
+    ev = stream.regressor_rows(robot, B)
+    X = states(robot, B, 50_000, seed=3)
+
+    def read():
+        return sum(len(a) for f in files for _, a in logs.blocks(f, lay))
+
+    def kernel():
+        for s in range(0, 50_000, 1024):
+            ev.block(X[0][s:s + 1024], X[1][s:s + 1024], X[2][s:s + 1024])
+        return 50_000
+
+    def accumulate():
+        stream.samples_normal(robot, B, *X)
+        return 50_000
+
+    def whole():
+        return stream.identify_log(robot, files, "ls")[0].samples
+    print("stages of the streamed path (best of 3; the kernel alone on one thread, the accumulation on two):")
+    out = {}
+    for name, fn in (("read Parquet into chunks", read), ("compiled kernel alone", kernel),
+                     ("kernel + accumulation", accumulate), ("identify_log (all)", whole)):
+        best_w = best_c = 0.0
+        for _ in range(3):
+            n, wall, cpu = timed(fn)
+            best_w, best_c = max(best_w, n / wall), max(best_c, n / cpu)
+        out[name] = best_c
+        print(f"  {name:<28}{best_w:>12,.0f} rows/s wall {best_c:>12,.0f} rows per CPU-second")
+    return out
+
+
+END_TO_END = """
+import sys
+from symkin.cli import main
+sys.exit(main(["identify", "panda", sys.argv[1], "--method", "ls", "--json"]))
+"""
+CHILD = """
+import json, resource, subprocess, sys, time
+t0 = time.perf_counter()
+code = subprocess.call(sys.argv[1:], stdout=subprocess.DEVNULL)
+u = resource.getrusage(resource.RUSAGE_CHILDREN)
+print(json.dumps({"code": code, "seconds": time.perf_counter() - t0, "cpu": u.ru_utime + u.ru_stime,
+                  "maxrss_kb": u.ru_maxrss}))
+"""
+
+
+def end_to_end(rows, tmp):
+    """``symkin identify panda 'log*.parquet' --method ls`` from process start to exit."""
+    script = tmp / "e2e.py"
+    script.write_text(END_TO_END)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.run([sys.executable, "-c", CHILD, sys.executable, str(script), str(tmp / "log*.parquet")],
+                          capture_output=True, text=True, env=env)
+    stat = json.loads(proc.stdout.strip().splitlines()[-1])
+    print(f"end to end, symkin identify panda 'log*.parquet' --method ls: exit {stat['code']}, {stat['seconds']:.1f} s "
+          f"({rows / stat['seconds']:,.0f} rows/s wall, {rows / stat['cpu']:,.0f} rows per CPU-second of the process, "
+          f"start-up, imports and the kernel's load included; peak RSS {stat['maxrss_kb'] / 1024:.0f} MB)")
+    return rows / stat["seconds"], rows / stat["cpu"]
 
 
 def streamed(robot, B, rows, tmp, dask=True):
@@ -126,6 +225,8 @@ def streamed(robot, B, rows, tmp, dask=True):
     print(f"streamed from Parquet: {rows / wall:,.0f} rows/s wall, {rows / cpu:,.0f} per CPU-second "
           f"(two idle cores: ~{2 * rows / cpu:,.0f} rows/s); estimates equal in-memory to {same:.1e}")
     out = {"stream_wall": rows / wall, "stream_cpu": rows / cpu}
+    out["e2e_wall"], out["e2e_cpu"] = end_to_end(rows, tmp)
+    out["stages"] = stages(robot, B, files)
     if dask:
         (dfit, dinfo), wall_d, _ = timed(lambda: stream.identify_log(robot, files, "ls", dask="local:2"))
         print(f"LocalCluster, 2 workers: {rows / wall_d:,.0f} rows/s ({wall_d:.1f} s including the cluster's start "
@@ -184,7 +285,9 @@ def main(argv=None):
     p.add_argument("--no-dask", action="store_true")
     p.add_argument("--only-memory", action="store_true", help="the peak-memory run alone")
     args = p.parse_args(argv)
-    print(f"load average before: {os.getloadavg()}")
+    model = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
+                 "?") if os.path.exists("/proc/cpuinfo") else "?"
+    print(f"machine: {os.cpu_count()} cores ({model}); load average before: {os.getloadavg()}")
     robot, B = panda()
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)

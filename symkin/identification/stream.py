@@ -220,7 +220,7 @@ def regressor_function(robot, B):
 
 
 #: how much slower CasADi's virtual machine evaluates and sums the regressor than the compiled kernel
-#: (measured on the Panda and the UR5, bench/bench_identification.py --no-compiler)
+#: (10.4 measured on the Panda and on the UR5; bench/bench_stream.py prints it)
 SLOWER = "about 10 times"
 
 
