@@ -334,7 +334,9 @@ def _csv_blocks(path, lay, chunk, part=None):
     if pc is not None:
         yielded, row = False, 0
         try:
-            opts = pc.ReadOptions(block_size=max(1 << 20, chunk * 24 * lay.width), use_threads=False,
+            # blocks of 1 MB: pyarrow reads ahead and holds each block as text and as strings (blocks of a
+            # chunk's bytes, 11 MB for the Panda, raised the peak by 120 MB and were no faster)
+            opts = pc.ReadOptions(block_size=1 << 20, use_threads=False,
                                   column_names=cols, skip_rows=1 if part is None else 0)
             conv = pc.ConvertOptions(include_columns=list(lay.names),             # as text: the grammar first
                                      column_types={c: "string" for c in lay.names})
