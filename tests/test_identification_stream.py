@@ -15,8 +15,15 @@
   reacts to the last bits of its data (summed in another order the estimates differ by up to 3e-5 on
   a Puma log), gets the same normal equations. The compiled kernel's sums equal those of CasADi's
   virtual machine (the fallback without a compiler) to 1e-13.
-* Dask: a ``LocalCluster`` of 2 workers gives the local streaming result bit for bit (each task's
-  sums are one file's, added in file order).
+* Dask: a ``LocalCluster`` of 2 workers (one for the module) gives the local streaming result bit for
+  bit (each task's sums are one piece's, added in log order); a CSV cut at line starts (the byte
+  offsets checked against the file's own lines) and NPZ files (stored and deflated, C and Fortran
+  order) cut at rows give the in-memory sums bit for bit, locally and on the cluster; without rate
+  columns a cut between filter windows gives the uncut file's estimate bit for bit; NPZ rows read by
+  :class:`~symkin.batch.npz.NpzLog` equal ``numpy.load``'s.
+* No C compiler (``PATH`` without one): identify and ``batch.evaluate`` through CasADi's virtual
+  machine equal the compiled kernel's numbers to 1e-12, with the warnings that say why they are
+  slower.
 * Memory: the traced peak of streaming 200,000 rows equals that of 20,000 within 25 % (the peak RSS
   of the issue's 2 million Panda rows over 20 files is the benchmark's, not a test's: generating them
   takes minutes).
@@ -239,6 +246,13 @@ def test_csv_and_npz_files_split_into_tasks(tmp_path, monkeypatch, dask_client):
     local, _ = stream.identify_log(r, files, "wls", chunk=64)
     dask, _ = stream.identify_log(r, files, "wls", chunk=64, dask=dask_client)
     assert np.array_equal(local.theta, whole.theta) and np.array_equal(dask.theta, whole.theta)
+    bad = tmp_path / "bad.csv"                                   # an error in a later task names the file's row
+    text = Path(files[0]).read_text().splitlines()
+    text[251] = text[251].replace(text[251].split(",")[2], "nan", 1)
+    bad.write_text("\n".join(text) + "\n")
+    from symkin.errors import InputError
+    with pytest.raises(InputError, match=r"bad.csv row 251 \(line 252\), column "):
+        stream.identify_log(r, [str(bad)], "ls", chunk=64)
     monkeypatch.setattr(batch, "TASK_ROWS", 150)                # eval: the same pieces on the cluster
     values = batch.evaluate(r, "tau", files, dask=dask_client)
     f = r.numeric("tau")
