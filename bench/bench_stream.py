@@ -126,7 +126,7 @@ def no_compiler(name, q, qd, qdd, tau, compiled_rate):
             warnings.simplefilter("always")
             stream.samples_normal(bare, B, q[:2048], qd[:2048], qdd[:2048], tau[:2048])
         k = len(q)
-        _, wall, cpu = timed(lambda: stream.samples_normal(bare, B, q, qd, qdd, tau))
+        _, _, cpu = timed(lambda: stream.samples_normal(bare, B, q, qd, qdd, tau))
         print(f"no C compiler ({stream.regressor_rows(bare, B).backend}, CasADi's virtual machine): {k / cpu:,.0f} "
               f"rows per CPU-second, {compiled_rate / (k / cpu):.1f} times slower than the compiled kernel; "
               f"warning: {str(said[0].message)[:90] if said else '(none)'}...")
@@ -194,7 +194,7 @@ def end_to_end(rows, tmp):
     script.write_text(END_TO_END)
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.run([sys.executable, "-c", CHILD, sys.executable, str(script), str(tmp / "log*.parquet")],
-                          capture_output=True, text=True, env=env)
+                          capture_output=True, text=True, env=env, check=True)
     stat = json.loads(proc.stdout.strip().splitlines()[-1])
     print(f"end to end, symkin identify panda 'log*.parquet' --method ls: exit {stat['code']}, {stat['seconds']:.1f} s "
           f"({rows / stat['seconds']:,.0f} rows/s wall, {rows / stat['cpu']:,.0f} rows per CPU-second of the process, "
@@ -285,8 +285,10 @@ def main(argv=None):
     p.add_argument("--no-dask", action="store_true")
     p.add_argument("--only-memory", action="store_true", help="the peak-memory run alone")
     args = p.parse_args(argv)
-    model = next((line.split(":", 1)[1].strip() for line in open("/proc/cpuinfo") if line.startswith("model name")),
-                 "?") if os.path.exists("/proc/cpuinfo") else "?"
+    model = "?"
+    if os.path.exists("/proc/cpuinfo"):
+        with open("/proc/cpuinfo") as fh:
+            model = next((line.split(":", 1)[1].strip() for line in fh if line.startswith("model name")), "?")
     print(f"machine: {os.cpu_count()} cores ({model}); load average before: {os.getloadavg()}")
     robot, B = panda()
     with tempfile.TemporaryDirectory() as tmp:
