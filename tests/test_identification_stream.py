@@ -217,8 +217,8 @@ def test_dask_local_cluster_gives_the_same_result(tmp_path, monkeypatch, dask_cl
 def test_csv_and_npz_files_split_into_tasks(tmp_path, monkeypatch, dask_client):
     """A CSV cut at line starts and NPZ files (stored: memory-mapped; deflated; Fortran order) cut at
     rows give, as tasks of 150 samples here and on the cluster, the in-memory sums bit for bit; without
-    rate columns, filter windows cut between tasks (each reading its windows' overlap) give the uncut
-    file's estimate bit for bit."""
+    rate columns, filter windows cut between tasks (each reading its windows' overlap; a Parquet file
+    from the row groups that hold them) give the uncut file's estimate bit for bit."""
     from symkin.batch import logs
     r = robot("planar2r")
     pieces, rng = [], np.random.default_rng(2)
@@ -265,16 +265,17 @@ def test_csv_and_npz_files_split_into_tasks(tmp_path, monkeypatch, dask_client):
     (tmp_path / "pos").mkdir()
     write(tmp_path / "pos" / "a.csv", columns(t, q=q, tau=tau))
     np.savez_compressed(tmp_path / "pos" / "b.npz", t=t, q=q, tau=tau)
+    pq.write_table(pa.table(columns(t, q=q, tau=tau)), tmp_path / "pos" / "c.parquet", row_group_size=500)
     files = sorted(str(p) for p in (tmp_path / "pos").iterdir())
     monkeypatch.setattr(stream, "TASK_ROWS", 10 ** 9)
     uncut, _ = stream.identify_log(r, files, "ls", chunk=64)
     monkeypatch.setattr(stream, "TASK_ROWS", 700)
     work = stream.tasks(files, logs.check_same(files, 2), 64)
-    assert len(work) == 8 and all(w.part.start > 0 for w in work[1:4])
+    assert len(work) == 12 and all(w.part.start > 0 for w in work[1:4] + work[9:12])
     cut, _ = stream.identify_log(r, files, "ls", chunk=64)
     assert np.array_equal(cut.theta, uncut.theta)       # (on the cluster the same tasks: not rerun, the
     #                                                     workers' import of scipy.signal alone takes seconds)
-    assert cut.samples == 2 * (3000 - 2 * dt.EDGE)
+    assert cut.samples == 3 * (3000 - 2 * dt.EDGE)
 
 
 def test_npz_rows_equal_numpy_load(tmp_path):
