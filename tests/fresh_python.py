@@ -14,6 +14,7 @@ What a fork cannot give is another hash seed or other interpreter flags: tests t
 """
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import subprocess
@@ -40,6 +41,7 @@ def run(script, cwd, env=None, timeout=300):
         if _zygote is None or _zygote.poll() is not None:
             _zygote = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                        text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+            atexit.register(_stop, _zygote)
         _zygote.stdin.write(request + "\n")
         _zygote.stdin.flush()
         reply = _zygote.stdout.readline()
@@ -50,6 +52,15 @@ def run(script, cwd, env=None, timeout=300):
         raise TimeoutError(f"{script} ran for more than {timeout} s")
     output = log.read_text(encoding="utf-8", errors="replace") if log.exists() else ""
     return code, output
+
+
+def _stop(zygote):
+    """End the zygote with this process (its stdin closes, it exits) and wait for it."""
+    try:
+        zygote.stdin.close()
+        zygote.wait(30)
+    except (OSError, subprocess.TimeoutExpired):
+        zygote.kill()
 
 
 # ----------------------------------------------------------------------------- the zygote
