@@ -4,7 +4,7 @@ of NumPy, SymPy and CasADi every time.
 One *zygote* per test process (``python fresh_python.py``, started on first use) imports those
 third-party packages and nothing of symkin, then forks one child per script. The child is a new
 process that imports symkin itself (no attribute, cache or generated module another test set up),
-with the working directory, environment, ``sys.argv`` and ``sys.path[0]`` of ``python SCRIPT`` run
+with the working directory, environment, ``sys.argv`` and ``sys.path`` of ``python SCRIPT`` run
 there; its stdout and stderr (the C libraries' output too: the file descriptors are redirected) go to
 a file, and its exit status is the one ``python SCRIPT`` gives: 0, the ``SystemExit`` code, or 1 with
 the traceback on stderr for an uncaught exception.
@@ -83,7 +83,8 @@ def _child(req):
     os.environ.update(req["env"])
     script = req["script"]
     sys.argv = [script]
-    sys.path[0] = str(Path(script).resolve().parent)
+    # the script's folder first, then what site makes of PYTHONPATH and the rest (repeats removed)
+    sys.path[:] = [str(Path(script).resolve().parent)] + _unique(_pythonpath(req["env"]) + _BASE_PATH)
     code = 0
     try:
         runpy.run_path(script, run_name="__main__")
@@ -101,6 +102,22 @@ def _child(req):
         sys.stderr.flush()
     finally:
         os._exit(code)
+
+
+#: the zygote's sys.path without its own folder and its own PYTHONPATH entries (set by _serve)
+_BASE_PATH: list = []
+
+
+def _pythonpath(env) -> list:
+    """The ``sys.path`` entries ``PYTHONPATH`` gives in the working directory (empty: that directory)."""
+    value = env.get("PYTHONPATH", "")
+    return [os.path.abspath(p) if p else os.getcwd() for p in value.split(os.pathsep)] if value else []
+
+
+def _unique(paths) -> list:
+    """``paths`` without repeats, first places kept (as ``site`` leaves ``sys.path``)."""
+    seen: set = set()
+    return [p for p in paths if not (p in seen or seen.add(p))]
 
 
 def _serve():
@@ -135,5 +152,7 @@ def _serve():
 
 
 if __name__ == "__main__":
-    sys.path.pop(0)            # this folder (tests/) is not on a script's path
+    own = _pythonpath(os.environ)
+    rest = sys.path[1:]                 # this folder (tests/) is not on a script's path
+    _BASE_PATH[:] = [p for p in rest if p not in own]
     _serve()

@@ -1,0 +1,40 @@
+"""tests/fresh_python.py runs a script as ``python SCRIPT`` does: the same exit status, output, working
+directory and ``sys.path`` (checked against a real ``python SCRIPT``), and symkin not imported."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+
+import fresh_python
+
+PROBE = """
+import json, os, sys
+print(json.dumps(dict(path=sys.path, cwd=os.getcwd(), argv=sys.argv, symkin="symkin" in sys.modules,
+                      env=os.environ.get("FRESH_PYTHON_PROBE"))))
+"""
+
+
+def test_a_script_sees_what_python_script_sees(tmp_path):
+    script = tmp_path / "probe.py"
+    script.write_text(PROBE)
+    env = dict(os.environ, FRESH_PYTHON_PROBE="yes", PYTHONPATH=os.pathsep.join([str(tmp_path / "extra"),
+                                                                               os.environ.get("PYTHONPATH", "")]))
+    rc, out = fresh_python.run(script, tmp_path, env=env)
+    real = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert rc == 0 and real.returncode == 0
+    assert out == real.stdout
+    assert '"symkin": false' in out and '"env": "yes"' in out and str(tmp_path / "extra") in out
+
+
+def test_exit_status_and_traceback_as_python_gives_them(tmp_path):
+    cases = {"ok.py": ("print('fine')\n", 0), "exit.py": ("import sys\nsys.exit(3)\n", 3),
+             "message.py": ("import sys\nsys.exit('bad input')\n", 1),
+             "raises.py": ("print('before')\nraise ValueError('boom')\n", 1)}
+    for name, (code, status) in cases.items():
+        (tmp_path / name).write_text(code)
+        rc, out = fresh_python.run(tmp_path / name, tmp_path)
+        real = subprocess.run([sys.executable, name], cwd=tmp_path, capture_output=True, text=True)
+        assert rc == real.returncode == status, name
+        assert real.stdout in out and real.stderr.splitlines()[-1:] == out.splitlines()[-1:] if real.stderr else \
+            out == real.stdout, (name, out, real.stdout, real.stderr)
