@@ -22,7 +22,8 @@
 #          The expressions below keep Corke's numbers visible.
 #   limits: Corke's qlim (degrees).
 # With these numbers symkin reproduces Corke's published M, C, g and forward dynamics at
-# qn = [0, pi/4, pi, 0, pi/4, 0] to his 4 printed decimals (tests/test_builtin_robots.py).
+# qn = [0, pi/4, pi, 0, pi/4, 0] to his 4 printed decimals (tests/test_builtin_robots.py), and the
+# toolbox's other published values (tests/test_puma560_published.py, docs/coming_from_rtb.md).
 name: puma560
 convention: dh
 parameters:
