@@ -252,31 +252,113 @@ def test_numbers_print_as_a_textbook_prints_them(documents):
 SCALING = re.compile(r"\\(resizebox|scalebox|fitwidth|small|footnotesize|scriptsize|tiny)\b")
 
 
+@pytest.fixture(scope="session")
+def compiled(documents, tmp_path_factory):
+    """``compiled(name)``: the folder holding ``d.tex``, ``d.log`` and ``d.pdf`` of the LaTeX
+    derivation of ``name``, compiled by pdflatex once per session (skips when pdflatex is absent)."""
+    cache = {}
+
+    def get(name):
+        if shutil.which("pdflatex") is None:
+            pytest.skip("pdflatex is not installed (.ci/run installs texlive-latex-base)")
+        if name not in cache:
+            folder = tmp_path_factory.mktemp(f"pdf-{name}")
+            (folder / "d.tex").write_text(documents(name)["latex"], encoding="utf-8")
+            for _ in range(2):                                                        # longtable: twice
+                r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "d.tex"],
+                                   cwd=folder, capture_output=True, text=True, timeout=600, errors="replace")
+                assert r.returncode == 0, r.stdout[-3000:]
+            cache[name] = folder
+        return cache[name]
+    return get
+
+
+def _pdf_text(folder, *options):
+    if shutil.which("pdftotext") is None:
+        pytest.skip("pdftotext is not installed (.ci/run installs poppler-utils)")
+    out = folder / ("d%s.txt" % "".join(options).replace("-", "_"))
+    subprocess.run(["pdftotext", *options, "d.pdf", out.name], cwd=folder, check=True, timeout=120)
+    return out.read_text(encoding="utf-8", errors="replace")
+
+
 @pytest.mark.parametrize("name", ["puma560", "stanford", "ur5", "panda"])
-def test_pdf_keeps_the_body_font_size(documents, name, tmp_path):
+def test_pdf_keeps_the_body_font_size(documents, compiled, name):
     """Nothing is scaled: no \\resizebox or size command, no line sticking out (the log's overfull
     boxes), and in the PDF no word smaller than a subscript of the 10 pt body font."""
-    if shutil.which("pdflatex") is None:
-        pytest.skip("pdflatex is not installed")
     tex = documents(name)["latex"]
     assert not SCALING.search(tex)
     assert r"\documentclass[10pt]{article}" in tex and "landscape" not in tex          # portrait pages
-    (tmp_path / "d.tex").write_text(tex, encoding="utf-8")
-    for _ in range(2):                                                                # longtable: twice
-        r = subprocess.run(["pdflatex", "-interaction=nonstopmode", "-halt-on-error", "d.tex"], cwd=tmp_path,
-                           capture_output=True, text=True, timeout=600, errors="replace")
-        assert r.returncode == 0, r.stdout[-3000:]
-    log = (tmp_path / "d.log").read_text(errors="replace")
+    folder = compiled(name)
+    log = (folder / "d.log").read_text(errors="replace")
     over = [float(x) for x in re.findall(r"Overfull \\hbox \(([\d.]+)pt too wide\)", log)]
     assert max(over, default=0.0) <= 2.0, over
-    if shutil.which("pdftotext") is None:
-        return
-    subprocess.run(["pdftotext", "-bbox", "d.pdf", "d.html"], cwd=tmp_path, check=True, timeout=120)
-    boxes = re.findall(r'yMin="([\d.]+)" xMax="[\d.]+" yMax="([\d.]+)"', (tmp_path / "d.html").read_text())
+    boxes = re.findall(r'yMin="([\d.]+)" xMax="[\d.]+" yMax="([\d.]+)"', _pdf_text(folder, "-bbox"))
     heights = sorted(float(b) - float(a) for a, b in boxes)
     body = float(np.median(heights))                   # the body text: about 9 pt boxes for 10 pt
     assert 8.0 < body < 10.5, body
     assert heights[0] >= 0.6 * body, heights[:5]       # subscripts (7 pt) are 0.69 of it; a resizebox far less
+
+
+WORD = re.compile(r'<word xMin="([\d.]+)" yMin="([\d.]+)" xMax="[\d.]+" yMax="([\d.]+)">([^<]*)</word>')
+
+
+def _typeset_rows_of_m(bbox_html):
+    """``{"ij": rows}``: how many lines each element of M takes on the page, from the word boxes of
+    ``pdftotext -bbox``. The elements are the display after "The elements of M": each begins with
+    the label M, ij, = at the left of the display; each of its lines has a + or − (or the label's =)
+    on its baseline, and the sub- and superscripts, a fraction's digits, a tall bracket's pieces sit
+    off it. So an element's lines are the distinct baselines (within 4 pt) of the operators between
+    its label and the next one, in page order (a line's position, not pdftotext's reading order)."""
+    words = []
+    for page, body in enumerate(bbox_html.split("<page ")[1:]):
+        words += [(page, float(x0), float(y1), w) for x0, _y0, y1, w in WORD.findall(body)]
+    text = [w[3] for w in words]
+    start = next(i for i in range(len(text) - 3) if text[i:i + 4] == ["The", "elements", "of", "M"])
+    end = next(i for i in range(start + 1, len(text)) if text[i] == "The")      # the prose after it
+    block = words[start + 4:end]
+    labels = [(block[k + 1][3], b) for k, b in enumerate(block[:-2])
+              if b[3] == "M" and re.fullmatch(r"\d\d", block[k + 1][3]) and block[k + 2][3] == "="]
+    left = min(b[1] for _, b in labels)
+    labels = sorted(((ij, b) for ij, b in labels if abs(b[1] - left) < 1), key=lambda lb: (lb[1][0], lb[1][2]))
+    baselines = {ij: set() for ij, _ in labels}
+    for page, _x, y, w in block:
+        if w in ("+", "−", "="):
+            owner = [ij for ij, b in labels if (b[0], b[2] - 1) <= (page, y)]
+            if owner:
+                baselines[owner[-1]].add((page, round(y)))
+    rows = {}
+    for ij, keys in baselines.items():
+        merged = []
+        for page, y in sorted(keys):
+            if not (merged and merged[-1][0] == page and y - merged[-1][1] <= 4):
+                merged.append((page, y))
+        rows[ij] = len(merged)
+    return rows
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5", "stanford"])
+def test_pdf_mass_matrix_elements_take_at_most_four_lines(documents, compiled, name):
+    """Issue 28: on the page, at the body font size (the test above), every printed element of M(q)
+    takes at most four lines, measured on the typeset PDF (:func:`_typeset_rows_of_m`); nothing is
+    wider than the text (pdflatex's log: no overfull box), so no line runs into the margin. Every
+    element of the LaTeX source is on the page, with as many lines as the source breaks it into."""
+    folder = compiled(name)
+    log = (folder / "d.log").read_text(errors="replace")
+    over = [float(x) for x in re.findall(r"Overfull \\hbox \(([\d.]+)pt too wide\)", log)]
+    assert max(over, default=0.0) <= 2.0, over
+    tex = documents(name)["latex"]
+    assert "The elements of $M(q)$" in tex                   # too wide to print whole: element by element
+    pdf = _typeset_rows_of_m(_pdf_text(folder, "-bbox"))
+    assert max(pdf.values()) <= 4, {f"M_{ij}": c for ij, c in pdf.items() if c > 4}
+    source, key = {}, None
+    for line in tex.split("The elements of $M(q)$")[1].split("\\end{align*}")[0].splitlines():
+        m = re.match(r"^M_\{(\d\d)\} &= ", line)
+        if m:
+            key = m.group(1)
+            source[key] = 1
+        elif line.startswith("&\\quad"):
+            source[key] += 1
+    assert pdf == source
 
 
 def test_matrices_that_do_not_fit_print_element_by_element(documents):

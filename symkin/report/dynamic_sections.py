@@ -151,8 +151,9 @@ def build_C(d):
     c = christoffel(d)
     qd = list(r.qd)
     definition = Math("c_ijk = ½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)",
-                      r"c_{ijk} = \tfrac{1}{2}\left(\frac{\partial M_{ij}}{\partial q_k} + "
-                      r"\frac{\partial M_{ik}}{\partial q_j} - \frac{\partial M_{jk}}{\partial q_i}\right)")
+                      # slashed, not \frac: in running text a fraction's subscripts would be 5 pt
+                      r"c_{ijk} = \tfrac{1}{2}\bigl(\partial M_{ij}/\partial q_k + "
+                      r"\partial M_{ik}/\partial q_j - \partial M_{jk}/\partial q_i\bigr)")
     sum_def = Math("C_ij = Σ_k c_ijk q̇_k", r"C_{ij} = \sum_k c_{ijk}\,\dot q_k")
     displays = [Equation(Math("c_ijk", "c_{ijk}"),
                          Math("½ (∂M_ij/∂q_k + ∂M_ik/∂q_j − ∂M_jk/∂q_i)",

@@ -40,6 +40,8 @@ def _latex_escape(s: str) -> str:
             continue
         if ch in _UNICODE_TEX:
             out.append("$%s$" % _UNICODE_TEX[ch])
+        elif ch == "-" and nxt == "-":          # an option's "--" stays two hyphens (TeX makes -- a dash)
+            out.append("-{}")
         else:
             out.append(latex_char(ch))          # specials, line breaks, other non-ASCII: symkin.escaping
         i += 1
