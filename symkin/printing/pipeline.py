@@ -64,6 +64,42 @@ class Form:
                 seen[qpart] = sum(1 for f, _ in qpart if alg.depends_on(f, k))
         return sum(seen.values())
 
+    def derivative(self, k: int, qk):
+        """``d/dq_k`` of the form (SymPy), factor by factor of its sparse terms: ``d c_A = −m s_A``,
+        ``d s_A = m c_A`` for an angle ``A`` holding ``q_k`` ``m`` times, the power rule for ``q_k``
+        itself; cheap next to ``sympy.diff`` of the tidied value (no chain rule through nested
+        products). ``None`` when a factor is another function of ``q_k`` (then differentiate the value)."""
+        if self.terms is None:
+            return None
+        alg = self.algebra
+        out: dict = {}
+        for key, c in self.terms.items():
+            factors = dict(key)
+            for f, e in key:
+                if f[0] in ("c", "s"):
+                    m = f[1].count(k)
+                    if not m:
+                        continue
+                    partner = ("s" if f[0] == "c" else "c", f[1])
+                    coef = (-1 if f[0] == "c" else 1) * m * e
+                else:
+                    gen = alg.gens[f[1]]
+                    if gen[0] == "p" or qk not in gen[1].free_symbols:
+                        continue
+                    if gen[0] != "v" or gen[1] != qk:
+                        return None
+                    partner, coef = None, e
+                new = dict(factors)
+                if e == 1:
+                    del new[f]
+                else:
+                    new[f] = e - 1
+                if partner is not None:
+                    new[partner] = new.get(partner, 0) + 1
+                nk = frozenset(new.items())
+                out[nk] = out.get(nk, 0) + coef * c
+        return alg.to_expr({key: c for key, c in out.items() if c != 0})
+
     def split(self):
         """``[(q-monomial, coefficient)]`` (see :meth:`TrigAlgebra.split`); one item for an
         unexpanded form."""

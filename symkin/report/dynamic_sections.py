@@ -100,13 +100,16 @@ def christoffel(d):
                 return None
         if d.constants is not None:
             d.simplifier.add_values(d.constants.symbol_values())
+        # the printed M is its forms' value unless grouped into named constants (then differentiate that)
+        by_form = forms if d.constants is None else None
         dM = Memo(namespaces=None)
         total = 0
         out = {}
         for i in range(n):
             for j in range(n):
                 for k in range(j, n):
-                    e = (_diff(dM, M, i, j, q, k) + _diff(dM, M, i, k, q, j) - _diff(dM, M, j, k, q, i)) / 2
+                    e = (_diff(dM, M, i, j, q, k, by_form) + _diff(dM, M, i, k, q, j, by_form)
+                         - _diff(dM, M, j, k, q, i, by_form)) / 2
                     if e == 0:
                         continue
                     f = d.form(e)
@@ -135,9 +138,14 @@ def coriolis(d):
     return d.memo("coriolis", run)
 
 
-def _diff(cache, M, a, b, q, k):
+def _diff(cache, M, a, b, q, k, forms=None):
+    """``∂M_ab/∂q_k``: from the entry's printed form when there is one (:meth:`Form.derivative`)."""
     key = (min(a, b), max(a, b), k)
-    return cache.get(key, lambda: sp.diff(M[a, b], q[k]))
+
+    def run():
+        e = forms[a][b].derivative(k, q[k]) if forms is not None else None
+        return sp.diff(M[a, b], q[k]) if e is None else e
+    return cache.get(key, run)
 
 
 def _c_symbol(d, i, j, k):
