@@ -42,3 +42,25 @@ def test_names_values_and_what_stays(capsys):
     rc, out, _ = run(capsys, "derive", "planar2r", "--symbolic-inertia", "--numeric", "--section", "M", "--quiet")
     rc, ref, _ = run(capsys, "derive", "planar2r", "--numeric", "--section", "M", "--quiet")
     assert out.split("Dynamics")[1] == ref.split("Dynamics")[1]
+
+
+def test_christoffel_derivatives_of_the_printed_forms():
+    """The Christoffel symbols of an ungrouped M differentiate its printed forms term by term
+    (``Form.derivative``): equal to ``sympy.diff`` of the printed entry at random values (seeded,
+    1e-12), for every entry and joint of a 3R arm with symbolic inertias."""
+    from symkin.report import dynamic_sections as ds
+    from symkin.report.derivation import Derivation, Options
+    r = symkin.load("planar3r").with_symbolic_inertia()
+    d = Derivation(r, Options())
+    M, forms = ds._M(d), d.forms("M")
+    assert d.constants is None                                   # printed as its forms, not grouped
+    rng = np.random.default_rng(28)
+    symbols = sorted(set().union(*(M[i, j].free_symbols for i in range(3) for j in range(3))), key=str)
+    for _ in range(2):
+        values = {s: sp.Float(rng.uniform(-1.5, 1.5)) for s in symbols}
+        for a in range(3):
+            for b in range(3):
+                for k, qk in enumerate(r.q):
+                    mine = forms[a][b].derivative(k, qk)
+                    assert mine is not None
+                    assert abs(float((mine - sp.diff(M[a, b], qk)).xreplace(values))) < 1e-12
