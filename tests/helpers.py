@@ -106,12 +106,14 @@ def assert_batch_close(batch, single, err_msg=""):
 
 
 #: the robots and functions of the JAX/PyTorch exports tests/test_codegen_jax.py and test_codegen_torch.py share
-LEARNING_ROBOTS = ("panda", "ur5", "allegro")
+LEARNING_ROBOTS = ("panda", "ur5", "allegro", "hopper")
 LEARNING_FUNCTIONS = {
     "panda": ["fk", "jacobian", "M", "C", "g", "tau", "qdd", "jacobian_dot", "dtau_dq", "dtau_dqd", "dqdd_dq",
               "dqdd_dqd", "dqdd_dtau", "Minv", "rnea_derivatives", "aba_derivatives", "regressor"],
     "ur5": ["fk", "jacobian", "M", "C", "g", "tau", "qdd", "rnea_derivatives", "aba_derivatives", "regressor"],
     "allegro": ["fk", "jacobian", "M", "C", "g", "tau", "qdd", "rnea_derivatives"],
+    # a floating base (HOPPER below): q has nq = 9 entries (a unit quaternion), qd, qdd, tau nv = 8
+    "hopper": ["fk", "jacobian", "M", "tau", "qdd", "rnea_derivatives", "aba_derivatives", "integrate", "difference"],
 }
 ALLEGRO = "allegro_hand_description/urdf/allegro_right_hand.urdf"
 _LEARNING = {}
@@ -127,6 +129,10 @@ def learning_export(tmp_path_factory, robot_name):
         if robot_name == "allegro":
             import robot_data
             robot = symkin.load(str(robot_data.urdf(ALLEGRO)))
+        elif robot_name == "hopper":
+            spec = tmp_path_factory.mktemp("hopper") / "hopper.yaml"
+            spec.write_text(HOPPER)
+            robot = symkin.load(str(spec))
         else:
             robot = symkin.load(robot_name)
         out = tmp_path_factory.mktemp("learning") / robot.name
@@ -145,14 +151,18 @@ def reference_values(exported, args):
 
 
 def learning_inputs(robot, exported, batch, seed):
-    """Random inputs of ``exported`` with leading shape ``batch``: q within the limits (or [-pi, pi]), the
-    others in [-1, 1] (tau: the inverse dynamics' scale, [-5, 5])."""
+    """Random inputs of ``exported`` with leading shape ``batch``: q within the limits (or [-pi, pi]; on a
+    floating base ``robot.random_configuration``: unit quaternions), the others in [-1, 1] (tau: the
+    inverse dynamics' scale, [-5, 5])."""
     rng = np.random.default_rng(seed)
     lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
     hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
     args = []
     for name, size in zip(exported.in_names, exported.in_sizes):
-        if name == "q":
+        if name in ("q", "q1") and robot.nq != robot.n:
+            count = int(np.prod(batch, dtype=int))
+            args.append(np.array([robot.random_configuration(rng) for _ in range(count)]).reshape(tuple(batch) + (size,)))
+        elif name in ("q", "q1"):
             args.append(rng.uniform(lo, hi, tuple(batch) + (size,)))
         else:
             args.append(rng.uniform(-1, 1, tuple(batch) + (size,)) * (5.0 if name == "tau" else 1.0))

@@ -1,12 +1,14 @@
 """The JAX target (``symkin export --target jax``, ``robot.jax(name)``).
 
-Every exported function of the Panda, the UR5 and the allegro hand (a 16-joint tree with four tips)
-equals CasADi's in-memory evaluation of the same function to 1e-12 relative to max(1, |value|) in
+Every exported function of the Panda, the UR5, the allegro hand (a 16-joint tree with four tips) and a
+floating-base robot (tests/helpers.py's HOPPER: q of nq = 9 entries with a unit quaternion, velocities
+of nv = 8) equals CasADi's in-memory evaluation of the same function to 1e-12 relative to max(1, |value|) in
 float64, for batch shapes (), (1,), (7,), (3, 5) (each state against its own CasADi call); under
 ``jax.jit``, ``jax.vmap`` and ``lax.scan`` the same values. Gradients are checked against symkin's
 analytic derivatives, an independent construction (CasADi's symbolic differentiation of the SX graph
 before code generation, against JAX's forward mode through the generated array code): ``jacfwd`` of
-``tau`` equals ``rnea_derivatives``, of ``qdd`` equals ``aba_derivatives``, to 1e-9. float32 stays
+``tau`` equals ``rnea_derivatives``, of ``qdd`` equals ``aba_derivatives``, to 1e-9 (on the floating base
+``tau`` along ``integrate(q, delta)``: the tangent-space derivative). float32 stays
 within the accuracy table of docs/codegen.md. Skips, with the reason shown, when JAX is not installed.
 """
 from __future__ import annotations
@@ -133,6 +135,29 @@ def test_jacfwd_of_tau_and_qdd_equal_the_analytic_derivatives(tmp_path_factory):
         J = reference_values(functions["rnea_derivatives"], [q[i], 0 * qd[i], 0 * qdd[i]])[0]   # dg/dq
         gi = reference_values(functions["g"], [q[i]])[0]
         assert rel(g[i], 2 * J.T @ gi) < 1e-9
+
+
+def test_floating_base_gradients_are_the_tangent_space_derivatives(tmp_path_factory):
+    """A free-flyer (nq = 9 with a unit quaternion, nv = 8): jacfwd of tau along q (+) delta (the module's
+    own integrate) at delta = 0 equals rnea_derivatives, which is taken in the tangent space (Pinocchio's
+    convention; tests/test_codegen_torch.py does qdd and aba_derivatives in reverse mode); reverse mode
+    through integrate(q, 0) is finite and equals forward mode; difference inverts integrate."""
+    robot, folder, functions = learning_export(tmp_path_factory, "hopper")
+    module = import_generated(folder, "hopper_jax")
+    assert (module.n, module.nq, module.nv) == (robot.n, robot.nq, robot.nv) == (8, 9, 8)
+    q, qd, qdd = learning_inputs(robot, functions["tau"], (), SEED + 20)
+    assert abs(np.linalg.norm(q[3:7]) - 1) < 1e-12
+    zero = jnp.zeros(robot.nv)
+    want = reference_values(functions["rnea_derivatives"], [q, qd, qdd])
+    dq = jax.jacfwd(lambda d: module.tau(module.integrate(q, d), qd, qdd))(zero)
+    assert dq.shape == (8, 8) and rel(dq, want[0]) < 1e-9
+    weights = jnp.arange(1.0, 10.0)
+    forward = jax.jacfwd(lambda d: module.integrate(q, d))(zero)
+    assert forward.shape == (9, 8)
+    backward = jax.grad(lambda d: jnp.sum(weights * module.integrate(q, d)))(zero)
+    assert np.all(np.isfinite(backward)) and rel(backward, weights @ forward) < 1e-12
+    v = learning_inputs(robot, functions["integrate"], (4,), SEED + 21)[1]
+    assert rel(module.difference(q, module.integrate(q, v)), v) < 1e-12
 
 
 def test_lax_scan_integrates_like_a_python_loop(tmp_path_factory):

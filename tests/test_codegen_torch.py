@@ -1,10 +1,11 @@
 """The PyTorch target (``symkin export --target torch``, ``robot.torch(name)``).
 
-As tests/test_codegen_jax.py: every exported function of the Panda, the UR5 and the allegro hand
-equals CasADi's in-memory evaluation to 1e-12 relative to max(1, |value|) in float64, for batch
+As tests/test_codegen_jax.py: every exported function of the Panda, the UR5, the allegro hand and a
+floating-base robot (HOPPER: nq = 9, nv = 8) equals CasADi's in-memory evaluation to 1e-12 relative to max(1, |value|) in float64, for batch
 shapes (), (1,), (7,), (3, 5); ``torch.func.vmap`` and ``torch.compile`` give the same values; the
 autograd Jacobians of ``qdd`` equal symkin's analytic ``aba_derivatives`` (CasADi's symbolic
-derivatives), those of ``tau`` ``rnea_derivatives``, to 1e-9. PyTorch is not a test dependency
+derivatives), those of ``tau`` ``rnea_derivatives``, to 1e-9 (on the floating base along
+``integrate(q, delta)``: the tangent-space derivatives). PyTorch is not a test dependency
 (``pip install -e '.[test]'`` would pull a multi-GB CUDA build on a fresh machine): these tests skip,
 with the reason shown, when it is not installed (``pip install 'symkin[torch]'`` runs them).
 """
@@ -89,6 +90,26 @@ def test_autograd_of_qdd_and_tau_equal_the_analytic_derivatives(tmp_path_factory
     for i in range(4):
         Minv = reference_values(functions["Minv"], [Q[i].numpy()])[0]
         assert rel(TAU.grad[i], Minv.T @ np.ones(7)) < 1e-9
+
+
+def test_floating_base_gradients_are_the_tangent_space_derivatives(tmp_path_factory):
+    """A free-flyer (nq = 9, nv = 8): the autograd Jacobians of tau and qdd along integrate(q, delta) at
+    delta = 0 equal rnea_derivatives / aba_derivatives (tangent space; finite: the norm of delta = 0 in
+    the exp map is a sqrt whose derivative at 0 the module takes as 0); in the nq coordinates nv x nq."""
+    robot, folder, functions = learning_export(tmp_path_factory, "hopper")
+    module = import_generated(folder, "hopper_torch")
+    assert (module.n, module.nq, module.nv) == (8, 9, 8)
+    q, qd, qdd = [torch.from_numpy(a) for a in learning_inputs(robot, functions["tau"], (), SEED + 20)]
+    zero = torch.zeros(robot.nv, dtype=torch.float64)
+    want = reference_values(functions["rnea_derivatives"], [q.numpy(), qd.numpy(), qdd.numpy()])
+    dq = torch.func.jacrev(lambda d: module.tau(module.integrate(q, d), qd, qdd))(zero)
+    assert rel(dq, want[0]) < 1e-9 and rel(torch.func.jacrev(module.tau, argnums=1)(q, qd, qdd), want[1]) < 1e-9
+    assert tuple(torch.func.jacrev(module.tau)(q, qd, qdd).shape) == (8, 9)        # in the nq coordinates
+    tau = module.tau(q, qd, qdd).detach()
+    want = reference_values(functions["aba_derivatives"], [q.numpy(), qd.numpy(), tau.numpy()])
+    dq = torch.autograd.functional.jacobian(lambda d: module.qdd(module.integrate(q, d), qd, tau), zero)
+    dqd, dtau = torch.autograd.functional.jacobian(lambda v, t: module.qdd(q, v, t), (qd, tau))
+    assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9 and rel(dtau, want[2]) < 1e-9
 
 
 def test_vmap_and_compile_give_the_same_values(tmp_path_factory):

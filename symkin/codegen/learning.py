@@ -171,6 +171,6 @@ def _require(backend):
 def _context(robot) -> dict:
     from ..version import __version__
     return dict(name=robot.name, robot_name=robot.name, spec_hash=robot.spec_hash, symkin_version=__version__,
-                n=robot.n, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
+                n=robot.n, nq=robot.nq, joint_names=list(robot.joint_names), lower=robot.lower, upper=robot.upper,
                 tips=list(robot.tips), tip_suffixes=[link_suffix(robot, t) for t in robot.tips],
                 param_names=[str(s) for s in robot.free_parameters])
