@@ -8,7 +8,9 @@ arrays of the batch shape, in CasADi's order: ``w3 = jnp.sin(w0)``. An input ent
 axis and reshaped to ``(..., rows, cols)`` (row-major, the C order of :meth:`Exported.c_function`).
 Constants are Python float literals written into the operations that use them (so a float32
 input stays float32), and an operation whose operands are all constant is folded here, in
-double precision, as CasADi folds them. There are no Python loops and no CasADi at run time:
+double precision, as CasADi folds them. A value that divides several times is inverted once
+(``r3_1 = 1.0 / w3``) and the divisions become multiplications (:func:`_divisor_uses`: XLA:CPU
+fuses far less work around divisions). There are no Python loops and no CasADi at run time:
 ``jax.jit`` and ``torch.compile`` see one flat graph of elementwise operations.
 """
 from __future__ import annotations
@@ -120,9 +122,26 @@ def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
     mod, cast = BACKENDS[backend]["mod"], BACKENDS[backend]["cast"]
     code = ArrayCode(outputs=[[None] * f.nnz_out(o) for o in range(f.n_out())])
     const = {}                      # slot -> its value, while the slot holds a constant
+    divisors = _divisor_uses(f)
+    version = {}                    # slot -> how many times it was written
+    reciprocal = {}                 # (slot, version) -> the name of 1 / that value
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
         ins, outs = f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_DIV and ins[1] not in const and divisors.get((ins[1], version.get(ins[1], 0)), 0) > 1:
+            key = (ins[1], version.get(ins[1], 0))
+            if key not in reciprocal:
+                reciprocal[key] = f"r{key[0]}_{key[1]}"
+                code.lines.append(f"{reciprocal[key]} = 1.0 / w{ins[1]}")
+                code.n_ops += 1
+            a = literal(const[ins[0]]) if ins[0] in const else f"w{ins[0]}"
+            code.lines.append(f"w{outs[0]} = {a} * {reciprocal[key]}")
+            code.n_ops += 1
+            const.pop(outs[0], None)
+            version[outs[0]] = version.get(outs[0], 0) + 1
+            continue
+        if op != ca.OP_OUTPUT:
+            version[outs[0]] = version.get(outs[0], 0) + 1
         if op == ca.OP_OUTPUT:
             slot = ins[0]
             o, nz = outs
@@ -158,6 +177,26 @@ def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
             if e is None:                   # not written: a structural zero (outputs are densified first)
                 entries[nz] = "(z + 0.0)"
     return code
+
+
+def _divisor_uses(f: ca.Function) -> dict:
+    """``{(slot, version): n}``: how many divisions divide by the ``version``-th value written into ``slot``.
+
+    A value that divides several times becomes one reciprocal and multiplications in the array code:
+    XLA:CPU does not duplicate a division into the fusions that use it, so each division is a fusion
+    boundary whose inputs every consumer fusion recomputes (the Panda's ``qdd``: 28 divisions by 7
+    pivots; one reciprocal per pivot halves its fused instructions, its compile time and its run
+    time). The results differ from the C's divisions by rounding only."""
+    uses, version = {}, {}
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        ins, outs = f.instruction_input(k), f.instruction_output(k)
+        if op == ca.OP_DIV:
+            key = (ins[1], version.get(ins[1], 0))
+            uses[key] = uses.get(key, 0) + 1
+        if op != ca.OP_OUTPUT:
+            version[outs[0]] = version.get(outs[0], 0) + 1
+    return uses
 
 
 def _expression(op, a, operands, const, backend, mod, cast):
