@@ -50,8 +50,9 @@ def export_panda(functions) -> tuple:
     sys.path.insert(0, str(ROOT / "tests"))
     sys.path.insert(0, str(HERE))
     sys.path.insert(0, str(ROOT))
-    import symkin
     from bench_learning import panda_arm_urdf
+
+    import symkin
     from symkin.codegen.export import export
     urdf = panda_arm_urdf()
     robot = symkin.load(str(urdf)).without_friction()
@@ -91,8 +92,8 @@ def main(argv=None):
 
 
 def worker(job) -> int:
-    import numpy as np
     import jax
+    import numpy as np
     jax.config.update("jax_enable_x64", True)
     sys.path.insert(0, job["folder"])
     sys.path.insert(0, str(HERE))
@@ -111,8 +112,8 @@ def worker(job) -> int:
 
     columns = {"symkin JAX jit": {k: jax.jit(getattr(jmod, k)) for k in functions}}
     if job["adam"]:
-        from bench_learning import adam_jax
         import adam
+        from bench_learning import adam_jax
         columns["ADAM JAX jit(vmap)"] = adam_jax(Path(job["urdf"]), functions)
         print(f"ADAM {getattr(adam, '__version__', '?')}", flush=True)
     columns["symkin C batch 1 thread"] = {k: (lambda k: lambda *a: getattr(cmod, k)(*a, threads=1))(k) for k in functions}
