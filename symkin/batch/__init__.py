@@ -19,7 +19,8 @@ renamed at the end (an error leaves nothing). Each chunk runs the function compi
 The command line is ``symkin eval ROBOT QUANTITY --input FILE_OR_GLOB... --out OUT.parquet|csv``.
 
 :mod:`.logs` reads the logs (CSV, Parquet, NPZ; identification streams them too) and :mod:`.cluster`
-runs one task per file on Dask (``--dask``).
+runs them on Dask (``--dask``): one task per file, or per piece of :data:`TASK_ROWS` rows of a larger
+one (a Parquet file at its row groups, a CSV at line starts, an NPZ at rows).
 """
 from __future__ import annotations
 
@@ -33,6 +34,8 @@ from ..suggest import QUANTITY_ALIASES, did_you_mean
 
 #: states per evaluation of the mapped function
 BLOCK = 4096
+#: rows per Dask task at least: a larger file is cut into pieces (:func:`~symkin.batch.logs.pieces`)
+TASK_ROWS = 1 << 20
 
 
 class BlockFunction:
@@ -40,7 +43,7 @@ class BlockFunction:
     mapped over :data:`BLOCK` states; called with ``(k, size_in)`` arrays (``k <= BLOCK``) it returns
     ``(k, rows, cols)`` values."""
 
-    def __init__(self, f, tag, m=BLOCK):
+    def __init__(self, f, tag, m=BLOCK, warn=True):
         import casadi as ca
         from ..engines.casadi import bound_buffers
         x = f.sx_in()
@@ -52,8 +55,12 @@ class BlockFunction:
             from .. import toolchain as compiled
             dense = compiled.compiled_functions([dense], tag)[0]
             self.backend = "c"
-        except (RuntimeError, OSError):
-            pass
+        except (RuntimeError, OSError) as exc:
+            if warn:
+                import warnings
+                reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+                warnings.warn(f"{reason}: {f.name()} is evaluated in CasADi's virtual machine instead of compiled C, "
+                              f"slower (same numbers); install a C compiler for the fast path", stacklevel=2)
         self.m = m
         self.rows, self.cols = f.size1_out(0), f.size2_out(0)
         self.sizes = [f.size1_in(i) * f.size2_in(i) for i in range(f.n_in())]
@@ -156,8 +163,10 @@ def evaluate(robot, name, dataset, out=None, chunk=None, friction=True, dask=Non
     def chunks():
         if dask is not None:
             from .cluster import map_tasks
-            for part in map_tasks(robot, _file_values, [(name, opts, f, lay, ins, chunk) for f in files], dask):
-                yield from part
+            work = [(name, opts, f, lay, ins, chunk, part) for f in files
+                    for part in logs.pieces(f, logs.rows(f, exact=True, names=lay.names), TASK_ROWS)]
+            for values in map_tasks(robot, _file_values, work, dask):
+                yield from values
             return
         for f in files:
             yield from _file_values(robot, name, opts, f, lay, ins, chunk)
@@ -186,14 +195,15 @@ def check_unit(robot, path, start, Q):
                              f"normalise it)")
 
 
-def _file_values(robot, name, opts, path, lay, ins, chunk):
-    """``(t or None, values)`` per chunk of one file (a list: what a Dask task returns)."""
+def _file_values(robot, name, opts, path, lay, ins, chunk, part=None):
+    """``(t or None, values)`` per chunk of one file, or of its :class:`~symkin.batch.logs.Span`
+    ``part`` (a list: what a Dask task returns)."""
     from . import logs
     F = block_function(robot, name, **opts)
     has_t = lay.names[0] == "t"
     out = []
     widths = [_width(robot, k) for k in ins]
-    for start, arr in logs.blocks(path, lay, chunk):
+    for start, arr in logs.blocks(path, lay, chunk, part):
         parts, at = [], 1 if has_t else 0
         for w in widths:
             parts.append(arr[:, at:at + w])
