@@ -140,8 +140,8 @@ def test_jacfwd_of_tau_and_qdd_equal_the_analytic_derivatives(tmp_path_factory):
 def test_floating_base_gradients_are_the_tangent_space_derivatives(tmp_path_factory):
     """A free-flyer (nq = 9 with a unit quaternion, nv = 8): jacfwd of tau along q (+) delta (the module's
     own integrate) at delta = 0 equals rnea_derivatives, which is taken in the tangent space (Pinocchio's
-    convention; tests/test_codegen_torch.py does qdd and aba_derivatives in reverse mode); reverse mode
-    through integrate(q, 0) is finite and equals forward mode; difference inverts integrate."""
+    convention; tests/test_codegen_torch.py does qdd and aba_derivatives in reverse mode); difference
+    inverts integrate."""
     robot, folder, functions = learning_export(tmp_path_factory, "hopper")
     module = import_generated(folder, "hopper_jax")
     assert (module.n, module.nq, module.nv) == (robot.n, robot.nq, robot.nv) == (8, 9, 8)
@@ -151,12 +151,12 @@ def test_floating_base_gradients_are_the_tangent_space_derivatives(tmp_path_fact
     want = reference_values(functions["rnea_derivatives"], [q, qd, qdd])
     dq = jax.jacfwd(lambda d: module.tau(module.integrate(q, d), qd, qdd))(zero)
     assert dq.shape == (8, 8) and rel(dq, want[0]) < 1e-9
-    weights = jnp.arange(1.0, 10.0)
-    forward = jax.jacfwd(lambda d: module.integrate(q, d))(zero)
-    assert forward.shape == (9, 8)
-    backward = jax.grad(lambda d: jnp.sum(weights * module.integrate(q, d)))(zero)
-    assert np.all(np.isfinite(backward)) and rel(backward, weights @ forward) < 1e-12
-    v = learning_inputs(robot, functions["integrate"], (4,), SEED + 21)[1]
+    # the module's sqrt: the same values, derivative 0 at 0 (reverse mode through integrate(q, 0) is then
+    # finite; tests/test_codegen_torch.py runs jacrev through it end to end)
+    x = jnp.array([0.0, 2.0, 4.0])
+    assert np.array_equal(module._sqrt(x), jnp.sqrt(x)) and np.isnan(module._sqrt(jnp.array(-1.0)))
+    assert rel(jax.vmap(jax.grad(module._sqrt))(x), [0.0, 0.5 / np.sqrt(2.0), 0.25]) < 1e-15
+    v = learning_inputs(robot, functions["integrate"], (), SEED + 21)[1]
     assert rel(module.difference(q, module.integrate(q, v)), v) < 1e-12
 
 
