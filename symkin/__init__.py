@@ -21,6 +21,11 @@ def _compiled_ik(robot):
     return compiled_ik(robot)
 
 
+def _compiled_multi_ik(robot, targets, fixed, max_step):
+    from .codegen.ik_multi import compiled_multi_ik
+    return compiled_multi_ik(robot, targets, fixed, max_step)
+
+
 def _have_compiler() -> bool:
     from .toolchain import find_compiler
     return find_compiler() is not None
@@ -28,7 +33,7 @@ def _have_compiler() -> bool:
 
 # symkin.ik(robot, ..., backend="c") runs the C that code generation writes and builds: handed to the
 # IK solver here, where both are in reach (code generation depends on the IK package, not back)
-_compiled_ik_door.provide(_compiled_ik, _have_compiler)
+_compiled_ik_door.provide(_compiled_ik, _have_compiler, _compiled_multi_ik)
 
 
 def _compiled_batch(robot, function, name):

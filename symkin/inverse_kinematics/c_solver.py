@@ -15,11 +15,12 @@ from typing import Callable
 _PROVIDER: list = []
 
 
-def provide(build: Callable, available: Callable[[], bool]) -> None:
+def provide(build: Callable, available: Callable[[], bool], build_multi: Callable | None = None) -> None:
     """Set where the compiled solver comes from: ``build(robot)`` gives the ctypes-backed solver
     (cached on the robot; ``RuntimeError``/``OSError`` when the C does not build), ``available()``
-    says whether a C compiler is there at all."""
-    _PROVIDER[:] = [(build, available)]
+    says whether a C compiler is there at all, ``build_multi(robot, targets, fixed, max_step)`` gives
+    the compiled descent of multi-target IK (:mod:`symkin.inverse_kinematics.multi`)."""
+    _PROVIDER[:] = [(build, available, build_multi)]
 
 
 def _provider():
@@ -35,5 +36,14 @@ def available() -> bool:
 
 def solver(robot):
     """The compiled C solver of ``robot`` (built once, cached on disk and on the robot)."""
-    build, _ = _provider()
+    build = _provider()[0]
     return build(robot)
+
+
+def multi_solver(robot, targets, fixed, max_step):
+    """The compiled descent of multi-target IK for these target and fixed frames (built once, cached
+    on disk and on the robot); ``RuntimeError`` when none is provided or it does not build."""
+    build = _provider()[2]
+    if build is None:
+        raise RuntimeError("backend 'c': no compiled multi-target IK is provided (import symkin provides it)")
+    return build(robot, targets, fixed, max_step)

@@ -39,7 +39,7 @@ from ..engines import CASADI
 from ..kinematics import jacobian as frame_jacobian
 from ..kinematics import forward_kinematics
 from ..kinematics.sx import chain_sx
-from . import multi_step
+from . import c_solver, multi_step
 
 
 #: the largest step of one iteration (rad or m per velocity entry)
@@ -117,14 +117,25 @@ def task_function(robot, frames):
 
 def group_indices(robot):
     """``(q indices, v indices)`` of the 1-DoF joints (arrays; cached on the robot)."""
+    return _layout(robot)[:2]
+
+
+def _layout(robot):
+    """``(iq1, iv1, lower, upper, units)``: the q and v indices of the 1-DoF joints, the limits (nq),
+    and ``(joint name, start, stop)`` of every unit part of ``q`` (quaternions, ``cos, sin`` pairs);
+    cached on the robot (a solve then reads no joint property)."""
     def run():
-        iq1, iv1, iq, iv = [], [], 0, 0
+        from ..joints import unit_parts
+        iq1, iv1, units, iq, iv = [], [], [], 0, 0
         for j in robot.coordinates:
-            if not j.multi_dof:
+            if j.multi_dof:
+                units += [(j.name, iq + a, iq + b) for a, b in unit_parts(j.type)]
+            else:
                 iq1.append(iq)
                 iv1.append(iv)
             iq, iv = iq + j.nq, iv + j.nv
-        return np.array(iq1, dtype=int), np.array(iv1, dtype=int)
+        return (np.array(iq1, dtype=int), np.array(iv1, dtype=int), np.array(robot.lower, dtype=float),
+                np.array(robot.upper, dtype=float), tuple(units))
     return robot.memo.get(("ik", "group_indices"), run)
 
 
@@ -136,6 +147,8 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         raise ValueError(f"multi-target IK does not take {', '.join(sorted(unused))}")
     if robot.free_parameters:
         raise ValueError(f"parameters without a value: {', '.join(map(str, robot.free_parameters))}")
+    if backend not in ("auto", "c", "casadi"):
+        raise ValueError(f"backend {backend!r}: auto, c or casadi")
     fixed = list(fixed or [])
     if not targets and not fixed:
         raise ValueError("give at least one target frame")
@@ -148,17 +161,16 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         for k in weights:
             if k not in targets:
                 raise ValueError(f"weights: {k!r} is not a target frame")
+    iq1, iv1, lo, hi, units = _layout(robot)
     q = robot.neutral() if q0 is None else floating.check_q(robot, q0, "q0").copy()
-    for joint, norm in floating.unit_errors(robot, q):
-        raise ValueError(f"q0: the quaternion of joint {joint!r} has norm {norm:.9g}, not 1")
-    lo = np.array(robot.lower if lower is None else lower, dtype=float)
-    hi = np.array(robot.upper if upper is None else upper, dtype=float)
-    one = _one_dof_entries(robot)          # (q index, v index) of 1-DoF joints
-    for iq, _ in one:
-        q[iq] = min(max(q[iq], lo[iq]), hi[iq])
-    q = np.asarray(q, dtype=float)
+    for joint, a, b in units:
+        norm = float(np.linalg.norm(q[a:b]))
+        if not abs(norm - 1.0) <= 1e-6:
+            raise ValueError(f"q0: the quaternion of joint {joint!r} has norm {norm:.9g}, not 1")
+    lo = lo.copy() if lower is None else np.array(lower, dtype=float)
+    hi = hi.copy() if upper is None else np.array(upper, dtype=float)
+    q[iq1] = np.minimum(np.maximum(q[iq1], lo[iq1]), hi[iq1])
     frames = list(targets) + fixed
-    fk = {name: robot.numeric("fk", link=name) for name in fixed}
     goals, full, wrows = [], [], []
     for name in targets:
         T, is_pose = _target(targets[name], name)
@@ -166,112 +178,33 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         full.append(is_pose)
         wrows.append(_weights(weights, name, True) * (1.0 if is_pose else np.r_[1, 1, 1, 0, 0, 0]))
     for name in fixed:
-        goals.append(np.asarray(fk[name](q), dtype=float))
+        goals.append(np.asarray(robot.numeric("fk", link=name)(q), dtype=float))
     nt = len(targets)
-    W = np.concatenate(wrows) if wrows else np.zeros(0)
-    args_T = [np.asarray(T, dtype=float) for T in goals]
-    if backend not in ("auto", "c", "casadi"):
-        raise ValueError(f"backend {backend!r}: auto, c or casadi")
-    fns = multi_step.functions(robot, frames, MAX_STEP, backend)
-    tasks, advance = fns.tasks, fns.advance
-    for k, T in enumerate(args_T):
-        tasks.set(1 + k, T)
-    advance.set(2, lo)
-    advance.set(3, hi)
-    t0 = time.perf_counter()
-    nv = robot.nv
-    iq1, iv1 = group_indices(robot)
-    lo1, hi1 = lo[iq1], hi[iq1]
-    w_sqrt = W ** 0.5
-    positive = W > 0
-    nf, nt6 = 6 * len(fixed), 6 * nt
-    K = np.zeros((nv + nf, nv + nf))          # the KKT matrix of a step with every joint free
-    K[nv:, nv:] = -1e-12 * np.eye(nf)
-    diag = np.arange(nv)
-    rhs = np.zeros(nv + nf)
-
-    def evaluate(q):
-        tasks.ins[0][:] = q
-        e, J = tasks.run()
-        return e[:nt6] * w_sqrt, J[:nt6] * w_sqrt[:, None], e[nt6:].copy(), J[nt6:].copy()
-
-    def solve_masked(et, Jt, ef, Jf, lam, free, given):
-        """The LM step with the joints not ``free`` held (their motion ``given``): ``(dv, mu)``. Held
-        columns are zeroed, so the KKT matrix keeps its size (preallocated, no reassembly)."""
-        some = given_any[0]                    # some joints held (else free is all ones, given zero)
-        A = Jt * free if some else Jt
-        b = et - Jt @ given if some else et
-        H = A.T @ A
-        H[diag, diag] += lam
-        g = A.T @ b
-        if not fixed:
-            x = np.linalg.solve(H, g)
-            return (x * free + given, None) if some else (x, None)
-        C = Jf * free if some else Jf
-        K[:nv, :nv] = H
-        K[:nv, nv:] = C.T
-        K[nv:, :nv] = C
-        rhs[:nv] = g
-        rhs[nv:] = ef - Jf @ given if some else ef
-        try:
-            x = np.linalg.solve(K, rhs)
-        except np.linalg.LinAlgError:          # redundant fixed rows
-            x = np.linalg.lstsq(K, rhs, rcond=None)[0]
-        return (x[:nv] * free + given if some else x[:nv]), x[nv:]
-
-    given_any = [False]
-    n1 = len(iv1)
-
-    def descend(q, iterations):
-        et, Jt, ef, Jf = evaluate(q)
-        it = 0
-        free, given = np.ones(nv), np.zeros(nv)
-        for it in range(1, max_iterations + 1):
-            err_t = np.abs(et[positive] / w_sqrt[positive]).max() if nt else 0.0
-            err_f = np.abs(ef).max() if fixed else 0.0
-            if err_t < tolerance and err_f < 1e-10:
-                break
-            lam = damping + 1e-3 * float(et @ et)
-            held = np.zeros(n1, dtype=bool)    # the 1-DoF joints this step holds at a limit
-            bound = np.zeros(n1)
-            for _ in range(4):
-                # a joint whose step would cross its limit moves onto it and is held there; the others
-                # are solved again with that motion given
-                free[iv1] = ~held
-                given[iv1] = np.where(held, bound - q[iq1], 0.0)
-                given_any[0] = bool(held.any())
-                dv, mu = solve_masked(et, Jt, ef, Jf, lam, free, given)
-                step = q[iq1] + dv[iv1]
-                over = ((step < lo1 - 1e-12) | (step > hi1 + 1e-12)) & ~held
-                if not over.any():
-                    break
-                bound = np.where(over, np.clip(step, lo1, hi1), bound)
-                held |= over
-            advance.ins[0][:] = q
-            advance.ins[1][:] = dv
-            q = advance.run()[0].copy()        # capped at MAX_STEP, on the group, within the limits
-            et, Jt, ef, Jf = evaluate(q)
-        return q, it
-
-    def score(q):
-        et, _, ef, _ = evaluate(q)
-        return float(np.abs(ef).max()) if fixed else 0.0, float(np.abs(et / np.where(w_sqrt > 0, w_sqrt, 1)).max()) if nt else 0.0
+    w_sqrt = np.concatenate(wrows) ** 0.5 if wrows else np.zeros(0)
+    solver = _compiled(robot, list(targets), fixed, backend)
+    if solver is None:
+        solver = NumpyDescent(robot, frames, nt, MAX_STEP)
+    solver.set_problem(goals, w_sqrt, lo, hi)
+    t0 = time.perf_counter()                  # the time budget starts once the functions are built
 
     # the seed, then restarts that draw the joints no fixed frame depends on (arms, torso) within their
     # limits, the others at the seed: a target far from the seed may sit behind a joint limit
-    _, J0, _, Jf0 = evaluate(q)
-    tied = np.abs(Jf0).max(axis=0) > 0 if fixed else np.zeros(nv, dtype=bool)
-    rng = np.random.default_rng(seed)
-    seed_q, best, total, attempts = q.copy(), None, 0, 0
+    seed_q, best, total, attempts, rng, pick = q.copy(), None, 0, 0, None, None
     while attempts < max(1, restarts + 1):
         start = seed_q.copy()
         if attempts:
-            pick = ~tied[iv1]
-            start[iq1[pick]] = rng.uniform(np.maximum(lo1[pick], -np.pi), np.minimum(hi1[pick], np.pi))
-        qa, used = descend(start, max_iterations)
+            if rng is None:
+                Jf0 = solver.tasks(seed_q)[1][6 * nt:]
+                pick = ~(np.abs(Jf0).max(axis=0) > 0 if fixed else np.zeros(robot.nv, dtype=bool))[iv1]
+                rng = np.random.default_rng(seed)
+            start[iq1[pick]] = rng.uniform(np.maximum(lo[iq1][pick], -np.pi), np.minimum(hi[iq1][pick], np.pi))
+        status, qa, used, (sf, st) = solver.descend(start, tolerance, max_iterations, damping)
+        if status != 0:                       # a singular KKT matrix in C: NumPy's least squares
+            solver = NumpyDescent(robot, frames, nt, MAX_STEP)
+            solver.set_problem(goals, w_sqrt, lo, hi)
+            status, qa, used, (sf, st) = solver.descend(start, tolerance, max_iterations, damping)
         total += used
         attempts += 1
-        sf, st = score(qa)
         if best is None or (sf, st) < best[0] or (sf < 1e-10 and st < best[0][1]):
             best = ((sf, st), qa)
         if sf < 1e-10 and st < tolerance:
@@ -279,8 +212,7 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         if time.perf_counter() - t0 > time_budget:
             break
     q, it = best[1], total
-    tasks.ins[0][:] = q
-    e = tasks.run()[0].copy()
+    e = solver.tasks(q)[0]
     errors = {}
     for k, name in enumerate(frames):
         pe = float(np.linalg.norm(e[6 * k:6 * k + 3]))
@@ -290,23 +222,103 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
     return MultiIKResult(bool(ok), q, errors, it, time.perf_counter() - t0, attempts)
 
 
-def _one_dof_entries(robot):
-    out, iq, iv = [], 0, 0
-    for j in robot.coordinates:
-        if not j.multi_dof:
-            out.append((iq, iv))
-        iq, iv = iq + j.nq, iv + j.nv
-    return out
+def _compiled(robot, targets, fixed, backend):
+    """The compiled descent (:func:`symkin.inverse_kinematics.c_solver.multi_solver`) for ``backend``
+    ``"c"`` (or an error) and ``"auto"`` (``None`` when there is no compiler or it does not build)."""
+    if backend == "casadi":
+        return None
+    try:
+        return c_solver.multi_solver(robot, targets, fixed, MAX_STEP)
+    except (RuntimeError, OSError):
+        if backend == "c":
+            raise
+        return None
 
 
-def _normalised(robot, q):
-    """Quaternions (and ``cos, sin`` pairs) renormalised against round-off drift."""
-    from ..joints import unit_parts
-    iq = 0
-    for j in robot.coordinates:
-        if j.multi_dof:
-            for a, b in unit_parts(j.type):
-                seg = q[iq + a:iq + b]
-                q[iq + a:iq + b] = seg / np.linalg.norm(seg)
-        iq += j.nq
-    return q
+class NumpyDescent:
+    """The descent in NumPy on CasADi's virtual machine (``backend="casadi"``, or no C compiler): the
+    same interface and iterates as the compiled one (:mod:`symkin.codegen.ik_multi`)."""
+
+    def __init__(self, robot, frames, nt, max_step):
+        fns = multi_step.functions(robot, frames, max_step, "casadi")
+        self._tasks, self._advance = fns.tasks, fns.advance
+        self.nv, self.nt6, self.nf = robot.nv, 6 * nt, 6 * (len(frames) - nt)
+        self.iq1, self.iv1 = group_indices(robot)
+
+    def set_problem(self, goals, w_sqrt, lower, upper):
+        for k, T in enumerate(goals):
+            self._tasks.set(1 + k, T)
+        self._advance.set(2, lower)
+        self._advance.set(3, upper)
+        self.w_sqrt, self.lo1, self.hi1 = w_sqrt, lower[self.iq1], upper[self.iq1]
+
+    def tasks(self, q):
+        self._tasks.ins[0][:] = q
+        e, J = self._tasks.run()
+        return e.copy(), J.copy()
+
+    def _evaluate(self, q):
+        nt6, w = self.nt6, self.w_sqrt
+        self._tasks.ins[0][:] = q
+        e, J = self._tasks.run()
+        return e[:nt6] * w, J[:nt6] * w[:, None], e[nt6:].copy(), J[nt6:].copy()
+
+    def _solve(self, et, Jt, ef, Jf, lam, free, given, some):
+        """The LM step with the joints not ``free`` held (their motion ``given``); held columns are
+        zeroed, so the KKT matrix keeps its size."""
+        nv = self.nv
+        A = Jt * free if some else Jt
+        b = et - Jt @ given if some else et
+        H = A.T @ A
+        H[np.arange(nv), np.arange(nv)] += lam
+        g = A.T @ b
+        if not self.nf:
+            x = np.linalg.solve(H, g)
+            return x * free + given if some else x
+        C = Jf * free if some else Jf
+        K = np.zeros((nv + self.nf, nv + self.nf))
+        K[nv:, nv:] = -1e-12 * np.eye(self.nf)
+        K[:nv, :nv] = H
+        K[:nv, nv:] = C.T
+        K[nv:, :nv] = C
+        rhs = np.concatenate([g, ef - Jf @ given if some else ef])
+        try:
+            x = np.linalg.solve(K, rhs)
+        except np.linalg.LinAlgError:          # redundant fixed rows
+            x = np.linalg.lstsq(K, rhs, rcond=None)[0]
+        return x[:nv] * free + given if some else x[:nv]
+
+    def descend(self, q, tolerance, max_iterations, damping):
+        """``(0, q, iterations, (max |fixed-frame error|, max |target error|))`` from ``q``."""
+        iq1, iv1, lo1, hi1, w = self.iq1, self.iv1, self.lo1, self.hi1, self.w_sqrt
+        positive = w > 0
+        et, Jt, ef, Jf = self._evaluate(q)
+        it = 0
+        free, given = np.ones(self.nv), np.zeros(self.nv)
+        for it in range(1, max_iterations + 1):
+            err_t = np.abs(et[positive] / w[positive]).max() if self.nt6 else 0.0
+            err_f = np.abs(ef).max() if self.nf else 0.0
+            if err_t < tolerance and err_f < 1e-10:
+                break
+            lam = damping + 1e-3 * float(et @ et)
+            held = np.zeros(len(iq1), dtype=bool)    # the 1-DoF joints this step holds at a limit
+            bound = np.zeros(len(iq1))
+            for _ in range(4):
+                # a joint whose step would cross its limit moves onto it and is held there; the others
+                # are solved again with that motion given
+                free[iv1] = ~held
+                given[iv1] = np.where(held, bound - q[iq1], 0.0)
+                dv = self._solve(et, Jt, ef, Jf, lam, free, given, bool(held.any()))
+                step = q[iq1] + dv[iv1]
+                over = ((step < lo1 - 1e-12) | (step > hi1 + 1e-12)) & ~held
+                if not over.any():
+                    break
+                bound = np.where(over, np.clip(step, lo1, hi1), bound)
+                held |= over
+            self._advance.ins[0][:] = q
+            self._advance.ins[1][:] = dv
+            q = self._advance.run()[0].copy()        # capped at MAX_STEP, on the group, within the limits
+            et, Jt, ef, Jf = self._evaluate(q)
+        sf = float(np.abs(ef).max()) if self.nf else 0.0
+        st = float(np.abs(et / np.where(w > 0, w, 1)).max()) if self.nt6 else 0.0
+        return 0, q, it, (sf, st)
