@@ -119,3 +119,50 @@ def test_cli_targets(capsys):
     assert rc == 2 and "3 numbers" in one_error(err)
     rc, _, err = run(capsys, "ik", path, "--target", "nowhere=1,2,3")
     assert rc == 2 and "nowhere" in one_error(err)
+
+
+def _compiler():
+    from symkin.toolchain import find_compiler
+    if find_compiler() is None:
+        pytest.skip("no C compiler: the compiled descent cannot be built")
+
+
+def test_compiled_and_numpy_descents_agree(talos):
+    """backend="c" (the whole descent in generated C) and "casadi" (the NumPy loop on CasADi's virtual
+    machine) take the same iterates: q within 1e-9, the same iteration and attempt counts. Talos with
+    hand poses anywhere within the joint limits (so steps hold joints at limits and attempts restart),
+    and the allegro hand with three fingertip positions and one fingertip fixed."""
+    _compiler()
+    r = talos
+    fk = {n: r.numeric("fk", link=n) for n in FEET + HANDS}
+    lo, hi = np.array(r.lower), np.array(r.upper)
+    upper_body = [7 + k - 1 for k, name in enumerate(r.joint_names) if name.startswith(("arm_", "torso_"))]
+    q0 = r.neutral()
+    q0[2] = 1.05
+    rng = np.random.default_rng(11)
+    restarted = at_limit = 0
+    for _ in range(3):
+        qt = q0.copy()
+        qt[upper_body] = rng.uniform(lo[upper_body], hi[upper_body])
+        targets = {h: fk[h](qt) for h in HANDS}
+        c = symkin.ik(r, targets, q0=q0, fixed=FEET, backend="c")
+        py = symkin.ik(r, targets, q0=q0, fixed=FEET, backend="casadi")
+        assert c.success and py.success
+        assert np.abs(c.q - py.q).max() < 1e-9
+        assert (c.iterations, c.attempts) == (py.iterations, py.attempts)
+        restarted += c.attempts > 1
+        at_limit += np.any((c.q[7:] == lo[7:]) | (c.q[7:] == hi[7:]))
+    assert restarted and at_limit            # both paths of the loop were taken
+    a = symkin.load(_path("allegro_hand_description/urdf/allegro_right_hand.urdf"))
+    tips = list(a.tips)
+    fka = {t: a.numeric("fk", link=t) for t in tips}
+    lo, hi = np.array(a.lower), np.array(a.upper)
+    rng = np.random.default_rng(3)
+    q0 = (lo + hi) / 2
+    for _ in range(3):
+        qt = q0 + rng.uniform(-0.3, 0.3, a.n)
+        targets = {t: fka[t](qt)[:3, 3] for t in tips[:3]}
+        c = symkin.ik(a, targets, q0=q0, fixed=tips[3:], backend="c")
+        py = symkin.ik(a, targets, q0=q0, fixed=tips[3:], backend="casadi")
+        assert np.abs(c.q - py.q).max() < 1e-9
+        assert (c.iterations, c.attempts, c.success) == (py.iterations, py.attempts, py.success)

@@ -244,6 +244,7 @@ class NumpyDescent:
         self._tasks, self._advance = fns.tasks, fns.advance
         self.nv, self.nt6, self.nf = robot.nv, 6 * nt, 6 * (len(frames) - nt)
         self.iq1, self.iv1 = group_indices(robot)
+        self.max_step = max_step
 
     def set_problem(self, goals, w_sqrt, lower, upper):
         for k, T in enumerate(goals):
@@ -309,7 +310,7 @@ class NumpyDescent:
                 free[iv1] = ~held
                 given[iv1] = np.where(held, bound - q[iq1], 0.0)
                 dv = self._solve(et, Jt, ef, Jf, lam, free, given, bool(held.any()))
-                step = q[iq1] + dv[iv1]
+                step = q[iq1] + dv[iv1] * min(1.0, self.max_step / max(float(np.abs(dv).max()), 1e-300))
                 over = ((step < lo1 - 1e-12) | (step > hi1 + 1e-12)) & ~held
                 if not over.any():
                     break
