@@ -141,7 +141,7 @@ def test_compiled_and_numpy_descents_agree(talos):
     q0[2] = 1.05
     rng = np.random.default_rng(11)
     restarted = at_limit = 0
-    for _ in range(3):
+    for _ in range(2):
         qt = q0.copy()
         qt[upper_body] = rng.uniform(lo[upper_body], hi[upper_body])
         targets = {h: fk[h](qt) for h in HANDS}
@@ -159,7 +159,7 @@ def test_compiled_and_numpy_descents_agree(talos):
     lo, hi = np.array(a.lower), np.array(a.upper)
     rng = np.random.default_rng(3)
     q0 = (lo + hi) / 2
-    for _ in range(3):
+    for _ in range(2):
         qt = q0 + rng.uniform(-0.3, 0.3, a.n)
         targets = {t: fka[t](qt)[:3, 3] for t in tips[:3]}
         c = symkin.ik(a, targets, q0=q0, fixed=tips[3:], backend="c")

@@ -24,8 +24,9 @@ from .. import toolchain
 from ..inverse_kinematics import multi_step
 from ..inverse_kinematics.multi import group_indices, task_function
 
-#: -O2: the loop's inner products vectorise; the CasADi part is straight-line code either way
-CFLAGS = ["-O2", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
+#: -O3: the loop's inner products and the LU vectorise (bench/bench_ik_multi.py: a descent on talos
+#: takes 0.7x the time of -O2, 0.55x of -O1; the build of talos's four frames takes about 7 s, once)
+CFLAGS = ["-O3", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 
 
 def _casadi_code(functions):

@@ -5,7 +5,9 @@ the damped-least-squares step from CasADi's code generator, the loop from a temp
 with :func:`symkin.toolchain.build_cached`). Code generation depends on this package (the
 step it compiles is :func:`symkin.inverse_kinematics.compiled.step_function`), so this package does
 not import it back: ``symkin`` itself (its ``__init__``, which composes the packages) hands the builder
-in with :func:`provide` when it is imported. :func:`solver` is all the IK solver calls. This module
+in with :func:`provide` when it is imported. :func:`solver` is all the IK solver calls;
+:func:`multi_solver` is the same door for the compiled descent of multi-target IK
+(:func:`symkin.codegen.ik_multi.compiled_multi_ik`). This module
 imports nothing, so that ``import symkin`` stays light.
 """
 from __future__ import annotations

@@ -17,14 +17,22 @@ draw the joints that no fixed frame depends on (arms, torso) uniformly within th
 (fixed frames first, then the target errors). Each step is capped at ``MAX_STEP`` per entry.
 
 Each iteration is the Levenberg-Marquardt step of the weighted task errors under the linearised
-constraints, a KKT solve ``[H J_f^T; J_f 0] [dv; mu] = [J_t^T W e_t; e_f]`` with ``H = J_t^T W J_t +
-lambda I``. The errors and Jacobians of all frames come from one CasADi function: position errors
-``p_t - p`` and rotation errors ``log(R_t R^T)`` in world axes, the rows of the ``base``
-(LOCAL_WORLD_ALIGNED) Jacobians; it and the group step ``integrate(q, dv)`` are compiled to C once per
-robot and set of frames (``backend="auto"``: when a compiler is found; ``"casadi"``: CasADi's virtual
-machine) and cached on the robot and on disk (:mod:`symkin.inverse_kinematics.multi_step`), and the
-KKT system is one dense LAPACK solve: an iteration on talos (36 DoF, four frames) takes tens of
-microseconds (bench/bench_ik_multi.py).
+constraints, a KKT solve ``[H J_f^T; J_f -1e-12 I] [dv; mu] = [J_t^T W e_t; e_f]`` with ``H = J_t^T W
+J_t + lambda I``, ``lambda = damping + 1e-3 e_t^T W e_t``. A 1-DoF joint that the step, capped at
+``MAX_STEP`` per entry, would carry past a limit is put on it and held (its column masked, the others
+solved again with that motion given; up to four passes). The errors and Jacobians of all frames come
+from one CasADi function: position errors ``p_t - p`` and rotation errors ``log(R_t R^T)`` in world
+axes, the rows of the ``base`` (LOCAL_WORLD_ALIGNED) Jacobians (:func:`task_function`); the step moves
+on the group (:func:`symkin.inverse_kinematics.multi_step.advance_function`).
+
+``backend="auto"`` (default) runs the whole descent in C, generated and built once per robot and set
+of frames (:mod:`symkin.codegen.ik_multi`, handed in through
+:func:`symkin.inverse_kinematics.c_solver.multi_solver`; cached on the robot and on disk), falling
+back to :class:`NumpyDescent` when no compiler is found; ``"c"`` requires the compiler, ``"casadi"``
+runs :class:`NumpyDescent` (the same loop in NumPy on CasADi's virtual machine). Both take the same
+iterates to round-off (tests/test_ik_multi.py: 1e-9 on ``q``); the restarts stay here in Python. On
+talos with both feet fixed and both hands as pose targets a solve takes about 11 iterations and
+under a millisecond in C (bench/bench_ik_multi.py).
 """
 from __future__ import annotations
 
@@ -240,7 +248,7 @@ class NumpyDescent:
     same interface and iterates as the compiled one (:mod:`symkin.codegen.ik_multi`)."""
 
     def __init__(self, robot, frames, nt, max_step):
-        fns = multi_step.functions(robot, frames, max_step, "casadi")
+        fns = multi_step.functions(robot, frames, max_step)
         self._tasks, self._advance = fns.tasks, fns.advance
         self.nv, self.nt6, self.nf = robot.nv, 6 * nt, 6 * (len(frames) - nt)
         self.iq1, self.iv1 = group_indices(robot)

@@ -1,15 +1,14 @@
-"""The compiled functions of multi-target IK (:mod:`symkin.inverse_kinematics.multi`), built once per
-robot and set of frames and cached on the robot (the C library on disk too):
+"""The CasADi functions of multi-target IK (:mod:`symkin.inverse_kinematics.multi`), built once per
+robot and set of frames and cached on the robot:
 
 * ``tasks(q, T_1..T_k) -> (e, J)``: the frames' 6-row errors and ``base`` Jacobians
   (:func:`~symkin.inverse_kinematics.multi.task_function`);
 * ``advance(q, dv, lower, upper) -> q_next``: the step capped at ``max_step`` per entry, integrated on
   the configuration's group (``integrate(q, dv)``, quaternions renormalised) and clamped to the limits.
 
-Both are compiled to C in one shared library (:func:`symkin.toolchain.compiled_functions`, the way
-the batch functions are) when a compiler is found (``backend="auto"`` or ``"c"``), else run on
-CasADi's virtual machine; they are called through preallocated NumPy buffers (no DM conversion), so
-one iteration of the solver costs two C calls and one dense KKT solve in LAPACK.
+Code generation compiles both into the C descent (:mod:`symkin.codegen.ik_multi`); here they run on
+CasADi's virtual machine for the NumPy loop (:class:`~symkin.inverse_kinematics.multi.NumpyDescent`,
+``backend="casadi"`` or no C compiler), called through preallocated NumPy buffers (no DM conversion).
 """
 from __future__ import annotations
 
@@ -75,29 +74,19 @@ class Buffered:
 
 
 class MultiIKFunctions:
-    """``tasks`` and ``advance`` (:class:`Buffered`), compiled to C when ``backend`` allows and a
-    compiler builds them; ``backend`` says which ran (``"c"`` or ``"casadi"``)."""
+    """``tasks`` and ``advance`` (:class:`Buffered`) on CasADi's virtual machine."""
 
-    def __init__(self, robot, task, max_step, backend="auto"):
+    def __init__(self, robot, task, max_step):
         tag = re.sub(r"\W", "_", f"{robot.name}_{task.name()}")
         x = task.sx_in()
         e, J = task(*x)
         tasks = ca.Function(f"{tag}_dense", x, [ca.densify(e), ca.densify(J)])
         advance = advance_function(robot, max_step, f"{tag}_advance")
-        self.backend = "casadi"
-        if backend in ("auto", "c"):
-            try:
-                from .. import toolchain
-                tasks, advance = toolchain.compiled_functions([tasks, advance], tag)
-                self.backend = "c"
-            except (RuntimeError, OSError):
-                if backend == "c":
-                    raise
         self.tasks, self.advance = Buffered(tasks), Buffered(advance)
 
 
-def functions(robot, frames, max_step, backend="auto"):
+def functions(robot, frames, max_step):
     """The :class:`MultiIKFunctions` of ``robot`` for ``frames`` (cached on the robot)."""
     from .multi import task_function
-    key = ("ik", "multi_compiled", tuple(frames), float(max_step), backend)
-    return robot.memo.get(key, lambda: MultiIKFunctions(robot, task_function(robot, frames).function, max_step, backend))
+    key = ("ik", "multi_functions", tuple(frames), float(max_step))
+    return robot.memo.get(key, lambda: MultiIKFunctions(robot, task_function(robot, frames).function, max_step))
