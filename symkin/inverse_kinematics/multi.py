@@ -96,8 +96,10 @@ def _target(value, frame):
 
 
 def _weights(weights, frame, full):
-    w = 1.0 if weights is None or frame not in weights else weights[frame]
-    w = np.broadcast_to(np.asarray(w, dtype=float), (6,)).copy() if np.ndim(w) == 0 or np.size(w) == 6 else None
+    if weights is None or frame not in weights:
+        return np.ones(6 if full else 3)
+    w = np.asarray(weights[frame], dtype=float)
+    w = np.full(6, float(w)) if w.ndim == 0 else (w.reshape(6).copy() if w.size == 6 else None)
     if w is None or not np.all(np.isfinite(w)) or np.any(w < 0):
         raise ValueError(f"weights[{frame!r}]: a non-negative number or six of them")
     return w if full else w[:3]
@@ -170,7 +172,9 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
             if k not in targets:
                 raise ValueError(f"weights: {k!r} is not a target frame")
     iq1, iv1, lo, hi, units = _layout(robot)
-    q = robot.neutral() if q0 is None else floating.check_q(robot, q0, "q0").copy()
+    q = robot.neutral() if q0 is None else np.array(q0, dtype=float).reshape(-1)
+    if q.size != lo.size:
+        floating.check_q(robot, q, "q0")      # raises: the size, with nq and nv
     for joint, a, b in units:
         norm = float(np.linalg.norm(q[a:b]))
         if not abs(norm - 1.0) <= 1e-6:
@@ -220,12 +224,9 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
         if time.perf_counter() - t0 > time_budget:
             break
     q, it = best[1], total
-    e = solver.tasks(q)[0]
-    errors = {}
-    for k, name in enumerate(frames):
-        pe = float(np.linalg.norm(e[6 * k:6 * k + 3]))
-        re = float(np.linalg.norm(e[6 * k + 3:6 * k + 6])) if (k >= nt or full[k]) else float("nan")
-        errors[name] = (pe, re)
+    norms = np.sqrt((solver.tasks(q)[0].reshape(-1, 3) ** 2).sum(axis=1)).tolist()
+    errors = {name: (norms[2 * k], norms[2 * k + 1] if (k >= nt or full[k]) else float("nan"))
+              for k, name in enumerate(frames)}
     ok = all(p < tolerance and (r != r or r < tolerance) for p, r in errors.values())
     return MultiIKResult(bool(ok), q, errors, it, time.perf_counter() - t0, attempts)
 
