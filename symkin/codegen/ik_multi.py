@@ -80,7 +80,8 @@ class CompiledMultiIK:
         if (self.nq, self.nv, self.nt6, self.nf) != (robot.nq, robot.nv, 6 * nt, 6 * nfixed):
             raise RuntimeError(f"{self.path}: built for another problem")
         self._descend = getattr(lib, f"{prefix}descend")
-        self._descend.argtypes = [dp, dp, dp, dp, dp, ctypes.c_double, ctypes.c_int, ctypes.c_double, dp, ip, dp]
+        self._descend.argtypes = [dp, dp, dp, dp, dp, ctypes.c_double, ctypes.c_int, ctypes.c_double, ctypes.c_int,
+                                  ctypes.c_double, dp, ip, dp]
         self._descend.restype = ctypes.c_int
         self._tasks = getattr(lib, f"{prefix}tasks")
         self._tasks.argtypes = [dp, dp, dp, dp]
@@ -103,10 +104,11 @@ class CompiledMultiIK:
         self._lo[:] = lower
         self._hi[:] = upper
 
-    def descend(self, q0, tolerance, max_iterations, damping):
+    def descend(self, q0, tolerance, max_iterations, damping, check_every=0, stall_ratio=1.0):
         """``(status, q, iterations, (fixed error, target error))``; status 0, or < 0: a singular step."""
         self._q0[:] = q0
-        status = self._descend(*self._args, float(tolerance), int(max_iterations), float(damping), *self._outs)
+        status = self._descend(*self._args, float(tolerance), int(max_iterations), float(damping), int(check_every),
+                               float(stall_ratio), *self._outs)
         return status, self._q.copy(), self._it.value, (float(self._score[0]), float(self._score[1]))
 
     def tasks(self, q):

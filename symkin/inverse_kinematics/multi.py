@@ -52,6 +52,10 @@ from . import c_solver, multi_step
 
 #: the largest step of one iteration (rad or m per velocity entry)
 MAX_STEP = 0.25
+#: with restarts, an attempt whose error did not fall below STALL_RATIO of its value STALL_EVERY
+#: iterations before stops there, so that the next restart comes sooner (bench/bench_ik_multi.py)
+STALL_EVERY = 5
+STALL_RATIO = 0.8
 
 
 @dataclass
@@ -202,6 +206,7 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
     # the seed, then restarts that draw the joints no fixed frame depends on (arms, torso) within their
     # limits, the others at the seed: a target far from the seed may sit behind a joint limit
     seed_q, best, total, attempts, rng, pick = q.copy(), None, 0, 0, None, None
+    stall = (STALL_EVERY, STALL_RATIO) if restarts > 0 else (0, 1.0)
     while attempts < max(1, restarts + 1):
         start = seed_q.copy()
         if attempts:
@@ -210,11 +215,11 @@ def solve_targets(robot, targets: dict, q0=None, *, weights=None, fixed=(), tole
                 pick = ~(np.abs(Jf0).max(axis=0) > 0 if fixed else np.zeros(robot.nv, dtype=bool))[iv1]
                 rng = np.random.default_rng(seed)
             start[iq1[pick]] = rng.uniform(np.maximum(lo[iq1][pick], -np.pi), np.minimum(hi[iq1][pick], np.pi))
-        status, qa, used, (sf, st) = solver.descend(start, tolerance, max_iterations, damping)
+        status, qa, used, (sf, st) = solver.descend(start, tolerance, max_iterations, damping, *stall)
         if status != 0:                       # a singular KKT matrix in C: NumPy's least squares
             solver = NumpyDescent(robot, frames, nt, MAX_STEP)
             solver.set_problem(goals, w_sqrt, lo, hi)
-            status, qa, used, (sf, st) = solver.descend(start, tolerance, max_iterations, damping)
+            status, qa, used, (sf, st) = solver.descend(start, tolerance, max_iterations, damping, *stall)
         total += used
         attempts += 1
         if best is None or (sf, st) < best[0] or (sf < 1e-10 and st < best[0][1]):
@@ -298,18 +303,26 @@ class NumpyDescent:
             x = np.linalg.lstsq(K, rhs, rcond=None)[0]
         return x[:nv] * free + given if some else x[:nv]
 
-    def descend(self, q, tolerance, max_iterations, damping):
-        """``(0, q, iterations, (max |fixed-frame error|, max |target error|))`` from ``q``."""
+    def descend(self, q, tolerance, max_iterations, damping, check_every=0, stall_ratio=1.0):
+        """``(0, q, iterations, (max |fixed-frame error|, max |target error|))`` from ``q``; every
+        ``check_every`` iterations (0: never) an attempt whose error ``max(target, fixed)`` is not below
+        ``stall_ratio`` times its value at the last check stops there."""
         iq1, iv1, lo1, hi1, w = self.iq1, self.iv1, self.lo1, self.hi1, self.w_sqrt
         positive = w > 0
         et, Jt, ef, Jf = self._evaluate(q)
-        it = 0
+        it, last = 0, None
         free, given = np.ones(self.nv), np.zeros(self.nv)
         for it in range(1, max_iterations + 1):
             err_t = np.abs(et[positive] / w[positive]).max() if self.nt6 else 0.0
             err_f = np.abs(ef).max() if self.nf else 0.0
             if err_t < tolerance and err_f < 1e-10:
                 break
+            now = max(err_t, err_f)
+            last = now if last is None else last
+            if check_every > 0 and it > 1 and (it - 1) % check_every == 0:
+                if not now < stall_ratio * last:
+                    break
+                last = now
             lam = damping + 1e-3 * float(et @ et)
             held = np.zeros(len(iq1), dtype=bool)    # the 1-DoF joints this step holds at a limit
             bound = np.zeros(len(iq1))
