@@ -36,8 +36,9 @@ def main(argv=None):
     p.add_argument("--backends", default="c,casadi")
     p.add_argument("--repeat", type=int, default=3)
     args = p.parse_args(argv)
-    import symkin
     from robot_data import robots_dir
+
+    import symkin
     r = symkin.load(str(robots_dir() / "talos_data/robots/talos_full_v2.urdf"), floating_base=True,
                     lock={"gripper_left_joint": 0.0, "gripper_right_joint": 0.0})
     fk = {n: r.numeric("fk", link=n) for n in FEET + HANDS}
@@ -73,7 +74,8 @@ def main(argv=None):
     for backend in backends:
         for wall, cpu, its, att, ok in runs[backend]:
             print(f"  {backend:7s}: {ok}/{len(targets)} solved, median wall {np.median(wall) * 1e3:.2f} ms "
-                  f"(p90 {np.percentile(wall, 90) * 1e3:.2f}), median CPU {np.median(cpu) * 1e3:.2f} ms, "
+                  f"(p90 {np.percentile(wall, 90) * 1e3:.2f}), median CPU {np.median(cpu) * 1e3:.2f} ms "
+                  f"(p90 {np.percentile(cpu, 90) * 1e3:.2f}), "
                   f"median {np.median(its):.0f} iterations, {np.mean(att):.2f} attempts on average, "
                   f"{np.sum(cpu) / np.sum(its) * 1e6:.0f} us CPU per iteration")
         med = [np.median(w) * 1e3 for w, *_ in runs[backend]]

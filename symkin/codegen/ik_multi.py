@@ -24,9 +24,10 @@ from .. import toolchain
 from ..inverse_kinematics import multi_step
 from ..inverse_kinematics.multi import group_indices, task_function
 
-#: -O3: the loop's inner products and the LU vectorise (bench/bench_ik_multi.py: a descent on talos
-#: takes 0.7x the time of -O2, 0.55x of -O1; the build of talos's four frames takes about 7 s, once)
-CFLAGS = ["-O3", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
+#: -O1 for the CasADi code (long straight-line code: compiled several times faster than at -O3, and
+#: running nearly as fast); the template asks GCC for -O3 on the loop (its inner products and LU
+#: vectorise): on talos's four frames the build takes 4.6 s instead of 7.4 s, the descent as fast
+CFLAGS = ["-O1", "-fPIC", "-shared", "-Wall", "-Wextra", "-Werror"]
 
 
 def _casadi_code(functions):
@@ -92,7 +93,8 @@ class CompiledMultiIK:
         self._lo, self._hi = np.zeros(self.nq), np.zeros(self.nq)
         self._e, self._J = np.zeros(ne), np.zeros(ne * self.nv)
         self._it = ctypes.c_int(0)
-        p = lambda a: a.ctypes.data_as(dp)       # noqa: E731  (the buffers live as long as self)
+        def p(a):                                # the buffers live as long as self
+            return a.ctypes.data_as(dp)
         self._args = (p(self._q0), p(self._T), p(self._w), p(self._lo), p(self._hi))
         self._outs = (p(self._q), ctypes.byref(self._it), p(self._score))
         self._targs = (p(self._q0), p(self._T), p(self._e), p(self._J))

@@ -313,7 +313,7 @@ class NumpyDescent:
         it, last = 0, None
         free, given = np.ones(self.nv), np.zeros(self.nv)
         for it in range(1, max_iterations + 1):
-            err_t = np.abs(et[positive] / w[positive]).max() if self.nt6 else 0.0
+            err_t = np.abs(et[positive] / w[positive]).max() if positive.any() else 0.0
             err_f = np.abs(ef).max() if self.nf else 0.0
             if err_t < tolerance and err_f < 1e-10:
                 break
