@@ -166,3 +166,23 @@ def test_compiled_and_numpy_descents_agree(talos):
         py = symkin.ik(a, targets, q0=q0, fixed=tips[3:], backend="casadi")
         assert np.abs(c.q - py.q).max() < 1e-9
         assert (c.iterations, c.attempts, c.success) == (py.iterations, py.attempts, py.success)
+
+
+URDF_ODD_NAME = """<robot name="odd">
+  <link name="base"/>
+  <link name="tip*/ int evil; /*"><inertial><mass value="1"/><inertia ixx="1" iyy="1" izz="1" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="tip*/ int evil; /*"/>
+    <origin xyz="0 0 0.5"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+</robot>
+"""
+
+
+def test_compiled_source_keeps_frame_names_in_comments(tmp_path):
+    """A frame name is user text: in the generated C of the descent it stays inside its comment."""
+    from symkin.codegen.ik_multi import render_multi_ik_c
+    path = tmp_path / "odd.urdf"
+    path.write_text(URDF_ODD_NAME)
+    r = symkin.load(str(path))
+    src = render_multi_ik_c(r, ["tip*/ int evil; /*"], [], 0.25)
+    assert "Frames: tip* / int evil; / * (1 target first, then 0 fixed)." in src
+    assert "*/ int evil" not in src
