@@ -51,6 +51,9 @@ def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dic
     desc = describe_mjcf(path, text)
     robot = build(desc, base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip, floating_base=floating_base)
     read_equalities(robot, desc.compiled, _basename(path), ignore=ignore_constraints)   # errors first
+    for text in desc.unmodelled:
+        robot.notes.append(text)
+        warnings.warn(text, SpecWarning)
     return read_options(robot, desc.compiled, _basename(path))
 
 
@@ -178,12 +181,12 @@ def describe_mjcf(path: str, text: str) -> Description:
         links[name] = LinkDesc(name, frame=True, leaf_tip=False)
         joints[f"{name}_weld"] = JointDesc(name=f"{name}_weld", type="fixed", parent=bodies[m.site_bodyid[s]],
                                            child=name, origin=_pose(m.site_pos[s], m.site_quat[s]))
-    if springs:
-        warnings.warn(f"{_basename(path)}: the joint stiffness (springs) of {', '.join(springs)} is not modelled",
-                      SpecWarning)
     desc = Description(name=_model_name(text), links=links, joints=joints, origin=str(path), source=text,
                        format="mjcf", gravity=sp.Matrix([number(float(x)) for x in m.opt.gravity]))
     desc.compiled = m          # the MjModel (equalities and options: symkin.constraints.mjcf)
+    # what the tree leaves out: a warning and a robot.notes entry each (load_mjcf)
+    desc.unmodelled = [f"{_basename(path)}: the joint stiffness (springs) of {', '.join(springs)} is not modelled"] \
+        if springs else []
     return desc
 
 
