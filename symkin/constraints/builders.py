@@ -41,7 +41,7 @@ def _terms(robot, with_bias=True):
         chain, s = chain_sx(robot)
         prepared = prepare(robot, chain.E, s.param_map)
         joint_rows = with_bias and any(c.type == "joint" for c in robot.constraints)
-        phi, Phi, gamma_ad = constraint_terms(robot, chain, s.q, s.qd, prepared, joint_rows)
+        phi, Phi, gamma_ad = constraint_terms(robot, chain, s.q, s.qd, prepared, joint_rows, geometric=True)
         gamma = None
         if with_bias:
             rows = _frame_bias_rows(robot, chain, s, prepared)

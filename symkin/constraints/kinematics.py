@@ -65,9 +65,21 @@ def residual_rows(robot, chain, q, prepared, link_frames=None):
     return rows, W
 
 
-def constraint_terms(robot, chain, q, qd, prepared, with_bias=True):
+def _point_jacobian(chain, poses, twists, frame, offset):
+    """The 3 x n world-axes Jacobian of the point ``frame * offset`` from the bodies' spatial twists
+    (``v - p x w`` of each column: the geometric form, no differentiation)."""
+    from ..kinematics.jacobians import change_point, space_jacobian_of
+    b, _ = chain.frame(frame)
+    p = (kin.frame_pose(chain, poses, frame) @ offset)[0:3, 3]
+    return change_point(chain.E, space_jacobian_of(chain, twists, b), p)[0:3, :]
+
+
+def constraint_terms(robot, chain, q, qd, prepared, with_bias=True, geometric=False):
     """``(phi, Phi_q, gamma)`` as engine matrices (m x 1, m x n, m x 1) of the prepared constraints
-    (:func:`prepare`; ``gamma`` is None unless ``with_bias``)."""
+    (:func:`prepare`; ``gamma`` is None unless ``with_bias``). ``geometric``: the position rows' Jacobian
+    from the joints' world twists (equal to ``d phi / dq``, fewer operations than differentiating the
+    poses; single-DoF joints only), as the generated functions use it; else by differentiation (the
+    printed equations)."""
     E = chain.E
     n = robot.n
     qcol = E.as_column(q)
@@ -75,12 +87,20 @@ def constraint_terms(robot, chain, q, qd, prepared, with_bias=True):
     qdcol = E.as_column(qd) if with_bias else None
     qdot = None if qdcol is None else (chain.q_rate(qcol, qdcol) if chain.multi_dof else qdcol)
     phi, jac, vel = [], [], []
-    link_frames = kin.body_poses(chain, q)[1] if any(item[0].type != "joint" for item in prepared) else None
+    poses = kin.body_poses(chain, q) if any(item[0].type != "joint" for item in prepared) else (None, None)
+    link_frames = poses[1]
+    geometric = geometric and not chain.multi_dof and link_frames is not None
+    twists = kin.space_twists(chain, poses[0]) if geometric else None
     for item in prepared:
         c = item[0]
         rows, W = residual_rows(robot, chain, q, item, link_frames)
         col = E.column(rows)
-        J = E.jacobian(col, qcol)
+        if geometric and c.type != "joint":
+            J = _point_jacobian(chain, link_frames, twists, c.a, item[1])
+            if c.b is not None:
+                J = J - _point_jacobian(chain, link_frames, twists, c.b, item[2])
+        else:
+            J = E.jacobian(col, qcol)
         if T is not None:
             J = J @ T
         dv = None if qdot is None else E.jvp(col, qcol, qdot)        # the rows' rates, Phi_q qd
