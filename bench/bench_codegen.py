@@ -32,7 +32,14 @@ and the derivatives vs ``crba``, ``rnea``, ``aba``, ``computeRNEADerivatives``, 
 their states draw q in [-1, 1] with each quaternion normalised. Robots standing on point contacts
 (``solo12_stance``, ``anymal_stance``: the four feet, ``--contact FOOT``): the constrained ``qdd`` and
 ``constraint_forces`` vs ``constraintDynamics`` (CONTACT_3D, LOCAL_WORLD_ALIGNED, mu = 0, one
-iteration: the plain KKT solve, which returns both), also their sum. The Python section is for the
+iteration: the plain KKT solve, which returns both), also their sum. Closed loops between two moving
+bodies (``delta``: the built-in Delta robot, 12 joints, 3 point loops of 3 rows; ``gripper``: the
+2F-85 linkage of tests/data/mjcf/linkage_gripper.xml without its joint coupling, 6 joints, 2 planar
+point loops; ``robotiq_2f85``: Menagerie's 2F-85, tests/data/mjcf/robotiq_2f85_nomesh.xml, without its
+joint coupling, 8 joints, 2 planar point loops): ``constraintDynamics`` with a RigidConstraintModel between the two joints' frames (the
+harness's ``L3`` lines), its models built by tests/pin_constraints.py from the same constants; before
+timing, the exported ``qdd`` and ``constraint_forces`` are checked against Pinocchio's on assembled
+states (1e-9). The Python section is for the
 fixed-base robots only. ``--export-only`` builds the exports, ``--reuse`` times them again.
 Prints ratios (generated / Pinocchio: below 1 means the generated code is faster).
 """
@@ -81,6 +88,16 @@ FLOATING = {"solo12": ("solo_description/robots/solo12.urdf", [], [], "M,tau,qdd
 CONTACTS = {"solo12_stance": ("solo12", ["FL_FOOT", "FR_FOOT", "HL_FOOT", "HR_FOOT"]),
             "anymal_stance": ("anymal", ["LF_FOOT", "RF_FOOT", "LH_FOOT", "RH_FOOT"])}
 FLOATING["anymal"] = ("anymal_b_simple_description/robots/anymal.urdf", [], [], "M,tau,qdd")
+#: closed loops between two moving bodies (Pinocchio's RigidConstraintModel between two joints, the harness's
+#: ``L3`` lines): name -> (what symkin.load takes, a transform of the MJCF text or None, Pinocchio's proximal
+#: (mu, iterations)). ``gripper``: the 2F-85 linkage of tests/data/mjcf/linkage_gripper.xml without its
+#: ``<joint>`` coupling (Pinocchio's constraint models have no joint coupling), two point loops; planar, so
+#: symkin keeps 2 rows of each and Pinocchio needs mu > 0 for the redundant out-of-plane row (one
+#: iteration with mu = 1e-12 gives the rigid solution to 1e-9: checked in the run).
+LOOPS = {"delta": ("delta", None, (0.0, 1)),
+         "gripper": (str(ROOT / "tests" / "data" / "mjcf" / "linkage_gripper.xml"), "drop_coupling", (1e-12, 1)),
+         "robotiq_2f85": (str(ROOT / "tests" / "data" / "mjcf" / "robotiq_2f85_nomesh.xml"), "drop_coupling",
+                          (1e-12, 1))}
 CONSTRAINED_FUNCTIONS = "qdd,constraint_forces"
 #: the methods of the derivative functions whose instruction counts are tabled
 METHODS = {"rnea_derivatives": ("analytic", "ad"), "aba_derivatives": ("analytic", "ad"), "Minv": ("aba", "ldl")}
@@ -130,6 +147,12 @@ def load_robot(name):
     (``--floating-base``), one standing on contacts (``--contact FOOT`` each)."""
     import symkin
     from robot_data import urdf
+    if name in LOOPS:
+        source = _loop_source(name)
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")          # the planar loops' left-out rows (said on the export's stderr)
+            return symkin.load(source), [source]
     if name in CONTACTS or name in FLOATING:
         base, feet = CONTACTS[name] if name in CONTACTS else (name, [])
         rel, opts, _, _ = FLOATING[base]
@@ -143,8 +166,23 @@ def load_robot(name):
     return symkin.load(name), [name]
 
 
+def _loop_source(name):
+    """What ``symkin.load`` / ``symkin export`` take for a ``LOOPS`` robot (a rewritten MJCF in the cache)."""
+    source, transform, _ = LOOPS[name]
+    if transform is None:
+        return source
+    text = Path(source).read_text()
+    head, rest = text.split("<equality>")                      # drop_coupling: the <joint> equalities out
+    body, tail = rest.split("</equality>")
+    text = head + "<equality>" + re.sub(r"<joint\b[^>]*/>", "", body) + "</equality>" + tail
+    CACHE.mkdir(parents=True, exist_ok=True)
+    out = CACHE / f"{name}_loops.xml"
+    out.write_text(text)
+    return str(out)
+
+
 def functions_of(name):
-    if name in CONTACTS:
+    if name in CONTACTS or name in LOOPS:
         return CONSTRAINED_FUNCTIONS
     return FLOATING[name][3] if name in FLOATING else FUNCTIONS
 
@@ -154,6 +192,9 @@ def pinocchio_model(robot, name):
     import pinocchio as pin
     from robot_data import reduced_pinocchio_model, urdf
     from test_builtin_robots import _chain_only_urdf
+    if name in LOOPS:
+        from pin_constraints import pinocchio_model as model_of_spec
+        return model_of_spec(robot)[0]
     if name in CONTACTS or name in FLOATING:
         base, feet = CONTACTS[name] if name in CONTACTS else (name, [])
         rel, _, locked, _ = FLOATING[base]
@@ -174,14 +215,31 @@ def pinocchio_model(robot, name):
     return model
 
 
-def pinocchio_contacts(model, name):
-    """The feet of a robot standing on the world (``CONTACTS``): ``[(kind, joint id, SE3 on the joint)]``."""
+def pinocchio_contacts(model, name, robot=None):
+    """The rigid constraints of the bench robot: the feet of a robot standing on the world (``CONTACTS``,
+    ``[("C3", joint id, SE3 on the joint)]``), the closed loops of a ``LOOPS`` robot (``[("L3", joint1,
+    SE3 on it, joint2, SE3 on it)]``, from tests/pin_constraints.constraint_models)."""
+    if name in LOOPS:
+        return [("L3" if cm.type == _pin().ContactType.CONTACT_3D else "L6", cm.joint1_id, cm.joint1_placement,
+                 cm.joint2_id, cm.joint2_placement) for cm in loop_constraint_models(robot, model)]
     feet = CONTACTS[name][1] if name in CONTACTS else []
     return [("C3", model.frames[model.getFrameId(f)].parentJoint, model.frames[model.getFrameId(f)].placement)
             for f in feet]
 
 
-def model_text(model, contacts=()) -> str:
+def _pin():
+    import pinocchio
+    return pinocchio
+
+
+def loop_constraint_models(robot, model):
+    """Pinocchio's ``RigidConstraintModel`` of each loop of ``robot`` on ``model`` (tests/pin_constraints)."""
+    from pin_constraints import constraint_models, pinocchio_model as model_of_spec
+    _, frames = model_of_spec(robot)
+    return constraint_models(robot, model, frames)
+
+
+def model_text(model, contacts=(), proximal=(0.0, 1)) -> str:
     lines = [f"{model.njoints - 1} " + " ".join(repr(float(x)) for x in model.gravity.linear)]
     for i in range(1, model.njoints):
         kind = model.joints[i].shortname().replace("JointModel", "")   # RX RY RZ PX PY PZ, or ...Unaligned
@@ -199,10 +257,12 @@ def model_text(model, contacts=()) -> str:
         nums = axis + [model.parents[i]] + list(M.rotation.ravel()) + list(M.translation) + [Y.mass] + \
             list(Y.lever) + [I[0, 0], I[0, 1], I[1, 1], I[0, 2], I[1, 2], I[2, 2]]
         lines.append(kind + " " + " ".join(repr(float(x)) if not isinstance(x, int) else str(x) for x in nums))
+    def se3(M):
+        return " ".join(repr(float(x)) for x in list(M.rotation.ravel()) + list(M.translation))
     if contacts:
-        lines.append(str(len(contacts)))
-        for kind, joint, M in contacts:
-            lines.append(f"{kind} {joint} " + " ".join(repr(float(x)) for x in list(M.rotation.ravel()) + list(M.translation)))
+        lines.append(f"{len(contacts)} {float(proximal[0])!r} {int(proximal[1])}")
+        for kind, joint, M, *other in contacts:
+            lines.append(f"{kind} {joint} {se3(M)}" + (f" {other[0]} {se3(other[1])}" if other else ""))
     return "\n".join(lines) + "\n"
 
 
@@ -255,6 +315,53 @@ def export_robot(name, out_root, reuse=False):
     return robot, out, export_s, make_s
 
 
+def loop_states(robot, rng, k):
+    """``k`` assembled states ``(q, qd, tau)`` of a closed-loop robot (the loops closed, qd in the null space)."""
+    import symkin
+    S = robot.numeric("null_space")
+    n_i = len(robot.independent_coordinates())
+    out = []
+    for _ in range(k):
+        q = symkin.assemble(robot, rng.uniform(-0.3, 0.3, n_i))
+        out.append((q, (S(q) @ rng.normal(size=n_i)).ravel(), rng.normal(size=robot.n) * 0.05))
+    return out
+
+
+def check_loops(robot, model, out, proximal):
+    """The exported C's ``qdd`` and ``constraint_forces`` (the generated module) against Pinocchio's
+    ``constraintDynamics`` on the very model and constraints the harness reads, with its settings, on a
+    few assembled states: prints the largest relative difference (and stops above 1e-9)."""
+    import pinocchio as pin
+    from helpers import import_generated
+    mod = import_generated(out, robot.name)
+    cms = loop_constraint_models(robot, model)
+    data = model.createData()
+    models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
+    for cm in cms:
+        models.append(cm)
+        datas.append(cm.createData())
+    pin.initConstraintDynamics(model, data, models, datas)
+    settings = pin.ProximalSettings(1e-12, float(proximal[0]), int(proximal[1]))
+    rows = []                               # symkin's rows among Pinocchio's (3 per point, 6 per pose)
+    start = 0
+    for c in robot.constraints:
+        rows += [start + k for k in c.axes]
+        start += 3 if c.type == "point" else 6
+    viscous = np.array([float(j.viscous) for j in robot.joints])       # symkin's h has the joints' damping
+    coulomb = np.array([float(j.coulomb) for j in robot.joints])
+    worst = 0.0
+    for q, v, tau in loop_states(robot, np.random.default_rng(3), 4):
+        applied = tau - viscous * v - coulomb * np.sign(v)
+        ddq = np.array(pin.constraintDynamics(model, data, q, v, applied, models, datas, settings))
+        lam = np.array(data.lambda_c)[rows]
+        for got, ref in ((mod.qdd(q, v, tau), ddq), (mod.constraint_forces(q, v, tau), lam)):
+            worst = max(worst, float(np.max(np.abs(np.ravel(got) - ref)) / max(1.0, float(np.max(np.abs(ref))))))
+    print(f"{robot.name}: exported qdd and lambda vs pin.constraintDynamics (mu = {proximal[0]:g}, "
+          f"{proximal[1]} iteration(s)) on 4 assembled states: max relative difference {worst:.1e}")
+    if worst > 1e-9:
+        raise SystemExit(f"{robot.name}: the exported constrained dynamics differ from Pinocchio's ({worst:.1e})")
+
+
 def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
     import pinocchio as pin
     robot, out, export_s, make_s = export_robot(name, out_root, reuse)
@@ -262,14 +369,21 @@ def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
     robot_name = robot.name
     functions = functions_of(name)
     model = pinocchio_model(robot, name)
-    (out / "pinocchio_model.txt").write_text(model_text(model, pinocchio_contacts(model, name)))
+    proximal = LOOPS[name][2] if name in LOOPS else (0.0, 1)
+    (out / "pinocchio_model.txt").write_text(model_text(model, pinocchio_contacts(model, name, robot), proximal))
+    if name in LOOPS:
+        check_loops(robot, model, out, proximal)
     gen, ref = {}, {}
+    rounds = []                    # each repeat's (generated, Pinocchio) tables: the range of the ratios
     for _ in range(repeat):        # alternate the two programs; keep each function's best (a shared machine)
+        this = []
         for table, cmd in ((gen, [str(out / f"{robot_name}_bench"), str(iters)]),
                            (ref, [str(binary), str(out / "pinocchio_model.txt"), str(iters)])):
             run = parse_table(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+            this.append(run)
             for k, ns in run.items():
                 table[k] = min(ns, table.get(k, ns))
+        rounds.append(this)
     counts = operation_table(robot, functions)
     what = f"nq = {robot.nq}, nv = {robot.nv}" if robot.multi_dof else f"{robot.n} joints"
     if robot.constraints:
@@ -286,6 +400,11 @@ def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
         both = gen["qdd"] + gen["constraint_forces"]
         print(f"{'qdd + lambda':<18}{both:>9.1f}   {'constraintDynamics':<26}{ref['constraintDynamics']:>9.1f}  "
               f"{both / ref['constraintDynamics']:5.2f}  (two generated calls vs one: Pinocchio returns both)")
+        if repeat > 1:              # the ratio of each repeat (the two programs run one after the other)
+            for key in ("qdd", "constraint_forces"):
+                r = [g[key] / p["constraintDynamics"] for g, p in rounds]
+                print(f"  {key}: ratio per repeat {min(r):.2f}-{max(r):.2f} over {repeat} repeats "
+                      f"({', '.join(f'{x:.2f}' for x in r)})")
     for key, methods in METHODS.items():
         if key not in functions.split(","):
             continue
@@ -301,7 +420,7 @@ def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
         print(f"export to built library: {export_s:.2f} s wall (`python -m symkin export {' '.join(source)}`; "
               f"make {make_s:.2f} s)")
 
-    if robot.multi_dof:         # the Python section below draws fixed-base states
+    if robot.multi_dof or name in LOOPS:    # the Python section below draws fixed-base open-chain states (tau, fk)
         return
     # Python
     sys.path.insert(0, str(out))

@@ -6,9 +6,14 @@
 //   then per joint: kind ax ay az parent  R(9, row-major) p(3)  mass c(3) I(6: xx xy yy xz yz zz)
 // kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU, FF (free-flyer: q = [p; quaternion x y z w],
 // nq = 7, nv = 6; its axis is ignored).
-// Then optionally "nc" and per contact: C3 (point) or C6 (pose) joint R(9) p(3): a rigid constraint
-// (RigidConstraintModel, LOCAL_WORLD_ALIGNED) between that placement on the joint and the world; with
-// contacts, constraintDynamics (mu = 0, one iteration: the plain KKT solve) is timed too.
+// Then optionally "nc mu iterations" and per constraint one line, a rigid constraint (RigidConstraintModel,
+// LOCAL_WORLD_ALIGNED):
+//   C3 (point) or C6 (pose) joint R(9) p(3): between that placement on the joint and the world (a contact);
+//   L3 or L6 joint1 R1(9) p1(3) joint2 R2(9) p2(3): between placements on two joints (a closed loop,
+//   both bodies may move).
+// With constraints, constraintDynamics is timed too, with ProximalSettings(1e-12, mu, iterations):
+// mu = 0 and one iteration is the plain KKT solve; a loop with redundant rows (a planar linkage's
+// out-of-plane row) needs mu > 0.
 // States: q uniform in [-1, 1] with each free-flyer's quaternion normalised, v, a in [-1, 1].
 // Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
 // computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba, computeRNEADerivatives,
@@ -41,7 +46,7 @@ namespace pin = pinocchio;
 typedef PINOCCHIO_STD_VECTOR_WITH_EIGEN_ALLOCATOR(pin::RigidConstraintModel) ContactModels;
 typedef PINOCCHIO_STD_VECTOR_WITH_EIGEN_ALLOCATOR(pin::RigidConstraintData) ContactDatas;
 
-static pin::Model read_model(const char *path, ContactModels &contacts) {
+static pin::Model read_model(const char *path, ContactModels &contacts, double &mu, int &iterations) {
   std::ifstream in(path);
   int nj;
   double gx, gy, gz;
@@ -78,17 +83,29 @@ static pin::Model read_model(const char *path, ContactModels &contacts) {
   }
   model.gravity.linear(Eigen::Vector3d(gx, gy, gz));
   int nc = 0;
-  if (in >> nc) {
+  if (in >> nc >> mu >> iterations) {
+    auto placement = [&]() {
+      Eigen::Matrix3d R;
+      Eigen::Vector3d p;
+      for (int r = 0; r < 3; ++r) for (int k = 0; k < 3; ++k) in >> R(r, k);
+      in >> p(0) >> p(1) >> p(2);
+      return pin::SE3(R, p);
+    };
     for (int c = 0; c < nc; ++c) {
       std::string kind;
       int joint;
-      Eigen::Matrix3d R;
-      Eigen::Vector3d p;
       in >> kind >> joint;
-      for (int r = 0; r < 3; ++r) for (int k = 0; k < 3; ++k) in >> R(r, k);
-      in >> p(0) >> p(1) >> p(2);
-      contacts.push_back(pin::RigidConstraintModel(kind == "C6" ? pin::CONTACT_6D : pin::CONTACT_3D, model,
-                                                   (pin::JointIndex)joint, pin::SE3(R, p), pin::LOCAL_WORLD_ALIGNED));
+      pin::SE3 M1 = placement();
+      pin::ContactType type = (kind == "C6" || kind == "L6") ? pin::CONTACT_6D : pin::CONTACT_3D;
+      if (kind == "C3" || kind == "C6") {
+        contacts.push_back(pin::RigidConstraintModel(type, model, (pin::JointIndex)joint, M1, pin::LOCAL_WORLD_ALIGNED));
+      } else if (kind == "L3" || kind == "L6") {
+        int joint2;
+        in >> joint2;
+        pin::SE3 M2 = placement();
+        contacts.push_back(pin::RigidConstraintModel(type, model, (pin::JointIndex)joint, M1, (pin::JointIndex)joint2, M2,
+                                                     pin::LOCAL_WORLD_ALIGNED));
+      } else { std::cerr << "unknown constraint kind " << kind << "\n"; std::exit(2); }
     }
   }
   return model;
@@ -97,7 +114,9 @@ static pin::Model read_model(const char *path, ContactModels &contacts) {
 int main(int argc, char **argv) {
   if (argc < 3) { std::cerr << "usage: pinocchio_harness MODEL.txt ITERATIONS\n"; return 2; }
   ContactModels contacts;
-  pin::Model model = read_model(argv[1], contacts);
+  double mu = 0.0;
+  int iterations = 1;
+  pin::Model model = read_model(argv[1], contacts, mu, iterations);
   long iters = std::atol(argv[2]);
   pin::Data data(model);
   const int POOL = 64, n = model.nv;
@@ -148,7 +167,7 @@ int main(int argc, char **argv) {
     ContactDatas cdatas;
     for (const auto &cm : contacts) cdatas.push_back(pin::RigidConstraintData(cm));
     pin::initConstraintDynamics(model, data, contacts, cdatas);
-    pin::ProximalSettings settings(1e-12, 0.0, 1);
+    pin::ProximalSettings settings(1e-12, mu, iterations);
     time("constraintDynamics", [&](int k) { pin::constraintDynamics(model, data, Q[k], V[k], A[k], contacts, cdatas, settings); },
          [&]() { return data.ddq(0) + data.lambda_c(0); });
   }

@@ -79,6 +79,19 @@ def test_delta_qdd_and_lambda_equal_pinocchio(delta):
         _close(lam(q, v, tau), lam_pin)
 
 
+def test_delta_constraint_jacobian_is_the_derivative_of_the_residual(delta):
+    """Phi_q of the generated functions (the geometric form, v - p x w of the joints' world twists) is
+    d phi / dq: central differences of phi at seeded random, unassembled configurations (1e-7)."""
+    r, _ = delta
+    phi, Phi = r.numeric("constraint"), r.numeric("constraint_jacobian")
+    rng = np.random.default_rng(SEED + 3)
+    h = 1e-6
+    for _ in range(3):
+        q = rng.uniform(-1, 1, r.n)
+        fd = np.column_stack([(np.ravel(phi(q + h * e)) - np.ravel(phi(q - h * e))) / (2 * h) for e in np.eye(r.n)])
+        np.testing.assert_allclose(Phi(q), fd, atol=1e-7)
+
+
 def test_delta_inverse_dynamics_of_a_platform_motion(delta):
     """tau_actuated for q(t) of a platform circle; the forward dynamics with those shoulder torques gives
     back the platform's acceleration (1e-8: finite differences are not used, only the two models)."""
