@@ -5,7 +5,7 @@ Its linkage is closed by two ``<connect>`` equalities (coupler on follower, both
 are coupled by a ``<joint>`` equality: symkin reads 8 joints, 2 x 2 + 1 rows (the loops are planar: the
 out-of-plane rows are left out, said), 3 DoF (the 2F-85 is underactuated: the fingertips adapt).
 
-Against MuJoCo 3's ``mj_forward`` at seeded assembled states inside the joint ranges (so no limit is
+Against MuJoCo's ``mj_forward`` at seeded assembled states inside the joint ranges (so no limit is
 active), with the fixed tendon's actuator off (``mjDSBL_ACTUATION``: its servo bias is a state-dependent
 force symkin names and does not model) and the spring links' joint stiffness zeroed (named, not
 modelled):
@@ -19,6 +19,10 @@ modelled):
   (MuJoCo's largest impedance; asserted below 3e-4): the gap falls by at least 5x (about 500x seen)
   and tenfold per decade of ``1 - d`` (0.999 -> 0.9999: between 8x and 12x), the first-order
   convergence to the rigid limit. Relative differences are max |a - b| / max(1, max |b|).
+
+The exact (rigid) reference: without the ``<joint>`` coupling (Pinocchio's constraint models have none),
+the two ``<connect>`` loops as CONTACT_3D models between the follower's and the coupler's joints
+(tests/pin_constraints.py) give ``pin.constraintDynamics``'s ``qdd`` and ``lambda`` to 1e-9 relative.
 """
 from __future__ import annotations
 
@@ -29,6 +33,8 @@ import pytest
 
 import symkin
 from symkin.errors import SpecWarning
+
+from pin_constraints import constrained_dynamics, constraint_models, pinocchio_model
 
 mujoco = pytest.importorskip("mujoco")
 
@@ -103,3 +109,25 @@ def test_the_2f85_converges_to_mujocos_accelerations_as_its_equalities_stiffen(r
         assert stiff < 3e-4                                             # 0.8e-4 to 1.2e-4 seen
         assert gap[MENAGERIE] / stiff >= 5
         assert 8 < gap["0.999 0.999 0.001"] / stiff < 12
+
+
+def test_the_2f85_loops_equal_pinocchios_rigid_constrained_dynamics(tmp_path):
+    text = PATH.read_text()
+    start = text.index("<joint joint1=")
+    path = tmp_path / "2f85_loops.xml"
+    path.write_text(text[:start] + text[text.index("/>", start) + 2:])
+    with pytest.warns(SpecWarning):
+        r = symkin.load(str(path))
+    assert r.constraint_rows == ["equality0.x", "equality0.z", "equality1.x", "equality1.z"]
+    model, frames = pinocchio_model(r)
+    cms = constraint_models(r, model, frames)
+    qdd, lam, S = r.numeric("qdd"), r.numeric("constraint_forces"), r.numeric("null_space")
+    viscous = np.array([float(j.viscous) for j in r.joints])          # MJCF damping: in symkin's h
+    rng = np.random.default_rng(12)
+    for _ in range(3):
+        q = symkin.assemble(r, rng.uniform(-0.2, 0.2, 4), seed=np.zeros(r.n))
+        v = (S(q) @ rng.normal(size=4)).ravel()
+        tau = rng.normal(size=r.n) * 0.01
+        ddq, lam_pin = constrained_dynamics(model, cms, q, v, tau - viscous * v, mu=1e-12)
+        assert _rel(qdd(q, v, tau), ddq) < 1e-9
+        assert _rel(lam(q, v, tau), lam_pin[[0, 2, 3, 5]]) < 1e-9          # the in-plane rows x, z
