@@ -51,9 +51,9 @@ def load_mjcf(path: str, text: str, base: str | None = None, tip=None, lock: dic
     desc = describe_mjcf(path, text)
     robot = build(desc, base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip, floating_base=floating_base)
     read_equalities(robot, desc.compiled, _basename(path), ignore=ignore_constraints)   # errors first
-    for text in desc.unmodelled:
-        robot.notes.append(text)
-        warnings.warn(text, SpecWarning)
+    for note in desc.unmodelled:
+        robot.notes.append(note)
+        warnings.warn(note, SpecWarning)
     return read_options(robot, desc.compiled, _basename(path))
 
 
