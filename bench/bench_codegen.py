@@ -259,6 +259,7 @@ def model_text(model, contacts=(), proximal=(0.0, 1)) -> str:
         lines.append(kind + " " + " ".join(repr(float(x)) if not isinstance(x, int) else str(x) for x in nums))
     def se3(M):
         return " ".join(repr(float(x)) for x in list(M.rotation.ravel()) + list(M.translation))
+    lines.append("armature " + " ".join(repr(float(x)) for x in np.asarray(model.armature).ravel()))
     if contacts:
         lines.append(f"{len(contacts)} {float(proximal[0])!r} {int(proximal[1])}")
         for kind, joint, M, *other in contacts:
@@ -362,6 +363,32 @@ def check_loops(robot, model, out, proximal):
         raise SystemExit(f"{robot.name}: the exported constrained dynamics differ from Pinocchio's ({worst:.1e})")
 
 
+def check_harness(binary, model_file, model, contacts, proximal):
+    """The harness's ``check`` mode (its first pool state and ``constraintDynamics`` on it) against
+    pinocchio's Python bindings on the model and constraints bench_codegen wrote: the model file was read
+    as meant (stops above 1e-9 relative)."""
+    import pinocchio as pin
+    text = subprocess.run([str(binary), str(model_file), "1", "check"], capture_output=True, text=True,
+                          check=True).stdout
+    got = {line.split()[0]: np.array([float(x) for x in line.split()[1:]]) for line in text.splitlines() if line}
+    models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
+    for kind, joint, M, *other in contacts:
+        ctype = pin.ContactType.CONTACT_6D if kind.endswith("6") else pin.ContactType.CONTACT_3D
+        args = (joint, M, other[0], other[1]) if other else (joint, M)
+        cm = pin.RigidConstraintModel(ctype, model, *args, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        models.append(cm)
+        datas.append(cm.createData())
+    data = model.createData()
+    pin.initConstraintDynamics(model, data, models, datas)
+    settings = pin.ProximalSettings(1e-12, float(proximal[0]), int(proximal[1]))
+    ddq = np.array(pin.constraintDynamics(model, data, got["q"], got["v"], got["tau"], models, datas, settings))
+    worst = max(float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
+                for a, b in ((got["ddq"], ddq), (got["lambda"], np.array(data.lambda_c))))
+    print(f"harness: its model file read back, constraintDynamics equal to pinocchio's bindings to {worst:.1e}")
+    if worst > 1e-9:
+        raise SystemExit(f"the harness read {model_file} differently from the model written ({worst:.1e})")
+
+
 def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
     import pinocchio as pin
     robot, out, export_s, make_s = export_robot(name, out_root, reuse)
@@ -370,9 +397,12 @@ def run(name, iters, batch, out_root, binary, repeat=1, reuse=False):
     functions = functions_of(name)
     model = pinocchio_model(robot, name)
     proximal = LOOPS[name][2] if name in LOOPS else (0.0, 1)
-    (out / "pinocchio_model.txt").write_text(model_text(model, pinocchio_contacts(model, name, robot), proximal))
+    contacts = pinocchio_contacts(model, name, robot)
+    (out / "pinocchio_model.txt").write_text(model_text(model, contacts, proximal))
     if name in LOOPS:
         check_loops(robot, model, out, proximal)
+    if contacts:
+        check_harness(binary, out / "pinocchio_model.txt", model, contacts, proximal)
     gen, ref = {}, {}
     rounds = []                    # each repeat's (generated, Pinocchio) tables: the range of the ratios
     for _ in range(repeat):        # alternate the two programs; keep each function's best (a shared machine)

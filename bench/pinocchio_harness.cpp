@@ -1,11 +1,15 @@
 // Pinocchio C++ timing harness for bench/bench_codegen.py (header-only build, cached in bench/.cache).
 //
-// Usage: pinocchio_harness MODEL.txt ITERATIONS
+// Usage: pinocchio_harness MODEL.txt ITERATIONS [check]
+// (check: print the first pool state "q ...", "v ...", "tau ..." and, with constraints, constraintDynamics'
+// "ddq ..." and "lambda ..." on it, and stop: bench_codegen.py compares them with pinocchio's Python
+// bindings on the model it wrote, so the file was read as meant.)
 // MODEL.txt, written by bench_codegen.py from a Pinocchio model parsed from a URDF:
 //   nj  gx gy gz
 //   then per joint: kind ax ay az parent  R(9, row-major) p(3)  mass c(3) I(6: xx xy yy xz yz zz)
 // kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU, FF (free-flyer: q = [p; quaternion x y z w],
 // nq = 7, nv = 6; its axis is ignored).
+// Then "armature" and nv numbers (the rotor inertias on the diagonal of M, model.armature).
 // Then optionally "nc mu iterations" and per constraint one line, a rigid constraint (RigidConstraintModel,
 // LOCAL_WORLD_ALIGNED):
 //   C3 (point) or C6 (pose) joint R(9) p(3): between that placement on the joint and the world (a contact);
@@ -82,6 +86,10 @@ static pin::Model read_model(const char *path, ContactModels &contacts, double &
     model.appendBodyToJoint(id, pin::Inertia(m, c, Ic), pin::SE3::Identity());
   }
   model.gravity.linear(Eigen::Vector3d(gx, gy, gz));
+  std::string word;
+  in >> word;
+  if (word != "armature") { std::cerr << "expected armature, read " << word << "\n"; std::exit(2); }
+  for (int i = 0; i < model.nv; ++i) in >> model.armature(i);
   int nc = 0;
   if (in >> nc >> mu >> iterations) {
     auto placement = [&]() {
@@ -130,6 +138,23 @@ int main(int argc, char **argv) {
     for (int i = 0; i < n; ++i) v(i) = rnd();
     for (int i = 0; i < n; ++i) a(i) = rnd();
     Q.push_back(q); V.push_back(v); A.push_back(a);
+  }
+  if (argc > 3 && std::string(argv[3]) == "check") {     // the first pool state and constraintDynamics on it
+    auto row = [](const char *name, const Eigen::VectorXd &x) {
+      std::printf("%s", name);
+      for (int i = 0; i < x.size(); ++i) std::printf(" %.17g", x(i));
+      std::printf("\n");
+    };
+    row("q", Q[0]); row("v", V[0]); row("tau", A[0]);
+    if (!contacts.empty()) {
+      ContactDatas cdatas;
+      for (const auto &cm : contacts) cdatas.push_back(pin::RigidConstraintData(cm));
+      pin::initConstraintDynamics(model, data, contacts, cdatas);
+      pin::ProximalSettings settings(1e-12, mu, iterations);
+      row("ddq", pin::constraintDynamics(model, data, Q[0], V[0], A[0], contacts, cdatas, settings));
+      row("lambda", data.lambda_c);
+    }
+    return 0;
   }
   double sink = 0;
   const long WINDOWS = 50, per = iters / WINDOWS > 0 ? iters / WINDOWS : 1;
