@@ -4,7 +4,7 @@ of NumPy, SymPy and CasADi every time.
 One *zygote* per test process (``python fresh_python.py``, started on first use) imports those
 third-party packages and nothing of symkin, then forks one child per script. The child is a new
 process that imports symkin itself (no attribute, cache or generated module another test set up),
-with the working directory, environment, ``sys.argv`` and ``sys.path[0]`` of ``python SCRIPT`` run
+with the working directory, environment, ``sys.argv`` and ``sys.path`` of ``python SCRIPT`` run
 there; its stdout and stderr (the C libraries' output too: the file descriptors are redirected) go to
 a file, and its exit status is the one ``python SCRIPT`` gives: 0, the ``SystemExit`` code, or 1 with
 the traceback on stderr for an uncaught exception.
@@ -14,6 +14,7 @@ What a fork cannot give is another hash seed or other interpreter flags: tests t
 """
 from __future__ import annotations
 
+import atexit
 import json
 import os
 import subprocess
@@ -40,6 +41,7 @@ def run(script, cwd, env=None, timeout=300):
         if _zygote is None or _zygote.poll() is not None:
             _zygote = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                        text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
+            atexit.register(_stop, _zygote)
         _zygote.stdin.write(request + "\n")
         _zygote.stdin.flush()
         reply = _zygote.stdout.readline()
@@ -50,6 +52,15 @@ def run(script, cwd, env=None, timeout=300):
         raise TimeoutError(f"{script} ran for more than {timeout} s")
     output = log.read_text(encoding="utf-8", errors="replace") if log.exists() else ""
     return code, output
+
+
+def _stop(zygote):
+    """End the zygote with this process (its stdin closes, it exits) and wait for it."""
+    try:
+        zygote.stdin.close()
+        zygote.wait(30)
+    except (OSError, subprocess.TimeoutExpired):
+        zygote.kill()
 
 
 # ----------------------------------------------------------------------------- the zygote
@@ -72,7 +83,8 @@ def _child(req):
     os.environ.update(req["env"])
     script = req["script"]
     sys.argv = [script]
-    sys.path[0] = str(Path(script).resolve().parent)
+    # the script's folder first, then what site makes of PYTHONPATH and the rest (repeats removed)
+    sys.path[:] = [str(Path(script).resolve().parent)] + _unique(_pythonpath(req["env"]) + _BASE_PATH)
     code = 0
     try:
         runpy.run_path(script, run_name="__main__")
@@ -90,6 +102,22 @@ def _child(req):
         sys.stderr.flush()
     finally:
         os._exit(code)
+
+
+#: the zygote's sys.path without its own folder and its own PYTHONPATH entries (set by _serve)
+_BASE_PATH: list = []
+
+
+def _pythonpath(env) -> list:
+    """The ``sys.path`` entries ``PYTHONPATH`` gives in the working directory (empty: that directory)."""
+    value = env.get("PYTHONPATH", "")
+    return [os.path.abspath(p) if p else os.getcwd() for p in value.split(os.pathsep)] if value else []
+
+
+def _unique(paths) -> list:
+    """``paths`` without repeats, first places kept (as ``site`` leaves ``sys.path``)."""
+    seen: set = set()
+    return [p for p in paths if not (p in seen or seen.add(p))]
 
 
 def _serve():
@@ -124,5 +152,7 @@ def _serve():
 
 
 if __name__ == "__main__":
-    sys.path.pop(0)            # this folder (tests/) is not on a script's path
+    own = _pythonpath(os.environ)
+    rest = sys.path[1:]                 # this folder (tests/) is not on a script's path
+    _BASE_PATH[:] = [p for p in rest if p not in own]
     _serve()
