@@ -1,14 +1,23 @@
 // Pinocchio C++ timing harness for bench/bench_codegen.py (header-only build, cached in bench/.cache).
 //
-// Usage: pinocchio_harness MODEL.txt ITERATIONS
+// Usage: pinocchio_harness MODEL.txt ITERATIONS [check]
+// (check: print the first pool state "q ...", "v ...", "tau ..." and, with constraints, constraintDynamics'
+// "ddq ..." and "lambda ..." on it, and stop: bench_codegen.py compares them with pinocchio's Python
+// bindings on the model it wrote, so the file was read as meant.)
 // MODEL.txt, written by bench_codegen.py from a Pinocchio model parsed from a URDF:
 //   nj  gx gy gz
 //   then per joint: kind ax ay az parent  R(9, row-major) p(3)  mass c(3) I(6: xx xy yy xz yz zz)
 // kind: RX RY RZ PX PY PZ RU (revolute, unaligned axis) PU, FF (free-flyer: q = [p; quaternion x y z w],
 // nq = 7, nv = 6; its axis is ignored).
-// Then optionally "nc" and per contact: C3 (point) or C6 (pose) joint R(9) p(3): a rigid constraint
-// (RigidConstraintModel, LOCAL_WORLD_ALIGNED) between that placement on the joint and the world; with
-// contacts, constraintDynamics (mu = 0, one iteration: the plain KKT solve) is timed too.
+// Then "armature" and nv numbers (the rotor inertias on the diagonal of M, model.armature).
+// Then optionally "nc mu iterations" and per constraint one line, a rigid constraint (RigidConstraintModel,
+// LOCAL_WORLD_ALIGNED):
+//   C3 (point) or C6 (pose) joint R(9) p(3): between that placement on the joint and the world (a contact);
+//   L3 or L6 joint1 R1(9) p1(3) joint2 R2(9) p2(3): between placements on two joints (a closed loop,
+//   both bodies may move).
+// With constraints, constraintDynamics is timed too, with ProximalSettings(1e-12, mu, iterations):
+// mu = 0 and one iteration is the plain KKT solve; a loop with redundant rows (a planar linkage's
+// out-of-plane row) needs mu > 0.
 // States: q uniform in [-1, 1] with each free-flyer's quaternion normalised, v, a in [-1, 1].
 // Prints "name ns_per_call" for forwardKinematics, computeJointJacobians, crba,
 // computeCoriolisMatrix, computeGeneralizedGravity, rnea, aba, computeRNEADerivatives,
@@ -41,7 +50,7 @@ namespace pin = pinocchio;
 typedef PINOCCHIO_STD_VECTOR_WITH_EIGEN_ALLOCATOR(pin::RigidConstraintModel) ContactModels;
 typedef PINOCCHIO_STD_VECTOR_WITH_EIGEN_ALLOCATOR(pin::RigidConstraintData) ContactDatas;
 
-static pin::Model read_model(const char *path, ContactModels &contacts) {
+static pin::Model read_model(const char *path, ContactModels &contacts, double &mu, int &iterations) {
   std::ifstream in(path);
   int nj;
   double gx, gy, gz;
@@ -77,18 +86,34 @@ static pin::Model read_model(const char *path, ContactModels &contacts) {
     model.appendBodyToJoint(id, pin::Inertia(m, c, Ic), pin::SE3::Identity());
   }
   model.gravity.linear(Eigen::Vector3d(gx, gy, gz));
+  std::string word;
+  in >> word;
+  if (word != "armature") { std::cerr << "expected armature, read " << word << "\n"; std::exit(2); }
+  for (int i = 0; i < model.nv; ++i) in >> model.armature(i);
   int nc = 0;
-  if (in >> nc) {
+  if (in >> nc >> mu >> iterations) {
+    auto placement = [&]() {
+      Eigen::Matrix3d R;
+      Eigen::Vector3d p;
+      for (int r = 0; r < 3; ++r) for (int k = 0; k < 3; ++k) in >> R(r, k);
+      in >> p(0) >> p(1) >> p(2);
+      return pin::SE3(R, p);
+    };
     for (int c = 0; c < nc; ++c) {
       std::string kind;
       int joint;
-      Eigen::Matrix3d R;
-      Eigen::Vector3d p;
       in >> kind >> joint;
-      for (int r = 0; r < 3; ++r) for (int k = 0; k < 3; ++k) in >> R(r, k);
-      in >> p(0) >> p(1) >> p(2);
-      contacts.push_back(pin::RigidConstraintModel(kind == "C6" ? pin::CONTACT_6D : pin::CONTACT_3D, model,
-                                                   (pin::JointIndex)joint, pin::SE3(R, p), pin::LOCAL_WORLD_ALIGNED));
+      pin::SE3 M1 = placement();
+      pin::ContactType type = (kind == "C6" || kind == "L6") ? pin::CONTACT_6D : pin::CONTACT_3D;
+      if (kind == "C3" || kind == "C6") {
+        contacts.push_back(pin::RigidConstraintModel(type, model, (pin::JointIndex)joint, M1, pin::LOCAL_WORLD_ALIGNED));
+      } else if (kind == "L3" || kind == "L6") {
+        int joint2;
+        in >> joint2;
+        pin::SE3 M2 = placement();
+        contacts.push_back(pin::RigidConstraintModel(type, model, (pin::JointIndex)joint, M1, (pin::JointIndex)joint2, M2,
+                                                     pin::LOCAL_WORLD_ALIGNED));
+      } else { std::cerr << "unknown constraint kind " << kind << "\n"; std::exit(2); }
     }
   }
   return model;
@@ -97,7 +122,9 @@ static pin::Model read_model(const char *path, ContactModels &contacts) {
 int main(int argc, char **argv) {
   if (argc < 3) { std::cerr << "usage: pinocchio_harness MODEL.txt ITERATIONS\n"; return 2; }
   ContactModels contacts;
-  pin::Model model = read_model(argv[1], contacts);
+  double mu = 0.0;
+  int iterations = 1;
+  pin::Model model = read_model(argv[1], contacts, mu, iterations);
   long iters = std::atol(argv[2]);
   pin::Data data(model);
   const int POOL = 64, n = model.nv;
@@ -111,6 +138,23 @@ int main(int argc, char **argv) {
     for (int i = 0; i < n; ++i) v(i) = rnd();
     for (int i = 0; i < n; ++i) a(i) = rnd();
     Q.push_back(q); V.push_back(v); A.push_back(a);
+  }
+  if (argc > 3 && std::string(argv[3]) == "check") {     // the first pool state and constraintDynamics on it
+    auto row = [](const char *name, const Eigen::VectorXd &x) {
+      std::printf("%s", name);
+      for (int i = 0; i < x.size(); ++i) std::printf(" %.17g", x(i));
+      std::printf("\n");
+    };
+    row("q", Q[0]); row("v", V[0]); row("tau", A[0]);
+    if (!contacts.empty()) {
+      ContactDatas cdatas;
+      for (const auto &cm : contacts) cdatas.push_back(pin::RigidConstraintData(cm));
+      pin::initConstraintDynamics(model, data, contacts, cdatas);
+      pin::ProximalSettings settings(1e-12, mu, iterations);
+      row("ddq", pin::constraintDynamics(model, data, Q[0], V[0], A[0], contacts, cdatas, settings));
+      row("lambda", data.lambda_c);
+    }
+    return 0;
   }
   double sink = 0;
   const long WINDOWS = 50, per = iters / WINDOWS > 0 ? iters / WINDOWS : 1;
@@ -148,7 +192,7 @@ int main(int argc, char **argv) {
     ContactDatas cdatas;
     for (const auto &cm : contacts) cdatas.push_back(pin::RigidConstraintData(cm));
     pin::initConstraintDynamics(model, data, contacts, cdatas);
-    pin::ProximalSettings settings(1e-12, 0.0, 1);
+    pin::ProximalSettings settings(1e-12, mu, iterations);
     time("constraintDynamics", [&](int k) { pin::constraintDynamics(model, data, Q[k], V[k], A[k], contacts, cdatas, settings); },
          [&]() { return data.ddq(0) + data.lambda_c(0); });
   }
