@@ -99,6 +99,36 @@ def test_excite_writes_the_trajectory_and_prints_the_condition_number(planar_dat
     assert (d / "t3.csv").read_text() == out.read_text()
 
 
+#: cond(Y_b) of ``symkin excite planar2r`` at the default options before the criterion changed (IPOPT on
+#: -log det C with the sign of the Coulomb column, 3 starts): the trajectory may not be worse
+PLANAR2R_COND_BEFORE = 5.147
+
+
+def test_a_default_excite_prints_the_cond_of_what_it_wrote_and_is_no_worse_than_before(tmp_path, capsys):
+    """The printed cond is the written trajectory's, recomputed here from the CSV alone (the numeric base
+    regressor row by row, unit columns, NumPy's SVD: none of excite's sampling, smoothing or criterion),
+    to 1e-9; it is at most the previous method's; the limits and the rest at t = 0 hold on every row."""
+    out = tmp_path / "t.csv"
+    code, text, _ = run(capsys, "excite", "planar2r", "--out", str(out), "--json")
+    rep = json.loads(text)
+    assert code == 0 and rep["samples"] == 5000
+    robot = symkin.load("planar2r")
+    arr = np.loadtxt(out, delimiter=",", skiprows=1)
+    q, qd, qdd = arr[:, 1:3], arr[:, 3:5], arr[:, 5:7]
+    Yb = robot.numeric("base_regressor")
+    W = np.vstack([np.asarray(Yb(*x), float) for x in zip(q, qd, qdd)])
+    W = W / np.linalg.norm(W, axis=0)
+    s = np.linalg.svd(W, compute_uv=False)
+    cond = s[0] / s[-1]
+    assert abs(rep["cond"] / cond - 1) < 1e-9, (rep["cond"], cond)
+    assert cond <= PLANAR2R_COND_BEFORE, cond
+    span = np.array(robot.upper) - np.array(robot.lower)
+    assert np.all(q <= np.array(robot.upper) - 0.05 * span + 1e-9)
+    assert np.all(q >= np.array(robot.lower) + 0.05 * span - 1e-9)
+    assert np.all(np.abs(qd) <= 1.0 + 1e-9) and np.all(np.abs(qdd) <= 5.0 + 1e-9)
+    assert np.abs(qd[0]).max() < 1e-12 and np.abs(qdd[0]).max() < 1e-12
+
+
 def test_identify_text_report(planar_data, capsys):
     d = planar_data[0]
     code, out, _ = run(capsys, "identify", "planar2r", str(d / "data.csv"), "--method", "wls")

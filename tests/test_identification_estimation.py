@@ -70,8 +70,10 @@ class Bench:
                 tau[k] = pin.rnea(self.model, data, qp, v, a)[cols]
             return tau + self.fv * qd + self.fc * np.sign(qd)
         self.simulate = simulate
+        # D-optimal (the smallest confidence ellipsoid of the parameters, what a prediction's accuracy
+        # depends on; the criterion this experiment was designed with), not excite's default "cond"
         self.excitation = ex.excite(self.robot, harmonics=2, period=PERIOD, rate=RATE, seed=1, starts=1,
-                                    samples=30, max_iter=40)
+                                    samples=30, max_iter=40, criterion="logdet")
         t, q, qd, qdd = self.excitation.sample(RATE)
         tau0 = simulate(q, qd, qdd)
         self.sigma = 0.01 * (tau0.max(axis=0) - tau0.min(axis=0))

@@ -28,11 +28,12 @@ def add_args(p):
                    help=f"samples per second in the CSV (default 500); --period x --rate from {MIN_ROWS} (and "
                         f"2 K + 1) to {MAX_TRAJECTORY_ROWS} samples")
     p.add_argument("--seed", type=integer_option, default=0, help="seed of the random starts (default 0)")
-    p.add_argument("--starts", type=integer_option, default=3,
-                   help=f"optimisations from random starts (default 3; at most {MAX_STARTS})")
+    p.add_argument("--starts", type=integer_option, default=None,
+                   help=f"optimisations from random starts (default 6 / joints, at least 1: 3 for two "
+                        f"joints, 1 for six; at most {MAX_STARTS})")
     p.add_argument("--samples", type=integer_option, default=None,
                    help="points per period the condition number is optimised over (default: 3 per base "
-                        f"parameter and joint, at least 40; at most {MAX_EXCITE_SAMPLES})")
+                        f"parameter and joint, at least 80; at most {MAX_EXCITE_SAMPLES})")
     p.add_argument("--max-velocity", type=number_option, default=None, metavar="V",
                    help="cap on every joint speed (default: the joint's velocity limit, or 1 where none)")
     p.add_argument("--max-acceleration", type=number_option, default=5.0, metavar="A",
@@ -77,7 +78,7 @@ def check_sizes(args):
 
 def run(args) -> int:
     from ..identification.data import write_csv
-    from ..identification.excitation import excite
+    from ..identification.excitation import default_starts, excite
     if not args.out.lower().endswith(".csv"):
         raise UserError(f"--out {args.out!r}: the trajectory is a CSV file (name it .csv)")
     check_output_file(args.out, kind="excite", force=args.force)
@@ -88,10 +89,11 @@ def run(args) -> int:
         raise UserError(f"--period x --rate: {rows} samples of {robot.n} joints make a regressor of more than "
                         f"{MAX_REGRESSOR_ENTRIES:.0e} entries (its condition number is computed over all); "
                         f"lower --rate or --period (docs/cli.md, 'Bounds')")
-    with step(f"excite: optimising the excitation trajectory ({args.starts} start{'s' if args.starts != 1 else ''}, "
+    starts = default_starts(robot.n) if args.starts is None else args.starts
+    with step(f"excite: optimising the excitation trajectory ({starts} start{'s' if starts != 1 else ''}, "
               f"{args.harmonics} harmonics)"):
         ex = excite(robot, harmonics=args.harmonics, period=args.period, rate=args.rate, seed=args.seed,
-                    starts=args.starts, samples=args.samples, max_velocity=args.max_velocity,
+                    starts=starts, samples=args.samples, max_velocity=args.max_velocity,
                     max_acceleration=args.max_acceleration, friction=not args.no_friction, rotor=not args.no_rotor)
     t, q, qd, qdd = ex.sample(args.rate)
     write_output(args.out, "excite", lambda tmp: write_csv(tmp, t, {"q": q, "qd": qd, "qdd": qdd}), force=args.force)

@@ -6,16 +6,28 @@ Each joint follows Swevers' periodic trajectory (period ``T``, ``omega = 2 pi / 
     qd_i   = sum_l [ a_il cos(omega l t) + b_il sin(omega l t) ]
     qdd_i  = sum_l omega l [ -a_il sin(omega l t) + b_il cos(omega l t) ]
 
-The coefficients ``(q0, a, b)`` (``n (2K + 1)`` numbers) are chosen by CasADi/IPOPT to minimise
-``-log det(C)`` of the correlation matrix ``C = D W^T W D`` of the base regressor ``W`` stacked over
-``samples`` points of the period (``D`` scales ``W``'s columns to unit norm): ``C`` has unit diagonal,
-so ``det C <= 1`` with equality exactly when the columns are orthogonal (condition number 1); it is a
-smooth stand-in for ``cond(W)``, which is reported. Constraints, at ``8 K`` points per period of the
-highest harmonic (linear in the coefficients): positions within the joint limits (less a 5 % margin
-of the range; +-pi where a joint has none), speeds within the velocity limits (or ``max_velocity``),
-accelerations within ``max_acceleration``, and rest at ``t = 0`` (``qd = qdd = 0``, hence also at
-``t = T``), so the robot can start the trajectory from standstill and repeat it. IPOPT starts from
-``starts`` seeded random coefficients; the best optimum is kept.
+The coefficients ``(q0, a, b)`` (``n (2K + 1)`` numbers) are chosen by CasADi/IPOPT (exact
+gradients by automatic differentiation, a limited-memory Hessian) to minimise
+
+    J = ( log tr C^8 + log tr C^-8 ) / 8  ~  log(l_max / l_min) = 2 log cond(W D),
+
+``C = D W^T W D`` the correlation matrix of the base regressor ``W`` stacked over ``samples`` points
+of the period (``D`` scales ``W``'s columns to unit norm; ``l`` its eigenvalues): a smooth stand-in
+for the condition number that is reported (``-log det C`` ranked the Panda's trajectories poorly
+by it). ``criterion="logdet"`` minimises ``-log det C`` instead (D-optimality: the smallest volume
+of the parameters' confidence ellipsoid, what the estimate's accuracy depends on; ``det C <= 1``,
+equal when the columns are orthogonal).
+In the criterion each Coulomb column ``sign(qd)`` is the smooth ``tanh(qd / w)``, ``w`` 2 % of the
+joint's speed cap: the sign made the criterion jump wherever a sample's speed crossed zero, IPOPT
+backtracked up to twenty times per step and stopped in ``Error_In_Step_Computation``.
+Constraints, linear in the coefficients, at ``8 K`` points per period (at least 40): positions within
+the joint limits (less a 5 % margin of the range; +-pi where a joint has none), speeds within the
+velocity limits (or ``max_velocity``), accelerations within ``max_acceleration``, and rest at ``t = 0``
+(``qd = qdd = 0``, hence also at ``t = T``), so the robot can start the trajectory from standstill
+and repeat it. The output grid is finer: where a joint's motion exceeds a limit between the
+constraint points, that joint's motion is scaled down to it (:func:`_shrink`). IPOPT starts from
+``starts`` seeded random coefficients (default ``6 // n``, at least 1); the start whose written
+trajectory (at ``rate``, the exact sign) has the smallest condition number is kept.
 """
 from __future__ import annotations
 
@@ -26,6 +38,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model import JointType
+from .linalg import one_blas_thread
 
 
 @dataclass
@@ -76,15 +89,33 @@ def limits(robot, max_velocity=None, max_acceleration=5.0, margin=0.05):
     return np.array(lo), np.array(hi), np.array(v), np.full(n, float(max_acceleration))
 
 
-def excite(robot, harmonics=5, period=10.0, rate=500.0, seed=0, starts=3, samples=None,
-           max_velocity=None, max_acceleration=5.0, max_iter=300, friction=True, rotor=True) -> Excitation:
+#: points per period of the highest harmonic at which the limits are imposed during the optimisation
+#: (the output is then checked, and shrunk if needed, on its own finer grid)
+CONSTRAINT_POINTS = 8
+#: width of the smooth Coulomb column ``tanh(qd / w)`` of the criterion, as a fraction of the speed cap
+COULOMB_WIDTH = 0.02
+#: IPOPT's convergence tolerance (the criterion is about 2 log cond: 1e-3 moves cond by 0.05 %)
+TOLERANCE = 1e-3
+#: the default optimisation points per period (at least; 3 per base parameter and joint beyond)
+SAMPLES = 80
+#: the default number of starts is this divided by the joint count (at least 1)
+START_BUDGET = 6
+#: what excite can minimise (see the module docstring)
+CRITERIA = ("cond", "logdet")
+
+
+def excite(robot, harmonics=5, period=10.0, rate=500.0, seed=0, starts=None, samples=None,
+           max_velocity=None, max_acceleration=5.0, max_iter=300, friction=True, rotor=True,
+           criterion="cond") -> Excitation:
     """Optimise an excitation trajectory for ``robot`` (see the module docstring)."""
     import casadi as ca
 
     from .base_parameters import base_parameters
-    from .regressor import joint_frame_function
+    from .regressor import smooth_coulomb_function
     if harmonics < 1 or period <= 0 or rate <= 0:
         raise InputError("--harmonics must be at least 1, --period and --rate positive")
+    if criterion not in CRITERIA:
+        raise InputError(f"criterion {criterion!r}: one of {', '.join(CRITERIA)}")
     if robot.free_parameters:
         names = ", ".join(map(str, robot.free_parameters))
         raise InputError(f"parameters {names} have no value; give them with --param NAME=VALUE")
@@ -94,25 +125,28 @@ def excite(robot, harmonics=5, period=10.0, rate=500.0, seed=0, starts=3, sample
         raise InputError("a joint's limits leave no room to move (upper <= lower after the 5 % margin)")
     B = base_parameters(robot, numeric=True, friction=friction, rotor=rotor, exact=False)
     b = B.count
-    Ns = samples or max(40, 3 * -(-b // n))
+    Ns = samples or max(SAMPLES, 3 * -(-b // n))
+    starts = default_starts(robot.n) if starts is None else starts
     t_opt = (np.arange(Ns) + 0.5) * period / Ns
-    f = joint_frame_function(robot)
-    Fm = f.map(Ns, "serial")
+    f = smooth_coulomb_function(robot, COULOMB_WIDTH * vmax)
+    u = f.sx_in()
+    rows = ca.Function("rows", u, [f(*u)[:, B.independent].T])     # Y_b^T of one state: (b, n)
     x = ca.MX.sym("x", (2 * K + 1) * n)
     X = ca.reshape(x, 2 * K + 1, n)
     Pq, Pv, Pa = fourier_basis(t_opt, period, K)
-    Y = Fm(ca.mtimes(ca.DM(Pq), X).T, ca.mtimes(ca.DM(Pv), X).T, ca.mtimes(ca.DM(Pa), X).T)
-    width = f.size_out(0)[1]
-    idx = np.concatenate([k * width + np.array(B.independent) for k in range(Ns)])
-    Yb = Y[:, idx.tolist()]
-    A = 0
-    for k in range(Ns):
-        Yk = Yb[:, k * b:(k + 1) * b]
-        A = A + ca.mtimes(Yk.T, Yk)
+    Wt = rows.map(Ns, "serial")(ca.mtimes(ca.DM(Pq), X).T, ca.mtimes(ca.DM(Pv), X).T, ca.mtimes(ca.DM(Pa), X).T)
+    A = ca.mtimes(Wt, Wt.T)                      # W^T W of the regressor stacked over the Ns samples
     d = 1 / ca.sqrt(ca.diag(A) + 1e-300)
-    obj = -ca.log(ca.det(A * ca.mtimes(d, d.T)))
-    # linear constraints on a fine grid, and rest at t = 0
-    Nc = max(24 * K, 60)
+    C = A * ca.mtimes(d, d.T)                    # the correlation matrix: unit diagonal
+    if criterion == "cond":
+        P, Q = C, ca.inv(C)
+        for _ in range(3):
+            P, Q = ca.mtimes(P, P), ca.mtimes(Q, Q)
+        obj = (ca.log(ca.trace(P)) + ca.log(ca.trace(Q))) / 8     # ~ log(l_max / l_min) = 2 log cond
+    else:                                        # D-optimal: det C <= 1, equal when the columns are orthogonal
+        obj = -ca.log(ca.det(C))
+    # linear constraints on a grid of CONSTRAINT_POINTS per period of the highest harmonic, and rest at t = 0
+    Nc = max(CONSTRAINT_POINTS * K, 40)
     tc = np.arange(Nc) * period / Nc
     Cq, Cv, Ca = fourier_basis(tc, period, K)
     _, Rv, Ra = fourier_basis(np.zeros(1), period, K)
@@ -121,7 +155,7 @@ def excite(robot, harmonics=5, period=10.0, rate=500.0, seed=0, starts=3, sample
     lbg = np.concatenate([np.repeat(lo, Nc), np.repeat(-vmax, Nc), np.repeat(-amax, Nc), np.zeros(2 * n)])
     ubg = np.concatenate([np.repeat(hi, Nc), np.repeat(vmax, Nc), np.repeat(amax, Nc), np.zeros(2 * n)])
     opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": int(max_iter),
-            "ipopt.hessian_approximation": "limited-memory", "ipopt.tol": 1e-6}
+            "ipopt.hessian_approximation": "limited-memory", "ipopt.tol": TOLERANCE}
     solver = ca.nlpsol("excite", "ipopt", {"x": x, "f": obj, "g": ca.vertcat(*g)}, opts)
     rng = np.random.default_rng(seed)
     best = None
@@ -129,33 +163,44 @@ def excite(robot, harmonics=5, period=10.0, rate=500.0, seed=0, starts=3, sample
         x0 = _start(rng, n, K, period, lo, hi, vmax, amax)
         sol = solver(x0=x0, lbg=lbg, ubg=ubg)
         val = float(sol["f"])
-        if math.isfinite(val) and (best is None or val < best[0]):
-            best = (val, np.asarray(sol["x"], float).ravel())
+        if not math.isfinite(val):
+            continue
+        coef = np.asarray(sol["x"], float).reshape(n, 2 * K + 1).T
+        coef[1:] *= _shrink(coef, period, K, rate, lo, hi, vmax, amax)
+        ex = Excitation(coef, float(period), K, objective=val)
+        ex.cond = condition_number(robot, ex, rate, B)
+        rank = (ex.cond, ex.objective) if criterion == "cond" else (ex.objective, ex.cond)
+        if best is None or rank < best[0]:
+            best = (rank, ex)                    # "cond": the start whose written trajectory is best conditioned
     if best is None:
         raise InputError("the excitation optimisation found no feasible trajectory; loosen the limits "
                          "(--max-velocity, --max-acceleration) or change --period")
-    coef = best[1].reshape(n, 2 * K + 1).T
-    coef[1:] *= _shrink(coef, period, K, rate, lo, hi, vmax, amax)
-    ex = Excitation(coef, float(period), K, objective=best[0])
-    ex.cond = condition_number(robot, ex, rate, B)
+    ex = best[1]
     return ex
 
 
+def default_starts(n) -> int:
+    """The default number of random starts for ``n`` joints: :data:`START_BUDGET` ``// n``, at least 1
+    (an iteration costs about ``n`` times as much on a longer arm)."""
+    return max(1, START_BUDGET // max(int(n), 1))
+
+
 def _shrink(coef, period, K, rate, lo, hi, vmax, amax):
-    """The factor (at most 1) that brings the motion within the limits on the output grid too (the
-    optimisation constrains a coarser one)."""
+    """Per joint, the factor (at most 1) of its motion that brings it within its limits on the output
+    grid too (the optimisation constrains a coarser one; each joint's limits involve its own
+    coefficients alone)."""
     t = np.arange(max(round(period * rate), 1)) / float(rate)
     Pq, Pv, Pa = fourier_basis(t, period, K)
     q0 = coef[0]
     motion = coef.copy()
     motion[0] = 0
     dq = Pq @ motion
-    s = 1.0
+    s = np.ones(coef.shape[1])
     for peak, cap in ((np.max(np.abs(Pv @ motion), axis=0), vmax), (np.max(np.abs(Pa @ motion), axis=0), amax),
                       (np.max(dq, axis=0), hi - q0), (np.max(-dq, axis=0), q0 - lo)):
-        with np.errstate(divide="ignore"):
-            s = min(s, float(np.min(np.where(peak > 0, cap / peak, np.inf))))
-    return min(1.0, s * (1 - 1e-9)) if s < 1.0 else 1.0
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = np.minimum(s, np.where(peak > cap, cap / peak * (1 - 1e-9), 1.0))
+    return s
 
 
 def _start(rng, n, K, period, lo, hi, vmax, amax):
@@ -190,5 +235,6 @@ def condition_number(robot, ex, rate, B=None) -> float:
         raise InputError(f"{robot.name}: the regressor along the trajectory is not finite (an overflow of the "
                          f"model's lengths or of the motion); its condition number is undefined")
     W = W / np.maximum(np.linalg.norm(W, axis=0), 1e-300)
-    s = np.linalg.svd(W, compute_uv=False)
+    with one_blas_thread():                      # a tall SVD on a busy machine (see .linalg.gram)
+        s = np.linalg.svd(W, compute_uv=False)
     return float(s[0] / s[-1]) if s[-1] > 0 else math.inf

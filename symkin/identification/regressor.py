@@ -171,6 +171,23 @@ def joint_frame_function(robot) -> ca.Function:
     return robot.memo.get(("identification", "regressor_joint_fn"), run)
 
 
+def smooth_coulomb_function(robot, widths) -> ca.Function:
+    """:func:`joint_frame_function` with each Coulomb column ``sign(qd_k)`` replaced by the smooth
+    ``tanh(qd_k / widths[k])`` (what ``excite`` optimises: the sign makes the criterion jump wherever
+    a sample's speed crosses zero, which stalls a gradient-based optimiser); cached per ``widths``."""
+    widths = tuple(float(w) for w in widths)
+
+    def run():
+        Y, s = regressor_sx(robot, "joint")
+        Y = ca.SX(Y)
+        tree, _ = tree_sx(robot)
+        for k, cols in enumerate(_drive_columns(tree.chain)):
+            if cols is not None:
+                Y[k, cols[2]] = ca.tanh(s.qd[k] / widths[k])
+        return make("regressor_joint_smooth", robot, s, ("q", "qd", "qdd"), ca.cse(Y), "Y")
+    return robot.memo.get(("identification", "regressor_joint_smooth", widths), run)
+
+
 @builder("regressor", inputs=("q", "qd", "qdd"), kind="matrix",
          summary="Y(q, qd, qdd) with tau = Y pi: pi the standard parameters (10 per body at the link frame, "
                  "then Ia, fv, fc, off per joint)")
