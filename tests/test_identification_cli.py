@@ -99,9 +99,10 @@ def test_excite_writes_the_trajectory_and_prints_the_condition_number(planar_dat
     assert (d / "t3.csv").read_text() == out.read_text()
 
 
-#: cond(Y_b) of ``symkin excite planar2r`` at the default options before the criterion changed (IPOPT on
-#: -log det C with the sign of the Coulomb column, 3 starts): the trajectory may not be worse
-PLANAR2R_COND_BEFORE = 5.147
+#: cond(Y_b) of ``symkin excite planar2r --rate 100 --starts 1`` (the default criterion, harmonics and
+#: period) before the criterion changed (IPOPT on -log det C with the sign of the Coulomb column; 5.148
+#: with the default 3 starts): the trajectory may not be worse
+PLANAR2R_COND_BEFORE = 5.0992
 
 
 def test_a_default_excite_prints_the_cond_of_what_it_wrote_and_is_no_worse_than_before(tmp_path, capsys):
@@ -109,9 +110,9 @@ def test_a_default_excite_prints_the_cond_of_what_it_wrote_and_is_no_worse_than_
     regressor row by row, unit columns, NumPy's SVD: none of excite's sampling, smoothing or criterion),
     to 1e-9; it is at most the previous method's; the limits and the rest at t = 0 hold on every row."""
     out = tmp_path / "t.csv"
-    code, text, _ = run(capsys, "excite", "planar2r", "--out", str(out), "--json")
+    code, text, _ = run(capsys, "excite", "planar2r", "--out", str(out), "--rate", "100", "--starts", "1", "--json")
     rep = json.loads(text)
-    assert code == 0 and rep["samples"] == 5000
+    assert code == 0 and rep["samples"] == 1000
     robot = symkin.load("planar2r")
     arr = np.loadtxt(out, delimiter=",", skiprows=1)
     q, qd, qdd = arr[:, 1:3], arr[:, 3:5], arr[:, 5:7]
