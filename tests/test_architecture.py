@@ -9,11 +9,16 @@
   package it has called down from (traced call by call);
 * one compile-and-cache step (``toolchain.cached_build``, its one-file form ``build_cached``) in one
   cache folder, used by the exports too;
-* the README's layout names every package and folder there is, and nothing that is not.
+* the root holds the entry points (:data:`ENTRY_POINTS`) and leaves only: every other top-level
+  module imports nothing from symkin but other leaves (and the engine interface), and is shared by
+  at least two users (a helper with one user lives in that user's package);
+* the README's layout names every package and folder there is, and nothing that is not; a dotted
+  ``symkin.x.y`` in the code or the docs names something that exists.
 """
 from __future__ import annotations
 
 import ast
+import functools
 import re
 import sys
 from pathlib import Path
@@ -58,9 +63,20 @@ def _modules() -> dict:
 MODULES = _modules()
 
 
-def _imports(name: str, path: Path):
+@functools.lru_cache(maxsize=None)
+def _tree(path: Path) -> ast.Module:
+    """The syntax tree of one file (parsed once for all the checks)."""
+    return ast.parse(path.read_text(encoding="utf-8"))
+
+
+@functools.lru_cache(maxsize=None)
+def _imports(name: str, path: Path) -> tuple:
     """``(imported module, line)`` for every import in the file, module and function level."""
-    tree = ast.parse(path.read_text(encoding="utf-8"))
+    return tuple(_scan(name, path))
+
+
+def _scan(name: str, path: Path):
+    tree = _tree(path)
     package = name if path.name == "__init__.py" else name.rpartition(".")[0]
     for node in ast.walk(tree):
         if isinstance(node, ast.Import):
@@ -89,6 +105,12 @@ def _node(module: str) -> str:
 
 
 def _package_graph():
+    """``{package: {package it imports: the first such import}}`` (a fresh copy: callers may edit it)."""
+    return {a: dict(b) for a, b in _graph().items()}
+
+
+@functools.lru_cache(maxsize=None)
+def _graph():
     edges = {}
     for name, path in MODULES.items():
         for target, line in _imports(name, path):
@@ -146,25 +168,40 @@ def test_every_import_of_symkin_names_a_module_that_exists():
     assert not stale, "imports of modules that do not exist:\n" + "\n".join(stale)
 
 
-#: the upward imports of the closed-loop work (constraints/, landed just before this check): its spec and
-#: MJCF readers belong in io/, its derive section in report/, and dynamics.builders dispatches to it.
-#: Known debt, listed so that nothing else may add a cycle; each must still exist (shrink the list as
-#: they are moved) -- docs/architecture.md, "Known debt"
-KNOWN_UPWARD = {("symkin.constraints", "symkin.io"), ("symkin.constraints", "symkin.report"),
-                ("symkin.dynamics", "symkin.constraints"),
-                # the JAX/PyTorch targets (landed just before this check): a Robot method calls code generation
-                ("symkin.robot", "symkin.codegen")}
-KNOWN_PRIVATE = {"symkin.constraints.sources imports symkin.io.spec._keys",
-                 "symkin.constraints.sources imports symkin.io.spec._mapping",
-                 "symkin.constraints.sources imports symkin.io.spec._pose",
-                 "symkin.constraints.mjcf imports symkin.io.mjcf._quat_matrix"}
+#: the top-level modules that are not leaves: the entry points, which reach down into the packages
+ENTRY_POINTS = {
+    "symkin.robot": "Robot: its methods reach every quantity, the report and the exports",
+    "symkin.functions": "a quantity's name -> its CasADi Function (imports every builder to register it)",
+    "symkin.cli": "the command line (loads commands/)",
+    "symkin.__main__": "python -m symkin",
+}
+#: the one package the leaves may import: the engine interface (it imports leaves only)
+LEAF_PACKAGES = {"symkin.engines"}
+
+
+def _root_modules():
+    return sorted(n for n, p in MODULES.items() if n.count(".") == 1 and p.name != "__init__.py")
+
+
+def test_the_root_holds_entry_points_and_shared_leaves():
+    """A top-level module is an entry point or a leaf: it imports from symkin only other leaves (and
+    ``engines/``), and at least two others use it -- with one user it moves into that user's package."""
+    edges = _package_graph()
+    roots = _root_modules()
+    assert set(ENTRY_POINTS) <= set(roots), f"entry points that are gone: {sorted(set(ENTRY_POINTS) - set(roots))}"
+    leaves = set(roots) - set(ENTRY_POINTS)
+    allowed = leaves | LEAF_PACKAGES
+    climbing = [f"{leaf} is no leaf: {why}" for leaf in sorted(allowed) for target, why in edges.get(leaf, {}).items()
+                if target not in allowed]
+    assert climbing == [], "top-level modules that import more than leaves (move them next to their users, " \
+        "or split off the part that does):\n" + "\n".join(climbing)
+    users = {leaf: sorted(a for a in edges if leaf in edges[a]) for leaf in leaves}
+    lonely = [f"{leaf} (used only by {u or 'nobody'})" for leaf, u in sorted(users.items()) if len(u) < 2]
+    assert lonely == [], "top-level helpers with one user belong in that user's package: " + ", ".join(lonely)
 
 
 def test_no_import_cycle_between_packages():
     edges = _package_graph()
-    for a, b in KNOWN_UPWARD:
-        assert b in edges.get(a, {}), f"{a} no longer imports {b}: take it off KNOWN_UPWARD"
-        del edges[a][b]
     cycles = _cycles(edges)
     detail = ["%s: %s" % (" <-> ".join(c), "; ".join(edges[a][b] for a in c for b in c if b in edges.get(a, {})))
               for c in cycles]
@@ -244,7 +281,8 @@ def test_one_compile_and_cache_step(tmp_path, monkeypatch):
     assert f(1.25) == 2.5
     with pytest.raises(RuntimeError, match="compiling broken failed"):
         toolchain.build_cached("this is not C", "broken", ["-fPIC", "-shared"])
-    assert sorted(p.name.split("_")[0] for p in tmp_path.iterdir()) == ["twice", "twice"]   # no half-built file
+    built = [p.name for p in tmp_path.iterdir() if not p.name.endswith(".lock")]    # the builds' locks stay
+    assert sorted(n.split("_")[0] for n in built) == ["twice", "twice"]   # no half-built file
     users = [n for n, p in MODULES.items() if n != "symkin.toolchain"
              and re.search(r"\bsubprocess\.run\(\[cc\b|\[cc, \*", p.read_text(encoding="utf-8"))]
     users += [n for n, p in MODULES.items() if n.startswith("symkin.codegen")
@@ -286,7 +324,7 @@ def test_no_private_name_is_imported_across_packages():
     found = []
     for name, path in MODULES.items():
         package = name if path.name == "__init__.py" else name.rpartition(".")[0]
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        for node in ast.walk(_tree(path)):
             if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("symkin")):
                 if node.level:
                     base = package.split(".")[:len(package.split(".")) - (node.level - 1)]
@@ -297,9 +335,7 @@ def test_no_private_name_is_imported_across_packages():
                     private = a.name.startswith("_") and not a.name.startswith("__")
                     if private and _node(mod) != _node(name):
                         found.append(f"{name} imports {mod}.{a.name}")
-    assert set(found) - KNOWN_PRIVATE == set(), "private names imported across packages:\n" + "\n".join(
-        sorted(set(found) - KNOWN_PRIVATE))
-    assert KNOWN_PRIVATE <= set(found), f"no longer imported: take off KNOWN_PRIVATE {sorted(KNOWN_PRIVATE - set(found))}"
+    assert found == [], "private names imported across packages:\n" + "\n".join(sorted(set(found)))
 
 
 def test_an_export_builds_through_the_one_cache(tmp_path, monkeypatch):
@@ -338,3 +374,56 @@ def test_one_memo_idiom():
     found = [f"{n}:{text[:m.start()].count(chr(10)) + 1}" for n, p in MODULES.items() if n != "symkin.model"
              for text in [p.read_text(encoding="utf-8")] for m in pattern.finditer(text)]
     assert found == [], "memo read or filled without memo.get(key, compute): " + ", ".join(found)
+
+
+def _names(body) -> dict:
+    """The names a module or class body defines or imports: ``{name: its class body or None}``."""
+    out = {}
+    for node in body:
+        if isinstance(node, ast.ClassDef):
+            out[node.name] = node.body
+        elif isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+            out[node.name] = None
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            out.update({(a.asname or a.name).split(".")[0]: None for a in node.names})
+        elif isinstance(node, (ast.Assign, ast.AnnAssign)):
+            for target in (node.targets if isinstance(node, ast.Assign) else [node.target]):
+                out.update({n.id: None for n in ast.walk(target) if isinstance(n, ast.Name)})
+        elif isinstance(node, (ast.If, ast.Try)):
+            out.update(_names(node.body + getattr(node, "orelse", []) + getattr(node, "finalbody", [])))
+    return out
+
+
+def _listed(tree) -> set:
+    """The strings of a module's ``__all__`` and the keys of its ``_LAZY`` table (literals)."""
+    out = set()
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(getattr(t, "id", "") in ("__all__", "_LAZY") for t in node.targets):
+            values = node.value.keys if isinstance(node.value, ast.Dict) else getattr(node.value, "elts", [])
+            out |= {v.value for v in values if isinstance(v, ast.Constant)}
+    return out
+
+
+def _resolves(ref: str) -> bool:
+    parts = ref.split(".")
+    i = max(k for k in range(1, len(parts) + 1) if ".".join(parts[:k]) in MODULES)
+    scope = _names(_tree(MODULES[".".join(parts[:i])]).body)
+    for k, part in enumerate(parts[i:]):
+        if part not in scope:                                 # a lazy facade (PEP 562) serves what it lists
+            return k == 0 and "__getattr__" in scope and part in _listed(_tree(MODULES[".".join(parts[:i])]))
+        if scope[part] is None:
+            return True                                       # a function or value: its attributes are not read
+        scope = _names(scope[part])
+    return True
+
+
+def test_the_docs_name_modules_and_functions_that_exist():
+    """``symkin.x.y`` in a docstring, a comment or the docs names a module, class, function or value
+    that exists (a moved function leaves no stale path behind), read from the syntax trees."""
+    texts = [(n, p.read_text(encoding="utf-8")) for n, p in MODULES.items()]
+    texts += [(str(p.relative_to(ROOT)), p.read_text(encoding="utf-8"))
+              for p in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]]
+    stale = sorted({f"{where}: {m.group(1)}" for where, text in texts
+                    for m in re.finditer(r"`{1,2}~?(symkin(?:\.[A-Za-z_]\w*)+)", text)
+                    if not _resolves(m.group(1)) and m.group(1) not in ("symkin.spec", "symkin.fileio")})
+    assert stale == [], "names of things that do not exist:\n" + "\n".join(stale)
