@@ -54,8 +54,11 @@ def temporaries(folder: Path) -> list:
 
 
 def run_python(code: str, *args, env=None) -> subprocess.CompletedProcess:
+    """``python -B -c CODE ARGS``: importing an export to probe it writes no ``__pycache__`` into it (the
+    tests compare the folder's contents before and after)."""
     env = dict(os.environ if env is None else env, PYTHONPATH=str(ROOT))
-    return subprocess.run([sys.executable, "-c", code, *map(str, args)], capture_output=True, text=True, env=env)
+    return subprocess.run([sys.executable, "-B", "-c", code, *map(str, args)], capture_output=True, text=True,
+                          env=env)
 
 
 def symkin_cmd(*args) -> list:
