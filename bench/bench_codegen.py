@@ -343,13 +343,8 @@ def check_loops(robot, model, out, proximal):
     import pinocchio as pin
     from helpers import import_generated
     mod = import_generated(out, robot.name)
-    cms = loop_constraint_models(robot, model)
-    data = model.createData()
-    models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
-    for cm in cms:
-        models.append(cm)
-        datas.append(cm.createData())
-    pin.initConstraintDynamics(model, data, models, datas)
+    from pin_constraints import constraint_setup
+    data, models, datas = constraint_setup(model, loop_constraint_models(robot, model))
     settings = pin.ProximalSettings(1e-12, float(proximal[0]), int(proximal[1]))
     rows = []                               # symkin's rows among Pinocchio's (3 per point, 6 per pose)
     start = 0
@@ -379,15 +374,13 @@ def check_harness(binary, model_file, model, contacts, proximal):
     text = subprocess.run([str(binary), str(model_file), "1", "check"], capture_output=True, text=True,
                           check=True).stdout
     got = {line.split()[0]: np.array([float(x) for x in line.split()[1:]]) for line in text.splitlines() if line}
-    models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
+    from pin_constraints import constraint_setup
+    cms = []
     for kind, joint, M, *other in contacts:
         ctype = pin.ContactType.CONTACT_6D if kind.endswith("6") else pin.ContactType.CONTACT_3D
         args = (joint, M, other[0], other[1]) if other else (joint, M)
-        cm = pin.RigidConstraintModel(ctype, model, *args, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-        models.append(cm)
-        datas.append(cm.createData())
-    data = model.createData()
-    pin.initConstraintDynamics(model, data, models, datas)
+        cms.append(pin.RigidConstraintModel(ctype, model, *args, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED))
+    data, models, datas = constraint_setup(model, cms)
     settings = pin.ProximalSettings(1e-12, float(proximal[0]), int(proximal[1]))
     ddq = np.array(pin.constraintDynamics(model, data, got["q"], got["v"], got["tau"], models, datas, settings))
     worst = max(float(np.max(np.abs(a - b)) / max(1.0, float(np.max(np.abs(b)))))
@@ -408,6 +401,8 @@ def run(name, iters, batch, out_root, binary, repeat=1, reuse=False, c_only=Fals
     contacts = pinocchio_contacts(model, name, robot)
     (out / "pinocchio_model.txt").write_text(model_text(model, contacts, proximal))
     if name in LOOPS:
+        if c_only:                 # the check imports the generated module: it needs the library
+            subprocess.run(["make", "-s", "-j2", "-C", str(out), "all"], check=True)
         check_loops(robot, model, out, proximal)
     if contacts:
         check_harness(binary, out / "pinocchio_model.txt", model, contacts, proximal)

@@ -53,7 +53,7 @@ def _states(robot, name, rng, k):
 def main():
     import pinocchio as pin
     from helpers import import_generated
-    from pin_constraints import constraint_models, pinocchio_model
+    from pin_constraints import constraint_models, constraint_setup, pinocchio_model
     rng = np.random.default_rng(0)
     rows = []
     with warnings.catch_warnings():
@@ -73,12 +73,7 @@ def main():
             cms = constraint_models(cms_robot, model, frames)
         else:
             cms = constraint_models(robot, model, frames)
-        data = model.createData()
-        models, datas = pin.StdVec_RigidConstraintModel(), pin.StdVec_RigidConstraintData()
-        for cm in cms:
-            models.append(cm)
-            datas.append(cm.createData())
-        pin.initConstraintDynamics(model, data, models, datas)
+        data, models, datas = constraint_setup(model, cms)
         settings = pin.ProximalSettings(1e-12, 1e-12, 1)
         q, qd, tau = _states(robot, name, rng, 1)[0]
         t_sym = _time(lambda: mod.qdd(q, qd, tau), 2000)

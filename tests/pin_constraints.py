@@ -77,8 +77,9 @@ def constraint_models(robot, model, frames):
     return out
 
 
-def constrained_dynamics(model, cms, q, v, tau, mu=0.0):
-    """``(ddq, lambda)`` of ``pin.constraintDynamics`` (mu > 0: the proximal iterations for redundant rows)."""
+def constraint_setup(model, cms):
+    """``(data, models, datas)`` ready for ``pin.constraintDynamics``: the constraint models ``cms`` in
+    Pinocchio's vectors with their data, ``initConstraintDynamics`` done."""
     data = model.createData()
     models = pin.StdVec_RigidConstraintModel()
     datas = pin.StdVec_RigidConstraintData()
@@ -86,6 +87,12 @@ def constrained_dynamics(model, cms, q, v, tau, mu=0.0):
         models.append(cm)
         datas.append(cm.createData())
     pin.initConstraintDynamics(model, data, models, datas)
+    return data, models, datas
+
+
+def constrained_dynamics(model, cms, q, v, tau, mu=0.0):
+    """``(ddq, lambda)`` of ``pin.constraintDynamics`` (mu > 0: the proximal iterations for redundant rows)."""
+    data, models, datas = constraint_setup(model, cms)
     settings = pin.ProximalSettings(1e-14, mu, 200)
     ddq = pin.constraintDynamics(model, data, q, v, tau, models, datas, settings)
     return np.array(ddq), np.array(data.lambda_c)
