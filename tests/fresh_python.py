@@ -7,7 +7,8 @@ process that imports symkin itself (no attribute, cache or generated module anot
 with the working directory, environment, ``sys.argv`` and ``sys.path`` of ``python SCRIPT`` run
 there; its stdout and stderr (the C libraries' output too: the file descriptors are redirected) go to
 a file, and its exit status is the one ``python SCRIPT`` gives: 0, the ``SystemExit`` code, or 1 with
-the traceback on stderr for an uncaught exception.
+the traceback on stderr for an uncaught exception. At its end it joins its threads and runs its
+``atexit`` functions, as an interpreter does when it exits.
 
 What a fork cannot give is another hash seed or other interpreter flags: tests that need those
 (``PYTHONHASHSEED``, ``-X``) start ``sys.executable`` themselves.
@@ -97,11 +98,21 @@ def _child(req):
     except BaseException:          # noqa: BLE001 -- what the interpreter does with an uncaught exception
         traceback.print_exc()
         code = 1
-    try:
-        sys.stdout.flush()
-        sys.stderr.flush()
+    try:                           # what the interpreter does at exit: join the threads, run atexit
+        import atexit
+        import threading
+        try:
+            threading._shutdown()
+        except Exception:          # noqa: BLE001 -- as at exit: reported, the exit goes on
+            traceback.print_exc()
+        atexit._run_exitfuncs()
     finally:
-        os._exit(code)
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except Exception:      # noqa: BLE001
+                pass
+        os._exit(code)             # never back into the zygote's loop
 
 
 #: the zygote's sys.path without its own folder and its own PYTHONPATH entries (set by _serve)
