@@ -214,7 +214,7 @@ def main(argv=None):
     print("compile times (first call, 1000 states):")
     for (who, name), s in compile_s.items():
         print(f"  {who:<14} {name:<18} {s:.1f} s", flush=True)
-    print(f"\nPanda (example-robot-data, no fingers, 7 joints), float64; us per call (ns per state)")
+    print("\nPanda (example-robot-data, no fingers, 7 joints), float64; us per call (ns per state)")
     header = ["function", "N"] + list(columns)
     print(" | ".join(header), flush=True)
     rows = []

@@ -16,7 +16,6 @@ import pytest
 
 import symkin
 from symkin.constraints import closed_form as cf
-from symkin.constraints.assemble import AssemblyError
 
 from helpers import one_error, run
 from pin_constraints import constrained_dynamics, constraint_models, pinocchio_model
@@ -137,11 +136,9 @@ def test_exported_c_and_python_equal_the_casadi_functions(fourbar, tmp_path):
     rng = np.random.default_rng(SEED + 5)
     q, v = _state(fourbar, rng)
     tau, a = rng.normal(size=3), rng.normal(size=3)
-    args = {"q": (q,), "qd": (q, v), "tau": (q, v, tau), "qdd": (q, v, a)}
+    args = {("q",): (q,), ("q", "qd"): (q, v), ("q", "qd", "tau"): (q, v, tau), ("q", "qd", "qdd"): (q, v, a)}
     for name in CONSTRAINED:
-        spec = symkin.functions.QUANTITIES[name]
-        x = (q, v, tau) if spec.inputs == ("q", "qd", "tau") else (q, v, a) if spec.inputs == ("q", "qd", "qdd") \
-            else (q, v) if spec.inputs == ("q", "qd") else (q,)
+        x = args[tuple(symkin.functions.QUANTITIES[name].inputs)]
         want = np.asarray(fourbar.numeric(name)(*x))
         got = np.asarray(getattr(mod, name)(*x))
         np.testing.assert_allclose(got.reshape(want.shape), want, rtol=0, atol=1e-12 * max(1, np.max(np.abs(want))))

@@ -84,7 +84,6 @@ def test_eval_options_follow_the_table():
 
 def test_a_new_quantity_is_one_decorator(request, capsys):
     """Declared on its builder, a quantity is in eval's choices and help, the export catalog and the table."""
-    import casadi as ca
     from symkin.kinematics.sx import make
     from symkin.quantities import builder
 

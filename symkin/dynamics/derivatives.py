@@ -31,8 +31,7 @@ from __future__ import annotations
 
 from ..joints import dimensions
 from .recursive import crba, ldl_factor
-from ..lie import hat
-from .spatial import Inertia, add6, cross_force, cross_motion, dot6, scale6, sub6
+from .spatial import add6, cross_force, cross_motion, dot6, scale6, sub6
 from .tree import Kinematics, Tree
 
 
