@@ -143,6 +143,16 @@ def _frame_steps(d):
     return d.memo("kinematic steps", lambda: kinematic_steps(d.robot, d.o.numeric))
 
 
+def _section(d, title, unsupported):
+    """Start a worked-solution section: its heading, then the frames' steps, or ``None`` (after the
+    sentence ``unsupported``) for a robot whose joints the steps are not written for."""
+    d.heading(f"Worked solution: {title}")
+    if not supported(d.robot):
+        d.add(Para([unsupported]))
+        return None
+    return _frame_steps(d)
+
+
 def _folded(s, n) -> bool:
     """A serial chain whose one tool frame is on the last link: ``T_0^n`` includes the tool offset."""
     return len(s.tips) == 1 and s.tips[0].body == n and s.parent == [None] + list(range(n))
@@ -175,12 +185,11 @@ def _exp(d, name, k):
 # ----------------------------------------------------------------------------- forward kinematics
 def build_fk_steps(d):
     r, n = d.robot, d.robot.n
-    d.heading("Worked solution: forward kinematics")
-    if not supported(r):
-        d.add(Para(["The step-by-step products are written for joints of one degree of freedom, each driven "
-                    "by its own coordinate; the forward kinematics section (--fk) prints this robot's poses."]))
+    s = _section(d, "forward kinematics", "The step-by-step products are written for joints of one degree of "
+                 "freedom, each driven by its own coordinate; the forward kinematics section (--fk) prints this "
+                 "robot's poses.")
+    if s is None:
         return
-    s = _frame_steps(d)
     serial = _folded(s, n)
     poe, dh = r.convention is Convention.POE, _dh(r)
     chain_rule = Math("T_0^i = T_0^(i−1) A_i", r"T_0^{i} = T_0^{i-1} A_i") if s.parent == [None] + list(range(n)) \
@@ -248,12 +257,11 @@ def _axis_labels(r, s, k):
 
 def build_jacobian_steps(d):
     r, n = d.robot, d.robot.n
-    d.heading("Worked solution: the Jacobian column by column")
-    if not supported(r):
-        d.add(Para(["The column-by-column construction is written for joints of one degree of freedom, each "
-                    "driven by its own coordinate; the Jacobian section (--jacobian) prints this robot's J."]))
+    s = _section(d, "the Jacobian column by column", "The column-by-column construction is written for joints of "
+                 "one degree of freedom, each driven by its own coordinate; the Jacobian section (--jacobian) prints "
+                 "this robot's J.")
+    if s is None:
         return
-    s = _frame_steps(d)
     if _dh(r):
         mdh = r.convention is Convention.MDH
         prev = ("(i−1)", "{i-1}") if s.parent == [None] + list(range(n)) else ("p(i)", "{p(i)}")
@@ -330,11 +338,10 @@ class _NoHeading:
 # ----------------------------------------------------------------------------- statics
 def build_statics(d):
     r = d.robot
-    d.heading("Worked solution: statics")
-    if not supported(r):
-        d.add(Para(["τ = Jᵀ F: the joint torques that hold a wrench F at the tool (the Jacobian section prints J)."]))
+    s = _section(d, "statics", "τ = Jᵀ F: the joint torques that hold a wrench F at the tool (the Jacobian section "
+                 "prints J).")
+    if s is None:
         return
-    s = _frame_steps(d)
     d.add(Para(["The joint torques (forces, for a prismatic joint) that hold a wrench ",
                 Math("F = [f_x, f_y, f_z, n_x, n_y, n_z]ᵀ", r"F = [f_x, f_y, f_z, n_x, n_y, n_z]^T"),
                 " (a force and a moment at the tool origin, base axes) in equilibrium: ",
