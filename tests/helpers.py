@@ -188,3 +188,21 @@ def floating_states(robot, seed, count):
     Q = np.array([robot.random_configuration(rng) for _ in range(count)])
     V, A = rng.uniform(-2, 2, (2, count, robot.nv))
     return Q, V, A
+
+
+def floating_log(folder, spec_text, seed, count, file="log.csv", torques=False):
+    """A floating robot written as ``folder/hopper.yaml`` and a CSV log ``folder/FILE`` of ``count`` seeded
+    states (:func:`floating_states`), with its exact torques when ``torques`` (the base wrench rows
+    included): ``(spec path, robot, (Q, V, A[, T]))``."""
+    import symkin
+    from symkin.identification.data import write_csv
+    spec = folder / "hopper.yaml"
+    spec.write_text(spec_text)
+    robot = symkin.load(str(spec))
+    Q, V, A = floating_states(robot, seed, count)
+    blocks = {"q": Q, "qd": V, "qdd": A}
+    if torques:
+        tau = robot.numeric("tau")
+        blocks["tau"] = np.array([tau(q, v, a) for q, v, a in zip(Q, V, A)])
+    write_csv(folder / file, np.arange(count) * 0.01, blocks)
+    return spec, robot, tuple(blocks.values())

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import HOPPER, floating_states, one_error, run
+from helpers import HOPPER, floating_log, one_error, run
 from symkin import batch
 from symkin.identification.data import write_csv
 
@@ -19,13 +19,8 @@ SPEC = HOPPER
 @pytest.fixture(scope="module")
 def log(tmp_path_factory):
     d = tmp_path_factory.mktemp("floating_eval")
-    spec = d / "hopper.yaml"
-    spec.write_text(SPEC)
-    r = symkin.load(str(spec))
-    N = 40
-    Q, V, A = floating_states(r, 12, N)
-    write_csv(d / "log.csv", np.arange(N) * 0.01, {"q": Q, "qd": V, "qdd": A})
-    return spec, r, d, (Q, V, A)
+    spec, r, states = floating_log(d, SPEC, 12, 40)
+    return spec, r, d, states
 
 
 def test_eval_input_floating(capsys, log):

@@ -81,18 +81,9 @@ assert "friction" in HOPPER
 @pytest.fixture(scope="module")
 def hopper_data(tmp_path_factory):
     """A floating robot and a CSV of its exact torques (base wrench rows included) at random states."""
-    from symkin.identification.data import write_csv
     d = tmp_path_factory.mktemp("floating_identify")
-    spec = d / "hopper.yaml"
-    spec.write_text(HOPPER)
-    r = symkin.load(str(spec))
-    N = 60
-    Q, V, A = helpers.floating_states(r, 8, N)
-    tau = r.numeric("tau")
-    T = np.array([tau(q, v, a) for q, v, a in zip(Q, V, A)])
-    path = d / "data.csv"
-    write_csv(path, np.arange(N) * 0.01, {"q": Q, "qd": V, "qdd": A, "tau": T})
-    return spec, r, d, (Q, V, A, T)
+    spec, r, states = helpers.floating_log(d, HOPPER, 8, 60, file="data.csv", torques=True)
+    return spec, r, d, states
 
 
 def test_identify_floating_recovers_base_parameters(capsys, hopper_data):
