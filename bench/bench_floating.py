@@ -94,19 +94,12 @@ def bench_robot(key, calls):
 
 def bench_ik(r, trials):
     import symkin
-    feet = ["left_sole_link", "right_sole_link"]
-    hands = ["gripper_left_base_link", "gripper_right_base_link"]
+    from helpers import TALOS_FEET as feet, TALOS_HANDS as hands, talos_reach_configurations
     fk = {n: r.numeric("fk", link=n) for n in feet + hands}
-    rng = np.random.default_rng(1)
-    lo, hi = np.array(r.lower), np.array(r.upper)
-    upper = [7 + k - 1 for k, name in enumerate(r.joint_names) if name.startswith(("arm_", "torso_"))]
-    q0 = r.neutral()
-    q0[2] = 1.05
+    q0, reach = talos_reach_configurations(r, np.random.default_rng(1), trials)
     symkin.ik(r, {h: fk[h](q0) for h in hands}, q0=q0, fixed=feet)      # builds the task function
     times, ok, foot = [], 0, 0.0
-    for _ in range(trials):
-        qt = q0.copy()
-        qt[upper] = rng.uniform(np.maximum(lo[upper], -1.5), np.minimum(hi[upper], 1.5))
+    for qt in reach:
         t = time.perf_counter()
         res = symkin.ik(r, {h: fk[h](qt) for h in hands}, q0=q0, fixed=feet)
         times.append(time.perf_counter() - t)

@@ -26,8 +26,6 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "tests"))
 
-FEET = ["left_sole_link", "right_sole_link"]
-HANDS = ["gripper_left_base_link", "gripper_right_base_link"]
 
 
 def main(argv=None):
@@ -36,22 +34,15 @@ def main(argv=None):
     p.add_argument("--backends", default="c,casadi")
     p.add_argument("--repeat", type=int, default=3)
     args = p.parse_args(argv)
+    from helpers import TALOS_FEET as FEET, TALOS_HANDS as HANDS, talos_reach_configurations
     from robot_data import robots_dir
 
     import symkin
     r = symkin.load(str(robots_dir() / "talos_data/robots/talos_full_v2.urdf"), floating_base=True,
                     lock={"gripper_left_joint": 0.0, "gripper_right_joint": 0.0})
     fk = {n: r.numeric("fk", link=n) for n in FEET + HANDS}
-    rng = np.random.default_rng(1)
-    lo, hi = np.array(r.lower), np.array(r.upper)
-    upper = [7 + k - 1 for k, name in enumerate(r.joint_names) if name.startswith(("arm_", "torso_"))]
-    q0 = r.neutral()
-    q0[2] = 1.05
-    targets = []
-    for _ in range(args.trials):
-        qt = q0.copy()
-        qt[upper] = rng.uniform(np.maximum(lo[upper], -1.5), np.minimum(hi[upper], 1.5))
-        targets.append({h: fk[h](qt) for h in HANDS})
+    q0, reach = talos_reach_configurations(r, np.random.default_rng(1), args.trials)
+    targets = [{h: fk[h](qt) for h in HANDS} for qt in reach]
     print(f"talos: nq = {r.nq}, nv = {r.nv}; 2 feet fixed + 2 hand poses, {args.trials} targets")
     backends = args.backends.split(",")
     for backend in backends:

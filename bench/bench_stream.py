@@ -39,6 +39,9 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "tests"))
+
+from helpers import log_columns as columns  # noqa: E402
 
 
 def panda():
@@ -59,14 +62,6 @@ def states(robot, B, rows, seed=0):
     tau = np.concatenate([np.einsum("jkb,b->kj", ev.rows(q[s:s + 4096], qd[s:s + 4096], qdd[s:s + 4096]), theta)
                           for s in range(0, rows, 4096)])
     return q, qd, qdd, tau + rng.normal(size=tau.shape) * 0.01
-
-
-def columns(t, **blocks):
-    out = {"t": t}
-    for k, a in blocks.items():
-        for i in range(a.shape[1]):
-            out[f"{k}_{i + 1}"] = a[:, i]
-    return out
 
 
 def timed(fn):

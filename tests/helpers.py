@@ -206,3 +206,34 @@ def floating_log(folder, spec_text, seed, count, file="log.csv", torques=False):
         blocks["tau"] = np.array([tau(q, v, a) for q, v, a in zip(Q, V, A)])
     write_csv(folder / file, np.arange(count) * 0.01, blocks)
     return spec, robot, tuple(blocks.values())
+
+
+#: talos's feet (held where they stand) and hands (the targets) in the multi-target IK tests and benches
+TALOS_FEET = ["left_sole_link", "right_sole_link"]
+TALOS_HANDS = ["gripper_left_base_link", "gripper_right_base_link"]
+
+
+def talos_reach_configurations(robot, rng, count):
+    """``(q0, [q, ...])``: talos standing (neutral, pelvis at 1.05 m) and ``count`` configurations with its arm
+    and torso joints drawn within their limits and +-1.5 rad, the rest as in ``q0`` (their hand poses are
+    reachable with the feet where they are)."""
+    lo, hi = np.array(robot.lower), np.array(robot.upper)
+    upper = [7 + k - 1 for k, name in enumerate(robot.joint_names) if name.startswith(("arm_", "torso_"))]
+    q0 = robot.neutral()
+    q0[2] = 1.05
+    out = []
+    for _ in range(count):
+        q = q0.copy()
+        q[upper] = rng.uniform(np.maximum(lo[upper], -1.5), np.minimum(hi[upper], 1.5))
+        out.append(q)
+    return q0, out
+
+
+def log_columns(t, **blocks):
+    """``{"t": t, "q_1": ..., "q_n": ..., ...}``: a log's columns as symkin names them (``NAME_1..NAME_n``,
+    1-based), from ``(N, n)`` arrays by name -- for writing Parquet or NPZ logs."""
+    out = {"t": t}
+    for k, a in blocks.items():
+        for i in range(a.shape[1]):
+            out[f"{k}_{i + 1}"] = a[:, i]
+    return out

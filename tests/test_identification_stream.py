@@ -48,6 +48,8 @@ from symkin.identification import data as dt
 from symkin.identification import estimation as est
 from symkin.identification import excitation as ex
 
+from helpers import log_columns as columns
+
 pa = pytest.importorskip("pyarrow")
 pq = pytest.importorskip("pyarrow.parquet")
 
@@ -88,14 +90,6 @@ def write(path, cols):
         pq.write_table(pa.table(cols), path)
     else:
         np.savez(path, **cols)
-
-
-def columns(t, **blocks):
-    out = {"t": t}
-    for k, a in blocks.items():
-        for i in range(a.shape[1]):
-            out[f"{k}_{i + 1}"] = a[:, i]
-    return out
 
 
 # ----------------------------------------------------------------------------

@@ -13,11 +13,9 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import one_error, run
+from helpers import TALOS_FEET as FEET, TALOS_HANDS as HANDS, one_error, run, talos_reach_configurations
 from robot_data import robots_dir
 
-FEET = ["left_sole_link", "right_sole_link"]
-HANDS = ["gripper_left_base_link", "gripper_right_base_link"]
 
 
 def _path(rel):
@@ -36,16 +34,11 @@ def talos():
 def test_talos_feet_fixed_hands_reach(talos):
     r = talos
     fk = {n: r.numeric("fk", link=n) for n in FEET + HANDS}
-    rng = np.random.default_rng(4)
     lo, hi = np.array(r.lower), np.array(r.upper)
-    upper_body = [7 + k - 1 for k, name in enumerate(r.joint_names) if name.startswith(("arm_", "torso_"))]
-    q0 = r.neutral()
-    q0[2] = 1.05
-    solved, worst_foot = 0, 0.0
     trials = 8
-    for _ in range(trials):
-        qt = q0.copy()
-        qt[upper_body] = rng.uniform(np.maximum(lo[upper_body], -1.5), np.minimum(hi[upper_body], 1.5))
+    q0, reach = talos_reach_configurations(r, np.random.default_rng(4), trials)
+    solved, worst_foot = 0, 0.0
+    for qt in reach:
         res = symkin.ik(r, {h: fk[h](qt) for h in HANDS}, q0=q0, fixed=FEET)
         for h in HANDS:
             T = fk[h](res.q)
