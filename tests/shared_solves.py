@@ -23,7 +23,7 @@ from symkin.identification import parameters as par
 from symkin.identification.feasible import typical
 
 
-def _key(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None, start=None, exact=False) -> str:
+def _key(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=False) -> str:
     h = hashlib.sha256()
 
     def add(x):
@@ -45,7 +45,7 @@ def _key(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None, sta
     add(None if Rs is None else np.asarray(Rs, float))
     add(np.asarray(theta, float))
     add(None if start is None else np.asarray(start, float))
-    add((bool(friction), bool(rotor), bool(exact), tuple(sorted((ipopt_options or {}).items()))))
+    add((bool(friction), bool(rotor), bool(exact)))
     return h.hexdigest()
 
 
@@ -55,12 +55,12 @@ def shared(folder):
     per solve, written atomically: two workers that solve the same NLP at once both write the same)."""
     original = est.physical
 
-    def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None, start=None, exact=False):
-        path = folder / f"{_key(robot, B, Rs, theta, friction, rotor, ipopt_options, start, exact)}.pkl"
+    def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=False):
+        path = folder / f"{_key(robot, B, Rs, theta, friction, rotor, start, exact)}.pkl"
         if path.exists():
             with open(path, "rb") as f:
                 return pickle.load(f)
-        out = original(robot, B, Rs, theta, friction, rotor, ipopt_options, start=start, exact=exact)
+        out = original(robot, B, Rs, theta, friction, rotor, start=start, exact=exact)
         tmp = path.with_suffix(f".{os.getpid()}.tmp")
         with open(tmp, "wb") as f:
             pickle.dump(out, f)

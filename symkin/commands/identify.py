@@ -216,5 +216,5 @@ def report(robot, fit, samples) -> str:
                                                         zip(row_names(robot), fit.residual_rms)))
     if fit.standard is not None and fit.method == "physical":
         lines.append(f"physically consistent standard parameters: {len(fit.standard)} (in --json and --out); "
-                     f"IPOPT iterations {fit.iterations}")
+                     f"{fit.iterations} Newton steps of the barrier method")
     return "\n".join(lines)

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import InputError
 from . import parameters as par
-from . import feasible
+from . import consistent, feasible
 from .base_parameters import base_parameters
 from .feasible import typical
 from .regressor import joint_frame_function, stacked
@@ -127,7 +127,7 @@ def base_regressor_rows(robot, samples, B) -> np.ndarray:
     return W
 
 
-def identify(robot, samples, method="ls", friction=True, rotor=True, standard=False, ipopt_options=None) -> Fit:
+def identify(robot, samples, method="ls", friction=True, rotor=True, standard=False) -> Fit:
     """Estimate the base (``ls``, ``wls``) or physically consistent standard (``physical``) parameters
     of ``robot`` from ``samples`` (:class:`~symkin.identification.data.Samples`). ``standard=True``
     also computes the physically consistent standard parameters for ``ls``/``wls`` (``Fit.standard``;
@@ -145,15 +145,14 @@ def identify(robot, samples, method="ls", friction=True, rotor=True, standard=Fa
                          f"equations per sample), and many more to average the noise")
     W = base_regressor_rows(robot, samples, B)
     normal = samples_normal(robot, B, samples.q, samples.qd, samples.qdd, samples.tau)
-    fit = solve(robot, B, normal, method, friction, rotor, standard, ipopt_options, W=W,
+    fit = solve(robot, B, normal, method, friction, rotor, standard, W=W,
                 y=samples.tau.reshape(-1))
     fit.predicted = (W @ fit.theta).reshape(-1, n)
     fit.measured, fit.t = samples.tau, samples.t
     return fit
 
 
-def solve(robot, B, normal, method="ls", friction=True, rotor=True, standard=False, ipopt_options=None,
-          W=None, y=None) -> Fit:
+def solve(robot, B, normal, method="ls", friction=True, rotor=True, standard=False, W=None, y=None) -> Fit:
     """The estimate of :func:`identify` from the normal equations ``normal``
     (:class:`~symkin.identification.stream.Normal`: a whole log streamed, or one in-memory chunk);
     ``W``, ``y`` (the stacked base regressor and torques, when in memory) allow Householder QR when the
@@ -206,15 +205,15 @@ def solve(robot, B, normal, method="ls", friction=True, rotor=True, standard=Fal
         # FIT_FLOOR of the weighted torques' RMS: noise-free data has no residual to scale by)
         floor = (FIT_FLOOR ** 2) * yty_w / max(wqr.rows, 1)
         Rs = wqr.R * scale / math.sqrt(max(wqr.res2 / max(wqr.rows - b, 1), floor, 1e-300))
-        pi, iters = physical(robot, B, Rs, theta_w if method == "ls" else theta, friction, rotor, ipopt_options)
+        pi, iters = physical(robot, B, Rs, theta_w if method == "ls" else theta, friction, rotor)
         fit.standard_names, fit.iterations = list(par.layout(robot).names), iters
-        settle(fit, robot, B, pi, friction, rotor, ipopt_options)
+        settle(fit, robot, B, pi, friction, rotor)
     fit.base_bound = base_bounds(robot, B, fit)
     fit.rms = np.sqrt(normal.residual2(fit.theta) / max(N, 1))
     return fit
 
 
-def settle(fit, robot, B, pi, friction=True, rotor=True, ipopt_options=None):
+def settle(fit, robot, B, pi, friction=True, rotor=True):
     """The standard parameters of ``fit`` from the physical solution ``pi`` (see
     :mod:`~symkin.identification.feasible`): ``physical`` -- ``pi`` projected onto the feasible set
     (its base parameters those of the projection); ``ls``/``wls`` -- the completion of the method's own
@@ -233,7 +232,7 @@ def settle(fit, robot, B, pi, friction=True, rotor=True, ipopt_options=None):
         pc = feasible.completion(robot, B, pi, theta)
         tol = max(feasible.ROUNDOFF, fit.roundoff_rel)
         if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:   # search another completion
-            pe, _ = physical(robot, B, None, theta, friction, rotor, ipopt_options, start=pi, exact=True)
+            pe, _ = physical(robot, B, None, theta, friction, rotor, start=pi, exact=True)
             pc = feasible.completion(robot, B, feasible.project(robot, pe)[0], theta)
         fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
         for i in feasible.bad_bodies(robot, pc, tol):
@@ -324,101 +323,53 @@ class _QR:
 
 #: the prior's weight against the fit (the fit in units of the noise variance)
 PRIOR_WEIGHT = 1e-3
-#: the smallest diagonal entry of the Cholesky factor of each pseudo-inertia
-CHOL_MIN = 1e-4
+#: ``exact``: the weight of ``|K pi - theta|^2`` (in each base parameter's typical size) against the
+#: prior; the completion then meets ``K pi = theta`` exactly (:func:`~.feasible.completion`)
+EXACT_WEIGHT = 1e10
 
 
-def physical(robot, B, Rs, theta, friction=True, rotor=True, ipopt_options=None, start=None, exact=False):
-    """``(pi, iterations)``: the physically consistent standard parameters (see the module docstring).
+def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=False):
+    """``(pi, steps)``: the physically consistent standard parameters (see the module docstring) and
+    the Newton steps of the barrier method (:mod:`~symkin.identification.consistent`).
 
     Minimises ``|Rs (K pi - theta)|^2 + prior`` (``Rs^T Rs = W^T G^2 W / s^2``: a deviation of one
-    standard deviation costs one) over each body's Cholesky factor ``L`` (``J = L L^T``) and the drive
-    parameters (``Ia, fv, fc >= 0``), from the robot's own parameters (each ``J`` nudged positive
-    definite) or from ``start``. ``exact=True``: the prior alone subject to ``K pi = theta`` (a
-    physical model with exactly these base parameters, if there is one)."""
+    standard deviation costs one) over the standard parameters with every body's pseudo-inertia
+    positive definite and the drive parameters ``Ia, fv, fc >= 0``, from the robot's own parameters
+    (each ``J`` nudged positive definite) or from ``start``. ``exact=True``: the prior with
+    ``K pi = theta`` (a physical model with exactly these base parameters, if there is one), as a
+    penalty of weight :data:`EXACT_WEIGHT` on each base parameter in its typical size."""
     lay = par.layout(robot)
     pi0 = par.numeric_values(robot)
     ps = pi0 if start is None else np.asarray(start, float)
-    K = B.K_numeric
-    if exact:        # parametric in theta alone: built once per robot
-        key = ("identification", "physical_exact", tuple(B.names), bool(friction), bool(rotor),
-               tuple(sorted((ipopt_options or {}).items())))
-        solver, value, lbx, ubx = robot.memo.get(key, lambda: _physical_nlp(robot, B, friction, rotor, None,
-                                                                           ipopt_options))
-    else:            # the data as constants: a parametric Rs would make building the Hessian 4x slower
-        solver, value, lbx, ubx = _physical_nlp(robot, B, friction, rotor, Rs, ipopt_options)
-    x0 = []
+    K, b, P = B.K_numeric, B.count, lay.size
+    s = typical(robot)
+    free = [c for cols in lay.body for c in cols]
+    bounded = []
+    for cols in lay.drive:
+        for m, c in enumerate(cols or ()):
+            if (m == 0 and rotor) or (m > 0 and friction):
+                free.append(c)
+                if m < 3:
+                    bounded.append(c)
+    E = np.zeros((P, len(free)))
+    E[free, np.arange(len(free))] = 1.0
+    fixed = pi0.copy()
+    fixed[free] = 0.0
+    w = math.sqrt(PRIOR_WEIGHT * b / P)
+    theta = np.asarray(theta, float)
+    if exact:
+        rows = np.abs(K) @ s                          # each base parameter's typical size
+        Rs = math.sqrt(EXACT_WEIGHT * PRIOR_WEIGHT * b / P) * np.diag(1.0 / rows)
+    RK = Rs @ K
+    M = np.vstack([RK @ E, w * E / s[:, None]])
+    v = np.concatenate([Rs @ theta - RK @ fixed, w * (pi0 - fixed) / s])
+    x0 = ps[free].copy()
     for cols in lay.body:
         J0 = par.pseudo_inertia(ps[list(cols)])
         J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
-        L0 = np.linalg.cholesky(J0)
-        x0 += [max(L0[r, c], CHOL_MIN) if r == c else L0[r, c] for r in range(4) for c in range(r + 1)]
-    for cols in lay.drive:
-        for m, c in enumerate(cols):
-            if (m == 0 and rotor) or (m > 0 and friction):
-                x0.append(max(ps[c], 0.0) if m < 3 else ps[c])
-    if exact:
-        rows = np.abs(K) @ typical(robot)
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, lbg=0, ubg=0, p=np.asarray(theta, float) / rows)
-    else:
-        sol = solver(x0=x0, lbx=lbx, ubx=ubx, p=np.asarray(theta, float))
-    stats = solver.stats()
-    return np.asarray(value(sol["x"]), float).ravel(), int(stats.get("iter_count", -1))
-
-
-def _physical_nlp(robot, B, friction, rotor, Rs, ipopt_options):
-    """The NLP of :func:`physical` for ``robot``: ``(solver, pi(x), lbx, ubx)``, parametric in ``theta``;
-    ``Rs=None``: the ``exact`` problem (``theta`` scaled by each base parameter's typical size)."""
-    exact = Rs is None
-    import casadi as ca
-    lay = par.layout(robot)
-    P = lay.size
-    pi0 = par.numeric_values(robot)
-    K, b = B.K_numeric, B.count
-    s = typical(robot)
-    x, lbx, ubx = [], [], []
-    pi = [None] * P
-    for i, cols in enumerate(lay.body):
-        L = ca.SX.zeros(4, 4)
-        for r in range(4):
-            for c in range(r + 1):
-                v = ca.SX.sym(f"L{i}_{r}{c}")
-                L[r, c] = v
-                x.append(v)
-                lbx.append(CHOL_MIN if r == c else -np.inf)
-                ubx.append(np.inf)
-        phi = par.from_pseudo_inertia(L @ L.T)
-        for k, c in enumerate(cols):
-            pi[c] = phi[k]
-    for k, cols in enumerate(lay.drive):
-        for m, c in enumerate(cols):
-            kept = (m == 0 and rotor) or (m > 0 and friction)
-            if not kept:
-                pi[c] = ca.SX(pi0[c])
-                continue
-            v = ca.SX.sym(f"d{k}_{m}")
-            pi[c] = v
-            x.append(v)
-            lbx.append(0.0 if m < 3 else -np.inf)
-            ubx.append(np.inf)
-    piv = ca.vertcat(*pi)
-    dev = (piv - ca.DM(pi0)) / ca.DM(s)
-    prior = PRIOR_WEIGHT * b * ca.sumsqr(dev) / P
-    xv = ca.vertcat(*x)
-    nlp = {"x": xv}
-    if exact:
-        rows = np.abs(K) @ s                          # each base parameter's typical size
-        t = ca.SX.sym("theta", b)
-        nlp.update(f=prior, g=ca.mtimes(ca.DM(K / rows[:, None]), piv) - t, p=t)
-    else:
-        t = ca.SX.sym("theta", b)
-        e = ca.mtimes(ca.DM(Rs), ca.mtimes(ca.DM(K), piv) - t)
-        nlp.update(f=ca.sumsqr(e) + prior, p=t)
-    # the fit is in units of the noise variance, so changes of 1e-6 of it are far below statistical
-    # significance: IPOPT stops there rather than creeping along the directions the data cannot see
-    opts = {"ipopt.print_level": 0, "print_time": False, "ipopt.sb": "yes", "ipopt.max_iter": 1000,
-            "ipopt.tol": 1e-8, "ipopt.mu_strategy": "adaptive", "ipopt.acceptable_tol": 1e-2,
-            "ipopt.acceptable_iter": 5, "ipopt.acceptable_obj_change_tol": 1e-6}
-    opts.update(ipopt_options or {})
-    solver = ca.nlpsol("physical", "ipopt", nlp, opts)
-    return solver, ca.Function("pi", [xv], [piv]), lbx, ubx
+        x0[[free.index(c) for c in cols]] = par.from_pseudo_inertia(J0)
+    for c in bounded:
+        k = free.index(c)
+        x0[k] = max(x0[k], 1e-6 * s[c])
+    res = consistent.minimise(consistent.Problem(robot, free, bounded, M, v, s[free]), x0)
+    return fixed + E @ res.x, res.steps

@@ -440,7 +440,7 @@ class LogInfo:
 
 
 def identify_log(robot, patterns, method="ls", friction=True, rotor=True, standard=False, cutoff=None,
-                 chunk=logs.CHUNK, dask=None, progress=False, ipopt_options=None):
+                 chunk=logs.CHUNK, dask=None, progress=False):
     """``(Fit, LogInfo)``: :func:`~symkin.identification.estimation.identify` over a log (files and
     globs: CSV, Parquet, NPZ), streamed chunk by chunk or (``dask``) on a Dask cluster."""
     from .base_parameters import base_parameters
@@ -456,7 +456,7 @@ def identify_log(robot, patterns, method="ls", friction=True, rotor=True, standa
     t0 = time.perf_counter()
     normal = log_normal(robot, B, files, cutoff, chunk, dask, progress, friction, rotor)
     seconds = time.perf_counter() - t0
-    fit = solve(robot, B, normal, method, friction, rotor, standard, ipopt_options)
+    fit = solve(robot, B, normal, method, friction, rotor, standard)
     fc = None
     if not lay.rates:
         first = next(logs.blocks(files[0], lay, 64), None)

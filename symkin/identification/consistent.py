@@ -1,0 +1,186 @@
+"""The physically consistent fit: a convex problem, solved by a log-det barrier method.
+
+The problem of ``identify --method physical``, in the standard parameters ``pi`` themselves::
+
+    minimise   |R (K pi - theta)|^2 + w |(pi - pi_0) / s|^2
+    subject to J_i(pi) > 0   for every body i   (its pseudo-inertia, linear in pi)
+               Ia, fv, fc >= 0 for every drive
+
+is a convex quadratic objective over linear matrix inequalities (Wensing, Kim & Slotine 2017): it has
+one minimum, and a barrier method reaches it in a few dozen Newton steps (Boyd & Vandenberghe,
+*Convex Optimization*, section 11.3). symkin minimises ``t f(pi) - sum_i log det J_i - sum log d``
+(``d`` the bounded drive values) by Newton's method for ``t = t_0, 10 t_0, 100 t_0, ...`` until the
+duality gap ``nu / t`` (``nu = 4`` per body plus one per bounded drive value: the barrier's degree)
+is below :data:`GAP` times ``max(f, 1)``: the answer is then within that of the true minimum, which no
+smaller feasible set (e.g. a lower bound on a Cholesky factor's diagonal) can beat.
+
+Writing ``J = L L^T`` instead (a Cholesky factor ``L`` as the unknowns, IPOPT) makes the problem
+quartic and non-convex, and degenerate where the minimum is: a body whose pseudo-inertia the data
+push towards singular (a thin link, a point-like mass) has a factor whose small diagonal entry sits at
+its bound, where the derivatives of ``J`` along that row of ``L`` vanish. IPOPT then needs Hessian
+regularisation at every step and creeps (the UR5: 1,000 iterations, objective still falling at
+``6.604``; this method: ``6.6037`` in about 60 Newton steps).
+
+The unknowns are scaled by the parameters' typical sizes (:func:`~.feasible.typical`); the objective's
+changes along a step are computed from its gradient and Hessian (it is quadratic), not as the
+difference of two large values, so the line search is exact to round-off even when ``t f`` is 1e10.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import parameters as par
+
+#: the barrier method stops when its duality gap is below GAP * max(f, 1) (f in noise-variance units)
+GAP = 1e-9
+#: each barrier step multiplies t by this
+GROWTH = 20.0
+#: Newton's method on one barrier problem stops when half its squared decrement is below NEWTON_TOL nu:
+#: ``t f + phi`` is then that close to its minimum, ``f`` within ``NEWTON_TOL nu / t`` of the central
+#: path's, a millionth of the duality gap ``nu / t``
+NEWTON_TOL = 1e-6
+#: the most Newton steps in all (a convex problem takes a few dozen)
+MAX_STEPS = 500
+
+
+@dataclass(frozen=True)
+class Result:
+    """``x``: the free values at the minimum; ``steps``: the Newton steps taken; ``f``: the objective;
+    ``gap``: the duality gap bound ``nu / t`` at the end; ``converged``: the gap reached."""
+    x: np.ndarray
+    steps: int
+    f: float
+    gap: float
+    converged: bool
+
+
+def _unit_pseudo_inertias() -> np.ndarray:
+    """``A`` (10, 4, 4): ``J(phi) = sum_k phi_k A_k`` (the pseudo-inertia is linear in the ten values)."""
+    return np.array([par.pseudo_inertia(np.eye(10)[k]) for k in range(10)])
+
+
+class Problem:
+    """``min |M x - v|^2`` over the free values ``x`` of ``pi = pi_fixed + E x`` (scaled by
+    ``scale``), with ``J_i(pi) > 0`` and ``x_j > 0`` for the bounded drive values."""
+
+    def __init__(self, robot, free, bounded, M, v, scale):
+        lay = par.layout(robot)
+        self.free = np.asarray(free, int)                   # standard columns of x, in order
+        where = {c: k for k, c in enumerate(self.free)}
+        self.bodies = [np.array([where[c] for c in cols]) for cols in lay.body]
+        self.bounded = np.array([where[c] for c in bounded], int)
+        self.scale = np.asarray(scale, float)
+        self.M = M * self.scale                             # in the scaled unknowns z = x / scale
+        self.v = np.asarray(v, float)
+        A = _unit_pseudo_inertias()
+        # J_i(z) = sum_k z_k scale_k A_k
+        self.As = [A * self.scale[idx][:, None, None] for idx in self.bodies]
+        self.nu = 4 * len(self.bodies) + len(self.bounded)
+        self.c = np.concatenate([np.tile(np.eye(4).ravel(), len(self.bodies)), np.ones(len(self.bounded))])
+        R = np.linalg.qr(self.M, mode="r")                  # full column rank: every unknown has a prior row
+        self.Rinv = np.linalg.solve(R, np.eye(len(R)))
+
+    def residual(self, z):
+        """``M z - v``: the objective and its gradient come from it, never from ``z^T M^T M z - 2 v^T M z
+        + v^T v``, whose terms are up to 1e12 times the objective (a parameter known to 1e-6 of its
+        size, in units of its standard deviation)."""
+        return self.M @ z - self.v
+
+    def f(self, z):
+        r = self.residual(z)
+        return float(r @ r)
+
+    def barrier_value(self, z):
+        """``-sum log det J_i - sum log z_j``, or ``None`` outside the feasible set."""
+        out = 0.0
+        for idx, As in zip(self.bodies, self.As):
+            try:
+                C = np.linalg.cholesky(np.tensordot(z[idx], As, 1))
+            except np.linalg.LinAlgError:
+                return None
+            out -= 2.0 * float(np.sum(np.log(np.diag(C))))
+        d = z[self.bounded]
+        if np.any(d <= 0) or not np.isfinite(out):
+            return None
+        return out - float(np.sum(np.log(d)))
+
+    def barrier_rows(self, z):
+        """``F`` with ``F^T F`` the barrier's Hessian and ``-F^T c`` its gradient, ``c`` = (``vec I`` per
+        body, ones per drive value): with ``J = C C^T``, ``S_k = C^-1 A_k C^-T``, the Hessian of
+        ``-log det J`` is ``tr(S_k S_l)`` and its gradient ``-tr S_k`` -- ``F``'s columns ``vec S_k``,
+        formed without squaring anything (a body near singular has ``tr(S_k S_l)`` up to 1e20)."""
+        m = len(z)
+        F = np.zeros((16 * len(self.bodies) + len(self.bounded), m))
+        for i, (idx, As) in enumerate(zip(self.bodies, self.As)):
+            C = np.linalg.cholesky(np.tensordot(z[idx], As, 1))
+            Ci = np.linalg.inv(C)
+            F[16 * i:16 * i + 16, idx] = (Ci @ As @ Ci.T).reshape(len(idx), 16).T
+        F[16 * len(self.bodies) + np.arange(len(self.bounded)), self.bounded] = 1.0 / z[self.bounded]
+        return F
+
+
+def newton_step(problem: Problem, z, t) -> tuple:
+    """``(dz, decrement^2)``: Newton's step on ``t f + phi`` at ``z``.
+
+    The Hessian ``2t M^T M + F^T F`` (see :meth:`Problem.barrier_rows`) is solved in the whitened
+    unknowns ``y = R z`` (``M = Q R``, once per problem): there the fit's Hessian is ``2t I`` however
+    ill-conditioned the data (noise-free torques: ``M^T M`` spans 1e18), and only the barrier's own
+    range is left, ``2t I + G^T G`` with ``G = F R^-1`` (Cholesky, diagonal equilibrated)."""
+    r = problem.residual(z)
+    F = problem.barrier_rows(z)
+    Ri = problem.Rinv
+    grad = 2.0 * t * (problem.M.T @ r) - F.T @ problem.c
+    m = len(z)
+    Hy = np.zeros((m, m))
+    for i, idx in enumerate(problem.bodies):
+        G = F[16 * i:16 * i + 16, idx] @ Ri[idx]
+        Hy += G.T @ G
+    if len(problem.bounded):
+        G = Ri[problem.bounded] / z[problem.bounded][:, None]
+        Hy += G.T @ G
+    Hy[np.diag_indices(m)] += 2.0 * t
+    gy = Ri.T @ grad
+    d = 1.0 / np.sqrt(np.diag(Hy))
+    try:
+        C = np.linalg.cholesky(Hy * np.outer(d, d))
+        dy = -d * np.linalg.solve(C.T, np.linalg.solve(C, d * gy))
+    except np.linalg.LinAlgError:
+        dy = -np.linalg.lstsq(Hy, gy, rcond=None)[0]
+    return Ri @ dy, -float(gy @ dy)
+
+
+def minimise(problem: Problem, x0) -> Result:
+    """The barrier method from the strictly feasible ``x0``."""
+    z = np.asarray(x0, float) / problem.scale
+    phi = problem.barrier_value(z)
+    if phi is None:
+        raise ValueError("the starting point of the physical fit is not strictly feasible")
+    f = problem.f(z)
+    t = problem.nu / max(abs(f), 1.0)                       # the gap starts at about f
+    steps = 0
+    converged = False
+    while steps < MAX_STEPS:
+        while steps < MAX_STEPS:                            # Newton's method on t f + phi
+            dz, dec = newton_step(problem, z, t)
+            steps += 1
+            if not dec > 2 * NEWTON_TOL * problem.nu:
+                break
+            r, u = problem.residual(z), problem.M @ dz
+            slope, curv = 2.0 * float(r @ u), 2.0 * float(u @ u)     # f(z + a dz) - f(z) = a slope + a^2 curv / 2
+            a = 1.0
+            while a > 1e-12:
+                phi_new = problem.barrier_value(z + a * dz)
+                if phi_new is not None and t * (a * slope + 0.5 * a * a * curv) + (phi_new - phi) <= -0.25 * a * dec:
+                    break
+                a *= 0.5
+            else:
+                break                                       # no progress beyond round-off
+            z, phi = z + a * dz, phi_new
+        f = problem.f(z)
+        if problem.nu / t <= GAP * max(abs(f), 1.0):
+            converged = True
+            break
+        t *= GROWTH
+    return Result(problem.scale * z, steps, problem.f(z), problem.nu / t, converged)
