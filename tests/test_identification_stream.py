@@ -11,9 +11,9 @@
 * Streaming ``ls``/``wls``/``physical`` over a log split into CSV, Parquet and NPZ files (chunks of
   97 rows) equal the in-memory ``identify`` of the concatenated samples to 1e-10 (relative to the
   largest estimate): both sum the same blocks of states into double-double totals
-  (:mod:`symkin.identification.accumulate`), so the interior-point solver of ``physical``, which
-  reacts to the last bits of its data (summed in another order the estimates differ by up to 3e-5 on
-  a Puma log), gets the same normal equations. The compiled kernel's sums equal those of CasADi's
+  (:mod:`symkin.identification.accumulate`), so the barrier method of ``physical`` gets the same
+  normal equations (the former IPOPT solver reacted to their last bits: summed in another order its
+  estimates differed by up to 3e-5 on a Puma log). The compiled kernel's sums equal those of CasADi's
   virtual machine (the fallback without a compiler) to 1e-13.
 * Dask: a ``LocalCluster`` of 2 workers (one for the module) gives the local streaming result bit for
   bit (each task's sums are one piece's, added in log order); a CSV cut at line starts (the byte

@@ -7,9 +7,9 @@ The problem of ``identify --method physical``, in the standard parameters ``pi``
                Ia, fv, fc >= 0 for every drive
 
 is a convex quadratic objective over linear matrix inequalities (Wensing, Kim & Slotine 2017): it has
-one minimum, and a barrier method reaches it in a few dozen Newton steps (Boyd & Vandenberghe,
+one minimum, and a barrier method reaches it in about a hundred Newton steps (Boyd & Vandenberghe,
 *Convex Optimization*, section 11.3). symkin minimises ``t f(pi) - sum_i log det J_i - sum log d``
-(``d`` the bounded drive values) by Newton's method for ``t = t_0, 10 t_0, 100 t_0, ...`` until the
+(``d`` the bounded drive values) by Newton's method for ``t = t_0, 20 t_0, 400 t_0, ...`` until the
 duality gap ``nu / t`` (``nu = 4`` per body plus one per bounded drive value: the barrier's degree)
 is below :data:`GAP` times ``max(f, 1)``: the answer is then within that of the true minimum, which no
 smaller feasible set (e.g. a lower bound on a Cholesky factor's diagonal) can beat.
@@ -19,11 +19,13 @@ quartic and non-convex, and degenerate where the minimum is: a body whose pseudo
 push towards singular (a thin link, a point-like mass) has a factor whose small diagonal entry sits at
 its bound, where the derivatives of ``J`` along that row of ``L`` vanish. IPOPT then needs Hessian
 regularisation at every step and creeps (the UR5: 1,000 iterations, objective still falling at
-``6.604``; this method: ``6.6037`` in about 60 Newton steps).
+``6.6042``; this method: ``6.6034`` in 92 Newton steps).
 
-The unknowns are scaled by the parameters' typical sizes (:func:`~.feasible.typical`); the objective's
-changes along a step are computed from its gradient and Hessian (it is quadratic), not as the
-difference of two large values, so the line search is exact to round-off even when ``t f`` is 1e10.
+Numerics: the unknowns are scaled by the parameters' typical sizes (:func:`~.feasible.typical`); the
+objective and its gradient come from the residual ``M z - v``; its change along a step is computed
+from the step (it is quadratic), not as the difference of two large values, so the line search is
+exact to round-off even when ``t f`` is 1e10; the Newton systems are solved in whitened unknowns
+(:func:`newton_step`).
 """
 from __future__ import annotations
 
@@ -41,7 +43,7 @@ GROWTH = 20.0
 #: ``t f + phi`` is then that close to its minimum, ``f`` within ``NEWTON_TOL nu / t`` of the central
 #: path's, a millionth of the duality gap ``nu / t``
 NEWTON_TOL = 1e-6
-#: the most Newton steps in all (a convex problem takes a few dozen)
+#: the most Newton steps in all (the built-in arms take 70-130)
 MAX_STEPS = 500
 
 
@@ -62,24 +64,24 @@ def _unit_pseudo_inertias() -> np.ndarray:
 
 
 class Problem:
-    """``min |M x - v|^2`` over the free values ``x`` of ``pi = pi_fixed + E x`` (scaled by
-    ``scale``), with ``J_i(pi) > 0`` and ``x_j > 0`` for the bounded drive values."""
+    """``min |M x - v|^2`` over ``x`` (``M``, ``v`` in the units of ``x``; ``scale`` the typical size of
+    each value) with ``J(x[body]) > 0`` for each index list in ``bodies`` (ten values in the order of
+    :func:`~.parameters.pseudo_inertia`) and ``x[j] > 0`` for ``j`` in ``bounded``.
 
-    def __init__(self, robot, free, bounded, M, v, scale):
-        lay = par.layout(robot)
-        self.free = np.asarray(free, int)                   # standard columns of x, in order
-        where = {c: k for k, c in enumerate(self.free)}
-        self.bodies = [np.array([where[c] for c in cols]) for cols in lay.body]
-        self.bounded = np.array([where[c] for c in bounded], int)
+    ``M`` must have full column rank (the physical fit's prior gives every value a row of its own)."""
+
+    def __init__(self, bodies, bounded, M, v, scale):
+        self.bodies = [np.asarray(idx, int) for idx in bodies]
+        self.bounded = np.asarray(bounded, int)
         self.scale = np.asarray(scale, float)
-        self.M = M * self.scale                             # in the scaled unknowns z = x / scale
+        self.M = np.asarray(M, float) * self.scale          # in the scaled unknowns z = x / scale
         self.v = np.asarray(v, float)
         A = _unit_pseudo_inertias()
         # J_i(z) = sum_k z_k scale_k A_k
         self.As = [A * self.scale[idx][:, None, None] for idx in self.bodies]
         self.nu = 4 * len(self.bodies) + len(self.bounded)
         self.c = np.concatenate([np.tile(np.eye(4).ravel(), len(self.bodies)), np.ones(len(self.bounded))])
-        R = np.linalg.qr(self.M, mode="r")                  # full column rank: every unknown has a prior row
+        R = np.linalg.qr(self.M, mode="r")
         self.Rinv = np.linalg.solve(R, np.eye(len(R)))
 
     def residual(self, z):

@@ -10,9 +10,9 @@ With ``W`` the base regressor stacked over the samples (``N n x b``) and ``y`` t
 * ``physical``: the full standard parameters ``pi`` (ten per body, the drive parameters), constrained
   to be physically consistent -- each body's pseudo-inertia ``J = [[Sigma, h], [h^T, m]]`` positive
   definite (positive mass, the rotational inertia about the centre of mass positive definite and
-  satisfying the triangle inequalities; Wensing, Kim & Slotine 2017), ``Ia, fv, fc >= 0`` -- by
-  writing ``J = L L^T`` with ``L`` lower triangular (diagonal above a small positive bound): a CasADi
-  NLP solved by IPOPT. The fit term is the ``wls`` criterion written in the base parameters,
+  satisfying the triangle inequalities; Wensing, Kim & Slotine 2017), ``Ia, fv, fc >= 0``: a convex
+  problem in ``pi``, solved by a log-det barrier method (:mod:`~symkin.identification.consistent`).
+  The fit term is the ``wls`` criterion written in the base parameters,
   ``(K pi - theta_wls)^T W^T G^2 W (K pi - theta_wls) / s^2`` (equal to ``|G (W K pi - y)|^2 / s^2`` up
   to a constant: one standard deviation costs one), plus ``1e-3`` times a scaled distance to the robot's own (prior) parameters, which fixes
   the combinations the data cannot see; the robot's own parameters are the starting point.
@@ -363,13 +363,15 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=F
     RK = Rs @ K
     M = np.vstack([RK @ E, w * E / s[:, None]])
     v = np.concatenate([Rs @ theta - RK @ fixed, w * (pi0 - fixed) / s])
+    where = {c: k for k, c in enumerate(free)}
     x0 = ps[free].copy()
     for cols in lay.body:
         J0 = par.pseudo_inertia(ps[list(cols)])
         J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
-        x0[[free.index(c) for c in cols]] = par.from_pseudo_inertia(J0)
+        x0[[where[c] for c in cols]] = par.from_pseudo_inertia(J0)
     for c in bounded:
-        k = free.index(c)
-        x0[k] = max(x0[k], 1e-6 * s[c])
-    res = consistent.minimise(consistent.Problem(robot, free, bounded, M, v, s[free]), x0)
+        x0[where[c]] = max(x0[where[c]], 1e-6 * s[c])
+    problem = consistent.Problem([[where[c] for c in cols] for cols in lay.body], [where[c] for c in bounded],
+                                 M, v, s[free])
+    res = consistent.minimise(problem, x0)
     return fixed + E @ res.x, res.steps
