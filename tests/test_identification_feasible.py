@@ -168,6 +168,36 @@ def test_frictionless_ur5_six_noise_seeds(capsys, tmp_path, method):
     assert written == 6 or method == "ls"
 
 
+#: the former solver's objective on these six logs (IPOPT on J = L L^T after 465-1,000 iterations, after
+#: the projection onto the feasible set): the convex problem's minimum can only be lower
+IPOPT_OBJECTIVE = (6.604272, 13.386000, 7.413369, 5.348749, 23.908275, 10.429990)
+
+
+def test_the_physical_fit_is_no_worse_than_the_former_solver_on_the_ur5(tmp_path, monkeypatch):
+    """The documented objective, computed here from the solver's inputs: ``|Rs (K pi - theta)|^2`` plus
+    ``1e-3 b / P`` times the squared distance to the robot's own parameters in their typical sizes,
+    at the written (projected) standard parameters."""
+    r, _ = robot("ur5")
+    seen = []
+    solve = est.physical
+
+    def spy(robot_, B, Rs, theta, *args, **kw):
+        out = solve(robot_, B, Rs, theta, *args, **kw)
+        seen.append((B, Rs, np.asarray(theta, float), kw.get("exact", False)))
+        return out
+    monkeypatch.setattr(est, "physical", spy)
+    pi0, s = par.numeric_values(r), feasible.typical(r)
+    for seed, former in enumerate(IPOPT_OBJECTIVE):
+        seen.clear()
+        fit = est.identify(r, dt.read_csv(experiment(tmp_path, "ur5", False, 0.01, seed), r.n), "physical")
+        (B, Rs, theta, exact), = seen
+        assert not exact
+        e = Rs @ (B.K_numeric @ fit.standard - theta)
+        f = float(e @ e) + 1e-3 * B.count * float(np.sum(((fit.standard - pi0) / s) ** 2)) / len(pi0)
+        assert f <= former, (seed, f, former)
+        assert fit.iterations < 300, fit.iterations          # about 100 Newton steps (IPOPT: 1,000)
+
+
 def test_projection_moves_values_onto_the_feasible_set():
     """Independent of the solver: a vector with friction -8.6e-9 and a body with a negative pseudo-inertia
     eigenvalue comes back with friction 0 and every eigenvalue at least MARGIN tr(J); the moves are listed."""

@@ -71,16 +71,14 @@ class Problem:
     ``M`` must have full column rank (the physical fit's prior gives every value a row of its own)."""
 
     def __init__(self, bodies, bounded, M, v, scale):
-        self.bodies = [np.asarray(idx, int) for idx in bodies]
+        self.bodies = np.asarray(bodies, int).reshape(-1, 10)
         self.bounded = np.asarray(bounded, int)
         self.scale = np.asarray(scale, float)
         self.M = np.asarray(M, float) * self.scale          # in the scaled unknowns z = x / scale
         self.v = np.asarray(v, float)
-        A = _unit_pseudo_inertias()
-        # J_i(z) = sum_k z_k scale_k A_k
-        self.As = [A * self.scale[idx][:, None, None] for idx in self.bodies]
+        # J_b(z) = sum_k z[bodies[b, k]] As[b, k]
+        self.As = _unit_pseudo_inertias()[None] * self.scale[self.bodies][:, :, None, None]
         self.nu = 4 * len(self.bodies) + len(self.bounded)
-        self.c = np.concatenate([np.tile(np.eye(4).ravel(), len(self.bodies)), np.ones(len(self.bounded))])
         R = np.linalg.qr(self.M, mode="r")
         self.Rinv = np.linalg.solve(R, np.eye(len(R)))
 
@@ -94,62 +92,76 @@ class Problem:
         r = self.residual(z)
         return float(r @ r)
 
+    def _factors(self, z):
+        """The Cholesky factors of every body's ``J`` (``(bodies, 4, 4)``), or ``None`` if one is not
+        positive definite."""
+        J = np.einsum("bk,bkij->bij", z[self.bodies], self.As)
+        try:
+            return np.linalg.cholesky(J)
+        except np.linalg.LinAlgError:
+            return None
+
     def barrier_value(self, z):
         """``-sum log det J_i - sum log z_j``, or ``None`` outside the feasible set."""
-        out = 0.0
-        for idx, As in zip(self.bodies, self.As):
-            try:
-                C = np.linalg.cholesky(np.tensordot(z[idx], As, 1))
-            except np.linalg.LinAlgError:
-                return None
-            out -= 2.0 * float(np.sum(np.log(np.diag(C))))
         d = z[self.bounded]
-        if np.any(d <= 0) or not np.isfinite(out):
+        if np.any(d <= 0):
             return None
-        return out - float(np.sum(np.log(d)))
+        out = -float(np.sum(np.log(d)))
+        if len(self.bodies):
+            C = self._factors(z)
+            if C is None:
+                return None
+            out -= 2.0 * float(np.sum(np.log(np.diagonal(C, axis1=1, axis2=2))))
+        return out if np.isfinite(out) else None
 
-    def barrier_rows(self, z):
-        """``F`` with ``F^T F`` the barrier's Hessian and ``-F^T c`` its gradient, ``c`` = (``vec I`` per
-        body, ones per drive value): with ``J = C C^T``, ``S_k = C^-1 A_k C^-T``, the Hessian of
-        ``-log det J`` is ``tr(S_k S_l)`` and its gradient ``-tr S_k`` -- ``F``'s columns ``vec S_k``,
+    def barrier_blocks(self, z):
+        """``F`` (``(bodies, 16, 10)``): per body, ``F_b^T F_b`` is the Hessian of ``-log det J_b`` in its
+        ten values and ``-F_b^T vec(I)`` its gradient: with ``J = C C^T``, ``S_k = C^-1 A_k C^-T``, the
+        Hessian is ``tr(S_k S_l)`` and the gradient ``-tr S_k``, so ``F_b``'s columns are ``vec S_k``,
         formed without squaring anything (a body near singular has ``tr(S_k S_l)`` up to 1e20)."""
-        m = len(z)
-        F = np.zeros((16 * len(self.bodies) + len(self.bounded), m))
-        for i, (idx, As) in enumerate(zip(self.bodies, self.As)):
-            C = np.linalg.cholesky(np.tensordot(z[idx], As, 1))
-            Ci = np.linalg.inv(C)
-            F[16 * i:16 * i + 16, idx] = (Ci @ As @ Ci.T).reshape(len(idx), 16).T
-        F[16 * len(self.bodies) + np.arange(len(self.bounded)), self.bounded] = 1.0 / z[self.bounded]
-        return F
+        Ci = np.linalg.inv(self._factors(z))
+        S = np.einsum("bij,bkjl,bml->bkim", Ci, self.As, Ci)
+        return S.reshape(len(self.bodies), 10, 16).transpose(0, 2, 1)
 
 
 def newton_step(problem: Problem, z, t) -> tuple:
     """``(dz, decrement^2)``: Newton's step on ``t f + phi`` at ``z``.
 
-    The Hessian ``2t M^T M + F^T F`` (see :meth:`Problem.barrier_rows`) is solved in the whitened
+    The Hessian ``2t M^T M + F^T F`` (see :meth:`Problem.barrier_blocks`) is solved in the whitened
     unknowns ``y = R z`` (``M = Q R``, once per problem): there the fit's Hessian is ``2t I`` however
     ill-conditioned the data (noise-free torques: ``M^T M`` spans 1e18), and only the barrier's own
     range is left, ``2t I + G^T G`` with ``G = F R^-1`` (Cholesky, diagonal equilibrated)."""
     r = problem.residual(z)
-    F = problem.barrier_rows(z)
-    Ri = problem.Rinv
-    grad = 2.0 * t * (problem.M.T @ r) - F.T @ problem.c
+    Ri, bodies, bounded = problem.Rinv, problem.bodies, problem.bounded
     m = len(z)
+    grad = 2.0 * t * (problem.M.T @ r)
     Hy = np.zeros((m, m))
-    for i, idx in enumerate(problem.bodies):
-        G = F[16 * i:16 * i + 16, idx] @ Ri[idx]
-        Hy += G.T @ G
-    if len(problem.bounded):
-        G = Ri[problem.bounded] / z[problem.bounded][:, None]
-        Hy += G.T @ G
+    if len(bodies):
+        F = problem.barrier_blocks(z)
+        np.add.at(grad, bodies, -np.einsum("bsk,s->bk", F, np.eye(4).ravel()))
+        G = np.einsum("bsk,bkm->bsm", F, Ri[bodies]).reshape(-1, m)
+        Hy += np.einsum("sm,sn->mn", G, G)
+    if len(bounded):
+        d = z[bounded]
+        grad[bounded] -= 1.0 / d
+        G = Ri[bounded] / d[:, None]
+        Hy += np.einsum("sm,sn->mn", G, G)
     Hy[np.diag_indices(m)] += 2.0 * t
     gy = Ri.T @ grad
-    d = 1.0 / np.sqrt(np.diag(Hy))
-    try:
-        C = np.linalg.cholesky(Hy * np.outer(d, d))
-        dy = -d * np.linalg.solve(C.T, np.linalg.solve(C, d * gy))
-    except np.linalg.LinAlgError:
+    e = 1.0 / np.sqrt(np.diag(Hy))
+    Hs = Hy * np.outer(e, e)
+    for ridge in (0.0, 1e-12, 1e-9):
+        # Hy >= 2t I, but a value at its bound (1/d^2 of 1e20) can leave 2t below the round-off of the
+        # equilibrated matrix: a ridge of 1e-12 of its unit diagonal restores a factor
+        try:
+            C = np.linalg.cholesky(Hs + ridge * np.eye(m) if ridge else Hs)
+            break
+        except np.linalg.LinAlgError:
+            C = None
+    if C is None:
         dy = -np.linalg.lstsq(Hy, gy, rcond=None)[0]
+    else:
+        dy = -e * np.linalg.solve(C.T, np.linalg.solve(C, e * gy))
     return Ri @ dy, -float(gy @ dy)
 
 
