@@ -42,7 +42,7 @@ CASADI_IMPORTERS = {
     "symkin.inverse_kinematics.compiled", "symkin.inverse_kinematics.nlp", "symkin.inverse_kinematics.solver",
     "symkin.inverse_kinematics.multi", "symkin.inverse_kinematics.multi_step",
     "symkin.optimal_control.dynamics", "symkin.optimal_control.planner",
-    "symkin.identification.estimation", "symkin.identification.excitation",
+    "symkin.identification.excitation",
     # the model checks build their identities (M-dot - 2C skew, ...) as CasADi Functions
     "symkin.checks",
     # CasADi externals (toolchain.compiled_functions) and their block evaluation over a log
