@@ -88,8 +88,9 @@ def identify_timing(N, tmp):
         fit = estimation.identify(fresh, S, method)
         warm = time.perf_counter() - t0
         results[method] = (cold, warm)
+        steps = f"; {fit.iterations} Newton steps of the barrier method" if method == "physical" else ""
         print(f"{method:<9} first call {cold:6.2f} s (builds the functions), warm {warm:6.2f} s; "
-              f"residual RMS / noise {np.round(fit.residual_rms / (0.01 * (tau.max(0) - tau.min(0))), 2)}")
+              f"residual RMS / noise {np.round(fit.residual_rms / (0.01 * (tau.max(0) - tau.min(0))), 2)}{steps}")
     path = tmp / "panda_data.csv"
     data.write_csv(path, t, {"q": q, "qd": qd, "qdd": qdd, "tau": tau})
     t0 = time.perf_counter()
