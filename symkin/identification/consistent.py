@@ -172,7 +172,7 @@ def minimise(problem: Problem, x0) -> Result:
     if phi is None:
         raise ValueError("the starting point of the physical fit is not strictly feasible")
     f = problem.f(z)
-    t = problem.nu / max(abs(f), 1.0)                       # the gap starts at about f
+    t = max(problem.nu, 1) / max(abs(f), 1.0)               # the gap starts at about f
     steps = 0
     converged = False
     while steps < MAX_STEPS:

@@ -23,6 +23,7 @@ that of the scaled ``W``; :attr:`Fit.cond_raw` of ``W`` itself).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -374,4 +375,8 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=F
     problem = consistent.Problem([[where[c] for c in cols] for cols in lay.body], [where[c] for c in bounded],
                                  M, v, s[free])
     res = consistent.minimise(problem, x0)
+    if not res.converged:
+        warnings.warn(f"the physical fit of {robot.name} stopped after {res.steps} Newton steps with a duality gap "
+                      f"of {res.gap:.2g} (wanted {consistent.GAP:g} of the objective {res.f:.4g}): its estimates are "
+                      f"physical but may be slightly off the best fit", RuntimeWarning, stacklevel=2)
     return fixed + E @ res.x, res.steps
