@@ -83,28 +83,3 @@ def test_an_infeasible_start_is_refused():
     with pytest.raises(ValueError, match="strictly feasible"):
         consistent.minimise(problem, _values(-np.eye(4)))
 
-
-def test_a_fit_stopped_short_says_so(monkeypatch):
-    """``identify --method physical`` warns (the CLI prints one ``warning:`` line) when the barrier method
-    ends before its duality gap is reached; its answer is still strictly physical."""
-    import symkin
-    from symkin.identification import data as dt
-    from symkin.identification import estimation as est
-    from symkin.identification import excitation as ex
-    r = symkin.load("planar2r")
-    lo, hi, vmax, amax = ex.limits(r)
-    X = ex._start(np.random.default_rng(5), r.n, 2, 4.0, lo, hi, vmax, amax).reshape(r.n, 5).T
-    t, q, qd, qdd = ex.Excitation(X * np.r_[1.0, 2.0, 2.0, 2.0, 2.0][:, None], 4.0, 2).sample(25.0)
-    tau = r.numeric("tau")
-    T = np.array([np.asarray(tau(*s), float).ravel() for s in zip(q, qd, qdd)])
-    T += np.random.default_rng(6).normal(size=T.shape) * 0.01
-    samples = dt.Samples(t, q, qd, qdd, T)
-    monkeypatch.setattr(consistent, "MAX_STEPS", 4)
-    with pytest.warns(RuntimeWarning, match="stopped after 4 Newton steps"):
-        fit = est.identify(r, samples, "physical")
-    assert fit.iterations == 4 and fit.standard is not None
-    monkeypatch.setattr(consistent, "MAX_STEPS", 500)
-    import warnings
-    with warnings.catch_warnings():
-        warnings.simplefilter("error", RuntimeWarning)
-        assert est.identify(r, samples, "physical").iterations < 500

@@ -198,6 +198,24 @@ def test_the_physical_fit_is_no_worse_than_the_former_solver_on_the_ur5(tmp_path
         assert fit.iterations < 300, fit.iterations          # about 100 Newton steps (IPOPT: 1,000)
 
 
+def test_a_fit_stopped_short_says_so(tmp_path, monkeypatch):
+    """``identify --method physical`` warns (the CLI prints one ``warning:`` line) when the barrier method
+    ends before its duality gap is reached; its answer is still strictly physical."""
+    import warnings
+    from symkin.identification import consistent
+    r, _ = robot("planar2r")
+    # noise seeds no other test uses: the module shares solves of identical inputs (shared_solves)
+    short, full = (dt.read_csv(experiment(tmp_path, "planar2r", True, 0.01, seed), r.n) for seed in (11, 12))
+    monkeypatch.setattr(consistent, "MAX_STEPS", 4)
+    with pytest.warns(RuntimeWarning, match="stopped after 4 Newton steps"):
+        fit = est.identify(r, short, "physical")
+    assert fit.iterations == 4 and fit.standard is not None
+    monkeypatch.setattr(consistent, "MAX_STEPS", 500)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        assert est.identify(r, full, "physical").iterations < 500
+
+
 def test_projection_moves_values_onto_the_feasible_set():
     """Independent of the solver: a vector with friction -8.6e-9 and a body with a negative pseudo-inertia
     eigenvalue comes back with friction 0 and every eigenvalue at least MARGIN tr(J); the moves are listed."""
