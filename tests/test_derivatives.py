@@ -124,7 +124,7 @@ def friction_tree():
 
 @pytest.mark.parametrize("name", ["puma560", "panda", "tree"])
 def test_derivatives_with_friction_match_finite_differences(name):
-    robot = friction_tree() if name == "tree" else symkin.load(name)
+    robot = friction_tree() if name == "tree" else robot_data.load(name)
     assert robot.has_friction
     n = robot.n
     tau, qdd = robot.numeric("tau"), robot.numeric("qdd")
@@ -142,7 +142,7 @@ def test_derivatives_with_friction_match_finite_differences(name):
 
 
 def test_coulomb_friction_adds_nothing_and_viscous_adds_its_diagonal():
-    robot = symkin.load("puma560")
+    robot = robot_data.load("puma560")
     rigid = robot.without_friction()
     rng = np.random.default_rng(SEED)
     q, qd, a = (rng.uniform(-1, 1, robot.n) for _ in range(3))
@@ -156,7 +156,7 @@ def test_coulomb_friction_adds_nothing_and_viscous_adds_its_diagonal():
 
 @pytest.mark.parametrize("name", ["planar2r", "puma560", "ur5", "panda"])
 def test_identities_and_methods_agree(name):
-    robot = symkin.load(name)
+    robot = robot_data.load(name)
     n = robot.n
     rng = np.random.default_rng(SEED)
     q, qd, a, t = (rng.uniform(-1, 1, n) for _ in range(4))
@@ -182,7 +182,7 @@ def test_identities_and_methods_agree(name):
 
 
 def test_the_export_keeps_the_method_with_fewer_instructions():
-    robot = symkin.load("ur5")
+    robot = robot_data.load("ur5")
     for name in ("rnea_derivatives", "dtau_dq", "aba_derivatives"):
         counts = [robot.function(name, method=m).n_instructions() for m in METHODS]
         assert robot.function(name).n_instructions() == min(counts)
@@ -228,7 +228,7 @@ def test_eval_prints_the_derivatives(capsys):
     from symkin.cli import main
     assert main(["eval", "planar2r", "dtau_dq", "--q", "0.1,0.2", "--qd", "0.3,0.4", "--qdd", "0.5,0.6", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    ref = symkin.load("planar2r").function("dtau_dq")([0.1, 0.2], [0.3, 0.4], [0.5, 0.6])
+    ref = robot_data.load("planar2r").function("dtau_dq")([0.1, 0.2], [0.3, 0.4], [0.5, 0.6])
     assert out["quantity"] == "dtau_dq" and np.allclose(out["value"], np.asarray(ref), atol=1e-14)
     assert main(["eval", "planar2r", "Minv", "--q", "0.1,0.2", "--json"]) == 0
     assert np.shape(json.loads(capsys.readouterr().out)["value"]) == (2, 2)

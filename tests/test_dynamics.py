@@ -24,6 +24,7 @@ import symkin
 from symkin.cli import main
 from symkin.io import builtin_names
 
+import robot_data
 from robot_data import ARMS, urdf
 
 SEED = 31337
@@ -152,7 +153,7 @@ def test_symbolic_matches_casadi_and_forward_dynamics_inverts():
 
 def test_friction_model_sign_and_motor_inertia():
     """puma560 has viscous and Coulomb friction and motor inertia: tau - tau_rigid = B qd + Fc sign(qd)."""
-    r = symkin.load("puma560")
+    r = robot_data.load("puma560")
     rng = np.random.default_rng(SEED)
     q, qd, qdd = (rng.uniform(-1, 1, r.n) for _ in range(3))
     fric = np.array(r.function("tau")(q, qd, qdd) - r.function("tau", friction=False)(q, qd, qdd)).ravel()
@@ -201,12 +202,14 @@ joints:
 
 def _load(name, tmp_dir=None):
     if name in builtin_names():
-        return symkin.load(name)
+        return robot_data.load(name)            # shared by the session: these tests only read the robot
     if name == "screwy_poe":
         path = tmp_dir / "screwy.yaml"
         path.write_text(SCREWY)
         return symkin.load(str(path))
     _, path, base, tip = next(a for a in ARMS if f"{a[0]}_urdf" == name)
+    if base is None:
+        return robot_data.load(path, tip)
     return symkin.load(str(urdf(path)), base=base, tip=tip)
 
 
@@ -301,7 +304,7 @@ def test_method_aba_is_for_qdd_only():
 def test_recursive_functions_are_small_and_sparse():
     """The recursive SX functions stay far below the Lagrangian ones (guards against a regression
     to dense algebra; the benchmark reports the actual counts)."""
-    r = symkin.load("ur5")
+    r = robot_data.load("ur5")
     for quantity in ("M", "C", "tau", "qdd"):
         fast = r.function(quantity).n_instructions()
         slow = r.function(quantity, method="lagrange").n_instructions()
@@ -329,12 +332,12 @@ def _err(capsys):
 def test_cli_values(capsys):
     assert main(["eval", "planar2r", "M", "--q", "0.3,-0.4", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    r = symkin.load("planar2r")
+    r = robot_data.load("planar2r")
     np.testing.assert_allclose(out["value"], np.array(r.function("M")([0.3, -0.4])), rtol=1e-12)
     assert main(["eval", "puma560", "tau", "--q", "0,0,0,0,0,0", "--qd", "1,1,1,1,1,1",
                  "--qdd", "0,0,0,0,0,0", "--no-friction", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    r = symkin.load("puma560")
+    r = robot_data.load("puma560")
     ref = np.array(r.function("tau", friction=False)(np.zeros(6), np.ones(6), np.zeros(6))).ravel()
     np.testing.assert_allclose(out["value"], ref, rtol=1e-12)
 
