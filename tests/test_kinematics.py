@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
+import robot_data
 import symkin
 from symkin import lie
 from symkin.io.spec import load_spec_text
@@ -78,7 +79,7 @@ def rand_q(robot, rng):
 def test_jacobians_match_finite_differences(name):
     """J_base qd = [p_dot; w] with p_dot and w = vee(R_dot R^T) by central differences (h = 1e-6,
     error O(h^2) ~ 1e-12 plus rounding 1e-16/h ~ 1e-10: tolerance 1e-7)."""
-    robot = symkin.load(name)
+    robot = robot_data.load(name)                  # the session's robot (its fk is the IK tests' too)
     fk = robot.function("fk")
     Jf = {f: robot.function("jacobian", frame=f) for f in ("base", "space", "body")}
     rng = np.random.default_rng(7)
@@ -98,7 +99,7 @@ def test_jacobians_match_finite_differences(name):
 
 
 def test_jacobian_derivative_matches_finite_difference():
-    robot = symkin.load("puma560") if "puma560" in symkin.builtin_names() else symkin.load("planar2r")
+    robot = robot_data.load("puma560") if "puma560" in symkin.builtin_names() else robot_data.load("planar2r")
     J = robot.function("jacobian")
     Jd = robot.function("jacobian_dot")
     rng = np.random.default_rng(3)
