@@ -203,9 +203,10 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
         raise Unsupported("output (not every entry written)")
     # the lanes with a NaN or an infinity in an output or in a (batched) input: the inputs are in xs,
     # in cache, so this costs a few vector operations (the single-state functions check both too)
-    lines.append(f"*not_finite = sk_not_finite(ys, {n_y})" + (f" | sk_not_finite(xs, {n_xs});" if n_xs else ";"))
-    for o, m in enumerate(out_sizes):
-        lines += [f"sk_put(ys + {y_off[o]} * SK_W, out + {y_off[o]} * SK_W, {m}, {j0});" for j0 in reversed(_tiles(m))]
+    # each output transposed into its rows (the caller's array), its not-finite lanes found on the way;
+    # those of the (batched) inputs from xs, in cache
+    puts = [f"sk_put(ys + {y_off[o]} * SK_W, out[{o}], {m})" for o, m in enumerate(out_sizes)]
+    lines.append(f"*not_finite = {' | '.join(puts + ([f'sk_not_finite(xs, {n_xs})'] if n_xs else []))};")
     slots = sorted(used)
     decl = [f"SK_ALIGNED double xs[{max(n_xs, 1)} * SK_W], ys[{n_y} * SK_W];"]
     if hoisted:
