@@ -28,11 +28,13 @@ function (over :data:`symkin.codegen.c.LARGE_FUNCTION` instructions) is written 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import casadi as ca
 
 from . import c as c_target
+from . import schedule
 from .operations import INFIX
 from .render import render
 
@@ -104,7 +106,7 @@ def kernel(function: ca.Function, key: str, batched=None) -> Kernel:
         return k
     k.instructions = int(function.n_instructions())
     try:
-        k.body, k.n_ops = _body(function, sizes, batched, out_sizes)
+        k.body, k.n_ops = _body(schedule.algorithm(function), sizes, batched, out_sizes)
     except Unsupported as exc:
         k.reason = f"instruction {exc} is not vectorised"
     return k
@@ -147,9 +149,18 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
         entries = ", ".join(str(e) for e in hoisted)
         lines.append(f"{{ static const int e[{len(hoisted)}] = {{ {entries} }}; "
                      f"sk_sincos_entries(xs, e, {len(hoisted)}, ts, tc, &bad); }}")
+    # the slots some instruction reads (an input entry read only by its hoisted sin/cos is not loaded;
+    # the algorithm is in SSA form, schedule.algorithm: one slot per value)
+    read = {s for i, op in enumerate(ops) if op not in (ca.OP_INPUT, ca.OP_CONST)
+            and not (op in _TRIG and value_of_input[i] in origin) for s in ins[i]}
     used, written, pairs, n_ops = set(), set(), {}, len(hoisted)
+    constant = {}     # slot -> the constant it holds
     for i, op in enumerate(ops):
+        if op not in (ca.OP_OUTPUT, ca.OP_CONST):
+            constant.pop(outs[i][0], None)
         a = [f"w{s}" for s in ins[i]]
+        if op in (ca.OP_INPUT, ca.OP_CONST) and outs[i][0] not in read:
+            continue       # (not declared either: nothing reads it)
         if op == ca.OP_INPUT:
             slot = outs[i][0]
             arg, nz = ins[i]
@@ -159,13 +170,14 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
                 lines.append(f"w{slot} = sk_set(in[{arg}][{nz}]);")
         elif op == ca.OP_OUTPUT:
             index, nz = outs[i]
-            lines.append(f"sk_st(ys, {y_off[index] + nz}, {a[0]});")
+            lines.append((index, nz, a[0], constant.get(ins[i][0])))    # written out below
             written.add(y_off[index] + nz)
             used.update(ins[i])
             continue
         elif op == ca.OP_CONST:
             slot = outs[i][0]
             c = float(f.instruction_constant(i))
+            constant[slot] = c
             lines.append(f"w{slot} = sk_set({_c_double(c)});")
         elif op in _TRIG:
             slot = outs[i][0]
@@ -197,18 +209,18 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
             n_ops += 1
         else:
             raise Unsupported(_OP_NAMES.get(op, str(op)))
-        used.update(ins[i] if op not in (ca.OP_INPUT, ca.OP_CONST) else ())
+        used.update(s for s in (ins[i] if op not in (ca.OP_INPUT, ca.OP_CONST) else ()) if s in read)
         used.add(outs[i][0])
     if written != set(range(n_y)):
         raise Unsupported("output (not every entry written)")
     # the lanes with a NaN or an infinity in an output or in a (batched) input: the inputs are in xs,
     # in cache, so this costs a few vector operations (the single-state functions check both too)
+    lines, tables, puts = _outputs(lines, y_off, out_sizes)
     # each output transposed into its rows (the caller's array), its not-finite lanes found on the way;
     # those of the (batched) inputs from xs, in cache
-    puts = [f"sk_put(ys + {y_off[o]} * SK_W, out[{o}], {m})" for o, m in enumerate(out_sizes)]
     lines.append(f"*not_finite = {' | '.join(puts + ([f'sk_not_finite(xs, {n_xs})'] if n_xs else []))};")
     slots = sorted(used)
-    decl = [f"SK_ALIGNED double xs[{max(n_xs, 1)} * SK_W], ys[{n_y} * SK_W];"]
+    decl = tables + [f"SK_ALIGNED double xs[{max(n_xs, 1)} * SK_W], ys[{n_y} * SK_W];"]
     if hoisted:
         decl.append(f"SK_ALIGNED double ts[{len(hoisted)} * SK_W], tc[{len(hoisted)} * SK_W];")
     decl += [f"skv {', '.join(f'w{s}' for s in slots[j:j + 16])};" for j in range(0, len(slots), 16)]
@@ -220,6 +232,54 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
     else:
         lines.append("return 0;")
     return ["  " + line for line in decl + lines], n_ops
+
+
+def _outputs(lines, y_off, out_sizes):
+    """The output stores of ``lines`` (``(output, entry, value, constant or None)``) as C, the tables of
+    the outputs with constant entries and the ``sk_put`` call of every output.
+
+    ``sk_put`` writes a tile of ``SK_W`` entries that are all constant (a regressor's zeros) as one
+    vector of the constants into every row: no store into ``ys``, no load, no transpose. Whether
+    an entry's tile is such a tile depends on ``SK_W`` (the kernel's text serves every width), so
+    the store of a constant entry is ``if (SK_STORED(bits))``: bit 0, 1, 2 for ``SK_W`` = 2, 4, 8,
+    set when ``sk_put`` reads the entry at that width (a compile-time constant)."""
+    consts = {}
+    for line in lines:
+        if isinstance(line, tuple) and line[3] is not None and math.isfinite(line[3]):
+            consts.setdefault(line[0], {})[line[1]] = line[3]
+    run, tables, puts = {}, [], []
+    for o, m in enumerate(out_sizes):
+        c = consts.get(o, {})
+        r = [0] * (m + 1)
+        for k in reversed(range(m)):
+            r[k] = r[k + 1] + 1 if k in c else 0
+        run[o] = r
+        if c:
+            values = ", ".join(_c_double(c.get(k, 0.0)) for k in range(m))
+            tables.append(f"static const double cv{o}[{m}] = {{ {values} }};")
+            tables.append(f"static const int cr{o}[{m}] = {{ {', '.join(str(x) for x in r[:m])} }};")
+            puts.append(f"sk_put(ys + {y_off[o]} * SK_W, out[{o}], {m}, cv{o}, cr{o})")
+        else:
+            puts.append(f"sk_put(ys + {y_off[o]} * SK_W, out[{o}], {m}, 0, 0)")
+
+    def stored(o, nz, w):
+        """True when sk_put at width w reads entry nz of output o from ys"""
+        i, m = nz - nz % w, out_sizes[o]
+        return not (i + w <= m and run[o][i] >= w)
+
+    text = []
+    for line in lines:
+        if not isinstance(line, tuple):
+            text.append(line)
+            continue
+        o, nz, value, c = line
+        store = f"sk_st(ys, {y_off[o] + nz}, {value});"
+        if nz not in consts.get(o, ()):
+            text.append(store)
+        else:
+            bits = sum(1 << b for b, w in enumerate((2, 4, 8)) if stored(o, nz, w))
+            text.append(store if bits == 7 else f"if (SK_STORED({bits})) {store}")
+    return text, tables, puts
 
 
 def _tiles(m):
