@@ -104,6 +104,10 @@ def _ops_function():
            ca.fabs(a), ca.sign(a), ca.copysign(a, b), ca.if_else(a > 0, b, 2 * a), ca.erf(a), ca.fmin(a, b),
            ca.fmax(a, b), 1 / b, ca.sinh(a), ca.cosh(a), ca.tanh(a), ca.asinh(a), ca.acosh(a), ca.atanh(a),
            ca.atan2(a, b), ca.log1p(a), ca.expm1(a), ca.hypot(a, b), ca.remainder(a, b), a * a, 2 * b]
+    # then runs of constant entries (zeros, others) across the tiles of 2, 4 and 8 entries, mixed ones and
+    # the partial last tile: sk_put writes a tile of constants without the kernel storing it (SK_STORED)
+    z, c = ca.SX(0.0), ca.SX(1.5)
+    ops += [z] * 9 + [c, c, a * b] + [z] * 4 + [ca.SX(-2.0)] * 12 + [a + b, z, c, z]
     return ca.Function("g", [q], [ca.vertcat(*ops)], ["q"], ["g"]), (10, 11)     # rows 10, 11: sin, cos
 
 
@@ -116,8 +120,9 @@ def _special_pairs():
 @pytest.mark.parametrize("variant", ["", "-DSYMKIN_BATCH_LANES=4", "-DSYMKIN_BATCH_LANES=2", "-DSYMKIN_GENERIC_VECTORS"])
 def test_every_vectorised_casadi_operation_matches_the_scalar_code(tmp_path, variant):
     """A function using every operation the kernels handle, on all pairs of special values (signed
-    zeros, infinities, NaN, huge, subnormal): the batch equals the scalar C bit for bit (NaN where it
-    has NaN), sin/cos to 2 ulps (<= 1 ulp ours, glibc's <= 1); in every kernel variant."""
+    zeros, infinities, NaN, huge, subnormal), and constant entries: the batch equals the scalar C bit
+    for bit (NaN where it has NaN; every entry written: the outputs start as NaN), sin/cos to 2 ulps
+    (<= 1 ulp ours, glibc's <= 1); in every kernel variant."""
     f, trig = _ops_function()
     k = batch_module.kernel(f, "g")
     assert k.simd, k.reason
@@ -125,7 +130,9 @@ def test_every_vectorised_casadi_operation_matches_the_scalar_code(tmp_path, var
     handled = set(batch_module._VECTOR) | set(batch_module._LANEWISE_1) | set(batch_module._LANEWISE_2) | {
         ca.OP_SIN, ca.OP_COS}
     assert handled - {ca.OP_ASSIGN} <= used, [batch_module._OP_NAMES[o] for o in handled - used]
-    lib = ctypes.CDLL(str(_export_function(tmp_path, "opsbot", f, f"{WERROR} {variant}".strip()) / "libopsbot.so"))
+    out = _export_function(tmp_path, "opsbot", f, f"{WERROR} {variant}".strip())
+    assert "SK_STORED" in (out / "opsbot_kernels.inc").read_text()
+    lib = ctypes.CDLL(str(out / "libopsbot.so"))
     X = _special_pairs()
     rows = f.size1_out(0)
     with np.errstate(all="ignore"):
