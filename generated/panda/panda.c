@@ -7939,7 +7939,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "2a9f907efa9ed5c2bc130533c44acc923d8fa1871e6d00e1dc444276260d87ee"; }
+const char *panda_source_hash(void) { return "b47f92f1f3c53984d9938108b42b7c3012b59e07bc6ce592738fa58a29aa10d7"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

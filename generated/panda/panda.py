@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '2a9f907efa9ed5c2bc130533c44acc923d8fa1871e6d00e1dc444276260d87ee'
+SOURCE_HASH = 'b47f92f1f3c53984d9938108b42b7c3012b59e07bc6ce592738fa58a29aa10d7'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -128,7 +128,7 @@ typedef double __m512d __attribute__((__vector_size__(64), __may_alias__));
 
 typedef double sk_real;
 typedef int (*sk_single)(const sk_real *const *in, sk_real *const *out);
-typedef int (*sk_kernel)(const double *const *in, double *out, int *not_finite);   /* returns the lanes to redo */
+typedef int (*sk_kernel)(const double *const *in, double *const *out, int *not_finite);   /* returns the lanes to redo */
 typedef struct {
   const char *key;
   int n_in;
@@ -255,16 +255,16 @@ static long sk_unblock(const sk_fn *f, long b, int cnt, int w, const double *yb,
 }
 
 #if SK_SIMD
-/* the states of a block (rows as for the kernel, w rows of each output in yb) set in `lanes`, again
+/* the states of a block (rows as for the kernel, the rows of output o at dst[o]) set in `lanes`, again
  * with the single-state function; returns the lanes whose output is not finite */
-static int sk_redo(const sk_fn *f, int lanes, int w, const double *const *rows, double *yb) {
+static int sk_redo(const sk_fn *f, int lanes, const double *const *rows, double *const *dst) {
   const double *ptr[SK_MAX_IN] = {0};   /* = {0}: GCC cannot see that the loops below fill them */
   double *res[SK_MAX_OUT] = {0};
   int i, o, l, bad = 0;
   for (l = 0; lanes >> l; ++l) {
     if (!(lanes >> l & 1)) continue;
     for (i = 0; i < f->n_in; ++i) ptr[i] = rows[i] + (f->in_batched[i] ? l * f->in_size[i] : 0);
-    for (o = 0; o < f->n_out; ++o) res[o] = yb + (long)w * f->out_off[o] + (long)l * f->out_size[o];
+    for (o = 0; o < f->n_out; ++o) res[o] = dst[o] + (long)l * f->out_size[o];
     if (f->single(ptr, res)) bad |= 1 << l;
   }
   return bad;

@@ -1177,7 +1177,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "0e6044b0464ffb1a647b1b2ef994bf2a24c1d705ceeaa597297ad01723c537c3"; }
+const char *planar2r_source_hash(void) { return "d433319ee90fcd7da32e9a07d8687528197cbbb0dbf8322ea11121496fc339a0"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

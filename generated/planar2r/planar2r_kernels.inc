@@ -6,8 +6,8 @@
  * Not a header: include it nowhere else.
  *
  * A kernel evaluates one block of SK_W states: in[i] points to the SK_W rows (one per state,
- * row-major as in the public API) of input i, or to p; out to the block's results, output after
- * output (SK_W rows of each). Each line is one instruction of CasADi's algorithm for the function
+ * row-major as in the public API) of input i, or to p; out[o] to the SK_W rows of output o (the
+ * caller's array itself for a full block of doubles, else a block buffer). Each line is one instruction of CasADi's algorithm for the function
  * (the same instructions, in the same order, as planar2r.c) applied to SK_W lanes at once; lanes
  * never mix. It returns the lanes to evaluate again with the single-state function (sin or cos of
  * a huge argument), and sets *not_finite to the lanes with a NaN or an infinity in an output.
@@ -49,6 +49,17 @@ typedef long long skm __attribute__((vector_size(SK_W * 8)));
 typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
+/* b: bits 0, 1, 2 for SK_W = 2, 4, 8; the bit of this SK_W (kernels: a constant output entry is stored
+ * into ys only when sk_put reads it there) */
+#define SK_STORED(b) (((b) >> (SK_W == 8 ? 2 : SK_W == 4 ? 1 : 0)) & 1)
+/* the next loop (over the lanes) unrolled completely */
+#if defined(__clang__)
+#define SK_UNROLL _Pragma("unroll")
+#elif defined(__GNUC__) && __GNUC__ >= 8
+#define SK_UNROLL _Pragma("GCC unroll 8")
+#else
+#define SK_UNROLL
+#endif
 /* the kernels of more than 30,000 instructions at -O1 with GCC, as SYMKIN_LARGE in planar2r.c */
 #ifndef SK_LARGE
 #if defined(__GNUC__) && !defined(__clang__) && !defined(SYMKIN_LARGE_O3)
@@ -70,6 +81,8 @@ SK_INLINE skv sk_one(void) { return sk_set(1.0); }
 /* entry k of a structure-of-arrays buffer (x[k * SK_W + lane]) */
 SK_INLINE skv sk_ld(const double *x, int k) { skv v; memcpy(&v, x + k * SK_W, sizeof v); return v; }
 SK_INLINE void sk_st(double *x, int k, skv v) { memcpy(x + k * SK_W, &v, sizeof v); }
+/* the lanes set in m, as bits */
+SK_INLINE int sk_lanes_of(skm m) { int l, bits = 0; for (l = 0; l < SK_W; ++l) bits |= (m[l] != 0) << l; return bits; }
 /* t[0 .. SK_W - 1] (SK_W x SK_W) transposed in place */
 SK_INLINE void sk_transpose(skv *t) {
   skv u;
@@ -111,22 +124,53 @@ SK_INLINE void sk_get(const double *p, int m, int j0, double *x) {
     for (k = 0; k < c; ++k) sk_st(x, i + k, t[k]);
   }
 }
-/* and back: x[k * SK_W + lane], j0 <= k < j0 + 8, into SK_W rows of m doubles at out. The kernels
- * store the last tile first: a store running past its row writes into the next row, which that
- * row's own stores then overwrite */
-SK_INLINE void sk_put(const double *x, double *out, int m, int j0) {
+/* and back, straight into the rows of the states: the m entries y[k * SK_W + lane] into SK_W rows of m
+ * doubles at out (row l: lane l), SK_W entries at a time by vector loads, an in-register transpose
+ * and one vector store per row (the last m % SK_W entries of each row by scalar stores: nothing is
+ * written outside the rows). cv, cr: null, or the constant entries of the output (cv[k], where
+ * cr[k] > 0: the number of constant entries from k on); a tile of SK_W constant entries (run
+ * cr[i] >= SK_W) is the vector cv[i ..] in every row, not read from y (the kernel does not store it:
+ * SK_STORED). Returns the lanes with a NaN or an infinity among the entries: all exponent bits set,
+ * read from the bits (as planar2r.c does, immune to -ffinite-math-only), checked on the rows */
+SK_TARGET static __attribute__((unused, noinline)) int sk_put(const double *y, double *out, int m, const double *cv,
+                                                              const int *cr) {
+  const sku e = sk_uset(0x7FF0000000000000ULL);
+  skm bad[SK_W];
   skv t[SK_W];
-  int k, l, i;
-  for (i = (j0 + 8 < m ? j0 + 8 : m) - 1; i >= j0; --i)
-    if ((i - j0) % SK_W == 0) {
-      const int c = m - i < SK_W ? m - i : SK_W;
-      for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(x, i + k) : sk_zero();
-      sk_transpose(t);
-      for (l = 0; l < SK_W; ++l) {
-        if (l * m + i + SK_W <= SK_W * m) memcpy(out + l * m + i, &t[l], sizeof t[l]);
-        else for (k = 0; k < c; ++k) out[l * m + i + k] = t[l][k];
-      }
+  int i, k, l, bits = 0;
+  SK_UNROLL
+  for (l = 0; l < SK_W; ++l) bad[l] = sk_iset(0);
+  for (i = 0; i + SK_W <= m; i += SK_W) {   /* (unrolled: the tile stays in registers) */
+    if (cr && cr[i] >= SK_W) {
+      skv v;
+      memcpy(&v, cv + i, sizeof v);
+      SK_UNROLL
+      for (l = 0; l < SK_W; ++l) memcpy(out + (long)l * m + i, &v, sizeof v);
+      continue;
     }
+    SK_UNROLL
+    for (k = 0; k < SK_W; ++k) t[k] = sk_ld(y, i + k);
+    sk_transpose(t);
+    SK_UNROLL
+    for (l = 0; l < SK_W; ++l) {
+      bad[l] |= (skm)(((sku)t[l] & e) == e);
+      memcpy(out + (long)l * m + i, &t[l], sizeof t[l]);
+    }
+  }
+  if (i < m) {
+    const int c = m - i;
+    SK_UNROLL
+    for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
+    sk_transpose(t);
+    SK_UNROLL
+    for (l = 0; l < SK_W; ++l) {
+      bad[l] |= (skm)(((sku)t[l] & e) == e);
+      for (k = 0; k < c; ++k) out[(long)l * m + i + k] = t[l][k];
+    }
+  }
+  SK_UNROLL
+  for (l = 0; l < SK_W; ++l) bits |= (sk_lanes_of(bad[l]) != 0) << l;
+  return bits;
 }
 /* v where m is all ones, +0 where m is zero */
 SK_INLINE skv sk_and(skv v, skm m) { return (skv)((skm)v & m); }
@@ -220,8 +264,6 @@ SK_TARGET static inline void sk_sincos_entries(const double *x, const int *e, in
 }
 SK_INLINE skv sk_sin(skv x, skm *bad) { skv s, c; sk_sincos(x, &s, &c, bad); return s; }
 SK_INLINE skv sk_cos(skv x, skm *bad) { skv s, c; sk_sincos(x, &s, &c, bad); return c; }
-/* the lanes set in m, as bits */
-SK_INLINE int sk_lanes_of(skm m) { int l, bits = 0; for (l = 0; l < SK_W; ++l) bits |= (m[l] != 0) << l; return bits; }
 /* the lanes in which one of the entries y[0 .. n - 1] (y[k * SK_W + lane]) is NaN or infinite: all
  * exponent bits set, read from the bits (as planar2r.c does, immune to -ffinite-math-only) */
 SK_TARGET static inline int sk_not_finite(const double *y, int n) {
@@ -233,355 +275,355 @@ SK_TARGET static inline int sk_not_finite(const double *y, int n) {
 }
 
 /* fk: 25 vector operations */
-SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, int *not_finite) {
+  static const double cv0[16] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0 };
+  static const int cr0[16] = { 0, 0, 1, 0, 0, 0, 1, 0, 8, 7, 6, 5, 4, 3, 2, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[16 * SK_W];
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
-  skv w0, w1, w2, w3, w4, w5, w6, w7, w8, w9;
+  skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w15, w16, w17, w18;
+  skv w19, w21, w23, w24, w25, w27, w28, w29, w30, w32, w33, w34, w37, w38;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
+  w21 = sk_set(0.0);
+  sk_st(ys, 2, w21);
+  sk_st(ys, 6, w21);
+  if (SK_STORED(0)) sk_st(ys, 8, w21);
+  if (SK_STORED(0)) sk_st(ys, 9, w21);
   w0 = sk_set(1.0);
-  w1 = sk_ld(xs, 0);
+  if (SK_STORED(0)) sk_st(ys, 10, w0);
+  if (SK_STORED(0)) sk_st(ys, 11, w21);
+  if (SK_STORED(0)) sk_st(ys, 12, w21);
+  if (SK_STORED(0)) sk_st(ys, 13, w21);
+  if (SK_STORED(0)) sk_st(ys, 14, w21);
+  if (SK_STORED(0)) sk_st(ys, 15, w0);
   w2 = sk_ld(tc, 0);
-  w2 = w0 - w2;
   w3 = w0 - w2;
-  w4 = sk_ld(xs, 1);
-  w5 = sk_ld(tc, 1);
-  w5 = w0 - w5;
-  w6 = w0 - w5;
-  w7 = w3 * w6;
-  w1 = sk_ld(ts, 0);
-  w4 = sk_ld(ts, 1);
-  w8 = w1 * w4;
-  w7 = w7 - w8;
-  sk_st(ys, 0, w7);
-  w8 = w3 * w4;
-  w5 = w0 - w5;
-  w9 = w1 * w5;
-  w8 = w8 + w9;
-  w8 = -w8;
-  sk_st(ys, 1, w8);
-  w8 = sk_set(0.0);
-  sk_st(ys, 2, w8);
-  w9 = sk_set(0.80000000000000004);
-  w7 = w9 * w7;
-  w7 = w7 + w3;
-  sk_st(ys, 3, w7);
-  w6 = w1 * w6;
-  w2 = w0 - w2;
-  w7 = w2 * w4;
-  w6 = w6 + w7;
-  sk_st(ys, 4, w6);
-  w2 = w2 * w5;
-  w4 = w1 * w4;
-  w2 = w2 - w4;
-  sk_st(ys, 5, w2);
-  sk_st(ys, 6, w8);
-  w9 = w9 * w6;
-  w9 = w9 + w1;
-  sk_st(ys, 7, w9);
-  sk_st(ys, 8, w8);
-  sk_st(ys, 9, w8);
-  sk_st(ys, 10, w0);
-  sk_st(ys, 11, w8);
-  sk_st(ys, 12, w8);
-  sk_st(ys, 13, w8);
-  sk_st(ys, 14, w8);
-  sk_st(ys, 15, w0);
-  *not_finite = sk_not_finite(ys, 16) | sk_not_finite(xs, 2);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 8);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 16, 0);
+  w4 = w0 - w3;
+  w28 = w0 - w3;
+  w6 = sk_ld(tc, 1);
+  w7 = w0 - w6;
+  w8 = w0 - w7;
+  w16 = w0 - w7;
+  w32 = w28 * w16;
+  w9 = w4 * w8;
+  w10 = sk_ld(ts, 0);
+  w17 = w10 * w16;
+  w27 = w10 * w8;
+  w11 = sk_ld(ts, 1);
+  w29 = w28 * w11;
+  w30 = w27 + w29;
+  sk_st(ys, 4, w30);
+  w23 = sk_set(0.80000000000000004);
+  w37 = w23 * w30;
+  w38 = w37 + w10;
+  sk_st(ys, 7, w38);
+  w12 = w10 * w11;
+  w13 = w9 - w12;
+  sk_st(ys, 0, w13);
+  w24 = w23 * w13;
+  w25 = w24 + w4;
+  sk_st(ys, 3, w25);
+  w15 = w4 * w11;
+  w18 = w15 + w17;
+  w33 = w10 * w11;
+  w34 = w32 - w33;
+  sk_st(ys, 5, w34);
+  w19 = -w18;
+  sk_st(ys, 1, w19);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 16, cv0, cr0) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_base: 19 vector operations */
-SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *const *out, int *not_finite) {
+  static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
+  static const int cr0[12] = { 0, 0, 0, 0, 8, 7, 6, 5, 4, 3, 2, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
-  skv w0, w1, w2, w3, w4, w5, w6, w7;
+  skv w0, w2, w3, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
+  skv w19, w21, w22, w23, w24, w25, w26, w29;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
-  w0 = sk_set(0.80000000000000004);
-  w1 = sk_ld(xs, 0);
-  w2 = sk_ld(ts, 0);
+  w29 = sk_set(0.0);
+  if (SK_STORED(4)) sk_st(ys, 4, w29);
+  if (SK_STORED(4)) sk_st(ys, 5, w29);
+  if (SK_STORED(4)) sk_st(ys, 6, w29);
+  if (SK_STORED(4)) sk_st(ys, 7, w29);
+  if (SK_STORED(4)) sk_st(ys, 8, w29);
+  if (SK_STORED(4)) sk_st(ys, 9, w29);
   w3 = sk_set(1.0);
-  w4 = sk_ld(xs, 1);
+  if (SK_STORED(4)) sk_st(ys, 10, w3);
+  if (SK_STORED(4)) sk_st(ys, 11, w3);
+  w2 = sk_ld(ts, 0);
   w5 = sk_ld(tc, 1);
-  w5 = w3 - w5;
-  w5 = w3 - w5;
-  w6 = w2 * w5;
-  w1 = sk_ld(tc, 0);
-  w1 = w3 - w1;
-  w7 = w3 - w1;
-  w4 = sk_ld(ts, 1);
-  w7 = w7 * w4;
-  w6 = w6 + w7;
-  w6 = w0 * w6;
-  w7 = w6 + w2;
-  w7 = -w7;
-  sk_st(ys, 0, w7);
-  w6 = -w6;
-  sk_st(ys, 1, w6);
-  w1 = w3 - w1;
-  w5 = w1 * w5;
-  w2 = w2 * w4;
-  w5 = w5 - w2;
-  w0 = w0 * w5;
-  w1 = w0 + w1;
-  sk_st(ys, 2, w1);
-  sk_st(ys, 3, w0);
-  w0 = sk_set(0.0);
-  sk_st(ys, 4, w0);
-  sk_st(ys, 5, w0);
-  sk_st(ys, 6, w0);
-  sk_st(ys, 7, w0);
-  sk_st(ys, 8, w0);
-  sk_st(ys, 9, w0);
-  sk_st(ys, 10, w3);
-  sk_st(ys, 11, w3);
-  *not_finite = sk_not_finite(ys, 12) | sk_not_finite(xs, 2);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 8);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 0);
+  w6 = w3 - w5;
+  w7 = w3 - w6;
+  w8 = w2 * w7;
+  w9 = sk_ld(tc, 0);
+  w10 = w3 - w9;
+  w11 = w3 - w10;
+  w21 = w3 - w10;
+  w22 = w21 * w7;
+  w12 = sk_ld(ts, 1);
+  w13 = w11 * w12;
+  w14 = w8 + w13;
+  w0 = sk_set(0.80000000000000004);
+  w15 = w0 * w14;
+  w23 = w2 * w12;
+  w24 = w22 - w23;
+  w25 = w0 * w24;
+  w26 = w25 + w21;
+  sk_st(ys, 2, w26);
+  sk_st(ys, 3, w25);
+  w16 = w15 + w2;
+  w17 = -w16;
+  sk_st(ys, 0, w17);
+  w19 = -w15;
+  sk_st(ys, 1, w19);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 12, cv0, cr0) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_space: 4 vector operations */
-SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *const *out, int *not_finite) {
+  static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
+  static const int cr0[12] = { 1, 0, 1, 0, 8, 7, 6, 5, 4, 3, 2, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
-  skv w0, w1, w2;
+  skv w0, w3, w6, w7, w8, w9, w10;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[1] = { 0 }; sk_sincos_entries(xs, e, 1, ts, tc, &bad); }
   w0 = sk_set(0.0);
   sk_st(ys, 0, w0);
-  w1 = sk_ld(xs, 0);
-  w2 = sk_ld(ts, 0);
-  sk_st(ys, 1, w2);
   sk_st(ys, 2, w0);
-  w2 = sk_set(1.0);
-  w1 = sk_ld(tc, 0);
-  w1 = w2 - w1;
-  w1 = w2 - w1;
-  w1 = -w1;
-  sk_st(ys, 3, w1);
-  sk_st(ys, 4, w0);
-  sk_st(ys, 5, w0);
-  sk_st(ys, 6, w0);
-  sk_st(ys, 7, w0);
-  sk_st(ys, 8, w0);
-  sk_st(ys, 9, w0);
-  sk_st(ys, 10, w2);
-  sk_st(ys, 11, w2);
-  *not_finite = sk_not_finite(ys, 12) | sk_not_finite(xs, 2);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 8);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 0);
+  if (SK_STORED(4)) sk_st(ys, 4, w0);
+  if (SK_STORED(4)) sk_st(ys, 5, w0);
+  if (SK_STORED(4)) sk_st(ys, 6, w0);
+  if (SK_STORED(4)) sk_st(ys, 7, w0);
+  if (SK_STORED(4)) sk_st(ys, 8, w0);
+  if (SK_STORED(4)) sk_st(ys, 9, w0);
+  w6 = sk_set(1.0);
+  if (SK_STORED(4)) sk_st(ys, 10, w6);
+  if (SK_STORED(4)) sk_st(ys, 11, w6);
+  w3 = sk_ld(ts, 0);
+  sk_st(ys, 1, w3);
+  w7 = sk_ld(tc, 0);
+  w8 = w6 - w7;
+  w9 = w6 - w8;
+  w10 = -w9;
+  sk_st(ys, 3, w10);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 12, cv0, cr0) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_body: 39 vector operations */
-SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *const *out, int *not_finite) {
+  static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
+  static const int cr0[12] = { 0, 0, 0, 0, 8, 7, 6, 5, 4, 3, 2, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
-  skv w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11;
+  skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
+  skv w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33;
+  skv w35, w36, w37, w38, w40, w41, w42, w44, w45, w46, w47, w49;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
+  w49 = sk_set(0.0);
+  if (SK_STORED(4)) sk_st(ys, 4, w49);
+  if (SK_STORED(4)) sk_st(ys, 5, w49);
+  if (SK_STORED(4)) sk_st(ys, 6, w49);
+  if (SK_STORED(4)) sk_st(ys, 7, w49);
+  if (SK_STORED(4)) sk_st(ys, 8, w49);
+  if (SK_STORED(4)) sk_st(ys, 9, w49);
   w0 = sk_set(1.0);
-  w1 = sk_ld(xs, 0);
+  if (SK_STORED(4)) sk_st(ys, 10, w0);
+  if (SK_STORED(4)) sk_st(ys, 11, w0);
   w2 = sk_ld(tc, 0);
-  w2 = w0 - w2;
   w3 = w0 - w2;
-  w4 = sk_ld(xs, 1);
-  w5 = sk_ld(tc, 1);
-  w5 = w0 - w5;
-  w6 = w0 - w5;
-  w7 = w3 * w6;
-  w1 = sk_ld(ts, 0);
-  w4 = sk_ld(ts, 1);
-  w8 = w1 * w4;
-  w7 = w7 - w8;
-  w8 = sk_set(0.80000000000000004);
-  w5 = w0 - w5;
-  w9 = w1 * w5;
-  w3 = w3 * w4;
-  w9 = w9 + w3;
-  w3 = w8 * w9;
-  w3 = w3 + w1;
-  w10 = w7 * w3;
-  w2 = w0 - w2;
-  w11 = w2 * w4;
-  w6 = w1 * w6;
-  w11 = w11 + w6;
-  w5 = w2 * w5;
-  w4 = w1 * w4;
-  w5 = w5 - w4;
-  w8 = w8 * w5;
-  w8 = w8 + w2;
-  w4 = w11 * w8;
-  w10 = w10 - w4;
-  w4 = -w10;
-  sk_st(ys, 0, w4);
-  w4 = w5 * w1;
-  w6 = w9 * w2;
-  w4 = w4 - w6;
-  w4 = w4 - w10;
-  sk_st(ys, 1, w4);
-  w5 = w5 * w8;
-  w9 = w9 * w3;
-  w5 = w5 + w9;
-  sk_st(ys, 2, w5);
-  w11 = w11 * w1;
-  w7 = w7 * w2;
-  w11 = w11 + w7;
-  w5 = w5 - w11;
-  sk_st(ys, 3, w5);
-  w5 = sk_set(0.0);
-  sk_st(ys, 4, w5);
-  sk_st(ys, 5, w5);
-  sk_st(ys, 6, w5);
-  sk_st(ys, 7, w5);
-  sk_st(ys, 8, w5);
-  sk_st(ys, 9, w5);
-  sk_st(ys, 10, w0);
-  sk_st(ys, 11, w0);
-  *not_finite = sk_not_finite(ys, 12) | sk_not_finite(xs, 2);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 8);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 12, 0);
+  w4 = w0 - w3;
+  w22 = w0 - w3;
+  w6 = sk_ld(tc, 1);
+  w7 = w0 - w6;
+  w8 = w0 - w7;
+  w15 = w0 - w7;
+  w26 = w22 * w15;
+  w9 = w4 * w8;
+  w10 = sk_ld(ts, 0);
+  w16 = w10 * w15;
+  w24 = w10 * w8;
+  w11 = sk_ld(ts, 1);
+  w17 = w4 * w11;
+  w18 = w16 + w17;
+  w14 = sk_set(0.80000000000000004);
+  w19 = w14 * w18;
+  w20 = w19 + w10;
+  w41 = w18 * w20;
+  w36 = w18 * w22;
+  w12 = w10 * w11;
+  w13 = w9 - w12;
+  w21 = w13 * w20;
+  w45 = w13 * w22;
+  w23 = w22 * w11;
+  w25 = w23 + w24;
+  w27 = w10 * w11;
+  w28 = w26 - w27;
+  w29 = w14 * w28;
+  w30 = w29 + w22;
+  w31 = w25 * w30;
+  w32 = w21 - w31;
+  w40 = w28 * w30;
+  w42 = w40 + w41;
+  sk_st(ys, 2, w42);
+  w35 = w28 * w10;
+  w37 = w35 - w36;
+  w44 = w25 * w10;
+  w46 = w44 + w45;
+  w47 = w42 - w46;
+  sk_st(ys, 3, w47);
+  w38 = w37 - w32;
+  sk_st(ys, 1, w38);
+  w33 = -w32;
+  sk_st(ys, 0, w33);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 12, cv0, cr0) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* M: 7 vector operations */
-SK_TARGET static int SK_ID(k_M)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
+  static const double cv0[4] = { 0.0, 0.0, 0.0, 0.17070000000000002 };
+  static const int cr0[4] = { 0, 0, 0, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[4 * SK_W];
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
-  skv w0, w1, w2, w3, w4;
+  skv w0, w1, w2, w4, w5, w6, w7, w8, w9, w11, w12, w13;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[1] = { 1 }; sk_sincos_entries(xs, e, 1, ts, tc, &bad); }
-  w0 = sk_set(0.33329999999999999);
   w1 = sk_set(0.17070000000000002);
-  w2 = sk_set(0.64000000000000012);
-  w3 = sk_ld(xs, 1);
-  w3 = sk_ld(tc, 0);
-  w2 = w2 * w3;
-  w4 = sk_set(0.80000000000000004);
-  w2 = w2 + w4;
-  w2 = w1 + w2;
-  w0 = w0 + w2;
-  sk_st(ys, 0, w0);
-  w0 = sk_set(0.32000000000000006);
-  w0 = w0 * w3;
-  w0 = w1 + w0;
-  sk_st(ys, 1, w0);
-  sk_st(ys, 2, w0);
   sk_st(ys, 3, w1);
-  *not_finite = sk_not_finite(ys, 4) | sk_not_finite(xs, 2);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 4, 0);
+  w4 = sk_ld(tc, 0);
+  w2 = sk_set(0.64000000000000012);
+  w5 = w2 * w4;
+  w6 = sk_set(0.80000000000000004);
+  w7 = w5 + w6;
+  w8 = w1 + w7;
+  w0 = sk_set(0.33329999999999999);
+  w9 = w0 + w8;
+  sk_st(ys, 0, w9);
+  w11 = sk_set(0.32000000000000006);
+  w12 = w11 * w4;
+  w13 = w1 + w12;
+  sk_st(ys, 1, w13);
+  sk_st(ys, 2, w13);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 4, cv0, cr0) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* C: 25 vector operations */
-SK_TARGET static int SK_ID(k_C)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int *not_finite) {
+  static const double cv0[4] = { 0.0, 0.0, 0.0, 0.0 };
+  static const int cr0[4] = { 0, 0, 0, 1 };
   SK_ALIGNED double xs[4 * SK_W], ys[4 * SK_W];
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
-  skv w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10;
+  skv w0, w1, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
+  skv w17, w18, w19, w20, w21, w22, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33;
+  skv w35, w37;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   sk_get(in[1], 2, 0, xs + 2 * SK_W);
   { static const int e[1] = { 1 }; sk_sincos_entries(xs, e, 1, ts, tc, &bad); }
-  w0 = sk_set(0.5);
-  w1 = sk_set(0.64000000000000012);
-  w2 = sk_ld(xs, 1);
+  w37 = sk_set(0.0);
+  sk_st(ys, 3, w37);
   w3 = sk_ld(ts, 0);
   w4 = sk_ld(xs, 2);
   w5 = w3 * w4;
-  w1 = w1 * w5;
-  w2 = sk_ld(tc, 0);
-  w6 = sk_set(0.80000000000000004);
-  w7 = w6 * w5;
-  w8 = w2 * w7;
-  w9 = w2 * w4;
-  w6 = w6 * w9;
-  w9 = sk_set(0.32000000000000006);
-  w10 = sk_ld(xs, 3);
-  w4 = w4 + w10;
-  w4 = w9 * w4;
-  w4 = w6 + w4;
-  w10 = w3 * w4;
-  w8 = w8 - w10;
-  w8 = w8 + w8;
-  w1 = w1 + w8;
-  w1 = w0 * w1;
-  sk_st(ys, 0, w1);
-  w0 = w0 * w4;
-  w6 = w6 - w0;
-  w6 = w6 - w0;
-  w3 = w3 * w6;
-  w6 = sk_set(0.40000000000000002);
-  w6 = w6 * w5;
-  w7 = w6 - w7;
-  w7 = w7 + w6;
-  w2 = w2 * w7;
-  w3 = w3 + w2;
-  sk_st(ys, 1, w3);
-  w9 = w9 * w5;
-  sk_st(ys, 2, w9);
-  w9 = sk_set(0.0);
-  sk_st(ys, 3, w9);
-  *not_finite = sk_not_finite(ys, 4) | sk_not_finite(xs, 4);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 4, 0);
+  w1 = sk_set(0.64000000000000012);
+  w6 = w1 * w5;
+  w8 = sk_set(0.80000000000000004);
+  w9 = w8 * w5;
+  w28 = sk_set(0.40000000000000002);
+  w29 = w28 * w5;
+  w13 = sk_set(0.32000000000000006);
+  w35 = w13 * w5;
+  sk_st(ys, 2, w35);
+  w30 = w29 - w9;
+  w31 = w30 + w29;
+  w7 = sk_ld(tc, 0);
+  w10 = w7 * w9;
+  w32 = w7 * w31;
+  w11 = w7 * w4;
+  w12 = w8 * w11;
+  w14 = sk_ld(xs, 3);
+  w15 = w4 + w14;
+  w16 = w13 * w15;
+  w17 = w12 + w16;
+  w18 = w3 * w17;
+  w19 = w10 - w18;
+  w20 = w19 + w19;
+  w21 = w6 + w20;
+  w0 = sk_set(0.5);
+  w22 = w0 * w21;
+  sk_st(ys, 0, w22);
+  w24 = w0 * w17;
+  w25 = w12 - w24;
+  w26 = w25 - w24;
+  w27 = w3 * w26;
+  w33 = w27 + w32;
+  sk_st(ys, 1, w33);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 4, cv0, cr0) | sk_not_finite(xs, 4);
   return sk_lanes_of(bad);
 }
 
 /* g: 19 vector operations */
-SK_TARGET static int SK_ID(k_g)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int *not_finite) {
   SK_ALIGNED double xs[2 * SK_W], ys[2 * SK_W];
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
-  skv w0, w1, w2, w3, w4, w5, w6, w7;
+  skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
+  skv w18, w19, w20, w21, w22, w23, w24, w25, w26;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
-  w0 = sk_set(4.9050000000000002);
-  w1 = sk_ld(xs, 0);
   w2 = sk_ld(tc, 0);
-  w0 = w0 * w2;
-  w3 = sk_set(0.32000000000000006);
-  w4 = sk_ld(xs, 1);
-  w5 = sk_ld(tc, 1);
-  w6 = sk_set(9.8100000000000005);
-  w2 = w6 * w2;
-  w7 = w5 * w2;
-  w4 = sk_ld(ts, 1);
-  w1 = sk_ld(ts, 0);
-  w6 = w6 * w1;
-  w1 = w4 * w6;
-  w7 = w7 - w1;
-  w3 = w3 * w7;
-  w1 = sk_set(0.80000000000000004);
-  w6 = w5 * w6;
-  w2 = w4 * w2;
-  w6 = w6 + w2;
-  w6 = w1 * w6;
-  w4 = w4 * w6;
-  w1 = w1 * w7;
-  w5 = w5 * w1;
-  w4 = w4 + w5;
-  w4 = w3 + w4;
-  w0 = w0 + w4;
-  sk_st(ys, 0, w0);
-  sk_st(ys, 1, w3);
-  *not_finite = sk_not_finite(ys, 2) | sk_not_finite(xs, 2);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 2, 0);
+  w0 = sk_set(4.9050000000000002);
+  w3 = w0 * w2;
+  w7 = sk_set(9.8100000000000005);
+  w8 = w7 * w2;
+  w6 = sk_ld(tc, 1);
+  w9 = w6 * w8;
+  w10 = sk_ld(ts, 1);
+  w18 = w10 * w8;
+  w11 = sk_ld(ts, 0);
+  w12 = w7 * w11;
+  w13 = w10 * w12;
+  w14 = w9 - w13;
+  w17 = w6 * w12;
+  w19 = w17 + w18;
+  w16 = sk_set(0.80000000000000004);
+  w20 = w16 * w19;
+  w21 = w10 * w20;
+  w4 = sk_set(0.32000000000000006);
+  w15 = w4 * w14;
+  sk_st(ys, 1, w15);
+  w22 = w16 * w14;
+  w23 = w6 * w22;
+  w24 = w21 + w23;
+  w25 = w15 + w24;
+  w26 = w3 + w25;
+  sk_st(ys, 0, w26);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 2, 0, 0) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* tau: 41 vector operations */
-SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, int *not_finite) {
   SK_ALIGNED double xs[6 * SK_W], ys[2 * SK_W];
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
-  skv w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12;
+  skv w0, w1, w2, w3, w5, w6, w7, w8, w9, w10, w11, w12, w14, w15, w16, w17;
+  skv w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33;
+  skv w34, w35, w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48, w49;
+  skv w50, w51, w52, w53, w54;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   sk_get(in[1], 2, 0, xs + 2 * SK_W);
@@ -589,146 +631,143 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *restrict out,
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
   w0 = sk_set(0.33329999999999999);
   w1 = sk_ld(xs, 4);
-  w0 = w0 * w1;
-  w2 = sk_set(4.9050000000000002);
-  w3 = sk_ld(xs, 0);
-  w4 = sk_ld(tc, 0);
-  w2 = w2 * w4;
-  w0 = w0 + w2;
-  w2 = sk_set(0.17070000000000002);
-  w5 = sk_ld(xs, 5);
-  w5 = w1 + w5;
-  w2 = w2 * w5;
-  w6 = sk_set(0.32000000000000006);
-  w7 = sk_ld(xs, 1);
-  w8 = sk_ld(tc, 1);
-  w9 = sk_set(9.8100000000000005);
-  w4 = w9 * w4;
-  w4 = w4 + w1;
-  w1 = w8 * w4;
-  w7 = sk_ld(ts, 1);
-  w3 = sk_ld(ts, 0);
-  w9 = w9 * w3;
-  w3 = w7 * w9;
-  w1 = w1 - w3;
-  w3 = sk_ld(xs, 2);
-  w10 = w7 * w3;
-  w11 = sk_ld(xs, 3);
-  w12 = w10 * w11;
-  w1 = w1 - w12;
-  w12 = w3 + w11;
-  w10 = w12 * w10;
-  w1 = w1 + w10;
-  w10 = w6 * w1;
-  w2 = w2 + w10;
-  w10 = sk_set(0.80000000000000004);
-  w9 = w8 * w9;
-  w4 = w7 * w4;
-  w9 = w9 + w4;
-  w3 = w8 * w3;
-  w11 = w3 * w11;
-  w9 = w9 + w11;
-  w3 = w12 * w3;
-  w9 = w9 - w3;
-  w9 = w10 * w9;
-  w3 = w6 * w12;
-  w12 = w12 * w3;
-  w9 = w9 - w12;
-  w7 = w7 * w9;
-  w10 = w10 * w1;
-  w6 = w6 * w5;
-  w10 = w10 + w6;
-  w8 = w8 * w10;
-  w7 = w7 + w8;
-  w7 = w2 + w7;
-  w0 = w0 + w7;
-  sk_st(ys, 0, w0);
-  sk_st(ys, 1, w2);
-  *not_finite = sk_not_finite(ys, 2) | sk_not_finite(xs, 6);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 2, 0);
+  w2 = w0 * w1;
+  w5 = sk_ld(tc, 0);
+  w3 = sk_set(4.9050000000000002);
+  w6 = w3 * w5;
+  w7 = w2 + w6;
+  w15 = sk_set(9.8100000000000005);
+  w16 = w15 * w5;
+  w17 = w16 + w1;
+  w9 = sk_ld(xs, 5);
+  w10 = w1 + w9;
+  w8 = sk_set(0.17070000000000002);
+  w11 = w8 * w10;
+  w12 = sk_set(0.32000000000000006);
+  w49 = w12 * w10;
+  w14 = sk_ld(tc, 1);
+  w18 = w14 * w17;
+  w24 = sk_ld(xs, 2);
+  w38 = w14 * w24;
+  w26 = sk_ld(xs, 3);
+  w39 = w38 * w26;
+  w19 = sk_ld(ts, 1);
+  w36 = w19 * w17;
+  w25 = w19 * w24;
+  w27 = w25 * w26;
+  w20 = sk_ld(ts, 0);
+  w21 = w15 * w20;
+  w22 = w19 * w21;
+  w23 = w18 - w22;
+  w28 = w23 - w27;
+  w35 = w14 * w21;
+  w37 = w35 + w36;
+  w40 = w37 + w39;
+  w29 = w24 + w26;
+  w30 = w29 * w25;
+  w31 = w28 + w30;
+  w41 = w29 * w38;
+  w42 = w40 - w41;
+  w34 = sk_set(0.80000000000000004);
+  w43 = w34 * w42;
+  w32 = w12 * w31;
+  w33 = w11 + w32;
+  sk_st(ys, 1, w33);
+  w48 = w34 * w31;
+  w50 = w48 + w49;
+  w51 = w14 * w50;
+  w44 = w12 * w29;
+  w45 = w29 * w44;
+  w46 = w43 - w45;
+  w47 = w19 * w46;
+  w52 = w47 + w51;
+  w53 = w33 + w52;
+  w54 = w7 + w53;
+  sk_st(ys, 0, w54);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 2, 0, 0) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* qdd: 51 vector operations */
-SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *restrict out, int *not_finite) {
+SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
   SK_ALIGNED double xs[6 * SK_W], ys[2 * SK_W];
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
-  skv w0, w1, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12;
+  skv w0, w1, w3, w4, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
+  skv w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33;
+  skv w34, w35, w36, w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48, w49;
+  skv w50, w51, w52, w53, w54, w55, w56, w57, w58, w59, w60, w61, w62, w63, w64, w65;
   skm bad = sk_iset(0);
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   sk_get(in[1], 2, 0, xs + 2 * SK_W);
   sk_get(in[2], 2, 0, xs + 4 * SK_W);
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
-  w0 = sk_ld(xs, 4);
-  w1 = sk_set(4.9050000000000002);
-  w2 = sk_ld(xs, 0);
   w3 = sk_ld(tc, 0);
-  w1 = w1 * w3;
-  w4 = sk_set(0.32000000000000006);
-  w5 = sk_ld(xs, 1);
-  w6 = sk_ld(tc, 1);
-  w7 = sk_set(9.8100000000000005);
-  w3 = w7 * w3;
-  w8 = w6 * w3;
-  w5 = sk_ld(ts, 1);
-  w2 = sk_ld(ts, 0);
-  w7 = w7 * w2;
-  w2 = w5 * w7;
-  w8 = w8 - w2;
-  w2 = sk_ld(xs, 2);
-  w9 = w5 * w2;
-  w10 = sk_ld(xs, 3);
-  w11 = w9 * w10;
-  w8 = w8 - w11;
-  w11 = w2 + w10;
-  w9 = w11 * w9;
-  w8 = w8 + w9;
-  w9 = w4 * w8;
-  w12 = sk_set(0.80000000000000004);
-  w7 = w6 * w7;
-  w3 = w5 * w3;
-  w7 = w7 + w3;
-  w2 = w6 * w2;
-  w10 = w2 * w10;
-  w7 = w7 + w10;
-  w2 = w11 * w2;
-  w7 = w7 - w2;
-  w7 = w12 * w7;
-  w2 = w4 * w11;
-  w11 = w11 * w2;
-  w7 = w7 - w11;
-  w5 = w5 * w7;
-  w8 = w12 * w8;
-  w8 = w6 * w8;
-  w5 = w5 + w8;
-  w5 = w9 + w5;
-  w1 = w1 + w5;
-  w0 = w0 - w1;
-  w1 = sk_set(0.33329999999999999);
-  w5 = sk_set(0.17070000000000002);
-  w8 = sk_set(0.64000000000000012);
-  w8 = w8 * w6;
-  w8 = w8 + w12;
-  w8 = w5 + w8;
-  w1 = w1 + w8;
-  w8 = w0 / w1;
-  w4 = w4 * w6;
-  w4 = w5 + w4;
-  w4 = w4 / w1;
-  w6 = sk_ld(xs, 5);
-  w6 = w6 - w9;
-  w0 = w4 * w0;
-  w6 = w6 - w0;
-  w0 = w4 * w4;
-  w0 = w0 * w1;
-  w5 = w5 - w0;
-  w6 = w6 / w5;
-  w4 = w4 * w6;
-  w8 = w8 - w4;
-  sk_st(ys, 0, w8);
-  sk_st(ys, 1, w6);
-  *not_finite = sk_not_finite(ys, 2) | sk_not_finite(xs, 6);
-  sk_put(ys + 0 * SK_W, out + 0 * SK_W, 2, 0);
+  w1 = sk_set(4.9050000000000002);
+  w4 = w1 * w3;
+  w8 = sk_set(9.8100000000000005);
+  w9 = w8 * w3;
+  w7 = sk_ld(tc, 1);
+  w10 = w7 * w9;
+  w16 = sk_ld(xs, 2);
+  w29 = w7 * w16;
+  w18 = sk_ld(xs, 3);
+  w30 = w29 * w18;
+  w47 = sk_set(0.64000000000000012);
+  w48 = w47 * w7;
+  w25 = sk_set(0.80000000000000004);
+  w49 = w48 + w25;
+  w46 = sk_set(0.17070000000000002);
+  w50 = w46 + w49;
+  w45 = sk_set(0.33329999999999999);
+  w51 = w45 + w50;
+  w5 = sk_set(0.32000000000000006);
+  w53 = w5 * w7;
+  w54 = w46 + w53;
+  w55 = w54 / w51;
+  w60 = w55 * w55;
+  w61 = w60 * w51;
+  w62 = w46 - w61;
+  w11 = sk_ld(ts, 1);
+  w27 = w11 * w9;
+  w17 = w11 * w16;
+  w19 = w17 * w18;
+  w12 = sk_ld(ts, 0);
+  w13 = w8 * w12;
+  w14 = w11 * w13;
+  w15 = w10 - w14;
+  w20 = w15 - w19;
+  w26 = w7 * w13;
+  w28 = w26 + w27;
+  w31 = w28 + w30;
+  w21 = w16 + w18;
+  w22 = w21 * w17;
+  w23 = w20 + w22;
+  w32 = w21 * w29;
+  w33 = w31 - w32;
+  w34 = w25 * w33;
+  w24 = w5 * w23;
+  w39 = w25 * w23;
+  w40 = w7 * w39;
+  w56 = sk_ld(xs, 5);
+  w57 = w56 - w24;
+  w35 = w5 * w21;
+  w36 = w21 * w35;
+  w37 = w34 - w36;
+  w38 = w11 * w37;
+  w41 = w38 + w40;
+  w42 = w24 + w41;
+  w43 = w4 + w42;
+  w0 = sk_ld(xs, 4);
+  w44 = w0 - w43;
+  w52 = w44 / w51;
+  w58 = w55 * w44;
+  w59 = w57 - w58;
+  w63 = w59 / w62;
+  w64 = w55 * w63;
+  w65 = w52 - w64;
+  sk_st(ys, 0, w65);
+  sk_st(ys, 1, w63);
+  *not_finite = sk_put(ys + 0 * SK_W, out[0], 2, 0, 0) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
@@ -781,6 +820,7 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
   double xb[SK_MAX_X * SK_W];                /* the inputs of a partial or float block */
   SK_ALIGNED double yb[SK_MAX_Y * SK_W];     /* the results of a block: SK_W rows of each output */
   const double *rows[SK_MAX_IN];
+  double *dst[SK_MAX_OUT] = {0};             /* the SK_W rows of each output the kernel writes */
   long b, first = -1;
   int i, o;
   for (b = begin; b < end; b += SK_W) {
@@ -791,8 +831,10 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
       for (i = 0; i < f->n_in; ++i) rows[i] = (const double *)in[i] + (f->in_batched[i] ? b * f->in_size[i] : 0);
     else
       sk_block(f, b, cnt, SK_W, in, f32, xb, rows);
-    redo = kern(rows, yb, &bad);
-    if (redo) bad = (bad & ~redo) | sk_redo(f, redo, SK_W, rows, yb);
+    for (o = 0; o < f->n_out; ++o)              /* a full block of doubles: into the caller's rows */
+      dst[o] = direct && !stream ? (double *)out[o] + b * f->out_size[o] : yb + SK_W * f->out_off[o];
+    redo = kern(rows, dst, &bad);
+    if (redo) bad = (bad & ~redo) | sk_redo(f, redo, rows, dst);
     bad &= (1 << cnt) - 1;                              /* the padding lanes are not states */
     if (f32) {                                          /* float results: also checked after rounding */
       const long k = sk_unblock(f, b, cnt, SK_W, yb, 1, out);
@@ -802,13 +844,9 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
     }
     if (first < 0 && bad) first = b + __builtin_ctz((unsigned)bad);
     if (!direct) sk_unblock(f, b, cnt, SK_W, yb, 0, out);
-    else
-      for (o = 0; o < f->n_out; ++o) {
-        double *d = (double *)out[o] + b * f->out_size[o];
-        const double *y = yb + SK_W * f->out_off[o];
-        if (stream) sk_stream(d, y, (long)SK_W * f->out_size[o]);
-        else memcpy(d, y, sizeof(double) * (size_t)(SK_W * f->out_size[o]));
-      }
+    else if (stream)
+      for (o = 0; o < f->n_out; ++o)
+        sk_stream((double *)out[o] + b * f->out_size[o], yb + SK_W * f->out_off[o], (long)SK_W * f->out_size[o]);
   }
 #if SK_X86_64
   if (stream) _mm_sfence();                  /* the streamed stores are seen before the caller reads */
@@ -817,6 +855,8 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
 }
 
 #undef SK_INLINE
+#undef SK_UNROLL
+#undef SK_STORED
 #undef SK_ALIGNED
 #undef SK_LANEWISE1
 #undef SK_LANEWISE2

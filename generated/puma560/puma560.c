@@ -5233,7 +5233,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "a2420c5a724c3bc0"; }
-const char *puma560_source_hash(void) { return "2ae21ab63ed3d668b831eb8cacbcdd797ac04cd4790e533f7bb8badae1fd93cc"; }
+const char *puma560_source_hash(void) { return "795552816d999ddda674d5bbffaf94df6222a02dc345ee151d64d887206964d0"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '2ae21ab63ed3d668b831eb8cacbcdd797ac04cd4790e533f7bb8badae1fd93cc'
+SOURCE_HASH = '795552816d999ddda674d5bbffaf94df6222a02dc345ee151d64d887206964d0'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

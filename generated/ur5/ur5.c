@@ -4855,7 +4855,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "4ac4f6bbf37635977726766d9930b5d6e79946842e48f4503ed54d4dabfca7dc"; }
+const char *ur5_source_hash(void) { return "430e4c95c0c5ac67fde848eba807b295350161396a339c42c7873ae6f1af5a0e"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '4ac4f6bbf37635977726766d9930b5d6e79946842e48f4503ed54d4dabfca7dc'
+SOURCE_HASH = '430e4c95c0c5ac67fde848eba807b295350161396a339c42c7873ae6f1af5a0e'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
