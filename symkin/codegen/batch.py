@@ -3,12 +3,14 @@
 For every exported function the scalar C (CasADi's code generator, in ``NAME.c``) evaluates one
 state. The batch entry points evaluate ``W`` states per instruction stream instead: this module
 walks the CasADi SX algorithm of the function (``f.n_instructions()``, ``f.instruction_id(k)``,
-``instruction_input/output/constant``; one C variable per work-vector slot ``@k``) and writes every
-instruction as one operation on ``W``-wide vectors (GCC/Clang vector extensions), in the same
-order as the scalar code. A kernel reads ``W`` rows (states) of each row-major input, transposes
-them into structure-of-arrays vectors (``sk_get``: whole-row vector loads and ``W x W`` shuffle
-transposes), runs the instructions, and transposes every output back (``sk_put``); it also
-reports the lanes whose output is not finite (the return codes of ``NAME.h``).
+``instruction_input/output/constant``) in SSA form, reordered for register pressure
+(:mod:`.schedule`: one C variable per value), and writes every instruction as one operation on
+``W``-wide vectors (GCC/Clang vector extensions). A kernel reads ``W`` rows (states) of each
+row-major input, transposes them into structure-of-arrays vectors (``sk_get``: whole-row vector
+loads and ``W x W`` shuffle transposes), runs the instructions, and transposes every output back
+straight into the caller's rows (``sk_put``, one call per output, which also finds the lanes whose
+output is not finite: the return codes of ``NAME.h``). Constant output entries are not stored by
+the kernel: ``sk_put`` writes a tile of ``W`` of them as one vector into every row (:func:`_outputs`).
 ``templates/c_batch_kernels.inc.j2`` holds the vector helpers and the kernels;
 ``NAME_batch.c`` (``templates/c_batch.c.j2``) includes it once per instruction set (AVX-512: W = 8,
 AVX2 + FMA: W = 4, else W = 2), picks the widest the CPU runs, pads the last block, writes large
