@@ -192,7 +192,9 @@ def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool =
     def conv(x, where):
         x = as_expr(x) if not isinstance(x, sp.MatrixBase) else x
         if subs:
-            orig, x = x, x.subs(subs)
+            # subs only where a parameter with a value occurs: most constants are numbers, and SymPy's
+            # subs sympifies and sorts the whole table on every call (80 % of the Panda's conversion)
+            orig, x = x, (x.subs(subs) if not x.free_symbols.isdisjoint(subs) else x)
             _check_real(orig, x, where, subs)
         return E.const(x, symbols)
 
