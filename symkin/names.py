@@ -99,19 +99,59 @@ def sanitize_robot_name(text, fallback: str = "robot") -> str:
     return clean(text) or clean(fallback) or "robot"
 
 
-def _python_modules() -> set:
-    """Lower-cased names of the standard library's and the installed top-level modules (not the
-    current directory's: a previous export there is not an installed module)."""
-    names = set(sys.stdlib_module_names) | set(sys.builtin_module_names)
+#: what generated modules import, always: never a name of an export
+_ALWAYS_MODULES = ("numpy", "casadi", "sympy", "symkin", "ctypes")
+
+
+def _module_search_path() -> list:
+    """The folders of ``sys.path`` where an installed top-level module is found (not the current
+    directory's: a previous export there is not an installed module)."""
+    here = os.path.abspath(os.getcwd())
+    return [p for p in sys.path if p and os.path.isdir(p) and os.path.abspath(p) != here]
+
+
+def _folder_module_names(folder, lower: str) -> set:
+    """The top-level modules of ``folder`` whose name is ``lower`` ignoring case, by the rule of
+    :func:`pkgutil.iter_modules`: a module file (``NAME.py``, ``NAME.cpython-311-x86_64-linux-gnu.so``,
+    ...) or a package folder (one holding an ``__init__``). Only the entries that start like ``lower``
+    are examined: listing every installed module cost a small export a fifth of its rendering."""
+    import inspect
     try:
-        import pkgutil
-        here = os.path.abspath(os.getcwd())
-        paths = [p for p in sys.path if p and os.path.isdir(p) and os.path.abspath(p) != here]
-        names |= {m.name for m in pkgutil.iter_modules(paths)}
+        entries = sorted(os.listdir(folder))
     except OSError:
-        pass
-    names |= {"numpy", "casadi", "sympy", "symkin", "ctypes"}   # what generated modules import, always
-    return {n.lower() for n in names}
+        return set()
+    found = set()
+    for fn in entries:
+        if not fn.lower().startswith(lower):
+            continue
+        modname = inspect.getmodulename(fn)
+        if modname == "__init__":
+            continue
+        if not modname and "." not in fn and os.path.isdir(os.path.join(folder, fn)):
+            try:
+                inside = os.listdir(os.path.join(folder, fn))
+            except OSError:
+                inside = []
+            if not any(inspect.getmodulename(f) == "__init__" for f in inside):
+                continue                      # not a package
+            modname = fn
+        if modname and "." not in modname and modname.lower() == lower:
+            found.add(modname)
+    return found
+
+
+def is_python_module(name: str) -> bool:
+    """Whether ``name``, ignoring case, names a module of the standard library, a built-in one or an
+    installed top-level module (a file or package in a folder of ``sys.path``; not the current
+    directory's)."""
+    lower = str(name).lower()
+    if lower in _ALWAYS_MODULES or any(m.lower() == lower for m in sys.stdlib_module_names) \
+            or any(m.lower() == lower for m in sys.builtin_module_names):
+        return True
+    try:
+        return any(_folder_module_names(folder, lower) for folder in _module_search_path())
+    except OSError:
+        return False
 
 
 def export_name_problem(name) -> str | None:
@@ -127,7 +167,7 @@ def export_name_problem(name) -> str | None:
         return f"{name!r} is a name of the C standard library"
     if name.lower() in SYSTEM_LIBRARIES:
         return f"lib{name}.so would collide with the system library lib{name.lower()}"
-    if name.lower() in _python_modules():
+    if is_python_module(name):
         return (f"{name!r} is (ignoring case) the name of a Python module that `import {name}` "
                 f"would shadow or be shadowed by")
     return None

@@ -1,6 +1,7 @@
 """The naming rules (symkin/names.py): robot names every backend accepts, names of generated code that
 shadow nothing, reserved names and clashes -- each bad name one ``error:`` line naming the clash."""
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -192,3 +193,38 @@ def test_parameters_that_print_like_the_shorthand_are_an_error_naming_both(name,
 def test_names_near_the_shorthand_are_fine(name):
     from symkin.io.spec import load_spec_text
     load_spec_text(_SHORT_SPEC.format(p=name))
+
+
+def test_the_module_lookup_of_an_export_name_agrees_with_pkgutil(tmp_path, monkeypatch):
+    """``is_python_module`` examines only the entries named like the export; ``pkgutil.iter_modules``
+    (every installed module) is the oracle: packages with and without ``__init__``, module files,
+    extension modules, dotted folders and data files, in a folder of ``sys.path``, and a seeded sample
+    of what is installed."""
+    import pkgutil
+    import random
+    import sysconfig
+    from symkin.names import is_python_module
+    site = tmp_path / "site"
+    (site / "Pkg_ok").mkdir(parents=True)
+    (site / "Pkg_ok" / "__init__.py").write_text("")
+    (site / "nopkg").mkdir()
+    (site / "nopkg" / "mod.py").write_text("")
+    (site / "dotted.dir").mkdir()
+    (site / "dotted.dir" / "__init__.py").write_text("")
+    (site / "Flat_mod.py").write_text("")
+    (site / f"ext_mod{sysconfig.get_config_var('EXT_SUFFIX')}").write_text("")
+    (site / "compiled_only.pyc").write_text("")
+    (site / "data_file.txt").write_text("")
+    (site / "__init__.py").write_text("")
+    monkeypatch.syspath_prepend(str(site))
+    monkeypatch.chdir(tmp_path)
+    listed = {m.name.lower() for m in pkgutil.iter_modules([str(site)])}
+    installed = {m.name.lower() for m in pkgutil.iter_modules([p for p in sys.path if p and p != str(tmp_path)])}
+    for name in ["pkg_ok", "PKG_OK", "nopkg", "dotted", "dotted.dir", "flat_mod", "Flat_Mod", "ext_mod",
+                 "compiled_only", "data_file", "__init__", "pkg", "flat", "mod"]:
+        assert is_python_module(name) == (name.lower() in listed or name.lower() in installed
+                                          or name.lower() in {m.lower() for m in sys.stdlib_module_names}), name
+    sample = random.Random(5).sample(sorted(installed), min(25, len(installed)))
+    for name in sample:
+        assert is_python_module(name) and is_python_module(name.upper()), name
+    assert not is_python_module("no_such_module_xq7")
