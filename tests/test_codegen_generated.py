@@ -12,6 +12,7 @@ import sys
 import zipfile
 from pathlib import Path
 
+import jinja2
 import pytest
 
 from symkin.robots import refresh
@@ -22,6 +23,38 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_generated_folder_is_current():
     diffs = refresh.differences(ROOT / "generated")
     assert not diffs, ("generated/ is stale; refresh it with `%s`\n\n%s" % (refresh.COMMAND, "\n".join(diffs)))
+
+
+def test_the_templates_compiled_ahead_of_time_are_current():
+    """``symkin/codegen/precompiled/`` holds jinja2's own compile of every template (refresh rewrites it)."""
+    stale = refresh.module_differences()
+    assert not stale, f"refresh them with `{refresh.COMMAND}`:\n" + "\n".join(stale)
+
+
+def test_a_template_comes_from_its_module_only_when_made_from_the_same_text(monkeypatch):
+    """The module of an unchanged template is used (no compile); an edited template is compiled from its
+    new text, never rendered from the stale module; both render what compiling the text renders."""
+    from symkin.codegen import render, template_modules
+    env = render.environment()
+    source = (Path(str(render.template_root())) / "c_bench.c.j2").read_text(encoding="utf-8")
+    fresh = render.environment.__wrapped__()          # a second environment: nothing cached yet
+    compiled, original = [], jinja2.Environment.compile
+    monkeypatch.setattr(jinja2.Environment, "compile", lambda self, *a, **k: compiled.append(a[1:2]) or original(self, *a, **k))
+    t = fresh.get_template("c_bench.c.j2")
+    assert compiled == [] and t.filename.endswith("t_c_bench_c.py")
+    assert template_modules.load(env, "c_bench.c.j2", source + "x") is None
+    edited = source.replace("{{ header }}", "{{ header }}\n/* edited */", 1)
+    assert edited != source
+    monkeypatch.setattr(render, "_load", lambda root, name: (edited, None, lambda: True) if name == "c_bench.c.j2"
+                        else None)
+    fresh2 = render.environment.__wrapped__()
+    t2 = fresh2.get_template("c_bench.c.j2")
+    assert compiled and not t2.filename.endswith(".py")
+    ctx = dict(header="/* h */", name="r", macro="R", functions=[], n=2, nq=2, real="double", pool=64, param_names=[],
+               max_out=4)
+    assert "/* edited */" in t2.render(**ctx) and "/* edited */" not in t.render(**ctx)
+    assert t.render(**ctx) == fresh.template_class.from_code(fresh, original(fresh, source, "c_bench.c.j2"),
+                                                             fresh.make_globals(None)).render(**ctx)
 
 
 def test_generated_folder_holds_sources_only():

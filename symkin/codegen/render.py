@@ -16,6 +16,7 @@ from pathlib import Path
 
 import jinja2
 
+from . import template_modules
 from ..escaping import c_comment, c_float, c_string, markdown_code, markdown_text, py_doc, py_float, py_string
 
 __all__ = ["MARKER", "template_root", "environment", "header", "render", "is_own", "c_string", "c_comment", "py_float", "c_float"]
@@ -37,10 +38,27 @@ def template_root():
     return resources.files("symkin") / "_templates"
 
 
+class _Loader(jinja2.FunctionLoader):
+    """The templates of ``root``: each from its module compiled ahead of time when that was made from
+    the same text (:mod:`.template_modules`), else compiled (through the bytecode cache)."""
+
+    def __init__(self, root):
+        super().__init__(lambda name: _load(root, name))
+        self.root = root
+
+    def load(self, environment, name, globals=None):
+        found = _load(self.root, name)
+        if found is not None:
+            template = template_modules.load(environment, name, found[0], globals)
+            if template is not None:
+                return template
+        return super().load(environment, name, globals)
+
+
 @functools.lru_cache(maxsize=None)
 def environment() -> jinja2.Environment:
     root = template_root()
-    loader = jinja2.FunctionLoader(lambda name: _load(root, name))
+    loader = _Loader(root)
     env = jinja2.Environment(loader=loader, undefined=jinja2.StrictUndefined, trim_blocks=True,
                              lstrip_blocks=True, keep_trailing_newline=True, autoescape=False,
                              bytecode_cache=_bytecode_cache())

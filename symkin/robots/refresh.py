@@ -1,8 +1,9 @@
 """Keep ``generated/`` current: the exports of the built-in robots, sources only (here, beside the
-robots, because it loads them: code generation itself never imports the loaders).
+robots, because it loads them: code generation itself never imports the loaders); and the templates
+compiled ahead of time, ``symkin/codegen/precompiled/`` (:mod:`symkin.codegen.template_modules`).
 
-    python -m symkin.robots.refresh [--update] # rewrite generated/<robot>/ for every robot below
-    python -m symkin.robots.refresh --check    # exit 1 with a diff when generated/ is stale
+    python -m symkin.robots.refresh [--update] # rewrite generated/<robot>/ and the compiled templates
+    python -m symkin.robots.refresh --check    # exit 1 with a diff when one of them is stale
 
 ``tests/test_codegen_generated.py`` runs the check.
 """
@@ -16,6 +17,43 @@ from pathlib import Path
 ROBOTS = ("planar2r", "puma560", "ur5", "panda")
 COMMAND = "python -m symkin.robots.refresh"
 ROOT = Path(__file__).resolve().parents[2] / "generated"
+#: the templates compiled ahead of time
+PRECOMPILED = Path(__file__).resolve().parents[1] / "codegen" / "precompiled"
+
+
+def expected_modules() -> dict:
+    """``{filename: text}`` of ``symkin/codegen/precompiled/``."""
+    from ..codegen import template_modules
+    from ..codegen.render import environment, template_root
+    return template_modules.expected(environment(), Path(str(template_root())))
+
+
+def module_differences(folder: Path = PRECOMPILED) -> list[str]:
+    """The stale, missing and extra modules of ``folder`` (no diffs: the text is jinja2's code)."""
+    want = expected_modules()
+    have = {p.name for p in folder.glob("*.py")} if folder.is_dir() else set()
+    out = [f"missing: {folder / f}" for f in sorted(set(want) - have)]
+    out += [f"stale: {folder / f}" for f in sorted(set(want) & have)
+            if (folder / f).read_text(encoding="utf-8") != want[f]]
+    out += [f"no template any more: {folder / f}" for f in sorted(have - set(want))]
+    return out
+
+
+def update_modules(folder: Path = PRECOMPILED) -> list[Path]:
+    want = expected_modules()
+    folder.mkdir(parents=True, exist_ok=True)
+    for p in folder.glob("*.py"):
+        if p.name not in want:
+            p.unlink()
+    written = []
+    for fname, text in want.items():
+        path = folder / fname
+        if not path.is_file() or path.read_text(encoding="utf-8") != text:
+            tmp = path.with_name(f".{fname}.tmp")
+            tmp.write_text(text, encoding="utf-8", newline="\n")
+            tmp.replace(path)
+            written.append(path)
+    return written
 
 
 def expected(name: str) -> dict:
@@ -81,14 +119,18 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     if args.check:
         diffs = differences(args.root, args.robots)
-        if diffs:
-            print("\n".join(diffs))
-            print(f"generated/ is stale; refresh it with `{COMMAND}`", file=sys.stderr)
+        stale = module_differences()
+        if diffs or stale:
+            print("\n".join(diffs + stale))
+            print(f"{'generated/' if diffs else 'symkin/codegen/precompiled/'}"
+                  f"{' and symkin/codegen/precompiled/' if diffs and stale else ''} "
+                  f"{'are' if diffs and stale else 'is'} stale; refresh with `{COMMAND}`", file=sys.stderr)
             return 1
-        print("generated/ is current")
+        print("generated/ and the compiled templates are current")
         return 0
     written = update(args.root, args.robots)
-    print(f"updated {len(written)} files under {args.root}")
+    modules = update_modules()
+    print(f"updated {len(written)} files under {args.root} and {len(modules)} compiled templates")
     return 0
 
 
