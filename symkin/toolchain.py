@@ -81,8 +81,33 @@ class BuildFailed(RuntimeError):
         self.tag, self.command, self.output = tag, list(command), output
 
 
+_PROBES: dict = {}
+
+
+def start_probes(cc: str | None) -> None:
+    """Ask ``cc`` its version (:func:`compiler_id`) and the host's vector variant
+    (:func:`host_batch_variant`) in a background thread, while the caller renders sources: the two
+    answers wait on compiler processes (some 40 ms), which then run on another core. The functions
+    wait for the thread's answer instead of asking again."""
+    if cc is None or cc in _PROBES or (cc in _COMPILER_ID and cc in _HOST_ISA):
+        return
+    import threading
+    thread = threading.Thread(target=lambda: (compiler_id(cc), host_batch_variant(cc)), daemon=True,
+                              name="symkin-compiler-probe")
+    _PROBES[cc] = thread
+    thread.start()
+
+
+def _wait_probes(cc) -> None:
+    import threading
+    thread = _PROBES.get(cc)
+    if thread is not None and thread is not threading.current_thread():
+        thread.join()
+
+
 def compiler_id(cc: str) -> str:
     """The first line of ``cc --version`` (asked once per compiler and process): part of every key."""
+    _wait_probes(cc)
     if cc not in _COMPILER_ID:
         try:
             out = subprocess.run([cc, "--version"], capture_output=True, text=True, timeout=60).stdout
@@ -234,6 +259,7 @@ def checked_cflags(text: str) -> list[str]:
 
 
 _HOST_ISA: dict = {}
+_IS_GCC: dict = {}
 
 
 def host_batch_variant(cc: str | None) -> str | None:
@@ -243,6 +269,7 @@ def host_batch_variant(cc: str | None) -> str | None:
     import subprocess
     if cc is None:
         return None
+    _wait_probes(cc)
     if cc not in _HOST_ISA:
         try:
             proc = subprocess.run([cc, "-march=native", "-dM", "-E", "-x", "c", os.devnull],
@@ -250,6 +277,7 @@ def host_batch_variant(cc: str | None) -> str | None:
             macros = set(re.findall(r"#define (__\w+__)", proc.stdout)) if proc.returncode == 0 else None
         except (OSError, subprocess.SubprocessError):
             macros = None
+        _IS_GCC[cc] = bool(macros) and "__GNUC__" in macros and "__clang__" not in macros
         if not macros or "__x86_64__" not in macros:
             _HOST_ISA[cc] = None if not macros else "base"
         elif {"__AVX512F__", "__AVX512DQ__"} <= macros:
@@ -261,11 +289,22 @@ def host_batch_variant(cc: str | None) -> str | None:
     return _HOST_ISA[cc]
 
 
+def batch_flag_list(cc: str | None, portable: bool) -> list:
+    """The flags of a batch kernel's compile: the host's variant alone (``-DSYMKIN_BATCH_ONLY_AVX2``)
+    unless ``portable`` or the host is unknown (then every variant); with GCC also ``-fno-ipa-cp``:
+    GCC's interprocedural constant propagation specialises the batch driver of a one-function
+    library (a second copy of its block loops with the inputs' sizes made constants), 18 % of the
+    compile of ``--functions tau``, and the kernels run as fast without it (docs/codegen.md)."""
+    variant = host_batch_variant(cc)
+    flags = [f"-DSYMKIN_BATCH_ONLY_{variant.upper()}"] if variant and not portable else []
+    if _IS_GCC.get(cc):
+        flags.append("-fno-ipa-cp")
+    return flags
+
+
 def batch_flags(cc: str | None, portable: bool) -> str:
-    """``BATCH_FLAGS`` for the Makefile: empty (every variant) when ``portable`` or the host is
-    unknown, else the host's variant alone (``-DSYMKIN_BATCH_ONLY_AVX2``)."""
-    variant = None if portable else host_batch_variant(cc)
-    return f"-DSYMKIN_BATCH_ONLY_{variant.upper()}" if variant else ""
+    """``BATCH_FLAGS`` for the Makefile: :func:`batch_flag_list` as one string."""
+    return " ".join(batch_flag_list(cc, portable))
 
 
 #: the C flags of the cached libraries (-O1: compiles several times faster than -O3 on long

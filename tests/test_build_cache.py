@@ -2,8 +2,11 @@
 compile once; the second waits for the first and copies its outputs."""
 from __future__ import annotations
 
+import subprocess
 import sys
 import threading
+
+import pytest
 
 from symkin import toolchain
 
@@ -54,3 +57,31 @@ def test_two_builds_of_one_key_at_once_compile_once(tmp_path, monkeypatch):
     assert starts.read_text() == "started\n"          # one compile
     assert results[0][2] is False and results[1][2] is True
     assert (folders[1] / "out.bin").read_text() == "int x;\n"
+
+
+def test_the_batch_flags_are_the_hosts_variant_and_gcc_without_ipa_cp(monkeypatch):
+    """``symkin export`` compiles the host's variant alone (every variant with ``--portable`` or an unknown
+    host), and with GCC adds ``-fno-ipa-cp``; GCC is told from the compiler's own macros, checked here
+    against its ``--version`` line. The background probe asks the compiler once."""
+    from symkin import toolchain
+    for dict_name in ("_HOST_ISA", "_IS_GCC", "_COMPILER_ID", "_PROBES"):
+        monkeypatch.setattr(toolchain, dict_name, {})
+    toolchain._HOST_ISA.update(fake_gcc="avx2", fake_clang="avx512", fake_unknown=None)
+    toolchain._IS_GCC.update(fake_gcc=True, fake_clang=False, fake_unknown=True)
+    assert toolchain.batch_flags("fake_gcc", False) == "-DSYMKIN_BATCH_ONLY_AVX2 -fno-ipa-cp"
+    assert toolchain.batch_flags("fake_gcc", True) == "-fno-ipa-cp"
+    assert toolchain.batch_flags("fake_clang", False) == "-DSYMKIN_BATCH_ONLY_AVX512"
+    assert toolchain.batch_flags("fake_clang", True) == ""
+    assert toolchain.batch_flags("fake_unknown", False) == "-fno-ipa-cp"
+    cc = toolchain.find_compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    calls = []
+    run = subprocess.run
+    monkeypatch.setattr(subprocess, "run", lambda cmd, *a, **k: calls.append(cmd[1]) or run(cmd, *a, **k))
+    toolchain.start_probes(cc)
+    variant, version = toolchain.host_batch_variant(cc), toolchain.compiler_id(cc)
+    assert sorted(calls) == ["--version", "-march=native"]
+    assert variant in ("avx512", "avx2", "base", None)
+    assert toolchain._IS_GCC[cc] == ("clang" not in version.lower() and ("gcc" in version.lower()
+                                                                         or version.lower().startswith("cc ")))

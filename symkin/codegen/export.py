@@ -229,6 +229,8 @@ def _export(robot, out_dir, targets, functions, name, build, cflags, warn, force
         for f, why in left_out(functions):
             warn(f"{f} is not in the {'/'.join(t for t in targets if t in ARRAY_TARGETS)} module: it is {why}"
                  + ("" if any(t in TARGETS for t in targets) else "; export it with --target c,python"))
+    if build and any(t in ("c", "python") for t in targets):
+        toolchain.start_probes(find_compiler())    # the compiler's answers come while the sources render
     with FolderTransaction(out_dir, f"export {name}", force=force, wait=wait) as tx:
         files, result.operations = _render(robot, targets, functions, name, precision)
         for fname, text in files.items():
@@ -274,7 +276,7 @@ def _build(tmp, name, python, cflags, result, portable=False):
         cmd.append(f"CFLAGS={cflags}")       # checked by checked_cflags: no shell syntax
     flags = toolchain.batch_flags(cc, portable)
     if flags:
-        cmd.append(f"BATCH_FLAGS={flags}")   # this machine's vector kernels alone (docs/codegen.md)
+        cmd.append(f"BATCH_FLAGS={flags}")   # this machine's vector kernels alone, -fno-ipa-cp (docs/codegen.md)
     if python and not (Path(sysconfig.get_paths()["include"]) / "Python.h").is_file():
         cmd.remove("python")          # no Python headers: the module falls back to ctypes
     t0 = time.perf_counter()
