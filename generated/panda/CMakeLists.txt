@@ -34,9 +34,18 @@ if(panda_THREADS)
 endif()
 
 # the targets are symkin_panda[_static] here (never a name CMake reserves, like test or all),
-# exported as symkin::panda and symkin::panda_static
-add_library(symkin_panda SHARED ${panda_SOURCES})
-add_library(symkin_panda_static STATIC ${panda_SOURCES})
+# exported as symkin::panda and symkin::panda_static; both are made of one set of objects
+# (position-independent), so that each source is compiled once
+add_library(symkin_panda_objects OBJECT ${panda_SOURCES})
+set_target_properties(symkin_panda_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_STANDARD 99
+                      C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+if(panda_USE_THREADS)
+  target_link_libraries(symkin_panda_objects PRIVATE Threads::Threads)
+else()
+  target_compile_definitions(symkin_panda_objects PRIVATE SYMKIN_NO_THREADS)
+endif()
+add_library(symkin_panda SHARED $<TARGET_OBJECTS:symkin_panda_objects>)
+add_library(symkin_panda_static STATIC $<TARGET_OBJECTS:symkin_panda_objects>)
 set_target_properties(symkin_panda PROPERTIES OUTPUT_NAME panda EXPORT_NAME panda
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 set_target_properties(symkin_panda_static PROPERTIES OUTPUT_NAME panda EXPORT_NAME panda_static
@@ -47,8 +56,6 @@ foreach(target panda panda_static)
   target_link_libraries(symkin_${target} PRIVATE ${panda_LIBM})
   if(panda_USE_THREADS)
     target_link_libraries(symkin_${target} PRIVATE Threads::Threads)
-  else()
-    target_compile_definitions(symkin_${target} PRIVATE SYMKIN_NO_THREADS)
   endif()
   set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                                                     PUBLIC_HEADER panda.h)

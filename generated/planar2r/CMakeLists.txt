@@ -34,9 +34,18 @@ if(planar2r_THREADS)
 endif()
 
 # the targets are symkin_planar2r[_static] here (never a name CMake reserves, like test or all),
-# exported as symkin::planar2r and symkin::planar2r_static
-add_library(symkin_planar2r SHARED ${planar2r_SOURCES})
-add_library(symkin_planar2r_static STATIC ${planar2r_SOURCES})
+# exported as symkin::planar2r and symkin::planar2r_static; both are made of one set of objects
+# (position-independent), so that each source is compiled once
+add_library(symkin_planar2r_objects OBJECT ${planar2r_SOURCES})
+set_target_properties(symkin_planar2r_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_STANDARD 99
+                      C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+if(planar2r_USE_THREADS)
+  target_link_libraries(symkin_planar2r_objects PRIVATE Threads::Threads)
+else()
+  target_compile_definitions(symkin_planar2r_objects PRIVATE SYMKIN_NO_THREADS)
+endif()
+add_library(symkin_planar2r SHARED $<TARGET_OBJECTS:symkin_planar2r_objects>)
+add_library(symkin_planar2r_static STATIC $<TARGET_OBJECTS:symkin_planar2r_objects>)
 set_target_properties(symkin_planar2r PROPERTIES OUTPUT_NAME planar2r EXPORT_NAME planar2r
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 set_target_properties(symkin_planar2r_static PROPERTIES OUTPUT_NAME planar2r EXPORT_NAME planar2r_static
@@ -47,8 +56,6 @@ foreach(target planar2r planar2r_static)
   target_link_libraries(symkin_${target} PRIVATE ${planar2r_LIBM})
   if(planar2r_USE_THREADS)
     target_link_libraries(symkin_${target} PRIVATE Threads::Threads)
-  else()
-    target_compile_definitions(symkin_${target} PRIVATE SYMKIN_NO_THREADS)
   endif()
   set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                                                     PUBLIC_HEADER planar2r.h)

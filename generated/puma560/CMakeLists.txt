@@ -34,9 +34,18 @@ if(puma560_THREADS)
 endif()
 
 # the targets are symkin_puma560[_static] here (never a name CMake reserves, like test or all),
-# exported as symkin::puma560 and symkin::puma560_static
-add_library(symkin_puma560 SHARED ${puma560_SOURCES})
-add_library(symkin_puma560_static STATIC ${puma560_SOURCES})
+# exported as symkin::puma560 and symkin::puma560_static; both are made of one set of objects
+# (position-independent), so that each source is compiled once
+add_library(symkin_puma560_objects OBJECT ${puma560_SOURCES})
+set_target_properties(symkin_puma560_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_STANDARD 99
+                      C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+if(puma560_USE_THREADS)
+  target_link_libraries(symkin_puma560_objects PRIVATE Threads::Threads)
+else()
+  target_compile_definitions(symkin_puma560_objects PRIVATE SYMKIN_NO_THREADS)
+endif()
+add_library(symkin_puma560 SHARED $<TARGET_OBJECTS:symkin_puma560_objects>)
+add_library(symkin_puma560_static STATIC $<TARGET_OBJECTS:symkin_puma560_objects>)
 set_target_properties(symkin_puma560 PROPERTIES OUTPUT_NAME puma560 EXPORT_NAME puma560
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 set_target_properties(symkin_puma560_static PROPERTIES OUTPUT_NAME puma560 EXPORT_NAME puma560_static
@@ -47,8 +56,6 @@ foreach(target puma560 puma560_static)
   target_link_libraries(symkin_${target} PRIVATE ${puma560_LIBM})
   if(puma560_USE_THREADS)
     target_link_libraries(symkin_${target} PRIVATE Threads::Threads)
-  else()
-    target_compile_definitions(symkin_${target} PRIVATE SYMKIN_NO_THREADS)
   endif()
   set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                                                     PUBLIC_HEADER puma560.h)

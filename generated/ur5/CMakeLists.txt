@@ -34,9 +34,18 @@ if(ur5_THREADS)
 endif()
 
 # the targets are symkin_ur5[_static] here (never a name CMake reserves, like test or all),
-# exported as symkin::ur5 and symkin::ur5_static
-add_library(symkin_ur5 SHARED ${ur5_SOURCES})
-add_library(symkin_ur5_static STATIC ${ur5_SOURCES})
+# exported as symkin::ur5 and symkin::ur5_static; both are made of one set of objects
+# (position-independent), so that each source is compiled once
+add_library(symkin_ur5_objects OBJECT ${ur5_SOURCES})
+set_target_properties(symkin_ur5_objects PROPERTIES POSITION_INDEPENDENT_CODE ON C_STANDARD 99
+                      C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+if(ur5_USE_THREADS)
+  target_link_libraries(symkin_ur5_objects PRIVATE Threads::Threads)
+else()
+  target_compile_definitions(symkin_ur5_objects PRIVATE SYMKIN_NO_THREADS)
+endif()
+add_library(symkin_ur5 SHARED $<TARGET_OBJECTS:symkin_ur5_objects>)
+add_library(symkin_ur5_static STATIC $<TARGET_OBJECTS:symkin_ur5_objects>)
 set_target_properties(symkin_ur5 PROPERTIES OUTPUT_NAME ur5 EXPORT_NAME ur5
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 set_target_properties(symkin_ur5_static PROPERTIES OUTPUT_NAME ur5 EXPORT_NAME ur5_static
@@ -47,8 +56,6 @@ foreach(target ur5 ur5_static)
   target_link_libraries(symkin_${target} PRIVATE ${ur5_LIBM})
   if(ur5_USE_THREADS)
     target_link_libraries(symkin_${target} PRIVATE Threads::Threads)
-  else()
-    target_compile_definitions(symkin_${target} PRIVATE SYMKIN_NO_THREADS)
   endif()
   set_target_properties(symkin_${target} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF
                                                     PUBLIC_HEADER ur5.h)
