@@ -445,15 +445,22 @@ print("ok")
 """
 
 
+@pytest.fixture(scope="module")
+def fast_math_out(planar2r_out, tmp_path_factory):
+    """planar2r's sources built with ``-O3 -ffast-math`` (warning-free under -Werror), once for both backends."""
+    var = _copy_sources(planar2r_out, tmp_path_factory.mktemp("fast_math") / "fast")
+    assert _make(var, f"{WERROR} -O3 -ffast-math", targets=("all", "python")) == ""
+    return var
+
+
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
-def test_fast_math_flags_do_not_break_the_batches(planar2r_out, tmp_path, backend):
+def test_fast_math_flags_do_not_break_the_batches(fast_math_out, backend):
     """``--cflags -ffast-math`` is allowed: NAME_batch.c keeps IEEE semantics (its sin/cos carry rounding
     errors that reassociation would cancel: without the pragma, batches of angles near 1e3 were off by
     100 %), and a NaN input is still found and named (from the bits, not isfinite()). In a child
     process: GCC links crtfastmath.o into a -ffast-math library, which sets flush-to-zero for the
     whole process that loads it."""
-    var = _copy_sources(planar2r_out, tmp_path / "fast")
-    assert _make(var, f"{WERROR} -O3 -ffast-math", targets=("all", "python")) == ""
+    var = fast_math_out
     tests = os.path.dirname(os.path.abspath(__file__))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([tests, os.environ.get("PYTHONPATH", "")]))
     run = subprocess.run([sys.executable, "-c", FAST_MATH_CHECK, str(var), backend, str(2 * MIN + 7), str(SEED + 23)],

@@ -15,7 +15,7 @@ as before (slower, the same output). ``python -m symkin.robots.refresh`` rewrite
 from __future__ import annotations
 
 import hashlib
-import importlib
+import importlib.util
 import re
 
 import jinja2
@@ -54,14 +54,21 @@ def module_text(env, template: str, source: str) -> str:
 
 def load(env, template: str, source: str, globals_=None):
     """The :class:`jinja2.Template` of ``template`` from its module, or ``None`` when there is no
-    module made from this ``source`` by this jinja2 with these options."""
+    module made from this ``source`` by this jinja2 with these options. The module's code (its
+    bytecode, cached by Python's import system) runs in a namespace of this environment's own, as
+    jinja2's ``Template.from_code`` runs a compiled template's."""
     try:
-        mod = importlib.import_module(f"{PACKAGE}.{module_name(template)}")
-    except ImportError:
+        spec = importlib.util.find_spec(f"{PACKAGE}.{module_name(template)}")
+        code = spec.loader.get_code(spec.name) if spec is not None and spec.loader is not None else None
+    except (ImportError, OSError, SyntaxError):
         return None
-    if getattr(mod, "SYMKIN_STAMP", None) != stamp(template, source, env):
+    if code is None:
         return None
-    return env.template_class.from_module_dict(env, mod.__dict__, {} if globals_ is None else globals_)
+    namespace = {"environment": env, "__file__": code.co_filename}
+    exec(code, namespace)        # our own module: it defines the template's functions, nothing else
+    if namespace.get("SYMKIN_STAMP") != stamp(template, source, env):
+        return None
+    return env.template_class.from_module_dict(env, namespace, {} if globals_ is None else globals_)
 
 
 def expected(env, root) -> dict:
