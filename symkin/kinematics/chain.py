@@ -188,13 +188,15 @@ def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool =
     keeps only the parameters without a value symbolic).
     """
     subs = robot.parameter_values if (numeric or not E.keeps_parameters) else {}
-    # the values are numbers: xreplace gives subs's expression (the same tree) 10-25 times faster
     reps = {s: sp.Float(v) for s, v in subs.items()}
 
     def conv(x, where):
         x = as_expr(x) if not isinstance(x, sp.MatrixBase) else x
         if subs:
-            orig, x = x, x.xreplace(reps)
+            # only where a parameter with a value occurs (most constants are numbers), and with xreplace: the
+            # values are numbers, so it gives subs's expression (the same tree) without subs's sympify and sort
+            # of the whole table on every call
+            orig, x = x, (x.xreplace(reps) if not x.free_symbols.isdisjoint(subs) else x)
             _check_real(orig, x, where, subs)
         return E.const(x, symbols)
 
