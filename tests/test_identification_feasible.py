@@ -245,3 +245,56 @@ def test_text_report_marks_bounds_and_moves(capsys, tmp_path):
     out = capsys.readouterr().out
     assert code == 0
     assert "at bound 0" in out and "standard parameters at a bound" in out and "fv_1" in out
+
+
+def _exact_solves(monkeypatch):
+    """Spy on the exact fit of ``settle``: its inputs ``(bodies, bounded, A, c, scale)`` and its result."""
+    from symkin.identification import consistent
+    seen, solve = [], consistent.minimise_exact
+
+    def spy(bodies, bounded, A, c, scale, *args):
+        res = solve(bodies, bounded, A, c, scale, *args)
+        seen.append((np.asarray(bodies), np.asarray(bounded, int), np.asarray(A), np.asarray(c), res))
+        return res
+    monkeypatch.setattr(consistent, "minimise_exact", spy)
+    return seen
+
+
+def test_ls_refusal_names_the_bodies_the_best_exact_model_breaks(tmp_path, monkeypatch):
+    """The frictionless UR5 at 0.01 N m (seed 0): ``ls --out`` refuses. Phase I finds no strictly physical
+    model with exactly these base parameters (its least violation ``margin < 0``); checked with numpy: its
+    exact model of least violation meets ``A x = c``, and the bodies the refusal names are exactly those
+    whose pseudo-inertia has a negative eigenvalue there."""
+    r, _ = robot("ur5")
+    seen = _exact_solves(monkeypatch)
+    fit = est.identify(r, dt.read_csv(experiment(tmp_path, "ur5", False, 0.01, 0), r.n), "ls", standard=True)
+    assert fit.standard is None and fit.nonphysical
+    (bodies, bounded, A, c, res), = seen
+    assert not res.feasible and res.margin < 0
+    assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
+    named = [item.split(" has ")[0].rsplit(" ", 1)[1] for item in fit.nonphysical if item.startswith("no mass")]
+    assert named
+    broken = [r.joints[k].name for k, b in enumerate(bodies) if np.linalg.eigvalsh(par.pseudo_inertia(res.x[b]))[0] < 0]
+    assert named == broken
+
+
+def test_a_refusal_names_no_body_when_an_exact_physical_model_exists(tmp_path, monkeypatch):
+    """planar2r, no friction, 0.5 N m: once the drive values below 0 are named (and set to 0), a strictly
+    physical model with exactly the other base parameters exists (on the feasible set's boundary: a body
+    the base parameters force singular) -- checked with numpy on the exact fit's point: ``A x = c``, every
+    pseudo-inertia's eigenvalues and the bounded drive values at least -1e-9 (relative) -- so the
+    refusal names no body (the former IPOPT fit named q2 (ls) and q1, q2 (wls): it had not converged)."""
+    r, _ = robot("planar2r")
+    seen = _exact_solves(monkeypatch)
+    data = dt.read_csv(experiment(tmp_path, "planar2r", False, 0.5), r.n)
+    for method in ("ls", "wls"):
+        seen.clear()
+        fit = est.identify(r, data, method, standard=True)
+        assert fit.nonphysical and not any(item.startswith("no mass") for item in fit.nonphysical)
+        (bodies, bounded, A, c, res), = seen
+        assert res.feasible and res.margin >= -1e-9
+        assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
+        for b in bodies:
+            J = par.pseudo_inertia(res.x[b])
+            assert np.linalg.eigvalsh(J)[0] >= -1e-9 * np.trace(J)
+        assert np.all(res.x[bounded] >= -1e-9)

@@ -198,3 +198,163 @@ def minimise(problem: Problem, x0) -> Result:
             break
         t *= GROWTH
     return Result(problem.scale * z, steps, problem.f(z), problem.nu / t, converged)
+
+
+# ----------------------------------------------------------------------------
+# exactly given base parameters: K pi = theta as an equality constraint
+
+#: phase I stops once every constraint holds with this margin (``J_b >= margin T_b``, ``d >= margin s``)
+FEASIBLE_MARGIN = 1e-6
+#: phase I's least violation below this is round-off: the feasible set meets ``A x = c`` on its boundary
+#: only (a body the base parameters force singular), and that point is feasible
+BOUNDARY = 1e-9
+#: phase I's pull towards the start (relative to its objective, the margin): keeps its Newton systems
+#: regular along values no constraint bounds (a drive's offset)
+PHASE1_PULL = 1e-8
+
+
+@dataclass(frozen=True)
+class ExactResult:
+    """``x``: meets the equality to round-off; ``feasible``: strictly feasible (else ``x`` is the exact point
+    of least violation, ``margin`` below 0 by how much: ``J_b + |margin| T_b`` singular for the bodies
+    that block); ``steps``: Newton steps of both phases."""
+    x: np.ndarray
+    feasible: bool
+    margin: float
+    steps: int
+
+
+def _affine_minimise(J0, D, d0, G, M, v, g, u0, stop=None, tol=GAP):
+    """The barrier method on an affine problem in ``u``: minimise ``|M u - v|^2 + g u`` subject to
+    ``J0[b] + sum_j u_j D[b, j] > 0`` and ``d0 + G u > 0``, from the strictly feasible ``u0``;
+    ``stop(u)`` ends it early. Returns ``(u, steps, converged)``."""
+    nb, nd = len(J0), len(d0)
+    nu = 4 * nb + nd
+    u = np.asarray(u0, float).copy()
+
+    def value(u):
+        d = d0 + G @ u
+        if np.any(d <= 0):
+            return None
+        out = -float(np.sum(np.log(d)))
+        if nb:
+            try:
+                C = np.linalg.cholesky(J0 + np.einsum("j,bjkl->bkl", u, D))
+            except np.linalg.LinAlgError:
+                return None
+            out -= 2.0 * float(np.sum(np.log(np.diagonal(C, axis1=1, axis2=2))))
+        return out if np.isfinite(out) else None
+
+    def fval(u):
+        r = M @ u - v
+        return float(r @ r) + float(g @ u)
+
+    phi = value(u)
+    if phi is None:
+        raise ValueError("the starting point of the exact physical fit is not strictly feasible")
+    t = max(nu, 1) / max(abs(fval(u)), 1.0)
+    steps, converged = 0, False
+    while steps < MAX_STEPS:
+        while steps < MAX_STEPS:
+            r = M @ u - v
+            grad = t * (2.0 * M.T @ r + g)
+            H = 2.0 * t * (M.T @ M)
+            if nb:
+                Ci = np.linalg.inv(np.linalg.cholesky(J0 + np.einsum("j,bjkl->bkl", u, D)))
+                S = np.einsum("bij,bnjl,bml->bnim", Ci, D, Ci).reshape(nb, len(u), 16)
+                grad -= np.einsum("bns,s->n", S, np.eye(4).ravel())
+                F = S.transpose(1, 0, 2).reshape(len(u), -1)
+                H += F @ F.T
+            if nd:
+                d = d0 + G @ u
+                grad -= G.T @ (1.0 / d)
+                Gd = G / d[:, None]
+                H += Gd.T @ Gd
+            e = 1.0 / np.sqrt(np.maximum(np.diag(H), 1e-300))
+            try:
+                C = np.linalg.cholesky(H * np.outer(e, e))
+                du = -e * np.linalg.solve(C.T, np.linalg.solve(C, e * grad))
+            except np.linalg.LinAlgError:
+                du = -np.linalg.lstsq(H, grad, rcond=None)[0]
+            dec = -float(grad @ du)
+            steps += 1
+            if not dec > 2 * NEWTON_TOL * nu:
+                break
+            q = M @ du
+            slope, curv = t * (2.0 * float(r @ q) + float(g @ du)), 2.0 * t * float(q @ q)
+            a = 1.0
+            while a > 1e-12:
+                phi_new = value(u + a * du)
+                if phi_new is not None and a * slope + 0.5 * a * a * curv + (phi_new - phi) <= -0.25 * a * dec:
+                    break
+                a *= 0.5
+            else:
+                break
+            u, phi = u + a * du, phi_new
+            if stop is not None and stop(u):
+                return u, steps, True
+        if nu / t <= tol * max(abs(fval(u)), 1.0):
+            converged = True
+            break
+        t *= GROWTH
+    return u, steps, converged
+
+
+def minimise_exact(bodies, bounded, A, c, scale, x_prior, x_start) -> ExactResult:
+    """``min |(x - x_prior) / scale|^2`` subject to ``A x = c`` exactly, ``J(x[body]) > 0`` for each index
+    list in ``bodies`` and ``x[j] > 0`` for ``j`` in ``bounded`` (Boyd & Vandenberghe 10.1.2, 11.4).
+
+    The equality is eliminated: ``x = x_p + N y`` (``N`` an orthonormal basis of the null space of ``A``
+    in the scaled unknowns ``x / scale``, ``x_p`` the solution nearest ``x_start``). Phase I: minimise
+    ``s`` over ``(y, s)`` with ``J_b(x) + s T_b > 0`` (``T_b = diag(i, i, i, m)``: the body's typical
+    mass, a second moment of a sixth of its typical ``XX + YY + ZZ`` in every direction) and ``x_j / scale_j + s > 0``,
+    from ``y = 0`` and an ``s`` that makes every constraint hold; it stops once ``s <= -``
+    :data:`FEASIBLE_MARGIN` (a strictly feasible point: phase II, the barrier method on the prior
+    alone in ``y``) or at the minimum ``s* > -FEASIBLE_MARGIN``: ``s* > 0`` proves that no strictly
+    feasible ``x`` has ``A x = c``, and ``x`` is then the exact point of least violation (``s*`` within
+    :data:`BOUNDARY` of 0: the feasible set touches ``A x = c`` on its boundary, and ``x`` is that point)."""
+    bodies = np.asarray(bodies, int).reshape(-1, 10)
+    bounded = np.asarray(bounded, int)
+    scale = np.asarray(scale, float)
+    As = _unit_pseudo_inertias()[None] * scale[bodies][:, :, None, None]     # J_b(z), z = x / scale
+    Az = np.asarray(A, float) * scale
+    rows = np.linalg.norm(Az, axis=1)
+    rows = np.where(rows > 0, rows, 1.0)
+    U, sv, Vt = np.linalg.svd(Az / rows[:, None])
+    rank = int(np.sum(sv > sv[0] * 1e-12)) if len(sv) else 0
+    N = Vt[rank:].T
+    zs = np.asarray(x_start, float) / scale
+    cz = np.asarray(c, float) / rows
+    # the solution of A z = c nearest z_start (least squares if c is not in the range)
+    Ar = Az / rows[:, None]
+    zp = zs + Vt[:rank].T @ ((U[:, :rank].T @ (cz - Ar @ zs)) / sv[:rank])
+    m = len(zs)
+    ny = N.shape[1]
+    J0 = np.einsum("bk,bkij->bij", zp[bodies], As)
+    D = np.einsum("bkn,bkij->bnij", N[bodies], As)          # (bodies, ny, 4, 4)
+    d0, G = zp[bounded], N[bounded]
+    zpr = np.asarray(x_prior, float) / scale
+    # phase I in (y, s)
+    # T_b = diag(i, i, i, m): a body of the typical mass whose second moment is i in every direction
+    T = np.array([np.diag([(scale[b[4]] + scale[b[7]] + scale[b[9]]) / 6.0] * 3 + [scale[b[0]]])
+                  for b in bodies]).reshape(-1, 4, 4)
+    need = 0.0
+    for Jb, Tb in zip(J0, T):
+        Li = np.linalg.inv(np.linalg.cholesky(Tb))
+        need = max(need, -float(np.linalg.eigvalsh(Li @ Jb @ Li.T)[0]))
+    if len(d0):
+        need = max(need, -float(d0.min()))
+    s0 = need + 1.0
+    D1 = np.concatenate([D, T[:, None]], axis=1)
+    G1 = np.column_stack([G, np.ones(len(bounded))])
+    w1 = np.sqrt(PHASE1_PULL / m)
+    M1 = np.column_stack([w1 * N, np.zeros(m)])
+    v1 = w1 * (zpr - zp)
+    g1 = np.r_[np.zeros(ny), 1.0]
+    u, steps1, _ = _affine_minimise(J0, D1, d0, G1, M1, v1, g1, np.r_[np.zeros(ny), s0],
+                                    stop=lambda u: u[-1] <= -FEASIBLE_MARGIN, tol=1e-12)
+    y, s = u[:ny], float(u[-1])
+    if s >= 0.0:
+        return ExactResult(scale * (zp + N @ y), s <= BOUNDARY, -s, steps1)
+    y, steps2, _ = _affine_minimise(J0, D, d0, G, N, zpr - zp, np.zeros(ny), y)
+    return ExactResult(scale * (zp + N @ y), True, -s, steps1 + steps2)

@@ -235,6 +235,8 @@ def settle(fit, robot, B, pi, friction=True, rotor=True):
         if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:   # search another completion
             pe, _ = physical(robot, B, None, theta, friction, rotor, start=pi, exact=True)
             pc = feasible.completion(robot, B, feasible.project(robot, pe)[0], theta)
+            if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:
+                pc = pe                              # none: judge the exact model of least violation
         fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
         for i in feasible.bad_bodies(robot, pc, tol):
             cols = par.layout(robot).body[i]
@@ -324,9 +326,6 @@ class _QR:
 
 #: the prior's weight against the fit (the fit in units of the noise variance)
 PRIOR_WEIGHT = 1e-3
-#: ``exact``: the weight of ``|K pi - theta|^2`` (in each base parameter's typical size) against the
-#: prior; the completion then meets ``K pi = theta`` exactly (:func:`~.feasible.completion`)
-EXACT_WEIGHT = 1e10
 
 
 def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=False):
@@ -337,8 +336,9 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=F
     standard deviation costs one) over the standard parameters with every body's pseudo-inertia
     positive definite and the drive parameters ``Ia, fv, fc >= 0``, from the robot's own parameters
     (each ``J`` nudged positive definite) or from ``start``. ``exact=True``: the prior with
-    ``K pi = theta`` (a physical model with exactly these base parameters, if there is one), as a
-    penalty of weight :data:`EXACT_WEIGHT` on each base parameter in its typical size."""
+    ``K pi = theta`` as an equality constraint (a physical model with exactly these base parameters, if
+    there is one: :func:`~.consistent.minimise_exact`; if there is none, the exact model of least
+    violation, whose bodies outside the feasible set are the ones that block)."""
     lay = par.layout(robot)
     pi0 = par.numeric_values(robot)
     ps = pi0 if start is None else np.asarray(start, float)
@@ -358,14 +358,16 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=F
     fixed[free] = 0.0
     w = math.sqrt(PRIOR_WEIGHT * b / P)
     theta = np.asarray(theta, float)
+    where = {c: k for k, c in enumerate(free)}
+    x0 = ps[free].copy()
     if exact:
-        rows = np.abs(K) @ s                          # each base parameter's typical size
-        Rs = math.sqrt(EXACT_WEIGHT * PRIOR_WEIGHT * b / P) * np.diag(1.0 / rows)
+        body_idx = [[where[c] for c in cols] for cols in lay.body]
+        res = consistent.minimise_exact(body_idx, [where[c] for c in bounded], K @ E, theta - K @ fixed,
+                                        s[free], pi0[free], x0)
+        return fixed + E @ res.x, res.steps
     RK = Rs @ K
     M = np.vstack([RK @ E, w * E / s[:, None]])
     v = np.concatenate([Rs @ theta - RK @ fixed, w * (pi0 - fixed) / s])
-    where = {c: k for k, c in enumerate(free)}
-    x0 = ps[free].copy()
     for cols in lay.body:
         J0 = par.pseudo_inertia(ps[list(cols)])
         J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
