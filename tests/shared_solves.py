@@ -67,6 +67,7 @@ def shared(folder):
         os.replace(tmp, path)
         return out
 
+    physical.__wrapped__ = original
     est.physical = physical
     try:
         yield

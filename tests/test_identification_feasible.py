@@ -248,8 +248,10 @@ def test_text_report_marks_bounds_and_moves(capsys, tmp_path):
 
 
 def _exact_solves(monkeypatch):
-    """Spy on the exact fit of ``settle``: its inputs ``(bodies, bounded, A, c, scale)`` and its result."""
+    """Spy on the exact fit of ``settle``: its inputs ``(bodies, bounded, A, c)`` and its result (every solve
+    run, none answered by the module's shared solves)."""
     from symkin.identification import consistent
+    monkeypatch.setattr(est, "physical", getattr(est.physical, "__wrapped__", est.physical))
     seen, solve = [], consistent.minimise_exact
 
     def spy(bodies, bounded, A, c, scale, *args):
