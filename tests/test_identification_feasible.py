@@ -247,6 +247,18 @@ def test_text_report_marks_bounds_and_moves(capsys, tmp_path):
     assert "at bound 0" in out and "standard parameters at a bound" in out and "fv_1" in out
 
 
+def _dual_matrix(g10):
+    """``Z`` (symmetric 4x4) with ``tr(Z A_k) = g10[k]`` for the unit pseudo-inertias ``A_k``: the 10 x 10
+    linear system in Z's upper triangle (numpy only)."""
+    A = [par.pseudo_inertia(np.eye(10)[k]) for k in range(10)]
+    pairs = [(i, j) for i in range(4) for j in range(i, 4)]
+    L = np.array([[Ak[i, j] * (1 if i == j else 2) for i, j in pairs] for Ak in A])
+    Z = np.zeros((4, 4))
+    for (i, j), v in zip(pairs, np.linalg.solve(L, g10)):
+        Z[i, j] = Z[j, i] = v
+    return Z
+
+
 def _exact_solves(monkeypatch):
     """Spy on the exact fit of ``settle``: its inputs ``(bodies, bounded, A, c)`` and its result (every solve
     run, none answered by the module's shared solves)."""
@@ -263,21 +275,37 @@ def _exact_solves(monkeypatch):
 
 
 def test_ls_refusal_names_the_bodies_the_best_exact_model_breaks(tmp_path, monkeypatch):
-    """The frictionless UR5 at 0.01 N m (seed 0): ``ls --out`` refuses. Phase I finds no strictly physical
-    model with exactly these base parameters (its least violation ``margin < 0``); checked with numpy: its
-    exact model of least violation meets ``A x = c``, and the bodies the refusal names are exactly those
-    whose pseudo-inertia has a negative eigenvalue there."""
+    """The frictionless UR5 at 0.01 N m (seed 0): ``ls --out`` refuses. Checked with numpy, not with the
+    solver: (1) the multiplier ``w`` of ``A x = c`` (``K pi = theta`` in the free values) that phase I
+    returns is a Farkas certificate that no physical model has these base parameters: ``A^T w`` is
+    ``tr(Z_b A_k)`` on each body with ``Z_b`` positive semidefinite, ``>= 0`` on the bounded drive values,
+    0 elsewhere, and ``w c < 0``; (2) the exact model of least violation meets ``A x = c`` and the bodies the
+    refusal names are exactly those with a negative pseudo-inertia eigenvalue there; (3) each takes part in
+    the certificate (``Z_b != 0``)."""
     r, _ = robot("ur5")
     seen = _exact_solves(monkeypatch)
     fit = est.identify(r, dt.read_csv(experiment(tmp_path, "ur5", False, 0.01, 0), r.n), "ls", standard=True)
     assert fit.standard is None and fit.nonphysical
     (bodies, bounded, A, c, res), = seen
-    assert not res.feasible and res.margin < 0
+    assert not res.feasible and res.margin < 0 and res.w is not None
+    # (1) the certificate: A^T w = (tr(Z_b A_k))_k on each body, Z_b >= 0; >= 0 on the drive values; else 0
+    g = A.T @ res.w
+    Z = [_dual_matrix(g[b]) for b in bodies]
+    big = max(np.abs(np.linalg.eigvalsh(Zb)).max() for Zb in Z)
+    assert all(np.linalg.eigvalsh(Zb)[0] >= -1e-8 * big for Zb in Z)
+    assert np.all(g[bounded] >= -1e-8 * big)
+    other = np.setdiff1d(np.arange(len(g)), np.r_[bodies.ravel(), bounded])
+    assert np.all(np.abs(g[other]) <= 1e-8 * big)
+    assert res.w @ c < -1e-8 * np.linalg.norm(res.w) * np.linalg.norm(c)     # far beyond its round-off
     assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
-    named = [item.split(" has ")[0].rsplit(" ", 1)[1] for item in fit.nonphysical if item.startswith("no mass")]
-    assert named
+    named = [item.split("(the nearest breaks ")[1].split(" ", 1)[1].rstrip(")").split(", ")
+             for item in fit.nonphysical if item.startswith("no physical model has ")]
+    assert len(named) == 1
+    named = named[0]
     broken = [r.joints[k].name for k, b in enumerate(bodies) if np.linalg.eigvalsh(par.pseudo_inertia(res.x[b]))[0] < 0]
     assert named == broken
+    # (3) every body named takes part in the proof
+    assert all(np.abs(Z[k]).max() > 1e-6 * big for k, j in enumerate(r.joints) if j.name in named)
 
 
 def test_a_refusal_names_no_body_when_an_exact_physical_model_exists(tmp_path, monkeypatch):
@@ -292,7 +320,7 @@ def test_a_refusal_names_no_body_when_an_exact_physical_model_exists(tmp_path, m
     for method in ("ls", "wls"):
         seen.clear()
         fit = est.identify(r, data, method, standard=True)
-        assert fit.nonphysical and not any(item.startswith("no mass") for item in fit.nonphysical)
+        assert fit.nonphysical and not any(item.startswith("no physical model") for item in fit.nonphysical)
         (bodies, bounded, A, c, res), = seen
         assert res.feasible and res.margin >= -1e-9
         assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()

@@ -208,6 +208,8 @@ FEASIBLE_MARGIN = 1e-6
 #: phase I's least violation below this is round-off: the feasible set meets ``A x = c`` on its boundary
 #: only (a body the base parameters force singular), and that point is feasible
 BOUNDARY = 1e-9
+#: phase I stops once its duality gap proves ``s* >= PROVED s > 0`` (no feasible point)
+PROVED = 0.5
 #: phase I's pull towards the start (relative to its objective, the margin): keeps its Newton systems
 #: regular along values no constraint bounds (a drive's offset)
 PHASE1_PULL = 1e-8
@@ -217,17 +219,23 @@ PHASE1_PULL = 1e-8
 class ExactResult:
     """``x``: meets the equality to round-off; ``feasible``: strictly feasible (else ``x`` is the exact point
     of least violation, ``margin`` below 0 by how much: ``J_b + |margin| T_b`` singular for the bodies
-    that block); ``steps``: Newton steps of both phases."""
+    that block); ``steps``: Newton steps of both phases; ``w`` (infeasible only): the multiplier of
+    ``A x = c`` at phase I's end, a certificate that no feasible ``x`` exists (Farkas): with ``g = A^T w``,
+    each body's ``Z_b`` (``g[body] = (tr(Z_b A_k))_k``) is positive semidefinite, ``g[bounded] >= 0``,
+    ``g`` is 0 elsewhere and ``w c < 0``, so a feasible ``x`` would give ``0 <= sum_b tr(Z_b J_b(x)) +
+    g[bounded] x[bounded] = w A x = w c < 0``."""
     x: np.ndarray
     feasible: bool
     margin: float
     steps: int
+    w: np.ndarray | None = None
 
 
-def _affine_minimise(J0, D, d0, G, M, v, g, u0, stop=None, tol=GAP):
+def _affine_minimise(J0, D, d0, G, M, v, g, u0, stop=None, tol=GAP, enough=None):
     """The barrier method on an affine problem in ``u``: minimise ``|M u - v|^2 + g u`` subject to
     ``J0[b] + sum_j u_j D[b, j] > 0`` and ``d0 + G u > 0``, from the strictly feasible ``u0``;
-    ``stop(u)`` ends it early. Returns ``(u, steps, converged)``."""
+    ``stop(u)`` ends it early, and so does ``enough(u, gap)`` after a centring. Returns
+    ``(u, steps, converged, t)``."""
     nb, nd = len(J0), len(d0)
     nu = 4 * nb + nd
     u = np.asarray(u0, float).copy()
@@ -292,12 +300,12 @@ def _affine_minimise(J0, D, d0, G, M, v, g, u0, stop=None, tol=GAP):
                 break
             u, phi = u + a * du, phi_new
             if stop is not None and stop(u):
-                return u, steps, True
-        if nu / t <= tol * max(abs(fval(u)), 1.0):
+                return u, steps, True, t
+        if nu / t <= tol * max(abs(fval(u)), 1.0) or (enough is not None and enough(u, nu / t)):
             converged = True
             break
         t *= GROWTH
-    return u, steps, converged
+    return u, steps, converged, t
 
 
 def minimise_exact(bodies, bounded, A, c, scale, x_prior, x_start) -> ExactResult:
@@ -351,10 +359,21 @@ def minimise_exact(bodies, bounded, A, c, scale, x_prior, x_start) -> ExactResul
     M1 = np.column_stack([w1 * N, np.zeros(m)])
     v1 = w1 * (zpr - zp)
     g1 = np.r_[np.zeros(ny), 1.0]
-    u, steps1, _ = _affine_minimise(J0, D1, d0, G1, M1, v1, g1, np.r_[np.zeros(ny), s0],
-                                    stop=lambda u: u[-1] <= -FEASIBLE_MARGIN, tol=1e-12)
+    u, steps1, _, t = _affine_minimise(J0, D1, d0, G1, M1, v1, g1, np.r_[np.zeros(ny), s0],
+                                       stop=lambda u: u[-1] <= -FEASIBLE_MARGIN, tol=1e-12,
+                                       enough=lambda u, gap: u[-1] - gap >= PROVED * u[-1])
     y, s = u[:ny], float(u[-1])
     if s >= 0.0:
-        return ExactResult(scale * (zp + N @ y), s <= BOUNDARY, -s, steps1)
-    y, steps2, _ = _affine_minimise(J0, D, d0, G, N, zpr - zp, np.zeros(ny), y)
+        z = zp + N @ y
+        # the dual point of phase I's central path: Z_b = (J_b + s T_b)^-1 / t, l_j = 1 / (t (d_j + s));
+        # g = sum_b A_b^*(Z_b) + l lies in the range of A^T (scaled unknowns): w from least squares
+        gz = np.zeros(m)
+        if len(bodies):
+            Z = np.linalg.inv(np.einsum("bk,bkij->bij", z[bodies], As) + s * T) / t
+            np.add.at(gz, bodies, np.einsum("bij,bkij->bk", Z, As))
+        if len(bounded):
+            np.add.at(gz, bounded, 1.0 / (t * (z[bounded] + s)))
+        wr = np.linalg.lstsq(Ar.T, gz, rcond=None)[0]
+        return ExactResult(scale * z, s <= BOUNDARY, -s, steps1, wr / rows)
+    y, steps2, _, _ = _affine_minimise(J0, D, d0, G, N, zpr - zp, np.zeros(ny), y)
     return ExactResult(scale * (zp + N @ y), True, -s, steps1 + steps2)

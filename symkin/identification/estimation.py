@@ -219,7 +219,10 @@ def settle(fit, robot, B, pi, friction=True, rotor=True):
     :mod:`~symkin.identification.feasible`): ``physical`` -- ``pi`` projected onto the feasible set
     (its base parameters those of the projection); ``ls``/``wls`` -- the completion of the method's own
     estimates next to ``pi``, projected when it is outside the set by round-off only, else
-    ``fit.standard = None`` and ``fit.nonphysical`` names the values (``--out`` refuses)."""
+    ``fit.standard = None`` and ``fit.nonphysical`` names the values (``--out`` refuses): the drive values
+    below 0 that are a base parameter alone, then -- searched with ``K pi = theta`` as an equality
+    (:func:`~.consistent.minimise_exact`, whose phase I proves that none exists) -- the base parameters of
+    the bodies that the exact model of least violation leaves non-physical."""
     if fit.method == "physical":
         fit.standard, fit.moves = feasible.project(robot, pi)
         fit.theta = B.K_numeric @ fit.standard
@@ -238,11 +241,14 @@ def settle(fit, robot, B, pi, friction=True, rotor=True):
             if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:
                 pc = pe                              # none: judge the exact model of least violation
         fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
-        for i in feasible.bad_bodies(robot, pc, tol):
-            cols = par.layout(robot).body[i]
-            rows = [r for r in range(B.count) if np.any(B.K_numeric[r, list(cols)] != 0)]
+        broken = feasible.bad_bodies(robot, pc, tol)
+        if broken:
+            cols = [c for i in broken for c in par.layout(robot).body[i]]
+            rows = [r for r in range(B.count) if np.any(B.K_numeric[r, cols] != 0)]
             shown = ", ".join(f"{B.names[r]} = {fit.theta[r]:.4g}" for r in rows[:6]) + (", ..." if len(rows) > 6 else "")
-            fit.nonphysical.append(f"no mass distribution of body {robot.joints[i].name} has {shown}")
+            bodies = ", ".join(robot.joints[i].name for i in broken)
+            fit.nonphysical.append(f"no physical model has {shown} (the nearest breaks bod{'ies' if len(broken) > 1 else 'y'} "
+                                   f"{bodies})")
         if fit.nonphysical:
             fit.standard, fit.moves = None, []
         else:
