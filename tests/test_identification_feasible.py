@@ -260,7 +260,7 @@ def _dual_matrix(g10):
 
 
 def _exact_solves(monkeypatch):
-    """Spy on the exact fit of ``settle``: its inputs ``(bodies, bounded, A, c)`` and its result (every solve
+    """Spy on the exact fit of ``settle``: its inputs ``(bodies, bounded, A, c, scale)`` and its result (every solve
     run, none answered by the module's shared solves)."""
     from symkin.identification import consistent
     monkeypatch.setattr(est, "physical", getattr(est.physical, "__wrapped__", est.physical))
@@ -268,25 +268,25 @@ def _exact_solves(monkeypatch):
 
     def spy(bodies, bounded, A, c, scale, *args):
         res = solve(bodies, bounded, A, c, scale, *args)
-        seen.append((np.asarray(bodies), np.asarray(bounded, int), np.asarray(A), np.asarray(c), res))
+        seen.append((np.asarray(bodies), np.asarray(bounded, int), np.asarray(A), np.asarray(c), np.asarray(scale), res))
         return res
     monkeypatch.setattr(consistent, "minimise_exact", spy)
     return seen
 
 
-def test_ls_refusal_names_the_bodies_the_best_exact_model_breaks(tmp_path, monkeypatch):
+def test_ls_refusal_is_proved_by_a_certificate_and_names_the_bodies_it_rests_on(tmp_path, monkeypatch):
     """The frictionless UR5 at 0.01 N m (seed 0): ``ls --out`` refuses. Checked with numpy, not with the
     solver: (1) the multiplier ``w`` of ``A x = c`` (``K pi = theta`` in the free values) that phase I
     returns is a Farkas certificate that no physical model has these base parameters: ``A^T w`` is
     ``tr(Z_b A_k)`` on each body with ``Z_b`` positive semidefinite, ``>= 0`` on the bounded drive values,
-    0 elsewhere, and ``w c < 0``; (2) the exact model of least violation meets ``A x = c`` and the bodies the
-    refusal names are exactly those with a negative pseudo-inertia eigenvalue there; (3) each takes part in
-    the certificate (``Z_b != 0``)."""
+    0 elsewhere, and ``w c < 0``; (2) the exact model of least violation meets ``A x = c``; (3) the refusal
+    says "no physical model has ..." and names exactly the bodies that carry at least 1% of the
+    certificate."""
     r, _ = robot("ur5")
     seen = _exact_solves(monkeypatch)
     fit = est.identify(r, dt.read_csv(experiment(tmp_path, "ur5", False, 0.01, 0), r.n), "ls", standard=True)
     assert fit.standard is None and fit.nonphysical
-    (bodies, bounded, A, c, res), = seen
+    (bodies, bounded, A, c, scale, res), = seen
     assert not res.feasible and res.margin < 0 and res.w is not None
     # (1) the certificate: A^T w = (tr(Z_b A_k))_k on each body, Z_b >= 0; >= 0 on the drive values; else 0
     g = A.T @ res.w
@@ -298,21 +298,21 @@ def test_ls_refusal_names_the_bodies_the_best_exact_model_breaks(tmp_path, monke
     assert np.all(np.abs(g[other]) <= 1e-8 * big)
     assert res.w @ c < -1e-8 * np.linalg.norm(res.w) * np.linalg.norm(c)     # far beyond its round-off
     assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
-    named = [item.split("(the nearest breaks ")[1].split(" ", 1)[1].rstrip(")").split(", ")
-             for item in fit.nonphysical if item.startswith("no physical model has ")]
-    assert len(named) == 1
-    named = named[0]
-    broken = [r.joints[k].name for k, b in enumerate(bodies) if np.linalg.eigvalsh(par.pseudo_inertia(res.x[b]))[0] < 0]
-    assert named == broken
-    # (3) every body named takes part in the proof
-    assert all(np.abs(Z[k]).max() > 1e-6 * big for k, j in enumerate(r.joints) if j.name in named)
+    items = [item for item in fit.nonphysical if item.startswith("no physical model has ")]
+    assert len(items) == 1 and items[0].endswith(" conflict with them)"), fit.nonphysical
+    named = items[0].rsplit("(", 1)[1].removesuffix(" conflict with them)").split(" and ")[0].split(" ", 1)[1].split(", ")
+    # (3) the bodies named are those that carry at least 1% of the certificate, tr(Z_b T_b) with
+    # T_b = diag(i, i, i, m) (the body's typical sizes), of the total with the drive values'
+    T = [np.diag([(b[4] + b[7] + b[9]) / 6.0] * 3 + [b[0]]) for b in scale[bodies]]
+    share = np.r_[[np.trace(Zb @ Tb) for Zb, Tb in zip(Z, T)], g[bounded] * scale[bounded]]
+    share = share / share.sum()
+    assert named == [j.name for k, j in enumerate(r.joints) if share[k] >= 0.01], (named, share)
 
 
 def test_a_refusal_names_no_body_when_an_exact_physical_model_exists(tmp_path, monkeypatch):
     """planar2r, no friction, 0.5 N m: once the drive values below 0 are named (and set to 0), a strictly
-    physical model with exactly the other base parameters exists (on the feasible set's boundary: a body
-    the base parameters force singular) -- checked with numpy on the exact fit's point: ``A x = c``, every
-    pseudo-inertia's eigenvalues and the bounded drive values at least -1e-9 (relative) -- so the
+    physical model with exactly the other base parameters exists -- checked with numpy on the exact fit's
+    point: ``A x = c``, every pseudo-inertia's eigenvalues and the bounded drive values above 0 -- so the
     refusal names no body (the former IPOPT fit named q2 (ls) and q1, q2 (wls): it had not converged)."""
     r, _ = robot("planar2r")
     seen = _exact_solves(monkeypatch)
@@ -321,10 +321,9 @@ def test_a_refusal_names_no_body_when_an_exact_physical_model_exists(tmp_path, m
         seen.clear()
         fit = est.identify(r, data, method, standard=True)
         assert fit.nonphysical and not any(item.startswith("no physical model") for item in fit.nonphysical)
-        (bodies, bounded, A, c, res), = seen
-        assert res.feasible and res.margin >= -1e-9
+        (bodies, bounded, A, c, _, res), = seen
+        assert res.feasible and res.margin > 0
         assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
-        for b in bodies:
-            J = par.pseudo_inertia(res.x[b])
-            assert np.linalg.eigvalsh(J)[0] >= -1e-9 * np.trace(J)
-        assert np.all(res.x[bounded] >= -1e-9)
+        assert all(np.linalg.eigvalsh(par.pseudo_inertia(res.x[b]))[0] > 0 for b in bodies)
+        fixed = np.setdiff1d(bounded, res.bounded)         # values K pi = theta fixes (at 0 or above)
+        assert np.all(res.x[res.bounded] > 0) and np.all(res.x[fixed] >= 0)

@@ -58,6 +58,10 @@ class Result:
     converged: bool
 
 
+_SYM = np.array([(np.outer(np.eye(4)[i], np.eye(4)[j]) + np.outer(np.eye(4)[j], np.eye(4)[i])) / (1 + (i == j))
+                 for i in range(4) for j in range(i, 4)])        # a basis of the symmetric 4x4 matrices
+
+
 def _unit_pseudo_inertias() -> np.ndarray:
     """``A`` (10, 4, 4): ``J(phi) = sum_k phi_k A_k`` (the pseudo-inertia is linear in the ten values)."""
     return np.array([par.pseudo_inertia(np.eye(10)[k]) for k in range(10)])
@@ -210,6 +214,8 @@ FEASIBLE_MARGIN = 1e-6
 BOUNDARY = 1e-9
 #: phase I stops once its duality gap proves ``s* >= PROVED s > 0`` (no feasible point)
 PROVED = 0.5
+#: the Farkas certificate's tolerance (relative to its largest value)
+CERTIFICATE_TOL = 1e-9
 #: phase I's pull towards the start (relative to its objective, the margin): keeps its Newton systems
 #: regular along values no constraint bounds (a drive's offset)
 PHASE1_PULL = 1e-8
@@ -223,18 +229,23 @@ class ExactResult:
     ``A x = c`` at phase I's end, a certificate that no feasible ``x`` exists (Farkas): with ``g = A^T w``,
     each body's ``Z_b`` (``g[body] = (tr(Z_b A_k))_k``) is positive semidefinite, ``g[bounded] >= 0``,
     ``g`` is 0 elsewhere and ``w c < 0``, so a feasible ``x`` would give ``0 <= sum_b tr(Z_b J_b(x)) +
-    g[bounded] x[bounded] = w A x = w c < 0``."""
+    g[bounded] x[bounded] = w A x = w c < 0``; ``share``: how much of the certificate rests on each body
+    (``tr(Z_b T_b)``) and then each bounded value (``g_j``), fractions of their sum: the constraints that
+    block (``None`` when the certificate did not pass its test: ``x`` is still the least violation); the
+    bounded values are :attr:`bounded`, without those that ``A x = c`` fixes at 0 or above."""
     x: np.ndarray
     feasible: bool
     margin: float
     steps: int
     w: np.ndarray | None = None
+    share: np.ndarray | None = None
+    bounded: np.ndarray | None = None
 
 
 def _affine_minimise(J0, D, d0, G, M, v, g, u0, stop=None, tol=GAP, enough=None):
     """The barrier method on an affine problem in ``u``: minimise ``|M u - v|^2 + g u`` subject to
     ``J0[b] + sum_j u_j D[b, j] > 0`` and ``d0 + G u > 0``, from the strictly feasible ``u0``;
-    ``stop(u)`` ends it early, and so does ``enough(u, gap)`` after a centring. Returns
+    ``stop(u)`` ends it early, and so does ``enough(u, t, gap)`` after a centring. Returns
     ``(u, steps, converged, t)``."""
     nb, nd = len(J0), len(d0)
     nu = 4 * nb + nd
@@ -301,7 +312,7 @@ def _affine_minimise(J0, D, d0, G, M, v, g, u0, stop=None, tol=GAP, enough=None)
             u, phi = u + a * du, phi_new
             if stop is not None and stop(u):
                 return u, steps, True, t
-        if nu / t <= tol * max(abs(fval(u)), 1.0) or (enough is not None and enough(u, nu / t)):
+        if nu / t <= tol * max(abs(fval(u)), 1.0) or (enough is not None and enough(u, t, nu / t)):
             converged = True
             break
         t *= GROWTH
@@ -338,6 +349,10 @@ def minimise_exact(bodies, bounded, A, c, scale, x_prior, x_start) -> ExactResul
     zp = zs + Vt[:rank].T @ ((U[:, :rank].T @ (cz - Ar @ zs)) / sv[:rank])
     m = len(zs)
     ny = N.shape[1]
+    # a bounded value that the equality fixes at 0 or above (a base parameter of one drive value alone, set
+    # to 0) needs no barrier: it would put every exact point on the boundary
+    fixed = np.abs(N[bounded]).max(axis=1, initial=0.0) <= 1e-12
+    bounded = bounded[~(fixed & (zp[bounded] >= -1e-12))]
     J0 = np.einsum("bk,bkij->bij", zp[bodies], As)
     D = np.einsum("bkn,bkij->bnij", N[bodies], As)          # (bodies, ny, 4, 4)
     d0, G = zp[bounded], N[bounded]
@@ -359,14 +374,14 @@ def minimise_exact(bodies, bounded, A, c, scale, x_prior, x_start) -> ExactResul
     M1 = np.column_stack([w1 * N, np.zeros(m)])
     v1 = w1 * (zpr - zp)
     g1 = np.r_[np.zeros(ny), 1.0]
-    u, steps1, _, t = _affine_minimise(J0, D1, d0, G1, M1, v1, g1, np.r_[np.zeros(ny), s0],
-                                       stop=lambda u: u[-1] <= -FEASIBLE_MARGIN, tol=1e-12,
-                                       enough=lambda u, gap: u[-1] - gap >= PROVED * u[-1])
-    y, s = u[:ny], float(u[-1])
-    if s >= 0.0:
-        z = zp + N @ y
-        # the dual point of phase I's central path: Z_b = (J_b + s T_b)^-1 / t, l_j = 1 / (t (d_j + s));
-        # g = sum_b A_b^*(Z_b) + l lies in the range of A^T (scaled unknowns): w from least squares
+    unit = np.array([[np.trace(Ak @ E) for E in _SYM] for Ak in _unit_pseudo_inertias()])   # tr(Z A_k)
+
+    def certificate(u, t):
+        """``(w, shares)`` from phase I's dual point at ``u`` (``Z_b = (J_b + s T_b)^-1 / t``, ``l_j = 1 / (t
+        (d_j + s))``: ``g = sum_b A_b^*(Z_b) + l`` lies in the range of ``A^T``), or ``None`` unless ``w``
+        passes the Farkas test (``Z_b`` recomputed from ``A^T w``); ``shares``: ``tr(Z_b T_b)`` per body and
+        ``l_j`` per bounded value, in fractions of their sum."""
+        z, s = zp + N @ u[:ny], float(u[-1])
         gz = np.zeros(m)
         if len(bodies):
             Z = np.linalg.inv(np.einsum("bk,bkij->bij", z[bodies], As) + s * T) / t
@@ -374,6 +389,35 @@ def minimise_exact(bodies, bounded, A, c, scale, x_prior, x_start) -> ExactResul
         if len(bounded):
             np.add.at(gz, bounded, 1.0 / (t * (z[bounded] + s)))
         wr = np.linalg.lstsq(Ar.T, gz, rcond=None)[0]
-        return ExactResult(scale * z, s <= BOUNDARY, -s, steps1, wr / rows)
+        g = Ar.T @ wr
+        Zs = np.array([np.einsum("k,kij->ij", np.linalg.solve(unit * scale[b][:, None], g[b]), _SYM) for b in bodies])
+        lam = g[bounded]
+        big = max([np.abs(np.linalg.eigvalsh(Zb)).max() for Zb in Zs] + [np.abs(lam).max(initial=0.0), 1e-300])
+        other = np.setdiff1d(np.arange(m), np.r_[bodies.ravel(), bounded])
+        ok = (all(np.linalg.eigvalsh(Zb)[0] >= -CERTIFICATE_TOL * big for Zb in Zs)
+              and np.all(lam >= -CERTIFICATE_TOL * big) and np.all(np.abs(g[other]) <= CERTIFICATE_TOL * big)
+              and wr @ cz < -CERTIFICATE_TOL * np.linalg.norm(wr) * np.linalg.norm(cz))
+        if not ok:
+            return None
+        share = np.r_[[np.trace(Zb @ Tb) for Zb, Tb in zip(Zs, T)], np.maximum(lam, 0.0)]
+        return wr / rows, share / share.sum()
+
+    found = []
+
+    def enough(u, t, gap):
+        if u[-1] - gap < PROVED * u[-1]:
+            return False
+        cert = certificate(u, t)
+        if cert is not None:
+            found[:] = [cert]
+        return cert is not None
+
+    u, steps1, _, t = _affine_minimise(J0, D1, d0, G1, M1, v1, g1, np.r_[np.zeros(ny), s0],
+                                       stop=lambda u: u[-1] <= -FEASIBLE_MARGIN, tol=1e-12, enough=enough)
+    y, s = u[:ny], float(u[-1])
+    if s >= 0.0:
+        cert = found[0] if found else certificate(u, t)
+        w, share = cert if cert is not None else (None, None)
+        return ExactResult(scale * (zp + N @ y), s <= BOUNDARY, -s, steps1, w, share, bounded)
     y, steps2, _, _ = _affine_minimise(J0, D, d0, G, N, zpr - zp, np.zeros(ny), y)
-    return ExactResult(scale * (zp + N @ y), True, -s, steps1 + steps2)
+    return ExactResult(scale * (zp + N @ y), True, -s, steps1 + steps2, bounded=bounded)

@@ -22,6 +22,7 @@ that of the scaled ``W``; :attr:`Fit.cond_raw` of ``W`` itself).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -235,20 +236,31 @@ def settle(fit, robot, B, pi, friction=True, rotor=True):
         theta[bad] = 0.0                             # the rest is judged without the ones named already
         pc = feasible.completion(robot, B, pi, theta)
         tol = max(feasible.ROUNDOFF, fit.roundoff_rel)
+        blocking = None
         if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:   # search another completion
-            pe, _ = physical(robot, B, None, theta, friction, rotor, start=pi, exact=True)
+            pe, res = physical(robot, B, None, theta, friction, rotor, start=pi, exact=True)
             pc = feasible.completion(robot, B, feasible.project(robot, pe)[0], theta)
-            if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:
-                pc = pe                              # none: judge the exact model of least violation
-        fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
-        broken = feasible.bad_bodies(robot, pc, tol)
-        if broken:
-            cols = [c for i in broken for c in par.layout(robot).body[i]]
+            if not res.feasible:
+                pc, blocking = pe, res.share
+        if blocking is None:                         # no proof at hand: judge the completion itself
+            fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
+            broken = feasible.bad_bodies(robot, pc, tol)
+            drives = []
+        else:                                        # the bodies and drive values the proof rests on
+            nb = len(par.layout(robot).body)
+            broken = [i for i in range(nb) if blocking[i] >= SHARE]
+            drives = [int(c) for c, sh in zip(res.bounded, blocking[nb:]) if sh >= SHARE]
+        if broken or drives:
+            lay = par.layout(robot)
+            cols = [c for i in broken for c in lay.body[i]] + drives
             rows = [r for r in range(B.count) if np.any(B.K_numeric[r, cols] != 0)]
             shown = ", ".join(f"{B.names[r]} = {fit.theta[r]:.4g}" for r in rows[:6]) + (", ..." if len(rows) > 6 else "")
-            bodies = ", ".join(robot.joints[i].name for i in broken)
-            fit.nonphysical.append(f"no physical model has {shown} (the nearest breaks bod{'ies' if len(broken) > 1 else 'y'} "
-                                   f"{bodies})")
+            what = [f"bod{'ies' if len(broken) > 1 else 'y'} {', '.join(robot.joints[i].name for i in broken)}"] if broken else []
+            what += [f"{lay.names[c]} >= 0" for c in drives]
+            if blocking is not None:                 # phase I's Farkas certificate: none exists
+                fit.nonphysical.append(f"no physical model has {shown} ({' and '.join(what)} conflict with them)")
+            else:
+                fit.nonphysical.append(f"the nearest model with {shown} found breaks {what[0]}")
         if fit.nonphysical:
             fit.standard, fit.moves = None, []
         else:
@@ -334,6 +346,11 @@ class _QR:
 PRIOR_WEIGHT = 1e-3
 
 
+#: a body or drive value that carries at least this share of the proof that no exact model is physical
+#: is named in the refusal
+SHARE = 0.01
+
+
 def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=False):
     """``(pi, steps)``: the physically consistent standard parameters (see the module docstring) and
     the Newton steps of the barrier method (:mod:`~symkin.identification.consistent`).
@@ -343,8 +360,9 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=F
     positive definite and the drive parameters ``Ia, fv, fc >= 0``, from the robot's own parameters
     (each ``J`` nudged positive definite) or from ``start``. ``exact=True``: the prior with
     ``K pi = theta`` as an equality constraint (a physical model with exactly these base parameters, if
-    there is one: :func:`~.consistent.minimise_exact`; if there is none, the exact model of least
-    violation, whose bodies outside the feasible set are the ones that block)."""
+    there is one; if there is none, the exact model of least violation), and ``(pi, result)``
+    instead, ``result`` the :class:`~.consistent.ExactResult` (its proof that none exists, what blocks;
+    its ``bounded`` the standard columns)."""
     lay = par.layout(robot)
     pi0 = par.numeric_values(robot)
     ps = pi0 if start is None else np.asarray(start, float)
@@ -370,7 +388,7 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=F
         body_idx = [[where[c] for c in cols] for cols in lay.body]
         res = consistent.minimise_exact(body_idx, [where[c] for c in bounded], K @ E, theta - K @ fixed,
                                         s[free], pi0[free], x0)
-        return fixed + E @ res.x, res.steps
+        return fixed + E @ res.x, dataclasses.replace(res, bounded=np.array(free)[res.bounded])
     RK = Rs @ K
     M = np.vstack([RK @ E, w * E / s[:, None]])
     v = np.concatenate([Rs @ theta - RK @ fixed, w * (pi0 - fixed) / s])
