@@ -83,3 +83,53 @@ def test_an_infeasible_start_is_refused():
     with pytest.raises(ValueError, match="strictly feasible"):
         consistent.minimise(problem, _values(-np.eye(4)))
 
+
+
+# ----------------------------------------------------------------------------
+# minimise_exact: min |(x - x_prior) / scale|^2 subject to A x = c, J >= 0, bounds
+
+
+def test_exact_bounded_values_are_the_projection_onto_a_simplex():
+    """``min |x - a|^2``, ``x1 + x2 + x3 = 3``, ``x >= 0`` (``a = (2, -1, 2)``): the Euclidean projection onto
+    the simplex, ``max(a - tau, 0)`` with ``tau = 0.5`` (Duchi et al. 2008): ``(1.5, 0, 1.5)`` within 1e-6;
+    the equality to 1e-12."""
+    res = consistent.minimise_exact(np.zeros((0, 10), int), [0, 1, 2], [[1.0, 1.0, 1.0]], [3.0], np.ones(3),
+                                    [2.0, -1.0, 2.0], [1.0, 1.0, 1.0])
+    assert res.feasible and res.w is None
+    assert np.allclose(res.x, [1.5, 0.0, 1.5], atol=1e-6) and abs(res.x.sum() - 3.0) <= 1e-12
+
+
+def test_exact_one_body_with_a_given_mass_changes_the_mass_alone():
+    """One body, ``A x = c`` fixing its mass at 2 (the prior's body has mass 1, ``J`` positive definite):
+    the prior's values with mass 2 (``J + e4 e4^T`` stays positive definite), within 1e-7."""
+    x0 = _values(np.diag([0.3, 0.2, 0.1, 1.0]))
+    A = np.eye(10)[:1]
+    res = consistent.minimise_exact([list(range(10))], [], A, [2.0], np.ones(10), x0, x0)
+    want = x0.copy()
+    want[0] = 2.0
+    assert res.feasible and np.allclose(res.x, want, atol=1e-7) and res.x[0] == pytest.approx(2.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("mass,drive,blocking", [(-1.0, 1.0, [1.0]), (1.0, -1.0, [0.0, 1.0]),
+                                                 (-1.0, -1.0, None)])
+def test_exact_infeasible_has_a_farkas_certificate_resting_on_what_blocks(mass, drive, blocking):
+    """One body and one bounded value, ``A x = c`` fixing the body's mass and the value: no feasible ``x``
+    when either is negative. The certificate ``w``: ``A^T w`` on the body is ``tr(Z A_k)`` with ``Z``
+    positive semidefinite, ``>= 0`` on the value, ``w c < 0``; it rests on the negative one alone
+    (``share`` 1 and 0 within 2e-3, phase I's stopping gap; a value fixed at 1 needs no barrier and has
+    no share) or on both."""
+    x0 = np.r_[_values(np.eye(4)), 1.0]
+    A = np.zeros((2, 11))
+    A[0, 0] = A[1, 10] = 1.0
+    c = np.array([mass, drive])
+    res = consistent.minimise_exact([list(range(10))], [10], A, c, np.ones(11), x0, x0)
+    assert not res.feasible and res.margin < 0 and res.w is not None
+    g = A.T @ res.w
+    # tr(Z A_k) = g_k: the only nonzero is g_0 = Z_44 (A_0 = e4 e4^T); the rest of Z is 0
+    assert np.all(np.abs(g[1:10]) <= 1e-12 * np.abs(g).max())
+    assert g[0] >= 0 and g[10] >= 0 and res.w @ c < 0
+    assert np.abs(A @ res.x - c).max() <= 1e-12
+    if blocking is not None:
+        assert np.allclose(res.share, blocking, atol=2e-3)
+    else:
+        assert np.all(res.share > 0.01)

@@ -278,8 +278,8 @@ def test_ls_refusal_is_proved_by_a_certificate_and_names_the_bodies_it_rests_on(
     """The frictionless UR5 at 0.01 N m (seed 0): ``ls --out`` refuses. Checked with numpy, not with the
     solver: (1) the multiplier ``w`` of ``A x = c`` (``K pi = theta`` in the free values) that phase I
     returns is a Farkas certificate that no physical model has these base parameters: ``A^T w`` is
-    ``tr(Z_b A_k)`` on each body with ``Z_b`` positive semidefinite, ``>= 0`` on the bounded drive values,
-    0 elsewhere, and ``w c < 0``; (2) the exact model of least violation meets ``A x = c``; (3) the refusal
+    ``tr(Z_b A_k)`` on each body with ``Z_b`` positive semidefinite, ``>= 0`` on the bounded drive values
+    (those ``K pi = theta`` does not fix), 0 elsewhere, and ``w c < 0``; (2) the exact model of least violation meets ``A x = c``; (3) the refusal
     says "no physical model has ..." and names exactly the bodies that carry at least 1% of the
     certificate."""
     r, _ = robot("ur5")
@@ -292,11 +292,11 @@ def test_ls_refusal_is_proved_by_a_certificate_and_names_the_bodies_it_rests_on(
     g = A.T @ res.w
     Z = [_dual_matrix(g[b]) for b in bodies]
     big = max(np.abs(np.linalg.eigvalsh(Zb)).max() for Zb in Z)
-    assert all(np.linalg.eigvalsh(Zb)[0] >= -1e-8 * big for Zb in Z)
-    assert np.all(g[bounded] >= -1e-8 * big)
-    other = np.setdiff1d(np.arange(len(g)), np.r_[bodies.ravel(), bounded])
-    assert np.all(np.abs(g[other]) <= 1e-8 * big)
-    assert res.w @ c < -1e-8 * np.linalg.norm(res.w) * np.linalg.norm(c)     # far beyond its round-off
+    assert all(np.linalg.eigvalsh(Zb)[0] >= -1e-6 * big for Zb in Z)          # tolerances: 1e-6 of the largest
+    assert np.all(g[res.bounded] >= -1e-6 * big)         # the bounded values K pi = theta leaves free
+    other = np.setdiff1d(np.arange(len(g)), np.r_[bodies.ravel(), res.bounded])
+    assert np.all(np.abs(g[other]) <= 1e-6 * big)
+    assert res.w @ c < -1e-5 * np.linalg.norm(res.w) * np.linalg.norm(c)     # ten times beyond them
     assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
     items = [item for item in fit.nonphysical if item.startswith("no physical model has ")]
     assert len(items) == 1 and items[0].endswith(" conflict with them)"), fit.nonphysical
@@ -304,7 +304,7 @@ def test_ls_refusal_is_proved_by_a_certificate_and_names_the_bodies_it_rests_on(
     # (3) the bodies named are those that carry at least 1% of the certificate, tr(Z_b T_b) with
     # T_b = diag(i, i, i, m) (the body's typical sizes), of the total with the drive values'
     T = [np.diag([(b[4] + b[7] + b[9]) / 6.0] * 3 + [b[0]]) for b in scale[bodies]]
-    share = np.r_[[np.trace(Zb @ Tb) for Zb, Tb in zip(Z, T)], g[bounded] * scale[bounded]]
+    share = np.r_[[np.trace(Zb @ Tb) for Zb, Tb in zip(Z, T)], g[res.bounded] * scale[res.bounded]]
     share = share / share.sum()
     assert named == [j.name for k, j in enumerate(r.joints) if share[k] >= 0.01], (named, share)
 

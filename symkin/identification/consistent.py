@@ -212,10 +212,13 @@ FEASIBLE_MARGIN = 1e-6
 #: phase I's least violation below this is round-off: the feasible set meets ``A x = c`` on its boundary
 #: only (a body the base parameters force singular), and that point is feasible
 BOUNDARY = 1e-9
-#: phase I stops once its duality gap proves ``s* >= PROVED s > 0`` (no feasible point)
-PROVED = 0.5
-#: the Farkas certificate's tolerance (relative to its largest value)
-CERTIFICATE_TOL = 1e-9
+#: phase I stops, when its ``s > 0``, once its duality gap is below ``PROVED_GAP s`` (then ``s* > 0``: no
+#: feasible point) and its certificate passes: a constraint that does not block then carries at most about
+#: that fraction of the certificate (the refusal names those above 1%)
+PROVED_GAP = 1e-3
+#: the Farkas certificate's tolerance (relative to its largest value): its dual point is that of a
+#: centring to NEWTON_TOL, whose stationarity holds to about 1e-6
+CERTIFICATE_TOL = 1e-6
 #: phase I's pull towards the start (relative to its objective, the margin): keeps its Newton systems
 #: regular along values no constraint bounds (a drive's offset)
 PHASE1_PULL = 1e-8
@@ -405,7 +408,7 @@ def minimise_exact(bodies, bounded, A, c, scale, x_prior, x_start) -> ExactResul
     found = []
 
     def enough(u, t, gap):
-        if u[-1] - gap < PROVED * u[-1]:
+        if gap > PROVED_GAP * u[-1]:
             return False
         cert = certificate(u, t)
         if cert is not None:
