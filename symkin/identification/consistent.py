@@ -14,6 +14,11 @@ duality gap ``nu / t`` (``nu = 4`` per body plus one per bounded drive value: th
 is below :data:`GAP` times ``max(f, 1)``: the answer is then within that of the true minimum, which no
 smaller feasible set (e.g. a lower bound on a Cholesky factor's diagonal) can beat.
 
+:func:`minimise_exact` is the same barrier method with ``K pi = theta`` as an equality constraint (the
+search of ``ls``/``wls --out`` for a physical model with exactly the estimates): the equality is
+eliminated with a null-space basis, a phase I finds a strictly feasible point or proves with a Farkas
+certificate that none exists, and names what the proof rests on.
+
 Writing ``J = L L^T`` instead (a Cholesky factor ``L`` as the unknowns, IPOPT) makes the problem
 quartic and non-convex, and degenerate where the minimum is: a body whose pseudo-inertia the data
 push towards singular (a thin link, a point-like mass) has a factor whose small diagonal entry sits at
