@@ -299,8 +299,8 @@ def test_ls_refusal_is_proved_by_a_certificate_and_names_the_bodies_it_rests_on(
     assert res.w @ c < -1e-5 * np.linalg.norm(res.w) * np.linalg.norm(c)     # ten times beyond them
     assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
     items = [item for item in fit.nonphysical if item.startswith("no physical model has ")]
-    assert len(items) == 1 and items[0].endswith(" conflict with them)"), fit.nonphysical
-    named = items[0].rsplit("(", 1)[1].removesuffix(" conflict with them)").split(" and ")[0].split(" ", 1)[1].split(", ")
+    assert len(items) == 1 and " (they conflict with bod" in items[0], fit.nonphysical
+    named = items[0].rsplit(" (they conflict with ", 1)[1].rstrip(")").split(" and ")[0].split(" ", 1)[1].split(", ")
     # (3) the bodies named are those that carry at least 1% of the certificate, tr(Z_b T_b) with
     # T_b = diag(i, i, i, m) (the body's typical sizes), of the total with the drive values'
     T = [np.diag([(b[4] + b[7] + b[9]) / 6.0] * 3 + [b[0]]) for b in scale[bodies]]

@@ -254,11 +254,14 @@ def settle(fit, robot, B, pi, friction=True, rotor=True):
             lay = par.layout(robot)
             cols = [c for i in broken for c in lay.body[i]] + drives
             rows = [r for r in range(B.count) if np.any(B.K_numeric[r, cols] != 0)]
+            touched = [sum(bool(np.any(B.K_numeric[r, list(b)] != 0)) for b in lay.body) for r in rows]
+            rows = [r for _, r in sorted(zip(touched, rows))]     # the named bodies' own ones first
             shown = ", ".join(f"{B.names[r]} = {fit.theta[r]:.4g}" for r in rows[:6]) + (", ..." if len(rows) > 6 else "")
             what = [f"bod{'ies' if len(broken) > 1 else 'y'} {', '.join(robot.joints[i].name for i in broken)}"] if broken else []
             what += [f"{lay.names[c]} >= 0" for c in drives]
             if blocking is not None:                 # phase I's Farkas certificate: none exists
-                fit.nonphysical.append(f"no physical model has {shown} ({' and '.join(what)} conflict with them)")
+                # first: the one line shows six items, and the drive values below 0 can fill it
+                fit.nonphysical.insert(0, f"no physical model has {shown} (they conflict with {' and '.join(what)})")
             else:
                 fit.nonphysical.append(f"the nearest model with {shown} found breaks {what[0]}")
         if fit.nonphysical:
