@@ -45,6 +45,12 @@ def update_modules(folder: Path = PRECOMPILED) -> list[Path]:
     for p in folder.glob("*.py"):
         if p.name not in want:
             p.unlink()
+    return _write_changed(folder, want)
+
+
+def _write_changed(folder: Path, want: dict) -> list[Path]:
+    """Write each ``{filename: text}`` of ``want`` into ``folder`` whose file differs (atomically: a
+    temporary file renamed over it); the paths written."""
     written = []
     for fname, text in want.items():
         path = folder / fname
@@ -100,13 +106,7 @@ def update(root: Path = ROOT, robots=ROBOTS) -> list[Path]:
                     own = False
                 if own:
                     p.unlink()
-        for fname, text in want.items():
-            path = folder / fname
-            if not path.is_file() or path.read_text(encoding="utf-8") != text:
-                tmp = path.with_name(f".{fname}.tmp")
-                tmp.write_text(text, encoding="utf-8", newline="\n")
-                tmp.replace(path)
-                written.append(path)
+        written += _write_changed(folder, want)
     return written
 
 
