@@ -177,36 +177,50 @@ def newton_step(problem: Problem, z, t) -> tuple:
 def minimise(problem: Problem, x0) -> Result:
     """The barrier method from the strictly feasible ``x0``."""
     z = np.asarray(x0, float) / problem.scale
-    phi = problem.barrier_value(z)
-    if phi is None:
+    if problem.barrier_value(z) is None:
         raise ValueError("the starting point of the physical fit is not strictly feasible")
-    f = problem.f(z)
-    t = max(problem.nu, 1) / max(abs(f), 1.0)               # the gap starts at about f
+
+    def change(z, dz, t):                 # t (f(z + a dz) - f(z)) = a slope + a^2 curv / 2
+        u = problem.M @ dz
+        return 2.0 * t * float(problem.residual(z) @ u), 2.0 * t * float(u @ u)
+
+    t = max(problem.nu, 1) / max(abs(problem.f(z)), 1.0)    # the gap starts at about f
+    z, steps, converged, t = barrier_method(z, t, problem.nu, lambda z, t: newton_step(problem, z, t),
+                                            problem.barrier_value, change, problem.f)
+    return Result(problem.scale * z, steps, problem.f(z), problem.nu / t, converged)
+
+
+def barrier_method(z, t, nu, newton, barrier, change, f, tol=GAP, stop=None, enough=None):
+    """The barrier method's loops, for both problems: Newton's method on ``t f + phi`` (``newton(z, t)``:
+    the step and its squared decrement; ``barrier(z)``: ``phi``, ``None`` outside the domain;
+    ``change(z, dz, t)``: ``(slope, curv)`` of the exact quadratic ``t (f(z + a dz) - f(z))``) with a
+    backtracking line search, then ``t`` grown by :data:`GROWTH` until the duality gap ``nu / t`` is below
+    ``tol max(|f|, 1)``; ``stop(z)`` ends it after any step, ``enough(z, t, gap)`` after a centring.
+    Returns ``(z, steps, converged, t)``."""
+    phi = barrier(z)
     steps = 0
-    converged = False
     while steps < MAX_STEPS:
         while steps < MAX_STEPS:                            # Newton's method on t f + phi
-            dz, dec = newton_step(problem, z, t)
+            dz, dec = newton(z, t)
             steps += 1
-            if not dec > 2 * NEWTON_TOL * problem.nu:
+            if not dec > 2 * NEWTON_TOL * nu:
                 break
-            r, u = problem.residual(z), problem.M @ dz
-            slope, curv = 2.0 * float(r @ u), 2.0 * float(u @ u)     # f(z + a dz) - f(z) = a slope + a^2 curv / 2
+            slope, curv = change(z, dz, t)
             a = 1.0
             while a > 1e-12:
-                phi_new = problem.barrier_value(z + a * dz)
-                if phi_new is not None and t * (a * slope + 0.5 * a * a * curv) + (phi_new - phi) <= -0.25 * a * dec:
+                phi_new = barrier(z + a * dz)
+                if phi_new is not None and a * slope + 0.5 * a * a * curv + (phi_new - phi) <= -0.25 * a * dec:
                     break
                 a *= 0.5
             else:
                 break                                       # no progress beyond round-off
             z, phi = z + a * dz, phi_new
-        f = problem.f(z)
-        if problem.nu / t <= GAP * max(abs(f), 1.0):
-            converged = True
-            break
+            if stop is not None and stop(z):
+                return z, steps, True, t
+        if nu / t <= tol * max(abs(f(z)), 1.0) or (enough is not None and enough(z, t, nu / t)):
+            return z, steps, True, t
         t *= GROWTH
-    return Result(problem.scale * z, steps, problem.f(z), problem.nu / t, converged)
+    return z, steps, False, t
 
 
 # ----------------------------------------------------------------------------
@@ -276,55 +290,38 @@ def _affine_minimise(J0, D, d0, G, M, v, g, u0, stop=None, tol=GAP, enough=None)
         r = M @ u - v
         return float(r @ r) + float(g @ u)
 
-    phi = value(u)
-    if phi is None:
+    if value(u) is None:
         raise ValueError("the starting point of the exact physical fit is not strictly feasible")
+
+    def newton(u, t):
+        r = M @ u - v
+        grad = t * (2.0 * M.T @ r + g)
+        H = 2.0 * t * (M.T @ M)
+        if nb:
+            Ci = np.linalg.inv(np.linalg.cholesky(J0 + np.einsum("j,bjkl->bkl", u, D)))
+            S = np.einsum("bij,bnjl,bml->bnim", Ci, D, Ci).reshape(nb, len(u), 16)
+            grad -= np.einsum("bns,s->n", S, np.eye(4).ravel())
+            F = S.transpose(1, 0, 2).reshape(len(u), -1)
+            H += F @ F.T
+        if nd:
+            d = d0 + G @ u
+            grad -= G.T @ (1.0 / d)
+            Gd = G / d[:, None]
+            H += Gd.T @ Gd
+        e = 1.0 / np.sqrt(np.maximum(np.diag(H), 1e-300))
+        try:
+            C = np.linalg.cholesky(H * np.outer(e, e))
+            du = -e * np.linalg.solve(C.T, np.linalg.solve(C, e * grad))
+        except np.linalg.LinAlgError:
+            du = -np.linalg.lstsq(H, grad, rcond=None)[0]
+        return du, -float(grad @ du)
+
+    def change(u, du, t):
+        q = M @ du
+        return t * (2.0 * float((M @ u - v) @ q) + float(g @ du)), 2.0 * t * float(q @ q)
+
     t = max(nu, 1) / max(abs(fval(u)), 1.0)
-    steps, converged = 0, False
-    while steps < MAX_STEPS:
-        while steps < MAX_STEPS:
-            r = M @ u - v
-            grad = t * (2.0 * M.T @ r + g)
-            H = 2.0 * t * (M.T @ M)
-            if nb:
-                Ci = np.linalg.inv(np.linalg.cholesky(J0 + np.einsum("j,bjkl->bkl", u, D)))
-                S = np.einsum("bij,bnjl,bml->bnim", Ci, D, Ci).reshape(nb, len(u), 16)
-                grad -= np.einsum("bns,s->n", S, np.eye(4).ravel())
-                F = S.transpose(1, 0, 2).reshape(len(u), -1)
-                H += F @ F.T
-            if nd:
-                d = d0 + G @ u
-                grad -= G.T @ (1.0 / d)
-                Gd = G / d[:, None]
-                H += Gd.T @ Gd
-            e = 1.0 / np.sqrt(np.maximum(np.diag(H), 1e-300))
-            try:
-                C = np.linalg.cholesky(H * np.outer(e, e))
-                du = -e * np.linalg.solve(C.T, np.linalg.solve(C, e * grad))
-            except np.linalg.LinAlgError:
-                du = -np.linalg.lstsq(H, grad, rcond=None)[0]
-            dec = -float(grad @ du)
-            steps += 1
-            if not dec > 2 * NEWTON_TOL * nu:
-                break
-            q = M @ du
-            slope, curv = t * (2.0 * float(r @ q) + float(g @ du)), 2.0 * t * float(q @ q)
-            a = 1.0
-            while a > 1e-12:
-                phi_new = value(u + a * du)
-                if phi_new is not None and a * slope + 0.5 * a * a * curv + (phi_new - phi) <= -0.25 * a * dec:
-                    break
-                a *= 0.5
-            else:
-                break
-            u, phi = u + a * du, phi_new
-            if stop is not None and stop(u):
-                return u, steps, True, t
-        if nu / t <= tol * max(abs(fval(u)), 1.0) or (enough is not None and enough(u, t, nu / t)):
-            converged = True
-            break
-        t *= GROWTH
-    return u, steps, converged, t
+    return barrier_method(u, t, nu, newton, value, change, fval, tol=tol, stop=stop, enough=enough)
 
 
 def minimise_exact(bodies, bounded, A, c, scale, x_prior, x_start) -> ExactResult:
