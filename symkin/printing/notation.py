@@ -185,6 +185,13 @@ class Notation:
             return list(terms)
         return list(self.memo().get(("order", terms), lambda: tuple(self._order_terms(terms))))
 
+    def sum_terms(self, expr, order: str = "lex"):
+        """The terms of the sum ``expr`` in print order: SymPy's ``order`` (``expr.as_ordered_terms``),
+        then :meth:`order_terms`. Memoised (:meth:`memo`): every format prints, measures and breaks the
+        same sums."""
+        return list(self.memo().get(("terms", order, expr),
+                                    lambda: tuple(self.order_terms(expr.as_ordered_terms(order=order)))))
+
     def _order_terms(self, terms):
         """The textbook order itself (what :meth:`order_terms` memoises) of two or more terms."""
         terms = list(terms)

@@ -75,6 +75,9 @@ class _OrderedProducts:
         return super()._print_Add(expr, order=order or self._base_order)
 
     def _as_ordered_terms(self, expr, order=None):
+        resolved = order or self.order
+        if self.notation is not None and expr.is_Add and isinstance(resolved, str) and resolved not in ("old", "none"):
+            return self.notation.sum_terms(expr, resolved)      # what the branch below computes, memoised
         terms = super()._as_ordered_terms(expr, order=order)
         if self.notation is not None and expr.is_Add:
             terms = self.notation.order_terms(terms)

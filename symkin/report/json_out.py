@@ -65,10 +65,21 @@ def render_json(doc, notation) -> str:
     for sym, _, value in constants:
         symbols[names.name(sym)] = {"kind": "named constant"} | ({} if value is None else {"value": float(value)})
 
+    printed: dict = {}
+
     def s(expr):
+        """``expr`` as SymPy's ``str`` in its JSON names; each expression printed once (the equations
+        repeat the quantities' elements). A symbol that keeps its name is not replaced: it prints the
+        same, and the expression is not rebuilt."""
         expr = sp.sympify(expr)
-        reps = {x: sp.Symbol(names.name(x)) for x in expr.free_symbols}
-        return sp.sstr(expr.xreplace(reps), order="lex")
+        if expr not in printed:
+            reps = {}
+            for x in expr.free_symbols:
+                name = names.name(x)
+                if not (type(x) is sp.Symbol and name == x.name):
+                    reps[x] = sp.Symbol(name)
+            printed[expr] = sp.sstr(expr.xreplace(reps) if reps else expr, order="lex")
+        return printed[expr]
 
     def value(v):
         if isinstance(v, sp.MatrixBase):

@@ -114,8 +114,7 @@ class LatexRenderer(Renderer):
         """The ``align*`` rows of one equation: ``lhs &= first line``, then ``&\\quad {}+ ...``; a long
         chain ``lhs = r_1 = r_2`` one member per row (``&= r_2``)."""
         rhs = b.rhs if isinstance(b.rhs, list) else [b.rhs]
-        whole = " = ".join([b.lhs.text] + [self._text(r) for r in rhs])
-        if len(rhs) > 1 and layout.width_pt(whole) > layout.LINE_PT:
+        if len(rhs) > 1 and self.wider_than_line(b.lhs.text, rhs):
             rows = []
             for k, r in enumerate(rhs):
                 rows += self.broken_rows((b.lhs.latex + " " if k == 0 else "") + "&= ", r, "")
@@ -129,7 +128,8 @@ class LatexRenderer(Renderer):
         if isinstance(e, Terms):
             order = self.notation.order_terms
             return list(zip(e.pieces(pt, " ", order=order), e.pieces(pl, r"\,", (r"\bigl(", r"\bigr)"), order)))
-        return layout.tokens(e, pt, pl, (r"\bigl(", r"\bigr)"), order=self.notation.order_terms)
+        return layout.tokens(e, pt, pl, (r"\bigl(", r"\bigr)"), order=self.notation.order_terms,
+                             terms=self.notation.sum_terms)
 
     def broken_rows(self, head, e, head_text, tail=("", "")):
         if not isinstance(e, (sp.Basic, Terms)) or isinstance(e, sp.MatrixBase):
@@ -152,7 +152,14 @@ class LatexRenderer(Renderer):
         last = rhs[-1]
         if isinstance(last, sp.MatrixBase) or not isinstance(last, (sp.Basic, Terms)):
             return False
-        whole = " = ".join([b.lhs.text] + [self._text(r) for r in rhs])
+        return self.wider_than_line(b.lhs.text, rhs)
+
+    def wider_than_line(self, lhs_text, rhs) -> bool:
+        """Whether ``lhs = rhs_1 = ... = rhs_k`` on one line is wider than the page (a long sum is,
+        without printing it: :func:`~symkin.report.layout.surely_wider`)."""
+        if any(layout.surely_wider(r, points=layout.LINE_PT) for r in rhs):
+            return True
+        whole = " = ".join([lhs_text] + [self._text(r) for r in rhs])
         return layout.width_pt(whole) > layout.LINE_PT
 
     def b_equation(self, b):

@@ -93,15 +93,29 @@ def ordered_terms(expr, order=None):
     return order(terms) if order else terms
 
 
-def tokens(expr, print_text, print_other=None, open_close=("(", ")"), order=None):
+def surely_wider(expr, columns: float = float("inf"), points: float = float("inf")) -> bool:
+    """Whether the one-line text of ``expr`` is certainly more than ``columns`` columns or (its
+    :func:`width_pt`) more than ``points`` wide, known without printing it: a sum of ``k`` terms
+    prints ``k - 1`` binary operators `` + `` / `` - `` (3 columns, 12.2 pt each) between ``k``
+    non-empty terms (at least a column each). False when that bound does not decide it."""
+    if not isinstance(expr, sp.Basic) or not expr.is_Add:
+        return False
+    k = len(expr.args)
+    return 4 * k - 3 > columns or _BINARY * (k - 1) > points
+
+
+def tokens(expr, print_text, print_other=None, open_close=("(", ")"), order=None, terms=None):
     """``[(text, other)]`` pieces of ``expr`` to pack into lines: ``("K_1", "K_{1}")``,
     ``(" + K_2 c_2²", " + K_{2} c_{2}^{2}")``, ...; a term that is a product with a sum in it is opened
     up (``a_2 (``, its terms, ``)``) so that it can break too. ``print_other`` is the second format's
     printer (LaTeX), ``open_close`` its parentheses (``\\bigl(``, ``\\bigr)``: ``\\left( \\right)``
-    cannot span lines)."""
+    cannot span lines). ``terms(expr)``: the terms of a sum in print order, when the caller has them
+    memoised (the notation's :meth:`~symkin.printing.Notation.sum_terms`: what :func:`ordered_terms`
+    gives with its ``order_terms``)."""
     other = print_other or print_text
     out = []
-    for k, term in enumerate(ordered_terms(expr, order)):
+    for k, term in enumerate(terms(expr) if terms is not None and as_expr(expr).is_Add
+                             else ordered_terms(expr, order)):
         coeff, rest = term.as_coeff_Mul()
         neg = coeff.is_negative or (coeff == 1 and term.could_extract_minus_sign() and not term.is_Add)
         body = -term if neg else term
@@ -112,7 +126,7 @@ def tokens(expr, print_text, print_other=None, open_close=("(", ")"), order=None
             head_t = "" if outside == 1 else print_text(outside) + " "
             head_o = "" if outside == 1 else other(outside) + " "
             out.append((sign + head_t + "(", sign + head_o + open_close[0]))
-            sub = tokens(inner[0], print_text, print_other, open_close, order)
+            sub = tokens(inner[0], print_text, print_other, open_close, order, terms)
             out.extend(sub)
             out.append((")", open_close[1]))
         else:

@@ -52,9 +52,12 @@ class TextRenderer(Renderer):
 
     def broken(self, head, e, tail=""):
         """``head + e + tail``, broken before a ``+``/``-`` when longer than a line."""
-        one = head + self.expr(e) + tail
-        if layout.text_columns(one) <= layout.TEXT_COLUMNS or not isinstance(e, (sp.Basic, Terms)):
-            return one
+        if not isinstance(e, (sp.Basic, Terms)):
+            return head + self.expr(e) + tail
+        if not layout.surely_wider(e, columns=layout.TEXT_COLUMNS):   # else no need to print it whole
+            one = head + self.expr(e) + tail
+            if layout.text_columns(one) <= layout.TEXT_COLUMNS:
+                return one
         pieces = self.pieces(e)
         if tail:
             pieces.append((tail, tail))
@@ -67,7 +70,7 @@ class TextRenderer(Renderer):
         if isinstance(e, Terms):
             p = e.pieces(pt, " ", order=self.notation.order_terms)
             return list(zip(p, p))
-        return layout.tokens(e, pt, order=self.notation.order_terms)
+        return layout.tokens(e, pt, order=self.notation.order_terms, terms=self.notation.sum_terms)
 
     def b_elements(self, b):
         return "\n".join(self.b_equation(e) for e in b.items)
