@@ -40,6 +40,9 @@ class Form:
     algebra: TrigAlgebra | None = None
     complete: bool = True
     note: str = ""
+    #: ``[(coefficient, monomial key)]`` when the form was printed grouped into named constants
+    #: (``sum coefficient * monomial``, :meth:`NamedConstants.group_keyed`), for :meth:`grouped_derivative`
+    grouped: list | None = None
 
     @property
     def size(self) -> int:
@@ -100,12 +103,33 @@ class Form:
                 out[nk] = out.get(nk, 0) + coef * c
         return alg.to_expr({key: c for key, c in out.items() if c != 0})
 
+    def grouped_derivative(self, k: int, qk):
+        """``d/dq_k`` of the grouped print (:attr:`grouped`): each monomial differentiated as
+        :meth:`derivative` does, times its q-free coefficient (a named constant). ``None`` when the form
+        was not grouped or a factor is another function of ``q_k``."""
+        if self.grouped is None:
+            return None
+        out = []
+        for coeff, key in self.grouped:
+            if coeff == 0:
+                continue
+            d = Form(self.value, {key: 1}, self.algebra).derivative(k, qk)
+            if d is None:
+                return None
+            if d != 0:
+                out.append(coeff * d)
+        return sp.Add(*out)
+
     def split(self):
         """``[(q-monomial, coefficient)]`` (see :meth:`TrigAlgebra.split`); one item for an
         unexpanded form."""
+        return [(mono, c) for _, mono, c in self.split_keyed()]
+
+    def split_keyed(self):
+        """:meth:`split` with each monomial's sparse key (``None`` for an unexpanded form)."""
         if self.terms is None:
-            return [(sp.Integer(1), self.value)]
-        return self.algebra.split(self.terms)
+            return [(None, sp.Integer(1), self.value)]
+        return self.algebra.split_keyed(self.terms)
 
 
 def parallel_runs(robot, samples: int = 3, tol: float = 1e-9):

@@ -385,12 +385,16 @@ class TrigAlgebra:
         """``[(q-monomial, coefficient)]``: the terms grouped by their q-dependent factors (trig
         functions, joint variables and rates), each coefficient a SymPy expression free of q,
         in the order the monomials first appear."""
+        return [(mono, c) for _, mono, c in self.split_keyed(sparse_terms)]
+
+    def split_keyed(self, sparse_terms: dict):
+        """:meth:`split` with each monomial's sparse key too: ``[(key, q-monomial, coefficient)]``."""
         groups: dict = {}
         for key, c in sparse_terms.items():
             qpart = frozenset((f, e) for f, e in key if self.is_q_factor(f))
             rest = frozenset((f, e) for f, e in key if not self.is_q_factor(f))
             groups.setdefault(qpart, []).append((rest, c))
-        return [(self.term_expr(qpart), sp.Add(*[self.term_expr(rest, c) for rest, c in items]))
+        return [(qpart, self.term_expr(qpart), sp.Add(*[self.term_expr(rest, c) for rest, c in items]))
                 for qpart, items in groups.items()]
 
 

@@ -175,10 +175,16 @@ class NamedConstants:
     # -- use --------------------------------------------------------------------
     def group(self, form):
         """A :class:`~symkin.printing.pipeline.Form` as ``sum_m express(coefficient_m) * monomial_m``."""
-        items = form.split()
+        return sp.Add(*[c * mono for c, _, mono in self.group_keyed(form)])
+
+    def group_keyed(self, form):
+        """The terms of :meth:`group`: ``[(express(coefficient_m), key_m, monomial_m)]``, ``key_m`` the
+        monomial's sparse key (``None`` for an unexpanded form), in the order :meth:`group` names the
+        constants."""
+        items = form.split_keyed()
         if self.order is not None:
-            items = sorted(items, key=lambda mc: self.order(mc[0]))
-        return sp.Add(*[self.express(coeff) * mono for mono, coeff in items])
+            items = sorted(items, key=lambda kmc: self.order(kmc[1]))
+        return [(self.express(coeff), key, mono) for key, mono, coeff in items]
 
     def _value(self, definition):
         v = sp.sympify(definition).xreplace(self._float_values())

@@ -165,7 +165,9 @@ class Derivation:
         if not f.complete:
             return f.value
         if group and self.constants is not None and f.terms is not None:
-            return self.constants.group(f)
+            items = self.constants.group_keyed(f)
+            f.grouped = [(c, key) for c, key, _ in items]       # for the derivatives of the print (C)
+            return sp.Add(*[c * mono for c, _, mono in items])
         return tidy(f.value, self.collect)
 
     def shown(self, key, compute, group=False):

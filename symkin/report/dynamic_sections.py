@@ -101,15 +101,15 @@ def christoffel(d):
         if d.constants is not None:
             d.simplifier.add_values(d.constants.symbol_values())
         # the printed M is its forms' value unless grouped into named constants (then differentiate that)
-        by_form = forms if d.constants is None else None
+        by_form, grouped = (forms, False) if d.constants is None else (forms, True)
         dM = Memo(namespaces=None)
         total = 0
         out = {}
         for i in range(n):
             for j in range(n):
                 for k in range(j, n):
-                    e = (_diff(dM, M, i, j, q, k, by_form) + _diff(dM, M, i, k, q, j, by_form)
-                         - _diff(dM, M, j, k, q, i, by_form)) / 2
+                    e = (_diff(dM, M, i, j, q, k, by_form, grouped) + _diff(dM, M, i, k, q, j, by_form, grouped)
+                         - _diff(dM, M, j, k, q, i, by_form, grouped)) / 2
                     if e == 0:
                         continue
                     f = d.form(e)
@@ -138,12 +138,16 @@ def coriolis(d):
     return d.memo("coriolis", run)
 
 
-def _diff(cache, M, a, b, q, k, forms=None):
-    """``∂M_ab/∂q_k``: from the entry's printed form when there is one (:meth:`Form.derivative`)."""
+def _diff(cache, M, a, b, q, k, forms=None, grouped=False):
+    """``∂M_ab/∂q_k``: from the entry's printed form when there is one (:meth:`Form.derivative`, or
+    :meth:`Form.grouped_derivative` of its print in named constants when ``grouped``), else by SymPy."""
     key = (min(a, b), max(a, b), k)
 
     def run():
-        e = forms[a][b].derivative(k, q[k]) if forms is not None else None
+        e = None
+        if forms is not None:
+            f = forms[a][b]
+            e = f.grouped_derivative(k, q[k]) if grouped else f.derivative(k, q[k])
         return sp.diff(M[a, b], q[k]) if e is None else e
     return cache.get(key, run)
 
