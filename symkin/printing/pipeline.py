@@ -34,7 +34,8 @@ class Form:
 
     ``value`` (SymPy) equals the input up to the dropped round-off; ``terms`` and ``algebra`` are its
     sparse terms (for grouping by trigonometric monomial), ``None`` when it was not expanded
-    (``complete`` False, ``note`` says why)."""
+    (``complete`` False, ``note`` says why). :meth:`of_terms` makes a form whose ``value`` is built
+    from its terms on first use (a form printed in named constants never needs it)."""
     value: sp.Expr
     terms: dict | None = None
     algebra: TrigAlgebra | None = None
@@ -43,6 +44,19 @@ class Form:
     #: ``[(coefficient, monomial key)]`` when the form was printed grouped into named constants
     #: (``sum coefficient * monomial``, :meth:`NamedConstants.group_keyed`), for :meth:`grouped_derivative`
     grouped: list | None = None
+
+    @classmethod
+    def of_terms(cls, terms: dict, algebra: TrigAlgebra) -> "Form":
+        """The form of sparse ``terms``; its ``value`` (cleaned) is made when first read."""
+        f = cls(None, terms, algebra)
+        del f.value                     # the instance attribute: reads go to __getattr__ until it is made
+        return f
+
+    def __getattr__(self, name):
+        if name != "value" or "terms" not in self.__dict__:
+            raise AttributeError(name)
+        v = self.__dict__["value"] = clean(self.algebra.to_expr(self.terms), scale=0.0)
+        return v
 
     @property
     def size(self) -> int:
@@ -113,7 +127,7 @@ class Form:
         for coeff, key in self.grouped:
             if coeff == 0:
                 continue
-            d = Form(self.value, {key: 1}, self.algebra).derivative(k, qk)
+            d = Form(sp.Integer(1), {key: 1}, self.algebra).derivative(k, qk)
             if d is None:
                 return None
             if d != 0:
@@ -231,7 +245,7 @@ class Simplifier:
             return Form(clean(expr), complete=False,
                         note=f"too large to expand within the budget of {self.max_terms} terms")
         _, alg, merged = min(candidates, key=lambda c: c[0])
-        return Form(clean(alg.to_expr(merged), scale=0.0), merged, alg)
+        return Form.of_terms(merged, alg)
 
     def simplify_matrix(self, M):
         """``(list of Forms, row-major)`` of a matrix."""
