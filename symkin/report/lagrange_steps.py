@@ -73,7 +73,14 @@ class Steps:
 
 def steps(robot, numeric=False, energies=None) -> Steps:
     """The Euler-Lagrange steps of ``robot`` (:class:`Steps`); ``energies``: ``(K_i list, P_i list)``
-    to differentiate instead of the raw ones (the printed, simplified forms)."""
+    to differentiate instead of the raw ones (the printed, simplified forms). The raw ones are
+    computed once per robot (``robot.memo``)."""
+    if energies is None:
+        return robot.memo.get(("dynamics", "lagrange steps", bool(numeric)), lambda: _steps(robot, numeric, None))
+    return _steps(robot, numeric, energies)
+
+
+def _steps(robot, numeric, energies) -> Steps:
     chain = robot.chain(numeric)
     t = lag.link_terms(chain, robot.q)
     links, motors = lag.link_energies(chain, robot.q, robot.qd, t)
