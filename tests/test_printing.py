@@ -26,6 +26,16 @@ def derive(capsys, *args):
     return out
 
 
+_JACOBIAN_TEXT: dict = {}
+
+
+def derive_jacobian(capsys, name):
+    """``symkin derive NAME --jacobian``'s text, run once per module (the tests that read it share it)."""
+    if name not in _JACOBIAN_TEXT:
+        _JACOBIAN_TEXT[name] = derive(capsys, name, "--jacobian")
+    return _JACOBIAN_TEXT[name]
+
+
 def _random_point(robot, seed):
     rng = random.Random(seed)
     syms = set(robot.q) | set(robot.parameters)
@@ -357,7 +367,7 @@ def test_the_puma_elbow_singularity_is_solved_and_named(capsys):
     for s in sols:                                  # both zero the factor, for the spec's numbers
         value = f.subs(s).subs({a3: 0.0203, d4: 0.4318})
         assert abs(float(value)) < 1e-12
-    out = derive(capsys, "puma560", "--jacobian")
+    out = derive_jacobian(capsys, "puma560")
     line = next(l for l in out.splitlines() if "a_3 s_3 + d_4 c_3 = 0" in l)
     assert "q_3 = atan2(-d_4, a_3) or q_3 = atan2(d_4, -a_3)" in line and "stretched out or folded back" in line
 
@@ -370,7 +380,7 @@ def test_the_puma_elbow_singularity_is_solved_and_named(capsys):
      "the origin of frame 5 lies in the plane of the axes of joints 1 and 2: the shoulder singularity"),
 ])
 def test_shoulder_singularities_are_named(capsys, name, factor, words):
-    out = derive(capsys, name, "--jacobian")
+    out = derive_jacobian(capsys, name)
     line = next(l for l in out.splitlines() if factor in l)
     assert words in line, line
 

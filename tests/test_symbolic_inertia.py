@@ -64,3 +64,32 @@ def test_christoffel_derivatives_of_the_printed_forms():
                     mine = forms[a][b].derivative(k, qk)
                     assert mine is not None
                     assert abs(float((mine - sp.diff(M[a, b], qk)).xreplace(values))) < 1e-12
+
+
+def test_christoffel_derivatives_of_the_grouped_print():
+    """When M prints in named constants (``K_1 + K_2 c_2² + ...``: numeric inertials, or
+    ``group_constants``), the Christoffel symbols differentiate that print monomial by monomial
+    (``Form.grouped_derivative``): equal to ``sympy.diff`` of the printed entry at random values of q,
+    the parameters and the constants (seeded, 1e-12), for every entry and joint of a 3R arm and the SCARA."""
+    from symkin.report import dynamic_sections as ds
+    from symkin.report.derivation import Derivation, Options
+    rng = np.random.default_rng(29)
+    for r in (symkin.load("planar3r"), symkin.load("scara")):
+        d = Derivation(r, Options(group_constants=True))
+        M, forms = ds._M(d), d.forms("M")
+        assert d.constants is not None and d.constants.used()                              # printed in named constants
+        symbols = sorted(set().union(*(M[i, j].free_symbols for i in range(r.n) for j in range(r.n))), key=str)
+        values = {s: sp.Float(rng.uniform(-1.5, 1.5)) for s in symbols}
+        nonzero = 0
+        for a in range(r.n):
+            for b in range(r.n):
+                if forms[a][b].grouped is None:                      # a constant entry: SymPy's diff
+                    assert not M[a, b].free_symbols
+                    continue
+                for k, qk in enumerate(r.q):
+                    mine = forms[a][b].grouped_derivative(k, qk)
+                    assert mine is not None
+                    ref = sp.diff(M[a, b], qk)
+                    nonzero += ref != 0
+                    assert abs(float((mine - ref).xreplace(values))) < 1e-12
+        assert nonzero > 0
