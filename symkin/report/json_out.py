@@ -13,6 +13,8 @@ import re
 
 import sympy as sp
 
+from ..model import Memo
+
 
 def _safe(name: str) -> bool:
     if not name.isidentifier() or keyword.iskeyword(name):
@@ -65,21 +67,22 @@ def render_json(doc, notation) -> str:
     for sym, _, value in constants:
         symbols[names.name(sym)] = {"kind": "named constant"} | ({} if value is None else {"value": float(value)})
 
-    printed: dict = {}
+    printed = Memo(namespaces=None)
 
     def s(expr):
         """``expr`` as SymPy's ``str`` in its JSON names; each expression printed once (the equations
         repeat the quantities' elements). A symbol that keeps its name is not replaced: it prints the
         same, and the expression is not rebuilt."""
         expr = sp.sympify(expr)
-        if expr not in printed:
+
+        def compute():
             reps = {}
             for x in expr.free_symbols:
                 name = names.name(x)
                 if not (type(x) is sp.Symbol and name == x.name):
                     reps[x] = sp.Symbol(name)
-            printed[expr] = sp.sstr(expr.xreplace(reps) if reps else expr, order="lex")
-        return printed[expr]
+            return sp.sstr(expr.xreplace(reps) if reps else expr, order="lex")
+        return printed.get(expr, compute)
 
     def value(v):
         if isinstance(v, sp.MatrixBase):
