@@ -277,11 +277,17 @@ def build_eom(d):
     d.add(Heading("Equations of motion", 3))
     limit = 4 * 80 * n                     # operations of all rows written out: a small arm's
     if C is not None and sum(sp.count_ops(x) for x in list(M) + list(g)) <= limit:
+        # the rows' operations, M, g and the friction first: a row's C q̇ is only simplified while the
+        # sum is within the limit (past it the rows are not written out)
+        total = sum(sp.count_ops(t) for i in range(n) for t in [M[i, j] for j in range(n)] + [g[i], fr[i]])
         rows = []
         for i in range(n):
+            if total > limit:
+                break
             Cq = tidy(d.form(sp.Add(*[C[i, j] * qd[j] for j in range(n)])).value, qd)
+            total += sp.count_ops(Cq)
             rows.append([(M[i, j], qdd[j]) for j in range(n)] + [(Cq, None), (g[i], None), (fr[i], None)])
-        if sum(sp.count_ops(t) for row in rows for t, _ in row) <= limit:
+        if total <= limit:
             d.add(*[Equation(Math(f"τ_{i + 1}", f"\\tau_{{{i + 1}}}"), Terms(row), key=f"tau[{i + 1}]")
                     for i, row in enumerate(rows)])
             return
