@@ -245,3 +245,85 @@ def test_text_report_marks_bounds_and_moves(capsys, tmp_path):
     out = capsys.readouterr().out
     assert code == 0
     assert "at bound 0" in out and "standard parameters at a bound" in out and "fv_1" in out
+
+
+def _dual_matrix(g10):
+    """``Z`` (symmetric 4x4) with ``tr(Z A_k) = g10[k]`` for the unit pseudo-inertias ``A_k``: the 10 x 10
+    linear system in Z's upper triangle (numpy only)."""
+    A = [par.pseudo_inertia(np.eye(10)[k]) for k in range(10)]
+    pairs = [(i, j) for i in range(4) for j in range(i, 4)]
+    L = np.array([[Ak[i, j] * (1 if i == j else 2) for i, j in pairs] for Ak in A])
+    Z = np.zeros((4, 4))
+    for (i, j), v in zip(pairs, np.linalg.solve(L, g10)):
+        Z[i, j] = Z[j, i] = v
+    return Z
+
+
+def _exact_solves(monkeypatch):
+    """Spy on the exact fit of ``settle``: its inputs ``(bodies, bounded, A, c, scale)`` and its result (every solve
+    run, none answered by the module's shared solves)."""
+    from symkin.identification import consistent
+    monkeypatch.setattr(est, "physical", getattr(est.physical, "__wrapped__", est.physical))
+    seen, solve = [], consistent.minimise_exact
+
+    def spy(bodies, bounded, A, c, scale, *args):
+        res = solve(bodies, bounded, A, c, scale, *args)
+        seen.append((np.asarray(bodies), np.asarray(bounded, int), np.asarray(A), np.asarray(c), np.asarray(scale), res))
+        return res
+    monkeypatch.setattr(consistent, "minimise_exact", spy)
+    return seen
+
+
+def test_ls_refusal_is_proved_by_a_certificate_and_names_the_bodies_it_rests_on(tmp_path, monkeypatch):
+    """The frictionless UR5 at 0.01 N m (seed 0): ``ls --out`` refuses. Checked with numpy, not with the
+    solver: (1) the multiplier ``w`` of ``A x = c`` (``K pi = theta`` in the free values) that phase I
+    returns is a Farkas certificate that no physical model has these base parameters: ``A^T w`` is
+    ``tr(Z_b A_k)`` on each body with ``Z_b`` positive semidefinite, ``>= 0`` on the bounded drive values
+    (those ``K pi = theta`` does not fix), 0 elsewhere, and ``w c < 0``; (2) the exact model of least violation meets ``A x = c``; (3) the refusal
+    says "no physical model has ..." and names exactly the bodies that carry at least 1% of the
+    certificate."""
+    r, _ = robot("ur5")
+    seen = _exact_solves(monkeypatch)
+    fit = est.identify(r, dt.read_csv(experiment(tmp_path, "ur5", False, 0.01, 0), r.n), "ls", standard=True)
+    assert fit.standard is None and fit.nonphysical
+    (bodies, bounded, A, c, scale, res), = seen
+    assert not res.feasible and res.margin < 0 and res.w is not None
+    # (1) the certificate: A^T w = (tr(Z_b A_k))_k on each body, Z_b >= 0; >= 0 on the drive values; else 0
+    g = A.T @ res.w
+    Z = [_dual_matrix(g[b]) for b in bodies]
+    big = max(np.abs(np.linalg.eigvalsh(Zb)).max() for Zb in Z)
+    assert all(np.linalg.eigvalsh(Zb)[0] >= -1e-6 * big for Zb in Z)          # tolerances: 1e-6 of the largest
+    assert np.all(g[res.bounded] >= -1e-6 * big)         # the bounded values K pi = theta leaves free
+    other = np.setdiff1d(np.arange(len(g)), np.r_[bodies.ravel(), res.bounded])
+    assert np.all(np.abs(g[other]) <= 1e-6 * big)
+    assert res.w @ c < -1e-5 * np.linalg.norm(res.w) * np.linalg.norm(c)     # ten times beyond them
+    assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
+    items = [item for item in fit.nonphysical if item.startswith("no physical model has ")]
+    assert len(items) == 1 and " (they conflict with bod" in items[0], fit.nonphysical
+    named = items[0].rsplit(" (they conflict with ", 1)[1].rstrip(")").split(" and ")[0].split(" ", 1)[1].split(", ")
+    # (3) the bodies named are those that carry at least 1% of the certificate, tr(Z_b T_b) with
+    # T_b = diag(i, i, i, m) (the body's typical sizes), of the total with the drive values'
+    T = [np.diag([(b[4] + b[7] + b[9]) / 6.0] * 3 + [b[0]]) for b in scale[bodies]]
+    share = np.r_[[np.trace(Zb @ Tb) for Zb, Tb in zip(Z, T)], g[res.bounded] * scale[res.bounded]]
+    share = share / share.sum()
+    assert named == [j.name for k, j in enumerate(r.joints) if share[k] >= 0.01], (named, share)
+
+
+def test_a_refusal_names_no_body_when_an_exact_physical_model_exists(tmp_path, monkeypatch):
+    """planar2r, no friction, 0.5 N m: once the drive values below 0 are named (and set to 0), a strictly
+    physical model with exactly the other base parameters exists -- checked with numpy on the exact fit's
+    point: ``A x = c``, every pseudo-inertia's eigenvalues and the bounded drive values above 0 -- so the
+    refusal names no body (the former IPOPT fit named q2 (ls) and q1, q2 (wls): it had not converged)."""
+    r, _ = robot("planar2r")
+    seen = _exact_solves(monkeypatch)
+    data = dt.read_csv(experiment(tmp_path, "planar2r", False, 0.5), r.n)
+    for method in ("ls", "wls"):
+        seen.clear()
+        fit = est.identify(r, data, method, standard=True)
+        assert fit.nonphysical and not any(item.startswith("no physical model") for item in fit.nonphysical)
+        (bodies, bounded, A, c, _, res), = seen
+        assert res.feasible and res.margin > 0
+        assert np.abs(A @ res.x - c).max() <= 1e-9 * np.abs(c).max()
+        assert all(np.linalg.eigvalsh(par.pseudo_inertia(res.x[b]))[0] > 0 for b in bodies)
+        fixed = np.setdiff1d(bounded, res.bounded)         # values K pi = theta fixes (at 0 or above)
+        assert np.all(res.x[res.bounded] > 0) and np.all(res.x[fixed] >= 0)
