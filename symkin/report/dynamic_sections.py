@@ -101,15 +101,15 @@ def christoffel(d):
         if d.constants is not None:
             d.simplifier.add_values(d.constants.symbol_values())
         # the printed M is its forms' value unless grouped into named constants (then differentiate that)
-        by_form = forms if d.constants is None else None
+        by_form, grouped = (forms, False) if d.constants is None else (forms, True)
         dM = Memo(namespaces=None)
         total = 0
         out = {}
         for i in range(n):
             for j in range(n):
                 for k in range(j, n):
-                    e = (_diff(dM, M, i, j, q, k, by_form) + _diff(dM, M, i, k, q, j, by_form)
-                         - _diff(dM, M, j, k, q, i, by_form)) / 2
+                    e = (_diff(dM, M, i, j, q, k, by_form, grouped) + _diff(dM, M, i, k, q, j, by_form, grouped)
+                         - _diff(dM, M, j, k, q, i, by_form, grouped)) / 2
                     if e == 0:
                         continue
                     f = d.form(e)
@@ -138,12 +138,16 @@ def coriolis(d):
     return d.memo("coriolis", run)
 
 
-def _diff(cache, M, a, b, q, k, forms=None):
-    """``∂M_ab/∂q_k``: from the entry's printed form when there is one (:meth:`Form.derivative`)."""
+def _diff(cache, M, a, b, q, k, forms=None, grouped=False):
+    """``∂M_ab/∂q_k``: from the entry's printed form when there is one (:meth:`Form.derivative`, or
+    :meth:`Form.grouped_derivative` of its print in named constants when ``grouped``), else by SymPy."""
     key = (min(a, b), max(a, b), k)
 
     def run():
-        e = forms[a][b].derivative(k, q[k]) if forms is not None else None
+        e = None
+        if forms is not None:
+            f = forms[a][b]
+            e = f.grouped_derivative(k, q[k]) if grouped else f.derivative(k, q[k])
         return sp.diff(M[a, b], q[k]) if e is None else e
     return cache.get(key, run)
 
@@ -273,11 +277,17 @@ def build_eom(d):
     d.add(Heading("Equations of motion", 3))
     limit = 4 * 80 * n                     # operations of all rows written out: a small arm's
     if C is not None and sum(sp.count_ops(x) for x in list(M) + list(g)) <= limit:
+        # the rows' operations, M, g and the friction first: a row's C q̇ is only simplified while the
+        # sum is within the limit (past it the rows are not written out)
+        total = sum(sp.count_ops(t) for i in range(n) for t in [M[i, j] for j in range(n)] + [g[i], fr[i]])
         rows = []
         for i in range(n):
+            if total > limit:
+                break
             Cq = tidy(d.form(sp.Add(*[C[i, j] * qd[j] for j in range(n)])).value, qd)
+            total += sp.count_ops(Cq)
             rows.append([(M[i, j], qdd[j]) for j in range(n)] + [(Cq, None), (g[i], None), (fr[i], None)])
-        if sum(sp.count_ops(t) for row in rows for t, _ in row) <= limit:
+        if total <= limit:
             d.add(*[Equation(Math(f"τ_{i + 1}", f"\\tau_{{{i + 1}}}"), Terms(row), key=f"tau[{i + 1}]")
                     for i, row in enumerate(rows)])
             return
