@@ -120,17 +120,20 @@ def test_jacfwd_of_tau_and_qdd_equal_the_analytic_derivatives(tmp_path_factory):
     robot, folder, functions = learning_export(tmp_path_factory, "ur5")
     module = import_generated(folder, "ur5_jax")
     q, qd, qdd = learning_inputs(robot, functions["tau"], (), SEED + 10)
-    dq, dqd = jax.jacfwd(module.tau, argnums=(0, 1))(q, qd, qdd)
+    # forward mode with respect to all three inputs, for tau and qdd alike: the same tangent width, so
+    # un-jitted JAX compiles the operations they share once; reverse mode and grad jitted (cheaper to
+    # compile as one program than operation by operation)
+    dq, dqd, dqdd = jax.jacfwd(module.tau, argnums=(0, 1, 2))(q, qd, qdd)
     want = reference_values(functions["rnea_derivatives"], [q, qd, qdd])
-    assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9
-    assert rel(jax.jacrev(module.tau, argnums=2)(q, qd, qdd), want[2]) < 1e-9       # d tau / d qdd = M
+    assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9 and rel(dqdd, want[2]) < 1e-9
+    assert rel(jax.jit(jax.jacrev(module.tau, argnums=2))(q, qd, qdd), want[2]) < 1e-9   # d tau / d qdd = M
     tau = reference_values(functions["tau"], [q, qd, qdd])[0]
     dq, dqd, dtau = jax.jacfwd(module.qdd, argnums=(0, 1, 2))(q, qd, tau)
     want = reference_values(functions["aba_derivatives"], [q, qd, tau])
     assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9 and rel(dtau, want[2]) < 1e-9
     # grad of a scalar loss through a batch: the sum of the per-state gradients
     q, qd, qdd = learning_inputs(robot, functions["tau"], (4,), SEED)
-    g = jax.grad(lambda q: jnp.sum(module.g(q) ** 2))(q)
+    g = jax.jit(jax.grad(lambda q: jnp.sum(module.g(q) ** 2)))(q)
     for i in range(4):
         J = reference_values(functions["rnea_derivatives"], [q[i], 0 * qd[i], 0 * qdd[i]])[0]   # dg/dq
         gi = reference_values(functions["g"], [q[i]])[0]
@@ -280,7 +283,7 @@ def test_blocked_evaluation_equals_casadi_and_the_closed_form(monkeypatch):
     robot = symkin.load("planar2r")
     e = catalog._one(robot, "qdd", "qdd")
     text = learning.render_array_modules(learning._context(robot), [e], ["jax"])["planar2r_jax.py"]
-    assert "return _blocked(_body_qdd, (q, qd, tau,), batch)" in text
+    assert "return _finish(_blocked(_body_qdd, (q, qd, tau,), q.shape[:-1]), batch, n)" in text
     module = {"__name__": "planar2r_jax_blocked"}
     exec(compile(text, "<planar2r_jax blocked>", "exec"), module)
     assert module["BLOCK"] == learning.BLOCK_STATES

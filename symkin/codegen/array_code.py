@@ -3,8 +3,10 @@
 :func:`translate` walks the SX algorithm the C is generated from (``f.n_instructions()``,
 ``f.instruction_id(k)``, ``instruction_input/output/constant``: one Python variable ``w<k>`` per
 work-vector slot ``@k``) and writes every instruction as one elementwise array operation on
-arrays of the batch shape, in CasADi's order: ``w3 = jnp.sin(w0)``. An input entry is a slice
-``q[..., i]`` of an input of shape ``(..., n)``; the entries of an output are stacked along a last
+arrays of the batch shape, in CasADi's order: ``w3 = jnp.sin(w0)``. An input of shape ``(..., n)``
+is split into its entries once, where the function first reads it (``q_c = _columns(q)``, the
+module's ``jnp.unstack``/``torch.unbind`` along the last axis: one library call where ``n``
+slices ``q[..., i]`` were ``n``, ~0.4 ms each for un-jitted JAX), and an entry is ``q_c[i]``; the entries of an output are stacked along a last
 axis and reshaped to ``(..., rows, cols)`` (row-major, the C order of :meth:`Exported.c_function`).
 Constants are Python float literals written into the operations that use them (so a float32
 input stays float32), and an operation whose operands are all constant is folded here, in
@@ -113,7 +115,8 @@ def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
     """The array code of the SX function ``f`` (dense inputs and outputs) for ``backend`` (``jax``/``torch``).
 
     ``in_names``: the Python names of the input arrays. The generated lines may use ``z`` (zeros of the
-    batch shape, dtype and device of the inputs) and ``dtype``; constant output entries are ``z + c``.
+    batch shape, dtype and device of the inputs), ``dtype`` and ``_columns`` (an input's entries along its last
+    axis); constant output entries are ``z + c``.
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown array backend {backend!r}")
@@ -125,6 +128,7 @@ def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
     divisors = _divisor_uses(f)
     version = {}                    # slot -> how many times it was written
     reciprocal = {}                 # (slot, version) -> the name of 1 / that value
+    columns = {}                    # input -> the name of the tuple of its entries (arrays of the batch shape)
     for k in range(f.n_instructions()):
         op = f.instruction_id(k)
         ins, outs = f.instruction_input(k), f.instruction_output(k)
@@ -154,7 +158,10 @@ def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
         slot = outs[0]
         if op == ca.OP_INPUT:
             arg, nz = ins
-            code.lines.append(f"w{slot} = {in_names[arg]}[..., {nz}]")
+            if arg not in columns:           # the input's entries, split once (one library call, not one per entry)
+                columns[arg] = f"{in_names[arg]}_c"
+                code.lines.append(f"{columns[arg]} = _columns({in_names[arg]})")
+            code.lines.append(f"w{slot} = {columns[arg]}[{nz}]")
             const.pop(slot, None)
             continue
         if op == ca.OP_CONST:
