@@ -78,6 +78,37 @@ def test_every_function_equals_casadi_for_every_batch_shape(exported):
                     assert rel(y[idx], w) < RTOL, (robot.name, key, o.name, batch, idx, rel(y[idx], w))
 
 
+def test_eager_batches_share_one_bucket_of_compiled_operations(tmp_path_factory):
+    """Un-jitted calls flatten the batch and pad it to a bucket (module._bucket: at least EAGER_BUCKET
+    states, at most EAGER_BITS significant bits): after one call, batches of other shapes in the same
+    bucket compile none of the function's operations again (JAX's compile events: at most the jitted
+    flatten/unflatten of the new shape), give each state's CasADi value (the padding is dropped), and an
+    empty batch gives an empty result."""
+    from jax import monitoring
+    robot, folder, functions = learning_export(tmp_path_factory, "ur5")
+    module = import_generated(folder, "ur5_jax")
+    b = module._bucket
+    assert (b(0), b(1), b(64), b(65), b(100), b(1000), b(1025)) == (0, 64, 64, 80, 112, 1024, 1280)
+    for n in range(65, 5000, 7):
+        assert n <= b(n) <= 1.25 * n and bin(b(n)).rstrip("0").count("1") <= module.EAGER_BITS, n
+    compiles = []
+    monitoring.register_event_duration_secs_listener(
+        lambda event, seconds, **kw: compiles.append(event) if event.endswith("backend_compile_duration") else None)
+    e = functions["M"]
+    module.M(learning_inputs(robot, e, (3, 5), SEED)[0])                   # compiles the bucket of 64 states
+    for batch in [(), (7,), (2, 3, 4)]:
+        q = learning_inputs(robot, e, batch, SEED + len(batch))[0]
+        x = jnp.asarray(q)                       # (JAX compiles the conversion of a NumPy array per shape)
+        before = len(compiles)
+        got = module.M(x)
+        assert len(compiles) - before <= 2, (batch, len(compiles) - before)     # _flat and _unflat at most
+        assert got.shape == batch + (6, 6)
+        got = np.asarray(got)
+        for idx in list(np.ndindex(*batch))[:3] + [tuple(d - 1 for d in batch)]:   # the last state: next to the padding
+            assert rel(got[idx], reference_values(e, [q[idx]])[0]) < RTOL, (batch, idx)
+    assert module.M(np.zeros((0, 6))).shape == (0, 6, 6)
+
+
 def test_dispatchers_pick_the_frame_and_the_link(exported):
     robot, module, functions = exported
     q = learning_inputs(robot, functions[next(iter(functions))], (2,), SEED)[0]
