@@ -111,8 +111,32 @@ def literal(x: float) -> str:
     return f"({text})" if text.startswith("-") else text
 
 
-def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
-    """The array code of the SX function ``f`` (dense inputs and outputs) for ``backend`` (``jax``/``torch``).
+@dataclass
+class Program:
+    """The SX algorithm of a function as read from CasADi once (:func:`instructions`): ``ops``
+    ``[(op, inputs, outputs, constant)]`` (``constant``: the value of an ``OP_CONST``, else None) and
+    ``out_sizes``, the number of entries of each (dense) output."""
+    ops: list
+    out_sizes: list
+
+
+def instructions(f: ca.Function) -> Program:
+    """The :class:`Program` of the SX function ``f``. :func:`translate` for several backends reuses it:
+    each CasADi query is one Python call, and the Panda's 17 learning functions have ~50,000
+    instructions."""
+    if not f.is_a("SXFunction"):
+        raise Unsupported(f"{f.class_name()} (only SX functions are translated)")
+    ops = []
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        ops.append((op, f.instruction_input(k), f.instruction_output(k),
+                    float(f.instruction_constant(k)) if op == ca.OP_CONST else None))
+    return Program(ops, [f.nnz_out(o) for o in range(f.n_out())])
+
+
+def translate(f, backend: str, in_names) -> ArrayCode:
+    """The array code of the SX function ``f`` (dense inputs and outputs; or its :func:`instructions`) for
+    ``backend`` (``jax``/``torch``).
 
     ``in_names``: the Python names of the input arrays. The generated lines may use ``z`` (zeros of the
     batch shape, dtype and device of the inputs), ``dtype`` and ``_columns`` (an input's entries along its last
@@ -120,18 +144,15 @@ def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
     """
     if backend not in BACKENDS:
         raise ValueError(f"unknown array backend {backend!r}")
-    if not f.is_a("SXFunction"):
-        raise Unsupported(f"{f.class_name()} (only SX functions are translated)")
+    program = f if isinstance(f, Program) else instructions(f)
     mod, cast = BACKENDS[backend]["mod"], BACKENDS[backend]["cast"]
-    code = ArrayCode(outputs=[[None] * f.nnz_out(o) for o in range(f.n_out())])
+    code = ArrayCode(outputs=[[None] * size for size in program.out_sizes])
     const = {}                      # slot -> its value, while the slot holds a constant
-    divisors = _divisor_uses(f)
+    divisors = _divisor_uses(program)
     version = {}                    # slot -> how many times it was written
     reciprocal = {}                 # (slot, version) -> the name of 1 / that value
     columns = {}                    # input -> the name of the tuple of its entries (arrays of the batch shape)
-    for k in range(f.n_instructions()):
-        op = f.instruction_id(k)
-        ins, outs = f.instruction_input(k), f.instruction_output(k)
+    for op, ins, outs, constant in program.ops:
         if op == ca.OP_DIV and ins[1] not in const and divisors.get((ins[1], version.get(ins[1], 0)), 0) > 1:
             key = (ins[1], version.get(ins[1], 0))
             if key not in reciprocal:
@@ -165,7 +186,7 @@ def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
             const.pop(slot, None)
             continue
         if op == ca.OP_CONST:
-            const[slot] = float(f.instruction_constant(k))
+            const[slot] = constant
             continue
         operands = list(ins[:2] if op in BINARY else ins[:1])
         if all(s in const for s in operands) and op in _FOLD:
@@ -186,7 +207,7 @@ def translate(f: ca.Function, backend: str, in_names) -> ArrayCode:
     return code
 
 
-def _divisor_uses(f: ca.Function) -> dict:
+def _divisor_uses(program: Program) -> dict:
     """``{(slot, version): n}``: how many divisions divide by the ``version``-th value written into ``slot``.
 
     A value that divides several times becomes one reciprocal and multiplications in the array code:
@@ -195,9 +216,7 @@ def _divisor_uses(f: ca.Function) -> dict:
     pivots; one reciprocal per pivot halves its fused instructions, its compile time and its run
     time). The results differ from the C's divisions by rounding only."""
     uses, version = {}, {}
-    for k in range(f.n_instructions()):
-        op = f.instruction_id(k)
-        ins, outs = f.instruction_input(k), f.instruction_output(k)
+    for op, ins, outs, _ in program.ops:
         if op == ca.OP_DIV:
             key = (ins[1], version.get(ins[1], 0))
             uses[key] = uses.get(key, 0) + 1

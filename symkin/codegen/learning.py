@@ -14,7 +14,7 @@ import linecache
 from ..errors import UserError
 from ..quantities import QUANTITIES, link_suffix
 from . import catalog
-from .array_code import Unsupported, translate
+from .array_code import Unsupported, instructions, translate
 from .render import render
 from ..suggest import QUANTITY_ALIASES, did_you_mean
 
@@ -53,11 +53,12 @@ def _tuple(items):
     return "(" + ", ".join(repr(x) for x in items) + ("," if len(items) == 1 else "") + ")"
 
 
-def function_context(e: catalog.Exported, backend: str) -> dict:
-    """The template context of one exported function (its array code for ``backend``)."""
+def function_context(e: catalog.Exported, backend: str, program=None) -> dict:
+    """The template context of one exported function (its array code for ``backend``; ``program``: its
+    :func:`.array_code.instructions`, when already read)."""
     in_names = list(e.in_names)
     try:
-        code = translate(e.c_function(e.key), backend, in_names)
+        code = translate(program if program is not None else e.c_function(e.key), backend, in_names)
     except Unsupported as exc:
         raise UserError(f"function {e.key!r}: instruction {exc} has no {LIBRARY[backend]} translation") from None
     outputs = []
@@ -117,8 +118,14 @@ def dispatch_context(ctx, functions) -> list:
 def render_array_modules(ctx, exported, backends) -> dict:
     """``{NAME_<backend>.py: text}`` for each backend of ``backends`` (``ctx``: the export's context)."""
     files = {}
+    programs = {}                   # key -> its SX algorithm, read from CasADi once for every backend
+    for e in exported:
+        try:
+            programs[e.key] = instructions(e.c_function(e.key))
+        except Unsupported:
+            programs[e.key] = None  # function_context names the function and the instruction
     for backend in backends:
-        functions = [function_context(e, backend) for e in exported]
+        functions = [function_context(e, backend, programs[e.key]) for e in exported]
         module = module_name(ctx["name"], backend)
         files[f"{module}.py"] = render(
             "array_module.py.j2", "hash", backend=backend, library=LIBRARY[backend], module=module,
