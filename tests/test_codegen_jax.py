@@ -78,6 +78,37 @@ def test_every_function_equals_casadi_for_every_batch_shape(exported):
                     assert rel(y[idx], w) < RTOL, (robot.name, key, o.name, batch, idx, rel(y[idx], w))
 
 
+def test_eager_batches_share_one_bucket_of_compiled_operations(tmp_path_factory):
+    """Un-jitted calls flatten the batch and pad it to a bucket (module._bucket: at least EAGER_BUCKET
+    states, at most EAGER_BITS significant bits): after one call, batches of other shapes in the same
+    bucket compile none of the function's operations again (JAX's compile events: at most the jitted
+    flatten/unflatten of the new shape), give each state's CasADi value (the padding is dropped), and an
+    empty batch gives an empty result."""
+    from jax import monitoring
+    robot, folder, functions = learning_export(tmp_path_factory, "ur5")
+    module = import_generated(folder, "ur5_jax")
+    b = module._bucket
+    assert (b(0), b(1), b(64), b(65), b(100), b(1000), b(1025)) == (0, 64, 64, 80, 112, 1024, 1280)
+    for n in range(65, 5000, 7):
+        assert n <= b(n) <= 1.25 * n and bin(b(n)).rstrip("0").count("1") <= module.EAGER_BITS, n
+    compiles = []
+    monitoring.register_event_duration_secs_listener(
+        lambda event, seconds, **kw: compiles.append(event) if event.endswith("backend_compile_duration") else None)
+    e = functions["M"]
+    module.M(learning_inputs(robot, e, (3, 5), SEED)[0])                   # compiles the bucket of 64 states
+    for batch in [(), (7,), (2, 3, 4)]:
+        q = learning_inputs(robot, e, batch, SEED + len(batch))[0]
+        x = jnp.asarray(q)                       # (JAX compiles the conversion of a NumPy array per shape)
+        before = len(compiles)
+        got = module.M(x)
+        assert len(compiles) - before <= 2, (batch, len(compiles) - before)     # _flat and _unflat at most
+        assert got.shape == batch + (6, 6)
+        got = np.asarray(got)
+        for idx in list(np.ndindex(*batch))[:3] + [tuple(d - 1 for d in batch)]:   # the last state: next to the padding
+            assert rel(got[idx], reference_values(e, [q[idx]])[0]) < RTOL, (batch, idx)
+    assert module.M(np.zeros((0, 6))).shape == (0, 6, 6)
+
+
 def test_dispatchers_pick_the_frame_and_the_link(exported):
     robot, module, functions = exported
     q = learning_inputs(robot, functions[next(iter(functions))], (2,), SEED)[0]
@@ -120,17 +151,20 @@ def test_jacfwd_of_tau_and_qdd_equal_the_analytic_derivatives(tmp_path_factory):
     robot, folder, functions = learning_export(tmp_path_factory, "ur5")
     module = import_generated(folder, "ur5_jax")
     q, qd, qdd = learning_inputs(robot, functions["tau"], (), SEED + 10)
-    dq, dqd = jax.jacfwd(module.tau, argnums=(0, 1))(q, qd, qdd)
+    # forward mode with respect to all three inputs, for tau and qdd alike: the same tangent width, so
+    # un-jitted JAX compiles the operations they share once; reverse mode and grad jitted (cheaper to
+    # compile as one program than operation by operation)
+    dq, dqd, dqdd = jax.jacfwd(module.tau, argnums=(0, 1, 2))(q, qd, qdd)
     want = reference_values(functions["rnea_derivatives"], [q, qd, qdd])
-    assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9
-    assert rel(jax.jacrev(module.tau, argnums=2)(q, qd, qdd), want[2]) < 1e-9       # d tau / d qdd = M
+    assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9 and rel(dqdd, want[2]) < 1e-9
+    assert rel(jax.jit(jax.jacrev(module.tau, argnums=2))(q, qd, qdd), want[2]) < 1e-9   # d tau / d qdd = M
     tau = reference_values(functions["tau"], [q, qd, qdd])[0]
     dq, dqd, dtau = jax.jacfwd(module.qdd, argnums=(0, 1, 2))(q, qd, tau)
     want = reference_values(functions["aba_derivatives"], [q, qd, tau])
     assert rel(dq, want[0]) < 1e-9 and rel(dqd, want[1]) < 1e-9 and rel(dtau, want[2]) < 1e-9
     # grad of a scalar loss through a batch: the sum of the per-state gradients
     q, qd, qdd = learning_inputs(robot, functions["tau"], (4,), SEED)
-    g = jax.grad(lambda q: jnp.sum(module.g(q) ** 2))(q)
+    g = jax.jit(jax.grad(lambda q: jnp.sum(module.g(q) ** 2)))(q)
     for i in range(4):
         J = reference_values(functions["rnea_derivatives"], [q[i], 0 * qd[i], 0 * qdd[i]])[0]   # dg/dq
         gi = reference_values(functions["g"], [q[i]])[0]
@@ -280,7 +314,7 @@ def test_blocked_evaluation_equals_casadi_and_the_closed_form(monkeypatch):
     robot = symkin.load("planar2r")
     e = catalog._one(robot, "qdd", "qdd")
     text = learning.render_array_modules(learning._context(robot), [e], ["jax"])["planar2r_jax.py"]
-    assert "return _blocked(_body_qdd, (q, qd, tau,), batch)" in text
+    assert "return _finish(_blocked(_body_qdd, (q, qd, tau,), q.shape[:-1]), batch, n)" in text
     module = {"__name__": "planar2r_jax_blocked"}
     exec(compile(text, "<planar2r_jax blocked>", "exec"), module)
     assert module["BLOCK"] == learning.BLOCK_STATES
