@@ -22,6 +22,7 @@ that of the scaled ``W``; :attr:`Fit.cond_raw` of ``W`` itself).
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -219,7 +220,10 @@ def settle(fit, robot, B, pi, friction=True, rotor=True):
     :mod:`~symkin.identification.feasible`): ``physical`` -- ``pi`` projected onto the feasible set
     (its base parameters those of the projection); ``ls``/``wls`` -- the completion of the method's own
     estimates next to ``pi``, projected when it is outside the set by round-off only, else
-    ``fit.standard = None`` and ``fit.nonphysical`` names the values (``--out`` refuses)."""
+    ``fit.standard = None`` and ``fit.nonphysical`` names the values (``--out`` refuses): the drive values
+    below 0 that are a base parameter alone, then -- searched with ``K pi = theta`` as an equality
+    (:func:`~.consistent.minimise_exact`, whose phase I proves that none exists) -- the base parameters of
+    the bodies that the exact model of least violation leaves non-physical."""
     if fit.method == "physical":
         fit.standard, fit.moves = feasible.project(robot, pi)
         fit.theta = B.K_numeric @ fit.standard
@@ -232,15 +236,34 @@ def settle(fit, robot, B, pi, friction=True, rotor=True):
         theta[bad] = 0.0                             # the rest is judged without the ones named already
         pc = feasible.completion(robot, B, pi, theta)
         tol = max(feasible.ROUNDOFF, fit.roundoff_rel)
+        blocking = None
         if feasible.bad_bodies(robot, pc, tol) or _drive_values(robot, pc, tol)[0]:   # search another completion
-            pe, _ = physical(robot, B, None, theta, friction, rotor, start=pi, exact=True)
+            pe, res = physical(robot, B, None, theta, friction, rotor, start=pi, exact=True)
             pc = feasible.completion(robot, B, feasible.project(robot, pe)[0], theta)
-        fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
-        for i in feasible.bad_bodies(robot, pc, tol):
-            cols = par.layout(robot).body[i]
-            rows = [r for r in range(B.count) if np.any(B.K_numeric[r, list(cols)] != 0)]
+            if not res.feasible:
+                pc, blocking = pe, res.share
+        if blocking is None:                         # no proof at hand: judge the completion itself
+            fit.nonphysical += [f"{nm} = {v:.4g}" for nm, v in zip(*_drive_values(robot, pc, tol))]
+            broken = feasible.bad_bodies(robot, pc, tol)
+            drives = []
+        else:                                        # the bodies and drive values the proof rests on
+            nb = len(par.layout(robot).body)
+            broken = [i for i in range(nb) if blocking[i] >= SHARE]
+            drives = [int(c) for c, sh in zip(res.bounded, blocking[nb:]) if sh >= SHARE]
+        if broken or drives:
+            lay = par.layout(robot)
+            cols = [c for i in broken for c in lay.body[i]] + drives
+            rows = [r for r in range(B.count) if np.any(B.K_numeric[r, cols] != 0)]
+            touched = [sum(bool(np.any(B.K_numeric[r, list(b)] != 0)) for b in lay.body) for r in rows]
+            rows = [r for _, r in sorted(zip(touched, rows))]     # the named bodies' own ones first
             shown = ", ".join(f"{B.names[r]} = {fit.theta[r]:.4g}" for r in rows[:6]) + (", ..." if len(rows) > 6 else "")
-            fit.nonphysical.append(f"no mass distribution of body {robot.joints[i].name} has {shown}")
+            what = [f"bod{'ies' if len(broken) > 1 else 'y'} {', '.join(robot.joints[i].name for i in broken)}"] if broken else []
+            what += [f"{lay.names[c]} >= 0" for c in drives]
+            if blocking is not None:                 # phase I's Farkas certificate: none exists
+                # first: the one line shows six items, and the drive values below 0 can fill it
+                fit.nonphysical.insert(0, f"no physical model has {shown} (they conflict with {' and '.join(what)})")
+            else:
+                fit.nonphysical.append(f"the nearest model with {shown} found breaks {what[0]}")
         if fit.nonphysical:
             fit.standard, fit.moves = None, []
         else:
@@ -324,9 +347,11 @@ class _QR:
 
 #: the prior's weight against the fit (the fit in units of the noise variance)
 PRIOR_WEIGHT = 1e-3
-#: ``exact``: the weight of ``|K pi - theta|^2`` (in each base parameter's typical size) against the
-#: prior; the completion then meets ``K pi = theta`` exactly (:func:`~.feasible.completion`)
-EXACT_WEIGHT = 1e10
+
+
+#: a body or drive value that carries at least this share of the proof that no exact model is physical
+#: is named in the refusal
+SHARE = 0.01
 
 
 def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=False):
@@ -337,8 +362,10 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=F
     standard deviation costs one) over the standard parameters with every body's pseudo-inertia
     positive definite and the drive parameters ``Ia, fv, fc >= 0``, from the robot's own parameters
     (each ``J`` nudged positive definite) or from ``start``. ``exact=True``: the prior with
-    ``K pi = theta`` (a physical model with exactly these base parameters, if there is one), as a
-    penalty of weight :data:`EXACT_WEIGHT` on each base parameter in its typical size."""
+    ``K pi = theta`` as an equality constraint (a physical model with exactly these base parameters, if
+    there is one; if there is none, the exact model of least violation), and ``(pi, result)``
+    instead, ``result`` the :class:`~.consistent.ExactResult` (its proof that none exists, what blocks;
+    its ``bounded`` the standard columns)."""
     lay = par.layout(robot)
     pi0 = par.numeric_values(robot)
     ps = pi0 if start is None else np.asarray(start, float)
@@ -358,14 +385,16 @@ def physical(robot, B, Rs, theta, friction=True, rotor=True, start=None, exact=F
     fixed[free] = 0.0
     w = math.sqrt(PRIOR_WEIGHT * b / P)
     theta = np.asarray(theta, float)
+    where = {c: k for k, c in enumerate(free)}
+    x0 = ps[free].copy()
     if exact:
-        rows = np.abs(K) @ s                          # each base parameter's typical size
-        Rs = math.sqrt(EXACT_WEIGHT * PRIOR_WEIGHT * b / P) * np.diag(1.0 / rows)
+        body_idx = [[where[c] for c in cols] for cols in lay.body]
+        res = consistent.minimise_exact(body_idx, [where[c] for c in bounded], K @ E, theta - K @ fixed,
+                                        s[free], pi0[free], x0)
+        return fixed + E @ res.x, dataclasses.replace(res, bounded=np.array(free)[res.bounded])
     RK = Rs @ K
     M = np.vstack([RK @ E, w * E / s[:, None]])
     v = np.concatenate([Rs @ theta - RK @ fixed, w * (pi0 - fixed) / s])
-    where = {c: k for k, c in enumerate(free)}
-    x0 = ps[free].copy()
     for cols in lay.body:
         J0 = par.pseudo_inertia(ps[list(cols)])
         J0 = J0 + max(1e-8, -np.linalg.eigvalsh(J0)[0] + 1e-6 * max(np.trace(J0), 1e-6)) * np.eye(4)
