@@ -31,10 +31,13 @@ def test_the_templates_compiled_ahead_of_time_are_current():
     assert not stale, f"refresh them with `{refresh.COMMAND}`:\n" + "\n".join(stale)
 
 
-def test_a_template_comes_from_its_module_only_when_made_from_the_same_text(monkeypatch):
+def test_a_template_comes_from_its_module_only_when_made_from_the_same_text(monkeypatch, tmp_path):
     """The module of an unchanged template is used (no compile); an edited template is compiled from its
     new text, never rendered from the stale module; both render what compiling the text renders."""
     from symkin.codegen import render, template_modules
+    # an empty cache folder: an earlier run's compiled copy of the edited text (jinja2's bytecode cache)
+    # must not stand in for the compile this test watches for
+    monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path / "cache"))
     env = render.environment()
     source = (Path(str(render.template_root())) / "c_bench.c.j2").read_text(encoding="utf-8")
     fresh = render.environment.__wrapped__()          # a second environment: nothing cached yet
