@@ -87,3 +87,32 @@ def test_a_symmetric_output_is_checked_on_its_upper_triangle():
     assert "planar2r_not_finite_upper_(M, 2)" in source and "planar2r_not_finite_(tau, 2)" in source
     alone = ex.render_files(robot, targets=["c"], functions=["tau"])["planar2r.c"]
     assert "not_finite_upper_" not in alone       # no unused static helper (-Werror builds)
+
+
+def test_the_c_only_parts_of_aba_derivatives_are_built_for_the_c_alone(monkeypatch):
+    """aba_derivatives' C-only CasADi parts (X_q, X_qd, Minv: the C forms -Minv X in a loop) are built when
+    the C writer asks for them, once; the CasADi, JAX and PyTorch exports never build them."""
+    from symkin.codegen import catalog
+    robot = symkin.load("planar2r")
+    built = []
+
+    def parts(robot, **opts):
+        built.append(opts)
+        return real(robot, **opts)
+    real = catalog.C_PARTS["aba_derivatives"]
+    monkeypatch.setitem(catalog.C_PARTS, "aba_derivatives", parts)
+    files = ex.render_files(robot, targets=["casadi", "jax", "torch"], functions=["tau", "aba_derivatives"])
+    assert "planar2r_aba_derivatives.casadi" in files and built == []
+    e = catalog.collect(robot, ["aba_derivatives"])[0]
+    assert built == []
+    first = e.minv_parts
+    assert e.minv_parts is first and len(built) == 1
+    source = ex.render_files(robot, targets=["c"], functions=["aba_derivatives"])["planar2r.c"]
+    assert len(built) == 2 and "planar2r_minus_minv_times_" in source
+    # the parts' products are the function's outputs (the C's loop forms the same -Minv X)
+    rng = np.random.default_rng(7)
+    x = [rng.uniform(-1, 1, 2) for _ in range(3)]
+    X1, X2, Mi = (np.asarray(o.full()) for o in first(*x))
+    want = [np.asarray(o.full()) for o in robot.function("aba_derivatives")(*x)]
+    for got, w in zip((-Mi @ X1, -Mi @ X2, Mi), want):
+        np.testing.assert_allclose(got, w, rtol=1e-13, atol=1e-13)

@@ -13,6 +13,7 @@ Two kinds of entry, both named by ``--functions``:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Callable
 
 import casadi as ca
@@ -105,10 +106,17 @@ class Exported:
     in_sizes: tuple          # n for q, qd, qdd, tau; the number of free parameters for p
     outputs: tuple           # of Output, in the function's order
     summary: str
-    #: for the C target, None or ``(q, ...) -> (X_1, X_2, Minv)``: the outputs are ``(-Minv X_1, -Minv X_2, Minv)``
-    #: (``aba_derivatives``, :func:`~symkin.dynamics.derivative_builders.aba_parts`); the C computes the two
-    #: products in a loop of its own (:meth:`c_parts_function`, templates/c_source.c.j2)
-    minv_parts: ca.Function | None = None
+    #: None, or what builds :attr:`minv_parts` when the C writer first asks for it (the other targets never
+    #: do: a JAX or PyTorch export does not build the C-only parts)
+    parts_builder: Callable | None = None
+
+    @cached_property
+    def minv_parts(self) -> ca.Function | None:
+        """For the C target, None or ``(q, ...) -> (X_1, X_2, Minv)``: the outputs are ``(-Minv X_1, -Minv X_2,
+        Minv)`` (``aba_derivatives``, :func:`~symkin.dynamics.derivative_builders.aba_parts`); the C computes the
+        two products in a loop of its own (:meth:`c_parts_function`, templates/c_source.c.j2). Built on first
+        use, from :attr:`parts_builder`."""
+        return None if self.parts_builder is None else self.parts_builder()
 
     @property
     def n_in(self) -> int:
@@ -220,5 +228,5 @@ def _one(robot, quantity, key, allow_params=False, **opts) -> Exported:
     text = summary(quantity, opts.get("frame"))
     if opts.get("link"):
         text += f" (link {opts['link']})"
-    parts = C_PARTS[quantity](robot, **opts) if quantity in C_PARTS else None
+    parts = (lambda: C_PARTS[quantity](robot, **opts)) if quantity in C_PARTS else None    # built when the C needs it
     return Exported(key, quantity, f, tuple(f.name_in()), sizes, tuple(outputs), text, parts)

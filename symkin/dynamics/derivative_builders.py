@@ -314,7 +314,12 @@ def aba_parts(robot, friction=True, method="auto"):
     outputs of ``robot.function("aba_derivatives", friction=friction, method=method)`` (the same SX terms, the
     two products ``-Minv X`` left out), or None when that function was not built that way (the algorithmic
     differentiation of a fixed-base robot's ``qdd``). The generated C evaluates these parts and the two
-    products in a loop of its own (:mod:`symkin.codegen.c`), which the compiler vectorises."""
+    products in a loop of its own (:mod:`symkin.codegen.c`), which the compiler vectorises. Built once per
+    robot and options (kept in the robot's memo)."""
+    return robot.memo.get(("dynamics", "aba_parts", friction, method), lambda: _aba_parts(robot, friction, method))
+
+
+def _aba_parts(robot, friction, method):
     opts = {"friction": friction} if method == "auto" else {"friction": friction, "method": method}
     robot.function("aba_derivatives", **opts)                 # builds it (cached) and records the choice
     T = terms(robot)
