@@ -9,6 +9,8 @@ the table is complete wherever this module is. Functions are cached on the robot
 """
 from __future__ import annotations
 
+import inspect
+
 import casadi as ca
 import numpy as np
 
@@ -42,12 +44,25 @@ def function(robot, quantity: str, **opts) -> ca.Function:
         opts["link"] = robot.link(opts["link"]).name
         if robot.tips == [opts["link"]]:
             del opts["link"]
+    build = QUANTITIES[quantity].builder_for(robot)
+    # an option given at its default is the default: robot.function("tau") and ("tau", friction=True) are one
+    # build (the export asks for the one, the C parts of aba_derivatives for the other)
+    opts = {k: v for k, v in opts.items() if not _is_default(build, k, v)}
     key = ("functions", quantity, tuple(sorted(opts.items())))
 
     def compute():
         chain, s = chain_sx(robot)
-        return QUANTITIES[quantity].builder_for(robot)(robot, chain, s, **opts)
+        return build(robot, chain, s, **opts)
     return robot.memo.get(key, compute)
+
+
+def _is_default(build, name, value) -> bool:
+    """Whether ``value`` is the default of the builder's keyword ``name`` (the same type and equal)."""
+    p = inspect.signature(build).parameters.get(name)
+    if p is None or p.default is inspect.Parameter.empty:
+        return False
+    d = p.default
+    return value is d or (type(value) is type(d) and isinstance(d, (bool, int, float, str)) and value == d)
 
 
 class NumericFunction:

@@ -107,6 +107,10 @@ def test_the_c_only_parts_of_aba_derivatives_are_built_for_the_c_alone(monkeypat
     assert built == []
     first = e.minv_parts
     assert e.minv_parts is first and len(built) == 1
+    # the parts come from the export's own aba_derivatives: an option given at its default is one build
+    assert robot.function("aba_derivatives", friction=True, method="auto") is e.function
+    assert robot.function("tau", friction=True) is robot.function("tau")
+    assert robot.function("tau", friction=False) is not robot.function("tau")
     source = ex.render_files(robot, targets=["c"], functions=["aba_derivatives"])["planar2r.c"]
     assert len(built) == 2 and "planar2r_minus_minv_times_" in source
     # the parts' products are the function's outputs (the C's loop forms the same -Minv X)
