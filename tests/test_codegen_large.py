@@ -35,7 +35,8 @@ def test_large_functions_are_units_of_their_own_and_agree(monkeypatch, tmp_path)
     small = ("M", "tau", "qdd")
     ops = {k: robot.function(k).n_instructions() for k in small}
     monkeypatch.setattr(c_target, "LARGE_FUNCTION", max(ops.values()))
-    keys = list(small) + ["aba_derivatives"]
+    monkeypatch.setattr(c_target, "ZERO_FILL", 1)      # fk's structural zeros (its last row, the planar ones)
+    keys = ["fk"] + list(small) + ["aba_derivatives"]
     files = ex.render_files(robot, targets=["c", "python"], functions=keys)
     large = "aba_derivatives"
     source, kernels, unit = files["planar2r.c"], files["planar2r_kernels.inc"], files[f"planar2r_{large}.c"]
@@ -47,11 +48,20 @@ def test_large_functions_are_units_of_their_own_and_agree(monkeypatch, tmp_path)
     assert f"#if SK_BATCH_LARGE\nSK_LARGE SK_TARGET static int SK_ID(k_{large})(" in kernels
     assert set(re.findall(r"SK_LARGE SK_TARGET static int SK_ID\(k_(\w+)\)", kernels)) == {large}
     assert files["Makefile"].count(f"planar2r_{large}.o") == 1
+    # fk's zeros: one memset in its wrapper, no store of them in CasADi's code; M (dense) has neither
+    from symkin.codegen import catalog
+    zeros = c_target.zero_entries(catalog.collect(robot, ["fk"])[0].c_function("fk"))[0]    # row-major, as the C
+    assert len(zeros) >= 4 and "memset(T_world_tool, 0, 16 * sizeof(double));" in source
+    assert source.count("memset(") == 1
+    fk_body = source[source.index("/* planar2r_cs_fk:"):]
+    fk_body = fk_body[:fk_body.index("\n}\n")]
+    stored = {int(i) for i in re.findall(r"res\[0\]\[(\d+)\]=", fk_body)}
+    assert stored == set(range(16)) - set(zeros)
     if ex.find_compiler() is None or shutil.which("make") is None:
         pytest.skip("no C compiler / make")
     rng = np.random.default_rng(25)
     q, qd, qdd = (rng.uniform(-1, 1, (9, 2)) for _ in range(3))
-    args = {"M": (q,), "tau": (q, qd, qdd), "qdd": (q, qd, qdd), large: (q, qd, qdd)}
+    args = {"fk": (q,), "M": (q,), "tau": (q, qd, qdd), "qdd": (q, qd, qdd), large: (q, qd, qdd)}
 
     def reference(key, *x):
         out = robot.function(key)(*x)

@@ -72,6 +72,50 @@ def symmetric_outputs(f: ca.Function) -> list[bool]:
 #: take minutes of CPU and gain a few per cent; ``-DSYMKIN_LARGE_O3`` keeps the command line's level), and
 #: its vector kernel is compiled only with ``-DSYMKIN_BATCH_LARGE`` (:mod:`.batch`)
 LARGE_FUNCTION = 30_000
+#: an output with at least this many structural zeros (entries its SX graph knows to be 0: talos's ``M``, 676 of
+#: 1,296, its legs, arms and head being independent subtrees) is zeroed by one ``memset`` in the wrapper, and
+#: CasADi's stores of those zeros, one line each, are left out (talos's ``M`` 10 % faster)
+ZERO_FILL = 64
+
+
+def zero_entries(f: ca.Function) -> list[list[int]]:
+    """For each output of ``f`` (dense), the indices of its structural zeros (in CasADi's storage order)."""
+    outs = f(*f.sx_in())
+    outs = outs if isinstance(outs, (list, tuple)) else [outs]
+    return [[i for i in range(o.nnz()) if o.nz[i].is_zero()] for o in outs]
+
+
+def _drop_zero_stores(text, cs, zeros) -> tuple[str, list[bool]]:
+    """CasADi's C ``text`` without the stores of the structural zeros ``zeros`` (per output; those with at least
+    :data:`ZERO_FILL`) in the body of ``cs``; and for each output whether its stores were dropped (the wrapper then
+    zeroes it first). An output whose stores are not all found as expected keeps them."""
+    fill = [len(z) >= ZERO_FILL for z in zeros]
+    if not any(fill):
+        return text, fill
+    head = re.search(rf"/\* {re.escape(cs)}:[^\n]*\*/\n(?:SYMKIN_LARGE )?static int casadi_f\d+\(", text)
+    if head is None:
+        return text, [False] * len(zeros)
+    end = text.index("\n}\n", head.end())
+    body = text[head.end():end]
+    for k, z in enumerate(zeros):
+        if not fill[k]:
+            continue
+        drop = set(z)
+        kept, found = [], 0
+        pattern = re.compile(rf"  if \(res\[{k}\]!=0\) res\[{k}\]\[(\d+)\]=\w+;")
+        for line in body.split("\n"):
+            m = pattern.fullmatch(line)
+            if m and int(m.group(1)) in drop:
+                found += 1
+                continue
+            kept.append(line)
+        if found == len(drop):
+            body = "\n".join(kept)
+        else:
+            fill[k] = False
+    return text[:head.end()] + body + text[end:], fill
+
+
 #: the signature of a large function's entry point (CasADi's), defined in its own unit and called from ``NAME.c``
 UNIT_DECLARATION = "int {cs}(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem)"
 
@@ -92,12 +136,14 @@ def casadi_body(exported, name: str, real: str = "double", split: bool = True) -
                 "ops": int(f.n_instructions()), "operations": count_operations(f).text(),
                 "symmetric": symmetric_outputs(f) if not parts else [False, False, True],
                 "products": minv_products(f) if parts else []}
+        zeros = [[] for _ in range(f.n_out())] if parts else zero_entries(f)
         sizes.append(size)
         if split and size["ops"] > LARGE_FUNCTION:
             unit = ca.CodeGenerator(f"{name}_{e.key}.c", dict(opts, prefix=f"{name}_cs_{e.key}"))
             unit.add(f)
             text = _mark_large(internal(unit.dump()), name, e.key)
             cs = f"{name}_cs_{e.key}"
+            text, size["zero_fill"] = _drop_zero_stores(text, cs, zeros)
             text, found = re.subn(rf"^static int {cs}\(const casadi_real\*\* arg, casadi_real\*\* res, "
                                   rf"casadi_int\* iw, casadi_real\* w, int mem\)",
                                   "SYMKIN_UNIT " + UNIT_DECLARATION.format(cs=cs), text, count=1, flags=re.M)
@@ -107,7 +153,12 @@ def casadi_body(exported, name: str, real: str = "double", split: bool = True) -
             declarations.append("SYMKIN_UNIT " + UNIT_DECLARATION.format(cs=cs) + ";")
         else:
             cg.add(f)
+            size["zeros"] = zeros
     text = internal(cg.dump())
+    for e, size in zip(exported, sizes):
+        if "zeros" in size:
+            text, size["zero_fill"] = _drop_zero_stores(text, f"{name}_cs_{e.key}", size.pop("zeros"))
+        size.setdefault("zero_fill", [False] * e.n_out)
     if not split:
         for e, size in zip(exported, sizes):
             if size["ops"] > LARGE_FUNCTION:
@@ -162,9 +213,10 @@ def context_functions(exported, name, sizes):
         outputs, offset = [], 0
         s = dict(s)
         symmetric = s.pop("symmetric")
-        for o, sym in zip(e.outputs, symmetric):
+        zero_fill = s.pop("zero_fill")
+        for o, sym, zf in zip(e.outputs, symmetric, zero_fill):
             outputs.append(dict(name=o.name, shape=list(o.shape), rows=o.rows, cols=o.cols, size=o.size,
-                                vector=o.vector, offset=offset, symmetric=sym))
+                                vector=o.vector, offset=offset, symmetric=sym, zero_fill=zf))
             offset += o.size
         out.append(dict(key=e.key, c_name=f"{name}_{e.key}", cs_name=f"{name}_cs_{e.key}",
                         in_names=list(e.in_names), inputs=inputs, out_name=e.out_name, out_shape=list(e.out_shape),
