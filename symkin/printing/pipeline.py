@@ -34,12 +34,29 @@ class Form:
 
     ``value`` (SymPy) equals the input up to the dropped round-off; ``terms`` and ``algebra`` are its
     sparse terms (for grouping by trigonometric monomial), ``None`` when it was not expanded
-    (``complete`` False, ``note`` says why)."""
+    (``complete`` False, ``note`` says why). :meth:`of_terms` makes a form whose ``value`` is built
+    from its terms on first use (a form printed in named constants never needs it)."""
     value: sp.Expr
     terms: dict | None = None
     algebra: TrigAlgebra | None = None
     complete: bool = True
     note: str = ""
+    #: ``[(coefficient, monomial key)]`` when the form was printed grouped into named constants
+    #: (``sum coefficient * monomial``, :meth:`NamedConstants.group_keyed`), for :meth:`grouped_derivative`
+    grouped: list | None = None
+
+    @classmethod
+    def of_terms(cls, terms: dict, algebra: TrigAlgebra) -> "Form":
+        """The form of sparse ``terms``; its ``value`` (cleaned) is made when first read."""
+        f = cls(None, terms, algebra)
+        del f.value                     # the instance attribute: reads go to __getattr__ until it is made
+        return f
+
+    def __getattr__(self, name):
+        if name != "value" or "terms" not in self.__dict__:
+            raise AttributeError(name)
+        v = self.__dict__["value"] = clean(self.algebra.to_expr(self.terms), scale=0.0)
+        return v
 
     @property
     def size(self) -> int:
@@ -100,12 +117,33 @@ class Form:
                 out[nk] = out.get(nk, 0) + coef * c
         return alg.to_expr({key: c for key, c in out.items() if c != 0})
 
+    def grouped_derivative(self, k: int, qk):
+        """``d/dq_k`` of the grouped print (:attr:`grouped`): each monomial differentiated as
+        :meth:`derivative` does, times its q-free coefficient (a named constant). ``None`` when the form
+        was not grouped or a factor is another function of ``q_k``."""
+        if self.grouped is None:
+            return None
+        out = []
+        for coeff, key in self.grouped:
+            if coeff == 0:
+                continue
+            d = Form(sp.Integer(1), {key: 1}, self.algebra).derivative(k, qk)
+            if d is None:
+                return None
+            if d != 0:
+                out.append(coeff * d)
+        return sp.Add(*out)
+
     def split(self):
         """``[(q-monomial, coefficient)]`` (see :meth:`TrigAlgebra.split`); one item for an
         unexpanded form."""
+        return [(mono, c) for _, mono, c in self.split_keyed()]
+
+    def split_keyed(self):
+        """:meth:`split` with each monomial's sparse key (``None`` for an unexpanded form)."""
         if self.terms is None:
-            return [(sp.Integer(1), self.value)]
-        return self.algebra.split(self.terms)
+            return [(None, sp.Integer(1), self.value)]
+        return self.algebra.split_keyed(self.terms)
 
 
 def parallel_runs(robot, samples: int = 3, tol: float = 1e-9):
@@ -207,7 +245,7 @@ class Simplifier:
             return Form(clean(expr), complete=False,
                         note=f"too large to expand within the budget of {self.max_terms} terms")
         _, alg, merged = min(candidates, key=lambda c: c[0])
-        return Form(clean(alg.to_expr(merged), scale=0.0), merged, alg)
+        return Form.of_terms(merged, alg)
 
     def simplify_matrix(self, M):
         """``(list of Forms, row-major)`` of a matrix."""
