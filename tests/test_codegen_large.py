@@ -35,7 +35,8 @@ def test_large_functions_are_units_of_their_own_and_agree(monkeypatch, tmp_path)
     small = ("M", "tau", "qdd")
     ops = {k: robot.function(k).n_instructions() for k in small}
     monkeypatch.setattr(c_target, "LARGE_FUNCTION", max(ops.values()))
-    keys = list(small) + ["aba_derivatives"]
+    monkeypatch.setattr(c_target, "ZERO_FILL", 1)      # fk's structural zeros (its last row, the planar ones)
+    keys = ["fk"] + list(small) + ["aba_derivatives"]
     files = ex.render_files(robot, targets=["c", "python"], functions=keys)
     large = "aba_derivatives"
     source, kernels, unit = files["planar2r.c"], files["planar2r_kernels.inc"], files[f"planar2r_{large}.c"]
@@ -47,11 +48,20 @@ def test_large_functions_are_units_of_their_own_and_agree(monkeypatch, tmp_path)
     assert f"#if SK_BATCH_LARGE\nSK_LARGE SK_TARGET static int SK_ID(k_{large})(" in kernels
     assert set(re.findall(r"SK_LARGE SK_TARGET static int SK_ID\(k_(\w+)\)", kernels)) == {large}
     assert files["Makefile"].count(f"planar2r_{large}.o") == 1
+    # fk's zeros: one memset in its wrapper, no store of them in CasADi's code; M (dense) has neither
+    from symkin.codegen import catalog
+    zeros = c_target.zero_entries(catalog.collect(robot, ["fk"])[0].c_function("fk"))[0]    # row-major, as the C
+    assert len(zeros) >= 4 and "memset(T_world_tool, 0, 16 * sizeof(double));" in source
+    assert source.count("memset(") == 1
+    fk_body = source[source.index("/* planar2r_cs_fk:"):]
+    fk_body = fk_body[:fk_body.index("\n}\n")]
+    stored = {int(i) for i in re.findall(r"res\[0\]\[(\d+)\]=", fk_body)}
+    assert stored == set(range(16)) - set(zeros)
     if ex.find_compiler() is None or shutil.which("make") is None:
         pytest.skip("no C compiler / make")
     rng = np.random.default_rng(25)
     q, qd, qdd = (rng.uniform(-1, 1, (9, 2)) for _ in range(3))
-    args = {"M": (q,), "tau": (q, qd, qdd), "qdd": (q, qd, qdd), large: (q, qd, qdd)}
+    args = {"fk": (q,), "M": (q,), "tau": (q, qd, qdd), "qdd": (q, qd, qdd), large: (q, qd, qdd)}
 
     def reference(key, *x):
         out = robot.function(key)(*x)
@@ -87,3 +97,36 @@ def test_a_symmetric_output_is_checked_on_its_upper_triangle():
     assert "planar2r_not_finite_upper_(M, 2)" in source and "planar2r_not_finite_(tau, 2)" in source
     alone = ex.render_files(robot, targets=["c"], functions=["tau"])["planar2r.c"]
     assert "not_finite_upper_" not in alone       # no unused static helper (-Werror builds)
+
+
+def test_the_c_only_parts_of_aba_derivatives_are_built_for_the_c_alone(monkeypatch):
+    """aba_derivatives' C-only CasADi parts (X_q, X_qd, Minv: the C forms -Minv X in a loop) are built when
+    the C writer asks for them, once; the CasADi, JAX and PyTorch exports never build them."""
+    from symkin.codegen import catalog
+    robot = symkin.load("planar2r")
+    built = []
+
+    def parts(robot, **opts):
+        built.append(opts)
+        return real(robot, **opts)
+    real = catalog.C_PARTS["aba_derivatives"]
+    monkeypatch.setitem(catalog.C_PARTS, "aba_derivatives", parts)
+    files = ex.render_files(robot, targets=["casadi", "jax", "torch"], functions=["tau", "aba_derivatives"])
+    assert "planar2r_aba_derivatives.casadi" in files and built == []
+    e = catalog.collect(robot, ["aba_derivatives"])[0]
+    assert built == []
+    first = e.minv_parts
+    assert e.minv_parts is first and len(built) == 1
+    # the parts come from the export's own aba_derivatives: an option given at its default is one build
+    assert robot.function("aba_derivatives", friction=True, method="auto") is e.function
+    assert robot.function("tau", friction=True) is robot.function("tau")
+    assert robot.function("tau", friction=False) is not robot.function("tau")
+    source = ex.render_files(robot, targets=["c"], functions=["aba_derivatives"])["planar2r.c"]
+    assert len(built) == 2 and "planar2r_minus_minv_times_" in source
+    # the parts' products are the function's outputs (the C's loop forms the same -Minv X)
+    rng = np.random.default_rng(7)
+    x = [rng.uniform(-1, 1, 2) for _ in range(3)]
+    X1, X2, Mi = (np.asarray(o.full()) for o in first(*x))
+    want = [np.asarray(o.full()) for o in robot.function("aba_derivatives")(*x)]
+    for got, w in zip((-Mi @ X1, -Mi @ X2, Mi), want):
+        np.testing.assert_allclose(got, w, rtol=1e-13, atol=1e-13)
