@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'b47f92f1f3c53984d9938108b42b7c3012b59e07bc6ce592738fa58a29aa10d7'
+SOURCE_HASH = '2f261fffe8f9c8074b80db00263ca96352c2d80f45e6bc42dcef215b241ebaa6'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

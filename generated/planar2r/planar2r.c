@@ -87,21 +87,63 @@ static const casadi_int casadi_s2[3] = {2, 6, 1};
 static const casadi_int casadi_s3[3] = {2, 2, 1};
 static const casadi_int casadi_s4[3] = {1, 2, 1};
 
+/* the joint angles' sin and cos, computed in one pass before the straight-line code (symkin) */
+#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
+#include <immintrin.h>
+/* glibc's libmvec (the x86-64 vector function ABI): four lanes with AVX2 (chosen when the CPU has it), else two */
+__m256d _ZGVdN4v_sin(__m256d x);
+__m256d _ZGVdN4v_cos(__m256d x);
+__m128d _ZGVbN2v_sin(__m128d x);
+__m128d _ZGVbN2v_cos(__m128d x);
+__attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
+  int i, j;
+  for (i = 0; i < n; i += 4) {
+    double xi[4] = {0., 0., 0., 0.}, si[4], ci[4];
+    for (j = 0; j < 4 && i + j < n; ++j) xi[j] = x[i + j];
+    __m256d v = _mm256_loadu_pd(xi);
+    _mm256_storeu_pd(si, _ZGVdN4v_sin(v));
+    _mm256_storeu_pd(ci, _ZGVdN4v_cos(v));
+    for (j = 0; j < 4 && i + j < n; ++j) { s[i + j] = si[j]; c[i + j] = ci[j]; }
+  }
+}
+static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
+  int i;
+  if (__builtin_cpu_supports("avx2")) { symkin_sincos4(n, x, s, c); return; }
+  for (i = 0; i < n; i += 2) {
+    double xi[2] = {x[i], i + 1 < n ? x[i + 1] : 0.}, si[2], ci[2];
+    __m128d v = _mm_loadu_pd(xi);
+    _mm_storeu_pd(si, _ZGVbN2v_sin(v));
+    _mm_storeu_pd(ci, _ZGVbN2v_cos(v));
+    s[i] = si[0]; c[i] = ci[0];
+    if (i + 1 < n) { s[i + 1] = si[1]; c[i + 1] = ci[1]; }
+  }
+}
+#else
+static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
+  int i;
+  for (i = 0; i < n; ++i) { s[i] = sin(x[i]); c[i] = cos(x[i]); }
+}
+#endif
+
 /* planar2r_cs_fk:(q[2])->(T_world_tool[4x4]) */
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
+  casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
+  symkin_x[0]=arg[0]? arg[0][0] : 0;
+  symkin_x[1]=arg[0]? arg[0][1] : 0;
+  symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
   a0=1.;
   a1=arg[0]? arg[0][0] : 0;
-  a2=cos(a1);
+  a2=symkin_cos[0];
   a2=(a0-a2);
   a3=(a0-a2);
   a4=arg[0]? arg[0][1] : 0;
-  a5=cos(a4);
+  a5=symkin_cos[1];
   a5=(a0-a5);
   a6=(a0-a5);
   a7=(a3*a6);
-  a1=sin(a1);
-  a4=sin(a4);
+  a1=symkin_sin[0];
+  a4=symkin_sin[1];
   a8=(a1*a4);
   a7=(a7-a8);
   if (res[0]!=0) res[0][0]=a7;
@@ -215,19 +257,23 @@ static int planar2r_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
 /* planar2r_cs_jacobian_base:(q[2])->(J_base[2x6]) */
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
+  casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
+  symkin_x[0]=arg[0]? arg[0][0] : 0;
+  symkin_x[1]=arg[0]? arg[0][1] : 0;
+  symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
   a0=8.0000000000000004e-01;
   a1=arg[0]? arg[0][0] : 0;
-  a2=sin(a1);
+  a2=symkin_sin[0];
   a3=1.;
   a4=arg[0]? arg[0][1] : 0;
-  a5=cos(a4);
+  a5=symkin_cos[1];
   a5=(a3-a5);
   a5=(a3-a5);
   a6=(a2*a5);
-  a1=cos(a1);
+  a1=symkin_cos[0];
   a1=(a3-a1);
   a7=(a3-a1);
-  a4=sin(a4);
+  a4=symkin_sin[1];
   a7=(a7*a4);
   a6=(a6+a7);
   a6=(a0*a6);
@@ -330,14 +376,17 @@ static int planar2r_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* 
 /* planar2r_cs_jacobian_space:(q[2])->(J_space[2x6]) */
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
+  casadi_real symkin_x[1], symkin_sin[1], symkin_cos[1];
+  symkin_x[0]=arg[0]? arg[0][0] : 0;
+  symkin_sincos(1, symkin_x, symkin_sin, symkin_cos);
   a0=0.;
   if (res[0]!=0) res[0][0]=a0;
   a1=arg[0]? arg[0][0] : 0;
-  a2=sin(a1);
+  a2=symkin_sin[0];
   if (res[0]!=0) res[0][1]=a2;
   if (res[0]!=0) res[0][2]=a0;
   a2=1.;
-  a1=cos(a1);
+  a1=symkin_cos[0];
   a1=(a2-a1);
   a1=(a2-a1);
   a1=(-a1);
@@ -427,18 +476,22 @@ static int planar2r_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int*
 /* planar2r_cs_jacobian_body:(q[2])->(J_body[2x6]) */
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
+  casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
+  symkin_x[0]=arg[0]? arg[0][0] : 0;
+  symkin_x[1]=arg[0]? arg[0][1] : 0;
+  symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
   a00=1.;
   a01=arg[0]? arg[0][0] : 0;
-  a02=cos(a01);
+  a02=symkin_cos[0];
   a02=(a00-a02);
   a03=(a00-a02);
   a04=arg[0]? arg[0][1] : 0;
-  a05=cos(a04);
+  a05=symkin_cos[1];
   a05=(a00-a05);
   a06=(a00-a05);
   a07=(a03*a06);
-  a01=sin(a01);
-  a04=sin(a04);
+  a01=symkin_sin[0];
+  a04=symkin_sin[1];
   a08=(a01*a04);
   a07=(a07-a08);
   a08=8.0000000000000004e-01;
@@ -562,11 +615,14 @@ static int planar2r_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* 
 /* planar2r_cs_M:(q[2])->(M[2x2]) */
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
+  casadi_real symkin_x[1], symkin_sin[1], symkin_cos[1];
+  symkin_x[0]=arg[0]? arg[0][1] : 0;
+  symkin_sincos(1, symkin_x, symkin_sin, symkin_cos);
   a0=3.3329999999999999e-01;
   a1=1.7070000000000002e-01;
   a2=6.4000000000000012e-01;
   a3=arg[0]? arg[0][1] : 0;
-  a3=cos(a3);
+  a3=symkin_cos[0];
   a2=(a2*a3);
   a4=8.0000000000000004e-01;
   a2=(a2+a4);
@@ -656,14 +712,17 @@ static int planar2r_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 /* planar2r_cs_C:(q[2],qd[2])->(C[2x2]) */
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
+  casadi_real symkin_x[1], symkin_sin[1], symkin_cos[1];
+  symkin_x[0]=arg[0]? arg[0][1] : 0;
+  symkin_sincos(1, symkin_x, symkin_sin, symkin_cos);
   a00=5.0000000000000000e-01;
   a01=6.4000000000000012e-01;
   a02=arg[0]? arg[0][1] : 0;
-  a03=sin(a02);
+  a03=symkin_sin[0];
   a04=arg[1]? arg[1][0] : 0;
   a05=(a03*a04);
   a01=(a01*a05);
-  a02=cos(a02);
+  a02=symkin_cos[0];
   a06=8.0000000000000004e-01;
   a07=(a06*a05);
   a08=(a02*a07);
@@ -774,18 +833,22 @@ static int planar2r_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 /* planar2r_cs_g:(q[2])->(g[1x2]) */
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
+  casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
+  symkin_x[0]=arg[0]? arg[0][0] : 0;
+  symkin_x[1]=arg[0]? arg[0][1] : 0;
+  symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
   a0=4.9050000000000002e+00;
   a1=arg[0]? arg[0][0] : 0;
-  a2=cos(a1);
+  a2=symkin_cos[0];
   a0=(a0*a2);
   a3=3.2000000000000006e-01;
   a4=arg[0]? arg[0][1] : 0;
-  a5=cos(a4);
+  a5=symkin_cos[1];
   a6=9.8100000000000005e+00;
   a2=(a6*a2);
   a7=(a5*a2);
-  a4=sin(a4);
-  a1=sin(a1);
+  a4=symkin_sin[1];
+  a1=symkin_sin[0];
   a6=(a6*a1);
   a1=(a4*a6);
   a7=(a7-a1);
@@ -881,12 +944,16 @@ static int planar2r_cs_g_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
+  casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
+  symkin_x[0]=arg[0]? arg[0][0] : 0;
+  symkin_x[1]=arg[0]? arg[0][1] : 0;
+  symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
   a00=3.3329999999999999e-01;
   a01=arg[2]? arg[2][0] : 0;
   a00=(a00*a01);
   a02=4.9050000000000002e+00;
   a03=arg[0]? arg[0][0] : 0;
-  a04=cos(a03);
+  a04=symkin_cos[0];
   a02=(a02*a04);
   a00=(a00+a02);
   a02=1.7070000000000002e-01;
@@ -895,13 +962,13 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a02=(a02*a05);
   a06=3.2000000000000006e-01;
   a07=arg[0]? arg[0][1] : 0;
-  a08=cos(a07);
+  a08=symkin_cos[1];
   a09=9.8100000000000005e+00;
   a04=(a09*a04);
   a04=(a04+a01);
   a01=(a08*a04);
-  a07=sin(a07);
-  a03=sin(a03);
+  a07=symkin_sin[1];
+  a03=symkin_sin[0];
   a09=(a09*a03);
   a03=(a07*a09);
   a01=(a01-a03);
@@ -1020,19 +1087,23 @@ static int planar2r_cs_tau_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, ca
 static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
+  casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
+  symkin_x[0]=arg[0]? arg[0][0] : 0;
+  symkin_x[1]=arg[0]? arg[0][1] : 0;
+  symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
   a00=arg[2]? arg[2][0] : 0;
   a01=4.9050000000000002e+00;
   a02=arg[0]? arg[0][0] : 0;
-  a03=cos(a02);
+  a03=symkin_cos[0];
   a01=(a01*a03);
   a04=3.2000000000000006e-01;
   a05=arg[0]? arg[0][1] : 0;
-  a06=cos(a05);
+  a06=symkin_cos[1];
   a07=9.8100000000000005e+00;
   a03=(a07*a03);
   a08=(a06*a03);
-  a05=sin(a05);
-  a02=sin(a02);
+  a05=symkin_sin[1];
+  a02=symkin_sin[0];
   a07=(a07*a02);
   a02=(a05*a07);
   a08=(a08-a02);
@@ -1177,7 +1248,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "d433319ee90fcd7da32e9a07d8687528197cbbb0dbf8322ea11121496fc339a0"; }
+const char *planar2r_source_hash(void) { return "d5d0ccbeb83a078f832be9780bbfd5dbd8df8c553934912d71c892b0a110c318"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

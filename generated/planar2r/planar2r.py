@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'd433319ee90fcd7da32e9a07d8687528197cbbb0dbf8322ea11121496fc339a0'
+SOURCE_HASH = 'd5d0ccbeb83a078f832be9780bbfd5dbd8df8c553934912d71c892b0a110c318'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

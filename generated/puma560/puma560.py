@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '795552816d999ddda674d5bbffaf94df6222a02dc345ee151d64d887206964d0'
+SOURCE_HASH = '116e90f1e6f10d86c0bb8891bc2bb1d6bc443ba60e640842f7bbebe62661e946'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '430e4c95c0c5ac67fde848eba807b295350161396a339c42c7873ae6f1af5a0e'
+SOURCE_HASH = '27dcea543e4fe419e6d98e5ded942f74219e5747789ee6a36174d28cfcd9a7b5'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -26,6 +26,7 @@ import casadi as ca
 from .operations import count_operations
 from .linkage import internal
 from .render import render
+from .trig import hoist_trig
 
 #: NAME_source_hash()'s value while the sources are hashed (see :func:`seal_sources`)
 SOURCE_HASH_PLACEHOLDER = "0" * 64
@@ -179,6 +180,8 @@ def _mark_large(text, name, key):
 def _finish(text, real):
     if real == "float":
         text = float_literals(text)
+    else:
+        text, _ = hoist_trig(text)   # the joint angles' sin/cos in one vectorised pass (.trig)
     return text.rstrip() + "\n"
 
 
