@@ -182,7 +182,8 @@ def test_the_library_needs_only_libm_and_libc(built):
         pytest.skip("no ldd")
     text = subprocess.run(["ldd", str(out / "libur5.so")], capture_output=True, text=True).stdout
     libs = {line.split()[0] for line in text.splitlines() if "=>" in line}
-    assert {lib.split(".so")[0] for lib in libs} <= {"libm", "libc"}, libs
+    # libmvec: glibc's vector sin/cos (the joint angles', symkin.codegen.trig), part of libm (-lm links it)
+    assert {lib.split(".so")[0] for lib in libs} <= {"libm", "libmvec", "libc"}, libs
 
 
 # ----------------------------------------------------------------------------
