@@ -1,6 +1,6 @@
 """The joint angles' sin/cos of the generated C, computed in one vectorised pass (symkin.codegen.trig):
 the rewritten C against NumPy's sin/cos (independent of CasADi and of libmvec), with glibc's vector
-functions and with the scalar fallback (``-DSYMKIN_NO_LIBMVEC``)."""
+functions (four lanes where the CPU has AVX2, two) and with the scalar fallback (``-DSYMKIN_NO_LIBMVEC``)."""
 import ctypes
 import shutil
 import subprocess
@@ -53,12 +53,13 @@ def test_only_the_angles_sin_and_cos_are_hoisted(sources):
 
 
 @pytest.mark.skipif(CC is None, reason="no C compiler")
-@pytest.mark.parametrize("flags", [[], ["-DSYMKIN_NO_LIBMVEC"]], ids=["libmvec", "libm"])
+@pytest.mark.parametrize("flags", [[], ["-DSYMKIN_SINCOS_NO_AVX2"], ["-DSYMKIN_NO_LIBMVEC"]],
+                         ids=["libmvec", "libmvec-sse2", "libm"])
 def test_the_rewritten_c_agrees_with_numpy(sources, flags):
     tmp, text, _, sz_w = sources
     src = tmp / "trig.c"
     src.write_text(text)
-    lib = tmp / f"libtrig{len(flags)}.so"
+    lib = tmp / f"libtrig{abs(hash(tuple(flags)))}.so"
     subprocess.run([CC, "-O2", "-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter", "-fPIC", "-shared", *flags, str(src), "-o", str(lib),
                     "-lm"], check=True, capture_output=True)
     dll = ctypes.CDLL(str(lib))

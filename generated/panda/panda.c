@@ -95,6 +95,7 @@ __m256d _ZGVdN4v_sin(__m256d x);
 __m256d _ZGVdN4v_cos(__m256d x);
 __m128d _ZGVbN2v_sin(__m128d x);
 __m128d _ZGVbN2v_cos(__m128d x);
+#ifndef SYMKIN_SINCOS_NO_AVX2
 __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i, j;
   for (i = 0; i < n; i += 4) {
@@ -106,9 +107,12 @@ __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_r
     for (j = 0; j < 4 && i + j < n; ++j) { s[i + j] = si[j]; c[i + j] = ci[j]; }
   }
 }
+#endif
 static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i;
+#ifndef SYMKIN_SINCOS_NO_AVX2
   if (__builtin_cpu_supports("avx2")) { symkin_sincos4(n, x, s, c); return; }
+#endif
   for (i = 0; i < n; i += 2) {
     double xi[2] = {x[i], i + 1 < n ? x[i + 1] : 0.}, si[2], ci[2];
     __m128d v = _mm_loadu_pd(xi);
@@ -8051,7 +8055,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "2f261fffe8f9c8074b80db00263ca96352c2d80f45e6bc42dcef215b241ebaa6"; }
+const char *panda_source_hash(void) { return "a7ef3bf0538b9adb06b02c7da070c5e6fdbae189e4bef1c6910afe5d14391e74"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

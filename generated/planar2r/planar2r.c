@@ -95,6 +95,7 @@ __m256d _ZGVdN4v_sin(__m256d x);
 __m256d _ZGVdN4v_cos(__m256d x);
 __m128d _ZGVbN2v_sin(__m128d x);
 __m128d _ZGVbN2v_cos(__m128d x);
+#ifndef SYMKIN_SINCOS_NO_AVX2
 __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i, j;
   for (i = 0; i < n; i += 4) {
@@ -106,9 +107,12 @@ __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_r
     for (j = 0; j < 4 && i + j < n; ++j) { s[i + j] = si[j]; c[i + j] = ci[j]; }
   }
 }
+#endif
 static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i;
+#ifndef SYMKIN_SINCOS_NO_AVX2
   if (__builtin_cpu_supports("avx2")) { symkin_sincos4(n, x, s, c); return; }
+#endif
   for (i = 0; i < n; i += 2) {
     double xi[2] = {x[i], i + 1 < n ? x[i + 1] : 0.}, si[2], ci[2];
     __m128d v = _mm_loadu_pd(xi);
@@ -1248,7 +1252,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "d5d0ccbeb83a078f832be9780bbfd5dbd8df8c553934912d71c892b0a110c318"; }
+const char *planar2r_source_hash(void) { return "15ef7ef12039a61ccce1ad83f04b9e3d4f81799283035a80f87776a889d75464"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

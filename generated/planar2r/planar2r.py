@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'd5d0ccbeb83a078f832be9780bbfd5dbd8df8c553934912d71c892b0a110c318'
+SOURCE_HASH = '15ef7ef12039a61ccce1ad83f04b9e3d4f81799283035a80f87776a889d75464'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -106,6 +106,7 @@ __m256d _ZGVdN4v_sin(__m256d x);
 __m256d _ZGVdN4v_cos(__m256d x);
 __m128d _ZGVbN2v_sin(__m128d x);
 __m128d _ZGVbN2v_cos(__m128d x);
+#ifndef SYMKIN_SINCOS_NO_AVX2
 __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i, j;
   for (i = 0; i < n; i += 4) {
@@ -117,9 +118,12 @@ __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_r
     for (j = 0; j < 4 && i + j < n; ++j) { s[i + j] = si[j]; c[i + j] = ci[j]; }
   }
 }
+#endif
 static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i;
+#ifndef SYMKIN_SINCOS_NO_AVX2
   if (__builtin_cpu_supports("avx2")) { symkin_sincos4(n, x, s, c); return; }
+#endif
   for (i = 0; i < n; i += 2) {
     double xi[2] = {x[i], i + 1 < n ? x[i + 1] : 0.}, si[2], ci[2];
     __m128d v = _mm_loadu_pd(xi);
@@ -5336,7 +5340,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "a2420c5a724c3bc0"; }
-const char *puma560_source_hash(void) { return "116e90f1e6f10d86c0bb8891bc2bb1d6bc443ba60e640842f7bbebe62661e946"; }
+const char *puma560_source_hash(void) { return "28756f1a8d9ba075251564f6109a8a6f888ad95cb1436806532a3f8652de7943"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

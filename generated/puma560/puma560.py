@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '116e90f1e6f10d86c0bb8891bc2bb1d6bc443ba60e640842f7bbebe62661e946'
+SOURCE_HASH = '28756f1a8d9ba075251564f6109a8a6f888ad95cb1436806532a3f8652de7943'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

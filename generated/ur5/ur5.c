@@ -93,6 +93,7 @@ __m256d _ZGVdN4v_sin(__m256d x);
 __m256d _ZGVdN4v_cos(__m256d x);
 __m128d _ZGVbN2v_sin(__m128d x);
 __m128d _ZGVbN2v_cos(__m128d x);
+#ifndef SYMKIN_SINCOS_NO_AVX2
 __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i, j;
   for (i = 0; i < n; i += 4) {
@@ -104,9 +105,12 @@ __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_r
     for (j = 0; j < 4 && i + j < n; ++j) { s[i + j] = si[j]; c[i + j] = ci[j]; }
   }
 }
+#endif
 static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i;
+#ifndef SYMKIN_SINCOS_NO_AVX2
   if (__builtin_cpu_supports("avx2")) { symkin_sincos4(n, x, s, c); return; }
+#endif
   for (i = 0; i < n; i += 2) {
     double xi[2] = {x[i], i + 1 < n ? x[i + 1] : 0.}, si[2], ci[2];
     __m128d v = _mm_loadu_pd(xi);
@@ -4958,7 +4962,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "27dcea543e4fe419e6d98e5ded942f74219e5747789ee6a36174d28cfcd9a7b5"; }
+const char *ur5_source_hash(void) { return "dbb7fb029869695ef2b1cff681f398142467c02dc89a56ca418a4e8a3f738618"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }

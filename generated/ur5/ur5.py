@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '27dcea543e4fe419e6d98e5ded942f74219e5747789ee6a36174d28cfcd9a7b5'
+SOURCE_HASH = 'dbb7fb029869695ef2b1cff681f398142467c02dc89a56ca418a4e8a3f738618'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -6,7 +6,7 @@ rewrites each function's body: every ``aX=sin(aY);`` / ``aX=cos(aY);`` whose arg
 input entry as loaded (``aY=arg[k]? arg[k][i] : 0;``) reads ``symkin_sin[j]`` / ``symkin_cos[j]``
 instead, and the function starts by computing all of them with :data:`SINCOS_C`'s ``symkin_sincos``:
 glibc's vector sine and cosine (libmvec: four lanes on a CPU with AVX2, chosen at run time, else two;
-within 2 ulp of libm's; ``-lm`` links it as needed) on x86-64 with glibc and GCC or Clang, libm's ``sin``/``cos`` elsewhere or with ``-DSYMKIN_NO_LIBMVEC``.
+within 2 ulp of libm's; ``-lm`` links it as needed) on x86-64 with glibc and GCC or Clang (``-DSYMKIN_SINCOS_NO_AVX2``: two lanes always), libm's ``sin``/``cos`` elsewhere or with ``-DSYMKIN_NO_LIBMVEC``.
 A sine of anything else (a sum of angles) stays as CasADi wrote it.
 """
 from __future__ import annotations
@@ -23,6 +23,7 @@ __m256d _ZGVdN4v_sin(__m256d x);
 __m256d _ZGVdN4v_cos(__m256d x);
 __m128d _ZGVbN2v_sin(__m128d x);
 __m128d _ZGVbN2v_cos(__m128d x);
+#ifndef SYMKIN_SINCOS_NO_AVX2
 __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i, j;
   for (i = 0; i < n; i += 4) {
@@ -34,9 +35,12 @@ __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_r
     for (j = 0; j < 4 && i + j < n; ++j) { s[i + j] = si[j]; c[i + j] = ci[j]; }
   }
 }
+#endif
 static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i;
+#ifndef SYMKIN_SINCOS_NO_AVX2
   if (__builtin_cpu_supports("avx2")) { symkin_sincos4(n, x, s, c); return; }
+#endif
   for (i = 0; i < n; i += 2) {
     double xi[2] = {x[i], i + 1 < n ? x[i + 1] : 0.}, si[2], ci[2];
     __m128d v = _mm_loadu_pd(xi);
