@@ -88,7 +88,7 @@ static const casadi_int casadi_s3[3] = {7, 7, 1};
 static const casadi_int casadi_s4[3] = {1, 7, 1};
 
 /* the joint angles' sin and cos, computed in one pass before the straight-line code (symkin) */
-#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
+#if defined(__x86_64__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 22)) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
 #include <immintrin.h>
 /* glibc's libmvec (the x86-64 vector function ABI): four lanes with AVX2 (chosen when the CPU has it), else two */
 __m256d _ZGVdN4v_sin(__m256d x);
@@ -8055,7 +8055,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "a7ef3bf0538b9adb06b02c7da070c5e6fdbae189e4bef1c6910afe5d14391e74"; }
+const char *panda_source_hash(void) { return "27bcb674a94c0b4e9734157cccbe50a52eb1538411b46027ca4485c463fd9412"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'a7ef3bf0538b9adb06b02c7da070c5e6fdbae189e4bef1c6910afe5d14391e74'
+SOURCE_HASH = '27bcb674a94c0b4e9734157cccbe50a52eb1538411b46027ca4485c463fd9412'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

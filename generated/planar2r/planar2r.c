@@ -88,7 +88,7 @@ static const casadi_int casadi_s3[3] = {2, 2, 1};
 static const casadi_int casadi_s4[3] = {1, 2, 1};
 
 /* the joint angles' sin and cos, computed in one pass before the straight-line code (symkin) */
-#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
+#if defined(__x86_64__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 22)) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
 #include <immintrin.h>
 /* glibc's libmvec (the x86-64 vector function ABI): four lanes with AVX2 (chosen when the CPU has it), else two */
 __m256d _ZGVdN4v_sin(__m256d x);
@@ -1252,7 +1252,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "15ef7ef12039a61ccce1ad83f04b9e3d4f81799283035a80f87776a889d75464"; }
+const char *planar2r_source_hash(void) { return "57f30a6824259d56d37bb1cba192cee5ccb371cae12d82f49fce8316bbf7cb8b"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

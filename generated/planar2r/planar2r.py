@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '15ef7ef12039a61ccce1ad83f04b9e3d4f81799283035a80f87776a889d75464'
+SOURCE_HASH = '57f30a6824259d56d37bb1cba192cee5ccb371cae12d82f49fce8316bbf7cb8b'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

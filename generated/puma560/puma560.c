@@ -99,7 +99,7 @@ static const casadi_int casadi_s2[3] = {6, 6, 1};
 static const casadi_int casadi_s3[3] = {1, 6, 1};
 
 /* the joint angles' sin and cos, computed in one pass before the straight-line code (symkin) */
-#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
+#if defined(__x86_64__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 22)) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
 #include <immintrin.h>
 /* glibc's libmvec (the x86-64 vector function ABI): four lanes with AVX2 (chosen when the CPU has it), else two */
 __m256d _ZGVdN4v_sin(__m256d x);
@@ -5340,7 +5340,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "a2420c5a724c3bc0"; }
-const char *puma560_source_hash(void) { return "28756f1a8d9ba075251564f6109a8a6f888ad95cb1436806532a3f8652de7943"; }
+const char *puma560_source_hash(void) { return "cd6080d8ae3f39399ee81b15eebffb572cf7bfe0ca8bde2fde79ce1f71ecdadf"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '28756f1a8d9ba075251564f6109a8a6f888ad95cb1436806532a3f8652de7943'
+SOURCE_HASH = 'cd6080d8ae3f39399ee81b15eebffb572cf7bfe0ca8bde2fde79ce1f71ecdadf'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -86,7 +86,7 @@ static const casadi_int casadi_s2[3] = {6, 6, 1};
 static const casadi_int casadi_s3[3] = {1, 6, 1};
 
 /* the joint angles' sin and cos, computed in one pass before the straight-line code (symkin) */
-#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
+#if defined(__x86_64__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 22)) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
 #include <immintrin.h>
 /* glibc's libmvec (the x86-64 vector function ABI): four lanes with AVX2 (chosen when the CPU has it), else two */
 __m256d _ZGVdN4v_sin(__m256d x);
@@ -4962,7 +4962,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "dbb7fb029869695ef2b1cff681f398142467c02dc89a56ca418a4e8a3f738618"; }
+const char *ur5_source_hash(void) { return "a4a53d531e9a611dd2fed3d7619243bbefa8c41eb526e1c634b4cce4233954bc"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }

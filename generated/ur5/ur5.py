@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'dbb7fb029869695ef2b1cff681f398142467c02dc89a56ca418a4e8a3f738618'
+SOURCE_HASH = 'a4a53d531e9a611dd2fed3d7619243bbefa8c41eb526e1c634b4cce4233954bc'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

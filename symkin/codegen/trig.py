@@ -6,7 +6,7 @@ rewrites each function's body: every ``aX=sin(aY);`` / ``aX=cos(aY);`` whose arg
 input entry as loaded (``aY=arg[k]? arg[k][i] : 0;``) reads ``symkin_sin[j]`` / ``symkin_cos[j]``
 instead, and the function starts by computing all of them with :data:`SINCOS_C`'s ``symkin_sincos``:
 glibc's vector sine and cosine (libmvec: four lanes on a CPU with AVX2, chosen at run time, else two;
-within 2 ulp of libm's; ``-lm`` links it as needed) on x86-64 with glibc and GCC or Clang (``-DSYMKIN_SINCOS_NO_AVX2``: two lanes always), libm's ``sin``/``cos`` elsewhere or with ``-DSYMKIN_NO_LIBMVEC``.
+within 2 ulp of libm's; ``-lm`` links it as needed) on x86-64 with glibc 2.22 or later (libmvec's first release) and GCC or Clang (``-DSYMKIN_SINCOS_NO_AVX2``: two lanes always), libm's ``sin``/``cos`` elsewhere or with ``-DSYMKIN_NO_LIBMVEC``.
 A sine of anything else (a sum of angles) stays as CasADi wrote it.
 """
 from __future__ import annotations
@@ -16,7 +16,7 @@ import re
 #: the helper the rewritten functions call (written once per translation unit that needs it)
 SINCOS_C = r"""
 /* the joint angles' sin and cos, computed in one pass before the straight-line code (symkin) */
-#if defined(__x86_64__) && defined(__GLIBC__) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
+#if defined(__x86_64__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 22)) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
 #include <immintrin.h>
 /* glibc's libmvec (the x86-64 vector function ABI): four lanes with AVX2 (chosen when the CPU has it), else two */
 __m256d _ZGVdN4v_sin(__m256d x);
