@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '27bcb674a94c0b4e9734157cccbe50a52eb1538411b46027ca4485c463fd9412'
+SOURCE_HASH = '4f9026ffeb61263111afdc7eb49fe5e53f8d4738d24d0408cac20b7323de677c'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '57f30a6824259d56d37bb1cba192cee5ccb371cae12d82f49fce8316bbf7cb8b'
+SOURCE_HASH = '3454b21c45501c1d5ae6b45273e7dcba65e1d8fbabc39c6f2c291ef9534d872e'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -100,22 +100,24 @@ static const casadi_int casadi_s3[3] = {1, 6, 1};
 
 /* the joint angles' sin and cos, computed in one pass before the straight-line code (symkin) */
 #if defined(__x86_64__) && defined(__GLIBC__) && (__GLIBC__ > 2 || (__GLIBC__ == 2 && __GLIBC_MINOR__ >= 22)) && defined(__GNUC__) && !defined(SYMKIN_NO_LIBMVEC)
-#include <immintrin.h>
-/* glibc's libmvec (the x86-64 vector function ABI): four lanes with AVX2 (chosen when the CPU has it), else two */
-__m256d _ZGVdN4v_sin(__m256d x);
-__m256d _ZGVdN4v_cos(__m256d x);
-__m128d _ZGVbN2v_sin(__m128d x);
-__m128d _ZGVbN2v_cos(__m128d x);
+/* glibc's libmvec (the x86-64 vector function ABI): four lanes with AVX2 (chosen when the CPU has it), else two.
+ * GCC's vector types are __m256d / __m128d themselves; <immintrin.h> is not included (parsing it costs more
+ * than compiling a small export, and the batch kernels define its builtins themselves in one unit) */
+typedef double symkin_v4d __attribute__((__vector_size__(32)));
+typedef double symkin_v2d __attribute__((__vector_size__(16)));
+symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
+symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
+symkin_v2d _ZGVbN2v_sin(symkin_v2d x);
+symkin_v2d _ZGVbN2v_cos(symkin_v2d x);
 #ifndef SYMKIN_SINCOS_NO_AVX2
 __attribute__((target("avx2"))) static void symkin_sincos4(int n, const casadi_real* x, casadi_real* s, casadi_real* c) {
   int i, j;
   for (i = 0; i < n; i += 4) {
-    double xi[4] = {0., 0., 0., 0.}, si[4], ci[4];
-    for (j = 0; j < 4 && i + j < n; ++j) xi[j] = x[i + j];
-    __m256d v = _mm256_loadu_pd(xi);
-    _mm256_storeu_pd(si, _ZGVdN4v_sin(v));
-    _mm256_storeu_pd(ci, _ZGVdN4v_cos(v));
-    for (j = 0; j < 4 && i + j < n; ++j) { s[i + j] = si[j]; c[i + j] = ci[j]; }
+    symkin_v4d v = {0., 0., 0., 0.}, sv, cv;
+    for (j = 0; j < 4 && i + j < n; ++j) v[j] = x[i + j];
+    sv = _ZGVdN4v_sin(v);
+    cv = _ZGVdN4v_cos(v);
+    for (j = 0; j < 4 && i + j < n; ++j) { s[i + j] = sv[j]; c[i + j] = cv[j]; }
   }
 }
 #endif
@@ -125,12 +127,11 @@ static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_re
   if (__builtin_cpu_supports("avx2")) { symkin_sincos4(n, x, s, c); return; }
 #endif
   for (i = 0; i < n; i += 2) {
-    double xi[2] = {x[i], i + 1 < n ? x[i + 1] : 0.}, si[2], ci[2];
-    __m128d v = _mm_loadu_pd(xi);
-    _mm_storeu_pd(si, _ZGVbN2v_sin(v));
-    _mm_storeu_pd(ci, _ZGVbN2v_cos(v));
-    s[i] = si[0]; c[i] = ci[0];
-    if (i + 1 < n) { s[i + 1] = si[1]; c[i + 1] = ci[1]; }
+    symkin_v2d v = {x[i], i + 1 < n ? x[i + 1] : 0.}, sv, cv;
+    sv = _ZGVbN2v_sin(v);
+    cv = _ZGVbN2v_cos(v);
+    s[i] = sv[0]; c[i] = cv[0];
+    if (i + 1 < n) { s[i + 1] = sv[1]; c[i + 1] = cv[1]; }
   }
 }
 #else
@@ -5340,7 +5341,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "a2420c5a724c3bc0"; }
-const char *puma560_source_hash(void) { return "cd6080d8ae3f39399ee81b15eebffb572cf7bfe0ca8bde2fde79ce1f71ecdadf"; }
+const char *puma560_source_hash(void) { return "0d47adcb2349a3b73ff1ca86845f81e3e2fcec73e976eb37f1b49daa3ac34621"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'cd6080d8ae3f39399ee81b15eebffb572cf7bfe0ca8bde2fde79ce1f71ecdadf'
+SOURCE_HASH = '0d47adcb2349a3b73ff1ca86845f81e3e2fcec73e976eb37f1b49daa3ac34621'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
