@@ -54,11 +54,18 @@ PRECISIONS = {
 }
 
 
-def symmetric_outputs(f: ca.Function) -> list[bool]:
-    """Per output: a square matrix whose entries ``(i, j)`` and ``(j, i)`` are one SX node (``M``,
-    ``M^-1``): the non-finite check of the C wrapper then reads its upper triangle only."""
+def sx_outputs(f: ca.Function) -> list:
+    """The outputs of ``f`` as SX expressions of its symbolic inputs (what :func:`symmetric_outputs` and
+    :func:`zero_entries` read; evaluate once and pass to both)."""
     ys = f(*f.sx_in())
-    ys = ys if isinstance(ys, (list, tuple)) else [ys]
+    return list(ys) if isinstance(ys, (list, tuple)) else [ys]
+
+
+def symmetric_outputs(f: ca.Function, ys=None) -> list[bool]:
+    """Per output: a square matrix whose entries ``(i, j)`` and ``(j, i)`` are one SX node (``M``,
+    ``M^-1``): the non-finite check of the C wrapper then reads its upper triangle only. ``ys``:
+    :func:`sx_outputs` of ``f``, when already evaluated."""
+    ys = sx_outputs(f) if ys is None else ys
     out = []
     for y in ys:
         n = y.shape[0]
@@ -79,11 +86,11 @@ LARGE_FUNCTION = 30_000
 ZERO_FILL = 64
 
 
-def zero_entries(f: ca.Function) -> list[list[int]]:
-    """For each output of ``f`` (dense), the indices of its structural zeros (in CasADi's storage order)."""
-    outs = f(*f.sx_in())
-    outs = outs if isinstance(outs, (list, tuple)) else [outs]
-    return [[i for i in range(o.nnz()) if o.nz[i].is_zero()] for o in outs]
+def zero_entries(f: ca.Function, ys=None) -> list[list[int]]:
+    """For each output of ``f`` (dense), the indices of its structural zeros (in CasADi's storage order).
+    ``ys``: :func:`sx_outputs` of ``f``, when already evaluated."""
+    ys = sx_outputs(f) if ys is None else ys
+    return [[i for i in range(o.nnz()) if o.nz[i].is_zero()] for o in ys]
 
 
 def _drop_zero_stores(text, cs, zeros) -> tuple[str, list[bool]]:
@@ -132,12 +139,13 @@ def casadi_body(exported, name: str, real: str = "double", split: bool = True) -
     for e in exported:
         parts = e.minv_parts is not None
         f = (e.c_parts_function if parts else e.c_function)(f"{name}_cs_{e.key}")
+        ys = None if parts else sx_outputs(f)
         size = {"sz_arg": max(int(f.sz_arg()), 1), "sz_res": max(int(f.sz_res()), 1),
                 "sz_iw": max(int(f.sz_iw()), 1), "sz_w": max(int(f.sz_w()), 1),
                 "ops": int(f.n_instructions()), "operations": count_operations(f).text(),
-                "symmetric": symmetric_outputs(f) if not parts else [False, False, True],
+                "symmetric": symmetric_outputs(f, ys) if not parts else [False, False, True],
                 "products": minv_products(f) if parts else []}
-        zeros = [[] for _ in range(f.n_out())] if parts else zero_entries(f)
+        zeros = [[] for _ in range(f.n_out())] if parts else zero_entries(f, ys)
         sizes.append(size)
         if split and size["ops"] > LARGE_FUNCTION:
             unit = ca.CodeGenerator(f"{name}_{e.key}.c", dict(opts, prefix=f"{name}_cs_{e.key}"))
