@@ -24,6 +24,8 @@ from dataclasses import dataclass
 
 import casadi as ca
 
+from .array_code import instructions
+
 #: operations that are not values in registers: an input entry (a load) and a constant
 LEAVES = (ca.OP_INPUT, ca.OP_CONST)
 
@@ -69,14 +71,14 @@ def algorithm(f: ca.Function, order=None) -> Algorithm:
 
 def _nodes(f):
     """Per instruction ``(op, operand instructions, extra)``: extra is (argument, entry) of an input,
-    (output, entry) of an output, the value of a constant."""
+    (output, entry) of an output, the value of a constant (from the algorithm as
+    :func:`.array_code.instructions` reads it)."""
     writer, nodes = {}, []
-    for k in range(f.n_instructions()):
-        op, ins, outs = f.instruction_id(k), f.instruction_input(k), f.instruction_output(k)
+    for k, (op, ins, outs, constant) in enumerate(instructions(f).ops):
         if op == ca.OP_INPUT:
             nodes.append((op, (), tuple(ins)))
         elif op == ca.OP_CONST:
-            nodes.append((op, (), float(f.instruction_constant(k))))
+            nodes.append((op, (), constant))
         elif op == ca.OP_OUTPUT:
             nodes.append((op, (writer[ins[0]],), tuple(outs)))
             continue
