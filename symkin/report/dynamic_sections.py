@@ -100,16 +100,16 @@ def christoffel(d):
                 return None
         if d.constants is not None:
             d.simplifier.add_values(d.constants.symbol_values())
-        # the printed M is its forms' value unless grouped into named constants (then differentiate that)
-        by_form, grouped = (forms, False) if d.constants is None else (forms, True)
+        # the printed M: its forms' value, or its print grouped into named constants (differentiate that)
+        grouped = d.constants is not None
         dM = Memo(namespaces=None)
         total = 0
         out = {}
         for i in range(n):
             for j in range(n):
                 for k in range(j, n):
-                    e = (_diff(dM, M, i, j, q, k, by_form, grouped) + _diff(dM, M, i, k, q, j, by_form, grouped)
-                         - _diff(dM, M, j, k, q, i, by_form, grouped)) / 2
+                    e = (_diff(dM, M, i, j, q, k, forms, grouped) + _diff(dM, M, i, k, q, j, forms, grouped)
+                         - _diff(dM, M, j, k, q, i, forms, grouped)) / 2
                     if e == 0:
                         continue
                     f = d.form(e)
