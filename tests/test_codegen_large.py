@@ -55,7 +55,7 @@ def test_large_functions_are_units_of_their_own_and_agree(monkeypatch, tmp_path)
     assert source.count("memset(") == 1
     fk_body = source[source.index("/* planar2r_cs_fk:"):]
     fk_body = fk_body[:fk_body.index("\n}\n")]
-    stored = {int(i) for i in re.findall(r"symkin_r0\[(\d+)\]=", fk_body)}
+    stored = {int(i) for i in re.findall(r"res\[0\]\[(\d+)\]=", fk_body)}
     assert stored == set(range(16)) - set(zeros)
     if ex.find_compiler() is None or shutil.which("make") is None:
         pytest.skip("no C compiler / make")

@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '97e927834db9a8e617249dbbff80fdd2c97459522645fada58762091d36d3851'
+SOURCE_HASH = '4f9026ffeb61263111afdc7eb49fe5e53f8d4738d24d0408cac20b7323de677c'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

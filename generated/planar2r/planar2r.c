@@ -134,7 +134,6 @@ static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_re
 static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7, a8, a9;
   casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][0] : 0;
   symkin_x[1]=arg[0]? arg[0][1] : 0;
   symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
@@ -152,40 +151,40 @@ static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a4=symkin_sin[1];
   a8=(a1*a4);
   a7=(a7-a8);
-  symkin_r0[0]=a7;
+  if (res[0]!=0) res[0][0]=a7;
   a8=(a3*a4);
   a5=(a0-a5);
   a9=(a1*a5);
   a8=(a8+a9);
   a8=(-a8);
-  symkin_r0[1]=a8;
+  if (res[0]!=0) res[0][1]=a8;
   a8=0.;
-  symkin_r0[2]=a8;
+  if (res[0]!=0) res[0][2]=a8;
   a9=8.0000000000000004e-01;
   a7=(a9*a7);
   a7=(a7+a3);
-  symkin_r0[3]=a7;
+  if (res[0]!=0) res[0][3]=a7;
   a6=(a1*a6);
   a2=(a0-a2);
   a7=(a2*a4);
   a6=(a6+a7);
-  symkin_r0[4]=a6;
+  if (res[0]!=0) res[0][4]=a6;
   a2=(a2*a5);
   a4=(a1*a4);
   a2=(a2-a4);
-  symkin_r0[5]=a2;
-  symkin_r0[6]=a8;
+  if (res[0]!=0) res[0][5]=a2;
+  if (res[0]!=0) res[0][6]=a8;
   a9=(a9*a6);
   a9=(a9+a1);
-  symkin_r0[7]=a9;
-  symkin_r0[8]=a8;
-  symkin_r0[9]=a8;
-  symkin_r0[10]=a0;
-  symkin_r0[11]=a8;
-  symkin_r0[12]=a8;
-  symkin_r0[13]=a8;
-  symkin_r0[14]=a8;
-  symkin_r0[15]=a0;
+  if (res[0]!=0) res[0][7]=a9;
+  if (res[0]!=0) res[0][8]=a8;
+  if (res[0]!=0) res[0][9]=a8;
+  if (res[0]!=0) res[0][10]=a0;
+  if (res[0]!=0) res[0][11]=a8;
+  if (res[0]!=0) res[0][12]=a8;
+  if (res[0]!=0) res[0][13]=a8;
+  if (res[0]!=0) res[0][14]=a8;
+  if (res[0]!=0) res[0][15]=a0;
   return 0;
 }
 
@@ -264,7 +263,6 @@ static int planar2r_cs_fk_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, cas
 static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][0] : 0;
   symkin_x[1]=arg[0]? arg[0][1] : 0;
   symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
@@ -286,26 +284,26 @@ static int casadi_f1(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a6=(a0*a6);
   a7=(a6+a2);
   a7=(-a7);
-  symkin_r0[0]=a7;
+  if (res[0]!=0) res[0][0]=a7;
   a6=(-a6);
-  symkin_r0[1]=a6;
+  if (res[0]!=0) res[0][1]=a6;
   a1=(a3-a1);
   a5=(a1*a5);
   a2=(a2*a4);
   a5=(a5-a2);
   a0=(a0*a5);
   a1=(a0+a1);
-  symkin_r0[2]=a1;
-  symkin_r0[3]=a0;
+  if (res[0]!=0) res[0][2]=a1;
+  if (res[0]!=0) res[0][3]=a0;
   a0=0.;
-  symkin_r0[4]=a0;
-  symkin_r0[5]=a0;
-  symkin_r0[6]=a0;
-  symkin_r0[7]=a0;
-  symkin_r0[8]=a0;
-  symkin_r0[9]=a0;
-  symkin_r0[10]=a3;
-  symkin_r0[11]=a3;
+  if (res[0]!=0) res[0][4]=a0;
+  if (res[0]!=0) res[0][5]=a0;
+  if (res[0]!=0) res[0][6]=a0;
+  if (res[0]!=0) res[0][7]=a0;
+  if (res[0]!=0) res[0][8]=a0;
+  if (res[0]!=0) res[0][9]=a0;
+  if (res[0]!=0) res[0][10]=a3;
+  if (res[0]!=0) res[0][11]=a3;
   return 0;
 }
 
@@ -384,29 +382,28 @@ static int planar2r_cs_jacobian_base_work_bytes(casadi_int *sz_arg, casadi_int* 
 static int casadi_f2(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2;
   casadi_real symkin_x[1], symkin_sin[1], symkin_cos[1];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][0] : 0;
   symkin_sincos(1, symkin_x, symkin_sin, symkin_cos);
   a0=0.;
-  symkin_r0[0]=a0;
+  if (res[0]!=0) res[0][0]=a0;
   a1=arg[0]? arg[0][0] : 0;
   a2=symkin_sin[0];
-  symkin_r0[1]=a2;
-  symkin_r0[2]=a0;
+  if (res[0]!=0) res[0][1]=a2;
+  if (res[0]!=0) res[0][2]=a0;
   a2=1.;
   a1=symkin_cos[0];
   a1=(a2-a1);
   a1=(a2-a1);
   a1=(-a1);
-  symkin_r0[3]=a1;
-  symkin_r0[4]=a0;
-  symkin_r0[5]=a0;
-  symkin_r0[6]=a0;
-  symkin_r0[7]=a0;
-  symkin_r0[8]=a0;
-  symkin_r0[9]=a0;
-  symkin_r0[10]=a2;
-  symkin_r0[11]=a2;
+  if (res[0]!=0) res[0][3]=a1;
+  if (res[0]!=0) res[0][4]=a0;
+  if (res[0]!=0) res[0][5]=a0;
+  if (res[0]!=0) res[0][6]=a0;
+  if (res[0]!=0) res[0][7]=a0;
+  if (res[0]!=0) res[0][8]=a0;
+  if (res[0]!=0) res[0][9]=a0;
+  if (res[0]!=0) res[0][10]=a2;
+  if (res[0]!=0) res[0][11]=a2;
   return 0;
 }
 
@@ -485,7 +482,6 @@ static int planar2r_cs_jacobian_space_work_bytes(casadi_int *sz_arg, casadi_int*
 static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][0] : 0;
   symkin_x[1]=arg[0]? arg[0][1] : 0;
   symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
@@ -523,30 +519,30 @@ static int casadi_f3(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a04=(a11*a08);
   a10=(a10-a04);
   a04=(-a10);
-  symkin_r0[0]=a04;
+  if (res[0]!=0) res[0][0]=a04;
   a04=(a05*a01);
   a06=(a09*a02);
   a04=(a04-a06);
   a04=(a04-a10);
-  symkin_r0[1]=a04;
+  if (res[0]!=0) res[0][1]=a04;
   a05=(a05*a08);
   a09=(a09*a03);
   a05=(a05+a09);
-  symkin_r0[2]=a05;
+  if (res[0]!=0) res[0][2]=a05;
   a11=(a11*a01);
   a07=(a07*a02);
   a11=(a11+a07);
   a05=(a05-a11);
-  symkin_r0[3]=a05;
+  if (res[0]!=0) res[0][3]=a05;
   a05=0.;
-  symkin_r0[4]=a05;
-  symkin_r0[5]=a05;
-  symkin_r0[6]=a05;
-  symkin_r0[7]=a05;
-  symkin_r0[8]=a05;
-  symkin_r0[9]=a05;
-  symkin_r0[10]=a00;
-  symkin_r0[11]=a00;
+  if (res[0]!=0) res[0][4]=a05;
+  if (res[0]!=0) res[0][5]=a05;
+  if (res[0]!=0) res[0][6]=a05;
+  if (res[0]!=0) res[0][7]=a05;
+  if (res[0]!=0) res[0][8]=a05;
+  if (res[0]!=0) res[0][9]=a05;
+  if (res[0]!=0) res[0][10]=a00;
+  if (res[0]!=0) res[0][11]=a00;
   return 0;
 }
 
@@ -625,7 +621,6 @@ static int planar2r_cs_jacobian_body_work_bytes(casadi_int *sz_arg, casadi_int* 
 static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4;
   casadi_real symkin_x[1], symkin_sin[1], symkin_cos[1];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][1] : 0;
   symkin_sincos(1, symkin_x, symkin_sin, symkin_cos);
   a0=3.3329999999999999e-01;
@@ -638,13 +633,13 @@ static int casadi_f4(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a2=(a2+a4);
   a2=(a1+a2);
   a0=(a0+a2);
-  symkin_r0[0]=a0;
+  if (res[0]!=0) res[0][0]=a0;
   a0=3.2000000000000006e-01;
   a0=(a0*a3);
   a0=(a1+a0);
-  symkin_r0[1]=a0;
-  symkin_r0[2]=a0;
-  symkin_r0[3]=a1;
+  if (res[0]!=0) res[0][1]=a0;
+  if (res[0]!=0) res[0][2]=a0;
+  if (res[0]!=0) res[0][3]=a1;
   return 0;
 }
 
@@ -723,7 +718,6 @@ static int planar2r_cs_M_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10;
   casadi_real symkin_x[1], symkin_sin[1], symkin_cos[1];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][1] : 0;
   symkin_sincos(1, symkin_x, symkin_sin, symkin_cos);
   a00=5.0000000000000000e-01;
@@ -749,7 +743,7 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a08=(2.*a08);
   a01=(a01+a08);
   a01=(a00*a01);
-  symkin_r0[0]=a01;
+  if (res[0]!=0) res[0][0]=a01;
   a00=(a00*a04);
   a06=(a06-a00);
   a06=(a06-a00);
@@ -760,11 +754,11 @@ static int casadi_f5(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=(a07+a06);
   a02=(a02*a07);
   a03=(a03+a02);
-  symkin_r0[1]=a03;
+  if (res[0]!=0) res[0][1]=a03;
   a09=(a09*a05);
-  symkin_r0[2]=a09;
+  if (res[0]!=0) res[0][2]=a09;
   a09=0.;
-  symkin_r0[3]=a09;
+  if (res[0]!=0) res[0][3]=a09;
   return 0;
 }
 
@@ -845,7 +839,6 @@ static int planar2r_cs_C_work_bytes(casadi_int *sz_arg, casadi_int* sz_res, casa
 static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw, casadi_real* w, int mem) {
   casadi_real a0, a1, a2, a3, a4, a5, a6, a7;
   casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][0] : 0;
   symkin_x[1]=arg[0]? arg[0][1] : 0;
   symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
@@ -876,8 +869,8 @@ static int casadi_f6(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a4=(a4+a5);
   a4=(a3+a4);
   a0=(a0+a4);
-  symkin_r0[0]=a0;
-  symkin_r0[1]=a3;
+  if (res[0]!=0) res[0][0]=a0;
+  if (res[0]!=0) res[0][1]=a3;
   return 0;
 }
 
@@ -957,7 +950,6 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][0] : 0;
   symkin_x[1]=arg[0]? arg[0][1] : 0;
   symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
@@ -1016,8 +1008,8 @@ static int casadi_f7(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a07=(a07+a08);
   a07=(a02+a07);
   a00=(a00+a07);
-  symkin_r0[0]=a00;
-  symkin_r0[1]=a02;
+  if (res[0]!=0) res[0][0]=a00;
+  if (res[0]!=0) res[0][1]=a02;
   return 0;
 }
 
@@ -1101,7 +1093,6 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   casadi_real a00, a01, a02, a03, a04, a05, a06, a07, a08, a09, a10, a11;
   casadi_real a12;
   casadi_real symkin_x[2], symkin_sin[2], symkin_cos[2];
-  casadi_real *const symkin_r0=res[0];
   symkin_x[0]=arg[0]? arg[0][0] : 0;
   symkin_x[1]=arg[0]? arg[0][1] : 0;
   symkin_sincos(2, symkin_x, symkin_sin, symkin_cos);
@@ -1171,8 +1162,8 @@ static int casadi_f8(const casadi_real** arg, casadi_real** res, casadi_int* iw,
   a06=(a06/a05);
   a04=(a04*a06);
   a08=(a08-a04);
-  symkin_r0[0]=a08;
-  symkin_r0[1]=a06;
+  if (res[0]!=0) res[0][0]=a08;
+  if (res[0]!=0) res[0][1]=a06;
   return 0;
 }
 
@@ -1262,7 +1253,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "b6618f5f603836f18c35ef3fde776aef8776efb4182b755dcee62a696aeb7873"; }
+const char *planar2r_source_hash(void) { return "3454b21c45501c1d5ae6b45273e7dcba65e1d8fbabc39c6f2c291ef9534d872e"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'b6618f5f603836f18c35ef3fde776aef8776efb4182b755dcee62a696aeb7873'
+SOURCE_HASH = '3454b21c45501c1d5ae6b45273e7dcba65e1d8fbabc39c6f2c291ef9534d872e'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

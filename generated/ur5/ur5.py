@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '23b6274fa4e36f67a0a028d41cd61a8915c3bc7f4340f2fa7d231f95c2ed2292'
+SOURCE_HASH = 'e0b3c7ca8269972c72f71c93b4a47f5d7d982939cce47a5922cb37d220031e31'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

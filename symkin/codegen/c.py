@@ -26,7 +26,7 @@ import casadi as ca
 from .operations import count_operations
 from .linkage import internal
 from .render import render
-from .trig import FUNCTION_HEAD, hoist_trig
+from .trig import hoist_trig
 
 #: NAME_source_hash()'s value while the sources are hashed (see :func:`seal_sources`)
 SOURCE_HASH_PLACEHOLDER = "0" * 64
@@ -190,44 +190,7 @@ def _finish(text, real):
         text = float_literals(text)
     else:
         text, _ = hoist_trig(text)   # the joint angles' sin/cos in one vectorised pass (.trig)
-    return direct_stores(text).rstrip() + "\n"
-
-
-_STORE = re.compile(r"  if \(res\[(\d+)\]!=0\) res\[\1\]\[(\d+)\]=([^;\n]+);")
-
-
-def direct_stores(text: str) -> str:
-    """CasADi's C ``text`` with every output store ``if (res[k]!=0) res[k][i]=x;`` of a function's body written
-    ``symkin_rk[i]=x;``, through a pointer ``casadi_real *const symkin_rk=res[k];`` declared at the top.
-
-    CasADi lets a caller pass a null output; symkin's wrappers (the only callers of these ``static`` or hidden
-    entry points) pass every one. The test and branch of each store, and the reload of ``res[k]``, are
-    gone: in a large function, compiled at -Og, they are a tenth of the code (talos's ``rnea_derivatives``
-    about 8 % faster)."""
-    out, at = [], 0
-    for head in FUNCTION_HEAD.finditer(text):
-        if head.start() < at:
-            continue
-        end = text.find("\n}\n", head.end())
-        if end < 0:
-            break
-        lines = text[head.end():end].split("\n")
-        used = set()
-
-        def store(m):
-            used.add(int(m.group(1)))
-            return f"  symkin_r{m.group(1)}[{m.group(2)}]={m.group(3)};"
-        lines = [store(m) if (m := _STORE.fullmatch(line)) else line for line in lines]
-        if used:
-            decl = 0
-            while decl < len(lines) and lines[decl].startswith("  casadi_real "):
-                decl += 1
-            pointers = ", ".join(f"*const symkin_r{k}=res[{k}]" for k in sorted(used))
-            lines.insert(decl, f"  casadi_real {pointers};")
-        out.append(text[at:head.end()] + "\n".join(lines))
-        at = end
-    out.append(text[at:])
-    return "".join(out)
+    return text.rstrip() + "\n"
 
 
 _FLOATING = re.compile(r"(?<![\w.])(\d+\.\d*(?:[eE][+-]?\d+)?|\.\d+(?:[eE][+-]?\d+)?)(?![\w.])")

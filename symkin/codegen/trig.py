@@ -59,10 +59,8 @@ static void symkin_sincos(int n, const casadi_real* x, casadi_real* s, casadi_re
 #endif
 """
 
-#: the opening line of a function CasADi generated (its body follows, up to the first "\n}\n")
-FUNCTION_HEAD = re.compile(r"(?:SYMKIN_LARGE |SYMKIN_UNIT )?(?:static )?int (\w+)\(const casadi_real\*\* arg, "
-                           r"casadi_real\*\* res, casadi_int\* iw, casadi_real\* w, int mem\) \{\n")
-_HEAD = FUNCTION_HEAD
+_HEAD = re.compile(r"(?:SYMKIN_LARGE |SYMKIN_UNIT )?(?:static )?int (\w+)\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                   r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n")
 _LOAD = re.compile(r"  (a\w+)=arg\[(\d+)\]\? arg\[\2\]\[(\d+)\] : 0;")
 _TRIG = re.compile(r"  (a\w+)=(sin|cos)\((a\w+)\);")
 _ASSIGN = re.compile(r"  (a\w+)=")
