@@ -109,8 +109,7 @@ class World:
                 R, p = placements[i]
                 self.S.append(motion_to_parent(E, R, p, b.S))
                 self.Y.append(b.inertia.to_parent(E, R, p))
-        nb = tree.nb
-        self.subtree = [[k for k in range(i, nb) if i in tree.ancestors(k)] for i in range(nb)]
+        self.subtree = subtree_lists(tree)
 
 
 def world_state(tree: Tree, q, qd=None, kin: Kinematics | None = None, world: World | None = None) -> World:
@@ -145,9 +144,23 @@ def _zero6(E):
     return z, z
 
 
-def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin=None, world=None):
-    """``(tau, dtau_dq, dtau_dqd, M)`` of the rigid bodies at ``(q, qd, qdd)`` (lists over the
-    coordinates; ``M`` is None when ``mass_matrix=False``). No motor inertia, no friction."""
+class BodyVectors:
+    """What the backward pass of :func:`rnea_derivatives` pairs, per body ``i`` (6-vectors ``(v, w)`` in the common
+    frame of :class:`World`): ``S`` the joint's motion subspace, ``Fa = Y S`` (``Y`` the composite inertia),
+    ``Ft = B^T S``, ``Fv = B S + Y dA/dqd``, ``Fq0 = B dV/dq + Y dA/dq``, ``Fq = Fq0 + S x* f`` (``f`` the
+    subtree's force), ``dAdq``, ``dVdq`` (None on the bodies of the base) and ``dAdv``; ``tau`` the bodies'
+    torques. :func:`pair` forms the derivative matrices from them."""
+
+    NAMES = ("S", "Fq", "Fq0", "Fv", "Fa", "Ft", "dAdq", "dVdq", "dAdv")
+
+    def __init__(self, nb):
+        for a in self.NAMES:
+            setattr(self, a, [None] * nb)
+        self.tau = [0] * nb
+
+
+def rnea_passes(tree: Tree, q, qd, qdd, gravity=True, kin=None, world=None) -> BodyVectors:
+    """The forward and backward passes of :func:`rnea_derivatives`, up to the pairing: its :class:`BodyVectors`."""
     E = tree.E
     W = world_state(tree, q, qd, kin, world)
     bodies, nb = tree.bodies, tree.nb
@@ -155,7 +168,8 @@ def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin
     zero = E.zeros(3, 1)
     a_base = ((-W.gravity if gravity else zero), zero)
     v, a = [None] * nb, [None] * nb
-    dVdq, dAdq, dAdv = [None] * nb, [None] * nb, [None] * nb
+    out = BodyVectors(nb)
+    dVdq, dAdq, dAdv = out.dVdq, out.dAdq, out.dAdv
     Y, dY, h, f = [], [], [], []
     head = joint_heads(tree)
     for i, b in enumerate(bodies):
@@ -188,41 +202,66 @@ def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin
         h.append(hi)
         dY.append(Yi.rate(E, v[i]))
         f.append(add6(Yi.times(E, a[i]), cross_force(E, v[i], hi)))
-    tau = [0] * nb
-    Dq = [[0] * nb for _ in range(nb)]
-    Dv = [[0] * nb for _ in range(nb)]
-    M = [[0] * nb for _ in range(nb)] if mass_matrix else None
-    Fa, Fq, Fv, Ft, Fq0 = [None] * nb, [None] * nb, [None] * nb, [None] * nb, [None] * nb
     for i in range(nb - 1, -1, -1):
-        S = W.S[i]
-        tau[i] = dot6(E, S, f[i])
-        Fa[i] = Y[i].times(E, S)                              # Y S (the columns of M)
+        S = out.S[i] = W.S[i]
+        out.tau[i] = dot6(E, S, f[i])
+        out.Fa[i] = Y[i].times(E, S)                          # Y S (the columns of M)
         dYS = dY[i].times(E, S)
         Sxh = cross_force(E, S, h[i])
-        Ft[i] = sub6(dYS, Sxh)                                # B^T S
-        Fv[i] = add6(add6(dYS, Sxh), Y[i].times(E, dAdv[i]))  # B S + Y dA/dqd
-        Fq[i] = Y[i].times(E, dAdq[i])                        # B dV/dq + Y dA/dq
+        out.Ft[i] = sub6(dYS, Sxh)                            # B^T S
+        out.Fv[i] = add6(add6(dYS, Sxh), Y[i].times(E, dAdv[i]))  # B S + Y dA/dqd
+        Fq = Y[i].times(E, dAdq[i])                           # B dV/dq + Y dA/dq
         if dVdq[i] is not None:
-            Fq[i] = add6(Fq[i], add6(dY[i].times(E, dVdq[i]), cross_force(E, dVdq[i], h[i])))
-        Fq0[i] = Fq[i]
-        for k in W.subtree[i]:
-            # within one multi-DoF joint S_i turns with q_k too, which cancels the S_k x* f term
-            Dq[i][k] = dot6(E, S, Fq0[k] if head[k] == head[i] else Fq[k])
-            Dv[i][k] = dot6(E, S, Fv[k])
-            if M is not None:
-                M[i][k] = M[k][i] = dot6(E, S, Fa[k])
-            if k != i:
-                Dq[k][i] = dot6(E, Fa[k], dAdq[i]) + (0 if dVdq[i] is None else dot6(E, Ft[k], dVdq[i]))
-                Dv[k][i] = dot6(E, Fa[k], dAdv[i]) + dot6(E, Ft[k], S)
-        Fq[i] = add6(Fq[i], cross_force(E, S, f[i]))           # + S x* f: the subtree turning with q_i
+            Fq = add6(Fq, add6(dY[i].times(E, dVdq[i]), cross_force(E, dVdq[i], h[i])))
+        out.Fq0[i] = Fq
+        out.Fq[i] = add6(Fq, cross_force(E, S, f[i]))         # + S x* f: the subtree turning with q_i
         par = bodies[i].parent
         if par >= 0:
             Y[par] = Y[par] + Y[i]
             dY[par] = dY[par] + dY[i]
             h[par] = add6(h[par], h[i])
             f[par] = add6(f[par], f[i])
+    return out
+
+
+def pair(tree: Tree, P: BodyVectors, mass_matrix=True, rows=None):
+    """``(dtau_dq, dtau_dqd, M)`` over the bodies (nested lists; ``M`` None when ``mass_matrix=False``) from the
+    :class:`BodyVectors` ``P``: for every body ``i`` and ``k`` in its subtree, ``Dq[i][k] = S_i . Fq_k``
+    (``Fq0_k`` within one multi-DoF joint: there ``S_i`` turns with ``q_k`` too, which cancels the ``S_k x* f``
+    term), ``Dv[i][k] = S_i . Fv_k``, ``M[i][k] = M[k][i] = S_i . Fa_k`` and, for ``k != i``,
+    ``Dq[k][i] = Fa_k . dAdq_i + Ft_k . dVdq_i``, ``Dv[k][i] = Fa_k . dAdv_i + Ft_k . S_i``; the other entries 0.
+    ``rows``: the terms of these bodies ``i`` only (bench/bench_rnea_pairing.py pairs the others in C)."""
+    E, nb = tree.E, tree.nb
+    head, subtrees = joint_heads(tree), subtree_lists(tree)
+    Dq = [[0] * nb for _ in range(nb)]
+    Dv = [[0] * nb for _ in range(nb)]
+    M = [[0] * nb for _ in range(nb)] if mass_matrix else None
+    for i in (range(nb) if rows is None else rows):
+        S = P.S[i]
+        for k in subtrees[i]:
+            Dq[i][k] = dot6(E, S, P.Fq0[k] if head[k] == head[i] else P.Fq[k])
+            Dv[i][k] = dot6(E, S, P.Fv[k])
+            if M is not None:
+                M[i][k] = M[k][i] = dot6(E, S, P.Fa[k])
+            if k != i:
+                Dq[k][i] = dot6(E, P.Fa[k], P.dAdq[i]) + (0 if P.dVdq[i] is None else dot6(E, P.Ft[k], P.dVdq[i]))
+                Dv[k][i] = dot6(E, P.Fa[k], P.dAdv[i]) + dot6(E, P.Ft[k], S)
+    return Dq, Dv, M
+
+
+def subtree_lists(tree: Tree) -> list:
+    """``[i and its descendants, in order]`` for every body ``i``."""
+    return [[k for k in range(i, tree.nb) if i in tree.ancestors(k)] for i in range(tree.nb)]
+
+
+def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin=None, world=None):
+    """``(tau, dtau_dq, dtau_dqd, M)`` of the rigid bodies at ``(q, qd, qdd)`` (lists over the
+    coordinates; ``M`` is None when ``mass_matrix=False``). No motor inertia, no friction: the passes
+    (:func:`rnea_passes`), then the pairing (:func:`pair`)."""
+    P = rnea_passes(tree, q, qd, qdd, gravity, kin, world)
+    Dq, Dv, M = pair(tree, P, mass_matrix)
     proj = tree.project_matrix
-    return tree.project(tau), proj(Dq), proj(Dv), (None if M is None else proj(M))
+    return tree.project(P.tau), proj(Dq), proj(Dv), (None if M is None else proj(M))
 
 
 # ----------------------------------------------------------------------------
@@ -326,4 +365,4 @@ def ldl_inverse(M):
     return out
 
 
-__all__ = ["World", "world_state", "frame_placements", "motion_to_parent", "rnea_derivatives", "minverse", "ldl_inverse"]
+__all__ = ["BodyVectors", "rnea_passes", "pair", "subtree_lists", "World", "world_state", "frame_placements", "motion_to_parent", "rnea_derivatives", "minverse", "ldl_inverse"]
