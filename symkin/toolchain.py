@@ -310,6 +310,18 @@ def batch_flags(cc: str | None, portable: bool) -> str:
 #: the C flags of the cached libraries (-O1: compiles several times faster than -O3 on long
 #: straight-line code and runs nearly as fast)
 EXTERNAL_CFLAGS = ["-O1", "-fPIC", "-shared"]
+#: with GCC, the register allocator's simpler algorithm for a function whose conflict table would exceed
+#: 1 MB (only the long straight-line functions reach that: the Panda's Hessian of ``lam^T tau`` for the
+#: planner, 19,795 instructions): its compile takes 40 % less CPU, it runs as fast, and its results are
+#: the same to the bit (the allocator decides where values live, not how they are computed)
+GCC_EXTERNAL_CFLAGS = ["--param", "ira-max-conflict-table-size=1"]
+
+
+def external_flag_list(cc: str | None) -> list:
+    """The flags of :func:`compiled_functions`' libraries: :data:`EXTERNAL_CFLAGS`, and with GCC
+    :data:`GCC_EXTERNAL_CFLAGS`."""
+    host_batch_variant(cc)                     # tells GCC from clang (asked once per compiler)
+    return EXTERNAL_CFLAGS + (GCC_EXTERNAL_CFLAGS if _IS_GCC.get(cc) else [])
 
 
 def compiled_functions(functions, tag: str) -> list:
@@ -321,5 +333,5 @@ def compiled_functions(functions, tag: str) -> list:
     for f in functions:
         cg.add(f)
     source = f"/* CasADi {ca.__version__} */\n" + cg.dump()
-    lib = build_cached(source, tag, EXTERNAL_CFLAGS)
+    lib = build_cached(source, tag, external_flag_list(find_compiler()))
     return [ca.external(f.name(), str(lib)) for f in functions]

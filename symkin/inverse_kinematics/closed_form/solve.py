@@ -328,21 +328,29 @@ def _log_se3_batch(T):
     return np.concatenate([v, w], axis=1)
 
 
+def _joints(robot):
+    """``(n, revolute, lower, upper)`` of ``robot``'s coordinates (cached on the robot: every solve reads
+    them, and the model recomputes each from its joints when asked)."""
+    return robot.memo.get(("ik", "closed_form_joints"), lambda: (
+        robot.n, [j.type.value != "prismatic" for j in robot.coordinates], list(robot.lower), list(robot.upper)))
+
+
 class _Verifier:
     """Forward kinematics, errors and Newton polishing with the robot's own (CasADi) functions."""
 
-    def __init__(self, robot, T, position_only, free_idx):
+    def __init__(self, robot, T, position_only, free_idx, n):
         self.robot = robot
+        self.n = n
         self.T = T
         self.position_only = position_only
-        self.solve_idx = [i for i in range(robot.n) if i not in free_idx]
+        self.solve_idx = [i for i in range(n) if i not in free_idx]
 
     def fk(self, Q):
         """``T(q)`` of each row of ``Q`` (k, n), as (k, 4, 4)."""
         f = _fk_batch(self.robot)
         out = []
         for k in range(0, len(Q), _BATCH):
-            block = np.zeros((_BATCH, self.robot.n))
+            block = np.zeros((_BATCH, self.n))
             part = Q[k:k + _BATCH]
             block[:len(part)] = part
             M = f(block.T)
@@ -366,7 +374,7 @@ class _Verifier:
             jac, rows = self.robot.numeric("jacobian", frame="base"), slice(0, 3)
         else:
             jac, rows = self.robot.numeric("jacobian", frame="body"), slice(0, 6)
-        Q = np.array(Q, dtype=float).reshape(-1, self.robot.n)
+        Q = np.array(Q, dtype=float).reshape(-1, self.n)
         T_q, pe, re = list(T_q), [float(x) for x in pe], [float(x) for x in re]
         best = [(self._score(pe[i], re[i]), Q[i], pe[i], re[i]) for i in range(len(Q))]
         active = list(range(len(Q)))
@@ -374,7 +382,7 @@ class _Verifier:
             active = [i for i in active if not self.good(pe[i], re[i], tol * 1e-2)]
             if not active:
                 break
-            Js = np.asarray(jac(Q[active]), dtype=float).reshape(len(active), -1, self.robot.n)
+            Js = np.asarray(jac(Q[active]), dtype=float).reshape(len(active), -1, self.n)
             Tq = np.stack([T_q[i] for i in active])
             if self.position_only:
                 es = self.T[:3, 3] - Tq[:, :3, 3]
@@ -464,11 +472,10 @@ def ik_all(robot, target, free=None, within_limits=False, position_only=False, t
     _fk_batch(robot)                                   # built once, before the clock
     start = time.perf_counter()
     raw = candidates(a, T, free_idx)
-    ver = _Verifier(robot, T, position_only, free_idx)
-    revolute = [j.type.value != "prismatic" for j in robot.coordinates]
-    lower, upper = robot.lower, robot.upper
+    n, revolute, lower, upper = _joints(robot)
+    ver = _Verifier(robot, T, position_only, free_idx, n)
     kept, notes, perr, rerr = [], [], [], []
-    Q = np.array([q for q, _ in raw], dtype=float).reshape(len(raw), robot.n)
+    Q = np.array([q for q, _ in raw], dtype=float).reshape(len(raw), n)
     T_qs, pes, res = ver.errors(Q)
     pes, res = pes.tolist(), res.tolist()
     rough = [k for k in range(len(raw)) if not ver.good(pes[k], res[k], tolerance * 1e-2)]
@@ -494,7 +501,7 @@ def ik_all(robot, target, free=None, within_limits=False, position_only=False, t
     if within_limits:
         sel = [k for k, ok in enumerate(inside) if ok]
         kept, notes, perr, rerr, inside = ([x[k] for k in sel] for x in (kept, notes, perr, rerr, inside))
-    sols = np.array(kept, dtype=float).reshape(len(kept), robot.n)
+    sols = np.array(kept, dtype=float).reshape(len(kept), n)
     return IKSolutions(robot.name, sols, inside, notes, np.array(perr), np.array(rerr), a.family,
                        time.perf_counter() - start, candidates=len(raw))
 
