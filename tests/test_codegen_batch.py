@@ -223,6 +223,31 @@ def test_a_non_finite_state_does_not_reach_the_others_and_is_named(ur5_lib, lane
                         assert_batch_close(g[k][finite], s[j][finite], err_msg=f"{key} state {k}")
 
 
+def test_an_output_that_overflows_from_finite_inputs_is_named(ur5_lib, lanes):
+    """Finite inputs, infinite results (qd = 1e200: its square overflows in tau's Coriolis terms and in
+    rnea_derivatives): the kernels find the not-finite lanes in their outputs (not only in the inputs),
+    whatever the state's position in a block; the return code is the first such state + 1, as the
+    single-state function's own return code says."""
+    q, qd, qdd = _states(6, 3 * lanes, SEED + 5)
+    huge = qd.copy()
+    huge[[lanes + 1, 2 * lanes + lanes - 1], 2] = 1e200
+    single = getattr(ur5_lib, "ur5_tau")
+    single.restype = ctypes.c_int
+    single.argtypes = [ctypes.c_void_p] * 4
+    out = np.empty(6)
+    codes = [single(*[np.ascontiguousarray(a[k]).ctypes.data for a in (q, huge, qdd)], out.ctypes.data)
+             for k in range(len(q))]
+    assert [k for k, c in enumerate(codes) if c] == [lanes + 1, 3 * lanes - 1]
+    for key, shape in (("tau", [(6,)]), ("rnea_derivatives", [(6, 6)] * 3)):
+        for start in range(lanes + 2):                     # the first bad state at every lane position
+            rc, got = _c_batch(ur5_lib, f"ur5_{key}", [q[start:], huge[start:], qdd[start:]], shape)
+            first = lanes + 1 - start
+            assert rc == first + 1, (key, start, rc)
+            assert not all(np.isfinite(g[first]).all() for g in got)
+        rc, _ = _c_batch(ur5_lib, f"ur5_{key}", [q, qd, qdd], shape)
+        assert rc == 0
+
+
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
 def test_the_module_names_the_first_failing_state_in_any_thread(ur5_mods, backend):
     """Finite inputs whose result overflows (qd = 1e200: qd^2 = inf): FloatingPointError naming the

@@ -8,9 +8,10 @@ walks the CasADi SX algorithm of the function (``f.n_instructions()``, ``f.instr
 ``W``-wide vectors (GCC/Clang vector extensions). A kernel reads ``W`` rows (states) of each
 row-major input, transposes them into structure-of-arrays vectors (``sk_get``: whole-row vector
 loads and ``W x W`` shuffle transposes), runs the instructions, and transposes every output back
-straight into the caller's rows (``sk_put``, one call per output, which also finds the lanes whose
-output is not finite: the return codes of ``NAME.h``). Constant output entries are not stored by
-the kernel: ``sk_put`` writes a tile of ``W`` of them as one vector into every row (:func:`_outputs`).
+straight into the caller's rows, a tile of ``W`` entries as soon as the kernel has computed it
+(``sk_tile``, which also finds the lanes whose output is not finite: the return codes of ``NAME.h``).
+Constant output entries are not computed per state: a tile of ``W`` of them is written as one vector
+into every row (``sk_ctile``, :func:`_outputs`).
 ``templates/c_batch_kernels.inc.j2`` holds the vector helpers and the kernels;
 ``NAME_batch.c`` (``templates/c_batch.c.j2``) includes it once per instruction set (AVX-512: W = 8,
 AVX2 + FMA: W = 4, else W = 2), picks the widest the CPU runs, pads the last block, writes large
@@ -217,12 +218,12 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
         raise Unsupported("output (not every entry written)")
     # the lanes with a NaN or an infinity in an output or in a (batched) input: the inputs are in xs,
     # in cache, so this costs a few vector operations (the single-state functions check both too)
-    lines, tables, puts = _outputs(lines, y_off, out_sizes)
-    # each output transposed into its rows (the caller's array), its not-finite lanes found on the way;
-    # those of the (batched) inputs from xs, in cache
-    lines.append(f"*not_finite = {' | '.join(puts + ([f'sk_not_finite(xs, {n_xs})'] if n_xs else []))};")
+    lines, tables = _outputs(lines, y_off, out_sizes)
+    # the not-finite lanes of the outputs (found as their tiles were put), and those of the (batched)
+    # inputs from xs, in cache
+    lines.append(f"*not_finite = {' | '.join(['sk_lanes_of((skm)(nf != nf))'] + ([f'sk_not_finite(xs, {n_xs})'] if n_xs else []))};")
     slots = sorted(used)
-    decl = tables + [f"SK_ALIGNED double xs[{max(n_xs, 1)} * SK_W], ys[{n_y} * SK_W];"]
+    decl = tables + [f"SK_ALIGNED double xs[{max(n_xs, 1)} * SK_W], ys[{n_y} * SK_W];", "skv nf = sk_zero();"]
     if hoisted:
         decl.append(f"SK_ALIGNED double ts[{len(hoisted)} * SK_W], tc[{len(hoisted)} * SK_W];")
     decl += [f"skv {', '.join(f'w{s}' for s in slots[j:j + 16])};" for j in range(0, len(slots), 16)]
@@ -236,57 +237,77 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
     return ["  " + line for line in decl + lines], n_ops
 
 
-def _outputs(lines, y_off, out_sizes):
-    """The output stores of ``lines`` (``(output, entry, value, constant or None)``) as C, the tables of
-    the outputs with constant entries and the ``sk_put`` call of every output.
+#: the vector widths a kernel's text serves (SK_W: AVX-512, AVX2, the base)
+WIDTHS = (2, 4, 8)
 
-    ``sk_put`` writes a tile of ``SK_W`` entries that are all constant (a regressor's zeros) as one
-    vector of the constants into every row: no store into ``ys``, no load, no transpose. Whether
-    an entry's tile is such a tile depends on ``SK_W`` (the kernel's text serves every width), so
-    the store of a constant entry is ``if (SK_STORED(bits))``: bit 0, 1, 2 for ``SK_W`` = 2, 4, 8,
-    set when ``sk_put`` reads the entry at that width (a compile-time constant)."""
+
+def _outputs(lines, y_off, out_sizes):
+    """The output stores of ``lines`` (``(output, entry, value, constant or None)``) as C, with the
+    tables of the outputs' constant entries, and each output's tiles put into the caller's rows as soon
+    as they are complete.
+
+    A tile of ``SK_W`` entries is put (``sk_tile``: loaded from ``ys``, transposed, stored into the
+    ``SK_W`` rows, its not-finite lanes or-ed into ``nf``) right after the store of its last entry, so
+    the stores into the rows run beside the computation instead of in a pass of their own after it.
+    A tile whose entries are all constant (a regressor's zeros) is one vector of the constants written
+    into every row (``sk_ctile``): no store into ``ys``, no load, no transpose; those tiles are spread
+    evenly over the kernel. The tiles depend on ``SK_W`` (the kernel's text serves every width), so a put
+    is ``if (SK_W == w) ...`` and the store of a constant entry ``if (SK_STORED(bits))``: bit 0, 1, 2 for
+    ``SK_W`` = 2, 4, 8, set when the entry's tile at that width is not all constant (compile-time
+    constants)."""
     consts = {}
     for line in lines:
         if isinstance(line, tuple) and line[3] is not None and math.isfinite(line[3]):
             consts.setdefault(line[0], {})[line[1]] = line[3]
-    run, tables, puts = {}, [], []
+
+    def constant_tile(o, i, w):
+        """True when the tile of width w from entry i of output o is whole and all constant"""
+        return i + w <= out_sizes[o] and all(k in consts.get(o, ()) for k in range(i, i + w))
+
+    # the rows of each output (a local copy of the pointer: a store into the rows could alias out[])
+    tables = [f"double *const {', *const '.join(f'r{o} = out[{o}]' for o in range(len(out_sizes)))};"]
     for o, m in enumerate(out_sizes):
         c = consts.get(o, {})
-        r = [0] * (m + 1)
-        for k in reversed(range(m)):
-            r[k] = r[k + 1] + 1 if k in c else 0
-        run[o] = r
-        if c:
+        if any(constant_tile(o, i, w) for w in WIDTHS for i in range(0, m, w)):
             values = ", ".join(_c_double(c.get(k, 0.0)) for k in range(m))
             tables.append(f"static const double cv{o}[{m}] = {{ {values} }};")
-            tables.append(f"static const int cr{o}[{m}] = {{ {', '.join(str(x) for x in r[:m])} }};")
-            puts.append(f"sk_put(ys + {y_off[o]} * SK_W, out[{o}], {m}, cv{o}, cr{o})")
-        else:
-            puts.append(f"sk_put(ys + {y_off[o]} * SK_W, out[{o}], {m}, 0, 0)")
 
-    def stored(o, nz, w):
-        """True when sk_put at width w reads entry nz of output o from ys"""
-        i, m = nz - nz % w, out_sizes[o]
-        return not (i + w <= m and run[o][i] >= w)
-
+    # the position (index into lines) of the last store of every tile that is read from ys
+    last = {}
+    for pos, line in enumerate(lines):
+        if isinstance(line, tuple):
+            o, nz = line[0], line[1]
+            for w in WIDTHS:
+                if not constant_tile(o, nz - nz % w, w):
+                    last[(o, w, nz - nz % w)] = pos
+    after = {}
+    for (o, w, i), pos in last.items():
+        after.setdefault(pos, []).append(f"if (SK_W == {w}) sk_tile(ys + {y_off[o]} * SK_W, r{o}, "
+                                         f"{out_sizes[o]}, {i});")
+    for w in WIDTHS:
+        tiles = [(o, i) for o, m in enumerate(out_sizes) for i in range(0, m, w) if constant_tile(o, i, w)]
+        for j, (o, i) in enumerate(tiles):
+            pos = (j + 1) * len(lines) // (len(tiles) + 1)
+            after.setdefault(pos, []).append(f"if (SK_W == {w}) sk_ctile(r{o}, {out_sizes[o]}, {i}, cv{o} + {i});")
     text = []
-    for line in lines:
-        if not isinstance(line, tuple):
-            text.append(line)
-            continue
-        o, nz, value, c = line
-        store = f"sk_st(ys, {y_off[o] + nz}, {value});"
-        if nz not in consts.get(o, ()):
-            text.append(store)
+    for pos, line in enumerate(lines):
+        if isinstance(line, tuple):
+            o, nz, value, c = line
+            store = f"sk_st(ys, {y_off[o] + nz}, {value});"
+            bits = sum(1 << b for b, w in enumerate(WIDTHS) if not constant_tile(o, nz - nz % w, w))
+            text.append(store if bits == 7 else f"if (SK_STORED({bits})) {store}" if bits else
+                        f"/* {o}, {nz}: constant */")
+            if nz not in consts.get(o, ()):     # not finite: w * 0 is NaN (one FMA)
+                text.append(f"nf += {value} * sk_zero();")
         else:
-            bits = sum(1 << b for b, w in enumerate((2, 4, 8)) if stored(o, nz, w))
-            text.append(store if bits == 7 else f"if (SK_STORED({bits})) {store}")
-    return text, tables, puts
+            text.append(line)
+        text += after.get(pos, [])
+    return text, tables
 
 
 def _tiles(m):
     """The first entries of the tiles of SK_W entries of a row of m: 0, 8, 16, ... (8 = the widest SK_W;
-    sk_get/sk_put do 8 // SK_W vector tiles each)."""
+    sk_get does 8 // SK_W vector tiles each)."""
     return list(range(0, m, 8))
 
 
@@ -307,7 +328,7 @@ def kernels(exported, name) -> list[Kernel]:
 
 #: names the kernel include file defines once per instruction set (suffixed by SK_ID)
 HELPERS = ("skv", "skm", "sku", "sk_set", "sk_iset", "sk_uset", "sk_zero", "sk_one", "sk_ld", "sk_st",
-           "sk_transpose", "sk_get", "sk_put", "sk_and", "sk_sel", "sk_nonzero", "sk_fabs", "sk_copysign",
+           "sk_transpose", "sk_get", "sk_tile", "sk_ctile", "sk_and", "sk_sel", "sk_nonzero", "sk_fabs", "sk_copysign",
            "sk_sign", "sk_fmin", "sk_fmax", "sk_sqrt", "sk_ksin", "sk_kcos", "sk_sincos", "sk_sincos_entries",
            "sk_stream", "sk_sin", "sk_cos", "sk_lanes_of", "sk_not_finite")
 #: a thread gets at least this many states (starting and joining a thread costs ~30 us, a state 10-100 ns)
