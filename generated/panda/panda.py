@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '4f9026ffeb61263111afdc7eb49fe5e53f8d4738d24d0408cac20b7323de677c'
+SOURCE_HASH = 'c9136e0b240d5a6959a7a375e01a1f82fc693e957af27a9b88a358b6630a1445'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -1253,7 +1253,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "3454b21c45501c1d5ae6b45273e7dcba65e1d8fbabc39c6f2c291ef9534d872e"; }
+const char *planar2r_source_hash(void) { return "6091b12a0ac3cca87c90b9434079a629653034459d5bd9c6425b671af846f675"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

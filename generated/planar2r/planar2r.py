@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '3454b21c45501c1d5ae6b45273e7dcba65e1d8fbabc39c6f2c291ef9534d872e'
+SOURCE_HASH = '6091b12a0ac3cca87c90b9434079a629653034459d5bd9c6425b671af846f675'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

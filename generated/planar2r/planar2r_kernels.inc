@@ -24,7 +24,8 @@
 #define sk_st SK_ID(sk_st)
 #define sk_transpose SK_ID(sk_transpose)
 #define sk_get SK_ID(sk_get)
-#define sk_put SK_ID(sk_put)
+#define sk_tile SK_ID(sk_tile)
+#define sk_ctile SK_ID(sk_ctile)
 #define sk_and SK_ID(sk_and)
 #define sk_sel SK_ID(sk_sel)
 #define sk_nonzero SK_ID(sk_nonzero)
@@ -50,7 +51,7 @@ typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
 /* b: bits 0, 1, 2 for SK_W = 2, 4, 8; the bit of this SK_W (kernels: a constant output entry is stored
- * into ys only when sk_put reads it there) */
+ * into ys only when sk_tile reads it there) */
 #define SK_STORED(b) (((b) >> (SK_W == 8 ? 2 : SK_W == 4 ? 1 : 0)) & 1)
 /* the next loop (over the lanes) unrolled completely */
 #if defined(__clang__)
@@ -124,53 +125,32 @@ SK_INLINE void sk_get(const double *p, int m, int j0, double *x) {
     for (k = 0; k < c; ++k) sk_st(x, i + k, t[k]);
   }
 }
-/* and back, straight into the rows of the states: the m entries y[k * SK_W + lane] into SK_W rows of m
- * doubles at out (row l: lane l), SK_W entries at a time by vector loads, an in-register transpose
- * and one vector store per row (the last m % SK_W entries of each row by scalar stores: nothing is
- * written outside the rows). cv, cr: null, or the constant entries of the output (cv[k], where
- * cr[k] > 0: the number of constant entries from k on); a tile of SK_W constant entries (run
- * cr[i] >= SK_W) is the vector cv[i ..] in every row, not read from y (the kernel does not store it:
- * SK_STORED). Returns the lanes with a NaN or an infinity among the entries: all exponent bits set,
- * read from the bits (as planar2r.c does, immune to -ffinite-math-only), checked on the rows */
-SK_TARGET static __attribute__((unused, noinline)) int sk_put(const double *y, double *out, int m, const double *cv,
-                                                              const int *cr) {
-  const sku e = sk_uset(0x7FF0000000000000ULL);
-  skm bad[SK_W];
+/* and back, straight into the rows of the states, one tile at a time: the kernel puts a tile as soon as
+ * it has stored the tile's last entry (the stores to the rows run beside the computation, and ys is
+ * local to the kernel: GCC forwards most of its stores into the tile's loads). sk_tile: the entries
+ * i .. i + SK_W - 1 (those < m) of y (y[k * SK_W + lane]) into the SK_W rows of m doubles at out (row l:
+ * lane l) by vector loads, an in-register transpose and one vector store per row (a partial last tile
+ * by scalar stores: nothing is written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros), c[0 .. SK_W - 1],
+ * into every row: no store into ys, no load, no transpose (the kernel does not store them: SK_STORED). */
+SK_INLINE void sk_tile(const double *y, double *out, int m, int i) {
+  const int c = m - i < SK_W ? m - i : SK_W;
   skv t[SK_W];
-  int i, k, l, bits = 0;
+  int k, l;
   SK_UNROLL
-  for (l = 0; l < SK_W; ++l) bad[l] = sk_iset(0);
-  for (i = 0; i + SK_W <= m; i += SK_W) {   /* (unrolled: the tile stays in registers) */
-    if (cr && cr[i] >= SK_W) {
-      skv v;
-      memcpy(&v, cv + i, sizeof v);
-      SK_UNROLL
-      for (l = 0; l < SK_W; ++l) memcpy(out + (long)l * m + i, &v, sizeof v);
-      continue;
-    }
-    SK_UNROLL
-    for (k = 0; k < SK_W; ++k) t[k] = sk_ld(y, i + k);
-    sk_transpose(t);
-    SK_UNROLL
-    for (l = 0; l < SK_W; ++l) {
-      bad[l] |= (skm)(((sku)t[l] & e) == e);
-      memcpy(out + (long)l * m + i, &t[l], sizeof t[l]);
-    }
-  }
-  if (i < m) {
-    const int c = m - i;
-    SK_UNROLL
-    for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
-    sk_transpose(t);
-    SK_UNROLL
-    for (l = 0; l < SK_W; ++l) {
-      bad[l] |= (skm)(((sku)t[l] & e) == e);
-      for (k = 0; k < c; ++k) out[(long)l * m + i + k] = t[l][k];
-    }
-  }
+  for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
+  sk_transpose(t);
   SK_UNROLL
-  for (l = 0; l < SK_W; ++l) bits |= (sk_lanes_of(bad[l]) != 0) << l;
-  return bits;
+  for (l = 0; l < SK_W; ++l) {
+    if (c == SK_W) memcpy(out + (long)l * m + i, &t[l], sizeof t[l]);
+    else for (k = 0; k < c; ++k) out[(long)l * m + i + k] = t[l][k];
+  }
+}
+SK_INLINE void sk_ctile(double *out, int m, int i, const double *c) {
+  skv v;
+  int l;
+  memcpy(&v, c, sizeof v);
+  SK_UNROLL
+  for (l = 0; l < SK_W; ++l) memcpy(out + (long)l * m + i, &v, sizeof v);
 }
 /* v where m is all ones, +0 where m is zero */
 SK_INLINE skv sk_and(skv v, skm m) { return (skv)((skm)v & m); }
@@ -276,9 +256,10 @@ SK_TARGET static inline int sk_not_finite(const double *y, int n) {
 
 /* fk: 25 vector operations */
 SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[16] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0 };
-  static const int cr0[16] = { 0, 0, 1, 0, 0, 0, 1, 0, 8, 7, 6, 5, 4, 3, 2, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[16 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w15, w16, w17, w18;
   skv w19, w21, w23, w24, w25, w27, w28, w29, w30, w32, w33, w34, w37, w38;
@@ -288,58 +269,79 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w21 = sk_set(0.0);
   sk_st(ys, 2, w21);
   sk_st(ys, 6, w21);
-  if (SK_STORED(0)) sk_st(ys, 8, w21);
-  if (SK_STORED(0)) sk_st(ys, 9, w21);
+  /* 0, 8: constant */
+  /* 0, 9: constant */
   w0 = sk_set(1.0);
-  if (SK_STORED(0)) sk_st(ys, 10, w0);
-  if (SK_STORED(0)) sk_st(ys, 11, w21);
-  if (SK_STORED(0)) sk_st(ys, 12, w21);
-  if (SK_STORED(0)) sk_st(ys, 13, w21);
-  if (SK_STORED(0)) sk_st(ys, 14, w21);
-  if (SK_STORED(0)) sk_st(ys, 15, w0);
+  /* 0, 10: constant */
+  /* 0, 11: constant */
+  if (SK_W == 2) sk_ctile(r0, 16, 8, cv0 + 8);
+  /* 0, 12: constant */
+  /* 0, 13: constant */
+  /* 0, 14: constant */
+  /* 0, 15: constant */
   w2 = sk_ld(tc, 0);
   w3 = w0 - w2;
   w4 = w0 - w3;
+  if (SK_W == 4) sk_ctile(r0, 16, 8, cv0 + 8);
   w28 = w0 - w3;
   w6 = sk_ld(tc, 1);
   w7 = w0 - w6;
+  if (SK_W == 2) sk_ctile(r0, 16, 10, cv0 + 10);
   w8 = w0 - w7;
   w16 = w0 - w7;
   w32 = w28 * w16;
   w9 = w4 * w8;
   w10 = sk_ld(ts, 0);
+  if (SK_W == 8) sk_ctile(r0, 16, 8, cv0 + 8);
   w17 = w10 * w16;
   w27 = w10 * w8;
   w11 = sk_ld(ts, 1);
   w29 = w28 * w11;
+  if (SK_W == 2) sk_ctile(r0, 16, 12, cv0 + 12);
   w30 = w27 + w29;
   sk_st(ys, 4, w30);
+  nf += w30 * sk_zero();
   w23 = sk_set(0.80000000000000004);
   w37 = w23 * w30;
+  if (SK_W == 4) sk_ctile(r0, 16, 12, cv0 + 12);
   w38 = w37 + w10;
   sk_st(ys, 7, w38);
+  nf += w38 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 6);
   w12 = w10 * w11;
   w13 = w9 - w12;
   sk_st(ys, 0, w13);
+  nf += w13 * sk_zero();
   w24 = w23 * w13;
+  if (SK_W == 2) sk_ctile(r0, 16, 14, cv0 + 14);
   w25 = w24 + w4;
   sk_st(ys, 3, w25);
+  nf += w25 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 2);
   w15 = w4 * w11;
   w18 = w15 + w17;
   w33 = w10 * w11;
   w34 = w32 - w33;
   sk_st(ys, 5, w34);
+  nf += w34 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 4);
   w19 = -w18;
   sk_st(ys, 1, w19);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 16, cv0, cr0) | sk_not_finite(xs, 2);
+  nf += w19 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_base: 19 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
-  static const int cr0[12] = { 0, 0, 0, 0, 8, 7, 6, 5, 4, 3, 2, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
   skv w19, w21, w22, w23, w24, w25, w26, w29;
@@ -352,14 +354,18 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   if (SK_STORED(4)) sk_st(ys, 6, w29);
   if (SK_STORED(4)) sk_st(ys, 7, w29);
   if (SK_STORED(4)) sk_st(ys, 8, w29);
+  if (SK_W == 2) sk_ctile(r0, 12, 4, cv0 + 4);
   if (SK_STORED(4)) sk_st(ys, 9, w29);
   w3 = sk_set(1.0);
   if (SK_STORED(4)) sk_st(ys, 10, w3);
   if (SK_STORED(4)) sk_st(ys, 11, w3);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 8);
   w2 = sk_ld(ts, 0);
+  if (SK_W == 4) sk_ctile(r0, 12, 4, cv0 + 4);
   w5 = sk_ld(tc, 1);
   w6 = w3 - w5;
   w7 = w3 - w6;
+  if (SK_W == 2) sk_ctile(r0, 12, 6, cv0 + 6);
   w8 = w2 * w7;
   w9 = sk_ld(tc, 0);
   w10 = w3 - w9;
@@ -367,30 +373,42 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w21 = w3 - w10;
   w22 = w21 * w7;
   w12 = sk_ld(ts, 1);
+  if (SK_W == 2) sk_ctile(r0, 12, 8, cv0 + 8);
   w13 = w11 * w12;
   w14 = w8 + w13;
   w0 = sk_set(0.80000000000000004);
+  if (SK_W == 4) sk_ctile(r0, 12, 8, cv0 + 8);
   w15 = w0 * w14;
   w23 = w2 * w12;
   w24 = w22 - w23;
   w25 = w0 * w24;
   w26 = w25 + w21;
+  if (SK_W == 2) sk_ctile(r0, 12, 10, cv0 + 10);
   sk_st(ys, 2, w26);
+  nf += w26 * sk_zero();
   sk_st(ys, 3, w25);
+  nf += w25 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 2);
   w16 = w15 + w2;
   w17 = -w16;
   sk_st(ys, 0, w17);
+  nf += w17 * sk_zero();
   w19 = -w15;
   sk_st(ys, 1, w19);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 12, cv0, cr0) | sk_not_finite(xs, 2);
+  nf += w19 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_space: 4 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
-  static const int cr0[12] = { 1, 0, 1, 0, 8, 7, 6, 5, 4, 3, 2, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
   skv w0, w3, w6, w7, w8, w9, w10;
   skm bad = sk_iset(0);
@@ -399,31 +417,45 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w0 = sk_set(0.0);
   sk_st(ys, 0, w0);
   sk_st(ys, 2, w0);
+  if (SK_W == 2) sk_ctile(r0, 12, 4, cv0 + 4);
   if (SK_STORED(4)) sk_st(ys, 4, w0);
   if (SK_STORED(4)) sk_st(ys, 5, w0);
   if (SK_STORED(4)) sk_st(ys, 6, w0);
+  if (SK_W == 4) sk_ctile(r0, 12, 4, cv0 + 4);
   if (SK_STORED(4)) sk_st(ys, 7, w0);
+  if (SK_W == 2) sk_ctile(r0, 12, 6, cv0 + 6);
   if (SK_STORED(4)) sk_st(ys, 8, w0);
   if (SK_STORED(4)) sk_st(ys, 9, w0);
   w6 = sk_set(1.0);
   if (SK_STORED(4)) sk_st(ys, 10, w6);
+  if (SK_W == 2) sk_ctile(r0, 12, 8, cv0 + 8);
   if (SK_STORED(4)) sk_st(ys, 11, w6);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 8);
   w3 = sk_ld(ts, 0);
+  if (SK_W == 4) sk_ctile(r0, 12, 8, cv0 + 8);
   sk_st(ys, 1, w3);
+  nf += w3 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 0);
   w7 = sk_ld(tc, 0);
+  if (SK_W == 2) sk_ctile(r0, 12, 10, cv0 + 10);
   w8 = w6 - w7;
   w9 = w6 - w8;
   w10 = -w9;
   sk_st(ys, 3, w10);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 12, cv0, cr0) | sk_not_finite(xs, 2);
+  nf += w10 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 2);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_body: 39 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
-  static const int cr0[12] = { 0, 0, 0, 0, 8, 7, 6, 5, 4, 3, 2, 1 };
   SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
   skv w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33;
@@ -441,6 +473,8 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w0 = sk_set(1.0);
   if (SK_STORED(4)) sk_st(ys, 10, w0);
   if (SK_STORED(4)) sk_st(ys, 11, w0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 8);
+  if (SK_W == 2) sk_ctile(r0, 12, 4, cv0 + 4);
   w2 = sk_ld(tc, 0);
   w3 = w0 - w2;
   w4 = w0 - w3;
@@ -449,10 +483,12 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w7 = w0 - w6;
   w8 = w0 - w7;
   w15 = w0 - w7;
+  if (SK_W == 4) sk_ctile(r0, 12, 4, cv0 + 4);
   w26 = w22 * w15;
   w9 = w4 * w8;
   w10 = sk_ld(ts, 0);
   w16 = w10 * w15;
+  if (SK_W == 2) sk_ctile(r0, 12, 6, cv0 + 6);
   w24 = w10 * w8;
   w11 = sk_ld(ts, 1);
   w17 = w4 * w11;
@@ -464,10 +500,12 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w36 = w18 * w22;
   w12 = w10 * w11;
   w13 = w9 - w12;
+  if (SK_W == 2) sk_ctile(r0, 12, 8, cv0 + 8);
   w21 = w13 * w20;
   w45 = w13 * w22;
   w23 = w22 * w11;
   w25 = w23 + w24;
+  if (SK_W == 4) sk_ctile(r0, 12, 8, cv0 + 8);
   w27 = w10 * w11;
   w28 = w26 - w27;
   w29 = w14 * w28;
@@ -476,26 +514,35 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w32 = w21 - w31;
   w40 = w28 * w30;
   w42 = w40 + w41;
+  if (SK_W == 2) sk_ctile(r0, 12, 10, cv0 + 10);
   sk_st(ys, 2, w42);
+  nf += w42 * sk_zero();
   w35 = w28 * w10;
   w37 = w35 - w36;
   w44 = w25 * w10;
   w46 = w44 + w45;
   w47 = w42 - w46;
   sk_st(ys, 3, w47);
+  nf += w47 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 2);
   w38 = w37 - w32;
   sk_st(ys, 1, w38);
+  nf += w38 * sk_zero();
   w33 = -w32;
   sk_st(ys, 0, w33);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 12, cv0, cr0) | sk_not_finite(xs, 2);
+  nf += w33 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* M: 7 vector operations */
 SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
-  static const double cv0[4] = { 0.0, 0.0, 0.0, 0.17070000000000002 };
-  static const int cr0[4] = { 0, 0, 0, 1 };
+  double *const r0 = out[0];
   SK_ALIGNED double xs[2 * SK_W], ys[4 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
   skv w0, w1, w2, w4, w5, w6, w7, w8, w9, w11, w12, w13;
   skm bad = sk_iset(0);
@@ -512,20 +559,27 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w0 = sk_set(0.33329999999999999);
   w9 = w0 + w8;
   sk_st(ys, 0, w9);
+  nf += w9 * sk_zero();
   w11 = sk_set(0.32000000000000006);
   w12 = w11 * w4;
   w13 = w1 + w12;
   sk_st(ys, 1, w13);
+  nf += w13 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 4, 0);
   sk_st(ys, 2, w13);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 4, cv0, cr0) | sk_not_finite(xs, 2);
+  nf += w13 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 4, 2);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 4, 0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 4, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* C: 25 vector operations */
 SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int *not_finite) {
-  static const double cv0[4] = { 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[4] = { 0, 0, 0, 1 };
+  double *const r0 = out[0];
   SK_ALIGNED double xs[4 * SK_W], ys[4 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
   skv w0, w1, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
   skv w17, w18, w19, w20, w21, w22, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33;
@@ -548,6 +602,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w13 = sk_set(0.32000000000000006);
   w35 = w13 * w5;
   sk_st(ys, 2, w35);
+  nf += w35 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 4, 2);
   w30 = w29 - w9;
   w31 = w30 + w29;
   w7 = sk_ld(tc, 0);
@@ -566,19 +622,26 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w0 = sk_set(0.5);
   w22 = w0 * w21;
   sk_st(ys, 0, w22);
+  nf += w22 * sk_zero();
   w24 = w0 * w17;
   w25 = w12 - w24;
   w26 = w25 - w24;
   w27 = w3 * w26;
   w33 = w27 + w32;
   sk_st(ys, 1, w33);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 4, cv0, cr0) | sk_not_finite(xs, 4);
+  nf += w33 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 4, 0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 4, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 4, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 4);
   return sk_lanes_of(bad);
 }
 
 /* g: 19 vector operations */
 SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[2 * SK_W], ys[2 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
   skv w18, w19, w20, w21, w22, w23, w24, w25, w26;
@@ -606,19 +669,26 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w4 = sk_set(0.32000000000000006);
   w15 = w4 * w14;
   sk_st(ys, 1, w15);
+  nf += w15 * sk_zero();
   w22 = w16 * w14;
   w23 = w6 * w22;
   w24 = w21 + w23;
   w25 = w15 + w24;
   w26 = w3 + w25;
   sk_st(ys, 0, w26);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 2, 0, 0) | sk_not_finite(xs, 2);
+  nf += w26 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
 
 /* tau: 41 vector operations */
 SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[6 * SK_W], ys[2 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w1, w2, w3, w5, w6, w7, w8, w9, w10, w11, w12, w14, w15, w16, w17;
   skv w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33;
@@ -673,6 +743,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w32 = w12 * w31;
   w33 = w11 + w32;
   sk_st(ys, 1, w33);
+  nf += w33 * sk_zero();
   w48 = w34 * w31;
   w50 = w48 + w49;
   w51 = w14 * w50;
@@ -684,13 +755,19 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w53 = w33 + w52;
   w54 = w7 + w53;
   sk_st(ys, 0, w54);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 2, 0, 0) | sk_not_finite(xs, 6);
+  nf += w54 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* qdd: 51 vector operations */
 SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[6 * SK_W], ys[2 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w1, w3, w4, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
   skv w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33;
@@ -766,8 +843,13 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w64 = w55 * w63;
   w65 = w52 - w64;
   sk_st(ys, 0, w65);
+  nf += w65 * sk_zero();
   sk_st(ys, 1, w63);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 2, 0, 0) | sk_not_finite(xs, 6);
+  nf += w63 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
@@ -873,7 +955,8 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
 #undef sk_st
 #undef sk_transpose
 #undef sk_get
-#undef sk_put
+#undef sk_tile
+#undef sk_ctile
 #undef sk_and
 #undef sk_sel
 #undef sk_nonzero

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '0d47adcb2349a3b73ff1ca86845f81e3e2fcec73e976eb37f1b49daa3ac34621'
+SOURCE_HASH = 'c997593d240d737d04bc279a5b311b99893bfd4d220cfc9adbf423e16f136148'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -24,7 +24,8 @@
 #define sk_st SK_ID(sk_st)
 #define sk_transpose SK_ID(sk_transpose)
 #define sk_get SK_ID(sk_get)
-#define sk_put SK_ID(sk_put)
+#define sk_tile SK_ID(sk_tile)
+#define sk_ctile SK_ID(sk_ctile)
 #define sk_and SK_ID(sk_and)
 #define sk_sel SK_ID(sk_sel)
 #define sk_nonzero SK_ID(sk_nonzero)
@@ -50,7 +51,7 @@ typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
 /* b: bits 0, 1, 2 for SK_W = 2, 4, 8; the bit of this SK_W (kernels: a constant output entry is stored
- * into ys only when sk_put reads it there) */
+ * into ys only when sk_tile reads it there) */
 #define SK_STORED(b) (((b) >> (SK_W == 8 ? 2 : SK_W == 4 ? 1 : 0)) & 1)
 /* the next loop (over the lanes) unrolled completely */
 #if defined(__clang__)
@@ -124,53 +125,32 @@ SK_INLINE void sk_get(const double *p, int m, int j0, double *x) {
     for (k = 0; k < c; ++k) sk_st(x, i + k, t[k]);
   }
 }
-/* and back, straight into the rows of the states: the m entries y[k * SK_W + lane] into SK_W rows of m
- * doubles at out (row l: lane l), SK_W entries at a time by vector loads, an in-register transpose
- * and one vector store per row (the last m % SK_W entries of each row by scalar stores: nothing is
- * written outside the rows). cv, cr: null, or the constant entries of the output (cv[k], where
- * cr[k] > 0: the number of constant entries from k on); a tile of SK_W constant entries (run
- * cr[i] >= SK_W) is the vector cv[i ..] in every row, not read from y (the kernel does not store it:
- * SK_STORED). Returns the lanes with a NaN or an infinity among the entries: all exponent bits set,
- * read from the bits (as puma560.c does, immune to -ffinite-math-only), checked on the rows */
-SK_TARGET static __attribute__((unused, noinline)) int sk_put(const double *y, double *out, int m, const double *cv,
-                                                              const int *cr) {
-  const sku e = sk_uset(0x7FF0000000000000ULL);
-  skm bad[SK_W];
+/* and back, straight into the rows of the states, one tile at a time: the kernel puts a tile as soon as
+ * it has stored the tile's last entry (the stores to the rows run beside the computation, and ys is
+ * local to the kernel: GCC forwards most of its stores into the tile's loads). sk_tile: the entries
+ * i .. i + SK_W - 1 (those < m) of y (y[k * SK_W + lane]) into the SK_W rows of m doubles at out (row l:
+ * lane l) by vector loads, an in-register transpose and one vector store per row (a partial last tile
+ * by scalar stores: nothing is written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros), c[0 .. SK_W - 1],
+ * into every row: no store into ys, no load, no transpose (the kernel does not store them: SK_STORED). */
+SK_INLINE void sk_tile(const double *y, double *out, int m, int i) {
+  const int c = m - i < SK_W ? m - i : SK_W;
   skv t[SK_W];
-  int i, k, l, bits = 0;
+  int k, l;
   SK_UNROLL
-  for (l = 0; l < SK_W; ++l) bad[l] = sk_iset(0);
-  for (i = 0; i + SK_W <= m; i += SK_W) {   /* (unrolled: the tile stays in registers) */
-    if (cr && cr[i] >= SK_W) {
-      skv v;
-      memcpy(&v, cv + i, sizeof v);
-      SK_UNROLL
-      for (l = 0; l < SK_W; ++l) memcpy(out + (long)l * m + i, &v, sizeof v);
-      continue;
-    }
-    SK_UNROLL
-    for (k = 0; k < SK_W; ++k) t[k] = sk_ld(y, i + k);
-    sk_transpose(t);
-    SK_UNROLL
-    for (l = 0; l < SK_W; ++l) {
-      bad[l] |= (skm)(((sku)t[l] & e) == e);
-      memcpy(out + (long)l * m + i, &t[l], sizeof t[l]);
-    }
-  }
-  if (i < m) {
-    const int c = m - i;
-    SK_UNROLL
-    for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
-    sk_transpose(t);
-    SK_UNROLL
-    for (l = 0; l < SK_W; ++l) {
-      bad[l] |= (skm)(((sku)t[l] & e) == e);
-      for (k = 0; k < c; ++k) out[(long)l * m + i + k] = t[l][k];
-    }
-  }
+  for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
+  sk_transpose(t);
   SK_UNROLL
-  for (l = 0; l < SK_W; ++l) bits |= (sk_lanes_of(bad[l]) != 0) << l;
-  return bits;
+  for (l = 0; l < SK_W; ++l) {
+    if (c == SK_W) memcpy(out + (long)l * m + i, &t[l], sizeof t[l]);
+    else for (k = 0; k < c; ++k) out[(long)l * m + i + k] = t[l][k];
+  }
+}
+SK_INLINE void sk_ctile(double *out, int m, int i, const double *c) {
+  skv v;
+  int l;
+  memcpy(&v, c, sizeof v);
+  SK_UNROLL
+  for (l = 0; l < SK_W; ++l) memcpy(out + (long)l * m + i, &v, sizeof v);
 }
 /* v where m is all ones, +0 where m is zero */
 SK_INLINE skv sk_and(skv v, skm m) { return (skv)((skm)v & m); }
@@ -276,9 +256,10 @@ SK_TARGET static inline int sk_not_finite(const double *y, int n) {
 
 /* fk: 119 vector operations */
 SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[16] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 };
-  static const int cr0[16] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 4, 3, 2, 1 };
   SK_ALIGNED double xs[6 * SK_W], ys[16 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w11, w12, w13, w14, w15, w16, w17, w18;
   skv w19, w21, w22, w23, w24, w25, w26, w27, w28, w30, w31, w32, w33, w34, w35, w36;
@@ -339,7 +320,9 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w141 = w71 * w124;
   w145 = w141 + w144;
   sk_st(ys, 11, w145);
+  nf += w145 * sk_zero();
   w21 = sk_ld(tc, 3);
+  if (SK_W == 2) sk_ctile(r0, 16, 12, cv0 + 12);
   w22 = w0 - w21;
   w23 = w0 - w22;
   w47 = w0 - w22;
@@ -364,11 +347,14 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w112 = w110 + w111;
   w114 = w112 - w113;
   sk_st(ys, 7, w114);
+  nf += w114 * sk_zero();
   w69 = w68 * w25;
+  if (SK_W == 4) sk_ctile(r0, 16, 12, cv0 + 12);
   w70 = w67 + w69;
   w73 = w70 + w72;
   w75 = w73 - w74;
   sk_st(ys, 3, w75);
+  nf += w75 * sk_zero();
   w26 = sk_ld(ts, 3);
   w27 = w25 * w26;
   w28 = w24 - w27;
@@ -389,6 +375,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w33 = w28 * w32;
   w86 = w85 * w32;
   w121 = w120 * w32;
+  if (SK_W == 2) sk_ctile(r0, 16, 14, cv0 + 14);
   w38 = sk_ld(ts, 4);
   w39 = w37 * w38;
   w40 = w33 - w39;
@@ -396,17 +383,23 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w63 = w60 + w62;
   w64 = -w63;
   sk_st(ys, 2, w64);
+  nf += w64 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 2);
   w90 = w89 * w38;
   w91 = w86 - w90;
   w103 = w85 * w38;
   w105 = w103 + w104;
   w106 = -w105;
   sk_st(ys, 6, w106);
+  nf += w106 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 6);
   w125 = w124 * w38;
   w126 = w121 + w125;
   w138 = w120 * w38;
   w139 = w137 - w138;
   sk_st(ys, 10, w139);
+  nf += w139 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 10);
   w42 = sk_ld(tc, 5);
   w43 = w0 - w42;
   w44 = w0 - w43;
@@ -421,32 +414,47 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w51 = w49 * w50;
   w52 = w45 - w51;
   sk_st(ys, 0, w52);
+  nf += w52 * sk_zero();
   w54 = w40 * w50;
   w57 = w54 + w56;
   w58 = -w57;
   sk_st(ys, 1, w58);
+  nf += w58 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 0);
   w96 = w95 * w50;
   w97 = w92 + w96;
   sk_st(ys, 4, w97);
+  nf += w97 * sk_zero();
   w100 = w91 * w50;
   w101 = w99 - w100;
   sk_st(ys, 5, w101);
+  nf += w101 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 4);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 4);
   w129 = w128 * w50;
   w130 = w127 - w129;
   sk_st(ys, 8, w130);
+  nf += w130 * sk_zero();
   w132 = w126 * w50;
   w134 = w132 + w133;
   w135 = -w134;
   sk_st(ys, 9, w135);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 16, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w135 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_base: 173 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[36] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 3, 2, 1, 0, 0, 0 };
   SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w10, w11, w12, w13, w14, w15, w16, w17, w18;
   skv w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34;
@@ -473,7 +481,10 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   sk_st(ys, 32, w162);
   w2 = sk_ld(ts, 0);
   sk_st(ys, 19, w2);
+  nf += w2 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   sk_st(ys, 20, w2);
+  nf += w2 * sk_zero();
   w20 = sk_set(0.15004999999999999);
   w112 = w20 * w2;
   w5 = sk_ld(tc, 1);
@@ -510,19 +521,24 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w33 = w26 * w32;
   w212 = -w32;
   sk_st(ys, 27, w212);
+  nf += w212 * sk_zero();
   w19 = w0 * w18;
   w39 = w14 * w16;
   w40 = w38 - w39;
   sk_st(ys, 33, w40);
+  nf += w40 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
   w41 = w26 * w40;
   w48 = w41 + w47;
   w59 = w48 * w32;
   w122 = w48 * w2;
   w123 = -w122;
   sk_st(ys, 7, w123);
+  nf += w123 * sk_zero();
   w126 = w48 * w2;
   w127 = w125 - w126;
   sk_st(ys, 8, w127);
+  nf += w127 * sk_zero();
   w21 = sk_ld(tc, 0);
   w22 = w3 - w21;
   w23 = w3 - w22;
@@ -544,11 +560,15 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w129 = w48 * w118;
   w203 = -w118;
   sk_st(ys, 21, w203);
+  nf += w203 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w111 = w0 * w110;
   w113 = w111 + w112;
   w115 = w113 + w114;
   w120 = w115 - w119;
   sk_st(ys, 6, w120);
+  nf += w120 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w130 = w120 * w40;
   w131 = w129 + w130;
   w165 = w120 * w23;
@@ -558,6 +578,8 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w134 = w132 + w133;
   w135 = w131 - w134;
   sk_st(ys, 9, w135);
+  nf += w135 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   w177 = w115 * w32;
   w24 = w20 * w23;
   w25 = w19 - w24;
@@ -565,34 +587,53 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w34 = w28 - w33;
   w35 = -w34;
   sk_st(ys, 0, w35);
+  nf += w35 * sk_zero();
   w60 = w34 * w40;
   w61 = w59 + w60;
   w164 = w34 * w2;
   w166 = w164 + w165;
   sk_st(ys, 13, w166);
+  nf += w166 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
   w168 = w34 * w2;
   w170 = w168 + w169;
+  if (SK_W == 2) sk_ctile(r0, 36, 30, cv0 + 30);
   w174 = w170 - w173;
   sk_st(ys, 14, w174);
+  nf += w174 * sk_zero();
   w179 = w34 * w118;
   w181 = w179 - w180;
   w57 = w28 * w40;
   w58 = w56 + w57;
   w62 = w58 - w61;
   sk_st(ys, 3, w62);
+  nf += w62 * sk_zero();
   w176 = w28 * w118;
   w178 = w176 - w177;
   w182 = w178 - w181;
   sk_st(ys, 15, w182);
+  nf += w182 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   w49 = w48 * w23;
   w50 = -w49;
   sk_st(ys, 1, w50);
+  nf += w50 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
   w53 = w48 * w23;
   w54 = w52 - w53;
   sk_st(ys, 2, w54);
+  nf += w54 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   w209 = -w23;
   sk_st(ys, 25, w209);
+  nf += w209 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
   sk_st(ys, 26, w209);
+  nf += w209 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w65 = sk_ld(tc, 3);
   w66 = w3 - w65;
   w67 = w3 - w66;
@@ -607,6 +648,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w71 = w68 - w70;
   w73 = w44 * w69;
   sk_st(ys, 34, w73);
+  nf += w73 * sk_zero();
   w83 = w23 * w69;
   w84 = w82 + w83;
   w137 = w110 * w69;
@@ -614,6 +656,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w149 = w2 * w69;
   w150 = w148 - w149;
   sk_st(ys, 22, w139);
+  nf += w139 * sk_zero();
   w140 = w48 * w139;
   w143 = w48 * w139;
   w184 = w34 * w139;
@@ -626,20 +669,24 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w145 = w143 - w144;
   w146 = w142 - w145;
   sk_st(ys, 10, w146);
+  nf += w146 * sk_zero();
   w72 = w48 * w71;
   w75 = w72 + w74;
   w76 = w48 * w71;
   w78 = w76 + w77;
   w79 = w75 - w78;
   sk_st(ys, 4, w79);
+  nf += w79 * sk_zero();
   w185 = w120 * w71;
   w186 = w184 + w185;
   w188 = w120 * w71;
   w189 = w187 + w188;
   w190 = w186 - w189;
   sk_st(ys, 16, w190);
+  nf += w190 * sk_zero();
   w214 = -w71;
   sk_st(ys, 28, w214);
+  nf += w214 * sk_zero();
   w86 = sk_ld(ts, 4);
   w87 = w84 * w86;
   w96 = w95 * w86;
@@ -654,12 +701,19 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w152 = w118 * w90;
   w153 = w151 + w152;
   sk_st(ys, 35, w97);
+  nf += w97 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
   w154 = w48 * w153;
   w157 = w48 * w153;
   w192 = w34 * w153;
   w195 = w34 * w153;
   w206 = -w153;
   sk_st(ys, 23, w206);
+  nf += w206 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   w98 = w34 * w97;
   w101 = w34 * w97;
   w155 = w120 * w97;
@@ -668,29 +722,46 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w159 = w157 + w158;
   w160 = w156 - w159;
   sk_st(ys, 11, w160);
+  nf += w160 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   w93 = w48 * w92;
   w99 = w93 + w98;
   w100 = w48 * w92;
   w102 = w100 + w101;
   w103 = w99 - w102;
   sk_st(ys, 5, w103);
+  nf += w103 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   w193 = w120 * w92;
   w194 = w192 - w193;
   w196 = w120 * w92;
   w197 = w195 - w196;
   w198 = w194 - w197;
   sk_st(ys, 17, w198);
+  nf += w198 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w216 = -w92;
   sk_st(ys, 29, w216);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w216 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_space: 125 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[36] = { 2, 1, 0, 0, 0, 0, 2, 1, 0, 0, 0, 0, 2, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 3, 2, 1, 0, 0, 0 };
   SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w3, w5, w6, w7, w9, w10, w11, w12, w14, w16, w17, w18, w19, w20, w21;
   skv w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36, w37;
@@ -727,16 +798,21 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w96 = w93 * w5;
   w12 = w6 * w11;
   sk_st(ys, 2, w12);
+  nf += w12 * sk_zero();
   w41 = sk_set(0.15004999999999999);
   w42 = w41 * w11;
   w161 = -w11;
   sk_st(ys, 25, w161);
+  nf += w161 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
   sk_st(ys, 26, w161);
+  nf += w161 * sk_zero();
   w16 = sk_ld(tc, 2);
   w17 = w7 - w16;
   w18 = w7 - w17;
   w33 = w7 - w17;
   w97 = w96 * w33;
+  if (SK_W == 2) sk_ctile(r0, 36, 0, cv0 + 0);
   w19 = w5 * w18;
   w20 = sk_ld(tc, 0);
   w21 = w7 - w20;
@@ -759,12 +835,15 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w116 = w3 * w98;
   w155 = -w98;
   sk_st(ys, 21, w155);
+  nf += w155 * sk_zero();
   w26 = w14 * w25;
   w27 = w26 + w6;
   w99 = w27 * w98;
   w47 = w5 * w23;
   w48 = w46 - w47;
   sk_st(ys, 33, w48);
+  nf += w48 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
   w52 = w3 * w48;
   w53 = w52 + w27;
   w28 = sk_ld(ts, 1);
@@ -772,6 +851,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w37 = w30 * w18;
   w32 = w28 * w5;
   w34 = w32 * w33;
+  if (SK_W == 2) sk_ctile(r0, 36, 6, cv0 + 6);
   w38 = w32 * w23;
   w39 = w37 - w38;
   w31 = w30 * w23;
@@ -780,15 +860,24 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w44 = w3 * w30;
   w91 = w6 * w28;
   sk_st(ys, 8, w91);
+  nf += w91 * sk_zero();
   sk_st(ys, 19, w28);
+  nf += w28 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   sk_st(ys, 20, w28);
+  nf += w28 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w134 = w44 * w28;
   w136 = w134 + w135;
   w137 = -w136;
   sk_st(ys, 14, w137);
+  nf += w137 * sk_zero();
   w63 = w3 * w35;
   w164 = -w35;
   sk_st(ys, 27, w164);
+  nf += w164 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w40 = w14 * w39;
   w43 = w40 - w42;
   w45 = w43 + w44;
@@ -796,6 +885,9 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w49 = w45 * w48;
   w50 = w36 + w49;
   sk_st(ys, 3, w50);
+  nf += w50 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   w139 = w45 * w98;
   w104 = w41 * w28;
   w105 = w103 + w104;
@@ -805,9 +897,15 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w109 = w99 + w108;
   w110 = -w109;
   sk_st(ys, 9, w110);
+  nf += w110 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   w140 = w107 * w35;
+  if (SK_W == 2) sk_ctile(r0, 36, 12, cv0 + 12);
   w141 = w139 - w140;
   sk_st(ys, 15, w141);
+  nf += w141 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   w55 = sk_ld(tc, 3);
   w56 = w7 - w55;
   w57 = w7 - w56;
@@ -822,6 +920,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w61 = w58 - w60;
   w65 = w25 * w59;
   sk_st(ys, 34, w65);
+  nf += w65 * sk_zero();
   w71 = w11 * w59;
   w72 = w70 + w71;
   w112 = w102 * w59;
@@ -829,21 +928,27 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w122 = w28 * w59;
   w123 = w121 - w122;
   sk_st(ys, 22, w114);
+  nf += w114 * sk_zero();
   w115 = w53 * w114;
   w143 = w64 * w114;
   w66 = w64 * w65;
   w118 = w117 * w65;
   w119 = w115 - w118;
   sk_st(ys, 10, w119);
+  nf += w119 * sk_zero();
   w62 = w53 * w61;
   w67 = w62 + w66;
   sk_st(ys, 4, w67);
+  nf += w67 * sk_zero();
   w144 = w117 * w61;
   w145 = w143 + w144;
   w146 = -w145;
+  if (SK_W == 2) sk_ctile(r0, 36, 30, cv0 + 30);
   sk_st(ys, 16, w146);
+  nf += w146 * sk_zero();
   w166 = -w61;
   sk_st(ys, 28, w166);
+  nf += w166 * sk_zero();
   w74 = sk_ld(ts, 4);
   w75 = w72 * w74;
   w84 = w83 * w74;
@@ -858,30 +963,55 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w125 = w98 * w78;
   w126 = w124 + w125;
   sk_st(ys, 35, w85);
+  nf += w85 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
   w127 = w53 * w126;
   w81 = w53 * w80;
   w148 = w64 * w126;
   w158 = -w126;
   sk_st(ys, 23, w158);
+  nf += w158 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   w86 = w64 * w85;
   w87 = w81 + w86;
   sk_st(ys, 5, w87);
+  nf += w87 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   w128 = w117 * w85;
   w129 = w127 + w128;
   w130 = -w129;
   sk_st(ys, 11, w130);
+  nf += w130 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   w149 = w117 * w80;
   w150 = w148 - w149;
   sk_st(ys, 17, w150);
+  nf += w150 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w168 = -w80;
   sk_st(ys, 29, w168);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w168 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_body: 392 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w15, w16, w17, w18;
   skv w19, w20, w21, w22, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
@@ -951,6 +1081,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w29 = w27 * w28;
   w30 = w18 - w29;
   sk_st(ys, 30, w30);
+  nf += w30 * sk_zero();
   w38 = w30 * w37;
   w429 = w30 * w13;
   w441 = w30 * w30;
@@ -1083,21 +1214,31 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w418 = w83 * w75;
   w420 = w418 - w419;
   sk_st(ys, 31, w420);
+  nf += w420 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
   w422 = w83 * w75;
   w424 = w422 - w423;
   sk_st(ys, 32, w424);
+  nf += w424 * sk_zero();
   w427 = w83 * w81;
   w428 = w426 + w427;
   w430 = w428 + w429;
   sk_st(ys, 33, w430);
+  nf += w430 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
   w432 = w83 * w111;
   w434 = w432 - w433;
   w436 = w434 + w435;
   sk_st(ys, 34, w436);
+  nf += w436 * sk_zero();
   w439 = w83 * w83;
   w440 = w438 + w439;
   w442 = w440 + w441;
   sk_st(ys, 35, w442);
+  nf += w442 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
   w99 = sk_ld(ts, 5);
   w100 = w97 * w99;
   w116 = w115 * w99;
@@ -1116,6 +1257,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w158 = w97 * w146;
   w160 = w158 - w159;
   sk_st(ys, 18, w160);
+  nf += w160 * sk_zero();
   w164 = w160 * w163;
   w183 = w160 * w182;
   w204 = w160 * w203;
@@ -1154,6 +1296,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w239 = w238 * w30;
   w241 = w239 - w240;
   sk_st(ys, 6, w241);
+  nf += w241 * sk_zero();
   w272 = w241 * w13;
   w284 = w241 * w101;
   w296 = w241 * w30;
@@ -1170,6 +1313,8 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w250 = w249 * w50;
   w251 = w246 - w250;
   sk_st(ys, 7, w251);
+  nf += w251 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w258 = w249 * w50;
   w263 = w249 * w57;
   w280 = w249 * w125;
@@ -1177,21 +1322,30 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w360 = w149 * w50;
   w362 = w360 - w361;
   sk_st(ys, 19, w362);
+  nf += w362 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   w364 = w149 * w50;
   w366 = w364 - w365;
   sk_st(ys, 20, w366);
+  nf += w366 * sk_zero();
   w369 = w149 * w57;
   w371 = w369 + w370;
   w372 = w368 - w371;
   sk_st(ys, 21, w372);
+  nf += w372 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w374 = w149 * w125;
   w376 = w374 - w375;
   w378 = w376 + w377;
   sk_st(ys, 22, w378);
+  nf += w378 * sk_zero();
   w381 = w149 * w59;
   w383 = w381 + w382;
   w384 = w380 - w383;
   sk_st(ys, 23, w384);
+  nf += w384 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   w105 = w101 * w104;
   w106 = w100 + w105;
   w130 = w106 * w37;
@@ -1203,6 +1357,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w300 = w238 * w106;
   w386 = -w106;
   sk_st(ys, 24, w386);
+  nf += w386 * sk_zero();
   w401 = w106 * w13;
   w407 = w106 * w101;
   w414 = w106 * w30;
@@ -1221,6 +1376,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w299 = w131 * w160;
   w301 = w299 + w300;
   sk_st(ys, 12, w301);
+  nf += w301 * sk_zero();
   w303 = w131 * w149;
   w307 = w131 * w154;
   w254 = w127 * w150;
@@ -1229,6 +1385,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w259 = w257 - w258;
   w261 = w259 + w260;
   sk_st(ys, 8, w261);
+  nf += w261 * sk_zero();
   w264 = w127 * w173;
   w266 = w264 + w265;
   w268 = w266 + w267;
@@ -1236,6 +1393,8 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w271 = w269 + w270;
   w273 = w271 + w272;
   sk_st(ys, 9, w273);
+  nf += w273 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   w276 = w127 * w194;
   w277 = w275 - w276;
   w279 = w277 + w278;
@@ -1243,6 +1402,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w283 = w281 + w282;
   w285 = w283 + w284;
   sk_st(ys, 10, w285);
+  nf += w285 * sk_zero();
   w288 = w127 * w215;
   w290 = w288 + w289;
   w292 = w290 + w291;
@@ -1250,6 +1410,9 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w295 = w293 + w294;
   w297 = w295 + w296;
   sk_st(ys, 11, w297);
+  nf += w297 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   w332 = w301 * w13;
   w344 = w301 * w101;
   w356 = w301 * w30;
@@ -1260,6 +1423,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w231 = w133 * w30;
   w134 = -w133;
   sk_st(ys, 0, w134);
+  nf += w134 * sk_zero();
   w136 = w131 * w59;
   w141 = w131 * w83;
   w137 = w93 * w127;
@@ -1274,25 +1438,36 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w139 = w138 * w50;
   w144 = w139 - w143;
   sk_st(ys, 1, w144);
+  nf += w144 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
   w166 = w138 * w50;
   w167 = w165 + w166;
   w169 = w167 - w168;
   sk_st(ys, 2, w169);
+  nf += w169 * sk_zero();
   w185 = w138 * w57;
   w186 = w184 - w185;
   w188 = w186 - w187;
   w190 = w188 - w189;
   sk_st(ys, 3, w190);
+  nf += w190 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   w206 = w138 * w125;
   w207 = w205 + w206;
   w209 = w207 - w208;
   w211 = w209 - w210;
   sk_st(ys, 4, w211);
+  nf += w211 * sk_zero();
   w227 = w138 * w59;
   w228 = w226 - w227;
   w230 = w228 - w229;
   w232 = w230 - w231;
   sk_st(ys, 5, w232);
+  nf += w232 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   w304 = w238 * w127;
   w305 = w303 + w304;
   w308 = w238 * w117;
@@ -1308,38 +1483,55 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w306 = w305 * w50;
   w311 = w306 - w310;
   sk_st(ys, 13, w311);
+  nf += w311 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
   w313 = w305 * w50;
   w319 = w313 - w318;
   w321 = w319 - w320;
   sk_st(ys, 14, w321);
+  nf += w321 * sk_zero();
   w328 = w305 * w57;
   w329 = w327 - w328;
   w331 = w329 - w330;
   w333 = w331 + w332;
   sk_st(ys, 15, w333);
+  nf += w333 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   w398 = w127 * w57;
   w400 = w398 - w399;
   w402 = w400 - w401;
   sk_st(ys, 27, w402);
+  nf += w402 * sk_zero();
   w335 = w305 * w125;
   w341 = w335 - w340;
   w343 = w341 - w342;
   w345 = w343 + w344;
   sk_st(ys, 16, w345);
+  nf += w345 * sk_zero();
   w352 = w305 * w59;
   w353 = w351 - w352;
   w355 = w353 - w354;
   w357 = w355 + w356;
   sk_st(ys, 17, w357);
+  nf += w357 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w404 = w127 * w125;
   w406 = w404 + w405;
   w408 = w406 + w407;
   w409 = -w408;
   sk_st(ys, 28, w409);
+  nf += w409 * sk_zero();
   w411 = w127 * w59;
   w413 = w411 - w412;
   w415 = w413 - w414;
   sk_st(ys, 29, w415);
+  nf += w415 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
   w388 = w127 * w50;
   w393 = w127 * w50;
   w389 = w117 * w75;
@@ -1348,17 +1540,24 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w395 = w393 + w394;
   w396 = -w395;
   sk_st(ys, 26, w396);
+  nf += w396 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w391 = -w390;
   sk_st(ys, 25, w391);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, 0, 0) | sk_not_finite(xs, 6);
+  nf += w391 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* M: 245 vector operations */
 SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.19410450566800005 };
-  static const int cr0[36] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 2, 1 };
   SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w8, w9, w11, w12, w13, w15, w16, w17, w18, w19, w20;
   skv w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36;
@@ -1422,7 +1621,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w249 = sk_set(4.0000000000000003e-05);
   w250 = w249 * w11;
   sk_st(ys, 23, w250);
+  nf += w250 * sk_zero();
   sk_st(ys, 33, w250);
+  nf += w250 * sk_zero();
   w251 = w5 * w250;
   w15 = sk_ld(tc, 4);
   w13 = sk_set(0.00024216);
@@ -1452,6 +1653,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w327 = sk_set(0.17070629165700002);
   w328 = w48 + w327;
   sk_st(ys, 28, w328);
+  nf += w328 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
   w269 = w8 * w50;
   w26 = sk_ld(ts, 3);
   w75 = w23 * w26;
@@ -1467,6 +1670,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w318 = sk_set(0.19079062612368);
   w319 = w108 + w318;
   sk_st(ys, 21, w319);
+  nf += w319 * sk_zero();
   w27 = w25 * w26;
   w76 = w27 * w11;
   w77 = w75 - w76;
@@ -1490,7 +1694,10 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w82 = w40 * w26;
   w229 = w26 * w40;
   sk_st(ys, 22, w229);
+  nf += w229 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   sk_st(ys, 27, w229);
+  nf += w229 * sk_zero();
   w179 = w82 * w8;
   w286 = w8 * w82;
   w225 = sk_set(-0.00043214399999999992);
@@ -1509,7 +1716,10 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w296 = w42 + w295;
   w297 = w294 - w296;
   sk_st(ys, 16, w297);
+  nf += w297 * sk_zero();
   sk_st(ys, 26, w297);
+  nf += w297 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w271 = w270 * w8;
   w51 = w37 * w50;
   w52 = w45 + w51;
@@ -1527,9 +1737,17 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w272 = w268 + w271;
   w305 = w37 * w252;
   sk_st(ys, 11, w305);
+  nf += w305 * sk_zero();
   sk_st(ys, 17, w305);
+  nf += w305 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   sk_st(ys, 31, w305);
+  nf += w305 * sk_zero();
   sk_st(ys, 32, w305);
+  nf += w305 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
   w235 = w55 * w234;
   w236 = w233 + w235;
   w237 = w229 + w236;
@@ -1549,6 +1767,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w70 = w68 + w69;
   w277 = w70 - w276;
   w265 = sk_set(0.10952000000000001);
+  if (SK_W == 2) sk_ctile(r0, 36, 34, cv0 + 34);
   w278 = w265 + w277;
   w208 = w108 + w67;
   w109 = w108 + w70;
@@ -1559,6 +1778,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w309 = sk_set(0.57687333193799994);
   w310 = w278 + w309;
   sk_st(ys, 14, w310);
+  nf += w310 * sk_zero();
   w171 = w55 * w65;
   w188 = sk_set(0.18756249999999999);
   w189 = w65 + w188;
@@ -1590,7 +1810,12 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w287 = w37 * w80;
   w288 = w286 - w287;
   sk_st(ys, 15, w288);
+  nf += w288 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   sk_st(ys, 20, w288);
+  nf += w288 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w178 = sk_set(-0.055154399999999999);
   w184 = w178 + w183;
   w197 = w5 * w184;
@@ -1640,13 +1865,18 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w290 = w115 * w289;
   w291 = w288 + w290;
   sk_st(ys, 9, w291);
+  nf += w291 * sk_zero();
   sk_st(ys, 19, w291);
+  nf += w291 * sk_zero();
   w298 = w74 * w232;
   w301 = w298 + w300;
   w302 = w115 * w301;
   w303 = w297 + w302;
   sk_st(ys, 10, w303);
+  nf += w303 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   sk_st(ys, 25, w303);
+  nf += w303 * sk_zero();
   w195 = sk_set(-0.023751000000000001);
   w199 = w195 + w198;
   w123 = w115 * w122;
@@ -1663,9 +1893,14 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w281 = sk_set(2.3248148450000001);
   w282 = w280 + w281;
   sk_st(ys, 7, w282);
+  nf += w282 * sk_zero();
   w284 = w278 + w123;
   sk_st(ys, 8, w284);
+  nf += w284 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   sk_st(ys, 13, w284);
+  nf += w284 * sk_zero();
   w113 = w112 * w74;
   w137 = w112 * w5;
   w94 = w93 * w5;
@@ -1696,35 +1931,64 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w164 = sk_set(0.78402996864200003);
   w165 = w163 + w164;
   sk_st(ys, 0, w165);
+  nf += w165 * sk_zero();
   w200 = w134 * w199;
   w201 = w194 + w200;
   sk_st(ys, 1, w201);
+  nf += w201 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
   sk_st(ys, 6, w201);
+  nf += w201 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w204 = w134 * w198;
   w205 = w203 + w204;
   sk_st(ys, 2, w205);
+  nf += w205 * sk_zero();
   sk_st(ys, 12, w205);
+  nf += w205 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
   w217 = w134 * w216;
   w218 = w211 + w217;
   sk_st(ys, 3, w218);
+  nf += w218 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   sk_st(ys, 18, w218);
+  nf += w218 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   w246 = w134 * w245;
   w247 = w240 + w246;
   w256 = w134 * w255;
   w261 = w256 - w260;
   sk_st(ys, 5, w261);
+  nf += w261 * sk_zero();
   sk_st(ys, 30, w261);
+  nf += w261 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
   sk_st(ys, 4, w247);
+  nf += w247 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   sk_st(ys, 24, w247);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w247 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* C: 1042 vector operations */
 SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int *not_finite) {
-  static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[36] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1 };
+  double *const r0 = out[0];
   SK_ALIGNED double xs[12 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w14, w15, w16, w17;
   skv w18, w19, w20, w21, w22, w23, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34;
@@ -2384,12 +2648,15 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1142 = w1141 + w1100;
   w1143 = -w1142;
   sk_st(ys, 34, w1143);
+  nf += w1143 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
   w1101 = w55 * w1100;
   w1115 = w25 * w1100;
   w1096 = w42 * w1095;
   w1104 = w47 * w1095;
   w1139 = w1138 + w1104;
   sk_st(ys, 33, w1139);
+  nf += w1139 * sk_zero();
   w1105 = w30 * w1104;
   w1109 = w14 * w1104;
   w1097 = w25 * w1096;
@@ -2400,8 +2667,13 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1135 = w1116 + w1134;
   w1136 = -w1135;
   sk_st(ys, 32, w1136);
+  nf += w1136 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
   w1130 = -w1129;
   sk_st(ys, 31, w1130);
+  nf += w1130 * sk_zero();
   w1103 = w14 * w1102;
   w1106 = w1103 - w1105;
   w1107 = w2 * w1106;
@@ -2410,6 +2682,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1111 = w4 * w1110;
   w1112 = w1107 + w1111;
   sk_st(ys, 30, w1112);
+  nf += w1112 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
   w778 = w44 * w777;
   w785 = w778 - w784;
   w800 = w71 * w777;
@@ -2417,6 +2691,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w808 = w802 + w807;
   w1089 = -w802;
   sk_st(ys, 29, w1089);
+  nf += w1089 * sk_zero();
   w809 = w55 * w808;
   w944 = w25 * w808;
   w786 = w42 * w785;
@@ -2424,6 +2699,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w815 = w47 * w785;
   w825 = w815 + w824;
   sk_st(ys, 23, w815);
+  nf += w815 * sk_zero();
   w826 = w30 * w825;
   w830 = w14 * w825;
   w799 = w25 * w798;
@@ -2434,7 +2710,9 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w946 = w942 - w945;
   w951 = w946 + w950;
   sk_st(ys, 11, w951);
+  nf += w951 * sk_zero();
   sk_st(ys, 17, w946);
+  nf += w946 * sk_zero();
   w814 = w14 * w813;
   w827 = w814 - w826;
   w828 = w2 * w827;
@@ -2444,6 +2722,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w834 = w4 * w833;
   w835 = w828 + w834;
   sk_st(ys, 5, w835);
+  nf += w835 * sk_zero();
   w172 = w47 * w171;
   w248 = w171 * w42;
   w712 = w0 * w171;
@@ -2497,6 +2776,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1035 = w4 * w1034;
   w1036 = w1031 + w1035;
   sk_st(ys, 24, w1036);
+  nf += w1036 * sk_zero();
   w1067 = w25 * w738;
   w1068 = w1066 - w1067;
   w181 = w55 * w180;
@@ -2559,6 +2839,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w987 = w4 * w986;
   w988 = w983 + w987;
   sk_st(ys, 18, w988);
+  nf += w988 * sk_zero();
   w501 = w30 * w500;
   w587 = w14 * w500;
   w622 = w0 * w500;
@@ -2605,6 +2886,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w962 = w4 * w961;
   w963 = w958 + w962;
   sk_st(ys, 12, w963);
+  nf += w963 * sk_zero();
   w217 = w14 * w216;
   w261 = w217 - w260;
   w332 = w30 * w216;
@@ -2643,6 +2925,9 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w739 = w737 + w738;
   w740 = w734 - w739;
   sk_st(ys, 28, w739);
+  nf += w739 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
   w1047 = w47 * w368;
   w1055 = w1047 + w1054;
   w1056 = w30 * w1055;
@@ -2667,6 +2952,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w751 = w749 + w750;
   w762 = w751 + w761;
   sk_st(ys, 22, w751);
+  nf += w751 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   w763 = w30 * w762;
   w767 = w14 * w762;
   w721 = w25 * w720;
@@ -2677,7 +2964,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w935 = w931 - w934;
   w940 = w935 + w939;
   sk_st(ys, 10, w940);
+  nf += w940 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   sk_st(ys, 16, w935);
+  nf += w935 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w748 = w14 * w747;
   w764 = w748 - w763;
   w765 = w2 * w764;
@@ -2687,6 +2978,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w771 = w4 * w770;
   w772 = w765 + w771;
   sk_st(ys, 4, w772);
+  nf += w772 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   w353 = w42 * w352;
   w354 = w353 * w42;
   w358 = w354 + w357;
@@ -2740,17 +3033,25 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1001 = w994 - w1000;
   w1005 = w1001 - w1004;
   sk_st(ys, 19, w1005);
+  nf += w1005 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   w1008 = w51 * w407;
   w1010 = w1008 - w1009;
   w1011 = w1007 + w1010;
   w1012 = w1011 - w1004;
   sk_st(ys, 20, w1012);
+  nf += w1012 * sk_zero();
   w666 = w403 * w63;
   w667 = w665 - w666;
   w669 = w667 + w668;
   w671 = w669 + w670;
   w694 = w671 + w693;
   sk_st(ys, 21, w671);
+  nf += w671 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w854 = w403 * w55;
   w855 = w853 - w854;
   w857 = w855 - w856;
@@ -2783,6 +3084,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1085 = w1081 - w1084;
   w1086 = w1085 + w1028;
   sk_st(ys, 27, w1086);
+  nf += w1086 * sk_zero();
   w1041 = w55 * w1040;
   w1042 = w373 - w1041;
   w1045 = w1042 - w1044;
@@ -2796,11 +3098,17 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1065 = w1058 - w1064;
   w1069 = w1065 - w1068;
   sk_st(ys, 25, w1069);
+  nf += w1069 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
   w1075 = w51 * w1045;
   w1077 = w1075 - w1076;
   w1078 = w1074 + w1077;
   w1079 = w1078 - w1068;
   sk_st(ys, 26, w1079);
+  nf += w1079 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w659 = w55 * w658;
   w660 = w649 - w659;
   w663 = w660 + w662;
@@ -2809,8 +3117,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w928 = w926 + w927;
   w929 = w923 - w928;
   sk_st(ys, 9, w929);
+  nf += w929 * sk_zero();
   w971 = -w928;
   sk_st(ys, 15, w971);
+  nf += w971 * sk_zero();
   w380 = w379 * w55;
   w381 = w372 + w380;
   w843 = w379 * w25;
@@ -2861,7 +3171,12 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w900 = w898 + w899;
   w918 = w900 + w917;
   sk_st(ys, 8, w918);
+  nf += w918 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   sk_st(ys, 14, w900);
+  nf += w900 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   w616 = w14 * w615;
   w627 = w616 - w626;
   w628 = w2 * w627;
@@ -2871,6 +3186,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w637 = w4 * w636;
   w638 = w628 + w637;
   sk_st(ys, 2, w638);
+  nf += w638 * sk_zero();
   w852 = w14 * w851;
   w860 = w852 - w859;
   w862 = w860 - w861;
@@ -2888,15 +3204,22 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w697 = w2 * w696;
   w704 = w697 + w703;
   sk_st(ys, 3, w704);
+  nf += w704 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   w868 = w306 + w867;
   w869 = w868 * w28;
   w870 = w864 - w869;
   w890 = w870 + w889;
   sk_st(ys, 7, w890);
+  nf += w890 * sk_zero();
   w966 = w28 * w867;
   w967 = w965 - w966;
   w968 = w967 + w899;
   sk_st(ys, 13, w968);
+  nf += w968 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
   w309 = w308 * w9;
   w310 = w307 - w309;
   w312 = w311 * w9;
@@ -2912,6 +3235,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w344 = w327 + w343;
   w345 = w0 * w344;
   sk_st(ys, 0, w345);
+  nf += w345 * sk_zero();
   w464 = w306 * w9;
   w465 = w463 - w464;
   w469 = w465 + w468;
@@ -2939,18 +3263,25 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w840 = w4 * w839;
   w841 = w838 + w840;
   sk_st(ys, 6, w841);
+  nf += w841 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w601 = w4 * w600;
   w602 = w566 + w601;
   sk_st(ys, 1, w602);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, cv0, cr0) | sk_not_finite(xs, 12);
+  nf += w602 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 12);
   return sk_lanes_of(bad);
 }
 
 /* g: 127 vector operations */
 SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int *not_finite) {
-  static const double cv0[6] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[6] = { 0, 0, 0, 0, 0, 1 };
+  double *const r0 = out[0];
   SK_ALIGNED double xs[6 * SK_W], ys[6 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w1, w3, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w19;
   skv w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36;
@@ -3056,11 +3387,15 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w61 = w59 + w60;
   w155 = -w61;
   sk_st(ys, 4, w155);
+  nf += w155 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
   w43 = w19 * w42;
   w55 = w43 + w54;
   w56 = w17 + w55;
   w95 = w26 * w42;
   sk_st(ys, 3, w95);
+  nf += w95 * sk_zero();
   w67 = w19 * w66;
   w75 = w67 - w74;
   w84 = w26 * w66;
@@ -3089,6 +3424,8 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w137 = w133 - w136;
   w140 = w137 - w139;
   sk_st(ys, 2, w140);
+  nf += w140 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
   w101 = w7 * w100;
   w102 = w98 + w101;
   w105 = w5 * w100;
@@ -3100,6 +3437,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w150 = w140 + w149;
   w151 = w132 + w150;
   sk_st(ys, 1, w151);
+  nf += w151 * sk_zero();
   w103 = w81 * w102;
   w108 = w104 * w107;
   w109 = w103 - w108;
@@ -3119,13 +3457,19 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w125 = w12 * w124;
   w126 = w117 + w125;
   sk_st(ys, 0, w126);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 6, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w126 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* tau: 582 vector operations */
 SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[18 * SK_W], ys[6 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w1, w2, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
   skv w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32;
@@ -3754,6 +4098,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w533 = w529 + w532;
   w534 = w523 + w533;
   sk_st(ys, 0, w534);
+  nf += w534 * sk_zero();
   w539 = w32 * w22;
   w540 = w538 + w539;
   w546 = w540 + w545;
@@ -3774,6 +4119,8 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w603 = w599 + w602;
   w604 = w593 + w603;
   sk_st(ys, 1, w604);
+  nf += w604 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
   w606 = sk_set(0.57687333193799994);
   w607 = w606 * w111;
   w608 = w565 + w607;
@@ -3789,6 +4136,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w618 = w614 + w617;
   w619 = w608 + w618;
   sk_st(ys, 2, w619);
+  nf += w619 * sk_zero();
   w621 = sk_set(0.19079062612368);
   w622 = w621 * w177;
   w623 = w455 + w622;
@@ -3804,6 +4152,9 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w633 = w629 + w632;
   w634 = w623 + w633;
   sk_st(ys, 3, w634);
+  nf += w634 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
   w636 = sk_set(0.17070629165700002);
   w637 = w636 * w206;
   w638 = w408 + w637;
@@ -3819,6 +4170,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w648 = w644 + w647;
   w649 = w638 + w648;
   sk_st(ys, 4, w649);
+  nf += w649 * sk_zero();
   w651 = sk_set(0.19406450566800004);
   w652 = w651 * w318;
   w653 = w324 + w652;
@@ -3834,13 +4186,19 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w663 = w659 + w662;
   w664 = w653 + w663;
   sk_st(ys, 5, w664);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 6, 0, 0) | sk_not_finite(xs, 18);
+  nf += w664 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
 
 /* qdd: 971 vector operations */
 SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[18 * SK_W], ys[6 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
   skv w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32;
@@ -4952,6 +5310,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1051 = w897 * w1037;
   w1061 = w880 * w1037;
   sk_st(ys, 4, w1037);
+  nf += w1037 * sk_zero();
   w1039 = w991 * w1035;
   w1040 = w1038 + w1039;
   w1041 = w851 - w1040;
@@ -4960,6 +5319,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1049 = w815 * w1041;
   w1059 = w806 * w1041;
   sk_st(ys, 3, w1041);
+  nf += w1041 * sk_zero();
   w1045 = w978 * w1035;
   w1046 = w1044 + w1045;
   w1047 = w790 - w1046;
@@ -4968,6 +5328,8 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1052 = w1050 + w1051;
   w1057 = w760 * w1047;
   sk_st(ys, 2, w1047);
+  nf += w1047 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
   w1053 = w968 * w1035;
   w1054 = w1052 + w1053;
   w1055 = w755 - w1054;
@@ -4976,12 +5338,20 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1060 = w1058 + w1059;
   w1062 = w1060 + w1061;
   sk_st(ys, 1, w1055);
+  nf += w1055 * sk_zero();
   w1063 = w961 * w1035;
   w1064 = w1062 + w1063;
   w1065 = w638 - w1064;
   sk_st(ys, 0, w1065);
+  nf += w1065 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
   sk_st(ys, 5, w1035);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 6, 0, 0) | sk_not_finite(xs, 18);
+  nf += w1035 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
 
@@ -5087,7 +5457,8 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
 #undef sk_st
 #undef sk_transpose
 #undef sk_get
-#undef sk_put
+#undef sk_tile
+#undef sk_ctile
 #undef sk_and
 #undef sk_sel
 #undef sk_nonzero

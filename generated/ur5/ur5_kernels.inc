@@ -24,7 +24,8 @@
 #define sk_st SK_ID(sk_st)
 #define sk_transpose SK_ID(sk_transpose)
 #define sk_get SK_ID(sk_get)
-#define sk_put SK_ID(sk_put)
+#define sk_tile SK_ID(sk_tile)
+#define sk_ctile SK_ID(sk_ctile)
 #define sk_and SK_ID(sk_and)
 #define sk_sel SK_ID(sk_sel)
 #define sk_nonzero SK_ID(sk_nonzero)
@@ -50,7 +51,7 @@ typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
 /* b: bits 0, 1, 2 for SK_W = 2, 4, 8; the bit of this SK_W (kernels: a constant output entry is stored
- * into ys only when sk_put reads it there) */
+ * into ys only when sk_tile reads it there) */
 #define SK_STORED(b) (((b) >> (SK_W == 8 ? 2 : SK_W == 4 ? 1 : 0)) & 1)
 /* the next loop (over the lanes) unrolled completely */
 #if defined(__clang__)
@@ -124,53 +125,32 @@ SK_INLINE void sk_get(const double *p, int m, int j0, double *x) {
     for (k = 0; k < c; ++k) sk_st(x, i + k, t[k]);
   }
 }
-/* and back, straight into the rows of the states: the m entries y[k * SK_W + lane] into SK_W rows of m
- * doubles at out (row l: lane l), SK_W entries at a time by vector loads, an in-register transpose
- * and one vector store per row (the last m % SK_W entries of each row by scalar stores: nothing is
- * written outside the rows). cv, cr: null, or the constant entries of the output (cv[k], where
- * cr[k] > 0: the number of constant entries from k on); a tile of SK_W constant entries (run
- * cr[i] >= SK_W) is the vector cv[i ..] in every row, not read from y (the kernel does not store it:
- * SK_STORED). Returns the lanes with a NaN or an infinity among the entries: all exponent bits set,
- * read from the bits (as ur5.c does, immune to -ffinite-math-only), checked on the rows */
-SK_TARGET static __attribute__((unused, noinline)) int sk_put(const double *y, double *out, int m, const double *cv,
-                                                              const int *cr) {
-  const sku e = sk_uset(0x7FF0000000000000ULL);
-  skm bad[SK_W];
+/* and back, straight into the rows of the states, one tile at a time: the kernel puts a tile as soon as
+ * it has stored the tile's last entry (the stores to the rows run beside the computation, and ys is
+ * local to the kernel: GCC forwards most of its stores into the tile's loads). sk_tile: the entries
+ * i .. i + SK_W - 1 (those < m) of y (y[k * SK_W + lane]) into the SK_W rows of m doubles at out (row l:
+ * lane l) by vector loads, an in-register transpose and one vector store per row (a partial last tile
+ * by scalar stores: nothing is written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros), c[0 .. SK_W - 1],
+ * into every row: no store into ys, no load, no transpose (the kernel does not store them: SK_STORED). */
+SK_INLINE void sk_tile(const double *y, double *out, int m, int i) {
+  const int c = m - i < SK_W ? m - i : SK_W;
   skv t[SK_W];
-  int i, k, l, bits = 0;
+  int k, l;
   SK_UNROLL
-  for (l = 0; l < SK_W; ++l) bad[l] = sk_iset(0);
-  for (i = 0; i + SK_W <= m; i += SK_W) {   /* (unrolled: the tile stays in registers) */
-    if (cr && cr[i] >= SK_W) {
-      skv v;
-      memcpy(&v, cv + i, sizeof v);
-      SK_UNROLL
-      for (l = 0; l < SK_W; ++l) memcpy(out + (long)l * m + i, &v, sizeof v);
-      continue;
-    }
-    SK_UNROLL
-    for (k = 0; k < SK_W; ++k) t[k] = sk_ld(y, i + k);
-    sk_transpose(t);
-    SK_UNROLL
-    for (l = 0; l < SK_W; ++l) {
-      bad[l] |= (skm)(((sku)t[l] & e) == e);
-      memcpy(out + (long)l * m + i, &t[l], sizeof t[l]);
-    }
-  }
-  if (i < m) {
-    const int c = m - i;
-    SK_UNROLL
-    for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
-    sk_transpose(t);
-    SK_UNROLL
-    for (l = 0; l < SK_W; ++l) {
-      bad[l] |= (skm)(((sku)t[l] & e) == e);
-      for (k = 0; k < c; ++k) out[(long)l * m + i + k] = t[l][k];
-    }
-  }
+  for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
+  sk_transpose(t);
   SK_UNROLL
-  for (l = 0; l < SK_W; ++l) bits |= (sk_lanes_of(bad[l]) != 0) << l;
-  return bits;
+  for (l = 0; l < SK_W; ++l) {
+    if (c == SK_W) memcpy(out + (long)l * m + i, &t[l], sizeof t[l]);
+    else for (k = 0; k < c; ++k) out[(long)l * m + i + k] = t[l][k];
+  }
+}
+SK_INLINE void sk_ctile(double *out, int m, int i, const double *c) {
+  skv v;
+  int l;
+  memcpy(&v, c, sizeof v);
+  SK_UNROLL
+  for (l = 0; l < SK_W; ++l) memcpy(out + (long)l * m + i, &v, sizeof v);
 }
 /* v where m is all ones, +0 where m is zero */
 SK_INLINE skv sk_and(skv v, skm m) { return (skv)((skm)v & m); }
@@ -276,9 +256,10 @@ SK_TARGET static inline int sk_not_finite(const double *y, int n) {
 
 /* fk: 126 vector operations */
 SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[16] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 };
-  static const int cr0[16] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 4, 3, 2, 1 };
   SK_ALIGNED double xs[6 * SK_W], ys[16 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w11, w12, w13, w14, w15, w16, w17, w18;
   skv w19, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w33, w34, w35, w36;
@@ -343,6 +324,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w23 = w0 - w22;
   w47 = w0 - w22;
   w48 = w28 * w47;
+  if (SK_W == 2) sk_ctile(r0, 16, 12, cv0 + 12);
   w134 = w129 * w47;
   w24 = w19 * w23;
   w126 = w125 * w23;
@@ -370,6 +352,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w61 = w37 * w60;
   w80 = w37 * w8;
   w81 = w80 * w13;
+  if (SK_W == 4) sk_ctile(r0, 16, 12, cv0 + 12);
   w82 = w37 * w15;
   w87 = w82 * w26;
   w83 = w82 * w17;
@@ -396,12 +379,16 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w39 = w37 * w38;
   w40 = w36 + w39;
   w62 = w31 * w38;
+  if (SK_W == 2) sk_ctile(r0, 16, 14, cv0 + 14);
   w63 = w61 - w62;
   sk_st(ys, 2, w63);
+  nf += w63 * sk_zero();
   w65 = sk_set(0.082299999999999998);
   w66 = w65 * w63;
   w78 = w66 + w77;
   sk_st(ys, 3, w78);
+  nf += w78 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 2);
   w93 = w92 * w38;
   w94 = w91 - w93;
   w107 = w90 * w38;
@@ -409,14 +396,20 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w144 = w131 * w38;
   w145 = -w144;
   sk_st(ys, 10, w145);
+  nf += w145 * sk_zero();
   w154 = w65 * w144;
   w155 = w153 - w154;
   sk_st(ys, 11, w155);
+  nf += w155 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 10);
   w110 = -w109;
   sk_st(ys, 6, w110);
+  nf += w110 * sk_zero();
   w119 = w65 * w109;
   w120 = w118 - w119;
   sk_st(ys, 7, w120);
+  nf += w120 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 6);
   w42 = sk_ld(tc, 5);
   w43 = w0 - w42;
   w44 = w0 - w43;
@@ -431,32 +424,47 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w51 = w49 * w50;
   w52 = w45 - w51;
   sk_st(ys, 0, w52);
+  nf += w52 * sk_zero();
   w54 = w40 * w50;
   w57 = w54 + w56;
   w58 = -w57;
   sk_st(ys, 1, w58);
+  nf += w58 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 0);
   w99 = w98 * w50;
   w100 = w95 - w99;
   sk_st(ys, 4, w100);
+  nf += w100 * sk_zero();
   w102 = w94 * w50;
   w104 = w102 + w103;
   w105 = -w104;
   sk_st(ys, 5, w105);
+  nf += w105 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 4);
   w137 = w136 * w50;
   w138 = w133 + w137;
   sk_st(ys, 8, w138);
+  nf += w138 * sk_zero();
   w141 = w132 * w50;
   w142 = w140 - w141;
   sk_st(ys, 9, w142);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 16, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w142 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_base: 175 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[36] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 4, 3, 2, 1, 0, 0 };
   SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w10, w11, w12, w13, w14, w15, w16, w17, w18;
   skv w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35;
@@ -484,8 +492,13 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   if (SK_STORED(6)) sk_st(ys, 33, w170);
   w2 = sk_ld(ts, 0);
   sk_st(ys, 19, w2);
+  nf += w2 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   sk_st(ys, 20, w2);
+  nf += w2 * sk_zero();
   sk_st(ys, 21, w2);
+  nf += w2 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w37 = sk_set(0.10915);
   w134 = w37 * w2;
   w69 = sk_set(0.089159000000000002);
@@ -538,6 +551,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w29 = w25 * w28;
   w30 = w21 + w29;
   sk_st(ys, 28, w30);
+  nf += w30 * sk_zero();
   w75 = w74 * w28;
   w77 = w75 - w76;
   w45 = w3 - w27;
@@ -547,9 +561,11 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w82 = w80 + w81;
   w0 = sk_set(0.094649999999999998);
   w78 = w0 * w77;
+  if (SK_W == 2) sk_ctile(r0, 36, 30, cv0 + 30);
   w79 = w71 - w78;
   w226 = -w77;
   sk_st(ys, 34, w226);
+  nf += w226 * sk_zero();
   w31 = w0 * w30;
   w101 = w71 * w30;
   w38 = sk_ld(tc, 0);
@@ -572,6 +588,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w130 = w120 * w20;
   w132 = w130 + w131;
   sk_st(ys, 22, w132);
+  nf += w132 * sk_zero();
   w135 = w32 * w120;
   w136 = w34 * w116;
   w137 = w135 + w136;
@@ -598,8 +615,14 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w62 = w61 * w40;
   w215 = -w40;
   sk_st(ys, 25, w215);
+  nf += w215 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
   sk_st(ys, 26, w215);
+  nf += w215 * sk_zero();
   sk_st(ys, 27, w215);
+  nf += w215 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w50 = sk_ld(ts, 4);
   w51 = w48 * w50;
   w83 = w82 * w50;
@@ -611,27 +634,40 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w87 = w62 + w86;
   w88 = -w87;
   sk_st(ys, 1, w88);
+  nf += w88 * sk_zero();
   w91 = w85 * w40;
   w92 = w90 - w91;
   sk_st(ys, 2, w92);
+  nf += w92 * sk_zero();
   w95 = w85 * w40;
   w96 = w94 - w95;
   sk_st(ys, 3, w96);
+  nf += w96 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   w98 = w85 * w30;
   w143 = w85 * w2;
   w144 = w142 - w143;
   sk_st(ys, 7, w144);
+  nf += w144 * sk_zero();
   w147 = w85 * w2;
   w148 = w146 - w147;
+  if (SK_W == 2) sk_ctile(r0, 36, 32, cv0 + 32);
   sk_st(ys, 8, w148);
+  nf += w148 * sk_zero();
   w151 = w85 * w2;
   w152 = w150 - w151;
   sk_st(ys, 9, w152);
+  nf += w152 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   w157 = w85 * w132;
   w107 = w43 * w83;
   w163 = w139 * w83;
   w228 = -w83;
   sk_st(ys, 35, w228);
+  nf += w228 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
   w52 = sk_ld(tc, 4);
   w53 = w3 - w52;
   w54 = w3 - w53;
@@ -640,15 +676,21 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w114 = w2 * w54;
   w128 = w114 - w127;
   sk_st(ys, 23, w128);
+  nf += w128 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   w129 = w44 * w128;
   w140 = w129 + w139;
   sk_st(ys, 6, w140);
+  nf += w140 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w195 = w140 * w30;
   w204 = w139 * w56;
   w158 = w140 * w77;
   w159 = w157 + w158;
   w160 = w156 - w159;
   sk_st(ys, 10, w160);
+  nf += w160 * sk_zero();
   w166 = w140 * w83;
   w173 = w140 * w40;
   w177 = w140 * w40;
@@ -662,6 +704,9 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w167 = w165 + w166;
   w168 = w164 - w167;
   sk_st(ys, 11, w168);
+  nf += w168 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   w109 = w85 * w56;
   w203 = w43 * w128;
   w205 = w203 + w204;
@@ -671,42 +716,67 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w100 = w98 + w99;
   w104 = w100 - w103;
   sk_st(ys, 4, w104);
+  nf += w104 * sk_zero();
   w110 = w58 * w83;
   w111 = w109 - w110;
   w112 = w108 - w111;
   sk_st(ys, 5, w112);
+  nf += w112 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   w196 = w58 * w132;
   w197 = w195 - w196;
   w198 = w194 - w197;
   sk_st(ys, 16, w198);
+  nf += w198 * sk_zero();
   w200 = w58 * w128;
   w202 = w200 + w201;
   w206 = w202 - w205;
   sk_st(ys, 17, w206);
+  nf += w206 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w220 = -w56;
   sk_st(ys, 29, w220);
+  nf += w220 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
   w59 = -w58;
   sk_st(ys, 0, w59);
+  nf += w59 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
   w172 = w58 * w2;
   w174 = w172 + w173;
   sk_st(ys, 13, w174);
+  nf += w174 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
   w176 = w58 * w2;
   w178 = w176 + w177;
   w182 = w178 - w181;
   sk_st(ys, 14, w182);
+  nf += w182 * sk_zero();
   w184 = w58 * w2;
   w186 = w184 + w185;
   w190 = w186 - w189;
   sk_st(ys, 15, w190);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w190 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_space: 125 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[36] = { 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 2, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 4, 3, 2, 1, 0, 0 };
   SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w9, w11, w13, w14, w15, w16, w17, w19, w21;
   skv w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w35, w36, w37, w38;
@@ -740,12 +810,20 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w8 = w2 * w7;
   w9 = -w8;
   sk_st(ys, 1, w9);
+  nf += w9 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
   w58 = sk_set(0.10915);
   w59 = w58 * w7;
   w164 = -w7;
   sk_st(ys, 25, w164);
+  nf += w164 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
   sk_st(ys, 26, w164);
+  nf += w164 * sk_zero();
   sk_st(ys, 27, w164);
+  nf += w164 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w13 = sk_ld(ts, 1);
   w11 = sk_set(-0.42499999999999999);
   w14 = w11 * w13;
@@ -753,6 +831,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w16 = w14 + w15;
   w17 = w16 * w7;
   sk_st(ys, 2, w17);
+  nf += w17 * sk_zero();
   w106 = w103 * w13;
   w21 = sk_ld(tc, 2);
   w22 = w3 - w21;
@@ -763,6 +842,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w25 = sk_ld(tc, 1);
   w26 = w3 - w25;
   w27 = w3 - w26;
+  if (SK_W == 2) sk_ctile(r0, 36, 12, cv0 + 12);
   w36 = w3 - w26;
   w104 = w103 * w36;
   w105 = w104 * w23;
@@ -784,6 +864,9 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w32 = w31 + w16;
   w33 = w32 * w7;
   sk_st(ys, 3, w33);
+  nf += w33 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   w62 = w13 * w28;
   w63 = w61 - w62;
   w35 = sk_ld(ts, 0);
@@ -798,24 +881,39 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w56 = w11 * w37;
   w99 = w16 * w35;
   sk_st(ys, 8, w99);
+  nf += w99 * sk_zero();
   sk_st(ys, 19, w35);
+  nf += w35 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   sk_st(ys, 20, w35);
+  nf += w35 * sk_zero();
   sk_st(ys, 21, w35);
+  nf += w35 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w138 = w56 * w35;
   w140 = w138 + w139;
   w141 = -w140;
   sk_st(ys, 14, w141);
+  nf += w141 * sk_zero();
   w55 = w19 * w41;
   w57 = w55 + w56;
+  if (SK_W == 2) sk_ctile(r0, 36, 30, cv0 + 30);
   w60 = w57 - w59;
   w143 = w57 * w35;
   w145 = w143 + w144;
   w146 = -w145;
   sk_st(ys, 15, w146);
+  nf += w146 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   w97 = w15 * w35;
   sk_st(ys, 7, w97);
+  nf += w97 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w101 = w32 * w35;
   sk_st(ys, 9, w101);
+  nf += w101 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   w116 = w58 * w35;
   w120 = w116 + w119;
   w43 = sk_ld(ts, 3);
@@ -831,11 +929,13 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w52 = w48 * w51;
   w53 = w44 + w52;
   sk_st(ys, 28, w53);
+  nf += w53 * sk_zero();
   w64 = w63 * w51;
   w66 = w64 - w65;
   w113 = w112 * w51;
   w114 = w109 + w113;
   sk_st(ys, 22, w114);
+  nf += w114 * sk_zero();
   w74 = w3 - w50;
   w75 = w41 * w74;
   w77 = w75 - w76;
@@ -851,18 +951,23 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w67 = w60 * w66;
   w72 = w71 * w66;
   w73 = w32 - w72;
+  if (SK_W == 2) sk_ctile(r0, 36, 32, cv0 + 32);
   w54 = w32 * w53;
   w68 = w54 + w67;
   w69 = -w68;
   sk_st(ys, 4, w69);
+  nf += w69 * sk_zero();
   w121 = w120 * w66;
   w122 = w115 + w121;
   sk_st(ys, 10, w122);
+  nf += w122 * sk_zero();
   w175 = -w66;
   sk_st(ys, 34, w175);
+  nf += w175 * sk_zero();
   w148 = w120 * w53;
   w150 = w148 - w149;
   sk_st(ys, 16, w150);
+  nf += w150 * sk_zero();
   w87 = w71 * w53;
   w88 = w87 + w60;
   w79 = sk_ld(ts, 4);
@@ -873,6 +978,10 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w133 = w132 * w92;
   w177 = -w92;
   sk_st(ys, 35, w177);
+  nf += w177 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
   w81 = sk_ld(tc, 4);
   w82 = w3 - w81;
   w83 = w3 - w82;
@@ -882,25 +991,46 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w129 = w124 - w128;
   w152 = w88 * w129;
   sk_st(ys, 23, w129);
+  nf += w129 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   w130 = w73 * w129;
   w134 = w130 + w133;
   sk_st(ys, 11, w134);
+  nf += w134 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   w86 = w73 * w85;
   w94 = w86 - w93;
   sk_st(ys, 5, w94);
+  nf += w94 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   w153 = w132 * w85;
   w154 = w152 + w153;
   w155 = -w154;
   sk_st(ys, 17, w155);
+  nf += w155 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w169 = -w85;
   sk_st(ys, 29, w169);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w169 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* jacobian_body: 395 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w1, w2, w4, w5, w6, w7, w8, w9, w10, w12, w13, w14, w15, w17, w18, w19;
   skv w20, w21, w22, w23, w24, w25, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36;
@@ -1065,6 +1195,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w354 = w99 * w213;
   w425 = -w99;
   sk_st(ys, 30, w425);
+  nf += w425 * sk_zero();
   w442 = w99 * w107;
   w448 = w99 * w99;
   w85 = w41 * w74;
@@ -1110,20 +1241,30 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w427 = w40 * w1;
   w429 = w427 + w428;
   sk_st(ys, 31, w429);
+  nf += w429 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
   w431 = w40 * w1;
   w433 = w431 + w432;
   sk_st(ys, 32, w433);
+  nf += w433 * sk_zero();
   w435 = w40 * w1;
   w437 = w435 + w436;
   sk_st(ys, 33, w437);
+  nf += w437 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
   w439 = w40 * w47;
   w441 = w439 - w440;
   w443 = w441 + w442;
   sk_st(ys, 34, w443);
+  nf += w443 * sk_zero();
   w445 = w40 * w40;
   w447 = w445 + w446;
   w449 = w447 + w448;
   sk_st(ys, 35, w449);
+  nf += w449 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
   w127 = w1 * w38;
   w128 = w126 + w127;
   w134 = w72 * w38;
@@ -1142,6 +1283,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w122 = w120 * w121;
   w123 = w118 - w122;
   sk_st(ys, 24, w123);
+  nf += w123 * sk_zero();
   w129 = w128 * w121;
   w131 = w129 + w130;
   w136 = w135 * w121;
@@ -1174,12 +1316,18 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w401 = w131 * w1;
   w402 = w400 - w401;
   sk_st(ys, 25, w402);
+  nf += w402 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
   w405 = w131 * w1;
   w406 = w404 - w405;
   sk_st(ys, 26, w406);
+  nf += w406 * sk_zero();
   w409 = w131 * w1;
   w410 = w408 - w409;
   sk_st(ys, 27, w410);
+  nf += w410 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w412 = w131 * w47;
   w414 = w412 + w413;
   w420 = w131 * w40;
@@ -1190,6 +1338,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w142 = w141 * w99;
   w143 = w124 + w142;
   sk_st(ys, 0, w143);
+  nf += w143 * sk_zero();
   w220 = w143 * w107;
   w241 = w143 * w99;
   w159 = w141 * w40;
@@ -1218,9 +1367,14 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w416 = w414 + w415;
   w417 = -w416;
   sk_st(ys, 28, w417);
+  nf += w417 * sk_zero();
   w422 = w123 * w99;
   w423 = w421 - w422;
   sk_st(ys, 29, w423);
+  nf += w423 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
   w147 = w77 * w121;
   w148 = w146 - w147;
   w150 = w148 * w149;
@@ -1243,6 +1397,8 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w162 = w157 - w161;
   w167 = w162 - w166;
   sk_st(ys, 1, w167);
+  nf += w167 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
   w170 = w153 * w169;
   w173 = w170 + w172;
   w188 = w153 * w187;
@@ -1260,23 +1416,30 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w183 = w181 - w182;
   w185 = w183 - w184;
   sk_st(ys, 2, w185);
+  nf += w185 * sk_zero();
   w195 = w176 * w194;
   w196 = w191 - w195;
   w198 = w196 - w197;
   w200 = w198 - w199;
   sk_st(ys, 3, w200);
+  nf += w200 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   w214 = w176 * w213;
   w215 = w210 + w214;
   w217 = w215 - w216;
   w219 = w217 + w218;
   w221 = w219 - w220;
   sk_st(ys, 4, w221);
+  nf += w221 * sk_zero();
   w235 = w176 * w234;
   w236 = w231 - w235;
   w238 = w236 - w237;
   w240 = w238 - w239;
   w242 = w240 - w241;
   sk_st(ys, 5, w242);
+  nf += w242 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   w248 = w176 * w111;
   w249 = w247 + w248;
   w313 = w249 * w123;
@@ -1284,6 +1447,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w325 = w249 * w138;
   w326 = w324 + w325;
   sk_st(ys, 18, w176);
+  nf += w176 * sk_zero();
   w327 = w326 * w72;
   w337 = w326 * w72;
   w347 = w326 * w72;
@@ -1306,14 +1470,18 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w261 = w256 + w260;
   w266 = w261 + w265;
   sk_st(ys, 7, w266);
+  nf += w266 * sk_zero();
   w268 = w259 * w1;
   w274 = w268 - w273;
   w276 = w274 + w275;
   sk_st(ys, 8, w276);
+  nf += w276 * sk_zero();
   w278 = w259 * w1;
   w284 = w278 - w283;
   w286 = w284 + w285;
   sk_st(ys, 9, w286);
+  nf += w286 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   w293 = w259 * w47;
   w294 = w292 + w293;
   w296 = w294 - w295;
@@ -1322,29 +1490,45 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w308 = w306 + w307;
   w252 = -w251;
   sk_st(ys, 6, w252);
+  nf += w252 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w297 = w251 * w107;
   w298 = w296 + w297;
   sk_st(ys, 10, w298);
+  nf += w298 * sk_zero();
   w309 = w251 * w99;
   w310 = w308 + w309;
   sk_st(ys, 11, w310);
+  nf += w310 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   w312 = w141 * w176;
   w314 = w312 - w313;
   sk_st(ys, 12, w314);
+  nf += w314 * sk_zero();
   w316 = w141 * w153;
   w318 = w316 + w317;
   w319 = w318 * w1;
   w323 = w319 - w322;
   w328 = w323 - w327;
   sk_st(ys, 13, w328);
+  nf += w328 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
   w335 = w318 * w1;
   w336 = w334 + w335;
   w338 = w336 - w337;
   sk_st(ys, 14, w338);
+  nf += w338 * sk_zero();
   w345 = w318 * w1;
   w346 = w344 + w345;
   w348 = w346 - w347;
   sk_st(ys, 15, w348);
+  nf += w348 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   w350 = w318 * w47;
   w356 = w350 - w355;
   w358 = w356 + w357;
@@ -1358,33 +1542,48 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w359 = w314 * w107;
   w360 = w358 - w359;
   sk_st(ys, 16, w360);
+  nf += w360 * sk_zero();
   w371 = w314 * w99;
   w372 = w370 - w371;
   sk_st(ys, 17, w372);
+  nf += w372 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w390 = w176 * w107;
   w391 = w389 - w390;
   sk_st(ys, 22, w391);
+  nf += w391 * sk_zero();
   w396 = w176 * w99;
   w397 = w395 - w396;
   sk_st(ys, 23, w397);
+  nf += w397 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   w375 = w153 * w1;
   w377 = w375 - w376;
   sk_st(ys, 19, w377);
+  nf += w377 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w379 = w153 * w1;
   w381 = w379 - w380;
   sk_st(ys, 20, w381);
+  nf += w381 * sk_zero();
   w383 = w153 * w1;
   w385 = w383 - w384;
   sk_st(ys, 21, w385);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, 0, 0) | sk_not_finite(xs, 6);
+  nf += w385 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* M: 206 vector operations */
 SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0171364731454 };
-  static const int cr0[36] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 2, 1 };
   SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w8, w9, w11, w12, w13, w15, w16, w17, w18, w19, w20;
   skv w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36;
@@ -1426,11 +1625,20 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w238 = w237 * w11;
   w262 = w13 * w11;
   sk_st(ys, 11, w262);
+  nf += w262 * sk_zero();
   sk_st(ys, 17, w262);
+  nf += w262 * sk_zero();
   sk_st(ys, 23, w262);
+  nf += w262 * sk_zero();
   sk_st(ys, 31, w262);
+  nf += w262 * sk_zero();
   sk_st(ys, 32, w262);
+  nf += w262 * sk_zero();
   sk_st(ys, 33, w262);
+  nf += w262 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
   w15 = sk_ld(tc, 4);
   w16 = w13 * w15;
   w17 = w16 * w15;
@@ -1458,6 +1666,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w47 = sk_set(0.21942);
   w53 = w47 + w52;
   sk_st(ys, 28, w53);
+  nf += w53 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
   w33 = sk_set(0.016761416185249997);
   w54 = w53 + w33;
   w46 = sk_set(0.21973794262750002);
@@ -1471,6 +1681,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w239 = w236 + w238;
   w240 = w12 + w239;
   sk_st(ys, 21, w240);
+  nf += w240 * sk_zero();
   w30 = w28 * w29;
   w167 = w30 * w11;
   w168 = w166 - w167;
@@ -1486,11 +1697,21 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w172 = w170 + w171;
   w260 = w29 * w40;
   sk_st(ys, 10, w260);
+  nf += w260 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   sk_st(ys, 16, w260);
+  nf += w260 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   sk_st(ys, 22, w260);
+  nf += w260 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   sk_st(ys, 25, w260);
+  nf += w260 * sk_zero();
   sk_st(ys, 26, w260);
+  nf += w260 * sk_zero();
   sk_st(ys, 27, w260);
+  nf += w260 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w219 = w13 * w29;
   w222 = w8 * w219;
   w223 = w5 * w222;
@@ -1547,9 +1768,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w82 = sk_set(0.1922241847435);
   w91 = w82 + w90;
   w241 = w240 + w68;
+  if (SK_W == 2) sk_ctile(r0, 36, 34, cv0 + 34);
   w234 = sk_set(0.19163081355599998);
   w242 = w234 + w241;
   sk_st(ys, 14, w242);
+  nf += w242 * sk_zero();
   w135 = w5 * w91;
   w71 = w5 * w70;
   w100 = w99 * w37;
@@ -1562,7 +1785,12 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w249 = w248 * w37;
   w250 = w240 + w249;
   sk_st(ys, 15, w250);
+  nf += w250 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   sk_st(ys, 20, w250);
+  nf += w250 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w254 = w251 * w37;
   w255 = w5 * w254;
   w72 = sk_ld(ts, 1);
@@ -1604,7 +1832,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w257 = w96 * w256;
   w258 = w250 + w257;
   sk_st(ys, 9, w258);
+  nf += w258 * sk_zero();
   sk_st(ys, 19, w258);
+  nf += w258 * sk_zero();
   w184 = sk_set(-0.089246274875000003);
   w185 = w183 - w184;
   w164 = sk_set(0.31925293400000004);
@@ -1615,7 +1845,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w107 = w96 * w106;
   w246 = w242 + w107;
   sk_st(ys, 8, w246);
+  nf += w246 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   sk_st(ys, 13, w246);
+  nf += w246 * sk_zero();
   w112 = sk_set(-0.84999999999999998);
   w113 = w112 * w106;
   w110 = sk_set(0.88522506249999988);
@@ -1627,6 +1861,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w233 = sk_set(0.88490187591000002);
   w244 = w233 + w243;
   sk_st(ys, 7, w244);
+  nf += w244 * sk_zero();
   w147 = sk_set(-2.0828824999999997);
   w148 = w106 + w147;
   w146 = sk_set(-2.3500400000000004);
@@ -1661,21 +1896,46 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w192 = w187 + w191;
   w195 = w194 + w191;
   sk_st(ys, 2, w195);
+  nf += w195 * sk_zero();
   sk_st(ys, 12, w195);
+  nf += w195 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
   sk_st(ys, 1, w192);
+  nf += w192 * sk_zero();
   sk_st(ys, 6, w192);
+  nf += w192 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w202 = w118 * w201;
   w203 = w199 + w202;
   sk_st(ys, 3, w203);
+  nf += w203 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   sk_st(ys, 18, w203);
+  nf += w203 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   w216 = w118 * w215;
   w217 = w212 + w216;
   w229 = w118 * w228;
   w230 = w225 - w229;
   sk_st(ys, 5, w230);
+  nf += w230 * sk_zero();
   sk_st(ys, 30, w230);
+  nf += w230 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
   sk_st(ys, 4, w217);
+  nf += w217 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   sk_st(ys, 24, w217);
+  nf += w217 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
   w145 = sk_set(0.089159000000000002);
   w153 = w145 * w152;
   w154 = w144 - w153;
@@ -1689,15 +1949,19 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w0 = sk_set(0.0066600000000000001);
   w162 = w0 + w161;
   sk_st(ys, 0, w162);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w162 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* C: 983 vector operations */
 SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int *not_finite) {
-  static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[36] = { 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1 };
+  double *const r0 = out[0];
   SK_ALIGNED double xs[12 * SK_W], ys[36 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w4, w5, w6, w7, w9, w10, w11, w12, w13, w14, w15, w16, w17;
   skv w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w31, w32, w33, w34;
@@ -2143,6 +2407,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w754 = w752 + w753;
   w1040 = -w754;
   sk_st(ys, 29, w1040);
+  nf += w1040 * sk_zero();
   w732 = w41 * w731;
   w911 = w66 * w731;
   w1042 = w44 * w721;
@@ -2167,6 +2432,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1063 = w4 * w1062;
   w1064 = w1059 + w1063;
   sk_st(ys, 30, w1064);
+  nf += w1064 * sk_zero();
   w342 = sk_set(0.12999255384415001);
   w668 = w342 * w114;
   w670 = w668 + w669;
@@ -2181,6 +2447,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1090 = w98 * w114;
   w1091 = w1045 - w1090;
   sk_st(ys, 34, w1091);
+  nf += w1091 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
   w684 = w41 * w683;
   w704 = w66 * w683;
   w134 = w133 * w68;
@@ -2223,6 +2491,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w912 = w41 * w743;
   w913 = w911 + w912;
   sk_st(ys, 23, w913);
+  nf += w913 * sk_zero();
   w751 = w31 * w750;
   w761 = w48 * w750;
   w755 = w41 * w742;
@@ -2247,6 +2516,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w775 = w4 * w774;
   w776 = w769 + w775;
   sk_st(ys, 5, w776);
+  nf += w776 * sk_zero();
   w914 = w48 * w755;
   w916 = w914 + w915;
   w919 = w31 * w755;
@@ -2255,11 +2525,13 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w917 = w34 * w916;
   w918 = w913 + w917;
   sk_st(ys, 17, w918);
+  nf += w918 * sk_zero();
   w923 = w9 * w916;
   w924 = w922 + w923;
   w925 = w18 * w924;
   w926 = w918 + w925;
   sk_st(ys, 11, w926);
+  nf += w926 * sk_zero();
   w88 = w44 * w87;
   w94 = w88 + w93;
   w208 = w207 + w94;
@@ -2504,10 +2776,14 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1026 = w1024 + w1025;
   w1027 = w1023 + w1026;
   sk_st(ys, 25, w1027);
+  nf += w1027 * sk_zero();
   w1032 = w1031 + w1026;
   sk_st(ys, 26, w1032);
+  nf += w1032 * sk_zero();
   w1037 = w1036 + w1026;
   sk_st(ys, 27, w1037);
+  nf += w1037 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
   w995 = w31 * w994;
   w997 = w995 + w996;
   w999 = w48 * w994;
@@ -2522,11 +2798,16 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1008 = w4 * w1007;
   w1009 = w1004 + w1008;
   sk_st(ys, 24, w1009);
+  nf += w1009 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
   w666 = w41 * w665;
   w675 = w666 - w674;
   w898 = w66 * w665;
   w900 = w898 + w899;
   sk_st(ys, 22, w900);
+  nf += w900 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
   w676 = w31 * w675;
   w701 = w48 * w675;
   w469 = w48 * w468;
@@ -2560,6 +2841,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w964 = w4 * w963;
   w965 = w960 + w964;
   sk_st(ys, 18, w965);
+  nf += w965 * sk_zero();
   w639 = w48 * w638;
   w643 = w31 * w638;
   w488 = w12 * w487;
@@ -2581,6 +2863,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w937 = w4 * w936;
   w938 = w933 + w937;
   sk_st(ys, 12, w938);
+  nf += w938 * sk_zero();
   w687 = w174 * w76;
   w688 = w686 + w687;
   w689 = w685 - w688;
@@ -2588,6 +2871,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w694 = w352 * w76;
   w696 = w694 + w695;
   sk_st(ys, 28, w696);
+  nf += w696 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
   w788 = w352 * w66;
   w789 = sk_set(-0.0019412038252499999);
   w790 = w788 + w789;
@@ -2618,17 +2903,23 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w717 = w4 * w716;
   w718 = w711 + w717;
   sk_st(ys, 4, w718);
+  nf += w718 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
   w901 = w48 * w692;
   w904 = w31 * w692;
   w905 = w12 * w904;
   w902 = w34 * w901;
   w903 = w900 + w902;
   sk_st(ys, 16, w903);
+  nf += w903 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
   w906 = w9 * w901;
   w907 = w905 + w906;
   w908 = w18 * w907;
   w909 = w903 + w908;
   sk_st(ys, 10, w909);
+  nf += w909 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
   w343 = w342 * w66;
   w785 = w343 * w41;
   w786 = w784 - w785;
@@ -2646,6 +2937,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1087 = w1086 + w1078;
   w1088 = -w1087;
   sk_st(ys, 33, w1088);
+  nf += w1088 * sk_zero();
   w1070 = w9 * w1069;
   w1071 = w1068 - w1070;
   w1072 = w6 * w1071;
@@ -2655,10 +2947,18 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1077 = w1072 + w1076;
   w1079 = w1077 - w1078;
   sk_st(ys, 31, w1079);
+  nf += w1079 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
   w1082 = w15 * w1069;
   w1083 = w1081 - w1082;
   w1084 = w1083 - w1078;
   sk_st(ys, 32, w1084);
+  nf += w1084 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
   w349 = w31 * w348;
   w355 = w349 + w354;
   w356 = w355 * w31;
@@ -2706,9 +3006,12 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w870 = w868 + w869;
   w888 = w870 + w887;
   sk_st(ys, 21, w870);
+  nf += w870 * sk_zero();
   w896 = w888 + w895;
   sk_st(ys, 9, w896);
+  nf += w896 * sk_zero();
   sk_st(ys, 15, w888);
+  nf += w888 * sk_zero();
   w629 = w31 * w628;
   w640 = w629 - w639;
   w642 = w48 * w628;
@@ -2736,6 +3039,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w616 = w4 * w615;
   w617 = w607 + w616;
   sk_st(ys, 2, w617);
+  nf += w617 * sk_zero();
   w793 = sk_set(-0.067957306616249991);
   w794 = w792 - w793;
   w795 = w222 + w794;
@@ -2754,20 +3058,33 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w844 = w842 + w843;
   w862 = w844 + w861;
   sk_st(ys, 8, w862);
+  nf += w862 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
   sk_st(ys, 14, w844);
+  nf += w844 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
   w981 = w15 * w792;
   w983 = w981 - w982;
   w984 = w980 + w983;
   w985 = w984 + w869;
   sk_st(ys, 20, w985);
+  nf += w985 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
   w809 = w808 * w13;
   w810 = w805 - w809;
   w834 = w810 + w833;
   sk_st(ys, 7, w834);
+  nf += w834 * sk_zero();
   w941 = w13 * w808;
   w942 = w940 - w941;
   w943 = w942 + w843;
   sk_st(ys, 13, w943);
+  nf += w943 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
   w967 = w9 * w792;
   w968 = w967 - w800;
   w969 = w6 * w968;
@@ -2777,6 +3094,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w973 = w969 - w972;
   w974 = w973 + w869;
   sk_st(ys, 19, w974);
+  nf += w974 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
   w647 = w12 * w646;
   w651 = w9 * w646;
   w641 = w9 * w640;
@@ -2788,6 +3109,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w656 = w4 * w655;
   w657 = w649 + w656;
   sk_st(ys, 3, w657);
+  nf += w657 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
   w400 = w12 * w399;
   w401 = w390 - w400;
   w402 = w401 * w12;
@@ -2842,6 +3165,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w329 = w326 + w328;
   w330 = w0 * w329;
   sk_st(ys, 0, w330);
+  nf += w330 * sk_zero();
   w563 = w281 * w19;
   w565 = w563 - w564;
   w567 = w565 + w566;
@@ -2856,18 +3180,26 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w781 = w4 * w780;
   w782 = w779 + w781;
   sk_st(ys, 6, w782);
+  nf += w782 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
   w582 = w4 * w581;
   w583 = w550 + w582;
   sk_st(ys, 1, w583);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 36, cv0, cr0) | sk_not_finite(xs, 12);
+  nf += w583 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 12);
   return sk_lanes_of(bad);
 }
 
 /* g: 114 vector operations */
 SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   static const double cv0[6] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  static const int cr0[6] = { 0, 0, 0, 0, 2, 1 };
   SK_ALIGNED double xs[6 * SK_W], ys[6 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w1, w3, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19;
   skv w20, w21, w22, w23, w24, w25, w26, w27, w28, w30, w31, w32, w33, w34, w35, w36;
@@ -2884,6 +3216,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w142 = sk_set(0.0);
   if (SK_STORED(6)) sk_st(ys, 4, w142);
   if (SK_STORED(6)) sk_st(ys, 5, w142);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
   w1 = sk_ld(ts, 0);
   w10 = sk_set(9.8100000000000005);
   w11 = w10 * w1;
@@ -2951,6 +3284,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w45 = w31 * w44;
   w46 = w34 * w45;
   w55 = w30 * w45;
+  if (SK_W == 2) sk_ctile(r0, 6, 4, cv0 + 4);
   w41 = w30 * w40;
   w47 = w41 - w46;
   w54 = w34 * w40;
@@ -2969,6 +3303,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w114 = w7 * w48;
   w115 = w113 + w114;
   sk_st(ys, 3, w115);
+  nf += w115 * sk_zero();
   w67 = w7 * w66;
   w72 = w67 + w71;
   w86 = w9 * w66;
@@ -3007,7 +3342,10 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w137 = w124 + w136;
   w138 = w110 + w137;
   sk_st(ys, 1, w138);
+  nf += w138 * sk_zero();
   sk_st(ys, 2, w124);
+  nf += w124 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
   w92 = w13 * w91;
   w100 = w3 * w91;
   w80 = w3 * w79;
@@ -3021,13 +3359,19 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w106 = w14 * w105;
   w107 = w97 + w106;
   sk_st(ys, 0, w107);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 6, cv0, cr0) | sk_not_finite(xs, 6);
+  nf += w107 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
 
 /* tau: 486 vector operations */
 SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[18 * SK_W], ys[6 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w1, w2, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
   skv w17, w18, w19, w20, w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w33;
@@ -3546,6 +3890,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w323 = w283 + w322;
   w324 = w276 + w323;
   sk_st(ys, 5, w283);
+  nf += w283 * sk_zero();
   w203 = w172 * w202;
   w219 = w203 - w218;
   w263 = w219 - w262;
@@ -3556,6 +3901,9 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w379 = w369 - w378;
   w380 = w352 + w379;
   sk_st(ys, 4, w378);
+  nf += w378 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
   w381 = w93 * w380;
   w407 = w90 * w380;
   w265 = w149 * w264;
@@ -3570,8 +3918,11 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w508 = w491 + w507;
   w509 = w482 + w508;
   sk_st(ys, 3, w491);
+  nf += w491 * sk_zero();
   w536 = w509 + w535;
   sk_st(ys, 2, w509);
+  nf += w509 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
   w340 = w90 * w339;
   w382 = w340 - w381;
   w383 = w88 + w382;
@@ -3600,19 +3951,26 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w461 = w430 + w460;
   w462 = w2 + w461;
   sk_st(ys, 0, w462);
+  nf += w462 * sk_zero();
   w465 = w23 * w15;
   w466 = w464 + w465;
   w469 = w466 + w468;
   w473 = w469 + w472;
   w537 = w473 + w536;
   sk_st(ys, 1, w537);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 6, 0, 0) | sk_not_finite(xs, 18);
+  nf += w537 * sk_zero();
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
 
 /* qdd: 848 vector operations */
 SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
+  double *const r0 = out[0];
   SK_ALIGNED double xs[18 * SK_W], ys[6 * SK_W];
+  skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
   skv w17, w18, w19, w20, w21, w22, w23, w24, w26, w27, w28, w29, w30, w31, w32, w33;
@@ -4565,6 +4923,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w902 = w773 * w888;
   w912 = w767 * w888;
   sk_st(ys, 4, w888);
+  nf += w888 * sk_zero();
   w890 = w854 * w886;
   w891 = w889 + w890;
   w892 = w752 - w891;
@@ -4573,6 +4932,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w900 = w729 * w892;
   w910 = w716 * w892;
   sk_st(ys, 3, w892);
+  nf += w892 * sk_zero();
   w896 = w841 * w886;
   w897 = w895 + w896;
   w898 = w705 - w897;
@@ -4581,6 +4941,8 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w903 = w901 + w902;
   w908 = w688 * w898;
   sk_st(ys, 2, w898);
+  nf += w898 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
   w904 = w831 * w886;
   w905 = w903 + w904;
   w906 = w684 - w905;
@@ -4589,12 +4951,20 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w911 = w909 + w910;
   w913 = w911 + w912;
   sk_st(ys, 1, w906);
+  nf += w906 * sk_zero();
   w914 = w824 * w886;
   w915 = w913 + w914;
   w916 = w572 - w915;
   sk_st(ys, 0, w916);
+  nf += w916 * sk_zero();
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
   sk_st(ys, 5, w886);
-  *not_finite = sk_put(ys + 0 * SK_W, out[0], 6, 0, 0) | sk_not_finite(xs, 18);
+  nf += w886 * sk_zero();
+  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
 
@@ -4700,7 +5070,8 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
 #undef sk_st
 #undef sk_transpose
 #undef sk_get
-#undef sk_put
+#undef sk_tile
+#undef sk_ctile
 #undef sk_and
 #undef sk_sel
 #undef sk_nonzero
