@@ -105,7 +105,7 @@ def _ops_function():
            ca.fmax(a, b), 1 / b, ca.sinh(a), ca.cosh(a), ca.tanh(a), ca.asinh(a), ca.acosh(a), ca.atanh(a),
            ca.atan2(a, b), ca.log1p(a), ca.expm1(a), ca.hypot(a, b), ca.remainder(a, b), a * a, 2 * b]
     # then runs of constant entries (zeros, others) across the tiles of 2, 4 and 8 entries, mixed ones and
-    # the partial last tile: sk_put writes a tile of constants without the kernel storing it (SK_STORED)
+    # the partial last tile: a tile of constants is written as one vector into every row (sk_ctile)
     z, c = ca.SX(0.0), ca.SX(1.5)
     ops += [z] * 9 + [c, c, a * b] + [z] * 4 + [ca.SX(-2.0)] * 12 + [a + b, z, c, z]
     return ca.Function("g", [q], [ca.vertcat(*ops)], ["q"], ["g"]), (10, 11)     # rows 10, 11: sin, cos
@@ -131,7 +131,7 @@ def test_every_vectorised_casadi_operation_matches_the_scalar_code(tmp_path, var
         ca.OP_SIN, ca.OP_COS}
     assert handled - {ca.OP_ASSIGN} <= used, [batch_module._OP_NAMES[o] for o in handled - used]
     out = _export_function(tmp_path, "opsbot", f, f"{WERROR} {variant}".strip())
-    assert "SK_STORED" in (out / "opsbot_kernels.inc").read_text()
+    assert "sk_ctile(r0" in (out / "opsbot_kernels.inc").read_text()
     lib = ctypes.CDLL(str(out / "libopsbot.so"))
     X = _special_pairs()
     rows = f.size1_out(0)

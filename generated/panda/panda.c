@@ -8056,7 +8056,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "c9136e0b240d5a6959a7a375e01a1f82fc693e957af27a9b88a358b6630a1445"; }
+const char *panda_source_hash(void) { return "c18824e1061c929b46d68e801dbfe8b0c9bb8e96b470b9457f17e0e325ee3fcc"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

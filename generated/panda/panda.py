@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'c9136e0b240d5a6959a7a375e01a1f82fc693e957af27a9b88a358b6630a1445'
+SOURCE_HASH = 'c18824e1061c929b46d68e801dbfe8b0c9bb8e96b470b9457f17e0e325ee3fcc'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

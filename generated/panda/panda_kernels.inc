@@ -50,9 +50,6 @@ typedef long long skm __attribute__((vector_size(SK_W * 8)));
 typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
-/* b: bits 0, 1, 2 for SK_W = 2, 4, 8; the bit of this SK_W (kernels: a constant output entry is stored
- * into ys only when sk_tile reads it there) */
-#define SK_STORED(b) (((b) >> (SK_W == 8 ? 2 : SK_W == 4 ? 1 : 0)) & 1)
 /* the next loop (over the lanes) unrolled completely */
 #if defined(__clang__)
 #define SK_UNROLL _Pragma("unroll")
@@ -125,19 +122,15 @@ SK_INLINE void sk_get(const double *p, int m, int j0, double *x) {
     for (k = 0; k < c; ++k) sk_st(x, i + k, t[k]);
   }
 }
-/* and back, straight into the rows of the states, one tile at a time: the kernel puts a tile as soon as
- * it has stored the tile's last entry (the stores to the rows run beside the computation, and ys is
- * local to the kernel: GCC forwards most of its stores into the tile's loads). sk_tile: the entries
- * i .. i + SK_W - 1 (those < m) of y (y[k * SK_W + lane]) into the SK_W rows of m doubles at out (row l:
- * lane l) by vector loads, an in-register transpose and one vector store per row (a partial last tile
- * by scalar stores: nothing is written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros), c[0 .. SK_W - 1],
- * into every row: no store into ys, no load, no transpose (the kernel does not store them: SK_STORED). */
-SK_INLINE void sk_tile(const double *y, double *out, int m, int i) {
+/* and back, straight into the rows of the states, one tile at a time (the kernel puts a tile right after
+ * it has computed the tile's last entry, so the stores run beside the computation): sk_tile: t[k] entry
+ * i + k of SK_W states (those < m) into the SK_W rows of m doubles at out (row l: lane l) by an
+ * in-register transpose and one vector store per row (a partial last tile by scalar stores: nothing is
+ * written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros),
+ * c[0 .. SK_W - 1], into every row: no transpose. */
+SK_INLINE void sk_tile(double *out, int m, int i, skv *t) {
   const int c = m - i < SK_W ? m - i : SK_W;
-  skv t[SK_W];
   int k, l;
-  SK_UNROLL
-  for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
   sk_transpose(t);
   SK_UNROLL
   for (l = 0; l < SK_W; ++l) {
@@ -258,7 +251,7 @@ SK_TARGET static inline int sk_not_finite(const double *y, int n) {
 SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[16] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 };
-  SK_ALIGNED double xs[7 * SK_W], ys[16 * SK_W];
+  SK_ALIGNED double xs[7 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[7 * SK_W], tc[7 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w11, w12, w13, w14, w15, w16, w17, w18;
@@ -276,11 +269,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   sk_get(in[0], 7, 0, xs + 0 * SK_W);
   { static const int e[7] = { 0, 1, 2, 3, 4, 5, 6 }; sk_sincos_entries(xs, e, 7, ts, tc, &bad); }
   w191 = sk_set(0.0);
-  if (SK_STORED(4)) sk_st(ys, 12, w191);
-  if (SK_STORED(4)) sk_st(ys, 13, w191);
-  if (SK_STORED(4)) sk_st(ys, 14, w191);
   w0 = sk_set(1.0);
-  if (SK_STORED(4)) sk_st(ys, 15, w0);
   w2 = sk_ld(tc, 0);
   w3 = w0 - w2;
   w4 = w0 - w3;
@@ -414,7 +403,6 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w173 = w153 * w50;
   w174 = w172 - w173;
   w175 = -w174;
-  sk_st(ys, 10, w175);
   nf += w175 * sk_zero();
   w91 = sk_set(0.107);
   w188 = w91 * w174;
@@ -422,29 +410,24 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w177 = w77 * w159;
   w187 = w177 + w186;
   w189 = w187 - w188;
-  sk_st(ys, 11, w189);
   nf += w189 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 10);
+  if (SK_W == 2) { skv t_[2] = { w175, w189 }; sk_tile(r0, 16, 10, t_); }
   w131 = -w130;
-  sk_st(ys, 6, w131);
   nf += w131 * sk_zero();
   w142 = w91 * w130;
   w133 = w77 * w115;
   w141 = w133 + w140;
   w143 = w141 - w142;
-  sk_st(ys, 7, w143);
   nf += w143 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 6);
+  if (SK_W == 2) { skv t_[2] = { w131, w143 }; sk_tile(r0, 16, 6, t_); }
   w75 = -w74;
-  sk_st(ys, 2, w75);
   nf += w75 * sk_zero();
   w92 = w91 * w74;
   w78 = w77 * w52;
   w90 = w78 + w89;
   w93 = w90 - w92;
-  sk_st(ys, 3, w93);
   nf += w93 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 2);
+  if (SK_W == 2) { skv t_[2] = { w75, w93 }; sk_tile(r0, 16, 2, t_); }
   w54 = sk_ld(tc, 6);
   w55 = w0 - w54;
   w56 = w0 - w55;
@@ -458,38 +441,32 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w62 = sk_ld(ts, 6);
   w63 = w61 * w62;
   w64 = w57 + w63;
-  sk_st(ys, 0, w64);
   nf += w64 * sk_zero();
   w68 = w52 * w62;
   w69 = w67 - w68;
-  sk_st(ys, 1, w69);
   nf += w69 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 4) { skv t_[4] = { w64, w69, w75, w93 }; sk_tile(r0, 16, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w64, w69 }; sk_tile(r0, 16, 0, t_); }
   w120 = w119 * w62;
   w121 = w116 - w120;
-  sk_st(ys, 4, w121);
   nf += w121 * sk_zero();
   w123 = w115 * w62;
   w125 = w123 + w124;
   w126 = -w125;
-  sk_st(ys, 5, w126);
   nf += w126 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 4);
+  if (SK_W == 4) { skv t_[4] = { w121, w126, w131, w143 }; sk_tile(r0, 16, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w64, w69, w75, w93, w121, w126, w131, w143 }; sk_tile(r0, 16, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w121, w126 }; sk_tile(r0, 16, 4, t_); }
   w164 = w163 * w62;
   w165 = w160 - w164;
-  sk_st(ys, 8, w165);
   nf += w165 * sk_zero();
   w167 = w159 * w62;
   w169 = w167 + w168;
   w170 = -w169;
-  sk_st(ys, 9, w170);
   nf += w170 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  if (SK_W == 8) { skv t_[8] = { w165, w170, w175, w189, w191, w191, w191, w0 }; sk_tile(r0, 16, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w165, w170, w175, w189 }; sk_tile(r0, 16, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w165, w170 }; sk_tile(r0, 16, 8, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 7);
   return sk_lanes_of(bad);
 }
@@ -497,7 +474,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
 /* jacobian_base: 255 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[7 * SK_W], ys[42 * SK_W];
+  SK_ALIGNED double xs[7 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w10, w11, w12, w13, w14, w15, w16, w17, w18;
@@ -521,25 +498,18 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   sk_get(in[0], 7, 0, xs + 0 * SK_W);
   { static const int e[6] = { 0, 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 6, ts, tc, &bad); }
   w243 = sk_set(0.0);
-  sk_st(ys, 14, w243);
-  sk_st(ys, 21, w243);
-  sk_st(ys, 28, w243);
   w3 = sk_set(1.0);
-  sk_st(ys, 35, w3);
-  sk_st(ys, 36, w243);
   w2 = sk_ld(ts, 0);
   w97 = sk_set(0.33300000000000002);
   w197 = w97 * w2;
   w291 = -w2;
-  sk_st(ys, 22, w291);
   nf += w291 * sk_zero();
   w5 = sk_ld(tc, 1);
   w6 = w3 - w5;
   w7 = w3 - w6;
   w78 = w3 - w6;
-  sk_st(ys, 37, w78);
   nf += w78 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 36);
+  if (SK_W == 2) { skv t_[2] = { w243, w78 }; sk_tile(r0, 42, 36, t_); }
   w62 = sk_set(-0.316);
   w98 = w62 * w78;
   w99 = w97 - w98;
@@ -554,9 +524,8 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w15 = w3 - w14;
   w16 = w3 - w15;
   w36 = w16 * w35;
-  sk_st(ys, 29, w16);
   nf += w16 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 28);
+  if (SK_W == 2) { skv t_[2] = { w243, w16 }; sk_tile(r0, 42, 28, t_); }
   w160 = w3 - w15;
   w161 = w160 * w7;
   w162 = w161 * w12;
@@ -567,10 +536,8 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w38 = w36 - w37;
   w170 = w161 * w17;
   w172 = w170 + w171;
-  sk_st(ys, 24, w172);
   nf += w172 * sk_zero();
   w302 = -w38;
-  sk_st(ys, 31, w302);
   nf += w302 * sk_zero();
   w18 = w16 * w17;
   w19 = w13 + w18;
@@ -591,14 +558,12 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w81 = w80 * w23;
   w84 = w25 * w17;
   w166 = w160 * w25;
-  sk_st(ys, 23, w166);
   nf += w166 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 22);
+  if (SK_W == 2) { skv t_[2] = { w291, w166 }; sk_tile(r0, 42, 22, t_); }
   w26 = w2 * w25;
-  sk_st(ys, 30, w26);
   nf += w26 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 30);
+  if (SK_W == 4) { skv t_[4] = { w243, w16, w26, w302 }; sk_tile(r0, 42, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w26, w302 }; sk_tile(r0, 42, 30, t_); }
   w48 = w26 * w47;
   w176 = w166 * w47;
   w63 = w62 * w26;
@@ -620,7 +585,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w200 = w99 * w166;
   w202 = w200 + w201;
   w312 = -w84;
-  sk_st(ys, 38, w312);
   nf += w312 * sk_zero();
   w100 = w60 * w80;
   w101 = w99 - w100;
@@ -631,19 +595,16 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w27 = sk_ld(ts, 3);
   w49 = w19 * w27;
   w50 = w48 - w49;
-  sk_st(ys, 32, w50);
   nf += w50 * sk_zero();
   w88 = w80 * w27;
   w90 = w88 + w89;
-  sk_st(ys, 39, w90);
   nf += w90 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 36);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 38);
+  if (SK_W == 4) { skv t_[4] = { w243, w78, w312, w90 }; sk_tile(r0, 42, 36, t_); }
+  if (SK_W == 2) { skv t_[2] = { w312, w90 }; sk_tile(r0, 42, 38, t_); }
   w177 = w164 * w27;
   w178 = w176 - w177;
-  sk_st(ys, 25, w178);
   nf += w178 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 24);
+  if (SK_W == 2) { skv t_[2] = { w172, w178 }; sk_tile(r0, 42, 24, t_); }
   w57 = sk_set(0.38400000000000001);
   w183 = w57 * w178;
   w95 = w57 * w90;
@@ -690,7 +651,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w144 = w142 - w143;
   w224 = w168 * w39;
   w226 = w224 + w225;
-  sk_st(ys, 26, w226);
   nf += w226 * sk_zero();
   w227 = w102 * w226;
   w277 = w65 * w226;
@@ -698,16 +658,14 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w228 = w188 * w144;
   w229 = w227 + w228;
   w315 = -w144;
-  sk_st(ys, 40, w315);
   nf += w315 * sk_zero();
   w141 = w102 * w140;
   w146 = w141 - w145;
   w278 = w188 * w140;
   w279 = w277 + w278;
   w305 = -w140;
-  sk_st(ys, 33, w305);
   nf += w305 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 32);
+  if (SK_W == 2) { skv t_[2] = { w50, w305 }; sk_tile(r0, 42, 32, t_); }
   w40 = w38 * w39;
   w41 = w34 + w40;
   w85 = w84 * w39;
@@ -734,25 +692,22 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w67 = sk_set(0.107);
   w193 = w67 * w192;
   w297 = -w192;
-  sk_st(ys, 27, w297);
   nf += w297 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 26);
+  if (SK_W == 8) { skv t_[8] = { w172, w178, w226, w297, w243, w16, w26, w302 }; sk_tile(r0, 42, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w172, w178, w226, w297 }; sk_tile(r0, 42, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w226, w297 }; sk_tile(r0, 42, 26, t_); }
   w107 = w67 * w106;
   w317 = -w106;
-  sk_st(ys, 41, w317);
   nf += w317 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 40);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 40);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 40);
+  if (SK_W == 2) { skv t_[2] = { w315, w317 }; sk_tile(r0, 42, 40, t_); }
+  if (SK_W == 4) { skv t_[4] = { w315, w317, sk_zero(), sk_zero() }; sk_tile(r0, 42, 40, t_); }
+  if (SK_W == 8) { skv t_[8] = { w315, w317, sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 42, 40, t_); }
   w72 = w67 * w71;
   w307 = -w71;
-  sk_st(ys, 34, w307);
   nf += w307 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 34);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 32);
+  if (SK_W == 2) { skv t_[2] = { w307, w3 }; sk_tile(r0, 42, 34, t_); }
+  if (SK_W == 4) { skv t_[4] = { w50, w305, w307, w3 }; sk_tile(r0, 42, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w50, w305, w307, w3, w243, w78, w312, w90 }; sk_tile(r0, 42, 32, t_); }
   w52 = w50 * w51;
   w53 = w46 + w52;
   w0 = sk_set(0.087999999999999995);
@@ -760,7 +715,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w66 = w54 + w65;
   w73 = w66 - w72;
   w74 = -w73;
-  sk_st(ys, 0, w74);
   nf += w74 * sk_zero();
   w115 = w73 * w78;
   w125 = w73 * w84;
@@ -782,7 +736,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w108 = w103 - w107;
   w196 = w108 * w2;
   w198 = w196 - w197;
-  sk_st(ys, 8, w198);
   nf += w198 * sk_zero();
   w203 = w108 * w166;
   w211 = w108 * w172;
@@ -792,32 +745,27 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w181 = w0 * w180;
   w189 = w181 + w188;
   w194 = w189 - w193;
-  sk_st(ys, 7, w194);
   nf += w194 * sk_zero();
   w204 = w194 * w78;
   w205 = w203 - w204;
   w206 = w202 - w205;
-  sk_st(ys, 9, w206);
   nf += w206 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 8);
+  if (SK_W == 2) { skv t_[2] = { w198, w206 }; sk_tile(r0, 42, 8, t_); }
   w212 = w194 * w84;
   w213 = w211 + w212;
   w214 = w210 - w213;
-  sk_st(ys, 10, w214);
   nf += w214 * sk_zero();
   w220 = w194 * w90;
   w231 = w194 * w144;
   w232 = w230 + w231;
   w233 = w229 - w232;
-  sk_st(ys, 12, w233);
   nf += w233 * sk_zero();
   w219 = w108 * w178;
   w221 = w219 - w220;
   w222 = w218 - w221;
-  sk_st(ys, 11, w222);
   nf += w222 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 10);
+  if (SK_W == 4) { skv t_[4] = { w198, w206, w214, w222 }; sk_tile(r0, 42, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w214, w222 }; sk_tile(r0, 42, 10, t_); }
   w238 = w194 * w106;
   w235 = w189 * w106;
   w283 = w189 * w71;
@@ -825,69 +773,58 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w246 = w194 * w16;
   w247 = w245 + w246;
   w248 = -w247;
-  sk_st(ys, 15, w248);
   nf += w248 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 14);
+  if (SK_W == 2) { skv t_[2] = { w243, w248 }; sk_tile(r0, 42, 14, t_); }
   w109 = w108 * w16;
   w110 = w77 + w109;
-  sk_st(ys, 1, w110);
   nf += w110 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 0);
+  if (SK_W == 2) { skv t_[2] = { w74, w110 }; sk_tile(r0, 42, 0, t_); }
   w253 = w194 * w26;
   w255 = w253 - w254;
   w256 = w252 - w255;
-  sk_st(ys, 16, w256);
   nf += w256 * sk_zero();
   w116 = w108 * w26;
   w117 = w115 - w116;
   w118 = w114 + w117;
   w119 = -w118;
-  sk_st(ys, 2, w119);
   nf += w119 * sk_zero();
   w259 = w194 * w38;
   w260 = w258 + w259;
   w264 = w260 - w263;
-  sk_st(ys, 17, w264);
   nf += w264 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 16);
+  if (SK_W == 2) { skv t_[2] = { w256, w264 }; sk_tile(r0, 42, 16, t_); }
   w124 = w108 * w38;
   w126 = w124 - w125;
   w127 = w123 - w126;
-  sk_st(ys, 3, w127);
   nf += w127 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 2);
+  if (SK_W == 4) { skv t_[4] = { w74, w110, w119, w127 }; sk_tile(r0, 42, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w119, w127 }; sk_tile(r0, 42, 2, t_); }
   w269 = w194 * w50;
   w271 = w269 - w270;
   w272 = w268 - w271;
-  sk_st(ys, 18, w272);
   nf += w272 * sk_zero();
   w133 = w108 * w50;
   w134 = w132 - w133;
   w135 = w131 - w134;
-  sk_st(ys, 4, w135);
   nf += w135 * sk_zero();
   w275 = w194 * w140;
   w276 = w274 + w275;
   w280 = w276 - w279;
-  sk_st(ys, 19, w280);
   nf += w280 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 18);
+  if (SK_W == 4) { skv t_[4] = { w256, w264, w272, w280 }; sk_tile(r0, 42, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w272, w280 }; sk_tile(r0, 42, 18, t_); }
   w286 = w194 * w71;
   w287 = w285 - w286;
   w288 = w284 - w287;
-  sk_st(ys, 20, w288);
   nf += w288 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 20);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 20);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 16);
+  if (SK_W == 2) { skv t_[2] = { w288, w243 }; sk_tile(r0, 42, 20, t_); }
+  if (SK_W == 4) { skv t_[4] = { w288, w243, w291, w166 }; sk_tile(r0, 42, 20, t_); }
+  if (SK_W == 8) { skv t_[8] = { w256, w264, w272, w280, w288, w243, w291, w166 }; sk_tile(r0, 42, 16, t_); }
   w147 = w108 * w140;
   w149 = w147 - w148;
   w150 = w146 - w149;
-  sk_st(ys, 5, w150);
   nf += w150 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 4);
+  if (SK_W == 2) { skv t_[2] = { w135, w150 }; sk_tile(r0, 42, 4, t_); }
   w155 = w108 * w71;
   w157 = w155 - w156;
   w239 = w108 * w192;
@@ -895,19 +832,17 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w152 = w103 * w71;
   w154 = w152 - w153;
   w158 = w154 - w157;
-  sk_st(ys, 6, w158);
   nf += w158 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 6);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 4);
+  if (SK_W == 8) { skv t_[8] = { w74, w110, w119, w127, w135, w150, w158, w194 }; sk_tile(r0, 42, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w158, w194 }; sk_tile(r0, 42, 6, t_); }
+  if (SK_W == 4) { skv t_[4] = { w135, w150, w158, w194 }; sk_tile(r0, 42, 4, t_); }
   w236 = w103 * w192;
   w237 = w235 - w236;
   w241 = w237 - w240;
-  sk_st(ys, 13, w241);
   nf += w241 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 12);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 12);
+  if (SK_W == 4) { skv t_[4] = { w233, w241, w243, w248 }; sk_tile(r0, 42, 12, t_); }
+  if (SK_W == 8) { skv t_[8] = { w198, w206, w214, w222, w233, w241, w243, w248 }; sk_tile(r0, 42, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w233, w241 }; sk_tile(r0, 42, 12, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 7);
   return sk_lanes_of(bad);
 }
@@ -916,7 +851,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
 SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[42] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  SK_ALIGNED double xs[7 * SK_W], ys[42 * SK_W];
+  SK_ALIGNED double xs[7 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w10, w11, w13, w14, w15, w16, w17, w18, w19;
@@ -936,33 +871,22 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   sk_get(in[0], 7, 0, xs + 0 * SK_W);
   { static const int e[6] = { 0, 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 6, ts, tc, &bad); }
   w0 = sk_set(0.0);
-  sk_st(ys, 0, w0);
-  sk_st(ys, 7, w0);
-  if (SK_STORED(6)) sk_st(ys, 14, w0);
-  if (SK_STORED(6)) sk_st(ys, 15, w0);
-  sk_st(ys, 21, w0);
-  sk_st(ys, 28, w0);
   w3 = sk_set(1.0);
-  sk_st(ys, 35, w3);
-  sk_st(ys, 36, w0);
   w5 = sk_ld(tc, 0);
   w6 = w3 - w5;
   w7 = w3 - w6;
-  sk_st(ys, 29, w7);
   nf += w7 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 28);
+  if (SK_W == 2) { skv t_[2] = { w0, w7 }; sk_tile(r0, 42, 28, t_); }
   w137 = w3 - w6;
   w2 = sk_set(-0.33300000000000002);
   w8 = w2 * w7;
-  sk_st(ys, 1, w8);
   nf += w8 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 0);
+  if (SK_W == 2) { skv t_[2] = { w0, w8 }; sk_tile(r0, 42, 0, t_); }
   w13 = sk_ld(tc, 1);
   w14 = w3 - w13;
   w15 = w3 - w14;
-  sk_st(ys, 37, w15);
   nf += w15 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 36);
+  if (SK_W == 2) { skv t_[2] = { w0, w15 }; sk_tile(r0, 42, 36, t_); }
   w37 = w3 - w14;
   w144 = w137 * w37;
   w11 = sk_set(-0.316);
@@ -973,37 +897,30 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w38 = w18 * w37;
   w134 = w10 * w18;
   w135 = -w134;
-  sk_st(ys, 8, w135);
   nf += w135 * sk_zero();
   w218 = -w18;
-  sk_st(ys, 22, w218);
   nf += w218 * sk_zero();
   w19 = sk_ld(ts, 1);
   w138 = w137 * w19;
-  sk_st(ys, 23, w138);
   nf += w138 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 22);
+  if (SK_W == 2) { skv t_[2] = { w218, w138 }; sk_tile(r0, 42, 22, t_); }
   w139 = w17 * w138;
   w140 = w11 * w138;
   w141 = w140 * w15;
   w142 = w139 + w141;
-  sk_st(ys, 9, w142);
   nf += w142 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 8);
+  if (SK_W == 2) { skv t_[2] = { w135, w142 }; sk_tile(r0, 42, 8, t_); }
   w20 = w18 * w19;
-  sk_st(ys, 30, w20);
   nf += w20 * sk_zero();
   w21 = w17 * w20;
   w22 = w11 * w20;
   w23 = w22 * w15;
   w24 = w21 + w23;
   w25 = -w24;
-  sk_st(ys, 2, w25);
   nf += w25 * sk_zero();
   w195 = w22 * w138;
   w196 = w140 * w20;
   w197 = w195 - w196;
-  sk_st(ys, 16, w197);
   nf += w197 * sk_zero();
   w29 = sk_ld(tc, 2);
   w30 = w3 - w29;
@@ -1027,7 +944,6 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w147 = w145 + w146;
   w150 = w18 * w39;
   w151 = w149 - w150;
-  sk_st(ys, 24, w147);
   nf += w147 * sk_zero();
   w152 = w27 * w151;
   w153 = w152 - w140;
@@ -1035,10 +951,8 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w200 = w153 * w41;
   w148 = w34 * w147;
   w155 = w148 + w154;
-  sk_st(ys, 10, w155);
   nf += w155 * sk_zero();
   w239 = -w48;
-  sk_st(ys, 38, w239);
   nf += w239 * sk_zero();
   w46 = w27 * w45;
   w47 = w46 - w22;
@@ -1046,20 +960,17 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w199 = w47 * w147;
   w201 = w199 + w200;
   w202 = -w201;
-  sk_st(ys, 17, w202);
   nf += w202 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 16);
+  if (SK_W == 2) { skv t_[2] = { w197, w202 }; sk_tile(r0, 42, 16, t_); }
   w42 = w34 * w41;
   w50 = w42 - w49;
-  sk_st(ys, 3, w50);
   nf += w50 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 2);
+  if (SK_W == 4) { skv t_[4] = { w0, w8, w25, w50 }; sk_tile(r0, 42, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w25, w50 }; sk_tile(r0, 42, 2, t_); }
   w229 = -w41;
-  sk_st(ys, 31, w229);
   nf += w229 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 30);
+  if (SK_W == 4) { skv t_[4] = { w0, w7, w20, w229 }; sk_tile(r0, 42, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w20, w229 }; sk_tile(r0, 42, 30, t_); }
   w54 = sk_ld(tc, 3);
   w55 = w3 - w54;
   w56 = w3 - w55;
@@ -1075,14 +986,12 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w60 = w57 + w59;
   w65 = w45 * w58;
   w66 = w64 - w65;
-  sk_st(ys, 32, w66);
   nf += w66 * sk_zero();
   w70 = w32 * w58;
   w72 = w70 + w71;
-  sk_st(ys, 39, w72);
   nf += w72 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 36);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 38);
+  if (SK_W == 4) { skv t_[4] = { w0, w15, w239, w72 }; sk_tile(r0, 42, 36, t_); }
+  if (SK_W == 2) { skv t_[2] = { w239, w72 }; sk_tile(r0, 42, 38, t_); }
   w74 = w15 * w58;
   w76 = w74 - w75;
   if (SK_W == 2) sk_ctile(r0, 42, 14, cv0 + 14);
@@ -1090,9 +999,8 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w159 = w157 - w158;
   w162 = w138 * w58;
   w163 = w161 + w162;
-  sk_st(ys, 25, w159);
   nf += w159 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 24);
+  if (SK_W == 2) { skv t_[2] = { w147, w159 }; sk_tile(r0, 42, 24, t_); }
   w52 = sk_set(-0.082500000000000004);
   w164 = w52 * w163;
   w62 = sk_set(0.38400000000000001);
@@ -1108,21 +1016,18 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w81 = w80 * w66;
   w160 = w80 * w159;
   w169 = w160 - w168;
-  sk_st(ys, 11, w169);
   nf += w169 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 10);
+  if (SK_W == 4) { skv t_[4] = { w135, w142, w155, w169 }; sk_tile(r0, 42, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w155, w169 }; sk_tile(r0, 42, 10, t_); }
   w67 = w62 * w66;
   w61 = w52 * w60;
   w68 = w61 + w67;
   w69 = w68 + w47;
   w73 = w69 * w72;
   w82 = w73 - w81;
-  sk_st(ys, 4, w82);
   nf += w82 * sk_zero();
   w205 = w69 * w159;
   w206 = w204 - w205;
-  sk_st(ys, 18, w206);
   nf += w206 * sk_zero();
   w85 = sk_ld(tc, 4);
   w86 = w3 - w85;
@@ -1147,34 +1052,28 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w173 = w171 + w172;
   w179 = w147 * w89;
   w180 = w178 - w179;
-  sk_st(ys, 26, w173);
   nf += w173 * sk_zero();
   w174 = w80 * w173;
   w208 = w69 * w173;
   w96 = w69 * w95;
   w175 = w167 * w95;
   w176 = w174 + w175;
-  sk_st(ys, 12, w176);
   nf += w176 * sk_zero();
   w242 = -w95;
-  sk_st(ys, 40, w242);
   nf += w242 * sk_zero();
   w92 = w80 * w91;
   w97 = w92 - w96;
-  sk_st(ys, 5, w97);
   nf += w97 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 4);
+  if (SK_W == 2) { skv t_[2] = { w82, w97 }; sk_tile(r0, 42, 4, t_); }
   w209 = w167 * w91;
   w210 = w208 + w209;
   w211 = -w210;
-  sk_st(ys, 19, w211);
   nf += w211 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 18);
+  if (SK_W == 4) { skv t_[4] = { w197, w202, w206, w211 }; sk_tile(r0, 42, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w206, w211 }; sk_tile(r0, 42, 18, t_); }
   w232 = -w91;
-  sk_st(ys, 33, w232);
   nf += w232 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 32);
+  if (SK_W == 2) { skv t_[2] = { w66, w232 }; sk_tile(r0, 42, 32, t_); }
   w105 = sk_ld(tc, 5);
   w106 = w3 - w105;
   w107 = w3 - w106;
@@ -1209,44 +1108,38 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w214 = w185 * w120;
   w190 = w113 * w189;
   w191 = w186 - w190;
-  sk_st(ys, 13, w191);
   nf += w191 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 12);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 12);
+  if (SK_W == 4) { skv t_[4] = { w176, w191, w0, w0 }; sk_tile(r0, 42, 12, t_); }
+  if (SK_W == 8) { skv t_[8] = { w135, w142, w155, w169, w176, w191, w0, w0 }; sk_tile(r0, 42, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w176, w191 }; sk_tile(r0, 42, 12, t_); }
   w121 = w113 * w120;
   w234 = -w120;
-  sk_st(ys, 34, w234);
   nf += w234 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 34);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 32);
+  if (SK_W == 2) { skv t_[2] = { w234, w3 }; sk_tile(r0, 42, 34, t_); }
+  if (SK_W == 4) { skv t_[4] = { w66, w232, w234, w3 }; sk_tile(r0, 42, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w66, w232, w234, w3, w0, w15, w239, w72 }; sk_tile(r0, 42, 32, t_); }
   w213 = w126 * w189;
   w215 = w213 - w214;
-  sk_st(ys, 20, w215);
   nf += w215 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 20);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 20);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 16);
+  if (SK_W == 2) { skv t_[2] = { w215, w0 }; sk_tile(r0, 42, 20, t_); }
+  if (SK_W == 4) { skv t_[4] = { w215, w0, w218, w138 }; sk_tile(r0, 42, 20, t_); }
+  if (SK_W == 8) { skv t_[8] = { w197, w202, w206, w211, w215, w0, w218, w138 }; sk_tile(r0, 42, 16, t_); }
   w224 = -w189;
-  sk_st(ys, 27, w224);
   nf += w224 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 26);
+  if (SK_W == 8) { skv t_[8] = { w147, w159, w173, w224, w0, w7, w20, w229 }; sk_tile(r0, 42, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w147, w159, w173, w224 }; sk_tile(r0, 42, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w173, w224 }; sk_tile(r0, 42, 26, t_); }
   w130 = w126 * w129;
   w131 = w121 - w130;
-  sk_st(ys, 6, w131);
   nf += w131 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 6);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 4);
+  if (SK_W == 8) { skv t_[8] = { w0, w8, w25, w50, w82, w97, w131, w0 }; sk_tile(r0, 42, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w131, w0 }; sk_tile(r0, 42, 6, t_); }
+  if (SK_W == 4) { skv t_[4] = { w82, w97, w131, w0 }; sk_tile(r0, 42, 4, t_); }
   w244 = -w129;
-  sk_st(ys, 41, w244);
   nf += w244 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 40);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 40);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 40);
+  if (SK_W == 2) { skv t_[2] = { w242, w244 }; sk_tile(r0, 42, 40, t_); }
+  if (SK_W == 4) { skv t_[4] = { w242, w244, sk_zero(), sk_zero() }; sk_tile(r0, 42, 40, t_); }
+  if (SK_W == 8) { skv t_[8] = { w242, w244, sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 42, 40, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 7);
   return sk_lanes_of(bad);
 }
@@ -1254,7 +1147,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
 /* jacobian_body: 518 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[7 * SK_W], ys[42 * SK_W];
+  SK_ALIGNED double xs[7 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[7 * SK_W], tc[7 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w9, w10, w11, w12, w13, w14, w15, w16, w18, w19;
@@ -1464,7 +1357,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w439 = w126 * w258;
   w447 = w126 * w279;
   w545 = -w126;
-  sk_st(ys, 35, w545);
   nf += w545 * sk_zero();
   w554 = w126 * w114;
   w561 = w126 * w122;
@@ -1500,41 +1392,35 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w451 = w447 - w450;
   w547 = w52 * w22;
   w549 = w547 - w548;
-  sk_st(ys, 36, w549);
   nf += w549 * sk_zero();
   w551 = w52 * w7;
   w553 = w551 + w552;
   w555 = w553 + w554;
   w556 = -w555;
-  sk_st(ys, 37, w556);
   nf += w556 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 36);
+  if (SK_W == 2) { skv t_[2] = { w549, w556 }; sk_tile(r0, 42, 36, t_); }
   w559 = w52 * w46;
   w560 = w558 - w559;
   w562 = w560 + w561;
-  sk_st(ys, 38, w562);
   nf += w562 * sk_zero();
   w564 = w52 * w28;
   w566 = w564 + w565;
   w568 = w566 + w567;
   w569 = -w568;
-  sk_st(ys, 39, w569);
   nf += w569 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 36);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 38);
+  if (SK_W == 4) { skv t_[4] = { w549, w556, w562, w569 }; sk_tile(r0, 42, 36, t_); }
+  if (SK_W == 2) { skv t_[2] = { w562, w569 }; sk_tile(r0, 42, 38, t_); }
   w572 = w52 * w160;
   w573 = w571 - w572;
   w575 = w573 + w574;
-  sk_st(ys, 40, w575);
   nf += w575 * sk_zero();
   w577 = w52 * w52;
   w579 = w577 + w578;
   w581 = w579 + w580;
-  sk_st(ys, 41, w581);
   nf += w581 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 40);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 40);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 40);
+  if (SK_W == 2) { skv t_[2] = { w575, w581 }; sk_tile(r0, 42, 40, t_); }
+  if (SK_W == 4) { skv t_[4] = { w575, w581, sk_zero(), sk_zero() }; sk_tile(r0, 42, 40, t_); }
+  if (SK_W == 8) { skv t_[8] = { w575, w581, sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 42, 40, t_); }
   w56 = w28 * w50;
   w57 = w55 + w56;
   w53 = sk_set(0.087999999999999995);
@@ -1587,7 +1473,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w187 = w185 - w186;
   w211 = w129 * w178;
   w213 = w211 - w212;
-  sk_st(ys, 21, w213);
   nf += w213 * sk_zero();
   w217 = w213 * w216;
   w238 = w213 * w237;
@@ -1637,7 +1522,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w315 = w313 + w314;
   w316 = w315 * w126;
   w317 = w310 - w316;
-  sk_st(ys, 7, w317);
   nf += w317 * sk_zero();
   w342 = w317 * w114;
   w354 = w317 * w122;
@@ -1663,38 +1547,32 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w386 = w324 * w52;
   w474 = w181 * w22;
   w475 = w473 - w474;
-  sk_st(ys, 22, w475);
   nf += w475 * sk_zero();
   w477 = w181 * w7;
   w479 = w477 + w478;
   w481 = w479 + w480;
-  sk_st(ys, 23, w481);
   nf += w481 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 22);
+  if (SK_W == 2) { skv t_[2] = { w475, w481 }; sk_tile(r0, 42, 22, t_); }
   w483 = w181 * w46;
   w485 = w483 - w484;
   w487 = w485 - w486;
-  sk_st(ys, 24, w487);
   nf += w487 * sk_zero();
   w489 = w181 * w28;
   w491 = w489 + w490;
   w493 = w491 + w492;
-  sk_st(ys, 25, w493);
   nf += w493 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 24);
+  if (SK_W == 2) { skv t_[2] = { w487, w493 }; sk_tile(r0, 42, 24, t_); }
   w495 = w181 * w160;
   w497 = w495 - w496;
   w499 = w497 - w498;
-  sk_st(ys, 26, w499);
   nf += w499 * sk_zero();
   w501 = w181 * w52;
   w503 = w501 + w502;
   w505 = w503 + w504;
   w506 = -w505;
-  sk_st(ys, 27, w506);
   nf += w506 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 26);
+  if (SK_W == 4) { skv t_[4] = { w487, w493, w499, w506 }; sk_tile(r0, 42, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w499, w506 }; sk_tile(r0, 42, 26, t_); }
   w155 = w151 * w154;
   w156 = w147 + w155;
   w173 = w156 * w142;
@@ -1706,7 +1584,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w157 = w144 * w156;
   w394 = w315 * w156;
   w508 = -w156;
-  sk_st(ys, 28, w508);
   nf += w508 * sk_zero();
   w518 = w156 * w114;
   w524 = w156 * w122;
@@ -1729,7 +1606,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w174 = w172 - w173;
   w393 = w174 * w213;
   w395 = w393 + w394;
-  sk_st(ys, 14, w395);
   nf += w395 * sk_zero();
   w400 = w174 * w181;
   w405 = w174 * w187;
@@ -1737,7 +1613,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w321 = w319 + w320;
   w326 = w321 - w325;
   w331 = w326 + w330;
-  sk_st(ys, 8, w331);
   nf += w331 * sk_zero();
   w335 = w170 * w204;
   w336 = w334 + w335;
@@ -1745,16 +1620,14 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w339 = w333 - w338;
   w341 = w339 + w340;
   w343 = w341 + w342;
-  sk_st(ys, 9, w343);
   nf += w343 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 8);
+  if (SK_W == 2) { skv t_[2] = { w331, w343 }; sk_tile(r0, 42, 8, t_); }
   w346 = w170 * w232;
   w347 = w345 - w346;
   w349 = w347 + w348;
   w351 = w349 + w350;
   w353 = w351 - w352;
   w355 = w353 - w354;
-  sk_st(ys, 10, w355);
   nf += w355 * sk_zero();
   w358 = w170 * w253;
   w359 = w357 - w358;
@@ -1762,17 +1635,15 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w363 = w361 + w362;
   w365 = w363 + w364;
   w367 = w365 + w366;
-  sk_st(ys, 11, w367);
   nf += w367 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 10);
+  if (SK_W == 4) { skv t_[4] = { w331, w343, w355, w367 }; sk_tile(r0, 42, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w355, w367 }; sk_tile(r0, 42, 10, t_); }
   w370 = w170 * w274;
   w371 = w369 - w370;
   w373 = w371 + w372;
   w375 = w373 + w374;
   w377 = w375 - w376;
   w379 = w377 - w378;
-  sk_st(ys, 12, w379);
   nf += w379 * sk_zero();
   w382 = w170 * w295;
   w383 = w381 - w382;
@@ -1780,9 +1651,8 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w387 = w385 - w386;
   w389 = w387 - w388;
   w391 = w389 - w390;
-  sk_st(ys, 13, w391);
   nf += w391 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 12);
+  if (SK_W == 2) { skv t_[2] = { w379, w391 }; sk_tile(r0, 42, 12, t_); }
   w420 = w395 * w114;
   w432 = w395 * w122;
   w444 = w395 * w116;
@@ -1790,7 +1660,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w468 = w395 * w126;
   w175 = w174 * w126;
   w176 = w157 + w175;
-  sk_st(ys, 0, w176);
   nf += w176 * sk_zero();
   w223 = w176 * w114;
   w244 = w176 * w122;
@@ -1817,40 +1686,34 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w304 = w302 - w303;
   w199 = w198 * w79;
   w200 = w195 + w199;
-  sk_st(ys, 1, w200);
   nf += w200 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 0);
+  if (SK_W == 2) { skv t_[2] = { w176, w200 }; sk_tile(r0, 42, 0, t_); }
   w221 = w198 * w75;
   w222 = w220 + w221;
   w224 = w222 + w223;
-  sk_st(ys, 2, w224);
   nf += w224 * sk_zero();
   w242 = w198 * w91;
   w243 = w241 - w242;
   w245 = w243 - w244;
-  sk_st(ys, 3, w245);
   nf += w245 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 2);
+  if (SK_W == 4) { skv t_[4] = { w176, w200, w224, w245 }; sk_tile(r0, 42, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w224, w245 }; sk_tile(r0, 42, 2, t_); }
   w263 = w198 * w83;
   w264 = w262 + w263;
   w266 = w264 + w265;
-  sk_st(ys, 4, w266);
   nf += w266 * sk_zero();
   w284 = w198 * w168;
   w285 = w283 - w284;
   w287 = w285 - w286;
-  sk_st(ys, 5, w287);
   nf += w287 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 4);
+  if (SK_W == 2) { skv t_[2] = { w266, w287 }; sk_tile(r0, 42, 4, t_); }
   w305 = w198 * w95;
   w306 = w304 - w305;
   w308 = w306 - w307;
-  sk_st(ys, 6, w308);
   nf += w308 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 6);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 0);
+  if (SK_W == 2) { skv t_[2] = { w308, w317 }; sk_tile(r0, 42, 6, t_); }
+  if (SK_W == 4) { skv t_[4] = { w266, w287, w308, w317 }; sk_tile(r0, 42, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w176, w200, w224, w245, w266, w287, w308, w317 }; sk_tile(r0, 42, 0, t_); }
   w406 = w315 * w170;
   w407 = w405 + w406;
   w401 = w315 * w163;
@@ -1875,81 +1738,69 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w540 = w163 * w52;
   w408 = w407 * w79;
   w409 = w404 + w408;
-  sk_st(ys, 15, w409);
   nf += w409 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 14);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 12);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 8);
+  if (SK_W == 2) { skv t_[2] = { w395, w409 }; sk_tile(r0, 42, 14, t_); }
+  if (SK_W == 4) { skv t_[4] = { w379, w391, w395, w409 }; sk_tile(r0, 42, 12, t_); }
+  if (SK_W == 8) { skv t_[8] = { w331, w343, w355, w367, w379, w391, w395, w409 }; sk_tile(r0, 42, 8, t_); }
   w511 = w170 * w79;
   w512 = w510 + w511;
   w513 = -w512;
-  sk_st(ys, 29, w513);
   nf += w513 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 28);
+  if (SK_W == 2) { skv t_[2] = { w508, w513 }; sk_tile(r0, 42, 28, t_); }
   w418 = w407 * w75;
   w419 = w417 + w418;
   w421 = w419 + w420;
-  sk_st(ys, 16, w421);
   nf += w421 * sk_zero();
   w516 = w170 * w75;
   w517 = w515 - w516;
   w519 = w517 - w518;
-  sk_st(ys, 30, w519);
   nf += w519 * sk_zero();
   w430 = w407 * w91;
   w431 = w429 - w430;
   w433 = w431 - w432;
-  sk_st(ys, 17, w433);
   nf += w433 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 16);
+  if (SK_W == 2) { skv t_[2] = { w421, w433 }; sk_tile(r0, 42, 16, t_); }
   w522 = w170 * w91;
   w523 = w521 + w522;
   w525 = w523 + w524;
-  sk_st(ys, 31, w525);
   nf += w525 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 30);
+  if (SK_W == 8) { skv t_[8] = { w487, w493, w499, w506, w508, w513, w519, w525 }; sk_tile(r0, 42, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w508, w513, w519, w525 }; sk_tile(r0, 42, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w519, w525 }; sk_tile(r0, 42, 30, t_); }
   w442 = w407 * w83;
   w443 = w441 + w442;
   w445 = w443 + w444;
-  sk_st(ys, 18, w445);
   nf += w445 * sk_zero();
   w528 = w170 * w83;
   w529 = w527 - w528;
   w531 = w529 - w530;
-  sk_st(ys, 32, w531);
   nf += w531 * sk_zero();
   w454 = w407 * w168;
   w455 = w453 - w454;
   w457 = w455 - w456;
-  sk_st(ys, 19, w457);
   nf += w457 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 18);
+  if (SK_W == 4) { skv t_[4] = { w421, w433, w445, w457 }; sk_tile(r0, 42, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w445, w457 }; sk_tile(r0, 42, 18, t_); }
   w466 = w407 * w95;
   w467 = w465 + w466;
   w469 = w467 + w468;
   w470 = -w469;
-  sk_st(ys, 20, w470);
   nf += w470 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 20);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 20);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 16);
+  if (SK_W == 2) { skv t_[2] = { w470, w213 }; sk_tile(r0, 42, 20, t_); }
+  if (SK_W == 4) { skv t_[4] = { w470, w213, w475, w481 }; sk_tile(r0, 42, 20, t_); }
+  if (SK_W == 8) { skv t_[8] = { w421, w433, w445, w457, w470, w213, w475, w481 }; sk_tile(r0, 42, 16, t_); }
   w534 = w170 * w168;
   w535 = w533 + w534;
   w537 = w535 + w536;
-  sk_st(ys, 33, w537);
   nf += w537 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 32);
+  if (SK_W == 2) { skv t_[2] = { w531, w537 }; sk_tile(r0, 42, 32, t_); }
   w539 = w170 * w95;
   w541 = w539 - w540;
   w543 = w541 + w542;
-  sk_st(ys, 34, w543);
   nf += w543 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 42, 34);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 42, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 42, 32);
+  if (SK_W == 2) { skv t_[2] = { w543, w545 }; sk_tile(r0, 42, 34, t_); }
+  if (SK_W == 4) { skv t_[4] = { w531, w537, w543, w545 }; sk_tile(r0, 42, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w531, w537, w543, w545, w549, w556, w562, w569 }; sk_tile(r0, 42, 32, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 7);
   return sk_lanes_of(bad);
 }
@@ -1957,7 +1808,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
 /* M: 483 vector operations */
 SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[7 * SK_W], ys[49 * SK_W];
+  SK_ALIGNED double xs[7 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w5, w6, w8, w9, w11, w12, w14, w15, w16, w18, w19, w20, w21;
@@ -2000,10 +1851,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   sk_get(in[0], 7, 0, xs + 0 * SK_W);
   { static const int e[6] = { 1, 2, 3, 4, 5, 6 }; sk_sincos_entries(xs, e, 6, ts, tc, &bad); }
   w63 = sk_set(0.0049096519673609458);
-  sk_st(ys, 48, w63);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 48);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 48);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 48);
+  if (SK_W == 2) { skv t_[2] = { w63, sk_zero() }; sk_tile(r0, 49, 48, t_); }
+  if (SK_W == 4) { skv t_[4] = { w63, sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 49, 48, t_); }
+  if (SK_W == 8) { skv t_[8] = { w63, sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 49, 48, t_); }
   w2 = sk_ld(ts, 0);
   w5 = sk_ld(tc, 1);
   w8 = sk_ld(tc, 2);
@@ -2106,7 +1956,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w108 = w107 + w44;
   w100 = sk_set(0.011794560230238949);
   w109 = w100 + w108;
-  sk_st(ys, 40, w109);
   nf += w109 * sk_zero();
   w99 = sk_set(0.031460372325260388);
   w110 = w99 + w109;
@@ -2116,10 +1965,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w468 = w467 + w33;
   w474 = w50 * w21;
   w476 = w474 + w475;
-  sk_st(ys, 41, w476);
   nf += w476 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 40);
-  sk_st(ys, 47, w476);
+  if (SK_W == 2) { skv t_[2] = { w109, w476 }; sk_tile(r0, 49, 40, t_); }
   nf += w476 * sk_zero();
   w502 = w11 * w476;
   w469 = w31 * w468;
@@ -2147,17 +1994,14 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w186 = w182 + w185;
   w179 = sk_set(0.010869510762828563);
   w187 = w179 + w186;
-  sk_st(ys, 32, w187);
   nf += w187 * sk_zero();
   w471 = w48 * w470;
   w472 = w464 - w471;
   w488 = w48 * w54;
   w490 = w488 + w489;
-  sk_st(ys, 34, w490);
   nf += w490 * sk_zero();
-  sk_st(ys, 46, w490);
   nf += w490 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 46);
+  if (SK_W == 2) { skv t_[2] = { w490, w476 }; sk_tile(r0, 49, 46, t_); }
   w505 = w48 * w481;
   w115 = sk_set(-0.082500000000000004);
   w506 = w115 * w505;
@@ -2205,10 +2049,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w164 = w160 - w163;
   w422 = w48 * w83;
   w424 = w422 + w423;
-  sk_st(ys, 33, w424);
   nf += w424 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 32);
-  sk_st(ys, 39, w424);
+  if (SK_W == 2) { skv t_[2] = { w187, w424 }; sk_tile(r0, 49, 32, t_); }
   nf += w424 * sk_zero();
   w439 = w415 * w48;
   w440 = w439 + w121;
@@ -2239,11 +2081,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w437 = w72 * w93;
   w438 = w436 - w437;
   w445 = w438 + w444;
-  sk_st(ys, 26, w445);
   nf += w445 * sk_zero();
-  sk_st(ys, 38, w445);
   nf += w445 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 38);
+  if (SK_W == 2) { skv t_[2] = { w445, w424 }; sk_tile(r0, 49, 38, t_); }
   w477 = w72 * w476;
   w478 = w473 + w477;
   w483 = w72 * w482;
@@ -2255,10 +2095,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w510 = w138 * w509;
   w511 = w506 - w510;
   w512 = w504 + w511;
-  sk_st(ys, 27, w512);
   nf += w512 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 26);
-  sk_st(ys, 45, w512);
+  if (SK_W == 2) { skv t_[2] = { w445, w512 }; sk_tile(r0, 49, 26, t_); }
   nf += w512 * sk_zero();
   w520 = w8 * w509;
   w485 = w138 * w484;
@@ -2312,7 +2150,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w261 = w260 + w148;
   w253 = sk_set(0.077586149052539605);
   w262 = w253 + w261;
-  sk_st(ys, 24, w262);
   nf += w262 * sk_zero();
   w321 = w8 * w193;
   w169 = w138 * w132;
@@ -2351,11 +2188,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w396 = w72 * w158;
   w398 = w396 + w397;
   w399 = w395 - w398;
-  sk_st(ys, 25, w399);
   nf += w399 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 24);
-  sk_st(ys, 31, w399);
+  if (SK_W == 4) { skv t_[4] = { w262, w399, w445, w512 }; sk_tile(r0, 49, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w262, w399 }; sk_tile(r0, 49, 24, t_); }
   nf += w399 * sk_zero();
   w237 = sk_set(-0.0016444875773692705);
   w243 = w237 + w242;
@@ -2383,11 +2218,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w380 = w152 * w379;
   w384 = w380 + w383;
   w386 = w384 - w385;
-  sk_st(ys, 18, w386);
   nf += w386 * sk_zero();
-  sk_st(ys, 30, w386);
   nf += w386 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 30);
+  if (SK_W == 2) { skv t_[2] = { w386, w399 }; sk_tile(r0, 49, 30, t_); }
   w389 = w152 * w382;
   w390 = w388 - w389;
   w393 = w152 * w392;
@@ -2396,10 +2229,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w421 = w152 * w420;
   w428 = w421 + w427;
   w430 = w428 + w429;
-  sk_st(ys, 19, w430);
   nf += w430 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 18);
-  sk_st(ys, 37, w430);
+  if (SK_W == 2) { skv t_[2] = { w386, w430 }; sk_tile(r0, 49, 18, t_); }
   nf += w430 * sk_zero();
   w433 = w152 * w426;
   w434 = w432 - w433;
@@ -2412,12 +2243,10 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w487 = w152 * w486;
   w494 = w487 + w493;
   w496 = w494 - w495;
-  sk_st(ys, 20, w496);
   nf += w496 * sk_zero();
-  sk_st(ys, 44, w496);
   nf += w496 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 44);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 44);
+  if (SK_W == 4) { skv t_[4] = { w496, w512, w490, w476 }; sk_tile(r0, 49, 44, t_); }
+  if (SK_W == 2) { skv t_[2] = { w496, w512 }; sk_tile(r0, 49, 44, t_); }
   w499 = w152 * w492;
   w500 = w498 - w499;
   w513 = w152 * w509;
@@ -2462,7 +2291,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w325 = w324 + w217;
   w317 = sk_set(0.018249202292520111);
   w326 = w317 + w325;
-  sk_st(ys, 16, w326);
   nf += w326 * sk_zero();
   w301 = sk_set(0.595313235);
   w302 = w209 + w301;
@@ -2497,11 +2325,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w296 = w294 + w295;
   w362 = w152 * w235;
   w364 = w362 + w363;
-  sk_st(ys, 17, w364);
   nf += w364 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 16);
-  sk_st(ys, 23, w364);
+  if (SK_W == 4) { skv t_[4] = { w326, w364, w386, w430 }; sk_tile(r0, 49, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w326, w364 }; sk_tile(r0, 49, 16, t_); }
   nf += w364 * sk_zero();
   w293 = sk_set(-0.0043772571218395843);
   w297 = w293 - w296;
@@ -2555,26 +2381,21 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w540 = w539 + w279;
   w532 = sk_set(0.026534991901690206);
   w541 = w532 + w540;
-  sk_st(ys, 8, w541);
   nf += w541 * sk_zero();
   w550 = w221 * w245;
   w552 = w550 - w551;
   w555 = w552 + w554;
-  sk_st(ys, 10, w555);
   nf += w555 * sk_zero();
-  sk_st(ys, 22, w555);
   nf += w555 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 22);
+  if (SK_W == 2) { skv t_[2] = { w555, w364 }; sk_tile(r0, 49, 22, t_); }
   w557 = w221 * w390;
   w559 = w557 + w558;
   w560 = w221 * w377;
   w562 = w560 - w561;
   w563 = w269 * w562;
   w564 = w559 - w563;
-  sk_st(ys, 11, w564);
   nf += w564 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 10);
-  sk_st(ys, 29, w564);
+  if (SK_W == 2) { skv t_[2] = { w555, w564 }; sk_tile(r0, 49, 10, t_); }
   nf += w564 * sk_zero();
   w566 = w221 * w434;
   w568 = w566 - w567;
@@ -2582,22 +2403,18 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w571 = w569 - w570;
   w572 = w269 * w571;
   w573 = w568 - w572;
-  sk_st(ys, 12, w573);
   nf += w573 * sk_zero();
-  sk_st(ys, 36, w573);
   nf += w573 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 36);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 36);
+  if (SK_W == 4) { skv t_[4] = { w573, w430, w445, w424 }; sk_tile(r0, 49, 36, t_); }
+  if (SK_W == 2) { skv t_[2] = { w573, w430 }; sk_tile(r0, 49, 36, t_); }
   w575 = w221 * w500;
   w577 = w575 - w576;
   w579 = w221 * w484;
   w580 = w578 + w579;
   w581 = w269 * w580;
   w582 = w577 - w581;
-  sk_st(ys, 13, w582);
   nf += w582 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 12);
-  sk_st(ys, 43, w582);
+  if (SK_W == 2) { skv t_[2] = { w573, w582 }; sk_tile(r0, 49, 12, t_); }
   nf += w582 * sk_zero();
   w350 = w348 + w349;
   w546 = w349 + w348;
@@ -2626,11 +2443,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w543 = w221 * w291;
   w545 = w543 + w544;
   w548 = w545 + w547;
-  sk_st(ys, 9, w548);
   nf += w548 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 8);
-  sk_st(ys, 15, w548);
+  if (SK_W == 2) { skv t_[2] = { w541, w548 }; sk_tile(r0, 49, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w541, w548, w555, w564 }; sk_tile(r0, 49, 8, t_); }
   nf += w548 * sk_zero();
   w344 = sk_set(0.00076893610294640001);
   w353 = w344 - w352;
@@ -2644,67 +2459,54 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w335 = w314 + w334;
   w0 = sk_set(0.0092131637772112241);
   w336 = w0 + w335;
-  sk_st(ys, 0, w336);
   nf += w336 * sk_zero();
   w354 = w283 * w353;
   w355 = w343 + w354;
   w356 = -w355;
-  sk_st(ys, 1, w356);
   nf += w356 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 0);
-  sk_st(ys, 7, w356);
+  if (SK_W == 2) { skv t_[2] = { w336, w356 }; sk_tile(r0, 49, 0, t_); }
   nf += w356 * sk_zero();
   w358 = w283 * w326;
   w360 = w358 - w359;
-  sk_st(ys, 2, w360);
   nf += w360 * sk_zero();
-  sk_st(ys, 14, w360);
   nf += w360 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 12);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 14);
+  if (SK_W == 8) { skv t_[8] = { w541, w548, w555, w564, w573, w582, w360, w548 }; sk_tile(r0, 49, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w573, w582, w360, w548 }; sk_tile(r0, 49, 12, t_); }
+  if (SK_W == 2) { skv t_[2] = { w360, w548 }; sk_tile(r0, 49, 14, t_); }
   w365 = w283 * w364;
   w375 = w365 - w374;
-  sk_st(ys, 3, w375);
   nf += w375 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 2);
-  sk_st(ys, 21, w375);
+  if (SK_W == 4) { skv t_[4] = { w336, w356, w360, w375 }; sk_tile(r0, 49, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w360, w375 }; sk_tile(r0, 49, 2, t_); }
   nf += w375 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 20);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 20);
+  if (SK_W == 8) { skv t_[8] = { w326, w364, w386, w430, w496, w375, w555, w364 }; sk_tile(r0, 49, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w496, w375 }; sk_tile(r0, 49, 20, t_); }
+  if (SK_W == 4) { skv t_[4] = { w496, w375, w555, w364 }; sk_tile(r0, 49, 20, t_); }
   w387 = w283 * w386;
   w410 = w387 - w409;
-  sk_st(ys, 4, w410);
   nf += w410 * sk_zero();
-  sk_st(ys, 28, w410);
   nf += w410 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 28);
+  if (SK_W == 8) { skv t_[8] = { w262, w399, w445, w512, w410, w564, w386, w399 }; sk_tile(r0, 49, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w410, w564, w386, w399 }; sk_tile(r0, 49, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w410, w564 }; sk_tile(r0, 49, 28, t_); }
   w431 = w283 * w430;
   w462 = w431 - w461;
   w497 = w283 * w496;
   w529 = w497 - w528;
-  sk_st(ys, 6, w529);
   nf += w529 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 6);
-  sk_st(ys, 42, w529);
+  if (SK_W == 2) { skv t_[2] = { w529, w356 }; sk_tile(r0, 49, 6, t_); }
   nf += w529 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 40);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 40);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 42);
-  sk_st(ys, 5, w462);
+  if (SK_W == 4) { skv t_[4] = { w109, w476, w529, w582 }; sk_tile(r0, 49, 40, t_); }
+  if (SK_W == 8) { skv t_[8] = { w109, w476, w529, w582, w496, w512, w490, w476 }; sk_tile(r0, 49, 40, t_); }
+  if (SK_W == 2) { skv t_[2] = { w529, w582 }; sk_tile(r0, 49, 42, t_); }
   nf += w462 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 4);
-  sk_st(ys, 35, w462);
+  if (SK_W == 8) { skv t_[8] = { w336, w356, w360, w375, w410, w462, w529, w356 }; sk_tile(r0, 49, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w410, w462, w529, w356 }; sk_tile(r0, 49, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w410, w462 }; sk_tile(r0, 49, 4, t_); }
   nf += w462 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 34);
+  if (SK_W == 4) { skv t_[4] = { w187, w424, w490, w462 }; sk_tile(r0, 49, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w187, w424, w490, w462, w573, w430, w445, w424 }; sk_tile(r0, 49, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w490, w462 }; sk_tile(r0, 49, 34, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 7);
   return sk_lanes_of(bad);
 }
@@ -2712,7 +2514,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
 /* C: 1950 vector operations */
 SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[14 * SK_W], ys[49 * SK_W];
+  SK_ALIGNED double xs[14 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
@@ -3514,11 +3316,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w315 = w314 + w197;
   w1542 = w0 * w315;
   w1543 = w1541 + w1542;
-  sk_st(ys, 48, w1543);
   nf += w1543 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 48);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 48);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 48);
+  if (SK_W == 2) { skv t_[2] = { w1543, sk_zero() }; sk_tile(r0, 49, 48, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1543, sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 49, 48, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1543, sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 49, 48, t_); }
   w1971 = w128 * w1542;
   w1981 = w125 * w1542;
   w227 = w163 * w226;
@@ -3610,14 +3411,12 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w2000 = w1998 - w1999;
   w1985 = w15 * w1984;
   w1996 = w1985 - w1995;
-  sk_st(ys, 42, w1996);
   nf += w1996 * sk_zero();
   w1536 = w163 * w1535;
   w1537 = w1529 - w1536;
   w1561 = w160 * w1535;
   w1562 = w1560 + w1561;
   w1567 = w1562 - w1566;
-  sk_st(ys, 41, w1567);
   nf += w1567 * sk_zero();
   w1568 = w82 * w1567;
   w1596 = w80 * w1567;
@@ -3729,7 +3528,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1558 = w1538 + w1557;
   w1583 = w125 * w1556;
   w1584 = w1582 - w1583;
-  sk_st(ys, 34, w1584);
   nf += w1584 * sk_zero();
   w1559 = w80 * w1558;
   w1569 = w1559 + w1568;
@@ -3742,7 +3540,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1606 = w85 * w1605;
   w1607 = w1602 + w1606;
   w1608 = w1598 - w1607;
-  sk_st(ys, 27, w1608);
   nf += w1608 * sk_zero();
   w1609 = w44 * w1605;
   w1611 = w1609 - w1610;
@@ -3770,7 +3567,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1702 = w1700 - w1701;
   w1589 = w59 * w1578;
   w1590 = w1588 - w1589;
-  sk_st(ys, 20, w1590);
   nf += w1590 * sk_zero();
   w1591 = w15 * w1590;
   w1620 = w4 * w1578;
@@ -3779,13 +3575,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1623 = w1615 + w1622;
   w1624 = w2 * w1623;
   w1625 = w1591 - w1624;
-  sk_st(ys, 6, w1625);
   nf += w1625 * sk_zero();
   w1704 = w6 * w1578;
   w1705 = w1703 + w1704;
   w1706 = w23 * w1705;
   w1707 = w1702 - w1706;
-  sk_st(ys, 13, w1707);
   nf += w1707 * sk_zero();
   w1083 = w128 * w1082;
   w1084 = w1070 - w1083;
@@ -3845,9 +3639,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1884 = w1882 - w1883;
   w1869 = w15 * w1868;
   w1880 = w1869 - w1879;
-  sk_st(ys, 35, w1880);
   nf += w1880 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 34);
+  if (SK_W == 2) { skv t_[2] = { w1584, w1880 }; sk_tile(r0, 49, 34, t_); }
   w509 = w82 * w508;
   w510 = w493 - w509;
   w512 = w510 - w511;
@@ -3872,7 +3665,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1799 = w1797 + w1798;
   w1784 = w15 * w1783;
   w1795 = w1784 - w1794;
-  sk_st(ys, 28, w1795);
   nf += w1795 * sk_zero();
   w443 = w82 * w442;
   w444 = w430 - w443;
@@ -4045,9 +3837,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1748 = w1746 - w1747;
   w1736 = w15 * w1735;
   w1744 = w1736 - w1743;
-  sk_st(ys, 21, w1744);
   nf += w1744 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 20);
+  if (SK_W == 2) { skv t_[2] = { w1590, w1744 }; sk_tile(r0, 49, 20, t_); }
   w725 = w6 * w724;
   w726 = w711 - w725;
   w744 = w726 + w743;
@@ -4060,7 +3851,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1714 = w1711 - w1713;
   w1715 = w2 * w1714;
   w1716 = w1709 - w1715;
-  sk_st(ys, 14, w1716);
   nf += w1716 * sk_zero();
   w1719 = w4 * w1712;
   w1720 = w1718 + w1719;
@@ -4247,7 +4037,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1440 = w1429 - w1439;
   w1478 = w128 * w1428;
   w1480 = w1478 + w1479;
-  sk_st(ys, 33, w1480);
   nf += w1480 * sk_zero();
   w1441 = w80 * w1440;
   w1493 = w82 * w1440;
@@ -4503,7 +4292,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1847 = w1845 - w1846;
   w1849 = w1847 - w1848;
   w1850 = w1849 - w1791;
-  sk_st(ys, 31, w1850);
   nf += w1850 * sk_zero();
   w947 = w890 * w80;
   w948 = w946 + w947;
@@ -4518,10 +4306,9 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1376 = w1372 + w1375;
   w1377 = w1369 - w1376;
   w1379 = w1377 + w1378;
-  sk_st(ys, 32, w1377);
   nf += w1377 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 32);
+  if (SK_W == 4) { skv t_[4] = { w1377, w1480, w1584, w1880 }; sk_tile(r0, 49, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1377, w1480 }; sk_tile(r0, 49, 32, t_); }
   w1814 = w80 * w890;
   w1815 = w1813 + w1814;
   w1816 = w1812 - w1815;
@@ -4532,26 +4319,23 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1826 = w16 * w1825;
   w1833 = w1826 + w1832;
   w1834 = w1799 - w1833;
-  sk_st(ys, 29, w1834);
   nf += w1834 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 28);
+  if (SK_W == 2) { skv t_[2] = { w1795, w1834 }; sk_tile(r0, 49, 28, t_); }
   w1837 = w47 * w1817;
   w1838 = w1836 - w1837;
   w1842 = w1838 - w1841;
   w1843 = w1842 + w1783;
-  sk_st(ys, 30, w1843);
   nf += w1843 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 30);
+  if (SK_W == 4) { skv t_[4] = { w1795, w1834, w1843, w1850 }; sk_tile(r0, 49, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1843, w1850 }; sk_tile(r0, 49, 30, t_); }
   w1380 = w41 * w1379;
   w1386 = w44 * w1379;
   w1443 = w830 * w166;
   w1444 = w1442 - w1443;
   w1448 = w1444 - w1447;
   w1450 = w1448 + w1449;
-  sk_st(ys, 40, w1450);
   nf += w1450 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 40);
+  if (SK_W == 2) { skv t_[2] = { w1450, w1567 }; sk_tile(r0, 49, 40, t_); }
   w1896 = w125 * w830;
   w1897 = w1895 + w1896;
   w1899 = w1897 + w1898;
@@ -4565,15 +4349,13 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1494 = w1492 - w1493;
   w1504 = w1494 + w1503;
   w1509 = w1504 + w1508;
-  sk_st(ys, 26, w1504);
   nf += w1504 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 26);
+  if (SK_W == 2) { skv t_[2] = { w1504, w1608 }; sk_tile(r0, 49, 26, t_); }
   w1510 = w6 * w1509;
   w1692 = w4 * w1509;
   w1477 = w44 * w1476;
   w1484 = w1477 + w1483;
   w1486 = w1484 - w1485;
-  sk_st(ys, 19, w1486);
   nf += w1486 * sk_zero();
   w1487 = w15 * w1486;
   w1488 = w41 * w1476;
@@ -4583,14 +4365,12 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1519 = w1511 + w1518;
   w1520 = w2 * w1519;
   w1521 = w1487 - w1520;
-  sk_st(ys, 5, w1521);
   nf += w1521 * sk_zero();
   w1691 = w6 * w1490;
   w1693 = w1691 - w1692;
   w1698 = w1693 - w1697;
-  sk_st(ys, 12, w1698);
   nf += w1698 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 12);
+  if (SK_W == 2) { skv t_[2] = { w1698, w1707 }; sk_tile(r0, 49, 12, t_); }
   w838 = w205 * w163;
   w839 = w838 + w779;
   w840 = w839 * w163;
@@ -4633,7 +4413,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1295 = w1291 + w1294;
   w1297 = w1295 + w1296;
   w1315 = w1297 + w1314;
-  sk_st(ys, 24, w1297);
   nf += w1297 * sk_zero();
   w1758 = w44 * w943;
   w1760 = w1758 + w1759;
@@ -4675,7 +4454,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1208 = w1206 - w1207;
   w1212 = w1208 + w1211;
   w1214 = w1212 + w1213;
-  sk_st(ys, 16, w1214);
   nf += w1214 * sk_zero();
   w1215 = w15 * w1214;
   w1634 = w933 * w6;
@@ -4697,9 +4475,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1267 = w44 * w1266;
   w1278 = w1267 + w1277;
   w1283 = w1278 - w1282;
-  sk_st(ys, 17, w1283);
   nf += w1283 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 16);
+  if (SK_W == 2) { skv t_[2] = { w1214, w1283 }; sk_tile(r0, 49, 16, t_); }
   w1284 = w15 * w1283;
   w1285 = w41 * w1266;
   w1287 = w1285 - w1286;
@@ -4708,12 +4485,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1325 = w1317 + w1324;
   w1326 = w2 * w1325;
   w1327 = w1284 - w1326;
-  sk_st(ys, 3, w1327);
   nf += w1327 * sk_zero();
   w1673 = w6 * w1287;
   w1675 = w1673 - w1674;
   w1680 = w1675 - w1679;
-  sk_st(ys, 10, w1680);
   nf += w1680 * sk_zero();
   w1141 = w1140 + w1010;
   w1142 = w1141 + w1010;
@@ -4725,10 +4500,9 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1722 = w8 * w1140;
   w1723 = w1721 + w1722;
   w1724 = w1720 - w1723;
-  sk_st(ys, 15, w1724);
   nf += w1724 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 12);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 14);
+  if (SK_W == 4) { skv t_[4] = { w1698, w1707, w1716, w1724 }; sk_tile(r0, 49, 12, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1716, w1724 }; sk_tile(r0, 49, 14, t_); }
   w997 = w80 * w847;
   w998 = w834 + w997;
   w999 = w998 * w80;
@@ -4750,20 +4524,18 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1400 = w1398 + w1399;
   w1401 = w1397 - w1400;
   w1406 = w1401 + w1405;
-  sk_st(ys, 25, w1401);
   nf += w1401 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 24);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 24);
+  if (SK_W == 4) { skv t_[4] = { w1297, w1401, w1504, w1608 }; sk_tile(r0, 49, 24, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1297, w1401, w1504, w1608, w1795, w1834, w1843, w1850 }; sk_tile(r0, 49, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1297, w1401 }; sk_tile(r0, 49, 24, t_); }
   w1407 = w6 * w1406;
   w1683 = w4 * w1406;
   w1368 = w44 * w1367;
   w1381 = w1368 + w1380;
   w1383 = w1381 + w1382;
-  sk_st(ys, 18, w1383);
   nf += w1383 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 18);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 16);
+  if (SK_W == 2) { skv t_[2] = { w1383, w1486 }; sk_tile(r0, 49, 18, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1214, w1283, w1383, w1486 }; sk_tile(r0, 49, 16, t_); }
   w1384 = w15 * w1383;
   w1385 = w41 * w1367;
   w1387 = w1385 - w1386;
@@ -4772,15 +4544,13 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1416 = w1408 + w1415;
   w1417 = w2 * w1416;
   w1418 = w1384 - w1417;
-  sk_st(ys, 4, w1418);
   nf += w1418 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 4);
+  if (SK_W == 2) { skv t_[2] = { w1418, w1521 }; sk_tile(r0, 49, 4, t_); }
   w1682 = w6 * w1387;
   w1684 = w1682 - w1683;
   w1689 = w1684 - w1688;
-  sk_st(ys, 11, w1689);
   nf += w1689 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 10);
+  if (SK_W == 2) { skv t_[2] = { w1680, w1689 }; sk_tile(r0, 49, 10, t_); }
   w1005 = w6 * w1004;
   w1006 = w993 - w1005;
   w1227 = w1004 * w47;
@@ -4793,13 +4563,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1254 = w1236 + w1253;
   w1255 = w2 * w1254;
   w1256 = w1215 - w1255;
-  sk_st(ys, 2, w1256);
   nf += w1256 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 2);
+  if (SK_W == 2) { skv t_[2] = { w1256, w1327 }; sk_tile(r0, 49, 2, t_); }
   w1665 = w4 * w1234;
   w1666 = w1664 + w1665;
   w1671 = w1666 - w1670;
-  sk_st(ys, 9, w1671);
   nf += w1671 * sk_zero();
   w1007 = w1006 * w6;
   w1008 = w992 - w1007;
@@ -4813,28 +4581,25 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1648 = w1647 * w16;
   w1649 = w1643 - w1648;
   w1662 = w1649 + w1661;
-  sk_st(ys, 8, w1662);
   nf += w1662 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 8);
+  if (SK_W == 8) { skv t_[8] = { w1662, w1671, w1680, w1689, w1698, w1707, w1716, w1724 }; sk_tile(r0, 49, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1662, w1671, w1680, w1689 }; sk_tile(r0, 49, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1662, w1671 }; sk_tile(r0, 49, 8, t_); }
   w1751 = w6 * w1750;
   w1752 = w1749 + w1751;
   w1756 = w1752 - w1755;
   w1757 = w16 * w1756;
   w1762 = w1757 + w1761;
   w1763 = w1748 - w1762;
-  sk_st(ys, 22, w1763);
   nf += w1763 * sk_zero();
   w1766 = w47 * w1750;
   w1767 = w1765 + w1766;
   w1769 = w1767 - w1768;
   w1770 = w1769 + w1735;
-  sk_st(ys, 23, w1770);
   nf += w1770 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 20);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 22);
+  if (SK_W == 4) { skv t_[4] = { w1590, w1744, w1763, w1770 }; sk_tile(r0, 49, 20, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1214, w1283, w1383, w1486, w1590, w1744, w1763, w1770 }; sk_tile(r0, 49, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1763, w1770 }; sk_tile(r0, 49, 22, t_); }
   w1886 = w82 * w846;
   w1887 = w1885 + w1886;
   w1893 = w1887 - w1892;
@@ -4850,7 +4615,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1952 = w1950 - w1951;
   w1953 = w1949 + w1952;
   w1954 = w1953 + w1876;
-  sk_st(ys, 38, w1954);
   nf += w1954 * sk_zero();
   w1903 = w80 * w846;
   w1905 = w1903 - w1904;
@@ -4860,26 +4624,23 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1959 = w1957 - w1958;
   w1960 = w1956 + w1959;
   w1961 = w1960 + w1866;
-  sk_st(ys, 39, w1961);
   nf += w1961 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 38);
+  if (SK_W == 2) { skv t_[2] = { w1954, w1961 }; sk_tile(r0, 49, 38, t_); }
   w1918 = w6 * w1917;
   w1919 = w1902 + w1918;
   w1927 = w1919 + w1926;
   w1928 = w16 * w1927;
   w1935 = w1928 + w1934;
   w1936 = w1884 - w1935;
-  sk_st(ys, 36, w1936);
   nf += w1936 * sk_zero();
   w1942 = w47 * w1917;
   w1943 = w1941 + w1942;
   w1944 = w1940 + w1943;
   w1945 = w1944 + w1868;
-  sk_st(ys, 37, w1945);
   nf += w1945 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 32);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 36);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 36);
+  if (SK_W == 8) { skv t_[8] = { w1377, w1480, w1584, w1880, w1936, w1945, w1954, w1961 }; sk_tile(r0, 49, 32, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1936, w1945, w1954, w1961 }; sk_tile(r0, 49, 36, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1936, w1945 }; sk_tile(r0, 49, 36, t_); }
   w2004 = w2003 * w163;
   w2005 = w2004 + w784;
   w2088 = w96 * w2005;
@@ -4898,7 +4659,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w2092 = w2090 - w2091;
   w2093 = w2089 + w2092;
   w2094 = w2093 + w1982;
-  sk_st(ys, 46, w2094);
   nf += w2094 * sk_zero();
   w2026 = w125 * w2007;
   w2027 = w2025 + w2026;
@@ -4906,9 +4666,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w2099 = w2097 - w2098;
   w2100 = w2096 + w2099;
   w2101 = w2100 + w1976;
-  sk_st(ys, 47, w2101);
   nf += w2101 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 46);
+  if (SK_W == 2) { skv t_[2] = { w2094, w2101 }; sk_tile(r0, 49, 46, t_); }
   w2010 = w80 * w2009;
   w2015 = w2010 + w2014;
   w2034 = w82 * w2009;
@@ -4947,7 +4706,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w2074 = w2072 + w2073;
   w2075 = w2071 + w2074;
   w2076 = w2075 + w1984;
-  sk_st(ys, 44, w2076);
   nf += w2076 * sk_zero();
   w2032 = w4 * w2031;
   w2050 = w2032 + w2049;
@@ -4957,10 +4715,9 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w2083 = w2081 - w2082;
   w2084 = w2080 + w2083;
   w2085 = w2084 + w1992;
-  sk_st(ys, 45, w2085);
   nf += w2085 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 44);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 44);
+  if (SK_W == 4) { skv t_[4] = { w2076, w2085, w2094, w2101 }; sk_tile(r0, 49, 44, t_); }
+  if (SK_W == 2) { skv t_[2] = { w2076, w2085 }; sk_tile(r0, 49, 44, t_); }
   w2055 = w4 * w2021;
   w2056 = w2054 - w2055;
   w2057 = w23 * w2056;
@@ -4971,11 +4728,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w2065 = w8 * w2064;
   w2066 = w2059 + w2065;
   w2067 = w2000 - w2066;
-  sk_st(ys, 43, w2067);
   nf += w2067 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 42);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 40);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 40);
+  if (SK_W == 2) { skv t_[2] = { w1996, w2067 }; sk_tile(r0, 49, 42, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1450, w1567, w1996, w2067 }; sk_tile(r0, 49, 40, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1450, w1567, w1996, w2067, w2076, w2085, w2094, w2101 }; sk_tile(r0, 49, 40, t_); }
   w677 = w676 * w10;
   w680 = w677 + w679;
   w751 = w677 + w750;
@@ -4999,7 +4755,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w771 = w770 * w15;
   w772 = w748 + w771;
   w773 = w0 * w772;
-  sk_st(ys, 0, w773);
   nf += w773 * sk_zero();
   w1022 = w690 * w10;
   w1025 = w1022 + w1024;
@@ -5030,16 +4785,14 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1202 = w15 * w1201;
   w1203 = w1131 + w1202;
   w1204 = -w1203;
-  sk_st(ys, 1, w1204);
   nf += w1204 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 0);
+  if (SK_W == 4) { skv t_[4] = { w773, w1204, w1256, w1327 }; sk_tile(r0, 49, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w773, w1204 }; sk_tile(r0, 49, 0, t_); }
   w1632 = -w1631;
-  sk_st(ys, 7, w1632);
   nf += w1632 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 49, 6);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 49, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 49, 0);
+  if (SK_W == 2) { skv t_[2] = { w1625, w1632 }; sk_tile(r0, 49, 6, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1418, w1521, w1625, w1632 }; sk_tile(r0, 49, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w773, w1204, w1256, w1327, w1418, w1521, w1625, w1632 }; sk_tile(r0, 49, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 14);
   return sk_lanes_of(bad);
 }
@@ -5047,7 +4800,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
 /* g: 208 vector operations */
 SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[7 * SK_W], ys[7 * SK_W];
+  SK_ALIGNED double xs[7 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w1, w2, w3, w4, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w18;
@@ -5221,9 +4974,8 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w92 = w85 * w91;
   w93 = w84 - w92;
   w257 = -w84;
-  sk_st(ys, 6, w257);
   nf += w257 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 6);
+  if (SK_W == 2) { skv t_[2] = { w257, sk_zero() }; sk_tile(r0, 7, 6, t_); }
   w137 = w20 * w136;
   w199 = w30 * w136;
   w78 = w73 * w50;
@@ -5235,7 +4987,6 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w156 = w39 * w94;
   w157 = w155 + w156;
   w158 = w154 + w157;
-  sk_st(ys, 4, w158);
   nf += w158 * sk_zero();
   w98 = w20 * w97;
   w203 = w30 * w97;
@@ -5243,10 +4994,9 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w105 = w103 - w104;
   w112 = w105 + w111;
   w113 = w102 - w112;
-  sk_st(ys, 5, w112);
   nf += w112 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 7, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 4);
+  if (SK_W == 4) { skv t_[4] = { w158, w112, w257, sk_zero() }; sk_tile(r0, 7, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w158, w112 }; sk_tile(r0, 7, 4, t_); }
   w120 = w119 * w50;
   w124 = w120 + w123;
   w125 = w39 * w124;
@@ -5278,7 +5028,6 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w205 = w203 + w204;
   w206 = w202 - w205;
   w207 = w191 + w206;
-  sk_st(ys, 3, w207);
   nf += w207 * sk_zero();
   w210 = w18 * w209;
   w214 = w210 + w213;
@@ -5323,19 +5072,16 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w245 = w243 - w244;
   w250 = w245 - w249;
   w251 = w242 + w250;
-  sk_st(ys, 1, w251);
   nf += w251 * sk_zero();
   w172 = w4 + w171;
   w173 = w1 * w172;
   w236 = w173 - w235;
-  sk_st(ys, 0, w236);
   nf += w236 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 0);
-  sk_st(ys, 2, w171);
+  if (SK_W == 2) { skv t_[2] = { w236, w251 }; sk_tile(r0, 7, 0, t_); }
   nf += w171 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 7, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 2);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 7, 0);
+  if (SK_W == 8) { skv t_[8] = { w236, w251, w171, w207, w158, w112, w257, sk_zero() }; sk_tile(r0, 7, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w171, w207 }; sk_tile(r0, 7, 2, t_); }
+  if (SK_W == 4) { skv t_[4] = { w236, w251, w171, w207 }; sk_tile(r0, 7, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 7);
   return sk_lanes_of(bad);
 }
@@ -5343,7 +5089,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
 /* tau: 894 vector operations */
 SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[21 * SK_W], ys[7 * SK_W];
+  SK_ALIGNED double xs[21 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w1, w2, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
@@ -6377,7 +6123,6 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w948 = sk_set(0.0030000000000000001);
   w949 = w948 * w6;
   w950 = w947 + w949;
-  sk_st(ys, 0, w950);
   nf += w950 * sk_zero();
   w955 = w28 * w22;
   w956 = w954 + w955;
@@ -6386,35 +6131,29 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w975 = w966 + w974;
   w976 = w948 * w8;
   w977 = w975 + w976;
-  sk_st(ys, 1, w977);
   nf += w977 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 0);
+  if (SK_W == 2) { skv t_[2] = { w950, w977 }; sk_tile(r0, 7, 0, t_); }
   w979 = w948 * w55;
   w980 = w943 + w979;
-  sk_st(ys, 2, w980);
   nf += w980 * sk_zero();
   w982 = w948 * w135;
   w983 = w820 + w982;
-  sk_st(ys, 3, w983);
   nf += w983 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 7, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 2);
+  if (SK_W == 4) { skv t_[4] = { w950, w977, w980, w983 }; sk_tile(r0, 7, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w980, w983 }; sk_tile(r0, 7, 2, t_); }
   w985 = w948 * w221;
   w986 = w755 + w985;
-  sk_st(ys, 4, w986);
   nf += w986 * sk_zero();
   w988 = w948 * w317;
   w989 = w629 + w988;
-  sk_st(ys, 5, w989);
   nf += w989 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 4);
+  if (SK_W == 2) { skv t_[2] = { w986, w989 }; sk_tile(r0, 7, 4, t_); }
   w991 = w948 * w395;
   w992 = w540 + w991;
-  sk_st(ys, 6, w992);
   nf += w992 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 7, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 7, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 6);
+  if (SK_W == 8) { skv t_[8] = { w950, w977, w980, w983, w986, w989, w992, sk_zero() }; sk_tile(r0, 7, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w986, w989, w992, sk_zero() }; sk_tile(r0, 7, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w992, sk_zero() }; sk_tile(r0, 7, 6, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 21);
   return sk_lanes_of(bad);
 }
@@ -6422,7 +6161,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
 /* qdd: 1634 vector operations */
 SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[21 * SK_W], ys[7 * SK_W];
+  SK_ALIGNED double xs[21 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w1, w2, w3, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
@@ -8245,7 +7984,6 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1719 = w1495 * w1705;
   w1731 = w1485 * w1705;
   w1742 = w1471 * w1705;
-  sk_st(ys, 5, w1705);
   nf += w1705 * sk_zero();
   w1707 = w1663 * w1703;
   w1708 = w1706 + w1707;
@@ -8255,9 +7993,8 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1717 = w1389 * w1709;
   w1729 = w1379 * w1709;
   w1740 = w1365 * w1709;
-  sk_st(ys, 4, w1709);
   nf += w1709 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 4);
+  if (SK_W == 2) { skv t_[2] = { w1709, w1705 }; sk_tile(r0, 7, 4, t_); }
   w1713 = w1647 * w1703;
   w1714 = w1712 + w1713;
   w1715 = w1330 - w1714;
@@ -8266,7 +8003,6 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1720 = w1718 + w1719;
   w1727 = w1305 * w1715;
   w1738 = w1293 * w1715;
-  sk_st(ys, 3, w1715);
   nf += w1715 * sk_zero();
   w1721 = w1634 * w1703;
   w1722 = w1720 + w1721;
@@ -8276,9 +8012,8 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1728 = w1726 + w1727;
   w1730 = w1728 + w1729;
   w1732 = w1730 + w1731;
-  sk_st(ys, 2, w1723);
   nf += w1723 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 2);
+  if (SK_W == 2) { skv t_[2] = { w1723, w1715 }; sk_tile(r0, 7, 2, t_); }
   w1733 = w1624 * w1703;
   w1734 = w1732 + w1733;
   w1735 = w1725 - w1734;
@@ -8287,20 +8022,17 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1739 = w1737 + w1738;
   w1741 = w1739 + w1740;
   w1743 = w1741 + w1742;
-  sk_st(ys, 1, w1735);
   nf += w1735 * sk_zero();
   w1744 = w1610 * w1703;
   w1745 = w1743 + w1744;
   w1746 = w1192 - w1745;
-  sk_st(ys, 0, w1746);
   nf += w1746 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 7, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 0);
-  sk_st(ys, 6, w1703);
+  if (SK_W == 4) { skv t_[4] = { w1746, w1735, w1723, w1715 }; sk_tile(r0, 7, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1746, w1735 }; sk_tile(r0, 7, 0, t_); }
   nf += w1703 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 7, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 7, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 7, 6);
+  if (SK_W == 4) { skv t_[4] = { w1709, w1705, w1703, sk_zero() }; sk_tile(r0, 7, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1746, w1735, w1723, w1715, w1709, w1705, w1703, sk_zero() }; sk_tile(r0, 7, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1703, sk_zero() }; sk_tile(r0, 7, 6, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 21);
   return sk_lanes_of(bad);
 }
@@ -8390,7 +8122,6 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
 
 #undef SK_INLINE
 #undef SK_UNROLL
-#undef SK_STORED
 #undef SK_ALIGNED
 #undef SK_LANEWISE1
 #undef SK_LANEWISE2

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '6091b12a0ac3cca87c90b9434079a629653034459d5bd9c6425b671af846f675'
+SOURCE_HASH = 'c77ea57ace2600a600c4af4d9dc3f8ab0a81c0247bd6a87799b84b210179c2cd'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

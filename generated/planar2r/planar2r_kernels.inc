@@ -50,9 +50,6 @@ typedef long long skm __attribute__((vector_size(SK_W * 8)));
 typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
-/* b: bits 0, 1, 2 for SK_W = 2, 4, 8; the bit of this SK_W (kernels: a constant output entry is stored
- * into ys only when sk_tile reads it there) */
-#define SK_STORED(b) (((b) >> (SK_W == 8 ? 2 : SK_W == 4 ? 1 : 0)) & 1)
 /* the next loop (over the lanes) unrolled completely */
 #if defined(__clang__)
 #define SK_UNROLL _Pragma("unroll")
@@ -125,19 +122,15 @@ SK_INLINE void sk_get(const double *p, int m, int j0, double *x) {
     for (k = 0; k < c; ++k) sk_st(x, i + k, t[k]);
   }
 }
-/* and back, straight into the rows of the states, one tile at a time: the kernel puts a tile as soon as
- * it has stored the tile's last entry (the stores to the rows run beside the computation, and ys is
- * local to the kernel: GCC forwards most of its stores into the tile's loads). sk_tile: the entries
- * i .. i + SK_W - 1 (those < m) of y (y[k * SK_W + lane]) into the SK_W rows of m doubles at out (row l:
- * lane l) by vector loads, an in-register transpose and one vector store per row (a partial last tile
- * by scalar stores: nothing is written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros), c[0 .. SK_W - 1],
- * into every row: no store into ys, no load, no transpose (the kernel does not store them: SK_STORED). */
-SK_INLINE void sk_tile(const double *y, double *out, int m, int i) {
+/* and back, straight into the rows of the states, one tile at a time (the kernel puts a tile right after
+ * it has computed the tile's last entry, so the stores run beside the computation): sk_tile: t[k] entry
+ * i + k of SK_W states (those < m) into the SK_W rows of m doubles at out (row l: lane l) by an
+ * in-register transpose and one vector store per row (a partial last tile by scalar stores: nothing is
+ * written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros),
+ * c[0 .. SK_W - 1], into every row: no transpose. */
+SK_INLINE void sk_tile(double *out, int m, int i, skv *t) {
   const int c = m - i < SK_W ? m - i : SK_W;
-  skv t[SK_W];
   int k, l;
-  SK_UNROLL
-  for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
   sk_transpose(t);
   SK_UNROLL
   for (l = 0; l < SK_W; ++l) {
@@ -258,7 +251,7 @@ SK_TARGET static inline int sk_not_finite(const double *y, int n) {
 SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[16] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0 };
-  SK_ALIGNED double xs[2 * SK_W], ys[16 * SK_W];
+  SK_ALIGNED double xs[2 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w15, w16, w17, w18;
@@ -267,18 +260,8 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
   w21 = sk_set(0.0);
-  sk_st(ys, 2, w21);
-  sk_st(ys, 6, w21);
-  /* 0, 8: constant */
-  /* 0, 9: constant */
   w0 = sk_set(1.0);
-  /* 0, 10: constant */
-  /* 0, 11: constant */
   if (SK_W == 2) sk_ctile(r0, 16, 8, cv0 + 8);
-  /* 0, 12: constant */
-  /* 0, 13: constant */
-  /* 0, 14: constant */
-  /* 0, 15: constant */
   w2 = sk_ld(tc, 0);
   w3 = w0 - w2;
   w4 = w0 - w3;
@@ -299,39 +282,33 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w29 = w28 * w11;
   if (SK_W == 2) sk_ctile(r0, 16, 12, cv0 + 12);
   w30 = w27 + w29;
-  sk_st(ys, 4, w30);
   nf += w30 * sk_zero();
   w23 = sk_set(0.80000000000000004);
   w37 = w23 * w30;
   if (SK_W == 4) sk_ctile(r0, 16, 12, cv0 + 12);
   w38 = w37 + w10;
-  sk_st(ys, 7, w38);
   nf += w38 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 6);
+  if (SK_W == 2) { skv t_[2] = { w21, w38 }; sk_tile(r0, 16, 6, t_); }
   w12 = w10 * w11;
   w13 = w9 - w12;
-  sk_st(ys, 0, w13);
   nf += w13 * sk_zero();
   w24 = w23 * w13;
   if (SK_W == 2) sk_ctile(r0, 16, 14, cv0 + 14);
   w25 = w24 + w4;
-  sk_st(ys, 3, w25);
   nf += w25 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 2);
+  if (SK_W == 2) { skv t_[2] = { w21, w25 }; sk_tile(r0, 16, 2, t_); }
   w15 = w4 * w11;
   w18 = w15 + w17;
   w33 = w10 * w11;
   w34 = w32 - w33;
-  sk_st(ys, 5, w34);
   nf += w34 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 4);
+  if (SK_W == 4) { skv t_[4] = { w30, w34, w21, w38 }; sk_tile(r0, 16, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w30, w34 }; sk_tile(r0, 16, 4, t_); }
   w19 = -w18;
-  sk_st(ys, 1, w19);
   nf += w19 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 4) { skv t_[4] = { w13, w19, w21, w25 }; sk_tile(r0, 16, 0, t_); }
+  if (SK_W == 8) { skv t_[8] = { w13, w19, w21, w25, w30, w34, w21, w38 }; sk_tile(r0, 16, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w13, w19 }; sk_tile(r0, 16, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
@@ -340,7 +317,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
 SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
-  SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
+  SK_ALIGNED double xs[2 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
@@ -349,17 +326,9 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
   w29 = sk_set(0.0);
-  if (SK_STORED(4)) sk_st(ys, 4, w29);
-  if (SK_STORED(4)) sk_st(ys, 5, w29);
-  if (SK_STORED(4)) sk_st(ys, 6, w29);
-  if (SK_STORED(4)) sk_st(ys, 7, w29);
-  if (SK_STORED(4)) sk_st(ys, 8, w29);
   if (SK_W == 2) sk_ctile(r0, 12, 4, cv0 + 4);
-  if (SK_STORED(4)) sk_st(ys, 9, w29);
   w3 = sk_set(1.0);
-  if (SK_STORED(4)) sk_st(ys, 10, w3);
-  if (SK_STORED(4)) sk_st(ys, 11, w3);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 8);
+  if (SK_W == 8) { skv t_[8] = { w29, w29, w3, w3, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 12, 8, t_); }
   w2 = sk_ld(ts, 0);
   if (SK_W == 4) sk_ctile(r0, 12, 4, cv0 + 4);
   w5 = sk_ld(tc, 1);
@@ -384,21 +353,17 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w25 = w0 * w24;
   w26 = w25 + w21;
   if (SK_W == 2) sk_ctile(r0, 12, 10, cv0 + 10);
-  sk_st(ys, 2, w26);
   nf += w26 * sk_zero();
-  sk_st(ys, 3, w25);
   nf += w25 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 2);
+  if (SK_W == 2) { skv t_[2] = { w26, w25 }; sk_tile(r0, 12, 2, t_); }
   w16 = w15 + w2;
   w17 = -w16;
-  sk_st(ys, 0, w17);
   nf += w17 * sk_zero();
   w19 = -w15;
-  sk_st(ys, 1, w19);
   nf += w19 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 12, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 8) { skv t_[8] = { w17, w19, w26, w25, w29, w29, w29, w29 }; sk_tile(r0, 12, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w17, w19, w26, w25 }; sk_tile(r0, 12, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w17, w19 }; sk_tile(r0, 12, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
@@ -407,7 +372,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
 SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
-  SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
+  SK_ALIGNED double xs[2 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
   skv w0, w3, w6, w7, w8, w9, w10;
@@ -415,37 +380,25 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[1] = { 0 }; sk_sincos_entries(xs, e, 1, ts, tc, &bad); }
   w0 = sk_set(0.0);
-  sk_st(ys, 0, w0);
-  sk_st(ys, 2, w0);
   if (SK_W == 2) sk_ctile(r0, 12, 4, cv0 + 4);
-  if (SK_STORED(4)) sk_st(ys, 4, w0);
-  if (SK_STORED(4)) sk_st(ys, 5, w0);
-  if (SK_STORED(4)) sk_st(ys, 6, w0);
   if (SK_W == 4) sk_ctile(r0, 12, 4, cv0 + 4);
-  if (SK_STORED(4)) sk_st(ys, 7, w0);
   if (SK_W == 2) sk_ctile(r0, 12, 6, cv0 + 6);
-  if (SK_STORED(4)) sk_st(ys, 8, w0);
-  if (SK_STORED(4)) sk_st(ys, 9, w0);
   w6 = sk_set(1.0);
-  if (SK_STORED(4)) sk_st(ys, 10, w6);
   if (SK_W == 2) sk_ctile(r0, 12, 8, cv0 + 8);
-  if (SK_STORED(4)) sk_st(ys, 11, w6);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 8);
+  if (SK_W == 8) { skv t_[8] = { w0, w0, w6, w6, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 12, 8, t_); }
   w3 = sk_ld(ts, 0);
   if (SK_W == 4) sk_ctile(r0, 12, 8, cv0 + 8);
-  sk_st(ys, 1, w3);
   nf += w3 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 2) { skv t_[2] = { w0, w3 }; sk_tile(r0, 12, 0, t_); }
   w7 = sk_ld(tc, 0);
   if (SK_W == 2) sk_ctile(r0, 12, 10, cv0 + 10);
   w8 = w6 - w7;
   w9 = w6 - w8;
   w10 = -w9;
-  sk_st(ys, 3, w10);
   nf += w10 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 12, 0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 2);
+  if (SK_W == 4) { skv t_[4] = { w0, w3, w0, w10 }; sk_tile(r0, 12, 0, t_); }
+  if (SK_W == 8) { skv t_[8] = { w0, w3, w0, w10, w0, w0, w0, w0 }; sk_tile(r0, 12, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w0, w10 }; sk_tile(r0, 12, 2, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
@@ -454,7 +407,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
 SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[12] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0 };
-  SK_ALIGNED double xs[2 * SK_W], ys[12 * SK_W];
+  SK_ALIGNED double xs[2 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
@@ -464,16 +417,8 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[2] = { 0, 1 }; sk_sincos_entries(xs, e, 2, ts, tc, &bad); }
   w49 = sk_set(0.0);
-  if (SK_STORED(4)) sk_st(ys, 4, w49);
-  if (SK_STORED(4)) sk_st(ys, 5, w49);
-  if (SK_STORED(4)) sk_st(ys, 6, w49);
-  if (SK_STORED(4)) sk_st(ys, 7, w49);
-  if (SK_STORED(4)) sk_st(ys, 8, w49);
-  if (SK_STORED(4)) sk_st(ys, 9, w49);
   w0 = sk_set(1.0);
-  if (SK_STORED(4)) sk_st(ys, 10, w0);
-  if (SK_STORED(4)) sk_st(ys, 11, w0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 8);
+  if (SK_W == 8) { skv t_[8] = { w49, w49, w0, w0, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 12, 8, t_); }
   if (SK_W == 2) sk_ctile(r0, 12, 4, cv0 + 4);
   w2 = sk_ld(tc, 0);
   w3 = w0 - w2;
@@ -515,25 +460,21 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w40 = w28 * w30;
   w42 = w40 + w41;
   if (SK_W == 2) sk_ctile(r0, 12, 10, cv0 + 10);
-  sk_st(ys, 2, w42);
   nf += w42 * sk_zero();
   w35 = w28 * w10;
   w37 = w35 - w36;
   w44 = w25 * w10;
   w46 = w44 + w45;
   w47 = w42 - w46;
-  sk_st(ys, 3, w47);
   nf += w47 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 2);
+  if (SK_W == 2) { skv t_[2] = { w42, w47 }; sk_tile(r0, 12, 2, t_); }
   w38 = w37 - w32;
-  sk_st(ys, 1, w38);
   nf += w38 * sk_zero();
   w33 = -w32;
-  sk_st(ys, 0, w33);
   nf += w33 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 12, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 12, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 12, 0);
+  if (SK_W == 8) { skv t_[8] = { w33, w38, w42, w47, w49, w49, w49, w49 }; sk_tile(r0, 12, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w33, w38, w42, w47 }; sk_tile(r0, 12, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w33, w38 }; sk_tile(r0, 12, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
@@ -541,7 +482,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
 /* M: 7 vector operations */
 SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[2 * SK_W], ys[4 * SK_W];
+  SK_ALIGNED double xs[2 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
   skv w0, w1, w2, w4, w5, w6, w7, w8, w9, w11, w12, w13;
@@ -549,7 +490,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   sk_get(in[0], 2, 0, xs + 0 * SK_W);
   { static const int e[1] = { 1 }; sk_sincos_entries(xs, e, 1, ts, tc, &bad); }
   w1 = sk_set(0.17070000000000002);
-  sk_st(ys, 3, w1);
   w4 = sk_ld(tc, 0);
   w2 = sk_set(0.64000000000000012);
   w5 = w2 * w4;
@@ -558,19 +498,16 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w8 = w1 + w7;
   w0 = sk_set(0.33329999999999999);
   w9 = w0 + w8;
-  sk_st(ys, 0, w9);
   nf += w9 * sk_zero();
   w11 = sk_set(0.32000000000000006);
   w12 = w11 * w4;
   w13 = w1 + w12;
-  sk_st(ys, 1, w13);
   nf += w13 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 4, 0);
-  sk_st(ys, 2, w13);
+  if (SK_W == 2) { skv t_[2] = { w9, w13 }; sk_tile(r0, 4, 0, t_); }
   nf += w13 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 4, 2);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 4, 0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 4, 0);
+  if (SK_W == 2) { skv t_[2] = { w13, w1 }; sk_tile(r0, 4, 2, t_); }
+  if (SK_W == 4) { skv t_[4] = { w9, w13, w13, w1 }; sk_tile(r0, 4, 0, t_); }
+  if (SK_W == 8) { skv t_[8] = { w9, w13, w13, w1, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 4, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
@@ -578,7 +515,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
 /* C: 25 vector operations */
 SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[4 * SK_W], ys[4 * SK_W];
+  SK_ALIGNED double xs[4 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[1 * SK_W], tc[1 * SK_W];
   skv w0, w1, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
@@ -589,7 +526,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   sk_get(in[1], 2, 0, xs + 2 * SK_W);
   { static const int e[1] = { 1 }; sk_sincos_entries(xs, e, 1, ts, tc, &bad); }
   w37 = sk_set(0.0);
-  sk_st(ys, 3, w37);
   w3 = sk_ld(ts, 0);
   w4 = sk_ld(xs, 2);
   w5 = w3 * w4;
@@ -601,9 +537,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w29 = w28 * w5;
   w13 = sk_set(0.32000000000000006);
   w35 = w13 * w5;
-  sk_st(ys, 2, w35);
   nf += w35 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 4, 2);
+  if (SK_W == 2) { skv t_[2] = { w35, w37 }; sk_tile(r0, 4, 2, t_); }
   w30 = w29 - w9;
   w31 = w30 + w29;
   w7 = sk_ld(tc, 0);
@@ -621,18 +556,16 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w21 = w6 + w20;
   w0 = sk_set(0.5);
   w22 = w0 * w21;
-  sk_st(ys, 0, w22);
   nf += w22 * sk_zero();
   w24 = w0 * w17;
   w25 = w12 - w24;
   w26 = w25 - w24;
   w27 = w3 * w26;
   w33 = w27 + w32;
-  sk_st(ys, 1, w33);
   nf += w33 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 4, 0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 4, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 4, 0);
+  if (SK_W == 4) { skv t_[4] = { w22, w33, w35, w37 }; sk_tile(r0, 4, 0, t_); }
+  if (SK_W == 8) { skv t_[8] = { w22, w33, w35, w37, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 4, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w22, w33 }; sk_tile(r0, 4, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 4);
   return sk_lanes_of(bad);
 }
@@ -640,7 +573,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
 /* g: 19 vector operations */
 SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[2 * SK_W], ys[2 * SK_W];
+  SK_ALIGNED double xs[2 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
@@ -668,18 +601,16 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w21 = w10 * w20;
   w4 = sk_set(0.32000000000000006);
   w15 = w4 * w14;
-  sk_st(ys, 1, w15);
   nf += w15 * sk_zero();
   w22 = w16 * w14;
   w23 = w6 * w22;
   w24 = w21 + w23;
   w25 = w15 + w24;
   w26 = w3 + w25;
-  sk_st(ys, 0, w26);
   nf += w26 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 2, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 2, 0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 2) { skv t_[2] = { w26, w15 }; sk_tile(r0, 2, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w26, w15, sk_zero(), sk_zero() }; sk_tile(r0, 2, 0, t_); }
+  if (SK_W == 8) { skv t_[8] = { w26, w15, sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 2, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 2);
   return sk_lanes_of(bad);
 }
@@ -687,7 +618,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
 /* tau: 41 vector operations */
 SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[6 * SK_W], ys[2 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w1, w2, w3, w5, w6, w7, w8, w9, w10, w11, w12, w14, w15, w16, w17;
@@ -742,7 +673,6 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w43 = w34 * w42;
   w32 = w12 * w31;
   w33 = w11 + w32;
-  sk_st(ys, 1, w33);
   nf += w33 * sk_zero();
   w48 = w34 * w31;
   w50 = w48 + w49;
@@ -754,11 +684,10 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w52 = w47 + w51;
   w53 = w33 + w52;
   w54 = w7 + w53;
-  sk_st(ys, 0, w54);
   nf += w54 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 2, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 2, 0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 2) { skv t_[2] = { w54, w33 }; sk_tile(r0, 2, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w54, w33, sk_zero(), sk_zero() }; sk_tile(r0, 2, 0, t_); }
+  if (SK_W == 8) { skv t_[8] = { w54, w33, sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 2, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -766,7 +695,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
 /* qdd: 51 vector operations */
 SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[6 * SK_W], ys[2 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[2 * SK_W], tc[2 * SK_W];
   skv w0, w1, w3, w4, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17;
@@ -842,13 +771,11 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w63 = w59 / w62;
   w64 = w55 * w63;
   w65 = w52 - w64;
-  sk_st(ys, 0, w65);
   nf += w65 * sk_zero();
-  sk_st(ys, 1, w63);
   nf += w63 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 2, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 2, 0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 2, 0);
+  if (SK_W == 2) { skv t_[2] = { w65, w63 }; sk_tile(r0, 2, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w65, w63, sk_zero(), sk_zero() }; sk_tile(r0, 2, 0, t_); }
+  if (SK_W == 8) { skv t_[8] = { w65, w63, sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 2, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -938,7 +865,6 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
 
 #undef SK_INLINE
 #undef SK_UNROLL
-#undef SK_STORED
 #undef SK_ALIGNED
 #undef SK_LANEWISE1
 #undef SK_LANEWISE2

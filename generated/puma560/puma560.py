@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'c997593d240d737d04bc279a5b311b99893bfd4d220cfc9adbf423e16f136148'
+SOURCE_HASH = '815a018d5a40c1e88d0fdb887bc5666475f852e629237a0a07ffd60a466e822a'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

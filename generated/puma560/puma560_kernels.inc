@@ -50,9 +50,6 @@ typedef long long skm __attribute__((vector_size(SK_W * 8)));
 typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
-/* b: bits 0, 1, 2 for SK_W = 2, 4, 8; the bit of this SK_W (kernels: a constant output entry is stored
- * into ys only when sk_tile reads it there) */
-#define SK_STORED(b) (((b) >> (SK_W == 8 ? 2 : SK_W == 4 ? 1 : 0)) & 1)
 /* the next loop (over the lanes) unrolled completely */
 #if defined(__clang__)
 #define SK_UNROLL _Pragma("unroll")
@@ -125,19 +122,15 @@ SK_INLINE void sk_get(const double *p, int m, int j0, double *x) {
     for (k = 0; k < c; ++k) sk_st(x, i + k, t[k]);
   }
 }
-/* and back, straight into the rows of the states, one tile at a time: the kernel puts a tile as soon as
- * it has stored the tile's last entry (the stores to the rows run beside the computation, and ys is
- * local to the kernel: GCC forwards most of its stores into the tile's loads). sk_tile: the entries
- * i .. i + SK_W - 1 (those < m) of y (y[k * SK_W + lane]) into the SK_W rows of m doubles at out (row l:
- * lane l) by vector loads, an in-register transpose and one vector store per row (a partial last tile
- * by scalar stores: nothing is written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros), c[0 .. SK_W - 1],
- * into every row: no store into ys, no load, no transpose (the kernel does not store them: SK_STORED). */
-SK_INLINE void sk_tile(const double *y, double *out, int m, int i) {
+/* and back, straight into the rows of the states, one tile at a time (the kernel puts a tile right after
+ * it has computed the tile's last entry, so the stores run beside the computation): sk_tile: t[k] entry
+ * i + k of SK_W states (those < m) into the SK_W rows of m doubles at out (row l: lane l) by an
+ * in-register transpose and one vector store per row (a partial last tile by scalar stores: nothing is
+ * written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros),
+ * c[0 .. SK_W - 1], into every row: no transpose. */
+SK_INLINE void sk_tile(double *out, int m, int i, skv *t) {
   const int c = m - i < SK_W ? m - i : SK_W;
-  skv t[SK_W];
   int k, l;
-  SK_UNROLL
-  for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
   sk_transpose(t);
   SK_UNROLL
   for (l = 0; l < SK_W; ++l) {
@@ -258,7 +251,7 @@ SK_TARGET static inline int sk_not_finite(const double *y, int n) {
 SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[16] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 };
-  SK_ALIGNED double xs[6 * SK_W], ys[16 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w11, w12, w13, w14, w15, w16, w17, w18;
@@ -274,11 +267,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[6] = { 0, 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 6, ts, tc, &bad); }
   w147 = sk_set(0.0);
-  if (SK_STORED(4)) sk_st(ys, 12, w147);
-  if (SK_STORED(4)) sk_st(ys, 13, w147);
-  if (SK_STORED(4)) sk_st(ys, 14, w147);
   w0 = sk_set(1.0);
-  if (SK_STORED(4)) sk_st(ys, 15, w0);
   w2 = sk_ld(tc, 0);
   w3 = w0 - w2;
   w4 = w0 - w3;
@@ -319,7 +308,6 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w124 = w122 - w123;
   w141 = w71 * w124;
   w145 = w141 + w144;
-  sk_st(ys, 11, w145);
   nf += w145 * sk_zero();
   w21 = sk_ld(tc, 3);
   if (SK_W == 2) sk_ctile(r0, 16, 12, cv0 + 12);
@@ -346,14 +334,12 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w110 = w108 - w109;
   w112 = w110 + w111;
   w114 = w112 - w113;
-  sk_st(ys, 7, w114);
   nf += w114 * sk_zero();
   w69 = w68 * w25;
   if (SK_W == 4) sk_ctile(r0, 16, 12, cv0 + 12);
   w70 = w67 + w69;
   w73 = w70 + w72;
   w75 = w73 - w74;
-  sk_st(ys, 3, w75);
   nf += w75 * sk_zero();
   w26 = sk_ld(ts, 3);
   w27 = w25 * w26;
@@ -382,24 +368,21 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w60 = w28 * w38;
   w63 = w60 + w62;
   w64 = -w63;
-  sk_st(ys, 2, w64);
   nf += w64 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 2);
+  if (SK_W == 2) { skv t_[2] = { w64, w75 }; sk_tile(r0, 16, 2, t_); }
   w90 = w89 * w38;
   w91 = w86 - w90;
   w103 = w85 * w38;
   w105 = w103 + w104;
   w106 = -w105;
-  sk_st(ys, 6, w106);
   nf += w106 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 6);
+  if (SK_W == 2) { skv t_[2] = { w106, w114 }; sk_tile(r0, 16, 6, t_); }
   w125 = w124 * w38;
   w126 = w121 + w125;
   w138 = w120 * w38;
   w139 = w137 - w138;
-  sk_st(ys, 10, w139);
   nf += w139 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 10);
+  if (SK_W == 2) { skv t_[2] = { w139, w145 }; sk_tile(r0, 16, 10, t_); }
   w42 = sk_ld(tc, 5);
   w43 = w0 - w42;
   w44 = w0 - w43;
@@ -413,38 +396,32 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w50 = sk_ld(ts, 5);
   w51 = w49 * w50;
   w52 = w45 - w51;
-  sk_st(ys, 0, w52);
   nf += w52 * sk_zero();
   w54 = w40 * w50;
   w57 = w54 + w56;
   w58 = -w57;
-  sk_st(ys, 1, w58);
   nf += w58 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 4) { skv t_[4] = { w52, w58, w64, w75 }; sk_tile(r0, 16, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w52, w58 }; sk_tile(r0, 16, 0, t_); }
   w96 = w95 * w50;
   w97 = w92 + w96;
-  sk_st(ys, 4, w97);
   nf += w97 * sk_zero();
   w100 = w91 * w50;
   w101 = w99 - w100;
-  sk_st(ys, 5, w101);
   nf += w101 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 4);
+  if (SK_W == 4) { skv t_[4] = { w97, w101, w106, w114 }; sk_tile(r0, 16, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w52, w58, w64, w75, w97, w101, w106, w114 }; sk_tile(r0, 16, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w97, w101 }; sk_tile(r0, 16, 4, t_); }
   w129 = w128 * w50;
   w130 = w127 - w129;
-  sk_st(ys, 8, w130);
   nf += w130 * sk_zero();
   w132 = w126 * w50;
   w134 = w132 + w133;
   w135 = -w134;
-  sk_st(ys, 9, w135);
   nf += w135 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  if (SK_W == 8) { skv t_[8] = { w130, w135, w139, w145, w147, w147, w147, w0 }; sk_tile(r0, 16, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w130, w135, w139, w145 }; sk_tile(r0, 16, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w130, w135 }; sk_tile(r0, 16, 8, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -453,7 +430,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
 SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w10, w11, w12, w13, w14, w15, w16, w17, w18;
@@ -472,18 +449,10 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 0, 1, 2, 3, 4 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w162 = sk_set(0.0);
-  sk_st(ys, 12, w162);
-  sk_st(ys, 18, w162);
-  sk_st(ys, 24, w162);
   w3 = sk_set(1.0);
-  if (SK_STORED(6)) sk_st(ys, 30, w3);
-  if (SK_STORED(6)) sk_st(ys, 31, w162);
-  sk_st(ys, 32, w162);
   w2 = sk_ld(ts, 0);
-  sk_st(ys, 19, w2);
   nf += w2 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
-  sk_st(ys, 20, w2);
+  if (SK_W == 2) { skv t_[2] = { w162, w2 }; sk_tile(r0, 36, 18, t_); }
   nf += w2 * sk_zero();
   w20 = sk_set(0.15004999999999999);
   w112 = w20 * w2;
@@ -520,24 +489,20 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w56 = w47 * w32;
   w33 = w26 * w32;
   w212 = -w32;
-  sk_st(ys, 27, w212);
   nf += w212 * sk_zero();
   w19 = w0 * w18;
   w39 = w14 * w16;
   w40 = w38 - w39;
-  sk_st(ys, 33, w40);
   nf += w40 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) { skv t_[2] = { w162, w40 }; sk_tile(r0, 36, 32, t_); }
   w41 = w26 * w40;
   w48 = w41 + w47;
   w59 = w48 * w32;
   w122 = w48 * w2;
   w123 = -w122;
-  sk_st(ys, 7, w123);
   nf += w123 * sk_zero();
   w126 = w48 * w2;
   w127 = w125 - w126;
-  sk_st(ys, 8, w127);
   nf += w127 * sk_zero();
   w21 = sk_ld(tc, 0);
   w22 = w3 - w21;
@@ -559,16 +524,14 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w119 = w26 * w118;
   w129 = w48 * w118;
   w203 = -w118;
-  sk_st(ys, 21, w203);
   nf += w203 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) { skv t_[2] = { w2, w203 }; sk_tile(r0, 36, 20, t_); }
   w111 = w0 * w110;
   w113 = w111 + w112;
   w115 = w113 + w114;
   w120 = w115 - w119;
-  sk_st(ys, 6, w120);
   nf += w120 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 2) { skv t_[2] = { w120, w123 }; sk_tile(r0, 36, 6, t_); }
   w130 = w120 * w40;
   w131 = w129 + w130;
   w165 = w120 * w23;
@@ -577,63 +540,53 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w133 = w115 * w40;
   w134 = w132 + w133;
   w135 = w131 - w134;
-  sk_st(ys, 9, w135);
   nf += w135 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) { skv t_[2] = { w127, w135 }; sk_tile(r0, 36, 8, t_); }
   w177 = w115 * w32;
   w24 = w20 * w23;
   w25 = w19 - w24;
   w28 = w25 + w27;
   w34 = w28 - w33;
   w35 = -w34;
-  sk_st(ys, 0, w35);
   nf += w35 * sk_zero();
   w60 = w34 * w40;
   w61 = w59 + w60;
   w164 = w34 * w2;
   w166 = w164 + w165;
-  sk_st(ys, 13, w166);
   nf += w166 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) { skv t_[2] = { w162, w166 }; sk_tile(r0, 36, 12, t_); }
   w168 = w34 * w2;
   w170 = w168 + w169;
   if (SK_W == 2) sk_ctile(r0, 36, 30, cv0 + 30);
   w174 = w170 - w173;
-  sk_st(ys, 14, w174);
   nf += w174 * sk_zero();
   w179 = w34 * w118;
   w181 = w179 - w180;
   w57 = w28 * w40;
   w58 = w56 + w57;
   w62 = w58 - w61;
-  sk_st(ys, 3, w62);
   nf += w62 * sk_zero();
   w176 = w28 * w118;
   w178 = w176 - w177;
   w182 = w178 - w181;
-  sk_st(ys, 15, w182);
   nf += w182 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  if (SK_W == 4) { skv t_[4] = { w162, w166, w174, w182 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 2) { skv t_[2] = { w174, w182 }; sk_tile(r0, 36, 14, t_); }
   w49 = w48 * w23;
   w50 = -w49;
-  sk_st(ys, 1, w50);
   nf += w50 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) { skv t_[2] = { w35, w50 }; sk_tile(r0, 36, 0, t_); }
   w53 = w48 * w23;
   w54 = w52 - w53;
-  sk_st(ys, 2, w54);
   nf += w54 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
+  if (SK_W == 4) { skv t_[4] = { w35, w50, w54, w62 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w54, w62 }; sk_tile(r0, 36, 2, t_); }
   w209 = -w23;
-  sk_st(ys, 25, w209);
   nf += w209 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  sk_st(ys, 26, w209);
+  if (SK_W == 2) { skv t_[2] = { w162, w209 }; sk_tile(r0, 36, 24, t_); }
   nf += w209 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 4) { skv t_[4] = { w162, w209, w209, w212 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w209, w212 }; sk_tile(r0, 36, 26, t_); }
   w65 = sk_ld(tc, 3);
   w66 = w3 - w65;
   w67 = w3 - w66;
@@ -647,7 +600,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w70 = w18 * w69;
   w71 = w68 - w70;
   w73 = w44 * w69;
-  sk_st(ys, 34, w73);
   nf += w73 * sk_zero();
   w83 = w23 * w69;
   w84 = w82 + w83;
@@ -655,7 +607,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w139 = w137 + w138;
   w149 = w2 * w69;
   w150 = w148 - w149;
-  sk_st(ys, 22, w139);
   nf += w139 * sk_zero();
   w140 = w48 * w139;
   w143 = w48 * w139;
@@ -668,24 +619,20 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w144 = w120 * w73;
   w145 = w143 - w144;
   w146 = w142 - w145;
-  sk_st(ys, 10, w146);
   nf += w146 * sk_zero();
   w72 = w48 * w71;
   w75 = w72 + w74;
   w76 = w48 * w71;
   w78 = w76 + w77;
   w79 = w75 - w78;
-  sk_st(ys, 4, w79);
   nf += w79 * sk_zero();
   w185 = w120 * w71;
   w186 = w184 + w185;
   w188 = w120 * w71;
   w189 = w187 + w188;
   w190 = w186 - w189;
-  sk_st(ys, 16, w190);
   nf += w190 * sk_zero();
   w214 = -w71;
-  sk_st(ys, 28, w214);
   nf += w214 * sk_zero();
   w86 = sk_ld(ts, 4);
   w87 = w84 * w86;
@@ -700,20 +647,18 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w97 = w94 - w96;
   w152 = w118 * w90;
   w153 = w151 + w152;
-  sk_st(ys, 35, w97);
   nf += w97 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
+  if (SK_W == 4) { skv t_[4] = { w162, w40, w73, w97 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w162, w40, w73, w97, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w73, w97 }; sk_tile(r0, 36, 34, t_); }
   w154 = w48 * w153;
   w157 = w48 * w153;
   w192 = w34 * w153;
   w195 = w34 * w153;
   w206 = -w153;
-  sk_st(ys, 23, w206);
   nf += w206 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
+  if (SK_W == 4) { skv t_[4] = { w2, w203, w139, w206 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w139, w206 }; sk_tile(r0, 36, 22, t_); }
   w98 = w34 * w97;
   w101 = w34 * w97;
   w155 = w120 * w97;
@@ -721,37 +666,33 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w158 = w120 * w97;
   w159 = w157 + w158;
   w160 = w156 - w159;
-  sk_st(ys, 11, w160);
   nf += w160 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
+  if (SK_W == 8) { skv t_[8] = { w127, w135, w146, w160, w162, w166, w174, w182 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w127, w135, w146, w160 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w146, w160 }; sk_tile(r0, 36, 10, t_); }
   w93 = w48 * w92;
   w99 = w93 + w98;
   w100 = w48 * w92;
   w102 = w100 + w101;
   w103 = w99 - w102;
-  sk_st(ys, 5, w103);
   nf += w103 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 4) { skv t_[4] = { w79, w103, w120, w123 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w35, w50, w54, w62, w79, w103, w120, w123 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w79, w103 }; sk_tile(r0, 36, 4, t_); }
   w193 = w120 * w92;
   w194 = w192 - w193;
   w196 = w120 * w92;
   w197 = w195 - w196;
   w198 = w194 - w197;
-  sk_st(ys, 17, w198);
   nf += w198 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 4) { skv t_[4] = { w190, w198, w162, w2 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 8) { skv t_[8] = { w190, w198, w162, w2, w2, w203, w139, w206 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w190, w198 }; sk_tile(r0, 36, 16, t_); }
   w216 = -w92;
-  sk_st(ys, 29, w216);
   nf += w216 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 8) { skv t_[8] = { w162, w209, w209, w212, w214, w216, w3, w162 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w214, w216, w3, w162 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w214, w216 }; sk_tile(r0, 36, 28, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -760,7 +701,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
 SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w3, w5, w6, w7, w9, w10, w11, w12, w14, w16, w17, w18, w19, w20, w21;
@@ -776,18 +717,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 1, 0, 2, 3, 4 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w0 = sk_set(0.0);
-  if (SK_STORED(6)) sk_st(ys, 0, w0);
-  if (SK_STORED(6)) sk_st(ys, 1, w0);
-  if (SK_STORED(6)) sk_st(ys, 6, w0);
-  if (SK_STORED(6)) sk_st(ys, 7, w0);
-  if (SK_STORED(6)) sk_st(ys, 12, w0);
-  if (SK_STORED(6)) sk_st(ys, 13, w0);
-  sk_st(ys, 18, w0);
-  sk_st(ys, 24, w0);
   w7 = sk_set(1.0);
-  if (SK_STORED(6)) sk_st(ys, 30, w7);
-  if (SK_STORED(6)) sk_st(ys, 31, w0);
-  sk_st(ys, 32, w0);
   w5 = sk_ld(ts, 0);
   w3 = sk_set(0.43180000000000002);
   w6 = w3 * w5;
@@ -797,15 +727,12 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w93 = w7 - w10;
   w96 = w93 * w5;
   w12 = w6 * w11;
-  sk_st(ys, 2, w12);
   nf += w12 * sk_zero();
   w41 = sk_set(0.15004999999999999);
   w42 = w41 * w11;
   w161 = -w11;
-  sk_st(ys, 25, w161);
   nf += w161 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  sk_st(ys, 26, w161);
+  if (SK_W == 2) { skv t_[2] = { w0, w161 }; sk_tile(r0, 36, 24, t_); }
   nf += w161 * sk_zero();
   w16 = sk_ld(tc, 2);
   w17 = w7 - w16;
@@ -834,16 +761,14 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w103 = w14 * w102;
   w116 = w3 * w98;
   w155 = -w98;
-  sk_st(ys, 21, w155);
   nf += w155 * sk_zero();
   w26 = w14 * w25;
   w27 = w26 + w6;
   w99 = w27 * w98;
   w47 = w5 * w23;
   w48 = w46 - w47;
-  sk_st(ys, 33, w48);
   nf += w48 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) { skv t_[2] = { w0, w48 }; sk_tile(r0, 36, 32, t_); }
   w52 = w3 * w48;
   w53 = w52 + w27;
   w28 = sk_ld(ts, 1);
@@ -859,35 +784,29 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w36 = w27 * w35;
   w44 = w3 * w30;
   w91 = w6 * w28;
-  sk_st(ys, 8, w91);
   nf += w91 * sk_zero();
-  sk_st(ys, 19, w28);
   nf += w28 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
-  sk_st(ys, 20, w28);
+  if (SK_W == 2) { skv t_[2] = { w0, w28 }; sk_tile(r0, 36, 18, t_); }
   nf += w28 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) { skv t_[2] = { w28, w155 }; sk_tile(r0, 36, 20, t_); }
   w134 = w44 * w28;
   w136 = w134 + w135;
   w137 = -w136;
-  sk_st(ys, 14, w137);
   nf += w137 * sk_zero();
   w63 = w3 * w35;
   w164 = -w35;
-  sk_st(ys, 27, w164);
   nf += w164 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 4) { skv t_[4] = { w0, w161, w161, w164 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w161, w164 }; sk_tile(r0, 36, 26, t_); }
   w40 = w14 * w39;
   w43 = w40 - w42;
   w45 = w43 + w44;
   w64 = w45 - w63;
   w49 = w45 * w48;
   w50 = w36 + w49;
-  sk_st(ys, 3, w50);
   nf += w50 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
+  if (SK_W == 4) { skv t_[4] = { w0, w0, w12, w50 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w12, w50 }; sk_tile(r0, 36, 2, t_); }
   w139 = w45 * w98;
   w104 = w41 * w28;
   w105 = w103 + w104;
@@ -896,16 +815,14 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w108 = w107 * w48;
   w109 = w99 + w108;
   w110 = -w109;
-  sk_st(ys, 9, w110);
   nf += w110 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) { skv t_[2] = { w91, w110 }; sk_tile(r0, 36, 8, t_); }
   w140 = w107 * w35;
   if (SK_W == 2) sk_ctile(r0, 36, 12, cv0 + 12);
   w141 = w139 - w140;
-  sk_st(ys, 15, w141);
   nf += w141 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  if (SK_W == 4) { skv t_[4] = { w0, w0, w137, w141 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 2) { skv t_[2] = { w137, w141 }; sk_tile(r0, 36, 14, t_); }
   w55 = sk_ld(tc, 3);
   w56 = w7 - w55;
   w57 = w7 - w56;
@@ -919,7 +836,6 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w60 = w39 * w59;
   w61 = w58 - w60;
   w65 = w25 * w59;
-  sk_st(ys, 34, w65);
   nf += w65 * sk_zero();
   w71 = w11 * w59;
   w72 = w70 + w71;
@@ -927,27 +843,22 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w114 = w112 + w113;
   w122 = w28 * w59;
   w123 = w121 - w122;
-  sk_st(ys, 22, w114);
   nf += w114 * sk_zero();
   w115 = w53 * w114;
   w143 = w64 * w114;
   w66 = w64 * w65;
   w118 = w117 * w65;
   w119 = w115 - w118;
-  sk_st(ys, 10, w119);
   nf += w119 * sk_zero();
   w62 = w53 * w61;
   w67 = w62 + w66;
-  sk_st(ys, 4, w67);
   nf += w67 * sk_zero();
   w144 = w117 * w61;
   w145 = w143 + w144;
   w146 = -w145;
   if (SK_W == 2) sk_ctile(r0, 36, 30, cv0 + 30);
-  sk_st(ys, 16, w146);
   nf += w146 * sk_zero();
   w166 = -w61;
-  sk_st(ys, 28, w166);
   nf += w166 * sk_zero();
   w74 = sk_ld(ts, 4);
   w75 = w72 * w74;
@@ -962,47 +873,41 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w85 = w82 - w84;
   w125 = w98 * w78;
   w126 = w124 + w125;
-  sk_st(ys, 35, w85);
   nf += w85 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
+  if (SK_W == 4) { skv t_[4] = { w0, w48, w65, w85 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w0, w48, w65, w85, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w65, w85 }; sk_tile(r0, 36, 34, t_); }
   w127 = w53 * w126;
   w81 = w53 * w80;
   w148 = w64 * w126;
   w158 = -w126;
-  sk_st(ys, 23, w158);
   nf += w158 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
+  if (SK_W == 4) { skv t_[4] = { w28, w155, w114, w158 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w114, w158 }; sk_tile(r0, 36, 22, t_); }
   w86 = w64 * w85;
   w87 = w81 + w86;
-  sk_st(ys, 5, w87);
   nf += w87 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 8) { skv t_[8] = { w0, w0, w12, w50, w67, w87, w0, w0 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w67, w87, w0, w0 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w67, w87 }; sk_tile(r0, 36, 4, t_); }
   w128 = w117 * w85;
   w129 = w127 + w128;
   w130 = -w129;
-  sk_st(ys, 11, w130);
   nf += w130 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
+  if (SK_W == 8) { skv t_[8] = { w91, w110, w119, w130, w0, w0, w137, w141 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w91, w110, w119, w130 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w119, w130 }; sk_tile(r0, 36, 10, t_); }
   w149 = w117 * w80;
   w150 = w148 - w149;
-  sk_st(ys, 17, w150);
   nf += w150 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 4) { skv t_[4] = { w146, w150, w0, w28 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 8) { skv t_[8] = { w146, w150, w0, w28, w28, w155, w114, w158 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w146, w150 }; sk_tile(r0, 36, 16, t_); }
   w168 = -w80;
-  sk_st(ys, 29, w168);
   nf += w168 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 8) { skv t_[8] = { w0, w161, w161, w164, w166, w168, w7, w0 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w166, w168, w7, w0 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w166, w168 }; sk_tile(r0, 36, 28, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -1010,7 +915,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
 /* jacobian_body: 392 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w10, w11, w12, w13, w15, w16, w17, w18;
@@ -1080,7 +985,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w28 = sk_ld(ts, 2);
   w29 = w27 * w28;
   w30 = w18 - w29;
-  sk_st(ys, 30, w30);
   nf += w30 * sk_zero();
   w38 = w30 * w37;
   w429 = w30 * w13;
@@ -1213,32 +1117,27 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w340 = w338 + w339;
   w418 = w83 * w75;
   w420 = w418 - w419;
-  sk_st(ys, 31, w420);
   nf += w420 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
+  if (SK_W == 2) { skv t_[2] = { w30, w420 }; sk_tile(r0, 36, 30, t_); }
   w422 = w83 * w75;
   w424 = w422 - w423;
-  sk_st(ys, 32, w424);
   nf += w424 * sk_zero();
   w427 = w83 * w81;
   w428 = w426 + w427;
   w430 = w428 + w429;
-  sk_st(ys, 33, w430);
   nf += w430 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) { skv t_[2] = { w424, w430 }; sk_tile(r0, 36, 32, t_); }
   w432 = w83 * w111;
   w434 = w432 - w433;
   w436 = w434 + w435;
-  sk_st(ys, 34, w436);
   nf += w436 * sk_zero();
   w439 = w83 * w83;
   w440 = w438 + w439;
   w442 = w440 + w441;
-  sk_st(ys, 35, w442);
   nf += w442 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
+  if (SK_W == 4) { skv t_[4] = { w424, w430, w436, w442 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w424, w430, w436, w442, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w436, w442 }; sk_tile(r0, 36, 34, t_); }
   w99 = sk_ld(ts, 5);
   w100 = w97 * w99;
   w116 = w115 * w99;
@@ -1256,7 +1155,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w154 = w152 + w153;
   w158 = w97 * w146;
   w160 = w158 - w159;
-  sk_st(ys, 18, w160);
   nf += w160 * sk_zero();
   w164 = w160 * w163;
   w183 = w160 * w182;
@@ -1295,7 +1193,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w238 = w236 + w237;
   w239 = w238 * w30;
   w241 = w239 - w240;
-  sk_st(ys, 6, w241);
   nf += w241 * sk_zero();
   w272 = w241 * w13;
   w284 = w241 * w101;
@@ -1312,40 +1209,34 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w249 = w247 + w248;
   w250 = w249 * w50;
   w251 = w246 - w250;
-  sk_st(ys, 7, w251);
   nf += w251 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 2) { skv t_[2] = { w241, w251 }; sk_tile(r0, 36, 6, t_); }
   w258 = w249 * w50;
   w263 = w249 * w57;
   w280 = w249 * w125;
   w287 = w249 * w59;
   w360 = w149 * w50;
   w362 = w360 - w361;
-  sk_st(ys, 19, w362);
   nf += w362 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
+  if (SK_W == 2) { skv t_[2] = { w160, w362 }; sk_tile(r0, 36, 18, t_); }
   w364 = w149 * w50;
   w366 = w364 - w365;
-  sk_st(ys, 20, w366);
   nf += w366 * sk_zero();
   w369 = w149 * w57;
   w371 = w369 + w370;
   w372 = w368 - w371;
-  sk_st(ys, 21, w372);
   nf += w372 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) { skv t_[2] = { w366, w372 }; sk_tile(r0, 36, 20, t_); }
   w374 = w149 * w125;
   w376 = w374 - w375;
   w378 = w376 + w377;
-  sk_st(ys, 22, w378);
   nf += w378 * sk_zero();
   w381 = w149 * w59;
   w383 = w381 + w382;
   w384 = w380 - w383;
-  sk_st(ys, 23, w384);
   nf += w384 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
+  if (SK_W == 4) { skv t_[4] = { w366, w372, w378, w384 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w378, w384 }; sk_tile(r0, 36, 22, t_); }
   w105 = w101 * w104;
   w106 = w100 + w105;
   w130 = w106 * w37;
@@ -1356,7 +1247,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w107 = w93 * w106;
   w300 = w238 * w106;
   w386 = -w106;
-  sk_st(ys, 24, w386);
   nf += w386 * sk_zero();
   w401 = w106 * w13;
   w407 = w106 * w101;
@@ -1375,7 +1265,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w131 = w129 - w130;
   w299 = w131 * w160;
   w301 = w299 + w300;
-  sk_st(ys, 12, w301);
   nf += w301 * sk_zero();
   w303 = w131 * w149;
   w307 = w131 * w154;
@@ -1384,7 +1273,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w257 = w255 + w256;
   w259 = w257 - w258;
   w261 = w259 + w260;
-  sk_st(ys, 8, w261);
   nf += w261 * sk_zero();
   w264 = w127 * w173;
   w266 = w264 + w265;
@@ -1392,16 +1280,14 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w269 = w263 - w268;
   w271 = w269 + w270;
   w273 = w271 + w272;
-  sk_st(ys, 9, w273);
   nf += w273 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) { skv t_[2] = { w261, w273 }; sk_tile(r0, 36, 8, t_); }
   w276 = w127 * w194;
   w277 = w275 - w276;
   w279 = w277 + w278;
   w281 = w279 - w280;
   w283 = w281 + w282;
   w285 = w283 + w284;
-  sk_st(ys, 10, w285);
   nf += w285 * sk_zero();
   w288 = w127 * w215;
   w290 = w288 + w289;
@@ -1409,10 +1295,9 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w293 = w287 - w292;
   w295 = w293 + w294;
   w297 = w295 + w296;
-  sk_st(ys, 11, w297);
   nf += w297 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
+  if (SK_W == 4) { skv t_[4] = { w261, w273, w285, w297 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w285, w297 }; sk_tile(r0, 36, 10, t_); }
   w332 = w301 * w13;
   w344 = w301 * w101;
   w356 = w301 * w30;
@@ -1422,7 +1307,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w210 = w133 * w101;
   w231 = w133 * w30;
   w134 = -w133;
-  sk_st(ys, 0, w134);
   nf += w134 * sk_zero();
   w136 = w131 * w59;
   w141 = w131 * w83;
@@ -1437,37 +1321,32 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w229 = w142 * w83;
   w139 = w138 * w50;
   w144 = w139 - w143;
-  sk_st(ys, 1, w144);
   nf += w144 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) { skv t_[2] = { w134, w144 }; sk_tile(r0, 36, 0, t_); }
   w166 = w138 * w50;
   w167 = w165 + w166;
   w169 = w167 - w168;
-  sk_st(ys, 2, w169);
   nf += w169 * sk_zero();
   w185 = w138 * w57;
   w186 = w184 - w185;
   w188 = w186 - w187;
   w190 = w188 - w189;
-  sk_st(ys, 3, w190);
   nf += w190 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
+  if (SK_W == 4) { skv t_[4] = { w134, w144, w169, w190 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w169, w190 }; sk_tile(r0, 36, 2, t_); }
   w206 = w138 * w125;
   w207 = w205 + w206;
   w209 = w207 - w208;
   w211 = w209 - w210;
-  sk_st(ys, 4, w211);
   nf += w211 * sk_zero();
   w227 = w138 * w59;
   w228 = w226 - w227;
   w230 = w228 - w229;
   w232 = w230 - w231;
-  sk_st(ys, 5, w232);
   nf += w232 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 4) { skv t_[4] = { w211, w232, w241, w251 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w134, w144, w169, w190, w211, w232, w241, w251 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w211, w232 }; sk_tile(r0, 36, 4, t_); }
   w304 = w238 * w127;
   w305 = w303 + w304;
   w308 = w238 * w117;
@@ -1482,56 +1361,48 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w412 = w117 * w83;
   w306 = w305 * w50;
   w311 = w306 - w310;
-  sk_st(ys, 13, w311);
   nf += w311 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) { skv t_[2] = { w301, w311 }; sk_tile(r0, 36, 12, t_); }
   w313 = w305 * w50;
   w319 = w313 - w318;
   w321 = w319 - w320;
-  sk_st(ys, 14, w321);
   nf += w321 * sk_zero();
   w328 = w305 * w57;
   w329 = w327 - w328;
   w331 = w329 - w330;
   w333 = w331 + w332;
-  sk_st(ys, 15, w333);
   nf += w333 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  if (SK_W == 4) { skv t_[4] = { w301, w311, w321, w333 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 8) { skv t_[8] = { w261, w273, w285, w297, w301, w311, w321, w333 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w321, w333 }; sk_tile(r0, 36, 14, t_); }
   w398 = w127 * w57;
   w400 = w398 - w399;
   w402 = w400 - w401;
-  sk_st(ys, 27, w402);
   nf += w402 * sk_zero();
   w335 = w305 * w125;
   w341 = w335 - w340;
   w343 = w341 - w342;
   w345 = w343 + w344;
-  sk_st(ys, 16, w345);
   nf += w345 * sk_zero();
   w352 = w305 * w59;
   w353 = w351 - w352;
   w355 = w353 - w354;
   w357 = w355 + w356;
-  sk_st(ys, 17, w357);
   nf += w357 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 4) { skv t_[4] = { w345, w357, w160, w362 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 8) { skv t_[8] = { w345, w357, w160, w362, w366, w372, w378, w384 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w345, w357 }; sk_tile(r0, 36, 16, t_); }
   w404 = w127 * w125;
   w406 = w404 + w405;
   w408 = w406 + w407;
   w409 = -w408;
-  sk_st(ys, 28, w409);
   nf += w409 * sk_zero();
   w411 = w127 * w59;
   w413 = w411 - w412;
   w415 = w413 - w414;
-  sk_st(ys, 29, w415);
   nf += w415 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 4) { skv t_[4] = { w409, w415, w30, w420 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w409, w415 }; sk_tile(r0, 36, 28, t_); }
   w388 = w127 * w50;
   w393 = w127 * w50;
   w389 = w117 * w75;
@@ -1539,15 +1410,13 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w394 = w117 * w75;
   w395 = w393 + w394;
   w396 = -w395;
-  sk_st(ys, 26, w396);
   nf += w396 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 2) { skv t_[2] = { w396, w402 }; sk_tile(r0, 36, 26, t_); }
   w391 = -w390;
-  sk_st(ys, 25, w391);
   nf += w391 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 8) { skv t_[8] = { w386, w391, w396, w402, w409, w415, w30, w420 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w386, w391 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w386, w391, w396, w402 }; sk_tile(r0, 36, 24, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -1556,7 +1425,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
 SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.19410450566800005 };
-  SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w8, w9, w11, w12, w13, w15, w16, w17, w18, w19, w20;
@@ -1582,10 +1451,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w330 = sk_set(0.0);
-  sk_st(ys, 29, w330);
-  if (SK_STORED(6)) sk_st(ys, 34, w330);
   w337 = sk_set(0.19410450566800005);
-  if (SK_STORED(6)) sk_st(ys, 35, w337);
   w2 = sk_ld(ts, 0);
   w5 = sk_ld(tc, 1);
   w8 = sk_ld(tc, 2);
@@ -1620,9 +1486,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w233 = w64 * w232;
   w249 = sk_set(4.0000000000000003e-05);
   w250 = w249 * w11;
-  sk_st(ys, 23, w250);
   nf += w250 * sk_zero();
-  sk_st(ys, 33, w250);
   nf += w250 * sk_zero();
   w251 = w5 * w250;
   w15 = sk_ld(tc, 4);
@@ -1652,9 +1516,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w50 = w9 + w49;
   w327 = sk_set(0.17070629165700002);
   w328 = w48 + w327;
-  sk_st(ys, 28, w328);
   nf += w328 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) { skv t_[2] = { w328, w330 }; sk_tile(r0, 36, 28, t_); }
   w269 = w8 * w50;
   w26 = sk_ld(ts, 3);
   w75 = w23 * w26;
@@ -1669,7 +1532,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w108 = w97 + w107;
   w318 = sk_set(0.19079062612368);
   w319 = w108 + w318;
-  sk_st(ys, 21, w319);
   nf += w319 * sk_zero();
   w27 = w25 * w26;
   w76 = w27 * w11;
@@ -1693,10 +1555,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w81 = w8 * w80;
   w82 = w40 * w26;
   w229 = w26 * w40;
-  sk_st(ys, 22, w229);
   nf += w229 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
-  sk_st(ys, 27, w229);
+  if (SK_W == 2) { skv t_[2] = { w229, w250 }; sk_tile(r0, 36, 22, t_); }
   nf += w229 * sk_zero();
   w179 = w82 * w8;
   w286 = w8 * w82;
@@ -1715,11 +1575,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w270 = w42 - w269;
   w296 = w42 + w295;
   w297 = w294 - w296;
-  sk_st(ys, 16, w297);
   nf += w297 * sk_zero();
-  sk_st(ys, 26, w297);
   nf += w297 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 2) { skv t_[2] = { w297, w229 }; sk_tile(r0, 36, 26, t_); }
   w271 = w270 * w8;
   w51 = w37 * w50;
   w52 = w45 + w51;
@@ -1736,18 +1594,14 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w268 = w267 * w37;
   w272 = w268 + w271;
   w305 = w37 * w252;
-  sk_st(ys, 11, w305);
   nf += w305 * sk_zero();
-  sk_st(ys, 17, w305);
   nf += w305 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  sk_st(ys, 31, w305);
+  if (SK_W == 2) { skv t_[2] = { w297, w305 }; sk_tile(r0, 36, 16, t_); }
   nf += w305 * sk_zero();
-  sk_st(ys, 32, w305);
   nf += w305 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 4) { skv t_[4] = { w305, w250, w330, w337 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w305, w250, w330, w337, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w305, w250 }; sk_tile(r0, 36, 32, t_); }
   w235 = w55 * w234;
   w236 = w233 + w235;
   w237 = w229 + w236;
@@ -1777,7 +1631,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w213 = w5 * w208;
   w309 = sk_set(0.57687333193799994);
   w310 = w278 + w309;
-  sk_st(ys, 14, w310);
   nf += w310 * sk_zero();
   w171 = w55 * w65;
   w188 = sk_set(0.18756249999999999);
@@ -1809,13 +1662,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w183 = w181 - w182;
   w287 = w37 * w80;
   w288 = w286 - w287;
-  sk_st(ys, 15, w288);
   nf += w288 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
-  sk_st(ys, 20, w288);
+  if (SK_W == 2) { skv t_[2] = { w310, w288 }; sk_tile(r0, 36, 14, t_); }
   nf += w288 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 4) { skv t_[4] = { w288, w319, w229, w250 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w288, w319 }; sk_tile(r0, 36, 20, t_); }
   w178 = sk_set(-0.055154399999999999);
   w184 = w178 + w183;
   w197 = w5 * w184;
@@ -1864,18 +1715,14 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w289 = w74 * w65;
   w290 = w115 * w289;
   w291 = w288 + w290;
-  sk_st(ys, 9, w291);
   nf += w291 * sk_zero();
-  sk_st(ys, 19, w291);
   nf += w291 * sk_zero();
   w298 = w74 * w232;
   w301 = w298 + w300;
   w302 = w115 * w301;
   w303 = w297 + w302;
-  sk_st(ys, 10, w303);
   nf += w303 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
-  sk_st(ys, 25, w303);
+  if (SK_W == 2) { skv t_[2] = { w303, w305 }; sk_tile(r0, 36, 10, t_); }
   nf += w303 * sk_zero();
   w195 = sk_set(-0.023751000000000001);
   w199 = w195 + w198;
@@ -1892,14 +1739,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w280 = w264 + w279;
   w281 = sk_set(2.3248148450000001);
   w282 = w280 + w281;
-  sk_st(ys, 7, w282);
   nf += w282 * sk_zero();
   w284 = w278 + w123;
-  sk_st(ys, 8, w284);
   nf += w284 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  sk_st(ys, 13, w284);
+  if (SK_W == 4) { skv t_[4] = { w284, w291, w303, w305 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w284, w291 }; sk_tile(r0, 36, 8, t_); }
   nf += w284 * sk_zero();
   w113 = w112 * w74;
   w137 = w112 * w5;
@@ -1930,56 +1774,45 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w163 = w0 + w162;
   w164 = sk_set(0.78402996864200003);
   w165 = w163 + w164;
-  sk_st(ys, 0, w165);
   nf += w165 * sk_zero();
   w200 = w134 * w199;
   w201 = w194 + w200;
-  sk_st(ys, 1, w201);
   nf += w201 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  sk_st(ys, 6, w201);
+  if (SK_W == 2) { skv t_[2] = { w165, w201 }; sk_tile(r0, 36, 0, t_); }
   nf += w201 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 2) { skv t_[2] = { w201, w282 }; sk_tile(r0, 36, 6, t_); }
   w204 = w134 * w198;
   w205 = w203 + w204;
-  sk_st(ys, 2, w205);
   nf += w205 * sk_zero();
-  sk_st(ys, 12, w205);
   nf += w205 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 8) { skv t_[8] = { w284, w291, w303, w305, w205, w284, w310, w288 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w205, w284, w310, w288 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 2) { skv t_[2] = { w205, w284 }; sk_tile(r0, 36, 12, t_); }
   w217 = w134 * w216;
   w218 = w211 + w217;
-  sk_st(ys, 3, w218);
   nf += w218 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
-  sk_st(ys, 18, w218);
+  if (SK_W == 4) { skv t_[4] = { w165, w201, w205, w218 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w205, w218 }; sk_tile(r0, 36, 2, t_); }
   nf += w218 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
+  if (SK_W == 8) { skv t_[8] = { w297, w305, w218, w291, w288, w319, w229, w250 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 4) { skv t_[4] = { w297, w305, w218, w291 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w218, w291 }; sk_tile(r0, 36, 18, t_); }
   w246 = w134 * w245;
   w247 = w240 + w246;
   w256 = w134 * w255;
   w261 = w256 - w260;
-  sk_st(ys, 5, w261);
   nf += w261 * sk_zero();
-  sk_st(ys, 30, w261);
   nf += w261 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
-  sk_st(ys, 4, w247);
+  if (SK_W == 4) { skv t_[4] = { w328, w330, w261, w305 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w261, w305 }; sk_tile(r0, 36, 30, t_); }
   nf += w247 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  sk_st(ys, 24, w247);
+  if (SK_W == 4) { skv t_[4] = { w247, w261, w201, w282 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w165, w201, w205, w218, w247, w261, w201, w282 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w247, w261 }; sk_tile(r0, 36, 4, t_); }
   nf += w247 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 8) { skv t_[8] = { w247, w303, w297, w229, w328, w330, w261, w305 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w247, w303, w297, w229 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w247, w303 }; sk_tile(r0, 36, 24, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -1987,7 +1820,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
 /* C: 1042 vector operations */
 SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[12 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[12 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w14, w15, w16, w17;
@@ -2065,7 +1898,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   sk_get(in[1], 6, 0, xs + 6 * SK_W);
   { static const int e[5] = { 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w1145 = sk_set(0.0);
-  sk_st(ys, 35, w1145);
   w2 = sk_ld(ts, 0);
   w5 = sk_ld(xs, 6);
   w28 = w2 * w5;
@@ -2647,15 +2479,13 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1100 = w1098 + w1099;
   w1142 = w1141 + w1100;
   w1143 = -w1142;
-  sk_st(ys, 34, w1143);
   nf += w1143 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
+  if (SK_W == 2) { skv t_[2] = { w1143, w1145 }; sk_tile(r0, 36, 34, t_); }
   w1101 = w55 * w1100;
   w1115 = w25 * w1100;
   w1096 = w42 * w1095;
   w1104 = w47 * w1095;
   w1139 = w1138 + w1104;
-  sk_st(ys, 33, w1139);
   nf += w1139 * sk_zero();
   w1105 = w30 * w1104;
   w1109 = w14 * w1104;
@@ -2666,13 +2496,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1129 = w1116 + w1128;
   w1135 = w1116 + w1134;
   w1136 = -w1135;
-  sk_st(ys, 32, w1136);
   nf += w1136 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 4) { skv t_[4] = { w1136, w1139, w1143, w1145 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1136, w1139, w1143, w1145, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1136, w1139 }; sk_tile(r0, 36, 32, t_); }
   w1130 = -w1129;
-  sk_st(ys, 31, w1130);
   nf += w1130 * sk_zero();
   w1103 = w14 * w1102;
   w1106 = w1103 - w1105;
@@ -2681,16 +2509,14 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1110 = w1108 + w1109;
   w1111 = w4 * w1110;
   w1112 = w1107 + w1111;
-  sk_st(ys, 30, w1112);
   nf += w1112 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
+  if (SK_W == 2) { skv t_[2] = { w1112, w1130 }; sk_tile(r0, 36, 30, t_); }
   w778 = w44 * w777;
   w785 = w778 - w784;
   w800 = w71 * w777;
   w802 = w800 + w801;
   w808 = w802 + w807;
   w1089 = -w802;
-  sk_st(ys, 29, w1089);
   nf += w1089 * sk_zero();
   w809 = w55 * w808;
   w944 = w25 * w808;
@@ -2698,7 +2524,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w798 = w786 - w797;
   w815 = w47 * w785;
   w825 = w815 + w824;
-  sk_st(ys, 23, w815);
   nf += w815 * sk_zero();
   w826 = w30 * w825;
   w830 = w14 * w825;
@@ -2709,9 +2534,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w945 = w943 + w944;
   w946 = w942 - w945;
   w951 = w946 + w950;
-  sk_st(ys, 11, w951);
   nf += w951 * sk_zero();
-  sk_st(ys, 17, w946);
   nf += w946 * sk_zero();
   w814 = w14 * w813;
   w827 = w814 - w826;
@@ -2721,7 +2544,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w833 = w831 + w832;
   w834 = w4 * w833;
   w835 = w828 + w834;
-  sk_st(ys, 5, w835);
   nf += w835 * sk_zero();
   w172 = w47 * w171;
   w248 = w171 * w42;
@@ -2775,7 +2597,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1034 = w1032 + w1033;
   w1035 = w4 * w1034;
   w1036 = w1031 + w1035;
-  sk_st(ys, 24, w1036);
   nf += w1036 * sk_zero();
   w1067 = w25 * w738;
   w1068 = w1066 - w1067;
@@ -2838,7 +2659,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w986 = w984 + w985;
   w987 = w4 * w986;
   w988 = w983 + w987;
-  sk_st(ys, 18, w988);
   nf += w988 * sk_zero();
   w501 = w30 * w500;
   w587 = w14 * w500;
@@ -2885,7 +2705,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w961 = w959 + w960;
   w962 = w4 * w961;
   w963 = w958 + w962;
-  sk_st(ys, 12, w963);
   nf += w963 * sk_zero();
   w217 = w14 * w216;
   w261 = w217 - w260;
@@ -2924,10 +2743,9 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w737 = w735 - w736;
   w739 = w737 + w738;
   w740 = w734 - w739;
-  sk_st(ys, 28, w739);
   nf += w739 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 4) { skv t_[4] = { w739, w1089, w1112, w1130 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w739, w1089 }; sk_tile(r0, 36, 28, t_); }
   w1047 = w47 * w368;
   w1055 = w1047 + w1054;
   w1056 = w30 * w1055;
@@ -2951,9 +2769,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w749 = w47 * w710;
   w751 = w749 + w750;
   w762 = w751 + w761;
-  sk_st(ys, 22, w751);
   nf += w751 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
+  if (SK_W == 2) { skv t_[2] = { w751, w815 }; sk_tile(r0, 36, 22, t_); }
   w763 = w30 * w762;
   w767 = w14 * w762;
   w721 = w25 * w720;
@@ -2963,12 +2780,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w934 = w932 + w933;
   w935 = w931 - w934;
   w940 = w935 + w939;
-  sk_st(ys, 10, w940);
   nf += w940 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
-  sk_st(ys, 16, w935);
+  if (SK_W == 2) { skv t_[2] = { w940, w951 }; sk_tile(r0, 36, 10, t_); }
   nf += w935 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) { skv t_[2] = { w935, w946 }; sk_tile(r0, 36, 16, t_); }
   w748 = w14 * w747;
   w764 = w748 - w763;
   w765 = w2 * w764;
@@ -2977,9 +2792,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w770 = w768 - w769;
   w771 = w4 * w770;
   w772 = w765 + w771;
-  sk_st(ys, 4, w772);
   nf += w772 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) { skv t_[2] = { w772, w835 }; sk_tile(r0, 36, 4, t_); }
   w353 = w42 * w352;
   w354 = w353 * w42;
   w358 = w354 + w357;
@@ -3032,26 +2846,23 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1000 = w28 * w999;
   w1001 = w994 - w1000;
   w1005 = w1001 - w1004;
-  sk_st(ys, 19, w1005);
   nf += w1005 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
+  if (SK_W == 4) { skv t_[4] = { w935, w946, w988, w1005 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w988, w1005 }; sk_tile(r0, 36, 18, t_); }
   w1008 = w51 * w407;
   w1010 = w1008 - w1009;
   w1011 = w1007 + w1010;
   w1012 = w1011 - w1004;
-  sk_st(ys, 20, w1012);
   nf += w1012 * sk_zero();
   w666 = w403 * w63;
   w667 = w665 - w666;
   w669 = w667 + w668;
   w671 = w669 + w670;
   w694 = w671 + w693;
-  sk_st(ys, 21, w671);
   nf += w671 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 4) { skv t_[4] = { w1012, w671, w751, w815 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 8) { skv t_[8] = { w935, w946, w988, w1005, w1012, w671, w751, w815 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1012, w671 }; sk_tile(r0, 36, 20, t_); }
   w854 = w403 * w55;
   w855 = w853 - w854;
   w857 = w855 - w856;
@@ -3083,7 +2894,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1084 = w1082 + w1083;
   w1085 = w1081 - w1084;
   w1086 = w1085 + w1028;
-  sk_st(ys, 27, w1086);
   nf += w1086 * sk_zero();
   w1041 = w55 * w1040;
   w1042 = w373 - w1041;
@@ -3097,18 +2907,16 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1064 = w28 * w1063;
   w1065 = w1058 - w1064;
   w1069 = w1065 - w1068;
-  sk_st(ys, 25, w1069);
   nf += w1069 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) { skv t_[2] = { w1036, w1069 }; sk_tile(r0, 36, 24, t_); }
   w1075 = w51 * w1045;
   w1077 = w1075 - w1076;
   w1078 = w1074 + w1077;
   w1079 = w1078 - w1068;
-  sk_st(ys, 26, w1079);
   nf += w1079 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 8) { skv t_[8] = { w1036, w1069, w1079, w1086, w739, w1089, w1112, w1130 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1036, w1069, w1079, w1086 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1079, w1086 }; sk_tile(r0, 36, 26, t_); }
   w659 = w55 * w658;
   w660 = w649 - w659;
   w663 = w660 + w662;
@@ -3116,10 +2924,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w926 = w924 + w925;
   w928 = w926 + w927;
   w929 = w923 - w928;
-  sk_st(ys, 9, w929);
   nf += w929 * sk_zero();
   w971 = -w928;
-  sk_st(ys, 15, w971);
   nf += w971 * sk_zero();
   w380 = w379 * w55;
   w381 = w372 + w380;
@@ -3170,13 +2976,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w898 = w894 - w897;
   w900 = w898 + w899;
   w918 = w900 + w917;
-  sk_st(ys, 8, w918);
   nf += w918 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  sk_st(ys, 14, w900);
+  if (SK_W == 4) { skv t_[4] = { w918, w929, w940, w951 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w918, w929 }; sk_tile(r0, 36, 8, t_); }
   nf += w900 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  if (SK_W == 2) { skv t_[2] = { w900, w971 }; sk_tile(r0, 36, 14, t_); }
   w616 = w14 * w615;
   w627 = w616 - w626;
   w628 = w2 * w627;
@@ -3185,7 +2989,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w636 = w631 - w635;
   w637 = w4 * w636;
   w638 = w628 + w637;
-  sk_st(ys, 2, w638);
   nf += w638 * sk_zero();
   w852 = w14 * w851;
   w860 = w852 - w859;
@@ -3203,23 +3006,20 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w703 = w4 * w702;
   w697 = w2 * w696;
   w704 = w697 + w703;
-  sk_st(ys, 3, w704);
   nf += w704 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
+  if (SK_W == 2) { skv t_[2] = { w638, w704 }; sk_tile(r0, 36, 2, t_); }
   w868 = w306 + w867;
   w869 = w868 * w28;
   w870 = w864 - w869;
   w890 = w870 + w889;
-  sk_st(ys, 7, w890);
   nf += w890 * sk_zero();
   w966 = w28 * w867;
   w967 = w965 - w966;
   w968 = w967 + w899;
-  sk_st(ys, 13, w968);
   nf += w968 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 8) { skv t_[8] = { w918, w929, w940, w951, w963, w968, w900, w971 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w963, w968 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 4) { skv t_[4] = { w963, w968, w900, w971 }; sk_tile(r0, 36, 12, t_); }
   w309 = w308 * w9;
   w310 = w307 - w309;
   w312 = w311 * w9;
@@ -3234,7 +3034,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w343 = w342 * w4;
   w344 = w327 + w343;
   w345 = w0 * w344;
-  sk_st(ys, 0, w345);
   nf += w345 * sk_zero();
   w464 = w306 * w9;
   w465 = w463 - w464;
@@ -3262,17 +3061,15 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w839 = w590 - w599;
   w840 = w4 * w839;
   w841 = w838 + w840;
-  sk_st(ys, 6, w841);
   nf += w841 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 4) { skv t_[4] = { w772, w835, w841, w890 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w841, w890 }; sk_tile(r0, 36, 6, t_); }
   w601 = w4 * w600;
   w602 = w566 + w601;
-  sk_st(ys, 1, w602);
   nf += w602 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 8) { skv t_[8] = { w345, w602, w638, w704, w772, w835, w841, w890 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w345, w602, w638, w704 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w345, w602 }; sk_tile(r0, 36, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 12);
   return sk_lanes_of(bad);
 }
@@ -3280,7 +3077,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
 /* g: 127 vector operations */
 SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[6 * SK_W], ys[6 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w1, w3, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w19;
@@ -3297,7 +3094,6 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w157 = sk_set(0.0);
-  sk_st(ys, 5, w157);
   w1 = sk_ld(ts, 0);
   w8 = sk_set(9.8100000000000005);
   w9 = w8 * w1;
@@ -3386,15 +3182,13 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w60 = w21 * w40;
   w61 = w59 + w60;
   w155 = -w61;
-  sk_st(ys, 4, w155);
   nf += w155 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 2) { skv t_[2] = { w155, w157 }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 4) { skv t_[4] = { w155, w157, sk_zero(), sk_zero() }; sk_tile(r0, 6, 4, t_); }
   w43 = w19 * w42;
   w55 = w43 + w54;
   w56 = w17 + w55;
   w95 = w26 * w42;
-  sk_st(ys, 3, w95);
   nf += w95 * sk_zero();
   w67 = w19 * w66;
   w75 = w67 - w74;
@@ -3423,9 +3217,8 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w136 = w134 + w135;
   w137 = w133 - w136;
   w140 = w137 - w139;
-  sk_st(ys, 2, w140);
   nf += w140 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
+  if (SK_W == 2) { skv t_[2] = { w140, w95 }; sk_tile(r0, 6, 2, t_); }
   w101 = w7 * w100;
   w102 = w98 + w101;
   w105 = w5 * w100;
@@ -3436,7 +3229,6 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w149 = w44 * w148;
   w150 = w140 + w149;
   w151 = w132 + w150;
-  sk_st(ys, 1, w151);
   nf += w151 * sk_zero();
   w103 = w81 * w102;
   w108 = w104 * w107;
@@ -3456,11 +3248,10 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w124 = w118 + w123;
   w125 = w12 * w124;
   w126 = w117 + w125;
-  sk_st(ys, 0, w126);
   nf += w126 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 8) { skv t_[8] = { w126, w151, w140, w95, w155, w157, sk_zero(), sk_zero() }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w126, w151, w140, w95 }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w126, w151 }; sk_tile(r0, 6, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -3468,7 +3259,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
 /* tau: 582 vector operations */
 SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[18 * SK_W], ys[6 * SK_W];
+  SK_ALIGNED double xs[18 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w1, w2, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
@@ -4097,7 +3888,6 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w532 = w530 * w531;
   w533 = w529 + w532;
   w534 = w523 + w533;
-  sk_st(ys, 0, w534);
   nf += w534 * sk_zero();
   w539 = w32 * w22;
   w540 = w538 + w539;
@@ -4118,9 +3908,8 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w602 = w600 * w601;
   w603 = w599 + w602;
   w604 = w593 + w603;
-  sk_st(ys, 1, w604);
   nf += w604 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) { skv t_[2] = { w534, w604 }; sk_tile(r0, 6, 0, t_); }
   w606 = sk_set(0.57687333193799994);
   w607 = w606 * w111;
   w608 = w565 + w607;
@@ -4135,7 +3924,6 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w617 = w615 * w616;
   w618 = w614 + w617;
   w619 = w608 + w618;
-  sk_st(ys, 2, w619);
   nf += w619 * sk_zero();
   w621 = sk_set(0.19079062612368);
   w622 = w621 * w177;
@@ -4151,10 +3939,9 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w632 = w630 * w631;
   w633 = w629 + w632;
   w634 = w623 + w633;
-  sk_st(ys, 3, w634);
   nf += w634 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
+  if (SK_W == 4) { skv t_[4] = { w534, w604, w619, w634 }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w619, w634 }; sk_tile(r0, 6, 2, t_); }
   w636 = sk_set(0.17070629165700002);
   w637 = w636 * w206;
   w638 = w408 + w637;
@@ -4169,7 +3956,6 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w647 = w645 * w646;
   w648 = w644 + w647;
   w649 = w638 + w648;
-  sk_st(ys, 4, w649);
   nf += w649 * sk_zero();
   w651 = sk_set(0.19406450566800004);
   w652 = w651 * w318;
@@ -4185,11 +3971,10 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w662 = w660 * w661;
   w663 = w659 + w662;
   w664 = w653 + w663;
-  sk_st(ys, 5, w664);
   nf += w664 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 8) { skv t_[8] = { w534, w604, w619, w634, w649, w664, sk_zero(), sk_zero() }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w649, w664 }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 4) { skv t_[4] = { w649, w664, sk_zero(), sk_zero() }; sk_tile(r0, 6, 4, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
@@ -4197,7 +3982,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
 /* qdd: 971 vector operations */
 SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[18 * SK_W], ys[6 * SK_W];
+  SK_ALIGNED double xs[18 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
@@ -5309,7 +5094,6 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1043 = w907 * w1037;
   w1051 = w897 * w1037;
   w1061 = w880 * w1037;
-  sk_st(ys, 4, w1037);
   nf += w1037 * sk_zero();
   w1039 = w991 * w1035;
   w1040 = w1038 + w1039;
@@ -5318,7 +5102,6 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1044 = w1042 + w1043;
   w1049 = w815 * w1041;
   w1059 = w806 * w1041;
-  sk_st(ys, 3, w1041);
   nf += w1041 * sk_zero();
   w1045 = w978 * w1035;
   w1046 = w1044 + w1045;
@@ -5327,9 +5110,8 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1050 = w1048 + w1049;
   w1052 = w1050 + w1051;
   w1057 = w760 * w1047;
-  sk_st(ys, 2, w1047);
   nf += w1047 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
+  if (SK_W == 2) { skv t_[2] = { w1047, w1041 }; sk_tile(r0, 6, 2, t_); }
   w1053 = w968 * w1035;
   w1054 = w1052 + w1053;
   w1055 = w755 - w1054;
@@ -5337,20 +5119,17 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w1058 = w1056 + w1057;
   w1060 = w1058 + w1059;
   w1062 = w1060 + w1061;
-  sk_st(ys, 1, w1055);
   nf += w1055 * sk_zero();
   w1063 = w961 * w1035;
   w1064 = w1062 + w1063;
   w1065 = w638 - w1064;
-  sk_st(ys, 0, w1065);
   nf += w1065 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  sk_st(ys, 5, w1035);
+  if (SK_W == 4) { skv t_[4] = { w1065, w1055, w1047, w1041 }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1065, w1055 }; sk_tile(r0, 6, 0, t_); }
   nf += w1035 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) { skv t_[2] = { w1037, w1035 }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1037, w1035, sk_zero(), sk_zero() }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1065, w1055, w1047, w1041, w1037, w1035, sk_zero(), sk_zero() }; sk_tile(r0, 6, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
@@ -5440,7 +5219,6 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
 
 #undef SK_INLINE
 #undef SK_UNROLL
-#undef SK_STORED
 #undef SK_ALIGNED
 #undef SK_LANEWISE1
 #undef SK_LANEWISE2

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'ed8e810e25cd550ab0a7f17bd387927c4736f8f41f0f856dd6bf54f38eff92bd'
+SOURCE_HASH = '4ca1709a531fb8a9825518eab79cbabfa553a14557a09a4543aafb8acdcebe70'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -50,9 +50,6 @@ typedef long long skm __attribute__((vector_size(SK_W * 8)));
 typedef unsigned long long sku __attribute__((vector_size(SK_W * 8)));
 
 #define SK_INLINE SK_TARGET static inline __attribute__((always_inline))
-/* b: bits 0, 1, 2 for SK_W = 2, 4, 8; the bit of this SK_W (kernels: a constant output entry is stored
- * into ys only when sk_tile reads it there) */
-#define SK_STORED(b) (((b) >> (SK_W == 8 ? 2 : SK_W == 4 ? 1 : 0)) & 1)
 /* the next loop (over the lanes) unrolled completely */
 #if defined(__clang__)
 #define SK_UNROLL _Pragma("unroll")
@@ -125,19 +122,15 @@ SK_INLINE void sk_get(const double *p, int m, int j0, double *x) {
     for (k = 0; k < c; ++k) sk_st(x, i + k, t[k]);
   }
 }
-/* and back, straight into the rows of the states, one tile at a time: the kernel puts a tile as soon as
- * it has stored the tile's last entry (the stores to the rows run beside the computation, and ys is
- * local to the kernel: GCC forwards most of its stores into the tile's loads). sk_tile: the entries
- * i .. i + SK_W - 1 (those < m) of y (y[k * SK_W + lane]) into the SK_W rows of m doubles at out (row l:
- * lane l) by vector loads, an in-register transpose and one vector store per row (a partial last tile
- * by scalar stores: nothing is written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros), c[0 .. SK_W - 1],
- * into every row: no store into ys, no load, no transpose (the kernel does not store them: SK_STORED). */
-SK_INLINE void sk_tile(const double *y, double *out, int m, int i) {
+/* and back, straight into the rows of the states, one tile at a time (the kernel puts a tile right after
+ * it has computed the tile's last entry, so the stores run beside the computation): sk_tile: t[k] entry
+ * i + k of SK_W states (those < m) into the SK_W rows of m doubles at out (row l: lane l) by an
+ * in-register transpose and one vector store per row (a partial last tile by scalar stores: nothing is
+ * written outside the rows). sk_ctile: a tile of SK_W constant entries (a regressor's zeros),
+ * c[0 .. SK_W - 1], into every row: no transpose. */
+SK_INLINE void sk_tile(double *out, int m, int i, skv *t) {
   const int c = m - i < SK_W ? m - i : SK_W;
-  skv t[SK_W];
   int k, l;
-  SK_UNROLL
-  for (k = 0; k < SK_W; ++k) t[k] = k < c ? sk_ld(y, i + k) : sk_zero();
   sk_transpose(t);
   SK_UNROLL
   for (l = 0; l < SK_W; ++l) {
@@ -258,7 +251,7 @@ SK_TARGET static inline int sk_not_finite(const double *y, int n) {
 SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[16] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0 };
-  SK_ALIGNED double xs[6 * SK_W], ys[16 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w0, w2, w3, w4, w6, w7, w8, w9, w11, w12, w13, w14, w15, w16, w17, w18;
@@ -274,11 +267,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[6] = { 0, 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 6, ts, tc, &bad); }
   w157 = sk_set(0.0);
-  if (SK_STORED(4)) sk_st(ys, 12, w157);
-  if (SK_STORED(4)) sk_st(ys, 13, w157);
-  if (SK_STORED(4)) sk_st(ys, 14, w157);
   w0 = sk_set(1.0);
-  if (SK_STORED(4)) sk_st(ys, 15, w0);
   w2 = sk_ld(tc, 0);
   w3 = w0 - w2;
   w4 = w0 - w3;
@@ -381,35 +370,29 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w62 = w31 * w38;
   if (SK_W == 2) sk_ctile(r0, 16, 14, cv0 + 14);
   w63 = w61 - w62;
-  sk_st(ys, 2, w63);
   nf += w63 * sk_zero();
   w65 = sk_set(0.082299999999999998);
   w66 = w65 * w63;
   w78 = w66 + w77;
-  sk_st(ys, 3, w78);
   nf += w78 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 2);
+  if (SK_W == 2) { skv t_[2] = { w63, w78 }; sk_tile(r0, 16, 2, t_); }
   w93 = w92 * w38;
   w94 = w91 - w93;
   w107 = w90 * w38;
   w109 = w107 + w108;
   w144 = w131 * w38;
   w145 = -w144;
-  sk_st(ys, 10, w145);
   nf += w145 * sk_zero();
   w154 = w65 * w144;
   w155 = w153 - w154;
-  sk_st(ys, 11, w155);
   nf += w155 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 10);
+  if (SK_W == 2) { skv t_[2] = { w145, w155 }; sk_tile(r0, 16, 10, t_); }
   w110 = -w109;
-  sk_st(ys, 6, w110);
   nf += w110 * sk_zero();
   w119 = w65 * w109;
   w120 = w118 - w119;
-  sk_st(ys, 7, w120);
   nf += w120 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 6);
+  if (SK_W == 2) { skv t_[2] = { w110, w120 }; sk_tile(r0, 16, 6, t_); }
   w42 = sk_ld(tc, 5);
   w43 = w0 - w42;
   w44 = w0 - w43;
@@ -423,38 +406,32 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
   w50 = sk_ld(ts, 5);
   w51 = w49 * w50;
   w52 = w45 - w51;
-  sk_st(ys, 0, w52);
   nf += w52 * sk_zero();
   w54 = w40 * w50;
   w57 = w54 + w56;
   w58 = -w57;
-  sk_st(ys, 1, w58);
   nf += w58 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 0);
+  if (SK_W == 4) { skv t_[4] = { w52, w58, w63, w78 }; sk_tile(r0, 16, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w52, w58 }; sk_tile(r0, 16, 0, t_); }
   w99 = w98 * w50;
   w100 = w95 - w99;
-  sk_st(ys, 4, w100);
   nf += w100 * sk_zero();
   w102 = w94 * w50;
   w104 = w102 + w103;
   w105 = -w104;
-  sk_st(ys, 5, w105);
   nf += w105 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 4);
+  if (SK_W == 8) { skv t_[8] = { w52, w58, w63, w78, w100, w105, w110, w120 }; sk_tile(r0, 16, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w100, w105, w110, w120 }; sk_tile(r0, 16, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w100, w105 }; sk_tile(r0, 16, 4, t_); }
   w137 = w136 * w50;
   w138 = w133 + w137;
-  sk_st(ys, 8, w138);
   nf += w138 * sk_zero();
   w141 = w132 * w50;
   w142 = w140 - w141;
-  sk_st(ys, 9, w142);
   nf += w142 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 16, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 16, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 16, 8);
+  if (SK_W == 8) { skv t_[8] = { w138, w142, w145, w155, w157, w157, w157, w0 }; sk_tile(r0, 16, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w138, w142, w145, w155 }; sk_tile(r0, 16, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w138, w142 }; sk_tile(r0, 16, 8, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -463,7 +440,7 @@ SK_TARGET static int SK_ID(k_fk)(const double *const *in, double *const *out, in
 SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w10, w11, w12, w13, w14, w15, w16, w17, w18;
@@ -482,23 +459,13 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 0, 1, 2, 3, 4 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w170 = sk_set(0.0);
-  sk_st(ys, 12, w170);
-  sk_st(ys, 18, w170);
-  sk_st(ys, 24, w170);
   w3 = sk_set(1.0);
-  if (SK_STORED(6)) sk_st(ys, 30, w3);
-  if (SK_STORED(6)) sk_st(ys, 31, w170);
-  if (SK_STORED(6)) sk_st(ys, 32, w170);
-  if (SK_STORED(6)) sk_st(ys, 33, w170);
   w2 = sk_ld(ts, 0);
-  sk_st(ys, 19, w2);
   nf += w2 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
-  sk_st(ys, 20, w2);
+  if (SK_W == 2) { skv t_[2] = { w170, w2 }; sk_tile(r0, 36, 18, t_); }
   nf += w2 * sk_zero();
-  sk_st(ys, 21, w2);
   nf += w2 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) { skv t_[2] = { w2, w2 }; sk_tile(r0, 36, 20, t_); }
   w37 = sk_set(0.10915);
   w134 = w37 * w2;
   w69 = sk_set(0.089159000000000002);
@@ -550,7 +517,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w28 = w3 - w27;
   w29 = w25 * w28;
   w30 = w21 + w29;
-  sk_st(ys, 28, w30);
   nf += w30 * sk_zero();
   w75 = w74 * w28;
   w77 = w75 - w76;
@@ -564,7 +530,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   if (SK_W == 2) sk_ctile(r0, 36, 30, cv0 + 30);
   w79 = w71 - w78;
   w226 = -w77;
-  sk_st(ys, 34, w226);
   nf += w226 * sk_zero();
   w31 = w0 * w30;
   w101 = w71 * w30;
@@ -587,7 +552,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w126 = w121 - w125;
   w130 = w120 * w20;
   w132 = w130 + w131;
-  sk_st(ys, 22, w132);
   nf += w132 * sk_zero();
   w135 = w32 * w120;
   w136 = w34 * w116;
@@ -614,15 +578,12 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w61 = sk_set(-0.089159000000000002);
   w62 = w61 * w40;
   w215 = -w40;
-  sk_st(ys, 25, w215);
   nf += w215 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  sk_st(ys, 26, w215);
+  if (SK_W == 2) { skv t_[2] = { w170, w215 }; sk_tile(r0, 36, 24, t_); }
   nf += w215 * sk_zero();
-  sk_st(ys, 27, w215);
   nf += w215 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 4) { skv t_[4] = { w170, w215, w215, w215 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w215, w215 }; sk_tile(r0, 36, 26, t_); }
   w50 = sk_ld(ts, 4);
   w51 = w48 * w50;
   w83 = w82 * w50;
@@ -633,41 +594,34 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w86 = w85 * w40;
   w87 = w62 + w86;
   w88 = -w87;
-  sk_st(ys, 1, w88);
   nf += w88 * sk_zero();
   w91 = w85 * w40;
   w92 = w90 - w91;
-  sk_st(ys, 2, w92);
   nf += w92 * sk_zero();
   w95 = w85 * w40;
   w96 = w94 - w95;
-  sk_st(ys, 3, w96);
   nf += w96 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
+  if (SK_W == 2) { skv t_[2] = { w92, w96 }; sk_tile(r0, 36, 2, t_); }
   w98 = w85 * w30;
   w143 = w85 * w2;
   w144 = w142 - w143;
-  sk_st(ys, 7, w144);
   nf += w144 * sk_zero();
   w147 = w85 * w2;
   w148 = w146 - w147;
   if (SK_W == 2) sk_ctile(r0, 36, 32, cv0 + 32);
-  sk_st(ys, 8, w148);
   nf += w148 * sk_zero();
   w151 = w85 * w2;
   w152 = w150 - w151;
-  sk_st(ys, 9, w152);
   nf += w152 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) { skv t_[2] = { w148, w152 }; sk_tile(r0, 36, 8, t_); }
   w157 = w85 * w132;
   w107 = w43 * w83;
   w163 = w139 * w83;
   w228 = -w83;
-  sk_st(ys, 35, w228);
   nf += w228 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
+  if (SK_W == 4) { skv t_[4] = { w170, w170, w226, w228 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w170, w170, w226, w228, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w226, w228 }; sk_tile(r0, 36, 34, t_); }
   w52 = sk_ld(tc, 4);
   w53 = w3 - w52;
   w54 = w3 - w53;
@@ -675,21 +629,18 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w56 = w51 + w55;
   w114 = w2 * w54;
   w128 = w114 - w127;
-  sk_st(ys, 23, w128);
   nf += w128 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
+  if (SK_W == 4) { skv t_[4] = { w2, w2, w132, w128 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w132, w128 }; sk_tile(r0, 36, 22, t_); }
   w129 = w44 * w128;
   w140 = w129 + w139;
-  sk_st(ys, 6, w140);
   nf += w140 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 2) { skv t_[2] = { w140, w144 }; sk_tile(r0, 36, 6, t_); }
   w195 = w140 * w30;
   w204 = w139 * w56;
   w158 = w140 * w77;
   w159 = w157 + w158;
   w160 = w156 - w159;
-  sk_st(ys, 10, w160);
   nf += w160 * sk_zero();
   w166 = w140 * w83;
   w173 = w140 * w40;
@@ -703,10 +654,9 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w165 = w85 * w128;
   w167 = w165 + w166;
   w168 = w164 - w167;
-  sk_st(ys, 11, w168);
   nf += w168 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
+  if (SK_W == 4) { skv t_[4] = { w148, w152, w160, w168 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w160, w168 }; sk_tile(r0, 36, 10, t_); }
   w109 = w85 * w56;
   w203 = w43 * w128;
   w205 = w203 + w204;
@@ -715,58 +665,49 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w99 = w58 * w77;
   w100 = w98 + w99;
   w104 = w100 - w103;
-  sk_st(ys, 4, w104);
   nf += w104 * sk_zero();
   w110 = w58 * w83;
   w111 = w109 - w110;
   w112 = w108 - w111;
-  sk_st(ys, 5, w112);
   nf += w112 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 4) { skv t_[4] = { w104, w112, w140, w144 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w104, w112 }; sk_tile(r0, 36, 4, t_); }
   w196 = w58 * w132;
   w197 = w195 - w196;
   w198 = w194 - w197;
-  sk_st(ys, 16, w198);
   nf += w198 * sk_zero();
   w200 = w58 * w128;
   w202 = w200 + w201;
   w206 = w202 - w205;
-  sk_st(ys, 17, w206);
   nf += w206 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 4) { skv t_[4] = { w198, w206, w170, w2 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 8) { skv t_[8] = { w198, w206, w170, w2, w2, w2, w132, w128 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w198, w206 }; sk_tile(r0, 36, 16, t_); }
   w220 = -w56;
-  sk_st(ys, 29, w220);
   nf += w220 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 8) { skv t_[8] = { w170, w215, w215, w215, w30, w220, w3, w170 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w30, w220, w3, w170 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w30, w220 }; sk_tile(r0, 36, 28, t_); }
   w59 = -w58;
-  sk_st(ys, 0, w59);
   nf += w59 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) { skv t_[2] = { w59, w88 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w59, w88, w92, w96 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 8) { skv t_[8] = { w59, w88, w92, w96, w104, w112, w140, w144 }; sk_tile(r0, 36, 0, t_); }
   w172 = w58 * w2;
   w174 = w172 + w173;
-  sk_st(ys, 13, w174);
   nf += w174 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) { skv t_[2] = { w170, w174 }; sk_tile(r0, 36, 12, t_); }
   w176 = w58 * w2;
   w178 = w176 + w177;
   w182 = w178 - w181;
-  sk_st(ys, 14, w182);
   nf += w182 * sk_zero();
   w184 = w58 * w2;
   w186 = w184 + w185;
   w190 = w186 - w189;
-  sk_st(ys, 15, w190);
   nf += w190 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  if (SK_W == 4) { skv t_[4] = { w170, w174, w182, w190 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 8) { skv t_[8] = { w148, w152, w160, w168, w170, w174, w182, w190 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w182, w190 }; sk_tile(r0, 36, 14, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -775,7 +716,7 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
 SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w7, w8, w9, w11, w13, w14, w15, w16, w17, w19, w21;
@@ -791,17 +732,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 0, 1, 2, 3, 4 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w0 = sk_set(0.0);
-  sk_st(ys, 0, w0);
-  sk_st(ys, 6, w0);
-  if (SK_STORED(6)) sk_st(ys, 12, w0);
-  if (SK_STORED(6)) sk_st(ys, 13, w0);
-  sk_st(ys, 18, w0);
-  sk_st(ys, 24, w0);
   w3 = sk_set(1.0);
-  if (SK_STORED(6)) sk_st(ys, 30, w3);
-  if (SK_STORED(6)) sk_st(ys, 31, w0);
-  if (SK_STORED(6)) sk_st(ys, 32, w0);
-  if (SK_STORED(6)) sk_st(ys, 33, w0);
   w5 = sk_ld(tc, 0);
   w6 = w3 - w5;
   w7 = w3 - w6;
@@ -809,28 +740,23 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w2 = sk_set(-0.089159000000000002);
   w8 = w2 * w7;
   w9 = -w8;
-  sk_st(ys, 1, w9);
   nf += w9 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) { skv t_[2] = { w0, w9 }; sk_tile(r0, 36, 0, t_); }
   w58 = sk_set(0.10915);
   w59 = w58 * w7;
   w164 = -w7;
-  sk_st(ys, 25, w164);
   nf += w164 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  sk_st(ys, 26, w164);
+  if (SK_W == 2) { skv t_[2] = { w0, w164 }; sk_tile(r0, 36, 24, t_); }
   nf += w164 * sk_zero();
-  sk_st(ys, 27, w164);
   nf += w164 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 4) { skv t_[4] = { w0, w164, w164, w164 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w164, w164 }; sk_tile(r0, 36, 26, t_); }
   w13 = sk_ld(ts, 1);
   w11 = sk_set(-0.42499999999999999);
   w14 = w11 * w13;
   w15 = sk_set(0.089159000000000002);
   w16 = w14 + w15;
   w17 = w16 * w7;
-  sk_st(ys, 2, w17);
   nf += w17 * sk_zero();
   w106 = w103 * w13;
   w21 = sk_ld(tc, 2);
@@ -863,10 +789,9 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w31 = w19 * w30;
   w32 = w31 + w16;
   w33 = w32 * w7;
-  sk_st(ys, 3, w33);
   nf += w33 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
+  if (SK_W == 4) { skv t_[4] = { w0, w9, w17, w33 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w17, w33 }; sk_tile(r0, 36, 2, t_); }
   w62 = w13 * w28;
   w63 = w61 - w62;
   w35 = sk_ld(ts, 0);
@@ -880,20 +805,15 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w48 = w45 + w47;
   w56 = w11 * w37;
   w99 = w16 * w35;
-  sk_st(ys, 8, w99);
   nf += w99 * sk_zero();
-  sk_st(ys, 19, w35);
   nf += w35 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
-  sk_st(ys, 20, w35);
+  if (SK_W == 2) { skv t_[2] = { w0, w35 }; sk_tile(r0, 36, 18, t_); }
   nf += w35 * sk_zero();
-  sk_st(ys, 21, w35);
   nf += w35 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 2) { skv t_[2] = { w35, w35 }; sk_tile(r0, 36, 20, t_); }
   w138 = w56 * w35;
   w140 = w138 + w139;
   w141 = -w140;
-  sk_st(ys, 14, w141);
   nf += w141 * sk_zero();
   w55 = w19 * w41;
   w57 = w55 + w56;
@@ -902,18 +822,15 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w143 = w57 * w35;
   w145 = w143 + w144;
   w146 = -w145;
-  sk_st(ys, 15, w146);
   nf += w146 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  if (SK_W == 4) { skv t_[4] = { w0, w0, w141, w146 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 2) { skv t_[2] = { w141, w146 }; sk_tile(r0, 36, 14, t_); }
   w97 = w15 * w35;
-  sk_st(ys, 7, w97);
   nf += w97 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 2) { skv t_[2] = { w0, w97 }; sk_tile(r0, 36, 6, t_); }
   w101 = w32 * w35;
-  sk_st(ys, 9, w101);
   nf += w101 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) { skv t_[2] = { w99, w101 }; sk_tile(r0, 36, 8, t_); }
   w116 = w58 * w35;
   w120 = w116 + w119;
   w43 = sk_ld(ts, 3);
@@ -928,13 +845,11 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w51 = w3 - w50;
   w52 = w48 * w51;
   w53 = w44 + w52;
-  sk_st(ys, 28, w53);
   nf += w53 * sk_zero();
   w64 = w63 * w51;
   w66 = w64 - w65;
   w113 = w112 * w51;
   w114 = w109 + w113;
-  sk_st(ys, 22, w114);
   nf += w114 * sk_zero();
   w74 = w3 - w50;
   w75 = w41 * w74;
@@ -955,18 +870,14 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w54 = w32 * w53;
   w68 = w54 + w67;
   w69 = -w68;
-  sk_st(ys, 4, w69);
   nf += w69 * sk_zero();
   w121 = w120 * w66;
   w122 = w115 + w121;
-  sk_st(ys, 10, w122);
   nf += w122 * sk_zero();
   w175 = -w66;
-  sk_st(ys, 34, w175);
   nf += w175 * sk_zero();
   w148 = w120 * w53;
   w150 = w148 - w149;
-  sk_st(ys, 16, w150);
   nf += w150 * sk_zero();
   w87 = w71 * w53;
   w88 = w87 + w60;
@@ -977,11 +888,10 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w93 = w88 * w92;
   w133 = w132 * w92;
   w177 = -w92;
-  sk_st(ys, 35, w177);
   nf += w177 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
+  if (SK_W == 4) { skv t_[4] = { w0, w0, w175, w177 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w0, w0, w175, w177, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w175, w177 }; sk_tile(r0, 36, 34, t_); }
   w81 = sk_ld(tc, 4);
   w82 = w3 - w81;
   w83 = w3 - w82;
@@ -990,38 +900,33 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w124 = w35 * w83;
   w129 = w124 - w128;
   w152 = w88 * w129;
-  sk_st(ys, 23, w129);
   nf += w129 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
+  if (SK_W == 4) { skv t_[4] = { w35, w35, w114, w129 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w114, w129 }; sk_tile(r0, 36, 22, t_); }
   w130 = w73 * w129;
   w134 = w130 + w133;
-  sk_st(ys, 11, w134);
   nf += w134 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
+  if (SK_W == 8) { skv t_[8] = { w99, w101, w122, w134, w0, w0, w141, w146 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w99, w101, w122, w134 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w122, w134 }; sk_tile(r0, 36, 10, t_); }
   w86 = w73 * w85;
   w94 = w86 - w93;
-  sk_st(ys, 5, w94);
   nf += w94 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 8) { skv t_[8] = { w0, w9, w17, w33, w69, w94, w0, w97 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w69, w94, w0, w97 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w69, w94 }; sk_tile(r0, 36, 4, t_); }
   w153 = w132 * w85;
   w154 = w152 + w153;
   w155 = -w154;
-  sk_st(ys, 17, w155);
   nf += w155 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 4) { skv t_[4] = { w150, w155, w0, w35 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 8) { skv t_[8] = { w150, w155, w0, w35, w35, w35, w114, w129 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w150, w155 }; sk_tile(r0, 36, 16, t_); }
   w169 = -w85;
-  sk_st(ys, 29, w169);
   nf += w169 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 8) { skv t_[8] = { w0, w164, w164, w164, w53, w169, w3, w0 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w53, w169, w3, w0 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w53, w169 }; sk_tile(r0, 36, 28, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -1029,7 +934,7 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
 /* jacobian_body: 395 vector operations */
 SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[6 * SK_W], tc[6 * SK_W];
   skv w1, w2, w4, w5, w6, w7, w8, w9, w10, w12, w13, w14, w15, w17, w18, w19;
@@ -1194,7 +1099,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w343 = w99 * w194;
   w354 = w99 * w213;
   w425 = -w99;
-  sk_st(ys, 30, w425);
   nf += w425 * sk_zero();
   w442 = w99 * w107;
   w448 = w99 * w99;
@@ -1240,31 +1144,26 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w355 = w353 + w354;
   w427 = w40 * w1;
   w429 = w427 + w428;
-  sk_st(ys, 31, w429);
   nf += w429 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
+  if (SK_W == 2) { skv t_[2] = { w425, w429 }; sk_tile(r0, 36, 30, t_); }
   w431 = w40 * w1;
   w433 = w431 + w432;
-  sk_st(ys, 32, w433);
   nf += w433 * sk_zero();
   w435 = w40 * w1;
   w437 = w435 + w436;
-  sk_st(ys, 33, w437);
   nf += w437 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 2) { skv t_[2] = { w433, w437 }; sk_tile(r0, 36, 32, t_); }
   w439 = w40 * w47;
   w441 = w439 - w440;
   w443 = w441 + w442;
-  sk_st(ys, 34, w443);
   nf += w443 * sk_zero();
   w445 = w40 * w40;
   w447 = w445 + w446;
   w449 = w447 + w448;
-  sk_st(ys, 35, w449);
   nf += w449 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
+  if (SK_W == 4) { skv t_[4] = { w433, w437, w443, w449 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w433, w437, w443, w449, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w443, w449 }; sk_tile(r0, 36, 34, t_); }
   w127 = w1 * w38;
   w128 = w126 + w127;
   w134 = w72 * w38;
@@ -1282,7 +1181,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w121 = sk_ld(ts, 5);
   w122 = w120 * w121;
   w123 = w118 - w122;
-  sk_st(ys, 24, w123);
   nf += w123 * sk_zero();
   w129 = w128 * w121;
   w131 = w129 + w130;
@@ -1315,19 +1213,16 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w303 = w301 + w302;
   w401 = w131 * w1;
   w402 = w400 - w401;
-  sk_st(ys, 25, w402);
   nf += w402 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) { skv t_[2] = { w123, w402 }; sk_tile(r0, 36, 24, t_); }
   w405 = w131 * w1;
   w406 = w404 - w405;
-  sk_st(ys, 26, w406);
   nf += w406 * sk_zero();
   w409 = w131 * w1;
   w410 = w408 - w409;
-  sk_st(ys, 27, w410);
   nf += w410 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 4) { skv t_[4] = { w123, w402, w406, w410 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w406, w410 }; sk_tile(r0, 36, 26, t_); }
   w412 = w131 * w47;
   w414 = w412 + w413;
   w420 = w131 * w40;
@@ -1337,7 +1232,6 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w141 = w125 - w140;
   w142 = w141 * w99;
   w143 = w124 + w142;
-  sk_st(ys, 0, w143);
   nf += w143 * sk_zero();
   w220 = w143 * w107;
   w241 = w143 * w99;
@@ -1366,15 +1260,13 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w415 = w123 * w107;
   w416 = w414 + w415;
   w417 = -w416;
-  sk_st(ys, 28, w417);
   nf += w417 * sk_zero();
   w422 = w123 * w99;
   w423 = w421 - w422;
-  sk_st(ys, 29, w423);
   nf += w423 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 4) { skv t_[4] = { w417, w423, w425, w429 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 8) { skv t_[8] = { w123, w402, w406, w410, w417, w423, w425, w429 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w417, w423 }; sk_tile(r0, 36, 28, t_); }
   w147 = w77 * w121;
   w148 = w146 - w147;
   w150 = w148 * w149;
@@ -1396,9 +1288,8 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w157 = w150 - w156;
   w162 = w157 - w161;
   w167 = w162 - w166;
-  sk_st(ys, 1, w167);
   nf += w167 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 2) { skv t_[2] = { w143, w167 }; sk_tile(r0, 36, 0, t_); }
   w170 = w153 * w169;
   w173 = w170 + w172;
   w188 = w153 * w187;
@@ -1415,38 +1306,33 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w181 = w173 - w180;
   w183 = w181 - w182;
   w185 = w183 - w184;
-  sk_st(ys, 2, w185);
   nf += w185 * sk_zero();
   w195 = w176 * w194;
   w196 = w191 - w195;
   w198 = w196 - w197;
   w200 = w198 - w199;
-  sk_st(ys, 3, w200);
   nf += w200 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
+  if (SK_W == 4) { skv t_[4] = { w143, w167, w185, w200 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w185, w200 }; sk_tile(r0, 36, 2, t_); }
   w214 = w176 * w213;
   w215 = w210 + w214;
   w217 = w215 - w216;
   w219 = w217 + w218;
   w221 = w219 - w220;
-  sk_st(ys, 4, w221);
   nf += w221 * sk_zero();
   w235 = w176 * w234;
   w236 = w231 - w235;
   w238 = w236 - w237;
   w240 = w238 - w239;
   w242 = w240 - w241;
-  sk_st(ys, 5, w242);
   nf += w242 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) { skv t_[2] = { w221, w242 }; sk_tile(r0, 36, 4, t_); }
   w248 = w176 * w111;
   w249 = w247 + w248;
   w313 = w249 * w123;
   w317 = w249 * w131;
   w325 = w249 * w138;
   w326 = w324 + w325;
-  sk_st(ys, 18, w176);
   nf += w176 * sk_zero();
   w327 = w326 * w72;
   w337 = w326 * w72;
@@ -1469,19 +1355,16 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w260 = w259 * w1;
   w261 = w256 + w260;
   w266 = w261 + w265;
-  sk_st(ys, 7, w266);
   nf += w266 * sk_zero();
   w268 = w259 * w1;
   w274 = w268 - w273;
   w276 = w274 + w275;
-  sk_st(ys, 8, w276);
   nf += w276 * sk_zero();
   w278 = w259 * w1;
   w284 = w278 - w283;
   w286 = w284 + w285;
-  sk_st(ys, 9, w286);
   nf += w286 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
+  if (SK_W == 2) { skv t_[2] = { w276, w286 }; sk_tile(r0, 36, 8, t_); }
   w293 = w259 * w47;
   w294 = w292 + w293;
   w296 = w294 - w295;
@@ -1489,46 +1372,39 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w306 = w300 - w305;
   w308 = w306 + w307;
   w252 = -w251;
-  sk_st(ys, 6, w252);
   nf += w252 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 8) { skv t_[8] = { w143, w167, w185, w200, w221, w242, w252, w266 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w221, w242, w252, w266 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w252, w266 }; sk_tile(r0, 36, 6, t_); }
   w297 = w251 * w107;
   w298 = w296 + w297;
-  sk_st(ys, 10, w298);
   nf += w298 * sk_zero();
   w309 = w251 * w99;
   w310 = w308 + w309;
-  sk_st(ys, 11, w310);
   nf += w310 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
+  if (SK_W == 4) { skv t_[4] = { w276, w286, w298, w310 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w298, w310 }; sk_tile(r0, 36, 10, t_); }
   w312 = w141 * w176;
   w314 = w312 - w313;
-  sk_st(ys, 12, w314);
   nf += w314 * sk_zero();
   w316 = w141 * w153;
   w318 = w316 + w317;
   w319 = w318 * w1;
   w323 = w319 - w322;
   w328 = w323 - w327;
-  sk_st(ys, 13, w328);
   nf += w328 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 2) { skv t_[2] = { w314, w328 }; sk_tile(r0, 36, 12, t_); }
   w335 = w318 * w1;
   w336 = w334 + w335;
   w338 = w336 - w337;
-  sk_st(ys, 14, w338);
   nf += w338 * sk_zero();
   w345 = w318 * w1;
   w346 = w344 + w345;
   w348 = w346 - w347;
-  sk_st(ys, 15, w348);
   nf += w348 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  if (SK_W == 8) { skv t_[8] = { w276, w286, w298, w310, w314, w328, w338, w348 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w314, w328, w338, w348 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 2) { skv t_[2] = { w338, w348 }; sk_tile(r0, 36, 14, t_); }
   w350 = w318 * w47;
   w356 = w350 - w355;
   w358 = w356 + w357;
@@ -1541,39 +1417,32 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   w395 = w393 - w394;
   w359 = w314 * w107;
   w360 = w358 - w359;
-  sk_st(ys, 16, w360);
   nf += w360 * sk_zero();
   w371 = w314 * w99;
   w372 = w370 - w371;
-  sk_st(ys, 17, w372);
   nf += w372 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) { skv t_[2] = { w360, w372 }; sk_tile(r0, 36, 16, t_); }
   w390 = w176 * w107;
   w391 = w389 - w390;
-  sk_st(ys, 22, w391);
   nf += w391 * sk_zero();
   w396 = w176 * w99;
   w397 = w395 - w396;
-  sk_st(ys, 23, w397);
   nf += w397 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
+  if (SK_W == 2) { skv t_[2] = { w391, w397 }; sk_tile(r0, 36, 22, t_); }
   w375 = w153 * w1;
   w377 = w375 - w376;
-  sk_st(ys, 19, w377);
   nf += w377 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) { skv t_[2] = { w176, w377 }; sk_tile(r0, 36, 18, t_); }
+  if (SK_W == 4) { skv t_[4] = { w360, w372, w176, w377 }; sk_tile(r0, 36, 16, t_); }
   w379 = w153 * w1;
   w381 = w379 - w380;
-  sk_st(ys, 20, w381);
   nf += w381 * sk_zero();
   w383 = w153 * w1;
   w385 = w383 - w384;
-  sk_st(ys, 21, w385);
   nf += w385 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 8) { skv t_[8] = { w360, w372, w176, w377, w381, w385, w391, w397 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 4) { skv t_[4] = { w381, w385, w391, w397 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w381, w385 }; sk_tile(r0, 36, 20, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -1582,7 +1451,7 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
 SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0171364731454 };
-  SK_ALIGNED double xs[6 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w5, w6, w8, w9, w11, w12, w13, w15, w16, w17, w18, w19, w20;
@@ -1605,10 +1474,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w281 = sk_set(0.0);
-  sk_st(ys, 29, w281);
-  if (SK_STORED(6)) sk_st(ys, 34, w281);
   w13 = sk_set(0.0171364731454);
-  if (SK_STORED(6)) sk_st(ys, 35, w13);
   w2 = sk_ld(ts, 0);
   w5 = sk_ld(tc, 1);
   w8 = sk_ld(tc, 2);
@@ -1624,21 +1490,15 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w237 = w28 * w11;
   w238 = w237 * w11;
   w262 = w13 * w11;
-  sk_st(ys, 11, w262);
   nf += w262 * sk_zero();
-  sk_st(ys, 17, w262);
   nf += w262 * sk_zero();
-  sk_st(ys, 23, w262);
   nf += w262 * sk_zero();
-  sk_st(ys, 31, w262);
   nf += w262 * sk_zero();
-  sk_st(ys, 32, w262);
   nf += w262 * sk_zero();
-  sk_st(ys, 33, w262);
   nf += w262 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 4) { skv t_[4] = { w262, w262, w281, w13 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w262, w262, w281, w13, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w262, w262 }; sk_tile(r0, 36, 32, t_); }
   w15 = sk_ld(tc, 4);
   w16 = w13 * w15;
   w17 = w16 * w15;
@@ -1665,9 +1525,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w52 = w49 + w51;
   w47 = sk_set(0.21942);
   w53 = w47 + w52;
-  sk_st(ys, 28, w53);
   nf += w53 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) { skv t_[2] = { w53, w281 }; sk_tile(r0, 36, 28, t_); }
   w33 = sk_set(0.016761416185249997);
   w54 = w53 + w33;
   w46 = sk_set(0.21973794262750002);
@@ -1680,7 +1539,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w236 = w235 * w29;
   w239 = w236 + w238;
   w240 = w12 + w239;
-  sk_st(ys, 21, w240);
   nf += w240 * sk_zero();
   w30 = w28 * w29;
   w167 = w30 * w11;
@@ -1696,22 +1554,16 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w171 = sk_set(-0.0019412038252499999);
   w172 = w170 + w171;
   w260 = w29 * w40;
-  sk_st(ys, 10, w260);
   nf += w260 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
-  sk_st(ys, 16, w260);
+  if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 10, t_); }
   nf += w260 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  sk_st(ys, 22, w260);
+  if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 16, t_); }
   nf += w260 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
-  sk_st(ys, 25, w260);
+  if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 22, t_); }
   nf += w260 * sk_zero();
-  sk_st(ys, 26, w260);
   nf += w260 * sk_zero();
-  sk_st(ys, 27, w260);
   nf += w260 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 2) { skv t_[2] = { w260, w260 }; sk_tile(r0, 36, 26, t_); }
   w219 = w13 * w29;
   w222 = w8 * w219;
   w223 = w5 * w222;
@@ -1771,7 +1623,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   if (SK_W == 2) sk_ctile(r0, 36, 34, cv0 + 34);
   w234 = sk_set(0.19163081355599998);
   w242 = w234 + w241;
-  sk_st(ys, 14, w242);
   nf += w242 * sk_zero();
   w135 = w5 * w91;
   w71 = w5 * w70;
@@ -1784,13 +1635,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w248 = sk_set(-0.0069760623037499999);
   w249 = w248 * w37;
   w250 = w240 + w249;
-  sk_st(ys, 15, w250);
   nf += w250 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
-  sk_st(ys, 20, w250);
+  if (SK_W == 2) { skv t_[2] = { w242, w250 }; sk_tile(r0, 36, 14, t_); }
   nf += w250 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 4) { skv t_[4] = { w250, w240, w260, w262 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w250, w240 }; sk_tile(r0, 36, 20, t_); }
   w254 = w251 * w37;
   w255 = w5 * w254;
   w72 = sk_ld(ts, 1);
@@ -1831,9 +1680,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w96 = sk_set(-0.42499999999999999);
   w257 = w96 * w256;
   w258 = w250 + w257;
-  sk_st(ys, 9, w258);
   nf += w258 * sk_zero();
-  sk_st(ys, 19, w258);
   nf += w258 * sk_zero();
   w184 = sk_set(-0.089246274875000003);
   w185 = w183 - w184;
@@ -1844,11 +1691,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w125 = w96 * w124;
   w107 = w96 * w106;
   w246 = w242 + w107;
-  sk_st(ys, 8, w246);
   nf += w246 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  sk_st(ys, 13, w246);
+  if (SK_W == 4) { skv t_[4] = { w246, w258, w260, w262 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w246, w258 }; sk_tile(r0, 36, 8, t_); }
   nf += w246 * sk_zero();
   w112 = sk_set(-0.84999999999999998);
   w113 = w112 * w106;
@@ -1860,7 +1705,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w243 = w242 + w114;
   w233 = sk_set(0.88490187591000002);
   w244 = w233 + w243;
-  sk_st(ys, 7, w244);
   nf += w244 * sk_zero();
   w147 = sk_set(-2.0828824999999997);
   w148 = w106 + w147;
@@ -1895,47 +1739,37 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w191 = w118 * w190;
   w192 = w187 + w191;
   w195 = w194 + w191;
-  sk_st(ys, 2, w195);
   nf += w195 * sk_zero();
-  sk_st(ys, 12, w195);
   nf += w195 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  sk_st(ys, 1, w192);
+  if (SK_W == 8) { skv t_[8] = { w246, w258, w260, w262, w195, w246, w242, w250 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w195, w246, w242, w250 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 2) { skv t_[2] = { w195, w246 }; sk_tile(r0, 36, 12, t_); }
   nf += w192 * sk_zero();
-  sk_st(ys, 6, w192);
   nf += w192 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 2) { skv t_[2] = { w192, w244 }; sk_tile(r0, 36, 6, t_); }
   w202 = w118 * w201;
   w203 = w199 + w202;
-  sk_st(ys, 3, w203);
   nf += w203 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
-  sk_st(ys, 18, w203);
+  if (SK_W == 2) { skv t_[2] = { w195, w203 }; sk_tile(r0, 36, 2, t_); }
   nf += w203 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
+  if (SK_W == 4) { skv t_[4] = { w260, w262, w203, w258 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 8) { skv t_[8] = { w260, w262, w203, w258, w250, w240, w260, w262 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w203, w258 }; sk_tile(r0, 36, 18, t_); }
   w216 = w118 * w215;
   w217 = w212 + w216;
   w229 = w118 * w228;
   w230 = w225 - w229;
-  sk_st(ys, 5, w230);
   nf += w230 * sk_zero();
-  sk_st(ys, 30, w230);
   nf += w230 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
-  sk_st(ys, 4, w217);
+  if (SK_W == 4) { skv t_[4] = { w53, w281, w230, w262 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w230, w262 }; sk_tile(r0, 36, 30, t_); }
   nf += w217 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  sk_st(ys, 24, w217);
+  if (SK_W == 4) { skv t_[4] = { w217, w230, w192, w244 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w217, w230 }; sk_tile(r0, 36, 4, t_); }
   nf += w217 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 8) { skv t_[8] = { w217, w260, w260, w260, w53, w281, w230, w262 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w217, w260 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w217, w260, w260, w260 }; sk_tile(r0, 36, 24, t_); }
   w145 = sk_set(0.089159000000000002);
   w153 = w145 * w152;
   w154 = w144 - w153;
@@ -1948,11 +1782,10 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w161 = w157 + w160;
   w0 = sk_set(0.0066600000000000001);
   w162 = w0 + w161;
-  sk_st(ys, 0, w162);
   nf += w162 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 8) { skv t_[8] = { w162, w192, w195, w203, w217, w230, w192, w244 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w162, w192, w195, w203 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w162, w192 }; sk_tile(r0, 36, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -1960,7 +1793,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
 /* C: 983 vector operations */
 SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[12 * SK_W], ys[36 * SK_W];
+  SK_ALIGNED double xs[12 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w4, w5, w6, w7, w9, w10, w11, w12, w13, w14, w15, w16, w17;
@@ -2034,7 +1867,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   sk_get(in[1], 6, 0, xs + 6 * SK_W);
   { static const int e[5] = { 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w1093 = sk_set(0.0);
-  sk_st(ys, 35, w1093);
   w2 = sk_ld(ts, 0);
   w5 = sk_ld(xs, 6);
   w13 = w2 * w5;
@@ -2406,7 +2238,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w752 = w44 * w723;
   w754 = w752 + w753;
   w1040 = -w754;
-  sk_st(ys, 29, w1040);
   nf += w1040 * sk_zero();
   w732 = w41 * w731;
   w911 = w66 * w731;
@@ -2431,7 +2262,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1062 = w1060 - w1061;
   w1063 = w4 * w1062;
   w1064 = w1059 + w1063;
-  sk_st(ys, 30, w1064);
   nf += w1064 * sk_zero();
   w342 = sk_set(0.12999255384415001);
   w668 = w342 * w114;
@@ -2446,9 +2276,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w683 = w682 + w677;
   w1090 = w98 * w114;
   w1091 = w1045 - w1090;
-  sk_st(ys, 34, w1091);
   nf += w1091 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 34);
+  if (SK_W == 2) { skv t_[2] = { w1091, w1093 }; sk_tile(r0, 36, 34, t_); }
   w684 = w41 * w683;
   w704 = w66 * w683;
   w134 = w133 * w68;
@@ -2490,7 +2319,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w750 = w745 - w749;
   w912 = w41 * w743;
   w913 = w911 + w912;
-  sk_st(ys, 23, w913);
   nf += w913 * sk_zero();
   w751 = w31 * w750;
   w761 = w48 * w750;
@@ -2515,7 +2343,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w774 = w772 - w773;
   w775 = w4 * w774;
   w776 = w769 + w775;
-  sk_st(ys, 5, w776);
   nf += w776 * sk_zero();
   w914 = w48 * w755;
   w916 = w914 + w915;
@@ -2524,13 +2351,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w922 = w12 * w921;
   w917 = w34 * w916;
   w918 = w913 + w917;
-  sk_st(ys, 17, w918);
   nf += w918 * sk_zero();
   w923 = w9 * w916;
   w924 = w922 + w923;
   w925 = w18 * w924;
   w926 = w918 + w925;
-  sk_st(ys, 11, w926);
   nf += w926 * sk_zero();
   w88 = w44 * w87;
   w94 = w88 + w93;
@@ -2775,15 +2600,12 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1024 = w66 * w990;
   w1026 = w1024 + w1025;
   w1027 = w1023 + w1026;
-  sk_st(ys, 25, w1027);
   nf += w1027 * sk_zero();
   w1032 = w1031 + w1026;
-  sk_st(ys, 26, w1032);
   nf += w1032 * sk_zero();
   w1037 = w1036 + w1026;
-  sk_st(ys, 27, w1037);
   nf += w1037 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 26);
+  if (SK_W == 2) { skv t_[2] = { w1032, w1037 }; sk_tile(r0, 36, 26, t_); }
   w995 = w31 * w994;
   w997 = w995 + w996;
   w999 = w48 * w994;
@@ -2797,17 +2619,15 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1007 = w1005 + w1006;
   w1008 = w4 * w1007;
   w1009 = w1004 + w1008;
-  sk_st(ys, 24, w1009);
   nf += w1009 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 24);
+  if (SK_W == 2) { skv t_[2] = { w1009, w1027 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w1009, w1027, w1032, w1037 }; sk_tile(r0, 36, 24, t_); }
   w666 = w41 * w665;
   w675 = w666 - w674;
   w898 = w66 * w665;
   w900 = w898 + w899;
-  sk_st(ys, 22, w900);
   nf += w900 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 22);
+  if (SK_W == 2) { skv t_[2] = { w900, w913 }; sk_tile(r0, 36, 22, t_); }
   w676 = w31 * w675;
   w701 = w48 * w675;
   w469 = w48 * w468;
@@ -2840,7 +2660,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w963 = w961 + w962;
   w964 = w4 * w963;
   w965 = w960 + w964;
-  sk_st(ys, 18, w965);
   nf += w965 * sk_zero();
   w639 = w48 * w638;
   w643 = w31 * w638;
@@ -2862,7 +2681,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w936 = w934 + w935;
   w937 = w4 * w936;
   w938 = w933 + w937;
-  sk_st(ys, 12, w938);
   nf += w938 * sk_zero();
   w687 = w174 * w76;
   w688 = w686 + w687;
@@ -2870,9 +2688,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w690 = w689 + w685;
   w694 = w352 * w76;
   w696 = w694 + w695;
-  sk_st(ys, 28, w696);
   nf += w696 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 28);
+  if (SK_W == 2) { skv t_[2] = { w696, w1040 }; sk_tile(r0, 36, 28, t_); }
   w788 = w352 * w66;
   w789 = sk_set(-0.0019412038252499999);
   w790 = w788 + w789;
@@ -2902,24 +2719,21 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w716 = w714 - w715;
   w717 = w4 * w716;
   w718 = w711 + w717;
-  sk_st(ys, 4, w718);
   nf += w718 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 4);
+  if (SK_W == 2) { skv t_[2] = { w718, w776 }; sk_tile(r0, 36, 4, t_); }
   w901 = w48 * w692;
   w904 = w31 * w692;
   w905 = w12 * w904;
   w902 = w34 * w901;
   w903 = w900 + w902;
-  sk_st(ys, 16, w903);
   nf += w903 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 16);
+  if (SK_W == 2) { skv t_[2] = { w903, w918 }; sk_tile(r0, 36, 16, t_); }
   w906 = w9 * w901;
   w907 = w905 + w906;
   w908 = w18 * w907;
   w909 = w903 + w908;
-  sk_st(ys, 10, w909);
   nf += w909 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 10);
+  if (SK_W == 2) { skv t_[2] = { w909, w926 }; sk_tile(r0, 36, 10, t_); }
   w343 = w342 * w66;
   w785 = w343 * w41;
   w786 = w784 - w785;
@@ -2936,7 +2750,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1086 = w62 * w1066;
   w1087 = w1086 + w1078;
   w1088 = -w1087;
-  sk_st(ys, 33, w1088);
   nf += w1088 * sk_zero();
   w1070 = w9 * w1069;
   w1071 = w1068 - w1070;
@@ -2946,19 +2759,17 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w1076 = w13 * w1075;
   w1077 = w1072 + w1076;
   w1079 = w1077 - w1078;
-  sk_st(ys, 31, w1079);
   nf += w1079 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 28);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 24);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 30);
+  if (SK_W == 4) { skv t_[4] = { w696, w1040, w1064, w1079 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1009, w1027, w1032, w1037, w696, w1040, w1064, w1079 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1064, w1079 }; sk_tile(r0, 36, 30, t_); }
   w1082 = w15 * w1069;
   w1083 = w1081 - w1082;
   w1084 = w1083 - w1078;
-  sk_st(ys, 32, w1084);
   nf += w1084 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 32);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 32);
+  if (SK_W == 4) { skv t_[4] = { w1084, w1088, w1091, w1093 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w1084, w1088, w1091, w1093, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w1084, w1088 }; sk_tile(r0, 36, 32, t_); }
   w349 = w31 * w348;
   w355 = w349 + w354;
   w356 = w355 * w31;
@@ -3005,12 +2816,9 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w868 = w866 - w867;
   w870 = w868 + w869;
   w888 = w870 + w887;
-  sk_st(ys, 21, w870);
   nf += w870 * sk_zero();
   w896 = w888 + w895;
-  sk_st(ys, 9, w896);
   nf += w896 * sk_zero();
-  sk_st(ys, 15, w888);
   nf += w888 * sk_zero();
   w629 = w31 * w628;
   w640 = w629 - w639;
@@ -3038,7 +2846,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w615 = w610 - w614;
   w616 = w4 * w615;
   w617 = w607 + w616;
-  sk_st(ys, 2, w617);
   nf += w617 * sk_zero();
   w793 = sk_set(-0.067957306616249991);
   w794 = w792 - w793;
@@ -3057,34 +2864,29 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w842 = w838 - w841;
   w844 = w842 + w843;
   w862 = w844 + w861;
-  sk_st(ys, 8, w862);
   nf += w862 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  sk_st(ys, 14, w844);
+  if (SK_W == 4) { skv t_[4] = { w862, w896, w909, w926 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w862, w896 }; sk_tile(r0, 36, 8, t_); }
   nf += w844 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 14);
+  if (SK_W == 2) { skv t_[2] = { w844, w888 }; sk_tile(r0, 36, 14, t_); }
   w981 = w15 * w792;
   w983 = w981 - w982;
   w984 = w980 + w983;
   w985 = w984 + w869;
-  sk_st(ys, 20, w985);
   nf += w985 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 20);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 20);
+  if (SK_W == 4) { skv t_[4] = { w985, w870, w900, w913 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 2) { skv t_[2] = { w985, w870 }; sk_tile(r0, 36, 20, t_); }
   w809 = w808 * w13;
   w810 = w805 - w809;
   w834 = w810 + w833;
-  sk_st(ys, 7, w834);
   nf += w834 * sk_zero();
   w941 = w13 * w808;
   w942 = w940 - w941;
   w943 = w942 + w843;
-  sk_st(ys, 13, w943);
   nf += w943 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 8);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 12);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 12);
+  if (SK_W == 8) { skv t_[8] = { w862, w896, w909, w926, w938, w943, w844, w888 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 2) { skv t_[2] = { w938, w943 }; sk_tile(r0, 36, 12, t_); }
+  if (SK_W == 4) { skv t_[4] = { w938, w943, w844, w888 }; sk_tile(r0, 36, 12, t_); }
   w967 = w9 * w792;
   w968 = w967 - w800;
   w969 = w6 * w968;
@@ -3093,11 +2895,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w972 = w13 * w971;
   w973 = w969 - w972;
   w974 = w973 + w869;
-  sk_st(ys, 19, w974);
   nf += w974 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 16);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 18);
+  if (SK_W == 8) { skv t_[8] = { w903, w918, w965, w974, w985, w870, w900, w913 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 4) { skv t_[4] = { w903, w918, w965, w974 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w965, w974 }; sk_tile(r0, 36, 18, t_); }
   w647 = w12 * w646;
   w651 = w9 * w646;
   w641 = w9 * w640;
@@ -3108,9 +2909,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w655 = w652 - w654;
   w656 = w4 * w655;
   w657 = w649 + w656;
-  sk_st(ys, 3, w657);
   nf += w657 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 2);
+  if (SK_W == 2) { skv t_[2] = { w617, w657 }; sk_tile(r0, 36, 2, t_); }
   w400 = w12 * w399;
   w401 = w390 - w400;
   w402 = w401 * w12;
@@ -3164,7 +2964,6 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w328 = w327 * w323;
   w329 = w326 + w328;
   w330 = w0 * w329;
-  sk_st(ys, 0, w330);
   nf += w330 * sk_zero();
   w563 = w281 * w19;
   w565 = w563 - w564;
@@ -3179,17 +2978,15 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w780 = w572 - w580;
   w781 = w4 * w780;
   w782 = w779 + w781;
-  sk_st(ys, 6, w782);
   nf += w782 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 4);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 6);
+  if (SK_W == 4) { skv t_[4] = { w718, w776, w782, w834 }; sk_tile(r0, 36, 4, t_); }
+  if (SK_W == 2) { skv t_[2] = { w782, w834 }; sk_tile(r0, 36, 6, t_); }
   w582 = w4 * w581;
   w583 = w550 + w582;
-  sk_st(ys, 1, w583);
   nf += w583 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 36, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 36, 0);
+  if (SK_W == 8) { skv t_[8] = { w330, w583, w617, w657, w718, w776, w782, w834 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w330, w583, w617, w657 }; sk_tile(r0, 36, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w330, w583 }; sk_tile(r0, 36, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 12);
   return sk_lanes_of(bad);
 }
@@ -3198,7 +2995,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
 SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[6] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0 };
-  SK_ALIGNED double xs[6 * SK_W], ys[6 * SK_W];
+  SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w1, w3, w5, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16, w17, w18, w19;
@@ -3214,9 +3011,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
   w142 = sk_set(0.0);
-  if (SK_STORED(6)) sk_st(ys, 4, w142);
-  if (SK_STORED(6)) sk_st(ys, 5, w142);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 4) { skv t_[4] = { w142, w142, sk_zero(), sk_zero() }; sk_tile(r0, 6, 4, t_); }
   w1 = sk_ld(ts, 0);
   w10 = sk_set(9.8100000000000005);
   w11 = w10 * w1;
@@ -3302,7 +3097,6 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w62 = w59 - w61;
   w114 = w7 * w48;
   w115 = w113 + w114;
-  sk_st(ys, 3, w115);
   nf += w115 * sk_zero();
   w67 = w7 * w66;
   w72 = w67 + w71;
@@ -3341,11 +3135,9 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w124 = w112 + w123;
   w137 = w124 + w136;
   w138 = w110 + w137;
-  sk_st(ys, 1, w138);
   nf += w138 * sk_zero();
-  sk_st(ys, 2, w124);
   nf += w124 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
+  if (SK_W == 2) { skv t_[2] = { w124, w115 }; sk_tile(r0, 6, 2, t_); }
   w92 = w13 * w91;
   w100 = w3 * w91;
   w80 = w3 * w79;
@@ -3358,11 +3150,10 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
   w105 = w98 + w104;
   w106 = w14 * w105;
   w107 = w97 + w106;
-  sk_st(ys, 0, w107);
   nf += w107 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 8) { skv t_[8] = { w107, w138, w124, w115, w142, w142, sk_zero(), sk_zero() }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w107, w138, w124, w115 }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w107, w138 }; sk_tile(r0, 6, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 6);
   return sk_lanes_of(bad);
 }
@@ -3370,7 +3161,7 @@ SK_TARGET static int SK_ID(k_g)(const double *const *in, double *const *out, int
 /* tau: 486 vector operations */
 SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[18 * SK_W], ys[6 * SK_W];
+  SK_ALIGNED double xs[18 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w1, w2, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
@@ -3889,7 +3680,6 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w283 = w279 + w282;
   w323 = w283 + w322;
   w324 = w276 + w323;
-  sk_st(ys, 5, w283);
   nf += w283 * sk_zero();
   w203 = w172 * w202;
   w219 = w203 - w218;
@@ -3900,10 +3690,9 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w378 = w374 - w377;
   w379 = w369 - w378;
   w380 = w352 + w379;
-  sk_st(ys, 4, w378);
   nf += w378 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
+  if (SK_W == 2) { skv t_[2] = { w378, w283 }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 4) { skv t_[4] = { w378, w283, sk_zero(), sk_zero() }; sk_tile(r0, 6, 4, t_); }
   w381 = w93 * w380;
   w407 = w90 * w380;
   w265 = w149 * w264;
@@ -3917,12 +3706,10 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w491 = w487 + w490;
   w508 = w491 + w507;
   w509 = w482 + w508;
-  sk_st(ys, 3, w491);
   nf += w491 * sk_zero();
   w536 = w509 + w535;
-  sk_st(ys, 2, w509);
   nf += w509 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
+  if (SK_W == 2) { skv t_[2] = { w509, w491 }; sk_tile(r0, 6, 2, t_); }
   w340 = w90 * w339;
   w382 = w340 - w381;
   w383 = w88 + w382;
@@ -3950,18 +3737,16 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   w460 = w7 * w459;
   w461 = w430 + w460;
   w462 = w2 + w461;
-  sk_st(ys, 0, w462);
   nf += w462 * sk_zero();
   w465 = w23 * w15;
   w466 = w464 + w465;
   w469 = w466 + w468;
   w473 = w469 + w472;
   w537 = w473 + w536;
-  sk_st(ys, 1, w537);
   nf += w537 * sk_zero();
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 8) { skv t_[8] = { w462, w537, w509, w491, w378, w283, sk_zero(), sk_zero() }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 4) { skv t_[4] = { w462, w537, w509, w491 }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w462, w537 }; sk_tile(r0, 6, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
@@ -3969,7 +3754,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
 /* qdd: 848 vector operations */
 SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
-  SK_ALIGNED double xs[18 * SK_W], ys[6 * SK_W];
+  SK_ALIGNED double xs[18 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
   skv w0, w2, w3, w4, w5, w6, w7, w8, w9, w10, w11, w12, w13, w14, w15, w16;
@@ -4922,7 +4707,6 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w894 = w783 * w888;
   w902 = w773 * w888;
   w912 = w767 * w888;
-  sk_st(ys, 4, w888);
   nf += w888 * sk_zero();
   w890 = w854 * w886;
   w891 = w889 + w890;
@@ -4931,7 +4715,6 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w895 = w893 + w894;
   w900 = w729 * w892;
   w910 = w716 * w892;
-  sk_st(ys, 3, w892);
   nf += w892 * sk_zero();
   w896 = w841 * w886;
   w897 = w895 + w896;
@@ -4940,9 +4723,8 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w901 = w899 + w900;
   w903 = w901 + w902;
   w908 = w688 * w898;
-  sk_st(ys, 2, w898);
   nf += w898 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 2);
+  if (SK_W == 2) { skv t_[2] = { w898, w892 }; sk_tile(r0, 6, 2, t_); }
   w904 = w831 * w886;
   w905 = w903 + w904;
   w906 = w684 - w905;
@@ -4950,20 +4732,17 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w909 = w907 + w908;
   w911 = w909 + w910;
   w913 = w911 + w912;
-  sk_st(ys, 1, w906);
   nf += w906 * sk_zero();
   w914 = w824 * w886;
   w915 = w913 + w914;
   w916 = w572 - w915;
-  sk_st(ys, 0, w916);
   nf += w916 * sk_zero();
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 0);
-  sk_st(ys, 5, w886);
+  if (SK_W == 4) { skv t_[4] = { w916, w906, w898, w892 }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w916, w906 }; sk_tile(r0, 6, 0, t_); }
   nf += w886 * sk_zero();
-  if (SK_W == 2) sk_tile(ys + 0 * SK_W, r0, 6, 4);
-  if (SK_W == 4) sk_tile(ys + 0 * SK_W, r0, 6, 4);
-  if (SK_W == 8) sk_tile(ys + 0 * SK_W, r0, 6, 0);
+  if (SK_W == 2) { skv t_[2] = { w888, w886 }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 4) { skv t_[4] = { w888, w886, sk_zero(), sk_zero() }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w916, w906, w898, w892, w888, w886, sk_zero(), sk_zero() }; sk_tile(r0, 6, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
@@ -5053,7 +4832,6 @@ SK_TARGET static long SK_ID(sk_run)(int fi, long begin, long end, const void *co
 
 #undef SK_INLINE
 #undef SK_UNROLL
-#undef SK_STORED
 #undef SK_ALIGNED
 #undef SK_LANEWISE1
 #undef SK_LANEWISE2

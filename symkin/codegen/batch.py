@@ -120,8 +120,8 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
     ops = [f.instruction_id(i) for i in range(n)]
     ins = [f.instruction_input(i) for i in range(n)]
     outs = [f.instruction_output(i) for i in range(n)]
-    # outputs: entry k of output o is ys[(y_off[o] + k) * SK_W + lane]; the block buffer out holds
-    # output o's SK_W rows from out + SK_W * y_off[o]
+    # outputs: entry k of output o is entry y_off[o] + k of all the outputs of one state (every one
+    # must be written); out[o] points to the SK_W rows of output o
     y_off = [sum(out_sizes[:o]) for o in range(len(out_sizes))]
     n_y = sum(out_sizes)
     # the batched inputs, transposed into xs[k][lane] first (the entries of input i from offset[i])
@@ -223,7 +223,7 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
     # inputs from xs, in cache
     lines.append(f"*not_finite = {' | '.join(['sk_lanes_of((skm)(nf != nf))'] + ([f'sk_not_finite(xs, {n_xs})'] if n_xs else []))};")
     slots = sorted(used)
-    decl = tables + [f"SK_ALIGNED double xs[{max(n_xs, 1)} * SK_W], ys[{n_y} * SK_W];", "skv nf = sk_zero();"]
+    decl = tables + [f"SK_ALIGNED double xs[{max(n_xs, 1)} * SK_W];", "skv nf = sk_zero();"]
     if hoisted:
         decl.append(f"SK_ALIGNED double ts[{len(hoisted)} * SK_W], tc[{len(hoisted)} * SK_W];")
     decl += [f"skv {', '.join(f'w{s}' for s in slots[j:j + 16])};" for j in range(0, len(slots), 16)]
@@ -242,19 +242,18 @@ WIDTHS = (2, 4, 8)
 
 
 def _outputs(lines, y_off, out_sizes):
-    """The output stores of ``lines`` (``(output, entry, value, constant or None)``) as C, with the
-    tables of the outputs' constant entries, and each output's tiles put into the caller's rows as soon
-    as they are complete.
+    """The output instructions of ``lines`` (``(output, entry, value, constant or None)``) as C, with the
+    tables of the outputs' constant entries.
 
-    A tile of ``SK_W`` entries is put (``sk_tile``: loaded from ``ys``, transposed, stored into the
-    ``SK_W`` rows, its not-finite lanes or-ed into ``nf``) right after the store of its last entry, so
-    the stores into the rows run beside the computation instead of in a pass of their own after it.
-    A tile whose entries are all constant (a regressor's zeros) is one vector of the constants written
-    into every row (``sk_ctile``): no store into ``ys``, no load, no transpose; those tiles are spread
-    evenly over the kernel. The tiles depend on ``SK_W`` (the kernel's text serves every width), so a put
-    is ``if (SK_W == w) ...`` and the store of a constant entry ``if (SK_STORED(bits))``: bit 0, 1, 2 for
-    ``SK_W`` = 2, 4, 8, set when the entry's tile at that width is not all constant (compile-time
-    constants)."""
+    A tile of ``SK_W`` entries of an output is put into the caller's rows right after the instruction of
+    its last entry (``sk_tile``: the ``SK_W`` vectors transposed in registers, one vector store per row),
+    so the stores into the rows run beside the computation instead of in a pass of their own after it,
+    and no entry goes through memory on the way. A tile whose entries are all constant (a regressor's
+    zeros) is one vector of the constants written into every row (``sk_ctile``: no transpose); those
+    tiles are spread evenly over the kernel. The tiles depend on ``SK_W`` (the kernel's text serves
+    every width), so a put is ``if (SK_W == w) ...`` (a compile-time constant). Every entry that is not a
+    finite constant is checked on the way: ``nf += w * 0`` (one FMA) is NaN in the lanes where ``w`` is
+    NaN or infinite."""
     consts = {}
     for line in lines:
         if isinstance(line, tuple) and line[3] is not None and math.isfinite(line[3]):
@@ -272,18 +271,21 @@ def _outputs(lines, y_off, out_sizes):
             values = ", ".join(_c_double(c.get(k, 0.0)) for k in range(m))
             tables.append(f"static const double cv{o}[{m}] = {{ {values} }};")
 
-    # the position (index into lines) of the last store of every tile that is read from ys
-    last = {}
+    # each tile that is not all constant is put right after the output instruction of its last entry
+    value, last = {}, {}
     for pos, line in enumerate(lines):
         if isinstance(line, tuple):
             o, nz = line[0], line[1]
+            value[(o, nz)] = line[2]
             for w in WIDTHS:
                 if not constant_tile(o, nz - nz % w, w):
                     last[(o, w, nz - nz % w)] = pos
     after = {}
     for (o, w, i), pos in last.items():
-        after.setdefault(pos, []).append(f"if (SK_W == {w}) sk_tile(ys + {y_off[o]} * SK_W, r{o}, "
-                                         f"{out_sizes[o]}, {i});")
+        m = out_sizes[o]
+        t = [value[(o, k)] for k in range(i, min(i + w, m))] + ["sk_zero()"] * max(0, i + w - m)
+        after.setdefault(pos, []).append(f"if (SK_W == {w}) {{ skv t_[{w}] = {{ {', '.join(t)} }}; "
+                                         f"sk_tile(r{o}, {m}, {i}, t_); }}")
     for w in WIDTHS:
         tiles = [(o, i) for o, m in enumerate(out_sizes) for i in range(0, m, w) if constant_tile(o, i, w)]
         for j, (o, i) in enumerate(tiles):
@@ -291,16 +293,10 @@ def _outputs(lines, y_off, out_sizes):
             after.setdefault(pos, []).append(f"if (SK_W == {w}) sk_ctile(r{o}, {out_sizes[o]}, {i}, cv{o} + {i});")
     text = []
     for pos, line in enumerate(lines):
-        if isinstance(line, tuple):
-            o, nz, value, c = line
-            store = f"sk_st(ys, {y_off[o] + nz}, {value});"
-            bits = sum(1 << b for b, w in enumerate(WIDTHS) if not constant_tile(o, nz - nz % w, w))
-            text.append(store if bits == 7 else f"if (SK_STORED({bits})) {store}" if bits else
-                        f"/* {o}, {nz}: constant */")
-            if nz not in consts.get(o, ()):     # not finite: w * 0 is NaN (one FMA)
-                text.append(f"nf += {value} * sk_zero();")
-        else:
+        if not isinstance(line, tuple):
             text.append(line)
+        elif line[1] not in consts.get(line[0], ()):     # not finite: w * 0 is NaN (one FMA)
+            text.append(f"nf += {line[2]} * sk_zero();")
         text += after.get(pos, [])
     return text, tables
 
