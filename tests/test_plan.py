@@ -180,3 +180,27 @@ def test_cli_unreachable_pose_exits_1(capsys):
     assert main(["plan", "panda", "--from", "0,0,0,-1.5,0,1.5,0", "--pose", "3,0,0,0,0,0", "--quiet"]) == 1
     err = capsys.readouterr().err
     assert "error: --pose" in err and "not reachable" in err
+
+
+def test_the_externals_flags_keep_the_numbers(tmp_path, monkeypatch):
+    """With GCC the planner's externals (``toolchain.compiled_functions``) add the register allocator's
+    simpler algorithm for huge functions (``--param ira-max-conflict-table-size=1``); it decides where
+    values live, not how they are computed: a function compiled with and without it gives the same
+    bits, and the same as CasADi's virtual machine here (seeded inputs)."""
+    import casadi as ca
+    from symkin import toolchain
+    cc = toolchain.find_compiler()
+    if cc is None:
+        pytest.skip("no C compiler")
+    monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path))
+    flags = toolchain.external_flag_list(cc)
+    assert flags[:len(toolchain.EXTERNAL_CFLAGS)] == toolchain.EXTERNAL_CFLAGS
+    assert ("--param" in flags) == bool(toolchain._IS_GCC.get(cc))
+    x = ca.SX.sym("x", 3)
+    f = ca.Function("ext_f", [x], [ca.vertcat(ca.sin(x[0]) * x[1] / (1 + x[2] ** 2), ca.atan2(x[2], x[0]) - x[1] * x[1])])
+    with_param = toolchain.compiled_functions([f], "ext_with")[0]
+    monkeypatch.setattr(toolchain, "GCC_EXTERNAL_CFLAGS", [])
+    without = toolchain.compiled_functions([f], "ext_without")[0]
+    for v in np.random.default_rng(SEED).uniform(-2, 2, (20, 3)):
+        a, b, c = (np.array(g(v)).ravel() for g in (with_param, without, f))
+        assert a.tobytes() == b.tobytes() == c.tobytes()
