@@ -188,6 +188,7 @@ def test_the_externals_flags_keep_the_numbers(tmp_path, monkeypatch):
     values live, not how they are computed: a function compiled with and without it gives the same
     bits, and the same as CasADi's virtual machine here (seeded inputs)."""
     import casadi as ca
+
     from symkin import toolchain
     cc = toolchain.find_compiler()
     if cc is None:
