@@ -312,8 +312,9 @@ def batch_flags(cc: str | None, portable: bool) -> str:
 EXTERNAL_CFLAGS = ["-O1", "-fPIC", "-shared"]
 #: with GCC, the register allocator's simpler algorithm for a function whose conflict table would exceed
 #: 1 MB (only the long straight-line functions reach that: the Panda's Hessian of ``lam^T tau`` for the
-#: planner, 19,795 instructions): its compile takes 40 % less CPU, it runs as fast, and its results are
-#: the same to the bit (the allocator decides where values live, not how they are computed)
+#: planner, 19,795 instructions: 5.7 -> 3.2 s of CPU alone, the planner's library 6.6-7.5 -> 4.5-6.1 s),
+#: it runs within 4 %, and its results are the same to the bit (the allocator decides where values
+#: live, not how they are computed)
 GCC_EXTERNAL_CFLAGS = ["--param", "ira-max-conflict-table-size=1"]
 
 
