@@ -250,3 +250,32 @@ def test_free_parameters_are_the_last_input(tmp_path):
         outs_f, outs_g = f(*args[:g.n_in()], [1.5]), g(*args[:g.n_in()])
         for a, b in zip(outs_f if isinstance(outs_f, tuple) else [outs_f], outs_g if isinstance(outs_g, tuple) else [outs_g]):
             assert rel(a, b) < 1e-13
+
+
+def test_pairing_split_by_rows_adds_up_to_the_whole():
+    """pair(rows=...) (the backward pass's pairings of some bodies only, what bench/bench_rnea_pairing.py leaves
+    to a C loop): the pairings of the free-flyer's six bodies and those of the 1-DoF joints' bodies are disjoint
+    and add up to rnea_derivatives' matrices, at seeded states (1e-12); and every subtree is a contiguous range."""
+    import casadi as ca
+    from symkin.dynamics.derivative_builders import _mat, _split, terms
+    from symkin.dynamics.derivatives import pair, rnea_passes, subtree_lists
+    robot = symkin.load("planar2r", floating_base=True)
+    T = terms(robot)
+    tree = T.tree
+    assert all(s == list(range(i, i + len(s))) for i, s in enumerate(subtree_lists(tree)))
+    P = rnea_passes(tree, T.F.q, T.F.qd, _split(T.s.qdd, T.n), world=T.world)
+    one = [i for i, b in enumerate(tree.bodies) if b.multi is None]
+    assert one == [6, 7]
+    parts = [pair(tree, P, rows=rows) for rows in (one, range(6))]
+    _, args = T.s.inputs("q", "qd", "qdd")
+    f = ca.Function("f", args, [_mat(x) for x in pair(tree, P)] + [_mat(x) for p in parts for x in p])
+    rng = np.random.default_rng(25)
+    for _ in range(5):
+        q = robot.random_configuration(rng)
+        qd, qdd = rng.uniform(-1, 1, (2, robot.n))
+        out = [np.asarray(x) for x in f(q, qd, qdd)]
+        whole, a, b = out[:3], out[3:6], out[6:]
+        for w, x, y in zip(whole, a, b):
+            assert np.all((x == 0) | (y == 0))                       # no entry paired twice
+            assert np.abs(x).max() > 0 and np.abs(y).max() > 0
+            np.testing.assert_allclose(x + y, w, rtol=0, atol=1e-12 * (1 + np.abs(w).max()))
