@@ -82,7 +82,8 @@ def test_eager_batches_share_one_bucket_of_compiled_operations(tmp_path_factory)
     """Un-jitted calls flatten the batch and pad it to a bucket (module._bucket: at least EAGER_BUCKET
     states, at most EAGER_BITS significant bits): after one call, batches of other shapes in the same
     bucket compile none of the function's operations again (JAX's compile events: at most the jitted
-    flatten/unflatten of the new shape), give each state's CasADi value (the padding is dropped), and an
+    flatten of the new shape and the slice and reshape that drop the padding; nothing at all for a NumPy
+    input, flattened on the host), give each state's CasADi value (the padding is dropped), and an
     empty batch gives an empty result."""
     from jax import monitoring
     robot, folder, functions = learning_export(tmp_path_factory, "ur5")
@@ -101,8 +102,11 @@ def test_eager_batches_share_one_bucket_of_compiled_operations(tmp_path_factory)
         x = jnp.asarray(q)                       # (JAX compiles the conversion of a NumPy array per shape)
         before = len(compiles)
         got = module.M(x)
-        assert len(compiles) - before <= 2, (batch, len(compiles) - before)     # _flat and _unflat at most
+        # at most the jitted _flat of the new shape, and JAX's slice and reshape that drop the padding
+        assert len(compiles) - before <= 3, (batch, len(compiles) - before)
         assert got.shape == batch + (6, 6)
+        before = len(compiles)               # a NumPy input is flattened and padded on the host: nothing compiles
+        assert np.array_equal(module.M(q), got) and len(compiles) == before, (batch, len(compiles) - before)
         got = np.asarray(got)
         for idx in list(np.ndindex(*batch))[:3] + [tuple(d - 1 for d in batch)]:   # the last state: next to the padding
             assert rel(got[idx], reference_values(e, [q[idx]])[0]) < RTOL, (batch, idx)
