@@ -68,8 +68,9 @@ _EXPORTS = {}
 
 
 def export_ur5(tmp_path_factory, functions, cflags="-O1 -Wall -Wextra -Werror"):
-    """The built-in ur5 exported and built into a folder: ``(folder, ExportResult)``, made once per session
-    for each (functions, cflags) -- callers must not change the folder; skips without a C compiler and make."""
+    """The built-in ur5 exported and built into a folder: ``(folder, ExportResult)``, made once per test run
+    for each (functions, cflags), whatever the number of pytest-xdist workers (``run_once.once``) --
+    callers must not change the folder; skips without a C compiler and make."""
     key = (tuple(functions), cflags)
     if key not in _EXPORTS:
         _EXPORTS[key] = _export_ur5(tmp_path_factory, functions, cflags)
@@ -77,18 +78,27 @@ def export_ur5(tmp_path_factory, functions, cflags="-O1 -Wall -Wextra -Werror"):
 
 
 def _export_ur5(tmp_path_factory, functions, cflags):
+    import hashlib
+    import pickle
     import shutil
 
     import pytest
 
     import symkin
+    from run_once import once
     from symkin.codegen import export as ex
     if ex.find_compiler() is None or shutil.which("make") is None:
         pytest.skip("no C compiler / make")
-    out = tmp_path_factory.mktemp("export") / "ur5"
-    res = ex.export(symkin.load("ur5"), out, functions=list(functions), cflags=cflags)
+
+    def build(folder):
+        res = ex.export(symkin.load("ur5"), folder / "ur5", functions=list(functions), cflags=cflags)
+        (folder / "result.pickle").write_bytes(pickle.dumps(res))
+
+    tag = hashlib.sha256(repr((tuple(functions), cflags)).encode()).hexdigest()[:16]
+    folder = once(tmp_path_factory, f"export-ur5-{tag}", build)
+    res = pickle.loads((folder / "result.pickle").read_bytes())
     assert "libur5.so" in res.built
-    return out, res
+    return folder / "ur5", res
 
 
 #: a batch result equals the single-state one to this fraction of the result's largest entry (the vector

@@ -9,7 +9,8 @@ for every other operation and state, docs/codegen.md's rule for the source hash,
 test_codegen_batch.py: 1e-12 of the largest entry against the single-state function, bit for bit
 for everything that must not depend on how a batch is cut.
 
-planar2r (default functions) is exported once; each variant rebuilds a copy of its sources with
+planar2r (default functions) is exported once per run (``run_once.once``: one export for both pytest-xdist
+workers), as are the payload arm and the -ffast-math build; each variant rebuilds a copy of its sources with
 ``make CFLAGS=...``; the tiny CasADi functions are exported under their own names.
 """
 from __future__ import annotations
@@ -26,6 +27,7 @@ import pytest
 
 import symkin
 from helpers import assert_batch_close, import_generated  # noqa: E402
+from run_once import once
 from symkin.codegen import batch as batch_module
 from symkin.codegen import export as ex
 from test_codegen_batch import MIN, PLANAR, SEED, WERROR, _c_batch, _c_single, _states
@@ -36,9 +38,9 @@ pytestmark = pytest.mark.skipif(not HAVE_CC, reason="no C compiler / make")
 
 @pytest.fixture(scope="module")
 def planar2r_out(tmp_path_factory):
-    out = tmp_path_factory.mktemp("batch") / "planar2r"
-    ex.export(symkin.load("planar2r"), out, targets=["c", "python"], cflags=WERROR)
-    return out
+    """planar2r (default functions, C and Python) exported once per run (both pytest-xdist workers read it)."""
+    return once(tmp_path_factory, "batch-builds-planar2r", lambda folder: ex.export(
+        symkin.load("planar2r"), folder / "planar2r", targets=["c", "python"], cflags=WERROR)) / "planar2r"
 
 
 # ---------------------------------------------------------------------------- sin, cos, every CasADi operation
@@ -86,12 +88,13 @@ def test_vector_sin_and_cos_are_within_one_ulp(tmp_path):
             assert np.isnan(row).all()
             continue
         X, Y = mpmath.mpf(float(xi)), mpmath.mpf(float(xi / 2))
-        for value, exact in zip(row, (mpmath.sin(X), mpmath.cos(X), mpmath.sin(Y), mpmath.cos(2 * Y))):
+        cos_x, sin_x = mpmath.cos_sin(X)
+        for value, exact in zip(row, (sin_x, cos_x, mpmath.sin(Y), mpmath.cos(2 * Y))):
             if exact == 0:
                 assert value == 0
                 continue
-            e = max(int(mpmath.floor(mpmath.log(abs(exact), 2))), -1022)      # ulp = 2^(e - 52)
-            worst = max(worst, float(abs(mpmath.mpf(float(value)) - exact) / mpmath.mpf(2) ** (e - 52)))
+            e = max(mpmath.frexp(exact)[1] - 1, -1022)      # floor(log2 |exact|), exactly; ulp = 2^(e - 52)
+            worst = max(worst, float(mpmath.ldexp(abs(mpmath.mpf(float(value)) - exact), 52 - e)))
     assert worst <= 1.0, worst
 
 
@@ -267,10 +270,11 @@ def test_compile_time_variants_build_warning_free_and_agree(planar2r_out, tmp_pa
 @pytest.fixture(scope="module")
 def payload_out(tmp_path_factory):
     from test_codegen import PAYLOAD        # a two-link arm with a payload mass m and a length l left free
-    root = tmp_path_factory.mktemp("payload")
-    (root / "payload.yaml").write_text(PAYLOAD)
-    ex.export(symkin.load(str(root / "payload.yaml")), root / "out", targets=["c", "python"], cflags=WERROR)
-    return root / "out"
+
+    def build(root):
+        (root / "payload.yaml").write_text(PAYLOAD)
+        ex.export(symkin.load(str(root / "payload.yaml")), root / "out", targets=["c", "python"], cflags=WERROR)
+    return once(tmp_path_factory, "batch-builds-payload", build) / "out"
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
@@ -454,10 +458,12 @@ print("ok")
 
 @pytest.fixture(scope="module")
 def fast_math_out(planar2r_out, tmp_path_factory):
-    """planar2r's sources built with ``-O3 -ffast-math`` (warning-free under -Werror), once for both backends."""
-    var = _copy_sources(planar2r_out, tmp_path_factory.mktemp("fast_math") / "fast")
-    assert _make(var, f"{WERROR} -O3 -ffast-math", targets=("all", "python")) == ""
-    return var
+    """planar2r's sources built with ``-O3 -ffast-math`` (warning-free under -Werror), once per run for both
+    backends (whichever pytest-xdist worker runs them)."""
+    def build(folder):
+        assert _make(_copy_sources(planar2r_out, folder / "fast"), f"{WERROR} -O3 -ffast-math",
+                     targets=("all", "python")) == ""
+    return once(tmp_path_factory, "batch-builds-fast-math", build) / "fast"
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])

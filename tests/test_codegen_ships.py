@@ -2,7 +2,8 @@
 program, CMake (build, install, find_package), the IK's wall-clock budget under threads, one
 row-major layout, and no reference to documents that are not shipped.
 
-panda and ur5 are exported (C target, the default functions and ik) once per module.
+panda and ur5 are exported (the default functions and ik) once per run: panda here (C target), ur5
+shared with tests/test_codegen.py.
 """
 from __future__ import annotations
 
@@ -16,6 +17,9 @@ import numpy as np
 import pytest
 
 import symkin
+from helpers import export_ur5  # noqa: E402
+from run_once import once
+from symkin.codegen import catalog
 from symkin.codegen import export as ex
 
 SEED = 20260615
@@ -56,10 +60,15 @@ def _run(cmd, cwd, **kw):
 
 @pytest.fixture(scope="module")
 def exports(tmp_path_factory):
+    """panda (C target, FUNCTIONS) exported here, once per run (``run_once.once``: both pytest-xdist workers
+    read it); ur5 with the same functions (CORE and ik) and flags is tests/test_codegen.py's export
+    (helpers.export_ur5: the same C library; its folder also holds the Python module and .casadi files)."""
     if not HAVE_CC:
         pytest.skip("no C compiler / make")
-    root = tmp_path_factory.mktemp("ships")
-    return {name: (symkin.load(name), _export(symkin.load(name), root / name)) for name in ("panda", "ur5")}
+    assert tuple(FUNCTIONS) == tuple(catalog.DEFAULT_FUNCTIONS) + ("ik",)
+    panda_out = once(tmp_path_factory, "ships-panda", lambda root: _export(symkin.load("panda"), root / "panda"))
+    ur5_out, _ = export_ur5(tmp_path_factory, FUNCTIONS, cflags=WERROR)
+    return {"panda": (symkin.load("panda"), panda_out / "panda"), "ur5": (symkin.load("ur5"), ur5_out)}
 
 
 def declared(header_text, name):
