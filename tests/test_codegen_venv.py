@@ -26,6 +26,7 @@ import pytest
 
 import symkin
 from helpers import assert_batch_close  # noqa: E402
+from run_once import once
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
 
@@ -73,11 +74,8 @@ def panda():
     return symkin.load("panda")
 
 
-@pytest.fixture(scope="module")
-def results(panda, tmp_path_factory):
-    if ex.find_compiler() is None or shutil.which("make") is None:
-        pytest.skip("no C compiler / make")
-    tmp = tmp_path_factory.mktemp("venv")
+def _venv_run(panda, tmp):
+    """The export, the NumPy-only venv and the module's results in both backends, written into ``tmp``."""
     out = tmp / "export"
     res = ex.export(panda, out, cflags="-O2 -Wall -Wextra -Werror")
     assert "libpanda.so" in res.built
@@ -89,7 +87,6 @@ def results(panda, tmp_path_factory):
     qdd = rng.uniform(-5, 5, size=(K, panda.n))
     np.savez(tmp / "in.npz", q=q, qd=qd, qdd=qdd)
     (tmp / "run.py").write_text(SCRIPT)
-    got = {}
     for backend in ("extension", "ctypes"):
         env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
         if backend == "ctypes":
@@ -97,8 +94,17 @@ def results(panda, tmp_path_factory):
         run = subprocess.run([str(py), "-I", str(tmp / "run.py"), str(out), str(tmp / "in.npz"),
                               str(tmp / f"{backend}.npz")], cwd=tmp, env=env, capture_output=True, text=True)
         assert run.returncode == 0, run.stderr[-3000:]
-        got[backend] = dict(np.load(tmp / f"{backend}.npz"))
-    return dict(q=q, qd=qd, qdd=qdd, got=got)
+
+
+@pytest.fixture(scope="module")
+def results(panda, tmp_path_factory):
+    """Made once per test run, whatever the number of pytest-xdist workers (``run_once.once``)."""
+    if ex.find_compiler() is None or shutil.which("make") is None:
+        pytest.skip("no C compiler / make")
+    tmp = once(tmp_path_factory, "codegen-venv-panda", lambda folder: _venv_run(panda, folder))
+    states = np.load(tmp / "in.npz")
+    got = {backend: dict(np.load(tmp / f"{backend}.npz")) for backend in ("extension", "ctypes")}
+    return dict(q=states["q"], qd=states["qd"], qdd=states["qdd"], got=got)
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])

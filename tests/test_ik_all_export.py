@@ -16,6 +16,7 @@ import pytest
 
 import robot_data
 import symkin
+from run_once import once
 from symkin import cli
 from symkin.codegen.ik_all import render_ik_all
 from symkin.toolchain import find_compiler
@@ -52,11 +53,11 @@ _EXPORTS = {}
 
 
 def shared_export(tmp_path_factory, spec, name):
-    """``export(spec, ..., name)`` once per session (the tests that only read it share the folder)."""
+    """``export(spec, ..., name)`` once per test run, whatever the number of pytest-xdist workers
+    (``run_once.once``; the tests that only read it share the folder)."""
     if (spec, name) not in _EXPORTS:
-        out = tmp_path_factory.mktemp(f"ik_all_{name}") / "out"
-        export(spec, out, name=name)
-        _EXPORTS[spec, name] = out
+        _EXPORTS[spec, name] = once(tmp_path_factory, f"ik-all-{name}",
+                                    lambda folder: export(spec, folder / "out", name=name)) / "out"
     return _EXPORTS[spec, name]
 
 
