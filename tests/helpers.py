@@ -68,16 +68,27 @@ _EXPORTS = {}
 
 
 def export_ur5(tmp_path_factory, functions, cflags="-O1 -Wall -Wextra -Werror"):
-    """The built-in ur5 exported and built into a folder: ``(folder, ExportResult)``, made once per test run
-    for each (functions, cflags), whatever the number of pytest-xdist workers (``run_once.once``) --
-    callers must not change the folder; skips without a C compiler and make."""
-    key = (tuple(functions), cflags)
+    """The built-in ur5 exported and built: :func:`export_builtin`."""
+    return export_builtin(tmp_path_factory, "ur5", functions, cflags)
+
+
+#: the panda export tests/test_codegen_ships.py and tests/test_codegen_venv.py share (built once a run)
+PANDA_FUNCTIONS = ("fk", "jacobian", "M", "C", "g", "tau", "qdd", "ik")
+PANDA_CFLAGS = "-O2 -Wall -Wextra -Werror"
+
+
+def export_builtin(tmp_path_factory, robot_name, functions, cflags):
+    """The built-in robot ``robot_name`` exported (the default targets) and built into a folder:
+    ``(folder, ExportResult)``, made once per test run for each (robot, functions, cflags), whatever the
+    number of pytest-xdist workers (``run_once.once``) -- callers must not change the folder; skips
+    without a C compiler and make."""
+    key = (robot_name, tuple(functions), cflags)
     if key not in _EXPORTS:
-        _EXPORTS[key] = _export_ur5(tmp_path_factory, functions, cflags)
+        _EXPORTS[key] = _export_builtin(tmp_path_factory, robot_name, tuple(functions), cflags)
     return _EXPORTS[key]
 
 
-def _export_ur5(tmp_path_factory, functions, cflags):
+def _export_builtin(tmp_path_factory, robot_name, functions, cflags):
     import hashlib
     import pickle
     import shutil
@@ -91,14 +102,14 @@ def _export_ur5(tmp_path_factory, functions, cflags):
         pytest.skip("no C compiler / make")
 
     def build(folder):
-        res = ex.export(symkin.load("ur5"), folder / "ur5", functions=list(functions), cflags=cflags)
+        res = ex.export(symkin.load(robot_name), folder / robot_name, functions=list(functions), cflags=cflags)
         (folder / "result.pickle").write_bytes(pickle.dumps(res))
 
-    tag = hashlib.sha256(repr((tuple(functions), cflags)).encode()).hexdigest()[:16]
-    folder = once(tmp_path_factory, f"export-ur5-{tag}", build)
+    tag = hashlib.sha256(repr((functions, cflags)).encode()).hexdigest()[:16]
+    folder = once(tmp_path_factory, f"export-{robot_name}-{tag}", build)
     res = pickle.loads((folder / "result.pickle").read_bytes())
-    assert "libur5.so" in res.built
-    return folder / "ur5", res
+    assert f"lib{robot_name}.so" in res.built
+    return folder / robot_name, res
 
 
 #: a batch result equals the single-state one to this fraction of the result's largest entry (the vector

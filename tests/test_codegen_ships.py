@@ -2,8 +2,8 @@
 program, CMake (build, install, find_package), the IK's wall-clock budget under threads, one
 row-major layout, and no reference to documents that are not shipped.
 
-panda and ur5 are exported (the default functions and ik) once per run: panda here (C target), ur5
-shared with tests/test_codegen.py.
+panda and ur5 are exported (the default functions and ik) once per run, shared with
+tests/test_codegen_venv.py (panda) and tests/test_codegen.py (ur5).
 """
 from __future__ import annotations
 
@@ -17,8 +17,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import export_ur5  # noqa: E402
-from run_once import once
+from helpers import PANDA_CFLAGS, PANDA_FUNCTIONS, export_builtin  # noqa: E402
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
 
@@ -60,15 +59,15 @@ def _run(cmd, cwd, **kw):
 
 @pytest.fixture(scope="module")
 def exports(tmp_path_factory):
-    """panda (C target, FUNCTIONS) exported here, once per run (``run_once.once``: both pytest-xdist workers
-    read it); ur5 with the same functions (CORE and ik) and flags is tests/test_codegen.py's export
-    (helpers.export_ur5: the same C library; its folder also holds the Python module and .casadi files)."""
+    """panda and ur5 with FUNCTIONS (CORE and ik) and WERROR, each exported and built once per run
+    (helpers.export_builtin; the default targets: the C library is the one `--target c` builds, the folder
+    also holds the Python module and the .casadi files): panda shared with tests/test_codegen_venv.py,
+    ur5 with tests/test_codegen.py."""
     if not HAVE_CC:
         pytest.skip("no C compiler / make")
-    assert tuple(FUNCTIONS) == tuple(catalog.DEFAULT_FUNCTIONS) + ("ik",)
-    panda_out = once(tmp_path_factory, "ships-panda", lambda root: _export(symkin.load("panda"), root / "panda"))
-    ur5_out, _ = export_ur5(tmp_path_factory, FUNCTIONS, cflags=WERROR)
-    return {"panda": (symkin.load("panda"), panda_out / "panda"), "ur5": (symkin.load("ur5"), ur5_out)}
+    assert tuple(FUNCTIONS) == tuple(catalog.DEFAULT_FUNCTIONS) + ("ik",) == PANDA_FUNCTIONS and WERROR == PANDA_CFLAGS
+    return {name: (symkin.load(name), export_builtin(tmp_path_factory, name, FUNCTIONS, WERROR)[0])
+            for name in ("panda", "ur5")}
 
 
 def declared(header_text, name):

@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close  # noqa: E402
+from helpers import PANDA_CFLAGS, PANDA_FUNCTIONS, assert_batch_close, export_builtin  # noqa: E402
 from run_once import once
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
@@ -74,11 +74,8 @@ def panda():
     return symkin.load("panda")
 
 
-def _venv_run(panda, tmp):
-    """The export, the NumPy-only venv and the module's results in both backends, written into ``tmp``."""
-    out = tmp / "export"
-    res = ex.export(panda, out, cflags="-O2 -Wall -Wextra -Werror")
-    assert "libpanda.so" in res.built
+def _venv_run(panda, out, tmp):
+    """The NumPy-only venv and the module of the export ``out`` in both backends; results written into ``tmp``."""
     py = _numpy_only_venv(tmp / "env")
     rng = np.random.default_rng(SEED)
     lo, hi = np.maximum(panda.lower, -np.pi), np.minimum(panda.upper, np.pi)
@@ -98,10 +95,12 @@ def _venv_run(panda, tmp):
 
 @pytest.fixture(scope="module")
 def results(panda, tmp_path_factory):
-    """Made once per test run, whatever the number of pytest-xdist workers (``run_once.once``)."""
+    """Made once per test run, whatever the number of pytest-xdist workers (``run_once.once``), from the
+    panda export tests/test_codegen_ships.py reads too (the default functions and ik, -O2 -Werror)."""
     if ex.find_compiler() is None or shutil.which("make") is None:
         pytest.skip("no C compiler / make")
-    tmp = once(tmp_path_factory, "codegen-venv-panda", lambda folder: _venv_run(panda, folder))
+    out, _ = export_builtin(tmp_path_factory, "panda", PANDA_FUNCTIONS, PANDA_CFLAGS)
+    tmp = once(tmp_path_factory, "codegen-venv-panda", lambda folder: _venv_run(panda, out, folder))
     states = np.load(tmp / "in.npz")
     got = {backend: dict(np.load(tmp / f"{backend}.npz")) for backend in ("extension", "ctypes")}
     return dict(q=states["q"], qd=states["qd"], qdd=states["qdd"], got=got)
