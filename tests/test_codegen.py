@@ -22,6 +22,7 @@ import pytest
 
 import symkin
 from helpers import assert_batch_close, export_ur5, import_generated  # noqa: E402
+from symkin import toolchain
 from symkin.cli import main
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
@@ -168,7 +169,12 @@ def test_the_makefile_honours_cflags(built, tmp_path):
     run = subprocess.run(["make", "-n", "all", "CFLAGS=-O1 -DSYMKIN_MARK"], cwd=tmp_path, capture_output=True,
                          text=True, check=True)
     assert "-O1 -DSYMKIN_MARK" in run.stdout and "-O3" not in run.stdout
-    bench = subprocess.run(["make", "-s", "bench", f"CFLAGS={WERROR}"], cwd=tmp_path, capture_output=True, text=True)
+    # the batch kernels of this machine alone, as `symkin export` builds them (BATCH_FLAGS): the bench times
+    # the single-state functions; every kernel variant of ur5 is compiled warning-free by the CMake test
+    # (tests/test_codegen_ships.py), of planar2r by the compile-time variants (test_codegen_batch_builds.py)
+    flags = toolchain.batch_flags(ex.find_compiler(), False)
+    bench = subprocess.run(["make", "-s", "bench", f"CFLAGS={WERROR}", f"BATCH_FLAGS={flags}"], cwd=tmp_path,
+                           capture_output=True, text=True)
     assert bench.returncode == 0, bench.stderr
     timing = subprocess.run(["./ur5_bench", "1000"], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
     assert [line.split()[0] for line in timing.splitlines()] == [e.key for e in catalog.collect(

@@ -28,6 +28,7 @@ import pytest
 import symkin
 from helpers import assert_batch_close, import_generated  # noqa: E402
 from run_once import once
+from symkin import toolchain
 from symkin.codegen import batch as batch_module
 from symkin.codegen import export as ex
 from test_codegen_batch import MIN, PLANAR, SEED, WERROR, _c_batch, _c_single, _states
@@ -176,11 +177,14 @@ def test_a_function_with_an_unvectorised_instruction_keeps_the_scalar_loop(tmp_p
 
 # ---------------------------------------------------------------------------- builds: variants, symbols, hash, CMake
 
-def _make(folder, cflags, threads=None, targets=("all",)):
-    """``make TARGETS CFLAGS=...`` (and ``THREADS=...``) in ``folder``, which must succeed: its stderr."""
+def _make(folder, cflags, threads=None, targets=("all",), batch_flags=None):
+    """``make TARGETS CFLAGS=...`` (and ``THREADS=...``, ``BATCH_FLAGS=...``) in ``folder``, which must
+    succeed: its stderr."""
     cmd = ["make", "-s", "-j2", *targets, f"CC={ex.find_compiler()}", f"CFLAGS={cflags}", f"PYTHON={sys.executable}"]
     if threads is not None:
         cmd.append(f"THREADS={threads}")
+    if batch_flags is not None:
+        cmd.append(f"BATCH_FLAGS={batch_flags}")
     run = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
     assert run.returncode == 0, run.stderr[-3000:]
     return run.stderr
@@ -316,7 +320,9 @@ def test_the_source_hash_covers_the_batch_sources(planar2r_out, tmp_path):
     c = (edited / "planar2r.c").read_text()
     assert c.count(m.SOURCE_HASH) == 1
     (edited / "planar2r.c").write_text(c.replace(m.SOURCE_HASH, other))
-    _make(edited, WERROR, targets=("all", "python"))
+    # the kernels of this machine alone, as `symkin export` builds them: the hash is in NAME.c, whatever
+    # variants NAME_batch.o holds (every variant is built warning-free by the compile-time variants above)
+    _make(edited, WERROR, targets=("all", "python"), batch_flags=toolchain.batch_flags(ex.find_compiler(), False))
     for backend in ("extension", "ctypes"):
         with pytest.raises(ImportError, match="built from other sources"):
             import_generated(edited, "planar2r", backend)
