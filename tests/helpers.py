@@ -112,6 +112,36 @@ def _export_builtin(tmp_path_factory, robot_name, functions, cflags):
     return folder / robot_name, res
 
 
+def cached_make(folder, command, cc):
+    """``command`` (``make ...`` with its variables) run in ``folder`` through symkin's build cache
+    (:func:`symkin.toolchain.cached_build`, the one ``SYMKIN_CACHE`` of the run): keyed by the bytes of the
+    folder's sources (.c, .h, .inc, Makefile), the command and the compiler ``cc``'s version, so a build
+    of the same key in this or an earlier run is copied instead of compiled again. The files the build
+    adds (not the objects) and its stderr are kept; returns that stderr (a failed build fails the test
+    with it; nothing is cached then)."""
+    import shutil
+    from pathlib import Path
+
+    import pytest
+
+    from symkin import toolchain
+    folder = Path(folder)
+    sources = sorted(p.name for p in folder.iterdir() if p.suffix in (".c", ".h", ".inc") or p.name == "Makefile")
+    before = {p.name for p in folder.iterdir()}
+
+    def outputs(built):
+        return [p.name for p in Path(built).iterdir()
+                if p.is_file() and p.name not in before and p.suffix != ".o"]
+    sh = shutil.which("sh") or "/bin/sh"
+    try:
+        toolchain.cached_build(folder, sources, "test_make", [sh, "-c", '"$@" 2> make.stderr', "sh", *command],
+                               cc, outputs)
+    except toolchain.BuildFailed:
+        err = folder / "make.stderr"
+        pytest.fail(f"{' '.join(command)} failed:\n" + (err.read_text()[-3000:] if err.exists() else ""))
+    return (folder / "make.stderr").read_text()
+
+
 #: a batch result equals the single-state one to this fraction of the result's largest entry (the vector
 #: kernels run CasADi's instructions in CasADi's order; only their sin/cos, <= 1 ulp, and FMA contraction
 #: differ: observed ~1e-15)

@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close, export_ur5, import_generated  # noqa: E402
+from helpers import assert_batch_close, cached_make, export_ur5, import_generated  # noqa: E402
 from symkin import toolchain
 from symkin.cli import main
 from symkin.codegen import catalog
@@ -172,10 +172,11 @@ def test_the_makefile_honours_cflags(built, tmp_path):
     # the batch kernels of this machine alone, as `symkin export` builds them (BATCH_FLAGS): the bench times
     # the single-state functions; every kernel variant of ur5 is compiled warning-free by the CMake test
     # (tests/test_codegen_ships.py), of planar2r by the compile-time variants (test_codegen_batch_builds.py)
-    flags = toolchain.batch_flags(ex.find_compiler(), False)
-    bench = subprocess.run(["make", "-s", "bench", f"CFLAGS={WERROR}", f"BATCH_FLAGS={flags}"], cwd=tmp_path,
-                           capture_output=True, text=True)
-    assert bench.returncode == 0, bench.stderr
+    # (through the run's build cache, helpers.cached_make: the same sources, command and compiler as an
+    # earlier build copy its ur5_bench)
+    cc = ex.find_compiler()
+    cached_make(tmp_path, ["make", "-s", "bench", f"CC={cc}", f"CFLAGS={WERROR}",
+                           f"BATCH_FLAGS={toolchain.batch_flags(cc, False)}"], cc)
     timing = subprocess.run(["./ur5_bench", "1000"], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
     assert [line.split()[0] for line in timing.splitlines()] == [e.key for e in catalog.collect(
         symkin.load("ur5"), catalog.DEFAULT_FUNCTIONS)]

@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close, import_generated  # noqa: E402
+from helpers import assert_batch_close, cached_make, import_generated  # noqa: E402
 from run_once import once
 from symkin import toolchain
 from symkin.codegen import batch as batch_module
@@ -179,15 +179,15 @@ def test_a_function_with_an_unvectorised_instruction_keeps_the_scalar_loop(tmp_p
 
 def _make(folder, cflags, threads=None, targets=("all",), batch_flags=None):
     """``make TARGETS CFLAGS=...`` (and ``THREADS=...``, ``BATCH_FLAGS=...``) in ``folder``, which must
-    succeed: its stderr."""
-    cmd = ["make", "-s", "-j2", *targets, f"CC={ex.find_compiler()}", f"CFLAGS={cflags}", f"PYTHON={sys.executable}"]
+    succeed: its stderr. Through the run's build cache (helpers.cached_make: the same sources, command
+    and compiler as an earlier build copy its libraries and stderr)."""
+    cc = ex.find_compiler()
+    cmd = ["make", "-s", "-j2", *targets, f"CC={cc}", f"CFLAGS={cflags}", f"PYTHON={sys.executable}"]
     if threads is not None:
         cmd.append(f"THREADS={threads}")
     if batch_flags is not None:
         cmd.append(f"BATCH_FLAGS={batch_flags}")
-    run = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr[-3000:]
-    return run.stderr
+    return cached_make(folder, cmd, cc)
 
 
 def _copy_sources(src, dst):
