@@ -1,9 +1,10 @@
 """Session-wide test settings.
 
 * Builds are shared: ``SYMKIN_CACHE`` (symkin's one cache folder, :func:`symkin.toolchain.cache_dir`)
-  points into pytest's cache (``.pytest_cache``), so an export, a CasADi external or a compiled IK
-  solver whose sources, build command and compiler are those of an earlier build (in this run or an
-  earlier run) copies that build instead of compiling again (:func:`symkin.toolchain.cached_build`).
+  points into pytest's cache (``.pytest_cache``), so an export, a CasADi external, a compiled IK
+  solver or a test's own ``make`` (``helpers.cached_make``) whose sources, build command and compiler
+  are those of an earlier build (in this run or an earlier run) copies that build instead of compiling
+  again (:func:`symkin.toolchain.cached_build`).
   A test that needs a fresh compile changes its sources, flags or compiler, which changes the key,
   or points ``SYMKIN_CACHE`` at a folder of its own.
 * Bytecode is cached even where ``PYTHONDONTWRITEBYTECODE`` is set (some machines set it for every
