@@ -89,11 +89,8 @@ def _venv(root: Path) -> Path:
 
 
 def _pip_install(py: Path, *args) -> None:
-    """``pip install`` offline into the venv of ``py``, without compiling every module of the package to
-    bytecode at install time (the venv's first import compiles the modules it uses)."""
     run = subprocess.run([sys.executable, "-m", "pip", "--python", str(py), "install", "-q", "--no-deps",
-                          "--no-index", "--no-build-isolation", "--no-compile", *args], capture_output=True, text=True,
-                         timeout=300)
+                          "--no-index", "--no-build-isolation", *args], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, (run.stdout + run.stderr)[-3000:]
 
 
