@@ -68,27 +68,78 @@ _EXPORTS = {}
 
 
 def export_ur5(tmp_path_factory, functions, cflags="-O1 -Wall -Wextra -Werror"):
-    """The built-in ur5 exported and built into a folder: ``(folder, ExportResult)``, made once per session
-    for each (functions, cflags) -- callers must not change the folder; skips without a C compiler and make."""
-    key = (tuple(functions), cflags)
+    """The built-in ur5 exported and built: :func:`export_builtin`."""
+    return export_builtin(tmp_path_factory, "ur5", functions, cflags)
+
+
+#: the panda export tests/test_codegen_ships.py and tests/test_codegen_venv.py share (built once a run)
+PANDA_FUNCTIONS = ("fk", "jacobian", "M", "C", "g", "tau", "qdd", "ik")
+PANDA_CFLAGS = "-O2 -Wall -Wextra -Werror"
+
+
+def export_builtin(tmp_path_factory, robot_name, functions, cflags):
+    """The built-in robot ``robot_name`` exported (the default targets) and built into a folder:
+    ``(folder, ExportResult)``, made once per test run for each (robot, functions, cflags), whatever the
+    number of pytest-xdist workers (``run_once.once``) -- callers must not change the folder; skips
+    without a C compiler and make."""
+    key = (robot_name, tuple(functions), cflags)
     if key not in _EXPORTS:
-        _EXPORTS[key] = _export_ur5(tmp_path_factory, functions, cflags)
+        _EXPORTS[key] = _export_builtin(tmp_path_factory, robot_name, tuple(functions), cflags)
     return _EXPORTS[key]
 
 
-def _export_ur5(tmp_path_factory, functions, cflags):
+def _export_builtin(tmp_path_factory, robot_name, functions, cflags):
+    import hashlib
+    import pickle
     import shutil
 
     import pytest
 
     import symkin
+    from run_once import once
     from symkin.codegen import export as ex
     if ex.find_compiler() is None or shutil.which("make") is None:
         pytest.skip("no C compiler / make")
-    out = tmp_path_factory.mktemp("export") / "ur5"
-    res = ex.export(symkin.load("ur5"), out, functions=list(functions), cflags=cflags)
-    assert "libur5.so" in res.built
-    return out, res
+
+    def build(folder):
+        res = ex.export(symkin.load(robot_name), folder / robot_name, functions=list(functions), cflags=cflags)
+        (folder / "result.pickle").write_bytes(pickle.dumps(res))
+
+    tag = hashlib.sha256(repr((functions, cflags)).encode()).hexdigest()[:16]
+    folder = once(tmp_path_factory, f"export-{robot_name}-{tag}", build)
+    res = pickle.loads((folder / "result.pickle").read_bytes())
+    assert f"lib{robot_name}.so" in res.built
+    return folder / robot_name, res
+
+
+def cached_make(folder, command, cc):
+    """``command`` (``make ...`` with its variables) run in ``folder`` through symkin's build cache
+    (:func:`symkin.toolchain.cached_build`, the one ``SYMKIN_CACHE`` of the run): keyed by the bytes of the
+    folder's sources (.c, .h, .inc, Makefile), the command and the compiler ``cc``'s version, so a build
+    of the same key in this or an earlier run is copied instead of compiled again. The files the build
+    adds (not the objects) and its stderr are kept; returns that stderr (a failed build fails the test
+    with it; nothing is cached then)."""
+    import shutil
+    from pathlib import Path
+
+    import pytest
+
+    from symkin import toolchain
+    folder = Path(folder)
+    sources = sorted(p.name for p in folder.iterdir() if p.suffix in (".c", ".h", ".inc") or p.name == "Makefile")
+    before = {p.name for p in folder.iterdir()}
+
+    def outputs(built):
+        return [p.name for p in Path(built).iterdir()
+                if p.is_file() and p.name not in before and p.suffix != ".o"]
+    sh = shutil.which("sh") or "/bin/sh"
+    try:
+        toolchain.cached_build(folder, sources, "test_make", [sh, "-c", '"$@" 2> make.stderr', "sh", *command],
+                               cc, outputs)
+    except toolchain.BuildFailed:
+        err = folder / "make.stderr"
+        pytest.fail(f"{' '.join(command)} failed:\n" + (err.read_text()[-3000:] if err.exists() else ""))
+    return (folder / "make.stderr").read_text()
 
 
 #: a batch result equals the single-state one to this fraction of the result's largest entry (the vector

@@ -9,7 +9,8 @@ for every other operation and state, docs/codegen.md's rule for the source hash,
 test_codegen_batch.py: 1e-12 of the largest entry against the single-state function, bit for bit
 for everything that must not depend on how a batch is cut.
 
-planar2r (default functions) is exported once; each variant rebuilds a copy of its sources with
+planar2r (default functions) is exported once per run (``run_once.once``: one export for both pytest-xdist
+workers), as are the payload arm and the -ffast-math build; each variant rebuilds a copy of its sources with
 ``make CFLAGS=...``; the tiny CasADi functions are exported under their own names.
 """
 from __future__ import annotations
@@ -25,7 +26,9 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close, import_generated  # noqa: E402
+from helpers import assert_batch_close, cached_make, import_generated  # noqa: E402
+from run_once import once
+from symkin import toolchain
 from symkin.codegen import batch as batch_module
 from symkin.codegen import export as ex
 from test_codegen_batch import MIN, PLANAR, SEED, WERROR, _c_batch, _c_single, _states
@@ -36,9 +39,9 @@ pytestmark = pytest.mark.skipif(not HAVE_CC, reason="no C compiler / make")
 
 @pytest.fixture(scope="module")
 def planar2r_out(tmp_path_factory):
-    out = tmp_path_factory.mktemp("batch") / "planar2r"
-    ex.export(symkin.load("planar2r"), out, targets=["c", "python"], cflags=WERROR)
-    return out
+    """planar2r (default functions, C and Python) exported once per run (both pytest-xdist workers read it)."""
+    return once(tmp_path_factory, "batch-builds-planar2r", lambda folder: ex.export(
+        symkin.load("planar2r"), folder / "planar2r", targets=["c", "python"], cflags=WERROR)) / "planar2r"
 
 
 # ---------------------------------------------------------------------------- sin, cos, every CasADi operation
@@ -86,12 +89,13 @@ def test_vector_sin_and_cos_are_within_one_ulp(tmp_path):
             assert np.isnan(row).all()
             continue
         X, Y = mpmath.mpf(float(xi)), mpmath.mpf(float(xi / 2))
-        for value, exact in zip(row, (mpmath.sin(X), mpmath.cos(X), mpmath.sin(Y), mpmath.cos(2 * Y))):
+        cos_x, sin_x = mpmath.cos_sin(X)
+        for value, exact in zip(row, (sin_x, cos_x, mpmath.sin(Y), mpmath.cos(2 * Y))):
             if exact == 0:
                 assert value == 0
                 continue
-            e = max(int(mpmath.floor(mpmath.log(abs(exact), 2))), -1022)      # ulp = 2^(e - 52)
-            worst = max(worst, float(abs(mpmath.mpf(float(value)) - exact) / mpmath.mpf(2) ** (e - 52)))
+            e = max(mpmath.frexp(exact)[1] - 1, -1022)      # floor(log2 |exact|), exactly; ulp = 2^(e - 52)
+            worst = max(worst, float(mpmath.ldexp(abs(mpmath.mpf(float(value)) - exact), 52 - e)))
     assert worst <= 1.0, worst
 
 
@@ -173,14 +177,17 @@ def test_a_function_with_an_unvectorised_instruction_keeps_the_scalar_loop(tmp_p
 
 # ---------------------------------------------------------------------------- builds: variants, symbols, hash, CMake
 
-def _make(folder, cflags, threads=None, targets=("all",)):
-    """``make TARGETS CFLAGS=...`` (and ``THREADS=...``) in ``folder``, which must succeed: its stderr."""
-    cmd = ["make", "-s", "-j2", *targets, f"CC={ex.find_compiler()}", f"CFLAGS={cflags}", f"PYTHON={sys.executable}"]
+def _make(folder, cflags, threads=None, targets=("all",), batch_flags=None):
+    """``make TARGETS CFLAGS=...`` (and ``THREADS=...``, ``BATCH_FLAGS=...``) in ``folder``, which must
+    succeed: its stderr. Through the run's build cache (helpers.cached_make: the same sources, command
+    and compiler as an earlier build copy its libraries and stderr)."""
+    cc = ex.find_compiler()
+    cmd = ["make", "-s", "-j2", *targets, f"CC={cc}", f"CFLAGS={cflags}", f"PYTHON={sys.executable}"]
     if threads is not None:
         cmd.append(f"THREADS={threads}")
-    run = subprocess.run(cmd, cwd=folder, capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr[-3000:]
-    return run.stderr
+    if batch_flags is not None:
+        cmd.append(f"BATCH_FLAGS={batch_flags}")
+    return cached_make(folder, cmd, cc)
 
 
 def _copy_sources(src, dst):
@@ -267,10 +274,11 @@ def test_compile_time_variants_build_warning_free_and_agree(planar2r_out, tmp_pa
 @pytest.fixture(scope="module")
 def payload_out(tmp_path_factory):
     from test_codegen import PAYLOAD        # a two-link arm with a payload mass m and a length l left free
-    root = tmp_path_factory.mktemp("payload")
-    (root / "payload.yaml").write_text(PAYLOAD)
-    ex.export(symkin.load(str(root / "payload.yaml")), root / "out", targets=["c", "python"], cflags=WERROR)
-    return root / "out"
+
+    def build(root):
+        (root / "payload.yaml").write_text(PAYLOAD)
+        ex.export(symkin.load(str(root / "payload.yaml")), root / "out", targets=["c", "python"], cflags=WERROR)
+    return once(tmp_path_factory, "batch-builds-payload", build) / "out"
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
@@ -312,7 +320,9 @@ def test_the_source_hash_covers_the_batch_sources(planar2r_out, tmp_path):
     c = (edited / "planar2r.c").read_text()
     assert c.count(m.SOURCE_HASH) == 1
     (edited / "planar2r.c").write_text(c.replace(m.SOURCE_HASH, other))
-    _make(edited, WERROR, targets=("all", "python"))
+    # the kernels of this machine alone, as `symkin export` builds them: the hash is in NAME.c, whatever
+    # variants NAME_batch.o holds (every variant is built warning-free by the compile-time variants above)
+    _make(edited, WERROR, targets=("all", "python"), batch_flags=toolchain.batch_flags(ex.find_compiler(), False))
     for backend in ("extension", "ctypes"):
         with pytest.raises(ImportError, match="built from other sources"):
             import_generated(edited, "planar2r", backend)
@@ -454,10 +464,12 @@ print("ok")
 
 @pytest.fixture(scope="module")
 def fast_math_out(planar2r_out, tmp_path_factory):
-    """planar2r's sources built with ``-O3 -ffast-math`` (warning-free under -Werror), once for both backends."""
-    var = _copy_sources(planar2r_out, tmp_path_factory.mktemp("fast_math") / "fast")
-    assert _make(var, f"{WERROR} -O3 -ffast-math", targets=("all", "python")) == ""
-    return var
+    """planar2r's sources built with ``-O3 -ffast-math`` (warning-free under -Werror), once per run for both
+    backends (whichever pytest-xdist worker runs them)."""
+    def build(folder):
+        assert _make(_copy_sources(planar2r_out, folder / "fast"), f"{WERROR} -O3 -ffast-math",
+                     targets=("all", "python")) == ""
+    return once(tmp_path_factory, "batch-builds-fast-math", build) / "fast"
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])

@@ -2,7 +2,8 @@
 program, CMake (build, install, find_package), the IK's wall-clock budget under threads, one
 row-major layout, and no reference to documents that are not shipped.
 
-panda and ur5 are exported (C target, the default functions and ik) once per module.
+panda and ur5 are exported (the default functions and ik) once per run, shared with
+tests/test_codegen_venv.py (panda) and tests/test_codegen.py (ur5).
 """
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ import numpy as np
 import pytest
 
 import symkin
+from helpers import PANDA_CFLAGS, PANDA_FUNCTIONS, export_builtin  # noqa: E402
+from symkin.codegen import catalog
 from symkin.codegen import export as ex
 
 SEED = 20260615
@@ -56,10 +59,15 @@ def _run(cmd, cwd, **kw):
 
 @pytest.fixture(scope="module")
 def exports(tmp_path_factory):
+    """panda and ur5 with FUNCTIONS (CORE and ik) and WERROR, each exported and built once per run
+    (helpers.export_builtin; the default targets: the C library is the one `--target c` builds, the folder
+    also holds the Python module and the .casadi files): panda shared with tests/test_codegen_venv.py,
+    ur5 with tests/test_codegen.py."""
     if not HAVE_CC:
         pytest.skip("no C compiler / make")
-    root = tmp_path_factory.mktemp("ships")
-    return {name: (symkin.load(name), _export(symkin.load(name), root / name)) for name in ("panda", "ur5")}
+    assert tuple(FUNCTIONS) == tuple(catalog.DEFAULT_FUNCTIONS) + ("ik",) == PANDA_FUNCTIONS and WERROR == PANDA_CFLAGS
+    return {name: (symkin.load(name), export_builtin(tmp_path_factory, name, FUNCTIONS, WERROR)[0])
+            for name in ("panda", "ur5")}
 
 
 def declared(header_text, name):

@@ -25,7 +25,8 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close  # noqa: E402
+from helpers import PANDA_CFLAGS, PANDA_FUNCTIONS, assert_batch_close, export_builtin  # noqa: E402
+from run_once import once
 from symkin.codegen import catalog
 from symkin.codegen import export as ex
 
@@ -73,14 +74,8 @@ def panda():
     return symkin.load("panda")
 
 
-@pytest.fixture(scope="module")
-def results(panda, tmp_path_factory):
-    if ex.find_compiler() is None or shutil.which("make") is None:
-        pytest.skip("no C compiler / make")
-    tmp = tmp_path_factory.mktemp("venv")
-    out = tmp / "export"
-    res = ex.export(panda, out, cflags="-O2 -Wall -Wextra -Werror")
-    assert "libpanda.so" in res.built
+def _venv_run(panda, out, tmp):
+    """The NumPy-only venv and the module of the export ``out`` in both backends; results written into ``tmp``."""
     py = _numpy_only_venv(tmp / "env")
     rng = np.random.default_rng(SEED)
     lo, hi = np.maximum(panda.lower, -np.pi), np.minimum(panda.upper, np.pi)
@@ -89,7 +84,6 @@ def results(panda, tmp_path_factory):
     qdd = rng.uniform(-5, 5, size=(K, panda.n))
     np.savez(tmp / "in.npz", q=q, qd=qd, qdd=qdd)
     (tmp / "run.py").write_text(SCRIPT)
-    got = {}
     for backend in ("extension", "ctypes"):
         env = {k: v for k, v in os.environ.items() if not k.startswith("PYTHON")}
         if backend == "ctypes":
@@ -97,8 +91,19 @@ def results(panda, tmp_path_factory):
         run = subprocess.run([str(py), "-I", str(tmp / "run.py"), str(out), str(tmp / "in.npz"),
                               str(tmp / f"{backend}.npz")], cwd=tmp, env=env, capture_output=True, text=True)
         assert run.returncode == 0, run.stderr[-3000:]
-        got[backend] = dict(np.load(tmp / f"{backend}.npz"))
-    return dict(q=q, qd=qd, qdd=qdd, got=got)
+
+
+@pytest.fixture(scope="module")
+def results(panda, tmp_path_factory):
+    """Made once per test run, whatever the number of pytest-xdist workers (``run_once.once``), from the
+    panda export tests/test_codegen_ships.py reads too (the default functions and ik, -O2 -Werror)."""
+    if ex.find_compiler() is None or shutil.which("make") is None:
+        pytest.skip("no C compiler / make")
+    out, _ = export_builtin(tmp_path_factory, "panda", PANDA_FUNCTIONS, PANDA_CFLAGS)
+    tmp = once(tmp_path_factory, "codegen-venv-panda", lambda folder: _venv_run(panda, out, folder))
+    states = np.load(tmp / "in.npz")
+    got = {backend: dict(np.load(tmp / f"{backend}.npz")) for backend in ("extension", "ctypes")}
+    return dict(q=states["q"], qd=states["qd"], qdd=states["qdd"], got=got)
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
