@@ -173,14 +173,23 @@ def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects
     """The README's install command in a new venv that also sees the packages of the environment
     running this test (so the dependencies are reused, and it is quick; the test above checks that
     [test] names them all),
-    then the README's test command's collection step, run the way the ``pytest`` script runs it."""
+    then the README's test command's collection step, run the way the ``pytest`` script runs it.
+
+    What it leaves out costs CPU and checks nothing here (about 15 CPU-s of the test's 27):
+    the venv gets no pip of its own (``--without-pip``: ensurepip unpacks and byte-compiles a
+    second copy of pip, 5 CPU-s; ``python -m pip`` in the venv is the environment's pip, which
+    installs into the venv all the same); pip does not list the conflicts among the environment's
+    170-odd packages after the install (``--no-warn-conflicts``: nothing reads that warning); and
+    the collection does not rewrite the asserts of the 100-odd test modules (``--assert=plain``,
+    8 CPU-s: which tests exist does not depend on how their asserts report a failure; the run of
+    the README's command rewrites them)."""
     copy = tmp_path / "symkin"
     copy.mkdir()
     _clean_copy(copy)
     venv = tmp_path / "venv"
     inside_a_venv = sys.prefix != sys.base_prefix
-    subprocess.run([sys.executable, "-m", "venv", *([] if inside_a_venv else ["--system-site-packages"]), str(venv)],
-                   check=True)
+    subprocess.run([sys.executable, "-m", "venv", "--without-pip", *([] if inside_a_venv else ["--system-site-packages"]),
+                    str(venv)], check=True)
     py = venv / "bin" / "python"
     if inside_a_venv:
         # the new venv sees the packages of the venv running this test (their .pth files processed, as
@@ -194,13 +203,13 @@ def test_a_fresh_venv_installs_with_the_readme_command_and_plain_pytest_collects
     assert install[:2] == ["pip", "install"]
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "PYTHONHOME")}
     env.update(PIP_DISABLE_PIP_VERSION_CHECK="1", PATH=f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}")
-    proc = subprocess.run([str(py), "-m", *[a.strip("'") for a in install], "-q"],
+    proc = subprocess.run([str(py), "-m", *[a.strip("'") for a in install], "-q", "--no-warn-conflicts"],
                           cwd=copy, env=env, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     # `pytest` runs as a script: python -P keeps the working directory off sys.path as the script does
     # (-n 0: collected once in this process, not once per pytest-xdist worker: the count is the same)
-    proc = subprocess.run([str(py), "-P", "-m", "pytest", "--collect-only", "-q", "-n", "0", "-p", "no:cacheprovider"],
-                          cwd=copy,
+    proc = subprocess.run([str(py), "-P", "-m", "pytest", "--collect-only", "-q", "-n", "0", "-p", "no:cacheprovider",
+                           "--assert=plain"], cwd=copy,
                           env=env, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-2000:]
     m = re.search(r"^(\d+) tests? collected", proc.stdout, re.M)
@@ -222,7 +231,7 @@ def _whole_collection(request, env):
     if whole:
         return len(request.session.items)
     here = subprocess.run([sys.executable, "-P", "-m", "pytest", "--collect-only", "-q", "-n", "0", "-p",
-                           "no:cacheprovider"],
+                           "no:cacheprovider", "--assert=plain"],
                           cwd=ROOT, env=env, capture_output=True, text=True)
     n = re.search(r"^(\d+) tests? collected", here.stdout, re.M)
     assert here.returncode == 0 and n, here.stdout[-2000:] + here.stderr[-2000:]
