@@ -10,8 +10,10 @@ a file, and its exit status is the one ``python SCRIPT`` gives: 0, the ``SystemE
 the traceback on stderr for an uncaught exception. At its end it joins its threads and runs its
 ``atexit`` functions, as an interpreter does when it exits.
 
-What a fork cannot give is another hash seed or other interpreter flags: tests that need those
-(``PYTHONHASHSEED``, ``-X``) start ``sys.executable`` themselves.
+A hash seed is the zygote's: ``run(..., hash_seed=N)`` forks from a zygote started with
+``PYTHONHASHSEED=N`` (one zygote per seed asked for; without one, the zygote has this process's
+environment). What a fork cannot give is other interpreter flags: tests that need those (``-X``)
+start ``sys.executable`` themselves.
 """
 from __future__ import annotations
 
@@ -27,25 +29,31 @@ from pathlib import Path
 PRELOAD = ("numpy", "sympy", "casadi", "yaml", "jinja2", "scipy.linalg")
 
 _lock = threading.Lock()
-_zygote = None
+#: the zygotes by hash seed (``None``: this process's environment decides)
+_zygotes: dict = {}
 
 
-def run(script, cwd, env=None, timeout=300):
+def run(script, cwd, env=None, timeout=300, hash_seed=None):
     """``(returncode, output)`` of ``python SCRIPT`` run in ``cwd`` with ``env`` (default: this process's
-    environment); ``output`` is stdout and stderr as written."""
-    global _zygote
+    environment) and, if given, ``PYTHONHASHSEED=hash_seed``; ``output`` is stdout and stderr as written."""
     cwd = Path(cwd)
     log = cwd / f".{Path(script).name}.out"
-    request = json.dumps(dict(script=str(script), cwd=str(cwd), env=dict(env or os.environ), log=str(log),
-                              timeout=timeout))
+    env = dict(env or os.environ)
+    if hash_seed is not None:
+        env["PYTHONHASHSEED"] = str(int(hash_seed))
+    request = json.dumps(dict(script=str(script), cwd=str(cwd), env=env, log=str(log), timeout=timeout))
     with _lock:
-        if _zygote is None or _zygote.poll() is not None:
-            _zygote = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                       text=True, env=dict(os.environ, OPENBLAS_NUM_THREADS="1"))
-            atexit.register(_stop, _zygote)
-        _zygote.stdin.write(request + "\n")
-        _zygote.stdin.flush()
-        reply = _zygote.stdout.readline()
+        zygote = _zygotes.get(hash_seed)
+        if zygote is None or zygote.poll() is not None:
+            zygote_env = dict(os.environ, OPENBLAS_NUM_THREADS="1")
+            if hash_seed is not None:
+                zygote_env["PYTHONHASHSEED"] = str(int(hash_seed))
+            zygote = _zygotes[hash_seed] = subprocess.Popen([sys.executable, __file__], stdin=subprocess.PIPE,
+                                                            stdout=subprocess.PIPE, text=True, env=zygote_env)
+            atexit.register(_stop, zygote)
+        zygote.stdin.write(request + "\n")
+        zygote.stdin.flush()
+        reply = zygote.stdout.readline()
     if not reply:
         raise RuntimeError("the zygote of fresh_python died")
     code = json.loads(reply)["code"]

@@ -2,7 +2,7 @@
 of M, g and T printed, the JSON equal to ``symkin eval``, the PDF at the body font size, named constants,
 numbers and prose, sections, progress, formats and bad input.
 
-The documents of the big arms are derived once per session in subprocesses (the determinism test
+The documents of the big arms are derived once per session in fresh processes (the determinism test
 derives puma560 and ur5 a second time, with a clock that jumps an hour at every reading and another
 ``PYTHONHASHSEED``)."""
 from __future__ import annotations
@@ -16,7 +16,6 @@ import random
 import re
 import shutil
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -28,6 +27,7 @@ import symkin
 from symkin.cli import main
 from symkin.printing import display_width
 
+import fresh_python
 from run_once import once
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -57,13 +57,16 @@ def _ur10():
 
 
 def _derive_files(name, directory, seed, tip=None, slow_clock=False):
-    """Derive ``name`` in a subprocess (``PYTHONHASHSEED=seed``), optionally with every clock jumping an
-    hour at each reading; the four formats as ``{fmt: text}``."""
-    env = dict(os.environ, PYTHONHASHSEED=str(seed), PYTHONPATH=str(ROOT))
+    """Derive ``name`` in a fresh process (``PYTHONHASHSEED=seed``; a fork of the zygote of that seed,
+    tests/fresh_python.py, which has imported SymPy but nothing of symkin), optionally with every clock
+    jumping an hour at each reading; the four formats as ``{fmt: text}``."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
     stem = directory / f"{Path(name).stem}-{seed}"
-    cmd = [sys.executable, "-c", SCRIPT, name, str(stem), tip or "", "slow-clock" if slow_clock else "real-clock"]
-    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stderr[-3000:]
+    argv = [name, str(stem), tip or "", "slow-clock" if slow_clock else "real-clock"]
+    script = directory / f"derive-{Path(name).stem}-{seed}.py"
+    script.write_text(f"import sys\nsys.argv[1:] = {argv!r}\n" + SCRIPT, encoding="utf-8")
+    rc, output = fresh_python.run(script, directory, env=env, timeout=900, hash_seed=seed)
+    assert rc == 0, output[-3000:]
     return {fmt: Path(f"{stem}.{fmt}").read_text(encoding="utf-8") for fmt in FORMATS}
 
 

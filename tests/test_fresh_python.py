@@ -41,3 +41,19 @@ def test_exit_status_and_traceback_as_python_gives_them(tmp_path):
         # stdout and stderr share one file here: both are in it (their interleaving is the buffers')
         assert real.stdout in out, (name, out, real.stdout)
         assert all(line in out.splitlines() for line in real.stderr.splitlines()[-1:]), (name, out, real.stderr)
+
+
+def test_a_hash_seed_is_the_one_python_gets_from_pythonhashseed(tmp_path):
+    """``hash_seed=N`` forks from a zygote started with ``PYTHONHASHSEED=N``: the script's str hashes and
+    set order are those of ``PYTHONHASHSEED=N python SCRIPT``, and two seeds differ."""
+    script = tmp_path / "hashes.py"
+    script.write_text("import os, sys\nprint(sys.flags.hash_randomization, os.environ.get('PYTHONHASHSEED'),"
+                      " hash('symkin'), list({'q1', 'q2', 'a1', 'd3', 'm2', 'tau'}))\n")
+    outs = {}
+    for seed in (0, 4242):
+        rc, out = fresh_python.run(script, tmp_path, hash_seed=seed)
+        real = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
+                              env=dict(os.environ, PYTHONHASHSEED=str(seed)))
+        assert rc == 0 and real.returncode == 0 and out == real.stdout, (seed, out, real.stdout)
+        outs[seed] = out
+    assert outs[0].startswith("0 0 ") and outs[4242].startswith("1 4242 ") and outs[0] != outs[4242]
