@@ -169,6 +169,14 @@ def test_mass_matrix_is_symmetric_positive_definite(robots, name):
 # textbook closed forms
 
 
+def is_zero_matrix(diff):
+    """Every entry of ``diff`` is identically 0: its trigonometric polynomial, the sines and cosines of
+    sums expanded, is 0 term by term (exact, and milliseconds where SymPy's simplify takes a second),
+    or else SymPy's simplify makes it 0."""
+    expanded = diff.applyfunc(lambda e: sp.expand(sp.expand_trig(e)))
+    return all(x == 0 for x in expanded) or sp.simplify(expanded) == sp.zeros(*diff.shape)
+
+
 def test_planar3r_fk_has_c123_entries(robots):
     r = robots["planar3r"]
     T = sp.simplify(r.forward_kinematics())
@@ -182,7 +190,7 @@ def test_planar3r_fk_has_c123_entries(robots):
         [0, 0, 1, 0],
         [0, 0, 0, 1]])
     assert T.has(sp.cos(q1 + q2 + q3))
-    assert sp.simplify(T - expected) == sp.zeros(4, 4)
+    assert is_zero_matrix(T - expected)
 
 
 def test_scara_fk_is_spongs_closed_form(robots):
@@ -195,7 +203,7 @@ def test_scara_fk_is_spongs_closed_form(robots):
         [s12 * c4 - c12 * s4, -c12 * c4 - s12 * s4, 0, a1 * sp.sin(q1) + a2 * s12],
         [0, 0, -1, -q3 - d4],
         [0, 0, 0, 1]])
-    assert sp.simplify(r.forward_kinematics() - expected) == sp.zeros(4, 4)
+    assert is_zero_matrix(r.forward_kinematics() - expected)
     assert [j.type.value for j in r.joints] == ["revolute", "revolute", "prismatic", "revolute"]
 
 
@@ -217,7 +225,7 @@ def test_stanford_has_its_prismatic_joint_and_spongs_fk(robots):
     dz = c(q2) * d3 + d6 * r33
     T = r.forward_kinematics()
     diff = T[0:3, 2:4] - sp.Matrix([[r13, dx], [r23, dy], [r33, dz]])
-    assert sp.simplify(diff) == sp.zeros(3, 2)
+    assert is_zero_matrix(diff)
 
 
 def test_puma560_home_and_ready_poses(robots):
