@@ -551,7 +551,7 @@ def test_trig_engine_is_exact_and_finds_the_textbook_angles():
         alg = TrigAlgebra(list(q))
         out = alg.to_expr(alg.collapse(alg.expand(e)))
         point = {x: rng.uniform(-3, 3) for x in q}
-        assert abs(float((out - e).subs(point))) < 1e-12
+        assert abs(float((out - e).xreplace(point))) < 1e-12
     alg = TrigAlgebra(list(q), angles=[(0,), (0, 1), (2,), (3,)])       # absolute angle q1 + q2
     square = sp.expand((c(q[0]) * c(q[1]) - s(q[0]) * s(q[1])) ** 2 * c(q[2]))
     assert alg.to_expr(alg.collapse(alg.expand(square))) == c(q[0] + q[1]) ** 2 * c(q[2])

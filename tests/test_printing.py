@@ -154,7 +154,7 @@ def test_collapse_is_exact_on_kinematics(name):
         assert S.complete
         for seed in range(2):
             pt = _random_point(robot, seed)
-            diff = np.array((S.value - M).subs(pt), dtype=float)
+            diff = np.array((S.value - M).xreplace(pt), dtype=float)
             assert np.max(np.abs(diff)) < 1e-9
 
 
@@ -173,7 +173,7 @@ def test_factored_determinants_match_textbooks():
         expected = closed(list(robot.q), p)
         assert sp.expand(sp.expand_trig(det - expected)) == 0, (name, det)
         pt = _random_point(robot, 3)
-        assert abs(float(det.subs(pt)) - float(np.linalg.det(np.array(J.subs(pt), dtype=float)))) < 1e-9
+        assert abs(float(det.xreplace(pt)) - float(np.linalg.det(np.array(J.xreplace(pt), dtype=float)))) < 1e-9
     assert sp.count_ops(det) < 40     # printed as a product of short factors
 
 
