@@ -104,14 +104,47 @@ def original(name):
     return ORIGINALS[name]
 
 
+def shared_xreplace(M, rule):
+    """``M.xreplace(rule)``, each distinct subexpression rebuilt once: the recursive dynamics' trees share
+    their subtrees (the Puma's C: about 1,000 distinct nodes in a tree of hundreds of thousands), which
+    SymPy's xreplace rebuilds at every occurrence (0.5 s against 0.01 s). The same rule applied to the
+    same nodes: the same expressions."""
+    done = {}
+
+    def walk(e):
+        if e in rule:
+            return rule[e]
+        if not e.args:
+            return e
+        out = done.get(e)
+        if out is None:
+            args = tuple(walk(a) for a in e.args)
+            out = done[e] = e.func(*args) if args != e.args else e
+        return out
+    return M.applyfunc(walk)
+
+
+def shared_free_symbols(M):
+    """``M.free_symbols`` of symbols-only expressions (no bound variables), each distinct node visited once."""
+    seen, out, stack = set(), set(), list(M)
+    while stack:
+        e = stack.pop()
+        if e not in seen:
+            seen.add(e)
+            if e.is_Symbol:
+                out.add(e)
+            stack.extend(e.args)
+    return out
+
+
 def assert_same_symbolic(renamed, robot, params, which):
     back = back_map(renamed, robot, params)
     state = numeric_state(robot, 7)
     for q in which:
-        A, B = QUANTITIES[q](renamed).xreplace(back), QUANTITIES[q](robot)
-        assert A.free_symbols <= B.free_symbols | set(robot.parameters), q
+        A, B = shared_xreplace(QUANTITIES[q](renamed), back), QUANTITIES[q](robot)
+        assert shared_free_symbols(A) <= shared_free_symbols(B) | set(robot.parameters), q
         if A != B:      # structurally different (term order, float rounding): equal in value
-            assert close(A.xreplace(state).evalf(), B.xreplace(state).evalf()), q
+            assert close(shared_xreplace(A, state).evalf(), shared_xreplace(B, state).evalf()), q
 
 
 def assert_same_casadi(renamed, robot, seed=3):
@@ -349,3 +382,17 @@ joints:
     n = P.Notation(r)
     printed = {P.text(s, n) for s in list(r.q) + list(r.qd) + list(r.qdd) + list(r.tau_symbols) + list(r.parameters)}
     assert len(printed) == 2 * 4 + 4
+
+
+def test_the_shared_walks_are_sympys_xreplace_and_free_symbols():
+    """The helpers above against SymPy's own, on the Puma's C and tau (shared subtrees) and on a matrix of
+    Functions, Pows and numbers."""
+    _, robot = original("puma560")
+    x, y = sp.symbols("x y")
+    small = sp.Matrix([[sp.sin(x + y) ** 2, sp.Float(0.5) * x], [sp.exp(-y) + 3, 0]])
+    for M, numbers in ((robot.coriolis_matrix(), False), (small, True)):
+        syms = sorted(M.free_symbols, key=str)
+        assert shared_free_symbols(M) == M.free_symbols
+        rule = {s: sp.Symbol(f"{s.name}_r", real=True) for s in syms[::2]}
+        rule.update({s: sp.Float(0.1 * k + 0.3) if numbers else sp.Symbol(f"{s.name}_s") for k, s in enumerate(syms[1::2])})
+        assert shared_xreplace(M, rule) == M.xreplace(rule)
