@@ -45,15 +45,17 @@ def test_exit_status_and_traceback_as_python_gives_them(tmp_path):
 
 def test_a_hash_seed_is_the_one_python_gets_from_pythonhashseed(tmp_path):
     """``hash_seed=N`` forks from a zygote started with ``PYTHONHASHSEED=N``: the script's str hashes and
-    set order are those of ``PYTHONHASHSEED=N python SCRIPT``, and two seeds differ."""
+    set order are those of ``PYTHONHASHSEED=N python SCRIPT``, not those of another seed (one zygote,
+    the seed of test_derive_textbook's second derivations, which may share it)."""
     script = tmp_path / "hashes.py"
     script.write_text("import os, sys\nprint(sys.flags.hash_randomization, os.environ.get('PYTHONHASHSEED'),"
                       " hash('symkin'), list({'q1', 'q2', 'a1', 'd3', 'm2', 'tau'}))\n")
-    outs = {}
-    for seed in (0, 4242):
-        rc, out = fresh_python.run(script, tmp_path, hash_seed=seed)
-        real = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
-                              env=dict(os.environ, PYTHONHASHSEED=str(seed)))
-        assert rc == 0 and real.returncode == 0 and out == real.stdout, (seed, out, real.stdout)
-        outs[seed] = out
-    assert outs[0].startswith("0 0 ") and outs[4242].startswith("1 4242 ") and outs[0] != outs[4242]
+
+    def real(seed):
+        out = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
+                             env=dict(os.environ, PYTHONHASHSEED=str(seed)))
+        assert out.returncode == 0, out.stderr
+        return out.stdout
+    rc, out = fresh_python.run(script, tmp_path, hash_seed=4242)
+    assert rc == 0 and out == real(4242) and out.startswith("1 4242 "), out
+    assert out.split()[2] != real(0).split()[2]                       # another seed: another hash
