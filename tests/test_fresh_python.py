@@ -41,3 +41,21 @@ def test_exit_status_and_traceback_as_python_gives_them(tmp_path):
         # stdout and stderr share one file here: both are in it (their interleaving is the buffers')
         assert real.stdout in out, (name, out, real.stdout)
         assert all(line in out.splitlines() for line in real.stderr.splitlines()[-1:]), (name, out, real.stderr)
+
+
+def test_a_hash_seed_is_the_one_python_gets_from_pythonhashseed(tmp_path):
+    """``hash_seed=N`` forks from a zygote started with ``PYTHONHASHSEED=N``: the script's str hashes and
+    set order are those of ``PYTHONHASHSEED=N python SCRIPT``, not those of another seed (one zygote,
+    the seed of test_derive_textbook's second derivations, which may share it)."""
+    script = tmp_path / "hashes.py"
+    script.write_text("import os, sys\nprint(sys.flags.hash_randomization, os.environ.get('PYTHONHASHSEED'),"
+                      " hash('symkin'), list({'q1', 'q2', 'a1', 'd3', 'm2', 'tau'}))\n")
+
+    def real(seed):
+        out = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True,
+                             env=dict(os.environ, PYTHONHASHSEED=str(seed)))
+        assert out.returncode == 0, out.stderr
+        return out.stdout
+    rc, out = fresh_python.run(script, tmp_path, hash_seed=4242)
+    assert rc == 0 and out == real(4242) and out.startswith("1 4242 "), out
+    assert out.split()[2] != real(0).split()[2]                       # another seed: another hash
