@@ -184,7 +184,7 @@ def test_unreachable_target_returns_the_best_q(ur5):
     """3 m away (UR5 reaches ~0.85 m): success false, q within limits, and q is the arm pointing at it."""
     T = np.eye(4)
     T[:3, 3] = [3.0, 0.0, 0.2]
-    res = symkin.ik(ur5, T, time_budget=0.1)
+    res = symkin.ik(ur5, T, max_attempts=5, time_budget=600.0)    # restarts bounded by count, not the clock
     assert not res.success
     lo, hi = np.array(ur5.lower), np.array(ur5.upper)
     assert np.all(res.q >= lo) and np.all(res.q <= hi)

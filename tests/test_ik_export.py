@@ -109,7 +109,7 @@ def test_python_wrapper_ctypes_and_numpy_fallback(ur5, texts, cc, tmp_path, monk
     assert mod._ik_load() is not None
     fk = ur5.function("fk")
     for T in targets(ur5, 10, seed=6):
-        q, ok, err = mod.ik(T)
+        q, ok, err = mod.ik(T, max_attempts=100, time_budget=0)    # restarts bounded by count, not the clock
         assert ok and err[0] < 1e-5 and err[1] < 1e-5
         assert np.allclose(np.array(fk(q)), T, atol=2e-5)
     with pytest.raises(ValueError, match="finite"):
@@ -120,7 +120,7 @@ def test_python_wrapper_ctypes_and_numpy_fallback(ur5, texts, cc, tmp_path, monk
     monkeypatch.setattr(mod, "fk", lambda q: np.array(fk(q)), raising=False)
     monkeypatch.setattr(mod, "jacobian", lambda q, frame="base": np.array(jb(q)), raising=False)
     for T in targets(ur5, 3, seed=7):
-        q, ok, err = mod.ik(T)
+        q, ok, err = mod.ik(T, max_attempts=100, time_budget=0)    # restarts bounded by count, not the clock
         assert ok and np.allclose(np.array(fk(q)), T, atol=2e-5)
 
 
@@ -137,7 +137,7 @@ def test_symkin_export_with_ik(ur5, cc, tmp_path, monkeypatch):
     assert mod._ik_load() is not None                   # through the module's own _clib()
     fk = ur5.function("fk")
     for T in targets(ur5, 10, seed=8):
-        q, ok, err = mod.ik(T)
+        q, ok, err = mod.ik(T, max_attempts=100, time_budget=0)    # restarts bounded by count, not the clock
         assert ok and np.all(q >= mod.lower) and np.all(q <= mod.upper)
         assert np.allclose(np.array(fk(q)), T, atol=2e-5) and np.allclose(mod.fk(q), T, atol=2e-5)
 
