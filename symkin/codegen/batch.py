@@ -32,6 +32,7 @@ function (over :data:`symkin.codegen.c.LARGE_FUNCTION` instructions) is written 
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -68,6 +69,9 @@ _LANEWISE_1 = {ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_TAN: "tan", ca.OP_ASIN:
 _LANEWISE_2 = {ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow", ca.OP_FMOD: "fmod", ca.OP_ATAN2: "atan2",
                ca.OP_HYPOT: "hypot", ca.OP_REMAINDER: "remainder"}
 _TRIG = {ca.OP_SIN: "s", ca.OP_COS: "c"}
+#: a kernel line that sets a slot to a constant, and a slot named in a line
+_CONSTANT_SET = re.compile(r"w(\d+) = sk_set\((?:[-+0-9.eE]+|-?HUGE_VAL|NAN)\);")
+_SLOT = re.compile(r"\bw(\d+)\b")
 _OP_NAMES = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_")}
 
 
@@ -219,6 +223,14 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
     # the lanes with a NaN or an infinity in an output or in a (batched) input: the inputs are in xs,
     # in cache, so this costs a few vector operations (the single-state functions check both too)
     lines, tables = _outputs(lines, y_off, out_sizes)
+    # a constant that only entries of all-constant tiles held (written from the cv tables, at every
+    # width) is read by nothing: neither set nor declared (GCC: -Wunused-but-set-variable)
+    defined = {line: int(m.group(1)) for line in lines if (m := _CONSTANT_SET.fullmatch(line))}
+    reads = {int(k) for line in lines if line not in defined for k in _SLOT.findall(line)}
+    dead = {slot for slot in defined.values() if slot not in reads}
+    if dead:
+        lines = [line for line in lines if defined.get(line) not in dead]
+        used -= dead
     # the not-finite lanes of the outputs (found as their tiles were put), and those of the (batched)
     # inputs from xs, in cache
     lines.append(f"*not_finite = {' | '.join(['sk_lanes_of((skm)(nf != nf))'] + ([f'sk_not_finite(xs, {n_xs})'] if n_xs else []))};")
