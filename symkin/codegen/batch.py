@@ -32,7 +32,6 @@ function (over :data:`symkin.codegen.c.LARGE_FUNCTION` instructions) is written 
 from __future__ import annotations
 
 import math
-import re
 from dataclasses import dataclass, field
 
 import casadi as ca
@@ -69,9 +68,6 @@ _LANEWISE_1 = {ca.OP_EXP: "exp", ca.OP_LOG: "log", ca.OP_TAN: "tan", ca.OP_ASIN:
 _LANEWISE_2 = {ca.OP_POW: "pow", ca.OP_CONSTPOW: "pow", ca.OP_FMOD: "fmod", ca.OP_ATAN2: "atan2",
                ca.OP_HYPOT: "hypot", ca.OP_REMAINDER: "remainder"}
 _TRIG = {ca.OP_SIN: "s", ca.OP_COS: "c"}
-#: a kernel line that sets a slot to a constant, and a slot named in a line
-_CONSTANT_SET = re.compile(r"w(\d+) = sk_set\((?:[-+0-9.eE]+|-?HUGE_VAL|NAN)\);")
-_SLOT = re.compile(r"\bw(\d+)\b")
 _OP_NAMES = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_")}
 
 
@@ -156,15 +152,25 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
         entries = ", ".join(str(e) for e in hoisted)
         lines.append(f"{{ static const int e[{len(hoisted)}] = {{ {entries} }}; "
                      f"sk_sincos_entries(xs, e, {len(hoisted)}, ts, tc, &bad); }}")
-    # the slots some instruction reads (an input entry read only by its hoisted sin/cos is not loaded;
-    # the algorithm is in SSA form, schedule.algorithm: one slot per value)
-    read = {s for i, op in enumerate(ops) if op not in (ca.OP_INPUT, ca.OP_CONST)
-            and not (op in _TRIG and value_of_input[i] in origin) for s in ins[i]}
-    used, written, pairs, n_ops = set(), set(), {}, len(hoisted)
-    constant = {}     # slot -> the constant it holds
+    # the finite constant each output entry holds (consts[o][entry]), as its slot holds it at that point
+    held, consts = {}, {}
     for i, op in enumerate(ops):
-        if op not in (ca.OP_OUTPUT, ca.OP_CONST):
-            constant.pop(outs[i][0], None)
+        if op == ca.OP_CONST:
+            held[outs[i][0]] = float(f.instruction_constant(i))
+        elif op == ca.OP_OUTPUT:
+            c = held.get(ins[i][0])
+            if c is not None and math.isfinite(c):
+                consts.setdefault(outs[i][0], {})[outs[i][1]] = c
+        else:
+            held.pop(outs[i][0], None)
+    # the slots some instruction reads (an input entry read only by its hoisted sin/cos is not loaded; an
+    # output entry in an all-constant tile at every width is written from the cv tables, not read from
+    # its slot; the algorithm is in SSA form, schedule.algorithm: one slot per value)
+    read = {s for i, op in enumerate(ops) if op not in (ca.OP_INPUT, ca.OP_CONST)
+            and not (op in _TRIG and value_of_input[i] in origin)
+            and not (op == ca.OP_OUTPUT and _constant_everywhere(consts, out_sizes, *outs[i])) for s in ins[i]}
+    used, written, pairs, n_ops = set(), set(), {}, len(hoisted)
+    for i, op in enumerate(ops):
         a = [f"w{s}" for s in ins[i]]
         if op in (ca.OP_INPUT, ca.OP_CONST) and outs[i][0] not in read:
             continue       # (not declared either: nothing reads it)
@@ -177,15 +183,13 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
                 lines.append(f"w{slot} = sk_set(in[{arg}][{nz}]);")
         elif op == ca.OP_OUTPUT:
             index, nz = outs[i]
-            lines.append((index, nz, a[0], constant.get(ins[i][0])))    # written out below
+            lines.append((index, nz, a[0]))    # written out below
             written.add(y_off[index] + nz)
-            used.update(ins[i])
+            used.update(s for s in ins[i] if s in read)
             continue
         elif op == ca.OP_CONST:
             slot = outs[i][0]
-            c = float(f.instruction_constant(i))
-            constant[slot] = c
-            lines.append(f"w{slot} = sk_set({_c_double(c)});")
+            lines.append(f"w{slot} = sk_set({_c_double(float(f.instruction_constant(i)))});")
         elif op in _TRIG:
             slot = outs[i][0]
             v = value_of_input[i]
@@ -222,15 +226,7 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
         raise Unsupported("output (not every entry written)")
     # the lanes with a NaN or an infinity in an output or in a (batched) input: the inputs are in xs,
     # in cache, so this costs a few vector operations (the single-state functions check both too)
-    lines, tables = _outputs(lines, y_off, out_sizes)
-    # a constant that only entries of all-constant tiles held (written from the cv tables, at every
-    # width) is read by nothing: neither set nor declared (GCC: -Wunused-but-set-variable)
-    defined = {line: int(m.group(1)) for line in lines if (m := _CONSTANT_SET.fullmatch(line))}
-    reads = {int(k) for line in lines if line not in defined for k in _SLOT.findall(line)}
-    dead = {slot for slot in defined.values() if slot not in reads}
-    if dead:
-        lines = [line for line in lines if defined.get(line) not in dead]
-        used -= dead
+    lines, tables = _outputs(lines, consts, out_sizes)
     # the not-finite lanes of the outputs (found as their tiles were put), and those of the (batched)
     # inputs from xs, in cache
     lines.append(f"*not_finite = {' | '.join(['sk_lanes_of((skm)(nf != nf))'] + ([f'sk_not_finite(xs, {n_xs})'] if n_xs else []))};")
@@ -253,9 +249,21 @@ def _body(f: ca.Function, sizes, batched, out_sizes):
 WIDTHS = (2, 4, 8)
 
 
-def _outputs(lines, y_off, out_sizes):
-    """The output instructions of ``lines`` (``(output, entry, value, constant or None)``) as C, with the
-    tables of the outputs' constant entries.
+def _constant_tile(consts, out_sizes, o, i, w):
+    """Whether the tile of width ``w`` from entry ``i`` of output ``o`` is whole and all constant (``consts``:
+    the finite constant entries, ``consts[o][entry]``)."""
+    return i + w <= out_sizes[o] and all(k in consts.get(o, ()) for k in range(i, i + w))
+
+
+def _constant_everywhere(consts, out_sizes, o, nz):
+    """Whether entry ``nz`` of output ``o`` lies in an all-constant tile at every width (never read from its
+    slot: written from the cv table)."""
+    return all(_constant_tile(consts, out_sizes, o, nz - nz % w, w) for w in WIDTHS)
+
+
+def _outputs(lines, consts, out_sizes):
+    """The output instructions of ``lines`` (``(output, entry, value)``) as C, with the tables of the
+    outputs' constant entries (``consts[o][entry]``, the finite ones).
 
     A tile of ``SK_W`` entries of an output is put into the caller's rows right after the instruction of
     its last entry (``sk_tile``: the ``SK_W`` vectors transposed in registers, one vector store per row),
@@ -266,14 +274,8 @@ def _outputs(lines, y_off, out_sizes):
     every width), so a put is ``if (SK_W == w) ...`` (a compile-time constant). Every entry that is not a
     finite constant is checked on the way: ``nf += w * 0`` (one FMA) is NaN in the lanes where ``w`` is
     NaN or infinite."""
-    consts = {}
-    for line in lines:
-        if isinstance(line, tuple) and line[3] is not None and math.isfinite(line[3]):
-            consts.setdefault(line[0], {})[line[1]] = line[3]
-
     def constant_tile(o, i, w):
-        """True when the tile of width w from entry i of output o is whole and all constant"""
-        return i + w <= out_sizes[o] and all(k in consts.get(o, ()) for k in range(i, i + w))
+        return _constant_tile(consts, out_sizes, o, i, w)
 
     # the rows of each output (a local copy of the pointer: a store into the rows could alias out[])
     tables = [f"double *const {', *const '.join(f'r{o} = out[{o}]' for o in range(len(out_sizes)))};"]
