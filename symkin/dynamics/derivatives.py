@@ -149,7 +149,7 @@ class BodyVectors:
     frame of :class:`World`): ``S`` the joint's motion subspace, ``Fa = Y S`` (``Y`` the composite inertia),
     ``Ft = B^T S``, ``Fv = B S + Y dA/dqd``, ``Fq0 = B dV/dq + Y dA/dq``, ``Fq = Fq0 + S x* f`` (``f`` the
     subtree's force), ``dAdq``, ``dVdq`` (None on the bodies of the base) and ``dAdv``; ``tau`` the bodies'
-    torques. :func:`pair` forms the derivative matrices from them."""
+    torques; ``subtree`` the :class:`World`'s. :func:`pair` forms the derivative matrices from them."""
 
     NAMES = ("S", "Fq", "Fq0", "Fv", "Fa", "Ft", "dAdq", "dVdq", "dAdv")
 
@@ -157,6 +157,7 @@ class BodyVectors:
         for a in self.NAMES:
             setattr(self, a, [None] * nb)
         self.tau = [0] * nb
+        self.subtree = None
 
 
 def rnea_passes(tree: Tree, q, qd, qdd, gravity=True, kin=None, world=None) -> BodyVectors:
@@ -169,6 +170,7 @@ def rnea_passes(tree: Tree, q, qd, qdd, gravity=True, kin=None, world=None) -> B
     a_base = ((-W.gravity if gravity else zero), zero)
     v, a = [None] * nb, [None] * nb
     out = BodyVectors(nb)
+    out.subtree = W.subtree
     dVdq, dAdq, dAdv = out.dVdq, out.dAdq, out.dAdv
     Y, dY, h, f = [], [], [], []
     head = joint_heads(tree)
@@ -232,13 +234,13 @@ def pair(tree: Tree, P: BodyVectors, mass_matrix=True, rows=None):
     ``Dq[k][i] = Fa_k . dAdq_i + Ft_k . dVdq_i``, ``Dv[k][i] = Fa_k . dAdv_i + Ft_k . S_i``; the other entries 0.
     ``rows``: the terms of these bodies ``i`` only (bench/bench_rnea_pairing.py pairs the others in C)."""
     E, nb = tree.E, tree.nb
-    head, subtrees = joint_heads(tree), subtree_lists(tree)
+    head = joint_heads(tree)
     Dq = [[0] * nb for _ in range(nb)]
     Dv = [[0] * nb for _ in range(nb)]
     M = [[0] * nb for _ in range(nb)] if mass_matrix else None
     for i in (range(nb) if rows is None else rows):
         S = P.S[i]
-        for k in subtrees[i]:
+        for k in P.subtree[i]:
             Dq[i][k] = dot6(E, S, P.Fq0[k] if head[k] == head[i] else P.Fq[k])
             Dv[i][k] = dot6(E, S, P.Fv[k])
             if M is not None:
