@@ -150,6 +150,17 @@ def test_every_vectorised_casadi_operation_matches_the_scalar_code(tmp_path, var
     assert (np.abs(t_got - t_want)[ok] <= 2 * np.spacing(np.abs(t_want[ok]))).all()
 
 
+def test_each_output_value_is_checked_for_not_finite_once():
+    """A value written to several output entries (a symmetric matrix: M's two halves) is checked once
+    (``nf += w * 0``); every other entry that is not a finite constant is checked, a constant entry not."""
+    x = ca.SX.sym("x", 2)
+    a, b = x[0] * x[1], x[0] * x[0] + 1
+    f = ca.Function("g", [x], [ca.vertcat(a, b, b, a, ca.SX(2.0), x[1] - x[0]), ca.vertcat(b, x[0])], ["x"], ["g", "h"])
+    k = batch_module.kernel(f, "g")
+    checks = [line.strip() for line in k.body if "nf +=" in line]
+    assert len(checks) == len(set(checks)) == 4, checks           # a, b, x1 - x0, x0
+
+
 def test_a_function_with_an_unvectorised_instruction_keeps_the_scalar_loop(tmp_path):
     """A call node (a CasADi function kept out of line) is not vectorised: that function's batch runs the
     single-state function per state (bit for bit), still over threads, still naming its first failing

@@ -8056,7 +8056,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "c18824e1061c929b46d68e801dbfe8b0c9bb8e96b470b9457f17e0e325ee3fcc"; }
+const char *panda_source_hash(void) { return "1d173c52df8284bedb4b6fc9afd0a8f1187ea05fa3ac2a285ceb8b6d4a4dc6cd"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'c18824e1061c929b46d68e801dbfe8b0c9bb8e96b470b9457f17e0e325ee3fcc'
+SOURCE_HASH = '1d173c52df8284bedb4b6fc9afd0a8f1187ea05fa3ac2a285ceb8b6d4a4dc6cd'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

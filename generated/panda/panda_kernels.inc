@@ -1967,7 +1967,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w476 = w474 + w475;
   nf += w476 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w109, w476 }; sk_tile(r0, 49, 40, t_); }
-  nf += w476 * sk_zero();
   w502 = w11 * w476;
   w469 = w31 * w468;
   w465 = sk_set(-0.0049096519673609458);
@@ -1999,7 +1998,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w472 = w464 - w471;
   w488 = w48 * w54;
   w490 = w488 + w489;
-  nf += w490 * sk_zero();
   nf += w490 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w490, w476 }; sk_tile(r0, 49, 46, t_); }
   w505 = w48 * w481;
@@ -2051,7 +2049,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w424 = w422 + w423;
   nf += w424 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w187, w424 }; sk_tile(r0, 49, 32, t_); }
-  nf += w424 * sk_zero();
   w439 = w415 * w48;
   w440 = w439 + w121;
   w441 = w115 * w440;
@@ -2082,7 +2079,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w438 = w436 - w437;
   w445 = w438 + w444;
   nf += w445 * sk_zero();
-  nf += w445 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w445, w424 }; sk_tile(r0, 49, 38, t_); }
   w477 = w72 * w476;
   w478 = w473 + w477;
@@ -2097,7 +2093,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w512 = w504 + w511;
   nf += w512 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w445, w512 }; sk_tile(r0, 49, 26, t_); }
-  nf += w512 * sk_zero();
   w520 = w8 * w509;
   w485 = w138 * w484;
   w486 = w478 + w485;
@@ -2191,7 +2186,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   nf += w399 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w262, w399, w445, w512 }; sk_tile(r0, 49, 24, t_); }
   if (SK_W == 2) { skv t_[2] = { w262, w399 }; sk_tile(r0, 49, 24, t_); }
-  nf += w399 * sk_zero();
   w237 = sk_set(-0.0016444875773692705);
   w243 = w237 + w242;
   w295 = w243 * w8;
@@ -2219,7 +2213,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w384 = w380 + w383;
   w386 = w384 - w385;
   nf += w386 * sk_zero();
-  nf += w386 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w386, w399 }; sk_tile(r0, 49, 30, t_); }
   w389 = w152 * w382;
   w390 = w388 - w389;
@@ -2231,7 +2224,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w430 = w428 + w429;
   nf += w430 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w386, w430 }; sk_tile(r0, 49, 18, t_); }
-  nf += w430 * sk_zero();
   w433 = w152 * w426;
   w434 = w432 - w433;
   w446 = w152 * w442;
@@ -2243,7 +2235,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w487 = w152 * w486;
   w494 = w487 + w493;
   w496 = w494 - w495;
-  nf += w496 * sk_zero();
   nf += w496 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w496, w512, w490, w476 }; sk_tile(r0, 49, 44, t_); }
   if (SK_W == 2) { skv t_[2] = { w496, w512 }; sk_tile(r0, 49, 44, t_); }
@@ -2328,7 +2319,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   nf += w364 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w326, w364, w386, w430 }; sk_tile(r0, 49, 16, t_); }
   if (SK_W == 2) { skv t_[2] = { w326, w364 }; sk_tile(r0, 49, 16, t_); }
-  nf += w364 * sk_zero();
   w293 = sk_set(-0.0043772571218395843);
   w297 = w293 - w296;
   w346 = w297 * w5;
@@ -2386,7 +2376,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w552 = w550 - w551;
   w555 = w552 + w554;
   nf += w555 * sk_zero();
-  nf += w555 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w555, w364 }; sk_tile(r0, 49, 22, t_); }
   w557 = w221 * w390;
   w559 = w557 + w558;
@@ -2396,14 +2385,12 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w564 = w559 - w563;
   nf += w564 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w555, w564 }; sk_tile(r0, 49, 10, t_); }
-  nf += w564 * sk_zero();
   w566 = w221 * w434;
   w568 = w566 - w567;
   w570 = w221 * w418;
   w571 = w569 - w570;
   w572 = w269 * w571;
   w573 = w568 - w572;
-  nf += w573 * sk_zero();
   nf += w573 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w573, w430, w445, w424 }; sk_tile(r0, 49, 36, t_); }
   if (SK_W == 2) { skv t_[2] = { w573, w430 }; sk_tile(r0, 49, 36, t_); }
@@ -2415,7 +2402,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w582 = w577 - w581;
   nf += w582 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w573, w582 }; sk_tile(r0, 49, 12, t_); }
-  nf += w582 * sk_zero();
   w350 = w348 + w349;
   w546 = w349 + w348;
   w547 = w269 * w546;
@@ -2446,7 +2432,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   nf += w548 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w541, w548 }; sk_tile(r0, 49, 8, t_); }
   if (SK_W == 4) { skv t_[4] = { w541, w548, w555, w564 }; sk_tile(r0, 49, 8, t_); }
-  nf += w548 * sk_zero();
   w344 = sk_set(0.00076893610294640001);
   w353 = w344 - w352;
   w283 = sk_ld(tc, 0);
@@ -2465,10 +2450,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w356 = -w355;
   nf += w356 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w336, w356 }; sk_tile(r0, 49, 0, t_); }
-  nf += w356 * sk_zero();
   w358 = w283 * w326;
   w360 = w358 - w359;
-  nf += w360 * sk_zero();
   nf += w360 * sk_zero();
   if (SK_W == 8) { skv t_[8] = { w541, w548, w555, w564, w573, w582, w360, w548 }; sk_tile(r0, 49, 8, t_); }
   if (SK_W == 4) { skv t_[4] = { w573, w582, w360, w548 }; sk_tile(r0, 49, 12, t_); }
@@ -2478,13 +2461,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   nf += w375 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w336, w356, w360, w375 }; sk_tile(r0, 49, 0, t_); }
   if (SK_W == 2) { skv t_[2] = { w360, w375 }; sk_tile(r0, 49, 2, t_); }
-  nf += w375 * sk_zero();
   if (SK_W == 8) { skv t_[8] = { w326, w364, w386, w430, w496, w375, w555, w364 }; sk_tile(r0, 49, 16, t_); }
   if (SK_W == 2) { skv t_[2] = { w496, w375 }; sk_tile(r0, 49, 20, t_); }
   if (SK_W == 4) { skv t_[4] = { w496, w375, w555, w364 }; sk_tile(r0, 49, 20, t_); }
   w387 = w283 * w386;
   w410 = w387 - w409;
-  nf += w410 * sk_zero();
   nf += w410 * sk_zero();
   if (SK_W == 8) { skv t_[8] = { w262, w399, w445, w512, w410, w564, w386, w399 }; sk_tile(r0, 49, 24, t_); }
   if (SK_W == 4) { skv t_[4] = { w410, w564, w386, w399 }; sk_tile(r0, 49, 28, t_); }
@@ -2495,7 +2476,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w529 = w497 - w528;
   nf += w529 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w529, w356 }; sk_tile(r0, 49, 6, t_); }
-  nf += w529 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w109, w476, w529, w582 }; sk_tile(r0, 49, 40, t_); }
   if (SK_W == 8) { skv t_[8] = { w109, w476, w529, w582, w496, w512, w490, w476 }; sk_tile(r0, 49, 40, t_); }
   if (SK_W == 2) { skv t_[2] = { w529, w582 }; sk_tile(r0, 49, 42, t_); }
@@ -2503,7 +2483,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   if (SK_W == 8) { skv t_[8] = { w336, w356, w360, w375, w410, w462, w529, w356 }; sk_tile(r0, 49, 0, t_); }
   if (SK_W == 4) { skv t_[4] = { w410, w462, w529, w356 }; sk_tile(r0, 49, 4, t_); }
   if (SK_W == 2) { skv t_[2] = { w410, w462 }; sk_tile(r0, 49, 4, t_); }
-  nf += w462 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w187, w424, w490, w462 }; sk_tile(r0, 49, 32, t_); }
   if (SK_W == 8) { skv t_[8] = { w187, w424, w490, w462, w573, w430, w445, w424 }; sk_tile(r0, 49, 32, t_); }
   if (SK_W == 2) { skv t_[2] = { w490, w462 }; sk_tile(r0, 49, 34, t_); }

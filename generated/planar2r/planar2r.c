@@ -1253,7 +1253,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "c77ea57ace2600a600c4af4d9dc3f8ab0a81c0247bd6a87799b84b210179c2cd"; }
+const char *planar2r_source_hash(void) { return "346ff3f1f7d4c80ea2d00a40469dc5bbe9f9cc7808c45e70643afca2032b34fc"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'c77ea57ace2600a600c4af4d9dc3f8ab0a81c0247bd6a87799b84b210179c2cd'
+SOURCE_HASH = '346ff3f1f7d4c80ea2d00a40469dc5bbe9f9cc7808c45e70643afca2032b34fc'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -504,7 +504,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w13 = w1 + w12;
   nf += w13 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w9, w13 }; sk_tile(r0, 4, 0, t_); }
-  nf += w13 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w13, w1 }; sk_tile(r0, 4, 2, t_); }
   if (SK_W == 4) { skv t_[4] = { w9, w13, w13, w1 }; sk_tile(r0, 4, 0, t_); }
   if (SK_W == 8) { skv t_[8] = { w9, w13, w13, w1, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 4, 0, t_); }

@@ -5341,7 +5341,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "a2420c5a724c3bc0"; }
-const char *puma560_source_hash(void) { return "815a018d5a40c1e88d0fdb887bc5666475f852e629237a0a07ffd60a466e822a"; }
+const char *puma560_source_hash(void) { return "0f9389b68c45e47b62567cb122eb608d8aa65a6f956b6c0379b5de32fb4f394f"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '815a018d5a40c1e88d0fdb887bc5666475f852e629237a0a07ffd60a466e822a'
+SOURCE_HASH = '0f9389b68c45e47b62567cb122eb608d8aa65a6f956b6c0379b5de32fb4f394f'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

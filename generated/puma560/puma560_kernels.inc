@@ -453,7 +453,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w2 = sk_ld(ts, 0);
   nf += w2 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w162, w2 }; sk_tile(r0, 36, 18, t_); }
-  nf += w2 * sk_zero();
   w20 = sk_set(0.15004999999999999);
   w112 = w20 * w2;
   w5 = sk_ld(tc, 1);
@@ -584,7 +583,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w209 = -w23;
   nf += w209 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w162, w209 }; sk_tile(r0, 36, 24, t_); }
-  nf += w209 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w162, w209, w209, w212 }; sk_tile(r0, 36, 24, t_); }
   if (SK_W == 2) { skv t_[2] = { w209, w212 }; sk_tile(r0, 36, 26, t_); }
   w65 = sk_ld(tc, 3);
@@ -733,7 +731,6 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w161 = -w11;
   nf += w161 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w0, w161 }; sk_tile(r0, 36, 24, t_); }
-  nf += w161 * sk_zero();
   w16 = sk_ld(tc, 2);
   w17 = w7 - w16;
   w18 = w7 - w17;
@@ -787,7 +784,6 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   nf += w91 * sk_zero();
   nf += w28 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w0, w28 }; sk_tile(r0, 36, 18, t_); }
-  nf += w28 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w28, w155 }; sk_tile(r0, 36, 20, t_); }
   w134 = w44 * w28;
   w136 = w134 + w135;
@@ -1487,7 +1483,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w249 = sk_set(4.0000000000000003e-05);
   w250 = w249 * w11;
   nf += w250 * sk_zero();
-  nf += w250 * sk_zero();
   w251 = w5 * w250;
   w15 = sk_ld(tc, 4);
   w13 = sk_set(0.00024216);
@@ -1557,7 +1552,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w229 = w26 * w40;
   nf += w229 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w229, w250 }; sk_tile(r0, 36, 22, t_); }
-  nf += w229 * sk_zero();
   w179 = w82 * w8;
   w286 = w8 * w82;
   w225 = sk_set(-0.00043214399999999992);
@@ -1575,7 +1569,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w270 = w42 - w269;
   w296 = w42 + w295;
   w297 = w294 - w296;
-  nf += w297 * sk_zero();
   nf += w297 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w297, w229 }; sk_tile(r0, 36, 26, t_); }
   w271 = w270 * w8;
@@ -1595,10 +1588,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w272 = w268 + w271;
   w305 = w37 * w252;
   nf += w305 * sk_zero();
-  nf += w305 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w297, w305 }; sk_tile(r0, 36, 16, t_); }
-  nf += w305 * sk_zero();
-  nf += w305 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w305, w250, w330, w337 }; sk_tile(r0, 36, 32, t_); }
   if (SK_W == 8) { skv t_[8] = { w305, w250, w330, w337, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
   if (SK_W == 2) { skv t_[2] = { w305, w250 }; sk_tile(r0, 36, 32, t_); }
@@ -1664,7 +1654,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w288 = w286 - w287;
   nf += w288 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w310, w288 }; sk_tile(r0, 36, 14, t_); }
-  nf += w288 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w288, w319, w229, w250 }; sk_tile(r0, 36, 20, t_); }
   if (SK_W == 2) { skv t_[2] = { w288, w319 }; sk_tile(r0, 36, 20, t_); }
   w178 = sk_set(-0.055154399999999999);
@@ -1716,14 +1705,12 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w290 = w115 * w289;
   w291 = w288 + w290;
   nf += w291 * sk_zero();
-  nf += w291 * sk_zero();
   w298 = w74 * w232;
   w301 = w298 + w300;
   w302 = w115 * w301;
   w303 = w297 + w302;
   nf += w303 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w303, w305 }; sk_tile(r0, 36, 10, t_); }
-  nf += w303 * sk_zero();
   w195 = sk_set(-0.023751000000000001);
   w199 = w195 + w198;
   w123 = w115 * w122;
@@ -1744,7 +1731,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   nf += w284 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w284, w291, w303, w305 }; sk_tile(r0, 36, 8, t_); }
   if (SK_W == 2) { skv t_[2] = { w284, w291 }; sk_tile(r0, 36, 8, t_); }
-  nf += w284 * sk_zero();
   w113 = w112 * w74;
   w137 = w112 * w5;
   w94 = w93 * w5;
@@ -1779,11 +1765,9 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w201 = w194 + w200;
   nf += w201 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w165, w201 }; sk_tile(r0, 36, 0, t_); }
-  nf += w201 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w201, w282 }; sk_tile(r0, 36, 6, t_); }
   w204 = w134 * w198;
   w205 = w203 + w204;
-  nf += w205 * sk_zero();
   nf += w205 * sk_zero();
   if (SK_W == 8) { skv t_[8] = { w284, w291, w303, w305, w205, w284, w310, w288 }; sk_tile(r0, 36, 8, t_); }
   if (SK_W == 4) { skv t_[4] = { w205, w284, w310, w288 }; sk_tile(r0, 36, 12, t_); }
@@ -1793,7 +1777,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   nf += w218 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w165, w201, w205, w218 }; sk_tile(r0, 36, 0, t_); }
   if (SK_W == 2) { skv t_[2] = { w205, w218 }; sk_tile(r0, 36, 2, t_); }
-  nf += w218 * sk_zero();
   if (SK_W == 8) { skv t_[8] = { w297, w305, w218, w291, w288, w319, w229, w250 }; sk_tile(r0, 36, 16, t_); }
   if (SK_W == 4) { skv t_[4] = { w297, w305, w218, w291 }; sk_tile(r0, 36, 16, t_); }
   if (SK_W == 2) { skv t_[2] = { w218, w291 }; sk_tile(r0, 36, 18, t_); }
@@ -1802,14 +1785,12 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w256 = w134 * w255;
   w261 = w256 - w260;
   nf += w261 * sk_zero();
-  nf += w261 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w328, w330, w261, w305 }; sk_tile(r0, 36, 28, t_); }
   if (SK_W == 2) { skv t_[2] = { w261, w305 }; sk_tile(r0, 36, 30, t_); }
   nf += w247 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w247, w261, w201, w282 }; sk_tile(r0, 36, 4, t_); }
   if (SK_W == 8) { skv t_[8] = { w165, w201, w205, w218, w247, w261, w201, w282 }; sk_tile(r0, 36, 0, t_); }
   if (SK_W == 2) { skv t_[2] = { w247, w261 }; sk_tile(r0, 36, 4, t_); }
-  nf += w247 * sk_zero();
   if (SK_W == 8) { skv t_[8] = { w247, w303, w297, w229, w328, w330, w261, w305 }; sk_tile(r0, 36, 24, t_); }
   if (SK_W == 4) { skv t_[4] = { w247, w303, w297, w229 }; sk_tile(r0, 36, 24, t_); }
   if (SK_W == 2) { skv t_[2] = { w247, w303 }; sk_tile(r0, 36, 24, t_); }

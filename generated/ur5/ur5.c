@@ -4963,7 +4963,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "4ca1709a531fb8a9825518eab79cbabfa553a14557a09a4543aafb8acdcebe70"; }
+const char *ur5_source_hash(void) { return "e78286d752cf63988dbafba9870b5122d916947fa9acbad49e026c5491013938"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '4ca1709a531fb8a9825518eab79cbabfa553a14557a09a4543aafb8acdcebe70'
+SOURCE_HASH = 'e78286d752cf63988dbafba9870b5122d916947fa9acbad49e026c5491013938'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

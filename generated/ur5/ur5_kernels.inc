@@ -463,8 +463,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w2 = sk_ld(ts, 0);
   nf += w2 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w170, w2 }; sk_tile(r0, 36, 18, t_); }
-  nf += w2 * sk_zero();
-  nf += w2 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w2, w2 }; sk_tile(r0, 36, 20, t_); }
   w37 = sk_set(0.10915);
   w134 = w37 * w2;
@@ -580,8 +578,6 @@ SK_TARGET static int SK_ID(k_jacobian_base)(const double *const *in, double *con
   w215 = -w40;
   nf += w215 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w170, w215 }; sk_tile(r0, 36, 24, t_); }
-  nf += w215 * sk_zero();
-  nf += w215 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w170, w215, w215, w215 }; sk_tile(r0, 36, 24, t_); }
   if (SK_W == 2) { skv t_[2] = { w215, w215 }; sk_tile(r0, 36, 26, t_); }
   w50 = sk_ld(ts, 4);
@@ -747,8 +743,6 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   w164 = -w7;
   nf += w164 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w0, w164 }; sk_tile(r0, 36, 24, t_); }
-  nf += w164 * sk_zero();
-  nf += w164 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w0, w164, w164, w164 }; sk_tile(r0, 36, 24, t_); }
   if (SK_W == 2) { skv t_[2] = { w164, w164 }; sk_tile(r0, 36, 26, t_); }
   w13 = sk_ld(ts, 1);
@@ -808,8 +802,6 @@ SK_TARGET static int SK_ID(k_jacobian_space)(const double *const *in, double *co
   nf += w99 * sk_zero();
   nf += w35 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w0, w35 }; sk_tile(r0, 36, 18, t_); }
-  nf += w35 * sk_zero();
-  nf += w35 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w35, w35 }; sk_tile(r0, 36, 20, t_); }
   w138 = w56 * w35;
   w140 = w138 + w139;
@@ -1491,11 +1483,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w238 = w237 * w11;
   w262 = w13 * w11;
   nf += w262 * sk_zero();
-  nf += w262 * sk_zero();
-  nf += w262 * sk_zero();
-  nf += w262 * sk_zero();
-  nf += w262 * sk_zero();
-  nf += w262 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w262, w262, w281, w13 }; sk_tile(r0, 36, 32, t_); }
   if (SK_W == 8) { skv t_[8] = { w262, w262, w281, w13, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
   if (SK_W == 2) { skv t_[2] = { w262, w262 }; sk_tile(r0, 36, 32, t_); }
@@ -1556,13 +1543,8 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w260 = w29 * w40;
   nf += w260 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 10, t_); }
-  nf += w260 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 16, t_); }
-  nf += w260 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 22, t_); }
-  nf += w260 * sk_zero();
-  nf += w260 * sk_zero();
-  nf += w260 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w260, w260 }; sk_tile(r0, 36, 26, t_); }
   w219 = w13 * w29;
   w222 = w8 * w219;
@@ -1637,7 +1619,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w250 = w240 + w249;
   nf += w250 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w242, w250 }; sk_tile(r0, 36, 14, t_); }
-  nf += w250 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w250, w240, w260, w262 }; sk_tile(r0, 36, 20, t_); }
   if (SK_W == 2) { skv t_[2] = { w250, w240 }; sk_tile(r0, 36, 20, t_); }
   w254 = w251 * w37;
@@ -1681,7 +1662,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w257 = w96 * w256;
   w258 = w250 + w257;
   nf += w258 * sk_zero();
-  nf += w258 * sk_zero();
   w184 = sk_set(-0.089246274875000003);
   w185 = w183 - w184;
   w164 = sk_set(0.31925293400000004);
@@ -1694,7 +1674,6 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   nf += w246 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w246, w258, w260, w262 }; sk_tile(r0, 36, 8, t_); }
   if (SK_W == 2) { skv t_[2] = { w246, w258 }; sk_tile(r0, 36, 8, t_); }
-  nf += w246 * sk_zero();
   w112 = sk_set(-0.84999999999999998);
   w113 = w112 * w106;
   w110 = sk_set(0.88522506249999988);
@@ -1740,18 +1719,15 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w192 = w187 + w191;
   w195 = w194 + w191;
   nf += w195 * sk_zero();
-  nf += w195 * sk_zero();
   if (SK_W == 8) { skv t_[8] = { w246, w258, w260, w262, w195, w246, w242, w250 }; sk_tile(r0, 36, 8, t_); }
   if (SK_W == 4) { skv t_[4] = { w195, w246, w242, w250 }; sk_tile(r0, 36, 12, t_); }
   if (SK_W == 2) { skv t_[2] = { w195, w246 }; sk_tile(r0, 36, 12, t_); }
-  nf += w192 * sk_zero();
   nf += w192 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w192, w244 }; sk_tile(r0, 36, 6, t_); }
   w202 = w118 * w201;
   w203 = w199 + w202;
   nf += w203 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w195, w203 }; sk_tile(r0, 36, 2, t_); }
-  nf += w203 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w260, w262, w203, w258 }; sk_tile(r0, 36, 16, t_); }
   if (SK_W == 8) { skv t_[8] = { w260, w262, w203, w258, w250, w240, w260, w262 }; sk_tile(r0, 36, 16, t_); }
   if (SK_W == 2) { skv t_[2] = { w203, w258 }; sk_tile(r0, 36, 18, t_); }
@@ -1760,13 +1736,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w229 = w118 * w228;
   w230 = w225 - w229;
   nf += w230 * sk_zero();
-  nf += w230 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w53, w281, w230, w262 }; sk_tile(r0, 36, 28, t_); }
   if (SK_W == 2) { skv t_[2] = { w230, w262 }; sk_tile(r0, 36, 30, t_); }
   nf += w217 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w217, w230, w192, w244 }; sk_tile(r0, 36, 4, t_); }
   if (SK_W == 2) { skv t_[2] = { w217, w230 }; sk_tile(r0, 36, 4, t_); }
-  nf += w217 * sk_zero();
   if (SK_W == 8) { skv t_[8] = { w217, w260, w260, w260, w53, w281, w230, w262 }; sk_tile(r0, 36, 24, t_); }
   if (SK_W == 2) { skv t_[2] = { w217, w260 }; sk_tile(r0, 36, 24, t_); }
   if (SK_W == 4) { skv t_[4] = { w217, w260, w260, w260 }; sk_tile(r0, 36, 24, t_); }

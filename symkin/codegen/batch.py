@@ -273,7 +273,8 @@ def _outputs(lines, consts, out_sizes):
     tiles are spread evenly over the kernel. The tiles depend on ``SK_W`` (the kernel's text serves
     every width), so a put is ``if (SK_W == w) ...`` (a compile-time constant). Every entry that is not a
     finite constant is checked on the way: ``nf += w * 0`` (one FMA) is NaN in the lanes where ``w`` is
-    NaN or infinite."""
+    NaN or infinite; once per value (a value in several entries, e.g. both halves of a symmetric matrix:
+    21 of the 146 checks of the Panda's ``rnea_derivatives``)."""
     def constant_tile(o, i, w):
         return _constant_tile(consts, out_sizes, o, i, w)
 
@@ -305,11 +306,12 @@ def _outputs(lines, consts, out_sizes):
         for j, (o, i) in enumerate(tiles):
             pos = (j + 1) * len(lines) // (len(tiles) + 1)
             after.setdefault(pos, []).append(f"if (SK_W == {w}) sk_ctile(r{o}, {out_sizes[o]}, {i}, cv{o} + {i});")
-    text = []
+    text, checked = [], set()
     for pos, line in enumerate(lines):
         if not isinstance(line, tuple):
             text.append(line)
-        elif line[1] not in consts.get(line[0], ()):     # not finite: w * 0 is NaN (one FMA)
+        elif line[1] not in consts.get(line[0], ()) and line[2] not in checked:   # w * 0 is NaN (one FMA)
+            checked.add(line[2])
             text.append(f"nf += {line[2]} * sk_zero();")
         text += after.get(pos, [])
     return text, tables
