@@ -161,6 +161,25 @@ def test_each_output_value_is_checked_for_not_finite_once():
     assert len(checks) == len(set(checks)) == 4, checks           # a, b, x1 - x0, x0
 
 
+def test_the_regressor_kernel_in_casadi_order_equals_the_single_state_function(tmp_path):
+    """The regressors' kernels keep CasADi's order (batch.CASADI_ORDER): planar2r's ``regressor`` (C alone,
+    -O1), a batch of 2W + 3 states, equals the single-state C function state by state to 1e-12 of the
+    largest entry."""
+    assert {"regressor", "base_regressor"} <= batch_module.CASADI_ORDER
+    robot, out = symkin.load("planar2r"), tmp_path / "planar2r"
+    ex.export(robot, out, targets=["c"], functions=["regressor"], cflags="-O1")
+    lib = ctypes.CDLL(str(out / "libplanar2r.so"))
+    lanes = lib.planar2r_batch_lanes()
+    rng = np.random.default_rng(SEED + 11)
+    ins = [rng.uniform(-2, 2, (2 * lanes + 3, 2)) for _ in range(3)]
+    shape = [robot.function("regressor").size_out(0)]
+    rc, (got,) = _c_batch(lib, "planar2r_regressor", ins, shape)
+    assert rc == 0
+    (want,) = _c_single(lib, "planar2r_regressor", ins, shape)
+    for k in range(len(want)):
+        assert_batch_close(got[k], want[k], err_msg=f"state {k}")
+
+
 def test_a_function_with_an_unvectorised_instruction_keeps_the_scalar_loop(tmp_path):
     """A call node (a CasADi function kept out of line) is not vectorised: that function's batch runs the
     single-state function per state (bit for bit), still over threads, still naming its first failing

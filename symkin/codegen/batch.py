@@ -71,6 +71,14 @@ _TRIG = {ca.OP_SIN: "s", ca.OP_COS: "c"}
 _OP_NAMES = {getattr(ca, k): k[3:].lower() for k in dir(ca) if k.startswith("OP_")}
 
 
+#: the exported functions whose kernels keep CasADi's order (depth first from the outputs) instead of
+#: :func:`.schedule.schedule`'s: the regressors, measured faster so (``regressor`` 12 % on the Panda, 5 % on
+#: the UR5; ``base_regressor`` 9 % on the Panda), where every other function measured (``tau``, ``M``,
+#: ``qdd``, the derivatives, ``fk``, the Jacobians) runs faster list-scheduled (bench/README.md, "where the
+#: derivative kernels' time goes")
+CASADI_ORDER = frozenset({"regressor", "base_regressor"})
+
+
 class Unsupported(Exception):
     """An instruction the kernel generator does not vectorise (the function keeps the scalar loop)."""
 
@@ -109,7 +117,8 @@ def kernel(function: ca.Function, key: str, batched=None) -> Kernel:
         return k
     k.instructions = int(function.n_instructions())
     try:
-        k.body, k.n_ops = _body(schedule.algorithm(function), sizes, batched, out_sizes)
+        order = range(k.instructions) if key in CASADI_ORDER else None
+        k.body, k.n_ops = _body(schedule.algorithm(function, order), sizes, batched, out_sizes)
     except Unsupported as exc:
         k.reason = f"instruction {exc} is not vectorised"
     return k
