@@ -15,7 +15,8 @@ registers (a load or an operand from memory): each is placed just before its fir
 Every instruction keeps its operands and its operation, so the values are the same as in CasADi's
 order bit for bit (the compiler's contraction into fused multiply-adds may pair different operations:
 differences of one rounding, as between any two compilers). For the Panda's ``rnea_derivatives``
-kernel this cuts GCC's loads from the stack by about 15 % (bench/README.md).
+kernel this cuts GCC's loads from the stack by about 15 % (bench/README.md). The regressors keep CasADi's
+order (:data:`.batch.CASADI_ORDER`: their kernels are faster so).
 """
 from __future__ import annotations
 
