@@ -14,7 +14,8 @@ Pinocchio's harness (best window of each run; the ratios are what to read on a l
 * ``o1_nodom``: the same with ``-fno-tree-dominator-opts`` (which shows where ``o1_strict``'s gain comes from);
 * ``scheduled``: the body rewritten from the SX algorithm in :mod:`symkin.codegen.schedule`'s order (the batch
   kernels' list scheduling for register pressure), one ``const`` local per value, the output pointers'
-  null tests kept, ``-Og``;
+  null tests kept, ``-Og`` (for a unit that is the whole exported function, e.g. ``rnea_derivatives``; the unit
+  of ``aba_derivatives`` holds only its CasADi part, which the export's ``.casadi`` file does not have);
 * ``split``: CasADi's body cut into ``--pieces`` functions that pass their live values through an array,
   ``-O1 -fstrict-aliasing`` (smaller basic blocks for the register allocator).
 
@@ -102,8 +103,13 @@ def _body(src):
 
 
 def scheduled(src, f):
-    """The unit with casadi_f0's body written from the scheduled SSA algorithm of ``f``."""
+    """The unit with casadi_f0's body written from the scheduled SSA algorithm of ``f`` (``NAME_KEY.casadi``: the
+    exported function, dense outputs; not the C-only parts a unit may hold instead, e.g. ``aba_derivatives``')."""
     m = _body(src)
+    count = re.search(r"\(([\d,]+) SX instructions\)", src)
+    if count is None or int(count.group(1).replace(",", "")) != f.n_instructions():
+        raise SystemExit(f"scheduled: the unit is not the SX function of the .casadi file ({f.n_instructions()} "
+                         f"instructions): leave it out of --variants")
     prolog = [ln for ln in m.group(1).split("\n") if ln.startswith(("  casadi_real symkin_", "  symkin_x[", "  symkin_sincos("))]
     entry = {}                                    # input entry -> its index in symkin_x (the hoisted sin/cos)
     for ln in prolog:
@@ -112,7 +118,8 @@ def scheduled(src, f):
             entry[(int(x.group(2)), int(x.group(3)))] = int(x.group(1))
     stored = {(int(o), int(e)) for o, e in re.findall(r"res\[(\d+)\]\[(\d+)\]=", m.group(1))}
     nodes = schedule._nodes(f)
-    ops = {**INFIX, ca.OP_INV: "1. / {a}", ca.OP_SIN: "sin({a})", ca.OP_COS: "cos({a})", ca.OP_SQRT: "sqrt({a})"}
+    ops = {**INFIX, ca.OP_INV: "1. / {a}", ca.OP_SIN: "sin({a})", ca.OP_COS: "cos({a})", ca.OP_SQRT: "sqrt({a})",
+           ca.OP_FABS: "fabs({a})", ca.OP_SIGN: "casadi_sign({a})"}     # CasADi's unit defines casadi_sign when used
     name, lines = {}, []
     for k in schedule.schedule(nodes):
         op, args, extra = nodes[k]
