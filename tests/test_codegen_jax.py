@@ -13,6 +13,7 @@ within the accuracy table of docs/codegen.md. Skips, with the reason shown, when
 """
 from __future__ import annotations
 
+import math
 import subprocess
 import sys
 
@@ -360,3 +361,32 @@ def test_blocked_evaluation_equals_casadi_and_the_closed_form(monkeypatch):
         v = v + 0.1 * np.sin(q) * v
     assert rel(a["scan"], v) < 1e-15
     assert a["f32"].dtype == np.float32 and rel(a["f32"], y1) < 1e-6
+
+
+def test_materialised_values_are_unchanged_under_jit():
+    """The module's _materialised (what _stage does without XLA's multi-output fusion: symkin.codegen.stages)
+    returns its values unchanged (it divides them by 1), also inf, NaN, -0 and the smallest normal, under jit
+    and in float32; the reordered qdd of the planar 2R has the point."""
+    import symkin
+    from symkin.codegen import catalog, learning
+    robot = symkin.load("planar2r")
+    e = catalog._one(robot, "qdd", "qdd")
+    text = learning.render_array_modules(learning._context(robot), [e], ["jax"])["planar2r_jax.py"]
+    assert "= _stage([" in text                    # qdd divides by its pivots: the module has the point
+    module = {"__name__": "planar2r_jax_stages"}
+    exec(compile(text, "<planar2r_jax stages>", "exec"), module)
+    # XLA:CPU flushes subnormal results of arithmetic to zero, so the values handed to _stage (results of
+    # the function's operations, never its inputs) are never subnormal; the other special values pass
+    rng = np.random.default_rng(SEED)
+    cases = [[np.array([math.inf, -math.inf, math.nan, -0.0, 0.0, np.finfo(dtype).max, -2.5, np.finfo(dtype).tiny]
+                       + list(rng.uniform(-1, 1, 4)), dtype=dtype) for _ in range(k)]
+             for dtype, k in ((np.float64, 1), (np.float64, 7), (np.float32, 2))]     # packs of 1 x 2, 3 x 3, 2 x 2
+    for case in cases:
+        rng.shuffle(case[0])
+    got = jax.jit(lambda cases: [module["_materialised"](list(c)) for c in cases])(cases)   # one compile
+    for values, out in zip(cases, got):
+        assert len(out) == len(values)
+        for g, v in zip(out, values):
+            g = np.asarray(g)
+            assert g.dtype == v.dtype
+            assert np.array_equal(g, v, equal_nan=True) and np.array_equal(np.signbit(g), np.signbit(v))

@@ -118,6 +118,9 @@ class Program:
     ``out_sizes``, the number of entries of each (dense) output."""
     ops: list
     out_sizes: list
+    #: ``(k, slots)``: before operation ``k``, the values of ``slots`` pass through the module's ``_stage``
+    #: (JAX: a materialisation point, :func:`.stages.split`); None: no such point
+    stage: tuple = None
 
 
 def instructions(f: ca.Function) -> Program:
@@ -152,7 +155,11 @@ def translate(f, backend: str, in_names) -> ArrayCode:
     version = {}                    # slot -> how many times it was written
     reciprocal = {}                 # (slot, version) -> the name of 1 / that value
     columns = {}                    # input -> the name of the tuple of its entries (arrays of the batch shape)
-    for op, ins, outs, constant in program.ops:
+    for k, (op, ins, outs, constant) in enumerate(program.ops):
+        if program.stage is not None and k == program.stage[0]:
+            names = [f"w{s}" for s in program.stage[1] if s not in const]
+            if names:
+                code.lines.append(f"{', '.join(names)}, = _stage([{', '.join(names)}])")
         if op == ca.OP_DIV and ins[1] not in const and divisors.get((ins[1], version.get(ins[1], 0)), 0) > 1:
             key = (ins[1], version.get(ins[1], 0))
             if key not in reciprocal:

@@ -16,6 +16,7 @@ from ..quantities import QUANTITIES, link_suffix
 from . import catalog
 from .array_code import Unsupported, instructions, translate
 from .render import render
+from .stages import split
 from ..suggest import QUANTITY_ALIASES, did_you_mean
 
 #: the array targets of ``symkin export --target``
@@ -58,7 +59,8 @@ def function_context(e: catalog.Exported, backend: str, program=None) -> dict:
     :func:`.array_code.instructions`, when already read)."""
     in_names = list(e.in_names)
     try:
-        code = translate(program if program is not None else e.c_function(e.key), backend, in_names)
+        program = program if program is not None else instructions(e.c_function(e.key))
+        code = translate(split(program) if backend == "jax" else program, backend, in_names)
     except Unsupported as exc:
         raise UserError(f"function {e.key!r}: instruction {exc} has no {LIBRARY[backend]} translation") from None
     outputs = []
