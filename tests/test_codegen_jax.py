@@ -366,7 +366,8 @@ def test_blocked_evaluation_equals_casadi_and_the_closed_form(monkeypatch):
 def test_materialised_values_are_unchanged_under_jit():
     """The module's _materialised (what _stage does without XLA's multi-output fusion: symkin.codegen.stages)
     returns its values unchanged (it divides them by 1), also inf, NaN, -0 and the smallest normal, under jit
-    and in float32; the reordered qdd of the planar 2R has the point."""
+    and in float32, and its gradient is the identity's, also where the padding is 0 / 0; the reordered qdd
+    of the planar 2R has the point."""
     import symkin
     from symkin.codegen import catalog, learning
     robot = symkin.load("planar2r")
@@ -383,7 +384,14 @@ def test_materialised_values_are_unchanged_under_jit():
              for dtype, k in ((np.float64, 1), (np.float64, 7), (np.float32, 2))]     # packs of 1 x 2, 3 x 3, 2 x 2
     for case in cases:
         rng.shuffle(case[0])
-    got = jax.jit(lambda cases: [module["_materialised"](list(c)) for c in cases])(cases)   # one compile
+    zeros = [np.zeros(3), np.array([0.0, 1.0, -2.0])]      # its padding is 0 / 0: no NaN in the gradient
+
+    def checks(cases, zeros):
+        grad = jax.grad(lambda v: sum(jnp.sum(y * (i + 1)) for i, y in enumerate(module["_materialised"](v))))
+        return [module["_materialised"](list(c)) for c in cases], grad(zeros)
+
+    got, grad = jax.jit(checks)(cases, zeros)                  # one compile
+    assert np.array_equal(grad[0], np.ones(3)) and np.array_equal(grad[1], 2 * np.ones(3))
     for values, out in zip(cases, got):
         assert len(out) == len(values)
         for g, v in zip(out, values):
