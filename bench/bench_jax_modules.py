@@ -60,7 +60,8 @@ def main(argv=None):
     functions = args.functions.split(",")
     robot = symkin.load(str(panda_arm_urdf())).without_friction()
     shutil.rmtree(CACHE, ignore_errors=True)
-    export(robot, CACHE, targets=["c", "python", "jax"], functions=functions, name="panda_arm")
+    export(robot, CACHE, targets=["c", "python", "jax"], name="panda_arm",     # tau: qdd's input
+           functions=functions + ([] if "tau" in functions else ["tau"]))
     job = dict(before=str(Path(args.before).resolve()), functions=functions, rounds=args.rounds,
                batches=[int(b) for b in args.batches.split(",")])
     env = dict(os.environ, JAX_ENABLE_X64="1", PYTHONPATH="")
