@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import shutil
 import subprocess
 import textwrap
@@ -173,10 +174,22 @@ def test_the_makefile_honours_cflags(built, tmp_path):
     # the single-state functions; every kernel variant of ur5 is compiled warning-free by the CMake test
     # (tests/test_codegen_ships.py), of planar2r by the compile-time variants (test_codegen_batch_builds.py)
     # (through the run's build cache, helpers.cached_make: the same sources, command and compiler as an
-    # earlier build copy its ur5_bench)
+    # earlier build copy its ur5_bench). The library's objects are those of the export's own build (the
+    # same CFLAGS and BATCH_FLAGS: `built` is exported with WERROR), taken out of libur5.a and made newer
+    # than their sources, so `make bench` compiles (with -Werror) and links ur5_bench.c alone.
     cc = ex.find_compiler()
+    objects = subprocess.run(["ar", "t", str(out / "libur5.a")], capture_output=True, text=True, check=True).stdout.split()
+    make_objects = re.search(r"^OBJECTS = (.*)$", (tmp_path / "Makefile").read_text(), re.M).group(1).split()
+    assert sorted(objects) == sorted(make_objects), (objects, make_objects)
+    subprocess.run(["ar", "x", str(out / "libur5.a")], cwd=tmp_path, check=True)
+    old = os.stat(tmp_path / "Makefile").st_mtime - 60
+    for f in tmp_path.iterdir():
+        if f.suffix in (".c", ".h", ".inc") or f.name == "Makefile":
+            os.utime(f, (old, old))
+    stamps = {o: (tmp_path / o).stat().st_mtime_ns for o in objects}
     cached_make(tmp_path, ["make", "-s", "bench", f"CC={cc}", f"CFLAGS={WERROR}",
                            f"BATCH_FLAGS={toolchain.batch_flags(cc, False)}"], cc)
+    assert stamps == {o: (tmp_path / o).stat().st_mtime_ns for o in objects}      # the export's objects, reused
     timing = subprocess.run(["./ur5_bench", "1000"], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
     assert [line.split()[0] for line in timing.splitlines()] == [e.key for e in catalog.collect(
         symkin.load("ur5"), catalog.DEFAULT_FUNCTIONS)]

@@ -14,6 +14,7 @@ import symkin
 from symkin.codegen.ik import render_ik_c
 from symkin.toolchain import find_compiler as compiler
 from helpers import WHEEL3  # noqa: E402
+from run_once import once
 
 CFLAGS = ["-O3", "-Wall", "-Wextra", "-Werror"]
 
@@ -36,6 +37,20 @@ def cc():
     return c
 
 
+@pytest.fixture(scope="module")
+def ik_object(texts, cc, tmp_path_factory):
+    """ur5_ik.c compiled once per run (``run_once.once``) with CFLAGS (-Werror: no warning) and -fPIC:
+    ``(folder, object)``; the plain C program and the shared library below are linked from it."""
+    def build(folder):
+        (folder / "ur5_ik.c").write_text(texts["c"])
+        (folder / "ur5_ik.h").write_text(texts["h"])
+        proc = subprocess.run([cc, *CFLAGS, "-fPIC", "-c", "-o", str(folder / "ur5_ik.o"), str(folder / "ur5_ik.c")],
+                              capture_output=True, text=True)
+        assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    folder = once(tmp_path_factory, "ik-export-ur5-ik-object", build)
+    return folder, folder / "ur5_ik.o"
+
+
 def targets(robot, count, seed):
     rng = np.random.default_rng(seed)
     fk = robot.function("fk")
@@ -47,9 +62,8 @@ def test_deterministic(ur5, texts):
     assert "do not modify" in texts["c"].lower() and "row-major" in texts["h"].lower()
 
 
-def test_c_program_solves_ik_without_python(ur5, texts, cc, tmp_path):
-    (tmp_path / "ur5_ik.c").write_text(texts["c"])
-    (tmp_path / "ur5_ik.h").write_text(texts["h"])
+def test_c_program_solves_ik_without_python(ur5, ik_object, cc, tmp_path):
+    include, obj = ik_object
     Ts = targets(ur5, 20, seed=5)
     rows = ",\n".join("{" + ", ".join(repr(float(v)) for v in T.ravel()) + "}" for T in Ts)   # row-major
     (tmp_path / "main.c").write_text(f"""#include <math.h>
@@ -75,7 +89,7 @@ int main(void) {{
 }}
 """)
     exe = tmp_path / "ik_demo"
-    proc = subprocess.run([cc, *CFLAGS, "-o", str(exe), str(tmp_path / "main.c"), str(tmp_path / "ur5_ik.c"), "-lm"],
+    proc = subprocess.run([cc, *CFLAGS, f"-I{include}", "-o", str(exe), str(tmp_path / "main.c"), str(obj), "-lm"],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     out = subprocess.run([str(exe)], capture_output=True, text=True, check=True).stdout.splitlines()
@@ -97,10 +111,8 @@ def load_module(path, name):
     return mod
 
 
-def test_python_wrapper_ctypes_and_numpy_fallback(ur5, texts, cc, tmp_path, monkeypatch):
-    src = tmp_path / "ur5_ik.c"
-    src.write_text(texts["c"])
-    proc = subprocess.run([cc, *CFLAGS, "-shared", "-fPIC", "-o", str(tmp_path / "libur5.so"), str(src), "-lm"],
+def test_python_wrapper_ctypes_and_numpy_fallback(ur5, texts, ik_object, cc, tmp_path, monkeypatch):
+    proc = subprocess.run([cc, *CFLAGS, "-shared", "-fPIC", "-o", str(tmp_path / "libur5.so"), str(ik_object[1]), "-lm"],
                           capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     # the wrapper is appended to the generated NumPy-only module; stand in for that module here
