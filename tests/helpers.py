@@ -112,6 +112,31 @@ def _export_builtin(tmp_path_factory, robot_name, functions, cflags):
     return folder / robot_name, res
 
 
+#: a two-link arm with a payload mass m and a length l left free (parameters without a value: the exported
+#: functions take them as their last input p)
+PAYLOAD = ("name: payload\nconvention: dh\nparameters: {m: null, l: null}\ngravity: [0, -9.81, 0]\njoints:\n"
+           "  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0,"
+           " link: {mass: 2, com: [-0.5, 0, 0], inertia: [0, 0.1, 0.1, 0, 0, 0]}}\n"
+           "  - {name: q2, type: revolute, a: l, alpha: 0, d: 0, theta: 0,"
+           " link: {mass: m, com: [0, 0, 0], inertia: [0, 0, 0, 0, 0, 0]}}\n")
+PAYLOAD_CFLAGS = "-O2 -Wall -Wextra -Werror"
+
+
+def export_payload(tmp_path_factory):
+    """PAYLOAD exported (C and Python, the default functions, PAYLOAD_CFLAGS) and built once per test run
+    (``run_once.once``), shared by tests/test_codegen.py and tests/test_codegen_batch_builds.py: the folder
+    (callers must not change it)."""
+    import symkin
+    from run_once import once
+    from symkin.codegen import export as ex
+
+    def build(root):
+        (root / "payload.yaml").write_text(PAYLOAD)
+        ex.export(symkin.load(str(root / "payload.yaml")), root / "out", targets=["c", "python"],
+                  cflags=PAYLOAD_CFLAGS)
+    return once(tmp_path_factory, "export-payload", build) / "out"
+
+
 def cached_make(folder, command, cc):
     """``command`` (``make ...`` with its variables) run in ``folder`` through symkin's build cache
     (:func:`symkin.toolchain.cached_build`, the one ``SYMKIN_CACHE`` of the run): keyed by the bytes of the

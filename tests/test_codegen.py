@@ -22,7 +22,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close, cached_make, export_ur5, import_generated  # noqa: E402
+from helpers import PAYLOAD, PAYLOAD_CFLAGS, assert_batch_close, cached_make, export_payload, export_ur5, import_generated  # noqa: E402
 from symkin import toolchain
 from symkin.cli import main
 from symkin.codegen import catalog
@@ -272,7 +272,8 @@ def test_ik_fragment_is_included_when_asked(ur5, built):
 @needs_cc
 def test_missing_library_or_another_spec_is_a_clear_error(tmp_path):
     robot = symkin.load("planar2r")
-    ex.export(robot, tmp_path / "a", targets=["python"], functions=["fk"])
+    # a: only its module is used (rendered as by a build: the build runs after the files are rendered)
+    ex.export(robot, tmp_path / "a", targets=["python"], functions=["fk"], build=False)
     ex.export(robot.with_parameters({"a1": 2.0}), tmp_path / "b", targets=["python"], functions=["fk"])
     # a: module only, no library -> says what is missing and how to build it
     (tmp_path / "lonely").mkdir()
@@ -492,11 +493,7 @@ def test_no_friction_exports_the_rigid_body_dynamics(tmp_path, capsys):
     assert not np.allclose(rigid, full)
 
 
-PAYLOAD = ("name: payload\nconvention: dh\nparameters: {m: null, l: null}\ngravity: [0, -9.81, 0]\njoints:\n"
-           "  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0,"
-           " link: {mass: 2, com: [-0.5, 0, 0], inertia: [0, 0.1, 0.1, 0, 0, 0]}}\n"
-           "  - {name: q2, type: revolute, a: l, alpha: 0, d: 0, theta: 0,"
-           " link: {mass: m, com: [0, 0, 0], inertia: [0, 0, 0, 0, 0, 0]}}\n")
+
 
 
 def test_casadi_target_keeps_free_parameters_as_input_p(tmp_path, capsys):
@@ -515,14 +512,13 @@ def test_casadi_target_keeps_free_parameters_as_input_p(tmp_path, capsys):
 
 @pytest.mark.skipif(not HAVE_CC, reason="needs a C compiler and make")
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
-def test_c_and_python_targets_take_free_parameters_as_p(tmp_path, backend):
+def test_c_and_python_targets_take_free_parameters_as_p(tmp_path_factory, backend):
     """The same p in C and in the NumPy-only module (a payload that changes without re-export):
-    equal to the robot with the values filled in, single states and batches (p shared)."""
-    spec = tmp_path / "payload.yaml"
-    spec.write_text(PAYLOAD)
-    robot = symkin.load(str(spec))
-    out = tmp_path / "out"
-    ex.export(robot, out, cflags=WERROR)
+    equal to the robot with the values filled in, single states and batches (p shared). One export
+    (C and Python, WERROR) for both backends and test_codegen_batch_builds.py (helpers.export_payload)."""
+    assert PAYLOAD_CFLAGS == WERROR
+    out = export_payload(tmp_path_factory)
+    robot = symkin.load(str(out.parent / "payload.yaml"))
     header = (out / "payload.h").read_text()
     assert "int payload_M(const double *q, const double *p, double *M);" in header
     assert "p[2] = { m, l }" in header and "PAYLOAD_N_PARAMS 2" in header

@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close, cached_make, import_generated  # noqa: E402
+from helpers import PAYLOAD_CFLAGS, assert_batch_close, cached_make, export_payload, import_generated  # noqa: E402
 from run_once import once
 from symkin import toolchain
 from symkin.codegen import batch as batch_module
@@ -273,12 +273,10 @@ def test_compile_time_variants_build_warning_free_and_agree(planar2r_out, tmp_pa
 
 @pytest.fixture(scope="module")
 def payload_out(tmp_path_factory):
-    from test_codegen import PAYLOAD        # a two-link arm with a payload mass m and a length l left free
-
-    def build(root):
-        (root / "payload.yaml").write_text(PAYLOAD)
-        ex.export(symkin.load(str(root / "payload.yaml")), root / "out", targets=["c", "python"], cflags=WERROR)
-    return once(tmp_path_factory, "batch-builds-payload", build) / "out"
+    """helpers.PAYLOAD (a payload mass m and a length l left free), C and Python, built with WERROR once per
+    run (shared with test_codegen.py)."""
+    assert PAYLOAD_CFLAGS == WERROR
+    return export_payload(tmp_path_factory)
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])

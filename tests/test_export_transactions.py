@@ -193,7 +193,8 @@ def _source_hash_on_disk(folder: Path, name: str) -> str:
 @needs_cc
 def test_the_module_refuses_a_library_built_from_other_sources_of_the_same_spec(tmp_path):
     robot = symkin.load("planar2r")
-    ex.export(robot, tmp_path / "a", targets=["python"], functions=["fk"])
+    # a: only its module is used (rendered as by a build: the build runs after the files are rendered)
+    ex.export(robot, tmp_path / "a", targets=["python"], functions=["fk"], build=False)
     ex.export(robot, tmp_path / "b", targets=["python"], functions=["fk", "M"])
     check = ("import sys; sys.path.insert(0, sys.argv[1]); import ctypes, planar2r as m; "
              "lib = ctypes.CDLL(sys.argv[1] + '/libplanar2r.so'); lib.planar2r_source_hash.restype = ctypes.c_char_p; "
