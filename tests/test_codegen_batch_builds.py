@@ -46,12 +46,13 @@ def planar2r_out(tmp_path_factory):
 
 # ---------------------------------------------------------------------------- sin, cos, every CasADi operation
 
-def _export_function(tmp_path, name, function, cflags=WERROR):
-    """planar2r exported as ``name`` with its "g" replaced by the CasADi ``function`` (input q: 2)."""
+def _export_function(tmp_path, name, function, cflags=WERROR, targets=("c", "python")):
+    """planar2r exported as ``name`` with its "g" replaced by the CasADi ``function`` (input q: 2); the tests
+    that call the library through ctypes alone export ``targets=("c",)`` (no extension module to compile)."""
     robot = symkin.load("planar2r")
     robot.function = lambda quantity, **options: function
     out = tmp_path / name
-    ex.export(robot, out, targets=["c", "python"], functions=["g"], name=name, cflags=cflags)
+    ex.export(robot, out, targets=list(targets), functions=["g"], name=name, cflags=cflags)
     return out
 
 
@@ -76,7 +77,7 @@ def test_vector_sin_and_cos_are_within_one_ulp(tmp_path):
     mpmath.mp.prec = 200
     q = ca.SX.sym("q", 2)
     f = ca.Function("g", [q], [ca.vertcat(ca.sin(q[0]), ca.cos(q[0]), ca.sin(q[1]), ca.cos(2 * q[1]))], ["q"], ["g"])
-    lib = ctypes.CDLL(str(_export_function(tmp_path, "trig", f) / "libtrig.so"))
+    lib = ctypes.CDLL(str(_export_function(tmp_path, "trig", f, targets=("c",)) / "libtrig.so"))
     assert lib.trig_batch_lanes() > 1
     x = _sin_cos_arguments(mpmath)
     with np.errstate(all="ignore"):
@@ -134,7 +135,7 @@ def test_every_vectorised_casadi_operation_matches_the_scalar_code(tmp_path, var
     handled = set(batch_module._VECTOR) | set(batch_module._LANEWISE_1) | set(batch_module._LANEWISE_2) | {
         ca.OP_SIN, ca.OP_COS}
     assert handled - {ca.OP_ASSIGN} <= used, [batch_module._OP_NAMES[o] for o in handled - used]
-    out = _export_function(tmp_path, "opsbot", f, f"{WERROR} {variant}".strip())
+    out = _export_function(tmp_path, "opsbot", f, f"{WERROR} {variant}".strip(), targets=("c",))
     assert "sk_ctile(r0" in (out / "opsbot_kernels.inc").read_text()
     lib = ctypes.CDLL(str(out / "libopsbot.so"))
     X = _special_pairs()
