@@ -432,3 +432,23 @@ def test_default_xml_namespace_is_accepted():
     from symkin.io.urdf import load_urdf_text
     r = load_urdf_text(text)
     assert r.n == 1 and r.joint_names == ["j1"] and r.upper == [1.0]
+
+
+# ------------------------------------------------------------------ the origin without matrix bookkeeping
+
+
+def test_an_origin_is_the_same_sympy_matrix_as_lie_xyz_rpy_entry_for_entry():
+    """The loader's direct ``<origin>`` transform (no intermediate SymPy matrices) is exactly the generic
+    ``lie.xyz_rpy`` with the SymPy engine: the same expression tree (srepr) for zeros, integers, angles
+    of a quarter turn and seeded random angles (a model loads identically, only faster)."""
+    import random
+    from symkin import lie
+    from symkin.engines import SYMPY
+    from symkin.io.urdf import xyz_rpy_numbers
+    from symkin.sympy_helpers import number
+    rng = random.Random(22)
+    special = [0, 0.0, 1, -1, 2, 0.5, 1.5707963, -1.5707963267948966, 3.141592653589793, 1e-9]
+    for _ in range(60):
+        pick = lambda p: rng.choice(special) if rng.random() < p else rng.uniform(-4, 4)   # noqa: E731
+        xyz, rpy = [number(pick(0.5)) for _ in range(3)], [number(pick(0.6)) for _ in range(3)]
+        assert sp.srepr(xyz_rpy_numbers(xyz, rpy)) == sp.srepr(lie.xyz_rpy(xyz, rpy, SYMPY)), (xyz, rpy)

@@ -122,6 +122,9 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
         if root not in lock and (root in set(in_scope) or root == j):
             coordinates.add(root)
     modelled = set(coordinates) | {j for j, (root, _, _) in masters.items() if root in coordinates}
+    # every modelled joint becomes one Joint of the walk below: refuse too many before any transform or
+    # inertial is combined (a 300-joint refusal then costs no SymPy arithmetic)
+    limits.check_joint_count(len(modelled), f"{_basename(origin)}: the model")
 
     values = {}          # locked 1-DoF joint -> value
     notes = []
