@@ -444,7 +444,7 @@ def test_an_origin_is_the_same_sympy_matrix_as_lie_xyz_rpy_entry_for_entry():
     import random
     from symkin import lie
     from symkin.engines import SYMPY
-    from symkin.io.urdf import xyz_rpy_numbers
+    from symkin.io.small_matrices import xyz_rpy_numbers
     from symkin.sympy_helpers import number
     rng = random.Random(22)
     special = [0, 0.0, 1, -1, 2, 0.5, 1.5707963, -1.5707963267948966, 3.141592653589793, 1e-9]
@@ -452,3 +452,35 @@ def test_an_origin_is_the_same_sympy_matrix_as_lie_xyz_rpy_entry_for_entry():
         pick = lambda p: rng.choice(special) if rng.random() < p else rng.uniform(-4, 4)   # noqa: E731
         xyz, rpy = [number(pick(0.5)) for _ in range(3)], [number(pick(0.6)) for _ in range(3)]
         assert sp.srepr(xyz_rpy_numbers(xyz, rpy)) == sp.srepr(lie.xyz_rpy(xyz, rpy, SYMPY)), (xyz, rpy)
+
+
+def test_combining_numeric_inertials_gives_the_same_sympy_numbers_as_matrix_arithmetic():
+    """Two numeric inertials joined (what a fixed joint folds into its body) are exactly the SymPy
+    ``Matrix`` formulas (parallel axes, written here with SymPy's matrices): same srepr, zero masses
+    included."""
+    import random
+    from symkin.io.small_matrices import xyz_rpy_numbers
+    from symkin.io.spec import combine_inertials
+    from symkin.model import Inertial
+    from symkin.sympy_helpers import number
+    rng = random.Random(7)
+    pick = lambda: number(rng.choice([0, 1, 0.25, rng.uniform(-1, 1)]))      # noqa: E731
+
+    def inertial():
+        L = sp.Matrix(3, 3, [pick() for _ in range(9)])
+        return Inertial(number(rng.choice([0, 2, rng.uniform(0, 3)])), sp.Matrix([pick() for _ in range(3)]),
+                        L * L.T)
+    for _ in range(25):
+        a, b = inertial(), inertial()
+        T = xyz_rpy_numbers([pick() for _ in range(3)], [number(rng.choice([0, rng.uniform(-3, 3)])) for _ in range(3)])
+        R, p = T[0:3, 0:3], T[0:3, 3:4]
+        cb, Ib, m = R * b.com + p, R * b.inertia * R.T, a.mass + b.mass
+        if m == 0:
+            ref = Inertial(sp.Integer(0), sp.zeros(3, 1), a.inertia + Ib)
+        else:
+            c = (a.mass * a.com + b.mass * cb) / m
+            shift = lambda mass, d: mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)   # noqa: E731
+            ref = Inertial(m, c, a.inertia + shift(a.mass, a.com - c) + Ib + shift(b.mass, cb - c))
+        got = combine_inertials(a, b, T)
+        assert [sp.srepr(x) for x in (got.mass, got.com, got.inertia)] == \
+            [sp.srepr(x) for x in (ref.mass, ref.com, ref.inertia)]

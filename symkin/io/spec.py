@@ -32,6 +32,7 @@ from ..physical import check_inertia_values, check_physical, numeric_value
 from ..symbols import parameter_symbol
 from ..model import Convention, Inertial, Joint, JointType
 from ..robot import Robot
+from . import small_matrices as sm
 from .constraint_sources import spec_constraints
 from .yamlsafe import load_yaml
 from .expr import SpecError, parse_value
@@ -154,6 +155,8 @@ def check_inertia(I, field):
 
 def combine_inertials(a: Inertial, b: Inertial, T_a_b) -> Inertial:
     """The inertial of two rigidly joined bodies, in frame a (b is given in frame b, ``T_a_b``)."""
+    if sm.numeric(a.mass, a.com, a.inertia, b.mass, b.com, b.inertia, T_a_b):
+        return _combine_numbers(a, b, T_a_b)
     R, p = T_a_b[0:3, 0:3], T_a_b[0:3, 3:4]
     cb = R * b.com + p
     Ib = R * b.inertia * R.T
@@ -167,6 +170,28 @@ def combine_inertials(a: Inertial, b: Inertial, T_a_b) -> Inertial:
 
     I = a.inertia + shift(a.mass, a.com - c) + Ib + shift(b.mass, cb - c)
     return Inertial(m, c, I)
+
+
+def _combine_numbers(a: Inertial, b: Inertial, T_a_b) -> Inertial:
+    """:func:`combine_inertials` of numeric inertials: the same operations on the entries (see
+    :mod:`symkin.io.small_matrices`), the same SymPy numbers, without SymPy's matrix bookkeeping."""
+    T = sm.rows(T_a_b)
+    R, p = [r[0:3] for r in T[0:3]], [r[3:4] for r in T[0:3]]
+    Rt = sm.transpose(R)
+    cb = sm.add(sm.mul(R, sm.rows(b.com)), p)
+    Ib = sm.mul(sm.mul(R, sm.rows(b.inertia)), Rt)
+    m = a.mass + b.mass
+    if m == 0:
+        return Inertial(sp.Integer(0), sp.zeros(3, 1), sm.matrix(sm.add(sm.rows(a.inertia), Ib)))
+    a_com = sm.rows(a.com)
+    c = sm.scale(sm.add(sm.rscale(a.mass, a_com), sm.rscale(b.mass, cb)), sp.S.One / m)
+    eye = [[sp.S.One if i == j else sp.S.Zero for j in range(3)] for i in range(3)]
+
+    def shift(mass, d):
+        return sm.rscale(mass, sm.sub(sm.rscale(sm.mul(sm.transpose(d), d)[0][0], eye), sm.mul(d, sm.transpose(d))))
+
+    I = sm.add(sm.add(sm.add(sm.rows(a.inertia), shift(a.mass, sm.sub(a_com, c))), Ib), shift(b.mass, sm.sub(cb, c)))
+    return Inertial(m, sm.matrix(c), sm.matrix(I))
 
 
 # ----------------------------------------------------------------------------

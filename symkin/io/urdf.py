@@ -26,6 +26,7 @@ from ..model import Inertial
 from ..robot import Robot
 from .description import ONE_DOF, Description, JointDesc, LinkDesc, Mimic, some
 from .expr import SpecError, number, read_decimal
+from .small_matrices import xyz_rpy_numbers
 from .spec import SpecWarning, check_inertia
 from .tree_builder import build, sanitize_name  # noqa: F401  (sanitize_name: symkin.io.urdf.sanitize_name)
 
@@ -59,43 +60,6 @@ def _origin(elem, where):
         rpy = _floats(o.get("rpy"), 3, f"{where} <origin>", "rpy") or rpy
     xyz_s, rpy_s = [number(x) for x in xyz], [number(x) for x in rpy]
     return xyz_rpy_numbers(xyz_s, rpy_s), xyz_s, rpy_s
-
-
-def _mul3(A, B):
-    """``A B`` of two 3x3 lists of SymPy numbers, term for term as SymPy's sparse matrix product
-    (rows times columns in ascending order, zero entries skipped, a zero sum stored as ``0``)."""
-    out = []
-    for i in range(3):
-        row = []
-        for j in range(3):
-            acc = None
-            for k in range(3):
-                a, b = A[i][k], B[k][j]
-                if a == 0 or b == 0:
-                    continue
-                acc = a * b if acc is None else acc + a * b
-                if not acc:
-                    acc = None
-            row.append(sp.S.Zero if acc is None else acc)
-        out.append(row)
-    return out
-
-
-def xyz_rpy_numbers(xyz, rpy) -> sp.Matrix:
-    """:func:`symkin.lie.xyz_rpy` of SymPy numbers, entry for entry the same matrix (same products and
-    sums in the same order) without building the intermediate SymPy matrices: a URDF has one per joint
-    and inertial, and the matrices' bookkeeping cost most of a load."""
-    def rot(t, axis):
-        c, s = sp.cos(t), sp.sin(t)
-        if axis == "x":
-            return [[1, 0, 0], [0, c, -s], [0, s, c]]
-        if axis == "y":
-            return [[c, 0, s], [0, 1, 0], [-s, 0, c]]
-        return [[c, -s, 0], [s, c, 0], [0, 0, 1]]
-    one = sp.S.One
-    as_num = lambda m: [[sp.sympify(x) for x in r] for r in m]      # noqa: E731  (as Matrix() stores them)
-    R = _mul3(_mul3(as_num(rot(rpy[2], "z")), as_num(rot(rpy[1], "y"))), as_num(rot(rpy[0], "x")))
-    return sp.Matrix(4, 4, [*R[0], xyz[0], *R[1], xyz[1], *R[2], xyz[2], 0, 0, 0, one])
 
 
 def _axis(elem, where):
