@@ -26,11 +26,18 @@ def numeric(*matrices) -> bool:
 
 def rows(M) -> list:
     """A SymPy matrix as a list of rows."""
-    return [[M[i, j] for j in range(M.cols)] for i in range(M.rows)]
+    return M.tolist()
 
 
 def _z(x):
+    """A result as SymPy's sparse matrices store it: a zero (``bool`` false, ``0.0`` included) is ``0``."""
     return _ZERO if not x else x
+
+
+def _nz(x) -> bool:
+    """``x != 0`` of a SymPy number, as SymPy decides which entries a matrix stores (``Float(0.0) != 0``
+    holds), without SymPy's slow comparison."""
+    return bool(x) or isinstance(x, sp.Float)
 
 
 def mul(A, B) -> list:
@@ -40,25 +47,25 @@ def mul(A, B) -> list:
         Ai = A[i]
         row = []
         for j in range(m):
-            terms = [Ai[t] * B[t][j] for t in range(k) if Ai[t] != 0 and B[t][j] != 0]
-            row.append(_z(sp.Add(*terms)) if terms else _ZERO)
+            terms = [Ai[t] * B[t][j] for t in range(k) if _nz(Ai[t]) and _nz(B[t][j])]
+            row.append(_ZERO if not terms else _z(terms[0] if len(terms) == 1 else sp.Add(*terms)))
         out.append(row)
     return out
 
 
 def add(A, B) -> list:
-    return [[_z(a + b) if a != 0 and b != 0 else (b if a == 0 else a) for a, b in zip(ra, rb)]
+    return [[_z(a + b) if _nz(a) and _nz(b) else (a if _nz(a) else b) for a, b in zip(ra, rb)]
             for ra, rb in zip(A, B)]
 
 
 def scale(A, s) -> list:
     """``A * s`` (SymPy's scalar product: each nonzero entry times ``s``)."""
-    return [[_z(a * s) if a != 0 else _ZERO for a in r] for r in A]
+    return [[_z(a * s) if _nz(a) else _ZERO for a in r] for r in A]
 
 
 def rscale(s, A) -> list:
     """``s * A``."""
-    return [[_z(s * a) if a != 0 else _ZERO for a in r] for r in A]
+    return [[_z(s * a) if _nz(a) else _ZERO for a in r] for r in A]
 
 
 def sub(A, B) -> list:
