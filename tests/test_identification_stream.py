@@ -359,6 +359,31 @@ def test_block_sums_in_c_equal_numpy_on_the_kernels_columns():
         assert np.array_equal(again, flat), k
 
 
+def test_one_kinematics_gives_one_kernel_source():
+    """The regressor kernel's C depends on the regressor alone: planar2r with other masses and inertias
+    (another spec hash) gives the same source, hence one compile in the build cache; another link
+    length gives another source."""
+    from symkin.codegen.catalog import Exported, Output
+    from symkin.codegen.export import batch_library_source
+    from symkin.identification.base_parameters import base_parameters
+    from symkin.identification.regressor import rows_function
+    from symkin.io.spec import load_spec_text
+    text = robot("planar2r").source
+
+    def source(spec):
+        r = load_spec_text(spec, "planar2r.yaml") if spec != text else robot("planar2r")
+        g = rows_function(r, base_parameters(r, numeric=True, exact=False))[0]
+        outs = tuple(Output(g.name_out(k), (g.nnz_out(k),)) for k in range(g.n_out()))
+        ex = Exported(g.name(), g.name(), g, tuple(g.name_in()), (r.n,) * 3, outs, "")
+        return r.spec_hash, batch_library_source(r, [ex], "sk_planar2r_ident")
+    heavier = text.replace("m1: 1.0", "m1: 3.5").replace("I2: 0.0427", "I2: 0.11")
+    longer = text.replace("a1: 1.0", "a1: 1.2")
+    (h0, s0), (h1, s1), (h2, s2) = source(text), source(heavier), source(longer)
+    assert h0 != h1 and h0 != h2
+    assert s0 == s1
+    assert s0 != s2
+
+
 def test_without_a_compiler_the_numbers_are_the_same(tmp_path, monkeypatch, capsys):
     """No C compiler (PATH without cc, gcc or clang and no $CC: the toolchain's documented lookup
     finds none): identify (in memory, streamed, the command) and batch.evaluate run in CasADi's

@@ -149,10 +149,21 @@ def batch_library_source(robot, exported, name) -> str:
     """One C translation unit with the single-state functions and the batch entry points
     (``NAME_<key>_batch``, vector kernels, threads) of ``exported`` (:class:`~.catalog.Exported`),
     headers and kernels inlined: what :func:`symkin.toolchain.build_cached` compiles for symkin's own
-    use of a batch kernel (e.g. the streamed identification's regressor)."""
+    use of a batch kernel (e.g. the streamed identification's regressor).
+
+    Its "spec hash" is the sha256 prefix of the exported CasADi functions (their serialisation), not
+    of the robot's description: the code depends on the functions alone, so two descriptions of one
+    kinematics (a CAD URDF and the model identified from it: the regressor does not read the inertias)
+    give the same source, which :func:`~symkin.toolchain.build_cached` then compiles once."""
+    import hashlib
     name = check_name(name)
     files = {}
-    _c_files(_context(robot, name), exported, files, split=False)
+    ctx = _context(robot, name)
+    digest = hashlib.sha256()
+    for e in exported:
+        digest.update(e.function.serialize().encode() + b"\0")
+    ctx["spec_hash"] = digest.hexdigest()[:16]
+    _c_files(ctx, exported, files, split=False)
     header, kernels = files[f"{name}.h"], files[f"{name}_kernels.inc"]
 
     def inline(text):
