@@ -52,21 +52,33 @@ def relerr(a, b):
     return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
 
 
-class Pair:
-    """symkin's robot and Pinocchio's model of one file, with the map between their coordinates."""
+_LOADED = {}
 
-    def __init__(self, key):
-        rel, opts, locked, self.frames, self.quantities = ROBOTS[key]
-        d = robots_dir()
-        if d is None or not (d / rel).is_file():
-            pytest.skip(f"example-robot-data does not ship {rel}")
-        path = str(d / rel)
-        self.robot = symkin.load(path, floating_base=True, **opts)
+
+def _loaded(key, path):
+    """symkin's robot and Pinocchio's model of ``ROBOTS[key]``, loaded once per module (the tests that
+    only read them share them with the fixture's; each :class:`Pair` has its own data and rng)."""
+    if key not in _LOADED:
+        _, opts, locked, _, _ = ROBOTS[key]
+        robot = symkin.load(path, floating_base=True, **opts)
         model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())
         if locked:
             ids = [model.getJointId(n) for n in model.names if any(n.startswith(p) for p in locked)]
             model = pin.buildReducedModel(model, ids, pin.neutral(model))
-        model.gravity.linear = np.array(self.robot.gravity, dtype=float).ravel()
+        model.gravity.linear = np.array(robot.gravity, dtype=float).ravel()
+        _LOADED[key] = robot, model
+    return _LOADED[key]
+
+
+class Pair:
+    """symkin's robot and Pinocchio's model of one file, with the map between their coordinates."""
+
+    def __init__(self, key):
+        rel, _, _, self.frames, self.quantities = ROBOTS[key]
+        d = robots_dir()
+        if d is None or not (d / rel).is_file():
+            pytest.skip(f"example-robot-data does not ship {rel}")
+        self.robot, model = _loaded(key, str(d / rel))
         self.model, self.data = model, model.createData()
         r = self.robot
         assert (r.nq, r.nv) == (model.nq, model.nv) or any(model.joints[i].nq == 2 for i in range(model.njoints))

@@ -88,6 +88,9 @@ class Chain:
     multi: list = field(default_factory=list)               # per body: None, or (JointType, member, nq)
     nq: int = 0
     body_of_joint: list = field(default_factory=list)       # model joint index -> its last body
+    #: :func:`symkin.kinematics.forward.body_poses` of a CasADi chain at its symbols, built once: every
+    #: frame function (fk, the Jacobians, J-dot of each link) starts from the same SX poses
+    sx_poses: list = field(default_factory=list, init=False, repr=False, compare=False)
 
     def __post_init__(self):
         if not self.qcoord:

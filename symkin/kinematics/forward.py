@@ -1,6 +1,8 @@
 """Forward kinematics: the pose of every frame, and the product of exponentials."""
 from __future__ import annotations
 
+import casadi as ca
+
 from ..joints import placement
 
 from .. import lie
@@ -21,7 +23,22 @@ def joint_motion(chain: Chain, i: int, qi):
 
 def body_poses(chain: Chain, q):
     """``(joint_frames, link_frames)``: the world pose of every body's joint frame (before its motion,
-    where its twist is given) and link frame (after it; DH frame i for DH robots)."""
+    where its twist is given) and link frame (after it; DH frame i for DH robots).
+
+    With CasADi SX symbols ``q`` the poses are built once per chain and ``q`` and reused (SX graphs are
+    values: a function built from shared poses has the instructions of one built from fresh ones)."""
+    symbolic = isinstance(q, ca.SX) and q.is_valid_input()
+    if symbolic:
+        for q_seen, jf, lf in chain.sx_poses:
+            if q_seen is q:
+                return list(jf), list(lf)
+    jf, lf = _body_poses(chain, q)
+    if symbolic:
+        chain.sx_poses.append((q, tuple(jf), tuple(lf)))
+    return jf, lf
+
+
+def _body_poses(chain: Chain, q):
     qb = chain.body_values(q)
     joint_frames, link_frames = [], []
     for i in range(chain.nb):
