@@ -211,3 +211,17 @@ def test_forward_kinematics_simplify_drops_urdf_round_off():
     for _ in range(3):
         q = rng.uniform(-3, 3, r.n)
         assert np.allclose(np.array(raw(*q), dtype=float), np.array(tidy(*q), dtype=float), atol=1e-9)
+
+
+def test_frame_functions_built_from_shared_poses_equal_fresh_ones():
+    """The SX poses of a chain are built once and shared by its frame functions: a Jacobian, J-dot or fk
+    built after others (on shared poses) is, instruction for instruction, the one a fresh robot builds
+    first (its serialisation is the same text)."""
+    def fresh(quantity, **opts):
+        return symkin.load("puma560").function(quantity, **opts).serialize()
+    r = symkin.load("puma560")
+    r.function("fk")
+    r.function("jacobian", frame="base")
+    for quantity, opts in [("jacobian", {"frame": "body"}), ("jacobian_dot", {"frame": "space"}),
+                           ("frame_bias", {}), ("fk", {"link": "link3"}), ("jacobian", {"link": "link3"})]:
+        assert r.function(quantity, **opts).serialize() == fresh(quantity, **opts), quantity
