@@ -153,6 +153,11 @@ class Engine:
         """The float value of a constant scalar, else ``None``."""
         raise NotImplementedError
 
+    def is_symbols(self, x) -> bool:
+        """Whether ``x`` is a column of the engine's own free symbols (CasADi SX: an expression graph
+        that is a value, so what is built from it can be shared; False on the other engines)."""
+        return False
+
     def is_zero(self, x) -> bool:
         """True when ``x`` is the constant 0 (a structural zero), never for a symbolic expression."""
         v = self.value(x)

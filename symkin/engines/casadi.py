@@ -89,6 +89,9 @@ class CasadiEngine(Engine):
             return None
         return float(x) if x.is_constant() else None
 
+    def is_symbols(self, x) -> bool:
+        return isinstance(x, ca.SX) and x.is_valid_input()
+
     def is_zero(self, x) -> bool:
         try:
             return bool(ca.SX(x).is_zero())

@@ -1,8 +1,6 @@
 """Forward kinematics: the pose of every frame, and the product of exponentials."""
 from __future__ import annotations
 
-import casadi as ca
-
 from ..joints import placement
 
 from .. import lie
@@ -27,7 +25,7 @@ def body_poses(chain: Chain, q):
 
     With CasADi SX symbols ``q`` the poses are built once per chain and ``q`` and reused (SX graphs are
     values: a function built from shared poses has the instructions of one built from fresh ones)."""
-    symbolic = isinstance(q, ca.SX) and q.is_valid_input()
+    symbolic = chain.E.is_symbols(q)
     if symbolic:
         for q_seen, jf, lf in chain.sx_poses:
             if q_seen is q:
