@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close, cached_make, import_generated  # noqa: E402
+from helpers import PAYLOAD_CFLAGS, assert_batch_close, cached_make, export_payload, import_generated  # noqa: E402
 from run_once import once
 from symkin import toolchain
 from symkin.codegen import batch as batch_module
@@ -46,12 +46,13 @@ def planar2r_out(tmp_path_factory):
 
 # ---------------------------------------------------------------------------- sin, cos, every CasADi operation
 
-def _export_function(tmp_path, name, function, cflags=WERROR):
-    """planar2r exported as ``name`` with its "g" replaced by the CasADi ``function`` (input q: 2)."""
+def _export_function(tmp_path, name, function, cflags=WERROR, targets=("c", "python")):
+    """planar2r exported as ``name`` with its "g" replaced by the CasADi ``function`` (input q: 2); the tests
+    that call the library through ctypes alone export ``targets=("c",)`` (no extension module to compile)."""
     robot = symkin.load("planar2r")
     robot.function = lambda quantity, **options: function
     out = tmp_path / name
-    ex.export(robot, out, targets=["c", "python"], functions=["g"], name=name, cflags=cflags)
+    ex.export(robot, out, targets=list(targets), functions=["g"], name=name, cflags=cflags)
     return out
 
 
@@ -76,7 +77,7 @@ def test_vector_sin_and_cos_are_within_one_ulp(tmp_path):
     mpmath.mp.prec = 200
     q = ca.SX.sym("q", 2)
     f = ca.Function("g", [q], [ca.vertcat(ca.sin(q[0]), ca.cos(q[0]), ca.sin(q[1]), ca.cos(2 * q[1]))], ["q"], ["g"])
-    lib = ctypes.CDLL(str(_export_function(tmp_path, "trig", f) / "libtrig.so"))
+    lib = ctypes.CDLL(str(_export_function(tmp_path, "trig", f, targets=("c",)) / "libtrig.so"))
     assert lib.trig_batch_lanes() > 1
     x = _sin_cos_arguments(mpmath)
     with np.errstate(all="ignore"):
@@ -134,7 +135,7 @@ def test_every_vectorised_casadi_operation_matches_the_scalar_code(tmp_path, var
     handled = set(batch_module._VECTOR) | set(batch_module._LANEWISE_1) | set(batch_module._LANEWISE_2) | {
         ca.OP_SIN, ca.OP_COS}
     assert handled - {ca.OP_ASSIGN} <= used, [batch_module._OP_NAMES[o] for o in handled - used]
-    out = _export_function(tmp_path, "opsbot", f, f"{WERROR} {variant}".strip())
+    out = _export_function(tmp_path, "opsbot", f, f"{WERROR} {variant}".strip(), targets=("c",))
     assert "sk_ctile(r0" in (out / "opsbot_kernels.inc").read_text()
     lib = ctypes.CDLL(str(out / "libopsbot.so"))
     X = _special_pairs()
@@ -148,6 +149,36 @@ def test_every_vectorised_casadi_operation_matches_the_scalar_code(tmp_path, var
     np.testing.assert_array_equal(np.isnan(t_got), np.isnan(t_want))
     ok = ~np.isnan(t_want)
     assert (np.abs(t_got - t_want)[ok] <= 2 * np.spacing(np.abs(t_want[ok]))).all()
+
+
+def test_each_output_value_is_checked_for_not_finite_once():
+    """A value written to several output entries (a symmetric matrix: M's two halves) is checked once
+    (``nf += w * 0``); every other entry that is not a finite constant is checked, a constant entry not."""
+    x = ca.SX.sym("x", 2)
+    a, b = x[0] * x[1], x[0] * x[0] + 1
+    f = ca.Function("g", [x], [ca.vertcat(a, b, b, a, ca.SX(2.0), x[1] - x[0]), ca.vertcat(b, x[0])], ["x"], ["g", "h"])
+    k = batch_module.kernel(f, "g")
+    checks = [line.strip() for line in k.body if "nf +=" in line]
+    assert len(checks) == len(set(checks)) == 4, checks           # a, b, x1 - x0, x0
+
+
+def test_the_regressor_kernel_in_casadi_order_equals_the_single_state_function(tmp_path):
+    """The regressors' kernels keep CasADi's order (batch.CASADI_ORDER): planar2r's ``regressor`` (C alone,
+    -O1), a batch of 2W + 3 states, equals the single-state C function state by state to 1e-12 of the
+    largest entry."""
+    assert {"regressor", "base_regressor"} <= batch_module.CASADI_ORDER
+    robot, out = symkin.load("planar2r"), tmp_path / "planar2r"
+    ex.export(robot, out, targets=["c"], functions=["regressor"], cflags="-O1")
+    lib = ctypes.CDLL(str(out / "libplanar2r.so"))
+    lanes = lib.planar2r_batch_lanes()
+    rng = np.random.default_rng(SEED + 11)
+    ins = [rng.uniform(-2, 2, (2 * lanes + 3, 2)) for _ in range(3)]
+    shape = [robot.function("regressor").size_out(0)]
+    rc, (got,) = _c_batch(lib, "planar2r_regressor", ins, shape)
+    assert rc == 0
+    (want,) = _c_single(lib, "planar2r_regressor", ins, shape)
+    for k in range(len(want)):
+        assert_batch_close(got[k], want[k], err_msg=f"state {k}")
 
 
 def test_a_function_with_an_unvectorised_instruction_keeps_the_scalar_loop(tmp_path):
@@ -273,12 +304,10 @@ def test_compile_time_variants_build_warning_free_and_agree(planar2r_out, tmp_pa
 
 @pytest.fixture(scope="module")
 def payload_out(tmp_path_factory):
-    from test_codegen import PAYLOAD        # a two-link arm with a payload mass m and a length l left free
-
-    def build(root):
-        (root / "payload.yaml").write_text(PAYLOAD)
-        ex.export(symkin.load(str(root / "payload.yaml")), root / "out", targets=["c", "python"], cflags=WERROR)
-    return once(tmp_path_factory, "batch-builds-payload", build) / "out"
+    """helpers.PAYLOAD (a payload mass m and a length l left free), C and Python, built with WERROR once per
+    run (shared with test_codegen.py)."""
+    assert PAYLOAD_CFLAGS == WERROR
+    return export_payload(tmp_path_factory)
 
 
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
