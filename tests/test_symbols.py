@@ -264,7 +264,7 @@ def test_renamed_robot_generates_the_same_python_module(tmp_path, name, jnames, 
     renamed_data = rename_spec(data, dict(zip(robot.joint_names, jnames)), dict(zip(params, pnames)))
     renamed_data["name"] = f"{name}_renamed"
     renamed = build_robot(renamed_data)
-    ex.export(renamed, tmp_path, targets=["python"], functions=["M", "C", "g", "tau"])
+    ex.export(renamed, tmp_path, targets=["python"], functions=["M", "C", "g", "tau"], cflags="-O0")
     mod = import_module(tmp_path, f"{name}_renamed")
     assert list(mod.joint_names) == jnames
     rng = np.random.default_rng(11)
