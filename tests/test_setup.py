@@ -13,6 +13,7 @@ passes on a fresh machine).
 from __future__ import annotations
 
 import ast
+import functools
 import os
 import re
 import shutil
@@ -71,22 +72,30 @@ OPTIONAL = {"roboticstoolbox", "torch", "jax", "jaxlib", "adam", "dask", "distri
 ALIASES = {"pinocchio": "pin", "mpmath": "sympy", "PIL": "matplotlib", "yaml": "pyyaml", "markdown_it": "markdown-it-py"}
 
 
+#: the fields of a node that hold statements (an import is a statement: it sits in one of these lists,
+#: never inside an expression), and the except/case clauses that hold them in turn
+_BLOCKS = ("body", "orelse", "finalbody", "handlers", "cases")
+
+
+@functools.lru_cache(maxsize=None)
 def _imports(path):
     """Top-level module names imported by ``path``: ``(name, guarded)``, guarded when inside a
-    ``try`` or a function (imported only when the code that needs it runs)."""
+    ``try`` or a function (imported only when the code that needs it runs). Parsed once per file
+    (two tests read the tests' imports); the walk visits the statement lists alone."""
     tree = ast.parse(path.read_text(encoding="utf-8"))
     found = []
 
     def visit(node, guarded):
-        for child in ast.iter_child_nodes(node):
-            g = guarded or isinstance(child, (ast.Try, ast.FunctionDef, ast.AsyncFunctionDef))
-            if isinstance(child, ast.Import):
-                found.extend((a.name.split(".")[0], guarded) for a in child.names)
-            elif isinstance(child, ast.ImportFrom) and child.level == 0 and child.module:
-                found.append((child.module.split(".")[0], guarded))
-            visit(child, g)
+        for field in _BLOCKS:
+            for child in getattr(node, field, ()):
+                g = guarded or isinstance(child, (ast.Try, ast.FunctionDef, ast.AsyncFunctionDef))
+                if isinstance(child, ast.Import):
+                    found.extend((a.name.split(".")[0], guarded) for a in child.names)
+                elif isinstance(child, ast.ImportFrom) and child.level == 0 and child.module:
+                    found.append((child.module.split(".")[0], guarded))
+                visit(child, g)
     visit(tree, False)
-    return found
+    return tuple(found)
 
 
 def _third_party(module):
