@@ -47,7 +47,7 @@ def _at_random_states(robot, exprs, count=4, seed=28):
     """Values of ``exprs`` at seeded random states and the spec's parameter values: an array (count x len)."""
     vals = robot.parameter_values
     args = list(robot.q) + list(robot.qd) + list(robot.qdd) + list(vals)
-    f = sp.lambdify(args, [sp.sympify(e) for e in exprs], "math")
+    f = sp.lambdify(args, [sp.sympify(e) for e in exprs], "math", cse=True)    # shared subtrees printed once
     rng = np.random.default_rng(seed)
     return np.array([f(*rng.uniform(-2, 2, 3 * robot.n), *[float(v) for v in vals.values()]) for _ in range(count)])
 

@@ -17,7 +17,8 @@ def test_puma560_symbolic_M_equals_the_numeric_one():
     M = robot.mass_matrix()                      # SymPy, in the inertial symbols
     assert {"m6", "Izz6", "cx6"} <= {s.name for s in M.free_symbols}
     values = robot.parameter_values
-    f = sp.lambdify([list(robot.q)] + list(values), M, "numpy")
+    # cse: the recursive M shares its subtrees; printed once each, not at every occurrence (1.4 -> 0.25 s)
+    f = sp.lambdify([list(robot.q)] + list(values), M, "numpy", cse=True)
     Mn = numeric.function("M")                   # CasADi, the spec's numbers from the start
     rng = np.random.default_rng(28)
     for _ in range(5):
