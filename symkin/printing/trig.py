@@ -52,11 +52,16 @@ def tidy(expr, collect=(), max_ops: int = 400):
         return expr
     if not expr.is_Add:
         return sp.factor_terms(expr)
-    cands = [expr, sp.factor_terms(expr)]
+    cands = [sp.factor_terms(expr)]
     syms = [s for s in (collect or ()) if expr.has(s)]
     if syms:
         cands.append(sp.collect(expr, syms))
-    return min(cands, key=sp.count_ops)
+    best = expr                    # the first of the shortest, as min() over [expr, *cands] (ops counted once)
+    for c in cands:
+        n = sp.count_ops(c)
+        if n < ops:
+            best, ops = c, n
+    return best
 
 
 def size(expr) -> int:
