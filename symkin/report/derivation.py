@@ -168,7 +168,9 @@ class Derivation:
             items = self.constants.group_keyed(f)
             f.grouped = [(c, key) for c, key, _ in items]       # for the derivatives of the print (C)
             return sp.Add(*[c * mono for c, _, mono in items])
-        return tidy(f.value, self.collect)
+        # tidied once per expression: the sections print the same entries again (M's in C, the steps,
+        # the equations of motion), and tidy (factor_terms, collect) is a pure function of it
+        return self._memo.get(("tidy", f.value), lambda: tidy(f.value, self.collect))
 
     def shown(self, key, compute, group=False):
         """The printed matrix of a quantity: each entry through the pipeline (memoised under ``key``),
