@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import ctypes
 import os
+import re
 import shutil
 import subprocess
 import textwrap
@@ -21,7 +22,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import assert_batch_close, cached_make, export_ur5, import_generated  # noqa: E402
+from helpers import PAYLOAD, PAYLOAD_CFLAGS, assert_batch_close, cached_make, export_payload, export_ur5, import_generated  # noqa: E402
 from symkin import toolchain
 from symkin.cli import main
 from symkin.codegen import catalog
@@ -173,10 +174,22 @@ def test_the_makefile_honours_cflags(built, tmp_path):
     # the single-state functions; every kernel variant of ur5 is compiled warning-free by the CMake test
     # (tests/test_codegen_ships.py), of planar2r by the compile-time variants (test_codegen_batch_builds.py)
     # (through the run's build cache, helpers.cached_make: the same sources, command and compiler as an
-    # earlier build copy its ur5_bench)
+    # earlier build copy its ur5_bench). The library's objects are those of the export's own build (the
+    # same CFLAGS and BATCH_FLAGS: `built` is exported with WERROR), taken out of libur5.a and made newer
+    # than their sources, so `make bench` compiles (with -Werror) and links ur5_bench.c alone.
     cc = ex.find_compiler()
+    objects = subprocess.run(["ar", "t", str(out / "libur5.a")], capture_output=True, text=True, check=True).stdout.split()
+    make_objects = re.search(r"^OBJECTS = (.*)$", (tmp_path / "Makefile").read_text(), re.M).group(1).split()
+    assert sorted(objects) == sorted(make_objects), (objects, make_objects)
+    subprocess.run(["ar", "x", str(out / "libur5.a")], cwd=tmp_path, check=True)
+    old = os.stat(tmp_path / "Makefile").st_mtime - 60
+    for f in tmp_path.iterdir():
+        if f.suffix in (".c", ".h", ".inc") or f.name == "Makefile":
+            os.utime(f, (old, old))
+    stamps = {o: (tmp_path / o).stat().st_mtime_ns for o in objects}
     cached_make(tmp_path, ["make", "-s", "bench", f"CC={cc}", f"CFLAGS={WERROR}",
                            f"BATCH_FLAGS={toolchain.batch_flags(cc, False)}"], cc)
+    assert stamps == {o: (tmp_path / o).stat().st_mtime_ns for o in objects}      # the export's objects, reused
     timing = subprocess.run(["./ur5_bench", "1000"], cwd=tmp_path, capture_output=True, text=True, check=True).stdout
     assert [line.split()[0] for line in timing.splitlines()] == [e.key for e in catalog.collect(
         symkin.load("ur5"), catalog.DEFAULT_FUNCTIONS)]
@@ -259,7 +272,8 @@ def test_ik_fragment_is_included_when_asked(ur5, built):
 @needs_cc
 def test_missing_library_or_another_spec_is_a_clear_error(tmp_path):
     robot = symkin.load("planar2r")
-    ex.export(robot, tmp_path / "a", targets=["python"], functions=["fk"])
+    # a: only its module is used (rendered as by a build: the build runs after the files are rendered)
+    ex.export(robot, tmp_path / "a", targets=["python"], functions=["fk"], build=False)
     ex.export(robot.with_parameters({"a1": 2.0}), tmp_path / "b", targets=["python"], functions=["fk"])
     # a: module only, no library -> says what is missing and how to build it
     (tmp_path / "lonely").mkdir()
@@ -479,11 +493,7 @@ def test_no_friction_exports_the_rigid_body_dynamics(tmp_path, capsys):
     assert not np.allclose(rigid, full)
 
 
-PAYLOAD = ("name: payload\nconvention: dh\nparameters: {m: null, l: null}\ngravity: [0, -9.81, 0]\njoints:\n"
-           "  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0,"
-           " link: {mass: 2, com: [-0.5, 0, 0], inertia: [0, 0.1, 0.1, 0, 0, 0]}}\n"
-           "  - {name: q2, type: revolute, a: l, alpha: 0, d: 0, theta: 0,"
-           " link: {mass: m, com: [0, 0, 0], inertia: [0, 0, 0, 0, 0, 0]}}\n")
+
 
 
 def test_casadi_target_keeps_free_parameters_as_input_p(tmp_path, capsys):
@@ -502,14 +512,13 @@ def test_casadi_target_keeps_free_parameters_as_input_p(tmp_path, capsys):
 
 @pytest.mark.skipif(not HAVE_CC, reason="needs a C compiler and make")
 @pytest.mark.parametrize("backend", ["extension", "ctypes"])
-def test_c_and_python_targets_take_free_parameters_as_p(tmp_path, backend):
+def test_c_and_python_targets_take_free_parameters_as_p(tmp_path_factory, backend):
     """The same p in C and in the NumPy-only module (a payload that changes without re-export):
-    equal to the robot with the values filled in, single states and batches (p shared)."""
-    spec = tmp_path / "payload.yaml"
-    spec.write_text(PAYLOAD)
-    robot = symkin.load(str(spec))
-    out = tmp_path / "out"
-    ex.export(robot, out, cflags=WERROR)
+    equal to the robot with the values filled in, single states and batches (p shared). One export
+    (C and Python, WERROR) for both backends and test_codegen_batch_builds.py (helpers.export_payload)."""
+    assert PAYLOAD_CFLAGS == WERROR
+    out = export_payload(tmp_path_factory)
+    robot = symkin.load(str(out.parent / "payload.yaml"))
     header = (out / "payload.h").read_text()
     assert "int payload_M(const double *q, const double *p, double *M);" in header
     assert "p[2] = { m, l }" in header and "PAYLOAD_N_PARAMS 2" in header
