@@ -32,6 +32,8 @@ import sys
 import time
 from pathlib import Path
 
+from timing import best
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -41,15 +43,6 @@ sys.path.insert(0, str(ROOT / "bench"))
 sys.path.insert(0, str(ROOT))
 
 FUNCTIONS = ("fk", "jacobian", "M", "tau", "qdd", "rnea_derivatives", "aba_derivatives", "Minv")
-
-
-def best_time(fn, repeats):
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def export(robot_name, functions):
@@ -78,13 +71,13 @@ def export(robot_name, functions):
 def scalar_bench(out, name, iterations, runs=3):
     """ns per call of every function: the best of ``runs`` runs of NAME_bench (each the best of its windows)."""
     from bench_codegen import parse_table
-    best = {}
+    fastest = {}
     for _ in range(runs):
         text = subprocess.run([str(out / f"{name}_bench"), str(iterations)], capture_output=True, text=True,
                               check=True).stdout
         for key, ns in parse_table(text).items():
-            best[key] = min(best.get(key, ns), ns)
-    return best
+            fastest[key] = min(fastest.get(key, ns), ns)
+    return fastest
 
 
 def pinocchio_calls(pin, model, data, key, tip_frame):
@@ -149,26 +142,26 @@ def run(robot_name, n_states, threads, repeats, iterations, functions):
             vfun.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * (n_in + len(outs)) + [ctypes.c_int]
             vfun.restype = ctypes.c_long
             pointers = [a.ctypes.data for a in args] + [o.ctypes.data for o in outs]
-            through[v] = n_states / best_time(lambda: vfun(n_states, *pointers, 1), max(3, repeats // 3)) / 1e6
-        t1 = best_time(lambda: f(*args, threads=1), repeats)
-        tT = best_time(lambda: f(*args, threads=threads), repeats)
-        t32 = best_time(lambda: f(*args32, threads=1, dtype=np.float32), repeats)
-        o1 = best_time(lambda: f(*args, threads=1, out=given), repeats)
-        oT = best_time(lambda: f(*args, threads=threads, out=given), repeats)
+            through[v] = n_states / best(lambda: vfun(n_states, *pointers, 1), max(3, repeats // 3)) / 1e6
+        t1 = best(lambda: f(*args, threads=1), repeats)
+        tT = best(lambda: f(*args, threads=threads), repeats)
+        t32 = best(lambda: f(*args32, threads=1, dtype=np.float32), repeats)
+        o1 = best(lambda: f(*args, threads=1, out=given), repeats)
+        oT = best(lambda: f(*args, threads=threads, out=given), repeats)
         call = pinocchio_calls(pin, model, data, key, tip)
         pin_loop = pin_par = pin_parT = float("nan")
         if call is not None:
             def loop():
                 for k in range(n_loop):
                     call(Q[k], V[k], A[k])
-            pin_loop = n_loop / best_time(loop, 3) / 1e6
+            pin_loop = n_loop / best(loop, 3) / 1e6
         if key in ("tau", "qdd"):
             pool = pin.ModelPool(model, max(threads, 1))
             qT, vT, aT = (np.asfortranarray(x.T) for x in (Q, V, A))
             res = np.asfortranarray(np.empty((robot.n, n_states)))
             par = pin.rneaInParallel if key == "tau" else pin.abaInParallel
-            pin_par = n_states / best_time(lambda: par(1, pool, qT, vT, aT, res), repeats) / 1e6
-            pin_parT = n_states / best_time(lambda: par(threads, pool, qT, vT, aT, res), repeats) / 1e6
+            pin_par = n_states / best(lambda: par(1, pool, qT, vT, aT, res), repeats) / 1e6
+            pin_parT = n_states / best(lambda: par(threads, pool, qT, vT, aT, res), repeats) / 1e6
         r = rows[key] = dict(scalar=1e3 / scalar[key], loop=through["scalar"], w2=through["w2"], w4=through["w4"],
                              simd=n_states / t1 / 1e6, simdT=n_states / tT / 1e6, out=n_states / o1 / 1e6,
                              outT=n_states / oT / 1e6, f32=n_states / t32 / 1e6, pin_loop=pin_loop,

@@ -27,6 +27,8 @@ import sys
 import time
 from pathlib import Path
 
+from timing import best
+
 ROOT = Path(__file__).resolve().parents[1]
 CACHE = ROOT / "bench" / ".cache" / "jax_modules"
 
@@ -79,14 +81,6 @@ def worker(job) -> int:
                "after": load(CACHE / "panda_arm_jax.py", "panda_arm_jax_after")}
     print(f"JAX {jax.__version__}, XLA_FLAGS={os.environ.get('XLA_FLAGS', '')!r}, multi-output fusion "
           f"{modules['after'].MULTI_OUTPUT_FUSION}, load average {os.getloadavg()}", flush=True)
-
-    def best(fn, repeats):
-        out = float("inf")
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            fn()
-            out = min(out, time.perf_counter() - t0)
-        return out
 
     for name in functions:
         jitted = {k: jax.jit(getattr(m, name)) for k, m in modules.items()}

@@ -39,6 +39,8 @@ import time
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
+from timing import best
+
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,14 +52,6 @@ GRAVITY = 9.81
 #: the flag of the generated JAX modules' XLA_FLAGS_CPU (templates/array_module.py.j2)
 XLA_FLAGS_CPU = "--xla_backend_extra_options=xla_cpu_use_multi_output_fusion=true"
 
-
-def best(fn, repeats):
-    out = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out = min(out, time.perf_counter() - t0)
-    return out
 
 
 def panda_arm_urdf() -> Path:
