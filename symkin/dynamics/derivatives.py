@@ -180,14 +180,14 @@ def rnea_passes(tree: Tree, q, qd, qdd, gravity=True, kin=None, world=None) -> B
         vp = v[par] if par >= 0 else None
         ap = a[par] if par >= 0 else a_base
         if b.multi is None:
-            # v_i x S_i = v_parent x S_i (S_i x S_i = 0), so dS_i/dt = dV/dq_i, and 0 on the base: an identity
-            # the SX graph does not find by itself
+            # d/dt S_i = v_i x S_i = v_parent x S_i (S_i x S_i = 0), which is also dV/dq_i, and 0 on the base:
+            # an identity the SX graph does not find by itself
             own = scale6(qdb[i], S)
             v[i] = own if vp is None else add6(vp, own)
-            vxS = None if vp is None else cross_motion(E, vp, S)
+            dS = _zero6(E) if vp is None else cross_motion(E, vp, S)
             a[i] = add6(ap, scale6(qddb[i], S))
-            if vxS is not None:
-                a[i] = add6(a[i], scale6(qdb[i], vxS))
+            if vp is not None:
+                a[i] = add6(a[i], scale6(qdb[i], dS))
         elif head[i] == i:                                   # a multi-DoF joint: its bodies share v and a
             cols = range(i, i + joint_width(tree, i))
             own = _sum6(E, [scale6(qdb[k], W.S[k]) for k in cols])
@@ -196,21 +196,14 @@ def rnea_passes(tree: Tree, q, qd, qdd, gravity=True, kin=None, world=None) -> B
             for k in cols:
                 v[k], a[k] = v_j, a_j
         dAdq[i] = cross_motion(E, ap, S)
-        if b.multi is None:                                  # d/dt S = v_parent x S = dV/dq_i
-            if vp is None:                                   # the body on the base: v_parent = 0
-                dAdv[i] = _zero6(E)
-            else:
-                dVdq[i] = vxS
-                dAdq[i] = add6(dAdq[i], cross_motion(E, vp, vxS))
-                dAdv[i] = add6(vxS, vxS)
-        else:
+        if b.multi is not None:
             dS = cross_motion(E, v[i], S)                    # d/dt S
-            if vp is None:
-                dAdv[i] = dS
-            else:
-                dVdq[i] = cross_motion(E, vp, S)
-                dAdq[i] = add6(dAdq[i], cross_motion(E, vp, dVdq[i]))
-                dAdv[i] = add6(dS, dVdq[i])
+        if vp is None:                                       # the body on the base: v_parent = 0
+            dAdv[i] = dS
+        else:
+            dVdq[i] = dS if b.multi is None else cross_motion(E, vp, S)
+            dAdq[i] = add6(dAdq[i], cross_motion(E, vp, dVdq[i]))
+            dAdv[i] = add6(dS, dVdq[i])
         Yi = W.Y[i]
         hi = Yi.times(E, v[i])
         Y.append(Yi)
