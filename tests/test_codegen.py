@@ -131,7 +131,16 @@ def test_c_program_linked_against_the_library_gives_the_casadi_numbers(ur5, buil
         run = subprocess.run(["valgrind", "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=all",
                               "-q", "./check", "in.txt"], cwd=tmp_path, capture_output=True, text=True)
         assert run.returncode == 0, run.stderr[-2000:]
-        assert run.stdout == text
+        # valgrind emulates no AVX-512: on such a host the batch call runs another variant under it (the
+        # scalar loop), which agrees to rounding (docs/codegen.md); the single-state lines are the same code
+        grind = [line.split() for line in run.stdout.splitlines()]
+        assert [g[:2] for g in grind] == [line.split()[:2] for line in text.splitlines()]
+        for g, line in zip(grind, text.splitlines()):
+            native = np.array([float(x) for x in line.split()[2:]])
+            if g[1] == "single":
+                assert g == line.split()
+            else:
+                assert_batch_close(np.array([float(x) for x in g[2:]]), native, err_msg=g[0])
         checked.append("valgrind")
     # and the library's source itself under AddressSanitizer + UBSan (no valgrind needed)
     build = subprocess.run([cc, "-O1", "-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
