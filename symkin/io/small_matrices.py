@@ -80,6 +80,34 @@ def matrix(A) -> sp.Matrix:
     return sp.Matrix(len(A), len(A[0]), [x for r in A for x in r])
 
 
+def block(A, r0, r1, c0, c1) -> list:
+    """``A[r0:r1, c0:c1]``."""
+    return [r[c0:c1] for r in A[r0:r1]]
+
+
+def entry(A, i, j):
+    return A[i][j]
+
+
+def eye(n) -> list:
+    return [[sp.S.One if i == j else _ZERO for j in range(n)] for i in range(n)]
+
+
+class SympyMatrices:
+    """The functions above (``rows`` ... ``eye``) as SymPy's own matrix arithmetic: a formula written once
+    over either runs on symbolic matrices with this class and on numeric ones with this module."""
+    rows = matrix = staticmethod(lambda M: M)
+    mul = staticmethod(lambda A, B: A * B)
+    add = staticmethod(lambda A, B: A + B)
+    sub = staticmethod(lambda A, B: A - B)
+    scale = staticmethod(lambda A, s: A * s)
+    rscale = staticmethod(lambda s, A: s * A)
+    transpose = staticmethod(lambda A: A.T)
+    block = staticmethod(lambda A, r0, r1, c0, c1: A[r0:r1, c0:c1])
+    entry = staticmethod(lambda A, i, j: A[i, j])
+    eye = staticmethod(sp.eye)
+
+
 def _rot(t, axis):
     c, s = sp.cos(t), sp.sin(t)
     if axis == "x":

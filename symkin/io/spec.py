@@ -154,44 +154,26 @@ def check_inertia(I, field):
 
 
 def combine_inertials(a: Inertial, b: Inertial, T_a_b) -> Inertial:
-    """The inertial of two rigidly joined bodies, in frame a (b is given in frame b, ``T_a_b``)."""
-    if sm.numeric(a.mass, a.com, a.inertia, b.mass, b.com, b.inertia, T_a_b):
-        return _combine_numbers(a, b, T_a_b)
-    R, p = T_a_b[0:3, 0:3], T_a_b[0:3, 3:4]
-    cb = R * b.com + p
-    Ib = R * b.inertia * R.T
+    """The inertial of two rigidly joined bodies, in frame a (b is given in frame b, ``T_a_b``): the parallel-axis
+    formula, on numeric entries through :mod:`symkin.io.small_matrices` (the same operations and SymPy numbers
+    as SymPy's matrices, without their bookkeeping), on symbolic ones through SymPy's matrices."""
+    ops = sm if sm.numeric(a.mass, a.com, a.inertia, b.mass, b.com, b.inertia, T_a_b) else sm.SympyMatrices
+    T = ops.rows(T_a_b)
+    R, p = ops.block(T, 0, 3, 0, 3), ops.block(T, 0, 3, 3, 4)
+    cb = ops.add(ops.mul(R, ops.rows(b.com)), p)
+    Ib = ops.mul(ops.mul(R, ops.rows(b.inertia)), ops.transpose(R))
     m = a.mass + b.mass
     if m == 0:                      # massless bodies keep their rotational inertia (as in Pinocchio)
-        return Inertial(sp.Integer(0), sp.zeros(3, 1), a.inertia + Ib)
-    c = (a.mass * a.com + b.mass * cb) / m
+        return Inertial(sp.Integer(0), sp.zeros(3, 1), ops.matrix(ops.add(ops.rows(a.inertia), Ib)))
+    a_com = ops.rows(a.com)
+    c = ops.scale(ops.add(ops.rscale(a.mass, a_com), ops.rscale(b.mass, cb)), sp.S.One / m)   # SymPy's M / m
 
-    def shift(mass, d):
-        return mass * ((d.T * d)[0, 0] * sp.eye(3) - d * d.T)
+    def shift(mass, d):             # mass ((d . d) 1 - d d^T)
+        dT = ops.transpose(d)
+        return ops.rscale(mass, ops.sub(ops.rscale(ops.entry(ops.mul(dT, d), 0, 0), ops.eye(3)), ops.mul(d, dT)))
 
-    I = a.inertia + shift(a.mass, a.com - c) + Ib + shift(b.mass, cb - c)
-    return Inertial(m, c, I)
-
-
-def _combine_numbers(a: Inertial, b: Inertial, T_a_b) -> Inertial:
-    """:func:`combine_inertials` of numeric inertials: the same operations on the entries (see
-    :mod:`symkin.io.small_matrices`), the same SymPy numbers, without SymPy's matrix bookkeeping."""
-    T = sm.rows(T_a_b)
-    R, p = [r[0:3] for r in T[0:3]], [r[3:4] for r in T[0:3]]
-    Rt = sm.transpose(R)
-    cb = sm.add(sm.mul(R, sm.rows(b.com)), p)
-    Ib = sm.mul(sm.mul(R, sm.rows(b.inertia)), Rt)
-    m = a.mass + b.mass
-    if m == 0:
-        return Inertial(sp.Integer(0), sp.zeros(3, 1), sm.matrix(sm.add(sm.rows(a.inertia), Ib)))
-    a_com = sm.rows(a.com)
-    c = sm.scale(sm.add(sm.rscale(a.mass, a_com), sm.rscale(b.mass, cb)), sp.S.One / m)
-    eye = [[sp.S.One if i == j else sp.S.Zero for j in range(3)] for i in range(3)]
-
-    def shift(mass, d):
-        return sm.rscale(mass, sm.sub(sm.rscale(sm.mul(sm.transpose(d), d)[0][0], eye), sm.mul(d, sm.transpose(d))))
-
-    I = sm.add(sm.add(sm.add(sm.rows(a.inertia), shift(a.mass, sm.sub(a_com, c))), Ib), shift(b.mass, sm.sub(cb, c)))
-    return Inertial(m, sm.matrix(c), sm.matrix(I))
+    I = ops.add(ops.add(ops.add(ops.rows(a.inertia), shift(a.mass, ops.sub(a_com, c))), Ib), shift(b.mass, ops.sub(cb, c)))
+    return Inertial(m, ops.matrix(c), ops.matrix(I))
 
 
 # ----------------------------------------------------------------------------
