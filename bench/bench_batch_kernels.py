@@ -1,6 +1,6 @@
 """The batch kernels against the single-state C function on the same states, in cache, one thread.
 
-    python bench/bench_batch_kernels.py [--robot panda] [--rounds 5]
+    python bench/bench_batch_kernels.py [--robot panda] [--rounds 5] [--lanes 8|4|2]
                                         [--functions tau,M,qdd,rnea_derivatives,aba_derivatives,dqdd_dq,regressor]
 
 bench_batch.py measures 100,000 states, where a function with a large result (the regressor: 5.5 kB
@@ -11,6 +11,10 @@ on each of 64 pseudo-random states (as NAME_bench does, the results into an arra
 passes, and prints ns per state of both, their ratio and the largest difference of the results
 (relative to the largest entry). Inputs and results stay in L1/L2. The load average is printed
 (shared machine: the ratio of one round is what counts). Numbers: bench/README.md.
+
+``--lanes 4`` (or 2) measures a narrower variant than the CPU's own: the export is built with every
+variant (``--portable``) and ``-DSYMKIN_BATCH_LANES=4``, so an AVX-512 machine runs the AVX2 + FMA kernels
+(what an AVX2-only CPU gets).
 """
 from __future__ import annotations
 
@@ -96,6 +100,8 @@ def main():
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--robot", default="panda")
     p.add_argument("--rounds", type=int, default=5)
+    p.add_argument("--lanes", type=int, choices=(2, 4, 8), default=None,
+                   help="use no variant wider than this (an AVX-512 host measures the AVX2 kernels with 4)")
     p.add_argument("--functions", default="tau,M,qdd,rnea_derivatives,aba_derivatives,dqdd_dq,regressor")
     opts = p.parse_args()
     from helpers import import_generated
@@ -106,7 +112,9 @@ def main():
     (CACHE.parent / ".gitignore").write_text("*\n")
     print("load average before", os.getloadavg(), flush=True)
     subprocess.run([sys.executable, "-m", "symkin", "export", name, "--out", str(out), "--target", "c,python",
-                    "--functions", ",".join(keys)], check=True, env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                    "--functions", ",".join(keys),
+                    *(["--portable", "--cflags", f"-O3 -Wall -Wextra -DSYMKIN_BATCH_LANES={opts.lanes}"] if opts.lanes else [])],
+                   check=True, env=dict(os.environ, PYTHONPATH=str(ROOT)),
                    stdout=subprocess.DEVNULL)
     m = import_generated(out, name, "extension")
     (out / "kernels_bench.c").write_text(program(name, m, keys))
