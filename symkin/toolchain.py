@@ -289,16 +289,27 @@ def host_batch_variant(cc: str | None) -> str | None:
     return _HOST_ISA[cc]
 
 
+#: with GCC, the batch kernels' compile: no interprocedural constant propagation, and at most 200
+#: alias-oracle queries (GCC's default: 1,000) when value numbering looks for an earlier load or store
+#: of the same memory (see :func:`batch_flag_list`)
+GCC_BATCH_FLAGS = ["-fno-ipa-cp", "--param", "sccvn-max-alias-queries-per-access=200"]
+
+
 def batch_flag_list(cc: str | None, portable: bool) -> list:
     """The flags of a batch kernel's compile: the host's variant alone (``-DSYMKIN_BATCH_ONLY_AVX2``)
-    unless ``portable`` or the host is unknown (then every variant); with GCC also ``-fno-ipa-cp``:
-    GCC's interprocedural constant propagation specialises the batch driver of a one-function
-    library (a second copy of its block loops with the inputs' sizes made constants), 18 % of the
-    compile of ``--functions tau``, and the kernels run as fast without it (docs/codegen.md)."""
+    unless ``portable`` or the host is unknown (then every variant); with GCC also
+    :data:`GCC_BATCH_FLAGS`. ``-fno-ipa-cp``: GCC's interprocedural constant propagation specialises
+    the batch driver of a one-function library (a second copy of its block loops with the inputs'
+    sizes made constants), 18 % of the compile of ``--functions tau``. The query limit: for each
+    load and store, value numbering asks about the stores before it one by one, across a kernel's
+    straight-line code; beyond 200 queries it found next to nothing in the kernels measured (the
+    Panda's ``tau``: the same assembly; other robots: the same instructions up to operand order,
+    stack slots and one register move), for some 18 % less of the compile of ``--functions tau``.
+    The kernels run as fast with both (docs/codegen.md)."""
     variant = host_batch_variant(cc)
     flags = [f"-DSYMKIN_BATCH_ONLY_{variant.upper()}"] if variant and not portable else []
     if _IS_GCC.get(cc):
-        flags.append("-fno-ipa-cp")
+        flags.extend(GCC_BATCH_FLAGS)
     return flags
 
 

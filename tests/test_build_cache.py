@@ -59,20 +59,22 @@ def test_two_builds_of_one_key_at_once_compile_once(tmp_path, monkeypatch):
     assert (folders[1] / "out.bin").read_text() == "int x;\n"
 
 
-def test_the_batch_flags_are_the_hosts_variant_and_gcc_without_ipa_cp(monkeypatch):
+def test_the_batch_flags_are_the_hosts_variant_and_gccs_cheaper_passes(monkeypatch):
     """``symkin export`` compiles the host's variant alone (every variant with ``--portable`` or an unknown
-    host), and with GCC adds ``-fno-ipa-cp``; GCC is told from the compiler's own macros, checked here
-    against its ``--version`` line. The background probe asks the compiler once."""
+    host), and with GCC adds ``-fno-ipa-cp`` and the limit on value numbering's alias queries; GCC is told
+    from the compiler's own macros, checked here against its ``--version`` line. The background probe asks
+    the compiler once."""
     from symkin import toolchain
     for dict_name in ("_HOST_ISA", "_IS_GCC", "_COMPILER_ID", "_PROBES"):
         monkeypatch.setattr(toolchain, dict_name, {})
     toolchain._HOST_ISA.update(fake_gcc="avx2", fake_clang="avx512", fake_unknown=None)
     toolchain._IS_GCC.update(fake_gcc=True, fake_clang=False, fake_unknown=True)
-    assert toolchain.batch_flags("fake_gcc", False) == "-DSYMKIN_BATCH_ONLY_AVX2 -fno-ipa-cp"
-    assert toolchain.batch_flags("fake_gcc", True) == "-fno-ipa-cp"
+    gcc = "-fno-ipa-cp --param sccvn-max-alias-queries-per-access=200"
+    assert toolchain.batch_flags("fake_gcc", False) == "-DSYMKIN_BATCH_ONLY_AVX2 " + gcc
+    assert toolchain.batch_flags("fake_gcc", True) == gcc
     assert toolchain.batch_flags("fake_clang", False) == "-DSYMKIN_BATCH_ONLY_AVX512"
     assert toolchain.batch_flags("fake_clang", True) == ""
-    assert toolchain.batch_flags("fake_unknown", False) == "-fno-ipa-cp"
+    assert toolchain.batch_flags("fake_unknown", False) == gcc
     cc = toolchain.find_compiler()
     if cc is None:
         pytest.skip("no C compiler")
