@@ -304,8 +304,8 @@ def batch_flag_list(cc: str | None, portable: bool) -> list:
     load and store, value numbering asks about the stores before it one by one, across a kernel's
     straight-line code; beyond 200 queries it found next to nothing in the kernels measured (the
     Panda's ``tau``: the same assembly; other robots: the same instructions up to operand order,
-    stack slots and one register move), for some 18 % less of the compile of ``--functions tau``.
-    The kernels run as fast with both (docs/codegen.md)."""
+    stack slots and one register move), for 23 % fewer instructions in the compile of
+    ``--functions tau``. The kernels run as fast with both (docs/codegen.md)."""
     variant = host_batch_variant(cc)
     flags = [f"-DSYMKIN_BATCH_ONLY_{variant.upper()}"] if variant and not portable else []
     if _IS_GCC.get(cc):
