@@ -1,4 +1,4 @@
-"""How a large function's C is compiled and ordered, measured on an export (a design study, nothing adopted).
+"""How a large function's C is compiled, ordered and cut, measured on an export (a design study; ``pieces`` adopted).
 
 A function of more than 30,000 SX instructions (talos's ``rnea_derivatives`` and ``aba_derivatives``) is
 written by CasADi's code generator into a translation unit of its own, ``NAME_KEY.c``, compiled at ``-Og``
@@ -16,8 +16,16 @@ Pinocchio's harness (best window of each run; the ratios are what to read on a l
   kernels' list scheduling for register pressure), one ``const`` local per value, the output pointers'
   null tests kept, ``-Og`` (for a unit that is the whole exported function, e.g. ``rnea_derivatives``; the unit
   of ``aba_derivatives`` holds only its CasADi part, which the export's ``.casadi`` file does not have);
-* ``split``: CasADi's body cut into ``--pieces`` functions that pass their live values through an array,
-  ``-O1 -fstrict-aliasing`` (smaller basic blocks for the register allocator).
+* ``split``: CasADi's body cut into ``--pieces`` functions that copy their live values from and to an array,
+  ``-O1 -fstrict-aliasing`` (smaller basic blocks for the register allocator); ``split_o2`` the same at ``-O2``;
+* ``nonull_og``, ``nonull_o2``: one function, the pointer tests left out (inputs and outputs through ``restrict``
+  pointers), ``-Og`` or ``-O2``;
+* ``pieces``: what the export now writes (:mod:`symkin.codegen.pieces`): pieces of ``--statements`` statements
+  whose values live across a cut stay in one array, read and written there, no pointer tests, ``-Og``;
+  ``pieces_o2`` the same at ``-O2``.
+
+The variants other than ``og`` rewrite CasADi's body as one function, so give the export of an earlier symkin
+(one whose units are not cut yet, e.g. a worktree at 6563ff2): its ``og`` is the old unit, its ``pieces`` the new.
 
 For each it prints the CPU seconds of the compile, the size of the stack frame, how many instructions
 address the stack (spill traffic), and the time per call. Results: bench/README.md ("Large units: compile
@@ -41,7 +49,7 @@ import casadi as ca
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from symkin.codegen import schedule   # noqa: E402
+from symkin.codegen import pieces, schedule   # noqa: E402
 from symkin.codegen.operations import INFIX   # noqa: E402
 
 PINOCCHIO = {"rnea_derivatives": "computeRNEADerivatives", "aba_derivatives": "computeABADerivatives"}
@@ -98,7 +106,8 @@ def _body(src):
     """The match of casadi_f0's body in a large unit's text."""
     m = re.search(r"SYMKIN_LARGE static int casadi_f0\([^)]*\) \{\n(.*?)\n  return 0;\n\}", src, re.S)
     if m is None:
-        raise SystemExit("not a large unit of CasADi's code (casadi_f0 not found)")
+        raise SystemExit("not a large unit of CasADi's code as one function (casadi_f0 not found; an export of this "
+                         "symkin cuts it into pieces: give an export of an earlier one, e.g. of a worktree at 6563ff2)")
     return m
 
 
@@ -206,6 +215,21 @@ def split(src, pieces):
     return src[:m.start()] + "\n\n".join(functions) + "\n\n" + entry + src[m.end():]
 
 
+def nonull(src):
+    """The unit with casadi_f0's tests of its pointers left out (``arg[i]? arg[i][k] : 0`` -> ``x_i[k]``,
+    ``if (res[o]!=0) res[o][k]=`` -> ``r_o[k]=``, ``restrict`` locals read once), one function."""
+    m = _body(src)
+    body = m.group(1)
+    ins = sorted({int(a) for a in re.findall(r"arg\[(\d+)\]", body)})
+    outs = sorted({int(o) for o in re.findall(r"res\[(\d+)\]", body)})
+    head = [f"  const casadi_real* restrict x{a}=arg[{a}];" for a in ins] + [f"  casadi_real* restrict r{o}=res[{o}];" for o in outs]
+    body = re.sub(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0", r"x\1[\2]", body)
+    body = re.sub(r"if \(res\[(\d+)\]!=0\) res\[\1\]\[(\d+)\]", r"r\1[\2]", body)
+    lines = body.split("\n")
+    decl = [ln for ln in lines if ln.startswith("  casadi_real a")]
+    return src[:m.start(1)] + "\n".join(decl + head + [ln for ln in lines if ln not in decl]) + src[m.end(1):]
+
+
 def compile_unit(cc, flags, source, obj):
     """Compile ``source``; the CPU seconds the compiler took."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -228,8 +252,10 @@ def main():
     p.add_argument("--export", type=Path, required=True, help="an export folder (bench_codegen.py --c-only keeps one)")
     p.add_argument("--function", default="rnea_derivatives", help="a large function of that export")
     p.add_argument("--harness", type=Path, default=None, help="the Pinocchio harness (bench_codegen.py builds it)")
-    p.add_argument("--variants", default="og,o1_strict,o1_nodom,scheduled,split")
+    p.add_argument("--variants", default="og,pieces,o1_strict,o1_nodom,scheduled,split")
     p.add_argument("--pieces", type=int, default=8, help="split: the number of functions")
+    p.add_argument("--statements", type=int, default=None,
+                   help="pieces: the statements of one piece (default symkin.codegen.pieces.STATEMENTS)")
     p.add_argument("--rounds", type=int, default=5)
     p.add_argument("--iterations", type=int, default=10000)
     p.add_argument("--cc", default="gcc")
@@ -262,6 +288,11 @@ def main():
         "o1_nodom": (src, ["-O1", "-fstrict-aliasing", "-fno-tree-dominator-opts", "-DSYMKIN_LARGE_O3"]),
         "scheduled": (lambda: scheduled(src, f), ["-O3"]),
         "split": (lambda: split(src, a.pieces), ["-O1", "-fstrict-aliasing", "-DSYMKIN_LARGE_O3"]),
+        "split_o2": (lambda: split(src, a.pieces), ["-O2", "-DSYMKIN_LARGE_O3"]),
+        "nonull_og": (lambda: nonull(src), ["-O3"]),
+        "nonull_o2": (lambda: nonull(src), ["-O2", "-DSYMKIN_LARGE_O3"]),
+        "pieces": (lambda: pieces.split(src, a.statements), ["-O3"]),
+        "pieces_o2": (lambda: pieces.split(src, a.statements), ["-O2", "-DSYMKIN_LARGE_O3"]),
     }
     built = {}
     for v in a.variants.split(","):

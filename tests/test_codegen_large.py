@@ -4,7 +4,8 @@ side by side), its body marked ``SYMKIN_LARGE`` (GCC compiles it at -Og, docs/co
 kernel compiled only with ``-DSYMKIN_BATCH_LARGE``; the others stay in ``NAME.c``, unmarked (the
 threshold lowered so that a small arm has both kinds). Built with -Werror, with and without the macro:
 every function against CasADi's own evaluation of the robot's function, and the large one's entry point
-is not exported from the shared library. A symmetric output (``M``) has its non-finite check read the
+is not exported from the shared library; the large body is cut into pieces (:mod:`symkin.codegen.pieces`,
+the piece size lowered). A symmetric output (``M``) has its non-finite check read the
 upper triangle only."""
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ import pytest
 import symkin
 from helpers import import_generated
 from symkin.codegen import c as c_target
+from symkin.codegen import pieces
 from symkin.codegen import export as ex
 
 
@@ -36,6 +38,7 @@ def test_large_functions_are_units_of_their_own_and_agree(monkeypatch, tmp_path)
     ops = {k: robot.function(k).n_instructions() for k in small}
     monkeypatch.setattr(c_target, "LARGE_FUNCTION", max(ops.values()))
     monkeypatch.setattr(c_target, "ZERO_FILL", 1)      # fk's structural zeros (its last row, the planar ones)
+    monkeypatch.setattr(pieces, "STATEMENTS", 40)      # the large body in several pieces
     keys = ["fk"] + list(small) + ["aba_derivatives"]
     files = ex.render_files(robot, targets=["c", "python"], functions=keys)
     large = "aba_derivatives"
@@ -43,6 +46,8 @@ def test_large_functions_are_units_of_their_own_and_agree(monkeypatch, tmp_path)
     assert [f for f in files if re.fullmatch(r"planar2r_(M|tau|qdd|aba_derivatives)\.c", f)] == [f"planar2r_{large}.c"]
     assert re.search(rf"/\* planar2r_cs_{large}:[^\n]*\*/\nSYMKIN_LARGE static int casadi_f\d+\(", unit)
     assert re.search(rf"^SYMKIN_UNIT int planar2r_cs_{large}\(", unit, re.M)
+    cut = re.findall(r"SYMKIN_LARGE static __attribute__\(\(noinline\)\) void casadi_f0_(\d+)\(", unit)
+    assert len(cut) >= 3 and cut == [str(k) for k in range(len(cut))] and "!=0) res[" not in unit
     assert "SYMKIN_LARGE static" not in source and f"planar2r_cs_{large}_" not in source
     assert re.search(rf"^SYMKIN_UNIT int planar2r_cs_{large}\([^)]*\);$", source, re.M)
     assert f"#if SK_BATCH_LARGE\nSK_LARGE SK_TARGET static int SK_ID(k_{large})(" in kernels

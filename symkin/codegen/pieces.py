@@ -1,0 +1,111 @@
+"""A large function's straight-line C cut into pieces (docs/codegen.md, "Large functions").
+
+CasADi writes an SX function as one C function: ~2,000 local slots ``aNNNN`` (reused by later values), every
+input read as ``arg[i]? arg[i][k] : 0`` and every output stored as ``if (res[o]!=0) res[o][k]=aNNNN;``. For a
+large function (talos's ``rnea_derivatives``, 35,160 SX instructions) GCC keeps most of the slots on the stack
+and reloads ``res[o]`` before each of the 1,782 tests. :func:`split` rewrites the body of such a unit's
+``casadi_f0`` as consecutive ``noinline`` functions of about :data:`STATEMENTS` statements each: a value live
+across a cut is ``w[v]`` in one array from its last write in a piece on (and read there by the next pieces), a
+value used within one piece only stays a local, inputs and outputs are ``restrict`` pointers without tests
+(the unit's one caller, the wrapper in ``NAME.c``, passes every input and output; ``casadi_f0`` returns 1 when
+one is null, as it is before the pieces run). The arithmetic, its order and its operands are CasADi's: the
+results are bit for bit the same.
+"""
+from __future__ import annotations
+
+import re
+
+#: the statements of one piece (talos: ``rnea_derivatives`` 16 pieces, ``aba_derivatives``' CasADi part 27)
+STATEMENTS = 2_200
+
+_BODY = re.compile(r"SYMKIN_LARGE static int casadi_f0\(const casadi_real\*\* arg, casadi_real\*\* res, "
+                   r"casadi_int\* iw, casadi_real\* w, int mem\) \{\n(.*?)\n  return 0;\n\}", re.S)
+_SLOT = re.compile(r"\ba(\d+)\b")
+_ASSIGN = re.compile(r"  a(\d+)=(.*)")
+_INPUT = re.compile(r"arg\[(\d+)\]\? arg\[\1\]\[(\d+)\] : 0")
+_OUTPUT = re.compile(r"if \(res\[(\d+)\]!=0\) res\[\1\]\[(\d+)\]")
+_PROLOG = ("  casadi_real symkin_", "  symkin_x[", "  symkin_sincos(")     # the hoisted sin/cos (.trig)
+
+
+def _reads_writes(line):
+    m = _ASSIGN.match(line)
+    if m:
+        return {int(v) for v in _SLOT.findall(m.group(2))}, {int(m.group(1))}
+    return {int(v) for v in _SLOT.findall(line)}, set()
+
+
+def split(text: str, statements: int | None = None) -> str:
+    """The unit ``text`` (CasADi's C of one function, its ``casadi_f0`` marked ``SYMKIN_LARGE``) with that body
+    cut into pieces of ``statements`` (default :data:`STATEMENTS`) statements; ``text`` itself when it has no more
+    than one piece's."""
+    statements = STATEMENTS if statements is None else statements
+    m = _BODY.search(text)
+    if m is None:
+        raise ValueError("a large unit without CasADi's casadi_f0 body")
+    lines = m.group(1).split("\n")
+    prolog = [ln for ln in lines if ln.startswith(_PROLOG)]
+    body = [ln for ln in lines if not ln.startswith(("  casadi_real a", *_PROLOG))]
+    if len(body) <= statements:
+        return text
+    parts = [body[i:i + statements] for i in range(0, len(body), statements)]
+    exposed, written = [], []                  # per piece: slots read before written, slots written
+    for p in parts:
+        u, w = set(), set()
+        for ln in p:
+            r, d = _reads_writes(ln)
+            u |= r - w
+            w |= d
+        exposed.append(u)
+        written.append(w)
+    live_in, live_out, after = [set()] * len(parts), [set()] * len(parts), set()
+    for i in range(len(parts) - 1, -1, -1):
+        live_out[i] = after
+        live_in[i] = after = exposed[i] | (after - written[i])
+    joined = "\n".join(body)
+    ins = sorted({int(a) for a in re.findall(r"arg\[(\d+)\]", joined)})
+    outs = sorted({int(o) for o in re.findall(r"res\[(\d+)\]", joined)})
+    params = ", ".join([f"const casadi_real* restrict x{a}" for a in ins] + [f"casadi_real* restrict r{o}" for o in outs]
+                       + ["const casadi_real* restrict symkin_sin", "const casadi_real* restrict symkin_cos",
+                          "casadi_real* restrict w"])
+    call = ", ".join([f"arg[{a}]" for a in ins] + [f"res[{o}]" for o in outs] + ["symkin_sin", "symkin_cos", "w"])
+    width = 1 + max((v for ln in body for v in map(int, _SLOT.findall(ln))), default=0)
+    functions = []
+    for i, p in enumerate(parts):
+        live, kept = set(live_out[i]), []      # a value no later statement reads (e.g. an angle whose sin and cos
+        for ln in reversed(p):                 # were hoisted) is left out: CasADi's statements have no side effects
+            r, d = _reads_writes(ln)
+            if d and not d & live:
+                continue
+            live = (live - d) | r
+            kept.append(ln)
+        p = kept[::-1]
+        last = {v: n for n, ln in enumerate(p) for v in _reads_writes(ln)[1]}
+        where = {v: f"w[{v}]" for v in live_in[i]}            # the slot a read of v refers to
+        code, local = [], set()
+        for n, ln in enumerate(p):
+            ln = _OUTPUT.sub(r"r\1[\2]", _INPUT.sub(r"x\1[\2]", ln))
+            a = _ASSIGN.match(ln)
+            rhs = _SLOT.sub(lambda y: where.get(int(y.group(1)), y.group(0)), a.group(2) if a else ln)
+            if a:
+                v = int(a.group(1))
+                where[v] = f"w[{v}]" if last[v] == n and v in live_out[i] else f"a{v:04d}"
+                local |= {v} if where[v][0] == "a" else set()
+                ln = f"  {where[v]}={rhs}"
+            else:
+                ln = rhs
+            code.append(ln)
+        head = [f"SYMKIN_LARGE static __attribute__((noinline)) void casadi_f0_{i}({params}) {{"]
+        decl = ["  casadi_real " + ", ".join(f"a{v:04d}" for v in sorted(local)[k:k + 12]) + ";"
+                for k in range(0, len(local), 12)]
+        functions.append("\n".join(head + decl + code + ["}"]))
+    if not prolog:
+        prolog = ["  casadi_real symkin_sin[1], symkin_cos[1];"]
+    guard = " || ".join([f"!arg[{a}]" for a in ins] + [f"!res[{o}]" for o in outs])
+    entry = ["SYMKIN_LARGE static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
+             "casadi_real* w0, int mem) {", f"  casadi_real w[{width}];"] + prolog
+    entry += [f"  if ({guard}) return 1;"] if guard else []
+    entry += [f"  casadi_f0_{i}({call});" for i in range(len(parts))] + ["  return 0;", "}"]
+    at = m.start()                             # the pieces before CasADi's comment naming casadi_f0
+    if text[:at].endswith("*/\n"):
+        at = text.rindex("\n/*", 0, at) + 1
+    return text[:at] + "\n\n".join(functions) + "\n\n" + text[at:m.start()] + "\n".join(entry) + text[m.end():]
