@@ -242,7 +242,7 @@ def stack_profile(obj):
     """(stack frame bytes of the largest function, instructions addressing the stack, all instructions)."""
     text = subprocess.run(["objdump", "-d", "--no-show-raw-insn", str(obj)], capture_output=True, text=True,
                           check=True).stdout
-    frames = [int(x, 16) for x in re.findall(r"sub\s+\$0x([0-9a-f]+),%rsp", text)]
+    frames = [int(x, 16) for x in re.findall(r"sub\s+\$0x([0-9a-f]+),%rsp", text) if int(x, 16) < 1 << 63]   # not $-128
     insns = [ln for ln in text.split("\n") if re.match(r"\s+[0-9a-f]+:\s", ln)]
     return max(frames, default=0), sum("(%rsp)" in ln for ln in insns), len(insns)
 
