@@ -8,8 +8,9 @@ and reloads ``res[o]`` before each of the 1,782 tests. :func:`split` rewrites th
 across a cut is ``w[v]`` in one array from its last write in a piece on (and read there by the next pieces), a
 value used within one piece only stays a local, inputs and outputs are ``restrict`` pointers without tests
 (the unit's one caller, the wrapper in ``NAME.c``, passes every input and output; ``casadi_f0`` returns 1 when
-one is null, as it is before the pieces run). The arithmetic, its order and its operands are CasADi's: the
-results are bit for bit the same.
+one is null, before the pieces run); a statement whose value nothing reads (an angle whose sin and cos were
+hoisted, :mod:`.trig`) is left out. The arithmetic, its order and its operands are CasADi's: the results are
+bit for bit the same (bench/bench_large_unit.py checks it on talos; bench/README.md, "Large units in pieces").
 """
 from __future__ import annotations
 
