@@ -100,7 +100,7 @@ def split(text: str, statements: int | None = None) -> str:
                 for k in range(0, len(local), 12)]
         functions.append("\n".join(head + decl + code + ["}"]))
     if not prolog:
-        prolog = ["  casadi_real symkin_sin[1], symkin_cos[1];"]
+        prolog = ["  casadi_real symkin_sin[1] = {0}, symkin_cos[1] = {0};"]   # no angles hoisted (single precision)
     guard = " || ".join([f"!arg[{a}]" for a in ins] + [f"!res[{o}]" for o in outs])
     entry = ["SYMKIN_LARGE static int casadi_f0(const casadi_real** arg, casadi_real** res, casadi_int* iw, "
              "casadi_real* w0, int mem) {", f"  casadi_real w[{width}];"] + prolog
