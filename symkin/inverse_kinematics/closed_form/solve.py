@@ -283,6 +283,14 @@ def _fk_batch(robot):
     return robot.memo.get(key, compute)
 
 
+def _jacobian_batch(robot, frame):
+    """The ``frame`` Jacobian mapped over :data:`_BATCH` configurations (cached on the robot)."""
+    def compute():
+        from ...functions import NumericFunction
+        return NumericFunction(robot.function("jacobian", frame=frame).map(_BATCH), matrix=True)
+    return robot.memo.get(("ik", "closed_form_jacobian_map", frame), compute)
+
+
 def _errors(T_q, T):
     """Position [m] and rotation [rad] errors of poses ``T_q`` (k, 4, 4) against ``T``."""
     pe = np.linalg.norm(T_q[:, :3, 3] - T[:3, 3], axis=1)
@@ -290,6 +298,16 @@ def _errors(T_q, T):
     c = np.clip((np.trace(Rd, axis1=1, axis2=2) - 1) / 2, -1.0, 1.0)
     v = np.stack([Rd[:, 2, 1] - Rd[:, 1, 2], Rd[:, 0, 2] - Rd[:, 2, 0], Rd[:, 1, 0] - Rd[:, 0, 1]], axis=1)
     return pe, np.arctan2(np.linalg.norm(v, axis=1) / 2, c)
+
+
+def _least_squares(A, b, rcond=1e-12):
+    """The minimum-norm least-squares solution of ``A[k] x = b[k]`` for every ``k`` (``A`` (k, m, s),
+    ``b`` (k, m)): one batched SVD, singular values at most ``rcond`` times the largest of their
+    matrix taken as zero -- what ``np.linalg.lstsq(A[k], b[k], rcond=rcond)`` computes row by row."""
+    U, S, Vt = np.linalg.svd(A, full_matrices=False)
+    keep = S > rcond * S[:, :1]
+    inv = np.where(keep, 1.0 / np.where(keep, S, 1.0), 0.0)
+    return np.einsum("kji,kj->ki", Vt, inv * np.einsum("kji,kj->ki", U, b))
 
 
 def _hat(w):
@@ -347,15 +365,23 @@ class _Verifier:
 
     def fk(self, Q):
         """``T(q)`` of each row of ``Q`` (k, n), as (k, 4, 4)."""
-        f = _fk_batch(self.robot)
+        return self._mapped(_fk_batch(self.robot), Q, (4, 4))
+
+    def jacobians(self, Q, frame):
+        """The ``frame`` Jacobian (6, n) of each row of ``Q`` (k, n), as (k, 6, n)."""
+        return self._mapped(_jacobian_batch(self.robot, frame), Q, (6, self.n))
+
+    def _mapped(self, f, Q, shape):
+        """``f`` (a function mapped over :data:`_BATCH` columns, each result of ``shape``) of each row of
+        ``Q``, :data:`_BATCH` rows a call (the last block padded with zeros), as (k, *shape)."""
         out = []
         for k in range(0, len(Q), _BATCH):
             block = np.zeros((_BATCH, self.n))
             part = Q[k:k + _BATCH]
             block[:len(part)] = part
             M = f(block.T)
-            out.append(M.reshape(4, _BATCH, 4).transpose(1, 0, 2)[:len(part)])
-        return np.concatenate(out) if out else np.zeros((0, 4, 4))
+            out.append(M.reshape(shape[0], _BATCH, shape[1]).transpose(1, 0, 2)[:len(part)])
+        return np.concatenate(out) if out else np.zeros((0, *shape))
 
     def errors(self, Q):
         T_q = self.fk(Q)
@@ -371,9 +397,9 @@ class _Verifier:
         batch per step (the best iterate of each row is kept: near a singular configuration an early
         step may raise the error); returns ``[(q, position error, rotation error), ...]``."""
         if self.position_only:
-            jac, rows = self.robot.numeric("jacobian", frame="base"), slice(0, 3)
+            frame, rows = "base", slice(0, 3)
         else:
-            jac, rows = self.robot.numeric("jacobian", frame="body"), slice(0, 6)
+            frame, rows = "body", slice(0, 6)
         Q = np.array(Q, dtype=float).reshape(-1, self.n)
         T_q, pe, re = list(T_q), [float(x) for x in pe], [float(x) for x in re]
         best = [(self._score(pe[i], re[i]), Q[i], pe[i], re[i]) for i in range(len(Q))]
@@ -382,7 +408,7 @@ class _Verifier:
             active = [i for i in active if not self.good(pe[i], re[i], tol * 1e-2)]
             if not active:
                 break
-            Js = np.asarray(jac(Q[active]), dtype=float).reshape(len(active), -1, self.n)
+            Js = self.jacobians(Q[active], frame)
             Tq = np.stack([T_q[i] for i in active])
             if self.position_only:
                 es = self.T[:3, 3] - Tq[:, :3, 3]
@@ -392,10 +418,7 @@ class _Verifier:
                 Tinv[:, :3, :3], Tinv[:, 3, 3] = Rt, 1.0
                 Tinv[:, :3, 3] = -np.einsum("kij,kj->ki", Rt, Tq[:, :3, 3])
                 es = _log_se3_batch(Tinv @ self.T)
-            for i, J, e in zip(active, Js, es):
-                q = Q[i].copy()
-                q[self.solve_idx] += np.linalg.lstsq(J[rows][:, self.solve_idx], e, rcond=1e-12)[0]
-                Q[i] = q
+            Q[np.ix_(active, self.solve_idx)] += _least_squares(Js[:, rows][:, :, self.solve_idx], es)
             T_new, pe_new, re_new = self.errors(Q[active])
             still = []
             for i, Tn, p, r in zip(active, T_new, pe_new.tolist(), re_new.tolist()):
