@@ -386,3 +386,24 @@ def test_the_polish_twists_are_the_logarithms():
     for T, V in zip(poses, twists):
         assert np.abs(V - np.asarray(lie.log_se3(T, NUMPY)).reshape(-1)).max() < 1e-12
         assert np.abs(np.asarray(lie.exp_se3(V.reshape(6, 1), NUMPY)) - T).max() < 1e-12
+
+
+def test_the_polish_steps_are_numpys_least_squares():
+    """The polish's batched least-squares step against ``np.linalg.lstsq(rcond=1e-12)`` row by row, and
+    independently the normal equations: square (6x6) and position-only (3x6, 3x3) systems, full-rank and
+    rank-deficient (a singular configuration: a zero and a 1e-14-relative singular value)."""
+    from symkin.inverse_kinematics.closed_form.solve import _least_squares
+    rng = np.random.default_rng(5)
+    for m, s in ((6, 6), (3, 6), (3, 3), (6, 5)):
+        A = rng.normal(size=(40, m, s))
+        for k, tiny in ((1, 0.0), (2, 1e-14), (3, 1e-13)):
+            U, S, Vt = np.linalg.svd(A[k], full_matrices=False)
+            S[-1] = tiny * S[0]
+            A[k] = (U * S) @ Vt
+        b = rng.normal(size=(40, m))
+        X = _least_squares(A, b)
+        for Ak, bk, x in zip(A, b, X):
+            want = np.linalg.lstsq(Ak, bk, rcond=1e-12)[0]
+            assert np.abs(x - want).max() <= 1e-9 * max(1.0, np.abs(want).max()), (m, s)
+            # the residual is orthogonal to the columns of A (the normal equations)
+            assert np.abs(Ak.T @ (Ak @ x - bk)).max() < 1e-9 * np.abs(Ak).max() * max(1.0, np.abs(bk).max())
