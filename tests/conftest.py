@@ -11,6 +11,12 @@
   process): without the caches, each test process rewrites and compiles every test module again
   (11 s of CPU per pytest-xdist worker, 3 s with them), and every subprocess that imports symkin
   compiles its modules again. The caches are the usual ``__pycache__`` folders, which git ignores.
+* NumPy's OpenBLAS runs one thread per process (``OPENBLAS_NUM_THREADS=1`` unless the environment
+  sets it; read when OpenBLAS loads, and no NumPy is loaded before this file; subprocesses inherit it).
+  The tests already fill every core with pytest-xdist workers, and each BLAS/LAPACK call of a
+  multi-threaded OpenBLAS then has its threads spin-wait for a core: 50 SVDs of a 1400 x 70 regressor
+  take 1.4 CPU-s instead of 0.07, ``tests/test_identification_base.py`` 11.1 CPU-s instead of 6.5.
+  The computations are the same; which tests run and what they check does not change.
 """
 from __future__ import annotations
 
@@ -19,6 +25,8 @@ import sys
 import tempfile
 
 import pytest
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 if os.environ.pop("PYTHONDONTWRITEBYTECODE", None) is not None:
     sys.dont_write_bytecode = False
