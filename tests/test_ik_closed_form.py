@@ -388,6 +388,26 @@ def test_the_polish_twists_are_the_logarithms():
         assert np.abs(np.asarray(lie.exp_se3(V.reshape(6, 1), NUMPY)) - T).max() < 1e-12
 
 
+def test_a_polish_that_never_improves_returns_the_start(monkeypatch):
+    """When no Newton step lowers the error (here every step is made not finite, so none is ever kept), the
+    polish returns each starting configuration itself, with its own errors: the pose of a returned q has the
+    errors reported with it."""
+    import symkin
+    from symkin.inverse_kinematics.closed_form import solve
+    robot = symkin.load("ur5")
+    Q0 = np.random.default_rng(11).uniform(-2, 2, size=(5, 6))
+    v = solve._Verifier(robot, np.eye(4), False, [], 6)
+    v.T = v.fk((Q0[0] + 0.05).reshape(1, 6))[0]
+    T_q, pe, re = v.errors(Q0)
+    monkeypatch.setattr(solve, "_least_squares", lambda A, b: np.full((len(A), A.shape[2]), np.nan))
+    out = v.polish(Q0.copy(), T_q, pe, re, 1e-10)
+    assert len(out) == len(Q0)
+    for q0, (q, p, r), p0, r0 in zip(Q0, out, pe, re):
+        assert np.array_equal(q, q0) and (p, r) == (float(p0), float(r0))
+        _, pq, rq = v.errors(q.reshape(1, 6))
+        assert (float(pq[0]), float(rq[0])) == (p, r)
+
+
 def test_the_polish_steps_are_numpys_least_squares():
     """The polish's batched least-squares step against ``np.linalg.lstsq(rcond=1e-12)`` row by row, and
     independently the normal equations: square (6x6) and position-only (3x6, 3x3) systems, full-rank and

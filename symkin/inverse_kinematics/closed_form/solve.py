@@ -402,7 +402,7 @@ class _Verifier:
             frame, rows = "body", slice(0, 6)
         Q = np.array(Q, dtype=float).reshape(-1, self.n)
         T_q, pe, re = list(T_q), [float(x) for x in pe], [float(x) for x in re]
-        best = [(self._score(pe[i], re[i]), Q[i], pe[i], re[i]) for i in range(len(Q))]
+        best = [(self._score(pe[i], re[i]), Q[i].copy(), pe[i], re[i]) for i in range(len(Q))]   # not a view: Q moves
         active = list(range(len(Q)))
         for _ in range(POLISH_STEPS):
             active = [i for i in active if not self.good(pe[i], re[i], tol * 1e-2)]
