@@ -7,6 +7,13 @@
   again (:func:`symkin.toolchain.cached_build`).
   A test that needs a fresh compile changes its sources, flags or compiler, which changes the key,
   or points ``SYMKIN_CACHE`` at a folder of its own.
+* JAX's compiled programs are shared the same way: JAX's persistent compilation cache
+  (``JAX_COMPILATION_CACHE_DIR``, every compile however short) is a folder beside it in pytest's cache, so
+  a JAX test (or a subprocess it starts) whose operations were compiled in an earlier run, or by the other
+  pytest-xdist worker, reads them back instead of compiling them again (JAX keys an entry by the program,
+  the compile options, the backend and the jax/jaxlib versions). JAX reports a program read back as a
+  compile all the same (its ``backend_compile_duration`` event times the compile-or-read), so a test that
+  counts compiles counts the same with the cache warm or cold.
 * Bytecode is cached even where ``PYTHONDONTWRITEBYTECODE`` is set (some machines set it for every
   process): without the caches, each test process rewrites and compiles every test module again
   (11 s of CPU per pytest-xdist worker, 3 s with them), and every subprocess that imports symkin
@@ -35,9 +42,15 @@ def pytest_deselected(items):
         config.stash[DESELECTED] = config.stash.get(DESELECTED, 0) + len(items)
 
 
-def pytest_configure(config):
-    if os.environ.get("SYMKIN_CACHE"):
-        return
+def _cache_folder(config, name):
     cache = getattr(config, "cache", None)
-    folder = cache.mkdir("symkin-cache") if cache is not None else tempfile.mkdtemp(prefix="symkin-cache-")
-    os.environ["SYMKIN_CACHE"] = str(folder)
+    return str(cache.mkdir(name) if cache is not None else tempfile.mkdtemp(prefix=f"{name}-"))
+
+
+def pytest_configure(config):
+    if not os.environ.get("JAX_COMPILATION_CACHE_DIR"):      # read by JAX when it is imported
+        os.environ["JAX_COMPILATION_CACHE_DIR"] = _cache_folder(config, "jax-cache")
+        os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
+        os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "-1")
+    if not os.environ.get("SYMKIN_CACHE"):
+        os.environ["SYMKIN_CACHE"] = _cache_folder(config, "symkin-cache")
