@@ -14,6 +14,7 @@ within the accuracy table of docs/codegen.md. Skips, with the reason shown, when
 from __future__ import annotations
 
 import math
+import re
 import subprocess
 import sys
 
@@ -361,6 +362,94 @@ def test_blocked_evaluation_equals_casadi_and_the_closed_form(monkeypatch):
         v = v + 0.1 * np.sin(q) * v
     assert rel(a["scan"], v) < 1e-15
     assert a["f32"].dtype == np.float32 and rel(a["f32"], y1) < 1e-6
+
+
+def test_blocked_functions_equal_casadi_and_their_derivatives(monkeypatch):
+    """The generated functions themselves through the blocked path (by default only qdd and
+    rnea_derivatives are blocked; here the planar 2R with every function blocked, BLOCK = 4, multi-output fusion taken as on, BLOCK_REF_OPS made small so that the larger
+    functions take blocks of BLOCK >> 1 = 2 states and M, the smallest, of 4): M, tau, qdd and
+    rnea_derivatives equal CasADi at every state for the batch shapes (), (1,) (below two blocks: one
+    piece), (7,) and (3, 5) (M one piece at 7; otherwise as many blocks as the function's block size
+    gives, the last padded), jitted and un-jitted (un-jitted batches are padded to 64 states, so they are
+    always blocked here). Through the blocks: jacfwd of tau over a batch of 7 states
+    has rnea_derivatives' d tau / d q in its diagonal blocks and exact zeros elsewhere (no state, padding
+    included, reaches another's result); the reverse-mode gradient of a weighted sum of qdd with respect
+    to tau is Minv^T w per state (aba_derivatives); vmap over 3 rows of 5 blocked states, three
+    semi-implicit Euler steps under lax.scan (against CasADi's qdd) and float32 (docs/codegen.md's bound)
+    give the same values."""
+    import symkin
+    from symkin.codegen import catalog, learning
+    monkeypatch.setattr(learning, "BLOCK_OPS", 0)
+    robot = symkin.load("planar2r")
+    functions = {e.key: e for e in catalog.collect(robot, ["M", "tau", "qdd", "rnea_derivatives", "aba_derivatives"])}
+    text = learning.render_array_modules(learning._context(robot), list(functions.values()), ["jax"])["planar2r_jax.py"]
+    assert [k for k in functions if f"_blocked(_body_{k}," in text] == ["qdd", "rnea_derivatives"]   # BLOCK_QUANTITIES
+    monkeypatch.setattr(learning, "BLOCK_QUANTITIES", tuple(functions))
+    # the rule: the Panda's qdd (1,632 operations) 256 states, rnea_derivatives (4,340) 128, aba_derivatives (7,344) 64
+    assert [learning.block_shift(k) for k in (1000, 1632, 2300, 2400, 4340, 7344)] == [0, 0, 0, 1, 1, 2]
+    monkeypatch.setattr(learning, "BLOCK_REF_OPS", 27)       # planar 2R: M 7 operations, the others 43-54
+    text = learning.render_array_modules(learning._context(robot), list(functions.values()), ["jax"])["planar2r_jax.py"]
+    module = {"__name__": "planar2r_jax_all_blocked"}
+    exec(compile(text, "<planar2r_jax all blocked>", "exec"), module)
+    module["MULTI_OUTPUT_FUSION"] = True
+    module["BLOCK"] = 4
+    keys = ("M", "tau", "qdd", "rnea_derivatives")
+    block = {}
+    for key in keys:
+        call = f"_blocked(_body_{key}, ({', '.join(functions[key].in_names)},), q.shape[:-1]"
+        assert call in text, key
+        block[key] = 4 >> (1 if call + ", 1)" in text else 0)
+    assert block == {"M": 4, "tau": 2, "qdd": 2, "rnea_derivatives": 2}
+    for k, batch in enumerate(BATCHES):
+        for key in keys:
+            e, f = functions[key], module[key]
+            n = math.prod(batch)
+            args = learning_inputs(robot, e, batch, SEED + 30 + k)
+            loops = re.findall(r"scan\[.*?length=(\d+)", str(jax.make_jaxpr(f)(*args)), re.S)
+            assert loops == ([str(-(-n // block[key]))] if n >= 2 * block[key] else []), (key, batch, loops)
+            jitted, eager = _outputs(jax.jit(f)(*args)), _outputs(f(*args))
+            for y, z, o in zip(jitted, eager, e.outputs):
+                assert y.shape == z.shape == tuple(batch) + tuple(o.shape), (key, batch, o.name)
+            for idx in np.ndindex(*batch):
+                want = reference_values(e, [a[idx] for a in args])
+                for y, z, w, o in zip(jitted, eager, want, e.outputs):
+                    assert rel(y[idx], w) < RTOL and rel(z[idx], w) < RTOL, (key, o.name, batch, idx)
+    q, qd, qdd = learning_inputs(robot, functions["tau"], (7,), SEED + 40)
+    tau = np.array([reference_values(functions["tau"], [q[i], qd[i], qdd[i]])[0] for i in range(7)])
+    w = np.random.default_rng(SEED + 41).uniform(-1, 1, (7, 2))
+    qdd_ = module["qdd"]
+
+    def euler(q, qd):
+        def step(state, _):
+            q, qd = state
+            qd = qd + 1e-3 * qdd_(q, qd, tau)
+            return (q + 1e-3 * qd, qd), None
+        return jax.lax.scan(step, (q, qd), None, length=3)[0]
+
+    a = jax.jit(lambda q, qd, qdd, tau: dict(
+        jac=jax.jacfwd(lambda x: module["tau"](x, qd, qdd))(q),
+        grad=jax.grad(lambda t: jnp.sum(w * qdd_(q, qd, t)))(tau),
+        euler=euler(q, qd)))(q, qd, qdd, tau)
+    assert a["jac"].shape == (7, 2, 7, 2)
+    for i in range(7):
+        dtau_dq = reference_values(functions["rnea_derivatives"], [q[i], qd[i], qdd[i]])[0]
+        assert rel(a["jac"][i, :, i, :], dtau_dq) < 1e-9, i
+        minv = reference_values(functions["aba_derivatives"], [q[i], qd[i], tau[i]])[2]
+        assert rel(a["grad"][i], minv.T @ w[i]) < 1e-9, i
+    off = np.asarray(a["jac"]).copy()
+    off[np.arange(7), :, np.arange(7), :] = 0
+    assert not off.any()
+    qr, qdr = q.copy(), qd.copy()
+    for _ in range(3):
+        qdr = qdr + 1e-3 * np.array([reference_values(functions["qdd"], [qr[i], qdr[i], tau[i]])[0] for i in range(7)])
+        qr = qr + 1e-3 * qdr
+    assert rel(a["euler"][0], qr) < RTOL and rel(a["euler"][1], qdr) < RTOL
+    q, qd, tau = learning_inputs(robot, functions["qdd"], (3, 5), SEED + 42)
+    assert rel(jax.jit(jax.vmap(qdd_))(q, qd, tau), qdd_(q, qd, tau)) < RTOL
+    y32 = np.asarray(jax.jit(module["tau"])(*[x.astype(np.float32) for x in (q, qd, tau)]))
+    y64 = np.asarray(module["tau"](*[x.astype(np.float32).astype(np.float64) for x in (q, qd, tau)]))
+    assert y32.dtype == np.float32
+    assert (np.abs(y32 - y64).max(axis=-1) / np.abs(y64).max(axis=-1)).max() < F32["tau"]
 
 
 def test_materialised_values_are_unchanged_under_jit():

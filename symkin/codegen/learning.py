@@ -10,6 +10,7 @@ modules: :func:`left_out` names them and export warns.
 from __future__ import annotations
 
 import linecache
+import math
 
 from ..errors import UserError
 from ..quantities import QUANTITIES, link_suffix
@@ -22,13 +23,29 @@ from ..suggest import QUANTITY_ALIASES, did_you_mean
 #: the array targets of ``symkin export --target``
 ARRAY_TARGETS = ("jax", "torch")
 LIBRARY = {"jax": "JAX", "torch": "PyTorch"}
-#: JAX: the functions of at least this many operations go through large batches in blocks of
-#: ``BLOCK_STATES`` states on CPU (``_blocked`` in the module). Their XLA:CPU fusions write intermediate
-#: arrays to memory (the Panda's qdd: 45 fusions, ~1.6 kB per state; rnea_derivatives: 67, ~2.9 kB),
-#: which a block keeps in the cache: qdd at 100,000 states 2-3x faster with multi-output fusion on.
-#: tau and M (one fusion each, ~900 and ~600 operations) are slower in blocks, so they are not blocked.
+#: JAX: the functions of these quantities with at least BLOCK_OPS operations go through large batches in
+#: blocks on CPU (``_blocked`` in the module). Their XLA:CPU fusions write intermediate arrays to memory
+#: (the Panda's qdd: 45 fusions, ~1.6 kB per state; rnea_derivatives: 67, ~2.9 kB), which a block keeps in
+#: the cache: at 100,000 states qdd 3.2-4.6x less CPU time with multi-output fusion on, rnea_derivatives
+#: 1.0-1.7x (1.1-1.2x at 10,000). Measured slower in blocks (Panda, CPU time, 100,000 states): M and tau
+#: 1.3-2x (one fusion each), C 1.3-1.6x, regressor 1.4-1.5x; aba_derivatives 3.4-3.7x at 10,000 (blocks of
+#: 64-256 states alike), so these are not blocked (docs/codegen.md, "Blocks").
+BLOCK_QUANTITIES = ("qdd", "rnea_derivatives")
 BLOCK_OPS = 1200
+#: states per block (the module's ``BLOCK``) of a function of up to ~1.4 x BLOCK_REF_OPS operations (the
+#: Panda's qdd: 1,632); halved for each doubling of the operations beyond (:func:`block_shift`), so that a
+#: block's intermediate arrays take about the same cache: the Panda's rnea_derivatives (4,340 operations)
+#: 128 states (measured: 1.2x less CPU time than 256 at 10,000 states, the same at 100,000)
 BLOCK_STATES = 256
+BLOCK_REF_OPS = 1632
+
+
+def block_shift(n_ops: int) -> int:
+    """``BLOCK >> block_shift(n_ops)`` states per block for a function of ``n_ops`` operations: log2 of its
+    size over BLOCK_REF_OPS, rounded, at least 0."""
+    return max(0, round(math.log2(n_ops / BLOCK_REF_OPS)))
+
+
 #: the functions these targets leave out, and why
 NOT_ARRAY_CODE = {
     "ik": "an iterative solver (Newton steps until converged), not one straight-line algorithm",
@@ -78,7 +95,8 @@ def function_context(e: catalog.Exported, backend: str, program=None) -> dict:
                 out_shapes_py="(" + ", ".join(_shape(o.shape) for o in e.outputs) + ("," if len(e.outputs) == 1 else "") + ")",
                 signature=f"{e.key}({', '.join(in_names)})", returns=returns, summary=e.summary,
                 lines=code.lines, outputs=outputs, return_expr=ret, ops=code.n_ops,
-                blocked=backend == "jax" and code.n_ops >= BLOCK_OPS)
+                blocked=backend == "jax" and e.quantity in BLOCK_QUANTITIES and code.n_ops >= BLOCK_OPS,
+                block_shift=block_shift(code.n_ops))
 
 
 def dispatch_context(ctx, functions) -> list:
