@@ -329,6 +329,9 @@ def test_blocked_evaluation_equals_casadi_and_the_closed_form(monkeypatch):
     assert "scan[" not in str(jax.make_jaxpr(lambda *x: module["qdd"](*x))(q, qd, tau))   # flag off: one piece
     module["MULTI_OUTPUT_FUSION"] = True              # blocks are taken only with XLA's multi-output fusion
     module["BLOCK"] = 2
+    assert module["BLOCK_MIN"] == learning.BLOCK_MIN_STATES
+    assert "scan[" not in str(jax.make_jaxpr(lambda *x: module["qdd"](*x))(q, qd, tau))   # 15 < BLOCK_MIN states
+    module["BLOCK_MIN"] = 0
     assert "scan[" in str(jax.make_jaxpr(lambda *x: module["qdd"](*x))(q, qd, tau))       # lax.map's loop
 
     def body(x, v):                  # two outputs, as the derivative functions have
@@ -393,6 +396,7 @@ def test_blocked_functions_equal_casadi_and_their_derivatives(monkeypatch):
     exec(compile(text, "<planar2r_jax all blocked>", "exec"), module)
     module["MULTI_OUTPUT_FUSION"] = True
     module["BLOCK"] = 4
+    module["BLOCK_MIN"] = 0
     keys = ("M", "tau", "qdd", "rnea_derivatives")
     block = {}
     for key in keys:

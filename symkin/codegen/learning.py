@@ -38,6 +38,10 @@ BLOCK_OPS = 1200
 #: 128 states (measured: 1.2x less CPU time than 256 at 10,000 states, the same at 100,000)
 BLOCK_STATES = 256
 BLOCK_REF_OPS = 1632
+#: batches of fewer states go in one piece (the module's ``BLOCK_MIN``): at 1,000 Panda states one piece
+#: was as fast as blocks for qdd (CPU time 161-306 against 196-541 ns per state) and faster for
+#: rnea_derivatives (1,255-1,688 against 1,593-1,903 in blocks of 128); at 10,000 blocks won for both
+BLOCK_MIN_STATES = 1024
 
 
 def block_shift(n_ops: int) -> int:
@@ -150,6 +154,7 @@ def render_array_modules(ctx, exported, backends) -> dict:
         files[f"{module}.py"] = render(
             "array_module.py.j2", "hash", backend=backend, library=LIBRARY[backend], module=module,
             functions=functions, dispatch=dispatch_context(ctx, functions), block=BLOCK_STATES,
+            block_min=BLOCK_MIN_STATES,
             blocked_names=", ".join(f["key"] for f in functions if f["blocked"]) or "none here", **ctx)
     return files
 
