@@ -50,6 +50,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from symkin.codegen import pieces, schedule   # noqa: E402
+from symkin.codegen.pieces import liveness   # noqa: E402
 from symkin.codegen.operations import INFIX   # noqa: E402
 
 PINOCCHIO = {"rnea_derivatives": "computeRNEADerivatives", "aba_derivatives": "computeABADerivatives"}
@@ -166,27 +167,9 @@ def split(src, pieces):
     prolog = [ln for ln in body if ln.startswith(("  casadi_real symkin_", "  symkin_x[", "  symkin_sincos("))]
     stmts = [ln for ln in body if not ln.startswith("  casadi_real a") and ln not in prolog]
     var = re.compile(r"\ba(\d+)\b")
-
-    def reads_writes(ln):
-        x = re.match(r"  a(\d+)=(.*)", ln)
-        if x:
-            return {int(v) for v in var.findall(x.group(2))}, {int(x.group(1))}
-        return {int(v) for v in var.findall(ln)}, set()
     size = -(-len(stmts) // pieces)
     parts = [stmts[i:i + size] for i in range(0, len(stmts), size)]
-    exposed, written = [], []
-    for p in parts:
-        u, w = set(), set()
-        for ln in p:
-            r, d = reads_writes(ln)
-            u |= r - w
-            w |= d
-        exposed.append(u)
-        written.append(w)
-    live_in, live_out, after = [set()] * len(parts), [set()] * len(parts), set()
-    for i in range(len(parts) - 1, -1, -1):
-        live_out[i] = after
-        live_in[i] = after = exposed[i] | (after - written[i])
+    written, live_in, live_out = liveness(parts)
     width = len(var.findall(" ".join(ln for ln in body if ln.startswith("  casadi_real a"))))
     ins = sorted({int(a) for a in re.findall(r"arg\[(\d+)\]", "\n".join(stmts))})
     outs = sorted({int(o) for o in re.findall(r"res\[(\d+)\]", "\n".join(stmts))})

@@ -35,6 +35,25 @@ def _reads_writes(line):
     return {int(v) for v in _SLOT.findall(line)}, set()
 
 
+def liveness(parts):
+    """For consecutive pieces (lists of CasADi statements): per piece, the slots it writes, the slots live on
+    entry (read before any later write, in it or after it) and live on exit; ``(written, live_in, live_out)``."""
+    exposed, written = [], []                  # per piece: slots read before written, slots written
+    for p in parts:
+        u, w = set(), set()
+        for ln in p:
+            r, d = _reads_writes(ln)
+            u |= r - w
+            w |= d
+        exposed.append(u)
+        written.append(w)
+    live_in, live_out, after = [set()] * len(parts), [set()] * len(parts), set()
+    for i in range(len(parts) - 1, -1, -1):
+        live_out[i] = after
+        live_in[i] = after = exposed[i] | (after - written[i])
+    return written, live_in, live_out
+
+
 def split(text: str, statements: int | None = None) -> str:
     """The unit ``text`` (CasADi's C of one function, its ``casadi_f0`` marked ``SYMKIN_LARGE``) with that body
     cut into pieces of ``statements`` (default :data:`STATEMENTS`) statements; ``text`` itself when it has no more
@@ -49,19 +68,7 @@ def split(text: str, statements: int | None = None) -> str:
     if len(body) <= statements:
         return text
     parts = [body[i:i + statements] for i in range(0, len(body), statements)]
-    exposed, written = [], []                  # per piece: slots read before written, slots written
-    for p in parts:
-        u, w = set(), set()
-        for ln in p:
-            r, d = _reads_writes(ln)
-            u |= r - w
-            w |= d
-        exposed.append(u)
-        written.append(w)
-    live_in, live_out, after = [set()] * len(parts), [set()] * len(parts), set()
-    for i in range(len(parts) - 1, -1, -1):
-        live_out[i] = after
-        live_in[i] = after = exposed[i] | (after - written[i])
+    written, live_in, live_out = liveness(parts)
     joined = "\n".join(body)
     ins = sorted({int(a) for a in re.findall(r"arg\[(\d+)\]", joined)})
     outs = sorted({int(o) for o in re.findall(r"res\[(\d+)\]", joined)})
