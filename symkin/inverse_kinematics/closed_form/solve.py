@@ -273,22 +273,23 @@ def same_solution(a, b, revolute, tol=DUPLICATE_TOL) -> bool:
 _BATCH = 8
 
 
-def _fk_batch(robot):
-    """``fk`` mapped over :data:`_BATCH` configurations (one CasADi call; cached on the robot)."""
-    key = ("ik", "closed_form_fk_map",)
-
+def _mapped_function(robot, quantity, **options):
+    """The robot's ``quantity`` function (with ``options``) mapped over :data:`_BATCH` configurations: one
+    CasADi call per block of candidates, cached on the robot."""
     def compute():
         from ...functions import NumericFunction
-        return NumericFunction(robot.function("fk").map(_BATCH), matrix=True)
-    return robot.memo.get(key, compute)
+        return NumericFunction(robot.function(quantity, **options).map(_BATCH), matrix=True)
+    return robot.memo.get(("ik", "closed_form_map", quantity, tuple(sorted(options.items()))), compute)
+
+
+def _fk_batch(robot):
+    """``fk`` mapped over :data:`_BATCH` configurations."""
+    return _mapped_function(robot, "fk")
 
 
 def _jacobian_batch(robot, frame):
-    """The ``frame`` Jacobian mapped over :data:`_BATCH` configurations (cached on the robot)."""
-    def compute():
-        from ...functions import NumericFunction
-        return NumericFunction(robot.function("jacobian", frame=frame).map(_BATCH), matrix=True)
-    return robot.memo.get(("ik", "closed_form_jacobian_map", frame), compute)
+    """The ``frame`` Jacobian mapped over :data:`_BATCH` configurations."""
+    return _mapped_function(robot, "jacobian", frame=frame)
 
 
 def _errors(T_q, T):
