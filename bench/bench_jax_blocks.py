@@ -22,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 
+from timing import best_wall_cpu
+
 ROOT = Path(__file__).resolve().parents[1]
 HERE = Path(__file__).resolve().parent
 CACHE = ROOT / "bench" / ".cache" / "jax_blocks"
@@ -30,11 +32,7 @@ XLA_FLAGS_CPU = "--xla_backend_extra_options=xla_cpu_use_multi_output_fusion=tru
 
 def timed(f, n):
     """(wall, CPU) seconds per state of f(): each the best of 3 calls."""
-    wall = cpu = float("inf")
-    for _ in range(3):
-        t0, p0 = time.perf_counter(), time.process_time()
-        f()
-        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - p0)
+    wall, cpu = best_wall_cpu(f, 3)
     return wall / n, cpu / n
 
 

@@ -1,4 +1,4 @@
-"""The benchmarks' timer: the best wall time of a call over several repeats."""
+"""The benchmarks' timers: the best wall time (and CPU time) of a call over several repeats."""
 from __future__ import annotations
 
 import time
@@ -6,9 +6,15 @@ import time
 
 def best(fn, repeats: int) -> float:
     """The shortest of ``repeats`` wall times (s) of ``fn()``."""
-    out = float("inf")
+    return best_wall_cpu(fn, repeats)[0]
+
+
+def best_wall_cpu(fn, repeats: int) -> tuple:
+    """The shortest of ``repeats`` wall times and, separately, of their process CPU times (s) of ``fn()``
+    (CPU time: what a loaded machine inflates least)."""
+    wall = cpu = float("inf")
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, p0 = time.perf_counter(), time.process_time()
         fn()
-        out = min(out, time.perf_counter() - t0)
-    return out
+        wall, cpu = min(wall, time.perf_counter() - t0), min(cpu, time.process_time() - p0)
+    return wall, cpu
