@@ -176,7 +176,9 @@ def quantity_table() -> str:
 
 def link_suffix(robot, link) -> str:
     """``""`` for the tool of a single-tip robot, else ``"_<link>"`` (as an identifier): function names
-    ``NAME_fk``, ``NAME_fk_<link>``."""
+    ``NAME_fk``, ``NAME_fk_<link>``. Every character outside ``[A-Za-z0-9]`` becomes ``_`` and runs of
+    ``_`` one ``_``: CasADi refuses a function name with consecutive underscores (example-robot-data's
+    Iris, Borinot and Hextilt name their links ``iris__base_link``), and C reserves ``__``."""
     if link is None or robot.tips == [link]:
         return ""
-    return "_" + re.sub(r"\W", "_", link)
+    return "_" + (re.sub(r"_+", "_", re.sub(r"[^0-9A-Za-z]", "_", link)).strip("_") or "link")

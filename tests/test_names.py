@@ -228,3 +228,30 @@ def test_the_module_lookup_of_an_export_name_agrees_with_pkgutil(tmp_path, monke
     for name in sample:
         assert is_python_module(name) and is_python_module(name.upper()), name
     assert not is_python_module("no_such_module_xq7")
+
+
+def _two_tip_urdf(a, b):
+    inertial = '<inertial><mass value="1"/><inertia ixx="0.1" iyy="0.1" izz="0.1" ixy="0" ixz="0" iyz="0"/></inertial>'
+    lim = '<limit lower="-1" upper="1" effort="1" velocity="1"/>'
+    return (f'<robot name="two"><link name="base"/><link name="{a}">{inertial}</link><link name="{b}">{inertial}</link>'
+            f'<joint name="j1" type="revolute"><parent link="base"/><child link="{a}"/><origin xyz="0.1 0 0"/>'
+            f'<axis xyz="0 0 1"/>{lim}</joint><joint name="j2" type="revolute"><parent link="base"/>'
+            f'<child link="{b}"/><origin xyz="0 0.3 0"/><axis xyz="0 1 0"/>{lim}</joint></robot>')
+
+
+def test_link_names_with_double_underscores_evaluate_and_export(capsys, tmp_path):
+    """example-robot-data's Iris, Borinot and Hextilt name links ``iris__base_link`` (``__``, ``/``): their
+    ``fk``/``jacobian`` functions were CasADi's 'Function name is not valid' (an internal error); the
+    exported name has single underscores. Two tips whose names give one identifier are one error."""
+    path = tmp_path / "two.urdf"
+    path.write_text(_two_tip_urdf("iris__rotor_0", "iris__/imu_link"))
+    rc, out, err = run(capsys, "eval", str(path), "fk", "--q", "0.3,0.2", "--link", "iris__/imu_link", "--json")
+    assert rc == 0, err
+    T = np.asarray(json.loads(out)["value"], dtype=float)
+    assert np.allclose(T[:3, 3], [0, 0.3, 0]) and np.isclose(T[0, 0], np.cos(0.2))
+    rc, out, err = run(capsys, "export", str(path), "--out", str(tmp_path / "out"), "--no-build")
+    assert rc == 0, err
+    assert {"two_fk_iris_rotor_0.casadi", "two_fk_iris_imu_link.casadi"} <= {p.name for p in (tmp_path / "out").iterdir()}
+    path.write_text(_two_tip_urdf("a_b", "a__b"))
+    rc, out, err = run(capsys, "export", str(path), "--out", str(tmp_path / "clash"), "--no-build")
+    assert rc == 2 and "tips 'a_b' and 'a__b'" in one_error(err) and "two_fk_a_b" in err

@@ -184,6 +184,13 @@ def collect(robot, functions, allow_params=False) -> list[Exported]:
     out = []
     # a robot with several tips exports the frame quantities once per tip: NAME_fk_<tip>, ...
     tips = [None] if len(robot.tips) == 1 else list(robot.tips)
+    named = {}
+    for tip in (tips if len(tips) > 1 else []):          # tips whose names give one identifier
+        other = named.setdefault(link_suffix(robot, tip), tip)
+        if other != tip:
+            raise UserError(f"tips {other!r} and {tip!r} give the exported functions one name "
+                            f"({robot.name}_fk{link_suffix(robot, tip)}, ...: link names as identifiers); "
+                            f"rename one of the links, or choose the tips with --tip")
     for quantity in functions:
         if quantity in FRAGMENTS:
             continue
