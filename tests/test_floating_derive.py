@@ -136,3 +136,13 @@ def test_mjcf_freejoint(capsys, tmp_path):
     q = robot.random_configuration(np.random.default_rng(1))
     ev = _evaluator([s for s in sp.Matrix(Q["T"]).free_symbols if s.name == "hinge"], robot, data.get("constants", []))
     assert relerr(ev(Q["T_world_base"], q) @ ev(Q["T"], q), robot.numeric("fk")(q)) < TOL
+
+
+def test_one_free_body_is_a_clear_error(capsys, tmp_path):
+    """A rigid body on its free joint alone (MuJoCo's free box, a quadrotor): no limbs to print; one error
+    line, not the internal error of the empty Jacobian's task rows."""
+    xml = tmp_path / "box.xml"
+    xml.write_text('<mujoco model="box"><worldbody><body name="box" pos="0 0 1"><freejoint/>'
+                   '<geom type="box" size="0.1 0.2 0.3" mass="2"/></body></worldbody></mujoco>')
+    rc, _, err = run(capsys, "derive", str(xml))
+    assert rc == 2 and "one rigid body on the free-flyer 'box_free'" in one_error(err)

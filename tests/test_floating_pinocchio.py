@@ -1,5 +1,6 @@
 """Floating-base robots against Pinocchio (``JointModelFreeFlyer``) on example-robot-data's files:
-solo12, anymal (b and c), bolt, go1, talos (full, grippers locked) and a Panda on a free base.
+solo12, anymal (b and c), bolt, go1, talos (full, grippers locked), a Panda on a free base and the
+Hector quadrotor (one body, no joint: the free-flyer alone).
 
 Every quantity at seeded random configurations (unit quaternions, joints within their limits),
 relative error ``|a - b| / max(1, |b|)`` below 1e-9: ``M`` (crba), ``h`` and ``g``, ``tau`` (rnea),
@@ -40,6 +41,8 @@ ROBOTS = {
               ["panda_finger_joint1", "panda_finger_joint2"], ["panda_link8", "panda_hand"],
               ("M", "g", "h", "tau", "qdd", "rnea_derivatives", "com", "jacobian_com", "Ag", "dAg_v", "frames",
                "jacobian_dot", "integrate")),
+    # one rigid body and no joint (a quadrotor): the free-flyer alone
+    "hector": ("hector_description/robots/quadrotor_base.urdf", {}, [], ["base_link"], ALL),
     "talos": ("talos_data/robots/talos_full_v2.urdf",
               {"lock": {"gripper_left_joint": 0.0, "gripper_right_joint": 0.0}}, ["gripper_"],
               ["left_sole_link", "gripper_right_base_link"], ("M", "tau", "com", "Ag", "frames")),

@@ -87,11 +87,13 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
         tips = [n for n in below if desc.links[n].leaf_tip
                 and not any(desc.links[c].leaf_tip for c in desc.subtree(n)[1:])
                 and any(desc.joints[j].moving for j in desc.path(base, n))]
+        if not tips and floating_base:        # one rigid body on a free-flyer (a quadrotor): its frame is the tip
+            tips = [base]
         if not tips:
             raise SpecError(f"{origin}: no revolute, continuous or prismatic joint below {base!r}")
     paths = {}
     for t in tips:
-        if t not in below_set or t == base:
+        if t not in below_set or (t == base and not floating_base):
             raise SpecError(f"{origin}: --tip {t!r} is not below --base {base!r}")
         paths[t] = desc.path(base, t)
 
@@ -211,7 +213,7 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
         if j in masters:
             root, mult, off = masters[j]
             joints[i].mimic = Mimic(index[root], number(mult), number(off))
-    if not any(j.mimic is None for j in joints):
+    if not floating_base and not any(j.mimic is None for j in joints):
         what = f"{base!r} and {tips[0]!r}" if len(tips) == 1 else f"{base!r} and the tips"
         raise SpecError(f"{origin}: no revolute, continuous or prismatic joint left between {what}")
 

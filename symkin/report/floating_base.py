@@ -53,6 +53,10 @@ def unsupported(robot) -> str | None:
         return (f"{robot.name} has a {k.type.value} joint {k.name!r} (q: {', '.join(Q_LABELS[k.type])}); symkin derive "
                 f"prints a free-flyer base on limbs of 1-DoF joints, not {k.type.value} joints: evaluate or export "
                 f"its quantities (symkin eval, symkin export; robot.mass_matrix() in Python), docs/conventions.md")
+    if len(robot.joints) == 1:
+        return (f"{robot.name} is one rigid body on the free-flyer {j.name!r} (no limbs): symkin derive prints limbs "
+                f"of 1-DoF joints relative to a floating base; evaluate or export its quantities (symkin eval, "
+                f"symkin export)")
     if robot.joints[0].post != sp.eye(4):
         return f"{robot.name}: the free-flyer {j.name!r} has a constant transform after its motion; not printed"
     if robot.constraints:
