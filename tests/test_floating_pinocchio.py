@@ -41,6 +41,10 @@ ROBOTS = {
               ["panda_finger_joint1", "panda_finger_joint2"], ["panda_link8", "panda_hand"],
               ("M", "g", "h", "tau", "qdd", "rnea_derivatives", "com", "jacobian_com", "Ag", "dAg_v", "frames",
                "jacobian_dot", "integrate")),
+    # the mobile base on a free-flyer: its antennas' inertias (1e-6 kg, not positive semi-definite alone) count
+    # through the base body's; continuous wheels (cos, sin in Pinocchio)
+    "tiago": ("tiago_description/robots/tiago_no_hand.urdf", {}, [], ["base_link", "arm_tool_link"],
+              ("M", "g", "h", "tau", "qdd", "Ag", "frames")),
     # one rigid body and no joint (a quadrotor): the free-flyer alone
     "hector": ("hector_description/robots/quadrotor_base.urdf", {}, [], ["base_link"], ALL),
     "talos": ("talos_data/robots/talos_full_v2.urdf",

@@ -137,3 +137,18 @@ def test_a_bad_inertia_that_moves_is_one_error_line(capsys, tmp_path):
     path.write_text(_arm(_inertial(1, 0.1, 0.1, 0.1), BAD))
     rc, out, err = run(capsys, "eval", str(path), "fk", "--q", "0,0")
     assert rc == 2 and "link 'l2'" in one_error(err) and "positive semi-definite" in err
+
+
+def test_a_link_not_physical_alone_counts_through_its_body():
+    """On a floating base the TIAGo antennas move with the base: their inertias (not positive semi-definite
+    alone) are judged with the base body's (a note; test_floating_pinocchio.py compares the dynamics with
+    Pinocchio). A link whose body stays not physical with it is still the link's error."""
+    robot = symkin.load(str(robot_data.urdf(TIAGO.format("tiago_no_hand"))), floating_base=True)
+    note = next(x for x in robot.notes if "not physical alone" in x)
+    assert ANTENNA in note and "positive semi-definite" in note and robot.nv == 18
+    heavy = _inertial(2, 0.1, 0.1, 0.1)
+    extra = '<link name="tag">{}</link><joint name="fix_tag" type="fixed"><parent link="l1"/><child link="tag"/></joint>'
+    kept = load_urdf_text(_arm(heavy, heavy, extra_links=extra.format(_inertial(1e-6, -1e-9, 1e-9, 2e-9))))
+    assert any("not physical alone" in n and "link 'tag'" in n for n in kept.notes), kept.notes
+    with pytest.raises(SpecError, match=r"link 'tag' <inertial> <inertia>: .*not positive semi-definite"):
+        load_urdf_text(_arm(heavy, heavy, extra_links=extra.format(_inertial(1, -5, 0.1, 0.1))))

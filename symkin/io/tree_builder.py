@@ -19,9 +19,11 @@ file describes, as Pinocchio's ``buildModelFromUrdf`` followed by ``buildReduced
 * Joints come in depth-first order over ``children`` (Pinocchio's order for URDF, MuJoCo's for MJCF);
   every link (MJCF: body and site) in the model is a named frame (``robot.links``).
 * A link with mass 0 and an inertia keeps its inertia (as Pinocchio does; a note names it). An inertia
-  that is not physical (not positive semi-definite relative to its scale) is an error on a body that
-  moves with the model and a note on one that cannot affect the modelled dynamics: fixed to the base,
-  above ``base``, below a tip left out (example-robot-data's TIAGo antennas).
+  that is not physical (not positive semi-definite relative to its scale) is judged on the rigid body
+  the link belongs to (the links fixed together, whose combined inertia is what the dynamics use): an
+  error when that body moves with the model and its combined inertia is not physical, a note when it
+  is (example-robot-data's TIAGo antennas, 1e-6 kg, fixed to a floating base) and a note on a body that
+  cannot affect the modelled dynamics: fixed to the base, above ``base``, below a tip left out.
 """
 from __future__ import annotations
 
@@ -37,7 +39,7 @@ from ..engines import SYMPY
 from ..errors import SpecError
 from ..model import Convention, Joint, JointType, Link, Mimic
 from ..names import check_model_names, sanitize_robot_name
-from ..physical import check_physical
+from ..physical import check_inertia_values, check_physical
 from ..suggest import did_you_mean
 from ..sympy_helpers import number
 from .description import MULTI_DOF, Description, JointDesc, some
@@ -164,9 +166,10 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
     where = {base: (-1, sp.eye(4))}              # link -> (body index, T_body_link)
     massless, moving = [], set()                  # links with mass 0 and an inertia; links that move
     base_inertial = desc.links[base].inertial     # the floating body's, with what is fixed to it
+    unphysical = {}                               # body (-1: the floating base) -> its links not physical alone
     if floating_base:
         if desc.links[base].problem is not None:
-            raise SpecError(desc.links[base].problem)
+            unphysical[-1] = [base]
         moving.add(base)
     for n in below:
         if n not in scope or n == base:
@@ -191,16 +194,30 @@ def build(desc: Description, base: str | None = None, tip=None, lock: dict | Non
             links.append(Link(n, body, T))
         if body >= 0 and not _is_zero(ld.inertial):
             if ld.problem is not None:
-                raise SpecError(ld.problem)
+                unphysical.setdefault(body, []).append(n)
             joints[body].link = combine_inertials(joints[body].link, ld.inertial, T)
             if ld.inertial.mass == 0:
                 massless.append(n)
             moving.add(n)
         elif body < 0 and floating_base and not _is_zero(ld.inertial):   # fixed to a floating base: counts
             if ld.problem is not None:
-                raise SpecError(ld.problem)
+                unphysical.setdefault(-1, []).append(n)
             base_inertial = combine_inertials(base_inertial, ld.inertial, T)
             moving.add(n)
+    # a link's own inertia that is not physical counts through its rigid body (the links fixed together, as the
+    # dynamics and Pinocchio see them): an error when that body is not physical, else a note naming the link
+    kept = []
+    for body, names in unphysical.items():
+        composite = base_inertial if body < 0 else joints[body].link
+        try:
+            check_inertia_values(composite.inertia, "")
+        except SpecError:
+            raise SpecError(desc.links[names[0]].problem) from None
+        kept += names
+    if kept:
+        notes.append("inertias that are not physical alone, on bodies whose combined inertia (with the links "
+                     "fixed to them, what the dynamics use) is physical: "
+                     + "; ".join(_problem(desc.links[n].problem) for n in kept))
     if massless:
         notes.append("massless links with an inertia (mass 0; the inertia is kept, as Pinocchio does): "
                      + ", ".join(massless))
