@@ -175,3 +175,24 @@ def test_mujoco_testdata_model(capsys):
 
 def _armature(robot):
     return np.array([float(j.motor_inertia) if j.nv == 1 else 0.0 for j in robot.coordinates for _ in range(j.nv)])
+
+
+def test_what_free_and_ball_joints_carry_is_not_dropped_silently(tmp_path):
+    """MuJoCo gives a free or ball joint armature, damping and frictionloss on its dofs and a ball joint a
+    range (a limit on its rotation angle; MuJoCo's testdata model.xml: wheel_0's armature and damping);
+    symkin models none of them on a multi-DoF joint: a warning and a note each, naming the joint and the values."""
+    path = tmp_path / "held.xml"
+    path.write_text('<mujoco><compiler angle="radian"/><worldbody><body name="torso" pos="0 0 1">'
+                    '<joint name="root" type="free" armature="0.2"/><geom size="0.1" mass="2"/>'
+                    '<body name="arm" pos="0.2 0 0"><joint name="shoulder" type="ball" range="0 1.2" damping="0.5" '
+                    'frictionloss="0.1"/><geom size="0.05" mass="1"/></body></body></worldbody></mujoco>')
+    with pytest.warns(Warning) as record:
+        robot = symkin.load(str(path))
+    messages = [str(w.message) for w in record]
+    physics = next(n for n in robot.notes if "free and ball joints are not modelled" in n)
+    assert "root (armature 0.2)" in physics and "shoulder (damping 0.5, frictionloss 0.1)" in physics
+    limits = next(n for n in robot.notes if "range of ball joints" in n)
+    assert "shoulder (range 1.2 rad)" in limits
+    assert physics in messages and limits in messages
+    m = mujoco.MjModel.from_xml_path(str(path))
+    assert m.dof_armature[:6].tolist() == [0.2] * 6 and m.jnt_limited[1]        # what MuJoCo holds

@@ -16,7 +16,8 @@ What is read (every body's frame relative to its parent, its mass, COM and princ
   is named ``<body>_free``); a body without joints is welded to its parent;
 * ``range`` (where limited) gives the limits, ``armature`` the motor inertia (gear ratio 1: MuJoCo adds
   it to the diagonal of M as symkin does), ``damping`` the viscous and ``frictionloss`` the Coulomb
-  friction; ``stiffness`` (a spring) is not modelled (a warning says so); ``<option gravity>`` the gravity;
+  friction; ``stiffness`` (a spring) is not modelled (a warning says so), nor the armature, damping,
+  frictionloss and (ball) range of a free or ball joint (a warning each); ``<option gravity>`` the gravity;
 * the children of a body come in document order: joints are in MuJoCo's dof order.
 """
 from __future__ import annotations
@@ -147,7 +148,7 @@ def describe_mjcf(path: str, text: str) -> Description:
         raise SpecError(f"{path}: two bodies share a name")
     links = {name: LinkDesc(name) for name in bodies}
     joints = {}
-    springs = []
+    springs, multi = [], []
     for b in range(1, m.nbody):
         body = bodies[b]
         links[body].inertial = _inertial(m, b)
@@ -169,6 +170,8 @@ def describe_mjcf(path: str, text: str) -> Description:
             joints[name].table["unnamed"] = unnamed
             if m.jnt_stiffness[j] != 0:
                 springs.append(name)
+            if joints[name].type in ("free", "ball"):
+                multi.append((j, name))
             parent = child
     for s in range(m.nsite):
         name = m.site(s).name
@@ -187,7 +190,36 @@ def describe_mjcf(path: str, text: str) -> Description:
     # what the tree leaves out: a warning and a robot.notes entry each (load_mjcf)
     desc.unmodelled = [f"{_basename(path)}: the joint stiffness (springs) of {', '.join(springs)} is not modelled"] \
         if springs else []
+    desc.unmodelled += _multi_dof_unmodelled(m, multi, _basename(path))
     return desc
+
+
+def _multi_dof_unmodelled(m, joints, where) -> list:
+    """The notes for what MuJoCo gives a free or ball joint and symkin does not model (its motor inertia,
+    friction and limits are per 1-DoF joint): ``armature``, ``damping``, ``frictionloss`` on any of its
+    dofs, a ball joint's ``range`` (MuJoCo's limit on the rotation angle)."""
+    physics, ranges = [], []
+    for j, name in joints:
+        dofs = slice(int(m.jnt_dofadr[j]), int(m.jnt_dofadr[j]) + (6 if int(m.jnt_type[j]) == 0 else 3))
+        held = [f"{what} {_fmt_values(getattr(m, 'dof_' + what)[dofs])}"
+                for what in ("armature", "damping", "frictionloss") if np.any(getattr(m, "dof_" + what)[dofs] != 0)]
+        if held:
+            physics.append(f"{name} ({', '.join(held)})")
+        if m.jnt_limited[j] and int(m.jnt_type[j]) == 1:
+            ranges.append(f"{name} (range {float(m.jnt_range[j][1]):g} rad)")
+    out = []
+    if physics:
+        out.append(f"{where}: the armature, damping and frictionloss of free and ball joints are not modelled "
+                   f"(symkin's motor inertia and friction are those of 1-DoF joints): {'; '.join(physics)}")
+    if ranges:
+        out.append(f"{where}: the range of ball joints (MuJoCo's limit on the rotation angle) is not modelled: "
+                   f"multi-DoF joints have no limits (docs/conventions.md): {'; '.join(ranges)}")
+    return out
+
+
+def _fmt_values(x) -> str:
+    values = sorted({float(v) for v in x})
+    return f"{values[0]:g}" if len(values) == 1 else "/".join(f"{float(v):g}" for v in x)
 
 
 def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
