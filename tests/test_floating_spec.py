@@ -137,6 +137,19 @@ def test_urdf_planar_joint(tmp_path):
     _compare(r, model, [("pole", model.getFrameId("pole")), ("cart", model.getFrameId("cart"))])
 
 
+def test_urdf_planar_joint_about_another_normal_is_an_error(tmp_path, capsys):
+    """URDF's planar joint moves in the plane normal to its <axis>; symkin's (and Pinocchio's, which ignores the
+    axis) moves in the x-y plane: an axis 0 1 0 was read as 0 0 1 without a word. One error line; 0 0 1 and no
+    <axis> load."""
+    path = tmp_path / "slider.urdf"
+    for axis in ("0 1 0", "1 0 0", "0 0 -1"):
+        path.write_text(PLANAR_URDF.replace('<axis xyz="0 0 1"/></joint>', f'<axis xyz="{axis}"/></joint>'))
+        rc, _, err = run(capsys, "eval", str(path), "M", "--q", "0,0,1,0,0")
+        assert rc == 2 and "planar joint with the normal" in one_error(err) and "'base_planar'" in err
+    path.write_text(PLANAR_URDF.replace('<axis xyz="0 0 1"/></joint>', '</joint>'))
+    assert symkin.load(str(path)).nq == 5
+
+
 def test_spec_errors(tmp_path, capsys):
     bad = SPEC.replace("type: spherical,", "type: spherical, limits: [-1, 1],")
     path = tmp_path / "bad.yaml"

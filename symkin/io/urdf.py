@@ -194,6 +194,8 @@ def _joint(el, links) -> JointDesc:
     T, xyz, rpy = _origin(el, where)
     jd = JointDesc(name=name, type=jtype, parent=ends[0], child=ends[1], origin=T,
                    table={"xyz": xyz, "rpy": rpy, "urdf_type": jtype})
+    if jtype == "planar":
+        _planar_axis(el, where)
     if jtype in ONE_DOF:
         jd.axis = _axis(el, where)
         jd.table["axis"] = list(jd.axis)
@@ -210,12 +212,26 @@ def _joint(el, links) -> JointDesc:
     return jd
 
 
+def _planar_axis(el, where):
+    """A planar joint moves in the x-y plane of its frame (Pinocchio's ``JointModelPlanar``); an ``<axis>``
+    (the URDF plane's normal) other than ``0 0 1`` would put the plane elsewhere: an error, not ignored."""
+    a = el.find("axis")
+    if a is None or a.get("xyz") is None:
+        return
+    values = _floats(a.get("xyz"), 3, f"{where} <axis>", "xyz")
+    big = max(abs(x) for x in values)
+    if not (big > 0 and values[2] > 0 and abs(values[0]) <= 1e-9 * big and abs(values[1]) <= 1e-9 * big):
+        raise SpecError(f"{where} <axis>: a planar joint with the normal {values} is not modelled: symkin's planar "
+                        f"joint moves in the x-y plane of its frame (normal 0 0 1, as Pinocchio's JointModelPlanar); "
+                        f"turn the joint's <origin> so that the plane's normal is its z axis")
+
+
 def load_urdf_text(text: str, origin: str = "<urdf>", base: str | None = None, tip=None,
                    lock: dict | None = None, drop_below_tip: bool = False, floating_base: bool = False) -> Robot:
     """The robot a URDF text describes (see :mod:`symkin.io.tree_builder` for base, tip, lock,
     drop_below_tip and floating_base; ``tip`` is a link name, a comma-separated list or a list).
     ``floating`` joints are free-flyers, ``planar`` joints move in the x-y plane of their frame (as
-    Pinocchio's ``JointModelPlanar``; the axis is not read)."""
+    Pinocchio's ``JointModelPlanar``; an ``<axis>`` other than ``0 0 1`` is an error)."""
     return build(describe_urdf(text, origin), base=base, tip=tip, lock=lock, drop_below_tip=drop_below_tip,
                  floating_base=floating_base)
 
