@@ -144,13 +144,12 @@ def numeric(robot, quantity: str, deg: bool = False, **opts):
 
 
 class DegreesFunction:
-    """A :class:`NumericFunction` whose first input ``q`` has its revolute entries in degrees."""
+    """A :class:`NumericFunction` whose first input ``q`` has its revolute entries in degrees (a multi-DoF
+    joint's entries as they are: :func:`symkin.units.revolute_mask`)."""
 
     def __init__(self, robot, quantity, fn):
         if QUANTITIES[quantity].inputs[:1] != ("q",):
             raise ValueError(f"deg=True converts q; {quantity} does not take q first")
-        if robot.multi_dof:
-            raise ValueError("deg=True is for robots of 1-DoF joints (a free-flyer's q holds a quaternion)")
         self.function = fn.function
         self._fn = fn
         self._mask = np.array(revolute_mask(robot), dtype=bool)

@@ -4,7 +4,9 @@ revolute joints in degrees, and a configuration that looks wrong is a warning, n
 
 Only positions are converted (``--q``, ``--q0``, ``--target-q``, ``draw --q``, the roll, pitch and
 yaw of ``ik --pose``); prismatic joints stay in metres, velocities, accelerations and every printed
-result stay SI (rad, rad/s, m). The warnings (``warnings.warn``: the CLI prints one ``warning:``
+result stay SI (rad, rad/s, m); on a robot with multi-DoF joints ``q`` has nq entries and only those of
+its 1-DoF joints are positions (a free-flyer's position and quaternion are neither converted nor checked
+against limits: :func:`position_entries`). The warnings (``warnings.warn``: the CLI prints one ``warning:``
 line each; the value is still computed):
 
 * a revolute joint's ``|q| > 2 pi`` read in radians: it looks like degrees (``--degrees``?);
@@ -24,16 +26,32 @@ from .model import JointType
 from .suggest import chains, coordinate_tips, suggest_tool
 
 
+def position_entries(robot) -> list:
+    """``[(joint name, index in q, revolute?)]`` of the 1-DoF coordinates: the entries of ``q`` (nq of them)
+    that are joint positions. A multi-DoF joint's entries (a free-flyer's position and quaternion, a
+    ball's quaternion, a planar joint's x, y, cos, sin) are none: neither converted from degrees nor
+    checked against 1-DoF limits."""
+    out, iq = [], 0
+    for j in robot.coordinates:
+        if not j.multi_dof:
+            out.append((j.name, iq, j.type is JointType.REVOLUTE))
+        iq += j.nq
+    return out
+
+
 def revolute_mask(robot) -> list[bool]:
-    """Per coordinate: is it an angle (a revolute joint)?"""
-    return [j.type is JointType.REVOLUTE for j in robot.coordinates]
+    """Per entry of ``q`` (nq): is it an angle (a revolute joint's position)?"""
+    mask = [False] * robot.nq
+    for _, i, rev in position_entries(robot):
+        mask[i] = rev
+    return mask
 
 
 def to_radians(robot, q, degrees: bool = True) -> list:
     """``q`` with its revolute entries converted from degrees (when ``degrees``); other entries as given.
     A vector of the wrong length is returned as is (the caller's length check names it)."""
     q = [float(x) for x in q]
-    if not degrees or len(q) != robot.n:
+    if not degrees or len(q) != robot.nq:
         return q
     return [math.radians(x) if rev else x for x, rev in zip(q, revolute_mask(robot))]
 
@@ -42,16 +60,17 @@ def check_configuration(robot, q, option: str = "--q", degrees: bool = False, li
     """Warn (never raise) when ``q`` (radians and metres) looks like degrees or leaves the joint limits
     (``limits=False``: a caller that refuses a configuration outside them says so itself)."""
     q = [float(x) for x in q]
-    if len(q) != robot.n:
+    if len(q) != robot.nq:
         return
-    names = robot.joint_names
+    entries = position_entries(robot)
     if not degrees:
-        big = [f"{n} = {x:g}" for n, x, rev in zip(names, q, revolute_mask(robot)) if rev and abs(x) > 2 * math.pi]
+        big = [f"{n} = {q[i]:g}" for n, i, rev in entries if rev and abs(q[i]) > 2 * math.pi]
         if big:
             warnings.warn(f"{option}: {', '.join(big)} rad (|q| > 2 pi on a revolute joint): degrees? "
                           f"give --degrees (deg=True) if so", stacklevel=2)
     out = []
-    for n, x, lo, hi, rev in zip(names, q, robot.lower, robot.upper, revolute_mask(robot)) if limits else ():
+    for n, i, rev in entries if limits else ():
+        x, lo, hi = q[i], robot.lower[i], robot.upper[i]
         if hi > lo and (x < lo - 1e-9 or x > hi + 1e-9):     # lower == upper: a URDF's placeholder, no range
             unit = "deg" if (degrees and rev) else ("rad" if rev else "m")
             scale = (180 / math.pi) if (degrees and rev) else 1.0

@@ -31,7 +31,7 @@ import numpy as np
 import pytest
 
 import symkin
-from helpers import run
+from helpers import one_error, run
 from symkin.engines import NUMPY
 from symkin.joints import quaternion_matrix
 from test_floating_mujoco import free_bias, to_mujoco, velocity_map
@@ -143,3 +143,28 @@ def test_cli_eval_of_the_go2(capsys):
     want = P.T @ rne + m.dof_armature * a
     assert np.abs(got - want).max() < TOL * np.abs(want).max()
     np.testing.assert_allclose(got, robot.numeric("tau", friction=False)(q, v, a).ravel(), rtol=0, atol=1e-12)
+
+
+def test_cli_degrees_and_limit_warnings_on_the_free_joint(capsys):
+    """``--q`` of the Go2 holds nq = 19 entries: ``--degrees`` converts the twelve hinges (the base position and
+    quaternion as given), the joint-limit warning names each hinge outside its range with that range, and a
+    q of nv = 18 entries is the length error alone. ``--degrees`` was ignored without a word (the conversion,
+    the limit and the 'degrees?' warnings looked for robot.n = 18 entries), and an 18-entry q was warned about
+    with the names and limits shifted."""
+    path = DATA / ROBOTS["go2"][0]
+    robot = symkin.load(str(path))
+    base = [0.1, -0.2, 0.3, 0.0, 0.0, 0.6, 0.8]
+    hinges_deg = np.tile([10.0, 40.0, -90.0], 4)
+    text = lambda x: ",".join(repr(float(e)) for e in x)       # noqa: E731
+    rc, out, err = run(capsys, "eval", str(path), "fk", "--link", "FL_calf", "--q", text(base + list(hinges_deg)),
+                       "--degrees", "--json")
+    assert rc == 0 and "warning" not in err, err
+    want = robot.numeric("fk", link="FL_calf")(np.r_[base, np.radians(hinges_deg)])
+    assert np.abs(np.asarray(json.loads(out)["value"]) - want).max() < 1e-12
+    assert np.abs(robot.numeric("fk", link="FL_calf", deg=True)(np.r_[base, hinges_deg]) - want).max() < 1e-12
+    rc, _, err = run(capsys, "eval", str(path), "M", "--q", text(base + [0.1] * 12))
+    assert rc == 0 and err.count("warning:") == 1
+    calves = [f"{leg}_calf_joint = 0.1 outside [-2.7227, -0.83776] rad" for leg in ("FL", "FR", "RL", "RR")]
+    assert all(c in err for c in calves) and "hip" not in err and "thigh" not in err, err
+    rc, _, err = run(capsys, "eval", str(path), "M", "--q", text([0.1] * 18))
+    assert rc == 2 and "nq = 19" in one_error(err)
