@@ -83,3 +83,30 @@ def test_ellipse_axes_are_the_singular_values(tmp_path):
     w = float(title.split("w = ")[1].split(";")[0])
     assert math.isclose(w, 1.0 * 0.8 * abs(math.sin(1.3)), rel_tol=1e-3)      # 4 significant digits printed
     assert tuple(int(v) for v in fig.get_size_inches() * fig.dpi) == (300, 200)
+
+
+def test_a_floating_base_robot_is_drawn_at_its_nq_configuration(tmp_path, capsys):
+    """``--q`` of a free-flyer robot has nq entries (base position, unit quaternion, joints): drawn from the
+    base's pose, no link from the world to the floating base. It was refused ('the robot has nv joints')."""
+    from symkin.report.drawing import tree_geometry
+    robot = symkin.load("planar2r", floating_base=True)
+    q = [0.2, -0.1, 0.5, 0.0, 0.0, 0.6, 0.8, 0.7, -1.1]
+    poses, segments, _ = tree_geometry(robot, q)
+    from symkin.engines import NUMPY
+    from symkin.joints import quaternion_matrix
+    assert np.allclose(poses[1][:3, 3], q[:3]) and np.allclose(poses[1][:3, :3], quaternion_matrix(NUMPY, *q[3:7]))
+    assert all(a != 0 for a, _ in segments)                   # nothing from the world frame
+    out = tmp_path / "floating.png"
+    text = ",".join(str(x) for x in q)
+    assert main(["draw", "planar2r", "--floating-base", "--q", text, "--out", str(out)]) == 0
+    assert png_size(out) == (800, 600)
+    capsys.readouterr()
+    bad = ",".join(str(x) for x in q[:6] + [2.0] + q[7:])
+    assert main(["draw", "planar2r", "--floating-base", "--q", bad, "--out", str(tmp_path / "b.png")]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error:") and "norm 2" in err and len(err.strip().splitlines()) == 1
+    traj = tmp_path / "t.csv"
+    traj.write_text("t," + ",".join(f"q_{i}" for i in range(1, 10)) + "\n0," + text + "\n")
+    assert main(["draw", "planar2r", "--floating-base", "--trajectory", str(traj), "--out", str(tmp_path / "a.gif")]) == 2
+    err = capsys.readouterr().err
+    assert "multi-DoF joints (nq = 9)" in err and len(err.strip().splitlines()) == 1

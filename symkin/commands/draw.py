@@ -67,7 +67,7 @@ def parse_view(text):
 
 
 def run(args) -> int:
-    from ..units import vector
+    from ..units import configuration
     size = parse_size(args.size)
     check_title(args.title)
     view = parse_view(args.view)
@@ -87,10 +87,13 @@ def run(args) -> int:
     check_output_file(args.out, kind="draw", force=args.force)
     robot = apply_params(load_robot(args), args.param)
     if animated:
+        if robot.multi_dof:
+            raise UserError(f"--trajectory: a trajectory CSV holds q_1..q_n of 1-DoF joints; {robot.name} has "
+                            f"multi-DoF joints (nq = {robot.nq}): draw its configurations one by one with --q")
         from ..identification.simulate import read_trajectory
         t, qs, _, _ = read_trajectory(args.trajectory, robot.n)
     else:
-        q = vector(configuration_option(robot, args.q, "--q", args.degrees), robot.n, "q")
+        q = configuration(robot, configuration_option(robot, args.q, "--q", args.degrees), "q")
     try:
         import matplotlib  # noqa: F401
         if animated:

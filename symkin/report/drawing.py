@@ -33,8 +33,8 @@ def tree_geometry(robot, q):
     the links drawn as index pairs into ``poses`` (parent frame -> child frame), and the indices of
     the tips. A serial chain's segments join consecutive frames."""
     q = np.asarray(q, dtype=float).reshape(-1)
-    if q.size != robot.n:
-        raise ValueError(f"q has {q.size} values; {robot.name} has {robot.n} joints")
+    if q.size != robot.nq:
+        raise ValueError(f"q has {q.size} values; {robot.name} has {robot.nq} configuration entries")
     free = robot.free_parameters
     if free:
         raise ValueError(f"parameter {free[0]} has no value; give it one (--param {free[0]}=VALUE)")
@@ -42,7 +42,8 @@ def tree_geometry(robot, q):
     nb = len(robot.joints)
     base = np.array(robot.base.evalf(subs=robot.parameter_values), dtype=float)
     poses = [base] + [F[:, 4 * k:4 * k + 4] for k in range(nb)]
-    segments = [(j.parent + 1, i + 1) for i, j in enumerate(robot.joints)]
+    # a free-flyer is no link: nothing is drawn from the world to the floating base
+    segments = [(j.parent + 1, i + 1) for i, j in enumerate(robot.joints) if j.type.value != "free"]
     tips = []
     for k, tip in enumerate(robot.tips):
         T = F[:, 4 * nb:4 * nb + 4] if k == 0 else np.array(robot.function("fk", link=tip)(q), dtype=float)
