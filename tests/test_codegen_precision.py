@@ -48,6 +48,23 @@ def test_single_precision_library_is_float_and_accurate(name, tmp_path):
         assert errors[key].max() > 1e-9, key       # rounded to float: not double in disguise
 
 
+@needs_cc
+def test_single_precision_of_a_floating_base(tmp_path):
+    """The accuracy of a free-flyer robot's float library (tests/helpers.py's hopper): states of nq = 9 entries
+    (unit quaternions) and nv = 8 velocities; they had n = 8 entries (no quaternion), and the CasADi
+    function refused them."""
+    from helpers import HOPPER
+    spec = tmp_path / "hopper.yaml"
+    spec.write_text(HOPPER)
+    robot = symkin.load(str(spec))
+    out = tmp_path / "f"
+    ex.export(robot, out, targets=["c"], functions=list(BOUNDS), precision="single", cflags=STRICT,
+              warn=lambda m: None)
+    errors = accuracy(robot, out / "libhopper.so", tuple(BOUNDS), count=200, seed=3)
+    for key, bound in BOUNDS.items():
+        assert 1e-9 < errors[key].max() < bound, (key, errors[key].max())
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--target", "c,python"], "--precision single is for the C target"),
     (["--target", "c", "--functions", "fk,ik"], "ik are generated in double precision only"),

@@ -7,7 +7,8 @@ max|y_double|`` (the largest entry's error over the largest entry: element-wise 
 are meaningless for entries that are zero up to rounding). docs/codegen.md lists the numbers
 for the built-in robots (bench/bench_precision.py).
 
-States: ``q`` uniform within the joint limits (within [-pi, pi] where a limit is infinite),
+States: ``q`` uniform within the joint limits (within [-pi, pi] where a limit is infinite; with
+multi-DoF joints :meth:`~symkin.robot.Robot.random_configuration`, unit quaternions),
 ``qd`` and ``qdd`` uniform in [-1, 1] (rad/s, rad/s^2); ``tau`` for ``qdd`` is the inverse
 dynamics of such a state, so that the accelerations are of order one.
 """
@@ -23,12 +24,15 @@ from . import catalog
 
 
 def states(robot, count: int, seed: int = 0) -> dict:
-    """``{"q", "qd", "qdd", "tau"}``, each ``(count, n)``: the random states described above."""
+    """``{"q", "qd", "qdd", "tau"}``, ``(count, nq)`` and ``(count, nv)``: the random states described above."""
     rng = np.random.default_rng(seed)
-    a, b = sampling_box(np.array(robot.lower, float), np.array(robot.upper, float))
-    q = rng.uniform(a, b, (count, robot.n))
-    qd = rng.uniform(-1, 1, (count, robot.n))
-    qdd = rng.uniform(-1, 1, (count, robot.n))
+    if robot.multi_dof:         # nq configuration entries (unit quaternions), nv velocities
+        q = np.array([robot.random_configuration(rng) for _ in range(count)])
+    else:
+        a, b = sampling_box(np.array(robot.lower, float), np.array(robot.upper, float))
+        q = rng.uniform(a, b, (count, robot.n))
+    qd = rng.uniform(-1, 1, (count, robot.nv))
+    qdd = rng.uniform(-1, 1, (count, robot.nv))
     tau_f = robot.function("tau")
     tau = np.array([np.array(tau_f(*x), float).reshape(-1) for x in zip(q, qd, qdd)])
     return {"q": q, "qd": qd, "qdd": qdd, "tau": tau}
