@@ -119,3 +119,36 @@ def test_identify_floating_refusals(capsys, hopper_data):
         assert rc == 2 and msg in one_error(err), (name, err)
     rc, _, err = run(capsys, "identify", str(spec), str(d / "data.csv"), "--out", str(d / "x.yaml"))
     assert rc == 2 and "floating base" in one_error(err)
+
+
+def test_simulate_a_floating_trajectory(capsys, hopper_data):
+    """``symkin simulate`` of a floating robot reads q_1..q_nq and qd, qdd of nv columns and writes its tau (the
+    base wrench rows included; --friction on the joints, not on the base); a log of nq rate columns or none,
+    a non-unit quaternion: one error line each. It refused the log ('q_1..q_9 (9 joints); the robot has 8
+    joints'); symkin traj and excite, for 1-DoF robots, say so (excite was an internal error)."""
+    from helpers import one_error, run
+    from symkin.identification.data import write_csv
+    spec, r, d, (Q, V, A, T) = hopper_data
+    t = np.arange(len(Q)) * 0.01
+    write_csv(d / "traj.csv", t, {"q": Q, "qd": V, "qdd": A})
+    rc, _, err = run(capsys, "simulate", str(spec), str(d / "traj.csv"), "--out", str(d / "sim.csv"),
+                     "--friction", "0.5,0.2")
+    assert rc == 0, err
+    table = np.loadtxt(d / "sim.csv", delimiter=",", skiprows=1)
+    tau = table[:, -r.nv:]
+    friction = np.r_[np.zeros(6), np.ones(2)] * (0.5 * V + 0.2 * np.sign(V))
+    assert relerr(tau, np.array([r.numeric("tau", friction=False)(*s) for s in zip(Q, V, A)]) + friction) < TOL
+    for name, cols, msg in (("rates_nq.csv", {"q": Q, "qd": np.c_[V, V[:, :1]], "qdd": A}, "give all 8 qd columns"),
+                            ("no_rates.csv", {"q": Q}, "not a velocity")):
+        write_csv(d / name, t, cols)
+        rc, _, err = run(capsys, "simulate", str(spec), str(d / name), "--out", str(d / "x.csv"))
+        assert rc == 2 and msg in one_error(err), (name, err)
+    bad = Q.copy()
+    bad[2, 3:7] *= 2
+    write_csv(d / "bad.csv", t, {"q": bad, "qd": V, "qdd": A})
+    rc, _, err = run(capsys, "simulate", str(spec), str(d / "bad.csv"), "--out", str(d / "x.csv"))
+    assert rc == 2 and "row 3 (line 4): the quaternion of joint 'root_joint' has norm 2" in one_error(err)
+    for argv in (["traj", str(spec), "--from", ",".join(map(str, Q[0])), "--to", ",".join(map(str, Q[1])),
+                  "--out", str(d / "j.csv")], ["excite", str(spec), "--out", str(d / "e.csv")]):
+        rc, _, err = run(capsys, *argv)
+        assert rc == 2 and "multi-DoF joints (nq = 9, nv = 8)" in one_error(err), err

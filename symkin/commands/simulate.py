@@ -45,7 +45,10 @@ def run(args) -> int:
         for v in friction:
             check_finite_option(v, "--friction", low=0)
     robot = apply_params(load_robot(args), args.param)
-    t, q, qd, qdd = read_trajectory(args.trajectory, robot.n)
+    t, q, qd, qdd = read_trajectory(args.trajectory, robot.nq, nv=robot.nv if robot.multi_dof else None)
+    if robot.multi_dof:
+        from ..batch import check_unit
+        check_unit(robot, args.trajectory, 0, q)
     tau = simulate(robot, q, qd, qdd, noise=args.noise, seed=args.seed, friction=friction)
     if not np.all(np.isfinite(tau)):
         raise UserError("the simulated torques are not finite (an overflow of the trajectory); nothing written")
