@@ -14,6 +14,11 @@ violation next to its tolerance:
   dynamics; forward dynamics inverts inverse dynamics (friction included); the Euler–Lagrange
   and recursive Newton–Euler ``τ`` agree.
 
+On a robot with multi-DoF joints (a floating base, ball joints) the states have nq configuration
+entries and nv velocities: the finite differences move ``q`` along the group (``integrate(q, ±h v)``),
+``Ṁ`` and ``d/dt (K + P)`` take ``q̇`` from ``v`` (a quaternion's rate from the angular velocity), and
+the Euler–Lagrange check is skipped (it differentiates in ``q``).
+
 Errors are relative to the size of the quantity (``|a - b| / max(1, |b|)``); the tolerances say
 what double precision leaves after a few hundred operations (1e-9), and what a central difference
 with step 1e-6 leaves (1e-6). ``M`` counts as positive definite when ``λ_min / λ_max > 1e-12``.
@@ -96,12 +101,31 @@ def _check(ident, name, values, tol, detail=""):
 
 def random_states(robot, samples: int, seed: int):
     """``samples`` tuples ``(q, qd, qdd, tau)``: ``q`` uniform within the limits (a 2π-wide interval
-    where a limit is infinite), the rest standard normal."""
+    where a limit is infinite; with multi-DoF joints :meth:`~symkin.robot.Robot.random_configuration`,
+    nq entries), the rest standard normal (nv entries)."""
     rng = np.random.default_rng(seed)
+    n = robot.nv
+    if robot.multi_dof:
+        return [(robot.random_configuration(rng), rng.standard_normal(n), rng.standard_normal(n),
+                 rng.standard_normal(n)) for _ in range(samples)]
     lo, hi = sampling_box(np.array(robot.lower), np.array(robot.upper))
-    n = robot.n
     return [(rng.uniform(lo, hi), rng.standard_normal(n), rng.standard_normal(n), rng.standard_normal(n))
             for _ in range(samples)]
+
+
+def _moved(robot, q, qd, h):
+    """``q`` moved by ``h qd`` (``q + h qd``; with multi-DoF joints along the group, ``integrate``)."""
+    return robot.integrate(q, h * qd) if robot.multi_dof else q + h * qd
+
+
+def _rate(robot, q, qd):
+    """``q̇`` of the velocity ``qd`` at ``q`` (CasADi): ``qd`` itself, or with multi-DoF joints the
+    derivative of ``integrate(q, ε qd)`` at ε = 0 (a quaternion's rate from the angular velocity)."""
+    if not robot.multi_dof:
+        return qd
+    eps = ca.SX.sym("eps")
+    moved = robot.function("integrate")(q, eps * qd)
+    return ca.substitute(ca.jacobian(moved, eps), eps, ca.SX(0))
 
 
 def has_mass(robot) -> bool:
@@ -156,7 +180,7 @@ def _tip_kinematics(robot, states, link, jac_fd, moved, jdot_fd):
     Jdot = robot.numeric("jacobian_dot", link=link)
     for q, qd, _, _ in states:
         T0 = np.asarray(fk(q))                          # the tool pose
-        Tp, Tm = np.asarray(fk(q + FD_STEP * qd)), np.asarray(fk(q - FD_STEP * qd))
+        Tp, Tm = np.asarray(fk(_moved(robot, q, qd, FD_STEP))), np.asarray(fk(_moved(robot, q, qd, -FD_STEP)))
         v = (Tp[:3, 3] - Tm[:3, 3]) / (2 * FD_STEP)
         W = (Tp[:3, :3] - Tm[:3, :3]) / (2 * FD_STEP) @ T0[:3, :3].T
         Jb = np.asarray(J["base"](q))
@@ -168,23 +192,25 @@ def _tip_kinematics(robot, states, link, jac_fd, moved, jdot_fd):
         shift = np.eye(6)
         shift[:3, 3:] = -np.asarray(lie.hat(T0[:3, 3]), float)
         moved.append(max(_rel(Ad @ Jbody, Js), _rel(shift @ Js, Jb)))
-        dJ = (np.asarray(J["base"](q + FD_STEP * qd)) - np.asarray(J["base"](q - FD_STEP * qd))) / (2 * FD_STEP)
+        dJ = (np.asarray(J["base"](_moved(robot, q, qd, FD_STEP)))
+              - np.asarray(J["base"](_moved(robot, q, qd, -FD_STEP)))) / (2 * FD_STEP)
         jdot_fd.append(_rel(Jdot(q, qd), dJ))
 
 
 def _dynamics(robot, states):
     robot = robot.open_tree() if robot.constraints else robot     # the tree's identities (closed loops: docs/constraints.md)
-    n = robot.n
+    n = robot.nv
     fM, fC, fg = robot.function("M"), robot.function("C"), robot.function("g")
-    q, qd, qdd = ca.SX.sym("q", n), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
+    q, qd, qdd = ca.SX.sym("q", robot.nq), ca.SX.sym("qd", n), ca.SX.sym("qdd", n)
     Mq = fM(q)
-    skew = ca.Function("N", [q, qd], [ca.reshape(ca.jtimes(ca.vec(Mq), q, qd), n, n) - 2 * fC(q, qd)])
+    qdot = _rate(robot, q, qd)                       # d/dt q along the velocity qd
+    skew = ca.Function("N", [q, qd], [ca.reshape(ca.jtimes(ca.vec(Mq), q, qdot), n, n) - 2 * fC(q, qd)])
     E = robot.function("kinetic_energy")(q, qd) + robot.function("potential_energy")(q)
-    dE = ca.Function("dE", [q, qd, qdd], [ca.jtimes(E, q, qd) + ca.jtimes(E, qd, qdd)])
+    dE = ca.Function("dE", [q, qd, qdd], [ca.jtimes(E, q, qdot) + ca.jtimes(E, qd, qdd)])
     tau_rigid = robot.numeric("tau", friction=False)
     tau_full, qdd_full = robot.numeric("tau"), robot.numeric("qdd")
     qdd_rigid = robot.numeric("qdd", friction=False)
-    lagrange = n <= MAX_LAGRANGE_CHECK_JOINTS          # its graph grows as n^4 (symkin.limits)
+    lagrange = n <= MAX_LAGRANGE_CHECK_JOINTS and not robot.multi_dof   # its graph grows as n^4 (symkin.limits)
     tau_lagrange = robot.numeric("tau", friction=False, method="lagrange") if lagrange else None
     sym, ratio, sk, cqd, energy, inv, lag = [], [], [], [], [], [], []
     weakest = None
@@ -208,7 +234,8 @@ def _dynamics(robot, states):
     margin = float(np.min(ratio))
     hint = ""
     if not margin > PD_TOL and weakest is not None and np.all(np.isfinite(weakest)):
-        names = [robot.joint_names[i] for i in np.flatnonzero(weakest >= 0.5 * weakest.max())]
+        owner = [j.name for j in robot.coordinates for _ in range(j.nv)]      # velocity entry -> joint
+        names = list(dict.fromkeys(owner[i] for i in np.flatnonzero(weakest >= 0.5 * weakest.max())))
         hint = (f"M is singular or indefinite along joint{'s' if len(names) > 1 else ''} {', '.join(names)}: "
                 f"{'they move' if len(names) > 1 else 'it moves'} no mass or inertia (a massless link, or "
                 f"a link whose inertia is zero about the joint axis)?")
@@ -220,8 +247,9 @@ def _dynamics(robot, states):
     if lagrange:
         el = _check("lagrange_newton_euler", el_name, lag, TOL)
     else:
-        el = Check(el_name, True, 0.0, TOL, "<=", f"skipped: more than {MAX_LAGRANGE_CHECK_JOINTS} joints",
-                   id="lagrange_newton_euler", skipped=True)
+        why = "multi-DoF joints (Lagrange differentiates in q)" if robot.multi_dof else \
+            f"more than {MAX_LAGRANGE_CHECK_JOINTS} joints"
+        el = Check(el_name, True, 0.0, TOL, "<=", f"skipped: {why}", id="lagrange_newton_euler", skipped=True)
     return [
         _check("mass_symmetric", "M = Mᵀ", sym, TOL),
         spd,

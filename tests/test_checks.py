@@ -123,3 +123,25 @@ def test_free_parameters_need_values(tmp_path, capsys):
 def test_bad_input_is_one_error_line(capsys, argv, words):
     rc, out, err = run(capsys, *argv)
     assert rc == 2 and out == "" and err.startswith("error: ") and err.count("\n") == 1 and words in err, err
+
+
+def _hopper(tmp_path):
+    from helpers import HOPPER
+    path = tmp_path / "hopper.yaml"
+    path.write_text(HOPPER)
+    return symkin.load(str(path))
+
+
+def test_a_floating_base_passes_and_its_broken_coriolis_is_caught(tmp_path, monkeypatch):
+    """A free-flyer robot (nq = 9, nv = 8): the finite differences move q along the group (integrate), Ṁ and
+    the energy's rate take q̇ of the quaternion from the angular velocity; the Lagrange check is skipped
+    (it differentiates in q). It was an error ('operands could not be broadcast together with shapes (9,)
+    (8,)'). A Coriolis matrix scaled by 1/2 still fails the two checks it breaks."""
+    robot = _hopper(tmp_path)
+    report = check_model(robot, samples=4)
+    assert report.passed, [(c.name, c.value) for c in report.checks if not c.passed]
+    skipped = {c.id for c in report.checks if c.skipped}
+    assert skipped == {"lagrange_newton_euler"} and len(report.checks) == 11
+    _broken(monkeypatch, "C", 0.5)
+    report = check_model(_hopper(tmp_path), samples=4)
+    assert {c.id for c in report.checks if not c.passed} == {"mdot_2c_skew", "coriolis_velocity"}
