@@ -125,7 +125,7 @@ def test_simulate_a_floating_trajectory(capsys, hopper_data):
     """``symkin simulate`` of a floating robot reads q_1..q_nq and qd, qdd of nv columns and writes its tau (the
     base wrench rows included; --friction on the joints, not on the base); a log of nq rate columns or none,
     a non-unit quaternion: one error line each. It refused the log ('q_1..q_9 (9 joints); the robot has 8
-    joints'); symkin traj and excite, for 1-DoF robots, say so (excite was an internal error)."""
+    joints'); symkin traj, excite and plan, for 1-DoF robots, say so (excite and plan were internal errors)."""
     from helpers import one_error, run
     from symkin.identification.data import write_csv
     spec, r, d, (Q, V, A, T) = hopper_data
@@ -149,6 +149,8 @@ def test_simulate_a_floating_trajectory(capsys, hopper_data):
     rc, _, err = run(capsys, "simulate", str(spec), str(d / "bad.csv"), "--out", str(d / "x.csv"))
     assert rc == 2 and "row 3 (line 4): the quaternion of joint 'root_joint' has norm 2" in one_error(err)
     for argv in (["traj", str(spec), "--from", ",".join(map(str, Q[0])), "--to", ",".join(map(str, Q[1])),
-                  "--out", str(d / "j.csv")], ["excite", str(spec), "--out", str(d / "e.csv")]):
+                  "--out", str(d / "j.csv")], ["excite", str(spec), "--out", str(d / "e.csv")],
+                 ["plan", str(spec), "--from", ",".join(map(str, Q[0])), "--to", ",".join(map(str, Q[1])),
+                  "--out", str(d / "p.csv")]):
         rc, _, err = run(capsys, *argv)
         assert rc == 2 and "multi-DoF joints (nq = 9, nv = 8)" in one_error(err), err
