@@ -83,7 +83,10 @@ def __dir__():
 def ik(robot, target, q0=None, weights=None, fixed=None, **options):
     """Inverse kinematics; see :func:`symkin.inverse_kinematics.solver.solve`. A dict of frame targets
     ``{frame: pose_or_position}`` (with ``weights`` and ``fixed`` frames) is solved by
-    :func:`symkin.inverse_kinematics.multi.solve_targets`."""
+    :func:`symkin.inverse_kinematics.multi.solve_targets`, and so is the tool target of a robot with
+    multi-DoF joints (a floating base)."""
+    if not isinstance(target, dict) and robot.multi_dof and len(robot.tips) == 1:
+        target = {robot.tips[0]: target}      # a floating robot's tool: the whole-body solver
     if isinstance(target, dict) or fixed:
         from .inverse_kinematics.multi import solve_targets
         return solve_targets(robot, dict(target or {}), q0=q0, weights=weights, fixed=fixed or (), **options)

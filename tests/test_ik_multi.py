@@ -179,3 +179,32 @@ def test_compiled_source_keeps_frame_names_in_comments(tmp_path):
     src = render_multi_ik_c(r, ["tip*/ int evil; /*"], [], 0.25)
     assert "Frames: tip* / int evil; / * (1 target first, then 0 fixed)." in src
     assert "*/ int evil" not in src
+
+
+def test_the_tool_pose_of_a_floating_robot(tmp_path, capsys):
+    """``symkin.ik(robot, T)`` and ``symkin ik ROBOT --pose / --target-q`` on a free-flyer robot (the hopper of
+    tests/helpers.py): the tool target goes to the whole-body solver, ``--q0`` takes nq entries (with
+    ``--degrees`` for the joints); ``--all`` is one error line. They were 'hopper_jacobian_base: an input has
+    8 values, expected 9', an internal IndexError and '--q0 has 9 values; the robot has 8 joints'."""
+    from helpers import HOPPER
+    from symkin.inverse_kinematics.solver import solve
+    spec = tmp_path / "hopper.yaml"
+    spec.write_text(HOPPER)
+    r = symkin.load(str(spec))
+    fk = r.numeric("fk")
+    qt = r.random_configuration(np.random.default_rng(21))
+    res = symkin.ik(r, fk(qt))
+    assert res.success and np.abs(fk(res.q) - fk(qt)).max() < 1e-5 and abs(np.linalg.norm(res.q[3:7]) - 1) < 1e-12
+    with pytest.raises(ValueError, match=r"multi-DoF joints .*symkin.ik\(robot, \{frame: pose\}\)"):
+        solve(r, fk(qt))
+    text = ",".join(repr(float(x)) for x in np.r_[qt[:7], np.degrees(qt[7:])])      # --degrees: the joints in degrees
+    q0 = "0,0,0,0,0,0,1,20,30"
+    rc, out, err = run(capsys, "ik", str(spec), "--target-q", text, "--q0", q0, "--degrees", "--json")
+    assert rc == 0, err
+    got = json.loads(out)
+    assert got["success"] and np.abs(fk(np.array(got["q"])) - fk(qt)).max() < 1e-5
+    rc, out, err = run(capsys, "ik", str(spec), "--pose", "0.3,0.2,0.5,0.1,0.2,0.3", "--json")
+    T = fk(np.array(json.loads(out)["q"]))
+    assert rc == 0 and np.abs(T[:3, 3] - [0.3, 0.2, 0.5]).max() < 1e-5
+    rc, _, err = run(capsys, "ik", str(spec), "--pose", "0.3,0.2,0.5,0.1,0.2,0.3", "--all")
+    assert rc == 2 and "fixed-base chains" in one_error(err)

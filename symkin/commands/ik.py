@@ -61,7 +61,7 @@ def add_args(p):
 def target_pose(robot, args):
     from .. import lie
     from ..engines import NUMPY
-    from ..units import vector
+    from ..units import configuration
     if args.pose is not None:
         v = parse_numbers(args.pose, "pose")
         if len(v) != 6:
@@ -71,8 +71,8 @@ def target_pose(robot, args):
         if getattr(args, "degrees", False):
             v = v[:3] + [float(np.radians(a)) for a in v[3:]]
         return np.asarray(lie.xyz_rpy(np.array(v[:3]), v[3:], NUMPY), dtype=float)
-    q = vector(configuration_option(robot, args.target_q, "--target-q",
-                               getattr(args, "degrees", False)), robot.n, "target-q")
+    q = configuration(robot, configuration_option(robot, args.target_q, "--target-q",
+                                                  getattr(args, "degrees", False)), "target-q")
     return np.array(robot.function("fk")(q), dtype=float)
 
 
@@ -136,6 +136,13 @@ def run(args) -> int:
     if args.pose is None and args.target_q is None:
         raise UserError("give --pose, --target-q or --target FRAME=X,Y,Z[,ROLL,PITCH,YAW]")
     T = target_pose(robot, args)
+    if robot.multi_dof:          # a floating robot: its tool is a frame target of the whole-body solver
+        if args.all:
+            raise UserError(f"--all: the closed form is for fixed-base chains of 1-DoF joints; {robot.name} has "
+                            f"multi-DoF joints (nq = {robot.nq})")
+        if len(robot.tips) != 1:
+            raise UserError(f"{robot.name} has {len(robot.tips)} tips: name the frame, --target FRAME=X,Y,Z[,ROLL,PITCH,YAW]")
+        return run_targets(robot, args, {robot.tips[0]: T})
     free = parse_free(args.free)
     if args.all:
         if args.mask:
@@ -185,16 +192,19 @@ def parse_targets(items) -> dict:
     return out
 
 
-def run_targets(robot, args) -> int:
+def run_targets(robot, args, targets=None) -> int:
+    """``--target``/``--fixed`` (or ``targets``: the tool pose of a floating robot) through the whole-body solver."""
     import symkin
     from ..units import configuration
+    what = "--target" if targets is None else f"{robot.name}'s whole-body solver (multi-DoF joints)"
     for flag in ("all", "position_only", "within_limits"):
         if getattr(args, flag):
-            raise UserError(f"--{flag.replace('_', '-')} does not go with --target")
+            raise UserError(f"--{flag.replace('_', '-')} does not go with {what}")
     if args.mask or args.free or args.method != "auto":
-        raise UserError("--mask, --free and --method do not go with --target (several frames: one solver)")
-    targets = parse_targets(args.target)
-    q0 = None if args.q0 is None else configuration(robot, parse_numbers(args.q0, "q0"), "q0")
+        raise UserError(f"--mask, --free and --method do not go with {what} (several frames: one solver)")
+    targets = parse_targets(args.target) if targets is None else targets
+    q0 = None if args.q0 is None else configuration(robot, configuration_option(robot, args.q0, "--q0", args.degrees),
+                                                    "q0")
     check_finite_option(args.tolerance, "--tolerance", low=0, high=1, low_open=True)
     with np.errstate(over="ignore", invalid="ignore"):      # an overflow: the result is checked below
         res = solved(lambda: symkin.ik(robot, targets, q0=q0, fixed=args.fixed, tolerance=args.tolerance,
