@@ -161,3 +161,12 @@ def test_info_of_a_builtin(capsys):
     assert [j["mass"] for j in d["joints"]] == [1.0, 0.8] and d["total_mass"] == pytest.approx(1.8)
     rc, _, err = run(capsys, "info", "pumma560")
     assert rc == 2 and "did you mean 'puma560'?" in one_error(err)
+
+
+def test_info_of_a_floating_base_says_what_the_base_is(capsys):
+    """On --floating-base the base link is the floating body, not the world frame (the header said so);
+    a description that floats by itself keeps its world body as the world frame."""
+    rc, out, _ = run(capsys, "info", "planar2r", "--floating-base")
+    assert rc == 0 and "base: base (the floating body, on the free-flyer 'root_joint' from the world frame)" in out
+    rc, out, _ = run(capsys, "info", "planar2r")
+    assert rc == 0 and "base: base (the world frame)" in out

@@ -91,13 +91,22 @@ def _range(lo, hi, unit) -> str:
     return f"[{f(lo)}, {f(hi) if hi is not None else 'inf'}] {unit}"
 
 
+def _base_role(info: dict) -> str:
+    """``the world frame``, or for a base link that floats (``--floating-base`` on a description) the
+    free-flyer that moves it."""
+    root = info["joints"][0] if info["joints"] else None
+    if info["floating"] and root is not None and root["type"] == "free" and root["link"] == info["base"]:
+        return f"the floating body, on the free-flyer {root['name']!r} from the world frame"
+    return "the world frame"
+
+
 def text(info: dict) -> str:
     """``describe``'s dict as the report ``symkin info`` prints."""
     lines = [f"{info['robot']} ({info['convention']}, from {info['source']})",
              f"  nq = {info['nq']} configuration entries, nv = {info['nv']} velocities; {len(info['joints'])} joints "
              f"({len(info['coordinates'])} coordinates, {len(info['mimic'])} mimic)"
              + ("; floating base" if info["floating"] else ""),
-             f"  base: {info['base']} (the world frame); gravity {info['gravity']}"]
+             f"  base: {info['base']} ({_base_role(info)}); gravity {info['gravity']}"]
     total = info["total_mass"]
     lines.append(f"  moving mass: {total:.6g} kg" if isinstance(total, float) else f"  moving mass: {total}")
     lines.append("")
