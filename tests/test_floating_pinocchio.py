@@ -1,6 +1,7 @@
 """Floating-base robots against Pinocchio (``JointModelFreeFlyer``) on example-robot-data's files:
-solo12, anymal (b and c), bolt, go1, talos (full, grippers locked), a Panda on a free base and the
-Hector quadrotor (one body, no joint: the free-flyer alone).
+solo12, anymal (b and c), bolt, go1, talos (full, grippers locked), a Panda on a free base, TIAGo's mobile
+base on a free base (continuous wheels; antennas whose inertia is not physical alone) and the Hector
+quadrotor (one body, no joint: the free-flyer alone).
 
 Every quantity at seeded random configurations (unit quaternions, joints within their limits),
 relative error ``|a - b| / max(1, |b|)`` below 1e-9: ``M`` (crba), ``h`` and ``g``, ``tau`` (rnea),
