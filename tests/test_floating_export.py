@@ -37,6 +37,12 @@ def test_cli_floating_errors(capsys, tmp_path):
     assert rc == 2 and "nq = 12" in one_error(err)
     rc, _, err = run(capsys, "eval", str(spec), "tau", "--q", q, "--qd", ",".join(["0"] * 12), "--qdd", "0")
     assert rc == 2 and "nv = 10" in one_error(err)
+    # the exported IK (one chain of 1-DoF joints) on a floating robot: one line (ik was an internal CasADi
+    # shape error, ik_all blamed the joint count); nothing written
+    for functions in ("ik", "ik_all", "M,ik"):
+        rc, _, err = run(capsys, "export", str(spec), "--out", str(tmp_path / "ik"), "--functions", functions)
+        assert rc == 2 and "multi-DoF joints (nq = 12, nv = 10)" in one_error(err), err
+        assert not (tmp_path / "ik").exists()
 
 
 @pytest.fixture(scope="module")
