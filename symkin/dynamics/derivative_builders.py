@@ -22,7 +22,7 @@ from ..model import Memo
 from . import friction as fr
 from . import recursive as rb
 from .builders import _col, _fast, _mat, _split, _tree_sympy, forward_dynamics, inverse_dynamics
-from .derivatives import World, ldl_inverse, minverse, rnea_derivatives
+from .derivatives import Bias, Motions, World, ldl_inverse, minverse, rnea_derivatives
 from ..choices import Choice
 from ..quantities import builder
 
@@ -108,9 +108,9 @@ class DerivativeTerms:
         return ["ldl"] if self.tree.chain.mimic else ["aba", "ldl"]
 
     # -- analytical recursions (nested lists)
-    def rnea_analytic(self, qdd, friction, mass_matrix=True):
+    def rnea_analytic(self, qdd, friction, mass_matrix=True, bias=None):
         _, dq, dv, M = rnea_derivatives(self.tree, self.F.q, self.F.qd, qdd, mass_matrix=mass_matrix,
-                                        world=self.world)
+                                        world=self.world, bias=bias)
         if friction:
             dv = _plus_diagonal(dv, viscous(self.tree.chain), self.E)
         if M is not None:
@@ -130,12 +130,14 @@ class DerivativeTerms:
         def compute():
             F, tree, n = self.F, self.tree, self.n
             Minv = self.minv()
-            bias = rb.rnea(tree, F.q, F.qd, None, kin=F.kin)
+            W = self.world
+            B = Bias(tree, W, Motions(tree, W, tree.body_rates(F.qd)), tree.body_rates(F.qd))
+            bias = tree.project(B.tau)
             if friction:
                 bias = [b + f for b, f in zip(bias, fr.friction_torque(tree.chain, F.qd))]
             rhs = [self.s.tau[k] - bias[k] for k in range(n)]
             qdd = [sum((Minv[i][j] * rhs[j] for j in range(n)), 0) for i in range(n)]
-            dq, dv, _ = self.rnea_analytic(qdd, friction, mass_matrix=False)
+            dq, dv, _ = self.rnea_analytic(qdd, friction, mass_matrix=False, bias=B)
             return [_mat(dq), _mat(dv), _mat(Minv)]
         return self._get(("aba_parts", friction), compute)
 

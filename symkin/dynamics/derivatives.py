@@ -160,56 +160,139 @@ class BodyVectors:
         self.subtree = None
 
 
-def rnea_passes(tree: Tree, q, qd, qdd, gravity=True, kin=None, world=None) -> BodyVectors:
-    """The forward and backward passes of :func:`rnea_derivatives`, up to the pairing: its :class:`BodyVectors`."""
+class Motions:
+    """The bodies' velocities in the common frame of :class:`World` and what depends on them alone, per body ``i``:
+    ``v``, ``dS = d/dt S_i`` (``v_parent x S_i`` for a 1-DoF joint, 0 on the base), ``own`` (a multi-DoF joint's
+    ``S qd``, on its first body), the momentum ``h = Y_i v_i`` and the inertia rate ``dY = d/dt Y_i``."""
+
+    def __init__(self, tree: Tree, W: World, qdb):
+        E = tree.E
+        bodies, nb = tree.bodies, tree.nb
+        self.head = head = joint_heads(tree)
+        self.v, self.dS, self.own = [None] * nb, [None] * nb, [None] * nb
+        v = self.v
+        for i, b in enumerate(bodies):
+            S = W.S[i]
+            par = bodies[head[i]].parent                     # the parent of the body's joint
+            vp = v[par] if par >= 0 else None
+            if b.multi is None:
+                # d/dt S_i = v_i x S_i = v_parent x S_i (S_i x S_i = 0), which is also dV/dq_i, and 0 on the base:
+                # an identity the SX graph does not find by itself
+                own = scale6(qdb[i], S)
+                v[i] = own if vp is None else add6(vp, own)
+                self.dS[i] = _zero6(E) if vp is None else cross_motion(E, vp, S)
+            elif head[i] == i:                               # a multi-DoF joint: its bodies share v
+                cols = range(i, i + joint_width(tree, i))
+                own = self.own[i] = _sum6(E, [scale6(qdb[k], W.S[k]) for k in cols])
+                v_j = own if vp is None else add6(vp, own)
+                for k in cols:
+                    v[k] = v_j
+        for i, b in enumerate(bodies):
+            if b.multi is not None:
+                self.dS[i] = cross_motion(E, v[i], W.S[i])   # d/dt S
+        self.h = [W.Y[i].times(E, v[i]) for i in range(nb)]
+        self.dY = [W.Y[i].rate(E, v[i]) for i in range(nb)]
+
+
+class Bias:
+    """Inverse dynamics at ``qdd = 0`` (``C qd + g``) in the common frame of :class:`World`, from the same
+    :class:`Motions` as the derivative passes: per body the acceleration ``a0`` and the body's force ``f0``, and
+    the joint torques ``tau`` (a list over the bodies). :func:`rnea_passes` at a ``qdd`` then needs only the
+    part linear in it (``a = a0 + sum S qdd`` along the path, ``f = f0 + Y_i (a - a0)``), which is how the
+    forward-dynamics derivatives share the bias of their ``qdd = M^-1 (tau - bias)`` with their passes."""
+
+    def __init__(self, tree: Tree, W: World, mo: Motions, qdb, gravity=True):
+        E = tree.E
+        bodies, nb = tree.bodies, tree.nb
+        self.motions = mo
+        self.a0 = _accelerations(tree, W, mo, qdb, None, gravity)
+        self.f0 = [add6(W.Y[i].times(E, self.a0[i]), cross_force(E, mo.v[i], mo.h[i])) for i in range(nb)]
+        f = list(self.f0)
+        self.tau = [0] * nb
+        for i in range(nb - 1, -1, -1):
+            self.tau[i] = dot6(E, W.S[i], f[i])
+            if bodies[i].parent >= 0:
+                f[bodies[i].parent] = add6(f[bodies[i].parent], f[i])
+
+
+def _accelerations(tree: Tree, W: World, mo: Motions, qdb, qddb, gravity=True):
+    """The bodies' accelerations in the common frame (``qddb`` None: at ``qdd = 0``)."""
+    E = tree.E
+    bodies = tree.bodies
+    zero = E.zeros(3, 1)
+    a_base = ((-W.gravity if gravity else zero), zero)
+    head, v = mo.head, mo.v
+    a = [None] * tree.nb
+    for i, b in enumerate(bodies):
+        S = W.S[i]
+        par = bodies[head[i]].parent
+        ap = a[par] if par >= 0 else a_base
+        if b.multi is None:
+            a[i] = ap if qddb is None else add6(ap, scale6(qddb[i], S))
+            if par >= 0:
+                a[i] = add6(a[i], scale6(qdb[i], mo.dS[i]))
+        elif head[i] == i:
+            cols = range(i, i + joint_width(tree, i))
+            acc = ap if qddb is None else add6(ap, _sum6(E, [scale6(qddb[k], W.S[k]) for k in cols]))
+            a_j = add6(acc, cross_motion(E, v[i], mo.own[i]))
+            for k in cols:
+                a[k] = a_j
+    return a
+
+
+def _path_sums(tree: Tree, W: World, qddb):
+    """``sum_j S_j qdd_j`` over the path of every body (its joint's bodies all included): the part of the
+    bodies' accelerations linear in ``qdd``."""
+    E = tree.E
+    bodies = tree.bodies
+    head = joint_heads(tree)
+    out = [None] * tree.nb
+    for i, b in enumerate(bodies):
+        if head[i] != i:
+            out[i] = out[head[i]]
+            continue
+        par = b.parent
+        own = _sum6(E, [scale6(qddb[k], W.S[k]) for k in range(i, i + joint_width(tree, i))])
+        out[i] = own if par < 0 else add6(out[par], own)
+    return out
+
+
+def rnea_passes(tree: Tree, q, qd, qdd, gravity=True, kin=None, world=None, bias: Bias | None = None) -> BodyVectors:
+    """The forward and backward passes of :func:`rnea_derivatives`, up to the pairing: its :class:`BodyVectors`.
+    ``bias``: the :class:`Bias` of the same state (and ``world``), whose accelerations and forces at ``qdd = 0``
+    the passes then complete with the part linear in ``qdd``."""
     E = tree.E
     W = world_state(tree, q, qd, kin, world)
     bodies, nb = tree.bodies, tree.nb
     qdb, qddb = tree.body_rates(qd), tree.body_rates(qdd)
+    mo = Motions(tree, W, qdb) if bias is None else bias.motions
+    v, head = mo.v, mo.head
+    if bias is None:
+        a = _accelerations(tree, W, mo, qdb, qddb, gravity)
+        f = [add6(W.Y[i].times(E, a[i]), cross_force(E, v[i], mo.h[i])) for i in range(nb)]
+    else:
+        alpha = _path_sums(tree, W, qddb)
+        a = [add6(bias.a0[i], alpha[i]) for i in range(nb)]
+        f = [add6(bias.f0[i], W.Y[i].times(E, alpha[i])) for i in range(nb)]
     zero = E.zeros(3, 1)
     a_base = ((-W.gravity if gravity else zero), zero)
-    v, a = [None] * nb, [None] * nb
     out = BodyVectors(nb)
     out.subtree = W.subtree
     dVdq, dAdq, dAdv = out.dVdq, out.dAdq, out.dAdv
-    Y, dY, h, f = [], [], [], []
-    head = joint_heads(tree)
     for i, b in enumerate(bodies):
         S = W.S[i]
-        par = bodies[head[i]].parent                         # the parent of the body's joint
+        par = bodies[head[i]].parent
         vp = v[par] if par >= 0 else None
         ap = a[par] if par >= 0 else a_base
-        if b.multi is None:
-            # d/dt S_i = v_i x S_i = v_parent x S_i (S_i x S_i = 0), which is also dV/dq_i, and 0 on the base:
-            # an identity the SX graph does not find by itself
-            own = scale6(qdb[i], S)
-            v[i] = own if vp is None else add6(vp, own)
-            dS = _zero6(E) if vp is None else cross_motion(E, vp, S)
-            a[i] = add6(ap, scale6(qddb[i], S))
-            if vp is not None:
-                a[i] = add6(a[i], scale6(qdb[i], dS))
-        elif head[i] == i:                                   # a multi-DoF joint: its bodies share v and a
-            cols = range(i, i + joint_width(tree, i))
-            own = _sum6(E, [scale6(qdb[k], W.S[k]) for k in cols])
-            v_j = own if vp is None else add6(vp, own)
-            a_j = add6(add6(ap, _sum6(E, [scale6(qddb[k], W.S[k]) for k in cols])), cross_motion(E, v_j, own))
-            for k in cols:
-                v[k], a[k] = v_j, a_j
+        dS = mo.dS[i]
         dAdq[i] = cross_motion(E, ap, S)
-        if b.multi is not None:
-            dS = cross_motion(E, v[i], S)                    # d/dt S
         if vp is None:                                       # the body on the base: v_parent = 0
             dAdv[i] = dS
         else:
             dVdq[i] = dS if b.multi is None else cross_motion(E, vp, S)
             dAdq[i] = add6(dAdq[i], cross_motion(E, vp, dVdq[i]))
             dAdv[i] = add6(dS, dVdq[i])
-        Yi = W.Y[i]
-        hi = Yi.times(E, v[i])
-        Y.append(Yi)
-        h.append(hi)
-        dY.append(Yi.rate(E, v[i]))
-        f.append(add6(Yi.times(E, a[i]), cross_force(E, v[i], hi)))
+    Y, dY, h = list(W.Y), list(mo.dY), list(mo.h)
     for i in range(nb - 1, -1, -1):
         S = out.S[i] = W.S[i]
         out.tau[i] = dot6(E, S, f[i])
@@ -262,11 +345,11 @@ def subtree_lists(tree: Tree) -> list:
     return [[k for k in range(i, tree.nb) if i in tree.ancestors(k)] for i in range(tree.nb)]
 
 
-def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin=None, world=None):
+def rnea_derivatives(tree: Tree, q, qd, qdd, gravity=True, mass_matrix=True, kin=None, world=None, bias=None):
     """``(tau, dtau_dq, dtau_dqd, M)`` of the rigid bodies at ``(q, qd, qdd)`` (lists over the
     coordinates; ``M`` is None when ``mass_matrix=False``). No motor inertia, no friction: the passes
-    (:func:`rnea_passes`), then the pairing (:func:`pair`)."""
-    P = rnea_passes(tree, q, qd, qdd, gravity, kin, world)
+    (:func:`rnea_passes`, ``bias`` its :class:`Bias`), then the pairing (:func:`pair`)."""
+    P = rnea_passes(tree, q, qd, qdd, gravity, kin, world, bias)
     Dq, Dv, M = pair(tree, P, mass_matrix)
     proj = tree.project_matrix
     return tree.project(P.tau), proj(Dq), proj(Dv), (None if M is None else proj(M))
@@ -373,4 +456,4 @@ def ldl_inverse(M):
     return out
 
 
-__all__ = ["BodyVectors", "rnea_passes", "pair", "subtree_lists", "World", "world_state", "frame_placements", "motion_to_parent", "rnea_derivatives", "minverse", "ldl_inverse"]
+__all__ = ["BodyVectors", "Motions", "Bias", "rnea_passes", "pair", "subtree_lists", "World", "world_state", "frame_placements", "motion_to_parent", "rnea_derivatives", "minverse", "ldl_inverse"]
