@@ -234,7 +234,8 @@ def _accelerations(tree: Tree, W: World, mo: Motions, qdb, qddb, gravity=True):
         elif head[i] == i:
             cols = range(i, i + joint_width(tree, i))
             acc = ap if qddb is None else add6(ap, _sum6(E, [scale6(qddb[k], W.S[k]) for k in cols]))
-            a_j = add6(acc, cross_motion(E, v[i], mo.own[i]))
+            # v_j x (S qd) = v_parent x (S qd), since (S qd) x (S qd) = 0; nothing on the base
+            a_j = acc if par < 0 else add6(acc, cross_motion(E, v[par], mo.own[i]))
             for k in cols:
                 a[k] = a_j
     return a

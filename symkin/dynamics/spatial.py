@@ -113,7 +113,7 @@ class Inertia:
         mul = E.mul
 
         def entry(r, c):
-            x = sum((mul(A[r, k], R[c, k]) for k in range(3)), 0) - mul(p[r, 0], h[c, 0]) - mul(h[r, 0], p[c, 0]) \
+            x = sum((mul(A[r, k], R[c, k]) for k in range(3)), 0) - mul(p[r, 0], h[c, 0]) - mul(p[c, 0], h[r, 0]) \
                 - mul(mp[r, 0], p[c, 0])
             return x + d if r == c else x
         return Inertia(self.m, h + mp, symmetric(E, entry))
@@ -124,14 +124,17 @@ class Inertia:
         ``h' = m v + w x h``, ``Io' = [w] Io - Io [w] - ([v][h] + [h][v])``.
         """
         v, w = u
-        WI = E.mm(hat(w, E), self.Io)
-        d = 2 * E.dot(v, self.h)
+        Io, mul = self.Io, E.mul
+        # [w] Io, entry by entry as (w x Io[:, c])_r with the products Io[., .] w_k in the order of times' Io w
+        WI = [[mul(Io[(r + 2) % 3, c], w[(r + 1) % 3, 0]) - mul(Io[(r + 1) % 3, c], w[(r + 2) % 3, 0]) for c in range(3)]
+              for r in range(3)]
         h = self.h
-
-        mul = E.mul
+        d = 2 * E.dot(h, v)
+        # the products h_r v_c in the order of times' h x v (the same state's momentum): CasADi's common
+        # subexpressions do not see v_c h_r as the same
 
         def entry(r, c):
-            x = WI[r, c] + WI[c, r] - mul(v[r, 0], h[c, 0]) - mul(h[r, 0], v[c, 0])
+            x = WI[r][c] + WI[c][r] - mul(h[c, 0], v[r, 0]) - mul(h[r, 0], v[c, 0])
             return x + d if r == c else x
         return Inertia(0, self.m * v + E.cross(w, h), symmetric(E, entry))
 
