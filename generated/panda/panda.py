@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '1d173c52df8284bedb4b6fc9afd0a8f1187ea05fa3ac2a285ceb8b6d4a4dc6cd'
+SOURCE_HASH = 'aed6748b832fa3a4fb685284d815fba7aeab9830d1c5d3f8b39378de5c029af4'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints
