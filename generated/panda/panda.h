@@ -109,7 +109,7 @@ long panda_jacobian_body_batch_f32(long n_states, const float *q, float *J_body,
 /* panda_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[7]
  *   output: M[7 x 7, row-major] (49 values)
- *   cost: 247 mul, 0 div, 228 add, 12 transcendental (cos 6, sin 6), 2 other; 619 SX instructions
+ *   cost: 239 mul, 0 div, 224 add, 12 transcendental (cos 6, sin 6), 2 other; 607 SX instructions
  */
 int panda_M(const double *q, double *M);
 long panda_M_batch(long n_states, const double *q, double *M, int threads);
@@ -118,7 +118,7 @@ long panda_M_batch_f32(long n_states, const float *q, float *M, int threads);
 /* panda_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[7] qd[7]
  *   output: C[7 x 7, row-major] (49 values)
- *   cost: 982 mul, 0 div, 958 add, 12 transcendental (cos 6, sin 6), 4 other; 2104 SX instructions
+ *   cost: 976 mul, 0 div, 955 add, 12 transcendental (cos 6, sin 6), 4 other; 2095 SX instructions
  */
 int panda_C(const double *q, const double *qd, double *C);
 long panda_C_batch(long n_states, const double *q, const double *qd, double *C, int threads);
@@ -145,7 +145,7 @@ long panda_tau_batch_f32(long n_states, const float *q, const float *qd, const f
 /* panda_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[7] qd[7] tau[7]
  *   output: qdd[7] (7 values)
- *   cost: 886 mul, 28 div, 713 add, 12 transcendental (cos 6, sin 6), 1 other; 1754 SX instructions
+ *   cost: 878 mul, 28 div, 709 add, 12 transcendental (cos 6, sin 6), 1 other; 1742 SX instructions
  */
 int panda_qdd(const double *q, const double *qd, const double *tau, double *qdd);
 long panda_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd, int threads);

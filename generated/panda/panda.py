@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = 'aed6748b832fa3a4fb685284d815fba7aeab9830d1c5d3f8b39378de5c029af4'
+SOURCE_HASH = '07ea3ebb805e08c02cadbdf8cd79dc720ce4fbbb85a4f24e7106b23a4858f548'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -109,7 +109,7 @@ long puma560_jacobian_body_batch_f32(long n_states, const float *q, float *J_bod
 /* puma560_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
  *   output: M[6 x 6, row-major] (36 values)
- *   cost: 124 mul, 0 div, 116 add, 10 transcendental (cos 5, sin 5), 0 other; 339 SX instructions
+ *   cost: 121 mul, 0 div, 115 add, 10 transcendental (cos 5, sin 5), 0 other; 335 SX instructions
  */
 int puma560_M(const double *q, double *M);
 long puma560_M_batch(long n_states, const double *q, double *M, int threads);
@@ -118,7 +118,7 @@ long puma560_M_batch_f32(long n_states, const float *q, float *M, int threads);
 /* puma560_C: C(q, qd): the Coriolis matrix from the Christoffel symbols of M (Mdot - 2C is skew)
  *   inputs: q[6] qd[6]
  *   output: C[6 x 6, row-major] (36 values)
- *   cost: 563 mul, 0 div, 469 add, 10 transcendental (cos 5, sin 5), 5 other; 1147 SX instructions
+ *   cost: 562 mul, 0 div, 469 add, 10 transcendental (cos 5, sin 5), 5 other; 1146 SX instructions
  */
 int puma560_C(const double *q, const double *qd, double *C);
 long puma560_C_batch(long n_states, const double *q, const double *qd, double *C, int threads);
@@ -145,7 +145,7 @@ long puma560_tau_batch_f32(long n_states, const float *q, const float *qd, const
 /* puma560_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
  *   output: qdd[6] (6 values)
- *   cost: 526 mul, 21 div, 407 add, 10 transcendental (cos 5, sin 5), 12 other; 1072 SX instructions
+ *   cost: 523 mul, 21 div, 406 add, 10 transcendental (cos 5, sin 5), 12 other; 1068 SX instructions
  */
 int puma560_qdd(const double *q, const double *qd, const double *tau, double *qdd);
 long puma560_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd, int threads);

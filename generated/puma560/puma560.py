@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '0f9389b68c45e47b62567cb122eb608d8aa65a6f956b6c0379b5de32fb4f394f'
+SOURCE_HASH = '981be0e59cb92569fcc2747465fccfb1e8d7cf49963d47d5e0db6d7454f05dae'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -109,7 +109,7 @@ long ur5_jacobian_body_batch_f32(long n_states, const float *q, float *J_body, i
 /* ur5_M: M(q): the n x n joint-space mass matrix (reflected motor inertia on the diagonal)
  *   inputs: q[6]
  *   output: M[6 x 6, row-major] (36 values)
- *   cost: 107 mul, 0 div, 93 add, 10 transcendental (cos 5, sin 5), 1 other; 289 SX instructions
+ *   cost: 106 mul, 0 div, 93 add, 10 transcendental (cos 5, sin 5), 1 other; 288 SX instructions
  */
 int ur5_M(const double *q, double *M);
 long ur5_M_batch(long n_states, const double *q, double *M, int threads);
@@ -145,7 +145,7 @@ long ur5_tau_batch_f32(long n_states, const float *q, const float *qd, const flo
 /* ur5_qdd: qdd(q, qd, tau): forward dynamics (friction included, unless left out)
  *   inputs: q[6] qd[6] tau[6]
  *   output: qdd[6] (6 values)
- *   cost: 472 mul, 21 div, 349 add, 10 transcendental (cos 5, sin 5), 1 other; 923 SX instructions
+ *   cost: 471 mul, 21 div, 349 add, 10 transcendental (cos 5, sin 5), 1 other; 922 SX instructions
  */
 int ur5_qdd(const double *q, const double *qd, const double *tau, double *qdd);
 long ur5_qdd_batch(long n_states, const double *q, const double *qd, const double *tau, double *qdd, int threads);

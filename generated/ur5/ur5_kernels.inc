@@ -1439,14 +1439,14 @@ SK_TARGET static int SK_ID(k_jacobian_body)(const double *const *in, double *con
   return sk_lanes_of(bad);
 }
 
-/* M: 206 vector operations */
+/* M: 205 vector operations */
 SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   static const double cv0[36] = { 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0171364731454 };
   SK_ALIGNED double xs[6 * SK_W];
   skv nf = sk_zero();
   SK_ALIGNED double ts[5 * SK_W], tc[5 * SK_W];
-  skv w0, w2, w3, w5, w6, w8, w9, w11, w12, w13, w15, w16, w17, w18, w19, w20;
+  skv w0, w2, w3, w5, w6, w8, w9, w11, w12, w14, w15, w16, w17, w18, w19, w20;
   skv w21, w22, w23, w24, w25, w26, w27, w28, w29, w30, w31, w32, w33, w34, w35, w36;
   skv w37, w38, w39, w40, w41, w42, w43, w44, w45, w46, w47, w48, w49, w50, w51, w52;
   skv w53, w54, w55, w56, w57, w58, w59, w60, w61, w62, w63, w64, w65, w66, w67, w68;
@@ -1461,12 +1461,12 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   skv w200, w201, w202, w203, w205, w206, w207, w208, w209, w210, w211, w212, w213, w214, w215, w216;
   skv w217, w219, w220, w221, w222, w223, w224, w225, w226, w227, w228, w229, w230, w233, w234, w235;
   skv w236, w237, w238, w239, w240, w241, w242, w243, w244, w246, w248, w249, w250, w251, w252, w253;
-  skv w254, w255, w256, w257, w258, w260, w262, w281;
+  skv w254, w255, w256, w257, w258, w261, w280;
   skm bad = sk_iset(0);
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   { static const int e[5] = { 1, 2, 3, 4, 5 }; sk_sincos_entries(xs, e, 5, ts, tc, &bad); }
-  w281 = sk_set(0.0);
-  w13 = sk_set(0.0171364731454);
+  w280 = sk_set(0.0);
+  w15 = sk_set(0.0171364731454);
   w2 = sk_ld(ts, 0);
   w5 = sk_ld(tc, 1);
   w8 = sk_ld(tc, 2);
@@ -1478,89 +1478,88 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w251 = sk_set(0.017784734999999999);
   w252 = w251 * w8;
   w11 = sk_ld(tc, 3);
-  w28 = sk_set(0.12999255384415001);
-  w237 = w28 * w11;
-  w238 = w237 * w11;
-  w262 = w13 * w11;
-  nf += w262 * sk_zero();
-  if (SK_W == 4) { skv t_[4] = { w262, w262, w281, w13 }; sk_tile(r0, 36, 32, t_); }
-  if (SK_W == 8) { skv t_[8] = { w262, w262, w281, w13, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
-  if (SK_W == 2) { skv t_[2] = { w262, w262 }; sk_tile(r0, 36, 32, t_); }
-  w15 = sk_ld(tc, 4);
-  w16 = w13 * w15;
-  w17 = w16 * w15;
-  w18 = sk_set(0.033821999999999998);
-  w50 = w18 * w15;
-  w51 = w50 * w15;
-  w19 = sk_ld(ts, 4);
-  w39 = w16 * w19;
-  w20 = w18 * w19;
-  w38 = w20 * w15;
+  w29 = sk_set(0.12999255384415001);
+  w237 = w29 * w11;
+  w238 = w11 * w237;
+  w261 = w15 * w11;
+  nf += w261 * sk_zero();
+  if (SK_W == 4) { skv t_[4] = { w261, w261, w280, w15 }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 8) { skv t_[8] = { w261, w261, w280, w15, sk_zero(), sk_zero(), sk_zero(), sk_zero() }; sk_tile(r0, 36, 32, t_); }
+  if (SK_W == 2) { skv t_[2] = { w261, w261 }; sk_tile(r0, 36, 32, t_); }
+  w14 = sk_ld(tc, 4);
+  w16 = w15 * w14;
+  w17 = w14 * w16;
+  w19 = sk_set(0.033821999999999998);
+  w50 = w19 * w14;
+  w51 = w14 * w50;
+  w18 = sk_ld(ts, 4);
+  w39 = w18 * w16;
+  w20 = w19 * w18;
+  w38 = w14 * w20;
   w40 = w38 - w39;
-  w21 = w20 * w19;
+  w21 = w18 * w20;
   w22 = w17 + w21;
   w23 = sk_set(0.0016833251677499999);
   w24 = w22 + w23;
   w12 = sk_set(0.11117275553100001);
   w25 = w12 + w24;
   w26 = w11 * w25;
-  w27 = w26 * w11;
+  w27 = w11 * w26;
   w41 = w11 * w40;
   w45 = w8 * w41;
-  w48 = w13 * w19;
-  w49 = w48 * w19;
+  w48 = w15 * w18;
+  w49 = w18 * w48;
   w52 = w49 + w51;
   w47 = sk_set(0.21942);
   w53 = w47 + w52;
   nf += w53 * sk_zero();
-  if (SK_W == 2) { skv t_[2] = { w53, w281 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w53, w280 }; sk_tile(r0, 36, 28, t_); }
   w33 = sk_set(0.016761416185249997);
   w54 = w53 + w33;
   w46 = sk_set(0.21973794262750002);
   w55 = w46 + w54;
   w86 = w8 * w55;
   w208 = w8 * w53;
-  w29 = sk_ld(ts, 3);
-  w166 = w26 * w29;
-  w235 = w29 * w25;
-  w236 = w235 * w29;
+  w28 = sk_ld(ts, 3);
+  w166 = w28 * w26;
+  w170 = w28 * w40;
+  nf += w170 * sk_zero();
+  if (SK_W == 2) { skv t_[2] = { w170, w261 }; sk_tile(r0, 36, 10, t_); }
+  if (SK_W == 2) { skv t_[2] = { w170, w261 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 2) { skv t_[2] = { w170, w261 }; sk_tile(r0, 36, 22, t_); }
+  if (SK_W == 2) { skv t_[2] = { w170, w170 }; sk_tile(r0, 36, 26, t_); }
+  w171 = sk_set(-0.0019412038252499999);
+  w172 = w170 + w171;
+  w235 = w28 * w25;
+  w236 = w28 * w235;
   w239 = w236 + w238;
   w240 = w12 + w239;
   nf += w240 * sk_zero();
-  w30 = w28 * w29;
-  w167 = w30 * w11;
+  w180 = w8 * w172;
+  w30 = w29 * w28;
+  w167 = w11 * w30;
   w168 = w166 - w167;
-  w31 = w30 * w29;
+  w31 = w28 * w30;
   w32 = w27 + w31;
   w34 = w32 + w33;
   w9 = sk_set(0.1114906981585);
   w35 = w9 + w34;
-  w36 = w8 * w35;
-  w169 = w8 * w168;
-  w170 = w40 * w29;
-  w171 = sk_set(-0.0019412038252499999);
-  w172 = w170 + w171;
-  w260 = w29 * w40;
-  nf += w260 * sk_zero();
-  if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 10, t_); }
-  if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 16, t_); }
-  if (SK_W == 2) { skv t_[2] = { w260, w262 }; sk_tile(r0, 36, 22, t_); }
-  if (SK_W == 2) { skv t_[2] = { w260, w260 }; sk_tile(r0, 36, 26, t_); }
-  w219 = w13 * w29;
+  w219 = w15 * w28;
   w222 = w8 * w219;
   w223 = w5 * w222;
-  w180 = w8 * w172;
+  w36 = w8 * w35;
+  w169 = w8 * w168;
   w37 = sk_ld(ts, 2);
   w42 = w37 * w41;
   w43 = w36 + w42;
   w87 = w86 - w42;
   w209 = w42 - w208;
-  w88 = w87 * w8;
+  w88 = w8 * w87;
   w56 = w37 * w55;
   w57 = w45 + w56;
   w83 = w37 * w35;
   w84 = w83 - w45;
-  w85 = w84 * w37;
+  w85 = w37 * w84;
   w89 = w85 + w88;
   w173 = w37 * w172;
   w174 = w169 + w173;
@@ -1578,11 +1577,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w177 = w165 + w176;
   w178 = w5 * w177;
   w197 = w5 * w174;
-  w58 = w57 * w37;
-  w74 = w57 * w8;
-  w44 = w43 * w8;
+  w58 = w37 * w57;
+  w74 = w8 * w57;
+  w44 = w8 * w43;
   w59 = w44 + w58;
-  w73 = w43 * w37;
+  w73 = w37 * w43;
   w75 = w73 - w74;
   w77 = w75 - w76;
   w81 = w5 * w77;
@@ -1619,7 +1618,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w250 = w240 + w249;
   nf += w250 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w242, w250 }; sk_tile(r0, 36, 14, t_); }
-  if (SK_W == 4) { skv t_[4] = { w250, w240, w260, w262 }; sk_tile(r0, 36, 20, t_); }
+  if (SK_W == 4) { skv t_[4] = { w250, w240, w170, w261 }; sk_tile(r0, 36, 20, t_); }
   if (SK_W == 2) { skv t_[2] = { w250, w240 }; sk_tile(r0, 36, 20, t_); }
   w254 = w251 * w37;
   w255 = w5 * w254;
@@ -1627,7 +1626,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w78 = w72 * w77;
   w79 = w71 - w78;
   w136 = w78 + w135;
-  w137 = w136 * w5;
+  w137 = w5 * w136;
   w92 = w72 * w91;
   w93 = w81 - w92;
   w105 = w72 * w104;
@@ -1636,7 +1635,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w124 = w122 + w123;
   w132 = w72 * w70;
   w133 = w132 + w81;
-  w134 = w133 * w72;
+  w134 = w72 * w133;
   w138 = w134 + w137;
   w182 = w72 * w181;
   w183 = w178 - w182;
@@ -1672,7 +1671,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w107 = w96 * w106;
   w246 = w242 + w107;
   nf += w246 * sk_zero();
-  if (SK_W == 4) { skv t_[4] = { w246, w258, w260, w262 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 4) { skv t_[4] = { w246, w258, w170, w261 }; sk_tile(r0, 36, 8, t_); }
   if (SK_W == 2) { skv t_[2] = { w246, w258 }; sk_tile(r0, 36, 8, t_); }
   w112 = sk_set(-0.84999999999999998);
   w113 = w112 * w106;
@@ -1690,11 +1689,11 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w146 = sk_set(-2.3500400000000004);
   w149 = w146 + w148;
   w150 = w2 * w149;
-  w94 = w93 * w72;
-  w120 = w93 * w5;
-  w80 = w79 * w5;
+  w94 = w72 * w93;
+  w120 = w5 * w93;
+  w80 = w5 * w79;
   w95 = w80 - w94;
-  w119 = w79 * w72;
+  w119 = w72 * w79;
   w121 = w119 + w120;
   w126 = w121 - w125;
   w108 = w95 - w107;
@@ -1708,10 +1707,10 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w118 = sk_ld(tc, 0);
   w127 = w118 * w126;
   w128 = w117 + w127;
-  w129 = w128 * w2;
+  w129 = w2 * w128;
   w141 = w118 * w140;
   w142 = w130 + w141;
-  w143 = w142 * w118;
+  w143 = w118 * w142;
   w144 = w129 + w143;
   w151 = w118 * w124;
   w152 = w150 + w151;
@@ -1719,7 +1718,7 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w192 = w187 + w191;
   w195 = w194 + w191;
   nf += w195 * sk_zero();
-  if (SK_W == 8) { skv t_[8] = { w246, w258, w260, w262, w195, w246, w242, w250 }; sk_tile(r0, 36, 8, t_); }
+  if (SK_W == 8) { skv t_[8] = { w246, w258, w170, w261, w195, w246, w242, w250 }; sk_tile(r0, 36, 8, t_); }
   if (SK_W == 4) { skv t_[4] = { w195, w246, w242, w250 }; sk_tile(r0, 36, 12, t_); }
   if (SK_W == 2) { skv t_[2] = { w195, w246 }; sk_tile(r0, 36, 12, t_); }
   nf += w192 * sk_zero();
@@ -1728,22 +1727,22 @@ SK_TARGET static int SK_ID(k_M)(const double *const *in, double *const *out, int
   w203 = w199 + w202;
   nf += w203 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w195, w203 }; sk_tile(r0, 36, 2, t_); }
-  if (SK_W == 4) { skv t_[4] = { w260, w262, w203, w258 }; sk_tile(r0, 36, 16, t_); }
-  if (SK_W == 8) { skv t_[8] = { w260, w262, w203, w258, w250, w240, w260, w262 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 4) { skv t_[4] = { w170, w261, w203, w258 }; sk_tile(r0, 36, 16, t_); }
+  if (SK_W == 8) { skv t_[8] = { w170, w261, w203, w258, w250, w240, w170, w261 }; sk_tile(r0, 36, 16, t_); }
   if (SK_W == 2) { skv t_[2] = { w203, w258 }; sk_tile(r0, 36, 18, t_); }
   w216 = w118 * w215;
   w217 = w212 + w216;
   w229 = w118 * w228;
   w230 = w225 - w229;
   nf += w230 * sk_zero();
-  if (SK_W == 4) { skv t_[4] = { w53, w281, w230, w262 }; sk_tile(r0, 36, 28, t_); }
-  if (SK_W == 2) { skv t_[2] = { w230, w262 }; sk_tile(r0, 36, 30, t_); }
+  if (SK_W == 4) { skv t_[4] = { w53, w280, w230, w261 }; sk_tile(r0, 36, 28, t_); }
+  if (SK_W == 2) { skv t_[2] = { w230, w261 }; sk_tile(r0, 36, 30, t_); }
   nf += w217 * sk_zero();
   if (SK_W == 4) { skv t_[4] = { w217, w230, w192, w244 }; sk_tile(r0, 36, 4, t_); }
   if (SK_W == 2) { skv t_[2] = { w217, w230 }; sk_tile(r0, 36, 4, t_); }
-  if (SK_W == 8) { skv t_[8] = { w217, w260, w260, w260, w53, w281, w230, w262 }; sk_tile(r0, 36, 24, t_); }
-  if (SK_W == 2) { skv t_[2] = { w217, w260 }; sk_tile(r0, 36, 24, t_); }
-  if (SK_W == 4) { skv t_[4] = { w217, w260, w260, w260 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 8) { skv t_[8] = { w217, w170, w170, w170, w53, w280, w230, w261 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 2) { skv t_[2] = { w217, w170 }; sk_tile(r0, 36, 24, t_); }
+  if (SK_W == 4) { skv t_[4] = { w217, w170, w170, w170 }; sk_tile(r0, 36, 24, t_); }
   w145 = sk_set(0.089159000000000002);
   w153 = w145 * w152;
   w154 = w144 - w153;
@@ -1965,27 +1964,27 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w44 = sk_ld(ts, 4);
   w102 = sk_set(0.033821999999999998);
   w334 = w102 * w44;
-  w335 = w334 * w44;
+  w335 = w44 * w334;
   w98 = sk_set(0.0171364731454);
   w358 = w98 * w44;
-  w359 = w358 * w44;
+  w359 = w44 * w358;
   w46 = sk_ld(tc, 4);
-  w350 = w334 * w46;
+  w350 = w46 * w334;
   w332 = w98 * w46;
-  w333 = w332 * w46;
+  w333 = w46 * w332;
   w336 = w333 + w335;
   w337 = sk_set(0.0016833251677499999);
   w338 = w336 + w337;
   w161 = sk_set(0.11117275553100001);
   w339 = w161 + w338;
-  w351 = w332 * w44;
+  w351 = w44 * w332;
   w352 = w350 - w351;
   w353 = w41 * w352;
   w357 = w31 * w353;
   w340 = w41 * w339;
-  w341 = w340 * w41;
+  w341 = w41 * w340;
   w360 = w102 * w46;
-  w361 = w360 * w46;
+  w361 = w46 * w360;
   w362 = w359 + w361;
   w159 = sk_set(0.21942);
   w363 = w159 + w362;
@@ -2030,7 +2029,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w620 = w353 * w74;
   w354 = w48 * w353;
   w395 = w394 - w354;
-  w396 = w395 * w31;
+  w396 = w31 * w395;
   w1015 = w354 - w1014;
   w1016 = w12 * w1015;
   w1020 = w9 * w1015;
@@ -2039,8 +2038,8 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w633 = w631 + w632;
   w366 = w48 * w365;
   w367 = w357 + w366;
-  w368 = w367 * w48;
-  w383 = w367 * w31;
+  w368 = w48 * w367;
+  w383 = w31 * w367;
   w873 = w622 * w74;
   w1035 = w74 * w363;
   w1036 = w1034 + w1035;
@@ -2143,7 +2142,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w114 = w112 + w113;
   w140 = w66 * w64;
   w142 = w140 + w141;
-  w784 = w340 * w66;
+  w784 = w66 * w340;
   w143 = w133 * w142;
   w669 = w174 * w142;
   w678 = sk_set(1.4069);
@@ -2158,7 +2157,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w123 = w44 * w122;
   w124 = w66 * w123;
   w127 = w41 * w123;
-  w176 = w122 * w46;
+  w176 = w46 * w122;
   w0 = sk_set(0.5);
   w725 = w0 * w122;
   w726 = w725 - w120;
@@ -2186,7 +2185,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w173 = w171 - w172;
   w178 = w173 + w177;
   w179 = w66 * w178;
-  w464 = w178 * w41;
+  w464 = w41 * w178;
   w667 = w0 * w178;
   w507 = w44 * w114;
   w509 = w507 + w508;
@@ -2371,11 +2370,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w97 = w96 + w96;
   w128 = w66 * w97;
   w129 = w127 + w128;
-  w130 = w129 * w66;
-  w452 = w129 * w41;
+  w130 = w66 * w129;
+  w452 = w41 * w129;
   w820 = w41 * w97;
   w821 = w820 - w124;
-  w822 = w821 * w41;
+  w822 = w41 * w821;
   w210 = w48 * w209;
   w211 = w203 - w210;
   w261 = w260 + w211;
@@ -2427,10 +2426,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w516 = w101 + w167;
   w105 = w44 * w104;
   w107 = w46 * w104;
-  w108 = w107 * w44;
-  w165 = w107 * w46;
-  w106 = w105 * w46;
-  w164 = w105 * w44;
+  w108 = w44 * w107;
+  w165 = w46 * w107;
+  w106 = w46 * w105;
+  w164 = w44 * w105;
   w166 = w164 - w165;
   w168 = w166 - w167;
   w109 = w106 + w108;
@@ -2443,7 +2442,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w125 = w111 + w124;
   w817 = w66 * w110;
   w818 = w817 - w127;
-  w819 = w818 * w66;
+  w819 = w66 * w818;
   w823 = w819 + w822;
   w825 = w823 - w824;
   w826 = w825 - w824;
@@ -2456,11 +2455,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w832 = w831 - w7;
   w833 = w0 * w832;
   w843 = w0 * w830;
-  w126 = w125 * w41;
+  w126 = w41 * w125;
   w131 = w126 + w130;
   w151 = w131 + w150;
   w152 = w39 + w151;
-  w451 = w125 * w66;
+  w451 = w66 * w125;
   w453 = w451 - w452;
   w455 = w453 - w454;
   w456 = w450 + w455;
@@ -2514,54 +2513,54 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w182 = w48 * w181;
   w183 = w153 - w182;
   w247 = w182 + w246;
-  w248 = w247 * w31;
+  w248 = w31 * w247;
   w185 = w31 * w181;
   w193 = w185 - w192;
   w244 = w243 + w185;
-  w245 = w244 * w48;
+  w245 = w48 * w244;
   w249 = w245 + w248;
   w250 = w249 + w216;
   w251 = w28 + w250;
   w252 = w12 * w251;
   w303 = w9 * w251;
-  w194 = w193 * w48;
-  w231 = w193 * w31;
-  w184 = w183 * w31;
+  w194 = w48 * w193;
+  w231 = w31 * w193;
+  w184 = w31 * w183;
   w195 = w184 - w194;
   w213 = w195 - w212;
   w214 = w213 - w212;
   w217 = w214 + w216;
   w218 = w29 + w217;
-  w230 = w183 * w48;
+  w230 = w48 * w183;
   w232 = w230 + w231;
   w237 = w232 - w236;
   w238 = w229 + w237;
   w239 = w12 * w238;
   w304 = w239 + w303;
-  w305 = w304 * w9;
+  w305 = w9 * w304;
   w242 = w9 * w238;
   w253 = w242 - w252;
-  w254 = w253 * w12;
-  w288 = w253 * w9;
+  w254 = w12 * w253;
+  w288 = w9 * w253;
   w219 = w9 * w218;
   w240 = w219 - w239;
   w300 = w12 * w218;
   w301 = w300 + w242;
-  w302 = w301 * w12;
+  w302 = w12 * w301;
   w306 = w302 + w305;
   w307 = w306 + w275;
   w308 = w4 * w307;
-  w241 = w240 * w9;
+  w241 = w9 * w240;
   w255 = w241 - w254;
   w272 = w255 - w271;
   w273 = w272 - w271;
   w276 = w273 + w275;
   w277 = w7 + w276;
   w278 = w2 * w277;
-  w287 = w240 * w12;
+  w287 = w12 * w240;
   w289 = w287 + w288;
   w294 = w289 - w293;
-  w463 = w169 * w66;
+  w463 = w66 * w169;
   w465 = w463 + w464;
   w467 = w465 + w466;
   w468 = w462 - w467;
@@ -2664,7 +2663,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w696 = w694 + w695;
   nf += w696 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w696, w1040 }; sk_tile(r0, 36, 28, t_); }
-  w788 = w352 * w66;
+  w788 = w66 * w352;
   w789 = sk_set(-0.0019412038252499999);
   w790 = w788 + w789;
   w865 = w790 * w74;
@@ -2709,9 +2708,9 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   nf += w909 * sk_zero();
   if (SK_W == 2) { skv t_[2] = { w909, w926 }; sk_tile(r0, 36, 10, t_); }
   w343 = w342 * w66;
-  w785 = w343 * w41;
+  w785 = w41 * w343;
   w786 = w784 - w785;
-  w344 = w343 * w66;
+  w344 = w66 * w343;
   w345 = w341 + w344;
   w347 = w345 + w346;
   w348 = w154 + w347;
@@ -2746,14 +2745,14 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   if (SK_W == 2) { skv t_[2] = { w1084, w1088 }; sk_tile(r0, 36, 32, t_); }
   w349 = w31 * w348;
   w355 = w349 + w354;
-  w356 = w355 * w31;
+  w356 = w31 * w355;
   w369 = w356 + w368;
   w372 = w369 + w371;
   w373 = w372 + w371;
   w375 = w373 - w374;
   w379 = w375 + w378;
   w380 = w220 + w379;
-  w382 = w355 * w48;
+  w382 = w48 * w355;
   w384 = w382 - w383;
   w386 = w384 - w385;
   w387 = w12 * w386;
@@ -2762,11 +2761,11 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w596 = w386 * w15;
   w381 = w9 * w380;
   w388 = w381 - w387;
-  w389 = w388 * w9;
-  w423 = w388 * w12;
+  w389 = w9 * w388;
+  w423 = w12 * w388;
   w552 = w12 * w380;
   w553 = w552 + w390;
-  w554 = w553 * w12;
+  w554 = w12 * w553;
   w585 = w380 * w15;
   w587 = w585 - w586;
   w590 = w587 + w589;
@@ -2776,7 +2775,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w608 = w12 * w594;
   w391 = w48 * w348;
   w392 = w391 - w357;
-  w393 = w392 * w48;
+  w393 = w48 * w392;
   w397 = w393 + w396;
   w398 = w397 + w378;
   w399 = w225 + w398;
@@ -2887,7 +2886,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   if (SK_W == 2) { skv t_[2] = { w617, w657 }; sk_tile(r0, 36, 2, t_); }
   w400 = w12 * w399;
   w401 = w390 - w400;
-  w402 = w401 * w12;
+  w402 = w12 * w401;
   w403 = w389 - w402;
   w414 = w403 - w413;
   w415 = w414 - w413;
@@ -2895,7 +2894,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w420 = w417 + w419;
   w421 = w279 + w420;
   w422 = w421 * w6;
-  w424 = w401 * w9;
+  w424 = w9 * w401;
   w425 = w423 + w424;
   w430 = w425 - w429;
   w551 = w430 * w6;
@@ -2906,7 +2905,7 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w550 = w2 * w549;
   w555 = w9 * w399;
   w556 = w387 + w555;
-  w557 = w556 * w9;
+  w557 = w9 * w556;
   w558 = w554 + w557;
   w559 = w558 + w419;
   w560 = w284 + w559;
@@ -2919,10 +2918,10 @@ SK_TARGET static int SK_ID(k_C)(const double *const *in, double *const *out, int
   w295 = w286 + w294;
   w296 = w4 * w295;
   w297 = w278 + w296;
-  w298 = w297 * w2;
+  w298 = w2 * w297;
   w299 = w2 * w295;
   w309 = w299 + w308;
-  w310 = w309 * w4;
+  w310 = w4 * w309;
   w311 = w298 + w310;
   w317 = sk_set(-2.3500400000000004);
   w318 = w317 * w19;
@@ -3725,7 +3724,7 @@ SK_TARGET static int SK_ID(k_tau)(const double *const *in, double *const *out, i
   return sk_lanes_of(bad);
 }
 
-/* qdd: 848 vector operations */
+/* qdd: 847 vector operations */
 SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, int *not_finite) {
   double *const r0 = out[0];
   SK_ALIGNED double xs[18 * SK_W];
@@ -3787,7 +3786,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   skv w853, w854, w855, w856, w857, w858, w859, w860, w861, w862, w863, w864, w865, w866, w867, w868;
   skv w869, w870, w871, w872, w873, w874, w875, w876, w877, w878, w879, w880, w881, w882, w883, w884;
   skv w885, w886, w887, w888, w889, w890, w891, w892, w893, w894, w895, w896, w897, w898, w899, w900;
-  skv w901, w902, w903, w904, w905, w906, w907, w908, w909, w910, w911, w912, w913, w914, w915, w916;
+  skv w901, w902, w903, w904, w905, w906, w907, w908, w909, w910, w911, w912, w913, w914, w915;
   skm bad = sk_iset(0);
   sk_get(in[0], 6, 0, xs + 0 * SK_W);
   sk_get(in[1], 6, 0, xs + 6 * SK_W);
@@ -4109,9 +4108,9 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w262 = w132 * w117;
   w447 = sk_set(0.12999255384415001);
   w673 = w447 * w132;
-  w674 = w673 * w132;
+  w674 = w132 * w673;
   w152 = sk_set(0.0171364731454);
-  w827 = w152 * w132;
+  w826 = w152 * w132;
   w135 = sk_ld(ts, 3);
   w136 = w135 * w115;
   w137 = w134 - w136;
@@ -4179,20 +4178,20 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w329 = w265 + w328;
   w330 = w300 * w329;
   w448 = w447 * w135;
-  w449 = w448 * w135;
-  w574 = w448 * w132;
-  w812 = w152 * w135;
-  w813 = w78 * w812;
-  w815 = w75 * w812;
-  w816 = w26 * w815;
-  w819 = w29 * w815;
-  w814 = w29 * w813;
-  w817 = w814 - w816;
-  w818 = w2 * w817;
-  w820 = w26 * w813;
-  w821 = w819 + w820;
-  w822 = w4 * w821;
-  w823 = w818 - w822;
+  w449 = w135 * w448;
+  w574 = w132 * w448;
+  w811 = w152 * w135;
+  w812 = w78 * w811;
+  w814 = w75 * w811;
+  w815 = w26 * w814;
+  w818 = w29 * w814;
+  w813 = w29 * w812;
+  w816 = w813 - w815;
+  w817 = w2 * w816;
+  w819 = w26 * w812;
+  w820 = w818 + w819;
+  w821 = w4 * w820;
+  w822 = w817 - w821;
   w151 = sk_ld(tc, 4);
   w153 = w151 * w140;
   w166 = w151 * w143;
@@ -4203,10 +4202,10 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w268 = w151 * w267;
   w283 = w151 * w270;
   w437 = w152 * w151;
-  w438 = w437 * w151;
+  w438 = w151 * w437;
   w173 = sk_set(0.033821999999999998);
   w465 = w173 * w151;
-  w466 = w465 * w151;
+  w466 = w151 * w465;
   w154 = sk_ld(ts, 4);
   w160 = w154 * w159;
   w161 = w153 - w160;
@@ -4224,7 +4223,7 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w272 = w268 + w271;
   w284 = w154 * w267;
   w285 = w283 - w284;
-  w456 = w437 * w154;
+  w456 = w154 * w437;
   w236 = w167 * w235;
   w286 = w235 * w168;
   w287 = w285 - w286;
@@ -4307,8 +4306,8 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w256 = w254 - w255;
   w296 = w256 + w295;
   w297 = w251 + w296;
-  w859 = sk_ld(xs, 17);
-  w860 = w859 - w256;
+  w858 = sk_ld(xs, 17);
+  w859 = w858 - w256;
   w298 = w135 * w297;
   w621 = w132 * w297;
   w180 = w151 * w179;
@@ -4320,8 +4319,8 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w351 = w347 - w350;
   w352 = w342 - w351;
   w353 = w325 + w352;
-  w789 = sk_ld(xs, 16);
-  w790 = w789 - w351;
+  w788 = sk_ld(xs, 16);
+  w789 = w788 - w351;
   w354 = w78 * w353;
   w380 = w75 * w353;
   w242 = w132 * w241;
@@ -4355,16 +4354,16 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w416 = w414 + w415;
   w431 = w416 - w430;
   w439 = w173 * w154;
-  w455 = w439 * w151;
+  w455 = w151 * w439;
   w457 = w455 - w456;
-  w440 = w439 * w154;
+  w440 = w154 * w439;
   w441 = w438 + w440;
   w442 = sk_set(0.0016833251677499999);
   w443 = w441 + w442;
   w444 = w123 + w443;
   w445 = w132 * w444;
   w671 = w135 * w444;
-  w672 = w671 * w135;
+  w672 = w135 * w671;
   w675 = w672 + w674;
   w676 = w123 + w675;
   w708 = w676 + w707;
@@ -4374,32 +4373,24 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w679 = w678 + w525;
   w680 = w16 + w679;
   w685 = w678 + w518;
-  w446 = w445 * w132;
+  w446 = w132 * w445;
   w450 = w446 + w449;
   w451 = sk_set(0.016761416185249997);
   w452 = w450 + w451;
   w453 = w76 + w452;
-  w573 = w445 * w135;
+  w573 = w135 * w445;
   w575 = w573 - w574;
   w458 = w132 * w457;
-  w459 = w78 * w458;
-  w462 = w75 * w458;
-  w576 = w75 * w575;
-  w586 = w78 * w575;
-  w454 = w75 * w453;
-  w460 = w454 + w459;
-  w496 = w78 * w453;
-  w497 = w496 - w462;
-  w498 = w497 * w78;
-  w461 = w460 * w75;
-  w487 = w460 * w78;
-  w577 = w457 * w135;
-  w753 = w135 * w457;
+  w577 = w135 * w457;
   w578 = sk_set(-0.0019412038252499999);
   w579 = w577 + w578;
   w580 = w78 * w579;
-  w581 = w576 + w580;
   w587 = w75 * w579;
+  w459 = w78 * w458;
+  w462 = w75 * w458;
+  w576 = w75 * w575;
+  w581 = w576 + w580;
+  w586 = w78 * w575;
   w588 = w586 - w587;
   w589 = w29 * w588;
   w596 = w26 * w588;
@@ -4425,8 +4416,15 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w713 = w712 + w596;
   w714 = w4 * w713;
   w715 = w711 + w714;
+  w454 = w75 * w453;
+  w460 = w454 + w459;
+  w496 = w78 * w453;
+  w497 = w496 - w462;
+  w498 = w78 * w497;
+  w461 = w75 * w460;
+  w487 = w78 * w460;
   w463 = w152 * w154;
-  w464 = w463 * w154;
+  w464 = w154 * w463;
   w467 = w464 + w466;
   w468 = w142 + w467;
   w469 = w468 + w451;
@@ -4435,45 +4433,45 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w472 = w462 + w471;
   w499 = w75 * w470;
   w500 = w499 - w459;
-  w501 = w500 * w75;
+  w501 = w75 * w500;
   w502 = w498 + w501;
   w503 = w502 + w483;
   w504 = w69 + w503;
   w505 = w29 * w504;
   w544 = w26 * w504;
-  w473 = w472 * w78;
+  w473 = w78 * w472;
   w474 = w461 + w473;
   w477 = w474 + w476;
   w478 = w477 + w476;
   w480 = w478 - w479;
   w484 = w480 + w483;
   w485 = w27 + w484;
-  w488 = w472 * w75;
+  w488 = w75 * w472;
   w489 = w487 - w488;
   w491 = w489 - w490;
-  w754 = w78 * w468;
-  w755 = w462 + w754;
-  w757 = w75 * w468;
-  w758 = w459 - w757;
-  w759 = w29 * w758;
-  w763 = w26 * w758;
-  w756 = w26 * w755;
-  w760 = w756 - w759;
-  w761 = w2 * w760;
-  w762 = w29 * w755;
-  w764 = w762 + w763;
-  w765 = w4 * w764;
-  w766 = w761 + w765;
+  w753 = w78 * w468;
+  w754 = w462 + w753;
+  w756 = w75 * w468;
+  w757 = w459 - w756;
+  w758 = w29 * w757;
+  w762 = w26 * w757;
+  w755 = w26 * w754;
+  w759 = w755 - w758;
+  w760 = w2 * w759;
+  w761 = w29 * w754;
+  w763 = w761 + w762;
+  w764 = w4 * w763;
+  w765 = w760 + w764;
   w492 = w29 * w491;
   w545 = w492 + w544;
-  w546 = w545 * w26;
+  w546 = w26 * w545;
   w495 = w26 * w491;
   w506 = w495 - w505;
-  w507 = w506 * w29;
-  w530 = w506 * w26;
+  w507 = w29 * w506;
+  w530 = w26 * w506;
   w486 = w26 * w485;
   w493 = w486 - w492;
-  w494 = w493 * w26;
+  w494 = w26 * w493;
   w508 = w494 - w507;
   w519 = w508 - w518;
   w520 = w519 - w518;
@@ -4481,22 +4479,22 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w526 = w522 + w525;
   w527 = w3 + w526;
   w528 = w2 * w527;
-  w529 = w493 * w29;
+  w529 = w29 * w493;
   w531 = w529 + w530;
   w536 = w531 - w535;
   w541 = w29 * w485;
   w542 = w541 + w495;
-  w543 = w542 * w29;
+  w543 = w29 * w542;
   w547 = w543 + w546;
   w548 = w547 + w525;
   w549 = w20 + w548;
   w550 = w4 * w549;
   w537 = w4 * w536;
   w538 = w528 + w537;
-  w539 = w538 * w2;
+  w539 = w2 * w538;
   w540 = w2 * w536;
   w551 = w540 + w550;
-  w552 = w551 * w4;
+  w552 = w4 * w551;
   w553 = w539 + w552;
   w563 = w553 - w562;
   w564 = w563 - w562;
@@ -4507,28 +4505,28 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w600 = w599 / w571;
   w688 = w687 / w571;
   w716 = w715 / w571;
-  w767 = w766 / w571;
-  w824 = w823 / w571;
-  w825 = w824 * w767;
-  w826 = w825 * w571;
-  w828 = w824 * w600;
-  w829 = w828 * w571;
-  w830 = w827 - w829;
-  w835 = w824 * w688;
-  w836 = w835 * w571;
-  w845 = w824 * w716;
-  w846 = w845 * w571;
-  w871 = w824 * w824;
-  w872 = w871 * w571;
-  w768 = w767 * w716;
-  w769 = w768 * w571;
-  w770 = w767 * w600;
-  w771 = w770 * w571;
-  w772 = w753 - w771;
-  w777 = w767 * w688;
-  w778 = w777 * w571;
-  w799 = w767 * w767;
-  w800 = w799 * w571;
+  w766 = w765 / w571;
+  w823 = w822 / w571;
+  w824 = w823 * w766;
+  w825 = w824 * w571;
+  w827 = w823 * w600;
+  w828 = w827 * w571;
+  w829 = w826 - w828;
+  w834 = w823 * w688;
+  w835 = w834 * w571;
+  w844 = w823 * w716;
+  w845 = w844 * w571;
+  w870 = w823 * w823;
+  w871 = w870 * w571;
+  w767 = w766 * w716;
+  w768 = w767 * w571;
+  w769 = w766 * w600;
+  w770 = w769 * w571;
+  w771 = w577 - w770;
+  w776 = w766 * w688;
+  w777 = w776 * w571;
+  w798 = w766 * w766;
+  w799 = w798 * w571;
   w717 = w716 * w688;
   w718 = w717 * w571;
   w726 = w716 * w600;
@@ -4546,31 +4544,31 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w683 = w680 - w682;
   w692 = w691 / w683;
   w729 = w728 / w683;
-  w773 = w772 / w683;
-  w831 = w830 / w683;
-  w832 = w831 * w773;
-  w833 = w832 * w683;
-  w834 = w826 + w833;
-  w837 = w831 * w692;
-  w838 = w837 * w683;
-  w839 = w836 + w838;
-  w840 = w827 - w839;
-  w847 = w831 * w729;
-  w848 = w847 * w683;
-  w849 = w846 + w848;
-  w873 = w831 * w831;
-  w874 = w873 * w683;
-  w875 = w872 + w874;
-  w774 = w773 * w729;
-  w775 = w774 * w683;
-  w776 = w769 + w775;
-  w779 = w773 * w692;
-  w780 = w779 * w683;
-  w781 = w778 + w780;
-  w782 = w753 - w781;
-  w801 = w773 * w773;
-  w802 = w801 * w683;
-  w803 = w800 + w802;
+  w772 = w771 / w683;
+  w830 = w829 / w683;
+  w831 = w830 * w772;
+  w832 = w831 * w683;
+  w833 = w825 + w832;
+  w836 = w830 * w692;
+  w837 = w836 * w683;
+  w838 = w835 + w837;
+  w839 = w826 - w838;
+  w846 = w830 * w729;
+  w847 = w846 * w683;
+  w848 = w845 + w847;
+  w872 = w830 * w830;
+  w873 = w872 * w683;
+  w874 = w871 + w873;
+  w773 = w772 * w729;
+  w774 = w773 * w683;
+  w775 = w768 + w774;
+  w778 = w772 * w692;
+  w779 = w778 * w683;
+  w780 = w777 + w779;
+  w781 = w577 - w780;
+  w800 = w772 * w772;
+  w801 = w800 * w683;
+  w802 = w799 + w801;
   w730 = w729 * w692;
   w731 = w730 * w683;
   w732 = w718 + w731;
@@ -4583,46 +4581,46 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w703 = w700 + w702;
   w704 = w678 - w703;
   w734 = w733 / w704;
-  w783 = w782 / w704;
-  w841 = w840 / w704;
-  w842 = w841 * w783;
-  w843 = w842 * w704;
-  w844 = w834 + w843;
-  w850 = w841 * w734;
-  w851 = w850 * w704;
-  w852 = w849 + w851;
-  w853 = w827 - w852;
-  w876 = w841 * w841;
-  w877 = w876 * w704;
-  w878 = w875 + w877;
-  w784 = w783 * w734;
-  w785 = w784 * w704;
-  w786 = w776 + w785;
-  w787 = w753 - w786;
-  w804 = w783 * w783;
-  w805 = w804 * w704;
-  w806 = w803 + w805;
+  w782 = w781 / w704;
+  w840 = w839 / w704;
+  w841 = w840 * w782;
+  w842 = w841 * w704;
+  w843 = w833 + w842;
+  w849 = w840 * w734;
+  w850 = w849 * w704;
+  w851 = w848 + w850;
+  w852 = w826 - w851;
+  w875 = w840 * w840;
+  w876 = w875 * w704;
+  w877 = w874 + w876;
+  w783 = w782 * w734;
+  w784 = w783 * w704;
+  w785 = w775 + w784;
+  w786 = w577 - w785;
+  w803 = w782 * w782;
+  w804 = w803 * w704;
+  w805 = w802 + w804;
   w748 = w734 * w734;
   w749 = w748 * w704;
   w750 = w747 + w749;
   w751 = w676 - w750;
-  w788 = w787 / w751;
-  w854 = w853 / w751;
-  w855 = w854 * w788;
-  w856 = w855 * w751;
-  w857 = w844 + w856;
-  w879 = w854 * w854;
-  w880 = w879 * w751;
-  w881 = w878 + w880;
-  w807 = w788 * w788;
-  w808 = w807 * w751;
-  w809 = w806 + w808;
-  w810 = w468 - w809;
-  w858 = w857 / w810;
-  w882 = w858 * w858;
-  w883 = w882 * w810;
-  w884 = w881 + w883;
-  w885 = w152 - w884;
+  w787 = w786 / w751;
+  w853 = w852 / w751;
+  w854 = w853 * w787;
+  w855 = w854 * w751;
+  w856 = w843 + w855;
+  w878 = w853 * w853;
+  w879 = w878 * w751;
+  w880 = w877 + w879;
+  w806 = w787 * w787;
+  w807 = w806 * w751;
+  w808 = w805 + w807;
+  w809 = w468 - w808;
+  w857 = w856 / w809;
+  w881 = w857 * w857;
+  w882 = w881 * w809;
+  w883 = w880 + w882;
+  w884 = w152 - w883;
   w408 = w13 * w7;
   w409 = w407 + w408;
   w607 = w6 * w409;
@@ -4645,78 +4643,78 @@ SK_TARGET static int SK_ID(k_qdd)(const double *const *in, double *const *out, i
   w684 = w670 / w683;
   w696 = w692 * w670;
   w738 = w729 * w670;
-  w792 = w773 * w670;
-  w862 = w831 * w670;
+  w791 = w772 * w670;
+  w861 = w830 * w670;
   w695 = w688 * w435;
   w697 = w695 + w696;
   w698 = w694 - w697;
   w705 = w698 / w704;
   w740 = w734 * w698;
-  w794 = w783 * w698;
-  w864 = w841 * w698;
+  w793 = w782 * w698;
+  w863 = w840 * w698;
   w737 = w716 * w435;
   w739 = w737 + w738;
   w741 = w739 + w740;
   w742 = w736 - w741;
   w752 = w742 / w751;
-  w796 = w788 * w742;
-  w866 = w854 * w742;
-  w791 = w767 * w435;
-  w793 = w791 + w792;
-  w795 = w793 + w794;
-  w797 = w795 + w796;
-  w798 = w790 - w797;
-  w811 = w798 / w810;
-  w868 = w858 * w798;
-  w861 = w824 * w435;
-  w863 = w861 + w862;
-  w865 = w863 + w864;
-  w867 = w865 + w866;
-  w869 = w867 - w868;
-  w870 = w860 - w869;
-  w886 = w870 / w885;
-  w887 = w858 * w886;
-  w888 = w811 + w887;
-  w889 = w788 * w888;
-  w894 = w783 * w888;
-  w902 = w773 * w888;
-  w912 = w767 * w888;
-  nf += w888 * sk_zero();
-  w890 = w854 * w886;
-  w891 = w889 + w890;
-  w892 = w752 - w891;
-  w893 = w734 * w892;
-  w895 = w893 + w894;
-  w900 = w729 * w892;
-  w910 = w716 * w892;
-  nf += w892 * sk_zero();
-  w896 = w841 * w886;
-  w897 = w895 + w896;
-  w898 = w705 - w897;
-  w899 = w692 * w898;
-  w901 = w899 + w900;
-  w903 = w901 + w902;
-  w908 = w688 * w898;
-  nf += w898 * sk_zero();
-  if (SK_W == 2) { skv t_[2] = { w898, w892 }; sk_tile(r0, 6, 2, t_); }
-  w904 = w831 * w886;
-  w905 = w903 + w904;
-  w906 = w684 - w905;
-  w907 = w600 * w906;
-  w909 = w907 + w908;
-  w911 = w909 + w910;
-  w913 = w911 + w912;
-  nf += w906 * sk_zero();
-  w914 = w824 * w886;
-  w915 = w913 + w914;
-  w916 = w572 - w915;
-  nf += w916 * sk_zero();
-  if (SK_W == 4) { skv t_[4] = { w916, w906, w898, w892 }; sk_tile(r0, 6, 0, t_); }
-  if (SK_W == 2) { skv t_[2] = { w916, w906 }; sk_tile(r0, 6, 0, t_); }
-  nf += w886 * sk_zero();
-  if (SK_W == 2) { skv t_[2] = { w888, w886 }; sk_tile(r0, 6, 4, t_); }
-  if (SK_W == 4) { skv t_[4] = { w888, w886, sk_zero(), sk_zero() }; sk_tile(r0, 6, 4, t_); }
-  if (SK_W == 8) { skv t_[8] = { w916, w906, w898, w892, w888, w886, sk_zero(), sk_zero() }; sk_tile(r0, 6, 0, t_); }
+  w795 = w787 * w742;
+  w865 = w853 * w742;
+  w790 = w766 * w435;
+  w792 = w790 + w791;
+  w794 = w792 + w793;
+  w796 = w794 + w795;
+  w797 = w789 - w796;
+  w810 = w797 / w809;
+  w867 = w857 * w797;
+  w860 = w823 * w435;
+  w862 = w860 + w861;
+  w864 = w862 + w863;
+  w866 = w864 + w865;
+  w868 = w866 - w867;
+  w869 = w859 - w868;
+  w885 = w869 / w884;
+  w886 = w857 * w885;
+  w887 = w810 + w886;
+  w888 = w787 * w887;
+  w893 = w782 * w887;
+  w901 = w772 * w887;
+  w911 = w766 * w887;
+  nf += w887 * sk_zero();
+  w889 = w853 * w885;
+  w890 = w888 + w889;
+  w891 = w752 - w890;
+  w892 = w734 * w891;
+  w894 = w892 + w893;
+  w899 = w729 * w891;
+  w909 = w716 * w891;
+  nf += w891 * sk_zero();
+  w895 = w840 * w885;
+  w896 = w894 + w895;
+  w897 = w705 - w896;
+  w898 = w692 * w897;
+  w900 = w898 + w899;
+  w902 = w900 + w901;
+  w907 = w688 * w897;
+  nf += w897 * sk_zero();
+  if (SK_W == 2) { skv t_[2] = { w897, w891 }; sk_tile(r0, 6, 2, t_); }
+  w903 = w830 * w885;
+  w904 = w902 + w903;
+  w905 = w684 - w904;
+  w906 = w600 * w905;
+  w908 = w906 + w907;
+  w910 = w908 + w909;
+  w912 = w910 + w911;
+  nf += w905 * sk_zero();
+  w913 = w823 * w885;
+  w914 = w912 + w913;
+  w915 = w572 - w914;
+  nf += w915 * sk_zero();
+  if (SK_W == 4) { skv t_[4] = { w915, w905, w897, w891 }; sk_tile(r0, 6, 0, t_); }
+  if (SK_W == 2) { skv t_[2] = { w915, w905 }; sk_tile(r0, 6, 0, t_); }
+  nf += w885 * sk_zero();
+  if (SK_W == 2) { skv t_[2] = { w887, w885 }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 4) { skv t_[4] = { w887, w885, sk_zero(), sk_zero() }; sk_tile(r0, 6, 4, t_); }
+  if (SK_W == 8) { skv t_[8] = { w915, w905, w897, w891, w887, w885, sk_zero(), sk_zero() }; sk_tile(r0, 6, 0, t_); }
   *not_finite = sk_lanes_of((skm)(nf != nf)) | sk_not_finite(xs, 18);
   return sk_lanes_of(bad);
 }
