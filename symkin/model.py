@@ -124,6 +124,15 @@ class Joint:
                                                        self.friction_offset))
 
     @property
+    def has_drive(self) -> bool:
+        """Whether the joint has drive parameters (``Ia, fv, fc, off`` in the regressor): every 1-DoF joint
+        that is a coordinate; a multi-DoF joint only when its description gives it a motor inertia or
+        friction (MJCF ``armature``, ``damping``, ``frictionloss``: a free-flyer of a URDF has none)."""
+        if self.mimic is not None:
+            return False
+        return not self.multi_dof or self.motor_inertia != 0 or self.has_friction
+
+    @property
     def nq(self) -> int:
         """The size of this joint's configuration (7 free-flyer, 4 spherical and planar, else 1)."""
         return JOINT_DIMENSIONS.get(self.type, (1, 1))[0]

@@ -138,6 +138,26 @@ def test_mjcf_freejoint(capsys, tmp_path):
     assert relerr(ev(Q["T_world_base"], q) @ ev(Q["T"], q), robot.numeric("fk")(q)) < TOL
 
 
+def test_mjcf_free_joint_damping_printed(tmp_path):
+    """A free joint's ``damping`` (modelled: ``b v`` on the six base velocities) is printed with the limbs'
+    friction: the printed base rows of tau_f equal the floating robot's friction at random velocities."""
+    xml = tmp_path / "damped.xml"
+    xml.write_text("""<mujoco model="damped"><worldbody>
+      <body name="torso" pos="0 0 1"><joint name="root" type="free" damping="0.7"/>
+        <geom type="box" size="0.1 0.1 0.1" mass="2"/>
+        <body name="arm" pos="0.2 0 0"><joint name="hinge" type="hinge" axis="0 1 0" damping="0.3"/>
+          <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="0.5"/></body></body>
+    </worldbody></mujoco>""")
+    robot = symkin.load(str(xml))
+    data = derive_floating(robot, ["friction"]).document.data["quantities"]
+    tf = sp.Matrix(data["friction_base"])
+    vb = sorted(tf.free_symbols, key=lambda s: "v_bx v_by v_bz ω_bx ω_by ω_bz".split().index(s.name))
+    v = np.random.default_rng(3).uniform(-2, 2, robot.nv)
+    printed = np.array(tf.subs(dict(zip(vb, v[:6]))), dtype=float).ravel()
+    want = np.asarray(robot.numeric("friction")(v), dtype=float).ravel()
+    assert len(vb) == 6 and relerr(printed, want[:6]) < TOL and relerr(want[:6], 0.7 * v[:6]) < TOL
+
+
 def test_one_free_body_is_a_clear_error(capsys, tmp_path):
     """A rigid body on its free joint alone (MuJoCo's free box, a quadrotor): no limbs to print; one error
     line, not the internal error of the empty Jacobian's task rows."""

@@ -144,18 +144,23 @@ def test_integrate_matches_mujoco(models):
 
 
 def test_mujoco_testdata_model(capsys):
-    """MuJoCo's own test model (five free bodies, a ball joint, hinges, a slide): nq, nv and M, tau."""
+    """MuJoCo's own test model (five free bodies, a ball joint, hinges, a slide): nq, nv and the whole M
+    (mj_fullM: the armature of every dof, the ball joint's wheel_0 too) and tau with the damping
+    (mj_rne, which has neither, plus ``dof_armature * qacc`` and mj_passive's damping force ``qfrc_damper``;
+    its springs are not modelled, a warning says so, and its frictionloss is 0)."""
     path = Path(mujoco.__file__).parent / "testdata" / "model.xml"
     if not path.is_file():
         pytest.skip("mujoco's testdata/model.xml is not there")
-    with pytest.warns(Warning, match="stiffness"):
+    with pytest.warns(Warning, match="stiffness") as record:
         robot = symkin.load(str(path))
+    assert not any("free and ball" in str(w.message) or "free joints" in str(w.message) for w in record)
     m = mujoco.MjModel.from_xml_path(str(path))
     d = mujoco.MjData(m)
     assert (robot.nq, robot.nv) == (m.nq, m.nv)
     assert sum(j.type.value == "free" for j in robot.joints) == 5
     assert "head_free" in robot.joint_names                 # the unnamed free joint of body 'head'
-    M, tau = robot.numeric("M"), robot.numeric("tau", friction=False)
+    assert not np.any(m.dof_frictionloss) and np.any(m.dof_armature[[m.jnt_dofadr[m.joint("wheel_0").id]]])
+    M, tau = robot.numeric("M"), robot.numeric("tau")
     for q, v, a in states(robot, 2):
         d.qpos[:] = to_mujoco(robot, m, q)
         P = velocity_map(robot, q)
@@ -163,36 +168,121 @@ def test_mujoco_testdata_model(capsys):
         mujoco.mj_forward(m, d)
         Mmj = np.zeros((m.nv, m.nv))
         mujoco.mj_fullM(m, d, Mmj)
-        Mmj -= np.diag(m.dof_armature)
-        assert np.abs(M(q) - np.diag(_armature(robot)) - P.T @ Mmj @ P).max() < 1e-9 * max(1, np.abs(Mmj).max())
+        assert np.abs(M(q) - P.T @ Mmj @ P).max() < 1e-9 * max(1, np.abs(Mmj).max())
         d.qacc[:] = P @ a + free_bias(robot, q, v)
         out = np.zeros(m.nv)
         mujoco.mj_rne(m, d, 1, out)
         out -= d.qfrc_gravcomp          # the head's gravcomp="0.5": symkin's g holds it, MuJoCo's passive forces
-        mine = tau(q, v, a) - _armature(robot) * a
-        assert np.abs(mine - P.T @ out).max() < 1e-9 * max(1.0, np.abs(out).max())
+        want = P.T @ (out + m.dof_armature * d.qacc - d.qfrc_damper)
+        assert np.abs(tau(q, v, a).ravel() - want).max() < 1e-9 * max(1.0, np.abs(want).max())
 
 
-def _armature(robot):
-    return np.array([float(j.motor_inertia) if j.nv == 1 else 0.0 for j in robot.coordinates for _ in range(j.nv)])
+DRIVE = Path(__file__).parent / "data" / "mjcf" / "floating_ball_drive.xml"
 
 
-def test_what_free_and_ball_joints_carry_is_not_dropped_silently(tmp_path):
-    """MuJoCo gives a free or ball joint armature, damping and frictionloss on its dofs and a ball joint a
-    range (a limit on its rotation angle; MuJoCo's testdata model.xml: wheel_0's armature and damping);
-    symkin models none of them on a multi-DoF joint: a warning and a note each, naming the joint and the values."""
+@pytest.fixture(scope="module")
+def driven():
+    robot = symkin.load(str(DRIVE))          # nothing unmodelled: no warning
+    m = mujoco.MjModel.from_xml_path(str(DRIVE))
+    return robot, m, mujoco.MjData(m)
+
+
+def test_drives_of_free_and_ball_joints_read(driven):
+    """The free joint's damping, the ball joint's armature, damping and frictionloss, as MuJoCo compiled them."""
+    robot, m, _ = driven
+    assert robot.notes == [] or not any("not modelled" in n for n in robot.notes)
+    j = {jt.name: jt for jt in robot.joints}
+    assert (float(j["root"].motor_inertia), float(j["root"].viscous), float(j["root"].coulomb)) == (0, 0.7, 0)
+    assert (float(j["shoulder"].motor_inertia), float(j["shoulder"].viscous), float(j["shoulder"].coulomb)) \
+        == (0.03, 0.5, 0.1)
+    assert m.dof_damping[:6].tolist() == [0.7] * 6 and m.dof_armature[6:9].tolist() == [0.03] * 3
+
+
+def _coulomb(robot, m, v):
+    """symkin's Coulomb term ``fc sign(v_k)`` per dof (MuJoCo's frictionloss is a constraint force of its
+    solver, outside mj_rne and mj_passive: compared in closed form)."""
+    return m.dof_frictionloss * np.sign(v)
+
+
+def test_drives_vs_mujoco(driven):
+    """``M`` = mj_fullM (armature on the ball's three dofs and the hinges) and ``tau`` = mj_rne +
+    ``dof_armature * qacc`` - ``qfrc_passive`` (the damping ``-b qvel``; on the free joint ``-b v_world``,
+    i.e. ``-b v_body`` in symkin's velocity) + the ball's Coulomb term, at a turned base; the regressor
+    ``Y pi = tau``; ``qdd`` inverts ``tau``; ``dtau_dqd`` = finite differences of ``tau`` in ``v``."""
+    from symkin.identification import parameters as par
+    robot, m, d = driven
+    M, tau, qdd = robot.numeric("M"), robot.numeric("tau"), robot.numeric("qdd")
+    Y, pi = robot.numeric("regressor"), par.numeric_values(robot)
+    dtau = robot.numeric("dtau_dqd")
+    lay = par.layout(robot)
+    assert all(len(lay.drive[k]) == 4 for k in range(4))     # the free joint has its damping: a drive
+    for q, v, a in states(robot):
+        assert np.abs(velocity_map(robot, q)[:3, :3] - np.eye(3)).max() > 0.1    # the base turned
+        d.qpos[:] = to_mujoco(robot, m, q)
+        P = velocity_map(robot, q)
+        d.qvel[:] = P @ v
+        mujoco.mj_forward(m, d)
+        Mmj = np.zeros((m.nv, m.nv))
+        mujoco.mj_fullM(m, d, Mmj)
+        assert np.abs(M(q) - P.T @ Mmj @ P).max() < TOL
+        d.qacc[:] = P @ a + free_bias(robot, q, v)
+        out = np.zeros(m.nv)
+        mujoco.mj_rne(m, d, 1, out)
+        want = P.T @ (out + m.dof_armature * d.qacc - d.qfrc_passive) + _coulomb(robot, m, v)
+        got = tau(q, v, a).ravel()
+        assert np.abs(got - want).max() < TOL * max(1.0, np.abs(want).max())
+        assert np.abs(Y(q, v, a) @ pi - got).max() < TOL * max(1.0, np.abs(got).max())
+        assert np.abs(qdd(q, v, got).ravel() - a).max() < 1e-9
+        h = 1e-6
+        fd = np.column_stack([(tau(q, v + h * e, a) - tau(q, v - h * e, a)).ravel() / (2 * h) for e in np.eye(robot.nv)])
+        assert np.abs(dtau(q, v, a) - fd).max() < 1e-6
+
+
+def test_drive_base_parameters(driven):
+    """The four drive parameters of each joint (the free and ball joints' shared by their dofs) are
+    identifiable on top of the rigid-body base parameters, and ``Y_b pi_b = tau``."""
+    robot, _, _ = driven
+    inertial = robot.base_parameters(numeric=True, friction=False, rotor=False)
+    full = robot.base_parameters(numeric=True)
+    assert full.count == inertial.count + 4 * 4
+    assert {"IA1", "FV1", "FC1", "OFF1", "IA2", "FV2", "FC2"} <= set(full.names)
+    Yb, pib, tau = robot.numeric("base_regressor"), full.numeric_values(), robot.numeric("tau")
+    for q, v, a in states(robot, 2):
+        want = tau(q, v, a).ravel()
+        assert np.abs(Yb(q, v, a) @ pib - want).max() < TOL * max(1.0, np.abs(want).max())
+
+
+def test_free_joint_armature_and_frictionloss_not_modelled(tmp_path):
+    """A free joint's armature (in symkin's body-frame velocity it adds ``a (w x v_body)`` to h, which a
+    motor inertia has not: shown here against MuJoCo) and frictionloss (on the world-frame components)
+    are not modelled: a warning and a note naming the joint and the values; a ball joint's range likewise.
+    The ball joint's damping and frictionloss are modelled: not in the note."""
     path = tmp_path / "held.xml"
-    path.write_text('<mujoco><compiler angle="radian"/><worldbody><body name="torso" pos="0 0 1">'
-                    '<joint name="root" type="free" armature="0.2"/><geom size="0.1" mass="2"/>'
+    path.write_text('<mujoco><compiler angle="radian"/><worldbody><body name="torso" pos="0 0 1" quat="0.9 0.1 0.3 -0.2">'
+                    '<joint name="root" type="free" armature="0.2" frictionloss="0.05"/>'
+                    '<geom type="box" size="0.1 0.2 0.15" mass="2"/>'
                     '<body name="arm" pos="0.2 0 0"><joint name="shoulder" type="ball" range="0 1.2" damping="0.5" '
                     'frictionloss="0.1"/><geom size="0.05" mass="1"/></body></body></worldbody></mujoco>')
     with pytest.warns(Warning) as record:
         robot = symkin.load(str(path))
     messages = [str(w.message) for w in record]
-    physics = next(n for n in robot.notes if "free and ball joints are not modelled" in n)
-    assert "root (armature 0.2)" in physics and "shoulder (damping 0.5, frictionloss 0.1)" in physics
+    physics = next(n for n in robot.notes if "free joints are not modelled" in n)
+    assert "root (armature 0.2, frictionloss 0.05)" in physics and "shoulder" not in physics
     limits = next(n for n in robot.notes if "range of ball joints" in n)
     assert "shoulder (range 1.2 rad)" in limits
     assert physics in messages and limits in messages
     m = mujoco.MjModel.from_xml_path(str(path))
+    d = mujoco.MjData(m)
     assert m.dof_armature[:6].tolist() == [0.2] * 6 and m.jnt_limited[1]        # what MuJoCo holds
+    j = {jt.name: jt for jt in robot.joints}
+    assert float(j["root"].motor_inertia) == 0 and (float(j["shoulder"].viscous), float(j["shoulder"].coulomb)) == (0.5, 0.1)
+    # why: MuJoCo's armature term in symkin's velocity is a v_dot + a (w x v) on the translation rows
+    q, v, a = next(states(robot, 1))
+    d.qpos[:] = to_mujoco(robot, m, q)
+    P = velocity_map(robot, q)
+    d.qvel[:] = P @ v
+    mujoco.mj_forward(m, d)
+    d.qacc[:] = P @ a + free_bias(robot, q, v)
+    term = P.T @ (m.dof_armature * d.qacc)
+    gyro = np.r_[0.2 * np.cross(v[3:6], v[0:3]), np.zeros(robot.nv - 3)]
+    assert np.abs(term - (m.dof_armature * a + gyro)).max() < 1e-12 and np.abs(gyro).max() > 1e-2

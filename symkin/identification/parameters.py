@@ -12,6 +12,13 @@ that is a coordinate (not a mimic joint), its drive::
 
     Ia_j = r^2 Jm,  fv_j (viscous),  fc_j (Coulomb, the sign(qd) column),  off_j (a constant offset)
 
+A joint of several DoF (free-flyer, spherical, planar) has these four only when its description gives
+it a motor inertia or friction (MJCF ``armature``, ``damping``, ``frictionloss``; :attr:`Joint.has_drive`):
+then they are identified parameters, one of each shared by the joint's ``nv`` velocity coordinates
+(their columns hold ``qdd_k, qd_k, sign(qd_k), 1`` in each of its rows ``k``), as the model gives every
+dof the same values. A free-flyer without them (a URDF's, ``--floating-base``) has no drive columns, so
+the rigid-body base parameters are those of Pinocchio's regressor.
+
 A joint with asymmetric Coulomb friction (``fc+`` for ``qd > 0``, ``fc-`` for ``qd < 0``) maps to
 ``fc = (fc+ + fc-)/2`` and ``off = offset + (fc+ - fc-)/2``: exact whenever the joint moves (the
 friction model has no Coulomb term at ``qd = 0`` exactly, the offset column has).
@@ -69,11 +76,11 @@ def _layout(robot) -> Layout:
     for i, j in enumerate(robot.joints):
         body.append(tuple(range(len(names), len(names) + len(BODY))))
         names += [f"{p}_{i + 1}" for p in BODY]
-        if j.multi_dof:                # a free-flyer (or ball, planar) joint has no drive: no rotor, no friction
-            drive[coord[i]] = ()
-        elif j.mimic is None:
+        if j.has_drive:                # a multi-DoF joint only with a motor inertia or friction (a free-flyer: none)
             drive[coord[i]] = tuple(range(len(names), len(names) + len(DRIVE)))
             names += [f"{p}_{i + 1}" for p in DRIVE]
+        elif j.mimic is None:
+            drive[coord[i]] = ()
     return Layout(tuple(names), tuple(body), tuple(drive))
 
 
@@ -154,7 +161,7 @@ def standard_values(robot, numeric=False) -> list:
             L = j.link
             out += [sp.expand(v) for v in inertial_vector(val(L.mass), L.com.subs(subs) if subs else L.com,
                                                            L.inertia.subs(subs) if subs else L.inertia)]
-            if j.mimic is None and not j.multi_dof:
+            if j.has_drive:
                 k = robot.coordinate_of[i]
                 cp, cn = val(j.coulomb), j.coulomb_negative
                 off = val(j.friction_offset)

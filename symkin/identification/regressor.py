@@ -11,7 +11,8 @@ Written once against the engines (SymPy, CasADi SX, NumPy) over the bodies and p
 3. the Newton-Euler force ``I a + v x* I v`` is linear in the ten parameters of ``I``; its ten
    columns are the forces of the unit inertias (``m = 1``, ``h = e_k``, ``I = E_kl``), and the torque
    of joint ``j`` is ``S_j^T f`` for every body ``i`` at or below ``j``: ``Y[j, cols(i)] = S_j^T F_i``;
-4. the drive columns ``qdd_k, qd_k, sign(qd_k), 1`` of ``Ia, fv, fc, off``;
+4. the drive columns ``qdd_k, qd_k, sign(qd_k), 1`` of ``Ia, fv, fc, off`` (a multi-DoF joint's four
+   shared by its velocity coordinates ``k``, :mod:`symkin.identification.parameters`);
 5. mimic bodies fold into their master coordinate as ``tau`` does (:meth:`Tree.project`).
 
 No derivative of ``tau`` is taken.
@@ -71,7 +72,7 @@ def regressor_rows(tree, q, qd, qdd, kin=None, frame="link") -> list:
     qddb = tree.body_rates(qdd)
     units = _unit_inertias(E)
     body_cols = _body_columns(chain)
-    width = sum(len(c) for c in body_cols) + sum(len(c) for c in _drive_columns(chain) if c is not None)
+    width = sum(len(c) for c in body_cols) + sum(len(c) for c in {c for c in _drive_columns(chain) if c is not None})
     rows = [[0] * width for _ in range(tree.nb)]
     zero = E.zeros(3, 1)
     a_base = (-tree.gravity, zero)
@@ -95,7 +96,7 @@ def regressor_rows(tree, q, qd, qdd, kin=None, frame="link") -> list:
     out = [tree.project([rows[i][c] for i in range(tree.nb)]) for c in range(width)]
     Y = [[out[c][k] for c in range(width)] for k in range(tree.n)]
     for k, cols in enumerate(_drive_columns(chain)):
-        if cols is None:                   # a velocity coordinate of a multi-DoF joint: no drive
+        if cols is None:                   # a velocity coordinate without a drive (a free-flyer's)
             continue
         Y[k][cols[0]] = qdd[k]
         Y[k][cols[1]] = qd[k]
@@ -112,7 +113,9 @@ def _carries_link(chain, i) -> bool:
 
 
 def _has_drive(chain, i) -> bool:
-    return chain.plain(i) and chain.multi[i] is None
+    """Body ``i``'s joint has drive columns (:attr:`symkin.model.Joint.has_drive`): a 1-DoF coordinate, or
+    a multi-DoF joint given a motor inertia or friction (its columns follow the link's, on its last member)."""
+    return chain.plain(i) and chain.driven[i]
 
 
 def _body_columns(chain):
@@ -127,14 +130,18 @@ def _body_columns(chain):
 
 
 def _drive_columns(chain):
-    """Per velocity coordinate, its four drive columns (``None`` for those of a multi-DoF joint)."""
+    """Per velocity coordinate, its four drive columns (``None`` without a drive: a free-flyer's); the
+    velocity coordinates of a multi-DoF joint share their joint's four."""
     out, at = [None] * chain.n, 0
     for i in range(chain.nb):
         if not _carries_link(chain, i):
             continue
         at += len(par.BODY)
         if _has_drive(chain, i):
-            out[chain.coord[i]] = range(at, at + len(par.DRIVE))
+            m = chain.multi[i]
+            members = range(m[1] + 1) if m is not None else [0]     # the last member: its joint's nv coordinates
+            for k in members:
+                out[chain.coord[i] - k] = range(at, at + len(par.DRIVE))
             at += len(par.DRIVE)
     return out
 

@@ -268,7 +268,8 @@ def _twist(jd: JointDesc) -> sp.Matrix:
 def _joint(jd: JointDesc, T_parent, parent: int) -> Joint:
     if jd.type in MULTI_DOF:
         return Joint(name=jd.name, type=_TYPES[jd.type], twist=sp.zeros(6, 1), pre=T_parent * jd.origin,
-                     post=jd.post, link_name=jd.child, parent=parent, table=dict(jd.table))
+                     post=jd.post, link_name=jd.child, motor_inertia=jd.armature, viscous=jd.viscous,
+                     coulomb=jd.coulomb, parent=parent, table=dict(jd.table))
     return Joint(name=jd.name, type=_TYPES[jd.type], twist=_twist(jd), pre=T_parent * jd.origin,
                  post=jd.post, lower=jd.lower, upper=jd.upper, velocity_limit=jd.velocity_limit,
                  effort_limit=jd.effort_limit, link_name=jd.child, motor_inertia=jd.armature,

@@ -83,11 +83,13 @@ class Chain:
     support: list = field(default_factory=list)             # support[i]: the bodies from the base to i
     # joints of several DoF (symkin.joints) are ``nv`` bodies in a row, one velocity coordinate each:
     # the first carries the joint's whole motion (from ``nq`` entries of q at ``qcoord``), the others
-    # none; all share the joint's child frame, where the columns of S are constant
+    # none; all share the joint's child frame, where the columns of S are constant, and the joint's
+    # drive (motor inertia, gear ratio, friction: per velocity coordinate, the same on each)
     qcoord: list = field(default_factory=list)              # per body: index into q (multi-DoF: the slice start)
     multi: list = field(default_factory=list)               # per body: None, or (JointType, member, nq)
     nq: int = 0
     body_of_joint: list = field(default_factory=list)       # model joint index -> its last body
+    driven: list = field(default_factory=list)              # per body: its joint has drive parameters (Joint.has_drive)
     #: :func:`symkin.kinematics.forward.body_poses` of a CasADi chain at its symbols, built once: every
     #: frame function (fk, the Jacobians, J-dot of each link) starts from the same SX poses
     sx_poses: list = field(default_factory=list, init=False, repr=False, compare=False)
@@ -101,6 +103,8 @@ class Chain:
             self.nq = self.n
         if not self.body_of_joint:
             self.body_of_joint = list(range(len(self.types)))
+        if not self.driven:
+            self.driven = [m is None for m in self.mult]
 
     @property
     def nb(self) -> int:
@@ -227,7 +231,7 @@ def compile_chain(robot, E: Engine, symbols: dict | None = None, numeric: bool =
         parent=parent, coord=coord,
         mult=[None if j.mimic is None else conv(j.mimic.multiplier, f"mimic of joint {j.name!r}") for j in js],
         offset=[None if j.mimic is None else conv(j.mimic.offset, f"mimic of joint {j.name!r}") for j in js],
-        frames=frames, tips=list(robot.tips), support=support,
+        frames=frames, tips=list(robot.tips), support=support, driven=[robot.joints[k].has_drive for k in src],
     )
 
 
@@ -269,11 +273,11 @@ def _expand(robot):
             cols = multidof.motion_subspace(j.type)
             nv = len(cols)
             for k, S in enumerate(cols):
+                # every member keeps the joint's drive (motor inertia, friction): each velocity coordinate
+                # of the joint gets it, as MuJoCo gives every dof of a free or ball joint its armature and damping
                 b = dataclasses.replace(
                     j, twist=S, pre=j.pre if k == 0 else sp.eye(4), post=j.post if k == nv - 1 else sp.eye(4),
-                    link=j.link if k == nv - 1 else Inertial.zero(),
-                    motor_inertia=sp.Integer(0), viscous=sp.Integer(0), coulomb=sp.Integer(0),
-                    coulomb_negative=None, friction_offset=sp.Integer(0))
+                    link=j.link if k == nv - 1 else Inertial.zero())
                 bodies.append(b)
                 vco.append(vi + k)
                 qco.append(qi if k == 0 else None)

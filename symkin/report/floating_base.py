@@ -98,7 +98,8 @@ class FloatingDerivation(Derivation):
         for s in chosen:
             build = {"T": _with(s.build, build_world_pose), "J": _with(s.build, build_world_jacobian),
                      "det": _with(s.build, None, "The singular configurations of the limbs relative to the base:"),
-                     "inertia": _with(s.build, build_base_inertia), "M": build_M}.get(s.name, s.build)
+                     "inertia": _with(s.build, build_base_inertia), "M": build_M,
+                     "friction": _with(s.build, build_base_friction)}.get(s.name, s.build)
             if s.name in NOT_PRINTED:
                 build = build_not_printed
             if s.group == "dynamics":
@@ -225,6 +226,22 @@ def build_M(d):
     d.matrix("M_bj", Math("M_bj", "M_{bj}"), M[:6, 6:], element=el(0, 6))
     d.matrix("M_jj", Math("M_jj", "M_{jj}"), M[6:, 6:], symmetric=True, element=el(6, 6))
     _fallback(d, "M")
+
+
+def build_base_friction(d):
+    """The free-flyer's own friction (MJCF: a free joint's ``damping``) on the six base rows of ``τ_f``,
+    from the floating robot's ``τ_f`` (its motor inertia, if any, is on the diagonal of ``M_bb`` above)."""
+    fr = d.floating_robot
+    if not fr.joints[0].has_friction:
+        return
+    vb = sp.symbols("v_bx v_by v_bz ω_bx ω_by ω_bz", real=True)
+    tf = sp.Matrix(fr.friction_torque(numeric=d.o.numeric))[:6, :]
+    tf = clean(tf.xreplace(dict(zip(list(fr.qd)[:6], vb))))
+    d.doc.data["quantities"]["friction_base"] = tf
+    d.add(Para([f"The free-flyer {d.root.name!r} has friction of its own, on each of the base's six velocities "
+                "(the base rows of τ_f; ", Math("v_b = [v_bx, v_by, v_bz]", "v_b = [v_{bx}, v_{by}, v_{bz}]"),
+                " and ", Math("ω_b", r"\omega_b"), " in the base frame):"]),
+          Equation(Math("τ_f,b(v)", r"\tau_{f,b}(v)"), tf, key="friction_base"))
 
 
 def dynamics_heading(d):
