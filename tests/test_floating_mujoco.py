@@ -188,14 +188,15 @@ def driven():
 
 
 def test_drives_of_free_and_ball_joints_read(driven):
-    """The free joint's damping, the ball joint's armature, damping and frictionloss, as MuJoCo compiled them."""
+    """The free joint's armature and damping, the ball joint's armature, damping and frictionloss, as MuJoCo
+    compiled them."""
     robot, m, _ = driven
-    assert robot.notes == [] or not any("not modelled" in n for n in robot.notes)
+    assert not any("not modelled" in n for n in robot.notes)
     j = {jt.name: jt for jt in robot.joints}
-    assert (float(j["root"].motor_inertia), float(j["root"].viscous), float(j["root"].coulomb)) == (0, 0.7, 0)
+    assert (float(j["root"].motor_inertia), float(j["root"].viscous), float(j["root"].coulomb)) == (0.2, 0.7, 0)
     assert (float(j["shoulder"].motor_inertia), float(j["shoulder"].viscous), float(j["shoulder"].coulomb)) \
         == (0.03, 0.5, 0.1)
-    assert m.dof_damping[:6].tolist() == [0.7] * 6 and m.dof_armature[6:9].tolist() == [0.03] * 3
+    assert m.dof_damping[:6].tolist() == [0.7] * 6 and m.dof_armature[:9].tolist() == [0.2] * 6 + [0.03] * 3
 
 
 def _coulomb(robot, m, v):
@@ -205,15 +206,19 @@ def _coulomb(robot, m, v):
 
 
 def test_drives_vs_mujoco(driven):
-    """``M`` = mj_fullM (armature on the ball's three dofs and the hinges) and ``tau`` = mj_rne +
-    ``dof_armature * qacc`` - ``qfrc_passive`` (the damping ``-b qvel``; on the free joint ``-b v_world``,
-    i.e. ``-b v_body`` in symkin's velocity) + the ball's Coulomb term, at a turned base; the regressor
-    ``Y pi = tau``; ``qdd`` inverts ``tau``; ``dtau_dqd`` = finite differences of ``tau`` in ``v``."""
+    """``M`` = mj_fullM (armature on the free joint's six dofs, the ball's three and the hinges) and
+    ``tau`` = mj_rne + ``dof_armature * qacc`` - ``qfrc_passive`` (the damping ``-b qvel``; on the free
+    joint ``-b v_world``, i.e. ``-b v_body`` in symkin's velocity; the free joint's armature term
+    ``a d(qvel)/dt`` is ``a (v_dot + w x v_body)`` in symkin's) + the ball's Coulomb term, at a turned
+    base; the regressor ``Y pi = tau``; ``qdd`` (LDL and ABA) inverts ``tau``; ``C v + g`` is the bias and
+    ``Mdot - 2C`` is skew; ``dtau_dqd`` and ``dqdd_dqd`` = finite differences in ``v``."""
     from symkin.identification import parameters as par
     robot, m, d = driven
     M, tau, qdd = robot.numeric("M"), robot.numeric("tau"), robot.numeric("qdd")
+    qdd_aba, C, g = robot.numeric("qdd", method="aba"), robot.numeric("C"), robot.numeric("g")
+    rigid = robot.numeric("tau", friction=False)
     Y, pi = robot.numeric("regressor"), par.numeric_values(robot)
-    dtau = robot.numeric("dtau_dqd")
+    dtau, dqdd = robot.numeric("dtau_dqd"), robot.numeric("dqdd_dqd")
     lay = par.layout(robot)
     assert all(len(lay.drive[k]) == 4 for k in range(4))     # the free joint has its damping: a drive
     for q, v, a in states(robot):
@@ -233,9 +238,18 @@ def test_drives_vs_mujoco(driven):
         assert np.abs(got - want).max() < TOL * max(1.0, np.abs(want).max())
         assert np.abs(Y(q, v, a) @ pi - got).max() < TOL * max(1.0, np.abs(got).max())
         assert np.abs(qdd(q, v, got).ravel() - a).max() < 1e-9
+        assert np.abs(qdd_aba(q, v, got).ravel() - a).max() < 1e-9
+        bias = rigid(q, v, np.zeros(robot.nv)).ravel()
+        assert np.abs((C(q, v) @ v).ravel() + g(q).ravel() - bias).max() < TOL * max(1.0, np.abs(bias).max())
         h = 1e-6
+        Mdot = (M(robot.integrate(q, h * v)) - M(robot.integrate(q, -h * v))) / (2 * h)
+        W = Mdot - 2 * C(q, v)
+        assert np.abs(W + W.T).max() < 1e-6
         fd = np.column_stack([(tau(q, v + h * e, a) - tau(q, v - h * e, a)).ravel() / (2 * h) for e in np.eye(robot.nv)])
         assert np.abs(dtau(q, v, a) - fd).max() < 1e-6
+        fd = np.column_stack([(qdd(q, v + h * e, got) - qdd(q, v - h * e, got)).ravel() / (2 * h)
+                              for e in np.eye(robot.nv)])
+        assert np.abs(dqdd(q, v, got) - fd).max() < 1e-6
 
 
 def test_drive_base_parameters(driven):
@@ -252,13 +266,12 @@ def test_drive_base_parameters(driven):
         assert np.abs(Yb(q, v, a) @ pib - want).max() < TOL * max(1.0, np.abs(want).max())
 
 
-def test_free_joint_armature_and_frictionloss_not_modelled(tmp_path):
-    """A free joint's armature (in symkin's body-frame velocity it adds ``a (w x v_body)`` to h, which a
-    motor inertia has not: shown here against MuJoCo) and frictionloss (on the world-frame components)
-    are not modelled: a warning and a note naming the joint and the values; a ball joint's range likewise.
-    The ball joint's damping and frictionloss are modelled: not in the note."""
+def test_free_joint_frictionloss_not_modelled(tmp_path):
+    """A free joint's frictionloss (MuJoCo's acts on each world-frame component of the linear velocity)
+    is not modelled: a warning and a note naming the joint and the value; a ball joint's range likewise.
+    The free joint's armature and the ball joint's damping and frictionloss are modelled: not in the notes."""
     path = tmp_path / "held.xml"
-    path.write_text('<mujoco><compiler angle="radian"/><worldbody><body name="torso" pos="0 0 1" quat="0.9 0.1 0.3 -0.2">'
+    path.write_text('<mujoco><compiler angle="radian"/><worldbody><body name="torso" pos="0 0 1">'
                     '<joint name="root" type="free" armature="0.2" frictionloss="0.05"/>'
                     '<geom type="box" size="0.1 0.2 0.15" mass="2"/>'
                     '<body name="arm" pos="0.2 0 0"><joint name="shoulder" type="ball" range="0 1.2" damping="0.5" '
@@ -266,23 +279,13 @@ def test_free_joint_armature_and_frictionloss_not_modelled(tmp_path):
     with pytest.warns(Warning) as record:
         robot = symkin.load(str(path))
     messages = [str(w.message) for w in record]
-    physics = next(n for n in robot.notes if "free joints are not modelled" in n)
-    assert "root (armature 0.2, frictionloss 0.05)" in physics and "shoulder" not in physics
+    physics = next(n for n in robot.notes if "frictionloss of free joints is not modelled" in n)
+    assert "root (frictionloss 0.05)" in physics and "shoulder" not in physics and "armature 0.2" not in physics
     limits = next(n for n in robot.notes if "range of ball joints" in n)
     assert "shoulder (range 1.2 rad)" in limits
     assert physics in messages and limits in messages
     m = mujoco.MjModel.from_xml_path(str(path))
-    d = mujoco.MjData(m)
-    assert m.dof_armature[:6].tolist() == [0.2] * 6 and m.jnt_limited[1]        # what MuJoCo holds
+    assert m.dof_frictionloss[:6].tolist() == [0.05] * 6 and m.jnt_limited[1]        # what MuJoCo holds
     j = {jt.name: jt for jt in robot.joints}
-    assert float(j["root"].motor_inertia) == 0 and (float(j["shoulder"].viscous), float(j["shoulder"].coulomb)) == (0.5, 0.1)
-    # why: MuJoCo's armature term in symkin's velocity is a v_dot + a (w x v) on the translation rows
-    q, v, a = next(states(robot, 1))
-    d.qpos[:] = to_mujoco(robot, m, q)
-    P = velocity_map(robot, q)
-    d.qvel[:] = P @ v
-    mujoco.mj_forward(m, d)
-    d.qacc[:] = P @ a + free_bias(robot, q, v)
-    term = P.T @ (m.dof_armature * d.qacc)
-    gyro = np.r_[0.2 * np.cross(v[3:6], v[0:3]), np.zeros(robot.nv - 3)]
-    assert np.abs(term - (m.dof_armature * a + gyro)).max() < 1e-12 and np.abs(gyro).max() > 1e-2
+    assert (float(j["root"].motor_inertia), float(j["root"].coulomb)) == (0.2, 0)
+    assert (float(j["shoulder"].viscous), float(j["shoulder"].coulomb)) == (0.5, 0.1)

@@ -165,3 +165,54 @@ def test_spec_errors(tmp_path, capsys):
     path.write_text("name: b\nconvention: dh\nbase: flying\njoints:\n  - {name: q1, a: 1, alpha: 0, d: 0, theta: 0}\n")
     with pytest.raises(SpecError, match="'floating'"):
         symkin.load(str(path))
+
+
+def _relerr(a, b):
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return float(np.abs(a - b).max() / max(1.0, np.abs(b).max()))
+
+
+def test_planar_joint_motor_inertia_is_a_kinetic_energy(tmp_path):
+    """A planar joint's motor inertia ``a`` (set on the model: no loader gives one) is the kinetic energy
+    ``a |v|^2 / 2`` of its body-frame velocity (as a free joint's MuJoCo armature): without gravity, the
+    same robot as one whose cart carries an extra mass ``a`` at the joint frame's origin and ``a I`` about
+    it. ``M``, ``tau`` (with the velocity product ``a w_z (-v_y, v_x)``), ``C``, ``qdd`` and ``dtau_dqd``
+    agree, and the regressor's ``Ia`` column carries the product (``Y pi = tau``)."""
+    import copy
+    import dataclasses
+    import sympy as sp
+    from symkin.identification import parameters as par
+    from symkin.model import Inertial
+    path = tmp_path / "slider.urdf"
+    path.write_text(PLANAR_URDF)
+    base = symkin.load(str(path))
+    a = 0.15
+    driven, heavy = copy.copy(base), copy.copy(base)
+    j0 = base.joints[0]
+    driven.joints = [dataclasses.replace(j0, motor_inertia=sp.Float(a))] + base.joints[1:]
+    L = j0.link
+    m, c = L.mass, L.com
+    I_origin = L.inertia + m * ((c.T * c)[0, 0] * sp.eye(3) - c * c.T) + a * sp.eye(3)
+    m2, c2 = m + a, m * c / (m + a)
+    I_com = I_origin - m2 * ((c2.T * c2)[0, 0] * sp.eye(3) - c2 * c2.T)
+    heavy.joints = [dataclasses.replace(j0, link=Inertial(m2, c2, I_com))] + base.joints[1:]
+    plain = copy.copy(base)
+    for r in (driven, heavy, plain):
+        r.gravity = sp.zeros(3, 1)
+    base_tau = plain.numeric("tau")
+    rng = np.random.default_rng(8)
+    f = {name: [r.numeric(name) for r in (driven, heavy)] for name in ("M", "tau", "C", "qdd", "dtau_dqd")}
+    Y, pi = driven.numeric("regressor"), par.numeric_values(driven)
+    assert len(par.layout(driven).drive[0]) == 4 and par.layout(base).drive[0] == ()
+    for _ in range(3):
+        q = driven.random_configuration(rng)
+        v, acc = rng.uniform(-2, 2, (2, driven.nv))
+        for name, (x, y) in f.items():
+            args = (q,) if name == "M" else (q, v) if name == "C" else (q, v, acc)
+            assert _relerr(x(*args), y(*args)) < 1e-12, name
+        tau = np.ravel(f["tau"][0](q, v, acc))
+        rigid = np.ravel(base_tau(q, v, acc))
+        product = a * np.array([-v[2] * v[1], v[2] * v[0], 0.0])        # a w_z (-v_y, v_x), in closed form
+        assert _relerr(tau[:3] - rigid[:3], a * acc[:3] + product) < 1e-12 and np.abs(product).max() > 1e-2
+        assert _relerr(tau[3:], rigid[3:]) < 1e-12
+        assert _relerr(Y(q, v, acc) @ pi, tau) < 1e-12

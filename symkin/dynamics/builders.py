@@ -111,21 +111,29 @@ def inverse_dynamics(tree, q, qd, qdd, friction=True, kin=None):
     for k, a in enumerate(fr.reflected_inertia(tree.chain)):
         if not E.is_zero(a):
             tau[k] = tau[k] + a * qdd[k]
+    tau = fr.plus(tau, fr.armature_bias(tree.chain, qd))
     if friction:
         tau = [t + f for t, f in zip(tau, fr.friction_torque(tree.chain, qd))]
     return tau
+
+
+def coriolis(tree, q, qd, kin=None):
+    """``C(q, qd)`` (nested lists): the recursion's, plus the motor inertias' (:func:`symkin.dynamics.friction.armature_coriolis`)."""
+    return fr.add_entries(tree.E, rb.coriolis_matrix(tree, q, qd, kin), fr.armature_coriolis(tree.chain, qd))
 
 
 def forward_dynamics(tree, q, qd, tau, friction=True, kin=None, M=None, aba=False):
     """``qdd`` (a list): the structured solve ``L D L^T`` of the CRBA mass matrix, or (``aba=True``)
     Featherstone's articulated-body algorithm."""
     f = fr.friction_torque(tree.chain, qd) if friction else None
+    drive = fr.armature_bias(tree.chain, qd)        # the motor inertia's velocity product (free-flyer, planar)
     if aba:
+        tau = fr.plus(tau, [d if isinstance(d, int) else -d for d in drive])
         tau = tau if f is None else [t - fi for t, fi in zip(tau, f)]
         return rb.aba(tree, q, qd, tau, fr.reflected_inertia(tree.chain), kin=kin)
     kin = kin or rb.Kinematics(tree, q, qd)
     M = mass_matrix(tree, q, kin) if M is None else M
-    bias = rb.rnea(tree, q, qd, None, kin=kin)
+    bias = fr.plus(rb.rnea(tree, q, qd, None, kin=kin), drive)
     if f is not None:
         bias = [b + fi for b, fi in zip(bias, f)]
     return rb.ldl_solve(M, [tau[i] - bias[i] for i in range(tree.n)], order=elimination_order(tree.n, tree.chain.parent))
@@ -183,7 +191,7 @@ def _build_C(robot, chain, s, method="rnea"):
     if _method(method, "C") is Method.LAGRANGE:
         return make("C", robot, s, ("q", "qd"), lagrangian_sx(robot).C, "C")
     F = _fast(robot)
-    return _make("C", robot, s, ("q", "qd"), _mat(rb.coriolis_matrix(F.tree, F.q, F.qd, F.kin)), "C")
+    return _make("C", robot, s, ("q", "qd"), _mat(coriolis(F.tree, F.q, F.qd, F.kin)), "C")
 
 
 @builder("g", inputs=("q",), kind="vector", options=("method",),
@@ -265,7 +273,7 @@ def lagrangian_sympy(robot, numeric=False) -> lag.Lagrangian:
     return robot.memo.get(key, lambda: lag.Lagrangian(robot.chain(numeric), robot.q, robot.qd))
 
 
-__all__ = ["Method", "tree_sx", "lagrangian_sx", "lagrangian_sympy", "mass_matrix", "inverse_dynamics",
+__all__ = ["Method", "tree_sx", "lagrangian_sx", "lagrangian_sympy", "mass_matrix", "coriolis", "inverse_dynamics",
            "forward_dynamics", "symbolic"]
 
 
@@ -327,10 +335,10 @@ def symbolic(robot, what, numeric=False, method="rnea"):
     if what == "g":
         return _gravcomp_sympy(robot, chain, ql, sp.Matrix(rb.rnea(tree, ql)))
     if what == "C":
-        return sp.Matrix(rb.coriolis_matrix(tree, ql, list(qd)))
+        return sp.Matrix(coriolis(tree, ql, list(qd)))
     if what == "christoffel":
         # C is linear in qd, so C(q, e_k)_ij = c[i][j][k]
-        cols = [rb.coriolis_matrix(tree, ql, _unit(n, k)) for k in range(n)]
+        cols = [coriolis(tree, ql, _unit(n, k)) for k in range(n)]
         return [[[cols[k][i][j] for k in range(n)] for j in range(n)] for i in range(n)]
     raise ValueError(f"unknown dynamics quantity {what!r}")
 

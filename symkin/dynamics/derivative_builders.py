@@ -113,6 +113,7 @@ class DerivativeTerms:
                                         world=self.world, bias=bias)
         if friction:
             dv = _plus_diagonal(dv, viscous(self.tree.chain), self.E)
+        dv = fr.add_entries(self.E, dv, fr.armature_bias_jacobian(self.tree.chain, self.F.qd))
         if M is not None:
             M = _plus_diagonal(M, self.armature, self.E)
         return dq, dv, M
@@ -132,7 +133,7 @@ class DerivativeTerms:
             Minv = self.minv()
             W = self.world
             B = Bias(tree, W, Motions(tree, W, tree.body_rates(F.qd)), tree.body_rates(F.qd))
-            bias = tree.project(B.tau)
+            bias = fr.plus(tree.project(B.tau), fr.armature_bias(tree.chain, F.qd))
             if friction:
                 bias = [b + f for b, f in zip(bias, fr.friction_torque(tree.chain, F.qd))]
             rhs = [self.s.tau[k] - bias[k] for k in range(n)]
@@ -355,6 +356,7 @@ def symbolic(robot, what, friction=True, numeric=False):
     _, dq, dv, M = rnea_derivatives(tree, q, qd, qdd)
     if friction:
         dv = _plus_diagonal(dv, viscous(chain), E)
+    dv = fr.add_entries(E, dv, fr.armature_bias_jacobian(chain, qd))
     return sp.Matrix(dq), sp.Matrix(dv), sp.Matrix(_plus_diagonal(M, fr.reflected_inertia(chain), E))
 
 

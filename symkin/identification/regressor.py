@@ -12,7 +12,8 @@ Written once against the engines (SymPy, CasADi SX, NumPy) over the bodies and p
    columns are the forces of the unit inertias (``m = 1``, ``h = e_k``, ``I = E_kl``), and the torque
    of joint ``j`` is ``S_j^T f`` for every body ``i`` at or below ``j``: ``Y[j, cols(i)] = S_j^T F_i``;
 4. the drive columns ``qdd_k, qd_k, sign(qd_k), 1`` of ``Ia, fv, fc, off`` (a multi-DoF joint's four
-   shared by its velocity coordinates ``k``, :mod:`symkin.identification.parameters`);
+   shared by its velocity coordinates ``k``, :mod:`symkin.identification.parameters`; the ``Ia`` column
+   of a free-flyer or planar joint adds its velocity product, :func:`symkin.dynamics.friction.armature_coriolis`);
 5. mimic bodies fold into their master coordinate as ``tau`` does (:meth:`Tree.project`).
 
 No derivative of ``tau`` is taken.
@@ -23,6 +24,7 @@ import casadi as ca
 import numpy as np
 import sympy as sp
 
+from ..dynamics import friction as fr
 from ..dynamics import recursive as rb
 from ..dynamics.builders import tree_sx
 from ..dynamics.spatial import (
@@ -95,10 +97,11 @@ def regressor_rows(tree, q, qd, qdd, kin=None, frame="link") -> list:
                 rows[j][c] = dot6(E, s, f)
     out = [tree.project([rows[i][c] for i in range(tree.nb)]) for c in range(width)]
     Y = [[out[c][k] for c in range(width)] for k in range(tree.n)]
+    product = fr.armature_bias(chain, qd, unit=True)   # the velocity product of a unit motor inertia
     for k, cols in enumerate(_drive_columns(chain)):
         if cols is None:                   # a velocity coordinate without a drive (a free-flyer's)
             continue
-        Y[k][cols[0]] = qdd[k]
+        Y[k][cols[0]] = fr.plus([qdd[k]], [product[k]])[0]
         Y[k][cols[1]] = qd[k]
         Y[k][cols[2]] = E.sign(qd[k])
         Y[k][cols[3]] = 1

@@ -15,9 +15,9 @@ What is read (every body's frame relative to its parent, its mass, COM and princ
   ``<freejoint/>``) a free-flyer whose configuration is the body's pose in the world (an unnamed one
   is named ``<body>_free``); a body without joints is welded to its parent;
 * ``range`` (where limited) gives the limits, ``armature`` the motor inertia (gear ratio 1: MuJoCo adds
-  it to the diagonal of M as symkin does, on every dof of a ball joint), ``damping`` the viscous (on
-  every dof of a free or ball joint) and ``frictionloss`` the Coulomb friction (every dof of a ball
-  joint); ``stiffness`` (a spring) is not modelled (a warning says so), nor a free joint's armature and
+  it to the diagonal of M as symkin does, on every dof of a free or ball joint), ``damping`` the
+  viscous (every dof of a free or ball joint) and ``frictionloss`` the Coulomb friction (every dof of
+  a ball joint); ``stiffness`` (a spring) is not modelled (a warning says so), nor a free joint's
   frictionloss and a ball joint's range (a warning each: :func:`_multi_dof_unmodelled` says why);
   ``<option gravity>`` the gravity;
 * the children of a body come in document order: joints are in MuJoCo's dof order.
@@ -197,36 +197,27 @@ def describe_mjcf(path: str, text: str) -> Description:
 
 
 def _multi_dof_unmodelled(m, joints, where) -> list:
-    """The notes for what MuJoCo gives a free or ball joint and symkin does not model, because MuJoCo's
-    free-joint velocity ``qvel = [v_world; w_body]`` is not symkin's ``v = [v_body; w_body]``
-    (``qvel = P v``, ``P = diag(R, I)``):
+    """The notes for what MuJoCo gives a free or ball joint and symkin does not model: a free joint's
+    ``frictionloss`` (MuJoCo's dry friction acts on each component of its ``qvel = [v_world; w_body]``,
+    a Coulomb term on each of symkin's ``v = [v_body; w_body]``: on the translation they differ as soon
+    as the body turns) and a ball joint's ``range`` (MuJoCo's limit on the rotation angle).
 
-    * a free joint's ``armature``: MuJoCo's kinetic energy ``a |qvel|^2 / 2`` gives ``a I`` on the
-      diagonal of ``M`` in either velocity, but in symkin's it also gives the velocity product
-      ``a (w x v_body)`` on the translation rows of ``h`` (the derivative of ``P``), which a motor
-      inertia (a diagonal term of ``M`` alone, Pinocchio's armature) does not have;
-    * a free joint's ``frictionloss``: MuJoCo's dry friction acts on each component of ``v_world``,
-      a Coulomb term on each of ``v_body``: they differ as soon as the body turns;
-    * a ball joint's ``range`` (MuJoCo's limit on the rotation angle).
-
-    A free joint's ``damping`` (``-b qvel``, i.e. ``-b v`` in symkin's velocity: ``P^T P = I``) and a ball
-    joint's ``armature``, ``damping`` and ``frictionloss`` (its ``qvel`` is symkin's ``w``) are modelled."""
+    Their ``armature`` (the kinetic energy ``a |qvel|^2 / 2 = a |v|^2 / 2``: ``a`` on the diagonal of ``M``
+    and, in symkin's body-frame ``v``, ``a (w x v_body)`` in ``h``, :func:`symkin.dynamics.friction.armature_coriolis`)
+    and ``damping`` (``-b qvel``, i.e. ``-b v``: ``P^T P = I``), and a ball joint's ``frictionloss`` (its
+    ``qvel`` is symkin's ``w``), are modelled."""
     physics, ranges = [], []
     for j, name in joints:
         dofs = slice(int(m.jnt_dofadr[j]), int(m.jnt_dofadr[j]) + 6)
-        if int(m.jnt_type[j]) == 0:
-            held = [f"{what} {_fmt_values(getattr(m, 'dof_' + what)[dofs])}"
-                    for what in ("armature", "frictionloss") if np.any(getattr(m, "dof_" + what)[dofs] != 0)]
-            if held:
-                physics.append(f"{name} ({', '.join(held)})")
+        if int(m.jnt_type[j]) == 0 and np.any(m.dof_frictionloss[dofs] != 0):
+            physics.append(f"{name} (frictionloss {_fmt_values(m.dof_frictionloss[dofs])})")
         if m.jnt_limited[j] and int(m.jnt_type[j]) == 1:
             ranges.append(f"{name} (range {float(m.jnt_range[j][1]):g} rad)")
     out = []
     if physics:
-        out.append(f"{where}: the armature and frictionloss of free joints are not modelled (MuJoCo's act on the "
-                   f"world-frame linear velocity, symkin's motor inertia and Coulomb friction on the body-frame one: "
-                   f"the armature would add a (w x v) to h, the frictionloss differs once the body turns; their "
-                   f"damping is modelled): {'; '.join(physics)}")
+        out.append(f"{where}: the frictionloss of free joints is not modelled (MuJoCo's acts on each component of "
+                   f"the world-frame linear velocity, symkin's Coulomb friction on each of the body-frame one; "
+                   f"their armature and damping are modelled): {'; '.join(physics)}")
     if ranges:
         out.append(f"{where}: the range of ball joints (MuJoCo's limit on the rotation angle) is not modelled: "
                    f"multi-DoF joints have no limits (docs/conventions.md): {'; '.join(ranges)}")
@@ -246,12 +237,12 @@ def _joint(m, j, name, parent, child, T_parent_body) -> JointDesc:
                    table={"xyz": [number(x) for x in p], "mjcf_type": {"revolute": "hinge", "prismatic": "slide"}
                           .get(kind, kind)})
     dof = int(m.jnt_dofadr[j])        # MJCF gives armature, damping, frictionloss per joint: equal on its dofs
+    jd.armature = number(float(m.dof_armature[dof]))
     jd.viscous = number(float(m.dof_damping[dof]))
     if kind == "free":       # qpos is the body's pose in the world (its pos/quat are only qpos0)
         jd.table["reference"] = jd.origin * jd.post          # where it is locked off the chains: qpos0
         jd.origin, jd.post = sp.eye(4), sp.eye(4)
-        return jd            # its armature and frictionloss are not modelled (_multi_dof_unmodelled says why)
-    jd.armature = number(float(m.dof_armature[dof]))
+        return jd            # its frictionloss is not modelled (_multi_dof_unmodelled says why)
     jd.coulomb = number(float(m.dof_frictionloss[dof]))
     if kind == "ball":
         return jd

@@ -1,10 +1,10 @@
 <mujoco model="floating_ball_drive">
-  <!-- floating_ball.xml with drives: the free joint's damping, the ball joint's armature, damping and
+  <!-- floating_ball.xml with drives: the free joint's armature and damping, the ball joint's armature, damping and
        frictionloss, the hinges' armature and damping (tests/test_floating_mujoco.py) -->
   <option gravity="0 0 -9.81"/>
   <worldbody>
     <body name="torso" pos="0.1 -0.2 1.0" quat="0.9 0.1 0.3 -0.2">
-      <joint name="root" type="free" damping="0.7"/>
+      <joint name="root" type="free" armature="0.2" damping="0.7"/>
       <inertial pos="0.02 -0.01 0.05" mass="4.0" diaginertia="0.3 0.2 0.1"/>
       <body name="upper_arm" pos="0.1 0.25 0.3" euler="0.2 -0.1 0.4">
         <joint name="shoulder" type="ball" pos="0 0 0.02" armature="0.03" damping="0.5" frictionloss="0.1"/>
