@@ -140,16 +140,24 @@ def test_mjcf_freejoint(capsys, tmp_path):
 
 def test_mjcf_free_joint_damping_printed(tmp_path):
     """A free joint's ``damping`` (modelled: ``b v`` on the six base velocities) is printed with the limbs'
-    friction: the printed base rows of tau_f equal the floating robot's friction at random velocities."""
+    friction: the printed base rows of tau_f equal the floating robot's friction at random velocities; its
+    ``armature`` is on the diagonal of the printed ``M_bb`` (said in the text), as in the numeric ``M``."""
     xml = tmp_path / "damped.xml"
     xml.write_text("""<mujoco model="damped"><worldbody>
-      <body name="torso" pos="0 0 1"><joint name="root" type="free" damping="0.7"/>
+      <body name="torso" pos="0 0 1"><joint name="root" type="free" damping="0.7" armature="0.25"/>
         <geom type="box" size="0.1 0.1 0.1" mass="2"/>
         <body name="arm" pos="0.2 0 0"><joint name="hinge" type="hinge" axis="0 1 0" damping="0.3"/>
           <geom type="capsule" fromto="0 0 0 0.3 0 0" size="0.02" mass="0.5"/></body></body>
     </worldbody></mujoco>""")
     robot = symkin.load(str(xml))
-    data = derive_floating(robot, ["friction"]).document.data["quantities"]
+    result = derive_floating(robot, ["M", "friction"])
+    data = result.document.data["quantities"]
+    assert "motor inertia 0.25 of the free-flyer 'root'" in result.text()
+    hinge = [x for x in sp.Matrix(data["M"]).free_symbols if x.name == "hinge"]
+    ev = _evaluator(hinge, robot, result.document.data.get("constants", []))
+    q = robot.random_configuration(np.random.default_rng(2))
+    assert relerr(ev(data["M"], q), robot.numeric("M")(q)) < TOL
+    assert relerr(ev(data["M"], q)[:3, :3], np.eye(3) * (2.5 + 0.25)) < TOL     # the total mass, plus the armature
     tf = sp.Matrix(data["friction_base"])
     vb = sorted(tf.free_symbols, key=lambda s: "v_bx v_by v_bz ω_bx ω_by ω_bz".split().index(s.name))
     v = np.random.default_rng(3).uniform(-2, 2, robot.nv)

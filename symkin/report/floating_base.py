@@ -205,6 +205,17 @@ def floating_mass_matrix(d):
     return M.xreplace(dict(zip(q_float, q_fixed)))
 
 
+def _root_motor(d) -> list:
+    """The sentence on the free-flyer's own motor inertia (MJCF: a free joint's ``armature``), if any."""
+    j = d.floating_robot.joints[0]
+    a = clean(d.value(j.gear_ratio ** 2 * j.motor_inertia))
+    if a == 0:
+        return []
+    a = f"{float(a):g}" if a.is_number else str(a)
+    return [f" M_bb also holds the motor inertia {a} of the free-flyer {j.name!r} on its diagonal (the kinetic "
+            "energy of the base velocity it adds; its velocity product, in h, is in the generated code)."]
+
+
 def build_M(d):
     from .dynamic_sections import _fallback
     n = d.robot.n
@@ -221,7 +232,8 @@ def build_M(d):
                 "frame ([v; ω] order: the total mass times I in the top-left block), ", Math("M_bj", "M_{bj}"),
                 f" (6 × {n}) couples the base and the joints, and ", Math("M_jj", "M_{jj}"),
                 f" ({n} × {n}) is the joint-space inertia of the limbs with the base held fixed. Elements are "
-                "numbered as in M (rows and columns 1-6: the base)."]))
+                "numbered as in M (rows and columns 1-6: the base)."]
+               + _root_motor(d)))
     d.matrix("M_bb", Math("M_bb", "M_{bb}"), M[:6, :6], symmetric=True, element=el(0, 0))
     d.matrix("M_bj", Math("M_bj", "M_{bj}"), M[:6, 6:], element=el(0, 6))
     d.matrix("M_jj", Math("M_jj", "M_{jj}"), M[6:, 6:], symmetric=True, element=el(6, 6))
