@@ -74,6 +74,18 @@ def free_bias(robot, q, v):
     return out
 
 
+def mujoco_state(robot, m, d, q, v):
+    """MuJoCo's data at symkin's ``(q, v)`` (the conventions converted: :func:`to_mujoco`, ``qvel = P v``),
+    forwarded: ``(P, mj_fullM)``."""
+    d.qpos[:] = to_mujoco(robot, m, q)
+    P = velocity_map(robot, q)
+    d.qvel[:] = P @ v
+    mujoco.mj_forward(m, d)
+    Mmj = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, Mmj)
+    return P, Mmj
+
+
 def states(robot, count=4):
     rng = np.random.default_rng(11)
     for _ in range(count):
@@ -91,12 +103,7 @@ def test_mass_matrix_and_rne(models):
     robot, m, d = models
     M, tau = robot.numeric("M"), robot.numeric("tau", friction=False)
     for q, v, a in states(robot):
-        d.qpos[:] = to_mujoco(robot, m, q)
-        P = velocity_map(robot, q)
-        d.qvel[:] = P @ v
-        mujoco.mj_forward(m, d)
-        Mmj = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, Mmj)
+        P, Mmj = mujoco_state(robot, m, d, q, v)
         assert np.abs(M(q) - P.T @ Mmj @ P).max() < TOL
         # mj_rne with the acceleration MuJoCo sees: d/dt (P v) = P a + [R (w x v_body); 0]
         qacc = P @ a + free_bias(robot, q, v)
@@ -162,12 +169,7 @@ def test_mujoco_testdata_model(capsys):
     assert not np.any(m.dof_frictionloss) and np.any(m.dof_armature[[m.jnt_dofadr[m.joint("wheel_0").id]]])
     M, tau = robot.numeric("M"), robot.numeric("tau")
     for q, v, a in states(robot, 2):
-        d.qpos[:] = to_mujoco(robot, m, q)
-        P = velocity_map(robot, q)
-        d.qvel[:] = P @ v
-        mujoco.mj_forward(m, d)
-        Mmj = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, Mmj)
+        P, Mmj = mujoco_state(robot, m, d, q, v)
         assert np.abs(M(q) - P.T @ Mmj @ P).max() < 1e-9 * max(1, np.abs(Mmj).max())
         d.qacc[:] = P @ a + free_bias(robot, q, v)
         out = np.zeros(m.nv)
@@ -223,12 +225,7 @@ def test_drives_vs_mujoco(driven):
     assert all(len(lay.drive[k]) == 4 for k in range(4))     # the free joint has its damping: a drive
     for q, v, a in states(robot):
         assert np.abs(velocity_map(robot, q)[:3, :3] - np.eye(3)).max() > 0.1    # the base turned
-        d.qpos[:] = to_mujoco(robot, m, q)
-        P = velocity_map(robot, q)
-        d.qvel[:] = P @ v
-        mujoco.mj_forward(m, d)
-        Mmj = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, Mmj)
+        P, Mmj = mujoco_state(robot, m, d, q, v)
         assert np.abs(M(q) - P.T @ Mmj @ P).max() < TOL
         d.qacc[:] = P @ a + free_bias(robot, q, v)
         out = np.zeros(m.nv)
