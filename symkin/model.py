@@ -276,6 +276,11 @@ class RobotModel:
         """True when a joint has several DoF (free-flyer, spherical, planar): ``q`` lives on a Lie group."""
         return any(j.multi_dof for j in self.joints)
 
+    def multi_dof_refusal(self, what: str) -> str:
+        """The message of a tool made for 1-DoF joints refusing this robot: ``'NAME has multi-DoF joints
+        (nq = .., nv = ..): ' + what``."""
+        return f"{self.name} has multi-DoF joints (nq = {self.nq}, nv = {self.nv}): {what}"
+
     @property
     def floating(self) -> bool:
         """True for a free-flying base (the first joint is a free-flyer)."""

@@ -197,9 +197,8 @@ def _fragment(robot, name, key, free):
         raise UserError(f"cannot export {key}: parameters without a value: {free}; give them with "
                         "--param NAME=VALUE (the other functions keep them as their last input p)")
     if robot.multi_dof:
-        raise UserError(f"--functions {key}: the exported IK solves chains of 1-DoF joints; {robot.name} has multi-DoF "
-                        f"joints (nq = {robot.nq}, nv = {robot.nv}): solve it with symkin.ik(robot, {{frame: pose}}) "
-                        f"(the whole-body solver, compiled by symkin itself)")
+        raise UserError(f"--functions {key}: the exported IK solves chains of 1-DoF joints; " + robot.multi_dof_refusal(
+            "solve it with symkin.ik(robot, {frame: pose}) (the whole-body solver, compiled by symkin itself)"))
     texts = catalog.FRAGMENTS[key].render(robot, name)
     missing = {"c", "h", "py"} - set(texts)
     if missing:

@@ -85,8 +85,9 @@ def run(args) -> int:
     check_sizes(args)
     robot = apply_params(load_robot(args), args.param)
     if robot.multi_dof:
-        raise UserError(f"{robot.name} has multi-DoF joints (nq = {robot.nq}, nv = {robot.nv}): symkin excite "
-                        f"designs joint trajectories of 1-DoF robots (a floating base moves as the joints and contacts make it); symkin simulate and identify take a logged trajectory of such a robot")
+        raise UserError(robot.multi_dof_refusal(
+            "symkin excite designs joint trajectories of 1-DoF robots (a floating base moves as the joints and "
+            "contacts make it); symkin simulate and identify take a logged trajectory of such a robot"))
     rows = round(args.period * args.rate)
     if rows * robot.n * PARAMETERS_PER_JOINT * robot.n > MAX_REGRESSOR_ENTRIES:
         raise UserError(f"--period x --rate: {rows} samples of {robot.n} joints make a regressor of more than "

@@ -89,8 +89,9 @@ def run(args) -> int:
             check_output_file(getattr(args, option), f"--{option}", kind="plan", force=args.force)
     robot = apply_params(load_robot(args), args.param)
     if robot.multi_dof:
-        raise UserError(f"{robot.name} has multi-DoF joints (nq = {robot.nq}, nv = {robot.nv}): symkin plan optimises "
-                        f"the joint motion of 1-DoF robots (a floating base moves as the joints and contacts make it)")
+        raise UserError(robot.multi_dof_refusal(
+            "symkin plan optimises the joint motion of 1-DoF robots (a floating base moves as the joints and "
+            "contacts make it)"))
     if args.no_friction:
         robot = robot.without_friction()
     if args.goal is None and args.pose is None:

@@ -57,8 +57,9 @@ def run(args) -> int:
         raise UserError(f"--samples {args.samples}: give 2 to {MAX_SAMPLES} samples")
     robot = apply_params(load_robot(args), args.param)
     if robot.multi_dof:
-        raise UserError(f"{robot.name} has multi-DoF joints (nq = {robot.nq}, nv = {robot.nv}): symkin traj "
-                        f"interpolates the joints of 1-DoF robots between two configurations; symkin simulate and identify take a logged trajectory of such a robot")
+        raise UserError(robot.multi_dof_refusal(
+            "symkin traj interpolates the joints of 1-DoF robots between two configurations; symkin simulate "
+            "and identify take a logged trajectory of such a robot"))
     ends = []
     for option, text in (("--from", args.start), ("--to", args.goal)):
         q = parse_numbers(text, option)

@@ -91,9 +91,9 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     IKResult
     """
     if robot.multi_dof:
-        raise ValueError(f"{robot.name} has multi-DoF joints (nq = {robot.nq}, nv = {robot.nv}): this solver is for "
-                         f"chains of 1-DoF joints; give the target per frame, symkin.ik(robot, {{frame: pose}}) "
-                         f"(CLI --target FRAME=X,Y,Z[,ROLL,PITCH,YAW]), the whole-body solver")
+        raise ValueError(robot.multi_dof_refusal(
+            "this solver is for chains of 1-DoF joints; give the target per frame, symkin.ik(robot, {frame: pose}) "
+            "(CLI --target FRAME=X,Y,Z[,ROLL,PITCH,YAW]), the whole-body solver"))
     method = IKMethod.parse(method)
     backend = Runtime.parse(backend)
     check_numeric(robot)
