@@ -128,7 +128,7 @@ def forward_dynamics(tree, q, qd, tau, friction=True, kin=None, M=None, aba=Fals
     f = fr.friction_torque(tree.chain, qd) if friction else None
     drive = fr.armature_bias(tree.chain, qd)        # the motor inertia's velocity product (free-flyer, planar)
     if aba:
-        tau = fr.plus(tau, [d if isinstance(d, int) else -d for d in drive])
+        tau = fr.plus(tau, [-d for d in drive])         # the integer 0s stay 0: plus leaves those entries
         tau = tau if f is None else [t - fi for t, fi in zip(tau, f)]
         return rb.aba(tree, q, qd, tau, fr.reflected_inertia(tree.chain), kin=kin)
     kin = kin or rb.Kinematics(tree, q, qd)

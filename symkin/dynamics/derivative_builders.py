@@ -132,7 +132,8 @@ class DerivativeTerms:
             F, tree, n = self.F, self.tree, self.n
             Minv = self.minv()
             W = self.world
-            B = Bias(tree, W, Motions(tree, W, tree.body_rates(F.qd)), tree.body_rates(F.qd))
+            qdb = tree.body_rates(F.qd)
+            B = Bias(tree, W, Motions(tree, W, qdb), qdb)
             bias = fr.plus(tree.project(B.tau), fr.armature_bias(tree.chain, F.qd))
             if friction:
                 bias = [b + f for b, f in zip(bias, fr.friction_torque(tree.chain, F.qd))]

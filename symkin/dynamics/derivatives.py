@@ -206,7 +206,7 @@ class Bias:
         bodies, nb = tree.bodies, tree.nb
         self.motions = mo
         self.a0 = _accelerations(tree, W, mo, qdb, None, gravity)
-        self.f0 = [add6(W.Y[i].times(E, self.a0[i]), cross_force(E, mo.v[i], mo.h[i])) for i in range(nb)]
+        self.f0 = _forces(E, W, mo, self.a0)
         f = list(self.f0)
         self.tau = [0] * nb
         for i in range(nb - 1, -1, -1):
@@ -241,6 +241,11 @@ def _accelerations(tree: Tree, W: World, mo: Motions, qdb, qddb, gravity=True):
     return a
 
 
+def _forces(E, W: World, mo: Motions, a):
+    """The bodies' Newton-Euler forces ``Y_i a_i + v_i x* h_i`` in the common frame, at the accelerations ``a``."""
+    return [add6(W.Y[i].times(E, a[i]), cross_force(E, mo.v[i], mo.h[i])) for i in range(len(a))]
+
+
 def _path_sums(tree: Tree, W: World, qddb):
     """``sum_j S_j qdd_j`` over the path of every body (its joint's bodies all included): the part of the
     bodies' accelerations linear in ``qdd``."""
@@ -270,7 +275,7 @@ def rnea_passes(tree: Tree, q, qd, qdd, gravity=True, kin=None, world=None, bias
     v, head = mo.v, mo.head
     if bias is None:
         a = _accelerations(tree, W, mo, qdb, qddb, gravity)
-        f = [add6(W.Y[i].times(E, a[i]), cross_force(E, v[i], mo.h[i])) for i in range(nb)]
+        f = _forces(E, W, mo, a)
     else:
         alpha = _path_sums(tree, W, qddb)
         a = [add6(bias.a0[i], alpha[i]) for i in range(nb)]
