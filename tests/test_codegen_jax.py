@@ -491,3 +491,42 @@ def test_materialised_values_are_unchanged_under_jit():
             g = np.asarray(g)
             assert g.dtype == v.dtype
             assert np.array_equal(g, v, equal_nan=True) and np.array_equal(np.signbit(g), np.signbit(v))
+
+
+def test_sine_and_cosine_are_libm_accurate_with_their_derivatives():
+    """The module's float64 _sin and _cos (a Cody-Waite reduction and Cephes' polynomials, which XLA fuses and
+    vectorises with the function) against 60-digit values from mpmath: within 1 ulp of 1 up to |x| = 1e9, also
+    at the quadrant boundaries; NaN beyond 1e9 and at inf / NaN; the same values jitted and eager; derivatives
+    cos and -sin (first and second order); float32 is jnp.sin / jnp.cos itself."""
+    import mpmath
+    import symkin
+    from symkin.codegen import catalog, learning
+    robot = symkin.load("planar2r")
+    text = learning.render_array_modules(learning._context(robot), [catalog._one(robot, "M", "M")],
+                                         ["jax"])["planar2r_jax.py"]
+    body = text.split("def _body_M(")[1]
+    assert "_cos(" in body and "jnp.cos(" not in body           # M of the 2R: cos q2
+    module = {"__name__": "planar2r_jax_trig"}
+    exec(compile(text, "<planar2r_jax trig>", "exec"), module)
+    sin, cos = module["_sin"], module["_cos"]
+    rng = np.random.default_rng(SEED)
+    x = np.concatenate([rng.uniform(-a, a, 300) for a in (1.0, 4.0, 10.0, 1e3, 1e6, 1e9)]
+                       + [np.arange(-16, 17) * (math.pi / 4), np.array([0.0, -0.0, 1e9, -1e9, 5e-324, 1e-300])])
+    with mpmath.workdps(60):
+        want_s = np.array([float(mpmath.sin(mpmath.mpf(v))) for v in x])
+        want_c = np.array([float(mpmath.cos(mpmath.mpf(v))) for v in x])
+    for f, want in ((sin, want_s), (cos, want_c)):
+        eager, jitted = np.asarray(f(jnp.asarray(x))), np.asarray(jax.jit(f)(jnp.asarray(x)))
+        assert eager.dtype == np.float64 and np.array_equal(eager, jitted)
+        assert np.abs(eager - want).max() <= 2.3e-16
+    beyond = jnp.asarray([1.0000001e9, -3e12, math.inf, -math.inf, math.nan])
+    assert np.isnan(np.asarray(sin(beyond))).all() and np.isnan(np.asarray(cos(beyond))).all()
+    # derivatives: forward and reverse mode, second order
+    pts = jnp.asarray(x[:50])
+    assert np.array_equal(np.asarray(jax.vmap(jax.grad(sin))(pts)), np.asarray(cos(pts)))
+    assert np.array_equal(np.asarray(jax.vmap(jax.jacfwd(cos))(pts)), -np.asarray(sin(pts)))
+    assert np.array_equal(np.asarray(jax.vmap(jax.grad(jax.grad(sin)))(pts)), -np.asarray(sin(pts)))
+    x32 = jnp.asarray(x[:300], dtype=jnp.float32)
+    assert sin(x32).dtype == jnp.float32
+    assert np.array_equal(np.asarray(sin(x32)), np.asarray(jnp.sin(x32)))
+    assert np.array_equal(np.asarray(cos(x32)), np.asarray(jnp.cos(x32)))

@@ -39,7 +39,7 @@ _COMMON = {
     ca.OP_OR: "(({a} != 0) | ({b} != 0)).{cast}",
 }
 _UNARY = {
-    ca.OP_SIN: "sin", ca.OP_COS: "cos", ca.OP_TAN: "tan", ca.OP_EXP: "exp", ca.OP_LOG: "log",
+    ca.OP_TAN: "tan", ca.OP_EXP: "exp", ca.OP_LOG: "log",
     ca.OP_FABS: "abs", ca.OP_SIGN: "sign", ca.OP_FLOOR: "floor", ca.OP_CEIL: "ceil", ca.OP_SINH: "sinh",
     ca.OP_COSH: "cosh", ca.OP_TANH: "tanh", ca.OP_LOG1P: "log1p", ca.OP_EXPM1: "expm1",
 }
@@ -49,6 +49,8 @@ _UNARY_NAMED = {
     ca.OP_ATAN: {"jax": "arctan", "torch": "atan"}, ca.OP_ASINH: {"jax": "arcsinh", "torch": "asinh"},
     ca.OP_ACOSH: {"jax": "arccosh", "torch": "acosh"}, ca.OP_ATANH: {"jax": "arctanh", "torch": "atanh"},
     ca.OP_ERF: {"jax": "_erf", "torch": "_erf"},          # defined by the module
+    # JAX: the module's float64 sine and cosine, which XLA:CPU vectorises with the function (its own are calls)
+    ca.OP_SIN: {"jax": "_sin", "torch": "sin"}, ca.OP_COS: {"jax": "_cos", "torch": "cos"},
     # sqrt with a zero derivative at 0 (defined by the module): the norm |w| in the exp and log maps is
     # a sqrt of a sum of squares used only in a branch its guard discards at 0, and 0 * sqrt'(0) = 0 * inf
     # would make every reverse-mode gradient through integrate(q, 0) NaN
