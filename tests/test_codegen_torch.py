@@ -125,13 +125,17 @@ def test_vmap_and_compile_give_the_same_values(tmp_path_factory):
 
 
 def test_torch_compile_with_inductor_on_a_small_function():
-    """The default backend (Inductor: generated C++) on the smallest function: compiling takes seconds."""
+    """The default backend (Inductor: generated C++) on the smallest function: compiling takes seconds.
+    Without Inductor's precompiled header (which pays off from the second kernel a process compiles):
+    the cold compile of this one kernel took 17.7 s with it, 12.7 s without."""
+    import torch._inductor.config as inductor
     import symkin
     robot = symkin.load("planar2r")
     g = robot.torch("g")
     q = torch.tensor([[0.3, -0.2], [1.0, 2.0]], dtype=torch.float64)
     compiled = torch.compile(g, fullgraph=True)
-    assert rel(compiled(q), g(q)) < RTOL
+    with inductor.patch(cpp_cache_precompile_headers=False):
+        assert rel(compiled(q), g(q)) < RTOL
     assert rel(g(q)[1], robot.numeric("g")(q[1].numpy())) < RTOL
 
 
