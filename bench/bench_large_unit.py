@@ -22,7 +22,11 @@ Pinocchio's harness (best window of each run; the ratios are what to read on a l
   pointers), ``-Og`` or ``-O2``;
 * ``pieces``: what the export now writes (:mod:`symkin.codegen.pieces`): pieces of ``--statements`` statements
   whose values live across a cut stay in one array, read and written there, no pointer tests, ``-Og``;
-  ``pieces_o2`` the same at ``-O2``.
+  ``pieces_o2`` the same at ``-O2``;
+* ``og_avx2``, ``og_avx2fma``, ``og_avx512`` (the command line's ``-O3`` with those instruction sets, the bodies still ``-Og``), ``o2_avx2fma``,
+  ``o1_avx2fma``, ``o2_avx2``: the export's unit as it is, compiled for AVX2 (+ FMA: GCC contracts a product
+  and a sum into one fused multiply-add) or AVX-512 at those levels (what the instruction set alone does;
+  the export's own fused copy of the pieces, :func:`symkin.codegen.pieces.fuse`, is in its unit already).
 
 The variants other than ``og`` rewrite CasADi's body as one function, so give the export of an earlier symkin
 (one whose units are not cut yet, e.g. a worktree at 6563ff2): its ``og`` is the old unit, its ``pieces`` the new.
@@ -276,6 +280,12 @@ def main():
         "nonull_o2": (lambda: nonull(src), ["-O2", "-DSYMKIN_LARGE_O3"]),
         "pieces": (lambda: pieces.split(src, a.statements), ["-O3"]),
         "pieces_o2": (lambda: pieces.split(src, a.statements), ["-O2", "-DSYMKIN_LARGE_O3"]),
+        "og_avx2": (src, ["-O3", "-mavx2"]),
+        "og_avx2fma": (src, ["-O3", "-mavx2", "-mfma"]),
+        "og_avx512": (src, ["-O3", "-mavx2", "-mavx512f", "-mavx512vl", "-mavx512dq"]),
+        "o2_avx2fma": (src, ["-O2", "-mavx2", "-mfma", "-DSYMKIN_LARGE_O3"]),
+        "o1_avx2fma": (src, ["-O1", "-mavx2", "-mfma", "-DSYMKIN_LARGE_O3"]),
+        "o2_avx2": (src, ["-O2", "-mavx2", "-DSYMKIN_LARGE_O3"]),
     }
     built = {}
     for v in a.variants.split(","):

@@ -48,6 +48,9 @@ def test_large_functions_are_units_of_their_own_and_agree(monkeypatch, tmp_path)
     assert re.search(rf"^SYMKIN_UNIT int planar2r_cs_{large}\(", unit, re.M)
     cut = re.findall(r"SYMKIN_LARGE static __attribute__\(\(noinline\)\) void casadi_f0_(\d+)\(", unit)
     assert len(cut) >= 3 and cut == [str(k) for k in range(len(cut))] and "!=0) res[" not in unit
+    # the same pieces with fused multiply-adds, run where the CPU has FMA (the build below, on x86-64 with FMA)
+    fma = re.findall(r"SYMKIN_LARGE SYMKIN_FMA_TARGET static __attribute__\(\(noinline\)\) void casadi_f0_fma_(\d+)\(", unit)
+    assert fma == cut and unit.count("SYMKIN_FMA(") > 3 and "if (SYMKIN_HAS_FMA) {" in unit
     assert "SYMKIN_LARGE static" not in source and f"planar2r_cs_{large}_" not in source
     assert re.search(rf"^SYMKIN_UNIT int planar2r_cs_{large}\([^)]*\);$", source, re.M)
     assert f"#if SK_BATCH_LARGE\nSK_LARGE SK_TARGET static int SK_ID(k_{large})(" in kernels
@@ -135,3 +138,46 @@ def test_the_c_only_parts_of_aba_derivatives_are_built_for_the_c_alone(monkeypat
     want = [np.asarray(o.full()) for o in robot.function("aba_derivatives")(*x)]
     for got, w in zip((-Mi @ X1, -Mi @ X2, Mi), want):
         np.testing.assert_allclose(got, w, rtol=1e-13, atol=1e-13)
+
+
+def _run_statements(lines, inputs):
+    """The slots after CasADi-style statements ``  aN=EXPR;`` (EXPR: products, sums, differences, constants,
+    ``SYMKIN_FMA(p,q,r)``), in exact rational arithmetic (so that a fused multiply-add and the product and
+    sum it replaces give the same value)."""
+    from fractions import Fraction
+    slots = {k: Fraction(v) for k, v in inputs.items()}
+    env = {"fma": lambda p, q, r: p * q + r, "F": Fraction, "s": slots}
+    for ln in lines:
+        m = re.fullmatch(r"  a(\d+)=(.*);", ln)
+        expr = re.sub(r"\ba(\d+)\b", lambda v: f"s[{int(v.group(1))}]", m.group(2).replace("SYMKIN_FMA(", "fma("))
+        expr = re.sub(r"(?<![\w\[])(\d+\.\d*(?:e[+-]?\d+)?)", r"F('\1')", expr)
+        slots[int(m.group(1))] = eval(expr, env)          # the test's own statements, not user text
+    return slots
+
+
+def test_fused_multiply_adds_replace_exactly_the_products_read_once_by_a_sum():
+    """pieces.fuse: a product whose one read is a sum or difference of the same piece becomes that statement's
+    SYMKIN_FMA (negative constants negated in parentheses); a product read twice, one whose operand is
+    overwritten before the sum, one that lives after the piece, and a sum of a value with itself are left
+    alone; the piece's values are the same in exact arithmetic."""
+    piece = ["  a0010=(a0001*a0002);", "  a0011=(a0003-a0010);",           # x - P Q
+             "  a0012=(a0001*-2.);", "  a0013=(a0012-a0004);",               # P Q - y, P a negative constant
+             "  a0014=(a0002*a0003);", "  a0015=(-1.5000000000000000e+00-a0014);",   # x - P Q, x a constant
+             "  a0016=(a0001*a0004);", "  a0017=(a0016+a0016);",             # read twice: not fused
+             "  a0018=(a0002*a0004);", "  a0002=(a0001+a0003);", "  a0019=(a0018+a0001);",  # operand overwritten
+             "  a0020=(a0003*a0004);",                                       # live after the piece
+             "  a0021=(a0001*a0003);", "  a0022=(a0004+a0021);"]             # x + P Q
+    fused = pieces.fuse(piece, live_out={20})
+    assert "  a0011=SYMKIN_FMA(-(a0001),a0002,a0003);" in fused
+    assert "  a0013=SYMKIN_FMA(a0001,-2.,-(a0004));" in fused
+    assert "  a0015=SYMKIN_FMA(-(a0002),a0003,-1.5000000000000000e+00);" in fused
+    assert "  a0022=SYMKIN_FMA(a0001,a0003,a0004);" in fused
+    assert {"  a0016=(a0001*a0004);", "  a0018=(a0002*a0004);", "  a0020=(a0003*a0004);"} <= set(fused)
+    assert len(fused) == len(piece) - 4
+    inputs = {1: 0.3, 2: -1.25, 3: 2.5, 4: 0.7}
+    before, after = _run_statements(piece, inputs), _run_statements(fused, inputs)
+    for slot in (2, 11, 13, 15, 17, 19, 20, 22):
+        assert after[slot] == before[slot], slot
+    # CasADi names its slots with as many digits as it needs (a005 in a function of fewer than 1,000 slots)
+    short = [re.sub(r"\ba00(\d\d)\b", r"a0\1", ln) for ln in piece]
+    assert pieces.fuse(short, live_out={20}) == [re.sub(r"\ba00(\d\d)\b", r"a0\1", ln) for ln in fused]

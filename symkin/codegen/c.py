@@ -159,7 +159,7 @@ def casadi_body(exported, name: str, real: str = "double", split: bool = True) -
                                   "SYMKIN_UNIT " + UNIT_DECLARATION.format(cs=cs), text, count=1, flags=re.M)
             if not found:
                 raise ValueError(f"CasADi's C for {e.key}: its entry point {cs} was not found")
-            units[f"{name}_{e.key}.c"] = pieces.split(_finish(text, real))   # its body in noinline pieces
+            units[f"{name}_{e.key}.c"] = pieces.split(_finish(text, real), real=real)   # its body in noinline pieces
             declarations.append("SYMKIN_UNIT " + UNIT_DECLARATION.format(cs=cs) + ";")
         else:
             cg.add(f)
