@@ -84,8 +84,9 @@ _SUM = re.compile(rf"\(({_ATOM})([+-])({_ATOM})\);")
 def fuse(piece, live_out):
     """The CasADi statements ``piece`` with each product ``aX=(P*Q);`` whose value is read once, by a sum or
     difference of the same piece (``(aX+R)``, ``(R+aX)``, ``(aX-R)``, ``(R-aX)``), P and Q unchanged in between,
-    and not live after the piece (``live_out``), folded into that statement as ``SYMKIN_FMA(P,Q,R)`` (``-R``,
-    ``-(P)`` for the differences); at most one product per sum."""
+    and not live after the piece (``live_out``), folded into that statement as ``SYMKIN_FMA(P,Q,R)`` (``-(R)``,
+    ``-(P)`` for the differences); at most one product per sum. Slots are matched as CasADi names them (``a005``
+    or ``a0005``: as many digits as the function's slots need)."""
     defs, reads, uses, intact = {}, {}, {}, {}      # slot -> its current definition; per definition: reads, ...
     lines = list(piece)
     for n, ln in enumerate(lines):
