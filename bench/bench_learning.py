@@ -1,7 +1,7 @@
-"""The JAX and PyTorch targets against ADAM and symkin's own C batch: Panda tau, M, qdd, rnea_derivatives.
+"""The JAX and PyTorch targets against ADAM, frax and symkin's own C batch: Panda tau, M, qdd, rnea_derivatives.
 
     python bench/bench_learning.py [--batches 1,1000,100000] [--functions tau,M,qdd,rnea_derivatives]
-                                   [--repeats 5] [--no-torch] [--no-adam] [--no-compile-torch]
+                                   [--repeats 5] [--no-torch] [--no-adam] [--no-frax] [--no-compile-torch]
                                    [--no-multi-output-fusion]
 
 The robot is the Panda of example-robot-data's URDF without its two finger joints (ADAM 0.5 cannot
@@ -16,6 +16,8 @@ best of ``--repeats`` runs, in microseconds per call and ns per state:
   for every N), and eager PyTorch;
 * ADAM JAX: ``jax.jit(jax.vmap(...))`` of ``KinDynComputations`` (when it runs with the installed JAX);
   ADAM PyTorch: ``KinDynComputationsBatch`` (float64; batches up to 1,000 only: it takes ~7 ms per state);
+* frax JAX (``pip install frax``, 0.1.0 here): ``jax.jit(jax.vmap(...))`` of ``frax.Robot(URDF)``'s
+  ``mass_matrix``, ``rnea`` (with gravity), ``forward_dynamics`` and ``jax.jacfwd`` of ``rnea``;
 * symkin C batch: the exported Python module's batch call, ``NAME.tau(Q, V, A, threads=1)``
   (vector kernels, one thread).
 
@@ -150,6 +152,35 @@ def adam_torch(urdf, functions):
     return {k: table[k] for k in functions if k in table}
 
 
+# ----------------------------------------------------------------------------- frax
+
+
+def frax_jax(urdf, functions):
+    """frax (``pip install frax``: JAX, vectorised spatial algebra in the world frame) on the same URDF, one
+    state per call, batched as ``jax.jit(jax.vmap(...))``; gravity 9.81 as frax's own ``gravity_vector``;
+    ``rnea_derivatives`` as ``jax.jacfwd`` of its ``rnea`` (frax has no analytic derivatives) and its ``M``."""
+    import warnings
+
+    import jax
+    import jax.numpy as jnp
+    with warnings.catch_warnings():            # frax warns at import about CPU settings it would prefer
+        warnings.simplefilter("ignore")
+        import frax
+    fr = frax.Robot(str(urdf))
+    gravity = jnp.array([0.0, 0.0, GRAVITY, 0.0, 0.0, 0.0])
+
+    def tau(q, qd, qdd):
+        return fr.rnea(q, qd, qdd, gravity, None)
+
+    def rnea_derivatives(q, qd, qdd):
+        dq, dqd = jax.jacfwd(tau, argnums=(0, 1))(q, qd, qdd)
+        return dq, dqd, fr.mass_matrix(q)
+
+    table = dict(M=fr.mass_matrix, tau=tau, qdd=lambda q, qd, t: fr.forward_dynamics(q, qd, t, None),
+                 rnea_derivatives=rnea_derivatives)
+    return {k: jax.jit(jax.vmap(table[k])) for k in functions if k in table}
+
+
 # ----------------------------------------------------------------------------- main
 
 
@@ -160,6 +191,7 @@ def main(argv=None):
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--no-torch", action="store_true")
     p.add_argument("--no-adam", action="store_true")
+    p.add_argument("--no-frax", action="store_true")
     p.add_argument("--no-compile-torch", action="store_true", help="eager PyTorch only (Inductor compiles take minutes)")
     p.add_argument("--torch-compile", default="tau,M,qdd,rnea_derivatives",
                    help="the functions to torch.compile (Inductor; minutes for the large ones)")
@@ -222,6 +254,11 @@ def main(argv=None):
                 columns["ADAM torch (batch)"] = adam_torch(urdf, functions)
             except Exception as exc:
                 print(f"ADAM torch: does not run here ({type(exc).__name__}: {str(exc).splitlines()[0][:160]})")
+    if not args.no_frax:
+        try:
+            columns["frax JAX (jit vmap)"] = frax_jax(urdf, functions)
+        except ImportError as exc:
+            print(f"frax: not installed ({exc}); pip install frax")
     columns["symkin C batch (1 thread)"] = {k: (lambda k: lambda *a: getattr(cmod, k)(*a, threads=1))(k)
                                             for k in functions}
 
