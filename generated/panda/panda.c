@@ -94,8 +94,10 @@ static const casadi_int casadi_s4[3] = {1, 7, 1};
  * than compiling a small export, and the batch kernels define its builtins themselves in one unit) */
 typedef double symkin_v4d __attribute__((__vector_size__(32)));
 typedef double symkin_v2d __attribute__((__vector_size__(16)));
-symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
-symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
+/* the AVX2 ones declared for AVX2 too: Clang refuses a call passing a 32-byte vector to a function declared
+ * without AVX ("changes the ABI"), even from an AVX2 function */
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
 symkin_v2d _ZGVbN2v_sin(symkin_v2d x);
 symkin_v2d _ZGVbN2v_cos(symkin_v2d x);
 #ifndef SYMKIN_SINCOS_NO_AVX2
@@ -8023,7 +8025,7 @@ static const double panda_upper_[7] = { 2.8973, 1.7627999999999999, 2.8973, -0.0
 
 int panda_n(void) { return 7; }
 const char *panda_spec_hash(void) { return "2cb141c3a9543373"; }
-const char *panda_source_hash(void) { return "07ea3ebb805e08c02cadbdf8cd79dc720ce4fbbb85a4f24e7106b23a4858f548"; }
+const char *panda_source_hash(void) { return "b76449e774ea09d38fdb641e5be030a9c8d85484ca5398ff7710cb6e65133d74"; }
 const char *panda_symkin_version(void) { return "0.1.0"; }
 const char *panda_joint_name(int i) { return (i >= 0 && i < 7) ? panda_joint_names_[i] : (const char *)0; }
 double panda_lower(int i) { return (i >= 0 && i < 7) ? panda_lower_[i] : (double)NAN; }

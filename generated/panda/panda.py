@@ -44,7 +44,7 @@ NAME = 'panda'
 ROBOT = 'panda'
 SPEC_HASH = '2cb141c3a9543373'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '07ea3ebb805e08c02cadbdf8cd79dc720ce4fbbb85a4f24e7106b23a4858f548'
+SOURCE_HASH = 'b76449e774ea09d38fdb641e5be030a9c8d85484ca5398ff7710cb6e65133d74'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

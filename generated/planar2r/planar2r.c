@@ -94,8 +94,10 @@ static const casadi_int casadi_s4[3] = {1, 2, 1};
  * than compiling a small export, and the batch kernels define its builtins themselves in one unit) */
 typedef double symkin_v4d __attribute__((__vector_size__(32)));
 typedef double symkin_v2d __attribute__((__vector_size__(16)));
-symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
-symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
+/* the AVX2 ones declared for AVX2 too: Clang refuses a call passing a 32-byte vector to a function declared
+ * without AVX ("changes the ABI"), even from an AVX2 function */
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
 symkin_v2d _ZGVbN2v_sin(symkin_v2d x);
 symkin_v2d _ZGVbN2v_cos(symkin_v2d x);
 #ifndef SYMKIN_SINCOS_NO_AVX2
@@ -1253,7 +1255,7 @@ static const double planar2r_upper_[2] = { 3.1415926535897931, 3.141592653589793
 
 int planar2r_n(void) { return 2; }
 const char *planar2r_spec_hash(void) { return "806e6d3127679cdb"; }
-const char *planar2r_source_hash(void) { return "346ff3f1f7d4c80ea2d00a40469dc5bbe9f9cc7808c45e70643afca2032b34fc"; }
+const char *planar2r_source_hash(void) { return "20249fe6c43b848496eccfc98229b2a5414aeaf193c9706660b6977cadc95c66"; }
 const char *planar2r_symkin_version(void) { return "0.1.0"; }
 const char *planar2r_joint_name(int i) { return (i >= 0 && i < 2) ? planar2r_joint_names_[i] : (const char *)0; }
 double planar2r_lower(int i) { return (i >= 0 && i < 2) ? planar2r_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'planar2r'
 ROBOT = 'planar2r'
 SPEC_HASH = '806e6d3127679cdb'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '346ff3f1f7d4c80ea2d00a40469dc5bbe9f9cc7808c45e70643afca2032b34fc'
+SOURCE_HASH = '20249fe6c43b848496eccfc98229b2a5414aeaf193c9706660b6977cadc95c66'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

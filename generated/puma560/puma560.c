@@ -105,8 +105,10 @@ static const casadi_int casadi_s3[3] = {1, 6, 1};
  * than compiling a small export, and the batch kernels define its builtins themselves in one unit) */
 typedef double symkin_v4d __attribute__((__vector_size__(32)));
 typedef double symkin_v2d __attribute__((__vector_size__(16)));
-symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
-symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
+/* the AVX2 ones declared for AVX2 too: Clang refuses a call passing a 32-byte vector to a function declared
+ * without AVX ("changes the ABI"), even from an AVX2 function */
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
 symkin_v2d _ZGVbN2v_sin(symkin_v2d x);
 symkin_v2d _ZGVbN2v_cos(symkin_v2d x);
 #ifndef SYMKIN_SINCOS_NO_AVX2
@@ -5332,7 +5334,7 @@ static const double puma560_upper_[6] = { 2.7925268031909272, 3.9269908169872414
 
 int puma560_n(void) { return 6; }
 const char *puma560_spec_hash(void) { return "a2420c5a724c3bc0"; }
-const char *puma560_source_hash(void) { return "981be0e59cb92569fcc2747465fccfb1e8d7cf49963d47d5e0db6d7454f05dae"; }
+const char *puma560_source_hash(void) { return "6bb145583faef64786540acd2c77e1f2da77e09a1b772a1b741569482c5e505e"; }
 const char *puma560_symkin_version(void) { return "0.1.0"; }
 const char *puma560_joint_name(int i) { return (i >= 0 && i < 6) ? puma560_joint_names_[i] : (const char *)0; }
 double puma560_lower(int i) { return (i >= 0 && i < 6) ? puma560_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'puma560'
 ROBOT = 'puma560'
 SPEC_HASH = 'a2420c5a724c3bc0'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '981be0e59cb92569fcc2747465fccfb1e8d7cf49963d47d5e0db6d7454f05dae'
+SOURCE_HASH = '6bb145583faef64786540acd2c77e1f2da77e09a1b772a1b741569482c5e505e'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

@@ -92,8 +92,10 @@ static const casadi_int casadi_s3[3] = {1, 6, 1};
  * than compiling a small export, and the batch kernels define its builtins themselves in one unit) */
 typedef double symkin_v4d __attribute__((__vector_size__(32)));
 typedef double symkin_v2d __attribute__((__vector_size__(16)));
-symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
-symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
+/* the AVX2 ones declared for AVX2 too: Clang refuses a call passing a 32-byte vector to a function declared
+ * without AVX ("changes the ABI"), even from an AVX2 function */
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
 symkin_v2d _ZGVbN2v_sin(symkin_v2d x);
 symkin_v2d _ZGVbN2v_cos(symkin_v2d x);
 #ifndef SYMKIN_SINCOS_NO_AVX2
@@ -4961,7 +4963,7 @@ static const double ur5_upper_[6] = { 6.2831853071795862, 6.2831853071795862, 3.
 
 int ur5_n(void) { return 6; }
 const char *ur5_spec_hash(void) { return "04cf95420c5787c3"; }
-const char *ur5_source_hash(void) { return "3078e28b564f10619ab9a536f5f5d029ec2d37ddab405ba47c01edd06e1c01e2"; }
+const char *ur5_source_hash(void) { return "9b807ab92f46a6f374c9b4e72b5a5d13c35165b289bfb505cfcc6e496003d77a"; }
 const char *ur5_symkin_version(void) { return "0.1.0"; }
 const char *ur5_joint_name(int i) { return (i >= 0 && i < 6) ? ur5_joint_names_[i] : (const char *)0; }
 double ur5_lower(int i) { return (i >= 0 && i < 6) ? ur5_lower_[i] : (double)NAN; }

@@ -44,7 +44,7 @@ NAME = 'ur5'
 ROBOT = 'ur5'
 SPEC_HASH = '04cf95420c5787c3'
 #: the sha256 of the C sources the compiled library must have been built from
-SOURCE_HASH = '3078e28b564f10619ab9a536f5f5d029ec2d37ddab405ba47c01edd06e1c01e2'
+SOURCE_HASH = '9b807ab92f46a6f374c9b4e72b5a5d13c35165b289bfb505cfcc6e496003d77a'
 SYMKIN_VERSION = '0.1.0'
 
 #: number of joints

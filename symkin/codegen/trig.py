@@ -22,8 +22,10 @@ SINCOS_C = r"""
  * than compiling a small export, and the batch kernels define its builtins themselves in one unit) */
 typedef double symkin_v4d __attribute__((__vector_size__(32)));
 typedef double symkin_v2d __attribute__((__vector_size__(16)));
-symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
-symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
+/* the AVX2 ones declared for AVX2 too: Clang refuses a call passing a 32-byte vector to a function declared
+ * without AVX ("changes the ABI"), even from an AVX2 function */
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_sin(symkin_v4d x);
+__attribute__((target("avx2"))) symkin_v4d _ZGVdN4v_cos(symkin_v4d x);
 symkin_v2d _ZGVbN2v_sin(symkin_v2d x);
 symkin_v2d _ZGVbN2v_cos(symkin_v2d x);
 #ifndef SYMKIN_SINCOS_NO_AVX2
