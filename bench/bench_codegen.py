@@ -136,7 +136,10 @@ def harness() -> Path:
     if not binary.exists():
         print(f"compiling the Pinocchio harness (about two minutes, once) -> {binary}", flush=True)
         t0 = time.perf_counter()
-        subprocess.run([cxx, *flags, str(HARNESS), "-o", str(binary) + ".tmp"], check=True)
+        # Pinocchio's own headers warn about their deprecated constraint API: shown only if the build fails
+        proc = subprocess.run([cxx, *flags, str(HARNESS), "-o", str(binary) + ".tmp"], capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise SystemExit(f"the Pinocchio harness did not compile:\n{proc.stderr[-4000:]}")
         os.replace(str(binary) + ".tmp", binary)
         print(f"  compiled in {time.perf_counter() - t0:.0f} s", flush=True)
     return binary
