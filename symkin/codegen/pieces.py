@@ -88,6 +88,7 @@ def fuse(piece, live_out):
     ``-(P)`` for the differences); at most one product per sum. Slots are matched as CasADi names them (``a005``
     or ``a0005``: as many digits as the function's slots need)."""
     defs, reads, uses, intact = {}, {}, {}, {}      # slot -> its current definition; per definition: reads, ...
+    products = {}                                   # a product's definition -> its operands (P, Q)
     lines = list(piece)
     for n, ln in enumerate(lines):
         r, d = _reads_writes(ln)
@@ -97,13 +98,14 @@ def fuse(piece, live_out):
                 continue
             reads[i] = reads.get(i, 0) + 1
             uses[i] = n
-            m = _PRODUCT.fullmatch(_ASSIGN.match(lines[i]).group(2))
-            if m:                                   # the product's operands still hold what it read
-                ops = {int(t[1:]) for t in m.groups() if t[0] == "a"}
-                intact[i] = all(defs.get(o, -1) < i for o in ops)
+            if i in products:                       # the product's operands still hold what it read
+                intact[i] = all(defs.get(int(t[1:]), -1) < i for t in products[i] if t[0] == "a")
         for v in d:
             defs[v] = n
-    final = {i for i in defs.values()}
+        m = _PRODUCT.fullmatch(_ASSIGN.match(ln).group(2)) if d else None
+        if m:
+            products[n] = m.groups()
+    final = set(defs.values())
     drop, fused = set(), {}
     for i, n in uses.items():
         if reads[i] != 1 or not intact.get(i) or n in fused:
@@ -117,7 +119,7 @@ def fuse(piece, live_out):
         if not m:
             continue
         x, sign, y = m.groups()
-        p, q = _PRODUCT.fullmatch(_ASSIGN.match(lines[i]).group(2)).groups()
+        p, q = products[i]
         me = f"a{slot}" if f"a{slot}" in (x, y) else None
         if me is None or x == y:
             continue
