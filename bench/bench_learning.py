@@ -213,7 +213,8 @@ def main(argv=None):
     robot = symkin.load(str(urdf)).without_friction()
     out = CACHE / "c"
     shutil.rmtree(out, ignore_errors=True)
-    export(robot, out, targets=["c", "python"], functions=functions, name="panda_arm")
+    # tau too: the torques of the qdd rows are the C's tau of the random states
+    export(robot, out, targets=["c", "python"], functions=list(dict.fromkeys(functions + ["tau"])), name="panda_arm")
     sys.path.insert(0, str(out))
     import panda_arm as cmod
 

@@ -310,13 +310,14 @@ def test_cli_exports_the_jax_module(tmp_path, capsys):
 def test_blocked_evaluation_equals_casadi_and_the_closed_form(monkeypatch):
     """The large functions (BLOCK_OPS operations or more) go through a large CPU batch in blocks of BLOCK
     states with XLA's multi-output fusion on (the module's _blocked: lax.map, the last block padded). The
-    planar 2R's qdd with every function blocked and blocks of 2 states (15 states: 8 blocks, one padded)
+    planar 2R's qdd (not blocked by default) blocked, like every function, with blocks of 2 states (15 states: 8 blocks, one padded)
     equals CasADi at every state; _blocked with a small body of two outputs equals the body's closed form,
     and so do its gradients, under jit, vmap (the batch inside vmap is blocked), grad, jacfwd, lax.scan and
     in float32."""
     import symkin
     from symkin.codegen import catalog, learning
     monkeypatch.setattr(learning, "BLOCK_OPS", 0)
+    monkeypatch.setattr(learning, "BLOCK_QUANTITIES", ("qdd",))
     robot = symkin.load("planar2r")
     e = catalog._one(robot, "qdd", "qdd")
     text = learning.render_array_modules(learning._context(robot), [e], ["jax"])["planar2r_jax.py"]
@@ -386,9 +387,9 @@ def test_blocked_functions_equal_casadi_and_their_derivatives(monkeypatch):
     robot = symkin.load("planar2r")
     functions = {e.key: e for e in catalog.collect(robot, ["M", "tau", "qdd", "rnea_derivatives", "aba_derivatives"])}
     text = learning.render_array_modules(learning._context(robot), list(functions.values()), ["jax"])["planar2r_jax.py"]
-    assert [k for k in functions if f"_blocked(_body_{k}," in text] == ["qdd", "rnea_derivatives"]   # BLOCK_QUANTITIES
+    assert [k for k in functions if f"_blocked(_body_{k}," in text] == ["rnea_derivatives"]   # BLOCK_QUANTITIES
     monkeypatch.setattr(learning, "BLOCK_QUANTITIES", tuple(functions))
-    # the rule: the Panda's qdd (1,632 operations) 256 states, rnea_derivatives (4,340) 128, aba_derivatives (7,344) 64
+    # the rule: 1,632 operations 256 states, the Panda's rnea_derivatives (4,340) 128, aba_derivatives (7,344) 64
     assert [learning.block_shift(k) for k in (1000, 1632, 2300, 2400, 4340, 7344)] == [0, 0, 0, 1, 1, 2]
     monkeypatch.setattr(learning, "BLOCK_REF_OPS", 27)       # planar 2R: M 7 operations, the others 43-54
     text = learning.render_array_modules(learning._context(robot), list(functions.values()), ["jax"])["planar2r_jax.py"]
@@ -456,41 +457,50 @@ def test_blocked_functions_equal_casadi_and_their_derivatives(monkeypatch):
     assert (np.abs(y32 - y64).max(axis=-1) / np.abs(y64).max(axis=-1)).max() < F32["tau"]
 
 
-def test_materialised_values_are_unchanged_under_jit():
-    """The module's _materialised (what _stage does without XLA's multi-output fusion: symkin.codegen.stages)
-    returns its values unchanged (it divides them by 1), also inf, NaN, -0 and the smallest normal, under jit
-    and in float32, and its gradient is the identity's, also where the padding is 0 / 0; the reordered qdd
-    of the planar 2R has the point."""
+def test_divisions_are_reciprocals_within_one_ulp_of_the_division():
+    """JAX: every division by a value that is not a constant is a multiplication by the module's _recip, which
+    traced is Newton's method (XLA:CPU ends a fusion at each division): the planar 2R's jitted qdd lowers to
+    a program with no division and equals CasADi. _recip under jit, float64 and float32, against XLA's own
+    jitted division (the same flush of subnormals): within 1 ulp over every binade, subnormal arguments and
+    results included; +-0 -> +-inf, +-inf -> +-0, NaN -> NaN exactly; eager it is the division itself; its
+    derivative is -(1/x)^2 (grad, and jacfwd of the jitted function)."""
     import symkin
     from symkin.codegen import catalog, learning
     robot = symkin.load("planar2r")
     e = catalog._one(robot, "qdd", "qdd")
     text = learning.render_array_modules(learning._context(robot), [e], ["jax"])["planar2r_jax.py"]
-    assert "= _stage([" in text                    # qdd divides by its pivots: the module has the point
-    module = {"__name__": "planar2r_jax_stages"}
-    exec(compile(text, "<planar2r_jax stages>", "exec"), module)
-    # XLA:CPU flushes subnormal results of arithmetic to zero, so the values handed to _stage (results of
-    # the function's operations, never its inputs) are never subnormal; the other special values pass
+    body = text.split("def _body_qdd(")[1]
+    assert "_recip(" in body and " / w" not in body
+    module = {"__name__": "planar2r_jax_recip"}
+    exec(compile(text, "<planar2r_jax recip>", "exec"), module)
+    q, qd, tau = learning_inputs(robot, e, (5,), SEED)
+    lowered = jax.jit(module["qdd"]).lower(q, qd, tau).as_text()
+    assert "divide" not in lowered
+    got = np.asarray(jax.jit(module["qdd"])(q, qd, tau))
+    for i in range(5):
+        assert rel(got[i], reference_values(e, [q[i], qd[i], tau[i]])[0]) < RTOL, i
+    recip = module["_recip"]
     rng = np.random.default_rng(SEED)
-    cases = [[np.array([math.inf, -math.inf, math.nan, -0.0, 0.0, np.finfo(dtype).max, -2.5, np.finfo(dtype).tiny]
-                       + list(rng.uniform(-1, 1, 4)), dtype=dtype) for _ in range(k)]
-             for dtype, k in ((np.float64, 1), (np.float64, 7), (np.float32, 2))]     # packs of 1 x 2, 3 x 3, 2 x 2
-    for case in cases:
-        rng.shuffle(case[0])
-    zeros = [np.zeros(3), np.array([0.0, 1.0, -2.0])]      # its padding is 0 / 0: no NaN in the gradient
-
-    def checks(cases, zeros):
-        grad = jax.grad(lambda v: sum(jnp.sum(y * (i + 1)) for i, y in enumerate(module["_materialised"](v))))
-        return [module["_materialised"](list(c)) for c in cases], grad(zeros)
-
-    got, grad = jax.jit(checks)(cases, zeros)                  # one compile
-    assert np.array_equal(grad[0], np.ones(3)) and np.array_equal(grad[1], 2 * np.ones(3))
-    for values, out in zip(cases, got):
-        assert len(out) == len(values)
-        for g, v in zip(out, values):
-            g = np.asarray(g)
-            assert g.dtype == v.dtype
-            assert np.array_equal(g, v, equal_nan=True) and np.array_equal(np.signbit(g), np.signbit(v))
+    for dtype, lo, hi in ((np.float64, -1074, 1024), (np.float32, -149, 128)):
+        mags = np.ldexp(rng.uniform(1, 2, 20000), rng.integers(lo, hi, 20000)).astype(dtype)
+        specials = np.array([0.0, np.inf, np.nan, 1.0, 2.0, 0.5, 3.0, np.finfo(dtype).max, np.finfo(dtype).tiny,
+                             np.finfo(dtype).smallest_subnormal], dtype=dtype)
+        x = np.concatenate([mags, specials, -mags, -specials]).astype(dtype)
+        x = x[np.isfinite(x) | np.isnan(x) | np.isinf(x)]
+        want = np.asarray(jax.jit(lambda v: 1.0 / v)(jnp.asarray(x)))
+        y = np.asarray(jax.jit(recip)(jnp.asarray(x)))
+        assert y.dtype == dtype
+        exact = ~np.isfinite(want) | (want == 0) | ~np.isfinite(y) | (y == 0)
+        assert np.array_equal(y[exact], want[exact], equal_nan=True), x[exact][y[exact] != want[exact]][:5]
+        assert np.array_equal(np.signbit(y), np.signbit(want))
+        ulp = np.abs(y[~exact].astype(np.float64) - want[~exact]) / np.spacing(np.abs(want[~exact])).astype(np.float64)
+        assert ulp.max() <= 1.0, (dtype, ulp.max(), x[~exact][np.argmax(ulp)])
+        assert np.array_equal(np.asarray(recip(jnp.asarray(x))), np.asarray(1.0 / jnp.asarray(x)), equal_nan=True)
+    x = rng.uniform(0.1, 10, 9) * rng.choice([-1, 1], 9)
+    g = jax.grad(lambda v: jnp.sum(recip(v) * jnp.arange(1.0, 10.0)))(jnp.asarray(x))
+    assert rel(g, -np.arange(1.0, 10.0) / x ** 2) < 1e-15
+    jac = jax.jacfwd(jax.jit(recip))(jnp.asarray(x))
+    assert rel(jac, np.diag(-1 / x ** 2)) < 1e-15
 
 
 def test_sine_and_cosine_are_libm_accurate_with_their_derivatives():

@@ -11,8 +11,10 @@ axis and reshaped to ``(..., rows, cols)`` (row-major, the C order of :meth:`Exp
 Constants are Python float literals written into the operations that use them (so a float32
 input stays float32), and an operation whose operands are all constant is folded here, in
 double precision, as CasADi folds them. A value that divides several times is inverted once
-(``r3_1 = 1.0 / w3``) and the divisions become multiplications (:func:`_divisor_uses`: XLA:CPU
-fuses far less work around divisions). There are no Python loops and no CasADi at run time:
+(``r3_1 = _recip(w3)``) and the divisions become multiplications (:func:`_divisor_uses`); in JAX
+every division by a value that is not a constant is a multiplication by the module's ``_recip``
+(Newton's method under tracing: XLA:CPU ends a fusion at each division, and fuses multiplications
+into the function). There are no Python loops and no CasADi at run time:
 ``jax.jit`` and ``torch.compile`` see one flat graph of elementwise operations.
 """
 from __future__ import annotations
@@ -120,9 +122,6 @@ class Program:
     ``out_sizes``, the number of entries of each (dense) output."""
     ops: list
     out_sizes: list
-    #: ``(k, slots)``: before operation ``k``, the values of ``slots`` pass through the module's ``_stage``
-    #: (JAX: a materialisation point, :func:`.stages.split`); None: no such point
-    stage: tuple = None
 
 
 def instructions(f: ca.Function) -> Program:
@@ -158,15 +157,11 @@ def translate(f, backend: str, in_names) -> ArrayCode:
     reciprocal = {}                 # (slot, version) -> the name of 1 / that value
     columns = {}                    # input -> the name of the tuple of its entries (arrays of the batch shape)
     for k, (op, ins, outs, constant) in enumerate(program.ops):
-        if program.stage is not None and k == program.stage[0]:
-            names = [f"w{s}" for s in program.stage[1] if s not in const]
-            if names:
-                code.lines.append(f"{', '.join(names)}, = _stage([{', '.join(names)}])")
         if op == ca.OP_DIV and ins[1] not in const and divisors.get((ins[1], version.get(ins[1], 0)), 0) > 1:
             key = (ins[1], version.get(ins[1], 0))
             if key not in reciprocal:
                 reciprocal[key] = f"r{key[0]}_{key[1]}"
-                code.lines.append(f"{reciprocal[key]} = 1.0 / w{ins[1]}")
+                code.lines.append(f"{reciprocal[key]} = {_reciprocal(f'w{ins[1]}', backend)}")
                 code.n_ops += 1
             a = literal(const[ins[0]]) if ins[0] in const else f"w{ins[0]}"
             code.lines.append(f"w{outs[0]} = {a} * {reciprocal[key]}")
@@ -234,7 +229,17 @@ def _divisor_uses(program: Program) -> dict:
     return uses
 
 
+def _reciprocal(x: str, backend: str) -> str:
+    """``1 / x`` in the array code: JAX's ``_recip`` (the module's: Newton's method under tracing, which
+    XLA:CPU fuses into the function, where it ends a fusion at every division), PyTorch's division."""
+    return f"_recip({x})" if backend == "jax" else f"1.0 / {x}"
+
+
 def _expression(op, a, operands, const, backend, mod, cast):
+    if backend == "jax" and op == ca.OP_DIV and operands[1] not in const:
+        return f"{a[0]} * {_reciprocal(a[1], backend)}"
+    if backend == "jax" and op == ca.OP_INV:
+        return _reciprocal(a[0], backend)
     if op in _COMMON:
         return _COMMON[op].format(a=a[0], b=a[1] if len(a) > 1 else "", cast=cast)
     if op in _UNARY:

@@ -17,7 +17,6 @@ from ..quantities import QUANTITIES, link_suffix
 from . import catalog
 from .array_code import Unsupported, instructions, translate
 from .render import render
-from .stages import split
 from ..suggest import QUANTITY_ALIASES, did_you_mean
 
 #: the array targets of ``symkin export --target``
@@ -25,22 +24,23 @@ ARRAY_TARGETS = ("jax", "torch")
 LIBRARY = {"jax": "JAX", "torch": "PyTorch"}
 #: JAX: the functions of these quantities with at least BLOCK_OPS operations go through large batches in
 #: blocks on CPU (``_blocked`` in the module). Their XLA:CPU fusions write intermediate arrays to memory
-#: (the Panda's qdd: 45 fusions, ~1.6 kB per state; rnea_derivatives: 67, ~2.9 kB), which a block keeps in
-#: the cache: at 100,000 states qdd 3.2-4.6x less CPU time with multi-output fusion on, rnea_derivatives
-#: 1.0-1.7x (1.1-1.2x at 10,000). Measured slower in blocks (Panda, CPU time, 100,000 states): M and tau
-#: 1.3-2x (one fusion each), C 1.3-1.6x, regressor 1.4-1.5x; aba_derivatives 3.4-3.7x at 10,000 (blocks of
-#: 64-256 states alike), so these are not blocked (docs/codegen.md, "Blocks").
-BLOCK_QUANTITIES = ("qdd", "rnea_derivatives")
+#: (the Panda's rnea_derivatives: ~190 fusions), which a block keeps in the cache: at 100,000 states
+#: 1.0-1.7x less CPU time with multi-output fusion on (1.1-1.2x at 10,000). Measured slower in blocks
+#: (Panda, CPU time, 100,000 states): M and tau 1.3-2x (one fusion each), C 1.3-1.6x, regressor 1.4-1.5x;
+#: aba_derivatives 3.4-3.7x at 10,000 (blocks of 64-256 states alike); qdd, one fused loop since its
+#: divisions are the module's _recip, 5x (405 against 47-82 ns per state at 10,000-100,000), so these are
+#: not blocked (docs/codegen.md, "Blocks").
+BLOCK_QUANTITIES = ("rnea_derivatives",)
 BLOCK_OPS = 1200
-#: states per block (the module's ``BLOCK``) of a function of up to ~1.4 x BLOCK_REF_OPS operations (the
-#: Panda's qdd: 1,632); halved for each doubling of the operations beyond (:func:`block_shift`), so that a
+#: states per block (the module's ``BLOCK``) of a function of up to ~1.4 x BLOCK_REF_OPS operations (1,632,
+#: the Panda's qdd when it was blocked); halved for each doubling of the operations beyond (:func:`block_shift`), so that a
 #: block's intermediate arrays take about the same cache: the Panda's rnea_derivatives (4,340 operations)
 #: 128 states (measured: 1.2x less CPU time than 256 at 10,000 states, the same at 100,000)
 BLOCK_STATES = 256
 BLOCK_REF_OPS = 1632
 #: batches of fewer states go in one piece (the module's ``BLOCK_MIN``): at 1,000 Panda states one piece
-#: was as fast as blocks for qdd (CPU time 161-306 against 196-541 ns per state) and faster for
-#: rnea_derivatives (1,255-1,688 against 1,593-1,903 in blocks of 128); at 10,000 blocks won for both
+#: was faster for rnea_derivatives (CPU time 1,255-1,688 against 1,593-1,903 ns per state in blocks of
+#: 128); at 10,000 blocks won
 BLOCK_MIN_STATES = 1024
 
 
@@ -81,7 +81,7 @@ def function_context(e: catalog.Exported, backend: str, program=None) -> dict:
     in_names = list(e.in_names)
     try:
         program = program if program is not None else instructions(e.c_function(e.key))
-        code = translate(split(program) if backend == "jax" else program, backend, in_names)
+        code = translate(program, backend, in_names)
     except Unsupported as exc:
         raise UserError(f"function {e.key!r}: instruction {exc} has no {LIBRARY[backend]} translation") from None
     outputs = []
