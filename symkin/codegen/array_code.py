@@ -230,8 +230,8 @@ def _divisor_uses(program: Program) -> dict:
 
 
 def _reciprocal(x: str, backend: str) -> str:
-    """``1 / x`` in the array code: JAX's ``_recip`` (the module's: Newton's method under tracing, which
-    XLA:CPU fuses into the function, where it ends a fusion at every division), PyTorch's division."""
+    """``1 / x`` in the array code. JAX: the module's ``_recip`` (Newton's method under tracing: XLA:CPU
+    ends a fusion at every division but fuses multiplications into the function); PyTorch: the division."""
     return f"_recip({x})" if backend == "jax" else f"1.0 / {x}"
 
 
