@@ -486,7 +486,6 @@ def test_divisions_are_reciprocals_within_one_ulp_of_the_division():
         specials = np.array([0.0, np.inf, np.nan, 1.0, 2.0, 0.5, 3.0, np.finfo(dtype).max, np.finfo(dtype).tiny,
                              np.finfo(dtype).smallest_subnormal], dtype=dtype)
         x = np.concatenate([mags, specials, -mags, -specials]).astype(dtype)
-        x = x[np.isfinite(x) | np.isnan(x) | np.isinf(x)]
         want = np.asarray(jax.jit(lambda v: 1.0 / v)(jnp.asarray(x)))
         y = np.asarray(jax.jit(recip)(jnp.asarray(x)))
         assert y.dtype == dtype
