@@ -147,6 +147,42 @@ def test_duplicate_yaml_keys_are_an_error_naming_the_key(capsys, tmp_path, text,
     assert rc == 2 and f"duplicate key {key!r}" in one_error(err) and "line" in err
 
 
+#: valid documents whose events differ in kind: flow and block, anchors, tags, multi-line and quoted scalars
+YAML_DOCUMENTS = [
+    "a: 010\nb: 1e3\nc: 0x1F\nd: .inf\ne: -.5\nf: 1_0\ng: 1:30\nh: ~\ni: 'it''s'\nj: \"\\u00e9\\t\"",
+    "x: &p {m: 1.0, c: [0, 0, 0.1]}\ny: *p\nz: [*p, *p]\nw: !!str 12\nv: !!float 3",
+    "text: |\n  two\n  lines\nfolded: >\n  one\n  line\nplain: a\n  b\n# comment\nempty: []\n",
+    "? complex key\n: value\nlist:\n- - nested\n  - 2\n- {k: v}\n",
+]
+
+
+def test_libyaml_reads_what_pyyaml_reads_and_a_refused_text_gets_pyyamls_message():
+    """load_yaml reads with libyaml's parser (when PyYAML has it) and PyYAML's composer and constructor;
+    the reference is PyYAML's pure-Python parser with the same bounds (yamlsafe._BoundedLoader). Every
+    built-in spec and a set of documents give equal data; a text libyaml refuses is read again by PyYAML, so
+    the message names what was found (the tab); the bounds act in the libyaml path too."""
+    from pathlib import Path
+
+    from symkin.io import yamlsafe
+    if yamlsafe.CParser is None:
+        pytest.skip("this PyYAML has no libyaml: load_yaml is the pure-Python loader")
+    assert yamlsafe.LOADER is yamlsafe._BoundedCLoader
+    specs = sorted((Path(symkin.__file__).parent / "robots").glob("*.yaml"))
+    assert len(specs) >= 10
+    for text in [p.read_text(encoding="utf-8") for p in specs] + YAML_DOCUMENTS + [alias_bomb(levels=3, width=3)]:
+        reference = yamlsafe._BoundedLoader(text).get_single_data()
+        assert yamlsafe.load_yaml(text) == reference
+        assert yamlsafe.LOADER(text).get_single_data() == reference          # libyaml's events
+    with pytest.raises(SpecError, match=r"line 2, column 1: found character '\\t' that cannot start any token"):
+        yamlsafe.load_yaml("a:\n\tb: 1", "f.yaml")
+    with pytest.raises(SpecError, match="expands to more than"):
+        yamlsafe.load_yaml(alias_bomb())
+    with pytest.raises(yamlsafe._Refused, match="expands to more than"):
+        yamlsafe.LOADER(alias_bomb()).get_single_data()
+    with pytest.raises(yamlsafe._Refused, match="duplicate key 'a'"):
+        yamlsafe.LOADER("a: 1\na: 2").get_single_data()
+
+
 # ----------------------------------------------------------------------------- physical values
 
 

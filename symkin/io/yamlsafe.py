@@ -1,4 +1,4 @@
-"""YAML for robot specs: PyYAML's safe loader, bounded and strict.
+"""YAML for robot specs: PyYAML's safe loader (on libyaml's parser when PyYAML has it), bounded and strict.
 
 * **Aliases are bounded**: anchors and aliases (``&link`` / ``*link``) may share a block, but the
   document as it would be written out without them may hold at most :data:`MAX_NODES` nodes, counted
@@ -20,7 +20,14 @@ import re
 
 import yaml
 from yaml.composer import Composer
+from yaml.constructor import SafeConstructor
 from yaml.events import AliasEvent, MappingStartEvent, ScalarEvent, SequenceStartEvent
+from yaml.resolver import Resolver
+
+try:                                     # libyaml's parser (PyYAML's wheels have it)
+    from yaml.cyaml import CParser
+except ImportError:                      # PyYAML built without libyaml: the Python parser
+    CParser = None
 
 from ..errors import SpecError
 
@@ -49,13 +56,12 @@ def _yaml12_resolvers(resolvers: dict) -> dict:
     return out
 
 
-class _BoundedLoader(yaml.SafeLoader):
-    """SafeLoader that counts the expanded size of aliases and refuses duplicate keys."""
+class _Bounds:
+    """What symkin's loaders add to PyYAML's: the expanded size of aliases counted, duplicate keys refused."""
 
     yaml_implicit_resolvers = _yaml12_resolvers(yaml.SafeLoader.yaml_implicit_resolvers)
 
-    def __init__(self, stream):
-        super().__init__(stream)
+    def _start_counting(self):
         self._expanded = {}        # id(node) -> nodes it stands for, aliases expanded
         self._total = 0
 
@@ -91,7 +97,29 @@ class _BoundedLoader(yaml.SafeLoader):
                 if key in seen:
                     raise _Refused(f"duplicate key {key!r} (first at line {seen[key] + 1})", key_node)
                 seen[key] = key_node.start_mark.line
-        return super().construct_mapping(node, deep=deep)
+        return SafeConstructor.construct_mapping(self, node, deep=deep)
+
+
+class _BoundedLoader(_Bounds, yaml.SafeLoader):
+    """PyYAML's SafeLoader, bounded (pure Python: where PyYAML was built without libyaml)."""
+
+    def __init__(self, stream):
+        yaml.SafeLoader.__init__(self, stream)
+        self._start_counting()
+
+
+if CParser is not None:
+    class _BoundedCLoader(_Bounds, Composer, CParser, SafeConstructor, Resolver):
+        """The same loader on libyaml's parser: libyaml reads the text into events (~5x faster than
+        PyYAML's Python scanner and parser); PyYAML's Composer, with the bounds above, builds the nodes
+        from them, so aliases are counted and keys checked exactly as in :class:`_BoundedLoader`."""
+
+        def __init__(self, stream):
+            CParser.__init__(self, stream)
+            Composer.__init__(self)
+            SafeConstructor.__init__(self)
+            Resolver.__init__(self)
+            self._start_counting()
 
 
 def _construct_int(loader, node):
@@ -111,6 +139,11 @@ def _construct_float(loader, node):
 
 _BoundedLoader.add_constructor(_INT_TAG, _construct_int)
 _BoundedLoader.add_constructor(_FLOAT_TAG, _construct_float)
+if CParser is not None:
+    _BoundedCLoader.add_constructor(_INT_TAG, _construct_int)
+    _BoundedCLoader.add_constructor(_FLOAT_TAG, _construct_float)
+#: the loader load_yaml uses: libyaml's parser when PyYAML has it
+LOADER = _BoundedCLoader if CParser is not None else _BoundedLoader
 
 
 class _Refused(Exception):
@@ -120,14 +153,29 @@ class _Refused(Exception):
 
 
 def load_yaml(text: str, origin: str = "<spec>"):
-    """The document of ``text`` (Python objects), or :class:`SpecError` naming ``origin`` and the line."""
+    """The document of ``text`` (Python objects), or :class:`SpecError` naming ``origin`` and the line.
+
+    Read with libyaml's parser when PyYAML has it (:data:`LOADER`). A text libyaml refuses is read again
+    by PyYAML's own parser, which decides; its message names what it found (``found character '\\t'
+    that cannot start any token``)."""
+    if LOADER is _BoundedLoader:
+        return _load(_BoundedLoader, text, origin)
+    try:
+        return _load(LOADER, text, origin, fallback=True)
+    except yaml.YAMLError:
+        return _load(_BoundedLoader, text, origin)
+
+
+def _load(loader_class, text, origin, fallback=False):
     loader = None
     try:
-        loader = _BoundedLoader(text)        # the reader checks the characters here already
+        loader = loader_class(text)          # the reader checks the characters here already
         return loader.get_single_data()
     except _Refused as exc:
         raise SpecError(f"{origin}: {exc}{_where(exc.mark)}") from None
     except yaml.YAMLError as exc:
+        if fallback:
+            raise
         mark = getattr(exc, "problem_mark", None)
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
         raise SpecError(f"{origin}: malformed YAML{_where(mark)}: {problem}") from None
