@@ -39,8 +39,9 @@ class CasadiEngine(Engine):
     def const(self, m, symbols=None):
         """``symbols`` maps SymPy symbols to SX (free parameters) when ``m`` holds any."""
         if isinstance(m, sp.MatrixBase):
-            return self.matrix([[self._scalar(m[i, j], symbols) for j in range(m.shape[1])]
-                                for i in range(m.shape[0])])
+            if m.rows and m.cols and not m.free_symbols:        # numbers (most constants): one conversion
+                return ca.SX(np.array(m.tolist(), dtype=float))
+            return self.matrix([[self._scalar(e, symbols) for e in row] for row in m.tolist()])
         return self._scalar(m, symbols)
 
     @staticmethod
