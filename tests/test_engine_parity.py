@@ -137,6 +137,29 @@ def test_special_branches_are_the_right_ones():
     assert np.allclose(lie.exp_se3(np.array([0.1, 0.2, 0.3, 0, 0, 0]), NUMPY)[:3, 3], [0.1, 0.2, 0.3])
 
 
+def test_casadi_matrices_are_built_as_their_rows_say():
+    """CASADI.matrix (scalars: one vertcat, reshaped) and CASADI.const (numbers: one conversion) build what
+    the rows stacked entry by entry are (CasADi's horzcat of each row, vertcat of the rows): the same
+    entries, shapes and sparsity; blocks (a column vector in a row) keep horzcat's meaning; a SymPy matrix
+    with a free parameter goes entry by entry."""
+    x = ca.SX.sym("x", 4)
+    cases = [[[x[0], 2.0, x[1] * x[2]], [0, x[3], -1.5]], [[x[0]], [x[1]], [3.0]], [[x[2], x[3]]],
+             [[ca.SX(1, 1), x[0]], [x[1], ca.DM(2.0)]], [[1.0, 2.0], [3.0, 4.0]]]
+    for rows in cases:
+        got, want = CASADI.matrix(rows), ca.vertcat(*[ca.horzcat(*row) for row in rows])
+        assert got.shape == want.shape and got.sparsity() == want.sparsity() and str(got) == str(want), rows
+    v = ca.SX.sym("v", 2)
+    assert CASADI.matrix([[v, x[:2]]]).shape == (2, 2)                  # blocks: horzcat of two columns
+    assert CASADI.matrix([[v, ca.SX()]]).shape == (2, 1)                 # a column and an empty block: 2 x 1
+    a = sp.Symbol("a")
+    m = sp.Matrix([[1, 0, sp.sqrt(2) / 2], [0, sp.Rational(3, 2), -3]])
+    got = CASADI.const(m)
+    assert isinstance(got, ca.SX) and got.shape == (2, 3) and got.is_dense()
+    assert np.array_equal(np.array(ca.DM(got)), np.array(m.evalf(), dtype=float))
+    sym = CASADI.const(m + sp.Matrix([[a, 0, 0], [0, 0, 0]]), {a: x[0]})
+    assert str(sym[0, 0]) == str(1 + x[0]) and float(ca.DM(sym[1, 2])) == -3.0
+
+
 @pytest.mark.parametrize("name", ["planar3r", "stanford", "puma560", "panda"])
 def test_kinematics_agree_on_all_engines(name):
     """FK of every frame, the Jacobians in three frames, J-dot, the analytic Jacobian and the PoE FK."""

@@ -10,18 +10,22 @@ import numpy as np
 from .base import Engine, snap
 
 
+def _is_scalar(e) -> bool:
+    """A Python number or a 1 x 1 CasADi value (a block of a matrix's rows may be neither)."""
+    return isinstance(e, (int, float)) or (isinstance(e, (ca.SX, ca.DM, ca.MX)) and e.is_scalar())
+
+
 class CasadiEngine(Engine):
     name = "casadi"
 
     def matrix(self, rows):
         # scalars (the usual case): one vertcat of every entry, reshaped; CasADi builds the same matrix
         # as the rows' horzcats stacked, with one call into it instead of one per row
-        # (3 x 3: 67 instead of 114 us; a 6 x 1 column: 33 instead of 183)
+        # (3 x 3: 82 instead of 116 us, a 6 x 1 column 43 instead of 187, the check of the entries included)
         c = len(rows[0]) if rows else 0
-        if c and all(len(row) == c for row in rows):
+        if c and all(len(row) == c for row in rows) and all(_is_scalar(e) for row in rows for e in row):
             flat = ca.vertcat(*[e for row in rows for e in row])
-            if flat.shape == (len(rows) * c, 1):
-                return flat if c == 1 else ca.reshape(flat, c, len(rows)).T
+            return flat if c == 1 else ca.reshape(flat, c, len(rows)).T
         return ca.vertcat(*[ca.horzcat(*row) for row in rows])
 
     def zeros(self, r, c=1):
