@@ -24,9 +24,19 @@
   multi-threaded OpenBLAS then has its threads spin-wait for a core: 50 SVDs of a 1400 x 70 regressor
   take 1.4 CPU-s instead of 0.07, ``tests/test_identification_base.py`` 11.1 CPU-s instead of 6.5.
   The computations are the same; which tests run and what they check does not change.
+* Python's cyclic garbage collector examines the whole heap less often: a full (generation-2)
+  collection is considered after 100 collections of generation 1 instead of 10
+  (``gc.set_threshold(700, 10, 100)``; the young generations, where cycles mostly die, are collected as
+  before). A pytest-xdist worker's heap grows to 0.5-1.5 million objects (SymPy, CasADi, JAX and
+  PyTorch and the tests' module fixtures), and each full collection walks all of them: 37 of them took
+  10 CPU-s of a whole run. At the end of the run a worker collects once and freezes what is left
+  (``gc.freeze()``) before pytest's own five collections that look for unraisable exceptions (those
+  then walk only what the finalizers of that first collection left; 6.4 CPU-s before). Garbage and
+  every finalizer's exception are found all the same; what runs and what it checks does not change.
 """
 from __future__ import annotations
 
+import gc
 import os
 import sys
 import tempfile
@@ -34,6 +44,7 @@ import tempfile
 import pytest
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+gc.set_threshold(700, 10, 100)
 
 if os.environ.pop("PYTHONDONTWRITEBYTECODE", None) is not None:
     sys.dont_write_bytecode = False
@@ -62,3 +73,10 @@ def pytest_configure(config):
         os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES", "-1")
     if not os.environ.get("SYMKIN_CACHE"):
         os.environ["SYMKIN_CACHE"] = _cache_folder(config, "symkin-cache")
+
+
+def pytest_sessionfinish(session):
+    """One full collection, then the survivors frozen (see the module docstring): pytest's own collections
+    at its cleanup, which report the finalizers' unraisable exceptions, then walk only what is new."""
+    gc.collect()
+    gc.freeze()
