@@ -48,8 +48,10 @@ class ArgumentParser(argparse.ArgumentParser):
 def build_parser(argv=None):
     """The parser. Only the subcommand that ``argv`` names is imported and given its options (each
     command module may import SymPy, CasADi or matplotlib): ``symkin --help`` and ``symkin robots``
-    start without them. With no command in ``argv`` (or ``argv=None`` and no ``sys.argv``-style
-    hint), every subcommand is built, as the documentation tests need."""
+    start without them; and when ``argv`` names a known command, the parser has that subcommand alone
+    (each subparser costs argparse some 0.2 ms, most of it gettext looking for translation files).
+    With no command in ``argv``, or one that is not a command (the error lists the commands), every
+    subcommand is there; with ``argv=None`` every subcommand is built, as the documentation tests need."""
     from .commands import verbosity
     from .version import __version__
     parser = ArgumentParser(prog="symkin", description="Symbolic kinematics and dynamics of robot arms.")
@@ -57,6 +59,8 @@ def build_parser(argv=None):
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=ArgumentParser)
     wanted = _command_in(argv) if argv is not None else None
     for name, help_text in COMMANDS.items():
+        if wanted in COMMANDS and name != wanted:
+            continue        # argv names its command: the other subparsers would be read by nothing
         p = sub.add_parser(name, help=help_text, description=help_text)
         if argv is None or name == wanted:
             module = importlib.import_module(f"symkin.commands.{name}")

@@ -1,11 +1,13 @@
 """The command line, called in-process (``main(argv)``) as users call it."""
 import json
 import math
+import re
 
 import numpy as np
 import pytest
 
 from helpers import run  # noqa: E402
+from symkin.cli import main  # noqa: E402
 
 
 def test_robots_lists_builtins(capsys):
@@ -62,6 +64,20 @@ def test_bad_input_is_one_error_line(capsys, argv, message):
     rc, out, err = run(capsys, *argv)
     assert rc == 2 and out == ""
     assert err.startswith("error: ") and err.count("\n") == 1 and message in err, err
+
+
+def test_a_misspelt_command_lists_every_command_and_help_lists_them_too(capsys):
+    """The parser of a named command holds that subcommand alone (symkin.cli.build_parser); a word that
+    is no command still gets the whole list, with the nearest one, and --help lists every command."""
+    from symkin.cli import COMMANDS
+    rc, out, err = run(capsys, "evl", "planar2r")
+    assert rc == 2 and out == "" and err.count("\n") == 1
+    assert "invalid choice: 'evl'" in err and "did you mean 'eval'?" in err
+    assert all(f"'{name}'" in err for name in COMMANDS), err
+    with pytest.raises(SystemExit):
+        main(["--help"])
+    listed = capsys.readouterr().out
+    assert all(re.search(rf"^    {name} ", listed, re.M) for name in COMMANDS), listed
 
 
 def test_param_changes_a_value(capsys):
