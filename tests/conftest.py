@@ -31,8 +31,9 @@
   PyTorch and the tests' module fixtures), and each full collection walks all of them: 37 of them took
   10 CPU-s of a whole run. At the end of the run a worker collects once and freezes what is left
   (``gc.freeze()``) before pytest's own five collections that look for unraisable exceptions (those
-  then walk only what the finalizers of that first collection left; 6.4 CPU-s before). Garbage and
-  every finalizer's exception are found all the same; what runs and what it checks does not change.
+  then walk only what the finalizers of that first collection left; 6.4 CPU-s before). The garbage of
+  the run and its finalizers' exceptions are found all the same (the session's fixtures are torn down
+  before); what runs and what it checks does not change.
 """
 from __future__ import annotations
 
