@@ -137,13 +137,11 @@ def _construct_float(loader, node):
     return float(value)
 
 
-_BoundedLoader.add_constructor(_INT_TAG, _construct_int)
-_BoundedLoader.add_constructor(_FLOAT_TAG, _construct_float)
-if CParser is not None:
-    _BoundedCLoader.add_constructor(_INT_TAG, _construct_int)
-    _BoundedCLoader.add_constructor(_FLOAT_TAG, _construct_float)
 #: the loader load_yaml uses: libyaml's parser when PyYAML has it
 LOADER = _BoundedCLoader if CParser is not None else _BoundedLoader
+for _loader in {_BoundedLoader, LOADER}:       # YAML 1.2 numbers in both (add_constructor is per class)
+    _loader.add_constructor(_INT_TAG, _construct_int)
+    _loader.add_constructor(_FLOAT_TAG, _construct_float)
 
 
 class _Refused(Exception):
