@@ -332,3 +332,22 @@ def test_cli_singular_target_is_solved(capsys):
     assert code == 0, err
     d = json.loads(out)
     assert d["success"] is True and d["position_error"] < TOL and d["rotation_error"] < TOL
+
+
+@pytest.mark.parametrize("method", ["newton", "pinv", "transpose", "dls", "analytic"])
+def test_methods_without_the_fast_path_compile_nothing(method, monkeypatch):
+    """The textbook methods and the closed form never run the damped-least-squares step, so their first
+    solve on a robot picks no backend and builds no compiled C solver (it would cost a compiler run)."""
+    from symkin.inverse_kinematics import c_solver
+
+    def no_compile(robot):
+        raise AssertionError(f"method {method!r} built the compiled C solver")
+    monkeypatch.setattr(c_solver, "solver", no_compile)
+    robot = symkin.load("puma560")           # a fresh robot: nothing cached
+    q = np.array([0.3, -0.6, 0.4, 0.2, 0.7, -0.3])
+    T = np.array(robot.function("fk")(q))
+    res = symkin.ik(robot, T, q0=q + 0.05, method=method, max_attempts=1)
+    assert res.method == method and res.iterations >= (method != "analytic")
+    # Jacobian transpose is slow near the end: it need not reach 1e-10 in its 100 iterations
+    assert res.success if method != "transpose" else res.position_error < 1e-3
+    assert ("ik", "backend_auto") not in robot.memo

@@ -71,7 +71,8 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
     max_iterations : int, optional -- per attempt (default 100; ``transpose`` 2000).
     seed : int or None -- of the random restarts (an int makes results reproducible).
     backend : ``auto``, ``casadi`` or ``c`` -- how the fast path is evaluated (``auto``: C when a
-        compiler is found, else CasADi; position-only always uses CasADi).
+        compiler is found, else CasADi; position-only always uses CasADi). The textbook methods and
+        ``analytic`` do not run the fast path: for them nothing is compiled.
     lower, upper : (n,) array_like, optional -- joint limits (default: the robot's).
     regularization : float -- ``mu`` of the IPOPT cost's pull toward ``q0``.
     damping : float, optional -- ``dls``: the fixed damping ``lambda`` (default 0.01).
@@ -124,8 +125,9 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
         # more restarts, or IPOPT, would only find other least-squares minima
         max_attempts = OVERDETERMINED_ATTEMPTS if max_attempts is None else max_attempts
         method = IKMethod.LM if method is IKMethod.AUTO else method
-    if method is not IKMethod.ANALYTIC:
+    if method in FAST_PATH:
         backend = _pick_backend(robot, backend, position_only)
+    if method is not IKMethod.ANALYTIC:
         _prepare(robot, method, backend, position_only, flags)
     # the clock starts after the one-time builds (CasADi functions, NLPs, the compiled C)
     start = time.perf_counter()
@@ -144,6 +146,11 @@ def solve(robot, target, q0=None, method=IKMethod.AUTO, *, position_only=False, 
         result.hint = reach.hint
     return result
 
+
+#: the methods that run the fast path (the damped-least-squares step, evaluated by the ``backend``: CasADi or
+#: the compiled C); IPOPT polishes its answer with it. The textbook methods and ``analytic`` never call it,
+#: so they neither pick a backend nor compile the C solver (1-1.5 s of a compiler for the first solve)
+FAST_PATH = (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT)
 
 #: attempts of a full-pose solve for an arm with fewer joints than the components it moves in
 #: (a full pose is reached only by coincidence, e.g. a target made from a joint vector)
