@@ -34,6 +34,7 @@
 """
 from __future__ import annotations
 
+import os
 import re
 from pathlib import Path
 
@@ -170,10 +171,18 @@ def test_streamed_rates_equal_in_memory(tmp_path):
 
 @pytest.fixture(scope="module")
 def dask_client():
-    """One LocalCluster of 2 worker processes for the module's Dask tests (its start is the cost)."""
+    """One LocalCluster of 2 worker processes for the module's Dask tests (its start is the cost). The
+    worker processes are forked from one server process that imported distributed and its dependencies
+    once (Dask's ``forkserver`` method) instead of each importing them anew (``spawn``, the default): a
+    process of its own each all the same, which gets its tasks and returns its sums serialized; the
+    cluster costs 3.2-4.4 CPU-s instead of 5.7-5.8."""
     distributed = pytest.importorskip("distributed")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as lc, \
+    import dask
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}), \
+            distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as lc, \
             distributed.Client(lc) as client:
+        pids = client.run(os.getpid)                           # {worker address: its process id}
+        assert len(pids) == 2 and os.getpid() not in pids.values() and len(set(pids.values())) == 2
         yield client
 
 
