@@ -230,7 +230,7 @@ def _prepare(robot, method, backend, position_only, mask=None):
         from . import compiled as ik_fast
         from . import nlp as ik_nlp
         ik_fast.errors_function(robot, mask)
-        if method in (IKMethod.AUTO, IKMethod.LM, IKMethod.IPOPT):
+        if method in FAST_PATH:
             if backend is Runtime.C:
                 c_solver.solver(robot)
             else:
