@@ -2,7 +2,8 @@
 before they reach ``make``.
 
 :func:`cached_build` is the one build step: a command (the compiler, or ``make`` in an export's folder)
-run over its sources once per key -- the hash of the sources, the command and the compiler's version --
+run over its sources once per key -- the hash of the sources, the command, the compiler's version and the
+environment variables that ``make`` and the compiler read (:data:`BUILD_ENVIRONMENT`: ``CFLAGS``, ...) --
 its outputs kept in :func:`cache_dir` and copied back by later builds of the same key, in this process
 or another. :func:`build_cached` is its one-file form, how symkin compiles C for its own use (the
 CasADi externals of :func:`compiled_functions`, the runtime IK solver of :mod:`symkin.codegen.ik`);
@@ -117,13 +118,27 @@ def compiler_id(cc: str) -> str:
     return _COMPILER_ID[cc]
 
 
+#: the environment variables a build reads besides its command line: the export Makefile's variables
+#: (``make`` takes ``CFLAGS``, ``LDFLAGS``, ``AR``, ``THREADS``, ... from the environment where the command
+#: line does not set them: ``CFLAGS=-O0 symkin export`` compiles at -O0), ``make``'s own, and the
+#: compiler driver's search paths
+BUILD_ENVIRONMENT = ("CC", "AR", "CFLAGS", "CPPFLAGS", "LDFLAGS", "LDLIBS", "THREADS", "BATCH_FLAGS", "PYTHON",
+                     "PY_INCLUDE", "EXT_SUFFIX", "MAKEFLAGS", "MFLAGS", "CPATH", "C_INCLUDE_PATH", "LIBRARY_PATH",
+                     "GCC_EXEC_PREFIX", "COMPILER_PATH")
+
+
 def build_key(inputs: dict, command, cc: str) -> str:
-    """The hash of a build: each input's name and bytes, the command, the compiler's version line."""
+    """The hash of a build: each input's name and bytes, the command, the compiler's version line and
+    the :data:`BUILD_ENVIRONMENT` variables that are set (the same sources and command built under another
+    ``CFLAGS`` are another build)."""
     h = hashlib.sha256()
     for name in sorted(inputs):
         data = inputs[name]
         h.update(name.encode() + b"\0" + (data.encode() if isinstance(data, str) else data) + b"\0")
     h.update("\0".join(command).encode() + b"\0" + compiler_id(cc).encode())
+    for var in BUILD_ENVIRONMENT:
+        if var in os.environ:
+            h.update(f"\0{var}={os.environ[var]}".encode())
     return h.hexdigest()[:20]
 
 

@@ -87,3 +87,66 @@ def test_the_batch_flags_are_the_hosts_variant_and_gccs_cheaper_passes(monkeypat
     assert variant in ("avx512", "avx2", "base", None)
     assert toolchain._IS_GCC[cc] == ("clang" not in version.lower() and ("gcc" in version.lower()
                                                                          or version.lower().startswith("cc ")))
+
+
+#: a "compiler" whose output is the CFLAGS of its environment (what ``make`` would have compiled with)
+ECHO_CFLAGS = [sys.executable, "-c", "import os; open('out.bin', 'w').write(os.environ.get('CFLAGS', '<unset>'))"]
+
+
+def test_a_build_under_other_environment_flags_is_another_build(tmp_path, monkeypatch):
+    """``make`` reads CFLAGS (LDFLAGS, THREADS, ...) from the environment when its command line does not set
+    them, so the same sources and command under another CFLAGS are another build: compiled again, and
+    neither build is served for the other."""
+    monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path / "cache"))
+    monkeypatch.delenv("CFLAGS", raising=False)
+
+    def build(k):
+        folder = tmp_path / f"build{k}"
+        folder.mkdir()
+        (folder / "src.c").write_text("int x;\n")
+        _, _, reused = toolchain.cached_build(folder, ["src.c"], "demo", ECHO_CFLAGS, "cc", ["out.bin"])
+        return (folder / "out.bin").read_text(), reused
+
+    assert build(0) == ("<unset>", False)
+    monkeypatch.setenv("CFLAGS", "-O0 -g")
+    assert build(1) == ("-O0 -g", False)
+    assert build(2) == ("-O0 -g", True)
+    monkeypatch.setenv("CFLAGS", "-O1")
+    assert build(3) == ("-O1", False)
+    monkeypatch.delenv("CFLAGS")
+    assert build(4) == ("<unset>", True)
+    monkeypatch.setenv("LDFLAGS", "-L/opt/lib")                # any variable of the Makefile's
+    assert build(5) == ("<unset>", False)
+
+
+SMALL = ("name: twolink\nconvention: dh\njoints:\n"
+         "  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0, link: {mass: 1, com: [-0.5, 0, 0]}}\n"
+         "  - {name: q2, type: revolute, a: 1, alpha: 0, d: 0, theta: 0, link: {mass: 1, com: [-0.5, 0, 0]}}\n")
+
+
+def test_symkin_export_builds_with_the_environments_cflags_and_without_them_again(tmp_path, monkeypatch):
+    """``CFLAGS=... symkin export`` compiles with those flags (-DSYMKIN_BATCH_SCALAR: one lane), and the next
+    export without them compiles the default build again instead of copying the one-lane libraries."""
+    import ctypes
+    import shutil
+
+    from symkin.cli import main
+    if toolchain.find_compiler() is None or shutil.which("make") is None:
+        pytest.skip("no C compiler / make")
+    monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path / "cache"))
+    for var in toolchain.BUILD_ENVIRONMENT:
+        monkeypatch.delenv(var, raising=False)
+    spec = tmp_path / "twolink.yaml"
+    spec.write_text(SMALL)
+
+    def lanes(name):
+        assert main(["export", str(spec), "--out", str(tmp_path / name), "--functions", "g", "--target", "c"]) == 0
+        return ctypes.CDLL(str(tmp_path / name / "libtwolink.so")).twolink_batch_lanes()
+
+    monkeypatch.setenv("CFLAGS", "-O1 -DSYMKIN_BATCH_SCALAR")
+    assert lanes("scalar") == 1
+    monkeypatch.delenv("CFLAGS")
+    default = lanes("default")
+    if toolchain.host_batch_variant(toolchain.find_compiler()) in ("avx512", "avx2"):
+        assert default > 1
+    assert len(list((tmp_path / "cache").glob("export_twolink_*"))) == 2
