@@ -123,8 +123,8 @@ def compiler_id(cc: str) -> str:
 #: line does not set them: ``CFLAGS=-O0 symkin export`` compiles at -O0), ``make``'s own, and the
 #: compiler driver's search paths
 BUILD_ENVIRONMENT = ("CC", "AR", "CFLAGS", "CPPFLAGS", "LDFLAGS", "LDLIBS", "THREADS", "BATCH_FLAGS", "PYTHON",
-                     "PY_INCLUDE", "EXT_SUFFIX", "MAKEFLAGS", "MFLAGS", "CPATH", "C_INCLUDE_PATH", "LIBRARY_PATH",
-                     "GCC_EXEC_PREFIX", "COMPILER_PATH")
+                     "PY_INCLUDE", "EXT_SUFFIX", "MAKEFLAGS", "MFLAGS", "GNUMAKEFLAGS", "MAKEFILES", "CPATH",
+                     "C_INCLUDE_PATH", "LIBRARY_PATH", "GCC_EXEC_PREFIX", "COMPILER_PATH")
 
 
 def build_key(inputs: dict, command, cc: str) -> str:
