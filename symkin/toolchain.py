@@ -138,8 +138,16 @@ def build_key(inputs: dict, command, cc: str) -> str:
     h.update("\0".join(command).encode() + b"\0" + compiler_id(cc).encode())
     for var in BUILD_ENVIRONMENT:
         if var in os.environ:
-            h.update(f"\0{var}={os.environ[var]}".encode())
+            h.update(f"\0{var}={_build_setting(var, os.environ[var])}".encode())
     return h.hexdigest()[:20]
+
+
+def _build_setting(var: str, value: str) -> str:
+    """``value`` as it bears on the build: ``make``'s job-server handle (``--jobserver-auth=...`` in the
+    ``MAKEFLAGS`` of an export run from a recipe: another pipe or fifo on every run) left out."""
+    if var in ("MAKEFLAGS", "MFLAGS", "GNUMAKEFLAGS"):
+        return " ".join(w for w in value.split() if not w.startswith(("--jobserver-auth=", "--jobserver-fds=")))
+    return value
 
 
 def cached_build(folder, sources, tag: str, command, cc: str, outputs) -> tuple:

@@ -150,3 +150,18 @@ def test_symkin_export_builds_with_the_environments_cflags_and_without_them_agai
     if toolchain.host_batch_variant(toolchain.find_compiler()) in ("avx512", "avx2"):
         assert default > 1
     assert len(list((tmp_path / "cache").glob("export_twolink_*"))) == 2
+
+
+def test_the_job_server_of_an_enclosing_make_is_not_part_of_the_key(monkeypatch):
+    """An export run from a make recipe sees MAKEFLAGS with the job server's pipe, another on every run: that
+    handle is left out of the key (the build is the same), the rest of MAKEFLAGS is not."""
+    def key():
+        return toolchain.build_key({"src.c": "int x;\n"}, ["make", "all"], "cc")
+
+    monkeypatch.setitem(toolchain._COMPILER_ID, "cc", "cc (test) 1.0")
+    monkeypatch.setenv("MAKEFLAGS", "-j2 --jobserver-auth=fifo:/tmp/GMfifo101")
+    first = key()
+    monkeypatch.setenv("MAKEFLAGS", "-j2 --jobserver-auth=3,4")
+    assert key() == first
+    monkeypatch.setenv("MAKEFLAGS", "-j2 -k --jobserver-auth=3,4")
+    assert key() != first
