@@ -118,13 +118,15 @@ def compiler_id(cc: str) -> str:
     return _COMPILER_ID[cc]
 
 
+#: ``make``'s options from the environment (they may hold the job server's handle: :func:`_build_setting`)
+_MAKE_OPTIONS = ("MAKEFLAGS", "MFLAGS", "GNUMAKEFLAGS")
 #: the environment variables a build reads besides its command line: the export Makefile's variables
 #: (``make`` takes ``CFLAGS``, ``LDFLAGS``, ``AR``, ``THREADS``, ... from the environment where the command
 #: line does not set them: ``CFLAGS=-O0 symkin export`` compiles at -O0), ``make``'s own, and the
 #: compiler driver's search paths
 BUILD_ENVIRONMENT = ("CC", "AR", "CFLAGS", "CPPFLAGS", "LDFLAGS", "LDLIBS", "THREADS", "BATCH_FLAGS", "PYTHON",
-                     "PY_INCLUDE", "EXT_SUFFIX", "MAKEFLAGS", "MFLAGS", "GNUMAKEFLAGS", "MAKEFILES", "CPATH",
-                     "C_INCLUDE_PATH", "LIBRARY_PATH", "GCC_EXEC_PREFIX", "COMPILER_PATH")
+                     "PY_INCLUDE", "EXT_SUFFIX", *_MAKE_OPTIONS, "MAKEFILES", "CPATH", "C_INCLUDE_PATH",
+                     "LIBRARY_PATH", "GCC_EXEC_PREFIX", "COMPILER_PATH")
 
 
 def build_key(inputs: dict, command, cc: str) -> str:
@@ -145,7 +147,7 @@ def build_key(inputs: dict, command, cc: str) -> str:
 def _build_setting(var: str, value: str) -> str:
     """``value`` as it bears on the build: ``make``'s job-server handle (``--jobserver-auth=...`` in the
     ``MAKEFLAGS`` of an export run from a recipe: another pipe or fifo on every run) left out."""
-    if var in ("MAKEFLAGS", "MFLAGS", "GNUMAKEFLAGS"):
+    if var in _MAKE_OPTIONS:
         return " ".join(w for w in value.split() if not w.startswith(("--jobserver-auth=", "--jobserver-fds=")))
     return value
 

@@ -119,11 +119,6 @@ def test_a_build_under_other_environment_flags_is_another_build(tmp_path, monkey
     assert build(5) == ("<unset>", False)
 
 
-SMALL = ("name: twolink\nconvention: dh\njoints:\n"
-         "  - {name: q1, type: revolute, a: 1, alpha: 0, d: 0, theta: 0, link: {mass: 1, com: [-0.5, 0, 0]}}\n"
-         "  - {name: q2, type: revolute, a: 1, alpha: 0, d: 0, theta: 0, link: {mass: 1, com: [-0.5, 0, 0]}}\n")
-
-
 def test_symkin_export_builds_with_the_environments_cflags_and_without_them_again(tmp_path, monkeypatch):
     """``CFLAGS=... symkin export`` compiles with those flags (-DSYMKIN_BATCH_SCALAR: one lane), and the next
     export without them compiles the default build again instead of copying the one-lane libraries."""
@@ -136,12 +131,10 @@ def test_symkin_export_builds_with_the_environments_cflags_and_without_them_agai
     monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path / "cache"))
     for var in toolchain.BUILD_ENVIRONMENT:
         monkeypatch.delenv(var, raising=False)
-    spec = tmp_path / "twolink.yaml"
-    spec.write_text(SMALL)
 
     def lanes(name):
-        assert main(["export", str(spec), "--out", str(tmp_path / name), "--functions", "g", "--target", "c"]) == 0
-        return ctypes.CDLL(str(tmp_path / name / "libtwolink.so")).twolink_batch_lanes()
+        assert main(["export", "planar2r", "--out", str(tmp_path / name), "--functions", "g", "--target", "c"]) == 0
+        return ctypes.CDLL(str(tmp_path / name / "libplanar2r.so")).planar2r_batch_lanes()
 
     monkeypatch.setenv("CFLAGS", "-O1 -DSYMKIN_BATCH_SCALAR")
     assert lanes("scalar") == 1
@@ -149,7 +142,7 @@ def test_symkin_export_builds_with_the_environments_cflags_and_without_them_agai
     default = lanes("default")
     if toolchain.host_batch_variant(toolchain.find_compiler()) in ("avx512", "avx2"):
         assert default > 1
-    assert len(list((tmp_path / "cache").glob("export_twolink_*"))) == 2
+    assert len(list((tmp_path / "cache").glob("export_planar2r_*"))) == 2
 
 
 def test_the_job_server_of_an_enclosing_make_is_not_part_of_the_key(monkeypatch):
