@@ -98,7 +98,8 @@ def test_a_build_under_other_environment_flags_is_another_build(tmp_path, monkey
     them, so the same sources and command under another CFLAGS are another build: compiled again, and
     neither build is served for the other."""
     monkeypatch.setenv("SYMKIN_CACHE", str(tmp_path / "cache"))
-    monkeypatch.delenv("CFLAGS", raising=False)
+    for var in toolchain.BUILD_ENVIRONMENT:       # none of the machine's: its LDFLAGS=-L/opt/lib would make build 5 a hit
+        monkeypatch.delenv(var, raising=False)
 
     def build(k):
         folder = tmp_path / f"build{k}"
